@@ -1,0 +1,24 @@
+"""Typed exceptions. Library code raises these; only the CLI turns them into messages."""
+
+from __future__ import annotations
+
+
+class SmcgenError(Exception):
+    """Base of every error smcgen reports to a user."""
+
+
+class DescriptionError(SmcgenError):
+    """A robot file is wrong: which file, which key, why."""
+
+    def __init__(self, file: str, key: str, reason: str) -> None:
+        self.file, self.key, self.reason = file, key, reason
+        where = f"{file}: {key}" if key else file
+        super().__init__(f"{where}: {reason}")
+
+
+class BuildError(SmcgenError):
+    """Emission or compilation failed (the previous output is left intact)."""
+
+
+class BindingError(SmcgenError):
+    """A generated folder cannot be loaded as a controller."""
