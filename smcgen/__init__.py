@@ -1,18 +1,44 @@
-"""smcgen: robot description to verified, real-time sliding-mode controller."""
+"""smcgen: robot description to verified, real-time sliding-mode controller.
+
+>>> robot = smcgen.load("examples/pneumatic_leg.yaml")     # model and law
+>>> folder = smcgen.build("examples/pneumatic_leg.yaml")   # generated C + binding
+>>> ctl = smcgen.load_controller(folder)
+>>> u = ctl.step(y, ref)
+"""
 
 from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from .bind.runtime import (
+    STATUS_BAD_INPUT,
+    STATUS_NUMERIC,
+    STATUS_OK,
+    STATUS_SATURATED,
+    Controller,
+    load_controller,
+)
 from .description import Robot, load_description
 from .errors import BindingError, BuildError, DescriptionError, SmcgenError
+from .model.robot import RobotModel
+from .pipeline import LoadedRobot, build, load
 
 __all__ = [
+    "STATUS_BAD_INPUT",
+    "STATUS_NUMERIC",
+    "STATUS_OK",
+    "STATUS_SATURATED",
     "BindingError",
     "BuildError",
+    "Controller",
     "DescriptionError",
+    "LoadedRobot",
     "Robot",
+    "RobotModel",
     "SmcgenError",
     "__version__",
+    "build",
+    "load",
+    "load_controller",
     "load_description",
 ]

@@ -1,0 +1,82 @@
+"""Compile a generated folder: the strict C core check and the Python extension.
+
+Products go to `<folder>/build/`, with a stamp of the sources they came from, so a
+loader can tell a stale binary from a current one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shlex
+import subprocess
+import sysconfig
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from .. import naming
+from ..errors import BuildError
+
+STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+STAMP = "stamp.json"
+
+
+def compiler() -> str:
+    return os.environ.get("CC", "cc")
+
+
+def source_hash(folder: Path, robot: str) -> str:
+    h = hashlib.sha256()
+    for name in (f"{robot}.h", f"{robot}.c", f"{robot}_py.c"):
+        h.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
+    h.update(sysconfig.get_config_var("EXT_SUFFIX").encode())
+    return h.hexdigest()
+
+
+def extension_path(folder: Path, robot: str) -> Path:
+    """The binary's name carries its source hash: a process that loaded an older build
+    gets the new code instead of the dynamic loader's cached copy of the same path."""
+    tag = source_hash(folder, robot)[:12]
+    return folder / "build" / f"{naming.extension_module(robot)}-{tag}{sysconfig.get_config_var('EXT_SUFFIX')}"
+
+
+def _run(cmd: list[str], what: str) -> None:
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        detail = (proc.stderr or proc.stdout).strip().splitlines()
+        first = detail[0] if detail else f"exit code {proc.returncode}"
+        raise BuildError(f"{what} failed: {first} (command: {shlex.join(cmd)})")
+
+
+def compile_folder(folder: Path, robot: str, python: bool = True) -> None:
+    """Check the core with the strict flags and build the extension (in parallel)."""
+    folder = Path(folder)
+    build = folder / "build"
+    build.mkdir(exist_ok=True)
+    cc = compiler()
+    jobs = [([cc, *STRICT_FLAGS, "-O2", "-c", str(folder / f"{robot}.c"), "-o", str(build / f"{robot}.o")],
+             "strict C99 compile of the core")]
+    if python:
+        includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{folder}"]
+        ext = extension_path(folder, robot)
+        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", "-shared", *includes, str(folder / f"{robot}.c"),
+                      str(folder / f"{robot}_py.c"), "-o", str(ext), "-lm"], "compile of the Python extension"))
+    with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
+        for fut in [pool.submit(_run, cmd, what) for cmd, what in jobs]:
+            fut.result()
+    if python:
+        (build / STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")
+
+
+def is_current(folder: Path, robot: str) -> bool:
+    """True when the extension exists and was built from the sources now in the folder."""
+    stamp = Path(folder) / "build" / STAMP
+    try:
+        return stamp.exists() and extension_path(folder, robot).exists() and (
+            json.loads(stamp.read_text()).get("sources") == source_hash(folder, robot)
+        )
+    except (OSError, ValueError):
+        return False

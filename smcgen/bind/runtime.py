@@ -1,0 +1,130 @@
+"""Load the compiled binding of a generated folder as a Python controller."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+import numpy as np
+
+from ..errors import BindingError, SmcgenError
+from .compile import compile_folder, extension_path, is_current
+
+STATUS_OK = 0
+STATUS_SATURATED = 1
+STATUS_BAD_INPUT = 2
+STATUS_NUMERIC = 4
+
+
+class Params:
+    """Named, writable numpy views into the C params struct of one controller.
+
+    `ctl.params.K` is a live (n,) view; `ctl.params.K = [1, 2]` writes through.
+    """
+
+    def __init__(self, owner: Any, layout: list[dict[str, Any]]) -> None:
+        # The memoryview does not own the C struct: keep its owner alive with the views.
+        object.__setattr__(self, "_owner", owner)
+        flat = np.frombuffer(owner.params_memory(), dtype=np.float64)
+        views = {f["name"]: flat[f["offset"] : f["offset"] + f["size"]] for f in layout}
+        object.__setattr__(self, "_views", views)
+        object.__setattr__(self, "_flat", flat)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        try:
+            return self._views[name]
+        except KeyError:
+            raise AttributeError(f"no parameter {name!r}; parameters are {list(self._views)}") from None
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        view = self.__getattr__(name)
+        view[:] = np.broadcast_to(np.asarray(value, dtype=float), view.shape)
+
+    def __dir__(self) -> list[str]:
+        return list(self._views)
+
+    def names(self) -> list[str]:
+        return list(self._views)
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """A copy of every field."""
+        return {k: v.copy() for k, v in self._views.items()}
+
+    def __repr__(self) -> str:
+        return "Params(" + ", ".join(f"{k}={v.tolist()}" for k, v in self._views.items()) + ")"
+
+
+class Controller:
+    """The generated C controller, stepped from Python with the same semantics as the C step.
+
+    y (ny,) and ref (nref,) in, u (n,) out; `status`, `s`, `u_raw` after each step.
+    """
+
+    def __init__(self, module: ModuleType, manifest: dict[str, Any]) -> None:
+        self.module = module
+        self.manifest = manifest
+        self._c = module.Controller()
+        self.step = self._c.step  # bound C method: no Python frame per call
+        self.params = Params(self._c, manifest["params"])
+        self.n: int = manifest["n"]
+        self.ny: int = manifest["ny"]
+        self.nref: int = manifest["nref"]
+        self.sample_time: float = manifest["sample_time"]
+        self.joint_names: list[str] = manifest["joint_names"]
+
+    def step(self, y: np.ndarray, ref: np.ndarray) -> np.ndarray:  # noqa: F811 (documentation)
+        """One control step: y (ny,), ref (nref,) -> saturated command u (n,)."""
+        return self._c.step(y, ref)
+
+    def reset(self) -> None:
+        """Clear the state (held command, outputs, status); parameters are kept."""
+        self._c.reset()
+
+    def init(self) -> None:
+        """Parameters back to the robot file's values, then reset."""
+        self._c.init()
+
+    @property
+    def status(self) -> int:
+        return self._c.status
+
+    @property
+    def s(self) -> np.ndarray:
+        return self._c.s
+
+    @property
+    def u_raw(self) -> np.ndarray:
+        return self._c.u_raw
+
+    @property
+    def u(self) -> np.ndarray:
+        return self._c.u
+
+
+def _import(path: Path, name: str) -> ModuleType:
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise BindingError(f"{path}: cannot be imported as a Python extension")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def load_controller(folder: str | Path) -> Controller:
+    """Import the binding of a generated folder, compiling it first if missing or stale."""
+    folder = Path(folder)
+    try:
+        manifest = json.loads((folder / "manifest.json").read_text())
+    except (OSError, ValueError) as err:
+        raise BindingError(f"{folder}: not a generated smcgen folder (manifest.json: {err})") from None
+    robot = manifest["robot"]
+    if not is_current(folder, robot):
+        try:
+            compile_folder(folder, robot, python=True)
+        except SmcgenError as err:
+            raise BindingError(f"{folder}: {err}") from None
+    module = _import(extension_path(folder, robot), manifest["extension_module"])
+    return Controller(module, manifest)

@@ -1,0 +1,39 @@
+"""Command line: the only place errors become messages and exit codes."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from .errors import SmcgenError
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="smcgen")
+def main() -> None:
+    """smcgen: robot description to verified, real-time sliding-mode controller."""
+
+
+@main.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Output folder (default: generated/<name>/). Replaced only when the build succeeds.")
+@click.option("--no-python", is_flag=True, help="Emit and check the C core only; no Python extension.")
+def build(robot_file: Path, out: Path | None, no_python: bool) -> None:
+    """Generate the C controller of ROBOT_FILE, check it and compile its Python binding."""
+    from .pipeline import build as do_build
+
+    start = time.perf_counter()
+    try:
+        folder = do_build(robot_file, out, python=not no_python)
+    except SmcgenError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(2)
+    click.echo(f"built {folder} in {time.perf_counter() - start:.1f} s")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,112 @@
+"""The run-time parameter vector of a generated controller: gains and nominal model.
+
+Its layout is data: one list of fields, read by the law (symbols), by the emitter (the C
+struct) and by the binding (named views), so the three cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..description import Robot
+from ..description.checks import expand
+from ..model.rigid import RigidParams, true_params
+
+
+@dataclass(frozen=True)
+class ParamField:
+    name: str
+    size: int
+    unit: str
+    doc: str
+    default: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class ParamLayout:
+    fields: tuple[ParamField, ...]
+
+    @property
+    def size(self) -> int:
+        return sum(f.size for f in self.fields)
+
+    def offsets(self) -> dict[str, tuple[int, int]]:
+        out, at = {}, 0
+        for f in self.fields:
+            out[f.name] = (at, f.size)
+            at += f.size
+        return out
+
+    def default_vector(self) -> np.ndarray:
+        return np.concatenate([np.asarray(f.default, dtype=float) for f in self.fields])
+
+    def vector(self, values: dict[str, np.ndarray]) -> np.ndarray:
+        """A full parameter vector from a dict of fields (missing ones at their default)."""
+        out = self.default_vector()
+        for name, (a, s) in self.offsets().items():
+            if name in values:
+                out[a : a + s] = np.broadcast_to(np.asarray(values[name], dtype=float), (s,))
+        return out
+
+
+def relative_degree(robot: Robot) -> int:
+    return 2 if robot.joints[0].actuator.type == "torque" else 3
+
+
+def _per_body(values: np.ndarray, factors: tuple[float, ...], width: int) -> tuple[float, ...]:
+    return tuple(float(v) for v in values * np.repeat(factors, width))
+
+
+def layout_of(robot: Robot) -> ParamLayout:
+    """Gains first (what users tune), then the nominal model (true values x scale factors)."""
+    n = len(robot.joints)
+    ctl, sc = robot.controller, robot.controller.nominal.scale
+    par = true_params(robot)
+    if relative_degree(robot) == 3:
+        lo = [j.actuator.current.min for j in robot.joints]
+        hi = [j.actuator.current.max for j in robot.joints]
+        gains = [
+            ParamField("lambda1", n, "1/s", "surface gain on the velocity error", expand(ctl.lambda1, n)),
+            ParamField("lambda2", n, "1/s^2", "surface gain on the position error", expand(ctl.lambda2, n)),
+        ]
+        unit_u, unit_f = "A", "A-equivalent"
+    else:
+        lo = [j.actuator.torque.min for j in robot.joints]
+        hi = [j.actuator.torque.max for j in robot.joints]
+        gains = [ParamField("lambda", n, "1/s", "surface gain on the position error", expand(ctl.lambda_, n))]
+        unit_u, unit_f = "N m", "N m"
+    gains += [
+        ParamField("F", n, "-", f"linear feedback on s (command {unit_f} per unit s)", expand(ctl.F, n)),
+        ParamField("K", n, "-", "switching gain", expand(ctl.K, n)),
+        ParamField("phi", n, "-", "boundary layer of sat(s/phi)", expand(ctl.phi, n)),
+        ParamField("u_min", n, unit_u, "lower command limit", tuple(float(v) for v in lo)),
+        ParamField("u_max", n, unit_u, "upper command limit", tuple(float(v) for v in hi)),
+    ]
+    nominal: list[ParamField] = []
+    if relative_degree(robot) == 3:
+        for key, unit in (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad")):
+            true = np.array([getattr(j.actuator, key) for j in robot.joints])
+            nominal.append(ParamField(key, n, unit, f"nominal actuator {key}", tuple(true * expand(getattr(sc, key), n))))
+    nominal += [
+        ParamField("viscous", n, "N m s/rad", "nominal viscous friction", tuple(par.viscous * expand(sc.viscous, n))),
+        ParamField("coulomb", n, "N m", "nominal Coulomb friction", tuple(par.coulomb * expand(sc.coulomb, n))),
+        ParamField("armature", n, "kg m^2", "nominal reflected inertia", tuple(par.armature * expand(sc.armature, n))),
+        ParamField("mass", n, "kg", "nominal body masses", tuple(par.mass * expand(sc.mass, n))),
+        ParamField("com", 3 * n, "m", "nominal centres of mass, body by body (x, y, z)", _per_body(par.com, expand(sc.com, n), 3)),
+        ParamField(
+            "inertia", 6 * n, "kg m^2", "nominal inertia about the centre of mass (ixx, ixy, ixz, iyy, iyz, izz)",
+            _per_body(par.inertia, expand(sc.inertia, n), 6),
+        ),
+        ParamField("gravity", 3, "m/s^2", "gravity in the base frame", tuple(float(g) for g in par.gravity)),
+    ]
+    return ParamLayout(tuple(gains + nominal))
+
+
+def nominal_rigid(fields: dict[str, ca.SX]) -> RigidParams:
+    return RigidParams(
+        mass=fields["mass"], com=fields["com"], inertia=fields["inertia"], viscous=fields["viscous"],
+        coulomb=fields["coulomb"], armature=fields["armature"], gravity=fields["gravity"],
+    )

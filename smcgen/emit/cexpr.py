@@ -1,0 +1,140 @@
+"""Straight-line C from a CasADi SX function.
+
+CasADi's own code generator emits a runtime (checkout, sparsity tables, unused
+parameters) that does not meet the project's warning flags; an SX function is just a list
+of scalar instructions, so this module prints them as one static C function with scalar
+locals: no work arrays, no globals, deterministic text.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+_BINARY = {
+    ca.OP_ADD: "({a} + {b})",
+    ca.OP_SUB: "({a} - {b})",
+    ca.OP_MUL: "({a} * {b})",
+    ca.OP_DIV: "({a} / {b})",
+    ca.OP_POW: "{pow}({a}, {b})",
+    ca.OP_CONSTPOW: "{pow}({a}, {b})",
+    ca.OP_FMIN: "{fmin}({a}, {b})",
+    ca.OP_FMAX: "{fmax}({a}, {b})",
+    ca.OP_ATAN2: "{atan2}({a}, {b})",
+    ca.OP_HYPOT: "{hypot}({a}, {b})",
+    ca.OP_COPYSIGN: "{copysign}({a}, {b})",
+    ca.OP_FMOD: "{fmod}({a}, {b})",
+    ca.OP_LT: "(({a} < {b}) ? {one} : {zero})",
+    ca.OP_LE: "(({a} <= {b}) ? {one} : {zero})",
+    ca.OP_EQ: "(({a} == {b}) ? {one} : {zero})",
+    ca.OP_NE: "(({a} != {b}) ? {one} : {zero})",
+    ca.OP_AND: "((({a} != {zero}) && ({b} != {zero})) ? {one} : {zero})",
+    ca.OP_OR: "((({a} != {zero}) || ({b} != {zero})) ? {one} : {zero})",
+    ca.OP_IF_ELSE_ZERO: "(({a} != {zero}) ? {b} : {zero})",
+}
+_UNARY = {
+    ca.OP_ASSIGN: "{a}",
+    ca.OP_NEG: "(-{a})",
+    ca.OP_SQ: "({a} * {a})",
+    ca.OP_TWICE: "({a} + {a})",
+    ca.OP_INV: "({one} / {a})",
+    ca.OP_FABS: "{fabs}({a})",
+    # sign(0) = 0 and sign(NaN) = NaN, as CasADi defines it.
+    ca.OP_SIGN: "(({a} > {zero}) ? {one} : (({a} < {zero}) ? -{one} : {a}))",
+    ca.OP_NOT: "(({a} == {zero}) ? {one} : {zero})",
+}
+_MATH = ("sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "sqrt", "exp", "log",
+         "floor", "ceil", "erf", "expm1", "log1p", "asinh", "acosh", "atanh")
+for _name in _MATH:
+    _UNARY[getattr(ca, "OP_" + _name.upper())] = "{%s}({a})" % _name
+
+
+@dataclass(frozen=True)
+class Precision:
+    """How reals are spelled in C: the type, literal suffix and math-function suffix."""
+
+    ctype: str = "double"
+    literal_suffix: str = ""
+    math_suffix: str = ""
+
+    def names(self) -> dict[str, str]:
+        fns = _MATH + ("pow", "fmin", "fmax", "atan2", "hypot", "copysign", "fmod", "fabs")
+        out = {f: f + self.math_suffix for f in fns}
+        out["one"], out["zero"] = self.literal(1.0), self.literal(0.0)
+        return out
+
+    def literal(self, value: float) -> str:
+        text = repr(float(value))
+        if text in ("inf", "-inf", "nan"):
+            raise ValueError(f"non-finite constant {text} in a generated expression")
+        if "e" not in text and "." not in text:
+            text += ".0"
+        return text + self.literal_suffix
+
+
+DOUBLE = Precision()
+
+
+@dataclass(frozen=True)
+class CFunction:
+    """A C function printed from an SX function: its text and its size."""
+
+    name: str
+    text: str
+    operations: int  # arithmetic instructions, inputs/outputs/constants excluded
+
+
+def emit_function(
+    fn: ca.Function, c_name: str, in_names: list[str], out_names: list[str], prec: Precision = DOUBLE,
+    static: bool = True,
+) -> CFunction:
+    """One C function `void c_name(const real in0[], ..., real out0[], ...)`.
+
+    Inputs and outputs are dense; output j is written in CasADi's column-major order, so a
+    caller wanting row-major passes the transpose. Every output entry is written.
+    """
+    if not fn.is_a("SXFunction"):
+        raise TypeError("emit_function needs an SX function")
+    for j in range(fn.n_out()):
+        if not fn.sparsity_out(j).is_dense():
+            raise ValueError(f"output {j} of {fn.name()} is sparse; densify it first")
+    names = prec.names()
+    real = prec.ctype
+    body: list[str] = []
+    used_inputs: set[int] = set()
+    ops = 0
+    for k in range(fn.n_instructions()):
+        op = fn.instruction_id(k)
+        if op == ca.OP_OUTPUT:
+            (w,) = fn.instruction_input(k)
+            j, nz = fn.instruction_output(k)
+            body.append(f"  {out_names[j]}[{nz}] = w{w};")
+            continue
+        (o,) = fn.instruction_output(k)
+        if op == ca.OP_INPUT:
+            i, nz = fn.instruction_input(k)
+            used_inputs.add(i)
+            rhs = f"{in_names[i]}[{nz}]"
+        elif op == ca.OP_CONST:
+            rhs = prec.literal(fn.instruction_constant(k))
+        elif op in _BINARY:
+            a, b = fn.instruction_input(k)
+            rhs = _BINARY[op].format(a=f"w{a}", b=f"w{b}", **names)
+            ops += 1
+        elif op in _UNARY:
+            (a,) = fn.instruction_input(k)[:1]
+            rhs = _UNARY[op].format(a=f"w{a}", **names)
+            ops += 1
+        else:
+            raise NotImplementedError(f"CasADi operation {op} in {fn.name()} has no C form here")
+        body.append(f"  w{o} = {rhs};")
+    # Declare exactly the slots written, so no local is unused.
+    written = sorted({int(line.split(" = ")[0].strip()[1:]) for line in body if line.startswith("  w")})
+    decl = [f"  {real} " + ", ".join(f"w{w}" for w in written[i : i + 12]) + ";" for i in range(0, len(written), 12)]
+    unused = [f"  (void){in_names[i]};" for i in range(fn.n_in()) if i not in used_inputs]
+    params = [f"const {real} {in_names[i]}[]" for i in range(fn.n_in())]
+    params += [f"{real} {out_names[j]}[]" for j in range(fn.n_out())]
+    head = f"{'static ' if static else ''}void {c_name}({', '.join(params)})"
+    text = "\n".join([head, "{", *unused, *decl, *body, "}"]) + "\n"
+    return CFunction(c_name, text, ops)

@@ -1,0 +1,107 @@
+"""What to emit: a plain list of functions and layouts, computed from the model and law.
+
+The plan never holds the robot file; everything the templates print is in here, ready-made.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from .. import naming
+from ..control.law import Law
+from ..control.params import ParamLayout
+from ..model.robot import MODEL_FUNCTIONS, RobotModel
+from .cexpr import DOUBLE, CFunction, Precision, emit_function
+
+_DOCS = {
+    "M": "mass matrix M(q)",
+    "C": "Coriolis matrix C(q, qd) (Christoffel symbols; Mdot - 2C is skew)",
+    "G": "gravity torque G(q)",
+    "Fv": "friction torque Fv(qd) = f_v qd + f_c tanh(qd/eps)",
+    "Mdot": "time derivative of M along qd",
+    "Cdot": "total time derivative of C along (qd, qdd)",
+    "Gdot": "time derivative of G along qd",
+    "Fvdot": "time derivative of Fv along qdd",
+}
+
+
+@dataclass(frozen=True)
+class Signal:
+    name: str
+    unit: str
+
+
+@dataclass(frozen=True)
+class ModelFunction:
+    quantity: str
+    doc: str
+    args: tuple[str, ...]
+    out: str
+    rows: int
+    cols: int
+    c: CFunction
+
+
+@dataclass(frozen=True)
+class EmitPlan:
+    robot: str
+    n: int
+    ny: int
+    nref: int
+    relative_degree: int
+    joint_names: tuple[str, ...]
+    sample_time: float
+    switching: str
+    y: tuple[Signal, ...]
+    ref: tuple[Signal, ...]
+    u: tuple[Signal, ...]
+    params: ParamLayout
+    model: tuple[ModelFunction, ...]
+    law: CFunction
+    input_hash: str
+    precision: Precision
+
+
+def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
+    return tuple(Signal(f"{b}[{j}]", unit) for b, unit in blocks for j in names)
+
+
+def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], prec: Precision) -> ModelFunction:
+    fn = robot.functions[quantity]
+    syms = [fn.sx_in(i) for i in range(fn.n_in())]
+    expr = fn.call(syms)[0]
+    rows, cols = expr.shape
+    # CasADi writes column-major; the transpose makes the C array row-major.
+    flat = ca.densify(ca.vec(expr.T))
+    dense = ca.Function(quantity, syms, [flat])
+    c = emit_function(dense, naming.symbol(robot.name, quantity), list(args), [quantity], prec, static=False)
+    return ModelFunction(quantity, _DOCS[quantity], args, quantity, rows, cols, c)
+
+
+def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DOUBLE) -> EmitPlan:
+    names = robot.joint_names
+    rd = law.relative_degree
+    ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
+    u_unit = "A" if rd == 3 else "N m"
+    in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
+    law_c = emit_function(law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec)
+    return EmitPlan(
+        robot=robot.name,
+        n=robot.n,
+        ny=law.ny,
+        nref=law.nref,
+        relative_degree=rd,
+        joint_names=names,
+        sample_time=robot.description.controller.sample_time,
+        switching=robot.description.controller.switching,
+        y=_signals(names, ang[:rd]),
+        ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
+        u=_signals(names, [("u", u_unit)]),
+        params=law.layout,
+        model=tuple(_model_function(robot, qn, args, prec) for qn, args, _ in MODEL_FUNCTIONS),
+        law=law_c,
+        input_hash=input_hash,
+        precision=prec,
+    )

@@ -1,0 +1,79 @@
+"""The whole path: robot file -> model -> law -> plan -> files -> compiled folder."""
+
+from __future__ import annotations
+
+import hashlib
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from .bind.compile import compile_folder
+from .control.law import Law, build_law
+from .description import Robot, load_description
+from .emit.cexpr import DOUBLE, Precision
+from .emit.plan import EmitPlan, make_plan
+from .emit.render import render
+from .emit.write import staged, write_files
+from .model.robot import RobotModel
+
+
+def input_hash(description: Robot) -> str:
+    """Hash of the validated description: formatting and comments of the file do not count."""
+    canonical = description.model_dump_json(by_alias=True)
+    return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()
+
+
+class LoadedRobot(RobotModel):
+    """A robot's true model together with its controller's law (symbolic, CasADi)."""
+
+    @cached_property
+    def control_law(self) -> Law:
+        return build_law(self.description, self.kinematics)
+
+    def default_params(self) -> dict[str, np.ndarray]:
+        """The controller's run-time parameters as in the robot file: name -> (size,)."""
+        return {f.name: np.array(f.default) for f in self.control_law.layout.fields}
+
+    def law(
+        self, y: np.ndarray, ref: np.ndarray, params: dict[str, np.ndarray] | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Evaluate the law: y (ny,), ref (nref,) -> (u_raw (n,), s (n,)), unsaturated.
+
+        params: fields to override (others at their defaults).
+        """
+        layout = self.control_law.layout
+        values = {**self.default_params(), **(params or {})}
+        args = [np.asarray(values[f.name], dtype=float).reshape(f.size) for f in layout.fields]
+        u, s = self.control_law.function(np.asarray(y, dtype=float), np.asarray(ref, dtype=float), *args)
+        return u.full()[:, 0], s.full()[:, 0]
+
+
+def load(path: str | Path) -> LoadedRobot:
+    """Read a robot file and give its model and law (see RobotModel for the evaluations)."""
+    return LoadedRobot(load_description(path))
+
+
+def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan:
+    return make_plan(robot, robot.control_law, input_hash(robot.description), prec)
+
+
+def default_out(robot: RobotModel) -> Path:
+    return Path("generated") / robot.name
+
+
+def build(path: str | Path, out: str | Path | None = None, python: bool = True) -> Path:
+    """Generate, write and compile the controller of a robot file into `out`.
+
+    `out` defaults to generated/<name>/. The folder is replaced only when everything
+    succeeded; on any error the previous content is left exactly as it was.
+    Returns the output folder.
+    """
+    robot = load(path)
+    plan = plan_of(robot)
+    files = render(plan)
+    out_dir = Path(out) if out is not None else default_out(robot)
+    with staged(out_dir) as stage:
+        write_files(files, stage)
+        compile_folder(stage, robot.name, python=python)
+    return out_dir
