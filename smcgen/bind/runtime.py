@@ -63,7 +63,8 @@ class Controller:
     y (ny,) and ref (nref,) in, u (n,) out; `status`, `s`, `u_raw` after each step.
     """
 
-    def __init__(self, module: ModuleType, manifest: dict[str, Any]) -> None:
+    def __init__(self, module: ModuleType, manifest: dict[str, Any], folder: Path) -> None:
+        self.folder = folder
         self.module = module
         self.manifest = manifest
         self._c = module.Controller()
@@ -127,4 +128,4 @@ def load_controller(folder: str | Path) -> Controller:
         except SmcgenError as err:
             raise BindingError(f"{folder}: {err}") from None
     module = _import(extension_path(folder, robot), manifest["extension_module"])
-    return Controller(module, manifest)
+    return Controller(module, manifest, folder)

@@ -25,6 +25,10 @@ MODEL_FUNCTIONS: tuple[tuple[str, tuple[str, ...], str], ...] = (
 )
 
 
+# Common-subexpression elimination: the expanded Lagrange terms repeat a lot.
+_CSE = {"cse": True}
+
+
 class RobotModel:
     """A validated description with its true Lagrange model.
 
@@ -51,7 +55,7 @@ class RobotModel:
         syms = {"q": d.q, "qd": d.qd, "qdd": d.qdd}
         out = {}
         for name, args, field in MODEL_FUNCTIONS:
-            out[name] = ca.Function(name, [syms[a] for a in args], [getattr(d, field)], list(args), [name])
+            out[name] = ca.Function(name, [syms[a] for a in args], [getattr(d, field)], list(args), [name], _CSE)
         tau = ca.SX.sym("tau", self.n)
         qdd = ca.solve(d.M, tau - ca.mtimes(d.C, d.qd) - d.G - d.Fv)
         out["forward_dynamics"] = ca.Function("forward_dynamics", [d.q, d.qd, tau], [qdd], ["q", "qd", "tau"], ["qdd"])
