@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import json
 from importlib import resources
+from pathlib import Path
+from typing import Any
 
 import casadi as ca
 import jinja2
@@ -26,8 +28,21 @@ MANIFEST = "manifest.json"
 CORE_CFLAGS = "-std=c99 -O2 -Wall -Wextra -pedantic"
 
 
+def template_dir() -> Any:
+    """The templates of the smcgen being run.
+
+    In a source checkout (one beside pyproject.toml) that is its own templates/, even when
+    another copy of smcgen is installed; in an installed package, the package data.
+    """
+    checkout = Path(__file__).resolve().parents[2]
+    if (checkout / "pyproject.toml").exists() and (checkout / "templates" / "header.h.j2").exists():
+        return checkout / "templates"
+    return resources.files("smcgen.templates")  # a Traversable
+
+
 def _environment() -> jinja2.Environment:
-    loader = jinja2.FunctionLoader(lambda name: resources.files("smcgen.templates").joinpath(name).read_text())
+    folder = template_dir()
+    loader = jinja2.FunctionLoader(lambda name: folder.joinpath(name).read_text(encoding="utf-8"))
     return jinja2.Environment(
         loader=loader, undefined=jinja2.StrictUndefined, keep_trailing_newline=True, autoescape=False,
         trim_blocks=False, lstrip_blocks=False,
