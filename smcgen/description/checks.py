@@ -1,19 +1,93 @@
 """Semantic checks used by the schema's validators.
 
 Each raises ValueError with a reason; pydantic attaches the key path and the loader the file.
+Whole-robot checks run at the root, where pydantic knows no useful key path, so they raise
+:class:`KeyedValueError`, which carries the path itself.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+# C11 keywords and the names the generated code cannot shadow safely: a robot or joint name
+# becomes part of C identifiers, and on its own (e.g. a struct member) it must not be a keyword.
+C_KEYWORDS = frozenset(
+    """auto break case char const continue default do double else enum extern float for goto if
+    inline int long register restrict return short signed sizeof static struct switch typedef
+    union unsigned void volatile while _Alignas _Alignof _Atomic _Bool _Complex _Generic
+    _Imaginary _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
+)
+
+# Which measured signals each actuator kind's law can use (no observer in the format yet).
+MEASURED = {"pneumatic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
+# Scale factors that only exist for one actuator kind.
+ACTUATOR_SCALES = {"pneumatic": {"J", "B", "E"}, "torque": set()}
+
+
+class KeyedValueError(ValueError):
+    """A validation failure that names its own key path, relative to the validated model."""
+
+    def __init__(self, key: str, reason: str) -> None:
+        super().__init__(reason)
+        self.key, self.reason = key, reason
+
+
+def fmt_number(x: float) -> str:
+    """Short, exact-enough rendering for messages (6 significant digits)."""
+    return f"{x:.6g}"
+
+
+def fmt_numbers(xs: Sequence[float]) -> str:
+    """A vector for a message: [a, b, c] with fmt_number entries."""
+    return "[" + ", ".join(fmt_number(float(x)) for x in xs) + "]"
+
+
+def plural(n: int, one: str, many: str) -> str:
+    """"1 joint", "2 joints"."""
+    return f"{n} {one if n == 1 else many}"
+
+
+def show_value(value: Any, limit: int = 60) -> str:
+    """A value as the user wrote it (YAML spelling for true/null), shortened for a message."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif value is None:
+        text = "null"
+    elif isinstance(value, float):
+        text = fmt_number(value)
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join(show_value(v, limit) for v in value) + "]"
+    elif isinstance(value, dict):
+        text = "a mapping with keys " + ", ".join(str(k) for k in value)
+    else:
+        text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def check_version(cls: Any, v: Any) -> Any:
+    """Only the integer 1; bool is rejected because YAML's `true` would equal 1."""
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise ValueError(f"must be the integer 1 (got {show_value(v)})")
+    if v != 1:
+        raise ValueError(f"unsupported format version {v}; this smcgen reads version 1")
+    return v
+
+
+def not_c_keyword(name: str) -> str:
+    """Names end up in generated C; a keyword there would not compile."""
+    if name in C_KEYWORDS:
+        raise ValueError(f"{name!r} is a C keyword; choose another name")
+    return name
+
 
 def nonzero_vector(cls: Any, v: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Normalise an axis; the model code relies on unit axes."""
     norm = float(np.linalg.norm(v))
     if not np.isfinite(norm) or norm < 1e-12:
-        raise ValueError("axis has zero length")
+        raise ValueError(f"has zero length (got {fmt_numbers(v)}); give a direction such as [0, 1, 0]")
     return tuple(float(x) / norm for x in v)  # type: ignore[return-value]
 
 
@@ -23,59 +97,140 @@ def check_inertia(inertia: Any) -> Any:
     mat = np.array([[i.ixx, i.ixy, i.ixz], [i.ixy, i.iyy, i.iyz], [i.ixz, i.iyz, i.izz]])
     eig = np.linalg.eigvalsh(mat)
     if not np.all(np.isfinite(eig)) or eig[0] <= 0:
-        raise ValueError(f"inertia tensor is not positive definite (eigenvalues {eig.tolist()})")
+        raise ValueError(
+            f"inertia tensor is not positive definite (principal moments {fmt_numbers(eig)} kg m^2)"
+        )
     a, b, c = eig
-    tol = 1e-12 * max(c, 1e-300)
+    # Relative tolerance: a thin rod or flat plate sits exactly on the boundary (a + b = c).
+    tol = 1e-9 * c
     if a + b < c - tol:
         raise ValueError(
-            f"principal moments {eig.tolist()} violate the triangle inequality (no real body has them)"
+            f"principal moments {fmt_numbers(eig)} kg m^2 violate the triangle inequality "
+            "(the largest must not exceed the sum of the other two; no real body has them)"
         )
     return inertia
 
 
-def expand(value: float | list[float], n: int) -> tuple[float, ...]:
-    """A scalar or a per-joint list, as a tuple of n values."""
+def expand(value: float | Sequence[float], n: int) -> tuple[float, ...]:
+    """A scalar or a per-joint list, as a tuple of n floats.
+
+    The schema has already checked list lengths; the check here guards direct callers.
+    """
     if isinstance(value, (int, float)):
         return (float(value),) * n
+    if len(value) != n:
+        raise ValueError(f"has {len(value)} values, expected {n} (one per joint)")
     return tuple(float(v) for v in value)
 
 
 def _check_len(value: Any, n: int, key: str) -> None:
+    """A per-joint list must have one value per joint (a scalar always fits)."""
     if isinstance(value, list) and len(value) != n:
-        raise ValueError(f"{key}: has {len(value)} values, the robot has {n} joints")
+        raise KeyedValueError(
+            key,
+            f"has {plural(len(value), 'value', 'values')} but the robot has {plural(n, 'joint', 'joints')} "
+            "(give one value, or one per joint)",
+        )
+
+
+def _check_names(robot: Any) -> None:
+    """Joint names are unique: they name generated C symbols and signals."""
+    first: dict[str, int] = {}
+    for k, joint in enumerate(robot.joints):
+        if joint.name in first:
+            raise KeyedValueError(
+                f"joints[{k}].name", f"duplicate joint name {joint.name!r} (also joints[{first[joint.name]}])"
+            )
+        first[joint.name] = k
+
+
+def _actuator_kind(robot: Any) -> str:
+    """The single actuator kind of the robot: the law has one relative degree for all joints."""
+    kind = robot.joints[0].actuator.type
+    for k, joint in enumerate(robot.joints):
+        if joint.actuator.type != kind:
+            raise KeyedValueError(
+                f"joints[{k}].actuator.type",
+                f"{joint.actuator.type!r} differs from joints[0]'s {kind!r}; "
+                "all joints of a robot must use one actuator kind",
+            )
+    return kind
+
+
+def _check_lengths(robot: Any) -> None:
+    n = len(robot.joints)
+    ctl = robot.controller
+    for attr, key in (("lambda1", "lambda1"), ("lambda2", "lambda2"), ("lambda_", "lambda"),
+                      ("F", "F"), ("K", "K"), ("phi", "phi")):
+        _check_len(getattr(ctl, attr), n, f"controller.{key}")
+    for key in type(ctl.nominal.scale).model_fields:
+        _check_len(getattr(ctl.nominal.scale, key), n, f"controller.nominal.scale.{key}")
+
+
+def _check_surface(kind: str, ctl: Any) -> None:
+    """Surface gains must match the relative degree: lambda (RD2) or lambda1, lambda2 (RD3)."""
+    if kind == "torque":
+        for attr in ("lambda1", "lambda2"):
+            if getattr(ctl, attr) is not None:
+                raise KeyedValueError(
+                    f"controller.{attr}",
+                    "torque joints (relative degree 2) take 'lambda', not lambda1/lambda2",
+                )
+        if ctl.lambda_ is None:
+            raise KeyedValueError("controller.lambda", "required for torque joints (relative degree 2)")
+    else:
+        if ctl.lambda_ is not None:
+            raise KeyedValueError(
+                "controller.lambda",
+                f"{kind} joints (relative degree 3) take 'lambda1' and 'lambda2', not 'lambda'",
+            )
+        for attr in ("lambda1", "lambda2"):
+            if getattr(ctl, attr) is None:
+                raise KeyedValueError(f"controller.{attr}", f"required for {kind} joints (relative degree 3)")
+
+
+def _check_measured(kind: str, ctl: Any) -> None:
+    """The law needs the full state of its relative degree (no observer in the format yet)."""
+    allowed = MEASURED[kind]
+    if list(ctl.measured) != allowed:
+        raise KeyedValueError(
+            "controller.measured",
+            f"[{', '.join(ctl.measured)}] is not supported for {kind} joints; use [{', '.join(allowed)}]",
+        )
+
+
+def _check_nominal(kind: str, n: int, nom: Any) -> None:
+    """Nominal-model options that do not fit the actuator kind or the joint count."""
+    # model_fields_set: a default factor of 1 is harmless, an explicit one is a mistake.
+    foreign = set().union(*ACTUATOR_SCALES.values()) - ACTUATOR_SCALES[kind]
+    given = sorted(nom.scale.model_fields_set & foreign)
+    if given:
+        raise KeyedValueError(
+            f"controller.nominal.scale.{given[0]}", f"{kind} joints have no parameter {given[0]} to scale"
+        )
+    # The RD2 law has no H-hat term; accepting H: zero there would silently change nothing.
+    if kind == "torque" and nom.H != "full":
+        raise KeyedValueError(
+            "controller.nominal.H", "torque joints (relative degree 2) have no H term; remove H"
+        )
+    if nom.M_at is not None:
+        if nom.M != "constant_diagonal":
+            raise KeyedValueError("controller.nominal.M_at", "only meaningful with M: constant_diagonal")
+        if len(nom.M_at) != n:
+            raise KeyedValueError(
+                "controller.nominal.M_at",
+                f"has {plural(len(nom.M_at), 'value', 'values')} "
+                f"but the robot has {plural(n, 'joint', 'joints')}",
+            )
 
 
 def check_robot(robot: Any) -> Any:
-    """Whole-robot consistency: list lengths, one actuator kind, gains of the right degree."""
-    n = len(robot.joints)
-    names = [j.name for j in robot.joints]
-    dup = sorted({x for x in names if names.count(x) > 1})
-    if dup:
-        raise ValueError(f"joint names repeat: {dup}")
-    kinds = {j.actuator.type for j in robot.joints}
-    if len(kinds) > 1:
-        raise ValueError(
-            f"joints mix actuator kinds {sorted(kinds)}; one relative degree per robot for now"
-        )
-    kind = kinds.pop()
+    """Whole-robot consistency: unique names, one actuator kind, list lengths, the law's degree."""
+    _check_names(robot)
+    kind = _actuator_kind(robot)
+    _check_lengths(robot)
     ctl = robot.controller
-    for key in ("lambda1", "lambda2", "lambda_", "F", "K", "phi"):
-        _check_len(getattr(ctl, key), n, f"controller.{key.rstrip('_')}")
-    for key in type(ctl.nominal.scale).model_fields:
-        _check_len(getattr(ctl.nominal.scale, key), n, f"controller.nominal.scale.{key}")
-    if kind == "torque":
-        if ctl.lambda_ is None or ctl.lambda1 is not None or ctl.lambda2 is not None:
-            raise ValueError("controller: torque joints (relative degree 2) take 'lambda', not lambda1/lambda2")
-        allowed = [["q", "qd"]]
-    else:
-        if ctl.lambda1 is None or ctl.lambda2 is None or ctl.lambda_ is not None:
-            raise ValueError("controller: relative-degree-3 joints take 'lambda1' and 'lambda2', not 'lambda'")
-        allowed = [["q", "qd", "qdd"]]
-    if list(ctl.measured) not in allowed:
-        raise ValueError(f"controller.measured: {list(ctl.measured)} is not supported; use {allowed[0]}")
-    nom = ctl.nominal
-    if nom.M == "constant_diagonal" and nom.M_at is not None and len(nom.M_at) != n:
-        raise ValueError(f"controller.nominal.M_at: has {len(nom.M_at)} values, the robot has {n} joints")
-    if nom.M_at is not None and nom.M != "constant_diagonal":
-        raise ValueError("controller.nominal.M_at: only meaningful with M: constant_diagonal")
+    _check_surface(kind, ctl)
+    _check_measured(kind, ctl)
+    _check_nominal(kind, len(robot.joints), ctl.nominal)
     return robot

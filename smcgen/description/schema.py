@@ -9,32 +9,43 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
-from .checks import check_inertia, check_robot, nonzero_vector
+from .checks import check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 
-Vec3 = tuple[float, float, float]
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
+# Strict so that quoted numbers ("1.5") and booleans are type errors instead of being
+# silently coerced; ints are still accepted. Non-finite values are refused by Frozen's config.
+Real = Annotated[float, Strict()]
+Vec3 = tuple[Real, Real, Real]
+Positive = Annotated[float, Strict(), Field(gt=0)]
+NonNegative = Annotated[float, Strict(), Field(ge=0)]
 # A gain given once for all joints or once per joint.
 PerJointPositive = Union[Positive, list[Positive]]
 PerJointNonNegative = Union[NonNegative, list[NonNegative]]
-Identifier = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=48)]
+Identifier = Annotated[
+    str,
+    Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=48),
+    AfterValidator(not_c_keyword),
+]
 
 
 class Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+    """Base of every model: immutable, no unknown keys, only finite numbers."""
+
+    # allow_inf_nan=False: YAML's .nan/.inf would otherwise pass gt=0 checks (inf) or
+    # propagate into generated C constants.
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
 
 
 class Inertia(Frozen):
     """Inertia tensor about the centre of mass, in body axes (URDF convention) [kg m^2]."""
 
-    ixx: NonNegative
-    iyy: NonNegative
-    izz: NonNegative
-    ixy: float = 0.0
-    ixz: float = 0.0
-    iyz: float = 0.0
+    ixx: NonNegative = Field(description="moment about the body x axis [kg m^2]")
+    iyy: NonNegative = Field(description="moment about the body y axis [kg m^2]")
+    izz: NonNegative = Field(description="moment about the body z axis [kg m^2]")
+    ixy: Real = Field(0.0, description="product of inertia (URDF sign: the tensor entry) [kg m^2]")
+    ixz: Real = Field(0.0, description="product of inertia [kg m^2]")
+    iyz: Real = Field(0.0, description="product of inertia [kg m^2]")
 
     _check = model_validator(mode="after")(check_inertia)
 
@@ -44,10 +55,12 @@ class Body(Frozen):
 
     mass: Positive = Field(description="mass [kg]")
     com: Vec3 = Field((0.0, 0.0, 0.0), description="centre of mass in the body frame [m]")
-    inertia: Inertia
+    inertia: Inertia = Field(description="inertia tensor about the centre of mass, body axes")
 
 
 class Friction(Frozen):
+    """Per-joint friction f_v qd + f_c tanh(qd / eps) (smooth, so that its derivative exists)."""
+
     viscous: NonNegative = Field(0.0, description="viscous coefficient f_v [N m s/rad or N s/m]")
     coulomb: NonNegative = Field(0.0, description="Coulomb level f_c [N m or N]")
     coulomb_eps: Positive = Field(
@@ -56,7 +69,9 @@ class Friction(Frozen):
 
 
 class Limits(Frozen):
-    position: tuple[float, float] = Field(description="[lower, upper] [rad or m]")
+    """Joint range and motion bounds (equations.md §1: |qd| < qd_max, |qdd| < qdd_max)."""
+
+    position: tuple[Real, Real] = Field(description="[lower, upper] [rad or m]")
     velocity: Positive = Field(description="|qd| bound [rad/s or m/s]")
     acceleration: Positive = Field(description="|qdd| bound [rad/s^2 or m/s^2]")
 
@@ -69,8 +84,10 @@ class Limits(Frozen):
 
 
 class Range(Frozen):
-    min: float
-    max: float
+    """An input range [min, max]; the command is saturated to it."""
+
+    min: Real = Field(description="lower bound")
+    max: Real = Field(description="upper bound")
 
     @model_validator(mode="after")
     def _ordered(self) -> "Range":
@@ -82,7 +99,7 @@ class Range(Frozen):
 class PneumaticActuator(Frozen):
     """Identified linear pneumatic model: tau_dot = J i - B tau - E qd (equations.md §2.1)."""
 
-    type: Literal["pneumatic"]
+    type: Literal["pneumatic"] = Field(description="actuator kind (relative degree 3)")
     J: Positive = Field(description="current gain [N m/(A s)]")
     B: Positive = Field(description="torque decay [1/s]")
     E: Positive = Field(description="velocity feedback [N m/rad]")
@@ -92,7 +109,7 @@ class PneumaticActuator(Frozen):
 class TorqueActuator(Frozen):
     """Direct torque input (relative degree 2)."""
 
-    type: Literal["torque"]
+    type: Literal["torque"] = Field(description="actuator kind (relative degree 2)")
     torque: Range = Field(description="torque range [N m or N]")
 
 
@@ -100,18 +117,20 @@ Actuator = Annotated[Union[PneumaticActuator, TorqueActuator], Field(discriminat
 
 
 class Joint(Frozen):
-    name: Identifier
-    type: Literal["revolute", "prismatic"]
+    """One joint of the serial chain and the body it moves."""
+
+    name: Identifier = Field(description="C identifier, unique within the robot")
+    type: Literal["revolute", "prismatic"] = Field(description="revolute [rad] or prismatic [m]")
     axis: Vec3 = Field(description="joint axis in the joint frame (normalised on load)")
     xyz: Vec3 = Field((0.0, 0.0, 0.0), description="joint origin in the parent frame [m]")
     rpy: Vec3 = Field((0.0, 0.0, 0.0), description="joint orientation in the parent frame [rad]")
     armature: NonNegative = Field(
         0.0, description="reflected actuator inertia m l^2 added to M's diagonal (0.2.21)"
     )
-    body: Body
-    friction: Friction = Friction()
-    limits: Limits
-    actuator: Actuator
+    body: Body = Field(description="the link this joint moves")
+    friction: Friction = Field(Friction(), description="joint friction (default none)")
+    limits: Limits = Field(description="joint range and motion bounds")
+    actuator: Actuator = Field(description="what drives the joint; selected by 'type'")
 
     _axis = field_validator("axis")(nonzero_vector)
 
@@ -119,42 +138,48 @@ class Joint(Frozen):
 class Scale(Frozen):
     """Per-parameter factors: nominal value = true value x factor (scalar or per joint)."""
 
-    J: PerJointPositive = 1.0
-    B: PerJointPositive = 1.0
-    E: PerJointPositive = 1.0
-    mass: PerJointPositive = 1.0
-    inertia: PerJointPositive = 1.0
-    com: PerJointPositive = 1.0
-    viscous: PerJointNonNegative = 1.0
-    coulomb: PerJointNonNegative = 1.0
-    armature: PerJointNonNegative = 1.0
+    J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
+    B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
+    E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
+    mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
+    inertia: PerJointPositive = Field(1.0, description="factor on each body's inertia tensor")
+    com: PerJointPositive = Field(1.0, description="factor on each body's centre-of-mass vector")
+    viscous: PerJointNonNegative = Field(1.0, description="factor on viscous friction")
+    coulomb: PerJointNonNegative = Field(1.0, description="factor on Coulomb friction")
+    armature: PerJointNonNegative = Field(1.0, description="factor on the armature inertia")
 
 
 class Nominal(Frozen):
     """The controller's model: the true structure scaled, or reduced (equations.md §3.1)."""
 
-    scale: Scale = Scale()
+    scale: Scale = Field(Scale(), description="nominal = true x factor, per parameter")
     H: Literal["full", "zero"] = Field("full", description="zero drops H-hat entirely")
     C: Literal["full", "zero"] = Field("full", description="zero drops C-hat (and its derivative)")
     M: Literal["full", "constant_diagonal"] = Field(
         "full", description="constant_diagonal: diag(M-hat(M_at)), constant in time"
     )
-    M_at: list[float] | None = Field(None, description="q at which the constant M-hat is taken")
+    M_at: list[Real] | None = Field(
+        None, description="q at which the constant M-hat is taken, one per joint [rad or m] (default 0)"
+    )
 
 
 class Controller(Frozen):
+    """Sliding-mode law (equations.md §3): surface gains, feedback, switching and sampling."""
+
     lambda1: PerJointPositive | None = Field(None, description="surface gain on e_dot [1/s] (RD3)")
     lambda2: PerJointPositive | None = Field(None, description="surface gain on e [1/s^2] (RD3)")
     lambda_: PerJointPositive | None = Field(
         None, alias="lambda", description="surface gain on e [1/s] (RD2)"
     )
-    F: PerJointPositive = Field(description="linear feedback on s")
-    K: PerJointPositive = Field(description="switching gain")
-    phi: PerJointPositive = Field(1.0, description="boundary layer of sat(s/phi)")
-    switching: Literal["sat", "sign"] = "sat"
+    F: PerJointPositive = Field(description="linear feedback on s [N m s/rad]")
+    K: PerJointPositive = Field(description="switching gain [N m/s (pneumatic) or N m (torque)]")
+    phi: PerJointPositive = Field(
+        1.0, description="boundary layer of sat(s/phi) [rad/s^2 (pneumatic) or rad/s (torque)]"
+    )
+    switching: Literal["sat", "sign"] = Field("sat", description="sat(s/phi) or sgn(s)")
     sample_time: Positive = Field(description="T_s [s]")
     measured: list[Literal["q", "qd", "qdd"]] = Field(description="measured signals, in order")
-    nominal: Nominal = Nominal()
+    nominal: Nominal = Field(Nominal(), description="the controller's model of the robot")
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
@@ -165,7 +190,8 @@ class Robot(Frozen):
     version: Literal[1] = Field(description="format version")
     name: Identifier = Field(description="C identifier naming the robot and its functions")
     gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravity in the base frame [m/s^2]")
-    joints: list[Joint] = Field(min_length=1)
-    controller: Controller
+    joints: list[Joint] = Field(min_length=1, description="base to tip; joint k's parent is joint k-1")
+    controller: Controller = Field(description="the sliding-mode controller to generate")
 
+    _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)

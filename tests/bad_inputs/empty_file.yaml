@@ -1,0 +1,1 @@
+# BAD: the file holds no document at all (only this comment).
