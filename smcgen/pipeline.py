@@ -11,6 +11,8 @@ import numpy as np
 from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .description import Robot, load_description
+from .errors import DescriptionError
+from .model.actuators import capacity_problem
 from .emit.cexpr import DOUBLE, Precision
 from .emit.plan import EmitPlan, make_plan
 from .emit.render import render
@@ -49,9 +51,21 @@ class LoadedRobot(RobotModel):
         return u.full()[:, 0], s.full()[:, 0]
 
 
+def check_model(robot: RobotModel, file: str) -> None:
+    """Description checks that need the rigid-body model (hydraulic supply against gravity).
+
+    Raises DescriptionError naming the file, the key and the reason, like the loader.
+    """
+    problem = capacity_problem(robot.description, robot.G)
+    if problem is not None:
+        raise DescriptionError(file, *problem)
+
+
 def load(path: str | Path) -> LoadedRobot:
     """Read a robot file and give its model and law (see RobotModel for the evaluations)."""
-    return LoadedRobot(load_description(path))
+    robot = LoadedRobot(load_description(path))
+    check_model(robot, str(path))
+    return robot
 
 
 def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan:

@@ -13,9 +13,10 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
+from ..model.actuators import constant_gain, input_gain, third_order_be
 from ..model.dynamics import dynamics, third_order_h
-from ..model.rigid import Kinematics
-from .params import ParamLayout, layout_of, nominal_rigid, relative_degree
+from ..model.rigid import Kinematics, time_derivative
+from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
 
 
 @dataclass(frozen=True)
@@ -35,18 +36,49 @@ def switch(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
     return ca.fmin(ca.fmax(s / phi, -1), 1)
 
 
+def median_configuration(robot: Robot) -> np.ndarray:
+    """q_med (n,): the median of each joint's range, i.e. its midpoint (a uniform q over the range).
+
+    The 'median' reduced model evaluates M-hat and C-hat there (§3.1, the chapter's "median
+    values"): M-hat = M(q_med), C-hat = C(q_med, qd), constant in q.
+    """
+    return np.array([0.5 * (j.limits.position[0] + j.limits.position[1]) for j in robot.joints])
+
+
 def _nominal_terms(robot: Robot, dyn, q: ca.SX) -> dict[str, ca.SX]:
     """M-hat, C-hat and their time derivatives after the reduced-model options (§3.1)."""
     nom = robot.controller.nominal
     n = q.shape[0]
     out = {"M": dyn.M, "Mdot": dyn.Mdot, "C": dyn.C, "Cdot": dyn.Cdot}
+    q_med = ca.DM(median_configuration(robot))
     if nom.M == "constant_diagonal":
         q0 = np.asarray(nom.M_at if nom.M_at is not None else np.zeros(n), dtype=float)
         m0 = ca.substitute(dyn.M, q, ca.DM(q0))
         out["M"], out["Mdot"] = ca.diag(ca.diag(m0)), ca.SX.zeros(n, n)
+    elif nom.M == "median":
+        out["M"], out["Mdot"] = ca.substitute(dyn.M, q, q_med), ca.SX.zeros(n, n)
     if nom.C == "zero":
         out["C"], out["Cdot"] = ca.SX.zeros(n, n), ca.SX.zeros(n, n)
+    elif nom.C == "median":
+        # C is linear in qd, so d/dt C(q_med, qd) = C(q_med, qdd).
+        c_med = ca.substitute(dyn.C, q, q_med)
+        out["C"], out["Cdot"] = c_med, time_derivative(c_med, dyn.qd, dyn.qdd)
     return out
+
+
+def _command(robot: Robot, f: dict[str, ca.SX], dyn, rhs: ca.SX) -> ca.SX:
+    """i = rhs / (J-hat k-hat_o), per joint (0.3.5), (0.3.13).
+
+    Hydraulic, gain: full: J-hat(q, tau-hat, sgn i) with tau-hat = M-hat qdd + C-hat qd + G-hat
+    + Fv-hat, the torque the nominal model reconstructs from the state; sgn i = sgn(rhs) because
+    J-hat k-hat_o > 0. gain: constant: J_o k-hat_o, J_o = max J_p sqrt(P_s-hat) over the range.
+    """
+    vals = nominal_actuators(robot, f)
+    if robot.controller.nominal.gain == "constant":
+        gain = constant_gain(robot, vals)
+    else:
+        gain = input_gain(robot, vals, dyn.q, dyn.inverse_dynamics(), ca.sign(rhs))
+    return rhs / gain
 
 
 def build_law(robot: Robot, kin: Kinematics) -> Law:
@@ -70,12 +102,13 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
         qddd_r = r3 - f["lambda1"] * edd - f["lambda2"] * ed
         h = ca.SX.zeros(n)
         if robot.controller.nominal.H == "full":
+            b, e_diag = third_order_be(robot, nominal_actuators(robot, f), q, qd)
             h = third_order_h(
                 nom["M"], nom["C"], dyn.G, dyn.Fv, nom["Mdot"], nom["Cdot"], dyn.Gdot, dyn.Fvdot,
-                qd, qdd, f["B"], f["E"],
+                qd, qdd, b, e_diag,
             )
         torque_rate = ca.mtimes(nom["M"], qddd_r) + ca.mtimes(nom["C"], qdd_r) + h
-        u = (torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind)) / f["J"]
+        u = _command(robot, f, dyn, torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind))
     else:
         s = ed + f["lambda"] * e
         qd_r = r1 - f["lambda"] * e

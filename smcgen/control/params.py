@@ -13,6 +13,8 @@ import numpy as np
 
 from ..description import Robot
 from ..description.checks import expand
+from ..description.checks import RELATIVE_DEGREE
+from ..model.actuators import ActuatorValues, HydraulicConstants, hydraulic_constants, joints_of, kinds
 from ..model.rigid import RigidParams, true_params
 
 
@@ -53,7 +55,64 @@ class ParamLayout:
 
 
 def relative_degree(robot: Robot) -> int:
-    return 2 if robot.joints[0].actuator.type == "torque" else 3
+    """3 for pneumatic and hydraulic joints, 2 for torque joints (one per robot, checked on load)."""
+    return RELATIVE_DEGREE[robot.joints[0].actuator.type]
+
+
+# Unit of the command per actuator kind (the valve input of a hydraulic joint is a voltage).
+COMMAND_UNIT = {"pneumatic": "A", "hydraulic": "V", "torque": "N m"}
+
+
+def command_range(actuator: object) -> tuple[float, float]:
+    """(min, max) of a joint's command: current [A], valve input [V] or torque [N m]."""
+    rng = {"pneumatic": "current", "hydraulic": "input", "torque": "torque"}[actuator.type]  # type: ignore[attr-defined]
+    r = getattr(actuator, rng)
+    return float(r.min), float(r.max)
+
+
+def command_units(robot: Robot) -> tuple[str, ...]:
+    """Unit of every joint's command."""
+    return tuple(COMMAND_UNIT[j.actuator.type] for j in robot.joints)
+
+
+def _joint_note(robot: Robot, idx: tuple[int, ...]) -> str:
+    """' (joints a, b)' when a field covers only some joints, so its entries can be told apart."""
+    if len(idx) == len(robot.joints):
+        return ""
+    return " (joints " + ", ".join(robot.joints[k].name for k in idx) + ")"
+
+
+def _actuator_fields(robot: Robot) -> list[ParamField]:
+    """Nominal actuator constants: each field has one entry per joint of its kind, in joint order."""
+    sc = robot.controller.nominal.scale
+    n = len(robot.joints)
+    out: list[ParamField] = []
+    pn = joints_of(robot, "pneumatic")
+    if pn:
+        note = _joint_note(robot, pn)
+        for key, unit in (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad")):
+            factor = expand(getattr(sc, key), n)
+            vals = tuple(float(getattr(robot.joints[k].actuator, key)) * factor[k] for k in pn)
+            out.append(ParamField(key, len(pn), unit, f"nominal actuator {key}{note}", vals))
+    hy = joints_of(robot, "hydraulic")
+    if hy:
+        note = _joint_note(robot, hy)
+        true = {k: hydraulic_constants(robot.joints[k].actuator) for k in hy}
+        for name, attr, scale, unit, doc in HYDRAULIC_FIELDS:
+            factor = expand(getattr(sc, scale), n)
+            vals = tuple(float(getattr(true[k], attr)) * factor[k] for k in hy)
+            out.append(ParamField(name, len(hy), unit, f"{doc}{note}", vals))
+    return out
+
+
+# (field, HydraulicConstants attribute, scale key, unit, doc) of the nominal hydraulic model.
+HYDRAULIC_FIELDS = (
+    ("k_o", "k_o", "k_o", "m^2 Pa^0.5/(V s)", "nominal valve gain k_o = 4 beta0 K_v A_2 K_i / V_t"),
+    ("B_leak", "b_leak", "leakage", "1/s", "nominal leakage term 4 beta0 k_f / V_t of B"),
+    ("E0", "e0", "E", "N/m", "nominal E / J_p^2 = 4 beta0 A_2^2 / V_t"),
+    ("P_s", "supply", "supply_pressure", "Pa", "nominal supply pressure"),
+    ("A_2", "area", "piston_area", "m^2", "nominal piston area (turns torque into pressure)"),
+)
 
 
 def _per_body(values: np.ndarray, factors: tuple[float, ...], width: int) -> tuple[float, ...]:
@@ -65,19 +124,18 @@ def layout_of(robot: Robot) -> ParamLayout:
     n = len(robot.joints)
     ctl, sc = robot.controller, robot.controller.nominal.scale
     par = true_params(robot)
+    lo, hi = zip(*(command_range(j.actuator) for j in robot.joints))
+    units = sorted(set(command_units(robot)))
+    unit_u = units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
     if relative_degree(robot) == 3:
-        lo = [j.actuator.current.min for j in robot.joints]
-        hi = [j.actuator.current.max for j in robot.joints]
         gains = [
             ParamField("lambda1", n, "1/s", "surface gain on the velocity error", expand(ctl.lambda1, n)),
             ParamField("lambda2", n, "1/s^2", "surface gain on the position error", expand(ctl.lambda2, n)),
         ]
-        unit_u, unit_f = "A", "A-equivalent"
+        unit_f = f"{unit_u}-equivalent"
     else:
-        lo = [j.actuator.torque.min for j in robot.joints]
-        hi = [j.actuator.torque.max for j in robot.joints]
         gains = [ParamField("lambda", n, "1/s", "surface gain on the position error", expand(ctl.lambda_, n))]
-        unit_u, unit_f = "N m", "N m"
+        unit_f = "N m"
     gains += [
         ParamField("F", n, "-", f"linear feedback on s (command {unit_f} per unit s)", expand(ctl.F, n)),
         ParamField("K", n, "-", "switching gain", expand(ctl.K, n)),
@@ -85,11 +143,7 @@ def layout_of(robot: Robot) -> ParamLayout:
         ParamField("u_min", n, unit_u, "lower command limit", tuple(float(v) for v in lo)),
         ParamField("u_max", n, unit_u, "upper command limit", tuple(float(v) for v in hi)),
     ]
-    nominal: list[ParamField] = []
-    if relative_degree(robot) == 3:
-        for key, unit in (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad")):
-            true = np.array([getattr(j.actuator, key) for j in robot.joints])
-            nominal.append(ParamField(key, n, unit, f"nominal actuator {key}", tuple(true * expand(getattr(sc, key), n))))
+    nominal: list[ParamField] = _actuator_fields(robot) if relative_degree(robot) == 3 else []
     nominal += [
         ParamField("viscous", n, "N m s/rad", "nominal viscous friction", tuple(par.viscous * expand(sc.viscous, n))),
         ParamField("coulomb", n, "N m", "nominal Coulomb friction", tuple(par.coulomb * expand(sc.coulomb, n))),
@@ -110,3 +164,19 @@ def nominal_rigid(fields: dict[str, ca.SX]) -> RigidParams:
         mass=fields["mass"], com=fields["com"], inertia=fields["inertia"], viscous=fields["viscous"],
         coulomb=fields["coulomb"], armature=fields["armature"], gravity=fields["gravity"],
     )
+
+
+def nominal_actuators(robot: Robot, fields: dict[str, ca.SX]) -> ActuatorValues:
+    """The nominal actuator constants of every joint, as entries of the parameter symbols."""
+    pos = {kind: {k: i for i, k in enumerate(joints_of(robot, kind))} for kind in ("pneumatic", "hydraulic")}
+    pn: list = []
+    hy: list = []
+    for k, kind in enumerate(kinds(robot)):
+        i = pos.get(kind, {}).get(k)
+        pn.append((fields["J"][i], fields["B"][i], fields["E"][i]) if kind == "pneumatic" else None)
+        hy.append(
+            HydraulicConstants(**{attr: fields[name][i] for name, attr, *_ in HYDRAULIC_FIELDS})
+            if kind == "hydraulic"
+            else None
+        )
+    return ActuatorValues(tuple(pn), tuple(hy))

@@ -21,10 +21,16 @@ C_KEYWORDS = frozenset(
     _Imaginary _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
 )
 
-# Which measured signals each actuator kind's law can use (no observer in the format yet).
-MEASURED = {"pneumatic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
-# Scale factors that only exist for one actuator kind.
-ACTUATOR_SCALES = {"pneumatic": {"J", "B", "E"}, "torque": set()}
+# Relative degree of each actuator kind: joints of one robot must share it (one law).
+RELATIVE_DEGREE = {"pneumatic": 3, "hydraulic": 3, "torque": 2}
+# Which measured signals each relative degree's law can use (no observer in the format yet).
+MEASURED = {3: ["q", "qd", "qdd"], 2: ["q", "qd"]}
+# Scale factors that only exist for some actuator kinds (E is both third-order kinds' velocity term).
+ACTUATOR_SCALES = {
+    "pneumatic": {"J", "B", "E"},
+    "hydraulic": {"E", "k_o", "leakage", "supply_pressure", "piston_area"},
+    "torque": set(),
+}
 
 
 class KeyedValueError(ValueError):
@@ -144,17 +150,31 @@ def _check_names(robot: Any) -> None:
         first[joint.name] = k
 
 
-def _actuator_kind(robot: Any) -> str:
-    """The single actuator kind of the robot: the law has one relative degree for all joints."""
-    kind = robot.joints[0].actuator.type
+def _actuator_kinds(robot: Any) -> list[str]:
+    """The actuator kinds of the robot, in joint order of first use.
+
+    The law has one relative degree for all joints: pneumatic and hydraulic joints (both third
+    order) may mix, torque joints (second order) cannot mix with either.
+    """
+    first = robot.joints[0].actuator.type
+    kinds: list[str] = []
     for k, joint in enumerate(robot.joints):
-        if joint.actuator.type != kind:
+        kind = joint.actuator.type
+        if RELATIVE_DEGREE[kind] != RELATIVE_DEGREE[first]:
             raise KeyedValueError(
                 f"joints[{k}].actuator.type",
-                f"{joint.actuator.type!r} differs from joints[0]'s {kind!r}; "
-                "all joints of a robot must use one actuator kind",
+                f"{kind!r} (relative degree {RELATIVE_DEGREE[kind]}) differs from joints[0]'s {first!r} "
+                f"(relative degree {RELATIVE_DEGREE[first]}); all joints of a robot must use one actuator "
+                "kind (pneumatic and hydraulic may mix, both being third order)",
             )
-    return kind
+        if kind not in kinds:
+            kinds.append(kind)
+    return kinds
+
+
+def _kind_label(kinds: list[str]) -> str:
+    """'pneumatic', or 'pneumatic and hydraulic' for a mixed third-order robot."""
+    return " and ".join(kinds)
 
 
 def _check_lengths(robot: Any) -> None:
@@ -191,7 +211,7 @@ def _check_surface(kind: str, ctl: Any) -> None:
 
 def _check_measured(kind: str, ctl: Any) -> None:
     """The law needs the full state of its relative degree (no observer in the format yet)."""
-    allowed = MEASURED[kind]
+    allowed = MEASURED[2 if kind == "torque" else 3]
     if list(ctl.measured) != allowed:
         raise KeyedValueError(
             "controller.measured",
@@ -199,19 +219,25 @@ def _check_measured(kind: str, ctl: Any) -> None:
         )
 
 
-def _check_nominal(kind: str, n: int, nom: Any) -> None:
-    """Nominal-model options that do not fit the actuator kind or the joint count."""
+def _check_nominal(kinds: list[str], n: int, nom: Any) -> None:
+    """Nominal-model options that do not fit the actuator kinds or the joint count."""
+    label = _kind_label(kinds)
     # model_fields_set: a default factor of 1 is harmless, an explicit one is a mistake.
-    foreign = set().union(*ACTUATOR_SCALES.values()) - ACTUATOR_SCALES[kind]
+    own = set().union(*(ACTUATOR_SCALES[k] for k in kinds))
+    foreign = set().union(*ACTUATOR_SCALES.values()) - own
     given = sorted(nom.scale.model_fields_set & foreign)
     if given:
         raise KeyedValueError(
-            f"controller.nominal.scale.{given[0]}", f"{kind} joints have no parameter {given[0]} to scale"
+            f"controller.nominal.scale.{given[0]}", f"{label} joints have no parameter {given[0]} to scale"
         )
     # The RD2 law has no H-hat term; accepting H: zero there would silently change nothing.
-    if kind == "torque" and nom.H != "full":
+    if kinds == ["torque"] and nom.H != "full":
         raise KeyedValueError(
             "controller.nominal.H", "torque joints (relative degree 2) have no H term; remove H"
+        )
+    if "gain" in nom.model_fields_set and "hydraulic" not in kinds:
+        raise KeyedValueError(
+            "controller.nominal.gain", f"only hydraulic joints have a valve gain option ({label} robot)"
         )
     if nom.M_at is not None:
         if nom.M != "constant_diagonal":
@@ -224,13 +250,55 @@ def _check_nominal(kind: str, n: int, nom: Any) -> None:
             )
 
 
+def check_cylinder(joint: Any) -> Any:
+    """A hydraulic joint's cylinder geometry over its whole range (equations.md §2.2).
+
+    theta = q + theta0 spans [lower + theta0, upper + theta0]. The cylinder length must stay
+    real and non-zero, and the lever arm J_p = l_a l_b sin(theta) / length must keep one sign
+    and never vanish: the law divides by J_p (B = ... - Jdot_p / J_p) and by the gain J k_o,
+    and sgn(i) = sgn(RHS) needs J k_o > 0, hence theta strictly inside (0, pi).
+    """
+    act = joint.actuator
+    if getattr(act, "type", None) != "hydraulic":
+        return joint
+    lo, hi = joint.limits.position
+    t_lo, t_hi = lo + act.theta0, hi + act.theta0
+    # Largest cos(theta) over the range: 1 if a multiple of 2 pi lies in it, else an end's.
+    k = np.ceil(t_lo / (2 * np.pi))
+    cos_max = 1.0 if 2 * np.pi * k <= t_hi else max(np.cos(t_lo), np.cos(t_hi))
+    length_sq = act.l_a**2 + act.l_b**2 - 2 * act.l_a * act.l_b * cos_max
+    if length_sq <= (1e-9 * (act.l_a + act.l_b)) ** 2:
+        what = "imaginary" if length_sq < 0 else "zero"
+        raise KeyedValueError(
+            "actuator.l_b",
+            f"the cylinder length sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0)) becomes {what} inside the "
+            f"joint range [{fmt_number(lo)}, {fmt_number(hi)}] (l_a = {fmt_number(act.l_a)} m, "
+            f"l_b = {fmt_number(act.l_b)} m, theta0 = {fmt_number(act.theta0)} rad)",
+        )
+    if not (0.0 < t_lo and t_hi < np.pi):
+        bad = 0.0 if t_lo <= 0.0 else np.pi
+        where = (
+            f"theta = q + theta0 reaches {'0' if bad == 0.0 else 'pi'} at q = {fmt_number(bad - act.theta0)}"
+            if t_lo <= bad <= t_hi
+            else f"theta = q + theta0 spans [{fmt_number(t_lo)}, {fmt_number(t_hi)}] rad"
+        )
+        raise KeyedValueError(
+            "actuator.theta0",
+            f"the lever arm J_p = l_a l_b sin(q + theta0) / length must stay positive over the joint range "
+            f"[{fmt_number(lo)}, {fmt_number(hi)}], but {where}; choose theta0 so that q + theta0 stays "
+            "inside (0, pi)",
+        )
+    return joint
+
+
 def check_robot(robot: Any) -> Any:
     """Whole-robot consistency: unique names, one actuator kind, list lengths, the law's degree."""
     _check_names(robot)
-    kind = _actuator_kind(robot)
+    kinds = _actuator_kinds(robot)
     _check_lengths(robot)
     ctl = robot.controller
-    _check_surface(kind, ctl)
-    _check_measured(kind, ctl)
-    _check_nominal(kind, len(robot.joints), ctl.nominal)
+    label = _kind_label(kinds)
+    _check_surface(label if kinds != ["torque"] else "torque", ctl)
+    _check_measured(label, ctl)
+    _check_nominal(kinds, len(robot.joints), ctl.nominal)
     return robot

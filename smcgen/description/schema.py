@@ -11,7 +11,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
-from .checks import check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .checks import check_cylinder, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 
 # Strict so that quoted numbers ("1.5") and booleans are type errors instead of being
 # silently coerced; ints are still accepted. Non-finite values are refused by Frozen's config.
@@ -113,7 +113,36 @@ class TorqueActuator(Frozen):
     torque: Range = Field(description="torque range [N m or N]")
 
 
-Actuator = Annotated[Union[PneumaticActuator, TorqueActuator], Field(discriminator="type")]
+class HydraulicActuator(Frozen):
+    """Valve-controlled cylinder on a lever, from first principles (equations.md §2.2).
+
+    The cylinder joins two points at distances l_a, l_b from the joint axis; theta = q + theta0
+    is the angle between them, so its length is sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos theta).
+    The shared fluid and valve constants repeat per joint (YAML anchors and merge keys share
+    them in a file).
+    """
+
+    type: Literal["hydraulic"] = Field(description="actuator kind (relative degree 3)")
+    supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
+    density: Positive = Field(description="oil density rho [kg/m^3]")
+    bulk_modulus: Positive = Field(description="oil bulk modulus beta0 [Pa]")
+    discharge_coefficient: Annotated[float, Strict(), Field(gt=0, le=1)] = Field(
+        description="orifice discharge coefficient C_d, in (0, 1]"
+    )
+    spool_diameter: Positive = Field(description="valve spool diameter d_1 [m]")
+    valve_gain: Positive = Field(description="spool displacement per volt K_i [m/V]")
+    leakage: NonNegative = Field(description="leakage coefficient k_f [m^3/(s Pa)]")
+    oil_volume: Positive = Field(description="total oil volume V_t [m^3]")
+    piston_area: Positive = Field(description="piston area A_2 [m^2]")
+    l_a: Positive = Field(description="joint axis to the first cylinder attachment [m]")
+    l_b: Positive = Field(description="joint axis to the second cylinder attachment [m]")
+    theta0: Real = Field(description="mounting offset: theta = q + theta0 [rad]")
+    input: Range = Field(description="valve input range [V]")
+
+
+Actuator = Annotated[
+    Union[PneumaticActuator, HydraulicActuator, TorqueActuator], Field(discriminator="type")
+]
 
 
 class Joint(Frozen):
@@ -133,6 +162,7 @@ class Joint(Frozen):
     actuator: Actuator = Field(description="what drives the joint; selected by 'type'")
 
     _axis = field_validator("axis")(nonzero_vector)
+    _cylinder = model_validator(mode="after")(check_cylinder)
 
 
 class Scale(Frozen):
@@ -140,7 +170,17 @@ class Scale(Frozen):
 
     J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
     B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
-    E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
+    E: PerJointPositive = Field(
+        1.0, description="factor on the velocity feedback E (pneumatic E; hydraulic 4 beta0 A_2^2/V_t)"
+    )
+    k_o: PerJointPositive = Field(1.0, description="factor on the hydraulic valve gain k_o")
+    leakage: PerJointPositive = Field(
+        1.0, description="factor on the hydraulic leakage term 4 beta0 k_f/V_t of B"
+    )
+    supply_pressure: PerJointPositive = Field(1.0, description="factor on the hydraulic supply pressure")
+    piston_area: PerJointPositive = Field(
+        1.0, description="factor on the piston area used to turn torque into pressure (hydraulic)"
+    )
     mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
     inertia: PerJointPositive = Field(1.0, description="factor on each body's inertia tensor")
     com: PerJointPositive = Field(1.0, description="factor on each body's centre-of-mass vector")
@@ -154,9 +194,17 @@ class Nominal(Frozen):
 
     scale: Scale = Field(Scale(), description="nominal = true x factor, per parameter")
     H: Literal["full", "zero"] = Field("full", description="zero drops H-hat entirely")
-    C: Literal["full", "zero"] = Field("full", description="zero drops C-hat (and its derivative)")
-    M: Literal["full", "constant_diagonal"] = Field(
-        "full", description="constant_diagonal: diag(M-hat(M_at)), constant in time"
+    C: Literal["full", "zero", "median"] = Field(
+        "full", description="zero drops C-hat (and its derivative); median: C-hat(q_med, qd)"
+    )
+    M: Literal["full", "constant_diagonal", "median"] = Field(
+        "full",
+        description="constant_diagonal: diag(M-hat(M_at)); median: M-hat(q_med); both constant in time",
+    )
+    gain: Literal["full", "constant"] = Field(
+        "full",
+        description="hydraulic valve gain: full inverts J(q, tau-hat, sgn i); constant uses J_o k_o, "
+        "J_o = max J_p sqrt(P_s) over the joint range",
     )
     M_at: list[Real] | None = Field(
         None, description="q at which the constant M-hat is taken, one per joint [rad or m] (default 0)"

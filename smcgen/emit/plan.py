@@ -11,7 +11,7 @@ import casadi as ca
 
 from .. import naming
 from ..control.law import Law
-from ..control.params import ParamLayout
+from ..control.params import ParamLayout, command_units
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
 
@@ -84,7 +84,7 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
     names = robot.joint_names
     rd = law.relative_degree
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
-    u_unit = "A" if rd == 3 else "N m"
+    u_units = command_units(robot.description)
     in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
     law_c = emit_function(law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec)
     return EmitPlan(
@@ -98,7 +98,7 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
         switching=robot.description.controller.switching,
         y=_signals(names, ang[:rd]),
         ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
-        u=_signals(names, [("u", u_unit)]),
+        u=tuple(Signal(f"u[{j}]", unit) for j, unit in zip(names, u_units)),
         params=law.layout,
         model=tuple(_model_function(robot, qn, args, prec) for qn, args, _ in MODEL_FUNCTIONS),
         law=law_c,

@@ -1,0 +1,283 @@
+"""Third-order actuators: pneumatic (identified, equations.md §2.1) and hydraulic (§2.2).
+
+Both give, per joint j, the torque equation
+
+    tau_dot_j + B_j tau_j + E_j qd_j = g_j i_j,      g_j = J_j k_o,j  (k_o = 1 for pneumatic)
+
+which is all the third-order form (§2.4) needs: diagonal B, E and the input gain g. For the
+pneumatic model they are constants; for the hydraulic one they follow from the cylinder
+geometry and the fluid and valve constants (derived below from the chain, not from the
+chapter's printed (0.5.6), whose B and E are wrong, equations.md §5):
+
+    length  l(q)   = sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(theta)),  theta = q + theta0
+    lever   J_p(q) = dl/dq = l_a l_b sin(theta) / l(q)
+    valve   Q_s = K_v K_i i sqrt(P_s - sgn(i) P),   K_v = C_d pi d_1 / sqrt(rho)
+    oil     Q_s = A_2 J_p qd + k_f P + V_t/(4 beta0) P_dot
+    torque  tau = J_p A_2 P
+
+Differentiating tau and eliminating P_dot with the continuity equation:
+
+    tau_dot = Jdot_p A_2 P + J_p A_2 P_dot
+            = (Jdot_p / J_p) tau + (4 beta0 / V_t) J_p A_2 (Q_s - A_2 J_p qd - k_f P)
+
+so B = 4 beta0 k_f / V_t - Jdot_p / J_p, E = 4 beta0 A_2^2 J_p^2 / V_t,
+k_o = 4 beta0 K_v A_2 K_i / V_t and J = J_p sqrt(P_s - sgn(i) tau / (A_2 J_p)).
+
+Everything here is CasADi SX, usable with numbers (the true model) or with symbols (the
+controller's nominal model, whose values are run-time parameters).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..description import Robot
+from ..description.schema import HydraulicActuator
+
+# Where the estimated load pressure reaches the supply pressure the valve passes no flow in
+# that direction and the inverse gain would divide by zero: the root's argument is floored at
+# this fraction of P_s, so the command stays finite (and is then saturated by the step).
+VALVE_FLOOR = 1e-3
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """Fixed cylinder geometry of one joint [m, m, rad]; a generation-time constant."""
+
+    l_a: float
+    l_b: float
+    theta0: float
+
+    def length(self, q: ca.SX) -> ca.SX:
+        """l(q) = sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0)) [m]."""
+        return ca.sqrt(self.l_a**2 + self.l_b**2 - 2 * self.l_a * self.l_b * ca.cos(q + self.theta0))
+
+    def lever_arm(self, q: ca.SX) -> ca.SX:
+        """J_p(q) = dl/dq = l_a l_b sin(theta) / l(q) [m/rad] (0.5.1 with the offset)."""
+        return self.l_a * self.l_b * ca.sin(q + self.theta0) / self.length(q)
+
+    def lever_arm_slope(self, q: ca.SX) -> ca.SX:
+        """dJ_p/dq = l_a l_b cos(theta) / l - J_p^2 / l [m/rad^2]; Jdot_p = slope * qd."""
+        jp, ln = self.lever_arm(q), self.length(q)
+        return (self.l_a * self.l_b * ca.cos(q + self.theta0) - jp**2) / ln
+
+    def max_lever_arm(self, lower: float, upper: float) -> float:
+        """max J_p over q in [lower, upper] (theta inside (0, pi), checked on load).
+
+        J_p^2 = l_a^2 l_b^2 (1 - c^2) / (l_a^2 + l_b^2 - 2 l_a l_b c), c = cos(theta), peaks at
+        c = min(l_a, l_b) / max(l_a, l_b), where J_p = min(l_a, l_b) (lever perpendicular to the
+        cylinder); it rises before and falls after, so otherwise the peak is at an end.
+        """
+        peak = math.acos(min(self.l_a, self.l_b) / max(self.l_a, self.l_b)) - self.theta0
+        if lower <= peak <= upper:
+            return min(self.l_a, self.l_b)
+        ends = [float(ca.evalf(self.lever_arm(ca.DM(q)))) for q in (lower, upper)]
+        return max(ends)
+
+
+def cylinder_of(act: HydraulicActuator) -> Cylinder:
+    return Cylinder(float(act.l_a), float(act.l_b), float(act.theta0))
+
+
+@dataclass(frozen=True)
+class HydraulicConstants:
+    """The lumped constants of one hydraulic joint (floats, or SX for the nominal model).
+
+    b_leak = 4 beta0 k_f / V_t [1/s], e0 = 4 beta0 A_2^2 / V_t [N/m] (E = e0 J_p^2),
+    k_o = 4 beta0 K_v A_2 K_i / V_t [m^2 Pa^0.5/(V s)], supply P_s [Pa], area A_2 [m^2].
+    """
+
+    b_leak: object
+    e0: object
+    k_o: object
+    supply: object
+    area: object
+
+
+def orifice_coefficient(act: HydraulicActuator) -> float:
+    """K_v = C_d pi d_1 / sqrt(rho): flow per spool opening and root pressure [m^2/(s Pa^0.5)]."""
+    return act.discharge_coefficient * math.pi * act.spool_diameter / math.sqrt(act.density)
+
+
+def hydraulic_constants(act: HydraulicActuator) -> HydraulicConstants:
+    """The true lumped constants of a hydraulic actuator, from its physical parameters."""
+    stiffness = 4.0 * act.bulk_modulus / act.oil_volume  # Pa per m^3 of oil compressed
+    return HydraulicConstants(
+        b_leak=stiffness * act.leakage,
+        e0=stiffness * act.piston_area**2,
+        k_o=stiffness * orifice_coefficient(act) * act.piston_area * act.valve_gain,
+        supply=float(act.supply_pressure),
+        area=float(act.piston_area),
+    )
+
+
+def hydraulic_b(cyl: Cylinder, c: HydraulicConstants, q: ca.SX, qd: ca.SX) -> ca.SX:
+    """B(q, qd) = 4 beta0 k_f / V_t - Jdot_p / J_p [1/s] (corrected (0.5.6))."""
+    return c.b_leak - cyl.lever_arm_slope(q) * qd / cyl.lever_arm(q)
+
+
+def hydraulic_e(cyl: Cylinder, c: HydraulicConstants, q: ca.SX) -> ca.SX:
+    """E(q) = 4 beta0 A_2^2 J_p^2 / V_t [N m/rad] (corrected (0.5.6))."""
+    return c.e0 * cyl.lever_arm(q) ** 2
+
+
+def valve_factor(cyl: Cylinder, c: HydraulicConstants, q: ca.SX, tau: ca.SX, sign: ca.SX) -> ca.SX:
+    """J(q, tau, sgn i) = J_p sqrt(P_s - sgn(i) tau / (A_2 J_p)) [m Pa^0.5].
+
+    The root's argument is the pressure drop across the open orifice; it is floored at
+    VALVE_FLOOR P_s so that an inverse stays finite where the estimated load pressure reaches
+    the supply (see VALVE_FLOOR).
+    """
+    jp = cyl.lever_arm(q)
+    drop = c.supply - sign * tau / (c.area * jp)
+    return jp * ca.sqrt(ca.fmax(drop, VALVE_FLOOR * c.supply))
+
+
+def hydraulic_torque_rate(
+    cyl: Cylinder, c: HydraulicConstants, q: ca.SX, qd: ca.SX, tau: ca.SX, i: ca.SX
+) -> ca.SX:
+    """The torque form (0.5.6): tau_dot = J(q, tau, sgn i) k_o i - B tau - E qd."""
+    return (
+        valve_factor(cyl, c, q, tau, ca.sign(i)) * c.k_o * i
+        - hydraulic_b(cyl, c, q, qd) * tau
+        - hydraulic_e(cyl, c, q) * qd
+    )
+
+
+def pressure_rate(cyl: Cylinder, act: HydraulicActuator, q: ca.SX, qd: ca.SX, p: ca.SX, i: ca.SX) -> ca.SX:
+    """Physical chain: P_dot from the orifice law and the continuity equation [Pa/s].
+
+    Q_s = K_v K_i i sqrt(max(P_s - sgn(i) P, 0)): where the supply cannot push oil in the
+    commanded direction the orifice passes none (equations.md §2.2). The |P| <= P_s bound is
+    the integrator's (a relief valve), see smcgen.plant.
+    """
+    drop = ca.fmax(act.supply_pressure - ca.sign(i) * p, 0.0)
+    flow = orifice_coefficient(act) * act.valve_gain * i * ca.sqrt(drop)
+    return 4.0 * act.bulk_modulus / act.oil_volume * (
+        flow - act.piston_area * cyl.lever_arm(q) * qd - act.leakage * p
+    )
+
+
+# --------------------------------------------------------------------------- per robot
+
+
+@dataclass(frozen=True)
+class ActuatorValues:
+    """The actuator constants of every third-order joint, as floats or SX (one entry per joint).
+
+    pneumatic[j] = (J, B, E) for pneumatic joints, hydraulic[j] = HydraulicConstants for
+    hydraulic joints; None for joints of the other kind.
+    """
+
+    pneumatic: tuple[tuple[object, object, object] | None, ...]
+    hydraulic: tuple[HydraulicConstants | None, ...]
+
+
+def kinds(robot: Robot) -> tuple[str, ...]:
+    """Actuator kind of every joint."""
+    return tuple(j.actuator.type for j in robot.joints)
+
+
+def joints_of(robot: Robot, kind: str) -> tuple[int, ...]:
+    """Indices of the joints driven by one actuator kind."""
+    return tuple(k for k, t in enumerate(kinds(robot)) if t == kind)
+
+
+def cylinders(robot: Robot) -> tuple[Cylinder | None, ...]:
+    """Cylinder geometry per joint (None for joints that are not hydraulic)."""
+    return tuple(cylinder_of(j.actuator) if j.actuator.type == "hydraulic" else None for j in robot.joints)
+
+
+def true_values(robot: Robot) -> ActuatorValues:
+    """The robot's own actuator constants, from its description."""
+    pn: list = []
+    hy: list = []
+    for j in robot.joints:
+        a = j.actuator
+        pn.append((float(a.J), float(a.B), float(a.E)) if a.type == "pneumatic" else None)
+        hy.append(hydraulic_constants(a) if a.type == "hydraulic" else None)
+    return ActuatorValues(tuple(pn), tuple(hy))
+
+
+def third_order_be(robot: Robot, vals: ActuatorValues, q: ca.SX, qd: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """Diagonals of B(q, qd) and E(q), (n,) each, for the third-order form (§2.4)."""
+    cyl = cylinders(robot)
+    b, e = [], []
+    for k, kind in enumerate(kinds(robot)):
+        if kind == "pneumatic":
+            b.append(vals.pneumatic[k][1])
+            e.append(vals.pneumatic[k][2])
+        elif kind == "hydraulic":
+            b.append(hydraulic_b(cyl[k], vals.hydraulic[k], q[k], qd[k]))
+            e.append(hydraulic_e(cyl[k], vals.hydraulic[k], q[k]))
+        else:
+            raise ValueError(f"joint {k} is {kind}-driven: it has no third-order form")
+    return ca.vertcat(*b), ca.vertcat(*e)
+
+
+def input_gain(robot: Robot, vals: ActuatorValues, q: ca.SX, tau: ca.SX, sign: ca.SX) -> ca.SX:
+    """g = J k_o per joint (n,): J (pneumatic); J(q, tau, sgn i) k_o (hydraulic)."""
+    cyl = cylinders(robot)
+    g = []
+    for k, kind in enumerate(kinds(robot)):
+        if kind == "pneumatic":
+            g.append(vals.pneumatic[k][0])
+        else:
+            c = vals.hydraulic[k]
+            g.append(valve_factor(cyl[k], c, q[k], tau[k], sign[k]) * c.k_o)
+    return ca.vertcat(*g)
+
+
+def constant_gain(robot: Robot, vals: ActuatorValues) -> ca.SX:
+    """J_o k_o per joint (n,): J_o = max J_p sqrt(P_s) over the joint range (hydraulic, §3.1).
+
+    Pneumatic joints keep their constant J.
+    """
+    cyl = cylinders(robot)
+    g = []
+    for k, joint in enumerate(robot.joints):
+        if joint.actuator.type == "pneumatic":
+            g.append(vals.pneumatic[k][0])
+        else:
+            lo, hi = joint.limits.position
+            c = vals.hydraulic[k]
+            g.append(cyl[k].max_lever_arm(lo, hi) * ca.sqrt(c.supply) * c.k_o)
+    return ca.vertcat(*g)
+
+
+def capacity_problem(robot: Robot, gravity_of, samples: int = 41) -> tuple[str, str] | None:
+    """The first hydraulic joint that cannot hold the robot against gravity, as (key, reason).
+
+    "Torque range" of a hydraulic joint: |tau| <= J_p(q) A_2 P_s (the pressure is bounded by
+    the supply). Where the static gravity torque |G_j(q)| needs more, the supply pressure is too
+    low for the load: checked on a grid of `samples` points per joint over the joint box
+    (at most 20 000 configurations, fewer points per joint for many joints).
+    gravity_of(q (n,)) -> G (n,) is the true model's gravity torque.
+    """
+    idx = joints_of(robot, "hydraulic")
+    if not idx:
+        return None
+    n = len(robot.joints)
+    per = max(3, min(samples, int(20000 ** (1.0 / n))))
+    axes = [np.linspace(*j.limits.position, per) for j in robot.joints]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
+    cyl = cylinders(robot)
+    for q in grid:
+        g = np.asarray(gravity_of(q), dtype=float).reshape(n)
+        for k in idx:
+            act = robot.joints[k].actuator
+            jp = float(ca.evalf(cyl[k].lever_arm(ca.DM(q[k]))))
+            cap = jp * act.piston_area * act.supply_pressure
+            if abs(g[k]) >= cap:
+                need = abs(g[k]) / (jp * act.piston_area)
+                return (
+                    f"joints[{k}].actuator.supply_pressure",
+                    f"too low to hold the robot against gravity: at q = [{', '.join(f'{v:.4g}' for v in q)}] "
+                    f"the gravity torque {abs(g[k]):.4g} N m needs {need:.4g} Pa but the actuator's torque "
+                    f"range is J_p A_2 P_s = {cap:.4g} N m (P_s = {act.supply_pressure:.4g} Pa)",
+                )
+    return None

@@ -1,0 +1,163 @@
+"""Third-order robots as plants in their physical state, for the reference integrator.
+
+The state is x = (q, qd, a) with one actuator state per joint: the torque tau (pneumatic,
+equations.md §2.1) or the cylinder pressure P (hydraulic, §2.2). The hydraulic joint is
+integrated through its physical chain (orifice law with the clamp, continuity equation,
+tau = J_p A_2 P), not through the torque form (0.5.6) the controller is derived from, so a
+closed-loop test checks the derivation too.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from .model.actuators import cylinder_of, pressure_rate
+from .model.robot import RobotModel
+
+# Per actuator kind: absolute tolerance of its state in the integrator (tau [N m], P [Pa]).
+ACTUATOR_ATOL = {"pneumatic": 1e-9, "hydraulic": 1e-4}
+
+
+@dataclass(frozen=True)
+class Trace:
+    """A sampled closed-loop run: t (N,), y (N, ny) measured, u (N, n) commands, x (N, 3n) states.
+
+    Row k holds the sample at t[k]: u[k] is applied on [t[k], t[k] + T_s).
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    x: np.ndarray
+
+
+class ThirdOrderPlant:
+    """The true robot with its actuators: x (3n,) = (q, qd, a), command u (n,) [A or V]."""
+
+    def __init__(self, model: RobotModel) -> None:
+        self.model = model
+        self.n = model.n
+        self.kinds = tuple(j.actuator.type for j in model.description.joints)
+        if "torque" in self.kinds:
+            raise ValueError("torque-driven joints have no actuator state; this plant is for third-order robots")
+
+    def torque_symbolic(self, q: ca.SX, a: ca.SX) -> ca.SX:
+        """tau (n,) from the actuator states: tau itself, or J_p A_2 P."""
+        out = []
+        for k, (kind, joint) in enumerate(zip(self.kinds, self.model.description.joints)):
+            if kind == "hydraulic":
+                out.append(cylinder_of(joint.actuator).lever_arm(q[k]) * joint.actuator.piston_area * a[k])
+            else:
+                out.append(a[k])
+        return ca.vertcat(*out)
+
+    def _actuator_rate(self, q: ca.SX, qd: ca.SX, a: ca.SX, u: ca.SX) -> ca.SX:
+        out = []
+        for k, (kind, joint) in enumerate(zip(self.kinds, self.model.description.joints)):
+            act = joint.actuator
+            if kind == "hydraulic":
+                p_dot = pressure_rate(cylinder_of(act), act, q[k], qd[k], a[k], u[k])
+                # |P| <= P_s: at the bound the pressure cannot rise further (a relief valve).
+                ps = act.supply_pressure
+                p_dot = ca.if_else(a[k] >= ps, ca.fmin(p_dot, 0), ca.if_else(a[k] <= -ps, ca.fmax(p_dot, 0), p_dot))
+                out.append(p_dot)
+            else:
+                out.append(act.J * u[k] - act.B * a[k] - act.E * qd[k])
+        return ca.vertcat(*out)
+
+    @cached_property
+    def functions(self) -> dict[str, ca.Function]:
+        """rhs(x, u) -> xdot (3n,), measure(x) -> (q, qd, qdd) (3n,), torque(x) -> tau (n,)."""
+        n = self.n
+        x, u = ca.SX.sym("x", 3 * n), ca.SX.sym("u", n)
+        q, qd, a = x[:n], x[n : 2 * n], x[2 * n :]
+        d = self.model.symbolic
+        sub = lambda e: ca.substitute(e, ca.vertcat(d.q, d.qd), ca.vertcat(q, qd))  # noqa: E731
+        tau = self.torque_symbolic(q, a)
+        qdd = ca.solve(sub(d.M), tau - ca.mtimes(sub(d.C), qd) - sub(d.G) - sub(d.Fv))
+        xdot = ca.vertcat(qd, qdd, self._actuator_rate(q, qd, a, u))
+        return {
+            "rhs": ca.Function("rhs", [x, u], [xdot], {"cse": True}),
+            "measure": ca.Function("measure", [x], [ca.vertcat(q, qd, qdd)], {"cse": True}),
+            "torque": ca.Function("torque", [x], [tau]),
+        }
+
+    def rhs(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """xdot (3n,) at state x (3n,) under the held command u (n,)."""
+        return self.functions["rhs"](x, u).full()[:, 0]
+
+    def measure(self, x: np.ndarray) -> np.ndarray:
+        """Full third-order measurement y = (q, qd, qdd) (3n,)."""
+        return self.functions["measure"](x).full()[:, 0]
+
+    def torque(self, x: np.ndarray) -> np.ndarray:
+        """Actuator torques tau (n,)."""
+        return self.functions["torque"](x).full()[:, 0]
+
+    def at_rest(self, q0: np.ndarray) -> np.ndarray:
+        """x0 (3n,): at rest at q0 with the actuator torque balancing gravity (tau = G(q0))."""
+        q0 = np.asarray(q0, dtype=float).reshape(self.n)
+        g = self.model.G(q0)
+        a = np.empty(self.n)
+        for k, (kind, joint) in enumerate(zip(self.kinds, self.model.description.joints)):
+            if kind == "hydraulic":
+                jp = float(ca.evalf(cylinder_of(joint.actuator).lever_arm(ca.DM(q0[k]))))
+                a[k] = g[k] / (jp * joint.actuator.piston_area)
+            else:
+                a[k] = g[k]
+        return np.concatenate([q0, np.zeros(self.n), a])
+
+    def atol(self) -> np.ndarray:
+        """Absolute tolerances per state entry: q, qd tight, actuator states in their units."""
+        return np.concatenate([np.full(2 * self.n, 1e-12), [ACTUATOR_ATOL[k] for k in self.kinds]])
+
+
+def run_closed_loop(
+    plant: ThirdOrderPlant,
+    step: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    reference: Callable[[float], np.ndarray],
+    x0: np.ndarray,
+    duration: float,
+    sample_time: float,
+    rtol: float = 1e-10,
+) -> Trace:
+    """Sampled loop with zero-order hold (equations.md §3.3), DOP853 between samples.
+
+    step(y (3n,), ref (4n,)) -> u (n,): the controller (e.g. a generated C controller's step);
+    reference(t) -> (q_d, qd_d, qdd_d, qddd_d) stacked (4n,). No computation delay.
+    """
+    steps = int(round(duration / sample_time))
+    n = plant.n
+    ts = np.arange(steps + 1) * sample_time
+    xs = np.empty((steps + 1, 3 * n))
+    ys = np.empty((steps + 1, 3 * n))
+    us = np.empty((steps + 1, n))
+    x = np.asarray(x0, dtype=float).copy()
+    rhs, atol = plant.functions["rhs"], plant.atol()
+    for k, t in enumerate(ts):
+        xs[k] = x
+        ys[k] = plant.measure(x)
+        us[k] = step(ys[k], reference(float(t)))
+        if k == steps:
+            break
+        u = us[k].copy()
+        sol = solve_ivp(
+            lambda _t, z: rhs(z, u).full()[:, 0], (t, t + sample_time), x, method="DOP853", rtol=rtol, atol=atol
+        )
+        if not sol.success:
+            raise RuntimeError(f"integration failed at t = {t:.4g} s: {sol.message}")
+        x = sol.y[:, -1]
+    return Trace(ts, ys, us, xs)
+
+
+def constant_reference(q_d: np.ndarray) -> Callable[[float], np.ndarray]:
+    """Regulation to q_d: ref = (q_d, 0, 0, 0) (4n,)."""
+    q_d = np.asarray(q_d, dtype=float)
+    ref = np.concatenate([q_d, np.zeros(3 * q_d.size)])
+    return lambda _t: ref
