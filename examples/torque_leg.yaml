@@ -28,9 +28,10 @@ joints:
     actuator: {type: torque, torque: {min: -15, max: 15}}
 controller:
   lambda: [20, 20]                # s = e_dot + 20 e: error pole at -20 1/s
-  # F + K/phi = (7, 5) N m s/rad inside the boundary layer: the sampled surface loop's spectral
-  # radius rho(T_s M(0)^-1 (F + K/phi)) is about 0.9, well below the limit 2 (equations.md §3.3).
-  F: [5, 3]
+  # F + K/phi = (12, 6) N m s/rad inside the boundary layer: the sampled surface loop's spectral
+  # radius rho(T_s M(0)^-1 (F + K/phi)) is about 1.1, below the limit 2 (equations.md §3.3).
+  # (F = [5, 3] gave 0.99 % tracking error on joint 1, too close to the 1 % requirement.)
+  F: [10, 4]
   K: [1, 1]                       # N m; covers the ~0.6 N m model error of the 30 % mass error
   phi: 0.5                        # rad/s
   switching: sat

@@ -1,0 +1,129 @@
+"""Shared fixtures: the example robots loaded and built once per session, plus build variants.
+
+Builds go into pytest's session temporary folder, never into the work tree. Variants of an example
+(the reduced nominal options are build-time choices) are written as modified YAML next to their
+build and are built at most once per session, on first use.
+"""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+from robots import PNEUMATIC_LEG, SHIPPED, TORQUE_LEG
+
+# name -> (shipped example, changes to its controller section). Nested dicts merge.
+VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "pneumatic_leg-H_zero": ("pneumatic_leg", {"nominal": {"H": "zero"}}),
+    "pneumatic_leg-C_zero": ("pneumatic_leg", {"nominal": {"C": "zero"}}),
+    "pneumatic_leg-M_constant_diagonal": ("pneumatic_leg", {"nominal": {"M": "constant_diagonal"}}),
+    "pneumatic_leg-M_constant_diagonal_at": (
+        "pneumatic_leg", {"nominal": {"M": "constant_diagonal", "M_at": [0.3, -0.7]}}
+    ),
+    "pneumatic_leg-chapter_A3": ("pneumatic_leg", {"nominal": {"C": "zero", "M": "constant_diagonal"}}),
+    "pneumatic_leg-sign": ("pneumatic_leg", {"switching": "sign"}),
+    "torque_leg-C_zero": ("torque_leg", {"nominal": {"C": "zero"}}),
+    "torque_leg-M_constant_diagonal": ("torque_leg", {"nominal": {"M": "constant_diagonal", "M_at": [0.2, 0.4]}}),
+    "torque_leg-sign": ("torque_leg", {"switching": "sign"}),
+}
+
+
+def _merge(base: dict[str, Any], changes: dict[str, Any]) -> None:
+    for key, value in changes.items():
+        if isinstance(value, dict) and isinstance(base.get(key), dict):
+            _merge(base[key], value)
+        else:
+            base[key] = copy.deepcopy(value)
+
+
+class Builds:
+    """Robot files, models and compiled controllers by name, each made once per session."""
+
+    def __init__(self, factory: pytest.TempPathFactory) -> None:
+        self._factory = factory
+        self._paths: dict[str, Path] = {}
+        self._models: dict[str, Any] = {}
+        self._controllers: dict[str, Any] = {}
+
+    def path(self, name: str) -> Path:
+        if name not in self._paths:
+            if name in SHIPPED:
+                path = SHIPPED[name]
+                if not path.exists():
+                    pytest.skip(f"{path.relative_to(path.parents[1])} is not in the work tree yet")
+            elif name in VARIANTS:
+                base, changes = VARIANTS[name]
+                data = yaml.safe_load(self.path(base).read_text(encoding="utf-8"))
+                _merge(data["controller"], changes)
+                path = self._factory.mktemp(name) / f"{name}.yaml"
+                path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+            else:
+                raise KeyError(f"no robot named {name!r}")
+            self._paths[name] = path
+        return self._paths[name]
+
+    def model(self, name: str) -> Any:
+        import smcgen
+
+        if name not in self._models:
+            self._models[name] = smcgen.load(self.path(name))
+        return self._models[name]
+
+    def controller(self, name: str) -> Any:
+        import smcgen
+
+        if name not in self._controllers:
+            out = self._factory.mktemp(f"build-{name}") / name
+            self._controllers[name] = smcgen.load_controller(smcgen.build(self.path(name), out=out))
+        return self._controllers[name]
+
+
+@pytest.fixture(scope="session")
+def builds(tmp_path_factory: pytest.TempPathFactory) -> Builds:
+    return Builds(tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def leg_model(builds: Builds) -> Any:
+    """smcgen.load('examples/pneumatic_leg.yaml')."""
+    return builds.model("pneumatic_leg")
+
+
+@pytest.fixture(scope="session")
+def leg_ctl(builds: Builds) -> Any:
+    """The compiled controller of examples/pneumatic_leg.yaml (built once per session)."""
+    return builds.controller("pneumatic_leg")
+
+
+@pytest.fixture(scope="session")
+def torque_leg_model(builds: Builds) -> Any:
+    return builds.model("torque_leg")
+
+
+@pytest.fixture(scope="session")
+def torque_leg_ctl(builds: Builds) -> Any:
+    return builds.controller("torque_leg")
+
+
+# ----------------------------------------------------------------- measured figures in the summary
+
+
+def pytest_terminal_summary(terminalreporter: Any) -> None:
+    """Print every ('figures', text) a test recorded with record_property, passed or failed."""
+    lines = []
+    for key in ("passed", "failed"):
+        for rep in terminalreporter.stats.get(key, []):
+            for name, value in getattr(rep, "user_properties", []):
+                if name == "figures" and rep.when == "call":
+                    lines.append(f"{rep.nodeid} [{key}]\n    " + str(value).replace("\n", "\n    "))
+    if lines:
+        terminalreporter.write_sep("-", "measured figures")
+        for line in lines:
+            terminalreporter.write_line(line)
+
+
+__all__ = ["PNEUMATIC_LEG", "TORQUE_LEG", "VARIANTS", "Builds"]

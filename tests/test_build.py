@@ -1,0 +1,149 @@
+"""The generated folder: reproducible, strict C99, embeddable, and replaced only on success."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+from robots import ROOT, SHIPPED
+
+import smcgen
+from smcgen.bind.compile import STRICT_FLAGS
+
+GENERATED = ROOT / "generated"
+
+
+def _tracked_sources(folder: Path) -> dict[str, bytes]:
+    """Every file of a generated folder except build products."""
+    return {
+        str(p.relative_to(folder)): p.read_bytes()
+        for p in sorted(folder.rglob("*"))
+        if p.is_file() and "build" not in p.relative_to(folder).parts
+    }
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_checked_in_output_is_what_a_fresh_build_gives(builds, name):
+    fresh = _tracked_sources(builds.controller(name).folder)
+    checked_in = _tracked_sources(GENERATED / name)
+    assert sorted(fresh) == sorted(checked_in)
+    stale = [f for f in fresh if fresh[f] != checked_in[f]]
+    assert not stale, f"generated/{name} differs from a fresh build in {stale}; run smcgen build"
+
+
+def test_build_is_deterministic(builds, tmp_path):
+    again = smcgen.build(builds.path("pneumatic_leg"), out=tmp_path / "again", python=False)
+    assert _tracked_sources(again) == _tracked_sources(builds.controller("pneumatic_leg").folder)
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_core_compiles_warning_free(builds, name, tmp_path):
+    folder = builds.controller(name).folder
+    cmd = ["gcc", *STRICT_FLAGS, "-O2", "-c", str(folder / f"{name}.c"), "-o", str(tmp_path / "core.o")]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_no_dynamic_memory_or_writable_globals(builds, name):
+    folder = builds.controller(name).folder
+    text = (folder / f"{name}.c").read_text() + (folder / f"{name}.h").read_text()
+    assert not re.search(r"\b(malloc|calloc|realloc|free|alloca)\s*\(", text)
+    # File-scope objects must be const; function definitions and typedefs are fine.
+    for line in text.splitlines():
+        if re.match(r"^(static\s+)?(double|float|int|char)\s+\w+(\[.*\])?\s*(=|;)", line):
+            pytest.fail(f"writable file-scope object in generated code: {line}")
+
+
+def test_header_documents_sizes_and_layout(builds):
+    ctl = builds.controller("pneumatic_leg")
+    header = (ctl.folder / "pneumatic_leg.h").read_text()
+    for macro, value in (("N", 2), ("NY", 6), ("NREF", 8)):
+        assert re.search(rf"#define PNEUMATIC_LEG_{macro} {value}\b", header)
+    manifest = json.loads((ctl.folder / "manifest.json").read_text())
+    assert [s["name"] for s in manifest["signals"]["y"]] == [
+        "q[hip]", "q[knee]", "qd[hip]", "qd[knee]", "qdd[hip]", "qdd[knee]"]
+    assert {s["unit"] for s in manifest["signals"]["u"]} == {"A"}
+    assert manifest["input_hash"].startswith("sha256:")
+    assert manifest["np"] == sum(p["size"] for p in manifest["params"])
+
+
+def _embed_main(folder: Path, name: str) -> str:
+    upper = name.upper()
+    return f"""
+#include <stdio.h>
+#include "{name}.h"
+int main(void) {{
+    {name}_ctl_t c; double y[{upper}_NY] = {{0}}, ref[{upper}_NREF] = {{0}}, u[{upper}_N];
+    int st;
+    {name}_init(&c);
+    y[0] = 0.1;
+    st = {name}_step(&c, y, ref, u);
+    printf("%d %.17g\\n", st, u[0]);
+    return 0;
+}}
+"""
+
+
+def test_cmake_add_subdirectory_and_make_build(builds, tmp_path):
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake is not installed")
+    ctl = builds.controller("pneumatic_leg")
+    core = tmp_path / "core"
+    shutil.copytree(ctl.folder, core, ignore=shutil.ignore_patterns("build"))
+    app = tmp_path / "app"
+    app.mkdir()
+    (app / "main.c").write_text(_embed_main(core, "pneumatic_leg"))
+    (app / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.13)\nproject(app C)\n"
+        f"add_subdirectory({core} core)\nadd_executable(app main.c)\ntarget_link_libraries(app pneumatic_leg)\n"
+    )
+    subprocess.run(["cmake", "-S", str(app), "-B", str(app / "b")], check=True, capture_output=True)
+    subprocess.run(["cmake", "--build", str(app / "b")], check=True, capture_output=True)
+    out = subprocess.run([str(app / "b" / "app")], check=True, capture_output=True, text=True).stdout.split()
+    ctl.reset()
+    y, ref = np.zeros(6), np.zeros(8)
+    y[0] = 0.1
+    u = ctl.step(y, ref)
+    assert int(out[0]) == ctl.status and float(out[1]) == u[0]
+
+    subprocess.run(["make", "-C", str(core)], check=True, capture_output=True)
+    assert (core / "build" / "libpneumatic_leg.a").exists()
+
+
+def test_failed_build_leaves_previous_output(builds, tmp_path):
+    out = tmp_path / "out"
+    smcgen.build(builds.path("pneumatic_leg"), out=out, python=False)
+    before = _tracked_sources(out)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(builds.path("pneumatic_leg").read_text().replace("mass: 1.5", "mass: -1.5"))
+    with pytest.raises(smcgen.DescriptionError):
+        smcgen.build(bad, out=out)
+    assert _tracked_sources(out) == before
+    leftovers = [p.name for p in out.parent.iterdir() if p.name.startswith(".out.")]
+    assert leftovers == []
+
+
+def test_failed_compile_leaves_previous_output(builds, tmp_path, monkeypatch):
+    out = tmp_path / "out"
+    smcgen.build(builds.path("pneumatic_leg"), out=out, python=False)
+    before = _tracked_sources(out)
+    monkeypatch.setenv("CC", "false")  # a compiler that always fails
+    with pytest.raises(smcgen.BuildError):
+        smcgen.build(builds.path("torque_leg"), out=out)
+    assert _tracked_sources(out) == before
+
+
+def test_stale_binary_is_rebuilt(builds, tmp_path):
+    folder = tmp_path / "leg"
+    shutil.copytree(builds.controller("pneumatic_leg").folder, folder)
+    source = folder / "pneumatic_leg.c"
+    # Change the code's behaviour: the loader must notice and compile the new sources.
+    source.write_text(source.read_text().replace("        u[i] = clipped;", "        u[i] = 0.25;", 1))
+    ctl = smcgen.load_controller(folder)
+    assert np.all(ctl.step(np.zeros(6), np.zeros(8)) == 0.25)
