@@ -9,40 +9,32 @@ closed-loop test checks the derivation too.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
 from functools import cached_property
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from .model.actuators import cylinder_of, pressure_rate
 from .model.robot import RobotModel
 
-# Per actuator kind: absolute tolerance of its state in the integrator (tau [N m], P [Pa]).
-ACTUATOR_ATOL = {"pneumatic": 1e-9, "hydraulic": 1e-4}
-
-
-@dataclass(frozen=True)
-class Trace:
-    """A sampled closed-loop run: t (N,), y (N, ny) measured, u (N, n) commands, x (N, 3n) states.
-
-    Row k holds the sample at t[k]: u[k] is applied on [t[k], t[k] + T_s).
-    """
-
-    t: np.ndarray
-    y: np.ndarray
-    u: np.ndarray
-    x: np.ndarray
+# Per actuator kind: how much larger its state's absolute tolerance is than that of q and qd
+# (1e-12 by default in smcgen.simulate): tau is in N m, P in Pa (1e6 .. 1e7 in service).
+ACTUATOR_ATOL_SCALE = {"pneumatic": 1.0, "hydraulic": 1e8}
 
 
 class ThirdOrderPlant:
-    """The true robot with its actuators: x (3n,) = (q, qd, a), command u (n,) [A or V]."""
+    """The true robot with its actuators: x (3n,) = (q, qd, a), command u (n,) [A or V].
+
+    Same interface as smcgen.simulate.Plant (rhs, initial_state, signals, nx), which builds it
+    for any robot with a hydraulic joint.
+    """
+
+    has_actuator_state = True  # qdd depends on the state only, not on the command
 
     def __init__(self, model: RobotModel) -> None:
         self.model = model
         self.n = model.n
+        self.nx = 3 * model.n
         self.kinds = tuple(j.actuator.type for j in model.description.joints)
         if "torque" in self.kinds:
             raise ValueError("torque-driven joints have no actuator state; this plant is for third-order robots")
@@ -100,7 +92,7 @@ class ThirdOrderPlant:
         """Actuator torques tau (n,)."""
         return self.functions["torque"](x).full()[:, 0]
 
-    def at_rest(self, q0: np.ndarray) -> np.ndarray:
+    def initial_state(self, q0: np.ndarray) -> np.ndarray:
         """x0 (3n,): at rest at q0 with the actuator torque balancing gravity (tau = G(q0))."""
         q0 = np.asarray(q0, dtype=float).reshape(self.n)
         g = self.model.G(q0)
@@ -113,51 +105,14 @@ class ThirdOrderPlant:
                 a[k] = g[k]
         return np.concatenate([q0, np.zeros(self.n), a])
 
-    def atol(self) -> np.ndarray:
-        """Absolute tolerances per state entry: q, qd tight, actuator states in their units."""
-        return np.concatenate([np.full(2 * self.n, 1e-12), [ACTUATOR_ATOL[k] for k in self.kinds]])
+    def atol_scale(self) -> np.ndarray:
+        """Factor (nx,) on the integrator's absolute tolerance per state entry (see ACTUATOR_ATOL_SCALE)."""
+        return np.concatenate([np.ones(2 * self.n), [ACTUATOR_ATOL_SCALE[k] for k in self.kinds]])
 
-
-def run_closed_loop(
-    plant: ThirdOrderPlant,
-    step: Callable[[np.ndarray, np.ndarray], np.ndarray],
-    reference: Callable[[float], np.ndarray],
-    x0: np.ndarray,
-    duration: float,
-    sample_time: float,
-    rtol: float = 1e-10,
-) -> Trace:
-    """Sampled loop with zero-order hold (equations.md §3.3), DOP853 between samples.
-
-    step(y (3n,), ref (4n,)) -> u (n,): the controller (e.g. a generated C controller's step);
-    reference(t) -> (q_d, qd_d, qdd_d, qddd_d) stacked (4n,). No computation delay.
-    """
-    steps = int(round(duration / sample_time))
-    n = plant.n
-    ts = np.arange(steps + 1) * sample_time
-    xs = np.empty((steps + 1, 3 * n))
-    ys = np.empty((steps + 1, 3 * n))
-    us = np.empty((steps + 1, n))
-    x = np.asarray(x0, dtype=float).copy()
-    rhs, atol = plant.functions["rhs"], plant.atol()
-    for k, t in enumerate(ts):
-        xs[k] = x
-        ys[k] = plant.measure(x)
-        us[k] = step(ys[k], reference(float(t)))
-        if k == steps:
-            break
-        u = us[k].copy()
-        sol = solve_ivp(
-            lambda _t, z: rhs(z, u).full()[:, 0], (t, t + sample_time), x, method="DOP853", rtol=rtol, atol=atol
-        )
-        if not sol.success:
-            raise RuntimeError(f"integration failed at t = {t:.4g} s: {sol.message}")
-        x = sol.y[:, -1]
-    return Trace(ts, ys, us, xs)
-
-
-def constant_reference(q_d: np.ndarray) -> Callable[[float], np.ndarray]:
-    """Regulation to q_d: ref = (q_d, 0, 0, 0) (4n,)."""
-    q_d = np.asarray(q_d, dtype=float)
-    ref = np.concatenate([q_d, np.zeros(3 * q_d.size)])
-    return lambda _t: ref
+    def signals(self, x: np.ndarray, u: np.ndarray) -> dict[str, np.ndarray]:
+        """q, qd, qdd, tau (n,) each at state x (u is not needed: the torque is a state)."""
+        del u
+        n = self.n
+        y = self.measure(x)
+        return {"q": x[:n].copy(), "qd": x[n : 2 * n].copy(), "qdd": y[2 * n :], "tau": self.torque(x),
+                "P": x[2 * n :].copy()}

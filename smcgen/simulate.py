@@ -9,6 +9,9 @@ Plants (true parameters of the robot file):
 
 - pneumatic (§2.1), state x = (q, qd, tau):  M qdd = tau - C qd - G - Fv,  taudot = J i - B tau - E qd
 - torque (§2.3), state x = (q, qd):          M qdd = u - C qd - G - Fv
+- with any hydraulic joint (§2.2), state x = (q, qd, a), a = P (hydraulic) or tau (pneumatic):
+  the physical chain of :class:`smcgen.plant.ThirdOrderPlant` (orifice law with its clamp,
+  continuity equation, |P| <= P_s), tau = J_p A_2 P
 
 Typical use::
 
@@ -26,6 +29,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from .control.params import command_range
 from .errors import SmcgenError
 
 Array = np.ndarray
@@ -107,10 +111,26 @@ class Plant:
             self.J, self.B, self.E = (np.asarray(v, dtype=float).reshape(n) for v in (J, B, E))
         self.nx = 3 * n if self.pneumatic else 2 * n
 
+    @property
+    def has_actuator_state(self) -> bool:
+        """True when qdd follows from the state alone (the torque is a state, not the command)."""
+        return self.pneumatic
+
+    def atol_scale(self) -> float:
+        """Factor on the integrator's absolute tolerance (per state entry, or one for all)."""
+        return 1.0
+
     @classmethod
-    def from_robot(cls, robot: Any) -> "Plant":
-        """The plant of a RobotModel with its TRUE parameters (from the robot file)."""
+    def from_robot(cls, robot: Any) -> Any:
+        """The plant of a RobotModel with its TRUE parameters (from the robot file).
+
+        A robot with a hydraulic joint gets a :class:`smcgen.plant.ThirdOrderPlant` (physical state).
+        """
         n = robot.n
+        if any(j.actuator.type == "hydraulic" for j in robot.description.joints):
+            from .plant import ThirdOrderPlant
+
+            return ThirdOrderPlant(robot)
         fd = getattr(robot, "forward_dynamics", None)
         if fd is None:
 
@@ -220,11 +240,7 @@ def _read_ref(reference: Reference, t: float, n: int) -> list[Array]:
 
 
 def _actuator_range(robot: Any) -> tuple[Array, Array]:
-    lo, hi = [], []
-    for j in robot.description.joints:
-        rng = j.actuator.current if j.actuator.type == "pneumatic" else j.actuator.torque
-        lo.append(rng.min)
-        hi.append(rng.max)
+    lo, hi = zip(*(command_range(j.actuator) for j in robot.description.joints))
     return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
 
@@ -272,6 +288,7 @@ def simulate(
     has = {k: hasattr(controller_step, k) for k in records}
 
     x = plant.initial_state(np.zeros(n) if q0 is None else np.asarray(q0, dtype=float).reshape(n))
+    atol = atol * plant.atol_scale()
     out: dict[str, list[Any]] = {k: [] for k in ("t", "q", "qd", "qdd", "tau", "u", "q_d", "qd_d", "qdd_d", "qddd_d", *records)}
     first_step: float | None = Ts
     for k in range(n_samples):
@@ -284,7 +301,7 @@ def simulate(
             raise SimulationError(f"non-finite command {u} at t = {t:.6g} s (sample {k}), y = {y}")
         if enforce_limits:
             u = np.clip(u, u_min, u_max)
-        if not plant.pneumatic:  # the torque plant's qdd depends on the command just computed
+        if not plant.has_actuator_state:  # the torque plant's qdd depends on the command just computed
             sig = plant.signals(x, u)
         for name in ("q", "qd", "qdd", "tau"):
             out[name].append(np.array(sig[name]))
