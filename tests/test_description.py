@@ -66,6 +66,21 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "not_a_mapping.yaml": ("", "must hold a mapping of keys"),
     "empty_file.yaml": ("", "the file is empty"),
     "invalid_yaml_syntax.yaml": ("line 29", "not valid YAML"),
+    "hydraulic_theta_reaches_zero.yaml": ("joints[0].actuator.theta0", "reaches 0 at q = -0.5"),
+    "hydraulic_theta_reaches_pi.yaml": ("joints[1].actuator.theta0", "reaches pi at q = 0.641593"),
+    "hydraulic_cylinder_zero_length.yaml": ("joints[0].actuator.l_b", "cylinder length"),
+    "hydraulic_negative_bulk_modulus.yaml": ("joints[0].actuator.bulk_modulus", "must be > 0 (got -7e+08)"),
+    "hydraulic_zero_piston_area.yaml": ("joints[1].actuator.piston_area", "must be > 0 (got 0)"),
+    "hydraulic_discharge_above_one.yaml": ("joints[0].actuator.discharge_coefficient", "must be <= 1 (got 1.2)"),
+    "hydraulic_negative_leakage.yaml": ("joints[0].actuator.leakage", "must be >= 0"),
+    "hydraulic_input_inverted.yaml": ("joints[0].actuator.input", "min 1.0 is not below max -1.0"),
+    "hydraulic_missing_l_a.yaml": ("joints[0].actuator.l_a", "required key is missing"),
+    "hydraulic_measured_q_only.yaml": ("controller.measured", "[q] is not supported for hydraulic joints"),
+    "mixed_torque_hydraulic.yaml": ("joints[1].actuator.type", "one actuator kind"),
+    "scale_J_for_hydraulic.yaml": ("controller.nominal.scale.J", "hydraulic joints have no parameter J"),
+    "scale_k_o_for_pneumatic.yaml": ("controller.nominal.scale.k_o", "pneumatic joints have no parameter k_o"),
+    "gain_option_for_pneumatic.yaml": ("controller.nominal.gain", "only hydraulic joints"),
+    "lambda_for_hydraulic.yaml": ("controller.lambda", "hydraulic joints (relative degree 3) take 'lambda1'"),
     "does_not_exist.yaml": ("", "cannot read file"),  # deliberately absent from bad_inputs/
 }
 NOT_YAML = {"invalid_yaml_syntax.yaml", "duplicate_yaml_key.yaml"}  # PyYAML itself accepts duplicates
