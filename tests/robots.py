@@ -10,7 +10,18 @@ EXAMPLES = ROOT / "examples"
 PNEUMATIC_LEG = EXAMPLES / "pneumatic_leg.yaml"  # case study A (relative degree 3)
 TORQUE_LEG = EXAMPLES / "torque_leg.yaml"  # the same leg with direct torque (relative degree 2)
 
+HYDRAULIC_ARM = EXAMPLES / "hydraulic_arm.yaml"  # case study B1 (relative degree 3, hydraulic)
+HYDRAULIC_ARM_B2 = EXAMPLES / "hydraulic_arm_b2.yaml"  # case study B2: the chapter's reduced controller
+
 # Every shipped example, by name.
-SHIPPED: dict[str, Path] = {"pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LEG}
+SHIPPED: dict[str, Path] = {
+    "pneumatic_leg": PNEUMATIC_LEG,
+    "torque_leg": TORQUE_LEG,
+    "hydraulic_arm": HYDRAULIC_ARM,
+    "hydraulic_arm_b2": HYDRAULIC_ARM_B2,
+}
+# The hydraulic planar arms: the leg's closed form applies to their rigid part, and
+# tests/reference/hydraulic.py to their actuators and law (not tests/reference/leg.py's laws).
+HYDRAULIC: dict[str, Path] = {"hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2}
 # The examples that are planar 2-link legs, so that tests/reference/leg.py (the closed form) applies.
 LEGS: dict[str, Path] = {"pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LEG}
