@@ -52,18 +52,29 @@ class Cylinder:
     l_b: float
     theta0: float
 
+    def sin_cos(self, q: ca.SX) -> tuple[ca.SX, ca.SX]:
+        """(sin theta, cos theta) by the angle-addition formulas, theta = q + theta0.
+
+        Written from sin q, cos q, which the rigid-body model of a revolute joint already
+        computes: after common-subexpression elimination the generated C evaluates no extra
+        trigonometric function for the cylinder.
+        """
+        s0, c0 = math.sin(self.theta0), math.cos(self.theta0)
+        sq, cq = ca.sin(q), ca.cos(q)
+        return sq * c0 + cq * s0, cq * c0 - sq * s0
+
     def length(self, q: ca.SX) -> ca.SX:
         """l(q) = sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0)) [m]."""
-        return ca.sqrt(self.l_a**2 + self.l_b**2 - 2 * self.l_a * self.l_b * ca.cos(q + self.theta0))
+        return ca.sqrt(self.l_a**2 + self.l_b**2 - 2 * self.l_a * self.l_b * self.sin_cos(q)[1])
 
     def lever_arm(self, q: ca.SX) -> ca.SX:
         """J_p(q) = dl/dq = l_a l_b sin(theta) / l(q) [m/rad] (0.5.1 with the offset)."""
-        return self.l_a * self.l_b * ca.sin(q + self.theta0) / self.length(q)
+        return self.l_a * self.l_b * self.sin_cos(q)[0] / self.length(q)
 
     def lever_arm_slope(self, q: ca.SX) -> ca.SX:
         """dJ_p/dq = l_a l_b cos(theta) / l - J_p^2 / l [m/rad^2]; Jdot_p = slope * qd."""
         jp, ln = self.lever_arm(q), self.length(q)
-        return (self.l_a * self.l_b * ca.cos(q + self.theta0) - jp**2) / ln
+        return (self.l_a * self.l_b * self.sin_cos(q)[1] - jp**2) / ln
 
     def max_lever_arm(self, lower: float, upper: float) -> float:
         """max J_p over q in [lower, upper] (theta inside (0, pi), checked on load).
