@@ -75,7 +75,7 @@ class HydraulicBuilds:
     """Robot files (shipped or variants), models and compiled controllers, each made once."""
 
     def __init__(self, builds, factory) -> None:
-        self.builds, self.factory, self.paths, self.controllers = builds, factory, {}, {}
+        self.builds, self.factory, self.paths, self.models, self.controllers = builds, factory, {}, {}, {}
 
     def path(self, name: str) -> Path:
         if name in HYDRAULIC:
@@ -88,6 +88,13 @@ class HydraulicBuilds:
             path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
             self.paths[name] = path
         return self.paths[name]
+
+    def model(self, name: str):
+        if name in HYDRAULIC:
+            return self.builds.model(name)
+        if name not in self.models:
+            self.models[name] = smcgen.load(self.path(name))
+        return self.models[name]
 
     def controller(self, name: str):
         if name in HYDRAULIC:
@@ -325,7 +332,7 @@ LAW_ROBOTS = [*HYDRAULIC, *VARIANTS]
 
 @pytest.mark.parametrize("name", LAW_ROBOTS)
 def test_default_params_are_the_physics_times_scale(hyd, name):
-    model = smcgen.load(hyd.path(name))
+    model = hyd.model(name)
     expect = href.default_params(hyd.path(name))
     got = model.default_params()
     assert sorted(got) == sorted(expect)
@@ -336,11 +343,12 @@ def test_default_params_are_the_physics_times_scale(hyd, name):
 @pytest.mark.parametrize("name", LAW_ROBOTS)
 def test_c_casadi_numpy_agree(hyd, name, record_property):
     path = hyd.path(name)
-    model, ctl, law = smcgen.load(path), hyd.controller(name), href.HydraulicReferenceLaw(path)
+    model, ctl, law = hyd.model(name), hyd.controller(name), href.HydraulicReferenceLaw(path)
     rng = np.random.default_rng(SEED)
     worst = dict.fromkeys(("C-casadi u", "C-numpy u", "casadi-numpy u", "C-numpy s"), 0.0)
     floored = 0
-    for y, r in random_inputs(law, rng, 1000):
+    count = 1000 if name in HYDRAULIC else 400  # the variants share most of their code with B1
+    for y, r in random_inputs(law, rng, count):
         u = np.array(ctl.step(y, r))
         u_raw, s, status = np.array(ctl.u_raw), np.array(ctl.s), int(ctl.status)
         cu, _ = model.law(y, r)
@@ -352,7 +360,7 @@ def test_c_casadi_numpy_agree(hyd, name, record_property):
         np.testing.assert_array_equal(u, np.clip(u_raw, -1.0, 1.0))
         floored += int(np.any(np.abs(u_raw) > 1.0))
     record_property("figures", f"{name}: worst relative errors " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
-                    + f"; {floored} of 1000 commands saturate")
+                    + f"; {floored} of {count} commands saturate")
     assert all(v <= REL for v in worst.values()), worst
 
 
