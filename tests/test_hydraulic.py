@@ -226,8 +226,9 @@ def test_plant_is_the_physical_chain(arm):
     rng = np.random.default_rng(SEED)
     ps = np.array([a.Ps for a in refs])
     states = list(random_states(data, rng, 300))
-    # Beyond the clamp (P past P_s in the commanded direction) and at the relief bound.
-    states += [(np.array([0.1, -0.2]), np.array([0.5, -0.5]), np.array([0.999, -0.999]) * ps, np.array([0.5, -0.5]))]
+    # Beyond the clamp (P past P_s in the commanded direction, as an integrator may overshoot:
+    # no flow) and at the relief bound (P = P_s, rising: held).
+    states += [(np.array([0.1, -0.2]), np.array([0.5, -0.5]), np.array([1.02, -1.02]) * ps, np.array([0.5, -0.5]))]
     states += [(np.array([0.1, -0.2]), np.array([-0.5, 0.5]), np.array([1.0, -1.0]) * ps, np.array([0.5, -0.5]))]
     for q, qd, p, i in states:
         x = np.concatenate([q, qd, p])
