@@ -23,8 +23,8 @@ C_KEYWORDS = frozenset(
 
 # Relative degree of each actuator kind: joints of one robot must share it (one law).
 RELATIVE_DEGREE = {"pneumatic": 3, "hydraulic": 3, "torque": 2}
-# Which measured signals each relative degree's law can use (no observer in the format yet).
-MEASURED = {3: ["q", "qd", "qdd"], 2: ["q", "qd"]}
+# Which measured signals each actuator kind's law can use (no observer in the format yet).
+MEASURED = {"pneumatic": ["q", "qd", "qdd"], "hydraulic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
 # Scale factors that only exist for some actuator kinds (E is both third-order kinds' velocity term).
 ACTUATOR_SCALES = {
     "pneumatic": {"J", "B", "E"},
@@ -209,9 +209,10 @@ def _check_surface(kind: str, ctl: Any) -> None:
                 raise KeyedValueError(f"controller.{attr}", f"required for {kind} joints (relative degree 3)")
 
 
-def _check_measured(kind: str, ctl: Any) -> None:
+def _check_measured(kinds: list[str], ctl: Any) -> None:
     """The law needs the full state of its relative degree (no observer in the format yet)."""
-    allowed = MEASURED[2 if kind == "torque" else 3]
+    kind = _kind_label(kinds)
+    allowed = MEASURED[kinds[0]]  # one relative degree per robot, hence one list
     if list(ctl.measured) != allowed:
         raise KeyedValueError(
             "controller.measured",
@@ -261,6 +262,12 @@ def check_cylinder(joint: Any) -> Any:
     act = joint.actuator
     if getattr(act, "type", None) != "hydraulic":
         return joint
+    if joint.type != "revolute":
+        raise KeyedValueError(
+            "actuator.type",
+            f"a hydraulic actuator drives a revolute joint through its lever (l_a, l_b, theta0); "
+            f"{joint.type} hydraulic joints are not supported",
+        )
     lo, hi = joint.limits.position
     t_lo, t_hi = lo + act.theta0, hi + act.theta0
     # Largest cos(theta) over the range: 1 if a multiple of 2 pi lies in it, else an end's.
@@ -298,7 +305,7 @@ def check_robot(robot: Any) -> Any:
     _check_lengths(robot)
     ctl = robot.controller
     label = _kind_label(kinds)
-    _check_surface(label if kinds != ["torque"] else "torque", ctl)
-    _check_measured(label, ctl)
+    _check_surface(label, ctl)
+    _check_measured(kinds, ctl)
     _check_nominal(kinds, len(robot.joints), ctl.nominal)
     return robot
