@@ -56,7 +56,8 @@ def check_model(robot: RobotModel, file: str) -> None:
 
     Raises DescriptionError naming the file, the key and the reason, like the loader.
     """
-    problem = capacity_problem(robot.description, robot.G)
+    gravity = robot.functions["G"]
+    problem = capacity_problem(robot.description, lambda qs: gravity.map(len(qs))(qs.T).full().T)
     if problem is not None:
         raise DescriptionError(file, *problem)
 

@@ -414,6 +414,21 @@ def test_supply_pressure_too_low_for_gravity(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_supply_pressure_shortfall_is_located(tmp_path):
+    """At 40 bar the shoulder falls shortest at q = (-1, -1): the message says where and how much."""
+    text = HYDRAULIC_ARM.read_text(encoding="utf-8").replace("supply_pressure: 175.0e+5", "supply_pressure: 40.0e+5")
+    path = tmp_path / "short.yaml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(smcgen.DescriptionError) as info:
+        smcgen.load(path)
+    data = data_of(HYDRAULIC_ARM)
+    q = np.array([-1.0, -1.0])
+    shoulder = href.Actuator.from_mapping(data["joints"][0]["actuator"])
+    need = abs(legref.Leg(legref.params_from_file(data)).G(q)[0]) / (shoulder.Jp(q[0]) * shoulder.A2)
+    assert info.value.key == "joints[0].actuator.supply_pressure"
+    assert f"at q = [-1, -1] " in info.value.reason and f"needs {need:.4g} Pa" in info.value.reason
+
+
 def test_supply_pressure_that_holds_the_arm_passes(tmp_path):
     # 60 bar holds the arm over the whole joint box [-1, 1]^2 (40 bar does not: at q = (-1, -1)
     # the shoulder needs 42 bar for its 101 N m).

@@ -260,6 +260,13 @@ def constant_gain(robot: Robot, vals: ActuatorValues) -> ca.SX:
     return ca.vertcat(*g)
 
 
+def lever_arm_values(cyl: Cylinder, q: np.ndarray) -> np.ndarray:
+    """J_p at many angles: q (N,) -> (N,), numerically (one CasADi map call)."""
+    sym = ca.SX.sym("q")
+    fn = ca.Function("J_p", [sym], [cyl.lever_arm(sym)]).map(len(q))
+    return np.asarray(fn(np.asarray(q, dtype=float).reshape(1, -1))).reshape(-1)
+
+
 def capacity_problem(robot: Robot, gravity_of, samples: int = 41) -> tuple[str, str] | None:
     """The first hydraulic joint that cannot hold the robot against gravity, as (key, reason).
 
@@ -267,7 +274,7 @@ def capacity_problem(robot: Robot, gravity_of, samples: int = 41) -> tuple[str, 
     the supply). Where the static gravity torque |G_j(q)| needs more, the supply pressure is too
     low for the load: checked on a grid of `samples` points per joint over the joint box
     (at most 20 000 configurations, fewer points per joint for many joints).
-    gravity_of(q (n,)) -> G (n,) is the true model's gravity torque.
+    gravity_of(Q (N, n)) -> G (N, n) is the true model's gravity torque at N configurations.
     """
     idx = joints_of(robot, "hydraulic")
     if not idx:
@@ -276,19 +283,19 @@ def capacity_problem(robot: Robot, gravity_of, samples: int = 41) -> tuple[str, 
     per = max(3, min(samples, int(20000 ** (1.0 / n))))
     axes = [np.linspace(*j.limits.position, per) for j in robot.joints]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
+    g = np.abs(np.asarray(gravity_of(grid), dtype=float).reshape(grid.shape))
     cyl = cylinders(robot)
-    for q in grid:
-        g = np.asarray(gravity_of(q), dtype=float).reshape(n)
-        for k in idx:
-            act = robot.joints[k].actuator
-            jp = float(ca.evalf(cyl[k].lever_arm(ca.DM(q[k]))))
-            cap = jp * act.piston_area * act.supply_pressure
-            if abs(g[k]) >= cap:
-                need = abs(g[k]) / (jp * act.piston_area)
-                return (
-                    f"joints[{k}].actuator.supply_pressure",
-                    f"too low to hold the robot against gravity: at q = [{', '.join(f'{v:.4g}' for v in q)}] "
-                    f"the gravity torque {abs(g[k]):.4g} N m needs {need:.4g} Pa but the actuator's torque "
-                    f"range is J_p A_2 P_s = {cap:.4g} N m (P_s = {act.supply_pressure:.4g} Pa)",
-                )
+    for k in idx:
+        act = robot.joints[k].actuator
+        cap = lever_arm_values(cyl[k], grid[:, k]) * act.piston_area * act.supply_pressure
+        short = np.flatnonzero(g[:, k] >= cap)
+        if short.size:
+            w = short[np.argmax(g[short, k] / cap[short])]  # where the supply falls shortest
+            q, need = grid[w], g[w, k] / (cap[w] / act.supply_pressure)
+            return (
+                f"joints[{k}].actuator.supply_pressure",
+                f"too low to hold the robot against gravity: at q = [{', '.join(f'{v:.4g}' for v in q)}] "
+                f"the gravity torque {g[w, k]:.4g} N m needs {need:.4g} Pa but the actuator's torque "
+                f"range is J_p A_2 P_s = {cap[w]:.4g} N m (P_s = {act.supply_pressure:.4g} Pa)",
+            )
     return None
