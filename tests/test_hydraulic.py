@@ -415,23 +415,28 @@ def test_supply_pressure_too_low_for_gravity(tmp_path):
 
 
 def test_supply_pressure_shortfall_is_located(tmp_path):
-    """At 40 bar the shoulder falls shortest at q = (-1, -1): the message says where and how much."""
+    """At 40 bar the shoulder cannot hold the arm: the message gives the worst configuration of the
+    documented grid (41 points per joint over the joint box) and the pressure it needs."""
     text = HYDRAULIC_ARM.read_text(encoding="utf-8").replace("supply_pressure: 175.0e+5", "supply_pressure: 40.0e+5")
     path = tmp_path / "short.yaml"
     path.write_text(text, encoding="utf-8")
     with pytest.raises(smcgen.DescriptionError) as info:
         smcgen.load(path)
     data = data_of(HYDRAULIC_ARM)
-    q = np.array([-1.0, -1.0])
+    leg = legref.Leg(legref.params_from_file(data))
     shoulder = href.Actuator.from_mapping(data["joints"][0]["actuator"])
-    need = abs(legref.Leg(legref.params_from_file(data)).G(q)[0]) / (shoulder.Jp(q[0]) * shoulder.A2)
+    axis = np.linspace(-1.0, 1.0, 41)
+    grid = [np.array([a, b]) for a in axis for b in axis]
+    needs = [abs(leg.G(q)[0]) / (shoulder.Jp(q[0]) * shoulder.A2) for q in grid]
+    worst = grid[int(np.argmax(needs))]
     assert info.value.key == "joints[0].actuator.supply_pressure"
-    assert f"at q = [-1, -1] " in info.value.reason and f"needs {need:.4g} Pa" in info.value.reason
+    assert f"at q = [{worst[0]:.4g}, {worst[1]:.4g}] " in info.value.reason, info.value.reason
+    assert f"needs {max(needs):.4g} Pa" in info.value.reason, info.value.reason
 
 
 def test_supply_pressure_that_holds_the_arm_passes(tmp_path):
-    # 60 bar holds the arm over the whole joint box [-1, 1]^2 (40 bar does not: at q = (-1, -1)
-    # the shoulder needs 42 bar for its 101 N m).
+    # 60 bar holds the arm over the whole joint box [-1, 1]^2 (40 bar does not: at q = (-1, -0.55)
+    # the shoulder needs 43 bar for its 103.5 N m).
     text = HYDRAULIC_ARM.read_text(encoding="utf-8").replace("supply_pressure: 175.0e+5", "supply_pressure: 60.0e+5")
     path = tmp_path / "ok.yaml"
     path.write_text(text, encoding="utf-8")
