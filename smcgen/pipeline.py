@@ -11,12 +11,12 @@ import numpy as np
 from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .description import Robot, load_description
-from .errors import DescriptionError
-from .model.actuators import capacity_problem
 from .emit.cexpr import DOUBLE, Precision
 from .emit.plan import EmitPlan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
+from .errors import DescriptionError
+from .model.actuators import capacity_problem
 from .model.robot import RobotModel
 
 
