@@ -74,6 +74,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "hydraulic_discharge_above_one.yaml": ("joints[0].actuator.discharge_coefficient", "must be <= 1 (got 1.2)"),
     "hydraulic_negative_leakage.yaml": ("joints[0].actuator.leakage", "must be >= 0"),
     "hydraulic_input_inverted.yaml": ("joints[0].actuator.input", "min 1.0 is not below max -1.0"),
+    "hydraulic_lever_arm_negative.yaml": ("joints[0].actuator.theta0", "spans [3.5, 5.5] rad"),
     "hydraulic_prismatic.yaml": ("joints[0].actuator.type", "prismatic hydraulic joints are not supported"),
     "hydraulic_missing_l_a.yaml": ("joints[0].actuator.l_a", "required key is missing"),
     "hydraulic_measured_q_only.yaml": ("controller.measured", "[q] is not supported for hydraulic joints"),
