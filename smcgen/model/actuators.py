@@ -63,16 +63,37 @@ class Cylinder:
         sq, cq = ca.sin(q), ca.cos(q)
         return sq * c0 + cq * s0, cq * c0 - sq * s0
 
+    def length_sq(self, q: ca.SX) -> ca.SX:
+        """l(q)^2 = l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0) [m^2]."""
+        return self.l_a**2 + self.l_b**2 - 2 * self.l_a * self.l_b * self.sin_cos(q)[1]
+
     def length(self, q: ca.SX) -> ca.SX:
         """l(q) = sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0)) [m]."""
-        return ca.sqrt(self.l_a**2 + self.l_b**2 - 2 * self.l_a * self.l_b * self.sin_cos(q)[1])
+        return ca.sqrt(self.length_sq(q))
+
+    def moment(self, q: ca.SX) -> ca.SX:
+        """l_a l_b sin(theta) = J_p l [m^2]: twice the area of the attachment triangle."""
+        return self.l_a * self.l_b * self.sin_cos(q)[0]
 
     def lever_arm(self, q: ca.SX) -> ca.SX:
         """J_p(q) = dl/dq = l_a l_b sin(theta) / l(q) [m/rad] (0.5.1 with the offset)."""
-        return self.l_a * self.l_b * self.sin_cos(q)[0] / self.length(q)
+        return self.moment(q) / self.length(q)
+
+    def lever_arm_sq(self, q: ca.SX) -> ca.SX:
+        """J_p^2 = (l_a l_b sin theta)^2 / l^2 [m^2/rad^2], without the square root."""
+        return self.moment(q) ** 2 / self.length_sq(q)
+
+    def lever_arm_ratio(self, q: ca.SX) -> ca.SX:
+        """(dJ_p/dq) / J_p = cot(theta) - l_a l_b sin(theta) / l^2 [1/rad]; Jdot_p/J_p = ratio qd.
+
+        From dJ_p/dq = (l_a l_b cos theta - J_p^2) / l and J_p l = l_a l_b sin theta; written
+        without the square root, so that B does not wait for it in the generated code.
+        """
+        sn, cs = self.sin_cos(q)
+        return cs / sn - self.moment(q) / self.length_sq(q)
 
     def lever_arm_slope(self, q: ca.SX) -> ca.SX:
-        """dJ_p/dq = l_a l_b cos(theta) / l - J_p^2 / l [m/rad^2]; Jdot_p = slope * qd."""
+        """dJ_p/dq = (l_a l_b cos(theta) - J_p^2) / l [m/rad^2]; Jdot_p = slope * qd."""
         jp, ln = self.lever_arm(q), self.length(q)
         return (self.l_a * self.l_b * self.sin_cos(q)[1] - jp**2) / ln
 
@@ -128,12 +149,12 @@ def hydraulic_constants(act: HydraulicActuator) -> HydraulicConstants:
 
 def hydraulic_b(cyl: Cylinder, c: HydraulicConstants, q: ca.SX, qd: ca.SX) -> ca.SX:
     """B(q, qd) = 4 beta0 k_f / V_t - Jdot_p / J_p [1/s] (corrected (0.5.6))."""
-    return c.b_leak - cyl.lever_arm_slope(q) * qd / cyl.lever_arm(q)
+    return c.b_leak - cyl.lever_arm_ratio(q) * qd
 
 
 def hydraulic_e(cyl: Cylinder, c: HydraulicConstants, q: ca.SX) -> ca.SX:
     """E(q) = 4 beta0 A_2^2 J_p^2 / V_t [N m/rad] (corrected (0.5.6))."""
-    return c.e0 * cyl.lever_arm(q) ** 2
+    return c.e0 * cyl.lever_arm_sq(q)
 
 
 def valve_factor(cyl: Cylinder, c: HydraulicConstants, q: ca.SX, tau: ca.SX, sign: ca.SX) -> ca.SX:
