@@ -165,7 +165,9 @@ def valve_factor(cyl: Cylinder, c: HydraulicConstants, q: ca.SX, tau: ca.SX, sig
     the supply (see VALVE_FLOOR).
     """
     jp = cyl.lever_arm(q)
-    drop = c.supply - sign * tau / (c.area * jp)
+    # tau / (A_2 J_p) is the load pressure; dividing before applying the sign keeps the
+    # division off the path from the law's right-hand side (which sets the sign) to i.
+    drop = c.supply - sign * (tau / (c.area * jp))
     return jp * ca.sqrt(ca.fmax(drop, VALVE_FLOOR * c.supply))
 
 
