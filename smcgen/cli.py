@@ -22,13 +22,15 @@ def main() -> None:
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Output folder (default: generated/<name>/). Replaced only when the build succeeds.")
 @click.option("--no-python", is_flag=True, help="Emit and check the C core only; no Python extension.")
-def build(robot_file: Path, out: Path | None, no_python: bool) -> None:
+@click.option("--precision", type=click.Choice(["double", "float"]), default="double", show_default=True,
+              help="Real type of the generated controller: float for targets with a single-precision FPU.")
+def build(robot_file: Path, out: Path | None, no_python: bool, precision: str) -> None:
     """Generate the C controller of ROBOT_FILE, check it and compile its Python binding."""
     from .pipeline import build as do_build
 
     start = time.perf_counter()
     try:
-        folder = do_build(robot_file, out, python=not no_python)
+        folder = do_build(robot_file, out, python=not no_python, precision=precision)
     except SmcgenError as err:
         click.echo(f"error: {err}", err=True)
         sys.exit(2)

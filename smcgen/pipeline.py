@@ -11,7 +11,8 @@ import numpy as np
 from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .description import Robot, load_description
-from .emit.cexpr import DOUBLE, Precision
+from .emit.cexpr import DOUBLE, PRECISIONS, Precision
+from .errors import BuildError
 from .emit.plan import EmitPlan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
@@ -62,16 +63,31 @@ def default_out(robot: RobotModel) -> Path:
     return Path("generated") / robot.name
 
 
-def build(path: str | Path, out: str | Path | None = None, python: bool = True) -> Path:
+def precision_of(name: str) -> Precision:
+    try:
+        return PRECISIONS[name]
+    except KeyError:
+        raise BuildError(f"precision {name!r} is not one of {sorted(PRECISIONS)}") from None
+
+
+def build(
+    path: str | Path, out: str | Path | None = None, python: bool = True, precision: str = "double"
+) -> Path:
     """Generate, write and compile the controller of a robot file into `out`.
 
     `out` defaults to generated/<name>/. The folder is replaced only when everything
     succeeded; on any error the previous content is left exactly as it was.
+    precision: "double", or "float" for targets with a single-precision FPU (every real of
+    the controller's API and code is then float; the plant model for simulation stays double).
     Returns the output folder.
     """
+    prec = precision_of(precision)
     robot = load(path)
-    plan = plan_of(robot)
-    files = render(plan)
+    try:
+        plan = plan_of(robot, prec)
+        files = render(plan)
+    except ValueError as err:  # e.g. a constant outside the range of float
+        raise BuildError(f"{path}: {err}") from None
     out_dir = Path(out) if out is not None else default_out(robot)
     with staged(out_dir) as stage:
         write_files(files, stage)

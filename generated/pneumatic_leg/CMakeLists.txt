@@ -11,3 +11,9 @@ find_library(M_LIBRARY m)
 if(M_LIBRARY)
   target_link_libraries(pneumatic_leg PUBLIC ${M_LIBRARY})
 endif()
+
+# The 1 kHz loop of example_main.c, only when this folder is the top-level project.
+if(CMAKE_CURRENT_SOURCE_DIR STREQUAL CMAKE_SOURCE_DIR)
+  add_executable(pneumatic_leg_example example_main.c)
+  target_link_libraries(pneumatic_leg_example pneumatic_leg)
+endif()

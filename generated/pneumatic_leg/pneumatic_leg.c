@@ -5,14 +5,14 @@
 #include "pneumatic_leg.h"
 
 /* The law reads the params struct member by member; this fails to compile if padding
- * ever made the struct differ from NP doubles (the Python binding relies on it). */
-typedef char pneumatic_leg_params_are_packed[(sizeof(pneumatic_leg_params_t) == PNEUMATIC_LEG_NP * sizeof(double)) ? 1 : -1];
+ * ever made the struct differ from NP reals (the Python binding relies on it). */
+typedef char pneumatic_leg_params_are_packed[(sizeof(pneumatic_leg_params_t) == PNEUMATIC_LEG_NP * sizeof(pneumatic_leg_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi) ---- */
 
-void pneumatic_leg_M(const double q[], double M[])
+void pneumatic_leg_M(const pneumatic_leg_real_t q[], pneumatic_leg_real_t M[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
   w0 = 1.5;
   w1 = -0.15;
   w2 = q[0];
@@ -75,11 +75,11 @@ void pneumatic_leg_M(const double q[], double M[])
   M[3] = w0;
 }
 
-void pneumatic_leg_C(const double q[], const double qd[], double C[])
+void pneumatic_leg_C(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t C[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25;
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  pneumatic_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
+  pneumatic_leg_real_t w24, w25;
   w0 = 0.5;
   w1 = 1.5;
   w2 = -0.3;
@@ -211,9 +211,9 @@ void pneumatic_leg_C(const double q[], const double qd[], double C[])
   C[3] = w0;
 }
 
-void pneumatic_leg_G(const double q[], double G[])
+void pneumatic_leg_G(const pneumatic_leg_real_t q[], pneumatic_leg_real_t G[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8;
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8;
   w0 = q[0];
   w1 = cos(w0);
   w2 = 1.22625;
@@ -240,9 +240,9 @@ void pneumatic_leg_G(const double q[], double G[])
   G[1] = w3;
 }
 
-void pneumatic_leg_Fv(const double qd[], double Fv[])
+void pneumatic_leg_Fv(const pneumatic_leg_real_t qd[], pneumatic_leg_real_t Fv[])
 {
-  double w0, w1;
+  pneumatic_leg_real_t w0, w1;
   w0 = 0.05;
   w1 = qd[0];
   w0 = (w0 * w1);
@@ -253,10 +253,10 @@ void pneumatic_leg_Fv(const double qd[], double Fv[])
   Fv[1] = w0;
 }
 
-void pneumatic_leg_Mdot(const double q[], const double qd[], double Mdot[])
+void pneumatic_leg_Mdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t Mdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19;
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  pneumatic_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19;
   w0 = 1.5;
   w1 = -0.3;
   w2 = q[0];
@@ -353,12 +353,12 @@ void pneumatic_leg_Mdot(const double q[], const double qd[], double Mdot[])
   Mdot[3] = w0;
 }
 
-void pneumatic_leg_Cdot(const double q[], const double qd[], const double qdd[], double Cdot[])
+void pneumatic_leg_Cdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], const pneumatic_leg_real_t qdd[], pneumatic_leg_real_t Cdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  double w36, w37, w38, w39, w40, w41, w42, w43;
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  pneumatic_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
+  pneumatic_leg_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
+  pneumatic_leg_real_t w36, w37, w38, w39, w40, w41, w42, w43;
   w0 = 0.5;
   w1 = 1.5;
   w2 = -0.15;
@@ -616,10 +616,10 @@ void pneumatic_leg_Cdot(const double q[], const double qd[], const double qdd[],
   Cdot[3] = w0;
 }
 
-void pneumatic_leg_Gdot(const double q[], const double qd[], double Gdot[])
+void pneumatic_leg_Gdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t Gdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12;
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  pneumatic_leg_real_t w12;
   w0 = q[0];
   w1 = cos(w0);
   w2 = 1.22625;
@@ -664,10 +664,10 @@ void pneumatic_leg_Gdot(const double q[], const double qd[], double Gdot[])
   Gdot[1] = w4;
 }
 
-void pneumatic_leg_Fvdot(const double qd[], const double qdd[], double Fvdot[])
+void pneumatic_leg_Fvdot(const pneumatic_leg_real_t qd[], const pneumatic_leg_real_t qdd[], pneumatic_leg_real_t Fvdot[])
 {
+  pneumatic_leg_real_t w0, w1;
   (void)qd;
-  double w0, w1;
   w0 = 0.05;
   w1 = qdd[0];
   w0 = (w0 * w1);
@@ -680,17 +680,17 @@ void pneumatic_leg_Fvdot(const double qd[], const double qdd[], double Fvdot[])
 
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
-static void pneumatic_leg_law(const double y[], const double ref[], const double lambda1[], const double lambda2[], const double F[], const double K[], const double phi[], const double u_min[], const double u_max[], const double J[], const double B[], const double E[], const double viscous[], const double coulomb[], const double armature[], const double mass[], const double com[], const double inertia[], const double gravity[], double u_raw[], double s[])
+static void pneumatic_leg_law(const pneumatic_leg_real_t y[], const pneumatic_leg_real_t ref[], const pneumatic_leg_real_t lambda1[], const pneumatic_leg_real_t lambda2[], const pneumatic_leg_real_t F[], const pneumatic_leg_real_t K[], const pneumatic_leg_real_t phi[], const pneumatic_leg_real_t u_min[], const pneumatic_leg_real_t u_max[], const pneumatic_leg_real_t J[], const pneumatic_leg_real_t B[], const pneumatic_leg_real_t E[], const pneumatic_leg_real_t viscous[], const pneumatic_leg_real_t coulomb[], const pneumatic_leg_real_t armature[], const pneumatic_leg_real_t mass[], const pneumatic_leg_real_t com[], const pneumatic_leg_real_t inertia[], const pneumatic_leg_real_t gravity[], pneumatic_leg_real_t u_raw[], pneumatic_leg_real_t s[])
 {
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  pneumatic_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
+  pneumatic_leg_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
+  pneumatic_leg_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
+  pneumatic_leg_real_t w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
+  pneumatic_leg_real_t w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
+  pneumatic_leg_real_t w72, w73, w74, w75, w76;
   (void)u_min;
   (void)u_max;
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-  double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-  double w72, w73, w74, w75, w76;
   w0 = mass[0];
   w1 = com[2];
   w2 = y[0];
@@ -1335,7 +1335,7 @@ static void pneumatic_leg_law(const double y[], const double ref[], const double
 
 /* ---- Controller ---- */
 
-static const double pneumatic_leg_defaults[PNEUMATIC_LEG_NP] = {
+static const pneumatic_leg_real_t pneumatic_leg_defaults[PNEUMATIC_LEG_NP] = {
     40.0, 90.0, 400.0, 900.0,
     10.0, 5.0, 5.0, 5.0,
     1.0, 1.0, -0.02, -0.02,
@@ -1351,7 +1351,7 @@ static const double pneumatic_leg_defaults[PNEUMATIC_LEG_NP] = {
     -9.81,
 };
 
-static int pneumatic_leg_finite(const double v[], int size)
+static int pneumatic_leg_finite(const pneumatic_leg_real_t v[], int size)
 {
     int i;
     for (i = 0; i < size; ++i) {
@@ -1367,12 +1367,39 @@ void pneumatic_leg_params_default(pneumatic_leg_params_t *p)
     memcpy(p, pneumatic_leg_defaults, sizeof(pneumatic_leg_defaults));
 }
 
+int pneumatic_leg_params_check(const pneumatic_leg_params_t *p)
+{
+    int i, ok = 1;
+    ok = ok && pneumatic_leg_finite(p->lambda1, 2);
+    ok = ok && pneumatic_leg_finite(p->lambda2, 2);
+    ok = ok && pneumatic_leg_finite(p->F, 2);
+    ok = ok && pneumatic_leg_finite(p->K, 2);
+    ok = ok && pneumatic_leg_finite(p->phi, 2);
+    ok = ok && pneumatic_leg_finite(p->J, 2);
+    ok = ok && pneumatic_leg_finite(p->B, 2);
+    ok = ok && pneumatic_leg_finite(p->E, 2);
+    ok = ok && pneumatic_leg_finite(p->viscous, 2);
+    ok = ok && pneumatic_leg_finite(p->coulomb, 2);
+    ok = ok && pneumatic_leg_finite(p->armature, 2);
+    ok = ok && pneumatic_leg_finite(p->mass, 2);
+    ok = ok && pneumatic_leg_finite(p->com, 6);
+    ok = ok && pneumatic_leg_finite(p->inertia, 12);
+    ok = ok && pneumatic_leg_finite(p->gravity, 3);
+    for (i = 0; i < PNEUMATIC_LEG_N; ++i) {
+        /* Comparisons with NaN are false, so a NaN limit fails here too. */
+        const pneumatic_leg_real_t lo = p->u_min[i], hi = p->u_max[i];
+        ok = ok && lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0);
+    }
+    return ok;
+}
+
 void pneumatic_leg_reset(pneumatic_leg_ctl_t *c)
 {
     int i;
     for (i = 0; i < PNEUMATIC_LEG_N; ++i) {
-        /* The held command starts at zero, brought inside the limits. */
-        c->u[i] = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
+        /* The held command starts at zero, brought inside the limits (zero if they are invalid). */
+        const pneumatic_leg_real_t v = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
+        c->u[i] = isfinite(v) ? v : 0.0;
         c->u_raw[i] = 0.0;
         c->s[i] = 0.0;
     }
@@ -1385,16 +1412,21 @@ void pneumatic_leg_init(pneumatic_leg_ctl_t *c)
     pneumatic_leg_reset(c);
 }
 
-int pneumatic_leg_step(pneumatic_leg_ctl_t *c, const double y[], const double ref[], double u[])
+int pneumatic_leg_step(pneumatic_leg_ctl_t *c, const pneumatic_leg_real_t y[], const pneumatic_leg_real_t ref[],
+    pneumatic_leg_real_t u[])
 {
     const pneumatic_leg_params_t *p = &c->params;
-    double u_raw[PNEUMATIC_LEG_N], s[PNEUMATIC_LEG_N];
+    pneumatic_leg_real_t u_raw[PNEUMATIC_LEG_N], s[PNEUMATIC_LEG_N];
     int i, status = PNEUMATIC_LEG_STATUS_OK;
 
     memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
+    if (!pneumatic_leg_params_check(p)) {
+        status |= PNEUMATIC_LEG_STATUS_BAD_PARAM;
+    }
     if (!pneumatic_leg_finite(y, PNEUMATIC_LEG_NY) || !pneumatic_leg_finite(ref, PNEUMATIC_LEG_NREF)) {
         status |= PNEUMATIC_LEG_STATUS_BAD_INPUT;
-    } else {
+    }
+    if (status == PNEUMATIC_LEG_STATUS_OK) {
         pneumatic_leg_law(y, ref, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, u_raw, s);
         memcpy(c->u_raw, u_raw, sizeof(u_raw));
         memcpy(c->s, s, sizeof(s));
@@ -1403,15 +1435,18 @@ int pneumatic_leg_step(pneumatic_leg_ctl_t *c, const double y[], const double re
         }
     }
     for (i = 0; i < PNEUMATIC_LEG_N; ++i) {
-        /* Hold the last command when it could not be computed; clip either way, since
-         * the limits may have changed since it was issued. */
-        double v = (status & PNEUMATIC_LEG_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
-        double clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
-        if (clipped != v) {
-            status |= PNEUMATIC_LEG_STATUS_SATURATED;
+        /* Hold the last command when it could not be computed; clip either way (when the
+         * limits are valid), since the limits may have changed since it was issued. */
+        const pneumatic_leg_real_t v = (status & PNEUMATIC_LEG_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        pneumatic_leg_real_t clipped = v;
+        if (!(status & PNEUMATIC_LEG_STATUS_BAD_PARAM)) {
+            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            if (clipped != v) {
+                status |= PNEUMATIC_LEG_STATUS_SATURATED;
+            }
         }
         if (!isfinite(clipped)) {
-            clipped = 0.0; /* non-finite limits: zero is the only safe command left */
+            clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;
         u[i] = clipped;

@@ -5,14 +5,14 @@
 #include "torque_leg.h"
 
 /* The law reads the params struct member by member; this fails to compile if padding
- * ever made the struct differ from NP doubles (the Python binding relies on it). */
-typedef char torque_leg_params_are_packed[(sizeof(torque_leg_params_t) == TORQUE_LEG_NP * sizeof(double)) ? 1 : -1];
+ * ever made the struct differ from NP reals (the Python binding relies on it). */
+typedef char torque_leg_params_are_packed[(sizeof(torque_leg_params_t) == TORQUE_LEG_NP * sizeof(torque_leg_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi) ---- */
 
-void torque_leg_M(const double q[], double M[])
+void torque_leg_M(const torque_leg_real_t q[], torque_leg_real_t M[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
+  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
   w0 = 1.5;
   w1 = -0.15;
   w2 = q[0];
@@ -75,11 +75,11 @@ void torque_leg_M(const double q[], double M[])
   M[3] = w0;
 }
 
-void torque_leg_C(const double q[], const double qd[], double C[])
+void torque_leg_C(const torque_leg_real_t q[], const torque_leg_real_t qd[], torque_leg_real_t C[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25;
+  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  torque_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
+  torque_leg_real_t w24, w25;
   w0 = 0.5;
   w1 = 1.5;
   w2 = -0.3;
@@ -211,9 +211,9 @@ void torque_leg_C(const double q[], const double qd[], double C[])
   C[3] = w0;
 }
 
-void torque_leg_G(const double q[], double G[])
+void torque_leg_G(const torque_leg_real_t q[], torque_leg_real_t G[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8;
+  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8;
   w0 = q[0];
   w1 = cos(w0);
   w2 = 1.22625;
@@ -240,9 +240,9 @@ void torque_leg_G(const double q[], double G[])
   G[1] = w3;
 }
 
-void torque_leg_Fv(const double qd[], double Fv[])
+void torque_leg_Fv(const torque_leg_real_t qd[], torque_leg_real_t Fv[])
 {
-  double w0, w1;
+  torque_leg_real_t w0, w1;
   w0 = 0.05;
   w1 = qd[0];
   w0 = (w0 * w1);
@@ -253,10 +253,10 @@ void torque_leg_Fv(const double qd[], double Fv[])
   Fv[1] = w0;
 }
 
-void torque_leg_Mdot(const double q[], const double qd[], double Mdot[])
+void torque_leg_Mdot(const torque_leg_real_t q[], const torque_leg_real_t qd[], torque_leg_real_t Mdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19;
+  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  torque_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19;
   w0 = 1.5;
   w1 = -0.3;
   w2 = q[0];
@@ -353,12 +353,12 @@ void torque_leg_Mdot(const double q[], const double qd[], double Mdot[])
   Mdot[3] = w0;
 }
 
-void torque_leg_Cdot(const double q[], const double qd[], const double qdd[], double Cdot[])
+void torque_leg_Cdot(const torque_leg_real_t q[], const torque_leg_real_t qd[], const torque_leg_real_t qdd[], torque_leg_real_t Cdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  double w36, w37, w38, w39, w40, w41, w42, w43;
+  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  torque_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
+  torque_leg_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
+  torque_leg_real_t w36, w37, w38, w39, w40, w41, w42, w43;
   w0 = 0.5;
   w1 = 1.5;
   w2 = -0.15;
@@ -616,10 +616,10 @@ void torque_leg_Cdot(const double q[], const double qd[], const double qdd[], do
   Cdot[3] = w0;
 }
 
-void torque_leg_Gdot(const double q[], const double qd[], double Gdot[])
+void torque_leg_Gdot(const torque_leg_real_t q[], const torque_leg_real_t qd[], torque_leg_real_t Gdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12;
+  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  torque_leg_real_t w12;
   w0 = q[0];
   w1 = cos(w0);
   w2 = 1.22625;
@@ -664,10 +664,10 @@ void torque_leg_Gdot(const double q[], const double qd[], double Gdot[])
   Gdot[1] = w4;
 }
 
-void torque_leg_Fvdot(const double qd[], const double qdd[], double Fvdot[])
+void torque_leg_Fvdot(const torque_leg_real_t qd[], const torque_leg_real_t qdd[], torque_leg_real_t Fvdot[])
 {
+  torque_leg_real_t w0, w1;
   (void)qd;
-  double w0, w1;
   w0 = 0.05;
   w1 = qdd[0];
   w0 = (w0 * w1);
@@ -680,14 +680,14 @@ void torque_leg_Fvdot(const double qd[], const double qdd[], double Fvdot[])
 
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
-static void torque_leg_law(const double y[], const double ref[], const double lambda[], const double F[], const double K[], const double phi[], const double u_min[], const double u_max[], const double viscous[], const double coulomb[], const double armature[], const double mass[], const double com[], const double inertia[], const double gravity[], double u_raw[], double s[])
+static void torque_leg_law(const torque_leg_real_t y[], const torque_leg_real_t ref[], const torque_leg_real_t lambda[], const torque_leg_real_t F[], const torque_leg_real_t K[], const torque_leg_real_t phi[], const torque_leg_real_t u_min[], const torque_leg_real_t u_max[], const torque_leg_real_t viscous[], const torque_leg_real_t coulomb[], const torque_leg_real_t armature[], const torque_leg_real_t mass[], const torque_leg_real_t com[], const torque_leg_real_t inertia[], const torque_leg_real_t gravity[], torque_leg_real_t u_raw[], torque_leg_real_t s[])
 {
+  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  torque_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
+  torque_leg_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
+  torque_leg_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45;
   (void)u_min;
   (void)u_max;
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45;
   w0 = mass[0];
   w1 = com[2];
   w2 = y[0];
@@ -1024,7 +1024,7 @@ static void torque_leg_law(const double y[], const double ref[], const double la
 
 /* ---- Controller ---- */
 
-static const double torque_leg_defaults[TORQUE_LEG_NP] = {
+static const torque_leg_real_t torque_leg_defaults[TORQUE_LEG_NP] = {
     20.0, 20.0, 10.0, 4.0,
     1.0, 1.0, 0.5, 0.5,
     -15.0, -15.0, 15.0, 15.0,
@@ -1038,7 +1038,7 @@ static const double torque_leg_defaults[TORQUE_LEG_NP] = {
     -9.81,
 };
 
-static int torque_leg_finite(const double v[], int size)
+static int torque_leg_finite(const torque_leg_real_t v[], int size)
 {
     int i;
     for (i = 0; i < size; ++i) {
@@ -1054,12 +1054,35 @@ void torque_leg_params_default(torque_leg_params_t *p)
     memcpy(p, torque_leg_defaults, sizeof(torque_leg_defaults));
 }
 
+int torque_leg_params_check(const torque_leg_params_t *p)
+{
+    int i, ok = 1;
+    ok = ok && torque_leg_finite(p->lambda, 2);
+    ok = ok && torque_leg_finite(p->F, 2);
+    ok = ok && torque_leg_finite(p->K, 2);
+    ok = ok && torque_leg_finite(p->phi, 2);
+    ok = ok && torque_leg_finite(p->viscous, 2);
+    ok = ok && torque_leg_finite(p->coulomb, 2);
+    ok = ok && torque_leg_finite(p->armature, 2);
+    ok = ok && torque_leg_finite(p->mass, 2);
+    ok = ok && torque_leg_finite(p->com, 6);
+    ok = ok && torque_leg_finite(p->inertia, 12);
+    ok = ok && torque_leg_finite(p->gravity, 3);
+    for (i = 0; i < TORQUE_LEG_N; ++i) {
+        /* Comparisons with NaN are false, so a NaN limit fails here too. */
+        const torque_leg_real_t lo = p->u_min[i], hi = p->u_max[i];
+        ok = ok && lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0);
+    }
+    return ok;
+}
+
 void torque_leg_reset(torque_leg_ctl_t *c)
 {
     int i;
     for (i = 0; i < TORQUE_LEG_N; ++i) {
-        /* The held command starts at zero, brought inside the limits. */
-        c->u[i] = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
+        /* The held command starts at zero, brought inside the limits (zero if they are invalid). */
+        const torque_leg_real_t v = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
+        c->u[i] = isfinite(v) ? v : 0.0;
         c->u_raw[i] = 0.0;
         c->s[i] = 0.0;
     }
@@ -1072,16 +1095,21 @@ void torque_leg_init(torque_leg_ctl_t *c)
     torque_leg_reset(c);
 }
 
-int torque_leg_step(torque_leg_ctl_t *c, const double y[], const double ref[], double u[])
+int torque_leg_step(torque_leg_ctl_t *c, const torque_leg_real_t y[], const torque_leg_real_t ref[],
+    torque_leg_real_t u[])
 {
     const torque_leg_params_t *p = &c->params;
-    double u_raw[TORQUE_LEG_N], s[TORQUE_LEG_N];
+    torque_leg_real_t u_raw[TORQUE_LEG_N], s[TORQUE_LEG_N];
     int i, status = TORQUE_LEG_STATUS_OK;
 
     memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
+    if (!torque_leg_params_check(p)) {
+        status |= TORQUE_LEG_STATUS_BAD_PARAM;
+    }
     if (!torque_leg_finite(y, TORQUE_LEG_NY) || !torque_leg_finite(ref, TORQUE_LEG_NREF)) {
         status |= TORQUE_LEG_STATUS_BAD_INPUT;
-    } else {
+    }
+    if (status == TORQUE_LEG_STATUS_OK) {
         torque_leg_law(y, ref, p->lambda, p->F, p->K, p->phi, p->u_min, p->u_max, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, u_raw, s);
         memcpy(c->u_raw, u_raw, sizeof(u_raw));
         memcpy(c->s, s, sizeof(s));
@@ -1090,15 +1118,18 @@ int torque_leg_step(torque_leg_ctl_t *c, const double y[], const double ref[], d
         }
     }
     for (i = 0; i < TORQUE_LEG_N; ++i) {
-        /* Hold the last command when it could not be computed; clip either way, since
-         * the limits may have changed since it was issued. */
-        double v = (status & TORQUE_LEG_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
-        double clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
-        if (clipped != v) {
-            status |= TORQUE_LEG_STATUS_SATURATED;
+        /* Hold the last command when it could not be computed; clip either way (when the
+         * limits are valid), since the limits may have changed since it was issued. */
+        const torque_leg_real_t v = (status & TORQUE_LEG_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        torque_leg_real_t clipped = v;
+        if (!(status & TORQUE_LEG_STATUS_BAD_PARAM)) {
+            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            if (clipped != v) {
+                status |= TORQUE_LEG_STATUS_SATURATED;
+            }
         }
         if (!isfinite(clipped)) {
-            clipped = 0.0; /* non-finite limits: zero is the only safe command left */
+            clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;
         u[i] = clipped;

@@ -12,13 +12,19 @@ typedef struct {
     torque_leg_ctl_t ctl;
 } CtlObject;
 
-/* Copy a 1-D array-like of `size` doubles into dst; fast path for contiguous float64. */
-static int read_vector(PyObject *obj, double *dst, npy_intp size, const char *what)
+/* Copy a 1-D array-like of `size` numbers into dst (converted to torque_leg_real_t); fast path for
+ * contiguous float64. */
+static int read_vector(PyObject *obj, torque_leg_real_t *dst, npy_intp size, const char *what)
 {
     PyArrayObject *arr;
+    const double *src;
+    npy_intp i;
     if (PyArray_Check(obj) && PyArray_TYPE((PyArrayObject *)obj) == NPY_DOUBLE
         && PyArray_IS_C_CONTIGUOUS((PyArrayObject *)obj) && PyArray_SIZE((PyArrayObject *)obj) == size) {
-        memcpy(dst, PyArray_DATA((PyArrayObject *)obj), (size_t)size * sizeof(double));
+        src = (const double *)PyArray_DATA((PyArrayObject *)obj);
+        for (i = 0; i < size; ++i) {
+            dst[i] = (torque_leg_real_t)src[i];
+        }
         return 1;
     }
     arr = (PyArrayObject *)PyArray_FROMANY(obj, NPY_DOUBLE, 0, 1, NPY_ARRAY_IN_ARRAY);
@@ -31,17 +37,25 @@ static int read_vector(PyObject *obj, double *dst, npy_intp size, const char *wh
         Py_DECREF(arr);
         return 0;
     }
-    memcpy(dst, PyArray_DATA(arr), (size_t)size * sizeof(double));
+    src = (const double *)PyArray_DATA(arr);
+    for (i = 0; i < size; ++i) {
+        dst[i] = (torque_leg_real_t)src[i];
+    }
     Py_DECREF(arr);
     return 1;
 }
 
-static PyObject *new_array(const double *src, npy_intp rows, npy_intp cols)
+/* A new float64 array (rows,) or (rows, cols) from torque_leg_real_t values. */
+static PyObject *new_array(const torque_leg_real_t *src, npy_intp rows, npy_intp cols)
 {
     npy_intp dims[2] = {rows, cols};
+    npy_intp i, size = rows * (cols > 0 ? cols : 1);
     PyObject *arr = PyArray_SimpleNew(cols > 0 ? 2 : 1, dims, NPY_DOUBLE);
     if (arr != NULL) {
-        memcpy(PyArray_DATA((PyArrayObject *)arr), src, (size_t)(rows * (cols > 0 ? cols : 1)) * sizeof(double));
+        double *dst = (double *)PyArray_DATA((PyArrayObject *)arr);
+        for (i = 0; i < size; ++i) {
+            dst[i] = (double)src[i];
+        }
     }
     return arr;
 }
@@ -69,7 +83,7 @@ static PyObject *ctl_new(PyTypeObject *type, PyObject *args, PyObject *kwds)
 
 static PyObject *ctl_step(CtlObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    double y[TORQUE_LEG_NY], ref[TORQUE_LEG_NREF], u[TORQUE_LEG_N];
+    torque_leg_real_t y[TORQUE_LEG_NY], ref[TORQUE_LEG_NREF], u[TORQUE_LEG_N];
     if (!check_nargs(nargs, 2, "step") || !read_vector(args[0], y, TORQUE_LEG_NY, "y")
         || !read_vector(args[1], ref, TORQUE_LEG_NREF, "ref")) {
         return NULL;
@@ -151,7 +165,7 @@ static PyTypeObject CtlType = {
 /* Model functions of the robot, through the same compiled C. */
 static PyObject *py_M(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[1][TORQUE_LEG_N], out[4];
+    torque_leg_real_t in[1][TORQUE_LEG_N], out[4];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 1, "M")) {
@@ -168,7 +182,7 @@ static PyObject *py_M(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 
 static PyObject *py_C(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[2][TORQUE_LEG_N], out[4];
+    torque_leg_real_t in[2][TORQUE_LEG_N], out[4];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 2, "C")) {
@@ -185,7 +199,7 @@ static PyObject *py_C(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 
 static PyObject *py_G(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[1][TORQUE_LEG_N], out[2];
+    torque_leg_real_t in[1][TORQUE_LEG_N], out[2];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 1, "G")) {
@@ -202,7 +216,7 @@ static PyObject *py_G(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 
 static PyObject *py_Fv(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[1][TORQUE_LEG_N], out[2];
+    torque_leg_real_t in[1][TORQUE_LEG_N], out[2];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 1, "Fv")) {
@@ -219,7 +233,7 @@ static PyObject *py_Fv(PyObject *module, PyObject *const *args, Py_ssize_t nargs
 
 static PyObject *py_Mdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[2][TORQUE_LEG_N], out[4];
+    torque_leg_real_t in[2][TORQUE_LEG_N], out[4];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 2, "Mdot")) {
@@ -236,7 +250,7 @@ static PyObject *py_Mdot(PyObject *module, PyObject *const *args, Py_ssize_t nar
 
 static PyObject *py_Cdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[3][TORQUE_LEG_N], out[4];
+    torque_leg_real_t in[3][TORQUE_LEG_N], out[4];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 3, "Cdot")) {
@@ -253,7 +267,7 @@ static PyObject *py_Cdot(PyObject *module, PyObject *const *args, Py_ssize_t nar
 
 static PyObject *py_Gdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[2][TORQUE_LEG_N], out[2];
+    torque_leg_real_t in[2][TORQUE_LEG_N], out[2];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 2, "Gdot")) {
@@ -270,7 +284,7 @@ static PyObject *py_Gdot(PyObject *module, PyObject *const *args, Py_ssize_t nar
 
 static PyObject *py_Fvdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
-    double in[2][TORQUE_LEG_N], out[2];
+    torque_leg_real_t in[2][TORQUE_LEG_N], out[2];
     Py_ssize_t k;
     (void)module;
     if (!check_nargs(nargs, 2, "Fvdot")) {

@@ -20,7 +20,12 @@ import numpy as np
 from .. import naming
 from ..errors import BuildError
 
-STRICT_FLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic")
+# The generated C meets all of these under gcc and clang (tests/test_c_compilers.py); -Wvla
+# makes "no variable-length arrays" a compile error.
+STRICT_FLAGS = (
+    "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshadow", "-Wconversion", "-Wdouble-promotion",
+    "-Wvla",
+)
 STAMP = "stamp.json"
 
 
@@ -28,9 +33,15 @@ def compiler() -> str:
     return os.environ.get("CC", "cc")
 
 
+def simulation_sources(folder: Path, robot: str) -> list[str]:
+    """The plant and batch driver files of a folder, when it has them (C files first)."""
+    names = (f"{robot}_plant.c", f"{robot}_batch.c", f"{robot}_plant.h", f"{robot}_batch.h")
+    return [n for n in names if (Path(folder) / n).exists()]
+
+
 def source_hash(folder: Path, robot: str) -> str:
     h = hashlib.sha256()
-    for name in (f"{robot}.h", f"{robot}.c", f"{robot}_py.c"):
+    for name in (f"{robot}.h", f"{robot}.c", f"{robot}_py.c", *simulation_sources(folder, robot)):
         h.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
     h.update(sysconfig.get_config_var("EXT_SUFFIX").encode())
     return h.hexdigest()
@@ -43,8 +54,8 @@ def extension_path(folder: Path, robot: str) -> Path:
     return folder / "build" / f"{naming.extension_module(robot)}-{tag}{sysconfig.get_config_var('EXT_SUFFIX')}"
 
 
-def _run(cmd: list[str], what: str) -> None:
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+def _run(cmd: list[str], what: str, cwd: Path | None = None) -> None:
+    proc = subprocess.run(cmd, capture_output=True, text=True, cwd=cwd)
     if proc.returncode != 0:
         detail = (proc.stderr or proc.stdout).strip().splitlines()
         first = detail[0] if detail else f"exit code {proc.returncode}"
@@ -57,15 +68,20 @@ def compile_folder(folder: Path, robot: str, python: bool = True) -> None:
     build = folder / "build"
     build.mkdir(exist_ok=True)
     cc = compiler()
-    jobs = [([cc, *STRICT_FLAGS, "-O2", "-c", str(folder / f"{robot}.c"), "-o", str(build / f"{robot}.o")],
-             "strict C99 compile of the core")]
+    sim = [str(folder / n) for n in simulation_sources(folder, robot) if n.endswith(".c")]
+    # The core, then the simulation files and the example loop (objects land in build/).
+    strict = [str(folder / f"{robot}.c"), *sim]
+    if (folder / "example_main.c").exists():
+        strict.append(str(folder / "example_main.c"))
+    jobs = [([cc, *STRICT_FLAGS, "-O2", "-c", *strict], "strict C99 compile of the core")]
     if python:
         includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{folder}"]
         ext = extension_path(folder, robot)
         jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", "-shared", *includes, str(folder / f"{robot}.c"),
-                      str(folder / f"{robot}_py.c"), "-o", str(ext), "-lm"], "compile of the Python extension"))
+                      str(folder / f"{robot}_py.c"), *sim, "-o", str(ext), "-lm"],
+                     "compile of the Python extension"))
     with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
-        for fut in [pool.submit(_run, cmd, what) for cmd, what in jobs]:
+        for fut in [pool.submit(_run, cmd, what, build) for cmd, what in jobs]:
             fut.result()
     if python:
         (build / STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")

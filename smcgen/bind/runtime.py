@@ -17,6 +17,11 @@ STATUS_OK = 0
 STATUS_SATURATED = 1
 STATUS_BAD_INPUT = 2
 STATUS_NUMERIC = 4
+STATUS_BAD_PARAM = 8
+STATUS_ERROR_MASK = STATUS_BAD_INPUT | STATUS_NUMERIC | STATUS_BAD_PARAM
+
+# manifest "precision" -> numpy dtype of the C real type
+DTYPES = {"double": np.float64, "float": np.float32}
 
 
 class Params:
@@ -25,10 +30,10 @@ class Params:
     `ctl.params.K` is a live (n,) view; `ctl.params.K = [1, 2]` writes through.
     """
 
-    def __init__(self, owner: Any, layout: list[dict[str, Any]]) -> None:
+    def __init__(self, owner: Any, layout: list[dict[str, Any]], dtype: Any = np.float64) -> None:
         # The memoryview does not own the C struct: keep its owner alive with the views.
         object.__setattr__(self, "_owner", owner)
-        flat = np.frombuffer(owner.params_memory(), dtype=np.float64)
+        flat = np.frombuffer(owner.params_memory(), dtype=dtype)
         views = {f["name"]: flat[f["offset"] : f["offset"] + f["size"]] for f in layout}
         object.__setattr__(self, "_views", views)
         object.__setattr__(self, "_flat", flat)
@@ -41,7 +46,7 @@ class Params:
 
     def __setattr__(self, name: str, value: Any) -> None:
         view = self.__getattr__(name)
-        view[:] = np.broadcast_to(np.asarray(value, dtype=float), view.shape)
+        view[:] = np.broadcast_to(np.asarray(value, dtype=float), view.shape)  # rounds for float builds
 
     def __dir__(self) -> list[str]:
         return list(self._views)
@@ -69,7 +74,8 @@ class Controller:
         self.manifest = manifest
         self._c = module.Controller()
         self.step = self._c.step  # bound C method: no Python frame per call
-        self.params = Params(self._c, manifest["params"])
+        self.precision: str = manifest.get("precision", "double")
+        self.params = Params(self._c, manifest["params"], DTYPES[self.precision])
         self.n: int = manifest["n"]
         self.ny: int = manifest["ny"]
         self.nref: int = manifest["nref"]

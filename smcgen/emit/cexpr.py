@@ -11,6 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 _BINARY = {
     ca.OP_ADD: "({a} + {b})",
@@ -68,12 +69,23 @@ class Precision:
         text = repr(float(value))
         if text in ("inf", "-inf", "nan"):
             raise ValueError(f"non-finite constant {text} in a generated expression")
+        if self.ctype == "float":
+            if abs(float(value)) > FLT_MAX:
+                raise ValueError(f"constant {text} is outside the range of float")
+            # The shortest text that reads back as the float nearest to the value (what a
+            # cast would give), e.g. 1.95f rather than 1.9500000000000002f.
+            text = str(np.float32(value))
         if "e" not in text and "." not in text:
             text += ".0"
         return text + self.literal_suffix
 
 
+FLT_MAX = 3.4028234663852886e38
+
 DOUBLE = Precision()
+FLOAT = Precision("float", "f", "f")
+# Build option name -> how reals are spelled (smcgen build --precision).
+PRECISIONS: dict[str, Precision] = {"double": DOUBLE, "float": FLOAT}
 
 
 @dataclass(frozen=True)
@@ -83,16 +95,18 @@ class CFunction:
     name: str
     text: str
     operations: int  # arithmetic instructions, inputs/outputs/constants excluded
+    locals: int = 0  # scalar temporaries (w0, w1, ...) on the stack: the function's whole work space
 
 
 def emit_function(
     fn: ca.Function, c_name: str, in_names: list[str], out_names: list[str], prec: Precision = DOUBLE,
-    static: bool = True,
+    static: bool = True, real: str | None = None,
 ) -> CFunction:
     """One C function `void c_name(const real in0[], ..., real out0[], ...)`.
 
     Inputs and outputs are dense; output j is written in CasADi's column-major order, so a
     caller wanting row-major passes the transpose. Every output entry is written.
+    `real` spells the scalar type (e.g. a typedef of prec.ctype); default prec.ctype.
     """
     if not fn.is_a("SXFunction"):
         raise TypeError("emit_function needs an SX function")
@@ -100,7 +114,7 @@ def emit_function(
         if not fn.sparsity_out(j).is_dense():
             raise ValueError(f"output {j} of {fn.name()} is sparse; densify it first")
     names = prec.names()
-    real = prec.ctype
+    real = real or prec.ctype
     body: list[str] = []
     used_inputs: set[int] = set()
     ops = 0
@@ -136,5 +150,5 @@ def emit_function(
     params = [f"const {real} {in_names[i]}[]" for i in range(fn.n_in())]
     params += [f"{real} {out_names[j]}[]" for j in range(fn.n_out())]
     head = f"{'static ' if static else ''}void {c_name}({', '.join(params)})"
-    text = "\n".join([head, "{", *unused, *decl, *body, "}"]) + "\n"
-    return CFunction(c_name, text, ops)
+    text = "\n".join([head, "{", *decl, *unused, *body, "}"]) + "\n"
+    return CFunction(c_name, text, ops, len(written))

@@ -14,6 +14,7 @@ from ..control.law import Law
 from ..control.params import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
+from .plant import PlantPlan, make_plant
 
 _DOCS = {
     "M": "mass matrix M(q)",
@@ -62,6 +63,7 @@ class EmitPlan:
     law: CFunction
     input_hash: str
     precision: Precision
+    plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
@@ -76,7 +78,10 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
     # CasADi writes column-major; the transpose makes the C array row-major.
     flat = ca.densify(ca.vec(expr.T))
     dense = ca.Function(quantity, syms, [flat])
-    c = emit_function(dense, naming.symbol(robot.name, quantity), list(args), [quantity], prec, static=False)
+    c = emit_function(
+        dense, naming.symbol(robot.name, quantity), list(args), [quantity], prec, static=False,
+        real=naming.symbol(robot.name, "real_t"),
+    )
     return ModelFunction(quantity, _DOCS[quantity], args, quantity, rows, cols, c)
 
 
@@ -86,7 +91,10 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_unit = "A" if rd == 3 else "N m"
     in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
-    law_c = emit_function(law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec)
+    law_c = emit_function(
+        law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec,
+        real=naming.symbol(robot.name, "real_t"),
+    )
     return EmitPlan(
         robot=robot.name,
         n=robot.n,
@@ -104,4 +112,5 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
         law=law_c,
         input_hash=input_hash,
         precision=prec,
+        plant=make_plant(robot, law.ny),
     )

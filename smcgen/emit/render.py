@@ -14,7 +14,8 @@ import casadi as ca
 import jinja2
 
 from .. import __version__, naming
-from .plan import EmitPlan
+from .cexpr import DOUBLE
+from .plan import EmitPlan, Signal
 
 # (template, output path pattern); the list is data, as in acados' interface.
 TEMPLATES: tuple[tuple[str, str], ...] = (
@@ -23,6 +24,14 @@ TEMPLATES: tuple[tuple[str, str], ...] = (
     ("binding.c.j2", "{robot}_py.c"),
     ("CMakeLists.txt.j2", "CMakeLists.txt"),
     ("Makefile.j2", "Makefile"),
+    ("example_main.c.j2", "example_main.c"),
+)
+# Rendered only when the plan has a plant (the batch simulator needs it).
+PLANT_TEMPLATES: tuple[tuple[str, str], ...] = (
+    ("plant.h.j2", "{robot}_plant.h"),
+    ("plant.c.j2", "{robot}_plant.c"),
+    ("batch.h.j2", "{robot}_batch.h"),
+    ("batch.c.j2", "{robot}_batch.c"),
 )
 MANIFEST = "manifest.json"
 CORE_CFLAGS = "-std=c99 -O2 -Wall -Wextra -pedantic"
@@ -50,7 +59,13 @@ def _environment() -> jinja2.Environment:
 
 
 def _default_rows(plan: EmitPlan) -> list[str]:
-    values = [plan.precision.literal(v) for v in plan.params.default_vector()]
+    values = []
+    for f in plan.params.fields:
+        for v in f.default:
+            try:
+                values.append(plan.precision.literal(v))
+            except ValueError as err:
+                raise ValueError(f"parameter {f.name}: {err}") from None
     return [", ".join(values[i : i + 4]) + "," for i in range(0, len(values), 4)]
 
 
@@ -76,8 +91,90 @@ def _model_context(plan: EmitPlan) -> list[dict[str, object]]:
     return out
 
 
+LIMIT_FIELDS = ("u_min", "u_max")  # may be infinite; every other parameter must be finite
+_PRECISION_DOC = {
+    "double": "IEEE double precision",
+    "float": "single precision: smcgen build --precision float",
+}
+
+
+def _workspace(plan: EmitPlan) -> list[str]:
+    """The header's account of the stack space of every function (no other memory is used)."""
+    lines = [
+        f"{plan.robot}_step: u_raw[{plan.n}] and s[{plan.n}], plus {plan.law.locals} scalar temporaries "
+        "of the law",
+    ]
+    lines += [f"{f.c.name}: {f.c.locals} scalar temporaries" for f in plan.model]
+    return lines
+
+
+def _math_names(plan: EmitPlan) -> dict[str, str]:
+    names = plan.precision.names()
+    return {"zero": names["zero"], "fmin": names["fmin"], "fmax": names["fmax"]}
+
+
+def _loop(plan: EmitPlan) -> dict[str, object]:
+    """The example loop's timing: period in ns, ticks per second, rate in words."""
+    hz = 1.0 / plan.sample_time
+    rate = f"{hz / 1000:g} kHz" if hz >= 1000 else f"{hz:g} Hz"
+    return {"period_ns": int(round(plan.sample_time * 1e9)), "default_ticks": max(1, int(round(hz))), "rate": rate}
+
+
+def _rows(values: list[str], width: int = 4) -> list[str]:
+    return [", ".join(values[i : i + width]) + "," for i in range(0, len(values), width)]
+
+
+def _plant_context(plan: EmitPlan) -> dict[str, object]:
+    """Names, layouts and code of the plant and batch files (empty without a plant)."""
+    pl = plan.plant
+    if pl is None:
+        return {}
+    offsets = pl.params.offsets()
+    fields = [
+        {"name": f.name, "offset": offsets[f.name][0], "end": offsets[f.name][0] + f.size - 1, "size": f.size,
+         "unit": f.unit, "doc": f.doc, "macro": naming.macro(plan.robot, f"plant_{f.name}")}
+        for f in pl.params.fields
+    ]
+    ctl_offsets = plan.params.offsets()
+    pneumatic = pl.actuator == "pneumatic"
+    return {
+        "plant_nx": pl.nx,
+        "plant_ny": pl.ny,
+        "plant_np": pl.params.size,
+        "plant_state": [Signal(name, unit) for name, unit in pl.state],
+        "plant_params": fields,
+        "plant_measured": ", ".join(pl.measured),
+        "plant_doc": (
+            "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd."
+            if pneumatic else "Direct torque (equations.md §2.3): M qdd = u - C qd - G - Fv."
+        ),
+        "plant_rest_doc": ", the actuator torque balancing gravity (tau = G(q0))" if pneumatic else "",
+        "plant_default_rows": _rows([DOUBLE.literal(v) for v in pl.params.default_vector()]),
+        "plant_rhs": pl.rhs.text,
+        "plant_y": pl.y.text,
+        "plant_rest": pl.rest.text,
+        "plant_rhs_prototype": pl.rhs.text.split("\n", 1)[0],
+        "plant_y_prototype": pl.y.text.split("\n", 1)[0],
+        "plant_rest_prototype": pl.rest.text.split("\n", 1)[0],
+        "plant_umin": naming.macro(plan.robot, "plant_u_min"),
+        "plant_umax": naming.macro(plan.robot, "plant_u_max"),
+        "param_copies": [
+            {"name": f.name, "offset": ctl_offsets[f.name][0], "size": f.size} for f in plan.params.fields
+        ],
+    }
+
+
 def context(plan: EmitPlan) -> dict[str, object]:
     return {
+        **_plant_context(plan),
+        **_math_names(plan),
+        **_loop(plan),
+        "real": plan.precision.ctype,
+        "real_t": naming.symbol(plan.robot, "real_t"),
+        "precision": plan.precision.ctype,
+        "precision_doc": _PRECISION_DOC[plan.precision.ctype],
+        "workspace": _workspace(plan),
+        "finite_fields": [f for f in plan.params.fields if f.name not in LIMIT_FIELDS],
         "robot": plan.robot,
         "NAME": naming.macro_prefix(plan.robot),
         "module": naming.extension_module(plan.robot),
@@ -104,6 +201,31 @@ def context(plan: EmitPlan) -> dict[str, object]:
     }
 
 
+def _plant_manifest(plan: EmitPlan) -> dict[str, object] | None:
+    pl = plan.plant
+    if pl is None:
+        return None
+    offsets = pl.params.offsets()
+    return {
+        "actuator": pl.actuator,
+        "nx": pl.nx,
+        "ny": pl.ny,
+        "np": pl.params.size,
+        "measured": list(pl.measured),
+        "state": [{"name": n, "unit": u} for n, u in pl.state],
+        "params": [
+            {"name": f.name, "offset": offsets[f.name][0], "size": f.size, "unit": f.unit, "doc": f.doc,
+             "default": list(f.default)}
+            for f in pl.params.fields
+        ],
+        "functions": {
+            k: {"c_name": c.name, "operations": c.operations}
+            for k, c in (("rhs", pl.rhs), ("y", pl.y), ("rest", pl.rest))
+        },
+        "sources": [path.format(robot=plan.robot) for _, path in PLANT_TEMPLATES if path.endswith(".c")],
+    }
+
+
 def manifest(plan: EmitPlan) -> dict[str, object]:
     """Machine-readable description of the generated folder (read by the binding loader)."""
     sig = lambda signals: [{"name": s.name, "unit": s.unit} for s in signals]  # noqa: E731
@@ -114,6 +236,7 @@ def manifest(plan: EmitPlan) -> dict[str, object]:
         "ny": plan.ny,
         "nref": plan.nref,
         "np": plan.params.size,
+        "precision": plan.precision.ctype,
         "relative_degree": plan.relative_degree,
         "sample_time": plan.sample_time,
         "switching": plan.switching,
@@ -129,6 +252,7 @@ def manifest(plan: EmitPlan) -> dict[str, object]:
             "law": {"c_name": plan.law.name, "operations": plan.law.operations},
         },
         "extension_module": naming.extension_module(plan.robot),
+        "plant": _plant_manifest(plan),
         "versions": {"smcgen": __version__, "casadi": ca.__version__},
         "input_hash": plan.input_hash,
     }
@@ -137,6 +261,7 @@ def manifest(plan: EmitPlan) -> dict[str, object]:
 def render(plan: EmitPlan) -> dict[str, str]:
     env = _environment()
     ctx = context(plan)
-    files = {path.format(robot=plan.robot): env.get_template(tpl).render(**ctx) for tpl, path in TEMPLATES}
+    templates = TEMPLATES + (PLANT_TEMPLATES if plan.plant is not None else ())
+    files = {path.format(robot=plan.robot): env.get_template(tpl).render(**ctx) for tpl, path in templates}
     files[MANIFEST] = json.dumps(manifest(plan), indent=2, sort_keys=True) + "\n"
     return files

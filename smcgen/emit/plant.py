@@ -1,0 +1,143 @@
+"""The true plant in C, for closed-loop simulation: forward dynamics with its parameters as inputs.
+
+The controller's model functions carry the robot's own parameter values as constants; the plant
+here takes them as one run-time vector instead (`<robot>_plant_params` layout below), so that a
+batch of simulations can perturb masses, friction or the actuator per run. Emitted always in
+double precision (the plant is the truth the controller is measured against).
+
+    x = (q, qd, tau) pneumatic (§2.1): M qdd = tau - C qd - G - Fv,  tau_dot = J u - B tau - E qd
+    x = (q, qd)      torque (§2.3):    M qdd = u - C qd - G - Fv
+
+qdd is M^-1 (...) by a symbolic LDL^T factorisation of the symmetric positive definite M
+(straight-line, no pivoting needed), about n^3/6 multiply-adds, which for the small n of a
+robot leg or arm is cheaper than any general solve.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .. import naming
+from ..control.params import ParamField, ParamLayout
+from ..model.rigid import RigidParams, coriolis, friction, mass_matrix_and_potential, true_params
+from ..model.robot import RobotModel
+from .cexpr import DOUBLE, CFunction, emit_function
+
+# Actuator kinds whose plant is emitted (others: no plant, so no batch simulation).
+PLANT_ACTUATORS = ("pneumatic", "torque")
+
+
+@dataclass(frozen=True)
+class PlantPlan:
+    """What the plant files hold: sizes, layouts and the three C functions."""
+
+    actuator: str
+    nx: int
+    ny: int
+    state: tuple[tuple[str, str], ...]  # (name, unit) per state entry
+    measured: tuple[str, ...]  # blocks of y, e.g. ("q", "qd", "qdd")
+    params: ParamLayout  # the plant parameter vector; defaults = the robot file's values
+    rhs: CFunction  # (x, u, p) -> xdot
+    y: CFunction  # (x, u, p) -> y, the controller's measurement
+    rest: CFunction  # (q0, p) -> x0, at rest at q0 (pneumatic torque balancing gravity)
+
+
+def spd_solve(m: ca.SX, b: ca.SX) -> ca.SX:
+    """x with m x = b for a symmetric positive definite m, by LDL^T (no square roots)."""
+    n = m.shape[0]
+    low = [[ca.SX(0)] * n for _ in range(n)]
+    d: list[ca.SX] = []
+    for j in range(n):
+        d.append(m[j, j] - sum((low[j][k] * low[j][k] * d[k] for k in range(j)), ca.SX(0)))
+        for i in range(j + 1, n):
+            low[i][j] = (m[i, j] - sum((low[i][k] * low[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    z: list[ca.SX] = []
+    for i in range(n):
+        z.append(b[i] - sum((low[i][k] * z[k] for k in range(i)), ca.SX(0)))
+    x: list[ca.SX] = [ca.SX(0)] * n
+    for i in reversed(range(n)):
+        x[i] = z[i] / d[i] - sum((low[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
+
+
+def _actuator(robot: RobotModel) -> str:
+    kinds = {j.actuator.type for j in robot.description.joints}
+    return kinds.pop() if len(kinds) == 1 else "mixed"
+
+
+def plant_layout(robot: RobotModel) -> ParamLayout:
+    """Plant parameters, defaults from the robot file: rigid body, friction, actuator, range."""
+    n = robot.n
+    par = true_params(robot.description)
+    joints = robot.description.joints
+    tup = lambda a: tuple(float(v) for v in np.asarray(a, dtype=float))  # noqa: E731
+    fields = [
+        ParamField("mass", n, "kg", "body masses", tup(par.mass)),
+        ParamField("com", 3 * n, "m", "centres of mass, body by body (x, y, z)", tup(par.com)),
+        ParamField("inertia", 6 * n, "kg m^2", "inertia about the centre of mass (ixx, ixy, ixz, iyy, iyz, izz)",
+                   tup(par.inertia)),
+        ParamField("viscous", n, "N m s/rad", "viscous friction", tup(par.viscous)),
+        ParamField("coulomb", n, "N m", "Coulomb friction", tup(par.coulomb)),
+        ParamField("armature", n, "kg m^2", "reflected actuator inertia", tup(par.armature)),
+        ParamField("gravity", 3, "m/s^2", "gravity in the base frame", tup(par.gravity)),
+    ]
+    if _actuator(robot) == "pneumatic":
+        for key, unit in (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad")):
+            fields.append(ParamField(key, n, unit, f"actuator {key}", tup([getattr(j.actuator, key) for j in joints])))
+        rng, unit = [j.actuator.current for j in joints], "A"
+    else:
+        rng, unit = [j.actuator.torque for j in joints], "N m"
+    fields += [
+        ParamField("u_min", n, unit, "actuator range: the applied command is clipped to it", tup([r.min for r in rng])),
+        ParamField("u_max", n, unit, "actuator range (upper)", tup([r.max for r in rng])),
+    ]
+    return ParamLayout(tuple(fields))
+
+
+def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
+    """The plant of a robot, or None when its actuators (or measurement) have no plant here."""
+    kind = _actuator(robot)
+    measured = tuple(robot.description.controller.measured)
+    n = robot.n
+    if kind not in PLANT_ACTUATORS or len(measured) * n != ny:
+        return None
+    layout = plant_layout(robot)
+    p = ca.SX.sym("p", layout.size)
+    f = {name: p[a : a + s] for name, (a, s) in layout.offsets().items()}
+    rigid = RigidParams(mass=f["mass"], com=f["com"], inertia=f["inertia"], viscous=f["viscous"],
+                        coulomb=f["coulomb"], armature=f["armature"], gravity=f["gravity"])
+    pneumatic = kind == "pneumatic"
+    nx = 3 * n if pneumatic else 2 * n
+    x, u, q0 = ca.SX.sym("x", nx), ca.SX.sym("u", n), ca.SX.sym("q0", n)
+    q, qd = x[:n], x[n : 2 * n]
+    tau = x[2 * n :] if pneumatic else u
+    kin = robot.kinematics
+    m, potential = mass_matrix_and_potential(kin, rigid, q)
+    g = ca.gradient(potential, q)
+    bias = ca.mtimes(coriolis(m, q, qd), qd) + g + friction(kin, rigid, qd)
+    qdd = spd_solve(m, tau - bias)
+    parts = [qd, qdd]
+    if pneumatic:
+        parts.append(f["J"] * u - f["B"] * tau - f["E"] * qd)
+    xdot = ca.vertcat(*parts)
+    blocks = {"q": q, "qd": qd, "qdd": qdd}
+    y = ca.vertcat(*[blocks[b] for b in measured])
+    _, pot0 = mass_matrix_and_potential(kin, rigid, q0)
+    rest = ca.vertcat(q0, ca.SX.zeros(n), *([ca.gradient(pot0, q0)] if pneumatic else []))
+
+    real = "double"
+    sym = lambda q_: naming.symbol(robot.name, q_)  # noqa: E731
+    cse = {"cse": True}
+    rhs_c = emit_function(ca.Function("rhs", [x, u, p], [xdot], cse), sym("plant_rhs"), ["x", "u", "p"], ["xdot"],
+                          DOUBLE, static=False, real=real)
+    y_c = emit_function(ca.Function("y", [x, u, p], [y], cse), sym("plant_y"), ["x", "u", "p"], ["y"],
+                        DOUBLE, static=False, real=real)
+    rest_c = emit_function(ca.Function("rest", [q0, p], [rest], cse), sym("plant_rest"), ["q0", "p"], ["x0"],
+                           DOUBLE, static=False, real=real)
+    units = {"q": "rad", "qd": "rad/s", "tau": "N m"}
+    blocks_x = ["q", "qd"] + (["tau"] if pneumatic else [])
+    state = tuple((f"{b}[{j}]", units[b]) for b in blocks_x for j in robot.joint_names)
+    return PlantPlan(kind, nx, ny, state, measured, layout, rhs_c, y_c, rest_c)
