@@ -74,7 +74,10 @@ def test_non_finite_signal_holds_the_last_command_and_recovers(ctl):
 def test_huge_finite_inputs_overflow_to_numeric_and_hold(ctl):
     rng = np.random.default_rng(2)
     held = ctl.step(*ordinary(ctl, rng)).copy()
-    huge = 1e300 if ctl.precision == "double" else 3e38
+    # Near the largest finite value, so that even a law linear in the state overflows (a reduced
+    # nominal model, e.g. hydraulic_arm_b2's H-hat = 0 with C-hat at q_med = 0, has no product of
+    # states: 1e300 only gives 1e305 there, finite); s = edd + lambda1 ed + lambda2 e overflows.
+    huge = 1e308 if ctl.precision == "double" else 3e38
     u = ctl.step(np.full(ctl.ny, huge), np.zeros(ctl.nref))
     assert ctl.status & STATUS_NUMERIC and not ctl.status & STATUS_BAD_INPUT
     assert not np.all(np.isfinite(ctl.u_raw))  # the intermediate really was non-finite
