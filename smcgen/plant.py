@@ -14,7 +14,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from .model.actuators import cylinder_of, pressure_rate
+from .model.actuators import cylinder_of, pressure_rate, relieved
 from .model.robot import RobotModel
 
 # Per actuator kind: how much larger its state's absolute tolerance is than that of q and qd
@@ -55,10 +55,7 @@ class ThirdOrderPlant:
             act = joint.actuator
             if kind == "hydraulic":
                 p_dot = pressure_rate(cylinder_of(act), act, q[k], qd[k], a[k], u[k])
-                # |P| <= P_s: at the bound the pressure cannot rise further (a relief valve).
-                ps = act.supply_pressure
-                p_dot = ca.if_else(a[k] >= ps, ca.fmin(p_dot, 0), ca.if_else(a[k] <= -ps, ca.fmax(p_dot, 0), p_dot))
-                out.append(p_dot)
+                out.append(relieved(p_dot, a[k], act.supply_pressure))
             else:
                 out.append(act.J * u[k] - act.B * a[k] - act.E * qd[k])
         return ca.vertcat(*out)

@@ -127,9 +127,14 @@ def test_inverted_limits_are_bad_params_and_open_limits_are_allowed(ctl):
     ctl.reset()  # reset with invalid limits still gives a finite held command
     assert np.all(np.isfinite(ctl.u))
     ctl.params.u_min, ctl.params.u_max = -np.inf, np.inf
-    y, ref = np.full(ctl.ny, 0.3), np.full(ctl.nref, -0.3)
-    u = ctl.step(y, ref)
-    assert ctl.status == 0 and np.array_equal(u, ctl.u_raw) and np.all(np.isfinite(u))
+    # Errors large enough to command beyond the old limits (a hydraulic valve's gain is high:
+    # hydraulic_arm_b2 needs e of a few rad for more than 1 V).
+    for size in (0.3, 3.0, 30.0):
+        y, ref = np.full(ctl.ny, size), np.full(ctl.nref, -size)
+        u = ctl.step(y, ref)
+        assert ctl.status == 0 and np.array_equal(u, ctl.u_raw) and np.all(np.isfinite(u))
+        if np.max(np.abs(u)) > np.max(np.abs(hi)):
+            break
     assert np.max(np.abs(u)) > np.max(np.abs(hi))  # really beyond the old limits
     # limits tightened while the inputs are bad: the held command is clipped into them
     ctl.params.u_min, ctl.params.u_max = lo / 4, hi / 4

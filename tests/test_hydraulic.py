@@ -527,3 +527,29 @@ def test_case_study_b2_runs(builds, record_property):
     record_property("figures", _fmt("B2", f, T))
     assert np.all(np.isfinite(traj.q)) and np.all(np.abs(traj.u) <= 1.0)
     assert np.all(f["errT"] < 1.0)  # it moves toward the setpoint (no figure is promised)
+
+
+def test_c_plant_batch_agrees_with_the_reference_integrator(builds, record_property):
+    """The generated C plant (hydraulic_arm_plant.c, state (q, qd, P)) under smcgen.batch's RK4
+    follows the reference integrator's B1 run, and its plant parameters act as the physics says."""
+    from smcgen.batch import DEFAULT_SUBSTEPS, simulate_batch
+
+    robot, ctl = builds.model("hydraulic_arm"), builds.controller("hydraulic_arm")
+    plant = ctl.manifest["plant"]
+    assert plant["actuator"] == "hydraulic" and [s["unit"] for s in plant["state"]][4:] == ["Pa", "Pa"]
+    ref = lambda t: (Q_D, 0.0 * Q_D, 0.0 * Q_D, 0.0 * Q_D)  # noqa: E731
+    traj = simulate(robot, ctl, ref, 2.0)
+    res = simulate_batch(ctl, ref, 2.0, substeps=DEFAULT_SUBSTEPS, record=("q", "u"))
+    dq, du = np.max(np.abs(res.q[0] - traj.q)), np.max(np.abs(res.u[0] - traj.u))
+    record_property("figures", f"B1 batch (RK4, {DEFAULT_SUBSTEPS} substeps) vs simulate: max|dq| {dq:.2g} rad, "
+                    f"max|du| {du:.2g} V")
+    assert dq <= 1e-6 and du <= 1e-6
+    # A stiffer oil in the C plant equals a stiffer oil in the reference integrator's robot file.
+    data = data_of(HYDRAULIC_ARM)
+    for j in data["joints"]:
+        j["actuator"]["bulk_modulus"] *= 1.25
+    stiff = smcgen.pipeline.LoadedRobot(smcgen.description.parse(data))
+    traj2 = simulate(stiff, ctl, ref, 0.5)
+    res2 = simulate_batch(ctl, ref, 0.5, substeps=DEFAULT_SUBSTEPS, plant_scale={"bulk_modulus": 1.25})
+    assert np.max(np.abs(res2.q[0] - traj2.q)) <= 1e-6
+    assert np.max(np.abs(res2.q[0] - res.q[0, :501])) > 1e-4  # the change is visible

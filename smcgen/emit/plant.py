@@ -7,6 +7,8 @@ double precision (the plant is the truth the controller is measured against).
 
     x = (q, qd, tau) pneumatic (§2.1): M qdd = tau - C qd - G - Fv,  tau_dot = J u - B tau - E qd
     x = (q, qd)      torque (§2.3):    M qdd = u - C qd - G - Fv
+    x = (q, qd, P)   hydraulic (§2.2): M qdd = J_p A_2 P - C qd - G - Fv, P_dot from the orifice
+                     law (clamped) and the continuity equation, |P| <= P_s (smcgen.plant)
 
 qdd is M^-1 (...) by a symbolic LDL^T factorisation of the symmetric positive definite M
 (straight-line, no pivoting needed), about n^3/6 multiply-adds, which for the small n of a
@@ -16,18 +18,20 @@ robot leg or arm is cheaper than any general solve.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
 from .. import naming
 from ..control.params import ParamField, ParamLayout
+from ..model.actuators import PHYSICAL, cylinders, pressure_rate, relieved
 from ..model.rigid import RigidParams, coriolis, friction, mass_matrix_and_potential, true_params
 from ..model.robot import RobotModel
 from .cexpr import DOUBLE, CFunction, emit_function
 
 # Actuator kinds whose plant is emitted (others: no plant, so no batch simulation).
-PLANT_ACTUATORS = ("pneumatic", "torque")
+PLANT_ACTUATORS = ("pneumatic", "hydraulic", "torque")
 
 
 @dataclass(frozen=True)
@@ -88,6 +92,12 @@ def plant_layout(robot: RobotModel) -> ParamLayout:
         for key, unit in (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad")):
             fields.append(ParamField(key, n, unit, f"actuator {key}", tup([getattr(j.actuator, key) for j in joints])))
         rng, unit = [j.actuator.current for j in joints], "A"
+    elif _actuator(robot) == "hydraulic":
+        # The physical constants are run-time (perturbable per run); the geometry is compiled in.
+        for key, unit in PHYSICAL:
+            fields.append(ParamField(key, n, unit, f"hydraulic {key.replace('_', ' ')}",
+                                     tup([getattr(j.actuator, key) for j in joints])))
+        rng, unit = [j.actuator.input for j in joints], "V"
     else:
         rng, unit = [j.actuator.torque for j in joints], "N m"
     fields += [
@@ -110,10 +120,15 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
     rigid = RigidParams(mass=f["mass"], com=f["com"], inertia=f["inertia"], viscous=f["viscous"],
                         coulomb=f["coulomb"], armature=f["armature"], gravity=f["gravity"])
     pneumatic = kind == "pneumatic"
-    nx = 3 * n if pneumatic else 2 * n
+    hydraulic = kind == "hydraulic"
+    nx = 2 * n if kind == "torque" else 3 * n
     x, u, q0 = ca.SX.sym("x", nx), ca.SX.sym("u", n), ca.SX.sym("q0", n)
     q, qd = x[:n], x[n : 2 * n]
     tau = x[2 * n :] if pneumatic else u
+    if hydraulic:
+        cyl = cylinders(robot.description)
+        lever = ca.vertcat(*[cyl[k].lever_arm(q[k]) for k in range(n)])
+        tau = lever * f["piston_area"] * x[2 * n :]
     kin = robot.kinematics
     m, potential = mass_matrix_and_potential(kin, rigid, q)
     g = ca.gradient(potential, q)
@@ -122,11 +137,24 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
     parts = [qd, qdd]
     if pneumatic:
         parts.append(f["J"] * u - f["B"] * tau - f["E"] * qd)
+    if hydraulic:
+        rates = []
+        for k in range(n):
+            act = SimpleNamespace(**{key: f[key][k] for key, _ in PHYSICAL})
+            p_k = x[2 * n + k]
+            rates.append(relieved(pressure_rate(cyl[k], act, q[k], qd[k], p_k, u[k]), p_k, act.supply_pressure))
+        parts.append(ca.vertcat(*rates))
     xdot = ca.vertcat(*parts)
     blocks = {"q": q, "qd": qd, "qdd": qdd}
     y = ca.vertcat(*[blocks[b] for b in measured])
     _, pot0 = mass_matrix_and_potential(kin, rigid, q0)
-    rest = ca.vertcat(q0, ca.SX.zeros(n), *([ca.gradient(pot0, q0)] if pneumatic else []))
+    rest_a = []
+    if pneumatic:
+        rest_a = [ca.gradient(pot0, q0)]
+    elif hydraulic:  # the pressure whose torque J_p A_2 P balances gravity
+        lever0 = ca.vertcat(*[cyl[k].lever_arm(q0[k]) for k in range(n)])
+        rest_a = [ca.gradient(pot0, q0) / (lever0 * f["piston_area"])]
+    rest = ca.vertcat(q0, ca.SX.zeros(n), *rest_a)
 
     real = "double"
     sym = lambda q_: naming.symbol(robot.name, q_)  # noqa: E731
@@ -137,7 +165,7 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
                         DOUBLE, static=False, real=real)
     rest_c = emit_function(ca.Function("rest", [q0, p], [rest], cse), sym("plant_rest"), ["q0", "p"], ["x0"],
                            DOUBLE, static=False, real=real)
-    units = {"q": "rad", "qd": "rad/s", "tau": "N m"}
-    blocks_x = ["q", "qd"] + (["tau"] if pneumatic else [])
+    units = {"q": "rad", "qd": "rad/s", "tau": "N m", "P": "Pa"}
+    blocks_x = ["q", "qd"] + (["tau"] if pneumatic else ["P"] if hydraulic else [])
     state = tuple((f"{b}[{j}]", units[b]) for b in blocks_x for j in robot.joint_names)
     return PlantPlan(kind, nx, ny, state, measured, layout, rhs_c, y_c, rest_c)

@@ -131,8 +131,11 @@ class HydraulicConstants:
 
 
 def orifice_coefficient(act: HydraulicActuator) -> float:
-    """K_v = C_d pi d_1 / sqrt(rho): flow per spool opening and root pressure [m^2/(s Pa^0.5)]."""
-    return act.discharge_coefficient * math.pi * act.spool_diameter / math.sqrt(act.density)
+    """K_v = C_d pi d_1 / sqrt(rho): flow per spool opening and root pressure [m^2/(s Pa^0.5)].
+
+    act may hold floats (a robot file's actuator) or SX (plant parameters) under the same names.
+    """
+    return act.discharge_coefficient * math.pi * act.spool_diameter / ca.sqrt(act.density)
 
 
 def hydraulic_constants(act: HydraulicActuator) -> HydraulicConstants:
@@ -187,13 +190,27 @@ def pressure_rate(cyl: Cylinder, act: HydraulicActuator, q: ca.SX, qd: ca.SX, p:
 
     Q_s = K_v K_i i sqrt(max(P_s - sgn(i) P, 0)): where the supply cannot push oil in the
     commanded direction the orifice passes none (equations.md §2.2). The |P| <= P_s bound is
-    the integrator's (a relief valve), see smcgen.plant.
+    applied by :func:`relieved`. act: floats or SX under the schema's names.
     """
     drop = ca.fmax(act.supply_pressure - ca.sign(i) * p, 0.0)
     flow = orifice_coefficient(act) * act.valve_gain * i * ca.sqrt(drop)
     return 4.0 * act.bulk_modulus / act.oil_volume * (
         flow - act.piston_area * cyl.lever_arm(q) * qd - act.leakage * p
     )
+
+
+def relieved(p_dot: ca.SX, p: ca.SX, supply: object) -> ca.SX:
+    """P_dot with |P| <= P_s kept: at the bound the pressure cannot rise further (a relief valve)."""
+    return ca.if_else(p >= supply, ca.fmin(p_dot, 0), ca.if_else(p <= -supply, ca.fmax(p_dot, 0), p_dot))
+
+
+# Physical parameters of a hydraulic actuator other than its geometry, in schema order: the
+# plant's run-time parameters (smcgen.emit.plant) and the attributes pressure_rate reads.
+PHYSICAL = (
+    ("supply_pressure", "Pa"), ("density", "kg/m^3"), ("bulk_modulus", "Pa"), ("discharge_coefficient", "-"),
+    ("spool_diameter", "m"), ("valve_gain", "m/V"), ("leakage", "m^3/(s Pa)"), ("oil_volume", "m^3"),
+    ("piston_area", "m^2"),
+)
 
 
 # --------------------------------------------------------------------------- per robot
