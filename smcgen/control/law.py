@@ -13,8 +13,8 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
-from ..model.dynamics import dynamics, third_order_h
-from ..model.rigid import Kinematics
+from ..model.recursive import Recursive
+from ..model.rigid import Kinematics, friction
 from .params import ParamLayout, layout_of, nominal_rigid, relative_degree
 
 
@@ -35,18 +35,88 @@ def switch(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
     return ca.fmin(ca.fmax(s / phi, -1), 1)
 
 
-def _nominal_terms(robot: Robot, dyn, q: ca.SX) -> dict[str, ca.SX]:
-    """M-hat, C-hat and their time derivatives after the reduced-model options (§3.1)."""
-    nom = robot.controller.nominal
-    n = q.shape[0]
-    out = {"M": dyn.M, "Mdot": dyn.Mdot, "C": dyn.C, "Cdot": dyn.Cdot}
-    if nom.M == "constant_diagonal":
-        q0 = np.asarray(nom.M_at if nom.M_at is not None else np.zeros(n), dtype=float)
-        m0 = ca.substitute(dyn.M, q, ca.DM(q0))
-        out["M"], out["Mdot"] = ca.diag(ca.diag(m0)), ca.SX.zeros(n, n)
-    if nom.C == "zero":
-        out["C"], out["Cdot"] = ca.SX.zeros(n, n), ca.SX.zeros(n, n)
-    return out
+class NominalModel:
+    """The controller's model of the robot as matrix-free products (equations.md §3.1).
+
+    Each product takes and returns (n,) SX; the reduced options replace M-hat by a constant
+    diagonal (so dM-hat/dt = 0) or drop C-hat (and dC-hat/dt). Products are built from the
+    recursive Newton-Euler algorithm and its directional derivatives, never from matrices, so
+    the law stays in the thousands of operations for 6-7 joints.
+    """
+
+    def __init__(self, robot: Robot, kin: Kinematics, par, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> None:
+        self.rec = Recursive(kin, par)
+        self.kin, self.par = kin, par
+        self.q, self.qd, self.qdd = q, qd, qdd
+        nom = robot.controller.nominal
+        self.m_full, self.c_full = nom.M == "full", nom.C == "full"
+        self.n = kin.n
+        if not self.m_full:
+            q0 = np.asarray(nom.M_at if nom.M_at is not None else np.zeros(self.n), dtype=float)
+            self.m0 = ca.diag(self.rec.mass_matrix(ca.SX(q0)))
+
+    def _along(self, product, v: ca.SX, wrt: ca.SX, direction: ca.SX) -> ca.SX:
+        """d/dt of product(w) along wrt' = direction, with w = v held fixed."""
+        w = ca.SX.sym("w", self.n)
+        return ca.substitute(ca.jtimes(product(w), wrt, direction), w, v)
+
+    def m(self, v: ca.SX) -> ca.SX:
+        """M-hat v."""
+        return self.rec.mass_times(self.q, v) if self.m_full else self.m0 * v
+
+    def m_dot(self, v: ca.SX) -> ca.SX:
+        """(dM-hat/dt) v along qd."""
+        if not self.m_full:
+            return ca.SX.zeros(self.n)
+        return self._along(lambda w: self.rec.mass_times(self.q, w), v, self.q, self.qd)
+
+    def c(self, v: ca.SX) -> ca.SX:
+        """C-hat(q, qd) v."""
+        return self.rec.coriolis_times(self.q, self.qd, v) if self.c_full else ca.SX.zeros(self.n)
+
+    def c_dot(self, v: ca.SX) -> ca.SX:
+        """(dC-hat/dt) v along (qd, qdd)."""
+        if not self.c_full:
+            return ca.SX.zeros(self.n)
+        x, xd = ca.vertcat(self.q, self.qd), ca.vertcat(self.qd, self.qdd)
+        return self._along(lambda w: self.rec.coriolis_times(self.q, self.qd, w), v, x, xd)
+
+    def g(self) -> ca.SX:
+        return self.rec.gravity_torque(self.q)
+
+    def g_dot(self) -> ca.SX:
+        return ca.jtimes(self.g(), self.q, self.qd)
+
+    def fv(self) -> ca.SX:
+        return friction(self.kin, self.par, self.qd)
+
+    def fv_dot(self) -> ca.SX:
+        return ca.jtimes(self.fv(), self.qd, self.qdd)
+
+    def torque_rate_term(self, qdd_r: ca.SX, qddd_r: ca.SX, b: ca.SX, e: ca.SX, with_h: bool) -> ca.SX:
+        """M-hat qddd_r + C-hat qdd_r + H-hat (n,) (0.3.5), H-hat as in equations.md §2.4.
+
+        With the full nominal model this is regrouped as one directional derivative of the
+        inverse dynamics: d/dt tau along (qd, qdd, qddd_r) - C s + B tau + E qd, since
+        tau_dot = M qddd + Mdot qdd + C qdd + Cdot qd + Gdot + Fvdot (s = qdd - qdd_r).
+        """
+        q, qd, qdd = self.q, self.qd, self.qdd
+        if with_h and self.m_full and self.c_full:
+            tau = self.rec.tau(q, qd, qdd) + self.fv()
+            x, xd = ca.vertcat(q, qd, qdd), ca.vertcat(qd, qdd, qddd_r)
+            tau_rate = ca.jtimes(tau, x, xd)
+            return tau_rate - self.c(qdd - qdd_r) + b * tau + e * qd
+        out = self.m(qddd_r) + self.c(qdd_r)
+        if with_h:
+            out += (
+                self.m_dot(qdd) + b * self.m(qdd) + self.c_dot(qd) + b * self.c(qd) + e * qd
+                + self.g_dot() + self.fv_dot() + b * self.g() + b * self.fv()
+            )
+        return out
+
+    def torque_term(self, qd_r: ca.SX, qdd_r: ca.SX) -> ca.SX:
+        """M-hat qdd_r + C-hat qd_r + G-hat + Fv-hat (n,) (§3.2)."""
+        return self.m(qdd_r) + self.c(qd_r) + self.g() + self.fv()
 
 
 def build_law(robot: Robot, kin: Kinematics) -> Law:
@@ -59,8 +129,7 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
     q, qd = y[:n], y[n : 2 * n]
     qdd = y[2 * n : 3 * n] if rd == 3 else ca.SX.zeros(n)
     r0, r1, r2, r3 = (ref[k * n : (k + 1) * n] for k in range(4))
-    dyn = dynamics(kin, nominal_rigid(f), q, qd, qdd)
-    nom = _nominal_terms(robot, dyn, q)
+    model = NominalModel(robot, kin, nominal_rigid(f), q, qd, qdd)
     e, ed = q - r0, qd - r1
     sw_kind = robot.controller.switching
     if rd == 3:
@@ -68,19 +137,14 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
         s = edd + f["lambda1"] * ed + f["lambda2"] * e
         qdd_r = r2 - f["lambda1"] * ed - f["lambda2"] * e
         qddd_r = r3 - f["lambda1"] * edd - f["lambda2"] * ed
-        h = ca.SX.zeros(n)
-        if robot.controller.nominal.H == "full":
-            h = third_order_h(
-                nom["M"], nom["C"], dyn.G, dyn.Fv, nom["Mdot"], nom["Cdot"], dyn.Gdot, dyn.Fvdot,
-                qd, qdd, f["B"], f["E"],
-            )
-        torque_rate = ca.mtimes(nom["M"], qddd_r) + ca.mtimes(nom["C"], qdd_r) + h
+        with_h = robot.controller.nominal.H == "full"
+        torque_rate = model.torque_rate_term(qdd_r, qddd_r, f["B"], f["E"], with_h)
         u = (torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind)) / f["J"]
     else:
         s = ed + f["lambda"] * e
         qd_r = r1 - f["lambda"] * e
         qdd_r = r2 - f["lambda"] * ed
-        tau = ca.mtimes(nom["M"], qdd_r) + ca.mtimes(nom["C"], qd_r) + dyn.G + dyn.Fv
+        tau = model.torque_term(qd_r, qdd_r)
         u = tau - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind)
     names = [fld.name for fld in layout.fields]
     fn = ca.Function(

@@ -6,7 +6,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .rigid import Kinematics, RigidParams, coriolis, friction, mass_matrix_and_potential, time_derivative
+from .recursive import Recursive
+from .rigid import Kinematics, RigidParams, friction, time_derivative
 
 
 @dataclass(frozen=True)
@@ -34,9 +35,14 @@ class Dynamics:
 
 
 def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Dynamics:
-    m, potential = mass_matrix_and_potential(kin, par, q)
-    g = ca.gradient(potential, q)
-    c = coriolis(m, q, qd)
+    """M, C, G by the recursions of :mod:`smcgen.model.recursive`; the dots by forward AD.
+
+    qd must be symbolic (C is a derivative with respect to it).
+    """
+    rec = Recursive(kin, par)
+    m = rec.mass_matrix(q)
+    g = rec.gravity_torque(q)
+    c = rec.coriolis_matrix(q, qd)
     fv = friction(kin, par, qd)
     x, xd = ca.vertcat(q, qd), ca.vertcat(qd, qdd)
     return Dynamics(
