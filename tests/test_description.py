@@ -55,7 +55,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "measured_unknown_signal.yaml": ("controller.measured[2]", "must be one of 'q', 'qd', 'qdd'"),
     "mixed_actuators.yaml": ("joints[1].actuator.type", "one actuator kind"),
     "actuator_type_unknown.yaml": ("joints[0].actuator.type", "known types: 'pneumatic', 'torque'"),
-    "joint_type_unknown.yaml": ("joints[0].type", "must be one of 'revolute', 'prismatic'"),
+    "joint_type_unknown.yaml": ("joints[0].type", "must be one of 'revolute', 'continuous', 'prismatic', 'fixed'"),
     "switching_unknown.yaml": ("controller.switching", "must be one of 'sat', 'sign'"),
     "lambda_for_pneumatic.yaml": ("controller.lambda", "take 'lambda1' and 'lambda2', not 'lambda'"),
     "M_at_without_constant_diagonal.yaml": ("controller.nominal.M_at", "only meaningful with M: constant"),

@@ -83,8 +83,10 @@ def not_c_keyword(name: str) -> str:
     return name
 
 
-def nonzero_vector(cls: Any, v: tuple[float, float, float]) -> tuple[float, float, float]:
+def nonzero_vector(cls: Any, v: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
     """Normalise an axis; the model code relies on unit axes."""
+    if v is None:
+        return v
     norm = float(np.linalg.norm(v))
     if not np.isfinite(norm) or norm < 1e-12:
         raise ValueError(f"has zero length (got {fmt_numbers(v)}); give a direction such as [0, 1, 0]")
@@ -144,21 +146,72 @@ def _check_names(robot: Any) -> None:
         first[joint.name] = k
 
 
+BASE = "base"  # the parent name of joints attached to the fixed base
+# Keys a fixed joint cannot have (it does not move), and keys a moving joint needs.
+FIXED_FORBIDDEN = ("axis", "armature", "friction", "limits", "actuator")
+MOVING_REQUIRED = ("axis", "body", "limits", "actuator")
+
+
+def moving(robot: Any) -> list[tuple[int, Any]]:
+    """(index in the file, joint) of every moving joint, in the order of q."""
+    return [(k, j) for k, j in enumerate(robot.joints) if j.type != "fixed"]
+
+
+def _check_tree(robot: Any) -> None:
+    """Parents name earlier joints (so the file order is a valid order of the tree)."""
+    seen: set[str] = set()
+    for k, joint in enumerate(robot.joints):
+        if joint.name == BASE:
+            raise KeyedValueError(f"joints[{k}].name", f"{BASE!r} names the fixed base; choose another name")
+        parent = joint.parent
+        if parent is not None and parent != BASE and parent not in seen:
+            later = any(j.name == parent for j in robot.joints[k + 1 :])
+            raise KeyedValueError(
+                f"joints[{k}].parent",
+                f"joint {parent!r} is listed after {joint.name!r}; list parents before their children"
+                if later else f"no joint named {parent!r} (give an earlier joint's name, or {BASE!r})",
+            )
+        seen.add(joint.name)
+
+
+def _check_joint_keys(robot: Any) -> None:
+    """Moving joints need an axis, a body, limits and an actuator; fixed joints take none."""
+    for k, joint in enumerate(robot.joints):
+        if joint.type == "fixed":
+            given = [key for key in FIXED_FORBIDDEN if key in joint.model_fields_set]
+            if given:
+                raise KeyedValueError(f"joints[{k}].{given[0]}", "a fixed joint does not move; remove this key")
+            continue
+        for key in MOVING_REQUIRED:
+            if getattr(joint, key) is None:
+                raise KeyedValueError(f"joints[{k}].{key}", f"required key is missing (for a {joint.type} joint)")
+        position = joint.limits.position
+        if joint.type == "continuous" and position is not None:
+            raise KeyedValueError(
+                f"joints[{k}].limits.position", "a continuous joint has no range; remove position (or use revolute)"
+            )
+        if joint.type != "continuous" and position is None:
+            raise KeyedValueError(f"joints[{k}].limits.position", f"required key is missing (for a {joint.type} joint)")
+    if not moving(robot):
+        raise KeyedValueError("joints", "the robot has no moving joint (all joints are fixed)")
+
+
 def _actuator_kind(robot: Any) -> str:
     """The single actuator kind of the robot: the law has one relative degree for all joints."""
-    kind = robot.joints[0].actuator.type
-    for k, joint in enumerate(robot.joints):
+    (k0, first), *_ = moving(robot)
+    kind = first.actuator.type
+    for k, joint in moving(robot):
         if joint.actuator.type != kind:
             raise KeyedValueError(
                 f"joints[{k}].actuator.type",
-                f"{joint.actuator.type!r} differs from joints[0]'s {kind!r}; "
+                f"{joint.actuator.type!r} differs from joints[{k0}]'s {kind!r}; "
                 "all joints of a robot must use one actuator kind",
             )
     return kind
 
 
 def _check_lengths(robot: Any) -> None:
-    n = len(robot.joints)
+    n = len(moving(robot))
     ctl = robot.controller
     for attr, key in (("lambda1", "lambda1"), ("lambda2", "lambda2"), ("lambda_", "lambda"),
                       ("F", "F"), ("K", "K"), ("phi", "phi")):
@@ -225,12 +278,17 @@ def _check_nominal(kind: str, n: int, nom: Any) -> None:
 
 
 def check_robot(robot: Any) -> Any:
-    """Whole-robot consistency: unique names, one actuator kind, list lengths, the law's degree."""
+    """Whole-robot consistency: unique names, the tree, one actuator kind, list lengths, the law's degree.
+
+    Per-joint lists count the moving joints (fixed ones have no q).
+    """
     _check_names(robot)
+    _check_tree(robot)
+    _check_joint_keys(robot)
     kind = _actuator_kind(robot)
     _check_lengths(robot)
     ctl = robot.controller
     _check_surface(kind, ctl)
     _check_measured(kind, ctl)
-    _check_nominal(kind, len(robot.joints), ctl.nominal)
+    _check_nominal(kind, len(moving(robot)), ctl.nominal)
     return robot

@@ -20,7 +20,8 @@ from pydantic import BaseModel, ValidationError
 
 from ..errors import DescriptionError
 from .checks import KeyedValueError, plural, show_value
-from .schema import Robot
+from .schema import Robot, UrdfRobot
+from .tree import merge_fixed
 
 Part = Union[str, int]
 
@@ -228,9 +229,14 @@ def _field(model: type[BaseModel], key: Part) -> Any:
     return None
 
 
+# The model being validated (Robot, or UrdfRobot for files with a `urdf` key): error
+# messages look keys up in it. A stack, set only around a validation.
+_ROOT: list[type[BaseModel]] = [Robot]
+
+
 def _annotation_at(parts: list[Part], data: Any) -> Any:
     """The (raw) type annotation of the schema at a key path, or None if it cannot be followed."""
-    ann: Any = Robot
+    ann: Any = _ROOT[-1]
     node = data
     for part in parts:
         ann = _unwrap(ann, node)
@@ -283,8 +289,14 @@ def _unknown_key(parts: list[Part], data: Any) -> str:
 def _known_tags(parts: list[Part], data: Any) -> str:
     """The discriminator values of the union at a key path, quoted, for a message."""
     ann = _annotation_at(parts, data)
-    while get_origin(ann) is Annotated:
-        ann = get_args(ann)[0]
+    while True:
+        if get_origin(ann) is Annotated:
+            ann = get_args(ann)[0]
+        elif get_origin(ann) in (Union, types.UnionType) and type(None) in get_args(ann):
+            # Optional[X]: the union of interest is X
+            (ann,) = [a for a in get_args(ann) if a is not type(None)]
+        else:
+            break
     tags = _union_tags([m for m in get_args(ann) if _is_model(m)])
     return ", ".join(repr(t) for t in tags)
 
@@ -434,8 +446,44 @@ def _kind_of(data: Any) -> str:
     return show_value(data)
 
 
+# Keys of a joint that come from the URDF (errors there name the URDF file and joint).
+URDF_JOINT_KEYS = ("name", "type", "parent", "axis", "xyz", "rpy", "body")
+
+
+def _urdf_error(err: DescriptionError, native: dict[str, Any], robot_file: str, urdf_file: str) -> DescriptionError:
+    """Restate an error about the expanded data in terms of the URDF joint or the robot file key."""
+    match = re.match(r"joints\[(\d+)\](?:\.([A-Za-z_]+))?(.*)", err.key)
+    if match is None:
+        return err if err.file == robot_file else DescriptionError(robot_file, err.key, err.reason)
+    name = native["joints"][int(match.group(1))]["name"]
+    key, rest = match.group(2) or "", match.group(3)
+    if key in URDF_JOINT_KEYS or not key:
+        return DescriptionError(urdf_file, f"joint {name!r}" + (f" {key}{rest}" if key else ""), err.reason)
+    return DescriptionError(robot_file, f"joints.{name}.{key}{rest}", f"{err.reason} (after merging the URDF's values)")
+
+
+def parse_urdf_robot(data: dict[str, Any], file: str) -> Robot:
+    """A robot file with a `urdf` key: validate it, read the URDF, validate the result."""
+    from . import urdf  # the URDF parser is only needed here
+
+    try:
+        spec = UrdfRobot.model_validate(data)
+    except ValidationError as err:
+        _ROOT.append(UrdfRobot)
+        try:
+            raise describe_validation_error(file, data, err) from None
+        finally:
+            _ROOT.pop()
+    native = urdf.expand(spec, file)
+    urdf_file = str(Path(spec.urdf) if Path(spec.urdf).is_absolute() else Path(file).parent / spec.urdf)
+    try:
+        return parse(native, file)
+    except DescriptionError as err:
+        raise _urdf_error(err, native, file, urdf_file) from None
+
+
 def parse(data: Any, file: str = "<robot>") -> Robot:
-    """Validate already-parsed YAML data (a dict) into a :class:`Robot`."""
+    """Validate already-parsed YAML data (a dict) into a :class:`Robot` (fixed joints merged)."""
     if data is None:
         raise DescriptionError(file, "", f"the file is empty; it must hold a mapping of keys ({TOP_KEYS})")
     if not isinstance(data, dict):
@@ -443,9 +491,10 @@ def parse(data: Any, file: str = "<robot>") -> Robot:
             file, "", f"the file must hold a mapping of keys ({TOP_KEYS}), not {_kind_of(data)}"
         )
     try:
-        return Robot.model_validate(data)
+        robot = Robot.model_validate(data)
     except ValidationError as err:
         raise describe_validation_error(file, data, err) from None
+    return merge_fixed(robot)
 
 
 def load_description(path: str | Path) -> Robot:
@@ -460,4 +509,7 @@ def load_description(path: str | Path) -> Robot:
         raise DescriptionError(file, "", f"cannot read file (not UTF-8 text: {err.reason})") from None
     except OSError as err:
         raise DescriptionError(file, "", f"cannot read file ({err.strerror or err})") from None
-    return parse(read_yaml(text, file), file)
+    data = read_yaml(text, file)
+    if isinstance(data, dict) and "urdf" in data:
+        return parse_urdf_robot(data, file)
+    return parse(data, file)

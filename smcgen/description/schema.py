@@ -68,19 +68,22 @@ class Friction(Frozen):
     )
 
 
+def _ordered_pair(cls, v: tuple[float, float] | None) -> tuple[float, float] | None:
+    if v is not None and not v[0] < v[1]:
+        raise ValueError(f"lower limit {v[0]} is not below upper limit {v[1]}")
+    return v
+
+
 class Limits(Frozen):
     """Joint range and motion bounds (equations.md §1: |qd| < qd_max, |qdd| < qdd_max)."""
 
-    position: tuple[Real, Real] = Field(description="[lower, upper] [rad or m]")
+    position: tuple[Real, Real] | None = Field(
+        None, description="[lower, upper] [rad or m]; required except for continuous joints"
+    )
     velocity: Positive = Field(description="|qd| bound [rad/s or m/s]")
     acceleration: Positive = Field(description="|qdd| bound [rad/s^2 or m/s^2]")
 
-    @field_validator("position")
-    @classmethod
-    def _ordered(cls, v: tuple[float, float]) -> tuple[float, float]:
-        if not v[0] < v[1]:
-            raise ValueError(f"lower limit {v[0]} is not below upper limit {v[1]}")
-        return v
+    _position = field_validator("position")(_ordered_pair)
 
 
 class Range(Frozen):
@@ -116,21 +119,36 @@ class TorqueActuator(Frozen):
 Actuator = Annotated[Union[PneumaticActuator, TorqueActuator], Field(discriminator="type")]
 
 
+JointType = Literal["revolute", "continuous", "prismatic", "fixed"]
+
+
 class Joint(Frozen):
-    """One joint of the serial chain and the body it moves."""
+    """One joint of the kinematic tree and the body it moves (fixed joints: merged on load)."""
 
     name: Identifier = Field(description="C identifier, unique within the robot")
-    type: Literal["revolute", "prismatic"] = Field(description="revolute [rad] or prismatic [m]")
-    axis: Vec3 = Field(description="joint axis in the joint frame (normalised on load)")
+    type: JointType = Field(
+        description="revolute [rad], continuous (revolute without range) [rad], prismatic [m], "
+        "or fixed (its body is merged into the parent's)"
+    )
+    parent: Identifier | None = Field(
+        None, description="name of the parent joint, or 'base'; default: the previous joint (base for the first)"
+    )
+    axis: Vec3 | None = Field(
+        None, description="joint axis in the joint frame (normalised on load); required unless fixed"
+    )
     xyz: Vec3 = Field((0.0, 0.0, 0.0), description="joint origin in the parent frame [m]")
     rpy: Vec3 = Field((0.0, 0.0, 0.0), description="joint orientation in the parent frame [rad]")
     armature: NonNegative = Field(
         0.0, description="reflected actuator inertia m l^2 added to M's diagonal (0.2.21)"
     )
-    body: Body = Field(description="the link this joint moves")
+    body: Body | None = Field(
+        None, description="the link this joint moves; required unless fixed (a fixed joint without one is a frame)"
+    )
     friction: Friction = Field(Friction(), description="joint friction (default none)")
-    limits: Limits = Field(description="joint range and motion bounds")
-    actuator: Actuator = Field(description="what drives the joint; selected by 'type'")
+    limits: Limits | None = Field(None, description="joint range and motion bounds; required unless fixed")
+    actuator: Actuator | None = Field(
+        None, description="what drives the joint; selected by 'type'; required unless fixed"
+    )
 
     _axis = field_validator("axis")(nonzero_vector)
 
@@ -185,13 +203,64 @@ class Controller(Frozen):
 
 
 class Robot(Frozen):
-    """A serial chain: joint k's parent is joint k-1 (the first joint's is the fixed base)."""
+    """A fixed-base kinematic tree; a joint's parent is named, or the previous joint.
+
+    After loading, ``joints`` holds the moving joints only, in the order of q (fixed joints
+    are merged into their parent body by :func:`smcgen.description.tree.merge_fixed`).
+    """
 
     version: Literal[1] = Field(description="format version")
     name: Identifier = Field(description="C identifier naming the robot and its functions")
     gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravity in the base frame [m/s^2]")
-    joints: list[Joint] = Field(min_length=1, description="base to tip; joint k's parent is joint k-1")
+    joints: list[Joint] = Field(
+        min_length=1, description="parents before children; the moving joints' order is the order of q"
+    )
     controller: Controller = Field(description="the sliding-mode controller to generate")
 
     _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the moving joints: the order of q."""
+        return tuple(j.name for j in self.joints if j.type != "fixed")
+
+
+class LimitsOverride(Frozen):
+    """Limits for a URDF joint: each key given here replaces the URDF's value."""
+
+    position: tuple[Real, Real] | None = Field(None, description="[lower, upper] [rad or m]")
+    velocity: Positive | None = Field(None, description="|qd| bound [rad/s or m/s]")
+    acceleration: Positive | None = Field(None, description="|qdd| bound [rad/s^2 or m/s^2] (URDF has none)")
+
+    _position = field_validator("position")(_ordered_pair)
+
+
+class JointOverride(Frozen):
+    """What a URDF joint lacks: its actuator, friction, limits and armature."""
+
+    actuator: Actuator | None = Field(None, description="replaces default_actuator for this joint")
+    friction: Friction | None = Field(None, description="replaces the URDF's damping and friction")
+    limits: LimitsOverride | None = Field(None, description="replaces the URDF's limits key by key")
+    armature: NonNegative | None = Field(None, description="reflected actuator inertia [kg m^2 or kg]")
+
+
+class UrdfRobot(Frozen):
+    """A robot whose tree and bodies come from a URDF file; the rest is given here."""
+
+    version: Literal[1] = Field(description="format version")
+    name: Identifier = Field(description="C identifier naming the robot and its functions")
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravity in the base frame [m/s^2]")
+    urdf: str = Field(min_length=1, description="the URDF file, absolute or relative to this file")
+    default_actuator: Actuator | None = Field(
+        None, description="actuator of the joints not given one in 'joints' (default: torque, range from URDF effort)"
+    )
+    default_limits: LimitsOverride | None = Field(
+        None, description="limits applied to every moving joint before its own 'joints' entry"
+    )
+    joints: dict[str, JointOverride] = Field(
+        default_factory=dict, description="per URDF joint name: actuator, friction, limits, armature"
+    )
+    controller: Controller = Field(description="the sliding-mode controller to generate")
+
+    _version = field_validator("version", mode="before")(check_version)

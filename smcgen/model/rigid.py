@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
+from ..description.tree import merge_fixed, pose, rpy_matrix  # noqa: F401 (rpy_matrix re-exported)
 
 
 @dataclass(frozen=True)
@@ -48,29 +49,17 @@ class RigidParams:
     gravity: object
 
 
-def rpy_matrix(rpy: np.ndarray) -> np.ndarray:
-    """URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array(
-        [
-            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-            [-sp, cp * sr, cp * cr],
-        ]
-    )
-
-
 def kinematics_of(robot: Robot) -> Kinematics:
+    """Structure of a robot whose fixed joints are merged (see merge_fixed): parents by index."""
+    robot = merge_fixed(robot)
     n = len(robot.joints)
+    index = {j.name: k for k, j in enumerate(robot.joints)}
     origin = np.zeros((n, 4, 4))
     for k, j in enumerate(robot.joints):
-        origin[k, :3, :3] = rpy_matrix(np.asarray(j.rpy, dtype=float))
-        origin[k, :3, 3] = j.xyz
-        origin[k, 3, 3] = 1.0
+        origin[k] = pose(j)
     return Kinematics(
-        parent=tuple(range(-1, n - 1)),
-        revolute=tuple(j.type == "revolute" for j in robot.joints),
+        parent=tuple(index.get(j.parent, -1) for j in robot.joints),
+        revolute=tuple(j.type in ("revolute", "continuous") for j in robot.joints),
         axis=np.array([j.axis for j in robot.joints], dtype=float),
         origin=origin,
         coulomb_eps=np.array([j.friction.coulomb_eps for j in robot.joints], dtype=float),
@@ -78,8 +67,8 @@ def kinematics_of(robot: Robot) -> Kinematics:
 
 
 def true_params(robot: Robot) -> RigidParams:
-    """The robot's own parameter values, from its description."""
-    js = robot.joints
+    """The robot's own parameter values, from its description (fixed joints merged)."""
+    js = merge_fixed(robot).joints
 
     def inertia6(j) -> list[float]:
         i = j.body.inertia
@@ -134,7 +123,11 @@ def _ancestors(kin: Kinematics, k: int) -> list[int]:
 
 
 def mass_matrix_and_potential(kin: Kinematics, par: RigidParams, q: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """M(q) (n,n) from the kinetic energy of every body, and V(q) = -sum m g^T p_c."""
+    """M(q) (n,n) from the kinetic energy of every body, and V(q) = -sum m g^T p_c.
+
+    The direct Lagrange expansion (equations.md §1), kept as an independent reference for
+    the tests and the scaling benchmark; the model uses :mod:`smcgen.model.recursive`.
+    """
     n = kin.n
     frames = body_frames(kin, q)
     m_total = ca.SX.zeros(n, n)
@@ -159,7 +152,7 @@ def mass_matrix_and_potential(kin: Kinematics, par: RigidParams, q: ca.SX) -> tu
 
 
 def coriolis(m: ca.SX, q: ca.SX, qd: ca.SX) -> ca.SX:
-    """C(q, qd) by Christoffel symbols of the first kind, so Mdot - 2C is skew.
+    """C(q, qd) by Christoffel symbols of the first kind, so Mdot - 2C is skew (reference).
 
     C = ½ (Mdot + ∂(M qd)/∂q - (∂(M qd)/∂q)ᵀ), which is the Christoffel sum written as
     Jacobians (equations.md §1).

@@ -8,6 +8,7 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
+from ..description.tree import merge_fixed
 from .dynamics import Dynamics, dynamics
 from .rigid import Kinematics, kinematics_of, true_params
 
@@ -36,11 +37,12 @@ class RobotModel:
     """
 
     def __init__(self, description: Robot) -> None:
-        self.description = description
+        # Fixed joints merged: joints are then the moving ones, in the order of q.
+        self.description = merge_fixed(description)
         self.kinematics: Kinematics = kinematics_of(description)
         self.n = self.kinematics.n
         self.name = description.name
-        self.joint_names = tuple(j.name for j in description.joints)
+        self.joint_names = tuple(j.name for j in self.description.joints)
 
     @cached_property
     def symbolic(self) -> Dynamics:

@@ -1,0 +1,23 @@
+# A UR5 (URDF from example-robot-data, examples/urdf/ur5_robot.urdf) driven by pneumatic
+# actuators (equations.md §2.1): the relative-degree-3 law on a 6-joint arm.
+version: 1
+name: ur5_pneumatic
+urdf: urdf/ur5_robot.urdf
+default_actuator: {type: pneumatic, J: 75000, B: 10, E: 300, current: {min: -0.02, max: 0.02}}
+default_limits: {acceleration: 20}
+joints:
+  # Wrist actuators: J i_max / B = 28 N m, the URDF's effort limit (shoulders and elbow 150 N m).
+  wrist_1_joint: {actuator: {type: pneumatic, J: 14000, B: 10, E: 60, current: {min: -0.02, max: 0.02}}}
+  wrist_2_joint: {actuator: {type: pneumatic, J: 14000, B: 10, E: 60, current: {min: -0.02, max: 0.02}}}
+  wrist_3_joint: {actuator: {type: pneumatic, J: 14000, B: 10, E: 60, current: {min: -0.02, max: 0.02}}}
+controller:
+  lambda1: 40
+  lambda2: 400
+  F: [200, 200, 100, 20, 20, 5]
+  K: [50, 50, 25, 5, 5, 1]
+  phi: 1.0
+  switching: sat
+  sample_time: 0.001
+  measured: [q, qd, qdd]
+  nominal:
+    scale: {J: 1.3, B: 0.7692307692307692, E: 1.3}
