@@ -32,7 +32,10 @@ def switch(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
     """sat(s/phi) (0.2.15) or sgn(s), element-wise."""
     if kind == "sign":
         return ca.sign(s)
-    return ca.fmin(ca.fmax(s / phi, -1), 1)
+    # Comparisons rather than fmin/fmax: C compilers must call those (NaN rules), while the
+    # comparisons inline; a NaN s stays NaN here, so the step reports it instead of hiding it.
+    x = s / phi
+    return ca.if_else(x > 1, 1, ca.if_else(x < -1, -1, x))
 
 
 class NominalModel:
@@ -96,16 +99,18 @@ class NominalModel:
     def torque_rate_term(self, qdd_r: ca.SX, qddd_r: ca.SX, b: ca.SX, e: ca.SX, with_h: bool) -> ca.SX:
         """M-hat qddd_r + C-hat qdd_r + H-hat (n,) (0.3.5), H-hat as in equations.md §2.4.
 
-        With the full nominal model this is regrouped as one directional derivative of the
-        inverse dynamics: d/dt tau along (qd, qdd, qddd_r) - C s + B tau + E qd, since
-        tau_dot = M qddd + Mdot qdd + C qdd + Cdot qd + Gdot + Fvdot (s = qdd - qdd_r).
+        With the full nominal model this is one directional derivative of the inverse
+        dynamics tau(q, qd, qdd) = M qdd + C qd + G at the measured state: its derivative along
+        (qd, w, x) is (∂tau/∂q) qd + 2 C w + M x, and (∂tau/∂q) qd = Mdot qdd + Cdot qd - C qdd
+        + Gdot, so the direction (qd, (qdd + qdd_r)/2, qddd_r) gives exactly
+        M qddd_r + C qdd_r + Mdot qdd + Cdot qd + Gdot. The rest of H-hat is
+        B (tau + Fv) + E qd + Fvdot.
         """
         q, qd, qdd = self.q, self.qd, self.qdd
         if with_h and self.m_full and self.c_full:
-            tau = self.rec.tau(q, qd, qdd) + self.fv()
-            x, xd = ca.vertcat(q, qd, qdd), ca.vertcat(qd, qdd, qddd_r)
-            tau_rate = ca.jtimes(tau, x, xd)
-            return tau_rate - self.c(qdd - qdd_r) + b * tau + e * qd
+            tau = self.rec.tau(q, qd, qdd)
+            x, xd = ca.vertcat(q, qd, qdd), ca.vertcat(qd, 0.5 * (qdd + qdd_r), qddd_r)
+            return ca.jtimes(tau, x, xd) + self.fv_dot() + b * (tau + self.fv()) + e * qd
         out = self.m(qddd_r) + self.c(qdd_r)
         if with_h:
             out += (
