@@ -100,7 +100,7 @@ def _limits(joint: Any, default: LimitsOverride | None, own: LimitsOverride | No
     for override in (default, own):
         if override is not None:
             out.update({k: (list(v) if isinstance(v, tuple) else v)
-                        for k, v in override.model_dump(exclude_none=True).items()})
+                        for k, v in override.model_dump(exclude_none=True, exclude_unset=True).items()})
     return out
 
 
@@ -108,7 +108,7 @@ def _actuator(joint: Any, spec: UrdfRobot, own: JointOverride | None, file: str)
     """The joint's own actuator, else default_actuator, else torque within the URDF effort."""
     chosen = own.actuator if own is not None and own.actuator is not None else spec.default_actuator
     if chosen is not None:
-        return chosen.model_dump(by_alias=True)
+        return chosen.model_dump(by_alias=True, exclude_unset=True)
     effort = float(joint.limit.effort) if joint.limit is not None and joint.limit.effort else 0.0
     if effort <= 0.0:
         raise DescriptionError(
@@ -121,7 +121,7 @@ def _actuator(joint: Any, spec: UrdfRobot, own: JointOverride | None, file: str)
 
 def _friction(joint: Any, own: JointOverride | None) -> dict[str, Any]:
     if own is not None and own.friction is not None:
-        return own.friction.model_dump()
+        return own.friction.model_dump(exclude_unset=True)
     dyn = joint.dynamics
     viscous = float(dyn.damping) if dyn is not None and dyn.damping else 0.0
     coulomb = float(dyn.friction) if dyn is not None and dyn.friction else 0.0
@@ -228,7 +228,10 @@ def expand(spec: UrdfRobot, robot_file: str) -> dict[str, Any]:
             if own is not None and own.armature is not None:
                 entry["armature"] = own.armature
         joints.append(entry)
-    out = spec.model_dump(by_alias=True, exclude={"urdf", "default_actuator", "default_limits", "joints"})
+    # exclude_unset: the native checks treat an explicitly given key differently from a default.
+    out = spec.model_dump(
+        by_alias=True, exclude_unset=True, exclude={"urdf", "default_actuator", "default_limits", "joints"}
+    )
     out["joints"] = joints
     return out
 

@@ -49,24 +49,6 @@ class RigidParams:
     gravity: object
 
 
-# A rotation within this of a signed permutation is taken as one (see snap_quarter_turns).
-QUARTER_TURN_TOL = 1e-9
-
-
-def snap_quarter_turns(rot: np.ndarray) -> np.ndarray:
-    """A rotation (3,3) that is a signed permutation up to QUARTER_TURN_TOL, made exact.
-
-    Files write quarter turns with rounded angles (URDF's rpy 1.57079632679 for pi/2): the
-    rotation then has 1e-12 entries that make every product with it dense. Snapping changes the
-    model by less than the rounding of the file; any other rotation is returned unchanged.
-    """
-    snapped = np.round(rot)
-    exact = (np.abs(snapped).sum(axis=0) == 1).all() and (np.abs(snapped).sum(axis=1) == 1).all()
-    if exact and np.abs(rot - snapped).max() <= QUARTER_TURN_TOL:
-        return snapped + 0.0  # + 0.0: no negative zeros
-    return rot
-
-
 def kinematics_of(robot: Robot) -> Kinematics:
     """Structure of a robot whose fixed joints are merged (see merge_fixed): parents by index."""
     robot = merge_fixed(robot)
@@ -75,7 +57,6 @@ def kinematics_of(robot: Robot) -> Kinematics:
     origin = np.zeros((n, 4, 4))
     for k, j in enumerate(robot.joints):
         origin[k] = pose(j)
-        origin[k, :3, :3] = snap_quarter_turns(origin[k, :3, :3])
     return Kinematics(
         parent=tuple(index.get(j.parent, -1) for j in robot.joints),
         revolute=tuple(j.type in ("revolute", "continuous") for j in robot.joints),

@@ -1,0 +1,134 @@
+"""Cross-validation against Pinocchio: M, C (computeCoriolisMatrix), G and tau_dot.
+
+tau_dot = (∂tau/∂q) qd + (∂tau/∂qd) qdd + M qddd from computeRNEADerivatives, against
+M qddd + Mdot qdd + C qdd + Cdot qd + Gdot from smcgen (friction excluded: Pinocchio's RNEA has
+none). 200 seeded random states per robot, 1e-9 relative to the largest entry of the reference.
+Pinocchio parses the same URDF itself, so the URDF conventions are checked too.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smcgen.description.load import parse_urdf_robot
+from smcgen.model.robot import RobotModel
+
+pin = pytest.importorskip("pinocchio")
+
+ROOT = Path(__file__).resolve().parents[1]
+STATES = 200
+TOL = 1e-9
+
+
+def example_robot_data(relative: str) -> Path:
+    """A file of the example-robot-data package (its robots/ folder, as installed by pip)."""
+    dist = importlib.metadata.distribution("example-robot-data")
+    path = Path(str(dist.locate_file(f"cmeel.prefix/share/example-robot-data/robots/{relative}")))
+    if not path.exists():
+        pytest.skip(f"example-robot-data has no {relative}")
+    return path
+
+
+def _robot_file(urdf: Path, **extra) -> dict:
+    """A torque-driven robot file around a URDF (limits and actuators where the URDF lacks them)."""
+    return {
+        "version": 1,
+        "name": "xval",
+        "urdf": str(urdf),
+        "default_actuator": {"type": "torque", "torque": {"min": -100, "max": 100}},
+        "default_limits": {"velocity": 5.0, "acceleration": 50.0},
+        "controller": {"lambda": 10, "F": 1, "K": 1, "sample_time": 0.001, "measured": ["q", "qd"]},
+        **extra,
+    }
+
+
+# name -> (urdf path factory, extra robot-file keys, armature per joint name, gravity)
+CASES = {
+    "ur5": (lambda: ROOT / "examples" / "urdf" / "ur5_robot.urdf", {}, {}, None),
+    "double_pendulum": (
+        lambda: example_robot_data("double_pendulum_description/urdf/double_pendulum.urdf"),
+        # its URDF limits are all zero (lower = upper = 0, velocity 0)
+        {"default_limits": {"position": [-3.0, 3.0], "velocity": 5.0, "acceleration": 50.0}},
+        {},
+        None,
+    ),
+    "prismatic": (
+        lambda: ROOT / "tests" / "urdf" / "prismatic.urdf",
+        {"joints": {"swing": {"armature": 0.05}, "extend": {"armature": 0.3}}, "gravity": [0.5, -1.0, -9.7]},
+        {"swing": 0.05, "extend": 0.3},
+        np.array([0.5, -1.0, -9.7]),
+    ),
+    "tree": (lambda: ROOT / "tests" / "urdf" / "tree.urdf", {"joints": {"neck": {"armature": 0.02}}}, {"neck": 0.02}, None),
+}
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def pair(request):
+    """(smcgen RobotModel, pinocchio Model, index of each smcgen joint in Pinocchio's v, q layout)."""
+    make_path, extra, armature, gravity = CASES[request.param]
+    urdf = make_path()
+    robot = RobotModel(parse_urdf_robot(_robot_file(urdf, **extra), str(ROOT / "robot.yaml")))
+    model = pin.buildModelFromUrdf(str(urdf))
+    if gravity is not None:
+        model.gravity.linear = gravity
+    ids = [model.getJointId(name) for name in robot.joint_names]
+    assert model.nv == robot.n and all(i < model.njoints for i in ids)
+    for name, value in armature.items():
+        model.armature[model.joints[model.getJointId(name)].idx_v] = value
+    return request.param, robot, model, ids
+
+
+def _pin_q(model, ids, q: np.ndarray) -> np.ndarray:
+    """Pinocchio's configuration: continuous joints are (cos, sin)."""
+    out = np.zeros(model.nq)
+    for k, jid in enumerate(ids):
+        joint = model.joints[jid]
+        if joint.nq == 2:
+            out[joint.idx_q : joint.idx_q + 2] = np.cos(q[k]), np.sin(q[k])
+        else:
+            out[joint.idx_q] = q[k]
+    return out
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+def test_matches_pinocchio(pair) -> None:
+    name, robot, model, ids = pair
+    data = model.createData()
+    v = np.array([model.joints[j].idx_v for j in ids])  # smcgen index k -> Pinocchio v index
+    rng = np.random.default_rng(20261214)
+    worst = {"M": 0.0, "C": 0.0, "G": 0.0, "tau_dot": 0.0}
+    for _ in range(STATES):
+        q, qd, qdd, qddd = (rng.uniform(-2.0, 2.0, robot.n) for _ in range(4))
+        pq = _pin_q(model, ids, q)
+        pqd, pqdd, pqddd = (np.zeros(model.nv) for _ in range(3))
+        pqd[v], pqdd[v], pqddd[v] = qd, qdd, qddd
+        m_ref = pin.crba(model, data, pq)
+        m_ref = np.triu(m_ref) + np.triu(m_ref, 1).T
+        c_ref = pin.computeCoriolisMatrix(model, data, pq, pqd)
+        g_ref = pin.computeGeneralizedGravity(model, data, pq)
+        dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, pq, pqd, pqdd)
+        tau_dot_ref = dtau_dq @ pqd + dtau_dv @ pqdd + m_ref @ pqddd
+        sel = np.ix_(v, v)
+        m, c = robot.M(q), robot.C(q, qd)
+        tau_dot = m @ qddd + robot.Mdot(q, qd) @ qdd + c @ qdd + robot.Cdot(q, qd, qdd) @ qd + robot.Gdot(q, qd)
+        worst["M"] = max(worst["M"], _rel(m, m_ref[sel]))
+        worst["C"] = max(worst["C"], _rel(c, c_ref[sel]))
+        worst["G"] = max(worst["G"], _rel(robot.G(q), g_ref[v]))
+        worst["tau_dot"] = max(worst["tau_dot"], _rel(tau_dot, tau_dot_ref[v]))
+    assert max(worst.values()) < TOL, f"{name}: {worst}"
+
+
+def test_mdot_minus_two_c_is_skew(pair) -> None:
+    _, robot, _, _ = pair
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        q, qd = rng.uniform(-2, 2, robot.n), rng.uniform(-2, 2, robot.n)
+        n = robot.Mdot(q, qd) - 2 * robot.C(q, qd)
+        assert np.abs(n + n.T).max() < 1e-12 * max(1.0, np.abs(n).max())
