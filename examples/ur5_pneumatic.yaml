@@ -11,6 +11,9 @@ joints:
   wrist_2_joint: {actuator: {type: pneumatic, J: 14000, B: 10, E: 60, current: {min: -0.02, max: 0.02}}}
   wrist_3_joint: {actuator: {type: pneumatic, J: 14000, B: 10, E: 60, current: {min: -0.02, max: 0.02}}}
 controller:
+  # Surface poles: a double pole at -20 1/s per joint. F + K/phi follows M's diagonal (4.4 down
+  # to 0.017 kg m^2 at q = 0): the sampled surface loop's radius rho(T_s M^-1 Phi (F + K/phi)),
+  # Phi = 1/1.3, is at most about 1.2 over random q, below the limit 2 (equations.md §3.3).
   lambda1: 40
   lambda2: 400
   F: [200, 200, 100, 20, 20, 5]

@@ -12,18 +12,24 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Union
 
-from .schema import Robot
+from pydantic import TypeAdapter
+
+from .schema import Robot, UrdfRobot
 
 DIALECT = "https://json-schema.org/draft/2020-12/schema"
 DEFAULT_OUT = Path(__file__).resolve().parents[2] / "docs" / "robot.schema.json"
 
 
 def json_schema() -> dict[str, Any]:
-    """The JSON Schema of a robot file (keys as written in YAML, e.g. ``lambda``)."""
-    schema = Robot.model_json_schema(by_alias=True)
-    return {"$schema": DIALECT, **schema}
+    """The JSON Schema of a robot file (keys as written in YAML, e.g. ``lambda``).
+
+    A robot file is either native (Robot: the joints written out) or refers to a URDF
+    (UrdfRobot: a `urdf` key, and per-joint additions by name).
+    """
+    schema = TypeAdapter(Union[Robot, UrdfRobot]).json_schema(by_alias=True)
+    return {"$schema": DIALECT, "title": "smcgen robot file", **schema}
 
 
 def render() -> str:
