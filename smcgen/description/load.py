@@ -246,6 +246,9 @@ def _annotation_at(parts: list[Part], data: Any) -> Any:
                 return None
             ann = args[0] if get_origin(ann) is list else args[min(part, len(args) - 1)]
             node = node[part] if isinstance(node, list) and part < len(node) else None
+        elif get_origin(ann) is dict:  # a mapping keyed by name (URDF joints): its values' type
+            ann = get_args(ann)[1]
+            node = node.get(part) if isinstance(node, dict) else None
         else:
             info = _field(ann, part) if _is_model(ann) else None
             if info is None:
