@@ -225,3 +225,28 @@ def test_urdf_continuous_from_velocity_only(tmp_path: Path) -> None:
     (tmp_path / "r.urdf").write_text(text)
     robot = parse_urdf_robot(_urdf_file(tmp_path / "r.urdf"), str(tmp_path / "robot.yaml"))
     assert robot.joints[0].type == "continuous" and robot.joints[0].limits.position is None
+
+
+# --------------------------------------------------------------------------- generated C
+
+
+@pytest.mark.parametrize("name", ["ur5_pneumatic", "ur5_torque"])
+def test_generated_c_matches_the_model_and_law(builds, name) -> None:
+    """The compiled UR5 controllers: model functions and law against CasADi, 50 random states."""
+    model, ctl = builds.model(name), builds.controller(name)
+    law = model.control_law
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        q, qd, qdd = rng.uniform(-3, 3, 6), rng.uniform(-2, 2, 6), rng.uniform(-5, 5, 6)
+        for fn, args in (("M", (q,)), ("C", (q, qd)), ("G", (q,)), ("Mdot", (q, qd)),
+                         ("Cdot", (q, qd, qdd)), ("Gdot", (q, qd))):
+            ref = getattr(model, fn)(*args)
+            got = np.asarray(getattr(ctl.module, fn)(*args))
+            assert np.abs(got - ref).max() <= 1e-12 * max(1.0, np.abs(ref).max()), fn
+        y = np.concatenate([q, qd, qdd][: law.relative_degree])
+        ref_in = rng.uniform(-1, 1, law.nref)
+        ctl.reset()
+        ctl.step(y, ref_in)
+        u_raw, s = model.law(y, ref_in)
+        assert np.abs(np.asarray(ctl.u_raw) - u_raw).max() <= 1e-12 * max(1.0, np.abs(u_raw).max())
+        assert np.abs(np.asarray(ctl.s) - s).max() <= 1e-12 * max(1.0, np.abs(s).max())
