@@ -237,10 +237,26 @@ class Recursive:
         """M(q) (n,n)."""
         return crba(self.kin, self.inertias, self.armature, q)
 
+    def potential(self, q: ca.SX) -> ca.SX:
+        """V(q) = -Σ_k gᵀ (m_k p_k + R_k h_k) (scalar): body origins p_k, orientations R_k."""
+        g = ca.vertcat(*self.gravity)
+        frames: list[tuple[ca.SX, ca.SX]] = []
+        v = ca.SX(0)
+        for k, (r, t) in enumerate(placements(self.kin, q)):
+            p = self.kin.parent[k]
+            if p < 0:
+                rk, pk = r, t
+            else:
+                rp, pp = frames[p]
+                rk, pk = ca.mtimes(rp, r), pp + ca.mtimes(rp, t)
+            frames.append((rk, pk))
+            ib = self.inertias[k]
+            v -= ca.dot(g, ib.mass * pk + ca.mtimes(rk, ib.h))
+        return v
+
     def gravity_torque(self, q: ca.SX) -> ca.SX:
-        """G(q) (n,)."""
-        z = self._zeros()
-        return rnea(self.kin, self.inertias, self.armature, q, z, z, self.gravity)
+        """G(q) = ∂V/∂q (n,), by reverse-mode AD of the potential: cheaper than an RNEA at rest."""
+        return ca.gradient(self.potential(q), q)
 
     def velocity_product(self, q: ca.SX, qd: ca.SX) -> ca.SX:
         """h = C(q, qd) qd (n,)."""
