@@ -261,7 +261,12 @@ def pinocchio_ns(exe: Path, urdf: Path, work: Path) -> dict | None:
         code = PIN_CODES.get(joint.shortname())
         if code is None:
             return None
-        axis = np.asarray(joint.axis) if code in ("RU", "PU") else np.zeros(3)
+        axis = np.zeros(3)
+        if code in ("RU", "PU"):  # the axis from the motion subspace S = (linear, angular)
+            jdata = joint.createData()
+            joint.calc(jdata, pin.neutral(model)[joint.idx_q : joint.idx_q + joint.nq])
+            s_col = np.asarray(jdata.S).reshape(6)
+            axis = s_col[3:] if code == "RU" else s_col[:3]
         p, inertia = model.jointPlacements[i], model.inertias[i]
         rot = inertia.inertia
         vals = [*axis, *p.rotation.reshape(-1), *p.translation, inertia.mass, *inertia.lever,

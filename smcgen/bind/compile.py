@@ -52,21 +52,30 @@ def _run(cmd: list[str], what: str) -> None:
 
 
 def compile_folder(folder: Path, robot: str, python: bool = True) -> None:
-    """Check the core with the strict flags and build the extension (in parallel)."""
+    """Check the core with the strict flags and build the extension from the same object.
+
+    The core is compiled once (strict flags, position independent) and linked into the
+    extension: compiling it twice doubled the CPU time of a build, and for 7-12 joints the
+    core's big straight-line functions are most of it. The binding compiles alongside.
+    """
     folder = Path(folder)
     build = folder / "build"
     build.mkdir(exist_ok=True)
     cc = compiler()
-    jobs = [([cc, *STRICT_FLAGS, "-O2", "-c", str(folder / f"{robot}.c"), "-o", str(build / f"{robot}.o")],
+    core = build / f"{robot}.o"
+    jobs = [([cc, *STRICT_FLAGS, "-O2", "-fno-math-errno", "-fPIC", "-c", str(folder / f"{robot}.c"), "-o", str(core)],
              "strict C99 compile of the core")]
     if python:
         includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{folder}"]
-        ext = extension_path(folder, robot)
-        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", "-shared", *includes, str(folder / f"{robot}.c"),
-                      str(folder / f"{robot}_py.c"), "-o", str(ext), "-lm"], "compile of the Python extension"))
+        binding = build / f"{robot}_py.o"
+        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", *includes, "-c", str(folder / f"{robot}_py.c"),
+                      "-o", str(binding)], "compile of the Python binding"))
     with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
         for fut in [pool.submit(_run, cmd, what) for cmd, what in jobs]:
             fut.result()
+    if python:
+        ext = extension_path(folder, robot)
+        _run([cc, "-shared", str(core), str(binding), "-o", str(ext), "-lm"], "link of the Python extension")
     if python:
         (build / STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")
 
