@@ -116,49 +116,47 @@ def rnea(
     """
     n = kin.n
     xs = placements(kin, q)
+    # Angular velocity ω, angular acceleration α and the classical (not spatial) acceleration
+    # a of each body origin, in body coordinates; the linear velocity is never needed.
     w: list[ca.SX] = []
-    v: list[ca.SX] = []
     dw: list[ca.SX] = []
-    dv: list[ca.SX] = []
-    base_dv = _zero3() if gravity is None else -ca.vertcat(*[gravity[i] for i in range(3)])
+    acc: list[ca.SX] = []
+    base_acc = _zero3() if gravity is None else -ca.vertcat(*[gravity[i] for i in range(3)])
     for k in range(n):
         r, t = xs[k]
         e = r.T
         p = kin.parent[k]
-        if p < 0:
-            wp, vp, dwp, dvp = _zero3(), _zero3(), _zero3(), base_dv
-        else:
-            wp, vp, dwp, dvp = w[p], v[p], dw[p], dv[p]
-        # Motion transform parent -> body: ω = E ω_p, v = E (v_p + ω_p x t).
-        wk = ca.mtimes(e, wp)
-        vk = ca.mtimes(e, vp + ca.cross(wp, t))
-        dwk = ca.mtimes(e, dwp)
-        dvk = ca.mtimes(e, dvp + ca.cross(dwp, t))
         a = ca.SX(kin.axis[k])
         s = a * qd[k]
+        if p < 0:
+            # The base does not move: gravity enters as an upward acceleration of the base.
+            wk, dwk, ak = _zero3(), _zero3(), ca.mtimes(e, base_acc)
+        else:
+            wp, dwp = w[p], dw[p]
+            # The body origin sits at t in the parent frame (t moves with q if prismatic).
+            ak = ca.mtimes(e, acc[p] + ca.cross(dwp, t) + ca.cross(wp, ca.cross(wp, t)))
+            wk, dwk = ca.mtimes(e, wp), ca.mtimes(e, dwp)
         if kin.revolute[k]:
             wk = wk + s
-            # Bias v x S qd with v the body velocity: (ω x a qd, v x a qd).
             dwk = dwk + a * qdd[k] + ca.cross(wk, s)
-            dvk = dvk + ca.cross(vk, s)
         else:
-            vk = vk + s
-            dvk = dvk + a * qdd[k] + ca.cross(wk, s)
+            # Sliding along a: relative acceleration a qdd and Coriolis 2 ω x a qd.
+            ak = ak + a * qdd[k] + 2 * ca.cross(wk, s)
         w.append(wk)
-        v.append(vk)
         dw.append(dwk)
-        dv.append(dvk)
+        acc.append(ak)
     nf: list[ca.SX] = []
     ff: list[ca.SX] = []
     for k in range(n):
         ib = inertias[k]
-        # I a + v x* (I v), with I (ω, v) = (I_O ω + h x v, m v - h x ω).
-        n_a = ca.mtimes(ib.io, dw[k]) + ca.cross(ib.h, dv[k])
-        f_a = ib.mass * dv[k] - ca.cross(ib.h, dw[k])
-        n_v = ca.mtimes(ib.io, w[k]) + ca.cross(ib.h, v[k])
-        f_v = ib.mass * v[k] - ca.cross(ib.h, w[k])
-        nf.append(n_a + ca.cross(w[k], n_v) + ca.cross(v[k], f_v))
-        ff.append(f_a + ca.cross(w[k], f_v))
+        # Newton-Euler about the body origin o with its classical acceleration a_o
+        # (the spatial I a + v x* I v, in fewer operations):
+        # f = m a_o + α x h + ω x (ω x h),  n = I_O α + ω x (I_O ω) + h x a_o.
+        a_o = acc[k]
+        f = ib.mass * a_o + ca.cross(dw[k], ib.h) + ca.cross(w[k], ca.cross(w[k], ib.h))
+        n_ = ca.mtimes(ib.io, dw[k]) + ca.cross(w[k], ca.mtimes(ib.io, w[k])) + ca.cross(ib.h, a_o)
+        nf.append(n_)
+        ff.append(f)
     tau = [ca.SX(0)] * n
     for k in reversed(range(n)):
         a = ca.SX(kin.axis[k])
