@@ -236,13 +236,23 @@ PIN_CODES = {"JointModelRX": "RX", "JointModelRY": "RY", "JointModelRZ": "RZ", "
 
 
 def pinocchio_program(work: Path) -> Path:
-    """Compile benchmarks/pinocchio_timing.cpp against the pin wheel (takes a minute or two)."""
+    """Compile benchmarks/pinocchio_timing.cpp against the pin wheel (a minute or two; cached).
+
+    The binary is kept in ~/.cache/smcgen-bench under a hash of the source and the pin version.
+    """
+    import hashlib
+
     import casadi
     import cmeel
 
     prefix = Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix"
     eigen = Path(casadi.__file__).resolve().parent / "include" / "eigen3"
-    exe = work / "pinocchio_timing"
+    src = REPO / "benchmarks" / "pinocchio_timing.cpp"
+    key = hashlib.sha256(src.read_bytes() + importlib.metadata.version("pin").encode()).hexdigest()[:16]
+    exe = Path.home() / ".cache" / "smcgen-bench" / f"pinocchio_timing-{key}"
+    if exe.exists():
+        return exe
+    exe.parent.mkdir(parents=True, exist_ok=True)
     cmd = ["g++", "-O3", "-DNDEBUG", "-std=c++17", *PIN_FLAGS, f"-I{prefix / 'include'}", f"-I{eigen}",
            str(REPO / "benchmarks" / "pinocchio_timing.cpp"), "-o", str(exe), f"-L{prefix / 'lib'}",
            "-lpinocchio_default", f"-Wl,-rpath,{prefix / 'lib'}"]
