@@ -284,7 +284,7 @@ def pinocchio_ns(exe: Path, urdf: Path, work: Path) -> dict | None:
         lines.append(f"{model.parents[i]} {code} " + " ".join(repr(float(v)) for v in vals))
     spec = work / f"{urdf.stem}.pin.txt"
     spec.write_text("\n".join(lines) + "\n")
-    out = subprocess.run([str(exe), str(spec), "20000"], check=True, capture_output=True, text=True).stdout.split()
+    out = subprocess.run([str(exe), str(spec), "2000", "200"], check=True, capture_output=True, text=True).stdout.split()
     return dict(zip(("crba_ns", "coriolis_ns", "gravity_ns", "total_ns"), map(float, out)))
 
 
@@ -317,7 +317,8 @@ def plot(results: list[dict], path: Path) -> None:
             continue
         n = [r["n"] for r in rs]
         for f, style in (("M", "-"), ("C", "--"), ("Cdot", ":"), ("law", "-.")):
-            axes[0].plot(n, [r["ops"][f] for r in rs], style, marker=marker, label=f"{kind} {f}")
+            # a zero count (constant M of tree2) cannot sit on a log axis
+            axes[0].plot(n, [r["ops"][f] or np.nan for r in rs], style, marker=marker, label=f"{kind} {f}")
         axes[1].plot(n, [r["M_ns"] + r["C_ns"] + r["G_ns"] for r in rs], "-", marker=marker, label=f"{kind} M+C+G")
         axes[1].plot(n, [r["step_ns"] for r in rs], "--", marker=marker, label=f"{kind} step")
         axes[2].plot(n, [r.get("build_s", np.nan) for r in rs], "-", marker=marker, label=f"{kind} smcgen build")

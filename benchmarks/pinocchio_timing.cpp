@@ -29,10 +29,12 @@ static double best_ns(F f, int reps, int rounds) {
 
 int main(int argc, char **argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: %s MODEL.bin [reps]\n", argv[0]);
+    std::fprintf(stderr, "usage: %s MODEL.txt [reps [rounds]]\n", argv[0]);
     return 2;
   }
-  const int reps = argc > 2 ? std::atoi(argv[2]) : 100000;
+  // Many short rounds, best kept: the least disturbed round on a busy machine.
+  const int reps = argc > 2 ? std::atoi(argv[2]) : 2000;
+  const int rounds = argc > 3 ? std::atoi(argv[3]) : 200;
   pinocchio::Model model;
   std::ifstream in(argv[1]);
   int parent;
@@ -76,11 +78,11 @@ int main(int argc, char **argv) {
     vs.push_back(Eigen::VectorXd::Random(model.nv));
   }
   volatile double sink = 0;
-  double t_crba = best_ns([&](int i) { pinocchio::crba(model, data, qs[i % pool]); sink = sink + data.M(0, 0); }, reps, 5);
+  double t_crba = best_ns([&](int i) { pinocchio::crba(model, data, qs[i % pool]); sink = sink + data.M(0, 0); }, reps, rounds);
   double t_cor = best_ns([&](int i) {
-    pinocchio::computeCoriolisMatrix(model, data, qs[i % pool], vs[i % pool]); sink = sink + data.C(0, 0); }, reps, 5);
+    pinocchio::computeCoriolisMatrix(model, data, qs[i % pool], vs[i % pool]); sink = sink + data.C(0, 0); }, reps, rounds);
   double t_grav = best_ns([&](int i) {
-    pinocchio::computeGeneralizedGravity(model, data, qs[i % pool]); sink = sink + data.g(0); }, reps, 5);
+    pinocchio::computeGeneralizedGravity(model, data, qs[i % pool]); sink = sink + data.g(0); }, reps, rounds);
   std::printf("%.1f %.1f %.1f %.1f\n", t_crba, t_cor, t_grav, t_crba + t_cor + t_grav);
   return 0;
 }
