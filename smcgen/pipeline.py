@@ -12,11 +12,10 @@ from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .description import Robot, load_description
 from .emit.cexpr import DOUBLE, PRECISIONS, Precision
-from .errors import BuildError
 from .emit.plan import EmitPlan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
-from .errors import DescriptionError
+from .errors import BuildError, DescriptionError
 from .model.actuators import capacity_problem
 from .model.robot import RobotModel
 
@@ -52,21 +51,25 @@ class LoadedRobot(RobotModel):
         return u.full()[:, 0], s.full()[:, 0]
 
 
-def check_model(robot: RobotModel, file: str) -> None:
+def check_model(robot: RobotModel, file: str, description: Robot) -> None:
     """Description checks that need the rigid-body model (hydraulic supply against gravity).
 
+    description: the file as loaded (with its fixed joints), for the key path of the message.
     Raises DescriptionError naming the file, the key and the reason, like the loader.
     """
     gravity = robot.functions["G"]
     problem = capacity_problem(robot.description, lambda qs: gravity.map(len(qs))(qs.T).full().T)
     if problem is not None:
-        raise DescriptionError(file, *problem)
+        name, reason = problem
+        k = next(i for i, j in enumerate(description.joints) if j.name == name)
+        raise DescriptionError(file, f"joints[{k}].actuator.supply_pressure", reason)
 
 
 def load(path: str | Path) -> LoadedRobot:
     """Read a robot file and give its model and law (see RobotModel for the evaluations)."""
-    robot = LoadedRobot(load_description(path))
-    check_model(robot, str(path))
+    description = load_description(path)
+    robot = LoadedRobot(description)
+    check_model(robot, str(path), description)
     return robot
 
 

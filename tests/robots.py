@@ -10,16 +10,19 @@ EXAMPLES = ROOT / "examples"
 PNEUMATIC_LEG = EXAMPLES / "pneumatic_leg.yaml"  # case study A (relative degree 3)
 TORQUE_LEG = EXAMPLES / "torque_leg.yaml"  # the same leg with direct torque (relative degree 2)
 
+UR5_PNEUMATIC = EXAMPLES / "ur5_pneumatic.yaml"  # a UR5 from its URDF, pneumatic (relative degree 3)
+UR5_TORQUE = EXAMPLES / "ur5_torque.yaml"  # the same UR5 with the default torque actuators
 HYDRAULIC_ARM = EXAMPLES / "hydraulic_arm.yaml"  # case study B1 (relative degree 3, hydraulic)
 HYDRAULIC_ARM_B2 = EXAMPLES / "hydraulic_arm_b2.yaml"  # case study B2: the chapter's reduced controller
 
 # Every shipped example, by name.
 SHIPPED: dict[str, Path] = {
-    "pneumatic_leg": PNEUMATIC_LEG,
-    "torque_leg": TORQUE_LEG,
-    "hydraulic_arm": HYDRAULIC_ARM,
-    "hydraulic_arm_b2": HYDRAULIC_ARM_B2,
+    "pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LEG,
+    "ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE,
+    "hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2,
 }
+# The shipped examples read from URDF files.
+URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE}
 # The hydraulic planar arms: the leg's closed form applies to their rigid part, and
 # tests/reference/hydraulic.py to their actuators and law (not tests/reference/leg.py's laws).
 HYDRAULIC: dict[str, Path] = {"hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2}

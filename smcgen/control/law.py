@@ -14,8 +14,8 @@ import numpy as np
 
 from ..description import Robot
 from ..model.actuators import constant_gain, input_gain, third_order_be
-from ..model.dynamics import dynamics, third_order_h
-from ..model.rigid import Kinematics, time_derivative
+from ..model.recursive import Recursive
+from ..model.rigid import Kinematics, friction
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
 
 
@@ -33,7 +33,10 @@ def switch(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
     """sat(s/phi) (0.2.15) or sgn(s), element-wise."""
     if kind == "sign":
         return ca.sign(s)
-    return ca.fmin(ca.fmax(s / phi, -1), 1)
+    # Comparisons rather than fmin/fmax: C compilers must call those (NaN rules), while the
+    # comparisons inline; a NaN s stays NaN here, so the step reports it instead of hiding it.
+    x = s / phi
+    return ca.if_else(x > 1, 1, ca.if_else(x < -1, -1, x))
 
 
 def median_configuration(robot: Robot) -> np.ndarray:
@@ -42,42 +45,125 @@ def median_configuration(robot: Robot) -> np.ndarray:
     The 'median' reduced model evaluates M-hat and C-hat there (§3.1, the chapter's "median
     values"): M-hat = M(q_med), C-hat = C(q_med, qd), constant in q.
     """
-    return np.array([0.5 * (j.limits.position[0] + j.limits.position[1]) for j in robot.joints])
+    # A continuous joint has no range: its median is taken as 0.
+    return np.array([0.0 if j.limits.position is None else 0.5 * sum(j.limits.position) for j in robot.joints])
 
 
-def _nominal_terms(robot: Robot, dyn, q: ca.SX) -> dict[str, ca.SX]:
-    """M-hat, C-hat and their time derivatives after the reduced-model options (§3.1)."""
-    nom = robot.controller.nominal
-    n = q.shape[0]
-    out = {"M": dyn.M, "Mdot": dyn.Mdot, "C": dyn.C, "Cdot": dyn.Cdot}
-    q_med = ca.DM(median_configuration(robot))
-    if nom.M == "constant_diagonal":
-        q0 = np.asarray(nom.M_at if nom.M_at is not None else np.zeros(n), dtype=float)
-        m0 = ca.substitute(dyn.M, q, ca.DM(q0))
-        out["M"], out["Mdot"] = ca.diag(ca.diag(m0)), ca.SX.zeros(n, n)
-    elif nom.M == "median":
-        out["M"], out["Mdot"] = ca.substitute(dyn.M, q, q_med), ca.SX.zeros(n, n)
-    if nom.C == "zero":
-        out["C"], out["Cdot"] = ca.SX.zeros(n, n), ca.SX.zeros(n, n)
-    elif nom.C == "median":
-        # C is linear in qd, so d/dt C(q_med, qd) = C(q_med, qdd).
-        c_med = ca.substitute(dyn.C, q, q_med)
-        out["C"], out["Cdot"] = c_med, time_derivative(c_med, dyn.qd, dyn.qdd)
-    return out
+class NominalModel:
+    """The controller's model of the robot as matrix-free products (equations.md §3.1).
+
+    Each product takes and returns (n,) SX; the reduced options replace M-hat by a constant
+    diagonal or by M-hat(q_med) (so dM-hat/dt = 0), and drop C-hat (and dC-hat/dt) or take it
+    at q_med (then dC-hat/dt = C-hat(q_med, qdd), C being linear in qd). Products are built from the
+    recursive Newton-Euler algorithm and its directional derivatives, never from matrices, so
+    the law stays in the thousands of operations for 6-7 joints.
+    """
+
+    def __init__(self, robot: Robot, kin: Kinematics, par, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> None:
+        self.rec = Recursive(kin, par)
+        self.kin, self.par = kin, par
+        self.q, self.qd, self.qdd = q, qd, qdd
+        nom = robot.controller.nominal
+        self.m_mode, self.c_mode = nom.M, nom.C
+        self.m_full, self.c_full = nom.M == "full", nom.C == "full"
+        self.n = kin.n
+        self.q_med = ca.SX(median_configuration(robot))
+        if nom.M == "constant_diagonal":
+            q0 = np.asarray(nom.M_at if nom.M_at is not None else np.zeros(self.n), dtype=float)
+            self.m0 = ca.diag(self.rec.mass_matrix(ca.SX(q0)))
+        elif nom.M == "median":
+            self.m_med = self.rec.mass_matrix(self.q_med)
+
+    def _along(self, product, v: ca.SX, wrt: ca.SX, direction: ca.SX) -> ca.SX:
+        """d/dt of product(w) along wrt' = direction, with w = v held fixed."""
+        w = ca.SX.sym("w", self.n)
+        return ca.substitute(ca.jtimes(product(w), wrt, direction), w, v)
+
+    def m(self, v: ca.SX) -> ca.SX:
+        """M-hat v."""
+        if self.m_mode == "median":
+            return ca.mtimes(self.m_med, v)
+        return self.rec.mass_times(self.q, v) if self.m_full else self.m0 * v
+
+    def m_dot(self, v: ca.SX) -> ca.SX:
+        """(dM-hat/dt) v along qd."""
+        if not self.m_full:
+            return ca.SX.zeros(self.n)
+        return self._along(lambda w: self.rec.mass_times(self.q, w), v, self.q, self.qd)
+
+    def c(self, v: ca.SX) -> ca.SX:
+        """C-hat(q, qd) v."""
+        if self.c_mode == "median":
+            return self.rec.coriolis_times(self.q_med, self.qd, v)
+        return self.rec.coriolis_times(self.q, self.qd, v) if self.c_full else ca.SX.zeros(self.n)
+
+    def c_dot(self, v: ca.SX) -> ca.SX:
+        """(dC-hat/dt) v along (qd, qdd)."""
+        if self.c_mode == "median":
+            return self.rec.coriolis_times(self.q_med, self.qdd, v)
+        if not self.c_full:
+            return ca.SX.zeros(self.n)
+        x, xd = ca.vertcat(self.q, self.qd), ca.vertcat(self.qd, self.qdd)
+        return self._along(lambda w: self.rec.coriolis_times(self.q, self.qd, w), v, x, xd)
+
+    def g(self) -> ca.SX:
+        return self.rec.gravity_torque(self.q)
+
+    def g_dot(self) -> ca.SX:
+        return ca.jtimes(self.g(), self.q, self.qd)
+
+    def fv(self) -> ca.SX:
+        return friction(self.kin, self.par, self.qd)
+
+    def fv_dot(self) -> ca.SX:
+        return ca.jtimes(self.fv(), self.qd, self.qdd)
+
+    def torque_rate_term(self, qdd_r: ca.SX, qddd_r: ca.SX, b: ca.SX, e: ca.SX, with_h: bool) -> ca.SX:
+        """M-hat qddd_r + C-hat qdd_r + H-hat (n,) (0.3.5), H-hat as in equations.md §2.4.
+
+        With the full nominal model this is one directional derivative of the inverse
+        dynamics tau(q, qd, qdd) = M qdd + C qd + G at the measured state: its derivative along
+        (qd, w, x) is (∂tau/∂q) qd + 2 C w + M x, and (∂tau/∂q) qd = Mdot qdd + Cdot qd - C qdd
+        + Gdot, so the direction (qd, (qdd + qdd_r)/2, qddd_r) gives exactly
+        M qddd_r + C qdd_r + Mdot qdd + Cdot qd + Gdot. The rest of H-hat is
+        B (tau + Fv) + E qd + Fvdot.
+        """
+        q, qd, qdd = self.q, self.qd, self.qdd
+        if with_h and self.m_full and self.c_full:
+            tau = self.rec.tau(q, qd, qdd)
+            x, xd = ca.vertcat(q, qd, qdd), ca.vertcat(qd, 0.5 * (qdd + qdd_r), qddd_r)
+            return ca.jtimes(tau, x, xd) + self.fv_dot() + b * (tau + self.fv()) + e * qd
+        out = self.m(qddd_r) + self.c(qdd_r)
+        if with_h:
+            out += (
+                self.m_dot(qdd) + b * self.m(qdd) + self.c_dot(qd) + b * self.c(qd) + e * qd
+                + self.g_dot() + self.fv_dot() + b * self.g() + b * self.fv()
+            )
+        return out
+
+    def tau_hat(self) -> ca.SX:
+        """M-hat qdd + C-hat qd + G-hat + Fv-hat (n,) of the full (scaled) nominal model: the
+        torque it reconstructs from the measured state (the hydraulic valve inverse needs it)."""
+        return self.rec.tau(self.q, self.qd, self.qdd) + self.fv()
+
+    def torque_term(self, qd_r: ca.SX, qdd_r: ca.SX) -> ca.SX:
+        """M-hat qdd_r + C-hat qd_r + G-hat + Fv-hat (n,) (§3.2)."""
+        return self.m(qdd_r) + self.c(qd_r) + self.g() + self.fv()
 
 
-def _command(robot: Robot, f: dict[str, ca.SX], dyn, rhs: ca.SX) -> ca.SX:
+def _command(robot: Robot, f: dict[str, ca.SX], model: NominalModel, rhs: ca.SX) -> ca.SX:
     """i = rhs / (J-hat k-hat_o), per joint (0.3.5), (0.3.13).
 
     Hydraulic, gain: full: J-hat(q, tau-hat, sgn i) with tau-hat = M-hat qdd + C-hat qd + G-hat
     + Fv-hat, the torque the nominal model reconstructs from the state; sgn i = sgn(rhs) because
     J-hat k-hat_o > 0. gain: constant: J_o k-hat_o, J_o = max J_p sqrt(P_s-hat) over the range.
+    Pneumatic: J-hat.
     """
     vals = nominal_actuators(robot, f)
     if robot.controller.nominal.gain == "constant":
         gain = constant_gain(robot, vals)
     else:
-        gain = input_gain(robot, vals, dyn.q, dyn.inverse_dynamics(), ca.sign(rhs))
+        gain = input_gain(robot, vals, model.q, model.tau_hat(), ca.sign(rhs))
     return rhs / gain
 
 
@@ -91,8 +177,7 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
     q, qd = y[:n], y[n : 2 * n]
     qdd = y[2 * n : 3 * n] if rd == 3 else ca.SX.zeros(n)
     r0, r1, r2, r3 = (ref[k * n : (k + 1) * n] for k in range(4))
-    dyn = dynamics(kin, nominal_rigid(f), q, qd, qdd)
-    nom = _nominal_terms(robot, dyn, q)
+    model = NominalModel(robot, kin, nominal_rigid(f), q, qd, qdd)
     e, ed = q - r0, qd - r1
     sw_kind = robot.controller.switching
     if rd == 3:
@@ -100,20 +185,16 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
         s = edd + f["lambda1"] * ed + f["lambda2"] * e
         qdd_r = r2 - f["lambda1"] * ed - f["lambda2"] * e
         qddd_r = r3 - f["lambda1"] * edd - f["lambda2"] * ed
-        h = ca.SX.zeros(n)
-        if robot.controller.nominal.H == "full":
-            b, e_diag = third_order_be(robot, nominal_actuators(robot, f), q, qd)
-            h = third_order_h(
-                nom["M"], nom["C"], dyn.G, dyn.Fv, nom["Mdot"], nom["Cdot"], dyn.Gdot, dyn.Fvdot,
-                qd, qdd, b, e_diag,
-            )
-        torque_rate = ca.mtimes(nom["M"], qddd_r) + ca.mtimes(nom["C"], qdd_r) + h
-        u = _command(robot, f, dyn, torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind))
+        with_h = robot.controller.nominal.H == "full"
+        # Diagonals of B-hat, E-hat: constants (pneumatic) or B(q, qd), E(q) (hydraulic, §2.2).
+        b, e_diag = third_order_be(robot, nominal_actuators(robot, f), q, qd)
+        torque_rate = model.torque_rate_term(qdd_r, qddd_r, b, e_diag, with_h)
+        u = _command(robot, f, model, torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind))
     else:
         s = ed + f["lambda"] * e
         qd_r = r1 - f["lambda"] * e
         qdd_r = r2 - f["lambda"] * ed
-        tau = ca.mtimes(nom["M"], qdd_r) + ca.mtimes(nom["C"], qd_r) + dyn.G + dyn.Fv
+        tau = model.torque_term(qd_r, qdd_r)
         u = tau - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind)
     names = [fld.name for fld in layout.fields]
     fn = ca.Function(

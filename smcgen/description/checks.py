@@ -21,8 +21,6 @@ C_KEYWORDS = frozenset(
     _Imaginary _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
 )
 
-# Relative degree of each actuator kind: joints of one robot must share it (one law).
-RELATIVE_DEGREE = {"pneumatic": 3, "hydraulic": 3, "torque": 2}
 # Which measured signals each actuator kind's law can use (no observer in the format yet).
 MEASURED = {"pneumatic": ["q", "qd", "qdd"], "hydraulic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
 # Scale factors that only exist for some actuator kinds (E is both third-order kinds' velocity term).
@@ -31,6 +29,8 @@ ACTUATOR_SCALES = {
     "hydraulic": {"E", "k_o", "leakage", "supply_pressure", "piston_area"},
     "torque": set(),
 }
+# Relative degree of each actuator kind: joints of one robot must share it (one law).
+RELATIVE_DEGREE = {"pneumatic": 3, "hydraulic": 3, "torque": 2}
 
 
 class KeyedValueError(ValueError):
@@ -89,8 +89,10 @@ def not_c_keyword(name: str) -> str:
     return name
 
 
-def nonzero_vector(cls: Any, v: tuple[float, float, float]) -> tuple[float, float, float]:
+def nonzero_vector(cls: Any, v: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
     """Normalise an axis; the model code relies on unit axes."""
+    if v is None:
+        return v
     norm = float(np.linalg.norm(v))
     if not np.isfinite(norm) or norm < 1e-12:
         raise ValueError(f"has zero length (got {fmt_numbers(v)}); give a direction such as [0, 1, 0]")
@@ -150,20 +152,71 @@ def _check_names(robot: Any) -> None:
         first[joint.name] = k
 
 
+BASE = "base"  # the parent name of joints attached to the fixed base
+# Keys a fixed joint cannot have (it does not move), and keys a moving joint needs.
+FIXED_FORBIDDEN = ("axis", "armature", "friction", "limits", "actuator")
+MOVING_REQUIRED = ("axis", "body", "limits", "actuator")
+
+
+def moving(robot: Any) -> list[tuple[int, Any]]:
+    """(index in the file, joint) of every moving joint, in the order of q."""
+    return [(k, j) for k, j in enumerate(robot.joints) if j.type != "fixed"]
+
+
+def _check_tree(robot: Any) -> None:
+    """Parents name earlier joints (so the file order is a valid order of the tree)."""
+    seen: set[str] = set()
+    for k, joint in enumerate(robot.joints):
+        if joint.name == BASE:
+            raise KeyedValueError(f"joints[{k}].name", f"{BASE!r} names the fixed base; choose another name")
+        parent = joint.parent
+        if parent is not None and parent != BASE and parent not in seen:
+            later = any(j.name == parent for j in robot.joints[k + 1 :])
+            raise KeyedValueError(
+                f"joints[{k}].parent",
+                f"joint {parent!r} is listed after {joint.name!r}; list parents before their children"
+                if later else f"no joint named {parent!r} (give an earlier joint's name, or {BASE!r})",
+            )
+        seen.add(joint.name)
+
+
+def _check_joint_keys(robot: Any) -> None:
+    """Moving joints need an axis, a body, limits and an actuator; fixed joints take none."""
+    for k, joint in enumerate(robot.joints):
+        if joint.type == "fixed":
+            given = [key for key in FIXED_FORBIDDEN if key in joint.model_fields_set]
+            if given:
+                raise KeyedValueError(f"joints[{k}].{given[0]}", "a fixed joint does not move; remove this key")
+            continue
+        for key in MOVING_REQUIRED:
+            if getattr(joint, key) is None:
+                raise KeyedValueError(f"joints[{k}].{key}", f"required key is missing (for a {joint.type} joint)")
+        position = joint.limits.position
+        if joint.type == "continuous" and position is not None:
+            raise KeyedValueError(
+                f"joints[{k}].limits.position", "a continuous joint has no range; remove position (or use revolute)"
+            )
+        if joint.type != "continuous" and position is None:
+            raise KeyedValueError(f"joints[{k}].limits.position", f"required key is missing (for a {joint.type} joint)")
+    if not moving(robot):
+        raise KeyedValueError("joints", "the robot has no moving joint (all joints are fixed)")
+
+
 def _actuator_kinds(robot: Any) -> list[str]:
-    """The actuator kinds of the robot, in joint order of first use.
+    """The actuator kinds of the robot's moving joints, in order of first use.
 
     The law has one relative degree for all joints: pneumatic and hydraulic joints (both third
     order) may mix, torque joints (second order) cannot mix with either.
     """
-    first = robot.joints[0].actuator.type
+    (k0, first_joint), *_ = moving(robot)
+    first = first_joint.actuator.type
     kinds: list[str] = []
-    for k, joint in enumerate(robot.joints):
+    for k, joint in moving(robot):
         kind = joint.actuator.type
         if RELATIVE_DEGREE[kind] != RELATIVE_DEGREE[first]:
             raise KeyedValueError(
                 f"joints[{k}].actuator.type",
-                f"{kind!r} (relative degree {RELATIVE_DEGREE[kind]}) differs from joints[0]'s {first!r} "
+                f"{kind!r} (relative degree {RELATIVE_DEGREE[kind]}) differs from joints[{k0}]'s {first!r} "
                 f"(relative degree {RELATIVE_DEGREE[first]}); all joints of a robot must use one actuator "
                 "kind (pneumatic and hydraulic may mix, both being third order)",
             )
@@ -178,7 +231,7 @@ def _kind_label(kinds: list[str]) -> str:
 
 
 def _check_lengths(robot: Any) -> None:
-    n = len(robot.joints)
+    n = len(moving(robot))
     ctl = robot.controller
     for attr, key in (("lambda1", "lambda1"), ("lambda2", "lambda2"), ("lambda_", "lambda"),
                       ("F", "F"), ("K", "K"), ("phi", "phi")):
@@ -268,6 +321,8 @@ def check_cylinder(joint: Any) -> Any:
             f"a hydraulic actuator drives a revolute joint through its lever (l_a, l_b, theta0); "
             f"{joint.type} hydraulic joints are not supported",
         )
+    if joint.limits is None or joint.limits.position is None:
+        return joint  # the whole-robot check reports the missing range
     lo, hi = joint.limits.position
     t_lo, t_hi = lo + act.theta0, hi + act.theta0
     # Largest cos(theta) over the range: 1 if a multiple of 2 pi lies in it, else an end's.
@@ -299,13 +354,17 @@ def check_cylinder(joint: Any) -> Any:
 
 
 def check_robot(robot: Any) -> Any:
-    """Whole-robot consistency: unique names, one actuator kind, list lengths, the law's degree."""
+    """Whole-robot consistency: unique names, the tree, one relative degree, list lengths, the law's degree.
+
+    Per-joint lists count the moving joints (fixed ones have no q).
+    """
     _check_names(robot)
+    _check_tree(robot)
+    _check_joint_keys(robot)
     kinds = _actuator_kinds(robot)
     _check_lengths(robot)
     ctl = robot.controller
-    label = _kind_label(kinds)
-    _check_surface(label, ctl)
+    _check_surface(_kind_label(kinds), ctl)
     _check_measured(kinds, ctl)
-    _check_nominal(kinds, len(robot.joints), ctl.nominal)
+    _check_nominal(kinds, len(moving(robot)), ctl.nominal)
     return robot

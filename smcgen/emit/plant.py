@@ -26,7 +26,8 @@ import numpy as np
 from .. import naming
 from ..control.params import ParamField, ParamLayout
 from ..model.actuators import PHYSICAL, cylinders, pressure_rate, relieved
-from ..model.rigid import RigidParams, coriolis, friction, mass_matrix_and_potential, true_params
+from ..model.recursive import Recursive
+from ..model.rigid import RigidParams, friction, true_params
 from ..model.robot import RobotModel
 from .cexpr import DOUBLE, CFunction, emit_function
 
@@ -130,9 +131,9 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
         lever = ca.vertcat(*[cyl[k].lever_arm(q[k]) for k in range(n)])
         tau = lever * f["piston_area"] * x[2 * n :]
     kin = robot.kinematics
-    m, potential = mass_matrix_and_potential(kin, rigid, q)
-    g = ca.gradient(potential, q)
-    bias = ca.mtimes(coriolis(m, q, qd), qd) + g + friction(kin, rigid, qd)
+    rec = Recursive(kin, rigid)  # recursive, so the plant stays small for 6-12 joints too
+    m = rec.mass_matrix(q)
+    bias = rec.tau(q, qd, ca.SX.zeros(n)) + friction(kin, rigid, qd)  # C qd + G + Fv
     qdd = spd_solve(m, tau - bias)
     parts = [qd, qdd]
     if pneumatic:
@@ -147,13 +148,12 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
     xdot = ca.vertcat(*parts)
     blocks = {"q": q, "qd": qd, "qdd": qdd}
     y = ca.vertcat(*[blocks[b] for b in measured])
-    _, pot0 = mass_matrix_and_potential(kin, rigid, q0)
     rest_a = []
     if pneumatic:
-        rest_a = [ca.gradient(pot0, q0)]
+        rest_a = [rec.gravity_torque(q0)]
     elif hydraulic:  # the pressure whose torque J_p A_2 P balances gravity
         lever0 = ca.vertcat(*[cyl[k].lever_arm(q0[k]) for k in range(n)])
-        rest_a = [ca.gradient(pot0, q0) / (lever0 * f["piston_area"])]
+        rest_a = [rec.gravity_torque(q0) / (lever0 * f["piston_area"])]
     rest = ca.vertcat(q0, ca.SX.zeros(n), *rest_a)
 
     real = "double"

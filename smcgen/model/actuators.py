@@ -294,7 +294,7 @@ def constant_gain(robot: Robot, vals: ActuatorValues) -> ca.SX:
         if joint.actuator.type == "pneumatic":
             g.append(vals.pneumatic[k][0])
         else:
-            lo, hi = joint.limits.position
+            lo, hi = joint_range(joint)
             c = vals.hydraulic[k]
             g.append(cyl[k].max_lever_arm(lo, hi) * ca.sqrt(c.supply) * c.k_o)
     return ca.vertcat(*g)
@@ -307,8 +307,14 @@ def lever_arm_values(cyl: Cylinder, q: np.ndarray) -> np.ndarray:
     return np.asarray(fn(np.asarray(q, dtype=float).reshape(1, -1))).reshape(-1)
 
 
+def joint_range(joint) -> tuple[float, float]:
+    """A moving joint's position range; a full turn for a continuous joint (no range)."""
+    position = joint.limits.position
+    return (-math.pi, math.pi) if position is None else (float(position[0]), float(position[1]))
+
+
 def capacity_problem(robot: Robot, gravity_of, samples: int = 41) -> tuple[str, str] | None:
-    """The first hydraulic joint that cannot hold the robot against gravity, as (key, reason).
+    """The first hydraulic joint that cannot hold the robot against gravity, as (joint name, reason).
 
     "Torque range" of a hydraulic joint: |tau| <= J_p(q) A_2 P_s (the pressure is bounded by
     the supply). Where the static gravity torque |G_j(q)| needs more, the supply pressure is too
@@ -321,7 +327,7 @@ def capacity_problem(robot: Robot, gravity_of, samples: int = 41) -> tuple[str, 
         return None
     n = len(robot.joints)
     per = max(3, min(samples, int(20000 ** (1.0 / n))))
-    axes = [np.linspace(*j.limits.position, per) for j in robot.joints]
+    axes = [np.linspace(*joint_range(j), per) for j in robot.joints]
     grid = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, n)
     g = np.abs(np.asarray(gravity_of(grid), dtype=float).reshape(grid.shape))
     cyl = cylinders(robot)
@@ -333,7 +339,7 @@ def capacity_problem(robot: Robot, gravity_of, samples: int = 41) -> tuple[str, 
             w = short[np.argmax(g[short, k] / cap[short])]  # where the supply falls shortest
             q, need = grid[w], g[w, k] / (cap[w] / act.supply_pressure)
             return (
-                f"joints[{k}].actuator.supply_pressure",
+                robot.joints[k].name,
                 f"too low to hold the robot against gravity: at q = [{', '.join(f'{v:.4g}' for v in q)}] "
                 f"the gravity torque {g[w, k]:.4g} N m needs {need:.4g} Pa but the actuator's torque "
                 f"range is J_p A_2 P_s = {cap[w]:.4g} N m (P_s = {act.supply_pressure:.4g} Pa)",
