@@ -35,9 +35,12 @@ def switch(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
     return ca.fmin(ca.fmax(s / phi, -1), 1)
 
 
-def _nominal_terms(robot: Robot, dyn, q: ca.SX) -> dict[str, ca.SX]:
-    """M-hat, C-hat and their time derivatives after the reduced-model options (§3.1)."""
-    nom = robot.controller.nominal
+def _nominal_terms(robot: Robot, dyn, q: ca.SX, nom=None) -> dict[str, ca.SX]:
+    """M-hat, C-hat and their time derivatives after the reduced-model options (§3.1).
+
+    nom: the options (a Nominal); default the controller's (the observer passes its own).
+    """
+    nom = nom or robot.controller.nominal
     n = q.shape[0]
     out = {"M": dyn.M, "Mdot": dyn.Mdot, "C": dyn.C, "Cdot": dyn.Cdot}
     if nom.M == "constant_diagonal":

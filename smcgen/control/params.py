@@ -85,6 +85,7 @@ def layout_of(robot: Robot) -> ParamLayout:
         ParamField("u_min", n, unit_u, "lower command limit", tuple(float(v) for v in lo)),
         ParamField("u_max", n, unit_u, "upper command limit", tuple(float(v) for v in hi)),
     ]
+    gains += observer_fields(robot)
     nominal: list[ParamField] = []
     if relative_degree(robot) == 3:
         for key, unit in (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad")):
@@ -103,6 +104,35 @@ def layout_of(robot: Robot) -> ParamLayout:
         ParamField("gravity", 3, "m/s^2", "gravity in the base frame", tuple(float(g) for g in par.gravity)),
     ]
     return ParamLayout(tuple(gains + nominal))
+
+
+def observer_fields(robot: Robot) -> list[ParamField]:
+    """The observer's run-time gains (equations.md §4); none without an observer.
+
+    Lambda3-o is either the constant obs_lambda3 or the formula's diagonal obs_Q (its other
+    factors are the nominal model, already in the layout). The structure (switching, method,
+    sub-steps, f4-hat options) is fixed at generation time.
+    """
+    obs, n = robot.controller.observer, len(robot.joints)
+    if obs is None:
+        return []
+    fields = [
+        ParamField("Gamma1", n, "1/s", "observer gain on x1-tilde in dx1-hat", expand(obs.Gamma1, n)),
+        ParamField("Gamma2", n, "1/s^2", "observer gain on x1-tilde in dx2-hat", expand(obs.Gamma2, n)),
+        ParamField("Gamma3", n, "1/s^3", "observer gain on x1-tilde in dx3-hat", expand(obs.Gamma3, n)),
+        ParamField("obs_lambda1", n, "rad/s", "observer sliding gain Lambda1-o", expand(obs.lambda1, n)),
+        ParamField("obs_lambda2", n, "rad/s^2", "observer sliding gain Lambda2-o", expand(obs.lambda2, n)),
+    ]
+    if isinstance(obs.lambda3, (int, float, list)):
+        fields.append(ParamField("obs_lambda3", n, "rad/s^3", "observer sliding gain Lambda3-o (constant)",
+                                 expand(obs.lambda3, n)))
+    else:
+        fields.append(ParamField("obs_Q", n, "1/s", "diagonal Q of the Lambda3-o formula", expand(obs.lambda3.Q, n)))
+    fields += [
+        ParamField("obs_phi", n, "rad", "observer boundary layer of sat(x1-tilde/phi)", expand(obs.phi, n)),
+        ParamField("beta02", 1, "rad/s^3", "bound of the robustifying term v (0: off)", (float(obs.beta02),)),
+    ]
+    return fields
 
 
 def nominal_rigid(fields: dict[str, ca.SX]) -> RigidParams:

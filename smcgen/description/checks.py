@@ -21,8 +21,10 @@ C_KEYWORDS = frozenset(
     _Imaginary _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
 )
 
-# Which measured signals each actuator kind's law can use (no observer in the format yet).
+# The full state each actuator kind's law needs when no observer estimates it.
 MEASURED = {"pneumatic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
+# With an observer (equations.md §4) only the position is measured.
+OBSERVED = ["q"]
 # Scale factors that only exist for one actuator kind.
 ACTUATOR_SCALES = {"pneumatic": {"J", "B", "E"}, "torque": set()}
 
@@ -190,13 +192,72 @@ def _check_surface(kind: str, ctl: Any) -> None:
 
 
 def _check_measured(kind: str, ctl: Any) -> None:
-    """The law needs the full state of its relative degree (no observer in the format yet)."""
+    """The law needs the full state of its relative degree, measured or from the observer (§4)."""
     allowed = MEASURED[kind]
+    if ctl.observer is not None or list(ctl.measured) == OBSERVED:
+        _check_observed(kind, ctl)
+        return
     if list(ctl.measured) != allowed:
         raise KeyedValueError(
             "controller.measured",
             f"[{', '.join(ctl.measured)}] is not supported for {kind} joints; use [{', '.join(allowed)}]",
         )
+
+
+def _check_observed(kind: str, ctl: Any) -> None:
+    """Position-only measurement and the observer section go together, for relative degree 3."""
+    if len(MEASURED[kind]) != 3:
+        key = "controller.observer" if ctl.observer is not None else "controller.measured"
+        raise KeyedValueError(
+            key, f"the observer of §4 is third order; {kind} joints (relative degree 2) need measured "
+            f"[{', '.join(MEASURED[kind])}] and no observer",
+        )
+    if ctl.observer is None:
+        raise KeyedValueError(
+            "controller.observer", "required when only q is measured (measured: [q]); it estimates qd and qdd"
+        )
+    if list(ctl.measured) != OBSERVED:
+        raise KeyedValueError(
+            "controller.measured",
+            f"[{', '.join(ctl.measured)}] with an observer; the observer takes measured: [q] only",
+        )
+
+
+def hurwitz_cubic(g1: float, g2: float, g3: float) -> bool:
+    """p^3 + g1 p^2 + g2 p + g3 has all roots in the open left half plane (Routh-Hurwitz)."""
+    return g1 > 0 and g2 > 0 and g3 > 0 and g1 * g2 > g3
+
+
+def _check_observer(robot: Any) -> None:
+    """Per-joint lengths and the Hurwitz condition on Gamma1..3 (equations.md §4)."""
+    obs, n = robot.controller.observer, len(robot.joints)
+    if obs is None:
+        return
+    for key in ("Gamma1", "Gamma2", "Gamma3", "lambda1", "lambda2", "phi"):
+        _check_len(getattr(obs, key), n, f"controller.observer.{key}")
+    if isinstance(obs.lambda3, (int, float, list)):
+        _check_len(obs.lambda3, n, "controller.observer.lambda3")
+    else:
+        _check_len(obs.lambda3.Q, n, "controller.observer.lambda3.Q")
+    gains = zip(expand(obs.Gamma1, n), expand(obs.Gamma2, n), expand(obs.Gamma3, n))
+    for j, (g1, g2, g3) in enumerate(gains):
+        if not hurwitz_cubic(g1, g2, g3):
+            raise KeyedValueError(
+                "controller.observer",
+                f"p^3 + Gamma1 p^2 + Gamma2 p + Gamma3 is not Hurwitz for joint {robot.joints[j].name!r} "
+                f"(Gamma1 Gamma2 = {fmt_number(g1 * g2)} must exceed Gamma3 = {fmt_number(g3)})",
+            )
+    nom = obs.nominal
+    if nom.M_at is not None:
+        if (nom.M or robot.controller.nominal.M) != "constant_diagonal":
+            raise KeyedValueError(
+                "controller.observer.nominal.M_at", "only meaningful when the observer's M is constant_diagonal"
+            )
+        if len(nom.M_at) != n:
+            raise KeyedValueError(
+                "controller.observer.nominal.M_at",
+                f"has {plural(len(nom.M_at), 'value', 'values')} but the robot has {plural(n, 'joint', 'joints')}",
+            )
 
 
 def _check_nominal(kind: str, n: int, nom: Any) -> None:
@@ -233,4 +294,5 @@ def check_robot(robot: Any) -> Any:
     _check_surface(kind, ctl)
     _check_measured(kind, ctl)
     _check_nominal(kind, len(robot.joints), ctl.nominal)
+    _check_observer(robot)
     return robot

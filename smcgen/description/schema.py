@@ -163,6 +163,46 @@ class Nominal(Frozen):
     )
 
 
+class Lambda3Formula(Frozen):
+    """Lambda3-o = (Q - M^-1 dM/dt - M^-1 C - M^-1 B M) Lambda2-o, state dependent (equations.md §4, (0.4.10))."""
+
+    Q: PerJointPositive = Field(description="positive diagonal Q [1/s]")
+
+
+class ObserverNominal(Frozen):
+    """Structure of the observer's model f4-hat; each option defaults to the controller's."""
+
+    H: Literal["full", "zero"] | None = Field(None, description="zero drops H-hat from f4-hat (default: as controller)")
+    C: Literal["full", "zero"] | None = Field(None, description="zero drops C-hat from f4-hat (default: as controller)")
+    M: Literal["full", "constant_diagonal"] | None = Field(
+        None, description="constant_diagonal: M-hat = diag(M-hat(M_at)) in f4-hat (default: as controller)"
+    )
+    M_at: list[Real] | None = Field(
+        None, description="q of the constant M-hat, one per joint [rad or m] (default: as controller, else 0)"
+    )
+
+
+class Observer(Frozen):
+    """Sliding-mode observer (0.4.2) for position-only measurement (equations.md §4)."""
+
+    Gamma1: PerJointPositive = Field(description="linear gain on x1-tilde in dx1-hat [1/s]")
+    Gamma2: PerJointPositive = Field(description="linear gain on x1-tilde in dx2-hat [1/s^2]")
+    Gamma3: PerJointPositive = Field(description="linear gain on x1-tilde in dx3-hat [1/s^3]")
+    lambda1: PerJointPositive = Field(description="sliding gain Lambda1-o in dx1-hat [rad/s]")
+    lambda2: PerJointPositive = Field(description="sliding gain Lambda2-o in dx2-hat [rad/s^2]")
+    lambda3: Union[PerJointPositive, Lambda3Formula] = Field(
+        description="sliding gain Lambda3-o in dx3-hat: constant [rad/s^3], or {Q: ...} for the formula of §4"
+    )
+    beta02: NonNegative = Field(0.0, description="bound of the robustifying term v [rad/s^3]; 0 switches v off")
+    switching: Literal["sat", "sign"] = Field("sat", description="sat(x1-tilde/phi) or sgn(x1-tilde)")
+    phi: PerJointPositive = Field(1e-4, description="boundary layer of sat(x1-tilde/phi) [rad or m]")
+    method: Literal["euler", "rk4"] = Field("euler", description="explicit method between samples")
+    substeps: Annotated[int, Strict(), Field(ge=1, le=1000)] = Field(
+        10, description="fixed sub-steps per sample period"
+    )
+    nominal: ObserverNominal = Field(ObserverNominal(), description="structure of f4-hat")
+
+
 class Controller(Frozen):
     """Sliding-mode law (equations.md §3): surface gains, feedback, switching and sampling."""
 
@@ -180,6 +220,9 @@ class Controller(Frozen):
     sample_time: Positive = Field(description="T_s [s]")
     measured: list[Literal["q", "qd", "qdd"]] = Field(description="measured signals, in order")
     nominal: Nominal = Field(Nominal(), description="the controller's model of the robot")
+    observer: Observer | None = Field(
+        None, description="sliding-mode observer; required with measured [q], not allowed otherwise"
+    )
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 
