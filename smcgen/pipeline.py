@@ -10,6 +10,7 @@ import numpy as np
 
 from .bind.compile import compile_folder
 from .control.law import Law, build_law
+from .control.observer import ObserverFunctions, build_observer
 from .description import Robot, load_description
 from .emit.cexpr import DOUBLE, Precision
 from .emit.plan import EmitPlan, make_plan
@@ -30,6 +31,13 @@ class LoadedRobot(RobotModel):
     @cached_property
     def control_law(self) -> Law:
         return build_law(self.description, self.kinematics)
+
+    @cached_property
+    def observer(self) -> ObserverFunctions | None:
+        """The sliding-mode observer (equations.md §4), when the controller has one."""
+        if self.description.controller.observer is None:
+            return None
+        return build_observer(self.description, self.kinematics)
 
     def default_params(self) -> dict[str, np.ndarray]:
         """The controller's run-time parameters as in the robot file: name -> (size,)."""
@@ -55,7 +63,7 @@ def load(path: str | Path) -> LoadedRobot:
 
 
 def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan:
-    return make_plan(robot, robot.control_law, input_hash(robot.description), prec)
+    return make_plan(robot, robot.control_law, input_hash(robot.description), prec, robot.observer)
 
 
 def default_out(robot: RobotModel) -> Path:

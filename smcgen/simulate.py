@@ -167,6 +167,8 @@ class Trajectory:
     torque); u (N, n): command applied on [t_k, t_{k+1}) (after actuator limits, if enforced);
     u_raw, s (N, n) and status (N,): the controller's unsaturated command, surface and status bits,
     where the step object exposes them (else None); q_d, qd_d, qdd_d, qddd_d (N, n): reference.
+    xhat (N, 3n): the observer's estimate (q, qd, qdd)-hat after each step, for position-only
+    controllers (else None); y (N, ny): what the controller was given (after ``sensor``).
     """
 
     t: Array
@@ -185,6 +187,8 @@ class Trajectory:
     u_raw: Array | None = None
     s: Array | None = None
     status: Array | None = None
+    xhat: Array | None = None
+    y: Array | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):  # frozen means frozen: the arrays are read-only too
@@ -242,6 +246,7 @@ def simulate(
     method: str = "DOP853",
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    sensor: Callable[[Array], Array] | None = None,
 ) -> Trajectory:
     """Simulate the sampled closed loop for ``duration`` seconds.
 
@@ -254,6 +259,7 @@ def simulate(
     q0: initial joint positions (n,), default zeros; the plant starts at rest there (§ case studies).
     enforce_limits: clip the applied command to the actuator range of the robot file (what the
         hardware does); the controller's own saturation is recorded separately in u_raw/status.
+    sensor: y (ny,) -> y as measured (noise, quantisation), applied at every sample before the step.
 
     y_k stacks the robot file's measured signals (controller.measured, e.g. q, qd, qdd) at t_k;
     qdd is the plant's acceleration at t_k. Returns a :class:`Trajectory` of N = round(duration/T_s) + 1
@@ -268,8 +274,9 @@ def simulate(
     measured = list(robot.description.controller.measured)
     n_samples = int(round(duration / Ts)) + 1
     u_min, u_max = _actuator_range(robot)
-    records = ("u_raw", "s", "status")
+    records = ("u_raw", "s", "status", "xhat", "y")
     has = {k: hasattr(controller_step, k) for k in records}
+    has["y"] = True
 
     x = plant.initial_state(np.zeros(n) if q0 is None else np.asarray(q0, dtype=float).reshape(n))
     out: dict[str, list[Any]] = {k: [] for k in ("t", "q", "qd", "qdd", "tau", "u", "q_d", "qd_d", "qdd_d", "qddd_d", *records)}
@@ -279,6 +286,8 @@ def simulate(
         ref = _read_ref(reference, t, n)
         sig = plant.signals(x, np.zeros(n))  # q, qd and (pneumatic) qdd do not depend on u
         y = np.concatenate([sig[name] for name in measured])
+        if sensor is not None:
+            y = np.asarray(sensor(y), dtype=float).reshape(y.shape)
         u = np.array(step(y, np.concatenate(ref)), dtype=float).reshape(n)
         if not np.all(np.isfinite(u)):
             raise SimulationError(f"non-finite command {u} at t = {t:.6g} s (sample {k}), y = {y}")
@@ -294,7 +303,8 @@ def simulate(
             out[name].append(r)
         for name in records:
             if has[name]:
-                out[name].append(np.array(getattr(controller_step, name), dtype=float if name != "status" else int))
+                value = y if name == "y" else getattr(controller_step, name)
+                out[name].append(np.array(value, dtype=float if name != "status" else int))
         if k == n_samples - 1:
             break
         sol = solve_ivp(  # the plant is time-invariant: integrate on [0, Ts] in local time

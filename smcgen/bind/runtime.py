@@ -75,14 +75,35 @@ class Controller:
         self.nref: int = manifest["nref"]
         self.sample_time: float = manifest["sample_time"]
         self.joint_names: list[str] = manifest["joint_names"]
+        # Position-only controllers carry the observer of equations.md §4 (nx = 3n), else None.
+        self.observer: dict[str, Any] | None = manifest.get("observer")
+        self.nx: int = self.observer["nx"] if self.observer else 0
 
     def step(self, y: np.ndarray, ref: np.ndarray) -> np.ndarray:  # noqa: F811 (documentation)
         """One control step: y (ny,), ref (nref,) -> saturated command u (n,)."""
         return self._c.step(y, ref)
 
-    def reset(self) -> None:
-        """Clear the state (held command, outputs, status); parameters are kept."""
+    def reset(self, xhat0: np.ndarray | None = None) -> None:
+        """Clear the state (held command, outputs, status); parameters are kept.
+
+        With an observer the estimate restarts from the first measurement, (q, 0, 0), or from
+        xhat0 (3n,) = (q, qd, qdd)-hat at the time of the next step when given.
+        """
+        if xhat0 is not None and self.observer is None:
+            raise BindingError("xhat0 given, but this controller has no observer (measured is the full state)")
         self._c.reset()
+        if xhat0 is not None:
+            try:
+                self._c.set_xhat(np.asarray(xhat0, dtype=float).reshape(-1))
+            except ValueError as err:
+                raise BindingError(f"xhat0: {err}") from None
+
+    @property
+    def xhat(self) -> np.ndarray:
+        """The observer's estimate (q, qd, qdd)-hat (3n,) after the last step."""
+        if self.observer is None:
+            raise AttributeError("this controller has no observer (measured is the full state)")
+        return self._c.xhat
 
     def init(self) -> None:
         """Parameters back to the robot file's values, then reset."""

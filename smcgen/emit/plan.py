@@ -11,6 +11,7 @@ import casadi as ca
 
 from .. import naming
 from ..control.law import Law
+from ..control.observer import ObserverFunctions
 from ..control.params import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
@@ -62,6 +63,25 @@ class EmitPlan:
     law: CFunction
     input_hash: str
     precision: Precision
+    observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
+
+
+@dataclass(frozen=True)
+class ObserverPlan:
+    """The observer's part of the C: one sub-step function, looped `substeps` times per sample."""
+
+    nx: int  # 3n: (q, qd, qdd)-hat
+    substeps: int
+    method: str
+    h: float  # sub-step [s]
+    substep: CFunction  # (xhat, y, u, *params) -> xhat_next
+    lambda3: str  # "constant" or "formula"
+
+
+def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
+    in_names = ["xhat", "y", "u", *(f.name for f in obs.layout.fields)]
+    c = emit_function(obs.substep, naming.symbol(robot.name, "observer_substep"), in_names, ["xhat_next"], prec)
+    return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant")
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
@@ -80,9 +100,14 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
     return ModelFunction(quantity, _DOCS[quantity], args, quantity, rows, cols, c)
 
 
-def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DOUBLE) -> EmitPlan:
+def make_plan(
+    robot: RobotModel, law: Law, input_hash: str, prec: Precision = DOUBLE, observer: ObserverFunctions | None = None
+) -> EmitPlan:
+    """observer: given, the step takes y = q only (NY = n) and runs the law on the estimate."""
     names = robot.joint_names
     rd = law.relative_degree
+    # With an observer only q is measured; the law's own y input is then the estimate.
+    measured = 1 if observer is not None else rd
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_unit = "A" if rd == 3 else "N m"
     in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
@@ -90,13 +115,13 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
     return EmitPlan(
         robot=robot.name,
         n=robot.n,
-        ny=law.ny,
+        ny=measured * robot.n,
         nref=law.nref,
         relative_degree=rd,
         joint_names=names,
         sample_time=robot.description.controller.sample_time,
         switching=robot.description.controller.switching,
-        y=_signals(names, ang[:rd]),
+        y=_signals(names, ang[:measured]),
         ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
         u=_signals(names, [("u", u_unit)]),
         params=law.layout,
@@ -104,4 +129,5 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
         law=law_c,
         input_hash=input_hash,
         precision=prec,
+        observer=_observer_plan(robot, observer, prec) if observer is not None else None,
     )

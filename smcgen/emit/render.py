@@ -14,6 +14,7 @@ import casadi as ca
 import jinja2
 
 from .. import __version__, naming
+from .observer import observer_context, observer_manifest
 from .plan import EmitPlan
 
 # (template, output path pattern); the list is data, as in acados' interface.
@@ -108,7 +109,7 @@ def manifest(plan: EmitPlan) -> dict[str, object]:
     """Machine-readable description of the generated folder (read by the binding loader)."""
     sig = lambda signals: [{"name": s.name, "unit": s.unit} for s in signals]  # noqa: E731
     offsets = plan.params.offsets()
-    return {
+    out: dict[str, object] = {
         "robot": plan.robot,
         "n": plan.n,
         "ny": plan.ny,
@@ -132,11 +133,15 @@ def manifest(plan: EmitPlan) -> dict[str, object]:
         "versions": {"smcgen": __version__, "casadi": ca.__version__},
         "input_hash": plan.input_hash,
     }
+    if plan.observer is not None:  # absent otherwise, so full-state manifests are unchanged
+        out["observer"] = observer_manifest(plan)
+    return out
 
 
 def render(plan: EmitPlan) -> dict[str, str]:
     env = _environment()
     ctx = context(plan)
+    ctx.update(observer_context(plan, env, ctx))
     files = {path.format(robot=plan.robot): env.get_template(tpl).render(**ctx) for tpl, path in TEMPLATES}
     files[MANIFEST] = json.dumps(manifest(plan), indent=2, sort_keys=True) + "\n"
     return files
