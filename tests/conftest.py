@@ -14,7 +14,7 @@ from typing import Any
 import pytest
 import yaml
 
-from robots import PNEUMATIC_LEG, SHIPPED, TORQUE_LEG
+from robots import OBSERVED, PNEUMATIC_LEG, SHIPPED, TORQUE_LEG
 
 # name -> (shipped example, changes to its controller section). Nested dicts merge.
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -30,6 +30,22 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "torque_leg-M_constant_diagonal": ("torque_leg", {"nominal": {"M": "constant_diagonal", "M_at": [0.2, 0.4]}}),
     "torque_leg-sign": ("torque_leg", {"switching": "sign"}),
 }
+# Build-time variants of the position-only examples (observer options), apart from VARIANTS because
+# their step takes y = q only (the full-state law tests iterate over VARIANTS).
+OBSERVER_VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "pneumatic_leg_observer-rk4": ("pneumatic_leg_observer", {"observer": {"method": "rk4", "substeps": 2}}),
+    "pneumatic_leg_observer-formula": (
+        "pneumatic_leg_observer", {"observer": {"lambda3": {"Q": [40, 60]}, "beta02": 0.3, "switching": "sign"}}
+    ),
+    "pneumatic_leg_observer-reduced": (
+        "pneumatic_leg_observer",
+        {"nominal": {"C": "zero", "M": "constant_diagonal", "M_at": [0.1, -0.2]}, "observer": {"nominal": {"H": "zero"}}},
+    ),
+    "pneumatic_leg_observer-own_nominal": (
+        "pneumatic_leg_observer", {"nominal": {"H": "zero"}, "observer": {"nominal": {"H": "full", "C": "zero"}}}
+    ),
+}
+ALL_VARIANTS = {**VARIANTS, **OBSERVER_VARIANTS}
 
 
 def _merge(base: dict[str, Any], changes: dict[str, Any]) -> None:
@@ -51,12 +67,12 @@ class Builds:
 
     def path(self, name: str) -> Path:
         if name not in self._paths:
-            if name in SHIPPED:
-                path = SHIPPED[name]
+            if name in SHIPPED or name in OBSERVED:
+                path = SHIPPED.get(name) or OBSERVED[name]
                 if not path.exists():
                     pytest.skip(f"{path.relative_to(path.parents[1])} is not in the work tree yet")
-            elif name in VARIANTS:
-                base, changes = VARIANTS[name]
+            elif name in ALL_VARIANTS:
+                base, changes = ALL_VARIANTS[name]
                 data = yaml.safe_load(self.path(base).read_text(encoding="utf-8"))
                 _merge(data["controller"], changes)
                 path = self._factory.mktemp(name) / f"{name}.yaml"
@@ -126,4 +142,4 @@ def pytest_terminal_summary(terminalreporter: Any) -> None:
             terminalreporter.write_line(line)
 
 
-__all__ = ["PNEUMATIC_LEG", "TORQUE_LEG", "VARIANTS", "Builds"]
+__all__ = ["OBSERVER_VARIANTS", "PNEUMATIC_LEG", "TORQUE_LEG", "VARIANTS", "Builds"]

@@ -10,6 +10,12 @@ EXAMPLES = ROOT / "examples"
 PNEUMATIC_LEG = EXAMPLES / "pneumatic_leg.yaml"  # case study A (relative degree 3)
 TORQUE_LEG = EXAMPLES / "torque_leg.yaml"  # the same leg with direct torque (relative degree 2)
 
+PNEUMATIC_LEG_OBSERVER = EXAMPLES / "pneumatic_leg_observer.yaml"  # case study A2: only q measured (§4)
+PNEUMATIC_LEG_REDUCED = EXAMPLES / "pneumatic_leg_reduced.yaml"  # case study A3: A2 on the reduced model
+
+# The position-only examples (observer, equations.md §4), by name. Built by the `builds` fixture;
+# to be moved into SHIPPED once generated/ holds their checked-in output.
+OBSERVED: dict[str, Path] = {"pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED}
 # Every shipped example, by name.
 SHIPPED: dict[str, Path] = {"pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LEG}
 # The examples that are planar 2-link legs, so that tests/reference/leg.py (the closed form) applies.

@@ -1,4 +1,4 @@
-# BAD: only q measured: no observer exists in the format yet.
+# BAD: q and qd measured: neither the full state nor position only (observer).
 version: 1
 name: pneumatic_leg
 gravity: [0, 0, -9.81]
@@ -32,7 +32,7 @@ controller:
   phi: 1.0
   switching: sat
   sample_time: 0.001
-  measured: [q]
+  measured: [q, qd]
   nominal:
     # A1: true structure, 30 % errors on the actuator (J-hat = 1.3 J, B-hat = B/1.3, E-hat = 1.3 E)
     scale: {J: 1.3, B: 0.7692307692307692, E: 1.3}
