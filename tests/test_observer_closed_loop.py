@@ -1,0 +1,134 @@
+"""Case study A2 (case-studies.md): position-only control of the pneumatic leg, generated C in the loop.
+
+The plant is smcgen.simulate's reference integrator (DOP853, rtol 1e-10, between 1 ms samples,
+zero-order hold); the controller sees q only and runs the observer (0.4.2) + law (§3.1) on x^.
+First the loop is checked against a hand-written one (closed-form plant, NumPy observer and law).
+Then A2 with its bounds (issue 5): max|e| over [1, 4] s <= 2 % of the amplitude; for t >= 0.25 s
+the observer's position error <= 0.5 % of the amplitude and its velocity error <= 3 % of the peak
+velocity; the current inside +-20 mA at every sample. Then with seeded Gaussian noise
+(sigma = 1e-4 rad) and with 1e-4 rad quantisation: stable, figures recorded.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from reference import leg as ref
+from reference import observer as robs
+from smcgen.simulate import metrics, simulate, sine_reference
+
+AMPLITUDE, OMEGA = 0.2, np.pi
+PEAK_VELOCITY = AMPLITUDE * OMEGA
+NAME = "pneumatic_leg_observer"
+XHAT0 = np.array([0.02, 0.0, 0.0, 0.0, 0.0, 0.0])  # A2: 0.02 rad off on joint 1, x2^ = x3^ = 0
+NOISE_SEED = 2024
+N = 2
+
+
+def run_a2(builds, sensor=None, duration=4.0, name=NAME):
+    ctl = builds.controller(name)
+    ctl.init()
+    ctl.reset(XHAT0)
+    return simulate(builds.model(name), ctl, sine_reference(AMPLITUDE, OMEGA), duration, reset=False, sensor=sensor)
+
+
+def observer_errors(traj, t0=0.25):
+    """max |x1^ - q| and max |x2^ - qd| (n,) over t >= t0."""
+    late = traj.window(t0)
+    pos = np.max(np.abs(traj.xhat[late, :N] - traj.q[late]), axis=0)
+    vel = np.max(np.abs(traj.xhat[late, N : 2 * N] - traj.qd[late]), axis=0)
+    return pos, vel
+
+
+def figures(label, traj, record_property):
+    m = metrics(traj, window=(1.0, 4.0))
+    pos, vel = observer_errors(traj)
+    text = (
+        f"{label}: " + m.summary(amplitude=AMPLITUDE, unit="A")
+        + f"\nobserver for t >= 0.25 s: max|x1^ - q| {np.round(100 * pos / AMPLITUDE, 3).tolist()} % of the amplitude, "
+        f"max|x2^ - qd| {np.round(100 * vel / PEAK_VELOCITY, 3).tolist()} % of the peak velocity"
+        f"\nmax|u| {np.round(1e3 * np.max(np.abs(traj.u), axis=0), 3).tolist()} mA, "
+        f"max|u_raw| {np.round(1e3 * np.max(np.abs(traj.u_raw), axis=0), 1).tolist()} mA"
+    )
+    print("\n" + text)
+    record_property("figures", text)
+    return m, pos, vel
+
+
+def independent_loop(builds, duration):
+    """The A2 loop from equations.md §3.3/§4 alone: closed-form plant, NumPy observer and law, clip."""
+    data = ref.read_yaml(builds.path(NAME))
+    leg = ref.Leg(ref.params_from_file(data))
+    J, B, E = (np.array([float(j["actuator"][k]) for j in data["joints"]]) for k in "JBE")
+    f = ref.plant_rhs(leg, J, B, E)
+    ctl = builds.controller(NAME)
+    ctl.init()
+    obs = robs.ReferenceObserver(data, ctl.params.as_dict())
+    lo, hi = ctl.params.u_min.copy(), ctl.params.u_max.copy()
+    x = np.concatenate([np.zeros(4), leg.G(np.zeros(2))])
+    xhat, u = XHAT0.copy(), np.zeros(N)
+    ref_fn = sine_reference(AMPLITUDE, OMEGA)
+    qs, us, xs = [], [], []
+    for k in range(int(round(duration / 1e-3)) + 1):
+        y = x[:2]
+        if k > 0:
+            xhat = obs.advance(xhat, y, u)  # over [t_(k-1), t_k] with y_k and u_(k-1) held
+        r = np.concatenate([np.broadcast_to(v, (2,)) for v in ref_fn(k * 1e-3)])
+        u = np.clip(obs.law(xhat, r)[0], lo, hi)
+        qs.append(x[:2].copy())
+        us.append(u)
+        xs.append(xhat.copy())
+        x = solve_ivp(lambda _t, z: f(z, u), (0, 1e-3), x, method="DOP853", rtol=1e-10, atol=1e-12).y[:, -1]
+    return np.array(qs), np.array(us), np.array(xs)
+
+
+def test_simulate_equals_independent_loop(builds):
+    """0.3 s from rest with the estimate 0.02 rad off, start-up saturation included."""
+    traj = run_a2(builds, duration=0.3)
+    q, u, xhat = independent_loop(builds, 0.3)
+    assert traj.t.shape == (301,)
+    assert np.max(np.abs(traj.q - q)) <= 1e-9
+    assert np.max(np.abs(traj.xhat[:, :N] - xhat[:, :N])) <= 1e-9
+    assert np.all(np.max(np.abs(traj.u - u), axis=0) <= 1e-6 * np.max(np.abs(u), axis=0))
+    assert np.any(np.abs(traj.u) == 0.02)  # the start-up saturates, so the clip is exercised
+
+
+@pytest.mark.slow
+def test_scenario_A2(builds, record_property):
+    """Prototype: 1.4 % / 1.3 %; observer <= 0.17 % and <= 1.5 %; mean |di| 0.008 / 0.006 mA."""
+    traj = run_a2(builds)
+    m, pos, vel = figures("A2", traj, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(pos <= 0.005 * AMPLITUDE)
+    assert np.all(vel <= 0.03 * PEAK_VELOCITY)
+    assert np.all(np.abs(traj.u) <= 0.02)  # the command, at every sample
+    assert np.all(traj.status & 6 == 0)
+    assert np.all(m.mean_abs_du <= 5e-5)  # smooth, as in A1
+    # The estimate starts 0.02 rad off and converges: the error at 0.25 s is a small part of it.
+    assert abs(traj.xhat[0, 0] - traj.q[0, 0]) == pytest.approx(0.02, abs=1e-15)
+
+
+@pytest.mark.slow
+def test_scenario_A2_with_measurement_noise(builds, record_property):
+    """sigma = 1e-4 rad Gaussian noise on q (seeded): stable, tracking kept within the A2 bound."""
+    rng = np.random.default_rng(NOISE_SEED)
+    traj = run_a2(builds, sensor=lambda y: y + rng.normal(0.0, 1e-4, y.shape))
+    m, pos, vel = figures("A2 + noise 1e-4 rad", traj, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
+    # The estimate filters the noise: its position error stays near sigma, not far above it.
+    assert np.all(pos <= 0.005 * AMPLITUDE)
+    assert np.all(vel <= 0.05 * PEAK_VELOCITY)
+
+
+@pytest.mark.slow
+def test_scenario_A2_with_quantisation(builds, record_property):
+    """q quantised to 1e-4 rad: stable, tracking within the A2 bound."""
+    traj = run_a2(builds, sensor=lambda y: np.round(y / 1e-4) * 1e-4)
+    m, pos, vel = figures("A2 + quantisation 1e-4 rad", traj, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
+    assert np.all(pos <= 0.005 * AMPLITUDE)
+    assert np.all(vel <= 0.03 * PEAK_VELOCITY)
