@@ -29,8 +29,11 @@ joints:
     limits: {position: [-2.0, 2.0], velocity: 5.0, acceleration: 100.0}
     actuator: {type: pneumatic, J: 3000, B: 10, E: 12, current: {min: -0.02, max: 0.02}}
 controller:
-  lambda1: [40, 90]
-  lambda2: [400, 900]
+  # Gains from the A3 search (studies/a3_search.py, docs/observer.md): A2's gains saturate and lose
+  # tracking on this model; a stiffer hip surface (double pole at -30 instead of -20) and a knee
+  # surface with poles -13.3 and -106.7 (instead of -11.5 and -78.5), with a faster observer.
+  lambda1: [60, 120]
+  lambda2: [900, 1600]
   F: [10, 5]
   K: [5, 5]
   phi: 1.0
@@ -43,15 +46,16 @@ controller:
     M: constant_diagonal
     scale: {J: 1.3, B: 0.7692307692307692, E: 1.3}
   observer:
-    # Gamma1 = 3 w0, Gamma2 = 3 w0^2, Gamma3 = w0^3 with w0 = 100 1/s: (p + w0)^3, a triple pole at -100
-    Gamma1: 300
-    Gamma2: 30000
-    Gamma3: 1000000
-    lambda1: 0.001       # Lambda1-o [rad/s]
-    lambda2: 0.05        # Lambda2-o [rad/s^2]; Lambda2-o / Lambda1-o = 50 1/s bounds x3-tilde by (0.4.7)
-    lambda3: 2           # Lambda3-o [rad/s^3], constant
-    beta02: 0            # no robustifying term v
+    # Triple poles at -w0 with w0 = (200, 300) 1/s: the model error of f4-hat is large, so the
+    # observer must be faster than A2's (w0 = 100), but w0 T_s stays <= 0.3 (held measurement).
+    Gamma1: [600, 900]
+    Gamma2: [120000, 270000]
+    Gamma3: [8000000, 27000000]
+    lambda1: 0.001       # Lambda1-o [rad/s], as A2
+    lambda2: 0.05        # Lambda2-o [rad/s^2], as A2
+    lambda3: 2           # Lambda3-o [rad/s^3], as A2
+    beta02: 0
     switching: sat
-    phi: 1.0e-4          # boundary layer of sat(x1-tilde / phi) [rad]
+    phi: 1.0e-4
     method: euler
-    substeps: 10         # 10 explicit Euler sub-steps of 0.1 ms per sample
+    substeps: 10

@@ -7,7 +7,7 @@ gain sets at run time (ctl.params: no rebuild per trial) in the A2 closed loop o
 amplitude, velocity in % of the peak velocity), share of saturated samples (all, and t >= 1 s),
 mean |di| over t >= 1 s. A run whose tracking error passes 0.5 rad is stopped: LOST.
 
-    python studies/a3_search.py [--duration 4] [--only NAME]      # about 10 s per trial
+    python studies/a3_search.py [--duration 4] [--only NAME] [--noise 1e-4]   # about 10 s per trial
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from smcgen.simulate import SimulationError, metrics, simulate, sine_reference  
 
 AMPLITUDE, OMEGA = 0.2, np.pi
 XHAT0 = np.array([0.02, 0.0, 0.0, 0.0, 0.0, 0.0])
+NOISE_SEED = 2024  # as tests/test_observer_closed_loop.py
 
 
 class Diverged(Exception):
@@ -51,14 +52,17 @@ class Guard:
         return getattr(self._ctl, name)
 
 
-def trial(robot: Any, ctl: Any, gains: dict[str, Any], duration: float) -> dict[str, Any]:
+def trial(robot: Any, ctl: Any, gains: dict[str, Any], duration: float, noise: float = 0.0) -> dict[str, Any]:
+    """One A2 run with `gains` set at run time; noise > 0 adds seeded Gaussian noise [rad] to q."""
+    rng = np.random.default_rng(NOISE_SEED)
+    sensor = (lambda y: y + rng.normal(0.0, noise, y.shape)) if noise > 0 else None
     ctl.init()
     for key, value in gains.items():
         setattr(ctl.params, key, value)
     ctl.reset(XHAT0)
     guard = Guard(ctl)
     try:
-        tr = simulate(robot, guard, sine_reference(AMPLITUDE, OMEGA), duration, reset=False)
+        tr = simulate(robot, guard, sine_reference(AMPLITUDE, OMEGA), duration, reset=False, sensor=sensor)
     except (Diverged, SimulationError) as err:
         return {"ok": False, "why": str(err)}
     m = metrics(tr, window=(1.0, duration))
@@ -135,25 +139,29 @@ TRIALS: dict[str, tuple[str, dict[str, Any]]] = {
 }
 
 
-def _row(name: str, path: str, gains: dict[str, Any], duration: float, cache: dict[str, Any]) -> str:
+def _row(name: str, path: str, gains: dict[str, Any], duration: float, cache: dict[str, Any], noise: float) -> str:
     if path not in cache:
         robot = smcgen.load(ROOT / path)
         out = Path(tempfile.mkdtemp(prefix="a3-")) / robot.name
         cache[path] = (robot, smcgen.load_controller(smcgen.build(ROOT / path, out=out)))
     robot, ctl = cache[path]
-    return f"{name:52s} {fmt(trial(robot, ctl, gains, duration))}"
+    line = f"{name:52s} {fmt(trial(robot, ctl, gains, duration))}"
+    if noise > 0:
+        line += f"\n{'  + noise ' + str(noise) + ' rad':52s} {fmt(trial(robot, ctl, gains, duration, noise))}"
+    return line
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=4.0)
     ap.add_argument("--only", default=None, help="run the trials whose name contains this")
+    ap.add_argument("--noise", type=float, default=0.0, help="also run each trial with this Gaussian noise on q [rad]")
     args = ap.parse_args()
     cache: dict[str, Any] = {}
     for name, (path, gains) in TRIALS.items():
         if args.only and args.only not in name:
             continue
-        print(_row(name, path, gains, args.duration, cache), flush=True)
+        print(_row(name, path, gains, args.duration, cache, args.noise), flush=True)
     return 0
 
 
