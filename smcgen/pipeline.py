@@ -21,7 +21,9 @@ from .model.robot import RobotModel
 
 def input_hash(description: Robot) -> str:
     """Hash of the validated description: formatting and comments of the file do not count."""
-    canonical = description.model_dump_json(by_alias=True)
+    # Without an observer its (None) key is left out, so full-state hashes did not change with it.
+    skip = {"controller": {"observer"}} if description.controller.observer is None else None
+    canonical = description.model_dump_json(by_alias=True, exclude=skip)
     return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()
 
 

@@ -22,7 +22,7 @@ EMPTY: dict[str, Any] = {
     "decl_blocks": [],
     "source_blocks": [],
     "reset_lines": [],
-    "observe_lines": [],
+    "law_guard": "} else {",
     "law_y": "y",
     "binding_blocks": [],
     "binding_methods": [],
@@ -59,11 +59,8 @@ def observer_context(plan: EmitPlan, env: jinja2.Environment, ctx: dict[str, Any
         "source_blocks": [render("observer_source.c.j2")],
         # memset: all-bits-zero is 0.0 in IEEE 754, the only float format the core supports.
         "reset_lines": ["memset(c->xhat, 0, sizeof(c->xhat));", f"c->xhat_phase = {name}_XHAT_FROM_Y;"],
-        "observe_lines": [
-            f"if (status == {name}_STATUS_OK && !{robot}_observe(c, y)) {{",
-            f"    status |= {name}_STATUS_NUMERIC; /* estimate not finite: restarts from the next y */",
-            "}",
-        ],
+        # The law runs only when the observer brought a finite estimate to this sample.
+        "law_guard": f"}} else if ({robot}_observe(c, y, &status)) {{",
         "law_y": "c->xhat",
         "binding_blocks": [render("observer_binding.c.j2")],
         "binding_methods": [
