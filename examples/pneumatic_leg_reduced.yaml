@@ -32,6 +32,7 @@ controller:
   # Gains from the A3 search (studies/a3_search.py, docs/observer.md): A2's gains saturate and lose
   # tracking on this model; a stiffer hip surface (double pole at -30 instead of -20) and a knee
   # surface with poles -13.3 and -106.7 (instead of -11.5 and -78.5), with a faster observer.
+  # Without noise every A2 bound holds; with noise tracking holds but the command chatters.
   lambda1: [60, 120]
   lambda2: [900, 1600]
   F: [10, 5]
@@ -51,11 +52,13 @@ controller:
     Gamma1: [600, 900]
     Gamma2: [120000, 270000]
     Gamma3: [8000000, 27000000]
-    lambda1: 0.001       # Lambda1-o [rad/s], as A2
-    lambda2: 0.05        # Lambda2-o [rad/s^2], as A2
-    lambda3: 2           # Lambda3-o [rad/s^3], as A2
+    # Sliding gains 500 times A2's and a 10 times thicker layer: the same without noise, but with
+    # measurement noise the loop keeps tracking (with A2's it falls into a saturating cycle).
+    lambda1: 0.5         # Lambda1-o [rad/s]
+    lambda2: 25          # Lambda2-o [rad/s^2]
+    lambda3: 500         # Lambda3-o [rad/s^3], constant
     beta02: 0
     switching: sat
-    phi: 1.0e-4
+    phi: 1.0e-3          # [rad]
     method: euler
     substeps: 10

@@ -111,7 +111,10 @@ LITERAL = {
 }
 # What the search found for the reduced model (see docs/observer.md): a faster observer (the model
 # error is large) but not too fast for the held measurement, a stiffer surface on the hip.
-FOUND = {**A2, **og([200, 300]), "lambda1": [60, 120], "lambda2": [900, 1600]}
+FAST = {**A2, **og([200, 300]), "lambda1": [60, 120], "lambda2": [900, 1600]}  # A2's sliding gains
+# ... and larger observer sliding gains with a thicker layer: as good without noise, keeps tracking
+# with noise. These are the gains of examples/pneumatic_leg_reduced.yaml.
+FOUND = {**FAST, "obs_lambda1": [0.5, 0.5], "obs_lambda2": [25, 25], "obs_lambda3": [500, 500], "obs_phi": [1e-3, 1e-3]}
 
 # name -> (robot file relative to the repository, gains set at run time)
 RED, FULL = "examples/pneumatic_leg_reduced.yaml", "examples/pneumatic_leg_observer.yaml"
@@ -130,11 +133,16 @@ TRIALS: dict[str, tuple[str, dict[str, Any]]] = {
     "w0 (250, 300), hip surface (60, 900)": (RED, {**A2, **og([250, 300]), "lambda1": [60, 90], "lambda2": [900, 900]}),
     "w0 (250, 275), hip surface (60, 900)": (RED, {**A2, **og([250, 275]), "lambda1": [60, 90], "lambda2": [900, 900]}),
     "w0 (200, 300), hip surface (60, 900)": (RED, {**A2, **og([200, 300]), "lambda1": [60, 90], "lambda2": [900, 900]}),
-    "found: w0 (200, 300), surface (60, 120)/(900, 1600)": (RED, FOUND),
-    "found, w0 (150, 300)": (RED, {**FOUND, **og([150, 300])}),
+    "w0 (200, 300), surface (60, 120)/(900, 1600)": (RED, FAST),
+    "  same, w0 (150, 300)": (RED, {**FAST, **og([150, 300])}),
+    "  same, w0 (150, 250)": (RED, {**FAST, **og([150, 250])}),
+    "found: same, obs sliding (0.5, 25, 500), phi 1e-3": (RED, FOUND),
     "literal obs gains, A2 surface and Gamma": (RED, {**A2, **LITERAL}),
-    "literal obs gains, found surface and Gamma": (RED, {**FOUND, **LITERAL}),
-    "literal obs gains, no Gamma (1e-3)": (RED, {**A2, **LITERAL, **og(0.1)}),
+    "literal obs gains, found surface and Gamma": (RED, {**FAST, **LITERAL}),
+    "literal obs gains, no Gamma (w0 0.1)": (RED, {**A2, **LITERAL, **og(0.1)}),
+    "literal obs gains, found surface, w0 100": (RED, {**FAST, **LITERAL, **og(100)}),
+    "literal, L2o = 30 L1o, Q = 30, found surface": (RED, {**FAST, **LITERAL, "obs_lambda2": [1200, 2700],
+                                                           "obs_lambda3": (30 - B_HAT) * np.array([1200, 2700])}),
     "literal obs gains, full model, A2 surface/Gamma": (FULL, {**A2, **LITERAL}),
 }
 

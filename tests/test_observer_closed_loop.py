@@ -132,3 +132,99 @@ def test_scenario_A2_with_quantisation(builds, record_property):
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
+
+
+# --------------------------------------------------------------------------- A3: the reduced model
+
+REDUCED = "pneumatic_leg_reduced"
+A2_GAINS = {"lambda1": [40, 90], "lambda2": [400, 900], "Gamma1": [300, 300], "Gamma2": [3e4, 3e4],
+            "Gamma3": [1e6, 1e6], "obs_lambda1": [0.001, 0.001], "obs_lambda2": [0.05, 0.05],
+            "obs_lambda3": [2, 2], "obs_phi": [1e-4, 1e-4]}
+# The literal reading of the chapter's gains (equations.md §5, last row): Lambda1 = diag(40, 90) and
+# Lambda2 = 10 Lambda1 are the observer's sliding gains; Lambda3-o from the formula of §4, which on
+# the reduced model is the constant (Q - B-hat) Lambda2-o (Q = 20 1/s); phi = Lambda1-o h for Euler.
+LITERAL = {"obs_lambda1": [40, 90], "obs_lambda2": [400, 900],
+           "obs_lambda3": (20 - 10 / 1.3) * np.array([400, 900]), "obs_phi": [4e-3, 9e-3]}
+
+
+def run_reduced(builds, gains=None, sensor=None, duration=4.0):
+    ctl = builds.controller(REDUCED)
+    ctl.init()
+    for key, value in (gains or {}).items():
+        setattr(ctl.params, key, value)
+    try:
+        ctl.reset(XHAT0)
+        return simulate(builds.model(REDUCED), ctl, sine_reference(AMPLITUDE, OMEGA), duration, reset=False,
+                        sensor=sensor)
+    finally:
+        ctl.init()
+
+
+@pytest.mark.slow
+def test_A3_with_A2_gains_loses_tracking(builds, record_property):
+    """The prototype's finding, reproduced: A2's gains on the reduced model saturate and lose tracking
+    (measured: max|e| 41 % / 73 % of the amplitude, the current saturated on ~95 % of the samples)."""
+    traj = run_reduced(builds, A2_GAINS, duration=2.0)
+    m, _, _ = figures("A3 with A2's gains", traj, record_property)
+    assert np.all(m.max_abs_e >= 0.2 * AMPLITUDE)
+    assert np.all(np.mean(traj.u[traj.window(1.0)] != traj.u_raw[traj.window(1.0)], axis=0) >= 0.5)
+
+
+@pytest.mark.slow
+def test_A3_found_gains_meet_the_A2_bounds(builds, record_property):
+    """examples/pneumatic_leg_reduced.yaml (gains from studies/a3_search.py) meets every A2 bound
+    without noise (measured 0.70 % / 1.03 %; observer 0.143 / 0.135 % and 1.48 / 2.53 %)."""
+    traj = run_reduced(builds)
+    m, pos, vel = figures("A3 (found gains)", traj, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(pos <= 0.005 * AMPLITUDE)
+    assert np.all(vel <= 0.03 * PEAK_VELOCITY)
+    assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
+    assert np.all(m.mean_abs_du <= 5e-5)
+
+
+@pytest.mark.slow
+def test_A3_found_gains_with_noise_track_but_chatter(builds, record_property):
+    """The same gains with sigma = 1e-4 rad noise: tracking stays within 2 % (measured 0.81 % / 1.30 %)
+    but the command chatters (mean |di| 4.6 / 8.1 mA; the knee saturates on 3.5 % of the samples
+    after 1 s) and the velocity estimate is off by up to 17 % of the peak velocity. With A2's observer
+    sliding gains instead, the loop falls into a saturating cycle (tested in the next test)."""
+    rng = np.random.default_rng(NOISE_SEED)
+    traj = run_reduced(builds, sensor=lambda y: y + rng.normal(0.0, 1e-4, y.shape))
+    m, _, _ = figures("A3 (found gains) + noise 1e-4 rad", traj, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
+    assert np.all(m.mean_abs_du >= 1e-3)  # the price: a noisy command
+
+
+@pytest.mark.slow
+def test_A3_small_observer_sliding_gains_are_not_robust_to_noise(builds, record_property):
+    """A2's observer sliding gains with the found surface and Gamma: every A2 bound without noise,
+    but with noise a saturating cycle (measured: 3.3 % / 5.1 % over [1, 2] s, saturated on 74 % /
+    92 % of the samples after 1 s)."""
+    small = {"obs_lambda1": [0.001, 0.001], "obs_lambda2": [0.05, 0.05], "obs_lambda3": [2, 2], "obs_phi": [1e-4, 1e-4]}
+    rng = np.random.default_rng(NOISE_SEED)
+    traj = run_reduced(builds, small, sensor=lambda y: y + rng.normal(0.0, 1e-4, y.shape), duration=2.0)
+    figures("A3 with A2's observer sliding gains + noise 1e-4 rad", traj, record_property)
+    late = traj.window(1.0)
+    assert np.mean(traj.u[late] != traj.u_raw[late]) >= 0.3
+
+
+@pytest.mark.slow
+def test_A3_literal_gains_track_and_tolerate_noise(builds, record_property):
+    """The literal reading (observer sliding gains 40/90, 400/900) with the found surface: tracking
+    within 2 % with and without noise, no saturation after start-up, but the velocity estimate
+    converges at Lambda2-o/Lambda1-o = 10 1/s: > 3 % of the peak velocity at 0.25 s, < 3 % from 1 s."""
+    clean = run_reduced(builds, LITERAL)
+    m, pos, vel = figures("A3 literal observer gains", clean, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(pos <= 0.005 * AMPLITUDE)
+    assert np.all(vel > 0.03 * PEAK_VELOCITY)  # the slow convergence, t >= 0.25 s
+    _, vel_late = observer_errors(clean, t0=1.0)
+    assert np.all(vel_late <= 0.03 * PEAK_VELOCITY)
+    rng = np.random.default_rng(NOISE_SEED)
+    noisy = run_reduced(builds, LITERAL, sensor=lambda y: y + rng.normal(0.0, 1e-4, y.shape))
+    m, _, _ = figures("A3 literal observer gains + noise 1e-4 rad", noisy, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    late = noisy.window(1.0)
+    assert np.all(noisy.u[late] == noisy.u_raw[late])  # no saturation after start-up
