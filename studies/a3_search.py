@@ -90,7 +90,6 @@ def fmt(r: dict[str, Any]) -> str:
             f"(t>=1: {f(r['sat_late'])} %)  mean|di| {f(r['du'])} mA")
 
 
-A2 = {"lambda1": [40, 90], "lambda2": [400, 900], "F": [10, 5], "K": [5, 5], "phi": [1, 1]}
 B_HAT = 10 / 1.3  # nominal B (A1's 30 % error)
 
 
@@ -98,6 +97,12 @@ def og(w0: Any) -> dict[str, np.ndarray]:
     """Gamma1..3 of the triple pole (p + w0)^3, per joint."""
     w = np.asarray(w0, dtype=float)
     return {"Gamma1": 3 * w, "Gamma2": 3 * w**2, "Gamma3": w**3}
+
+
+# Every gain of case study A2 (controller and observer), so a trial never inherits the file's.
+A2 = {"lambda1": [40, 90], "lambda2": [400, 900], "F": [10, 5], "K": [5, 5], "phi": [1, 1], **og(100),
+      "obs_lambda1": [0.001, 0.001], "obs_lambda2": [0.05, 0.05], "obs_lambda3": [2, 2], "obs_phi": [1e-4, 1e-4],
+      "beta02": 0.0}
 
 
 # The literal reading of §0.4.4 (equations.md §5, last row): Lambda1 = diag(40, 90), Lambda2 = 10 Lambda1
@@ -137,6 +142,7 @@ TRIALS: dict[str, tuple[str, dict[str, Any]]] = {
     "  same, w0 (150, 300)": (RED, {**FAST, **og([150, 300])}),
     "  same, w0 (150, 250)": (RED, {**FAST, **og([150, 250])}),
     "found: same, obs sliding (0.5, 25, 500), phi 1e-3": (RED, FOUND),
+    "found observer, A2 surface": (RED, {**FOUND, "lambda1": [40, 90], "lambda2": [400, 900]}),
     "literal obs gains, A2 surface and Gamma": (RED, {**A2, **LITERAL}),
     "literal obs gains, found surface and Gamma": (RED, {**FAST, **LITERAL}),
     "literal obs gains, no Gamma (w0 0.1)": (RED, {**A2, **LITERAL, **og(0.1)}),

@@ -56,6 +56,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "observer_not_hurwitz.yaml": ("controller.observer", "is not Hurwitz for joint 'knee'"),
     "observer_with_full_state.yaml": ("controller.measured", "the observer takes measured: [q] only"),
     "observer_gamma_wrong_length.yaml": ("controller.observer.Gamma2", "has 3 values but the robot has 2 joints"),
+    "observer_lambda3_negative.yaml": ("controller.observer.lambda3", "must be > 0 (got -2)"),
     "observer_lambda3_Q_zero.yaml": ("controller.observer.lambda3.Q[1]", "must be > 0 (got 0)"),
     "observer_substeps_zero.yaml": ("controller.observer.substeps", "must be >= 1"),
     "observer_method_unknown.yaml": ("controller.observer.method", "must be one of 'euler', 'rk4'"),
