@@ -34,6 +34,7 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
 # their step takes y = q only (the full-state law tests iterate over VARIANTS).
 OBSERVER_VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "pneumatic_leg_observer-rk4": ("pneumatic_leg_observer", {"observer": {"method": "rk4", "substeps": 2}}),
+    "pneumatic_leg_observer-euler1": ("pneumatic_leg_observer", {"observer": {"substeps": 1}}),
     "pneumatic_leg_observer-formula": (
         "pneumatic_leg_observer", {"observer": {"lambda3": {"Q": [40, 60]}, "beta02": 0.3, "switching": "sign"}}
     ),

@@ -134,6 +134,20 @@ def test_scenario_A2_with_quantisation(builds, record_property):
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
 
 
+@pytest.mark.slow
+def test_scenario_A2_with_one_euler_sub_step(builds, record_property):
+    """The A2 observer is stable and accurate enough with one Euler step per sample (T_s |lambda|max
+    = 0.16): every A2 bound still holds (measured 1.37 % / 1.35 %; 0.32 % / 0.32 %; 1.47 % / 1.34 %),
+    at a tenth of the observer's cost (docs/observer.md, Cost)."""
+    traj = run_a2(builds, name="pneumatic_leg_observer-euler1")
+    m, pos, vel = figures("A2 with 1 Euler sub-step", traj, record_property)
+    assert builds.controller("pneumatic_leg_observer-euler1").observer["substeps"] == 1
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(pos <= 0.005 * AMPLITUDE)
+    assert np.all(vel <= 0.03 * PEAK_VELOCITY)
+    assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
+
+
 # --------------------------------------------------------------------------- A3: the reduced model
 
 REDUCED = "pneumatic_leg_reduced"
