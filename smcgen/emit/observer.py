@@ -16,13 +16,13 @@ from .plan import EmitPlan
 METHOD_DOC = {"euler": "explicit Euler", "rk4": "classical Runge-Kutta (RK4)"}
 
 # Hook -> value when the robot has no observer: the generated files are then unchanged.
+# (law_guard, which names the status macro, is added per robot.)
 EMPTY: dict[str, Any] = {
     "ctl_members": [],
     "header_blocks": [],
     "decl_blocks": [],
     "source_blocks": [],
     "reset_lines": [],
-    "law_guard": "} else {",
     "law_y": "y",
     "binding_blocks": [],
     "binding_methods": [],
@@ -34,9 +34,9 @@ EMPTY: dict[str, Any] = {
 def observer_context(plan: EmitPlan, env: jinja2.Environment, ctx: dict[str, Any]) -> dict[str, Any]:
     """The hook values for `plan` (EMPTY without an observer); ctx is the main template context."""
     obs = plan.observer
-    if obs is None:
-        return dict(EMPTY)
     robot, name = plan.robot, ctx["NAME"]
+    if obs is None:
+        return {**EMPTY, "law_guard": f"if (status == {name}_STATUS_OK) {{"}
     real = ctx.get("real_t", plan.precision.ctype)
     sub = {
         **ctx,
@@ -60,7 +60,7 @@ def observer_context(plan: EmitPlan, env: jinja2.Environment, ctx: dict[str, Any
         # memset: all-bits-zero is 0.0 in IEEE 754, the only float format the core supports.
         "reset_lines": ["memset(c->xhat, 0, sizeof(c->xhat));", f"c->xhat_phase = {name}_XHAT_FROM_Y;"],
         # The law runs only when the observer brought a finite estimate to this sample.
-        "law_guard": f"}} else if ({robot}_observe(c, y, &status)) {{",
+        "law_guard": f"if (status == {name}_STATUS_OK && {robot}_observe(c, y, &status)) {{",
         "law_y": "c->xhat",
         "binding_blocks": [render("observer_binding.c.j2")],
         "binding_methods": [

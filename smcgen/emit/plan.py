@@ -15,6 +15,7 @@ from ..control.observer import ObserverFunctions
 from ..control.params import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
+from .plant import PlantPlan, make_plant
 
 _DOCS = {
     "M": "mass matrix M(q)",
@@ -63,6 +64,7 @@ class EmitPlan:
     law: CFunction
     input_hash: str
     precision: Precision
+    plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
     observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
 
 
@@ -80,7 +82,10 @@ class ObserverPlan:
 
 def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
     in_names = ["xhat", "y", "u", *(f.name for f in obs.layout.fields)]
-    c = emit_function(obs.substep, naming.symbol(robot.name, "observer_substep"), in_names, ["xhat_next"], prec)
+    c = emit_function(
+        obs.substep, naming.symbol(robot.name, "observer_substep"), in_names, ["xhat_next"], prec,
+        real=naming.symbol(robot.name, "real_t"),
+    )
     return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant")
 
 
@@ -96,7 +101,10 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
     # CasADi writes column-major; the transpose makes the C array row-major.
     flat = ca.densify(ca.vec(expr.T))
     dense = ca.Function(quantity, syms, [flat])
-    c = emit_function(dense, naming.symbol(robot.name, quantity), list(args), [quantity], prec, static=False)
+    c = emit_function(
+        dense, naming.symbol(robot.name, quantity), list(args), [quantity], prec, static=False,
+        real=naming.symbol(robot.name, "real_t"),
+    )
     return ModelFunction(quantity, _DOCS[quantity], args, quantity, rows, cols, c)
 
 
@@ -111,7 +119,10 @@ def make_plan(
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_unit = "A" if rd == 3 else "N m"
     in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
-    law_c = emit_function(law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec)
+    law_c = emit_function(
+        law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec,
+        real=naming.symbol(robot.name, "real_t"),
+    )
     return EmitPlan(
         robot=robot.name,
         n=robot.n,
@@ -129,5 +140,6 @@ def make_plan(
         law=law_c,
         input_hash=input_hash,
         precision=prec,
+        plant=make_plant(robot, measured * robot.n),
         observer=_observer_plan(robot, observer, prec) if observer is not None else None,
     )
