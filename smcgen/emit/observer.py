@@ -72,6 +72,11 @@ def observer_context(plan: EmitPlan, env: jinja2.Environment, ctx: dict[str, Any
             '{"xhat_phase", (getter)ctl_get_xhat_phase, NULL, "0 from y, 1 given, 2 running", NULL},',
         ],
         "module_constants": [f'PyModule_AddIntConstant(m, "NX", {name}_NX);'],
+        # The header's memory account: the observer's state and its stack space.
+        "workspace": [*ctx.get("workspace", []), (
+            f"{robot}_observe (in the step): next[{obs.nx}] plus {obs.substep.locals} scalar temporaries of "
+            f"{obs.substep.name}; the state {robot}_ctl_t also holds xhat[{obs.nx}] and the int xhat_phase"
+        )],
     }
 
 
