@@ -242,3 +242,39 @@ def test_A3_literal_gains_track_and_tolerate_noise(builds, record_property):
     assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
     late = noisy.window(1.0)
     assert np.all(noisy.u[late] == noisy.u_raw[late])  # no saturation after start-up
+
+
+# --------------------------------------------------------------------------- other builds and runners
+
+
+def test_batch_simulation_runs_the_observer(builds):
+    """smcgen.batch (compiled plant and loop) drives a position-only controller like the reference
+    simulator does: same samples to the integrators' accuracy (measured 3e-11 rad, 3e-10 A)."""
+    from smcgen.batch import simulate_batch
+
+    ctl = builds.controller(NAME)
+    ctl.init()
+    batch = simulate_batch(ctl, sine_reference(AMPLITUDE, OMEGA), 1.0, record=("q", "u", "y"))
+    assert batch.y.shape[-1] == N  # the plant measures q only
+    ctl.init()
+    traj = simulate(builds.model(NAME), ctl, sine_reference(AMPLITUDE, OMEGA), 1.0)
+    assert np.max(np.abs(batch.q[0] - traj.q)) <= 1e-8
+    assert np.max(np.abs(batch.u[0] - traj.u)) <= 1e-7
+
+
+@pytest.mark.slow
+def test_scenario_A2_in_float(builds, tmp_path_factory, record_property):
+    """The single-precision build of the observer meets A2's bounds too (measured: the double figures
+    to three digits)."""
+    from c_support import float_controller
+
+    ctl = float_controller(builds, tmp_path_factory, NAME)
+    assert ctl.precision == "float"
+    ctl.init()
+    ctl.reset(XHAT0)
+    traj = simulate(builds.model(NAME), ctl, sine_reference(AMPLITUDE, OMEGA), 4.0, reset=False)
+    m, pos, vel = figures("A2, float build", traj, record_property)
+    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(pos <= 0.005 * AMPLITUDE)
+    assert np.all(vel <= 0.03 * PEAK_VELOCITY)
+    assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 14 == 0)
