@@ -209,3 +209,47 @@ def test_example_values():
     assert (obs.Gamma1, obs.Gamma2, obs.Gamma3) == (3 * w0, 3 * w0**2, w0**3)
     assert (obs.lambda1, obs.lambda2, obs.lambda3, obs.beta02) == (0.001, 0.05, 2.0, 0.0)
     assert (obs.switching, obs.phi, obs.method, obs.substeps) == ("sat", 1e-4, "euler", 10)
+
+
+def test_law_overflow_restarts_the_estimate(builds):
+    """A non-finite command on a finite estimate restarts the estimate from the next measurement
+    (a wild estimate is the likely cause), so a good sample afterwards gives a command again."""
+    ctl = builds.controller("pneumatic_leg_observer")
+    ctl.init()
+    try:
+        ctl.reset()
+        ctl.step(np.array([0.01, 0.0]), np.zeros(4 * N))
+        ctl.params.F = 1e308  # finite, but F s overflows
+        ctl.step(np.array([0.02, 0.0]), np.full(4 * N, 0.5))
+        assert ctl.status & smcgen.STATUS_NUMERIC and ctl._c.xhat_phase == 0
+        ctl.init()
+        ctl.step(np.array([0.03, 0.01]), np.zeros(4 * N))
+        assert ctl.status & 14 == 0
+        np.testing.assert_array_equal(ctl.xhat, [0.03, 0.01, 0, 0, 0, 0])
+    finally:
+        ctl.init()
+
+
+@pytest.mark.slow
+def test_fuzz_under_address_and_undefined_sanitizers(builds, tmp_path, record_property):
+    """tests/c/fuzz.c on the observer build: no sanitizer report, every contract check of the header
+    holds except one that cannot for an observer: "a clean step right after a bad one has no error
+    bit". The estimate is state: wild but finite measurements (the fuzzer's +-1e300) enter it, and
+    the step after can overflow; it then restarts from the next measurement (tested above)."""
+    from c_support import build_driver, run
+
+    import test_c_safety as safety
+
+    folder = builds.controller("pneumatic_leg_observer").folder
+    exe = build_driver(folder, "fuzz.c", tmp_path / "fuzz", [*safety.SANITIZE, "-Wall", "-Wextra"], batch=True)
+    proc = run([exe, str(safety.FUZZ_STEPS), "1"], env={"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0",
+                                                         "UBSAN_OPTIONS": "print_stacktrace=1"})
+    assert "runtime error" not in proc.stderr and "Sanitizer" not in proc.stderr, proc.stderr[-3000:]
+    failures = [line for line in proc.stderr.splitlines() if line.startswith("step ") or line.startswith("batch")]
+    assert failures, "expected the documented recovery exceptions"  # the fuzzer reaches the case
+    assert all(line.endswith("no recovery on a clean step (status 4)") for line in failures), failures[:5]
+    counts = safety._fuzz_counts(proc.stdout)
+    assert counts["steps"] == safety.FUZZ_STEPS
+    for what in ("ok", "saturated", "bad_input", "numeric", "bad_param"):
+        assert counts[what] >= 20, counts
+    record_property("figures", "observer ASan+UBSan fuzz: " + ", ".join(f"{k} {v}" for k, v in counts.items()))

@@ -23,6 +23,7 @@ EMPTY: dict[str, Any] = {
     "decl_blocks": [],
     "source_blocks": [],
     "reset_lines": [],
+    "numeric_lines": [],
     "law_y": "y",
     "binding_blocks": [],
     "binding_methods": [],
@@ -61,6 +62,9 @@ def observer_context(plan: EmitPlan, env: jinja2.Environment, ctx: dict[str, Any
         "reset_lines": ["memset(c->xhat, 0, sizeof(c->xhat));", f"c->xhat_phase = {name}_XHAT_FROM_Y;"],
         # The law runs only when the observer brought a finite estimate to this sample.
         "law_guard": f"if (status == {name}_STATUS_OK && {robot}_observe(c, y, &status)) {{",
+        # A law that overflows on a finite estimate was most likely given a wild one: restart it,
+        # so that the next good sample gives a finite command again.
+        "numeric_lines": [f"c->xhat_phase = {name}_XHAT_FROM_Y; /* the estimate may be the cause: restart it */"],
         "law_y": "c->xhat",
         "binding_blocks": [render("observer_binding.c.j2")],
         "binding_methods": [
