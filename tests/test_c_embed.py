@@ -28,7 +28,9 @@ def test_example_main_builds_strict_and_runs(builds, tmp_path, cc, name):
     proc = check(run([exe, "50"]))
     m = LINE.match(proc.stdout.strip())
     assert m, proc.stdout
-    assert int(m.group(1)) == 50 and int(m.group(2)) == 0 and float(m.group(5)) == 0.0
+    # At rest on a zero reference joint 0 needs no command: zero up to rounding (the UR5's
+    # recursive gravity term leaves ~1e-31 A where the closed form would give exactly 0).
+    assert int(m.group(1)) == 50 and int(m.group(2)) == 0 and abs(float(m.group(5))) <= 1e-15
 
 
 def test_example_loop_keeps_its_period(builds, tmp_path):

@@ -64,8 +64,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "observer_for_torque.yaml": ("controller.observer", "the observer of §4 is third order"),
     "measured_unknown_signal.yaml": ("controller.measured[2]", "must be one of 'q', 'qd', 'qdd'"),
     "mixed_actuators.yaml": ("joints[1].actuator.type", "one actuator kind"),
-    "actuator_type_unknown.yaml": ("joints[0].actuator.type", "known types: 'pneumatic', 'torque'"),
-    "joint_type_unknown.yaml": ("joints[0].type", "must be one of 'revolute', 'prismatic'"),
+    "actuator_type_unknown.yaml": ("joints[0].actuator.type", "known types: 'pneumatic', 'hydraulic', 'torque'"),
+    "joint_type_unknown.yaml": ("joints[0].type", "must be one of 'revolute', 'continuous', 'prismatic', 'fixed'"),
     "switching_unknown.yaml": ("controller.switching", "must be one of 'sat', 'sign'"),
     "lambda_for_pneumatic.yaml": ("controller.lambda", "take 'lambda1' and 'lambda2', not 'lambda'"),
     "M_at_without_constant_diagonal.yaml": ("controller.nominal.M_at", "only meaningful with M: constant"),
@@ -76,6 +76,23 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "not_a_mapping.yaml": ("", "must hold a mapping of keys"),
     "empty_file.yaml": ("", "the file is empty"),
     "invalid_yaml_syntax.yaml": ("line 29", "not valid YAML"),
+    "hydraulic_theta_reaches_zero.yaml": ("joints[0].actuator.theta0", "reaches 0 at q = -0.5"),
+    "hydraulic_theta_reaches_pi.yaml": ("joints[1].actuator.theta0", "reaches pi at q = 0.641593"),
+    "hydraulic_cylinder_zero_length.yaml": ("joints[0].actuator.l_b", "cylinder length"),
+    "hydraulic_negative_bulk_modulus.yaml": ("joints[0].actuator.bulk_modulus", "must be > 0 (got -7e+08)"),
+    "hydraulic_zero_piston_area.yaml": ("joints[1].actuator.piston_area", "must be > 0 (got 0)"),
+    "hydraulic_discharge_above_one.yaml": ("joints[0].actuator.discharge_coefficient", "must be <= 1 (got 1.2)"),
+    "hydraulic_negative_leakage.yaml": ("joints[0].actuator.leakage", "must be >= 0"),
+    "hydraulic_input_inverted.yaml": ("joints[0].actuator.input", "min 1.0 is not below max -1.0"),
+    "hydraulic_lever_arm_negative.yaml": ("joints[0].actuator.theta0", "spans [3.5, 5.5] rad"),
+    "hydraulic_prismatic.yaml": ("joints[0].actuator.type", "prismatic hydraulic joints are not supported"),
+    "hydraulic_missing_l_a.yaml": ("joints[0].actuator.l_a", "required key is missing"),
+    "hydraulic_measured_q_only.yaml": ("controller.observer", "required when only q is measured"),
+    "mixed_torque_hydraulic.yaml": ("joints[1].actuator.type", "one actuator kind"),
+    "scale_J_for_hydraulic.yaml": ("controller.nominal.scale.J", "hydraulic joints have no parameter J"),
+    "scale_k_o_for_pneumatic.yaml": ("controller.nominal.scale.k_o", "pneumatic joints have no parameter k_o"),
+    "gain_option_for_pneumatic.yaml": ("controller.nominal.gain", "only hydraulic joints"),
+    "lambda_for_hydraulic.yaml": ("controller.lambda", "hydraulic joints (relative degree 3) take 'lambda1'"),
     "does_not_exist.yaml": ("", "cannot read file"),  # deliberately absent from bad_inputs/
 }
 NOT_YAML = {"invalid_yaml_syntax.yaml", "duplicate_yaml_key.yaml"}  # PyYAML itself accepts duplicates
@@ -320,7 +337,7 @@ def test_non_finite_from_yaml_text(tmp_path: Path, spelling: str) -> None:
         ("controller.F", [1, "a"], "controller.F[1]", "expected a number (got 'a')"),
         ("joints[0].axis", [0, 1, 0, 0], "joints[0].axis", "expected 3 values (got 4)"),
         ("joints[0].axis", "y", "joints[0].axis", "expected a list"),
-        ("joints[0].actuator.type", DELETE, "joints[0].actuator.type", "'pneumatic', 'torque'"),
+        ("joints[0].actuator.type", DELETE, "joints[0].actuator.type", "'pneumatic', 'hydraulic', 'torque'"),
         ("joints[0].actuator.gain", 1, "joints[0].actuator.gain", "allowed keys: type, J"),
         ("joints[0].body.mass", True, "joints[0].body.mass", "expected a number (got true)"),
         ("version", True, "version", "must be the integer 1"),
@@ -409,7 +426,9 @@ def test_checked_in_json_schema_is_current() -> None:
 def test_json_schema_shape() -> None:
     schema = json_schema()
     assert schema["$schema"].endswith("2020-12/schema")
-    assert set(schema["required"]) == {"version", "name", "joints", "controller"}
+    assert [a["$ref"] for a in schema["anyOf"]] == ["#/$defs/Robot", "#/$defs/UrdfRobot"]
+    assert set(schema["$defs"]["Robot"]["required"]) == {"version", "name", "joints", "controller"}
+    assert set(schema["$defs"]["UrdfRobot"]["required"]) == {"version", "name", "urdf", "controller"}
     assert "lambda" in schema["$defs"]["Controller"]["properties"]
     assert render() == render() and render().endswith("}\n")
     json.loads(render())

@@ -63,27 +63,35 @@ def _run(cmd: list[str], what: str, cwd: Path | None = None) -> None:
 
 
 def compile_folder(folder: Path, robot: str, python: bool = True) -> None:
-    """Check the core with the strict flags and build the extension (in parallel)."""
+    """Check the core with the strict flags and build the extension from the same object.
+
+    The core is compiled once (strict flags, position independent) and linked into the
+    extension: compiling it twice doubled the CPU time of a build, and for 7-12 joints the
+    core's big straight-line functions are most of it. The binding compiles alongside.
+    """
     folder = Path(folder)
     build = folder / "build"
     build.mkdir(exist_ok=True)
     cc = compiler()
-    sim = [str(folder / n) for n in simulation_sources(folder, robot) if n.endswith(".c")]
-    # The core, then the simulation files and the example loop (objects land in build/).
-    strict = [str(folder / f"{robot}.c"), *sim]
+    sim = [n for n in simulation_sources(folder, robot) if n.endswith(".c")]
+    extra = [str(folder / n) for n in sim]
     if (folder / "example_main.c").exists():
-        strict.append(str(folder / "example_main.c"))
-    jobs = [([cc, *STRICT_FLAGS, "-O2", "-c", *strict], "strict C99 compile of the core")]
+        extra.append(str(folder / "example_main.c"))
+    strict = [cc, *STRICT_FLAGS, "-O2", "-fno-math-errno", "-fPIC", "-c"]  # objects land in build/
+    jobs = [([*strict, str(folder / f"{robot}.c")], "strict C99 compile of the core")]
+    if extra:
+        jobs.append(([*strict, *extra], "strict C99 compile of the plant, batch and example files"))
     if python:
         includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{folder}"]
-        ext = extension_path(folder, robot)
-        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", "-shared", *includes, str(folder / f"{robot}.c"),
-                      str(folder / f"{robot}_py.c"), *sim, "-o", str(ext), "-lm"],
-                     "compile of the Python extension"))
+        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", *includes, "-c", str(folder / f"{robot}_py.c")],
+                     "compile of the Python binding"))
     with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
         for fut in [pool.submit(_run, cmd, what, build) for cmd, what in jobs]:
             fut.result()
     if python:
+        objects = [str(build / (Path(n).stem + ".o")) for n in (f"{robot}.c", f"{robot}_py.c", *sim)]
+        _run([cc, "-shared", *objects, "-o", str(extension_path(folder, robot)), "-lm"],
+             "link of the Python extension", build)
         (build / STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")
 
 

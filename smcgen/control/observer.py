@@ -7,7 +7,8 @@ x1-tilde = x1-hat - y and w = Lambda2-o sw(x1-tilde):
     dx2-hat = -Gamma2 x1-tilde + x3-hat - w
     dx3-hat = -Gamma3 x1-tilde + f4-hat(x-hat, i) - Lambda3-o sw(x1-tilde) + v,   v = -beta02 w / |w|
 
-f4-hat(x, i) = M-hat^-1 [J-hat i - C-hat x3 - H-hat(x)], the controller's nominal model with the
+f4-hat(x, i) = M-hat^-1 [J-hat k-hat_o i - C-hat x3 - H-hat(x)], the controller's nominal model
+(pneumatic or hydraulic, the valve gain J-hat(q, tau-hat, sgn i) for hydraulic joints) with the
 observer's structure options. Lambda3-o is a constant diagonal, or the formula
 (Q - M-hat^-1 dM-hat/dt - M-hat^-1 C-hat - M-hat^-1 B-hat M-hat) Lambda2-o of §4.
 
@@ -24,10 +25,10 @@ import casadi as ca
 
 from ..description import Robot
 from ..description.schema import Nominal
-from ..model.dynamics import dynamics, third_order_h
+from ..model.actuators import constant_gain, input_gain, third_order_be
 from ..model.rigid import Kinematics
-from .law import _nominal_terms, switch
-from .params import ParamLayout, layout_of, nominal_rigid
+from .law import NominalModel, switch
+from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
 
 
 @dataclass(frozen=True)
@@ -49,13 +50,29 @@ class ObserverFunctions:
 
 
 def observer_nominal(robot: Robot) -> Nominal:
-    """The controller's nominal options with the observer's overrides (scale is shared)."""
+    """The controller's nominal options with the observer's overrides (scale and gain are shared)."""
     obs, nom = robot.controller.observer, robot.controller.nominal
     assert obs is not None
     over = {k: getattr(obs.nominal, k) for k in ("H", "C", "M", "M_at") if getattr(obs.nominal, k) is not None}
-    if over.get("M") == "full":
+    if over.get("M") in ("full", "median"):
         over["M_at"] = None
     return nom.model_copy(update=over)
+
+
+def _observer_robot(robot: Robot) -> Robot:
+    """The robot as the observer's model sees it: the controller's nominal options replaced by the
+    observer's (NominalModel reads them from the description; nothing is validated again)."""
+    ctl = robot.controller.model_copy(update={"nominal": observer_nominal(robot)})
+    return robot.model_copy(update={"controller": ctl})
+
+
+def _mass_matrix(model: NominalModel) -> ca.SX:
+    """M-hat (n, n) of the nominal model's option: full M(q), constant diagonal, or M(q_med)."""
+    if model.m_mode == "constant_diagonal":
+        return ca.diag(model.m0)
+    if model.m_mode == "median":
+        return model.m_med
+    return model.rec.mass_matrix(model.q)
 
 
 def _rhs(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, y: ca.SX, u: ca.SX) -> ca.SX:
@@ -63,24 +80,28 @@ def _rhs(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, y: ca.
     obs, n = robot.controller.observer, kin.n
     assert obs is not None
     x1, x2, x3 = xhat[:n], xhat[n : 2 * n], xhat[2 * n :]
-    nom = observer_nominal(robot)
+    seen = _observer_robot(robot)
     # f4-hat uses estimated states only (§4: read x2-hat where the chapter writes x2).
-    dyn = dynamics(kin, nominal_rigid(f), x1, x2, x3)
-    m = _nominal_terms(robot, dyn, x1, nom)
-    h = ca.SX.zeros(n)
-    if nom.H == "full":
-        h = third_order_h(m["M"], m["C"], dyn.G, dyn.Fv, m["Mdot"], m["Cdot"], dyn.Gdot, dyn.Fvdot, x2, x3, f["B"], f["E"])
+    model = NominalModel(seen, kin, nominal_rigid(f), x1, x2, x3)
+    vals = nominal_actuators(seen, f)
+    b, e_diag = third_order_be(seen, vals, x1, x2)
+    # C-hat x3 + H-hat: the law's torque-rate term with qdd_r = x3 and qddd_r = 0.
+    rate = model.torque_rate_term(x3, ca.SX.zeros(n), b, e_diag, seen.controller.nominal.H == "full")
+    if seen.controller.nominal.gain == "constant":
+        gain = constant_gain(seen, vals)
+    else:
+        gain = input_gain(seen, vals, x1, model.tau_hat(), ca.sign(u))
     x1t = x1 - y
     sw = switch(x1t, f["obs_phi"], obs.switching)
     w = f["obs_lambda2"] * sw
-    torque_rate = f["J"] * u - ca.mtimes(m["C"], x3) - h
+    torque_rate = gain * u - rate
     if "obs_Q" in f:
         # Lambda3-o sw = Q w - M^-1 (dM/dt + C + B M) w: folded into the one solve with f4-hat.
         lam3_sw = f["obs_Q"] * w
-        torque_rate += ca.mtimes(m["Mdot"] + m["C"] + ca.mtimes(ca.diag(f["B"]), m["M"]), w)
+        torque_rate += model.m_dot(w) + model.c(w) + b * model.m(w)
     else:
         lam3_sw = f["obs_lambda3"] * sw
-    f4 = ca.solve(m["M"], torque_rate)
+    f4 = ca.solve(_mass_matrix(model), torque_rate)
     norm = ca.norm_2(w)
     # v only adds gain on sw(x1-tilde); at x1-tilde = 0 it is 0 (w = 0), never 0/0.
     v = -f["beta02"] * w / (norm + (norm == 0))

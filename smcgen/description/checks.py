@@ -22,11 +22,17 @@ C_KEYWORDS = frozenset(
 )
 
 # The full state each actuator kind's law needs when no observer estimates it.
-MEASURED = {"pneumatic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
+MEASURED = {"pneumatic": ["q", "qd", "qdd"], "hydraulic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
 # With an observer (equations.md §4) only the position is measured.
 OBSERVED = ["q"]
-# Scale factors that only exist for one actuator kind.
-ACTUATOR_SCALES = {"pneumatic": {"J", "B", "E"}, "torque": set()}
+# Scale factors that only exist for some actuator kinds (E is both third-order kinds' velocity term).
+ACTUATOR_SCALES = {
+    "pneumatic": {"J", "B", "E"},
+    "hydraulic": {"E", "k_o", "leakage", "supply_pressure", "piston_area"},
+    "torque": set(),
+}
+# Relative degree of each actuator kind: joints of one robot must share it (one law).
+RELATIVE_DEGREE = {"pneumatic": 3, "hydraulic": 3, "torque": 2}
 
 
 class KeyedValueError(ValueError):
@@ -85,8 +91,10 @@ def not_c_keyword(name: str) -> str:
     return name
 
 
-def nonzero_vector(cls: Any, v: tuple[float, float, float]) -> tuple[float, float, float]:
+def nonzero_vector(cls: Any, v: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
     """Normalise an axis; the model code relies on unit axes."""
+    if v is None:
+        return v
     norm = float(np.linalg.norm(v))
     if not np.isfinite(norm) or norm < 1e-12:
         raise ValueError(f"has zero length (got {fmt_numbers(v)}); give a direction such as [0, 1, 0]")
@@ -146,21 +154,86 @@ def _check_names(robot: Any) -> None:
         first[joint.name] = k
 
 
-def _actuator_kind(robot: Any) -> str:
-    """The single actuator kind of the robot: the law has one relative degree for all joints."""
-    kind = robot.joints[0].actuator.type
+BASE = "base"  # the parent name of joints attached to the fixed base
+# Keys a fixed joint cannot have (it does not move), and keys a moving joint needs.
+FIXED_FORBIDDEN = ("axis", "armature", "friction", "limits", "actuator")
+MOVING_REQUIRED = ("axis", "body", "limits", "actuator")
+
+
+def moving(robot: Any) -> list[tuple[int, Any]]:
+    """(index in the file, joint) of every moving joint, in the order of q."""
+    return [(k, j) for k, j in enumerate(robot.joints) if j.type != "fixed"]
+
+
+def _check_tree(robot: Any) -> None:
+    """Parents name earlier joints (so the file order is a valid order of the tree)."""
+    seen: set[str] = set()
     for k, joint in enumerate(robot.joints):
-        if joint.actuator.type != kind:
+        if joint.name == BASE:
+            raise KeyedValueError(f"joints[{k}].name", f"{BASE!r} names the fixed base; choose another name")
+        parent = joint.parent
+        if parent is not None and parent != BASE and parent not in seen:
+            later = any(j.name == parent for j in robot.joints[k + 1 :])
+            raise KeyedValueError(
+                f"joints[{k}].parent",
+                f"joint {parent!r} is listed after {joint.name!r}; list parents before their children"
+                if later else f"no joint named {parent!r} (give an earlier joint's name, or {BASE!r})",
+            )
+        seen.add(joint.name)
+
+
+def _check_joint_keys(robot: Any) -> None:
+    """Moving joints need an axis, a body, limits and an actuator; fixed joints take none."""
+    for k, joint in enumerate(robot.joints):
+        if joint.type == "fixed":
+            given = [key for key in FIXED_FORBIDDEN if key in joint.model_fields_set]
+            if given:
+                raise KeyedValueError(f"joints[{k}].{given[0]}", "a fixed joint does not move; remove this key")
+            continue
+        for key in MOVING_REQUIRED:
+            if getattr(joint, key) is None:
+                raise KeyedValueError(f"joints[{k}].{key}", f"required key is missing (for a {joint.type} joint)")
+        position = joint.limits.position
+        if joint.type == "continuous" and position is not None:
+            raise KeyedValueError(
+                f"joints[{k}].limits.position", "a continuous joint has no range; remove position (or use revolute)"
+            )
+        if joint.type != "continuous" and position is None:
+            raise KeyedValueError(f"joints[{k}].limits.position", f"required key is missing (for a {joint.type} joint)")
+    if not moving(robot):
+        raise KeyedValueError("joints", "the robot has no moving joint (all joints are fixed)")
+
+
+def _actuator_kinds(robot: Any) -> list[str]:
+    """The actuator kinds of the robot's moving joints, in order of first use.
+
+    The law has one relative degree for all joints: pneumatic and hydraulic joints (both third
+    order) may mix, torque joints (second order) cannot mix with either.
+    """
+    (k0, first_joint), *_ = moving(robot)
+    first = first_joint.actuator.type
+    kinds: list[str] = []
+    for k, joint in moving(robot):
+        kind = joint.actuator.type
+        if RELATIVE_DEGREE[kind] != RELATIVE_DEGREE[first]:
             raise KeyedValueError(
                 f"joints[{k}].actuator.type",
-                f"{joint.actuator.type!r} differs from joints[0]'s {kind!r}; "
-                "all joints of a robot must use one actuator kind",
+                f"{kind!r} (relative degree {RELATIVE_DEGREE[kind]}) differs from joints[{k0}]'s {first!r} "
+                f"(relative degree {RELATIVE_DEGREE[first]}); all joints of a robot must use one actuator "
+                "kind (pneumatic and hydraulic may mix, both being third order)",
             )
-    return kind
+        if kind not in kinds:
+            kinds.append(kind)
+    return kinds
+
+
+def _kind_label(kinds: list[str]) -> str:
+    """'pneumatic', or 'pneumatic and hydraulic' for a mixed third-order robot."""
+    return " and ".join(kinds)
 
 
 def _check_lengths(robot: Any) -> None:
-    n = len(robot.joints)
+    n = len(moving(robot))
     ctl = robot.controller
     for attr, key in (("lambda1", "lambda1"), ("lambda2", "lambda2"), ("lambda_", "lambda"),
                       ("F", "F"), ("K", "K"), ("phi", "phi")):
@@ -191,11 +264,12 @@ def _check_surface(kind: str, ctl: Any) -> None:
                 raise KeyedValueError(f"controller.{attr}", f"required for {kind} joints (relative degree 3)")
 
 
-def _check_measured(kind: str, ctl: Any) -> None:
+def _check_measured(kinds: list[str], ctl: Any) -> None:
     """The law needs the full state of its relative degree, measured or from the observer (§4)."""
-    allowed = MEASURED[kind]
+    kind = _kind_label(kinds)
+    allowed = MEASURED[kinds[0]]  # one relative degree per robot, hence one list
     if ctl.observer is not None or list(ctl.measured) == OBSERVED:
-        _check_observed(kind, ctl)
+        _check_observed(kind, allowed, ctl)
         return
     if list(ctl.measured) != allowed:
         raise KeyedValueError(
@@ -204,13 +278,13 @@ def _check_measured(kind: str, ctl: Any) -> None:
         )
 
 
-def _check_observed(kind: str, ctl: Any) -> None:
+def _check_observed(kind: str, allowed: list[str], ctl: Any) -> None:
     """Position-only measurement and the observer section go together, for relative degree 3."""
-    if len(MEASURED[kind]) != 3:
+    if len(allowed) != 3:
         key = "controller.observer" if ctl.observer is not None else "controller.measured"
         raise KeyedValueError(
             key, f"the observer of §4 is third order; {kind} joints (relative degree 2) need measured "
-            f"[{', '.join(MEASURED[kind])}] and no observer",
+            f"[{', '.join(allowed)}] and no observer",
         )
     if ctl.observer is None:
         raise KeyedValueError(
@@ -230,7 +304,9 @@ def hurwitz_cubic(g1: float, g2: float, g3: float) -> bool:
 
 def _check_observer(robot: Any) -> None:
     """Per-joint lengths and the Hurwitz condition on Gamma1..3 (equations.md §4)."""
-    obs, n = robot.controller.observer, len(robot.joints)
+    obs = robot.controller.observer
+    joints = [j for _, j in moving(robot)]
+    n = len(joints)
     if obs is None:
         return
     for key in ("Gamma1", "Gamma2", "Gamma3", "lambda1", "lambda2", "phi"):
@@ -244,7 +320,7 @@ def _check_observer(robot: Any) -> None:
         if not hurwitz_cubic(g1, g2, g3):
             raise KeyedValueError(
                 "controller.observer",
-                f"p^3 + Gamma1 p^2 + Gamma2 p + Gamma3 is not Hurwitz for joint {robot.joints[j].name!r} "
+                f"p^3 + Gamma1 p^2 + Gamma2 p + Gamma3 is not Hurwitz for joint {joints[j].name!r} "
                 f"(Gamma1 Gamma2 = {fmt_number(g1 * g2)} must exceed Gamma3 = {fmt_number(g3)})",
             )
     nom = obs.nominal
@@ -260,19 +336,25 @@ def _check_observer(robot: Any) -> None:
             )
 
 
-def _check_nominal(kind: str, n: int, nom: Any) -> None:
-    """Nominal-model options that do not fit the actuator kind or the joint count."""
+def _check_nominal(kinds: list[str], n: int, nom: Any) -> None:
+    """Nominal-model options that do not fit the actuator kinds or the joint count."""
+    label = _kind_label(kinds)
     # model_fields_set: a default factor of 1 is harmless, an explicit one is a mistake.
-    foreign = set().union(*ACTUATOR_SCALES.values()) - ACTUATOR_SCALES[kind]
+    own = set().union(*(ACTUATOR_SCALES[k] for k in kinds))
+    foreign = set().union(*ACTUATOR_SCALES.values()) - own
     given = sorted(nom.scale.model_fields_set & foreign)
     if given:
         raise KeyedValueError(
-            f"controller.nominal.scale.{given[0]}", f"{kind} joints have no parameter {given[0]} to scale"
+            f"controller.nominal.scale.{given[0]}", f"{label} joints have no parameter {given[0]} to scale"
         )
     # The RD2 law has no H-hat term; accepting H: zero there would silently change nothing.
-    if kind == "torque" and nom.H != "full":
+    if kinds == ["torque"] and nom.H != "full":
         raise KeyedValueError(
             "controller.nominal.H", "torque joints (relative degree 2) have no H term; remove H"
+        )
+    if "gain" in nom.model_fields_set and "hydraulic" not in kinds:
+        raise KeyedValueError(
+            "controller.nominal.gain", f"only hydraulic joints have a valve gain option ({label} robot)"
         )
     if nom.M_at is not None:
         if nom.M != "constant_diagonal":
@@ -285,14 +367,68 @@ def _check_nominal(kind: str, n: int, nom: Any) -> None:
             )
 
 
+def check_cylinder(joint: Any) -> Any:
+    """A hydraulic joint's cylinder geometry over its whole range (equations.md §2.2).
+
+    theta = q + theta0 spans [lower + theta0, upper + theta0]. The cylinder length must stay
+    real and non-zero, and the lever arm J_p = l_a l_b sin(theta) / length must keep one sign
+    and never vanish: the law divides by J_p (B = ... - Jdot_p / J_p) and by the gain J k_o,
+    and sgn(i) = sgn(RHS) needs J k_o > 0, hence theta strictly inside (0, pi).
+    """
+    act = joint.actuator
+    if getattr(act, "type", None) != "hydraulic":
+        return joint
+    if joint.type != "revolute":
+        raise KeyedValueError(
+            "actuator.type",
+            f"a hydraulic actuator drives a revolute joint through its lever (l_a, l_b, theta0); "
+            f"{joint.type} hydraulic joints are not supported",
+        )
+    if joint.limits is None or joint.limits.position is None:
+        return joint  # the whole-robot check reports the missing range
+    lo, hi = joint.limits.position
+    t_lo, t_hi = lo + act.theta0, hi + act.theta0
+    # Largest cos(theta) over the range: 1 if a multiple of 2 pi lies in it, else an end's.
+    k = np.ceil(t_lo / (2 * np.pi))
+    cos_max = 1.0 if 2 * np.pi * k <= t_hi else max(np.cos(t_lo), np.cos(t_hi))
+    length_sq = act.l_a**2 + act.l_b**2 - 2 * act.l_a * act.l_b * cos_max
+    if length_sq <= (1e-9 * (act.l_a + act.l_b)) ** 2:
+        what = "imaginary" if length_sq < 0 else "zero"
+        raise KeyedValueError(
+            "actuator.l_b",
+            f"the cylinder length sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0)) becomes {what} inside the "
+            f"joint range [{fmt_number(lo)}, {fmt_number(hi)}] (l_a = {fmt_number(act.l_a)} m, "
+            f"l_b = {fmt_number(act.l_b)} m, theta0 = {fmt_number(act.theta0)} rad)",
+        )
+    if not (0.0 < t_lo and t_hi < np.pi):
+        bad = 0.0 if t_lo <= 0.0 else np.pi
+        where = (
+            f"theta = q + theta0 reaches {'0' if bad == 0.0 else 'pi'} at q = {fmt_number(bad - act.theta0)}"
+            if t_lo <= bad <= t_hi
+            else f"theta = q + theta0 spans [{fmt_number(t_lo)}, {fmt_number(t_hi)}] rad"
+        )
+        raise KeyedValueError(
+            "actuator.theta0",
+            f"the lever arm J_p = l_a l_b sin(q + theta0) / length must stay positive over the joint range "
+            f"[{fmt_number(lo)}, {fmt_number(hi)}], but {where}; choose theta0 so that q + theta0 stays "
+            "inside (0, pi)",
+        )
+    return joint
+
+
 def check_robot(robot: Any) -> Any:
-    """Whole-robot consistency: unique names, one actuator kind, list lengths, the law's degree."""
+    """Whole-robot consistency: unique names, the tree, one relative degree, list lengths, the law's degree.
+
+    Per-joint lists count the moving joints (fixed ones have no q).
+    """
     _check_names(robot)
-    kind = _actuator_kind(robot)
+    _check_tree(robot)
+    _check_joint_keys(robot)
+    kinds = _actuator_kinds(robot)
     _check_lengths(robot)
     ctl = robot.controller
-    _check_surface(kind, ctl)
-    _check_measured(kind, ctl)
-    _check_nominal(kind, len(robot.joints), ctl.nominal)
+    _check_surface(_kind_label(kinds), ctl)
+    _check_measured(kinds, ctl)
+    _check_nominal(kinds, len(moving(robot)), ctl.nominal)
     _check_observer(robot)
     return robot

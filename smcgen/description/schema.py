@@ -11,7 +11,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
-from .checks import check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .checks import check_cylinder, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 
 # Strict so that quoted numbers ("1.5") and booleans are type errors instead of being
 # silently coerced; ints are still accepted. Non-finite values are refused by Frozen's config.
@@ -68,19 +68,22 @@ class Friction(Frozen):
     )
 
 
+def _ordered_pair(cls, v: tuple[float, float] | None) -> tuple[float, float] | None:
+    if v is not None and not v[0] < v[1]:
+        raise ValueError(f"lower limit {v[0]} is not below upper limit {v[1]}")
+    return v
+
+
 class Limits(Frozen):
     """Joint range and motion bounds (equations.md §1: |qd| < qd_max, |qdd| < qdd_max)."""
 
-    position: tuple[Real, Real] = Field(description="[lower, upper] [rad or m]")
+    position: tuple[Real, Real] | None = Field(
+        None, description="[lower, upper] [rad or m]; required except for continuous joints"
+    )
     velocity: Positive = Field(description="|qd| bound [rad/s or m/s]")
     acceleration: Positive = Field(description="|qdd| bound [rad/s^2 or m/s^2]")
 
-    @field_validator("position")
-    @classmethod
-    def _ordered(cls, v: tuple[float, float]) -> tuple[float, float]:
-        if not v[0] < v[1]:
-            raise ValueError(f"lower limit {v[0]} is not below upper limit {v[1]}")
-        return v
+    _position = field_validator("position")(_ordered_pair)
 
 
 class Range(Frozen):
@@ -113,26 +116,71 @@ class TorqueActuator(Frozen):
     torque: Range = Field(description="torque range [N m or N]")
 
 
-Actuator = Annotated[Union[PneumaticActuator, TorqueActuator], Field(discriminator="type")]
+class HydraulicActuator(Frozen):
+    """Valve-controlled cylinder on a lever, from first principles (equations.md §2.2).
+
+    The cylinder joins two points at distances l_a, l_b from the joint axis; theta = q + theta0
+    is the angle between them, so its length is sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos theta).
+    The shared fluid and valve constants repeat per joint (YAML anchors and merge keys share
+    them in a file).
+    """
+
+    type: Literal["hydraulic"] = Field(description="actuator kind (relative degree 3)")
+    supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
+    density: Positive = Field(description="oil density rho [kg/m^3]")
+    bulk_modulus: Positive = Field(description="oil bulk modulus beta0 [Pa]")
+    discharge_coefficient: Annotated[float, Strict(), Field(gt=0, le=1)] = Field(
+        description="orifice discharge coefficient C_d, in (0, 1]"
+    )
+    spool_diameter: Positive = Field(description="valve spool diameter d_1 [m]")
+    valve_gain: Positive = Field(description="spool displacement per volt K_i [m/V]")
+    leakage: NonNegative = Field(description="leakage coefficient k_f [m^3/(s Pa)]")
+    oil_volume: Positive = Field(description="total oil volume V_t [m^3]")
+    piston_area: Positive = Field(description="piston area A_2 [m^2]")
+    l_a: Positive = Field(description="joint axis to the first cylinder attachment [m]")
+    l_b: Positive = Field(description="joint axis to the second cylinder attachment [m]")
+    theta0: Real = Field(description="mounting offset: theta = q + theta0 [rad]")
+    input: Range = Field(description="valve input range [V]")
+
+
+Actuator = Annotated[
+    Union[PneumaticActuator, HydraulicActuator, TorqueActuator], Field(discriminator="type")
+]
+
+
+JointType = Literal["revolute", "continuous", "prismatic", "fixed"]
 
 
 class Joint(Frozen):
-    """One joint of the serial chain and the body it moves."""
+    """One joint of the kinematic tree and the body it moves (fixed joints: merged on load)."""
 
     name: Identifier = Field(description="C identifier, unique within the robot")
-    type: Literal["revolute", "prismatic"] = Field(description="revolute [rad] or prismatic [m]")
-    axis: Vec3 = Field(description="joint axis in the joint frame (normalised on load)")
+    type: JointType = Field(
+        description="revolute [rad], continuous (revolute without range) [rad], prismatic [m], "
+        "or fixed (its body is merged into the parent's)"
+    )
+    parent: Identifier | None = Field(
+        None, description="name of the parent joint, or 'base'; default: the previous joint (base for the first)"
+    )
+    axis: Vec3 | None = Field(
+        None, description="joint axis in the joint frame (normalised on load); required unless fixed"
+    )
     xyz: Vec3 = Field((0.0, 0.0, 0.0), description="joint origin in the parent frame [m]")
     rpy: Vec3 = Field((0.0, 0.0, 0.0), description="joint orientation in the parent frame [rad]")
     armature: NonNegative = Field(
         0.0, description="reflected actuator inertia m l^2 added to M's diagonal (0.2.21)"
     )
-    body: Body = Field(description="the link this joint moves")
+    body: Body | None = Field(
+        None, description="the link this joint moves; required unless fixed (a fixed joint without one is a frame)"
+    )
     friction: Friction = Field(Friction(), description="joint friction (default none)")
-    limits: Limits = Field(description="joint range and motion bounds")
-    actuator: Actuator = Field(description="what drives the joint; selected by 'type'")
+    limits: Limits | None = Field(None, description="joint range and motion bounds; required unless fixed")
+    actuator: Actuator | None = Field(
+        None, description="what drives the joint; selected by 'type'; required unless fixed"
+    )
 
     _axis = field_validator("axis")(nonzero_vector)
+    _cylinder = model_validator(mode="after")(check_cylinder)
 
 
 class Scale(Frozen):
@@ -140,7 +188,17 @@ class Scale(Frozen):
 
     J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
     B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
-    E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
+    E: PerJointPositive = Field(
+        1.0, description="factor on the velocity feedback E (pneumatic E; hydraulic 4 beta0 A_2^2/V_t)"
+    )
+    k_o: PerJointPositive = Field(1.0, description="factor on the hydraulic valve gain k_o")
+    leakage: PerJointPositive = Field(
+        1.0, description="factor on the hydraulic leakage term 4 beta0 k_f/V_t of B"
+    )
+    supply_pressure: PerJointPositive = Field(1.0, description="factor on the hydraulic supply pressure")
+    piston_area: PerJointPositive = Field(
+        1.0, description="factor on the piston area used to turn torque into pressure (hydraulic)"
+    )
     mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
     inertia: PerJointPositive = Field(1.0, description="factor on each body's inertia tensor")
     com: PerJointPositive = Field(1.0, description="factor on each body's centre-of-mass vector")
@@ -154,9 +212,17 @@ class Nominal(Frozen):
 
     scale: Scale = Field(Scale(), description="nominal = true x factor, per parameter")
     H: Literal["full", "zero"] = Field("full", description="zero drops H-hat entirely")
-    C: Literal["full", "zero"] = Field("full", description="zero drops C-hat (and its derivative)")
-    M: Literal["full", "constant_diagonal"] = Field(
-        "full", description="constant_diagonal: diag(M-hat(M_at)), constant in time"
+    C: Literal["full", "zero", "median"] = Field(
+        "full", description="zero drops C-hat (and its derivative); median: C-hat(q_med, qd)"
+    )
+    M: Literal["full", "constant_diagonal", "median"] = Field(
+        "full",
+        description="constant_diagonal: diag(M-hat(M_at)); median: M-hat(q_med); both constant in time",
+    )
+    gain: Literal["full", "constant"] = Field(
+        "full",
+        description="hydraulic valve gain: full inverts J(q, tau-hat, sgn i); constant uses J_o k_o, "
+        "J_o = max J_p sqrt(P_s) over the joint range",
     )
     M_at: list[Real] | None = Field(
         None, description="q at which the constant M-hat is taken, one per joint [rad or m] (default 0)"
@@ -173,8 +239,10 @@ class ObserverNominal(Frozen):
     """Structure of the observer's model f4-hat; each option defaults to the controller's."""
 
     H: Literal["full", "zero"] | None = Field(None, description="zero drops H-hat from f4-hat (default: as controller)")
-    C: Literal["full", "zero"] | None = Field(None, description="zero drops C-hat from f4-hat (default: as controller)")
-    M: Literal["full", "constant_diagonal"] | None = Field(
+    C: Literal["full", "zero", "median"] | None = Field(
+        None, description="zero drops C-hat from f4-hat, median takes it at the range midpoints (default: as controller)"
+    )
+    M: Literal["full", "constant_diagonal", "median"] | None = Field(
         None, description="constant_diagonal: M-hat = diag(M-hat(M_at)) in f4-hat (default: as controller)"
     )
     M_at: list[Real] | None = Field(
@@ -228,13 +296,64 @@ class Controller(Frozen):
 
 
 class Robot(Frozen):
-    """A serial chain: joint k's parent is joint k-1 (the first joint's is the fixed base)."""
+    """A fixed-base kinematic tree; a joint's parent is named, or the previous joint.
+
+    After loading, ``joints`` holds the moving joints only, in the order of q (fixed joints
+    are merged into their parent body by :func:`smcgen.description.tree.merge_fixed`).
+    """
 
     version: Literal[1] = Field(description="format version")
     name: Identifier = Field(description="C identifier naming the robot and its functions")
     gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravity in the base frame [m/s^2]")
-    joints: list[Joint] = Field(min_length=1, description="base to tip; joint k's parent is joint k-1")
+    joints: list[Joint] = Field(
+        min_length=1, description="parents before children; the moving joints' order is the order of q"
+    )
     controller: Controller = Field(description="the sliding-mode controller to generate")
 
     _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the moving joints: the order of q."""
+        return tuple(j.name for j in self.joints if j.type != "fixed")
+
+
+class LimitsOverride(Frozen):
+    """Limits for a URDF joint: each key given here replaces the URDF's value."""
+
+    position: tuple[Real, Real] | None = Field(None, description="[lower, upper] [rad or m]")
+    velocity: Positive | None = Field(None, description="|qd| bound [rad/s or m/s]")
+    acceleration: Positive | None = Field(None, description="|qdd| bound [rad/s^2 or m/s^2] (URDF has none)")
+
+    _position = field_validator("position")(_ordered_pair)
+
+
+class JointOverride(Frozen):
+    """What a URDF joint lacks: its actuator, friction, limits and armature."""
+
+    actuator: Actuator | None = Field(None, description="replaces default_actuator for this joint")
+    friction: Friction | None = Field(None, description="replaces the URDF's damping and friction")
+    limits: LimitsOverride | None = Field(None, description="replaces the URDF's limits key by key")
+    armature: NonNegative | None = Field(None, description="reflected actuator inertia [kg m^2 or kg]")
+
+
+class UrdfRobot(Frozen):
+    """A robot whose tree and bodies come from a URDF file; the rest is given here."""
+
+    version: Literal[1] = Field(description="format version")
+    name: Identifier = Field(description="C identifier naming the robot and its functions")
+    gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravity in the base frame [m/s^2]")
+    urdf: str = Field(min_length=1, description="the URDF file, absolute or relative to this file")
+    default_actuator: Actuator | None = Field(
+        None, description="actuator of the joints not given one in 'joints' (default: torque, range from URDF effort)"
+    )
+    default_limits: LimitsOverride | None = Field(
+        None, description="limits applied to every moving joint before its own 'joints' entry"
+    )
+    joints: dict[str, JointOverride] = Field(
+        default_factory=dict, description="per URDF joint name: actuator, friction, limits, armature"
+    )
+    controller: Controller = Field(description="the sliding-mode controller to generate")
+
+    _version = field_validator("version", mode="before")(check_version)
