@@ -1,4 +1,4 @@
-# BAD: only q measured: the hydraulic law needs q, qd, qdd (no observer yet).
+# BAD: only q measured for the hydraulic law, but no observer section to estimate qd and qdd.
 version: 1
 name: hydraulic_arm
 gravity: [0, 0, -9.81]
