@@ -38,3 +38,13 @@ controller:
   nominal:
     # A1: true structure, 30 % errors on the actuator (J-hat = 1.3 J, B-hat = B/1.3, E-hat = 1.3 E)
     scale: {J: 1.3, B: 0.7692307692307692, E: 1.3}
+# Analysis only (docs/analysis.md; no effect on the generated code): the A1 run, what it must
+# achieve, and how far the real plant may be from the values above.
+scenario:
+  duration: 4.0
+  reference: {type: sine, amplitude: 0.2, omega: 3.141592653589793}   # q_d = 0.2 sin(pi t)
+requirements:
+  after: 1.0                  # the start-up transient is excluded
+  max_error: 0.002            # 1 % of the amplitude
+  max_saturated_share: 0.05
+uncertainty: {mass: 0.1, inertia: 0.1, viscous: 0.5, J: 0.1, B: 0.2, E: 0.2}

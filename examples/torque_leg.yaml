@@ -39,3 +39,11 @@ controller:
   nominal:
     # 30 % heavier bodies than the truth (same geometry): m-hat = 1.3 m, I-hat = 1.3 I.
     scale: {mass: 1.3, inertia: 1.3}
+# Analysis only (docs/analysis.md; no effect on the generated code).
+scenario:
+  duration: 4.0
+  reference: {type: sine, amplitude: 0.2, omega: 3.141592653589793}
+requirements:
+  after: 1.0
+  max_error: 0.002
+uncertainty: {mass: 0.1, inertia: 0.1, viscous: 0.5}

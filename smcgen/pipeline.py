@@ -18,9 +18,13 @@ from .emit.write import staged, write_files
 from .model.robot import RobotModel
 
 
+ANALYSIS_KEYS = {"uncertainty", "scenario", "requirements"}
+
+
 def input_hash(description: Robot) -> str:
     """Hash of the validated description: formatting and comments of the file do not count."""
-    canonical = description.model_dump_json(by_alias=True)
+    # The analysis sections (uncertainty, scenario, requirements) do not change the code.
+    canonical = description.model_dump_json(by_alias=True, exclude=ANALYSIS_KEYS)
     return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()
 
 

@@ -12,6 +12,7 @@ from typing import Annotated, Literal, Union
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
 
 from .checks import check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .study import Requirements, Scenario, Uncertainty, check_study
 
 # Strict so that quoted numbers ("1.5") and booleans are type errors instead of being
 # silently coerced; ints are still accepted. Non-finite values are refused by Frozen's config.
@@ -192,6 +193,11 @@ class Robot(Frozen):
     gravity: Vec3 = Field((0.0, 0.0, -9.81), description="gravity in the base frame [m/s^2]")
     joints: list[Joint] = Field(min_length=1, description="base to tip; joint k's parent is joint k-1")
     controller: Controller = Field(description="the sliding-mode controller to generate")
+    # Analysis only (smcgen check/simulate/robustness); they do not change the generated code.
+    uncertainty: Uncertainty | None = Field(None, description="bounds on the plant parameters")
+    scenario: Scenario | None = Field(None, description="a closed-loop run to simulate")
+    requirements: Requirements | None = Field(None, description="what a run must achieve")
 
     _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)
+    _study = model_validator(mode="after")(check_study)

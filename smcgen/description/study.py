@@ -1,0 +1,168 @@
+"""Robot-file sections for analysis (docs/analysis.md): uncertainty, scenario, requirements.
+
+None of them changes the generated controller: they describe what the plant may really be
+(`uncertainty`), what to run it through (`scenario`) and what counts as success
+(`requirements`), for `smcgen check`, `smcgen simulate` and `smcgen robustness`.
+Kept apart from schema.py so that the controller's format stays one readable definition.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, Strict, model_validator
+
+from .checks import KeyedValueError, plural
+
+Real = Annotated[float, Strict()]
+Positive = Annotated[float, Strict(), Field(gt=0)]
+NonNegative = Annotated[float, Strict(), Field(ge=0)]
+Fraction = Annotated[float, Strict(), Field(ge=0, lt=1)]
+PerJointReal = Union[Real, list[Real]]
+PerJointPositive = Union[Positive, list[Positive]]
+PerJointNonNegative = Union[NonNegative, list[NonNegative]]
+PerJointFraction = Union[Fraction, list[Fraction]]
+
+# Plant parameters a file may declare uncertain or in error (the nominal model's scale keys).
+PARAMETERS = ("mass", "inertia", "com", "viscous", "coulomb", "armature", "J", "B", "E")
+ACTUATOR_PARAMETERS = {"J", "B", "E"}
+
+
+class _Frozen(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
+
+
+class Uncertainty(_Frozen):
+    """Relative half-widths r: the real plant parameter lies in value x [1 - r, 1 + r].
+
+    `value` is the robot file's own (true) value; r is a scalar or one per joint.
+    """
+
+    mass: PerJointFraction = Field(0.0, description="relative bound on each body's mass")
+    inertia: PerJointFraction = Field(0.0, description="relative bound on each inertia tensor")
+    com: PerJointFraction = Field(0.0, description="relative bound on each centre-of-mass vector")
+    viscous: PerJointFraction = Field(0.0, description="relative bound on viscous friction")
+    coulomb: PerJointFraction = Field(0.0, description="relative bound on Coulomb friction")
+    armature: PerJointFraction = Field(0.0, description="relative bound on the armature inertia")
+    J: PerJointFraction = Field(0.0, description="relative bound on the pneumatic current gain J")
+    B: PerJointFraction = Field(0.0, description="relative bound on the pneumatic torque decay B")
+    E: PerJointFraction = Field(0.0, description="relative bound on the pneumatic velocity feedback E")
+
+
+class ParameterError(_Frozen):
+    """Factors on the plant: simulated parameter = file value x factor (scalar or per joint)."""
+
+    mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
+    inertia: PerJointPositive = Field(1.0, description="factor on each inertia tensor")
+    com: PerJointPositive = Field(1.0, description="factor on each centre-of-mass vector")
+    viscous: PerJointNonNegative = Field(1.0, description="factor on viscous friction")
+    coulomb: PerJointNonNegative = Field(1.0, description="factor on Coulomb friction")
+    armature: PerJointNonNegative = Field(1.0, description="factor on the armature inertia")
+    J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
+    B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
+    E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
+
+
+class SineRef(_Frozen):
+    """q_d = offset + amplitude sin(omega t + phase), per joint."""
+
+    type: Literal["sine"] = Field(description="reference kind")
+    amplitude: PerJointReal = Field(description="amplitude [rad or m]")
+    omega: PerJointPositive = Field(description="angular frequency [rad/s]")
+    offset: PerJointReal = Field(0.0, description="offset [rad or m]")
+    phase: PerJointReal = Field(0.0, description="phase [rad]")
+
+
+class StepRef(_Frozen):
+    """q_d jumps from the start position to `target` at time `at` (derivatives zero)."""
+
+    type: Literal["step"] = Field(description="reference kind")
+    target: PerJointReal = Field(description="position after the step [rad or m]")
+    at: NonNegative = Field(0.0, description="time of the step [s]")
+
+
+class PointToPointRef(_Frozen):
+    """Smooth move from the start position to `target` over [start, start + time].
+
+    Seventh-order polynomial: velocity, acceleration and jerk are zero at both ends, so the
+    reference's third derivative (needed by relative-degree-3 laws) is continuous.
+    """
+
+    type: Literal["point_to_point"] = Field(description="reference kind")
+    target: PerJointReal = Field(description="final position [rad or m]")
+    time: Positive = Field(description="duration of the move [s]")
+    start: NonNegative = Field(0.0, description="time the move starts [s]")
+
+
+Reference = Annotated[Union[SineRef, StepRef, PointToPointRef], Field(discriminator="type")]
+
+
+class Noise(_Frozen):
+    """White Gaussian measurement noise, standard deviation per measured signal."""
+
+    q: PerJointNonNegative = Field(0.0, description="on q [rad or m]")
+    qd: PerJointNonNegative = Field(0.0, description="on qd [rad/s or m/s]")
+    qdd: PerJointNonNegative = Field(0.0, description="on qdd [rad/s^2 or m/s^2]")
+    seed: Annotated[int, Strict(), Field(ge=0)] = Field(0, description="seed of the noise generator")
+
+
+class Scenario(_Frozen):
+    """A closed-loop run: duration, reference, start, noise and plant parameter errors."""
+
+    duration: Positive = Field(description="simulated time [s]")
+    reference: Reference = Field(description="the reference q_d(t); selected by 'type'")
+    q0: list[Real] | None = Field(None, description="start position, one per joint (default 0); at rest")
+    noise: Noise = Field(Noise(), description="measurement noise (default none)")
+    parameter_error: ParameterError = Field(
+        ParameterError(), description="plant = file value x factor (default: the file's values)"
+    )
+
+
+class Requirements(_Frozen):
+    """What a run must achieve (robustness success, simulate's pass line)."""
+
+    max_error: PerJointPositive = Field(description="bound on max |q - q_d| over the window [rad or m]")
+    rms_error: PerJointPositive | None = Field(None, description="bound on the RMS error over the window")
+    after: NonNegative = Field(0.0, description="the window starts here: the transient is excluded [s]")
+    max_saturated_share: Annotated[float, Strict(), Field(ge=0, le=1)] | None = Field(
+        None, description="bound on the share of samples at the command limit (over the whole run)"
+    )
+
+
+def _len_ok(value: Any, n: int, key: str) -> None:
+    if isinstance(value, list) and len(value) != n:
+        raise KeyedValueError(
+            key,
+            f"has {plural(len(value), 'value', 'values')} but the robot has {plural(n, 'joint', 'joints')} "
+            "(give one value, or one per joint)",
+        )
+
+
+def _check_factors(section: Any, key: str, n: int, kind: str) -> None:
+    for name in type(section).model_fields:
+        _len_ok(getattr(section, name), n, f"{key}.{name}")
+    if kind != "pneumatic":
+        given = sorted(section.model_fields_set & ACTUATOR_PARAMETERS)
+        if given:
+            raise KeyedValueError(f"{key}.{given[0]}", f"{kind} joints have no parameter {given[0]}")
+
+
+def check_study(robot: Any) -> Any:
+    """Per-joint lengths and actuator-specific keys of the analysis sections."""
+    n, kind = len(robot.joints), robot.joints[0].actuator.type
+    if robot.uncertainty is not None:
+        _check_factors(robot.uncertainty, "uncertainty", n, kind)
+    sc = robot.scenario
+    if sc is not None:
+        _check_factors(sc.parameter_error, "scenario.parameter_error", n, kind)
+        for name in type(sc.reference).model_fields:
+            _len_ok(getattr(sc.reference, name), n, f"scenario.reference.{name}")
+        for name in ("q", "qd", "qdd"):
+            _len_ok(getattr(sc.noise, name), n, f"scenario.noise.{name}")
+        if sc.q0 is not None and len(sc.q0) != n:
+            _len_ok(sc.q0, n, "scenario.q0")
+    req = robot.requirements
+    if req is not None:
+        for name in ("max_error", "rms_error"):
+            _len_ok(getattr(req, name), n, f"requirements.{name}")
+    return robot
