@@ -22,3 +22,7 @@ class BuildError(SmcgenError):
 
 class BindingError(SmcgenError):
     """A generated folder cannot be loaded as a controller."""
+
+
+class AnalysisError(SmcgenError):
+    """An analysis (check, simulate, robustness, equations) cannot run on this input."""

@@ -1,0 +1,291 @@
+"""`smcgen check`: numerical checks of a design over the joint range (sampled, seeded).
+
+Each check gives a :class:`Check` with a status: ``pass``, ``fail`` (the design violates a
+condition it needs), ``warn`` (a sufficient condition is not met: the design may still work,
+see docs/analysis.md), or ``n/a`` (the robot has no such part). The report's exit code is 0
+when nothing fails, 1 otherwise (``strict`` makes warnings count as failures).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from ..description.checks import expand
+from ..errors import AnalysisError
+from . import loop
+from .gainbound import gain_bound
+from .references import from_section, max_derivatives
+from .sampling import Box, configurations, rng_of, symmetric, unit_directions
+
+STATUSES = ("pass", "warn", "fail", "n/a")
+SKEW_TOL = 1e-9  # relative: Ṁ - 2C is skew to rounding when C is by Christoffel symbols
+
+
+@dataclass(frozen=True)
+class Check:
+    """One line of the report; `values` holds the figures (JSON-friendly)."""
+
+    name: str
+    status: str
+    summary: str
+    values: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Report:
+    robot: str
+    samples: int
+    seed: int
+    checks: tuple[Check, ...]
+
+    def exit_code(self, strict: bool = False) -> int:
+        bad = {"fail", "warn"} if strict else {"fail"}
+        return 1 if any(c.status in bad for c in self.checks) else 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"robot": self.robot, "samples": self.samples, "seed": self.seed,
+                "checks": [asdict(c) for c in self.checks]}
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, default=_jsonable)
+
+    def to_text(self) -> str:
+        width = max(len(c.name) for c in self.checks)
+        lines = [f"smcgen check {self.robot}: {self.samples} samples, seed {self.seed}"]
+        for c in self.checks:
+            lines.append(f"  {c.status.upper():4}  {c.name:<{width}}  {c.summary}")
+        counts = {s: sum(c.status == s for c in self.checks) for s in STATUSES}
+        lines.append("  " + ", ".join(f"{v} {k}" for k, v in counts.items() if v))
+        return "\n".join(lines)
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"not JSON serialisable: {type(x).__name__}")
+
+
+def fmt(v: Any) -> str:
+    arr = np.atleast_1d(np.asarray(v, dtype=float))
+    body = ", ".join(f"{x:.4g}" for x in arr)
+    return body if arr.size == 1 else f"[{body}]"
+
+
+def _mapped(fn: ca.Function, *cols: np.ndarray) -> np.ndarray:
+    """Evaluate a model function at many points: inputs (count, n) -> output (count, rows, cols)."""
+    count = cols[0].shape[0]
+    out = np.asarray(fn.map(count)(*[c.T for c in cols]).full())
+    rows, total = out.shape
+    return out.reshape(rows, count, total // count).transpose(1, 0, 2)
+
+
+# --------------------------------------------------------------------------- model properties
+
+
+def mass_bounds(robot, q: np.ndarray) -> Check:
+    """α0 I < M(q) < α1 I over the sampled q (§1)."""
+    eig = np.linalg.eigvalsh(_mapped(robot.functions["M"], q))
+    a0, a1 = float(eig[:, 0].min()), float(eig[:, -1].max())
+    ok = a0 > 0 and np.isfinite(a1)
+    return Check("alpha0, alpha1 (M bounds)", "pass" if ok else "fail",
+                 f"{a0:.4g} I < M(q) < {a1:.4g} I" + ("" if ok else ": M is not positive definite"),
+                 {"alpha0": a0, "alpha1": a1})
+
+
+def coriolis_bound(robot, q: np.ndarray, z: np.ndarray) -> Check:
+    """‖C(q, z)‖ ≤ α2 ‖z‖: C is linear in z, so unit z suffice."""
+    c = _mapped(robot.functions["C"], q, z)
+    a2 = float(np.max(np.linalg.norm(c, ord=2, axis=(1, 2))))
+    return Check("alpha2 (C bound)", "pass" if np.isfinite(a2) else "fail",
+                 f"||C(q, z)|| <= {a2:.4g} ||z||", {"alpha2": a2})
+
+
+def gravity_bound(robot, q: np.ndarray) -> Check:
+    g = _mapped(robot.functions["G"], q)[:, :, 0]
+    a3 = float(np.max(np.linalg.norm(g, axis=1)))
+    return Check("alpha3 (G bound)", "pass" if np.isfinite(a3) else "fail", f"||G(q)|| <= {a3:.4g}", {"alpha3": a3})
+
+
+def friction_bound(description) -> Check:
+    """‖F_v‖ ≤ α4 + α5 ‖q̇‖ exactly: α4 = ‖f_c‖ (|tanh| ≤ 1), α5 = max f_v."""
+    fc = np.array([j.friction.coulomb for j in description.joints])
+    fv = np.array([j.friction.viscous for j in description.joints])
+    a4, a5 = float(np.linalg.norm(fc)), float(fv.max())
+    return Check("alpha4, alpha5 (friction bound)", "pass", f"||Fv|| <= {a4:.4g} + {a5:.4g} ||qd||",
+                 {"alpha4": a4, "alpha5": a5})
+
+
+def skew_symmetry(robot, q: np.ndarray, qd: np.ndarray) -> Check:
+    """xᵀ(Ṁ - 2C)x = 0: the relative size of the symmetric part of N = Ṁ - 2C."""
+    md = _mapped(robot.functions["Mdot"], q, qd)
+    c = _mapped(robot.functions["C"], q, qd)
+    nmat = md - 2 * c
+    sym = np.linalg.norm(nmat + nmat.transpose(0, 2, 1), axis=(1, 2))
+    scale = np.linalg.norm(md, axis=(1, 2)) + 2 * np.linalg.norm(c, axis=(1, 2)) + 1e-300
+    worst = float(np.max(sym / scale))
+    ok = worst <= SKEW_TOL
+    return Check("skew symmetry of Mdot - 2C", "pass" if ok else "fail",
+                 f"max ||N + N^T|| / scale = {worst:.2g} (tolerance {SKEW_TOL:g})", {"relative_asymmetry": worst})
+
+
+# --------------------------------------------------------------------------- loop and gains
+
+
+def sampled_loop(robot, q: np.ndarray) -> Check:
+    """max over q of ρ(T_s M(q)⁻¹ Φ F_eff) < 2 (§3.3), Φ from the nominal actuator gain."""
+    desc = robot.description
+    ts = desc.controller.sample_time
+    ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
+    masses = _mapped(robot.functions["M"], q)
+    radii = np.array([loop.sampled_loop_radius(m, ts, ratio, f_eff) for m in masses])
+    worst = int(np.argmax(radii))
+    rho, rho0 = float(radii[worst]), float(radii[0])
+    ok = rho < loop.RADIUS_LIMIT
+    where = "inside the boundary layer (F + K/phi)" if desc.controller.switching == "sat" else "F (sign law)"
+    summary = (f"max rho(Ts M^-1 Phi F_eff) = {rho:.3g} at q = {fmt(q[worst])} (limit {loop.RADIUS_LIMIT:g}; "
+               f"{rho0:.3g} at q = {fmt(q[0])}), F_eff {where}")
+    if not ok:
+        summary += ": the command will flip sign every sample; lower F or K, or widen phi"
+    return Check("sampled surface loop (§3.3)", "pass" if ok else "fail", summary,
+                 {"max_radius": rho, "at_q": q[worst], "radius_at_first_q": rho0, "first_q": q[0],
+                  "limit": loop.RADIUS_LIMIT, "Phi": ratio, "F_eff": f_eff})
+
+
+def spr(robot, q: np.ndarray) -> Check:
+    """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): relative degree 2 only.
+
+    m = max_q M_jj, f = f_v + F_jj (the feedback on s = ė + λe adds F to the damping),
+    k = min_q ∂G_j/∂q_j + F_jj λ_j (gravity stiffness, plus F's stiffness).
+    """
+    desc = robot.description
+    if robot.control_law.relative_degree != 2:
+        return Check("SPR (p + lambda)/(m p^2 + f p + k)", "n/a",
+                     "relative degree 3: the surface is not of the (p + lambda) form of §3.2")
+    n = robot.n
+    ctl = desc.controller
+    lam, F = np.array(expand(ctl.lambda_, n)), np.array(expand(ctl.F, n))
+    fv = np.array([j.friction.viscous for j in desc.joints])
+    masses = _mapped(robot.functions["M"], q)
+    m_max = masses[:, range(n), range(n)].max(axis=0)
+    stiff = np.array([_gravity_stiffness(robot, qi) for qi in q]).min(axis=0)
+    results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in range(n)]
+    ok = all(h for h, _ in results)
+    margins = np.array([m for _, m in results])
+    return Check("SPR (p + lambda)/(m p^2 + f p + k)", "pass" if ok else "fail",
+                 f"lambda < (f_v + F)/max M_jj per joint: margin (f/m - lambda) = {fmt(margins)} 1/s",
+                 {"margin": margins, "m_max": m_max, "damping": fv + F, "stiffness_min": stiff + F * lam})
+
+
+def _gravity_stiffness(robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
+    """diag ∂G/∂q (n,) by central differences (the diagonal only is needed)."""
+    n = robot.n
+    out = np.empty(n)
+    for j in range(n):
+        dq = np.zeros(n)
+        dq[j] = h
+        out[j] = (robot.G(q + dq)[j] - robot.G(q - dq)[j]) / (2 * h)
+    return out
+
+
+def observer_hurwitz(description) -> Check:
+    """p³ + Γ1 p² + Γ2 p + Γ3 Hurwitz per joint (§4), when the file has an observer."""
+    name = "observer polynomial Hurwitz (§4)"
+    obs = loop.first_attr(description.controller, ("observer",))
+    if obs is None:
+        return Check(name, "n/a", "no observer (all state measured)")
+    n = len(description.joints)
+    gains = [loop.first_attr(obs, (f"gamma{k}", f"Gamma{k}", f"gamma_{k}")) for k in (1, 2, 3)]
+    if any(g is None for g in gains):
+        return Check(name, "n/a", "observer gains Gamma1..Gamma3 not found in the description")
+    g1, g2, g3 = (np.array(expand(g, n), dtype=float) for g in gains)
+    ok = [loop.hurwitz3(a, b, c) for a, b, c in zip(g1, g2, g3)]
+    margin = g1 * g2 - g3
+    return Check(name, "pass" if all(ok) else "fail",
+                 f"Routh: Gamma1 Gamma2 - Gamma3 = {fmt(margin)} (must be > 0, all Gamma > 0)",
+                 {"hurwitz": ok, "routh_margin": margin})
+
+
+def hydraulic_lever(description, samples: int = 2001) -> Check:
+    """J_p(q) = l_a l_b sin(q + θ0)/ℓ stays away from zero, with one sign, over the range (§2.2)."""
+    name = "hydraulic lever arm (§2.2)"
+    joints = [(k, j) for k, j in enumerate(description.joints) if j.actuator.type == "hydraulic"]
+    if not joints:
+        return Check(name, "n/a", "no hydraulic joint")
+    mins, bad = [], []
+    for k, j in joints:
+        act = j.actuator
+        cyl = loop.first_attr(act, ("cylinder", "geometry")) or act
+        la = loop.first_attr(cyl, ("l_a", "la"))
+        lb = loop.first_attr(cyl, ("l_b", "lb"))
+        th0 = loop.first_attr(cyl, ("theta0", "theta_0", "offset"))
+        if la is None or lb is None:
+            return Check(name, "n/a", f"joints[{k}]: cylinder geometry (l_a, l_b) not found")
+        q = np.linspace(*j.limits.position, samples)
+        jp = loop.lever_arm(float(la), float(lb), float(th0 or 0.0), q)
+        peak = float(np.max(np.abs(jp)))
+        low = float(np.min(np.abs(jp)))
+        mins.append(low)
+        # One sign, and at least 5 % of its peak: B contains J̇_p/J_p and the gain J_p sqrt(.).
+        if np.min(jp) * np.max(jp) <= 0 or low < 0.05 * peak:
+            bad.append(j.name)
+    return Check(name, "fail" if bad else "pass",
+                 f"min |J_p| over the range = {fmt(mins)} m" + (f"; near zero on {', '.join(bad)}" if bad else ""),
+                 {"min_abs_lever_arm": mins})
+
+
+def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None) -> Check:
+    """Configured K against the sampled η of Lemmas 5-6 (a sufficient condition: warn, not fail)."""
+    desc = robot.description
+    name = "K against eta (Lemmas 5-6)"
+    if desc.joints[0].actuator.type not in ("pneumatic", "torque"):
+        return Check(name, "n/a", f"no bound for {desc.joints[0].actuator.type} actuators yet")
+    if jerk is None:
+        jerk = np.zeros(robot.n)
+        if desc.scenario is not None:
+            q0 = np.array(desc.scenario.q0 or np.zeros(robot.n), dtype=float)
+            ref = from_section(desc.scenario.reference, robot.n, q0)
+            jerk = max_derivatives(ref, desc.scenario.duration)[3]
+    b = gain_bound(robot, count, rng, jerk)
+    ok = bool(np.all(b.K >= b.K_needed))
+    unc = "declared uncertainty" if desc.uncertainty is not None else "no uncertainty section: nominal error only"
+    summary = f"suggested K >= {fmt(b.K_needed)}, configured {fmt(b.K)} ({unc}; |jerk_r| <= {fmt(b.jerk)})"
+    if not ok:
+        short = np.where(b.K < b.K_needed)[0]
+        summary += f": short on joint(s) {', '.join(desc.joints[k].name for k in short)} (F s and the boundary layer may still cope)"
+    return Check(name, "pass" if ok else "warn", summary,
+                 {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk})
+
+
+# --------------------------------------------------------------------------- the report
+
+
+def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | None = None) -> Report:
+    """Every check, over `samples` seeded configurations and motion states (samples >= 1)."""
+    if samples < 1:
+        raise AnalysisError(f"--samples must be at least 1 (got {samples})")
+    desc = robot.description
+    rng = rng_of(seed)
+    box = Box.of(desc)
+    q = configurations(box, samples, rng)
+    qd = symmetric(box.qd_max, samples, rng)
+    z = unit_directions(robot.n, samples, rng)
+    checks = (
+        mass_bounds(robot, q),
+        coriolis_bound(robot, q, z),
+        gravity_bound(robot, q),
+        friction_bound(desc),
+        skew_symmetry(robot, q, qd),
+        sampled_loop(robot, q),
+        spr(robot, q),
+        observer_hurwitz(desc),
+        hydraulic_lever(desc),
+        gain_k(robot, samples, rng, jerk),
+    )
+    return Report(desc.name, samples, seed, checks)

@@ -1,0 +1,101 @@
+"""A suggested lower bound for K from the declared uncertainty (Lemmas 5-6, equations.md §3.1).
+
+On the surface (s = 0) the closed loop is M ṡ + C s = -Φ F s - Φ K sat(s/φ) + δ with
+
+    relative degree 3:  δ = Φ (M̂ q⃛_r + Ĉ q̈_r + Ĥ) - (M q⃛_r + C q̈_r + H)
+    relative degree 2:  δ = (M̂ - M) q̈_r + (Ĉ - C) q̇_r + Ĝ - G + F̂_v - F_v
+
+and V̇ < 0 outside the boundary layer needs Φ_jj K_jj ≥ |δ_j|. Lemmas 5-6 bound |δ| by
+η = κ0 + κ1‖q̇‖ + κ2‖q̇‖² + κ3‖q̈‖ + α2‖q̇‖‖q̈_r‖ + α1‖q⃛_r‖ over the motion limits; here η is
+estimated by sampling instead of by the κ's: motion states uniform in the joint range and
+the velocity/acceleration limits (q̈_r = q̈ on the surface, |q⃛_r| up to the reference's jerk), each
+paired with a plant drawn in the declared uncertainty box (half of them at its vertices).
+
+Both sides are evaluated with the controller's own law (CasADi): the nominal one as generated,
+and the same law built with the true structure and given the drawn plant parameters, with the
+reference set to the state itself so that e = ė = ë = 0 and the law returns exactly the model
+terms (F s and K sat(s/φ) vanish).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..control.law import Law, build_law
+from ..description.schema import Nominal
+from .parameters import Params, apply_factors, draw_factors, true_parameters
+from .sampling import Box, configurations, symmetric
+
+
+@dataclass(frozen=True)
+class GainBound:
+    """Per joint (n,): eta = max sampled |δ_j|, K_needed = max |δ_j| / Φ_jj, K the configured gain."""
+
+    eta: np.ndarray
+    K_needed: np.ndarray
+    K: np.ndarray
+    jerk: np.ndarray  # the |q⃛_r| bound used (n,)
+    samples: int
+
+
+def truth_law(robot) -> Law:
+    """The law built with the true model's structure (no reduced nominal options)."""
+    desc = robot.description
+    full = desc.model_copy(update={"controller": desc.controller.model_copy(update={"nominal": Nominal()})})
+    return build_law(full, robot.kinematics)
+
+
+def _evaluate(law: Law, y: np.ndarray, ref: np.ndarray, params: list[Params]) -> np.ndarray:
+    """u_raw (count, n) of `law` at y (count, ny), ref (count, nref), one parameter set per row."""
+    count = y.shape[0]
+    mapped = law.function.map(count)
+    args = [np.column_stack([np.asarray(p[f.name], dtype=float).reshape(f.size) for p in params])
+            for f in law.layout.fields]
+    u, _ = mapped(y.T, ref.T, *args)
+    return np.asarray(ca.DM(u).full()).T
+
+
+def _law_params(law: Law, values: Params) -> Params:
+    """The law's field values: defaults (gains, limits) overridden by `values` where named."""
+    out = {f.name: np.array(f.default, dtype=float) for f in law.layout.fields}
+    out.update({k: v for k, v in values.items() if k in out})
+    return out
+
+
+def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) -> GainBound:
+    """Sampled estimate of η and of the K it needs (see the module doc); jerk (n,) bounds |q⃛_r|."""
+    desc, n = robot.description, robot.n
+    nominal, truth = robot.control_law, truth_law(robot)
+    rd = nominal.relative_degree
+    box = Box.of(desc)
+    q = configurations(box, count, rng)
+    qd = symmetric(box.qd_max, count, rng)
+    qdd = symmetric(box.qdd_max, count, rng)
+    j = symmetric(np.asarray(jerk, dtype=float), count, rng) if np.any(jerk > 0) else np.zeros((count, n))
+    y = np.hstack([q, qd, qdd][:rd])
+    ref = np.hstack([q, qd, qdd if rd == 3 else qdd, j])  # e = ė = ë = 0: s = 0
+    half = count // 2
+    factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
+    base = true_parameters(desc)
+    plants = [apply_factors(base, f, n) for f in factors]
+    nominal_params = _law_params(nominal, {})
+    u_nom = _evaluate(nominal, y, ref, [nominal_params] * count)
+    u_true = _evaluate(truth, y, ref, [_law_params(truth, p) for p in plants])
+    if rd == 3:
+        j_true = np.array([p["J"] for p in plants])
+        delta = j_true * (u_nom - u_true)
+        gain_ratio = j_true / nominal_params["J"]  # Φ = J / Ĵ per sample
+    else:
+        delta = u_nom - u_true
+        gain_ratio = np.ones_like(delta)
+    K = np.array(nominal_params["K"], dtype=float)
+    return GainBound(
+        eta=np.max(np.abs(delta), axis=0),
+        K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
+        K=K,
+        jerk=np.asarray(jerk, dtype=float),
+        samples=count,
+    )
