@@ -35,5 +35,16 @@ def build(robot_file: Path, out: Path | None, no_python: bool) -> None:
     click.echo(f"built {folder} in {time.perf_counter() - start:.1f} s")
 
 
+def _register_analysis() -> None:
+    """check, simulate, robustness, equations (smcgen/analysis/commands.py)."""
+    from .analysis.commands import COMMANDS
+
+    for command in COMMANDS:
+        main.add_command(command)
+
+
+_register_analysis()
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()

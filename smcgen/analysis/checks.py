@@ -18,7 +18,7 @@ import numpy as np
 from ..description.checks import expand
 from ..errors import AnalysisError
 from . import loop
-from .gainbound import gain_bound
+from .gainbound import gain_bound, gain_bound_along
 from .references import from_section, max_derivatives
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
@@ -240,33 +240,56 @@ def hydraulic_lever(description, samples: int = 2001) -> Check:
                  {"min_abs_lever_arm": mins})
 
 
-def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None) -> Check:
-    """Configured K against the sampled η of Lemmas 5-6 (a sufficient condition: warn, not fail)."""
+def _scenario_reference(robot):
+    """(reference, duration) of the file's scenario, or None."""
+    sc = robot.description.scenario
+    if sc is None:
+        return None
+    q0 = np.array(sc.q0 if sc.q0 is not None else np.zeros(robot.n), dtype=float)
+    return from_section(sc.reference, robot.n, q0), sc.duration
+
+
+def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None, motion: str = "limits") -> Check:
+    """Configured K against the sampled η of Lemmas 5-6 (a sufficient condition: warn, not fail).
+
+    motion "limits": states over the joint range and the velocity/acceleration limits, |q⃛_r| up
+    to `jerk` (default: the scenario reference's largest jerk, else 0); "reference": states on
+    the scenario's reference (the task), see :mod:`.gainbound`.
+    """
     desc = robot.description
     name = "K against eta (Lemmas 5-6)"
     if desc.joints[0].actuator.type not in ("pneumatic", "torque"):
         return Check(name, "n/a", f"no bound for {desc.joints[0].actuator.type} actuators yet")
-    if jerk is None:
-        jerk = np.zeros(robot.n)
-        if desc.scenario is not None:
-            q0 = np.array(desc.scenario.q0 or np.zeros(robot.n), dtype=float)
-            ref = from_section(desc.scenario.reference, robot.n, q0)
-            jerk = max_derivatives(ref, desc.scenario.duration)[3]
-    b = gain_bound(robot, count, rng, jerk)
+    scen = _scenario_reference(robot)
+    if motion == "reference":
+        if scen is None:
+            raise AnalysisError("--motion reference needs a scenario section in the robot file")
+        b = gain_bound_along(robot, scen[0], scen[1], count, rng)
+        where = "states on the scenario reference"
+    elif motion == "limits":
+        if jerk is None:
+            jerk = max_derivatives(*scen)[3] if scen is not None else np.zeros(robot.n)
+        b = gain_bound(robot, count, rng, jerk)
+        where = "states within the joint limits"
+    else:
+        raise AnalysisError(f"unknown motion {motion!r} (use 'limits' or 'reference')")
     ok = bool(np.all(b.K >= b.K_needed))
     unc = "declared uncertainty" if desc.uncertainty is not None else "no uncertainty section: nominal error only"
-    summary = f"suggested K >= {fmt(b.K_needed)}, configured {fmt(b.K)} ({unc}; |jerk_r| <= {fmt(b.jerk)})"
+    summary = (f"suggested K >= {fmt(b.K_needed)}, configured {fmt(b.K)} "
+               f"({where}, |jerk_r| <= {fmt(b.jerk)}; {unc})")
     if not ok:
         short = np.where(b.K < b.K_needed)[0]
-        summary += f": short on joint(s) {', '.join(desc.joints[k].name for k in short)} (F s and the boundary layer may still cope)"
+        summary += (f": short on {', '.join(desc.joints[k].name for k in short)} "
+                    "(a sufficient condition; F s and the boundary layer may still cope)")
     return Check(name, "pass" if ok else "warn", summary,
-                 {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk})
+                 {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk, "motion": motion})
 
 
 # --------------------------------------------------------------------------- the report
 
 
-def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | None = None) -> Report:
+def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | None = None,
+               motion: str = "limits") -> Report:
     """Every check, over `samples` seeded configurations and motion states (samples >= 1)."""
     if samples < 1:
         raise AnalysisError(f"--samples must be at least 1 (got {samples})")
@@ -286,6 +309,6 @@ def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | Non
         spr(robot, q),
         observer_hurwitz(desc),
         hydraulic_lever(desc),
-        gain_k(robot, samples, rng, jerk),
+        gain_k(robot, samples, rng, jerk, motion),
     )
     return Report(desc.name, samples, seed, checks)

@@ -65,37 +65,66 @@ def _law_params(law: Law, values: Params) -> Params:
     return out
 
 
-def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) -> GainBound:
-    """Sampled estimate of η and of the K it needs (see the module doc); jerk (n,) bounds |q⃛_r|."""
-    desc, n = robot.description, robot.n
+def model_error(robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray,
+                plants: list[Params]) -> tuple[np.ndarray, np.ndarray]:
+    """δ and Φ (count, n) each, on the surface at states q, qd, qdd (count, n), q⃛_r = jerk
+    (count, n), against one true plant parameter set per state (see the module doc)."""
+    count = q.shape[0]
     nominal, truth = robot.control_law, truth_law(robot)
     rd = nominal.relative_degree
-    box = Box.of(desc)
-    q = configurations(box, count, rng)
-    qd = symmetric(box.qd_max, count, rng)
-    qdd = symmetric(box.qdd_max, count, rng)
-    j = symmetric(np.asarray(jerk, dtype=float), count, rng) if np.any(jerk > 0) else np.zeros((count, n))
     y = np.hstack([q, qd, qdd][:rd])
-    ref = np.hstack([q, qd, qdd if rd == 3 else qdd, j])  # e = ė = ë = 0: s = 0
-    half = count // 2
-    factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
-    base = true_parameters(desc)
-    plants = [apply_factors(base, f, n) for f in factors]
+    ref = np.hstack([q, qd, qdd, jerk])  # e = ė = ë = 0: s = 0, q̈_r = q̈, q⃛_r = jerk (RD3)
     nominal_params = _law_params(nominal, {})
     u_nom = _evaluate(nominal, y, ref, [nominal_params] * count)
     u_true = _evaluate(truth, y, ref, [_law_params(truth, p) for p in plants])
     if rd == 3:
         j_true = np.array([p["J"] for p in plants])
-        delta = j_true * (u_nom - u_true)
-        gain_ratio = j_true / nominal_params["J"]  # Φ = J / Ĵ per sample
-    else:
-        delta = u_nom - u_true
-        gain_ratio = np.ones_like(delta)
-    K = np.array(nominal_params["K"], dtype=float)
+        return j_true * (u_nom - u_true), j_true / nominal_params["J"]  # Φ = J / Ĵ
+    return u_nom - u_true, np.ones_like(u_nom)
+
+
+def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) -> GainBound:
+    """Sampled estimate of η and of the K it needs (see the module doc); jerk (n,) bounds |q⃛_r|."""
+    desc, n = robot.description, robot.n
+    box = Box.of(desc)
+    q = configurations(box, count, rng)
+    qd = symmetric(box.qd_max, count, rng)
+    qdd = symmetric(box.qdd_max, count, rng)
+    jerk = np.asarray(jerk, dtype=float)
+    j = symmetric(jerk, count, rng) if np.any(jerk > 0) else np.zeros((count, n))
+    half = count // 2
+    factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
+    base = true_parameters(desc)
+    delta, gain_ratio = model_error(robot, q, qd, qdd, j, [apply_factors(base, f, n) for f in factors])
     return GainBound(
         eta=np.max(np.abs(delta), axis=0),
         K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
-        K=K,
-        jerk=np.asarray(jerk, dtype=float),
+        K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
+        jerk=jerk,
+        samples=count,
+    )
+
+
+def _offset(robot, name: str) -> slice:
+    a, size = robot.control_law.layout.offsets()[name]
+    return slice(a, a + size)
+
+
+def gain_bound_along(robot, reference, duration: float, count: int, rng: np.random.Generator) -> GainBound:
+    """As :func:`gain_bound`, with the states on the reference itself at uniform random times:
+    the K that the declared task needs when tracking it, rather than the whole motion box."""
+    desc, n = robot.description, robot.n
+    ts = rng.uniform(0.0, duration, size=count)
+    states = np.array([np.stack(reference(float(t))) for t in ts])  # (count, 4, n)
+    half = count // 2
+    factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
+    base = true_parameters(desc)
+    delta, gain_ratio = model_error(robot, states[:, 0], states[:, 1], states[:, 2], states[:, 3],
+                                    [apply_factors(base, f, n) for f in factors])
+    return GainBound(
+        eta=np.max(np.abs(delta), axis=0),
+        K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
+        K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
+        jerk=np.max(np.abs(states[:, 3]), axis=0),
         samples=count,
     )
