@@ -91,4 +91,36 @@ def check(robot_file: Path, samples: int, seed: int, motion: str, jerk: float | 
     sys.exit(report.exit_code(strict))
 
 
-COMMANDS = [check]
+# --------------------------------------------------------------------------- equations
+
+
+@click.command(cls=OneLineCommand)
+@click.argument("robot_file", type=ROBOT)
+@click.option("--format", "fmt", type=click.Choice(["markdown", "latex"]), default="markdown", show_default=True,
+              help="Markdown (with $$ math blocks and a parameter table) or a LaTeX fragment.")
+@click.option("--numeric", is_flag=True, help="Put the file's parameter values in instead of symbols.")
+@click.option("--time-budget", type=click.FloatRange(min=0), default=30.0, show_default=True,
+              help="Seconds for simplification in all; entries not done are given unsimplified (and listed).")
+@click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write to this file instead of standard output.")
+def equations(robot_file: Path, fmt: str, numeric: bool, time_budget: float, out: Path | None) -> None:
+    """M(q), C(q, qd), G(q) of ROBOT_FILE in closed form (SymPy; up to 3 joints).
+
+    Kinematics are exact rationals from the file, inertial parameters symbols (m_k, c_kz, I_kyy, g, ...)
+    unless --numeric. Simplification is bounded by --time-budget.
+    """
+    from ..description import load_description
+    from .symbolic import derive, simplified, to_latex, to_markdown
+
+    desc = guarded(lambda: load_description(robot_file))
+    raw = guarded(lambda: derive(desc, numeric=numeric))
+    with click.progressbar(length=1, label=f"simplifying (at most {time_budget:g} s)", file=sys.stderr) as bar:
+        eq = simplified(raw, time_budget)
+        bar.update(1)
+    if not eq.simplified:
+        click.echo(f"note: not simplified within {time_budget:g} s: {', '.join(eq.unsimplified)} "
+                   "(given as derived)", err=True)
+    emit(to_latex(eq) if fmt == "latex" else to_markdown(eq), out)
+
+
+COMMANDS = [check, equations]
