@@ -123,4 +123,99 @@ def equations(robot_file: Path, fmt: str, numeric: bool, time_budget: float, out
     emit(to_latex(eq) if fmt == "latex" else to_markdown(eq), out)
 
 
-COMMANDS = [check, equations]
+# --------------------------------------------------------------------------- simulate
+
+SCENARIO_HELP = {
+    "duration": "Simulated time [s] (default: the file's scenario).",
+    "reference": "Reference instead of the file's: sine:A,OMEGA | step:TARGET[,AT] | p2p:TARGET,TIME[,START]; "
+                 "per-joint values separated by '/', e.g. sine:0.2/0.1,3.1416.",
+    "q0": "Start position (at rest), e.g. 0.1/-0.2 (default: the scenario's, else 0).",
+    "noise": "Measurement noise standard deviations, e.g. q=1e-4,qd=1e-3 (replaces the scenario's).",
+    "error": "Plant parameter factors, e.g. mass=1.1,J=0.9/0.8 (replaces the scenario's parameter_error).",
+    "controller": "Use this generated folder (must come from ROBOT_FILE) instead of building one.",
+}
+
+
+def scenario_options(fn):
+    for name in ("controller", "error", "noise", "q0", "reference", "duration"):
+        kind = float if name == "duration" else None
+        path = click.Path(file_okay=False, path_type=Path) if name == "controller" else None
+        fn = click.option(f"--{name}", name, type=path or kind, default=None, help=SCENARIO_HELP[name])(fn)
+    return fn
+
+
+@click.command(cls=OneLineCommand)
+@click.argument("robot_file", type=ROBOT)
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Folder for the trajectory, figures, metrics (and the controller built for the run).")
+@scenario_options
+@click.option("--after", type=click.FloatRange(min=0), default=None,
+              help="Start of the metrics window [s] (default: the requirements' 'after', else 0).")
+@click.option("--band", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Settling band on |e| [rad] (default: the requirements' max_error, else 2 % of max |q_d|).")
+@click.option("--format", "fmt", type=click.Choice(["csv", "npz"]), default="csv", show_default=True,
+              help="Trajectory file format.")
+@click.option("--no-plots", is_flag=True, help="Skip the figures.")
+@click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of a table.")
+def simulate(robot_file: Path, out: Path, duration: float | None, reference: str | None, q0: str | None,
+             noise: str | None, error: str | None, controller: Path | None, after: float | None,
+             band: float | None, fmt: str, no_plots: bool, as_json: bool) -> None:
+    """Closed loop of ROBOT_FILE's generated controller with the reference simulator.
+
+    Writes OUT/trajectory.csv (or .npz), OUT/metrics.json and figures (positions, errors,
+    commands, sliding, phase, observer when present). Exit code 0, or 1 when the file's
+    requirements are not met, 2 on bad input.
+    """
+    import json as _json
+
+    import numpy as np
+
+    from .controllers import controller_for
+    from .metrics import default_band, meets, run_metrics, table
+    from .outputs import write_trajectory
+    from .runs import run_closed_loop
+    from .scenario import resolve
+
+    robot = load_robot(robot_file)
+    desc = robot.description
+    run = guarded(lambda: resolve(desc, duration, reference, noise, error, q0))
+    out.mkdir(parents=True, exist_ok=True)
+    ctl = guarded(lambda: controller_for(robot_file, robot, controller, out / "controller"))
+    with click.progressbar(length=1000, label=f"simulating {run.duration:g} s", file=sys.stderr) as bar:
+        done = [0]
+
+        def progress(f: float) -> None:
+            k = int(1000 * f)
+            bar.update(k - done[0])
+            done[0] = k
+
+        traj = guarded(lambda: run_closed_loop(robot, ctl, run, progress))
+    names = list(robot.joint_names)
+    start = after if after is not None else (desc.requirements.after if desc.requirements else 0.0)
+    if start > run.duration:
+        fail(f"--after {start:g} s is past the end of the run ({run.duration:g} s)")
+    bands = np.full(robot.n, band) if band is not None else default_band(robot, traj)
+    m = run_metrics(traj, start, bands)
+    ok, why = meets(robot, m)
+    pneumatic = desc.joints[0].actuator.type == "pneumatic"
+    unit_u, scale = ("mA", 1e3) if pneumatic else ("N m", 1.0)
+    files = [write_trajectory(traj, names, out / f"trajectory.{fmt}")]
+    if not no_plots:
+        from .plots import run_figures
+
+        files += run_figures(traj, names, out, unit_u, scale)
+    result = {"robot": desc.name, "reference": run.reference_text, "duration": run.duration,
+              "metrics": m.to_dict(), "chattering_unit": "A" if pneumatic else "N m",
+              "requirements_met": ok, "reasons": why, "files": [str(f) for f in files]}
+    (out / "metrics.json").write_text(_json.dumps(result, indent=2) + "\n", encoding="utf-8")
+    if as_json:
+        click.echo(_json.dumps(result, indent=2))
+    else:
+        click.echo(table(m, names, "A" if pneumatic else "N m"))
+        verdict = "requirements met" if ok else "requirements NOT met: " + "; ".join(why)
+        click.echo(verdict if desc.requirements is not None else "no requirements in the robot file")
+        click.echo(f"wrote {len(files) + 1} files under {out}")
+    sys.exit(0 if ok else 1)
+
+
+COMMANDS = [check, equations, simulate]

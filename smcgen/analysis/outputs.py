@@ -1,0 +1,39 @@
+"""Trajectory files of a run: CSV (one row per sample) or NPZ (one array per signal)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+SIGNALS = ("q", "q_d", "e", "qd", "qd_d", "qdd", "tau", "u", "u_raw", "s")
+
+
+def columns(traj, names: list[str]) -> dict[str, np.ndarray]:
+    """name -> (N,) column: t, then SIGNALS per joint (signal[joint]), then status."""
+    out = {"t": traj.t}
+    for sig in SIGNALS:
+        arr = getattr(traj, sig, None)
+        if arr is None:
+            continue
+        for j, name in enumerate(names):
+            out[f"{sig}[{name}]"] = arr[:, j]
+    if traj.status is not None:
+        out["status"] = traj.status.astype(float)
+    x_hat = getattr(traj, "x_hat", None)
+    if x_hat is not None:
+        for k in range(x_hat.shape[1]):
+            out[f"x_hat[{k}]"] = x_hat[:, k]
+    return out
+
+
+def write_trajectory(traj, names: list[str], path: Path) -> Path:
+    """CSV when path ends in .csv, NPZ when .npz."""
+    cols = columns(traj, names)
+    if path.suffix == ".npz":
+        arrays = {sig: getattr(traj, sig) for sig in ("t", *SIGNALS, "status") if getattr(traj, sig, None) is not None}
+        np.savez_compressed(path, joint_names=np.array(names), **arrays)
+    else:
+        data = np.column_stack(list(cols.values()))
+        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+    return path

@@ -1,0 +1,108 @@
+"""Figures of a run, like the chapter's (Figs 0.3.2-0.3.5, 0.4.1-0.4.3), as PNG files.
+
+matplotlib with the Agg backend (no display needed); one figure per quantity, one panel per joint.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only, never a window; also safe in worker processes
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _panels(traj, names: list[str], title: str, draw: Callable[[Any, int], None], path: Path, xlabel: str = "t [s]") -> Path:
+    plt = _pyplot()
+    n = len(names)
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.6 * n), sharex=True, squeeze=False)
+    for j, ax in enumerate(axes[:, 0]):
+        draw(ax, j)
+        ax.set_title(f"{names[j]}", fontsize=9, loc="left")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+    axes[-1, 0].set_xlabel(xlabel)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float = 1.0) -> list[Path]:
+    """positions, errors, commands, sliding, phase (and observer when the trajectory has one)."""
+    out.mkdir(parents=True, exist_ok=True)
+    t = traj.t
+    files = []
+
+    def positions(ax, j):
+        ax.plot(t, traj.q[:, j], label="q")
+        ax.plot(t, traj.q_d[:, j], "--", label="q_d")
+        ax.set_ylabel("rad")
+
+    def errors(ax, j):
+        ax.plot(t, traj.e[:, j], label="e = q - q_d")
+        ax.plot(t, traj.ed[:, j] / 10, label="de/dt / 10", alpha=0.7)
+        ax.set_ylabel("rad, rad/s")
+
+    def commands(ax, j):
+        ax.plot(t, traj.u[:, j] * u_scale, label="u (applied)")
+        if traj.u_raw is not None:
+            ax.plot(t, np.clip(traj.u_raw[:, j], traj.u_min[j], traj.u_max[j]) * u_scale, ":", label="u (controller)")
+        ax.axhline(traj.u_max[j] * u_scale, color="grey", lw=0.6)
+        ax.axhline(traj.u_min[j] * u_scale, color="grey", lw=0.6)
+        ax.set_ylabel(unit_u)
+
+    files.append(_panels(traj, names, "positions and references", positions, out / "positions.png"))
+    files.append(_panels(traj, names, "tracking errors", errors, out / "errors.png"))
+    files.append(_panels(traj, names, "commands", commands, out / "commands.png"))
+    if traj.s is not None:
+        files.append(_panels(traj, names, "sliding variables s", lambda ax, j: ax.plot(t, traj.s[:, j], label="s"),
+                             out / "sliding.png"))
+
+    def phase(ax, j):
+        ax.plot(traj.e[:, j], traj.ed[:, j], lw=0.8, label="(e, de/dt)")
+        ax.plot(traj.e[0, j], traj.ed[0, j], "o", label="start")
+        ax.set_ylabel("de/dt [rad/s]")
+
+    files.append(_panels(traj, names, "phase plane of the error", phase, out / "phase.png", xlabel="e [rad]"))
+    x_hat = getattr(traj, "x_hat", None)  # observer estimate (n_samples, 3n) when the run has one
+    if x_hat is not None:
+        n = traj.q.shape[1]
+        true = np.hstack([traj.q, traj.qd, traj.qdd])
+
+        def observer(ax, j):
+            for k, label in enumerate(("q", "qd", "qdd")):
+                ax.plot(t, x_hat[:, k * n + j] - true[:, k * n + j], label=f"{label} estimate error")
+
+        files.append(_panels(traj, names, "observer errors", observer, out / "observer.png"))
+    return files
+
+
+def campaign_figure(errors: np.ndarray, bound: np.ndarray | None, names: list[str], path: Path) -> Path:
+    """Histogram of the per-run max |e| per joint (errors (runs, n)), with the requirement."""
+    plt = _pyplot()
+    n = errors.shape[1]
+    fig, axes = plt.subplots(1, n, figsize=(4.5 * n, 3.4), squeeze=False)
+    for j, ax in enumerate(axes[0]):
+        finite = errors[np.isfinite(errors[:, j]), j]
+        ax.hist(finite, bins=40, color="tab:blue", alpha=0.8)
+        if bound is not None:
+            ax.axvline(bound[j], color="tab:red", label="requirement")
+            ax.legend(fontsize=8)
+        ax.set_title(names[j], fontsize=9, loc="left")
+        ax.set_xlabel("max |e| after the transient [rad]")
+    axes[0, 0].set_ylabel("runs")
+    fig.suptitle(f"robustness: {errors.shape[0]} runs")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,43 @@
+"""One closed-loop run: the generated controller against the reference simulator (smcgen.simulate)."""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import numpy as np
+
+from ..simulate import Plant, Trajectory, simulate
+from .plantmodel import plant_with
+from .scenario import NoisyController, Run
+
+
+class _Progress:
+    """The reference, reporting t/duration: simulate() asks for it once per sample, in order."""
+
+    def __init__(self, reference, duration: float, report: Callable[[float], None], every: int = 100) -> None:
+        self.reference, self.duration, self.report, self.every, self.k = reference, duration, report, every, 0
+
+    def __call__(self, t: float):
+        self.k += 1
+        if self.k % self.every == 0:
+            self.report(min(t / self.duration, 1.0))
+        return self.reference(t)
+
+
+def run_closed_loop(robot, controller, run: Run, progress: Callable[[float], None] | None = None,
+                    **simulate_options) -> Trajectory:
+    """Simulate `run` with `controller` (a smcgen Controller) on `robot`'s plant.
+
+    The plant has the run's parameter factors; the measurement the run's noise. progress(f) is
+    called with the completed fraction f in [0, 1] every 100 samples.
+    """
+    desc = robot.description
+    plant = plant_with(robot, run.plant_parameters(desc)) if run.has_errors else Plant.from_robot(robot)
+    step = controller
+    if run.noise:
+        step = NoisyController(controller, list(desc.controller.measured), run.noise, run.noise_seed, robot.n)
+    reference = run.reference if progress is None else _Progress(run.reference, run.duration, progress)
+    traj = simulate(robot, step, reference, run.duration, q0=np.asarray(run.q0), plant=plant, **simulate_options)
+    if progress is not None:
+        progress(1.0)
+    return traj

@@ -1,0 +1,180 @@
+"""A closed-loop run to simulate: from the robot file's scenario, overridden by options.
+
+Options (the CLI's) are parsed here so that the library can be used the same way:
+    reference  "sine:AMPLITUDE,OMEGA" | "step:TARGET[,AT]" | "p2p:TARGET,TIME[,START]"
+               (scalars for every joint, or per joint separated by '/': "sine:0.2/0.1,3.14")
+    noise      "q=1e-4,qd=1e-3"  (standard deviations, per measured signal)
+    error      "mass=1.1,J=0.9"  (factors on the plant parameters, scalars or a/b per joint)
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..description import Robot
+from ..description.checks import expand
+from ..errors import AnalysisError
+from .parameters import Params, apply_factors, factors_of, parameter_names, true_parameters
+from .references import PointToPoint, Reference, Sine, Step, from_section
+
+
+@dataclass(frozen=True)
+class Run:
+    """Everything one closed-loop run needs besides the robot and its controller."""
+
+    duration: float
+    reference: Reference
+    reference_text: str
+    q0: np.ndarray  # (n,)
+    noise: dict[str, np.ndarray]  # measured signal -> std (n,)
+    noise_seed: int
+    factors: dict[str, np.ndarray] = field(default_factory=dict)  # plant parameter -> (n,) factors
+
+    def plant_parameters(self, robot: Robot) -> Params:
+        return apply_factors(true_parameters(robot), self.factors, len(robot.joints))
+
+    @property
+    def has_errors(self) -> bool:
+        return any(np.any(f != 1.0) for f in self.factors.values())
+
+
+def _numbers(text: str, n: int, what: str) -> np.ndarray:
+    """'0.2' -> (n,) of 0.2; '0.2/0.1' -> per joint."""
+    try:
+        vals = [float(v) for v in text.split("/")]
+    except ValueError:
+        raise AnalysisError(f"{what}: {text!r} is not a number (or numbers separated by '/')") from None
+    if len(vals) == 1:
+        return np.full(n, vals[0])
+    if len(vals) != n:
+        raise AnalysisError(f"{what}: {len(vals)} values for {n} joints")
+    if not np.all(np.isfinite(vals)):
+        raise AnalysisError(f"{what}: values must be finite")
+    return np.array(vals)
+
+
+def parse_reference(spec: str, n: int, q0: np.ndarray) -> Reference:
+    kind, _, args = spec.partition(":")
+    parts = [a for a in args.split(",") if a] if args else []
+    need = {"sine": (2, 2), "step": (1, 2), "p2p": (2, 3)}
+    if kind not in need:
+        raise AnalysisError(f"--reference: unknown kind {kind!r} (sine:A,OMEGA | step:TARGET[,AT] | p2p:TARGET,TIME[,START])")
+    lo, hi = need[kind]
+    if not lo <= len(parts) <= hi:
+        raise AnalysisError(f"--reference {spec!r}: {kind} takes {lo}{'' if lo == hi else f' to {hi}'} comma-separated values")
+    vals = [_numbers(p, n, f"--reference {kind}") for p in parts]
+    if kind == "sine":
+        if np.any(vals[1] <= 0):
+            raise AnalysisError("--reference sine: OMEGA must be > 0")
+        return Sine(vals[0], vals[1], np.zeros(n), np.zeros(n))
+    if kind == "step":
+        return Step(q0.copy(), vals[0], float(vals[1][0]) if len(vals) > 1 else 0.0)
+    if np.any(vals[1] <= 0):
+        raise AnalysisError("--reference p2p: TIME must be > 0")
+    return PointToPoint(q0.copy(), vals[0], float(vals[2][0]) if len(vals) > 2 else 0.0, float(vals[1][0]))
+
+
+def _pairs(spec: str, what: str) -> dict[str, str]:
+    out = {}
+    for item in filter(None, (s.strip() for s in spec.split(","))):
+        key, eq, value = item.partition("=")
+        if not eq:
+            raise AnalysisError(f"{what}: {item!r} is not NAME=VALUE")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def parse_noise(spec: str, n: int, measured: list[str]) -> dict[str, np.ndarray]:
+    out = {}
+    for key, value in _pairs(spec, "--noise").items():
+        if key not in measured:
+            raise AnalysisError(f"--noise: {key!r} is not a measured signal (measured: {', '.join(measured)})")
+        std = _numbers(value, n, f"--noise {key}")
+        if np.any(std < 0):
+            raise AnalysisError(f"--noise {key}: a standard deviation must be >= 0")
+        out[key] = std
+    return out
+
+
+def parse_errors(spec: str, robot: Robot) -> dict[str, np.ndarray]:
+    names, n = parameter_names(robot), len(robot.joints)
+    out = {}
+    for key, value in _pairs(spec, "--error").items():
+        if key not in names:
+            raise AnalysisError(f"--error: unknown parameter {key!r} (known: {', '.join(names)})")
+        f = _numbers(value, n, f"--error {key}")
+        if np.any(f <= 0):
+            raise AnalysisError(f"--error {key}: a factor must be > 0")
+        out[key] = f
+    return out
+
+
+def resolve(robot: Robot, duration: float | None = None, reference: str | None = None,
+            noise: str | None = None, error: str | None = None, q0: str | None = None) -> Run:
+    """The run: the file's scenario (if any) with each given option replacing its part."""
+    n = len(robot.joints)
+    sc = robot.scenario
+    measured = list(robot.controller.measured)
+    start = _numbers(q0, n, "--q0") if q0 else np.array(sc.q0 if sc and sc.q0 else np.zeros(n), dtype=float)
+    if reference:
+        ref, text = parse_reference(reference, n, start), reference
+    elif sc is not None:
+        ref, text = from_section(sc.reference, n, start), sc.reference.type
+    else:
+        raise AnalysisError(f"{robot.name}: no scenario in the robot file; give --reference (and --duration)")
+    dur = duration if duration is not None else (sc.duration if sc else None)
+    if dur is None:
+        raise AnalysisError("give --duration (the robot file has no scenario)")
+    if dur <= 0:
+        raise AnalysisError(f"--duration must be > 0 (got {dur:g})")
+    if noise is not None:
+        noise_std, seed = parse_noise(noise, n, measured), 0
+    elif sc is not None:
+        noise_std = {k: np.array(expand(getattr(sc.noise, k), n)) for k in measured}
+        seed = sc.noise.seed
+    else:
+        noise_std, seed = {}, 0
+    noise_std = {k: v for k, v in noise_std.items() if np.any(v > 0)}
+    if error is not None:
+        factors = parse_errors(error, robot)
+    elif sc is not None:
+        factors = {k: v for k, v in factors_of(sc.parameter_error, robot).items() if np.any(v != 1.0)}
+    else:
+        factors = {}
+    return Run(float(dur), ref, text, start, noise_std, seed, factors)
+
+
+class NoisyController:
+    """A controller whose measurement gets Gaussian noise (seeded) before each step.
+
+    Forwards step/reset and the recorded outputs (u_raw, s, status, sample_time) so that
+    smcgen.simulate records them as for the bare controller.
+    """
+
+    def __init__(self, controller, measured: list[str], noise: dict[str, np.ndarray], seed: int, n: int) -> None:
+        self._ctl = controller
+        self._std = np.concatenate([noise.get(k, np.zeros(n)) for k in measured])
+        self._seed = seed
+        self._rng = np.random.default_rng(seed)
+        self.sample_time = controller.sample_time
+
+    def step(self, y: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        return self._ctl.step(y + self._std * self._rng.standard_normal(self._std.size), ref)
+
+    def reset(self) -> None:
+        self._rng = np.random.default_rng(self._seed)
+        self._ctl.reset()
+
+    @property
+    def u_raw(self):
+        return self._ctl.u_raw
+
+    @property
+    def s(self):
+        return self._ctl.s
+
+    @property
+    def status(self):
+        return self._ctl.status
