@@ -218,4 +218,68 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     sys.exit(0 if ok else 1)
 
 
-COMMANDS = [check, equations, simulate]
+# --------------------------------------------------------------------------- robustness
+
+
+@click.command(cls=OneLineCommand)
+@click.argument("robot_file", type=ROBOT)
+@click.option("--samples", type=click.IntRange(min=1), default=100, show_default=True,
+              help="Number of Monte-Carlo runs.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the parameter draws.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Run on this Dask distributed scheduler (e.g. tcp://127.0.0.1:8786) instead of local cores.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Local worker processes for the python runner (default: all cores).")
+@click.option("--runner", type=click.Choice(["auto", "batch", "python"]), default="auto", show_default=True,
+              help="batch: the generated C batch simulator; python: the reference integrator (slow); "
+                   "auto: batch when available.")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Shorten (or lengthen) the scenario's run [s].")
+@click.option("--controller", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Use this generated folder (must come from ROBOT_FILE) instead of building one.")
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Folder for robustness.json, the histogram and the built controller (default: robustness/<name>).")
+@click.option("--worst", type=click.IntRange(min=0), default=5, show_default=True, help="How many worst samples to list.")
+@click.option("--min-success", type=click.FloatRange(0, 1), default=None,
+              help="Exit with 1 when the success rate is below this fraction.")
+@click.option("--no-plots", is_flag=True, help="Skip the histogram.")
+@click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
+def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None, workers: int | None, runner: str,
+               duration: float | None, controller: Path | None, out: Path | None, worst: int,
+               min_success: float | None, no_plots: bool, as_json: bool) -> None:
+    """Monte-Carlo over ROBOT_FILE's declared uncertainty: each sample a closed-loop run.
+
+    Plants are drawn uniformly within the 'uncertainty' bounds (seeded); every run is the file's
+    scenario with the generated controller; success is the file's 'requirements'. Reports the
+    success rate, the error distribution and the worst samples; writes OUT/robustness.json and
+    OUT/robustness.png. Local cores by default, a Dask cluster with --scheduler.
+    """
+    import json as _json
+
+    from .campaign import batch_available, make_spec, run_campaign, text_report
+    from .controllers import controller_for
+
+    robot = load_robot(robot_file)
+    out = out or Path("robustness") / robot.name
+    out.mkdir(parents=True, exist_ok=True)
+    ctl = guarded(lambda: controller_for(robot_file, robot, controller, out / "controller"))
+    folder = str(Path(ctl.folder).resolve())
+    have_batch = batch_available(folder)
+    if runner == "batch" and not have_batch:
+        fail("--runner batch: the C batch simulator (smcgen.batch) is not available for this folder")
+    chosen = "batch" if runner == "batch" or (runner == "auto" and have_batch) else "python"
+    spec = guarded(lambda: make_spec(robot, str(Path(robot_file).resolve()), folder, chosen, duration))
+    with click.progressbar(length=samples, label=f"{samples} runs ({chosen})", file=sys.stderr) as bar:
+        res = guarded(lambda: run_campaign(robot, spec, samples, seed, scheduler, workers, bar.update))
+    report = res.to_dict(worst)
+    (out / "robustness.json").write_text(_json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    if not no_plots:
+        from .plots import campaign_figure
+
+        campaign_figure(res.max_errors, res.max_error_bound, list(robot.joint_names), out / "robustness.png")
+    click.echo(_json.dumps(report, indent=2) if as_json else text_report(res, worst))
+    if min_success is not None and res.success_rate < min_success:
+        sys.exit(1)
+
+
+COMMANDS = [check, equations, simulate, robustness]
