@@ -216,17 +216,24 @@ def execute_local(spec: CampaignSpec, parts: list[list[Sample]], workers: int | 
     return out
 
 
-def execute_dask(spec: CampaignSpec, parts: list[list[Sample]], address: str,
-                 progress: Callable[[int], None]) -> list[SampleResult]:
-    """Chunks as tasks of a dask.distributed cluster at `address` (e.g. tcp://127.0.0.1:8786)."""
+def connect(address: str, timeout: float = 10.0):
+    """A dask.distributed Client of the scheduler at `address` (AnalysisError if unreachable)."""
     try:
-        from distributed import Client, as_completed
+        from distributed import Client
     except ImportError:
         raise AnalysisError("--scheduler needs dask.distributed: pip install 'smcgen[dask]'") from None
     try:
-        client = Client(address, timeout="20s")
-    except (OSError, TimeoutError) as err:
+        return Client(address, timeout=f"{timeout}s")
+    except (OSError, TimeoutError, ValueError) as err:
         raise AnalysisError(f"cannot reach the Dask scheduler at {address}: {err}") from None
+
+
+def execute_dask(spec: CampaignSpec, parts: list[list[Sample]], address: str,
+                 progress: Callable[[int], None]) -> list[SampleResult]:
+    """Chunks as tasks of a dask.distributed cluster at `address` (e.g. tcp://127.0.0.1:8786)."""
+    from distributed import as_completed
+
+    client = connect(address)
     try:
         futures = [client.submit(run_chunk, spec, part, pure=False) for part in parts]
         sizes = {f.key: len(p) for f, p in zip(futures, parts)}
@@ -304,7 +311,8 @@ class CampaignResult:
         }
 
 
-def make_spec(robot, robot_file: str, controller_folder: str, runner: str, duration: float | None = None) -> CampaignSpec:
+def make_spec(robot, robot_file: str, controller_folder: str, runner: str, duration: float | None = None,
+              after: float | None = None) -> CampaignSpec:
     """The shared part of every run, from the robot file's scenario and requirements."""
     from .references import from_section
 
@@ -315,9 +323,11 @@ def make_spec(robot, robot_file: str, controller_folder: str, runner: str, durat
     sc, req = desc.scenario, desc.requirements
     q0 = np.array(sc.q0 if sc.q0 is not None else np.zeros(n), dtype=float)
     dur = float(duration if duration is not None else sc.duration)
-    after = req.after if req is not None else 0.0
+    if after is None:
+        after = req.after if req is not None else 0.0
     if after >= dur:
-        raise AnalysisError(f"requirements.after ({after:g} s) is not before the end of the run ({dur:g} s)")
+        raise AnalysisError(f"the error window starts at {after:g} s, not before the end of the run ({dur:g} s); "
+                            "give --after")
     return CampaignSpec(
         robot_file=str(robot_file), controller_folder=str(controller_folder), duration=dur,
         reference=from_section(sc.reference, n, q0), q0=tuple(q0), after=after,

@@ -179,6 +179,9 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     robot = load_robot(robot_file)
     desc = robot.description
     run = guarded(lambda: resolve(desc, duration, reference, noise, error, q0))
+    start = after if after is not None else (desc.requirements.after if desc.requirements else 0.0)
+    if start > run.duration:
+        fail(f"the metrics window starts at {start:g} s, past the end of the run ({run.duration:g} s); give --after")
     out.mkdir(parents=True, exist_ok=True)
     ctl = guarded(lambda: controller_for(robot_file, robot, controller, out / "controller"))
     with click.progressbar(length=1000, label=f"simulating {run.duration:g} s", file=sys.stderr) as bar:
@@ -191,9 +194,6 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 
         traj = guarded(lambda: run_closed_loop(robot, ctl, run, progress))
     names = list(robot.joint_names)
-    start = after if after is not None else (desc.requirements.after if desc.requirements else 0.0)
-    if start > run.duration:
-        fail(f"--after {start:g} s is past the end of the run ({run.duration:g} s)")
     bands = np.full(robot.n, band) if band is not None else default_band(robot, traj)
     m = run_metrics(traj, start, bands)
     ok, why = meets(robot, m)
@@ -228,6 +228,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 @click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the parameter draws.")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run on this Dask distributed scheduler (e.g. tcp://127.0.0.1:8786) instead of local cores.")
+@click.option("--connect-timeout", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True,
+              help="Seconds to wait for the Dask scheduler.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Local worker processes for the python runner (default: all cores).")
 @click.option("--runner", type=click.Choice(["auto", "batch", "python"]), default="auto", show_default=True,
@@ -235,6 +237,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
                    "auto: batch when available.")
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Shorten (or lengthen) the scenario's run [s].")
+@click.option("--after", type=click.FloatRange(min=0), default=None,
+              help="Start of the error window [s] (default: the requirements' 'after').")
 @click.option("--controller", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Use this generated folder (must come from ROBOT_FILE) instead of building one.")
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -244,8 +248,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
               help="Exit with 1 when the success rate is below this fraction.")
 @click.option("--no-plots", is_flag=True, help="Skip the histogram.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
-def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None, workers: int | None, runner: str,
-               duration: float | None, controller: Path | None, out: Path | None, worst: int,
+def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None, connect_timeout: float, workers: int | None, runner: str,
+               duration: float | None, after: float | None, controller: Path | None, out: Path | None, worst: int,
                min_success: float | None, no_plots: bool, as_json: bool) -> None:
     """Monte-Carlo over ROBOT_FILE's declared uncertainty: each sample a closed-loop run.
 
@@ -257,9 +261,12 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
     import json as _json
 
     from .campaign import batch_available, make_spec, run_campaign, text_report
+    from .campaign import connect as campaign_connect
     from .controllers import controller_for
 
     robot = load_robot(robot_file)
+    if scheduler:  # fail fast, before the build, when the cluster is not there
+        guarded(lambda: campaign_connect(scheduler, timeout=connect_timeout).close())
     out = out or Path("robustness") / robot.name
     out.mkdir(parents=True, exist_ok=True)
     ctl = guarded(lambda: controller_for(robot_file, robot, controller, out / "controller"))
@@ -268,7 +275,7 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
     if runner == "batch" and not have_batch:
         fail("--runner batch: the C batch simulator (smcgen.batch) is not available for this folder")
     chosen = "batch" if runner == "batch" or (runner == "auto" and have_batch) else "python"
-    spec = guarded(lambda: make_spec(robot, str(Path(robot_file).resolve()), folder, chosen, duration))
+    spec = guarded(lambda: make_spec(robot, str(Path(robot_file).resolve()), folder, chosen, duration, after))
     with click.progressbar(length=samples, label=f"{samples} runs ({chosen})", file=sys.stderr) as bar:
         res = guarded(lambda: run_campaign(robot, spec, samples, seed, scheduler, workers, bar.update))
     report = res.to_dict(worst)

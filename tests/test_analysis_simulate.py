@@ -1,0 +1,172 @@
+"""smcgen simulate: references, scenario options, metrics, files, and the A1 figures."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+from analysis_helpers import smcgen_cli, variant
+from robots import PNEUMATIC_LEG, TORQUE_LEG
+
+from smcgen.analysis.metrics import run_metrics, settling_times
+from smcgen.analysis.references import PointToPoint, Sine, Step, max_derivatives
+from smcgen.analysis.scenario import NoisyController, parse_reference, resolve
+from smcgen.errors import AnalysisError
+
+
+def _fd(ref, t: float, k: int, h: float = 1e-5) -> np.ndarray:
+    """Central difference of derivative k-1 of the reference."""
+    return (np.asarray(ref(t + h)[k - 1]) - np.asarray(ref(t - h)[k - 1])) / (2 * h)
+
+
+@pytest.mark.parametrize("ref", [
+    Sine(np.array([0.2, 0.1]), np.array([np.pi, 2.0]), np.array([0.0, 0.3]), np.array([0.0, 1.0])),
+    PointToPoint(np.array([0.0, 0.1]), np.array([0.5, -0.2]), 0.2, 0.8),
+], ids=["sine", "point_to_point"])
+def test_reference_derivatives_are_consistent(ref):
+    for t in (0.31, 0.55, 0.87):
+        for k in (1, 2, 3):
+            assert np.allclose(ref(t)[k], _fd(ref, t, k), rtol=1e-5, atol=1e-6)
+
+
+def test_point_to_point_ends_at_rest_with_zero_jerk():
+    p = PointToPoint(np.zeros(2), np.array([0.5, -0.2]), 0.2, 0.8)
+    for t in (0.2, 1.0):
+        assert all(np.allclose(p(t)[k], 0) for k in (1, 2, 3))
+    assert np.allclose(p(0.0)[0], 0) and np.allclose(p(1.0)[0], [0.5, -0.2]) and np.allclose(p(5.0)[0], [0.5, -0.2])
+    assert np.allclose(p(0.6)[0], [0.25, -0.1])  # symmetric septic: halfway at mid-time
+    # peak velocity of the septic is 35/16 of the mean velocity
+    assert max_derivatives(p, 1.2, dt=1e-4)[1][0] == pytest.approx(35 / 16 * 0.5 / 0.8, rel=1e-4)
+
+
+def test_step_and_option_parsing():
+    q0 = np.array([0.1, 0.0])
+    s = parse_reference("step:0.3/0.2,0.5", 2, q0)
+    assert isinstance(s, Step) and np.allclose(s(0.4)[0], q0) and np.allclose(s(0.5)[0], [0.3, 0.2])
+    sine = parse_reference("sine:0.2,3.14", 2, q0)
+    assert np.allclose(sine.amplitude, 0.2) and np.allclose(sine.omega, 3.14)
+    for bad, match in (("wobble:1", "unknown kind"), ("sine:0.2", "takes 2"), ("p2p:1,0", "TIME must be > 0"),
+                       ("step:a", "not a number"), ("sine:1/2/3,1", "3 values for 2 joints")):
+        with pytest.raises(AnalysisError, match=match):
+            parse_reference(bad, 2, q0)
+
+
+def test_resolve_overrides_the_file_scenario(torque_leg_model):
+    desc = torque_leg_model.description
+    base = resolve(desc)
+    assert base.duration == 4.0 and isinstance(base.reference, Sine) and not base.noise and not base.has_errors
+    run = resolve(desc, duration=0.5, reference="p2p:0.4,0.3", noise="q=1e-4", error="mass=1.2/0.9")
+    assert run.duration == 0.5 and isinstance(run.reference, PointToPoint)
+    assert np.allclose(run.noise["q"], 1e-4) and np.allclose(run.factors["mass"], [1.2, 0.9])
+    assert run.plant_parameters(desc)["mass"] == pytest.approx([1.8, 0.9])
+    for kwargs, match in (({"noise": "qdd=1"}, "not a measured signal"), ({"error": "J=1.1"}, "unknown parameter 'J'"),
+                          ({"error": "mass=-1"}, "must be > 0"), ({"duration": -1.0}, "must be > 0")):
+        with pytest.raises(AnalysisError, match=match):
+            resolve(desc, **kwargs)
+
+
+def test_metrics_on_a_synthetic_run():
+    t = np.arange(0, 1.001, 0.1)
+    e = np.array([[0.5, 0.3, 0.1, 0.02, 0.005, 0.002, -0.001, 0.003, 0.0, 0.001, 0.0]]).T
+    assert settling_times(t, e, np.array([0.004]))[0] == pytest.approx(0.5)
+    assert settling_times(t, e, np.array([1.0]))[0] == 0.0
+    assert settling_times(t, np.ones((11, 1)), np.array([0.5]))[0] == np.inf
+
+    class Traj:  # the fields of smcgen.simulate.Trajectory that run_metrics reads
+        def __init__(self):
+            self.t = t
+            self.q, self.q_d = e.copy(), np.zeros_like(e)
+            self.e = self.q - self.q_d
+            self.u = np.array([[0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0]]).T
+            self.u_raw = self.u.copy()
+            self.u_raw[1] = 5.0  # one saturated sample of 11
+            self.u_min, self.u_max = np.array([-1.0]), np.array([1.0])
+
+        def window(self, t0):
+            return self.t >= t0 - 1e-12
+
+    m = run_metrics(Traj(), 0.25, np.array([0.004]))
+    assert m.max_error[0] == pytest.approx(0.02) and m.saturated_share[0] == pytest.approx(1 / 11)
+    assert m.chattering[0] == pytest.approx(2 / 7)  # two changes of 1 over the 7 pairs in t >= 0.3
+
+
+def test_noisy_controller_is_seeded_and_resets():
+    class Echo:
+        sample_time, u_raw, s, status = 1e-3, None, None, 0
+
+        def step(self, y, ref):
+            return y.copy()
+
+        def reset(self):
+            pass
+
+    noisy = NoisyController(Echo(), ["q", "qd"], {"q": np.array([1.0, 1.0])}, seed=4, n=2)
+    first = [noisy.step(np.zeros(4), np.zeros(8)) for _ in range(3)]
+    noisy.reset()
+    again = [noisy.step(np.zeros(4), np.zeros(8)) for _ in range(3)]
+    assert all(np.array_equal(a, b) for a, b in zip(first, again))
+    assert np.all(first[0][2:] == 0) and np.all(first[0][:2] != 0)  # only q is noisy
+
+
+@pytest.mark.slow
+def test_simulate_cli_reproduces_case_a1(tmp_path, builds):
+    """Case A1, 4 s: the figures of case-studies.md (0.41 % / 0.09 %, 1.2 % / 0.15 % saturated,
+    mean |Δi| 0.008 / 0.006 mA) within 10 %, every file written."""
+    folder = str(builds.controller("pneumatic_leg").folder)
+    out = tmp_path / "a1"
+    proc = smcgen_cli("simulate", str(PNEUMATIC_LEG), "--out", str(out), "--controller", folder)
+    assert proc.returncode == 0, proc.stderr
+    assert "requirements met" in proc.stdout
+    m = json.loads((out / "metrics.json").read_text())["metrics"]
+    assert np.allclose(100 * np.array(m["max_error"]) / 0.2, [0.41, 0.09], rtol=0.1)
+    assert np.allclose(100 * np.array(m["saturated_share"]), [1.2, 0.15], rtol=0.1)
+    assert np.allclose(1e3 * np.array(m["chattering"]), [0.008, 0.006], rtol=0.1)
+    assert np.all(np.array(m["settling_time"]) < 1.0)
+    for name in ("positions", "errors", "commands", "sliding", "phase"):
+        assert (out / f"{name}.png").stat().st_size > 10_000, name
+    with open(out / "trajectory.csv") as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0][:3] == ["t", "q[hip]", "q[knee]"] and len(rows) == 1 + 4001
+    assert float(rows[-1][0]) == pytest.approx(4.0)
+
+
+def test_simulate_cli_options_npz_and_failing_requirement(tmp_path, builds):
+    folder = str(builds.controller("torque_leg").folder)
+    out = tmp_path / "p2p"
+    proc = smcgen_cli("simulate", str(TORQUE_LEG), "--out", str(out), "--controller", folder, "--duration", "0.6",
+                      "--reference", "p2p:0.3/-0.2,0.4", "--noise", "q=1e-5", "--error", "mass=1.1",
+                      "--after", "0.5", "--format", "npz", "--no-plots", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = np.load(out / "trajectory.npz")
+    assert data["q"].shape == (601, 2) and list(data["joint_names"]) == ["hip", "knee"]
+    assert np.allclose(data["q_d"][-1], [0.3, -0.2])
+    assert np.max(np.abs(data["q"][-1] - [0.3, -0.2])) < 2e-3  # settled by 0.6 s
+    assert json.loads(proc.stdout)["requirements_met"] is True
+    tight = variant(TORQUE_LEG, tmp_path, "tight", {"requirements": {"max_error": 1e-9}})
+    proc = smcgen_cli("simulate", str(tight), "--out", str(tmp_path / "t"), "--controller", folder,
+                      "--duration", "0.3", "--after", "0", "--no-plots")
+    assert proc.returncode == 1 and "requirements NOT met" in proc.stdout
+
+
+@pytest.mark.parametrize("args,needle", [
+    (("--reference", "wobble:1"), "unknown kind"),
+    (("--noise", "qdd=1"), "not a measured signal"),
+    (("--error", "foo=1"), "unknown parameter"),
+    (("--duration", "0.2", "--after", "1.0"), "past the end of the run"),
+    (("--duration", "0.2",), "give --after"),
+    (("--controller", "generated/pneumatic_leg"), "different robot description"),
+])
+def test_simulate_bad_input_is_one_line(args, needle, tmp_path, builds):
+    folder = ["--controller", str(builds.controller("torque_leg").folder)] if "--controller" not in args else []
+    proc = smcgen_cli("simulate", str(TORQUE_LEG), "--out", str(tmp_path / "o"), "--no-plots", *folder, *args)
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    errors = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("error")]
+    assert len(errors) == 1 and needle in errors[0] and "Traceback" not in proc.stderr, proc.stderr
+
+
+def test_simulate_without_scenario_needs_a_reference(tmp_path):
+    bare = variant(TORQUE_LEG, tmp_path, "bare", {"scenario": None})
+    proc = smcgen_cli("simulate", str(bare), "--out", str(tmp_path / "o"))
+    assert proc.returncode == 2 and "no scenario" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
