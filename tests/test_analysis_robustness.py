@@ -23,11 +23,12 @@ SHORT = 0.3  # s: campaign tests run a short piece of the scenario (the physics 
 AFTER = 0.1  # s: their error window
 
 
-def _spec(builds, name: str, runner: str | None = None, duration: float = SHORT) -> campaign.CampaignSpec:
+def _spec(builds, name: str, runner: str | None = None, duration: float = SHORT,
+          chunk: int | None = None) -> campaign.CampaignSpec:
     ctl = builds.controller(name)
     folder = str(ctl.folder)
-    chosen = runner or ("batch" if campaign.batch_available(folder) else "python")
-    return campaign.make_spec(builds.model(name), str(builds.path(name)), folder, chosen, duration, AFTER)
+    chosen = runner or ("batch" if campaign.batch_available(folder) else "vector")
+    return campaign.make_spec(builds.model(name), str(builds.path(name)), folder, chosen, duration, AFTER, chunk)
 
 
 def test_draws_are_seeded_and_within_the_bounds(leg_model):
@@ -70,6 +71,22 @@ def test_python_runner_figures_equal_simulate_metrics(builds):
     assert np.array_equal(got.saturated_share, m.saturated_share)
 
 
+@pytest.mark.parametrize("name", ["pneumatic_leg", "torque_leg"])
+def test_vector_runner_agrees_with_the_reference_integrator(name, builds):
+    """Compiled RK4 plants (2 steps per sample) against DOP853 at rtol 1e-10, same draws."""
+    robot = builds.model(name)
+    samples = [campaign.Sample(i, f) for i, f in enumerate(draw_factors(robot.description, 3, np.random.default_rng(1)))]
+    fast = campaign.run_vector(_spec(builds, name, runner="vector", chunk=4), samples)
+    ref = campaign.run_python(_spec(builds, name, runner="python"), samples)
+    n_samples = int(round(SHORT / robot.description.controller.sample_time)) + 1
+    for a, b in zip(fast, ref):
+        assert a.index == b.index and a.finite and b.finite
+        assert np.allclose(a.max_error, b.max_error, rtol=0, atol=1e-9)
+        assert np.allclose(a.rms_error, b.rms_error, rtol=0, atol=1e-9)
+        assert np.allclose(a.chattering, b.chattering, rtol=1e-6, atol=1e-12)
+        assert np.all(np.abs(a.saturated_share - b.saturated_share) <= 1.0 / n_samples + 1e-12)
+
+
 def test_campaign_needs_scenario_and_uncertainty(tmp_path, builds):
     robot = smcgen.load(variant(TORQUE_LEG, tmp_path, "no_unc", {"uncertainty": None}))
     spec = _spec(builds, "torque_leg")
@@ -98,8 +115,8 @@ def test_dask_cluster_on_loopback_gives_the_local_results(builds):
             raise
         pytest.skip("dask.distributed is not installed (it is in the test extra)")
     robot = builds.model("pneumatic_leg")
-    spec = _spec(builds, "pneumatic_leg")
-    samples = 4 if spec.runner == "python" else 40
+    spec = _spec(builds, "pneumatic_leg", chunk=8)
+    samples = 24  # three tasks per worker
     local = campaign.run_campaign(robot, spec, samples, seed=11, workers=2)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None) as cluster:

@@ -6,6 +6,8 @@ file's `uncertainty`), cut into chunks and handed to an executor; each chunk is 
 it runs (this process, local processes, a Dask cluster) cannot change the results:
 
 - runner "batch": smcgen.batch (the generated C closed loop, many runs per call, threads);
+- runner "vector": the generated controller (one binding instance per run) around a chunk of
+  plants advanced together by one compiled call per sample (fixed RK4, like the batch);
 - runner "python": smcgen.simulate (the reference integrator, one run at a time; slow).
 
 Executors: "local" (a process pool on this machine's cores for the python runner; the batch
@@ -27,9 +29,9 @@ from ..errors import AnalysisError
 from .parameters import draw_factors, half_widths, true_parameters, uncertain_names
 from .references import Reference
 
-# Runs per chunk: small enough to share out and report progress, large enough that the
-# per-task overhead (a Dask round trip, a batch call) stays negligible.
-CHUNK = {"batch": 100, "python": 2}
+# Runs per chunk (task): small enough to share out and report progress, large enough that the
+# per-task overhead (a Dask round trip, a batch call, a compiled-plant call) stays negligible.
+CHUNK = {"batch": 100, "vector": 100, "python": 2}
 
 
 @dataclass(frozen=True)
@@ -46,6 +48,7 @@ class CampaignSpec:
     rms_error: tuple[float, ...] | None
     max_saturated_share: float | None
     runner: str
+    chunk: int  # runs per task
 
 
 @dataclass(frozen=True)
@@ -167,8 +170,70 @@ def run_batch(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     return _results([s.index for s in chunk], figs)
 
 
+# RK4 steps per sample for the vector runner: as the C batch simulator's default (smcgen.batch).
+SUBSTEPS = 2
+
+
+def run_vector(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
+    """The chunk's runs side by side: one compiled call advances every plant by a held sample
+    (fixed RK4, as the C batch simulator), and one generated controller per run steps in turn.
+
+    The chunk is padded to spec.chunk runs (copies of its first sample) so that one compiled
+    plant serves every chunk.
+    """
+    from .compiled import MappedC, column_block
+    from .parameters import apply_factors
+    from .plantmodel import plant_vectors, sampled_functions
+
+    robot, ctl = _loaded(spec)
+    n, used = robot.n, len(chunk)
+    runs = max(spec.chunk, used)
+    ts = ctl.sample_time
+    fns = sampled_functions(robot, ts, SUBSTEPS)
+    key = (id(robot), runs)
+    if key not in _COMPILED:
+        _COMPILED[key] = tuple(MappedC(f, runs, robot.name) for f in fns)
+    step, measure, rest = _COMPILED[key]
+    base = true_parameters(robot.description)
+    padded = chunk + [chunk[0]] * (runs - used)
+    P = column_block(plant_vectors(robot, [apply_factors(base, s.factors, n) for s in padded]).T, step.shapes_in[2])
+    X = np.empty(step.shapes_out[0])
+    rest([X], column_block(np.tile(np.array(spec.q0), (runs, 1)), rest.shapes_in[0]), P)
+    X_next = np.empty_like(X)
+    Y = np.empty(measure.shapes_out[0])
+    U = np.empty((runs, n))
+    controllers = [ctl.module.Controller() for _ in range(used)]  # each init'ed from the robot file
+    n_samples = int(round(spec.duration / ts)) + 1
+    lo, hi = _range(robot)
+    q = np.empty((used, n_samples, n))
+    u = np.empty((used, n_samples, n))
+    u_raw = np.empty((used, n_samples, n))
+    q_d = np.empty((n_samples, n))
+    U[used:] = 0.0
+    for k in range(n_samples):
+        ref = np.concatenate([np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in spec.reference(k * ts)])
+        q_d[k] = ref[:n]
+        measure([Y], X, P)
+        for r, c in enumerate(controllers):
+            U[r] = c.step(Y[r], ref)
+            u_raw[r, k] = c.u_raw
+        np.clip(U, lo, hi, out=U)
+        q[:, k] = X[:used, :n]
+        u[:, k] = U[:used]
+        if k < n_samples - 1:
+            step([X_next], X, U, P)
+            X, X_next = X_next, X
+    alive = np.all(np.isfinite(q.reshape(used, -1)), axis=1)
+    figs = summarize(np.arange(n_samples) * ts, q, q_d, u, u_raw, lo, hi, spec.after)
+    figs["finite"] = figs["finite"] & alive
+    return _results([s.index for s in chunk], figs)
+
+
+_COMPILED: dict[tuple[int, int], tuple] = {}
+
+
 RUNNERS: dict[str, Callable[[CampaignSpec, list[Sample]], list[SampleResult]]] = {
-    "batch": run_batch, "python": run_python,
+    "batch": run_batch, "vector": run_vector, "python": run_python,
 }
 
 
@@ -312,7 +377,7 @@ class CampaignResult:
 
 
 def make_spec(robot, robot_file: str, controller_folder: str, runner: str, duration: float | None = None,
-              after: float | None = None) -> CampaignSpec:
+              after: float | None = None, chunk: int | None = None) -> CampaignSpec:
     """The shared part of every run, from the robot file's scenario and requirements."""
     from .references import from_section
 
@@ -334,6 +399,7 @@ def make_spec(robot, robot_file: str, controller_folder: str, runner: str, durat
         max_error=tuple(expand(req.max_error, n)) if req else None,
         rms_error=tuple(expand(req.rms_error, n)) if req and req.rms_error is not None else None,
         max_saturated_share=req.max_saturated_share if req else None, runner=runner,
+        chunk=int(chunk or CHUNK[runner]),
     )
 
 
@@ -363,7 +429,7 @@ def run_campaign(robot, spec: CampaignSpec, samples: int, seed: int, scheduler: 
         raise AnalysisError(f"{spec.robot_file}: no uncertainty declared (add an 'uncertainty' section)")
     factors = draw_factors(desc, samples, np.random.default_rng(seed))
     todo = [Sample(i, f) for i, f in enumerate(factors)]
-    parts = chunks(todo, CHUNK[spec.runner])
+    parts = chunks(todo, spec.chunk)
     report = progress or (lambda k: None)
     start = time.perf_counter()
     if scheduler:

@@ -232,9 +232,10 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
               help="Seconds to wait for the Dask scheduler.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
               help="Local worker processes for the python runner (default: all cores).")
-@click.option("--runner", type=click.Choice(["auto", "batch", "python"]), default="auto", show_default=True,
-              help="batch: the generated C batch simulator; python: the reference integrator (slow); "
-                   "auto: batch when available.")
+@click.option("--runner", type=click.Choice(["auto", "batch", "vector", "python"]), default="auto", show_default=True,
+              help="batch: the generated C batch simulator; vector: the controller binding around compiled "
+                   "plants advanced together (RK4); python: the reference integrator (slow); "
+                   "auto: batch when available, else vector.")
 @click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
               help="Shorten (or lengthen) the scenario's run [s].")
 @click.option("--after", type=click.FloatRange(min=0), default=None,
@@ -274,7 +275,7 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
     have_batch = batch_available(folder)
     if runner == "batch" and not have_batch:
         fail("--runner batch: the C batch simulator (smcgen.batch) is not available for this folder")
-    chosen = "batch" if runner == "batch" or (runner == "auto" and have_batch) else "python"
+    chosen = runner if runner != "auto" else ("batch" if have_batch else "vector")
     spec = guarded(lambda: make_spec(robot, str(Path(robot_file).resolve()), folder, chosen, duration, after))
     with click.progressbar(length=samples, label=f"{samples} runs ({chosen})", file=sys.stderr) as bar:
         res = guarded(lambda: run_campaign(robot, spec, samples, seed, scheduler, workers, bar.update))

@@ -59,3 +59,64 @@ def plant_with(robot, params: Params) -> Plant:
     if "J" in params:
         return Plant(n, forward, gravity, params["J"], params["B"], params["E"])
     return Plant(n, forward, gravity)
+
+
+# --------------------------------------------------------------------------- sampled, vectorised
+
+
+def _plant_vector(params: Params, n: int, pneumatic: bool) -> np.ndarray:
+    rigid = _rigid_vector(params, n)
+    if not pneumatic:
+        return rigid
+    return np.concatenate([rigid, *(np.asarray(params[k], dtype=float).reshape(n) for k in ("J", "B", "E"))])
+
+
+@lru_cache(maxsize=8)
+def sampled_functions(robot, sample_time: float, substeps: int) -> tuple[ca.Function, ca.Function, ca.Function]:
+    """(step(x, u, p) -> x after one held sample by `substeps` RK4 steps, measure(x, p) -> y,
+    rest(q0, p) -> x0), for p = rigid parameters (+ J, B, E pneumatic), as CasADi functions.
+
+    State x = (q, qd, tau) pneumatic or (q, qd) torque (smcgen.simulate.Plant's); y stacks the
+    controller's measured signals.
+    """
+    n = robot.n
+    desc = robot.description
+    pneumatic = desc.joints[0].actuator.type == "pneumatic"
+    fd, grav = _functions(robot)
+    size = fd.size1_in(3)
+    p = ca.SX.sym("p", size + (3 * n if pneumatic else 0))
+    rigid = p[:size]
+    nx = 3 * n if pneumatic else 2 * n
+    x, u, q0 = ca.SX.sym("x", nx), ca.SX.sym("u", n), ca.SX.sym("q0", n)
+
+    def rhs(z):
+        q, qd = z[:n], z[n : 2 * n]
+        tau = z[2 * n :] if pneumatic else u
+        parts = [qd, fd(q, qd, tau, rigid)]
+        if pneumatic:
+            J, B, E = p[size : size + n], p[size + n : size + 2 * n], p[size + 2 * n :]
+            parts.append(J * u - B * tau - E * qd)
+        return ca.vertcat(*parts)
+
+    h = sample_time / substeps
+    z = x
+    for _ in range(substeps):
+        k1 = rhs(z)
+        k2 = rhs(z + h / 2 * k1)
+        k3 = rhs(z + h / 2 * k2)
+        k4 = rhs(z + h * k3)
+        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    q, qd = x[:n], x[n : 2 * n]
+    tau = x[2 * n :] if pneumatic else ca.SX.zeros(n)
+    blocks = {"q": q, "qd": qd, "qdd": fd(q, qd, tau, rigid)}
+    y = ca.vertcat(*[blocks[b] for b in desc.controller.measured])
+    rest = ca.vertcat(q0, ca.SX.zeros(n), *([grav(q0, rigid)] if pneumatic else []))
+    opts = {"cse": True}
+    return (ca.Function("step", [x, u, p], [z], opts), ca.Function("measure", [x, p], [y], opts),
+            ca.Function("rest", [q0, p], [rest], opts))
+
+
+def plant_vectors(robot, params: list[Params]) -> np.ndarray:
+    """(np, R) parameter columns for :func:`sampled_functions`, one run per column."""
+    pneumatic = robot.description.joints[0].actuator.type == "pneumatic"
+    return np.column_stack([_plant_vector(p, robot.n, pneumatic) for p in params])
