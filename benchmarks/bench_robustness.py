@@ -9,7 +9,7 @@ Measures, each in a fresh subprocess of the real command line:
   2. the campaign alone (--controller on the folder built by 1: no build).
 The runner is what `--runner auto` picks: the generated C batch simulator (smcgen.batch) when
 it is available, else the reference integrator (smcgen.simulate, slow). With the python runner
-a full 1,000-sample campaign takes on the order of an hour on two cores, so unless --full the
+a full 1,000-sample campaign takes on the order of two hours on two cores, so unless --full the
 benchmark runs --python-samples samples and extrapolates linearly (and says so).
 
 Usage:  python benchmarks/bench_robustness.py [--samples 1000] [--json out.json] [--full]
@@ -58,7 +58,7 @@ def main() -> int:
         # A short probe tells which runner auto picks (and builds the controller once).
         _, probe = run([*base, "--samples", "2"], env)
         runner = probe["runner"]
-        n = opts.samples if (runner == "batch" or opts.full) else min(opts.samples, opts.python_samples)
+        n = opts.samples if (runner != "python" or opts.full) else min(opts.samples, opts.python_samples)
         whole, rep = run([*base, "--samples", str(n)], env)
         campaign_only, rep2 = run([*base, "--samples", str(n), "--controller", str(out / "controller")], env)
     assert rep["success_rate"] == rep2["success_rate"]  # same seed, same results
