@@ -258,8 +258,12 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
     """
     desc = robot.description
     name = "K against eta (Lemmas 5-6)"
-    if desc.joints[0].actuator.type not in ("pneumatic", "torque"):
-        return Check(name, "n/a", f"no bound for {desc.joints[0].actuator.type} actuators yet")
+    kinds = sorted({j.actuator.type for j in desc.joints})
+    if not set(kinds) <= {"pneumatic", "torque"}:
+        return Check(name, "n/a", f"no bound for {', '.join(kinds)} actuators yet")
+    law = robot.control_law
+    if law.ny != law.relative_degree * robot.n:  # e.g. measured [q] with an observer
+        return Check(name, "n/a", "the law takes an estimated state (observer): bound not computed")
     scen = _scenario_reference(robot)
     if motion == "reference":
         if scen is None:

@@ -183,6 +183,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     if start > run.duration:
         fail(f"the metrics window starts at {start:g} s, past the end of the run ({run.duration:g} s); give --after")
     out.mkdir(parents=True, exist_ok=True)
+    if controller is None:
+        click.echo(f"building the controller into {out / 'controller'}", err=True)
     ctl = guarded(lambda: controller_for(robot_file, robot, controller, out / "controller"))
     with click.progressbar(length=1000, label=f"simulating {run.duration:g} s", file=sys.stderr) as bar:
         done = [0]
@@ -270,6 +272,8 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
         guarded(lambda: campaign_connect(scheduler, timeout=connect_timeout).close())
     out = out or Path("robustness") / robot.name
     out.mkdir(parents=True, exist_ok=True)
+    if controller is None:
+        click.echo(f"building the controller into {out / 'controller'}", err=True)
     ctl = guarded(lambda: controller_for(robot_file, robot, controller, out / "controller"))
     folder = str(Path(ctl.folder).resolve())
     have_batch = batch_available(folder)

@@ -14,17 +14,23 @@ RADIUS_LIMIT = 2.0
 
 
 def actuator_gain_ratio(description: Any) -> np.ndarray:
-    """Φ (n,) = J k_o / (Ĵ k̂_o) from the file's nominal scale (1 for direct torque)."""
+    """Φ (n,) = J k_o / (Ĵ k̂_o) from the file's nominal scale, joint by joint.
+
+    Pneumatic: Ĵ = J x scale.J; hydraulic: k̂_o = k_o x scale.k_o (the state-dependent J_p sqrt(.)
+    part is taken as modelled exactly); direct torque: 1.
+    """
     n = len(description.joints)
-    kind = description.joints[0].actuator.type
-    if kind == "torque":
-        return np.ones(n)
     scale = description.controller.nominal.scale
-    # Pneumatic: Ĵ = J x scale.J. Other kinds name their gain factor J too, or k_o.
-    factor = getattr(scale, "J", None)
-    if factor is None:
-        factor = getattr(scale, "k_o", 1.0)
-    return 1.0 / np.array(expand(factor, n))
+    out = np.ones(n)
+    for key, kind in (("J", "pneumatic"), ("k_o", "hydraulic")):
+        factor = getattr(scale, key, None)
+        if factor is None:
+            continue
+        f = np.array(expand(factor, n))
+        for k, j in enumerate(description.joints):
+            if j.actuator.type == kind:
+                out[k] = 1.0 / f[k]
+    return out
 
 
 def effective_feedback(description: Any) -> np.ndarray:

@@ -12,6 +12,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..errors import AnalysisError
 from ..model.rigid import RigidParams, coriolis, friction, mass_matrix_and_potential
 from ..simulate import Plant
 from .parameters import Params
@@ -44,8 +45,21 @@ def _functions(robot) -> tuple[ca.Function, ca.Function]:
     return (ca.Function("fd", [q, qd, tau, p], [qdd], opts), ca.Function("G", [q, p], [g], opts))
 
 
+SUPPORTED = ("pneumatic", "torque")
+
+
+def require_supported(robot) -> str:
+    """The robot's single actuator kind, if this module has a parametric plant for it."""
+    kinds = {j.actuator.type for j in robot.description.joints}
+    if len(kinds) != 1 or not kinds <= set(SUPPORTED):
+        raise AnalysisError(f"{robot.name}: parameter errors and the vector runner support "
+                            f"{' or '.join(SUPPORTED)} actuators only (this robot: {', '.join(sorted(kinds))})")
+    return kinds.pop()
+
+
 def plant_with(robot, params: Params) -> Plant:
     """A smcgen.simulate.Plant of `robot`'s structure with the parameter set `params`."""
+    require_supported(robot)
     n = robot.n
     fd, grav = _functions(robot)
     p = _rigid_vector(params, n)
@@ -81,7 +95,7 @@ def sampled_functions(robot, sample_time: float, substeps: int) -> tuple[ca.Func
     """
     n = robot.n
     desc = robot.description
-    pneumatic = desc.joints[0].actuator.type == "pneumatic"
+    pneumatic = require_supported(robot) == "pneumatic"
     fd, grav = _functions(robot)
     size = fd.size1_in(3)
     p = ca.SX.sym("p", size + (3 * n if pneumatic else 0))
