@@ -170,3 +170,28 @@ def test_simulate_without_scenario_needs_a_reference(tmp_path):
     bare = variant(TORQUE_LEG, tmp_path, "bare", {"scenario": None})
     proc = smcgen_cli("simulate", str(bare), "--out", str(tmp_path / "o"))
     assert proc.returncode == 2 and "no scenario" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_observer_estimate_gets_a_figure_and_columns(tmp_path, builds):
+    """A run that records the observer's estimate (xhat, as smcgen.simulate does for
+    position-only controllers) gets observer.png and q_hat/qd_hat/qdd_hat columns."""
+    from types import SimpleNamespace
+
+    from smcgen.analysis.outputs import write_trajectory
+    from smcgen.analysis.plots import run_figures
+    from smcgen.simulate import simulate
+
+    robot, ctl = builds.model("torque_leg"), builds.controller("torque_leg")
+    traj = simulate(robot, ctl, Sine(np.full(2, 0.1), np.full(2, 3.0), np.zeros(2), np.zeros(2)), 0.05)
+    fields = {k: getattr(traj, k) for k in ("t", "q", "qd", "qdd", "tau", "u", "q_d", "qd_d", "qdd_d", "qddd_d",
+                                            "u_min", "u_max", "u_raw", "s", "status", "e", "ed")}
+    xhat = np.hstack([traj.q + 1e-3, traj.qd, traj.qdd])
+    fake = SimpleNamespace(**fields, xhat=xhat)
+    files = run_figures(fake, ["hip", "knee"], tmp_path, "N m")
+    assert (tmp_path / "observer.png") in files and (tmp_path / "observer.png").stat().st_size > 10_000
+    write_trajectory(fake, ["hip", "knee"], tmp_path / "t.csv")
+    header = (tmp_path / "t.csv").read_text().splitlines()[0].split(",")
+    assert "q_hat[hip]" in header and "qdd_hat[knee]" in header
+    col = header.index("q_hat[knee]")
+    row = (tmp_path / "t.csv").read_text().splitlines()[3].split(",")
+    assert float(row[col]) == pytest.approx(traj.q[2, 1] + 1e-3, abs=1e-9)

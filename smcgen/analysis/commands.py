@@ -199,21 +199,21 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     bands = np.full(robot.n, band) if band is not None else default_band(robot, traj)
     m = run_metrics(traj, start, bands)
     ok, why = meets(robot, m)
-    pneumatic = desc.joints[0].actuator.type == "pneumatic"
-    unit_u, scale = ("mA", 1e3) if pneumatic else ("N m", 1.0)
+    kind = desc.joints[0].actuator.type
+    unit_u, scale, unit_si = {"pneumatic": ("mA", 1e3, "A"), "hydraulic": ("V", 1.0, "V")}.get(kind, ("N m", 1.0, "N m"))
     files = [write_trajectory(traj, names, out / f"trajectory.{fmt}")]
     if not no_plots:
         from .plots import run_figures
 
         files += run_figures(traj, names, out, unit_u, scale)
     result = {"robot": desc.name, "reference": run.reference_text, "duration": run.duration,
-              "metrics": m.to_dict(), "chattering_unit": "A" if pneumatic else "N m",
+              "metrics": m.to_dict(), "chattering_unit": unit_si,
               "requirements_met": ok, "reasons": why, "files": [str(f) for f in files]}
     (out / "metrics.json").write_text(_json.dumps(result, indent=2) + "\n", encoding="utf-8")
     if as_json:
         click.echo(_json.dumps(result, indent=2))
     else:
-        click.echo(table(m, names, "A" if pneumatic else "N m"))
+        click.echo(table(m, names, unit_si))
         verdict = "requirements met" if ok else "requirements NOT met: " + "; ".join(why)
         click.echo(verdict if desc.requirements is not None else "no requirements in the robot file")
         click.echo(f"wrote {len(files) + 1} files under {out}")

@@ -20,10 +20,13 @@ def columns(traj, names: list[str]) -> dict[str, np.ndarray]:
             out[f"{sig}[{name}]"] = arr[:, j]
     if traj.status is not None:
         out["status"] = traj.status.astype(float)
-    x_hat = getattr(traj, "x_hat", None)
+    from .plots import observer_estimate
+
+    x_hat = observer_estimate(traj)
     if x_hat is not None:
+        n = len(names)
         for k in range(x_hat.shape[1]):
-            out[f"x_hat[{k}]"] = x_hat[:, k]
+            out[f"{('q', 'qd', 'qdd')[k // n]}_hat[{names[k % n]}]"] = x_hat[:, k]
     return out
 
 
@@ -31,7 +34,7 @@ def write_trajectory(traj, names: list[str], path: Path) -> Path:
     """CSV when path ends in .csv, NPZ when .npz."""
     cols = columns(traj, names)
     if path.suffix == ".npz":
-        arrays = {sig: getattr(traj, sig) for sig in ("t", *SIGNALS, "status") if getattr(traj, sig, None) is not None}
+        arrays = {sig: getattr(traj, sig) for sig in ("t", *SIGNALS, "status", "xhat") if getattr(traj, sig, None) is not None}
         np.savez_compressed(path, joint_names=np.array(names), **arrays)
     else:
         data = np.column_stack(list(cols.values()))
