@@ -44,6 +44,14 @@ def test_draws_are_seeded_and_within_the_bounds(leg_model):
         assert f.min() < 1 - 0.8 * r and f.max() > 1 + 0.8 * r  # uniform: the range is used
 
 
+def test_campaign_sample_i_does_not_depend_on_the_campaign_size(leg_model):
+    desc = leg_model.description
+    small, large = campaign.campaign_factors(desc, 5, 3), campaign.campaign_factors(desc, 5, 50)
+    assert all(np.array_equal(a[k], b[k]) for a, b in zip(small, large) for k in a)
+    assert not np.array_equal(large[0]["mass"], large[1]["mass"])
+    assert not np.array_equal(campaign.campaign_factors(desc, 6, 1)[0]["mass"], small[0]["mass"])
+
+
 def test_plant_with_factors_is_the_scaled_robot(leg_model):
     """plant_with(true x factors) equals the model of a robot file with those values."""
     n = 2

@@ -1,7 +1,8 @@
 """`smcgen robustness`: Monte-Carlo over the declared plant uncertainty, each sample a closed-loop run.
 
-Samples are drawn in the calling process from one seed (uniform within the bounds of the robot
-file's `uncertainty`), cut into chunks and handed to an executor; each chunk is run by a
+Samples are drawn in the calling process (uniform within the bounds of the robot file's
+`uncertainty`; sample i from its own stream (seed, i), so it does not depend on the campaign's
+size), cut into chunks and handed to an executor; each chunk is run by a
 *runner* (a function of (CampaignSpec, chunk) -> results, picklable, deterministic), so where
 it runs (this process, local processes, a Dask cluster) cannot change the results:
 
@@ -26,7 +27,7 @@ import numpy as np
 
 from ..description.checks import expand
 from ..errors import AnalysisError
-from .parameters import draw_factors, half_widths, true_parameters, uncertain_names
+from .parameters import campaign_factors, half_widths, true_parameters, uncertain_names
 from .references import Reference
 
 # Runs per chunk (task): small enough to share out and report progress, large enough that the
@@ -427,7 +428,7 @@ def run_campaign(robot, spec: CampaignSpec, samples: int, seed: int, scheduler: 
     desc = robot.description
     if not uncertain_names(desc):
         raise AnalysisError(f"{spec.robot_file}: no uncertainty declared (add an 'uncertainty' section)")
-    factors = draw_factors(desc, samples, np.random.default_rng(seed))
+    factors = campaign_factors(desc, seed, samples)
     todo = [Sample(i, f) for i, f in enumerate(factors)]
     parts = chunks(todo, spec.chunk)
     report = progress or (lambda k: None)

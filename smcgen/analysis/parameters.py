@@ -90,3 +90,16 @@ def draw_factors(robot: Robot, count: int, rng: np.random.Generator, vertices: b
         else:
             draws[k] = rng.uniform(1.0 - r[k], 1.0 + r[k], size=(count, n))
     return [{k: draws[k][i] for k in names} for i in range(count)]
+
+
+def campaign_factors(robot: Robot, seed: int, count: int) -> list[dict[str, np.ndarray]]:
+    """Factor sets 0..count-1 of a campaign, sample i uniform in the box from its own stream
+    (seed, i): sample i is the same whatever the campaign's size or where it runs."""
+    n = len(robot.joints)
+    r = half_widths(robot)
+    names = uncertain_names(robot)
+    out = []
+    for i in range(count):
+        rng = np.random.default_rng([seed, i])
+        out.append({k: rng.uniform(1.0 - r[k], 1.0 + r[k], size=n) for k in names})
+    return out
