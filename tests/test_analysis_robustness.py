@@ -95,6 +95,22 @@ def test_vector_runner_agrees_with_the_reference_integrator(name, builds):
         assert np.all(np.abs(a.saturated_share - b.saturated_share) <= 1.0 / n_samples + 1e-12)
 
 
+def test_batch_runner_agrees_with_the_vector_runner(builds):
+    """The C batch simulator (when the production-C work has landed) gives the vector figures."""
+    pytest.importorskip("smcgen.batch", reason="smcgen.batch (C batch simulator) is not on this branch yet")
+    name = "pneumatic_leg"
+    if not campaign.batch_available(str(builds.controller(name).folder)):
+        pytest.skip("this generated folder has no plant for the batch simulator")
+    robot = builds.model(name)
+    samples = [campaign.Sample(i, f) for i, f in enumerate(campaign.campaign_factors(robot.description, 2, 5))]
+    batch = campaign.run_batch(_spec(builds, name, runner="batch"), samples)
+    vector = campaign.run_vector(_spec(builds, name, runner="vector", chunk=5), samples)
+    for a, b in zip(batch, vector):
+        assert a.index == b.index and a.finite and b.finite
+        assert np.allclose(a.max_error, b.max_error, rtol=0, atol=1e-9)
+        assert np.allclose(a.chattering, b.chattering, rtol=1e-6, atol=1e-12)
+
+
 def test_campaign_needs_scenario_and_uncertainty(tmp_path, builds):
     robot = smcgen.load(variant(TORQUE_LEG, tmp_path, "no_unc", {"uncertainty": None}))
     spec = _spec(builds, "torque_leg")
