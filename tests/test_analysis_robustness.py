@@ -97,10 +97,9 @@ def test_vector_runner_agrees_with_the_reference_integrator(name, builds):
 
 def test_batch_runner_agrees_with_the_vector_runner(builds):
     """The C batch simulator (when the production-C work has landed) gives the vector figures."""
-    pytest.importorskip("smcgen.batch", reason="smcgen.batch (C batch simulator) is not on this branch yet")
     name = "pneumatic_leg"
     if not campaign.batch_available(str(builds.controller(name).folder)):
-        pytest.skip("this generated folder has no plant for the batch simulator")
+        pytest.skip("smcgen.batch (the C batch simulator) is not on this branch yet")
     robot = builds.model(name)
     samples = [campaign.Sample(i, f) for i, f in enumerate(campaign.campaign_factors(robot.description, 2, 5))]
     batch = campaign.run_batch(_spec(builds, name, runner="batch"), samples)

@@ -248,9 +248,14 @@ def batch_available(controller_folder: str) -> bool:
     import json
     from pathlib import Path
 
+    import smcgen
+
     try:
-        import smcgen.batch  # noqa: F401
+        import smcgen.batch
     except ImportError:
+        return False
+    # An editable install elsewhere can extend the package path; only this tree's batch counts.
+    if Path(smcgen.batch.__file__).resolve().parent != Path(smcgen.__file__).resolve().parent:
         return False
     manifest = json.loads((Path(controller_folder) / "manifest.json").read_text())
     return bool(manifest.get("plant"))
