@@ -148,3 +148,16 @@ def test_check_bad_input_is_one_line_exit_2(args):
     proc = smcgen_cli(*args)
     assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_fitted_kappa_envelopes_the_samples_and_recovers_a_known_form():
+    from smcgen.analysis.gainbound import fit_kappa, lemma_features
+
+    rng = np.random.default_rng(9)
+    qd, qdd, j = (rng.uniform(-b, b, (400, 2)) for b in (5.0, 100.0, 10.0))
+    feats = lemma_features(qd, qdd, j)
+    truth = np.array([0.5, 0.0, 0.2, 0.01, 0.0, 0.3])
+    bound = feats @ truth
+    kappa = fit_kappa(feats, bound)
+    assert np.all(kappa >= 0) and np.all(feats @ kappa >= bound - 1e-9)
+    assert np.allclose(kappa, truth, atol=1e-6)  # the tightest envelope of an exact form is that form

@@ -18,7 +18,7 @@ import numpy as np
 from ..description.checks import expand
 from ..errors import AnalysisError
 from . import loop
-from .gainbound import gain_bound, gain_bound_along
+from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along
 from .references import from_section, max_derivatives
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
@@ -286,7 +286,8 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
         summary += (f": short on {', '.join(desc.joints[k].name for k in short)} "
                     "(a sufficient condition; F s and the boundary layer may still cope)")
     return Check(name, "pass" if ok else "warn", summary,
-                 {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk, "motion": motion})
+                 {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk, "motion": motion,
+                  "kappa_terms": list(LEMMA_TERMS), "kappa": b.kappa})
 
 
 # --------------------------------------------------------------------------- the report

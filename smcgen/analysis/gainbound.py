@@ -39,6 +39,29 @@ class GainBound:
     K: np.ndarray
     jerk: np.ndarray  # the |q⃛_r| bound used (n,)
     samples: int
+    kappa: np.ndarray | None = None  # (n, 6) coefficients of LEMMA_TERMS fitted over the samples
+
+
+# The terms of η in Lemmas 5-6 (q̈_r = q̈ on the surface, so the α2 term is ‖q̇‖‖q̈‖).
+LEMMA_TERMS = ("1", "|qd|", "|qd|^2", "|qdd|", "|qd| |qdd_r|", "|qddd_r|")
+
+
+def lemma_features(qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray) -> np.ndarray:
+    """(count, 6): the LEMMA_TERMS at each sample (Euclidean norms of (count, n) rows)."""
+    v, a, j = (np.linalg.norm(x, axis=1) for x in (qd, qdd, jerk))
+    return np.column_stack([np.ones_like(v), v, v**2, a, v * a, j])
+
+
+def fit_kappa(features: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    """Non-negative κ (6,) with features @ κ >= bound at every sample, smallest on average:
+    the Lemma's form η = κ0 + κ1‖q̇‖ + ... fitted as an envelope of the sampled |δ_j| (a linear
+    programme). NaN when the solver fails."""
+    from scipy.optimize import linprog
+
+    scale = np.maximum(features.max(axis=0), 1e-12)  # conditioning: every column in [0, 1]
+    f = features / scale
+    res = linprog(f.mean(axis=0), A_ub=-f, b_ub=-bound, bounds=[(0, None)] * f.shape[1], method="highs")
+    return res.x / scale if res.success else np.full(f.shape[1], np.nan)
 
 
 def truth_law(robot) -> Law:
@@ -96,12 +119,14 @@ def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) ->
     factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
     base = true_parameters(desc)
     delta, gain_ratio = model_error(robot, q, qd, qdd, j, [apply_factors(base, f, n) for f in factors])
+    feats = lemma_features(qd, qdd, j)
     return GainBound(
         eta=np.max(np.abs(delta), axis=0),
         K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
         K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
         jerk=jerk,
         samples=count,
+        kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),
     )
 
 
@@ -121,7 +146,9 @@ def gain_bound_along(robot, reference, duration: float, count: int, rng: np.rand
     base = true_parameters(desc)
     delta, gain_ratio = model_error(robot, states[:, 0], states[:, 1], states[:, 2], states[:, 3],
                                     [apply_factors(base, f, n) for f in factors])
+    feats = lemma_features(states[:, 1], states[:, 2], states[:, 3])
     return GainBound(
+        kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),
         eta=np.max(np.abs(delta), axis=0),
         K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
         K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
