@@ -46,7 +46,7 @@ def run(args: list[str], env: dict[str, str]) -> tuple[float, dict]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--samples", type=int, default=TARGET_SAMPLES)
-    ap.add_argument("--runner", choices=["auto", "batch", "python"], default="auto")
+    ap.add_argument("--runner", choices=["auto", "batch", "vector", "python"], default="auto")
     ap.add_argument("--python-samples", type=int, default=8, help="samples actually run with the python runner")
     ap.add_argument("--full", action="store_true", help="run every sample even with the python runner")
     ap.add_argument("--json", type=Path, default=None, help="write the figures here too")
