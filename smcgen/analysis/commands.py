@@ -233,7 +233,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 @click.option("--connect-timeout", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True,
               help="Seconds to wait for the Dask scheduler.")
 @click.option("--workers", type=click.IntRange(min=1), default=None,
-              help="Local worker processes for the python runner (default: all cores).")
+              help="Local worker processes for the vector and python runners (default: all cores; the batch runner threads in C on all cores).")
 @click.option("--runner", type=click.Choice(["auto", "batch", "vector", "python"]), default="auto", show_default=True,
               help="batch: the generated C batch simulator; vector: the controller binding around compiled "
                    "plants advanced together (RK4); python: the reference integrator (slow); "
