@@ -14,10 +14,12 @@ def controller_for(robot_file: Path, robot, folder: Path | None, build_into: Pat
     from ..bind.runtime import load_controller
     from ..pipeline import build, input_hash
 
+    # Absolute paths: the compile step runs in other working folders, and Dask workers too.
     if folder is None:
-        return load_controller(build(robot_file, out=build_into))
+        return load_controller(Path(build(robot_file, out=Path(build_into).resolve())).resolve())
+    folder = Path(folder).resolve()
     try:
-        manifest = json.loads((Path(folder) / "manifest.json").read_text())
+        manifest = json.loads((folder / "manifest.json").read_text())
     except (OSError, ValueError) as err:
         raise AnalysisError(f"{folder}: not a generated smcgen folder ({err})") from None
     if manifest.get("input_hash") != input_hash(robot.description):
