@@ -103,13 +103,14 @@ def campaign_figure(errors: np.ndarray, bound: np.ndarray | None, names: list[st
     n = errors.shape[1]
     fig, axes = plt.subplots(1, n, figsize=(4.5 * n, 3.4), squeeze=False)
     for j, ax in enumerate(axes[0]):
-        finite = errors[np.isfinite(errors[:, j]), j]
+        finite = 1e3 * errors[np.isfinite(errors[:, j]), j]  # mrad: readable tick labels
         ax.hist(finite, bins=40, color="tab:blue", alpha=0.8)
         if bound is not None:
-            ax.axvline(bound[j], color="tab:red", label="requirement")
+            ax.axvline(1e3 * bound[j], color="tab:red", label="requirement")
             ax.legend(fontsize=8)
         ax.set_title(names[j], fontsize=9, loc="left")
-        ax.set_xlabel("max |e| after the transient [rad]")
+        ax.set_xlabel("max |e| after the transient [mrad]")
+        ax.locator_params(axis="x", nbins=6)
     axes[0, 0].set_ylabel("runs")
     fig.suptitle(f"robustness: {errors.shape[0]} runs")
     fig.tight_layout()
