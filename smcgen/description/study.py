@@ -12,7 +12,7 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
-from .checks import KeyedValueError, plural
+from .checks import KeyedValueError, moving, plural
 
 Real = Annotated[float, Strict()]
 Positive = Annotated[float, Strict(), Field(gt=0)]
@@ -148,8 +148,13 @@ def _check_factors(section: Any, key: str, n: int, kind: str) -> None:
 
 
 def check_study(robot: Any) -> Any:
-    """Per-joint lengths and actuator-specific keys of the analysis sections."""
-    n, kind = len(robot.joints), robot.joints[0].actuator.type
+    """Per-joint lengths (moving joints: the entries of q) and actuator-specific keys."""
+    joints = [j for _, j in moving(robot)]
+    if not joints:
+        return robot  # the robot's own checks report this
+    n = len(joints)
+    kinds = {j.actuator.type for j in joints if j.actuator is not None}
+    kind = kinds.pop() if len(kinds) == 1 else "mixed"
     if robot.uncertainty is not None:
         _check_factors(robot.uncertainty, "uncertainty", n, kind)
     sc = robot.scenario
