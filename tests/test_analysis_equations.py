@@ -102,3 +102,46 @@ def test_equations_cli_latex_and_markdown(tmp_path):
     assert "\\begin{bmatrix}" in out.read_text() and "\\sin" in out.read_text()
     md = smcgen_cli("equations", str(TORQUE_LEG), "--numeric", "--time-budget", "0")
     assert md.returncode == 0 and "## Mass matrix" in md.stdout and "not simplified" in md.stderr
+
+
+TREE = """
+version: 1
+name: tree3
+gravity: [0.3, 0, -9.81]
+joints:
+  - {name: waist, type: revolute, axis: [0, 0, 1], xyz: [0, 0, 0.1],
+     body: {mass: 2.0, com: [0.01, 0, 0.05], inertia: {ixx: 0.02, iyy: 0.03, izz: 0.025, ixy: 0.001}},
+     friction: {viscous: 0.1}, limits: {position: [-2, 2], velocity: 3, acceleration: 50},
+     actuator: {type: torque, torque: {min: -20, max: 20}}}
+  - {name: bracket, type: fixed, parent: waist, xyz: [0, 0.05, 0.2], rpy: [0.2, 0, 0.1],
+     body: {mass: 0.5, com: [0, 0, 0.02], inertia: {ixx: 0.001, iyy: 0.001, izz: 0.001}}}
+  - {name: arm, type: revolute, parent: bracket, axis: [0, 1, 0], xyz: [0, 0.02, 0.05],
+     body: {mass: 1.0, com: [0.15, 0, 0], inertia: {ixx: 0.001, iyy: 0.008, izz: 0.008}},
+     limits: {position: [-2, 2], velocity: 3, acceleration: 50},
+     actuator: {type: torque, torque: {min: -20, max: 20}}}
+  - {name: slide, type: prismatic, parent: waist, axis: [1, 0, 0], xyz: [0, -0.1, 0.1],
+     body: {mass: 0.7, com: [0, 0, -0.03], inertia: {ixx: 0.002, iyy: 0.002, izz: 0.001}},
+     limits: {position: [-0.2, 0.2], velocity: 1, acceleration: 20},
+     actuator: {type: torque, torque: {min: -20, max: 20}}}
+controller: {lambda: 10, F: 2, K: 1, phi: 0.5, sample_time: 0.001, measured: [q, qd]}
+"""
+
+
+def test_numeric_form_of_a_tree_with_fixed_and_prismatic_joints(tmp_path):
+    """Branches (two children of the waist), a fixed bracket merged on load, a prismatic joint,
+    gravity off-axis: the SymPy form equals the CasADi model."""
+    import smcgen
+
+    path = tmp_path / "tree3.yaml"
+    path.write_text(TREE, encoding="utf-8")
+    model = smcgen.load(path)
+    assert model.n == 3
+    eq = derive(load_description(path), numeric=True)
+    f = sp.lambdify([eq.q, eq.qd], [eq.M, eq.C, eq.G], "numpy")
+    rng = np.random.default_rng(8)
+    for _ in range(5):
+        q, qd = rng.uniform(-1, 1, 3) * [2, 2, 0.2], rng.uniform(-2, 2, 3)
+        M, C, G = (np.asarray(x, dtype=float) for x in f(q, qd))
+        assert np.allclose(M, model.M(q), rtol=1e-12, atol=1e-14)
+        assert np.allclose(C, model.C(q, qd), rtol=1e-12, atol=1e-14)
+        assert np.allclose(G.ravel(), model.G(q), rtol=1e-12, atol=1e-12)

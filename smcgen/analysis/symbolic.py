@@ -79,7 +79,10 @@ def _param(value: float, name: str, numeric: bool, table: dict[sp.Symbol, float]
 
 
 def derive(robot: Robot, numeric: bool = False) -> Equations:
-    """M, C, G of a serial chain of at most MAX_JOINTS joints, unsimplified."""
+    """M, C, G of a chain or tree of at most MAX_JOINTS moving joints, unsimplified.
+
+    `robot` as loaded (fixed joints merged into their parents); parents precede children.
+    """
     n = len(robot.joints)
     if n > MAX_JOINTS:
         raise AnalysisError(f"{robot.name}: closed forms are given for up to {MAX_JOINTS} joints (this robot has {n})")
@@ -90,21 +93,26 @@ def derive(robot: Robot, numeric: bool = False) -> Equations:
     gnorm = float(np.linalg.norm(gvec))
     g = (_param(gnorm, "g", numeric, table) * _unit(gvec)) if gnorm > 0 else sp.zeros(3, 1)
     qv = sp.Matrix(q)
-    r_prev, p_prev = sp.eye(3), sp.zeros(3, 1)
+    index = {j.name: k for k, j in enumerate(robot.joints)}
+    parent = [index.get(j.parent, -1) if j.parent is not None else k - 1 for k, j in enumerate(robot.joints)]
+    frames: list[tuple[sp.Matrix, sp.Matrix]] = []  # (R, p) of each body, world frame
     z_axes: list[sp.Matrix] = []
     M = sp.zeros(n, n)
     V = sp.Integer(0)
     for k, j in enumerate(robot.joints):
         idx = k + 1
+        r_prev, p_prev = frames[parent[k]] if parent[k] >= 0 else (sp.eye(3), sp.zeros(3, 1))
         r_joint = r_prev * _rpy(j.rpy)
         p_joint = p_prev + r_prev * sp.Matrix([exact(v) for v in j.xyz])
         axis = _unit(j.axis)
         z = r_joint * axis
-        if j.type == "revolute":
+        revolute = j.type != "prismatic"
+        if revolute:
             r_body, p_body = r_joint * _rotation(axis, q[k]), p_joint
         else:
             r_body, p_body = r_joint, p_joint + z * q[k]
-        z_axes.append(z if j.type == "revolute" else sp.zeros(3, 1))
+        frames.append((r_body, p_body))
+        z_axes.append(z if revolute else sp.zeros(3, 1))
         b = j.body
         mass = _param(b.mass, f"m_{idx}", numeric, table)
         com = sp.Matrix([_param(c, f"c_{idx}{a}", numeric, table) for c, a in zip(b.com, "xyz")])
@@ -114,13 +122,14 @@ def derive(robot: Robot, numeric: bool = False) -> Equations:
         p_c = p_body + r_body * com
         j_v = p_c.jacobian(qv)
         j_w = sp.zeros(3, n)
-        for a in range(k + 1):  # a serial chain: every earlier joint is an ancestor
+        a = k
+        while a >= 0:  # the joints between this body and the base turn it
             j_w[:, a] = z_axes[a]
+            a = parent[a]
         M += mass * j_v.T * j_v + j_w.T * (r_body * inertia * r_body.T) * j_w
         V -= mass * (g.T * p_c)[0, 0]
         arm = _param(j.armature, f"a_{idx}", numeric, table)
         M[k, k] += arm
-        r_prev, p_prev = r_body, p_body
     G = sp.Matrix([sp.diff(V, qi) for qi in q])
     C = christoffel(M, q, qd)
     return Equations(robot.name, tuple(j.name for j in robot.joints), q, qd, M, C, G, table, False,
