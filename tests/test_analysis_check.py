@@ -161,3 +161,25 @@ def test_fitted_kappa_envelopes_the_samples_and_recovers_a_known_form():
     kappa = fit_kappa(feats, bound)
     assert np.all(kappa >= 0) and np.all(feats @ kappa >= bound - 1e-9)
     assert np.allclose(kappa, truth, atol=1e-6)  # the tightest envelope of an exact form is that form
+
+
+def test_urdf_based_files_take_the_analysis_sections(tmp_path):
+    """The sections pass through the URDF expansion; their lengths count the moving joints."""
+    from robots import EXAMPLES
+
+    from smcgen.description import load_description
+    from smcgen.errors import DescriptionError
+
+    src = EXAMPLES / "ur5_torque.yaml"
+    text = src.read_text(encoding="utf-8")
+    assert "urdf: urdf/" in text  # relative to the example: made absolute for the copies here
+    text = text.replace("urdf: urdf/", f"urdf: {src.parent}/urdf/", 1)
+    base = tmp_path / "ur5.yaml"
+    base.write_text(text + "\nuncertainty: {mass: [0.1, 0.1, 0.1, 0.1, 0.1, 0.2]}\n"
+                    "scenario: {duration: 1.0, reference: {type: step, target: 0.1}}\n", encoding="utf-8")
+    desc = load_description(base)
+    assert desc.uncertainty.mass[-1] == 0.2 and desc.scenario.reference.type == "step"
+    bad = tmp_path / "ur5_bad.yaml"
+    bad.write_text(text + "\nuncertainty: {mass: [0.1, 0.1]}\n", encoding="utf-8")
+    with pytest.raises(DescriptionError, match="uncertainty.mass: has 2 values but the robot has 6 joints"):
+        load_description(bad)
