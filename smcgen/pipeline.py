@@ -21,10 +21,16 @@ from .model.actuators import capacity_problem
 from .model.robot import RobotModel
 
 
+ANALYSIS_KEYS = {"uncertainty", "scenario", "requirements"}
+
+
 def input_hash(description: Robot) -> str:
     """Hash of the validated description: formatting and comments of the file do not count."""
-    # Without an observer its (None) key is left out, so full-state hashes did not change with it.
-    skip = {"controller": {"observer"}} if description.controller.observer is None else None
+    # The analysis sections (uncertainty, scenario, requirements) do not change the code. Without
+    # an observer its (None) key is left out, so full-state hashes did not change with it.
+    skip: dict = {key: True for key in ANALYSIS_KEYS}
+    if description.controller.observer is None:
+        skip["controller"] = {"observer"}
     canonical = description.model_dump_json(by_alias=True, exclude=skip)
     return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()
 

@@ -1,0 +1,157 @@
+"""A suggested lower bound for K from the declared uncertainty (Lemmas 5-6, equations.md §3.1).
+
+On the surface (s = 0) the closed loop is M ṡ + C s = -Φ F s - Φ K sat(s/φ) + δ with
+
+    relative degree 3:  δ = Φ (M̂ q⃛_r + Ĉ q̈_r + Ĥ) - (M q⃛_r + C q̈_r + H)
+    relative degree 2:  δ = (M̂ - M) q̈_r + (Ĉ - C) q̇_r + Ĝ - G + F̂_v - F_v
+
+and V̇ < 0 outside the boundary layer needs Φ_jj K_jj ≥ |δ_j|. Lemmas 5-6 bound |δ| by
+η = κ0 + κ1‖q̇‖ + κ2‖q̇‖² + κ3‖q̈‖ + α2‖q̇‖‖q̈_r‖ + α1‖q⃛_r‖ over the motion limits; here η is
+estimated by sampling instead of by the κ's: motion states uniform in the joint range and
+the velocity/acceleration limits (q̈_r = q̈ on the surface, |q⃛_r| up to the reference's jerk), each
+paired with a plant drawn in the declared uncertainty box (half of them at its vertices).
+
+Both sides are evaluated with the controller's own law (CasADi): the nominal one as generated,
+and the same law built with the true structure and given the drawn plant parameters, with the
+reference set to the state itself so that e = ė = ë = 0 and the law returns exactly the model
+terms (F s and K sat(s/φ) vanish).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..control.law import Law, build_law
+from ..description.schema import Nominal
+from .parameters import Params, apply_factors, draw_factors, true_parameters
+from .sampling import Box, configurations, symmetric
+
+
+@dataclass(frozen=True)
+class GainBound:
+    """Per joint (n,): eta = max sampled |δ_j|, K_needed = max |δ_j| / Φ_jj, K the configured gain."""
+
+    eta: np.ndarray
+    K_needed: np.ndarray
+    K: np.ndarray
+    jerk: np.ndarray  # the |q⃛_r| bound used (n,)
+    samples: int
+    kappa: np.ndarray | None = None  # (n, 6) coefficients of LEMMA_TERMS fitted over the samples
+
+
+# The terms of η in Lemmas 5-6 (q̈_r = q̈ on the surface, so the α2 term is ‖q̇‖‖q̈‖).
+LEMMA_TERMS = ("1", "|qd|", "|qd|^2", "|qdd|", "|qd| |qdd_r|", "|qddd_r|")
+
+
+def lemma_features(qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray) -> np.ndarray:
+    """(count, 6): the LEMMA_TERMS at each sample (Euclidean norms of (count, n) rows)."""
+    v, a, j = (np.linalg.norm(x, axis=1) for x in (qd, qdd, jerk))
+    return np.column_stack([np.ones_like(v), v, v**2, a, v * a, j])
+
+
+def fit_kappa(features: np.ndarray, bound: np.ndarray) -> np.ndarray:
+    """Non-negative κ (6,) with features @ κ >= bound at every sample, smallest on average:
+    the Lemma's form η = κ0 + κ1‖q̇‖ + ... fitted as an envelope of the sampled |δ_j| (a linear
+    programme). NaN when the solver fails."""
+    from scipy.optimize import linprog
+
+    scale = np.maximum(features.max(axis=0), 1e-12)  # conditioning: every column in [0, 1]
+    f = features / scale
+    res = linprog(f.mean(axis=0), A_ub=-f, b_ub=-bound, bounds=[(0, None)] * f.shape[1], method="highs")
+    return res.x / scale if res.success else np.full(f.shape[1], np.nan)
+
+
+def truth_law(robot) -> Law:
+    """The law built with the true model's structure (no reduced nominal options)."""
+    desc = robot.description
+    full = desc.model_copy(update={"controller": desc.controller.model_copy(update={"nominal": Nominal()})})
+    return build_law(full, robot.kinematics)
+
+
+def _evaluate(law: Law, y: np.ndarray, ref: np.ndarray, params: list[Params]) -> np.ndarray:
+    """u_raw (count, n) of `law` at y (count, ny), ref (count, nref), one parameter set per row."""
+    count = y.shape[0]
+    mapped = law.function.map(count)
+    args = [np.column_stack([np.asarray(p[f.name], dtype=float).reshape(f.size) for p in params])
+            for f in law.layout.fields]
+    u, _ = mapped(y.T, ref.T, *args)
+    return np.asarray(ca.DM(u).full()).T
+
+
+def _law_params(law: Law, values: Params) -> Params:
+    """The law's field values: defaults (gains, limits) overridden by `values` where named."""
+    out = {f.name: np.array(f.default, dtype=float) for f in law.layout.fields}
+    out.update({k: v for k, v in values.items() if k in out})
+    return out
+
+
+def model_error(robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray,
+                plants: list[Params]) -> tuple[np.ndarray, np.ndarray]:
+    """δ and Φ (count, n) each, on the surface at states q, qd, qdd (count, n), q⃛_r = jerk
+    (count, n), against one true plant parameter set per state (see the module doc)."""
+    count = q.shape[0]
+    nominal, truth = robot.control_law, truth_law(robot)
+    rd = nominal.relative_degree
+    y = np.hstack([q, qd, qdd][:rd])
+    ref = np.hstack([q, qd, qdd, jerk])  # e = ė = ë = 0: s = 0, q̈_r = q̈, q⃛_r = jerk (RD3)
+    nominal_params = _law_params(nominal, {})
+    u_nom = _evaluate(nominal, y, ref, [nominal_params] * count)
+    u_true = _evaluate(truth, y, ref, [_law_params(truth, p) for p in plants])
+    if rd == 3:
+        j_true = np.array([p["J"] for p in plants])
+        return j_true * (u_nom - u_true), j_true / nominal_params["J"]  # Φ = J / Ĵ
+    return u_nom - u_true, np.ones_like(u_nom)
+
+
+def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) -> GainBound:
+    """Sampled estimate of η and of the K it needs (see the module doc); jerk (n,) bounds |q⃛_r|."""
+    desc, n = robot.description, robot.n
+    box = Box.of(desc)
+    q = configurations(box, count, rng)
+    qd = symmetric(box.qd_max, count, rng)
+    qdd = symmetric(box.qdd_max, count, rng)
+    jerk = np.asarray(jerk, dtype=float)
+    j = symmetric(jerk, count, rng) if np.any(jerk > 0) else np.zeros((count, n))
+    half = count // 2
+    factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
+    base = true_parameters(desc)
+    delta, gain_ratio = model_error(robot, q, qd, qdd, j, [apply_factors(base, f, n) for f in factors])
+    feats = lemma_features(qd, qdd, j)
+    return GainBound(
+        eta=np.max(np.abs(delta), axis=0),
+        K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
+        K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
+        jerk=jerk,
+        samples=count,
+        kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),
+    )
+
+
+def _offset(robot, name: str) -> slice:
+    a, size = robot.control_law.layout.offsets()[name]
+    return slice(a, a + size)
+
+
+def gain_bound_along(robot, reference, duration: float, count: int, rng: np.random.Generator) -> GainBound:
+    """As :func:`gain_bound`, with the states on the reference itself at uniform random times:
+    the K that the declared task needs when tracking it, rather than the whole motion box."""
+    desc, n = robot.description, robot.n
+    ts = rng.uniform(0.0, duration, size=count)
+    states = np.array([np.stack(reference(float(t))) for t in ts])  # (count, 4, n)
+    half = count // 2
+    factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
+    base = true_parameters(desc)
+    delta, gain_ratio = model_error(robot, states[:, 0], states[:, 1], states[:, 2], states[:, 3],
+                                    [apply_factors(base, f, n) for f in factors])
+    feats = lemma_features(states[:, 1], states[:, 2], states[:, 3])
+    return GainBound(
+        kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),
+        eta=np.max(np.abs(delta), axis=0),
+        K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
+        K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
+        jerk=np.max(np.abs(states[:, 3]), axis=0),
+        samples=count,
+    )
