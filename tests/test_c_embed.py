@@ -10,6 +10,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from c_support import STRICT, check, require, run
 from robots import PNEUMATIC_LEG, SHIPPED
@@ -28,7 +29,15 @@ def test_example_main_builds_strict_and_runs(builds, tmp_path, cc, name):
     proc = check(run([exe, "50"]))
     m = LINE.match(proc.stdout.strip())
     assert m, proc.stdout
-    assert int(m.group(1)) == 50 and int(m.group(2)) == 0 and float(m.group(5)) == 0.0
+    # At rest at q = 0 with a zero reference the command is the law's there: zero for the legs
+    # (gravity has no moment at q = 0), a rounding-level value for a UR5 (its frames are written
+    # with rounded quarter turns), so compare with the CasADi law, printed to 9 digits.
+    model = builds.model(name)
+    u_raw = model.law(np.zeros(model.control_law.ny), np.zeros(model.control_law.nref))[0][0]
+    lo, hi = model.default_params()["u_min"][0], model.default_params()["u_max"][0]
+    expected = min(max(u_raw, lo), hi)
+    assert int(m.group(1)) == 50 and int(m.group(2)) == 0
+    assert float(m.group(5)) == pytest.approx(expected, rel=1e-8, abs=0.0)
 
 
 def test_example_loop_keeps_its_period(builds, tmp_path):

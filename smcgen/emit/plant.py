@@ -22,7 +22,8 @@ import numpy as np
 
 from .. import naming
 from ..control.params import ParamField, ParamLayout
-from ..model.rigid import RigidParams, coriolis, friction, mass_matrix_and_potential, true_params
+from ..model.recursive import Recursive
+from ..model.rigid import RigidParams, friction, true_params
 from ..model.robot import RobotModel
 from .cexpr import DOUBLE, CFunction, emit_function
 
@@ -115,9 +116,11 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
     q, qd = x[:n], x[n : 2 * n]
     tau = x[2 * n :] if pneumatic else u
     kin = robot.kinematics
-    m, potential = mass_matrix_and_potential(kin, rigid, q)
-    g = ca.gradient(potential, q)
-    bias = ca.mtimes(coriolis(m, q, qd), qd) + g + friction(kin, rigid, qd)
+    # The recursive model (as the controller's): the direct Lagrange expansion with symbolic
+    # parameters grows far too fast for 6-12 joints (13,000 operations for a UR5's rhs).
+    rec = Recursive(kin, rigid)
+    m = rec.mass_matrix(q)
+    bias = rec.tau(q, qd, ca.SX.zeros(n)) + friction(kin, rigid, qd)  # C qd + G + Fv
     qdd = spd_solve(m, tau - bias)
     parts = [qd, qdd]
     if pneumatic:
@@ -125,8 +128,7 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
     xdot = ca.vertcat(*parts)
     blocks = {"q": q, "qd": qd, "qdd": qdd}
     y = ca.vertcat(*[blocks[b] for b in measured])
-    _, pot0 = mass_matrix_and_potential(kin, rigid, q0)
-    rest = ca.vertcat(q0, ca.SX.zeros(n), *([ca.gradient(pot0, q0)] if pneumatic else []))
+    rest = ca.vertcat(q0, ca.SX.zeros(n), *([rec.gravity_torque(q0)] if pneumatic else []))
 
     real = "double"
     sym = lambda q_: naming.symbol(robot.name, q_)  # noqa: E731
