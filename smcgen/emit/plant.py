@@ -116,9 +116,7 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
     q, qd = x[:n], x[n : 2 * n]
     tau = x[2 * n :] if pneumatic else u
     kin = robot.kinematics
-    # The recursive model (as the controller's): the direct Lagrange expansion with symbolic
-    # parameters grows far too fast for 6-12 joints (13,000 operations for a UR5's rhs).
-    rec = Recursive(kin, rigid)
+    rec = Recursive(kin, rigid)  # recursive, so the plant stays small for 6-12 joints too
     m = rec.mass_matrix(q)
     bias = rec.tau(q, qd, ca.SX.zeros(n)) + friction(kin, rigid, qd)  # C qd + G + Fv
     qdd = spd_solve(m, tau - bias)

@@ -286,10 +286,13 @@ int main(int argc, char **argv)
             SMC(params_default)(&c.params);
         }
         for (i = 0; i < NY; ++i) {
-            y[i] = to_real(clean || mode < 0.5 ? 0.5 * moderate() : wild());
+            /* A share of near-rest states: on a 6-joint arm almost every moderate random
+             * state saturates some joint, and the unsaturated path must be exercised too. */
+            y[i] = to_real(mode < 0.1 ? 1e-3 * moderate() : clean || mode < 0.5 ? 0.5 * moderate() : wild());
         }
         for (i = 0; i < NREF; ++i) {
-            ref[i] = to_real(clean || mode < 0.5 ? 0.5 * moderate() : (uniform() < 0.1 ? wild() : moderate()));
+            ref[i] = to_real(mode < 0.1 ? 1e-3 * moderate()
+                             : clean || mode < 0.5 ? 0.5 * moderate() : (uniform() < 0.1 ? wild() : moderate()));
         }
         finite_in = finite_all(y, NY) && finite_all(ref, NREF);
         memcpy(held, c.u, sizeof(held));
