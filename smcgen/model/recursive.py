@@ -56,13 +56,10 @@ def body_inertias(kin: Kinematics, par: RigidParams) -> list[BodyInertia]:
         m = ca.SX(par.mass[k])
         c = ca.vertcat(*[ca.SX(par.com[3 * k + i]) for i in range(3)])
         ixx, ixy, ixz, iyy, iyz, izz = (ca.SX(par.inertia[6 * k + i]) for i in range(6))
-        # Parallel axis: I_O = I_c + m (|c|^2 1 - c c^T), written entry by entry so that the
-        # symmetric entries are computed once (matters when the parameters are symbols).
-        sq = [c[i] * c[i] for i in range(3)]
-        dxx, dyy, dzz = (ixx + m * (sq[1] + sq[2]), iyy + m * (sq[0] + sq[2]), izz + m * (sq[0] + sq[1]))
-        dxy, dxz, dyz = (ixy - m * (c[0] * c[1]), ixz - m * (c[0] * c[2]), iyz - m * (c[1] * c[2]))
-        io = ca.vertcat(ca.horzcat(dxx, dxy, dxz), ca.horzcat(dxy, dyy, dyz), ca.horzcat(dxz, dyz, dzz))
-        out.append(BodyInertia(m, m * c, io))
+        ic = ca.vertcat(ca.horzcat(ixx, ixy, ixz), ca.horzcat(ixy, iyy, iyz), ca.horzcat(ixz, iyz, izz))
+        cx = _skew(c)
+        # Parallel axis: I_O = I_c - m [c]x [c]x.
+        out.append(BodyInertia(m, m * c, ic - m * ca.mtimes(cx, cx)))
     return out
 
 
