@@ -74,7 +74,10 @@ def test_non_finite_signal_holds_the_last_command_and_recovers(ctl):
 def test_huge_finite_inputs_overflow_to_numeric_and_hold(ctl):
     rng = np.random.default_rng(2)
     held = ctl.step(*ordinary(ctl, rng)).copy()
-    huge = 1e300 if ctl.precision == "double" else 3e38
+    # Near the largest finite value, so that even a law linear in the state overflows (a reduced
+    # nominal model, e.g. hydraulic_arm_b2's H-hat = 0 with C-hat at q_med = 0, has no product of
+    # states: 1e300 only gives 1e305 there, finite); s = edd + lambda1 ed + lambda2 e overflows.
+    huge = 1e308 if ctl.precision == "double" else 3e38
     u = ctl.step(np.full(ctl.ny, huge), np.zeros(ctl.nref))
     assert ctl.status & STATUS_NUMERIC and not ctl.status & STATUS_BAD_INPUT
     assert not np.all(np.isfinite(ctl.u_raw))  # the intermediate really was non-finite
@@ -124,9 +127,14 @@ def test_inverted_limits_are_bad_params_and_open_limits_are_allowed(ctl):
     ctl.reset()  # reset with invalid limits still gives a finite held command
     assert np.all(np.isfinite(ctl.u))
     ctl.params.u_min, ctl.params.u_max = -np.inf, np.inf
-    y, ref = np.full(ctl.ny, 0.3), np.full(ctl.nref, -0.3)
-    u = ctl.step(y, ref)
-    assert ctl.status == 0 and np.array_equal(u, ctl.u_raw) and np.all(np.isfinite(u))
+    # Errors large enough to command beyond the old limits (a hydraulic valve's gain is high:
+    # hydraulic_arm_b2 needs e of a few rad for more than 1 V).
+    for size in (0.3, 3.0, 30.0):
+        y, ref = np.full(ctl.ny, size), np.full(ctl.nref, -size)
+        u = ctl.step(y, ref)
+        assert ctl.status == 0 and np.array_equal(u, ctl.u_raw) and np.all(np.isfinite(u))
+        if np.max(np.abs(u)) > np.max(np.abs(hi)):
+            break
     assert np.max(np.abs(u)) > np.max(np.abs(hi))  # really beyond the old limits
     # limits tightened while the inputs are bad: the held command is clipped into them
     ctl.params.u_min, ctl.params.u_max = lo / 4, hi / 4

@@ -13,9 +13,10 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
+from ..model.actuators import constant_gain, input_gain, third_order_be
 from ..model.recursive import Recursive
 from ..model.rigid import Kinematics, friction
-from .params import ParamLayout, layout_of, nominal_rigid, relative_degree
+from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
 
 
 @dataclass(frozen=True)
@@ -38,11 +39,22 @@ def switch(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
     return ca.if_else(x > 1, 1, ca.if_else(x < -1, -1, x))
 
 
+def median_configuration(robot: Robot) -> np.ndarray:
+    """q_med (n,): the median of each joint's range, i.e. its midpoint (a uniform q over the range).
+
+    The 'median' reduced model evaluates M-hat and C-hat there (§3.1, the chapter's "median
+    values"): M-hat = M(q_med), C-hat = C(q_med, qd), constant in q.
+    """
+    # A continuous joint has no range: its median is taken as 0.
+    return np.array([0.0 if j.limits.position is None else 0.5 * sum(j.limits.position) for j in robot.joints])
+
+
 class NominalModel:
     """The controller's model of the robot as matrix-free products (equations.md §3.1).
 
     Each product takes and returns (n,) SX; the reduced options replace M-hat by a constant
-    diagonal (so dM-hat/dt = 0) or drop C-hat (and dC-hat/dt). Products are built from the
+    diagonal or by M-hat(q_med) (so dM-hat/dt = 0), and drop C-hat (and dC-hat/dt) or take it
+    at q_med (then dC-hat/dt = C-hat(q_med, qdd), C being linear in qd). Products are built from the
     recursive Newton-Euler algorithm and its directional derivatives, never from matrices, so
     the law stays in the thousands of operations for 6-7 joints.
     """
@@ -52,11 +64,15 @@ class NominalModel:
         self.kin, self.par = kin, par
         self.q, self.qd, self.qdd = q, qd, qdd
         nom = robot.controller.nominal
+        self.m_mode, self.c_mode = nom.M, nom.C
         self.m_full, self.c_full = nom.M == "full", nom.C == "full"
         self.n = kin.n
-        if not self.m_full:
+        self.q_med = ca.SX(median_configuration(robot))
+        if nom.M == "constant_diagonal":
             q0 = np.asarray(nom.M_at if nom.M_at is not None else np.zeros(self.n), dtype=float)
             self.m0 = ca.diag(self.rec.mass_matrix(ca.SX(q0)))
+        elif nom.M == "median":
+            self.m_med = self.rec.mass_matrix(self.q_med)
 
     def _along(self, product, v: ca.SX, wrt: ca.SX, direction: ca.SX) -> ca.SX:
         """d/dt of product(w) along wrt' = direction, with w = v held fixed."""
@@ -65,6 +81,8 @@ class NominalModel:
 
     def m(self, v: ca.SX) -> ca.SX:
         """M-hat v."""
+        if self.m_mode == "median":
+            return ca.mtimes(self.m_med, v)
         return self.rec.mass_times(self.q, v) if self.m_full else self.m0 * v
 
     def m_dot(self, v: ca.SX) -> ca.SX:
@@ -75,10 +93,14 @@ class NominalModel:
 
     def c(self, v: ca.SX) -> ca.SX:
         """C-hat(q, qd) v."""
+        if self.c_mode == "median":
+            return self.rec.coriolis_times(self.q_med, self.qd, v)
         return self.rec.coriolis_times(self.q, self.qd, v) if self.c_full else ca.SX.zeros(self.n)
 
     def c_dot(self, v: ca.SX) -> ca.SX:
         """(dC-hat/dt) v along (qd, qdd)."""
+        if self.c_mode == "median":
+            return self.rec.coriolis_times(self.q_med, self.qdd, v)
         if not self.c_full:
             return ca.SX.zeros(self.n)
         x, xd = ca.vertcat(self.q, self.qd), ca.vertcat(self.qd, self.qdd)
@@ -119,9 +141,30 @@ class NominalModel:
             )
         return out
 
+    def tau_hat(self) -> ca.SX:
+        """M-hat qdd + C-hat qd + G-hat + Fv-hat (n,) of the full (scaled) nominal model: the
+        torque it reconstructs from the measured state (the hydraulic valve inverse needs it)."""
+        return self.rec.tau(self.q, self.qd, self.qdd) + self.fv()
+
     def torque_term(self, qd_r: ca.SX, qdd_r: ca.SX) -> ca.SX:
         """M-hat qdd_r + C-hat qd_r + G-hat + Fv-hat (n,) (§3.2)."""
         return self.m(qdd_r) + self.c(qd_r) + self.g() + self.fv()
+
+
+def _command(robot: Robot, f: dict[str, ca.SX], model: NominalModel, rhs: ca.SX) -> ca.SX:
+    """i = rhs / (J-hat k-hat_o), per joint (0.3.5), (0.3.13).
+
+    Hydraulic, gain: full: J-hat(q, tau-hat, sgn i) with tau-hat = M-hat qdd + C-hat qd + G-hat
+    + Fv-hat, the torque the nominal model reconstructs from the state; sgn i = sgn(rhs) because
+    J-hat k-hat_o > 0. gain: constant: J_o k-hat_o, J_o = max J_p sqrt(P_s-hat) over the range.
+    Pneumatic: J-hat.
+    """
+    vals = nominal_actuators(robot, f)
+    if robot.controller.nominal.gain == "constant":
+        gain = constant_gain(robot, vals)
+    else:
+        gain = input_gain(robot, vals, model.q, model.tau_hat(), ca.sign(rhs))
+    return rhs / gain
 
 
 def build_law(robot: Robot, kin: Kinematics) -> Law:
@@ -143,8 +186,10 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
         qdd_r = r2 - f["lambda1"] * ed - f["lambda2"] * e
         qddd_r = r3 - f["lambda1"] * edd - f["lambda2"] * ed
         with_h = robot.controller.nominal.H == "full"
-        torque_rate = model.torque_rate_term(qdd_r, qddd_r, f["B"], f["E"], with_h)
-        u = (torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind)) / f["J"]
+        # Diagonals of B-hat, E-hat: constants (pneumatic) or B(q, qd), E(q) (hydraulic, §2.2).
+        b, e_diag = third_order_be(robot, nominal_actuators(robot, f), q, qd)
+        torque_rate = model.torque_rate_term(qdd_r, qddd_r, b, e_diag, with_h)
+        u = _command(robot, f, model, torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind))
     else:
         s = ed + f["lambda"] * e
         qd_r = r1 - f["lambda"] * e
