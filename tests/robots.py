@@ -15,6 +15,13 @@ UR5_TORQUE = EXAMPLES / "ur5_torque.yaml"  # the same UR5 with the default torqu
 HYDRAULIC_ARM = EXAMPLES / "hydraulic_arm.yaml"  # case study B1 (relative degree 3, hydraulic)
 HYDRAULIC_ARM_B2 = EXAMPLES / "hydraulic_arm_b2.yaml"  # case study B2: the chapter's reduced controller
 
+PNEUMATIC_LEG_OBSERVER = EXAMPLES / "pneumatic_leg_observer.yaml"  # case study A2: only q measured (§4)
+PNEUMATIC_LEG_REDUCED = EXAMPLES / "pneumatic_leg_reduced.yaml"  # case study A3: A2 on the reduced model
+
+# The position-only examples (observer, equations.md §4), by name. Built by the `builds` fixture;
+# to be moved into SHIPPED once generated/ holds their checked-in output.
+OBSERVED: dict[str, Path] = {"pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED}
+
 # Every shipped example, by name.
 SHIPPED: dict[str, Path] = {
     "pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LEG,

@@ -11,6 +11,7 @@ import casadi as ca
 
 from .. import naming
 from ..control.law import Law
+from ..control.observer import ObserverFunctions
 from ..control.params import ParamLayout, command_units
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
@@ -64,6 +65,28 @@ class EmitPlan:
     input_hash: str
     precision: Precision
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
+    observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
+
+
+@dataclass(frozen=True)
+class ObserverPlan:
+    """The observer's part of the C: one sub-step function, looped `substeps` times per sample."""
+
+    nx: int  # 3n: (q, qd, qdd)-hat
+    substeps: int
+    method: str
+    h: float  # sub-step [s]
+    substep: CFunction  # (xhat, y, u, *params) -> xhat_next
+    lambda3: str  # "constant" or "formula"
+
+
+def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
+    in_names = ["xhat", "y", "u", *(f.name for f in obs.layout.fields)]
+    c = emit_function(
+        obs.substep, naming.symbol(robot.name, "observer_substep"), in_names, ["xhat_next"], prec,
+        real=naming.symbol(robot.name, "real_t"),
+    )
+    return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant")
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
@@ -85,9 +108,14 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
     return ModelFunction(quantity, _DOCS[quantity], args, quantity, rows, cols, c)
 
 
-def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DOUBLE) -> EmitPlan:
+def make_plan(
+    robot: RobotModel, law: Law, input_hash: str, prec: Precision = DOUBLE, observer: ObserverFunctions | None = None
+) -> EmitPlan:
+    """observer: given, the step takes y = q only (NY = n) and runs the law on the estimate."""
     names = robot.joint_names
     rd = law.relative_degree
+    # With an observer only q is measured; the law's own y input is then the estimate.
+    measured = 1 if observer is not None else rd
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_units = command_units(robot.description)
     in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
@@ -98,13 +126,13 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
     return EmitPlan(
         robot=robot.name,
         n=robot.n,
-        ny=law.ny,
+        ny=measured * robot.n,
         nref=law.nref,
         relative_degree=rd,
         joint_names=names,
         sample_time=robot.description.controller.sample_time,
         switching=robot.description.controller.switching,
-        y=_signals(names, ang[:rd]),
+        y=_signals(names, ang[:measured]),
         ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
         u=tuple(Signal(f"u[{j}]", unit) for j, unit in zip(names, u_units)),
         params=law.layout,
@@ -112,5 +140,6 @@ def make_plan(robot: RobotModel, law: Law, input_hash: str, prec: Precision = DO
         law=law_c,
         input_hash=input_hash,
         precision=prec,
-        plant=make_plant(robot, law.ny),
+        plant=make_plant(robot, measured * robot.n),
+        observer=_observer_plan(robot, observer, prec) if observer is not None else None,
     )
