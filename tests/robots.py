@@ -20,7 +20,12 @@ PNEUMATIC_LEG_REDUCED = EXAMPLES / "pneumatic_leg_reduced.yaml"  # case study A3
 
 # The position-only examples (observer, equations.md §4), by name. Built by the `builds` fixture;
 # to be moved into SHIPPED once generated/ holds their checked-in output.
-OBSERVED: dict[str, Path] = {"pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED}
+HYDRAULIC_ARM_OBSERVER = EXAMPLES / "hydraulic_arm_observer.yaml"  # case study B1 with only q measured
+UR5_PNEUMATIC_OBSERVER = EXAMPLES / "ur5_pneumatic_observer.yaml"  # the UR5 with the observer (benchmark)
+OBSERVED: dict[str, Path] = {
+    "pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED,
+    "hydraulic_arm_observer": HYDRAULIC_ARM_OBSERVER, "ur5_pneumatic_observer": UR5_PNEUMATIC_OBSERVER,
+}
 
 # Every shipped example, by name.
 SHIPPED: dict[str, Path] = {

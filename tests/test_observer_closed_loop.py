@@ -278,3 +278,25 @@ def test_scenario_A2_in_float(builds, tmp_path_factory, record_property):
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 14 == 0)
+
+
+# --------------------------------------------------------------------------- B1 with only q measured
+
+
+def test_hydraulic_arm_with_the_observer_reaches_the_setpoint(builds, record_property):
+    """Issue 5, point 5: case study B1 (hydraulic arm, regulation from q = 0 to (0.15, 0.2) rad) with
+    only q measured and the A2 observer reaches within 2 % of the setpoint at t = 1.5 s
+    (measured: 0.004 % / 0.0007 %; 1.1 % / 0.09 % at 1.0 s)."""
+    name = "hydraulic_arm_observer"
+    ctl = builds.controller(name)
+    ctl.init()
+    ctl.reset()
+    q_d = np.array([0.15, 0.2])
+    traj = simulate(builds.model(name), ctl, lambda t: (q_d, 0.0, 0.0, 0.0), 1.5)
+    err = np.abs(traj.q[-1] - q_d) / q_d
+    text = f"B1 with the observer: error at 1.5 s {np.round(100 * err, 4).tolist()} % of the setpoint"
+    print("\n" + text)
+    record_property("figures", text)
+    assert traj.t[-1] == pytest.approx(1.5)
+    assert np.all(err <= 0.02)
+    assert np.all(np.abs(traj.u) <= 1.0) and np.all(traj.status & 14 == 0)  # the valve range is +-1 V
