@@ -12,6 +12,8 @@ __version__ = "0.1.0"
 
 from .bind.runtime import (
     STATUS_BAD_INPUT,
+    STATUS_BAD_PARAM,
+    STATUS_ERROR_MASK,
     STATUS_NUMERIC,
     STATUS_OK,
     STATUS_SATURATED,
@@ -25,6 +27,8 @@ from .pipeline import LoadedRobot, build, load
 
 __all__ = [
     "STATUS_BAD_INPUT",
+    "STATUS_BAD_PARAM",
+    "STATUS_ERROR_MASK",
     "STATUS_NUMERIC",
     "STATUS_OK",
     "STATUS_SATURATED",
