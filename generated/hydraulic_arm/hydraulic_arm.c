@@ -754,7 +754,8 @@ int hydraulic_arm_step(hydraulic_arm_ctl_t *c, const hydraulic_arm_real_t y[], c
         const hydraulic_arm_real_t v = (status & HYDRAULIC_ARM_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
         hydraulic_arm_real_t clipped = v;
         if (!(status & HYDRAULIC_ARM_STATUS_BAD_PARAM)) {
-            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
+            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= HYDRAULIC_ARM_STATUS_SATURATED;
             }

@@ -529,7 +529,8 @@ int hydraulic_arm_b2_step(hydraulic_arm_b2_ctl_t *c, const hydraulic_arm_b2_real
         const hydraulic_arm_b2_real_t v = (status & HYDRAULIC_ARM_B2_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
         hydraulic_arm_b2_real_t clipped = v;
         if (!(status & HYDRAULIC_ARM_B2_STATUS_BAD_PARAM)) {
-            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
+            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= HYDRAULIC_ARM_B2_STATUS_SATURATED;
             }

@@ -1042,7 +1042,8 @@ int pneumatic_leg_reduced_step(pneumatic_leg_reduced_ctl_t *c, const pneumatic_l
         const pneumatic_leg_reduced_real_t v = (status & PNEUMATIC_LEG_REDUCED_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
         pneumatic_leg_reduced_real_t clipped = v;
         if (!(status & PNEUMATIC_LEG_REDUCED_STATUS_BAD_PARAM)) {
-            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
+            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= PNEUMATIC_LEG_REDUCED_STATUS_SATURATED;
             }

@@ -601,7 +601,8 @@ int torque_leg_step(torque_leg_ctl_t *c, const torque_leg_real_t y[], const torq
         const torque_leg_real_t v = (status & TORQUE_LEG_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
         torque_leg_real_t clipped = v;
         if (!(status & TORQUE_LEG_STATUS_BAD_PARAM)) {
-            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
+            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= TORQUE_LEG_STATUS_SATURATED;
             }

@@ -8447,7 +8447,8 @@ int ur5_pneumatic_step(ur5_pneumatic_ctl_t *c, const ur5_pneumatic_real_t y[], c
         const ur5_pneumatic_real_t v = (status & UR5_PNEUMATIC_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
         ur5_pneumatic_real_t clipped = v;
         if (!(status & UR5_PNEUMATIC_STATUS_BAD_PARAM)) {
-            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
+            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= UR5_PNEUMATIC_STATUS_SATURATED;
             }

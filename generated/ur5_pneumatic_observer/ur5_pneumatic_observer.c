@@ -21569,7 +21569,8 @@ int ur5_pneumatic_observer_step(ur5_pneumatic_observer_ctl_t *c, const ur5_pneum
         const ur5_pneumatic_observer_real_t v = (status & UR5_PNEUMATIC_OBSERVER_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
         ur5_pneumatic_observer_real_t clipped = v;
         if (!(status & UR5_PNEUMATIC_OBSERVER_STATUS_BAD_PARAM)) {
-            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
+            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= UR5_PNEUMATIC_OBSERVER_STATUS_SATURATED;
             }

@@ -8188,7 +8188,8 @@ int ur5_torque_step(ur5_torque_ctl_t *c, const ur5_torque_real_t y[], const ur5_
         const ur5_torque_real_t v = (status & UR5_TORQUE_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
         ur5_torque_real_t clipped = v;
         if (!(status & UR5_TORQUE_STATUS_BAD_PARAM)) {
-            clipped = fmin(fmax(v, p->u_min[i]), p->u_max[i]);
+            /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
+            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= UR5_TORQUE_STATUS_SATURATED;
             }
