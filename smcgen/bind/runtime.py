@@ -73,7 +73,9 @@ class Controller:
         self.module = module
         self.manifest = manifest
         self._c = module.Controller()
-        self.step = self._c.step  # bound C method: no Python frame per call
+        # step(y (ny,), ref (nref,)) -> saturated command u (n,): the bound C method itself,
+        # so a call costs no Python frame.
+        self.step = self._c.step
         self.precision: str = manifest.get("precision", "double")
         self.params = Params(self._c, manifest["params"], DTYPES[self.precision])
         self.n: int = manifest["n"]
@@ -84,10 +86,6 @@ class Controller:
         # Position-only controllers carry the observer of equations.md §4 (nx = 3n), else None.
         self.observer: dict[str, Any] | None = manifest.get("observer")
         self.nx: int = self.observer["nx"] if self.observer else 0
-
-    def step(self, y: np.ndarray, ref: np.ndarray) -> np.ndarray:  # noqa: F811 (documentation)
-        """One control step: y (ny,), ref (nref,) -> saturated command u (n,)."""
-        return self._c.step(y, ref)
 
     def reset(self, xhat0: np.ndarray | None = None) -> None:
         """Clear the state (held command, outputs, status); parameters are kept.

@@ -12,7 +12,8 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, Strict
 
-from .checks import KeyedValueError, moving, plural
+from .checks import KeyedValueError, moving
+from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
 
 Real = Annotated[float, Strict()]
 Positive = Annotated[float, Strict(), Field(gt=0)]
@@ -127,15 +128,6 @@ class Requirements(_Frozen):
     max_saturated_share: Annotated[float, Strict(), Field(ge=0, le=1)] | None = Field(
         None, description="bound on the share of samples at the command limit (over the whole run)"
     )
-
-
-def _len_ok(value: Any, n: int, key: str) -> None:
-    if isinstance(value, list) and len(value) != n:
-        raise KeyedValueError(
-            key,
-            f"has {plural(len(value), 'value', 'values')} but the robot has {plural(n, 'joint', 'joints')} "
-            "(give one value, or one per joint)",
-        )
 
 
 def _check_factors(section: Any, key: str, n: int, kind: str) -> None:
