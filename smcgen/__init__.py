@@ -8,22 +8,28 @@
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
-from .bind.runtime import (
+from .bind.runtime import Controller, load_controller
+from .description import Robot, load_description
+from .errors import (
+    AnalysisError,
+    BatchError,
+    BindingError,
+    BuildError,
+    DescriptionError,
+    SimulationError,
+    SmcgenError,
+)
+from .model.robot import RobotModel
+from .pipeline import LoadedRobot, build, load
+from .status import (
     STATUS_BAD_INPUT,
     STATUS_BAD_PARAM,
     STATUS_ERROR_MASK,
     STATUS_NUMERIC,
     STATUS_OK,
     STATUS_SATURATED,
-    Controller,
-    load_controller,
 )
-from .description import Robot, load_description
-from .errors import BindingError, BuildError, DescriptionError, SmcgenError
-from .model.robot import RobotModel
-from .pipeline import LoadedRobot, build, load
+from .version import __version__
 
 __all__ = [
     "STATUS_BAD_INPUT",
@@ -32,6 +38,8 @@ __all__ = [
     "STATUS_NUMERIC",
     "STATUS_OK",
     "STATUS_SATURATED",
+    "AnalysisError",
+    "BatchError",
     "BindingError",
     "BuildError",
     "Controller",
@@ -39,6 +47,7 @@ __all__ = [
     "LoadedRobot",
     "Robot",
     "RobotModel",
+    "SimulationError",
     "SmcgenError",
     "__version__",
     "build",

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import naming
 from .bind.runtime import Controller, load_controller
-from .errors import SmcgenError
+from .errors import BatchError
 
 Array = np.ndarray
 
@@ -41,10 +41,6 @@ Array = np.ndarray
 # margin for stiffer plants at little cost (the controller step dominates).
 DEFAULT_SUBSTEPS = 2
 RECORDABLE = ("q", "u", "x", "y", "u_raw", "s", "status")
-
-
-class BatchError(SmcgenError):
-    """The batch could not be set up (shapes, unknown names, a folder without a plant)."""
 
 
 class _Batch(ctypes.Structure):

@@ -9,10 +9,11 @@ from pathlib import Path
 import click
 
 from .errors import SmcgenError
+from .version import __version__
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(package_name="smcgen")
+@click.version_option(version=__version__, prog_name="smcgen")
 def main() -> None:
     """smcgen: robot description to verified, real-time sliding-mode controller."""
 

@@ -26,3 +26,11 @@ class BindingError(SmcgenError):
 
 class AnalysisError(SmcgenError):
     """An analysis (check, simulate, robustness, equations) cannot run on this input."""
+
+
+class SimulationError(SmcgenError):
+    """The closed loop could not be simulated (non-finite command, integrator failure)."""
+
+
+class BatchError(SmcgenError):
+    """The batch could not be set up (shapes, unknown names, a folder without a plant)."""

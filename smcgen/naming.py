@@ -1,6 +1,66 @@
-"""The one rule that names everything generated: `{robot}_{quantity}`."""
+"""The one place that names everything generated: C symbols `{robot}_{quantity}` and the files.
+
+File names are patterns of the robot name (`SOURCE = "{robot}.c"`); `files(robot)` spells every
+one of them for a robot, so the templates, the compiler driver and the tests agree on them.
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+
+# The files of a generated folder.
+HEADER = "{robot}.h"  # the real-time core: API, params struct, model functions
+SOURCE = "{robot}.c"
+BINDING = "{robot}_py.c"  # the CPython extension of the same C
+PLANT_HEADER = "{robot}_plant.h"  # the true plant, for closed-loop simulation (not in the library)
+PLANT_SOURCE = "{robot}_plant.c"
+BATCH_HEADER = "{robot}_batch.h"  # many closed-loop runs in one call
+BATCH_SOURCE = "{robot}_batch.c"
+EXAMPLE = "example_main.c"  # a control loop around the step
+CMAKE = "CMakeLists.txt"
+MAKEFILE = "Makefile"
+MANIFEST = "manifest.json"  # sizes, layouts, versions, input hash: read by the loaders
+BUILD = "build"  # compiled products, inside the folder (ignored by git)
+STAMP = "stamp.json"  # in BUILD: the hash of the sources the extension was compiled from
+GENERATED = "generated"  # the default parent of a robot's folder: generated/<robot>/
+
+
+@dataclass(frozen=True)
+class Files:
+    """Every file name of one robot's generated folder (relative to the folder)."""
+
+    header: str
+    source: str
+    binding: str
+    plant_header: str
+    plant_source: str
+    batch_header: str
+    batch_source: str
+    example: str
+    cmake: str
+    makefile: str
+    manifest: str
+
+    @property
+    def simulation(self) -> tuple[str, ...]:
+        """The plant and batch files, C sources first."""
+        return (self.plant_source, self.batch_source, self.plant_header, self.batch_header)
+
+
+def file_name(pattern: str, robot: str) -> str:
+    """A file name pattern above spelled for a robot, e.g. ('{robot}.c', 'leg') -> 'leg.c'."""
+    return pattern.format(robot=robot)
+
+
+def files(robot: str) -> Files:
+    def name(pattern: str) -> str:
+        return file_name(pattern, robot)
+
+    return Files(
+        header=name(HEADER), source=name(SOURCE), binding=name(BINDING), plant_header=name(PLANT_HEADER),
+        plant_source=name(PLANT_SOURCE), batch_header=name(BATCH_HEADER), batch_source=name(BATCH_SOURCE),
+        example=name(EXAMPLE), cmake=name(CMAKE), makefile=name(MAKEFILE), manifest=name(MANIFEST),
+    )
 
 
 def symbol(robot: str, quantity: str) -> str:
@@ -16,6 +76,11 @@ def macro(robot: str, quantity: str) -> str:
 def extension_module(robot: str) -> str:
     """Python extension module compiled from a generated folder."""
     return f"_{robot}"
+
+
+def extension_file(robot: str, tag: str, suffix: str) -> str:
+    """The extension's file in BUILD: its source hash `tag` in the name, `suffix` the interpreter's."""
+    return f"{extension_module(robot)}-{tag}{suffix}"
 
 
 def macro_prefix(robot: str) -> str:

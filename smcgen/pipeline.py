@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import naming
 from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .control.observer import ObserverFunctions, build_observer
@@ -94,7 +95,7 @@ def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan:
 
 
 def default_out(robot: RobotModel) -> Path:
-    return Path("generated") / robot.name
+    return Path(naming.GENERATED) / robot.name
 
 
 def precision_of(name: str) -> Precision:

@@ -30,16 +30,12 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from .control.params import command_range
-from .errors import SmcgenError
+from .errors import SimulationError
 
 Array = np.ndarray
 # ref(t) -> (q_d, qd_d, qdd_d, qddd_d), each (n,) (or broadcastable to it), or one (4n,) array.
 Reference = Callable[[float], Any]
 Step = Callable[[Array, Array], Array]
-
-
-class SimulationError(SmcgenError):
-    """The closed loop could not be simulated (non-finite command, integrator failure)."""
 
 
 # --------------------------------------------------------------------------- references

@@ -16,6 +16,7 @@ from typing import Any
 
 import pytest
 
+from smcgen import naming
 from smcgen.bind.compile import STRICT_FLAGS
 
 C_DIR = Path(__file__).resolve().parent / "c"  # the C test drivers
@@ -54,19 +55,19 @@ def check(proc: subprocess.CompletedProcess, quiet: bool = True) -> subprocess.C
 
 def robot_macros(robot: str) -> list[str]:
     """-D flags that let a generic driver name one robot's API: SMC(step), SMC_M(NY), SMC_HEADER."""
-    return [f"-DSMC_HEADER=\"{robot}.h\"", f"-DSMC(x)={robot}_##x", f"-DSMC_M(x)={robot.upper()}_##x"]
+    return [f"-DSMC_HEADER=\"{naming.files(robot).header}\"", f"-DSMC(x)={robot}_##x", f"-DSMC_M(x)={robot.upper()}_##x"]
 
 
 def robot_name(folder: Path) -> str:
     import json
 
-    return json.loads((Path(folder) / "manifest.json").read_text())["robot"]
+    return json.loads((Path(folder) / naming.MANIFEST).read_text())["robot"]
 
 
 def core_sources(folder: Path) -> list[Path]:
     """The generated C files: core, plant, batch driver, example loop (not the Python binding)."""
-    name = robot_name(folder)
-    names = [f"{name}.c", f"{name}_plant.c", f"{name}_batch.c", "example_main.c"]
+    files = naming.files(robot_name(folder))
+    names = [files.source, files.plant_source, files.batch_source, files.example]
     return [Path(folder) / n for n in names if (Path(folder) / n).exists()]
 
 
@@ -89,11 +90,12 @@ def build_driver(folder: Path, driver: str, exe: Path, flags: list[str], cc: str
                  batch: bool = False, libs: list[str] | None = None, sources: list[Path] | None = None) -> Path:
     """Compile tests/c/<driver> against a generated folder's core (and plant + batch files)."""
     name = robot_name(folder)
-    srcs = sources if sources is not None else [Path(folder) / f"{name}.c"]
+    files = naming.files(name)
+    srcs = sources if sources is not None else [Path(folder) / files.source]
     macros = robot_macros(name)
     if batch:
-        srcs = [*srcs, Path(folder) / f"{name}_plant.c", Path(folder) / f"{name}_batch.c"]
-        macros.append(f"-DSMC_BATCH=\"{name}_batch.h\"")
+        srcs = [*srcs, Path(folder) / files.plant_source, Path(folder) / files.batch_source]
+        macros.append(f"-DSMC_BATCH=\"{files.batch_header}\"")
     check(run([require(cc), "-std=c99", *flags, f"-I{folder}", *macros, C_DIR / driver, *srcs, "-lm",
                *(libs or []), "-o", exe]), quiet=False)
     return exe

@@ -13,9 +13,11 @@ import pytest
 from robots import ROOT, SHIPPED
 
 import smcgen
+from smcgen import naming
 from smcgen.bind.compile import STRICT_FLAGS
 
-GENERATED = ROOT / "generated"
+GENERATED = ROOT / naming.GENERATED
+LEG = naming.files("pneumatic_leg")
 
 
 def _tracked_sources(folder: Path) -> dict[str, bytes]:
@@ -23,7 +25,7 @@ def _tracked_sources(folder: Path) -> dict[str, bytes]:
     return {
         str(p.relative_to(folder)): p.read_bytes()
         for p in sorted(folder.rglob("*"))
-        if p.is_file() and "build" not in p.relative_to(folder).parts
+        if p.is_file() and naming.BUILD not in p.relative_to(folder).parts
     }
 
 
@@ -44,7 +46,7 @@ def test_build_is_deterministic(builds, tmp_path):
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_core_compiles_warning_free(builds, name, tmp_path):
     folder = builds.controller(name).folder
-    cmd = ["gcc", *STRICT_FLAGS, "-O2", "-c", str(folder / f"{name}.c"), "-o", str(tmp_path / "core.o")]
+    cmd = ["gcc", *STRICT_FLAGS, "-O2", "-c", str(folder / naming.files(name).source), "-o", str(tmp_path / "core.o")]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
 
@@ -52,7 +54,8 @@ def test_core_compiles_warning_free(builds, name, tmp_path):
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_no_dynamic_memory_or_writable_globals(builds, name):
     folder = builds.controller(name).folder
-    text = (folder / f"{name}.c").read_text() + (folder / f"{name}.h").read_text()
+    files = naming.files(name)
+    text = (folder / files.source).read_text() + (folder / files.header).read_text()
     assert not re.search(r"\b(malloc|calloc|realloc|free|alloca)\s*\(", text)
     # File-scope objects must be const; function definitions and typedefs are fine.
     for line in text.splitlines():
@@ -62,10 +65,10 @@ def test_no_dynamic_memory_or_writable_globals(builds, name):
 
 def test_header_documents_sizes_and_layout(builds):
     ctl = builds.controller("pneumatic_leg")
-    header = (ctl.folder / "pneumatic_leg.h").read_text()
+    header = (ctl.folder / LEG.header).read_text()
     for macro, value in (("N", 2), ("NY", 6), ("NREF", 8)):
         assert re.search(rf"#define PNEUMATIC_LEG_{macro} {value}\b", header)
-    manifest = json.loads((ctl.folder / "manifest.json").read_text())
+    manifest = json.loads((ctl.folder / naming.MANIFEST).read_text())
     assert [s["name"] for s in manifest["signals"]["y"]] == [
         "q[hip]", "q[knee]", "qd[hip]", "qd[knee]", "qdd[hip]", "qdd[knee]"]
     assert {s["unit"] for s in manifest["signals"]["u"]} == {"A"}
@@ -95,7 +98,7 @@ def test_cmake_add_subdirectory_and_make_build(builds, tmp_path):
         pytest.skip("cmake is not installed")
     ctl = builds.controller("pneumatic_leg")
     core = tmp_path / "core"
-    shutil.copytree(ctl.folder, core, ignore=shutil.ignore_patterns("build"))
+    shutil.copytree(ctl.folder, core, ignore=shutil.ignore_patterns(naming.BUILD))
     app = tmp_path / "app"
     app.mkdir()
     (app / "main.c").write_text(_embed_main(core, "pneumatic_leg"))
@@ -113,7 +116,7 @@ def test_cmake_add_subdirectory_and_make_build(builds, tmp_path):
     assert int(out[0]) == ctl.status and float(out[1]) == u[0]
 
     subprocess.run(["make", "-C", str(core)], check=True, capture_output=True)
-    assert (core / "build" / "libpneumatic_leg.a").exists()
+    assert (core / naming.BUILD / "libpneumatic_leg.a").exists()  # the Makefile's product
 
 
 def test_failed_build_leaves_previous_output(builds, tmp_path):
@@ -142,7 +145,7 @@ def test_failed_compile_leaves_previous_output(builds, tmp_path, monkeypatch):
 def test_stale_binary_is_rebuilt(builds, tmp_path):
     folder = tmp_path / "leg"
     shutil.copytree(builds.controller("pneumatic_leg").folder, folder)
-    source = folder / "pneumatic_leg.c"
+    source = folder / LEG.source
     # Change the code's behaviour: the loader must notice and compile the new sources.
     source.write_text(source.read_text().replace("        u[i] = clipped;", "        u[i] = 0.25;", 1))
     ctl = smcgen.load_controller(folder)

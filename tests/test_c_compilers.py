@@ -16,6 +16,9 @@ import pytest
 from c_support import STRICT, check, core_sources, float_controller, require, robot_name, run
 from robots import SHIPPED
 
+from smcgen import naming
+
+LEG = naming.files("pneumatic_leg")
 COMPILERS = ("gcc", "clang")
 PRECISIONS = ("double", "float")
 ARM = "arm-none-eabi-gcc"
@@ -39,7 +42,7 @@ def test_strict_flags_no_warning(builds, tmp_path_factory, tmp_path, cc, name, p
     compiler = require(cc)
     folder = folder_of(builds, tmp_path_factory, name, precision)
     sources = core_sources(folder)
-    assert {p.name for p in sources} >= {f"{name}.c", "example_main.c"}
+    assert {p.name for p in sources} >= {naming.files(name).source, naming.EXAMPLE}
     for src in sources:
         check(run([compiler, *STRICT, "-O2", "-c", src, "-o", tmp_path / (src.stem + ".o")], cwd=folder))
 
@@ -71,7 +74,7 @@ def test_float_build_cross_compiles_for_cortex_m4f(builds, tmp_path_factory, tmp
     arm = require(ARM, "gcc-arm-none-eabi")
     folder = float_controller(builds, tmp_path_factory, name).folder
     obj = tmp_path / f"{name}.arm.o"
-    check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / f"{name}.c", "-o", obj]))
+    check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / naming.files(name).source, "-o", obj]))
     undefined = _undefined(obj, require("arm-none-eabi-nm", "binutils-arm-none-eabi"))
     soft_double = sorted(s for s in undefined if s.startswith("__aeabi_d") or s in ("__aeabi_f2d", "__aeabi_d2f"))
     assert not soft_double, f"double-precision operations in the float build: {soft_double}"
@@ -83,15 +86,15 @@ def test_double_build_also_cross_compiles(builds, tmp_path):
     """The double build compiles for the same target too (its doubles in software)."""
     arm = require(ARM, "gcc-arm-none-eabi")
     folder = builds.controller("pneumatic_leg").folder
-    check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / "pneumatic_leg.c", "-o", tmp_path / "leg.arm.o"]))
+    check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / LEG.source, "-o", tmp_path / "leg.arm.o"]))
 
 
 def test_float_build_has_no_double_in_the_core(builds, tmp_path_factory):
     """Source-level view of the same property: no 'double' token in a float core or header."""
     folder = float_controller(builds, tmp_path_factory, "pneumatic_leg").folder
-    for f in ("pneumatic_leg.c", "pneumatic_leg.h"):
+    for f in (LEG.source, LEG.header):
         text = (folder / f).read_text()
         code = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
         assert not re.search(r"\bdouble\b", code), f
-    assert "typedef float pneumatic_leg_real_t;" in (folder / "pneumatic_leg.h").read_text()
+    assert "typedef float pneumatic_leg_real_t;" in (folder / LEG.header).read_text()
     assert robot_name(folder) == "pneumatic_leg"

@@ -14,6 +14,10 @@ import pytest
 from c_support import STRICT, check, require, run
 from robots import PNEUMATIC_LEG, SHIPPED
 
+from smcgen import naming
+
+LEG = naming.files("pneumatic_leg")
+
 LINE = re.compile(r"^(\d+) ticks, (\d+) with an error status, (\d+) saturated; last status (\d+), u\[0\] = (\S+)$")
 
 
@@ -21,10 +25,11 @@ LINE = re.compile(r"^(\d+) ticks, (\d+) with an error status, (\d+) saturated; l
 @pytest.mark.parametrize("cc", ("gcc", "clang"))
 def test_example_main_builds_strict_and_runs(builds, tmp_path, cc, name):
     folder = builds.controller(name).folder
-    text = (folder / "example_main.c").read_text()
+    text = (folder / naming.EXAMPLE).read_text()
     assert "1 kHz" in text and "clock_nanosleep" in text and f"{name}_step(&ctl, y, ref, u)" in text
     exe = tmp_path / "example"
-    check(run([require(cc), *STRICT, "-O2", folder / "example_main.c", folder / f"{name}.c", "-lm", "-o", exe]))
+    check(run([require(cc), *STRICT, "-O2", folder / naming.EXAMPLE, folder / naming.files(name).source, "-lm", "-o",
+               exe]))
     proc = check(run([exe, "50"]))
     m = LINE.match(proc.stdout.strip())
     assert m, proc.stdout
@@ -39,7 +44,7 @@ def test_example_loop_keeps_its_period(builds, tmp_path):
 
     folder = builds.controller("pneumatic_leg").folder
     exe = tmp_path / "example"
-    check(run([require("gcc"), *STRICT, "-O2", folder / "example_main.c", folder / "pneumatic_leg.c", "-lm",
+    check(run([require("gcc"), *STRICT, "-O2", folder / naming.EXAMPLE, folder / LEG.source, "-lm",
                "-o", exe]))
     start = time.perf_counter()
     check(run([exe, "200"]))
@@ -48,16 +53,16 @@ def test_example_loop_keeps_its_period(builds, tmp_path):
 
 def test_make_example_target(builds, tmp_path):
     core = tmp_path / "core"
-    shutil.copytree(builds.controller("pneumatic_leg").folder, core, ignore=shutil.ignore_patterns("build"))
+    shutil.copytree(builds.controller("pneumatic_leg").folder, core, ignore=shutil.ignore_patterns(naming.BUILD))
     subprocess.run(["make", "-C", str(core), "example"], check=True, capture_output=True)
-    out = subprocess.run([str(core / "build" / "example"), "3"], check=True, capture_output=True, text=True).stdout
+    out = subprocess.run([str(core / naming.BUILD / "example"), "3"], check=True, capture_output=True, text=True).stdout
     assert LINE.match(out.strip())
 
 
 def test_cmake_standalone_builds_the_example(builds, tmp_path):
     cmake = require("cmake")
     core = tmp_path / "core"
-    shutil.copytree(builds.controller("pneumatic_leg").folder, core, ignore=shutil.ignore_patterns("build"))
+    shutil.copytree(builds.controller("pneumatic_leg").folder, core, ignore=shutil.ignore_patterns(naming.BUILD))
     subprocess.run([cmake, "-S", str(core), "-B", str(tmp_path / "b")], check=True, capture_output=True)
     subprocess.run([cmake, "--build", str(tmp_path / "b")], check=True, capture_output=True)
     out = subprocess.run([str(tmp_path / "b" / "pneumatic_leg_example"), "2"], check=True, capture_output=True,
@@ -74,14 +79,14 @@ def test_no_python_build_is_the_checked_c_core_alone(tmp_path, precision):
     out = tmp_path / "leg"
     proc = smcgen_cli("build", PNEUMATIC_LEG, "--out", out, "--no-python", "--precision", precision)
     assert proc.returncode == 0, proc.stderr
-    products = sorted(p.name for p in (out / "build").iterdir())
+    products = sorted(p.name for p in (out / naming.BUILD).iterdir())
     assert "pneumatic_leg.o" in products  # the strict compile ran
-    assert not [p for p in products if p.endswith((".so", ".pyd"))] and "stamp.json" not in products
-    header = (out / "pneumatic_leg.h").read_text()
+    assert not [p for p in products if p.endswith((".so", ".pyd"))] and naming.STAMP not in products
+    header = (out / LEG.header).read_text()
     assert f"typedef {precision} pneumatic_leg_real_t;" in header
     # what an embedded user copies compiles on its own, without Python or the simulation files
     exe = tmp_path / "ex"
-    check(run([require("gcc"), *STRICT, "-O2", out / "example_main.c", out / "pneumatic_leg.c", "-lm", "-o", exe]))
+    check(run([require("gcc"), *STRICT, "-O2", out / naming.EXAMPLE, out / LEG.source, "-lm", "-o", exe]))
 
 
 def test_no_python_build_fails_on_a_compile_error(tmp_path, monkeypatch):

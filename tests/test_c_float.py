@@ -61,7 +61,7 @@ def test_float_closed_loop_meets_the_A1_tracking_bound(builds, tmp_path_factory,
     print("\n" + text)
     record_property("figures", text)
     assert np.all(e_float <= 0.01 * AMPLITUDE)
-    assert np.all(res.status[0] & smcgen.bind.runtime.STATUS_ERROR_MASK == 0)
+    assert np.all(res.status[0] & smcgen.STATUS_ERROR_MASK == 0)
 
 
 def test_float_binding_uses_float_parameters(builds, tmp_path_factory):

@@ -23,7 +23,7 @@ from c_support import build_driver, check, float_controller, require, robot_name
 from robots import SHIPPED
 
 import smcgen
-from smcgen.bind.runtime import STATUS_BAD_INPUT, STATUS_BAD_PARAM, STATUS_ERROR_MASK, STATUS_NUMERIC
+from smcgen import STATUS_BAD_INPUT, STATUS_BAD_PARAM, STATUS_ERROR_MASK, STATUS_NUMERIC, naming
 
 SANITIZE = ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
             "-fsanitize=float-cast-overflow"]
@@ -259,10 +259,10 @@ def test_fuzz_driver_detects_a_broken_hold(builds, tmp_path):
     """The fuzz checks can fail: a core that forgets to hold the last command is caught (its
     command stays finite, since fmax(NaN, u_min) = u_min, but it is not the held one)."""
     folder = builds.controller("pneumatic_leg").folder
-    source = (folder / "pneumatic_leg.c").read_text()
+    source = (folder / naming.files("pneumatic_leg").source).read_text()
     broken = source.replace("(status & PNEUMATIC_LEG_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];", "u_raw[i];", 1)
     assert broken != source
-    mutant = tmp_path / "pneumatic_leg.c"
+    mutant = tmp_path / naming.files("pneumatic_leg").source
     mutant.write_text(broken)
     exe = build_driver(folder, "fuzz.c", tmp_path / "fuzz", ["-O1"], sources=[mutant])
     proc = run([exe, "20000", "3"])

@@ -20,6 +20,8 @@ import pytest
 from c_support import STRICT, check, float_controller, require, run
 from robots import SHIPPED
 
+from smcgen import naming
+
 # C99 <math.h> (double and float forms) and the <string.h> copies gcc may emit for struct copies.
 _MATH = ("sin cos tan asin acos atan atan2 sinh cosh tanh sqrt exp log pow fmin fmax fabs hypot copysign "
          "fmod floor ceil erf expm1 log1p asinh acosh atanh sincos").split()
@@ -122,8 +124,9 @@ def test_no_dynamic_memory_no_state_no_recursion(builds, tmp_path_factory, tmp_p
         folder = builds.controller(name).folder
     else:
         folder = float_controller(builds, tmp_path_factory, name).folder
-    infos = [analyse(folder / f"{stem}.c", tmp_path, [f"-I{folder}"])
-             for stem in (name, f"{name}_plant", f"{name}_batch")]
+    files = naming.files(name)
+    infos = [analyse(folder / src, tmp_path, [f"-I{folder}"])
+             for src in (files.source, files.plant_source, files.batch_source)]
     core = merge(infos[:1])
     assert violations(core) == [], f"{name}.c: {violations(core)}"  # the core stands alone
     program = merge(infos)
@@ -163,8 +166,8 @@ def test_header_documents_the_work_space(builds):
     import json
 
     folder = builds.controller("pneumatic_leg").folder
-    header = (folder / "pneumatic_leg.h").read_text()
-    manifest = json.loads((folder / "manifest.json").read_text())
+    header = (folder / naming.files("pneumatic_leg").header).read_text()
+    manifest = json.loads((folder / naming.MANIFEST).read_text())
     assert re.search(r"pneumatic_leg_step: u_raw\[2\] and s\[2\], plus \d+ scalar temporaries of the law", header)
     for fn in manifest["functions"].values():
         if fn["c_name"] != "pneumatic_leg_law":

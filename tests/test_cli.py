@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 from robots import PNEUMATIC_LEG, ROOT
 
+from smcgen import naming
+
 BAD = sorted((ROOT / "tests" / "bad_inputs").glob("*.yaml"))
 
 
@@ -19,7 +21,7 @@ def smcgen_cli(*args: str) -> subprocess.CompletedProcess:
 def test_build_succeeds_with_exit_zero(tmp_path):
     proc = smcgen_cli("build", str(PNEUMATIC_LEG), "--out", str(tmp_path / "leg"), "--no-python")
     assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "leg" / "pneumatic_leg.h").exists()
+    assert (tmp_path / "leg" / naming.files("pneumatic_leg").header).exists()
 
 
 def test_at_least_fifteen_bad_inputs():

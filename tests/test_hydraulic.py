@@ -26,6 +26,7 @@ import pytest
 import yaml
 
 import smcgen
+from smcgen import naming
 from reference import hydraulic as href
 from reference import leg as legref
 from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, PNEUMATIC_LEG
@@ -389,7 +390,7 @@ def test_header_and_manifest_say_volts(hyd):
     folder = hyd.controller("hydraulic_arm").folder
     header = (folder / "hydraulic_arm.h").read_text()
     assert "u[0] u[shoulder] [V]" in header and "u[1] u[elbow] [V]" in header
-    manifest = json.loads((folder / "manifest.json").read_text())
+    manifest = json.loads((folder / naming.MANIFEST).read_text())
     assert [s["unit"] for s in manifest["signals"]["u"]] == ["V", "V"]
     fields = {f["name"]: f for f in manifest["params"]}
     assert {"k_o", "B_leak", "E0", "P_s", "A_2"} <= set(fields) and not {"J", "B", "E"} & set(fields)

@@ -25,6 +25,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .. import naming
 from ..description.checks import expand
 from ..errors import AnalysisError
 from .parameters import campaign_factors, half_widths, true_parameters, uncertain_names
@@ -257,7 +258,7 @@ def batch_available(controller_folder: str) -> bool:
     # An editable install elsewhere can extend the package path; only this tree's batch counts.
     if Path(smcgen.batch.__file__).resolve().parent != Path(smcgen.__file__).resolve().parent:
         return False
-    manifest = json.loads((Path(controller_folder) / "manifest.json").read_text())
+    manifest = json.loads((Path(controller_folder) / naming.MANIFEST).read_text())
     return bool(manifest.get("plant"))
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from .. import naming
 from ..errors import AnalysisError
 
 
@@ -19,7 +20,7 @@ def controller_for(robot_file: Path, robot, folder: Path | None, build_into: Pat
         return load_controller(Path(build(robot_file, out=Path(build_into).resolve())).resolve())
     folder = Path(folder).resolve()
     try:
-        manifest = json.loads((folder / "manifest.json").read_text())
+        manifest = json.loads((folder / naming.MANIFEST).read_text())
     except (OSError, ValueError) as err:
         raise AnalysisError(f"{folder}: not a generated smcgen folder ({err})") from None
     if manifest.get("input_hash") != input_hash(robot.description):

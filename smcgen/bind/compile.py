@@ -1,6 +1,6 @@
 """Compile a generated folder: the strict C core check and the Python extension.
 
-Products go to `<folder>/build/`, with a stamp of the sources they came from, so a
+Products go to `<folder>/build/` (naming.BUILD), with a stamp of the sources they came from, so a
 loader can tell a stale binary from a current one.
 """
 
@@ -26,7 +26,6 @@ STRICT_FLAGS = (
     "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-Wshadow", "-Wconversion", "-Wdouble-promotion",
     "-Wvla",
 )
-STAMP = "stamp.json"
 
 
 def compiler() -> str:
@@ -35,13 +34,13 @@ def compiler() -> str:
 
 def simulation_sources(folder: Path, robot: str) -> list[str]:
     """The plant and batch driver files of a folder, when it has them (C files first)."""
-    names = (f"{robot}_plant.c", f"{robot}_batch.c", f"{robot}_plant.h", f"{robot}_batch.h")
-    return [n for n in names if (Path(folder) / n).exists()]
+    return [n for n in naming.files(robot).simulation if (Path(folder) / n).exists()]
 
 
 def source_hash(folder: Path, robot: str) -> str:
     h = hashlib.sha256()
-    for name in (f"{robot}.h", f"{robot}.c", f"{robot}_py.c", *simulation_sources(folder, robot)):
+    names = naming.files(robot)
+    for name in (names.header, names.source, names.binding, *simulation_sources(folder, robot)):
         h.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
     h.update(sysconfig.get_config_var("EXT_SUFFIX").encode())
     return h.hexdigest()
@@ -51,7 +50,7 @@ def extension_path(folder: Path, robot: str) -> Path:
     """The binary's name carries its source hash: a process that loaded an older build
     gets the new code instead of the dynamic loader's cached copy of the same path."""
     tag = source_hash(folder, robot)[:12]
-    return folder / "build" / f"{naming.extension_module(robot)}-{tag}{sysconfig.get_config_var('EXT_SUFFIX')}"
+    return folder / naming.BUILD / naming.extension_file(robot, tag, sysconfig.get_config_var("EXT_SUFFIX"))
 
 
 def _run(cmd: list[str], what: str, cwd: Path | None = None) -> None:
@@ -70,34 +69,35 @@ def compile_folder(folder: Path, robot: str, python: bool = True) -> None:
     core's big straight-line functions are most of it. The binding compiles alongside.
     """
     folder = Path(folder)
-    build = folder / "build"
+    names = naming.files(robot)
+    build = folder / naming.BUILD
     build.mkdir(exist_ok=True)
     cc = compiler()
     sim = [n for n in simulation_sources(folder, robot) if n.endswith(".c")]
     extra = [str(folder / n) for n in sim]
-    if (folder / "example_main.c").exists():
-        extra.append(str(folder / "example_main.c"))
+    if (folder / names.example).exists():
+        extra.append(str(folder / names.example))
     strict = [cc, *STRICT_FLAGS, "-O2", "-fno-math-errno", "-fPIC", "-c"]  # objects land in build/
-    jobs = [([*strict, str(folder / f"{robot}.c")], "strict C99 compile of the core")]
+    jobs = [([*strict, str(folder / names.source)], "strict C99 compile of the core")]
     if extra:
         jobs.append(([*strict, *extra], "strict C99 compile of the plant, batch and example files"))
     if python:
         includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{folder}"]
-        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", *includes, "-c", str(folder / f"{robot}_py.c")],
+        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", *includes, "-c", str(folder / names.binding)],
                      "compile of the Python binding"))
     with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
         for fut in [pool.submit(_run, cmd, what, build) for cmd, what in jobs]:
             fut.result()
     if python:
-        objects = [str(build / (Path(n).stem + ".o")) for n in (f"{robot}.c", f"{robot}_py.c", *sim)]
+        objects = [str(build / (Path(n).stem + ".o")) for n in (names.source, names.binding, *sim)]
         _run([cc, "-shared", *objects, "-o", str(extension_path(folder, robot)), "-lm"],
              "link of the Python extension", build)
-        (build / STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")
+        (build / naming.STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")
 
 
 def is_current(folder: Path, robot: str) -> bool:
     """True when the extension exists and was built from the sources now in the folder."""
-    stamp = Path(folder) / "build" / STAMP
+    stamp = Path(folder) / naming.BUILD / naming.STAMP
     try:
         return stamp.exists() and extension_path(folder, robot).exists() and (
             json.loads(stamp.read_text()).get("sources") == source_hash(folder, robot)

@@ -10,15 +10,9 @@ from typing import Any
 
 import numpy as np
 
+from .. import naming
 from ..errors import BindingError, SmcgenError
 from .compile import compile_folder, extension_path, is_current
-
-STATUS_OK = 0
-STATUS_SATURATED = 1
-STATUS_BAD_INPUT = 2
-STATUS_NUMERIC = 4
-STATUS_BAD_PARAM = 8
-STATUS_ERROR_MASK = STATUS_BAD_INPUT | STATUS_NUMERIC | STATUS_BAD_PARAM
 
 # manifest "precision" -> numpy dtype of the C real type
 DTYPES = {"double": np.float64, "float": np.float32}
@@ -143,9 +137,9 @@ def load_controller(folder: str | Path) -> Controller:
     """Import the binding of a generated folder, compiling it first if missing or stale."""
     folder = Path(folder)
     try:
-        manifest = json.loads((folder / "manifest.json").read_text())
+        manifest = json.loads((folder / naming.MANIFEST).read_text())
     except (OSError, ValueError) as err:
-        raise BindingError(f"{folder}: not a generated smcgen folder (manifest.json: {err})") from None
+        raise BindingError(f"{folder}: not a generated smcgen folder ({naming.MANIFEST}: {err})") from None
     robot = manifest["robot"]
     if not is_current(folder, robot):
         try:

@@ -13,28 +13,28 @@ from typing import Any
 import casadi as ca
 import jinja2
 
-from .. import __version__, naming
+from .. import naming
+from ..version import __version__
 from .cexpr import DOUBLE
 from .observer import observer_context, observer_manifest
 from .plan import EmitPlan, Signal
 
-# (template, output path pattern); the list is data, as in acados' interface.
+# (template, output file name pattern of naming.py); the list is data, as in acados' interface.
 TEMPLATES: tuple[tuple[str, str], ...] = (
-    ("header.h.j2", "{robot}.h"),
-    ("source.c.j2", "{robot}.c"),
-    ("binding.c.j2", "{robot}_py.c"),
-    ("CMakeLists.txt.j2", "CMakeLists.txt"),
-    ("Makefile.j2", "Makefile"),
-    ("example_main.c.j2", "example_main.c"),
+    ("header.h.j2", naming.HEADER),
+    ("source.c.j2", naming.SOURCE),
+    ("binding.c.j2", naming.BINDING),
+    ("CMakeLists.txt.j2", naming.CMAKE),
+    ("Makefile.j2", naming.MAKEFILE),
+    ("example_main.c.j2", naming.EXAMPLE),
 )
 # Rendered only when the plan has a plant (the batch simulator needs it).
 PLANT_TEMPLATES: tuple[tuple[str, str], ...] = (
-    ("plant.h.j2", "{robot}_plant.h"),
-    ("plant.c.j2", "{robot}_plant.c"),
-    ("batch.h.j2", "{robot}_batch.h"),
-    ("batch.c.j2", "{robot}_batch.c"),
+    ("plant.h.j2", naming.PLANT_HEADER),
+    ("plant.c.j2", naming.PLANT_SOURCE),
+    ("batch.h.j2", naming.BATCH_HEADER),
+    ("batch.c.j2", naming.BATCH_SOURCE),
 )
-MANIFEST = "manifest.json"
 CORE_CFLAGS = "-std=c99 -O2 -Wall -Wextra -pedantic"
 
 
@@ -230,7 +230,7 @@ def _plant_manifest(plan: EmitPlan) -> dict[str, object] | None:
             k: {"c_name": c.name, "operations": c.operations}
             for k, c in (("rhs", pl.rhs), ("y", pl.y), ("rest", pl.rest))
         },
-        "sources": [path.format(robot=plan.robot) for _, path in PLANT_TEMPLATES if path.endswith(".c")],
+        "sources": [naming.file_name(path, plan.robot) for _, path in PLANT_TEMPLATES if path.endswith(".c")],
     }
 
 
@@ -274,6 +274,6 @@ def render(plan: EmitPlan) -> dict[str, str]:
     ctx = context(plan)
     ctx.update(observer_context(plan, env, ctx))
     templates = TEMPLATES + (PLANT_TEMPLATES if plan.plant is not None else ())
-    files = {path.format(robot=plan.robot): env.get_template(tpl).render(**ctx) for tpl, path in templates}
-    files[MANIFEST] = json.dumps(manifest(plan), indent=2, sort_keys=True) + "\n"
+    files = {naming.file_name(path, plan.robot): env.get_template(tpl).render(**ctx) for tpl, path in templates}
+    files[naming.MANIFEST] = json.dumps(manifest(plan), indent=2, sort_keys=True) + "\n"
     return files
