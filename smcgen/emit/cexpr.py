@@ -97,6 +97,11 @@ class CFunction:
     operations: int  # arithmetic instructions, inputs/outputs/constants excluded
     locals: int = 0  # scalar temporaries (w0, w1, ...) on the stack: the function's whole work space
 
+    @property
+    def prototype(self) -> str:
+        """The function's head line, e.g. `void leg_M(const double q[], double M[])`."""
+        return self.text.split("\n", 1)[0]
+
 
 def emit_function(
     fn: ca.Function, c_name: str, in_names: list[str], out_names: list[str], prec: Precision = DOUBLE,

@@ -1,0 +1,296 @@
+"""What the templates print, computed from an EmitPlan: typed, frozen and ready-made.
+
+Every name, size, literal and flag is decided here; the templates only lay it out. A template
+sees the fields of CoreContext as its variables, plus `observer` (an ObserverContext, or None
+without an observer) and `plant` (a PlantContext, or None when there is no plant).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, Callable
+
+import casadi as ca
+
+from .. import naming, status
+from ..control.params import ParamLayout
+from ..version import __version__
+from .cexpr import DOUBLE, CFunction
+from .plan import EmitPlan, Signal
+
+LIMIT_FIELDS = ("u_min", "u_max")  # may be infinite; every other parameter must be finite
+PRECISION_DOCS = {
+    "double": "IEEE double precision",
+    "float": "single precision: smcgen build --precision float",
+}
+METHOD_DOCS = {"euler": "explicit Euler", "rk4": "classical Runge-Kutta (RK4)"}
+PLANT_DOCS = {
+    "pneumatic": "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd.",
+    "torque": "Direct torque (equations.md §2.3): M qdd = u - C qd - G - Fv.",
+    "hydraulic": (
+        "Hydraulic (equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,\n"
+        " * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - A_2 J_p qd - k_f P), |P| <= P_s."
+    ),
+}
+# What the plant's rest state holds besides q0 and qd = 0 (the header's sentence ends with it).
+PLANT_REST_DOCS = {
+    "pneumatic": ", the actuator torque balancing gravity (tau = G(q0))",
+    "hydraulic": ", the cylinder torque balancing gravity (J_p A_2 P = G(q0))",
+}
+
+
+@dataclass(frozen=True)
+class Field:
+    """One field of a run-time parameter vector: reals [offset, offset + size)."""
+
+    name: str
+    offset: int
+    size: int
+    unit: str
+    doc: str
+    macro: str = ""  # the C macro of its offset, where one is printed
+
+    @property
+    def end(self) -> int:
+        """The last index of the field."""
+        return self.offset + self.size - 1
+
+
+@dataclass(frozen=True)
+class ModelEntry:
+    """A model function (M, C, ...) of the core: its C, its arguments (n,) each, its output."""
+
+    quantity: str
+    doc: str
+    c_name: str
+    text: str
+    prototype: str
+    args: tuple[str, ...]
+    rows: int
+    cols: int
+    out_cols: int  # the binding's array shape: (rows,) when 0, else (rows, cols)
+    locals: int
+
+    @property
+    def size(self) -> int:
+        return self.rows * self.cols
+
+
+@dataclass(frozen=True)
+class StatusRow:
+    """A status macro of the header: value, the gap that aligns its comment, the comment lines."""
+
+    name: str
+    value: int
+    gap: str
+    doc: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Timing:
+    """The example loop's timing: period in ns, ticks in one second, the rate in words."""
+
+    period_ns: int
+    default_ticks: int
+    rate: str
+
+
+@dataclass(frozen=True)
+class CoreContext:
+    """The controller's files: header, source, binding, build files and example loop."""
+
+    robot: str
+    NAME: str  # the macro prefix
+    files: naming.Files
+    module: str  # the Python extension module
+    real: str  # the C real type of the controller
+    real_t: str  # its typedef
+    precision_doc: str
+    zero: str  # 0 as a literal of the real type
+    fmin: str  # the math functions of the real type
+    fmax: str
+    smcgen_version: str
+    casadi_version: str
+    input_hash: str
+    sample_time: str
+    timing: Timing
+    joint_list: str
+    relative_degree: int
+    switching: str
+    n: int
+    ny: int
+    nref: int
+    np: int
+    y: tuple[Signal, ...]
+    ref: tuple[Signal, ...]
+    u: tuple[Signal, ...]
+    params: tuple[Field, ...]
+    finite_params: tuple[Field, ...]  # the parameters that must be finite (not the limits)
+    defaults: tuple[str, ...]  # literals of the default parameter vector
+    status: tuple[StatusRow, ...]
+    model: tuple[ModelEntry, ...]
+    law: str
+    law_locals: int
+    cflags: str
+
+
+@dataclass(frozen=True)
+class ObserverContext:
+    """The observer's share of the header, source and binding (equations.md §4)."""
+
+    nx: int
+    substeps: int
+    method_doc: str
+    h: str  # the sub-step, as Python prints it
+    substep: str  # the sub-step function's C
+    substep_name: str
+    substep_locals: int
+
+
+@dataclass(frozen=True)
+class PlantContext:
+    """The plant and batch files: sizes, parameter layout, the plant's three C functions."""
+
+    nx: int
+    ny: int
+    np: int
+    state: tuple[Signal, ...]
+    params: tuple[Field, ...]
+    defaults: tuple[str, ...]  # double literals of the default parameter vector
+    measured: str
+    doc: str
+    rest_doc: str
+    rhs: CFunction
+    y: CFunction
+    rest: CFunction
+    u_min: str  # the macros of the command limits' offsets
+    u_max: str
+
+
+@dataclass(frozen=True)
+class Context:
+    core: CoreContext
+    observer: ObserverContext | None
+    plant: PlantContext | None
+
+    def variables(self) -> dict[str, Any]:
+        """The templates' variables: the core's fields, `observer` and `plant`."""
+        out = {f.name: getattr(self.core, f.name) for f in fields(self.core)}
+        return {**out, "observer": self.observer, "plant": self.plant}
+
+
+CORE_CFLAGS = "-std=c99 -O2 -Wall -Wextra -pedantic"
+
+
+def _fields(layout: ParamLayout, macro: Callable[[str], str] | None = None) -> tuple[Field, ...]:
+    """The layout's fields with their offsets (and, given `macro`, the macro of each offset)."""
+    offsets = layout.offsets()
+    return tuple(
+        Field(f.name, offsets[f.name][0], f.size, f.unit, f.doc, macro(f.name) if macro else "") for f in layout.fields
+    )
+
+
+def _defaults(plan: EmitPlan) -> tuple[str, ...]:
+    values = []
+    for f in plan.params.fields:
+        for v in f.default:
+            try:
+                values.append(plan.precision.literal(v))
+            except ValueError as err:
+                raise ValueError(f"parameter {f.name}: {err}") from None
+    return tuple(values)
+
+
+def _status_rows() -> tuple[StatusRow, ...]:
+    """The header's status macros, their comments aligned one column after the longest."""
+    head = {b.name: f"_STATUS_{b.name} {b.value}" for b in status.BITS}
+    width = max(len(head[b.name]) for b in status.BITS if b.doc) + 1
+    return tuple(StatusRow(b.name, b.value, " " * (width - len(head[b.name])), b.doc) for b in status.BITS)
+
+
+def _timing(sample_time: float) -> Timing:
+    hz = 1.0 / sample_time
+    rate = f"{hz / 1000:g} kHz" if hz >= 1000 else f"{hz:g} Hz"
+    return Timing(int(round(sample_time * 1e9)), max(1, int(round(hz))), rate)
+
+
+def _model(plan: EmitPlan) -> tuple[ModelEntry, ...]:
+    return tuple(
+        ModelEntry(f.quantity, f.doc, f.c.name, f.c.text, f.c.prototype, f.args, f.rows, f.cols,
+                   f.cols if f.cols > 1 else 0, f.c.locals)
+        for f in plan.model
+    )
+
+
+def core_context(plan: EmitPlan) -> CoreContext:
+    names = plan.precision.names()
+    params = _fields(plan.params)
+    return CoreContext(
+        robot=plan.robot,
+        NAME=naming.macro_prefix(plan.robot),
+        files=naming.files(plan.robot),
+        module=naming.extension_module(plan.robot),
+        real=plan.precision.ctype,
+        real_t=naming.symbol(plan.robot, "real_t"),
+        precision_doc=PRECISION_DOCS[plan.precision.ctype],
+        zero=names["zero"],
+        fmin=names["fmin"],
+        fmax=names["fmax"],
+        smcgen_version=__version__,
+        casadi_version=ca.__version__,
+        input_hash=plan.input_hash,
+        sample_time=repr(plan.sample_time),
+        timing=_timing(plan.sample_time),
+        joint_list=", ".join(plan.joint_names),
+        relative_degree=plan.relative_degree,
+        switching=plan.switching,
+        n=plan.n,
+        ny=plan.ny,
+        nref=plan.nref,
+        np=plan.params.size,
+        y=plan.y,
+        ref=plan.ref,
+        u=plan.u,
+        params=params,
+        finite_params=tuple(f for f in params if f.name not in LIMIT_FIELDS),
+        defaults=_defaults(plan),
+        status=_status_rows(),
+        model=_model(plan),
+        law=plan.law.text,
+        law_locals=plan.law.locals,
+        cflags=CORE_CFLAGS,
+    )
+
+
+def observer_context(plan: EmitPlan) -> ObserverContext | None:
+    obs = plan.observer
+    if obs is None:
+        return None
+    return ObserverContext(obs.nx, obs.substeps, METHOD_DOCS[obs.method], repr(obs.h), obs.substep.text,
+                           obs.substep.name, obs.substep.locals)
+
+
+def plant_context(plan: EmitPlan) -> PlantContext | None:
+    pl = plan.plant
+    if pl is None:
+        return None
+    return PlantContext(
+        nx=pl.nx,
+        ny=pl.ny,
+        np=pl.params.size,
+        state=tuple(Signal(name, unit) for name, unit in pl.state),
+        params=_fields(pl.params, lambda name: naming.macro(plan.robot, f"plant_{name}")),
+        defaults=tuple(DOUBLE.literal(v) for v in pl.params.default_vector()),
+        measured=", ".join(pl.measured),
+        doc=PLANT_DOCS[pl.actuator],
+        rest_doc=PLANT_REST_DOCS.get(pl.actuator, ""),
+        rhs=pl.rhs,
+        y=pl.y,
+        rest=pl.rest,
+        u_min=naming.macro(plan.robot, "plant_u_min"),
+        u_max=naming.macro(plan.robot, "plant_u_max"),
+    )
+
+
+def context(plan: EmitPlan) -> Context:
+    return Context(core_context(plan), observer_context(plan), plant_context(plan))

@@ -1,0 +1,93 @@
+"""manifest.json of a generated folder: sizes, signal and parameter layouts, versions, input hash.
+
+Machine-readable for the loaders (smcgen.bind, smcgen.batch, the analysis commands).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+
+from .. import naming
+from ..control.params import ParamLayout
+from ..version import __version__
+from .plan import EmitPlan, Signal
+
+
+def _signals(signals: tuple[Signal, ...]) -> list[dict[str, str]]:
+    return [{"name": s.name, "unit": s.unit} for s in signals]
+
+
+def _params(layout: ParamLayout) -> list[dict[str, Any]]:
+    offsets = layout.offsets()
+    return [
+        {"name": f.name, "offset": offsets[f.name][0], "size": f.size, "unit": f.unit, "doc": f.doc,
+         "default": list(f.default)}
+        for f in layout.fields
+    ]
+
+
+def _plant(plan: EmitPlan) -> dict[str, Any] | None:
+    pl = plan.plant
+    if pl is None:
+        return None
+    files = naming.files(plan.robot)
+    return {
+        "actuator": pl.actuator,
+        "nx": pl.nx,
+        "ny": pl.ny,
+        "np": pl.params.size,
+        "measured": list(pl.measured),
+        "state": [{"name": n, "unit": u} for n, u in pl.state],
+        "params": _params(pl.params),
+        "functions": {
+            k: {"c_name": c.name, "operations": c.operations}
+            for k, c in (("rhs", pl.rhs), ("y", pl.y), ("rest", pl.rest))
+        },
+        "sources": [files.plant_source, files.batch_source],
+    }
+
+
+def _observer(plan: EmitPlan) -> dict[str, Any] | None:
+    obs = plan.observer
+    if obs is None:
+        return None
+    return {
+        "nx": obs.nx,
+        "method": obs.method,
+        "substeps": obs.substeps,
+        "substep_time": obs.h,
+        "lambda3": obs.lambda3,
+        "substep_function": {"c_name": obs.substep.name, "operations": obs.substep.operations},
+        "measured": ["q"],
+    }
+
+
+def manifest(plan: EmitPlan) -> dict[str, Any]:
+    """The manifest of a plan's folder, as JSON-ready data."""
+    out: dict[str, Any] = {
+        "robot": plan.robot,
+        "n": plan.n,
+        "ny": plan.ny,
+        "nref": plan.nref,
+        "np": plan.params.size,
+        "precision": plan.precision.ctype,
+        "relative_degree": plan.relative_degree,
+        "sample_time": plan.sample_time,
+        "switching": plan.switching,
+        "joint_names": list(plan.joint_names),
+        "signals": {"y": _signals(plan.y), "ref": _signals(plan.ref), "u": _signals(plan.u)},
+        "params": _params(plan.params),
+        "functions": {
+            **{f.quantity: {"c_name": f.c.name, "operations": f.c.operations, "args": list(f.args)} for f in plan.model},
+            "law": {"c_name": plan.law.name, "operations": plan.law.operations},
+        },
+        "extension_module": naming.extension_module(plan.robot),
+        "plant": _plant(plan),
+        "versions": {"smcgen": __version__, "casadi": ca.__version__},
+        "input_hash": plan.input_hash,
+    }
+    if plan.observer is not None:  # absent otherwise, so full-state manifests are unchanged
+        out["observer"] = _observer(plan)
+    return out
