@@ -15,6 +15,7 @@ from robots import ROOT, SHIPPED
 import smcgen
 from smcgen import naming
 from smcgen.bind.compile import STRICT_FLAGS
+from smcgen.status import BITS
 
 GENERATED = ROOT / naming.GENERATED
 LEG = naming.files("pneumatic_leg")
@@ -74,6 +75,27 @@ def test_header_documents_sizes_and_layout(builds):
     assert {s["unit"] for s in manifest["signals"]["u"]} == {"A"}
     assert manifest["input_hash"].startswith("sha256:")
     assert manifest["np"] == sum(p["size"] for p in manifest["params"])
+
+
+def test_status_bits_are_one_definition(builds):
+    """The header's macros and the binding's constants are smcgen.status, and so smcgen.STATUS_*."""
+    ctl = builds.controller("pneumatic_leg")
+    header = (ctl.folder / LEG.header).read_text()
+    macros = {m[1]: int(m[2]) for m in re.finditer(r"^#define PNEUMATIC_LEG_STATUS_(\w+) (\d+)\b", header, re.M)}
+    exported = {name: getattr(smcgen, f"STATUS_{name}") for name in macros}
+    assert macros == {b.name: b.value for b in BITS} == exported
+    assert macros["ERROR_MASK"] == macros["BAD_INPUT"] | macros["NUMERIC"] | macros["BAD_PARAM"]
+    assert {name: getattr(ctl.module, f"STATUS_{name}") for name in macros} == macros
+
+
+def test_a_folder_with_other_status_bits_is_refused(builds, tmp_path):
+    folder = tmp_path / "leg"
+    shutil.copytree(builds.controller("pneumatic_leg").folder, folder, ignore=shutil.ignore_patterns(naming.BUILD))
+    header = folder / LEG.header
+    text = header.read_text()
+    header.write_text(text.replace("#define PNEUMATIC_LEG_STATUS_NUMERIC 4", "#define PNEUMATIC_LEG_STATUS_NUMERIC 16"))
+    with pytest.raises(smcgen.BindingError, match="NUMERIC"):
+        smcgen.load_controller(folder)
 
 
 def _embed_main(folder: Path, name: str) -> str:

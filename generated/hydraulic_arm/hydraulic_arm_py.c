@@ -334,5 +334,12 @@ PyMODINIT_FUNC PyInit__hydraulic_arm(void)
     PyModule_AddIntConstant(m, "NY", HYDRAULIC_ARM_NY);
     PyModule_AddIntConstant(m, "NREF", HYDRAULIC_ARM_NREF);
     PyModule_AddIntConstant(m, "NP", HYDRAULIC_ARM_NP);
+    /* The header's status bits: the loader checks them against smcgen.status. */
+    PyModule_AddIntConstant(m, "STATUS_OK", HYDRAULIC_ARM_STATUS_OK);
+    PyModule_AddIntConstant(m, "STATUS_SATURATED", HYDRAULIC_ARM_STATUS_SATURATED);
+    PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", HYDRAULIC_ARM_STATUS_BAD_INPUT);
+    PyModule_AddIntConstant(m, "STATUS_NUMERIC", HYDRAULIC_ARM_STATUS_NUMERIC);
+    PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", HYDRAULIC_ARM_STATUS_BAD_PARAM);
+    PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", HYDRAULIC_ARM_STATUS_ERROR_MASK);
     return m;
 }

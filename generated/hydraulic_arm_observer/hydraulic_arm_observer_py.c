@@ -363,5 +363,12 @@ PyMODINIT_FUNC PyInit__hydraulic_arm_observer(void)
     PyModule_AddIntConstant(m, "NREF", HYDRAULIC_ARM_OBSERVER_NREF);
     PyModule_AddIntConstant(m, "NP", HYDRAULIC_ARM_OBSERVER_NP);
     PyModule_AddIntConstant(m, "NX", HYDRAULIC_ARM_OBSERVER_NX);
+    /* The header's status bits: the loader checks them against smcgen.status. */
+    PyModule_AddIntConstant(m, "STATUS_OK", HYDRAULIC_ARM_OBSERVER_STATUS_OK);
+    PyModule_AddIntConstant(m, "STATUS_SATURATED", HYDRAULIC_ARM_OBSERVER_STATUS_SATURATED);
+    PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", HYDRAULIC_ARM_OBSERVER_STATUS_BAD_INPUT);
+    PyModule_AddIntConstant(m, "STATUS_NUMERIC", HYDRAULIC_ARM_OBSERVER_STATUS_NUMERIC);
+    PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", HYDRAULIC_ARM_OBSERVER_STATUS_BAD_PARAM);
+    PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", HYDRAULIC_ARM_OBSERVER_STATUS_ERROR_MASK);
     return m;
 }

@@ -363,5 +363,12 @@ PyMODINIT_FUNC PyInit__pneumatic_leg_reduced(void)
     PyModule_AddIntConstant(m, "NREF", PNEUMATIC_LEG_REDUCED_NREF);
     PyModule_AddIntConstant(m, "NP", PNEUMATIC_LEG_REDUCED_NP);
     PyModule_AddIntConstant(m, "NX", PNEUMATIC_LEG_REDUCED_NX);
+    /* The header's status bits: the loader checks them against smcgen.status. */
+    PyModule_AddIntConstant(m, "STATUS_OK", PNEUMATIC_LEG_REDUCED_STATUS_OK);
+    PyModule_AddIntConstant(m, "STATUS_SATURATED", PNEUMATIC_LEG_REDUCED_STATUS_SATURATED);
+    PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", PNEUMATIC_LEG_REDUCED_STATUS_BAD_INPUT);
+    PyModule_AddIntConstant(m, "STATUS_NUMERIC", PNEUMATIC_LEG_REDUCED_STATUS_NUMERIC);
+    PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", PNEUMATIC_LEG_REDUCED_STATUS_BAD_PARAM);
+    PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", PNEUMATIC_LEG_REDUCED_STATUS_ERROR_MASK);
     return m;
 }

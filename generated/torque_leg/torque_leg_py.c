@@ -334,5 +334,12 @@ PyMODINIT_FUNC PyInit__torque_leg(void)
     PyModule_AddIntConstant(m, "NY", TORQUE_LEG_NY);
     PyModule_AddIntConstant(m, "NREF", TORQUE_LEG_NREF);
     PyModule_AddIntConstant(m, "NP", TORQUE_LEG_NP);
+    /* The header's status bits: the loader checks them against smcgen.status. */
+    PyModule_AddIntConstant(m, "STATUS_OK", TORQUE_LEG_STATUS_OK);
+    PyModule_AddIntConstant(m, "STATUS_SATURATED", TORQUE_LEG_STATUS_SATURATED);
+    PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", TORQUE_LEG_STATUS_BAD_INPUT);
+    PyModule_AddIntConstant(m, "STATUS_NUMERIC", TORQUE_LEG_STATUS_NUMERIC);
+    PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", TORQUE_LEG_STATUS_BAD_PARAM);
+    PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", TORQUE_LEG_STATUS_ERROR_MASK);
     return m;
 }

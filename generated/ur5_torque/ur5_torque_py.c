@@ -334,5 +334,12 @@ PyMODINIT_FUNC PyInit__ur5_torque(void)
     PyModule_AddIntConstant(m, "NY", UR5_TORQUE_NY);
     PyModule_AddIntConstant(m, "NREF", UR5_TORQUE_NREF);
     PyModule_AddIntConstant(m, "NP", UR5_TORQUE_NP);
+    /* The header's status bits: the loader checks them against smcgen.status. */
+    PyModule_AddIntConstant(m, "STATUS_OK", UR5_TORQUE_STATUS_OK);
+    PyModule_AddIntConstant(m, "STATUS_SATURATED", UR5_TORQUE_STATUS_SATURATED);
+    PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", UR5_TORQUE_STATUS_BAD_INPUT);
+    PyModule_AddIntConstant(m, "STATUS_NUMERIC", UR5_TORQUE_STATUS_NUMERIC);
+    PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", UR5_TORQUE_STATUS_BAD_PARAM);
+    PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", UR5_TORQUE_STATUS_ERROR_MASK);
     return m;
 }

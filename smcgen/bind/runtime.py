@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import naming
 from ..errors import BindingError, SmcgenError
+from ..status import BITS
 from .compile import compile_folder, extension_path, is_current
 
 # manifest "precision" -> numpy dtype of the C real type
@@ -133,6 +134,14 @@ def _import(path: Path, name: str) -> ModuleType:
     return module
 
 
+def _check_status_bits(module: ModuleType, folder: Path) -> None:
+    """The binding's STATUS_* constants (the header's macros) against smcgen.status."""
+    wrong = [b.name for b in BITS if getattr(module, f"STATUS_{b.name}", None) != b.value]
+    if wrong:
+        raise BindingError(f"{folder}: its status bits {wrong} are not those of this smcgen (smcgen.status); "
+                           "rebuild it with smcgen build")
+
+
 def load_controller(folder: str | Path) -> Controller:
     """Import the binding of a generated folder, compiling it first if missing or stale."""
     folder = Path(folder)
@@ -147,4 +156,5 @@ def load_controller(folder: str | Path) -> Controller:
         except SmcgenError as err:
             raise BindingError(f"{folder}: {err}") from None
     module = _import(extension_path(folder, robot), manifest["extension_module"])
+    _check_status_bits(module, folder)
     return Controller(module, manifest, folder)
