@@ -14,7 +14,7 @@ from typing import Any
 import pytest
 import yaml
 
-from robots import OBSERVED, PNEUMATIC_LEG, SHIPPED, TORQUE_LEG
+from robots import PNEUMATIC_LEG, SHIPPED, TORQUE_LEG
 
 # name -> (shipped example, changes to its controller section). Nested dicts merge.
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -68,8 +68,8 @@ class Builds:
 
     def path(self, name: str) -> Path:
         if name not in self._paths:
-            if name in SHIPPED or name in OBSERVED:
-                path = SHIPPED.get(name) or OBSERVED[name]
+            if name in SHIPPED:
+                path = SHIPPED[name]
                 if not path.exists():
                     pytest.skip(f"{path.relative_to(path.parents[1])} is not in the work tree yet")
             elif name in ALL_VARIANTS:

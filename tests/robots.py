@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import yaml
+
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 
@@ -17,22 +19,29 @@ HYDRAULIC_ARM_B2 = EXAMPLES / "hydraulic_arm_b2.yaml"  # case study B2: the chap
 
 PNEUMATIC_LEG_OBSERVER = EXAMPLES / "pneumatic_leg_observer.yaml"  # case study A2: only q measured (§4)
 PNEUMATIC_LEG_REDUCED = EXAMPLES / "pneumatic_leg_reduced.yaml"  # case study A3: A2 on the reduced model
-
-# The position-only examples (observer, equations.md §4), by name. Built by the `builds` fixture;
-# to be moved into SHIPPED once generated/ holds their checked-in output.
 HYDRAULIC_ARM_OBSERVER = EXAMPLES / "hydraulic_arm_observer.yaml"  # case study B1 with only q measured
 UR5_PNEUMATIC_OBSERVER = EXAMPLES / "ur5_pneumatic_observer.yaml"  # the UR5 with the observer (benchmark)
-OBSERVED: dict[str, Path] = {
-    "pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED,
-    "hydraulic_arm_observer": HYDRAULIC_ARM_OBSERVER, "ur5_pneumatic_observer": UR5_PNEUMATIC_OBSERVER,
-}
 
-# Every shipped example, by name.
+# Every shipped example, by robot name: examples/<name>.yaml, checked-in output generated/<name>/
+# (tests/test_build.py checks that both lists are exactly these).
 SHIPPED: dict[str, Path] = {
     "pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LEG,
     "ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE,
     "hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2,
+    "pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED,
+    "hydraulic_arm_observer": HYDRAULIC_ARM_OBSERVER, "ur5_pneumatic_observer": UR5_PNEUMATIC_OBSERVER,
 }
+
+
+def _position_only(path: Path) -> bool:
+    return yaml.safe_load(path.read_text(encoding="utf-8"))["controller"].get("measured") == ["q"]
+
+
+# The position-only examples (measured: [q], the observer of equations.md §4), and the others. The
+# generated-C tests of the step's contract (safety fuzzing, static analysis, compilers, embedding) run
+# on the full-state ones; the observer's C has its own in tests/test_observer.py.
+OBSERVED: dict[str, Path] = {name: path for name, path in SHIPPED.items() if _position_only(path)}
+FULL_STATE: dict[str, Path] = {name: path for name, path in SHIPPED.items() if name not in OBSERVED}
 # The shipped examples read from URDF files.
 URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE}
 # The hydraulic planar arms: the leg's closed form applies to their rigid part, and

@@ -10,11 +10,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from robots import ROOT, SHIPPED
+from robots import EXAMPLES, FULL_STATE, ROOT, SHIPPED
 
 import smcgen
 from smcgen import naming
 from smcgen.bind.compile import STRICT_FLAGS
+from smcgen.emit.render import render
+from smcgen.pipeline import plan_of
 from smcgen.status import BITS
 
 GENERATED = ROOT / naming.GENERATED
@@ -30,9 +32,20 @@ def _tracked_sources(folder: Path) -> dict[str, bytes]:
     }
 
 
+def _rendered(builds, name: str) -> dict[str, bytes]:
+    """The files a fresh build of example `name` writes (compiled products aside), made in memory."""
+    return {rel: text.encode("utf-8") for rel, text in render(plan_of(builds.model(name))).items()}
+
+
+def test_every_example_has_its_checked_in_folder():
+    assert sorted(p.stem for p in EXAMPLES.glob("*.yaml")) == sorted(SHIPPED)
+    assert sorted(p.name for p in GENERATED.iterdir() if p.is_dir()) == sorted(SHIPPED)
+
+
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_checked_in_output_is_what_a_fresh_build_gives(builds, name):
-    fresh = _tracked_sources(builds.controller(name).folder)
+    assert builds.model(name).name == name  # generated/<name>/ is the default output of examples/<name>.yaml
+    fresh = _rendered(builds, name)
     checked_in = _tracked_sources(GENERATED / name)
     assert sorted(fresh) == sorted(checked_in)
     stale = [f for f in fresh if fresh[f] != checked_in[f]]
@@ -41,10 +54,11 @@ def test_checked_in_output_is_what_a_fresh_build_gives(builds, name):
 
 def test_build_is_deterministic(builds, tmp_path):
     again = smcgen.build(builds.path("pneumatic_leg"), out=tmp_path / "again", python=False)
-    assert _tracked_sources(again) == _tracked_sources(builds.controller("pneumatic_leg").folder)
+    built = _tracked_sources(builds.controller("pneumatic_leg").folder)
+    assert _tracked_sources(again) == built == _rendered(builds, "pneumatic_leg")
 
 
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_core_compiles_warning_free(builds, name, tmp_path):
     folder = builds.controller(name).folder
     cmd = ["gcc", *STRICT_FLAGS, "-O2", "-c", str(folder / naming.files(name).source), "-o", str(tmp_path / "core.o")]
@@ -52,7 +66,7 @@ def test_core_compiles_warning_free(builds, name, tmp_path):
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
 
 
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_no_dynamic_memory_or_writable_globals(builds, name):
     folder = builds.controller(name).folder
     files = naming.files(name)

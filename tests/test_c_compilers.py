@@ -14,7 +14,7 @@ import re
 
 import pytest
 from c_support import STRICT, check, core_sources, float_controller, require, robot_name, run
-from robots import SHIPPED
+from robots import FULL_STATE
 
 from smcgen import naming
 
@@ -36,7 +36,7 @@ def folder_of(builds, tmp_path_factory, name: str, precision: str):
 
 
 @pytest.mark.parametrize("precision", PRECISIONS)
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 @pytest.mark.parametrize("cc", COMPILERS)
 def test_strict_flags_no_warning(builds, tmp_path_factory, tmp_path, cc, name, precision):
     compiler = require(cc)
@@ -66,7 +66,7 @@ def _undefined(obj, nm: str = "nm") -> set[str]:
     return {f[0] for f in (line.split() for line in out.splitlines()) if len(f) >= 2 and f[1] == "U"}
 
 
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_float_build_cross_compiles_for_cortex_m4f(builds, tmp_path_factory, tmp_path, name):
     """arm-none-eabi-gcc, Cortex-M4 with its single-precision FPU (hard float ABI): the float core
     compiles warning-free and uses no double arithmetic (no soft-float __aeabi_d* helper and no

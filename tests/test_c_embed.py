@@ -12,7 +12,7 @@ import sys
 
 import pytest
 from c_support import STRICT, check, require, run
-from robots import PNEUMATIC_LEG, SHIPPED
+from robots import PNEUMATIC_LEG, FULL_STATE
 
 from smcgen import naming
 
@@ -21,7 +21,7 @@ LEG = naming.files("pneumatic_leg")
 LINE = re.compile(r"^(\d+) ticks, (\d+) with an error status, (\d+) saturated; last status (\d+), u\[0\] = (\S+)$")
 
 
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 @pytest.mark.parametrize("cc", ("gcc", "clang"))
 def test_example_main_builds_strict_and_runs(builds, tmp_path, cc, name):
     folder = builds.controller(name).folder

@@ -20,7 +20,7 @@ import re
 import numpy as np
 import pytest
 from c_support import build_driver, check, float_controller, require, robot_name, run
-from robots import SHIPPED
+from robots import FULL_STATE
 
 import smcgen
 from smcgen import STATUS_BAD_INPUT, STATUS_BAD_PARAM, STATUS_ERROR_MASK, STATUS_NUMERIC, naming
@@ -32,7 +32,7 @@ VALGRIND_STEPS = 20_000
 BAD_VALUES = (np.nan, np.inf, -np.inf)
 
 
-@pytest.fixture(params=[(name, prec) for name in sorted(SHIPPED) for prec in ("double", "float")],
+@pytest.fixture(params=[(name, prec) for name in sorted(FULL_STATE) for prec in ("double", "float")],
                 ids=lambda p: f"{p[0]}-{p[1]}")
 def ctl(request, builds, tmp_path_factory):
     name, prec = request.param
@@ -174,7 +174,7 @@ def test_two_controllers_in_one_process_do_not_interfere(builds):
     assert any(not np.array_equal(t[0], t[2]) for t in together)
 
 
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_two_threads_give_the_sequential_results(builds, tmp_path, name):
     folder = builds.controller(name).folder
     exe = build_driver(folder, "threads.c", tmp_path / "threads", ["-O2", "-Wall", "-Wextra", "-pthread"])
@@ -205,7 +205,7 @@ def _folder(builds, tmp_path_factory, name, prec):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("prec", ("double", "float"))
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_fuzz_under_address_and_undefined_sanitizers(builds, tmp_path_factory, tmp_path, name, prec,
                                                      record_property):
     folder = _folder(builds, tmp_path_factory, name, prec)
@@ -224,7 +224,7 @@ def test_fuzz_under_address_and_undefined_sanitizers(builds, tmp_path_factory, t
 
 @pytest.mark.slow
 @pytest.mark.parametrize("prec", ("double", "float"))
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_fuzz_under_valgrind_memcheck(builds, tmp_path_factory, tmp_path, name, prec, record_property):
     valgrind = require("valgrind")
     folder = _folder(builds, tmp_path_factory, name, prec)

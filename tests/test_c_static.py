@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 from c_support import STRICT, check, float_controller, require, run
-from robots import SHIPPED
+from robots import FULL_STATE
 
 from smcgen import naming
 
@@ -117,7 +117,7 @@ def worst_stack(info: dict, root: str) -> int:
 
 
 @pytest.mark.parametrize("precision", ("double", "float"))
-@pytest.mark.parametrize("name", sorted(SHIPPED))
+@pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_no_dynamic_memory_no_state_no_recursion(builds, tmp_path_factory, tmp_path, name, precision,
                                                  record_property):
     if precision == "double":
