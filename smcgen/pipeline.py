@@ -121,7 +121,7 @@ def build(
     try:
         plan = plan_of(robot, prec)
         files = render(plan)
-    except ValueError as err:  # e.g. a constant outside the range of float
+    except BuildError as err:  # e.g. a constant outside the range of float
         raise BuildError(f"{path}: {err}") from None
     out_dir = Path(out) if out is not None else default_out(robot)
     with staged(out_dir) as stage:

@@ -56,7 +56,7 @@ class SineReference:
     def derivative(self, t: float, order: int) -> Array:
         """d^order q_d / dt^order at t (order 0..4)."""
         if not 0 <= order <= 4:
-            raise ValueError(f"order {order} is not in 0..4")
+            raise SimulationError(f"order {order} is not in 0..4")
         w, arg = self.omega, self.omega * t + self.phase
         # d^k/dt^k sin(arg) = w^k sin(arg + k pi/2)
         val = self.amplitude * w**order * np.sin(arg + order * np.pi / 2)
@@ -235,7 +235,7 @@ def _read_ref(reference: Reference, t: float, n: int) -> list[Array]:
     else:
         parts = list(r)
         if len(parts) != 4:
-            raise ValueError("reference(t) must give (q_d, qd_d, qdd_d, qddd_d) or one (4n,) array")
+            raise SimulationError("reference(t) must give (q_d, qd_d, qdd_d, qddd_d) or one (4n,) array")
     return [np.broadcast_to(np.asarray(p, dtype=float), (n,)).copy() for p in parts]
 
 
@@ -377,7 +377,7 @@ def metrics(
     """Tracking, saturation and smoothness figures of a run (see :class:`Metrics`)."""
     mask = traj.window(*window)
     if not mask.any():
-        raise ValueError(f"no sample in window {window}")
+        raise SimulationError(f"no sample in window {window}")
     e = traj.e[mask]
     pairs = mask[1:] & mask[:-1]
     du = np.abs(np.diff(traj.u, axis=0))[pairs]

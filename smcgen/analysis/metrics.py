@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from ..description.checks import expand
+from ..errors import AnalysisError
 
 
 @dataclass(frozen=True)
@@ -65,7 +66,7 @@ def default_band(robot, traj) -> np.ndarray:
 def run_metrics(traj, after: float, band: np.ndarray) -> RunMetrics:
     mask = traj.window(after)
     if not mask.any():
-        raise ValueError(f"no sample at t >= {after:g} s")
+        raise AnalysisError(f"no sample at t >= {after:g} s")
     e = traj.e
     pairs = mask[1:] & mask[:-1]
     du = np.abs(np.diff(traj.u, axis=0))[pairs]

@@ -11,6 +11,7 @@ from typing import Any, Callable
 import numpy as np
 
 from ..description.checks import expand
+from ..errors import AnalysisError
 
 Reference = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
 
@@ -81,7 +82,7 @@ def from_section(ref: Any, n: int, q0: np.ndarray) -> Reference:
         return Step(q0.copy(), v(ref.target), float(ref.at))
     if ref.type == "point_to_point":
         return PointToPoint(q0.copy(), v(ref.target), float(ref.start), float(ref.time))
-    raise ValueError(f"unknown reference type {ref.type!r}")
+    raise AnalysisError(f"unknown reference type {ref.type!r}")
 
 
 def max_derivatives(reference: Reference, duration: float, dt: float = 1e-3) -> np.ndarray:

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import BuildError
+
 _BINARY = {
     ca.OP_ADD: "({a} + {b})",
     ca.OP_SUB: "({a} - {b})",
@@ -68,10 +70,10 @@ class Precision:
     def literal(self, value: float) -> str:
         text = repr(float(value))
         if text in ("inf", "-inf", "nan"):
-            raise ValueError(f"non-finite constant {text} in a generated expression")
+            raise BuildError(f"non-finite constant {text} in a generated expression")
         if self.ctype == "float":
             if abs(float(value)) > FLT_MAX:
-                raise ValueError(f"constant {text} is outside the range of float")
+                raise BuildError(f"constant {text} is outside the range of float")
             # The shortest text that reads back as the float nearest to the value (what a
             # cast would give), e.g. 1.95f rather than 1.9500000000000002f.
             text = str(np.float32(value))
@@ -113,11 +115,8 @@ def emit_function(
     caller wanting row-major passes the transpose. Every output entry is written.
     `real` spells the scalar type (e.g. a typedef of prec.ctype); default prec.ctype.
     """
-    if not fn.is_a("SXFunction"):
-        raise TypeError("emit_function needs an SX function")
-    for j in range(fn.n_out()):
-        if not fn.sparsity_out(j).is_dense():
-            raise ValueError(f"output {j} of {fn.name()} is sparse; densify it first")
+    assert fn.is_a("SXFunction"), "emit_function needs an SX function"
+    assert all(fn.sparsity_out(j).is_dense() for j in range(fn.n_out())), f"{fn.name()}: densify the outputs first"
     names = prec.names()
     real = real or prec.ctype
     body: list[str] = []
@@ -146,7 +145,7 @@ def emit_function(
             rhs = _UNARY[op].format(a=f"w{a}", **names)
             ops += 1
         else:
-            raise NotImplementedError(f"CasADi operation {op} in {fn.name()} has no C form here")
+            raise BuildError(f"CasADi operation {op} in {fn.name()} has no C form here")
         body.append(f"  w{o} = {rhs};")
     # Declare exactly the slots written, so no local is unused.
     written = sorted({int(line.split(" = ")[0].strip()[1:]) for line in body if line.startswith("  w")})

@@ -14,6 +14,7 @@ import casadi as ca
 
 from .. import naming, status
 from ..control.params import ParamLayout
+from ..errors import BuildError
 from ..version import __version__
 from .cexpr import DOUBLE, CFunction
 from .plan import EmitPlan, Signal
@@ -196,8 +197,8 @@ def _defaults(plan: EmitPlan) -> tuple[str, ...]:
         for v in f.default:
             try:
                 values.append(plan.precision.literal(v))
-            except ValueError as err:
-                raise ValueError(f"parameter {f.name}: {err}") from None
+            except BuildError as err:
+                raise BuildError(f"parameter {f.name}: {err}") from None
     return tuple(values)
 
 

@@ -1,0 +1,41 @@
+"""What a user can get wrong is reported with smcgen's typed errors (smcgen/errors.py), not bare
+ValueErrors: a constant a float build cannot hold, a reference of the wrong shape, an empty window."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from robots import PNEUMATIC_LEG
+
+import smcgen
+from smcgen.analysis.metrics import run_metrics
+from smcgen.simulate import metrics, simulate, sine_reference
+
+
+def test_a_gain_beyond_float_is_a_build_error_naming_file_and_parameter(tmp_path):
+    robot = tmp_path / "leg.yaml"
+    robot.write_text(PNEUMATIC_LEG.read_text().replace("K: [5, 5]", "K: [5, 1.0e39]"))
+    out = tmp_path / "out"
+    with pytest.raises(smcgen.BuildError, match=r"leg\.yaml: parameter K: constant 1e\+39 is outside the range of float"):
+        smcgen.build(robot, out=out, python=False, precision="float")
+    assert not out.exists()
+    assert smcgen.build(robot, out=out, python=False).exists()  # a double holds it
+
+
+@pytest.fixture(scope="module")
+def short_run(leg_model, leg_ctl):
+    return simulate(leg_model, leg_ctl, sine_reference(0.2, np.pi), 0.01)
+
+
+def test_a_reference_of_the_wrong_shape_is_a_simulation_error(leg_model, leg_ctl):
+    with pytest.raises(smcgen.SimulationError, match="reference"):
+        simulate(leg_model, leg_ctl, lambda t: (np.zeros(2), np.zeros(2)), 0.01)
+    with pytest.raises(smcgen.SimulationError, match="order 5"):
+        sine_reference(0.2, np.pi).derivative(0.0, 5)
+
+
+def test_an_empty_window_is_a_typed_error(short_run):
+    with pytest.raises(smcgen.SimulationError, match="no sample"):
+        metrics(short_run, window=(1.0, None))
+    with pytest.raises(smcgen.AnalysisError, match="no sample"):
+        run_metrics(short_run, 1.0, np.full(2, 0.01))
