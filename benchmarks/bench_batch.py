@@ -5,8 +5,8 @@
                  actuator J, B, E perturbed +-20 % per run) with smcgen.batch.simulate_batch, on
                  all cores (threads running the C without the GIL) and on one; target <= 30 s.
                  The reference integrator (smcgen.simulate, DOP853) is timed on one run for scale.
-  2. Step time   `<robot>_step` of the double and the float build in compiled C (cc -O2, a
-                 driver timing 10^6 steps per repetition over 1024 precomputed random inputs),
+  2. Step time   `<robot>_step` of the double and the float build in compiled C (cc -O2,
+                 drivers/step_timing.c timing 10^6 steps per repetition over 1024 precomputed random inputs),
                  interleaved so machine noise hits both alike.
 
 Usage:  python benchmarks/bench_batch.py [--runs 1000] [--reps 3] [--json results.json] [--quick]
@@ -17,8 +17,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
-import subprocess
 import sys
 import tempfile
 import time
@@ -26,57 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
+import _bench
+from _bench import REPO, SEED, compile_driver, run, summarize
+
 ROBOT = REPO / "examples" / "pneumatic_leg.yaml"
 TARGET_BATCH_S = 30.0  # 1,000 runs of A1, 2 cores
-SEED = 20240611
-
-TIMING_C = r"""
-#define _POSIX_C_SOURCE 200809L
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-#include "@ROBOT@.h"
-typedef @ROBOT@_real_t real;
-#define NSETS 1024
-static real ys[NSETS][@NAME@_NY], refs[NSETS][@NAME@_NREF];
-static double uniform(unsigned long long *s)
-{
-    *s ^= *s << 13; *s ^= *s >> 7; *s ^= *s << 17;
-    return (double)(*s >> 11) / 9007199254740992.0;
-}
-int main(int argc, char **argv)
-{
-    long steps = argc > 1 ? strtol(argv[1], NULL, 10) : 1000000L, k;
-    int reps = argc > 2 ? atoi(argv[2]) : 1, i, r;
-    unsigned long long s = 88172645463325252ULL;
-    @ROBOT@_ctl_t c;
-    real u[@NAME@_N];
-    double acc = 0.0;
-    for (k = 0; k < NSETS; ++k) {
-        for (i = 0; i < @NAME@_NY; ++i) ys[k][i] = (real)(0.4 * uniform(&s) - 0.2);
-        for (i = 0; i < @NAME@_NREF; ++i) refs[k][i] = (real)(0.4 * uniform(&s) - 0.2);
-    }
-    @ROBOT@_init(&c);
-    for (r = 0; r < reps; ++r) {
-        struct timespec t0, t1;
-        clock_gettime(CLOCK_MONOTONIC, &t0);
-        for (k = 0; k < steps; ++k) {
-            @ROBOT@_step(&c, ys[k & (NSETS - 1)], refs[k & (NSETS - 1)], u);
-            acc += (double)u[0];
-        }
-        clock_gettime(CLOCK_MONOTONIC, &t1);
-        printf("%.3f\n", ((double)(t1.tv_sec - t0.tv_sec) * 1e9 + (double)(t1.tv_nsec - t0.tv_nsec)) / (double)steps);
-    }
-    fprintf(stderr, "%g\n", acc);
-    return 0;
-}
-"""
-
-
-def median_spread(samples: list[float]) -> dict:
-    a = np.asarray(samples, dtype=float)
-    return {"median": float(np.median(a)), "min": float(a.min()), "max": float(a.max()), "n": int(a.size)}
 
 
 def cpu_seconds() -> float:
@@ -85,19 +37,6 @@ def cpu_seconds() -> float:
 
     r = resource.getrusage(resource.RUSAGE_SELF)
     return r.ru_utime + r.ru_stime
-
-
-def machine() -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "load_1min": load}
 
 
 def bench_batch(folder: Path, runs: int, reps: int) -> dict:
@@ -118,7 +57,7 @@ def bench_batch(folder: Path, runs: int, reps: int) -> dict:
             times.append(res.elapsed)
             assert res.ok.all()
         key = f"threads_{threads}"
-        out[key] = {"c_loop_s": median_spread(times), "call_s": median_spread(walls), "cpu_s": median_spread(cpus)}
+        out[key] = {"c_loop_s": summarize(times), "call_s": summarize(walls), "cpu_s": summarize(cpus)}
         out[key]["samples_per_s"] = runs * (len(res.t) - 1) / out[key]["c_loop_s"]["median"]
         worst = res.max_abs_e(1.0).max(axis=0)
         out["worst_max_abs_e_pct"] = [float(100 * w / 0.2) for w in worst]
@@ -137,21 +76,14 @@ def bench_reference_integrator(folder: Path) -> float:
 
 
 def bench_step(folders: dict[str, Path], work: Path, reps: int, steps: int) -> dict:
-    cc = os.environ.get("CC", "cc")
-    exes = {}
-    for prec, folder in folders.items():
-        src = work / f"timing_{prec}.c"
-        src.write_text(TIMING_C.replace("@ROBOT@", "pneumatic_leg").replace("@NAME@", "PNEUMATIC_LEG"))
-        exe = work / f"timing_{prec}"
-        subprocess.run([cc, "-std=c99", "-O2", f"-I{folder}", str(src), str(folder / "pneumatic_leg.c"), "-lm",
-                        "-o", str(exe)], check=True, capture_output=True)
-        exes[prec] = exe
+    """ns per step of each build (drivers/step_timing.c), the builds interleaved rep by rep."""
+    exes = {prec: compile_driver("step_timing.c", folder, "pneumatic_leg", work / f"timing_{prec}", ["-std=c99", "-O2"])
+            for prec, folder in folders.items()}
     samples: dict[str, list[float]] = {p: [] for p in exes}
     for _ in range(reps):  # interleaved
         for prec, exe in exes.items():
-            proc = subprocess.run([str(exe), str(steps), "1"], check=True, capture_output=True, text=True)
-            samples[prec].append(float(proc.stdout.split()[0]))
-    return {f"{p}_ns": median_spread(v) for p, v in samples.items()}
+            samples[prec].append(float(run([exe, steps, 1]).stdout.split()[0]))
+    return {f"{p}_ns": summarize(v) for p, v in samples.items()}
 
 
 def main() -> int:
@@ -163,10 +95,9 @@ def main() -> int:
     args = ap.parse_args()
     if args.quick:
         args.runs, args.reps = 100, 1
-    sys.path.insert(0, str(REPO))
     import smcgen
 
-    results: dict = {"machine": machine(), "robot": ROBOT.name}
+    results: dict = {"machine": _bench.machine_info(), "robot": ROBOT.name}
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
         work = Path(tmp)
         folders = {p: smcgen.build(ROBOT, out=work / p / "pneumatic_leg", precision=p) for p in ("double", "float")}
@@ -177,8 +108,8 @@ def main() -> int:
         results["reference_integrator_one_run_s"] = bench_reference_integrator(folders["double"])
 
     st, bd, bf = results["step"], results["batch_double"], results["batch_float"]
-    cores = results["machine"]["cores"] or 1
-    print(f"machine: {results['machine']['cpu']}, {cores} cores, load {results['machine']['load_1min']:.2f} "
+    cores = results["machine"]["cpu_count"] or 1
+    print(f"machine: {results['machine']['cpu_model']}, {cores} cores, load {results['machine']['loadavg_start'][0]:.2f} "
           "(a load above the core count means other processes share the cores: wall times grow, CPU times not)")
     print(f"C step ({ROBOT.stem}): double {st['double_ns']['median']:.1f} ns, float {st['float_ns']['median']:.1f} ns "
           f"(median of {st['double_ns']['n']}; min {st['double_ns']['min']:.1f} / {st['float_ns']['min']:.1f} ns)")

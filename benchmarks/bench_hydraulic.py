@@ -18,8 +18,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_spine  # noqa: E402
+from _bench import REPO  # noqa: E402
 
-ROBOT = bench_spine.REPO / "examples" / "hydraulic_arm.yaml"
+ROBOT = REPO / "examples" / "hydraulic_arm.yaml"
 TARGET_C_US = 0.2  # issue 4: controller step of the generated C for the hydraulic arm
 
 

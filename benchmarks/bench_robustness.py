@@ -20,14 +20,15 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+import _bench
+from _bench import REPO
+
 ROBOT = REPO / "examples" / "pneumatic_leg.yaml"
 TARGET_S = 60.0
 TARGET_SAMPLES = 1000
@@ -51,7 +52,7 @@ def main() -> int:
     ap.add_argument("--full", action="store_true", help="run every sample even with the python runner")
     ap.add_argument("--json", type=Path, default=None, help="write the figures here too")
     opts = ap.parse_args()
-    env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    env = _bench.with_repo_path()
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "rob"
         base = ["robustness", str(ROBOT), "--out", str(out), "--json", "--no-plots", "--runner", opts.runner]
@@ -64,22 +65,20 @@ def main() -> int:
     assert rep["success_rate"] == rep2["success_rate"]  # same seed, same results
     scale = opts.samples / n
     figures = {
-        "machine": {"python": platform.python_version(), "cpus": os.cpu_count(), "load": os.getloadavg()[0]},
+        "machine": _bench.machine_info(),
         "runner": runner, "samples_run": n, "samples_target": opts.samples, "extrapolated": n != opts.samples,
         "wall_command_s": whole, "wall_campaign_s": campaign_only, "campaign_elapsed_s": rep2["elapsed_s"],
         "per_run_ms": 1e3 * rep2["elapsed_s"] / n,
         "projected_command_s": (whole - campaign_only) + campaign_only * scale if n != opts.samples else whole,
         "success_rate": rep["success_rate"],
     }
-    verdict = figures["projected_command_s"] <= TARGET_S
     print(f"smcgen robustness, case A1, {opts.samples} samples, {runner} runner, {os.cpu_count()} cores")
     print(f"  ran {n} samples: command {whole:.1f} s (build included), campaign alone {campaign_only:.1f} s "
           f"({figures['per_run_ms']:.1f} ms per 4 s run inside the campaign)")
     if n != opts.samples:
         print(f"  extrapolated to {opts.samples} samples: {figures['projected_command_s']:.0f} s")
     print(f"  success rate {100 * rep['success_rate']:.1f} %")
-    over = figures["projected_command_s"] / TARGET_S
-    print(f"  target <= {TARGET_S:.0f} s: " + (f"MET ({1 / over:.1f}x headroom)" if verdict else f"MISSED ({over:.1f}x over)"))
+    print("  " + _bench.verdict(figures["projected_command_s"], TARGET_S, "s"))
     if opts.json:
         opts.json.write_text(json.dumps(figures, indent=2) + "\n")
     return 0

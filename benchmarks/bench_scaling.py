@@ -35,13 +35,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+from _bench import REPO, compile_driver, run, with_repo_path
 
-import smcgen  # noqa: E402
+import smcgen  # noqa: E402  (after _bench: this checkout's smcgen)
+from smcgen import naming  # noqa: E402
 from smcgen.emit.render import render  # noqa: E402
 from smcgen.emit.write import write_files  # noqa: E402
-from smcgen.pipeline import LoadedRobot, plan_of  # noqa: E402
+from smcgen.pipeline import plan_of  # noqa: E402
 
 SIZES = (2, 4, 6, 7, 9, 12)
 FUNCTIONS = ("M", "C", "G", "Mdot", "Cdot", "Gdot", "law")
@@ -118,55 +118,10 @@ def real(n: int) -> tuple[dict, Path] | None:
 # ---------------------------------------------------------------------------------------
 
 
-DRIVER = r"""
-#define _POSIX_C_SOURCE 199309L
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-#include "@R@.h"
-#define POOL 64
-#define NJ @NAME@_N
-static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec * 1e9 + t.tv_nsec; }
-int main(int argc, char **argv) {
-  int reps = argc > 1 ? atoi(argv[1]) : 2000, rounds = argc > 2 ? atoi(argv[2]) : 200, i, r, k;
-  static double q[POOL][NJ], qd[POOL][NJ], y[POOL][@NAME@_NY], ref[POOL][@NAME@_NREF];
-  static double M[NJ * NJ], C[NJ * NJ], G[NJ], u[NJ];
-  double best[4] = {1e300, 1e300, 1e300, 1e300}, sink = 0;
-  @R@_ctl_t ctl;
-  srand(1);
-  for (i = 0; i < POOL; ++i) {
-    for (k = 0; k < NJ; ++k) { q[i][k] = 6.0 * rand() / RAND_MAX - 3.0; qd[i][k] = 2.0 * rand() / RAND_MAX - 1.0; }
-    for (k = 0; k < @NAME@_NY; ++k) y[i][k] = 0.2 * rand() / RAND_MAX - 0.1;
-    for (k = 0; k < @NAME@_NREF; ++k) ref[i][k] = 0.2 * rand() / RAND_MAX - 0.1;
-  }
-  @R@_init(&ctl);
-  for (r = 0; r < rounds; ++r) {
-    double t[5];
-    t[0] = now();
-    for (i = 0; i < reps; ++i) { @R@_M(q[i % POOL], M); sink += M[0]; }
-    t[1] = now();
-    for (i = 0; i < reps; ++i) { @R@_C(q[i % POOL], qd[i % POOL], C); sink += C[1]; }
-    t[2] = now();
-    for (i = 0; i < reps; ++i) { @R@_G(q[i % POOL], G); sink += G[0]; }
-    t[3] = now();
-    for (i = 0; i < reps; ++i) { @R@_step(&ctl, y[i % POOL], ref[i % POOL], u); sink += u[0]; }
-    t[4] = now();
-    for (k = 0; k < 4; ++k) if ((t[k + 1] - t[k]) / reps < best[k]) best[k] = (t[k + 1] - t[k]) / reps;
-  }
-  printf("%.2f %.2f %.2f %.2f %g\n", best[0], best[1], best[2], best[3], sink * 0.0);
-  return 0;
-}
-"""
-
-
-def c_timing(folder: Path, name: str, cc: str, cflags: list[str], reps: int, rounds: int) -> dict:
-    """Best-of-rounds ns per call of M, C, G and the step, cc -O2 like the generated Makefile."""
-    src = folder / "bench_driver.c"
-    src.write_text(DRIVER.replace("@R@", name).replace("@NAME@", name.upper()))
-    exe = folder / "bench_driver"
-    subprocess.run([cc, *cflags, f"-I{folder}", str(src), str(folder / f"{name}.c"), "-o", str(exe), "-lm"],
-                   check=True, capture_output=True)
-    out = subprocess.run([str(exe), str(reps), str(rounds)], check=True, capture_output=True, text=True).stdout.split()
+def c_timing(folder: Path, name: str, cflags: list[str], reps: int, rounds: int) -> dict:
+    """Best-of-rounds ns per call of M, C, G and the step (drivers/scaling.c), cc -O2 like the Makefile."""
+    exe = compile_driver("scaling.c", folder, name, folder / "bench_driver", cflags)
+    out = run([exe, reps, rounds]).stdout.split()
     return dict(zip(("M_ns", "C_ns", "G_ns", "step_ns"), map(float, out[:4])))
 
 
@@ -187,21 +142,21 @@ def measure(data: dict, kind: str, work: Path, cc: str, cflags: list[str], reps:
     t2 = time.perf_counter()
     write_files(files, folder)
     t3 = time.perf_counter()
-    subprocess.run([cc, "-std=c99", "-O2", "-c", str(folder / f"{robot.name}.c"), "-o", str(folder / "core.o")],
-                   check=True)
+    source = naming.files(robot.name).source
+    subprocess.run([cc, "-std=c99", "-O2", "-c", str(folder / source), "-o", str(folder / "core.o")], check=True)
     t4 = time.perf_counter()
     ops = {f.quantity: f.c.operations for f in plan.model}
     ops["law"] = plan.law.operations
     res = {
         "robot": robot.name, "kind": kind, "n": robot.n, "ops": {k: ops[k] for k in FUNCTIONS},
-        "c_lines": files[f"{robot.name}.c"].count("\n"),
+        "c_lines": files[source].count("\n"),
         "derive_s": t1 - t0, "emit_s": t2 - t1, "compile_s": t4 - t3,
     }
-    res.update(c_timing(folder, robot.name, cc, cflags, reps, rounds))
+    res.update(c_timing(folder, robot.name, cflags, reps, rounds))
     if build:  # the full `smcgen build`, both compiles included, into a fresh folder
         t5 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "smcgen.cli", "build", str(robot_file), "--out", str(work / f"{robot.name}_build")],
-                       check=True, capture_output=True, cwd=REPO, env={**os.environ, "PYTHONPATH": str(REPO)})
+                       check=True, capture_output=True, cwd=REPO, env=with_repo_path())
         res["build_s"] = time.perf_counter() - t5
     return res
 

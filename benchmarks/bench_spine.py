@@ -4,7 +4,7 @@
 Each measurement is repeated and reported as median and spread, beside a baseline
 measured in the same run (interleaved with it, so machine noise hits both alike):
 
-  1. C step       `<robot>_step` in compiled C (cc -O2, a generated driver timing
+  1. C step       `<robot>_step` in compiled C (cc -O2, the driver drivers/spine.c timing
                   10^6 steps/rep over precomputed random inputs), against CasADi's own
                   generated C of the same law (`casadi.CodeGenerator` on
                   `r.control_law.function`, same flags, arg/res/iw/w convention).
@@ -23,24 +23,23 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import datetime
 import gc
 import json
 import operator
 import os
-import platform
 import re
 import shutil
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
-from string import Template
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
+import _bench
+from _bench import REPO, SEED, compile_driver, machine_info, ratios, run, summarize
+from smcgen import naming
+
 DEFAULT_ROBOT = REPO / "examples" / "pneumatic_leg.yaml"
 
 TARGET_C_US = 0.1  # per controller step, compiled C
@@ -48,76 +47,6 @@ TARGET_PY_US = 1.0  # per controller step, through the Python binding
 TARGET_BUILD_S = 10.0  # `smcgen build` wall time, compilation included
 
 NSETS = 1024  # distinct (y, ref) input sets, cycled (power of two; ~115 kB, stays in L2)
-SEED = 20240611
-
-
-# ---------------------------------------------------------------------------------------
-# Small helpers
-
-
-def summarize(samples: list[float]) -> dict:
-    a = np.asarray(samples, dtype=float)
-    p25, p50, p75, p90 = np.percentile(a, [25, 50, 75, 90])
-    return {"median": float(p50), "p25": float(p25), "p75": float(p75), "min": float(a.min()),
-            "p90": float(p90), "max": float(a.max()), "n": int(a.size), "samples": [float(x) for x in a]}
-
-
-def run(cmd: list[str], cwd: Path | None = None, check: bool = True) -> subprocess.CompletedProcess:
-    proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True)
-    if check and proc.returncode != 0:
-        tail = "\n".join((proc.stderr.strip() or proc.stdout.strip()).splitlines()[-8:])
-        raise RuntimeError(f"command failed ({proc.returncode}): {' '.join(map(str, cmd))}\n{tail}")
-    return proc
-
-
-def machine_info(cc: str) -> dict:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    try:
-        compiler = run([cc, "--version"]).stdout.splitlines()[0]
-    except Exception as err:  # noqa: BLE001 (informational only)
-        compiler = f"unknown ({err})"
-    import casadi
-
-    import smcgen
-
-    git = {}
-    try:
-        git["commit"] = run(["git", "-C", str(REPO), "rev-parse", "HEAD"]).stdout.strip()
-        git["dirty"] = bool(run(["git", "-C", str(REPO), "status", "--porcelain"]).stdout.strip())
-    except Exception:  # noqa: BLE001
-        pass
-    return {
-        "cpu_model": cpu,
-        "cpu_count": os.cpu_count(),
-        "cpus_usable": len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None,
-        "platform": platform.platform(),
-        "python": sys.version.split()[0],
-        "python_implementation": platform.python_implementation(),
-        "compiler": compiler,
-        "cc": cc,
-        "casadi": casadi.__version__,
-        "numpy": np.__version__,
-        "smcgen": smcgen.__version__,
-        "git": git,
-        "loadavg_start": list(os.getloadavg()),
-        "date_utc": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-    }
-
-
-def smcgen_command() -> list[str]:
-    """The `smcgen` console script of this interpreter (not a pyenv/venv shim wrapper)."""
-    script = Path(sys.executable).parent / "smcgen"
-    if script.exists():
-        return [str(script)]
-    found = shutil.which("smcgen")
-    return [found] if found else [sys.executable, "-m", "smcgen.cli"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -125,7 +54,8 @@ def smcgen_command() -> list[str]:
 
 
 def bench_build(robot_file: Path, tmp: Path, reps: int) -> tuple[dict, Path]:
-    build_cmd = smcgen_command() + ["build", str(robot_file), "--out"]
+    build_cmd = _bench.smcgen_command() + ["build", str(robot_file), "--out"]
+    env = _bench.with_repo_path()
     baselines = {
         "import_smcgen": [sys.executable, "-c", "import smcgen"],
         "python_startup": [sys.executable, "-c", "pass"],
@@ -135,12 +65,12 @@ def bench_build(robot_file: Path, tmp: Path, reps: int) -> tuple[dict, Path]:
     for i in range(reps):
         out = tmp / f"build{i}"
         t0 = time.perf_counter()
-        run(build_cmd + [str(out)])
+        run(build_cmd + [str(out)], env=env)
         times["build"].append(time.perf_counter() - t0)
         last = out
         for name, cmd in baselines.items():
             t0 = time.perf_counter()
-            run(cmd)
+            run(cmd, env=env)
             times[name].append(time.perf_counter() - t0)
     result = {k: summarize(v) for k, v in times.items()}
     result["command"] = " ".join(build_cmd + ["<fresh dir>"])
@@ -185,204 +115,6 @@ def make_inputs(manifest: dict) -> tuple[np.ndarray, np.ndarray]:
 # 1. C step: generated driver
 
 
-DRIVER = Template(r"""/* Generated by benchmarks/bench_spine.py: times ${robot}_step, CasADi's generated code of
- * the same law, and the bare smcgen law, over NSETS precomputed input sets.
- * The timed functions live in other translation units (no LTO), and every result feeds a
- * sum that is printed, so the compiler can neither inline nor drop the calls. */
-#define _POSIX_C_SOURCE 199309L
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <math.h>
-#include <time.h>
-#include "${robot}.h"
-#include "law_casadi.h"
-
-#define NY ${UP}_NY
-#define NREF ${UP}_NREF
-#define NU ${UP}_N
-#define NSETS ${nsets}
-#define NARG ${narg}
-#define HAVE_LAW_ONLY ${have_law_only}
-
-void bench_law_only(const double y[], const double ref[], const ${robot}_params_t *p, double u_raw[], double s[]);
-
-static double Y[NSETS][NY], REF[NSETS][NREF];
-/* The law's parameter inputs (arguments 2.. of the CasADi function), default values. */
-static const double CAS_PARAMS[] = {${cas_params}};
-static const int CAS_OFFSET[NARG] = {${cas_offsets}};
-volatile double sink;
-
-static double now(void)
-{
-    struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
-}
-
-static ${robot}_ctl_t ctl;
-static const casadi_real *cas_arg[64];
-static casadi_real *cas_res[64];
-static casadi_int *cas_iw;
-static casadi_real *cas_w;
-static double cas_u_raw[NU], cas_s[NU];
-
-static void casadi_setup(void)
-{
-    casadi_int sz_arg, sz_res, sz_iw, sz_w;
-    int j;
-    ${cf}_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-    if (sz_arg > 64 || sz_res > 64) {
-        fprintf(stderr, "casadi work sizes too large\n");
-        exit(1);
-    }
-    cas_iw = malloc(sizeof(casadi_int) * (size_t)(sz_iw + 1));
-    cas_w = malloc(sizeof(casadi_real) * (size_t)(sz_w + 1));
-    for (j = 2; j < NARG; ++j) {
-        cas_arg[j] = CAS_PARAMS + CAS_OFFSET[j];
-    }
-    cas_res[0] = cas_u_raw;
-    cas_res[1] = cas_s;
-}
-
-static double run_step(long n)
-{
-    double u[NU], acc = 0.0, t0 = now();
-    long i;
-    for (i = 0; i < n; ++i) {
-        long k = i & (NSETS - 1);
-        ${robot}_step(&ctl, Y[k], REF[k], u);
-        acc += u[0];
-    }
-    t0 = now() - t0;
-    sink += acc;
-    return t0;
-}
-
-static double run_law_only(long n)
-{
-    double u_raw[NU], s[NU], acc = 0.0, t0 = now();
-    long i;
-    for (i = 0; i < n; ++i) {
-        long k = i & (NSETS - 1);
-        bench_law_only(Y[k], REF[k], &ctl.params, u_raw, s);
-        acc += u_raw[0];
-    }
-    t0 = now() - t0;
-    sink += acc;
-    return t0;
-}
-
-static double run_casadi(long n)
-{
-    double acc = 0.0, t0 = now();
-    long i;
-    for (i = 0; i < n; ++i) {
-        long k = i & (NSETS - 1);
-        cas_arg[0] = Y[k];
-        cas_arg[1] = REF[k];
-        ${cf}(cas_arg, cas_res, cas_iw, cas_w, 0);
-        acc += cas_u_raw[0];
-    }
-    t0 = now() - t0;
-    sink += acc;
-    return t0;
-}
-
-static double rel(double a, double b) { return fabs(a - b) / fmax(1.0, fabs(b)); }
-
-/* Same outputs from all implementations on every input set (u_raw and s before clipping). */
-static void check(void)
-{
-    double d_cas = 0.0, d_law = 0.0, u[NU], u_raw[NU], s[NU];
-    int k, j, saturated = 0;
-    for (k = 0; k < NSETS; ++k) {
-        int st = ${robot}_step(&ctl, Y[k], REF[k], u);
-        saturated += (st & ${UP}_STATUS_SATURATED) != 0;
-        cas_arg[0] = Y[k];
-        cas_arg[1] = REF[k];
-        ${cf}(cas_arg, cas_res, cas_iw, cas_w, 0);
-        bench_law_only(Y[k], REF[k], &ctl.params, u_raw, s);
-        for (j = 0; j < NU; ++j) {
-            d_cas = fmax(d_cas, fmax(rel(ctl.u_raw[j], cas_u_raw[j]), rel(ctl.s[j], cas_s[j])));
-            d_law = fmax(d_law, fmax(rel(ctl.u_raw[j], u_raw[j]), rel(ctl.s[j], s[j])));
-        }
-    }
-    printf("CHECK %.17g %.17g %d %d\n", d_cas, HAVE_LAW_ONLY ? d_law : 0.0, saturated, NSETS);
-}
-
-int main(int argc, char **argv)
-{
-    /* driver INPUTS MODE N REPS; MODE: all (check, warm up, interleaved reps) or one of
-     * step|law|casadi (just N calls REPS times: for callgrind). */
-    static const char *names[3] = {"step", "law", "casadi"};
-    double (*runs[3])(long) = {run_step, run_law_only, run_casadi};
-    FILE *f;
-    long n;
-    int reps, r, v, k;
-    if (argc != 5) {
-        fprintf(stderr, "usage: %s INPUTS MODE N REPS\n", argv[0]);
-        return 2;
-    }
-    f = fopen(argv[1], "rb");
-    if (f == NULL) {
-        perror(argv[1]);
-        return 1;
-    }
-    for (k = 0; k < NSETS; ++k) {
-        if (fread(Y[k], sizeof(double), NY, f) != NY || fread(REF[k], sizeof(double), NREF, f) != NREF) {
-            fprintf(stderr, "short input file\n");
-            return 1;
-        }
-    }
-    fclose(f);
-    n = atol(argv[3]);
-    reps = atoi(argv[4]);
-    ${robot}_init(&ctl);
-    casadi_setup();
-    if (strcmp(argv[2], "all") == 0) {
-        int nv = 3;
-        check();
-        for (v = 0; v < nv; ++v) {
-            if (v == 1 && !HAVE_LAW_ONLY) continue;
-            runs[v](n / 5 + 1); /* warm-up: caches, branch predictors, clock ramp-up */
-        }
-        for (r = 0; r < reps; ++r) {
-            for (k = 0; k < nv; ++k) {
-                v = (r + k) % nv; /* rotate the order from rep to rep */
-                if (v == 1 && !HAVE_LAW_ONLY) continue;
-                printf("TIME %s %d %.9f\n", names[v], r, runs[v](n));
-            }
-        }
-    } else {
-        for (v = 0; v < 3 && strcmp(argv[2], names[v]) != 0; ++v) {
-        }
-        if (v == 3) {
-            fprintf(stderr, "unknown mode %s\n", argv[2]);
-            return 2;
-        }
-        for (r = 0; r < reps; ++r) {
-            runs[v](n);
-        }
-    }
-    printf("SINK %g\n", sink);
-    return 0;
-}
-""")
-
-LAW_ONLY = Template(r"""/* Generated by benchmarks/bench_spine.py: the bare law of ${robot}.c (static there) behind
- * a function of its own, like for like with CasADi's law(). Public names are renamed so this
- * copy links beside the real ${robot}.c. */
-${renames}
-#include "${robot}.c"
-
-void bench_law_only(const double y[], const double ref[], const ${robot}_params_t *p, double u_raw[], double s[])
-{
-${body}
-}
-""")
-
-
 def prepare_c(folder: Path, manifest: dict, law, params: dict, cdir: Path, cc: str, cflags: list[str],
               y: np.ndarray, ref: np.ndarray) -> dict:
     """Write and compile the driver, CasADi's code and the law-only copy; also the ctypes .so."""
@@ -390,8 +122,9 @@ def prepare_c(folder: Path, manifest: dict, law, params: dict, cdir: Path, cc: s
 
     robot = manifest["robot"]
     cdir.mkdir(parents=True, exist_ok=True)
-    csrc = (folder / f"{robot}.c").read_text()
-    header = (folder / f"{robot}.h").read_text()
+    files = naming.files(robot)
+    csrc = (folder / files.source).read_text()
+    header = (folder / files.header).read_text()
     real = re.search(rf"typedef\s+(\w+)\s+{robot}_real_t\s*;", header)
     if real and real.group(1) != "double":
         raise RuntimeError(f"{robot}_real_t is {real.group(1)}: this benchmark drives the C with double arrays")
@@ -407,40 +140,32 @@ def prepare_c(folder: Path, manifest: dict, law, params: dict, cdir: Path, cc: s
     for name in names[2:]:
         offsets.append(len(values))
         values.extend(np.asarray(params[name], dtype=float).ravel().tolist())
-    cas_params = ", ".join(repr(float(v)) for v in values) or "0.0"
+    cas_params = ",".join(repr(float(v)) for v in values) or "0.0"
 
-    # The bare law: the exact call the step makes, behind a function of its own.
-    call = re.search(rf"\b{robot}_law\(y, ref,[^;]*\bu_raw, s\);", csrc)
+    # The bare law: the exact call the step makes, behind a function of its own (spine_law_only.c).
+    call = re.search(rf"\b{robot}_law\(y, ref,[^;]*\bu_raw, s\)(?=;)", csrc)
     public = sorted(set(re.findall(rf"\b({robot}_\w+)\s*\(", header)))
-    renames = "\n".join(f"#define {n} bench_copy_{n}" for n in public)
-    body = f"    {call.group(0)}" if call else "    (void)y; (void)ref; (void)p; u_raw[0] = s[0] = NAN;"
-    (cdir / "law_only.c").write_text(LAW_ONLY.substitute(robot=robot, renames=renames, body=body))
-
-    (cdir / "driver.c").write_text(DRIVER.substitute(
-        robot=robot, UP=robot.upper(), nsets=NSETS, narg=len(names), cf=law.name(),
-        have_law_only=int(call is not None), cas_params=cas_params,
-        cas_offsets=", ".join(map(str, offsets))))
-
-    inc = [f"-I{folder}", f"-I{cdir}"]
+    flags = [*cflags, f"-I{folder}", f"-I{cdir}", *_bench.robot_macros(robot)]
+    law_only = [f"-DSMC_SOURCE=\"{files.source}\"", f"-DHAVE_LAW_ONLY={int(call is not None)}",
+                *([f"-DLAW_CALL={call.group(0)}"] if call else []), *(f"-D{n}=bench_copy_{n}" for n in public)]
+    driver = [f"-DNSETS={NSETS}", f"-DNARG={len(names)}", f"-DCAS_FN={law.name()}", f"-DCAS_PARAMS={cas_params}",
+              f"-DCAS_OFFSETS={','.join(map(str, offsets))}", f"-DHAVE_LAW_ONLY={int(call is not None)}"]
     objs = []
-    for src in (folder / f"{robot}.c", cdir / "law_casadi.c", cdir / "law_only.c", cdir / "driver.c"):
+    for src, extra in ((folder / files.source, []), (cdir / "law_casadi.c", []),
+                       (_bench.DRIVERS / "spine_law_only.c", law_only), (_bench.DRIVERS / "spine.c", driver)):
         obj = cdir / (src.stem + ".o")
-        run([cc, *cflags, *inc, "-c", str(src), "-o", str(obj)])
+        run([cc, *flags, *extra, "-c", str(src), "-o", str(obj)])
         objs.append(str(obj))
-    driver = cdir / "driver"
-    run([cc, *cflags, *objs, "-o", str(driver), "-lm"])
+    exe = cdir / "driver"
+    run([cc, *cflags, *objs, "-o", str(exe), "-lm"])
 
     # ctypes library: the same step, compiled with the flags smcgen uses for its extension.
-    (cdir / "ctl_size.c").write_text(
-        f'#include <stddef.h>\n#include "{robot}.h"\n'
-        f"size_t bench_ctl_size(void) {{ return sizeof({robot}_ctl_t); }}\n")
-    so = cdir / f"lib{robot}_step.so"
-    run([cc, "-O2", "-fno-math-errno", "-fPIC", "-shared", *inc, str(folder / f"{robot}.c"),
-         str(cdir / "ctl_size.c"), "-o", str(so), "-lm"])
+    so = compile_driver("ctl_size.c", folder, robot, cdir / f"lib{robot}_step.so",
+                        ["-O2", "-fno-math-errno", "-fPIC", "-shared"])
 
     inputs = cdir / "inputs.bin"
     np.hstack([y, ref]).astype(np.float64).tofile(inputs)
-    return {"driver": driver, "inputs": inputs, "so": so, "have_law_only": call is not None}
+    return {"driver": exe, "inputs": inputs, "so": so, "have_law_only": call is not None}
 
 
 def bench_c(prep: dict, steps: int, reps: int) -> dict:
@@ -456,10 +181,10 @@ def bench_c(prep: dict, steps: int, reps: int) -> dict:
                      "saturated_sets": int(parts[3]), "input_sets": int(parts[4])}
     result = {"unit": "us/step", "steps_per_rep": steps, "input_sets": NSETS,
               "step": summarize(times["step"]), "casadi": summarize(times["casadi"]), "check": check}
-    result["ratio_step_vs_casadi"] = summarize([a / b for a, b in zip(times["step"], times["casadi"])])
+    result["ratio_step_vs_casadi"] = ratios(times["step"], times["casadi"])
     if "law" in times:
         result["law_only"] = summarize(times["law"])
-        result["ratio_law_only_vs_casadi"] = summarize([a / b for a, b in zip(times["law"], times["casadi"])])
+        result["ratio_law_only_vs_casadi"] = ratios(times["law"], times["casadi"])
     result["target_us"] = TARGET_C_US
     result["target_met"] = result["step"]["median"] <= TARGET_C_US
     return result
@@ -581,9 +306,8 @@ def bench_python(folder: Path, manifest: dict, law, params: dict, prep: dict, y:
     result = {"unit": "us/step", "calls_per_rep": {k: v * npairs for k, v in loops.items()},
               "input_sets": npairs, "binding_equals_ctypes": same}
     result.update({k: summarize(v) for k, v in times.items()})
-    result["ratio_binding_vs_ctypes"] = summarize([a / b for a, b in zip(times["binding"], times["ctypes"])])
-    result["ratio_binding_vs_casadi_python"] = summarize(
-        [a / b for a, b in zip(times["binding"], times["casadi_python"])])
+    result["ratio_binding_vs_ctypes"] = ratios(times["binding"], times["ctypes"])
+    result["ratio_binding_vs_casadi_python"] = ratios(times["binding"], times["casadi_python"])
     result["target_us"] = TARGET_PY_US
     result["target_met"] = result["binding"]["median"] <= TARGET_PY_US
     return result
@@ -609,13 +333,6 @@ def ratio_row(label: str, s: dict) -> str:
     return line
 
 
-def verdict(median: float, target: float, unit: str) -> str:
-    if median <= target:
-        return f"target <= {target:g} {unit}: MET ({fmt(target / median, 3)}x headroom)"
-    return f"target <= {target:g} {unit}: MISSED (median {fmt(median / target, 3)}x the target, " \
-           f"{fmt((median - target) / target * 100, 3)}% over)"
-
-
 def report(res: dict) -> str:
     m = res["machine"]
     head = f"  {'':<36}{'median':>14}  {'IQR (p25-p75)':<20}{'min':>7}{'p90':>10}"
@@ -638,7 +355,7 @@ def report(res: dict) -> str:
         if ck:
             lines.append(f"  outputs agree with CasADi to {ck['max_rel_diff_vs_casadi']:.2g} (rel); "
                          f"{ck['saturated_sets']}/{ck['input_sets']} input sets saturate")
-        lines.append("  " + verdict(c["step"]["median"], TARGET_C_US, "us"))
+        lines.append("  " + _bench.verdict(c["step"]["median"], TARGET_C_US, "us"))
         cg = res.get("callgrind")
         if cg is None:
             lines.append("  callgrind: skipped (no valgrind, or --no-callgrind)")
@@ -660,7 +377,7 @@ def report(res: dict) -> str:
                   row("(for-loop + empty C call overhead)", p["loop_overhead"], "us"),
                   ratio_row("ratio binding / ctypes (per rep)", p["ratio_binding_vs_ctypes"]),
                   ratio_row("ratio binding / CasADi (per rep)", p["ratio_binding_vs_casadi_python"]),
-                  "  " + verdict(p["binding"]["median"], TARGET_PY_US, "us"), ""]
+                  "  " + _bench.verdict(p["binding"]["median"], TARGET_PY_US, "us"), ""]
     b = res.get("build")
     if b:
         lines += [f"3. Build [s]: `smcgen build` into a fresh folder, subprocess, {b['build']['n']} reps", head,
@@ -668,7 +385,7 @@ def report(res: dict) -> str:
                   row("baseline: python -c 'import smcgen'", b["import_smcgen"], "s"),
                   row("(python -c pass)", b["python_startup"], "s"),
                   f"  ratio build / import smcgen (medians) {b['ratio_build_vs_import']:.3g}x",
-                  "  " + verdict(b["build"]["median"], TARGET_BUILD_S, "s"), ""]
+                  "  " + _bench.verdict(b["build"]["median"], TARGET_BUILD_S, "s"), ""]
     lines.append(f"total benchmark time {res['elapsed_s']:.1f} s")
     return "\n".join(lines)
 
@@ -708,7 +425,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         print(f"[1/4] smcgen build x{args.build_reps} (and baselines) ...", file=sys.stderr, flush=True)
         res["build"], folder = bench_build(args.robot, tmp, args.build_reps)
-        manifest = json.loads((folder / "manifest.json").read_text())
+        manifest = json.loads((folder / naming.MANIFEST).read_text())
         res["robot"] = manifest["robot"]
         r = smcgen.load(args.robot)
         law = r.control_law.function
