@@ -17,7 +17,7 @@ from ..control.params import ParamLayout
 from ..errors import BuildError
 from ..version import __version__
 from .cexpr import DOUBLE, CFunction
-from .plan import EmitPlan, Signal
+from .plan import EmitPlan, ModelFunction, Signal
 
 LIMIT_FIELDS = ("u_min", "u_max")  # may be infinite; every other parameter must be finite
 PRECISION_DOCS = {
@@ -55,26 +55,6 @@ class Field:
     def end(self) -> int:
         """The last index of the field."""
         return self.offset + self.size - 1
-
-
-@dataclass(frozen=True)
-class ModelEntry:
-    """A model function (M, C, ...) of the core: its C, its arguments (n,) each, its output."""
-
-    quantity: str
-    doc: str
-    c_name: str
-    text: str
-    prototype: str
-    args: tuple[str, ...]
-    rows: int
-    cols: int
-    out_cols: int  # the binding's array shape: (rows,) when 0, else (rows, cols)
-    locals: int
-
-    @property
-    def size(self) -> int:
-        return self.rows * self.cols
 
 
 @dataclass(frozen=True)
@@ -129,7 +109,7 @@ class CoreContext:
     finite_params: tuple[Field, ...]  # the parameters that must be finite (not the limits)
     defaults: tuple[str, ...]  # literals of the default parameter vector
     status: tuple[StatusRow, ...]
-    model: tuple[ModelEntry, ...]
+    model: tuple[ModelFunction, ...]
     law: str
     law_locals: int
     cflags: str
@@ -215,14 +195,6 @@ def _timing(sample_time: float) -> Timing:
     return Timing(int(round(sample_time * 1e9)), max(1, int(round(hz))), rate)
 
 
-def _model(plan: EmitPlan) -> tuple[ModelEntry, ...]:
-    return tuple(
-        ModelEntry(f.quantity, f.doc, f.c.name, f.c.text, f.c.prototype, f.args, f.rows, f.cols,
-                   f.cols if f.cols > 1 else 0, f.c.locals)
-        for f in plan.model
-    )
-
-
 def core_context(plan: EmitPlan) -> CoreContext:
     names = plan.precision.names()
     params = _fields(plan.params)
@@ -256,7 +228,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         finite_params=tuple(f for f in params if f.name not in LIMIT_FIELDS),
         defaults=_defaults(plan),
         status=_status_rows(),
-        model=_model(plan),
+        model=plan.model,
         law=plan.law.text,
         law_locals=plan.law.locals,
         cflags=CORE_CFLAGS,

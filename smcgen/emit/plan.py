@@ -45,6 +45,15 @@ class ModelFunction:
     cols: int
     c: CFunction
 
+    @property
+    def size(self) -> int:
+        return self.rows * self.cols
+
+    @property
+    def out_cols(self) -> int:
+        """The binding's array shape: (rows,) when 0, else (rows, cols)."""
+        return self.cols if self.cols > 1 else 0
+
 
 @dataclass(frozen=True)
 class EmitPlan:
