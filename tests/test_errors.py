@@ -9,6 +9,8 @@ from robots import PNEUMATIC_LEG
 
 import smcgen
 from smcgen.analysis.metrics import run_metrics
+from smcgen.emit.render import render
+from smcgen.pipeline import plan_of
 from smcgen.simulate import metrics, simulate, sine_reference
 
 
@@ -19,7 +21,7 @@ def test_a_gain_beyond_float_is_a_build_error_naming_file_and_parameter(tmp_path
     with pytest.raises(smcgen.BuildError, match=r"leg\.yaml: parameter K: constant 1e\+39 is outside the range of float"):
         smcgen.build(robot, out=out, python=False, precision="float")
     assert not out.exists()
-    assert smcgen.build(robot, out=out, python=False).exists()  # a double holds it
+    assert render(plan_of(smcgen.load(robot)))  # a double holds it
 
 
 @pytest.fixture(scope="module")
