@@ -1,8 +1,8 @@
-"""Cross-validation against Pinocchio: M, C (computeCoriolisMatrix), G and tau_dot.
+"""Cross-validation against Pinocchio: M, C (computeCoriolisMatrix), G, nle, tau and tau_dot.
 
 tau_dot = (∂tau/∂q) qd + (∂tau/∂qd) qdd + M qddd from computeRNEADerivatives, against
 M qddd + Mdot qdd + C qdd + Cdot qd + Gdot from smcgen (friction excluded: Pinocchio's RNEA has
-none). 200 seeded random states per robot, 1e-9 relative to the largest entry of the reference.
+none; so are nle and tau against nonLinearEffects and rnea). 200 seeded random states per robot, 1e-9 relative to the largest entry of the reference.
 Pinocchio parses the same URDF itself, so the URDF conventions are checked too.
 """
 
@@ -63,6 +63,10 @@ CASES = {
         np.array([0.5, -1.0, -9.7]),
     ),
     "tree": (lambda: ROOT / "tests" / "urdf" / "tree.urdf", {"joints": {"neck": {"armature": 0.02}}}, {"neck": 0.02}, None),
+    # right-angle frames given as rpy = ±π/2, two prismatic fingers on a rotated hand
+    "panda": (lambda: example_robot_data("panda_description/urdf/panda.urdf"), {}, {}, None),
+    # a tree of four legs
+    "solo12": (lambda: example_robot_data("solo_description/robots/solo12.urdf"), {}, {}, None),
 }
 
 
@@ -103,7 +107,7 @@ def test_matches_pinocchio(pair) -> None:
     data = model.createData()
     v = np.array([model.joints[j].idx_v for j in ids])  # smcgen index k -> Pinocchio v index
     rng = np.random.default_rng(20261214)
-    worst = {"M": 0.0, "C": 0.0, "G": 0.0, "tau_dot": 0.0}
+    worst = {"M": 0.0, "C": 0.0, "G": 0.0, "nle": 0.0, "tau": 0.0, "tau_dot": 0.0}
     for _ in range(STATES):
         q, qd, qdd, qddd = (rng.uniform(-2.0, 2.0, robot.n) for _ in range(4))
         pq = _pin_q(model, ids, q)
@@ -113,6 +117,8 @@ def test_matches_pinocchio(pair) -> None:
         m_ref = np.triu(m_ref) + np.triu(m_ref, 1).T
         c_ref = pin.computeCoriolisMatrix(model, data, pq, pqd)
         g_ref = pin.computeGeneralizedGravity(model, data, pq)
+        nle_ref = pin.nonLinearEffects(model, data, pq, pqd).copy()
+        tau_ref = pin.rnea(model, data, pq, pqd, pqdd).copy()
         dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, pq, pqd, pqdd)
         tau_dot_ref = dtau_dq @ pqd + dtau_dv @ pqdd + m_ref @ pqddd
         sel = np.ix_(v, v)
@@ -121,6 +127,9 @@ def test_matches_pinocchio(pair) -> None:
         worst["M"] = max(worst["M"], _rel(m, m_ref[sel]))
         worst["C"] = max(worst["C"], _rel(c, c_ref[sel]))
         worst["G"] = max(worst["G"], _rel(robot.G(q), g_ref[v]))
+        fv = robot.Fv(qd)  # smcgen's nle and tau include the model's friction, Pinocchio's none
+        worst["nle"] = max(worst["nle"], _rel(robot.nle(q, qd) - fv, nle_ref[v]))
+        worst["tau"] = max(worst["tau"], _rel(robot.tau(q, qd, qdd) - fv, tau_ref[v]))
         worst["tau_dot"] = max(worst["tau_dot"], _rel(tau_dot, tau_dot_ref[v]))
     assert max(worst.values()) < TOL, f"{name}: {worst}"
 

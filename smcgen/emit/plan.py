@@ -26,6 +26,8 @@ _DOCS = {
     "Cdot": "total time derivative of C along (qd, qdd)",
     "Gdot": "time derivative of G along qd",
     "Fvdot": "time derivative of Fv along qdd",
+    "nle": "nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction)",
+    "tau": "inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included)",
 }
 
 

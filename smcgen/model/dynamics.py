@@ -14,7 +14,10 @@ from .rigid import Kinematics, RigidParams, friction, time_derivative
 class Dynamics:
     """Symbolic model at (q, qd, qdd); every field an SX of the stated shape.
 
-    M, C, Mdot, Cdot (n,n); G, Fv, Gdot, Fvdot (n,).
+    M, C, Mdot, Cdot (n,n); G, Fv, Gdot, Fvdot, nle, tau (n,).
+    nle = C qd + G + Fv and tau = M qdd + nle: the model's inverse dynamics (0.2.2), friction
+    included, so tau is exactly the torque that forward dynamics turns into qdd. Without
+    friction in the robot file they are Pinocchio's nonLinearEffects and rnea.
     """
 
     q: ca.SX
@@ -28,16 +31,14 @@ class Dynamics:
     Cdot: ca.SX
     Gdot: ca.SX
     Fvdot: ca.SX
-
-    def inverse_dynamics(self) -> ca.SX:
-        """tau = M qdd + C qd + G + Fv (0.2.2)."""
-        return ca.mtimes(self.M, self.qdd) + ca.mtimes(self.C, self.qd) + self.G + self.Fv
+    nle: ca.SX
+    tau: ca.SX
 
 
 def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Dynamics:
-    """M, C, G by the recursions of :mod:`smcgen.model.recursive`; the dots by forward AD.
+    """M, C, G, nle, tau by the recursions of :mod:`smcgen.model.recursive`; the dots by forward AD.
 
-    qd must be symbolic (C is a derivative with respect to it).
+    qd must be symbolic (C's recursion differentiates along it).
     """
     rec = Recursive(kin, par)
     m = rec.mass_matrix(q)
@@ -57,6 +58,9 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
         Cdot=time_derivative(c, x, xd),
         Gdot=time_derivative(g, q, qd),
         Fvdot=time_derivative(fv, qd, qdd),
+        # RNEA directly (gravity as a base acceleration): fewer operations than M qdd + C qd + G.
+        nle=rec.nonlinear_effects(q, qd) + fv,
+        tau=rec.tau(q, qd, qdd) + fv,
     )
 
 

@@ -6,13 +6,15 @@ Here the same quantities come from Featherstone's recursions written in body coo
 
 - ``tau(q, qd, qdd)``: recursive Newton-Euler (RNEA), ``M qdd + C qd + G`` in O(n);
 - ``M(q)``: composite rigid bodies (CRBA), O(n * depth);
-- ``G(q) = tau(q, 0, 0)``; ``C qd = tau(q, qd, 0) - G`` with gravity off.
+- ``G(q) = tau(q, 0, 0)``; ``C qd = tau(q, qd, 0) - G`` with gravity off;
+- ``C(q, qd)``: the Christoffel matrix by a composite-body recursion, O(n * depth) (:func:`coriolis`).
 
-The Christoffel matrix follows from the velocity product ``h(q, qd) = C(q, qd) qd`` alone: the
-Christoffel symbols ``c_ijk`` are symmetric in ``i, j``, so ``h`` is the quadratic form of the
-symmetric bilinear map ``Γ(x, y)_k = Σ_ij c_ijk x_i y_j``, and ``C(q, qd) v = Γ(qd, v) =
-½ (∂h/∂qd) v``. Hence ``C = ½ ∂h/∂qd`` exactly (so ``Mdot - 2C`` is skew), and products
-``C v`` need one directional derivative of the RNEA, never the matrix.
+The Christoffel matrix is also ``½ ∂h/∂qd`` of the velocity product ``h(q, qd) = C(q, qd) qd``:
+the Christoffel symbols ``c_ijk`` are symmetric in ``i, j``, so ``h`` is the quadratic form of
+the symmetric bilinear map ``Γ(x, y)_k = Σ_ij c_ijk x_i y_j``, and ``C(q, qd) v = Γ(qd, v) =
+½ (∂h/∂qd) v``. Products ``C v`` therefore need one directional derivative of the RNEA, never the
+matrix (the law's matrix-free products); the matrix itself comes from :func:`coriolis`, which
+costs fewer operations than the Jacobian (and is checked against it and against Pinocchio).
 
 Vectors are split into 3-vectors: a motion ``(ω, v)`` (angular velocity, velocity of the
 body-frame origin) and a force ``(n, f)`` (moment about the body-frame origin, force), all in
@@ -84,11 +86,21 @@ def _axis_rotation(a: np.ndarray, c: ca.SX, s: ca.SX) -> ca.SX:
     return c * ca.SX(np.eye(3) - np.outer(a, a)) + s * ca.SX(skew) + ca.SX(np.outer(a, a))
 
 
+def _snap(r: np.ndarray) -> np.ndarray:
+    """Rotation entries within round-off (1e-14) of 0 or ±1 made exact.
+
+    URDF angles such as rpy = π/2 give cos = 6.1e-17 instead of 0: a dense rotation where an
+    exact one is a signed permutation, which costs every product that goes through it.
+    """
+    out = np.where(np.abs(r) < 1e-14, 0.0, r)
+    return np.where(np.abs(np.abs(out) - 1.0) < 1e-14, np.sign(out), out)
+
+
 def placements(kin: Kinematics, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
     """Per moving body: (R (3,3), t (3,)) with x_parent = R x_body + t."""
     out = []
     for k in range(kin.n):
-        r0 = kin.origin[k, :3, :3]
+        r0 = _snap(kin.origin[k, :3, :3])
         t0 = kin.origin[k, :3, 3]
         a = kin.axis[k]
         if kin.revolute[k]:
@@ -170,24 +182,74 @@ def rnea(
     return ca.vertcat(*tau)
 
 
+def _sym_similarity(r: ca.SX, s: ca.SX) -> ca.SX:
+    """r s rᵀ (3,3) for a symmetric s, computing its 6 distinct entries once."""
+    a = ca.mtimes(r, s)
+    out = ca.SX.zeros(3, 3)
+    for i in range(3):
+        for j in range(i, 3):
+            out[i, j] = ca.dot(a[i, :].T, r[j, :].T)
+            out[j, i] = out[i, j]
+    return out
+
+
 def _transform_inertia(ib: BodyInertia, r: ca.SX, t: ca.SX) -> BodyInertia:
-    """The same body's inertia about the parent origin, in parent axes (x_p = R x + t)."""
+    """The same body's inertia about the parent origin, in parent axes (x_p = R x + t).
+
+    I_p = R I_O Rᵀ - ([h]x[t]x + [t]x[h]x) - m [t]x[t]x with h = R h_body, written entry by
+    entry from [a]x[b]x = b aᵀ - (a·b) 1 (symmetric: 6 entries, no 3x3 products).
+    """
     hr = ca.mtimes(r, ib.h)
-    tx, hx = _skew(t), _skew(hr)
-    io = ca.mtimes([r, ib.io, r.T]) - (ca.mtimes(hx, tx) + ca.mtimes(tx, hx)) - ib.mass * ca.mtimes(tx, tx)
+    io = _sym_similarity(r, ib.io)
+    ht, tt = ca.dot(hr, t), ca.dot(t, t)
+    for i in range(3):
+        for j in range(i, 3):
+            shift = -(t[i] * hr[j] + hr[i] * t[j]) - ib.mass * t[i] * t[j]
+            if i == j:
+                shift = shift + 2 * ht + ib.mass * tt
+            io[i, j] = io[i, j] + shift
+            io[j, i] = io[i, j]
     return BodyInertia(ib.mass, hr + ib.mass * t, io)
+
+
+def composite_inertias(kin: Kinematics, inertias: list[BodyInertia], xs: list[tuple[ca.SX, ca.SX]]) -> list[BodyInertia]:
+    """Per joint k: the inertia of its whole subtree about body k's origin, in body k axes."""
+    comp = list(inertias)
+    for k in reversed(range(kin.n)):
+        p = kin.parent[k]
+        if p >= 0:
+            moved = _transform_inertia(comp[k], *xs[k])
+            comp[p] = BodyInertia(comp[p].mass + moved.mass, comp[p].h + moved.h, comp[p].io + moved.io)
+    return comp
+
+
+def _inertia_times(ib: BodyInertia, w: ca.SX, v: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """I (ω, v) = (I_O ω + h x v, m v - h x ω): the force (moment about the origin, force)."""
+    return ca.mtimes(ib.io, w) + ca.cross(ib.h, v), ib.mass * v - ca.cross(ib.h, w)
+
+
+def _subspace(kin: Kinematics, k: int) -> tuple[ca.SX, ca.SX]:
+    """The motion subspace S_k (ω, v) in body k coordinates: (a, 0) revolute, (0, a) prismatic."""
+    a = ca.SX(kin.axis[k])
+    return (a, _zero3()) if kin.revolute[k] else (_zero3(), a)
+
+
+def _force_to_parent(r: ca.SX, t: ca.SX, n: ca.SX, f: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """A force (n about the body origin, f) in body axes -> about the parent origin, parent axes."""
+    fp = ca.mtimes(r, f)
+    return ca.mtimes(r, n) + ca.cross(t, fp), fp
+
+
+def _pair(m: tuple[ca.SX, ca.SX], f: tuple[ca.SX, ca.SX]) -> ca.SX:
+    """The scalar product of a motion (ω, v) and a force (n, f)."""
+    return ca.dot(m[0], f[0]) + ca.dot(m[1], f[1])
 
 
 def crba(kin: Kinematics, inertias: list[BodyInertia], armature, q: ca.SX) -> ca.SX:
     """Mass matrix M(q) (n,n) by composite rigid bodies; armature on the diagonal."""
     n = kin.n
     xs = placements(kin, q)
-    comp = list(inertias)
-    for k in reversed(range(n)):
-        p = kin.parent[k]
-        if p >= 0:
-            moved = _transform_inertia(comp[k], *xs[k])
-            comp[p] = BodyInertia(comp[p].mass + moved.mass, comp[p].h + moved.h, comp[p].io + moved.io)
+    comp = composite_inertias(kin, inertias, xs)
     m = ca.SX.zeros(n, n)
     for k in range(n):
         a = ca.SX(kin.axis[k])
@@ -207,6 +269,68 @@ def crba(kin: Kinematics, inertias: list[BodyInertia], armature, q: ca.SX) -> ca
             aj = ca.SX(kin.axis[j])
             m[k, j] = m[j, k] = ca.dot(aj, nk if kin.revolute[j] else fk)
     return m
+
+
+def body_velocities(kin: Kinematics, xs: list[tuple[ca.SX, ca.SX]], qd: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
+    """Per body: its velocity (ω, v) in body coordinates, v that of the body-frame origin."""
+    out: list[tuple[ca.SX, ca.SX]] = []
+    for k in range(kin.n):
+        r, t = xs[k]
+        p = kin.parent[k]
+        w, v = (_zero3(), _zero3()) if p < 0 else (ca.mtimes(r.T, out[p][0]), ca.mtimes(r.T, out[p][1] + ca.cross(out[p][0], t)))
+        s_w, s_v = _subspace(kin, k)
+        out.append((w + s_w * qd[k], v + s_v * qd[k]))
+    return out
+
+
+def coriolis(kin: Kinematics, inertias: list[BodyInertia], q: ca.SX, qd: ca.SX) -> ca.SX:
+    """The Christoffel matrix C(q, qd) (n,n) in O(n * depth) operations; qd must be symbolic.
+
+    C = Σ_k J_kᵀ (I_k J̇_k + B_k J_k) with the body Coriolis matrix of Echeandia and Wensing,
+    B(I, v) = ½ ((v x*) I - I (v x) + (I v) x̄*), which makes C exactly the Christoffel matrix
+    (the factorisation Pinocchio's computeCoriolisMatrix uses). Entries vanish unless one joint
+    is an ancestor of the other; for b an ancestor of a (or a itself), with composite subtree
+    inertia Ic_a, composite momentum p_a = Σ I_k v_k, Ṡ = v x S and F1 = Ic S (the CRBA column):
+
+        C_ab = Ṡ_b · F1_a + S_b · F2_a,   C_ba = S_b · F3_a,
+        F3 = ½ (Ḟ1 + Ic Ṡ + S x* p),      F2 = Ḟ1 - F3,
+
+    because Bc S = ½ (İc S + S x* p) and Bcᵀ S = ½ (İc S - S x* p). Ḟ1, the derivative of F1
+    along the motion, is d/dt of its body coordinates (forward AD along qd) plus v x* F1. The
+    three forces are carried from a to each ancestor b with the force transform, as in CRBA.
+    """
+    n = kin.n
+    xs = placements(kin, q)
+    vel = body_velocities(kin, xs, qd)
+    comp = composite_inertias(kin, inertias, xs)
+    mom = [_inertia_times(inertias[k], *vel[k]) for k in range(n)]
+    for k in reversed(range(n)):
+        p = kin.parent[k]
+        if p >= 0:
+            pn, pf = _force_to_parent(*xs[k], *mom[k])
+            mom[p] = (mom[p][0] + pn, mom[p][1] + pf)
+    sub = [_subspace(kin, k) for k in range(n)]
+    sdot = [(ca.cross(w, s_w), ca.cross(w, s_v) + ca.cross(v, s_w)) for (w, v), (s_w, s_v) in zip(vel, sub)]
+    f1 = [_inertia_times(comp[k], *sub[k]) for k in range(n)]
+    # Body coordinates of F1 change only through q: one forward sweep along qd gives them all.
+    d1 = ca.jtimes(ca.vertcat(*[ca.vertcat(*f) for f in f1]), q, qd)
+    c = ca.SX.zeros(n, n)
+    for a in range(n):
+        (w, v), (n1, f1a), (s_w, s_v), (p_n, p_f) = vel[a], f1[a], sub[a], mom[a]
+        fd = (d1[6 * a : 6 * a + 3] + ca.cross(w, n1) + ca.cross(v, f1a), d1[6 * a + 3 : 6 * a + 6] + ca.cross(w, f1a))
+        isd = _inertia_times(comp[a], *sdot[a])
+        sxp = (ca.cross(s_w, p_n) + ca.cross(s_v, p_f), ca.cross(s_w, p_f))
+        f3 = (0.5 * (fd[0] + isd[0] + sxp[0]), 0.5 * (fd[1] + isd[1] + sxp[1]))
+        f2 = (fd[0] - f3[0], fd[1] - f3[1])
+        c[a, a] = _pair(sub[a], f3)
+        fa, b = f1[a], a
+        while kin.parent[b] >= 0:
+            r, t = xs[b]
+            fa, f2, f3 = _force_to_parent(r, t, *fa), _force_to_parent(r, t, *f2), _force_to_parent(r, t, *f3)
+            b = kin.parent[b]
+            c[b, a] = _pair(sub[b], f3)
+            c[a, b] = _pair(sdot[b], fa) + _pair(sub[b], f2)
+    return c
 
 
 class Recursive:
@@ -230,6 +354,10 @@ class Recursive:
     def tau(self, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> ca.SX:
         """M qdd + C qd + G (n,), friction excluded."""
         return rnea(self.kin, self.inertias, self.armature, q, qd, qdd, self.gravity)
+
+    def nonlinear_effects(self, q: ca.SX, qd: ca.SX) -> ca.SX:
+        """C qd + G (n,), friction excluded: one RNEA at zero acceleration (cheaper than h + G)."""
+        return rnea(self.kin, self.inertias, self.armature, q, qd, self._zeros(), self.gravity)
 
     def mass_matrix(self, q: ca.SX) -> ca.SX:
         """M(q) (n,n)."""
@@ -269,5 +397,5 @@ class Recursive:
         return 0.5 * ca.jtimes(self.velocity_product(q, qd), qd, v)
 
     def coriolis_matrix(self, q: ca.SX, qd: ca.SX) -> ca.SX:
-        """Christoffel C(q, qd) = ½ ∂h/∂qd (n,n); qd must be symbolic."""
-        return 0.5 * ca.jacobian(self.velocity_product(q, qd), qd)
+        """Christoffel C(q, qd) (n,n) by the composite-body recursion; qd must be symbolic."""
+        return coriolis(self.kin, self.inertias, q, qd)

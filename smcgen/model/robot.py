@@ -23,6 +23,8 @@ MODEL_FUNCTIONS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("Cdot", ("q", "qd", "qdd"), "Cdot"),
     ("Gdot", ("q", "qd"), "Gdot"),
     ("Fvdot", ("qd", "qdd"), "Fvdot"),
+    ("nle", ("q", "qd"), "nle"),
+    ("tau", ("q", "qd", "qdd"), "tau"),
 )
 
 
@@ -94,6 +96,14 @@ class RobotModel:
 
     def Fvdot(self, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         return self._eval("Fvdot", qd, qdd)
+
+    def nle(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Nonlinear effects C qd + G + Fv (n,): the torque that holds qdd = 0."""
+        return self._eval("nle", q, qd)
+
+    def tau(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Inverse dynamics M qdd + C qd + G + Fv (n,), friction included (the inverse of forward_dynamics)."""
+        return self._eval("tau", q, qd, qdd)
 
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """qdd (n,) from M qdd + C qd + G + Fv = tau."""
