@@ -11,7 +11,7 @@ real URDFs of example-robot-data where one has that size) it reports, per robot:
   driver, best of many short rounds over 64 random states: robust to a busy machine).
 
 With --pinocchio it also times Pinocchio's crba + computeCoriolisMatrix +
-computeGeneralizedGravity in compiled C++ (benchmarks/pinocchio_timing.cpp) on the same URDFs,
+computeGeneralizedGravity in compiled C++ (benchmarks/cpp/pinocchio_timing.cpp) on the same URDFs,
 and gives the ratio to the generated M + C + G (the UR5 target is >= 4x). With --direct it
 counts the operations of the direct Lagrange expansion (Jacobians + Christoffel, the
 reference implementation in smcgen.model.rigid) for the robots up to 6 joints.
@@ -23,7 +23,6 @@ Usage:  python benchmarks/bench_scaling.py [--sizes 2 4 6] [--pinocchio] [--dire
 from __future__ import annotations
 
 import argparse
-import importlib.metadata
 import json
 import os
 import subprocess
@@ -43,6 +42,9 @@ from smcgen.emit.render import render  # noqa: E402
 from smcgen.emit.write import write_files  # noqa: E402
 from smcgen.pipeline import LoadedRobot, plan_of  # noqa: E402
 
+sys.path.insert(0, str(REPO / "benchmarks"))
+from pinocchio_ref import erd_path, pinocchio_ns, pinocchio_program  # noqa: E402
+
 SIZES = (2, 4, 6, 7, 9, 12)
 FUNCTIONS = ("M", "C", "G", "Mdot", "Cdot", "Gdot", "law")
 PNEUMATIC = {"type": "pneumatic", "J": 4000, "B": 10, "E": 17, "current": {"min": -0.02, "max": 0.02}}
@@ -57,11 +59,6 @@ REAL = {
     12: ("solo12", "solo_description/robots/solo12.urdf"),
 }
 AXES = ([0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1])
-
-
-def erd_path(relative: str) -> Path:
-    dist = importlib.metadata.distribution("example-robot-data")
-    return Path(str(dist.locate_file(f"cmeel.prefix/share/example-robot-data/robots/{relative}")))
 
 
 def _link(k: int, length: float) -> dict:
@@ -228,66 +225,6 @@ def direct_ops(data: dict, work: Path) -> dict:
     return out
 
 
-PIN_FLAGS = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
-             "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]
-PIN_CODES = {"JointModelRX": "RX", "JointModelRY": "RY", "JointModelRZ": "RZ", "JointModelPX": "PX",
-             "JointModelPY": "PY", "JointModelPZ": "PZ", "JointModelRevoluteUnaligned": "RU",
-             "JointModelPrismaticUnaligned": "PU"}
-
-
-def pinocchio_program(work: Path) -> Path:
-    """Compile benchmarks/pinocchio_timing.cpp against the pin wheel (a minute or two; cached).
-
-    The binary is kept in ~/.cache/smcgen-bench under a hash of the source and the pin version.
-    """
-    import hashlib
-
-    import casadi
-    import cmeel
-
-    prefix = Path(cmeel.__file__).resolve().parent.parent / "cmeel.prefix"
-    eigen = Path(casadi.__file__).resolve().parent / "include" / "eigen3"
-    src = REPO / "benchmarks" / "pinocchio_timing.cpp"
-    key = hashlib.sha256(src.read_bytes() + importlib.metadata.version("pin").encode()).hexdigest()[:16]
-    exe = Path.home() / ".cache" / "smcgen-bench" / f"pinocchio_timing-{key}"
-    if exe.exists():
-        return exe
-    exe.parent.mkdir(parents=True, exist_ok=True)
-    cmd = ["g++", "-O3", "-DNDEBUG", "-std=c++17", *PIN_FLAGS, f"-I{prefix / 'include'}", f"-I{eigen}",
-           str(REPO / "benchmarks" / "pinocchio_timing.cpp"), "-o", str(exe), f"-L{prefix / 'lib'}",
-           "-lpinocchio_default", f"-Wl,-rpath,{prefix / 'lib'}"]
-    subprocess.run(cmd, check=True)
-    return exe
-
-
-def pinocchio_ns(exe: Path, urdf: Path, work: Path) -> dict | None:
-    """Pinocchio's crba, Coriolis matrix and gravity on a URDF, ns per call (None: joints unsupported)."""
-    import pinocchio as pin
-
-    model = pin.buildModelFromUrdf(str(urdf))
-    lines = []
-    for i in range(1, model.njoints):
-        joint = model.joints[i]
-        code = PIN_CODES.get(joint.shortname())
-        if code is None:
-            return None
-        axis = np.zeros(3)
-        if code in ("RU", "PU"):  # the axis from the motion subspace S = (linear, angular)
-            jdata = joint.createData()
-            joint.calc(jdata, pin.neutral(model)[joint.idx_q : joint.idx_q + joint.nq])
-            s_col = np.asarray(jdata.S).reshape(6)
-            axis = s_col[3:] if code == "RU" else s_col[:3]
-        p, inertia = model.jointPlacements[i], model.inertias[i]
-        rot = inertia.inertia
-        vals = [*axis, *p.rotation.reshape(-1), *p.translation, inertia.mass, *inertia.lever,
-                rot[0, 0], rot[0, 1], rot[0, 2], rot[1, 1], rot[1, 2], rot[2, 2]]
-        lines.append(f"{model.parents[i]} {code} " + " ".join(repr(float(v)) for v in vals))
-    spec = work / f"{urdf.stem}.pin.txt"
-    spec.write_text("\n".join(lines) + "\n")
-    out = subprocess.run([str(exe), str(spec), "2000", "200"], check=True, capture_output=True, text=True).stdout.split()
-    return dict(zip(("crba_ns", "coriolis_ns", "gravity_ns", "total_ns"), map(float, out)))
-
-
 # --------------------------------------------------------------------------------------- report
 
 
@@ -349,7 +286,7 @@ def main(argv: list[str] | None = None) -> int:
     results, extra = [], {}
     with tempfile.TemporaryDirectory(prefix="smcgen-scaling-") as tmp:
         work = Path(tmp)
-        pin_exe = pinocchio_program(work) if args.pinocchio else None
+        pin_exe = pinocchio_program() if args.pinocchio else None
         for n in args.sizes:
             cases = []
             if "arm" in args.kinds:
