@@ -47,12 +47,13 @@ TARGET = 1.5  # each function at least this much faster than CppADCodeGen's
 C_DIR = REPO / "benchmarks" / "c"
 # Operation classes of the calibration loop, by CasADi operation.
 _DIV = {ca.OP_DIV}
-_CALLS = {ca.OP_SIN, ca.OP_COS, ca.OP_TAN, ca.OP_TANH, ca.OP_EXP, ca.OP_LOG, ca.OP_SQRT, ca.OP_POW, ca.OP_ATAN2}
+_TRIG = {ca.OP_SIN, ca.OP_COS}
+_CALLS = {ca.OP_TAN, ca.OP_TANH, ca.OP_EXP, ca.OP_LOG, ca.OP_SQRT, ca.OP_POW, ca.OP_ATAN2}
 
 
-def robot_file(name: str, work: Path) -> Path:
-    """A torque-driven robot file around the URDF, friction off (Pinocchio's functions have none)."""
-    data = {"version": 1, "name": name, "urdf": str(URDFS[name]()),
+def robot_file(name: str, urdf: Path, work: Path) -> Path:
+    """A torque-driven robot file around a URDF, friction off (Pinocchio's functions have none)."""
+    data = {"version": 1, "name": name, "urdf": str(urdf),
             "default_actuator": {"type": "torque", "torque": {"min": -100, "max": 100}},
             "default_limits": {"velocity": 5.0, "acceleration": 50.0},
             "controller": {"lambda": 10, "F": 1, "K": 1, "sample_time": 0.001, "measured": ["q", "qd"]}}
@@ -65,13 +66,21 @@ def robot_file(name: str, work: Path) -> Path:
 
 
 def op_classes(fn: ca.Function) -> dict[str, int]:
-    """Operations of an SX function by class: add/mul-like, divisions, library calls."""
-    out = {"addmul": 0, "div": 0, "call": 0}
+    """Operations of an SX function by class: add/mul-like, divisions, sincos and other libm calls.
+
+    sin and cos of one argument count as one sincos call, as gcc emits them.
+    """
+    out = {"addmul": 0, "div": 0, "sincos": 0, "call": 0}
+    trig_args = set()
     for k in range(fn.n_instructions()):
         op = fn.instruction_id(k)
         if op in (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST):
             continue
-        out["div" if op in _DIV else "call" if op in _CALLS else "addmul"] += 1
+        if op in _TRIG:
+            trig_args.add(fn.instruction_input(k)[0])
+        else:
+            out["div" if op in _DIV else "call" if op in _CALLS else "addmul"] += 1
+    out["sincos"] = len(trig_args)
     return out
 
 
@@ -103,7 +112,7 @@ def calibrate(work: Path, cc: str) -> dict[str, float]:
 def bench_robot(name: str, work: Path, gen: Path, cc: str, cflags: list[str], reps: int, rounds: int) -> dict:
     folder = work / name
     folder.mkdir()
-    robot = smcgen.load(robot_file(name, folder))
+    robot = smcgen.load(robot_file(name, URDFS[name](), folder))
     spec = folder / "model.pin.txt"
     pin_names = write_model(URDFS[name](), spec)
     if pin_names is None or len(pin_names) != robot.n:
@@ -131,16 +140,19 @@ def bench_robot(name: str, work: Path, gen: Path, cc: str, cflags: list[str], re
     run([cc, *cflags, f"-I{folder}", str(C_DIR / "anchor_driver.c"), *built, "-o", str(exe), "-lm"])
     lines = run([str(exe), str(reps), str(rounds)]).splitlines()
     times = {}
-    for line in lines[:-1]:
+    for line in lines[:-2]:
         label, best, median = line.split("\t")
         times[label] = {"best_ns": float(best), "median_ns": float(median)}
-    check = dict(zip((q for q, _ in FUNCTIONS), map(float, lines[-1].split("\t")[1:])))
-    return {"robot": name, "n": robot.n, "ops": ops, "times": times, "check": check}
+    check, fma = ({q: float(v) for (q, _), v in zip(FUNCTIONS, line.split("\t")[1:])} for line in lines[-2:])
+    return {"robot": name, "n": robot.n, "ops": ops, "times": times, "check": check, "fma_change": fma}
 
 
 def limit_ns(ops: dict[str, int], cal: dict[str, float]) -> float:
-    """What a scalar core needs for these operations, all independent (the throughput bound)."""
-    return ops["addmul"] * cal["addmul"] + ops["div"] * cal["div"] + ops["call"] * cal["sin"]
+    """What a scalar core needs for these operations, all independent (the throughput bound).
+
+    Other libm calls (tanh: friction, absent here) are costed like a sincos call.
+    """
+    return ops["addmul"] * cal["addmul"] + ops["div"] * cal["div"] + (ops["sincos"] + ops["call"]) * cal["sincos"]
 
 
 def report(results: list[dict], cal: dict[str, float], cflags: list[str]) -> str:
@@ -148,8 +160,10 @@ def report(results: list[dict], cal: dict[str, float], cflags: list[str]) -> str
            "calibration, ns per operation: " + ", ".join(f"{k} {v:.3f}" for k, v in cal.items()), ""]
     for r in results:
         t = r["times"]
-        out.append(f"## {r['robot']} ({r['n']} joints), best of rounds, ns per call; check (rel. diff) "
+        out.append(f"## {r['robot']} ({r['n']} joints), best of rounds, ns per call")
+        out.append("smcgen against CppADCodeGen (largest relative difference): "
                    + ", ".join(f"{k} {v:.1e}" for k, v in r["check"].items()))
+        out.append("smcgen+fma against smcgen: " + ", ".join(f"{k} {v:.1e}" for k, v in r["fma_change"].items()))
         out.append("| function | ops | smcgen | CppADCodeGen | ratio | smcgen+fma | CppADCodeGen+fma | ratio | "
                    "limit ns | smcgen / limit | verdict |")
         out.append("|---|---|---|---|---|---|---|---|---|---|---|")

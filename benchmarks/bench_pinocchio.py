@@ -7,7 +7,9 @@ Per robot, in one run: smcgen's model functions (emitted as `smcgen build` does,
 `-std=c99 -O3 -march=native`, and again with `-ffp-contract=fast`) timed by
 benchmarks/c/mcg_driver.c, and Pinocchio 4.1 (benchmarks/cpp/pinocchio_timing.cpp, g++ -O3
 -march=native) on the same URDF as Pinocchio parses it; the two programs alternate (--repeat
-times) and each figure is the best round. Targets: >= 5x on the arms and legs, >= 2x on TIAGo Pro.
+times) and each figure is the best round. Targets: >= 5x on the arms and legs, >= 2x on TIAGo Pro. The last column is each function's
+time as a multiple of what a scalar core needs for its operations (benchmarks/c/calibrate.c,
+run before and after in the same run; see bench_anchor.py).
 
 Usage:  python benchmarks/bench_pinocchio.py [--robots ur5 panda ...] [--repeat 3] [--json FILE]
 """
@@ -22,14 +24,12 @@ import sys
 import tempfile
 from pathlib import Path
 
-import yaml
-
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "benchmarks"))
 
 import smcgen  # noqa: E402
-from bench_anchor import smcgen_source  # noqa: E402
+from bench_anchor import calibrate, limit_ns, robot_file, smcgen_source  # noqa: E402
 from pinocchio_ref import erd_path, pinocchio_ns, pinocchio_program  # noqa: E402
 
 # name -> (file under example-robot-data's robots/, kind, target ratio)
@@ -55,16 +55,6 @@ ROBOTS = {
 }
 
 
-def robot_file(name: str, urdf: Path, work: Path) -> Path:
-    data = {"version": 1, "name": name, "urdf": str(urdf),
-            "default_actuator": {"type": "torque", "torque": {"min": -100, "max": 100}},
-            "default_limits": {"velocity": 5.0, "acceleration": 50.0},
-            "controller": {"lambda": 10, "F": 1, "K": 1, "sample_time": 0.001, "measured": ["q", "qd"]}}
-    path = work / f"{name}.yaml"
-    path.write_text(yaml.safe_dump(data))
-    return path
-
-
 def smcgen_program(robot, folder: Path, cc: str, cflags: list[str]) -> tuple[Path, dict]:
     (folder / "mcg_config.h").write_text(f"#define NJ {robot.n}\n")
     objects, ops = [], {}
@@ -85,7 +75,8 @@ def times(exe: Path, reps: int, rounds: int) -> dict[str, float]:
     return {label: float(best) for label, best, _ in (line.split("\t") for line in out.splitlines())}
 
 
-def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repeat: int, rounds: int) -> dict:
+def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repeat: int, rounds: int,
+          cal: dict[str, float]) -> dict:
     rel, kind, target = ROBOTS[name]
     urdf = erd_path(rel)
     folder = work / name
@@ -106,12 +97,13 @@ def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repe
             pin[k] = min(v, pin.get(k, v))
     return {"robot": name, "kind": kind, "n": robot.n, "target": target,
             "ops": {q: ops[q]["ops"] for q in ("M", "C", "G")}, "smcgen_ns": sm, "pinocchio_ns": pin,
+            "limit_ns": {q: limit_ns(ops[q], cal) for q in ("M", "C", "G")},
             "ratio": pin["total_ns"] / sm["MCG"], "ratio_fma": pin["total_ns"] / sm["MCG+fma"]}
 
 
 def report(results: list[dict]) -> str:
     head = ("| robot | kind | n | ops M | ops C | ops G | smcgen M | C | G | M+C+G ns | +fma ns | Pinocchio ns "
-            "(crba, Coriolis, gravity) | ratio | ratio +fma | target |")
+            "(crba, Coriolis, gravity) | ratio | ratio +fma | target | M, C, G / limit |")
     rows = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in results:
         if "skipped" in r:
@@ -123,7 +115,8 @@ def report(results: list[dict]) -> str:
             f"| {r['robot']} | {r['kind']} | {r['n']} | {r['ops']['M']} | {r['ops']['C']} | {r['ops']['G']} | "
             f"{s['M']:.0f} | {s['C']:.0f} | {s['G']:.0f} | {s['MCG']:.0f} | {s['MCG+fma']:.0f} | {p['total_ns']:.0f} "
             f"({p['crba_ns']:.0f}, {p['coriolis_ns']:.0f}, {p['gravity_ns']:.0f}) | {r['ratio']:.1f}x | "
-            f"{r['ratio_fma']:.1f}x | >= {r['target']:.0f}x: {verdict} |")
+            f"{r['ratio_fma']:.1f}x | >= {r['target']:.0f}x: {verdict} | "
+            + ", ".join(f"{s[q] / r['limit_ns'][q]:.2f}" for q in "MCG") + " |")
     return "\n".join(rows)
 
 
@@ -140,13 +133,18 @@ def main(argv: list[str] | None = None) -> int:
     pin_exe = pinocchio_program()
     results = []
     with tempfile.TemporaryDirectory(prefix="smcgen-vs-pin-") as tmp:
+        cal = calibrate(Path(tmp), cc)
         for name in args.robots:
-            results.append(bench(name, Path(tmp), pin_exe, cc, args.cflags.split(), args.repeat, args.rounds))
+            results.append(bench(name, Path(tmp), pin_exe, cc, args.cflags.split(), args.repeat, args.rounds, cal))
             print(json.dumps(results[-1]), flush=True)
+        cal_end = calibrate(Path(tmp), cc)
+    print("calibration, ns per operation (start, end): "
+          + ", ".join(f"{k} {cal[k]:.3f} {cal_end[k]:.3f}" for k in cal))
     print(f"\nload average at start {load[0]:.2f} on {os.cpu_count()} cores, at the end {os.getloadavg()[0]:.2f}")
     print(report(results))
     if args.json:
-        args.json.write_text(json.dumps({"results": results, "load": load, "cflags": args.cflags}, indent=1))
+        args.json.write_text(json.dumps({"results": results, "load": load, "cflags": args.cflags,
+                                         "calibration": [cal, cal_end]}, indent=1))
     return 0
 
 

@@ -48,10 +48,10 @@ def _eigen() -> Path:
 
 
 def cached_program(main: str, flags: list[str], wheels: tuple[str, ...]) -> Path:
-    """Compile benchmarks/cpp/<main> (and the headers beside it) with g++, once per content hash."""
+    """Compile benchmarks/cpp/<main> (with the headers beside it) by g++, once per content hash."""
     src = CPP / main
     digest = hashlib.sha256()
-    for path in sorted(CPP.iterdir()):
+    for path in [src, *sorted(CPP.glob("*.hpp"))]:
         digest.update(path.name.encode() + path.read_bytes())
     digest.update(" ".join(flags).encode())
     for wheel in wheels:

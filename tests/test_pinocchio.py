@@ -65,6 +65,8 @@ CASES = {
     "tree": (lambda: ROOT / "tests" / "urdf" / "tree.urdf", {"joints": {"neck": {"armature": 0.02}}}, {"neck": 0.02}, None),
     # right-angle frames given as rpy = ±π/2, two prismatic fingers on a rotated hand
     "panda": (lambda: example_robot_data("panda_description/urdf/panda.urdf"), {}, {}, None),
+    # continuous joints; right angles written as 3.14159265359 (dense rotations)
+    "kinova": (lambda: example_robot_data("kinova_description/robots/kinova.urdf"), {}, {}, None),
     # a tree of four legs
     "solo12": (lambda: example_robot_data("solo_description/robots/solo12.urdf"), {}, {}, None),
 }

@@ -8,8 +8,8 @@
  *
  * Usage: anchor_driver REPS ROUNDS. Rounds interleave every function, REPS calls each, over
  * POOL random states; prints one line per function: name, best and median ns per call over the
- * rounds, and a last line "check" with the largest relative difference of each smcgen function
- * from CppADCodeGen's output on every pooled state.
+ * rounds, then "check": the largest relative difference of each smcgen function from
+ * CppADCodeGen's output over the pool, and "fma": of smcgen's contracted build from its plain one.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -110,6 +110,24 @@ static int cmp(const void *a, const void *b) {
   return (x > y) - (x < y);
 }
 
+/* Largest |smcgen+fma - smcgen| / max |smcgen| of function f (0..4) over the pool. */
+static double check_fma(int f) {
+  double worst = 0.0, ref[NJ * NJ];
+  int i, a, size = (f == 0 || f == 1) ? NJ * NJ : NJ;
+  for (i = 0; i < POOL; ++i) {
+    double diff = 0.0, scale = 0.0;
+    call(f, i);
+    memcpy(ref, out, sizeof out);
+    call(5 + f, i);
+    for (a = 0; a < size; ++a) {
+      diff = fmax(diff, fabs(out[a] - ref[a]));
+      scale = fmax(scale, fabs(ref[a]));
+    }
+    worst = fmax(worst, diff / scale);
+  }
+  return worst;
+}
+
 /* Largest |smcgen - cppadcg| / max |cppadcg| of function f (0..4) over the pool. */
 static double check(int f) {
   double worst = 0.0, ref[NJ * NJ], mine[NJ * NJ];
@@ -181,6 +199,8 @@ int main(int argc, char **argv) {
   }
   printf("check");
   for (k = 0; k < 5; ++k) printf("\t%.3g", check(k));
+  printf("\nfma");
+  for (k = 0; k < 5; ++k) printf("\t%.3g", check_fma(k));
   printf("\n");
   return 0;
 }

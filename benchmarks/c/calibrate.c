@@ -8,7 +8,8 @@
  *   chain  a dependent chain of multiplies and adds (latency-bound: no two at once)
  *   addmul eight independent chains of multiplies and adds (throughput-bound, one core, no SIMD)
  *   div    eight independent divisions
- *   sin    eight independent sin calls (libm)
+ *   sincos eight independent sin and cos pairs of one argument each (gcc makes each pair one
+ *          libm sincos call, as it does in the generated code)
  */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
@@ -70,7 +71,10 @@ static double sine(void) { /* arguments independent of the results: throughput, 
   long i;
   int j;
   for (i = 0; i < N / 16; ++i)
-    for (j = 0; j < LANES; ++j) s += sin((double)(i * LANES + j) * b);
+    for (j = 0; j < LANES; ++j) {
+      double x = (double)(i * LANES + j) * b;
+      s += sin(x) * cos(x);
+    }
   sink = s;
   return (double)(N / 16) * LANES;
 }
@@ -78,7 +82,7 @@ static double sine(void) { /* arguments independent of the results: throughput, 
 int main(int argc, char **argv) {
   int rounds = argc > 1 ? atoi(argv[1]) : 15, r, k;
   double (*tests[4])(void) = {chain, addmul, divide, sine};
-  const char *names[4] = {"chain", "addmul", "div", "sin"};
+  const char *names[4] = {"chain", "addmul", "div", "sincos"};
   double best[4] = {1e300, 1e300, 1e300, 1e300};
   for (r = 0; r < rounds; ++r)
     for (k = 0; k < 4; ++k) {

@@ -90,7 +90,9 @@ def _snap(r: np.ndarray) -> np.ndarray:
     """Rotation entries within round-off (1e-14) of 0 or ±1 made exact.
 
     URDF angles such as rpy = π/2 give cos = 6.1e-17 instead of 0: a dense rotation where an
-    exact one is a signed permutation, which costs every product that goes through it.
+    exact one is a signed permutation, which costs every product that goes through it. Only
+    round-off is removed: an angle written with 12 digits (1.57079632679, cos = 4.9e-12) is a
+    rotation of its own and stays as written, so the model is the URDF's to 1e-14.
     """
     out = np.where(np.abs(r) < 1e-14, 0.0, r)
     return np.where(np.abs(np.abs(out) - 1.0) < 1e-14, np.sign(out), out)
