@@ -28,13 +28,15 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   hydraulic_arm_step: u_raw[2] and s[2], plus 45 scalar temporaries of the law
  *   hydraulic_arm_M: 5 scalar temporaries
- *   hydraulic_arm_C: 10 scalar temporaries
+ *   hydraulic_arm_C: 8 scalar temporaries
  *   hydraulic_arm_G: 9 scalar temporaries
  *   hydraulic_arm_Fv: 2 scalar temporaries
  *   hydraulic_arm_Mdot: 3 scalar temporaries
- *   hydraulic_arm_Cdot: 17 scalar temporaries
+ *   hydraulic_arm_Cdot: 15 scalar temporaries
  *   hydraulic_arm_Gdot: 13 scalar temporaries
  *   hydraulic_arm_Fvdot: 2 scalar temporaries
+ *   hydraulic_arm_nle: 13 scalar temporaries
+ *   hydraulic_arm_tau: 12 scalar temporaries
  */
 #ifndef HYDRAULIC_ARM_H
 #define HYDRAULIC_ARM_H
@@ -163,6 +165,10 @@ void hydraulic_arm_Cdot(const hydraulic_arm_real_t q[], const hydraulic_arm_real
 void hydraulic_arm_Gdot(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], hydraulic_arm_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void hydraulic_arm_Fvdot(const hydraulic_arm_real_t qd[], const hydraulic_arm_real_t qdd[], hydraulic_arm_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void hydraulic_arm_nle(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], hydraulic_arm_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void hydraulic_arm_tau(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], const hydraulic_arm_real_t qdd[], hydraulic_arm_real_t tau[]);
 
 #ifdef __cplusplus
 }

@@ -28,13 +28,15 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   hydraulic_arm_b2_step: u_raw[2] and s[2], plus 22 scalar temporaries of the law
  *   hydraulic_arm_b2_M: 5 scalar temporaries
- *   hydraulic_arm_b2_C: 10 scalar temporaries
+ *   hydraulic_arm_b2_C: 8 scalar temporaries
  *   hydraulic_arm_b2_G: 9 scalar temporaries
  *   hydraulic_arm_b2_Fv: 2 scalar temporaries
  *   hydraulic_arm_b2_Mdot: 3 scalar temporaries
- *   hydraulic_arm_b2_Cdot: 17 scalar temporaries
+ *   hydraulic_arm_b2_Cdot: 15 scalar temporaries
  *   hydraulic_arm_b2_Gdot: 13 scalar temporaries
  *   hydraulic_arm_b2_Fvdot: 2 scalar temporaries
+ *   hydraulic_arm_b2_nle: 13 scalar temporaries
+ *   hydraulic_arm_b2_tau: 12 scalar temporaries
  */
 #ifndef HYDRAULIC_ARM_B2_H
 #define HYDRAULIC_ARM_B2_H
@@ -163,6 +165,10 @@ void hydraulic_arm_b2_Cdot(const hydraulic_arm_b2_real_t q[], const hydraulic_ar
 void hydraulic_arm_b2_Gdot(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], hydraulic_arm_b2_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void hydraulic_arm_b2_Fvdot(const hydraulic_arm_b2_real_t qd[], const hydraulic_arm_b2_real_t qdd[], hydraulic_arm_b2_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void hydraulic_arm_b2_nle(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], hydraulic_arm_b2_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void hydraulic_arm_b2_tau(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], const hydraulic_arm_b2_real_t qdd[], hydraulic_arm_b2_real_t tau[]);
 
 #ifdef __cplusplus
 }

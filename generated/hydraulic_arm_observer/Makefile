@@ -3,7 +3,7 @@
 #   make example    -> build/example, the 1 kHz loop of example_main.c
 #   make CC=clang CFLAGS=...
 CC ?= cc
-CFLAGS ?= -std=c99 -O2 -Wall -Wextra -pedantic
+CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 
 $(BUILD)/libhydraulic_arm_observer.a: $(BUILD)/hydraulic_arm_observer.o

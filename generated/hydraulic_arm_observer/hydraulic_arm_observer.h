@@ -28,13 +28,15 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   hydraulic_arm_observer_step: u_raw[2] and s[2], plus 45 scalar temporaries of the law
  *   hydraulic_arm_observer_M: 5 scalar temporaries
- *   hydraulic_arm_observer_C: 10 scalar temporaries
+ *   hydraulic_arm_observer_C: 8 scalar temporaries
  *   hydraulic_arm_observer_G: 9 scalar temporaries
  *   hydraulic_arm_observer_Fv: 2 scalar temporaries
  *   hydraulic_arm_observer_Mdot: 3 scalar temporaries
- *   hydraulic_arm_observer_Cdot: 17 scalar temporaries
+ *   hydraulic_arm_observer_Cdot: 15 scalar temporaries
  *   hydraulic_arm_observer_Gdot: 13 scalar temporaries
  *   hydraulic_arm_observer_Fvdot: 2 scalar temporaries
+ *   hydraulic_arm_observer_nle: 13 scalar temporaries
+ *   hydraulic_arm_observer_tau: 12 scalar temporaries
  *   hydraulic_arm_observer_observe (in the step): next[6] plus 57 scalar temporaries of hydraulic_arm_observer_observer_substep; the state hydraulic_arm_observer_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef HYDRAULIC_ARM_OBSERVER_H
@@ -186,6 +188,10 @@ void hydraulic_arm_observer_Cdot(const hydraulic_arm_observer_real_t q[], const 
 void hydraulic_arm_observer_Gdot(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], hydraulic_arm_observer_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void hydraulic_arm_observer_Fvdot(const hydraulic_arm_observer_real_t qd[], const hydraulic_arm_observer_real_t qdd[], hydraulic_arm_observer_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void hydraulic_arm_observer_nle(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], hydraulic_arm_observer_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void hydraulic_arm_observer_tau(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], const hydraulic_arm_observer_real_t qdd[], hydraulic_arm_observer_real_t tau[]);
 
 #ifdef __cplusplus
 }

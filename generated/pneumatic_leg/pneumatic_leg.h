@@ -28,13 +28,15 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   pneumatic_leg_step: u_raw[2] and s[2], plus 43 scalar temporaries of the law
  *   pneumatic_leg_M: 5 scalar temporaries
- *   pneumatic_leg_C: 10 scalar temporaries
+ *   pneumatic_leg_C: 8 scalar temporaries
  *   pneumatic_leg_G: 9 scalar temporaries
  *   pneumatic_leg_Fv: 2 scalar temporaries
  *   pneumatic_leg_Mdot: 3 scalar temporaries
- *   pneumatic_leg_Cdot: 16 scalar temporaries
+ *   pneumatic_leg_Cdot: 14 scalar temporaries
  *   pneumatic_leg_Gdot: 13 scalar temporaries
  *   pneumatic_leg_Fvdot: 2 scalar temporaries
+ *   pneumatic_leg_nle: 12 scalar temporaries
+ *   pneumatic_leg_tau: 12 scalar temporaries
  */
 #ifndef PNEUMATIC_LEG_H
 #define PNEUMATIC_LEG_H
@@ -161,6 +163,10 @@ void pneumatic_leg_Cdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real
 void pneumatic_leg_Gdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void pneumatic_leg_Fvdot(const pneumatic_leg_real_t qd[], const pneumatic_leg_real_t qdd[], pneumatic_leg_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void pneumatic_leg_nle(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void pneumatic_leg_tau(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], const pneumatic_leg_real_t qdd[], pneumatic_leg_real_t tau[]);
 
 #ifdef __cplusplus
 }

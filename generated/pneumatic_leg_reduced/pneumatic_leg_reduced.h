@@ -28,13 +28,15 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   pneumatic_leg_reduced_step: u_raw[2] and s[2], plus 34 scalar temporaries of the law
  *   pneumatic_leg_reduced_M: 5 scalar temporaries
- *   pneumatic_leg_reduced_C: 10 scalar temporaries
+ *   pneumatic_leg_reduced_C: 8 scalar temporaries
  *   pneumatic_leg_reduced_G: 9 scalar temporaries
  *   pneumatic_leg_reduced_Fv: 2 scalar temporaries
  *   pneumatic_leg_reduced_Mdot: 3 scalar temporaries
- *   pneumatic_leg_reduced_Cdot: 16 scalar temporaries
+ *   pneumatic_leg_reduced_Cdot: 14 scalar temporaries
  *   pneumatic_leg_reduced_Gdot: 13 scalar temporaries
  *   pneumatic_leg_reduced_Fvdot: 2 scalar temporaries
+ *   pneumatic_leg_reduced_nle: 12 scalar temporaries
+ *   pneumatic_leg_reduced_tau: 12 scalar temporaries
  *   pneumatic_leg_reduced_observe (in the step): next[6] plus 38 scalar temporaries of pneumatic_leg_reduced_observer_substep; the state pneumatic_leg_reduced_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef PNEUMATIC_LEG_REDUCED_H
@@ -184,6 +186,10 @@ void pneumatic_leg_reduced_Cdot(const pneumatic_leg_reduced_real_t q[], const pn
 void pneumatic_leg_reduced_Gdot(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void pneumatic_leg_reduced_Fvdot(const pneumatic_leg_reduced_real_t qd[], const pneumatic_leg_reduced_real_t qdd[], pneumatic_leg_reduced_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void pneumatic_leg_reduced_nle(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void pneumatic_leg_reduced_tau(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], const pneumatic_leg_reduced_real_t qdd[], pneumatic_leg_reduced_real_t tau[]);
 
 #ifdef __cplusplus
 }

@@ -28,13 +28,15 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   torque_leg_step: u_raw[2] and s[2], plus 29 scalar temporaries of the law
  *   torque_leg_M: 5 scalar temporaries
- *   torque_leg_C: 10 scalar temporaries
+ *   torque_leg_C: 8 scalar temporaries
  *   torque_leg_G: 9 scalar temporaries
  *   torque_leg_Fv: 2 scalar temporaries
  *   torque_leg_Mdot: 3 scalar temporaries
- *   torque_leg_Cdot: 16 scalar temporaries
+ *   torque_leg_Cdot: 14 scalar temporaries
  *   torque_leg_Gdot: 13 scalar temporaries
  *   torque_leg_Fvdot: 2 scalar temporaries
+ *   torque_leg_nle: 12 scalar temporaries
+ *   torque_leg_tau: 12 scalar temporaries
  */
 #ifndef TORQUE_LEG_H
 #define TORQUE_LEG_H
@@ -155,6 +157,10 @@ void torque_leg_Cdot(const torque_leg_real_t q[], const torque_leg_real_t qd[], 
 void torque_leg_Gdot(const torque_leg_real_t q[], const torque_leg_real_t qd[], torque_leg_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void torque_leg_Fvdot(const torque_leg_real_t qd[], const torque_leg_real_t qdd[], torque_leg_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void torque_leg_nle(const torque_leg_real_t q[], const torque_leg_real_t qd[], torque_leg_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void torque_leg_tau(const torque_leg_real_t q[], const torque_leg_real_t qd[], const torque_leg_real_t qdd[], torque_leg_real_t tau[]);
 
 #ifdef __cplusplus
 }

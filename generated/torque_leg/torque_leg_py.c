@@ -299,6 +299,40 @@ static PyObject *py_Fvdot(PyObject *module, PyObject *const *args, Py_ssize_t na
     return new_array(out, 2, 0);
 }
 
+static PyObject *py_nle(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    torque_leg_real_t in[2][TORQUE_LEG_N], out[2];
+    Py_ssize_t k;
+    (void)module;
+    if (!check_nargs(nargs, 2, "nle")) {
+        return NULL;
+    }
+    for (k = 0; k < nargs; ++k) {
+        if (!read_vector(args[k], in[k], TORQUE_LEG_N, "argument")) {
+            return NULL;
+        }
+    }
+    torque_leg_nle(in[0], in[1], out);
+    return new_array(out, 2, 0);
+}
+
+static PyObject *py_tau(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    torque_leg_real_t in[3][TORQUE_LEG_N], out[2];
+    Py_ssize_t k;
+    (void)module;
+    if (!check_nargs(nargs, 3, "tau")) {
+        return NULL;
+    }
+    for (k = 0; k < nargs; ++k) {
+        if (!read_vector(args[k], in[k], TORQUE_LEG_N, "argument")) {
+            return NULL;
+        }
+    }
+    torque_leg_tau(in[0], in[1], in[2], out);
+    return new_array(out, 2, 0);
+}
+
 static PyMethodDef module_methods[] = {
     {"M", (PyCFunction)(void (*)(void))py_M, METH_FASTCALL, "mass matrix M(q)"},
     {"C", (PyCFunction)(void (*)(void))py_C, METH_FASTCALL, "Coriolis matrix C(q, qd) (Christoffel symbols; Mdot - 2C is skew)"},
@@ -308,6 +342,8 @@ static PyMethodDef module_methods[] = {
     {"Cdot", (PyCFunction)(void (*)(void))py_Cdot, METH_FASTCALL, "total time derivative of C along (qd, qdd)"},
     {"Gdot", (PyCFunction)(void (*)(void))py_Gdot, METH_FASTCALL, "time derivative of G along qd"},
     {"Fvdot", (PyCFunction)(void (*)(void))py_Fvdot, METH_FASTCALL, "time derivative of Fv along qdd"},
+    {"nle", (PyCFunction)(void (*)(void))py_nle, METH_FASTCALL, "nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction)"},
+    {"tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL, "inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module_def = {PyModuleDef_HEAD_INIT, "_torque_leg", "smcgen controller of torque_leg", -1,

@@ -27,14 +27,16 @@
  * Memory, all sized at generation time: the state is ur5_pneumatic_ctl_t (UR5_PNEUMATIC_NP + 3 UR5_PNEUMATIC_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   ur5_pneumatic_step: u_raw[6] and s[6], plus 265 scalar temporaries of the law
- *   ur5_pneumatic_M: 43 scalar temporaries
- *   ur5_pneumatic_C: 118 scalar temporaries
+ *   ur5_pneumatic_M: 45 scalar temporaries
+ *   ur5_pneumatic_C: 120 scalar temporaries
  *   ur5_pneumatic_G: 16 scalar temporaries
  *   ur5_pneumatic_Fv: 1 scalar temporaries
- *   ur5_pneumatic_Mdot: 70 scalar temporaries
- *   ur5_pneumatic_Cdot: 210 scalar temporaries
+ *   ur5_pneumatic_Mdot: 72 scalar temporaries
+ *   ur5_pneumatic_Cdot: 219 scalar temporaries
  *   ur5_pneumatic_Gdot: 26 scalar temporaries
  *   ur5_pneumatic_Fvdot: 1 scalar temporaries
+ *   ur5_pneumatic_nle: 80 scalar temporaries
+ *   ur5_pneumatic_tau: 85 scalar temporaries
  */
 #ifndef UR5_PNEUMATIC_H
 #define UR5_PNEUMATIC_H
@@ -193,6 +195,10 @@ void ur5_pneumatic_Cdot(const ur5_pneumatic_real_t q[], const ur5_pneumatic_real
 void ur5_pneumatic_Gdot(const ur5_pneumatic_real_t q[], const ur5_pneumatic_real_t qd[], ur5_pneumatic_real_t Gdot[]);
 /* time derivative of Fv along qdd: 6x1 */
 void ur5_pneumatic_Fvdot(const ur5_pneumatic_real_t qd[], const ur5_pneumatic_real_t qdd[], ur5_pneumatic_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 6x1 */
+void ur5_pneumatic_nle(const ur5_pneumatic_real_t q[], const ur5_pneumatic_real_t qd[], ur5_pneumatic_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 6x1 */
+void ur5_pneumatic_tau(const ur5_pneumatic_real_t q[], const ur5_pneumatic_real_t qd[], const ur5_pneumatic_real_t qdd[], ur5_pneumatic_real_t tau[]);
 
 #ifdef __cplusplus
 }

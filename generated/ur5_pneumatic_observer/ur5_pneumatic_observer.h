@@ -27,15 +27,17 @@
  * Memory, all sized at generation time: the state is ur5_pneumatic_observer_ctl_t (UR5_PNEUMATIC_OBSERVER_NP + 3 UR5_PNEUMATIC_OBSERVER_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   ur5_pneumatic_observer_step: u_raw[6] and s[6], plus 265 scalar temporaries of the law
- *   ur5_pneumatic_observer_M: 43 scalar temporaries
- *   ur5_pneumatic_observer_C: 118 scalar temporaries
+ *   ur5_pneumatic_observer_M: 45 scalar temporaries
+ *   ur5_pneumatic_observer_C: 120 scalar temporaries
  *   ur5_pneumatic_observer_G: 16 scalar temporaries
  *   ur5_pneumatic_observer_Fv: 1 scalar temporaries
- *   ur5_pneumatic_observer_Mdot: 70 scalar temporaries
- *   ur5_pneumatic_observer_Cdot: 210 scalar temporaries
+ *   ur5_pneumatic_observer_Mdot: 72 scalar temporaries
+ *   ur5_pneumatic_observer_Cdot: 219 scalar temporaries
  *   ur5_pneumatic_observer_Gdot: 26 scalar temporaries
  *   ur5_pneumatic_observer_Fvdot: 1 scalar temporaries
- *   ur5_pneumatic_observer_observe (in the step): next[18] plus 449 scalar temporaries of ur5_pneumatic_observer_observer_substep; the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
+ *   ur5_pneumatic_observer_nle: 80 scalar temporaries
+ *   ur5_pneumatic_observer_tau: 85 scalar temporaries
+ *   ur5_pneumatic_observer_observe (in the step): next[18] plus 448 scalar temporaries of ur5_pneumatic_observer_observer_substep; the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
  */
 #ifndef UR5_PNEUMATIC_OBSERVER_H
 #define UR5_PNEUMATIC_OBSERVER_H
@@ -208,6 +210,10 @@ void ur5_pneumatic_observer_Cdot(const ur5_pneumatic_observer_real_t q[], const 
 void ur5_pneumatic_observer_Gdot(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], ur5_pneumatic_observer_real_t Gdot[]);
 /* time derivative of Fv along qdd: 6x1 */
 void ur5_pneumatic_observer_Fvdot(const ur5_pneumatic_observer_real_t qd[], const ur5_pneumatic_observer_real_t qdd[], ur5_pneumatic_observer_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 6x1 */
+void ur5_pneumatic_observer_nle(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], ur5_pneumatic_observer_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 6x1 */
+void ur5_pneumatic_observer_tau(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], const ur5_pneumatic_observer_real_t qdd[], ur5_pneumatic_observer_real_t tau[]);
 
 #ifdef __cplusplus
 }

@@ -35,7 +35,7 @@ PLANT_TEMPLATES: tuple[tuple[str, str], ...] = (
     ("batch.c.j2", "{robot}_batch.c"),
 )
 MANIFEST = "manifest.json"
-CORE_CFLAGS = "-std=c99 -O2 -Wall -Wextra -pedantic"
+CORE_CFLAGS = "-std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic"  # FMAs: docs/generated-c.md
 
 
 def template_dir() -> Any:
