@@ -75,8 +75,7 @@ def times(exe: Path, reps: int, rounds: int) -> dict[str, float]:
     return {label: float(best) for label, best, _ in (line.split("\t") for line in out.splitlines())}
 
 
-def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repeat: int, rounds: int,
-          cal: dict[str, float]) -> dict:
+def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repeat: int, rounds: int) -> dict:
     rel, kind, target = ROBOTS[name]
     urdf = erd_path(rel)
     folder = work / name
@@ -96,8 +95,8 @@ def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repe
         for k, v in p.items():
             pin[k] = min(v, pin.get(k, v))
     return {"robot": name, "kind": kind, "n": robot.n, "target": target,
-            "ops": {q: ops[q]["ops"] for q in ("M", "C", "G")}, "smcgen_ns": sm, "pinocchio_ns": pin,
-            "limit_ns": {q: limit_ns(ops[q], cal) for q in ("M", "C", "G")},
+            "ops": {q: ops[q]["ops"] for q in ("M", "C", "G")}, "op_classes": {q: ops[q] for q in ("M", "C", "G")},
+            "smcgen_ns": sm, "pinocchio_ns": pin,
             "ratio": pin["total_ns"] / sm["MCG"], "ratio_fma": pin["total_ns"] / sm["MCG+fma"]}
 
 
@@ -133,18 +132,22 @@ def main(argv: list[str] | None = None) -> int:
     pin_exe = pinocchio_program()
     results = []
     with tempfile.TemporaryDirectory(prefix="smcgen-vs-pin-") as tmp:
-        cal = calibrate(Path(tmp), cc)
+        cal_start = calibrate(Path(tmp), cc)
         for name in args.robots:
-            results.append(bench(name, Path(tmp), pin_exe, cc, args.cflags.split(), args.repeat, args.rounds, cal))
+            results.append(bench(name, Path(tmp), pin_exe, cc, args.cflags.split(), args.repeat, args.rounds))
             print(json.dumps(results[-1]), flush=True)
         cal_end = calibrate(Path(tmp), cc)
+    cal = {k: min(cal_start[k], cal_end[k]) for k in cal_start}  # the less disturbed of the two
+    for r in results:
+        if "skipped" not in r:
+            r["limit_ns"] = {q: limit_ns(r["op_classes"][q], cal) for q in ("M", "C", "G")}
     print("calibration, ns per operation (start, end): "
-          + ", ".join(f"{k} {cal[k]:.3f} {cal_end[k]:.3f}" for k in cal))
+          + ", ".join(f"{k} {cal_start[k]:.3f} {cal_end[k]:.3f}" for k in cal))
     print(f"\nload average at start {load[0]:.2f} on {os.cpu_count()} cores, at the end {os.getloadavg()[0]:.2f}")
     print(report(results))
     if args.json:
         args.json.write_text(json.dumps({"results": results, "load": load, "cflags": args.cflags,
-                                         "calibration": [cal, cal_end]}, indent=1))
+                                         "calibration": [cal_start, cal_end]}, indent=1))
     return 0
 
 

@@ -1,7 +1,7 @@
 """The Coriolis recursion and the RNEA model functions against independent formulations.
 
-`C(q, qd)` comes from the composite-body recursion of smcgen.model.recursive.coriolis. Here it
-is checked, at 200 seeded random states per robot, against two independent exact forms of the
+`C(q, qd)` comes from the composite-body recursion of smcgen.model.recursive.coriolis (or, on
+trees of depth 2 where it is smaller, from the Jacobian ½ ∂h/∂qd). Here the recursion is checked, at 200 seeded random states per robot, against two independent exact forms of the
 Christoffel matrix: `½ ∂h/∂qd` (the Jacobian of the RNEA velocity product) and, for the small
 robots, the direct Lagrange expansion (Christoffel sums written as Jacobians of M, rigid.py);
 `Mdot - 2C` is skew; and `nle = C qd + G + Fv`, `tau = M qdd + nle` (the RNEA functions).
@@ -87,8 +87,8 @@ def test_coriolis_is_the_christoffel_matrix(robot: RobotModel) -> None:
     worst = 0.0
     for qv, qdv, _ in _states(n):
         new, *refs = (m.full() for m in fn(qv, qdv))
-        worst = max(worst, *(_rel(new, r) for r in refs))
-        assert np.allclose(new, robot.C(qv, qdv), rtol=0, atol=1e-15 * np.abs(new).max())
+        # robot.C: the smaller form of the two (dynamics._christoffel), either way the same matrix
+        worst = max(worst, *(_rel(new, r) for r in refs), _rel(robot.C(qv, qdv), new))
     assert worst < TOL
 
 

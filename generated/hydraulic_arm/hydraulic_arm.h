@@ -28,11 +28,11 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   hydraulic_arm_step: u_raw[2] and s[2], plus 45 scalar temporaries of the law
  *   hydraulic_arm_M: 5 scalar temporaries
- *   hydraulic_arm_C: 8 scalar temporaries
+ *   hydraulic_arm_C: 10 scalar temporaries
  *   hydraulic_arm_G: 9 scalar temporaries
  *   hydraulic_arm_Fv: 2 scalar temporaries
  *   hydraulic_arm_Mdot: 3 scalar temporaries
- *   hydraulic_arm_Cdot: 15 scalar temporaries
+ *   hydraulic_arm_Cdot: 17 scalar temporaries
  *   hydraulic_arm_Gdot: 13 scalar temporaries
  *   hydraulic_arm_Fvdot: 2 scalar temporaries
  *   hydraulic_arm_nle: 13 scalar temporaries

@@ -28,11 +28,11 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   hydraulic_arm_b2_step: u_raw[2] and s[2], plus 22 scalar temporaries of the law
  *   hydraulic_arm_b2_M: 5 scalar temporaries
- *   hydraulic_arm_b2_C: 8 scalar temporaries
+ *   hydraulic_arm_b2_C: 10 scalar temporaries
  *   hydraulic_arm_b2_G: 9 scalar temporaries
  *   hydraulic_arm_b2_Fv: 2 scalar temporaries
  *   hydraulic_arm_b2_Mdot: 3 scalar temporaries
- *   hydraulic_arm_b2_Cdot: 15 scalar temporaries
+ *   hydraulic_arm_b2_Cdot: 17 scalar temporaries
  *   hydraulic_arm_b2_Gdot: 13 scalar temporaries
  *   hydraulic_arm_b2_Fvdot: 2 scalar temporaries
  *   hydraulic_arm_b2_nle: 13 scalar temporaries

@@ -28,11 +28,11 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   pneumatic_leg_step: u_raw[2] and s[2], plus 43 scalar temporaries of the law
  *   pneumatic_leg_M: 5 scalar temporaries
- *   pneumatic_leg_C: 8 scalar temporaries
+ *   pneumatic_leg_C: 10 scalar temporaries
  *   pneumatic_leg_G: 9 scalar temporaries
  *   pneumatic_leg_Fv: 2 scalar temporaries
  *   pneumatic_leg_Mdot: 3 scalar temporaries
- *   pneumatic_leg_Cdot: 14 scalar temporaries
+ *   pneumatic_leg_Cdot: 16 scalar temporaries
  *   pneumatic_leg_Gdot: 13 scalar temporaries
  *   pneumatic_leg_Fvdot: 2 scalar temporaries
  *   pneumatic_leg_nle: 12 scalar temporaries

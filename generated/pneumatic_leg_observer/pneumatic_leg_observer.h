@@ -28,11 +28,11 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   pneumatic_leg_observer_step: u_raw[2] and s[2], plus 43 scalar temporaries of the law
  *   pneumatic_leg_observer_M: 5 scalar temporaries
- *   pneumatic_leg_observer_C: 8 scalar temporaries
+ *   pneumatic_leg_observer_C: 10 scalar temporaries
  *   pneumatic_leg_observer_G: 9 scalar temporaries
  *   pneumatic_leg_observer_Fv: 2 scalar temporaries
  *   pneumatic_leg_observer_Mdot: 3 scalar temporaries
- *   pneumatic_leg_observer_Cdot: 14 scalar temporaries
+ *   pneumatic_leg_observer_Cdot: 16 scalar temporaries
  *   pneumatic_leg_observer_Gdot: 13 scalar temporaries
  *   pneumatic_leg_observer_Fvdot: 2 scalar temporaries
  *   pneumatic_leg_observer_nle: 12 scalar temporaries

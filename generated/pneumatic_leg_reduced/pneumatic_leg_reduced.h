@@ -28,11 +28,11 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   pneumatic_leg_reduced_step: u_raw[2] and s[2], plus 34 scalar temporaries of the law
  *   pneumatic_leg_reduced_M: 5 scalar temporaries
- *   pneumatic_leg_reduced_C: 8 scalar temporaries
+ *   pneumatic_leg_reduced_C: 10 scalar temporaries
  *   pneumatic_leg_reduced_G: 9 scalar temporaries
  *   pneumatic_leg_reduced_Fv: 2 scalar temporaries
  *   pneumatic_leg_reduced_Mdot: 3 scalar temporaries
- *   pneumatic_leg_reduced_Cdot: 14 scalar temporaries
+ *   pneumatic_leg_reduced_Cdot: 16 scalar temporaries
  *   pneumatic_leg_reduced_Gdot: 13 scalar temporaries
  *   pneumatic_leg_reduced_Fvdot: 2 scalar temporaries
  *   pneumatic_leg_reduced_nle: 12 scalar temporaries

@@ -28,11 +28,11 @@
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
  *   torque_leg_step: u_raw[2] and s[2], plus 29 scalar temporaries of the law
  *   torque_leg_M: 5 scalar temporaries
- *   torque_leg_C: 8 scalar temporaries
+ *   torque_leg_C: 10 scalar temporaries
  *   torque_leg_G: 9 scalar temporaries
  *   torque_leg_Fv: 2 scalar temporaries
  *   torque_leg_Mdot: 3 scalar temporaries
- *   torque_leg_Cdot: 14 scalar temporaries
+ *   torque_leg_Cdot: 16 scalar temporaries
  *   torque_leg_Gdot: 13 scalar temporaries
  *   torque_leg_Fvdot: 2 scalar temporaries
  *   torque_leg_nle: 12 scalar temporaries

@@ -43,9 +43,8 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
     rec = Recursive(kin, par)
     m = rec.mass_matrix(q)
     g = rec.gravity_torque(q)
-    c = rec.coriolis_matrix(q, qd)
     fv = friction(kin, par, qd)
-    x, xd = ca.vertcat(q, qd), ca.vertcat(qd, qdd)
+    c, c_dot = _christoffel(rec, q, qd, qdd)
     return Dynamics(
         q=q,
         qd=qd,
@@ -55,13 +54,48 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
         G=g,
         Fv=fv,
         Mdot=time_derivative(m, q, qd),
-        Cdot=time_derivative(c, x, xd),
+        Cdot=c_dot,
         Gdot=time_derivative(g, q, qd),
         Fvdot=time_derivative(fv, qd, qdd),
         # RNEA directly (gravity as a base acceleration): fewer operations than M qdd + C qd + G.
         nle=rec.nonlinear_effects(q, qd) + fv,
         tau=rec.tau(q, qd, qdd) + fv,
     )
+
+
+def _operations(expr: ca.SX, args: list[ca.SX]) -> int:
+    """Arithmetic operations of expr after common-subexpression elimination (as emitted)."""
+    fn = ca.Function("count", args, [ca.densify(ca.vec(expr))], {"cse": True})
+    skip = (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST)
+    return sum(1 for k in range(fn.n_instructions()) if fn.instruction_id(k) not in skip)
+
+
+def _depth(parent: tuple[int, ...]) -> int:
+    """Joints on the longest path from the base."""
+    depth: list[int] = []
+    for p in parent:
+        depth.append(1 if p < 0 else depth[p] + 1)
+    return max(depth, default=0)
+
+
+def _christoffel(rec: Recursive, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """C and Cdot from the smaller of two exact forms of the Christoffel matrix.
+
+    The composite-body recursion, O(n * depth), wins from depth 3 on in every robot measured
+    (C + Cdot: 3-joint arm 830 operations against 906, UR5 4,154 against 4,190, TIAGo Pro 67,917
+    against 119,034); the Jacobian ½ ∂h/∂qd can win on shallow trees (two-link legs: 56 against
+    63), so up to depth 3 both are built and counted, and deeper trees take the recursion
+    without building the other (which would cost seconds at 33 joints).
+    """
+    x, xd = ca.vertcat(q, qd), ca.vertcat(qd, qdd)
+    c = rec.coriolis_matrix(q, qd)
+    c_dot = time_derivative(c, x, xd)
+    if _depth(rec.kin.parent) > 3:
+        return c, c_dot
+    c_ad = rec.coriolis_jacobian(q, qd)
+    c_ad_dot = time_derivative(c_ad, x, xd)
+    ops = [_operations(a, [q, qd]) + _operations(b, [q, qd, qdd]) for a, b in ((c, c_dot), (c_ad, c_ad_dot))]
+    return (c, c_dot) if ops[0] <= ops[1] else (c_ad, c_ad_dot)
 
 
 def third_order_h(

@@ -401,3 +401,7 @@ class Recursive:
     def coriolis_matrix(self, q: ca.SX, qd: ca.SX) -> ca.SX:
         """Christoffel C(q, qd) (n,n) by the composite-body recursion; qd must be symbolic."""
         return coriolis(self.kin, self.inertias, q, qd)
+
+    def coriolis_jacobian(self, q: ca.SX, qd: ca.SX) -> ca.SX:
+        """The same matrix as ½ ∂h/∂qd (n,n): fewer operations for trees of depth 2 (planar legs)."""
+        return 0.5 * ca.jacobian(self.velocity_product(q, qd), qd)
