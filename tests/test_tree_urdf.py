@@ -239,7 +239,7 @@ def test_generated_c_matches_the_model_and_law(builds, name) -> None:
     for _ in range(50):
         q, qd, qdd = rng.uniform(-3, 3, 6), rng.uniform(-2, 2, 6), rng.uniform(-5, 5, 6)
         for fn, args in (("M", (q,)), ("C", (q, qd)), ("G", (q,)), ("Mdot", (q, qd)),
-                         ("Cdot", (q, qd, qdd)), ("Gdot", (q, qd))):
+                         ("Cdot", (q, qd, qdd)), ("Gdot", (q, qd)), ("nle", (q, qd)), ("tau", (q, qd, qdd))):
             ref = getattr(model, fn)(*args)
             got = np.asarray(getattr(ctl.module, fn)(*args))
             assert np.abs(got - ref).max() <= 1e-12 * max(1.0, np.abs(ref).max()), fn
