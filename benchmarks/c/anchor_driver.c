@@ -16,9 +16,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <time.h>
 
 #include "anchor_config.h"
+#include "timing.h"
 
 #define POOL 64
 #define MAXROUNDS 1000
@@ -55,13 +55,6 @@ static double q[POOL][NJ], qd[POOL][NJ], qdd[POOL][NJ];
 /* Pinocchio's input vectors: x = q, (q, v) or (q, v, a) in its joint order. */
 static double xq[POOL][NQ], xqv[POOL][NQ + NJ], xqva[POOL][NQ + 2 * NJ];
 static double out[NJ * NJ];
-static volatile double sink;
-
-static double now(void) {
-  struct timespec t;
-  clock_gettime(CLOCK_MONOTONIC, &t);
-  return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
-}
 
 static void cg_call(cg_fn *f, const double *x, double *y) {
   struct LangCAtomicFun atomic = {0, 0, 0};
@@ -103,11 +96,6 @@ static void call(int k, int i) {
     case 18: cg_call(cgf_nle_forward_zero, xqv[i], out); break;
     default: cg_call(cgf_tau_forward_zero, xqva[i], out); break;
   }
-}
-
-static int cmp(const void *a, const void *b) {
-  double x = *(const double *)a, y = *(const double *)b;
-  return (x > y) - (x < y);
 }
 
 /* Largest |smcgen+fma - smcgen| / max |smcgen| of function f (0..4) over the pool. */
@@ -164,8 +152,8 @@ static double check(int f) {
 }
 
 int main(int argc, char **argv) {
-  int reps = argc > 1 ? atoi(argv[1]) : 2000, rounds = argc > 2 ? atoi(argv[2]) : 100, i, k, r;
-  static double t[NFUN][MAXROUNDS];
+  int reps = argc > 1 ? atoi(argv[1]) : 2000, rounds = argc > 2 ? atoi(argv[2]) : 100, i, k;
+  static double t[NFUN * MAXROUNDS];
   if (rounds > MAXROUNDS) rounds = MAXROUNDS;
   srand(1);
   for (i = 0; i < POOL; ++i) {
@@ -181,22 +169,9 @@ int main(int argc, char **argv) {
       xqva[i][NQ + NJ + v] = qdd[i][k];
     }
   }
-  for (r = 0; r < rounds; ++r) {
-    for (k = 0; k < NFUN; ++k) {
-      /* rotate the order, so that no function always runs after the same one */
-      int f = (k + r) % NFUN;
-      double t0 = now();
-      for (i = 0; i < reps; ++i) {
-        call(f, i % POOL);
-        sink = sink + out[0];
-      }
-      t[f][r] = (now() - t0) / reps;
-    }
-  }
-  for (k = 0; k < NFUN; ++k) {
-    qsort(t[k], (size_t)rounds, sizeof(double), cmp);
-    printf("%s\t%.2f\t%.2f\n", names[k], t[k][0], t[k][rounds / 2]);
-  }
+  time_interleaved(NFUN, reps, rounds, POOL, call, out, t);
+  sort_rounds(NFUN, rounds, t);
+  for (k = 0; k < NFUN; ++k) printf("%s\t%.2f\t%.2f\n", names[k], t[k * rounds], t[k * rounds + rounds / 2]);
   printf("check");
   for (k = 0; k < 5; ++k) printf("\t%.3g", check(k));
   printf("\nfma");
