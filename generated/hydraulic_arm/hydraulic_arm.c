@@ -15,21 +15,20 @@ void hydraulic_arm_M(const hydraulic_arm_real_t q[], hydraulic_arm_real_t M[])
   hydraulic_arm_real_t w0, w1, w2, w3, w4;
   w0 = 1.68;
   w1 = 0.9075000000000002;
-  w2 = -1.485;
+  w2 = 2.97;
   w3 = q[1];
   w3 = cos(w3);
   w2 = (w2 * w3);
-  w4 = 1.485;
-  w4 = (w4 * w3);
-  w2 = (w2 - w4);
-  w2 = (w1 - w2);
-  w3 = -3.2399999999999998;
-  w2 = (w2 - w3);
+  w4 = 3.2399999999999998;
+  w2 = (w2 + w4);
+  w2 = (w1 + w2);
   w0 = (w0 + w2);
   M[0] = w0;
-  w4 = (w1 + w4);
-  M[1] = w4;
-  M[2] = w4;
+  w0 = 1.485;
+  w0 = (w0 * w3);
+  w0 = (w1 + w0);
+  M[1] = w0;
+  M[2] = w0;
   M[3] = w1;
 }
 
@@ -120,17 +119,16 @@ void hydraulic_arm_Fv(const hydraulic_arm_real_t qd[], hydraulic_arm_real_t Fv[]
 void hydraulic_arm_Mdot(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], hydraulic_arm_real_t Mdot[])
 {
   hydraulic_arm_real_t w0, w1, w2;
-  w0 = 1.485;
+  w0 = 2.97;
   w1 = q[1];
   w1 = sin(w1);
   w2 = qd[1];
   w1 = (w1 * w2);
   w0 = (w0 * w1);
-  w2 = -1.485;
-  w2 = (w2 * w1);
-  w2 = (w0 - w2);
-  w2 = (-w2);
-  Mdot[0] = w2;
+  w0 = (-w0);
+  Mdot[0] = w0;
+  w0 = 1.485;
+  w0 = (w0 * w1);
   w0 = (-w0);
   Mdot[1] = w0;
   Mdot[2] = w0;
@@ -263,6 +261,122 @@ void hydraulic_arm_Fvdot(const hydraulic_arm_real_t qd[], const hydraulic_arm_re
   w1 = qdd[1];
   w0 = (w0 * w1);
   Fvdot[1] = w0;
+}
+
+void hydraulic_arm_nle(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], hydraulic_arm_real_t nle[])
+{
+  hydraulic_arm_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  hydraulic_arm_real_t w12;
+  w0 = -0.6;
+  w1 = q[1];
+  w2 = sin(w1);
+  w3 = 9.0;
+  w1 = cos(w1);
+  w4 = 9.81;
+  w5 = q[0];
+  w6 = cos(w5);
+  w6 = (w4 * w6);
+  w7 = qd[0];
+  w8 = (w0 * w7);
+  w8 = (w7 * w8);
+  w6 = (w6 - w8);
+  w8 = (w1 * w6);
+  w5 = sin(w5);
+  w4 = (w4 * w5);
+  w9 = (w2 * w4);
+  w8 = (w8 - w9);
+  w8 = (w3 * w8);
+  w9 = qd[1];
+  w10 = (w7 + w9);
+  w11 = -2.475;
+  w12 = (w11 * w10);
+  w10 = (w10 * w12);
+  w8 = (w8 - w10);
+  w8 = (w2 * w8);
+  w4 = (w1 * w4);
+  w2 = (w2 * w6);
+  w4 = (w4 + w2);
+  w3 = (w3 * w4);
+  w1 = (w1 * w3);
+  w8 = (w8 - w1);
+  w0 = (w0 * w8);
+  w8 = -41.202000000000005;
+  w8 = (w8 * w5);
+  w11 = (w11 * w4);
+  w8 = (w8 + w11);
+  w0 = (w0 - w8);
+  w8 = 20.0;
+  w8 = (w8 * w7);
+  w0 = (w0 + w8);
+  nle[0] = w0;
+  w0 = 10.0;
+  w0 = (w0 * w9);
+  w0 = (w0 - w11);
+  nle[1] = w0;
+}
+
+void hydraulic_arm_tau(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], const hydraulic_arm_real_t qdd[], hydraulic_arm_real_t tau[])
+{
+  hydraulic_arm_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  w0 = 1.68;
+  w1 = qdd[0];
+  w0 = (w0 * w1);
+  w2 = -41.202000000000005;
+  w3 = q[0];
+  w4 = sin(w3);
+  w2 = (w2 * w4);
+  w0 = (w0 - w2);
+  w2 = 0.9075000000000002;
+  w5 = qdd[1];
+  w5 = (w1 + w5);
+  w2 = (w2 * w5);
+  w6 = -2.475;
+  w7 = q[1];
+  w8 = cos(w7);
+  w9 = -0.6;
+  w1 = (w9 * w1);
+  w10 = 9.81;
+  w4 = (w10 * w4);
+  w1 = (w1 - w4);
+  w4 = (w8 * w1);
+  w7 = sin(w7);
+  w3 = cos(w3);
+  w10 = (w10 * w3);
+  w3 = qd[0];
+  w11 = (w9 * w3);
+  w11 = (w3 * w11);
+  w10 = (w10 - w11);
+  w11 = (w7 * w10);
+  w4 = (w4 - w11);
+  w11 = (w6 * w4);
+  w2 = (w2 + w11);
+  w0 = (w0 + w2);
+  w11 = 9.0;
+  w4 = (w11 * w4);
+  w5 = (w6 * w5);
+  w4 = (w4 + w5);
+  w4 = (w8 * w4);
+  w1 = (w7 * w1);
+  w8 = (w8 * w10);
+  w1 = (w1 + w8);
+  w11 = (w11 * w1);
+  w1 = qd[1];
+  w8 = (w3 + w1);
+  w6 = (w6 * w8);
+  w8 = (w8 * w6);
+  w11 = (w11 - w8);
+  w7 = (w7 * w11);
+  w4 = (w4 + w7);
+  w9 = (w9 * w4);
+  w0 = (w0 + w9);
+  w9 = 20.0;
+  w9 = (w9 * w3);
+  w0 = (w0 + w9);
+  tau[0] = w0;
+  w0 = 10.0;
+  w0 = (w0 * w1);
+  w2 = (w2 + w0);
+  tau[1] = w2;
 }
 
 

@@ -35,6 +35,8 @@
  *   hydraulic_arm_observer_Cdot: 17 scalar temporaries
  *   hydraulic_arm_observer_Gdot: 13 scalar temporaries
  *   hydraulic_arm_observer_Fvdot: 2 scalar temporaries
+ *   hydraulic_arm_observer_nle: 13 scalar temporaries
+ *   hydraulic_arm_observer_tau: 12 scalar temporaries
  *   hydraulic_arm_observer_observe (in the step): next[6] plus 57 scalar temporaries of hydraulic_arm_observer_observer_substep; the state hydraulic_arm_observer_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef HYDRAULIC_ARM_OBSERVER_H
@@ -186,6 +188,10 @@ void hydraulic_arm_observer_Cdot(const hydraulic_arm_observer_real_t q[], const 
 void hydraulic_arm_observer_Gdot(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], hydraulic_arm_observer_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void hydraulic_arm_observer_Fvdot(const hydraulic_arm_observer_real_t qd[], const hydraulic_arm_observer_real_t qdd[], hydraulic_arm_observer_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void hydraulic_arm_observer_nle(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], hydraulic_arm_observer_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void hydraulic_arm_observer_tau(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], const hydraulic_arm_observer_real_t qdd[], hydraulic_arm_observer_real_t tau[]);
 
 #ifdef __cplusplus
 }

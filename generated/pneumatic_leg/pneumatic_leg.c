@@ -15,21 +15,20 @@ void pneumatic_leg_M(const pneumatic_leg_real_t q[], pneumatic_leg_real_t M[])
   pneumatic_leg_real_t w0, w1, w2, w3, w4;
   w0 = 0.045;
   w1 = 0.020833333333333332;
-  w2 = -0.0375;
+  w2 = 0.075;
   w3 = q[1];
   w3 = cos(w3);
   w2 = (w2 * w3);
-  w4 = 0.0375;
-  w4 = (w4 * w3);
-  w2 = (w2 - w4);
-  w2 = (w1 - w2);
-  w3 = -0.09;
-  w2 = (w2 - w3);
+  w4 = 0.09;
+  w2 = (w2 + w4);
+  w2 = (w1 + w2);
   w0 = (w0 + w2);
   M[0] = w0;
-  w4 = (w1 + w4);
-  M[1] = w4;
-  M[2] = w4;
+  w0 = 0.0375;
+  w0 = (w0 * w3);
+  w0 = (w1 + w0);
+  M[1] = w0;
+  M[2] = w0;
   M[3] = w1;
 }
 
@@ -117,17 +116,16 @@ void pneumatic_leg_Fv(const pneumatic_leg_real_t qd[], pneumatic_leg_real_t Fv[]
 void pneumatic_leg_Mdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t Mdot[])
 {
   pneumatic_leg_real_t w0, w1, w2;
-  w0 = 0.0375;
+  w0 = 0.075;
   w1 = q[1];
   w1 = sin(w1);
   w2 = qd[1];
   w1 = (w1 * w2);
   w0 = (w0 * w1);
-  w2 = -0.0375;
-  w2 = (w2 * w1);
-  w2 = (w0 - w2);
-  w2 = (-w2);
-  Mdot[0] = w2;
+  w0 = (-w0);
+  Mdot[0] = w0;
+  w0 = 0.0375;
+  w0 = (w0 * w1);
   w0 = (-w0);
   Mdot[1] = w0;
   Mdot[2] = w0;
@@ -255,6 +253,115 @@ void pneumatic_leg_Fvdot(const pneumatic_leg_real_t qd[], const pneumatic_leg_re
   w1 = qdd[1];
   w0 = (w0 * w1);
   Fvdot[1] = w0;
+}
+
+void pneumatic_leg_nle(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t nle[])
+{
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  w0 = -0.3;
+  w1 = q[1];
+  w2 = sin(w1);
+  w1 = cos(w1);
+  w3 = 9.81;
+  w4 = q[0];
+  w5 = cos(w4);
+  w5 = (w3 * w5);
+  w6 = qd[0];
+  w7 = (w0 * w6);
+  w7 = (w6 * w7);
+  w5 = (w5 - w7);
+  w7 = (w1 * w5);
+  w4 = sin(w4);
+  w3 = (w3 * w4);
+  w8 = (w2 * w3);
+  w7 = (w7 - w8);
+  w8 = qd[1];
+  w9 = (w6 + w8);
+  w10 = -0.125;
+  w11 = (w10 * w9);
+  w9 = (w9 * w11);
+  w7 = (w7 - w9);
+  w7 = (w2 * w7);
+  w3 = (w1 * w3);
+  w2 = (w2 * w5);
+  w3 = (w3 + w2);
+  w1 = (w1 * w3);
+  w7 = (w7 - w1);
+  w0 = (w0 * w7);
+  w7 = -2.2072499999999997;
+  w7 = (w7 * w4);
+  w10 = (w10 * w3);
+  w7 = (w7 + w10);
+  w0 = (w0 - w7);
+  w7 = 0.05;
+  w7 = (w7 * w6);
+  w0 = (w0 + w7);
+  nle[0] = w0;
+  w0 = 0.03;
+  w0 = (w0 * w8);
+  w0 = (w0 - w10);
+  nle[1] = w0;
+}
+
+void pneumatic_leg_tau(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], const pneumatic_leg_real_t qdd[], pneumatic_leg_real_t tau[])
+{
+  pneumatic_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  w0 = 0.045;
+  w1 = qdd[0];
+  w0 = (w0 * w1);
+  w2 = -2.2072499999999997;
+  w3 = q[0];
+  w4 = sin(w3);
+  w2 = (w2 * w4);
+  w0 = (w0 - w2);
+  w2 = 0.020833333333333332;
+  w5 = qdd[1];
+  w5 = (w1 + w5);
+  w2 = (w2 * w5);
+  w6 = -0.125;
+  w7 = q[1];
+  w8 = cos(w7);
+  w9 = -0.3;
+  w1 = (w9 * w1);
+  w10 = 9.81;
+  w4 = (w10 * w4);
+  w1 = (w1 - w4);
+  w4 = (w8 * w1);
+  w7 = sin(w7);
+  w3 = cos(w3);
+  w10 = (w10 * w3);
+  w3 = qd[0];
+  w11 = (w9 * w3);
+  w11 = (w3 * w11);
+  w10 = (w10 - w11);
+  w11 = (w7 * w10);
+  w4 = (w4 - w11);
+  w11 = (w6 * w4);
+  w2 = (w2 + w11);
+  w0 = (w0 + w2);
+  w5 = (w6 * w5);
+  w4 = (w4 + w5);
+  w4 = (w8 * w4);
+  w1 = (w7 * w1);
+  w8 = (w8 * w10);
+  w1 = (w1 + w8);
+  w8 = qd[1];
+  w10 = (w3 + w8);
+  w6 = (w6 * w10);
+  w10 = (w10 * w6);
+  w1 = (w1 - w10);
+  w7 = (w7 * w1);
+  w4 = (w4 + w7);
+  w9 = (w9 * w4);
+  w0 = (w0 + w9);
+  w9 = 0.05;
+  w9 = (w9 * w3);
+  w0 = (w0 + w9);
+  tau[0] = w0;
+  w0 = 0.03;
+  w0 = (w0 * w8);
+  w2 = (w2 + w0);
+  tau[1] = w2;
 }
 
 

@@ -35,6 +35,8 @@
  *   pneumatic_leg_Cdot: 16 scalar temporaries
  *   pneumatic_leg_Gdot: 13 scalar temporaries
  *   pneumatic_leg_Fvdot: 2 scalar temporaries
+ *   pneumatic_leg_nle: 12 scalar temporaries
+ *   pneumatic_leg_tau: 12 scalar temporaries
  */
 #ifndef PNEUMATIC_LEG_H
 #define PNEUMATIC_LEG_H
@@ -161,6 +163,10 @@ void pneumatic_leg_Cdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real
 void pneumatic_leg_Gdot(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t Gdot[]);
 /* time derivative of Fv along qdd: 2x1 */
 void pneumatic_leg_Fvdot(const pneumatic_leg_real_t qd[], const pneumatic_leg_real_t qdd[], pneumatic_leg_real_t Fvdot[]);
+/* nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction): 2x1 */
+void pneumatic_leg_nle(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], pneumatic_leg_real_t nle[]);
+/* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
+void pneumatic_leg_tau(const pneumatic_leg_real_t q[], const pneumatic_leg_real_t qd[], const pneumatic_leg_real_t qdd[], pneumatic_leg_real_t tau[]);
 
 #ifdef __cplusplus
 }

@@ -160,7 +160,7 @@ class Context:
         return {**out, "observer": self.observer, "plant": self.plant}
 
 
-CORE_CFLAGS = "-std=c99 -O2 -Wall -Wextra -pedantic"
+CORE_CFLAGS = "-std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic"  # FMAs: docs/generated-c.md
 
 
 def _fields(layout: ParamLayout, macro: Callable[[str], str] | None = None) -> tuple[Field, ...]:
