@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from .types import expand
+
 # C11 keywords and the names the generated code cannot shadow safely: a robot or joint name
 # becomes part of C identifiers, and on its own (e.g. a struct member) it must not be a keyword.
 C_KEYWORDS = frozenset(
@@ -119,18 +121,6 @@ def check_inertia(inertia: Any) -> Any:
             "(the largest must not exceed the sum of the other two; no real body has them)"
         )
     return inertia
-
-
-def expand(value: float | Sequence[float], n: int) -> tuple[float, ...]:
-    """A scalar or a per-joint list, as a tuple of n floats.
-
-    The schema has already checked list lengths; the check here guards direct callers.
-    """
-    if isinstance(value, (int, float)):
-        return (float(value),) * n
-    if len(value) != n:
-        raise ValueError(f"has {len(value)} values, expected {n} (one per joint)")
-    return tuple(float(v) for v in value)
 
 
 def _check_len(value: Any, n: int, key: str) -> None:

@@ -9,33 +9,19 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
+from pydantic import AfterValidator, ConfigDict, Field, Strict, field_validator, model_validator
 
 from .checks import check_cylinder, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 from .study import Requirements, Scenario, Uncertainty, check_study
+from .types import (
+    Frozen, NonNegative, PerJointNonNegative, PerJointPositive, Positive, Range, Real, UnitInterval, Vec3,
+)
 
-# Strict so that quoted numbers ("1.5") and booleans are type errors instead of being
-# silently coerced; ints are still accepted. Non-finite values are refused by Frozen's config.
-Real = Annotated[float, Strict()]
-Vec3 = tuple[Real, Real, Real]
-Positive = Annotated[float, Strict(), Field(gt=0)]
-NonNegative = Annotated[float, Strict(), Field(ge=0)]
-# A gain given once for all joints or once per joint.
-PerJointPositive = Union[Positive, list[Positive]]
-PerJointNonNegative = Union[NonNegative, list[NonNegative]]
 Identifier = Annotated[
     str,
     Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=48),
     AfterValidator(not_c_keyword),
 ]
-
-
-class Frozen(BaseModel):
-    """Base of every model: immutable, no unknown keys, only finite numbers."""
-
-    # allow_inf_nan=False: YAML's .nan/.inf would otherwise pass gt=0 checks (inf) or
-    # propagate into generated C constants.
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
 
 
 class Inertia(Frozen):
@@ -87,19 +73,6 @@ class Limits(Frozen):
     _position = field_validator("position")(_ordered_pair)
 
 
-class Range(Frozen):
-    """An input range [min, max]; the command is saturated to it."""
-
-    min: Real = Field(description="lower bound")
-    max: Real = Field(description="upper bound")
-
-    @model_validator(mode="after")
-    def _ordered(self) -> "Range":
-        if not self.min < self.max:
-            raise ValueError(f"min {self.min} is not below max {self.max}")
-        return self
-
-
 class PneumaticActuator(Frozen):
     """Identified linear pneumatic model: tau_dot = J i - B tau - E qd (equations.md §2.1)."""
 
@@ -130,7 +103,7 @@ class HydraulicActuator(Frozen):
     supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
     density: Positive = Field(description="oil density rho [kg/m^3]")
     bulk_modulus: Positive = Field(description="oil bulk modulus beta0 [Pa]")
-    discharge_coefficient: Annotated[float, Strict(), Field(gt=0, le=1)] = Field(
+    discharge_coefficient: UnitInterval = Field(
         description="orifice discharge coefficient C_d, in (0, 1]"
     )
     spool_diameter: Positive = Field(description="valve spool diameter d_1 [m]")

@@ -10,30 +10,21 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, Strict
+from pydantic import Field, Strict
 
 from .checks import KeyedValueError, moving
 from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
-
-Real = Annotated[float, Strict()]
-Positive = Annotated[float, Strict(), Field(gt=0)]
-NonNegative = Annotated[float, Strict(), Field(ge=0)]
-Fraction = Annotated[float, Strict(), Field(ge=0, lt=1)]
-PerJointReal = Union[Real, list[Real]]
-PerJointPositive = Union[Positive, list[Positive]]
-PerJointNonNegative = Union[NonNegative, list[NonNegative]]
-PerJointFraction = Union[Fraction, list[Fraction]]
+from .types import (
+    Frozen, NonNegative, PerJointFraction, PerJointNonNegative, PerJointPositive, PerJointReal, Positive, Real,
+    Share,
+)
 
 # Plant parameters a file may declare uncertain or in error (the nominal model's scale keys).
 PARAMETERS = ("mass", "inertia", "com", "viscous", "coulomb", "armature", "J", "B", "E")
 ACTUATOR_PARAMETERS = {"J", "B", "E"}
 
 
-class _Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
-
-
-class Uncertainty(_Frozen):
+class Uncertainty(Frozen):
     """Relative half-widths r: the real plant parameter lies in value x [1 - r, 1 + r].
 
     `value` is the robot file's own (true) value; r is a scalar or one per joint.
@@ -50,7 +41,7 @@ class Uncertainty(_Frozen):
     E: PerJointFraction = Field(0.0, description="relative bound on the pneumatic velocity feedback E")
 
 
-class ParameterError(_Frozen):
+class ParameterError(Frozen):
     """Factors on the plant: simulated parameter = file value x factor (scalar or per joint)."""
 
     mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
@@ -64,7 +55,7 @@ class ParameterError(_Frozen):
     E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
 
 
-class SineRef(_Frozen):
+class SineRef(Frozen):
     """q_d = offset + amplitude sin(omega t + phase), per joint."""
 
     type: Literal["sine"] = Field(description="reference kind")
@@ -74,7 +65,7 @@ class SineRef(_Frozen):
     phase: PerJointReal = Field(0.0, description="phase [rad]")
 
 
-class StepRef(_Frozen):
+class StepRef(Frozen):
     """q_d jumps from the start position to `target` at time `at` (derivatives zero)."""
 
     type: Literal["step"] = Field(description="reference kind")
@@ -82,7 +73,7 @@ class StepRef(_Frozen):
     at: NonNegative = Field(0.0, description="time of the step [s]")
 
 
-class PointToPointRef(_Frozen):
+class PointToPointRef(Frozen):
     """Smooth move from the start position to `target` over [start, start + time].
 
     Seventh-order polynomial: velocity, acceleration and jerk are zero at both ends, so the
@@ -98,7 +89,7 @@ class PointToPointRef(_Frozen):
 Reference = Annotated[Union[SineRef, StepRef, PointToPointRef], Field(discriminator="type")]
 
 
-class Noise(_Frozen):
+class Noise(Frozen):
     """White Gaussian measurement noise, standard deviation per measured signal."""
 
     q: PerJointNonNegative = Field(0.0, description="on q [rad or m]")
@@ -107,7 +98,7 @@ class Noise(_Frozen):
     seed: Annotated[int, Strict(), Field(ge=0)] = Field(0, description="seed of the noise generator")
 
 
-class Scenario(_Frozen):
+class Scenario(Frozen):
     """A closed-loop run: duration, reference, start, noise and plant parameter errors."""
 
     duration: Positive = Field(description="simulated time [s]")
@@ -119,13 +110,13 @@ class Scenario(_Frozen):
     )
 
 
-class Requirements(_Frozen):
+class Requirements(Frozen):
     """What a run must achieve (robustness success, simulate's pass line)."""
 
     max_error: PerJointPositive = Field(description="bound on max |q - q_d| over the window [rad or m]")
     rms_error: PerJointPositive | None = Field(None, description="bound on the RMS error over the window")
     after: NonNegative = Field(0.0, description="the window starts here: the transient is excluded [s]")
-    max_saturated_share: Annotated[float, Strict(), Field(ge=0, le=1)] | None = Field(
+    max_saturated_share: Share | None = Field(
         None, description="bound on the share of samples at the command limit (over the whole run)"
     )
 
