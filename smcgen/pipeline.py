@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .actuators import load_problem
 from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .control.observer import ObserverFunctions, build_observer
@@ -17,7 +18,6 @@ from .emit.plan import EmitPlan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
 from .errors import BuildError, DescriptionError
-from .model.actuators import capacity_problem
 from .model.robot import RobotModel
 
 
@@ -68,17 +68,16 @@ class LoadedRobot(RobotModel):
 
 
 def check_model(robot: RobotModel, file: str, description: Robot) -> None:
-    """Description checks that need the rigid-body model (hydraulic supply against gravity).
+    """Description checks that need the rigid-body model (e.g. hydraulic supply against gravity).
 
-    description: the file as loaded (with its fixed joints), for the key path of the message.
+    description: the file as loaded, whose actuator_key names a joint's actuator in the file's terms.
     Raises DescriptionError naming the file, the key and the reason, like the loader.
     """
     gravity = robot.functions["G"]
-    problem = capacity_problem(robot.description, lambda qs: gravity.map(len(qs))(qs.T).full().T)
+    problem = load_problem(robot.description, lambda qs: gravity.map(len(qs))(qs.T).full().T)
     if problem is not None:
-        name, reason = problem
-        k = next(i for i, j in enumerate(description.joints) if j.name == name)
-        raise DescriptionError(file, f"joints[{k}].actuator.supply_pressure", reason)
+        k, key, reason = problem
+        raise DescriptionError(file, f"{description.actuator_key(robot.joint_names[k])}.{key}", reason)
 
 
 def load(path: str | Path) -> LoadedRobot:

@@ -14,7 +14,7 @@ from functools import cached_property
 import casadi as ca
 import numpy as np
 
-from .model.actuators import cylinder_of, pressure_rate, relieved
+from .actuators import kind_of
 from .model.robot import RobotModel
 
 # Per actuator kind: how much larger its state's absolute tolerance is than that of q and qd
@@ -41,24 +41,14 @@ class ThirdOrderPlant:
 
     def torque_symbolic(self, q: ca.SX, a: ca.SX) -> ca.SX:
         """tau (n,) from the actuator states: tau itself, or J_p A_2 P."""
-        out = []
-        for k, (kind, joint) in enumerate(zip(self.kinds, self.model.description.joints)):
-            if kind == "hydraulic":
-                out.append(cylinder_of(joint.actuator).lever_arm(q[k]) * joint.actuator.piston_area * a[k])
-            else:
-                out.append(a[k])
-        return ca.vertcat(*out)
+        joints = self.model.description.joints
+        return ca.vertcat(*[kind_of(j).torque(j, q[k], a[k], None, kind_of(j).physical_values(j))
+                            for k, j in enumerate(joints)])
 
     def _actuator_rate(self, q: ca.SX, qd: ca.SX, a: ca.SX, u: ca.SX) -> ca.SX:
-        out = []
-        for k, (kind, joint) in enumerate(zip(self.kinds, self.model.description.joints)):
-            act = joint.actuator
-            if kind == "hydraulic":
-                p_dot = pressure_rate(cylinder_of(act), act, q[k], qd[k], a[k], u[k])
-                out.append(relieved(p_dot, a[k], act.supply_pressure))
-            else:
-                out.append(act.J * u[k] - act.B * a[k] - act.E * qd[k])
-        return ca.vertcat(*out)
+        joints = self.model.description.joints
+        return ca.vertcat(*[kind_of(j).state_rate(j, q[k], qd[k], a[k], u[k], kind_of(j).physical_values(j))
+                            for k, j in enumerate(joints)])
 
     @cached_property
     def functions(self) -> dict[str, ca.Function]:
@@ -93,13 +83,9 @@ class ThirdOrderPlant:
         """x0 (3n,): at rest at q0 with the actuator torque balancing gravity (tau = G(q0))."""
         q0 = np.asarray(q0, dtype=float).reshape(self.n)
         g = self.model.G(q0)
-        a = np.empty(self.n)
-        for k, (kind, joint) in enumerate(zip(self.kinds, self.model.description.joints)):
-            if kind == "hydraulic":
-                jp = float(ca.evalf(cylinder_of(joint.actuator).lever_arm(ca.DM(q0[k]))))
-                a[k] = g[k] / (jp * joint.actuator.piston_area)
-            else:
-                a[k] = g[k]
+        joints = self.model.description.joints
+        a = np.array([float(kind_of(j).rest_state(j, q0[k], g[k], kind_of(j).physical_values(j)))
+                      for k, j in enumerate(joints)])
         return np.concatenate([q0, np.zeros(self.n), a])
 
     def atol_scale(self) -> np.ndarray:

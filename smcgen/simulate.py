@@ -29,7 +29,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .control.params import command_range
+from .actuators import command_ranges, kinds_of
 from .errors import SmcgenError
 
 Array = np.ndarray
@@ -127,7 +127,7 @@ class Plant:
         A robot with a hydraulic joint gets a :class:`smcgen.plant.ThirdOrderPlant` (physical state).
         """
         n = robot.n
-        if any(j.actuator.type == "hydraulic" for j in robot.description.joints):
+        if any(k.name == "hydraulic" for k in kinds_of(robot.description)):
             from .plant import ThirdOrderPlant
 
             return ThirdOrderPlant(robot)
@@ -244,7 +244,7 @@ def _read_ref(reference: Reference, t: float, n: int) -> list[Array]:
 
 
 def _actuator_range(robot: Any) -> tuple[Array, Array]:
-    lo, hi = zip(*(command_range(j.actuator) for j in robot.description.joints))
+    lo, hi = command_ranges(robot.description)
     return np.array(lo, dtype=float), np.array(hi, dtype=float)
 
 

@@ -11,7 +11,9 @@ from analysis_helpers import smcgen_cli, variant
 from robots import PNEUMATIC_LEG, TORQUE_LEG
 
 import smcgen
+from smcgen.actuators.hydraulic import Cylinder, lever_arm_values
 from smcgen.analysis import checks, loop
+from smcgen.description.checks import hurwitz_cubic
 from smcgen.analysis.gainbound import model_error
 from smcgen.analysis.parameters import true_parameters
 
@@ -70,8 +72,8 @@ def test_skew_symmetry_passes_and_can_fail(leg_model):
 
 def test_hurwitz_and_spr_conditions():
     w = 100.0
-    assert loop.hurwitz3(3 * w, 3 * w**2, w**3)
-    assert not loop.hurwitz3(1.0, 1.0, 2.0) and not loop.hurwitz3(1.0, -1.0, 0.5)
+    assert hurwitz_cubic(3 * w, 3 * w**2, w**3)
+    assert not hurwitz_cubic(1.0, 1.0, 2.0) and not hurwitz_cubic(1.0, -1.0, 0.5)
     # Re H(jω) ∝ λk + (f - λm)ω²: SPR iff λ < f/m (k ≥ 0).
     assert loop.spr_margin(1.0, 2.0, 3.0, 0.0) == (True, 0.5)
     assert loop.spr_margin(2.0, 2.0, 3.0, 1.0)[0] is False
@@ -93,8 +95,9 @@ def test_lever_arm_is_the_derivative_of_the_cylinder_length():
     q = np.linspace(-1.0, 1.0, 11)
     length = lambda x: np.sqrt(la**2 + lb**2 - 2 * la * lb * np.cos(x + th0))  # noqa: E731
     h = 1e-6
-    assert np.allclose(loop.lever_arm(la, lb, th0, q), (length(q + h) - length(q - h)) / (2 * h), atol=1e-9)
-    assert loop.lever_arm(la, lb, 0.0, np.zeros(1))[0] == 0.0  # (0.5.1) without offset: zero gain
+    lever = lambda th: lever_arm_values(Cylinder(la, lb, th), q)  # noqa: E731 (the one lever-arm function)
+    assert np.allclose(lever(th0), (length(q + h) - length(q - h)) / (2 * h), atol=1e-9)
+    assert lever_arm_values(Cylinder(la, lb, 0.0), np.zeros(1))[0] == 0.0  # (0.5.1) without offset: zero gain
 
 
 def test_model_error_is_delta_of_equation_0_3_6(leg_model):

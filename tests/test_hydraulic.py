@@ -28,9 +28,10 @@ import yaml
 import smcgen
 from reference import hydraulic as href
 from reference import leg as legref
-from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, PNEUMATIC_LEG
+from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, PNEUMATIC_LEG, UR5_PNEUMATIC
 from smcgen.description.jsonschema import json_schema
-from smcgen.model import actuators as act
+from smcgen import actuators
+from smcgen.actuators import hydraulic as act
 from smcgen.plant import ThirdOrderPlant
 from smcgen.simulate import Plant, simulate
 
@@ -176,8 +177,8 @@ def test_max_lever_arm_over_a_range(lo, hi):
 def _torque_rate_function(joint) -> ca.Function:
     """smcgen's torque form (0.5.6) of one joint: (q, qd, tau, i) -> tau_dot."""
     q, qd, tau, i = (ca.SX.sym(n) for n in ("q", "qd", "tau", "i"))
-    cyl, consts = act.cylinder_of(joint.actuator), act.hydraulic_constants(joint.actuator)
-    return ca.Function("taudot", [q, qd, tau, i], [act.hydraulic_torque_rate(cyl, consts, q, qd, tau, i)])
+    cyl, consts = act.cylinder_of(joint), act.hydraulic_constants(joint.actuator)
+    return ca.Function("taudot", [q, qd, tau, i], [act.torque_rate(cyl, consts, q, qd, tau, i)])
 
 
 def test_torque_form_equals_the_differentiated_chain(record_property):
@@ -284,9 +285,9 @@ def test_smcgen_b_and_e_are_the_reference(arm):
     data = data_of(HYDRAULIC_ARM)
     refs = href.actuators(data)
     q, qd, tau, sg = (ca.SX.sym(n, 2) for n in ("q", "qd", "tau", "sg"))
-    vals = act.true_values(arm.description)
-    b, e = act.third_order_be(arm.description, vals, q, qd)
-    g = act.input_gain(arm.description, vals, q, tau, sg)
+    vals = actuators.true_nominal(arm.description)
+    b, e = actuators.third_order_be(arm.description, vals, q, qd)
+    g = actuators.input_gain(arm.description, vals, q, tau, sg)
     f = ca.Function("f", [q, qd, tau, sg], [b, e, g])
     rng = np.random.default_rng(SEED)
     for qv, qdv, p, i in random_states(data, rng, 300):
@@ -412,6 +413,28 @@ def test_supply_pressure_too_low_for_gravity(tmp_path):
                           capture_output=True, text=True)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "supply_pressure" in proc.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_supply_pressure_error_names_the_joint_of_the_file_when_fixed_joints_merge(tmp_path):
+    """A fixed joint listed before the shoulder: the merged robot's joint 0 is the file's joints[1]."""
+    data = data_of(HYDRAULIC_ARM)
+    data["joints"].insert(0, {"name": "mount", "type": "fixed", "xyz": [0.0, 0.0, 0.0]})
+    for j in data["joints"][1:]:
+        j["actuator"]["supply_pressure"] = 2.0e5
+    path = tmp_path / "mounted.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    assert smcgen.load_description(path).joint_names == ("shoulder", "elbow")
+    with pytest.raises(smcgen.DescriptionError) as info:
+        smcgen.load(path)
+    assert info.value.key == "joints[1].actuator.supply_pressure", info.value.key
+    assert "too low to hold the robot against gravity" in info.value.reason
+
+
+def test_actuator_keys_of_a_urdf_robot():
+    """Messages about a URDF robot's actuator name its own joints entry, or default_actuator."""
+    robot = smcgen.load_description(UR5_PNEUMATIC)
+    assert robot.actuator_key("wrist_3_joint") == "joints.wrist_3_joint.actuator"
+    assert robot.actuator_key("shoulder_pan_joint") == "default_actuator"
 
 
 def test_supply_pressure_shortfall_is_located(tmp_path):

@@ -25,7 +25,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..description.checks import expand
+from .. import actuators
+from ..description.types import expand
 from ..errors import AnalysisError
 from .parameters import campaign_factors, half_widths, true_parameters, uncertain_names
 from .references import Reference
@@ -121,12 +122,7 @@ def _loaded(spec: CampaignSpec) -> tuple[Any, Any]:
 
 
 def _range(robot) -> tuple[np.ndarray, np.ndarray]:
-    lo, hi = [], []
-    for j in robot.description.joints:
-        rng = j.actuator.current if j.actuator.type == "pneumatic" else getattr(j.actuator, "torque", None)
-        rng = rng or getattr(j.actuator, "input", None) or getattr(j.actuator, "voltage", None)
-        lo.append(rng.min)
-        hi.append(rng.max)
+    lo, hi = actuators.command_ranges(robot.description)
     return np.array(lo), np.array(hi)
 
 

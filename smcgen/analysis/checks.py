@@ -15,7 +15,9 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from ..description.checks import expand
+from .. import actuators
+from ..description.checks import hurwitz_cubic
+from ..description.types import expand
 from ..errors import AnalysisError
 from . import loop
 from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along
@@ -197,44 +199,34 @@ def _gravity_stiffness(robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
 def observer_hurwitz(description) -> Check:
     """p³ + Γ1 p² + Γ2 p + Γ3 Hurwitz per joint (§4), when the file has an observer."""
     name = "observer polynomial Hurwitz (§4)"
-    obs = loop.first_attr(description.controller, ("observer",))
+    obs = description.controller.observer
     if obs is None:
         return Check(name, "n/a", "no observer (all state measured)")
     n = len(description.joints)
-    gains = [loop.first_attr(obs, (f"gamma{k}", f"Gamma{k}", f"gamma_{k}")) for k in (1, 2, 3)]
-    if any(g is None for g in gains):
-        return Check(name, "n/a", "observer gains Gamma1..Gamma3 not found in the description")
-    g1, g2, g3 = (np.array(expand(g, n), dtype=float) for g in gains)
-    ok = [loop.hurwitz3(a, b, c) for a, b, c in zip(g1, g2, g3)]
+    g1, g2, g3 = (np.array(expand(g, n), dtype=float) for g in (obs.Gamma1, obs.Gamma2, obs.Gamma3))
+    ok = [hurwitz_cubic(a, b, c) for a, b, c in zip(g1, g2, g3)]
     margin = g1 * g2 - g3
     return Check(name, "pass" if all(ok) else "fail",
                  f"Routh: Gamma1 Gamma2 - Gamma3 = {fmt(margin)} (must be > 0, all Gamma > 0)",
                  {"hurwitz": ok, "routh_margin": margin})
 
 
-def hydraulic_lever(description, samples: int = 2001) -> Check:
-    """J_p(q) = l_a l_b sin(q + θ0)/ℓ stays away from zero, with one sign, over the range (§2.2)."""
-    name = "hydraulic lever arm (§2.2)"
-    joints = [(k, j) for k, j in enumerate(description.joints) if j.actuator.type == "hydraulic"]
-    if not joints:
-        return Check(name, "n/a", "no hydraulic joint")
+def lever_arms(description, samples: int = 2001) -> Check:
+    """An actuator's lever arm (hydraulic: J_p(q) = l_a l_b sin(q + θ0)/ℓ) stays away from zero,
+    with one sign, over the joint range (§2.2), for the joints whose kind has one."""
+    name = "actuator lever arm (§2.2)"
     mins, bad = [], []
-    for k, j in joints:
-        act = j.actuator
-        cyl = loop.first_attr(act, ("cylinder", "geometry")) or act
-        la = loop.first_attr(cyl, ("l_a", "la"))
-        lb = loop.first_attr(cyl, ("l_b", "lb"))
-        th0 = loop.first_attr(cyl, ("theta0", "theta_0", "offset"))
-        if la is None or lb is None:
-            return Check(name, "n/a", f"joints[{k}]: cylinder geometry (l_a, l_b) not found")
-        q = np.linspace(*j.limits.position, samples)
-        jp = loop.lever_arm(float(la), float(lb), float(th0 or 0.0), q)
-        peak = float(np.max(np.abs(jp)))
-        low = float(np.min(np.abs(jp)))
+    for kind, j in zip(actuators.kinds_of(description), description.joints):
+        jp = kind.lever_arm(j, np.linspace(*actuators.joint_range(j), samples))
+        if jp is None:
+            continue
+        peak, low = float(np.max(np.abs(jp))), float(np.min(np.abs(jp)))
         mins.append(low)
         # One sign, and at least 5 % of its peak: B contains J̇_p/J_p and the gain J_p sqrt(.).
         if np.min(jp) * np.max(jp) <= 0 or low < 0.05 * peak:
             bad.append(j.name)
+    if not mins:
+        return Check(name, "n/a", "no actuator with a lever arm")
     return Check(name, "fail" if bad else "pass",
                  f"min |J_p| over the range = {fmt(mins)} m" + (f"; near zero on {', '.join(bad)}" if bad else ""),
                  {"min_abs_lever_arm": mins})
@@ -258,9 +250,9 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
     """
     desc = robot.description
     name = "K against eta (Lemmas 5-6)"
-    kinds = sorted({j.actuator.type for j in desc.joints})
-    if not set(kinds) <= {"pneumatic", "torque"}:
-        return Check(name, "n/a", f"no bound for {', '.join(kinds)} actuators yet")
+    varying = [k.name for k in actuators.present(desc) if k.state_dependent_gain]
+    if varying:
+        return Check(name, "n/a", f"no bound for {', '.join(varying)} actuators yet (state-dependent input gain)")
     law = robot.control_law
     if law.ny != law.relative_degree * robot.n:  # e.g. measured [q] with an observer
         return Check(name, "n/a", "the law takes an estimated state (observer): bound not computed")
@@ -313,7 +305,7 @@ def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | Non
         sampled_loop(robot, q),
         spr(robot, q),
         observer_hurwitz(desc),
-        hydraulic_lever(desc),
+        lever_arms(desc),
         gain_k(robot, samples, rng, jerk, motion),
     )
     return Report(desc.name, samples, seed, checks)

@@ -170,6 +170,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 
     import numpy as np
 
+    from ..actuators import kind_of
     from .controllers import controller_for
     from .metrics import default_band, meets, run_metrics, table
     from .outputs import write_trajectory
@@ -199,8 +200,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     bands = np.full(robot.n, band) if band is not None else default_band(robot, traj)
     m = run_metrics(traj, start, bands)
     ok, why = meets(robot, m)
-    kind = desc.joints[0].actuator.type
-    unit_u, scale, unit_si = {"pneumatic": ("mA", 1e3, "A"), "hydraulic": ("V", 1.0, "V")}.get(kind, ("N m", 1.0, "N m"))
+    command = kind_of(desc.joints[0]).command  # figures in the first joint's unit
+    unit_u, scale, unit_si = command.display_unit, command.display_scale, command.unit
     files = [write_trajectory(traj, names, out / f"trajectory.{fmt}")]
     if not no_plots:
         from .plots import run_figures

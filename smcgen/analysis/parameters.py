@@ -11,22 +11,19 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from .. import actuators
 from ..description import Robot
-from ..description.checks import expand
-from ..description.study import PARAMETERS
-from ..model.rigid import true_params
+from ..description.study import RIGID_PARAMETERS
+from ..description.types import expand
+from ..model.kinematics import true_params
 
 Params = dict[str, np.ndarray]
 
 
-def actuator_kind(robot: Robot) -> str:
-    return robot.joints[0].actuator.type
-
-
 def parameter_names(robot: Robot) -> tuple[str, ...]:
-    """The names that apply to this robot (J, B, E only for pneumatic joints)."""
-    pneumatic = actuator_kind(robot) == "pneumatic"
-    return tuple(p for p in PARAMETERS if pneumatic or p not in ("J", "B", "E"))
+    """The names that apply to this robot: the rigid body's and its actuator kinds' uncertain keys."""
+    own = dict.fromkeys(k for kind in actuators.present(robot) for k in kind.uncertain)
+    return RIGID_PARAMETERS + tuple(own)
 
 
 def true_parameters(robot: Robot) -> Params:
@@ -41,9 +38,8 @@ def true_parameters(robot: Robot) -> Params:
         "armature": np.asarray(par.armature, dtype=float),
         "gravity": np.asarray(par.gravity, dtype=float),
     }
-    if actuator_kind(robot) == "pneumatic":
-        for key in ("J", "B", "E"):
-            out[key] = np.array([getattr(j.actuator, key) for j in robot.joints], dtype=float)
+    for par, idx in actuators.grouped(robot, "physical"):
+        out[par.name] = np.array([getattr(robot.joints[k].actuator, par.name) for k in idx], dtype=float)
     return out
 
 

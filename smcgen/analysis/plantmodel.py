@@ -12,8 +12,10 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from .. import actuators
 from ..errors import AnalysisError
-from ..model.rigid import RigidParams, coriolis, friction, mass_matrix_and_potential
+from ..model.kinematics import RigidParams, friction
+from ..model.rigid import coriolis, mass_matrix_and_potential
 from ..simulate import Plant
 from .parameters import Params
 
@@ -50,7 +52,7 @@ SUPPORTED = ("pneumatic", "torque")
 
 def require_supported(robot) -> str:
     """The robot's single actuator kind, if this module has a parametric plant for it."""
-    kinds = {j.actuator.type for j in robot.description.joints}
+    kinds = {k.name for k in actuators.kinds_of(robot.description)}
     if len(kinds) != 1 or not kinds <= set(SUPPORTED):
         raise AnalysisError(f"{robot.name}: parameter errors and the vector runner support "
                             f"{' or '.join(SUPPORTED)} actuators only (this robot: {', '.join(sorted(kinds))})")
@@ -132,5 +134,5 @@ def sampled_functions(robot, sample_time: float, substeps: int) -> tuple[ca.Func
 
 def plant_vectors(robot, params: list[Params]) -> np.ndarray:
     """(np, R) parameter columns for :func:`sampled_functions`, one run per column."""
-    pneumatic = robot.description.joints[0].actuator.type == "pneumatic"
+    pneumatic = require_supported(robot) == "pneumatic"
     return np.column_stack([_plant_vector(p, robot.n, pneumatic) for p in params])

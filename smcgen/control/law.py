@@ -13,9 +13,9 @@ import casadi as ca
 import numpy as np
 
 from ..description import Robot
-from ..model.actuators import constant_gain, input_gain, third_order_be
+from ..actuators import constant_gain, input_gain, third_order_be
 from ..model.recursive import Recursive
-from ..model.rigid import Kinematics, friction
+from ..model.kinematics import Kinematics, friction
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
 
 

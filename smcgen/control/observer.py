@@ -25,8 +25,8 @@ import casadi as ca
 
 from ..description import Robot
 from ..description.schema import Nominal
-from ..model.actuators import constant_gain, input_gain, third_order_be
-from ..model.rigid import Kinematics
+from ..actuators import constant_gain, input_gain, third_order_be
+from ..model.kinematics import Kinematics
 from .law import NominalModel, switch
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
 

@@ -6,113 +6,32 @@ struct) and by the binding (named views), so the three cannot drift apart.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 
+from .. import actuators
 from ..description import Robot
-from ..description.checks import expand
-from ..description.checks import RELATIVE_DEGREE
-from ..model.actuators import ActuatorValues, HydraulicConstants, hydraulic_constants, joints_of, kinds
-from ..model.rigid import RigidParams, true_params
-
-
-@dataclass(frozen=True)
-class ParamField:
-    name: str
-    size: int
-    unit: str
-    doc: str
-    default: tuple[float, ...]
-
-
-@dataclass(frozen=True)
-class ParamLayout:
-    fields: tuple[ParamField, ...]
-
-    @property
-    def size(self) -> int:
-        return sum(f.size for f in self.fields)
-
-    def offsets(self) -> dict[str, tuple[int, int]]:
-        out, at = {}, 0
-        for f in self.fields:
-            out[f.name] = (at, f.size)
-            at += f.size
-        return out
-
-    def default_vector(self) -> np.ndarray:
-        return np.concatenate([np.asarray(f.default, dtype=float) for f in self.fields])
-
-    def vector(self, values: dict[str, np.ndarray]) -> np.ndarray:
-        """A full parameter vector from a dict of fields (missing ones at their default)."""
-        out = self.default_vector()
-        for name, (a, s) in self.offsets().items():
-            if name in values:
-                out[a : a + s] = np.broadcast_to(np.asarray(values[name], dtype=float), (s,))
-        return out
+from ..description.types import expand
+from ..model.layout import ParamField, ParamLayout
+from ..model.kinematics import RigidParams, true_params
 
 
 def relative_degree(robot: Robot) -> int:
     """3 for pneumatic and hydraulic joints, 2 for torque joints (one per robot, checked on load)."""
-    return RELATIVE_DEGREE[robot.joints[0].actuator.type]
-
-
-# Unit of the command per actuator kind (the valve input of a hydraulic joint is a voltage).
-COMMAND_UNIT = {"pneumatic": "A", "hydraulic": "V", "torque": "N m"}
-
-
-def command_range(actuator: object) -> tuple[float, float]:
-    """(min, max) of a joint's command: current [A], valve input [V] or torque [N m]."""
-    rng = {"pneumatic": "current", "hydraulic": "input", "torque": "torque"}[actuator.type]  # type: ignore[attr-defined]
-    r = getattr(actuator, rng)
-    return float(r.min), float(r.max)
-
-
-def command_units(robot: Robot) -> tuple[str, ...]:
-    """Unit of every joint's command."""
-    return tuple(COMMAND_UNIT[j.actuator.type] for j in robot.joints)
-
-
-def _joint_note(robot: Robot, idx: tuple[int, ...]) -> str:
-    """' (joints a, b)' when a field covers only some joints, so its entries can be told apart."""
-    if len(idx) == len(robot.joints):
-        return ""
-    return " (joints " + ", ".join(robot.joints[k].name for k in idx) + ")"
+    return actuators.relative_degree(robot)
 
 
 def _actuator_fields(robot: Robot) -> list[ParamField]:
-    """Nominal actuator constants: each field has one entry per joint of its kind, in joint order."""
+    """Nominal actuator constants: each field has one entry per joint whose kind has it, in joint order."""
     sc = robot.controller.nominal.scale
     n = len(robot.joints)
+    true = actuators.true_nominal(robot)
     out: list[ParamField] = []
-    pn = joints_of(robot, "pneumatic")
-    if pn:
-        note = _joint_note(robot, pn)
-        for key, unit in (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad")):
-            factor = expand(getattr(sc, key), n)
-            vals = tuple(float(getattr(robot.joints[k].actuator, key)) * factor[k] for k in pn)
-            out.append(ParamField(key, len(pn), unit, f"nominal actuator {key}{note}", vals))
-    hy = joints_of(robot, "hydraulic")
-    if hy:
-        note = _joint_note(robot, hy)
-        true = {k: hydraulic_constants(robot.joints[k].actuator) for k in hy}
-        for name, attr, scale, unit, doc in HYDRAULIC_FIELDS:
-            factor = expand(getattr(sc, scale), n)
-            vals = tuple(float(getattr(true[k], attr)) * factor[k] for k in hy)
-            out.append(ParamField(name, len(hy), unit, f"{doc}{note}", vals))
+    for par, idx in actuators.grouped(robot, "nominal"):
+        factor = expand(getattr(sc, par.scale), n)
+        vals = tuple(float(getattr(true[k], par.name)) * factor[k] for k in idx)
+        out.append(ParamField(par.name, len(idx), par.unit, f"{par.doc}{actuators.joint_note(robot, idx)}", vals))
     return out
-
-
-# (field, HydraulicConstants attribute, scale key, unit, doc) of the nominal hydraulic model.
-HYDRAULIC_FIELDS = (
-    ("k_o", "k_o", "k_o", "m^2 Pa^0.5/(V s)", "nominal valve gain k_o = 4 beta0 K_v A_2 K_i / V_t"),
-    ("B_leak", "b_leak", "leakage", "1/s", "nominal leakage term 4 beta0 k_f / V_t of B"),
-    ("E0", "e0", "E", "N/m", "nominal E / J_p^2 = 4 beta0 A_2^2 / V_t"),
-    ("P_s", "supply", "supply_pressure", "Pa", "nominal supply pressure"),
-    ("A_2", "area", "piston_area", "m^2", "nominal piston area (turns torque into pressure)"),
-)
 
 
 def _per_body(values: np.ndarray, factors: tuple[float, ...], width: int) -> tuple[float, ...]:
@@ -124,8 +43,8 @@ def layout_of(robot: Robot) -> ParamLayout:
     n = len(robot.joints)
     ctl, sc = robot.controller, robot.controller.nominal.scale
     par = true_params(robot)
-    lo, hi = zip(*(command_range(j.actuator) for j in robot.joints))
-    units = sorted(set(command_units(robot)))
+    lo, hi = actuators.command_ranges(robot)
+    units = sorted(set(actuators.command_units(robot)))
     unit_u = units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
     if relative_degree(robot) == 3:
         gains = [
@@ -196,17 +115,6 @@ def nominal_rigid(fields: dict[str, ca.SX]) -> RigidParams:
     )
 
 
-def nominal_actuators(robot: Robot, fields: dict[str, ca.SX]) -> ActuatorValues:
+def nominal_actuators(robot: Robot, fields: dict[str, ca.SX]) -> list[actuators.Values]:
     """The nominal actuator constants of every joint, as entries of the parameter symbols."""
-    pos = {kind: {k: i for i, k in enumerate(joints_of(robot, kind))} for kind in ("pneumatic", "hydraulic")}
-    pn: list = []
-    hy: list = []
-    for k, kind in enumerate(kinds(robot)):
-        i = pos.get(kind, {}).get(k)
-        pn.append((fields["J"][i], fields["B"][i], fields["E"][i]) if kind == "pneumatic" else None)
-        hy.append(
-            HydraulicConstants(**{attr: fields[name][i] for name, attr, *_ in HYDRAULIC_FIELDS})
-            if kind == "hydraulic"
-            else None
-        )
-    return ActuatorValues(tuple(pn), tuple(hy))
+    return actuators.per_joint(robot, fields, "nominal")

@@ -7,11 +7,12 @@ Whole-robot checks run at the root, where pydantic knows no useful key path, so 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from .. import actuators
+from .messages import KeyedValueError, fmt_number, fmt_numbers, plural, show_value
 from .types import expand
 
 # C11 keywords and the names the generated code cannot shadow safely: a robot or joint name
@@ -23,58 +24,11 @@ C_KEYWORDS = frozenset(
     _Imaginary _Noreturn _Static_assert _Thread_local bool true false NULL""".split()
 )
 
-# The full state each actuator kind's law needs when no observer estimates it.
-MEASURED = {"pneumatic": ["q", "qd", "qdd"], "hydraulic": ["q", "qd", "qdd"], "torque": ["q", "qd"]}
+# The full state the law of each relative degree needs when no observer estimates it.
+MEASURED = {3: ["q", "qd", "qdd"], 2: ["q", "qd"]}
 # With an observer (equations.md §4) only the position is measured.
 OBSERVED = ["q"]
-# Scale factors that only exist for some actuator kinds (E is both third-order kinds' velocity term).
-ACTUATOR_SCALES = {
-    "pneumatic": {"J", "B", "E"},
-    "hydraulic": {"E", "k_o", "leakage", "supply_pressure", "piston_area"},
-    "torque": set(),
-}
-# Relative degree of each actuator kind: joints of one robot must share it (one law).
-RELATIVE_DEGREE = {"pneumatic": 3, "hydraulic": 3, "torque": 2}
-
-
-class KeyedValueError(ValueError):
-    """A validation failure that names its own key path, relative to the validated model."""
-
-    def __init__(self, key: str, reason: str) -> None:
-        super().__init__(reason)
-        self.key, self.reason = key, reason
-
-
-def fmt_number(x: float) -> str:
-    """Short, exact-enough rendering for messages (6 significant digits)."""
-    return f"{x:.6g}"
-
-
-def fmt_numbers(xs: Sequence[float]) -> str:
-    """A vector for a message: [a, b, c] with fmt_number entries."""
-    return "[" + ", ".join(fmt_number(float(x)) for x in xs) + "]"
-
-
-def plural(n: int, one: str, many: str) -> str:
-    """"1 joint", "2 joints"."""
-    return f"{n} {one if n == 1 else many}"
-
-
-def show_value(value: Any, limit: int = 60) -> str:
-    """A value as the user wrote it (YAML spelling for true/null), shortened for a message."""
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif value is None:
-        text = "null"
-    elif isinstance(value, float):
-        text = fmt_number(value)
-    elif isinstance(value, (list, tuple)):
-        text = "[" + ", ".join(show_value(v, limit) for v in value) + "]"
-    elif isinstance(value, dict):
-        text = "a mapping with keys " + ", ".join(str(k) for k in value)
-    else:
-        text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+ORDER = {2: "second", 3: "third"}
 
 
 def check_version(cls: Any, v: Any) -> Any:
@@ -194,32 +148,36 @@ def _check_joint_keys(robot: Any) -> None:
         raise KeyedValueError("joints", "the robot has no moving joint (all joints are fixed)")
 
 
-def _actuator_kinds(robot: Any) -> list[str]:
+def _mixing() -> str:
+    """Which kinds may share a robot, for messages: 'pneumatic and hydraulic may mix, both being third order'."""
+    groups: dict[int, list[str]] = {}
+    for kind in actuators.KINDS.values():
+        groups.setdefault(kind.relative_degree, []).append(kind.name)
+    return "; ".join(f"{' and '.join(names)} may mix, {'both' if len(names) == 2 else 'all'} being "
+                     f"{ORDER.get(rd, f'order {rd}')} order" for rd, names in groups.items() if len(names) > 1)
+
+
+def _actuator_kinds(robot: Any) -> list[actuators.ActuatorKind]:
     """The actuator kinds of the robot's moving joints, in order of first use.
 
-    The law has one relative degree for all joints: pneumatic and hydraulic joints (both third
-    order) may mix, torque joints (second order) cannot mix with either.
+    The law has one relative degree for all joints: kinds of the same relative degree may mix
+    (pneumatic and hydraulic, both third order), kinds of different ones cannot.
     """
     (k0, first_joint), *_ = moving(robot)
-    first = first_joint.actuator.type
-    kinds: list[str] = []
+    first = actuators.kind_of(first_joint)
+    kinds: list[actuators.ActuatorKind] = []
     for k, joint in moving(robot):
-        kind = joint.actuator.type
-        if RELATIVE_DEGREE[kind] != RELATIVE_DEGREE[first]:
+        kind = actuators.kind_of(joint)
+        if kind.relative_degree != first.relative_degree:
             raise KeyedValueError(
                 f"joints[{k}].actuator.type",
-                f"{kind!r} (relative degree {RELATIVE_DEGREE[kind]}) differs from joints[{k0}]'s {first!r} "
-                f"(relative degree {RELATIVE_DEGREE[first]}); all joints of a robot must use one actuator "
-                "kind (pneumatic and hydraulic may mix, both being third order)",
+                f"{kind.name!r} (relative degree {kind.relative_degree}) differs from joints[{k0}]'s {first.name!r} "
+                f"(relative degree {first.relative_degree}); all joints of a robot must use one actuator "
+                f"kind ({_mixing()})",
             )
         if kind not in kinds:
             kinds.append(kind)
     return kinds
-
-
-def _kind_label(kinds: list[str]) -> str:
-    """'pneumatic', or 'pneumatic and hydraulic' for a mixed third-order robot."""
-    return " and ".join(kinds)
 
 
 def _check_lengths(robot: Any) -> None:
@@ -232,17 +190,18 @@ def _check_lengths(robot: Any) -> None:
         _check_len(getattr(ctl.nominal.scale, key), n, f"controller.nominal.scale.{key}")
 
 
-def _check_surface(kind: str, ctl: Any) -> None:
+def _check_surface(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
     """Surface gains must match the relative degree: lambda (RD2) or lambda1, lambda2 (RD3)."""
-    if kind == "torque":
+    kind = actuators.label(kinds)
+    if kinds[0].relative_degree == 2:
         for attr in ("lambda1", "lambda2"):
             if getattr(ctl, attr) is not None:
                 raise KeyedValueError(
                     f"controller.{attr}",
-                    "torque joints (relative degree 2) take 'lambda', not lambda1/lambda2",
+                    f"{kind} joints (relative degree 2) take 'lambda', not lambda1/lambda2",
                 )
         if ctl.lambda_ is None:
-            raise KeyedValueError("controller.lambda", "required for torque joints (relative degree 2)")
+            raise KeyedValueError("controller.lambda", f"required for {kind} joints (relative degree 2)")
     else:
         if ctl.lambda_ is not None:
             raise KeyedValueError(
@@ -254,10 +213,10 @@ def _check_surface(kind: str, ctl: Any) -> None:
                 raise KeyedValueError(f"controller.{attr}", f"required for {kind} joints (relative degree 3)")
 
 
-def _check_measured(kinds: list[str], ctl: Any) -> None:
+def _check_measured(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
     """The law needs the full state of its relative degree, measured or from the observer (§4)."""
-    kind = _kind_label(kinds)
-    allowed = MEASURED[kinds[0]]  # one relative degree per robot, hence one list
+    kind = actuators.label(kinds)
+    allowed = MEASURED[kinds[0].relative_degree]  # one relative degree per robot, hence one list
     if ctl.observer is not None or list(ctl.measured) == OBSERVED:
         _check_observed(kind, allowed, ctl)
         return
@@ -326,26 +285,29 @@ def _check_observer(robot: Any) -> None:
             )
 
 
-def _check_nominal(kinds: list[str], n: int, nom: Any) -> None:
+def _check_nominal(kinds: list[actuators.ActuatorKind], n: int, nom: Any) -> None:
     """Nominal-model options that do not fit the actuator kinds or the joint count."""
-    label = _kind_label(kinds)
+    label = actuators.label(kinds)
     # model_fields_set: a default factor of 1 is harmless, an explicit one is a mistake.
-    own = set().union(*(ACTUATOR_SCALES[k] for k in kinds))
-    foreign = set().union(*ACTUATOR_SCALES.values()) - own
+    own = set().union(*(k.scale_keys for k in kinds))
+    foreign = set().union(*(k.scale_keys for k in actuators.KINDS.values())) - own
     given = sorted(nom.scale.model_fields_set & foreign)
     if given:
         raise KeyedValueError(
             f"controller.nominal.scale.{given[0]}", f"{label} joints have no parameter {given[0]} to scale"
         )
     # The RD2 law has no H-hat term; accepting H: zero there would silently change nothing.
-    if kinds == ["torque"] and nom.H != "full":
+    if kinds[0].relative_degree == 2 and nom.H != "full":
         raise KeyedValueError(
-            "controller.nominal.H", "torque joints (relative degree 2) have no H term; remove H"
+            "controller.nominal.H", f"{label} joints (relative degree 2) have no H term; remove H"
         )
-    if "gain" in nom.model_fields_set and "hydraulic" not in kinds:
-        raise KeyedValueError(
-            "controller.nominal.gain", f"only hydraulic joints have a valve gain option ({label} robot)"
-        )
+    for option in sorted(nom.model_fields_set):
+        owners = [k for k in actuators.KINDS.values() if option in k.options]
+        if owners and not set(owners) & set(kinds):
+            raise KeyedValueError(
+                f"controller.nominal.{option}",
+                f"only {actuators.label(owners)} joints have {owners[0].options[option]} ({label} robot)",
+            )
     if nom.M_at is not None:
         if nom.M != "constant_diagonal":
             raise KeyedValueError("controller.nominal.M_at", "only meaningful with M: constant_diagonal")
@@ -357,52 +319,10 @@ def _check_nominal(kinds: list[str], n: int, nom: Any) -> None:
             )
 
 
-def check_cylinder(joint: Any) -> Any:
-    """A hydraulic joint's cylinder geometry over its whole range (equations.md §2.2).
-
-    theta = q + theta0 spans [lower + theta0, upper + theta0]. The cylinder length must stay
-    real and non-zero, and the lever arm J_p = l_a l_b sin(theta) / length must keep one sign
-    and never vanish: the law divides by J_p (B = ... - Jdot_p / J_p) and by the gain J k_o,
-    and sgn(i) = sgn(RHS) needs J k_o > 0, hence theta strictly inside (0, pi).
-    """
-    act = joint.actuator
-    if getattr(act, "type", None) != "hydraulic":
-        return joint
-    if joint.type != "revolute":
-        raise KeyedValueError(
-            "actuator.type",
-            f"a hydraulic actuator drives a revolute joint through its lever (l_a, l_b, theta0); "
-            f"{joint.type} hydraulic joints are not supported",
-        )
-    if joint.limits is None or joint.limits.position is None:
-        return joint  # the whole-robot check reports the missing range
-    lo, hi = joint.limits.position
-    t_lo, t_hi = lo + act.theta0, hi + act.theta0
-    # Largest cos(theta) over the range: 1 if a multiple of 2 pi lies in it, else an end's.
-    k = np.ceil(t_lo / (2 * np.pi))
-    cos_max = 1.0 if 2 * np.pi * k <= t_hi else max(np.cos(t_lo), np.cos(t_hi))
-    length_sq = act.l_a**2 + act.l_b**2 - 2 * act.l_a * act.l_b * cos_max
-    if length_sq <= (1e-9 * (act.l_a + act.l_b)) ** 2:
-        what = "imaginary" if length_sq < 0 else "zero"
-        raise KeyedValueError(
-            "actuator.l_b",
-            f"the cylinder length sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0)) becomes {what} inside the "
-            f"joint range [{fmt_number(lo)}, {fmt_number(hi)}] (l_a = {fmt_number(act.l_a)} m, "
-            f"l_b = {fmt_number(act.l_b)} m, theta0 = {fmt_number(act.theta0)} rad)",
-        )
-    if not (0.0 < t_lo and t_hi < np.pi):
-        bad = 0.0 if t_lo <= 0.0 else np.pi
-        where = (
-            f"theta = q + theta0 reaches {'0' if bad == 0.0 else 'pi'} at q = {fmt_number(bad - act.theta0)}"
-            if t_lo <= bad <= t_hi
-            else f"theta = q + theta0 spans [{fmt_number(t_lo)}, {fmt_number(t_hi)}] rad"
-        )
-        raise KeyedValueError(
-            "actuator.theta0",
-            f"the lever arm J_p = l_a l_b sin(q + theta0) / length must stay positive over the joint range "
-            f"[{fmt_number(lo)}, {fmt_number(hi)}], but {where}; choose theta0 so that q + theta0 stays "
-            "inside (0, pi)",
-        )
+def check_actuator(joint: Any) -> Any:
+    """What the joint's actuator kind requires of the joint (e.g. a hydraulic cylinder's geometry)."""
+    if joint.actuator is not None:
+        actuators.kind_of(joint).check_joint(joint)
     return joint
 
 
@@ -417,7 +337,7 @@ def check_robot(robot: Any) -> Any:
     kinds = _actuator_kinds(robot)
     _check_lengths(robot)
     ctl = robot.controller
-    _check_surface(_kind_label(kinds), ctl)
+    _check_surface(kinds, ctl)
     _check_measured(kinds, ctl)
     _check_nominal(kinds, len(moving(robot)), ctl.nominal)
     _check_observer(robot)

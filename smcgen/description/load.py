@@ -19,7 +19,7 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import DescriptionError
-from .checks import KeyedValueError, plural, show_value
+from .messages import KeyedValueError, plural, show_value
 from .schema import Robot, UrdfRobot
 from .tree import merge_fixed
 
@@ -480,9 +480,14 @@ def parse_urdf_robot(data: dict[str, Any], file: str) -> Robot:
     native = urdf.expand(spec, file)
     urdf_file = str(Path(spec.urdf) if Path(spec.urdf).is_absolute() else Path(file).parent / spec.urdf)
     try:
-        return parse(native, file)
+        robot = parse(native, file)
     except DescriptionError as err:
         raise _urdf_error(err, native, file, urdf_file) from None
+    for joint in robot.joints:
+        own = spec.joints.get(joint.name)
+        key = f"joints.{joint.name}.actuator" if own is not None and own.actuator is not None else "default_actuator"
+        robot._actuator_keys[joint.name] = key
+    return robot
 
 
 def parse(data: Any, file: str = "<robot>") -> Robot:
@@ -497,6 +502,7 @@ def parse(data: Any, file: str = "<robot>") -> Robot:
         robot = Robot.model_validate(data)
     except ValidationError as err:
         raise describe_validation_error(file, data, err) from None
+    robot._actuator_keys.update({j.name: f"joints[{k}].actuator" for k, j in enumerate(robot.joints)})
     return merge_fixed(robot)
 
 

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import AfterValidator, ConfigDict, Field, Strict, field_validator, model_validator
+from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, field_validator, model_validator
 
-from .checks import check_cylinder, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from ..actuators import ActuatorSchema
+from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
-    Frozen, NonNegative, PerJointNonNegative, PerJointPositive, Positive, Range, Real, UnitInterval, Vec3,
+    Frozen, NonNegative, PerJointNonNegative, PerJointPositive, Positive, Real, Vec3,
 )
 
 Identifier = Annotated[
@@ -73,53 +74,8 @@ class Limits(Frozen):
     _position = field_validator("position")(_ordered_pair)
 
 
-class PneumaticActuator(Frozen):
-    """Identified linear pneumatic model: tau_dot = J i - B tau - E qd (equations.md §2.1)."""
-
-    type: Literal["pneumatic"] = Field(description="actuator kind (relative degree 3)")
-    J: Positive = Field(description="current gain [N m/(A s)]")
-    B: Positive = Field(description="torque decay [1/s]")
-    E: Positive = Field(description="velocity feedback [N m/rad]")
-    current: Range = Field(description="servo-valve current range [A]")
-
-
-class TorqueActuator(Frozen):
-    """Direct torque input (relative degree 2)."""
-
-    type: Literal["torque"] = Field(description="actuator kind (relative degree 2)")
-    torque: Range = Field(description="torque range [N m or N]")
-
-
-class HydraulicActuator(Frozen):
-    """Valve-controlled cylinder on a lever, from first principles (equations.md §2.2).
-
-    The cylinder joins two points at distances l_a, l_b from the joint axis; theta = q + theta0
-    is the angle between them, so its length is sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos theta).
-    The shared fluid and valve constants repeat per joint (YAML anchors and merge keys share
-    them in a file).
-    """
-
-    type: Literal["hydraulic"] = Field(description="actuator kind (relative degree 3)")
-    supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
-    density: Positive = Field(description="oil density rho [kg/m^3]")
-    bulk_modulus: Positive = Field(description="oil bulk modulus beta0 [Pa]")
-    discharge_coefficient: UnitInterval = Field(
-        description="orifice discharge coefficient C_d, in (0, 1]"
-    )
-    spool_diameter: Positive = Field(description="valve spool diameter d_1 [m]")
-    valve_gain: Positive = Field(description="spool displacement per volt K_i [m/V]")
-    leakage: NonNegative = Field(description="leakage coefficient k_f [m^3/(s Pa)]")
-    oil_volume: Positive = Field(description="total oil volume V_t [m^3]")
-    piston_area: Positive = Field(description="piston area A_2 [m^2]")
-    l_a: Positive = Field(description="joint axis to the first cylinder attachment [m]")
-    l_b: Positive = Field(description="joint axis to the second cylinder attachment [m]")
-    theta0: Real = Field(description="mounting offset: theta = q + theta0 [rad]")
-    input: Range = Field(description="valve input range [V]")
-
-
-Actuator = Annotated[
-    Union[PneumaticActuator, HydraulicActuator, TorqueActuator], Field(discriminator="type")
-]
+# One of the actuator kinds' sections (smcgen.actuators: pneumatic, hydraulic, torque), by `type`.
+Actuator = ActuatorSchema
 
 
 JointType = Literal["revolute", "continuous", "prismatic", "fixed"]
@@ -154,7 +110,7 @@ class Joint(Frozen):
     )
 
     _axis = field_validator("axis")(nonzero_vector)
-    _cylinder = model_validator(mode="after")(check_cylinder)
+    _actuator = model_validator(mode="after")(check_actuator)
 
 
 class Scale(Frozen):
@@ -291,11 +247,21 @@ class Robot(Frozen):
     _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)
     _study = model_validator(mode="after")(check_study)
+    # Where each joint's actuator is written in the robot file (name -> key path), for messages
+    # about a merged robot: set by the loader, kept by merge_fixed (see actuator_key).
+    _actuator_keys: dict[str, str] = PrivateAttr(default_factory=dict)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
         """Names of the moving joints: the order of q."""
         return tuple(j.name for j in self.joints if j.type != "fixed")
+
+    def actuator_key(self, name: str) -> str:
+        """The key path of joint `name`'s actuator in its file: 'joints[3].actuator' (the file's index,
+        fixed joints counted), or for a URDF robot 'joints.<name>.actuator' or 'default_actuator'."""
+        if name in self._actuator_keys:
+            return self._actuator_keys[name]
+        return f"joints[{[j.name for j in self.joints].index(name)}].actuator"
 
 
 class LimitsOverride(Frozen):

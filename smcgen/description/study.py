@@ -12,16 +12,18 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import Field, Strict
 
-from .checks import KeyedValueError, moving
+from .. import actuators
+from .checks import moving
+from .messages import KeyedValueError
 from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
 from .types import (
     Frozen, NonNegative, PerJointFraction, PerJointNonNegative, PerJointPositive, PerJointReal, Positive, Real,
     Share,
 )
 
-# Plant parameters a file may declare uncertain or in error (the nominal model's scale keys).
-PARAMETERS = ("mass", "inertia", "com", "viscous", "coulomb", "armature", "J", "B", "E")
-ACTUATOR_PARAMETERS = {"J", "B", "E"}
+# Rigid-body parameters a file may declare uncertain or in error; the actuator kinds add theirs
+# (ActuatorKind.uncertain), each a field of the plant's parameter layout (smcgen.model.plant).
+RIGID_PARAMETERS = ("mass", "inertia", "com", "viscous", "coulomb", "armature")
 
 
 class Uncertainty(Frozen):
@@ -121,13 +123,14 @@ class Requirements(Frozen):
     )
 
 
-def _check_factors(section: Any, key: str, n: int, kind: str) -> None:
+def _check_factors(section: Any, key: str, n: int, kinds: list[actuators.ActuatorKind]) -> None:
     for name in type(section).model_fields:
         _len_ok(getattr(section, name), n, f"{key}.{name}")
-    if kind != "pneumatic":
-        given = sorted(section.model_fields_set & ACTUATOR_PARAMETERS)
-        if given:
-            raise KeyedValueError(f"{key}.{given[0]}", f"{kind} joints have no parameter {given[0]}")
+    own = set().union(*(k.uncertain for k in kinds))
+    foreign = set().union(*(k.uncertain for k in actuators.KINDS.values())) - own
+    given = sorted(section.model_fields_set & foreign)
+    if given:
+        raise KeyedValueError(f"{key}.{given[0]}", f"{actuators.label(kinds)} joints have no parameter {given[0]}")
 
 
 def check_study(robot: Any) -> Any:
@@ -136,13 +139,12 @@ def check_study(robot: Any) -> Any:
     if not joints:
         return robot  # the robot's own checks report this
     n = len(joints)
-    kinds = {j.actuator.type for j in joints if j.actuator is not None}
-    kind = kinds.pop() if len(kinds) == 1 else "mixed"
+    kinds = list(dict.fromkeys(actuators.kind_of(j) for j in joints if j.actuator is not None))
     if robot.uncertainty is not None:
-        _check_factors(robot.uncertainty, "uncertainty", n, kind)
+        _check_factors(robot.uncertainty, "uncertainty", n, kinds)
     sc = robot.scenario
     if sc is not None:
-        _check_factors(sc.parameter_error, "scenario.parameter_error", n, kind)
+        _check_factors(sc.parameter_error, "scenario.parameter_error", n, kinds)
         for name in type(sc.reference).model_fields:
             _len_ok(getattr(sc.reference, name), n, f"scenario.reference.{name}")
         for name in ("q", "qd", "qdd"):

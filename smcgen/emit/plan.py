@@ -12,7 +12,8 @@ import casadi as ca
 from .. import naming
 from ..control.law import Law
 from ..control.observer import ObserverFunctions
-from ..control.params import ParamLayout, command_units
+from ..actuators import command_units
+from ..control.params import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
 from .plant import PlantPlan, make_plant

@@ -125,16 +125,6 @@ def _rows(values: list[str], width: int = 4) -> list[str]:
     return [", ".join(values[i : i + width]) + "," for i in range(0, len(values), width)]
 
 
-PLANT_DOCS = {
-    "pneumatic": "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd.",
-    "torque": "Direct torque (equations.md §2.3): M qdd = u - C qd - G - Fv.",
-    "hydraulic": (
-        "Hydraulic (equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,\n"
-        " * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - A_2 J_p qd - k_f P), |P| <= P_s."
-    ),
-}
-
-
 def _plant_context(plan: EmitPlan) -> dict[str, object]:
     """Names, layouts and code of the plant and batch files (empty without a plant)."""
     pl = plan.plant
@@ -154,9 +144,8 @@ def _plant_context(plan: EmitPlan) -> dict[str, object]:
         "plant_state": [Signal(name, unit) for name, unit in pl.state],
         "plant_params": fields,
         "plant_measured": ", ".join(pl.measured),
-        "plant_doc": PLANT_DOCS[pl.actuator],
-        "plant_rest_doc": {"pneumatic": ", the actuator torque balancing gravity (tau = G(q0))",
-                           "hydraulic": ", the cylinder torque balancing gravity (J_p A_2 P = G(q0))"}.get(pl.actuator, ""),
+        "plant_doc": pl.doc,
+        "plant_rest_doc": pl.rest_doc,
         "plant_default_rows": _rows([DOUBLE.literal(v) for v in pl.params.default_vector()]),
         "plant_rhs": pl.rhs.text,
         "plant_y": pl.y.text,

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import casadi as ca
 
 from .recursive import Recursive
-from .rigid import Kinematics, RigidParams, friction, time_derivative
+from .kinematics import Kinematics, RigidParams, friction, time_derivative
 
 
 @dataclass(frozen=True)

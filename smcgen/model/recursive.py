@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .rigid import Kinematics, RigidParams
+from .kinematics import Kinematics, RigidParams
 
 
 @dataclass(frozen=True)

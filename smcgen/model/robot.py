@@ -10,7 +10,8 @@ import numpy as np
 from ..description import Robot
 from ..description.tree import merge_fixed
 from .dynamics import Dynamics, dynamics
-from .rigid import Kinematics, kinematics_of, true_params
+from .kinematics import Kinematics, kinematics_of, true_params
+from .plant import Plant, build_plant
 
 # Name, arguments and output of each model function, in emission order. Shapes follow
 # from n: matrices (n,n), vectors (n,).
@@ -49,6 +50,11 @@ class RobotModel:
         n = self.n
         q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
         return dynamics(self.kinematics, true_params(self.description), q, qd, qdd)
+
+    @cached_property
+    def plant(self) -> Plant:
+        """The robot with its actuators as a plant, its physical parameters as inputs (model/plant.py)."""
+        return build_plant(self.description, self.kinematics)
 
     @cached_property
     def functions(self) -> dict[str, ca.Function]:

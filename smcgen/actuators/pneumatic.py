@@ -1,0 +1,77 @@
+"""Pneumatic joints: the identified linear model tau_dot = J i - B tau - E qd (equations.md §2.1).
+
+The command is the servo-valve current i [A]; the actuator state is the torque tau. J, B, E are
+constants, so the third-order form (§2.4) takes them as they are: B, E diagonal, input gain J.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import Field
+
+from ..description.types import Frozen, Positive, Range
+from .base import ActuatorKind, Command, Parameter, State, Values
+
+
+class PneumaticActuator(Frozen):
+    """Identified linear pneumatic model: tau_dot = J i - B tau - E qd (equations.md §2.1)."""
+
+    type: Literal["pneumatic"] = Field(description="actuator kind (relative degree 3)")
+    J: Positive = Field(description="current gain [N m/(A s)]")
+    B: Positive = Field(description="torque decay [1/s]")
+    E: Positive = Field(description="velocity feedback [N m/rad]")
+    current: Range = Field(description="servo-valve current range [A]")
+
+
+_UNITS = (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad"))
+
+FORMAT_DOC = """\
+**`type: pneumatic`** — identified linear model `τ̇ = J i − B τ − E q̇` (§2.1), relative degree 3.
+
+| key | type | unit | default | meaning |
+|---|---|---|---|---|
+| `J` | number > 0 | N m/(A s) / N/(A s) | required | current gain |
+| `B` | number > 0 | 1/s | required | torque decay |
+| `E` | number > 0 | N m/rad / N/m | required | velocity feedback |
+| `current` | mapping of numbers `min`, `max` | A | required | servo-valve current range, min < max; the command is saturated to it |
+"""
+
+
+class Pneumatic(ActuatorKind):
+    """The pneumatic kind: state tau, command i, constants J, B, E (true and nominal alike)."""
+
+    name = "pneumatic"
+    schema = PneumaticActuator
+    relative_degree = 3
+    command = Command("servo-valve current", "current", "A", "mA", 1e3)
+    state = State("tau", "N m", 1.0)
+    physical = tuple(Parameter(key, unit, f"actuator {key}") for key, unit in _UNITS)
+    nominal = tuple(Parameter(key, unit, f"nominal actuator {key}", scale=key) for key, unit in _UNITS)
+    uncertain = ("J", "B", "E")
+    gain_scale = "J"
+    gain_parameter = "J"
+    plant_doc = "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd."
+    rest_doc = ", the actuator torque balancing gravity (tau = G(q0))"
+    format_doc = FORMAT_DOC
+
+    def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:
+        return a
+
+    def state_rate(self, joint: Any, q: Any, qd: Any, a: Any, u: Any, p: Values) -> Any:
+        return p.J * u - p.B * a - p.E * qd
+
+    def rest_state(self, joint: Any, q0: Any, torque: Any, p: Values) -> Any:
+        return torque
+
+    def b_e(self, joint: Any, nom: Values, q: Any, qd: Any) -> tuple[Any, Any]:
+        return nom.B, nom.E
+
+    def input_gain(self, joint: Any, nom: Values, q: Any, tau: Any, sign: Any) -> Any:
+        return nom.J
+
+    def constant_input_gain(self, joint: Any, nom: Values) -> Any:
+        return nom.J
+
+
+KIND = Pneumatic()
