@@ -2,9 +2,9 @@
 """Benchmark batch simulation and the float build.
 
   1. Batch       1,000 closed-loop runs of case study A1 (4 s each, T_s = 1 ms, plant masses and
-                 actuator J, B, E perturbed +-20 % per run) with smcgen.batch.simulate_batch, on
+                 actuator J, B, E perturbed +-20 % per run) with smcgen.sim.simulate_batch, on
                  all cores (threads running the C without the GIL) and on one; target <= 30 s.
-                 The reference integrator (smcgen.simulate, DOP853) is timed on one run for scale.
+                 The reference integrator (smcgen.sim.simulate, DOP853) is timed on one run for scale.
   2. Step time   `<robot>_step` of the double and the float build in compiled C (cc -O2, a
                  driver timing 10^6 steps per repetition over 1024 precomputed random inputs),
                  interleaved so machine noise hits both alike.
@@ -101,10 +101,10 @@ def machine() -> dict:
 
 
 def bench_batch(folder: Path, runs: int, reps: int) -> dict:
-    from smcgen.batch import DEFAULT_SUBSTEPS, simulate_batch
-    from smcgen.simulate import sine_reference
+    from smcgen.sim import Sine, metrics, simulate_batch
+    from smcgen.sim.batch import DEFAULT_SUBSTEPS
 
-    ref = sine_reference(0.2, np.pi)
+    ref = Sine(0.2, np.pi)
     rng = np.random.default_rng(SEED)
     scale = {k: rng.uniform(0.8, 1.2, (runs, 2)) for k in ("mass", "J", "B", "E")}
     out: dict = {"runs": runs, "duration_s": 4.0, "substeps": DEFAULT_SUBSTEPS}
@@ -120,19 +120,19 @@ def bench_batch(folder: Path, runs: int, reps: int) -> dict:
         key = f"threads_{threads}"
         out[key] = {"c_loop_s": median_spread(times), "call_s": median_spread(walls), "cpu_s": median_spread(cpus)}
         out[key]["samples_per_s"] = runs * (len(res.t) - 1) / out[key]["c_loop_s"]["median"]
-        worst = res.max_abs_e(1.0).max(axis=0)
-        out["worst_max_abs_e_pct"] = [float(100 * w / 0.2) for w in worst]
+        worst = metrics(res, after=1.0).max_error.max(axis=0)
+        out["worst_max_error_pct"] = [float(100 * w / 0.2) for w in worst]
     return out
 
 
 def bench_reference_integrator(folder: Path) -> float:
     import smcgen
-    from smcgen.simulate import simulate, sine_reference
+    from smcgen.sim import Sine, simulate
 
     robot = smcgen.load(ROBOT)
     ctl = smcgen.load_controller(folder)
     start = time.perf_counter()
-    simulate(robot, ctl, sine_reference(0.2, np.pi), 4.0)
+    simulate(robot, ctl, Sine(0.2, np.pi), 4.0)
     return time.perf_counter() - start
 
 
@@ -195,7 +195,7 @@ def main() -> int:
     print(f"reference integrator (DOP853), one run: {one:.2f} s -> batch is "
           f"{one * bd['runs'] / bd[f'threads_{cores}']['c_loop_s']['median']:.0f}x faster per run")
     print(f"worst max|e| over [1, 4] s across the perturbed runs: "
-          f"[{bd['worst_max_abs_e_pct'][0]:.3f}, {bd['worst_max_abs_e_pct'][1]:.3f}] % of the amplitude")
+          f"[{bd['worst_max_error_pct'][0]:.3f}, {bd['worst_max_error_pct'][1]:.3f}] % of the amplitude")
     if args.json:
         args.json.write_text(json.dumps(results, indent=2) + "\n")
     return 0 if scaled <= TARGET_BATCH_S else 1

@@ -7,8 +7,8 @@ Measures, each in a fresh subprocess of the real command line:
   1. the whole command  `smcgen robustness examples/pneumatic_leg.yaml --samples N`
      (controller build included), and
   2. the campaign alone (--controller on the folder built by 1: no build).
-The runner is what `--runner auto` picks: the generated C batch simulator (smcgen.batch) when
-it is available, else the reference integrator (smcgen.simulate, slow). With the python runner
+The runner is what `--runner auto` picks: the generated C batch simulator (smcgen.sim.batch) when
+it is available, else the reference integrator (smcgen.sim.simulate, slow). With the python runner
 a full 1,000-sample campaign takes on the order of two hours on two cores, so unless --full the
 benchmark runs --python-samples samples and extrapolates linearly (and says so).
 

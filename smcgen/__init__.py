@@ -4,6 +4,7 @@
 >>> folder = smcgen.build("examples/pneumatic_leg.yaml")   # generated C + binding
 >>> ctl = smcgen.load_controller(folder)
 >>> u = ctl.step(y, ref)
+>>> traj = smcgen.simulate(robot, ctl, smcgen.sim.Sine(0.2, 3.14), 4.0)   # smcgen.sim
 """
 
 from __future__ import annotations
@@ -45,4 +46,15 @@ __all__ = [
     "load",
     "load_controller",
     "load_description",
+    "simulate",
+    "simulate_batch",
 ]
+
+
+def __getattr__(name: str):
+    """smcgen.simulate and smcgen.simulate_batch (smcgen.sim), imported on first use (SciPy is slow to load)."""
+    if name in ("simulate", "simulate_batch"):
+        from . import sim
+
+        return getattr(sim, name)
+    raise AttributeError(f"module 'smcgen' has no attribute {name!r}")

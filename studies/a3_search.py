@@ -1,7 +1,7 @@
 """Case study A3: the chapter's reduced nominal model (C-hat = 0, M-hat = diag(M(0))) on case A2.
 
 Builds examples/pneumatic_leg_reduced.yaml (and the A2 file for comparison) once, then tries
-gain sets at run time (ctl.params: no rebuild per trial) in the A2 closed loop of smcgen.simulate
+gain sets at run time (ctl.params: no rebuild per trial) in the A2 closed loop of smcgen.sim.simulate
 (generated C in the loop, estimate started 0.02 rad off). Prints one line per trial: max|e| over
 [1, T] s in % of the amplitude (hip/knee), observer errors for t >= 0.25 s (position in % of the
 amplitude, velocity in % of the peak velocity), share of saturated samples (all, and t >= 1 s),
@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import smcgen  # noqa: E402
-from smcgen.simulate import SimulationError, metrics, simulate, sine_reference  # noqa: E402
+from smcgen.sim import Sine, SimulationError, metrics, simulate  # noqa: E402
 
 AMPLITUDE, OMEGA = 0.2, np.pi
 XHAT0 = np.array([0.02, 0.0, 0.0, 0.0, 0.0, 0.0])
@@ -62,10 +62,10 @@ def trial(robot: Any, ctl: Any, gains: dict[str, Any], duration: float, noise: f
     ctl.reset(XHAT0)
     guard = Guard(ctl)
     try:
-        tr = simulate(robot, guard, sine_reference(AMPLITUDE, OMEGA), duration, reset=False, sensor=sensor)
+        tr = simulate(robot, guard, Sine(AMPLITUDE, OMEGA), duration, reset=False, sensor=sensor)
     except (Diverged, SimulationError) as err:
         return {"ok": False, "why": str(err)}
-    m = metrics(tr, window=(1.0, duration))
+    m = metrics(tr, after=1.0, until=duration)
     late = tr.t >= 0.25
     n = robot.n
     pos = np.max(np.abs(tr.xhat[late, :n] - tr.q[late]), axis=0)
@@ -73,12 +73,12 @@ def trial(robot: Any, ctl: Any, gains: dict[str, Any], duration: float, noise: f
     sat_late = np.mean(tr.u[tr.t >= 1.0] != tr.u_raw[tr.t >= 1.0], axis=0)
     return {
         "ok": True,
-        "e": 100 * m.max_abs_e / AMPLITUDE,
+        "e": 100 * m.max_error / AMPLITUDE,
         "pos": 100 * pos / AMPLITUDE,
         "vel": 100 * vel / (AMPLITUDE * OMEGA),
         "sat": 100 * m.saturated_share,
         "sat_late": 100 * sat_late,
-        "du": 1e3 * m.mean_abs_du,
+        "du": 1e3 * m.chattering,
     }
 
 

@@ -3,6 +3,7 @@ its docs, the run-time layouts it produces, and no other module compares kind na
 
 from __future__ import annotations
 
+import re
 import typing
 
 import numpy as np
@@ -45,6 +46,20 @@ def test_analysis_keys_are_the_rigid_ones_and_the_kinds():
 def test_format_doc_rows_are_in_the_robot_format_page(kind):
     doc = (ROOT / "docs" / "robot-format.md").read_text(encoding="utf-8")
     assert kind.format_doc in doc, f"docs/robot-format.md lacks the {kind.name} section of smcgen/actuators"
+
+
+def test_no_module_outside_the_kinds_compares_kind_names():
+    pattern = re.compile(r"""["'](pneumatic|hydraulic|torque)["']""")
+    hits = []
+    for path in sorted((ROOT / "smcgen").rglob("*.py")):
+        rel = path.relative_to(ROOT / "smcgen").as_posix()
+        if rel.startswith("actuators/"):
+            continue
+        for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            # urdf.py writes the robot-file section of the default actuator (data, not a kind test).
+            if pattern.search(line) and not (rel == "description/urdf.py" and '{"type": "torque"' in line):
+                hits.append(f"{rel}:{number}: {line.strip()}")
+    assert not hits, "\n".join(hits)
 
 
 def test_mixed_kinds_share_nothing_and_group_by_joint(tmp_path):

@@ -12,10 +12,10 @@ from robots import PNEUMATIC_LEG, TORQUE_LEG
 
 import smcgen
 from smcgen.actuators.hydraulic import Cylinder, lever_arm_values
-from smcgen.analysis import checks, loop
+from smcgen.analysis.check import loop
+from smcgen.analysis.check import report as checks
 from smcgen.description.checks import hurwitz_cubic
-from smcgen.analysis.gainbound import model_error
-from smcgen.analysis.parameters import true_parameters
+from smcgen.analysis.check.gainbound import model_error
 
 
 def test_sampled_loop_radius_reproduces_equations_md(leg_model):
@@ -104,7 +104,7 @@ def test_model_error_is_delta_of_equation_0_3_6(leg_model):
     """δ = Φ(M q⃛_r + C q̈_r + Ĥ) - (M q⃛_r + C q̈_r + H) on the surface, A1 errors, from the model."""
     rng = np.random.default_rng(5)
     q, qd, qdd, j = (rng.uniform(-b, b, (6, 2)) for b in (1.0, 3.0, 50.0, 20.0))
-    plant = true_parameters(leg_model.description)
+    plant = leg_model.plant.defaults
     delta, phi = model_error(leg_model, q, qd, qdd, j, [plant] * 6)
     J, B, E = np.array([4000.0, 3000.0]), np.array([10.0, 10.0]), np.array([17.0, 12.0])
     Jh, Bh, Eh = 1.3 * J, B / 1.3, 1.3 * E
@@ -154,7 +154,7 @@ def test_check_bad_input_is_one_line_exit_2(args):
 
 
 def test_fitted_kappa_envelopes_the_samples_and_recovers_a_known_form():
-    from smcgen.analysis.gainbound import fit_kappa, lemma_features
+    from smcgen.analysis.check.gainbound import fit_kappa, lemma_features
 
     rng = np.random.default_rng(9)
     qd, qdd, j = (rng.uniform(-b, b, (400, 2)) for b in (5.0, 100.0, 10.0))

@@ -8,7 +8,7 @@ import sympy as sp
 from analysis_helpers import smcgen_cli, variant
 from robots import PNEUMATIC_LEG, TORQUE_LEG
 
-from smcgen.analysis.symbolic import derive, simplified, to_latex, to_markdown
+from smcgen.analysis.equations import derive, simplified, to_latex, to_markdown
 from smcgen.description import load_description
 from smcgen.errors import AnalysisError
 

@@ -9,15 +9,14 @@ import os
 import numpy as np
 import pytest
 from analysis_helpers import smcgen_cli, variant
-from robots import PNEUMATIC_LEG, TORQUE_LEG
+from robots import HYDRAULIC_ARM, PNEUMATIC_LEG, ROOT, TORQUE_LEG
 
 import smcgen
-from smcgen.analysis import campaign
-from smcgen.analysis.metrics import run_metrics
-from smcgen.analysis.parameters import apply_factors, draw_factors, true_parameters
-from smcgen.analysis.plantmodel import plant_with
+from smcgen.analysis import robustness as campaign
+from smcgen.analysis.robustness import runners
+from smcgen.analysis.uncertainty import campaign_factors, draw_factors
 from smcgen.errors import AnalysisError
-from smcgen.simulate import simulate
+from smcgen.sim import metrics, simulate
 
 SHORT = 0.3  # s: campaign tests run a short piece of the scenario (the physics is tested elsewhere)
 AFTER = 0.1  # s: their error window
@@ -46,23 +45,26 @@ def test_draws_are_seeded_and_within_the_bounds(leg_model):
 
 def test_campaign_sample_i_does_not_depend_on_the_campaign_size(leg_model):
     desc = leg_model.description
-    small, large = campaign.campaign_factors(desc, 5, 3), campaign.campaign_factors(desc, 5, 50)
+    small, large = campaign_factors(desc, 5, 3), campaign_factors(desc, 5, 50)
     assert all(np.array_equal(a[k], b[k]) for a, b in zip(small, large) for k in a)
     assert not np.array_equal(large[0]["mass"], large[1]["mass"])
-    assert not np.array_equal(campaign.campaign_factors(desc, 6, 1)[0]["mass"], small[0]["mass"])
+    assert not np.array_equal(campaign_factors(desc, 6, 1)[0]["mass"], small[0]["mass"])
 
 
 def test_plant_with_factors_is_the_scaled_robot(leg_model):
-    """plant_with(true x factors) equals the model of a robot file with those values."""
-    n = 2
-    params = apply_factors(true_parameters(leg_model.description), {"mass": np.array([1.2, 0.9])}, n)
-    plant = plant_with(leg_model, params)
-    q, qd, tau = np.array([0.3, -0.4]), np.array([1.0, -2.0]), np.array([0.5, 0.2])
-    joints = [j.model_copy(update={"body": j.body.model_copy(update={"mass": j.body.mass * f})})
-              for j, f in zip(leg_model.description.joints, (1.2, 0.9))]
+    """The plant at (true x factors) is the plant of a robot file with those values."""
+    plant = leg_model.plant
+    p = plant.params(factors={"mass": np.array([1.2, 0.9]), "J": np.array([1.0, 0.8])})
+    joints = [j.model_copy(update={"body": j.body.model_copy(update={"mass": j.body.mass * f}),
+                                   "actuator": j.actuator.model_copy(update={"J": j.actuator.J * g})})
+              for j, f, g in zip(leg_model.description.joints, (1.2, 0.9), (1.0, 0.8))]
     scaled = smcgen.RobotModel(leg_model.description.model_copy(update={"joints": joints}))
-    assert np.allclose(plant.forward_dynamics(q, qd, tau), scaled.forward_dynamics(q, qd, tau), rtol=1e-12)
-    assert np.allclose(plant.gravity(q), scaled.G(q), rtol=1e-12)
+    np.testing.assert_allclose(p, scaled.plant.defaults, rtol=1e-15)
+    x, u = np.array([0.3, -0.4, 1.0, -2.0, 0.5, 0.2]), np.array([0.01, -0.005])
+    q, qd, tau = x[:2], x[2:4], x[4:]
+    qdd = plant.rhs(x, u, p).full()[2:4, 0]
+    assert np.allclose(qdd, scaled.forward_dynamics(q, qd, tau), rtol=1e-12)
+    assert np.allclose(plant.rest(q, p).full()[4:, 0], scaled.G(q), rtol=1e-12)
 
 
 def test_python_runner_figures_equal_simulate_metrics(builds):
@@ -70,10 +72,9 @@ def test_python_runner_figures_equal_simulate_metrics(builds):
     spec = _spec(builds, "torque_leg", runner="python")
     robot, ctl = builds.model("torque_leg"), builds.controller("torque_leg")
     factors = {"mass": np.array([1.1, 0.95])}
-    got = campaign.run_python(spec, [campaign.Sample(0, factors)])[0]
-    plant = plant_with(robot, apply_factors(true_parameters(robot.description), factors, 2))
-    traj = simulate(robot, ctl, spec.reference, spec.duration, plant=plant)
-    m = run_metrics(traj, AFTER, np.full(2, 1e-3))
+    got = runners.run_python(spec, [campaign.Sample(0, factors)])[0]
+    traj = simulate(robot, ctl, spec.reference, spec.duration, params=robot.plant.params(factors=factors))
+    m = metrics(traj, after=AFTER)
     assert got.finite
     assert np.array_equal(got.max_error, m.max_error) and np.array_equal(got.chattering, m.chattering)
     assert np.array_equal(got.saturated_share, m.saturated_share)
@@ -84,8 +85,8 @@ def test_vector_runner_agrees_with_the_reference_integrator(name, builds):
     """Compiled RK4 plants (2 steps per sample) against DOP853 at rtol 1e-10, same draws."""
     robot = builds.model(name)
     samples = [campaign.Sample(i, f) for i, f in enumerate(draw_factors(robot.description, 3, np.random.default_rng(1)))]
-    fast = campaign.run_vector(_spec(builds, name, runner="vector", chunk=4), samples)
-    ref = campaign.run_python(_spec(builds, name, runner="python"), samples)
+    fast = runners.run_vector(_spec(builds, name, runner="vector", chunk=4), samples)
+    ref = runners.run_python(_spec(builds, name, runner="python"), samples)
     n_samples = int(round(SHORT / robot.description.controller.sample_time)) + 1
     for a, b in zip(fast, ref):
         assert a.index == b.index and a.finite and b.finite
@@ -96,18 +97,45 @@ def test_vector_runner_agrees_with_the_reference_integrator(name, builds):
 
 
 def test_batch_runner_agrees_with_the_vector_runner(builds):
-    """The C batch simulator (when the production-C work has landed) gives the vector figures."""
+    """The C batch simulator gives the vector figures."""
     name = "pneumatic_leg"
     if not campaign.batch_available(str(builds.controller(name).folder)):
-        pytest.skip("smcgen.batch (the C batch simulator) is not on this branch yet")
+        pytest.skip("the folder has no C plant for the batch simulator")
     robot = builds.model(name)
-    samples = [campaign.Sample(i, f) for i, f in enumerate(campaign.campaign_factors(robot.description, 2, 5))]
-    batch = campaign.run_batch(_spec(builds, name, runner="batch"), samples)
-    vector = campaign.run_vector(_spec(builds, name, runner="vector", chunk=5), samples)
+    samples = [campaign.Sample(i, f) for i, f in enumerate(campaign_factors(robot.description, 2, 5))]
+    batch = runners.run_batch(_spec(builds, name, runner="batch"), samples)
+    vector = runners.run_vector(_spec(builds, name, runner="vector", chunk=5), samples)
     for a, b in zip(batch, vector):
         assert a.index == b.index and a.finite and b.finite
         assert np.allclose(a.max_error, b.max_error, rtol=0, atol=1e-9)
         assert np.allclose(a.chattering, b.chattering, rtol=1e-6, atol=1e-12)
+
+
+def test_hydraulic_robot_runs_with_rigid_and_actuator_uncertainty(tmp_path):
+    """The one plant makes every runner work for hydraulic joints: factors on the rigid body and on
+    the hydraulic keys (supply pressure, bulk modulus, leakage, valve gain) act on the C plant, the
+    compiled vector plant and the reference integrator alike."""
+    path = variant(HYDRAULIC_ARM, tmp_path, "hyd_unc", {
+        "scenario": {"duration": SHORT, "reference": {"type": "step", "target": [0.15, 0.2]}},
+        "uncertainty": {"mass": 0.1, "supply_pressure": 0.1, "bulk_modulus": 0.2, "leakage": 0.3, "valve_gain": 0.1}})
+    robot = smcgen.load(path)
+    ctl = smcgen.load_controller(smcgen.build(path, out=tmp_path / "build"))
+    folder = str(ctl.folder)
+    assert campaign.batch_available(folder)
+    samples = [campaign.Sample(i, f) for i, f in enumerate(campaign_factors(robot.description, 4, 3))]
+    assert set(samples[0].factors) == {"mass", "supply_pressure", "bulk_modulus", "leakage", "valve_gain"}
+    spec = lambda runner, chunk=None: campaign.make_spec(robot, str(path), folder, runner, SHORT, AFTER, chunk)  # noqa: E731
+    ref = runners.run_python(spec("python"), samples)
+    vector, batch = runners.run_vector(spec("vector", 4), samples), runners.run_batch(spec("batch"), samples)
+    for a, b, c in zip(vector, batch, ref):
+        assert a.index == b.index == c.index and a.finite and b.finite and c.finite
+        # RK4 (2 steps per sample) against DOP853: the bound of the B1 batch test (test_hydraulic.py).
+        assert np.allclose(a.max_error, c.max_error, rtol=0, atol=1e-6)
+        assert np.allclose(a.rms_error, c.rms_error, rtol=0, atol=1e-6)
+        # The C plant and the compiled vector plant are the same functions under the same RK4.
+        assert np.allclose(a.max_error, b.max_error, rtol=0, atol=1e-12)
+    # The draws matter: distinct plants give distinct runs.
+    assert len({tuple(r.rms_error) for r in ref}) == len(samples)
 
 
 def test_campaign_needs_scenario_and_uncertainty(tmp_path, builds):
@@ -164,6 +192,26 @@ def test_robustness_cli_report_and_failing_requirement(tmp_path, builds):
     proc = smcgen_cli("robustness", str(tight), "--samples", "2", "--duration", str(SHORT), "--after", str(AFTER),
                       "--controller", folder, "--out", str(tmp_path / "t"), "--min-success", "1", "--workers", "1")
     assert proc.returncode == 1 and "success rate: 0.0 %" in proc.stdout, proc.stdout + proc.stderr
+
+
+def test_robustness_writes_into_the_temporary_folder_by_default(tmp_path, builds):
+    """Without --out nothing lands in the working folder: the report goes under $TMPDIR, printed."""
+    import subprocess
+    import sys
+
+    folder = str(builds.controller("torque_leg").folder)
+    work, tmp = tmp_path / "checkout", tmp_path / "tmp"
+    work.mkdir()
+    tmp.mkdir()  # tempfile.gettempdir() only takes an existing $TMPDIR
+    env = {**os.environ, "TMPDIR": str(tmp_path / "tmp"),
+           "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.run([sys.executable, "-m", "smcgen.cli", "robustness", str(TORQUE_LEG), "--samples", "1",
+                           "--duration", str(SHORT), "--after", str(AFTER), "--controller", folder, "--no-plots",
+                           "--workers", "1"], capture_output=True, text=True, cwd=work, env=env, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "tmp" / "smcgen-robustness" / "torque_leg"
+    assert (out / "robustness.json").is_file() and f"writing into {out}" in proc.stderr
+    assert list(work.iterdir()) == []
 
 
 @pytest.mark.parametrize("args,needle", [

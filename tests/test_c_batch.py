@@ -1,5 +1,5 @@
-"""Batch simulation in compiled code (smcgen.batch.simulate_batch), against the reference
-integrator (smcgen.simulate: SciPy DOP853, rtol 1e-10) and against itself.
+"""Batch simulation in compiled code (smcgen.sim.simulate_batch), against the reference
+integrator (smcgen.sim.simulate: SciPy DOP853, rtol 1e-10) and against itself.
 
 The batch loop is the sampled loop of equations.md §3.3 with the generated controller, and the
 plant (<robot>_plant.c: forward dynamics by an LDL^T solve, pneumatic actuator) integrated by
@@ -13,11 +13,11 @@ import pytest
 import yaml
 
 import smcgen
-from smcgen.batch import DEFAULT_SUBSTEPS, BatchError, simulate_batch
-from smcgen.simulate import Plant, simulate, sine_reference
+from smcgen.sim import BatchError, Sine, metrics, simulate, simulate_batch
+from smcgen.sim.batch import DEFAULT_SUBSTEPS
 
 AMPLITUDE, OMEGA = 0.2, np.pi
-REF = sine_reference(AMPLITUDE, OMEGA)
+REF = Sine(AMPLITUDE, OMEGA)
 AGREE_RAD = 1e-6
 
 
@@ -43,7 +43,7 @@ def test_A1_agrees_with_the_reference_integrator(builds, leg, record_property):
                      f"max|du| = {du:.2g} A")
         assert dq <= AGREE_RAD
         assert np.array_equal(res.status[0], traj.status) or np.mean(res.status[0] != traj.status) < 1e-3
-    m = res.max_abs_e(1.0)[0]
+    m = metrics(res, after=1.0).max_error[0]
     lines.append(f"A1 batch max|e| over [1, 4] s: [{100 * m[0] / AMPLITUDE:.4f}, {100 * m[1] / AMPLITUDE:.4f}] % "
                  f"of the amplitude")
     assert np.all(m <= 0.01 * AMPLITUDE)
@@ -73,7 +73,7 @@ def _perturbed_robot(builds, tmp_path):
 
 def test_plant_perturbations_match_a_perturbed_robot_file(builds, leg, tmp_path):
     true = _perturbed_robot(builds, tmp_path)
-    traj = simulate(builds.model("pneumatic_leg"), leg, REF, 0.5, plant=Plant.from_robot(true), q0=[0.05, 0.1])
+    traj = simulate(builds.model("pneumatic_leg"), leg, REF, 0.5, params=true.plant.defaults, q0=[0.05, 0.1])
     scale = {"mass": [1.2, 1.0], "J": [0.9, 1.0], "viscous": [1.0, 2.0]}
     res = simulate_batch(leg, REF, 0.5, plant_scale=scale, q0=[0.05, 0.1])
     assert np.max(np.abs(res.q[0] - traj.q)) <= AGREE_RAD
@@ -114,11 +114,12 @@ def test_controller_parameters_per_run_and_the_controller_state(leg):
 
 
 def test_initial_state_and_references(builds, leg):
-    plant = Plant.from_robot(builds.model("pneumatic_leg"))
+    plant = builds.model("pneumatic_leg").plant
     q0 = np.array([0.2, -0.3])
+    x0 = plant.rest(q0, plant.defaults).full()[:, 0]
     by_q0 = simulate_batch(leg, REF, 0.2, q0=q0, record=("q", "x"))
-    assert np.allclose(by_q0.x[0, 0], plant.initial_state(q0), rtol=1e-13, atol=1e-15)
-    by_x0 = simulate_batch(leg, REF, 0.2, x0=plant.initial_state(q0))
+    assert np.allclose(by_q0.x[0, 0], x0, rtol=1e-13, atol=1e-15)
+    by_x0 = simulate_batch(leg, REF, 0.2, x0=x0)
     assert np.max(np.abs(by_x0.q - by_q0.q)) <= 1e-13
     n = len(by_q0.t)
     table = np.array([np.concatenate([np.broadcast_to(v, (2,)) for v in REF(t)]) for t in by_q0.t])

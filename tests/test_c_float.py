@@ -15,8 +15,7 @@ import pytest
 from c_support import float_controller
 
 import smcgen
-from smcgen.batch import simulate_batch
-from smcgen.simulate import sine_reference
+from smcgen.sim import Sine, metrics, simulate_batch
 
 AMPLITUDE, OMEGA, DURATION = 0.2, np.pi, 4.0
 FLOAT_COMMAND_BOUND = 1e-6  # A
@@ -26,13 +25,13 @@ FLOAT_COMMAND_BOUND = 1e-6  # A
 def a1_double(builds):
     ctl = builds.controller("pneumatic_leg")
     ctl.init()
-    return simulate_batch(ctl, sine_reference(AMPLITUDE, OMEGA), DURATION, record=("q", "u", "y", "status"))
+    return simulate_batch(ctl, Sine(AMPLITUDE, OMEGA), DURATION, record=("q", "u", "y", "status"))
 
 
 def test_float_commands_stay_within_the_bound_of_double(builds, tmp_path_factory, a1_double, record_property):
     f = float_controller(builds, tmp_path_factory, "pneumatic_leg")
     f.init()
-    ref = sine_reference(AMPLITUDE, OMEGA)
+    ref = Sine(AMPLITUDE, OMEGA)
     refs = [np.concatenate([np.broadcast_to(v, (2,)) for v in ref(k * f.sample_time)]) for k in range(len(a1_double.t))]
     u_float = np.array([f.step(y, r) for y, r in zip(a1_double.y[0], refs)])
     diff = np.abs(u_float - a1_double.u[0])
@@ -50,9 +49,9 @@ def test_float_commands_stay_within_the_bound_of_double(builds, tmp_path_factory
 def test_float_closed_loop_meets_the_A1_tracking_bound(builds, tmp_path_factory, a1_double, record_property):
     f = float_controller(builds, tmp_path_factory, "pneumatic_leg")
     f.init()
-    res = simulate_batch(f, sine_reference(AMPLITUDE, OMEGA), DURATION, record=("q", "u", "status"))
+    res = simulate_batch(f, Sine(AMPLITUDE, OMEGA), DURATION, record=("q", "u", "status"))
     assert res.ok.all()
-    e_float, e_double = res.max_abs_e(1.0)[0], a1_double.max_abs_e(1.0)[0]
+    e_float, e_double = metrics(res, after=1.0).max_error[0], metrics(a1_double, after=1.0).max_error[0]
     dq = np.max(np.abs(res.q[0] - a1_double.q[0]))
     text = (f"A1 closed loop, max|e| over [1, 4] s in % of the amplitude: float "
             f"[{100 * e_float[0] / AMPLITUDE:.4f}, {100 * e_float[1] / AMPLITUDE:.4f}], double "

@@ -1,4 +1,4 @@
-"""Closed loops of the compiled C controllers with smcgen.simulate (the reference simulator).
+"""Closed loops of the compiled C controllers with smcgen.sim.simulate (the reference simulator).
 
 First the simulator itself is checked against independent code: its plant right-hand side
 equals the closed-form plant of tests/reference/leg.py, and a short run equals a hand-written
@@ -15,7 +15,7 @@ from scipy.integrate import solve_ivp
 
 from reference import leg as ref
 from robots import LEGS
-from smcgen.simulate import Plant, metrics, simulate, sine_reference
+from smcgen.sim import Sine, metrics, simulate
 
 AMPLITUDE, OMEGA = 0.2, np.pi  # q_d = 0.2 sin(pi t) rad on both joints (case study A)
 
@@ -32,18 +32,19 @@ def closed_form_plant(data):
 @pytest.mark.parametrize("name", sorted(LEGS))
 def test_plant_equals_closed_form(builds, name):
     data = ref.read_yaml(builds.path(name))
-    plant, (leg, f) = Plant.from_robot(builds.model(name)), closed_form_plant(data)
+    plant, (leg, f) = builds.model(name).plant, closed_form_plant(data)
+    p0 = plant.defaults
     rng = np.random.default_rng(3)
     nx = 6 if ref.kind(data) == "pneumatic" else 4
     assert plant.nx == nx
     for _ in range(200):
         x = np.concatenate([rng.uniform(-np.pi, np.pi, 2), rng.uniform(-5, 5, 2), rng.uniform(-5, 5, nx - 4)])
         u = rng.uniform(-0.02, 0.02, 2) if nx == 6 else rng.uniform(-15, 15, 2)
-        a, b = plant.rhs(x, u), f(x, u)
+        a, b = plant.rhs(x, u, p0).full()[:, 0], f(x, u)
         assert np.linalg.norm(a - b) <= 1e-12 * (np.linalg.norm(b) + 1e-9), (x, u, a, b)
     q0 = np.array([0.3, -0.2])
     expect = np.concatenate([q0, [0, 0], leg.G(q0)]) if nx == 6 else np.concatenate([q0, [0, 0]])
-    np.testing.assert_allclose(plant.initial_state(q0), expect, rtol=1e-13, atol=1e-15)
+    np.testing.assert_allclose(plant.rest(q0, p0).full()[:, 0], expect, rtol=1e-13, atol=1e-15)
 
 
 def independent_loop(data, duration):
@@ -53,7 +54,7 @@ def independent_loop(data, duration):
     Ts = float(data["controller"]["sample_time"])
     rd3 = law.kind == "pneumatic"
     x = np.concatenate([np.zeros(4), leg.G(np.zeros(2))]) if rd3 else np.zeros(4)
-    ref_fn = sine_reference(AMPLITUDE, OMEGA)
+    ref_fn = Sine(AMPLITUDE, OMEGA)
     qs, us = [], []
     for k in range(int(round(duration / Ts)) + 1):
         t = k * Ts
@@ -71,7 +72,7 @@ def independent_loop(data, duration):
 @pytest.mark.parametrize("name", sorted(LEGS))
 def test_simulate_equals_independent_loop(builds, name):
     """0.3 s from rest, including the start-up saturation: same samples, commands and motion."""
-    traj = simulate(builds.model(name), builds.controller(name), sine_reference(AMPLITUDE, OMEGA), 0.3)
+    traj = simulate(builds.model(name), builds.controller(name), Sine(AMPLITUDE, OMEGA), 0.3)
     q, u = independent_loop(ref.read_yaml(builds.path(name)), 0.3)
     assert traj.t.shape == (301,) and np.allclose(traj.t, np.arange(301) * 1e-3, rtol=0, atol=1e-15)
     assert np.max(np.abs(traj.q - q)) <= 1e-10  # the integrators' rtol
@@ -82,8 +83,8 @@ def test_simulate_equals_independent_loop(builds, name):
 
 def run(builds, name, record_property, duration=4.0):
     """Simulate `name` on the sine reference; returns (trajectory, metrics over t >= 1 s), figures recorded."""
-    traj = simulate(builds.model(name), builds.controller(name), sine_reference(AMPLITUDE, OMEGA), duration)
-    m = metrics(traj, window=(1.0, None))
+    traj = simulate(builds.model(name), builds.controller(name), Sine(AMPLITUDE, OMEGA), duration)
+    m = metrics(traj, after=1.0)
     unit = "A" if ref.kind(ref.read_yaml(builds.path(name))) == "pneumatic" else "N m"
     text = f"{name}: " + m.summary(amplitude=AMPLITUDE, unit=unit)
     print("\n" + text)
@@ -97,9 +98,9 @@ def test_scenario_A1(builds, record_property):
     <= 3 % of the samples, mean |i_k - i_(k-1)| over t >= 1 s <= 0.05 mA.
     (Prototype: 0.41 % / 0.09 %, 1.2 % / 0.15 %, 0.008 / 0.006 mA.)"""
     traj, m = run(builds, "pneumatic_leg", record_property)
-    assert np.all(m.max_abs_e <= 0.01 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.01 * AMPLITUDE)
     assert np.all(m.saturated_share <= 0.03)
-    assert np.all(m.mean_abs_du <= 5e-5)
+    assert np.all(m.chattering <= 5e-5)
     saturated_any = np.mean(traj.status & 1 != 0)
     assert saturated_any == pytest.approx(np.mean(np.any(traj.u != traj.u_raw, axis=1)), abs=0)
     assert np.all(traj.status & 6 == 0)
@@ -114,9 +115,9 @@ def test_torque_leg_tracking(builds, record_property):
     the rate of the smooth torque the sine itself needs; a chattering command at K = 1 N m would
     jump by about 1 N m per sample)."""
     traj, m = run(builds, "torque_leg", record_property)
-    assert np.all(m.max_abs_e <= 0.01 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.01 * AMPLITUDE)
     assert np.all(m.saturated_share == 0)
-    assert np.all(m.mean_abs_du <= 0.005)
+    assert np.all(m.chattering <= 0.005)
     assert np.all(traj.status == 0)
 
 
@@ -131,7 +132,7 @@ def test_A1_boundary_layer_past_the_sampling_limit(builds, record_property):
         traj, m = run(builds, "pneumatic_leg", record_property)
     finally:
         ctl.params.phi = saved
-    assert np.all(m.max_abs_e <= 0.01 * AMPLITUDE)
-    assert m.mean_abs_du[1] >= 1e-3  # chattering, at least 20x the A1 bound
+    assert np.all(m.max_error <= 0.01 * AMPLITUDE)
+    assert m.chattering[1] >= 1e-3  # chattering, at least 20x the A1 bound
     du = np.diff(traj.u[traj.window(1.0)][:, 1])
     assert np.mean(du[1:] * du[:-1] < 0) >= 0.9  # the increments alternate in sign: a 2-sample cycle

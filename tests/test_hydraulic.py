@@ -32,8 +32,7 @@ from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, PNEUMATIC_LEG, UR
 from smcgen.description.jsonschema import json_schema
 from smcgen import actuators
 from smcgen.actuators import hydraulic as act
-from smcgen.plant import ThirdOrderPlant
-from smcgen.simulate import Plant, simulate
+from smcgen.sim import simulate
 
 SEED = 7
 REL = 1e-12
@@ -218,10 +217,11 @@ def test_chapter_printed_B_and_E_are_not_the_chain():
 
 
 def test_plant_is_the_physical_chain(arm):
-    """smcgen.simulate's plant for a hydraulic robot: closed-form rigid body + NumPy chain."""
+    """The plant of a hydraulic robot (smcgen.model.plant, state (q, qd, P)): closed-form rigid body
+    + NumPy chain."""
     data = data_of(HYDRAULIC_ARM)
-    plant = Plant.from_robot(arm)
-    assert isinstance(plant, ThirdOrderPlant) and plant.nx == 6
+    plant, p0 = arm.plant, arm.plant.defaults
+    assert plant.nx == 6 and [u for _, u in plant.state][4:] == ["Pa", "Pa"]
     leg = legref.Leg(legref.params_from_file(data))
     refs = href.actuators(data)
     rng = np.random.default_rng(SEED)
@@ -237,13 +237,12 @@ def test_plant_is_the_physical_chain(arm):
         p_dot = np.array([a.P_dot(q[k], qd[k], p[k], i[k]) for k, a in enumerate(refs)])
         p_dot = np.where((p >= ps) & (p_dot > 0) | (p <= -ps) & (p_dot < 0), 0.0, p_dot)  # relief
         expect = np.concatenate([qd, leg.forward_dynamics(q, qd, tau), p_dot])
-        got = plant.rhs(x, i)
+        got = plant.rhs(x, i, p0).full()[:, 0]
         scale = np.concatenate([np.zeros(4), 4 * np.array([a.beta0 / a.Vt * a.Kv * a.Ki for a in refs]) * np.sqrt(ps)])
         assert np.all(np.abs(got - expect) <= REL * (np.abs(expect) + scale) + 1e-300), (x, i, got, expect)
-        sig = plant.signals(x, i)
-        assert np.allclose(sig["tau"], tau, rtol=REL, atol=0)
+        assert np.allclose(plant.signals(x, i, p0)[3].full()[:, 0], tau, rtol=REL, atol=0)
     q0 = np.array([0.3, -0.2])
-    x0 = plant.initial_state(q0)
+    x0 = plant.rest(q0, p0).full()[:, 0]
     tau0 = np.array([a.tau(q0[k], x0[4 + k]) for k, a in enumerate(refs)])
     np.testing.assert_allclose(tau0, leg.G(q0), rtol=1e-13)
     np.testing.assert_array_equal(x0[:4], [0.3, -0.2, 0, 0])
@@ -252,17 +251,17 @@ def test_plant_is_the_physical_chain(arm):
 def test_third_order_form_along_the_plant(arm, record_property):
     """J k_o i = M qddd + C qdd + H (§2.4) with B(q, qd), E(q): qddd from the physical plant by AD."""
     data = data_of(HYDRAULIC_ARM)
-    plant = ThirdOrderPlant(arm)
+    plant, p0 = arm.plant, arm.plant.defaults
     x, u = ca.SX.sym("x", 6), ca.SX.sym("u", 2)
-    qdd = plant.functions["measure"](x)[4:]
-    qddd = ca.Function("qddd", [x, u], [ca.jtimes(qdd, x, plant.functions["rhs"](x, u))])
+    qdd = plant.signals(x, u, p0)[2]
+    qddd = ca.Function("qddd", [x, u], [ca.jtimes(qdd, x, plant.rhs(x, u, p0))])
     leg = legref.Leg(legref.params_from_file(data))
     refs = href.actuators(data)
     rng = np.random.default_rng(SEED)
     worst = 0.0
     for q, qd, p, i in random_states(data, rng, 500):
         xv = np.concatenate([q, qd, p])
-        qdd_v = plant.measure(xv)[4:]
+        qdd_v = plant.signals(xv, np.zeros(2), p0)[2].full()[:, 0]
         qddd_v = qddd(xv, i).full()[:, 0]
         tau = np.array([a.tau(q[k], p[k]) for k, a in enumerate(refs)])
         lumps = [a.lumped() for a in refs]
@@ -496,10 +495,19 @@ def test_pneumatic_and_hydraulic_joints_mix(tmp_path):
         ctl.step(y, r)
         assert err(ctl.u_raw, model.law(y, r)[0]) <= REL
     # Its plant integrates tau (pneumatic) and P (hydraulic) side by side.
-    plant = Plant.from_robot(model)
-    x0 = plant.initial_state(np.array([0.2, 0.1]))
-    np.testing.assert_allclose(plant.signals(x0, np.zeros(2))["tau"], model.G(np.array([0.2, 0.1])), rtol=1e-13)
-    assert np.all(np.isfinite(plant.rhs(x0, np.array([0.01, 0.1]))))
+    plant, p0 = model.plant, model.plant.defaults
+    assert [name for name, _ in plant.state][4:] == ["tau[shoulder]", "P[elbow]"]
+    x0 = plant.rest(np.array([0.2, 0.1]), p0).full()[:, 0]
+    np.testing.assert_allclose(plant.signals(x0, np.zeros(2), p0)[3].full()[:, 0], model.G(np.array([0.2, 0.1])),
+                               rtol=1e-13)
+    assert np.all(np.isfinite(plant.rhs(x0, np.array([0.01, 0.1]), p0).full()))
+    # ... and so does its generated C plant, in the batch simulator (the reference integrator agrees).
+    from smcgen.sim import simulate_batch
+
+    assert ctl.manifest["plant"]["actuator"] == "pneumatic and hydraulic"
+    hold = lambda t: (np.array([0.1, 0.15]), 0.0, 0.0, 0.0)  # noqa: E731
+    traj, res = simulate(model, ctl, hold, 0.2), simulate_batch(ctl, hold, 0.2)
+    assert np.max(np.abs(traj.q[-1])) > 1e-3 and np.max(np.abs(res.q[0] - traj.q)) <= 1e-6
 
 
 # --------------------------------------------------------------------------- case study B
@@ -553,9 +561,10 @@ def test_case_study_b2_runs(builds, record_property):
 
 
 def test_c_plant_batch_agrees_with_the_reference_integrator(builds, record_property):
-    """The generated C plant (hydraulic_arm_plant.c, state (q, qd, P)) under smcgen.batch's RK4
+    """The generated C plant (hydraulic_arm_plant.c, state (q, qd, P)) under smcgen.sim.batch's RK4
     follows the reference integrator's B1 run, and its plant parameters act as the physics says."""
-    from smcgen.batch import DEFAULT_SUBSTEPS, simulate_batch
+    from smcgen.sim import simulate_batch
+    from smcgen.sim.batch import DEFAULT_SUBSTEPS
 
     robot, ctl = builds.model("hydraulic_arm"), builds.controller("hydraulic_arm")
     plant = ctl.manifest["plant"]

@@ -1,6 +1,6 @@
 """Case study A2 (case-studies.md): position-only control of the pneumatic leg, generated C in the loop.
 
-The plant is smcgen.simulate's reference integrator (DOP853, rtol 1e-10, between 1 ms samples,
+The plant is smcgen.sim.simulate's reference integrator (DOP853, rtol 1e-10, between 1 ms samples,
 zero-order hold); the controller sees q only and runs the observer (0.4.2) + law (§3.1) on x^.
 First the loop is checked against a hand-written one (closed-form plant, NumPy observer and law).
 Then A2 with its bounds (issue 5): max|e| over [1, 4] s <= 2 % of the amplitude; for t >= 0.25 s
@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 from reference import leg as ref
 from reference import observer as robs
-from smcgen.simulate import metrics, simulate, sine_reference
+from smcgen.sim import Sine, metrics, simulate
 
 AMPLITUDE, OMEGA = 0.2, np.pi
 PEAK_VELOCITY = AMPLITUDE * OMEGA
@@ -31,7 +31,7 @@ def run_a2(builds, sensor=None, duration=4.0, name=NAME):
     ctl = builds.controller(name)
     ctl.init()
     ctl.reset(XHAT0)
-    return simulate(builds.model(name), ctl, sine_reference(AMPLITUDE, OMEGA), duration, reset=False, sensor=sensor)
+    return simulate(builds.model(name), ctl, Sine(AMPLITUDE, OMEGA), duration, reset=False, sensor=sensor)
 
 
 def observer_errors(traj, t0=0.25):
@@ -43,7 +43,7 @@ def observer_errors(traj, t0=0.25):
 
 
 def figures(label, traj, record_property):
-    m = metrics(traj, window=(1.0, 4.0))
+    m = metrics(traj, after=1.0, until=4.0)
     pos, vel = observer_errors(traj)
     text = (
         f"{label}: " + m.summary(amplitude=AMPLITUDE, unit="A")
@@ -69,7 +69,7 @@ def independent_loop(builds, duration):
     lo, hi = ctl.params.u_min.copy(), ctl.params.u_max.copy()
     x = np.concatenate([np.zeros(4), leg.G(np.zeros(2))])
     xhat, u = XHAT0.copy(), np.zeros(N)
-    ref_fn = sine_reference(AMPLITUDE, OMEGA)
+    ref_fn = Sine(AMPLITUDE, OMEGA)
     qs, us, xs = [], [], []
     for k in range(int(round(duration / 1e-3)) + 1):
         y = x[:2]
@@ -100,12 +100,12 @@ def test_scenario_A2(builds, record_property):
     """Prototype: 1.4 % / 1.3 %; observer <= 0.17 % and <= 1.5 %; mean |di| 0.008 / 0.006 mA."""
     traj = run_a2(builds)
     m, pos, vel = figures("A2", traj, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
     assert np.all(np.abs(traj.u) <= 0.02)  # the command, at every sample
     assert np.all(traj.status & 6 == 0)
-    assert np.all(m.mean_abs_du <= 5e-5)  # smooth, as in A1
+    assert np.all(m.chattering <= 5e-5)  # smooth, as in A1
     # The estimate starts 0.02 rad off and converges: the error at 0.25 s is a small part of it.
     assert abs(traj.xhat[0, 0] - traj.q[0, 0]) == pytest.approx(0.02, abs=1e-15)
 
@@ -116,7 +116,7 @@ def test_scenario_A2_with_measurement_noise(builds, record_property):
     rng = np.random.default_rng(NOISE_SEED)
     traj = run_a2(builds, sensor=lambda y: y + rng.normal(0.0, 1e-4, y.shape))
     m, pos, vel = figures("A2 + noise 1e-4 rad", traj, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
     # The estimate filters the noise: its position error stays near sigma, not far above it.
     assert np.all(pos <= 0.005 * AMPLITUDE)
@@ -128,7 +128,7 @@ def test_scenario_A2_with_quantisation(builds, record_property):
     """q quantised to 1e-4 rad: stable, tracking within the A2 bound."""
     traj = run_a2(builds, sensor=lambda y: np.round(y / 1e-4) * 1e-4)
     m, pos, vel = figures("A2 + quantisation 1e-4 rad", traj, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
@@ -142,7 +142,7 @@ def test_scenario_A2_with_one_euler_sub_step(builds, record_property):
     traj = run_a2(builds, name="pneumatic_leg_observer-euler1")
     m, pos, vel = figures("A2 with 1 Euler sub-step", traj, record_property)
     assert builds.controller("pneumatic_leg_observer-euler1").observer["substeps"] == 1
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
@@ -168,7 +168,7 @@ def run_reduced(builds, gains=None, sensor=None, duration=4.0):
         setattr(ctl.params, key, value)
     try:
         ctl.reset(XHAT0)
-        return simulate(builds.model(REDUCED), ctl, sine_reference(AMPLITUDE, OMEGA), duration, reset=False,
+        return simulate(builds.model(REDUCED), ctl, Sine(AMPLITUDE, OMEGA), duration, reset=False,
                         sensor=sensor)
     finally:
         ctl.init()
@@ -180,7 +180,7 @@ def test_A3_with_A2_gains_loses_tracking(builds, record_property):
     (measured: max|e| 41 % / 73 % of the amplitude, the current saturated on ~95 % of the samples)."""
     traj = run_reduced(builds, A2_GAINS, duration=2.0)
     m, _, _ = figures("A3 with A2's gains", traj, record_property)
-    assert np.all(m.max_abs_e >= 0.2 * AMPLITUDE)
+    assert np.all(m.max_error >= 0.2 * AMPLITUDE)
     assert np.all(np.mean(traj.u[traj.window(1.0)] != traj.u_raw[traj.window(1.0)], axis=0) >= 0.5)
 
 
@@ -190,11 +190,11 @@ def test_A3_found_gains_meet_the_A2_bounds(builds, record_property):
     without noise (measured 0.70 % / 1.03 %; observer 0.143 / 0.135 % and 1.48 / 2.53 %)."""
     traj = run_reduced(builds)
     m, pos, vel = figures("A3 (found gains)", traj, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
-    assert np.all(m.mean_abs_du <= 5e-5)
+    assert np.all(m.chattering <= 5e-5)
 
 
 @pytest.mark.slow
@@ -206,9 +206,9 @@ def test_A3_found_gains_with_noise_track_but_chatter(builds, record_property):
     rng = np.random.default_rng(NOISE_SEED)
     traj = run_reduced(builds, sensor=lambda y: y + rng.normal(0.0, 1e-4, y.shape))
     m, _, _ = figures("A3 (found gains) + noise 1e-4 rad", traj, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 6 == 0)
-    assert np.all(m.mean_abs_du >= 1e-3)  # the price: a noisy command
+    assert np.all(m.chattering >= 1e-3)  # the price: a noisy command
 
 
 @pytest.mark.slow
@@ -231,7 +231,7 @@ def test_A3_literal_gains_track_and_tolerate_noise(builds, record_property):
     converges at Lambda2-o/Lambda1-o = 10 1/s: > 3 % of the peak velocity at 0.25 s, < 3 % from 1 s."""
     clean = run_reduced(builds, LITERAL)
     m, pos, vel = figures("A3 literal observer gains", clean, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel > 0.03 * PEAK_VELOCITY)  # the slow convergence, t >= 0.25 s
     _, vel_late = observer_errors(clean, t0=1.0)
@@ -239,7 +239,7 @@ def test_A3_literal_gains_track_and_tolerate_noise(builds, record_property):
     rng = np.random.default_rng(NOISE_SEED)
     noisy = run_reduced(builds, LITERAL, sensor=lambda y: y + rng.normal(0.0, 1e-4, y.shape))
     m, _, _ = figures("A3 literal observer gains + noise 1e-4 rad", noisy, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     late = noisy.window(1.0)
     assert np.all(noisy.u[late] == noisy.u_raw[late])  # no saturation after start-up
 
@@ -248,16 +248,16 @@ def test_A3_literal_gains_track_and_tolerate_noise(builds, record_property):
 
 
 def test_batch_simulation_runs_the_observer(builds):
-    """smcgen.batch (compiled plant and loop) drives a position-only controller like the reference
+    """smcgen.sim.simulate_batch (compiled plant and loop) drives a position-only controller like the reference
     simulator does: same samples to the integrators' accuracy (measured 3e-11 rad, 3e-10 A)."""
-    from smcgen.batch import simulate_batch
+    from smcgen.sim import simulate_batch
 
     ctl = builds.controller(NAME)
     ctl.init()
-    batch = simulate_batch(ctl, sine_reference(AMPLITUDE, OMEGA), 1.0, record=("q", "u", "y"))
+    batch = simulate_batch(ctl, Sine(AMPLITUDE, OMEGA), 1.0, record=("q", "u", "y"))
     assert batch.y.shape[-1] == N  # the plant measures q only
     ctl.init()
-    traj = simulate(builds.model(NAME), ctl, sine_reference(AMPLITUDE, OMEGA), 1.0)
+    traj = simulate(builds.model(NAME), ctl, Sine(AMPLITUDE, OMEGA), 1.0)
     assert np.max(np.abs(batch.q[0] - traj.q)) <= 1e-8
     assert np.max(np.abs(batch.u[0] - traj.u)) <= 1e-7
 
@@ -272,9 +272,9 @@ def test_scenario_A2_in_float(builds, tmp_path_factory, record_property):
     assert ctl.precision == "float"
     ctl.init()
     ctl.reset(XHAT0)
-    traj = simulate(builds.model(NAME), ctl, sine_reference(AMPLITUDE, OMEGA), 4.0, reset=False)
+    traj = simulate(builds.model(NAME), ctl, Sine(AMPLITUDE, OMEGA), 4.0, reset=False)
     m, pos, vel = figures("A2, float build", traj, record_property)
-    assert np.all(m.max_abs_e <= 0.02 * AMPLITUDE)
+    assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)
     assert np.all(np.abs(traj.u) <= 0.02) and np.all(traj.status & 14 == 0)

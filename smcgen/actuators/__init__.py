@@ -30,8 +30,8 @@ ActuatorSchema = Annotated[Union[tuple(k.schema for k in KINDS.values())], Field
 
 __all__ = [
     "KINDS", "ActuatorKind", "ActuatorSchema", "Command", "Parameter", "State", "Values", "command_ranges",
-    "command_units", "constant_gain", "grouped", "input_gain", "joint_note", "joint_range", "kind_of", "kinds_of",
-    "label", "load_problem", "per_joint", "present", "relative_degree", "third_order_be", "true_nominal",
+    "command_units", "constant_gain", "fields_of", "grouped", "input_gain", "joint_note", "joint_range", "kind_of", "kinds_of",
+    "label", "load_problem", "nominal_of", "per_joint", "present", "relative_degree", "third_order_be", "true_nominal",
 ]
 
 
@@ -100,9 +100,19 @@ def joint_note(robot: Any, idx: Sequence[int]) -> str:
     return " (joints " + ", ".join(robot.joints[k].name for k in idx) + ")"
 
 
+def nominal_of(robot: Any, physical: Sequence[Values]) -> list[Values]:
+    """Each joint's nominal parameters (no scale factors) from its physical ones."""
+    return [Values(**kind.nominal_values(j, physical[k])) for k, (kind, j) in enumerate(zip(kinds_of(robot), robot.joints))]
+
+
 def true_nominal(robot: Any) -> list[Values]:
     """Each joint's nominal parameters at the robot file's own values (no scale factors)."""
-    return [Values(**kind.nominal_values(j, kind.physical_values(j))) for kind, j in zip(kinds_of(robot), robot.joints)]
+    return nominal_of(robot, [kind.physical_values(j) for kind, j in zip(kinds_of(robot), robot.joints)])
+
+
+def fields_of(robot: Any, values: Sequence[Values], which: str) -> dict[str, list[Any]]:
+    """Per-joint namespaces back into layout fields name -> entries (the inverse of :func:`per_joint`)."""
+    return {par.name: [getattr(values[k], par.name) for k in idx] for par, idx in grouped(robot, which)}
 
 
 def per_joint(robot: Any, fields: Mapping[str, Any], which: str) -> list[Values]:

@@ -381,6 +381,7 @@ class Hydraulic(ActuatorKind):
         Parameter("P_s", "Pa", "nominal supply pressure", scale="supply_pressure"),
         Parameter("A_2", "m^2", "nominal piston area (turns torque into pressure)", scale="piston_area"),
     )
+    uncertain = ("supply_pressure", "bulk_modulus", "leakage", "valve_gain")
     options = {"gain": "a valve gain option"}
     gain_scale = "k_o"
     state_dependent_gain = True

@@ -82,7 +82,7 @@ def check(robot_file: Path, samples: int, seed: int, motion: str, jerk: float | 
     """
     import numpy as np
 
-    from .checks import run_checks
+    from .check import run_checks
 
     robot = load_robot(robot_file)
     jerk_v = None if jerk is None else np.full(robot.n, abs(jerk))
@@ -110,7 +110,7 @@ def equations(robot_file: Path, fmt: str, numeric: bool, time_budget: float, out
     unless --numeric. Simplification is bounded by --time-budget.
     """
     from ..description import load_description
-    from .symbolic import derive, simplified, to_latex, to_markdown
+    from .equations import derive, simplified, to_latex, to_markdown
 
     desc = guarded(lambda: load_description(robot_file))
     raw = guarded(lambda: derive(desc, numeric=numeric))
@@ -127,8 +127,9 @@ def equations(robot_file: Path, fmt: str, numeric: bool, time_budget: float, out
 
 SCENARIO_HELP = {
     "duration": "Simulated time [s] (default: the file's scenario).",
-    "reference": "Reference instead of the file's: sine:A,OMEGA | step:TARGET[,AT] | p2p:TARGET,TIME[,START]; "
-                 "per-joint values separated by '/', e.g. sine:0.2/0.1,3.1416.",
+    "reference": "Reference instead of the file's: sine:A,OMEGA | step:TARGET[,AT] | p2p:TARGET,TIME[,START] | "
+                 "multisine:A,OMEGA[,PHASE]+A,OMEGA[,PHASE]... | file:PATH (CSV: t, q_d[joint], qd_d[joint], "
+                 "qdd_d[joint], qddd_d[joint]); per-joint values separated by '/', e.g. sine:0.2/0.1,3.1416.",
     "q0": "Start position (at rest), e.g. 0.1/-0.2 (default: the scenario's, else 0).",
     "noise": "Measurement noise standard deviations, e.g. q=1e-4,qd=1e-3 (replaces the scenario's).",
     "error": "Plant parameter factors, e.g. mass=1.1,J=0.9/0.8 (replaces the scenario's parameter_error).",
@@ -171,11 +172,11 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     import numpy as np
 
     from ..actuators import kind_of
+    from ..sim import metrics
     from .controllers import controller_for
-    from .metrics import default_band, meets, run_metrics, table
-    from .outputs import write_trajectory
-    from .runs import run_closed_loop
-    from .scenario import resolve
+    from .simulate import resolve, run_closed_loop
+    from .simulate.outputs import write_trajectory
+    from .simulate.report import band_of, meets, table
 
     robot = load_robot(robot_file)
     desc = robot.description
@@ -197,8 +198,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 
         traj = guarded(lambda: run_closed_loop(robot, ctl, run, progress))
     names = list(robot.joint_names)
-    bands = np.full(robot.n, band) if band is not None else default_band(robot, traj)
-    m = run_metrics(traj, start, bands)
+    bands = np.full(robot.n, band) if band is not None else band_of(robot, traj)
+    m = metrics(traj, after=start, band=bands)
     ok, why = meets(robot, m)
     command = kind_of(desc.joints[0]).command  # figures in the first joint's unit
     unit_u, scale, unit_si = command.display_unit, command.display_scale, command.unit
@@ -246,7 +247,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 @click.option("--controller", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Use this generated folder (must come from ROBOT_FILE) instead of building one.")
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Folder for robustness.json, the histogram and the built controller (default: robustness/<name>).")
+              help="Folder for robustness.json, the histogram and the built controller "
+                   "(default: smcgen-robustness/<name> in the system's temporary folder, printed).")
 @click.option("--worst", type=click.IntRange(min=0), default=5, show_default=True, help="How many worst samples to list.")
 @click.option("--min-success", type=click.FloatRange(0, 1), default=None,
               help="Exit with 1 when the success rate is below this fraction.")
@@ -264,14 +266,16 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
     """
     import json as _json
 
-    from .campaign import batch_available, make_spec, run_campaign, text_report
-    from .campaign import connect as campaign_connect
     from .controllers import controller_for
+    from .robustness import batch_available, make_spec, run_campaign, text_report
+    from .robustness.executors import connect as campaign_connect
 
     robot = load_robot(robot_file)
     if scheduler:  # fail fast, before the build, when the cluster is not there
         guarded(lambda: campaign_connect(scheduler, timeout=connect_timeout).close())
-    out = out or Path("robustness") / robot.name
+    if out is None:  # not the working folder: a campaign run from a checkout must not litter it
+        out = default_robustness_out(robot.name)
+        click.echo(f"writing into {out}", err=True)
     out.mkdir(parents=True, exist_ok=True)
     if controller is None:
         click.echo(f"building the controller into {out / 'controller'}", err=True)
@@ -279,7 +283,7 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
     folder = str(Path(ctl.folder).resolve())
     have_batch = batch_available(folder)
     if runner == "batch" and not have_batch:
-        fail("--runner batch: the C batch simulator (smcgen.batch) is not available for this folder")
+        fail("--runner batch: the C batch simulator (smcgen.sim.batch) is not available for this folder")
     chosen = runner if runner != "auto" else ("batch" if have_batch else "vector")
     spec = guarded(lambda: make_spec(robot, str(Path(robot_file).resolve()), folder, chosen, duration, after))
     with click.progressbar(length=samples, label=f"{samples} runs ({chosen})", file=sys.stderr) as bar:
@@ -293,6 +297,13 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
     click.echo(_json.dumps(report, indent=2) if as_json else text_report(res, worst))
     if min_success is not None and res.success_rate < min_success:
         sys.exit(1)
+
+
+def default_robustness_out(name: str) -> Path:
+    """smcgen-robustness/<name> in the system's temporary folder (tempfile.gettempdir())."""
+    import tempfile
+
+    return Path(tempfile.gettempdir()) / "smcgen-robustness" / name
 
 
 COMMANDS = [check, equations, simulate, robustness]

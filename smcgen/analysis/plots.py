@@ -11,16 +11,6 @@ from typing import Any, Callable
 import numpy as np
 
 
-def observer_estimate(traj) -> np.ndarray | None:
-    """The observer's estimate (N, 3n) of (q, qd, qdd) when the run has one (smcgen.simulate
-    records it as `xhat` for position-only controllers), else None."""
-    for name in ("xhat", "x_hat"):
-        value = getattr(traj, name, None)
-        if value is not None:
-            return np.asarray(value)
-    return None
-
-
 def _pyplot():
     import matplotlib
 
@@ -84,7 +74,7 @@ def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float =
         ax.set_ylabel("de/dt [rad/s]")
 
     files.append(_panels(traj, names, "phase plane of the error", phase, out / "phase.png", xlabel="e [rad]"))
-    x_hat = observer_estimate(traj)
+    x_hat = traj.xhat  # the observer's estimate (N, 3n), for position-only controllers
     if x_hat is not None:
         n = traj.q.shape[1]
         true = np.hstack([traj.q, traj.qd, traj.qdd])

@@ -503,7 +503,17 @@ def parse(data: Any, file: str = "<robot>") -> Robot:
     except ValidationError as err:
         raise describe_validation_error(file, data, err) from None
     robot._actuator_keys.update({j.name: f"joints[{k}].actuator" for k, j in enumerate(robot.joints)})
-    return merge_fixed(robot)
+    return merge_fixed(_relative_to(robot, file))
+
+
+def _relative_to(robot: Robot, file: str) -> Robot:
+    """The scenario's reference file, if any, as a path from the working folder (it is written
+    relative to the robot file). Checked when the reference is read (smcgen.sim.references)."""
+    sc = robot.scenario
+    if sc is None or getattr(sc.reference, "type", None) != "file" or Path(sc.reference.path).is_absolute():
+        return robot
+    ref = sc.reference.model_copy(update={"path": str(Path(file).parent / sc.reference.path)})
+    return robot.model_copy(update={"scenario": sc.model_copy(update={"reference": ref})})
 
 
 def load_description(path: str | Path) -> Robot:

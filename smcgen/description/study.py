@@ -41,6 +41,10 @@ class Uncertainty(Frozen):
     J: PerJointFraction = Field(0.0, description="relative bound on the pneumatic current gain J")
     B: PerJointFraction = Field(0.0, description="relative bound on the pneumatic torque decay B")
     E: PerJointFraction = Field(0.0, description="relative bound on the pneumatic velocity feedback E")
+    supply_pressure: PerJointFraction = Field(0.0, description="relative bound on the hydraulic supply pressure")
+    bulk_modulus: PerJointFraction = Field(0.0, description="relative bound on the hydraulic oil bulk modulus")
+    leakage: PerJointFraction = Field(0.0, description="relative bound on the hydraulic leakage coefficient")
+    valve_gain: PerJointFraction = Field(0.0, description="relative bound on the hydraulic valve gain K_i")
 
 
 class ParameterError(Frozen):
@@ -55,6 +59,10 @@ class ParameterError(Frozen):
     J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
     B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
     E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
+    supply_pressure: PerJointPositive = Field(1.0, description="factor on the hydraulic supply pressure")
+    bulk_modulus: PerJointPositive = Field(1.0, description="factor on the hydraulic oil bulk modulus")
+    leakage: PerJointPositive = Field(1.0, description="factor on the hydraulic leakage coefficient")
+    valve_gain: PerJointPositive = Field(1.0, description="factor on the hydraulic valve gain K_i")
 
 
 class SineRef(Frozen):
@@ -88,7 +96,35 @@ class PointToPointRef(Frozen):
     start: NonNegative = Field(0.0, description="time the move starts [s]")
 
 
-Reference = Annotated[Union[SineRef, StepRef, PointToPointRef], Field(discriminator="type")]
+class SineTerm(Frozen):
+    """One term of a multi-sine: amplitude sin(omega t + phase), per joint."""
+
+    amplitude: PerJointReal = Field(description="amplitude [rad or m]")
+    omega: PerJointPositive = Field(description="angular frequency [rad/s]")
+    phase: PerJointReal = Field(0.0, description="phase [rad]")
+
+
+class MultiSineRef(Frozen):
+    """q_d = offset + sum of the terms' amplitude sin(omega t + phase), per joint."""
+
+    type: Literal["multisine"] = Field(description="reference kind")
+    terms: list[SineTerm] = Field(min_length=1, description="the sines that add up")
+    offset: PerJointReal = Field(0.0, description="offset [rad or m]")
+
+
+class FileRef(Frozen):
+    """q_d and its derivatives from a CSV table, linearly interpolated between its rows.
+
+    Columns (by header): t, then q_d[j], qd_d[j], qdd_d[j], qddd_d[j] for every joint name j.
+    """
+
+    type: Literal["file"] = Field(description="reference kind")
+    path: str = Field(min_length=1, description="the CSV file, absolute or relative to the robot file")
+
+
+Reference = Annotated[
+    Union[SineRef, StepRef, PointToPointRef, MultiSineRef, FileRef], Field(discriminator="type")
+]
 
 
 class Noise(Frozen):
@@ -145,8 +181,13 @@ def check_study(robot: Any) -> Any:
     sc = robot.scenario
     if sc is not None:
         _check_factors(sc.parameter_error, "scenario.parameter_error", n, kinds)
-        for name in type(sc.reference).model_fields:
-            _len_ok(getattr(sc.reference, name), n, f"scenario.reference.{name}")
+        ref = sc.reference
+        for name in type(ref).model_fields:
+            if name != "terms":
+                _len_ok(getattr(ref, name), n, f"scenario.reference.{name}")
+        for i, term in enumerate(getattr(ref, "terms", ())):
+            for name in type(term).model_fields:
+                _len_ok(getattr(term, name), n, f"scenario.reference.terms[{i}].{name}")
         for name in ("q", "qd", "qdd"):
             _len_ok(getattr(sc.noise, name), n, f"scenario.noise.{name}")
         if sc.q0 is not None and len(sc.q0) != n:

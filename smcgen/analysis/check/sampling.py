@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..description import Robot
+from ...description import Robot
 
 
 @dataclass(frozen=True)

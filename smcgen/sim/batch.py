@@ -1,21 +1,23 @@
 """Many closed-loop simulations in compiled code: the generated controller around the true plant.
 
-Every run is the sampled loop of equations.md §3.3, as in :mod:`smcgen.simulate`, but entirely in
+Every run is the sampled loop of equations.md §3.3, as in :mod:`smcgen.sim.closed_loop`, but entirely in
 C (`<robot>_batch.c` of the generated folder, compiled into its Python extension): at t_k = k T_s
 the plant's measurement y_k and the reference go through the generated `<robot>_step`, the command
 (clipped to the plant's actuator range) is held on [t_k, t_{k+1}), and the plant
-(`<robot>_plant.c`, double precision) is integrated by `substeps` classical RK4 steps of T_s/substeps.
+(`<robot>_plant.c`, double precision: smcgen.model.plant's functions printed) is integrated by
+`substeps` classical RK4 steps of T_s/substeps.
 Runs are independent; they are shared out between threads, which run the C without the GIL.
 
 Per run, optionally: controller parameters (any field of the params struct), plant parameters
-(absolute values or scale factors on the robot file's values: masses, inertias, friction, actuator
-J/B/E, range), initial state (at rest at q0, or a full state x0) and reference.
+(absolute values or scale factors on the robot file's values: masses, inertias, friction, the
+actuators' physical parameters, range), initial state (at rest at q0, or a full state x0) and
+reference. The figures of the runs: smcgen.sim.metrics(res).
 
-    from smcgen.batch import simulate_batch
-    from smcgen.simulate import sine_reference
-    res = simulate_batch("generated/pneumatic_leg", sine_reference(0.2, np.pi), 4.0, runs=1000,
+    from smcgen.sim import Sine, metrics, simulate_batch
+    res = simulate_batch("generated/pneumatic_leg", Sine(0.2, np.pi), 4.0, runs=1000,
                          plant_scale={"mass": rng.uniform(0.8, 1.2, (1000, 2))})
     res.q  # (1000, 4001, 2)
+    metrics(res, after=1.0).max_error  # (1000, 2)
 """
 
 from __future__ import annotations
@@ -30,9 +32,10 @@ from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
-from . import naming
-from .bind.runtime import Controller, load_controller
-from .errors import SmcgenError
+from .. import naming
+from ..bind.runtime import Controller, load_controller
+from ..errors import SmcgenError
+from .references import sample
 
 Array = np.ndarray
 
@@ -78,7 +81,7 @@ class BatchResult:
 
     q, u (R, N, n): joint positions at t_k and the command applied on [t_k, t_{k+1});
     x (R, N, nx), y (R, N, ny) (the controller's measurement), u_raw, s (R, N, n), status (R, N):
-    when recorded, else None;
+    when recorded, else None; u_min, u_max (R, n): every run's actuator range;
     q_d (N, n) or (R, N, n): the reference positions; failed_at (R,): first sample whose plant
     state was not finite (that run's later samples are NaN, status -1), or -1.
     """
@@ -91,6 +94,8 @@ class BatchResult:
     sample_time: float
     substeps: int
     elapsed: float  # wall-clock seconds of the C loop
+    u_min: Array
+    u_max: Array
     x: Array | None = None
     y: Array | None = None
     u_raw: Array | None = None
@@ -112,14 +117,6 @@ class BatchResult:
         if self.q is None:
             raise BatchError("q was not recorded")
         return self.q - self.q_d
-
-    def window(self, t0: float = 0.0, t1: float | None = None) -> Array:
-        tol = 1e-9 * self.sample_time
-        return (self.t >= t0 - tol) & (self.t <= (np.inf if t1 is None else t1 + tol))
-
-    def max_abs_e(self, t0: float = 0.0, t1: float | None = None) -> Array:
-        """max |q - q_d| over t0 <= t_k <= t1, per run and joint (R, n)."""
-        return np.max(np.abs(self.e[:, self.window(t0, t1)]), axis=1)
 
 
 _CDLL: dict[str, ctypes.CDLL] = {}
@@ -196,14 +193,7 @@ def _matrix(base: Array, layout: list[dict[str, Any]], runs: int, values: Mappin
 def _reference(reference: Any, n: int, n_samples: int, Ts: float, runs: int) -> tuple[Array, int]:
     """(N, 4n) shared or (R, N, 4n) per run, C-contiguous, and the run stride in doubles."""
     if callable(reference):
-        rows = []
-        for k in range(n_samples):
-            parts = reference(k * Ts)
-            if isinstance(parts, np.ndarray) and parts.ndim == 1 and parts.shape[0] == 4 * n:
-                rows.append(parts)
-            else:
-                rows.append(np.concatenate([np.broadcast_to(np.asarray(p, dtype=float), (n,)) for p in parts]))
-        ref = np.ascontiguousarray(np.array(rows, dtype=np.float64))
+        ref = np.ascontiguousarray(sample(reference, np.arange(n_samples) * Ts, n), dtype=np.float64)
     else:
         ref = np.ascontiguousarray(np.asarray(reference, dtype=np.float64))
     if ref.shape == (n_samples, 4 * n):
@@ -252,14 +242,16 @@ def simulate_batch(
 
     controller: a generated folder (compiled if needed) or a loaded Controller; its current
         parameters are every run's defaults.
-    reference: t -> (q_d, qd_d, qdd_d, qddd_d) (e.g. smcgen.simulate.sine_reference), sampled at
+    reference: t -> (q_d, qd_d, qdd_d, qddd_d) (e.g. smcgen.sim.Sine), sampled at
         t_k; or an array (N, 4n) for all runs or (R, N, 4n) per run.
     runs: R; default the leading size of any per-run argument, else 1.
     params: controller parameters to override, name -> (size,) or (R, size) (see ctl.params).
     plant: plant parameters to set, name -> value (size,) or (R, size); plant_scale: factors on
         them (scalar, (size,) or (R, size)) applied after `plant`. Names and layout:
-        manifest["plant"]["params"] (mass, com, inertia, viscous, coulomb, armature, gravity,
-        J, B, E for pneumatic joints, u_min, u_max: the actuator range the command is clipped to).
+        manifest["plant"]["params"], smcgen.model.plant's layout (mass, com, inertia, viscous,
+        coulomb, armature, gravity, the actuators' physical parameters (J, B, E for pneumatic
+        joints, supply_pressure, ... for hydraulic ones), u_min, u_max: the actuator range the
+        command is clipped to).
     q0: (n,) or (R, n), start at rest there (pneumatic torque balancing gravity); default zeros.
     x0: (nx,) or (R, nx), full initial plant states instead of q0.
     substeps: RK4 steps per sample; sample_time: default the controller's.
@@ -328,8 +320,11 @@ def simulate_batch(
                 fut.result()
     elapsed = time.perf_counter() - start
     q_d = ref[..., :n]
+    lo, hi = ({f["name"]: f["offset"] for f in pm["params"]}[k] for k in ("u_min", "u_max"))
     return BatchResult(
         t=np.arange(n_samples) * Ts, q=out["q"], u=out["u"], q_d=q_d, failed_at=failed_at.astype(np.int64),
-        sample_time=Ts, substeps=int(substeps), elapsed=elapsed, x=out["x"], y=out["y"], u_raw=out["u_raw"], s=out["s"],
+        sample_time=Ts, substeps=int(substeps), elapsed=elapsed,
+        u_min=plant_rows[:, lo : lo + n], u_max=plant_rows[:, hi : hi + n],
+        x=out["x"], y=out["y"], u_raw=out["u_raw"], s=out["s"],
         status=status,
     )

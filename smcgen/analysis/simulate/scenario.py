@@ -2,6 +2,8 @@
 
 Options (the CLI's) are parsed here so that the library can be used the same way:
     reference  "sine:AMPLITUDE,OMEGA" | "step:TARGET[,AT]" | "p2p:TARGET,TIME[,START]"
+               | "multisine:A,OMEGA[,PHASE]+A,OMEGA[,PHASE]+..." (one term per '+')
+               | "file:PATH" (a CSV table, smcgen.sim.references.read_csv)
                (scalars for every joint, or per joint separated by '/': "sine:0.2/0.1,3.14")
     noise      "q=1e-4,qd=1e-3"  (standard deviations, per measured signal)
     error      "mass=1.1,J=0.9"  (factors on the plant parameters, scalars or a/b per joint)
@@ -13,11 +15,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..description import Robot
-from ..description.checks import expand
-from ..errors import AnalysisError
-from .parameters import Params, apply_factors, factors_of, parameter_names, true_parameters
-from .references import PointToPoint, Reference, Sine, Step, from_section
+from ...description import Robot
+from ...description.types import expand
+from ...errors import AnalysisError
+from ...model.plant import Plant
+from ...sim.references import MultiSine, PointToPoint, Reference, Sine, Step, from_section, read_csv
+from ..uncertainty import factors_of, parameter_names
 
 
 @dataclass(frozen=True)
@@ -32,8 +35,9 @@ class Run:
     noise_seed: int
     factors: dict[str, np.ndarray] = field(default_factory=dict)  # plant parameter -> (n,) factors
 
-    def plant_parameters(self, robot: Robot) -> Params:
-        return apply_factors(true_parameters(robot), self.factors, len(robot.joints))
+    def plant_params(self, plant: Plant) -> np.ndarray:
+        """The plant's parameter vector p (np,): the robot file's values with the run's factors."""
+        return plant.params(factors=self.factors)
 
     @property
     def has_errors(self) -> bool:
@@ -55,20 +59,41 @@ def _numbers(text: str, n: int, what: str) -> np.ndarray:
     return np.array(vals)
 
 
-def parse_reference(spec: str, n: int, q0: np.ndarray) -> Reference:
-    kind, _, args = spec.partition(":")
+REFERENCE_FORMS = ("sine:A,OMEGA | step:TARGET[,AT] | p2p:TARGET,TIME[,START] | "
+                   "multisine:A,OMEGA[,PHASE]+A,OMEGA[,PHASE]... | file:PATH")
+
+
+def _terms(kind: str, spec: str, args: str, n: int, lo: int, hi: int) -> list[np.ndarray]:
+    """The comma-separated values of one reference term, each scalar or per joint."""
     parts = [a for a in args.split(",") if a] if args else []
-    need = {"sine": (2, 2), "step": (1, 2), "p2p": (2, 3)}
-    if kind not in need:
-        raise AnalysisError(f"--reference: unknown kind {kind!r} (sine:A,OMEGA | step:TARGET[,AT] | p2p:TARGET,TIME[,START])")
-    lo, hi = need[kind]
     if not lo <= len(parts) <= hi:
         raise AnalysisError(f"--reference {spec!r}: {kind} takes {lo}{'' if lo == hi else f' to {hi}'} comma-separated values")
-    vals = [_numbers(p, n, f"--reference {kind}") for p in parts]
+    return [_numbers(p, n, f"--reference {kind}") for p in parts]
+
+
+def parse_reference(spec: str, joint_names: tuple[str, ...] | list[str], q0: np.ndarray) -> Reference:
+    """A --reference option (see the module doc) for the joints `joint_names`, starting at q0."""
+    kind, _, args = spec.partition(":")
+    n = len(joint_names)
+    need = {"sine": (2, 2), "step": (1, 2), "p2p": (2, 3), "multisine": (2, 3)}
+    if kind == "file":
+        if not args:
+            raise AnalysisError("--reference file: give the CSV file, file:PATH")
+        return read_csv(args, joint_names)
+    if kind not in need:
+        raise AnalysisError(f"--reference: unknown kind {kind!r} ({REFERENCE_FORMS})")
+    lo, hi = need[kind]
+    if kind == "multisine":
+        terms = [_terms(kind, spec, term, n, lo, hi) for term in args.split("+")]
+        if any(np.any(t[1] <= 0) for t in terms):
+            raise AnalysisError("--reference multisine: every OMEGA must be > 0")
+        phase = [t[2] if len(t) > 2 else np.zeros(n) for t in terms]
+        return MultiSine(np.array([t[0] for t in terms]), np.array([t[1] for t in terms]), np.array(phase), np.zeros(n))
+    vals = _terms(kind, spec, args, n, lo, hi)
     if kind == "sine":
         if np.any(vals[1] <= 0):
             raise AnalysisError("--reference sine: OMEGA must be > 0")
-        return Sine(vals[0], vals[1], np.zeros(n), np.zeros(n))
+        return Sine(vals[0], vals[1])
     if kind == "step":
         return Step(q0.copy(), vals[0], float(vals[1][0]) if len(vals) > 1 else 0.0)
     if np.any(vals[1] <= 0):
@@ -118,10 +143,11 @@ def resolve(robot: Robot, duration: float | None = None, reference: str | None =
     sc = robot.scenario
     measured = list(robot.controller.measured)
     start = _numbers(q0, n, "--q0") if q0 else np.array(sc.q0 if sc and sc.q0 else np.zeros(n), dtype=float)
+    names = robot.joint_names
     if reference:
-        ref, text = parse_reference(reference, n, start), reference
+        ref, text = parse_reference(reference, names, start), reference
     elif sc is not None:
-        ref, text = from_section(sc.reference, n, start), sc.reference.type
+        ref, text = from_section(sc.reference, n, start, names), sc.reference.type
     else:
         raise AnalysisError(f"{robot.name}: no scenario in the robot file; give --reference (and --duration)")
     dur = duration if duration is not None else (sc.duration if sc else None)
@@ -150,7 +176,7 @@ class NoisyController:
     """A controller whose measurement gets Gaussian noise (seeded) before each step.
 
     Forwards step/reset and the recorded outputs (u_raw, s, status, sample_time) so that
-    smcgen.simulate records them as for the bare controller.
+    smcgen.sim.simulate records them as for the bare controller.
     """
 
     def __init__(self, controller, measured: list[str], noise: dict[str, np.ndarray], seed: int, n: int) -> None:

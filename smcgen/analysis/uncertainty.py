@@ -1,13 +1,16 @@
-"""Plant parameters by name, per-joint factors on them, and draws within the declared uncertainty.
+"""Per-joint factors on the plant's parameters: parameter errors, and draws within the declared uncertainty.
 
-A parameter set is a dict name -> float array, with the names of the robot file's scale keys
-(mass (n,), com (3n,), inertia (6n,), viscous, coulomb, armature (n,), J, B, E (n,) pneumatic)
-plus gravity (3,). Factors are per joint, (n,), and apply to every entry of a joint's block.
+A factor set is a dict name -> (n,) factors, one per joint, named as the per-joint fields of the
+plant's parameter layout (smcgen.model.plant): the rigid body's (mass, com, inertia, viscous,
+coulomb, armature) and the uncertain keys of the robot's actuator kinds (pneumatic J, B, E;
+hydraulic supply_pressure, bulk_modulus, leakage, valve_gain). A factor acts on every entry of
+its joint's block; ``robot.plant.params(factors=f)`` gives the plant's parameter vector.
+Used by smcgen check (the K bound), simulate (parameter errors) and robustness (the draws).
 """
 
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -15,9 +18,8 @@ from .. import actuators
 from ..description import Robot
 from ..description.study import RIGID_PARAMETERS
 from ..description.types import expand
-from ..model.kinematics import true_params
 
-Params = dict[str, np.ndarray]
+Factors = dict[str, np.ndarray]
 
 
 def parameter_names(robot: Robot) -> tuple[str, ...]:
@@ -26,39 +28,13 @@ def parameter_names(robot: Robot) -> tuple[str, ...]:
     return RIGID_PARAMETERS + tuple(own)
 
 
-def true_parameters(robot: Robot) -> Params:
-    """The robot file's own values (the truth the controller's nominal model is scaled from)."""
-    par = true_params(robot)
-    out: Params = {
-        "mass": np.asarray(par.mass, dtype=float),
-        "com": np.asarray(par.com, dtype=float),
-        "inertia": np.asarray(par.inertia, dtype=float),
-        "viscous": np.asarray(par.viscous, dtype=float),
-        "coulomb": np.asarray(par.coulomb, dtype=float),
-        "armature": np.asarray(par.armature, dtype=float),
-        "gravity": np.asarray(par.gravity, dtype=float),
-    }
-    for par, idx in actuators.grouped(robot, "physical"):
-        out[par.name] = np.array([getattr(robot.joints[k].actuator, par.name) for k in idx], dtype=float)
-    return out
-
-
-def factors_of(section: Any, robot: Robot) -> dict[str, np.ndarray]:
+def factors_of(section: Any, robot: Robot) -> Factors:
     """A factor section (parameter_error, or 1 ± an uncertainty) as name -> (n,) factors."""
     n = len(robot.joints)
     return {k: np.array(expand(getattr(section, k), n)) for k in parameter_names(robot)}
 
 
-def apply_factors(base: Params, factors: Mapping[str, np.ndarray], n: int) -> Params:
-    """base with every named block scaled by its per-joint factor (n,); others unchanged."""
-    out = {k: v.copy() for k, v in base.items()}
-    for name, f in factors.items():
-        width = out[name].size // n
-        out[name] = out[name] * np.repeat(np.asarray(f, dtype=float), width)
-    return out
-
-
-def half_widths(robot: Robot) -> dict[str, np.ndarray]:
+def half_widths(robot: Robot) -> Factors:
     """The declared relative bounds r (n,) per parameter; zeros without an uncertainty section."""
     n = len(robot.joints)
     unc = robot.uncertainty
@@ -70,7 +46,7 @@ def uncertain_names(robot: Robot) -> tuple[str, ...]:
     return tuple(k for k, r in half_widths(robot).items() if np.any(r > 0))
 
 
-def draw_factors(robot: Robot, count: int, rng: np.random.Generator, vertices: bool = False) -> list[dict[str, np.ndarray]]:
+def draw_factors(robot: Robot, count: int, rng: np.random.Generator, vertices: bool = False) -> list[Factors]:
     """`count` factor sets, each factor uniform in [1 - r, 1 + r] (or at a random end if `vertices`).
 
     Draws are made parameter by parameter in a fixed order, so one seed gives the same samples
@@ -88,7 +64,7 @@ def draw_factors(robot: Robot, count: int, rng: np.random.Generator, vertices: b
     return [{k: draws[k][i] for k in names} for i in range(count)]
 
 
-def campaign_factors(robot: Robot, seed: int, count: int) -> list[dict[str, np.ndarray]]:
+def campaign_factors(robot: Robot, seed: int, count: int) -> list[Factors]:
     """Factor sets 0..count-1 of a campaign, sample i uniform in the box from its own stream
     (seed, i): sample i is the same whatever the campaign's size or where it runs."""
     n = len(robot.joints)

@@ -15,13 +15,13 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from .. import actuators
-from ..description.checks import hurwitz_cubic
-from ..description.types import expand
-from ..errors import AnalysisError
+from ... import actuators
+from ...description.checks import hurwitz_cubic
+from ...description.types import expand
+from ...errors import AnalysisError
 from . import loop
 from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along
-from .references import from_section, max_derivatives
+from ...sim.references import from_section, max_derivatives
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
 STATUSES = ("pass", "warn", "fail", "n/a")
@@ -238,7 +238,7 @@ def _scenario_reference(robot):
     if sc is None:
         return None
     q0 = np.array(sc.q0 if sc.q0 is not None else np.zeros(robot.n), dtype=float)
-    return from_section(sc.reference, robot.n, q0), sc.duration
+    return from_section(sc.reference, robot.n, q0, robot.joint_names), sc.duration
 
 
 def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None, motion: str = "limits") -> Check:

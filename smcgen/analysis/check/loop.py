@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from .. import actuators
-from ..description.types import expand
+from ... import actuators
+from ...description.types import expand
 
 # The discrete surface dynamics s_{k+1} ≈ (I - A) s_k oscillate (then diverge) past this radius.
 RADIUS_LIMIT = 2.0

@@ -1,6 +1,7 @@
-"""CasADi functions mapped over many runs, compiled to C and called through ctypes.
+"""The vector runner's plant: CasADi functions mapped over many runs, compiled to C, called through ctypes.
 
-The vector campaign runner advances a whole chunk of plants by one held sample per call;
+The vector campaign runner advances a whole chunk of plants (smcgen.model.plant, one parameter
+vector per run) by one held sample per call (:func:`held_sample`);
 CasADi's own Python call costs more than the arithmetic for small robots, so the mapped
 function is generated as C (casadi.CodeGenerator), compiled once per process (cached by the
 hash of its code in the temporary folder) and called with raw pointers into numpy arrays.
@@ -21,7 +22,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..errors import AnalysisError
+from ...errors import AnalysisError
 
 _CASADI_INT = ctypes.c_longlong  # casadi_int in generated code (64-bit by default)
 _LOADED: dict[str, ctypes.CDLL] = {}
@@ -90,3 +91,18 @@ def column_block(a: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     if out.shape != shape:
         raise AnalysisError(f"internal: array of shape {out.shape}, expected {shape}")
     return out
+
+
+def held_sample(plant, sample_time: float, substeps: int) -> ca.Function:
+    """(x (nx,), u (n,), p (np,)) -> x after one sample with u held, by `substeps` classical RK4
+    steps of the plant's rhs (the integration of the C batch simulator)."""
+    x, u, p = ca.SX.sym("x", plant.nx), ca.SX.sym("u", plant.n), ca.SX.sym("p", plant.layout.size)
+    h = sample_time / substeps
+    z = x
+    for _ in range(substeps):
+        k1 = plant.rhs(z, u, p)
+        k2 = plant.rhs(z + h / 2 * k1, u, p)
+        k3 = plant.rhs(z + h / 2 * k2, u, p)
+        k4 = plant.rhs(z + h * k3, u, p)
+        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return ca.Function("step", [x, u, p], [z], {"cse": True})

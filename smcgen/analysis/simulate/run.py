@@ -1,4 +1,4 @@
-"""One closed-loop run: the generated controller against the reference simulator (smcgen.simulate)."""
+"""One closed-loop run: the generated controller against the reference simulator (smcgen.sim.simulate)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,7 @@ from typing import Callable
 
 import numpy as np
 
-from ..simulate import Plant, Trajectory, simulate
-from .plantmodel import plant_with
+from ...sim import Trajectory, simulate
 from .scenario import NoisyController, Run
 
 
@@ -32,12 +31,12 @@ def run_closed_loop(robot, controller, run: Run, progress: Callable[[float], Non
     called with the completed fraction f in [0, 1] every 100 samples.
     """
     desc = robot.description
-    plant = plant_with(robot, run.plant_parameters(desc)) if run.has_errors else Plant.from_robot(robot)
     step = controller
     if run.noise:
         step = NoisyController(controller, list(desc.controller.measured), run.noise, run.noise_seed, robot.n)
     reference = run.reference if progress is None else _Progress(run.reference, run.duration, progress)
-    traj = simulate(robot, step, reference, run.duration, q0=np.asarray(run.q0), plant=plant, **simulate_options)
+    traj = simulate(robot, step, reference, run.duration, q0=np.asarray(run.q0), params=run.plant_params(robot.plant),
+                    **simulate_options)
     if progress is not None:
         progress(1.0)
     return traj

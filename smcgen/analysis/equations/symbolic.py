@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
-from ..description import Robot
-from ..errors import AnalysisError
+from ...description import Robot
+from ...errors import AnalysisError
 
 MAX_JOINTS = 3
 INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")

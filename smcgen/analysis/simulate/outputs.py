@@ -13,16 +13,14 @@ def columns(traj, names: list[str]) -> dict[str, np.ndarray]:
     """name -> (N,) column: t, then SIGNALS per joint (signal[joint]), then status."""
     out = {"t": traj.t}
     for sig in SIGNALS:
-        arr = getattr(traj, sig, None)
+        arr = getattr(traj, sig)
         if arr is None:
             continue
         for j, name in enumerate(names):
             out[f"{sig}[{name}]"] = arr[:, j]
     if traj.status is not None:
         out["status"] = traj.status.astype(float)
-    from .plots import observer_estimate
-
-    x_hat = observer_estimate(traj)
+    x_hat = traj.xhat  # the observer's estimate (N, 3n), for position-only controllers
     if x_hat is not None:
         n = len(names)
         for k in range(x_hat.shape[1]):
@@ -34,7 +32,7 @@ def write_trajectory(traj, names: list[str], path: Path) -> Path:
     """CSV when path ends in .csv, NPZ when .npz."""
     cols = columns(traj, names)
     if path.suffix == ".npz":
-        arrays = {sig: getattr(traj, sig) for sig in ("t", *SIGNALS, "status", "xhat") if getattr(traj, sig, None) is not None}
+        arrays = {sig: getattr(traj, sig) for sig in ("t", *SIGNALS, "status", "xhat") if getattr(traj, sig) is not None}
         np.savez_compressed(path, joint_names=np.array(names), **arrays)
     else:
         data = np.column_stack(list(cols.values()))

@@ -24,10 +24,13 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..control.law import Law, build_law
-from ..description.schema import Nominal
-from .parameters import Params, apply_factors, draw_factors, true_parameters
+from ... import actuators
+from ...control.law import Law, build_law
+from ...description.schema import Nominal
+from ..uncertainty import draw_factors
 from .sampling import Box, configurations, symmetric
+
+Params = dict[str, np.ndarray]  # law field name -> value
 
 
 @dataclass(frozen=True)
@@ -88,22 +91,41 @@ def _law_params(law: Law, values: Params) -> Params:
     return out
 
 
+def truth_values(robot, p: np.ndarray) -> Params:
+    """The truth law's field values for the plant parameter vector p (np,) (smcgen.model.plant):
+    the rigid body by name, the actuators' nominal parameters from their physical ones."""
+    desc = robot.description
+    fields = {name: p[a : a + s] for name, (a, s) in robot.plant.layout.offsets().items()}
+    physical = actuators.per_joint(desc, fields, "physical")
+    nominal = actuators.fields_of(desc, actuators.nominal_of(desc, physical), "nominal")
+    return {**fields, **{k: np.array(v, dtype=float) for k, v in nominal.items()}}
+
+
 def model_error(robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, jerk: np.ndarray,
-                plants: list[Params]) -> tuple[np.ndarray, np.ndarray]:
+                plants: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
     """δ and Φ (count, n) each, on the surface at states q, qd, qdd (count, n), q⃛_r = jerk
-    (count, n), against one true plant parameter set per state (see the module doc)."""
+    (count, n), against one true plant parameter vector (np,) per state (see the module doc)."""
     count = q.shape[0]
     nominal, truth = robot.control_law, truth_law(robot)
     rd = nominal.relative_degree
     y = np.hstack([q, qd, qdd][:rd])
     ref = np.hstack([q, qd, qdd, jerk])  # e = ė = ë = 0: s = 0, q̈_r = q̈, q⃛_r = jerk (RD3)
     nominal_params = _law_params(nominal, {})
+    true_params = [truth_values(robot, p) for p in plants]
     u_nom = _evaluate(nominal, y, ref, [nominal_params] * count)
-    u_true = _evaluate(truth, y, ref, [_law_params(truth, p) for p in plants])
-    if rd == 3:
-        j_true = np.array([p["J"] for p in plants])
-        return j_true * (u_nom - u_true), j_true / nominal_params["J"]  # Φ = J / Ĵ
-    return u_nom - u_true, np.ones_like(u_nom)
+    u_true = _evaluate(truth, y, ref, [_law_params(truth, v) for v in true_params])
+    # The law divides its model terms by the constant input gain g (1 for direct torque), so
+    # δ = Φ (ĝ u_nom) - g u_true = g (u_nom - u_true), with Φ = g / ĝ.
+    g_true, g_nom = np.ones_like(u_nom), np.ones_like(u_nom)
+    desc = robot.description
+    groups = {par.name: idx for par, idx in actuators.grouped(desc, "nominal")}
+    for k, kind in enumerate(actuators.kinds_of(desc)):
+        gain = kind.gain_parameter
+        if gain is not None:
+            i = groups[gain].index(k)
+            g_true[:, k] = [v[gain][i] for v in true_params]
+            g_nom[:, k] = nominal_params[gain][i]
+    return g_true * (u_nom - u_true), g_true / g_nom
 
 
 def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) -> GainBound:
@@ -117,8 +139,7 @@ def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) ->
     j = symmetric(jerk, count, rng) if np.any(jerk > 0) else np.zeros((count, n))
     half = count // 2
     factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
-    base = true_parameters(desc)
-    delta, gain_ratio = model_error(robot, q, qd, qdd, j, [apply_factors(base, f, n) for f in factors])
+    delta, gain_ratio = model_error(robot, q, qd, qdd, j, [robot.plant.params(factors=f) for f in factors])
     feats = lemma_features(qd, qdd, j)
     return GainBound(
         eta=np.max(np.abs(delta), axis=0),
@@ -143,9 +164,8 @@ def gain_bound_along(robot, reference, duration: float, count: int, rng: np.rand
     states = np.array([np.stack(reference(float(t))) for t in ts])  # (count, 4, n)
     half = count // 2
     factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
-    base = true_parameters(desc)
     delta, gain_ratio = model_error(robot, states[:, 0], states[:, 1], states[:, 2], states[:, 3],
-                                    [apply_factors(base, f, n) for f in factors])
+                                    [robot.plant.params(factors=f) for f in factors])
     feats = lemma_features(states[:, 1], states[:, 2], states[:, 3])
     return GainBound(
         kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),

@@ -1,0 +1,70 @@
+"""What every run of a robustness campaign shares, and what one sample is and gives (all picklable)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import AnalysisError
+from ...sim.references import Reference, from_section
+from ..requirements import Bounds
+
+# Runs per chunk (task): small enough to share out and report progress, large enough that the
+# per-task overhead (a Dask round trip, a batch call, a compiled-plant call) stays negligible.
+CHUNK = {"batch": 100, "vector": 100, "python": 2}
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """What every run shares (picklable: it travels to the workers)."""
+
+    robot_file: str
+    controller_folder: str
+    duration: float
+    reference: Reference
+    q0: tuple[float, ...]
+    after: float  # start of the error window [s]
+    requirement: Bounds | None
+    runner: str
+    chunk: int  # runs per task
+
+
+@dataclass(frozen=True)
+class Sample:
+    index: int
+    factors: dict[str, np.ndarray]  # parameter -> (n,) factor on the file's value
+
+
+@dataclass(frozen=True)
+class SampleResult:
+    """Per joint (n,): max and RMS |e| over t >= after, saturated share, chattering (smcgen.sim.metrics)."""
+
+    index: int
+    max_error: np.ndarray
+    rms_error: np.ndarray
+    saturated_share: np.ndarray
+    chattering: np.ndarray
+    finite: bool
+
+
+def make_spec(robot, robot_file: str, controller_folder: str, runner: str, duration: float | None = None,
+              after: float | None = None, chunk: int | None = None) -> CampaignSpec:
+    """The shared part of every run, from the robot file's scenario and requirements."""
+    desc = robot.description
+    if desc.scenario is None:
+        raise AnalysisError(f"{robot_file}: robustness needs a scenario section (the run every sample makes)")
+    n = robot.n
+    sc, req = desc.scenario, desc.requirements
+    q0 = np.array(sc.q0 if sc.q0 is not None else np.zeros(n), dtype=float)
+    dur = float(duration if duration is not None else sc.duration)
+    if after is None:
+        after = req.after if req is not None else 0.0
+    if after >= dur:
+        raise AnalysisError(f"the error window starts at {after:g} s, not before the end of the run ({dur:g} s); "
+                            "give --after")
+    return CampaignSpec(
+        robot_file=str(robot_file), controller_folder=str(controller_folder), duration=dur,
+        reference=from_section(sc.reference, n, q0, robot.joint_names), q0=tuple(q0), after=after,
+        requirement=Bounds.of(req, n), runner=runner, chunk=int(chunk or CHUNK[runner]),
+    )
