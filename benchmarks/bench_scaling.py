@@ -213,7 +213,8 @@ def direct_ops(data: dict, work: Path) -> dict:
     """Operations of M, C, G by the direct Lagrange expansion (the reference in rigid.py)."""
     import casadi as ca
 
-    from smcgen.model.rigid import coriolis, mass_matrix_and_potential, true_params
+    from smcgen.model.kinematics import true_params
+    from smcgen.model.rigid import coriolis, mass_matrix_and_potential
 
     path = work / f"{data['name']}_direct.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))

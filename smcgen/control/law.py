@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..description import Robot
 from ..actuators import constant_gain, input_gain, third_order_be
-from ..model.recursive import Recursive
+from ..description import Robot
 from ..model.kinematics import Kinematics, friction
+from ..model.recursive import Recursive
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
 
 

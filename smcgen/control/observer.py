@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from ..actuators import constant_gain, input_gain, third_order_be
 from ..description import Robot
 from ..description.schema import Nominal
-from ..actuators import constant_gain, input_gain, third_order_be
 from ..model.kinematics import Kinematics
 from .law import NominalModel, switch
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid

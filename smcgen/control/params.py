@@ -12,8 +12,8 @@ import numpy as np
 from .. import actuators
 from ..description import Robot
 from ..description.types import expand
-from ..model.layout import ParamField, ParamLayout
 from ..model.kinematics import RigidParams, true_params
+from ..model.layout import ParamField, ParamLayout
 
 
 def relative_degree(robot: Robot) -> int:

@@ -14,8 +14,8 @@ from pydantic import Field, Strict
 
 from .. import actuators
 from .checks import moving
-from .messages import KeyedValueError
 from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
+from .messages import KeyedValueError
 from .types import (
     Frozen, NonNegative, PerJointFraction, PerJointNonNegative, PerJointPositive, PerJointReal, Positive, Real,
     Share,

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 import casadi as ca
 
 from .. import naming
+from ..actuators import command_units
 from ..control.law import Law
 from ..control.observer import ObserverFunctions
-from ..actuators import command_units
 from ..control.params import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function

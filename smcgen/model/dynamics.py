@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from .recursive import Recursive
 from .kinematics import Kinematics, RigidParams, friction, time_derivative
+from .recursive import Recursive
 
 
 @dataclass(frozen=True)

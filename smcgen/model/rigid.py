@@ -11,7 +11,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .kinematics import Kinematics, RigidParams, true_params  # noqa: F401 (true_params: the benchmark's)
+from .kinematics import Kinematics, RigidParams
 
 
 def _axis_rotation(a: np.ndarray, angle: ca.SX) -> ca.SX:

@@ -19,9 +19,9 @@ from ... import actuators
 from ...description.checks import hurwitz_cubic
 from ...description.types import expand
 from ...errors import AnalysisError
+from ...sim.references import from_section, max_derivatives
 from . import loop
 from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along
-from ...sim.references import from_section, max_derivatives
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
 STATUSES = ("pass", "warn", "fail", "n/a")
