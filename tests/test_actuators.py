@@ -30,10 +30,17 @@ def test_kind_declarations_fit_the_format(kind):
     assert kind.command.range_key in fields
     assert {p.name for p in kind.physical} <= set(fields)  # read from the actuator section by name
     assert kind.scale_keys <= set(Scale.model_fields)
+    assert {p.scale for p in kind.nominal if p.scale is not None} == kind.scale_keys  # every key acts on a parameter
     assert set(kind.uncertain) <= {p.name for p in kind.physical}
     assert set(kind.uncertain) <= set(Uncertainty.model_fields) & set(ParameterError.model_fields)
     assert (kind.state is None) == (kind.relative_degree == 2)
     assert kind.gain_scale is None or kind.gain_scale in kind.scale_keys
+
+
+def test_format_sections_are_the_rigid_keys_and_the_kinds():
+    """A kind's keys enter controller.nominal.scale, uncertainty and parameter_error by itself."""
+    assert list(Scale.model_fields) == [*actuators.section_keys("scales"), "mass", "inertia", "com", "viscous",
+                                        "coulomb", "armature"]
 
 
 def test_analysis_keys_are_the_rigid_ones_and_the_kinds():

@@ -31,8 +31,19 @@ ActuatorSchema = Annotated[Union[tuple(k.schema for k in KINDS.values())], Field
 __all__ = [
     "KINDS", "ActuatorKind", "ActuatorSchema", "Command", "Parameter", "State", "Values", "command_ranges",
     "command_units", "constant_gain", "fields_of", "grouped", "input_gain", "joint_note", "joint_range", "kind_of", "kinds_of",
-    "label", "load_problem", "nominal_of", "per_joint", "present", "relative_degree", "third_order_be", "true_nominal",
+    "label", "load_problem", "nominal_of", "per_joint", "present", "relative_degree", "section_keys", "third_order_be", "true_nominal",
 ]
+
+
+def section_keys(attr: str) -> dict[str, str]:
+    """The keys the kinds add to a robot-file section ("scales": controller.nominal.scale,
+    "uncertain": uncertainty and scenario.parameter_error) -> description, in registry order;
+    a key several kinds share gets their descriptions joined."""
+    out: dict[str, list[str]] = {}
+    for kind in KINDS.values():
+        for key, doc in getattr(kind, attr).items():
+            out.setdefault(key, []).append(doc)
+    return {key: "; ".join(docs) for key, docs in out.items()}
 
 
 def kind_of(joint: Any) -> ActuatorKind:

@@ -93,8 +93,11 @@ class ActuatorKind:
     physical: ClassVar[tuple[Parameter, ...]] = ()
     # Nominal parameters: the controller's run-time layout (true values x scale factor).
     nominal: ClassVar[tuple[Parameter, ...]] = ()
-    # Physical parameters a file may declare uncertain or in error (uncertainty, parameter_error).
-    uncertain: ClassVar[tuple[str, ...]] = ()
+    # controller.nominal.scale keys that act on this kind's nominal parameters -> description.
+    scales: ClassVar[dict[str, str]] = {}
+    # Physical parameters a file may declare uncertain or in error (uncertainty, parameter_error)
+    # -> what they are ("the pneumatic current gain J").
+    uncertain: ClassVar[dict[str, str]] = {}
     # controller.nominal options only this kind has: key -> what it is, for messages.
     options: ClassVar[dict[str, str]] = {}
     # The nominal scale key of the input gain: the sampled loop's Phi = 1 / its factor.
@@ -112,7 +115,7 @@ class ActuatorKind:
     @property
     def scale_keys(self) -> frozenset[str]:
         """The controller.nominal.scale keys that act on this kind's parameters."""
-        return frozenset(p.scale for p in self.nominal if p.scale is not None)
+        return frozenset(self.scales)
 
     # ----------------------------------------------------------------- the robot file
 

@@ -381,7 +381,15 @@ class Hydraulic(ActuatorKind):
         Parameter("P_s", "Pa", "nominal supply pressure", scale="supply_pressure"),
         Parameter("A_2", "m^2", "nominal piston area (turns torque into pressure)", scale="piston_area"),
     )
-    uncertain = ("supply_pressure", "bulk_modulus", "leakage", "valve_gain")
+    scales = {
+        "E": "factor on the hydraulic E0 = 4 beta0 A_2^2/V_t of E(q) = E0 J_p^2",
+        "k_o": "factor on the hydraulic valve gain k_o",
+        "leakage": "factor on the hydraulic leakage term 4 beta0 k_f/V_t of B",
+        "supply_pressure": "factor on the hydraulic supply pressure",
+        "piston_area": "factor on the piston area used to turn torque into pressure (hydraulic)",
+    }
+    uncertain = {"supply_pressure": "the hydraulic supply pressure", "bulk_modulus": "the hydraulic oil bulk modulus",
+                 "leakage": "the hydraulic leakage coefficient", "valve_gain": "the hydraulic valve gain K_i"}
     options = {"gain": "a valve gain option"}
     gain_scale = "k_o"
     state_dependent_gain = True

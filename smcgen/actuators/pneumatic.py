@@ -48,7 +48,13 @@ class Pneumatic(ActuatorKind):
     state = State("tau", "N m", 1.0)
     physical = tuple(Parameter(key, unit, f"actuator {key}") for key, unit in _UNITS)
     nominal = tuple(Parameter(key, unit, f"nominal actuator {key}", scale=key) for key, unit in _UNITS)
-    uncertain = ("J", "B", "E")
+    scales = {
+        "J": "factor on the pneumatic current gain J",
+        "B": "factor on the pneumatic torque decay B",
+        "E": "factor on the pneumatic velocity feedback E",
+    }
+    uncertain = {"J": "the pneumatic current gain J", "B": "the pneumatic torque decay B",
+                 "E": "the pneumatic velocity feedback E"}
     gain_scale = "J"
     gain_parameter = "J"
     plant_doc = "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd."

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, field_validator, model_validator
+from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, create_model, field_validator, model_validator
 
-from ..actuators import ActuatorSchema
+from ..actuators import ActuatorSchema, section_keys
 from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
@@ -113,28 +113,23 @@ class Joint(Frozen):
     _actuator = model_validator(mode="after")(check_actuator)
 
 
-class Scale(Frozen):
-    """Per-parameter factors: nominal value = true value x factor (scalar or per joint)."""
-
-    J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
-    B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
-    E: PerJointPositive = Field(
-        1.0, description="factor on the velocity feedback E (pneumatic E; hydraulic 4 beta0 A_2^2/V_t)"
-    )
-    k_o: PerJointPositive = Field(1.0, description="factor on the hydraulic valve gain k_o")
-    leakage: PerJointPositive = Field(
-        1.0, description="factor on the hydraulic leakage term 4 beta0 k_f/V_t of B"
-    )
-    supply_pressure: PerJointPositive = Field(1.0, description="factor on the hydraulic supply pressure")
-    piston_area: PerJointPositive = Field(
-        1.0, description="factor on the piston area used to turn torque into pressure (hydraulic)"
-    )
-    mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
-    inertia: PerJointPositive = Field(1.0, description="factor on each body's inertia tensor")
-    com: PerJointPositive = Field(1.0, description="factor on each body's centre-of-mass vector")
-    viscous: PerJointNonNegative = Field(1.0, description="factor on viscous friction")
-    coulomb: PerJointNonNegative = Field(1.0, description="factor on Coulomb friction")
-    armature: PerJointNonNegative = Field(1.0, description="factor on the armature inertia")
+# The rigid body's nominal scale keys; the actuator kinds add theirs (ActuatorKind.scales) before them.
+RIGID_SCALES = {
+    "mass": (PerJointPositive, "factor on each body's mass"),
+    "inertia": (PerJointPositive, "factor on each body's inertia tensor"),
+    "com": (PerJointPositive, "factor on each body's centre-of-mass vector"),
+    "viscous": (PerJointNonNegative, "factor on viscous friction"),
+    "coulomb": (PerJointNonNegative, "factor on Coulomb friction"),
+    "armature": (PerJointNonNegative, "factor on the armature inertia"),
+}
+Scale = create_model(
+    "Scale",
+    __base__=Frozen,
+    __doc__="Per-parameter factors: nominal value = true value x factor (scalar or per joint).",
+    __module__=__name__,
+    **{key: (PerJointPositive, Field(1.0, description=doc)) for key, doc in section_keys("scales").items()},
+    **{key: (kind, Field(1.0, description=doc)) for key, (kind, doc) in RIGID_SCALES.items()},
+)
 
 
 class Nominal(Frozen):

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import Field, Strict
+from pydantic import Field, Strict, create_model
 
 from .. import actuators
 from .checks import moving
@@ -26,43 +26,33 @@ from .types import (
 RIGID_PARAMETERS = ("mass", "inertia", "com", "viscous", "coulomb", "armature")
 
 
-class Uncertainty(Frozen):
-    """Relative half-widths r: the real plant parameter lies in value x [1 - r, 1 + r].
+# What the rigid-body keys are; the actuator kinds add theirs (ActuatorKind.uncertain) after them.
+_RIGID = {
+    "mass": "each body's mass", "inertia": "each inertia tensor", "com": "each centre-of-mass vector",
+    "viscous": "viscous friction", "coulomb": "Coulomb friction", "armature": "the armature inertia",
+}
+assert tuple(_RIGID) == RIGID_PARAMETERS
+_KEYS = {**_RIGID, **actuators.section_keys("uncertain")}
+
+Uncertainty = create_model(
+    "Uncertainty",
+    __base__=Frozen,
+    __doc__="""Relative half-widths r: the real plant parameter lies in value x [1 - r, 1 + r].
 
     `value` is the robot file's own (true) value; r is a scalar or one per joint.
-    """
+    """,
+    __module__=__name__,
+    **{key: (PerJointFraction, Field(0.0, description=f"relative bound on {what}")) for key, what in _KEYS.items()},
+)
 
-    mass: PerJointFraction = Field(0.0, description="relative bound on each body's mass")
-    inertia: PerJointFraction = Field(0.0, description="relative bound on each inertia tensor")
-    com: PerJointFraction = Field(0.0, description="relative bound on each centre-of-mass vector")
-    viscous: PerJointFraction = Field(0.0, description="relative bound on viscous friction")
-    coulomb: PerJointFraction = Field(0.0, description="relative bound on Coulomb friction")
-    armature: PerJointFraction = Field(0.0, description="relative bound on the armature inertia")
-    J: PerJointFraction = Field(0.0, description="relative bound on the pneumatic current gain J")
-    B: PerJointFraction = Field(0.0, description="relative bound on the pneumatic torque decay B")
-    E: PerJointFraction = Field(0.0, description="relative bound on the pneumatic velocity feedback E")
-    supply_pressure: PerJointFraction = Field(0.0, description="relative bound on the hydraulic supply pressure")
-    bulk_modulus: PerJointFraction = Field(0.0, description="relative bound on the hydraulic oil bulk modulus")
-    leakage: PerJointFraction = Field(0.0, description="relative bound on the hydraulic leakage coefficient")
-    valve_gain: PerJointFraction = Field(0.0, description="relative bound on the hydraulic valve gain K_i")
-
-
-class ParameterError(Frozen):
-    """Factors on the plant: simulated parameter = file value x factor (scalar or per joint)."""
-
-    mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
-    inertia: PerJointPositive = Field(1.0, description="factor on each inertia tensor")
-    com: PerJointPositive = Field(1.0, description="factor on each centre-of-mass vector")
-    viscous: PerJointNonNegative = Field(1.0, description="factor on viscous friction")
-    coulomb: PerJointNonNegative = Field(1.0, description="factor on Coulomb friction")
-    armature: PerJointNonNegative = Field(1.0, description="factor on the armature inertia")
-    J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
-    B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
-    E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
-    supply_pressure: PerJointPositive = Field(1.0, description="factor on the hydraulic supply pressure")
-    bulk_modulus: PerJointPositive = Field(1.0, description="factor on the hydraulic oil bulk modulus")
-    leakage: PerJointPositive = Field(1.0, description="factor on the hydraulic leakage coefficient")
-    valve_gain: PerJointPositive = Field(1.0, description="factor on the hydraulic valve gain K_i")
+ParameterError = create_model(
+    "ParameterError",
+    __base__=Frozen,
+    __doc__="Factors on the plant: simulated parameter = file value x factor (scalar or per joint).",
+    __module__=__name__,
+    **{key: (PerJointNonNegative if key in ("viscous", "coulomb", "armature") else PerJointPositive,
+             Field(1.0, description=f"factor on {what}")) for key, what in _KEYS.items()},
+)
 
 
 class SineRef(Frozen):

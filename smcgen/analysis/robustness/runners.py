@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Callable
 
 import numpy as np
@@ -90,13 +91,6 @@ def run_batch(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     return _results([s.index for s in chunk], res, spec, alive=res.ok)
 
 
-class _Runs:
-    """The signals of R runs side by side, for smcgen.sim.metrics (the fields it reads)."""
-
-    def __init__(self, **arrays: Any) -> None:
-        self.__dict__.update(arrays)
-
-
 def run_vector(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     """The chunk's runs side by side: one compiled call advances every plant by a held sample
     (fixed RK4, as the C batch simulator), and one generated controller per run steps in turn.
@@ -144,8 +138,9 @@ def run_vector(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
         if k < n_samples - 1:
             step([X_next], X, U, P)
             X, X_next = X_next, X
-    runs_ = _Runs(t=t, q=q, q_d=q_d, u=u, u_raw=u_raw, u_min=lo[:used], u_max=hi[:used], sample_time=ts)
-    return _results([s.index for s in chunk], runs_, spec)
+    # The chunk's signals side by side, as smcgen.sim.metrics reads a batch.
+    signals = SimpleNamespace(t=t, q=q, q_d=q_d, u=u, u_raw=u_raw, u_min=lo[:used], u_max=hi[:used], sample_time=ts)
+    return _results([s.index for s in chunk], signals, spec)
 
 
 RUNNERS: dict[str, Callable[[CampaignSpec, list[Sample]], list[SampleResult]]] = {
