@@ -34,3 +34,11 @@ class SimulationError(SmcgenError):
 
 class BatchError(SmcgenError):
     """The batch could not be set up (shapes, unknown names, a folder without a plant)."""
+
+
+class ReferenceFileError(SmcgenError):
+    """A reference file is wrong: which file, where (row, column), why."""
+
+    def __init__(self, file: str, where: str, reason: str) -> None:
+        self.file, self.where, self.reason = file, where, reason
+        super().__init__(f"{file}: {where}: {reason}" if where else f"{file}: {reason}")

@@ -20,7 +20,8 @@ import pytest
 from smcgen.description.load import parse, parse_urdf_robot
 from smcgen.model.recursive import Recursive, coriolis, placements
 from smcgen.model.rigid import coriolis as christoffel_direct
-from smcgen.model.rigid import mass_matrix_and_potential, true_params
+from smcgen.model.kinematics import true_params
+from smcgen.model.rigid import mass_matrix_and_potential
 from smcgen.model.robot import RobotModel
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -8,10 +8,9 @@ import pytest
 from robots import PNEUMATIC_LEG
 
 import smcgen
-from smcgen.analysis.metrics import run_metrics
 from smcgen.emit.render import render
 from smcgen.pipeline import plan_of
-from smcgen.simulate import metrics, simulate, sine_reference
+from smcgen.sim import Sine, metrics, simulate
 
 
 def test_a_gain_beyond_float_is_a_build_error_naming_file_and_parameter(tmp_path):
@@ -26,18 +25,16 @@ def test_a_gain_beyond_float_is_a_build_error_naming_file_and_parameter(tmp_path
 
 @pytest.fixture(scope="module")
 def short_run(leg_model, leg_ctl):
-    return simulate(leg_model, leg_ctl, sine_reference(0.2, np.pi), 0.01)
+    return simulate(leg_model, leg_ctl, Sine(0.2, np.pi), 0.01)
 
 
 def test_a_reference_of_the_wrong_shape_is_a_simulation_error(leg_model, leg_ctl):
     with pytest.raises(smcgen.SimulationError, match="reference"):
         simulate(leg_model, leg_ctl, lambda t: (np.zeros(2), np.zeros(2)), 0.01)
     with pytest.raises(smcgen.SimulationError, match="order 5"):
-        sine_reference(0.2, np.pi).derivative(0.0, 5)
+        Sine(0.2, np.pi).derivative(0.0, 5)
 
 
 def test_an_empty_window_is_a_typed_error(short_run):
     with pytest.raises(smcgen.SimulationError, match="no sample"):
-        metrics(short_run, window=(1.0, None))
-    with pytest.raises(smcgen.AnalysisError, match="no sample"):
-        run_metrics(short_run, 1.0, np.full(2, 0.01))
+        metrics(short_run, after=1.0)

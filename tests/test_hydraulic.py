@@ -29,11 +29,11 @@ import smcgen
 from smcgen import naming
 from reference import hydraulic as href
 from reference import leg as legref
-from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, PNEUMATIC_LEG
+from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, PNEUMATIC_LEG, UR5_PNEUMATIC
 from smcgen.description.jsonschema import json_schema
-from smcgen.model import actuators as act
-from smcgen.plant import ThirdOrderPlant
-from smcgen.simulate import Plant, simulate
+from smcgen import actuators
+from smcgen.actuators import hydraulic as act
+from smcgen.sim import simulate
 
 SEED = 7
 REL = 1e-12
@@ -177,8 +177,8 @@ def test_max_lever_arm_over_a_range(lo, hi):
 def _torque_rate_function(joint) -> ca.Function:
     """smcgen's torque form (0.5.6) of one joint: (q, qd, tau, i) -> tau_dot."""
     q, qd, tau, i = (ca.SX.sym(n) for n in ("q", "qd", "tau", "i"))
-    cyl, consts = act.cylinder_of(joint.actuator), act.hydraulic_constants(joint.actuator)
-    return ca.Function("taudot", [q, qd, tau, i], [act.hydraulic_torque_rate(cyl, consts, q, qd, tau, i)])
+    cyl, consts = act.cylinder_of(joint), act.hydraulic_constants(joint.actuator)
+    return ca.Function("taudot", [q, qd, tau, i], [act.torque_rate(cyl, consts, q, qd, tau, i)])
 
 
 def test_torque_form_equals_the_differentiated_chain(record_property):
@@ -218,10 +218,11 @@ def test_chapter_printed_B_and_E_are_not_the_chain():
 
 
 def test_plant_is_the_physical_chain(arm):
-    """smcgen.simulate's plant for a hydraulic robot: closed-form rigid body + NumPy chain."""
+    """The plant of a hydraulic robot (smcgen.model.plant, state (q, qd, P)): closed-form rigid body
+    + NumPy chain."""
     data = data_of(HYDRAULIC_ARM)
-    plant = Plant.from_robot(arm)
-    assert isinstance(plant, ThirdOrderPlant) and plant.nx == 6
+    plant, p0 = arm.plant, arm.plant.defaults
+    assert plant.nx == 6 and [u for _, u in plant.state][4:] == ["Pa", "Pa"]
     leg = legref.Leg(legref.params_from_file(data))
     refs = href.actuators(data)
     rng = np.random.default_rng(SEED)
@@ -237,13 +238,12 @@ def test_plant_is_the_physical_chain(arm):
         p_dot = np.array([a.P_dot(q[k], qd[k], p[k], i[k]) for k, a in enumerate(refs)])
         p_dot = np.where((p >= ps) & (p_dot > 0) | (p <= -ps) & (p_dot < 0), 0.0, p_dot)  # relief
         expect = np.concatenate([qd, leg.forward_dynamics(q, qd, tau), p_dot])
-        got = plant.rhs(x, i)
+        got = plant.rhs(x, i, p0).full()[:, 0]
         scale = np.concatenate([np.zeros(4), 4 * np.array([a.beta0 / a.Vt * a.Kv * a.Ki for a in refs]) * np.sqrt(ps)])
         assert np.all(np.abs(got - expect) <= REL * (np.abs(expect) + scale) + 1e-300), (x, i, got, expect)
-        sig = plant.signals(x, i)
-        assert np.allclose(sig["tau"], tau, rtol=REL, atol=0)
+        assert np.allclose(plant.signals(x, i, p0)[3].full()[:, 0], tau, rtol=REL, atol=0)
     q0 = np.array([0.3, -0.2])
-    x0 = plant.initial_state(q0)
+    x0 = plant.rest(q0, p0).full()[:, 0]
     tau0 = np.array([a.tau(q0[k], x0[4 + k]) for k, a in enumerate(refs)])
     np.testing.assert_allclose(tau0, leg.G(q0), rtol=1e-13)
     np.testing.assert_array_equal(x0[:4], [0.3, -0.2, 0, 0])
@@ -252,17 +252,17 @@ def test_plant_is_the_physical_chain(arm):
 def test_third_order_form_along_the_plant(arm, record_property):
     """J k_o i = M qddd + C qdd + H (§2.4) with B(q, qd), E(q): qddd from the physical plant by AD."""
     data = data_of(HYDRAULIC_ARM)
-    plant = ThirdOrderPlant(arm)
+    plant, p0 = arm.plant, arm.plant.defaults
     x, u = ca.SX.sym("x", 6), ca.SX.sym("u", 2)
-    qdd = plant.functions["measure"](x)[4:]
-    qddd = ca.Function("qddd", [x, u], [ca.jtimes(qdd, x, plant.functions["rhs"](x, u))])
+    qdd = plant.signals(x, u, p0)[2]
+    qddd = ca.Function("qddd", [x, u], [ca.jtimes(qdd, x, plant.rhs(x, u, p0))])
     leg = legref.Leg(legref.params_from_file(data))
     refs = href.actuators(data)
     rng = np.random.default_rng(SEED)
     worst = 0.0
     for q, qd, p, i in random_states(data, rng, 500):
         xv = np.concatenate([q, qd, p])
-        qdd_v = plant.measure(xv)[4:]
+        qdd_v = plant.signals(xv, np.zeros(2), p0)[2].full()[:, 0]
         qddd_v = qddd(xv, i).full()[:, 0]
         tau = np.array([a.tau(q[k], p[k]) for k, a in enumerate(refs)])
         lumps = [a.lumped() for a in refs]
@@ -285,9 +285,9 @@ def test_smcgen_b_and_e_are_the_reference(arm):
     data = data_of(HYDRAULIC_ARM)
     refs = href.actuators(data)
     q, qd, tau, sg = (ca.SX.sym(n, 2) for n in ("q", "qd", "tau", "sg"))
-    vals = act.true_values(arm.description)
-    b, e = act.third_order_be(arm.description, vals, q, qd)
-    g = act.input_gain(arm.description, vals, q, tau, sg)
+    vals = actuators.true_nominal(arm.description)
+    b, e = actuators.third_order_be(arm.description, vals, q, qd)
+    g = actuators.input_gain(arm.description, vals, q, tau, sg)
     f = ca.Function("f", [q, qd, tau, sg], [b, e, g])
     rng = np.random.default_rng(SEED)
     for qv, qdv, p, i in random_states(data, rng, 300):
@@ -415,6 +415,28 @@ def test_supply_pressure_too_low_for_gravity(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+def test_supply_pressure_error_names_the_joint_of_the_file_when_fixed_joints_merge(tmp_path):
+    """A fixed joint listed before the shoulder: the merged robot's joint 0 is the file's joints[1]."""
+    data = data_of(HYDRAULIC_ARM)
+    data["joints"].insert(0, {"name": "mount", "type": "fixed", "xyz": [0.0, 0.0, 0.0]})
+    for j in data["joints"][1:]:
+        j["actuator"]["supply_pressure"] = 2.0e5
+    path = tmp_path / "mounted.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    assert smcgen.load_description(path).joint_names == ("shoulder", "elbow")
+    with pytest.raises(smcgen.DescriptionError) as info:
+        smcgen.load(path)
+    assert info.value.key == "joints[1].actuator.supply_pressure", info.value.key
+    assert "too low to hold the robot against gravity" in info.value.reason
+
+
+def test_actuator_keys_of_a_urdf_robot():
+    """Messages about a URDF robot's actuator name its own joints entry, or default_actuator."""
+    robot = smcgen.load_description(UR5_PNEUMATIC)
+    assert robot.actuator_key("wrist_3_joint") == "joints.wrist_3_joint.actuator"
+    assert robot.actuator_key("shoulder_pan_joint") == "default_actuator"
+
+
 def test_supply_pressure_shortfall_is_located(tmp_path):
     """At 40 bar the shoulder cannot hold the arm: the message gives the worst configuration of the
     documented grid (41 points per joint over the joint box) and the pressure it needs."""
@@ -474,10 +496,19 @@ def test_pneumatic_and_hydraulic_joints_mix(tmp_path):
         ctl.step(y, r)
         assert err(ctl.u_raw, model.law(y, r)[0]) <= REL
     # Its plant integrates tau (pneumatic) and P (hydraulic) side by side.
-    plant = Plant.from_robot(model)
-    x0 = plant.initial_state(np.array([0.2, 0.1]))
-    np.testing.assert_allclose(plant.signals(x0, np.zeros(2))["tau"], model.G(np.array([0.2, 0.1])), rtol=1e-13)
-    assert np.all(np.isfinite(plant.rhs(x0, np.array([0.01, 0.1]))))
+    plant, p0 = model.plant, model.plant.defaults
+    assert [name for name, _ in plant.state][4:] == ["tau[shoulder]", "P[elbow]"]
+    x0 = plant.rest(np.array([0.2, 0.1]), p0).full()[:, 0]
+    np.testing.assert_allclose(plant.signals(x0, np.zeros(2), p0)[3].full()[:, 0], model.G(np.array([0.2, 0.1])),
+                               rtol=1e-13)
+    assert np.all(np.isfinite(plant.rhs(x0, np.array([0.01, 0.1]), p0).full()))
+    # ... and so does its generated C plant, in the batch simulator (the reference integrator agrees).
+    from smcgen.sim import simulate_batch
+
+    assert ctl.manifest["plant"]["actuator"] == "pneumatic and hydraulic"
+    hold = lambda t: (np.array([0.1, 0.15]), 0.0, 0.0, 0.0)  # noqa: E731
+    traj, res = simulate(model, ctl, hold, 0.2), simulate_batch(ctl, hold, 0.2)
+    assert np.max(np.abs(traj.q[-1])) > 1e-3 and np.max(np.abs(res.q[0] - traj.q)) <= 1e-6
 
 
 # --------------------------------------------------------------------------- case study B
@@ -531,9 +562,10 @@ def test_case_study_b2_runs(builds, record_property):
 
 
 def test_c_plant_batch_agrees_with_the_reference_integrator(builds, record_property):
-    """The generated C plant (hydraulic_arm_plant.c, state (q, qd, P)) under smcgen.batch's RK4
+    """The generated C plant (hydraulic_arm_plant.c, state (q, qd, P)) under smcgen.sim.batch's RK4
     follows the reference integrator's B1 run, and its plant parameters act as the physics says."""
-    from smcgen.batch import DEFAULT_SUBSTEPS, simulate_batch
+    from smcgen.sim import simulate_batch
+    from smcgen.sim.batch import DEFAULT_SUBSTEPS
 
     robot, ctl = builds.model("hydraulic_arm"), builds.controller("hydraulic_arm")
     plant = ctl.manifest["plant"]

@@ -9,33 +9,20 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
+from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, create_model, field_validator, model_validator
 
-from .checks import check_cylinder, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from ..actuators import ActuatorSchema, section_keys
+from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 from .study import Requirements, Scenario, Uncertainty, check_study
+from .types import (
+    Frozen, NonNegative, PerJointNonNegative, PerJointPositive, Positive, Real, Vec3,
+)
 
-# Strict so that quoted numbers ("1.5") and booleans are type errors instead of being
-# silently coerced; ints are still accepted. Non-finite values are refused by Frozen's config.
-Real = Annotated[float, Strict()]
-Vec3 = tuple[Real, Real, Real]
-Positive = Annotated[float, Strict(), Field(gt=0)]
-NonNegative = Annotated[float, Strict(), Field(ge=0)]
-# A gain given once for all joints or once per joint.
-PerJointPositive = Union[Positive, list[Positive]]
-PerJointNonNegative = Union[NonNegative, list[NonNegative]]
 Identifier = Annotated[
     str,
     Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*$", max_length=48),
     AfterValidator(not_c_keyword),
 ]
-
-
-class Frozen(BaseModel):
-    """Base of every model: immutable, no unknown keys, only finite numbers."""
-
-    # allow_inf_nan=False: YAML's .nan/.inf would otherwise pass gt=0 checks (inf) or
-    # propagate into generated C constants.
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
 
 
 class Inertia(Frozen):
@@ -87,66 +74,8 @@ class Limits(Frozen):
     _position = field_validator("position")(_ordered_pair)
 
 
-class Range(Frozen):
-    """An input range [min, max]; the command is saturated to it."""
-
-    min: Real = Field(description="lower bound")
-    max: Real = Field(description="upper bound")
-
-    @model_validator(mode="after")
-    def _ordered(self) -> "Range":
-        if not self.min < self.max:
-            raise ValueError(f"min {self.min} is not below max {self.max}")
-        return self
-
-
-class PneumaticActuator(Frozen):
-    """Identified linear pneumatic model: tau_dot = J i - B tau - E qd (equations.md §2.1)."""
-
-    type: Literal["pneumatic"] = Field(description="actuator kind (relative degree 3)")
-    J: Positive = Field(description="current gain [N m/(A s)]")
-    B: Positive = Field(description="torque decay [1/s]")
-    E: Positive = Field(description="velocity feedback [N m/rad]")
-    current: Range = Field(description="servo-valve current range [A]")
-
-
-class TorqueActuator(Frozen):
-    """Direct torque input (relative degree 2)."""
-
-    type: Literal["torque"] = Field(description="actuator kind (relative degree 2)")
-    torque: Range = Field(description="torque range [N m or N]")
-
-
-class HydraulicActuator(Frozen):
-    """Valve-controlled cylinder on a lever, from first principles (equations.md §2.2).
-
-    The cylinder joins two points at distances l_a, l_b from the joint axis; theta = q + theta0
-    is the angle between them, so its length is sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos theta).
-    The shared fluid and valve constants repeat per joint (YAML anchors and merge keys share
-    them in a file).
-    """
-
-    type: Literal["hydraulic"] = Field(description="actuator kind (relative degree 3)")
-    supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
-    density: Positive = Field(description="oil density rho [kg/m^3]")
-    bulk_modulus: Positive = Field(description="oil bulk modulus beta0 [Pa]")
-    discharge_coefficient: Annotated[float, Strict(), Field(gt=0, le=1)] = Field(
-        description="orifice discharge coefficient C_d, in (0, 1]"
-    )
-    spool_diameter: Positive = Field(description="valve spool diameter d_1 [m]")
-    valve_gain: Positive = Field(description="spool displacement per volt K_i [m/V]")
-    leakage: NonNegative = Field(description="leakage coefficient k_f [m^3/(s Pa)]")
-    oil_volume: Positive = Field(description="total oil volume V_t [m^3]")
-    piston_area: Positive = Field(description="piston area A_2 [m^2]")
-    l_a: Positive = Field(description="joint axis to the first cylinder attachment [m]")
-    l_b: Positive = Field(description="joint axis to the second cylinder attachment [m]")
-    theta0: Real = Field(description="mounting offset: theta = q + theta0 [rad]")
-    input: Range = Field(description="valve input range [V]")
-
-
-Actuator = Annotated[
-    Union[PneumaticActuator, HydraulicActuator, TorqueActuator], Field(discriminator="type")
-]
+# One of the actuator kinds' sections (smcgen.actuators: pneumatic, hydraulic, torque), by `type`.
+Actuator = ActuatorSchema
 
 
 JointType = Literal["revolute", "continuous", "prismatic", "fixed"]
@@ -181,31 +110,26 @@ class Joint(Frozen):
     )
 
     _axis = field_validator("axis")(nonzero_vector)
-    _cylinder = model_validator(mode="after")(check_cylinder)
+    _actuator = model_validator(mode="after")(check_actuator)
 
 
-class Scale(Frozen):
-    """Per-parameter factors: nominal value = true value x factor (scalar or per joint)."""
-
-    J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
-    B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
-    E: PerJointPositive = Field(
-        1.0, description="factor on the velocity feedback E (pneumatic E; hydraulic 4 beta0 A_2^2/V_t)"
-    )
-    k_o: PerJointPositive = Field(1.0, description="factor on the hydraulic valve gain k_o")
-    leakage: PerJointPositive = Field(
-        1.0, description="factor on the hydraulic leakage term 4 beta0 k_f/V_t of B"
-    )
-    supply_pressure: PerJointPositive = Field(1.0, description="factor on the hydraulic supply pressure")
-    piston_area: PerJointPositive = Field(
-        1.0, description="factor on the piston area used to turn torque into pressure (hydraulic)"
-    )
-    mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
-    inertia: PerJointPositive = Field(1.0, description="factor on each body's inertia tensor")
-    com: PerJointPositive = Field(1.0, description="factor on each body's centre-of-mass vector")
-    viscous: PerJointNonNegative = Field(1.0, description="factor on viscous friction")
-    coulomb: PerJointNonNegative = Field(1.0, description="factor on Coulomb friction")
-    armature: PerJointNonNegative = Field(1.0, description="factor on the armature inertia")
+# The rigid body's nominal scale keys; the actuator kinds add theirs (ActuatorKind.scales) before them.
+RIGID_SCALES = {
+    "mass": (PerJointPositive, "factor on each body's mass"),
+    "inertia": (PerJointPositive, "factor on each body's inertia tensor"),
+    "com": (PerJointPositive, "factor on each body's centre-of-mass vector"),
+    "viscous": (PerJointNonNegative, "factor on viscous friction"),
+    "coulomb": (PerJointNonNegative, "factor on Coulomb friction"),
+    "armature": (PerJointNonNegative, "factor on the armature inertia"),
+}
+Scale = create_model(
+    "Scale",
+    __base__=Frozen,
+    __doc__="Per-parameter factors: nominal value = true value x factor (scalar or per joint).",
+    __module__=__name__,
+    **{key: (PerJointPositive, Field(1.0, description=doc)) for key, doc in section_keys("scales").items()},
+    **{key: (kind, Field(1.0, description=doc)) for key, (kind, doc) in RIGID_SCALES.items()},
+)
 
 
 class Nominal(Frozen):
@@ -318,11 +242,21 @@ class Robot(Frozen):
     _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)
     _study = model_validator(mode="after")(check_study)
+    # Where each joint's actuator is written in the robot file (name -> key path), for messages
+    # about a merged robot: set by the loader, kept by merge_fixed (see actuator_key).
+    _actuator_keys: dict[str, str] = PrivateAttr(default_factory=dict)
 
     @property
     def joint_names(self) -> tuple[str, ...]:
         """Names of the moving joints: the order of q."""
         return tuple(j.name for j in self.joints if j.type != "fixed")
+
+    def actuator_key(self, name: str) -> str:
+        """The key path of joint `name`'s actuator in its file: 'joints[3].actuator' (the file's index,
+        fixed joints counted), or for a URDF robot 'joints.<name>.actuator' or 'default_actuator'."""
+        if name in self._actuator_keys:
+            return self._actuator_keys[name]
+        return f"joints[{[j.name for j in self.joints].index(name)}].actuator"
 
 
 class LimitsOverride(Frozen):

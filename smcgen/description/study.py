@@ -10,61 +10,52 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, Strict
+from pydantic import Field, Strict, create_model
 
-from .checks import KeyedValueError, moving
+from .. import actuators
+from .checks import moving
 from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
+from .messages import KeyedValueError
+from .types import (
+    Frozen, NonNegative, PerJointFraction, PerJointNonNegative, PerJointPositive, PerJointReal, Positive, Real,
+    Share,
+)
 
-Real = Annotated[float, Strict()]
-Positive = Annotated[float, Strict(), Field(gt=0)]
-NonNegative = Annotated[float, Strict(), Field(ge=0)]
-Fraction = Annotated[float, Strict(), Field(ge=0, lt=1)]
-PerJointReal = Union[Real, list[Real]]
-PerJointPositive = Union[Positive, list[Positive]]
-PerJointNonNegative = Union[NonNegative, list[NonNegative]]
-PerJointFraction = Union[Fraction, list[Fraction]]
-
-# Plant parameters a file may declare uncertain or in error (the nominal model's scale keys).
-PARAMETERS = ("mass", "inertia", "com", "viscous", "coulomb", "armature", "J", "B", "E")
-ACTUATOR_PARAMETERS = {"J", "B", "E"}
+# Rigid-body parameters a file may declare uncertain or in error; the actuator kinds add theirs
+# (ActuatorKind.uncertain), each a field of the plant's parameter layout (smcgen.model.plant).
+RIGID_PARAMETERS = ("mass", "inertia", "com", "viscous", "coulomb", "armature")
 
 
-class _Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False, allow_inf_nan=False)
+# What the rigid-body keys are; the actuator kinds add theirs (ActuatorKind.uncertain) after them.
+_RIGID = {
+    "mass": "each body's mass", "inertia": "each inertia tensor", "com": "each centre-of-mass vector",
+    "viscous": "viscous friction", "coulomb": "Coulomb friction", "armature": "the armature inertia",
+}
+assert tuple(_RIGID) == RIGID_PARAMETERS
+_KEYS = {**_RIGID, **actuators.section_keys("uncertain")}
 
-
-class Uncertainty(_Frozen):
-    """Relative half-widths r: the real plant parameter lies in value x [1 - r, 1 + r].
+Uncertainty = create_model(
+    "Uncertainty",
+    __base__=Frozen,
+    __doc__="""Relative half-widths r: the real plant parameter lies in value x [1 - r, 1 + r].
 
     `value` is the robot file's own (true) value; r is a scalar or one per joint.
-    """
+    """,
+    __module__=__name__,
+    **{key: (PerJointFraction, Field(0.0, description=f"relative bound on {what}")) for key, what in _KEYS.items()},
+)
 
-    mass: PerJointFraction = Field(0.0, description="relative bound on each body's mass")
-    inertia: PerJointFraction = Field(0.0, description="relative bound on each inertia tensor")
-    com: PerJointFraction = Field(0.0, description="relative bound on each centre-of-mass vector")
-    viscous: PerJointFraction = Field(0.0, description="relative bound on viscous friction")
-    coulomb: PerJointFraction = Field(0.0, description="relative bound on Coulomb friction")
-    armature: PerJointFraction = Field(0.0, description="relative bound on the armature inertia")
-    J: PerJointFraction = Field(0.0, description="relative bound on the pneumatic current gain J")
-    B: PerJointFraction = Field(0.0, description="relative bound on the pneumatic torque decay B")
-    E: PerJointFraction = Field(0.0, description="relative bound on the pneumatic velocity feedback E")
-
-
-class ParameterError(_Frozen):
-    """Factors on the plant: simulated parameter = file value x factor (scalar or per joint)."""
-
-    mass: PerJointPositive = Field(1.0, description="factor on each body's mass")
-    inertia: PerJointPositive = Field(1.0, description="factor on each inertia tensor")
-    com: PerJointPositive = Field(1.0, description="factor on each centre-of-mass vector")
-    viscous: PerJointNonNegative = Field(1.0, description="factor on viscous friction")
-    coulomb: PerJointNonNegative = Field(1.0, description="factor on Coulomb friction")
-    armature: PerJointNonNegative = Field(1.0, description="factor on the armature inertia")
-    J: PerJointPositive = Field(1.0, description="factor on the pneumatic current gain J")
-    B: PerJointPositive = Field(1.0, description="factor on the pneumatic torque decay B")
-    E: PerJointPositive = Field(1.0, description="factor on the pneumatic velocity feedback E")
+ParameterError = create_model(
+    "ParameterError",
+    __base__=Frozen,
+    __doc__="Factors on the plant: simulated parameter = file value x factor (scalar or per joint).",
+    __module__=__name__,
+    **{key: (PerJointNonNegative if key in ("viscous", "coulomb", "armature") else PerJointPositive,
+             Field(1.0, description=f"factor on {what}")) for key, what in _KEYS.items()},
+)
 
 
-class SineRef(_Frozen):
+class SineRef(Frozen):
     """q_d = offset + amplitude sin(omega t + phase), per joint."""
 
     type: Literal["sine"] = Field(description="reference kind")
@@ -74,7 +65,7 @@ class SineRef(_Frozen):
     phase: PerJointReal = Field(0.0, description="phase [rad]")
 
 
-class StepRef(_Frozen):
+class StepRef(Frozen):
     """q_d jumps from the start position to `target` at time `at` (derivatives zero)."""
 
     type: Literal["step"] = Field(description="reference kind")
@@ -82,7 +73,7 @@ class StepRef(_Frozen):
     at: NonNegative = Field(0.0, description="time of the step [s]")
 
 
-class PointToPointRef(_Frozen):
+class PointToPointRef(Frozen):
     """Smooth move from the start position to `target` over [start, start + time].
 
     Seventh-order polynomial: velocity, acceleration and jerk are zero at both ends, so the
@@ -95,10 +86,38 @@ class PointToPointRef(_Frozen):
     start: NonNegative = Field(0.0, description="time the move starts [s]")
 
 
-Reference = Annotated[Union[SineRef, StepRef, PointToPointRef], Field(discriminator="type")]
+class SineTerm(Frozen):
+    """One term of a multi-sine: amplitude sin(omega t + phase), per joint."""
+
+    amplitude: PerJointReal = Field(description="amplitude [rad or m]")
+    omega: PerJointPositive = Field(description="angular frequency [rad/s]")
+    phase: PerJointReal = Field(0.0, description="phase [rad]")
 
 
-class Noise(_Frozen):
+class MultiSineRef(Frozen):
+    """q_d = offset + sum of the terms' amplitude sin(omega t + phase), per joint."""
+
+    type: Literal["multisine"] = Field(description="reference kind")
+    terms: list[SineTerm] = Field(min_length=1, description="the sines that add up")
+    offset: PerJointReal = Field(0.0, description="offset [rad or m]")
+
+
+class FileRef(Frozen):
+    """q_d and its derivatives from a CSV table, linearly interpolated between its rows.
+
+    Columns (by header): t, then q_d[j], qd_d[j], qdd_d[j], qddd_d[j] for every joint name j.
+    """
+
+    type: Literal["file"] = Field(description="reference kind")
+    path: str = Field(min_length=1, description="the CSV file, absolute or relative to the robot file")
+
+
+Reference = Annotated[
+    Union[SineRef, StepRef, PointToPointRef, MultiSineRef, FileRef], Field(discriminator="type")
+]
+
+
+class Noise(Frozen):
     """White Gaussian measurement noise, standard deviation per measured signal."""
 
     q: PerJointNonNegative = Field(0.0, description="on q [rad or m]")
@@ -107,7 +126,7 @@ class Noise(_Frozen):
     seed: Annotated[int, Strict(), Field(ge=0)] = Field(0, description="seed of the noise generator")
 
 
-class Scenario(_Frozen):
+class Scenario(Frozen):
     """A closed-loop run: duration, reference, start, noise and plant parameter errors."""
 
     duration: Positive = Field(description="simulated time [s]")
@@ -119,24 +138,25 @@ class Scenario(_Frozen):
     )
 
 
-class Requirements(_Frozen):
+class Requirements(Frozen):
     """What a run must achieve (robustness success, simulate's pass line)."""
 
     max_error: PerJointPositive = Field(description="bound on max |q - q_d| over the window [rad or m]")
     rms_error: PerJointPositive | None = Field(None, description="bound on the RMS error over the window")
     after: NonNegative = Field(0.0, description="the window starts here: the transient is excluded [s]")
-    max_saturated_share: Annotated[float, Strict(), Field(ge=0, le=1)] | None = Field(
+    max_saturated_share: Share | None = Field(
         None, description="bound on the share of samples at the command limit (over the whole run)"
     )
 
 
-def _check_factors(section: Any, key: str, n: int, kind: str) -> None:
+def _check_factors(section: Any, key: str, n: int, kinds: list[actuators.ActuatorKind]) -> None:
     for name in type(section).model_fields:
         _len_ok(getattr(section, name), n, f"{key}.{name}")
-    if kind != "pneumatic":
-        given = sorted(section.model_fields_set & ACTUATOR_PARAMETERS)
-        if given:
-            raise KeyedValueError(f"{key}.{given[0]}", f"{kind} joints have no parameter {given[0]}")
+    own = set().union(*(k.uncertain for k in kinds))
+    foreign = set().union(*(k.uncertain for k in actuators.KINDS.values())) - own
+    given = sorted(section.model_fields_set & foreign)
+    if given:
+        raise KeyedValueError(f"{key}.{given[0]}", f"{actuators.label(kinds)} joints have no parameter {given[0]}")
 
 
 def check_study(robot: Any) -> Any:
@@ -145,15 +165,19 @@ def check_study(robot: Any) -> Any:
     if not joints:
         return robot  # the robot's own checks report this
     n = len(joints)
-    kinds = {j.actuator.type for j in joints if j.actuator is not None}
-    kind = kinds.pop() if len(kinds) == 1 else "mixed"
+    kinds = list(dict.fromkeys(actuators.kind_of(j) for j in joints if j.actuator is not None))
     if robot.uncertainty is not None:
-        _check_factors(robot.uncertainty, "uncertainty", n, kind)
+        _check_factors(robot.uncertainty, "uncertainty", n, kinds)
     sc = robot.scenario
     if sc is not None:
-        _check_factors(sc.parameter_error, "scenario.parameter_error", n, kind)
-        for name in type(sc.reference).model_fields:
-            _len_ok(getattr(sc.reference, name), n, f"scenario.reference.{name}")
+        _check_factors(sc.parameter_error, "scenario.parameter_error", n, kinds)
+        ref = sc.reference
+        for name in type(ref).model_fields:
+            if name != "terms":
+                _len_ok(getattr(ref, name), n, f"scenario.reference.{name}")
+        for i, term in enumerate(getattr(ref, "terms", ())):
+            for name in type(term).model_fields:
+                _len_ok(getattr(term, name), n, f"scenario.reference.terms[{i}].{name}")
         for name in ("q", "qd", "qdd"):
             _len_ok(getattr(sc.noise, name), n, f"scenario.noise.{name}")
         if sc.q0 is not None and len(sc.q0) != n:

@@ -25,19 +25,6 @@ PRECISION_DOCS = {
     "float": "single precision: smcgen build --precision float",
 }
 METHOD_DOCS = {"euler": "explicit Euler", "rk4": "classical Runge-Kutta (RK4)"}
-PLANT_DOCS = {
-    "pneumatic": "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd.",
-    "torque": "Direct torque (equations.md §2.3): M qdd = u - C qd - G - Fv.",
-    "hydraulic": (
-        "Hydraulic (equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,\n"
-        " * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - A_2 J_p qd - k_f P), |P| <= P_s."
-    ),
-}
-# What the plant's rest state holds besides q0 and qd = 0 (the header's sentence ends with it).
-PLANT_REST_DOCS = {
-    "pneumatic": ", the actuator torque balancing gravity (tau = G(q0))",
-    "hydraulic": ", the cylinder torque balancing gravity (J_p A_2 P = G(q0))",
-}
 
 
 @dataclass(frozen=True)
@@ -255,8 +242,8 @@ def plant_context(plan: EmitPlan) -> PlantContext | None:
         params=_fields(pl.params, lambda name: naming.macro(plan.robot, f"plant_{name}")),
         defaults=tuple(DOUBLE.literal(v) for v in pl.params.default_vector()),
         measured=", ".join(pl.measured),
-        doc=PLANT_DOCS[pl.actuator],
-        rest_doc=PLANT_REST_DOCS.get(pl.actuator, ""),
+        doc=pl.doc,
+        rest_doc=pl.rest_doc,
         rhs=pl.rhs,
         y=pl.y,
         rest=pl.rest,

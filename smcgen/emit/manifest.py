@@ -1,6 +1,6 @@
 """manifest.json of a generated folder: sizes, signal and parameter layouts, versions, input hash.
 
-Machine-readable for the loaders (smcgen.bind, smcgen.batch, the analysis commands).
+Machine-readable for the loaders (smcgen.bind, smcgen.sim.batch, the analysis commands).
 """
 
 from __future__ import annotations

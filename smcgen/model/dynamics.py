@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from .kinematics import Kinematics, RigidParams, friction, time_derivative
 from .recursive import Recursive
-from .rigid import Kinematics, RigidParams, friction, time_derivative
 
 
 @dataclass(frozen=True)

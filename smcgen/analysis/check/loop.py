@@ -1,0 +1,52 @@
+"""Conditions on the loop and its gains: sampled surface loop (§3.3), SPR (§3.2).
+
+The observer polynomial (§4) uses smcgen.description.checks.hurwitz_cubic, and the actuators'
+lever arms their kinds' own functions (smcgen.actuators), so each condition has one definition.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ... import actuators
+from ...description.types import expand
+
+# The discrete surface dynamics s_{k+1} ≈ (I - A) s_k oscillate (then diverge) past this radius.
+RADIUS_LIMIT = 2.0
+
+
+def actuator_gain_ratio(description: Any) -> np.ndarray:
+    """Φ (n,) = J k_o / (Ĵ k̂_o) from the file's nominal scale, joint by joint.
+
+    1 / the factor on the kind's input gain (pneumatic J, hydraulic k_o: the state-dependent
+    J_p sqrt(.) part is taken as modelled exactly); 1 for a kind without one (direct torque).
+    """
+    n = len(description.joints)
+    scale = description.controller.nominal.scale
+    out = np.ones(n)
+    for k, kind in enumerate(actuators.kinds_of(description)):
+        if kind.gain_scale is not None:
+            out[k] = 1.0 / expand(getattr(scale, kind.gain_scale), n)[k]
+    return out
+
+
+def effective_feedback(description: Any) -> np.ndarray:
+    """F_eff (n,): F + K/φ inside the boundary layer (sat law); F alone for the sign law."""
+    ctl, n = description.controller, len(description.joints)
+    F, K, phi = (np.array(expand(v, n)) for v in (ctl.F, ctl.K, ctl.phi))
+    return F if ctl.switching == "sign" else F + K / phi
+
+
+def sampled_loop_radius(M: np.ndarray, sample_time: float, gain_ratio: np.ndarray, f_eff: np.ndarray) -> float:
+    """ρ(T_s M⁻¹ Φ F_eff) for one mass matrix M (n, n); Φ, F_eff diagonals (n,)."""
+    a = sample_time * np.linalg.solve(M, np.diag(gain_ratio * f_eff))
+    return float(np.max(np.abs(np.linalg.eigvals(a))))
+
+
+def spr_margin(lam: float, mass_max: float, damping: float, stiffness_min: float) -> tuple[bool, float]:
+    """(p + λ)/(m p² + f p + k) is SPR iff all coefficients are positive and λ < f/m:
+    Re H(jω) ∝ λ k + (f - λ m) ω². Returns (holds, f/m - λ) for the worst m and k."""
+    holds = lam > 0 and mass_max > 0 and damping > 0 and stiffness_min >= 0 and lam < damping / mass_max
+    return holds, damping / mass_max - lam
