@@ -190,26 +190,22 @@ def test_urdf_listed_joint_missing(tmp_path: Path) -> None:
     assert "has no joint 'elbow'" in err.reason and str(tmp_path / "r.urdf") in err.reason
 
 
-def test_urdf_zero_mass_moving_body(tmp_path: Path) -> None:
-    err = _urdf_error(tmp_path, ONE_LINK.format(mass=0, type="revolute", child="a"))
-    assert err.file == str(tmp_path / "r.urdf") and err.key == "link 'a'" and "zero mass on a moving body" in err.reason
-
-
 @pytest.mark.parametrize("kind", ["floating", "planar"])
 def test_urdf_unsupported_joint_type(tmp_path: Path, kind: str) -> None:
     err = _urdf_error(tmp_path, ONE_LINK.format(mass=1, type=kind, child="a"))
-    assert err.key == "joint 'j'" and f"type {kind!r} is not supported" in err.reason
+    assert err.key == "joint 'j' (line 3)" and f"type {kind!r} is not supported" in err.reason
 
 
 def test_urdf_undefined_link(tmp_path: Path) -> None:
     err = _urdf_error(tmp_path, ONE_LINK.format(mass=1, type="revolute", child="b"))
-    assert err.key == "joint 'j'" and "child link 'b' is not defined" in err.reason
+    assert err.key == "joint 'j' (line 3)" and "child link 'b' is not defined" in err.reason
 
 
-def test_urdf_bad_inertia_names_the_joint(tmp_path: Path) -> None:
+def test_urdf_negative_moment_names_the_link(tmp_path: Path) -> None:
     text = ONE_LINK.format(mass=1, type="revolute", child="a").replace('ixx="0.1"', 'ixx="-0.1"')
     err = _urdf_error(tmp_path, text)
-    assert err.file == str(tmp_path / "r.urdf") and err.key.startswith("joint 'j' body.inertia")
+    assert err.file == str(tmp_path / "r.urdf") and err.key == "link 'a' (line 2)"
+    assert "principal moment -0.1 kg m^2 is negative" in err.reason
 
 
 def test_urdf_robot_file_keys_are_validated(tmp_path: Path) -> None:

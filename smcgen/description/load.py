@@ -74,7 +74,7 @@ StrictLoader.add_implicit_resolver(
 )
 
 
-def _child_path(path: str, part: Part) -> str:
+def child_path(path: str, part: Part) -> str:
     """Extend a key path: a.b, a[0], and a['odd key'] for keys that are not names."""
     if isinstance(part, int):
         return f"{path}[{part}]"
@@ -95,12 +95,12 @@ def _reject_duplicates(node: yaml.Node, path: str, seen: set[int]) -> None:
                 continue
             key = key_node.value
             if key in first:
-                raise DuplicateKeyError(_child_path(path, key), key, first[key], key_node.start_mark)
+                raise DuplicateKeyError(child_path(path, key), key, first[key], key_node.start_mark)
             first[key] = key_node.start_mark
-            _reject_duplicates(value_node, _child_path(path, key), seen)
+            _reject_duplicates(value_node, child_path(path, key), seen)
     elif isinstance(node, yaml.SequenceNode):
         for k, item in enumerate(node.value):
-            _reject_duplicates(item, _child_path(path, k), seen)
+            _reject_duplicates(item, child_path(path, k), seen)
 
 
 def _line(mark: yaml.Mark | None) -> str:
@@ -183,7 +183,7 @@ def _path(parts: list[Part]) -> str:
     """Key path text for a list of parts."""
     out = ""
     for part in parts:
-        out = _child_path(out, part)
+        out = child_path(out, part)
     return out
 
 
@@ -453,21 +453,35 @@ def _kind_of(data: Any) -> str:
 URDF_JOINT_KEYS = ("name", "type", "parent", "axis", "xyz", "rpy", "body")
 
 
-def _urdf_error(err: DescriptionError, native: dict[str, Any], robot_file: str, urdf_file: str) -> DescriptionError:
-    """Restate an error about the expanded data in terms of the URDF joint or the robot file key."""
+def _urdf_error(err: DescriptionError, expanded: Any, robot_file: str) -> DescriptionError:
+    """Restate an error about the expanded data in terms of the URDF joint or the robot file key.
+
+    Quoted C names in the reason become the URDF names (they differ where a URDF name is not an
+    identifier).
+    """
+    from .urdfxml import where
+
+    reason = err.reason
+    for c, name in expanded.urdf_names.items():
+        reason = reason.replace(repr(c), repr(name)) if c != name else reason
     match = re.match(r"joints\[(\d+)\](?:\.([A-Za-z_]+))?(.*)", err.key)
     if match is None:
-        return err if err.file == robot_file else DescriptionError(robot_file, err.key, err.reason)
-    name = native["joints"][int(match.group(1))]["name"]
+        return DescriptionError(robot_file, err.key, reason)
+    joint = expanded.joints[int(match.group(1))]
     key, rest = match.group(2) or "", match.group(3)
     if key in URDF_JOINT_KEYS or not key:
-        return DescriptionError(urdf_file, f"joint {name!r}" + (f" {key}{rest}" if key else ""), err.reason)
-    return DescriptionError(robot_file, f"joints.{name}.{key}{rest}", f"{err.reason} (after merging the URDF's values)")
+        head = where("joint", joint.name, joint.line)
+        return DescriptionError(expanded.urdf, head + (f" {key}{rest}" if key else ""), reason)
+    path = child_path(child_path("joints", joint.name), key) + rest
+    return DescriptionError(robot_file, path, f"{reason} (after merging the URDF's values)")
 
 
 def parse_urdf_robot(data: dict[str, Any], file: str) -> Robot:
-    """A robot file with a `urdf` key: validate it, read the URDF, validate the result."""
-    from . import urdf  # the URDF parser is only needed here
+    """A robot file with a `urdf` key: validate it, read the URDF, validate the result.
+
+    The result carries its :class:`~smcgen.description.source.Source` (URDF names, warnings).
+    """
+    from . import urdf  # the URDF reader is only needed here
 
     try:
         spec = UrdfRobot.model_validate(data)
@@ -477,12 +491,12 @@ def parse_urdf_robot(data: dict[str, Any], file: str) -> Robot:
             raise describe_validation_error(file, data, err) from None
         finally:
             _ROOT.pop()
-    native = urdf.expand(spec, file)
-    urdf_file = str(Path(spec.urdf) if Path(spec.urdf).is_absolute() else Path(file).parent / spec.urdf)
+    expanded = urdf.expand(spec, file)
     try:
-        return parse(native, file)
+        robot = parse(expanded.data, file)
     except DescriptionError as err:
-        raise _urdf_error(err, native, file, urdf_file) from None
+        raise _urdf_error(err, expanded, file) from None
+    return urdf.finish(robot, expanded)
 
 
 def parse(data: Any, file: str = "<robot>") -> Robot:

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, Strict, field_validator, model_validator
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, PrivateAttr, Strict, field_validator, model_validator
 
 from .checks import check_cylinder, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .source import Source
 from .study import Requirements, Scenario, Uncertainty, check_study
 
 # Strict so that quoted numbers ("1.5") and booleans are type errors instead of being
@@ -318,11 +319,29 @@ class Robot(Frozen):
     _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)
     _study = model_validator(mode="after")(check_study)
+    # Set by the loader for robots read from a URDF; not part of the format (nor of model_dump).
+    _source: Source | None = PrivateAttr(None)
+
+    @property
+    def source(self) -> Source | None:
+        """The URDF the robot was read from (its joint names, the load's warnings), else None."""
+        return self._source
+
+    def with_source(self, source: Source) -> "Robot":
+        """The same robot, read from a URDF."""
+        robot = self.model_copy()
+        robot._source = source
+        return robot
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """Names of the moving joints: the order of q."""
-        return tuple(j.name for j in self.joints if j.type != "fixed")
+        """Names of the moving joints, in the order of q: the URDF's names for a URDF robot.
+
+        The C names (``joints[k].name``) differ from them only where a URDF name is not a C
+        identifier (docs/robot-format.md, URDF robots).
+        """
+        name = self._source.urdf_name if self._source is not None else str
+        return tuple(name(j.name) for j in self.joints if j.type != "fixed")
 
 
 class LimitsOverride(Frozen):

@@ -52,22 +52,25 @@ def merge_bodies(parts: list[tuple[np.ndarray, Body]]) -> Body:
     """One body from parts (placement (4,4) in the result's frame, body); about the joint com.
 
     I = Σ_i R_i I_i R_iᵀ + m_i (|d_i|² 1 - d_i d_iᵀ), d_i the part's com from the joint com.
+    Massless parts (URDF frames, inertia-only links) are allowed: with no mass at all the com is
+    the frame origin (it multiplies a zero mass everywhere). The result is built without Body's
+    checks: it is derived from checked parts, and URDF parts follow URDF rules (inertial.py).
     """
     if len(parts) == 1 and np.array_equal(parts[0][0], np.eye(4)):
         return parts[0][1]  # unchanged, bit for bit
     masses = np.array([b.mass for _, b in parts])
     coms = np.array([t[:3, :3] @ np.asarray(b.com) + t[:3, 3] for t, b in parts])
     mass = float(masses.sum())
-    com = masses @ coms / mass
+    com = masses @ coms / mass if mass > 0 else np.zeros(3)
     inertia = np.zeros((3, 3))
     for (t, b), m, c in zip(parts, masses, coms):
         d = c - com
         inertia += t[:3, :3] @ inertia_matrix(b.inertia) @ t[:3, :3].T + m * (d @ d * np.eye(3) - np.outer(d, d))
-    i = Inertia(
+    i = Inertia.model_construct(
         ixx=float(inertia[0, 0]), iyy=float(inertia[1, 1]), izz=float(inertia[2, 2]),
         ixy=float(inertia[0, 1]), ixz=float(inertia[0, 2]), iyz=float(inertia[1, 2]),
     )
-    return Body(mass=mass, com=tuple(float(x) for x in com), inertia=i)
+    return Body.model_construct(mass=mass, com=tuple(float(x) for x in com), inertia=i)
 
 
 def merge_fixed(robot: Robot) -> Robot:

@@ -1,153 +1,98 @@
 """URDF robots: the tree and bodies from a URDF file, the rest from the robot file.
 
-The URDF is parsed by ``urdf_parser_py`` (the ROS parser); this module only checks what the
-model needs and turns it into the native format's data (a list of joint mappings), which then
-goes through the same validation as a hand-written robot file. Conventions are URDF's:
-joint origin ``xyz``/``rpy`` in the parent link frame, the child link frame equal to the
-joint frame, the axis in the joint frame (default ``1 0 0``), the inertial origin (with
-``rpy``) in the link frame, ``limit`` lower/upper/velocity/effort, ``dynamics``
-damping/friction as viscous/Coulomb friction.
+The URDF is read by :mod:`smcgen.description.urdfxml` (its dynamics only); this module turns it
+into the native format's data (a list of joint mappings), which then goes through the same
+validation as a hand-written robot file, except for the bodies: those follow URDF semantics
+(:mod:`smcgen.description.inertial`). Conventions are URDF's: joint origin ``xyz``/``rpy`` in the
+parent link frame, the child link frame equal to the joint frame, the axis in the joint frame
+(default ``1 0 0``), the inertial origin (with ``rpy``) in the link frame, ``limit``
+lower/upper/velocity/effort, ``dynamics`` damping/friction as viscous/Coulomb friction.
 
 Moving joints are ordered depth first from the root link, children in file order (as
 Pinocchio orders them); fixed joints are merged into their parent body on load.
+
+Names: a joint's C name is its URDF name where that is a C identifier, else derived by
+:func:`c_name`; two moving joints with one C name are an error naming both.
 """
 
 from __future__ import annotations
 
-import io
 import re
-import xml.etree.ElementTree as ET
-from contextlib import redirect_stderr
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..errors import DescriptionError
-from .schema import JointOverride, LimitsOverride, UrdfRobot
-from .tree import matrix_rpy, rpy_matrix
+from . import inertial
+from .checks import BASE, C_KEYWORDS, fmt_number
+from .schema import Body, Inertia, JointOverride, LimitsOverride, Robot, UrdfRobot
+from .source import Source
+from .tree import inertia_matrix, matrix_rpy, rpy_matrix
+from .urdfxml import Joint, Link, Urdf, read_urdf, where
 
 SUPPORTED = ("revolute", "continuous", "prismatic", "fixed")
+MAX_NAME = 48  # the length limit of a native identifier
+# A URDF name is quoted in comments of the generated C: these would end or break them.
+UNSAFE_NAME = re.compile(r"\*/|[\x00-\x1f\x7f]")
 
 
-def _parse(path: Path) -> Any:
-    """The urdf_parser_py robot of a file; unreadable or malformed files name the file."""
-    from urdf_parser_py.urdf import URDF  # imported here: only the URDF path needs it
+def c_name(name: str) -> str:
+    """The C identifier of a URDF name.
 
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as err:
-        raise DescriptionError(str(path), "", f"cannot read URDF file ({err.strerror or err})") from None
-    except UnicodeDecodeError as err:
-        raise DescriptionError(str(path), "", f"cannot read URDF file (not UTF-8 text: {err.reason})") from None
-    try:
-        ET.fromstring(text.encode("utf-8"))
-    except ET.ParseError as err:
-        raise DescriptionError(str(path), f"line {err.position[0]}", f"malformed XML ({err})") from None
-    # The parser reports unknown tags (gazebo, transmission) on stderr; they do not matter here.
-    try:
-        with redirect_stderr(io.StringIO()):
-            return URDF.from_xml_string(text.encode("utf-8"))
-    except Exception as err:  # noqa: BLE001 - the parser raises many kinds; all mean a bad file
-        reason = " ".join(str(err).split()) or type(err).__name__
-        raise DescriptionError(str(path), "", f"not a valid URDF ({reason})") from None
+    Every character other than an ASCII letter, digit or ``_`` becomes ``_``; a leading digit gets
+    a ``_`` in front; the result is cut to 48 characters; a C keyword or ``base`` gets a ``_``
+    appended. A name that is an identifier already is unchanged: ``joint_8.0`` -> ``joint_8_0``,
+    ``3dof`` -> ``_3dof``, ``int`` -> ``int_``.
+    """
+    out = re.sub(r"[^A-Za-z0-9_]", "_", name)
+    if not out or out[0].isdigit():
+        out = "_" + out
+    out = out[:MAX_NAME]
+    return out + "_" if out in C_KEYWORDS or out == BASE else out
 
 
-def _origin(origin: Any) -> tuple[list[float], list[float]]:
-    if origin is None:
-        return [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
-    xyz = [float(x) for x in (origin.xyz if origin.xyz is not None else [0, 0, 0])]
-    rpy = [float(x) for x in (origin.rpy if origin.rpy is not None else [0, 0, 0])]
-    return xyz, rpy
+@dataclass(frozen=True)
+class Expanded:
+    """A URDF robot as native robot-file data, and what is checked after its validation.
+
+    joints: the URDF joint of each entry of ``data["joints"]``; urdf_names: C name -> URDF name
+    of the moving joints; links: per moving joint's C name,
+    the links that make its body (its child link first, then those fixed to it); scale: the
+    largest principal moment of the robot's links (inertial.NEGLIGIBLE refers to it).
+    """
+
+    data: dict[str, Any]
+    urdf: str
+    joints: tuple[Joint, ...]
+    urdf_names: dict[str, str]
+    links: dict[str, tuple[Link, ...]]
+    scale: float
 
 
-def _body(link: Any, file: str, moving: bool, joint: str) -> dict[str, Any] | None:
-    """The native body mapping of a link: com and inertia rotated out of the inertial frame."""
-    inertial = link.inertial
-    mass = float(inertial.mass) if inertial is not None and inertial.mass is not None else 0.0
-    if mass <= 0.0:
-        if moving:
-            raise DescriptionError(
-                file, f"link {link.name!r}",
-                f"zero mass on a moving body (the child of joint {joint!r}); give it an <inertial> with mass > 0",
-            )
-        return None
-    xyz, rpy = _origin(inertial.origin)
-    i = inertial.inertia
-    tensor = np.array([[i.ixx, i.ixy, i.ixz], [i.ixy, i.iyy, i.iyz], [i.ixz, i.iyz, i.izz]], dtype=float)
-    if any(rpy):  # inertia given in a rotated frame: the native format wants body axes
-        rot = rpy_matrix(np.asarray(rpy))
-        tensor = rot @ tensor @ rot.T
-    return {
-        "mass": mass,
-        "com": xyz,
-        "inertia": {
-            "ixx": float(tensor[0, 0]), "iyy": float(tensor[1, 1]), "izz": float(tensor[2, 2]),
-            "ixy": float(tensor[0, 1]), "ixz": float(tensor[0, 2]), "iyz": float(tensor[1, 2]),
-        },
-    }
-
-
-def _limits(joint: Any, default: LimitsOverride | None, own: LimitsOverride | None) -> dict[str, Any]:
-    """URDF limits, then default_limits, then the joint's own entry, key by key."""
-    out: dict[str, Any] = {}
-    lim = joint.limit
-    if lim is not None and joint.type != "continuous":
-        if lim.lower is not None and lim.upper is not None:
-            out["position"] = [float(lim.lower), float(lim.upper)]
-    if lim is not None and lim.velocity:
-        out["velocity"] = float(lim.velocity)
-    for override in (default, own):
-        if override is not None:
-            out.update({k: (list(v) if isinstance(v, tuple) else v)
-                        for k, v in override.model_dump(exclude_none=True, exclude_unset=True).items()})
-    return out
-
-
-def _actuator(joint: Any, spec: UrdfRobot, own: JointOverride | None, file: str) -> dict[str, Any]:
-    """The joint's own actuator, else default_actuator, else torque within the URDF effort."""
-    chosen = own.actuator if own is not None and own.actuator is not None else spec.default_actuator
-    if chosen is not None:
-        return chosen.model_dump(by_alias=True, exclude_unset=True)
-    effort = float(joint.limit.effort) if joint.limit is not None and joint.limit.effort else 0.0
-    if effort <= 0.0:
-        raise DescriptionError(
-            file, f"joint {joint.name!r}",
-            "no effort limit for the default torque actuator; give default_actuator or joints."
-            f"{joint.name}.actuator in the robot file",
-        )
-    return {"type": "torque", "torque": {"min": -effort, "max": effort}}
-
-
-def _friction(joint: Any, own: JointOverride | None) -> dict[str, Any]:
-    if own is not None and own.friction is not None:
-        return own.friction.model_dump(exclude_unset=True)
-    dyn = joint.dynamics
-    viscous = float(dyn.damping) if dyn is not None and dyn.damping else 0.0
-    coulomb = float(dyn.friction) if dyn is not None and dyn.friction else 0.0
-    return {"viscous": viscous, "coulomb": coulomb}
-
-
-def _depth_first(model: Any, file: str) -> list[Any]:
+def _depth_first(model: Urdf) -> list[Joint]:
     """Joints depth first from the root link, children in file order; one root, no loops."""
-    children: dict[str, list[Any]] = {}
-    child_of: dict[str, Any] = {}
-    links = {link.name for link in model.links}
+    file = model.file
+    children: dict[str, list[Joint]] = {}
+    child_of: dict[str, Joint] = {}
     for joint in model.joints:
+        key = where("joint", joint.name, joint.line)
         for role, link in (("parent", joint.parent), ("child", joint.child)):
-            if link not in links:
-                raise DescriptionError(file, f"joint {joint.name!r}", f"{role} link {link!r} is not defined")
+            if link not in model.links:
+                raise DescriptionError(file, key, f"{role} link {link!r} is not defined")
         if joint.child in child_of:
             raise DescriptionError(
-                file, f"joint {joint.name!r}",
-                f"link {joint.child!r} is already the child of joint {child_of[joint.child].name!r}",
+                file, key, f"link {joint.child!r} is already the child of joint {child_of[joint.child].name!r}"
             )
         child_of[joint.child] = joint
         children.setdefault(joint.parent, []).append(joint)
-    roots = [link.name for link in model.links if link.name not in child_of]
+    roots = [name for name in model.links if name not in child_of]
+    if not model.links:
+        raise DescriptionError(file, "", "the URDF has no <link>")
     if len(roots) != 1:
         raise DescriptionError(file, "", f"expected one root link, found {len(roots)} ({', '.join(roots)})")
-    order: list[Any] = []
+    order: list[Joint] = []
     stack = list(reversed(children.get(roots[0], [])))
     while stack:
         joint = stack.pop()
@@ -158,82 +103,250 @@ def _depth_first(model: Any, file: str) -> list[Any]:
     return order
 
 
-def _fixed_aliases(order: list[Any]) -> dict[str, str]:
-    """C-identifier names for fixed joints whose URDF names are not (e.g. 'a-b_fixed_joint').
-
-    A fixed joint is merged away, so its name never reaches generated code; moving joints
-    keep their names (they name signals and must be identifiers already).
-    """
-    taken = {j.name for j in order}
+def _c_names(order: list[Joint], file: str) -> dict[str, str]:
+    """URDF joint name -> C name. Moving joints' C names must differ; fixed joints' (never
+    emitted, merged away) are made unique silently."""
     out: dict[str, str] = {}
+    owner: dict[str, Joint] = {}
     for joint in order:
-        if joint.type == "fixed" and not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", joint.name):
-            base = re.sub(r"[^A-Za-z0-9_]", "_", joint.name)
-            name = base if re.match(r"[A-Za-z_]", base) else "_" + base
+        if UNSAFE_NAME.search(joint.name):
+            raise DescriptionError(
+                file, where("joint", joint.name, joint.line),
+                "the name holds '*/' or a control character, which cannot be quoted in a C comment; rename the joint",
+            )
+        if joint.type == "fixed":
+            continue
+        name = c_name(joint.name)
+        if name in owner:
+            first = owner[name]
+            raise DescriptionError(
+                file, where("joint", joint.name, joint.line),
+                f"its C name {name!r} is also that of joint {first.name!r} (line {first.line}); rename one of them "
+                "(C names: characters other than letters, digits and _ become _)",
+            )
+        owner[name] = joint
+        out[joint.name] = name
+    taken = set(owner)
+    for joint in order:
+        if joint.type == "fixed":
+            base, name, k = c_name(joint.name)[: MAX_NAME - 6], c_name(joint.name), 0
             while name in taken:
-                name += "_"
+                k += 1
+                name = f"{base}_{k}"
             taken.add(name)
-            out[joint.name] = name[:48]
+            out[joint.name] = name
     return out
 
 
-def expand(spec: UrdfRobot, robot_file: str) -> dict[str, Any]:
-    """The native robot data (as a robot file would hold it) of a UrdfRobot.
+def _body(link: Link) -> Body | None:
+    """The native body of a link: com and inertia rotated out of the inertial frame.
+
+    Built without Body's checks (those of a hand-written file): URDF bodies are checked by
+    :mod:`smcgen.description.inertial`.
+    """
+    if link.inertial is None:
+        return None
+    i = link.inertial
+    tensor = i.tensor
+    if any(i.rpy):  # inertia given in a rotated frame: the native format wants link axes
+        rot = rpy_matrix(np.asarray(i.rpy))
+        tensor = rot @ tensor @ rot.T
+    return Body.model_construct(
+        mass=i.mass, com=i.xyz,
+        inertia=Inertia.model_construct(
+            ixx=float(tensor[0, 0]), iyy=float(tensor[1, 1]), izz=float(tensor[2, 2]),
+            ixy=float(tensor[0, 1]), ixz=float(tensor[0, 2]), iyz=float(tensor[1, 2]),
+        ),
+    )
+
+
+ZERO_BODY = Body.model_construct(
+    mass=0.0, com=(0.0, 0.0, 0.0), inertia=Inertia.model_construct(ixx=0.0, iyy=0.0, izz=0.0, ixy=0.0, ixz=0.0, iyz=0.0)
+)
+
+
+def _limits(
+    joint: Joint, default: LimitsOverride | None, own: LimitsOverride | None, robot_file: str
+) -> dict[str, Any]:
+    """URDF limits, then default_limits, then the joint's own entry, key by key.
+
+    A URDF range with lower = upper (both default to 0) gives no range; default_limits.position
+    applies to the joints that have one (not to continuous joints).
+    """
+    out: dict[str, Any] = {}
+    lim = joint.limit
+    if lim is not None and joint.type != "continuous" and lim.lower < lim.upper:
+        out["position"] = [lim.lower, lim.upper]
+    if lim is not None and lim.velocity:
+        out["velocity"] = lim.velocity
+    for override in (default, own):
+        if override is not None:
+            given = override.model_dump(exclude_none=True, exclude_unset=True)
+            if override is default and joint.type == "continuous":
+                given.pop("position", None)
+            out.update({k: (list(v) if isinstance(v, tuple) else v) for k, v in given.items()})
+    if "position" not in out and joint.type != "continuous":
+        urdf = (
+            "has no <limit>" if lim is None
+            else f"gives no range (<limit> lower = upper = {fmt_number(lim.lower)})" if lim.lower == lim.upper
+            else None
+        )
+        if urdf is not None:
+            raise DescriptionError(
+                robot_file, _key(joint.name, "limits.position"),
+                f"required: the URDF's {joint.type} joint {joint.name!r} {urdf}; give [lower, upper] here or in "
+                "default_limits.position",
+            )
+    return out
+
+
+def _key(urdf_name: str, rest: str) -> str:
+    """The robot-file key of a URDF joint's setting: joints.elbow.armature, joints['a.b'].armature."""
+    from .load import child_path  # load imports this module
+
+    head = child_path("joints", urdf_name)
+    return f"{head}.{rest}" if rest else head
+
+
+def _actuator(joint: Joint, spec: UrdfRobot, own: JointOverride | None, file: str) -> dict[str, Any]:
+    """The joint's own actuator, else default_actuator, else torque within the URDF effort."""
+    chosen = own.actuator if own is not None and own.actuator is not None else spec.default_actuator
+    if chosen is not None:
+        return chosen.model_dump(by_alias=True, exclude_unset=True)
+    effort = joint.limit.effort if joint.limit is not None and joint.limit.effort else 0.0
+    if effort <= 0.0:
+        raise DescriptionError(
+            file, where("joint", joint.name, joint.line),
+            f"no effort limit for the default torque actuator; give default_actuator or {_key(joint.name, 'actuator')} "
+            "in the robot file",
+        )
+    return {"type": "torque", "torque": {"min": -effort, "max": effort}}
+
+
+def _friction(joint: Joint, own: JointOverride | None) -> dict[str, Any]:
+    if own is not None and own.friction is not None:
+        return own.friction.model_dump(exclude_unset=True)
+    return {"viscous": joint.damping, "coulomb": joint.friction}
+
+
+def _bodies(order: list[Joint], model: Urdf, names: dict[str, str]) -> dict[str, tuple[Link, ...]]:
+    """Per moving joint's C name, the links that make its body: the child, then the links fixed to it.
+
+    Links fixed to the base (the root and those fixed to it) never move and are left out.
+    """
+    anchor: dict[str, str | None] = {}
+    out: dict[str, list[Link]] = {}
+    for joint in order:
+        above = anchor.get(joint.parent)
+        if joint.type == "fixed":
+            anchor[joint.child] = above
+            if above is not None:
+                out[above].append(model.links[joint.child])
+        else:
+            anchor[joint.child] = names[joint.name]
+            out[names[joint.name]] = [model.links[joint.child]]
+    return {name: tuple(links) for name, links in out.items()}
+
+
+def _check_masses(links: dict[str, tuple[Link, ...]], file: str) -> None:
+    for link in (link for group in links.values() for link in group):
+        if link.inertial is not None and link.inertial.mass < 0:
+            raise DescriptionError(
+                file, where("link", link.name, link.line),
+                f"mass {fmt_number(link.inertial.mass)} kg is negative",
+            )
+
+
+def _resolve(spec: UrdfRobot, robot_file: str) -> Path:
+    path = Path(spec.urdf)
+    return path if path.is_absolute() else Path(robot_file).parent / path
+
+
+def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
+    """The native robot data (as a robot file would hold it) of a UrdfRobot, with its URDF facts.
 
     Raises DescriptionError naming the URDF file and element, or the robot file and key.
     """
-    path = Path(spec.urdf)
-    if not path.is_absolute():
-        path = Path(robot_file).parent / path
-    file = str(path)
-    model = _parse(path)
-    order = _depth_first(model, file)
-    names = {j.name for j in model.joints}
+    model = read_urdf(_resolve(spec, robot_file))
+    file = model.file
+    order = _depth_first(model)
+    by_name = {j.name: j for j in model.joints}
     for name in spec.joints:
-        if name not in names:
-            raise DescriptionError(
-                robot_file, f"joints.{name}", f"the URDF {file} has no joint {name!r}"
-            )
-    links = {link.name: link for link in model.links}
-    alias = _fixed_aliases(order)
-    parent_joint = {j.child: alias.get(j.name, j.name) for j in model.joints}
+        if name not in by_name:
+            raise DescriptionError(robot_file, _key(name, ""), f"the URDF {file} has no joint {name!r}")
+        if by_name[name].type == "fixed":
+            raise DescriptionError(robot_file, _key(name, ""), "is a fixed joint in the URDF; it takes no settings")
+    if all(j.type == "fixed" for j in order):
+        raise DescriptionError(file, "", "the URDF has no moving joint (revolute, continuous or prismatic)")
+    names = _c_names(order, file)
+    links = _bodies(order, model, names)
+    _check_masses(links, file)
+    parent_joint = {j.child: names[j.name] for j in model.joints}
     joints = []
     for joint in order:
         if joint.type not in SUPPORTED:
             raise DescriptionError(
-                file, f"joint {joint.name!r}",
+                file, where("joint", joint.name, joint.line),
                 f"type {joint.type!r} is not supported (a fixed base with revolute, continuous, "
                 "prismatic and fixed joints)",
             )
-        own = spec.joints.get(joint.name)
-        moving = joint.type != "fixed"
-        if not moving and own is not None:
-            raise DescriptionError(robot_file, f"joints.{joint.name}", "is a fixed joint in the URDF; it takes no settings")
-        xyz, rpy = _origin(joint.origin)
         entry: dict[str, Any] = {
-            "name": alias.get(joint.name, joint.name),
-            "type": joint.type,
-            "parent": parent_joint.get(joint.parent, "base"),
-            "xyz": xyz,
-            "rpy": rpy,
+            "name": names[joint.name], "type": joint.type, "parent": parent_joint.get(joint.parent, BASE),
+            "xyz": list(joint.xyz), "rpy": list(joint.rpy),
         }
-        body = _body(links[joint.child], file, moving, joint.name)
-        if body is not None:
-            entry["body"] = body
-        if moving:
-            entry["axis"] = [float(a) for a in (joint.axis if joint.axis is not None else [1.0, 0.0, 0.0])]
-            entry["limits"] = _limits(joint, spec.default_limits, own.limits if own else None)
+        body = _body(model.links[joint.child])
+        if joint.type == "fixed":
+            if body is not None:
+                entry["body"] = body
+        else:
+            own = spec.joints.get(joint.name)
+            entry["body"] = body if body is not None else ZERO_BODY
+            entry["axis"] = list(joint.axis)
+            entry["limits"] = _limits(joint, spec.default_limits, own.limits if own else None, robot_file)
             entry["actuator"] = _actuator(joint, spec, own, file)
             entry["friction"] = _friction(joint, own)
             if own is not None and own.armature is not None:
                 entry["armature"] = own.armature
         joints.append(entry)
     # exclude_unset: the native checks treat an explicitly given key differently from a default.
-    out = spec.model_dump(
+    data = spec.model_dump(
         by_alias=True, exclude_unset=True, exclude={"urdf", "default_actuator", "default_limits", "joints"}
     )
-    out["joints"] = joints
-    return out
+    data["joints"] = joints
+    tensors = [link.inertial.tensor for group in links.values() for link in group if link.inertial is not None]
+    moving = {names[j.name]: j.name for j in order if j.type != "fixed"}
+    return Expanded(data, file, tuple(order), moving, links, inertial.robot_scale(tensors))
 
 
-__all__ = ["expand", "matrix_rpy"]
+def finish(robot: Robot, expanded: Expanded) -> Robot:
+    """The validated, merged robot with its Source; its bodies checked with URDF semantics.
+
+    Raises DescriptionError for a body (after merging) with a clearly negative principal moment.
+    """
+    file, scale = expanded.urdf, expanded.scale
+    for joint in robot.joints:
+        reason = inertial.negative_moment(inertia_matrix(joint.body.inertia), scale)
+        if reason is not None:
+            group = expanded.links[joint.name]
+            culprit = next((link for link in group if _negative(link, scale)), group[0])
+            merged = f" (its body merged with {', '.join(repr(l.name) for l in group if l is not culprit)})"
+            raise DescriptionError(file, where("link", culprit.name, culprit.line), reason + (merged if len(group) > 1 else ""))
+    warnings = []
+    for joint in robot.joints:
+        group = expanded.links[joint.name]
+        for link in (link for link in group if link.inertial is not None):
+            problems = inertial.unphysical(link.inertial.mass, link.inertial.tensor, scale)
+            negative = _negative(link, scale)
+            if negative is not None:  # merged into a body that is fine
+                problems.append(f"{negative}, but the body it is fixed to (link {group[0].name!r}) is not")
+            if problems:
+                warnings.append(f"{file}: {where('link', link.name, link.line)}: {'; '.join(problems)}; used as given")
+    names = tuple((j.name, expanded.urdf_names[j.name]) for j in robot.joints)
+    return robot.with_source(Source(file, names, tuple(warnings)))
+
+
+def _negative(link: Link, scale: float) -> str | None:
+    return None if link.inertial is None else inertial.negative_moment(link.inertial.tensor, scale)
+
+
+__all__ = ["Expanded", "c_name", "expand", "finish", "matrix_rpy"]

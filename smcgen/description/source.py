@@ -1,0 +1,28 @@
+"""What a validated robot keeps of the URDF it was read from: the joints' names and the warnings."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Source:
+    """The URDF file of a robot, the URDF name of each moving joint, the warnings of the load.
+
+    names: (C name, URDF name) of every moving joint in the order of q; the C name is the joint's
+    ``name`` in the validated data, the URDF name is what every message and listing shows.
+    warnings: one line per link accepted as given although it is not physical.
+    """
+
+    urdf: str
+    names: tuple[tuple[str, str], ...]
+    warnings: tuple[str, ...] = ()
+
+    def urdf_name(self, c_name: str) -> str:
+        """The URDF name of a moving joint given its C name (the C name if it has none)."""
+        return dict(self.names).get(c_name, c_name)
+
+    @property
+    def renamed(self) -> tuple[tuple[str, str], ...]:
+        """The (C name, URDF name) pairs that differ: URDF names that are not C identifiers."""
+        return tuple((c, u) for c, u in self.names if c != u)
