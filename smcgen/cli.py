@@ -4,17 +4,30 @@ from __future__ import annotations
 
 import sys
 import time
+import warnings
 from pathlib import Path
+from typing import Any
 
 import click
 
-from .errors import SmcgenError
+from .errors import DescriptionWarning, SmcgenError
+
+_show_warning = warnings.showwarning
+
+
+def _warning_line(message: Any, category: type[Warning], *args: Any, **kwargs: Any) -> None:
+    """smcgen's own warnings as one line on stderr; any other as Python shows it."""
+    if issubclass(category, DescriptionWarning):
+        click.echo(f"warning: {message}", err=True)
+    else:
+        _show_warning(message, category, *args, **kwargs)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="smcgen")
 def main() -> None:
     """smcgen: robot description to verified, real-time sliding-mode controller."""
+    warnings.showwarning = _warning_line
 
 
 @main.command()

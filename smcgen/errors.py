@@ -16,6 +16,13 @@ class DescriptionError(SmcgenError):
         super().__init__(f"{where}: {reason}")
 
 
+class DescriptionWarning(UserWarning):
+    """A robot file was accepted as given although it is not physical (e.g. a URDF link's inertia).
+
+    Issued with :mod:`warnings` when a file is loaded; the CLI prints each as one line.
+    """
+
+
 class BuildError(SmcgenError):
     """Emission or compilation failed (the previous output is left intact)."""
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 from functools import cached_property
 from pathlib import Path
 
@@ -12,11 +13,13 @@ from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .control.observer import ObserverFunctions, build_observer
 from .description import Robot, load_description
+from .description.load import child_path
 from .emit.cexpr import DOUBLE, PRECISIONS, Precision
 from .emit.plan import EmitPlan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
 from .errors import BuildError, DescriptionError
+from .model import massmatrix
 from .model.actuators import capacity_problem
 from .model.robot import RobotModel
 
@@ -32,6 +35,9 @@ def input_hash(description: Robot) -> str:
     if description.controller.observer is None:
         skip["controller"] = {"observer"}
     canonical = description.model_dump_json(by_alias=True, exclude=skip)
+    source = description.source
+    if source is not None and (source.renamed or source.warnings):  # in the manifest and header
+        canonical += json.dumps([source.renamed, source.warnings])
     return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()
 
 
@@ -67,18 +73,30 @@ class LoadedRobot(RobotModel):
         return u.full()[:, 0], s.full()[:, 0]
 
 
-def check_model(robot: RobotModel, file: str, description: Robot) -> None:
-    """Description checks that need the rigid-body model (hydraulic supply against gravity).
+def _joint_key(description: Robot, name: str, rest: str) -> str:
+    """The robot-file key of a joint's setting: joints[k].rest, or joints.<URDF name>.rest."""
+    if description.source is not None:
+        return child_path(child_path("joints", description.source.urdf_name(name)), rest)
+    k = next(i for i, j in enumerate(description.joints) if j.name == name)
+    return f"joints[{k}].{rest}"
 
-    description: the file as loaded (with its fixed joints), for the key path of the message.
+
+def check_model(robot: RobotModel, file: str, description: Robot) -> None:
+    """Description checks that need the rigid-body model: M(q) positive definite over sampled
+    positions (model/massmatrix.py), hydraulic supply against gravity.
+
+    description: the file as loaded, for the key path of the message.
     Raises DescriptionError naming the file, the key and the reason, like the loader.
     """
+    singular = massmatrix.problem(robot.description, robot.functions["M"])
+    if singular is not None:
+        name, reason = singular
+        raise DescriptionError(file, _joint_key(description, name, "armature"), reason)
     gravity = robot.functions["G"]
     problem = capacity_problem(robot.description, lambda qs: gravity.map(len(qs))(qs.T).full().T)
     if problem is not None:
         name, reason = problem
-        k = next(i for i, j in enumerate(description.joints) if j.name == name)
-        raise DescriptionError(file, f"joints[{k}].actuator.supply_pressure", reason)
+        raise DescriptionError(file, _joint_key(description, name, "actuator.supply_pressure"), reason)
 
 
 def load(path: str | Path) -> LoadedRobot:

@@ -34,7 +34,7 @@ def test_bad_input_gives_one_clear_line(bad: Path, tmp_path):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
     assert "Traceback" not in proc.stderr
-    assert bad.name in lines[0]
+    assert bad.name in lines[0] or f"{bad.stem}.urdf" in lines[0]  # the robot file, or its URDF
     assert not out.exists()
 
 

@@ -95,6 +95,18 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "lambda_for_hydraulic.yaml": ("controller.lambda", "hydraulic joints (relative degree 3) take 'lambda1'"),
     "does_not_exist.yaml": ("", "cannot read file"),  # deliberately absent from bad_inputs/
 }
+# Robot files around a URDF (tests/bad_inputs/urdf/<stem>.urdf), loaded with their model
+# (smcgen.load: M(q) is checked there): file ("yaml" or "urdf"), key, reason.
+URDF_EXPECTED: dict[str, tuple[str, str, str]] = {
+    "urdf_negative_mass.yaml": ("urdf", "link 'lower' (line 13)", "mass -1 kg is negative"),
+    "urdf_negative_moment.yaml": ("urdf", "link 'upper' (line 5)", "principal moment -0.0075 kg m^2 is negative"),
+    "urdf_no_inertia_about_axis.yaml": (
+        "yaml", "joints.elbow.armature", "joint 'elbow' moves no inertia about its axis"
+    ),
+    "urdf_c_name_collision.yaml": (
+        "urdf", "joint 'elbow-1' (line 25)", "its C name 'elbow_1' is also that of joint 'elbow.1' (line 20)"
+    ),
+}
 NOT_YAML = {"invalid_yaml_syntax.yaml", "duplicate_yaml_key.yaml"}  # PyYAML itself accepts duplicates
 ABSENT = {"does_not_exist.yaml"}
 
@@ -219,11 +231,12 @@ def test_per_joint_gains_expand_on_a_loaded_robot() -> None:
 
 def test_every_bad_file_has_an_expectation() -> None:
     files = {p.name for p in BAD.glob("*.yaml")}
-    assert files == set(EXPECTED) - ABSENT
+    assert files == (set(EXPECTED) - ABSENT) | set(URDF_EXPECTED)
+    assert {p.name for p in (BAD / "urdf").glob("*.urdf")} == {Path(n).stem + ".urdf" for n in URDF_EXPECTED}
     assert len(files) >= 20
 
 
-@pytest.mark.parametrize("name", sorted(set(EXPECTED) - ABSENT))
+@pytest.mark.parametrize("name", sorted((set(EXPECTED) - ABSENT) | set(URDF_EXPECTED)))
 def test_bad_file_starts_with_a_comment_and_is_yaml_unless_intended(name: str) -> None:
     text = (BAD / name).read_text(encoding="utf-8")
     assert text.startswith("# ") and len(text.splitlines()[0]) > 10
@@ -245,6 +258,20 @@ def test_bad_file_is_rejected_with_one_clear_line(name: str) -> None:
     if key:
         assert text.startswith(f"{path}: {err.key}: "), text
     assert text.endswith(err.reason)
+
+
+@pytest.mark.parametrize("name", sorted(URDF_EXPECTED))
+def test_urdf_bad_file_is_rejected_with_one_clear_line(name: str) -> None:
+    import smcgen
+
+    which, key, reason = URDF_EXPECTED[name]
+    path = BAD / name
+    file = str(path) if which == "yaml" else str(BAD / "urdf" / f"{path.stem}.urdf")
+    with pytest.raises(DescriptionError) as info:
+        smcgen.load(path)
+    err = info.value
+    assert "\n" not in str(err) and str(err) == f"{file}: {key}: {err.reason}", str(err)
+    assert err.key == key and reason in err.reason, str(err)
 
 
 def test_duplicate_key_same_line(tmp_path: Path) -> None:

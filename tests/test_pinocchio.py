@@ -8,11 +8,11 @@ Pinocchio parses the same URDF itself, so the URDF conventions are checked too.
 
 from __future__ import annotations
 
-import importlib.metadata
 from pathlib import Path
 
 import numpy as np
 import pytest
+from pin_support import example_robot_data, pin_q, rel, robot_file
 
 from smcgen.description.load import parse_urdf_robot
 from smcgen.model.robot import RobotModel
@@ -22,28 +22,6 @@ pin = pytest.importorskip("pinocchio")
 ROOT = Path(__file__).resolve().parents[1]
 STATES = 200
 TOL = 1e-9
-
-
-def example_robot_data(relative: str) -> Path:
-    """A file of the example-robot-data package (its robots/ folder, as installed by pip)."""
-    dist = importlib.metadata.distribution("example-robot-data")
-    path = Path(str(dist.locate_file(f"cmeel.prefix/share/example-robot-data/robots/{relative}")))
-    if not path.exists():
-        pytest.skip(f"example-robot-data has no {relative}")
-    return path
-
-
-def _robot_file(urdf: Path, **extra) -> dict:
-    """A torque-driven robot file around a URDF (limits and actuators where the URDF lacks them)."""
-    return {
-        "version": 1,
-        "name": "xval",
-        "urdf": str(urdf),
-        "default_actuator": {"type": "torque", "torque": {"min": -100, "max": 100}},
-        "default_limits": {"velocity": 5.0, "acceleration": 50.0},
-        "controller": {"lambda": 10, "F": 1, "K": 1, "sample_time": 0.001, "measured": ["q", "qd"]},
-        **extra,
-    }
 
 
 # name -> (urdf path factory, extra robot-file keys, armature per joint name, gravity)
@@ -71,7 +49,7 @@ def pair(request):
     """(smcgen RobotModel, pinocchio Model, index of each smcgen joint in Pinocchio's v, q layout)."""
     make_path, extra, armature, gravity = CASES[request.param]
     urdf = make_path()
-    robot = RobotModel(parse_urdf_robot(_robot_file(urdf, **extra), str(ROOT / "robot.yaml")))
+    robot = RobotModel(parse_urdf_robot(robot_file(urdf, **extra), str(ROOT / "robot.yaml")))
     model = pin.buildModelFromUrdf(str(urdf))
     if gravity is not None:
         model.gravity.linear = gravity
@@ -82,22 +60,6 @@ def pair(request):
     return request.param, robot, model, ids
 
 
-def _pin_q(model, ids, q: np.ndarray) -> np.ndarray:
-    """Pinocchio's configuration: continuous joints are (cos, sin)."""
-    out = np.zeros(model.nq)
-    for k, jid in enumerate(ids):
-        joint = model.joints[jid]
-        if joint.nq == 2:
-            out[joint.idx_q : joint.idx_q + 2] = np.cos(q[k]), np.sin(q[k])
-        else:
-            out[joint.idx_q] = q[k]
-    return out
-
-
-def _rel(a: np.ndarray, b: np.ndarray) -> float:
-    return float(np.abs(a - b).max() / np.abs(b).max())
-
-
 def test_matches_pinocchio(pair) -> None:
     name, robot, model, ids = pair
     data = model.createData()
@@ -106,7 +68,7 @@ def test_matches_pinocchio(pair) -> None:
     worst = {"M": 0.0, "C": 0.0, "G": 0.0, "tau_dot": 0.0}
     for _ in range(STATES):
         q, qd, qdd, qddd = (rng.uniform(-2.0, 2.0, robot.n) for _ in range(4))
-        pq = _pin_q(model, ids, q)
+        pq = pin_q(model, ids, q)
         pqd, pqdd, pqddd = (np.zeros(model.nv) for _ in range(3))
         pqd[v], pqdd[v], pqddd[v] = qd, qdd, qddd
         m_ref = pin.crba(model, data, pq)
@@ -118,10 +80,10 @@ def test_matches_pinocchio(pair) -> None:
         sel = np.ix_(v, v)
         m, c = robot.M(q), robot.C(q, qd)
         tau_dot = m @ qddd + robot.Mdot(q, qd) @ qdd + c @ qdd + robot.Cdot(q, qd, qdd) @ qd + robot.Gdot(q, qd)
-        worst["M"] = max(worst["M"], _rel(m, m_ref[sel]))
-        worst["C"] = max(worst["C"], _rel(c, c_ref[sel]))
-        worst["G"] = max(worst["G"], _rel(robot.G(q), g_ref[v]))
-        worst["tau_dot"] = max(worst["tau_dot"], _rel(tau_dot, tau_dot_ref[v]))
+        worst["M"] = max(worst["M"], rel(m, m_ref[sel]))
+        worst["C"] = max(worst["C"], rel(c, c_ref[sel]))
+        worst["G"] = max(worst["G"], rel(robot.G(q), g_ref[v]))
+        worst["tau_dot"] = max(worst["tau_dot"], rel(tau_dot, tau_dot_ref[v]))
     assert max(worst.values()) < TOL, f"{name}: {worst}"
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import difflib
 import re
 import types
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -18,7 +19,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from ..errors import DescriptionError
+from ..errors import DescriptionError, DescriptionWarning
 from .checks import KeyedValueError, plural, show_value
 from .schema import Robot, UrdfRobot
 from .tree import merge_fixed
@@ -517,7 +518,8 @@ def parse(data: Any, file: str = "<robot>") -> Robot:
 def load_description(path: str | Path) -> Robot:
     """Read and validate a robot YAML file.
 
-    Raises DescriptionError naming the file, the key path and the reason.
+    Raises DescriptionError naming the file, the key path and the reason. A robot read from a
+    URDF issues a DescriptionWarning per line of ``robot.source.warnings``.
     """
     file = str(path)
     try:
@@ -528,5 +530,8 @@ def load_description(path: str | Path) -> Robot:
         raise DescriptionError(file, "", f"cannot read file ({err.strerror or err})") from None
     data = read_yaml(text, file)
     if isinstance(data, dict) and "urdf" in data:
-        return parse_urdf_robot(data, file)
+        robot = parse_urdf_robot(data, file)
+        for line in robot.source.warnings:
+            warnings.warn(f"{robot.source.urdf}: {line}", DescriptionWarning, stacklevel=2)
+        return robot
     return parse(data, file)

@@ -11,7 +11,8 @@ class Source:
 
     names: (C name, URDF name) of every moving joint in the order of q; the C name is the joint's
     ``name`` in the validated data, the URDF name is what every message and listing shows.
-    warnings: one line per link accepted as given although it is not physical.
+    warnings: one line per link accepted as given although it is not physical, "link 'x' (line
+    n): reason" (messages put the URDF file in front).
     """
 
     urdf: str

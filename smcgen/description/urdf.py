@@ -340,7 +340,7 @@ def finish(robot: Robot, expanded: Expanded) -> Robot:
             if negative is not None:  # merged into a body that is fine
                 problems.append(f"{negative}, but the body it is fixed to (link {group[0].name!r}) is not")
             if problems:
-                warnings.append(f"{file}: {where('link', link.name, link.line)}: {'; '.join(problems)}; used as given")
+                warnings.append(f"{where('link', link.name, link.line)}: {'; '.join(problems)}; used as given")
     names = tuple((j.name, expanded.urdf_names[j.name]) for j in robot.joints)
     return robot.with_source(Source(file, names, tuple(warnings)))
 

@@ -66,6 +66,7 @@ class EmitPlan:
     precision: Precision
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
     observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
+    warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
 
 
 @dataclass(frozen=True)
@@ -142,4 +143,5 @@ def make_plan(
         precision=prec,
         plant=make_plant(robot, measured * robot.n),
         observer=_observer_plan(robot, observer, prec) if observer is not None else None,
+        warnings=robot.description.source.warnings if robot.description.source is not None else (),
     )

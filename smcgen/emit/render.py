@@ -266,6 +266,8 @@ def manifest(plan: EmitPlan) -> dict[str, object]:
     }
     if plan.observer is not None:  # absent otherwise, so full-state manifests are unchanged
         out["observer"] = observer_manifest(plan)
+    if plan.warnings:  # likewise: only robots read from a URDF with unphysical links have them
+        out["warnings"] = list(plan.warnings)
     return out
 
 

@@ -42,7 +42,7 @@ class RobotModel:
         self.kinematics: Kinematics = kinematics_of(description)
         self.n = self.kinematics.n
         self.name = description.name
-        self.joint_names = tuple(j.name for j in self.description.joints)
+        self.joint_names = self.description.joint_names  # the URDF's names for a URDF robot
 
     @cached_property
     def symbolic(self) -> Dynamics:
