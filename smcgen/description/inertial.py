@@ -58,7 +58,8 @@ def negative_moment(tensor: np.ndarray, robot: float) -> str | None:
 
 
 def unphysical(mass: float, tensor: np.ndarray, robot: float) -> list[str]:
-    """What is not physical about an accepted link (mass >= 0, no clearly negative moment)."""
+    """What is not physical about an accepted link (mass >= 0): massless with inertia, the
+    triangle inequality violated (both beyond rounding)."""
     moments = principal(tensor)
     if negligible(moments, robot):
         return []
@@ -66,6 +67,7 @@ def unphysical(mass: float, tensor: np.ndarray, robot: float) -> list[str]:
     if mass == 0.0:
         out.append("zero mass with a non-zero inertia tensor")
     a, b, c = moments
-    if a + b < c - NEGATIVE * scale(moments, robot):
+    tol = NEGATIVE * scale(moments, robot)
+    if a >= -tol and a + b < c - tol:  # (a negative moment is reported as such)
         out.append(f"principal moments {fmt_numbers(moments)} kg m^2 violate the triangle inequality")
     return out

@@ -325,12 +325,19 @@ def finish(robot: Robot, expanded: Expanded) -> Robot:
     """
     file, scale = expanded.urdf, expanded.scale
     for joint in robot.joints:
-        reason = inertial.negative_moment(inertia_matrix(joint.body.inertia), scale)
+        tensor = inertia_matrix(joint.body.inertia)
+        reason = inertial.negative_moment(tensor, scale)
         if reason is not None:
             group = expanded.links[joint.name]
             culprit = next((link for link in group if _negative(link, scale)), group[0])
-            merged = f" (its body merged with {', '.join(repr(l.name) for l in group if l is not culprit)})"
-            raise DescriptionError(file, where("link", culprit.name, culprit.line), reason + (merged if len(group) > 1 else ""))
+            if len(group) > 1:
+                others = ", ".join(repr(link.name) for link in group if link is not culprit)
+                reason = (
+                    f"{_negative(culprit, scale) or reason}; merged with {others} into the body of joint "
+                    f"{expanded.urdf_names[joint.name]!r} it leaves a principal moment of "
+                    f"{fmt_number(inertial.principal(tensor)[0])} kg m^2"
+                )
+            raise DescriptionError(file, where("link", culprit.name, culprit.line), reason)
     warnings = []
     for joint in robot.joints:
         group = expanded.links[joint.name]
