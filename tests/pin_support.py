@@ -53,6 +53,11 @@ def pin_q(model, ids: list[int], q: np.ndarray) -> np.ndarray:
     return out
 
 
-def rel(a: np.ndarray, b: np.ndarray) -> float:
-    """Largest difference relative to the largest entry of the reference b."""
-    return float(np.abs(a - b).max() / np.abs(b).max())
+def rel(a: np.ndarray, b: np.ndarray, floor: float = 0.0) -> float:
+    """Largest difference relative to the largest entry of the reference b (at least floor).
+
+    The floor keeps a reference that is zero up to rounding from being divided by itself; a zero
+    scale gives 0 for equal arrays and inf otherwise (never NaN, which would compare as passing).
+    """
+    diff, scale = float(np.abs(a - b).max()), max(float(np.abs(b).max()), floor)
+    return diff / scale if scale > 0 else (0.0 if diff == 0 else float("inf"))
