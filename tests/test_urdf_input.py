@@ -436,3 +436,14 @@ def test_parse_keeps_the_source(tmp_path: Path) -> None:
     assert robot.source.names == (("shoulder", "shoulder"), ("elbow", "elbow")) and robot.source.warnings == ()
     assert RobotModel(robot).joint_names == ("shoulder", "elbow")
     assert load_description(path).source == robot.source
+
+
+def test_input_hash_covers_urdf_names(tmp_path: Path) -> None:
+    """The manifest and header show the URDF names, so the input hash covers them."""
+    from smcgen.pipeline import input_hash
+
+    dotted = urdf(*ARM).replace('"elbow"', '"elbow.1"')
+    plain = load_description(files(tmp_path / "a", dotted.replace('"elbow.1"', '"elbow_1"')))
+    renamed = load_description(files(tmp_path / "b", dotted))
+    assert [j.name for j in plain.joints] == [j.name for j in renamed.joints]
+    assert input_hash(plain) != input_hash(renamed)
