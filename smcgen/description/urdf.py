@@ -43,8 +43,8 @@ def c_name(name: str) -> str:
 
     Every character other than an ASCII letter, digit or ``_`` becomes ``_``; a leading digit gets
     a ``_`` in front; the result is cut to 48 characters; a C keyword or ``base`` gets a ``_``
-    appended. A name that is an identifier already is unchanged: ``joint_8.0`` -> ``joint_8_0``,
-    ``3dof`` -> ``_3dof``, ``int`` -> ``int_``.
+    appended. So a usable identifier is unchanged; ``joint_8.0`` -> ``joint_8_0``, ``3dof`` ->
+    ``_3dof``, ``int`` -> ``int_``.
     """
     out = re.sub(r"[^A-Za-z0-9_]", "_", name)
     if not out or out[0].isdigit():
@@ -109,13 +109,13 @@ def _c_names(order: list[Joint], file: str) -> dict[str, str]:
     out: dict[str, str] = {}
     owner: dict[str, Joint] = {}
     for joint in order:
+        if joint.type == "fixed":
+            continue
         if UNSAFE_NAME.search(joint.name):
             raise DescriptionError(
                 file, where("joint", joint.name, joint.line),
                 "the name holds '*/' or a control character, which cannot be quoted in a C comment; rename the joint",
             )
-        if joint.type == "fixed":
-            continue
         name = c_name(joint.name)
         if name in owner:
             first = owner[name]
