@@ -41,6 +41,8 @@ class Inertial:
 
 @dataclass(frozen=True)
 class Link:
+    """A ``<link>``: its inertial (None without one) and the line it starts on."""
+
     name: str
     inertial: Inertial | None
     line: int
@@ -58,6 +60,9 @@ class Limit:
 
 @dataclass(frozen=True)
 class Joint:
+    """A ``<joint>``: origin xyz [m] / rpy [rad] in the parent link frame, axis (3,) in the joint
+    frame (as written), ``<dynamics>`` damping and friction (0 when absent)."""
+
     name: str
     type: str
     parent: str
@@ -108,7 +113,9 @@ class _Reader:
             raise self.fail(key, f"<{el.tag}> needs the attribute {attr!r}")
         return value
 
-    def vector(self, el: etree._Element | None, attr: str, key: str, default: tuple[float, float, float]):
+    def vector(
+        self, el: etree._Element | None, attr: str, key: str, default: tuple[float, float, float]
+    ) -> tuple[float, float, float]:
         text = None if el is None else el.get(attr)
         if text is None:
             return default
