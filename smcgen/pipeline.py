@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 from functools import cached_property
 from pathlib import Path
 
@@ -14,11 +15,13 @@ from .bind.compile import compile_folder
 from .control.law import Law, build_law
 from .control.observer import ObserverFunctions, build_observer
 from .description import Robot, load_description
+from .description.load import child_path
 from .emit.cexpr import DOUBLE, PRECISIONS, Precision
 from .emit.plan import EmitPlan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
 from .errors import BuildError, DescriptionError
+from .model import massmatrix
 from .model.robot import RobotModel
 
 
@@ -33,6 +36,9 @@ def input_hash(description: Robot) -> str:
     if description.controller.observer is None:
         skip["controller"] = {"observer"}
     canonical = description.model_dump_json(by_alias=True, exclude=skip)
+    source = description.source
+    if source is not None and (source.renamed or source.warnings):  # in the manifest and header
+        canonical += json.dumps([source.renamed, source.warnings])
     return "sha256:" + hashlib.sha256(canonical.encode()).hexdigest()
 
 
@@ -69,16 +75,21 @@ class LoadedRobot(RobotModel):
 
 
 def check_model(robot: RobotModel, file: str, description: Robot) -> None:
-    """Description checks that need the rigid-body model (e.g. hydraulic supply against gravity).
+    """Description checks that need the rigid-body model: M(q) positive definite over sampled
+    positions (model/massmatrix.py), hydraulic supply against gravity.
 
-    description: the file as loaded, whose actuator_key names a joint's actuator in the file's terms.
+    description: the file as loaded, for the key path of the message.
     Raises DescriptionError naming the file, the key and the reason, like the loader.
     """
+    singular = massmatrix.problem(robot.description, robot.functions["M"])
+    if singular is not None:
+        name, reason = singular
+        raise DescriptionError(file, description.joint_key(name, "armature"), reason)
     gravity = robot.functions["G"]
     problem = load_problem(robot.description, lambda qs: gravity.map(len(qs))(qs.T).full().T)
     if problem is not None:
         k, key, reason = problem
-        raise DescriptionError(file, f"{description.actuator_key(robot.joint_names[k])}.{key}", reason)
+        raise DescriptionError(file, f"{description.actuator_key(robot.description.joints[k].name)}.{key}", reason)
 
 
 def load(path: str | Path) -> LoadedRobot:

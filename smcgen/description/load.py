@@ -11,6 +11,7 @@ from __future__ import annotations
 import difflib
 import re
 import types
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -18,7 +19,7 @@ from typing import Annotated, Any, Union, get_args, get_origin
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from ..errors import DescriptionError
+from ..errors import DescriptionError, DescriptionWarning
 from .messages import KeyedValueError, plural, show_value
 from .schema import Robot, UrdfRobot
 from .tree import merge_fixed
@@ -74,7 +75,7 @@ StrictLoader.add_implicit_resolver(
 )
 
 
-def _child_path(path: str, part: Part) -> str:
+def child_path(path: str, part: Part) -> str:
     """Extend a key path: a.b, a[0], and a['odd key'] for keys that are not names."""
     if isinstance(part, int):
         return f"{path}[{part}]"
@@ -95,12 +96,12 @@ def _reject_duplicates(node: yaml.Node, path: str, seen: set[int]) -> None:
                 continue
             key = key_node.value
             if key in first:
-                raise DuplicateKeyError(_child_path(path, key), key, first[key], key_node.start_mark)
+                raise DuplicateKeyError(child_path(path, key), key, first[key], key_node.start_mark)
             first[key] = key_node.start_mark
-            _reject_duplicates(value_node, _child_path(path, key), seen)
+            _reject_duplicates(value_node, child_path(path, key), seen)
     elif isinstance(node, yaml.SequenceNode):
         for k, item in enumerate(node.value):
-            _reject_duplicates(item, _child_path(path, k), seen)
+            _reject_duplicates(item, child_path(path, k), seen)
 
 
 def _line(mark: yaml.Mark | None) -> str:
@@ -183,7 +184,7 @@ def _path(parts: list[Part]) -> str:
     """Key path text for a list of parts."""
     out = ""
     for part in parts:
-        out = _child_path(out, part)
+        out = child_path(out, part)
     return out
 
 
@@ -453,21 +454,35 @@ def _kind_of(data: Any) -> str:
 URDF_JOINT_KEYS = ("name", "type", "parent", "axis", "xyz", "rpy", "body")
 
 
-def _urdf_error(err: DescriptionError, native: dict[str, Any], robot_file: str, urdf_file: str) -> DescriptionError:
-    """Restate an error about the expanded data in terms of the URDF joint or the robot file key."""
+def _urdf_error(err: DescriptionError, expanded: Any, robot_file: str) -> DescriptionError:
+    """Restate an error about the expanded data in terms of the URDF joint or the robot file key.
+
+    Quoted C names in the reason become the URDF names (they differ where a URDF name is not an
+    identifier).
+    """
+    from .urdfxml import where
+
+    reason = err.reason
+    for c, name in expanded.urdf_names.items():
+        reason = reason.replace(repr(c), repr(name)) if c != name else reason
     match = re.match(r"joints\[(\d+)\](?:\.([A-Za-z_]+))?(.*)", err.key)
     if match is None:
-        return err if err.file == robot_file else DescriptionError(robot_file, err.key, err.reason)
-    name = native["joints"][int(match.group(1))]["name"]
+        return DescriptionError(robot_file, err.key, reason)
+    joint = expanded.joints[int(match.group(1))]
     key, rest = match.group(2) or "", match.group(3)
     if key in URDF_JOINT_KEYS or not key:
-        return DescriptionError(urdf_file, f"joint {name!r}" + (f" {key}{rest}" if key else ""), err.reason)
-    return DescriptionError(robot_file, f"joints.{name}.{key}{rest}", f"{err.reason} (after merging the URDF's values)")
+        head = where("joint", joint.name, joint.line)
+        return DescriptionError(expanded.urdf, head + (f" {key}{rest}" if key else ""), reason)
+    path = child_path(child_path("joints", joint.name), key) + rest
+    return DescriptionError(robot_file, path, f"{reason} (after merging the URDF's values)")
 
 
 def parse_urdf_robot(data: dict[str, Any], file: str) -> Robot:
-    """A robot file with a `urdf` key: validate it, read the URDF, validate the result."""
-    from . import urdf  # the URDF parser is only needed here
+    """A robot file with a `urdf` key: validate it, read the URDF, validate the result.
+
+    The result carries its :class:`~smcgen.description.source.Source` (URDF names, warnings).
+    """
+    from . import urdf  # the URDF reader is only needed here
 
     try:
         spec = UrdfRobot.model_validate(data)
@@ -477,16 +492,18 @@ def parse_urdf_robot(data: dict[str, Any], file: str) -> Robot:
             raise describe_validation_error(file, data, err) from None
         finally:
             _ROOT.pop()
-    native = urdf.expand(spec, file)
-    urdf_file = str(Path(spec.urdf) if Path(spec.urdf).is_absolute() else Path(file).parent / spec.urdf)
+    expanded = urdf.expand(spec, file)
     try:
-        robot = parse(native, file)
+        robot = parse(expanded.data, file)
     except DescriptionError as err:
-        raise _urdf_error(err, native, file, urdf_file) from None
+        raise _urdf_error(err, expanded, file) from None
+    robot = urdf.finish(robot, expanded)
     for joint in robot.joints:
-        own = spec.joints.get(joint.name)
-        key = f"joints.{joint.name}.actuator" if own is not None and own.actuator is not None else "default_actuator"
-        robot._actuator_keys[joint.name] = key
+        urdf_name = robot.source.urdf_name(joint.name)
+        own = spec.joints.get(urdf_name)
+        robot._joint_keys[joint.name] = child_path("joints", urdf_name)
+        if own is None or own.actuator is None:
+            robot._actuator_keys[joint.name] = "default_actuator"
     return robot
 
 
@@ -502,7 +519,7 @@ def parse(data: Any, file: str = "<robot>") -> Robot:
         robot = Robot.model_validate(data)
     except ValidationError as err:
         raise describe_validation_error(file, data, err) from None
-    robot._actuator_keys.update({j.name: f"joints[{k}].actuator" for k, j in enumerate(robot.joints)})
+    robot._joint_keys.update({j.name: f"joints[{k}]" for k, j in enumerate(robot.joints)})
     return merge_fixed(_relative_to(robot, file))
 
 
@@ -519,7 +536,8 @@ def _relative_to(robot: Robot, file: str) -> Robot:
 def load_description(path: str | Path) -> Robot:
     """Read and validate a robot YAML file.
 
-    Raises DescriptionError naming the file, the key path and the reason.
+    Raises DescriptionError naming the file, the key path and the reason. A robot read from a
+    URDF issues a DescriptionWarning per line of ``robot.source.warnings``.
     """
     file = str(path)
     try:
@@ -530,5 +548,8 @@ def load_description(path: str | Path) -> Robot:
         raise DescriptionError(file, "", f"cannot read file ({err.strerror or err})") from None
     data = read_yaml(text, file)
     if isinstance(data, dict) and "urdf" in data:
-        return parse_urdf_robot(data, file)
+        robot = parse_urdf_robot(data, file)
+        for line in robot.source.warnings:
+            warnings.warn(f"{robot.source.urdf}: {line}", DescriptionWarning, stacklevel=2)
+        return robot
     return parse(data, file)

@@ -13,6 +13,7 @@ from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, cre
 
 from ..actuators import ActuatorSchema, section_keys
 from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .source import Source
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
     Frozen, NonNegative, PerJointNonNegative, PerJointPositive, Positive, Real, Vec3,
@@ -242,21 +243,44 @@ class Robot(Frozen):
     _version = field_validator("version", mode="before")(check_version)
     _check = model_validator(mode="after")(check_robot)
     _study = model_validator(mode="after")(check_study)
-    # Where each joint's actuator is written in the robot file (name -> key path), for messages
-    # about a merged robot: set by the loader, kept by merge_fixed (see actuator_key).
+    # Set by the loader, kept by merge_fixed: where each joint (name -> key path: 'joints[3]', the
+    # file's index with fixed joints counted, or "joints.<URDF name>") and the actuators of those
+    # that do not have their own (URDF robots: 'default_actuator') are written in the robot file.
+    _joint_keys: dict[str, str] = PrivateAttr(default_factory=dict)
     _actuator_keys: dict[str, str] = PrivateAttr(default_factory=dict)
+    # Set by the loader for robots read from a URDF; not part of the format (nor of model_dump).
+    _source: Source | None = PrivateAttr(None)
+
+    @property
+    def source(self) -> Source | None:
+        """The URDF the robot was read from (its joint names, the load's warnings), else None."""
+        return self._source
+
+    def with_source(self, source: Source) -> "Robot":
+        """The same robot, read from a URDF."""
+        robot = self.model_copy()
+        robot._source = source
+        return robot
 
     @property
     def joint_names(self) -> tuple[str, ...]:
-        """Names of the moving joints: the order of q."""
-        return tuple(j.name for j in self.joints if j.type != "fixed")
+        """Names of the moving joints, in the order of q: the URDF's names for a URDF robot.
+
+        The C names (``joints[k].name``) differ from them only where a URDF name is not a C
+        identifier (docs/robot-format.md, URDF robots).
+        """
+        name = self._source.urdf_name if self._source is not None else str
+        return tuple(name(j.name) for j in self.joints if j.type != "fixed")
+
+    def joint_key(self, name: str, rest: str) -> str:
+        """The key path of a setting `rest` of joint `name` (its C name) in its file: 'joints[3].rest'
+        (the file's index, fixed joints counted), or for a URDF robot 'joints.<URDF name>.rest'."""
+        return f"{self._joint_keys[name]}.{rest}"
 
     def actuator_key(self, name: str) -> str:
-        """The key path of joint `name`'s actuator in its file: 'joints[3].actuator' (the file's index,
-        fixed joints counted), or for a URDF robot 'joints.<name>.actuator' or 'default_actuator'."""
-        if name in self._actuator_keys:
-            return self._actuator_keys[name]
-        return f"joints[{[j.name for j in self.joints].index(name)}].actuator"
+        """The key path of joint `name`'s actuator: joint_key(name, 'actuator'), or for a URDF joint
+        without its own, 'default_actuator'."""
+        return self._actuator_keys.get(name) or self.joint_key(name, "actuator")
 
 
 class LimitsOverride(Frozen):
