@@ -117,6 +117,33 @@ def test_non_finite_parameters_hold_and_recover(ctl):
                 assert ctl.status & STATUS_ERROR_MASK == 0, (name, k, bad)
 
 
+def test_block_sums_that_overflow_or_cancel_are_looked_at_closely(ctl):
+    """The step tests each block (parameters, y, ref) by one sum first: a sum that overflows on
+    finite entries must not be taken for a bad entry, and opposite infinities must not cancel."""
+    rng = np.random.default_rng(6)
+    big = 1e308 if ctl.precision == "double" else 3e38
+    defaults = ctl.params.as_dict()
+    ctl.params.K = np.full(ctl.n, big)  # the parameter sum overflows; every entry is finite
+    ctl.params.F = np.full(ctl.n, big)
+    u = ctl.step(*ordinary(ctl, rng))
+    assert not ctl.status & STATUS_BAD_PARAM and within(ctl, u)
+    ctl.params.K, ctl.params.F = defaults["K"], defaults["F"]
+    for which in ("y", "ref"):
+        y, ref = ordinary(ctl, rng)
+        (y if which == "y" else ref)[:2] = big  # the signal's sum overflows
+        u = ctl.step(y, ref)
+        assert not ctl.status & STATUS_BAD_INPUT and within(ctl, u), which
+        (y if which == "y" else ref)[:2] = (np.inf, -np.inf)  # their sum is NaN, not finite
+        u = ctl.step(y, ref)
+        assert ctl.status & STATUS_BAD_INPUT and within(ctl, u), which
+    held = ctl.step(*ordinary(ctl, rng)).copy()
+    ctl.params.K = np.full(ctl.n, np.inf)
+    ctl.params.F = np.full(ctl.n, -np.inf)
+    u = ctl.step(*ordinary(ctl, rng))
+    assert ctl.status & STATUS_BAD_PARAM and np.array_equal(u, held)
+    ctl.params.K, ctl.params.F = defaults["K"], defaults["F"]
+
+
 def test_inverted_limits_are_bad_params_and_open_limits_are_allowed(ctl):
     rng = np.random.default_rng(4)
     held = ctl.step(*ordinary(ctl, rng)).copy()

@@ -788,6 +788,55 @@ static int hydraulic_arm_finite(const hydraulic_arm_real_t v[], int size)
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int hydraulic_arm_params_sum_finite(const hydraulic_arm_real_t v[])
+{
+    hydraulic_arm_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hydraulic_arm_y_sum_finite(const hydraulic_arm_real_t v[])
+{
+    hydraulic_arm_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hydraulic_arm_ref_sum_finite(const hydraulic_arm_real_t v[])
+{
+    hydraulic_arm_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 void hydraulic_arm_params_default(hydraulic_arm_params_t *p)
 {
     memcpy(p, hydraulic_arm_defaults, sizeof(hydraulic_arm_defaults));
@@ -795,7 +844,17 @@ void hydraulic_arm_params_default(hydraulic_arm_params_t *p)
 
 int hydraulic_arm_params_check(const hydraulic_arm_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (hydraulic_arm_params_sum_finite((const hydraulic_arm_real_t *)(const void *)p)) {
+        for (i = 0; i < HYDRAULIC_ARM_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && hydraulic_arm_finite(p->lambda1, 2);
     ok = ok && hydraulic_arm_finite(p->lambda2, 2);
     ok = ok && hydraulic_arm_finite(p->F, 2);
@@ -851,7 +910,8 @@ int hydraulic_arm_step(hydraulic_arm_ctl_t *c, const hydraulic_arm_real_t y[], c
     if (!hydraulic_arm_params_check(p)) {
         status |= HYDRAULIC_ARM_STATUS_BAD_PARAM;
     }
-    if (!hydraulic_arm_finite(y, HYDRAULIC_ARM_NY) || !hydraulic_arm_finite(ref, HYDRAULIC_ARM_NREF)) {
+    if (!(hydraulic_arm_y_sum_finite(y) || hydraulic_arm_finite(y, HYDRAULIC_ARM_NY))
+        || !(hydraulic_arm_ref_sum_finite(ref) || hydraulic_arm_finite(ref, HYDRAULIC_ARM_NREF))) {
         status |= HYDRAULIC_ARM_STATUS_BAD_INPUT;
     }
     if (status == HYDRAULIC_ARM_STATUS_OK) {

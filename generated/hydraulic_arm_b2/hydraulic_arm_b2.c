@@ -562,6 +562,55 @@ static int hydraulic_arm_b2_finite(const hydraulic_arm_b2_real_t v[], int size)
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int hydraulic_arm_b2_params_sum_finite(const hydraulic_arm_b2_real_t v[])
+{
+    hydraulic_arm_b2_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_B2_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_B2_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hydraulic_arm_b2_y_sum_finite(const hydraulic_arm_b2_real_t v[])
+{
+    hydraulic_arm_b2_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_B2_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_B2_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hydraulic_arm_b2_ref_sum_finite(const hydraulic_arm_b2_real_t v[])
+{
+    hydraulic_arm_b2_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_B2_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_B2_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 void hydraulic_arm_b2_params_default(hydraulic_arm_b2_params_t *p)
 {
     memcpy(p, hydraulic_arm_b2_defaults, sizeof(hydraulic_arm_b2_defaults));
@@ -569,7 +618,17 @@ void hydraulic_arm_b2_params_default(hydraulic_arm_b2_params_t *p)
 
 int hydraulic_arm_b2_params_check(const hydraulic_arm_b2_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (hydraulic_arm_b2_params_sum_finite((const hydraulic_arm_b2_real_t *)(const void *)p)) {
+        for (i = 0; i < HYDRAULIC_ARM_B2_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && hydraulic_arm_b2_finite(p->lambda1, 2);
     ok = ok && hydraulic_arm_b2_finite(p->lambda2, 2);
     ok = ok && hydraulic_arm_b2_finite(p->F, 2);
@@ -625,7 +684,8 @@ int hydraulic_arm_b2_step(hydraulic_arm_b2_ctl_t *c, const hydraulic_arm_b2_real
     if (!hydraulic_arm_b2_params_check(p)) {
         status |= HYDRAULIC_ARM_B2_STATUS_BAD_PARAM;
     }
-    if (!hydraulic_arm_b2_finite(y, HYDRAULIC_ARM_B2_NY) || !hydraulic_arm_b2_finite(ref, HYDRAULIC_ARM_B2_NREF)) {
+    if (!(hydraulic_arm_b2_y_sum_finite(y) || hydraulic_arm_b2_finite(y, HYDRAULIC_ARM_B2_NY))
+        || !(hydraulic_arm_b2_ref_sum_finite(ref) || hydraulic_arm_b2_finite(ref, HYDRAULIC_ARM_B2_NREF))) {
         status |= HYDRAULIC_ARM_B2_STATUS_BAD_INPUT;
     }
     if (status == HYDRAULIC_ARM_B2_STATUS_OK) {

@@ -799,6 +799,55 @@ static int hydraulic_arm_observer_finite(const hydraulic_arm_observer_real_t v[]
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int hydraulic_arm_observer_params_sum_finite(const hydraulic_arm_observer_real_t v[])
+{
+    hydraulic_arm_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_OBSERVER_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_OBSERVER_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hydraulic_arm_observer_y_sum_finite(const hydraulic_arm_observer_real_t v[])
+{
+    hydraulic_arm_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_OBSERVER_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_OBSERVER_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hydraulic_arm_observer_ref_sum_finite(const hydraulic_arm_observer_real_t v[])
+{
+    hydraulic_arm_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYDRAULIC_ARM_OBSERVER_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYDRAULIC_ARM_OBSERVER_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 /* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and u held. */
 static void hydraulic_arm_observer_observer_substep(const hydraulic_arm_observer_real_t xhat[], const hydraulic_arm_observer_real_t y[], const hydraulic_arm_observer_real_t u[], const hydraulic_arm_observer_real_t lambda1[], const hydraulic_arm_observer_real_t lambda2[], const hydraulic_arm_observer_real_t F[], const hydraulic_arm_observer_real_t K[], const hydraulic_arm_observer_real_t phi[], const hydraulic_arm_observer_real_t u_min[], const hydraulic_arm_observer_real_t u_max[], const hydraulic_arm_observer_real_t Gamma1[], const hydraulic_arm_observer_real_t Gamma2[], const hydraulic_arm_observer_real_t Gamma3[], const hydraulic_arm_observer_real_t obs_lambda1[], const hydraulic_arm_observer_real_t obs_lambda2[], const hydraulic_arm_observer_real_t obs_lambda3[], const hydraulic_arm_observer_real_t obs_phi[], const hydraulic_arm_observer_real_t beta02[], const hydraulic_arm_observer_real_t k_o[], const hydraulic_arm_observer_real_t B_leak[], const hydraulic_arm_observer_real_t E0[], const hydraulic_arm_observer_real_t P_s[], const hydraulic_arm_observer_real_t A_2[], const hydraulic_arm_observer_real_t viscous[], const hydraulic_arm_observer_real_t coulomb[], const hydraulic_arm_observer_real_t armature[], const hydraulic_arm_observer_real_t mass[], const hydraulic_arm_observer_real_t com[], const hydraulic_arm_observer_real_t inertia[], const hydraulic_arm_observer_real_t gravity[], hydraulic_arm_observer_real_t xhat_next[])
 {
@@ -1254,7 +1303,17 @@ void hydraulic_arm_observer_params_default(hydraulic_arm_observer_params_t *p)
 
 int hydraulic_arm_observer_params_check(const hydraulic_arm_observer_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (hydraulic_arm_observer_params_sum_finite((const hydraulic_arm_observer_real_t *)(const void *)p)) {
+        for (i = 0; i < HYDRAULIC_ARM_OBSERVER_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && hydraulic_arm_observer_finite(p->lambda1, 2);
     ok = ok && hydraulic_arm_observer_finite(p->lambda2, 2);
     ok = ok && hydraulic_arm_observer_finite(p->F, 2);
@@ -1320,7 +1379,8 @@ int hydraulic_arm_observer_step(hydraulic_arm_observer_ctl_t *c, const hydraulic
     if (!hydraulic_arm_observer_params_check(p)) {
         status |= HYDRAULIC_ARM_OBSERVER_STATUS_BAD_PARAM;
     }
-    if (!hydraulic_arm_observer_finite(y, HYDRAULIC_ARM_OBSERVER_NY) || !hydraulic_arm_observer_finite(ref, HYDRAULIC_ARM_OBSERVER_NREF)) {
+    if (!(hydraulic_arm_observer_y_sum_finite(y) || hydraulic_arm_observer_finite(y, HYDRAULIC_ARM_OBSERVER_NY))
+        || !(hydraulic_arm_observer_ref_sum_finite(ref) || hydraulic_arm_observer_finite(ref, HYDRAULIC_ARM_OBSERVER_NREF))) {
         status |= HYDRAULIC_ARM_OBSERVER_STATUS_BAD_INPUT;
     }
     if (status == HYDRAULIC_ARM_OBSERVER_STATUS_OK && hydraulic_arm_observer_observe(c, y, &status)) {

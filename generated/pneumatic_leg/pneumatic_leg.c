@@ -701,6 +701,55 @@ static int pneumatic_leg_finite(const pneumatic_leg_real_t v[], int size)
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int pneumatic_leg_params_sum_finite(const pneumatic_leg_real_t v[])
+{
+    pneumatic_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int pneumatic_leg_y_sum_finite(const pneumatic_leg_real_t v[])
+{
+    pneumatic_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int pneumatic_leg_ref_sum_finite(const pneumatic_leg_real_t v[])
+{
+    pneumatic_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 void pneumatic_leg_params_default(pneumatic_leg_params_t *p)
 {
     memcpy(p, pneumatic_leg_defaults, sizeof(pneumatic_leg_defaults));
@@ -708,7 +757,17 @@ void pneumatic_leg_params_default(pneumatic_leg_params_t *p)
 
 int pneumatic_leg_params_check(const pneumatic_leg_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (pneumatic_leg_params_sum_finite((const pneumatic_leg_real_t *)(const void *)p)) {
+        for (i = 0; i < PNEUMATIC_LEG_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && pneumatic_leg_finite(p->lambda1, 2);
     ok = ok && pneumatic_leg_finite(p->lambda2, 2);
     ok = ok && pneumatic_leg_finite(p->F, 2);
@@ -762,7 +821,8 @@ int pneumatic_leg_step(pneumatic_leg_ctl_t *c, const pneumatic_leg_real_t y[], c
     if (!pneumatic_leg_params_check(p)) {
         status |= PNEUMATIC_LEG_STATUS_BAD_PARAM;
     }
-    if (!pneumatic_leg_finite(y, PNEUMATIC_LEG_NY) || !pneumatic_leg_finite(ref, PNEUMATIC_LEG_NREF)) {
+    if (!(pneumatic_leg_y_sum_finite(y) || pneumatic_leg_finite(y, PNEUMATIC_LEG_NY))
+        || !(pneumatic_leg_ref_sum_finite(ref) || pneumatic_leg_finite(ref, PNEUMATIC_LEG_NREF))) {
         status |= PNEUMATIC_LEG_STATUS_BAD_INPUT;
     }
     if (status == PNEUMATIC_LEG_STATUS_OK) {

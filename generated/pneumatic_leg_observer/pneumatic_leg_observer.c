@@ -712,6 +712,55 @@ static int pneumatic_leg_observer_finite(const pneumatic_leg_observer_real_t v[]
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int pneumatic_leg_observer_params_sum_finite(const pneumatic_leg_observer_real_t v[])
+{
+    pneumatic_leg_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_OBSERVER_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_OBSERVER_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int pneumatic_leg_observer_y_sum_finite(const pneumatic_leg_observer_real_t v[])
+{
+    pneumatic_leg_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_OBSERVER_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_OBSERVER_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int pneumatic_leg_observer_ref_sum_finite(const pneumatic_leg_observer_real_t v[])
+{
+    pneumatic_leg_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_OBSERVER_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_OBSERVER_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 /* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and u held. */
 static void pneumatic_leg_observer_observer_substep(const pneumatic_leg_observer_real_t xhat[], const pneumatic_leg_observer_real_t y[], const pneumatic_leg_observer_real_t u[], const pneumatic_leg_observer_real_t lambda1[], const pneumatic_leg_observer_real_t lambda2[], const pneumatic_leg_observer_real_t F[], const pneumatic_leg_observer_real_t K[], const pneumatic_leg_observer_real_t phi[], const pneumatic_leg_observer_real_t u_min[], const pneumatic_leg_observer_real_t u_max[], const pneumatic_leg_observer_real_t Gamma1[], const pneumatic_leg_observer_real_t Gamma2[], const pneumatic_leg_observer_real_t Gamma3[], const pneumatic_leg_observer_real_t obs_lambda1[], const pneumatic_leg_observer_real_t obs_lambda2[], const pneumatic_leg_observer_real_t obs_lambda3[], const pneumatic_leg_observer_real_t obs_phi[], const pneumatic_leg_observer_real_t beta02[], const pneumatic_leg_observer_real_t J[], const pneumatic_leg_observer_real_t B[], const pneumatic_leg_observer_real_t E[], const pneumatic_leg_observer_real_t viscous[], const pneumatic_leg_observer_real_t coulomb[], const pneumatic_leg_observer_real_t armature[], const pneumatic_leg_observer_real_t mass[], const pneumatic_leg_observer_real_t com[], const pneumatic_leg_observer_real_t inertia[], const pneumatic_leg_observer_real_t gravity[], pneumatic_leg_observer_real_t xhat_next[])
 {
@@ -1095,7 +1144,17 @@ void pneumatic_leg_observer_params_default(pneumatic_leg_observer_params_t *p)
 
 int pneumatic_leg_observer_params_check(const pneumatic_leg_observer_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (pneumatic_leg_observer_params_sum_finite((const pneumatic_leg_observer_real_t *)(const void *)p)) {
+        for (i = 0; i < PNEUMATIC_LEG_OBSERVER_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && pneumatic_leg_observer_finite(p->lambda1, 2);
     ok = ok && pneumatic_leg_observer_finite(p->lambda2, 2);
     ok = ok && pneumatic_leg_observer_finite(p->F, 2);
@@ -1159,7 +1218,8 @@ int pneumatic_leg_observer_step(pneumatic_leg_observer_ctl_t *c, const pneumatic
     if (!pneumatic_leg_observer_params_check(p)) {
         status |= PNEUMATIC_LEG_OBSERVER_STATUS_BAD_PARAM;
     }
-    if (!pneumatic_leg_observer_finite(y, PNEUMATIC_LEG_OBSERVER_NY) || !pneumatic_leg_observer_finite(ref, PNEUMATIC_LEG_OBSERVER_NREF)) {
+    if (!(pneumatic_leg_observer_y_sum_finite(y) || pneumatic_leg_observer_finite(y, PNEUMATIC_LEG_OBSERVER_NY))
+        || !(pneumatic_leg_observer_ref_sum_finite(ref) || pneumatic_leg_observer_finite(ref, PNEUMATIC_LEG_OBSERVER_NREF))) {
         status |= PNEUMATIC_LEG_OBSERVER_STATUS_BAD_INPUT;
     }
     if (status == PNEUMATIC_LEG_OBSERVER_STATUS_OK && pneumatic_leg_observer_observe(c, y, &status)) {

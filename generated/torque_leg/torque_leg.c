@@ -634,6 +634,55 @@ static int torque_leg_finite(const torque_leg_real_t v[], int size)
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int torque_leg_params_sum_finite(const torque_leg_real_t v[])
+{
+    torque_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= TORQUE_LEG_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < TORQUE_LEG_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int torque_leg_y_sum_finite(const torque_leg_real_t v[])
+{
+    torque_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= TORQUE_LEG_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < TORQUE_LEG_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int torque_leg_ref_sum_finite(const torque_leg_real_t v[])
+{
+    torque_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= TORQUE_LEG_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < TORQUE_LEG_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 void torque_leg_params_default(torque_leg_params_t *p)
 {
     memcpy(p, torque_leg_defaults, sizeof(torque_leg_defaults));
@@ -641,7 +690,17 @@ void torque_leg_params_default(torque_leg_params_t *p)
 
 int torque_leg_params_check(const torque_leg_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (torque_leg_params_sum_finite((const torque_leg_real_t *)(const void *)p)) {
+        for (i = 0; i < TORQUE_LEG_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && torque_leg_finite(p->lambda, 2);
     ok = ok && torque_leg_finite(p->F, 2);
     ok = ok && torque_leg_finite(p->K, 2);
@@ -691,7 +750,8 @@ int torque_leg_step(torque_leg_ctl_t *c, const torque_leg_real_t y[], const torq
     if (!torque_leg_params_check(p)) {
         status |= TORQUE_LEG_STATUS_BAD_PARAM;
     }
-    if (!torque_leg_finite(y, TORQUE_LEG_NY) || !torque_leg_finite(ref, TORQUE_LEG_NREF)) {
+    if (!(torque_leg_y_sum_finite(y) || torque_leg_finite(y, TORQUE_LEG_NY))
+        || !(torque_leg_ref_sum_finite(ref) || torque_leg_finite(ref, TORQUE_LEG_NREF))) {
         status |= TORQUE_LEG_STATUS_BAD_INPUT;
     }
     if (status == TORQUE_LEG_STATUS_OK) {

@@ -9266,6 +9266,55 @@ static int ur5_pneumatic_finite(const ur5_pneumatic_real_t v[], int size)
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int ur5_pneumatic_params_sum_finite(const ur5_pneumatic_real_t v[])
+{
+    ur5_pneumatic_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= UR5_PNEUMATIC_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < UR5_PNEUMATIC_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int ur5_pneumatic_y_sum_finite(const ur5_pneumatic_real_t v[])
+{
+    ur5_pneumatic_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= UR5_PNEUMATIC_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < UR5_PNEUMATIC_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int ur5_pneumatic_ref_sum_finite(const ur5_pneumatic_real_t v[])
+{
+    ur5_pneumatic_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= UR5_PNEUMATIC_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < UR5_PNEUMATIC_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 void ur5_pneumatic_params_default(ur5_pneumatic_params_t *p)
 {
     memcpy(p, ur5_pneumatic_defaults, sizeof(ur5_pneumatic_defaults));
@@ -9273,7 +9322,17 @@ void ur5_pneumatic_params_default(ur5_pneumatic_params_t *p)
 
 int ur5_pneumatic_params_check(const ur5_pneumatic_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (ur5_pneumatic_params_sum_finite((const ur5_pneumatic_real_t *)(const void *)p)) {
+        for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && ur5_pneumatic_finite(p->lambda1, 6);
     ok = ok && ur5_pneumatic_finite(p->lambda2, 6);
     ok = ok && ur5_pneumatic_finite(p->F, 6);
@@ -9327,7 +9386,8 @@ int ur5_pneumatic_step(ur5_pneumatic_ctl_t *c, const ur5_pneumatic_real_t y[], c
     if (!ur5_pneumatic_params_check(p)) {
         status |= UR5_PNEUMATIC_STATUS_BAD_PARAM;
     }
-    if (!ur5_pneumatic_finite(y, UR5_PNEUMATIC_NY) || !ur5_pneumatic_finite(ref, UR5_PNEUMATIC_NREF)) {
+    if (!(ur5_pneumatic_y_sum_finite(y) || ur5_pneumatic_finite(y, UR5_PNEUMATIC_NY))
+        || !(ur5_pneumatic_ref_sum_finite(ref) || ur5_pneumatic_finite(ref, UR5_PNEUMATIC_NREF))) {
         status |= UR5_PNEUMATIC_STATUS_BAD_INPUT;
     }
     if (status == UR5_PNEUMATIC_STATUS_OK) {

@@ -9284,6 +9284,55 @@ static int ur5_pneumatic_observer_finite(const ur5_pneumatic_observer_real_t v[]
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int ur5_pneumatic_observer_params_sum_finite(const ur5_pneumatic_observer_real_t v[])
+{
+    ur5_pneumatic_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= UR5_PNEUMATIC_OBSERVER_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < UR5_PNEUMATIC_OBSERVER_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int ur5_pneumatic_observer_y_sum_finite(const ur5_pneumatic_observer_real_t v[])
+{
+    ur5_pneumatic_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= UR5_PNEUMATIC_OBSERVER_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < UR5_PNEUMATIC_OBSERVER_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int ur5_pneumatic_observer_ref_sum_finite(const ur5_pneumatic_observer_real_t v[])
+{
+    ur5_pneumatic_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= UR5_PNEUMATIC_OBSERVER_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < UR5_PNEUMATIC_OBSERVER_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 /* Observer: one classical Runge-Kutta (RK4) sub-step of 0.001 s of (0.4.2), y and u held. */
 static void ur5_pneumatic_observer_observer_substep(const ur5_pneumatic_observer_real_t xhat[], const ur5_pneumatic_observer_real_t y[], const ur5_pneumatic_observer_real_t u[], const ur5_pneumatic_observer_real_t lambda1[], const ur5_pneumatic_observer_real_t lambda2[], const ur5_pneumatic_observer_real_t F[], const ur5_pneumatic_observer_real_t K[], const ur5_pneumatic_observer_real_t phi[], const ur5_pneumatic_observer_real_t u_min[], const ur5_pneumatic_observer_real_t u_max[], const ur5_pneumatic_observer_real_t Gamma1[], const ur5_pneumatic_observer_real_t Gamma2[], const ur5_pneumatic_observer_real_t Gamma3[], const ur5_pneumatic_observer_real_t obs_lambda1[], const ur5_pneumatic_observer_real_t obs_lambda2[], const ur5_pneumatic_observer_real_t obs_lambda3[], const ur5_pneumatic_observer_real_t obs_phi[], const ur5_pneumatic_observer_real_t beta02[], const ur5_pneumatic_observer_real_t J[], const ur5_pneumatic_observer_real_t B[], const ur5_pneumatic_observer_real_t E[], const ur5_pneumatic_observer_real_t viscous[], const ur5_pneumatic_observer_real_t coulomb[], const ur5_pneumatic_observer_real_t armature[], const ur5_pneumatic_observer_real_t mass[], const ur5_pneumatic_observer_real_t com[], const ur5_pneumatic_observer_real_t inertia[], const ur5_pneumatic_observer_real_t gravity[], ur5_pneumatic_observer_real_t xhat_next[])
 {
@@ -22275,7 +22324,17 @@ void ur5_pneumatic_observer_params_default(ur5_pneumatic_observer_params_t *p)
 
 int ur5_pneumatic_observer_params_check(const ur5_pneumatic_observer_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (ur5_pneumatic_observer_params_sum_finite((const ur5_pneumatic_observer_real_t *)(const void *)p)) {
+        for (i = 0; i < UR5_PNEUMATIC_OBSERVER_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && ur5_pneumatic_observer_finite(p->lambda1, 6);
     ok = ok && ur5_pneumatic_observer_finite(p->lambda2, 6);
     ok = ok && ur5_pneumatic_observer_finite(p->F, 6);
@@ -22339,7 +22398,8 @@ int ur5_pneumatic_observer_step(ur5_pneumatic_observer_ctl_t *c, const ur5_pneum
     if (!ur5_pneumatic_observer_params_check(p)) {
         status |= UR5_PNEUMATIC_OBSERVER_STATUS_BAD_PARAM;
     }
-    if (!ur5_pneumatic_observer_finite(y, UR5_PNEUMATIC_OBSERVER_NY) || !ur5_pneumatic_observer_finite(ref, UR5_PNEUMATIC_OBSERVER_NREF)) {
+    if (!(ur5_pneumatic_observer_y_sum_finite(y) || ur5_pneumatic_observer_finite(y, UR5_PNEUMATIC_OBSERVER_NY))
+        || !(ur5_pneumatic_observer_ref_sum_finite(ref) || ur5_pneumatic_observer_finite(ref, UR5_PNEUMATIC_OBSERVER_NREF))) {
         status |= UR5_PNEUMATIC_OBSERVER_STATUS_BAD_INPUT;
     }
     if (status == UR5_PNEUMATIC_OBSERVER_STATUS_OK && ur5_pneumatic_observer_observe(c, y, &status)) {
