@@ -111,10 +111,11 @@ def write_model(urdf: Path, path: Path) -> list[str] | None:
 
 
 def pinocchio_ns(exe: Path, urdf: Path, work: Path, reps: int = 2000, rounds: int = 200) -> dict | None:
-    """Pinocchio's crba, Coriolis matrix and gravity on a URDF, ns per call (None: joints unsupported)."""
+    """Pinocchio's crba, Coriolis matrix, gravity (and their total) and computeRNEADerivatives on a URDF,
+    ns per call (None: joints unsupported)."""
     spec = work / f"{urdf.stem}.pin.txt"
     if write_model(urdf, spec) is None:
         return None
     out = subprocess.run([str(exe), str(spec), str(reps), str(rounds)], check=True, capture_output=True,
                          text=True).stdout.split()
-    return dict(zip(("crba_ns", "coriolis_ns", "gravity_ns", "total_ns"), map(float, out)))
+    return dict(zip(("crba_ns", "coriolis_ns", "gravity_ns", "total_ns", "rnea_derivatives_ns"), map(float, out)))

@@ -35,6 +35,12 @@ VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
 OBSERVER_VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
     "pneumatic_leg_observer-rk4": ("pneumatic_leg_observer", {"observer": {"method": "rk4", "substeps": 2}}),
     "pneumatic_leg_observer-euler1": ("pneumatic_leg_observer", {"observer": {"substeps": 1}}),
+    # f4-hat at every sub-step (observer.f4: substep), as (0.4.2) is written; the default holds it a sample.
+    "pneumatic_leg_observer-substep": ("pneumatic_leg_observer", {"observer": {"f4": "substep"}}),
+    "pneumatic_leg_observer-formula-substep": (
+        "pneumatic_leg_observer",
+        {"observer": {"lambda3": {"Q": [40, 60]}, "beta02": 0.3, "switching": "sign", "f4": "substep"}},
+    ),
     "pneumatic_leg_observer-formula": (
         "pneumatic_leg_observer", {"observer": {"lambda3": {"Q": [40, 60]}, "beta02": 0.3, "switching": "sign"}}
     ),

@@ -96,10 +96,12 @@ def test_simulate_equals_independent_loop(builds):
 
 
 @pytest.mark.slow
-def test_scenario_A2(builds, record_property):
-    """Prototype: 1.4 % / 1.3 %; observer <= 0.17 % and <= 1.5 %; mean |di| 0.008 / 0.006 mA."""
-    traj = run_a2(builds)
-    m, pos, vel = figures("A2", traj, record_property)
+@pytest.mark.parametrize("name", [NAME, f"{NAME}-substep"])
+def test_scenario_A2(builds, record_property, name):
+    """Prototype: 1.4 % / 1.3 %; observer <= 0.17 % and <= 1.5 %; mean |di| 0.008 / 0.006 mA.
+    Both places of f4-hat (observer.f4): held over the sample (the default) and at every sub-step."""
+    traj = run_a2(builds, name=name)
+    m, pos, vel = figures(f"A2 ({builds.controller(name).observer['f4']})", traj, record_property)
     assert np.all(m.max_error <= 0.02 * AMPLITUDE)
     assert np.all(pos <= 0.005 * AMPLITUDE)
     assert np.all(vel <= 0.03 * PEAK_VELOCITY)

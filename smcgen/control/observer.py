@@ -15,11 +15,19 @@ observer's structure options. Lambda3-o is a constant diagonal, or the formula
 Sampled (§4): at sample k the observer is integrated over [t_{k-1}, t_k] with y_k and u_{k-1}
 held, by `substeps` fixed steps of explicit Euler or RK4. One such sub-step is one CasADi
 function here; the C step loops over it.
+
+Where f4-hat is evaluated (`observer.f4`): `sample` (the default) evaluates the model part once per
+sample, at the estimate the interval starts from, and holds it over the sub-steps, which then only
+integrate the cheap injection terms; with the Lambda3-o formula the matrix
+M-hat^-1 (dM-hat/dt + C-hat + B-hat M-hat) is held likewise and applied to each sub-step's w.
+`substep` evaluates f4-hat at every sub-step (and RK4 stage), as (0.4.2) is written. M-hat is
+solved by LDL^T (symmetric positive definite, no square roots) either way.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import casadi as ca
 
@@ -27,6 +35,7 @@ from ..actuators import constant_gain, input_gain, third_order_be
 from ..description import Robot
 from ..description.schema import Nominal
 from ..model.kinematics import Kinematics
+from ..model.plant import spd_solve
 from .law import NominalModel, switch
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
 
@@ -35,18 +44,28 @@ from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
 class ObserverFunctions:
     """The observer as CasADi functions; every one takes the parameter fields after its signals.
 
-    rhs: (xhat (3n,), y (n,), u (n,), *params) -> xhat_dot (3n,)
-    substep: (xhat (3n,), y (n,), u (n,), *params) -> xhat after one sub-step of h (3n,)
+    rhs: (xhat (3n,), y (n,), u (n,), *params) -> xhat_dot (3n,), f4-hat evaluated at xhat
+    substep: f4 "substep": (xhat (3n,), y (n,), u (n,), *params) -> xhat after one sub-step of h (3n,);
+        f4 "sample": (xhat (3n,), y (n,), held (nheld,), *params) -> the same with the model part held
+    model: f4 "sample" only: (xhat (3n,), u (n,), *params) -> held (nheld,), f4-hat at xhat and, with
+        the Lambda3-o formula, M-hat^-1 (dM-hat/dt + C-hat + B-hat M-hat) (n, n) row-major after it
     """
 
     rhs: ca.Function
     substep: ca.Function
+    model: ca.Function | None
     layout: ParamLayout
     n: int
     method: str
     substeps: int
     h: float  # sub-step [s] = sample_time / substeps
     lambda3_formula: bool
+    f4: str  # "sample" or "substep"
+
+    @property
+    def nheld(self) -> int:
+        """Reals the model part holds over a sample: f4-hat (n,), and the formula's (n, n)."""
+        return self.n + (self.n * self.n if self.lambda3_formula else 0)
 
 
 def observer_nominal(robot: Robot) -> Nominal:
@@ -75,10 +94,15 @@ def _mass_matrix(model: NominalModel) -> ca.SX:
     return model.rec.mass_matrix(model.q)
 
 
-def _rhs(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, y: ca.SX, u: ca.SX) -> ca.SX:
-    """x-hat_dot (3n,) of (0.4.2) for held y (n,) and command u (n,)."""
-    obs, n = robot.controller.observer, kin.n
-    assert obs is not None
+def _model_part(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, u: ca.SX,
+                w: ca.SX | None) -> tuple[ca.SX, ca.SX | None]:
+    """f4-hat (n,) at x-hat for command u (n,), and the formula's matrix (n, n) or None.
+
+    With the Lambda3-o formula, Lambda3-o sw = Q w - M^-1 (dM/dt + C + B M) w: given w (n,) its
+    matrix part is folded into the one solve with f4-hat (and None is returned); with w None it is
+    returned as the matrix M^-1 (dM/dt + C + B M), for a caller that holds it over a sample.
+    """
+    n = kin.n
     x1, x2, x3 = xhat[:n], xhat[n : 2 * n], xhat[2 * n :]
     seen = _observer_robot(robot)
     # f4-hat uses estimated states only (§4: read x2-hat where the chapter writes x2).
@@ -91,24 +115,34 @@ def _rhs(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, y: ca.
         gain = constant_gain(seen, vals)
     else:
         gain = input_gain(seen, vals, x1, model.tau_hat(), ca.sign(u))
+    torque_rate = gain * u - rate
+    m_hat = _mass_matrix(model)
+    if "obs_Q" not in f:
+        return spd_solve(m_hat, torque_rate), None
+    if w is not None:
+        return spd_solve(m_hat, torque_rate + model.m_dot(w) + model.c(w) + b * model.m(w)), None
+    v = ca.SX.sym("v", n)  # the products are linear in v: their Jacobian is the matrix
+    mat = ca.jacobian(model.m_dot(v) + model.c(v) + b * model.m(v), v)
+    cols = [spd_solve(m_hat, mat[:, j]) for j in range(n)]
+    return spd_solve(m_hat, torque_rate), ca.horzcat(*cols)
+
+
+def _rhs(robot: Robot, f: dict[str, ca.SX], xhat: ca.SX, y: ca.SX, f4_of: Callable[[ca.SX], ca.SX]) -> ca.SX:
+    """x-hat_dot (3n,) of (0.4.2) for held y (n,); f4_of(w) gives f4-hat (n,), the formula's w-terms included."""
+    obs, n = robot.controller.observer, y.shape[0]
+    assert obs is not None
+    x1, x2, x3 = xhat[:n], xhat[n : 2 * n], xhat[2 * n :]
     x1t = x1 - y
     sw = switch(x1t, f["obs_phi"], obs.switching)
     w = f["obs_lambda2"] * sw
-    torque_rate = gain * u - rate
-    if "obs_Q" in f:
-        # Lambda3-o sw = Q w - M^-1 (dM/dt + C + B M) w: folded into the one solve with f4-hat.
-        lam3_sw = f["obs_Q"] * w
-        torque_rate += model.m_dot(w) + model.c(w) + b * model.m(w)
-    else:
-        lam3_sw = f["obs_lambda3"] * sw
-    f4 = ca.solve(_mass_matrix(model), torque_rate)
+    lam3_sw = f["obs_Q"] * w if "obs_Q" in f else f["obs_lambda3"] * sw
     norm = ca.norm_2(w)
     # v only adds gain on sw(x1-tilde); at x1-tilde = 0 it is 0 (w = 0), never 0/0.
     v = -f["beta02"] * w / (norm + (norm == 0))
     return ca.vertcat(
         -f["Gamma1"] * x1t + x2 - f["obs_lambda1"] * sw,
         -f["Gamma2"] * x1t + x3 - w,
-        -f["Gamma3"] * x1t + f4 - lam3_sw + v,
+        -f["Gamma3"] * x1t + f4_of(w) - lam3_sw + v,
     )
 
 
@@ -134,12 +168,34 @@ def build_observer(robot: Robot, kin: Kinematics) -> ObserverFunctions:
     xhat, y, u = ca.SX.sym("xhat", 3 * n), ca.SX.sym("y", n), ca.SX.sym("u", n)
     params = [f[k] for k in names]
     ins, in_names = [xhat, y, u, *params], ["xhat", "y", "u", *names]
-    rhs = ca.Function("observer_rhs", ins, [_rhs(robot, kin, f, xhat, y, u)], in_names, ["xhat_dot"], {"cse": True})
+    opts = {"cse": True}
+
+    def f4_at(x: ca.SX) -> Callable[[ca.SX], ca.SX]:
+        return lambda w: _model_part(robot, kin, f, x, u, w)[0]
+
+    rhs = ca.Function("observer_rhs", ins, [_rhs(robot, f, xhat, y, f4_at(xhat))], in_names, ["xhat_dot"], opts)
     h = robot.controller.sample_time / obs.substeps
-    nxt = _substep(obs.method, rhs, xhat, [y, u, *params], h)
-    # Calling an SX function on SX inlines it: one flat, CSE'd expression, straight-line in C.
-    sub = ca.Function("observer_substep", ins, [nxt], in_names, ["xhat_next"], {"cse": True})
+    formula = "obs_Q" in f
+    model = None
+    if obs.f4 == "substep":
+        # Calling an SX function on SX inlines it: one flat, CSE'd expression, straight-line in C.
+        nxt = _substep(obs.method, rhs, xhat, [y, u, *params], h)
+        sub = ca.Function("observer_substep", ins, [nxt], in_names, ["xhat_next"], opts)
+    else:
+        f4, mat = _model_part(robot, kin, f, xhat, u, None)
+        out = f4 if mat is None else ca.vertcat(f4, ca.vec(mat.T))  # the matrix row-major
+        model = ca.Function("observer_model", [xhat, u, *params], [out], ["xhat", "u", *names], ["held"], opts)
+        held = ca.SX.sym("held", out.shape[0])
+        f4_held, mat_held = held[:n], (ca.reshape(held[n:], n, n).T if formula else None)
+
+        def f4_of(w: ca.SX) -> ca.SX:
+            return f4_held if mat_held is None else f4_held + ca.mtimes(mat_held, w)
+
+        cheap = ca.Function("observer_injection", [xhat, y, held, *params], [_rhs(robot, f, xhat, y, f4_of)], opts)
+        nxt = _substep(obs.method, cheap, xhat, [y, held, *params], h)
+        sub = ca.Function("observer_substep", [xhat, y, held, *params], [nxt], ["xhat", "y", "held", *names],
+                          ["xhat_next"], opts)
     return ObserverFunctions(
-        rhs=rhs, substep=sub, layout=layout, n=n, method=obs.method, substeps=obs.substeps, h=h,
-        lambda3_formula="obs_Q" in f,
+        rhs=rhs, substep=sub, model=model, layout=layout, n=n, method=obs.method, substeps=obs.substeps, h=h,
+        lambda3_formula=formula, f4=obs.f4,
     )

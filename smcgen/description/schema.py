@@ -194,6 +194,10 @@ class Observer(Frozen):
     substeps: Annotated[int, Strict(), Field(ge=1, le=1000)] = Field(
         10, description="fixed sub-steps per sample period"
     )
+    f4: Literal["sample", "substep"] = Field(
+        "sample", description="sample: the model part f4-hat once per sample, held over the sub-steps; "
+        "substep: at every sub-step (and RK4 stage)",
+    )
     nominal: ObserverNominal = Field(ObserverNominal(), description="structure of f4-hat")
 
 

@@ -113,6 +113,11 @@ class ObserverContext:
     substep: str  # the sub-step function's C
     substep_name: str
     substep_locals: int
+    f4: str  # "sample": the model part once per sample; "substep": f4-hat in every sub-step
+    model: str  # the model part's C ("" with f4 "substep")
+    model_name: str
+    model_locals: int
+    nheld: int  # reals the model part holds over the sample
 
 
 @dataclass(frozen=True)
@@ -226,8 +231,10 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
     obs = plan.observer
     if obs is None:
         return None
+    model = obs.model
     return ObserverContext(obs.nx, obs.substeps, METHOD_DOCS[obs.method], repr(obs.h), obs.substep.text,
-                           obs.substep.name, obs.substep.locals)
+                           obs.substep.name, obs.substep.locals, obs.f4, model.text if model else "",
+                           model.name if model else "", model.locals if model else 0, obs.nheld)
 
 
 def plant_context(plan: EmitPlan) -> PlantContext | None:

@@ -60,6 +60,8 @@ def _observer(plan: EmitPlan) -> dict[str, Any] | None:
         "substep_time": obs.h,
         "lambda3": obs.lambda3,
         "substep_function": {"c_name": obs.substep.name, "operations": obs.substep.operations},
+        "f4": obs.f4,
+        **({"model_function": {"c_name": obs.model.name, "operations": obs.model.operations}} if obs.model else {}),
         "measured": ["q"],
     }
 

@@ -83,23 +83,32 @@ class EmitPlan:
 
 @dataclass(frozen=True)
 class ObserverPlan:
-    """The observer's part of the C: one sub-step function, looped `substeps` times per sample."""
+    """The observer's part of the C: one sub-step function, looped `substeps` times per sample,
+    after the model part once per sample when f4 is "sample"."""
 
     nx: int  # 3n: (q, qd, qdd)-hat
     substeps: int
     method: str
     h: float  # sub-step [s]
-    substep: CFunction  # (xhat, y, u, *params) -> xhat_next
+    substep: CFunction  # (xhat, y, u or held, *params) -> xhat_next
     lambda3: str  # "constant" or "formula"
+    f4: str  # "sample" or "substep"
+    model: CFunction | None  # f4 "sample": (xhat, u, *params) -> held
+    nheld: int  # reals of held (0 without a model part)
 
 
 def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
-    in_names = ["xhat", "y", "u", *(f.name for f in obs.layout.fields)]
-    c = emit_function(
-        obs.substep, naming.symbol(robot.name, "observer_substep"), in_names, ["xhat_next"], prec,
-        real=naming.symbol(robot.name, "real_t"),
-    )
-    return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant")
+    names = [f.name for f in obs.layout.fields]
+    real = naming.symbol(robot.name, "real_t")
+    held = "u" if obs.model is None else "held"
+    c = emit_function(obs.substep, naming.symbol(robot.name, "observer_substep"), ["xhat", "y", held, *names],
+                      ["xhat_next"], prec, real=real)
+    model = None
+    if obs.model is not None:
+        model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
+                              ["held"], prec, real=real)
+    return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant",
+                        obs.f4, model, obs.nheld if model is not None else 0)
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
