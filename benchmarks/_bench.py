@@ -120,10 +120,11 @@ def robot_macros(robot: str) -> list[str]:
 
 def compile_driver(driver: str, folder: Path, robot: str, exe: Path, cflags: Sequence[str],
                    defines: Sequence[str] = (), sources: Sequence[Path] | None = None) -> Path:
-    """drivers/<driver> linked with the generated core of `folder` (or `sources`) into exe."""
+    """drivers/<driver> linked with the generated core of `folder` (controller and model functions, or
+    `sources`) into exe."""
     from smcgen import naming
 
-    srcs = [Path(folder) / naming.files(robot).source] if sources is None else list(sources)
+    srcs = [Path(folder) / s for s in naming.files(robot).core_sources] if sources is None else list(sources)
     cmd = [compiler(), *cflags, f"-I{folder}", *robot_macros(robot), *defines, DRIVERS / driver, *srcs, "-lm",
            "-o", exe]
     run(cmd)

@@ -139,14 +139,15 @@ def measure(data: dict, kind: str, work: Path, cc: str, cflags: list[str], reps:
     t2 = time.perf_counter()
     write_files(files, folder)
     t3 = time.perf_counter()
-    source = naming.files(robot.name).source
-    subprocess.run([cc, "-std=c99", "-O2", "-c", str(folder / source), "-o", str(folder / "core.o")], check=True)
+    sources = naming.files(robot.name).core_sources
+    for k, src in enumerate(sources):  # one after the other: the CPU time of the compile
+        subprocess.run([cc, "-std=c99", "-O2", "-c", str(folder / src), "-o", str(folder / f"core{k}.o")], check=True)
     t4 = time.perf_counter()
     ops = {f.quantity: f.c.operations for f in plan.model}
     ops["law"] = plan.law.operations
     res = {
         "robot": robot.name, "kind": kind, "n": robot.n, "ops": {k: ops[k] for k in FUNCTIONS},
-        "c_lines": files[source].count("\n"),
+        "c_lines": sum(files[src].count("\n") for src in sources),
         "derive_s": t1 - t0, "emit_s": t2 - t1, "compile_s": t4 - t3,
     }
     res.update(c_timing(folder, robot.name, cflags, reps, rounds))

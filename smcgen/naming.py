@@ -10,7 +10,10 @@ from dataclasses import dataclass
 
 # The files of a generated folder.
 HEADER = "{robot}.h"  # the real-time core: API, params struct, model functions
-SOURCE = "{robot}.c"
+SOURCE = "{robot}.c"  # the controller: params, init/reset/step, the law (and the observer)
+MODEL_SOURCE = "{robot}_{quantity}.c"  # one model function a file, named as its C symbol
+# The model functions, in emission order (model/robot.py MODEL_FUNCTIONS has their arguments).
+MODEL_QUANTITIES = ("M", "C", "G", "Fv", "Mdot", "Cdot", "Gdot", "Fvdot", "nle", "tau")
 BINDING = "{robot}_py.c"  # the CPython extension of the same C
 PLANT_HEADER = "{robot}_plant.h"  # the true plant, for closed-loop simulation (not in the library)
 PLANT_SOURCE = "{robot}_plant.c"
@@ -40,6 +43,12 @@ class Files:
     cmake: str
     makefile: str
     manifest: str
+    model_sources: tuple[str, ...]  # one translation unit per model function
+
+    @property
+    def core_sources(self) -> tuple[str, ...]:
+        """The C files of the real-time core (the static library): the controller, then the model."""
+        return (self.source, *self.model_sources)
 
     @property
     def simulation(self) -> tuple[str, ...]:
@@ -60,7 +69,13 @@ def files(robot: str) -> Files:
         header=name(HEADER), source=name(SOURCE), binding=name(BINDING), plant_header=name(PLANT_HEADER),
         plant_source=name(PLANT_SOURCE), batch_header=name(BATCH_HEADER), batch_source=name(BATCH_SOURCE),
         example=name(EXAMPLE), cmake=name(CMAKE), makefile=name(MAKEFILE), manifest=name(MANIFEST),
+        model_sources=tuple(model_source(robot, q) for q in MODEL_QUANTITIES),
     )
+
+
+def model_source(robot: str, quantity: str) -> str:
+    """The file of one model function, e.g. ('leg', 'M') -> 'leg_M.c'."""
+    return MODEL_SOURCE.format(robot=robot, quantity=quantity)
 
 
 def symbol(robot: str, quantity: str) -> str:

@@ -65,9 +65,10 @@ def robot_name(folder: Path) -> str:
 
 
 def core_sources(folder: Path) -> list[Path]:
-    """The generated C files: core, plant, batch driver, example loop (not the Python binding)."""
+    """The generated C files: core (controller and model functions), plant, batch driver, example
+    loop (not the Python binding)."""
     files = naming.files(robot_name(folder))
-    names = [files.source, files.plant_source, files.batch_source, files.example]
+    names = [*files.core_sources, files.plant_source, files.batch_source, files.example]
     return [Path(folder) / n for n in names if (Path(folder) / n).exists()]
 
 
@@ -91,7 +92,7 @@ def build_driver(folder: Path, driver: str, exe: Path, flags: list[str], cc: str
     """Compile tests/c/<driver> against a generated folder's core (and plant + batch files)."""
     name = robot_name(folder)
     files = naming.files(name)
-    srcs = sources if sources is not None else [Path(folder) / files.source]
+    srcs = sources if sources is not None else [Path(folder) / s for s in files.core_sources]
     macros = robot_macros(name)
     if batch:
         srcs = [*srcs, Path(folder) / files.plant_source, Path(folder) / files.batch_source]

@@ -61,16 +61,17 @@ def test_build_is_deterministic(builds, tmp_path):
 @pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_core_compiles_warning_free(builds, name, tmp_path):
     folder = builds.controller(name).folder
-    cmd = ["gcc", *STRICT_FLAGS, "-O2", "-c", str(folder / naming.files(name).source), "-o", str(tmp_path / "core.o")]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    for src in naming.files(name).core_sources:
+        cmd = ["gcc", *STRICT_FLAGS, "-O2", "-c", str(folder / src), "-o", str(tmp_path / "core.o")]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        assert proc.returncode == 0 and proc.stderr == "", (src, proc.stderr)
 
 
 @pytest.mark.parametrize("name", sorted(FULL_STATE))
 def test_no_dynamic_memory_or_writable_globals(builds, name):
     folder = builds.controller(name).folder
     files = naming.files(name)
-    text = (folder / files.source).read_text() + (folder / files.header).read_text()
+    text = "".join((folder / f).read_text() for f in (*files.core_sources, files.header))
     assert not re.search(r"\b(malloc|calloc|realloc|free|alloca)\s*\(", text)
     # File-scope objects must be const; function definitions and typedefs are fine.
     for line in text.splitlines():

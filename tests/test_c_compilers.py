@@ -11,6 +11,7 @@ batch simulator <robot>_plant.c, <robot>_batch.c and example_main.c; not the Pyt
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 from c_support import STRICT, check, core_sources, float_controller, require, robot_name, run
@@ -42,7 +43,7 @@ def test_strict_flags_no_warning(builds, tmp_path_factory, tmp_path, cc, name, p
     compiler = require(cc)
     folder = folder_of(builds, tmp_path_factory, name, precision)
     sources = core_sources(folder)
-    assert {p.name for p in sources} >= {naming.files(name).source, naming.EXAMPLE}
+    assert {p.name for p in sources} >= {*naming.files(name).core_sources, naming.EXAMPLE}
     for src in sources:
         check(run([compiler, *STRICT, "-O2", "-c", src, "-o", tmp_path / (src.stem + ".o")], cwd=folder))
 
@@ -73,9 +74,11 @@ def test_float_build_cross_compiles_for_cortex_m4f(builds, tmp_path_factory, tmp
     double math function is referenced)."""
     arm = require(ARM, "gcc-arm-none-eabi")
     folder = float_controller(builds, tmp_path_factory, name).folder
-    obj = tmp_path / f"{name}.arm.o"
-    check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / naming.files(name).source, "-o", obj]))
-    undefined = _undefined(obj, require("arm-none-eabi-nm", "binutils-arm-none-eabi"))
+    undefined: set[str] = set()
+    for src in naming.files(name).core_sources:  # the controller and every model function
+        obj = tmp_path / f"{Path(src).stem}.arm.o"
+        check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / src, "-o", obj]))
+        undefined |= _undefined(obj, require("arm-none-eabi-nm", "binutils-arm-none-eabi"))
     soft_double = sorted(s for s in undefined if s.startswith("__aeabi_d") or s in ("__aeabi_f2d", "__aeabi_d2f"))
     assert not soft_double, f"double-precision operations in the float build: {soft_double}"
     assert not (undefined & DOUBLE_MATH), f"double math in the float build: {sorted(undefined & DOUBLE_MATH)}"
@@ -86,13 +89,14 @@ def test_double_build_also_cross_compiles(builds, tmp_path):
     """The double build compiles for the same target too (its doubles in software)."""
     arm = require(ARM, "gcc-arm-none-eabi")
     folder = builds.controller("pneumatic_leg").folder
-    check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / LEG.source, "-o", tmp_path / "leg.arm.o"]))
+    for src in LEG.core_sources:
+        check(run([arm, *CORTEX_M4F, *STRICT, "-O2", "-c", folder / src, "-o", tmp_path / f"{Path(src).stem}.arm.o"]))
 
 
 def test_float_build_has_no_double_in_the_core(builds, tmp_path_factory):
     """Source-level view of the same property: no 'double' token in a float core or header."""
     folder = float_controller(builds, tmp_path_factory, "pneumatic_leg").folder
-    for f in (LEG.source, LEG.header):
+    for f in (*LEG.core_sources, LEG.header):
         text = (folder / f).read_text()
         code = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
         assert not re.search(r"\bdouble\b", code), f

@@ -8,377 +8,8 @@
  * ever made the struct differ from NP reals (the Python binding relies on it). */
 typedef char hydraulic_arm_b2_params_are_packed[(sizeof(hydraulic_arm_b2_params_t) == HYDRAULIC_ARM_B2_NP * sizeof(hydraulic_arm_b2_real_t)) ? 1 : -1];
 
-/* ---- Expressions (straight-line code printed from CasADi) ---- */
-
-void hydraulic_arm_b2_M(const hydraulic_arm_b2_real_t q[], hydraulic_arm_b2_real_t M[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2, w3, w4;
-  w0 = 1.68;
-  w1 = 0.9075000000000002;
-  w2 = 2.97;
-  w3 = q[1];
-  w3 = cos(w3);
-  w2 = (w2 * w3);
-  w4 = 3.2399999999999998;
-  w2 = (w2 + w4);
-  w2 = (w1 + w2);
-  w0 = (w0 + w2);
-  M[0] = w0;
-  w0 = 1.485;
-  w0 = (w0 * w3);
-  w0 = (w1 + w0);
-  M[1] = w0;
-  M[2] = w0;
-  M[3] = w1;
-}
-
-void hydraulic_arm_b2_C(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], hydraulic_arm_b2_real_t C[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9;
-  w0 = 0.5;
-  w1 = -2.475;
-  w2 = q[1];
-  w3 = sin(w2);
-  w4 = -1.2;
-  w5 = qd[0];
-  w4 = (w4 * w5);
-  w6 = (w3 * w4);
-  w1 = (w1 * w6);
-  w7 = -0.6;
-  w2 = cos(w2);
-  w8 = 9.0;
-  w9 = (w8 * w6);
-  w9 = (w2 * w9);
-  w2 = (w2 * w4);
-  w8 = (w8 * w2);
-  w2 = -4.95;
-  w4 = qd[1];
-  w5 = (w5 + w4);
-  w2 = (w2 * w5);
-  w8 = (w8 + w2);
-  w8 = (w3 * w8);
-  w9 = (w9 - w8);
-  w7 = (w7 * w9);
-  w1 = (w1 + w7);
-  w0 = (w0 * w1);
-  C[0] = w0;
-  w0 = -0.3;
-  w3 = (w3 * w2);
-  w0 = (w0 * w3);
-  w0 = (-w0);
-  C[1] = w0;
-  w0 = -1.2375;
-  w0 = (w0 * w6);
-  C[2] = w0;
-  w0 = 0.0;
-  C[3] = w0;
-}
-
-void hydraulic_arm_b2_G(const hydraulic_arm_b2_real_t q[], hydraulic_arm_b2_real_t G[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8;
-  w0 = q[0];
-  w1 = cos(w0);
-  w2 = 24.279750000000003;
-  w3 = q[1];
-  w4 = sin(w3);
-  w5 = (w2 * w4);
-  w5 = (w1 * w5);
-  w0 = sin(w0);
-  w6 = -24.279750000000003;
-  w3 = cos(w3);
-  w7 = (w6 * w3);
-  w8 = -52.974;
-  w7 = (w7 + w8);
-  w8 = -41.202000000000005;
-  w7 = (w7 + w8);
-  w7 = (w0 * w7);
-  w5 = (w5 - w7);
-  G[0] = w5;
-  w2 = (w2 * w0);
-  w3 = (w3 * w2);
-  w6 = (w6 * w1);
-  w4 = (w4 * w6);
-  w3 = (w3 - w4);
-  G[1] = w3;
-}
-
-void hydraulic_arm_b2_Fv(const hydraulic_arm_b2_real_t qd[], hydraulic_arm_b2_real_t Fv[])
-{
-  hydraulic_arm_b2_real_t w0, w1;
-  w0 = 20.0;
-  w1 = qd[0];
-  w0 = (w0 * w1);
-  Fv[0] = w0;
-  w0 = 10.0;
-  w1 = qd[1];
-  w0 = (w0 * w1);
-  Fv[1] = w0;
-}
-
-void hydraulic_arm_b2_Mdot(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], hydraulic_arm_b2_real_t Mdot[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2;
-  w0 = 2.97;
-  w1 = q[1];
-  w1 = sin(w1);
-  w2 = qd[1];
-  w1 = (w1 * w2);
-  w0 = (w0 * w1);
-  w0 = (-w0);
-  Mdot[0] = w0;
-  w0 = 1.485;
-  w0 = (w0 * w1);
-  w0 = (-w0);
-  Mdot[1] = w0;
-  Mdot[2] = w0;
-  w0 = 0.0;
-  Mdot[3] = w0;
-}
-
-void hydraulic_arm_b2_Cdot(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], const hydraulic_arm_b2_real_t qdd[], hydraulic_arm_b2_real_t Cdot[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  hydraulic_arm_b2_real_t w12, w13, w14, w15, w16;
-  w0 = 0.5;
-  w1 = -2.475;
-  w2 = -1.2;
-  w3 = qd[0];
-  w4 = (w2 * w3);
-  w5 = q[1];
-  w6 = cos(w5);
-  w7 = qd[1];
-  w8 = (w6 * w7);
-  w9 = (w4 * w8);
-  w5 = sin(w5);
-  w10 = qdd[0];
-  w2 = (w2 * w10);
-  w11 = (w5 * w2);
-  w9 = (w9 + w11);
-  w1 = (w1 * w9);
-  w11 = -0.6;
-  w12 = 9.0;
-  w13 = (w12 * w9);
-  w13 = (w6 * w13);
-  w14 = (w5 * w4);
-  w14 = (w12 * w14);
-  w15 = (w5 * w7);
-  w14 = (w14 * w15);
-  w13 = (w13 - w14);
-  w14 = (w6 * w4);
-  w14 = (w12 * w14);
-  w16 = -4.95;
-  w3 = (w3 + w7);
-  w3 = (w16 * w3);
-  w14 = (w14 + w3);
-  w14 = (w14 * w8);
-  w6 = (w6 * w2);
-  w4 = (w4 * w15);
-  w6 = (w6 - w4);
-  w12 = (w12 * w6);
-  w6 = qdd[1];
-  w10 = (w10 + w6);
-  w16 = (w16 * w10);
-  w12 = (w12 + w16);
-  w12 = (w5 * w12);
-  w14 = (w14 + w12);
-  w13 = (w13 - w14);
-  w11 = (w11 * w13);
-  w1 = (w1 + w11);
-  w0 = (w0 * w1);
-  Cdot[0] = w0;
-  w0 = -0.3;
-  w3 = (w3 * w8);
-  w5 = (w5 * w16);
-  w3 = (w3 + w5);
-  w0 = (w0 * w3);
-  w0 = (-w0);
-  Cdot[1] = w0;
-  w0 = -1.2375;
-  w0 = (w0 * w9);
-  Cdot[2] = w0;
-  w0 = 0.0;
-  Cdot[3] = w0;
-}
-
-void hydraulic_arm_b2_Gdot(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], hydraulic_arm_b2_real_t Gdot[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  hydraulic_arm_b2_real_t w12;
-  w0 = q[0];
-  w1 = cos(w0);
-  w2 = 24.279750000000003;
-  w3 = q[1];
-  w4 = cos(w3);
-  w5 = qd[1];
-  w6 = (w4 * w5);
-  w7 = (w2 * w6);
-  w7 = (w1 * w7);
-  w3 = sin(w3);
-  w8 = (w2 * w3);
-  w0 = sin(w0);
-  w9 = qd[0];
-  w10 = (w0 * w9);
-  w8 = (w8 * w10);
-  w7 = (w7 - w8);
-  w8 = -24.279750000000003;
-  w11 = (w8 * w4);
-  w12 = -52.974;
-  w11 = (w11 + w12);
-  w12 = -41.202000000000005;
-  w11 = (w11 + w12);
-  w9 = (w1 * w9);
-  w11 = (w11 * w9);
-  w5 = (w3 * w5);
-  w12 = (w8 * w5);
-  w12 = (w0 * w12);
-  w11 = (w11 - w12);
-  w7 = (w7 - w11);
-  Gdot[0] = w7;
-  w9 = (w2 * w9);
-  w4 = (w4 * w9);
-  w2 = (w2 * w0);
-  w2 = (w2 * w5);
-  w4 = (w4 - w2);
-  w1 = (w8 * w1);
-  w1 = (w1 * w6);
-  w8 = (w8 * w10);
-  w3 = (w3 * w8);
-  w1 = (w1 - w3);
-  w4 = (w4 - w1);
-  Gdot[1] = w4;
-}
-
-void hydraulic_arm_b2_Fvdot(const hydraulic_arm_b2_real_t qd[], const hydraulic_arm_b2_real_t qdd[], hydraulic_arm_b2_real_t Fvdot[])
-{
-  hydraulic_arm_b2_real_t w0, w1;
-  (void)qd;
-  w0 = 20.0;
-  w1 = qdd[0];
-  w0 = (w0 * w1);
-  Fvdot[0] = w0;
-  w0 = 10.0;
-  w1 = qdd[1];
-  w0 = (w0 * w1);
-  Fvdot[1] = w0;
-}
-
-void hydraulic_arm_b2_nle(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], hydraulic_arm_b2_real_t nle[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  hydraulic_arm_b2_real_t w12;
-  w0 = -0.6;
-  w1 = q[1];
-  w2 = sin(w1);
-  w3 = 9.0;
-  w1 = cos(w1);
-  w4 = 9.81;
-  w5 = q[0];
-  w6 = cos(w5);
-  w6 = (w4 * w6);
-  w7 = qd[0];
-  w8 = (w0 * w7);
-  w8 = (w7 * w8);
-  w6 = (w6 - w8);
-  w8 = (w1 * w6);
-  w5 = sin(w5);
-  w4 = (w4 * w5);
-  w9 = (w2 * w4);
-  w8 = (w8 - w9);
-  w8 = (w3 * w8);
-  w9 = qd[1];
-  w10 = (w7 + w9);
-  w11 = -2.475;
-  w12 = (w11 * w10);
-  w10 = (w10 * w12);
-  w8 = (w8 - w10);
-  w8 = (w2 * w8);
-  w4 = (w1 * w4);
-  w2 = (w2 * w6);
-  w4 = (w4 + w2);
-  w3 = (w3 * w4);
-  w1 = (w1 * w3);
-  w8 = (w8 - w1);
-  w0 = (w0 * w8);
-  w8 = -41.202000000000005;
-  w8 = (w8 * w5);
-  w11 = (w11 * w4);
-  w8 = (w8 + w11);
-  w0 = (w0 - w8);
-  w8 = 20.0;
-  w8 = (w8 * w7);
-  w0 = (w0 + w8);
-  nle[0] = w0;
-  w0 = 10.0;
-  w0 = (w0 * w9);
-  w0 = (w0 - w11);
-  nle[1] = w0;
-}
-
-void hydraulic_arm_b2_tau(const hydraulic_arm_b2_real_t q[], const hydraulic_arm_b2_real_t qd[], const hydraulic_arm_b2_real_t qdd[], hydraulic_arm_b2_real_t tau[])
-{
-  hydraulic_arm_b2_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  w0 = 1.68;
-  w1 = qdd[0];
-  w0 = (w0 * w1);
-  w2 = -41.202000000000005;
-  w3 = q[0];
-  w4 = sin(w3);
-  w2 = (w2 * w4);
-  w0 = (w0 - w2);
-  w2 = 0.9075000000000002;
-  w5 = qdd[1];
-  w5 = (w1 + w5);
-  w2 = (w2 * w5);
-  w6 = -2.475;
-  w7 = q[1];
-  w8 = cos(w7);
-  w9 = -0.6;
-  w1 = (w9 * w1);
-  w10 = 9.81;
-  w4 = (w10 * w4);
-  w1 = (w1 - w4);
-  w4 = (w8 * w1);
-  w7 = sin(w7);
-  w3 = cos(w3);
-  w10 = (w10 * w3);
-  w3 = qd[0];
-  w11 = (w9 * w3);
-  w11 = (w3 * w11);
-  w10 = (w10 - w11);
-  w11 = (w7 * w10);
-  w4 = (w4 - w11);
-  w11 = (w6 * w4);
-  w2 = (w2 + w11);
-  w0 = (w0 + w2);
-  w11 = 9.0;
-  w4 = (w11 * w4);
-  w5 = (w6 * w5);
-  w4 = (w4 + w5);
-  w4 = (w8 * w4);
-  w1 = (w7 * w1);
-  w8 = (w8 * w10);
-  w1 = (w1 + w8);
-  w11 = (w11 * w1);
-  w1 = qd[1];
-  w8 = (w3 + w1);
-  w6 = (w6 * w8);
-  w8 = (w8 * w6);
-  w11 = (w11 - w8);
-  w7 = (w7 * w11);
-  w4 = (w4 + w7);
-  w9 = (w9 * w4);
-  w0 = (w0 + w9);
-  w9 = 20.0;
-  w9 = (w9 * w3);
-  w0 = (w0 + w9);
-  tau[0] = w0;
-  w0 = 10.0;
-  w0 = (w0 * w1);
-  w2 = (w2 + w0);
-  tau[1] = w2;
-}
-
+/* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
+ * their own: hydraulic_arm_b2_M.c, hydraulic_arm_b2_C.c, hydraulic_arm_b2_G.c, hydraulic_arm_b2_Fv.c, hydraulic_arm_b2_Mdot.c, hydraulic_arm_b2_Cdot.c, hydraulic_arm_b2_Gdot.c, hydraulic_arm_b2_Fvdot.c, hydraulic_arm_b2_nle.c, hydraulic_arm_b2_tau.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hydraulic_arm_b2_law(const hydraulic_arm_b2_real_t y[], const hydraulic_arm_b2_real_t ref[], const hydraulic_arm_b2_real_t lambda1[], const hydraulic_arm_b2_real_t lambda2[], const hydraulic_arm_b2_real_t F[], const hydraulic_arm_b2_real_t K[], const hydraulic_arm_b2_real_t phi[], const hydraulic_arm_b2_real_t u_min[], const hydraulic_arm_b2_real_t u_max[], const hydraulic_arm_b2_real_t k_o[], const hydraulic_arm_b2_real_t B_leak[], const hydraulic_arm_b2_real_t E0[], const hydraulic_arm_b2_real_t P_s[], const hydraulic_arm_b2_real_t A_2[], const hydraulic_arm_b2_real_t viscous[], const hydraulic_arm_b2_real_t coulomb[], const hydraulic_arm_b2_real_t armature[], const hydraulic_arm_b2_real_t mass[], const hydraulic_arm_b2_real_t com[], const hydraulic_arm_b2_real_t inertia[], const hydraulic_arm_b2_real_t gravity[], hydraulic_arm_b2_real_t u_raw[], hydraulic_arm_b2_real_t s[])
@@ -573,8 +204,16 @@ static int hydraulic_arm_b2_params_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    for (; i < HYDRAULIC_ARM_B2_NP; ++i) {
+    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
+     * some gcc versions); i is a constant here, so these tests fold away. */
+    if (i < HYDRAULIC_ARM_B2_NP) {
         s0 += v[i];
+    }
+    if (i + 1 < HYDRAULIC_ARM_B2_NP) {
+        s1 += v[i + 1];
+    }
+    if (i + 2 < HYDRAULIC_ARM_B2_NP) {
+        s2 += v[i + 2];
     }
     return isfinite((s0 + s1) + (s2 + s3));
 }
@@ -589,8 +228,16 @@ static int hydraulic_arm_b2_y_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    for (; i < HYDRAULIC_ARM_B2_NY; ++i) {
+    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
+     * some gcc versions); i is a constant here, so these tests fold away. */
+    if (i < HYDRAULIC_ARM_B2_NY) {
         s0 += v[i];
+    }
+    if (i + 1 < HYDRAULIC_ARM_B2_NY) {
+        s1 += v[i + 1];
+    }
+    if (i + 2 < HYDRAULIC_ARM_B2_NY) {
+        s2 += v[i + 2];
     }
     return isfinite((s0 + s1) + (s2 + s3));
 }
@@ -605,8 +252,16 @@ static int hydraulic_arm_b2_ref_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    for (; i < HYDRAULIC_ARM_B2_NREF; ++i) {
+    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
+     * some gcc versions); i is a constant here, so these tests fold away. */
+    if (i < HYDRAULIC_ARM_B2_NREF) {
         s0 += v[i];
+    }
+    if (i + 1 < HYDRAULIC_ARM_B2_NREF) {
+        s1 += v[i + 1];
+    }
+    if (i + 2 < HYDRAULIC_ARM_B2_NREF) {
+        s2 += v[i + 2];
     }
     return isfinite((s0 + s1) + (s2 + s3));
 }

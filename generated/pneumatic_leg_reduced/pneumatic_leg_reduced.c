@@ -8,362 +8,8 @@
  * ever made the struct differ from NP reals (the Python binding relies on it). */
 typedef char pneumatic_leg_reduced_params_are_packed[(sizeof(pneumatic_leg_reduced_params_t) == PNEUMATIC_LEG_REDUCED_NP * sizeof(pneumatic_leg_reduced_real_t)) ? 1 : -1];
 
-/* ---- Expressions (straight-line code printed from CasADi) ---- */
-
-void pneumatic_leg_reduced_M(const pneumatic_leg_reduced_real_t q[], pneumatic_leg_reduced_real_t M[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4;
-  w0 = 0.045;
-  w1 = 0.020833333333333332;
-  w2 = 0.075;
-  w3 = q[1];
-  w3 = cos(w3);
-  w2 = (w2 * w3);
-  w4 = 0.09;
-  w2 = (w2 + w4);
-  w2 = (w1 + w2);
-  w0 = (w0 + w2);
-  M[0] = w0;
-  w0 = 0.0375;
-  w0 = (w0 * w3);
-  w0 = (w1 + w0);
-  M[1] = w0;
-  M[2] = w0;
-  M[3] = w1;
-}
-
-void pneumatic_leg_reduced_C(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t C[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9;
-  w0 = 0.5;
-  w1 = -0.125;
-  w2 = q[1];
-  w3 = sin(w2);
-  w4 = -0.6;
-  w5 = qd[0];
-  w4 = (w4 * w5);
-  w6 = (w3 * w4);
-  w1 = (w1 * w6);
-  w7 = -0.3;
-  w2 = cos(w2);
-  w8 = (w2 * w6);
-  w2 = (w2 * w4);
-  w4 = -0.25;
-  w9 = qd[1];
-  w5 = (w5 + w9);
-  w4 = (w4 * w5);
-  w2 = (w2 + w4);
-  w2 = (w3 * w2);
-  w8 = (w8 - w2);
-  w7 = (w7 * w8);
-  w1 = (w1 + w7);
-  w0 = (w0 * w1);
-  C[0] = w0;
-  w0 = -0.15;
-  w3 = (w3 * w4);
-  w0 = (w0 * w3);
-  w0 = (-w0);
-  C[1] = w0;
-  w0 = -0.0625;
-  w0 = (w0 * w6);
-  C[2] = w0;
-  w0 = 0.0;
-  C[3] = w0;
-}
-
-void pneumatic_leg_reduced_G(const pneumatic_leg_reduced_real_t q[], pneumatic_leg_reduced_real_t G[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8;
-  w0 = q[0];
-  w1 = cos(w0);
-  w2 = 1.22625;
-  w3 = q[1];
-  w4 = sin(w3);
-  w5 = (w2 * w4);
-  w5 = (w1 * w5);
-  w0 = sin(w0);
-  w6 = -1.22625;
-  w3 = cos(w3);
-  w7 = (w6 * w3);
-  w8 = -2.943;
-  w7 = (w7 + w8);
-  w8 = -2.2072499999999997;
-  w7 = (w7 + w8);
-  w7 = (w0 * w7);
-  w5 = (w5 - w7);
-  G[0] = w5;
-  w2 = (w2 * w0);
-  w3 = (w3 * w2);
-  w6 = (w6 * w1);
-  w4 = (w4 * w6);
-  w3 = (w3 - w4);
-  G[1] = w3;
-}
-
-void pneumatic_leg_reduced_Fv(const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t Fv[])
-{
-  pneumatic_leg_reduced_real_t w0, w1;
-  w0 = 0.05;
-  w1 = qd[0];
-  w0 = (w0 * w1);
-  Fv[0] = w0;
-  w0 = 0.03;
-  w1 = qd[1];
-  w0 = (w0 * w1);
-  Fv[1] = w0;
-}
-
-void pneumatic_leg_reduced_Mdot(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t Mdot[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2;
-  w0 = 0.075;
-  w1 = q[1];
-  w1 = sin(w1);
-  w2 = qd[1];
-  w1 = (w1 * w2);
-  w0 = (w0 * w1);
-  w0 = (-w0);
-  Mdot[0] = w0;
-  w0 = 0.0375;
-  w0 = (w0 * w1);
-  w0 = (-w0);
-  Mdot[1] = w0;
-  Mdot[2] = w0;
-  w0 = 0.0;
-  Mdot[3] = w0;
-}
-
-void pneumatic_leg_reduced_Cdot(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], const pneumatic_leg_reduced_real_t qdd[], pneumatic_leg_reduced_real_t Cdot[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  pneumatic_leg_reduced_real_t w12, w13, w14, w15;
-  w0 = 0.5;
-  w1 = -0.125;
-  w2 = -0.6;
-  w3 = qd[0];
-  w4 = (w2 * w3);
-  w5 = q[1];
-  w6 = cos(w5);
-  w7 = qd[1];
-  w8 = (w6 * w7);
-  w9 = (w4 * w8);
-  w5 = sin(w5);
-  w10 = qdd[0];
-  w2 = (w2 * w10);
-  w11 = (w5 * w2);
-  w9 = (w9 + w11);
-  w1 = (w1 * w9);
-  w11 = -0.3;
-  w12 = (w6 * w9);
-  w13 = (w5 * w4);
-  w14 = (w5 * w7);
-  w13 = (w13 * w14);
-  w12 = (w12 - w13);
-  w13 = (w6 * w4);
-  w15 = -0.25;
-  w3 = (w3 + w7);
-  w3 = (w15 * w3);
-  w13 = (w13 + w3);
-  w13 = (w13 * w8);
-  w6 = (w6 * w2);
-  w4 = (w4 * w14);
-  w6 = (w6 - w4);
-  w4 = qdd[1];
-  w10 = (w10 + w4);
-  w15 = (w15 * w10);
-  w6 = (w6 + w15);
-  w6 = (w5 * w6);
-  w13 = (w13 + w6);
-  w12 = (w12 - w13);
-  w11 = (w11 * w12);
-  w1 = (w1 + w11);
-  w0 = (w0 * w1);
-  Cdot[0] = w0;
-  w0 = -0.15;
-  w3 = (w3 * w8);
-  w5 = (w5 * w15);
-  w3 = (w3 + w5);
-  w0 = (w0 * w3);
-  w0 = (-w0);
-  Cdot[1] = w0;
-  w0 = -0.0625;
-  w0 = (w0 * w9);
-  Cdot[2] = w0;
-  w0 = 0.0;
-  Cdot[3] = w0;
-}
-
-void pneumatic_leg_reduced_Gdot(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t Gdot[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  pneumatic_leg_reduced_real_t w12;
-  w0 = q[0];
-  w1 = cos(w0);
-  w2 = 1.22625;
-  w3 = q[1];
-  w4 = cos(w3);
-  w5 = qd[1];
-  w6 = (w4 * w5);
-  w7 = (w2 * w6);
-  w7 = (w1 * w7);
-  w3 = sin(w3);
-  w8 = (w2 * w3);
-  w0 = sin(w0);
-  w9 = qd[0];
-  w10 = (w0 * w9);
-  w8 = (w8 * w10);
-  w7 = (w7 - w8);
-  w8 = -1.22625;
-  w11 = (w8 * w4);
-  w12 = -2.943;
-  w11 = (w11 + w12);
-  w12 = -2.2072499999999997;
-  w11 = (w11 + w12);
-  w9 = (w1 * w9);
-  w11 = (w11 * w9);
-  w5 = (w3 * w5);
-  w12 = (w8 * w5);
-  w12 = (w0 * w12);
-  w11 = (w11 - w12);
-  w7 = (w7 - w11);
-  Gdot[0] = w7;
-  w9 = (w2 * w9);
-  w4 = (w4 * w9);
-  w2 = (w2 * w0);
-  w2 = (w2 * w5);
-  w4 = (w4 - w2);
-  w1 = (w8 * w1);
-  w1 = (w1 * w6);
-  w8 = (w8 * w10);
-  w3 = (w3 * w8);
-  w1 = (w1 - w3);
-  w4 = (w4 - w1);
-  Gdot[1] = w4;
-}
-
-void pneumatic_leg_reduced_Fvdot(const pneumatic_leg_reduced_real_t qd[], const pneumatic_leg_reduced_real_t qdd[], pneumatic_leg_reduced_real_t Fvdot[])
-{
-  pneumatic_leg_reduced_real_t w0, w1;
-  (void)qd;
-  w0 = 0.05;
-  w1 = qdd[0];
-  w0 = (w0 * w1);
-  Fvdot[0] = w0;
-  w0 = 0.03;
-  w1 = qdd[1];
-  w0 = (w0 * w1);
-  Fvdot[1] = w0;
-}
-
-void pneumatic_leg_reduced_nle(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t nle[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  w0 = -0.3;
-  w1 = q[1];
-  w2 = sin(w1);
-  w1 = cos(w1);
-  w3 = 9.81;
-  w4 = q[0];
-  w5 = cos(w4);
-  w5 = (w3 * w5);
-  w6 = qd[0];
-  w7 = (w0 * w6);
-  w7 = (w6 * w7);
-  w5 = (w5 - w7);
-  w7 = (w1 * w5);
-  w4 = sin(w4);
-  w3 = (w3 * w4);
-  w8 = (w2 * w3);
-  w7 = (w7 - w8);
-  w8 = qd[1];
-  w9 = (w6 + w8);
-  w10 = -0.125;
-  w11 = (w10 * w9);
-  w9 = (w9 * w11);
-  w7 = (w7 - w9);
-  w7 = (w2 * w7);
-  w3 = (w1 * w3);
-  w2 = (w2 * w5);
-  w3 = (w3 + w2);
-  w1 = (w1 * w3);
-  w7 = (w7 - w1);
-  w0 = (w0 * w7);
-  w7 = -2.2072499999999997;
-  w7 = (w7 * w4);
-  w10 = (w10 * w3);
-  w7 = (w7 + w10);
-  w0 = (w0 - w7);
-  w7 = 0.05;
-  w7 = (w7 * w6);
-  w0 = (w0 + w7);
-  nle[0] = w0;
-  w0 = 0.03;
-  w0 = (w0 * w8);
-  w0 = (w0 - w10);
-  nle[1] = w0;
-}
-
-void pneumatic_leg_reduced_tau(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], const pneumatic_leg_reduced_real_t qdd[], pneumatic_leg_reduced_real_t tau[])
-{
-  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  w0 = 0.045;
-  w1 = qdd[0];
-  w0 = (w0 * w1);
-  w2 = -2.2072499999999997;
-  w3 = q[0];
-  w4 = sin(w3);
-  w2 = (w2 * w4);
-  w0 = (w0 - w2);
-  w2 = 0.020833333333333332;
-  w5 = qdd[1];
-  w5 = (w1 + w5);
-  w2 = (w2 * w5);
-  w6 = -0.125;
-  w7 = q[1];
-  w8 = cos(w7);
-  w9 = -0.3;
-  w1 = (w9 * w1);
-  w10 = 9.81;
-  w4 = (w10 * w4);
-  w1 = (w1 - w4);
-  w4 = (w8 * w1);
-  w7 = sin(w7);
-  w3 = cos(w3);
-  w10 = (w10 * w3);
-  w3 = qd[0];
-  w11 = (w9 * w3);
-  w11 = (w3 * w11);
-  w10 = (w10 - w11);
-  w11 = (w7 * w10);
-  w4 = (w4 - w11);
-  w11 = (w6 * w4);
-  w2 = (w2 + w11);
-  w0 = (w0 + w2);
-  w5 = (w6 * w5);
-  w4 = (w4 + w5);
-  w4 = (w8 * w4);
-  w1 = (w7 * w1);
-  w8 = (w8 * w10);
-  w1 = (w1 + w8);
-  w8 = qd[1];
-  w10 = (w3 + w8);
-  w6 = (w6 * w10);
-  w10 = (w10 * w6);
-  w1 = (w1 - w10);
-  w7 = (w7 * w1);
-  w4 = (w4 + w7);
-  w9 = (w9 * w4);
-  w0 = (w0 + w9);
-  w9 = 0.05;
-  w9 = (w9 * w3);
-  w0 = (w0 + w9);
-  tau[0] = w0;
-  w0 = 0.03;
-  w0 = (w0 * w8);
-  w2 = (w2 + w0);
-  tau[1] = w2;
-}
-
+/* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
+ * their own: pneumatic_leg_reduced_M.c, pneumatic_leg_reduced_C.c, pneumatic_leg_reduced_G.c, pneumatic_leg_reduced_Fv.c, pneumatic_leg_reduced_Mdot.c, pneumatic_leg_reduced_Cdot.c, pneumatic_leg_reduced_Gdot.c, pneumatic_leg_reduced_Fvdot.c, pneumatic_leg_reduced_nle.c, pneumatic_leg_reduced_tau.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void pneumatic_leg_reduced_law(const pneumatic_leg_reduced_real_t y[], const pneumatic_leg_reduced_real_t ref[], const pneumatic_leg_reduced_real_t lambda1[], const pneumatic_leg_reduced_real_t lambda2[], const pneumatic_leg_reduced_real_t F[], const pneumatic_leg_reduced_real_t K[], const pneumatic_leg_reduced_real_t phi[], const pneumatic_leg_reduced_real_t u_min[], const pneumatic_leg_reduced_real_t u_max[], const pneumatic_leg_reduced_real_t Gamma1[], const pneumatic_leg_reduced_real_t Gamma2[], const pneumatic_leg_reduced_real_t Gamma3[], const pneumatic_leg_reduced_real_t obs_lambda1[], const pneumatic_leg_reduced_real_t obs_lambda2[], const pneumatic_leg_reduced_real_t obs_lambda3[], const pneumatic_leg_reduced_real_t obs_phi[], const pneumatic_leg_reduced_real_t beta02[], const pneumatic_leg_reduced_real_t J[], const pneumatic_leg_reduced_real_t B[], const pneumatic_leg_reduced_real_t E[], const pneumatic_leg_reduced_real_t viscous[], const pneumatic_leg_reduced_real_t coulomb[], const pneumatic_leg_reduced_real_t armature[], const pneumatic_leg_reduced_real_t mass[], const pneumatic_leg_reduced_real_t com[], const pneumatic_leg_reduced_real_t inertia[], const pneumatic_leg_reduced_real_t gravity[], pneumatic_leg_reduced_real_t u_raw[], pneumatic_leg_reduced_real_t s[])
@@ -707,8 +353,16 @@ static int pneumatic_leg_reduced_params_sum_finite(const pneumatic_leg_reduced_r
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    for (; i < PNEUMATIC_LEG_REDUCED_NP; ++i) {
+    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
+     * some gcc versions); i is a constant here, so these tests fold away. */
+    if (i < PNEUMATIC_LEG_REDUCED_NP) {
         s0 += v[i];
+    }
+    if (i + 1 < PNEUMATIC_LEG_REDUCED_NP) {
+        s1 += v[i + 1];
+    }
+    if (i + 2 < PNEUMATIC_LEG_REDUCED_NP) {
+        s2 += v[i + 2];
     }
     return isfinite((s0 + s1) + (s2 + s3));
 }
@@ -723,8 +377,16 @@ static int pneumatic_leg_reduced_y_sum_finite(const pneumatic_leg_reduced_real_t
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    for (; i < PNEUMATIC_LEG_REDUCED_NY; ++i) {
+    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
+     * some gcc versions); i is a constant here, so these tests fold away. */
+    if (i < PNEUMATIC_LEG_REDUCED_NY) {
         s0 += v[i];
+    }
+    if (i + 1 < PNEUMATIC_LEG_REDUCED_NY) {
+        s1 += v[i + 1];
+    }
+    if (i + 2 < PNEUMATIC_LEG_REDUCED_NY) {
+        s2 += v[i + 2];
     }
     return isfinite((s0 + s1) + (s2 + s3));
 }
@@ -739,8 +401,16 @@ static int pneumatic_leg_reduced_ref_sum_finite(const pneumatic_leg_reduced_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    for (; i < PNEUMATIC_LEG_REDUCED_NREF; ++i) {
+    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
+     * some gcc versions); i is a constant here, so these tests fold away. */
+    if (i < PNEUMATIC_LEG_REDUCED_NREF) {
         s0 += v[i];
+    }
+    if (i + 1 < PNEUMATIC_LEG_REDUCED_NREF) {
+        s1 += v[i + 1];
+    }
+    if (i + 2 < PNEUMATIC_LEG_REDUCED_NREF) {
+        s2 += v[i + 2];
     }
     return isfinite((s0 + s1) + (s2 + s3));
 }

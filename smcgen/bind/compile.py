@@ -1,7 +1,8 @@
 """Compile a generated folder: the strict C core check and the Python extension.
 
 Products go to `<folder>/build/` (naming.BUILD), with a stamp of the sources they came from, so a
-loader can tell a stale binary from a current one.
+loader can tell a stale binary from a current one. Objects are cached by content hash
+(bind/objcache.py) outside the folder.
 """
 
 from __future__ import annotations
@@ -13,12 +14,14 @@ import shlex
 import subprocess
 import sysconfig
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .. import naming
 from ..errors import BuildError
+from . import objcache
 
 # The generated C meets all of these under gcc and clang (tests/test_c_compilers.py); -Wvla
 # makes "no variable-length arrays" a compile error.
@@ -40,7 +43,7 @@ def simulation_sources(folder: Path, robot: str) -> list[str]:
 def source_hash(folder: Path, robot: str) -> str:
     h = hashlib.sha256()
     names = naming.files(robot)
-    for name in (names.header, names.source, names.binding, *simulation_sources(folder, robot)):
+    for name in (names.header, *names.core_sources, names.binding, *simulation_sources(folder, robot)):
         h.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
     h.update(sysconfig.get_config_var("EXT_SUFFIX").encode())
     return h.hexdigest()
@@ -61,38 +64,94 @@ def _run(cmd: list[str], what: str, cwd: Path | None = None) -> None:
         raise BuildError(f"{what} failed: {first} (command: {shlex.join(cmd)})")
 
 
-def compile_folder(folder: Path, robot: str, python: bool = True) -> None:
-    """Check the core with the strict flags and build the extension from the same object.
+@dataclass(frozen=True)
+class Unit:
+    """One translation unit to compile: `source` (relative to the folder) into build/<stem>.o."""
 
-    The core is compiled once (strict flags, position independent) and linked into the
-    extension: compiling it twice doubled the CPU time of a build, and for 7-12 joints the
-    core's big straight-line functions are most of it. The binding compiles alongside.
+    source: str
+    flags: tuple[str, ...]
+    what: str
+
+    def command(self, cc: str) -> list[str]:
+        """Relative paths only (the compiler runs in the folder), so the cache key does not depend
+        on where the folder is (a build compiles in a staging folder, then renames it)."""
+        return [cc, *self.flags, "-c", self.source, "-o", f"{naming.BUILD}/{Path(self.source).stem}.o"]
+
+
+def _compile(folder: Path, unit: Unit, cc: str) -> str:
+    """Compile one unit, or copy its object from the cache; returns "compiled" or "cached"."""
+    cmd = unit.command(cc)
+    obj = folder / cmd[-1]
+    key = objcache.object_key(cmd, folder / unit.source)
+    if objcache.fetch(key, obj):
+        return "cached"
+    _run(cmd, unit.what, folder)
+    objcache.store(key, obj)
+    return "compiled"
+
+
+# Model functions with at least this many operations compile with -Os instead of -O2: for their
+# straight-line code gcc's time goes to register allocation, which -Os cuts to about 40 % (arm12's
+# Cdot, 13,500 operations: 2.6 s instead of 6.4 s), and the code runs as fast or 2-4 % faster
+# (arm12 Cdot 3.63 against 3.74 us, C 1.36 against 1.40 us, Mdot 0.87 against 0.90 us; gcc 12,
+# AMD EPYC). The controller's own file (the law, in the step) stays at -O2.
+SMALL_CODE_FROM = 1000
+
+
+def _operations(folder: Path) -> dict[str, int]:
+    """Operations per model function, from the folder's manifest ({} when it has none)."""
+    try:
+        functions = json.loads((folder / naming.MANIFEST).read_text())["functions"]
+    except (OSError, ValueError, KeyError):
+        return {}
+    return {k: int(v.get("operations", 0)) for k, v in functions.items()}
+
+
+def units(folder: Path, robot: str, python: bool = True) -> list[Unit]:
+    """What a build compiles: every C file on its own, the largest first (they run in parallel)."""
+    names = naming.files(robot)
+    strict = (*STRICT_FLAGS, "-O2", "-fno-math-errno", "-fPIC")
+    out = [Unit(names.source, strict, f"strict C99 compile of {names.source}")]
+    ops = _operations(folder)
+    for quantity, n in zip(naming.MODEL_QUANTITIES, names.model_sources):
+        level = "-Os" if ops.get(quantity, 0) >= SMALL_CODE_FROM else "-O2"
+        flags = (*STRICT_FLAGS, level, "-fno-math-errno", "-fPIC")
+        out.append(Unit(n, flags, f"strict C99 compile of {n}"))
+    sim = [n for n in simulation_sources(folder, robot) if n.endswith(".c")]
+    out += [Unit(n, strict, f"strict C99 compile of {n}") for n in sim]
+    if (folder / names.example).exists():
+        out.append(Unit(names.example, strict, f"strict C99 compile of {names.example}"))
+    if python:
+        includes = (f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", "-I.")
+        out.append(Unit(names.binding, ("-O2", "-fno-math-errno", "-fPIC", *includes), "compile of the Python binding"))
+    return sorted(out, key=lambda u: -(folder / u.source).stat().st_size)
+
+
+def compile_folder(folder: Path, robot: str, python: bool = True) -> dict[str, str]:
+    """Check the core with the strict flags and build the extension from the same objects.
+
+    Every C file is its own translation unit (one per model function: the big straight-line
+    functions are most of a build's CPU time), compiled in parallel on the machine's cores, and
+    each object is taken from the content-hash cache (bind/objcache.py) when its source, headers,
+    flags and compiler are unchanged. The core is compiled once (strict flags, position
+    independent) and linked into the extension. Returns {source: "compiled" or "cached"}.
     """
     folder = Path(folder)
     names = naming.files(robot)
     build = folder / naming.BUILD
     build.mkdir(exist_ok=True)
     cc = compiler()
-    sim = [n for n in simulation_sources(folder, robot) if n.endswith(".c")]
-    extra = [str(folder / n) for n in sim]
-    if (folder / names.example).exists():
-        extra.append(str(folder / names.example))
-    strict = [cc, *STRICT_FLAGS, "-O2", "-fno-math-errno", "-fPIC", "-c"]  # objects land in build/
-    jobs = [([*strict, str(folder / names.source)], "strict C99 compile of the core")]
-    if extra:
-        jobs.append(([*strict, *extra], "strict C99 compile of the plant, batch and example files"))
+    todo = units(folder, robot, python)
+    with ThreadPoolExecutor(max_workers=max(1, min(len(todo), os.cpu_count() or 1))) as pool:
+        futures = [(u.source, pool.submit(_compile, folder, u, cc)) for u in todo]
+        done = {source: fut.result() for source, fut in futures}
     if python:
-        includes = [f"-I{sysconfig.get_paths()['include']}", f"-I{np.get_include()}", f"-I{folder}"]
-        jobs.append(([cc, "-O2", "-fno-math-errno", "-fPIC", *includes, "-c", str(folder / names.binding)],
-                     "compile of the Python binding"))
-    with ThreadPoolExecutor(max_workers=len(jobs)) as pool:
-        for fut in [pool.submit(_run, cmd, what, build) for cmd, what in jobs]:
-            fut.result()
-    if python:
-        objects = [str(build / (Path(n).stem + ".o")) for n in (names.source, names.binding, *sim)]
+        sim = [n for n in simulation_sources(folder, robot) if n.endswith(".c")]
+        objects = [str(build / (Path(n).stem + ".o")) for n in (*names.core_sources, names.binding, *sim)]
         _run([cc, "-shared", *objects, "-o", str(extension_path(folder, robot)), "-lm"],
              "link of the Python extension", build)
         (build / naming.STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")
+    return done
 
 
 def is_current(folder: Path, robot: str) -> bool:

@@ -27,6 +27,8 @@ TEMPLATES: tuple[tuple[str, str], ...] = (
     ("Makefile.j2", naming.MAKEFILE),
     ("example_main.c.j2", naming.EXAMPLE),
 )
+# Rendered once per model function (the variable `f`, a ModelFunction, and `file`, its name).
+MODEL_TEMPLATE = "model.c.j2"
 # Rendered only when the plan has a plant (the batch simulator needs it).
 PLANT_TEMPLATES: tuple[tuple[str, str], ...] = (
     ("plant.h.j2", naming.PLANT_HEADER),
@@ -65,5 +67,9 @@ def render(plan: EmitPlan) -> dict[str, str]:
     files = {
         naming.file_name(path, plan.robot): env.get_template(tpl).render(variables) for tpl, path in templates
     }
+    model = env.get_template(MODEL_TEMPLATE)
+    for f in plan.model:
+        name = naming.model_source(plan.robot, f.quantity)
+        files[name] = model.render({**variables, "f": f, "file": name})
     files[naming.MANIFEST] = json.dumps(manifest(plan), indent=2, sort_keys=True) + "\n"
     return files

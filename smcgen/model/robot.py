@@ -13,7 +13,7 @@ from .dynamics import Dynamics, dynamics
 from .kinematics import Kinematics, kinematics_of, true_params
 from .plant import Plant, build_plant
 
-# Name, arguments and output of each model function, in emission order. Shapes follow
+# Name, arguments and output of each model function, in emission order (naming.MODEL_QUANTITIES). Shapes follow
 # from n: matrices (n,n), vectors (n,).
 MODEL_FUNCTIONS: tuple[tuple[str, tuple[str, ...], str], ...] = (
     ("M", ("q",), "M"),
