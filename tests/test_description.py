@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from smcgen.description import Robot, load_description, parse
-from smcgen.description.checks import expand
+from smcgen.description.types import expand
 from smcgen.description.jsonschema import json_schema, render
 from smcgen.errors import DescriptionError
 

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import casadi as ca
 
 from .. import naming, status
-from ..control.params import ParamLayout
+from ..model.layout import ParamLayout
 from ..errors import BuildError
 from ..version import __version__
 from .cexpr import DOUBLE, CFunction

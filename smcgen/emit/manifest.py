@@ -10,7 +10,7 @@ from typing import Any
 import casadi as ca
 
 from .. import naming
-from ..control.params import ParamLayout
+from ..model.layout import ParamLayout
 from ..version import __version__
 from .plan import EmitPlan, Signal
 

@@ -13,7 +13,7 @@ from .. import naming
 from ..actuators import command_units
 from ..control.law import Law
 from ..control.observer import ObserverFunctions
-from ..control.params import ParamLayout
+from ..model.layout import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
 from .plant import PlantPlan, make_plant

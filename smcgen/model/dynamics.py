@@ -96,20 +96,3 @@ def _christoffel(rec: Recursive, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> tuple[ca.SX
     c_ad_dot = time_derivative(c_ad, x, xd)
     ops = [_operations(a, [q, qd]) + _operations(b, [q, qd, qdd]) for a, b in ((c, c_dot), (c_ad, c_ad_dot))]
     return (c, c_dot) if ops[0] <= ops[1] else (c_ad, c_ad_dot)
-
-
-def third_order_h(
-    m: ca.SX, c: ca.SX, g: ca.SX, fv: ca.SX, m_dot: ca.SX, c_dot: ca.SX, g_dot: ca.SX, fv_dot: ca.SX,
-    qd: ca.SX, qdd: ca.SX, b: ca.SX, e: ca.SX,
-) -> ca.SX:
-    """H = (Mdot + B M) qdd + (Cdot + B C + E) qd + Gdot + Fvdot + B G + B Fv (§2.4).
-
-    b, e are the diagonals (n,) of B and E; passing the pieces (rather than a Dynamics)
-    lets the controller build H-hat from reduced nominal matrices.
-    """
-    bm = ca.diag(b)
-    return (
-        ca.mtimes(m_dot + ca.mtimes(bm, m), qdd)
-        + ca.mtimes(c_dot + ca.mtimes(bm, c) + ca.diag(e), qd)
-        + g_dot + fv_dot + ca.mtimes(bm, g) + ca.mtimes(bm, fv)
-    )
