@@ -30,12 +30,11 @@ ANALYSIS_KEYS = {"uncertainty", "scenario", "requirements"}
 
 def input_hash(description: Robot) -> str:
     """Hash of the validated description: formatting and comments of the file do not count."""
-    # The analysis sections (uncertainty, scenario, requirements) do not change the code. Without
-    # an observer its (None) key is left out, so full-state hashes did not change with it.
-    skip: dict = {key: True for key in ANALYSIS_KEYS}
-    if description.controller.observer is None:
-        skip["controller"] = {"observer"}
-    canonical = description.model_dump_json(by_alias=True, exclude=skip)
+    # The analysis sections (uncertainty, scenario, requirements) do not change the code. Values at
+    # their defaults are left out, so that a key added later with a default that changes nothing
+    # (a new actuator kind's scale factors of 1, an absent observer) keeps the existing hashes.
+    skip = {key: True for key in ANALYSIS_KEYS}
+    canonical = description.model_dump_json(by_alias=True, exclude=skip, exclude_defaults=True)
     source = description.source
     if source is not None and (source.renamed or source.warnings):  # in the manifest and header
         canonical += json.dumps([source.renamed, source.warnings])

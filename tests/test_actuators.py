@@ -56,7 +56,7 @@ def test_format_doc_rows_are_in_the_robot_format_page(kind):
 
 
 def test_no_module_outside_the_kinds_compares_kind_names():
-    pattern = re.compile(r"""["'](pneumatic|hydraulic|torque)["']""")
+    pattern = re.compile(r"""["'](""" + "|".join(map(re.escape, actuators.KINDS)) + r""")["']""")
     hits = []
     for path in sorted((ROOT / "smcgen").rglob("*.py")):
         rel = path.relative_to(ROOT / "smcgen").as_posix()

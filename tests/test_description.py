@@ -91,7 +91,12 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "mixed_torque_hydraulic.yaml": ("joints[1].actuator.type", "one actuator kind"),
     "scale_J_for_hydraulic.yaml": ("controller.nominal.scale.J", "hydraulic joints have no parameter J"),
     "scale_k_o_for_pneumatic.yaml": ("controller.nominal.scale.k_o", "pneumatic joints have no parameter k_o"),
-    "gain_option_for_pneumatic.yaml": ("controller.nominal.gain", "only hydraulic joints"),
+    "gain_option_for_pneumatic.yaml": ("controller.nominal.gain", "only hydraulic and hydraulic_rotary joints"),
+    "hydraulic_rotary_prismatic.yaml": ("joints[0].actuator.type", "prismatic joints are not supported"),
+    "hydraulic_rotary_cylinder_key.yaml": ("joints[0].actuator.l_a", "unknown key"),
+    "scale_displacement_for_hydraulic.yaml": (
+        "controller.nominal.scale.displacement", "hydraulic joints have no parameter displacement"
+    ),
     "lambda_for_hydraulic.yaml": ("controller.lambda", "hydraulic joints (relative degree 3) take 'lambda1'"),
     "does_not_exist.yaml": ("", "cannot read file"),  # deliberately absent from bad_inputs/
 }

@@ -447,3 +447,20 @@ def test_input_hash_covers_urdf_names(tmp_path: Path) -> None:
     renamed = load_description(files(tmp_path / "b", dotted))
     assert [j.name for j in plain.joints] == [j.name for j in renamed.joints]
     assert input_hash(plain) != input_hash(renamed)
+
+
+def test_input_hash_ignores_values_at_their_defaults(tmp_path: Path) -> None:
+    """A key written at its default (or added later with one, e.g. a new actuator kind's scale
+    factors) leaves the hash alone; a changed value does not."""
+    import yaml
+
+    from robots import PNEUMATIC_LEG
+    from smcgen.pipeline import input_hash
+
+    data = yaml.safe_load(PNEUMATIC_LEG.read_text(encoding="utf-8"))
+    base = input_hash(load_description(PNEUMATIC_LEG))
+    for mass, same in ((1.0, True), (1.1, False)):
+        data["controller"]["nominal"]["scale"]["mass"] = mass
+        path = tmp_path / f"leg{mass}.yaml"
+        path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+        assert (input_hash(load_description(path)) == base) == same

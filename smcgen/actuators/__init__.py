@@ -19,11 +19,13 @@ import casadi as ca
 import numpy as np
 from pydantic import Field
 
-from . import hydraulic, pneumatic, torque
+from . import hydraulic, hydraulic_rotary, pneumatic, torque
 from .base import ActuatorKind, Command, Parameter, State, Values, joint_range
 
 # Registry order is the order of the schema's union and of the kinds' parameters in the layouts.
-KINDS: dict[str, ActuatorKind] = {k.name: k for k in (pneumatic.KIND, hydraulic.KIND, torque.KIND)}
+KINDS: dict[str, ActuatorKind] = {
+    k.name: k for k in (pneumatic.KIND, hydraulic.KIND, torque.KIND, hydraulic_rotary.KIND)
+}
 
 # The `actuator:` section of a joint: one of the kinds' schemas, selected by `type`.
 ActuatorSchema = Annotated[Union[tuple(k.schema for k in KINDS.values())], Field(discriminator="type")]
@@ -98,10 +100,22 @@ def grouped(robot: Any, which: str) -> list[tuple[Parameter, tuple[int, ...]]]:
         for par in getattr(kind, which):
             if par.name not in out:
                 out[par.name] = (par, [])
+            else:  # shared: one entry per joint; the kinds' own units and docs both kept
+                out[par.name] = (_shared(out[par.name][0], par), out[par.name][1])
     for k, kind in enumerate(kinds):
         for par in getattr(kind, which):
             out[par.name][1].append(k)
     return [(par, tuple(idx)) for par, idx in out.values()]
+
+
+def _shared(first: Parameter, other: Parameter) -> Parameter:
+    """One parameter two kinds declare: the same scale key, units and docs joined where they differ
+    (a motor's k_o is per radian where a cylinder's is per metre)."""
+    if first.scale != other.scale:
+        raise ValueError(f"kinds declare parameter {first.name!r} with scale keys {first.scale!r} and {other.scale!r}")
+    unit = first.unit if other.unit in first.unit.split(" or ") else f"{first.unit} or {other.unit}"
+    doc = first.doc if other.doc in first.doc.split("; ") else f"{first.doc}; {other.doc}"
+    return Parameter(first.name, unit, doc, first.scale)
 
 
 def joint_note(robot: Any, idx: Sequence[int]) -> str:

@@ -48,7 +48,21 @@ from .base import ActuatorKind, Command, Parameter, State, Values, joint_range
 VALVE_FLOOR = 1e-3
 
 
-class HydraulicActuator(Frozen):
+class ValveSupply(Frozen):
+    """The fluid and valve constants of a valve-controlled hydraulic actuator (equations.md §2.2),
+    the same for a cylinder on a lever and for a rotary motor (§8, hydraulic_rotary.py)."""
+
+    supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
+    density: Positive = Field(description="oil density rho [kg/m^3]")
+    bulk_modulus: Positive = Field(description="oil bulk modulus beta0 [Pa]")
+    discharge_coefficient: UnitInterval = Field(description="orifice discharge coefficient C_d, in (0, 1]")
+    spool_diameter: Positive = Field(description="valve spool diameter d_1 [m]")
+    valve_gain: Positive = Field(description="spool displacement per volt K_i [m/V]")
+    leakage: NonNegative = Field(description="leakage coefficient k_f [m^3/(s Pa)]")
+    oil_volume: Positive = Field(description="total oil volume V_t [m^3]")
+
+
+class HydraulicActuator(ValveSupply):
     """Valve-controlled cylinder on a lever, from first principles (equations.md §2.2).
 
     The cylinder joins two points at distances l_a, l_b from the joint axis; theta = q + theta0
@@ -58,14 +72,6 @@ class HydraulicActuator(Frozen):
     """
 
     type: Literal["hydraulic"] = Field(description="actuator kind (relative degree 3)")
-    supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
-    density: Positive = Field(description="oil density rho [kg/m^3]")
-    bulk_modulus: Positive = Field(description="oil bulk modulus beta0 [Pa]")
-    discharge_coefficient: UnitInterval = Field(description="orifice discharge coefficient C_d, in (0, 1]")
-    spool_diameter: Positive = Field(description="valve spool diameter d_1 [m]")
-    valve_gain: Positive = Field(description="spool displacement per volt K_i [m/V]")
-    leakage: NonNegative = Field(description="leakage coefficient k_f [m^3/(s Pa)]")
-    oil_volume: Positive = Field(description="total oil volume V_t [m^3]")
     piston_area: Positive = Field(description="piston area A_2 [m^2]")
     l_a: Positive = Field(description="joint axis to the first cylinder attachment [m]")
     l_b: Positive = Field(description="joint axis to the second cylinder attachment [m]")
@@ -182,16 +188,18 @@ def orifice_coefficient(p: Any) -> Any:
     return p.discharge_coefficient * math.pi * p.spool_diameter / ca.sqrt(p.density)
 
 
+def oil_constants(p: Any, area: Any) -> dict[str, Any]:
+    """k_o, B_leak, E0 of a valve feeding a swept volume `area` per unit of motion (a piston area
+    A_2 [m^2], or a motor displacement D [m^3/rad]), from the physical parameters p by name."""
+    stiffness = 4.0 * p.bulk_modulus / p.oil_volume  # Pa per m^3 of oil compressed
+    return {"k_o": stiffness * orifice_coefficient(p) * area * p.valve_gain, "B_leak": stiffness * p.leakage,
+            "E0": stiffness * area**2}
+
+
 def hydraulic_constants(p: Any) -> HydraulicConstants:
     """The true lumped constants from the physical parameters p (floats, by the schema's names)."""
-    stiffness = 4.0 * p.bulk_modulus / p.oil_volume  # Pa per m^3 of oil compressed
-    return HydraulicConstants(
-        k_o=stiffness * orifice_coefficient(p) * p.piston_area * p.valve_gain,
-        B_leak=stiffness * p.leakage,
-        E0=stiffness * p.piston_area**2,
-        P_s=float(p.supply_pressure),
-        A_2=float(p.piston_area),
-    )
+    return HydraulicConstants(**oil_constants(p, p.piston_area), P_s=float(p.supply_pressure),
+                              A_2=float(p.piston_area))
 
 
 # --------------------------------------------------------------------------- the torque form (law)
@@ -217,8 +225,12 @@ def valve_factor(cyl: Cylinder, c: Any, q: ca.SX, tau: ca.SX, sign: ca.SX) -> ca
     jp = cyl.lever_arm(q)
     # tau / (A_2 J_p) is the load pressure; dividing before applying the sign keeps the
     # division off the path from the law's right-hand side (which sets the sign) to i.
-    drop = c.P_s - sign * (tau / (c.A_2 * jp))
-    return jp * ca.sqrt(ca.fmax(drop, VALVE_FLOOR * c.P_s))
+    return jp * valve_root(c.P_s, tau / (c.A_2 * jp), sign)
+
+
+def valve_root(supply: Any, load_pressure: Any, sign: Any) -> Any:
+    """sqrt(P_s - sgn(i) P) [Pa^0.5], the argument floored at VALVE_FLOOR P_s (see valve_factor)."""
+    return ca.sqrt(ca.fmax(supply - sign * load_pressure, VALVE_FLOOR * supply))
 
 
 def torque_rate(cyl: Cylinder, c: Any, q: ca.SX, qd: ca.SX, tau: ca.SX, i: ca.SX) -> ca.SX:
@@ -240,11 +252,15 @@ def pressure_rate(cyl: Cylinder, p: Any, q: ca.SX, qd: ca.SX, pressure: ca.SX, i
     commanded direction the orifice passes none (equations.md §2.2). The |P| <= P_s bound is
     applied by :func:`relieved`. p: floats or SX under the schema's names.
     """
+    return oil_pressure_rate(p, p.piston_area * cyl.lever_arm(q) * qd, pressure, i)
+
+
+def oil_pressure_rate(p: Any, swept: Any, pressure: ca.SX, i: ca.SX) -> ca.SX:
+    """P_dot = 4 beta0 / V_t (Q_s - swept - k_f P) [Pa/s]: the orifice flow Q_s of
+    :func:`pressure_rate` less the swept flow (A_2 J_p qd for a cylinder, D qd for a motor)."""
     drop = ca.fmax(p.supply_pressure - ca.sign(i) * pressure, 0.0)
     flow = orifice_coefficient(p) * p.valve_gain * i * ca.sqrt(drop)
-    return 4.0 * p.bulk_modulus / p.oil_volume * (
-        flow - p.piston_area * cyl.lever_arm(q) * qd - p.leakage * pressure
-    )
+    return 4.0 * p.bulk_modulus / p.oil_volume * (flow - swept - p.leakage * pressure)
 
 
 def relieved(p_dot: ca.SX, p: ca.SX, supply: Any) -> ca.SX:

@@ -153,8 +153,8 @@ def _mixing() -> str:
     groups: dict[int, list[str]] = {}
     for kind in actuators.KINDS.values():
         groups.setdefault(kind.relative_degree, []).append(kind.name)
-    return "; ".join(f"{' and '.join(names)} may mix, {'both' if len(names) == 2 else 'all'} being "
-                     f"{ORDER.get(rd, f'order {rd}')} order" for rd, names in groups.items() if len(names) > 1)
+    return "; ".join(f"{', '.join(names[:-1])} and {names[-1]} may mix, {'both' if len(names) == 2 else 'all'} "
+                     f"being {ORDER.get(rd, f'order {rd}')} order" for rd, names in groups.items() if len(names) > 1)
 
 
 def _actuator_kinds(robot: Any) -> list[actuators.ActuatorKind]:
