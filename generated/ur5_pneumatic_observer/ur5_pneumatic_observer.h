@@ -37,7 +37,7 @@
  *   ur5_pneumatic_observer_Fvdot: 1 scalar temporaries
  *   ur5_pneumatic_observer_nle: 80 scalar temporaries
  *   ur5_pneumatic_observer_tau: 85 scalar temporaries
- *   ur5_pneumatic_observer_observe (in the step): next[18] plus 448 scalar temporaries of ur5_pneumatic_observer_observer_substep; the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
+ *   ur5_pneumatic_observer_observe (in the step): next[18], held[6] plus 119 scalar temporaries of ur5_pneumatic_observer_observer_substep (253 of ur5_pneumatic_observer_observer_model); the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
  */
 #ifndef UR5_PNEUMATIC_OBSERVER_H
 #define UR5_PNEUMATIC_OBSERVER_H
@@ -104,7 +104,8 @@ typedef double ur5_pneumatic_observer_real_t;
  * xhat[UR5_PNEUMATIC_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (1 classical Runge-Kutta (RK4) sub-steps of
- * 0.001 s), then the law is evaluated on xhat. Where the estimate starts: */
+ * 0.001 s), then the law is evaluated on xhat. The model part f4-hat is evaluated once
+ * per sample, at the estimate the period starts from, and held over the sub-steps. Where the estimate starts: */
 #define UR5_PNEUMATIC_OBSERVER_NX 18              /* observer state: (q, qd, qdd)-hat */
 #define UR5_PNEUMATIC_OBSERVER_OBSERVER_SUBSTEPS 1
 #define UR5_PNEUMATIC_OBSERVER_XHAT_FROM_Y 0     /* after reset: the first step takes xhat = (y, 0, 0) */
