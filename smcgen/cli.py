@@ -52,10 +52,11 @@ def build(robot_file: Path, out: Path | None, no_python: bool, precision: str) -
 
 
 def _register_analysis() -> None:
-    """check, simulate, robustness, equations (smcgen/analysis/commands.py)."""
+    """check, simulate, robustness, equations (smcgen/analysis/commands.py); tune (smcgen/tune/command.py)."""
     from .analysis.commands import COMMANDS
+    from .tune.command import tune
 
-    for command in COMMANDS:
+    for command in (*COMMANDS, tune):
         main.add_command(command)
 
 

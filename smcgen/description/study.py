@@ -147,6 +147,9 @@ class Requirements(Frozen):
     max_saturated_share: Share | None = Field(
         None, description="bound on the share of samples at the command limit (over the whole run)"
     )
+    max_chattering: PerJointPositive | None = Field(
+        None, description="bound on the chattering index, mean |u_k - u_(k-1)| over the window [command unit]"
+    )
 
 
 def _check_factors(section: Any, key: str, n: int, kinds: list[actuators.ActuatorKind]) -> None:
@@ -184,6 +187,6 @@ def check_study(robot: Any) -> Any:
             _len_ok(sc.q0, n, "scenario.q0")
     req = robot.requirements
     if req is not None:
-        for name in ("max_error", "rms_error"):
+        for name in ("max_error", "rms_error", "max_chattering"):
             _len_ok(getattr(req, name), n, f"requirements.{name}")
     return robot

@@ -76,7 +76,7 @@ class CampaignResult:
 def verdict(spec: CampaignSpec, r: SampleResult) -> str:
     """'' when the run meets the requirement, else the reasons (e.g. 'max error, saturation')."""
     return ", ".join(what for what, _ in shortfalls(spec.requirement, r.max_error, r.rms_error, r.saturated_share,
-                                                     r.finite))
+                                                     r.finite, r.chattering))
 
 
 def text_report(res: CampaignResult, worst: int = 5) -> str:

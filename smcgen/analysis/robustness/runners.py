@@ -44,6 +44,12 @@ def _loaded(spec: CampaignSpec) -> tuple[Any, Any]:
     return _CACHE[key]
 
 
+def _set_params(params: Any, spec: CampaignSpec) -> None:
+    """The spec's controller parameters written into one controller's params views."""
+    for name, values in spec.params:
+        setattr(params, name, values)
+
+
 def _results(indices: list[int], run: Any, spec: CampaignSpec, alive: np.ndarray | None = None) -> list[SampleResult]:
     """The figures of R runs (smcgen.sim.metrics over t >= after) as results; a run that diverged
     (or, `alive` (R,), failed) gets infinite figures."""
@@ -71,13 +77,18 @@ def run_python(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     robot, ctl = _loaded(spec)
     n = robot.n
     out = []
-    for s, p in zip(chunk, _rows(robot, chunk)):
-        try:
-            tr = simulate(robot, ctl, spec.reference, spec.duration, q0=np.array(spec.q0), params=p)
-            out += _results([s.index], tr, spec)
-        except SimulationError:
-            inf = np.full(n, np.inf)
-            out.append(SampleResult(s.index, inf, inf, inf, inf, False))
+    ctl.init()  # the robot file's parameters, then the spec's: nothing left from an earlier chunk
+    _set_params(ctl.params, spec)
+    try:
+        for s, p in zip(chunk, _rows(robot, chunk)):
+            try:
+                tr = simulate(robot, ctl, spec.reference, spec.duration, q0=np.array(spec.q0), params=p)
+                out += _results([s.index], tr, spec)
+            except SimulationError:
+                inf = np.full(n, np.inf)
+                out.append(SampleResult(s.index, inf, inf, inf, inf, False))
+    finally:
+        ctl.init()  # the cached controller back to the file's parameters for the other runners
     return out
 
 
@@ -89,7 +100,8 @@ def run_batch(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     rows = _rows(robot, chunk)
     plant = {name: rows[:, a : a + s] for name, (a, s) in robot.plant.layout.offsets().items()}
     res = simulate_batch(ctl, spec.reference, spec.duration, runs=len(chunk), plant=plant,
-                         q0=np.array(spec.q0), record=("q", "u", "u_raw"))
+                         params={k: np.array(v) for k, v in spec.params}, q0=np.array(spec.q0),
+                         record=("q", "u", "u_raw"))
     return _results([s.index for s in chunk], res, spec, alive=res.ok)
 
 
@@ -100,6 +112,7 @@ def run_vector(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     The chunk is padded to spec.chunk runs (copies of its first sample) so that one compiled
     plant serves every chunk.
     """
+    from ...bind.runtime import DTYPES, Params
     from .vector import MappedC, column_block, held_sample
 
     robot, ctl = _loaded(spec)
@@ -120,6 +133,8 @@ def run_vector(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     Y = np.empty(measure.shapes_out[0])
     U = np.zeros((runs, n))
     controllers = [ctl.module.Controller() for _ in range(used)]  # each init'ed from the robot file
+    for c in controllers:
+        _set_params(Params(c, ctl.manifest["params"], DTYPES[ctl.precision]), spec)
     n_samples = int(round(spec.duration / ts)) + 1
     offsets = plant.layout.offsets()
     lo, hi = (P[:, offsets[k][0] : offsets[k][0] + n] for k in ("u_min", "u_max"))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -28,6 +28,14 @@ class CampaignSpec:
     requirement: Bounds | None
     runner: str
     chunk: int  # runs per task
+    # Controller parameters every run uses instead of the robot file's, (name, values) pairs
+    # (smcgen tune: the candidate gains; set at run time, so one build serves every candidate).
+    params: tuple[tuple[str, tuple[float, ...]], ...] = ()
+
+    def with_params(self, params: dict[str, np.ndarray]) -> "CampaignSpec":
+        """The same runs with these controller parameters (name -> (size,) values)."""
+        items = tuple((k, tuple(float(x) for x in np.atleast_1d(v))) for k, v in sorted(params.items()))
+        return replace(self, params=items)
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,8 @@ def meets(robot: Any, m: Metrics) -> tuple[bool, list[str]]:
     bounds = Bounds.of(robot.description.requirements, robot.n)
     if bounds is None:
         return True, []
-    why = [detail for _, detail in shortfalls(bounds, m.max_error, m.rms_error, m.saturated_share, bool(m.finite))]
+    why = [detail for _, detail in shortfalls(bounds, m.max_error, m.rms_error, m.saturated_share, bool(m.finite),
+                                                   m.chattering)]
     return not why, why
 
 

@@ -1,0 +1,136 @@
+"""`smcgen tune` as a library call: load, build once, search, validate; the CLI writes the file.
+
+    from smcgen.tune import tune, Budget
+    rep = tune("leg.yaml", work="/tmp/tune-leg", samples=200, budget=Budget(seconds=120), seed=0)
+    rep.changes  # {("controller", "K"): [...], ...}: for smcgen.description.roundtrip.update_yaml
+"""
+
+from __future__ import annotations
+
+import os
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from ..errors import AnalysisError
+from .objective import Objective
+from .report import TuneReport, Validation
+from .search import Budget, Progress, SearchResult, search
+from .space import file_gains, make_space
+
+# The validation campaign's seed: a new one (the search never saw its plants).
+VALIDATION_SEED_OFFSET = 1
+
+
+def switching_laws() -> tuple[str, ...]:
+    """The switching laws the robot format accepts (from its schema: a new law appears here)."""
+    from ..description.schema import Controller
+
+    return tuple(typing.get_args(Controller.model_fields["switching"].annotation))
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What tune() found; `report` is None when the search was interrupted (no validation ran)."""
+
+    search: SearchResult
+    report: TuneReport | None
+    changes: dict[tuple[str | int, ...], Any]  # key path -> value, for update_yaml
+    target: float
+
+    @property
+    def met(self) -> bool:
+        """The best gains reached the target success rate on the search samples and on the validation."""
+        ok = self.search.best.success_rate >= self.target
+        return ok and (self.report is None or self.report.after.campaign.success_rate >= self.target)
+
+
+def _needs(desc, robot_file: Path) -> None:
+    if desc.requirements is None:
+        raise AnalysisError(f"{robot_file}: requirements: missing; tune needs what the gains must achieve "
+                            "(a 'requirements' section)")
+    if desc.uncertainty is None:
+        raise AnalysisError(f"{robot_file}: uncertainty: missing; tune designs the gains over the declared "
+                            "uncertainty (an 'uncertainty' section)")
+    if desc.scenario is None:
+        raise AnalysisError(f"{robot_file}: scenario: missing; tune needs the run every sample makes")
+
+
+def _law_variant(robot_file: Path, law: str) -> Path:
+    """The robot file with controller.switching = law, written beside it (relative paths in it keep
+    working, and Dask workers read it at the same path); the caller removes it."""
+    from ..description.roundtrip import update_yaml
+
+    variant = robot_file.parent / f".{robot_file.stem}.tune-{os.getpid()}.yaml"
+    update_yaml(robot_file, variant, {("controller", "switching"): law})
+    return variant
+
+
+def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: Budget = Budget(seconds=120.0),
+         seed: int = 0, scheduler: str | None = None, workers: int | None = None, switching: str | None = None,
+         validation_samples: int = 1000, log_range: float = 2.302585092994046, margin: float = 0.25,
+         target: float = 1.0, stop_margin: float = 0.8, progress: Callable[[Progress], None] | None = None,
+         validation_progress: Callable[[int], None] | None = None) -> Outcome:
+    """Design the law's gains for the file's requirements over its uncertainty (see smcgen.tune).
+
+    work: folder for the controller build; samples: runs per evaluation; validation_samples: runs of
+    the fresh validation campaign (before and after); log_range: ln of the box's factor around the
+    file's gains; margin: on the §3.3 radius; target: the success rate the gains must reach.
+    """
+    from ..analysis.controllers import controller_for
+    from ..analysis.robustness import batch_available, make_spec
+    from ..description import load_description
+    from ..pipeline import load
+
+    robot_file = Path(robot_file).resolve()
+    if samples < 1 or validation_samples < 1:
+        raise AnalysisError(f"--samples and --validate must be at least 1 (got {samples}, {validation_samples})")
+    if not 0 < target <= 1:
+        raise AnalysisError(f"--target must be in (0, 1] (got {target:g})")
+    desc = load_description(robot_file)
+    _needs(desc, robot_file)
+    laws = switching_laws()
+    if switching is not None and switching not in laws:
+        raise AnalysisError(f"--switching: unknown law {switching!r}; laws are {', '.join(laws)}")
+    source = robot_file
+    variant = None
+    if switching is not None and switching != desc.controller.switching:
+        variant = source = _law_variant(robot_file, switching)
+    try:
+        robot = load(source)
+        work = Path(work).resolve()
+        ctl = controller_for(source, robot, None, work / "controller")
+        folder = str(Path(ctl.folder).resolve())
+        runner = "batch" if batch_available(folder) else "vector"
+        spec = make_spec(robot, str(source), folder, runner)
+        space = make_space(robot, log_range=log_range, margin=margin, seed=seed)
+        objective = Objective(robot, spec, space, samples, seed, scheduler, workers,
+                              fixed=file_gains(robot))
+        found = search(objective, budget, seed, target=target, stop_margin=stop_margin, progress=progress)
+        law = robot.description.controller.switching
+        changes: dict[tuple[str | int, ...], Any] = {("controller", g.key): found.best_values[g.name].tolist()
+                                                     for g in space.gains}
+        if variant is not None:
+            changes[("controller", "switching")] = law
+        if found.interrupted or found.best.success_rate < target:
+            return Outcome(found, None, changes, target)
+        vseed = seed + VALIDATION_SEED_OFFSET
+        checks = []
+        for values in (space.start_values(), found.best_values):
+            res = objective.campaign(values, validation_samples, vseed, validation_progress)
+            checks.append(Validation(values, res, space.radius(values, objective.fixed)))
+        from ..actuators import kind_of
+
+        req = robot.description.requirements
+        rep = TuneReport(
+            robot=robot.name, law=law, search=found, before=checks[0], after=checks[1],
+            radius_limit=space.radius_max, samples=samples, validation_samples=validation_samples,
+            search_seed=seed, validation_seed=vseed, requirement=req.model_dump(mode="json"),
+            chattering_unit=kind_of(robot.description.joints[0]).command.unit, written=None,
+        )
+        return Outcome(found, rep, changes, target)
+    finally:
+        if variant is not None:
+            variant.unlink(missing_ok=True)
+

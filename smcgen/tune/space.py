@@ -1,0 +1,148 @@
+"""The search space of `smcgen tune`: the law's gains as a box in log space, and the theory's constraints.
+
+The gains are found generically: every run-time parameter field of the law
+(smcgen.control.params) that is also a key of the file's `controller` section and that the law's
+command actually depends on (checked on the CasADi law: the `sign` law never reads `phi`). So
+Λ1, Λ2 (or Λ), F, K, φ today, and any gain a new switching law adds to the layout and the section
+(super-twisting k1, k2, implicit ones) without a change here. The observer's gains (a section of
+their own) and the command range u_min, u_max (the hardware's) are not tuned.
+
+A candidate is z (d,), one entry per gain entry: gain = file value × exp(z), z in
+[−ln range, ln range]. Log space keeps every gain positive, which with diagonal gains is also
+what makes the surface Hurwitz (s = ë + Λ1 ė + Λ2 e: p² + λ1 p + λ2 per joint; s = ė + Λ e: p + λ).
+The sampled-loop condition of equations.md §3.3 is the constraint: max over sampled q of
+ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, with F_eff = F + K/φ for the sat law and F for the sign law.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio
+from ..analysis.check.sampling import Box, configurations
+from ..description.types import expand
+from ..errors import AnalysisError
+
+# Joint configurations the §3.3 radius is maximised over (seeded: the same for every candidate).
+RADIUS_SAMPLES = 200
+
+
+@dataclass(frozen=True)
+class Gain:
+    """One tuned parameter field: its name in the params layout and the controller section, (size,) start."""
+
+    name: str
+    key: str  # the key in the robot file's controller section ('lambda' for the layout's 'lambda')
+    start: np.ndarray  # (size,) the file's values
+
+
+def controller_keys(controller) -> dict[str, str]:
+    """YAML key -> attribute of the controller section (pydantic aliases: 'lambda' -> 'lambda_')."""
+    return {(f.alias or name): name for name, f in type(controller).model_fields.items()}
+
+
+def law_gains(robot) -> list[Gain]:
+    """The law's tunable gains, in layout order (see the module doc)."""
+    ctl = robot.description.controller
+    keys = controller_keys(ctl)
+    law = robot.control_law
+    fn = law.function
+    n = robot.n
+    out = []
+    for fld in law.layout.fields:
+        if fld.name not in keys or getattr(ctl, keys[fld.name]) is None:
+            continue
+        if fn.sparsity_jac(fn.index_in(fld.name), fn.index_out("u_raw")).nnz() == 0:
+            continue  # the law never reads it (e.g. phi under the sign law)
+        out.append(Gain(fld.name, fld.name, np.array(expand(getattr(ctl, keys[fld.name]), n), dtype=float)))
+    return out
+
+
+@dataclass(frozen=True)
+class Space:
+    """The box of log-factors on the gains, and the sampled-loop constraint."""
+
+    gains: tuple[Gain, ...]
+    log_range: float  # z in [-log_range, log_range]
+    radius_max: float  # the §3.3 limit with margin
+    switching: str
+    sample_time: float
+    gain_ratio: np.ndarray  # (n,) Φ
+    minv: np.ndarray  # (count, n, n) M(q)⁻¹ at the sampled q
+
+    @property
+    def dim(self) -> int:
+        return sum(g.start.size for g in self.gains)
+
+    def lower(self) -> np.ndarray:
+        return np.full(self.dim, -self.log_range)
+
+    def upper(self) -> np.ndarray:
+        return np.full(self.dim, self.log_range)
+
+    def values(self, z: np.ndarray) -> dict[str, np.ndarray]:
+        """The gains (name -> (size,)) of a candidate z (d,)."""
+        z = np.clip(np.asarray(z, dtype=float), -self.log_range, self.log_range)
+        out, at = {}, 0
+        for g in self.gains:
+            out[g.name] = g.start * np.exp(z[at : at + g.start.size])
+            at += g.start.size
+        return out
+
+    def start_values(self) -> dict[str, np.ndarray]:
+        return {g.name: g.start.copy() for g in self.gains}
+
+    def point(self, values: dict[str, np.ndarray]) -> np.ndarray:
+        """z (d,) of given gains (the inverse of values)."""
+        return np.concatenate([np.log(np.asarray(values[g.name], dtype=float) / g.start) for g in self.gains])
+
+    def radius(self, values: dict[str, np.ndarray], fallback: dict[str, np.ndarray] | None = None) -> float:
+        """max over the sampled q of ρ(T_s M⁻¹ Φ F_eff) (§3.3) for these gains.
+
+        Gains not tuned (not in values) come from `fallback` (the file's)."""
+        every = {**(fallback or {}), **values}
+        F = np.asarray(every["F"], dtype=float)
+        f_eff = F if self.switching == "sign" else F + np.asarray(every["K"]) / np.asarray(every["phi"])
+        a = self.sample_time * self.minv * (self.gain_ratio * f_eff)[None, None, :]
+        return float(np.max(np.abs(np.linalg.eigvals(a))))
+
+    def feasible(self, values: dict[str, np.ndarray], fallback: dict[str, np.ndarray]) -> tuple[bool, float]:
+        """(within the constraints, radius): gains positive and finite, radius ≤ radius_max."""
+        if not all(np.all(np.isfinite(v) & (v > 0)) for v in values.values()):
+            return False, float("inf")
+        rho = self.radius(values, fallback)
+        return rho <= self.radius_max, rho
+
+
+def file_gains(robot) -> dict[str, np.ndarray]:
+    """Every gain field of the law's layout that the controller section sets (name -> (n,))."""
+    ctl = robot.description.controller
+    keys = controller_keys(ctl)
+    return {f.name: np.array(expand(getattr(ctl, keys[f.name]), robot.n), dtype=float)
+            for f in robot.control_law.layout.fields if f.name in keys and getattr(ctl, keys[f.name]) is not None}
+
+
+def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.25, seed: int = 0) -> Space:
+    """The space of the file's law (gains around the file's values) with the §3.3 constraint.
+
+    log_range: half-width of the box in ln units (ln 10: each gain within ×/÷ 10 of the file's);
+    margin: the radius must stay below (1 − margin) × 2.
+    """
+    if not log_range > 0:
+        raise AnalysisError(f"--range must be above 1 (got a log half-width of {log_range:g})")
+    if not 0 <= margin < 1:
+        raise AnalysisError(f"--radius-margin must be in [0, 1) (got {margin:g})")
+    desc = robot.description
+    gains = tuple(law_gains(robot))
+    if not gains:
+        raise AnalysisError(f"{desc.name}: the law has no tunable gains")
+    q = configurations(Box.of(desc), RADIUS_SAMPLES, np.random.default_rng(seed))
+    mfun = robot.functions["M"]
+    masses = np.asarray(mfun.map(q.shape[0])(q.T).full())  # (n, count n)
+    n = robot.n
+    masses = masses.reshape(n, q.shape[0], n).transpose(1, 0, 2)
+    return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * RADIUS_LIMIT,
+                 switching=desc.controller.switching, sample_time=float(desc.controller.sample_time),
+                 gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(masses))
