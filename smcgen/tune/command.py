@@ -69,6 +69,12 @@ def _validation_line(total: int):
 @click.option("--connect-timeout", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True,
               help="Seconds to wait for the Dask scheduler.")
 @click.option("--workers", type=click.IntRange(min=1), default=None, help="Local worker processes (vector runner).")
+@click.option("--controller", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Use this generated folder (must come from ROBOT_FILE) instead of building one.")
+@click.option("--duration", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Shorten (or lengthen) the scenario's run [s].")
+@click.option("--after", type=click.FloatRange(min=0), default=None,
+              help="Start of the error window [s] (default: the requirements' 'after').")
 @click.option("--work", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for the controller build, tune.json and tune.png "
                    "(default: smcgen-tune/<name> in the system's temporary folder).")
@@ -77,7 +83,8 @@ def _validation_line(total: int):
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, validation: int, target: float,
          switching: str | None, factor: float, radius_margin: float, scheduler: str | None, connect_timeout: float,
-         workers: int | None, work: Path | None, save_partial: bool, no_plots: bool, as_json: bool) -> None:
+         workers: int | None, controller: Path | None, duration: float | None, after: float | None,
+         work: Path | None, save_partial: bool, no_plots: bool, as_json: bool) -> None:
     """Design ROBOT_FILE's gains for its requirements over its uncertainty (CMA-ES on Monte-Carlo runs).
 
     Every evaluation is a seeded campaign of --samples runs (the same plants for every candidate)
@@ -103,7 +110,8 @@ def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, vali
     start = time.perf_counter()
     outcome = guarded(lambda: run_tune(
         robot_file, work, samples, parsed, seed, scheduler, workers, switching, validation, float(np.log(factor)),
-        radius_margin, target, progress=_progress_line(), validation_progress=_validation_line(2 * validation)))
+        radius_margin, target, progress=_progress_line(), validation_progress=_validation_line(2 * validation),
+        controller=controller, duration=duration, after=after))
     click.echo("", err=True)
     found = outcome.search
     gains = "; ".join(f"{k[-1]} {v}" for k, v in outcome.changes.items())
@@ -118,7 +126,7 @@ def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, vali
     if rep is None:
         fail(f"{robot_file}: requirements: no candidate in the search box meets them on {samples} samples; best "
              f"found: success {100 * found.best.success_rate:.1f} %, worst error {found.best.worst:.3g} of the bound "
-             f"with {gains}; nothing written", code=1)
+             f"(failing: {found.best.why or 'none'}) with {gains}; nothing written", code=1)
     body = rep.to_dict()
     if outcome.met:
         guarded(lambda: update_yaml(robot_file, out, outcome.changes))

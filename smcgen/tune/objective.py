@@ -24,6 +24,7 @@ serves every candidate, on the robustness runners and executors (local or Dask).
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +43,7 @@ class Score:
     chattering: float  # largest chattering / its reference over samples and joints
     radius: float  # §3.3
     feasible: bool
+    why: str = ""  # what the failing samples missed, most frequent first ("max error 12, saturation 3")
 
 
 def relative_figures(res: CampaignResult, chatter_ref: np.ndarray) -> tuple[float, float]:
@@ -52,6 +54,12 @@ def relative_figures(res: CampaignResult, chatter_ref: np.ndarray) -> tuple[floa
     chat = np.array([r.chattering for r in res.results])
     rel_c = np.where(np.isfinite(chat), chat / chatter_ref, np.inf)
     return float(rel.max()), float(rel_c.max())
+
+
+def failures(res: CampaignResult) -> str:
+    """The reasons of the failing samples with their counts, most frequent first."""
+    count = Counter(w for r in res.reasons for w in r.split(", ") if w)
+    return ", ".join(f"{w} {k}" for w, k in count.most_common())
 
 
 def combine(success_rate: float, worst: float, chattering: float, samples: int) -> float:
@@ -109,9 +117,10 @@ class Objective:
         if not ok:
             self.rejected += 1
             excess = rho - self.space.radius_max if np.isfinite(rho) else 1e6
-            return Score(2.0 + excess, 0.0, float("inf"), float("inf"), rho, False)
+            return Score(2.0 + excess, 0.0, float("inf"), float("inf"), rho, False, "outside the constraints")
         ref = self.reference_chattering()
         res = self.campaign(values)
         self.evaluations += 1
         worst, chat = relative_figures(res, ref)
-        return Score(combine(res.success_rate, worst, chat, self.samples), res.success_rate, worst, chat, rho, True)
+        return Score(combine(res.success_rate, worst, chat, self.samples), res.success_rate, worst, chat, rho, True,
+                     failures(res))

@@ -71,12 +71,15 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
          seed: int = 0, scheduler: str | None = None, workers: int | None = None, switching: str | None = None,
          validation_samples: int = 1000, log_range: float = 2.302585092994046, margin: float = 0.25,
          target: float = 1.0, stop_margin: float = 0.8, progress: Callable[[Progress], None] | None = None,
-         validation_progress: Callable[[int], None] | None = None) -> Outcome:
+         validation_progress: Callable[[int], None] | None = None, controller: str | Path | None = None,
+         duration: float | None = None, after: float | None = None) -> Outcome:
     """Design the law's gains for the file's requirements over its uncertainty (see smcgen.tune).
 
     work: folder for the controller build; samples: runs per evaluation; validation_samples: runs of
     the fresh validation campaign (before and after); log_range: ln of the box's factor around the
-    file's gains; margin: on the §3.3 radius; target: the success rate the gains must reach.
+    file's gains; margin: on the §3.3 radius; target: the success rate the gains must reach;
+    controller: an existing generated folder of this description (else built into work);
+    duration, after: the scenario's run and error window, shortened or lengthened.
     """
     from ..analysis.controllers import controller_for
     from ..analysis.robustness import batch_available, make_spec
@@ -100,10 +103,10 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
     try:
         robot = load(source)
         work = Path(work).resolve()
-        ctl = controller_for(source, robot, None, work / "controller")
+        ctl = controller_for(source, robot, None if controller is None else Path(controller), work / "controller")
         folder = str(Path(ctl.folder).resolve())
         runner = "batch" if batch_available(folder) else "vector"
-        spec = make_spec(robot, str(source), folder, runner)
+        spec = make_spec(robot, str(source), folder, runner, duration, after)
         space = make_space(robot, log_range=log_range, margin=margin, seed=seed)
         objective = Objective(robot, spec, space, samples, seed, scheduler, workers,
                               fixed=file_gains(robot))

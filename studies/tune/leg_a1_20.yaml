@@ -49,5 +49,5 @@ requirements:
   after: 1.0                  # the start-up transient is excluded
   max_error: 0.0005           # 0.25 % of the amplitude
   max_saturated_share: 0.05
-  max_chattering: 1.0e-5      # mean |di| per sample: 0.01 mA, A1's own smoothness
+  max_chattering: 2.0e-5      # mean |di| per sample 0.02 mA: twice the smooth command of A1 (chatter is mA)
 uncertainty: {mass: 0.2, inertia: 0.2, J: 0.2, B: 0.2, E: 0.2}

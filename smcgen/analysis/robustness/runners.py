@@ -14,7 +14,9 @@ Every sample's plant is the robot's one plant with the sample's factors on its p
 
 from __future__ import annotations
 
+import hashlib
 import json
+import pickle
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any, Callable
@@ -31,6 +33,7 @@ SUBSTEPS = 2
 
 _CACHE: dict[tuple[str, str], Any] = {}
 _COMPILED: dict[tuple[int, int], tuple] = {}
+_SAMPLED: dict[tuple[Any, ...], np.ndarray] = {}
 
 
 def _loaded(spec: CampaignSpec) -> tuple[Any, Any]:
@@ -92,6 +95,16 @@ def run_python(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     return out
 
 
+def _sampled_reference(spec: CampaignSpec, ctl: Any, n: int) -> np.ndarray:
+    """The spec's reference at every sample (N, 4n), computed once per process and run: sampling a
+    reference is a Python loop over the samples, as long as the C runs of a small chunk."""
+    key = (spec.controller_folder, spec.duration, hashlib.sha256(pickle.dumps(spec.reference)).hexdigest())
+    if key not in _SAMPLED:
+        ts = ctl.sample_time
+        _SAMPLED[key] = np.ascontiguousarray(sample(spec.reference, np.arange(int(round(spec.duration / ts)) + 1) * ts, n))
+    return _SAMPLED[key]
+
+
 def run_batch(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     """The chunk in one call of the generated C batch simulator (smcgen.sim.simulate_batch)."""
     from ...sim.batch import simulate_batch
@@ -99,7 +112,7 @@ def run_batch(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     robot, ctl = _loaded(spec)
     rows = _rows(robot, chunk)
     plant = {name: rows[:, a : a + s] for name, (a, s) in robot.plant.layout.offsets().items()}
-    res = simulate_batch(ctl, spec.reference, spec.duration, runs=len(chunk), plant=plant,
+    res = simulate_batch(ctl, _sampled_reference(spec, ctl, robot.n), spec.duration, runs=len(chunk), plant=plant,
                          params={k: np.array(v) for k, v in spec.params}, q0=np.array(spec.q0),
                          record=("q", "u", "u_raw"))
     return _results([s.index for s in chunk], res, spec, alive=res.ok)

@@ -1,0 +1,207 @@
+"""smcgen tune: the search space and its §3.3 constraint against smcgen check, the objective's order,
+common random numbers, the gains reaching the runners, the command line (writes in place, bad input,
+interruption) and Dask against local. The case studies are in tests/test_tune_cases.py (slow)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+from analysis_helpers import smcgen_cli, variant
+from robots import HYDRAULIC_ARM, PNEUMATIC_LEG, ROOT
+
+import smcgen
+from smcgen.analysis import robustness as campaign
+from smcgen.analysis.check import loop
+from smcgen.analysis.check.report import sampled_loop
+from smcgen.analysis.check.sampling import Box, configurations
+from smcgen.errors import AnalysisError
+from smcgen.tune import Budget, Objective, law_gains, make_space, search
+from smcgen.tune.objective import combine
+from smcgen.tune.search import rounded
+from smcgen.tune.space import file_gains
+
+SHORT, AFTER = 0.3, 0.1  # s: a short piece of the scenario (the physics is tested elsewhere)
+STUDY = ROOT / "studies" / "tune" / "leg_a1_20.yaml"
+
+
+def test_gains_are_the_laws_own_fields(builds):
+    assert [g.name for g in law_gains(builds.model("pneumatic_leg"))] == ["lambda1", "lambda2", "F", "K", "phi"]
+    assert [g.name for g in law_gains(builds.model("torque_leg"))] == ["lambda", "F", "K", "phi"]
+    # The sign law never reads phi: found on the CasADi law, not from a list of names.
+    assert [g.name for g in law_gains(builds.model("pneumatic_leg-sign"))] == ["lambda1", "lambda2", "F", "K"]
+
+
+def test_space_maps_log_factors_to_gains_and_back(builds):
+    space = make_space(builds.model("pneumatic_leg"))
+    assert space.dim == 10 and np.allclose(space.upper(), np.log(10))
+    z = np.linspace(-2, 2, space.dim)
+    values = space.values(z)
+    assert np.allclose(space.point(values), z)
+    assert np.allclose(values["K"], np.array([5.0, 5.0]) * np.exp(z[6:8]))
+    assert all(np.array_equal(space.values(np.zeros(space.dim))[k], v) for k, v in file_gains(
+        builds.model("pneumatic_leg")).items() if k in values)
+
+
+def test_radius_is_the_checks_sampled_loop(builds):
+    """The constraint's radius against smcgen check's own (an independent solve per q), and the
+    equations.md §3.3 figure at q = 0 (1.39 for A1's gains, 2.06 with phi = 0.5)."""
+    robot = builds.model("pneumatic_leg")
+    space = make_space(robot, seed=3)
+    q = configurations(Box.of(robot.description), 200, np.random.default_rng(3))
+    assert space.radius(space.start_values()) == pytest.approx(sampled_loop(robot, q).values["max_radius"], rel=1e-12)
+    at_zero = np.linalg.inv(robot.M(np.zeros(2)))[None]
+    from dataclasses import replace
+
+    zero = replace(space, minv=at_zero)
+    assert zero.radius(zero.start_values()) == pytest.approx(1.39, abs=0.005)
+    assert zero.radius({**zero.start_values(), "phi": np.array([0.5, 0.5])}) == pytest.approx(2.06, abs=0.005)
+    assert space.radius_max == pytest.approx(0.75 * loop.RADIUS_LIMIT)
+    ok, rho = space.feasible({**space.start_values(), "F": np.array([100.0, 50.0])}, {})
+    assert not ok and rho > space.radius_max
+
+
+def test_objective_is_lexicographic():
+    """One more failing sample outweighs any worst error or chattering; then the worst error orders."""
+    n = 200
+    assert combine(1.0, 50.0, 1e6, n) < combine(1 - 1 / n, 0.0, 0.0, n) + 1.0
+    assert combine(1.0, np.inf, np.inf, n) < combine(1 - 1 / n, 0.0, 0.0, n)
+    assert combine(0.5, 0.3, 0.0, n) < combine(0.5, 0.4, 0.0, n)
+    assert combine(0.5, 0.3, 0.5, n) == combine(0.5, 0.3, 1.0, n) < combine(0.5, 0.3, 2.0, n)
+
+
+@pytest.mark.parametrize("text,seconds,evals", [("120", 120.0, None), ("2.5s", 2.5, None), ("300e", None, 300),
+                                                ("7evals", None, 7)])
+def test_budget_parses_seconds_or_evaluations(text, seconds, evals):
+    b = Budget.parse(text)
+    assert (b.seconds, b.evaluations) == (seconds, evals)
+
+
+@pytest.mark.parametrize("text", ["0", "-3", "0e", "abc", "1.5e", "inf"])
+def test_budget_must_be_positive(text):
+    with pytest.raises(AnalysisError, match="--budget"):
+        Budget.parse(text)
+
+
+def _objective(builds, samples: int = 6, runner: str = "batch") -> Objective:
+    robot = smcgen.load(STUDY)
+    folder = str(builds.controller("pneumatic_leg").folder)
+    spec = campaign.make_spec(robot, str(STUDY), folder, runner, SHORT, AFTER)
+    return Objective(robot, spec, make_space(robot), samples, seed=5, fixed=file_gains(robot))
+
+
+def test_gains_reach_every_runner_and_samples_are_common(builds):
+    obj = _objective(builds)
+    file_values = obj.space.start_values()
+    plain = campaign.run_campaign(obj.robot, obj.spec, 6, 5)
+    same = obj.campaign(file_values)
+    assert [r.max_error.tolist() for r in plain.results] == [r.max_error.tolist() for r in same.results]
+    stiff = {**file_values, "K": np.array([20.0, 20.0]), "F": np.array([20.0, 10.0])}
+    a, b = obj.campaign(stiff), obj.campaign(stiff)
+    assert [r.max_error.tolist() for r in a.results] == [r.max_error.tolist() for r in b.results]  # CRN
+    assert not np.allclose(a.max_errors, same.max_errors)
+    assert [f["mass"].tolist() for f in a.factors] == [f["mass"].tolist() for f in same.factors]
+    # The vector runner (binding instances, a compiled CasADi plant) gets the same gains its own way.
+    vec = _objective(builds, runner="vector").campaign(stiff)
+    assert np.allclose(vec.max_errors, a.max_errors, rtol=1e-6, atol=1e-9)
+
+
+def test_search_keeps_the_best_and_stops_on_interrupt(builds):
+    obj = _objective(builds, samples=4)
+    calls = []
+
+    def progress(p):
+        calls.append(p.evaluations)
+        if p.evaluations >= 3:
+            raise KeyboardInterrupt
+
+    res = search(obj, Budget(evaluations=50), seed=0, progress=progress)
+    assert res.interrupted and res.stop == "interrupted" and res.evaluations == 3
+    assert res.best.value <= res.start.value
+    again = search(_objective(builds, samples=4), Budget(evaluations=4), seed=0)
+    assert again.evaluations == 4 and not again.interrupted
+    assert rounded({"K": np.array([4.65912, 1234567.0])})["K"].tolist() == [4.659, 1235000.0]
+
+
+def _cli(tmp_path, builds, robot, *args):
+    folder = str(builds.controller("pneumatic_leg").folder)
+    return smcgen_cli("tune", str(robot), "--controller", folder, "--duration", str(SHORT), "--after", str(AFTER),
+                      "--work", str(tmp_path / "w"), "--samples", "4", "--validate", "6", *args)
+
+
+def test_cli_writes_the_gains_in_place(tmp_path, builds):
+    lax = tmp_path / "lax.yaml"
+    text = STUDY.read_text(encoding="utf-8").replace("max_error: 0.0005 ", "max_error: 0.05   ")
+    text = text.replace("max_chattering: 2.0e-5", "max_chattering: 1.0e-2")
+    text = text.replace("max_saturated_share: 0.05", "max_saturated_share: 1.00")  # start-up is most of 0.3 s
+    lax.write_text(text, encoding="utf-8")
+    out = tmp_path / "tuned.yaml"
+    proc = _cli(tmp_path, builds, lax, "--out", str(out), "--budget", "3e", "--json")
+    assert proc.returncode == 0, proc.stderr
+    rep = json.loads(proc.stdout)
+    assert rep["written"] == str(out) and rep["search"]["evaluations"] <= 3
+    assert rep["validation"]["samples"] == 6 and rep["validation"]["seed"] == 1
+    tuned = yaml.safe_load(out.read_text())["controller"]
+    for k, v in rep["validation"]["after"]["gains"].items():
+        assert tuned[k] == v
+    # Only gain lines may differ: comments and every other line kept.
+    changed = [(a, b) for a, b in zip(text.splitlines(), out.read_text().splitlines()) if a != b]
+    assert len(text.splitlines()) == len(out.read_text().splitlines())
+    assert all(a.split(":")[0] == b.split(":")[0] and a.strip().split(":")[0] in rep["validation"]["after"]["gains"]
+               for a, b in changed), changed
+    assert (tmp_path / "w" / "tune.png").stat().st_size > 0
+
+
+def _one_error_line(proc, needle: str, code: int = 2) -> None:
+    assert proc.returncode == code, proc.stdout + proc.stderr
+    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.startswith("error")]
+    assert len(lines) == 1 and needle in lines[0] and "Traceback" not in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize("changes,args,needle", [
+    ({"requirements": None}, (), "requirements: missing"),
+    ({"uncertainty": None}, (), "uncertainty: missing"),
+    ({}, ("--budget", "0"), "--budget must be positive"),
+    ({}, ("--switching", "bang"), "--switching: unknown law 'bang'; laws are sat, sign"),
+])
+def test_bad_input_is_one_line_and_writes_nothing(changes, args, needle, tmp_path, builds):
+    robot = variant(STUDY, tmp_path, "bad", changes)
+    out = tmp_path / "tuned.yaml"
+    out.write_text("previous\n")
+    proc = _cli(tmp_path, builds, robot, "--out", str(out), "--budget", "2e", *args)
+    _one_error_line(proc, needle)
+    assert out.read_text() == "previous\n"
+
+
+def test_unmeetable_requirements_say_the_best_found(tmp_path, builds):
+    robot = variant(STUDY, tmp_path, "tight", {"requirements": {"max_error": 1e-9}})
+    out = tmp_path / "tuned.yaml"
+    out.write_text("previous\n")
+    proc = _cli(tmp_path, builds, robot, "--out", str(out), "--budget", "2e")
+    _one_error_line(proc, "no candidate in the search box meets them", code=1)
+    assert "best found: success 0.0 %" in proc.stderr and "K [" in proc.stderr
+    assert out.read_text() == "previous\n"
+
+
+def test_hydraulic_arm_without_requirements_is_refused(tmp_path):
+    proc = smcgen_cli("tune", str(HYDRAULIC_ARM), "--out", str(tmp_path / "t.yaml"), "--work", str(tmp_path / "w"))
+    _one_error_line(proc, "requirements: missing")
+    assert not (tmp_path / "t.yaml").exists()
+
+
+@pytest.mark.slow
+def test_dask_on_loopback_gives_the_local_gains(builds):
+    """The same tuning through a real scheduler and two worker processes: the same gains."""
+    from distributed import LocalCluster
+
+    local = search(_objective(builds, samples=8), Budget(evaluations=6), seed=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        obj = _objective(builds, samples=8)
+        obj.scheduler = cluster.scheduler_address
+        remote = search(obj, Budget(evaluations=6), seed=2)
+    assert local.history == remote.history
+    assert {k: v.tolist() for k, v in local.best_values.items()} == {k: v.tolist() for k, v in remote.best_values.items()}
+    assert local.best_values["K"].tolist() != [5.0, 5.0] or local.best.value == local.start.value
