@@ -17,6 +17,7 @@ from smcgen.analysis import robustness as campaign
 from smcgen.analysis.check import loop
 from smcgen.analysis.check.report import sampled_loop
 from smcgen.analysis.check.sampling import Box, configurations
+from smcgen.analysis.uncertainty import campaign_factors, half_widths
 from smcgen.errors import AnalysisError
 from smcgen.tune import Budget, Objective, law_gains, make_space, search
 from smcgen.tune.objective import combine
@@ -95,7 +96,7 @@ def _objective(builds, samples: int = 6, runner: str = "batch") -> Objective:
 def test_gains_reach_every_runner_and_samples_are_common(builds):
     obj = _objective(builds)
     file_values = obj.space.start_values()
-    plain = campaign.run_campaign(obj.robot, obj.spec, 6, 5)
+    plain = campaign.run_campaign(obj.robot, obj.spec, 6, 5, factors=obj.factors)
     same = obj.campaign(file_values)
     assert [r.max_error.tolist() for r in plain.results] == [r.max_error.tolist() for r in same.results]
     stiff = {**file_values, "K": np.array([20.0, 20.0]), "F": np.array([20.0, 10.0])}
@@ -106,6 +107,16 @@ def test_gains_reach_every_runner_and_samples_are_common(builds):
     # The vector runner (binding instances, a compiled CasADi plant) gets the same gains its own way.
     vec = _objective(builds, runner="vector").campaign(stiff)
     assert np.allclose(vec.max_errors, a.max_errors, rtol=1e-6, atol=1e-9)
+
+
+def test_search_plants_are_robustness_draws_and_box_vertices(builds):
+    obj = _objective(builds, samples=8)
+    uniform = campaign_factors(obj.robot.description, 5, 6)
+    assert all(np.array_equal(a[k], b[k]) for a, b in zip(obj.factors[:6], uniform) for k in a)
+    half = half_widths(obj.robot.description)
+    for f in obj.factors[6:]:
+        assert all(np.allclose(np.abs(f[k] - 1.0), half[k]) for k in f)
+    assert len({tuple(np.concatenate(list(f.values()))) for f in obj.factors}) == 8
 
 
 def test_search_keeps_the_best_and_stops_on_interrupt(builds):

@@ -59,6 +59,8 @@ def _validation_line(total: int):
               help="Runs of the fresh validation campaign (before and after).")
 @click.option("--target", type=click.FloatRange(0, 1, min_open=True), default=1.0, show_default=True,
               help="Success rate the gains must reach (search and validation).")
+@click.option("--vertices", "vertex_share", type=click.FloatRange(0, 1), default=0.25, show_default=True,
+              help="Share of the search's plants at random vertices of the uncertainty box (the rest uniform).")
 @click.option("--switching", default=None, help="Tune this switching law instead of the file's (written too).")
 @click.option("--range", "factor", type=click.FloatRange(min=1, min_open=True), default=10.0, show_default=True,
               help="Each gain stays within x/÷ this factor of the file's value.")
@@ -82,7 +84,7 @@ def _validation_line(total: int):
 @click.option("--no-plots", is_flag=True, help="Skip the before/after figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, validation: int, target: float,
-         switching: str | None, factor: float, radius_margin: float, scheduler: str | None, connect_timeout: float,
+         vertex_share: float, switching: str | None, factor: float, radius_margin: float, scheduler: str | None, connect_timeout: float,
          workers: int | None, controller: Path | None, duration: float | None, after: float | None,
          work: Path | None, save_partial: bool, no_plots: bool, as_json: bool) -> None:
     """Design ROBOT_FILE's gains for its requirements over its uncertainty (CMA-ES on Monte-Carlo runs).
@@ -111,7 +113,7 @@ def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, vali
     outcome = guarded(lambda: run_tune(
         robot_file, work, samples, parsed, seed, scheduler, workers, switching, validation, float(np.log(factor)),
         radius_margin, target, progress=_progress_line(), validation_progress=_validation_line(2 * validation),
-        controller=controller, duration=duration, after=after))
+        controller=controller, duration=duration, after=after, vertex_share=vertex_share))
     click.echo("", err=True)
     found = outcome.search
     gains = "; ".join(f"{k[-1]} {v}" for k, v in outcome.changes.items())

@@ -15,8 +15,10 @@ sample always weighs more than any improvement of c, so a rank-based optimiser (
 lexicographic order. A candidate outside the constraints (smcgen.tune.space) is not simulated:
 value = 2 + how far its §3.3 radius is past the limit.
 
-Common random numbers: every candidate runs the same plants — smcgen robustness draws sample i
-from its own stream (seed, i), so one seed gives the same `samples` plants to every candidate.
+Common random numbers: every candidate runs the same plants, drawn once: a share `vertex_share`
+of them at random vertices of the uncertainty box (where the worst plants of a box usually are:
+the lightest links with the strongest actuator make the stiffest sampled loop), the others
+uniform in the box as smcgen robustness draws them (sample i from the stream (seed, i)).
 The gains are run-time parameters of the compiled controller (CampaignSpec.params): one build
 serves every candidate, on the robustness runners and executors (local or Dask).
 """
@@ -30,7 +32,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..analysis.robustness import CampaignResult, CampaignSpec, run_campaign
+from ..analysis.uncertainty import campaign_factors, draw_factors
 from .space import Space
+
+VERTEX_STREAM = 2**32 - 1  # second key of the vertices' random stream (the uniform draws use (seed, i))
 
 
 @dataclass(frozen=True)
@@ -84,19 +89,29 @@ class Objective:
     rejected: int = 0  # candidates outside the constraints (not simulated)
     sim_seconds: float = 0.0  # wall time inside the campaigns
     fixed: dict[str, np.ndarray] = field(default_factory=dict)  # gains not tuned (the file's)
+    vertex_share: float = 0.25  # of the search's plants at vertices of the box
+    factors: list[dict[str, np.ndarray]] = field(default_factory=list)  # the search's plants (set below)
 
     def __post_init__(self) -> None:
         req = self.spec.requirement
         if self.chatter_ref is None and req is not None and req.max_chattering is not None:
             self.chatter_ref = np.array(req.max_chattering, dtype=float)
+        desc = self.robot.description
+        corners = int(round(self.vertex_share * self.samples))
+        # The vertices from their own stream, so the uniform part is robustness's samples 0..k-1.
+        rng = np.random.default_rng([self.seed, VERTEX_STREAM])
+        self.factors = campaign_factors(desc, self.seed, self.samples - corners) + draw_factors(
+            desc, corners, rng, vertices=True)
 
     def campaign(self, values: dict[str, np.ndarray], samples: int | None = None, seed: int | None = None,
                  progress=None) -> CampaignResult:
         """A campaign of the spec's runs with these gains (default: the search's samples and seed)."""
         start = time.perf_counter()
+        search = samples is None and seed is None
         try:
             return run_campaign(self.robot, self.spec.with_params(values), samples or self.samples,
-                                self.seed if seed is None else seed, self.scheduler, self.workers, progress)
+                                self.seed if seed is None else seed, self.scheduler, self.workers, progress,
+                                factors=self.factors if search else None)
         finally:
             self.sim_seconds += time.perf_counter() - start
 

@@ -72,14 +72,15 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
          validation_samples: int = 1000, log_range: float = 2.302585092994046, margin: float = 0.25,
          target: float = 1.0, stop_margin: float = 0.8, progress: Callable[[Progress], None] | None = None,
          validation_progress: Callable[[int], None] | None = None, controller: str | Path | None = None,
-         duration: float | None = None, after: float | None = None) -> Outcome:
+         duration: float | None = None, after: float | None = None, vertex_share: float = 0.25) -> Outcome:
     """Design the law's gains for the file's requirements over its uncertainty (see smcgen.tune).
 
     work: folder for the controller build; samples: runs per evaluation; validation_samples: runs of
     the fresh validation campaign (before and after); log_range: ln of the box's factor around the
     file's gains; margin: on the §3.3 radius; target: the success rate the gains must reach;
     controller: an existing generated folder of this description (else built into work);
-    duration, after: the scenario's run and error window, shortened or lengthened.
+    duration, after: the scenario's run and error window, shortened or lengthened; vertex_share: of
+    the search's plants at vertices of the uncertainty box (smcgen.tune.objective).
     """
     from ..analysis.controllers import controller_for
     from ..analysis.robustness import batch_available, make_spec
@@ -89,6 +90,8 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
     robot_file = Path(robot_file).resolve()
     if samples < 1 or validation_samples < 1:
         raise AnalysisError(f"--samples and --validate must be at least 1 (got {samples}, {validation_samples})")
+    if not 0 <= vertex_share <= 1:
+        raise AnalysisError(f"--vertices must be in [0, 1] (got {vertex_share:g})")
     if not 0 < target <= 1:
         raise AnalysisError(f"--target must be in (0, 1] (got {target:g})")
     desc = load_description(robot_file)
@@ -109,7 +112,7 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
         spec = make_spec(robot, str(source), folder, runner, duration, after)
         space = make_space(robot, log_range=log_range, margin=margin, seed=seed)
         objective = Objective(robot, spec, space, samples, seed, scheduler, workers,
-                              fixed=file_gains(robot))
+                              fixed=file_gains(robot), vertex_share=vertex_share)
         found = search(objective, budget, seed, target=target, stop_margin=stop_margin, progress=progress)
         law = robot.description.controller.switching
         changes: dict[tuple[str | int, ...], Any] = {("controller", g.key): found.best_values[g.name].tolist()

@@ -22,14 +22,19 @@ from .spec import CampaignSpec, Sample
 
 
 def run_campaign(robot, spec: CampaignSpec, samples: int, seed: int, scheduler: str | None = None,
-                 workers: int | None = None, progress: Callable[[int], None] | None = None) -> CampaignResult:
-    """`samples` runs with plants drawn uniformly within the declared uncertainty (seeded)."""
+                 workers: int | None = None, progress: Callable[[int], None] | None = None,
+                 factors: list[dict[str, np.ndarray]] | None = None) -> CampaignResult:
+    """`samples` runs with plants drawn uniformly within the declared uncertainty (seeded).
+
+    factors: the plants' factor sets instead of the draws (smcgen tune adds the box's vertices);
+    then `samples` is len(factors) and `seed` only labels the result."""
     if samples < 1:
         raise AnalysisError(f"--samples must be at least 1 (got {samples})")
     desc = robot.description
     if not uncertain_names(desc):
         raise AnalysisError(f"{spec.robot_file}: no uncertainty declared (add an 'uncertainty' section)")
-    factors = campaign_factors(desc, seed, samples)
+    factors = campaign_factors(desc, seed, samples) if factors is None else list(factors)
+    samples = len(factors)
     todo = [Sample(i, f) for i, f in enumerate(factors)]
     parts = chunks(todo, spec.chunk)
     report = progress or (lambda k: None)
