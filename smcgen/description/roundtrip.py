@@ -12,6 +12,7 @@ It lives in the description stage because that is the only stage that reads robo
 
 from __future__ import annotations
 
+import copy
 import io
 import math
 import os
@@ -99,6 +100,49 @@ def _has(node: Any, key: str | int) -> bool:
     return isinstance(node, CommentedSeq) and isinstance(key, int) and 0 <= key < len(node)
 
 
+class _Sharing:
+    """Which containers the YAML shares: merged (`<<: *anchor`) and aliased (`*anchor`) ones.
+
+    Writing into an anchored mapping would silently change every mapping that merges it; the
+    writer pins the old value in those instead, so only the addressed key path changes.
+    """
+
+    def __init__(self, root: Any) -> None:
+        self.mergers: dict[int, list[CommentedMap]] = {}
+        self.count: dict[int, int] = {}
+        self._walk(root)
+
+    def _walk(self, node: Any) -> None:
+        if not isinstance(node, (CommentedMap, CommentedSeq)):
+            return
+        self.count[id(node)] = self.count.get(id(node), 0) + 1
+        if self.count[id(node)] > 1:
+            return
+        if isinstance(node, CommentedMap):
+            for source in getattr(node, "merge", []) or []:
+                self.mergers.setdefault(id(source), []).append(node)  # walked where it is written
+            children = [v for k, v in node.non_merged_items()]
+        else:
+            children = list(node)
+        for child in children:
+            self._walk(child)
+
+    def aliased(self, node: Any) -> bool:
+        return self.count.get(id(node), 0) > 1
+
+    def before_write(self, node: Any, key: str | int) -> None:
+        """Make node[key] safe to change: own it, and pin the old value where it was merged."""
+        if not isinstance(node, CommentedMap):
+            return
+        old = node[key] if key in node else None
+        for merger in self.mergers.get(id(node), []):
+            if key in node and not merger._unmerged_contains(key):
+                self.before_write(merger, key)  # mergers of mergers first
+                merger[key] = copy.deepcopy(old)
+        if key in node and not node._unmerged_contains(key):
+            node[key] = copy.deepcopy(old)  # inherited through a merge: write our own copy
+
+
 def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
     """The text of `source` with every `changes[path] = value` applied.
 
@@ -116,10 +160,12 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
         yaml = _yaml(text)
         data = yaml.load(text)
     except YAMLError as exc:
-        raise DescriptionError(name, "", f"not valid YAML: {exc}") from None
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else "parse error"
+        raise DescriptionError(name, "", f"not valid YAML: {first}") from None
     if not isinstance(data, CommentedMap):
         raise DescriptionError(name, "", "the top level must be a mapping")
     for path, value in changes.items():
+        sharing = _Sharing(data)  # again per change: a pinned copy is a new container
         if not path:
             raise DescriptionError(name, "", "an empty key path cannot be written")
         node: Any = data
@@ -130,7 +176,10 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
                 if not isinstance(node, CommentedMap) or isinstance(part, int):
                     raise DescriptionError(name, where, "not in the file, cannot write below it")
                 node[part] = CommentedMap()
+            sharing.before_write(node, part)
             node = node[part]
+            if sharing.aliased(node):
+                raise DescriptionError(name, where, "is shared through a YAML alias: write it out to change one copy")
             if not isinstance(node, (CommentedMap, CommentedSeq)):
                 raise DescriptionError(name, where, "is a value, not a section: cannot write below it")
         last = path[-1]
@@ -139,6 +188,7 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
             raise DescriptionError(name, where, "index out of range")
         if isinstance(node, CommentedMap) and isinstance(last, int):
             raise DescriptionError(name, where, "is a mapping, not a list")
+        sharing.before_write(node, last)
         _assign(node, last, _plain(value))
     stream = io.StringIO()
     yaml.dump(data, stream)
