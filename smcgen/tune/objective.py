@@ -5,7 +5,8 @@ Stated objective (minimised), lexicographic in three parts:
 1. maximise the success rate against the file's `requirements` (smcgen robustness's verdict per
    sample: max and RMS error, saturated share, chattering index when bounded, a finite run);
 2. then minimise the worst error: the largest max |e| over samples and joints, relative to the
-   requirement's bound;
+   requirement's bound (with a target success rate below 1, the error of the sample at that
+   quantile: the runs the target lets fail do not count);
 3. with the chattering index as a penalty: its largest value over samples and joints relative to
    the requirement's `max_chattering`, or (without one) to the file's own gains' chattering,
    counts only above 1 and adds to 2.
@@ -51,14 +52,16 @@ class Score:
     why: str = ""  # what the failing samples missed, most frequent first ("max error 12, saturation 3")
 
 
-def relative_figures(res: CampaignResult, chatter_ref: np.ndarray) -> tuple[float, float]:
-    """(worst error relative to the bound, worst chattering relative to chatter_ref (n,))."""
+def relative_figures(res: CampaignResult, chatter_ref: np.ndarray, target: float = 1.0) -> tuple[float, float]:
+    """(worst error relative to the bound, worst chattering relative to chatter_ref (n,)), each the
+    largest over the joints of a run, then over the runs (the `target` quantile, 1: the maximum)."""
     err = res.max_errors
     bound = res.max_error_bound if res.max_error_bound is not None else np.ones(err.shape[1])
-    rel = np.where(np.isfinite(err), err / bound, np.inf)
+    rel = np.where(np.isfinite(err), err / bound, np.inf).max(axis=1)
     chat = np.array([r.chattering for r in res.results])
-    rel_c = np.where(np.isfinite(chat), chat / chatter_ref, np.inf)
-    return float(rel.max()), float(rel_c.max())
+    rel_c = np.where(np.isfinite(chat), chat / chatter_ref, np.inf).max(axis=1)
+    pick = lambda a: float(np.quantile(a, target, method="higher"))  # noqa: E731  (inf stays inf)
+    return pick(rel), pick(rel_c)
 
 
 def failures(res: CampaignResult) -> str:
@@ -90,6 +93,7 @@ class Objective:
     sim_seconds: float = 0.0  # wall time inside the campaigns
     fixed: dict[str, np.ndarray] = field(default_factory=dict)  # gains not tuned (the file's)
     vertex_share: float = 0.25  # of the search's plants at vertices of the box
+    target: float = 1.0  # the success rate sought: the worst error is taken at this quantile
     factors: list[dict[str, np.ndarray]] = field(default_factory=list)  # the search's plants (set below)
 
     def __post_init__(self) -> None:
@@ -136,6 +140,6 @@ class Objective:
         ref = self.reference_chattering()
         res = self.campaign(values)
         self.evaluations += 1
-        worst, chat = relative_figures(res, ref)
+        worst, chat = relative_figures(res, ref, self.target)
         return Score(combine(res.success_rate, worst, chat, self.samples), res.success_rate, worst, chat, rho, True,
                      failures(res))

@@ -112,7 +112,7 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
         spec = make_spec(robot, str(source), folder, runner, duration, after)
         space = make_space(robot, log_range=log_range, margin=margin, seed=seed)
         objective = Objective(robot, spec, space, samples, seed, scheduler, workers,
-                              fixed=file_gains(robot), vertex_share=vertex_share)
+                              fixed=file_gains(robot), vertex_share=vertex_share, target=target)
         found = search(objective, budget, seed, target=target, stop_margin=stop_margin, progress=progress)
         law = robot.description.controller.switching
         changes: dict[tuple[str | int, ...], Any] = {("controller", g.key): found.best_values[g.name].tolist()
