@@ -40,3 +40,29 @@ def test_a1_at_20_percent_tuned_gains_meet_a_quarter_percent(builds):
     assert np.all(chat.mean(axis=0) <= 1e-5)  # mean |di| <= 0.01 mA per joint
     tuned = yaml.safe_load((STUDIES / "leg_a1_20_tuned.yaml").read_text())
     assert tuned["uncertainty"] == yaml.safe_load((STUDIES / "leg_a1_20.yaml").read_text())["uncertainty"]
+
+
+@pytest.mark.slow
+def test_hydraulic_arm_tuned_gains_settle_within_one_percent(builds):
+    """Case B with masses, valve gain and bulk modulus within ±20 %, leakage ×0.3–×1.7: B1's gains
+    get 0.3 % of the runs within 1 % of the setpoint at 1 s; the tuned sat law >= 95 % (found 100 %),
+    and the valve input is still over the last 0.5 s (std <= 1e-4 V)."""
+    from smcgen.sim import simulate_batch
+    from smcgen.analysis.uncertainty import campaign_factors
+
+    before = _campaign(builds, STUDIES / "arm_b.yaml", "hydraulic_arm")
+    tuned_file = STUDIES / "arm_b_tuned.yaml"
+    after = _campaign(builds, tuned_file, "hydraulic_arm")
+    assert before.success_rate < 0.05
+    assert after.success_rate >= 0.95
+    robot = smcgen.load(tuned_file)
+    spec = campaign.make_spec(robot, str(tuned_file), str(builds.controller("hydraulic_arm").folder), "batch")
+    gains = {k: np.array(v, dtype=float) for k, v in robot.description.controller.model_dump(by_alias=True).items()
+             if k in ("lambda1", "lambda2", "F", "K", "phi")}
+    factors = campaign_factors(robot.description, SEED, 200)
+    rows = np.array([robot.plant.params(factors=f) for f in factors])
+    plant = {name: rows[:, a : a + s] for name, (a, s) in robot.plant.layout.offsets().items()}
+    res = simulate_batch(builds.controller("hydraulic_arm"), spec.reference, spec.duration, runs=200, plant=plant,
+                         params=gains, record=("q", "u"))
+    last = res.t >= spec.duration - 0.5 - 1e-9
+    assert np.all(res.ok) and np.max(res.u[:, last].std(axis=1)) <= 1e-4

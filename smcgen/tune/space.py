@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio
+from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, feedback_of
 from ..analysis.check.sampling import Box, configurations
 from ..description.types import expand
 from ..errors import AnalysisError
@@ -102,9 +102,8 @@ class Space:
         """max over the sampled q of ρ(T_s M⁻¹ Φ F_eff) (§3.3) for these gains.
 
         Gains not tuned (not in values) come from `fallback` (the file's)."""
-        every = {**(fallback or {}), **values}
-        F = np.asarray(every["F"], dtype=float)
-        f_eff = F if self.switching == "sign" else F + np.asarray(every["K"]) / np.asarray(every["phi"])
+        every = {k: np.asarray(v, dtype=float) for k, v in {**(fallback or {}), **values}.items()}
+        f_eff = feedback_of(self.switching, every["F"], every.get("K"), every.get("phi"))
         a = self.sample_time * self.minv * (self.gain_ratio * f_eff)[None, None, :]
         return float(np.max(np.abs(np.linalg.eigvals(a))))
 
