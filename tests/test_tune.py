@@ -5,11 +5,12 @@ interruption) and Dask against local. The case studies are in tests/test_tune_ca
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import yaml
-from analysis_helpers import smcgen_cli, variant
+from analysis_helpers import variant
 from robots import HYDRAULIC_ARM, PNEUMATIC_LEG, ROOT
 
 import smcgen
@@ -136,10 +137,24 @@ def test_search_keeps_the_best_and_stops_on_interrupt(builds):
     assert rounded({"K": np.array([4.65912, 1234567.0])})["K"].tolist() == [4.659, 1235000.0]
 
 
+def _invoke(*args: str) -> SimpleNamespace:
+    """The command line in this process (a subprocess costs seconds of imports per case)."""
+    from click.testing import CliRunner
+
+    from smcgen.cli import main
+
+    try:
+        runner = CliRunner(mix_stderr=False)  # click 8.1; later versions keep stderr apart anyway
+    except TypeError:
+        runner = CliRunner()
+    res = runner.invoke(main, list(args), catch_exceptions=False)
+    return SimpleNamespace(returncode=res.exit_code, stdout=res.stdout, stderr=res.stderr)
+
+
 def _cli(tmp_path, builds, robot, *args):
     folder = str(builds.controller("pneumatic_leg").folder)
-    return smcgen_cli("tune", str(robot), "--controller", folder, "--duration", str(SHORT), "--after", str(AFTER),
-                      "--work", str(tmp_path / "w"), "--samples", "4", "--validate", "6", *args)
+    return _invoke("tune", str(robot), "--controller", folder, "--duration", str(SHORT), "--after", str(AFTER),
+                   "--work", str(tmp_path / "w"), "--samples", "4", "--validate", "6", *args)
 
 
 def test_cli_writes_the_gains_in_place(tmp_path, builds):
@@ -197,7 +212,7 @@ def test_unmeetable_requirements_say_the_best_found(tmp_path, builds):
 
 
 def test_hydraulic_arm_without_requirements_is_refused(tmp_path):
-    proc = smcgen_cli("tune", str(HYDRAULIC_ARM), "--out", str(tmp_path / "t.yaml"), "--work", str(tmp_path / "w"))
+    proc = _invoke("tune", str(HYDRAULIC_ARM), "--out", str(tmp_path / "t.yaml"), "--work", str(tmp_path / "w"))
     _one_error_line(proc, "requirements: missing")
     assert not (tmp_path / "t.yaml").exists()
 
