@@ -231,3 +231,44 @@ def test_dask_on_loopback_gives_the_local_gains(builds):
     assert local.history == remote.history
     assert {k: v.tolist() for k, v in local.best_values.items()} == {k: v.tolist() for k, v in remote.best_values.items()}
     assert local.best_values["K"].tolist() != [5.0, 5.0] or local.best.value == local.start.value
+
+
+def _lax(tmp_path):
+    """The study with requirements every short run meets (the command's paths, not the physics)."""
+    return variant(STUDY, tmp_path, "lax", {"requirements": {"max_error": 0.05, "max_saturated_share": 1.0,
+                                                             "max_chattering": 0.01}})
+
+
+def test_switching_tunes_another_law_and_writes_it(tmp_path, builds):
+    out = tmp_path / "tuned.yaml"
+    folder = str(builds.controller("pneumatic_leg-sign").folder)
+    proc = _invoke("tune", str(_lax(tmp_path)), "--controller", folder, "--duration", str(SHORT), "--after",
+                   str(AFTER), "--work", str(tmp_path / "w"), "--samples", "4", "--validate", "4", "--budget", "2e",
+                   "--switching", "sign", "--out", str(out), "--no-plots")
+    assert proc.returncode == 0, proc.stderr
+    ctl = yaml.safe_load(out.read_text())["controller"]
+    assert ctl["switching"] == "sign" and ctl["phi"] == 1.0  # the sign law has no phi to tune
+    assert "sign law" in proc.stdout
+    assert not list(tmp_path.glob(".lax.tune-*.yaml"))  # the law's variant file is gone
+
+
+@pytest.mark.parametrize("save", [False, True])
+def test_ctrl_c_writes_only_when_asked(save, tmp_path, builds, monkeypatch):
+    from smcgen.tune import command
+
+    def interrupting():
+        def show(p):
+            if p.evaluations >= 2:
+                raise KeyboardInterrupt
+        return show
+
+    monkeypatch.setattr(command, "_progress_line", interrupting)
+    out = tmp_path / "tuned.yaml"
+    out.write_text("previous\n")
+    proc = _cli(tmp_path, builds, _lax(tmp_path), "--out", str(out), "--budget", "20e",
+                *(["--save-partial"] if save else []))
+    assert proc.returncode == 130, proc.stderr
+    if save:
+        assert "best gains found so far" in proc.stderr and yaml.safe_load(out.read_text())["controller"]["K"]
+    else:
+        assert "nothing written" in proc.stderr and out.read_text() == "previous\n"
