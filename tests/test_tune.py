@@ -87,10 +87,10 @@ def test_budget_must_be_positive(text):
         Budget.parse(text)
 
 
-def _objective(builds, samples: int = 6, runner: str = "batch") -> Objective:
+def _objective(builds, samples: int = 6, runner: str = "batch", chunk: int | None = None) -> Objective:
     robot = smcgen.load(STUDY)
     folder = str(builds.controller("pneumatic_leg").folder)
-    spec = campaign.make_spec(robot, str(STUDY), folder, runner, SHORT, AFTER)
+    spec = campaign.make_spec(robot, str(STUDY), folder, runner, SHORT, AFTER, chunk)
     return Objective(robot, spec, make_space(robot), samples, seed=5, fixed=file_gains(robot))
 
 
@@ -113,11 +113,25 @@ def test_gains_reach_every_runner_and_samples_are_common(builds):
 def test_search_plants_are_robustness_draws_and_box_vertices(builds):
     obj = _objective(builds, samples=8)
     uniform = campaign_factors(obj.robot.description, 5, 6)
-    assert all(np.array_equal(a[k], b[k]) for a, b in zip(obj.factors[:6], uniform) for k in a)
+    assert all(np.array_equal(a[k], b[k]) for a, b in zip(obj.factors[2:], uniform) for k in a)
     half = half_widths(obj.robot.description)
-    for f in obj.factors[6:]:
+    for f in obj.factors[:2]:
         assert all(np.allclose(np.abs(f[k] - 1.0), half[k]) for k in f)
     assert len({tuple(np.concatenate(list(f.values()))) for f in obj.factors}) == 8
+
+
+def test_parts_give_the_whole_campaigns_score_and_stop_early(builds):
+    """Scored in parts of 4 runs: the same figures as in one part; and a candidate that already
+    failed more runs than the best stops after its first part, ranked below the best."""
+    whole, parts = _objective(builds, samples=8), _objective(builds, samples=8, chunk=4)
+    stiff = {**whole.space.start_values(), "K": np.array([9.0, 3.0])}
+    a, b = whole.score(stiff), parts.score(stiff)
+    assert (a.value, a.success_rate, a.worst, a.chattering) == (b.value, b.success_rate, b.worst, b.chattering)
+    parts.best_failed = -1  # a best that failed no run at all, and then some: anything stops early
+    c = parts.score(stiff)
+    assert c.why.startswith("stopped after 4 runs") and parts.stopped_early == 1
+    first = _objective(builds, samples=4).campaign(stiff, factors=parts.factors[:4])
+    assert c.success_rate == first.success_rate and c.value >= 1.0 - c.success_rate > 0
 
 
 def test_search_keeps_the_best_and_stops_on_interrupt(builds):

@@ -14,7 +14,11 @@ Stated objective (minimised), lexicographic in three parts:
 value = (1 − success rate) + 0.999 · c / (1 + c) / samples, c = worst + penalty: one more failing
 sample always weighs more than any improvement of c, so a rank-based optimiser (CMA-ES) sees the
 lexicographic order. A candidate outside the constraints (smcgen.tune.space) is not simulated:
-value = 2 + how far its §3.3 radius is past the limit.
+value = 2 + how far its §3.3 radius is past the limit. A candidate's runs go part by part (a
+campaign chunk each, the box's vertices first); once more of them failed than the best
+candidate's in all, it cannot rank above it, so it stops there, its success rate estimated from
+the runs made (1 − failed/runs: still below the best's) and its worst error counted infinite
+(racing: most candidates of a search are worse than the best, and this halves their cost).
 
 Common random numbers: every candidate runs the same plants, drawn once: a share `vertex_share`
 of them at random vertices of the uncertainty box (where the worst plants of a box usually are:
@@ -52,21 +56,21 @@ class Score:
     why: str = ""  # what the failing samples missed, most frequent first ("max error 12, saturation 3")
 
 
-def relative_figures(res: CampaignResult, chatter_ref: np.ndarray, target: float = 1.0) -> tuple[float, float]:
-    """(worst error relative to the bound, worst chattering relative to chatter_ref (n,)), each the
-    largest over the joints of a run, then over the runs (the `target` quantile, 1: the maximum)."""
-    err = res.max_errors
-    bound = res.max_error_bound if res.max_error_bound is not None else np.ones(err.shape[1])
-    rel = np.where(np.isfinite(err), err / bound, np.inf).max(axis=1)
-    chat = np.array([r.chattering for r in res.results])
-    rel_c = np.where(np.isfinite(chat), chat / chatter_ref, np.inf).max(axis=1)
+def relative_figures(max_errors: np.ndarray, chattering: np.ndarray, bound: np.ndarray | None,
+                     chatter_ref: np.ndarray, target: float = 1.0) -> tuple[float, float]:
+    """(worst error relative to the bound, worst chattering relative to chatter_ref (n,)) of runs'
+    figures (R, n) each: the largest over the joints of a run, then over the runs (the `target`
+    quantile; 1: the maximum)."""
+    bound = bound if bound is not None else np.ones(max_errors.shape[1])
+    rel = np.where(np.isfinite(max_errors), max_errors / bound, np.inf).max(axis=1)
+    rel_c = np.where(np.isfinite(chattering), chattering / chatter_ref, np.inf).max(axis=1)
     pick = lambda a: float(np.quantile(a, target, method="higher"))  # noqa: E731  (inf stays inf)
     return pick(rel), pick(rel_c)
 
 
-def failures(res: CampaignResult) -> str:
+def failures(reasons: list[str]) -> str:
     """The reasons of the failing samples with their counts, most frequent first."""
-    count = Counter(w for r in res.reasons for w in r.split(", ") if w)
+    count = Counter(w for r in reasons for w in r.split(", ") if w)
     return ", ".join(f"{w} {k}" for w, k in count.most_common())
 
 
@@ -95,6 +99,8 @@ class Objective:
     vertex_share: float = 0.25  # of the search's plants at vertices of the box
     target: float = 1.0  # the success rate sought: the worst error is taken at this quantile
     factors: list[dict[str, np.ndarray]] = field(default_factory=list)  # the search's plants (set below)
+    best_failed: int | None = None  # failing runs of the best candidate so far (for stopping early)
+    stopped_early: int = 0  # candidates stopped after a part of their runs
 
     def __post_init__(self) -> None:
         req = self.spec.requirement
@@ -102,20 +108,23 @@ class Objective:
             self.chatter_ref = np.array(req.max_chattering, dtype=float)
         desc = self.robot.description
         corners = int(round(self.vertex_share * self.samples))
-        # The vertices from their own stream, so the uniform part is robustness's samples 0..k-1.
+        # The vertices from their own stream, so the uniform part is robustness's samples 0..k-1;
+        # vertices first: the likeliest failures come first, and a candidate can stop early.
         rng = np.random.default_rng([self.seed, VERTEX_STREAM])
-        self.factors = campaign_factors(desc, self.seed, self.samples - corners) + draw_factors(
-            desc, corners, rng, vertices=True)
+        self.factors = draw_factors(desc, corners, rng, vertices=True) + campaign_factors(
+            desc, self.seed, self.samples - corners)
 
     def campaign(self, values: dict[str, np.ndarray], samples: int | None = None, seed: int | None = None,
-                 progress=None) -> CampaignResult:
-        """A campaign of the spec's runs with these gains (default: the search's samples and seed)."""
+                 progress=None, factors: list[dict[str, np.ndarray]] | None = None) -> CampaignResult:
+        """A campaign of the spec's runs with these gains: the given plants (factors), else `samples`
+        fresh draws of `seed` (the validation), else the search's plants."""
         start = time.perf_counter()
-        search = samples is None and seed is None
+        if factors is None and samples is None and seed is None:
+            factors = self.factors
         try:
             return run_campaign(self.robot, self.spec.with_params(values), samples or self.samples,
                                 self.seed if seed is None else seed, self.scheduler, self.workers, progress,
-                                factors=self.factors if search else None)
+                                factors=factors)
         finally:
             self.sim_seconds += time.perf_counter() - start
 
@@ -138,8 +147,28 @@ class Objective:
             excess = rho - self.space.radius_max if np.isfinite(rho) else 1e6
             return Score(2.0 + excess, 0.0, float("inf"), float("inf"), rho, False, "outside the constraints")
         ref = self.reference_chattering()
-        res = self.campaign(values)
+        # Part by part (a campaign chunk each): once more runs failed than the best candidate's in
+        # all, this one cannot rank above it, and the rest of its runs would change nothing.
+        size = self.spec.chunk
+        errs, chats, reasons = [], [], []
+        for at in range(0, self.samples, size):
+            res = self.campaign(values, factors=self.factors[at : at + size])
+            errs.append(res.max_errors)
+            chats.append(np.array([r.chattering for r in res.results]))
+            reasons += res.reasons
+            failed = sum(1 for r in reasons if r)
+            if self.best_failed is not None and failed > self.best_failed and at + size < self.samples:
+                self.evaluations += 1
+                self.stopped_early += 1
+                # Its success rate estimated from the runs made (>= failed/samples, so still
+                # ranked below the best; the estimate keeps the order among the stopped ones).
+                estimate = 1.0 - failed / len(reasons)
+                return Score(combine(estimate, np.inf, np.inf, self.samples), estimate, np.inf, np.inf, rho, True,
+                             f"stopped after {len(reasons)} runs: " + failures(reasons))
         self.evaluations += 1
-        worst, chat = relative_figures(res, ref, self.target)
-        return Score(combine(res.success_rate, worst, chat, self.samples), res.success_rate, worst, chat, rho, True,
-                     failures(res))
+        if self.best_failed is None or failed < self.best_failed:
+            self.best_failed = failed
+        success = 1.0 - failed / self.samples
+        worst, chat = relative_figures(np.concatenate(errs), np.concatenate(chats), res.max_error_bound, ref,
+                                       self.target)
+        return Score(combine(success, worst, chat, self.samples), success, worst, chat, rho, True, failures(reasons))
