@@ -243,7 +243,8 @@ def test_dask_on_loopback_gives_the_local_gains(builds):
         obj.scheduler = cluster.scheduler_address
         remote = search(obj, Budget(evaluations=6), seed=2)
     assert local.history == remote.history
-    assert {k: v.tolist() for k, v in local.best_values.items()} == {k: v.tolist() for k, v in remote.best_values.items()}
+    same = {k: v.tolist() for k, v in local.best_values.items()}
+    assert same == {k: v.tolist() for k, v in remote.best_values.items()}
     assert local.best_values["K"].tolist() != [5.0, 5.0] or local.best.value == local.start.value
 
 

@@ -84,9 +84,9 @@ def _validation_line(total: int):
 @click.option("--no-plots", is_flag=True, help="Skip the before/after figure.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, validation: int, target: float,
-         vertex_share: float, switching: str | None, factor: float, radius_margin: float, scheduler: str | None, connect_timeout: float,
-         workers: int | None, controller: Path | None, duration: float | None, after: float | None,
-         work: Path | None, save_partial: bool, no_plots: bool, as_json: bool) -> None:
+         vertex_share: float, switching: str | None, factor: float, radius_margin: float, scheduler: str | None,
+         connect_timeout: float, workers: int | None, controller: Path | None, duration: float | None,
+         after: float | None, work: Path | None, save_partial: bool, no_plots: bool, as_json: bool) -> None:
     """Design ROBOT_FILE's gains for its requirements over its uncertainty (CMA-ES on Monte-Carlo runs).
 
     Every evaluation is a seeded campaign of --samples runs (the same plants for every candidate)

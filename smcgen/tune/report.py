@@ -76,9 +76,11 @@ class TuneReport:
         return {
             "robot": self.robot, "switching": self.law, "written": self.written,
             "search": {"samples": self.samples, "seed": self.search_seed, "evaluations": s.evaluations,
-                       "rejected": s.rejected, "generations": s.generations, "elapsed_s": s.elapsed,
+                       "rejected": s.rejected, "stopped_early": s.stopped_early, "generations": s.generations,
+                       "elapsed_s": s.elapsed,
                        "simulation_s": s.sim_seconds, "evaluations_per_s": s.evaluations / max(s.elapsed, 1e-9),
                        "stop": s.stop, "interrupted": s.interrupted,
+                       "history": [[k, v] for k, v in s.history],  # (evaluations, best objective) at each improvement
                        "best": {"value": s.best.value, "success_rate": s.best.success_rate,
                                 "worst_relative_error": s.best.worst, "relative_chattering": s.best.chattering},
                        "start": {"value": s.start.value, "success_rate": s.start.success_rate,
@@ -98,8 +100,10 @@ def text_report(rep: TuneReport) -> str:
     s = rep.search
     lines = [
         f"tune {rep.robot} ({rep.law} law): {s.evaluations} evaluations of {rep.samples} runs "
-        f"({s.rejected} candidates rejected by the constraints), {s.elapsed:.1f} s "
-        f"({s.evaluations / max(s.elapsed, 1e-9):.2f} evaluations/s, {100 * s.sim_seconds / max(s.elapsed, 1e-9):.0f} % "
+        f"({s.stopped_early} stopped early, {s.rejected} more candidates rejected by the constraints), "
+        f"{s.elapsed:.1f} s "
+        f"({s.evaluations / max(s.elapsed, 1e-9):.2f} evaluations/s, "
+        f"{100 * s.sim_seconds / max(s.elapsed, 1e-9):.0f} % "
         f"in the campaigns); stopped: {s.stop}",
         f"search (seed {rep.search_seed}): success {100 * s.start.success_rate:.1f} % -> "
         f"{100 * s.best.success_rate:.1f} %, worst error {s.start.worst:.3g} -> {s.best.worst:.3g} of the bound",

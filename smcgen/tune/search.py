@@ -82,6 +82,7 @@ class SearchResult:
     interrupted: bool
     stop: str  # why it stopped
     history: list[tuple[int, float]] = field(default_factory=list)  # (evaluations, best value)
+    stopped_early: int = 0  # evaluations stopped after part of their runs (smcgen.tune.objective)
 
 
 def rounded(values: dict[str, np.ndarray], digits: int = DIGITS) -> dict[str, np.ndarray]:
@@ -147,4 +148,4 @@ def search(objective: Objective, budget: Budget, seed: int, target: float = 1.0,
     except KeyboardInterrupt:
         interrupted, stop = True, "interrupted"
     return SearchResult(best_values, best, start, objective.evaluations, objective.rejected, generations, elapsed(),
-                        objective.sim_seconds, interrupted, stop, history)
+                        objective.sim_seconds, interrupted, stop, history, objective.stopped_early)

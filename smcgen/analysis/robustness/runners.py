@@ -101,7 +101,8 @@ def _sampled_reference(spec: CampaignSpec, ctl: Any, n: int) -> np.ndarray:
     key = (spec.controller_folder, spec.duration, hashlib.sha256(pickle.dumps(spec.reference)).hexdigest())
     if key not in _SAMPLED:
         ts = ctl.sample_time
-        _SAMPLED[key] = np.ascontiguousarray(sample(spec.reference, np.arange(int(round(spec.duration / ts)) + 1) * ts, n))
+        t = np.arange(int(round(spec.duration / ts)) + 1) * ts
+        _SAMPLED[key] = np.ascontiguousarray(sample(spec.reference, t, n))
     return _SAMPLED[key]
 
 
