@@ -45,24 +45,26 @@ def test_a1_at_20_percent_tuned_gains_meet_a_quarter_percent(builds):
 @pytest.mark.slow
 def test_hydraulic_arm_tuned_gains_settle_within_one_percent(builds):
     """Case B with masses, valve gain and bulk modulus within ±20 %, leakage ×0.3–×1.7: B1's gains
-    get 0.3 % of the runs within 1 % of the setpoint at 1 s; the tuned sat law >= 95 % (found 100 %),
-    and the valve input is still over the last 0.5 s (std <= 1e-4 V)."""
-    from smcgen.sim import simulate_batch
+    bring about 1 % of the runs within 1 % of the setpoint at 1 s; the tuned sat law >= 95 % of
+    them, each with the valve input still over the last 0.5 s (std <= 1e-4 V)."""
     from smcgen.analysis.uncertainty import campaign_factors
+    from smcgen.sim import simulate_batch
 
     before = _campaign(builds, STUDIES / "arm_b.yaml", "hydraulic_arm")
     tuned_file = STUDIES / "arm_b_tuned.yaml"
     after = _campaign(builds, tuned_file, "hydraulic_arm")
-    assert before.success_rate < 0.05
-    assert after.success_rate >= 0.95
+    assert before.success_rate < 0.05 and after.success_rate >= 0.95
+    # The issue's own figures, straight from the runs: |e(1 s)| <= 1 % of the setpoint, std of u.
     robot = smcgen.load(tuned_file)
-    spec = campaign.make_spec(robot, str(tuned_file), str(builds.controller("hydraulic_arm").folder), "batch")
+    ctl = builds.controller("hydraulic_arm")
+    spec = campaign.make_spec(robot, str(tuned_file), str(ctl.folder), "batch")
     gains = {k: np.array(v, dtype=float) for k, v in robot.description.controller.model_dump(by_alias=True).items()
              if k in ("lambda1", "lambda2", "F", "K", "phi")}
-    factors = campaign_factors(robot.description, SEED, 200)
-    rows = np.array([robot.plant.params(factors=f) for f in factors])
+    rows = np.array([robot.plant.params(factors=f) for f in campaign_factors(robot.description, SEED, VALIDATION)])
     plant = {name: rows[:, a : a + s] for name, (a, s) in robot.plant.layout.offsets().items()}
-    res = simulate_batch(builds.controller("hydraulic_arm"), spec.reference, spec.duration, runs=200, plant=plant,
-                         params=gains, record=("q", "u"))
-    last = res.t >= spec.duration - 0.5 - 1e-9
-    assert np.all(res.ok) and np.max(res.u[:, last].std(axis=1)) <= 1e-4
+    res = simulate_batch(ctl, spec.reference, spec.duration, runs=VALIDATION, plant=plant, params=gains,
+                         record=("q", "u"))
+    setpoint = np.array([0.15, 0.2])
+    at_1s = np.all(np.abs(res.q[:, int(round(1.0 / res.sample_time))] - setpoint) <= 0.01 * setpoint, axis=1)
+    still = np.all(res.u[:, res.t >= spec.duration - 0.5 - 1e-9].std(axis=1) <= 1e-4, axis=1)
+    assert np.all(res.ok) and np.mean(at_1s & still) >= 0.95

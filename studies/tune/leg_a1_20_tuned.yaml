@@ -29,11 +29,11 @@ joints:
     limits: {position: [-2.0, 2.0], velocity: 5.0, acceleration: 100.0}
     actuator: {type: pneumatic, J: 3000, B: 10, E: 12, current: {min: -0.02, max: 0.02}}
 controller:
-  lambda1: [171.8, 105.5]
-  lambda2: [1438.0, 6022.0]
-  F: [9.536, 4.123]
-  K: [20.15, 2.521]
-  phi: [0.4084, 2.81]
+  lambda1: [131.0, 120.1]
+  lambda2: [922.2, 7919.0]
+  F: [43.07, 0.8453]
+  K: [2.699, 6.546]
+  phi: [0.1323, 1.39]
   switching: sat
   sample_time: 0.001
   measured: [q, qd, qdd]
