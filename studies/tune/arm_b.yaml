@@ -70,5 +70,5 @@ scenario:
 requirements:
   after: 1.0                  # within 1 % of the setpoint from 1 s on
   max_error: [0.0015, 0.002]
-  max_chattering: 1.0e-5      # mean |du| per sample [V] over the last 0.5 s: a still valve
+  max_chattering: 2.0e-7      # mean |du| per sample [V]: over the last 0.5 s the valve moves 1e-4 V in all at most (std <= 5e-5 V)
 uncertainty: {mass: 0.2, leakage: 0.7, valve_gain: 0.2, bulk_modulus: 0.2}   # leakage x0.3-x1.7

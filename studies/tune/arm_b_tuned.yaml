@@ -49,11 +49,11 @@ joints:
       l_a: 0.30
       l_b: 0.07
 controller:
-  lambda1: [47.44, 66.06]
-  lambda2: [1639.0, 3382.0]
-  F: [481.0, 164.4]
-  K: [10.77, 5.942]
-  phi: [0.05206, 0.2943]
+  lambda1: [49.93, 119.9]
+  lambda2: [1451.0, 3213.0]
+  F: [210.4, 126.5]
+  K: [3.872, 13.61]
+  phi: [0.04299, 0.1243]
   switching: sat
   sample_time: 0.001
   measured: [q, qd, qdd]
@@ -70,5 +70,5 @@ scenario:
 requirements:
   after: 1.0                  # within 1 % of the setpoint from 1 s on
   max_error: [0.0015, 0.002]
-  max_chattering: 1.0e-5      # mean |du| per sample [V] over the last 0.5 s: a still valve
+  max_chattering: 2.0e-7      # mean |du| per sample [V]: over the last 0.5 s the valve moves 1e-4 V in all at most (std <= 5e-5 V)
 uncertainty: {mass: 0.2, leakage: 0.7, valve_gain: 0.2, bulk_modulus: 0.2}   # leakage x0.3-x1.7
