@@ -57,6 +57,7 @@ REAL = {
     7: ("z1", "z1_description/urdf/z1.urdf"),
     9: ("panda", "panda_description/urdf/panda.urdf"),
     12: ("solo12", "solo_description/robots/solo12.urdf"),
+    33: ("tiago_pro", "tiago_pro_description/robots/tiago_pro.urdf"),  # with --sizes 33
 }
 AXES = ([0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1])
 
@@ -154,7 +155,8 @@ def measure(data: dict, kind: str, work: Path, cc: str, cflags: list[str], reps:
     if build:  # the full `smcgen build`, both compiles included, into a fresh folder
         t5 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "smcgen.cli", "build", str(robot_file), "--out", str(work / f"{robot.name}_build")],
-                       check=True, capture_output=True, cwd=REPO, env=with_repo_path())
+                       check=True, capture_output=True, cwd=REPO,
+                       env={**with_repo_path(), "SMCGEN_CACHE_DIR": "off"})  # a cold build: nothing cached
         res["build_s"] = time.perf_counter() - t5
     return res
 
