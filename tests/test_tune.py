@@ -23,7 +23,6 @@ from smcgen.errors import AnalysisError
 from smcgen.tune import Budget, Objective, law_gains, make_space, search
 from smcgen.tune.objective import combine
 from smcgen.tune.search import rounded
-from smcgen.tune.space import file_gains
 
 SHORT, AFTER = 0.3, 0.1  # s: a short piece of the scenario (the physics is tested elsewhere)
 STUDY = ROOT / "studies" / "tune" / "leg_a1_20.yaml"
@@ -43,8 +42,9 @@ def test_space_maps_log_factors_to_gains_and_back(builds):
     values = space.values(z)
     assert np.allclose(space.point(values), z)
     assert np.allclose(values["K"], np.array([5.0, 5.0]) * np.exp(z[6:8]))
-    assert all(np.array_equal(space.values(np.zeros(space.dim))[k], v) for k, v in file_gains(
-        builds.model("pneumatic_leg")).items() if k in values)
+    start = space.values(np.zeros(space.dim))  # the file's gains (phi: 1.0 for every joint)
+    assert {k: v.tolist() for k, v in start.items()} == {"lambda1": [40, 90], "lambda2": [400, 900], "F": [10, 5],
+                                                         "K": [5, 5], "phi": [1, 1]}
 
 
 def test_radius_is_the_checks_sampled_loop(builds):
@@ -61,7 +61,7 @@ def test_radius_is_the_checks_sampled_loop(builds):
     assert zero.radius(zero.start_values()) == pytest.approx(1.39, abs=0.005)
     assert zero.radius({**zero.start_values(), "phi": np.array([0.5, 0.5])}) == pytest.approx(2.06, abs=0.005)
     assert space.radius_max == pytest.approx(0.75 * loop.RADIUS_LIMIT)
-    ok, rho = space.feasible({**space.start_values(), "F": np.array([100.0, 50.0])}, {})
+    ok, rho = space.feasible({**space.start_values(), "F": np.array([100.0, 50.0])})
     assert not ok and rho > space.radius_max
 
 
@@ -91,7 +91,7 @@ def _objective(builds, samples: int = 6, runner: str = "batch", chunk: int | Non
     robot = smcgen.load(STUDY)
     folder = str(builds.controller("pneumatic_leg").folder)
     spec = campaign.make_spec(robot, str(STUDY), folder, runner, SHORT, AFTER, chunk)
-    return Objective(robot, spec, make_space(robot), samples, seed=5, fixed=file_gains(robot))
+    return Objective(robot, spec, make_space(robot), samples, seed=5)
 
 
 def test_gains_reach_every_runner_and_samples_are_common(builds):

@@ -95,7 +95,6 @@ class Objective:
     evaluations: int = 0  # campaigns run
     rejected: int = 0  # candidates outside the constraints (not simulated)
     sim_seconds: float = 0.0  # wall time inside the campaigns
-    fixed: dict[str, np.ndarray] = field(default_factory=dict)  # gains not tuned (the file's)
     vertex_share: float = 0.25  # of the search's plants at vertices of the box
     target: float = 1.0  # the success rate sought: the worst error is taken at this quantile
     factors: list[dict[str, np.ndarray]] = field(default_factory=list)  # the search's plants (set below)
@@ -141,7 +140,7 @@ class Objective:
         return self.chatter_ref
 
     def score(self, values: dict[str, np.ndarray]) -> Score:
-        ok, rho = self.space.feasible(values, self.fixed)
+        ok, rho = self.space.feasible(values)
         if not ok:
             self.rejected += 1
             excess = rho - self.space.radius_max if np.isfinite(rho) else 1e6

@@ -17,7 +17,7 @@ from ..errors import AnalysisError
 from .objective import Objective
 from .report import TuneReport, Validation
 from .search import Budget, Progress, SearchResult, search
-from .space import file_gains, make_space
+from .space import make_space
 
 # The validation campaign's seed: a new one (the search never saw its plants).
 VALIDATION_SEED_OFFSET = 1
@@ -111,8 +111,8 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
         runner = "batch" if batch_available(folder) else "vector"
         spec = make_spec(robot, str(source), folder, runner, duration, after)
         space = make_space(robot, log_range=log_range, margin=margin, seed=seed)
-        objective = Objective(robot, spec, space, samples, seed, scheduler, workers,
-                              fixed=file_gains(robot), vertex_share=vertex_share, target=target)
+        objective = Objective(robot, spec, space, samples, seed, scheduler, workers, vertex_share=vertex_share,
+                              target=target)
         found = search(objective, budget, seed, target=target, stop_margin=stop_margin, progress=progress)
         law = robot.description.controller.switching
         changes: dict[tuple[str | int, ...], Any] = {("controller", g.key): found.best_values[g.name].tolist()
@@ -125,7 +125,7 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
         checks = []
         for values in (space.start_values(), found.best_values):
             res = objective.campaign(values, validation_samples, vseed, validation_progress)
-            checks.append(Validation(values, res, space.radius(values, objective.fixed)))
+            checks.append(Validation(values, res, space.radius(values)))
         from ..actuators import kind_of
 
         req = robot.description.requirements

@@ -17,10 +17,11 @@ The sampled-loop condition of equations.md §3.3 is the constraint: max over sam
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, feedback_of
+from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, effective_feedback
 from ..analysis.check.sampling import Box, configurations
 from ..description.types import expand
 from ..errors import AnalysisError
@@ -67,7 +68,7 @@ class Space:
     gains: tuple[Gain, ...]
     log_range: float  # z in [-log_range, log_range]
     radius_max: float  # the §3.3 limit with margin
-    switching: str
+    description: Any  # the robot description (its law and the gains not tuned)
     sample_time: float
     gain_ratio: np.ndarray  # (n,) Φ
     minv: np.ndarray  # (count, n, n) M(q)⁻¹ at the sampled q
@@ -98,29 +99,23 @@ class Space:
         """z (d,) of given gains (the inverse of values)."""
         return np.concatenate([np.log(np.asarray(values[g.name], dtype=float) / g.start) for g in self.gains])
 
-    def radius(self, values: dict[str, np.ndarray], fallback: dict[str, np.ndarray] | None = None) -> float:
-        """max over the sampled q of ρ(T_s M⁻¹ Φ F_eff) (§3.3) for these gains.
-
-        Gains not tuned (not in values) come from `fallback` (the file's)."""
-        every = {k: np.asarray(v, dtype=float) for k, v in {**(fallback or {}), **values}.items()}
-        f_eff = feedback_of(self.switching, every["F"], every.get("K"), every.get("phi"))
+    def radius(self, values: dict[str, np.ndarray]) -> float:
+        """max over the sampled q of ρ(T_s M⁻¹ Φ F_eff) (§3.3) for these gains, F_eff as smcgen check
+        takes it for the file's law (loop.effective_feedback); gains not in values are the file's."""
+        ctl = self.description.controller
+        keys = controller_keys(ctl)
+        update = {keys[k]: [float(x) for x in np.atleast_1d(v)] for k, v in values.items()}
+        desc = self.description.model_copy(update={"controller": ctl.model_copy(update=update)})
+        f_eff = effective_feedback(desc)
         a = self.sample_time * self.minv * (self.gain_ratio * f_eff)[None, None, :]
         return float(np.max(np.abs(np.linalg.eigvals(a))))
 
-    def feasible(self, values: dict[str, np.ndarray], fallback: dict[str, np.ndarray]) -> tuple[bool, float]:
+    def feasible(self, values: dict[str, np.ndarray]) -> tuple[bool, float]:
         """(within the constraints, radius): gains positive and finite, radius ≤ radius_max."""
         if not all(np.all(np.isfinite(v) & (v > 0)) for v in values.values()):
             return False, float("inf")
-        rho = self.radius(values, fallback)
+        rho = self.radius(values)
         return rho <= self.radius_max, rho
-
-
-def file_gains(robot) -> dict[str, np.ndarray]:
-    """Every gain field of the law's layout that the controller section sets (name -> (n,))."""
-    ctl = robot.description.controller
-    keys = controller_keys(ctl)
-    return {f.name: np.array(expand(getattr(ctl, keys[f.name]), robot.n), dtype=float)
-            for f in robot.control_law.layout.fields if f.name in keys and getattr(ctl, keys[f.name]) is not None}
 
 
 def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.25, seed: int = 0) -> Space:
@@ -143,5 +138,5 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
     n = robot.n
     masses = masses.reshape(n, q.shape[0], n).transpose(1, 0, 2)
     return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * RADIUS_LIMIT,
-                 switching=desc.controller.switching, sample_time=float(desc.controller.sample_time),
+                 description=desc, sample_time=float(desc.controller.sample_time),
                  gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(masses))
