@@ -696,13 +696,61 @@ static int pneumatic_leg_reduced_finite(const pneumatic_leg_reduced_real_t v[], 
     return 1;
 }
 
-/* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and u held. */
-static void pneumatic_leg_reduced_observer_substep(const pneumatic_leg_reduced_real_t xhat[], const pneumatic_leg_reduced_real_t y[], const pneumatic_leg_reduced_real_t u[], const pneumatic_leg_reduced_real_t lambda1[], const pneumatic_leg_reduced_real_t lambda2[], const pneumatic_leg_reduced_real_t F[], const pneumatic_leg_reduced_real_t K[], const pneumatic_leg_reduced_real_t phi[], const pneumatic_leg_reduced_real_t u_min[], const pneumatic_leg_reduced_real_t u_max[], const pneumatic_leg_reduced_real_t Gamma1[], const pneumatic_leg_reduced_real_t Gamma2[], const pneumatic_leg_reduced_real_t Gamma3[], const pneumatic_leg_reduced_real_t obs_lambda1[], const pneumatic_leg_reduced_real_t obs_lambda2[], const pneumatic_leg_reduced_real_t obs_lambda3[], const pneumatic_leg_reduced_real_t obs_phi[], const pneumatic_leg_reduced_real_t beta02[], const pneumatic_leg_reduced_real_t J[], const pneumatic_leg_reduced_real_t B[], const pneumatic_leg_reduced_real_t E[], const pneumatic_leg_reduced_real_t viscous[], const pneumatic_leg_reduced_real_t coulomb[], const pneumatic_leg_reduced_real_t armature[], const pneumatic_leg_reduced_real_t mass[], const pneumatic_leg_reduced_real_t com[], const pneumatic_leg_reduced_real_t inertia[], const pneumatic_leg_reduced_real_t gravity[], pneumatic_leg_reduced_real_t xhat_next[])
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int pneumatic_leg_reduced_params_sum_finite(const pneumatic_leg_reduced_real_t v[])
+{
+    pneumatic_leg_reduced_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_REDUCED_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_REDUCED_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int pneumatic_leg_reduced_y_sum_finite(const pneumatic_leg_reduced_real_t v[])
+{
+    pneumatic_leg_reduced_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_REDUCED_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_REDUCED_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int pneumatic_leg_reduced_ref_sum_finite(const pneumatic_leg_reduced_real_t v[])
+{
+    pneumatic_leg_reduced_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= PNEUMATIC_LEG_REDUCED_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < PNEUMATIC_LEG_REDUCED_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+/* Observer, the model part f4-hat of (0.4.2) at xhat, held over a sample (observer.f4: sample). */
+static void pneumatic_leg_reduced_observer_model(const pneumatic_leg_reduced_real_t xhat[], const pneumatic_leg_reduced_real_t u[], const pneumatic_leg_reduced_real_t lambda1[], const pneumatic_leg_reduced_real_t lambda2[], const pneumatic_leg_reduced_real_t F[], const pneumatic_leg_reduced_real_t K[], const pneumatic_leg_reduced_real_t phi[], const pneumatic_leg_reduced_real_t u_min[], const pneumatic_leg_reduced_real_t u_max[], const pneumatic_leg_reduced_real_t Gamma1[], const pneumatic_leg_reduced_real_t Gamma2[], const pneumatic_leg_reduced_real_t Gamma3[], const pneumatic_leg_reduced_real_t obs_lambda1[], const pneumatic_leg_reduced_real_t obs_lambda2[], const pneumatic_leg_reduced_real_t obs_lambda3[], const pneumatic_leg_reduced_real_t obs_phi[], const pneumatic_leg_reduced_real_t beta02[], const pneumatic_leg_reduced_real_t J[], const pneumatic_leg_reduced_real_t B[], const pneumatic_leg_reduced_real_t E[], const pneumatic_leg_reduced_real_t viscous[], const pneumatic_leg_reduced_real_t coulomb[], const pneumatic_leg_reduced_real_t armature[], const pneumatic_leg_reduced_real_t mass[], const pneumatic_leg_reduced_real_t com[], const pneumatic_leg_reduced_real_t inertia[], const pneumatic_leg_reduced_real_t gravity[], pneumatic_leg_reduced_real_t held[])
 {
   pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
   pneumatic_leg_reduced_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  pneumatic_leg_reduced_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  pneumatic_leg_reduced_real_t w36, w37;
+  pneumatic_leg_reduced_real_t w24, w25, w26, w27, w28;
   (void)lambda1;
   (void)lambda2;
   (void)F;
@@ -710,6 +758,248 @@ static void pneumatic_leg_reduced_observer_substep(const pneumatic_leg_reduced_r
   (void)phi;
   (void)u_min;
   (void)u_max;
+  (void)Gamma1;
+  (void)Gamma2;
+  (void)Gamma3;
+  (void)obs_lambda1;
+  (void)obs_lambda2;
+  (void)obs_lambda3;
+  (void)obs_phi;
+  (void)beta02;
+  w0 = J[0];
+  w1 = u[0];
+  w0 = (w0 * w1);
+  w1 = B[0];
+  w2 = inertia[3];
+  w3 = mass[0];
+  w4 = com[2];
+  w5 = (w4 * w4);
+  w6 = com[0];
+  w7 = (w6 * w6);
+  w5 = (w5 + w7);
+  w5 = (w3 * w5);
+  w2 = (w2 + w5);
+  w5 = inertia[9];
+  w7 = mass[1];
+  w8 = com[5];
+  w9 = (w8 * w8);
+  w10 = com[3];
+  w11 = (w10 * w10);
+  w9 = (w9 + w11);
+  w9 = (w7 * w9);
+  w5 = (w5 + w9);
+  w9 = -0.6;
+  w8 = (w7 * w8);
+  w9 = (w9 * w8);
+  w11 = 0.09;
+  w11 = (w11 * w7);
+  w9 = (w9 + w11);
+  w9 = (w5 + w9);
+  w2 = (w2 + w9);
+  w9 = armature[0];
+  w2 = (w2 + w9);
+  w9 = xhat[4];
+  w11 = (w2 * w9);
+  w11 = (w1 * w11);
+  w12 = E[0];
+  w13 = xhat[2];
+  w12 = (w12 * w13);
+  w11 = (w11 + w12);
+  w12 = xhat[0];
+  w14 = cos(w12);
+  w15 = gravity[2];
+  w16 = (w8 * w15);
+  w17 = xhat[1];
+  w18 = cos(w17);
+  w19 = xhat[3];
+  w20 = (w18 * w19);
+  w21 = (w16 * w20);
+  w10 = (w7 * w10);
+  w22 = (w10 * w15);
+  w17 = sin(w17);
+  w23 = (w17 * w19);
+  w24 = (w22 * w23);
+  w21 = (w21 - w24);
+  w24 = gravity[0];
+  w8 = (w8 * w24);
+  w25 = (w8 * w23);
+  w21 = (w21 + w25);
+  w10 = (w10 * w24);
+  w25 = (w10 * w20);
+  w21 = (w21 + w25);
+  w21 = (w14 * w21);
+  w25 = (w18 * w22);
+  w26 = (w17 * w16);
+  w25 = (w25 + w26);
+  w26 = (w18 * w8);
+  w25 = (w25 - w26);
+  w26 = (w17 * w10);
+  w25 = (w25 + w26);
+  w26 = -0.3;
+  w27 = (w7 * w24);
+  w27 = (w26 * w27);
+  w25 = (w25 - w27);
+  w6 = (w3 * w6);
+  w27 = (w6 * w15);
+  w25 = (w25 + w27);
+  w3 = (w3 * w4);
+  w4 = (w3 * w24);
+  w25 = (w25 - w4);
+  w12 = sin(w12);
+  w4 = (w12 * w13);
+  w27 = (w25 * w4);
+  w21 = (w21 - w27);
+  w27 = (w17 * w22);
+  w28 = (w18 * w16);
+  w27 = (w27 - w28);
+  w7 = (w7 * w15);
+  w26 = (w26 * w7);
+  w27 = (w27 - w26);
+  w26 = (w17 * w8);
+  w27 = (w27 - w26);
+  w26 = (w18 * w10);
+  w27 = (w27 - w26);
+  w3 = (w3 * w15);
+  w27 = (w27 - w3);
+  w6 = (w6 * w24);
+  w27 = (w27 - w6);
+  w6 = (w14 * w13);
+  w24 = (w27 * w6);
+  w3 = (w22 * w20);
+  w15 = (w16 * w23);
+  w3 = (w3 + w15);
+  w15 = (w8 * w20);
+  w3 = (w3 - w15);
+  w15 = (w10 * w23);
+  w3 = (w3 + w15);
+  w3 = (w12 * w3);
+  w24 = (w24 + w3);
+  w21 = (w21 - w24);
+  w11 = (w11 + w21);
+  w21 = viscous[0];
+  w24 = (w21 * w9);
+  w3 = coulomb[0];
+  w15 = 1.0;
+  w26 = 100.0;
+  w7 = (w26 * w13);
+  w7 = tanh(w7);
+  w28 = (w7 * w7);
+  w28 = (w15 - w28);
+  w9 = (w26 * w9);
+  w28 = (w28 * w9);
+  w28 = (w3 * w28);
+  w24 = (w24 + w28);
+  w11 = (w11 + w24);
+  w25 = (w14 * w25);
+  w27 = (w12 * w27);
+  w25 = (w25 - w27);
+  w25 = (w1 * w25);
+  w11 = (w11 + w25);
+  w21 = (w21 * w13);
+  w3 = (w3 * w7);
+  w21 = (w21 + w3);
+  w1 = (w1 * w21);
+  w11 = (w11 + w1);
+  w0 = (w0 - w11);
+  w0 = (w0 / w2);
+  held[0] = w0;
+  w0 = J[1];
+  w2 = u[1];
+  w0 = (w0 * w2);
+  w2 = B[1];
+  w11 = armature[1];
+  w5 = (w5 + w11);
+  w11 = xhat[5];
+  w1 = (w5 * w11);
+  w1 = (w2 * w1);
+  w21 = E[1];
+  w21 = (w21 * w19);
+  w1 = (w1 + w21);
+  w21 = (w16 * w6);
+  w3 = (w22 * w4);
+  w21 = (w21 - w3);
+  w3 = (w8 * w4);
+  w21 = (w21 + w3);
+  w3 = (w10 * w6);
+  w21 = (w21 + w3);
+  w21 = (w18 * w21);
+  w3 = (w14 * w22);
+  w7 = (w12 * w16);
+  w3 = (w3 + w7);
+  w7 = (w14 * w8);
+  w3 = (w3 - w7);
+  w7 = (w12 * w10);
+  w3 = (w3 + w7);
+  w23 = (w3 * w23);
+  w21 = (w21 - w23);
+  w23 = (w12 * w22);
+  w7 = (w14 * w16);
+  w23 = (w23 - w7);
+  w12 = (w12 * w8);
+  w23 = (w23 - w12);
+  w14 = (w14 * w10);
+  w23 = (w23 - w14);
+  w20 = (w23 * w20);
+  w22 = (w22 * w6);
+  w16 = (w16 * w4);
+  w22 = (w22 + w16);
+  w8 = (w8 * w6);
+  w22 = (w22 - w8);
+  w10 = (w10 * w4);
+  w22 = (w22 + w10);
+  w22 = (w17 * w22);
+  w20 = (w20 + w22);
+  w21 = (w21 - w20);
+  w1 = (w1 + w21);
+  w21 = viscous[1];
+  w20 = (w21 * w11);
+  w22 = coulomb[1];
+  w10 = (w26 * w19);
+  w10 = tanh(w10);
+  w4 = (w10 * w10);
+  w15 = (w15 - w4);
+  w26 = (w26 * w11);
+  w15 = (w15 * w26);
+  w15 = (w22 * w15);
+  w20 = (w20 + w15);
+  w1 = (w1 + w20);
+  w18 = (w18 * w3);
+  w17 = (w17 * w23);
+  w18 = (w18 - w17);
+  w18 = (w2 * w18);
+  w1 = (w1 + w18);
+  w21 = (w21 * w19);
+  w22 = (w22 * w10);
+  w21 = (w21 + w22);
+  w2 = (w2 * w21);
+  w1 = (w1 + w2);
+  w0 = (w0 - w1);
+  w0 = (w0 / w5);
+  held[1] = w0;
+}
+
+/* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and the model part held. */
+static void pneumatic_leg_reduced_observer_substep(const pneumatic_leg_reduced_real_t xhat[], const pneumatic_leg_reduced_real_t y[], const pneumatic_leg_reduced_real_t held[], const pneumatic_leg_reduced_real_t lambda1[], const pneumatic_leg_reduced_real_t lambda2[], const pneumatic_leg_reduced_real_t F[], const pneumatic_leg_reduced_real_t K[], const pneumatic_leg_reduced_real_t phi[], const pneumatic_leg_reduced_real_t u_min[], const pneumatic_leg_reduced_real_t u_max[], const pneumatic_leg_reduced_real_t Gamma1[], const pneumatic_leg_reduced_real_t Gamma2[], const pneumatic_leg_reduced_real_t Gamma3[], const pneumatic_leg_reduced_real_t obs_lambda1[], const pneumatic_leg_reduced_real_t obs_lambda2[], const pneumatic_leg_reduced_real_t obs_lambda3[], const pneumatic_leg_reduced_real_t obs_phi[], const pneumatic_leg_reduced_real_t beta02[], const pneumatic_leg_reduced_real_t J[], const pneumatic_leg_reduced_real_t B[], const pneumatic_leg_reduced_real_t E[], const pneumatic_leg_reduced_real_t viscous[], const pneumatic_leg_reduced_real_t coulomb[], const pneumatic_leg_reduced_real_t armature[], const pneumatic_leg_reduced_real_t mass[], const pneumatic_leg_reduced_real_t com[], const pneumatic_leg_reduced_real_t inertia[], const pneumatic_leg_reduced_real_t gravity[], pneumatic_leg_reduced_real_t xhat_next[])
+{
+  pneumatic_leg_reduced_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  pneumatic_leg_reduced_real_t w12, w13;
+  (void)lambda1;
+  (void)lambda2;
+  (void)F;
+  (void)K;
+  (void)phi;
+  (void)u_min;
+  (void)u_max;
+  (void)J;
+  (void)B;
+  (void)E;
+  (void)viscous;
+  (void)coulomb;
+  (void)armature;
+  (void)mass;
+  (void)com;
+  (void)inertia;
+  (void)gravity;
   w0 = xhat[0];
   w1 = 0.0001;
   w2 = xhat[2];
@@ -736,286 +1026,87 @@ static void pneumatic_leg_reduced_observer_substep(const pneumatic_leg_reduced_r
   w5 = (w5 * w9);
   w3 = (w3 - w5);
   w3 = (w1 * w3);
-  w3 = (w0 + w3);
-  xhat_next[0] = w3;
-  w3 = xhat[1];
-  w5 = xhat[3];
-  w8 = Gamma1[1];
-  w12 = y[1];
-  w12 = (w3 - w12);
-  w8 = (w8 * w12);
-  w8 = (w5 - w8);
-  w11 = obs_lambda1[1];
-  w7 = obs_phi[1];
-  w7 = (w12 / w7);
-  w13 = ((w6 < w7) ? 1.0 : 0.0);
-  w14 = ((w13 != 0.0) ? w6 : 0.0);
+  w0 = (w0 + w3);
+  xhat_next[0] = w0;
+  w0 = xhat[1];
+  w3 = xhat[3];
+  w5 = Gamma1[1];
+  w8 = y[1];
+  w8 = (w0 - w8);
+  w5 = (w5 * w8);
+  w5 = (w3 - w5);
+  w12 = obs_lambda1[1];
+  w11 = obs_phi[1];
+  w11 = (w8 / w11);
+  w7 = ((w6 < w11) ? 1.0 : 0.0);
+  w6 = ((w7 != 0.0) ? w6 : 0.0);
+  w7 = ((w7 == 0.0) ? 1.0 : 0.0);
+  w13 = ((w11 < w10) ? 1.0 : 0.0);
+  w10 = ((w13 != 0.0) ? w10 : 0.0);
   w13 = ((w13 == 0.0) ? 1.0 : 0.0);
-  w15 = ((w7 < w10) ? 1.0 : 0.0);
-  w10 = ((w15 != 0.0) ? w10 : 0.0);
-  w15 = ((w15 == 0.0) ? 1.0 : 0.0);
-  w15 = ((w15 != 0.0) ? w7 : 0.0);
-  w10 = (w10 + w15);
-  w13 = ((w13 != 0.0) ? w10 : 0.0);
-  w14 = (w14 + w13);
-  w11 = (w11 * w14);
-  w8 = (w8 - w11);
-  w8 = (w1 * w8);
-  w8 = (w3 + w8);
-  xhat_next[1] = w8;
-  w8 = xhat[4];
-  w11 = Gamma2[0];
-  w11 = (w11 * w4);
-  w11 = (w8 - w11);
-  w13 = obs_lambda2[0];
-  w13 = (w13 * w9);
-  w11 = (w11 - w13);
-  w11 = (w1 * w11);
-  w11 = (w2 + w11);
-  xhat_next[2] = w11;
-  w11 = xhat[5];
-  w10 = Gamma2[1];
-  w10 = (w10 * w12);
-  w10 = (w11 - w10);
-  w15 = obs_lambda2[1];
-  w15 = (w15 * w14);
-  w10 = (w10 - w15);
-  w10 = (w1 * w10);
-  w10 = (w5 + w10);
-  xhat_next[3] = w10;
-  w10 = J[0];
-  w7 = u[0];
-  w10 = (w10 * w7);
-  w7 = B[0];
-  w16 = inertia[3];
-  w17 = mass[0];
-  w18 = com[2];
-  w19 = (w18 * w18);
-  w20 = com[0];
-  w21 = (w20 * w20);
-  w19 = (w19 + w21);
-  w19 = (w17 * w19);
-  w16 = (w16 + w19);
-  w19 = inertia[9];
-  w21 = mass[1];
-  w22 = com[5];
-  w23 = (w22 * w22);
-  w24 = com[3];
-  w25 = (w24 * w24);
-  w23 = (w23 + w25);
-  w23 = (w21 * w23);
-  w19 = (w19 + w23);
-  w23 = -0.6;
-  w22 = (w21 * w22);
-  w23 = (w23 * w22);
-  w25 = 0.09;
-  w25 = (w25 * w21);
-  w23 = (w23 + w25);
-  w23 = (w19 + w23);
-  w16 = (w16 + w23);
-  w23 = armature[0];
-  w16 = (w16 + w23);
-  w23 = (w16 * w8);
-  w23 = (w7 * w23);
-  w25 = E[0];
-  w25 = (w25 * w2);
-  w23 = (w23 + w25);
-  w25 = cos(w0);
-  w26 = gravity[2];
-  w27 = (w22 * w26);
-  w28 = cos(w3);
-  w29 = (w28 * w5);
-  w30 = (w27 * w29);
-  w24 = (w21 * w24);
-  w31 = (w24 * w26);
-  w3 = sin(w3);
-  w32 = (w3 * w5);
-  w33 = (w31 * w32);
-  w30 = (w30 - w33);
-  w33 = gravity[0];
-  w22 = (w22 * w33);
-  w34 = (w22 * w32);
-  w30 = (w30 + w34);
-  w24 = (w24 * w33);
-  w34 = (w24 * w29);
-  w30 = (w30 + w34);
-  w30 = (w25 * w30);
-  w34 = (w28 * w31);
-  w35 = (w3 * w27);
-  w34 = (w34 + w35);
-  w35 = (w28 * w22);
-  w34 = (w34 - w35);
-  w35 = (w3 * w24);
-  w34 = (w34 + w35);
-  w35 = -0.3;
-  w36 = (w21 * w33);
-  w36 = (w35 * w36);
-  w34 = (w34 - w36);
-  w20 = (w17 * w20);
-  w36 = (w20 * w26);
-  w34 = (w34 + w36);
-  w17 = (w17 * w18);
-  w18 = (w17 * w33);
-  w34 = (w34 - w18);
-  w0 = sin(w0);
-  w18 = (w0 * w2);
-  w36 = (w34 * w18);
-  w30 = (w30 - w36);
-  w36 = (w3 * w31);
-  w37 = (w28 * w27);
-  w36 = (w36 - w37);
-  w21 = (w21 * w26);
-  w35 = (w35 * w21);
-  w36 = (w36 - w35);
-  w35 = (w3 * w22);
-  w36 = (w36 - w35);
-  w35 = (w28 * w24);
-  w36 = (w36 - w35);
-  w17 = (w17 * w26);
-  w36 = (w36 - w17);
-  w20 = (w20 * w33);
-  w36 = (w36 - w20);
-  w20 = (w25 * w2);
-  w33 = (w36 * w20);
-  w17 = (w31 * w29);
-  w26 = (w27 * w32);
-  w17 = (w17 + w26);
-  w26 = (w22 * w29);
-  w17 = (w17 - w26);
-  w26 = (w24 * w32);
-  w17 = (w17 + w26);
-  w17 = (w0 * w17);
-  w33 = (w33 + w17);
-  w30 = (w30 - w33);
-  w23 = (w23 + w30);
-  w30 = viscous[0];
-  w33 = (w30 * w8);
-  w17 = coulomb[0];
-  w26 = 100.0;
-  w35 = (w26 * w2);
-  w35 = tanh(w35);
-  w21 = (w35 * w35);
-  w21 = (w6 - w21);
-  w37 = (w26 * w8);
-  w21 = (w21 * w37);
-  w21 = (w17 * w21);
-  w33 = (w33 + w21);
-  w23 = (w23 + w33);
-  w34 = (w25 * w34);
-  w36 = (w0 * w36);
-  w34 = (w34 - w36);
-  w34 = (w7 * w34);
-  w23 = (w23 + w34);
-  w30 = (w30 * w2);
-  w17 = (w17 * w35);
-  w30 = (w30 + w17);
-  w7 = (w7 * w30);
-  w23 = (w23 + w7);
-  w10 = (w10 - w23);
-  w10 = (w10 / w16);
-  w16 = Gamma3[0];
-  w16 = (w16 * w4);
-  w10 = (w10 - w16);
-  w16 = obs_lambda3[0];
-  w16 = (w16 * w9);
-  w10 = (w10 - w16);
-  w16 = beta02[0];
-  w9 = (w16 * w13);
-  w13 = (w13 * w13);
-  w4 = (w15 * w15);
-  w13 = (w13 + w4);
-  w13 = sqrt(w13);
+  w13 = ((w13 != 0.0) ? w11 : 0.0);
+  w10 = (w10 + w13);
+  w7 = ((w7 != 0.0) ? w10 : 0.0);
+  w6 = (w6 + w7);
+  w12 = (w12 * w6);
+  w5 = (w5 - w12);
+  w5 = (w1 * w5);
+  w0 = (w0 + w5);
+  xhat_next[1] = w0;
+  w0 = xhat[4];
+  w5 = Gamma2[0];
+  w5 = (w5 * w4);
+  w5 = (w0 - w5);
+  w12 = obs_lambda2[0];
+  w12 = (w12 * w9);
+  w5 = (w5 - w12);
+  w5 = (w1 * w5);
+  w2 = (w2 + w5);
+  xhat_next[2] = w2;
+  w2 = xhat[5];
+  w5 = Gamma2[1];
+  w5 = (w5 * w8);
+  w5 = (w2 - w5);
+  w7 = obs_lambda2[1];
+  w7 = (w7 * w6);
+  w5 = (w5 - w7);
+  w5 = (w1 * w5);
+  w3 = (w3 + w5);
+  xhat_next[3] = w3;
+  w3 = held[0];
+  w5 = Gamma3[0];
+  w5 = (w5 * w4);
+  w3 = (w3 - w5);
+  w5 = obs_lambda3[0];
+  w5 = (w5 * w9);
+  w3 = (w3 - w5);
+  w5 = beta02[0];
+  w9 = (w5 * w12);
+  w12 = (w12 * w12);
+  w4 = (w7 * w7);
+  w12 = (w12 + w4);
+  w12 = sqrt(w12);
   w4 = 0.0;
-  w4 = ((w13 == w4) ? 1.0 : 0.0);
-  w13 = (w13 + w4);
-  w9 = (w9 / w13);
-  w10 = (w10 - w9);
-  w10 = (w1 * w10);
-  w8 = (w8 + w10);
-  xhat_next[4] = w8;
-  w8 = J[1];
-  w10 = u[1];
-  w8 = (w8 * w10);
-  w10 = B[1];
-  w9 = armature[1];
-  w19 = (w19 + w9);
-  w9 = (w19 * w11);
-  w9 = (w10 * w9);
-  w4 = E[1];
-  w4 = (w4 * w5);
-  w9 = (w9 + w4);
-  w4 = (w27 * w20);
-  w23 = (w31 * w18);
-  w4 = (w4 - w23);
-  w23 = (w22 * w18);
-  w4 = (w4 + w23);
-  w23 = (w24 * w20);
-  w4 = (w4 + w23);
-  w4 = (w28 * w4);
-  w23 = (w25 * w31);
-  w7 = (w0 * w27);
-  w23 = (w23 + w7);
-  w7 = (w25 * w22);
-  w23 = (w23 - w7);
-  w7 = (w0 * w24);
-  w23 = (w23 + w7);
-  w32 = (w23 * w32);
-  w4 = (w4 - w32);
-  w32 = (w0 * w31);
-  w7 = (w25 * w27);
-  w32 = (w32 - w7);
-  w0 = (w0 * w22);
-  w32 = (w32 - w0);
-  w25 = (w25 * w24);
-  w32 = (w32 - w25);
-  w29 = (w32 * w29);
-  w31 = (w31 * w20);
-  w27 = (w27 * w18);
-  w31 = (w31 + w27);
-  w22 = (w22 * w20);
-  w31 = (w31 - w22);
-  w24 = (w24 * w18);
-  w31 = (w31 + w24);
-  w31 = (w3 * w31);
-  w29 = (w29 + w31);
-  w4 = (w4 - w29);
-  w9 = (w9 + w4);
-  w4 = viscous[1];
-  w29 = (w4 * w11);
-  w31 = coulomb[1];
-  w24 = (w26 * w5);
-  w24 = tanh(w24);
-  w18 = (w24 * w24);
-  w6 = (w6 - w18);
-  w26 = (w26 * w11);
-  w6 = (w6 * w26);
-  w6 = (w31 * w6);
-  w29 = (w29 + w6);
-  w9 = (w9 + w29);
-  w28 = (w28 * w23);
-  w3 = (w3 * w32);
-  w28 = (w28 - w3);
-  w28 = (w10 * w28);
-  w9 = (w9 + w28);
-  w4 = (w4 * w5);
-  w31 = (w31 * w24);
-  w4 = (w4 + w31);
-  w10 = (w10 * w4);
-  w9 = (w9 + w10);
-  w8 = (w8 - w9);
-  w8 = (w8 / w19);
-  w19 = Gamma3[1];
-  w19 = (w19 * w12);
-  w8 = (w8 - w19);
-  w19 = obs_lambda3[1];
-  w19 = (w19 * w14);
-  w8 = (w8 - w19);
-  w16 = (w16 * w15);
-  w16 = (w16 / w13);
-  w8 = (w8 - w16);
-  w1 = (w1 * w8);
-  w11 = (w11 + w1);
-  xhat_next[5] = w11;
+  w4 = ((w12 == w4) ? 1.0 : 0.0);
+  w12 = (w12 + w4);
+  w9 = (w9 / w12);
+  w3 = (w3 - w9);
+  w3 = (w1 * w3);
+  w0 = (w0 + w3);
+  xhat_next[4] = w0;
+  w0 = held[1];
+  w3 = Gamma3[1];
+  w3 = (w3 * w8);
+  w0 = (w0 - w3);
+  w3 = obs_lambda3[1];
+  w3 = (w3 * w6);
+  w0 = (w0 - w3);
+  w5 = (w5 * w7);
+  w5 = (w5 / w12);
+  w0 = (w0 - w5);
+  w1 = (w1 * w0);
+  w2 = (w2 + w1);
+  xhat_next[5] = w2;
 }
 
 /* Bring xhat to the current sample (equations.md §4): integrate over the last period with the
@@ -1026,14 +1117,16 @@ static int pneumatic_leg_reduced_observe(pneumatic_leg_reduced_ctl_t *c, const p
 {
     const pneumatic_leg_reduced_params_t *p = &c->params;
     pneumatic_leg_reduced_real_t next[PNEUMATIC_LEG_REDUCED_NX];
+    pneumatic_leg_reduced_real_t held[2];
     int i, k;
     if (c->xhat_phase == PNEUMATIC_LEG_REDUCED_XHAT_FROM_Y) {
         for (i = 0; i < PNEUMATIC_LEG_REDUCED_NX; ++i) {
             c->xhat[i] = (i < PNEUMATIC_LEG_REDUCED_N) ? y[i] : 0.0;
         }
     } else if (c->xhat_phase == PNEUMATIC_LEG_REDUCED_XHAT_RUNNING) {
+        pneumatic_leg_reduced_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held);
         for (k = 0; k < PNEUMATIC_LEG_REDUCED_OBSERVER_SUBSTEPS; ++k) {
-            pneumatic_leg_reduced_observer_substep(c->xhat, y, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
+            pneumatic_leg_reduced_observer_substep(c->xhat, y, held, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
             memcpy(c->xhat, next, sizeof(next));
         }
     }
@@ -1063,7 +1156,17 @@ void pneumatic_leg_reduced_params_default(pneumatic_leg_reduced_params_t *p)
 
 int pneumatic_leg_reduced_params_check(const pneumatic_leg_reduced_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (pneumatic_leg_reduced_params_sum_finite((const pneumatic_leg_reduced_real_t *)(const void *)p)) {
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && pneumatic_leg_reduced_finite(p->lambda1, 2);
     ok = ok && pneumatic_leg_reduced_finite(p->lambda2, 2);
     ok = ok && pneumatic_leg_reduced_finite(p->F, 2);
@@ -1127,7 +1230,8 @@ int pneumatic_leg_reduced_step(pneumatic_leg_reduced_ctl_t *c, const pneumatic_l
     if (!pneumatic_leg_reduced_params_check(p)) {
         status |= PNEUMATIC_LEG_REDUCED_STATUS_BAD_PARAM;
     }
-    if (!pneumatic_leg_reduced_finite(y, PNEUMATIC_LEG_REDUCED_NY) || !pneumatic_leg_reduced_finite(ref, PNEUMATIC_LEG_REDUCED_NREF)) {
+    if (!(pneumatic_leg_reduced_y_sum_finite(y) || pneumatic_leg_reduced_finite(y, PNEUMATIC_LEG_REDUCED_NY))
+        || !(pneumatic_leg_reduced_ref_sum_finite(ref) || pneumatic_leg_reduced_finite(ref, PNEUMATIC_LEG_REDUCED_NREF))) {
         status |= PNEUMATIC_LEG_REDUCED_STATUS_BAD_INPUT;
     }
     if (status == PNEUMATIC_LEG_REDUCED_STATUS_OK && pneumatic_leg_reduced_observe(c, y, &status)) {
