@@ -36,13 +36,7 @@ def effective_feedback(description: Any) -> np.ndarray:
     """F_eff (n,): F + K/φ inside the boundary layer (sat law); F alone for the sign law."""
     ctl, n = description.controller, len(description.joints)
     F, K, phi = (np.array(expand(v, n)) for v in (ctl.F, ctl.K, ctl.phi))
-    return feedback_of(ctl.switching, F, K, phi)
-
-
-def feedback_of(switching: str, F: np.ndarray, K: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """F_eff (n,) of given gains (n,) each: F + K/φ for the sat law, F for the sign law
-    (also what smcgen tune constrains)."""
-    return F if switching == "sign" else F + K / phi
+    return F if ctl.switching == "sign" else F + K / phi
 
 
 def sampled_loop_radius(M: np.ndarray, sample_time: float, gain_ratio: np.ndarray, f_eff: np.ndarray) -> float:
