@@ -20,9 +20,9 @@ from smcgen.analysis.check.report import sampled_loop
 from smcgen.analysis.check.sampling import Box, configurations
 from smcgen.analysis.uncertainty import campaign_factors, half_widths
 from smcgen.errors import AnalysisError
-from smcgen.tune import Budget, Objective, law_gains, make_space, search
+from smcgen.tune import Budget, Objective, law_gains, make_space
 from smcgen.tune.objective import combine
-from smcgen.tune.search import rounded
+from smcgen.tune.search import rounded, search
 
 SHORT, AFTER = 0.3, 0.1  # s: a short piece of the scenario (the physics is tested elsewhere)
 STUDY = ROOT / "studies" / "tune" / "leg_a1_20.yaml"

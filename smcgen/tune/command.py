@@ -11,10 +11,14 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Callable
 
 import click
 
 from ..analysis.commands import ROBOT, OneLineCommand, fail, guarded
+
+if TYPE_CHECKING:
+    from .search import Progress
 
 
 def default_work(name: str) -> Path:
@@ -24,9 +28,9 @@ def default_work(name: str) -> Path:
     return Path(tempfile.gettempdir()) / "smcgen-tune" / name
 
 
-def _progress_line():
+def _progress_line() -> Callable[[Progress], None]:
     """A callback printing one self-overwriting progress line on stderr."""
-    def show(p) -> None:
+    def show(p: Progress) -> None:
         b = p.best
         click.echo(f"\rtune: {p.evaluations} evaluations ({p.rejected} rejected), best {b.value:.4g} "
                    f"(success {100 * b.success_rate:.1f} %, worst error {b.worst:.3g} of the bound), "
@@ -35,7 +39,7 @@ def _progress_line():
     return show
 
 
-def _validation_line(total: int):
+def _validation_line(total: int) -> Callable[[int], None]:
     done = [0]
 
     def show(k: int) -> None:

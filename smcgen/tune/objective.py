@@ -33,6 +33,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Any, Callable
 
 import numpy as np
 
@@ -84,7 +85,7 @@ def combine(success_rate: float, worst: float, chattering: float, samples: int) 
 class Objective:
     """Candidate gains -> Score, by a campaign of `samples` runs with seed `seed` (the same for all)."""
 
-    robot: object
+    robot: Any  # smcgen.pipeline.LoadedRobot
     spec: CampaignSpec
     space: Space
     samples: int
@@ -114,7 +115,8 @@ class Objective:
             desc, self.seed, self.samples - corners)
 
     def campaign(self, values: dict[str, np.ndarray], samples: int | None = None, seed: int | None = None,
-                 progress=None, factors: list[dict[str, np.ndarray]] | None = None) -> CampaignResult:
+                 progress: Callable[[int], None] | None = None,
+                 factors: list[dict[str, np.ndarray]] | None = None) -> CampaignResult:
         """A campaign of the spec's runs with these gains: the given plants (factors), else `samples`
         fresh draws of `seed` (the validation), else the search's plants."""
         start = time.perf_counter()
