@@ -212,7 +212,7 @@ def test_bad_input_is_one_line_and_writes_nothing(changes, args, needle, tmp_pat
     out.write_text("previous\n")
     proc = _cli(tmp_path, builds, robot, "--out", str(out), "--budget", "2e", *args)
     _one_error_line(proc, needle)
-    assert out.read_text() == "previous\n"
+    assert out.read_text() == "previous\n" and not (tmp_path / "w").exists()  # nothing built either
 
 
 def test_unmeetable_requirements_say_the_best_found(tmp_path, builds):

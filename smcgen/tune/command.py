@@ -103,11 +103,13 @@ def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, vali
     from ..description.roundtrip import update_yaml
     from ..analysis.robustness.executors import connect
     from .report import figure, text_report
+    from .run import check_inputs
     from .run import tune as run_tune
     from .search import Budget
 
     parsed = guarded(lambda: Budget.parse(budget))
     desc = guarded(lambda: load_description(robot_file))
+    guarded(lambda: check_inputs(desc, robot_file, switching))
     if scheduler:
         guarded(lambda: connect(scheduler, timeout=connect_timeout).close())
     work = work or default_work(desc.name)

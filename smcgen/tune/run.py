@@ -46,7 +46,8 @@ class Outcome:
         return ok and (self.report is None or self.report.after.campaign.success_rate >= self.target)
 
 
-def _needs(desc, robot_file: Path) -> None:
+def check_inputs(desc: Any, robot_file: Path, switching: str | None = None) -> None:
+    """AnalysisError unless the file has what tune needs and the law asked for exists."""
     if desc.requirements is None:
         raise AnalysisError(f"{robot_file}: requirements: missing; tune needs what the gains must achieve "
                             "(a 'requirements' section)")
@@ -55,6 +56,9 @@ def _needs(desc, robot_file: Path) -> None:
                             "uncertainty (an 'uncertainty' section)")
     if desc.scenario is None:
         raise AnalysisError(f"{robot_file}: scenario: missing; tune needs the run every sample makes")
+    laws = switching_laws()
+    if switching is not None and switching not in laws:
+        raise AnalysisError(f"--switching: unknown law {switching!r}; laws are {', '.join(laws)}")
 
 
 def _law_variant(robot_file: Path, law: str) -> Path:
@@ -95,10 +99,7 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
     if not 0 < target <= 1:
         raise AnalysisError(f"--target must be in (0, 1] (got {target:g})")
     desc = load_description(robot_file)
-    _needs(desc, robot_file)
-    laws = switching_laws()
-    if switching is not None and switching not in laws:
-        raise AnalysisError(f"--switching: unknown law {switching!r}; laws are {', '.join(laws)}")
+    check_inputs(desc, robot_file, switching)
     source = robot_file
     variant = None
     if switching is not None and switching != desc.controller.switching:
