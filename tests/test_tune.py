@@ -287,3 +287,29 @@ def test_ctrl_c_writes_only_when_asked(save, tmp_path, builds, monkeypatch):
         assert "best gains found so far" in proc.stderr and yaml.safe_load(out.read_text())["controller"]["K"]
     else:
         assert "nothing written" in proc.stderr and out.read_text() == "previous\n"
+
+
+def test_the_radius_constraint_rejects_the_stiff_explicit_gains_that_chatter(builds):
+    """The steering trial's explicit half: the stiffer surface (Λ1 = (60, 120), Λ2 = (1200, 3600),
+    F = (20, 10)) with the explicit sat law is outside the space (§3.3 radius 2.10 > 1.5) and chatters
+    at mA level on three of four ±25 % plants. The file's gains (radius 1.39) chatter on one: light
+    links with a strong actuator, where their radius is about 1.39 × 1.25 / 0.75 = 2.3 — why the
+    search runs a quarter of its plants at the box's vertices."""
+    from smcgen.sim import Sine, metrics, simulate_batch
+
+    robot = builds.model("pneumatic_leg")
+    space = make_space(robot)
+    stiff = {**space.start_values(), "lambda1": np.array([60.0, 120.0]), "lambda2": np.array([1200.0, 3600.0]),
+             "F": np.array([20.0, 10.0])}
+    ok, rho = space.feasible(stiff)
+    assert not ok and rho > 2.0 and space.feasible(space.start_values())[0]
+    plants = [(m, j) for m in (0.75, 1.25) for j in (0.75, 1.25)]  # light/heavy links, weak/strong actuator
+    scale = {"mass": [[m] * 2 for m, _ in plants], "inertia": [[m] * 12 for m, _ in plants],  # 6 per body
+             "J": [[j] * 2 for _, j in plants]}
+    chat = {}
+    for name, gains in (("file", space.start_values()), ("stiff", stiff)):
+        res = simulate_batch(builds.controller("pneumatic_leg"), Sine(0.2, np.pi), 2.0, runs=4, plant_scale=scale,
+                             params=gains, record=("q", "u", "u_raw"))
+        chat[name] = metrics(res, after=1.0).chattering.max(axis=1)  # (4,) A per sample, worst joint
+    assert np.sum(chat["stiff"] > 1e-3) == 3
+    assert (chat["file"] > 1e-4).tolist() == [False, True, False, False]  # (0.75, 1.25) only
