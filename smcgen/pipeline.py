@@ -25,6 +25,8 @@ from .model import massmatrix
 from .model.robot import RobotModel
 
 
+from .description.checks import SWITCHING_KEYS
+
 ANALYSIS_KEYS = {"uncertainty", "scenario", "requirements"}
 
 
@@ -33,8 +35,11 @@ def input_hash(description: Robot) -> str:
     # The analysis sections (uncertainty, scenario, requirements) do not change the code. Without
     # an observer its (None) key is left out, so full-state hashes did not change with it.
     skip: dict = {key: True for key in ANALYSIS_KEYS}
-    if description.controller.observer is None:
-        skip["controller"] = {"observer"}
+    ctl = description.controller
+    # Likewise the keys of the other switching laws (refused when given, so at their defaults):
+    # the sat and sign hashes did not change with implicit and super-twisting.
+    unused = {key for keys in SWITCHING_KEYS.values() for key in keys} - set(SWITCHING_KEYS[ctl.switching])
+    skip["controller"] = unused | ({"observer"} if ctl.observer is None else set())
     canonical = description.model_dump_json(by_alias=True, exclude=skip)
     source = description.source
     if source is not None and (source.renamed or source.warnings):  # in the manifest and header
@@ -61,17 +66,29 @@ class LoadedRobot(RobotModel):
         return {f.name: np.array(f.default) for f in self.control_law.layout.fields}
 
     def law(
-        self, y: np.ndarray, ref: np.ndarray, params: dict[str, np.ndarray] | None = None
+        self, y: np.ndarray, ref: np.ndarray, params: dict[str, np.ndarray] | None = None,
+        w: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Evaluate the law: y (ny,), ref (nref,) -> (u_raw (n,), s (n,)), unsaturated.
 
-        params: fields to override (others at their defaults).
+        params: fields to override (others at their defaults). w (n,): super-twisting's integral
+        state (default zero; ignored by the laws without state); its update is :meth:`law_step`'s.
         """
-        layout = self.control_law.layout
+        u, s, _ = self.law_step(y, ref, params, w)
+        return u, s
+
+    def law_step(
+        self, y: np.ndarray, ref: np.ndarray, params: dict[str, np.ndarray] | None = None,
+        w: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(u_raw (n,), s (n,), w_next (n,) or None): :meth:`law` with the law's next state."""
+        law = self.control_law
         values = {**self.default_params(), **(params or {})}
-        args = [np.asarray(values[f.name], dtype=float).reshape(f.size) for f in layout.fields]
-        u, s = self.control_law.function(np.asarray(y, dtype=float), np.asarray(ref, dtype=float), *args)
-        return u.full()[:, 0], s.full()[:, 0]
+        args = [np.asarray(values[f.name], dtype=float).reshape(f.size) for f in law.layout.fields]
+        state = [np.zeros(law.n) if w is None else np.asarray(w, dtype=float)] if law.state else []
+        out = law.function(np.asarray(y, dtype=float), np.asarray(ref, dtype=float), *state, *args)
+        w_next = out[2].full()[:, 0] if law.state else None
+        return out[0].full()[:, 0], out[1].full()[:, 0], w_next
 
 
 def check_model(robot: RobotModel, file: str, description: Robot) -> None:

@@ -21,6 +21,10 @@ PNEUMATIC_LEG_OBSERVER = EXAMPLES / "pneumatic_leg_observer.yaml"  # case study 
 PNEUMATIC_LEG_REDUCED = EXAMPLES / "pneumatic_leg_reduced.yaml"  # case study A3: A2 on the reduced model
 HYDRAULIC_ARM_OBSERVER = EXAMPLES / "hydraulic_arm_observer.yaml"  # case study B1 with only q measured
 UR5_PNEUMATIC_OBSERVER = EXAMPLES / "ur5_pneumatic_observer.yaml"  # the UR5 with the observer (benchmark)
+# equations.md §6 (docs/switching.md): case studies A4 (implicit), A6 (super-twisting), B3.
+PNEUMATIC_LEG_IMPLICIT = EXAMPLES / "pneumatic_leg_implicit.yaml"
+PNEUMATIC_LEG_SUPER_TWISTING = EXAMPLES / "pneumatic_leg_super_twisting.yaml"
+HYDRAULIC_ARM_SUPER_TWISTING = EXAMPLES / "hydraulic_arm_super_twisting.yaml"
 
 # Every shipped example, by robot name: examples/<name>.yaml, checked-in output generated/<name>/
 # (tests/test_build.py checks that both lists are exactly these).
@@ -30,6 +34,8 @@ SHIPPED: dict[str, Path] = {
     "hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2,
     "pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED,
     "hydraulic_arm_observer": HYDRAULIC_ARM_OBSERVER, "ur5_pneumatic_observer": UR5_PNEUMATIC_OBSERVER,
+    "pneumatic_leg_implicit": PNEUMATIC_LEG_IMPLICIT, "pneumatic_leg_super_twisting": PNEUMATIC_LEG_SUPER_TWISTING,
+    "hydraulic_arm_super_twisting": HYDRAULIC_ARM_SUPER_TWISTING,
 }
 
 

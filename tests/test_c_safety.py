@@ -53,12 +53,15 @@ def within(ctl, u):
 
 def test_non_finite_signal_holds_the_last_command_and_recovers(ctl):
     rng = np.random.default_rng(1)
-    fresh = smcgen.load_controller(ctl.folder)
+    # The twin sees the good samples only: a law with state (super-twisting's w) must have frozen
+    # it on the bad ones, so the two agree exactly after every recovery.
+    twin = smcgen.load_controller(ctl.folder)
     for which, size in (("y", ctl.ny), ("ref", ctl.nref)):
         for i in range(size):
             for bad in BAD_VALUES:
                 y, ref = ordinary(ctl, rng)
                 held = ctl.step(y, ref).copy()
+                twin.step(y, ref)
                 assert ctl.status & STATUS_ERROR_MASK == 0
                 args = {"y": y.copy(), "ref": ref.copy()}
                 args[which][i] = bad
@@ -68,7 +71,7 @@ def test_non_finite_signal_holds_the_last_command_and_recovers(ctl):
                 y2, ref2 = ordinary(ctl, rng)  # recovery: the law's own command at once
                 u2 = ctl.step(y2, ref2)
                 assert ctl.status & STATUS_ERROR_MASK == 0
-                assert np.array_equal(u2, fresh.step(y2, ref2))
+                assert np.array_equal(u2, twin.step(y2, ref2))
 
 
 def test_huge_finite_inputs_overflow_to_numeric_and_hold(ctl):
@@ -93,8 +96,11 @@ def test_huge_finite_inputs_overflow_to_numeric_and_hold(ctl):
 
 def test_huge_gain_overflows_to_numeric(ctl):
     held = ctl.step(np.zeros(ctl.ny), np.zeros(ctl.nref)).copy()
-    ctl.params.F = 1e308 if ctl.precision == "double" else 3e38
-    u = ctl.step(np.full(ctl.ny, 10.0), np.zeros(ctl.nref))  # |s| >> 1: F s overflows
+    # The implicit law is bounded in F (|u_fb| <= |M-hat s| / T_s, equations.md §6.1): its huge
+    # gain is the surface's instead, which makes s itself overflow.
+    gain = "F" if ctl.manifest["switching"] != "implicit" else ("lambda2" if "lambda2" in ctl.params.names() else "lambda")
+    setattr(ctl.params, gain, 1e308 if ctl.precision == "double" else 3e38)
+    u = ctl.step(np.full(ctl.ny, 10.0), np.zeros(ctl.nref))  # |s| >> 1: F s (or s) overflows
     assert ctl.status & STATUS_NUMERIC and np.array_equal(u, held)
 
 

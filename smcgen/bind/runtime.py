@@ -104,6 +104,13 @@ class Controller:
             raise AttributeError("this controller has no observer (measured is the full state)")
         return self._c.xhat
 
+    @property
+    def w(self) -> np.ndarray:
+        """Super-twisting's integral state w (n,) after the last step (equations.md §6.2)."""
+        if "law_state" not in self.manifest:
+            raise AttributeError(f"switching {self.manifest['switching']!r} has no state w (super_twisting has)")
+        return self._c.w
+
     def init(self) -> None:
         """Parameters back to the robot file's values, then reset."""
         self._c.init()

@@ -17,26 +17,37 @@ from ..description import Robot
 from ..model.kinematics import Kinematics, friction
 from ..model.recursive import Recursive
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
+from .switching import implicit_feedback, sat_or_sign, super_twisting
 
 
 @dataclass(frozen=True)
 class Law:
-    function: ca.Function  # (y (ny,), ref (nref,), *param fields) -> (u_raw (n,), s (n,))
+    # (y (ny,), ref (nref,), [w (n,),] *param fields) -> (u_raw (n,), s (n,)[, w_next (n,)]):
+    # w, w_next only when the law has state (super_twisting's integral, `state` = n).
+    function: ca.Function
     layout: ParamLayout
     n: int
     ny: int
     nref: int
     relative_degree: int
+    state: int = 0
+
+    @property
+    def in_names(self) -> list[str]:
+        """The function's inputs in order: y, ref, (w), then the parameter fields."""
+        return _in_names(self.layout, self.state > 0)
+
+    @property
+    def out_names(self) -> list[str]:
+        return _out_names(self.state > 0)
 
 
-def switch(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
-    """sat(s/phi) (0.2.15) or sgn(s), element-wise."""
-    if kind == "sign":
-        return ca.sign(s)
-    # Comparisons rather than fmin/fmax: C compilers must call those (NaN rules), while the
-    # comparisons inline; a NaN s stays NaN here, so the step reports it instead of hiding it.
-    x = s / phi
-    return ca.if_else(x > 1, 1, ca.if_else(x < -1, -1, x))
+def _in_names(layout: ParamLayout, stateful: bool) -> list[str]:
+    return ["y", "ref", *(["w"] if stateful else []), *(f.name for f in layout.fields)]
+
+
+def _out_names(stateful: bool) -> list[str]:
+    return ["u_raw", "s", *(["w_next"] if stateful else [])]
 
 
 def median_configuration(robot: Robot) -> np.ndarray:
@@ -84,6 +95,16 @@ class NominalModel:
         if self.m_mode == "median":
             return ca.mtimes(self.m_med, v)
         return self.rec.mass_times(self.q, v) if self.m_full else self.m0 * v
+
+    def matrix(self) -> tuple[ca.SX, bool]:
+        """(M-hat, diagonal): the diagonal (n,) when M-hat is diagonal (constant_diagonal, or one
+        joint), else the (n, n) matrix (by the composite-rigid-body algorithm)."""
+        if self.m_mode == "constant_diagonal":
+            return self.m0, True
+        full = self.m_med if self.m_mode == "median" else self.rec.mass_matrix(self.q)
+        if self.n == 1:
+            return ca.reshape(full, 1, 1)[0, 0] * ca.SX.ones(1), True
+        return full, False
 
     def m_dot(self, v: ca.SX) -> ca.SX:
         """(dM-hat/dt) v along qd."""
@@ -167,6 +188,24 @@ def _command(robot: Robot, f: dict[str, ca.SX], model: NominalModel, rhs: ca.SX)
     return rhs / gain
 
 
+def _with_feedback(
+    robot: Robot, f: dict[str, ca.SX], model: NominalModel, base: ca.SX, s: ca.SX, w: ca.SX | None
+) -> tuple[ca.SX, ca.SX | None]:
+    """(base + u_fb (n,), w_next (n,) or None): the feedback -F s + switching of equations.md §3, §6
+    added to the law's model term (torque rate for relative degree 3, torque for 2)."""
+    ctl = robot.controller
+    kind, Ts = ctl.switching, float(ctl.sample_time)
+    if kind in ("sat", "sign"):
+        phi = f["phi"] if kind == "sat" else None
+        return base - f["F"] * s - f["K"] * sat_or_sign(s, phi, kind), None
+    if kind == "implicit":
+        m_hat, diagonal = model.matrix()
+        times_m = model.m if diagonal else (lambda v: ca.mtimes(m_hat, v))
+        return base + implicit_feedback(m_hat, times_m, s, f["F"], f["K"], Ts, ctl.sweeps, diagonal), None
+    nu, w_next = super_twisting(s, w, f["k1"], f["k2"], Ts, ctl.discretisation)
+    return base - f["F"] * s + model.m(nu), w_next
+
+
 def build_law(robot: Robot, kin: Kinematics) -> Law:
     n, rd = kin.n, relative_degree(robot)
     layout = layout_of(robot)
@@ -174,12 +213,13 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
     f = {fld.name: ca.SX.sym(fld.name, fld.size) for fld in layout.fields}
     ny, nref = rd * n, 4 * n
     y, ref = ca.SX.sym("y", ny), ca.SX.sym("ref", nref)
+    stateful = robot.controller.switching == "super_twisting"
+    w = ca.SX.sym("w", n) if stateful else None
     q, qd = y[:n], y[n : 2 * n]
     qdd = y[2 * n : 3 * n] if rd == 3 else ca.SX.zeros(n)
     r0, r1, r2, r3 = (ref[k * n : (k + 1) * n] for k in range(4))
     model = NominalModel(robot, kin, nominal_rigid(f), q, qd, qdd)
     e, ed = q - r0, qd - r1
-    sw_kind = robot.controller.switching
     if rd == 3:
         edd = qdd - r2
         s = edd + f["lambda1"] * ed + f["lambda2"] * e
@@ -189,15 +229,15 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
         # Diagonals of B-hat, E-hat: constants (pneumatic) or B(q, qd), E(q) (hydraulic, §2.2).
         b, e_diag = third_order_be(robot, nominal_actuators(robot, f), q, qd)
         torque_rate = model.torque_rate_term(qdd_r, qddd_r, b, e_diag, with_h)
-        u = _command(robot, f, model, torque_rate - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind))
+        rhs, w_next = _with_feedback(robot, f, model, torque_rate, s, w)
+        u = _command(robot, f, model, rhs)
     else:
         s = ed + f["lambda"] * e
         qd_r = r1 - f["lambda"] * e
         qdd_r = r2 - f["lambda"] * ed
         tau = model.torque_term(qd_r, qdd_r)
-        u = tau - f["F"] * s - f["K"] * switch(s, f["phi"], sw_kind)
-    names = [fld.name for fld in layout.fields]
-    fn = ca.Function(
-        "law", [y, ref, *(f[k] for k in names)], [u, s], ["y", "ref", *names], ["u_raw", "s"], {"cse": True}
-    )
-    return Law(fn, layout, n, ny, nref, rd)
+        u, w_next = _with_feedback(robot, f, model, tau, s, w)
+    ins = [y, ref, *([w] if stateful else []), *(f[fld.name] for fld in layout.fields)]
+    outs = [u, s, *([w_next] if stateful else [])]
+    fn = ca.Function("law", ins, outs, _in_names(layout, stateful), _out_names(stateful), {"cse": True})
+    return Law(fn, layout, n, ny, nref, rd, n if stateful else 0)

@@ -27,7 +27,8 @@ from ..actuators import constant_gain, input_gain, third_order_be
 from ..description import Robot
 from ..description.schema import Nominal
 from ..model.kinematics import Kinematics
-from .law import NominalModel, switch
+from .law import NominalModel
+from .switching import sat_or_sign
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
 
 
@@ -92,7 +93,7 @@ def _rhs(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, y: ca.
     else:
         gain = input_gain(seen, vals, x1, model.tau_hat(), ca.sign(u))
     x1t = x1 - y
-    sw = switch(x1t, f["obs_phi"], obs.switching)
+    sw = sat_or_sign(x1t, f["obs_phi"], obs.switching)
     w = f["obs_lambda2"] * sw
     torque_rate = gain * u - rate
     if "obs_Q" in f:

@@ -14,6 +14,7 @@ from ..description import Robot
 from ..description.types import expand
 from ..model.kinematics import RigidParams, true_params
 from ..model.layout import ParamField, ParamLayout
+from .switching import levant_gains
 
 
 def relative_degree(robot: Robot) -> int:
@@ -57,8 +58,7 @@ def layout_of(robot: Robot) -> ParamLayout:
         unit_f = "N m"
     gains += [
         ParamField("F", n, "-", f"linear feedback on s (command {unit_f} per unit s)", expand(ctl.F, n)),
-        ParamField("K", n, "-", "switching gain", expand(ctl.K, n)),
-        ParamField("phi", n, "-", "boundary layer of sat(s/phi)", expand(ctl.phi, n)),
+        *switching_fields(robot),
         ParamField("u_min", n, unit_u, "lower command limit", tuple(float(v) for v in lo)),
         ParamField("u_max", n, unit_u, "upper command limit", tuple(float(v) for v in hi)),
     ]
@@ -77,6 +77,25 @@ def layout_of(robot: Robot) -> ParamLayout:
         ParamField("gravity", 3, "m/s^2", "gravity in the base frame", tuple(float(g) for g in par.gravity)),
     ]
     return ParamLayout(tuple(gains + nominal))
+
+
+def switching_fields(robot: Robot) -> list[ParamField]:
+    """The switching law's run-time gains (equations.md §3, §6): K (and phi for sat and sign), or
+    super-twisting's k1, k2 (from L by Levant's rule when L is given)."""
+    ctl, n = robot.controller, len(robot.joints)
+    if ctl.switching == "super_twisting":
+        if ctl.L is not None:
+            k1, k2 = zip(*(levant_gains(v) for v in expand(ctl.L, n)))
+        else:
+            k1, k2 = expand(ctl.k1, n), expand(ctl.k2, n)
+        return [
+            ParamField("k1", n, "-", "super-twisting gain on |s|^1/2 sgn(s)", tuple(k1)),
+            ParamField("k2", n, "-", "super-twisting integral gain (dw/dt = -k2 sgn s)", tuple(k2)),
+        ]
+    fields = [ParamField("K", n, "-", "switching gain", expand(ctl.K, n))]
+    if ctl.switching in ("sat", "sign"):
+        fields.append(ParamField("phi", n, "-", "boundary layer of sat(s/phi)", expand(ctl.phi, n)))
+    return fields
 
 
 def observer_fields(robot: Robot) -> list[ParamField]:

@@ -29,6 +29,16 @@ MEASURED = {3: ["q", "qd", "qdd"], 2: ["q", "qd"]}
 # With an observer (equations.md §4) only the position is measured.
 OBSERVED = ["q"]
 ORDER = {2: "second", 3: "third"}
+# Coordinate-descent sweeps of the implicit law with a full M-hat (equations.md §6.1); the
+# residual they leave is measured in docs/switching.md.
+SWEEPS_DEFAULT = 3
+# The keys each switching law reads (beyond lambda, F, sample_time); any other is refused.
+SWITCHING_KEYS = {
+    "sat": ("K", "phi"),
+    "sign": ("K", "phi"),
+    "implicit": ("K", "sweeps"),
+    "super_twisting": ("k1", "k2", "L", "discretisation"),
+}
 
 
 def check_version(cls: Any, v: Any) -> Any:
@@ -184,7 +194,7 @@ def _check_lengths(robot: Any) -> None:
     n = len(moving(robot))
     ctl = robot.controller
     for attr, key in (("lambda1", "lambda1"), ("lambda2", "lambda2"), ("lambda_", "lambda"),
-                      ("F", "F"), ("K", "K"), ("phi", "phi")):
+                      ("F", "F"), ("K", "K"), ("phi", "phi"), ("k1", "k1"), ("k2", "k2"), ("L", "L")):
         _check_len(getattr(ctl, attr), n, f"controller.{key}")
     for key in type(ctl.nominal.scale).model_fields:
         _check_len(getattr(ctl.nominal.scale, key), n, f"controller.nominal.scale.{key}")
@@ -211,6 +221,33 @@ def _check_surface(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
         for attr in ("lambda1", "lambda2"):
             if getattr(ctl, attr) is None:
                 raise KeyedValueError(f"controller.{attr}", f"required for {kind} joints (relative degree 3)")
+
+
+def _check_switching(ctl: Any) -> None:
+    """Each switching law takes its own keys (equations.md §6): a key another law reads is refused,
+    so that a phi left over from a sat law, say, is not silently ignored."""
+    law = ctl.switching
+    # phi and sweeps have defaults: only keys written in the file count.
+    given = set(ctl.model_fields_set)
+    owned = set(SWITCHING_KEYS[law])
+    for key in ("K", "phi", "sweeps", "k1", "k2", "L", "discretisation"):
+        if key in given and key not in owned:
+            users = [name for name, keys in SWITCHING_KEYS.items() if key in keys]
+            raise KeyedValueError(
+                f"controller.{key}",
+                f"switching {law!r} does not use {key} (only {', '.join(users)}); remove it",
+            )
+    if law == "super_twisting":
+        pair = ctl.k1 is not None and ctl.k2 is not None
+        if ctl.L is not None and (ctl.k1 is not None or ctl.k2 is not None):
+            raise KeyedValueError("controller.L", "give either k1 and k2 or L (Levant's gains from L), not both")
+        if not pair and ctl.L is None:
+            missing = "k2" if ctl.k1 is not None else "k1"
+            raise KeyedValueError(
+                f"controller.{missing}", "super_twisting needs k1 and k2, or L (the perturbation-rate bound)"
+            )
+    elif ctl.K is None:
+        raise KeyedValueError("controller.K", f"required key is missing (for switching {law!r})")
 
 
 def _check_measured(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
@@ -338,6 +375,7 @@ def check_robot(robot: Any) -> Any:
     _check_lengths(robot)
     ctl = robot.controller
     _check_surface(kinds, ctl)
+    _check_switching(ctl)
     _check_measured(kinds, ctl)
     _check_nominal(kinds, len(moving(robot)), ctl.nominal)
     _check_observer(robot)

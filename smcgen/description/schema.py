@@ -12,7 +12,7 @@ from typing import Annotated, Literal, Union
 from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, create_model, field_validator, model_validator
 
 from ..actuators import ActuatorSchema, section_keys
-from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .checks import SWEEPS_DEFAULT, check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
 from .source import Source
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
@@ -206,11 +206,30 @@ class Controller(Frozen):
         None, alias="lambda", description="surface gain on e [1/s] (RD2)"
     )
     F: PerJointPositive = Field(description="linear feedback on s [N m s/rad]")
-    K: PerJointPositive = Field(description="switching gain [N m/s (pneumatic) or N m (torque)]")
-    phi: PerJointPositive = Field(
-        1.0, description="boundary layer of sat(s/phi) [rad/s^2 (pneumatic) or rad/s (torque)]"
+    K: PerJointPositive | None = Field(
+        None, description="switching gain [N m/s (pneumatic) or N m (torque)]; required except for super_twisting"
     )
-    switching: Literal["sat", "sign"] = Field("sat", description="sat(s/phi) or sgn(s)")
+    phi: PerJointPositive = Field(
+        1.0, description="boundary layer of sat(s/phi) [rad/s^2 (pneumatic) or rad/s (torque)]; sat only"
+    )
+    switching: Literal["sat", "sign", "implicit", "super_twisting"] = Field(
+        "sat",
+        description="sat(s/phi), sgn(s), implicit (the one-step prediction solved for the switching term, "
+        "equations.md §6.1) or super_twisting (§6.2); docs/switching.md",
+    )
+    sweeps: Annotated[int, Strict(), Field(ge=1, le=100)] = Field(
+        SWEEPS_DEFAULT,
+        description="implicit with a full M-hat: coordinate-descent sweeps per step (fixed; a diagonal "
+        "M-hat is solved exactly)",
+    )
+    k1: PerJointPositive | None = Field(None, description="super_twisting gain on |s|^(1/2) sgn(s) [sqrt(s units)/s]")
+    k2: PerJointPositive | None = Field(None, description="super_twisting integral gain [s units/s^2]")
+    L: PerJointPositive | None = Field(
+        None, description="super_twisting: bound on |d/dt (M^-1 delta)| [s units/s^2]; gives k1 = 1.5 sqrt(L), k2 = 1.1 L"
+    )
+    discretisation: Literal["explicit", "implicit"] = Field(
+        "explicit", description="super_twisting: explicit Euler or the implicit closed form (§6.2; docs/switching.md)"
+    )
     sample_time: Positive = Field(description="T_s [s]")
     measured: list[Literal["q", "qd", "qdd"]] = Field(description="measured signals, in order")
     nominal: Nominal = Field(Nominal(), description="the controller's model of the robot")

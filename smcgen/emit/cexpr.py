@@ -8,6 +8,8 @@ locals: no work arrays, no globals, deterministic text.
 
 from __future__ import annotations
 
+import re
+
 from dataclasses import dataclass
 
 import casadi as ca
@@ -105,6 +107,9 @@ class CFunction:
         return self.text.split("\n", 1)[0]
 
 
+_SLOT = re.compile(r"^  w(\d+) = ")
+
+
 def emit_function(
     fn: ca.Function, c_name: str, in_names: list[str], out_names: list[str], prec: Precision = DOUBLE,
     static: bool = True, real: str | None = None,
@@ -148,7 +153,8 @@ def emit_function(
             raise BuildError(f"CasADi operation {op} in {fn.name()} has no C form here")
         body.append(f"  w{o} = {rhs};")
     # Declare exactly the slots written, so no local is unused.
-    written = sorted({int(line.split(" = ")[0].strip()[1:]) for line in body if line.startswith("  w")})
+    # (An argument may start with w too, e.g. super-twisting's w_next: match the slots exactly.)
+    written = sorted({int(m.group(1)) for m in (_SLOT.match(line) for line in body) if m})
     decl = [f"  {real} " + ", ".join(f"w{w}" for w in written[i : i + 12]) + ";" for i in range(0, len(written), 12)]
     unused = [f"  (void){in_names[i]};" for i in range(fn.n_in()) if i not in used_inputs]
     params = [f"const {real} {in_names[i]}[]" for i in range(fn.n_in())]

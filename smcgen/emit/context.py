@@ -85,6 +85,7 @@ class CoreContext:
     joint_list: str
     relative_degree: int
     switching: str
+    law_state: int  # super-twisting's w[N] in the ctl struct when > 0
     n: int
     ny: int
     nref: int
@@ -204,6 +205,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         joint_list=", ".join(plan.joint_names),
         relative_degree=plan.relative_degree,
         switching=plan.switching,
+        law_state=plan.law_state,
         n=plan.n,
         ny=plan.ny,
         nref=plan.nref,

@@ -90,6 +90,8 @@ def manifest(plan: EmitPlan) -> dict[str, Any]:
     }
     if plan.observer is not None:  # absent otherwise, so full-state manifests are unchanged
         out["observer"] = _observer(plan)
+    if plan.law_state:  # likewise: only super-twisting carries state in the law
+        out["law_state"] = {"w": plan.n}
     if plan.warnings:  # likewise: only robots read from a URDF with unphysical links have them
         out["warnings"] = list(plan.warnings)
     return out

@@ -68,6 +68,7 @@ class EmitPlan:
     joint_names: tuple[str, ...]
     sample_time: float
     switching: str
+    law_state: int  # reals of controller state the law carries (super-twisting's w: n), else 0
     y: tuple[Signal, ...]
     ref: tuple[Signal, ...]
     u: tuple[Signal, ...]
@@ -131,9 +132,8 @@ def make_plan(
     measured = 1 if observer is not None else rd
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_units = command_units(robot.description)
-    in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
     law_c = emit_function(
-        law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec,
+        law.function, naming.symbol(robot.name, "law"), law.in_names, law.out_names, prec,
         real=naming.symbol(robot.name, "real_t"),
     )
     return EmitPlan(
@@ -145,6 +145,7 @@ def make_plan(
         joint_names=names,
         sample_time=robot.description.controller.sample_time,
         switching=robot.description.controller.switching,
+        law_state=law.state,
         y=_signals(names, ang[:measured]),
         ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
         u=tuple(Signal(f"u[{j}]", unit) for j, unit in zip(names, u_units)),

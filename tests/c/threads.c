@@ -42,10 +42,9 @@ static void start(job_t *j, int which, long steps)
     j->u = malloc(sizeof(real) * (size_t)(steps * N));
     j->status = malloc(sizeof(int) * (size_t)steps);
     SMC(init)(&j->ctl);
-    if (which == 1) { /* other gains, other limits */
+    if (which == 1) { /* other gains, other limits (F: every switching law has it, K not) */
         int i;
         for (i = 0; i < N; ++i) {
-            j->ctl.params.K[i] *= (real)0.5;
             j->ctl.params.F[i] *= (real)2.0;
             j->ctl.params.u_max[i] *= (real)0.5;
         }

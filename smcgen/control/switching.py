@@ -1,0 +1,113 @@
+"""The switching part of the sliding-mode laws (equations.md §3, §6), as CasADi expressions.
+
+Every law's feedback is u_fb = -F s + (switching term) in the units of the law's right-hand side
+(torque rate for relative degree 3, torque for relative degree 2):
+
+- ``sat`` / ``sign``: -K sat(s/phi) or -K sgn(s), evaluated explicitly (§3.1).
+- ``implicit`` (§6.1): (s~, v) solve the nominal one-step prediction
+  M-hat (s~ - s) = T_s (-F s~ + v), v in -K Sgn(s~), and u_fb = -F s~ + v = M-hat (s~ - s) / T_s.
+  A diagonal M-hat is solved exactly (one soft threshold per joint); a full one by a fixed number
+  of coordinate-descent sweeps, unrolled, so the C has no data-dependent loop.
+- ``super_twisting`` (§6.2): u_fb = -F s + M-hat nu, nu = -k1 |s|^1/2 sgn(s) + w, with the
+  integral state w (n,) updated by explicit Euler or by the implicit closed form.
+
+Comparisons (if_else) rather than fmin/fmax, as in :func:`sat_or_sign`: they inline in C, and a
+NaN stays NaN so that the step reports it.
+"""
+
+from __future__ import annotations
+
+from typing import Callable
+
+import casadi as ca
+
+
+def sat_or_sign(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
+    """sat(s/phi) (0.2.15) or sgn(s), element-wise (n,)."""
+    if kind == "sign":
+        return ca.sign(s)
+    x = s / phi
+    return ca.if_else(x > 1, 1, ca.if_else(x < -1, -1, x))
+
+
+def soft_threshold(x: ca.SX, a: ca.SX) -> ca.SX:
+    """S(x, a) = sgn(x) max(|x| - a, 0) for a >= 0, element-wise."""
+    return ca.if_else(x > a, x - a, ca.if_else(x < -a, x + a, 0))
+
+
+def implicit_surface(
+    m_hat: ca.SX, s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int, diagonal: bool
+) -> ca.SX:
+    """s~ (n,): the minimiser of 1/2 s~' W s~ - s~' M-hat s + T_s sum_j K_j |s~_j|, W = M-hat + T_s F.
+
+    m_hat: (n,) the diagonal when `diagonal`, else (n, n) symmetric positive definite.
+    Diagonal: s~_j = S(m_j s_j, T_s K_j) / W_jj exactly. Full: `sweeps` Gauss-Seidel sweeps of
+    s~_j <- S(b_j - sum_{i != j} W_ji s~_i, T_s K_j) / W_jj from s~ = 0 (b = M-hat s), which
+    converge because W is SPD; near the surface s~ = 0 is the answer, hence the start.
+    """
+    n = s.shape[0]
+    if diagonal:
+        return soft_threshold(m_hat * s, Ts * K) / (m_hat + Ts * F)
+    W = m_hat + ca.diag(Ts * F)
+    b = ca.mtimes(m_hat, s)
+    x = [ca.SX(0) for _ in range(n)]
+    for _ in range(sweeps):
+        for j in range(n):
+            r = b[j] - sum((W[j, i] * x[i] for i in range(n) if i != j), ca.SX(0))
+            x[j] = soft_threshold(r, Ts * K[j]) / W[j, j]
+    return ca.vertcat(*x)
+
+
+def implicit_feedback(
+    m_hat: ca.SX, times_m: Callable[[ca.SX], ca.SX], s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int,
+    diagonal: bool,
+) -> ca.SX:
+    """u_fb = M-hat (s~ - s) / T_s (n,) (= -F s~ + v), s~ from :func:`implicit_surface`.
+
+    times_m: v -> M-hat v, the law's own product, so that u_fb is exactly consistent with it.
+    """
+    s_next = implicit_surface(m_hat, s, F, K, Ts, sweeps, diagonal)
+    return times_m(s_next - s) / Ts
+
+
+def implicit_residual(m_hat, s, s_next, F, K, Ts: float):
+    """How far (s~, v) is from the exact solution (NumPy): max_j dist(v_j, -K_j Sgn(s~_j)) / K_j.
+
+    v = (W s~ - M-hat s) / T_s; 0 for the exact minimiser. m_hat (n, n), s, s_next, F, K (n,).
+    """
+    import numpy as np
+
+    W = m_hat + np.diag(Ts * F)
+    v = (W @ s_next - m_hat @ s) / Ts
+    target = np.where(s_next != 0, -K * np.sign(s_next), np.clip(v, -K, K))
+    return float(np.max(np.abs(v - target) / K))
+
+
+def super_twisting(
+    s: ca.SX, w: ca.SX, k1: ca.SX, k2: ca.SX, Ts: float, discretisation: str
+) -> tuple[ca.SX, ca.SX]:
+    """(nu (n,), w_next (n,)) of the super-twisting algorithm (§6.2), per joint.
+
+    explicit: nu = -k1 |s|^1/2 sgn(s) + w, w_next = w - T_s k2 sgn(s).
+    implicit (Brogliato-Polyakov-Efimov): a = s + T_s w; |a| <= T_s^2 k2 gives s+ = 0 and
+    w_next = -s/T_s; otherwise x = (-T_s k1 + sqrt(T_s^2 k1^2 + 4(|a| - T_s^2 k2)))/2,
+    s+ = sgn(a) x^2, w_next = w - T_s k2 sgn(a); nu = (s+ - s)/T_s.
+    """
+    if discretisation == "explicit":
+        sg = ca.sign(s)
+        return -k1 * ca.sqrt(ca.fabs(s)) * sg + w, w - Ts * k2 * sg
+    a = s + Ts * w
+    sa, mag = ca.sign(a), ca.fabs(a)
+    inside = mag <= Ts * Ts * k2
+    # Straight-line code evaluates both branches: the root's argument is clamped on the branch
+    # that does not use it, so that branch stays finite too.
+    disc = Ts * Ts * k1 * k1 + 4 * ca.if_else(inside, 0, mag - Ts * Ts * k2)
+    x = (-Ts * k1 + ca.sqrt(disc)) / 2
+    s_plus = ca.if_else(inside, 0, sa * x * x)
+    w_next = ca.if_else(inside, -s / Ts, w - Ts * k2 * sa)
+    return (s_plus - s) / Ts, w_next
+
+
+def levant_gains(L: float) -> tuple[float, float]:
+    """Levant's gains k1 = 1.5 sqrt(L), k2 = 1.1 L for |d/dt (M^-1 delta)| <= L (§6.2)."""
+    return 1.5 * L**0.5, 1.1 * L
