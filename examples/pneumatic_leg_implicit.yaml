@@ -32,7 +32,7 @@ controller:
   F: [10, 5]
   K: [5, 5]
   switching: implicit       # equations.md §6.1: the switching term from the one-step prediction, no phi
-  sweeps: 3                 # coordinate-descent sweeps (M-hat is full here); docs/switching.md
+  sweeps: 5                 # the default: coordinate-descent sweeps (M-hat is full here); docs/switching.md
   sample_time: 0.001
   measured: [q, qd, qdd]
   nominal:

@@ -46,12 +46,37 @@ OBSERVER_VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
         "pneumatic_leg_observer", {"nominal": {"H": "zero"}, "observer": {"nominal": {"H": "full", "C": "zero"}}}
     ),
 }
-ALL_VARIANTS = {**VARIANTS, **OBSERVER_VARIANTS}
+# The laws of equations.md §6 (docs/switching.md) with every nominal option, relative degree 2, the
+# observer and the implicit super-twisting; None removes a key (phi, K of a sat-law base).
+_TORQUE_IMPLICIT = {"switching": "implicit", "phi": None}
+_TORQUE_ST = {"switching": "super_twisting", "phi": None, "K": None, "k1": [4, 4], "k2": [20, 20]}
+SWITCHING_VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
+    "pneumatic_leg_implicit-H_zero": ("pneumatic_leg_implicit", {"nominal": {"H": "zero"}}),
+    "pneumatic_leg_implicit-C_zero": ("pneumatic_leg_implicit", {"nominal": {"C": "zero"}}),
+    "pneumatic_leg_implicit-M_constant_diagonal": (
+        "pneumatic_leg_implicit", {"nominal": {"M": "constant_diagonal", "M_at": [0.3, -0.7]}}
+    ),
+    "pneumatic_leg_implicit-median": ("pneumatic_leg_implicit", {"nominal": {"M": "median", "C": "median"}}),
+    "pneumatic_leg_super_twisting-implicit": ("pneumatic_leg_super_twisting", {"discretisation": "implicit"}),
+    "pneumatic_leg_super_twisting-L": ("pneumatic_leg_super_twisting", {"k1": None, "k2": None, "L": 200}),
+    "pneumatic_leg_super_twisting-M_constant_diagonal": (
+        "pneumatic_leg_super_twisting", {"nominal": {"M": "constant_diagonal", "C": "zero", "H": "zero"}}
+    ),
+    "torque_leg-implicit": ("torque_leg", _TORQUE_IMPLICIT),
+    "torque_leg-super_twisting": ("torque_leg", _TORQUE_ST),
+    "pneumatic_leg_observer-implicit": ("pneumatic_leg_observer", {"switching": "implicit", "phi": None}),
+    "pneumatic_leg_observer-super_twisting": (
+        "pneumatic_leg_observer", {"switching": "super_twisting", "phi": None, "K": None, "k1": 20, "k2": 400}
+    ),
+}
+ALL_VARIANTS = {**VARIANTS, **OBSERVER_VARIANTS, **SWITCHING_VARIANTS}
 
 
 def _merge(base: dict[str, Any], changes: dict[str, Any]) -> None:
     for key, value in changes.items():
-        if isinstance(value, dict) and isinstance(base.get(key), dict):
+        if value is None:
+            base.pop(key, None)
+        elif isinstance(value, dict) and isinstance(base.get(key), dict):
             _merge(base[key], value)
         else:
             base[key] = copy.deepcopy(value)

@@ -38,12 +38,16 @@ def soft_threshold(x: ca.SX, a: ca.SX) -> ca.SX:
 def implicit_surface(
     m_hat: ca.SX, s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int, diagonal: bool
 ) -> ca.SX:
-    """s~ (n,): the minimiser of 1/2 s~' W s~ - s~' M-hat s + T_s sum_j K_j |s~_j|, W = M-hat + T_s F.
+    """s~ (n,): the minimiser of f(x) = 1/2 x' W x - x' M-hat s + T_s sum_j K_j |x_j|, W = M-hat + T_s F.
 
     m_hat: (n,) the diagonal when `diagonal`, else (n, n) symmetric positive definite.
     Diagonal: s~_j = S(m_j s_j, T_s K_j) / W_jj exactly. Full: `sweeps` Gauss-Seidel sweeps of
-    s~_j <- S(b_j - sum_{i != j} W_ji s~_i, T_s K_j) / W_jj from s~ = 0 (b = M-hat s), which
-    converge because W is SPD; near the surface s~ = 0 is the answer, hence the start.
+    x_j <- S(b_j - sum_{i != j} W_ji x_i, T_s K_j) / W_jj from x = 0 (b = M-hat s; they converge,
+    W being SPD, and near the surface x = 0 is the answer), then one active-set step: with the
+    signs sigma the sweeps found, the optimality conditions on the active set are linear,
+    W_AA x_A = b_A - T_s K_A sigma_A, solved exactly (a masked Cholesky factorisation); the step
+    is taken when it lowers f, so it is exact once the sweeps have the signs right and never
+    worse than the sweeps alone. Fixed cost: sweeps n^2 + n^3/6 multiply-adds.
     """
     n = s.shape[0]
     if diagonal:
@@ -55,6 +59,37 @@ def implicit_surface(
         for j in range(n):
             r = b[j] - sum((W[j, i] * x[i] for i in range(n) if i != j), ca.SX(0))
             x[j] = soft_threshold(r, Ts * K[j]) / W[j, j]
+    cd = ca.vertcat(*x)
+    sigma = ca.sign(cd)
+    active = sigma * sigma  # 1 on the active set, 0 off it
+    # D W D + (I - D), D = diag(active): SPD, so Cholesky needs no pivoting.
+    A = ca.SX(n, n)
+    for i in range(n):
+        for j in range(n):
+            A[i, j] = active[i] * active[j] * W[i, j] + (1 - active[i]) * (1.0 if i == j else 0.0)
+    newton = _cholesky_solve(A, active * (b - Ts * K * sigma))
+
+    def f(v: ca.SX) -> ca.SX:
+        return 0.5 * ca.dot(v, ca.mtimes(W, v)) - ca.dot(v, b) + Ts * ca.dot(K, ca.fabs(v))
+
+    return ca.if_else(f(newton) < f(cd), newton, cd)
+
+
+def _cholesky_solve(A: ca.SX, rhs: ca.SX) -> ca.SX:
+    """x (n,) with A x = rhs, A (n, n) SPD, by an unrolled Cholesky factorisation (no pivoting)."""
+    n = rhs.shape[0]
+    L = [[ca.SX(0) for _ in range(n)] for _ in range(n)]
+    for j in range(n):
+        d = A[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
+        L[j][j] = ca.sqrt(d)
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
+    z = []
+    for i in range(n):
+        z.append((rhs[i] - sum((L[i][k] * z[k] for k in range(i)), ca.SX(0))) / L[i][i])
+    x = [ca.SX(0)] * n
+    for i in reversed(range(n)):
+        x[i] = (z[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / L[i][i]
     return ca.vertcat(*x)
 
 

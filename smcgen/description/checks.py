@@ -31,7 +31,7 @@ OBSERVED = ["q"]
 ORDER = {2: "second", 3: "third"}
 # Coordinate-descent sweeps of the implicit law with a full M-hat (equations.md §6.1); the
 # residual they leave is measured in docs/switching.md.
-SWEEPS_DEFAULT = 3
+SWEEPS_DEFAULT = 5
 # The keys each switching law reads (beyond lambda, F, sample_time); any other is refused.
 SWITCHING_KEYS = {
     "sat": ("K", "phi"),

@@ -1,0 +1,114 @@
+version: 1
+name: pneumatic_leg_implicit
+gravity:
+- 0
+- 0
+- -9.81
+joints:
+- name: hip
+  type: revolute
+  axis:
+  - 0
+  - 1
+  - 0
+  body:
+    mass: 1.5
+    com:
+    - 0
+    - 0
+    - -0.15
+    inertia:
+      ixx: 0.01125
+      iyy: 0.01125
+      izz: 0.0003
+  friction:
+    viscous: 0.05
+  limits:
+    position:
+    - -1.5
+    - 1.5
+    velocity: 5.0
+    acceleration: 100.0
+  actuator:
+    type: pneumatic
+    J: 4000
+    B: 10
+    E: 17
+    current:
+      min: -0.02
+      max: 0.02
+- name: knee
+  type: revolute
+  axis:
+  - 0
+  - 1
+  - 0
+  xyz:
+  - 0
+  - 0
+  - -0.3
+  body:
+    mass: 1.0
+    com:
+    - 0
+    - 0
+    - -0.125
+    inertia:
+      ixx: 0.005208333333333333
+      iyy: 0.005208333333333333
+      izz: 0.0002
+  friction:
+    viscous: 0.03
+  limits:
+    position:
+    - -2.0
+    - 2.0
+    velocity: 5.0
+    acceleration: 100.0
+  actuator:
+    type: pneumatic
+    J: 3000
+    B: 10
+    E: 12
+    current:
+      min: -0.02
+      max: 0.02
+controller:
+  lambda1:
+  - 40
+  - 90
+  lambda2:
+  - 400
+  - 900
+  F:
+  - 10
+  - 5
+  K: 1.0e-300
+  switching: sign
+  sample_time: 0.001
+  measured:
+  - q
+  - qd
+  - qdd
+  nominal:
+    scale:
+      J: 1.3
+      B: 0.7692307692307692
+      E: 1.3
+scenario:
+  duration: 4.0
+  reference:
+    type: sine
+    amplitude: 0.2
+    omega: 3.141592653589793
+requirements:
+  after: 1.0
+  max_error: 0.002
+  max_saturated_share: 0.05
+uncertainty:
+  mass: 0.1
+  inertia: 0.1
+  viscous: 0.5
+  J: 0.1
+  B: 0.2
+  E: 0.2
