@@ -199,7 +199,7 @@ def _numpy_feedback(data, law, q, s, w, p):
 
 
 @pytest.mark.parametrize("name", LEG_LAWS)
-def test_law_equals_closed_form_leg(builds, name):
+def test_law_equals_closed_form_leg(builds, tmp_path_factory, name):
     """u_raw of the new law minus that of the sat law of the same file with the sat term taken
     out = the NumPy switching term, divided by the nominal input gain (pneumatic: J-hat)."""
     model = builds.model(name)
@@ -213,7 +213,7 @@ def test_law_equals_closed_form_leg(builds, name):
     # The same file with switching: sign and F -> F, K -> 0: the model term minus F s, exactly.
     base = {k: v for k, v in data["controller"].items() if k not in ("k1", "k2", "L", "discretisation", "sweeps")}
     base.update(switching="sign", K=1e-300)
-    sat_model = builds_like(builds, name, {**data, "controller": base})
+    sat_model = builds_like(tmp_path_factory, name, {**data, "controller": base})
     rng = np.random.default_rng(11)
     rd = law.relative_degree
     gain = _input_gain(data, model, rd)
@@ -240,14 +240,14 @@ def _input_gain(data, model, rd):
 _LIKE: dict = {}
 
 
-def builds_like(builds, name, data):
+def builds_like(factory, name, data):
     """A model of the robot file `data` (another law of the same robot), loaded once."""
     import yaml
 
     import smcgen
 
     if name not in _LIKE:
-        path = builds.path(name).parent / f"{name}-sign.yaml"
+        path = factory.mktemp(f"{name}-sign") / f"{name}-sign.yaml"
         path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
         _LIKE[name] = smcgen.load(path)
     return _LIKE[name]
