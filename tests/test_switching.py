@@ -312,3 +312,43 @@ def test_w_reset_and_frozen_on_bad_input(builds, name):
     assert np.all(ctl.w == 0)
     with pytest.raises(AttributeError, match="has no state w"):
         builds.controller("pneumatic_leg_implicit").w
+
+
+# ---------------------------------------------------------------- smcgen check
+
+
+def _check(report, name):
+    (c,) = [c for c in report.checks if c.name.startswith(name)]
+    return c
+
+
+def test_check_knows_the_new_laws(builds):
+    from smcgen.analysis.check import report as checks
+
+    imp = checks.run_checks(builds.model("pneumatic_leg_implicit"), samples=32, seed=1)
+    loop = _check(imp, "sampled surface loop")
+    assert loop.status == "n/a" and "implicit" in loop.summary
+    assert _check(imp, "K against eta").status in ("pass", "warn")  # K still bounds the implicit term
+    st = checks.run_checks(builds.model("pneumatic_leg_super_twisting"), samples=32, seed=1)
+    assert _check(st, "sampled surface loop").status == "pass"
+    gains = _check(st, "super-twisting gains")
+    assert gains.status in ("pass", "warn") and not gains.values["L_declared"]
+    L = gains.values["L"]
+    np.testing.assert_allclose(gains.values["k2_needed"], 1.1 * L)
+    # With L declared the configured gains are Levant's: pass, and the estimate is shown beside.
+    declared = checks.run_checks(builds.model("pneumatic_leg_super_twisting-L"), samples=32, seed=1)
+    g = _check(declared, "super-twisting gains")
+    assert g.status == "pass" and g.values["L_declared"] and np.all(g.values["L"] == 200.0)
+    assert g.values["L_estimate"] is not None
+
+
+def test_perturbation_rate_does_not_depend_on_the_difference_step(builds):
+    """The estimate of |d/dt (M^-1 delta)| is a derivative, not an artefact of h."""
+    from smcgen.analysis.check.gainbound import perturbation_rate
+    from smcgen.sim import Sine
+
+    model = builds.model("pneumatic_leg_super_twisting")
+    a = perturbation_rate(model, Sine(0.2, np.pi), 4.0, 64, np.random.default_rng(3), h=1e-4)
+    b = perturbation_rate(model, Sine(0.2, np.pi), 4.0, 64, np.random.default_rng(3), h=1e-3)
+    np.testing.assert_allclose(a, b, rtol=1e-2)
+    assert np.all(a > 0)

@@ -80,7 +80,10 @@ def _evaluate(law: Law, y: np.ndarray, ref: np.ndarray, params: list[Params]) ->
     mapped = law.function.map(count)
     args = [np.column_stack([np.asarray(p[f.name], dtype=float).reshape(f.size) for p in params])
             for f in law.layout.fields]
-    u, _ = mapped(y.T, ref.T, *args)
+    # A law with state (super-twisting's w) is evaluated at w = 0: on the surface its switching
+    # term is then zero, like every other law's, and u_raw is the model terms alone.
+    state = [np.zeros((law.state, count))] if law.state else []
+    u = mapped(y.T, ref.T, *state, *args)[0]
     return np.asarray(ca.DM(u).full()).T
 
 
@@ -144,11 +147,42 @@ def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) ->
     return GainBound(
         eta=np.max(np.abs(delta), axis=0),
         K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
-        K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
+        K=_configured_k(robot),
         jerk=jerk,
         samples=count,
         kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),
     )
+
+
+def _configured_k(robot) -> np.ndarray:
+    """K (n,) as configured; NaN for super-twisting, which has no K (its gains are k1, k2)."""
+    if "K" not in robot.control_law.layout.offsets():
+        return np.full(robot.n, np.nan)
+    return np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float)
+
+
+def perturbation_rate(robot, reference, duration: float, count: int, rng: np.random.Generator,
+                      h: float = 1e-4) -> np.ndarray:
+    """Sampled max |d/dt (M^-1 δ)_j| (n,) along the reference: super-twisting's L (equations.md §6.2).
+
+    On the surface the loop tracks the reference, so δ(t) is taken at the reference state x_d(t)
+    (as :func:`gain_bound_along`) for a plant drawn in the declared uncertainty box (half at its
+    vertices), and differentiated in time by central differences of step h with the same plant;
+    M is the robot file's M(q_d(t)).
+    """
+    desc = robot.description
+    ts = rng.uniform(h, duration - h, size=count)
+    both = np.concatenate([ts - h, ts + h])
+    n = robot.n
+    states = np.array([np.stack([np.broadcast_to(v, (n,)) for v in reference(float(t))]) for t in both])  # (2 count, 4, n)
+    half = count // 2
+    factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
+    plants = [robot.plant.params(factors=f) for f in factors]
+    delta, _ = model_error(robot, states[:, 0], states[:, 1], states[:, 2], states[:, 3], plants + plants)
+    mass = np.asarray(ca.DM(robot.functions["M"].map(2 * count)(states[:, 0].T)).full())  # (n, 2 count n)
+    masses = mass.reshape(n, 2 * count, n).transpose(1, 0, 2)
+    d = np.linalg.solve(masses, delta[..., None])[..., 0]
+    return np.max(np.abs(d[count:] - d[:count]) / (2 * h), axis=0)
 
 
 def _offset(robot, name: str) -> slice:
@@ -171,7 +205,7 @@ def gain_bound_along(robot, reference, duration: float, count: int, rng: np.rand
         kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),
         eta=np.max(np.abs(delta), axis=0),
         K_needed=np.max(np.abs(delta) / gain_ratio, axis=0),
-        K=np.array(robot.control_law.layout.vector({})[_offset(robot, "K")], dtype=float),
+        K=_configured_k(robot),
         jerk=np.max(np.abs(states[:, 3]), axis=0),
         samples=count,
     )

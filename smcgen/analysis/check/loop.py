@@ -33,10 +33,13 @@ def actuator_gain_ratio(description: Any) -> np.ndarray:
 
 
 def effective_feedback(description: Any) -> np.ndarray:
-    """F_eff (n,): F + K/φ inside the boundary layer (sat law); F alone for the sign law."""
+    """F_eff (n,): F + K/φ inside the boundary layer (sat law); F alone for the sign law and for
+    super-twisting (its k1 |s|^1/2 term has no finite linear gain). The implicit law has none (§6.1)."""
     ctl, n = description.controller, len(description.joints)
-    F, K, phi = (np.array(expand(v, n)) for v in (ctl.F, ctl.K, ctl.phi))
-    return F if ctl.switching == "sign" else F + K / phi
+    F = np.array(expand(ctl.F, n))
+    if ctl.switching != "sat":
+        return F
+    return F + np.array(expand(ctl.K, n)) / np.array(expand(ctl.phi, n))
 
 
 def sampled_loop_radius(M: np.ndarray, sample_time: float, gain_ratio: np.ndarray, f_eff: np.ndarray) -> float:

@@ -21,7 +21,7 @@ from ...description.types import expand
 from ...errors import AnalysisError
 from ...sim.references import from_section, max_derivatives
 from . import loop
-from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along
+from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along, perturbation_rate
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
 STATUSES = ("pass", "warn", "fail", "n/a")
@@ -144,13 +144,20 @@ def sampled_loop(robot, q: np.ndarray) -> Check:
     """max over q of ρ(T_s M(q)⁻¹ Φ F_eff) < 2 (§3.3), Φ from the nominal actuator gain."""
     desc = robot.description
     ts = desc.controller.sample_time
+    if desc.controller.switching == "implicit":
+        return Check("sampled surface loop (§3.3)", "n/a",
+                     "implicit switching (§6.1): the switching term and F s are taken at the next sample of the "
+                     "nominal one-step prediction, u_fb = M-hat (s~ - s) / T_s with |v| <= K, so there is no "
+                     "explicit gain F + K/phi whose sampled loop could oscillate")
     ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
     masses = _mapped(robot.functions["M"], q)
     radii = np.array([loop.sampled_loop_radius(m, ts, ratio, f_eff) for m in masses])
     worst = int(np.argmax(radii))
     rho, rho0 = float(radii[worst]), float(radii[0])
     ok = rho < loop.RADIUS_LIMIT
-    where = "inside the boundary layer (F + K/phi)" if desc.controller.switching == "sat" else "F (sign law)"
+    where = {"sat": "inside the boundary layer (F + K/phi)", "sign": "F (sign law)",
+             "super_twisting": "F (super-twisting: the linear part; k1 |s|^1/2 has no finite gain at s = 0, "
+                               "its sampled effect is the O(T_s^2) chattering of §6.2)"}[desc.controller.switching]
     summary = (f"max rho(Ts M^-1 Phi F_eff) = {rho:.3g} at q = {fmt(q[worst])} (limit {loop.RADIUS_LIMIT:g}; "
                f"{rho0:.3g} at q = {fmt(q[0])}), F_eff {where}")
     if not ok:
@@ -249,6 +256,8 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
     the scenario's reference (the task), see :mod:`.gainbound`.
     """
     desc = robot.description
+    if desc.controller.switching == "super_twisting":
+        return super_twisting_gains(robot, count, rng)
     name = "K against eta (Lemmas 5-6)"
     varying = [k.name for k in actuators.present(desc) if k.state_dependent_gain]
     if varying:
@@ -280,6 +289,40 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
     return Check(name, "pass" if ok else "warn", summary,
                  {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk, "motion": motion,
                   "kappa_terms": list(LEMMA_TERMS), "kappa": b.kappa})
+
+
+def super_twisting_gains(robot, count: int, rng: np.random.Generator) -> Check:
+    """k1 >= 1.5 sqrt(L), k2 >= 1.1 L (Levant, equations.md §6.2), L the declared bound on
+    |d/dt (M^-1 δ)| or, without one, its estimate along the scenario reference from the declared
+    uncertainty (:func:`.gainbound.perturbation_rate`; a sampled estimate: warn, not fail)."""
+    desc = robot.description
+    name = "super-twisting gains against L (§6.2)"
+    ctl, n = desc.controller, robot.n
+    p = robot.default_params()
+    k1, k2 = p["k1"], p["k2"]
+    scen = _scenario_reference(robot)
+    law = robot.control_law
+    estimate = None
+    if scen is not None and law.ny == law.relative_degree * n:
+        estimate = perturbation_rate(robot, scen[0], scen[1], count, rng)
+    if ctl.L is not None:
+        L, source = np.array(expand(ctl.L, n)), "declared L"
+        if estimate is not None:
+            source += f" (estimate from the uncertainty along the scenario: {fmt(estimate)})"
+    elif estimate is not None:
+        L, source = estimate, "L estimated from the declared uncertainty along the scenario reference"
+    else:
+        return Check(name, "n/a", "no L declared and no scenario to estimate |d/dt (M^-1 delta)| along "
+                     "(or the law takes an estimated state): declare L, or a scenario section")
+    need1, need2 = 1.5 * np.sqrt(L), 1.1 * L
+    ok = bool(np.all(k1 >= need1 * (1 - 1e-12)) and np.all(k2 >= need2 * (1 - 1e-12)))
+    summary = (f"Levant's k1 >= 1.5 sqrt(L) = {fmt(need1)}, k2 >= 1.1 L = {fmt(need2)}; configured k1 {fmt(k1)}, "
+               f"k2 {fmt(k2)} (L = {fmt(L)}: {source})")
+    if not ok:
+        summary += ": below Levant's gains (a sufficient condition; F s may still cope)"
+    return Check(name, "pass" if ok else "warn", summary,
+                 {"L": L, "k1": k1, "k2": k2, "k1_needed": need1, "k2_needed": need2,
+                  "L_estimate": estimate, "L_declared": ctl.L is not None})
 
 
 # --------------------------------------------------------------------------- the report
