@@ -21,6 +21,8 @@ from typing import Callable
 
 import casadi as ca
 
+from ..model.plant import spd_solve
+
 
 def sat_or_sign(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
     """sat(s/phi) (0.2.15) or sgn(s), element-wise (n,)."""
@@ -45,7 +47,7 @@ def implicit_surface(
     x_j <- S(b_j - sum_{i != j} W_ji x_i, T_s K_j) / W_jj from x = 0 (b = M-hat s; they converge,
     W being SPD, and near the surface x = 0 is the answer), then one active-set step: with the
     signs sigma the sweeps found, the optimality conditions on the active set are linear,
-    W_AA x_A = b_A - T_s K_A sigma_A, solved exactly (a masked Cholesky factorisation); the step
+    W_AA x_A = b_A - T_s K_A sigma_A, solved exactly (a masked LDL^T factorisation); the step
     is taken when it lowers f, so it is exact once the sweeps have the signs right and never
     worse than the sweeps alone. Fixed cost: sweeps n^2 + n^3/6 multiply-adds.
     """
@@ -62,35 +64,17 @@ def implicit_surface(
     cd = ca.vertcat(*x)
     sigma = ca.sign(cd)
     active = sigma * sigma  # 1 on the active set, 0 off it
-    # D W D + (I - D), D = diag(active): SPD, so Cholesky needs no pivoting.
+    # D W D + (I - D), D = diag(active): SPD, so LDL^T needs no pivoting.
     A = ca.SX(n, n)
     for i in range(n):
         for j in range(n):
             A[i, j] = active[i] * active[j] * W[i, j] + (1 - active[i]) * (1.0 if i == j else 0.0)
-    newton = _cholesky_solve(A, active * (b - Ts * K * sigma))
+    newton = spd_solve(A, active * (b - Ts * K * sigma))
 
     def f(v: ca.SX) -> ca.SX:
         return 0.5 * ca.dot(v, ca.mtimes(W, v)) - ca.dot(v, b) + Ts * ca.dot(K, ca.fabs(v))
 
     return ca.if_else(f(newton) < f(cd), newton, cd)
-
-
-def _cholesky_solve(A: ca.SX, rhs: ca.SX) -> ca.SX:
-    """x (n,) with A x = rhs, A (n, n) SPD, by an unrolled Cholesky factorisation (no pivoting)."""
-    n = rhs.shape[0]
-    L = [[ca.SX(0) for _ in range(n)] for _ in range(n)]
-    for j in range(n):
-        d = A[j, j] - sum((L[j][k] * L[j][k] for k in range(j)), ca.SX(0))
-        L[j][j] = ca.sqrt(d)
-        for i in range(j + 1, n):
-            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] for k in range(j)), ca.SX(0))) / L[j][j]
-    z = []
-    for i in range(n):
-        z.append((rhs[i] - sum((L[i][k] * z[k] for k in range(i)), ca.SX(0))) / L[i][i])
-    x = [ca.SX(0)] * n
-    for i in reversed(range(n)):
-        x[i] = (z[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))) / L[i][i]
-    return ca.vertcat(*x)
 
 
 def implicit_feedback(
