@@ -68,6 +68,8 @@ def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float =
         files.append(_panels(traj, names, "sliding variables s", lambda ax, j: ax.plot(t, traj.s[:, j], label="s"),
                              out / "sliding.png"))
 
+    files.append(chattering_figure(traj, names, out / "chattering.png", unit_u, u_scale))
+
     def phase(ax, j):
         ax.plot(traj.e[:, j], traj.ed[:, j], lw=0.8, label="(e, de/dt)")
         ax.plot(traj.e[0, j], traj.ed[0, j], "o", label="start")
@@ -85,6 +87,29 @@ def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float =
 
         files.append(_panels(traj, names, "observer errors", observer, out / "observer.png"))
     return files
+
+
+CHATTER_WINDOW = 100  # samples: the last 0.1 s at 1 ms, where a flip every sample is plain to see
+
+
+def chattering_figure(traj, names: list[str], path: Path, unit_u: str, u_scale: float = 1.0) -> Path:
+    """The command u and s sample by sample (held, as applied) over the last CHATTER_WINDOW samples,
+    with the mean |u_k - u_(k-1)| there: chattering at the sampling rate is visible at once."""
+    k0 = max(0, len(traj.t) - CHATTER_WINDOW)
+    t = traj.t[k0:]
+
+    def draw(ax, j):
+        u = traj.u[k0:, j] * u_scale
+        du = float(np.mean(np.abs(np.diff(u)))) if len(u) > 1 else 0.0
+        ax.step(t, u, where="post", label=f"u (mean |du| {du:.3g} {unit_u})")
+        ax.set_ylabel(unit_u)
+        if traj.s is not None:
+            right = ax.twinx()
+            right.step(t, traj.s[k0:, j], where="post", color="tab:orange", lw=0.8, label="s (right axis)")
+            right.set_ylabel("s")
+            right.legend(fontsize=8, loc="lower right")
+
+    return _panels(traj, names, f"command and s, last {len(t)} samples (held values)", draw, path)
 
 
 def campaign_figure(errors: np.ndarray, bound: np.ndarray | None, names: list[str], path: Path) -> Path:
