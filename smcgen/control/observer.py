@@ -36,7 +36,8 @@ from ..description import Robot
 from ..description.schema import Nominal
 from ..model.kinematics import Kinematics
 from ..model.plant import spd_solve
-from .law import NominalModel, switch
+from .law import NominalModel
+from .switching import sat_or_sign
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
 
 
@@ -133,7 +134,7 @@ def _rhs(robot: Robot, f: dict[str, ca.SX], xhat: ca.SX, y: ca.SX, f4_of: Callab
     assert obs is not None
     x1, x2, x3 = xhat[:n], xhat[n : 2 * n], xhat[2 * n :]
     x1t = x1 - y
-    sw = switch(x1t, f["obs_phi"], obs.switching)
+    sw = sat_or_sign(x1t, f["obs_phi"], obs.switching)
     w = f["obs_lambda2"] * sw
     lam3_sw = f["obs_Q"] * w if "obs_Q" in f else f["obs_lambda3"] * sw
     norm = ca.norm_2(w)
