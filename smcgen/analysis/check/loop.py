@@ -33,10 +33,19 @@ def actuator_gain_ratio(description: Any) -> np.ndarray:
 
 
 def effective_feedback(description: Any) -> np.ndarray:
-    """F_eff (n,): F + K/φ inside the boundary layer (sat law); F alone for the sign law."""
+    """F_eff (n,): F + K/φ inside the boundary layer (sat law); F alone for the sign law and for
+    super-twisting (its k1 |s|^1/2 term has no finite linear gain). The implicit law has none (§6.1)."""
     ctl, n = description.controller, len(description.joints)
-    F, K, phi = (np.array(expand(v, n)) for v in (ctl.F, ctl.K, ctl.phi))
-    return F if ctl.switching == "sign" else F + K / phi
+    F = np.array(expand(ctl.F, n))
+    if ctl.switching != "sat":
+        return F
+    return feedback_of(ctl.switching, F, np.array(expand(ctl.K, n)), np.array(expand(ctl.phi, n)))
+
+
+def feedback_of(switching: str, F: np.ndarray, K: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """F_eff (n,) of given gains (n,) each: F + K/φ for the sat law, F for the others
+    (also what smcgen tune constrains)."""
+    return F + K / phi if switching == "sat" else F
 
 
 def sampled_loop_radius(M: np.ndarray, sample_time: float, gain_ratio: np.ndarray, f_eff: np.ndarray) -> float:
