@@ -105,3 +105,14 @@ def test_unreadable_and_invalid_sources(tmp_path: Path) -> None:
     with pytest.raises(DescriptionError, match="not valid YAML") as err:
         render_yaml(bad, {})
     assert "\n" not in str(err.value)
+
+
+def test_remove_deletes_a_key_and_keeps_the_rest() -> None:
+    from smcgen.description.roundtrip import REMOVE
+
+    text = render_yaml(PNEUMATIC_LEG, {("controller", "phi"): REMOVE, ("controller", "switching"): "implicit",
+                                       ("controller", "absent"): REMOVE})
+    before = PNEUMATIC_LEG.read_text(encoding="utf-8").splitlines()
+    after = text.splitlines()
+    assert [ln for ln in before if ln not in after] == ["  phi: 1.0", "  switching: sat"]
+    assert yaml.safe_load(text)["controller"]["switching"] == "implicit" and "phi" not in yaml.safe_load(text)["controller"]

@@ -33,6 +33,10 @@ def test_gains_are_the_laws_own_fields(builds):
     assert [g.name for g in law_gains(builds.model("torque_leg"))] == ["lambda", "F", "K", "phi"]
     # The sign law never reads phi: found on the CasADi law, not from a list of names.
     assert [g.name for g in law_gains(builds.model("pneumatic_leg-sign"))] == ["lambda1", "lambda2", "F", "K"]
+    # The laws of equations.md §6 contribute their own gains the same way.
+    assert [g.name for g in law_gains(builds.model("pneumatic_leg_implicit"))] == ["lambda1", "lambda2", "F", "K"]
+    assert [g.name for g in law_gains(builds.model("pneumatic_leg_super_twisting"))] == [
+        "lambda1", "lambda2", "F", "k1", "k2"]
 
 
 def test_space_maps_log_factors_to_gains_and_back(builds):
@@ -313,3 +317,39 @@ def test_the_radius_constraint_rejects_the_stiff_explicit_gains_that_chatter(bui
         chat[name] = metrics(res, after=1.0).chattering.max(axis=1)  # (4,) A per sample, worst joint
     assert np.sum(chat["stiff"] > 1e-3) == 3
     assert (chat["file"] > 1e-4).tolist() == [False, True, False, False]  # (0.75, 1.25) only
+
+
+def test_the_implicit_law_has_no_radius_constraint_and_stays_smooth(builds):
+    """The steering trial's implicit half: the same stiff surface with the implicit law is inside the
+    space (the §3.3 condition is n/a, as smcgen check says) and on the four ±25 % plants tracks to
+    0.21 % at worst with A1's smoothness (mean |di| <= 0.0125 mA)."""
+    from smcgen.sim import Sine, metrics, simulate_batch
+
+    space = make_space(builds.model("pneumatic_leg_implicit"))
+    stiff = {**space.start_values(), "lambda1": np.array([60.0, 120.0]), "lambda2": np.array([1200.0, 3600.0]),
+             "F": np.array([20.0, 10.0])}
+    ok, rho = space.feasible(stiff)
+    assert ok and np.isnan(rho) and not space.explicit
+    plants = [(m, j) for m in (0.75, 1.25) for j in (0.75, 1.25)]
+    scale = {"mass": [[m] * 2 for m, _ in plants], "inertia": [[m] * 12 for m, _ in plants],
+             "J": [[j] * 2 for _, j in plants]}
+    res = simulate_batch(builds.controller("pneumatic_leg_implicit"), Sine(0.2, np.pi), 4.0, runs=4,
+                         plant_scale=scale, params=stiff, record=("q", "u", "u_raw"))
+    m = metrics(res, after=1.0)
+    assert m.max_error.max() <= 0.0025 * 0.2 and m.chattering.max() <= 1.3e-5
+
+
+@pytest.mark.slow
+def test_switching_to_implicit_drops_phi_and_super_twisting_needs_its_gains(tmp_path):
+    """Slow: it builds the implicit controller (the shipped implicit example's hash differs: it
+    writes `sweeps: 5`, which the sat file may not)."""
+    out = tmp_path / "tuned.yaml"
+    proc = _invoke("tune", str(_lax(tmp_path)), "--duration", str(SHORT), "--after",
+                   str(AFTER), "--work", str(tmp_path / "w"), "--samples", "4", "--validate", "4", "--budget", "2e",
+                   "--switching", "implicit", "--out", str(out), "--no-plots")
+    assert proc.returncode == 0, proc.stderr
+    ctl = yaml.safe_load(out.read_text())["controller"]
+    assert ctl["switching"] == "implicit" and "phi" not in ctl and "n/a" in proc.stdout
+    smcgen.load(out)  # a valid robot file (the implicit law refuses a phi)
+    proc = _invoke("tune", str(_lax(tmp_path)), "--out", str(out), "--switching", "super_twisting")
+    _one_error_line(proc, "--switching super_twisting starts from the file's gains, and it has no k1 and k2 (or L)")

@@ -32,6 +32,16 @@ from .load import child_path
 KeyPath = tuple[str | int, ...]
 
 
+class _Remove:
+    """The value that removes a mapping key (smcgen tune: a key the new switching law refuses)."""
+
+    def __repr__(self) -> str:
+        return "REMOVE"
+
+
+REMOVE = _Remove()
+
+
 def _yaml(text: str) -> YAML:
     yaml = YAML(typ="rt")
     # Indent as the file does (lists under a key indented or not): guessed from its text.
@@ -148,7 +158,8 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
 
     changes: key path (tuple of mapping keys and sequence indices, e.g.
     ("controller", "gains", "K")) to the new value. Missing mappings on the way are created;
-    a missing sequence index, or a path through a scalar, is an error.
+    a missing sequence index, or a path through a scalar, is an error. The value REMOVE removes the
+    key (nothing happens when it is not there).
     Raises DescriptionError naming the file and the key path.
     """
     name = str(source)
@@ -189,6 +200,10 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
         if isinstance(node, CommentedMap) and isinstance(last, int):
             raise DescriptionError(name, where, "is a mapping, not a list")
         sharing.before_write(node, last)
+        if value is REMOVE:
+            if isinstance(node, CommentedMap) and last in node:
+                del node[last]
+            continue
         _assign(node, last, _plain(value))
     stream = io.StringIO()
     yaml.dump(data, stream)

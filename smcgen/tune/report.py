@@ -45,7 +45,7 @@ class Validation:
         return {
             "gains": {k: v.tolist() for k, v in self.gains.items()},
             "success_rate": self.campaign.success_rate,
-            "radius": self.radius,
+            "radius": self.radius if np.isfinite(self.radius) else None,  # None: implicit law (n/a)
             "relative_error": {"p50": pct(50), "p90": pct(90), "p99": pct(99),
                                "max": float(rel.max()) if rel.size else None},
             "max_error": self.campaign.distribution()["max_error"],
@@ -111,8 +111,11 @@ def text_report(rep: TuneReport) -> str:
     ]
     for k in rep.after.gains:
         lines.append(f"  {k}: {_v(rep.before.gains[k])} -> {_v(rep.after.gains[k])}")
-    lines.append(f"sampled loop radius (§3.3): {rep.before.radius:.3g} -> {rep.after.radius:.3g} "
-                 f"(limit with margin {rep.radius_limit:.3g})")
+    if np.isfinite(rep.after.radius):
+        lines.append(f"sampled loop radius (§3.3): {rep.before.radius:.3g} -> {rep.after.radius:.3g} "
+                     f"(limit with margin {rep.radius_limit:.3g})")
+    else:
+        lines.append("sampled loop radius (§3.3): n/a (the implicit law has no explicit gain to limit)")
     lines.append(f"validation: {rep.validation_samples} new samples (seed {rep.validation_seed})")
     for name, v in (("before", rep.before), ("after", rep.after)):
         d = v.to_dict()

@@ -59,15 +59,37 @@ def check_inputs(desc: Any, robot_file: Path, switching: str | None = None) -> N
     laws = switching_laws()
     if switching is not None and switching not in laws:
         raise AnalysisError(f"--switching: unknown law {switching!r}; laws are {', '.join(laws)}")
+    if switching is not None and switching != desc.controller.switching:
+        law_changes(desc, robot_file, switching)
 
 
-def _law_variant(robot_file: Path, law: str) -> Path:
-    """The robot file with controller.switching = law, written beside it (relative paths in it keep
+def law_changes(desc: Any, robot_file: Path, law: str) -> dict[tuple[str | int, ...], Any]:
+    """The controller keys to write for switching to `law`: the law, and the removal of the keys it
+    refuses (description.checks.SWITCHING_KEYS: a phi left from the sat law under implicit, say).
+    The new law's own gains must be in the file already (its starting point): AnalysisError if not."""
+    from ..description.checks import SWITCHING_KEYS
+    from ..description.roundtrip import REMOVE
+
+    ctl = desc.controller
+    given = set(ctl.model_fields_set)
+    every = {k for keys in SWITCHING_KEYS.values() for k in keys}
+    changes: dict[tuple[str | int, ...], Any] = {("controller", "switching"): law}
+    changes.update({("controller", k): REMOVE for k in sorted(given & every - set(SWITCHING_KEYS[law]))})
+    needs = [("k1", "k2"), ("L",)] if law == "super_twisting" else [("K",)]
+    if not any(all(getattr(ctl, k) is not None for k in option) for option in needs):
+        want = " and ".join(needs[0]) + (" (or L)" if law == "super_twisting" else "")
+        raise AnalysisError(f"{robot_file}: controller: --switching {law} starts from the file's gains, and it "
+                            f"has no {want}: add them")
+    return changes
+
+
+def _law_variant(robot_file: Path, changes: dict[tuple[str | int, ...], Any]) -> Path:
+    """The robot file with another switching law, written beside it (relative paths in it keep
     working, and Dask workers read it at the same path); the caller removes it."""
     from ..description.roundtrip import update_yaml
 
     variant = robot_file.parent / f".{robot_file.stem}.tune-{os.getpid()}.yaml"
-    update_yaml(robot_file, variant, {("controller", "switching"): law})
+    update_yaml(robot_file, variant, changes)
     return variant
 
 
@@ -102,8 +124,10 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
     check_inputs(desc, robot_file, switching)
     source = robot_file
     variant = None
+    law_keys: dict[tuple[str | int, ...], Any] = {}
     if switching is not None and switching != desc.controller.switching:
-        variant = source = _law_variant(robot_file, switching)
+        law_keys = law_changes(desc, robot_file, switching)
+        variant = source = _law_variant(robot_file, law_keys)
     try:
         robot = load(source)
         work = Path(work).resolve()
@@ -118,15 +142,14 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
         law = robot.description.controller.switching
         changes: dict[tuple[str | int, ...], Any] = {("controller", g.key): found.best_values[g.name].tolist()
                                                      for g in space.gains}
-        if variant is not None:
-            changes[("controller", "switching")] = law
+        changes.update(law_keys)
         if found.interrupted or found.best.success_rate < target:
             return Outcome(found, None, changes, target)
         vseed = seed + VALIDATION_SEED_OFFSET
         checks = []
         for values in (space.start_values(), found.best_values):
             res = objective.campaign(values, validation_samples, vseed, validation_progress)
-            checks.append(Validation(values, res, space.radius(values)))
+            checks.append(Validation(values, res, space.feasible(values)[1]))
         from ..actuators import kind_of
 
         req = robot.description.requirements

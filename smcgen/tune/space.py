@@ -2,7 +2,7 @@
 
 The gains are found generically: every run-time parameter field of the law
 (smcgen.control.params) that is also a key of the file's `controller` section and that the law's
-command actually depends on (checked on the CasADi law: the `sign` law never reads `phi`). So
+outputs (the command, or a state it carries: super-twisting's w) actually depend on (checked on the CasADi law: the `sign` law never reads `phi`). So
 Λ1, Λ2 (or Λ), F, K, φ today, and any gain a new switching law adds to the layout and the section
 (super-twisting k1, k2, implicit ones) without a change here. The observer's gains (a section of
 their own) and the command range u_min, u_max (the hardware's) are not tuned.
@@ -10,8 +10,9 @@ their own) and the command range u_min, u_max (the hardware's) are not tuned.
 A candidate is z (d,), one entry per gain entry: gain = file value × exp(z), z in
 [−ln range, ln range]. Log space keeps every gain positive, which with diagonal gains is also
 what makes the surface Hurwitz (s = ë + Λ1 ė + Λ2 e: p² + λ1 p + λ2 per joint; s = ė + Λ e: p + λ).
-The sampled-loop condition of equations.md §3.3 is the constraint: max over sampled q of
-ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, with F_eff = F + K/φ for the sat law and F for the sign law.
+The sampled-loop condition of equations.md §3.3 is the constraint for the explicit laws: max over
+sampled q of ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, F_eff as smcgen check takes it (F + K/φ for
+the sat law, F for sign and super-twisting); the implicit law has none (§6.1).
 """
 
 from __future__ import annotations
@@ -55,8 +56,8 @@ def law_gains(robot) -> list[Gain]:
     for fld in law.layout.fields:
         if fld.name not in keys or getattr(ctl, keys[fld.name]) is None:
             continue
-        if fn.sparsity_jac(fn.index_in(fld.name), fn.index_out("u_raw")).nnz() == 0:
-            continue  # the law never reads it (e.g. phi under the sign law)
+        if all(fn.sparsity_jac(fn.index_in(fld.name), k).nnz() == 0 for k in range(fn.n_out())):
+            continue  # the law never reads it (phi under the sign law); any output counts (k2 moves w)
         out.append(Gain(fld.name, fld.name, np.array(expand(getattr(ctl, keys[fld.name]), n), dtype=float)))
     return out
 
@@ -110,10 +111,19 @@ class Space:
         a = self.sample_time * self.minv * (self.gain_ratio * f_eff)[None, None, :]
         return float(np.max(np.abs(np.linalg.eigvals(a))))
 
+    @property
+    def explicit(self) -> bool:
+        """Whether the §3.3 condition applies: not to the implicit law (smcgen check says n/a: F s
+        and the switching term are taken at the next sample of the nominal prediction, §6.1)."""
+        return self.description.controller.switching != "implicit"
+
     def feasible(self, values: dict[str, np.ndarray]) -> tuple[bool, float]:
-        """(within the constraints, radius): gains positive and finite, radius ≤ radius_max."""
+        """(within the constraints, radius): gains positive and finite, radius ≤ radius_max (explicit
+        laws; the radius is nan for the implicit law)."""
         if not all(np.all(np.isfinite(v) & (v > 0)) for v in values.values()):
             return False, float("inf")
+        if not self.explicit:
+            return True, float("nan")
         rho = self.radius(values)
         return rho <= self.radius_max, rho
 
