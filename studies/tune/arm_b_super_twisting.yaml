@@ -1,0 +1,75 @@
+# smcgen tune, case B with the super-twisting law (docs/tune.md): examples/hydraulic_arm_super_twisting.yaml
+# with the analysis sections of studies/tune/arm_b.yaml.
+# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, ../shared/spec/case-studies.md), scenario B1.
+# Planar 2-link chain in the x-z plane, joints about y, hanging under gravity (q = 0: both
+# links point down), uniform rods; each joint is driven by a valve-controlled cylinder
+# (equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
+version: 1
+name: hydraulic_arm_super_twisting
+gravity: [0, 0, -9.81]
+joints:
+  - name: shoulder
+    type: revolute
+    axis: [0, 1, 0]
+    body:
+      mass: 14.0
+      com: [0, 0, -0.30]          # half of the 0.60 m link
+      inertia: {ixx: 0.42, iyy: 0.42, izz: 0.0112}   # m L^2/12 transverse, m r^2/2 along (r = 0.04 m)
+    friction: {viscous: 20.0}
+    limits: {position: [-1.0, 1.0], velocity: 3.0, acceleration: 100.0}
+    actuator: &valve
+      type: hydraulic
+      supply_pressure: 175.0e+5   # P_s [Pa]
+      density: 870.0              # rho [kg/m^3]
+      bulk_modulus: 7.0e+8        # beta0 [Pa]
+      discharge_coefficient: 0.61 # C_d
+      spool_diameter: 0.004       # d_1 [m]
+      valve_gain: 1.0e-3          # K_i [m/V]
+      leakage: 1.0e-12            # k_f [m^3/(s Pa)]
+      oil_volume: 3.0e-4          # V_t [m^3]
+      piston_area: 8.0e-4         # A_2 [m^2]
+      l_a: 0.35                   # [m]
+      l_b: 0.08                   # [m]
+      theta0: 1.3                 # [rad]: theta = q + 1.3 stays inside (0, pi) over the range
+      input: {min: -1.0, max: 1.0}   # valve input [V]
+  - name: elbow
+    type: revolute
+    axis: [0, 1, 0]
+    xyz: [0, 0, -0.60]            # end of the upper link
+    body:
+      mass: 9.0
+      com: [0, 0, -0.275]
+      inertia: {ixx: 0.226875, iyy: 0.226875, izz: 0.0072}
+    friction: {viscous: 10.0}
+    limits: {position: [-1.0, 1.0], velocity: 3.0, acceleration: 100.0}
+    actuator:
+      <<: *valve
+      oil_volume: 2.0e-4
+      piston_area: 5.0e-4
+      l_a: 0.30
+      l_b: 0.07
+controller:
+  lambda1: [40, 40]
+  lambda2: [400, 400]
+  F: [50, 50]
+  switching: super_twisting # equations.md §6.2; case B3 runs it on a plant off the nominal model
+  k1: 30
+  k2: 900
+  discretisation: explicit
+  sample_time: 0.001
+  measured: [q, qd, qdd]
+  nominal:
+    # B1: full structure (hydraulic B(q, qd), E(q), valve nonlinearity inverted), with the
+    # leakage term of B-hat, E-hat and k-hat_o all 30 % high.
+    gain: full
+    scale: {leakage: 1.3, E: 1.3, k_o: 1.3}
+# Analysis only (docs/analysis.md; no effect on the generated code): B1's regulation task, what it
+# must achieve at 1 s (1 % of the setpoint, a still valve), and how far the real arm may be.
+scenario:
+  duration: 1.5
+  reference: {type: step, target: [0.15, 0.2]}   # from rest at q = 0
+requirements:
+  after: 1.0                  # within 1 % of the setpoint from 1 s on
+  max_error: [0.0015, 0.002]
+  max_chattering: 2.0e-7      # mean |du| per sample [V]: over the last 0.5 s the valve moves 1e-4 V in all at most (std <= 5e-5 V)
+uncertainty: {mass: 0.2, leakage: 0.7, valve_gain: 0.2, bulk_modulus: 0.2}   # leakage x0.3-x1.7
