@@ -21,6 +21,8 @@ PNEUMATIC_LEG_OBSERVER = EXAMPLES / "pneumatic_leg_observer.yaml"  # case study 
 PNEUMATIC_LEG_REDUCED = EXAMPLES / "pneumatic_leg_reduced.yaml"  # case study A3: A2 on the reduced model
 HYDRAULIC_ARM_OBSERVER = EXAMPLES / "hydraulic_arm_observer.yaml"  # case study B1 with only q measured
 UR5_PNEUMATIC_OBSERVER = EXAMPLES / "ur5_pneumatic_observer.yaml"  # the UR5 with the observer (benchmark)
+HYQ_STAND = EXAMPLES / "hyq_stand.yaml"  # HyQ on a stand: 4 rotary and 8 cylinder hydraulic joints (issue 11)
+HYQ_STAND_OBSERVER = EXAMPLES / "hyq_stand_observer.yaml"  # the same with only q measured
 
 # Every shipped example, by robot name: examples/<name>.yaml, checked-in output generated/<name>/
 # (tests/test_build.py checks that both lists are exactly these).
@@ -30,6 +32,7 @@ SHIPPED: dict[str, Path] = {
     "hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2,
     "pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED,
     "hydraulic_arm_observer": HYDRAULIC_ARM_OBSERVER, "ur5_pneumatic_observer": UR5_PNEUMATIC_OBSERVER,
+    "hyq_stand": HYQ_STAND, "hyq_stand_observer": HYQ_STAND_OBSERVER,
 }
 
 
@@ -43,7 +46,7 @@ def _position_only(path: Path) -> bool:
 OBSERVED: dict[str, Path] = {name: path for name, path in SHIPPED.items() if _position_only(path)}
 FULL_STATE: dict[str, Path] = {name: path for name, path in SHIPPED.items() if name not in OBSERVED}
 # The shipped examples read from URDF files.
-URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE}
+URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE, "hyq_stand": HYQ_STAND}
 # The hydraulic planar arms: the leg's closed form applies to their rigid part, and
 # tests/reference/hydraulic.py to their actuators and law (not tests/reference/leg.py's laws).
 HYDRAULIC: dict[str, Path] = {"hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2}

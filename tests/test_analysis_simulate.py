@@ -16,7 +16,8 @@ from smcgen.errors import AnalysisError
 from smcgen.sim import metrics
 from smcgen.sim.metrics import settling_times
 from smcgen.sim.references import (
-    FromFile, MultiSine, PointToPoint, ReferenceFileError, Sine, Step, max_derivatives, read_csv,
+    FadeIn, FromFile, MultiSine, PointToPoint, ReferenceFileError, Sine, Step, from_section, max_derivatives,
+    read_csv,
 )
 
 
@@ -30,7 +31,8 @@ def _fd(ref, t: float, k: int, h: float = 1e-5) -> np.ndarray:
     PointToPoint(np.array([0.0, 0.1]), np.array([0.5, -0.2]), 0.2, 0.8),
     MultiSine(np.array([[0.2, 0.1], [0.05, 0.02]]), np.array([[np.pi, 2.0], [9.0, 11.0]]), np.array([[0.0, 1.0], [0.5, 0.0]]),
               np.array([0.1, -0.1])),
-], ids=["sine", "point_to_point", "multisine"])
+    FadeIn(Sine(np.array([0.2, 0.1]), np.array([9.0, 2.0]), np.array([0.0, 0.3]), np.array([0.0, 1.0])), 0.6),
+], ids=["sine", "point_to_point", "multisine", "fade_in"])
 def test_reference_derivatives_are_consistent(ref):
     for t in (0.31, 0.55, 0.87):
         for k in (1, 2, 3):
@@ -55,6 +57,31 @@ def test_multisine_is_the_sum_of_its_sines():
         for k in range(4):
             expect = terms[0](t)[k] + terms[1](t)[k] + (np.array([0.1, -0.1]) if k == 0 else 0.0)
             assert np.allclose(multi(t)[k], expect, rtol=1e-14, atol=1e-14)
+
+
+def test_fade_in_starts_at_rest_and_becomes_the_sines():
+    """w(t) (sines - offset) + offset: at rest at the offset at t = 0 (no jump in q_d .. q⃛_d), the
+    sines themselves from the end of the ramp on, and half the wave at mid-ramp (septic s(1/2) = 1/2)."""
+    sines = Sine(np.array([0.2, 0.1]), np.array([9.0, 2.0]), np.array([0.05, 0.3]), np.array([0.4, 1.0]))
+    fade = FadeIn(sines, 0.5)
+    np.testing.assert_array_equal(fade(0.0)[0], [0.05, 0.3])
+    assert all(np.all(fade(0.0)[k] == 0) for k in (1, 2, 3))
+    for t in (0.5, 0.8, 2.3):
+        for k in range(4):
+            np.testing.assert_allclose(fade(t)[k], sines(t)[k], rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(fade(0.25)[0] - sines.offset, 0.5 * (sines(0.25)[0] - sines.offset), rtol=1e-13)
+    # Continuity of the derivatives the laws use across both ends of the ramp.
+    for t in (0.0, 0.5):
+        for k in range(4):
+            np.testing.assert_allclose(fade(t + 1e-9)[k], fade(max(t - 1e-9, 0.0))[k], atol=1e-5)
+
+
+def test_scenario_fade_in_key_makes_a_fade_in(tmp_path):
+    from types import SimpleNamespace as NS
+
+    sine = NS(type="sine", amplitude=0.2, omega=3.0, offset=0.1, phase=0.0, fade_in=0.4)
+    assert isinstance(from_section(sine, 2, np.zeros(2)), FadeIn)
+    assert isinstance(from_section(NS(**{**vars(sine), "fade_in": 0.0}), 2, np.zeros(2)), MultiSine)
 
 
 def _table(path, rows, header=None):

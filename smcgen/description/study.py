@@ -63,6 +63,9 @@ class SineRef(Frozen):
     omega: PerJointPositive = Field(description="angular frequency [rad/s]")
     offset: PerJointReal = Field(0.0, description="offset [rad or m]")
     phase: PerJointReal = Field(0.0, description="phase [rad]")
+    fade_in: NonNegative = Field(
+        0.0, description="the sines grow from 0 to full amplitude over this time (septic ramp) [s]"
+    )
 
 
 class StepRef(Frozen):
@@ -100,6 +103,9 @@ class MultiSineRef(Frozen):
     type: Literal["multisine"] = Field(description="reference kind")
     terms: list[SineTerm] = Field(min_length=1, description="the sines that add up")
     offset: PerJointReal = Field(0.0, description="offset [rad or m]")
+    fade_in: NonNegative = Field(
+        0.0, description="the sines grow from 0 to full amplitude over this time (septic ramp) [s]"
+    )
 
 
 class FileRef(Frozen):

@@ -4,6 +4,7 @@ A reference is a callable t -> (q_d, qd_d, qdd_d, qddd_d), each (n,): what the r
 simulator, the batch simulator and the vector runner sample at t_k. One definition each of
 
 - :class:`MultiSine`: offset + Σ_i a_i sin(ω_i t + φ_i) per joint (:class:`Sine`: one term);
+- :class:`FadeIn`: a multi-sine whose waves grow from zero along a septic ramp;
 - :class:`Step`: a jump from the start position to a target (derivatives zero);
 - :class:`PointToPoint`: a smooth septic move (velocity, acceleration, jerk zero at both ends);
 - :class:`FromFile`: a CSV table, linearly interpolated (see :func:`read_csv`).
@@ -62,6 +63,33 @@ class MultiSine:
         # d^k/dt^k sin(w t + p) = w^k sin(w t + p + k pi/2)
         terms = self.amplitude * self.omega**order * np.sin(self.omega * t + self.phase + order * np.pi / 2)
         return terms.sum(axis=0) + (self.offset if order == 0 else 0.0)
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return tuple(self.derivative(t, k) for k in range(4))  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class FadeIn:
+    """offset + w(t) (sines(t) - offset): the sines grow from nothing to full amplitude over
+    [0, time] along the septic w = s(t/time) (w and its first three derivatives continuous, zero
+    at t = 0), so a start at rest at the offset meets the reference with no jump in any
+    derivative the laws use. sines: a MultiSine (or Sine)."""
+
+    sines: MultiSine
+    time: float
+
+    def derivative(self, t: float, order: int) -> np.ndarray:
+        """d^order q_d / dt^order at t (order 0..3), by Leibniz's rule on w (sines - offset)."""
+        tau = min(max(t / self.time, 0.0), 1.0)
+        inside = 0.0 < t / self.time < 1.0
+        out = self.sines.offset * 1.0 if order == 0 else 0.0
+        coef = _SEPTIC.copy()
+        for j in range(order + 1):
+            w = np.polynomial.polynomial.polyval(tau, coef) / self.time**j if (j == 0 or inside) else 0.0
+            wave = self.sines.derivative(t, order - j) - (self.sines.offset if order == j else 0.0)
+            out = out + math.comb(order, j) * w * wave
+            coef = np.polynomial.polynomial.polyder(coef)
+        return np.asarray(out, dtype=float)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return tuple(self.derivative(t, k) for k in range(4))  # type: ignore[return-value]
@@ -186,12 +214,11 @@ def read_csv(path: str | Path, joint_names: Sequence[str]) -> FromFile:
 def from_section(ref: Any, n: int, q0: np.ndarray, joint_names: Sequence[str] = ()) -> Reference:
     """A reference from the robot file's scenario.reference (see docs/robot-format.md)."""
     v = lambda x: np.array(expand(x, n), dtype=float)  # noqa: E731
-    if ref.type == "sine":
-        return Sine(v(ref.amplitude), v(ref.omega), v(ref.offset), v(ref.phase))
-    if ref.type == "multisine":
-        terms = ref.terms
-        return MultiSine(np.array([v(s.amplitude) for s in terms]), np.array([v(s.omega) for s in terms]),
-                         np.array([v(s.phase) for s in terms]), v(ref.offset))
+    if ref.type in ("sine", "multisine"):
+        terms = ref.terms if ref.type == "multisine" else [ref]
+        sines = MultiSine(np.array([v(s.amplitude) for s in terms]), np.array([v(s.omega) for s in terms]),
+                          np.array([v(s.phase) for s in terms]), v(ref.offset))
+        return FadeIn(sines, float(ref.fade_in)) if ref.fade_in > 0 else sines
     if ref.type == "step":
         return Step(q0.copy(), v(ref.target), float(ref.at))
     if ref.type == "point_to_point":
