@@ -9,7 +9,7 @@
 
 from __future__ import annotations
 
-from .bind.runtime import Controller, load_controller
+from .bind.runtime import Controller, Model, load_controller, load_model
 from .description import Robot, load_description
 from .errors import (
     AnalysisError,
@@ -46,6 +46,7 @@ __all__ = [
     "Controller",
     "DescriptionError",
     "LoadedRobot",
+    "Model",
     "Robot",
     "RobotModel",
     "SimulationError",
@@ -54,6 +55,7 @@ __all__ = [
     "build",
     "load",
     "load_controller",
+    "load_model",
     "load_description",
     "simulate",
     "simulate_batch",

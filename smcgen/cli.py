@@ -48,7 +48,20 @@ def build(robot_file: Path, out: Path | None, no_python: bool, precision: str) -
     except SmcgenError as err:
         click.echo(f"error: {err}", err=True)
         sys.exit(2)
-    click.echo(f"built {folder} in {time.perf_counter() - start:.1f} s")
+    note = ""
+    if _model_only(folder):
+        note = " (model only: the file has no controller section, so the folder has the model, plant and binding, no step)"
+    click.echo(f"built {folder} in {time.perf_counter() - start:.1f} s{note}")
+
+
+def _model_only(folder: Path) -> bool:
+    """Whether a built folder is model only (its manifest's controller is null)."""
+    import json
+
+    from . import naming
+
+    manifest = json.loads((Path(folder) / naming.MANIFEST).read_text(encoding="utf-8"))
+    return "controller" in manifest and manifest["controller"] is None
 
 
 def _register_analysis() -> None:

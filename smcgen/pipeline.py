@@ -17,10 +17,10 @@ from .control.observer import ObserverFunctions, build_observer
 from .description import Robot, load_description
 from .description.load import child_path
 from .emit.cexpr import DOUBLE, PRECISIONS, Precision
-from .emit.plan import EmitPlan, make_plan
+from .emit.plan import EmitPlan, ModelPlan, make_model_plan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
-from .errors import BuildError, DescriptionError
+from .errors import AnalysisError, BuildError, DescriptionError
 from .model import massmatrix
 from .model.robot import RobotModel
 
@@ -42,16 +42,27 @@ def input_hash(description: Robot) -> str:
 
 
 class LoadedRobot(RobotModel):
-    """A robot's true model together with its controller's law (symbolic, CasADi)."""
+    """A robot's true model together with its controller's law (symbolic, CasADi).
+
+    A robot file without a controller section is model only: the model, its derivatives and the
+    plant are all there (RobotModel); the law and the observer are not (``model_only``).
+    """
+
+    @property
+    def model_only(self) -> bool:
+        """True when the robot file has no controller section."""
+        return self.description.controller is None
 
     @cached_property
     def control_law(self) -> Law:
+        if self.model_only:
+            raise AnalysisError(f"robot {self.name!r} has no controller section (a model-only robot file): no law")
         return build_law(self.description, self.kinematics)
 
     @cached_property
     def observer(self) -> ObserverFunctions | None:
         """The sliding-mode observer (equations.md §4), when the controller has one."""
-        if self.description.controller.observer is None:
+        if self.model_only or self.description.controller.observer is None:
             return None
         return build_observer(self.description, self.kinematics)
 
@@ -99,7 +110,10 @@ def load(path: str | Path) -> LoadedRobot:
     return robot
 
 
-def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan:
+def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan | ModelPlan:
+    """What to emit: the controller's folder, or a model-only one for a file without a controller."""
+    if robot.model_only:
+        return make_model_plan(robot, input_hash(robot.description), prec)
     return make_plan(robot, robot.control_law, input_hash(robot.description), prec, robot.observer)
 
 
@@ -119,6 +133,8 @@ def build(
 ) -> Path:
     """Generate, write and compile the controller of a robot file into `out`.
 
+    A robot file without a controller section gives a model-only folder: the model functions,
+    the plant and their binding, no step (load it with smcgen.load_model).
     `out` defaults to generated/<name>/. The folder is replaced only when everything
     succeeded; on any error the previous content is left exactly as it was.
     precision: "double", or "float" for targets with a single-precision FPU (every real of

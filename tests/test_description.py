@@ -459,8 +459,8 @@ def test_json_schema_shape() -> None:
     schema = json_schema()
     assert schema["$schema"].endswith("2020-12/schema")
     assert [a["$ref"] for a in schema["anyOf"]] == ["#/$defs/Robot", "#/$defs/UrdfRobot"]
-    assert set(schema["$defs"]["Robot"]["required"]) == {"version", "name", "joints", "controller"}
-    assert set(schema["$defs"]["UrdfRobot"]["required"]) == {"version", "name", "urdf", "controller"}
+    assert set(schema["$defs"]["Robot"]["required"]) == {"version", "name", "joints"}  # controller: model only
+    assert set(schema["$defs"]["UrdfRobot"]["required"]) == {"version", "name", "urdf"}
     assert "lambda" in schema["$defs"]["Controller"]["properties"]
     assert render() == render() and render().endswith("}\n")
     json.loads(render())

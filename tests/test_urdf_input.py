@@ -363,11 +363,13 @@ def test_urdf_names_are_kept_and_c_names_derived(tmp_path: Path) -> None:
 
 def test_messages_name_the_urdf_joint(tmp_path: Path) -> None:
     text = urdf(*ARM).replace('"elbow"', '"elbow.1"')
-    err = error(tmp_path, text, default_limits={"velocity": 5.0}, joints={"shoulder": {"limits": {"acceleration": 9.0}}})
-    assert err.file == str(tmp_path / "robot.yaml") and err.key == "joints['elbow.1'].limits.acceleration"
-    assert err.reason == "required key is missing (after merging the URDF's values)"
     err = error(tmp_path, text, joints={"elbow.1": {"limits": {"velocity": -1}}})
+    assert err.file == str(tmp_path / "robot.yaml")
     assert err.key == "joints['elbow.1'].limits.velocity" and "must be > 0" in err.reason
+    # Accelerations are optional (only smcgen check's gain bound needs them: tests/test_model_only.py).
+    path = files(tmp_path, text, default_limits={"velocity": 5.0}, joints={"shoulder": {"limits": {"acceleration": 9.0}}})
+    robot = load_description(path)
+    assert [j.limits.acceleration for j in robot.joints] == [9.0, None]
 
 
 def test_c_name_collision_names_both(tmp_path: Path) -> None:

@@ -32,9 +32,14 @@ def guarded(fn: Callable[[], Any]) -> Any:
 
 
 def load_robot(path: Path):
+    """The robot of a file that has a controller (the analyses all run one)."""
     from ..pipeline import load
 
-    return guarded(lambda: load(path))
+    robot = guarded(lambda: load(path))
+    if robot.model_only:
+        fail(f"{path}: controller: the file has no controller section (model only); this command runs "
+             "the controller, add one (docs/robot-format.md#controller)")
+    return robot
 
 
 def emit(text: str, out: Path | None) -> None:

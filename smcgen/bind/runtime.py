@@ -1,4 +1,4 @@
-"""Load the compiled binding of a generated folder as a Python controller."""
+"""Load the compiled binding of a generated folder: a Python controller, or a model-only folder's model."""
 
 from __future__ import annotations
 
@@ -142,19 +142,66 @@ def _check_status_bits(module: ModuleType, folder: Path) -> None:
                            "rebuild it with smcgen build")
 
 
-def load_controller(folder: str | Path) -> Controller:
-    """Import the binding of a generated folder, compiling it first if missing or stale."""
-    folder = Path(folder)
+class Model:
+    """The compiled model of a model-only folder: its functions with the robot file's values.
+
+    ``model.M(q)`` (n, n), ``C(q, qd)``, ``G(q)``, ``Fv(qd)``, their time derivatives, ``nle``,
+    ``tau``: the functions of the header, through the same C (manifest "functions" lists them).
+    """
+
+    def __init__(self, module: ModuleType, manifest: dict[str, Any], folder: Path) -> None:
+        self.folder = folder
+        self.module = module
+        self.manifest = manifest
+        self.n: int = manifest["n"]
+        self.joint_names: list[str] = manifest["joint_names"]
+        self.functions: list[str] = list(manifest["functions"])
+
+    def __getattr__(self, name: str) -> Any:
+        if name in self.__dict__.get("functions", ()):
+            return getattr(self.module, name)
+        raise AttributeError(f"no model function {name!r}; the folder has {self.__dict__.get('functions')}")
+
+
+def _manifest(folder: Path) -> dict[str, Any]:
     try:
-        manifest = json.loads((folder / naming.MANIFEST).read_text())
+        return json.loads((folder / naming.MANIFEST).read_text())
     except (OSError, ValueError) as err:
         raise BindingError(f"{folder}: not a generated smcgen folder ({naming.MANIFEST}: {err})") from None
+
+
+def _module(folder: Path, manifest: dict[str, Any]) -> ModuleType:
+    """The folder's extension, compiled first if missing or stale."""
     robot = manifest["robot"]
     if not is_current(folder, robot):
         try:
             compile_folder(folder, robot, python=True)
         except SmcgenError as err:
             raise BindingError(f"{folder}: {err}") from None
-    module = _import(extension_path(folder, robot), manifest["extension_module"])
+    return _import(extension_path(folder, robot), manifest["extension_module"])
+
+
+def _model_only(manifest: dict[str, Any]) -> bool:
+    return "controller" in manifest and manifest["controller"] is None
+
+
+def load_controller(folder: str | Path) -> Controller:
+    """Import the binding of a generated folder, compiling it first if missing or stale."""
+    folder = Path(folder)
+    manifest = _manifest(folder)
+    if _model_only(manifest):
+        raise BindingError(f"{folder}: a model-only folder (its robot file has no controller section): "
+                           "no step; load its model with smcgen.load_model")
+    module = _module(folder, manifest)
     _check_status_bits(module, folder)
     return Controller(module, manifest, folder)
+
+
+def load_model(folder: str | Path) -> Model:
+    """Import the binding of a model-only folder (smcgen build of a file without a controller)."""
+    folder = Path(folder)
+    manifest = _manifest(folder)
+    if not _model_only(manifest):
+        raise BindingError(f"{folder}: a controller's folder, not a model-only one: use smcgen.load_controller "
+                           "(its binding has the same model functions)")
+    return Model(_module(folder, manifest), manifest, folder)

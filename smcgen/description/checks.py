@@ -77,6 +77,13 @@ def check_inertia(inertia: Any) -> Any:
     return inertia
 
 
+def not_null(value: Any) -> Any:
+    """An optional section written as null: an error (leaving the key out is how to omit it)."""
+    if value is None:
+        raise ValueError("expected a mapping of keys (got null); leave the key out for a model-only robot file")
+    return value
+
+
 def _check_len(value: Any, n: int, key: str) -> None:
     """A per-joint list must have one value per joint (a scalar always fits)."""
     if isinstance(value, list) and len(value) != n:
@@ -335,8 +342,10 @@ def check_robot(robot: Any) -> Any:
     _check_tree(robot)
     _check_joint_keys(robot)
     kinds = _actuator_kinds(robot)
-    _check_lengths(robot)
     ctl = robot.controller
+    if ctl is None:  # model only: nothing of a law to check
+        return robot
+    _check_lengths(robot)
     _check_surface(kinds, ctl)
     _check_measured(kinds, ctl)
     _check_nominal(kinds, len(moving(robot)), ctl.nominal)

@@ -12,7 +12,7 @@ from typing import Annotated, Literal, Union
 from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, create_model, field_validator, model_validator
 
 from ..actuators import ActuatorSchema, section_keys
-from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword, not_null
 from .source import Source
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
@@ -70,7 +70,9 @@ class Limits(Frozen):
         None, description="[lower, upper] [rad or m]; required except for continuous joints"
     )
     velocity: Positive = Field(description="|qd| bound [rad/s or m/s]")
-    acceleration: Positive = Field(description="|qdd| bound [rad/s^2 or m/s^2]")
+    acceleration: Positive | None = Field(
+        None, description="|qdd| bound [rad/s^2 or m/s^2]; needed only by smcgen check's gain bound"
+    )
 
     _position = field_validator("position")(_ordered_pair)
 
@@ -234,13 +236,16 @@ class Robot(Frozen):
     joints: list[Joint] = Field(
         min_length=1, description="parents before children; the moving joints' order is the order of q"
     )
-    controller: Controller = Field(description="the sliding-mode controller to generate")
+    controller: Controller | None = Field(
+        None, description="the sliding-mode controller to generate; absent: model only (functions, plant, binding)"
+    )
     # Analysis only (smcgen check/simulate/robustness); they do not change the generated code.
     uncertainty: Uncertainty | None = Field(None, description="bounds on the plant parameters")
     scenario: Scenario | None = Field(None, description="a closed-loop run to simulate")
     requirements: Requirements | None = Field(None, description="what a run must achieve")
 
     _version = field_validator("version", mode="before")(check_version)
+    _controller = field_validator("controller", mode="before")(not_null)
     _check = model_validator(mode="after")(check_robot)
     _study = model_validator(mode="after")(check_study)
     # Set by the loader, kept by merge_fixed: where each joint (name -> key path: 'joints[3]', the
@@ -318,10 +323,13 @@ class UrdfRobot(Frozen):
     joints: dict[str, JointOverride] = Field(
         default_factory=dict, description="per URDF joint name: actuator, friction, limits, armature"
     )
-    controller: Controller = Field(description="the sliding-mode controller to generate")
+    controller: Controller | None = Field(
+        None, description="the sliding-mode controller to generate; absent: model only (functions, plant, binding)"
+    )
     # Analysis only, as in Robot (carried over to the expanded robot).
     uncertainty: Uncertainty | None = Field(None, description="bounds on the plant parameters")
     scenario: Scenario | None = Field(None, description="a closed-loop run to simulate")
     requirements: Requirements | None = Field(None, description="what a run must achieve")
 
     _version = field_validator("version", mode="before")(check_version)
+    _controller = field_validator("controller", mode="before")(not_null)

@@ -17,7 +17,7 @@ from ..control.params import ParamLayout
 from ..errors import BuildError
 from ..version import __version__
 from .cexpr import DOUBLE, CFunction
-from .plan import EmitPlan, ModelFunction, Signal
+from .plan import EmitPlan, ModelFunction, ModelPlan, Signal
 
 LIMIT_FIELDS = ("u_min", "u_max")  # may be infinite; every other parameter must be finite
 PRECISION_DOCS = {
@@ -100,6 +100,30 @@ class CoreContext:
     law: str
     law_locals: int
     cflags: str
+    example: bool  # the folder has the example loop (a controller's)
+    library_doc: str  # what the static library is, for the build files
+
+
+@dataclass(frozen=True)
+class ModelContext:
+    """A model-only folder's files (no controller): header, source, binding and build files."""
+
+    robot: str
+    NAME: str
+    files: naming.Files
+    module: str
+    real: str
+    real_t: str
+    precision_doc: str
+    smcgen_version: str
+    casadi_version: str
+    input_hash: str
+    joint_list: str
+    n: int
+    model: tuple[ModelFunction, ...]
+    cflags: str
+    example: bool
+    library_doc: str
 
 
 @dataclass(frozen=True)
@@ -133,11 +157,12 @@ class PlantContext:
     rest: CFunction
     u_min: str  # the macros of the command limits' offsets
     u_max: str
+    purpose: str  # what the plant is for in this folder (the header's comment)
 
 
 @dataclass(frozen=True)
 class Context:
-    core: CoreContext
+    core: CoreContext | ModelContext
     observer: ObserverContext | None
     plant: PlantContext | None
 
@@ -182,10 +207,9 @@ def _timing(sample_time: float) -> Timing:
     return Timing(int(round(sample_time * 1e9)), max(1, int(round(hz))), rate)
 
 
-def core_context(plan: EmitPlan) -> CoreContext:
-    names = plan.precision.names()
-    params = _fields(plan.params)
-    return CoreContext(
+def _shared(plan: EmitPlan | ModelPlan) -> dict[str, Any]:
+    """The fields a controller's and a model-only folder's contexts have alike."""
+    return dict(
         robot=plan.robot,
         NAME=naming.macro_prefix(plan.robot),
         files=naming.files(plan.robot),
@@ -193,18 +217,28 @@ def core_context(plan: EmitPlan) -> CoreContext:
         real=plan.precision.ctype,
         real_t=naming.symbol(plan.robot, "real_t"),
         precision_doc=PRECISION_DOCS[plan.precision.ctype],
-        zero=names["zero"],
-        fmin=names["fmin"],
-        fmax=names["fmax"],
         smcgen_version=__version__,
         casadi_version=ca.__version__,
         input_hash=plan.input_hash,
+        joint_list=", ".join(plan.joint_names),
+        n=plan.n,
+        model=plan.model,
+        cflags=CORE_CFLAGS,
+    )
+
+
+def core_context(plan: EmitPlan) -> CoreContext:
+    names = plan.precision.names()
+    params = _fields(plan.params)
+    return CoreContext(
+        **_shared(plan),
+        zero=names["zero"],
+        fmin=names["fmin"],
+        fmax=names["fmax"],
         sample_time=repr(plan.sample_time),
         timing=_timing(plan.sample_time),
-        joint_list=", ".join(plan.joint_names),
         relative_degree=plan.relative_degree,
         switching=plan.switching,
-        n=plan.n,
         ny=plan.ny,
         nref=plan.nref,
         np=plan.params.size,
@@ -215,11 +249,15 @@ def core_context(plan: EmitPlan) -> CoreContext:
         finite_params=tuple(f for f in params if f.name not in LIMIT_FIELDS),
         defaults=_defaults(plan),
         status=_status_rows(),
-        model=plan.model,
         law=plan.law.text,
         law_locals=plan.law.locals,
-        cflags=CORE_CFLAGS,
+        example=True,
+        library_doc="The real-time core",
     )
+
+
+def model_context(plan: ModelPlan) -> ModelContext:
+    return ModelContext(**_shared(plan), example=False, library_doc="The model")
 
 
 def observer_context(plan: EmitPlan) -> ObserverContext | None:
@@ -230,10 +268,17 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
                            obs.substep.name, obs.substep.locals)
 
 
-def plant_context(plan: EmitPlan) -> PlantContext | None:
+def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
     pl = plan.plant
     if pl is None:
         return None
+    files = naming.files(plan.robot)
+    if isinstance(plan, ModelPlan):
+        purpose = ("The robot's model with its actuators, for a simulator of your own: this folder has no\n"
+                   " * controller (the robot file has no controller section).")
+    else:
+        purpose = (f"Not part of the real-time controller (the static library is {files.source} alone): the\n"
+                   f" * batch simulator ({files.batch_source}) integrates this model around the controller.")
     return PlantContext(
         nx=pl.nx,
         ny=pl.ny,
@@ -249,8 +294,11 @@ def plant_context(plan: EmitPlan) -> PlantContext | None:
         rest=pl.rest,
         u_min=naming.macro(plan.robot, "plant_u_min"),
         u_max=naming.macro(plan.robot, "plant_u_max"),
+        purpose=purpose,
     )
 
 
-def context(plan: EmitPlan) -> Context:
+def context(plan: EmitPlan | ModelPlan) -> Context:
+    if isinstance(plan, ModelPlan):
+        return Context(model_context(plan), None, plant_context(plan))
     return Context(core_context(plan), observer_context(plan), plant_context(plan))

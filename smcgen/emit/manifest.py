@@ -12,7 +12,7 @@ import casadi as ca
 from .. import naming
 from ..control.params import ParamLayout
 from ..version import __version__
-from .plan import EmitPlan, Signal
+from .plan import EmitPlan, ModelPlan, Signal
 
 
 def _signals(signals: tuple[Signal, ...]) -> list[dict[str, str]]:
@@ -28,11 +28,12 @@ def _params(layout: ParamLayout) -> list[dict[str, Any]]:
     ]
 
 
-def _plant(plan: EmitPlan) -> dict[str, Any] | None:
+def _plant(plan: EmitPlan | ModelPlan) -> dict[str, Any] | None:
     pl = plan.plant
     if pl is None:
         return None
     files = naming.files(plan.robot)
+    sources = [files.plant_source] if isinstance(plan, ModelPlan) else [files.plant_source, files.batch_source]
     return {
         "actuator": pl.actuator,
         "nx": pl.nx,
@@ -45,7 +46,7 @@ def _plant(plan: EmitPlan) -> dict[str, Any] | None:
             k: {"c_name": c.name, "operations": c.operations}
             for k, c in (("rhs", pl.rhs), ("y", pl.y), ("rest", pl.rest))
         },
-        "sources": [files.plant_source, files.batch_source],
+        "sources": sources,
     }
 
 
@@ -91,5 +92,25 @@ def manifest(plan: EmitPlan) -> dict[str, Any]:
     if plan.observer is not None:  # absent otherwise, so full-state manifests are unchanged
         out["observer"] = _observer(plan)
     if plan.warnings:  # likewise: only robots read from a URDF with unphysical links have them
+        out["warnings"] = list(plan.warnings)
+    return out
+
+
+def model_manifest(plan: ModelPlan) -> dict[str, Any]:
+    """The manifest of a model-only folder: "controller" is null (smcgen.load_model reads it)."""
+    out: dict[str, Any] = {
+        "robot": plan.robot,
+        "n": plan.n,
+        "precision": plan.precision.ctype,
+        "joint_names": list(plan.joint_names),
+        "controller": None,
+        "functions": {f.quantity: {"c_name": f.c.name, "operations": f.c.operations, "args": list(f.args)}
+                      for f in plan.model},
+        "extension_module": naming.extension_module(plan.robot),
+        "plant": _plant(plan),
+        "versions": {"smcgen": __version__, "casadi": ca.__version__},
+        "input_hash": plan.input_hash,
+    }
+    if plan.warnings:
         out["warnings"] = list(plan.warnings)
     return out

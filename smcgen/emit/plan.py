@@ -82,6 +82,20 @@ class EmitPlan:
 
 
 @dataclass(frozen=True)
+class ModelPlan:
+    """A model-only folder (the robot file has no controller): model functions, plant, binding."""
+
+    robot: str
+    n: int
+    joint_names: tuple[str, ...]
+    model: tuple[ModelFunction, ...]
+    input_hash: str
+    precision: Precision
+    plant: PlantPlan | None
+    warnings: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
 class ObserverPlan:
     """The observer's part of the C: one sub-step function, looped `substeps` times per sample."""
 
@@ -155,5 +169,20 @@ def make_plan(
         precision=prec,
         plant=make_plant(robot, measured * robot.n),
         observer=_observer_plan(robot, observer, prec) if observer is not None else None,
+        warnings=robot.description.source.warnings if robot.description.source is not None else (),
+    )
+
+
+def make_model_plan(robot: RobotModel, input_hash: str, prec: Precision = DOUBLE) -> ModelPlan:
+    """The plan of a robot file without a controller: its model functions and its plant (whose
+    measurement is the full state of its relative degree)."""
+    return ModelPlan(
+        robot=robot.name,
+        n=robot.n,
+        joint_names=robot.joint_names,
+        model=tuple(_model_function(robot, qn, args, prec) for qn, args, _ in MODEL_FUNCTIONS),
+        input_hash=input_hash,
+        precision=prec,
+        plant=make_plant(robot, robot.plant.y.size1_out(0)),
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
     )

@@ -15,8 +15,8 @@ import jinja2
 
 from .. import naming
 from .context import context
-from .manifest import manifest
-from .plan import EmitPlan
+from .manifest import manifest, model_manifest
+from .plan import EmitPlan, ModelPlan
 
 # (template, output file name pattern of naming.py); the list is data, as in acados' interface.
 TEMPLATES: tuple[tuple[str, str], ...] = (
@@ -34,6 +34,16 @@ PLANT_TEMPLATES: tuple[tuple[str, str], ...] = (
     ("batch.h.j2", naming.BATCH_HEADER),
     ("batch.c.j2", naming.BATCH_SOURCE),
 )
+# A model-only folder (no controller): the model, its binding, the build files and the plant
+# (no batch simulator: it steps a controller).
+MODEL_TEMPLATES: tuple[tuple[str, str], ...] = (
+    ("model_header.h.j2", naming.HEADER),
+    ("model_source.c.j2", naming.SOURCE),
+    ("model_binding.c.j2", naming.BINDING),
+    ("CMakeLists.txt.j2", naming.CMAKE),
+    ("Makefile.j2", naming.MAKEFILE),
+)
+MODEL_PLANT_TEMPLATES = PLANT_TEMPLATES[:2]
 
 
 def template_dir() -> Any:
@@ -58,12 +68,18 @@ def environment() -> jinja2.Environment:
     )
 
 
-def render(plan: EmitPlan) -> dict[str, str]:
+def render(plan: EmitPlan | ModelPlan) -> dict[str, str]:
+    """The files of a controller's folder, or of a model-only one (a ModelPlan)."""
     env = environment()
     variables = context(plan).variables()
-    templates = TEMPLATES + (PLANT_TEMPLATES if plan.plant is not None else ())
+    if isinstance(plan, ModelPlan):
+        templates = MODEL_TEMPLATES + (MODEL_PLANT_TEMPLATES if plan.plant is not None else ())
+        data = model_manifest(plan)
+    else:
+        templates = TEMPLATES + (PLANT_TEMPLATES if plan.plant is not None else ())
+        data = manifest(plan)
     files = {
         naming.file_name(path, plan.robot): env.get_template(tpl).render(variables) for tpl, path in templates
     }
-    files[naming.MANIFEST] = json.dumps(manifest(plan), indent=2, sort_keys=True) + "\n"
+    files[naming.MANIFEST] = json.dumps(data, indent=2, sort_keys=True) + "\n"
     return files

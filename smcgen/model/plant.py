@@ -131,7 +131,9 @@ def plant_layout(robot: Robot) -> ParamLayout:
 def build_plant(robot: Robot, kin: Kinematics) -> Plant:
     """The plant of a robot (fixed joints merged), its parameters symbolic in p."""
     n = len(robot.joints)
-    measured = tuple(robot.controller.measured)
+    # What the controller measures; for a model-only robot the full state of its relative degree.
+    full = ("q", "qd", "qdd")[: actuators.relative_degree(robot)]
+    measured = tuple(robot.controller.measured) if robot.controller is not None else full
     kinds = actuators.kinds_of(robot)
     stateful = [k for k, kind in enumerate(kinds) if kind.state is not None]
     layout = plant_layout(robot)

@@ -253,6 +253,12 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
     varying = [k.name for k in actuators.present(desc) if k.state_dependent_gain]
     if varying:
         return Check(name, "n/a", f"no bound for {', '.join(varying)} actuators yet (state-dependent input gain)")
+    missing = [j.name for j in desc.joints if j.limits.acceleration is None]
+    if missing and motion == "limits":
+        where = "default_limits.acceleration (or joints.<name>.limits.acceleration)" if desc.source is not None \
+            else "limits.acceleration of each joint"
+        return Check(name, "n/a", f"needs |qdd| bounds, which joints {', '.join(missing)} do not give: "
+                                  f"add {where}, or use --motion reference")
     law = robot.control_law
     if law.ny != law.relative_degree * robot.n:  # e.g. measured [q] with an observer
         return Check(name, "n/a", "the law takes an estimated state (observer): bound not computed")

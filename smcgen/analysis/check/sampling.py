@@ -11,7 +11,7 @@ from ...description import Robot
 
 @dataclass(frozen=True)
 class Box:
-    """Per-joint bounds of the motion (n,) each: position range, |qd|, |qdd| limits."""
+    """Per-joint bounds of the motion (n,) each: position range, |qd|, |qdd| limits (NaN: none given)."""
 
     q_lo: np.ndarray
     q_hi: np.ndarray
@@ -25,7 +25,8 @@ class Box:
             q_lo=np.array([l.position[0] for l in lim], dtype=float),
             q_hi=np.array([l.position[1] for l in lim], dtype=float),
             qd_max=np.array([l.velocity for l in lim], dtype=float),
-            qdd_max=np.array([l.acceleration for l in lim], dtype=float),
+            # NaN where a joint gives no |qdd| bound: only the gain bound needs it (it says so).
+            qdd_max=np.array([np.nan if l.acceleration is None else l.acceleration for l in lim], dtype=float),
         )
 
 
