@@ -65,10 +65,11 @@ def _model_only(folder: Path) -> bool:
 
 
 def _register_analysis() -> None:
-    """check, simulate, robustness, equations (smcgen/analysis/commands.py)."""
+    """check, simulate, robustness, equations (smcgen/analysis/commands.py); tune (smcgen/tune/command.py)."""
     from .analysis.commands import COMMANDS
+    from .tune.command import tune
 
-    for command in COMMANDS:
+    for command in (*COMMANDS, tune):
         main.add_command(command)
 
 
