@@ -15835,6 +15835,55 @@ static int hyq_stand_finite(const hyq_stand_real_t v[], int size)
     return 1;
 }
 
+/* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
+static int hyq_stand_params_sum_finite(const hyq_stand_real_t v[])
+{
+    hyq_stand_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYQ_STAND_NP; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYQ_STAND_NP; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hyq_stand_y_sum_finite(const hyq_stand_real_t v[])
+{
+    hyq_stand_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYQ_STAND_NY; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYQ_STAND_NY; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
+static int hyq_stand_ref_sum_finite(const hyq_stand_real_t v[])
+{
+    hyq_stand_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int i;
+    for (i = 0; i + 4 <= HYQ_STAND_NREF; i += 4) {
+        s0 += v[i];
+        s1 += v[i + 1];
+        s2 += v[i + 2];
+        s3 += v[i + 3];
+    }
+    for (; i < HYQ_STAND_NREF; ++i) {
+        s0 += v[i];
+    }
+    return isfinite((s0 + s1) + (s2 + s3));
+}
+
 void hyq_stand_params_default(hyq_stand_params_t *p)
 {
     memcpy(p, hyq_stand_defaults, sizeof(hyq_stand_defaults));
@@ -15842,7 +15891,17 @@ void hyq_stand_params_default(hyq_stand_params_t *p)
 
 int hyq_stand_params_check(const hyq_stand_params_t *p)
 {
+    /* The struct is NP packed reals (asserted above), so the fast test is one sum over them all:
+     * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
+     * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
+     * sum) every field is looked at, as the contract in the header says. */
     int i, ok = 1;
+    if (hyq_stand_params_sum_finite((const hyq_stand_real_t *)(const void *)p)) {
+        for (i = 0; i < HYQ_STAND_N; ++i) {
+            ok &= p->u_min[i] <= p->u_max[i];
+        }
+        return ok;
+    }
     ok = ok && hyq_stand_finite(p->lambda1, 12);
     ok = ok && hyq_stand_finite(p->lambda2, 12);
     ok = ok && hyq_stand_finite(p->F, 12);
@@ -15899,7 +15958,8 @@ int hyq_stand_step(hyq_stand_ctl_t *c, const hyq_stand_real_t y[], const hyq_sta
     if (!hyq_stand_params_check(p)) {
         status |= HYQ_STAND_STATUS_BAD_PARAM;
     }
-    if (!hyq_stand_finite(y, HYQ_STAND_NY) || !hyq_stand_finite(ref, HYQ_STAND_NREF)) {
+    if (!(hyq_stand_y_sum_finite(y) || hyq_stand_finite(y, HYQ_STAND_NY))
+        || !(hyq_stand_ref_sum_finite(ref) || hyq_stand_finite(ref, HYQ_STAND_NREF))) {
         status |= HYQ_STAND_STATUS_BAD_INPUT;
     }
     if (status == HYQ_STAND_STATUS_OK) {

@@ -37,7 +37,7 @@
  *   hyq_stand_observer_Fvdot: 2 scalar temporaries
  *   hyq_stand_observer_nle: 68 scalar temporaries
  *   hyq_stand_observer_tau: 71 scalar temporaries
- *   hyq_stand_observer_observe (in the step): next[36] plus 194 scalar temporaries of hyq_stand_observer_observer_substep; the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
+ *   hyq_stand_observer_observe (in the step): next[36], held[12] plus 51 scalar temporaries of hyq_stand_observer_observer_substep (139 of hyq_stand_observer_observer_model); the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
  */
 #ifndef HYQ_STAND_OBSERVER_H
 #define HYQ_STAND_OBSERVER_H
@@ -140,7 +140,8 @@ typedef double hyq_stand_observer_real_t;
  * xhat[HYQ_STAND_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (1 explicit Euler sub-steps of
- * 0.001 s), then the law is evaluated on xhat. Where the estimate starts: */
+ * 0.001 s), then the law is evaluated on xhat. The model part f4-hat is evaluated once
+ * per sample, at the estimate the period starts from, and held over the sub-steps. Where the estimate starts: */
 #define HYQ_STAND_OBSERVER_NX 36              /* observer state: (q, qd, qdd)-hat */
 #define HYQ_STAND_OBSERVER_OBSERVER_SUBSTEPS 1
 #define HYQ_STAND_OBSERVER_XHAT_FROM_Y 0     /* after reset: the first step takes xhat = (y, 0, 0) */
