@@ -25,6 +25,8 @@ UR5_PNEUMATIC_OBSERVER = EXAMPLES / "ur5_pneumatic_observer.yaml"  # the UR5 wit
 PNEUMATIC_LEG_IMPLICIT = EXAMPLES / "pneumatic_leg_implicit.yaml"
 PNEUMATIC_LEG_SUPER_TWISTING = EXAMPLES / "pneumatic_leg_super_twisting.yaml"
 HYDRAULIC_ARM_SUPER_TWISTING = EXAMPLES / "hydraulic_arm_super_twisting.yaml"
+HYQ_STAND = EXAMPLES / "hyq_stand.yaml"  # HyQ on a stand: 4 rotary and 8 cylinder hydraulic joints (issue 11)
+HYQ_STAND_OBSERVER = EXAMPLES / "hyq_stand_observer.yaml"  # the same with only q measured
 
 # Every shipped example, by robot name: examples/<name>.yaml, checked-in output generated/<name>/
 # (tests/test_build.py checks that both lists are exactly these).
@@ -36,6 +38,7 @@ SHIPPED: dict[str, Path] = {
     "hydraulic_arm_observer": HYDRAULIC_ARM_OBSERVER, "ur5_pneumatic_observer": UR5_PNEUMATIC_OBSERVER,
     "pneumatic_leg_implicit": PNEUMATIC_LEG_IMPLICIT, "pneumatic_leg_super_twisting": PNEUMATIC_LEG_SUPER_TWISTING,
     "hydraulic_arm_super_twisting": HYDRAULIC_ARM_SUPER_TWISTING,
+    "hyq_stand": HYQ_STAND, "hyq_stand_observer": HYQ_STAND_OBSERVER,
 }
 
 
@@ -49,7 +52,7 @@ def _position_only(path: Path) -> bool:
 OBSERVED: dict[str, Path] = {name: path for name, path in SHIPPED.items() if _position_only(path)}
 FULL_STATE: dict[str, Path] = {name: path for name, path in SHIPPED.items() if name not in OBSERVED}
 # The shipped examples read from URDF files.
-URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE}
+URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE, "hyq_stand": HYQ_STAND}
 # The hydraulic planar arms: the leg's closed form applies to their rigid part, and
 # tests/reference/hydraulic.py to their actuators and law (not tests/reference/leg.py's laws).
 HYDRAULIC: dict[str, Path] = {"hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2}
