@@ -116,3 +116,19 @@ def test_remove_deletes_a_key_and_keeps_the_rest() -> None:
     after = text.splitlines()
     assert [ln for ln in before if ln not in after] == ["  phi: 1.0", "  switching: sat"]
     assert yaml.safe_load(text)["controller"]["switching"] == "implicit" and "phi" not in yaml.safe_load(text)["controller"]
+
+
+def test_written_file_has_the_sources_mode(tmp_path: Path) -> None:
+    """mkstemp's private 0600 is not kept: a new file gets the source's mode, a replaced one its own."""
+    import os
+    import stat
+
+    source = tmp_path / "leg.yaml"
+    source.write_text(PNEUMATIC_LEG.read_text(encoding="utf-8"), encoding="utf-8")
+    os.chmod(source, 0o644)
+    out = tmp_path / "tuned.yaml"
+    update_yaml(source, out, {("controller", "K"): [6.0, 6.0]})
+    assert stat.S_IMODE(out.stat().st_mode) == 0o644
+    os.chmod(out, 0o640)
+    update_yaml(source, out, {("controller", "K"): [7.0, 7.0]})
+    assert stat.S_IMODE(out.stat().st_mode) == 0o640

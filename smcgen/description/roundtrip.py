@@ -16,6 +16,7 @@ import copy
 import io
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -222,6 +223,9 @@ def update_yaml(source: Path, out: Path, changes: Mapping[KeyPath, Any]) -> None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text)
+        # mkstemp makes the file private (0600): give it the mode of the file it replaces, else
+        # that of the source (a tuned copy of a file is as readable as the file).
+        os.chmod(tmp, stat.S_IMODE((out if out.exists() else Path(source)).stat().st_mode))
         os.replace(tmp, out)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
