@@ -31,6 +31,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "axis_two_values.yaml": ("joints[0].axis", "expected 3 values (got 2)"),
     "position_three_values.yaml": ("joints[1].limits.position", "expected 2 values (got 3)"),
     "per_joint_wrong_length.yaml": ("controller.F", "has 3 values but the robot has 2 joints"),
+    "max_chattering_three_values.yaml": ("requirements.max_chattering", "has 3 values but the robot has 2 joints"),
     "scale_wrong_length.yaml": ("controller.nominal.scale.J", "has 3 values but the robot has 2 joints"),
     "negative_mass.yaml": ("joints[0].body.mass", "must be > 0 (got -1.5)"),
     "zero_mass.yaml": ("joints[1].body.mass", "must be > 0 (got 0)"),
