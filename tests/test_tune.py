@@ -353,3 +353,18 @@ def test_switching_to_implicit_drops_phi_and_super_twisting_needs_its_gains(tmp_
     smcgen.load(out)  # a valid robot file (the implicit law refuses a phi)
     proc = _invoke("tune", str(_lax(tmp_path)), "--out", str(out), "--switching", "super_twisting")
     _one_error_line(proc, "--switching super_twisting starts from the file's gains, and it has no k1 and k2 (or L)")
+
+
+def test_ctrl_c_during_the_validation_is_an_interruption(tmp_path, builds, monkeypatch):
+    from smcgen.tune import command
+
+    def interrupting(total):
+        def show(k):
+            raise KeyboardInterrupt
+        return show
+
+    monkeypatch.setattr(command, "_validation_line", interrupting)
+    out = tmp_path / "tuned.yaml"
+    proc = _cli(tmp_path, builds, _lax(tmp_path), "--out", str(out), "--budget", "2e", "--save-partial")
+    assert proc.returncode == 130 and "best gains found so far" in proc.stderr, proc.stderr
+    assert yaml.safe_load(out.read_text())["controller"]["K"]

@@ -116,10 +116,15 @@ def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, vali
     work.mkdir(parents=True, exist_ok=True)
     click.echo(f"building into {work}", err=True)
     start = time.perf_counter()
-    outcome = guarded(lambda: run_tune(
-        robot_file, work, samples, parsed, seed, scheduler, workers, switching, validation, float(np.log(factor)),
-        radius_margin, target, progress=_progress_line(), validation_progress=_validation_line(2 * validation),
-        controller=controller, duration=duration, after=after, vertex_share=vertex_share))
+    try:
+        outcome = guarded(lambda: run_tune(
+            robot_file, work, samples, parsed, seed, scheduler, workers, switching, validation,
+            float(np.log(factor)), radius_margin, target, progress=_progress_line(),
+            validation_progress=_validation_line(2 * validation), controller=controller, duration=duration,
+            after=after, vertex_share=vertex_share))
+    except KeyboardInterrupt:  # before the search started (the build): nothing to save
+        click.echo("\ninterrupted before the search: nothing written", err=True)
+        sys.exit(130)
     click.echo("", err=True)
     found = outcome.search
     gains = "; ".join(f"{k[-1]} {v}" for k, v in outcome.changes.items())

@@ -147,9 +147,13 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
             return Outcome(found, None, changes, target)
         vseed = seed + VALIDATION_SEED_OFFSET
         checks = []
-        for values in (space.start_values(), found.best_values):
-            res = objective.campaign(values, validation_samples, vseed, validation_progress)
-            checks.append(Validation(values, res, space.feasible(values)[1]))
+        try:
+            for values in (space.start_values(), found.best_values):
+                res = objective.campaign(values, validation_samples, vseed, validation_progress)
+                checks.append(Validation(values, res, space.feasible(values)[1]))
+        except KeyboardInterrupt:  # Ctrl-C during the validation: as during the search
+            found.interrupted, found.stop = True, "interrupted during the validation"
+            return Outcome(found, None, changes, target)
         from ..actuators import kind_of
 
         req = robot.description.requirements
