@@ -2,9 +2,10 @@
 
 The gains are found generically: every run-time parameter field of the law
 (smcgen.control.params) that is also a key of the file's `controller` section and that the law's
-outputs (the command, or a state it carries: super-twisting's w) actually depend on (checked on the CasADi law: the `sign` law never reads `phi`). So
-Λ1, Λ2 (or Λ), F, K, φ today, and any gain a new switching law adds to the layout and the section
-(super-twisting k1, k2, implicit ones) without a change here. The observer's gains (a section of
+outputs (the command, or a state it carries: super-twisting's w) actually depend on, checked on
+the CasADi law (the `sign` and `implicit` laws never read `phi`). So Λ1, Λ2 (or Λ), F, K, φ for
+sat, k1, k2 for super-twisting, and any gain a new law adds to the layout and the section, without
+a change here. The observer's gains (a section of
 their own) and the command range u_min, u_max (the hardware's) are not tuned.
 
 A candidate is z (d,), one entry per gain entry: gain = file value × exp(z), z in
