@@ -39,7 +39,13 @@ def effective_feedback(description: Any) -> np.ndarray:
     F = np.array(expand(ctl.F, n))
     if ctl.switching != "sat":
         return F
-    return F + np.array(expand(ctl.K, n)) / np.array(expand(ctl.phi, n))
+    return feedback_of("sat", F, np.array(expand(ctl.K, n)), np.array(expand(ctl.phi, n)))
+
+
+def feedback_of(switching: str, F: np.ndarray, K: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """F_eff (n,) of given gains (n,) each: F + K/φ for the sat law, F for the others (sign,
+    super-twisting; implicit has no explicit gain at all) (also what smcgen tune constrains)."""
+    return F + K / phi if switching == "sat" else F
 
 
 def sampled_loop_radius(M: np.ndarray, sample_time: float, gain_ratio: np.ndarray, f_eff: np.ndarray) -> float:
