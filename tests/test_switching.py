@@ -50,7 +50,7 @@ def brute_force_surface(M: np.ndarray, s: np.ndarray, F: np.ndarray, K: np.ndarr
 
 def numpy_solver(M, s, F, K, Ts, sweeps):
     """The documented solver written again: sweeps of coordinate descent from 0, then the
-    active-set step on the signs found, kept when it lowers the objective."""
+    active-set step on the signs found, kept when it satisfies the optimality conditions."""
     n = len(s)
     W, b, x = M + np.diag(Ts * F), M @ s, np.zeros(n)
     for _ in range(sweeps):
@@ -62,11 +62,9 @@ def numpy_solver(M, s, F, K, Ts, sweeps):
     y = np.zeros(n)
     if act.any():
         y[act] = np.linalg.solve(W[np.ix_(act, act)], b[act] - Ts * K[act] * sig[act])
-
-    def f(v):
-        return 0.5 * v @ W @ v - v @ b + Ts * K @ np.abs(v)
-
-    return y if f(y) < f(x) else x
+    r = b - W @ y
+    ok = np.all(y[act] * sig[act] > 0) and np.all(np.abs(r[~act]) <= Ts * K[~act])
+    return y if ok else x
 
 
 def casadi_surface(M, s, F, K, Ts, sweeps, diagonal):

@@ -40,7 +40,7 @@ def soft_threshold(x: ca.SX, a: ca.SX) -> ca.SX:
 def implicit_surface(
     m_hat: ca.SX, s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int, diagonal: bool
 ) -> ca.SX:
-    """s~ (n,): the minimiser of f(x) = 1/2 x' W x - x' M-hat s + T_s sum_j K_j |x_j|, W = M-hat + T_s F.
+    """s~ (n,): the minimiser of 1/2 x' W x - x' M-hat s + T_s sum_j K_j |x_j|, W = M-hat + T_s F.
 
     m_hat: (n,) the diagonal when `diagonal`, else (n, n) symmetric positive definite.
     Diagonal: s~_j = S(m_j s_j, T_s K_j) / W_jj exactly. Full: `sweeps` Gauss-Seidel sweeps of
@@ -48,33 +48,38 @@ def implicit_surface(
     W being SPD, and near the surface x = 0 is the answer), then one active-set step: with the
     signs sigma the sweeps found, the optimality conditions on the active set are linear,
     W_AA x_A = b_A - T_s K_A sigma_A, solved exactly (a masked LDL^T factorisation); the step
-    is taken when it lowers f, so it is exact once the sweeps have the signs right and never
-    worse than the sweeps alone. Fixed cost: sweeps n^2 + n^3/6 multiply-adds.
+    is taken when it satisfies the optimality conditions (then it is the exact minimiser), so it
+    is exact once the sweeps have the signs right, and the sweeps' result stands otherwise.
+    Fixed cost: sweeps n^2 + n^3/6 + n^2 multiply-adds.
     """
     n = s.shape[0]
     if diagonal:
         return soft_threshold(m_hat * s, Ts * K) / (m_hat + Ts * F)
     W = m_hat + ca.diag(Ts * F)
     b = ca.mtimes(m_hat, s)
+    inv = [1 / W[j, j] for j in range(n)]  # one division per joint, not one per sweep
     x = [ca.SX(0) for _ in range(n)]
     for _ in range(sweeps):
         for j in range(n):
             r = b[j] - sum((W[j, i] * x[i] for i in range(n) if i != j), ca.SX(0))
-            x[j] = soft_threshold(r, Ts * K[j]) / W[j, j]
+            x[j] = soft_threshold(r, Ts * K[j]) * inv[j]
     cd = ca.vertcat(*x)
     sigma = ca.sign(cd)
     active = sigma * sigma  # 1 on the active set, 0 off it
-    # D W D + (I - D), D = diag(active): SPD, so LDL^T needs no pivoting.
+    # D W D + (I - D), D = diag(active): SPD, so LDL^T needs no pivoting (it reads the lower triangle).
     A = ca.SX(n, n)
     for i in range(n):
-        for j in range(n):
-            A[i, j] = active[i] * active[j] * W[i, j] + (1 - active[i]) * (1.0 if i == j else 0.0)
+        A[i, i] = active[i] * W[i, i] + (1 - active[i])
+        for j in range(i):
+            A[i, j] = active[i] * active[j] * W[i, j]
     newton = spd_solve(A, active * (b - Ts * K * sigma))
-
-    def f(v: ca.SX) -> ca.SX:
-        return 0.5 * ca.dot(v, ca.mtimes(W, v)) - ca.dot(v, b) + Ts * ca.dot(K, ca.fabs(v))
-
-    return ca.if_else(f(newton) < f(cd), newton, cd)
+    # Taken only when it satisfies the optimality conditions, i.e. is the exact minimiser: the
+    # signs it was solved with on the active set, |b_j - (W s~)_j| <= T_s K_j off it.
+    r = b - ca.mtimes(W, newton)
+    ok = ca.SX(1)
+    for j in range(n):
+        ok = ok * ca.if_else(active[j] > 0, newton[j] * sigma[j] > 0, ca.fabs(r[j]) <= Ts * K[j])
+    return ca.if_else(ok > 0, newton, cd)
 
 
 def implicit_feedback(
