@@ -350,3 +350,18 @@ def test_perturbation_rate_does_not_depend_on_the_difference_step(builds):
     b = perturbation_rate(model, Sine(0.2, np.pi), 4.0, 64, np.random.default_rng(3), h=1e-3)
     np.testing.assert_allclose(a, b, rtol=1e-2)
     assert np.all(a > 0)
+
+
+@pytest.mark.parametrize("name", ["pneumatic_leg_implicit", "pneumatic_leg_super_twisting"])
+def test_batch_simulator_runs_the_new_laws(builds, name):
+    """The batch simulator (generated C plant, RK4) follows the reference integrator with the new
+    laws, w included (it lives in the C struct each run resets)."""
+    from smcgen.sim import Sine, simulate, simulate_batch
+    from smcgen.sim.batch import DEFAULT_SUBSTEPS
+
+    model, ctl = builds.model(name), builds.controller(name)
+    ctl.init()
+    traj = simulate(model, ctl, Sine(0.2, np.pi), 0.5)
+    res = simulate_batch(ctl, Sine(0.2, np.pi), 0.5, runs=2, substeps=DEFAULT_SUBSTEPS, record=("q", "u"))
+    assert np.max(np.abs(res.q - traj.q[None])) <= 1e-6
+    assert np.max(np.abs(res.u - traj.u[None])) <= 1e-6
