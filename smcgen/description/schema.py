@@ -12,7 +12,9 @@ from typing import Annotated, Literal, Union
 from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, create_model, field_validator, model_validator
 
 from ..actuators import ActuatorSchema, section_keys
-from .checks import SWEEPS_DEFAULT, check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .checks import (
+    SWEEPS_DEFAULT, check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword,
+)
 from .source import Source
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
