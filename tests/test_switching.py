@@ -365,3 +365,26 @@ def test_batch_simulator_runs_the_new_laws(builds, name):
     res = simulate_batch(ctl, Sine(0.2, np.pi), 0.5, runs=2, substeps=DEFAULT_SUBSTEPS, record=("q", "u"))
     assert np.max(np.abs(res.q - traj.q[None])) <= 1e-6
     assert np.max(np.abs(res.u - traj.u[None])) <= 1e-6
+
+
+@pytest.mark.parametrize("name", ST_ROBOTS[:3])
+def test_w_stays_finite_under_fuzzed_inputs(builds, name):
+    """Random, huge (+-1e300), NaN and Inf signals and gains: w stays finite (an update that is not
+    finite is never stored) and the command finite and within its limits."""
+    ctl = builds.controller(name)
+    ctl.init()
+    rng = np.random.default_rng(14)
+    defaults = ctl.params.as_dict()
+    specials = np.array([np.nan, np.inf, -np.inf, 1e300, -1e300, 0.0])
+    for k in range(3000):
+        y, r = rng.uniform(-0.5, 0.5, ctl.ny), rng.uniform(-0.5, 0.5, ctl.nref)
+        if k % 3 == 0:
+            y[rng.integers(ctl.ny)] = rng.choice(specials)
+        if k % 7 == 0:
+            ctl.params.k2 = np.full(ctl.n, rng.choice([1e300, 1e-300, 400.0]))
+        if k % 11 == 0:
+            ctl.params.k2 = defaults["k2"]
+        u = ctl.step(y, r)
+        assert np.all(np.isfinite(ctl.w)), (k, ctl.w)
+        assert np.all(np.isfinite(u)) and np.all(u >= ctl.params.u_min) and np.all(u <= ctl.params.u_max)
+    ctl.init()
