@@ -388,3 +388,24 @@ def test_w_stays_finite_under_fuzzed_inputs(builds, name):
         assert np.all(np.isfinite(ctl.w)), (k, ctl.w)
         assert np.all(np.isfinite(u)) and np.all(u >= ctl.params.u_min) and np.all(u <= ctl.params.u_max)
     ctl.init()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["pneumatic_leg_implicit", "pneumatic_leg_super_twisting"])
+def test_robustness_and_simulate_run_the_new_laws(builds, tmp_path, name):
+    """smcgen robustness (the batch simulator over the uncertainty) and smcgen simulate (with
+    chattering.png) on the new laws' examples, their own controllers given."""
+    import json
+
+    from analysis_helpers import smcgen_cli
+
+    folder = str(builds.controller(name).folder)
+    path = str(builds.path(name))
+    proc = smcgen_cli("robustness", path, "--samples", "4", "--duration", "1.5", "--after", "1.0", "--seed", "2",
+                      "--controller", folder, "--json", "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
+    rep = json.loads(proc.stdout)
+    assert rep["samples"] == 4 and rep["success_rate"] == 1.0
+    proc = smcgen_cli("simulate", path, "--out", str(tmp_path / "sim"), "--duration", "1.2", "--controller", folder)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "sim" / "chattering.png").stat().st_size > 10_000
