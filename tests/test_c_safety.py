@@ -129,11 +129,13 @@ def test_block_sums_that_overflow_or_cancel_are_looked_at_closely(ctl):
     rng = np.random.default_rng(6)
     big = 1e308 if ctl.precision == "double" else 3e38
     defaults = ctl.params.as_dict()
-    ctl.params.K = np.full(ctl.n, big)  # the parameter sum overflows; every entry is finite
+    gain = "K" if "K" in defaults else "k2"  # super-twisting has no K
+    setattr(ctl.params, gain, np.full(ctl.n, big))  # the parameter sum overflows; every entry is finite
     ctl.params.F = np.full(ctl.n, big)
     u = ctl.step(*ordinary(ctl, rng))
     assert not ctl.status & STATUS_BAD_PARAM and within(ctl, u)
-    ctl.params.K, ctl.params.F = defaults["K"], defaults["F"]
+    setattr(ctl.params, gain, defaults[gain])
+    ctl.params.F = defaults["F"]
     for which in ("y", "ref"):
         y, ref = ordinary(ctl, rng)
         (y if which == "y" else ref)[:2] = big  # the signal's sum overflows
@@ -143,11 +145,12 @@ def test_block_sums_that_overflow_or_cancel_are_looked_at_closely(ctl):
         u = ctl.step(y, ref)
         assert ctl.status & STATUS_BAD_INPUT and within(ctl, u), which
     held = ctl.step(*ordinary(ctl, rng)).copy()
-    ctl.params.K = np.full(ctl.n, np.inf)
+    setattr(ctl.params, gain, np.full(ctl.n, np.inf))
     ctl.params.F = np.full(ctl.n, -np.inf)
     u = ctl.step(*ordinary(ctl, rng))
     assert ctl.status & STATUS_BAD_PARAM and np.array_equal(u, held)
-    ctl.params.K, ctl.params.F = defaults["K"], defaults["F"]
+    setattr(ctl.params, gain, defaults[gain])
+    ctl.params.F = defaults["F"]
 
 
 def test_inverted_limits_are_bad_params_and_open_limits_are_allowed(ctl):

@@ -50,7 +50,7 @@ def brute_force_surface(M: np.ndarray, s: np.ndarray, F: np.ndarray, K: np.ndarr
 
 def numpy_solver(M, s, F, K, Ts, sweeps):
     """The documented solver written again: sweeps of coordinate descent from 0, then the
-    active-set step on the signs found, kept when it lowers the objective."""
+    active-set step on the signs found, kept when it satisfies the optimality conditions."""
     n = len(s)
     W, b, x = M + np.diag(Ts * F), M @ s, np.zeros(n)
     for _ in range(sweeps):
@@ -62,11 +62,9 @@ def numpy_solver(M, s, F, K, Ts, sweeps):
     y = np.zeros(n)
     if act.any():
         y[act] = np.linalg.solve(W[np.ix_(act, act)], b[act] - Ts * K[act] * sig[act])
-
-    def f(v):
-        return 0.5 * v @ W @ v - v @ b + Ts * K @ np.abs(v)
-
-    return y if f(y) < f(x) else x
+    r = b - W @ y
+    ok = np.all(y[act] * sig[act] > 0) and np.all(np.abs(r[~act]) <= Ts * K[~act])
+    return y if ok else x
 
 
 def casadi_surface(M, s, F, K, Ts, sweeps, diagonal):
@@ -352,3 +350,62 @@ def test_perturbation_rate_does_not_depend_on_the_difference_step(builds):
     b = perturbation_rate(model, Sine(0.2, np.pi), 4.0, 64, np.random.default_rng(3), h=1e-3)
     np.testing.assert_allclose(a, b, rtol=1e-2)
     assert np.all(a > 0)
+
+
+@pytest.mark.parametrize("name", ["pneumatic_leg_implicit", "pneumatic_leg_super_twisting"])
+def test_batch_simulator_runs_the_new_laws(builds, name):
+    """The batch simulator (generated C plant, RK4) follows the reference integrator with the new
+    laws, w included (it lives in the C struct each run resets)."""
+    from smcgen.sim import Sine, simulate, simulate_batch
+    from smcgen.sim.batch import DEFAULT_SUBSTEPS
+
+    model, ctl = builds.model(name), builds.controller(name)
+    ctl.init()
+    traj = simulate(model, ctl, Sine(0.2, np.pi), 0.5)
+    res = simulate_batch(ctl, Sine(0.2, np.pi), 0.5, runs=2, substeps=DEFAULT_SUBSTEPS, record=("q", "u"))
+    assert np.max(np.abs(res.q - traj.q[None])) <= 1e-6
+    assert np.max(np.abs(res.u - traj.u[None])) <= 1e-6
+
+
+@pytest.mark.parametrize("name", ST_ROBOTS[:3])
+def test_w_stays_finite_under_fuzzed_inputs(builds, name):
+    """Random, huge (+-1e300), NaN and Inf signals and gains: w stays finite (an update that is not
+    finite is never stored) and the command finite and within its limits."""
+    ctl = builds.controller(name)
+    ctl.init()
+    rng = np.random.default_rng(14)
+    defaults = ctl.params.as_dict()
+    specials = np.array([np.nan, np.inf, -np.inf, 1e300, -1e300, 0.0])
+    for k in range(3000):
+        y, r = rng.uniform(-0.5, 0.5, ctl.ny), rng.uniform(-0.5, 0.5, ctl.nref)
+        if k % 3 == 0:
+            y[rng.integers(ctl.ny)] = rng.choice(specials)
+        if k % 7 == 0:
+            ctl.params.k2 = np.full(ctl.n, rng.choice([1e300, 1e-300, 400.0]))
+        if k % 11 == 0:
+            ctl.params.k2 = defaults["k2"]
+        u = ctl.step(y, r)
+        assert np.all(np.isfinite(ctl.w)), (k, ctl.w)
+        assert np.all(np.isfinite(u)) and np.all(u >= ctl.params.u_min) and np.all(u <= ctl.params.u_max)
+    ctl.init()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["pneumatic_leg_implicit", "pneumatic_leg_super_twisting"])
+def test_robustness_and_simulate_run_the_new_laws(builds, tmp_path, name):
+    """smcgen robustness (the batch simulator over the uncertainty) and smcgen simulate (with
+    chattering.png) on the new laws' examples, their own controllers given."""
+    import json
+
+    from analysis_helpers import smcgen_cli
+
+    folder = str(builds.controller(name).folder)
+    path = str(builds.path(name))
+    proc = smcgen_cli("robustness", path, "--samples", "4", "--duration", "1.5", "--after", "1.0", "--seed", "2",
+                      "--controller", folder, "--json", "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
+    rep = json.loads(proc.stdout)
+    assert rep["samples"] == 4 and rep["success_rate"] == 1.0
+    proc = smcgen_cli("simulate", path, "--out", str(tmp_path / "sim"), "--duration", "1.2", "--controller", folder)
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "sim" / "chattering.png").stat().st_size > 10_000
