@@ -16,6 +16,7 @@ import copy
 import io
 import math
 import os
+import stat
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -30,6 +31,16 @@ from ..errors import DescriptionError
 from .load import child_path
 
 KeyPath = tuple[str | int, ...]
+
+
+class _Remove:
+    """The value that removes a mapping key (smcgen tune: a key the new switching law refuses)."""
+
+    def __repr__(self) -> str:
+        return "REMOVE"
+
+
+REMOVE = _Remove()
 
 
 def _yaml(text: str) -> YAML:
@@ -148,7 +159,8 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
 
     changes: key path (tuple of mapping keys and sequence indices, e.g.
     ("controller", "gains", "K")) to the new value. Missing mappings on the way are created;
-    a missing sequence index, or a path through a scalar, is an error.
+    a missing sequence index, or a path through a scalar, is an error. The value REMOVE removes the
+    key (nothing happens when it is not there).
     Raises DescriptionError naming the file and the key path.
     """
     name = str(source)
@@ -189,6 +201,10 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
         if isinstance(node, CommentedMap) and isinstance(last, int):
             raise DescriptionError(name, where, "is a mapping, not a list")
         sharing.before_write(node, last)
+        if value is REMOVE:
+            if isinstance(node, CommentedMap) and last in node:
+                del node[last]
+            continue
         _assign(node, last, _plain(value))
     stream = io.StringIO()
     yaml.dump(data, stream)
@@ -207,6 +223,9 @@ def update_yaml(source: Path, out: Path, changes: Mapping[KeyPath, Any]) -> None
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as handle:
             handle.write(text)
+        # mkstemp makes the file private (0600): give it the mode of the file it replaces, else
+        # that of the source (a tuned copy of a file is as readable as the file).
+        os.chmod(tmp, stat.S_IMODE((out if out.exists() else Path(source)).stat().st_mode))
         os.replace(tmp, out)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -11,10 +11,14 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING, Callable
 
 import click
 
 from ..analysis.commands import ROBOT, OneLineCommand, fail, guarded
+
+if TYPE_CHECKING:
+    from .search import Progress
 
 
 def default_work(name: str) -> Path:
@@ -24,9 +28,9 @@ def default_work(name: str) -> Path:
     return Path(tempfile.gettempdir()) / "smcgen-tune" / name
 
 
-def _progress_line():
+def _progress_line() -> Callable[[Progress], None]:
     """A callback printing one self-overwriting progress line on stderr."""
-    def show(p) -> None:
+    def show(p: Progress) -> None:
         b = p.best
         click.echo(f"\rtune: {p.evaluations} evaluations ({p.rejected} rejected), best {b.value:.4g} "
                    f"(success {100 * b.success_rate:.1f} %, worst error {b.worst:.3g} of the bound), "
@@ -35,7 +39,7 @@ def _progress_line():
     return show
 
 
-def _validation_line(total: int):
+def _validation_line(total: int) -> Callable[[int], None]:
     done = [0]
 
     def show(k: int) -> None:
@@ -99,21 +103,28 @@ def tune(robot_file: Path, out: Path, samples: int, budget: str, seed: int, vali
     from ..description.roundtrip import update_yaml
     from ..analysis.robustness.executors import connect
     from .report import figure, text_report
+    from .run import check_inputs
     from .run import tune as run_tune
     from .search import Budget
 
     parsed = guarded(lambda: Budget.parse(budget))
     desc = guarded(lambda: load_description(robot_file))
+    guarded(lambda: check_inputs(desc, robot_file, switching))
     if scheduler:
         guarded(lambda: connect(scheduler, timeout=connect_timeout).close())
     work = work or default_work(desc.name)
     work.mkdir(parents=True, exist_ok=True)
     click.echo(f"building into {work}", err=True)
     start = time.perf_counter()
-    outcome = guarded(lambda: run_tune(
-        robot_file, work, samples, parsed, seed, scheduler, workers, switching, validation, float(np.log(factor)),
-        radius_margin, target, progress=_progress_line(), validation_progress=_validation_line(2 * validation),
-        controller=controller, duration=duration, after=after, vertex_share=vertex_share))
+    try:
+        outcome = guarded(lambda: run_tune(
+            robot_file, work, samples, parsed, seed, scheduler, workers, switching, validation,
+            float(np.log(factor)), radius_margin, target, progress=_progress_line(),
+            validation_progress=_validation_line(2 * validation), controller=controller, duration=duration,
+            after=after, vertex_share=vertex_share))
+    except KeyboardInterrupt:  # before the search started (the build): nothing to save
+        click.echo("\ninterrupted before the search: nothing written", err=True)
+        sys.exit(130)
     click.echo("", err=True)
     found = outcome.search
     gains = "; ".join(f"{k[-1]} {v}" for k, v in outcome.changes.items())

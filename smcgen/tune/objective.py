@@ -33,6 +33,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Any, Callable
 
 import numpy as np
 
@@ -84,7 +85,7 @@ def combine(success_rate: float, worst: float, chattering: float, samples: int) 
 class Objective:
     """Candidate gains -> Score, by a campaign of `samples` runs with seed `seed` (the same for all)."""
 
-    robot: object
+    robot: Any  # smcgen.pipeline.LoadedRobot
     spec: CampaignSpec
     space: Space
     samples: int
@@ -95,7 +96,6 @@ class Objective:
     evaluations: int = 0  # campaigns run
     rejected: int = 0  # candidates outside the constraints (not simulated)
     sim_seconds: float = 0.0  # wall time inside the campaigns
-    fixed: dict[str, np.ndarray] = field(default_factory=dict)  # gains not tuned (the file's)
     vertex_share: float = 0.25  # of the search's plants at vertices of the box
     target: float = 1.0  # the success rate sought: the worst error is taken at this quantile
     factors: list[dict[str, np.ndarray]] = field(default_factory=list)  # the search's plants (set below)
@@ -115,7 +115,8 @@ class Objective:
             desc, self.seed, self.samples - corners)
 
     def campaign(self, values: dict[str, np.ndarray], samples: int | None = None, seed: int | None = None,
-                 progress=None, factors: list[dict[str, np.ndarray]] | None = None) -> CampaignResult:
+                 progress: Callable[[int], None] | None = None,
+                 factors: list[dict[str, np.ndarray]] | None = None) -> CampaignResult:
         """A campaign of the spec's runs with these gains: the given plants (factors), else `samples`
         fresh draws of `seed` (the validation), else the search's plants."""
         start = time.perf_counter()
@@ -141,7 +142,7 @@ class Objective:
         return self.chatter_ref
 
     def score(self, values: dict[str, np.ndarray]) -> Score:
-        ok, rho = self.space.feasible(values, self.fixed)
+        ok, rho = self.space.feasible(values)
         if not ok:
             self.rejected += 1
             excess = rho - self.space.radius_max if np.isfinite(rho) else 1e6

@@ -2,25 +2,28 @@
 
 The gains are found generically: every run-time parameter field of the law
 (smcgen.control.params) that is also a key of the file's `controller` section and that the law's
-command actually depends on (checked on the CasADi law: the `sign` law never reads `phi`). So
-Λ1, Λ2 (or Λ), F, K, φ today, and any gain a new switching law adds to the layout and the section
-(super-twisting k1, k2, implicit ones) without a change here. The observer's gains (a section of
+outputs (the command, or a state it carries: super-twisting's w) actually depend on, checked on
+the CasADi law (the `sign` and `implicit` laws never read `phi`). So Λ1, Λ2 (or Λ), F, K, φ for
+sat, k1, k2 for super-twisting, and any gain a new law adds to the layout and the section, without
+a change here. The observer's gains (a section of
 their own) and the command range u_min, u_max (the hardware's) are not tuned.
 
 A candidate is z (d,), one entry per gain entry: gain = file value × exp(z), z in
 [−ln range, ln range]. Log space keeps every gain positive, which with diagonal gains is also
 what makes the surface Hurwitz (s = ë + Λ1 ė + Λ2 e: p² + λ1 p + λ2 per joint; s = ė + Λ e: p + λ).
-The sampled-loop condition of equations.md §3.3 is the constraint: max over sampled q of
-ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, with F_eff = F + K/φ for the sat law and F for the sign law.
+The sampled-loop condition of equations.md §3.3 is the constraint for the explicit laws: max over
+sampled q of ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, F_eff as smcgen check takes it (F + K/φ for
+the sat law, F for sign and super-twisting); the implicit law has none (§6.1).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, feedback_of
+from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, effective_feedback
 from ..analysis.check.sampling import Box, configurations
 from ..description.types import expand
 from ..errors import AnalysisError
@@ -54,8 +57,8 @@ def law_gains(robot) -> list[Gain]:
     for fld in law.layout.fields:
         if fld.name not in keys or getattr(ctl, keys[fld.name]) is None:
             continue
-        if fn.sparsity_jac(fn.index_in(fld.name), fn.index_out("u_raw")).nnz() == 0:
-            continue  # the law never reads it (e.g. phi under the sign law)
+        if all(fn.sparsity_jac(fn.index_in(fld.name), k).nnz() == 0 for k in range(fn.n_out())):
+            continue  # the law never reads it (phi under the sign law); any output counts (k2 moves w)
         out.append(Gain(fld.name, fld.name, np.array(expand(getattr(ctl, keys[fld.name]), n), dtype=float)))
     return out
 
@@ -67,7 +70,7 @@ class Space:
     gains: tuple[Gain, ...]
     log_range: float  # z in [-log_range, log_range]
     radius_max: float  # the §3.3 limit with margin
-    switching: str
+    description: Any  # the robot description (its law and the gains not tuned)
     sample_time: float
     gain_ratio: np.ndarray  # (n,) Φ
     minv: np.ndarray  # (count, n, n) M(q)⁻¹ at the sampled q
@@ -98,29 +101,32 @@ class Space:
         """z (d,) of given gains (the inverse of values)."""
         return np.concatenate([np.log(np.asarray(values[g.name], dtype=float) / g.start) for g in self.gains])
 
-    def radius(self, values: dict[str, np.ndarray], fallback: dict[str, np.ndarray] | None = None) -> float:
-        """max over the sampled q of ρ(T_s M⁻¹ Φ F_eff) (§3.3) for these gains.
-
-        Gains not tuned (not in values) come from `fallback` (the file's)."""
-        every = {k: np.asarray(v, dtype=float) for k, v in {**(fallback or {}), **values}.items()}
-        f_eff = feedback_of(self.switching, every["F"], every.get("K"), every.get("phi"))
+    def radius(self, values: dict[str, np.ndarray]) -> float:
+        """max over the sampled q of ρ(T_s M⁻¹ Φ F_eff) (§3.3) for these gains, F_eff as smcgen check
+        takes it for the file's law (loop.effective_feedback); gains not in values are the file's."""
+        ctl = self.description.controller
+        keys = controller_keys(ctl)
+        update = {keys[k]: [float(x) for x in np.atleast_1d(v)] for k, v in values.items()}
+        desc = self.description.model_copy(update={"controller": ctl.model_copy(update=update)})
+        f_eff = effective_feedback(desc)
         a = self.sample_time * self.minv * (self.gain_ratio * f_eff)[None, None, :]
         return float(np.max(np.abs(np.linalg.eigvals(a))))
 
-    def feasible(self, values: dict[str, np.ndarray], fallback: dict[str, np.ndarray]) -> tuple[bool, float]:
-        """(within the constraints, radius): gains positive and finite, radius ≤ radius_max."""
+    @property
+    def explicit(self) -> bool:
+        """Whether the §3.3 condition applies: not to the implicit law (smcgen check says n/a: F s
+        and the switching term are taken at the next sample of the nominal prediction, §6.1)."""
+        return self.description.controller.switching != "implicit"
+
+    def feasible(self, values: dict[str, np.ndarray]) -> tuple[bool, float]:
+        """(within the constraints, radius): gains positive and finite, radius ≤ radius_max (explicit
+        laws; the radius is nan for the implicit law)."""
         if not all(np.all(np.isfinite(v) & (v > 0)) for v in values.values()):
             return False, float("inf")
-        rho = self.radius(values, fallback)
+        if not self.explicit:
+            return True, float("nan")
+        rho = self.radius(values)
         return rho <= self.radius_max, rho
-
-
-def file_gains(robot) -> dict[str, np.ndarray]:
-    """Every gain field of the law's layout that the controller section sets (name -> (n,))."""
-    ctl = robot.description.controller
-    keys = controller_keys(ctl)
-    return {f.name: np.array(expand(getattr(ctl, keys[f.name]), robot.n), dtype=float)
-            for f in robot.control_law.layout.fields if f.name in keys and getattr(ctl, keys[f.name]) is not None}
 
 
 def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.25, seed: int = 0) -> Space:
@@ -143,5 +149,5 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
     n = robot.n
     masses = masses.reshape(n, q.shape[0], n).transpose(1, 0, 2)
     return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * RADIUS_LIMIT,
-                 switching=desc.controller.switching, sample_time=float(desc.controller.sample_time),
+                 description=desc, sample_time=float(desc.controller.sample_time),
                  gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(masses))
