@@ -75,8 +75,8 @@ scenario:
     amplitude: [0.1, 0.3, 0.35, 0.1, 0.3, 0.35, 0.1, 0.3, 0.35, 0.1, 0.3, 0.35]
     omega: 9.42477796076938
     offset: [-0.2, 0.4, -1.2, -0.2, 0.4, -1.2, -0.2, -0.4, 1.2, -0.2, -0.4, 1.2]
-    phase: [0, 0, -1.5707963267948966, 3.141592653589793, 3.141592653589793, 1.5707963267948966,
-            3.141592653589793, 3.141592653589793, 1.5707963267948966, 0, 0, -1.5707963267948966]
+    # Per joint [rad]: LF and RH legs 0 (their knees -pi/2), RF and LH legs pi (knees pi/2).
+    phase: [0, 0, -1.5707963267948966, 3.141592653589793, 3.141592653589793, 1.5707963267948966, 3.141592653589793, 3.141592653589793, 1.5707963267948966, 0, 0, -1.5707963267948966]
     fade_in: 0.5
 # The robustness campaign (smcgen robustness, docs/hyq.md): the plant's parameters drawn
 # uniformly within these relative bounds around the file's values.

@@ -87,6 +87,14 @@ def test_what_needs_a_controller_refuses(leg):
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "controller" in proc.stderr, proc.stderr
 
 
+def test_tune_refuses_a_model_only_file(leg):
+    from smcgen.tune.run import tune
+
+    path, _, folder = leg
+    with pytest.raises(smcgen.AnalysisError, match="no controller section"):
+        tune(path, folder / "tune")
+
+
 def test_the_folder_and_its_binding(leg):
     _, model, folder = leg
     files = naming.files("leg_model")

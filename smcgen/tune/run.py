@@ -47,6 +47,9 @@ class Outcome:
 
 
 def _needs(desc, robot_file: Path) -> None:
+    if desc.controller is None:
+        raise AnalysisError(f"{robot_file}: controller: the file has no controller section (model only); tune "
+                            "designs a controller's gains, add one (docs/robot-format.md#controller)")
     if desc.requirements is None:
         raise AnalysisError(f"{robot_file}: requirements: missing; tune needs what the gains must achieve "
                             "(a 'requirements' section)")
