@@ -48,6 +48,9 @@ class Outcome:
 
 def check_inputs(desc: Any, robot_file: Path, switching: str | None = None) -> None:
     """AnalysisError unless the file has what tune needs and the law asked for exists."""
+    if desc.controller is None:
+        raise AnalysisError(f"{robot_file}: controller: the file has no controller section (model only); tune "
+                            "designs a controller's gains, add one (docs/robot-format.md#controller)")
     if desc.requirements is None:
         raise AnalysisError(f"{robot_file}: requirements: missing; tune needs what the gains must achieve "
                             "(a 'requirements' section)")
