@@ -59,7 +59,16 @@ def _register_analysis() -> None:
         main.add_command(command)
 
 
+def _register_identify() -> None:
+    """identify, excite (smcgen/identify/commands.py)."""
+    from .identify.commands import COMMANDS
+
+    for command in COMMANDS:
+        main.add_command(command)
+
+
 _register_analysis()
+_register_identify()
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -49,3 +49,15 @@ class ReferenceFileError(SmcgenError):
     def __init__(self, file: str, where: str, reason: str) -> None:
         self.file, self.where, self.reason = file, where, reason
         super().__init__(f"{file}: {where}: {reason}" if where else f"{file}: {reason}")
+
+
+class LogError(SmcgenError):
+    """A measurement log is wrong or does not support what was asked: which file, where (row, column), why."""
+
+    def __init__(self, file: str, where: str, reason: str) -> None:
+        self.file, self.where, self.reason = file, where, reason
+        super().__init__(f"{file}: {where}: {reason}" if where else f"{file}: {reason}")
+
+
+class IdentificationError(SmcgenError):
+    """Identification cannot give what was asked (rank deficient data, an unobservable scale)."""

@@ -9,6 +9,9 @@ A kind owns everything that depends on it, so that no other code asks which kind
 - the plant (smcgen.model.plant): its actuator state (name, unit, tolerance scale of the
   reference integrator), its physical parameters (the plant's run-time layout), the torque
   from the state, the state's rate and the rest state that balances gravity;
+- identification (smcgen.identify, equations.md §7): the torque a log gives, the actuator
+  equation linear in the kind's unknowns theta (:meth:`ActuatorKind.ident_rows`), and the
+  physical values theta stands for;
 - the law (smcgen.control): the relative degree, the command (name, range key, unit), the
   nominal run-time parameters with their scale keys, and the third-order pieces of equations.md
   §2.4: the diagonals of B and E and the input gain, full or constant.
@@ -106,6 +109,10 @@ class ActuatorKind:
     # gain is 1 (direct torque) or depends on the state (then state_dependent_gain).
     gain_parameter: ClassVar[str | None] = None
     state_dependent_gain: ClassVar[bool] = False
+    # Identification unknowns theta of the actuator equation, in the order of ident_rows' columns
+    # (empty: the kind has nothing to identify), and the physical parameters they give.
+    ident_theta: ClassVar[tuple[str, ...]] = ()
+    ident_physical_names: ClassVar[tuple[str, ...]] = ()
     # Whether load_problem says anything (the check then needs the gravity torque over a grid).
     checks_load: ClassVar[bool] = False
     plant_doc: ClassVar[str]  # the plant's equations, one C comment line (or two, joined by "\n * ")
@@ -178,3 +185,26 @@ class ActuatorKind:
     def lever_arm(self, joint: Any, q: np.ndarray) -> np.ndarray | None:
         """The actuator's moment arm over positions q (N,), when its gain depends on it; else None."""
         return None
+
+    # ----------------------------------------------------------------- identification (equations.md §7)
+
+    def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
+        """The joint torque (N,) a log gives: from the logged actuator state a (N,), None when not
+        logged, and the command u (N,); None when the log does not determine it."""
+        return None
+
+    def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """The actuator state (N, ...) that gives torque tau (N, ...) at q (N,): linear in tau."""
+        raise NotImplementedError
+
+    def ident_rows(self, joint: Any, q: np.ndarray, qd: np.ndarray, a: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Phi (N, k) with Phi theta = d a / dt, the actuator equation linear in theta (k = len(ident_theta))."""
+        raise NotImplementedError
+
+    def ident_prior(self, joint: Any) -> np.ndarray:
+        """theta (k,) at the robot file's values."""
+        raise NotImplementedError
+
+    def ident_physical(self, joint: Any, theta: np.ndarray) -> dict[str, float]:
+        """The physical parameters (ident_physical_names, actuator keys of the robot file) theta gives."""
+        raise NotImplementedError

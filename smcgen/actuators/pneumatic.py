@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
+import numpy as np
+
 from pydantic import Field
 
 from ..description.types import Frozen, Positive, Range
@@ -60,6 +62,8 @@ class Pneumatic(ActuatorKind):
     plant_doc = "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd."
     rest_doc = ", the actuator torque balancing gravity (tau = G(q0))"
     format_doc = FORMAT_DOC
+    ident_theta = ("J", "B", "E")
+    ident_physical_names = ("J", "B", "E")
 
     def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:
         return a
@@ -78,6 +82,24 @@ class Pneumatic(ActuatorKind):
 
     def constant_input_gain(self, joint: Any, nom: Values) -> Any:
         return nom.J
+
+    # Identification: tau_dot = J i - B tau - E qd is linear in (J, B, E) given tau (equations.md §7).
+
+    def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
+        return a
+
+    def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        return tau
+
+    def ident_rows(self, joint: Any, q: np.ndarray, qd: np.ndarray, a: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return np.column_stack([u, -a, -qd])
+
+    def ident_prior(self, joint: Any) -> np.ndarray:
+        act = joint.actuator
+        return np.array([act.J, act.B, act.E], dtype=float)
+
+    def ident_physical(self, joint: Any, theta: np.ndarray) -> dict[str, float]:
+        return {"J": float(theta[0]), "B": float(theta[1]), "E": float(theta[2])}
 
 
 KIND = Pneumatic()

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
+import numpy as np
+
 from pydantic import Field
 
 from ..description.types import Frozen, Range
@@ -37,6 +39,9 @@ class Torque(ActuatorKind):
     format_doc = FORMAT_DOC
 
     def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:
+        return u
+
+    def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
         return u
 
 

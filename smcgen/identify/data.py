@@ -1,0 +1,85 @@
+"""One log made ready for the fit: filtered signals, the filtered regressor, torques and actuator states.
+
+See filter.py for the filter. Per joint the torque comes from the log when it determines it
+(a ``tau[j]`` column, or the kind's own: a direct-torque command, a hydraulic pressure), else it is
+the rigid-body model's (unknown) Y pi; the actuator state likewise (ActuatorKind.ident_*).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import actuators
+from ..description.log import Log
+from ..errors import LogError
+from .filter import derivative, edge, lowpass
+from .regressor import Regressor
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A log's signals after filtering, edges dropped (N samples, n joints, P parameters).
+
+    q, qd, u (N, n); Y (N, n, P) the filtered regressor; tau (N, n) the filtered logged torque
+    (NaN columns where the log does not give it); a, a_dot (N, n) the filtered actuator state and
+    its rate (NaN where not logged); dt the sample time.
+    """
+
+    path: str
+    dt: float
+    q: np.ndarray
+    qd: np.ndarray
+    u: np.ndarray
+    Y: np.ndarray
+    tau: np.ndarray
+    a: np.ndarray
+    a_dot: np.ndarray
+
+    def torque_known(self, j: int) -> bool:
+        return not np.isnan(self.tau[0, j])
+
+    def state_known(self, j: int) -> bool:
+        return not np.isnan(self.a[0, j])
+
+
+def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: float) -> Prepared:
+    """Filter one log; raise LogError when it is shorter than a period of the lowest excited frequency."""
+    names = [j.name for j in robot.joints]
+    period = 1.0 / base_frequency
+    if log.duration < period:
+        raise LogError(log.path, "", f"{log.duration:.4g} s long: shorter than one period ({period:.4g} s) of the "
+                       f"lowest excited frequency {base_frequency:g} Hz (--base-frequency)")
+    dt = log.sample_time
+    q_raw, u = log.get("q", names), log.get("u", names)
+    if log.has("qd", names) and log.has("qdd", names):
+        q, qd, qdd = q_raw, log.get("qd", names), log.get("qdd", names)  # consistent as logged: used as they are
+    else:
+        q = lowpass(q_raw, dt, cutoff)
+        qd = lowpass(log.get("qd", names), dt, cutoff) if log.has("qd", names) else derivative(q, dt)
+        qdd = derivative(qd, dt)
+    y = lowpass(reg.evaluate(q, qd, qdd), dt, cutoff)
+    n = len(names)
+    nan = np.full(len(log.t), np.nan)
+    tau, a = np.empty((len(log.t), n)), np.empty((len(log.t), n))
+    for k, (kind, joint) in enumerate(zip(actuators.kinds_of(robot), robot.joints)):
+        state = None
+        if kind.state is not None and f"{kind.state.name}[{joint.name}]" in log.columns:
+            state = log.columns[f"{kind.state.name}[{joint.name}]"]
+        if f"tau[{joint.name}]" in log.columns:
+            torque = log.columns[f"tau[{joint.name}]"]
+        else:
+            torque = kind.ident_torque(joint, q_raw[:, k], state, u[:, k])
+        tau[:, k] = nan if torque is None else torque
+        if state is None and torque is not None and kind.ident_theta:
+            state = kind.ident_state(joint, q_raw[:, k], torque)  # a logged torque gives the state
+        a[:, k] = nan if state is None else state
+    tau = np.where(np.isnan(tau), np.nan, lowpass(np.nan_to_num(tau), dt, cutoff))
+    a_f = np.where(np.isnan(a), np.nan, lowpass(np.nan_to_num(a), dt, cutoff))
+    a_dot = derivative(a_f, dt)
+    u_f = lowpass(u, dt, cutoff)
+    cut = slice(edge(dt, cutoff), len(log.t) - edge(dt, cutoff))
+    if cut.stop - cut.start < 10:
+        raise LogError(log.path, "", f"{len(log.t)} samples: too short for the filter at {cutoff:g} Hz")
+    return Prepared(log.path, dt, q[cut], qd[cut], u_f[cut], y[cut], tau[cut], a_f[cut], a_dot[cut])

@@ -1,0 +1,342 @@
+"""Equation-error fit: weighted least squares over the logs, standard deviations, identifiability.
+
+Unknowns: the base parameters beta of the rigid body's free columns (groups "rigid": inertial
+parameters and armature, "friction": viscous and Coulomb; the others are held at the file's
+values), and per joint the actuator unknowns theta of its kind (group "actuators", minus
+``--known`` ones). Equations per sample and joint (equations.md §7):
+
+- rigid body, where the log gives the torque: tau = Y_b beta + Y_known pi_known;
+- actuator: Phi(q, qd, a, u) theta = a_dot, with the state a logged, or, where the log gives
+  no torque, a = the kind's state of the rigid model's torque Y_b beta + ..., so that beta and
+  theta are fitted together (a separable nonlinear least-squares problem, SciPy's trf).
+
+Each block (equation, joint) is weighted by 1 / its residual RMS from a first pass; the
+covariance is s² (Aᵀ A)⁻¹ of the weighted problem, times CORRELATION = fs / (2 f_c): the filter
+leaves about 2 f_c independent samples per second, not fs. A parameter is "not identifiable"
+when its interval ± K_SIGMA sigma contains zero; a rank-deficient log (columns the data do not
+excite) is an error naming the parameters.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .. import actuators
+from ..errors import IdentificationError
+from .data import Prepared
+from .regressor import INERTIAL, RANK_TOL, Base, base_of
+
+K_SIGMA = 3.0  # the interval is ± 3 sigma
+GROUPS = ("rigid", "friction", "actuators")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """One identified quantity: a base parameter or an actuator parameter of one joint."""
+
+    name: str
+    prior: float
+    value: float
+    sigma: float
+    identifiable: bool
+    joint: str | None = None  # actuator parameters: the joint and its robot-file key
+    key: str | None = None
+
+    @property
+    def change(self) -> float:
+        """Relative change from the prior, % (nan for a zero prior)."""
+        return 100.0 * (self.value - self.prior) / abs(self.prior) if self.prior else float("nan")
+
+
+@dataclass
+class Fit:
+    """What the fit gives: base parameters (free columns `free` of pi), actuator thetas, estimates."""
+
+    free: np.ndarray
+    base: Base | None
+    beta: np.ndarray
+    beta_cov: np.ndarray
+    beta_names: list[str]
+    theta: dict[int, np.ndarray]
+    theta_cov: dict[int, np.ndarray]
+    estimates: list[Estimate] = field(default_factory=list)
+    condition: float = float("nan")
+    correlation: float = 1.0
+
+
+def free_columns(names: list[str], n: int, groups: set[str]) -> np.ndarray:
+    """Indices of pi that the groups free: rigid -> the 10 inertial per body and armature, friction -> viscous, coulomb."""
+    out = []
+    for i, name in enumerate(names):
+        what = name.split(".")[-1]
+        if (what in INERTIAL or what == "armature") and "rigid" in groups:
+            out.append(i)
+        elif what in ("viscous", "coulomb") and "friction" in groups:
+            out.append(i)
+    return np.array(out, dtype=int)
+
+
+def held(kind, i: int, known: set[str]) -> bool:
+    """Whether theta entry i of a kind is held at the file's value: --known names it or the
+    physical parameter it mostly sets (ident_physical_names[i]; for hydraulic joints the lumped
+    4 beta0/V_t term is held, e.g. --known bulk_modulus holds 4 beta0 A_2/V_t)."""
+    return kind.ident_theta[i] in known or kind.ident_physical_names[i] in known
+
+
+def _not_excited(a: np.ndarray) -> np.ndarray:
+    """Columns of a (rows, k) that the others (or nothing) explain: QR with pivoting on unit-norm columns."""
+    if a.shape[1] == 0:
+        return np.array([], dtype=int)
+    b = base_of(a)
+    return b.dependent
+
+
+class _Problem:
+    """The stacked equations of all logs as functions of x = (beta, theta of each unknown joint)."""
+
+    def __init__(self, robot, data: list[Prepared], pi0: np.ndarray, free: np.ndarray, base: Base | None,
+                 groups: set[str], known: set[str]) -> None:
+        self.robot, self.data = robot, data
+        self.kinds = actuators.kinds_of(robot)
+        n = len(robot.joints)
+        known_cols = np.setdiff1d(np.arange(len(pi0)), free)
+        self.r = base.rank if base is not None else 0
+        ind = free[base.independent] if base is not None else np.array([], dtype=int)
+        self.yb = [d.Y[:, :, ind] for d in data]  # (N, n, r)
+        self.c = [d.Y[:, :, known_cols] @ pi0[known_cols] for d in data]  # (N, n) the held part
+        self.theta_prior = {j: self.kinds[j].ident_prior(robot.joints[j]) for j in range(n) if self.kinds[j].ident_theta}
+        self.theta_free = {}
+        if "actuators" in groups:
+            for j in self.theta_prior:
+                self.theta_free[j] = np.array([i for i in range(len(self.kinds[j].ident_theta))
+                                               if not held(self.kinds[j], i, known)], dtype=int)
+        # Blocks: ("rigid", j) where a log gives torque; ("actuator", j) where theta is unknown or the torque is not given.
+        self.rigid = [j for j in range(n) if all(d.torque_known(j) for d in data)]
+        self.actuator = [j for j in self.theta_prior if (self.theta_free.get(j, np.array([])).size
+                                                          or not all(d.torque_known(j) for d in data))]
+        missing = [robot.joints[j].name for j in range(n) if j not in self.rigid and j not in self.actuator]
+        if missing:
+            raise IdentificationError(f"the logs give neither the torque nor an actuator equation for joint(s) {', '.join(missing)}")
+        self.coupled = any(not d.state_known(j) for d in data for j in self.actuator)
+        self.offsets: dict[int, slice] = {}
+        at = self.r
+        for j in self.actuator:
+            k = self.theta_free.get(j, np.array([])).size
+            self.offsets[j] = slice(at, at + k)
+            at += k
+        self.size = at
+        self.weights = {("rigid", j): 1.0 for j in self.rigid} | {("actuator", j): 1.0 for j in self.actuator}
+        # Per log and actuator joint whose state is not logged: a = A beta + a0, a_dot = Ad beta + ad0 (linear in beta).
+        self.state_lin: list[dict[int, tuple[np.ndarray, ...]]] = []
+        from .filter import derivative
+        for d, yb, c in zip(data, self.yb, self.c):
+            lin = {}
+            for j in self.actuator:
+                if not d.state_known(j):
+                    kind, joint = self.kinds[j], robot.joints[j]
+                    a_m = kind.ident_state(joint, d.q[:, j], yb[:, j, :])
+                    a_0 = kind.ident_state(joint, d.q[:, j], c[:, j])
+                    lin[j] = (a_m, a_0, derivative(a_m, d.dt), derivative(a_0, d.dt))
+            self.state_lin.append(lin)
+
+    def theta_of(self, x: np.ndarray, j: int) -> np.ndarray:
+        th = self.theta_prior[j].copy()
+        if j in self.offsets:
+            th[self.theta_free[j]] = x[self.offsets[j]]
+        return th
+
+    def x0(self, beta0: np.ndarray) -> np.ndarray:
+        x = np.zeros(self.size)
+        x[: self.r] = beta0
+        for j, sl in self.offsets.items():
+            x[sl] = self.theta_prior[j][self.theta_free[j]]
+        return x
+
+    def blocks(self, x: np.ndarray) -> dict[tuple[str, int], np.ndarray]:
+        """Unweighted residuals by block, all logs stacked."""
+        beta = x[: self.r]
+        out: dict[tuple[str, int], list[np.ndarray]] = {key: [] for key in self.weights}
+        for d, yb, c, lin in zip(self.data, self.yb, self.c, self.state_lin):
+            for j in self.rigid:
+                out[("rigid", j)].append(yb[:, j, :] @ beta + c[:, j] - d.tau[:, j])
+            for j in self.actuator:
+                kind, joint = self.kinds[j], self.robot.joints[j]
+                if j in lin:
+                    a_m, a_0, ad_m, ad_0 = lin[j]
+                    a, a_dot = a_m @ beta + a_0, ad_m @ beta + ad_0
+                else:
+                    a, a_dot = d.a[:, j], d.a_dot[:, j]
+                phi = kind.ident_rows(joint, d.q[:, j], d.qd[:, j], a, d.u[:, j])
+                out[("actuator", j)].append(phi @ self.theta_of(x, j) - a_dot)
+        return {key: np.concatenate(v) for key, v in out.items()}
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        return np.concatenate([self.weights[key] * r for key, r in self.blocks(x).items()])
+
+    def reweight(self, x: np.ndarray) -> None:
+        for key, r in self.blocks(x).items():
+            rms = float(np.sqrt(np.mean(r**2)))
+            self.weights[key] = 1.0 / rms if rms > 0 else 1.0
+
+
+def _rows(yb: list[np.ndarray], most: int = 20000) -> np.ndarray:
+    """The base regressor of all logs as rows (samples x joints, r), every k-th sample so that
+    at most about `most` rows remain: rank and condition number need no more."""
+    total = sum(y.shape[0] * y.shape[1] for y in yb)
+    step = max(1, total // most)
+    return np.concatenate([y[::step].reshape(-1, y.shape[2]) for y in yb])
+
+
+def _linear_solve(a: np.ndarray, y: np.ndarray) -> np.ndarray:
+    x, *_ = np.linalg.lstsq(a, y, rcond=None)
+    return x
+
+
+def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], known: set[str],
+        base_stack: np.ndarray, cutoff: float) -> Fit:
+    """The equation-error estimate (module docstring); base_stack: the regressor over random states (rows, P)."""
+    n = len(robot.joints)
+    free = free_columns(reg.names, n, groups)
+    base = base_of(base_stack[:, free]) if free.size else None
+    prob = _Problem(robot, data, pi0, free, base, groups, known)
+    beta_names = base.names([reg.names[i] for i in free]) if base is not None else []
+    if base is not None:
+        motion = _rows(prob.yb)
+        lost = _not_excited(motion)
+        if lost.size:
+            raise IdentificationError(
+                f"the logs do not excite {lost.size} of the {prob.r} base parameters (rank tolerance {RANK_TOL:g}): "
+                + "; ".join(beta_names[i] for i in lost[:6]) + ("; ..." if lost.size > 6 else "")
+                + " — use a richer excitation (smcgen excite) or hold those groups at the file's values (--groups)")
+    for j in prob.actuator:
+        cols = prob.theta_free.get(j, np.array([], dtype=int))
+        logged = [d for d in data if d.state_known(j)]
+        if cols.size and logged:
+            lost = _not_excited(np.concatenate([robot_rows(prob, d, j) for d in logged])[:, cols])
+            if lost.size:
+                names = [prob.kinds[j].ident_physical_names[cols[i]] for i in lost]
+                raise IdentificationError(f"the logs do not excite {', '.join(names)} of joint {robot.joints[j].name!r} "
+                                          "(its column is a combination of the others); hold it with --known")
+    beta0 = base.of(pi0[free]) if base is not None else np.zeros(0)
+    x0 = prob.x0(beta0)
+    if prob.coupled:
+        zero = prob.blocks(np.zeros(prob.size))
+        at_prior = prob.blocks(x0)
+        if all(np.max(np.abs(zero[k])) <= 1e-12 * max(np.max(np.abs(at_prior[k])), 1e-300) for k in zero):
+            raise IdentificationError(
+                "only q and u are logged and nothing is known: the rigid-body parameters, friction and the actuator "
+                "gains share one unobservable scale (equations.md §7): all of them times any factor fit the logs "
+                "equally well, so no value would be anything but invented; fix the scale with --known J (a known "
+                "actuator gain), a logged torque tau[joint] or pressure P[joint], or a second log with a payload of "
+                "known mass at a known place")
+    x = x0
+    scale = np.maximum(np.abs(x0), 1e-9 * max(np.abs(x0).max(initial=1.0), 1.0))
+    for _ in range(2):  # a first pass sets the weights, the second is the estimate
+        prob.reweight(x)
+        if prob.coupled:
+            sol = least_squares(prob.residual, x, x_scale=scale, method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+            x = sol.x
+        else:
+            x = _separate(prob, x)
+    prob.reweight(x)
+    jac = _jacobian(prob, x) if prob.coupled else _linear_jacobian(prob)
+    res = prob.residual(x)
+    dof = max(res.size - x.size, 1)
+    s2 = float(res @ res) / dof
+    correlation = max(1.0, 1.0 / (2.0 * cutoff * data[0].dt))
+    cov = s2 * correlation * np.linalg.pinv(jac.T @ jac)
+    out = Fit(free, base, x[: prob.r], cov[: prob.r, : prob.r], beta_names, {}, {}, correlation=correlation)
+    if base is not None:
+        yb = _rows(prob.yb)
+        norms = np.linalg.norm(yb, axis=0)
+        out.condition = float(np.linalg.cond(yb / np.where(norms > 0, norms, 1.0)))
+        sig = np.sqrt(np.maximum(np.diag(out.beta_cov), 0.0))
+        for i, name in enumerate(beta_names):
+            out.estimates.append(Estimate(name, float(beta0[i]), float(out.beta[i]), float(sig[i]),
+                                          abs(out.beta[i]) > K_SIGMA * sig[i]))
+    for j in prob.actuator:
+        th = prob.theta_of(x, j)
+        tcov = np.zeros((th.size, th.size))
+        if j in prob.offsets:
+            sl, cols = prob.offsets[j], prob.theta_free[j]
+            tcov[np.ix_(cols, cols)] = cov[sl, sl]
+        out.theta[j], out.theta_cov[j] = th, tcov
+        out.estimates += _physical(prob.kinds[j], robot.joints[j], prob.theta_prior[j], th, tcov, known)
+    return out
+
+
+def robot_rows(prob: _Problem, d: Prepared, j: int) -> np.ndarray:
+    """Phi of joint j on one log whose state is logged."""
+    return prob.kinds[j].ident_rows(prob.robot.joints[j], d.q[:, j], d.qd[:, j], d.a[:, j], d.u[:, j])
+
+
+def _separate(prob: _Problem, x: np.ndarray) -> np.ndarray:
+    """The uncoupled problem: one weighted linear least squares for beta, one per actuator joint."""
+    x = x.copy()
+    if prob.r:
+        rows, rhs = [], []
+        for d, yb, c in zip(prob.data, prob.yb, prob.c):
+            for j in prob.rigid:
+                w = prob.weights[("rigid", j)]
+                rows.append(w * yb[:, j, :])
+                rhs.append(w * (d.tau[:, j] - c[:, j]))
+        if rows:
+            x[: prob.r] = _linear_solve(np.concatenate(rows), np.concatenate(rhs))
+    for j, sl in prob.offsets.items():
+        cols = prob.theta_free[j]
+        th = prob.theta_prior[j]
+        fixed = np.setdiff1d(np.arange(th.size), cols)
+        phi = np.concatenate([robot_rows(prob, d, j) for d in prob.data])
+        target = np.concatenate([d.a_dot[:, j] for d in prob.data]) - phi[:, fixed] @ th[fixed]
+        x[sl] = _linear_solve(phi[:, cols], target)
+    return x
+
+
+def _linear_jacobian(prob: _Problem) -> np.ndarray:
+    """d residual / d x of the uncoupled problem, block by block as residual() stacks them."""
+    blocks = []
+    for key in prob.weights:
+        kind_, j = key
+        rows = []
+        for d, yb in zip(prob.data, prob.yb):
+            r = np.zeros((d.q.shape[0], prob.size))
+            if kind_ == "rigid":
+                r[:, : prob.r] = yb[:, j, :]
+            elif j in prob.offsets:
+                r[:, prob.offsets[j]] = robot_rows(prob, d, j)[:, prob.theta_free[j]]
+            rows.append(r)
+        blocks.append(prob.weights[key] * np.concatenate(rows))
+    return np.concatenate(blocks)
+
+
+def _jacobian(prob: _Problem, x: np.ndarray) -> np.ndarray:
+    """d residual / d x by central differences (the residual is at most bilinear in x)."""
+    cols = []
+    for i in range(x.size):
+        h = 1e-6 * max(abs(x[i]), 1e-12)
+        e = np.zeros_like(x)
+        e[i] = h
+        cols.append((prob.residual(x + e) - prob.residual(x - e)) / (2 * h))
+    return np.column_stack(cols) if cols else np.zeros((prob.residual(x).size, 0))
+
+
+def _physical(kind, joint, prior: np.ndarray, theta: np.ndarray, cov: np.ndarray, known: set[str]) -> list[Estimate]:
+    """The kind's physical parameters from theta, sigma by the delta method (central differences)."""
+    value, before = kind.ident_physical(joint, theta), kind.ident_physical(joint, prior)
+    jac = np.zeros((len(value), theta.size))
+    for i in range(theta.size):
+        h = 1e-6 * max(abs(theta[i]), 1e-300)
+        e = np.zeros_like(theta)
+        e[i] = h
+        up, down = kind.ident_physical(joint, theta + e), kind.ident_physical(joint, theta - e)
+        jac[:, i] = [(up[k] - down[k]) / (2 * h) for k in value]
+    sig = np.sqrt(np.maximum(np.diag(jac @ cov @ jac.T), 0.0))
+    out = []
+    for i, key in enumerate(value):
+        fixed = held(kind, i, known)
+        ok = fixed or abs(value[key]) > K_SIGMA * sig[i]
+        out.append(Estimate(f"{joint.name}.{key}", before[key], value[key], float(sig[i]), ok, joint.name, key))
+    return out
