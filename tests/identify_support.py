@@ -28,3 +28,43 @@ def write_log(path: Path, t: np.ndarray, joints: list[str], **signals: np.ndarra
             cols[f"{name}[{joint}]"] = arr[:, j]
     np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
     return path
+
+
+def true_pi(robot, factors: dict[str, list[float]]) -> np.ndarray:
+    """pi (13 n,) of a plant whose per-joint com, inertia, viscous, coulomb, armature are the file's times factors."""
+    from smcgen.identify.regressor import prior_vector
+
+    n = len(robot.joints)
+    out = []
+    for k, j in enumerate(robot.joints):
+        m = j.body.mass * factors.get("mass", [1.0] * n)[k]
+        c = np.array(j.body.com) * factors.get("com", [1.0] * n)[k]
+        i = j.body.inertia
+        ic = factors.get("inertia", [1.0] * n)[k] * np.array([[i.ixx, i.ixy, i.ixz], [i.ixy, i.iyy, i.iyz], [i.ixz, i.iyz, i.izz]])
+        io = ic + m * (c @ c * np.eye(3) - np.outer(c, c))
+        out.append([m, *(m * c), io[0, 0], io[0, 1], io[0, 2], io[1, 1], io[1, 2], io[2, 2]])
+    rest = prior_vector(robot)[10 * n :].copy()
+    for i, key in enumerate(("viscous", "coulomb", "armature")):
+        rest[i * n : (i + 1) * n] *= np.asarray(factors.get(key, [1.0] * n))
+    return np.concatenate([np.ravel(out), rest])
+
+
+def mass_and_gravity(reg, pi: np.ndarray, robot, points: int = 13) -> tuple[np.ndarray, np.ndarray]:
+    """M (N, n, n) and G (N, n) of parameters pi over a grid of the joint box (points per joint)."""
+    from smcgen.actuators import joint_range
+
+    axes = [np.linspace(*joint_range(j), points) for j in robot.joints]
+    q = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, len(axes))
+    z = np.zeros_like(q)
+    g = reg.evaluate(q, z, z) @ pi
+    m = np.stack([reg.evaluate(q, z, np.tile(e, (len(q), 1))) @ pi - g for e in np.eye(q.shape[1])], -1)
+    return m, g
+
+
+def plant_scale(layout, factors: dict[str, list[float]]) -> dict[str, np.ndarray]:
+    """simulate_batch's plant_scale: per-joint factors spread over each field's entries."""
+    out = {}
+    for name, f in factors.items():
+        field = layout.field(name)
+        out[name] = np.repeat(np.asarray(f, dtype=float), field.size // len(field.joints))
+    return out

@@ -203,7 +203,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     ok, why = meets(robot, m)
     command = kind_of(desc.joints[0]).command  # figures in the first joint's unit
     unit_u, scale, unit_si = command.display_unit, command.display_scale, command.unit
-    files = [write_trajectory(traj, names, out / f"trajectory.{fmt}")]
+    state = [name for name, _ in robot.plant.state]
+    files = [write_trajectory(traj, names, out / f"trajectory.{fmt}", state)]
     if not no_plots:
         from .plots import run_figures
 

@@ -61,4 +61,41 @@ def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validat
         click.echo(f"wrote {out}", err=True)
 
 
-COMMANDS = [identify]
+
+@click.command(cls=OneLineCommand)
+@click.argument("robot_file", type=ROBOT)
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="CSV of t, q_d[j], qd_d[j], qdd_d[j], qddd_d[j] (smcgen simulate --reference file:PATH).")
+@click.option("--periods", type=int, default=None, help="Length in periods of the base frequency (default 4).")
+@click.option("--duration", type=float, default=None, help="Length [s] instead of --periods.")
+@click.option("--harmonics", type=int, default=5, show_default=True, help="Harmonics per joint.")
+@click.option("--base-frequency", type=float, default=0.2, show_default=True, help="Base frequency [Hz].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the optimiser's start.")
+def excite(robot_file: Path, out: Path, periods: int | None, duration: float | None, harmonics: int,
+           base_frequency: float, seed: int) -> None:
+    """Write an excitation trajectory for ROBOT_FILE: Fourier series optimised for identification."""
+    import numpy as np
+
+    from .excite import optimise, table
+
+    if periods is not None and duration is not None:
+        fail("give --periods or --duration, not both")
+    for value, name in ((base_frequency, "--base-frequency"), (duration, "--duration")):
+        if value is not None and not value > 0:
+            fail(f"{name} {value:g}: must be positive")
+    if harmonics < 1 or (periods is not None and periods < 1):
+        fail("--harmonics and --periods must be at least 1")
+    model = load_robot(robot_file)
+    exc = guarded(lambda: optimise(model, harmonics, base_frequency, seed))
+    length = duration if duration is not None else (periods or 4) / base_frequency
+    header, rows = table(exc, length, model.description.controller.sample_time, list(model.joint_names))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    np.savetxt(tmp, rows, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+    tmp.replace(out)  # whole or not at all
+    click.echo(f"wrote {out}: {length:g} s, {harmonics} harmonics of {base_frequency:g} Hz, "
+               f"condition number {exc.condition:.4g} (base regressor, parameter-scaled columns); "
+               f"start at q0 = [{', '.join(f'{v:.4g}' for v in rows[0, 1 : 1 + model.n])}]")
+
+
+COMMANDS = [identify, excite]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -9,8 +10,10 @@ import numpy as np
 SIGNALS = ("q", "q_d", "e", "qd", "qd_d", "qdd", "tau", "u", "u_raw", "s")
 
 
-def columns(traj, names: list[str]) -> dict[str, np.ndarray]:
-    """name -> (N,) column: t, then SIGNALS per joint (signal[joint]), then status."""
+def columns(traj, names: list[str], state: Sequence[str] = ()) -> dict[str, np.ndarray]:
+    """name -> (N,) column: t, then SIGNALS per joint (signal[joint]), then status, then the plant's
+    actuator states not already there (state: the plant's state names, e.g. P[shoulder], the
+    hydraulic chamber pressure in Pa; the pneumatic state tau[j] is the tau column)."""
     out = {"t": traj.t}
     for sig in SIGNALS:
         arr = getattr(traj, sig)
@@ -25,12 +28,15 @@ def columns(traj, names: list[str]) -> dict[str, np.ndarray]:
         n = len(names)
         for k in range(x_hat.shape[1]):
             out[f"{('q', 'qd', 'qdd')[k // n]}_hat[{names[k % n]}]"] = x_hat[:, k]
+    for k, name in enumerate(state):
+        if k >= 2 * len(names) and name not in out:
+            out[name] = traj.x[:, k]
     return out
 
 
-def write_trajectory(traj, names: list[str], path: Path) -> Path:
-    """CSV when path ends in .csv, NPZ when .npz."""
-    cols = columns(traj, names)
+def write_trajectory(traj, names: list[str], path: Path, state: Sequence[str] = ()) -> Path:
+    """CSV when path ends in .csv, NPZ when .npz; state: the plant's state names (see columns)."""
+    cols = columns(traj, names, state)
     if path.suffix == ".npz":
         arrays = {sig: getattr(traj, sig) for sig in ("t", *SIGNALS, "status", "xhat") if getattr(traj, sig) is not None}
         np.savez_compressed(path, joint_names=np.array(names), **arrays)

@@ -1,0 +1,102 @@
+"""Identification on simulated logs, generated C in the loop (issue 13, docs/identification.md).
+
+The logs come from the batch simulator: the generated controller and the generated true plant
+(compiled C, RK4), tracking the excitation of smcgen excite; noise seeded. The true plants are
+the robot files' with the factors below (documented in docs/identification.md).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from identify_support import mass_and_gravity, plant_scale, true_pi, write_log
+from robots import HYDRAULIC_ARM, PNEUMATIC_LEG
+
+from smcgen.errors import IdentificationError
+from smcgen.identify.excite import optimise, table
+from smcgen.identify.run import Options, identify
+from smcgen.sim import simulate_batch
+
+pytestmark = pytest.mark.slow
+
+DURATION = 20.0
+BASE_FREQUENCY = 0.2  # Hz: 4 periods in 20 s
+NOISE_Q = 1e-4  # rad
+# The leg's true plant: centres of mass, inertias, friction, B, E off by up to 30 % (masses weighed).
+LEG_TRUE = {"com": [1.2, 0.8], "inertia": [1.25, 0.75], "viscous": [1.3, 0.7], "B": [1.2, 0.8], "E": [0.75, 1.25]}
+LEG_J = {"J": [1.2, 0.8]}  # case (b): the current gain off too
+LEG_JOINTS = ["hip", "knee"]
+
+
+@pytest.fixture(scope="module")
+def leg(builds):
+    model, ctl = builds.model("pneumatic_leg"), builds.controller("pneumatic_leg")
+    exc = optimise(model, harmonics=5, base_frequency=BASE_FREQUENCY, seed=0)
+    _, rows = table(exc, DURATION, 1e-3, LEG_JOINTS)
+    return model, ctl, rows
+
+
+def _simulate(model, ctl, rows, factors):
+    n = model.n
+    res = simulate_batch(ctl, rows[:, 1:], DURATION, plant_scale=plant_scale(model.plant.layout, factors),
+                         q0=rows[0, 1 : 1 + n], record=("q", "u", "x"))
+    return rows[:, 0], res.q[0], res.u[0], res.x[0]
+
+
+def _leg_log(tmp: Path, model, ctl, rows, factors, torque: bool, seed: int) -> Path:
+    t, q, u, x = _simulate(model, ctl, rows, factors)
+    rng = np.random.default_rng(seed)
+    signals = {"q": q + rng.normal(0.0, NOISE_Q, q.shape), "u": u}
+    if torque:
+        signals["tau"] = x[:, 4:6] + rng.normal(0.0, 1e-3, (len(t), 2))  # the pneumatic state: tau, 1e-3 N m noise
+    return write_log(tmp / f"leg_{seed}.csv", t, LEG_JOINTS, **signals)
+
+
+def _value(ident, name: str) -> float:
+    return next(e.value for e in ident.estimates if e.name == name)
+
+
+def _model_errors(ident, factors) -> tuple[float, float]:
+    """max |M - M_true| / max |M_true| and the same for G over the joint box."""
+    robot = ident.model.description
+    m_t, g_t = mass_and_gravity(ident.reg, true_pi(robot, factors), robot)
+    m_i, g_i = mass_and_gravity(ident.reg, ident.pi, robot)
+    return float(np.abs(m_i - m_t).max() / np.abs(m_t).max()), float(np.abs(g_i - g_t).max() / np.abs(g_t).max())
+
+
+def test_leg_a_known_gain(leg, tmp_path) -> None:
+    """(a) q and u logged, J known: B, E within 3 %, M and G within 3 %."""
+    model, ctl, rows = leg
+    log = _leg_log(tmp_path, model, ctl, rows, LEG_TRUE, torque=False, seed=1)
+    ident = identify(model, [log], Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY))
+    for k, joint in enumerate(model.description.joints):
+        act = joint.actuator
+        for key in ("B", "E"):
+            true = getattr(act, key) * LEG_TRUE[key][k]
+            assert abs(_value(ident, f"{joint.name}.{key}") / true - 1) < 0.03, (joint.name, key)
+    m_err, g_err = _model_errors(ident, LEG_TRUE)
+    assert m_err < 0.03 and g_err < 0.03, (m_err, g_err)
+
+
+def test_leg_b_torque_logged(leg, tmp_path) -> None:
+    """(b) tau logged too, nothing known, J off as well: J, B, E within 1 %, M and G within 1 %."""
+    model, ctl, rows = leg
+    factors = {**LEG_TRUE, **LEG_J}
+    log = _leg_log(tmp_path, model, ctl, rows, factors, torque=True, seed=2)
+    ident = identify(model, [log], Options(base_frequency=BASE_FREQUENCY))
+    for k, joint in enumerate(model.description.joints):
+        for key in ("J", "B", "E"):
+            true = getattr(joint.actuator, key) * factors[key][k]
+            assert abs(_value(ident, f"{joint.name}.{key}") / true - 1) < 0.01, (joint.name, key)
+    m_err, g_err = _model_errors(ident, factors)
+    assert m_err < 0.01 and g_err < 0.01, (m_err, g_err)
+
+
+def test_leg_c_scale_is_unobservable(leg, tmp_path) -> None:
+    """(c) only q and u, nothing known: the common scale is detected and the fix named."""
+    model, ctl, rows = leg
+    log = _leg_log(tmp_path, model, ctl, rows, LEG_TRUE, torque=False, seed=3)
+    with pytest.raises(IdentificationError, match="one unobservable scale.*--known J"):
+        identify(model, [log], Options(base_frequency=BASE_FREQUENCY))
