@@ -100,3 +100,59 @@ def test_leg_c_scale_is_unobservable(leg, tmp_path) -> None:
     log = _leg_log(tmp_path, model, ctl, rows, LEG_TRUE, torque=False, seed=3)
     with pytest.raises(IdentificationError, match="one unobservable scale.*--known J"):
         identify(model, [log], Options(base_frequency=BASE_FREQUENCY))
+
+
+# The hydraulic arm's true plant: bulk modulus 20 % low (air in the oil), valve gain 5 % low,
+# centres of mass and friction off (case B1's controller loses the excitation beyond about that).
+# Pressure sensors with 1e4 Pa noise. The flows nearly balance (the oil is stiff), so the bulk
+# modulus rests on small flow differences: the filter's cut-off is 4 Hz, ten times the
+# excitation's highest harmonic (0.4 Hz), where 8 Hz lets the q noise bias it by 6 %.
+ARM_TRUE = {"bulk_modulus": [0.8, 0.8], "valve_gain": [0.95, 0.95], "com": [1.1, 0.9], "viscous": [1.2, 0.8]}
+ARM_BASE_FREQUENCY, ARM_HARMONICS, ARM_CUTOFF = 0.1, 4, 4.0
+ARM_JOINTS = ["shoulder", "elbow"]
+NOISE_P = 1e4  # Pa
+
+
+@pytest.fixture(scope="module")
+def arm(builds):
+    model, ctl = builds.model("hydraulic_arm"), builds.controller("hydraulic_arm")
+    exc = optimise(model, harmonics=ARM_HARMONICS, base_frequency=ARM_BASE_FREQUENCY, seed=0)
+    _, rows = table(exc, DURATION, 1e-3, ARM_JOINTS)
+    return model, ctl, rows
+
+
+def _arm_fit(arm, tmp_path, factors, seed):
+    model, ctl, rows = arm
+    t, q, u, x = _simulate(model, ctl, rows, factors)
+    rng = np.random.default_rng(seed)
+    log = write_log(tmp_path / f"arm_{seed}.csv", t, ARM_JOINTS, q=q + rng.normal(0.0, NOISE_Q, q.shape), u=u,
+                    P=x[:, 4:6] + rng.normal(0.0, NOISE_P, (len(t), 2)))
+    return model, identify(model, [log], Options(base_frequency=ARM_BASE_FREQUENCY, cutoff=ARM_CUTOFF))
+
+
+def _estimate(ident, name):
+    return next(e for e in ident.estimates if e.name == name)
+
+
+def test_arm_valve_gain_and_bulk_modulus(arm, tmp_path) -> None:
+    """q, u and P logged: valve gain and bulk modulus within 3 %; the leakage at case B's value
+    (its flow about 1 % of the motion's) gets the interval the data support."""
+    model, ident = _arm_fit(arm, tmp_path, ARM_TRUE, seed=4)
+    for k, joint in enumerate(model.description.joints):
+        act = joint.actuator
+        for key in ("valve_gain", "bulk_modulus"):
+            true = getattr(act, key) * ARM_TRUE[key][k]
+            assert abs(_estimate(ident, f"{joint.name}.{key}").value / true - 1) < 0.03, (joint.name, key)
+        leak = _estimate(ident, f"{joint.name}.leakage")
+        width = 3 * leak.sigma
+        # either honest about it (the interval contains zero: not identifiable), or the interval holds the truth
+        assert (not leak.identifiable and abs(leak.value) <= width) or abs(leak.value - act.leakage) <= width, leak
+
+
+def test_arm_large_leakage_within_20_percent(arm, tmp_path) -> None:
+    """With 100 times case B's leakage it is identifiable, within 20 %."""
+    factors = {**ARM_TRUE, "leakage": [100.0, 100.0]}
+    model, ident = _arm_fit(arm, tmp_path, factors, seed=5)
+    for joint in model.description.joints:
+        leak = _estimate(ident, f"{joint.name}.leakage")
+        assert leak.identifiable and abs(leak.value / (100 * joint.actuator.leakage) - 1) < 0.2, leak

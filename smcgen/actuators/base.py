@@ -201,6 +201,10 @@ class ActuatorKind:
         """Phi (N, k) with Phi theta = d a / dt, the actuator equation linear in theta (k = len(ident_theta))."""
         raise NotImplementedError
 
+    def ident_valid(self, joint: Any, a: np.ndarray) -> np.ndarray:
+        """Where (N,) bool the actuator equation holds for the logged state a (N,); everywhere by default."""
+        return np.ones(a.shape, dtype=bool)
+
     def ident_prior(self, joint: Any) -> np.ndarray:
         """theta (k,) at the robot file's values."""
         raise NotImplementedError

@@ -46,6 +46,8 @@ from .base import ActuatorKind, Command, Parameter, State, Values, joint_range
 # that direction and the inverse gain would divide by zero: the root's argument is floored at
 # this fraction of P_s, so the command stays finite (and is then saturated by the step).
 VALVE_FLOOR = 1e-3
+# Identification uses the pressure equation only where |P| < RELIEF_MARGIN P_s (no relief flow).
+RELIEF_MARGIN = 0.95
 
 
 class HydraulicActuator(Frozen):
@@ -471,6 +473,10 @@ class Hydraulic(ActuatorKind):
         act = joint.actuator
         drop = np.sqrt(np.maximum(act.supply_pressure - np.sign(u) * a, 0.0))
         return np.column_stack([u * drop, -self.ident_arm(joint, q) / act.piston_area * qd, -a])
+
+    def ident_valid(self, joint: Any, a: np.ndarray) -> np.ndarray:
+        """Away from the relief bound |P| = P_s (there the relief valve's flow is not in the equation)."""
+        return np.abs(a) < RELIEF_MARGIN * joint.actuator.supply_pressure
 
     def ident_prior(self, joint: Any) -> np.ndarray:
         act = joint.actuator

@@ -24,7 +24,10 @@ class Prepared:
 
     q, qd, u (N, n); Y (N, n, P) the filtered regressor; tau (N, n) the filtered logged torque
     (NaN columns where the log does not give it); a, a_dot (N, n) the filtered actuator state and
-    its rate (NaN where not logged); dt the sample time.
+    its rate (NaN where not logged); phi: per joint whose state is logged, its actuator rows
+    (Phi (M, k), a_dot (M,)) on the M samples where the kind's equation holds, Phi computed on the raw samples and then filtered (the rows are nonlinear in the
+    signals, e.g. the hydraulic valve's i sqrt(P_s - sgn(i) P): filtering the product, not its
+    factors, keeps the equation); dt the sample time.
     """
 
     path: str
@@ -36,12 +39,18 @@ class Prepared:
     tau: np.ndarray
     a: np.ndarray
     a_dot: np.ndarray
+    phi: dict[int, tuple[np.ndarray, np.ndarray]]
 
     def torque_known(self, j: int) -> bool:
         return not np.isnan(self.tau[0, j])
 
     def state_known(self, j: int) -> bool:
         return not np.isnan(self.a[0, j])
+
+
+def _mid(x: np.ndarray) -> np.ndarray:
+    """Midpoints (N - 1,) of consecutive samples."""
+    return 0.5 * (x[1:] + x[:-1])
 
 
 def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: float) -> Prepared:
@@ -75,6 +84,20 @@ def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: floa
         if state is None and torque is not None and kind.ident_theta:
             state = kind.ident_state(joint, q_raw[:, k], torque)  # a logged torque gives the state
         a[:, k] = nan if state is None else state
+    raw_phi, valid = {}, {}
+    for k, (kind, joint) in enumerate(zip(actuators.kinds_of(robot), robot.joints)):
+        if kind.ident_theta and not np.isnan(a[0, k]):
+            # The command is held on [t_k, t_k+1) (zero-order hold) while a fast actuator state moves
+            # within the sample: the rows at the interval's midpoint with u_k against the forward
+            # difference of the state are its equation over the interval (a central difference
+            # would mix two commands).
+            rows = kind.ident_rows(joint, _mid(q[:, k]), _mid(qd[:, k]), _mid(a[:, k]), u[:-1, k])
+            raw_phi[k] = (lowpass(np.vstack([rows, rows[-1:]]), dt, cutoff),
+                          lowpass(np.append(np.diff(a[:, k]) / dt, 0.0), dt, cutoff))
+            # Where the kind's equation does not hold (a hydraulic relief valve open), and as far
+            # around as the filter spreads it, the samples leave the actuator's equation.
+            bad = ~kind.ident_valid(joint, a[:, k])
+            valid[k] = np.convolve(bad, np.ones(2 * edge(dt, cutoff) + 1), mode="same") == 0
     tau = np.where(np.isnan(tau), np.nan, lowpass(np.nan_to_num(tau), dt, cutoff))
     a_f = np.where(np.isnan(a), np.nan, lowpass(np.nan_to_num(a), dt, cutoff))
     a_dot = derivative(a_f, dt)
@@ -82,4 +105,5 @@ def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: floa
     cut = slice(edge(dt, cutoff), len(log.t) - edge(dt, cutoff))
     if cut.stop - cut.start < 10:
         raise LogError(log.path, "", f"{len(log.t)} samples: too short for the filter at {cutoff:g} Hz")
-    return Prepared(log.path, dt, q[cut], qd[cut], u_f[cut], y[cut], tau[cut], a_f[cut], a_dot[cut])
+    phi = {k: (rows[cut][valid[k][cut]], rate[cut][valid[k][cut]]) for k, (rows, rate) in raw_phi.items()}
+    return Prepared(log.path, dt, q[cut], qd[cut], u_f[cut], y[cut], tau[cut], a_f[cut], a_dot[cut], phi)

@@ -167,9 +167,9 @@ class _Problem:
                 if j in lin:
                     a_m, a_0, ad_m, ad_0 = lin[j]
                     a, a_dot = a_m @ beta + a_0, ad_m @ beta + ad_0
+                    phi = kind.ident_rows(joint, d.q[:, j], d.qd[:, j], a, d.u[:, j])
                 else:
-                    a, a_dot = d.a[:, j], d.a_dot[:, j]
-                phi = kind.ident_rows(joint, d.q[:, j], d.qd[:, j], a, d.u[:, j])
+                    phi, a_dot = d.phi[j]
                 out[("actuator", j)].append(phi @ self.theta_of(x, j) - a_dot)
         return {key: np.concatenate(v) for key, v in out.items()}
 
@@ -247,7 +247,9 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
     dof = max(res.size - x.size, 1)
     s2 = float(res @ res) / dof
     correlation = max(1.0, 1.0 / (2.0 * cutoff * data[0].dt))
-    cov = s2 * correlation * np.linalg.pinv(jac.T @ jac)
+    norms = np.linalg.norm(jac, axis=0)
+    norms = np.where(norms > 0, norms, 1.0)  # unit-norm columns: the units differ by many decades
+    cov = s2 * correlation * np.linalg.pinv((jac / norms).T @ (jac / norms)) / np.outer(norms, norms)
     out = Fit(free, base, x[: prob.r], cov[: prob.r, : prob.r], beta_names, {}, {}, correlation=correlation)
     if base is not None:
         yb = _rows(prob.yb)
@@ -269,8 +271,8 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
 
 
 def robot_rows(prob: _Problem, d: Prepared, j: int) -> np.ndarray:
-    """Phi of joint j on one log whose state is logged."""
-    return prob.kinds[j].ident_rows(prob.robot.joints[j], d.q[:, j], d.qd[:, j], d.a[:, j], d.u[:, j])
+    """Phi of joint j on one log whose state is logged (filtered after forming, data.Prepared.phi)."""
+    return d.phi[j][0]
 
 
 def _separate(prob: _Problem, x: np.ndarray) -> np.ndarray:
@@ -290,7 +292,7 @@ def _separate(prob: _Problem, x: np.ndarray) -> np.ndarray:
         th = prob.theta_prior[j]
         fixed = np.setdiff1d(np.arange(th.size), cols)
         phi = np.concatenate([robot_rows(prob, d, j) for d in prob.data])
-        target = np.concatenate([d.a_dot[:, j] for d in prob.data]) - phi[:, fixed] @ th[fixed]
+        target = np.concatenate([d.phi[j][1] for d in prob.data]) - phi[:, fixed] @ th[fixed]
         x[sl] = _linear_solve(phi[:, cols], target)
     return x
 
@@ -302,11 +304,13 @@ def _linear_jacobian(prob: _Problem) -> np.ndarray:
         kind_, j = key
         rows = []
         for d, yb in zip(prob.data, prob.yb):
-            r = np.zeros((d.q.shape[0], prob.size))
             if kind_ == "rigid":
+                r = np.zeros((d.q.shape[0], prob.size))
                 r[:, : prob.r] = yb[:, j, :]
-            elif j in prob.offsets:
-                r[:, prob.offsets[j]] = robot_rows(prob, d, j)[:, prob.theta_free[j]]
+            else:
+                r = np.zeros((d.phi[j][0].shape[0], prob.size))
+                if j in prob.offsets:
+                    r[:, prob.offsets[j]] = robot_rows(prob, d, j)[:, prob.theta_free[j]]
             rows.append(r)
         blocks.append(prob.weights[key] * np.concatenate(rows))
     return np.concatenate(blocks)
