@@ -381,7 +381,57 @@ PHYSICAL = (
 )
 
 
-class Hydraulic(ActuatorKind):
+class PressureIdentification:
+    """Identification of a valve-driven hydraulic kind with the load pressure P logged (§7, §8):
+
+        P_dot = (4 beta0/V_t) (K_v K_i i sqrt(P_s - sgn(i) P) - A (tau/P)/A qd - k_f P)
+
+    is linear in theta = 4 beta0/V_t (K_v K_i, A, k_f), A the piston area (cylinder) or the
+    displacement D (rotary motor). A kind using it gives ident_arm (torque per pressure, J_p A
+    or D) and ident_area (A or D).
+    """
+
+    ident_theta = ("valve_flow", "stiffness", "leak_rate")
+    ident_physical_names = ("valve_gain", "bulk_modulus", "leakage")
+
+    def ident_arm(self, joint: Any, q: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def ident_area(self, joint: Any) -> float:
+        raise NotImplementedError
+
+    def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
+        return None if a is None else self.ident_arm(joint, q) * a
+
+    def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        arm = np.broadcast_to(self.ident_arm(joint, q), np.shape(q))
+        return tau / (arm.reshape(arm.shape + (1,) * (np.ndim(tau) - 1)))
+
+    def ident_rows(self, joint: Any, q: np.ndarray, qd: np.ndarray, a: np.ndarray, u: np.ndarray) -> np.ndarray:
+        drop = np.sqrt(np.maximum(joint.actuator.supply_pressure - np.sign(u) * a, 0.0))
+        velocity = np.broadcast_to(self.ident_arm(joint, q), np.shape(q)) / self.ident_area(joint) * qd
+        return np.column_stack([u * drop, -velocity, -a])
+
+    def ident_valid(self, joint: Any, a: np.ndarray) -> np.ndarray:
+        """Away from the relief bound |P| = P_s (there the relief valve's flow is not in the equation)."""
+        return np.abs(a) < RELIEF_MARGIN * joint.actuator.supply_pressure
+
+    def ident_prior(self, joint: Any) -> np.ndarray:
+        act = joint.actuator
+        stiffness = 4.0 * act.bulk_modulus / act.oil_volume
+        return np.array([stiffness * orifice_coefficient(act) * act.valve_gain, stiffness * self.ident_area(joint),
+                         stiffness * act.leakage], dtype=float)
+
+    def ident_physical(self, joint: Any, theta: np.ndarray) -> dict[str, float]:
+        """beta0 = theta_A V_t/(4 A); K_i = theta_v A/(theta_A K_v); k_f = theta_f A/theta_A."""
+        act, area = joint.actuator, self.ident_area(joint)
+        kv = float(orifice_coefficient(act))
+        return {"valve_gain": float(theta[0] * area / (theta[1] * kv)),
+                "bulk_modulus": float(theta[1] * act.oil_volume / (4.0 * area)),
+                "leakage": float(theta[2] * area / theta[1])}
+
+
+class Hydraulic(PressureIdentification, ActuatorKind):
     """The hydraulic kind: state P (the load pressure), command i [V], geometry compiled in."""
 
     name = "hydraulic"
@@ -418,9 +468,6 @@ class Hydraulic(ActuatorKind):
     )
     rest_doc = ", the cylinder torque balancing gravity (J_p A_2 P = G(q0))"
     format_doc = FORMAT_DOC
-    # theta = 4 beta0 / V_t (K_v K_i, A_2, k_f): the pressure equation is linear in it (§7).
-    ident_theta = ("valve_flow", "stiffness", "leak_rate")
-    ident_physical_names = ("valve_gain", "bulk_modulus", "leakage")
 
     def check_joint(self, joint: Any) -> None:
         check_cylinder(joint)
@@ -471,42 +518,12 @@ class Hydraulic(ActuatorKind):
     def lever_arm(self, joint: Any, q: np.ndarray) -> np.ndarray | None:
         return lever_arm_values(cylinder_of(joint), q)
 
-    # Identification with the load pressure P logged (equations.md §7):
-    # P_dot = (4 beta0/V_t) (K_v K_i i sqrt(P_s - sgn(i) P) - A_2 J_p qd - k_f P).
-
-    def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
-        return None if a is None else self.ident_arm(joint, q) * a
-
     def ident_arm(self, joint: Any, q: np.ndarray) -> np.ndarray:
         """J_p(q) A_2 (N,): torque per pressure."""
         return lever_arm_values(cylinder_of(joint), q) * joint.actuator.piston_area
 
-    def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        arm = self.ident_arm(joint, q)
-        return tau / (arm.reshape(arm.shape + (1,) * (np.ndim(tau) - 1)))
-
-    def ident_rows(self, joint: Any, q: np.ndarray, qd: np.ndarray, a: np.ndarray, u: np.ndarray) -> np.ndarray:
-        act = joint.actuator
-        drop = np.sqrt(np.maximum(act.supply_pressure - np.sign(u) * a, 0.0))
-        return np.column_stack([u * drop, -self.ident_arm(joint, q) / act.piston_area * qd, -a])
-
-    def ident_valid(self, joint: Any, a: np.ndarray) -> np.ndarray:
-        """Away from the relief bound |P| = P_s (there the relief valve's flow is not in the equation)."""
-        return np.abs(a) < RELIEF_MARGIN * joint.actuator.supply_pressure
-
-    def ident_prior(self, joint: Any) -> np.ndarray:
-        act = joint.actuator
-        stiffness = 4.0 * act.bulk_modulus / act.oil_volume
-        return np.array([stiffness * orifice_coefficient(act) * act.valve_gain, stiffness * act.piston_area,
-                         stiffness * act.leakage], dtype=float)
-
-    def ident_physical(self, joint: Any, theta: np.ndarray) -> dict[str, float]:
-        """beta0 = theta_A V_t/(4 A_2); K_i = theta_v A_2/(theta_A K_v); k_f = theta_f A_2/theta_A."""
-        act = joint.actuator
-        kv = float(orifice_coefficient(act))
-        return {"valve_gain": float(theta[0] * act.piston_area / (theta[1] * kv)),
-                "bulk_modulus": float(theta[1] * act.oil_volume / (4.0 * act.piston_area)),
-                "leakage": float(theta[2] * act.piston_area / theta[1])}
+    def ident_area(self, joint: Any) -> float:
+        return float(joint.actuator.piston_area)
 
 
 KIND = Hydraulic()

@@ -30,7 +30,7 @@ from pydantic import Field
 from ..description.messages import KeyedValueError
 from ..description.types import Positive, Range
 from .base import ActuatorKind, Command, Parameter, State, Values
-from .hydraulic import PHYSICAL, ValveSupply, oil_constants, oil_pressure_rate, relieved, valve_root
+from .hydraulic import PHYSICAL, PressureIdentification, ValveSupply, oil_constants, oil_pressure_rate, relieved, valve_root
 
 
 class RotaryActuator(ValveSupply):
@@ -68,7 +68,7 @@ Checks beyond the types, each a one-line error:
 """
 
 
-class HydraulicRotary(ActuatorKind):
+class HydraulicRotary(PressureIdentification, ActuatorKind):
     """The rotary hydraulic kind: state P (the load pressure), command i [V], constant B and E."""
 
     name = "hydraulic_rotary"
@@ -153,6 +153,14 @@ class HydraulicRotary(ActuatorKind):
     def constant_input_gain(self, joint: Any, nom: Values) -> Any:
         """J_o k_o with J_o = sqrt(P_s): the gain at zero load, the same over the whole range."""
         return ca.sqrt(nom.P_s) * nom.k_o
+
+    # Identification (PressureIdentification): the motor's torque per pressure and flow per rad are D.
+
+    def ident_arm(self, joint: Any, q: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(q), float(joint.actuator.displacement))
+
+    def ident_area(self, joint: Any) -> float:
+        return float(joint.actuator.displacement)
 
 
 KIND = HydraulicRotary()
