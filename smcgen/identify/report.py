@@ -57,7 +57,7 @@ def plots(ident, data, folder: Path) -> list[Path]:
         fig, (a, b) = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
         a.plot(t, d.tau[:, j], label="measured")
         a.plot(t, pred[:, j], "--", label="predicted")
-        a.set_ylabel("torque")
+        a.set_ylabel("joint torque")
         a.legend()
         b.plot(t, d.tau[:, j] - pred[:, j])
         b.set_ylabel("residual")
