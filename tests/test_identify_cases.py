@@ -14,10 +14,14 @@ import pytest
 from identify_support import mass_and_gravity, plant_scale, true_pi, write_log
 from robots import HYDRAULIC_ARM, PNEUMATIC_LEG
 
+import smcgen
+from smcgen.description import load_description
+from smcgen.description.roundtrip import update_yaml
 from smcgen.errors import IdentificationError
+from smcgen.identify.output import changes
 from smcgen.identify.excite import optimise, table
 from smcgen.identify.run import Options, identify
-from smcgen.sim import simulate_batch
+from smcgen.sim import Sine, simulate_batch
 
 pytestmark = pytest.mark.slow
 
@@ -78,6 +82,18 @@ def test_leg_a_known_gain(leg, tmp_path) -> None:
             assert abs(_value(ident, f"{joint.name}.{key}") / true - 1) < 0.03, (joint.name, key)
     m_err, g_err = _model_errors(ident, LEG_TRUE)
     assert m_err < 0.03 and g_err < 0.03, (m_err, g_err)
+    # The controller built from the identified file tracks A1's reference on the true plant
+    # within 0.5 % of the amplitude (after A1's 1 s start-up). A1's deliberate nominal errors
+    # (controller.nominal.scale J 1.3, B 1/1.3, E 1.3) are taken out: the identified values are the nominal.
+    out = tmp_path / "identified.yaml"
+    edits = changes(ident, load_description(PNEUMATIC_LEG))
+    edits[("controller", "nominal", "scale")] = {"J": 1.0, "B": 1.0, "E": 1.0}
+    update_yaml(PNEUMATIC_LEG, out, edits)
+    ctl = smcgen.load_controller(smcgen.build(out, out=tmp_path / "identified"))
+    res = simulate_batch(ctl, Sine(0.2, np.pi), 4.0, plant_scale=plant_scale(model.plant.layout, LEG_TRUE))
+    after = int(1.0 / 1e-3)
+    q_d = 0.2 * np.sin(np.pi * np.arange(res.q.shape[1]) * 1e-3)
+    assert np.max(np.abs(res.q[0, after:, :] - q_d[after:, None])) < 0.005 * 0.2
 
 
 def test_leg_b_torque_logged(leg, tmp_path) -> None:
