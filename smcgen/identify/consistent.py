@@ -7,7 +7,7 @@ identifiable base parameters, with every body physically consistent: its 4x4 pse
 The weighted minimum-norm correction (closed form) is tried first; when it is not consistent, the
 problem is solved by CasADi/Ipopt with each free body's pseudo-inertia written as U Uᵀ (U upper
 triangular with a positive diagonal, the log-Cholesky parameterisation: any U is consistent).
-s: per body its mass m0, m0 L, m0 L² for masses, first and second moments (L: the body's size,
+s: per body 0.1 m0 (masses are usually weighed: MASS_WEIGHT), m0 L, m0 L² for masses, first and second moments (L: the body's size,
 max(|c|, radius of gyration, 5 cm)); friction and armature: their own magnitude (at least 1e-3).
 """
 
@@ -18,6 +18,7 @@ import numpy as np
 
 from .regressor import body_values
 
+MASS_WEIGHT = 0.1  # masses are usually weighed: a mass change costs as much as a 10 x larger moment change
 PSD_TOL = 1e-9  # smallest eigenvalue of a pseudo-inertia allowed, relative to its largest
 
 
@@ -46,7 +47,7 @@ def scales(pi0: np.ndarray, n: int) -> np.ndarray:
         m0 = max(pi0[10 * k], 1e-3)
         _, c, ic = body_values(np.where(np.arange(pi0.size) == 10 * k, m0, pi0), k)
         size = max(float(np.linalg.norm(c)), float(np.sqrt(max(np.trace(ic), 0.0) / m0)), 0.05)
-        s[10 * k : 10 * k + 10] = [m0] + [m0 * size] * 3 + [m0 * size**2] * 6
+        s[10 * k : 10 * k + 10] = [MASS_WEIGHT * m0] + [m0 * size] * 3 + [m0 * size**2] * 6
     s[10 * n :] = np.maximum(np.abs(pi0[10 * n :]), 1e-3)
     return s
 

@@ -24,7 +24,7 @@ from .regressor import INERTIAL, body_values
 
 FLOOR = 0.01  # an identified value is never claimed better than 1 %
 CEILING = 0.99  # uncertainty is a fraction below 1
-CHANGED = 1e-9  # change (relative to the parameter's scale) below which a value is left as written
+CHANGED = 1e-6  # change (relative to the parameter's scale) below which a value is left as written
 
 
 def _changed(a: float, b: float, scale: float) -> bool:
@@ -54,14 +54,18 @@ def changes(ident, raw) -> dict[tuple, Any]:
         key = ("joints", _key(robot, raw, k))
         if bodies_in_file and any(_changed(pi[10 * k + i], pi0[10 * k + i], s[10 * k + i]) for i in range(10)):
             m, c, ic = body_values(pi, k)
+            m0, c0, ic0 = body_values(pi0, k)
             size = max(abs(np.trace(ic)), 1e-300)
-            out[key + ("body", "mass")] = float(m)
-            out[key + ("body", "com")] = [float(v) if abs(v) > 1e-12 else 0.0 for v in c]
-            inertia = {"ixx": ic[0, 0], "iyy": ic[1, 1], "izz": ic[2, 2]}
-            for name, (a, b) in (("ixy", (0, 1)), ("ixz", (0, 2)), ("iyz", (1, 2))):
-                if abs(ic[a, b]) > 1e-9 * size:
-                    inertia[name] = ic[a, b]
-            out[key + ("body", "inertia")] = {name: float(v) for name, v in inertia.items()}
+            if _changed(m, m0, s[10 * k]):
+                out[key + ("body", "mass")] = float(m)
+            if any(_changed(a, b, s[10 * k + 1] / max(m0, 1e-300)) for a, b in zip(c, c0)):
+                out[key + ("body", "com")] = [float(v) if abs(v) > 1e-12 else 0.0 for v in c]
+            if any(_changed(a, b, s[10 * k + 4] / max(m0, 1e-300)) for a, b in zip(ic.ravel(), ic0.ravel())):
+                inertia = {"ixx": ic[0, 0], "iyy": ic[1, 1], "izz": ic[2, 2]}
+                for name, (a, b) in (("ixy", (0, 1)), ("ixz", (0, 2)), ("iyz", (1, 2))):
+                    if abs(ic[a, b]) > 1e-9 * size:
+                        inertia[name] = ic[a, b]
+                out[key + ("body", "inertia")] = {name: float(v) for name, v in inertia.items()}
         for i, what in enumerate(("viscous", "coulomb")):
             idx = 10 * n + i * n + k
             if _changed(pi[idx], pi0[idx], s[idx]):

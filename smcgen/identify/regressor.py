@@ -150,6 +150,6 @@ class Regressor:
     def evaluate(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Y at N samples: q, qd, qdd (N, n) -> (N, n, 13 n)."""
         samples = q.shape[0]
-        f = self.function.map(samples, "thread", 2) if samples > 1 else self.function
-        out = np.asarray(f(q.T, qd.T, qdd.T))  # (n, 13 n * N), one block per sample
+        f = self.function.map(samples) if samples > 1 else self.function  # serial: threads lose on a shared machine
+        out = f(q.T, qd.T, qdd.T).full()  # (n, 13 n * N), one block per sample
         return out.reshape(self.n, samples, self.size).transpose(1, 0, 2)
