@@ -81,7 +81,7 @@ def _ipopt(pi0: np.ndarray, free: np.ndarray, rows: np.ndarray, beta: np.ndarray
     s = scales(pi0, n)
     free_set = set(int(i) for i in free)
     bodies = [k for k in range(n) if any(10 * k + i in free_set for i in range(10))]
-    xs, x0, pis = [], [], list(ca.DM(pi0).nz)
+    xs, x0, lbx, ubx = [], [], [], []
     pis = [ca.MX(v) for v in pi0]
     for k in bodies:
         jm = pseudo_inertia(pi0[10 * k : 10 * k + 10])
@@ -93,12 +93,14 @@ def _ipopt(pi0: np.ndarray, free: np.ndarray, rows: np.ndarray, beta: np.ndarray
         for i, (a, b) in enumerate(entries):
             mat[a, b] = ca.exp(v[i]) if a == b else v[i]
             x0.append(np.log(u[a, b]) if a == b else u[a, b])
+            # log-diagonal entries bounded so that exp stays finite at Ipopt's trial points
+            lbx.append(np.log(u[a, b]) - 30.0 if a == b else -np.inf)
+            ubx.append(np.log(u[a, b]) + 30.0 if a == b else np.inf)
         xs.append(v)
         for i, val in enumerate(_params_of(ca.mtimes(mat, mat.T))):
             if 10 * k + i in free_set:
                 pis[10 * k + i] = val
     extra = [i for i in free if i >= 10 * n]
-    lbx, ubx = [-np.inf] * len(x0), [np.inf] * len(x0)
     if extra:
         w = ca.MX.sym("w", len(extra))
         xs.append(w)

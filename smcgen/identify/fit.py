@@ -8,7 +8,7 @@ values), and per joint the actuator unknowns theta of its kind (group "actuators
 - rigid body, where the log gives the torque: tau = Y_b beta + Y_known pi_known;
 - actuator: Phi(q, qd, a, u) theta = a_dot, with the state a logged, or, where the log gives
   no torque, a = the kind's state of the rigid model's torque Y_b beta + ..., so that beta and
-  theta are fitted together (a separable nonlinear least-squares problem, SciPy's trf).
+  theta are fitted together (nonlinear least squares, SciPy's Levenberg-Marquardt).
 
 Each block (equation, joint) is weighted by 1 / its residual RMS from a first pass; the
 covariance is s² (Aᵀ A)⁻¹ of the weighted problem, times CORRELATION = fs / (2 f_c): the filter
@@ -176,6 +176,38 @@ class _Problem:
     def residual(self, x: np.ndarray) -> np.ndarray:
         return np.concatenate([self.weights[key] * r for key, r in self.blocks(x).items()])
 
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """d residual / d x, stacked as residual() stacks: exact in beta and theta, the rows'
+        dependence on the model's state a(beta) by a central difference in a (scalar per sample)."""
+        beta = x[: self.r]
+        out = []
+        for key, w in self.weights.items():
+            kind_, j = key
+            for d, yb, lin in zip(self.data, self.yb, self.state_lin):
+                if kind_ == "rigid":
+                    rows = np.zeros((d.q.shape[0], self.size))
+                    rows[:, : self.r] = yb[:, j, :]
+                    out.append(w * rows)
+                    continue
+                kind, joint = self.kinds[j], self.robot.joints[j]
+                th = self.theta_of(x, j)
+                if j in lin:
+                    a_m, a_0, ad_m, _ = lin[j]
+                    a = a_m @ beta + a_0
+                    phi = kind.ident_rows(joint, d.q[:, j], d.qd[:, j], a, d.u[:, j])
+                    h = 1e-6 * max(float(np.max(np.abs(a))), 1e-300)
+                    up = kind.ident_rows(joint, d.q[:, j], d.qd[:, j], a + h, d.u[:, j]) @ th
+                    down = kind.ident_rows(joint, d.q[:, j], d.qd[:, j], a - h, d.u[:, j]) @ th
+                    rows = np.zeros((phi.shape[0], self.size))
+                    rows[:, : self.r] = ((up - down) / (2 * h))[:, None] * a_m - ad_m
+                else:
+                    phi = d.phi[j][0]
+                    rows = np.zeros((phi.shape[0], self.size))
+                if j in self.offsets:
+                    rows[:, self.offsets[j]] = phi[:, self.theta_free[j]]
+                out.append(w * rows)
+        return np.concatenate(out)
+
     def reweight(self, x: np.ndarray) -> None:
         for key, r in self.blocks(x).items():
             rms = float(np.sqrt(np.mean(r**2)))
@@ -237,12 +269,14 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
     for _ in range(2):  # a first pass sets the weights, the second is the estimate
         prob.reweight(x)
         if prob.coupled:
-            sol = least_squares(prob.residual, x, x_scale=scale, method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12)
+            # Levenberg-Marquardt (MINPACK, QR): no bounds needed, and no SVD of the tall Jacobian per step.
+            sol = least_squares(prob.residual, x, jac=prob.jacobian, x_scale=scale, method="lm",
+                                xtol=1e-12, ftol=1e-12, gtol=1e-12)
             x = sol.x
         else:
             x = _separate(prob, x)
     prob.reweight(x)
-    jac = _jacobian(prob, x) if prob.coupled else _linear_jacobian(prob)
+    jac = prob.jacobian(x)
     res = prob.residual(x)
     dof = max(res.size - x.size, 1)
     s2 = float(res @ res) / dof
@@ -295,36 +329,6 @@ def _separate(prob: _Problem, x: np.ndarray) -> np.ndarray:
         target = np.concatenate([d.phi[j][1] for d in prob.data]) - phi[:, fixed] @ th[fixed]
         x[sl] = _linear_solve(phi[:, cols], target)
     return x
-
-
-def _linear_jacobian(prob: _Problem) -> np.ndarray:
-    """d residual / d x of the uncoupled problem, block by block as residual() stacks them."""
-    blocks = []
-    for key in prob.weights:
-        kind_, j = key
-        rows = []
-        for d, yb in zip(prob.data, prob.yb):
-            if kind_ == "rigid":
-                r = np.zeros((d.q.shape[0], prob.size))
-                r[:, : prob.r] = yb[:, j, :]
-            else:
-                r = np.zeros((d.phi[j][0].shape[0], prob.size))
-                if j in prob.offsets:
-                    r[:, prob.offsets[j]] = robot_rows(prob, d, j)[:, prob.theta_free[j]]
-            rows.append(r)
-        blocks.append(prob.weights[key] * np.concatenate(rows))
-    return np.concatenate(blocks)
-
-
-def _jacobian(prob: _Problem, x: np.ndarray) -> np.ndarray:
-    """d residual / d x by central differences (the residual is at most bilinear in x)."""
-    cols = []
-    for i in range(x.size):
-        h = 1e-6 * max(abs(x[i]), 1e-12)
-        e = np.zeros_like(x)
-        e[i] = h
-        cols.append((prob.residual(x + e) - prob.residual(x - e)) / (2 * h))
-    return np.column_stack(cols) if cols else np.zeros((prob.residual(x).size, 0))
 
 
 def _physical(kind, joint, prior: np.ndarray, theta: np.ndarray, cov: np.ndarray, known: set[str]) -> list[Estimate]:

@@ -1,0 +1,98 @@
+#!/usr/bin/env python3
+"""Benchmark identification (issue 13): smcgen identify and smcgen excite, wall time of the command.
+
+1. `smcgen identify` on the pneumatic leg, 20 s log at 1 kHz of q (noise 1e-4 rad) and u, --known J
+   (the joint fit of the rigid body and the actuators, case (a)): target <= 10 s.
+2. `smcgen identify` on the UR5 with torque actuators, 30 s log at 1 kHz (q, qd, qdd, u): target <= 60 s.
+3. `smcgen excite` on the UR5 (5 harmonics): target <= 30 s.
+
+Each is a subprocess (import included), `--reps` times, interleaved with the baseline
+`python -c "import smcgen.identify.run"` (what any command pays before working), whose median is
+reported beside. The leg's log comes from the batch simulator (generated controller and plant,
+the file's own plant), the UR5's from smcgen's inverse dynamics along a Fourier motion.
+
+Usage:  python benchmarks/bench_identify.py [--reps 3] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np  # noqa: E402
+from _bench import REPO, machine_info, run, smcgen_command, summarize, verdict, with_repo_path  # noqa: E402
+
+sys.path.insert(0, str(REPO / "tests"))
+from identify_support import fourier, write_log  # noqa: E402
+
+TARGETS = {"identify_leg": 10.0, "identify_ur5": 60.0, "excite_ur5": 30.0}
+
+
+def _leg_log(folder: Path) -> Path:
+    import smcgen
+    from smcgen.identify.excite import optimise, table
+    from smcgen.sim import simulate_batch
+
+    robot = smcgen.load(REPO / "examples" / "pneumatic_leg.yaml")
+    ctl = smcgen.load_controller(smcgen.build(REPO / "examples" / "pneumatic_leg.yaml", out=folder / "leg"))
+    _, rows = table(optimise(robot, 5, 0.2, 0), 20.0, 1e-3, list(robot.joint_names))
+    res = simulate_batch(ctl, rows[:, 1:], 20.0, q0=rows[0, 1:3], record=("q", "u"))
+    q = res.q[0] + np.random.default_rng(1).normal(0.0, 1e-4, res.q[0].shape)
+    return write_log(folder / "leg.csv", rows[:, 0], list(robot.joint_names), q=q, u=res.u[0])
+
+
+def _ur5_log(folder: Path) -> Path:
+    import smcgen
+
+    robot = smcgen.load(REPO / "examples" / "ur5_torque.yaml")
+    t = np.arange(0.0, 30.0, 1e-3)
+    q, qd, qdd = fourier(t, 6, seed=3, base=0.2, harmonics=5, amplitude=1.0)
+    tau = np.asarray(robot.functions["tau"].map(len(t))(q.T, qd.T, qdd.T)).T
+    return write_log(folder / "ur5.csv", t, list(robot.joint_names), q=q, qd=qd, qdd=qdd, u=tau)
+
+
+def _time(cmd: list) -> float:
+    start = time.perf_counter()
+    run(cmd, env=with_repo_path())
+    return time.perf_counter() - start
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        leg, ur5 = _leg_log(folder), _ur5_log(folder)
+        cli = smcgen_command()
+        cmds = {
+            "identify_leg": [*cli, "identify", REPO / "examples" / "pneumatic_leg.yaml", leg, "--known", "J",
+                             "--base-frequency", "0.2", "--json"],
+            "identify_ur5": [*cli, "identify", REPO / "examples" / "ur5_torque.yaml", ur5, "--base-frequency", "0.2", "--json"],
+            "excite_ur5": [*cli, "excite", REPO / "examples" / "ur5_torque.yaml", "--out", folder / "exc.csv"],
+        }
+        baseline_cmd = [sys.executable, "-c", "import smcgen.identify.run"]
+        samples: dict[str, list[float]] = {k: [] for k in [*cmds, "baseline_import"]}
+        for _ in range(args.reps):
+            for name, cmd in cmds.items():
+                samples["baseline_import"].append(_time(baseline_cmd))
+                samples[name].append(_time(cmd))
+    out = {"machine": machine_info(), "results": {k: summarize(v) for k, v in samples.items()}}
+    print(f"{'measurement':<16} {'median s':>9} {'min s':>8} {'max s':>8}  verdict")
+    for name, s in out["results"].items():
+        note = verdict(s["median"], TARGETS[name], "s") if name in TARGETS else "baseline: import smcgen.identify.run"
+        print(f"{name:<16} {s['median']:>9.2f} {s['min']:>8.2f} {s['max']:>8.2f}  {note}")
+    print(f"load average at the start: {out['machine'].get('loadavg_start', 'n/a')}")
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
