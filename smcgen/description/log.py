@@ -17,8 +17,6 @@ This is the description stage: the only stage that reads files.
 
 from __future__ import annotations
 
-import csv
-import math
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -27,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import LogError
+from .csvtable import check_increasing, numbers, read_rows
 
 REQUIRED = ("q", "u")  # per joint
 OPTIONAL = ("qd", "qdd", "tau")  # per joint, used when present
@@ -63,14 +62,7 @@ class Log:
 def read_log(path: str | Path, joint_names: Sequence[str], state_signals: Sequence[str] = ("P",)) -> Log:
     """A log for a robot with joints `joint_names`; state_signals: the kinds' actuator-state columns."""
     file = str(path)
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as err:
-        raise LogError(file, "", f"cannot read the log ({getattr(err, 'strerror', None) or err})") from None
-    if not rows:
-        raise LogError(file, "", "the file is empty; it needs a header row (t, q[joint], u[joint], ...) and data rows")
-    header = [h.strip() for h in rows[0]]
+    header, data = read_rows(path, LogError, "the log", "t, q[joint], u[joint], ...")
     known = set(REQUIRED) | set(OPTIONAL) | set(state_signals)
     names = set(joint_names)
     for h in header:
@@ -83,28 +75,12 @@ def read_log(path: str | Path, joint_names: Sequence[str], state_signals: Sequen
     if missing:
         raise LogError(file, "row 1", f"no column {missing[0]!r} (a log needs t, q[joint] and u[joint] for every joint)")
     used = wanted + [h for h in header if h not in wanted and (m := _SIGNAL.match(h)) and m.group(1) in known]
-    data = rows[1:]
     if len(data) < MIN_SAMPLES:
         raise LogError(file, "", f"{len(data)} data rows: too short, identification needs at least {MIN_SAMPLES}")
-    index = {h: header.index(h) for h in used}
-    table = np.empty((len(data), len(used)))
-    for r, row in enumerate(data, start=2):
-        for c, name in enumerate(used):
-            k = index[name]
-            text = row[k].strip() if k < len(row) else ""
-            try:
-                value = float(text)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise LogError(file, f"row {r}, column {name}", f"not a finite number ({text!r})")
-            table[r - 2, c] = value
+    table = numbers(file, header, data, used, LogError)
     t = table[:, 0]
+    check_increasing(file, t, LogError)
     dt = np.diff(t)
-    bad = np.flatnonzero(dt <= 0)
-    if bad.size:
-        r = int(bad[0]) + 3
-        raise LogError(file, f"row {r}, column t", f"t = {t[r - 2]:g} does not increase (previous row {t[r - 3]:g})")
     step = float(np.median(dt))
     off = np.flatnonzero(np.abs(dt - step) > T_TOLERANCE * step)
     if off.size:

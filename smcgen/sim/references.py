@@ -13,8 +13,6 @@ simulator, the batch simulator and the vector runner sample at t_k. One definiti
 
 from __future__ import annotations
 
-import csv
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,6 +20,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..description.csvtable import check_increasing, numbers, read_rows
 from ..description.types import expand
 from ..errors import AnalysisError, ReferenceFileError, SimulationError
 
@@ -147,38 +146,16 @@ def read_csv(path: str | Path, joint_names: Sequence[str]) -> FromFile:
     value must be a finite number. Errors name the file, the row (1 = the header) and the column.
     """
     file = str(path)
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as err:
-        raise ReferenceFileError(file, "", f"cannot read the reference file ({getattr(err, 'strerror', None) or err})") from None
-    if not rows:
-        raise ReferenceFileError(file, "", "the file is empty; it needs a header row (t, q_d[joint], ...) and data rows")
-    header = [h.strip() for h in rows[0]]
+    header, data = read_rows(path, ReferenceFileError, "the reference file", "t, q_d[joint], ...")
     wanted = ["t"] + [f"{s}[{j}]" for s in SIGNALS for j in joint_names]
     missing = [c for c in wanted if c not in header]
     if missing:
         raise ReferenceFileError(file, "row 1", f"no column {missing[0]!r} (the header needs {', '.join(wanted)})")
-    cols = [header.index(c) for c in wanted]
-    data = rows[1:]
     if not data:
         raise ReferenceFileError(file, "", "no data rows after the header")
-    table = np.empty((len(data), len(wanted)))
-    for r, row in enumerate(data, start=2):
-        for c, k in enumerate(cols):
-            text = row[k].strip() if k < len(row) else ""
-            try:
-                value = float(text)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise ReferenceFileError(file, f"row {r}, column {wanted[c]}", f"not a finite number ({text!r})")
-            table[r - 2, c] = value
+    table = numbers(file, header, data, wanted, ReferenceFileError)
     t = table[:, 0]
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        r = int(bad[0]) + 3
-        raise ReferenceFileError(file, f"row {r}, column t", f"t = {t[r - 2]:g} does not increase (previous row {t[r - 3]:g})")
+    check_increasing(file, t, ReferenceFileError)
     n = len(joint_names)
     return FromFile(t, table[:, 1:].reshape(len(t), 4, n), file)
 
