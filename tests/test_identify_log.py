@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,7 @@ from identify_support import fourier, write_log
 from robots import TORQUE_LEG
 
 from smcgen.cli import main
+from smcgen.description import load_description
 from smcgen.pipeline import load
 
 JOINTS = ["hip", "knee"]
@@ -45,10 +47,29 @@ def _replace_cell(lines: list[str], row: int, col: int, value: str) -> list[str]
 
 
 def test_good_log_identifies(good: Path, tmp_path: Path) -> None:
+    """A noise-free log of the file's own robot: the file comes back with its own values and
+    comments, an uncertainty section at the floor, a JSON report and one figure per joint."""
     out = tmp_path / "id.yaml"
-    result = _run("identify", TORQUE_LEG, good, "--out", out, "--base-frequency", "0.5")
+    result = _run("identify", TORQUE_LEG, good, "--out", out, "--base-frequency", "0.5", "--json",
+                  "--plots", tmp_path / "plots", "--validate", good)
     assert result.exit_code == 0, result.stderr
-    assert out.exists()
+    report = json.loads(result.stdout)
+    # q only: derivatives by the filter, so the file's values come back to 0.1 %; what is zero
+    # in the file (mcx, Coulomb friction, the knee's armature) is "not identifiable", not invented
+    for r in report["parameters"]:
+        if r["prior"] == 0:
+            assert not r["identifiable"], r
+        else:
+            assert r["identifiable"] and abs(r["change_percent"]) < 0.1, r
+    assert max(report["validation_relative_rms"].values()) < 1e-3
+    text = out.read_text()
+    assert "# half of the 0.30 m link" in text  # comments kept
+    robot = load_description(out)
+    original = load_description(TORQUE_LEG)
+    for a, b in zip(robot.joints, original.joints):
+        assert abs(a.body.mass - b.body.mass) < 1e-4 * b.body.mass
+    assert robot.uncertainty.mass == 0.01  # the floor: the data support better than 1 %
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == ["torque_hip.png", "torque_knee.png"]
 
 
 CASES = {

@@ -26,7 +26,7 @@ from .regressor import Regressor, base_of, prior_vector
 
 MARGIN = 0.9  # share of each limit the excitation may use
 GRID = 12  # samples per period of the highest harmonic for the optimisation
-MAX_ITER = 100
+MAX_ITER = 50  # L-BFGS-B iterations: on the UR5 cond 3.7e4 (100: 3.6e4, 30: 4.1e4) in half the time of 100
 
 
 @dataclass(frozen=True)
