@@ -66,7 +66,13 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "mixed_actuators.yaml": ("joints[1].actuator.type", "one actuator kind"),
     "actuator_type_unknown.yaml": ("joints[0].actuator.type", "known types: 'pneumatic', 'hydraulic', 'torque'"),
     "joint_type_unknown.yaml": ("joints[0].type", "must be one of 'revolute', 'continuous', 'prismatic', 'fixed'"),
-    "switching_unknown.yaml": ("controller.switching", "must be one of 'sat', 'sign'"),
+    "switching_unknown.yaml": ("controller.switching", "must be one of 'sat', 'sign', 'implicit', 'super_twisting'"),
+    "implicit_with_phi.yaml": ("controller.phi", "switching 'implicit' does not use phi"),
+    "implicit_sweeps_zero.yaml": ("controller.sweeps", "must be >= 1 (got 0)"),
+    "super_twisting_without_gains.yaml": ("controller.k1", "super_twisting needs k1 and k2, or L"),
+    "super_twisting_k1_zero.yaml": ("controller.k1[1]", "must be > 0 (got 0)"),
+    "super_twisting_L_negative.yaml": ("controller.L", "must be > 0 (got -100)"),
+    "discretisation_unknown.yaml": ("controller.discretisation", "must be one of 'explicit', 'implicit'"),
     "lambda_for_pneumatic.yaml": ("controller.lambda", "take 'lambda1' and 'lambda2', not 'lambda'"),
     "M_at_without_constant_diagonal.yaml": ("controller.nominal.M_at", "only meaningful with M: constant"),
     "scale_J_for_torque.yaml": ("controller.nominal.scale.J", "torque joints have no parameter J"),
@@ -459,8 +465,8 @@ def test_json_schema_shape() -> None:
     schema = json_schema()
     assert schema["$schema"].endswith("2020-12/schema")
     assert [a["$ref"] for a in schema["anyOf"]] == ["#/$defs/Robot", "#/$defs/UrdfRobot"]
-    assert set(schema["$defs"]["Robot"]["required"]) == {"version", "name", "joints", "controller"}
-    assert set(schema["$defs"]["UrdfRobot"]["required"]) == {"version", "name", "urdf", "controller"}
+    assert set(schema["$defs"]["Robot"]["required"]) == {"version", "name", "joints"}  # controller: model only
+    assert set(schema["$defs"]["UrdfRobot"]["required"]) == {"version", "name", "urdf"}
     assert "lambda" in schema["$defs"]["Controller"]["properties"]
     assert render() == render() and render().endswith("}\n")
     json.loads(render())

@@ -37,7 +37,7 @@
  *   hydraulic_arm_observer_Fvdot: 2 scalar temporaries
  *   hydraulic_arm_observer_nle: 13 scalar temporaries
  *   hydraulic_arm_observer_tau: 12 scalar temporaries
- *   hydraulic_arm_observer_observe (in the step): next[6] plus 57 scalar temporaries of hydraulic_arm_observer_observer_substep; the state hydraulic_arm_observer_ctl_t also holds xhat[6] and the int xhat_phase
+ *   hydraulic_arm_observer_observe (in the step): next[6], held[2] plus 14 scalar temporaries of hydraulic_arm_observer_observer_substep (47 of hydraulic_arm_observer_observer_model); the state hydraulic_arm_observer_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef HYDRAULIC_ARM_OBSERVER_H
 #define HYDRAULIC_ARM_OBSERVER_H
@@ -80,7 +80,8 @@ typedef double hydraulic_arm_observer_real_t;
  * xhat[HYDRAULIC_ARM_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (10 explicit Euler sub-steps of
- * 0.0001 s), then the law is evaluated on xhat. Where the estimate starts: */
+ * 0.0001 s), then the law is evaluated on xhat. The model part f4-hat is evaluated once
+ * per sample, at the estimate the period starts from, and held over the sub-steps. Where the estimate starts: */
 #define HYDRAULIC_ARM_OBSERVER_NX 6              /* observer state: (q, qd, qdd)-hat */
 #define HYDRAULIC_ARM_OBSERVER_OBSERVER_SUBSTEPS 10
 #define HYDRAULIC_ARM_OBSERVER_XHAT_FROM_Y 0     /* after reset: the first step takes xhat = (y, 0, 0) */

@@ -37,7 +37,7 @@
  *   pneumatic_leg_reduced_Fvdot: 2 scalar temporaries
  *   pneumatic_leg_reduced_nle: 12 scalar temporaries
  *   pneumatic_leg_reduced_tau: 12 scalar temporaries
- *   pneumatic_leg_reduced_observe (in the step): next[6] plus 38 scalar temporaries of pneumatic_leg_reduced_observer_substep; the state pneumatic_leg_reduced_ctl_t also holds xhat[6] and the int xhat_phase
+ *   pneumatic_leg_reduced_observe (in the step): next[6], held[2] plus 14 scalar temporaries of pneumatic_leg_reduced_observer_substep (29 of pneumatic_leg_reduced_observer_model); the state pneumatic_leg_reduced_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef PNEUMATIC_LEG_REDUCED_H
 #define PNEUMATIC_LEG_REDUCED_H
@@ -80,7 +80,8 @@ typedef double pneumatic_leg_reduced_real_t;
  * xhat[PNEUMATIC_LEG_REDUCED_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (10 explicit Euler sub-steps of
- * 0.0001 s), then the law is evaluated on xhat. Where the estimate starts: */
+ * 0.0001 s), then the law is evaluated on xhat. The model part f4-hat is evaluated once
+ * per sample, at the estimate the period starts from, and held over the sub-steps. Where the estimate starts: */
 #define PNEUMATIC_LEG_REDUCED_NX 6              /* observer state: (q, qd, qdd)-hat */
 #define PNEUMATIC_LEG_REDUCED_OBSERVER_SUBSTEPS 10
 #define PNEUMATIC_LEG_REDUCED_XHAT_FROM_Y 0     /* after reset: the first step takes xhat = (y, 0, 0) */

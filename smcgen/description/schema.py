@@ -12,7 +12,9 @@ from typing import Annotated, Literal, Union
 from pydantic import AfterValidator, ConfigDict, Field, PrivateAttr, Strict, create_model, field_validator, model_validator
 
 from ..actuators import ActuatorSchema, section_keys
-from .checks import check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword
+from .checks import (
+    SWEEPS_DEFAULT, check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword, not_null,
+)
 from .source import Source
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
@@ -70,7 +72,9 @@ class Limits(Frozen):
         None, description="[lower, upper] [rad or m]; required except for continuous joints"
     )
     velocity: Positive = Field(description="|qd| bound [rad/s or m/s]")
-    acceleration: Positive = Field(description="|qdd| bound [rad/s^2 or m/s^2]")
+    acceleration: Positive | None = Field(
+        None, description="|qdd| bound [rad/s^2 or m/s^2]; needed only by smcgen check's gain bound"
+    )
 
     _position = field_validator("position")(_ordered_pair)
 
@@ -194,6 +198,10 @@ class Observer(Frozen):
     substeps: Annotated[int, Strict(), Field(ge=1, le=1000)] = Field(
         10, description="fixed sub-steps per sample period"
     )
+    f4: Literal["sample", "substep"] = Field(
+        "sample", description="sample: the model part f4-hat once per sample, held over the sub-steps; "
+        "substep: at every sub-step (and RK4 stage)",
+    )
     nominal: ObserverNominal = Field(ObserverNominal(), description="structure of f4-hat")
 
 
@@ -206,11 +214,30 @@ class Controller(Frozen):
         None, alias="lambda", description="surface gain on e [1/s] (RD2)"
     )
     F: PerJointPositive = Field(description="linear feedback on s [N m s/rad]")
-    K: PerJointPositive = Field(description="switching gain [N m/s (pneumatic) or N m (torque)]")
-    phi: PerJointPositive = Field(
-        1.0, description="boundary layer of sat(s/phi) [rad/s^2 (pneumatic) or rad/s (torque)]"
+    K: PerJointPositive | None = Field(
+        None, description="switching gain [N m/s (pneumatic) or N m (torque)]; required except for super_twisting"
     )
-    switching: Literal["sat", "sign"] = Field("sat", description="sat(s/phi) or sgn(s)")
+    phi: PerJointPositive = Field(
+        1.0, description="boundary layer of sat(s/phi) [rad/s^2 (pneumatic) or rad/s (torque)]; sat only"
+    )
+    switching: Literal["sat", "sign", "implicit", "super_twisting"] = Field(
+        "sat",
+        description="sat(s/phi), sgn(s), implicit (the one-step prediction solved for the switching term, "
+        "equations.md §6.1) or super_twisting (§6.2); docs/switching.md",
+    )
+    sweeps: Annotated[int, Strict(), Field(ge=1, le=100)] = Field(
+        SWEEPS_DEFAULT,
+        description="implicit with a full M-hat: coordinate-descent sweeps per step (fixed; a diagonal "
+        "M-hat is solved exactly)",
+    )
+    k1: PerJointPositive | None = Field(None, description="super_twisting gain on |s|^(1/2) sgn(s) [sqrt(s units)/s]")
+    k2: PerJointPositive | None = Field(None, description="super_twisting integral gain [s units/s^2]")
+    L: PerJointPositive | None = Field(
+        None, description="super_twisting: bound on |d/dt (M^-1 delta)| [s units/s^2]; gives k1 = 1.5 sqrt(L), k2 = 1.1 L"
+    )
+    discretisation: Literal["explicit", "implicit"] = Field(
+        "explicit", description="super_twisting: explicit Euler or the implicit closed form (§6.2; docs/switching.md)"
+    )
     sample_time: Positive = Field(description="T_s [s]")
     measured: list[Literal["q", "qd", "qdd"]] = Field(description="measured signals, in order")
     nominal: Nominal = Field(Nominal(), description="the controller's model of the robot")
@@ -234,13 +261,16 @@ class Robot(Frozen):
     joints: list[Joint] = Field(
         min_length=1, description="parents before children; the moving joints' order is the order of q"
     )
-    controller: Controller = Field(description="the sliding-mode controller to generate")
+    controller: Controller | None = Field(
+        None, description="the sliding-mode controller to generate; absent: model only (functions, plant, binding)"
+    )
     # Analysis only (smcgen check/simulate/robustness); they do not change the generated code.
     uncertainty: Uncertainty | None = Field(None, description="bounds on the plant parameters")
     scenario: Scenario | None = Field(None, description="a closed-loop run to simulate")
     requirements: Requirements | None = Field(None, description="what a run must achieve")
 
     _version = field_validator("version", mode="before")(check_version)
+    _controller = field_validator("controller", mode="before")(not_null)
     _check = model_validator(mode="after")(check_robot)
     _study = model_validator(mode="after")(check_study)
     # Set by the loader, kept by merge_fixed: where each joint (name -> key path: 'joints[3]', the
@@ -318,10 +348,13 @@ class UrdfRobot(Frozen):
     joints: dict[str, JointOverride] = Field(
         default_factory=dict, description="per URDF joint name: actuator, friction, limits, armature"
     )
-    controller: Controller = Field(description="the sliding-mode controller to generate")
+    controller: Controller | None = Field(
+        None, description="the sliding-mode controller to generate; absent: model only (functions, plant, binding)"
+    )
     # Analysis only, as in Robot (carried over to the expanded robot).
     uncertainty: Uncertainty | None = Field(None, description="bounds on the plant parameters")
     scenario: Scenario | None = Field(None, description="a closed-loop run to simulate")
     requirements: Requirements | None = Field(None, description="what a run must achieve")
 
     _version = field_validator("version", mode="before")(check_version)
+    _controller = field_validator("controller", mode="before")(not_null)

@@ -63,6 +63,9 @@ class SineRef(Frozen):
     omega: PerJointPositive = Field(description="angular frequency [rad/s]")
     offset: PerJointReal = Field(0.0, description="offset [rad or m]")
     phase: PerJointReal = Field(0.0, description="phase [rad]")
+    fade_in: NonNegative = Field(
+        0.0, description="the sines grow from 0 to full amplitude over this time (septic ramp) [s]"
+    )
 
 
 class StepRef(Frozen):
@@ -100,6 +103,9 @@ class MultiSineRef(Frozen):
     type: Literal["multisine"] = Field(description="reference kind")
     terms: list[SineTerm] = Field(min_length=1, description="the sines that add up")
     offset: PerJointReal = Field(0.0, description="offset [rad or m]")
+    fade_in: NonNegative = Field(
+        0.0, description="the sines grow from 0 to full amplitude over this time (septic ramp) [s]"
+    )
 
 
 class FileRef(Frozen):
@@ -147,6 +153,9 @@ class Requirements(Frozen):
     max_saturated_share: Share | None = Field(
         None, description="bound on the share of samples at the command limit (over the whole run)"
     )
+    max_chattering: PerJointPositive | None = Field(
+        None, description="bound on the chattering index, mean |u_k - u_(k-1)| over the window [command unit]"
+    )
 
 
 def _check_factors(section: Any, key: str, n: int, kinds: list[actuators.ActuatorKind]) -> None:
@@ -184,6 +193,6 @@ def check_study(robot: Any) -> Any:
             _len_ok(sc.q0, n, "scenario.q0")
     req = robot.requirements
     if req is not None:
-        for name in ("max_error", "rms_error"):
+        for name in ("max_error", "rms_error", "max_chattering"):
             _len_ok(getattr(req, name), n, f"requirements.{name}")
     return robot
