@@ -172,3 +172,32 @@ def test_arm_large_leakage_within_20_percent(arm, tmp_path) -> None:
     for joint in model.description.joints:
         leak = _estimate(ident, f"{joint.name}.leakage")
         assert leak.identifiable and abs(leak.value / (100 * joint.actuator.leakage) - 1) < 0.2, leak
+
+
+def test_ur5_torque_base_parameters_against_pinocchio(builds, tmp_path) -> None:
+    """The UR5 with torque actuators (u is the torque) tracking smcgen excite's trajectory with the
+    generated controller on the generated plant, noise-free: q, qd from the plant state, qdd from
+    Pinocchio's ABA of (q, qd, u). The identified base parameters equal the least-squares solution
+    on Pinocchio's computeJointTorqueRegressor over the same samples (1e-6 relative)."""
+    pin = pytest.importorskip("pinocchio")
+    from test_identify import pin_regressor
+
+    model, ctl = builds.model("ur5_torque"), builds.controller("ur5_torque")
+    names = list(model.joint_names)
+    exc = optimise(model, harmonics=3, base_frequency=0.2, seed=0)
+    _, rows = table(exc, 10.0, 1e-3, names)
+    res = simulate_batch(ctl, rows[:, 1:], 10.0, q0=rows[0, 1:7], record=("u", "x"))
+    x, u = res.x[0], res.u[0]
+    q, qd = x[:, :6], x[:, 6:12]
+    pmodel = pin.buildModelFromUrdf(str(Path(model.description.source.urdf)))
+    data = pmodel.createData()
+    qdd = np.array([pin.aba(pmodel, data, a, b, c) for a, b, c in zip(q, qd, u)])
+    log = write_log(tmp_path / "ur5.csv", rows[:, 0], names, q=q, qd=qd, qdd=qdd, u=u)
+    ident = identify(model, [log], Options(base_frequency=0.2))
+    fit = ident.fit
+    eps = model.kinematics.coulomb_eps
+    ref_rows = np.vstack([pin_regressor(pmodel, data, *s, eps) for s in zip(q[::5], qd[::5], qdd[::5])])
+    cols = fit.free[fit.base.independent]
+    beta_ref, *_ = np.linalg.lstsq(ref_rows[:, cols], u[::5].reshape(-1), rcond=None)
+    assert fit.base.rank == np.linalg.matrix_rank(ref_rows) == 52
+    assert np.max(np.abs(fit.beta - beta_ref)) < 1e-6 * np.abs(beta_ref).max()
