@@ -193,9 +193,11 @@ def from_section(ref: Any, n: int, q0: np.ndarray, joint_names: Sequence[str] = 
     """A reference from the robot file's scenario.reference (see docs/robot-format.md)."""
     v = lambda x: np.array(expand(x, n), dtype=float)  # noqa: E731
     if ref.type in ("sine", "multisine"):
-        terms = ref.terms if ref.type == "multisine" else [ref]
-        sines = MultiSine(np.array([v(s.amplitude) for s in terms]), np.array([v(s.omega) for s in terms]),
-                          np.array([v(s.phase) for s in terms]), v(ref.offset))
+        if ref.type == "sine":
+            sines: MultiSine = Sine(v(ref.amplitude), v(ref.omega), v(ref.offset), v(ref.phase))
+        else:
+            sines = MultiSine(np.array([v(s.amplitude) for s in ref.terms]), np.array([v(s.omega) for s in ref.terms]),
+                              np.array([v(s.phase) for s in ref.terms]), v(ref.offset))
         return FadeIn(sines, float(ref.fade_in)) if ref.fade_in > 0 else sines
     if ref.type == "step":
         return Step(q0.copy(), v(ref.target), float(ref.at))
