@@ -10,11 +10,13 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from c_support import STRICT, check, require, run
 from robots import PNEUMATIC_LEG, FULL_STATE
 
 from smcgen import naming
+from smcgen.actuators import command_ranges
 
 LEG = naming.files("pneumatic_leg")
 
@@ -33,9 +35,15 @@ def test_example_main_builds_strict_and_runs(builds, tmp_path, cc, name):
     proc = check(run([exe, "50"]))
     m = LINE.match(proc.stdout.strip())
     assert m, proc.stdout
-    # At rest on a zero reference joint 0 needs no command: zero up to rounding (the UR5's
-    # recursive gravity term leaves ~1e-31 A where the closed form would give exactly 0).
-    assert int(m.group(1)) == 50 and int(m.group(2)) == 0 and abs(float(m.group(5))) <= 1e-15
+    # At rest at q = 0 on a zero reference joint 0's command is the law's there (the stand-in
+    # sensors read zeros): zero up to rounding for the arms and legs hanging straight (the UR5's
+    # recursive gravity term leaves ~1e-31 A), 2.9e-7 V for HyQ's hip abduction (its hip assembly's
+    # centre of mass is off the axis: G_0(0) = 8.6e-4 N m). Printed with 9 digits.
+    model = builds.model(name)
+    lo, hi = (np.asarray(b, dtype=float) for b in command_ranges(model.description))
+    law_u0 = float(np.clip(model.law(np.zeros(model.control_law.ny), np.zeros(model.control_law.nref))[0], lo, hi)[0])
+    assert int(m.group(1)) == 50 and int(m.group(2)) == 0
+    assert abs(float(m.group(5)) - law_u0) <= 1e-15 + 1e-8 * abs(law_u0), (m.group(5), law_u0)
 
 
 def test_example_loop_keeps_its_period(builds, tmp_path):

@@ -799,9 +799,11 @@ static int hydraulic_arm_params_sum_finite(const hydraulic_arm_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_NP % 4 != 0
     for (; i < HYDRAULIC_ARM_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -815,9 +817,11 @@ static int hydraulic_arm_y_sum_finite(const hydraulic_arm_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_NY % 4 != 0
     for (; i < HYDRAULIC_ARM_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -831,9 +835,11 @@ static int hydraulic_arm_ref_sum_finite(const hydraulic_arm_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_NREF % 4 != 0
     for (; i < HYDRAULIC_ARM_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -573,9 +573,11 @@ static int hydraulic_arm_b2_params_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_B2_NP % 4 != 0
     for (; i < HYDRAULIC_ARM_B2_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -589,9 +591,11 @@ static int hydraulic_arm_b2_y_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_B2_NY % 4 != 0
     for (; i < HYDRAULIC_ARM_B2_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -605,9 +609,11 @@ static int hydraulic_arm_b2_ref_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_B2_NREF % 4 != 0
     for (; i < HYDRAULIC_ARM_B2_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

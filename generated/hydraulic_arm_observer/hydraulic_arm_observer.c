@@ -810,9 +810,11 @@ static int hydraulic_arm_observer_params_sum_finite(const hydraulic_arm_observer
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_OBSERVER_NP % 4 != 0
     for (; i < HYDRAULIC_ARM_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -826,9 +828,11 @@ static int hydraulic_arm_observer_y_sum_finite(const hydraulic_arm_observer_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_OBSERVER_NY % 4 != 0
     for (; i < HYDRAULIC_ARM_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -842,9 +846,11 @@ static int hydraulic_arm_observer_ref_sum_finite(const hydraulic_arm_observer_re
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_OBSERVER_NREF % 4 != 0
     for (; i < HYDRAULIC_ARM_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

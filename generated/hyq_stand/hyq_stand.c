@@ -15846,9 +15846,11 @@ static int hyq_stand_params_sum_finite(const hyq_stand_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYQ_STAND_NP % 4 != 0
     for (; i < HYQ_STAND_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -15862,9 +15864,11 @@ static int hyq_stand_y_sum_finite(const hyq_stand_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYQ_STAND_NY % 4 != 0
     for (; i < HYQ_STAND_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -15878,9 +15882,11 @@ static int hyq_stand_ref_sum_finite(const hyq_stand_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYQ_STAND_NREF % 4 != 0
     for (; i < HYQ_STAND_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -15875,9 +15875,11 @@ static int hyq_stand_observer_params_sum_finite(const hyq_stand_observer_real_t 
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYQ_STAND_OBSERVER_NP % 4 != 0
     for (; i < HYQ_STAND_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -15891,9 +15893,11 @@ static int hyq_stand_observer_y_sum_finite(const hyq_stand_observer_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYQ_STAND_OBSERVER_NY % 4 != 0
     for (; i < HYQ_STAND_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -15907,9 +15911,11 @@ static int hyq_stand_observer_ref_sum_finite(const hyq_stand_observer_real_t v[]
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYQ_STAND_OBSERVER_NREF % 4 != 0
     for (; i < HYQ_STAND_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

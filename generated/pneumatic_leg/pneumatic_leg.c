@@ -712,9 +712,11 @@ static int pneumatic_leg_params_sum_finite(const pneumatic_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_NP % 4 != 0
     for (; i < PNEUMATIC_LEG_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -728,9 +730,11 @@ static int pneumatic_leg_y_sum_finite(const pneumatic_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_NY % 4 != 0
     for (; i < PNEUMATIC_LEG_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -744,9 +748,11 @@ static int pneumatic_leg_ref_sum_finite(const pneumatic_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_NREF % 4 != 0
     for (; i < PNEUMATIC_LEG_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -723,9 +723,11 @@ static int pneumatic_leg_observer_params_sum_finite(const pneumatic_leg_observer
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_OBSERVER_NP % 4 != 0
     for (; i < PNEUMATIC_LEG_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -739,9 +741,11 @@ static int pneumatic_leg_observer_y_sum_finite(const pneumatic_leg_observer_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_OBSERVER_NY % 4 != 0
     for (; i < PNEUMATIC_LEG_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -755,9 +759,11 @@ static int pneumatic_leg_observer_ref_sum_finite(const pneumatic_leg_observer_re
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_OBSERVER_NREF % 4 != 0
     for (; i < PNEUMATIC_LEG_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

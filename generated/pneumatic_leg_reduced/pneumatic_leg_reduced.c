@@ -707,9 +707,11 @@ static int pneumatic_leg_reduced_params_sum_finite(const pneumatic_leg_reduced_r
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_REDUCED_NP % 4 != 0
     for (; i < PNEUMATIC_LEG_REDUCED_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -723,9 +725,11 @@ static int pneumatic_leg_reduced_y_sum_finite(const pneumatic_leg_reduced_real_t
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_REDUCED_NY % 4 != 0
     for (; i < PNEUMATIC_LEG_REDUCED_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -739,9 +743,11 @@ static int pneumatic_leg_reduced_ref_sum_finite(const pneumatic_leg_reduced_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_REDUCED_NREF % 4 != 0
     for (; i < PNEUMATIC_LEG_REDUCED_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

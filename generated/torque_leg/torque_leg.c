@@ -645,9 +645,11 @@ static int torque_leg_params_sum_finite(const torque_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if TORQUE_LEG_NP % 4 != 0
     for (; i < TORQUE_LEG_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -661,9 +663,11 @@ static int torque_leg_y_sum_finite(const torque_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if TORQUE_LEG_NY % 4 != 0
     for (; i < TORQUE_LEG_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -677,9 +681,11 @@ static int torque_leg_ref_sum_finite(const torque_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if TORQUE_LEG_NREF % 4 != 0
     for (; i < TORQUE_LEG_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -9277,9 +9277,11 @@ static int ur5_pneumatic_params_sum_finite(const ur5_pneumatic_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_PNEUMATIC_NP % 4 != 0
     for (; i < UR5_PNEUMATIC_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -9293,9 +9295,11 @@ static int ur5_pneumatic_y_sum_finite(const ur5_pneumatic_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_PNEUMATIC_NY % 4 != 0
     for (; i < UR5_PNEUMATIC_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -9309,9 +9313,11 @@ static int ur5_pneumatic_ref_sum_finite(const ur5_pneumatic_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_PNEUMATIC_NREF % 4 != 0
     for (; i < UR5_PNEUMATIC_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -9295,9 +9295,11 @@ static int ur5_pneumatic_observer_params_sum_finite(const ur5_pneumatic_observer
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_PNEUMATIC_OBSERVER_NP % 4 != 0
     for (; i < UR5_PNEUMATIC_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -9311,9 +9313,11 @@ static int ur5_pneumatic_observer_y_sum_finite(const ur5_pneumatic_observer_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_PNEUMATIC_OBSERVER_NY % 4 != 0
     for (; i < UR5_PNEUMATIC_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -9327,9 +9331,11 @@ static int ur5_pneumatic_observer_ref_sum_finite(const ur5_pneumatic_observer_re
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_PNEUMATIC_OBSERVER_NREF % 4 != 0
     for (; i < UR5_PNEUMATIC_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -9022,9 +9022,11 @@ static int ur5_torque_params_sum_finite(const ur5_torque_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_TORQUE_NP % 4 != 0
     for (; i < UR5_TORQUE_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -9038,9 +9040,11 @@ static int ur5_torque_y_sum_finite(const ur5_torque_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_TORQUE_NY % 4 != 0
     for (; i < UR5_TORQUE_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -9054,9 +9058,11 @@ static int ur5_torque_ref_sum_finite(const ur5_torque_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if UR5_TORQUE_NREF % 4 != 0
     for (; i < UR5_TORQUE_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
