@@ -21,6 +21,10 @@ PNEUMATIC_LEG_OBSERVER = EXAMPLES / "pneumatic_leg_observer.yaml"  # case study 
 PNEUMATIC_LEG_REDUCED = EXAMPLES / "pneumatic_leg_reduced.yaml"  # case study A3: A2 on the reduced model
 HYDRAULIC_ARM_OBSERVER = EXAMPLES / "hydraulic_arm_observer.yaml"  # case study B1 with only q measured
 UR5_PNEUMATIC_OBSERVER = EXAMPLES / "ur5_pneumatic_observer.yaml"  # the UR5 with the observer (benchmark)
+# equations.md §6 (docs/switching.md): case studies A4 (implicit), A6 (super-twisting), B3.
+PNEUMATIC_LEG_IMPLICIT = EXAMPLES / "pneumatic_leg_implicit.yaml"
+PNEUMATIC_LEG_SUPER_TWISTING = EXAMPLES / "pneumatic_leg_super_twisting.yaml"
+HYDRAULIC_ARM_SUPER_TWISTING = EXAMPLES / "hydraulic_arm_super_twisting.yaml"
 HYQ_STAND = EXAMPLES / "hyq_stand.yaml"  # HyQ on a stand: 4 rotary and 8 cylinder hydraulic joints (issue 11)
 HYQ_STAND_OBSERVER = EXAMPLES / "hyq_stand_observer.yaml"  # the same with only q measured
 
@@ -32,6 +36,8 @@ SHIPPED: dict[str, Path] = {
     "hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2,
     "pneumatic_leg_observer": PNEUMATIC_LEG_OBSERVER, "pneumatic_leg_reduced": PNEUMATIC_LEG_REDUCED,
     "hydraulic_arm_observer": HYDRAULIC_ARM_OBSERVER, "ur5_pneumatic_observer": UR5_PNEUMATIC_OBSERVER,
+    "pneumatic_leg_implicit": PNEUMATIC_LEG_IMPLICIT, "pneumatic_leg_super_twisting": PNEUMATIC_LEG_SUPER_TWISTING,
+    "hydraulic_arm_super_twisting": HYDRAULIC_ARM_SUPER_TWISTING,
     "hyq_stand": HYQ_STAND, "hyq_stand_observer": HYQ_STAND_OBSERVER,
 }
 
