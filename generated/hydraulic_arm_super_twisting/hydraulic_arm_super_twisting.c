@@ -822,9 +822,11 @@ static int hydraulic_arm_super_twisting_params_sum_finite(const hydraulic_arm_su
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_SUPER_TWISTING_NP % 4 != 0
     for (; i < HYDRAULIC_ARM_SUPER_TWISTING_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -838,9 +840,11 @@ static int hydraulic_arm_super_twisting_y_sum_finite(const hydraulic_arm_super_t
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_SUPER_TWISTING_NY % 4 != 0
     for (; i < HYDRAULIC_ARM_SUPER_TWISTING_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -854,9 +858,11 @@ static int hydraulic_arm_super_twisting_ref_sum_finite(const hydraulic_arm_super
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if HYDRAULIC_ARM_SUPER_TWISTING_NREF % 4 != 0
     for (; i < HYDRAULIC_ARM_SUPER_TWISTING_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

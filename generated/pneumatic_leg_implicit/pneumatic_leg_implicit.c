@@ -901,9 +901,11 @@ static int pneumatic_leg_implicit_params_sum_finite(const pneumatic_leg_implicit
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_IMPLICIT_NP % 4 != 0
     for (; i < PNEUMATIC_LEG_IMPLICIT_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -917,9 +919,11 @@ static int pneumatic_leg_implicit_y_sum_finite(const pneumatic_leg_implicit_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_IMPLICIT_NY % 4 != 0
     for (; i < PNEUMATIC_LEG_IMPLICIT_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -933,9 +937,11 @@ static int pneumatic_leg_implicit_ref_sum_finite(const pneumatic_leg_implicit_re
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_IMPLICIT_NREF % 4 != 0
     for (; i < PNEUMATIC_LEG_IMPLICIT_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

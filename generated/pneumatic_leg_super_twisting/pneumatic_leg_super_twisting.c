@@ -736,9 +736,11 @@ static int pneumatic_leg_super_twisting_params_sum_finite(const pneumatic_leg_su
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_SUPER_TWISTING_NP % 4 != 0
     for (; i < PNEUMATIC_LEG_SUPER_TWISTING_NP; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -752,9 +754,11 @@ static int pneumatic_leg_super_twisting_y_sum_finite(const pneumatic_leg_super_t
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_SUPER_TWISTING_NY % 4 != 0
     for (; i < PNEUMATIC_LEG_SUPER_TWISTING_NY; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -768,9 +772,11 @@ static int pneumatic_leg_super_twisting_ref_sum_finite(const pneumatic_leg_super
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
+#if PNEUMATIC_LEG_SUPER_TWISTING_NREF % 4 != 0
     for (; i < PNEUMATIC_LEG_SUPER_TWISTING_NREF; ++i) {
         s0 += v[i];
     }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
