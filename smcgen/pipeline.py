@@ -17,13 +17,15 @@ from .control.observer import ObserverFunctions, build_observer
 from .description import Robot, load_description
 from .description.load import child_path
 from .emit.cexpr import DOUBLE, PRECISIONS, Precision
-from .emit.plan import EmitPlan, make_plan
+from .emit.plan import EmitPlan, ModelPlan, make_model_plan, make_plan
 from .emit.render import render
 from .emit.write import staged, write_files
-from .errors import BuildError, DescriptionError
+from .errors import AnalysisError, BuildError, DescriptionError
 from .model import massmatrix
 from .model.robot import RobotModel
 
+
+from .description.checks import SWITCHING_KEYS
 
 ANALYSIS_KEYS = {"uncertainty", "scenario", "requirements"}
 
@@ -32,8 +34,13 @@ def input_hash(description: Robot) -> str:
     """Hash of the validated description: formatting and comments of the file do not count."""
     # The analysis sections (uncertainty, scenario, requirements) do not change the code. Values at
     # their defaults are left out, so that a key added later with a default that changes nothing
-    # (a new actuator kind's scale factors of 1, an absent observer) keeps the existing hashes.
-    skip = {key: True for key in ANALYSIS_KEYS}
+    # (a new actuator kind's scale factors of 1, an absent observer) keeps the existing hashes;
+    # likewise the keys of the other switching laws (refused when given).
+    skip: dict = {key: True for key in ANALYSIS_KEYS}
+    ctl = description.controller
+    if ctl is not None:
+        unused = {key for keys in SWITCHING_KEYS.values() for key in keys} - set(SWITCHING_KEYS[ctl.switching])
+        skip["controller"] = unused | ({"observer"} if ctl.observer is None else set())
     canonical = description.model_dump_json(by_alias=True, exclude=skip, exclude_defaults=True)
     source = description.source
     if source is not None and (source.renamed or source.warnings):  # in the manifest and header
@@ -42,16 +49,27 @@ def input_hash(description: Robot) -> str:
 
 
 class LoadedRobot(RobotModel):
-    """A robot's true model together with its controller's law (symbolic, CasADi)."""
+    """A robot's true model together with its controller's law (symbolic, CasADi).
+
+    A robot file without a controller section is model only: the model, its derivatives and the
+    plant are all there (RobotModel); the law and the observer are not (``model_only``).
+    """
+
+    @property
+    def model_only(self) -> bool:
+        """True when the robot file has no controller section."""
+        return self.description.controller is None
 
     @cached_property
     def control_law(self) -> Law:
+        if self.model_only:
+            raise AnalysisError(f"robot {self.name!r} has no controller section (a model-only robot file): no law")
         return build_law(self.description, self.kinematics)
 
     @cached_property
     def observer(self) -> ObserverFunctions | None:
         """The sliding-mode observer (equations.md §4), when the controller has one."""
-        if self.description.controller.observer is None:
+        if self.model_only or self.description.controller.observer is None:
             return None
         return build_observer(self.description, self.kinematics)
 
@@ -60,17 +78,29 @@ class LoadedRobot(RobotModel):
         return {f.name: np.array(f.default) for f in self.control_law.layout.fields}
 
     def law(
-        self, y: np.ndarray, ref: np.ndarray, params: dict[str, np.ndarray] | None = None
+        self, y: np.ndarray, ref: np.ndarray, params: dict[str, np.ndarray] | None = None,
+        w: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Evaluate the law: y (ny,), ref (nref,) -> (u_raw (n,), s (n,)), unsaturated.
 
-        params: fields to override (others at their defaults).
+        params: fields to override (others at their defaults). w (n,): super-twisting's integral
+        state (default zero; ignored by the laws without state); its update is :meth:`law_step`'s.
         """
-        layout = self.control_law.layout
+        u, s, _ = self.law_step(y, ref, params, w)
+        return u, s
+
+    def law_step(
+        self, y: np.ndarray, ref: np.ndarray, params: dict[str, np.ndarray] | None = None,
+        w: np.ndarray | None = None,
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """(u_raw (n,), s (n,), w_next (n,) or None): :meth:`law` with the law's next state."""
+        law = self.control_law
         values = {**self.default_params(), **(params or {})}
-        args = [np.asarray(values[f.name], dtype=float).reshape(f.size) for f in layout.fields]
-        u, s = self.control_law.function(np.asarray(y, dtype=float), np.asarray(ref, dtype=float), *args)
-        return u.full()[:, 0], s.full()[:, 0]
+        args = [np.asarray(values[f.name], dtype=float).reshape(f.size) for f in law.layout.fields]
+        state = [np.zeros(law.n) if w is None else np.asarray(w, dtype=float)] if law.state else []
+        out = law.function(np.asarray(y, dtype=float), np.asarray(ref, dtype=float), *state, *args)
+        w_next = out[2].full()[:, 0] if law.state else None
+        return out[0].full()[:, 0], out[1].full()[:, 0], w_next
 
 
 def check_model(robot: RobotModel, file: str, description: Robot) -> None:
@@ -99,7 +129,10 @@ def load(path: str | Path) -> LoadedRobot:
     return robot
 
 
-def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan:
+def plan_of(robot: LoadedRobot, prec: Precision = DOUBLE) -> EmitPlan | ModelPlan:
+    """What to emit: the controller's folder, or a model-only one for a file without a controller."""
+    if robot.model_only:
+        return make_model_plan(robot, input_hash(robot.description), prec)
     return make_plan(robot, robot.control_law, input_hash(robot.description), prec, robot.observer)
 
 
@@ -119,6 +152,8 @@ def build(
 ) -> Path:
     """Generate, write and compile the controller of a robot file into `out`.
 
+    A robot file without a controller section gives a model-only folder: the model functions,
+    the plant and their binding, no step (load it with smcgen.load_model).
     `out` defaults to generated/<name>/. The folder is replaced only when everything
     succeeded; on any error the previous content is left exactly as it was.
     precision: "double", or "float" for targets with a single-precision FPU (every real of

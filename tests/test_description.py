@@ -31,6 +31,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "axis_two_values.yaml": ("joints[0].axis", "expected 3 values (got 2)"),
     "position_three_values.yaml": ("joints[1].limits.position", "expected 2 values (got 3)"),
     "per_joint_wrong_length.yaml": ("controller.F", "has 3 values but the robot has 2 joints"),
+    "max_chattering_three_values.yaml": ("requirements.max_chattering", "has 3 values but the robot has 2 joints"),
     "scale_wrong_length.yaml": ("controller.nominal.scale.J", "has 3 values but the robot has 2 joints"),
     "negative_mass.yaml": ("joints[0].body.mass", "must be > 0 (got -1.5)"),
     "zero_mass.yaml": ("joints[1].body.mass", "must be > 0 (got 0)"),
@@ -66,7 +67,13 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "mixed_actuators.yaml": ("joints[1].actuator.type", "one actuator kind"),
     "actuator_type_unknown.yaml": ("joints[0].actuator.type", "known types: 'pneumatic', 'hydraulic', 'torque'"),
     "joint_type_unknown.yaml": ("joints[0].type", "must be one of 'revolute', 'continuous', 'prismatic', 'fixed'"),
-    "switching_unknown.yaml": ("controller.switching", "must be one of 'sat', 'sign'"),
+    "switching_unknown.yaml": ("controller.switching", "must be one of 'sat', 'sign', 'implicit', 'super_twisting'"),
+    "implicit_with_phi.yaml": ("controller.phi", "switching 'implicit' does not use phi"),
+    "implicit_sweeps_zero.yaml": ("controller.sweeps", "must be >= 1 (got 0)"),
+    "super_twisting_without_gains.yaml": ("controller.k1", "super_twisting needs k1 and k2, or L"),
+    "super_twisting_k1_zero.yaml": ("controller.k1[1]", "must be > 0 (got 0)"),
+    "super_twisting_L_negative.yaml": ("controller.L", "must be > 0 (got -100)"),
+    "discretisation_unknown.yaml": ("controller.discretisation", "must be one of 'explicit', 'implicit'"),
     "lambda_for_pneumatic.yaml": ("controller.lambda", "take 'lambda1' and 'lambda2', not 'lambda'"),
     "M_at_without_constant_diagonal.yaml": ("controller.nominal.M_at", "only meaningful with M: constant"),
     "scale_J_for_torque.yaml": ("controller.nominal.scale.J", "torque joints have no parameter J"),
@@ -459,8 +466,8 @@ def test_json_schema_shape() -> None:
     schema = json_schema()
     assert schema["$schema"].endswith("2020-12/schema")
     assert [a["$ref"] for a in schema["anyOf"]] == ["#/$defs/Robot", "#/$defs/UrdfRobot"]
-    assert set(schema["$defs"]["Robot"]["required"]) == {"version", "name", "joints", "controller"}
-    assert set(schema["$defs"]["UrdfRobot"]["required"]) == {"version", "name", "urdf", "controller"}
+    assert set(schema["$defs"]["Robot"]["required"]) == {"version", "name", "joints"}  # controller: model only
+    assert set(schema["$defs"]["UrdfRobot"]["required"]) == {"version", "name", "urdf"}
     assert "lambda" in schema["$defs"]["Controller"]["properties"]
     assert render() == render() and render().endswith("}\n")
     json.loads(render())

@@ -20,10 +20,9 @@ from smcgen.analysis.check.report import sampled_loop
 from smcgen.analysis.check.sampling import Box, configurations
 from smcgen.analysis.uncertainty import campaign_factors, half_widths
 from smcgen.errors import AnalysisError
-from smcgen.tune import Budget, Objective, law_gains, make_space, search
+from smcgen.tune import Budget, Objective, law_gains, make_space
 from smcgen.tune.objective import combine
-from smcgen.tune.search import rounded
-from smcgen.tune.space import file_gains
+from smcgen.tune.search import rounded, search
 
 SHORT, AFTER = 0.3, 0.1  # s: a short piece of the scenario (the physics is tested elsewhere)
 STUDY = ROOT / "studies" / "tune" / "leg_a1_20.yaml"
@@ -34,6 +33,10 @@ def test_gains_are_the_laws_own_fields(builds):
     assert [g.name for g in law_gains(builds.model("torque_leg"))] == ["lambda", "F", "K", "phi"]
     # The sign law never reads phi: found on the CasADi law, not from a list of names.
     assert [g.name for g in law_gains(builds.model("pneumatic_leg-sign"))] == ["lambda1", "lambda2", "F", "K"]
+    # The laws of equations.md §6 contribute their own gains the same way.
+    assert [g.name for g in law_gains(builds.model("pneumatic_leg_implicit"))] == ["lambda1", "lambda2", "F", "K"]
+    assert [g.name for g in law_gains(builds.model("pneumatic_leg_super_twisting"))] == [
+        "lambda1", "lambda2", "F", "k1", "k2"]
 
 
 def test_space_maps_log_factors_to_gains_and_back(builds):
@@ -43,8 +46,9 @@ def test_space_maps_log_factors_to_gains_and_back(builds):
     values = space.values(z)
     assert np.allclose(space.point(values), z)
     assert np.allclose(values["K"], np.array([5.0, 5.0]) * np.exp(z[6:8]))
-    assert all(np.array_equal(space.values(np.zeros(space.dim))[k], v) for k, v in file_gains(
-        builds.model("pneumatic_leg")).items() if k in values)
+    start = space.values(np.zeros(space.dim))  # the file's gains (phi: 1.0 for every joint)
+    assert {k: v.tolist() for k, v in start.items()} == {"lambda1": [40, 90], "lambda2": [400, 900], "F": [10, 5],
+                                                         "K": [5, 5], "phi": [1, 1]}
 
 
 def test_radius_is_the_checks_sampled_loop(builds):
@@ -61,7 +65,7 @@ def test_radius_is_the_checks_sampled_loop(builds):
     assert zero.radius(zero.start_values()) == pytest.approx(1.39, abs=0.005)
     assert zero.radius({**zero.start_values(), "phi": np.array([0.5, 0.5])}) == pytest.approx(2.06, abs=0.005)
     assert space.radius_max == pytest.approx(0.75 * loop.RADIUS_LIMIT)
-    ok, rho = space.feasible({**space.start_values(), "F": np.array([100.0, 50.0])}, {})
+    ok, rho = space.feasible({**space.start_values(), "F": np.array([100.0, 50.0])})
     assert not ok and rho > space.radius_max
 
 
@@ -91,7 +95,7 @@ def _objective(builds, samples: int = 6, runner: str = "batch", chunk: int | Non
     robot = smcgen.load(STUDY)
     folder = str(builds.controller("pneumatic_leg").folder)
     spec = campaign.make_spec(robot, str(STUDY), folder, runner, SHORT, AFTER, chunk)
-    return Objective(robot, spec, make_space(robot), samples, seed=5, fixed=file_gains(robot))
+    return Objective(robot, spec, make_space(robot), samples, seed=5)
 
 
 def test_gains_reach_every_runner_and_samples_are_common(builds):
@@ -212,7 +216,7 @@ def test_bad_input_is_one_line_and_writes_nothing(changes, args, needle, tmp_pat
     out.write_text("previous\n")
     proc = _cli(tmp_path, builds, robot, "--out", str(out), "--budget", "2e", *args)
     _one_error_line(proc, needle)
-    assert out.read_text() == "previous\n"
+    assert out.read_text() == "previous\n" and not (tmp_path / "w").exists()  # nothing built either
 
 
 def test_unmeetable_requirements_say_the_best_found(tmp_path, builds):
@@ -287,3 +291,80 @@ def test_ctrl_c_writes_only_when_asked(save, tmp_path, builds, monkeypatch):
         assert "best gains found so far" in proc.stderr and yaml.safe_load(out.read_text())["controller"]["K"]
     else:
         assert "nothing written" in proc.stderr and out.read_text() == "previous\n"
+
+
+def test_the_radius_constraint_rejects_the_stiff_explicit_gains_that_chatter(builds):
+    """The steering trial's explicit half: the stiffer surface (Λ1 = (60, 120), Λ2 = (1200, 3600),
+    F = (20, 10)) with the explicit sat law is outside the space (§3.3 radius 2.10 > 1.5) and chatters
+    at mA level on three of four ±25 % plants. The file's gains (radius 1.39) chatter on one: light
+    links with a strong actuator, where their radius is about 1.39 × 1.25 / 0.75 = 2.3 — why the
+    search runs a quarter of its plants at the box's vertices."""
+    from smcgen.sim import Sine, metrics, simulate_batch
+
+    robot = builds.model("pneumatic_leg")
+    space = make_space(robot)
+    stiff = {**space.start_values(), "lambda1": np.array([60.0, 120.0]), "lambda2": np.array([1200.0, 3600.0]),
+             "F": np.array([20.0, 10.0])}
+    ok, rho = space.feasible(stiff)
+    assert not ok and rho > 2.0 and space.feasible(space.start_values())[0]
+    plants = [(m, j) for m in (0.75, 1.25) for j in (0.75, 1.25)]  # light/heavy links, weak/strong actuator
+    scale = {"mass": [[m] * 2 for m, _ in plants], "inertia": [[m] * 12 for m, _ in plants],  # 6 per body
+             "J": [[j] * 2 for _, j in plants]}
+    chat = {}
+    for name, gains in (("file", space.start_values()), ("stiff", stiff)):
+        res = simulate_batch(builds.controller("pneumatic_leg"), Sine(0.2, np.pi), 2.0, runs=4, plant_scale=scale,
+                             params=gains, record=("q", "u", "u_raw"))
+        chat[name] = metrics(res, after=1.0).chattering.max(axis=1)  # (4,) A per sample, worst joint
+    assert np.sum(chat["stiff"] > 1e-3) == 3
+    assert (chat["file"] > 1e-4).tolist() == [False, True, False, False]  # (0.75, 1.25) only
+
+
+def test_the_implicit_law_has_no_radius_constraint_and_stays_smooth(builds):
+    """The steering trial's implicit half: the same stiff surface with the implicit law is inside the
+    space (the §3.3 condition is n/a, as smcgen check says) and on the four ±25 % plants tracks to
+    0.21 % at worst with A1's smoothness (mean |di| <= 0.0125 mA)."""
+    from smcgen.sim import Sine, metrics, simulate_batch
+
+    space = make_space(builds.model("pneumatic_leg_implicit"))
+    stiff = {**space.start_values(), "lambda1": np.array([60.0, 120.0]), "lambda2": np.array([1200.0, 3600.0]),
+             "F": np.array([20.0, 10.0])}
+    ok, rho = space.feasible(stiff)
+    assert ok and np.isnan(rho) and not space.explicit
+    plants = [(m, j) for m in (0.75, 1.25) for j in (0.75, 1.25)]
+    scale = {"mass": [[m] * 2 for m, _ in plants], "inertia": [[m] * 12 for m, _ in plants],
+             "J": [[j] * 2 for _, j in plants]}
+    res = simulate_batch(builds.controller("pneumatic_leg_implicit"), Sine(0.2, np.pi), 4.0, runs=4,
+                         plant_scale=scale, params=stiff, record=("q", "u", "u_raw"))
+    m = metrics(res, after=1.0)
+    assert m.max_error.max() <= 0.0025 * 0.2 and m.chattering.max() <= 1.3e-5
+
+
+@pytest.mark.slow
+def test_switching_to_implicit_drops_phi_and_super_twisting_needs_its_gains(tmp_path):
+    """Slow: it builds the implicit controller (the shipped implicit example's hash differs: it
+    writes `sweeps: 5`, which the sat file may not)."""
+    out = tmp_path / "tuned.yaml"
+    proc = _invoke("tune", str(_lax(tmp_path)), "--duration", str(SHORT), "--after",
+                   str(AFTER), "--work", str(tmp_path / "w"), "--samples", "4", "--validate", "4", "--budget", "2e",
+                   "--switching", "implicit", "--out", str(out), "--no-plots")
+    assert proc.returncode == 0, proc.stderr
+    ctl = yaml.safe_load(out.read_text())["controller"]
+    assert ctl["switching"] == "implicit" and "phi" not in ctl and "n/a" in proc.stdout
+    smcgen.load(out)  # a valid robot file (the implicit law refuses a phi)
+    proc = _invoke("tune", str(_lax(tmp_path)), "--out", str(out), "--switching", "super_twisting")
+    _one_error_line(proc, "--switching super_twisting starts from the file's gains, and it has no k1 and k2 (or L)")
+
+
+def test_ctrl_c_during_the_validation_is_an_interruption(tmp_path, builds, monkeypatch):
+    from smcgen.tune import command
+
+    def interrupting(total):
+        def show(k):
+            raise KeyboardInterrupt
+        return show
+
+    monkeypatch.setattr(command, "_validation_line", interrupting)
+    out = tmp_path / "tuned.yaml"
+    proc = _cli(tmp_path, builds, _lax(tmp_path), "--out", str(out), "--budget", "2e", "--save-partial")
+    assert proc.returncode == 130 and "best gains found so far" in proc.stderr, proc.stderr
+    assert yaml.safe_load(out.read_text())["controller"]["K"]

@@ -430,17 +430,11 @@ static int hydraulic_arm_params_sum_finite(const hydraulic_arm_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_NP) {
+#if HYDRAULIC_ARM_NP % 4 != 0
+    for (; i < HYDRAULIC_ARM_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -454,17 +448,11 @@ static int hydraulic_arm_y_sum_finite(const hydraulic_arm_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_NY) {
+#if HYDRAULIC_ARM_NY % 4 != 0
+    for (; i < HYDRAULIC_ARM_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -478,17 +466,11 @@ static int hydraulic_arm_ref_sum_finite(const hydraulic_arm_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_NREF) {
+#if HYDRAULIC_ARM_NREF % 4 != 0
+    for (; i < HYDRAULIC_ARM_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

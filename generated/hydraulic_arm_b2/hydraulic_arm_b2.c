@@ -204,17 +204,11 @@ static int hydraulic_arm_b2_params_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_B2_NP) {
+#if HYDRAULIC_ARM_B2_NP % 4 != 0
+    for (; i < HYDRAULIC_ARM_B2_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_B2_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_B2_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -228,17 +222,11 @@ static int hydraulic_arm_b2_y_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_B2_NY) {
+#if HYDRAULIC_ARM_B2_NY % 4 != 0
+    for (; i < HYDRAULIC_ARM_B2_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_B2_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_B2_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -252,17 +240,11 @@ static int hydraulic_arm_b2_ref_sum_finite(const hydraulic_arm_b2_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_B2_NREF) {
+#if HYDRAULIC_ARM_B2_NREF % 4 != 0
+    for (; i < HYDRAULIC_ARM_B2_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_B2_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_B2_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -441,17 +441,11 @@ static int hydraulic_arm_observer_params_sum_finite(const hydraulic_arm_observer
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_OBSERVER_NP) {
+#if HYDRAULIC_ARM_OBSERVER_NP % 4 != 0
+    for (; i < HYDRAULIC_ARM_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_OBSERVER_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_OBSERVER_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -465,17 +459,11 @@ static int hydraulic_arm_observer_y_sum_finite(const hydraulic_arm_observer_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_OBSERVER_NY) {
+#if HYDRAULIC_ARM_OBSERVER_NY % 4 != 0
+    for (; i < HYDRAULIC_ARM_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_OBSERVER_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_OBSERVER_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -489,17 +477,11 @@ static int hydraulic_arm_observer_ref_sum_finite(const hydraulic_arm_observer_re
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < HYDRAULIC_ARM_OBSERVER_NREF) {
+#if HYDRAULIC_ARM_OBSERVER_NREF % 4 != 0
+    for (; i < HYDRAULIC_ARM_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < HYDRAULIC_ARM_OBSERVER_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < HYDRAULIC_ARM_OBSERVER_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

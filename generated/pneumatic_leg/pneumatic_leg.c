@@ -358,17 +358,11 @@ static int pneumatic_leg_params_sum_finite(const pneumatic_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_NP) {
+#if PNEUMATIC_LEG_NP % 4 != 0
+    for (; i < PNEUMATIC_LEG_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -382,17 +376,11 @@ static int pneumatic_leg_y_sum_finite(const pneumatic_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_NY) {
+#if PNEUMATIC_LEG_NY % 4 != 0
+    for (; i < PNEUMATIC_LEG_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -406,17 +394,11 @@ static int pneumatic_leg_ref_sum_finite(const pneumatic_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_NREF) {
+#if PNEUMATIC_LEG_NREF % 4 != 0
+    for (; i < PNEUMATIC_LEG_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

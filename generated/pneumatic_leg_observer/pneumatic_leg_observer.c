@@ -369,17 +369,11 @@ static int pneumatic_leg_observer_params_sum_finite(const pneumatic_leg_observer
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_OBSERVER_NP) {
+#if PNEUMATIC_LEG_OBSERVER_NP % 4 != 0
+    for (; i < PNEUMATIC_LEG_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_OBSERVER_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_OBSERVER_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -393,17 +387,11 @@ static int pneumatic_leg_observer_y_sum_finite(const pneumatic_leg_observer_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_OBSERVER_NY) {
+#if PNEUMATIC_LEG_OBSERVER_NY % 4 != 0
+    for (; i < PNEUMATIC_LEG_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_OBSERVER_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_OBSERVER_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -417,17 +405,11 @@ static int pneumatic_leg_observer_ref_sum_finite(const pneumatic_leg_observer_re
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_OBSERVER_NREF) {
+#if PNEUMATIC_LEG_OBSERVER_NREF % 4 != 0
+    for (; i < PNEUMATIC_LEG_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_OBSERVER_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_OBSERVER_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

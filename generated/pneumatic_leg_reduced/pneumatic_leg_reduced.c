@@ -353,17 +353,11 @@ static int pneumatic_leg_reduced_params_sum_finite(const pneumatic_leg_reduced_r
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_REDUCED_NP) {
+#if PNEUMATIC_LEG_REDUCED_NP % 4 != 0
+    for (; i < PNEUMATIC_LEG_REDUCED_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_REDUCED_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_REDUCED_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -377,17 +371,11 @@ static int pneumatic_leg_reduced_y_sum_finite(const pneumatic_leg_reduced_real_t
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_REDUCED_NY) {
+#if PNEUMATIC_LEG_REDUCED_NY % 4 != 0
+    for (; i < PNEUMATIC_LEG_REDUCED_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_REDUCED_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_REDUCED_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -401,17 +389,11 @@ static int pneumatic_leg_reduced_ref_sum_finite(const pneumatic_leg_reduced_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < PNEUMATIC_LEG_REDUCED_NREF) {
+#if PNEUMATIC_LEG_REDUCED_NREF % 4 != 0
+    for (; i < PNEUMATIC_LEG_REDUCED_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < PNEUMATIC_LEG_REDUCED_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < PNEUMATIC_LEG_REDUCED_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -291,17 +291,11 @@ static int torque_leg_params_sum_finite(const torque_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < TORQUE_LEG_NP) {
+#if TORQUE_LEG_NP % 4 != 0
+    for (; i < TORQUE_LEG_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < TORQUE_LEG_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < TORQUE_LEG_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -315,17 +309,11 @@ static int torque_leg_y_sum_finite(const torque_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < TORQUE_LEG_NY) {
+#if TORQUE_LEG_NY % 4 != 0
+    for (; i < TORQUE_LEG_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < TORQUE_LEG_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < TORQUE_LEG_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -339,17 +327,11 @@ static int torque_leg_ref_sum_finite(const torque_leg_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < TORQUE_LEG_NREF) {
+#if TORQUE_LEG_NREF % 4 != 0
+    for (; i < TORQUE_LEG_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < TORQUE_LEG_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < TORQUE_LEG_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

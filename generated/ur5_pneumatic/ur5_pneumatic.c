@@ -2648,17 +2648,11 @@ static int ur5_pneumatic_params_sum_finite(const ur5_pneumatic_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_PNEUMATIC_NP) {
+#if UR5_PNEUMATIC_NP % 4 != 0
+    for (; i < UR5_PNEUMATIC_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_PNEUMATIC_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_PNEUMATIC_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -2672,17 +2666,11 @@ static int ur5_pneumatic_y_sum_finite(const ur5_pneumatic_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_PNEUMATIC_NY) {
+#if UR5_PNEUMATIC_NY % 4 != 0
+    for (; i < UR5_PNEUMATIC_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_PNEUMATIC_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_PNEUMATIC_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -2696,17 +2684,11 @@ static int ur5_pneumatic_ref_sum_finite(const ur5_pneumatic_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_PNEUMATIC_NREF) {
+#if UR5_PNEUMATIC_NREF % 4 != 0
+    for (; i < UR5_PNEUMATIC_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_PNEUMATIC_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_PNEUMATIC_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

@@ -2666,17 +2666,11 @@ static int ur5_pneumatic_observer_params_sum_finite(const ur5_pneumatic_observer
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_PNEUMATIC_OBSERVER_NP) {
+#if UR5_PNEUMATIC_OBSERVER_NP % 4 != 0
+    for (; i < UR5_PNEUMATIC_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_PNEUMATIC_OBSERVER_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_PNEUMATIC_OBSERVER_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -2690,17 +2684,11 @@ static int ur5_pneumatic_observer_y_sum_finite(const ur5_pneumatic_observer_real
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_PNEUMATIC_OBSERVER_NY) {
+#if UR5_PNEUMATIC_OBSERVER_NY % 4 != 0
+    for (; i < UR5_PNEUMATIC_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_PNEUMATIC_OBSERVER_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_PNEUMATIC_OBSERVER_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -2714,17 +2702,11 @@ static int ur5_pneumatic_observer_ref_sum_finite(const ur5_pneumatic_observer_re
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_PNEUMATIC_OBSERVER_NREF) {
+#if UR5_PNEUMATIC_OBSERVER_NREF % 4 != 0
+    for (; i < UR5_PNEUMATIC_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_PNEUMATIC_OBSERVER_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_PNEUMATIC_OBSERVER_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

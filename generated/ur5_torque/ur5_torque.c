@@ -2393,17 +2393,11 @@ static int ur5_torque_params_sum_finite(const ur5_torque_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_TORQUE_NP) {
+#if UR5_TORQUE_NP % 4 != 0
+    for (; i < UR5_TORQUE_NP; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_TORQUE_NP) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_TORQUE_NP) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -2417,17 +2411,11 @@ static int ur5_torque_y_sum_finite(const ur5_torque_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_TORQUE_NY) {
+#if UR5_TORQUE_NY % 4 != 0
+    for (; i < UR5_TORQUE_NY; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_TORQUE_NY) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_TORQUE_NY) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
@@ -2441,17 +2429,11 @@ static int ur5_torque_ref_sum_finite(const ur5_torque_real_t v[])
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-    /* The last size % 4 entries (no loop: a tail loop that never runs draws a false warning from
-     * some gcc versions); i is a constant here, so these tests fold away. */
-    if (i < UR5_TORQUE_NREF) {
+#if UR5_TORQUE_NREF % 4 != 0
+    for (; i < UR5_TORQUE_NREF; ++i) {
         s0 += v[i];
     }
-    if (i + 1 < UR5_TORQUE_NREF) {
-        s1 += v[i + 1];
-    }
-    if (i + 2 < UR5_TORQUE_NREF) {
-        s2 += v[i + 2];
-    }
+#endif
     return isfinite((s0 + s1) + (s2 + s3));
 }
 

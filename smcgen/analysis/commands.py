@@ -32,9 +32,14 @@ def guarded(fn: Callable[[], Any]) -> Any:
 
 
 def load_robot(path: Path):
+    """The robot of a file that has a controller (the analyses all run one)."""
     from ..pipeline import load
 
-    return guarded(lambda: load(path))
+    robot = guarded(lambda: load(path))
+    if robot.model_only:
+        fail(f"{path}: controller: the file has no controller section (model only); this command runs "
+             "the controller, add one (docs/robot-format.md#controller)")
+    return robot
 
 
 def emit(text: str, out: Path | None) -> None:
@@ -203,7 +208,8 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     ok, why = meets(robot, m)
     command = kind_of(desc.joints[0]).command  # figures in the first joint's unit
     unit_u, scale, unit_si = command.display_unit, command.display_scale, command.unit
-    files = [write_trajectory(traj, names, out / f"trajectory.{fmt}")]
+    state = [name for name, _ in robot.plant.state]
+    files = [write_trajectory(traj, names, out / f"trajectory.{fmt}", state)]
     if not no_plots:
         from .plots import run_figures
 

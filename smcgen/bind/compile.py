@@ -40,10 +40,16 @@ def simulation_sources(folder: Path, robot: str) -> list[str]:
     return [n for n in naming.files(robot).simulation if (Path(folder) / n).exists()]
 
 
+def library_sources(folder: Path, robot: str) -> list[str]:
+    """The C files of the static library that the folder has: the controller's and one per model
+    function (a model-only folder has its model functions in <robot>.c alone)."""
+    return [n for n in naming.files(robot).core_sources if (Path(folder) / n).exists()]
+
+
 def source_hash(folder: Path, robot: str) -> str:
     h = hashlib.sha256()
     names = naming.files(robot)
-    for name in (names.header, *names.core_sources, names.binding, *simulation_sources(folder, robot)):
+    for name in (names.header, *library_sources(folder, robot), names.binding, *simulation_sources(folder, robot)):
         h.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
     h.update(sysconfig.get_config_var("EXT_SUFFIX").encode())
     return h.hexdigest()
@@ -114,6 +120,8 @@ def units(folder: Path, robot: str, python: bool = True) -> list[Unit]:
     out = [Unit(names.source, strict, f"strict C99 compile of {names.source}")]
     ops = _operations(folder)
     for quantity, n in zip(naming.MODEL_QUANTITIES, names.model_sources):
+        if not (folder / n).exists():  # a model-only folder
+            continue
         level = "-Os" if ops.get(quantity, 0) >= SMALL_CODE_FROM else "-O2"
         flags = (*STRICT_FLAGS, level, "-fno-math-errno", "-fPIC")
         out.append(Unit(n, flags, f"strict C99 compile of {n}"))
@@ -147,7 +155,7 @@ def compile_folder(folder: Path, robot: str, python: bool = True) -> dict[str, s
         done = {source: fut.result() for source, fut in futures}
     if python:
         sim = [n for n in simulation_sources(folder, robot) if n.endswith(".c")]
-        objects = [str(build / (Path(n).stem + ".o")) for n in (*names.core_sources, names.binding, *sim)]
+        objects = [str(build / (Path(n).stem + ".o")) for n in (*library_sources(folder, robot), names.binding, *sim)]
         _run([cc, "-shared", *objects, "-o", str(extension_path(folder, robot)), "-lm"],
              "link of the Python extension", build)
         (build / naming.STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")

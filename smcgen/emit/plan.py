@@ -68,6 +68,7 @@ class EmitPlan:
     joint_names: tuple[str, ...]
     sample_time: float
     switching: str
+    law_state: int  # reals of controller state the law carries (super-twisting's w: n), else 0
     y: tuple[Signal, ...]
     ref: tuple[Signal, ...]
     u: tuple[Signal, ...]
@@ -79,6 +80,20 @@ class EmitPlan:
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
     observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
     warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
+
+
+@dataclass(frozen=True)
+class ModelPlan:
+    """A model-only folder (the robot file has no controller): model functions, plant, binding."""
+
+    robot: str
+    n: int
+    joint_names: tuple[str, ...]
+    model: tuple[ModelFunction, ...]
+    input_hash: str
+    precision: Precision
+    plant: PlantPlan | None
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -140,9 +155,8 @@ def make_plan(
     measured = 1 if observer is not None else rd
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_units = command_units(robot.description)
-    in_names = ["y", "ref", *(f.name for f in law.layout.fields)]
     law_c = emit_function(
-        law.function, naming.symbol(robot.name, "law"), in_names, ["u_raw", "s"], prec,
+        law.function, naming.symbol(robot.name, "law"), law.in_names, law.out_names, prec,
         real=naming.symbol(robot.name, "real_t"),
     )
     return EmitPlan(
@@ -154,6 +168,7 @@ def make_plan(
         joint_names=names,
         sample_time=robot.description.controller.sample_time,
         switching=robot.description.controller.switching,
+        law_state=law.state,
         y=_signals(names, ang[:measured]),
         ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
         u=tuple(Signal(f"u[{j}]", unit) for j, unit in zip(names, u_units)),
@@ -164,5 +179,20 @@ def make_plan(
         precision=prec,
         plant=make_plant(robot, measured * robot.n),
         observer=_observer_plan(robot, observer, prec) if observer is not None else None,
+        warnings=robot.description.source.warnings if robot.description.source is not None else (),
+    )
+
+
+def make_model_plan(robot: RobotModel, input_hash: str, prec: Precision = DOUBLE) -> ModelPlan:
+    """The plan of a robot file without a controller: its model functions and its plant (whose
+    measurement is the full state of its relative degree)."""
+    return ModelPlan(
+        robot=robot.name,
+        n=robot.n,
+        joint_names=robot.joint_names,
+        model=tuple(_model_function(robot, qn, args, prec) for qn, args, _ in MODEL_FUNCTIONS),
+        input_hash=input_hash,
+        precision=prec,
+        plant=make_plant(robot, robot.plant.y.size1_out(0)),
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
     )

@@ -4,6 +4,7 @@ A reference is a callable t -> (q_d, qd_d, qdd_d, qddd_d), each (n,): what the r
 simulator, the batch simulator and the vector runner sample at t_k. One definition each of
 
 - :class:`MultiSine`: offset + Σ_i a_i sin(ω_i t + φ_i) per joint (:class:`Sine`: one term);
+- :class:`FadeIn`: a multi-sine whose waves grow from zero along a septic ramp;
 - :class:`Step`: a jump from the start position to a target (derivatives zero);
 - :class:`PointToPoint`: a smooth septic move (velocity, acceleration, jerk zero at both ends);
 - :class:`FromFile`: a CSV table, linearly interpolated (see :func:`read_csv`).
@@ -13,7 +14,6 @@ simulator, the batch simulator and the vector runner sample at t_k. One definiti
 
 from __future__ import annotations
 
-import csv
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -22,6 +22,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ..description.csvtable import check_increasing, numbers, read_rows
 from ..description.types import expand
 from ..errors import AnalysisError, ReferenceFileError, SimulationError
 
@@ -62,6 +63,33 @@ class MultiSine:
         # d^k/dt^k sin(w t + p) = w^k sin(w t + p + k pi/2)
         terms = self.amplitude * self.omega**order * np.sin(self.omega * t + self.phase + order * np.pi / 2)
         return terms.sum(axis=0) + (self.offset if order == 0 else 0.0)
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        return tuple(self.derivative(t, k) for k in range(4))  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class FadeIn:
+    """offset + w(t) (sines(t) - offset): the sines grow from nothing to full amplitude over
+    [0, time] along the septic w = s(t/time) (w and its first three derivatives continuous, zero
+    at t = 0), so a start at rest at the offset meets the reference with no jump in any
+    derivative the laws use. sines: a MultiSine (or Sine)."""
+
+    sines: MultiSine
+    time: float
+
+    def derivative(self, t: float, order: int) -> np.ndarray:
+        """d^order q_d / dt^order at t (order 0..3), by Leibniz's rule on w (sines - offset)."""
+        tau = min(max(t / self.time, 0.0), 1.0)
+        inside = 0.0 < t / self.time < 1.0
+        out = self.sines.offset * 1.0 if order == 0 else 0.0
+        coef = _SEPTIC.copy()
+        for j in range(order + 1):
+            w = np.polynomial.polynomial.polyval(tau, coef) / self.time**j if (j == 0 or inside) else 0.0
+            wave = self.sines.derivative(t, order - j) - (self.sines.offset if order == j else 0.0)
+            out = out + math.comb(order, j) * w * wave
+            coef = np.polynomial.polynomial.polyder(coef)
+        return np.asarray(out, dtype=float)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         return tuple(self.derivative(t, k) for k in range(4))  # type: ignore[return-value]
@@ -147,38 +175,16 @@ def read_csv(path: str | Path, joint_names: Sequence[str]) -> FromFile:
     value must be a finite number. Errors name the file, the row (1 = the header) and the column.
     """
     file = str(path)
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except (OSError, UnicodeDecodeError) as err:
-        raise ReferenceFileError(file, "", f"cannot read the reference file ({getattr(err, 'strerror', None) or err})") from None
-    if not rows:
-        raise ReferenceFileError(file, "", "the file is empty; it needs a header row (t, q_d[joint], ...) and data rows")
-    header = [h.strip() for h in rows[0]]
+    header, data = read_rows(path, ReferenceFileError, "the reference file", "t, q_d[joint], ...")
     wanted = ["t"] + [f"{s}[{j}]" for s in SIGNALS for j in joint_names]
     missing = [c for c in wanted if c not in header]
     if missing:
         raise ReferenceFileError(file, "row 1", f"no column {missing[0]!r} (the header needs {', '.join(wanted)})")
-    cols = [header.index(c) for c in wanted]
-    data = rows[1:]
     if not data:
         raise ReferenceFileError(file, "", "no data rows after the header")
-    table = np.empty((len(data), len(wanted)))
-    for r, row in enumerate(data, start=2):
-        for c, k in enumerate(cols):
-            text = row[k].strip() if k < len(row) else ""
-            try:
-                value = float(text)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value):
-                raise ReferenceFileError(file, f"row {r}, column {wanted[c]}", f"not a finite number ({text!r})")
-            table[r - 2, c] = value
+    table = numbers(file, header, data, wanted, ReferenceFileError)
     t = table[:, 0]
-    bad = np.flatnonzero(np.diff(t) <= 0)
-    if bad.size:
-        r = int(bad[0]) + 3
-        raise ReferenceFileError(file, f"row {r}, column t", f"t = {t[r - 2]:g} does not increase (previous row {t[r - 3]:g})")
+    check_increasing(file, t, ReferenceFileError)
     n = len(joint_names)
     return FromFile(t, table[:, 1:].reshape(len(t), 4, n), file)
 
@@ -186,12 +192,13 @@ def read_csv(path: str | Path, joint_names: Sequence[str]) -> FromFile:
 def from_section(ref: Any, n: int, q0: np.ndarray, joint_names: Sequence[str] = ()) -> Reference:
     """A reference from the robot file's scenario.reference (see docs/robot-format.md)."""
     v = lambda x: np.array(expand(x, n), dtype=float)  # noqa: E731
-    if ref.type == "sine":
-        return Sine(v(ref.amplitude), v(ref.omega), v(ref.offset), v(ref.phase))
-    if ref.type == "multisine":
-        terms = ref.terms
-        return MultiSine(np.array([v(s.amplitude) for s in terms]), np.array([v(s.omega) for s in terms]),
-                         np.array([v(s.phase) for s in terms]), v(ref.offset))
+    if ref.type in ("sine", "multisine"):
+        if ref.type == "sine":
+            sines: MultiSine = Sine(v(ref.amplitude), v(ref.omega), v(ref.offset), v(ref.phase))
+        else:
+            sines = MultiSine(np.array([v(s.amplitude) for s in ref.terms]), np.array([v(s.omega) for s in ref.terms]),
+                              np.array([v(s.phase) for s in ref.terms]), v(ref.offset))
+        return FadeIn(sines, float(ref.fade_in)) if ref.fade_in > 0 else sines
     if ref.type == "step":
         return Step(q0.copy(), v(ref.target), float(ref.at))
     if ref.type == "point_to_point":
