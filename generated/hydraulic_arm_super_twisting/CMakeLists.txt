@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(hydraulic_arm_super_twisting C)
 
-add_library(hydraulic_arm_super_twisting STATIC hydraulic_arm_super_twisting.c)
+add_library(hydraulic_arm_super_twisting STATIC hydraulic_arm_super_twisting.c hydraulic_arm_super_twisting_M.c hydraulic_arm_super_twisting_C.c hydraulic_arm_super_twisting_G.c hydraulic_arm_super_twisting_Fv.c hydraulic_arm_super_twisting_Mdot.c hydraulic_arm_super_twisting_Cdot.c hydraulic_arm_super_twisting_Gdot.c hydraulic_arm_super_twisting_Fvdot.c hydraulic_arm_super_twisting_nle.c hydraulic_arm_super_twisting_tau.c)
 target_include_directories(hydraulic_arm_super_twisting PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(hydraulic_arm_super_twisting PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).
