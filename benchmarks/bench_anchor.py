@@ -6,8 +6,8 @@ computeGeneralizedGravity, computeCoriolisMatrix and nonLinearEffects: benchmark
 cppadcg_generate.cpp) writes plain C for the same URDF. Both sides' C is compiled with the same
 flags (default `-std=c99 -O3 -march=native`, and again with `-ffp-contract=fast` added: gcc
 contracts a*b + c into FMAs only when asked in ISO C mode) into one driver
-(benchmarks/c/anchor_driver.c) that times every function interleaved, round by round, and checks
-that smcgen's values equal CppADCodeGen's. The calibration loop (benchmarks/c/calibrate.c), run
+(benchmarks/drivers/anchor_driver.c) that times every function interleaved, round by round, and checks
+that smcgen's values equal CppADCodeGen's. The calibration loop (benchmarks/drivers/calibrate.c), run
 before and after in the same run, gives the ns a scalar core needs per operation, so each
 function's time is also reported as a multiple of what its operation count needs.
 
@@ -44,7 +44,7 @@ FUNCTIONS = (("M", ("q",)), ("C", ("q", "qd")), ("G", ("q",)), ("nle", ("q", "qd
 URDFS = {"ur5": lambda: REPO / "examples" / "urdf" / "ur5_robot.urdf",
          "panda": lambda: erd_path("panda_description/urdf/panda.urdf")}
 TARGET = 1.5  # each function at least this much faster than CppADCodeGen's
-C_DIR = REPO / "benchmarks" / "c"
+C_DIR = REPO / "benchmarks" / "drivers"
 # Operation classes of the calibration loop, by CasADi operation.
 _DIV = {ca.OP_DIV}
 _TRIG = {ca.OP_SIN, ca.OP_COS}

@@ -5,10 +5,10 @@ On every fixed-base arm and leg of example-robot-data with at most 12 joints tha
 (legged robots with their trunk fixed, as a tree), and on the 33-joint TIAGo Pro (issue 11).
 Per robot, in one run: smcgen's model functions (emitted as `smcgen build` does, compiled with
 `-std=c99 -O3 -march=native`, and again with `-ffp-contract=fast`) timed by
-benchmarks/c/mcg_driver.c, and Pinocchio 4.1 (benchmarks/cpp/pinocchio_timing.cpp, g++ -O3
+benchmarks/drivers/mcg_driver.c, and Pinocchio 4.1 (benchmarks/cpp/pinocchio_timing.cpp, g++ -O3
 -march=native) on the same URDF as Pinocchio parses it; the two programs alternate (--repeat
 times) and each figure is the best round. Targets: >= 5x on the arms and legs, >= 2x on TIAGo Pro. The last column is each function's
-time as a multiple of what a scalar core needs for its operations (benchmarks/c/calibrate.c,
+time as a multiple of what a scalar core needs for its operations (benchmarks/drivers/calibrate.c,
 run before and after in the same run; see bench_anchor.py).
 
 Usage:  python benchmarks/bench_pinocchio.py [--robots ur5 panda ...] [--repeat 3] [--json FILE]
@@ -65,7 +65,7 @@ def smcgen_program(robot, folder: Path, cc: str, cflags: list[str]) -> tuple[Pat
         subprocess.run([cc, *cflags, *extra, "-c", str(src), "-o", str(obj)], check=True)
         objects.append(str(obj))
     exe = folder / "mcg_driver"
-    subprocess.run([cc, *cflags, f"-I{folder}", str(REPO / "benchmarks" / "c" / "mcg_driver.c"), *objects, "-o",
+    subprocess.run([cc, *cflags, f"-I{folder}", str(REPO / "benchmarks" / "drivers" / "mcg_driver.c"), *objects, "-o",
                     str(exe), "-lm"], check=True)
     return exe, ops
 
