@@ -17,7 +17,7 @@ from ..description import Robot
 from ..model.kinematics import Kinematics, friction
 from ..model.recursive import Recursive
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
-from .switching import implicit_feedback, sat_or_sign, super_twisting
+from .switching import implicit_rate, sat_or_sign, super_twisting
 
 
 @dataclass(frozen=True)
@@ -192,18 +192,28 @@ def _with_feedback(
     robot: Robot, f: dict[str, ca.SX], model: NominalModel, base: ca.SX, s: ca.SX, w: ca.SX | None
 ) -> tuple[ca.SX, ca.SX | None]:
     """(base + u_fb (n,), w_next (n,) or None): the feedback -F s + switching of equations.md §3, §6
-    added to the law's model term (torque rate for relative degree 3, torque for 2)."""
+    added to the law's model term (torque rate for relative degree 3, torque for 2). The implicit
+    law's u_fb is already in `base` (see :func:`_implicit_acceleration`)."""
     ctl = robot.controller
     kind, Ts = ctl.switching, float(ctl.sample_time)
     if kind in ("sat", "sign"):
         phi = f["phi"] if kind == "sat" else None
         return base - f["F"] * s - f["K"] * sat_or_sign(s, phi, kind), None
     if kind == "implicit":
-        m_hat, diagonal = model.matrix()
-        times_m = model.m if diagonal else (lambda v: ca.mtimes(m_hat, v))
-        return base + implicit_feedback(m_hat, times_m, s, f["F"], f["K"], Ts, ctl.sweeps, diagonal), None
+        return base, None
     nu, w_next = super_twisting(s, w, f["k1"], f["k2"], Ts, ctl.discretisation)
     return base - f["F"] * s + model.m(nu), w_next
+
+
+def _implicit_acceleration(robot: Robot, f: dict[str, ca.SX], model: NominalModel, s: ca.SX) -> ca.SX:
+    """(s~ - s) / T_s (n,) for the implicit law, else 0: added to the acceleration the model term
+    multiplies by M-hat, so that the term carries u_fb = M-hat (s~ - s) / T_s in the same product
+    (no separate M-hat product for u_fb)."""
+    ctl = robot.controller
+    if ctl.switching != "implicit":
+        return ca.SX.zeros(model.n)
+    m_hat, diagonal = model.matrix()
+    return implicit_rate(m_hat, s, f["F"], f["K"], float(ctl.sample_time), ctl.sweeps, diagonal)
 
 
 def build_law(robot: Robot, kin: Kinematics) -> Law:
@@ -228,14 +238,15 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
         with_h = robot.controller.nominal.H == "full"
         # Diagonals of B-hat, E-hat: constants (pneumatic) or B(q, qd), E(q) (hydraulic, §2.2).
         b, e_diag = third_order_be(robot, nominal_actuators(robot, f), q, qd)
-        torque_rate = model.torque_rate_term(qdd_r, qddd_r, b, e_diag, with_h)
+        extra = _implicit_acceleration(robot, f, model, s)
+        torque_rate = model.torque_rate_term(qdd_r, qddd_r + extra, b, e_diag, with_h)
         rhs, w_next = _with_feedback(robot, f, model, torque_rate, s, w)
         u = _command(robot, f, model, rhs)
     else:
         s = ed + f["lambda"] * e
         qd_r = r1 - f["lambda"] * e
         qdd_r = r2 - f["lambda"] * ed
-        tau = model.torque_term(qd_r, qdd_r)
+        tau = model.torque_term(qd_r, qdd_r + _implicit_acceleration(robot, f, model, s))
         u, w_next = _with_feedback(robot, f, model, tau, s, w)
     ins = [y, ref, *([w] if stateful else []), *(f[fld.name] for fld in layout.fields)]
     outs = [u, s, *([w_next] if stateful else [])]

@@ -17,11 +17,7 @@ NaN stays NaN so that the step reports it.
 
 from __future__ import annotations
 
-from typing import Callable
-
 import casadi as ca
-
-from ..model.plant import spd_solve
 
 
 def sat_or_sign(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
@@ -33,8 +29,45 @@ def sat_or_sign(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
 
 
 def soft_threshold(x: ca.SX, a: ca.SX) -> ca.SX:
-    """S(x, a) = sgn(x) max(|x| - a, 0) for a >= 0, element-wise."""
-    return ca.if_else(x > a, x - a, ca.if_else(x < -a, x + a, 0))
+    """S(x, a) = sgn(x) max(|x| - a, 0) for a >= 0, element-wise.
+
+    Two one-sided terms, not nested if_else: for a >= 0 at most one is non-zero, and each emits
+    one (c ? v : 0) in C, where a nested if_else costs two more and a negation. A NaN x gives 0
+    here; the law's u_fb still carries it (it is M-hat (s~ - s) / T_s, and s is the NaN).
+    """
+    return ca.if_else(x > a, x - a, 0) + ca.if_else(x < -a, x + a, 0)
+
+
+def reciprocal(y: ca.SX) -> ca.SX:
+    """1/y, kept a reciprocal: CasADi rewrites x * (1/y) as x / y, but not x * (2/(2y)), the
+    same number (scaling by 2 is exact). Each use is then a multiplication, not a division (a
+    division's latency is several multiplications', and in the solve they sit on the chain)."""
+    return 2 / (2 * y)
+
+
+def _ldl_solve(m: ca.SX, b: ca.SX) -> ca.SX:
+    """x with m x = b for a symmetric positive definite m (n, n), by LDL^T (no pivoting).
+
+    One reciprocal per pivot (n divisions, not n(n+1)/2), and u_ij = L_ij d_j kept, so that each
+    update term is one product L_ik u_jk.
+    """
+    n = m.shape[0]
+    low = [[ca.SX(0)] * n for _ in range(n)]
+    up = [[ca.SX(0)] * n for _ in range(n)]  # up[i][j] = low[i][j] * d[j]
+    inv: list[ca.SX] = []
+    for j in range(n):
+        d = m[j, j] - sum((low[j][k] * up[j][k] for k in range(j)), ca.SX(0))
+        inv.append(reciprocal(d))
+        for i in range(j + 1, n):
+            up[i][j] = m[i, j] - sum((low[i][k] * up[j][k] for k in range(j)), ca.SX(0))
+            low[i][j] = up[i][j] * inv[j]
+    z: list[ca.SX] = []
+    for i in range(n):
+        z.append(b[i] - sum((low[i][k] * z[k] for k in range(i)), ca.SX(0)))
+    x: list[ca.SX] = [ca.SX(0)] * n
+    for i in reversed(range(n)):
+        x[i] = z[i] * inv[i] - sum((low[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
 
 
 def implicit_surface(
@@ -57,7 +90,7 @@ def implicit_surface(
         return soft_threshold(m_hat * s, Ts * K) / (m_hat + Ts * F)
     W = m_hat + ca.diag(Ts * F)
     b = ca.mtimes(m_hat, s)
-    inv = [1 / W[j, j] for j in range(n)]  # one division per joint, not one per sweep
+    inv = [reciprocal(W[j, j]) for j in range(n)]  # one division per joint, not one per sweep
     x = [ca.SX(0) for _ in range(n)]
     for _ in range(sweeps):
         for j in range(n):
@@ -72,26 +105,25 @@ def implicit_surface(
         A[i, i] = active[i] * W[i, i] + (1 - active[i])
         for j in range(i):
             A[i, j] = active[i] * active[j] * W[i, j]
-    newton = spd_solve(A, active * (b - Ts * K * sigma))
+    newton = _ldl_solve(A, active * (b - Ts * K * sigma))
     # Taken only when it satisfies the optimality conditions, i.e. is the exact minimiser: the
-    # signs it was solved with on the active set, |b_j - (W s~)_j| <= T_s K_j off it.
+    # signs it was solved with on the active set, |b_j - (W s~)_j| <= T_s K_j off it. Off the
+    # set sigma_j = 0, so sigma_j newton_j > 0 holds exactly on the set where it is right.
     r = b - ca.mtimes(W, newton)
     ok = ca.SX(1)
     for j in range(n):
-        ok = ok * ca.if_else(active[j] > 0, newton[j] * sigma[j] > 0, ca.fabs(r[j]) <= Ts * K[j])
-    return ca.if_else(ok > 0, newton, cd)
+        off_ok = ca.logic_and(sigma[j] == 0, ca.fabs(r[j]) <= Ts * K[j])
+        ok = ca.logic_and(ok, ca.logic_or(newton[j] * sigma[j] > 0, off_ok))
+    return ca.if_else(ok, newton, cd)
 
 
-def implicit_feedback(
-    m_hat: ca.SX, times_m: Callable[[ca.SX], ca.SX], s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int,
-    diagonal: bool,
-) -> ca.SX:
-    """u_fb = M-hat (s~ - s) / T_s (n,) (= -F s~ + v), s~ from :func:`implicit_surface`.
+def implicit_rate(m_hat: ca.SX, s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int, diagonal: bool) -> ca.SX:
+    """(s~ - s) / T_s (n,), s~ from :func:`implicit_surface`: u_fb = M-hat (s~ - s) / T_s (= -F s~ + v).
 
-    times_m: v -> M-hat v, the law's own product, so that u_fb is exactly consistent with it.
+    The law adds it to the acceleration it already multiplies by M-hat (qddd_r, or qdd_r for
+    relative degree 2), so that u_fb costs no product of its own and is exactly the law's M-hat.
     """
-    s_next = implicit_surface(m_hat, s, F, K, Ts, sweeps, diagonal)
-    return times_m(s_next - s) / Ts
+    return (implicit_surface(m_hat, s, F, K, Ts, sweeps, diagonal) - s) * (1 / Ts)
 
 
 def implicit_residual(m_hat, s, s_next, F, K, Ts: float):
