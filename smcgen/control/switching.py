@@ -31,11 +31,12 @@ def sat_or_sign(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
 def soft_threshold(x: ca.SX, a: ca.SX) -> ca.SX:
     """S(x, a) = sgn(x) max(|x| - a, 0) for a >= 0, element-wise.
 
-    Two one-sided terms, not nested if_else: for a >= 0 at most one is non-zero, and each emits
-    one (c ? v : 0) in C, where a nested if_else costs two more and a negation. A NaN x gives 0
-    here; the law's u_fb still carries it (it is M-hat (s~ - s) / T_s, and s is the NaN).
+    Two one-sided terms, each a comparison (0 or 1) times a difference: for a >= 0 at most one
+    is non-zero. Products rather than if_else, which the C compiler turns into branches that
+    the data decides (mispredicted in the sweeps); a comparison alone compiles without one.
+    A NaN x gives 0 here; the law's u_fb still carries it (it is M-hat (s~ - s) / T_s).
     """
-    return ca.if_else(x > a, x - a, 0) + ca.if_else(x < -a, x + a, 0)
+    return (x > a) * (x - a) + (x < -a) * (x + a)
 
 
 def reciprocal(y: ca.SX) -> ca.SX:
@@ -94,10 +95,15 @@ def implicit_surface(
     x = [ca.SX(0) for _ in range(n)]
     for _ in range(sweeps):
         for j in range(n):
-            r = b[j] - sum((W[j, i] * x[i] for i in range(n) if i != j), ca.SX(0))
+            # The last sweep's values first, then this sweep's in order: the one just computed
+            # enters last, so the chain from x_(j-1) to x_j is one product and one difference.
+            r = b[j]
+            for i in (*range(j + 1, n), *range(j)):
+                r = r - W[j, i] * x[i]
             x[j] = soft_threshold(r, Ts * K[j]) * inv[j]
     cd = ca.vertcat(*x)
-    sigma = ca.sign(cd)
+    # sgn by comparisons (0 for 0, and for NaN: the law's u_fb still carries it), without branches.
+    sigma = (cd > 0) - (cd < 0)
     active = sigma * sigma  # 1 on the active set, 0 off it
     # D W D + (I - D), D = diag(active): SPD, so LDL^T needs no pivoting (it reads the lower triangle).
     A = ca.SX(n, n)
@@ -108,13 +114,13 @@ def implicit_surface(
     newton = _ldl_solve(A, active * (b - Ts * K * sigma))
     # Taken only when it satisfies the optimality conditions, i.e. is the exact minimiser: the
     # signs it was solved with on the active set, |b_j - (W s~)_j| <= T_s K_j off it. Off the
-    # set sigma_j = 0, so sigma_j newton_j > 0 holds exactly on the set where it is right.
+    # set sigma_j = 0, so the two terms of ok_j (each 0 or 1) never both hold; ok their product.
     r = b - ca.mtimes(W, newton)
     ok = ca.SX(1)
     for j in range(n):
-        off_ok = ca.logic_and(sigma[j] == 0, ca.fabs(r[j]) <= Ts * K[j])
-        ok = ca.logic_and(ok, ca.logic_or(newton[j] * sigma[j] > 0, off_ok))
-    return ca.if_else(ok, newton, cd)
+        ok = ok * ((newton[j] * sigma[j] > 0) + (sigma[j] == 0) * (ca.fabs(r[j]) <= Ts * K[j]))
+    # A product-sum select (exact: ok is 0 or 1), not an if_else, for the reason above.
+    return ok * newton + (1 - ok) * cd
 
 
 def implicit_rate(m_hat: ca.SX, s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int, diagonal: bool) -> ca.SX:
