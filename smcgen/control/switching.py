@@ -91,16 +91,20 @@ def implicit_surface(
         return soft_threshold(m_hat * s, Ts * K) / (m_hat + Ts * F)
     W = m_hat + ca.diag(Ts * F)
     b = ca.mtimes(m_hat, s)
-    inv = [reciprocal(W[j, j]) for j in range(n)]  # one division per joint, not one per sweep
+    # Row j divided by W_jj once (S(r, a) / w = S(r / w, a / w) for w > 0), so that a sweep
+    # step has no scaling of its own: the steps are a serial chain, and it is their latency.
+    inv = [reciprocal(W[j, j]) for j in range(n)]
+    wn = [[W[j, i] * inv[j] for i in range(n)] for j in range(n)]
+    bn, an = [b[j] * inv[j] for j in range(n)], [Ts * K[j] * inv[j] for j in range(n)]
     x = [ca.SX(0) for _ in range(n)]
     for _ in range(sweeps):
         for j in range(n):
             # The last sweep's values first, then this sweep's in order: the one just computed
             # enters last, so the chain from x_(j-1) to x_j is one product and one difference.
-            r = b[j]
+            r = bn[j]
             for i in (*range(j + 1, n), *range(j)):
-                r = r - W[j, i] * x[i]
-            x[j] = soft_threshold(r, Ts * K[j]) * inv[j]
+                r = r - wn[j][i] * x[i]
+            x[j] = soft_threshold(r, an[j])
     cd = ca.vertcat(*x)
     # sgn by comparisons (0 for 0, and for NaN: the law's u_fb still carries it), without branches.
     sigma = (cd > 0) - (cd < 0)
