@@ -26,7 +26,7 @@
  *
  * Memory, all sized at generation time: the state is pneumatic_leg_implicit_ctl_t (PNEUMATIC_LEG_IMPLICIT_NP + 3 PNEUMATIC_LEG_IMPLICIT_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   pneumatic_leg_implicit_step: u_raw[2] and s[2], plus 53 scalar temporaries of the law
+ *   pneumatic_leg_implicit_step: u_raw[2] and s[2], plus 52 scalar temporaries of the law
  *   pneumatic_leg_implicit_M: 5 scalar temporaries
  *   pneumatic_leg_implicit_C: 10 scalar temporaries
  *   pneumatic_leg_implicit_G: 9 scalar temporaries

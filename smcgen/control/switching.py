@@ -29,14 +29,13 @@ def sat_or_sign(s: ca.SX, phi: ca.SX, kind: str) -> ca.SX:
 
 
 def soft_threshold(x: ca.SX, a: ca.SX) -> ca.SX:
-    """S(x, a) = sgn(x) max(|x| - a, 0) for a >= 0, element-wise.
+    """S(x, a) = sgn(x) max(|x| - a, 0) for a >= 0, element-wise: (x - copysign(a, x)) [|x| > a].
 
-    Two one-sided terms, each a comparison (0 or 1) times a difference: for a >= 0 at most one
-    is non-zero. Products rather than if_else, which the C compiler turns into branches that
-    the data decides (mispredicted in the sweeps); a comparison alone compiles without one.
-    A NaN x gives 0 here; the law's u_fb still carries it (it is M-hat (s~ - s) / T_s).
+    A comparison (0 or 1) times a difference, not if_else, which the C compiler turns into
+    branches that the data decides (mispredicted in the sweeps); fabs, copysign and a comparison
+    compile without one. A NaN x stays NaN.
     """
-    return (x > a) * (x - a) + (x < -a) * (x + a)
+    return (x - ca.copysign(a, x)) * (ca.fabs(x) > a)
 
 
 def reciprocal(y: ca.SX) -> ca.SX:
@@ -106,8 +105,7 @@ def implicit_surface(
                 r = r - wn[j][i] * x[i]
             x[j] = soft_threshold(r, an[j])
     cd = ca.vertcat(*x)
-    # sgn by comparisons (0 for 0, and for NaN: the law's u_fb still carries it), without branches.
-    sigma = (cd > 0) - (cd < 0)
+    sigma = ca.sign(cd)
     active = sigma * sigma  # 1 on the active set, 0 off it
     # D W D + (I - D), D = diag(active): SPD, so LDL^T needs no pivoting (it reads the lower triangle).
     A = ca.SX(n, n)
@@ -118,13 +116,15 @@ def implicit_surface(
     newton = _ldl_solve(A, active * (b - Ts * K * sigma))
     # Taken only when it satisfies the optimality conditions, i.e. is the exact minimiser: the
     # signs it was solved with on the active set, |b_j - (W s~)_j| <= T_s K_j off it. Off the
-    # set sigma_j = 0, so the two terms of ok_j (each 0 or 1) never both hold; ok their product.
+    # set sigma_j = 0, so sigma_j newton_j > 0 holds exactly on the set where it is right.
+    # These tests stay if_else: taken once per step, their branches cost less than the
+    # branch-free products (measured: 1.58x against 1.42x the leg's sat step, no gain on the UR5).
     r = b - ca.mtimes(W, newton)
     ok = ca.SX(1)
     for j in range(n):
-        ok = ok * ((newton[j] * sigma[j] > 0) + (sigma[j] == 0) * (ca.fabs(r[j]) <= Ts * K[j]))
-    # A product-sum select (exact: ok is 0 or 1), not an if_else, for the reason above.
-    return ok * newton + (1 - ok) * cd
+        off_ok = ca.logic_and(sigma[j] == 0, ca.fabs(r[j]) <= Ts * K[j])
+        ok = ca.logic_and(ok, ca.logic_or(newton[j] * sigma[j] > 0, off_ok))
+    return ca.if_else(ok, newton, cd)
 
 
 def implicit_rate(m_hat: ca.SX, s: ca.SX, F: ca.SX, K: ca.SX, Ts: float, sweeps: int, diagonal: bool) -> ca.SX:
