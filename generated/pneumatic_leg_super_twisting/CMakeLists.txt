@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(pneumatic_leg_super_twisting C)
 
-add_library(pneumatic_leg_super_twisting STATIC pneumatic_leg_super_twisting.c)
+add_library(pneumatic_leg_super_twisting STATIC pneumatic_leg_super_twisting.c pneumatic_leg_super_twisting_M.c pneumatic_leg_super_twisting_C.c pneumatic_leg_super_twisting_G.c pneumatic_leg_super_twisting_Fv.c pneumatic_leg_super_twisting_Mdot.c pneumatic_leg_super_twisting_Cdot.c pneumatic_leg_super_twisting_Gdot.c pneumatic_leg_super_twisting_Fvdot.c pneumatic_leg_super_twisting_nle.c pneumatic_leg_super_twisting_tau.c)
 target_include_directories(pneumatic_leg_super_twisting PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(pneumatic_leg_super_twisting PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -17,7 +17,7 @@ from ..errors import AnalysisError
 from .objective import Objective
 from .report import TuneReport, Validation
 from .search import Budget, Progress, SearchResult, search
-from .space import file_gains, make_space
+from .space import make_space
 
 # The validation campaign's seed: a new one (the search never saw its plants).
 VALIDATION_SEED_OFFSET = 1
@@ -46,7 +46,11 @@ class Outcome:
         return ok and (self.report is None or self.report.after.campaign.success_rate >= self.target)
 
 
-def _needs(desc, robot_file: Path) -> None:
+def check_inputs(desc: Any, robot_file: Path, switching: str | None = None) -> None:
+    """AnalysisError unless the file has what tune needs and the law asked for exists."""
+    if desc.controller is None:
+        raise AnalysisError(f"{robot_file}: controller: the file has no controller section (model only); tune "
+                            "designs a controller's gains, add one (docs/robot-format.md#controller)")
     if desc.requirements is None:
         raise AnalysisError(f"{robot_file}: requirements: missing; tune needs what the gains must achieve "
                             "(a 'requirements' section)")
@@ -55,15 +59,40 @@ def _needs(desc, robot_file: Path) -> None:
                             "uncertainty (an 'uncertainty' section)")
     if desc.scenario is None:
         raise AnalysisError(f"{robot_file}: scenario: missing; tune needs the run every sample makes")
+    laws = switching_laws()
+    if switching is not None and switching not in laws:
+        raise AnalysisError(f"--switching: unknown law {switching!r}; laws are {', '.join(laws)}")
+    if switching is not None and switching != desc.controller.switching:
+        law_changes(desc, robot_file, switching)
 
 
-def _law_variant(robot_file: Path, law: str) -> Path:
-    """The robot file with controller.switching = law, written beside it (relative paths in it keep
+def law_changes(desc: Any, robot_file: Path, law: str) -> dict[tuple[str | int, ...], Any]:
+    """The controller keys to write for switching to `law`: the law, and the removal of the keys it
+    refuses (description.checks.SWITCHING_KEYS: a phi left from the sat law under implicit, say).
+    The new law's own gains must be in the file already (its starting point): AnalysisError if not."""
+    from ..description.checks import SWITCHING_KEYS
+    from ..description.roundtrip import REMOVE
+
+    ctl = desc.controller
+    given = set(ctl.model_fields_set)
+    every = {k for keys in SWITCHING_KEYS.values() for k in keys}
+    changes: dict[tuple[str | int, ...], Any] = {("controller", "switching"): law}
+    changes.update({("controller", k): REMOVE for k in sorted(given & every - set(SWITCHING_KEYS[law]))})
+    needs = [("k1", "k2"), ("L",)] if law == "super_twisting" else [("K",)]
+    if not any(all(getattr(ctl, k) is not None for k in option) for option in needs):
+        want = " and ".join(needs[0]) + (" (or L)" if law == "super_twisting" else "")
+        raise AnalysisError(f"{robot_file}: controller: --switching {law} starts from the file's gains, and it "
+                            f"has no {want}: add them")
+    return changes
+
+
+def _law_variant(robot_file: Path, changes: dict[tuple[str | int, ...], Any]) -> Path:
+    """The robot file with another switching law, written beside it (relative paths in it keep
     working, and Dask workers read it at the same path); the caller removes it."""
     from ..description.roundtrip import update_yaml
 
     variant = robot_file.parent / f".{robot_file.stem}.tune-{os.getpid()}.yaml"
-    update_yaml(robot_file, variant, {("controller", "switching"): law})
+    update_yaml(robot_file, variant, changes)
     return variant
 
 
@@ -95,14 +124,13 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
     if not 0 < target <= 1:
         raise AnalysisError(f"--target must be in (0, 1] (got {target:g})")
     desc = load_description(robot_file)
-    _needs(desc, robot_file)
-    laws = switching_laws()
-    if switching is not None and switching not in laws:
-        raise AnalysisError(f"--switching: unknown law {switching!r}; laws are {', '.join(laws)}")
+    check_inputs(desc, robot_file, switching)
     source = robot_file
     variant = None
+    law_keys: dict[tuple[str | int, ...], Any] = {}
     if switching is not None and switching != desc.controller.switching:
-        variant = source = _law_variant(robot_file, switching)
+        law_keys = law_changes(desc, robot_file, switching)
+        variant = source = _law_variant(robot_file, law_keys)
     try:
         robot = load(source)
         work = Path(work).resolve()
@@ -111,21 +139,24 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
         runner = "batch" if batch_available(folder) else "vector"
         spec = make_spec(robot, str(source), folder, runner, duration, after)
         space = make_space(robot, log_range=log_range, margin=margin, seed=seed)
-        objective = Objective(robot, spec, space, samples, seed, scheduler, workers,
-                              fixed=file_gains(robot), vertex_share=vertex_share, target=target)
+        objective = Objective(robot, spec, space, samples, seed, scheduler, workers, vertex_share=vertex_share,
+                              target=target)
         found = search(objective, budget, seed, target=target, stop_margin=stop_margin, progress=progress)
         law = robot.description.controller.switching
         changes: dict[tuple[str | int, ...], Any] = {("controller", g.key): found.best_values[g.name].tolist()
                                                      for g in space.gains}
-        if variant is not None:
-            changes[("controller", "switching")] = law
+        changes.update(law_keys)
         if found.interrupted or found.best.success_rate < target:
             return Outcome(found, None, changes, target)
         vseed = seed + VALIDATION_SEED_OFFSET
         checks = []
-        for values in (space.start_values(), found.best_values):
-            res = objective.campaign(values, validation_samples, vseed, validation_progress)
-            checks.append(Validation(values, res, space.radius(values, objective.fixed)))
+        try:
+            for values in (space.start_values(), found.best_values):
+                res = objective.campaign(values, validation_samples, vseed, validation_progress)
+                checks.append(Validation(values, res, space.feasible(values)[1]))
+        except KeyboardInterrupt:  # Ctrl-C during the validation: as during the search
+            found.interrupted, found.stop = True, "interrupted during the validation"
+            return Outcome(found, None, changes, target)
         from ..actuators import kind_of
 
         req = robot.description.requirements

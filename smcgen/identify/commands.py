@@ -1,0 +1,101 @@
+"""The identification commands of the command line: smcgen identify, smcgen excite.
+
+As everywhere in the CLI, errors become one line and exit code 2; nothing is written then.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..analysis.commands import ROBOT, OneLineCommand, fail, guarded, load_robot
+from .fit import GROUPS
+
+
+def _names(text: str | None) -> frozenset[str]:
+    return frozenset(s.strip() for s in (text or "").split(",") if s.strip())
+
+
+@click.command(cls=OneLineCommand)
+@click.argument("robot_file", type=ROBOT)
+@click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Identified robot file: the input with the identified values and uncertainty written in place.")
+@click.option("--validate", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="A log not used in the fit: report the relative RMS prediction error on it.")
+@click.option("--groups", default=",".join(GROUPS), show_default=True,
+              help="What to identify, comma-separated: rigid (inertial parameters, armature), friction, actuators.")
+@click.option("--known", default="", help="Actuator parameters held at the file's values, comma-separated (e.g. J).")
+@click.option("--cutoff", type=float, default=None, help="Zero-phase filter cut-off [Hz] (default 8).")
+@click.option("--base-frequency", type=float, default=None,
+              help="Lowest excited frequency [Hz] (default 0.1, smcgen excite's): a log must be a period long.")
+@click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
+@click.option("--plots", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Folder for measured against predicted torque and residual figures.")
+def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validate: Path | None, groups: str,
+             known: str, cutoff: float | None, base_frequency: float | None, as_json: bool, plots: Path | None) -> None:
+    """Identify ROBOT_FILE's parameters from LOGS (CSV, smcgen simulate's trajectory layout)."""
+    from ..description import load_description
+    from . import report
+    from .output import changes
+    from .run import DEFAULT_BASE_FREQUENCY, Options
+    from .run import identify as run
+    from .filter import DEFAULT_CUTOFF
+
+    for value, name in ((cutoff, "--cutoff"), (base_frequency, "--base-frequency")):
+        if value is not None and not value > 0:
+            fail(f"{name} {value:g}: must be positive")
+    model = load_robot(robot_file)
+    options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY)
+    ident = guarded(lambda: run(model, logs, options, validate))
+    if out is not None:
+        from ..description.roundtrip import update_yaml
+
+        raw = guarded(lambda: load_description(robot_file))
+        guarded(lambda: update_yaml(robot_file, out, changes(ident, raw)))
+    if plots is not None:
+        report.plots(ident, ident.data, plots)
+    click.echo(report.as_json(ident) if as_json else report.table(ident))
+    if out is not None:
+        click.echo(f"wrote {out}", err=True)
+
+
+
+@click.command(cls=OneLineCommand)
+@click.argument("robot_file", type=ROBOT)
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="CSV of t, q_d[j], qd_d[j], qdd_d[j], qddd_d[j] (smcgen simulate --reference file:PATH).")
+@click.option("--periods", type=int, default=None, help="Length in periods of the base frequency (default 4).")
+@click.option("--duration", type=float, default=None, help="Length [s] instead of --periods.")
+@click.option("--harmonics", type=int, default=5, show_default=True, help="Harmonics per joint.")
+@click.option("--base-frequency", type=float, default=0.2, show_default=True, help="Base frequency [Hz].")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of the optimiser's start.")
+def excite(robot_file: Path, out: Path, periods: int | None, duration: float | None, harmonics: int,
+           base_frequency: float, seed: int) -> None:
+    """Write an excitation trajectory for ROBOT_FILE: Fourier series optimised for identification."""
+    import numpy as np
+
+    from .excite import optimise, table
+
+    if periods is not None and duration is not None:
+        fail("give --periods or --duration, not both")
+    for value, name in ((base_frequency, "--base-frequency"), (duration, "--duration")):
+        if value is not None and not value > 0:
+            fail(f"{name} {value:g}: must be positive")
+    if harmonics < 1 or (periods is not None and periods < 1):
+        fail("--harmonics and --periods must be at least 1")
+    model = load_robot(robot_file)
+    exc = guarded(lambda: optimise(model, harmonics, base_frequency, seed))
+    length = duration if duration is not None else (periods or 4) / base_frequency
+    header, rows = table(exc, length, model.description.controller.sample_time, list(model.joint_names))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    np.savetxt(tmp, rows, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+    tmp.replace(out)  # whole or not at all
+    click.echo(f"wrote {out}: {length:g} s, {harmonics} harmonics of {base_frequency:g} Hz, "
+               f"condition number {exc.condition:.4g} (base regressor, parameter-scaled columns); "
+               f"start at q0 = [{', '.join(f'{v:.4g}' for v in rows[0, 1 : 1 + model.n])}]")
+
+
+COMMANDS = [identify, excite]
