@@ -75,13 +75,21 @@ def test_leg_a_known_gain(leg, tmp_path) -> None:
     model, ctl, rows = leg
     log = _leg_log(tmp_path, model, ctl, rows, LEG_TRUE, torque=False, seed=1)
     ident = identify(model, [log], Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY))
+    plain = identify(model, [log], Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY, output_error=False))
+    assert ident.output_error is not None and ident.output_error.kept == "output-error", ident.output_error
+    assert plain.output_error is None
     for k, joint in enumerate(model.description.joints):
         act = joint.actuator
         for key in ("B", "E"):
             true = getattr(act, key) * LEG_TRUE[key][k]
-            assert abs(_value(ident, f"{joint.name}.{key}") / true - 1) < 0.03, (joint.name, key)
+            err = abs(_value(ident, f"{joint.name}.{key}") / true - 1)
+            assert err < 0.03, (joint.name, key)
+            # The output-error refinement does not make them worse than the equation-error estimate.
+            assert err <= abs(_value(plain, f"{joint.name}.{key}") / true - 1), (joint.name, key)
     m_err, g_err = _model_errors(ident, LEG_TRUE)
     assert m_err < 0.03 and g_err < 0.03, (m_err, g_err)
+    m_plain, g_plain = _model_errors(plain, LEG_TRUE)
+    assert m_err <= m_plain and g_err <= g_plain, (m_err, m_plain, g_err, g_plain)
     # The controller built from the identified file tracks A1's reference on the true plant
     # within 0.5 % of the amplitude (after A1's 1 s start-up). A1's deliberate nominal errors
     # (controller.nominal.scale J 1.3, B 1/1.3, E 1.3) are taken out: the identified values are the nominal.

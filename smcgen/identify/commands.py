@@ -30,11 +30,14 @@ def _names(text: str | None) -> frozenset[str]:
 @click.option("--cutoff", type=float, default=None, help="Zero-phase filter cut-off [Hz] (default 8).")
 @click.option("--base-frequency", type=float, default=None,
               help="Lowest excited frequency [Hz] (default 0.1, smcgen excite's): a log must be a period long.")
+@click.option("--no-output-error", "no_output_error", is_flag=True,
+              help="Skip the output-error refinement (run by default when only q and u are logged).")
 @click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
 @click.option("--plots", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for measured against predicted torque and residual figures.")
 def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validate: Path | None, groups: str,
-             known: str, cutoff: float | None, base_frequency: float | None, as_json: bool, plots: Path | None) -> None:
+             known: str, cutoff: float | None, base_frequency: float | None, no_output_error: bool, as_json: bool,
+             plots: Path | None) -> None:
     """Identify ROBOT_FILE's parameters from LOGS (CSV, smcgen simulate's trajectory layout)."""
     from ..description import load_description
     from . import report
@@ -47,7 +50,8 @@ def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validat
         if value is not None and not value > 0:
             fail(f"{name} {value:g}: must be positive")
     model = load_robot(robot_file)
-    options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY)
+    options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY,
+                      output_error=not no_output_error)
     ident = guarded(lambda: run(model, logs, options, validate))
     if out is not None:
         from ..description.roundtrip import update_yaml

@@ -21,7 +21,8 @@ def rows(ident) -> list[dict]:
 def as_json(ident) -> str:
     return json.dumps({"parameters": rows(ident), "condition_number": ident.fit.condition,
                        "k_sigma": K_SIGMA, "covariance_correlation_factor": ident.fit.correlation,
-                       "validation_relative_rms": ident.validation}, indent=2)
+                       "validation_relative_rms": ident.validation,
+                       "output_error": None if ident.output_error is None else ident.output_error.as_dict()}, indent=2)
 
 
 def table(ident) -> str:
@@ -34,6 +35,10 @@ def table(ident) -> str:
         lines.append(f"{name:<48} {r['prior']:>12.6g} {r['identified']:>12.6g} {r['sigma']:>10.3g} {change:>9}  {ok}")
     if not math.isnan(ident.fit.condition):
         lines.append(f"condition number of the base regressor (unit-norm columns): {ident.fit.condition:.4g}")
+    oe = ident.output_error
+    if oe is not None:
+        lines.append(f"output-error refinement ({oe.windows} windows): RMS q error {oe.before:.4g} rad with the "
+                     f"equation-error estimate, {oe.after:.4g} rad refined; kept: {oe.kept} estimate ({oe.reason})")
     for sig, err in ident.validation.items():
         lines.append(f"validation: relative RMS prediction error of {sig}: {100 * err:.3g} %")
     return "\n".join(lines)

@@ -20,6 +20,7 @@ from ..model.robot import RobotModel
 from .consistent import project
 from .data import Prepared, prepare
 from .filter import DEFAULT_CUTOFF
+from .outputerror import OutputError, refine
 from .fit import GROUPS, K_SIGMA, Estimate, Fit, fit
 from .regressor import BASE_STATES, BASE_SEED, Regressor, prior_vector
 
@@ -34,6 +35,7 @@ class Options:
     known: frozenset[str] = frozenset()
     cutoff: float = DEFAULT_CUTOFF
     base_frequency: float = DEFAULT_BASE_FREQUENCY
+    output_error: bool = True  # refine by the output error when only q and u are logged (outputerror.py)
 
 
 @dataclass
@@ -48,6 +50,7 @@ class Identified:
     options: Options
     validation: dict[str, float] = field(default_factory=dict)
     data: list[Prepared] = field(default_factory=list)
+    output_error: OutputError | None = None  # what the output-error refinement did, when it ran
 
     @property
     def estimates(self) -> list[Estimate]:
@@ -84,6 +87,13 @@ def check_options(model: RobotModel, options: Options) -> None:
         raise IdentificationError(f"--known {bad[0]}: not an actuator parameter of this robot (these are: {what})")
 
 
+def only_q_and_u(logs, robot) -> bool:
+    """Whether no log gives tau, an actuator state (P) or qd: then the output error refines the estimate."""
+    names = [j.name for j in robot.joints]
+    signals = ["tau", "qd", *state_signals(robot)]
+    return not any(f"{s}[{j}]" in log.columns for log in logs for s in signals for j in names)
+
+
 def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Options = Options(),
              validate: str | Path | None = None) -> Identified:
     """Identify `model`'s parameters from the logs (equations.md §7)."""
@@ -103,6 +113,8 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
         beta = result.beta[ok]
     pi = project(pi0, result.free, rows, beta, len(names))
     out = Identified(model, reg, result, pi0, pi, options, data=data)
+    if options.output_error and only_q_and_u(logs, robot):
+        out.output_error = refine(out, logs, options.cutoff)
     if validate is not None:
         log = read_log(validate, names, state_signals(robot))
         out.validation = validation_error(out, prepare(log, robot, reg, options.cutoff, options.base_frequency))
