@@ -87,11 +87,13 @@ def check_options(model: RobotModel, options: Options) -> None:
         raise IdentificationError(f"--known {bad[0]}: not an actuator parameter of this robot (these are: {what})")
 
 
-def only_q_and_u(logs, robot) -> bool:
-    """Whether no log gives tau, an actuator state (P) or qd: then the output error refines the estimate."""
+def only_q_and_u(logs, data: list[Prepared], robot) -> bool:
+    """Whether no log gives tau, an actuator state (P) or qd, nor the command the torque (direct-torque
+    joints): then the output error refines the equation-error estimate."""
     names = [j.name for j in robot.joints]
     signals = ["tau", "qd", *state_signals(robot)]
-    return not any(f"{s}[{j}]" in log.columns for log in logs for s in signals for j in names)
+    logged = any(f"{s}[{j}]" in log.columns for log in logs for s in signals for j in names)
+    return not logged and not any(d.torque_known(j) for d in data for j in range(len(names)))
 
 
 def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Options = Options(),
@@ -113,7 +115,7 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
         beta = result.beta[ok]
     pi = project(pi0, result.free, rows, beta, len(names))
     out = Identified(model, reg, result, pi0, pi, options, data=data)
-    if options.output_error and only_q_and_u(logs, robot):
+    if options.output_error and only_q_and_u(logs, data, robot):
         out.output_error = refine(out, logs, options.cutoff)
     if validate is not None:
         log = read_log(validate, names, state_signals(robot))
