@@ -11,7 +11,9 @@ Each is a subprocess (import included), `--reps` times, interleaved with the bas
 reported beside. The leg's log comes from the batch simulator (generated controller and plant,
 the file's own plant), the UR5's from smcgen's inverse dynamics along a Fourier motion.
 
-Usage:  python benchmarks/bench_identify.py [--reps 3] [--json out.json]
+The leg's identify includes the output-error refinement (the default when only q and u are logged).
+
+Usage:  python benchmarks/bench_identify.py [--reps 3] [--only identify_leg,excite_ur5] [--json out.json]
 """
 
 from __future__ import annotations
@@ -66,10 +68,16 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--only", default=",".join(TARGETS), help="comma-separated measurements to run")
     args = ap.parse_args(argv)
+    only = [s for s in args.only.split(",") if s]
+    unknown = sorted(set(only) - set(TARGETS))
+    if unknown:
+        ap.error(f"--only {unknown[0]}: not one of {', '.join(TARGETS)}")
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        leg, ur5 = _leg_log(folder), _ur5_log(folder)
+        leg = _leg_log(folder) if "identify_leg" in only else None
+        ur5 = _ur5_log(folder) if "identify_ur5" in only else None
         cli = smcgen_command()
         cmds = {
             "identify_leg": [*cli, "identify", REPO / "examples" / "pneumatic_leg.yaml", leg, "--known", "J",
@@ -77,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
             "identify_ur5": [*cli, "identify", REPO / "examples" / "ur5_torque.yaml", ur5, "--base-frequency", "0.2", "--json"],
             "excite_ur5": [*cli, "excite", REPO / "examples" / "ur5_torque.yaml", "--out", folder / "exc.csv"],
         }
+        cmds = {k: v for k, v in cmds.items() if k in only}
         baseline_cmd = [sys.executable, "-c", "import smcgen.identify.run"]
         samples: dict[str, list[float]] = {k: [] for k in [*cmds, "baseline_import"]}
         for _ in range(args.reps):

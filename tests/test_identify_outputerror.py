@@ -9,11 +9,16 @@ within 1 % and keep the output error it reports honest (after < before, after ne
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import numpy as np
+import pytest
+from click.testing import CliRunner
 from identify_support import write_log
+from robots import PNEUMATIC_LEG
 
+from smcgen.cli import main
 from smcgen.description.log import read_log
 from smcgen.identify.excite import optimise, table
 from smcgen.identify.outputerror import refinable, refine
@@ -24,12 +29,28 @@ DURATION = 10.0
 BASE_FREQUENCY = 0.2
 
 
-def test_refinement_recovers_a_perturbed_start(builds, tmp_path) -> None:
+@pytest.fixture(scope="module")
+def leg_log(builds, tmp_path_factory):
     model, ctl = builds.model("pneumatic_leg"), builds.controller("pneumatic_leg")
     names = list(model.joint_names)
     _, rows = table(optimise(model, harmonics=5, base_frequency=BASE_FREQUENCY, seed=0), DURATION, 1e-3, names)
     res = simulate_batch(ctl, rows[:, 1:], DURATION, q0=rows[0, 1:3], record=("q", "u"))
-    path = write_log(tmp_path / "leg.csv", rows[:, 0], names, q=res.q[0], u=res.u[0])
+    return model, write_log(tmp_path_factory.mktemp("oe") / "leg.csv", rows[:, 0], names, q=res.q[0], u=res.u[0])
+
+
+def test_cli_reports_the_refinement_as_json(leg_log) -> None:
+    """The default with only q and u: the JSON (stdout clean, parseable) says which estimate was kept."""
+    _, path = leg_log
+    result = CliRunner().invoke(main, ["identify", str(PNEUMATIC_LEG), str(path), "--known", "J",
+                                       "--base-frequency", str(BASE_FREQUENCY), "--json"])
+    assert result.exit_code == 0, result.output
+    oe = json.loads(result.stdout)["output_error"]
+    assert oe["kept"] == "output-error" and oe["rms_q_after"] < oe["rms_q_before"], oe
+
+
+def test_refinement_recovers_a_perturbed_start(leg_log) -> None:
+    model, path = leg_log
+    names = list(model.joint_names)
     options = Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY, output_error=False)
     ident = identify(model, [path], options)
     assert ident.output_error is None  # switched off

@@ -115,7 +115,8 @@ def _ipopt(pi0: np.ndarray, free: np.ndarray, rows: np.ndarray, beta: np.ndarray
     g = ca.mtimes(ca.DM(rows), pv[list(free)]) - beta
     scale_g = np.maximum(np.abs(beta), 1e-9)
     solver = ca.nlpsol("consistent", "ipopt", {"x": x, "f": f, "g": g / scale_g},
-                       {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12, "ipopt.max_iter": 500})
+                       {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-12, "ipopt.max_iter": 500,
+                        "ipopt.sb": "yes"})
     sol = solver(x0=x0, lbg=0, ubg=0, lbx=lbx, ubx=ubx)
     value = ca.Function("pi", [x], [pv])(sol["x"])
     return np.asarray(value).ravel()
