@@ -74,3 +74,16 @@ def test_refinement_recovers_a_perturbed_start(leg_log) -> None:
         assert abs(e.value / truth - 1) < 0.01, (e.name, e.value, truth)
         assert e.sigma > 0, e.name
     np.testing.assert_allclose(rows_b @ ident.pi[fit.free], fit.beta, rtol=0, atol=1e-9 * np.abs(fit.beta).max())
+
+
+def test_too_short_a_log_keeps_the_equation_error_estimate(leg_log) -> None:
+    """Logs shorter than three windows: nothing refined, the estimate as it was, the reason said."""
+    model, path = leg_log
+    names = list(model.joint_names)
+    ident = identify(model, [path], Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY, output_error=False))
+    before = list(ident.estimates), ident.pi.copy()
+    log = read_log(path, names, state_signals(model.description))
+    short = replace(log, t=log.t[:1000], columns={k: v[:1000] for k, v in log.columns.items()})
+    report = refine(ident, [short], 8.0)
+    assert report.kept == "equation-error" and "shorter" in report.reason, report
+    assert ident.estimates == before[0] and np.array_equal(ident.pi, before[1])
