@@ -57,6 +57,7 @@ REAL = {
     7: ("z1", "z1_description/urdf/z1.urdf"),
     9: ("panda", "panda_description/urdf/panda.urdf"),
     12: ("solo12", "solo_description/robots/solo12.urdf"),
+    33: ("tiago_pro", "tiago_pro_description/robots/tiago_pro.urdf"),  # with --sizes 33
 }
 AXES = ([0, 0, 1], [0, 1, 0], [0, 1, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1])
 
@@ -139,21 +140,23 @@ def measure(data: dict, kind: str, work: Path, cc: str, cflags: list[str], reps:
     t2 = time.perf_counter()
     write_files(files, folder)
     t3 = time.perf_counter()
-    source = naming.files(robot.name).source
-    subprocess.run([cc, "-std=c99", "-O2", "-c", str(folder / source), "-o", str(folder / "core.o")], check=True)
+    sources = naming.files(robot.name).core_sources
+    for k, src in enumerate(sources):  # one after the other: the CPU time of the compile
+        subprocess.run([cc, "-std=c99", "-O2", "-c", str(folder / src), "-o", str(folder / f"core{k}.o")], check=True)
     t4 = time.perf_counter()
     ops = {f.quantity: f.c.operations for f in plan.model}
     ops["law"] = plan.law.operations
     res = {
         "robot": robot.name, "kind": kind, "n": robot.n, "ops": {k: ops[k] for k in FUNCTIONS},
-        "c_lines": files[source].count("\n"),
+        "c_lines": sum(files[src].count("\n") for src in sources),
         "derive_s": t1 - t0, "emit_s": t2 - t1, "compile_s": t4 - t3,
     }
     res.update(c_timing(folder, robot.name, cflags, reps, rounds))
     if build:  # the full `smcgen build`, both compiles included, into a fresh folder
         t5 = time.perf_counter()
         subprocess.run([sys.executable, "-m", "smcgen.cli", "build", str(robot_file), "--out", str(work / f"{robot.name}_build")],
-                       check=True, capture_output=True, cwd=REPO, env=with_repo_path())
+                       check=True, capture_output=True, cwd=REPO,
+                       env={**with_repo_path(), "SMCGEN_CACHE_DIR": "off"})  # a cold build: nothing cached
         res["build_s"] = time.perf_counter() - t5
     return res
 

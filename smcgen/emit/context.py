@@ -103,6 +103,7 @@ class CoreContext:
     cflags: str
     example: bool  # the folder has the example loop (a controller's)
     library_doc: str  # what the static library is, for the build files
+    library_sources: tuple[str, ...]  # its C files: the controller's, then one per model function
 
 
 @dataclass(frozen=True)
@@ -125,6 +126,7 @@ class ModelContext:
     cflags: str
     example: bool
     library_doc: str
+    library_sources: tuple[str, ...]  # its C file (the model functions stay in one file here)
 
 
 @dataclass(frozen=True)
@@ -260,11 +262,13 @@ def core_context(plan: EmitPlan) -> CoreContext:
         law_locals=plan.law.locals,
         example=True,
         library_doc="The real-time core",
+        library_sources=naming.files(plan.robot).core_sources,
     )
 
 
 def model_context(plan: ModelPlan) -> ModelContext:
-    return ModelContext(**_shared(plan), example=False, library_doc="The model")
+    files = naming.files(plan.robot)
+    return ModelContext(**_shared(plan), example=False, library_doc="The model", library_sources=(files.source,))
 
 
 def observer_context(plan: EmitPlan) -> ObserverContext | None:
