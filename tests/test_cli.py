@@ -51,3 +51,12 @@ def test_help_documents_the_options():
     assert proc.returncode == 0
     for option in ("--out", "--no-python"):
         assert option in proc.stdout
+
+
+def test_the_command_line_imports_no_heavy_library_up_front():
+    # Every smcgen command (and each bad-input case above) pays for what `smcgen.cli` imports:
+    # SciPy, matplotlib, Dask, CMA-ES and SymPy belong to the commands that use them.
+    heavy = ("scipy", "matplotlib", "dask", "cma", "sympy", "ruamel")
+    code = f"import sys, smcgen.cli; print(','.join(m for m in {heavy!r} if m in sys.modules))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "", f"imported by smcgen.cli: {proc.stdout.strip()}"

@@ -10,3 +10,7 @@
 
 The actuator kinds give their own identification equations (smcgen.actuators, ActuatorKind.ident_*).
 """
+
+# The groups `--groups` chooses from; here, not in fit.py, so the command line can offer them
+# without importing SciPy (every smcgen command pays for what the CLI imports).
+GROUPS = ("rigid", "friction", "actuators")

@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from ..analysis.commands import ROBOT, OneLineCommand, fail, guarded, load_robot
-from .fit import GROUPS
+from . import GROUPS
 
 
 def _names(text: str | None) -> frozenset[str]:

@@ -30,7 +30,6 @@ from .data import Prepared
 from .regressor import INERTIAL, RANK_TOL, Base, base_of
 
 K_SIGMA = 3.0  # the interval is ± 3 sigma
-GROUPS = ("rigid", "friction", "actuators")
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ from .consistent import project
 from .data import Prepared, prepare
 from .filter import DEFAULT_CUTOFF
 from .outputerror import OutputError, refine
-from .fit import GROUPS, K_SIGMA, Estimate, Fit, fit
+from . import GROUPS
+from .fit import K_SIGMA, Estimate, Fit, fit
 from .regressor import BASE_STATES, BASE_SEED, Regressor, prior_vector
 
 DEFAULT_BASE_FREQUENCY = 0.1  # Hz: smcgen excite's default
