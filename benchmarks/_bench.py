@@ -11,7 +11,7 @@ import platform
 import subprocess
 import sys
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -129,3 +129,20 @@ def compile_driver(driver: str, folder: Path, robot: str, exe: Path, cflags: Seq
            "-o", exe]
     run(cmd)
     return exe
+
+
+def robot_variant(base: Path, tmp: Path, name: str, edit: Callable[[dict[str, Any]], None]) -> Path:
+    """A copy of robot file `base` named `name` in `tmp`, its controller section changed by `edit`.
+
+    The copy lives elsewhere, so a URDF it reads is given by absolute path.
+    """
+    import yaml
+
+    data = yaml.safe_load(base.read_text())
+    data["name"] = name
+    if "urdf" in data:
+        data["urdf"] = str((base.parent / data["urdf"]).resolve())
+    edit(data["controller"])
+    out = tmp / f"{name}.yaml"
+    out.write_text(yaml.safe_dump(data, sort_keys=False))
+    return out

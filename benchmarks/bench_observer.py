@@ -30,9 +30,8 @@ import shutil
 import tempfile
 from pathlib import Path
 
-import yaml
 
-from _bench import REPO, compile_driver, run, summarize
+from _bench import REPO, compile_driver, robot_variant, run, summarize
 
 import smcgen  # noqa: E402  (after _bench: this checkout's smcgen)
 from smcgen import naming  # noqa: E402
@@ -79,14 +78,7 @@ def callgrind_parts(name: str, exe: Path, cflags: list[str], steps: int = 2000) 
 
 
 def variant(base: Path, tmp: Path, name: str, observer: dict) -> Path:
-    data = yaml.safe_load(base.read_text())
-    data["name"] = name
-    data["controller"]["observer"].update(observer)
-    if "urdf" in data:  # the URDF stays where the robot file points
-        data["urdf"] = str((base.parent / data["urdf"]).resolve())
-    out = tmp / f"{name}.yaml"
-    out.write_text(yaml.safe_dump(data, sort_keys=False))
-    return out
+    return robot_variant(base, tmp, name, lambda ctl: ctl["observer"].update(observer))
 
 
 def main() -> int:

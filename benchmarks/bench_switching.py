@@ -23,9 +23,8 @@ import json
 import tempfile
 from pathlib import Path
 
-import yaml
 
-from _bench import REPO, compile_driver, machine_info, ratios, run, summarize
+from _bench import REPO, compile_driver, machine_info, ratios, robot_variant, run, summarize
 
 import smcgen  # noqa: E402  (after _bench: this checkout's smcgen)
 from smcgen import naming  # noqa: E402
@@ -44,18 +43,13 @@ def build(robot_file: Path, tmp: Path, cflags: list[str]) -> tuple[Path, dict]:
 
 
 def implicit_variant(base: Path, tmp: Path, name: str, sweeps: int | None) -> Path:
-    data = yaml.safe_load(base.read_text())
-    data["name"] = name
-    if "urdf" in data:  # the copy lives elsewhere: its URDF by absolute path
-        data["urdf"] = str((base.parent / data["urdf"]).resolve())
-    ctl = data["controller"]
-    ctl.pop("phi", None)
-    ctl["switching"] = "implicit"
-    if sweeps is not None:
-        ctl["sweeps"] = sweeps
-    out = tmp / f"{name}.yaml"
-    out.write_text(yaml.safe_dump(data, sort_keys=False))
-    return out
+    def edit(ctl: dict) -> None:
+        ctl.pop("phi", None)
+        ctl["switching"] = "implicit"
+        if sweeps is not None:
+            ctl["sweeps"] = sweeps
+
+    return robot_variant(base, tmp, name, edit)
 
 
 def main() -> int:
