@@ -43,6 +43,20 @@ def verdict(median: float, target: float, unit: str) -> str:
             f"{(median - target) / target * 100:.3g}% over)")
 
 
+def speedup_verdict(ratio: float, target: float) -> str:
+    """'MET' when a speed-up ratio reaches its target, else 'MISSED by F x' (how far short)."""
+    return "MET" if ratio >= target else f"MISSED by {target / ratio:.2f}x"
+
+
+def markdown_table(head: str, results: Sequence[dict[str, Any]], row: Callable[[dict[str, Any]], str]) -> str:
+    """A Markdown table: the header line `head` ("| a | b |"), then row(r) per result, or a line
+    saying why for a result with "skipped"."""
+    rows = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in results:
+        rows.append(f"| {r['robot']} | skipped: {r['skipped']} |" if "skipped" in r else row(r))
+    return "\n".join(rows)
+
+
 def compiler() -> str:
     return os.environ.get("CC", "cc")
 

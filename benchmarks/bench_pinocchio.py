@@ -31,6 +31,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 import smcgen  # noqa: E402
 from bench_anchor import calibrate, limit_ns, robot_file, smcgen_source  # noqa: E402
 from pinocchio_ref import erd_path, pinocchio_ns, pinocchio_program  # noqa: E402
+from _bench import markdown_table, speedup_verdict  # noqa: E402
 
 # name -> (file under example-robot-data's robots/, kind, target ratio)
 ROBOTS = {
@@ -103,20 +104,16 @@ def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repe
 def report(results: list[dict]) -> str:
     head = ("| robot | kind | n | ops M | ops C | ops G | smcgen M | C | G | M+C+G ns | +fma ns | Pinocchio ns "
             "(crba, Coriolis, gravity) | ratio | ratio +fma | target | M, C, G / limit |")
-    rows = [head, "|" + "---|" * (head.count("|") - 1)]
-    for r in results:
-        if "skipped" in r:
-            rows.append(f"| {r['robot']} | skipped: {r['skipped']} |")
-            continue
+
+    def row(r: dict) -> str:
         s, p = r["smcgen_ns"], r["pinocchio_ns"]
-        verdict = "MET" if r["ratio"] >= r["target"] else f"MISSED by {r['target'] / r['ratio']:.2f}x"
-        rows.append(
-            f"| {r['robot']} | {r['kind']} | {r['n']} | {r['ops']['M']} | {r['ops']['C']} | {r['ops']['G']} | "
-            f"{s['M']:.0f} | {s['C']:.0f} | {s['G']:.0f} | {s['MCG']:.0f} | {s['MCG+fma']:.0f} | {p['total_ns']:.0f} "
-            f"({p['crba_ns']:.0f}, {p['coriolis_ns']:.0f}, {p['gravity_ns']:.0f}) | {r['ratio']:.1f}x | "
-            f"{r['ratio_fma']:.1f}x | >= {r['target']:.0f}x: {verdict} | "
-            + ", ".join(f"{s[q] / r['limit_ns'][q]:.2f}" for q in "MCG") + " |")
-    return "\n".join(rows)
+        return (f"| {r['robot']} | {r['kind']} | {r['n']} | {r['ops']['M']} | {r['ops']['C']} | {r['ops']['G']} | "
+                f"{s['M']:.0f} | {s['C']:.0f} | {s['G']:.0f} | {s['MCG']:.0f} | {s['MCG+fma']:.0f} | {p['total_ns']:.0f} "
+                f"({p['crba_ns']:.0f}, {p['coriolis_ns']:.0f}, {p['gravity_ns']:.0f}) | {r['ratio']:.1f}x | "
+                f"{r['ratio_fma']:.1f}x | >= {r['target']:.0f}x: {speedup_verdict(r['ratio'], r['target'])} | "
+                + ", ".join(f"{s[q] / r['limit_ns'][q]:.2f}" for q in "MCG") + " |")
+
+    return markdown_table(head, results, row)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -75,6 +75,11 @@ def pinocchio_program() -> Path:
     return cached_program("pinocchio_timing.cpp", ["-O3", "-march=native"], ("pin",))
 
 
+def step_rnead_program() -> Path:
+    """step_rnead_timing: computeRNEADerivatives and dlopen-ed controller steps, interleaved in one process."""
+    return cached_program("step_rnead_timing.cpp", ["-O3", "-march=native"], ("pin",))
+
+
 def cppadcg_program() -> Path:
     """cppadcg_generate: writes CppADCodeGen's C of M, C, G, nle, tau (about two minutes to build)."""
     # -O1: the program only tapes and prints; it is the generated C that is timed.
