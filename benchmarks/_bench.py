@@ -8,6 +8,8 @@ from __future__ import annotations
 import datetime
 import os
 import platform
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -143,6 +145,25 @@ def compile_driver(driver: str, folder: Path, robot: str, exe: Path, cflags: Seq
            "-o", exe]
     run(cmd)
     return exe
+
+
+def callgrind(exe: Path, args: Sequence[Any], toggle: str, calls: int,
+              inclusive: bool = False) -> list[tuple[float, str, str]] | None:
+    """Run exe under callgrind, counting only inside function `toggle`: (instructions per call, file,
+    function) for every function callgrind_annotate lists, exclusive counts unless `inclusive`.
+    None when valgrind or callgrind_annotate is not installed."""
+    valgrind, annotate = shutil.which("valgrind"), shutil.which("callgrind_annotate")
+    if valgrind is None or annotate is None:
+        return None
+    out = Path(exe).parent / "callgrind.out"
+    run([valgrind, "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={toggle}", exe, *args])
+    text = run([annotate, f"--inclusive={'yes' if inclusive else 'no'}", "--threshold=100", out]).stdout
+    rows = []
+    for line in text.splitlines():
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+(\S*?):(\w+)", line)
+        if m:
+            rows.append((int(m.group(1).replace(",", "")) / calls, m.group(2), m.group(3)))
+    return rows
 
 
 def robot_variant(base: Path, tmp: Path, name: str, edit: Callable[[dict[str, Any]], None]) -> Path:

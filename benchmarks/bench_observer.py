@@ -25,13 +25,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
-import shutil
 import tempfile
 from pathlib import Path
 
 
-from _bench import REPO, compile_driver, robot_variant, run, summarize
+from _bench import REPO, callgrind, compile_driver, robot_variant, run, summarize
 
 import smcgen  # noqa: E402  (after _bench: this checkout's smcgen)
 from smcgen import naming  # noqa: E402
@@ -55,20 +53,14 @@ PARTS = {"law": "_law", "observer model": "_observer_model", "observer sub-steps
 
 def callgrind_parts(name: str, exe: Path, cflags: list[str], steps: int = 2000) -> dict[str, float] | None:
     """Instructions per step (inclusive, libm included) of the step and of each part; None without valgrind."""
-    valgrind, annotate = shutil.which("valgrind"), shutil.which("callgrind_annotate")
-    if valgrind is None or annotate is None:
-        return None
     folder = exe.parent
     counted = compile_driver("observer_step.c", folder, name, folder / "bench-noinline", [*cflags, "-fno-inline"])
-    out = folder / "callgrind.out"
-    run([valgrind, "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={name}_step",
-         str(counted), steps, 1])
-    text = run([annotate, "--inclusive=yes", "--threshold=100", str(out)]).stdout
+    rows = callgrind(counted, [steps, 1], f"{name}_step", steps, inclusive=True)
+    if rows is None:
+        return None
     incl: dict[str, float] = {}
-    for line in text.splitlines():
-        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+\S*?:(\w+)", line)
-        if m:
-            incl.setdefault(m.group(2), int(m.group(1).replace(",", "")) / steps)
+    for count, _, fn in rows:
+        incl.setdefault(fn, count)
     step = incl.get(f"{name}_step")
     if step is None:
         return None

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from _bench import SEED, compile_driver, machine_info, markdown_table, run, speedup_verdict, summarize
+from _bench import SEED, callgrind, compile_driver, machine_info, markdown_table, run, speedup_verdict, summarize
 
 import smcgen  # noqa: E402  (after _bench: this checkout's smcgen)
 from bench_pinocchio import ROBOTS  # noqa: E402
@@ -150,7 +150,33 @@ def step_object(folder: Path, robot_name: str, label: str) -> Path:
     return so
 
 
-def bench(name: str, work: Path, exe: Path, reps: int, rounds: int, sizing_check: bool, qd_scale: float) -> dict:
+def callgrind_split(folder: Path, robot_name: str, steps: int = 6400) -> dict[str, float] | None:
+    """Instructions per step by part (exclusive counts, -O3 -march=native -fno-inline so the parts stay
+    functions): the law, the checks (finiteness sums, params_check), the rest of the step (clipping,
+    hold, status), libm's sincos and its other calls (tanh, expm1). None without valgrind."""
+    exe = compile_driver("step_pool.c", folder, robot_name, folder.parent / "step_callgrind",
+                         [*FLAGS["O3"].split(), "-fno-inline", "-DSTEP_POOL_MAIN", f"-I{folder.parent}"])
+    rows = callgrind(exe, [steps], f"{robot_name}_step", steps)
+    if rows is None:
+        return None
+    parts = {"law": 0.0, "checks": 0.0, "rest of the step": 0.0, "libm sincos": 0.0, "libm other": 0.0}
+    for count, where, fn in rows:
+        if fn == f"{robot_name}_law":
+            parts["law"] += count
+        elif fn.endswith("_finite") or fn == f"{robot_name}_params_check":
+            parts["checks"] += count
+        elif fn == f"{robot_name}_step":
+            parts["rest of the step"] += count
+        elif "sincos" in fn or fn in ("sin", "cos") or fn.startswith(("__sin", "__cos")):
+            parts["libm sincos"] += count
+        elif "/math/" in where or "ieee754" in where or "libm" in where:
+            parts["libm other"] += count
+    parts["total"] = sum(parts.values())
+    return parts
+
+
+def bench(name: str, work: Path, exe: Path, reps: int, rounds: int, sizing_check: bool, qd_scale: float,
+          callgrind: bool) -> dict:
     rel, kind, _ = ROBOTS[name]
     urdf = erd_path(rel)
     folder = work / name
@@ -188,6 +214,8 @@ def bench(name: str, work: Path, exe: Path, reps: int, rounds: int, sizing_check
     ctypes.CDLL(str(objects["O3"])).bench_check(ctypes.byref(sat))
     res["saturated_share"] = sat.value / POOL
     res["tau_vs_rnea"] = tau_error
+    if callgrind or res["ratio"]["O3"] < TARGET:  # a miss is always explained
+        res["callgrind"] = callgrind_split(gen, name)
     return res
 
 
@@ -207,6 +235,12 @@ def report(results: list[dict]) -> str:
             u, s = r["step_ns"]["O3 uniform J"], r["step_ns"]["O3"]
             rows.append(f"\nsizing check, {r['robot']}: J from the URDF effort {s['min']:.1f} / {s['median']:.1f} ns, "
                         f"uniform J = {J_UNIFORM:g} {u['min']:.1f} / {u['median']:.1f} ns (best / median)")
+    split = [r for r in results if r.get("callgrind")]
+    if split:
+        parts = list(split[0]["callgrind"])
+        rows.append("\ncallgrind, instructions per step (-fno-inline):\n" + markdown_table(
+            "| robot | " + " | ".join(parts) + " |", split,
+            lambda r: f"| {r['robot']} | " + " | ".join(f"{r['callgrind'][k]:.0f}" for k in parts) + " |"))
     return "\n".join(rows)
 
 
@@ -220,6 +254,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=1000)
     ap.add_argument("--sizing-check", default="ur5", help="robot also timed with the uniform sizing ('' for none)")
     ap.add_argument("--qd-scale", type=float, default=1.0, help="factor on the pool's velocities (0.1: near rest)")
+    ap.add_argument("--callgrind", action="store_true", help="instruction split of every robot's step (always for a miss)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args(argv)
     info = machine_info()
@@ -228,7 +263,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="smcgen-step-rnead-") as tmp:
         for name in args.robots:
             results.append(bench(name, Path(tmp), exe, args.reps, args.rounds, name == args.sizing_check,
-                                 args.qd_scale))
+                                 args.qd_scale, args.callgrind))
             print(json.dumps({k: v for k, v in results[-1].items() if k not in ("rnead_ns", "step_ns")}), flush=True)
     load_end = list(os.getloadavg())
     print(f"\n{info['cpu_model']}, {info['cpus_usable']} usable cores, {info['compiler']}; load average at start "

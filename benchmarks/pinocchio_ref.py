@@ -1,6 +1,6 @@
 """Pinocchio and its code generation (CppADCodeGen) as compiled references for the benchmarks.
 
-Shared by bench_scaling.py and bench_anchor.py. The C++ programs in benchmarks/cpp/ compile
+Shared by bench_scaling.py, bench_anchor.py, bench_pinocchio.py and bench_step_rnead.py. The C++ programs in benchmarks/cpp/ compile
 against the pin wheel (and the cmeel-cppad / cmeel-cppadcodegen wheels for the generator), take
 minutes to build, and are cached in ~/.cache/smcgen-bench/ under a hash of their sources, the
 compiler flags and the wheel versions, so only the first run pays. Pinocchio reads the URDF in

@@ -49,3 +49,13 @@ EXPORT int bench_check(int *saturated)
     }
     return any;
 }
+
+#ifdef STEP_POOL_MAIN
+/* The same loop as a program, for callgrind (bench_step_rnead.py --callgrind): argv[1] steps. */
+#include <stdlib.h>
+int main(int argc, char **argv)
+{
+    bench_run(argc > 1 ? atol(argv[1]) : 6400L);
+    return 0;
+}
+#endif
