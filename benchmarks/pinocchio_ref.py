@@ -1,6 +1,6 @@
 """Pinocchio and its code generation (CppADCodeGen) as compiled references for the benchmarks.
 
-Shared by bench_scaling.py and bench_anchor.py. The C++ programs in benchmarks/cpp/ compile
+Shared by bench_scaling.py, bench_anchor.py, bench_pinocchio.py and bench_step_rnead.py. The C++ programs in benchmarks/cpp/ compile
 against the pin wheel (and the cmeel-cppad / cmeel-cppadcodegen wheels for the generator), take
 minutes to build, and are cached in ~/.cache/smcgen-bench/ under a hash of their sources, the
 compiler flags and the wheel versions, so only the first run pays. Pinocchio reads the URDF in
@@ -73,6 +73,11 @@ def cached_program(main: str, flags: list[str], wheels: tuple[str, ...]) -> Path
 def pinocchio_program() -> Path:
     """pinocchio_timing: Pinocchio's crba, computeCoriolisMatrix, computeGeneralizedGravity timed."""
     return cached_program("pinocchio_timing.cpp", ["-O3", "-march=native"], ("pin",))
+
+
+def step_rnead_program() -> Path:
+    """step_rnead_timing: computeRNEADerivatives and dlopen-ed controller steps, interleaved in one process."""
+    return cached_program("step_rnead_timing.cpp", ["-O3", "-march=native"], ("pin",))
 
 
 def cppadcg_program() -> Path:
