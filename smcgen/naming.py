@@ -13,7 +13,7 @@ HEADER = "{robot}.h"  # the real-time core: API, params struct, model functions
 SOURCE = "{robot}.c"  # the controller: params, init/reset/step, the law (and the observer)
 MODEL_SOURCE = "{robot}_{quantity}.c"  # one model function a file, named as its C symbol
 # The model functions, in emission order (model/robot.py MODEL_FUNCTIONS has their arguments).
-MODEL_QUANTITIES = ("M", "C", "G", "Fv", "Mdot", "Cdot", "Gdot", "Fvdot", "nle", "tau")
+MODEL_QUANTITIES = ("M", "C", "G", "Fv", "Mdot", "Cdot", "Gdot", "Fvdot", "nle", "tau", "MCG")
 BINDING = "{robot}_py.c"  # the CPython extension of the same C
 PLANT_HEADER = "{robot}_plant.h"  # the true plant, for closed-loop simulation (not in the library)
 PLANT_SOURCE = "{robot}_plant.c"

@@ -113,6 +113,8 @@ def test_the_folder_and_its_binding(leg):
         np.testing.assert_allclose(built.M(q), model.M(q), rtol=REL)
         np.testing.assert_allclose(built.C(q, qd), model.C(q, qd), rtol=REL, atol=1e-15)
         np.testing.assert_allclose(built.tau(q, qd, qdd), model.tau(q, qd, qdd), rtol=REL)
+        for got, want in zip(built.MCG(q, qd), (model.M(q), model.C(q, qd), model.G(q))):  # fused = separate
+            np.testing.assert_allclose(got, want, rtol=REL, atol=1e-15)
     with pytest.raises(AttributeError, match="no model function"):
         built.step  # noqa: B018
     # The Makefile builds the library alone (no example loop).

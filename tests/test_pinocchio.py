@@ -71,7 +71,7 @@ def test_matches_pinocchio(pair) -> None:
     data = model.createData()
     v = np.array([model.joints[j].idx_v for j in ids])  # smcgen index k -> Pinocchio v index
     rng = np.random.default_rng(20261214)
-    worst = {"M": 0.0, "C": 0.0, "G": 0.0, "nle": 0.0, "tau": 0.0, "tau_dot": 0.0}
+    worst = {"M": 0.0, "C": 0.0, "G": 0.0, "MCG": 0.0, "nle": 0.0, "tau": 0.0, "tau_dot": 0.0}
     for _ in range(STATES):
         q, qd, qdd, qddd = (rng.uniform(-2.0, 2.0, robot.n) for _ in range(4))
         pq = pin_q(model, ids, q)
@@ -91,6 +91,8 @@ def test_matches_pinocchio(pair) -> None:
         worst["M"] = max(worst["M"], rel(m, m_ref[sel]))
         worst["C"] = max(worst["C"], rel(c, c_ref[sel]))
         worst["G"] = max(worst["G"], rel(robot.G(q), g_ref[v]))
+        fused = zip(robot.MCG(q, qd), (m_ref[sel], c_ref[sel], g_ref[v]))  # the one function of all three
+        worst["MCG"] = max(worst["MCG"], *(rel(a, b) for a, b in fused))
         fv = robot.Fv(qd)  # smcgen's nle and tau include the model's friction, Pinocchio's none
         worst["nle"] = max(worst["nle"], rel(robot.nle(q, qd) - fv, nle_ref[v]))
         worst["tau"] = max(worst["tau"], rel(robot.tau(q, qd, qdd) - fv, tau_ref[v]))

@@ -239,6 +239,13 @@ def test_generated_c_matches_the_model_and_law(builds, name) -> None:
             ref = getattr(model, fn)(*args)
             got = np.asarray(getattr(ctl.module, fn)(*args))
             assert np.abs(got - ref).max() <= 1e-12 * max(1.0, np.abs(ref).max()), fn
+        # The fused M, C, G: the same three through the binding, against the separate CasADi functions
+        # and the fused one (one function, three outputs).
+        fused, fused_ref = ctl.module.MCG(q, qd), model.MCG(q, qd)
+        assert isinstance(fused, tuple) and [a.shape for a in fused] == [(6, 6), (6, 6), (6,)]
+        for got, ref, ref2 in zip(fused, (model.M(q), model.C(q, qd), model.G(q)), fused_ref):
+            scale = 1e-12 * max(1.0, np.abs(ref).max())
+            assert np.abs(got - ref).max() <= scale and np.abs(ref2 - ref).max() <= scale
         y = np.concatenate([q, qd, qdd][: law.relative_degree])
         ref_in = rng.uniform(-1, 1, law.nref)
         ctl.reset()
@@ -246,3 +253,30 @@ def test_generated_c_matches_the_model_and_law(builds, name) -> None:
         u_raw, s = model.law(y, ref_in)
         assert np.abs(np.asarray(ctl.u_raw) - u_raw).max() <= 1e-12 * max(1.0, np.abs(u_raw).max())
         assert np.abs(np.asarray(ctl.s) - s).max() <= 1e-12 * max(1.0, np.abs(s).max())
+
+
+def test_generated_mcg_matches_pinocchio(builds) -> None:
+    """The compiled UR5's fused MCG against Pinocchio's crba, computeCoriolisMatrix and
+    computeGeneralizedGravity on the same URDF (no armature, so M is the links' alone), 50 states."""
+    pin = pytest.importorskip("pinocchio")
+    from pin_support import pin_q, rel
+
+    ctl = builds.controller("ur5_torque")
+    model = builds.model("ur5_torque")
+    pm = pin.buildModelFromUrdf(str(ROOT / "examples" / "urdf" / "ur5_robot.urdf"))
+    data = pm.createData()
+    ids = [pm.getJointId(name) for name in model.joint_names]
+    v = np.array([pm.joints[j].idx_v for j in ids])
+    assert pm.nv == 6 and sorted(v) == list(range(6))
+    rng = np.random.default_rng(23)
+    sel = np.ix_(v, v)
+    for _ in range(50):
+        q, qd = rng.uniform(-3, 3, 6), rng.uniform(-2, 2, 6)
+        pq, pqd = pin_q(pm, ids, q), np.zeros(6)
+        pqd[v] = qd
+        m_ref = pin.crba(pm, data, pq)
+        m_ref = np.triu(m_ref) + np.triu(m_ref, 1).T
+        c_ref = pin.computeCoriolisMatrix(pm, data, pq, pqd)
+        g_ref = pin.computeGeneralizedGravity(pm, data, pq)
+        m, c, g = ctl.module.MCG(q, qd)
+        assert max(rel(m, m_ref[sel]), rel(c, c_ref[sel]), rel(g, g_ref[v])) < 1e-9

@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(hydraulic_arm C)
 
-add_library(hydraulic_arm STATIC hydraulic_arm.c hydraulic_arm_M.c hydraulic_arm_C.c hydraulic_arm_G.c hydraulic_arm_Fv.c hydraulic_arm_Mdot.c hydraulic_arm_Cdot.c hydraulic_arm_Gdot.c hydraulic_arm_Fvdot.c hydraulic_arm_nle.c hydraulic_arm_tau.c)
+add_library(hydraulic_arm STATIC hydraulic_arm.c hydraulic_arm_M.c hydraulic_arm_C.c hydraulic_arm_G.c hydraulic_arm_Fv.c hydraulic_arm_Mdot.c hydraulic_arm_Cdot.c hydraulic_arm_Gdot.c hydraulic_arm_Fvdot.c hydraulic_arm_nle.c hydraulic_arm_tau.c hydraulic_arm_MCG.c)
 target_include_directories(hydraulic_arm PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(hydraulic_arm PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = hydraulic_arm.c hydraulic_arm_M.c hydraulic_arm_C.c hydraulic_arm_G.c hydraulic_arm_Fv.c hydraulic_arm_Mdot.c hydraulic_arm_Cdot.c hydraulic_arm_Gdot.c hydraulic_arm_Fvdot.c hydraulic_arm_nle.c hydraulic_arm_tau.c
+SOURCES = hydraulic_arm.c hydraulic_arm_M.c hydraulic_arm_C.c hydraulic_arm_G.c hydraulic_arm_Fv.c hydraulic_arm_Mdot.c hydraulic_arm_Cdot.c hydraulic_arm_Gdot.c hydraulic_arm_Fvdot.c hydraulic_arm_nle.c hydraulic_arm_tau.c hydraulic_arm_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libhydraulic_arm.a: $(OBJECTS)

@@ -9,7 +9,7 @@
 typedef char hydraulic_arm_params_are_packed[(sizeof(hydraulic_arm_params_t) == HYDRAULIC_ARM_NP * sizeof(hydraulic_arm_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: hydraulic_arm_M.c, hydraulic_arm_C.c, hydraulic_arm_G.c, hydraulic_arm_Fv.c, hydraulic_arm_Mdot.c, hydraulic_arm_Cdot.c, hydraulic_arm_Gdot.c, hydraulic_arm_Fvdot.c, hydraulic_arm_nle.c, hydraulic_arm_tau.c) ---- */
+ * their own: hydraulic_arm_M.c, hydraulic_arm_C.c, hydraulic_arm_G.c, hydraulic_arm_Fv.c, hydraulic_arm_Mdot.c, hydraulic_arm_Cdot.c, hydraulic_arm_Gdot.c, hydraulic_arm_Fvdot.c, hydraulic_arm_nle.c, hydraulic_arm_tau.c, hydraulic_arm_MCG.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_arm_real_t ref[], const hydraulic_arm_real_t lambda1[], const hydraulic_arm_real_t lambda2[], const hydraulic_arm_real_t F[], const hydraulic_arm_real_t K[], const hydraulic_arm_real_t phi[], const hydraulic_arm_real_t u_min[], const hydraulic_arm_real_t u_max[], const hydraulic_arm_real_t k_o[], const hydraulic_arm_real_t B_leak[], const hydraulic_arm_real_t E0[], const hydraulic_arm_real_t P_s[], const hydraulic_arm_real_t A_2[], const hydraulic_arm_real_t viscous[], const hydraulic_arm_real_t coulomb[], const hydraulic_arm_real_t armature[], const hydraulic_arm_real_t mass[], const hydraulic_arm_real_t com[], const hydraulic_arm_real_t inertia[], const hydraulic_arm_real_t gravity[], hydraulic_arm_real_t u_raw[], hydraulic_arm_real_t s[])

@@ -37,6 +37,7 @@
  *   hydraulic_arm_Fvdot: 2 scalar temporaries
  *   hydraulic_arm_nle: 13 scalar temporaries
  *   hydraulic_arm_tau: 12 scalar temporaries
+ *   hydraulic_arm_MCG: 11 scalar temporaries
  */
 #ifndef HYDRAULIC_ARM_H
 #define HYDRAULIC_ARM_H
@@ -169,6 +170,8 @@ void hydraulic_arm_Fvdot(const hydraulic_arm_real_t qd[], const hydraulic_arm_re
 void hydraulic_arm_nle(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], hydraulic_arm_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
 void hydraulic_arm_tau(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], const hydraulic_arm_real_t qdd[], hydraulic_arm_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 2x2, C 2x2, G 2x1 */
+void hydraulic_arm_MCG(const hydraulic_arm_real_t q[], const hydraulic_arm_real_t qd[], hydraulic_arm_real_t M[], hydraulic_arm_real_t C[], hydraulic_arm_real_t G[]);
 
 #ifdef __cplusplus
 }

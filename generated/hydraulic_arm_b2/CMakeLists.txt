@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(hydraulic_arm_b2 C)
 
-add_library(hydraulic_arm_b2 STATIC hydraulic_arm_b2.c hydraulic_arm_b2_M.c hydraulic_arm_b2_C.c hydraulic_arm_b2_G.c hydraulic_arm_b2_Fv.c hydraulic_arm_b2_Mdot.c hydraulic_arm_b2_Cdot.c hydraulic_arm_b2_Gdot.c hydraulic_arm_b2_Fvdot.c hydraulic_arm_b2_nle.c hydraulic_arm_b2_tau.c)
+add_library(hydraulic_arm_b2 STATIC hydraulic_arm_b2.c hydraulic_arm_b2_M.c hydraulic_arm_b2_C.c hydraulic_arm_b2_G.c hydraulic_arm_b2_Fv.c hydraulic_arm_b2_Mdot.c hydraulic_arm_b2_Cdot.c hydraulic_arm_b2_Gdot.c hydraulic_arm_b2_Fvdot.c hydraulic_arm_b2_nle.c hydraulic_arm_b2_tau.c hydraulic_arm_b2_MCG.c)
 target_include_directories(hydraulic_arm_b2 PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(hydraulic_arm_b2 PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = hydraulic_arm_b2.c hydraulic_arm_b2_M.c hydraulic_arm_b2_C.c hydraulic_arm_b2_G.c hydraulic_arm_b2_Fv.c hydraulic_arm_b2_Mdot.c hydraulic_arm_b2_Cdot.c hydraulic_arm_b2_Gdot.c hydraulic_arm_b2_Fvdot.c hydraulic_arm_b2_nle.c hydraulic_arm_b2_tau.c
+SOURCES = hydraulic_arm_b2.c hydraulic_arm_b2_M.c hydraulic_arm_b2_C.c hydraulic_arm_b2_G.c hydraulic_arm_b2_Fv.c hydraulic_arm_b2_Mdot.c hydraulic_arm_b2_Cdot.c hydraulic_arm_b2_Gdot.c hydraulic_arm_b2_Fvdot.c hydraulic_arm_b2_nle.c hydraulic_arm_b2_tau.c hydraulic_arm_b2_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libhydraulic_arm_b2.a: $(OBJECTS)

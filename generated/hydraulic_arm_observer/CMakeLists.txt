@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(hydraulic_arm_observer C)
 
-add_library(hydraulic_arm_observer STATIC hydraulic_arm_observer.c hydraulic_arm_observer_M.c hydraulic_arm_observer_C.c hydraulic_arm_observer_G.c hydraulic_arm_observer_Fv.c hydraulic_arm_observer_Mdot.c hydraulic_arm_observer_Cdot.c hydraulic_arm_observer_Gdot.c hydraulic_arm_observer_Fvdot.c hydraulic_arm_observer_nle.c hydraulic_arm_observer_tau.c)
+add_library(hydraulic_arm_observer STATIC hydraulic_arm_observer.c hydraulic_arm_observer_M.c hydraulic_arm_observer_C.c hydraulic_arm_observer_G.c hydraulic_arm_observer_Fv.c hydraulic_arm_observer_Mdot.c hydraulic_arm_observer_Cdot.c hydraulic_arm_observer_Gdot.c hydraulic_arm_observer_Fvdot.c hydraulic_arm_observer_nle.c hydraulic_arm_observer_tau.c hydraulic_arm_observer_MCG.c)
 target_include_directories(hydraulic_arm_observer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(hydraulic_arm_observer PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = hydraulic_arm_observer.c hydraulic_arm_observer_M.c hydraulic_arm_observer_C.c hydraulic_arm_observer_G.c hydraulic_arm_observer_Fv.c hydraulic_arm_observer_Mdot.c hydraulic_arm_observer_Cdot.c hydraulic_arm_observer_Gdot.c hydraulic_arm_observer_Fvdot.c hydraulic_arm_observer_nle.c hydraulic_arm_observer_tau.c
+SOURCES = hydraulic_arm_observer.c hydraulic_arm_observer_M.c hydraulic_arm_observer_C.c hydraulic_arm_observer_G.c hydraulic_arm_observer_Fv.c hydraulic_arm_observer_Mdot.c hydraulic_arm_observer_Cdot.c hydraulic_arm_observer_Gdot.c hydraulic_arm_observer_Fvdot.c hydraulic_arm_observer_nle.c hydraulic_arm_observer_tau.c hydraulic_arm_observer_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libhydraulic_arm_observer.a: $(OBJECTS)

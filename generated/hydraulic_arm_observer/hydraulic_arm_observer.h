@@ -37,6 +37,7 @@
  *   hydraulic_arm_observer_Fvdot: 2 scalar temporaries
  *   hydraulic_arm_observer_nle: 13 scalar temporaries
  *   hydraulic_arm_observer_tau: 12 scalar temporaries
+ *   hydraulic_arm_observer_MCG: 11 scalar temporaries
  *   hydraulic_arm_observer_observe (in the step): next[6], held[2] plus 14 scalar temporaries of hydraulic_arm_observer_observer_substep (47 of hydraulic_arm_observer_observer_model); the state hydraulic_arm_observer_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef HYDRAULIC_ARM_OBSERVER_H
@@ -193,6 +194,8 @@ void hydraulic_arm_observer_Fvdot(const hydraulic_arm_observer_real_t qd[], cons
 void hydraulic_arm_observer_nle(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], hydraulic_arm_observer_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
 void hydraulic_arm_observer_tau(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], const hydraulic_arm_observer_real_t qdd[], hydraulic_arm_observer_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 2x2, C 2x2, G 2x1 */
+void hydraulic_arm_observer_MCG(const hydraulic_arm_observer_real_t q[], const hydraulic_arm_observer_real_t qd[], hydraulic_arm_observer_real_t M[], hydraulic_arm_observer_real_t C[], hydraulic_arm_observer_real_t G[]);
 
 #ifdef __cplusplus
 }

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = hydraulic_arm_super_twisting.c hydraulic_arm_super_twisting_M.c hydraulic_arm_super_twisting_C.c hydraulic_arm_super_twisting_G.c hydraulic_arm_super_twisting_Fv.c hydraulic_arm_super_twisting_Mdot.c hydraulic_arm_super_twisting_Cdot.c hydraulic_arm_super_twisting_Gdot.c hydraulic_arm_super_twisting_Fvdot.c hydraulic_arm_super_twisting_nle.c hydraulic_arm_super_twisting_tau.c
+SOURCES = hydraulic_arm_super_twisting.c hydraulic_arm_super_twisting_M.c hydraulic_arm_super_twisting_C.c hydraulic_arm_super_twisting_G.c hydraulic_arm_super_twisting_Fv.c hydraulic_arm_super_twisting_Mdot.c hydraulic_arm_super_twisting_Cdot.c hydraulic_arm_super_twisting_Gdot.c hydraulic_arm_super_twisting_Fvdot.c hydraulic_arm_super_twisting_nle.c hydraulic_arm_super_twisting_tau.c hydraulic_arm_super_twisting_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libhydraulic_arm_super_twisting.a: $(OBJECTS)

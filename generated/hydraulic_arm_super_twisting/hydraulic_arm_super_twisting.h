@@ -37,6 +37,7 @@
  *   hydraulic_arm_super_twisting_Fvdot: 2 scalar temporaries
  *   hydraulic_arm_super_twisting_nle: 13 scalar temporaries
  *   hydraulic_arm_super_twisting_tau: 12 scalar temporaries
+ *   hydraulic_arm_super_twisting_MCG: 11 scalar temporaries
  */
 #ifndef HYDRAULIC_ARM_SUPER_TWISTING_H
 #define HYDRAULIC_ARM_SUPER_TWISTING_H
@@ -170,6 +171,8 @@ void hydraulic_arm_super_twisting_Fvdot(const hydraulic_arm_super_twisting_real_
 void hydraulic_arm_super_twisting_nle(const hydraulic_arm_super_twisting_real_t q[], const hydraulic_arm_super_twisting_real_t qd[], hydraulic_arm_super_twisting_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
 void hydraulic_arm_super_twisting_tau(const hydraulic_arm_super_twisting_real_t q[], const hydraulic_arm_super_twisting_real_t qd[], const hydraulic_arm_super_twisting_real_t qdd[], hydraulic_arm_super_twisting_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 2x2, C 2x2, G 2x1 */
+void hydraulic_arm_super_twisting_MCG(const hydraulic_arm_super_twisting_real_t q[], const hydraulic_arm_super_twisting_real_t qd[], hydraulic_arm_super_twisting_real_t M[], hydraulic_arm_super_twisting_real_t C[], hydraulic_arm_super_twisting_real_t G[]);
 
 #ifdef __cplusplus
 }

@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(hyq_stand C)
 
-add_library(hyq_stand STATIC hyq_stand.c hyq_stand_M.c hyq_stand_C.c hyq_stand_G.c hyq_stand_Fv.c hyq_stand_Mdot.c hyq_stand_Cdot.c hyq_stand_Gdot.c hyq_stand_Fvdot.c hyq_stand_nle.c hyq_stand_tau.c)
+add_library(hyq_stand STATIC hyq_stand.c hyq_stand_M.c hyq_stand_C.c hyq_stand_G.c hyq_stand_Fv.c hyq_stand_Mdot.c hyq_stand_Cdot.c hyq_stand_Gdot.c hyq_stand_Fvdot.c hyq_stand_nle.c hyq_stand_tau.c hyq_stand_MCG.c)
 target_include_directories(hyq_stand PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(hyq_stand PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

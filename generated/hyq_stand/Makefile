@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = hyq_stand.c hyq_stand_M.c hyq_stand_C.c hyq_stand_G.c hyq_stand_Fv.c hyq_stand_Mdot.c hyq_stand_Cdot.c hyq_stand_Gdot.c hyq_stand_Fvdot.c hyq_stand_nle.c hyq_stand_tau.c
+SOURCES = hyq_stand.c hyq_stand_M.c hyq_stand_C.c hyq_stand_G.c hyq_stand_Fv.c hyq_stand_Mdot.c hyq_stand_Cdot.c hyq_stand_Gdot.c hyq_stand_Fvdot.c hyq_stand_nle.c hyq_stand_tau.c hyq_stand_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libhyq_stand.a: $(OBJECTS)

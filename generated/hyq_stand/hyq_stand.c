@@ -9,7 +9,7 @@
 typedef char hyq_stand_params_are_packed[(sizeof(hyq_stand_params_t) == HYQ_STAND_NP * sizeof(hyq_stand_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: hyq_stand_M.c, hyq_stand_C.c, hyq_stand_G.c, hyq_stand_Fv.c, hyq_stand_Mdot.c, hyq_stand_Cdot.c, hyq_stand_Gdot.c, hyq_stand_Fvdot.c, hyq_stand_nle.c, hyq_stand_tau.c) ---- */
+ * their own: hyq_stand_M.c, hyq_stand_C.c, hyq_stand_G.c, hyq_stand_Fv.c, hyq_stand_Mdot.c, hyq_stand_Cdot.c, hyq_stand_Gdot.c, hyq_stand_Fvdot.c, hyq_stand_nle.c, hyq_stand_tau.c, hyq_stand_MCG.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref[], const hyq_stand_real_t lambda1[], const hyq_stand_real_t lambda2[], const hyq_stand_real_t F[], const hyq_stand_real_t K[], const hyq_stand_real_t phi[], const hyq_stand_real_t u_min[], const hyq_stand_real_t u_max[], const hyq_stand_real_t k_o[], const hyq_stand_real_t B_leak[], const hyq_stand_real_t E0[], const hyq_stand_real_t P_s[], const hyq_stand_real_t A_2[], const hyq_stand_real_t D[], const hyq_stand_real_t viscous[], const hyq_stand_real_t coulomb[], const hyq_stand_real_t armature[], const hyq_stand_real_t mass[], const hyq_stand_real_t com[], const hyq_stand_real_t inertia[], const hyq_stand_real_t gravity[], hyq_stand_real_t u_raw[], hyq_stand_real_t s[])

@@ -37,6 +37,7 @@
  *   hyq_stand_Fvdot: 2 scalar temporaries
  *   hyq_stand_nle: 68 scalar temporaries
  *   hyq_stand_tau: 71 scalar temporaries
+ *   hyq_stand_MCG: 161 scalar temporaries
  */
 #ifndef HYQ_STAND_H
 #define HYQ_STAND_H
@@ -250,6 +251,8 @@ void hyq_stand_Fvdot(const hyq_stand_real_t qd[], const hyq_stand_real_t qdd[], 
 void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 12x1 */
 void hyq_stand_tau(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], const hyq_stand_real_t qdd[], hyq_stand_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 12x12, C 12x12, G 12x1 */
+void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t M[], hyq_stand_real_t C[], hyq_stand_real_t G[]);
 
 #ifdef __cplusplus
 }

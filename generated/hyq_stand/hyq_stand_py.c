@@ -60,6 +60,31 @@ static PyObject *new_array(const hyq_stand_real_t *src, npy_intp rows, npy_intp 
     return arr;
 }
 
+/* A model function's value: its one array, or the tuple of its arrays (MCG: M, C, G). Takes the
+ * references in items; NULL (every item released) when one of them is NULL or the tuple fails. */
+static PyObject *new_result(PyObject *items[], Py_ssize_t count)
+{
+    PyObject *tuple = count > 1 ? PyTuple_New(count) : NULL;
+    Py_ssize_t i, failed = count > 1 && tuple == NULL;
+    for (i = 0; i < count; ++i) {
+        failed = failed || items[i] == NULL;
+    }
+    if (failed) {
+        Py_XDECREF(tuple);
+        for (i = 0; i < count; ++i) {
+            Py_XDECREF(items[i]);
+        }
+        return NULL;
+    }
+    if (count == 1) {
+        return items[0];
+    }
+    for (i = 0; i < count; ++i) {
+        PyTuple_SET_ITEM(tuple, i, items[i]);
+    }
+    return tuple;
+}
+
 static int check_nargs(Py_ssize_t nargs, Py_ssize_t want, const char *name)
 {
     if (nargs != want) {
@@ -176,8 +201,8 @@ static PyObject *py_M(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
             return NULL;
         }
     }
-    hyq_stand_M(in[0], out);
-    return new_array(out, 12, 12);
+    hyq_stand_M(in[0], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 12)}, 1);
 }
 
 static PyObject *py_C(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -193,8 +218,8 @@ static PyObject *py_C(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
             return NULL;
         }
     }
-    hyq_stand_C(in[0], in[1], out);
-    return new_array(out, 12, 12);
+    hyq_stand_C(in[0], in[1], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 12)}, 1);
 }
 
 static PyObject *py_G(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -210,8 +235,8 @@ static PyObject *py_G(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
             return NULL;
         }
     }
-    hyq_stand_G(in[0], out);
-    return new_array(out, 12, 0);
+    hyq_stand_G(in[0], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 0)}, 1);
 }
 
 static PyObject *py_Fv(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -227,8 +252,8 @@ static PyObject *py_Fv(PyObject *module, PyObject *const *args, Py_ssize_t nargs
             return NULL;
         }
     }
-    hyq_stand_Fv(in[0], out);
-    return new_array(out, 12, 0);
+    hyq_stand_Fv(in[0], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 0)}, 1);
 }
 
 static PyObject *py_Mdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -244,8 +269,8 @@ static PyObject *py_Mdot(PyObject *module, PyObject *const *args, Py_ssize_t nar
             return NULL;
         }
     }
-    hyq_stand_Mdot(in[0], in[1], out);
-    return new_array(out, 12, 12);
+    hyq_stand_Mdot(in[0], in[1], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 12)}, 1);
 }
 
 static PyObject *py_Cdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -261,8 +286,8 @@ static PyObject *py_Cdot(PyObject *module, PyObject *const *args, Py_ssize_t nar
             return NULL;
         }
     }
-    hyq_stand_Cdot(in[0], in[1], in[2], out);
-    return new_array(out, 12, 12);
+    hyq_stand_Cdot(in[0], in[1], in[2], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 12)}, 1);
 }
 
 static PyObject *py_Gdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -278,8 +303,8 @@ static PyObject *py_Gdot(PyObject *module, PyObject *const *args, Py_ssize_t nar
             return NULL;
         }
     }
-    hyq_stand_Gdot(in[0], in[1], out);
-    return new_array(out, 12, 0);
+    hyq_stand_Gdot(in[0], in[1], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 0)}, 1);
 }
 
 static PyObject *py_Fvdot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -295,8 +320,8 @@ static PyObject *py_Fvdot(PyObject *module, PyObject *const *args, Py_ssize_t na
             return NULL;
         }
     }
-    hyq_stand_Fvdot(in[0], in[1], out);
-    return new_array(out, 12, 0);
+    hyq_stand_Fvdot(in[0], in[1], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 0)}, 1);
 }
 
 static PyObject *py_nle(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -312,8 +337,8 @@ static PyObject *py_nle(PyObject *module, PyObject *const *args, Py_ssize_t narg
             return NULL;
         }
     }
-    hyq_stand_nle(in[0], in[1], out);
-    return new_array(out, 12, 0);
+    hyq_stand_nle(in[0], in[1], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 0)}, 1);
 }
 
 static PyObject *py_tau(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
@@ -329,8 +354,25 @@ static PyObject *py_tau(PyObject *module, PyObject *const *args, Py_ssize_t narg
             return NULL;
         }
     }
-    hyq_stand_tau(in[0], in[1], in[2], out);
-    return new_array(out, 12, 0);
+    hyq_stand_tau(in[0], in[1], in[2], out + 0);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 0)}, 1);
+}
+
+static PyObject *py_MCG(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    hyq_stand_real_t in[2][HYQ_STAND_N], out[300];
+    Py_ssize_t k;
+    (void)module;
+    if (!check_nargs(nargs, 2, "MCG")) {
+        return NULL;
+    }
+    for (k = 0; k < nargs; ++k) {
+        if (!read_vector(args[k], in[k], HYQ_STAND_N, "argument")) {
+            return NULL;
+        }
+    }
+    hyq_stand_MCG(in[0], in[1], out + 0, out + 144, out + 288);
+    return new_result((PyObject *[]){new_array(out + 0, 12, 12), new_array(out + 144, 12, 12), new_array(out + 288, 12, 0)}, 3);
 }
 
 static PyMethodDef module_methods[] = {
@@ -344,6 +386,7 @@ static PyMethodDef module_methods[] = {
     {"Fvdot", (PyCFunction)(void (*)(void))py_Fvdot, METH_FASTCALL, "time derivative of Fv along qdd"},
     {"nle", (PyCFunction)(void (*)(void))py_nle, METH_FASTCALL, "nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction)"},
     {"tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL, "inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included)"},
+    {"MCG", (PyCFunction)(void (*)(void))py_MCG, METH_FASTCALL, "M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once)"},
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module_def = {PyModuleDef_HEAD_INIT, "_hyq_stand", "smcgen controller of hyq_stand", -1,

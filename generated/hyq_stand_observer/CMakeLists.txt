@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(hyq_stand_observer C)
 
-add_library(hyq_stand_observer STATIC hyq_stand_observer.c hyq_stand_observer_M.c hyq_stand_observer_C.c hyq_stand_observer_G.c hyq_stand_observer_Fv.c hyq_stand_observer_Mdot.c hyq_stand_observer_Cdot.c hyq_stand_observer_Gdot.c hyq_stand_observer_Fvdot.c hyq_stand_observer_nle.c hyq_stand_observer_tau.c)
+add_library(hyq_stand_observer STATIC hyq_stand_observer.c hyq_stand_observer_M.c hyq_stand_observer_C.c hyq_stand_observer_G.c hyq_stand_observer_Fv.c hyq_stand_observer_Mdot.c hyq_stand_observer_Cdot.c hyq_stand_observer_Gdot.c hyq_stand_observer_Fvdot.c hyq_stand_observer_nle.c hyq_stand_observer_tau.c hyq_stand_observer_MCG.c)
 target_include_directories(hyq_stand_observer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(hyq_stand_observer PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = hyq_stand_observer.c hyq_stand_observer_M.c hyq_stand_observer_C.c hyq_stand_observer_G.c hyq_stand_observer_Fv.c hyq_stand_observer_Mdot.c hyq_stand_observer_Cdot.c hyq_stand_observer_Gdot.c hyq_stand_observer_Fvdot.c hyq_stand_observer_nle.c hyq_stand_observer_tau.c
+SOURCES = hyq_stand_observer.c hyq_stand_observer_M.c hyq_stand_observer_C.c hyq_stand_observer_G.c hyq_stand_observer_Fv.c hyq_stand_observer_Mdot.c hyq_stand_observer_Cdot.c hyq_stand_observer_Gdot.c hyq_stand_observer_Fvdot.c hyq_stand_observer_nle.c hyq_stand_observer_tau.c hyq_stand_observer_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libhyq_stand_observer.a: $(OBJECTS)

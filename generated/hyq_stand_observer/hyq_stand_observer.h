@@ -37,6 +37,7 @@
  *   hyq_stand_observer_Fvdot: 2 scalar temporaries
  *   hyq_stand_observer_nle: 68 scalar temporaries
  *   hyq_stand_observer_tau: 71 scalar temporaries
+ *   hyq_stand_observer_MCG: 161 scalar temporaries
  *   hyq_stand_observer_observe (in the step): next[36], held[12] plus 51 scalar temporaries of hyq_stand_observer_observer_substep (139 of hyq_stand_observer_observer_model); the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
  */
 #ifndef HYQ_STAND_OBSERVER_H
@@ -254,6 +255,8 @@ void hyq_stand_observer_Fvdot(const hyq_stand_observer_real_t qd[], const hyq_st
 void hyq_stand_observer_nle(const hyq_stand_observer_real_t q[], const hyq_stand_observer_real_t qd[], hyq_stand_observer_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 12x1 */
 void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand_observer_real_t qd[], const hyq_stand_observer_real_t qdd[], hyq_stand_observer_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 12x12, C 12x12, G 12x1 */
+void hyq_stand_observer_MCG(const hyq_stand_observer_real_t q[], const hyq_stand_observer_real_t qd[], hyq_stand_observer_real_t M[], hyq_stand_observer_real_t C[], hyq_stand_observer_real_t G[]);
 
 #ifdef __cplusplus
 }

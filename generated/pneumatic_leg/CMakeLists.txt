@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(pneumatic_leg C)
 
-add_library(pneumatic_leg STATIC pneumatic_leg.c pneumatic_leg_M.c pneumatic_leg_C.c pneumatic_leg_G.c pneumatic_leg_Fv.c pneumatic_leg_Mdot.c pneumatic_leg_Cdot.c pneumatic_leg_Gdot.c pneumatic_leg_Fvdot.c pneumatic_leg_nle.c pneumatic_leg_tau.c)
+add_library(pneumatic_leg STATIC pneumatic_leg.c pneumatic_leg_M.c pneumatic_leg_C.c pneumatic_leg_G.c pneumatic_leg_Fv.c pneumatic_leg_Mdot.c pneumatic_leg_Cdot.c pneumatic_leg_Gdot.c pneumatic_leg_Fvdot.c pneumatic_leg_nle.c pneumatic_leg_tau.c pneumatic_leg_MCG.c)
 target_include_directories(pneumatic_leg PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(pneumatic_leg PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = pneumatic_leg.c pneumatic_leg_M.c pneumatic_leg_C.c pneumatic_leg_G.c pneumatic_leg_Fv.c pneumatic_leg_Mdot.c pneumatic_leg_Cdot.c pneumatic_leg_Gdot.c pneumatic_leg_Fvdot.c pneumatic_leg_nle.c pneumatic_leg_tau.c
+SOURCES = pneumatic_leg.c pneumatic_leg_M.c pneumatic_leg_C.c pneumatic_leg_G.c pneumatic_leg_Fv.c pneumatic_leg_Mdot.c pneumatic_leg_Cdot.c pneumatic_leg_Gdot.c pneumatic_leg_Fvdot.c pneumatic_leg_nle.c pneumatic_leg_tau.c pneumatic_leg_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libpneumatic_leg.a: $(OBJECTS)

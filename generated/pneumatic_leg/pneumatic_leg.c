@@ -9,7 +9,7 @@
 typedef char pneumatic_leg_params_are_packed[(sizeof(pneumatic_leg_params_t) == PNEUMATIC_LEG_NP * sizeof(pneumatic_leg_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: pneumatic_leg_M.c, pneumatic_leg_C.c, pneumatic_leg_G.c, pneumatic_leg_Fv.c, pneumatic_leg_Mdot.c, pneumatic_leg_Cdot.c, pneumatic_leg_Gdot.c, pneumatic_leg_Fvdot.c, pneumatic_leg_nle.c, pneumatic_leg_tau.c) ---- */
+ * their own: pneumatic_leg_M.c, pneumatic_leg_C.c, pneumatic_leg_G.c, pneumatic_leg_Fv.c, pneumatic_leg_Mdot.c, pneumatic_leg_Cdot.c, pneumatic_leg_Gdot.c, pneumatic_leg_Fvdot.c, pneumatic_leg_nle.c, pneumatic_leg_tau.c, pneumatic_leg_MCG.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void pneumatic_leg_law(const pneumatic_leg_real_t y[], const pneumatic_leg_real_t ref[], const pneumatic_leg_real_t lambda1[], const pneumatic_leg_real_t lambda2[], const pneumatic_leg_real_t F[], const pneumatic_leg_real_t K[], const pneumatic_leg_real_t phi[], const pneumatic_leg_real_t u_min[], const pneumatic_leg_real_t u_max[], const pneumatic_leg_real_t J[], const pneumatic_leg_real_t B[], const pneumatic_leg_real_t E[], const pneumatic_leg_real_t viscous[], const pneumatic_leg_real_t coulomb[], const pneumatic_leg_real_t armature[], const pneumatic_leg_real_t mass[], const pneumatic_leg_real_t com[], const pneumatic_leg_real_t inertia[], const pneumatic_leg_real_t gravity[], pneumatic_leg_real_t u_raw[], pneumatic_leg_real_t s[])

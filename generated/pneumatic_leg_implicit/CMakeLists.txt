@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(pneumatic_leg_implicit C)
 
-add_library(pneumatic_leg_implicit STATIC pneumatic_leg_implicit.c pneumatic_leg_implicit_M.c pneumatic_leg_implicit_C.c pneumatic_leg_implicit_G.c pneumatic_leg_implicit_Fv.c pneumatic_leg_implicit_Mdot.c pneumatic_leg_implicit_Cdot.c pneumatic_leg_implicit_Gdot.c pneumatic_leg_implicit_Fvdot.c pneumatic_leg_implicit_nle.c pneumatic_leg_implicit_tau.c)
+add_library(pneumatic_leg_implicit STATIC pneumatic_leg_implicit.c pneumatic_leg_implicit_M.c pneumatic_leg_implicit_C.c pneumatic_leg_implicit_G.c pneumatic_leg_implicit_Fv.c pneumatic_leg_implicit_Mdot.c pneumatic_leg_implicit_Cdot.c pneumatic_leg_implicit_Gdot.c pneumatic_leg_implicit_Fvdot.c pneumatic_leg_implicit_nle.c pneumatic_leg_implicit_tau.c pneumatic_leg_implicit_MCG.c)
 target_include_directories(pneumatic_leg_implicit PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(pneumatic_leg_implicit PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = pneumatic_leg_implicit.c pneumatic_leg_implicit_M.c pneumatic_leg_implicit_C.c pneumatic_leg_implicit_G.c pneumatic_leg_implicit_Fv.c pneumatic_leg_implicit_Mdot.c pneumatic_leg_implicit_Cdot.c pneumatic_leg_implicit_Gdot.c pneumatic_leg_implicit_Fvdot.c pneumatic_leg_implicit_nle.c pneumatic_leg_implicit_tau.c
+SOURCES = pneumatic_leg_implicit.c pneumatic_leg_implicit_M.c pneumatic_leg_implicit_C.c pneumatic_leg_implicit_G.c pneumatic_leg_implicit_Fv.c pneumatic_leg_implicit_Mdot.c pneumatic_leg_implicit_Cdot.c pneumatic_leg_implicit_Gdot.c pneumatic_leg_implicit_Fvdot.c pneumatic_leg_implicit_nle.c pneumatic_leg_implicit_tau.c pneumatic_leg_implicit_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libpneumatic_leg_implicit.a: $(OBJECTS)

@@ -37,6 +37,7 @@
  *   pneumatic_leg_implicit_Fvdot: 2 scalar temporaries
  *   pneumatic_leg_implicit_nle: 12 scalar temporaries
  *   pneumatic_leg_implicit_tau: 12 scalar temporaries
+ *   pneumatic_leg_implicit_MCG: 11 scalar temporaries
  */
 #ifndef PNEUMATIC_LEG_IMPLICIT_H
 #define PNEUMATIC_LEG_IMPLICIT_H
@@ -166,6 +167,8 @@ void pneumatic_leg_implicit_Fvdot(const pneumatic_leg_implicit_real_t qd[], cons
 void pneumatic_leg_implicit_nle(const pneumatic_leg_implicit_real_t q[], const pneumatic_leg_implicit_real_t qd[], pneumatic_leg_implicit_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
 void pneumatic_leg_implicit_tau(const pneumatic_leg_implicit_real_t q[], const pneumatic_leg_implicit_real_t qd[], const pneumatic_leg_implicit_real_t qdd[], pneumatic_leg_implicit_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 2x2, C 2x2, G 2x1 */
+void pneumatic_leg_implicit_MCG(const pneumatic_leg_implicit_real_t q[], const pneumatic_leg_implicit_real_t qd[], pneumatic_leg_implicit_real_t M[], pneumatic_leg_implicit_real_t C[], pneumatic_leg_implicit_real_t G[]);
 
 #ifdef __cplusplus
 }

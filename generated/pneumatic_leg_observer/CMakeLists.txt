@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(pneumatic_leg_observer C)
 
-add_library(pneumatic_leg_observer STATIC pneumatic_leg_observer.c pneumatic_leg_observer_M.c pneumatic_leg_observer_C.c pneumatic_leg_observer_G.c pneumatic_leg_observer_Fv.c pneumatic_leg_observer_Mdot.c pneumatic_leg_observer_Cdot.c pneumatic_leg_observer_Gdot.c pneumatic_leg_observer_Fvdot.c pneumatic_leg_observer_nle.c pneumatic_leg_observer_tau.c)
+add_library(pneumatic_leg_observer STATIC pneumatic_leg_observer.c pneumatic_leg_observer_M.c pneumatic_leg_observer_C.c pneumatic_leg_observer_G.c pneumatic_leg_observer_Fv.c pneumatic_leg_observer_Mdot.c pneumatic_leg_observer_Cdot.c pneumatic_leg_observer_Gdot.c pneumatic_leg_observer_Fvdot.c pneumatic_leg_observer_nle.c pneumatic_leg_observer_tau.c pneumatic_leg_observer_MCG.c)
 target_include_directories(pneumatic_leg_observer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(pneumatic_leg_observer PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

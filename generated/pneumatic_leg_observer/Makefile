@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = pneumatic_leg_observer.c pneumatic_leg_observer_M.c pneumatic_leg_observer_C.c pneumatic_leg_observer_G.c pneumatic_leg_observer_Fv.c pneumatic_leg_observer_Mdot.c pneumatic_leg_observer_Cdot.c pneumatic_leg_observer_Gdot.c pneumatic_leg_observer_Fvdot.c pneumatic_leg_observer_nle.c pneumatic_leg_observer_tau.c
+SOURCES = pneumatic_leg_observer.c pneumatic_leg_observer_M.c pneumatic_leg_observer_C.c pneumatic_leg_observer_G.c pneumatic_leg_observer_Fv.c pneumatic_leg_observer_Mdot.c pneumatic_leg_observer_Cdot.c pneumatic_leg_observer_Gdot.c pneumatic_leg_observer_Fvdot.c pneumatic_leg_observer_nle.c pneumatic_leg_observer_tau.c pneumatic_leg_observer_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libpneumatic_leg_observer.a: $(OBJECTS)

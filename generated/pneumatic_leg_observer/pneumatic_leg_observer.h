@@ -37,6 +37,7 @@
  *   pneumatic_leg_observer_Fvdot: 2 scalar temporaries
  *   pneumatic_leg_observer_nle: 12 scalar temporaries
  *   pneumatic_leg_observer_tau: 12 scalar temporaries
+ *   pneumatic_leg_observer_MCG: 11 scalar temporaries
  *   pneumatic_leg_observer_observe (in the step): next[6], held[2] plus 14 scalar temporaries of pneumatic_leg_observer_observer_substep (35 of pneumatic_leg_observer_observer_model); the state pneumatic_leg_observer_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef PNEUMATIC_LEG_OBSERVER_H
@@ -191,6 +192,8 @@ void pneumatic_leg_observer_Fvdot(const pneumatic_leg_observer_real_t qd[], cons
 void pneumatic_leg_observer_nle(const pneumatic_leg_observer_real_t q[], const pneumatic_leg_observer_real_t qd[], pneumatic_leg_observer_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
 void pneumatic_leg_observer_tau(const pneumatic_leg_observer_real_t q[], const pneumatic_leg_observer_real_t qd[], const pneumatic_leg_observer_real_t qdd[], pneumatic_leg_observer_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 2x2, C 2x2, G 2x1 */
+void pneumatic_leg_observer_MCG(const pneumatic_leg_observer_real_t q[], const pneumatic_leg_observer_real_t qd[], pneumatic_leg_observer_real_t M[], pneumatic_leg_observer_real_t C[], pneumatic_leg_observer_real_t G[]);
 
 #ifdef __cplusplus
 }

@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(pneumatic_leg_reduced C)
 
-add_library(pneumatic_leg_reduced STATIC pneumatic_leg_reduced.c pneumatic_leg_reduced_M.c pneumatic_leg_reduced_C.c pneumatic_leg_reduced_G.c pneumatic_leg_reduced_Fv.c pneumatic_leg_reduced_Mdot.c pneumatic_leg_reduced_Cdot.c pneumatic_leg_reduced_Gdot.c pneumatic_leg_reduced_Fvdot.c pneumatic_leg_reduced_nle.c pneumatic_leg_reduced_tau.c)
+add_library(pneumatic_leg_reduced STATIC pneumatic_leg_reduced.c pneumatic_leg_reduced_M.c pneumatic_leg_reduced_C.c pneumatic_leg_reduced_G.c pneumatic_leg_reduced_Fv.c pneumatic_leg_reduced_Mdot.c pneumatic_leg_reduced_Cdot.c pneumatic_leg_reduced_Gdot.c pneumatic_leg_reduced_Fvdot.c pneumatic_leg_reduced_nle.c pneumatic_leg_reduced_tau.c pneumatic_leg_reduced_MCG.c)
 target_include_directories(pneumatic_leg_reduced PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(pneumatic_leg_reduced PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = pneumatic_leg_reduced.c pneumatic_leg_reduced_M.c pneumatic_leg_reduced_C.c pneumatic_leg_reduced_G.c pneumatic_leg_reduced_Fv.c pneumatic_leg_reduced_Mdot.c pneumatic_leg_reduced_Cdot.c pneumatic_leg_reduced_Gdot.c pneumatic_leg_reduced_Fvdot.c pneumatic_leg_reduced_nle.c pneumatic_leg_reduced_tau.c
+SOURCES = pneumatic_leg_reduced.c pneumatic_leg_reduced_M.c pneumatic_leg_reduced_C.c pneumatic_leg_reduced_G.c pneumatic_leg_reduced_Fv.c pneumatic_leg_reduced_Mdot.c pneumatic_leg_reduced_Cdot.c pneumatic_leg_reduced_Gdot.c pneumatic_leg_reduced_Fvdot.c pneumatic_leg_reduced_nle.c pneumatic_leg_reduced_tau.c pneumatic_leg_reduced_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libpneumatic_leg_reduced.a: $(OBJECTS)

@@ -37,6 +37,7 @@
  *   pneumatic_leg_reduced_Fvdot: 2 scalar temporaries
  *   pneumatic_leg_reduced_nle: 12 scalar temporaries
  *   pneumatic_leg_reduced_tau: 12 scalar temporaries
+ *   pneumatic_leg_reduced_MCG: 11 scalar temporaries
  *   pneumatic_leg_reduced_observe (in the step): next[6], held[2] plus 14 scalar temporaries of pneumatic_leg_reduced_observer_substep (29 of pneumatic_leg_reduced_observer_model); the state pneumatic_leg_reduced_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef PNEUMATIC_LEG_REDUCED_H
@@ -191,6 +192,8 @@ void pneumatic_leg_reduced_Fvdot(const pneumatic_leg_reduced_real_t qd[], const 
 void pneumatic_leg_reduced_nle(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
 void pneumatic_leg_reduced_tau(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], const pneumatic_leg_reduced_real_t qdd[], pneumatic_leg_reduced_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 2x2, C 2x2, G 2x1 */
+void pneumatic_leg_reduced_MCG(const pneumatic_leg_reduced_real_t q[], const pneumatic_leg_reduced_real_t qd[], pneumatic_leg_reduced_real_t M[], pneumatic_leg_reduced_real_t C[], pneumatic_leg_reduced_real_t G[]);
 
 #ifdef __cplusplus
 }

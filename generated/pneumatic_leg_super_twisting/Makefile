@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = pneumatic_leg_super_twisting.c pneumatic_leg_super_twisting_M.c pneumatic_leg_super_twisting_C.c pneumatic_leg_super_twisting_G.c pneumatic_leg_super_twisting_Fv.c pneumatic_leg_super_twisting_Mdot.c pneumatic_leg_super_twisting_Cdot.c pneumatic_leg_super_twisting_Gdot.c pneumatic_leg_super_twisting_Fvdot.c pneumatic_leg_super_twisting_nle.c pneumatic_leg_super_twisting_tau.c
+SOURCES = pneumatic_leg_super_twisting.c pneumatic_leg_super_twisting_M.c pneumatic_leg_super_twisting_C.c pneumatic_leg_super_twisting_G.c pneumatic_leg_super_twisting_Fv.c pneumatic_leg_super_twisting_Mdot.c pneumatic_leg_super_twisting_Cdot.c pneumatic_leg_super_twisting_Gdot.c pneumatic_leg_super_twisting_Fvdot.c pneumatic_leg_super_twisting_nle.c pneumatic_leg_super_twisting_tau.c pneumatic_leg_super_twisting_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libpneumatic_leg_super_twisting.a: $(OBJECTS)

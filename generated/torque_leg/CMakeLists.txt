@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(torque_leg C)
 
-add_library(torque_leg STATIC torque_leg.c torque_leg_M.c torque_leg_C.c torque_leg_G.c torque_leg_Fv.c torque_leg_Mdot.c torque_leg_Cdot.c torque_leg_Gdot.c torque_leg_Fvdot.c torque_leg_nle.c torque_leg_tau.c)
+add_library(torque_leg STATIC torque_leg.c torque_leg_M.c torque_leg_C.c torque_leg_G.c torque_leg_Fv.c torque_leg_Mdot.c torque_leg_Cdot.c torque_leg_Gdot.c torque_leg_Fvdot.c torque_leg_nle.c torque_leg_tau.c torque_leg_MCG.c)
 target_include_directories(torque_leg PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(torque_leg PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = torque_leg.c torque_leg_M.c torque_leg_C.c torque_leg_G.c torque_leg_Fv.c torque_leg_Mdot.c torque_leg_Cdot.c torque_leg_Gdot.c torque_leg_Fvdot.c torque_leg_nle.c torque_leg_tau.c
+SOURCES = torque_leg.c torque_leg_M.c torque_leg_C.c torque_leg_G.c torque_leg_Fv.c torque_leg_Mdot.c torque_leg_Cdot.c torque_leg_Gdot.c torque_leg_Fvdot.c torque_leg_nle.c torque_leg_tau.c torque_leg_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libtorque_leg.a: $(OBJECTS)

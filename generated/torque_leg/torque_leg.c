@@ -9,7 +9,7 @@
 typedef char torque_leg_params_are_packed[(sizeof(torque_leg_params_t) == TORQUE_LEG_NP * sizeof(torque_leg_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: torque_leg_M.c, torque_leg_C.c, torque_leg_G.c, torque_leg_Fv.c, torque_leg_Mdot.c, torque_leg_Cdot.c, torque_leg_Gdot.c, torque_leg_Fvdot.c, torque_leg_nle.c, torque_leg_tau.c) ---- */
+ * their own: torque_leg_M.c, torque_leg_C.c, torque_leg_G.c, torque_leg_Fv.c, torque_leg_Mdot.c, torque_leg_Cdot.c, torque_leg_Gdot.c, torque_leg_Fvdot.c, torque_leg_nle.c, torque_leg_tau.c, torque_leg_MCG.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void torque_leg_law(const torque_leg_real_t y[], const torque_leg_real_t ref[], const torque_leg_real_t lambda[], const torque_leg_real_t F[], const torque_leg_real_t K[], const torque_leg_real_t phi[], const torque_leg_real_t u_min[], const torque_leg_real_t u_max[], const torque_leg_real_t viscous[], const torque_leg_real_t coulomb[], const torque_leg_real_t armature[], const torque_leg_real_t mass[], const torque_leg_real_t com[], const torque_leg_real_t inertia[], const torque_leg_real_t gravity[], torque_leg_real_t u_raw[], torque_leg_real_t s[])

@@ -37,6 +37,7 @@
  *   torque_leg_Fvdot: 2 scalar temporaries
  *   torque_leg_nle: 12 scalar temporaries
  *   torque_leg_tau: 12 scalar temporaries
+ *   torque_leg_MCG: 11 scalar temporaries
  */
 #ifndef TORQUE_LEG_H
 #define TORQUE_LEG_H
@@ -161,6 +162,8 @@ void torque_leg_Fvdot(const torque_leg_real_t qd[], const torque_leg_real_t qdd[
 void torque_leg_nle(const torque_leg_real_t q[], const torque_leg_real_t qd[], torque_leg_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 2x1 */
 void torque_leg_tau(const torque_leg_real_t q[], const torque_leg_real_t qd[], const torque_leg_real_t qdd[], torque_leg_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 2x2, C 2x2, G 2x1 */
+void torque_leg_MCG(const torque_leg_real_t q[], const torque_leg_real_t qd[], torque_leg_real_t M[], torque_leg_real_t C[], torque_leg_real_t G[]);
 
 #ifdef __cplusplus
 }

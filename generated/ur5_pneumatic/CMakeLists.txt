@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(ur5_pneumatic C)
 
-add_library(ur5_pneumatic STATIC ur5_pneumatic.c ur5_pneumatic_M.c ur5_pneumatic_C.c ur5_pneumatic_G.c ur5_pneumatic_Fv.c ur5_pneumatic_Mdot.c ur5_pneumatic_Cdot.c ur5_pneumatic_Gdot.c ur5_pneumatic_Fvdot.c ur5_pneumatic_nle.c ur5_pneumatic_tau.c)
+add_library(ur5_pneumatic STATIC ur5_pneumatic.c ur5_pneumatic_M.c ur5_pneumatic_C.c ur5_pneumatic_G.c ur5_pneumatic_Fv.c ur5_pneumatic_Mdot.c ur5_pneumatic_Cdot.c ur5_pneumatic_Gdot.c ur5_pneumatic_Fvdot.c ur5_pneumatic_nle.c ur5_pneumatic_tau.c ur5_pneumatic_MCG.c)
 target_include_directories(ur5_pneumatic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(ur5_pneumatic PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = ur5_pneumatic.c ur5_pneumatic_M.c ur5_pneumatic_C.c ur5_pneumatic_G.c ur5_pneumatic_Fv.c ur5_pneumatic_Mdot.c ur5_pneumatic_Cdot.c ur5_pneumatic_Gdot.c ur5_pneumatic_Fvdot.c ur5_pneumatic_nle.c ur5_pneumatic_tau.c
+SOURCES = ur5_pneumatic.c ur5_pneumatic_M.c ur5_pneumatic_C.c ur5_pneumatic_G.c ur5_pneumatic_Fv.c ur5_pneumatic_Mdot.c ur5_pneumatic_Cdot.c ur5_pneumatic_Gdot.c ur5_pneumatic_Fvdot.c ur5_pneumatic_nle.c ur5_pneumatic_tau.c ur5_pneumatic_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libur5_pneumatic.a: $(OBJECTS)

@@ -9,7 +9,7 @@
 typedef char ur5_pneumatic_params_are_packed[(sizeof(ur5_pneumatic_params_t) == UR5_PNEUMATIC_NP * sizeof(ur5_pneumatic_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: ur5_pneumatic_M.c, ur5_pneumatic_C.c, ur5_pneumatic_G.c, ur5_pneumatic_Fv.c, ur5_pneumatic_Mdot.c, ur5_pneumatic_Cdot.c, ur5_pneumatic_Gdot.c, ur5_pneumatic_Fvdot.c, ur5_pneumatic_nle.c, ur5_pneumatic_tau.c) ---- */
+ * their own: ur5_pneumatic_M.c, ur5_pneumatic_C.c, ur5_pneumatic_G.c, ur5_pneumatic_Fv.c, ur5_pneumatic_Mdot.c, ur5_pneumatic_Cdot.c, ur5_pneumatic_Gdot.c, ur5_pneumatic_Fvdot.c, ur5_pneumatic_nle.c, ur5_pneumatic_tau.c, ur5_pneumatic_MCG.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumatic_real_t ref[], const ur5_pneumatic_real_t lambda1[], const ur5_pneumatic_real_t lambda2[], const ur5_pneumatic_real_t F[], const ur5_pneumatic_real_t K[], const ur5_pneumatic_real_t phi[], const ur5_pneumatic_real_t u_min[], const ur5_pneumatic_real_t u_max[], const ur5_pneumatic_real_t J[], const ur5_pneumatic_real_t B[], const ur5_pneumatic_real_t E[], const ur5_pneumatic_real_t viscous[], const ur5_pneumatic_real_t coulomb[], const ur5_pneumatic_real_t armature[], const ur5_pneumatic_real_t mass[], const ur5_pneumatic_real_t com[], const ur5_pneumatic_real_t inertia[], const ur5_pneumatic_real_t gravity[], ur5_pneumatic_real_t u_raw[], ur5_pneumatic_real_t s[])

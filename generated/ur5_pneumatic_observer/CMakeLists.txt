@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(ur5_pneumatic_observer C)
 
-add_library(ur5_pneumatic_observer STATIC ur5_pneumatic_observer.c ur5_pneumatic_observer_M.c ur5_pneumatic_observer_C.c ur5_pneumatic_observer_G.c ur5_pneumatic_observer_Fv.c ur5_pneumatic_observer_Mdot.c ur5_pneumatic_observer_Cdot.c ur5_pneumatic_observer_Gdot.c ur5_pneumatic_observer_Fvdot.c ur5_pneumatic_observer_nle.c ur5_pneumatic_observer_tau.c)
+add_library(ur5_pneumatic_observer STATIC ur5_pneumatic_observer.c ur5_pneumatic_observer_M.c ur5_pneumatic_observer_C.c ur5_pneumatic_observer_G.c ur5_pneumatic_observer_Fv.c ur5_pneumatic_observer_Mdot.c ur5_pneumatic_observer_Cdot.c ur5_pneumatic_observer_Gdot.c ur5_pneumatic_observer_Fvdot.c ur5_pneumatic_observer_nle.c ur5_pneumatic_observer_tau.c ur5_pneumatic_observer_MCG.c)
 target_include_directories(ur5_pneumatic_observer PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(ur5_pneumatic_observer PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

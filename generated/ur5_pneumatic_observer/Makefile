@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = ur5_pneumatic_observer.c ur5_pneumatic_observer_M.c ur5_pneumatic_observer_C.c ur5_pneumatic_observer_G.c ur5_pneumatic_observer_Fv.c ur5_pneumatic_observer_Mdot.c ur5_pneumatic_observer_Cdot.c ur5_pneumatic_observer_Gdot.c ur5_pneumatic_observer_Fvdot.c ur5_pneumatic_observer_nle.c ur5_pneumatic_observer_tau.c
+SOURCES = ur5_pneumatic_observer.c ur5_pneumatic_observer_M.c ur5_pneumatic_observer_C.c ur5_pneumatic_observer_G.c ur5_pneumatic_observer_Fv.c ur5_pneumatic_observer_Mdot.c ur5_pneumatic_observer_Cdot.c ur5_pneumatic_observer_Gdot.c ur5_pneumatic_observer_Fvdot.c ur5_pneumatic_observer_nle.c ur5_pneumatic_observer_tau.c ur5_pneumatic_observer_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libur5_pneumatic_observer.a: $(OBJECTS)

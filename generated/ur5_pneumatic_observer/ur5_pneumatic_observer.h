@@ -37,6 +37,7 @@
  *   ur5_pneumatic_observer_Fvdot: 1 scalar temporaries
  *   ur5_pneumatic_observer_nle: 80 scalar temporaries
  *   ur5_pneumatic_observer_tau: 85 scalar temporaries
+ *   ur5_pneumatic_observer_MCG: 141 scalar temporaries
  *   ur5_pneumatic_observer_observe (in the step): next[18], held[6] plus 119 scalar temporaries of ur5_pneumatic_observer_observer_substep (253 of ur5_pneumatic_observer_observer_model); the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
  */
 #ifndef UR5_PNEUMATIC_OBSERVER_H
@@ -215,6 +216,8 @@ void ur5_pneumatic_observer_Fvdot(const ur5_pneumatic_observer_real_t qd[], cons
 void ur5_pneumatic_observer_nle(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], ur5_pneumatic_observer_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 6x1 */
 void ur5_pneumatic_observer_tau(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], const ur5_pneumatic_observer_real_t qdd[], ur5_pneumatic_observer_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 6x6, C 6x6, G 6x1 */
+void ur5_pneumatic_observer_MCG(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], ur5_pneumatic_observer_real_t M[], ur5_pneumatic_observer_real_t C[], ur5_pneumatic_observer_real_t G[]);
 
 #ifdef __cplusplus
 }

@@ -4,7 +4,7 @@
 cmake_minimum_required(VERSION 3.13)
 project(ur5_torque C)
 
-add_library(ur5_torque STATIC ur5_torque.c ur5_torque_M.c ur5_torque_C.c ur5_torque_G.c ur5_torque_Fv.c ur5_torque_Mdot.c ur5_torque_Cdot.c ur5_torque_Gdot.c ur5_torque_Fvdot.c ur5_torque_nle.c ur5_torque_tau.c)
+add_library(ur5_torque STATIC ur5_torque.c ur5_torque_M.c ur5_torque_C.c ur5_torque_G.c ur5_torque_Fv.c ur5_torque_Mdot.c ur5_torque_Cdot.c ur5_torque_Gdot.c ur5_torque_Fvdot.c ur5_torque_nle.c ur5_torque_tau.c ur5_torque_MCG.c)
 target_include_directories(ur5_torque PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 set_target_properties(ur5_torque PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
 # ISO C mode stops gcc contracting a*b + c into FMAs: ask for them (docs/generated-c.md).

@@ -6,7 +6,7 @@
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
-SOURCES = ur5_torque.c ur5_torque_M.c ur5_torque_C.c ur5_torque_G.c ur5_torque_Fv.c ur5_torque_Mdot.c ur5_torque_Cdot.c ur5_torque_Gdot.c ur5_torque_Fvdot.c ur5_torque_nle.c ur5_torque_tau.c
+SOURCES = ur5_torque.c ur5_torque_M.c ur5_torque_C.c ur5_torque_G.c ur5_torque_Fv.c ur5_torque_Mdot.c ur5_torque_Cdot.c ur5_torque_Gdot.c ur5_torque_Fvdot.c ur5_torque_nle.c ur5_torque_tau.c ur5_torque_MCG.c
 OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 
 $(BUILD)/libur5_torque.a: $(OBJECTS)

@@ -9,7 +9,7 @@
 typedef char ur5_torque_params_are_packed[(sizeof(ur5_torque_params_t) == UR5_TORQUE_NP * sizeof(ur5_torque_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: ur5_torque_M.c, ur5_torque_C.c, ur5_torque_G.c, ur5_torque_Fv.c, ur5_torque_Mdot.c, ur5_torque_Cdot.c, ur5_torque_Gdot.c, ur5_torque_Fvdot.c, ur5_torque_nle.c, ur5_torque_tau.c) ---- */
+ * their own: ur5_torque_M.c, ur5_torque_C.c, ur5_torque_G.c, ur5_torque_Fv.c, ur5_torque_Mdot.c, ur5_torque_Cdot.c, ur5_torque_Gdot.c, ur5_torque_Fvdot.c, ur5_torque_nle.c, ur5_torque_tau.c, ur5_torque_MCG.c) ---- */
 
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t ref[], const ur5_torque_real_t lambda[], const ur5_torque_real_t F[], const ur5_torque_real_t K[], const ur5_torque_real_t phi[], const ur5_torque_real_t u_min[], const ur5_torque_real_t u_max[], const ur5_torque_real_t viscous[], const ur5_torque_real_t coulomb[], const ur5_torque_real_t armature[], const ur5_torque_real_t mass[], const ur5_torque_real_t com[], const ur5_torque_real_t inertia[], const ur5_torque_real_t gravity[], ur5_torque_real_t u_raw[], ur5_torque_real_t s[])

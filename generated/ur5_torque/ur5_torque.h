@@ -37,6 +37,7 @@
  *   ur5_torque_Fvdot: 1 scalar temporaries
  *   ur5_torque_nle: 80 scalar temporaries
  *   ur5_torque_tau: 85 scalar temporaries
+ *   ur5_torque_MCG: 141 scalar temporaries
  */
 #ifndef UR5_TORQUE_H
 #define UR5_TORQUE_H
@@ -189,6 +190,8 @@ void ur5_torque_Fvdot(const ur5_torque_real_t qd[], const ur5_torque_real_t qdd[
 void ur5_torque_nle(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], ur5_torque_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 6x1 */
 void ur5_torque_tau(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], const ur5_torque_real_t qdd[], ur5_torque_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 6x6, C 6x6, G 6x1 */
+void ur5_torque_MCG(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], ur5_torque_real_t M[], ur5_torque_real_t C[], ur5_torque_real_t G[]);
 
 #ifdef __cplusplus
 }

@@ -153,7 +153,8 @@ class Model:
     """The compiled model of a model-only folder: its functions with the robot file's values.
 
     ``model.M(q)`` (n, n), ``C(q, qd)``, ``G(q)``, ``Fv(qd)``, their time derivatives, ``nle``,
-    ``tau``: the functions of the header, through the same C (manifest "functions" lists them).
+    ``tau``, ``MCG(q, qd)`` (the tuple (M, C, G)): the functions of the header, through the same C (manifest
+    "functions" lists them).
     """
 
     def __init__(self, module: ModuleType, manifest: dict[str, Any], folder: Path) -> None:

@@ -12,7 +12,7 @@ import casadi as ca
 from .. import naming
 from ..model.layout import ParamLayout
 from ..version import __version__
-from .plan import EmitPlan, ModelPlan, Signal
+from .plan import EmitPlan, ModelFunction, ModelPlan, Signal
 
 
 def _signals(signals: tuple[Signal, ...]) -> list[dict[str, str]]:
@@ -67,6 +67,15 @@ def _observer(plan: EmitPlan) -> dict[str, Any] | None:
     }
 
 
+def _model_entry(f: ModelFunction) -> dict[str, Any]:
+    """A model function's manifest entry; "outputs" only where it has several (MCG), so the others are
+    unchanged."""
+    entry: dict[str, Any] = {"c_name": f.c.name, "operations": f.c.operations, "args": list(f.args)}
+    if len(f.outputs) > 1:
+        entry["outputs"] = [o.name for o in f.outputs]
+    return entry
+
+
 def manifest(plan: EmitPlan) -> dict[str, Any]:
     """The manifest of a plan's folder, as JSON-ready data."""
     out: dict[str, Any] = {
@@ -83,7 +92,7 @@ def manifest(plan: EmitPlan) -> dict[str, Any]:
         "signals": {"y": _signals(plan.y), "ref": _signals(plan.ref), "u": _signals(plan.u)},
         "params": _params(plan.params),
         "functions": {
-            **{f.quantity: {"c_name": f.c.name, "operations": f.c.operations, "args": list(f.args)} for f in plan.model},
+            **{f.quantity: _model_entry(f) for f in plan.model},
             "law": {"c_name": plan.law.name, "operations": plan.law.operations},
         },
         "extension_module": naming.extension_module(plan.robot),
@@ -108,7 +117,7 @@ def model_manifest(plan: ModelPlan) -> dict[str, Any]:
         "precision": plan.precision.ctype,
         "joint_names": list(plan.joint_names),
         "controller": None,
-        "functions": {f.quantity: {"c_name": f.c.name, "operations": f.c.operations, "args": list(f.args)}
+        "functions": {f.quantity: _model_entry(f)
                       for f in plan.model},
         "extension_module": naming.extension_module(plan.robot),
         "plant": _plant(plan),

@@ -29,6 +29,7 @@ _DOCS = {
     "Fvdot": "time derivative of Fv along qdd",
     "nle": "nonlinear effects C(q, qd) qd + G(q) + Fv(qd), by RNEA (Pinocchio's nle plus friction)",
     "tau": "inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included)",
+    "MCG": "M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once)",
 }
 
 
@@ -39,14 +40,14 @@ class Signal:
 
 
 @dataclass(frozen=True)
-class ModelFunction:
-    quantity: str
-    doc: str
-    args: tuple[str, ...]
-    out: str
+class Output:
+    """One output array of a model function: dense, row-major (rows, cols); `offset` its first real
+    in the binding's one buffer of all outputs."""
+
+    name: str
     rows: int
     cols: int
-    c: CFunction
+    offset: int
 
     @property
     def size(self) -> int:
@@ -56,6 +57,34 @@ class ModelFunction:
     def out_cols(self) -> int:
         """The binding's array shape: (rows,) when 0, else (rows, cols)."""
         return self.cols if self.cols > 1 else 0
+
+    @property
+    def shape(self) -> str:
+        """e.g. '6x6' (a vector is rows x 1)."""
+        return f"{self.rows}x{self.cols}"
+
+
+@dataclass(frozen=True)
+class ModelFunction:
+    """One emitted model function: its arguments (each (n,)) and its outputs, in the C's order."""
+
+    quantity: str
+    doc: str
+    args: tuple[str, ...]
+    outputs: tuple[Output, ...]
+    c: CFunction
+
+    @property
+    def size(self) -> int:
+        """Reals of all outputs together."""
+        return sum(o.size for o in self.outputs)
+
+    @property
+    def shape_doc(self) -> str:
+        """The header's shape note: '6x6' for one output, 'M 6x6, C 6x6, G 6x1' for several."""
+        if len(self.outputs) == 1:
+            return self.outputs[0].shape
+        return ", ".join(f"{o.name} {o.shape}" for o in self.outputs)
 
 
 @dataclass(frozen=True)
@@ -133,16 +162,17 @@ def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Sig
 def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], prec: Precision) -> ModelFunction:
     fn = robot.functions[quantity]
     syms = [fn.sx_in(i) for i in range(fn.n_in())]
-    expr = fn.call(syms)[0]
-    rows, cols = expr.shape
+    exprs = fn.call(syms)
+    names = [fn.name_out(j) for j in range(fn.n_out())]
     # CasADi writes column-major; the transpose makes the C array row-major.
-    flat = ca.densify(ca.vec(expr.T))
-    dense = ca.Function(quantity, syms, [flat])
+    dense = ca.Function(quantity, syms, [ca.densify(ca.vec(e.T)) for e in exprs])
     c = emit_function(
-        dense, naming.symbol(robot.name, quantity), list(args), [quantity], prec, static=False,
+        dense, naming.symbol(robot.name, quantity), list(args), names, prec, static=False,
         real=naming.symbol(robot.name, "real_t"),
     )
-    return ModelFunction(quantity, _DOCS[quantity], args, quantity, rows, cols, c)
+    offsets = [sum(e.numel() for e in exprs[:j]) for j in range(len(exprs))]
+    outputs = tuple(Output(nm, e.size1(), e.size2(), off) for nm, e, off in zip(names, exprs, offsets))
+    return ModelFunction(quantity, _DOCS[quantity], args, outputs, c)
 
 
 def make_plan(

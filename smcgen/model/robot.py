@@ -13,19 +13,22 @@ from .dynamics import Dynamics, dynamics
 from .kinematics import Kinematics, kinematics_of, true_params
 from .plant import Plant, build_plant
 
-# Name, arguments and output of each model function, in emission order (naming.MODEL_QUANTITIES). Shapes follow
-# from n: matrices (n,n), vectors (n,).
-MODEL_FUNCTIONS: tuple[tuple[str, tuple[str, ...], str], ...] = (
-    ("M", ("q",), "M"),
-    ("C", ("q", "qd"), "C"),
-    ("G", ("q",), "G"),
-    ("Fv", ("qd",), "Fv"),
-    ("Mdot", ("q", "qd"), "Mdot"),
-    ("Cdot", ("q", "qd", "qdd"), "Cdot"),
-    ("Gdot", ("q", "qd"), "Gdot"),
-    ("Fvdot", ("qd", "qdd"), "Fvdot"),
-    ("nle", ("q", "qd"), "nle"),
-    ("tau", ("q", "qd", "qdd"), "tau"),
+# Name, arguments and outputs of each model function, in emission order (naming.MODEL_QUANTITIES); every
+# output is a field of Dynamics. Shapes follow from n: matrices (n,n), vectors (n,). MCG returns M, C and G
+# of one (q, qd) from one expression graph: the sin/cos of q, the placements and the composite inertias
+# that M and C's recursions share are computed once (common-subexpression elimination across outputs).
+MODEL_FUNCTIONS: tuple[tuple[str, tuple[str, ...], tuple[str, ...]], ...] = (
+    ("M", ("q",), ("M",)),
+    ("C", ("q", "qd"), ("C",)),
+    ("G", ("q",), ("G",)),
+    ("Fv", ("qd",), ("Fv",)),
+    ("Mdot", ("q", "qd"), ("Mdot",)),
+    ("Cdot", ("q", "qd", "qdd"), ("Cdot",)),
+    ("Gdot", ("q", "qd"), ("Gdot",)),
+    ("Fvdot", ("qd", "qdd"), ("Fvdot",)),
+    ("nle", ("q", "qd"), ("nle",)),
+    ("tau", ("q", "qd", "qdd"), ("tau",)),
+    ("MCG", ("q", "qd"), ("M", "C", "G")),
 )
 
 
@@ -64,16 +67,23 @@ class RobotModel:
         d = self.symbolic
         syms = {"q": d.q, "qd": d.qd, "qdd": d.qdd}
         out = {}
-        for name, args, field in MODEL_FUNCTIONS:
-            out[name] = ca.Function(name, [syms[a] for a in args], [getattr(d, field)], list(args), [name], _CSE)
+        for name, args, outs in MODEL_FUNCTIONS:
+            # A single output is named as its function (the binding's and C's name for it).
+            names = [name] if len(outs) == 1 else list(outs)
+            out[name] = ca.Function(name, [syms[a] for a in args], [getattr(d, f) for f in outs], list(args), names,
+                                    _CSE)
         tau = ca.SX.sym("tau", self.n)
         qdd = ca.solve(d.M, tau - ca.mtimes(d.C, d.qd) - d.G - d.Fv)
         out["forward_dynamics"] = ca.Function("forward_dynamics", [d.q, d.qd, tau], [qdd], ["q", "qd", "tau"], ["qdd"])
         return out
 
     def _eval(self, name: str, *args: np.ndarray) -> np.ndarray:
-        res = self.functions[name](*[np.asarray(a, dtype=float).reshape(self.n) for a in args]).full()
-        return res[:, 0] if res.shape[1] == 1 else res
+        return self._eval_all(name, *args)[0]
+
+    def _eval_all(self, name: str, *args: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Every output of a function: vectors (n,), matrices (n, n)."""
+        res = self.functions[name].call([np.asarray(a, dtype=float).reshape(self.n) for a in args])
+        return tuple(r.full()[:, 0] if r.shape[1] == 1 else r.full() for r in res)
 
     def M(self, q: np.ndarray) -> np.ndarray:
         """Mass matrix (n, n)."""
@@ -110,6 +120,11 @@ class RobotModel:
     def tau(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Inverse dynamics M qdd + C qd + G + Fv (n,), friction included (the inverse of forward_dynamics)."""
         return self._eval("tau", q, qd, qdd)
+
+    def MCG(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """M (n, n), C (n, n) and G (n,) at one state, from one function (the emitted <robot>_MCG)."""
+        m, c, g = self._eval_all("MCG", q, qd)
+        return m, c, g
 
     def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """qdd (n,) from M qdd + C qd + G + Fv = tau."""
