@@ -84,14 +84,16 @@ def op_classes(fn: ca.Function) -> dict[str, int]:
     return out
 
 
-def smcgen_source(robot, prefix: str) -> tuple[str, dict[str, dict[str, int]]]:
-    """smcgen's five functions as `smcgen build` emits them (row-major), named prefix + quantity."""
+def smcgen_source(robot, prefix: str, functions=FUNCTIONS) -> tuple[str, dict[str, dict[str, int]]]:
+    """smcgen's model functions (default the five above) as `smcgen build` emits them (row-major outputs,
+    several for MCG), named prefix + quantity."""
     texts, ops = ["#include <math.h>\n"], {}
-    for quantity, args in FUNCTIONS:
+    for quantity, args in functions:
         fn = robot.functions[quantity]
         syms = [fn.sx_in(i) for i in range(fn.n_in())]
-        flat = ca.Function(quantity, syms, [ca.densify(ca.vec(fn.call(syms)[0].T))])
-        c = emit_function(flat, prefix + quantity, list(args), [quantity], DOUBLE, static=False, real="double")
+        flat = ca.Function(quantity, syms, [ca.densify(ca.vec(e.T)) for e in fn.call(syms)])
+        outs = [fn.name_out(j) for j in range(fn.n_out())]
+        c = emit_function(flat, prefix + quantity, list(args), outs, DOUBLE, static=False, real="double")
         texts.append(c.text)
         ops[quantity] = {"ops": c.operations, **op_classes(flat)}
     return "\n".join(texts), ops

@@ -5,9 +5,12 @@ On every fixed-base arm and leg of example-robot-data with at most 12 joints tha
 (legged robots with their trunk fixed, as a tree), and on the 33-joint TIAGo Pro (issue 11).
 Per robot, in one run: smcgen's model functions (emitted as `smcgen build` does, compiled with
 `-std=c99 -O3 -march=native`, and again with `-ffp-contract=fast`) timed by
-benchmarks/drivers/mcg_driver.c, and Pinocchio 4.1 (benchmarks/cpp/pinocchio_timing.cpp, g++ -O3
+benchmarks/drivers/mcg_driver.c: M, C and G one after the other ("M+C+G", the sum of the three
+calls in each round) and the fused `MCG` (one function, the three outputs), and Pinocchio 4.1 (benchmarks/cpp/pinocchio_timing.cpp, g++ -O3
 -march=native) on the same URDF as Pinocchio parses it; the two programs alternate (--repeat
-times) and each figure is the best round. Targets: >= 5x on the arms and legs, >= 2x on TIAGo Pro. The last column is each function's
+times) and each figure is the best round. Both ratios are against Pinocchio's crba +
+computeCoriolisMatrix + computeGeneralizedGravity: "sum" with smcgen's three separate calls,
+"fused" with its MCG. Targets: >= 5x on the arms and legs, >= 2x on TIAGo Pro. The last column is each function's
 time as a multiple of what a scalar core needs for its operations (benchmarks/drivers/calibrate.c,
 run before and after in the same run; see bench_anchor.py).
 
@@ -32,6 +35,9 @@ import smcgen  # noqa: E402
 from bench_anchor import calibrate, limit_ns, robot_file, smcgen_source  # noqa: E402
 from pinocchio_ref import erd_path, pinocchio_ns, pinocchio_program  # noqa: E402
 from _bench import markdown_table, speedup_verdict  # noqa: E402
+
+# What the driver calls: the three separately and the fused one (mcg_driver.c declares them).
+MCG_FUNCTIONS = (("M", ("q",)), ("C", ("q", "qd")), ("G", ("q",)), ("MCG", ("q", "qd")))
 
 # name -> (file under example-robot-data's robots/, kind, target ratio)
 ROBOTS = {
@@ -60,7 +66,7 @@ def smcgen_program(robot, folder: Path, cc: str, cflags: list[str]) -> tuple[Pat
     (folder / "mcg_config.h").write_text(f"#define NJ {robot.n}\n")
     objects, ops = [], {}
     for prefix, extra in (("sm_", []), ("smf_", ["-ffp-contract=fast"])):
-        text, ops = smcgen_source(robot, prefix)
+        text, ops = smcgen_source(robot, prefix, MCG_FUNCTIONS)
         src, obj = folder / f"{prefix}model.c", folder / f"{prefix}model.o"
         src.write_text(text)
         subprocess.run([cc, *cflags, *extra, "-c", str(src), "-o", str(obj)], check=True)
@@ -96,22 +102,26 @@ def bench(name: str, work: Path, pin_exe: Path, cc: str, cflags: list[str], repe
         for k, v in p.items():
             pin[k] = min(v, pin.get(k, v))
     return {"robot": name, "kind": kind, "n": robot.n, "target": target,
-            "ops": {q: ops[q]["ops"] for q in ("M", "C", "G")}, "op_classes": {q: ops[q] for q in ("M", "C", "G")},
-            "smcgen_ns": sm, "pinocchio_ns": pin,
-            "ratio": pin["total_ns"] / sm["MCG"], "ratio_fma": pin["total_ns"] / sm["MCG+fma"]}
+            "ops": {q: ops[q]["ops"] for q in ("M", "C", "G", "MCG")},
+            "op_classes": {q: ops[q] for q in ("M", "C", "G", "MCG")}, "smcgen_ns": sm, "pinocchio_ns": pin,
+            "ratio": pin["total_ns"] / sm["M+C+G"], "ratio_fma": pin["total_ns"] / sm["M+C+G+fma"],
+            "ratio_fused": pin["total_ns"] / sm["MCG"], "ratio_fused_fma": pin["total_ns"] / sm["MCG+fma"]}
 
 
 def report(results: list[dict]) -> str:
-    head = ("| robot | kind | n | ops M | ops C | ops G | smcgen M | C | G | M+C+G ns | +fma ns | Pinocchio ns "
-            "(crba, Coriolis, gravity) | ratio | ratio +fma | target | M, C, G / limit |")
+    head = ("| robot | kind | n | ops M | ops C | ops G | ops MCG | smcgen M | C | G | M+C+G ns (+fma) | "
+            "fused MCG ns (+fma) | Pinocchio ns (crba, Coriolis, gravity) | ratio sum (+fma) | ratio fused (+fma) | "
+            "target: sum, fused | M, C, G, MCG / limit |")
 
     def row(r: dict) -> str:
-        s, p = r["smcgen_ns"], r["pinocchio_ns"]
+        s, p, t = r["smcgen_ns"], r["pinocchio_ns"], r["target"]
         return (f"| {r['robot']} | {r['kind']} | {r['n']} | {r['ops']['M']} | {r['ops']['C']} | {r['ops']['G']} | "
-                f"{s['M']:.0f} | {s['C']:.0f} | {s['G']:.0f} | {s['MCG']:.0f} | {s['MCG+fma']:.0f} | {p['total_ns']:.0f} "
-                f"({p['crba_ns']:.0f}, {p['coriolis_ns']:.0f}, {p['gravity_ns']:.0f}) | {r['ratio']:.1f}x | "
-                f"{r['ratio_fma']:.1f}x | >= {r['target']:.0f}x: {speedup_verdict(r['ratio'], r['target'])} | "
-                + ", ".join(f"{s[q] / r['limit_ns'][q]:.2f}" for q in "MCG") + " |")
+                f"{r['ops']['MCG']} | {s['M']:.0f} | {s['C']:.0f} | {s['G']:.0f} | {s['M+C+G']:.0f} "
+                f"({s['M+C+G+fma']:.0f}) | {s['MCG']:.0f} ({s['MCG+fma']:.0f}) | {p['total_ns']:.0f} "
+                f"({p['crba_ns']:.0f}, {p['coriolis_ns']:.0f}, {p['gravity_ns']:.0f}) | {r['ratio']:.1f}x "
+                f"({r['ratio_fma']:.1f}x) | {r['ratio_fused']:.1f}x ({r['ratio_fused_fma']:.1f}x) | >= {t:.0f}x: "
+                f"{speedup_verdict(r['ratio'], t)}, {speedup_verdict(r['ratio_fused'], t)} | "
+                + ", ".join(f"{s[q] / r['limit_ns'][q]:.2f}" for q in ("M", "C", "G", "MCG")) + " |")
 
     return markdown_table(head, results, row)
 
@@ -137,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     cal = {k: min(cal_start[k], cal_end[k]) for k in cal_start}  # the less disturbed of the two
     for r in results:
         if "skipped" not in r:
-            r["limit_ns"] = {q: limit_ns(r["op_classes"][q], cal) for q in ("M", "C", "G")}
+            r["limit_ns"] = {q: limit_ns(r["op_classes"][q], cal) for q in ("M", "C", "G", "MCG")}
     print("calibration, ns per operation (start, end): "
           + ", ".join(f"{k} {cal_start[k]:.3f} {cal_end[k]:.3f}" for k in cal))
     print(f"\nload average at start {load[0]:.2f} on {os.cpu_count()} cores, at the end {os.getloadavg()[0]:.2f}")
