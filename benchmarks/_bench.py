@@ -46,8 +46,8 @@ def verdict(median: float, target: float, unit: str) -> str:
 
 
 def speedup_verdict(ratio: float, target: float) -> str:
-    """'MET' when a speed-up ratio reaches its target, else 'MISSED by F x' (how far short)."""
-    return "MET" if ratio >= target else f"MISSED by {target / ratio:.2f}x"
+    """'MET (F x headroom)' when a speed-up ratio reaches its target, else 'MISSED by F x' (how far short)."""
+    return f"MET ({ratio / target:.2f}x headroom)" if ratio >= target else f"MISSED by {target / ratio:.2f}x"
 
 
 def markdown_table(head: str, results: Sequence[dict[str, Any]], row: Callable[[dict[str, Any]], str]) -> str:
