@@ -119,3 +119,19 @@ def test_rounded_right_angles_are_exact() -> None:
     robot = RobotModel(parse(data))
     r, _ = placements(robot.kinematics, ca.SX.zeros(2))[1]
     assert all(abs(v) in (0.0, 1.0) for v in np.array(ca.evalf(r)).ravel())
+
+
+def test_gravity_from_composites_is_the_potential_gradient(robot: RobotModel) -> None:
+    """G from the composite inertias against ∂V/∂q of the recursion's potential and of rigid.py's
+    (the Lagrange potential written independently), 200 seeded states."""
+    kin, n = robot.kinematics, robot.n
+    par = true_params(robot.description)
+    rec = Recursive(kin, par)
+    q = ca.SX.sym("q", n)
+    v_direct = mass_matrix_and_potential(kin, par, q)[1]
+    fn = ca.Function("g", [q], [rec.gravity_composite(q), rec.gravity_torque(q), ca.gradient(v_direct, q)])
+    worst = 0.0
+    for qv, _, _ in _states(n, seed=5):
+        new, *refs = (g.full() for g in fn(qv))
+        worst = max(worst, *(_rel(new, r) for r in refs), _rel(robot.G(qv)[:, None], new))
+    assert worst < TOL

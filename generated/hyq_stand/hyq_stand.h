@@ -29,15 +29,15 @@
  *   hyq_stand_step: u_raw[12] and s[12], plus 156 scalar temporaries of the law
  *   hyq_stand_M: 45 scalar temporaries
  *   hyq_stand_C: 89 scalar temporaries
- *   hyq_stand_G: 23 scalar temporaries
+ *   hyq_stand_G: 25 scalar temporaries
  *   hyq_stand_Fv: 2 scalar temporaries
  *   hyq_stand_Mdot: 56 scalar temporaries
  *   hyq_stand_Cdot: 133 scalar temporaries
- *   hyq_stand_Gdot: 35 scalar temporaries
+ *   hyq_stand_Gdot: 37 scalar temporaries
  *   hyq_stand_Fvdot: 2 scalar temporaries
  *   hyq_stand_nle: 68 scalar temporaries
  *   hyq_stand_tau: 71 scalar temporaries
- *   hyq_stand_MCG: 161 scalar temporaries
+ *   hyq_stand_MCG: 165 scalar temporaries
  */
 #ifndef HYQ_STAND_H
 #define HYQ_STAND_H

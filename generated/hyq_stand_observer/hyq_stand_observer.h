@@ -29,15 +29,15 @@
  *   hyq_stand_observer_step: u_raw[12] and s[12], plus 156 scalar temporaries of the law
  *   hyq_stand_observer_M: 45 scalar temporaries
  *   hyq_stand_observer_C: 89 scalar temporaries
- *   hyq_stand_observer_G: 23 scalar temporaries
+ *   hyq_stand_observer_G: 25 scalar temporaries
  *   hyq_stand_observer_Fv: 2 scalar temporaries
  *   hyq_stand_observer_Mdot: 56 scalar temporaries
  *   hyq_stand_observer_Cdot: 133 scalar temporaries
- *   hyq_stand_observer_Gdot: 35 scalar temporaries
+ *   hyq_stand_observer_Gdot: 37 scalar temporaries
  *   hyq_stand_observer_Fvdot: 2 scalar temporaries
  *   hyq_stand_observer_nle: 68 scalar temporaries
  *   hyq_stand_observer_tau: 71 scalar temporaries
- *   hyq_stand_observer_MCG: 161 scalar temporaries
+ *   hyq_stand_observer_MCG: 165 scalar temporaries
  *   hyq_stand_observer_observe (in the step): next[36], held[12] plus 51 scalar temporaries of hyq_stand_observer_observer_substep (139 of hyq_stand_observer_observer_model); the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
  */
 #ifndef HYQ_STAND_OBSERVER_H

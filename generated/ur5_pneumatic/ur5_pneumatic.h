@@ -29,15 +29,15 @@
  *   ur5_pneumatic_step: u_raw[6] and s[6], plus 265 scalar temporaries of the law
  *   ur5_pneumatic_M: 45 scalar temporaries
  *   ur5_pneumatic_C: 120 scalar temporaries
- *   ur5_pneumatic_G: 16 scalar temporaries
+ *   ur5_pneumatic_G: 17 scalar temporaries
  *   ur5_pneumatic_Fv: 1 scalar temporaries
  *   ur5_pneumatic_Mdot: 72 scalar temporaries
  *   ur5_pneumatic_Cdot: 219 scalar temporaries
- *   ur5_pneumatic_Gdot: 26 scalar temporaries
+ *   ur5_pneumatic_Gdot: 27 scalar temporaries
  *   ur5_pneumatic_Fvdot: 1 scalar temporaries
  *   ur5_pneumatic_nle: 80 scalar temporaries
  *   ur5_pneumatic_tau: 85 scalar temporaries
- *   ur5_pneumatic_MCG: 141 scalar temporaries
+ *   ur5_pneumatic_MCG: 136 scalar temporaries
  */
 #ifndef UR5_PNEUMATIC_H
 #define UR5_PNEUMATIC_H

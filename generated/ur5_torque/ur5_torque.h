@@ -29,15 +29,15 @@
  *   ur5_torque_step: u_raw[6] and s[6], plus 222 scalar temporaries of the law
  *   ur5_torque_M: 45 scalar temporaries
  *   ur5_torque_C: 120 scalar temporaries
- *   ur5_torque_G: 16 scalar temporaries
+ *   ur5_torque_G: 17 scalar temporaries
  *   ur5_torque_Fv: 1 scalar temporaries
  *   ur5_torque_Mdot: 72 scalar temporaries
  *   ur5_torque_Cdot: 219 scalar temporaries
- *   ur5_torque_Gdot: 26 scalar temporaries
+ *   ur5_torque_Gdot: 27 scalar temporaries
  *   ur5_torque_Fvdot: 1 scalar temporaries
  *   ur5_torque_nle: 80 scalar temporaries
  *   ur5_torque_tau: 85 scalar temporaries
- *   ur5_torque_MCG: 141 scalar temporaries
+ *   ur5_torque_MCG: 136 scalar temporaries
  */
 #ifndef UR5_TORQUE_H
 #define UR5_TORQUE_H

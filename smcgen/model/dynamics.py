@@ -42,7 +42,7 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
     """
     rec = Recursive(kin, par)
     m = rec.mass_matrix(q)
-    g = rec.gravity_torque(q)
+    g = _gravity(rec, q, qd)
     fv = friction(kin, par, qd)
     c, c_dot = _christoffel(rec, q, qd, qdd)
     return Dynamics(
@@ -55,7 +55,7 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
         Fv=fv,
         Mdot=time_derivative(m, q, qd),
         Cdot=c_dot,
-        Gdot=time_derivative(g, q, qd),
+        Gdot=time_derivative(g, q, qd),  # of the chosen form of G
         Fvdot=time_derivative(fv, qd, qdd),
         # RNEA directly (gravity as a base acceleration): fewer operations than M qdd + C qd + G.
         nle=rec.nonlinear_effects(q, qd) + fv,
@@ -68,6 +68,15 @@ def _operations(expr: ca.SX, args: list[ca.SX]) -> int:
     fn = ca.Function("count", args, [ca.densify(ca.vec(expr))], {"cse": True})
     skip = (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST)
     return sum(1 for k in range(fn.n_instructions()) if fn.instruction_id(k) not in skip)
+
+
+def _gravity(rec: Recursive, q: ca.SX, qd: ca.SX) -> ca.SX:
+    """G by the smaller (G with Gdot, counted together) of two exact forms: the potential's gradient
+    and the composite-inertia sum (recursive.composite_gravity, smaller on most arms: Kinova 259 ->
+    202 operations, xArm7 229 -> 179, Panda 138 -> 121), the first of equals."""
+    forms = [rec.gravity_torque(q), rec.gravity_composite(q)]
+    ops = [_operations(g, [q]) + _operations(time_derivative(g, q, qd), [q, qd]) for g in forms]
+    return forms[ops.index(min(ops))]
 
 
 def _depth(parent: tuple[int, ...]) -> int:

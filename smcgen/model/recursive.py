@@ -273,6 +273,29 @@ def crba(kin: Kinematics, inertias: list[BodyInertia], armature, q: ca.SX) -> ca
     return m
 
 
+def composite_gravity(kin: Kinematics, inertias: list[BodyInertia], gravity: list[ca.SX], q: ca.SX) -> ca.SX:
+    """G(q) (n,) from the composite inertias CRBA and the Coriolis recursion build anyway.
+
+    V = -Σ gᵀ (m_j p_j + R_j h_j); turning joint k moves its subtree rigidly, so with g_k the
+    gravity in body k axes and H_k, m_k the subtree's first moment about body k's origin and its
+    mass (composite_inertias): G_k = -a_k · (H_k x g_k) for a revolute joint, -m_k a_k · g_k for a
+    prismatic one. g_k = R_kᵀ g_parent, one rotation per body down the tree.
+    """
+    xs = placements(kin, q)
+    comp = composite_inertias(kin, inertias, xs)
+    g_body: list[ca.SX] = []
+    out = ca.SX.zeros(kin.n, 1)
+    for k in range(kin.n):
+        p = kin.parent[k]
+        g_body.append(ca.mtimes(xs[k][0].T, ca.vertcat(*gravity) if p < 0 else g_body[p]))
+        a = ca.SX(kin.axis[k])
+        if kin.revolute[k]:
+            out[k] = -ca.dot(a, ca.cross(comp[k].h, g_body[k]))
+        else:
+            out[k] = -comp[k].mass * ca.dot(a, g_body[k])
+    return out
+
+
 def body_velocities(kin: Kinematics, xs: list[tuple[ca.SX, ca.SX]], qd: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
     """Per body: its velocity (ω, v) in body coordinates, v that of the body-frame origin."""
     out: list[tuple[ca.SX, ca.SX]] = []
@@ -385,6 +408,11 @@ class Recursive:
     def gravity_torque(self, q: ca.SX) -> ca.SX:
         """G(q) = ∂V/∂q (n,), by reverse-mode AD of the potential: cheaper than an RNEA at rest."""
         return ca.gradient(self.potential(q), q)
+
+    def gravity_composite(self, q: ca.SX) -> ca.SX:
+        """The same G(q) (n,) from the subtrees' composite inertias: fewer operations on most arms, and
+        beside M and C it shares their placements and composite inertias."""
+        return composite_gravity(self.kin, self.inertias, self.gravity, q)
 
     def velocity_product(self, q: ca.SX, qd: ca.SX) -> ca.SX:
         """h = C(q, qd) qd (n,)."""
