@@ -38,6 +38,7 @@ sys.path.insert(0, str(REPO / "benchmarks"))
 
 import smcgen  # noqa: E402
 from smcgen.emit.cexpr import DOUBLE, emit_function  # noqa: E402
+from smcgen.emit.render import sincos_kernel  # noqa: E402
 from pinocchio_ref import cppadcg_program, erd_path, write_model  # noqa: E402
 
 FUNCTIONS = (("M", ("q",)), ("C", ("q", "qd")), ("G", ("q",)), ("nle", ("q", "qd")), ("tau", ("q", "qd", "qdd")))
@@ -86,12 +87,13 @@ def op_classes(fn: ca.Function) -> dict[str, int]:
 
 def smcgen_source(robot, prefix: str) -> tuple[str, dict[str, dict[str, int]]]:
     """smcgen's five functions as `smcgen build` emits them (row-major), named prefix + quantity."""
-    texts, ops = ["#include <math.h>\n"], {}
+    texts, ops = ["#include <math.h>\n", sincos_kernel(prefix + "sincos4")], {}
     for quantity, args in FUNCTIONS:
         fn = robot.functions[quantity]
         syms = [fn.sx_in(i) for i in range(fn.n_in())]
         flat = ca.Function(quantity, syms, [ca.densify(ca.vec(fn.call(syms)[0].T))])
-        c = emit_function(flat, prefix + quantity, list(args), [quantity], DOUBLE, static=False, real="double")
+        c = emit_function(flat, prefix + quantity, list(args), [quantity], DOUBLE, static=False, real="double",
+                          trig=prefix + "sincos4")
         texts.append(c.text)
         ops[quantity] = {"ops": c.operations, **op_classes(flat)}
     return "\n".join(texts), ops

@@ -11,6 +11,78 @@ typedef char hyq_stand_params_are_packed[(sizeof(hyq_stand_params_t) == HYQ_STAN
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: hyq_stand_M.c, hyq_stand_C.c, hyq_stand_G.c, hyq_stand_Fv.c, hyq_stand_Mdot.c, hyq_stand_Cdot.c, hyq_stand_Gdot.c, hyq_stand_Fvdot.c, hyq_stand_nle.c, hyq_stand_tau.c) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_sincos4(const hyq_stand_real_t *restrict x, hyq_stand_real_t *restrict s, hyq_stand_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_real_t r2 = r1 - u;
+            const hyq_stand_real_t b = r1 - r2;
+            const hyq_stand_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_real_t y0 = r2 + d;
+            const hyq_stand_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_real_t z = y0 * y0;
+            const hyq_stand_real_t w = z * z;
+            const hyq_stand_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_real_t v = z * y0;
+            const hyq_stand_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_real_t hz = 0.5 * z;
+            const hyq_stand_real_t one = 1.0 - hz;
+            const hyq_stand_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref[], const hyq_stand_real_t lambda1[], const hyq_stand_real_t lambda2[], const hyq_stand_real_t F[], const hyq_stand_real_t K[], const hyq_stand_real_t phi[], const hyq_stand_real_t u_min[], const hyq_stand_real_t u_max[], const hyq_stand_real_t k_o[], const hyq_stand_real_t B_leak[], const hyq_stand_real_t E0[], const hyq_stand_real_t P_s[], const hyq_stand_real_t A_2[], const hyq_stand_real_t D[], const hyq_stand_real_t viscous[], const hyq_stand_real_t coulomb[], const hyq_stand_real_t armature[], const hyq_stand_real_t mass[], const hyq_stand_real_t com[], const hyq_stand_real_t inertia[], const hyq_stand_real_t gravity[], hyq_stand_real_t u_raw[], hyq_stand_real_t s[])
 {
@@ -27,6 +99,20 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   hyq_stand_real_t w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
   hyq_stand_real_t w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
   hyq_stand_real_t w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
+  hyq_stand_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = y[0];
+  trig_x[1] = y[1];
+  trig_x[2] = y[2];
+  trig_x[3] = y[3];
+  trig_x[4] = y[4];
+  trig_x[5] = y[5];
+  trig_x[6] = y[6];
+  trig_x[7] = y[7];
+  trig_x[8] = y[8];
+  trig_x[9] = y[9];
+  trig_x[10] = y[10];
+  trig_x[11] = y[11];
+  hyq_stand_sincos4(trig_x, trig_s, trig_c, 12);
   (void)u_min;
   (void)u_max;
   w0 = inertia[5];
@@ -56,11 +142,11 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w13 = gravity[0];
   w14 = 2.0682310711021444e-13;
   w15 = y[0];
-  w16 = sin(w15);
+  w16 = trig_s[0];
   w17 = (w16 * w10);
   w18 = (w14 * w17);
   w19 = -4.8965888601467475e-12;
-  w20 = cos(w15);
+  w20 = trig_c[0];
   w21 = (w20 * w10);
   w22 = (w19 * w21);
   w18 = (w18 + w22);
@@ -94,9 +180,9 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w28 = (w17 * w28);
   w24 = (w24 + w28);
   w28 = y[1];
-  w29 = sin(w28);
+  w29 = trig_s[1];
   w30 = (w29 * w6);
-  w31 = cos(w28);
+  w31 = trig_c[1];
   w32 = (w31 * w10);
   w33 = y[13];
   w34 = (w32 * w33);
@@ -203,7 +289,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w57 = (w57 - w16);
   w34 = (w34 + w57);
   w57 = y[2];
-  w16 = cos(w57);
+  w16 = trig_c[2];
   w62 = inertia[12];
   w63 = mass[2];
   w64 = com[8];
@@ -214,7 +300,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w68 = (w63 * w68);
   w62 = (w62 + w68);
   w68 = (w16 * w30);
-  w69 = sin(w57);
+  w69 = trig_s[2];
   w70 = (w69 * w38);
   w68 = (w68 + w70);
   w70 = (w16 * w32);
@@ -1214,11 +1300,11 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w80 = (w103 * w33);
   w78 = (w69 * w78);
   w16 = y[3];
-  w101 = cos(w16);
+  w101 = trig_c[3];
   w114 = (w101 * w122);
   w28 = (w42 * w114);
   w28 = (w13 * w28);
-  w5 = sin(w16);
+  w5 = trig_s[3];
   w12 = (w5 * w122);
   w44 = (w22 * w12);
   w28 = (w28 + w44);
@@ -1244,10 +1330,10 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w17 = (w44 - w17);
   w65 = y[16];
   w39 = y[4];
-  w32 = cos(w39);
+  w32 = trig_c[4];
   w113 = (w32 * w65);
   w130 = (w122 * w113);
-  w30 = sin(w39);
+  w30 = trig_s[4];
   w71 = (w71 * w104);
   w10 = (w10 - w71);
   w104 = ref[3];
@@ -1434,11 +1520,11 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w111 = (w32 * w123);
   w18 = (w18 - w111);
   w111 = y[5];
-  w109 = cos(w111);
+  w109 = trig_c[5];
   w117 = y[17];
   w63 = (w109 * w117);
   w27 = (w18 * w63);
-  w124 = sin(w111);
+  w124 = trig_s[5];
   w2 = (w124 * w104);
   w27 = (w27 + w2);
   w2 = (w109 * w77);
@@ -2340,10 +2426,10 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w133 = (w41 * w17);
   w64 = (w40 * w64);
   w108 = y[6];
-  w109 = sin(w108);
+  w109 = trig_s[6];
   w124 = (w109 * w71);
   w65 = (w14 * w124);
-  w62 = cos(w108);
+  w62 = trig_c[6];
   w28 = (w62 * w71);
   w76 = (w19 * w28);
   w65 = (w65 + w76);
@@ -2375,9 +2461,9 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w36 = (w124 * w36);
   w76 = (w76 + w36);
   w36 = y[7];
-  w9 = sin(w36);
+  w9 = trig_s[7];
   w32 = (w9 * w24);
-  w30 = cos(w36);
+  w30 = trig_c[7];
   w1 = (w30 * w71);
   w33 = y[19];
   w57 = (w1 * w33);
@@ -2476,7 +2562,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w12 = (w12 - w14);
   w57 = (w57 + w12);
   w12 = y[8];
-  w14 = cos(w12);
+  w14 = trig_c[8];
   w109 = inertia[48];
   w43 = mass[8];
   w29 = com[26];
@@ -2487,7 +2573,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w97 = (w43 * w97);
   w109 = (w109 + w97);
   w97 = (w14 * w32);
-  w20 = sin(w12);
+  w20 = trig_s[8];
   w83 = (w20 * w16);
   w97 = (w97 + w83);
   w83 = (w14 * w1);
@@ -3476,11 +3562,11 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w131 = (w51 * w33);
   w5 = (w20 * w5);
   w14 = y[9];
-  w10 = cos(w14);
+  w10 = trig_c[9];
   w7 = (w10 * w134);
   w36 = (w42 * w7);
   w36 = (w13 * w36);
-  w41 = sin(w14);
+  w41 = trig_s[9];
   w133 = (w41 * w134);
   w139 = (w22 * w133);
   w36 = (w36 + w139);
@@ -3506,10 +3592,10 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w111 = (w139 - w111);
   w136 = y[22];
   w19 = y[10];
-  w24 = cos(w19);
+  w24 = trig_c[10];
   w35 = (w24 * w136);
   w124 = (w134 * w35);
-  w81 = sin(w19);
+  w81 = trig_s[10];
   w45 = (w45 * w63);
   w71 = (w71 - w45);
   w63 = ref[9];
@@ -3695,11 +3781,11 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w99 = (w24 * w107);
   w150 = (w150 - w99);
   w99 = y[11];
-  w88 = cos(w99);
+  w88 = trig_c[11];
   w18 = y[23];
   w130 = (w88 * w18);
   w64 = (w150 * w130);
-  w40 = sin(w99);
+  w40 = trig_s[11];
   w147 = (w40 * w63);
   w64 = (w64 + w147);
   w147 = (w88 * w2);

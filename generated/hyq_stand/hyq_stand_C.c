@@ -5,6 +5,78 @@
 
 typedef double hyq_stand_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_sincos4(const hyq_stand_real_t *restrict x, hyq_stand_real_t *restrict s, hyq_stand_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_real_t r2 = r1 - u;
+            const hyq_stand_real_t b = r1 - r2;
+            const hyq_stand_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_real_t y0 = r2 + d;
+            const hyq_stand_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_real_t z = y0 * y0;
+            const hyq_stand_real_t w = z * z;
+            const hyq_stand_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_real_t v = z * y0;
+            const hyq_stand_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_real_t hz = 0.5 * z;
+            const hyq_stand_real_t one = 1.0 - hz;
+            const hyq_stand_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t C[])
 {
   hyq_stand_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -15,16 +87,24 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   hyq_stand_real_t w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
   hyq_stand_real_t w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
   hyq_stand_real_t w84, w85, w86, w87, w88;
+  hyq_stand_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = q[1];
+  trig_x[1] = q[2];
+  trig_x[2] = q[5];
+  trig_x[3] = q[4];
+  trig_x[4] = q[7];
+  trig_x[5] = q[8];
+  trig_x[6] = q[11];
+  trig_x[7] = q[10];
+  hyq_stand_sincos4(trig_x, trig_s, trig_c, 8);
   w0 = 0.5;
-  w1 = q[1];
-  w2 = sin(w1);
+  w2 = trig_s[0];
   w3 = 0.005497746875;
   w4 = 0.0004710102195999804;
-  w5 = q[2];
-  w6 = cos(w5);
+  w6 = trig_c[1];
   w7 = (w4 * w6);
   w8 = 5.6580903999995104e-05;
-  w5 = sin(w5);
+  w5 = trig_s[1];
   w9 = (w8 * w5);
   w7 = (w7 - w9);
   w10 = (w7 * w6);
@@ -35,7 +115,7 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   w14 = (w13 * w5);
   w10 = (w10 - w14);
   w10 = (w3 + w10);
-  w1 = cos(w1);
+  w1 = trig_c[0];
   w14 = qd[1];
   w15 = (w1 * w14);
   w16 = (w10 * w15);
@@ -567,12 +647,11 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   C[36] = w71;
   C[37] = w71;
   C[38] = w71;
-  w60 = q[5];
-  w30 = sin(w60);
+  w30 = trig_s[2];
   w59 = qd[5];
   w66 = (w30 * w59);
   w55 = (w19 * w66);
-  w60 = cos(w60);
+  w60 = trig_c[2];
   w5 = (w60 * w59);
   w9 = (w26 * w5);
   w55 = (w55 + w9);
@@ -582,12 +661,11 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   w6 = (w6 - w13);
   w37 = (w6 + w37);
   w37 = (w35 + w37);
-  w13 = q[4];
-  w52 = cos(w13);
+  w52 = trig_c[3];
   w44 = qd[4];
   w36 = (w52 * w44);
   w2 = (w37 * w36);
-  w13 = sin(w13);
+  w13 = trig_s[3];
   w65 = (w31 * w66);
   w70 = (w33 * w5);
   w65 = (w65 + w70);
@@ -1084,13 +1162,11 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   C[75] = w71;
   C[76] = w71;
   C[77] = w71;
-  w31 = q[7];
-  w2 = sin(w31);
-  w50 = q[8];
-  w63 = cos(w50);
+  w2 = trig_s[4];
+  w63 = trig_c[5];
   w38 = (w4 * w63);
   w30 = -5.45809040000049e-05;
-  w50 = sin(w50);
+  w50 = trig_s[5];
   w80 = (w30 * w50);
   w38 = (w38 - w80);
   w60 = (w38 * w63);
@@ -1100,7 +1176,7 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   w6 = (w76 * w50);
   w60 = (w60 - w6);
   w60 = (w3 + w60);
-  w31 = cos(w31);
+  w31 = trig_c[4];
   w6 = qd[7];
   w82 = (w31 * w6);
   w62 = (w60 * w82);
@@ -1608,12 +1684,11 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   C[114] = w71;
   C[115] = w71;
   C[116] = w71;
-  w74 = q[11];
-  w20 = sin(w74);
+  w20 = trig_s[6];
   w51 = qd[11];
   w78 = (w20 * w51);
   w36 = (w19 * w78);
-  w74 = cos(w74);
+  w74 = trig_c[6];
   w50 = (w74 * w51);
   w80 = (w67 * w50);
   w36 = (w36 + w80);
@@ -1623,12 +1698,11 @@ void hyq_stand_C(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_st
   w80 = (w80 - w63);
   w65 = (w80 + w65);
   w65 = (w9 + w65);
-  w63 = q[10];
-  w76 = cos(w63);
+  w76 = trig_c[7];
   w6 = qd[10];
   w14 = (w76 * w6);
   w54 = (w65 * w14);
-  w63 = sin(w63);
+  w63 = trig_s[7];
   w2 = (w23 * w78);
   w7 = (w33 * w50);
   w2 = (w2 + w7);

@@ -5,6 +5,78 @@
 
 typedef double hyq_stand_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_sincos4(const hyq_stand_real_t *restrict x, hyq_stand_real_t *restrict s, hyq_stand_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_real_t r2 = r1 - u;
+            const hyq_stand_real_t b = r1 - r2;
+            const hyq_stand_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_real_t y0 = r2 + d;
+            const hyq_stand_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_real_t z = y0 * y0;
+            const hyq_stand_real_t w = z * z;
+            const hyq_stand_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_real_t v = z * y0;
+            const hyq_stand_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_real_t hz = 0.5 * z;
+            const hyq_stand_real_t one = 1.0 - hz;
+            const hyq_stand_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], const hyq_stand_real_t qdd[], hyq_stand_real_t Cdot[])
 {
   hyq_stand_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -19,14 +91,23 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   hyq_stand_real_t w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
   hyq_stand_real_t w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
   hyq_stand_real_t w132;
+  hyq_stand_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = q[2];
+  trig_x[1] = q[1];
+  trig_x[2] = q[5];
+  trig_x[3] = q[4];
+  trig_x[4] = q[8];
+  trig_x[5] = q[7];
+  trig_x[6] = q[11];
+  trig_x[7] = q[10];
+  hyq_stand_sincos4(trig_x, trig_s, trig_c, 8);
   w0 = 0.5;
   w1 = 0.005497746875;
   w2 = 0.0004710102195999804;
-  w3 = q[2];
-  w4 = cos(w3);
+  w4 = trig_c[0];
   w5 = (w2 * w4);
   w6 = 5.6580903999995104e-05;
-  w3 = sin(w3);
+  w3 = trig_s[0];
   w7 = (w6 * w3);
   w5 = (w5 - w7);
   w8 = (w5 * w4);
@@ -37,12 +118,11 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   w12 = (w11 * w3);
   w8 = (w8 - w12);
   w8 = (w1 + w8);
-  w12 = q[1];
-  w13 = cos(w12);
+  w13 = trig_c[1];
   w14 = qd[1];
   w15 = (w13 * w14);
   w16 = (w8 * w15);
-  w12 = sin(w12);
+  w12 = trig_s[1];
   w17 = qd[2];
   w18 = (w3 * w17);
   w19 = (w2 * w18);
@@ -1076,11 +1156,10 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   Cdot[37] = w89;
   Cdot[38] = w89;
   w103 = qd[5];
-  w47 = q[5];
-  w113 = cos(w47);
+  w113 = trig_c[2];
   w4 = (w113 * w103);
   w3 = (w103 * w4);
-  w47 = sin(w47);
+  w47 = trig_s[2];
   w73 = qdd[5];
   w20 = (w47 * w73);
   w3 = (w3 + w20);
@@ -1097,12 +1176,11 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   w84 = (w84 - w18);
   w44 = (w84 + w44);
   w44 = (w25 + w44);
-  w18 = q[4];
-  w28 = cos(w18);
+  w28 = trig_c[3];
   w108 = qdd[4];
   w34 = (w28 * w108);
   w61 = qd[4];
-  w18 = sin(w18);
+  w18 = trig_s[3];
   w24 = (w18 * w61);
   w41 = (w61 * w24);
   w34 = (w34 - w41);
@@ -2096,11 +2174,10 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   Cdot[75] = w89;
   Cdot[76] = w89;
   Cdot[77] = w89;
-  w37 = q[8];
-  w126 = cos(w37);
+  w126 = trig_c[4];
   w57 = (w2 * w126);
   w113 = -5.45809040000049e-05;
-  w37 = sin(w37);
+  w37 = trig_s[4];
   w47 = (w113 * w37);
   w57 = (w57 - w47);
   w5 = (w57 * w126);
@@ -2110,12 +2187,11 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   w122 = (w107 * w37);
   w5 = (w5 - w122);
   w5 = (w1 + w5);
-  w122 = q[7];
-  w72 = cos(w122);
+  w72 = trig_c[5];
   w52 = qd[7];
   w98 = (w72 * w52);
   w105 = (w5 * w98);
-  w122 = sin(w122);
+  w122 = trig_s[5];
   w120 = qd[8];
   w91 = (w37 * w120);
   w84 = (w2 * w91);
@@ -3125,11 +3201,10 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   Cdot[115] = w89;
   Cdot[116] = w89;
   w116 = qd[11];
-  w18 = q[11];
-  w86 = cos(w18);
+  w86 = trig_c[6];
   w126 = (w86 * w116);
   w37 = (w116 * w126);
-  w18 = sin(w18);
+  w18 = trig_s[6];
   w20 = qdd[11];
   w74 = (w18 * w20);
   w37 = (w37 + w74);
@@ -3146,12 +3221,11 @@ void hyq_stand_Cdot(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], con
   w47 = (w47 - w121);
   w82 = (w47 + w82);
   w82 = (w67 + w82);
-  w121 = q[10];
-  w91 = cos(w121);
+  w91 = trig_c[7];
   w101 = qdd[10];
   w17 = (w91 * w101);
   w73 = qd[10];
-  w121 = sin(w121);
+  w121 = trig_s[7];
   w117 = (w121 * w73);
   w99 = (w73 * w117);
   w17 = (w17 - w99);

@@ -5,6 +5,78 @@
 
 typedef double hyq_stand_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_sincos4(const hyq_stand_real_t *restrict x, hyq_stand_real_t *restrict s, hyq_stand_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_real_t r2 = r1 - u;
+            const hyq_stand_real_t b = r1 - r2;
+            const hyq_stand_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_real_t y0 = r2 + d;
+            const hyq_stand_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_real_t z = y0 * y0;
+            const hyq_stand_real_t w = z * z;
+            const hyq_stand_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_real_t v = z * y0;
+            const hyq_stand_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_real_t hz = 0.5 * z;
+            const hyq_stand_real_t one = 1.0 - hz;
+            const hyq_stand_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t nle[])
 {
   hyq_stand_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -13,14 +85,26 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   hyq_stand_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
   hyq_stand_real_t w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
   hyq_stand_real_t w60, w61, w62, w63, w64, w65, w66, w67;
+  hyq_stand_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = q[0];
+  trig_x[1] = q[1];
+  trig_x[2] = q[2];
+  trig_x[3] = q[3];
+  trig_x[4] = q[4];
+  trig_x[5] = q[5];
+  trig_x[6] = q[6];
+  trig_x[7] = q[7];
+  trig_x[8] = q[8];
+  trig_x[9] = q[9];
+  trig_x[10] = q[10];
+  trig_x[11] = q[11];
+  hyq_stand_sincos4(trig_x, trig_s, trig_c, 12);
   w0 = 1.2253268790000003;
-  w1 = q[0];
-  w2 = sin(w1);
+  w2 = trig_s[0];
   w3 = (w0 * w2);
-  w4 = q[1];
-  w5 = sin(w4);
+  w5 = trig_s[1];
   w6 = 0.005497746875;
-  w4 = cos(w4);
+  w4 = trig_c[1];
   w7 = qd[0];
   w8 = (w4 * w7);
   w9 = qd[1];
@@ -59,11 +143,10 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w26 = (w24 - w2);
   w27 = (w21 * w26);
   w11 = (w11 + w27);
-  w27 = q[2];
-  w28 = cos(w27);
+  w28 = trig_c[2];
   w29 = 0.0004710102195999804;
   w30 = (w28 * w10);
-  w27 = sin(w27);
+  w27 = trig_s[2];
   w31 = (w27 * w14);
   w30 = (w30 - w31);
   w31 = (w28 * w8);
@@ -112,7 +195,7 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w46 = (w46 + w48);
   w48 = (w42 * w46);
   w49 = -8.81e-05;
-  w1 = cos(w1);
+  w1 = trig_c[0];
   w1 = (w25 * w1);
   w50 = 0.08;
   w51 = (w50 * w7);
@@ -303,17 +386,15 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w32 = (w57 * w32);
   w22 = (w22 + w32);
   nle[2] = w22;
-  w22 = q[3];
-  w32 = sin(w22);
+  w32 = trig_s[3];
   w4 = (w0 * w32);
-  w9 = q[4];
-  w3 = sin(w9);
+  w3 = trig_s[4];
   w7 = qd[3];
   w26 = (w3 * w7);
   w46 = qd[4];
   w13 = (w26 * w46);
   w8 = (w17 * w13);
-  w9 = cos(w9);
+  w9 = trig_c[4];
   w2 = (w9 * w7);
   w35 = (w2 * w46);
   w10 = (w15 * w35);
@@ -334,7 +415,7 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w31 = (w26 * w51);
   w52 = (w52 - w31);
   w8 = (w8 + w52);
-  w22 = cos(w22);
+  w22 = trig_c[3];
   w22 = (w25 * w22);
   w52 = (w50 * w7);
   w52 = (w7 * w52);
@@ -356,10 +437,9 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w22 = (w21 * w28);
   w20 = (w20 - w22);
   w8 = (w8 + w20);
-  w20 = q[5];
-  w22 = sin(w20);
+  w22 = trig_s[5];
   w27 = (w22 * w13);
-  w20 = cos(w20);
+  w20 = trig_c[5];
   w56 = (w20 * w35);
   w27 = (w27 - w56);
   w56 = (w22 * w26);
@@ -566,12 +646,10 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w54 = (w57 * w54);
   w36 = (w36 + w54);
   nle[5] = w36;
-  w36 = q[6];
-  w54 = sin(w36);
+  w54 = trig_s[6];
   w8 = (w0 * w54);
-  w46 = q[7];
-  w4 = sin(w46);
-  w46 = cos(w46);
+  w4 = trig_s[7];
+  w46 = trig_c[7];
   w7 = qd[6];
   w41 = (w46 * w7);
   w32 = qd[7];
@@ -604,10 +682,9 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w61 = (w24 - w54);
   w65 = (w31 * w61);
   w26 = (w26 + w65);
-  w65 = q[8];
-  w10 = cos(w65);
+  w10 = trig_c[8];
   w20 = (w10 * w37);
-  w65 = sin(w65);
+  w65 = trig_s[8];
   w22 = (w65 * w9);
   w20 = (w20 - w22);
   w22 = (w10 * w41);
@@ -652,7 +729,7 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w27 = (w27 + w34);
   w34 = (w42 * w27);
   w14 = 8.81e-05;
-  w36 = cos(w36);
+  w36 = trig_c[6];
   w36 = (w25 * w36);
   w66 = (w50 * w7);
   w66 = (w7 * w66);
@@ -836,17 +913,15 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w63 = (w57 * w63);
   w52 = (w52 + w63);
   nle[8] = w52;
-  w52 = q[9];
-  w63 = sin(w52);
+  w63 = trig_s[9];
   w0 = (w0 * w63);
-  w46 = q[10];
-  w32 = sin(w46);
+  w32 = trig_s[10];
   w8 = qd[9];
   w7 = (w32 * w8);
   w43 = qd[10];
   w61 = (w7 * w43);
   w27 = (w17 * w61);
-  w46 = cos(w46);
+  w46 = trig_c[10];
   w28 = (w46 * w8);
   w41 = (w28 * w43);
   w54 = (w21 * w41);
@@ -867,7 +942,7 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w12 = (w7 * w9);
   w37 = (w37 - w12);
   w27 = (w27 + w37);
-  w52 = cos(w52);
+  w52 = trig_c[9];
   w52 = (w25 * w52);
   w37 = (w50 * w8);
   w37 = (w8 * w37);
@@ -889,10 +964,9 @@ void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w53 = (w31 * w22);
   w63 = (w63 - w53);
   w27 = (w27 + w63);
-  w63 = q[11];
-  w53 = sin(w63);
+  w53 = trig_s[11];
   w52 = (w53 * w61);
-  w63 = cos(w63);
+  w63 = trig_c[11];
   w35 = (w63 * w41);
   w52 = (w52 - w35);
   w35 = (w53 * w7);

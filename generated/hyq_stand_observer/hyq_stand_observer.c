@@ -11,6 +11,78 @@ typedef char hyq_stand_observer_params_are_packed[(sizeof(hyq_stand_observer_par
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: hyq_stand_observer_M.c, hyq_stand_observer_C.c, hyq_stand_observer_G.c, hyq_stand_observer_Fv.c, hyq_stand_observer_Mdot.c, hyq_stand_observer_Cdot.c, hyq_stand_observer_Gdot.c, hyq_stand_observer_Fvdot.c, hyq_stand_observer_nle.c, hyq_stand_observer_tau.c) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *restrict x, hyq_stand_observer_real_t *restrict s, hyq_stand_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_observer_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_observer_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_observer_real_t r2 = r1 - u;
+            const hyq_stand_observer_real_t b = r1 - r2;
+            const hyq_stand_observer_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_observer_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_observer_real_t y0 = r2 + d;
+            const hyq_stand_observer_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_observer_real_t z = y0 * y0;
+            const hyq_stand_observer_real_t w = z * z;
+            const hyq_stand_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_observer_real_t v = z * y0;
+            const hyq_stand_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_observer_real_t hz = 0.5 * z;
+            const hyq_stand_observer_real_t one = 1.0 - hz;
+            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hyq_stand_observer_real_t ref[], const hyq_stand_observer_real_t lambda1[], const hyq_stand_observer_real_t lambda2[], const hyq_stand_observer_real_t F[], const hyq_stand_observer_real_t K[], const hyq_stand_observer_real_t phi[], const hyq_stand_observer_real_t u_min[], const hyq_stand_observer_real_t u_max[], const hyq_stand_observer_real_t Gamma1[], const hyq_stand_observer_real_t Gamma2[], const hyq_stand_observer_real_t Gamma3[], const hyq_stand_observer_real_t obs_lambda1[], const hyq_stand_observer_real_t obs_lambda2[], const hyq_stand_observer_real_t obs_lambda3[], const hyq_stand_observer_real_t obs_phi[], const hyq_stand_observer_real_t beta02[], const hyq_stand_observer_real_t k_o[], const hyq_stand_observer_real_t B_leak[], const hyq_stand_observer_real_t E0[], const hyq_stand_observer_real_t P_s[], const hyq_stand_observer_real_t A_2[], const hyq_stand_observer_real_t D[], const hyq_stand_observer_real_t viscous[], const hyq_stand_observer_real_t coulomb[], const hyq_stand_observer_real_t armature[], const hyq_stand_observer_real_t mass[], const hyq_stand_observer_real_t com[], const hyq_stand_observer_real_t inertia[], const hyq_stand_observer_real_t gravity[], hyq_stand_observer_real_t u_raw[], hyq_stand_observer_real_t s[])
 {
@@ -27,6 +99,20 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   hyq_stand_observer_real_t w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
   hyq_stand_observer_real_t w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
   hyq_stand_observer_real_t w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
+  hyq_stand_observer_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = y[0];
+  trig_x[1] = y[1];
+  trig_x[2] = y[2];
+  trig_x[3] = y[3];
+  trig_x[4] = y[4];
+  trig_x[5] = y[5];
+  trig_x[6] = y[6];
+  trig_x[7] = y[7];
+  trig_x[8] = y[8];
+  trig_x[9] = y[9];
+  trig_x[10] = y[10];
+  trig_x[11] = y[11];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 12);
   (void)u_min;
   (void)u_max;
   (void)Gamma1;
@@ -64,11 +150,11 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w13 = gravity[0];
   w14 = 2.0682310711021444e-13;
   w15 = y[0];
-  w16 = sin(w15);
+  w16 = trig_s[0];
   w17 = (w16 * w10);
   w18 = (w14 * w17);
   w19 = -4.8965888601467475e-12;
-  w20 = cos(w15);
+  w20 = trig_c[0];
   w21 = (w20 * w10);
   w22 = (w19 * w21);
   w18 = (w18 + w22);
@@ -102,9 +188,9 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w28 = (w17 * w28);
   w24 = (w24 + w28);
   w28 = y[1];
-  w29 = sin(w28);
+  w29 = trig_s[1];
   w30 = (w29 * w6);
-  w31 = cos(w28);
+  w31 = trig_c[1];
   w32 = (w31 * w10);
   w33 = y[13];
   w34 = (w32 * w33);
@@ -211,7 +297,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w57 = (w57 - w16);
   w34 = (w34 + w57);
   w57 = y[2];
-  w16 = cos(w57);
+  w16 = trig_c[2];
   w62 = inertia[12];
   w63 = mass[2];
   w64 = com[8];
@@ -222,7 +308,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w68 = (w63 * w68);
   w62 = (w62 + w68);
   w68 = (w16 * w30);
-  w69 = sin(w57);
+  w69 = trig_s[2];
   w70 = (w69 * w38);
   w68 = (w68 + w70);
   w70 = (w16 * w32);
@@ -1222,11 +1308,11 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w80 = (w103 * w33);
   w78 = (w69 * w78);
   w16 = y[3];
-  w101 = cos(w16);
+  w101 = trig_c[3];
   w114 = (w101 * w122);
   w28 = (w42 * w114);
   w28 = (w13 * w28);
-  w5 = sin(w16);
+  w5 = trig_s[3];
   w12 = (w5 * w122);
   w44 = (w22 * w12);
   w28 = (w28 + w44);
@@ -1252,10 +1338,10 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w17 = (w44 - w17);
   w65 = y[16];
   w39 = y[4];
-  w32 = cos(w39);
+  w32 = trig_c[4];
   w113 = (w32 * w65);
   w130 = (w122 * w113);
-  w30 = sin(w39);
+  w30 = trig_s[4];
   w71 = (w71 * w104);
   w10 = (w10 - w71);
   w104 = ref[3];
@@ -1442,11 +1528,11 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w111 = (w32 * w123);
   w18 = (w18 - w111);
   w111 = y[5];
-  w109 = cos(w111);
+  w109 = trig_c[5];
   w117 = y[17];
   w63 = (w109 * w117);
   w27 = (w18 * w63);
-  w124 = sin(w111);
+  w124 = trig_s[5];
   w2 = (w124 * w104);
   w27 = (w27 + w2);
   w2 = (w109 * w77);
@@ -2348,10 +2434,10 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w133 = (w41 * w17);
   w64 = (w40 * w64);
   w108 = y[6];
-  w109 = sin(w108);
+  w109 = trig_s[6];
   w124 = (w109 * w71);
   w65 = (w14 * w124);
-  w62 = cos(w108);
+  w62 = trig_c[6];
   w28 = (w62 * w71);
   w76 = (w19 * w28);
   w65 = (w65 + w76);
@@ -2383,9 +2469,9 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w36 = (w124 * w36);
   w76 = (w76 + w36);
   w36 = y[7];
-  w9 = sin(w36);
+  w9 = trig_s[7];
   w32 = (w9 * w24);
-  w30 = cos(w36);
+  w30 = trig_c[7];
   w1 = (w30 * w71);
   w33 = y[19];
   w57 = (w1 * w33);
@@ -2484,7 +2570,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w12 = (w12 - w14);
   w57 = (w57 + w12);
   w12 = y[8];
-  w14 = cos(w12);
+  w14 = trig_c[8];
   w109 = inertia[48];
   w43 = mass[8];
   w29 = com[26];
@@ -2495,7 +2581,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w97 = (w43 * w97);
   w109 = (w109 + w97);
   w97 = (w14 * w32);
-  w20 = sin(w12);
+  w20 = trig_s[8];
   w83 = (w20 * w16);
   w97 = (w97 + w83);
   w83 = (w14 * w1);
@@ -3484,11 +3570,11 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w131 = (w51 * w33);
   w5 = (w20 * w5);
   w14 = y[9];
-  w10 = cos(w14);
+  w10 = trig_c[9];
   w7 = (w10 * w134);
   w36 = (w42 * w7);
   w36 = (w13 * w36);
-  w41 = sin(w14);
+  w41 = trig_s[9];
   w133 = (w41 * w134);
   w139 = (w22 * w133);
   w36 = (w36 + w139);
@@ -3514,10 +3600,10 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w111 = (w139 - w111);
   w136 = y[22];
   w19 = y[10];
-  w24 = cos(w19);
+  w24 = trig_c[10];
   w35 = (w24 * w136);
   w124 = (w134 * w35);
-  w81 = sin(w19);
+  w81 = trig_s[10];
   w45 = (w45 * w63);
   w71 = (w71 - w45);
   w63 = ref[9];
@@ -3703,11 +3789,11 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w99 = (w24 * w107);
   w150 = (w150 - w99);
   w99 = y[11];
-  w88 = cos(w99);
+  w88 = trig_c[11];
   w18 = y[23];
   w130 = (w88 * w18);
   w64 = (w150 * w130);
-  w40 = sin(w99);
+  w40 = trig_s[11];
   w147 = (w40 * w63);
   w64 = (w64 + w147);
   w147 = (w88 * w2);
@@ -4780,6 +4866,20 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   hyq_stand_observer_real_t w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
   hyq_stand_observer_real_t w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
   hyq_stand_observer_real_t w132, w133, w134, w135, w136, w137, w138;
+  hyq_stand_observer_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = xhat[0];
+  trig_x[1] = xhat[1];
+  trig_x[2] = xhat[2];
+  trig_x[3] = xhat[3];
+  trig_x[4] = xhat[4];
+  trig_x[5] = xhat[5];
+  trig_x[6] = xhat[6];
+  trig_x[7] = xhat[7];
+  trig_x[8] = xhat[8];
+  trig_x[9] = xhat[9];
+  trig_x[10] = xhat[10];
+  trig_x[11] = xhat[11];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 12);
   (void)lambda1;
   (void)lambda2;
   (void)F;
@@ -4810,14 +4910,13 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w6 = xhat[24];
   w8 = (w3 * w6);
   w7 = (w4 * w7);
-  w9 = xhat[0];
-  w10 = cos(w9);
+  w10 = trig_c[0];
   w11 = gravity[1];
   w12 = (w10 * w11);
   w13 = 2.0682310711021444e-13;
   w14 = (w13 * w10);
   w15 = -4.8965888601467475e-12;
-  w9 = sin(w9);
+  w9 = trig_s[0];
   w16 = (w15 * w9);
   w14 = (w14 - w16);
   w16 = gravity[0];
@@ -4839,8 +4938,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w18 = (w4 * w5);
   w17 = (w17 - w18);
   w8 = (w8 + w17);
-  w17 = xhat[1];
-  w18 = sin(w17);
+  w18 = trig_s[1];
   w19 = inertia[6];
   w20 = mass[1];
   w21 = com[5];
@@ -4851,7 +4949,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w25 = (w20 * w25);
   w19 = (w19 + w25);
   w25 = (w18 * w6);
-  w17 = cos(w17);
+  w17 = trig_c[1];
   w26 = xhat[12];
   w27 = (w17 * w26);
   w28 = xhat[13];
@@ -4942,8 +5040,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w58 = (w21 * w56);
   w54 = (w54 - w58);
   w30 = (w30 + w54);
-  w54 = xhat[2];
-  w58 = cos(w54);
+  w58 = trig_c[2];
   w59 = inertia[12];
   w60 = mass[2];
   w61 = com[8];
@@ -4954,7 +5051,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w65 = (w60 * w65);
   w59 = (w59 + w65);
   w65 = (w58 * w29);
-  w54 = sin(w54);
+  w54 = trig_s[2];
   w66 = (w54 * w36);
   w65 = (w65 + w66);
   w66 = (w58 * w27);
@@ -5942,11 +6039,10 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w82 = xhat[27];
   w3 = (w38 * w82);
   w37 = (w18 * w37);
-  w46 = xhat[3];
-  w2 = sin(w46);
+  w2 = trig_s[3];
   w80 = (w39 * w2);
   w80 = (w80 * w16);
-  w46 = cos(w46);
+  w46 = trig_c[3];
   w74 = (w46 * w11);
   w80 = (w80 - w74);
   w74 = (w2 * w14);
@@ -5969,13 +6065,12 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w54 = (w67 * w26);
   w54 = (w28 * w54);
   w54 = (w74 - w54);
-  w106 = xhat[4];
-  w58 = sin(w106);
+  w58 = trig_s[4];
   w93 = xhat[15];
   w45 = (w58 * w93);
   w103 = xhat[16];
   w76 = (w45 * w103);
-  w106 = cos(w106);
+  w106 = trig_c[4];
   w75 = (w106 * w82);
   w76 = (w76 - w75);
   w31 = (w54 * w76);
@@ -6070,10 +6165,9 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w0 = (w100 * w85);
   w0 = (w56 * w0);
   w0 = (w1 - w0);
-  w87 = xhat[5];
-  w30 = sin(w87);
+  w30 = trig_s[5];
   w24 = (w30 * w76);
-  w87 = cos(w87);
+  w87 = trig_c[5];
   w40 = (w87 * w6);
   w24 = (w24 - w40);
   w40 = (w30 * w45);
@@ -7040,11 +7134,10 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w104 = xhat[30];
   w38 = (w93 * w104);
   w37 = (w54 * w37);
-  w41 = xhat[6];
-  w109 = cos(w41);
+  w109 = trig_c[6];
   w17 = (w109 * w11);
   w131 = (w13 * w109);
-  w41 = sin(w41);
+  w41 = trig_s[6];
   w58 = (w15 * w41);
   w131 = (w131 - w58);
   w131 = (w131 * w16);
@@ -7064,8 +7157,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w58 = (w54 * w121);
   w131 = (w131 - w58);
   w38 = (w38 + w131);
-  w131 = xhat[7];
-  w58 = sin(w131);
+  w58 = trig_s[7];
   w90 = inertia[42];
   w105 = mass[7];
   w53 = com[23];
@@ -7076,7 +7168,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w1 = (w105 * w1);
   w90 = (w90 + w1);
   w1 = (w58 * w104);
-  w131 = cos(w131);
+  w131 = trig_c[7];
   w3 = xhat[18];
   w29 = (w131 * w3);
   w57 = xhat[19];
@@ -7159,8 +7251,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w74 = (w53 * w110);
   w91 = (w91 - w74);
   w87 = (w87 + w91);
-  w91 = xhat[8];
-  w74 = cos(w91);
+  w74 = trig_c[8];
   w99 = inertia[48];
   w118 = mass[8];
   w82 = com[26];
@@ -7171,7 +7262,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w24 = (w118 * w24);
   w99 = (w99 + w24);
   w24 = (w74 * w100);
-  w91 = sin(w91);
+  w91 = trig_s[8];
   w126 = (w91 * w23);
   w24 = (w24 + w126);
   w126 = (w74 * w29);
@@ -8148,11 +8239,10 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w50 = xhat[33];
   w93 = (w115 * w50);
   w4 = (w58 * w4);
-  w96 = xhat[9];
-  w78 = sin(w96);
+  w78 = trig_s[9];
   w38 = (w39 * w78);
   w38 = (w38 * w16);
-  w96 = cos(w96);
+  w96 = trig_c[9];
   w19 = (w96 * w11);
   w38 = (w38 - w19);
   w19 = (w78 * w14);
@@ -8175,13 +8265,12 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w91 = (w112 * w3);
   w91 = (w57 * w91);
   w91 = (w19 - w91);
-  w66 = xhat[10];
-  w74 = sin(w66);
+  w74 = trig_s[10];
   w125 = xhat[21];
   w118 = (w74 * w125);
   w113 = xhat[22];
   w27 = (w118 * w113);
-  w66 = cos(w66);
+  w66 = trig_c[10];
   w128 = (w66 * w50);
   w27 = (w27 - w128);
   w106 = (w91 * w27);
@@ -8275,10 +8364,9 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w46 = (w44 * w31);
   w46 = (w53 * w46);
   w46 = (w24 - w46);
-  w25 = xhat[11];
-  w124 = sin(w25);
+  w124 = trig_s[11];
   w109 = (w124 * w27);
-  w25 = cos(w25);
+  w25 = trig_c[11];
   w94 = (w25 * w18);
   w109 = (w109 - w94);
   w94 = (w124 * w118);

@@ -5,30 +5,113 @@
 
 typedef double hyq_stand_observer_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *restrict x, hyq_stand_observer_real_t *restrict s, hyq_stand_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_observer_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_observer_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_observer_real_t r2 = r1 - u;
+            const hyq_stand_observer_real_t b = r1 - r2;
+            const hyq_stand_observer_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_observer_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_observer_real_t y0 = r2 + d;
+            const hyq_stand_observer_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_observer_real_t z = y0 * y0;
+            const hyq_stand_observer_real_t w = z * z;
+            const hyq_stand_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_observer_real_t v = z * y0;
+            const hyq_stand_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_observer_real_t hz = 0.5 * z;
+            const hyq_stand_observer_real_t one = 1.0 - hz;
+            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observer_real_t G[])
 {
   hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
   hyq_stand_observer_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22;
-  w0 = q[0];
-  w1 = cos(w0);
+  hyq_stand_observer_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = q[0];
+  trig_x[1] = q[1];
+  trig_x[2] = q[2];
+  trig_x[3] = q[3];
+  trig_x[4] = q[4];
+  trig_x[5] = q[5];
+  trig_x[6] = q[6];
+  trig_x[7] = q[7];
+  trig_x[8] = q[8];
+  trig_x[9] = q[9];
+  trig_x[10] = q[10];
+  trig_x[11] = q[11];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 12);
+  w1 = trig_c[0];
   w2 = 0.0008642610000000001;
   w3 = 4.8965888601467475e-12;
-  w4 = q[1];
-  w5 = cos(w4);
+  w5 = trig_c[1];
   w6 = (w3 * w5);
   w7 = 0.00034570440000000004;
-  w8 = q[2];
-  w9 = cos(w8);
+  w9 = trig_c[2];
   w10 = (w7 * w9);
   w11 = 1.0837866882600002;
-  w8 = sin(w8);
+  w8 = trig_s[2];
   w12 = (w11 * w8);
   w10 = (w10 + w12);
   w12 = -0.6793179749999999;
   w10 = (w10 + w12);
   w13 = (w6 * w10);
   w13 = (w2 + w13);
-  w4 = sin(w4);
+  w4 = trig_s[1];
   w14 = (w3 * w4);
   w15 = -0.00034570440000000004;
   w16 = (w15 * w8);
@@ -41,7 +124,7 @@ void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w19 = (w14 * w16);
   w13 = (w13 + w19);
   w13 = (w1 * w13);
-  w0 = sin(w0);
+  w0 = trig_s[0];
   w19 = -2.7617119848000002;
   w20 = (w4 * w10);
   w20 = (w19 + w20);
@@ -86,22 +169,19 @@ void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w8 = (w8 * w1);
   w9 = (w9 - w8);
   G[2] = w9;
-  w9 = q[3];
-  w8 = cos(w9);
+  w8 = trig_c[3];
   w1 = -0.0008642610000000001;
-  w13 = q[4];
-  w14 = cos(w13);
+  w14 = trig_c[4];
   w6 = (w3 * w14);
-  w0 = q[5];
-  w4 = cos(w0);
+  w4 = trig_c[5];
   w5 = (w7 * w4);
-  w0 = sin(w0);
+  w0 = trig_s[5];
   w20 = (w11 * w0);
   w5 = (w5 + w20);
   w5 = (w5 + w12);
   w12 = (w6 * w5);
   w12 = (w1 + w12);
-  w13 = sin(w13);
+  w13 = trig_s[4];
   w20 = (w3 * w13);
   w16 = (w15 * w0);
   w10 = (w11 * w4);
@@ -111,7 +191,7 @@ void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w10 = (w20 * w16);
   w12 = (w12 + w10);
   w12 = (w8 * w12);
-  w9 = sin(w9);
+  w9 = trig_s[3];
   w10 = (w13 * w5);
   w10 = (w19 + w10);
   w22 = (w14 * w16);
@@ -154,22 +234,19 @@ void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w0 = (w0 * w8);
   w4 = (w4 - w0);
   G[5] = w4;
-  w4 = q[6];
-  w0 = cos(w4);
-  w8 = q[7];
-  w12 = cos(w8);
+  w0 = trig_c[6];
+  w12 = trig_c[7];
   w20 = (w3 * w12);
-  w6 = q[8];
-  w9 = cos(w6);
+  w9 = trig_c[8];
   w13 = (w15 * w9);
-  w6 = sin(w6);
+  w6 = trig_s[8];
   w14 = (w11 * w6);
   w13 = (w13 + w14);
   w14 = 0.6793179749999999;
   w13 = (w13 + w14);
   w10 = (w20 * w13);
   w1 = (w1 + w10);
-  w8 = sin(w8);
+  w8 = trig_s[7];
   w10 = (w3 * w8);
   w16 = (w7 * w6);
   w5 = (w11 * w9);
@@ -179,7 +256,7 @@ void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w5 = (w10 * w16);
   w1 = (w1 + w5);
   w1 = (w0 * w1);
-  w4 = sin(w4);
+  w4 = trig_s[6];
   w5 = (w8 * w13);
   w5 = (w19 + w5);
   w22 = (w12 * w16);
@@ -222,21 +299,18 @@ void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w6 = (w6 * w0);
   w9 = (w9 - w6);
   G[8] = w9;
-  w9 = q[9];
-  w6 = cos(w9);
-  w0 = q[10];
-  w1 = cos(w0);
+  w6 = trig_c[9];
+  w1 = trig_c[10];
   w10 = (w3 * w1);
-  w20 = q[11];
-  w4 = cos(w20);
+  w4 = trig_c[11];
   w8 = (w15 * w4);
-  w20 = sin(w20);
+  w20 = trig_s[11];
   w12 = (w11 * w20);
   w8 = (w8 + w12);
   w8 = (w8 + w14);
   w14 = (w10 * w8);
   w2 = (w2 + w14);
-  w0 = sin(w0);
+  w0 = trig_s[10];
   w14 = (w3 * w0);
   w12 = (w7 * w20);
   w5 = (w11 * w4);
@@ -246,7 +320,7 @@ void hyq_stand_observer_G(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w18 = (w14 * w12);
   w2 = (w2 + w18);
   w2 = (w6 * w2);
-  w9 = sin(w9);
+  w9 = trig_s[9];
   w18 = (w0 * w8);
   w19 = (w19 + w18);
   w18 = (w1 * w12);

@@ -5,25 +5,108 @@
 
 typedef double hyq_stand_observer_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *restrict x, hyq_stand_observer_real_t *restrict s, hyq_stand_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_observer_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_observer_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_observer_real_t r2 = r1 - u;
+            const hyq_stand_observer_real_t b = r1 - r2;
+            const hyq_stand_observer_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_observer_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_observer_real_t y0 = r2 + d;
+            const hyq_stand_observer_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_observer_real_t z = y0 * y0;
+            const hyq_stand_observer_real_t w = z * z;
+            const hyq_stand_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_observer_real_t v = z * y0;
+            const hyq_stand_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_observer_real_t hz = 0.5 * z;
+            const hyq_stand_observer_real_t one = 1.0 - hz;
+            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stand_observer_real_t qd[], hyq_stand_observer_real_t Gdot[])
 {
   hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
   hyq_stand_observer_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
   hyq_stand_observer_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34;
-  w0 = q[0];
-  w1 = cos(w0);
+  hyq_stand_observer_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = q[0];
+  trig_x[1] = q[1];
+  trig_x[2] = q[2];
+  trig_x[3] = q[3];
+  trig_x[4] = q[4];
+  trig_x[5] = q[5];
+  trig_x[6] = q[6];
+  trig_x[7] = q[7];
+  trig_x[8] = q[8];
+  trig_x[9] = q[9];
+  trig_x[10] = q[10];
+  trig_x[11] = q[11];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 12);
+  w1 = trig_c[0];
   w2 = 4.8965888601467475e-12;
-  w3 = q[1];
-  w4 = cos(w3);
+  w4 = trig_c[1];
   w5 = (w2 * w4);
   w6 = 1.0837866882600002;
-  w7 = q[2];
-  w8 = cos(w7);
+  w8 = trig_c[2];
   w9 = qd[2];
   w10 = (w8 * w9);
   w11 = (w6 * w10);
   w12 = 0.00034570440000000004;
-  w7 = sin(w7);
+  w7 = trig_s[2];
   w9 = (w7 * w9);
   w13 = (w12 * w9);
   w11 = (w11 - w13);
@@ -33,7 +116,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w14 = (w14 + w15);
   w15 = -0.6793179749999999;
   w14 = (w14 + w15);
-  w3 = sin(w3);
+  w3 = trig_s[1];
   w16 = qd[1];
   w17 = (w3 * w16);
   w18 = (w2 * w17);
@@ -63,7 +146,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w27 = (w24 + w27);
   w28 = (w25 * w20);
   w27 = (w27 + w28);
-  w0 = sin(w0);
+  w0 = trig_s[0];
   w28 = qd[0];
   w29 = (w0 * w28);
   w27 = (w27 * w29);
@@ -172,17 +255,14 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w1 = (w1 + w7);
   w8 = (w8 - w1);
   Gdot[2] = w8;
-  w8 = q[3];
-  w1 = cos(w8);
-  w7 = q[4];
-  w16 = cos(w7);
+  w1 = trig_c[3];
+  w16 = trig_c[4];
   w13 = (w2 * w16);
-  w10 = q[5];
-  w23 = cos(w10);
+  w23 = trig_c[5];
   w25 = qd[5];
   w9 = (w23 * w25);
   w5 = (w6 * w9);
-  w10 = sin(w10);
+  w10 = trig_s[5];
   w25 = (w10 * w25);
   w0 = (w12 * w25);
   w5 = (w5 - w0);
@@ -191,7 +271,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w4 = (w6 * w10);
   w3 = (w3 + w4);
   w3 = (w3 + w15);
-  w7 = sin(w7);
+  w7 = trig_s[4];
   w15 = qd[4];
   w4 = (w7 * w15);
   w18 = (w2 * w4);
@@ -218,7 +298,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w26 = (w30 + w26);
   w20 = (w17 * w28);
   w26 = (w26 + w20);
-  w8 = sin(w8);
+  w8 = trig_s[3];
   w20 = qd[3];
   w14 = (w8 * w20);
   w26 = (w26 * w14);
@@ -325,17 +405,14 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w1 = (w1 + w10);
   w23 = (w23 - w1);
   Gdot[5] = w23;
-  w23 = q[6];
-  w1 = cos(w23);
-  w10 = q[7];
-  w15 = cos(w10);
+  w1 = trig_c[6];
+  w15 = trig_c[7];
   w0 = (w2 * w15);
-  w9 = q[8];
-  w29 = cos(w9);
+  w29 = trig_c[8];
   w17 = qd[8];
   w25 = (w29 * w17);
   w13 = (w6 * w25);
-  w9 = sin(w9);
+  w9 = trig_s[8];
   w17 = (w9 * w17);
   w8 = (w19 * w17);
   w13 = (w13 - w8);
@@ -345,7 +422,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w7 = (w7 + w16);
   w16 = 0.6793179749999999;
   w7 = (w7 + w16);
-  w10 = sin(w10);
+  w10 = trig_s[7];
   w18 = qd[7];
   w20 = (w10 * w18);
   w14 = (w2 * w20);
@@ -371,7 +448,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w30 = (w30 + w3);
   w3 = (w32 * w26);
   w30 = (w30 + w3);
-  w23 = sin(w23);
+  w23 = trig_s[6];
   w3 = qd[6];
   w5 = (w23 * w3);
   w30 = (w30 * w5);
@@ -478,17 +555,14 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w1 = (w1 + w9);
   w29 = (w29 - w1);
   Gdot[8] = w29;
-  w29 = q[9];
-  w1 = cos(w29);
-  w9 = q[10];
-  w18 = cos(w9);
+  w1 = trig_c[9];
+  w18 = trig_c[10];
   w8 = (w2 * w18);
-  w25 = q[11];
-  w4 = cos(w25);
+  w4 = trig_c[11];
   w32 = qd[11];
   w17 = (w4 * w32);
   w0 = (w6 * w17);
-  w25 = sin(w25);
+  w25 = trig_s[11];
   w32 = (w25 * w32);
   w23 = (w19 * w32);
   w0 = (w0 - w23);
@@ -497,7 +571,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w15 = (w6 * w25);
   w10 = (w10 + w15);
   w10 = (w10 + w16);
-  w9 = sin(w9);
+  w9 = trig_s[10];
   w16 = qd[10];
   w15 = (w9 * w16);
   w14 = (w2 * w15);
@@ -523,7 +597,7 @@ void hyq_stand_observer_Gdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w24 = (w24 + w21);
   w21 = (w5 * w3);
   w24 = (w24 + w21);
-  w29 = sin(w29);
+  w29 = trig_s[9];
   w21 = qd[9];
   w20 = (w29 * w21);
   w24 = (w24 * w20);

@@ -5,22 +5,102 @@
 
 typedef double hyq_stand_observer_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *restrict x, hyq_stand_observer_real_t *restrict s, hyq_stand_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_observer_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_observer_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_observer_real_t r2 = r1 - u;
+            const hyq_stand_observer_real_t b = r1 - r2;
+            const hyq_stand_observer_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_observer_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_observer_real_t y0 = r2 + d;
+            const hyq_stand_observer_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_observer_real_t z = y0 * y0;
+            const hyq_stand_observer_real_t w = z * z;
+            const hyq_stand_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_observer_real_t v = z * y0;
+            const hyq_stand_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_observer_real_t hz = 0.5 * z;
+            const hyq_stand_observer_real_t one = 1.0 - hz;
+            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observer_real_t M[])
 {
   hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
   hyq_stand_observer_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
   hyq_stand_observer_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
   hyq_stand_observer_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44;
+  hyq_stand_observer_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = q[1];
+  trig_x[1] = q[2];
+  trig_x[2] = q[5];
+  trig_x[3] = q[4];
+  trig_x[4] = q[7];
+  trig_x[5] = q[8];
+  trig_x[6] = q[11];
+  trig_x[7] = q[10];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 8);
   w0 = 0.011034738517;
-  w1 = q[1];
-  w2 = sin(w1);
+  w2 = trig_s[0];
   w3 = 0.005497746875;
   w4 = 0.0004710102195999804;
-  w5 = q[2];
-  w6 = cos(w5);
+  w6 = trig_c[1];
   w7 = (w4 * w6);
   w8 = 5.6580903999995104e-05;
-  w5 = sin(w5);
+  w5 = trig_s[1];
   w9 = (w8 * w5);
   w7 = (w7 - w9);
   w10 = (w7 * w6);
@@ -32,7 +112,7 @@ void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w10 = (w10 - w14);
   w10 = (w3 + w10);
   w10 = (w2 * w10);
-  w1 = cos(w1);
+  w1 = trig_c[0];
   w14 = 0.00741836815;
   w7 = (w7 * w5);
   w13 = (w13 * w6);
@@ -181,10 +261,9 @@ void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observe
   M[36] = w39;
   M[37] = w39;
   M[38] = w39;
-  w11 = q[5];
-  w2 = cos(w11);
+  w2 = trig_c[2];
   w29 = (w15 * w2);
-  w11 = sin(w11);
+  w11 = trig_s[2];
   w25 = (w17 * w11);
   w25 = (w29 - w25);
   w36 = (w9 * w25);
@@ -192,15 +271,14 @@ void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w5 = (w7 + w36);
   w5 = (w32 + w5);
   w6 = (w19 * w5);
-  w16 = q[4];
-  w31 = sin(w16);
+  w31 = trig_s[3];
   w22 = (w21 * w2);
   w28 = (w23 * w11);
   w22 = (w22 - w28);
   w24 = (w22 + w24);
   w20 = (w20 + w24);
   w24 = (w31 * w20);
-  w16 = cos(w16);
+  w16 = trig_c[3];
   w21 = (w21 * w11);
   w28 = (w23 * w2);
   w21 = (w21 + w28);
@@ -323,13 +401,11 @@ void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observe
   M[75] = w39;
   M[76] = w39;
   M[77] = w39;
-  w29 = q[7];
-  w25 = sin(w29);
-  w5 = q[8];
-  w6 = cos(w5);
+  w25 = trig_s[4];
+  w6 = trig_c[5];
   w20 = (w4 * w6);
   w24 = -5.45809040000049e-05;
-  w5 = sin(w5);
+  w5 = trig_s[5];
   w11 = (w24 * w5);
   w20 = (w20 - w11);
   w2 = (w20 * w6);
@@ -340,7 +416,7 @@ void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w2 = (w2 - w16);
   w2 = (w3 + w2);
   w2 = (w25 * w2);
-  w29 = cos(w29);
+  w29 = trig_c[4];
   w16 = -0.00741836815;
   w20 = (w20 * w5);
   w31 = (w31 * w6);
@@ -471,10 +547,9 @@ void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observe
   M[114] = w39;
   M[115] = w39;
   M[116] = w39;
-  w11 = q[11];
-  w25 = cos(w11);
+  w25 = trig_c[6];
   w36 = (w15 * w25);
-  w11 = sin(w11);
+  w11 = trig_s[6];
   w14 = (w1 * w11);
   w14 = (w36 - w14);
   w9 = (w9 * w14);
@@ -482,15 +557,14 @@ void hyq_stand_observer_M(const hyq_stand_observer_real_t q[], hyq_stand_observe
   w30 = (w7 + w9);
   w32 = (w32 + w30);
   w30 = (w19 * w32);
-  w40 = q[10];
-  w2 = sin(w40);
+  w2 = trig_s[7];
   w5 = (w37 * w25);
   w6 = (w23 * w11);
   w5 = (w5 - w6);
   w28 = (w5 + w28);
   w22 = (w22 + w28);
   w28 = (w2 * w22);
-  w40 = cos(w40);
+  w40 = trig_c[7];
   w37 = (w37 * w11);
   w23 = (w23 * w25);
   w37 = (w37 + w23);

@@ -5,6 +5,78 @@
 
 typedef double hyq_stand_observer_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *restrict x, hyq_stand_observer_real_t *restrict s, hyq_stand_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_observer_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_observer_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_observer_real_t r2 = r1 - u;
+            const hyq_stand_observer_real_t b = r1 - r2;
+            const hyq_stand_observer_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_observer_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_observer_real_t y0 = r2 + d;
+            const hyq_stand_observer_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_observer_real_t z = y0 * y0;
+            const hyq_stand_observer_real_t w = z * z;
+            const hyq_stand_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_observer_real_t v = z * y0;
+            const hyq_stand_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_observer_real_t hz = 0.5 * z;
+            const hyq_stand_observer_real_t one = 1.0 - hz;
+            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stand_observer_real_t qd[], hyq_stand_observer_real_t Mdot[])
 {
   hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -12,15 +84,23 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   hyq_stand_observer_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
   hyq_stand_observer_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
   hyq_stand_observer_real_t w48, w49, w50, w51, w52, w53, w54, w55;
-  w0 = q[1];
-  w1 = sin(w0);
+  hyq_stand_observer_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = q[1];
+  trig_x[1] = q[2];
+  trig_x[2] = q[5];
+  trig_x[3] = q[4];
+  trig_x[4] = q[7];
+  trig_x[5] = q[8];
+  trig_x[6] = q[11];
+  trig_x[7] = q[10];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 8);
+  w1 = trig_s[0];
   w2 = 0.005497746875;
   w3 = 0.0004710102195999804;
-  w4 = q[2];
-  w5 = cos(w4);
+  w5 = trig_c[1];
   w6 = (w3 * w5);
   w7 = 5.6580903999995104e-05;
-  w4 = sin(w4);
+  w4 = trig_s[1];
   w8 = (w7 * w4);
   w6 = (w6 - w8);
   w9 = (w6 * w5);
@@ -31,7 +111,7 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w13 = (w12 * w4);
   w9 = (w9 - w13);
   w9 = (w2 + w9);
-  w0 = cos(w0);
+  w0 = trig_c[0];
   w13 = qd[1];
   w14 = (w0 * w13);
   w15 = (w9 * w14);
@@ -275,12 +355,11 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   Mdot[36] = w5;
   Mdot[37] = w5;
   Mdot[38] = w5;
-  w16 = q[5];
-  w33 = sin(w16);
+  w33 = trig_s[2];
   w37 = qd[5];
   w35 = (w33 * w37);
   w0 = (w18 * w35);
-  w16 = cos(w16);
+  w16 = trig_c[2];
   w37 = (w16 * w37);
   w4 = (w24 * w37);
   w4 = (w0 + w4);
@@ -290,12 +369,11 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w8 = (w8 - w1);
   w34 = (w8 + w34);
   w32 = (w32 + w34);
-  w34 = q[4];
-  w1 = cos(w34);
+  w1 = trig_c[3];
   w17 = qd[4];
   w21 = (w1 * w17);
   w36 = (w32 * w21);
-  w34 = sin(w34);
+  w34 = trig_s[3];
   w12 = (w29 * w35);
   w10 = (w31 * w37);
   w12 = (w12 + w10);
@@ -514,13 +592,11 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   Mdot[75] = w5;
   Mdot[76] = w5;
   Mdot[77] = w5;
-  w37 = q[7];
-  w0 = sin(w37);
-  w49 = q[8];
-  w44 = cos(w49);
+  w0 = trig_s[4];
+  w44 = trig_c[5];
   w16 = (w3 * w44);
   w1 = -5.45809040000049e-05;
-  w49 = sin(w49);
+  w49 = trig_s[5];
   w33 = (w1 * w49);
   w16 = (w16 - w33);
   w36 = (w16 * w44);
@@ -530,7 +606,7 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w35 = (w34 * w49);
   w36 = (w36 - w35);
   w36 = (w2 + w36);
-  w37 = cos(w37);
+  w37 = trig_c[4];
   w35 = qd[7];
   w54 = (w37 * w35);
   w4 = (w36 * w54);
@@ -757,12 +833,11 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   Mdot[114] = w5;
   Mdot[115] = w5;
   Mdot[116] = w5;
-  w50 = q[11];
-  w13 = sin(w50);
+  w13 = trig_s[6];
   w7 = qd[11];
   w27 = (w13 * w7);
   w44 = (w18 * w27);
-  w50 = cos(w50);
+  w50 = trig_c[6];
   w7 = (w50 * w7);
   w37 = (w40 * w7);
   w37 = (w44 + w37);
@@ -772,12 +847,11 @@ void hyq_stand_observer_Mdot(const hyq_stand_observer_real_t q[], const hyq_stan
   w49 = (w49 - w4);
   w14 = (w49 + w14);
   w51 = (w51 + w14);
-  w14 = q[10];
-  w4 = cos(w14);
+  w4 = trig_c[7];
   w33 = qd[10];
   w0 = (w4 * w33);
   w8 = (w51 * w0);
-  w14 = sin(w14);
+  w14 = trig_s[7];
   w46 = (w10 * w27);
   w28 = (w31 * w7);
   w46 = (w46 + w28);

@@ -88,6 +88,78 @@ void hyq_stand_observer_plant_params_default(double p[])
 
 /* ---- Expressions (straight-line code printed from CasADi) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_observer_sincos4(const double *restrict x, double *restrict s, double *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const double a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const double n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const double q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const double r1 = a - n * 1.5707963267941523;
+            const double u = n * 7.443547480484391e-13;
+            const double r2 = r1 - u;
+            const double b = r1 - r2;
+            const double e2 = (r1 - (r2 + b)) + (b - u);
+            const double d = e2 - n * 2.232414100745812e-25;
+            const double y0 = r2 + d;
+            const double y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const double z = y0 * y0;
+            const double w = z * z;
+            const double rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const double v = z * y0;
+            const double sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const double rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const double hz = 0.5 * z;
+            const double one = 1.0 - hz;
+            const double ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const double so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const double co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const double sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_observer_plant_rhs(const double x[], const double u[], const double p[], double xdot[])
 {
   double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -101,6 +173,20 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
   double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
   double w120, w121, w122, w123;
+  double trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = x[0];
+  trig_x[1] = x[1];
+  trig_x[2] = x[2];
+  trig_x[3] = x[3];
+  trig_x[4] = x[4];
+  trig_x[5] = x[5];
+  trig_x[6] = x[6];
+  trig_x[7] = x[7];
+  trig_x[8] = x[8];
+  trig_x[9] = x[9];
+  trig_x[10] = x[10];
+  trig_x[11] = x[11];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 12);
   w0 = x[12];
   xdot[0] = w0;
   w1 = x[13];
@@ -131,14 +217,13 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w15 = p[0];
   w16 = p[12];
   w17 = (w15 * w16);
-  w18 = x[0];
-  w19 = cos(w18);
+  w19 = trig_c[0];
   w20 = p[157];
   w21 = (w19 * w20);
   w22 = 2.0682310711021444e-13;
   w23 = (w22 * w19);
   w24 = -4.8965888601467475e-12;
-  w18 = sin(w18);
+  w18 = trig_s[0];
   w25 = (w24 * w18);
   w23 = (w23 - w25);
   w25 = p[156];
@@ -160,8 +245,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w28 = (w28 + w19);
   w27 = (w27 * w28);
   w17 = (w17 - w27);
-  w27 = x[1];
-  w19 = sin(w27);
+  w19 = trig_s[1];
   w29 = p[54];
   w18 = p[1];
   w30 = p[17];
@@ -171,7 +255,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w34 = (w31 + w33);
   w34 = (w18 * w34);
   w29 = (w29 + w34);
-  w27 = cos(w27);
+  w27 = trig_c[1];
   w34 = (w27 * w0);
   w35 = (w34 * w1);
   w36 = (w29 * w35);
@@ -247,8 +331,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w59 = (w55 * w57);
   w54 = (w54 - w59);
   w36 = (w36 + w54);
-  w54 = x[2];
-  w59 = cos(w54);
+  w59 = trig_c[2];
   w60 = p[60];
   w61 = p[2];
   w62 = p[20];
@@ -259,7 +342,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w66 = (w61 * w66);
   w60 = (w60 + w66);
   w66 = (w59 * w35);
-  w54 = sin(w54);
+  w54 = trig_s[2];
   w67 = (w54 * w41);
   w66 = (w66 - w67);
   w67 = (w59 * w34);
@@ -734,11 +817,10 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w42 = p[3];
   w19 = p[21];
   w52 = (w42 * w19);
-  w79 = x[3];
-  w14 = sin(w79);
+  w14 = trig_s[3];
   w17 = (w33 * w14);
   w17 = (w17 * w25);
-  w79 = cos(w79);
+  w79 = trig_c[3];
   w47 = (w79 * w20);
   w17 = (w17 - w47);
   w47 = (w14 * w23);
@@ -761,8 +843,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w27 = (w14 * w70);
   w27 = (w79 * w27);
   w27 = (w46 - w27);
-  w74 = x[4];
-  w37 = sin(w74);
+  w37 = trig_s[4];
   w60 = (w37 * w3);
   w69 = (w60 * w4);
   w15 = (w27 * w69);
@@ -771,7 +852,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w40 = (w53 * w70);
   w40 = (w79 * w40);
   w40 = (w43 - w40);
-  w74 = cos(w74);
+  w74 = trig_c[4];
   w34 = (w74 * w3);
   w55 = (w34 * w4);
   w73 = (w40 * w55);
@@ -845,10 +926,9 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w78 = (w82 * w21);
   w78 = (w68 * w78);
   w78 = (w57 - w78);
-  w51 = x[5];
-  w87 = sin(w51);
+  w87 = trig_s[5];
   w80 = (w87 * w69);
-  w51 = cos(w51);
+  w51 = trig_c[5];
   w44 = (w51 * w55);
   w80 = (w80 - w44);
   w44 = (w87 * w60);
@@ -1309,11 +1389,10 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w19 = p[6];
   w79 = p[30];
   w40 = (w19 * w79);
-  w78 = x[6];
-  w29 = cos(w78);
+  w29 = trig_c[6];
   w52 = (w29 * w20);
   w113 = (w22 * w29);
-  w78 = sin(w78);
+  w78 = trig_s[6];
   w18 = (w24 * w78);
   w113 = (w113 - w18);
   w113 = (w113 * w25);
@@ -1333,8 +1412,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w62 = (w62 + w29);
   w18 = (w18 * w62);
   w40 = (w40 - w18);
-  w18 = x[7];
-  w29 = sin(w18);
+  w29 = trig_s[7];
   w24 = p[90];
   w22 = p[7];
   w78 = p[35];
@@ -1344,7 +1422,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w82 = (w51 + w90);
   w82 = (w22 * w82);
   w24 = (w24 + w82);
-  w18 = cos(w18);
+  w18 = trig_c[7];
   w82 = (w18 * w6);
   w42 = (w82 * w7);
   w37 = (w24 * w42);
@@ -1412,8 +1490,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w46 = (w51 * w36);
   w99 = (w99 - w46);
   w37 = (w37 + w99);
-  w99 = x[8];
-  w46 = cos(w99);
+  w46 = trig_c[8];
   w17 = p[96];
   w104 = p[8];
   w60 = p[38];
@@ -1424,7 +1501,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w55 = (w104 * w55);
   w17 = (w17 + w55);
   w55 = (w46 * w42);
-  w99 = sin(w99);
+  w99 = trig_s[8];
   w69 = (w99 * w76);
   w55 = (w55 - w69);
   w69 = (w46 * w82);
@@ -1890,11 +1967,10 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w27 = p[9];
   w29 = p[39];
   w103 = (w27 * w29);
-  w80 = x[9];
-  w43 = sin(w80);
+  w43 = trig_s[9];
   w40 = (w33 * w43);
   w40 = (w40 * w25);
-  w80 = cos(w80);
+  w80 = trig_c[9];
   w98 = (w80 * w20);
   w40 = (w40 - w98);
   w98 = (w43 * w23);
@@ -1917,8 +1993,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w25 = (w43 * w20);
   w25 = (w80 * w25);
   w25 = (w104 - w25);
-  w93 = x[10];
-  w112 = sin(w93);
+  w112 = trig_s[10];
   w18 = (w112 * w9);
   w95 = (w18 * w10);
   w74 = (w25 * w95);
@@ -1927,7 +2002,7 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w47 = (w75 * w20);
   w47 = (w80 * w47);
   w47 = (w67 - w47);
-  w93 = cos(w93);
+  w93 = trig_c[10];
   w111 = (w93 * w9);
   w41 = (w111 * w10);
   w17 = (w47 * w41);
@@ -2000,10 +2075,9 @@ void hyq_stand_observer_plant_rhs(const double x[], const double u[], const doub
   w69 = (w76 * w36);
   w69 = (w31 * w69);
   w69 = (w108 - w69);
-  w90 = x[11];
-  w37 = sin(w90);
+  w37 = trig_s[11];
   w101 = (w37 * w95);
-  w90 = cos(w90);
+  w90 = trig_c[11];
   w91 = (w90 * w41);
   w101 = (w101 - w91);
   w91 = (w37 * w18);
@@ -3012,6 +3086,20 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
   double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
   double w48, w49, w50, w51, w52;
+  double trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = q0[0];
+  trig_x[1] = q0[1];
+  trig_x[2] = q0[2];
+  trig_x[3] = q0[3];
+  trig_x[4] = q0[4];
+  trig_x[5] = q0[5];
+  trig_x[6] = q0[6];
+  trig_x[7] = q0[7];
+  trig_x[8] = q0[8];
+  trig_x[9] = q0[9];
+  trig_x[10] = q0[10];
+  trig_x[11] = q0[11];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 12);
   w0 = q0[0];
   x0[0] = w0;
   w1 = q0[1];
@@ -3049,7 +3137,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   x0[21] = w12;
   x0[22] = w12;
   x0[23] = w12;
-  w12 = cos(w0);
+  w12 = trig_c[0];
   w13 = p[2];
   w14 = p[20];
   w14 = (w13 * w14);
@@ -3061,14 +3149,14 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w19 = (w18 * w15);
   w16 = (w16 + w19);
   w19 = 4.8965888601467475e-12;
-  w20 = cos(w1);
+  w20 = trig_c[1];
   w21 = (w19 * w20);
-  w22 = cos(w2);
+  w22 = trig_c[2];
   w23 = p[19];
   w23 = (w13 * w23);
   w24 = (w23 * w15);
   w25 = (w22 * w24);
-  w2 = sin(w2);
+  w2 = trig_s[2];
   w26 = p[18];
   w26 = (w13 * w26);
   w27 = (w26 * w15);
@@ -3080,7 +3168,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w25 = (w25 + w29);
   w29 = (w21 * w25);
   w16 = (w16 - w29);
-  w1 = sin(w1);
+  w1 = trig_s[1];
   w29 = (w19 * w1);
   w30 = (w2 * w24);
   w31 = (w22 * w27);
@@ -3170,7 +3258,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w13 = (w33 * w46);
   w16 = (w16 + w13);
   w16 = (w12 * w16);
-  w0 = sin(w0);
+  w0 = trig_s[0];
   w17 = (w17 * w15);
   w32 = (w32 + w17);
   w32 = (w40 * w32);
@@ -3331,16 +3419,16 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w12 = (w12 * w22);
   w36 = (w36 / w12);
   x0[26] = w36;
-  w36 = cos(w3);
-  w12 = sin(w4);
+  w36 = trig_c[3];
+  w12 = trig_s[4];
   w22 = (w19 * w12);
-  w2 = sin(w5);
+  w2 = trig_s[5];
   w41 = p[5];
   w23 = p[28];
   w23 = (w41 * w23);
   w39 = (w23 * w15);
   w37 = (w2 * w39);
-  w5 = cos(w5);
+  w5 = trig_c[5];
   w0 = p[27];
   w0 = (w41 * w0);
   w35 = (w0 * w15);
@@ -3362,7 +3450,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w21 = (w27 * w21);
   w29 = (w21 * w15);
   w1 = (w1 + w29);
-  w4 = cos(w4);
+  w4 = trig_c[4];
   w29 = (w19 * w4);
   w14 = (w5 * w39);
   w18 = (w2 * w35);
@@ -3433,7 +3521,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w50 = (w19 * w50);
   w20 = (w20 + w50);
   w20 = (w36 * w20);
-  w3 = sin(w3);
+  w3 = trig_s[3];
   w50 = (w27 * w15);
   w16 = (w16 + w50);
   w16 = (w40 * w16);
@@ -3582,7 +3670,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w16 = (w16 * w30);
   w49 = (w49 / w16);
   x0[29] = w49;
-  w49 = cos(w6);
+  w49 = trig_c[6];
   w16 = p[8];
   w30 = p[38];
   w30 = (w16 * w30);
@@ -3592,14 +3680,14 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w5 = (w2 * w5);
   w3 = (w5 * w15);
   w26 = (w26 + w3);
-  w3 = cos(w7);
+  w3 = trig_c[7];
   w0 = (w19 * w3);
-  w28 = cos(w8);
+  w28 = trig_c[8];
   w45 = p[37];
   w45 = (w16 * w45);
   w13 = (w45 * w15);
   w36 = (w28 * w13);
-  w8 = sin(w8);
+  w8 = trig_s[8];
   w1 = p[36];
   w1 = (w16 * w1);
   w20 = (w1 * w15);
@@ -3611,7 +3699,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w36 = (w36 + w39);
   w39 = (w0 * w36);
   w26 = (w26 - w39);
-  w7 = sin(w7);
+  w7 = trig_s[7];
   w39 = (w19 * w7);
   w23 = (w8 * w13);
   w4 = (w28 * w20);
@@ -3695,7 +3783,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w16 = (w33 * w48);
   w26 = (w26 + w16);
   w26 = (w49 * w26);
-  w6 = sin(w6);
+  w6 = trig_s[6];
   w2 = (w2 * w15);
   w4 = (w4 + w2);
   w4 = (w40 * w4);
@@ -3852,16 +3940,16 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w32 = (w32 * w28);
   w35 = (w35 / w32);
   x0[32] = w35;
-  w35 = cos(w9);
-  w32 = sin(w10);
+  w35 = trig_c[9];
+  w32 = trig_s[10];
   w28 = (w19 * w32);
-  w8 = sin(w11);
+  w8 = trig_s[11];
   w33 = p[11];
   w45 = p[46];
   w45 = (w33 * w45);
   w36 = (w45 * w15);
   w22 = (w8 * w36);
-  w11 = cos(w11);
+  w11 = trig_c[11];
   w6 = p[45];
   w6 = (w33 * w6);
   w29 = (w6 * w15);
@@ -3883,7 +3971,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w0 = (w20 * w0);
   w39 = (w0 * w15);
   w7 = (w7 + w39);
-  w10 = cos(w10);
+  w10 = trig_c[10];
   w39 = (w19 * w10);
   w49 = (w11 * w36);
   w18 = (w8 * w29);
@@ -3954,7 +4042,7 @@ void hyq_stand_observer_plant_rest(const double q0[], const double p[], double x
   w30 = (w19 * w30);
   w3 = (w3 + w30);
   w3 = (w35 * w3);
-  w9 = sin(w9);
+  w9 = trig_s[9];
   w30 = (w20 * w15);
   w26 = (w26 + w30);
   w40 = (w40 * w26);

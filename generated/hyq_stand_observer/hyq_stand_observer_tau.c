@@ -5,6 +5,78 @@
 
 typedef double hyq_stand_observer_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *restrict x, hyq_stand_observer_real_t *restrict s, hyq_stand_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const hyq_stand_observer_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_observer_real_t u = n * 7.443547480484391e-13;
+            const hyq_stand_observer_real_t r2 = r1 - u;
+            const hyq_stand_observer_real_t b = r1 - r2;
+            const hyq_stand_observer_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const hyq_stand_observer_real_t d = e2 - n * 2.232414100745812e-25;
+            const hyq_stand_observer_real_t y0 = r2 + d;
+            const hyq_stand_observer_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_observer_real_t z = y0 * y0;
+            const hyq_stand_observer_real_t w = z * z;
+            const hyq_stand_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_observer_real_t v = z * y0;
+            const hyq_stand_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_observer_real_t hz = 0.5 * z;
+            const hyq_stand_observer_real_t one = 1.0 - hz;
+            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand_observer_real_t qd[], const hyq_stand_observer_real_t qdd[], hyq_stand_observer_real_t tau[])
 {
   hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -13,19 +85,31 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   hyq_stand_observer_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
   hyq_stand_observer_real_t w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
   hyq_stand_observer_real_t w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70;
+  hyq_stand_observer_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = q[0];
+  trig_x[1] = q[1];
+  trig_x[2] = q[2];
+  trig_x[3] = q[3];
+  trig_x[4] = q[4];
+  trig_x[5] = q[5];
+  trig_x[6] = q[6];
+  trig_x[7] = q[7];
+  trig_x[8] = q[8];
+  trig_x[9] = q[9];
+  trig_x[10] = q[10];
+  trig_x[11] = q[11];
+  hyq_stand_observer_sincos4(trig_x, trig_s, trig_c, 12);
   w0 = 0.011034738517;
   w1 = qdd[0];
   w2 = (w0 * w1);
   w3 = 1.2253268790000003;
-  w4 = q[0];
-  w5 = sin(w4);
+  w5 = trig_s[0];
   w6 = (w3 * w5);
   w2 = (w2 + w6);
-  w6 = q[1];
-  w7 = sin(w6);
+  w7 = trig_s[1];
   w8 = 0.005497746875;
   w9 = (w7 * w1);
-  w6 = cos(w6);
+  w6 = trig_c[1];
   w10 = qd[0];
   w11 = (w6 * w10);
   w12 = qd[1];
@@ -75,11 +159,10 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w1 = (w27 - w5);
   w30 = (w24 * w1);
   w13 = (w13 + w30);
-  w30 = q[2];
-  w31 = cos(w30);
+  w31 = trig_c[2];
   w32 = 0.0004710102195999804;
   w33 = (w31 * w9);
-  w30 = sin(w30);
+  w30 = trig_s[2];
   w34 = (w30 * w15);
   w33 = (w33 + w34);
   w34 = (w31 * w11);
@@ -132,7 +215,7 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w50 = (w50 + w52);
   w52 = (w46 * w50);
   w53 = -8.81e-05;
-  w4 = cos(w4);
+  w4 = trig_c[0];
   w4 = (w28 * w4);
   w54 = (w29 * w10);
   w54 = (w10 * w54);
@@ -342,17 +425,15 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   tau[2] = w25;
   w25 = qdd[3];
   w35 = (w0 * w25);
-  w6 = q[3];
-  w12 = sin(w6);
+  w12 = trig_s[3];
   w2 = (w3 * w12);
   w35 = (w35 + w2);
-  w2 = q[4];
-  w10 = sin(w2);
+  w10 = trig_s[4];
   w1 = qd[3];
   w50 = (w10 * w1);
   w16 = qd[4];
   w11 = (w50 * w16);
-  w2 = cos(w2);
+  w2 = trig_c[4];
   w19 = (w2 * w25);
   w11 = (w11 - w19);
   w19 = (w21 * w11);
@@ -383,7 +464,7 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w45 = (w50 * w23);
   w34 = (w34 - w45);
   w19 = (w19 + w34);
-  w6 = cos(w6);
+  w6 = trig_c[3];
   w6 = (w28 * w6);
   w34 = (w29 * w1);
   w34 = (w1 * w34);
@@ -407,10 +488,9 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w6 = (w24 * w31);
   w25 = (w25 - w6);
   w19 = (w19 + w25);
-  w25 = q[5];
-  w6 = sin(w25);
+  w6 = trig_s[5];
   w30 = (w6 * w11);
-  w25 = cos(w25);
+  w25 = trig_c[5];
   w59 = (w25 * w38);
   w30 = (w30 - w59);
   w59 = (w6 * w50);
@@ -641,14 +721,12 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   tau[5] = w39;
   w39 = qdd[6];
   w58 = (w0 * w39);
-  w19 = q[6];
-  w16 = sin(w19);
+  w16 = trig_s[6];
   w35 = (w3 * w16);
   w58 = (w58 + w35);
-  w35 = q[7];
-  w1 = sin(w35);
+  w1 = trig_s[7];
   w5 = (w1 * w39);
-  w35 = cos(w35);
+  w35 = trig_c[7];
   w12 = qd[6];
   w40 = (w35 * w12);
   w50 = qd[7];
@@ -691,10 +769,9 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w39 = (w27 - w16);
   w55 = (w64 * w39);
   w9 = (w9 + w55);
-  w55 = q[8];
-  w31 = cos(w55);
+  w31 = trig_c[8];
   w25 = (w31 * w5);
-  w55 = sin(w55);
+  w55 = trig_s[8];
   w6 = (w55 * w2);
   w25 = (w25 + w6);
   w6 = (w31 * w40);
@@ -743,7 +820,7 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w17 = (w17 + w54);
   w54 = (w42 * w17);
   w69 = 8.81e-05;
-  w19 = cos(w19);
+  w19 = trig_c[6];
   w19 = (w28 * w19);
   w14 = (w29 * w12);
   w14 = (w12 * w14);
@@ -947,17 +1024,15 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   tau[8] = w68;
   w68 = qdd[9];
   w0 = (w0 * w68);
-  w66 = q[9];
-  w35 = sin(w66);
+  w35 = trig_s[9];
   w3 = (w3 * w35);
   w0 = (w0 + w3);
-  w3 = q[10];
-  w50 = sin(w3);
+  w50 = trig_s[10];
   w58 = qd[9];
   w12 = (w50 * w58);
   w23 = qd[10];
   w39 = (w12 * w23);
-  w3 = cos(w3);
+  w3 = trig_c[10];
   w17 = (w3 * w68);
   w39 = (w39 - w17);
   w17 = (w21 * w39);
@@ -988,7 +1063,7 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w14 = (w12 * w62);
   w2 = (w2 - w14);
   w17 = (w17 + w2);
-  w66 = cos(w66);
+  w66 = trig_c[9];
   w66 = (w28 * w66);
   w2 = (w29 * w58);
   w2 = (w58 * w2);
@@ -1012,10 +1087,9 @@ void hyq_stand_observer_tau(const hyq_stand_observer_real_t q[], const hyq_stand
   w56 = (w64 * w6);
   w68 = (w68 - w56);
   w17 = (w17 + w68);
-  w68 = q[11];
-  w56 = sin(w68);
+  w56 = trig_s[11];
   w66 = (w56 * w39);
-  w68 = cos(w68);
+  w68 = trig_c[11];
   w34 = (w68 * w24);
   w66 = (w66 - w34);
   w34 = (w56 * w12);

@@ -11,6 +11,78 @@ typedef char ur5_pneumatic_params_are_packed[(sizeof(ur5_pneumatic_params_t) == 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: ur5_pneumatic_M.c, ur5_pneumatic_C.c, ur5_pneumatic_G.c, ur5_pneumatic_Fv.c, ur5_pneumatic_Mdot.c, ur5_pneumatic_Cdot.c, ur5_pneumatic_Gdot.c, ur5_pneumatic_Fvdot.c, ur5_pneumatic_nle.c, ur5_pneumatic_tau.c) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void ur5_pneumatic_sincos4(const ur5_pneumatic_real_t *restrict x, ur5_pneumatic_real_t *restrict s, ur5_pneumatic_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const ur5_pneumatic_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const ur5_pneumatic_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const ur5_pneumatic_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const ur5_pneumatic_real_t r1 = a - n * 1.5707963267941523;
+            const ur5_pneumatic_real_t u = n * 7.443547480484391e-13;
+            const ur5_pneumatic_real_t r2 = r1 - u;
+            const ur5_pneumatic_real_t b = r1 - r2;
+            const ur5_pneumatic_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const ur5_pneumatic_real_t d = e2 - n * 2.232414100745812e-25;
+            const ur5_pneumatic_real_t y0 = r2 + d;
+            const ur5_pneumatic_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const ur5_pneumatic_real_t z = y0 * y0;
+            const ur5_pneumatic_real_t w = z * z;
+            const ur5_pneumatic_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const ur5_pneumatic_real_t v = z * y0;
+            const ur5_pneumatic_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const ur5_pneumatic_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const ur5_pneumatic_real_t hz = 0.5 * z;
+            const ur5_pneumatic_real_t one = 1.0 - hz;
+            const ur5_pneumatic_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const ur5_pneumatic_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const ur5_pneumatic_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const ur5_pneumatic_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumatic_real_t ref[], const ur5_pneumatic_real_t lambda1[], const ur5_pneumatic_real_t lambda2[], const ur5_pneumatic_real_t F[], const ur5_pneumatic_real_t K[], const ur5_pneumatic_real_t phi[], const ur5_pneumatic_real_t u_min[], const ur5_pneumatic_real_t u_max[], const ur5_pneumatic_real_t J[], const ur5_pneumatic_real_t B[], const ur5_pneumatic_real_t E[], const ur5_pneumatic_real_t viscous[], const ur5_pneumatic_real_t coulomb[], const ur5_pneumatic_real_t armature[], const ur5_pneumatic_real_t mass[], const ur5_pneumatic_real_t com[], const ur5_pneumatic_real_t inertia[], const ur5_pneumatic_real_t gravity[], ur5_pneumatic_real_t u_raw[], ur5_pneumatic_real_t s[])
 {
@@ -37,6 +109,16 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   ur5_pneumatic_real_t w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
   ur5_pneumatic_real_t w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
   ur5_pneumatic_real_t w264;
+  ur5_pneumatic_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = y[0];
+  trig_x[1] = y[1];
+  trig_x[2] = y[2];
+  trig_x[3] = y[3];
+  trig_x[4] = y[4];
+  trig_x[5] = y[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_sincos4(trig_x, trig_s, trig_c, 8);
   (void)u_min;
   (void)u_max;
   w0 = inertia[5];
@@ -65,11 +147,11 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w4 = (w1 * w4);
   w13 = gravity[0];
   w14 = y[0];
-  w15 = cos(w14);
+  w15 = trig_c[0];
   w16 = (w15 * w10);
   w17 = (w13 * w16);
   w18 = gravity[1];
-  w19 = sin(w14);
+  w19 = trig_s[0];
   w20 = (w19 * w10);
   w21 = (w18 * w20);
   w17 = (w17 + w21);
@@ -83,9 +165,9 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w12 = (w12 + w21);
   w21 = 4.8965888601467475e-12;
   w20 = y[1];
-  w2 = cos(w20);
+  w2 = trig_c[1];
   w22 = (w21 * w2);
-  w23 = sin(w20);
+  w23 = trig_s[1];
   w22 = (w22 - w23);
   w24 = inertia[10];
   w25 = mass[1];
@@ -248,7 +330,7 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w14 = (w14 - w61);
   w37 = (w37 + w14);
   w14 = y[2];
-  w61 = cos(w14);
+  w61 = trig_c[2];
   w64 = inertia[16];
   w65 = mass[2];
   w66 = com[7];
@@ -280,7 +362,7 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w83 = (w45 * w6);
   w84 = (w47 * w35);
   w83 = (w83 + w84);
-  w84 = sin(w14);
+  w84 = trig_s[2];
   w85 = (w84 * w75);
   w86 = (w83 * w85);
   w82 = (w82 - w86);
@@ -482,9 +564,9 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w105 = (w105 - w114);
   w78 = (w78 + w105);
   w105 = y[3];
-  w114 = cos(w105);
+  w114 = trig_c[3];
   w108 = (w21 * w114);
-  w111 = sin(w105);
+  w111 = trig_s[3];
   w108 = (w108 - w111);
   w106 = inertia[22];
   w16 = mass[3];
@@ -713,11 +795,11 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w60 = (w151 - w60);
   w113 = (w158 + w120);
   w107 = y[4];
-  w163 = cos(w107);
+  w163 = trig_c[4];
   w164 = y[10];
   w165 = (w163 * w164);
   w166 = (w113 * w165);
-  w167 = sin(w107);
+  w167 = trig_s[4];
   w168 = (w167 * w126);
   w166 = (w166 + w168);
   w168 = (w163 * w131);
@@ -925,7 +1007,7 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w202 = (w202 - w199);
   w171 = (w171 + w202);
   w202 = y[5];
-  w199 = cos(w202);
+  w199 = trig_c[5];
   w197 = inertia[32];
   w201 = mass[5];
   w204 = com[15];
@@ -939,7 +1021,7 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
   w208 = (w208 - w209);
   w209 = (w172 * w164);
   w208 = (w208 + w209);
-  w209 = sin(w202);
+  w209 = trig_s[5];
   w210 = y[11];
   w211 = (w209 * w210);
   w212 = (w208 * w211);

@@ -11,6 +11,78 @@ typedef char ur5_pneumatic_observer_params_are_packed[(sizeof(ur5_pneumatic_obse
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: ur5_pneumatic_observer_M.c, ur5_pneumatic_observer_C.c, ur5_pneumatic_observer_G.c, ur5_pneumatic_observer_Fv.c, ur5_pneumatic_observer_Mdot.c, ur5_pneumatic_observer_Cdot.c, ur5_pneumatic_observer_Gdot.c, ur5_pneumatic_observer_Fvdot.c, ur5_pneumatic_observer_nle.c, ur5_pneumatic_observer_tau.c) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void ur5_pneumatic_observer_sincos4(const ur5_pneumatic_observer_real_t *restrict x, ur5_pneumatic_observer_real_t *restrict s, ur5_pneumatic_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const ur5_pneumatic_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const ur5_pneumatic_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const ur5_pneumatic_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const ur5_pneumatic_observer_real_t r1 = a - n * 1.5707963267941523;
+            const ur5_pneumatic_observer_real_t u = n * 7.443547480484391e-13;
+            const ur5_pneumatic_observer_real_t r2 = r1 - u;
+            const ur5_pneumatic_observer_real_t b = r1 - r2;
+            const ur5_pneumatic_observer_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const ur5_pneumatic_observer_real_t d = e2 - n * 2.232414100745812e-25;
+            const ur5_pneumatic_observer_real_t y0 = r2 + d;
+            const ur5_pneumatic_observer_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const ur5_pneumatic_observer_real_t z = y0 * y0;
+            const ur5_pneumatic_observer_real_t w = z * z;
+            const ur5_pneumatic_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const ur5_pneumatic_observer_real_t v = z * y0;
+            const ur5_pneumatic_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const ur5_pneumatic_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const ur5_pneumatic_observer_real_t hz = 0.5 * z;
+            const ur5_pneumatic_observer_real_t one = 1.0 - hz;
+            const ur5_pneumatic_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const ur5_pneumatic_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const ur5_pneumatic_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const ur5_pneumatic_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], const ur5_pneumatic_observer_real_t ref[], const ur5_pneumatic_observer_real_t lambda1[], const ur5_pneumatic_observer_real_t lambda2[], const ur5_pneumatic_observer_real_t F[], const ur5_pneumatic_observer_real_t K[], const ur5_pneumatic_observer_real_t phi[], const ur5_pneumatic_observer_real_t u_min[], const ur5_pneumatic_observer_real_t u_max[], const ur5_pneumatic_observer_real_t Gamma1[], const ur5_pneumatic_observer_real_t Gamma2[], const ur5_pneumatic_observer_real_t Gamma3[], const ur5_pneumatic_observer_real_t obs_lambda1[], const ur5_pneumatic_observer_real_t obs_lambda2[], const ur5_pneumatic_observer_real_t obs_lambda3[], const ur5_pneumatic_observer_real_t obs_phi[], const ur5_pneumatic_observer_real_t beta02[], const ur5_pneumatic_observer_real_t J[], const ur5_pneumatic_observer_real_t B[], const ur5_pneumatic_observer_real_t E[], const ur5_pneumatic_observer_real_t viscous[], const ur5_pneumatic_observer_real_t coulomb[], const ur5_pneumatic_observer_real_t armature[], const ur5_pneumatic_observer_real_t mass[], const ur5_pneumatic_observer_real_t com[], const ur5_pneumatic_observer_real_t inertia[], const ur5_pneumatic_observer_real_t gravity[], ur5_pneumatic_observer_real_t u_raw[], ur5_pneumatic_observer_real_t s[])
 {
@@ -37,6 +109,16 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   ur5_pneumatic_observer_real_t w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
   ur5_pneumatic_observer_real_t w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
   ur5_pneumatic_observer_real_t w264;
+  ur5_pneumatic_observer_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = y[0];
+  trig_x[1] = y[1];
+  trig_x[2] = y[2];
+  trig_x[3] = y[3];
+  trig_x[4] = y[4];
+  trig_x[5] = y[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_observer_sincos4(trig_x, trig_s, trig_c, 8);
   (void)u_min;
   (void)u_max;
   (void)Gamma1;
@@ -73,11 +155,11 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w4 = (w1 * w4);
   w13 = gravity[0];
   w14 = y[0];
-  w15 = cos(w14);
+  w15 = trig_c[0];
   w16 = (w15 * w10);
   w17 = (w13 * w16);
   w18 = gravity[1];
-  w19 = sin(w14);
+  w19 = trig_s[0];
   w20 = (w19 * w10);
   w21 = (w18 * w20);
   w17 = (w17 + w21);
@@ -91,9 +173,9 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w12 = (w12 + w21);
   w21 = 4.8965888601467475e-12;
   w20 = y[1];
-  w2 = cos(w20);
+  w2 = trig_c[1];
   w22 = (w21 * w2);
-  w23 = sin(w20);
+  w23 = trig_s[1];
   w22 = (w22 - w23);
   w24 = inertia[10];
   w25 = mass[1];
@@ -256,7 +338,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w14 = (w14 - w61);
   w37 = (w37 + w14);
   w14 = y[2];
-  w61 = cos(w14);
+  w61 = trig_c[2];
   w64 = inertia[16];
   w65 = mass[2];
   w66 = com[7];
@@ -288,7 +370,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w83 = (w45 * w6);
   w84 = (w47 * w35);
   w83 = (w83 + w84);
-  w84 = sin(w14);
+  w84 = trig_s[2];
   w85 = (w84 * w75);
   w86 = (w83 * w85);
   w82 = (w82 - w86);
@@ -490,9 +572,9 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w105 = (w105 - w114);
   w78 = (w78 + w105);
   w105 = y[3];
-  w114 = cos(w105);
+  w114 = trig_c[3];
   w108 = (w21 * w114);
-  w111 = sin(w105);
+  w111 = trig_s[3];
   w108 = (w108 - w111);
   w106 = inertia[22];
   w16 = mass[3];
@@ -721,11 +803,11 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w60 = (w151 - w60);
   w113 = (w158 + w120);
   w107 = y[4];
-  w163 = cos(w107);
+  w163 = trig_c[4];
   w164 = y[10];
   w165 = (w163 * w164);
   w166 = (w113 * w165);
-  w167 = sin(w107);
+  w167 = trig_s[4];
   w168 = (w167 * w126);
   w166 = (w166 + w168);
   w168 = (w163 * w131);
@@ -933,7 +1015,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w202 = (w202 - w199);
   w171 = (w171 + w202);
   w202 = y[5];
-  w199 = cos(w202);
+  w199 = trig_c[5];
   w197 = inertia[32];
   w201 = mass[5];
   w204 = com[15];
@@ -947,7 +1029,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w208 = (w208 - w209);
   w209 = (w172 * w164);
   w208 = (w208 + w209);
-  w209 = sin(w202);
+  w209 = trig_s[5];
   w210 = y[11];
   w211 = (w209 * w210);
   w212 = (w208 * w211);
@@ -2735,6 +2817,16 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   ur5_pneumatic_observer_real_t w228, w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239;
   ur5_pneumatic_observer_real_t w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
   ur5_pneumatic_observer_real_t w252;
+  ur5_pneumatic_observer_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = xhat[0];
+  trig_x[1] = xhat[1];
+  trig_x[2] = xhat[2];
+  trig_x[3] = xhat[3];
+  trig_x[4] = xhat[4];
+  trig_x[5] = xhat[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_observer_sincos4(trig_x, trig_s, trig_c, 8);
   (void)lambda1;
   (void)lambda2;
   (void)F;
@@ -2757,13 +2849,12 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w2 = com[0];
   w3 = (w1 * w2);
   w4 = gravity[0];
-  w5 = xhat[0];
-  w6 = cos(w5);
+  w6 = trig_c[0];
   w7 = xhat[6];
   w8 = (w6 * w7);
   w9 = (w4 * w8);
   w10 = gravity[1];
-  w5 = sin(w5);
+  w5 = trig_s[0];
   w11 = (w5 * w7);
   w12 = (w10 * w11);
   w9 = (w9 + w12);
@@ -2776,10 +2867,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w11 = (w14 * w8);
   w12 = (w12 + w11);
   w11 = 4.8965888601467475e-12;
-  w15 = xhat[1];
-  w16 = cos(w15);
+  w16 = trig_c[1];
   w17 = (w11 * w16);
-  w15 = sin(w15);
+  w15 = trig_s[1];
   w17 = (w17 - w15);
   w18 = mass[1];
   w19 = com[3];
@@ -2901,8 +2991,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w57 = (w57 + w19);
   w40 = (w40 + w57);
   w24 = (w24 - w40);
-  w40 = xhat[2];
-  w57 = cos(w40);
+  w57 = trig_c[2];
   w19 = mass[2];
   w62 = com[6];
   w63 = (w19 * w62);
@@ -2954,7 +3043,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w80 = (w41 * w73);
   w79 = (w79 + w80);
   w69 = (w69 - w79);
-  w40 = sin(w40);
+  w40 = trig_s[2];
   w79 = xhat[8];
   w80 = (w40 * w79);
   w81 = (w69 * w80);
@@ -3104,10 +3193,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w100 = (w100 + w62);
   w84 = (w84 + w100);
   w68 = (w68 - w84);
-  w84 = xhat[3];
-  w100 = cos(w84);
+  w100 = trig_c[3];
   w62 = (w11 * w100);
-  w84 = sin(w84);
+  w84 = trig_s[3];
   w62 = (w62 - w84);
   w106 = mass[3];
   w107 = com[9];
@@ -3305,8 +3393,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w151 = (w107 * w150);
   w151 = (w144 * w151);
   w151 = (w129 - w151);
-  w152 = xhat[4];
-  w153 = cos(w152);
+  w153 = trig_c[4];
   w154 = xhat[10];
   w155 = (w153 * w154);
   w156 = (w145 * w155);
@@ -3316,7 +3403,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w158 = (w158 + w159);
   w159 = (w100 * w122);
   w158 = (w158 + w159);
-  w152 = sin(w152);
+  w152 = trig_s[4];
   w159 = (w152 * w154);
   w160 = (w158 * w159);
   w157 = (w157 - w160);
@@ -3493,8 +3580,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w186 = (w165 * w190);
   w189 = (w189 - w186);
   w161 = (w161 + w189);
-  w189 = xhat[5];
-  w186 = cos(w189);
+  w186 = trig_c[5];
   w184 = inertia[32];
   w188 = mass[5];
   w191 = com[15];
@@ -3507,7 +3593,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w169 = (w169 - w195);
   w195 = (w162 * w154);
   w169 = (w169 + w195);
-  w189 = sin(w189);
+  w189 = trig_s[5];
   w195 = xhat[11];
   w196 = (w189 * w195);
   w197 = (w169 * w196);

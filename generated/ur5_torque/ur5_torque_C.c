@@ -5,6 +5,78 @@
 
 typedef double ur5_torque_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void ur5_torque_sincos4(const ur5_torque_real_t *restrict x, ur5_torque_real_t *restrict s, ur5_torque_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const ur5_torque_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const ur5_torque_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const ur5_torque_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const ur5_torque_real_t r1 = a - n * 1.5707963267941523;
+            const ur5_torque_real_t u = n * 7.443547480484391e-13;
+            const ur5_torque_real_t r2 = r1 - u;
+            const ur5_torque_real_t b = r1 - r2;
+            const ur5_torque_real_t e2 = (r1 - (r2 + b)) + (b - u);
+            const ur5_torque_real_t d = e2 - n * 2.232414100745812e-25;
+            const ur5_torque_real_t y0 = r2 + d;
+            const ur5_torque_real_t y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const ur5_torque_real_t z = y0 * y0;
+            const ur5_torque_real_t w = z * z;
+            const ur5_torque_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const ur5_torque_real_t v = z * y0;
+            const ur5_torque_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const ur5_torque_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const ur5_torque_real_t hz = 0.5 * z;
+            const ur5_torque_real_t one = 1.0 - hz;
+            const ur5_torque_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const ur5_torque_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const ur5_torque_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const ur5_torque_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void ur5_torque_C(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], ur5_torque_real_t C[])
 {
   ur5_torque_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -17,24 +89,30 @@ void ur5_torque_C(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], ur5
   ur5_torque_real_t w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
   ur5_torque_real_t w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
   ur5_torque_real_t w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
+  ur5_torque_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = q[1];
+  trig_x[1] = q[2];
+  trig_x[2] = q[3];
+  trig_x[3] = q[5];
+  trig_x[4] = q[4];
+  trig_x[5] = 0.0;
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_torque_sincos4(trig_x, trig_s, trig_c, 8);
   w0 = 0.5;
   w1 = 4.8965888601467475e-12;
-  w2 = q[1];
-  w3 = cos(w2);
+  w3 = trig_c[0];
   w4 = (w1 * w3);
-  w2 = sin(w2);
+  w2 = trig_s[0];
   w4 = (w4 - w2);
-  w5 = q[2];
-  w6 = cos(w5);
-  w7 = q[3];
-  w8 = cos(w7);
+  w6 = trig_c[1];
+  w8 = trig_c[2];
   w9 = (w1 * w8);
-  w7 = sin(w7);
+  w7 = trig_s[2];
   w9 = (w9 - w7);
-  w10 = q[5];
-  w11 = sin(w10);
+  w11 = trig_s[3];
   w12 = 0.0171364731454;
-  w10 = cos(w10);
+  w10 = trig_c[3];
   w13 = qd[5];
   w14 = (w10 * w13);
   w15 = (w12 * w14);
@@ -66,8 +144,7 @@ void ur5_torque_C(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], ur5
   w25 = (w25 + w26);
   w27 = (w22 * w25);
   w19 = (w19 - w27);
-  w27 = q[4];
-  w28 = cos(w27);
+  w28 = trig_c[4];
   w29 = (w17 * w11);
   w30 = (w29 * w10);
   w31 = (w12 * w10);
@@ -89,7 +166,7 @@ void ur5_torque_C(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], ur5
   w36 = (w36 - w38);
   w35 = (w35 - w36);
   w36 = (w28 * w35);
-  w27 = sin(w27);
+  w27 = trig_s[4];
   w38 = qd[4];
   w39 = (w27 * w38);
   w40 = (w30 * w39);
@@ -159,7 +236,7 @@ void ur5_torque_C(const ur5_torque_real_t q[], const ur5_torque_real_t qd[], ur5
   w49 = -5.551115123125783e-17;
   w40 = (w40 + w49);
   w40 = (w50 + w40);
-  w5 = sin(w5);
+  w5 = trig_s[1];
   w49 = qd[2];
   w51 = (w5 * w49);
   w52 = (w40 * w51);

@@ -39,6 +39,78 @@ void ur5_torque_plant_params_default(double p[])
 
 /* ---- Expressions (straight-line code printed from CasADi) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
+ * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
+ * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
+ * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void ur5_torque_sincos4(const double *restrict x, double *restrict s, double *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const double a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const double n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const double q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
+             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
+             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            const double r1 = a - n * 1.5707963267941523;
+            const double u = n * 7.443547480484391e-13;
+            const double r2 = r1 - u;
+            const double b = r1 - r2;
+            const double e2 = (r1 - (r2 + b)) + (b - u);
+            const double d = e2 - n * 2.232414100745812e-25;
+            const double y0 = r2 + d;
+            const double y1 = (r2 - y0) + d;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const double z = y0 * y0;
+            const double w = z * z;
+            const double rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const double v = z * y0;
+            const double sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const double rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const double hz = 0.5 * z;
+            const double one = 1.0 - hz;
+            const double ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
+             * vector blends; sin(+-0) = +-0 is kept. */
+            const double so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const double co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const double sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+        }
+        for (i = 0; i < 4; ++i) {
+            if (!islessequal(fabs(x[i]), 4096.0)) {
+                s[i] = sin(x[i]);
+                c[i] = cos(x[i]);
+            }
+        }
+    }
+}
+
 void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], double xdot[])
 {
   double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -55,6 +127,16 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
   double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
   double w156, w157, w158, w159, w160, w161, w162;
+  double trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = x[0];
+  trig_x[1] = x[1];
+  trig_x[2] = x[2];
+  trig_x[3] = x[3];
+  trig_x[4] = x[4];
+  trig_x[5] = x[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_torque_sincos4(trig_x, trig_s, trig_c, 8);
   w0 = x[6];
   xdot[0] = w0;
   w1 = x[7];
@@ -71,11 +153,10 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w7 = p[0];
   w8 = p[6];
   w9 = (w7 * w8);
-  w10 = x[0];
-  w11 = sin(w10);
+  w11 = trig_s[0];
   w12 = p[78];
   w13 = (w11 * w12);
-  w10 = cos(w10);
+  w10 = trig_c[0];
   w14 = p[79];
   w15 = (w10 * w14);
   w13 = (w13 - w15);
@@ -88,10 +169,9 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w16 = (w16 * w10);
   w9 = (w9 + w16);
   w16 = 4.8965888601467475e-12;
-  w11 = x[1];
-  w14 = cos(w11);
+  w14 = trig_c[1];
   w12 = (w16 * w14);
-  w11 = sin(w11);
+  w11 = trig_s[1];
   w12 = (w12 - w11);
   w17 = p[1];
   w18 = p[9];
@@ -167,8 +247,7 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w44 = (w44 + w18);
   w32 = (w32 + w44);
   w21 = (w21 - w32);
-  w32 = x[2];
-  w44 = cos(w32);
+  w44 = trig_c[2];
   w18 = p[38];
   w39 = p[2];
   w34 = p[12];
@@ -176,7 +255,7 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w48 = (w34 * w47);
   w48 = (w39 * w48);
   w48 = (w18 - w48);
-  w32 = sin(w32);
+  w32 = trig_s[2];
   w49 = (w32 * w37);
   w50 = (w44 * w31);
   w49 = (w49 - w50);
@@ -279,10 +358,9 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w73 = (w71 * w70);
   w69 = (w69 - w73);
   w51 = (w51 + w69);
-  w69 = x[3];
-  w73 = cos(w69);
+  w73 = trig_c[3];
   w54 = (w16 * w73);
-  w69 = sin(w69);
+  w69 = trig_s[3];
   w54 = (w54 - w69);
   w14 = p[44];
   w74 = p[3];
@@ -390,10 +468,9 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w102 = (w25 * w101);
   w102 = (w82 * w102);
   w102 = (w96 - w102);
-  w103 = x[4];
-  w104 = cos(w103);
+  w104 = trig_c[4];
   w105 = (w104 * w78);
-  w103 = sin(w103);
+  w103 = trig_s[4];
   w106 = (w103 * w85);
   w107 = (w104 * w83);
   w106 = (w106 + w107);
@@ -481,8 +558,7 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w123 = (w109 * w126);
   w124 = (w124 - w123);
   w107 = (w107 + w124);
-  w124 = x[5];
-  w123 = cos(w124);
+  w123 = trig_c[5];
   w127 = p[56];
   w128 = p[5];
   w129 = p[21];
@@ -491,7 +567,7 @@ void ur5_torque_plant_rhs(const double x[], const double u[], const double p[], 
   w131 = (w128 * w131);
   w131 = (w127 - w131);
   w132 = (w123 * w105);
-  w124 = sin(w124);
+  w124 = trig_s[5];
   w133 = (w124 * w84);
   w132 = (w132 - w133);
   w133 = (w124 * w112);

@@ -62,6 +62,9 @@ class Precision:
     ctype: str = "double"
     literal_suffix: str = ""
     math_suffix: str = ""
+    # sin and cos of the inputs by the emitted kernel (templates/trig.j2), double only; float
+    # builds keep libm's sinf and cosf.
+    trig_kernel: bool = False
 
     def names(self) -> dict[str, str]:
         fns = _MATH + ("pow", "fmin", "fmax", "atan2", "hypot", "copysign", "fmod", "fabs")
@@ -86,7 +89,7 @@ class Precision:
 
 FLT_MAX = 3.4028234663852886e38
 
-DOUBLE = Precision()
+DOUBLE = Precision(trig_kernel=True)
 FLOAT = Precision("float", "f", "f")
 # Build option name -> how reals are spelled (smcgen build --precision).
 PRECISIONS: dict[str, Precision] = {"double": DOUBLE, "float": FLOAT}
@@ -100,6 +103,7 @@ class CFunction:
     text: str
     operations: int  # arithmetic instructions, inputs/outputs/constants excluded
     locals: int = 0  # scalar temporaries (w0, w1, ...) on the stack: the function's whole work space
+    trig: str = ""  # the sincos kernel it calls (a static function of its file), "" for none
 
     @property
     def prototype(self) -> str:
@@ -108,17 +112,108 @@ class CFunction:
 
 
 _SLOT = re.compile(r"^  w(\d+) = ")
+_TRIG = (ca.OP_SIN, ca.OP_COS)
+TRIG_LANES = 4  # the kernel's block: angles are padded to a multiple of it
+# The kernel's arrays (locals of the function); no input or output may be named so.
+TRIG_ARRAYS = ("trig_x", "trig_s", "trig_c")
+
+
+def _angle(op: int, a: str | None, b: str | None, ca_: str | None, cb: str | None) -> str | None:
+    """The C text of an input angle: `in[k]` plus or minus a constant, None for anything else.
+
+    a, b: the input texts held by the operands' slots (None: not an input); ca_, cb: their
+    constants' literals (None: not a constant).
+    """
+    if op == ca.OP_ADD and a and cb:
+        return f"({a} + {cb})"
+    if op == ca.OP_ADD and b and ca_:
+        return f"({b} + {ca_})"
+    if op == ca.OP_SUB and a and cb:
+        return f"({a} - {cb})"
+    return None
+
+
+def _trig_angles(fn: ca.Function, in_names: list[str], prec: Precision) -> dict[int, str]:
+    """Instruction k of each sin or cos whose argument is an input angle -> that angle's C text.
+
+    A slot's content is followed through the instructions (CasADi reuses slots), so an angle
+    is recognised exactly when the argument still holds `in[k]` or `in[k] +- constant`.
+    """
+    inputs: dict[int, str] = {}  # slot -> the input entry it holds
+    consts: dict[int, str] = {}  # slot -> the constant's literal
+    angles: dict[int, str] = {}  # slot -> the input angle it holds
+    out: dict[int, str] = {}
+    for k in range(fn.n_instructions()):
+        op = fn.instruction_id(k)
+        if op == ca.OP_OUTPUT:
+            continue
+        (o,) = fn.instruction_output(k)
+        args = fn.instruction_input(k)
+        if op in _TRIG and args[0] in angles:
+            out[k] = angles[args[0]]
+        angle = None  # what slot o holds after instruction k (read before o is overwritten)
+        if op == ca.OP_INPUT:
+            angle = f"{in_names[args[0]]}[{args[1]}]"
+        elif op in (ca.OP_ADD, ca.OP_SUB):
+            a, b = args
+            angle = _angle(op, inputs.get(a), inputs.get(b), consts.get(a), consts.get(b))
+        for table in (inputs, consts, angles):
+            table.pop(o, None)
+        if op == ca.OP_INPUT:
+            inputs[o] = angle
+        elif op == ca.OP_CONST:
+            consts[o] = prec.literal(fn.instruction_constant(k))
+        if angle is not None:
+            angles[o] = angle
+    return out
+
+
+def _dead(fn: ca.Function, replaced: set[int]) -> set[int]:
+    """Instructions whose result is never read once the `replaced` ones (sin and cos taken from
+    the kernel) read nothing: the angle inputs and sums only they used. CasADi's own code has
+    none, so this is empty when nothing is replaced."""
+    if not replaced:
+        return set()
+    live: set[int] = set()
+    dead: set[int] = set()
+    for k in reversed(range(fn.n_instructions())):
+        op = fn.instruction_id(k)
+        if op == ca.OP_OUTPUT:
+            live.add(fn.instruction_input(k)[0])
+            continue
+        (o,) = fn.instruction_output(k)
+        if o not in live:
+            dead.add(k)
+            continue
+        live.discard(o)
+        if k not in replaced and op not in (ca.OP_INPUT, ca.OP_CONST):
+            n_args = 2 if op in _BINARY else 1
+            live.update(fn.instruction_input(k)[:n_args])
+    return dead
+
+
+def _trig_head(angles: list[str], real: str, kernel: str, zero: str) -> list[str]:
+    """The lines that fill the angle array (padded to whole blocks of TRIG_LANES) and call the kernel."""
+    size = -(-len(angles) // TRIG_LANES) * TRIG_LANES
+    x, s, c = TRIG_ARRAYS
+    lines = [f"  {real} {x}[{size}], {s}[{size}], {c}[{size}];"]
+    lines += [f"  {x}[{j}] = {a};" for j, a in enumerate(angles)]
+    lines += [f"  {x}[{j}] = {zero};" for j in range(len(angles), size)]
+    return [*lines, f"  {kernel}({x}, {s}, {c}, {size});"]
 
 
 def emit_function(
     fn: ca.Function, c_name: str, in_names: list[str], out_names: list[str], prec: Precision = DOUBLE,
-    static: bool = True, real: str | None = None,
+    static: bool = True, real: str | None = None, trig: str = "",
 ) -> CFunction:
     """One C function `void c_name(const real in0[], ..., real out0[], ...)`.
 
     Inputs and outputs are dense; output j is written in CasADi's column-major order, so a
     caller wanting row-major passes the transpose. Every output entry is written.
     `real` spells the scalar type (e.g. a typedef of prec.ctype); default prec.ctype.
+    `trig`: with prec.trig_kernel, the name of the sincos kernel (templates/trig.j2, printed
+    beside the function by its template): the sin and cos of every input angle are then taken
+    once, at the top, by one call of the kernel; other sin and cos stay libm's.
     """
     assert fn.is_a("SXFunction"), "emit_function needs an SX function"
     assert all(fn.sparsity_out(j).is_dense() for j in range(fn.n_out())), f"{fn.name()}: densify the outputs first"
@@ -127,8 +222,22 @@ def emit_function(
     body: list[str] = []
     used_inputs: set[int] = set()
     ops = 0
+    trig_of = _trig_angles(fn, in_names, prec) if trig and prec.trig_kernel else {}
+    angles = sorted(set(trig_of.values()), key=list(trig_of.values()).index)  # first use first
+    if angles:
+        assert not set(TRIG_ARRAYS) & {*in_names, *out_names}, f"{c_name}: an argument is named like a trig array"
+    dead = _dead(fn, set(trig_of))
     for k in range(fn.n_instructions()):
         op = fn.instruction_id(k)
+        if op == ca.OP_INPUT:
+            used_inputs.add(fn.instruction_input(k)[0])  # (an angle's input is read by the kernel's array)
+        if k in dead:
+            continue
+        if k in trig_of:
+            (o,) = fn.instruction_output(k)
+            body.append(f"  w{o} = {TRIG_ARRAYS[1 if op == ca.OP_SIN else 2]}[{angles.index(trig_of[k])}];")
+            ops += 1
+            continue
         if op == ca.OP_OUTPUT:
             (w,) = fn.instruction_input(k)
             j, nz = fn.instruction_output(k)
@@ -137,7 +246,6 @@ def emit_function(
         (o,) = fn.instruction_output(k)
         if op == ca.OP_INPUT:
             i, nz = fn.instruction_input(k)
-            used_inputs.add(i)
             rhs = f"{in_names[i]}[{nz}]"
         elif op == ca.OP_CONST:
             rhs = prec.literal(fn.instruction_constant(k))
@@ -157,8 +265,9 @@ def emit_function(
     written = sorted({int(m.group(1)) for m in (_SLOT.match(line) for line in body) if m})
     decl = [f"  {real} " + ", ".join(f"w{w}" for w in written[i : i + 12]) + ";" for i in range(0, len(written), 12)]
     unused = [f"  (void){in_names[i]};" for i in range(fn.n_in()) if i not in used_inputs]
+    decl += _trig_head(angles, real, trig, names["zero"]) if angles else []
     params = [f"const {real} {in_names[i]}[]" for i in range(fn.n_in())]
     params += [f"{real} {out_names[j]}[]" for j in range(fn.n_out())]
     head = f"{'static ' if static else ''}void {c_name}({', '.join(params)})"
     text = "\n".join([head, "{", *decl, *unused, *body, "}"]) + "\n"
-    return CFunction(c_name, text, ops, len(written))
+    return CFunction(c_name, text, ops, len(written), trig if angles else "")

@@ -100,6 +100,7 @@ class CoreContext:
     model: tuple[ModelFunction, ...]
     law: str
     law_locals: int
+    trig: str  # the sincos kernel the law and the observer call ("" for none): printed once
     cflags: str
     example: bool  # the folder has the example loop (a controller's)
     library_doc: str  # what the static library is, for the build files
@@ -127,6 +128,7 @@ class ModelContext:
     example: bool
     library_doc: str
     library_sources: tuple[str, ...]  # its C file (the model functions stay in one file here)
+    trig: str  # the sincos kernel the model functions call ("" for none): printed once
 
 
 @dataclass(frozen=True)
@@ -166,6 +168,7 @@ class PlantContext:
     u_min: str  # the macros of the command limits' offsets
     u_max: str
     purpose: str  # what the plant is for in this folder (the header's comment)
+    trig: str  # the sincos kernel its functions call ("" for none)
 
 
 @dataclass(frozen=True)
@@ -215,6 +218,11 @@ def _timing(sample_time: float) -> Timing:
     return Timing(int(round(sample_time * 1e9)), max(1, int(round(hz))), rate)
 
 
+def _trig(*functions: CFunction | None) -> str:
+    """The sincos kernel some of a file's functions call, "" when none does (then not printed)."""
+    return next((f.trig for f in functions if f is not None and f.trig), "")
+
+
 def _shared(plan: EmitPlan | ModelPlan) -> dict[str, Any]:
     """The fields a controller's and a model-only folder's contexts have alike."""
     return dict(
@@ -260,6 +268,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         status=_status_rows(),
         law=plan.law.text,
         law_locals=plan.law.locals,
+        trig=_trig(plan.law, *((plan.observer.substep, plan.observer.model) if plan.observer else ())),
         example=True,
         library_doc="The real-time core",
         library_sources=naming.files(plan.robot).core_sources,
@@ -268,7 +277,8 @@ def core_context(plan: EmitPlan) -> CoreContext:
 
 def model_context(plan: ModelPlan) -> ModelContext:
     files = naming.files(plan.robot)
-    return ModelContext(**_shared(plan), example=False, library_doc="The model", library_sources=(files.source,))
+    return ModelContext(**_shared(plan), example=False, library_doc="The model", library_sources=(files.source,),
+                        trig=_trig(*(f.c for f in plan.model)))
 
 
 def observer_context(plan: EmitPlan) -> ObserverContext | None:
@@ -308,6 +318,7 @@ def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
         u_min=naming.macro(plan.robot, "plant_u_min"),
         u_max=naming.macro(plan.robot, "plant_u_max"),
         purpose=purpose,
+        trig=_trig(pl.rhs, pl.y, pl.rest),
     )
 
 

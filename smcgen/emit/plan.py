@@ -116,12 +116,13 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -
     names = [f.name for f in obs.layout.fields]
     real = naming.symbol(robot.name, "real_t")
     held = "u" if obs.model is None else "held"
+    trig = naming.symbol(robot.name, "sincos4")
     c = emit_function(obs.substep, naming.symbol(robot.name, "observer_substep"), ["xhat", "y", held, *names],
-                      ["xhat_next"], prec, real=real)
+                      ["xhat_next"], prec, real=real, trig=trig)
     model = None
     if obs.model is not None:
         model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
-                              ["held"], prec, real=real)
+                              ["held"], prec, real=real, trig=trig)
     return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant",
                         obs.f4, model, obs.nheld if model is not None else 0)
 
@@ -140,7 +141,7 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
     dense = ca.Function(quantity, syms, [flat])
     c = emit_function(
         dense, naming.symbol(robot.name, quantity), list(args), [quantity], prec, static=False,
-        real=naming.symbol(robot.name, "real_t"),
+        real=naming.symbol(robot.name, "real_t"), trig=naming.symbol(robot.name, "sincos4"),
     )
     return ModelFunction(quantity, _DOCS[quantity], args, quantity, rows, cols, c)
 
@@ -157,7 +158,7 @@ def make_plan(
     u_units = command_units(robot.description)
     law_c = emit_function(
         law.function, naming.symbol(robot.name, "law"), law.in_names, law.out_names, prec,
-        real=naming.symbol(robot.name, "real_t"),
+        real=naming.symbol(robot.name, "real_t"), trig=naming.symbol(robot.name, "sincos4"),
     )
     return EmitPlan(
         robot=robot.name,

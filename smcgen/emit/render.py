@@ -90,3 +90,9 @@ def render(plan: EmitPlan | ModelPlan) -> dict[str, str]:
             files[name] = model.render({**variables, "f": f, "file": name})
     files[naming.MANIFEST] = json.dumps(data, indent=2, sort_keys=True) + "\n"
     return files
+
+
+def sincos_kernel(name: str, real: str = "double") -> str:
+    """The C of the sincos kernel `static void name(x, s, c)` (templates/trig.j2), for C of one's
+    own around emit_function's output (benchmarks, tests): what the templates print beside it."""
+    return str(environment().get_template("trig.j2").module.sincos_function(name, real)) + "\n"
