@@ -2,11 +2,12 @@
 
 Required, compiled as the generated code is (gcc -O2 and -O3 -march=native, fused multiply-adds
 on and off, clang), over seeded random arguments in every range (|x| <= pi, <= 100, <= the
-reduction's limit 4096, the doubles nearest to multiples of pi/2 and their neighbours, tiny,
-subnormal, huge) and the special values:
+reduction's limit 4096, the doubles nearest to multiples of pi/2 and their neighbours, arguments
+just outside the band around them that libm takes, tiny, subnormal, huge) and the special values:
   - error below KERNEL_ULP = 1 ulp of the true sin and cos (long double sinl and cosl the
     truth), as fdlibm's kernels give (measured: 0.78 ulp), and within 1 ulp of libm's result;
-  - beyond the limit and for NaN and +-Inf, libm's results exactly (NaN for Inf);
+  - where libm takes over (beyond the limit, NaN, +-Inf, within |n| 2^-28 of n pi/2, n != 0),
+    libm's results exactly (NaN for Inf);
   - sin(+-0) = +-0, sin(x) = x for subnormal x.
 And the emitter: the sin and cos of input angles (q[k], q[k] + c) come from the kernel, every
 other sin and cos from libm, and the function equals CasADi's evaluation at random arguments,
@@ -29,6 +30,7 @@ from smcgen.emit.render import sincos_kernel
 
 KERNEL_ULP = 1.0  # required: below 1 ulp of the true value
 LIMIT = 4096.0  # the kernel's own range; libm's beyond (templates/trig.j2)
+BAND = 2.0**-28  # and libm's within |n| BAND of n pi/2, n != 0
 FLAGS = {
     "gcc -O2 (generated build)": ("gcc", ["-O2", "-ffp-contract=fast"]),
     "gcc -O2 no fma": ("gcc", ["-O2", "-ffp-contract=off"]),
@@ -54,11 +56,15 @@ def _arguments() -> dict[str, np.ndarray]:
     rng = np.random.default_rng(20261222)
     k = np.arange(-2608, 2609) * (np.pi / 2)
     near = np.concatenate([k, np.nextafter(k, np.inf), np.nextafter(k, -np.inf), np.nextafter(np.nextafter(k, 0), 0)])
+    n = np.arange(-2608, 2609)
+    n = n[n != 0]
+    kept = n * (np.pi / 2) + rng.choice([-1, 1], n.size) * np.abs(n) * BAND * rng.uniform(1.01, 3.0, n.size)
     return {
         "|x| <= pi": rng.uniform(-np.pi, np.pi, 100_000),
         "|x| <= 100": rng.uniform(-100, 100, 100_000),
         "|x| <= limit": np.concatenate([rng.uniform(-LIMIT, LIMIT, 100_000), [LIMIT, -LIMIT]]),
         "near k pi/2": near[np.abs(near) <= LIMIT],
+        "just outside the band": kept[np.abs(kept) <= LIMIT],
         "tiny": rng.uniform(-1, 1, 20_000) * 10.0 ** rng.uniform(-307, -4, 20_000),
         "subnormal": rng.uniform(-1, 1, 20_000) * 2.0**-1023,
         "huge": np.concatenate([rng.choice([-1, 1], 20_000) * 10.0 ** rng.uniform(np.log10(LIMIT), 308, 20_000),
@@ -88,7 +94,9 @@ def test_kernel_is_within_one_ulp_and_libm_outside_its_range(build, arguments, t
         err = err.reshape(-1, 4)
         ls = np.array([math.sin(v) if math.isfinite(v) else math.nan for v in x.tolist()])
         lc = np.array([math.cos(v) if math.isfinite(v) else math.nan for v in x.tolist()])
-        inside = np.abs(x) <= LIMIT
+        n = np.rint(x * (2 / np.pi))
+        with np.errstate(invalid="ignore"):
+            inside = (np.abs(x) <= LIMIT) & ~((np.abs(x - n * (np.pi / 2)) < np.abs(n) * BAND * 0.99) & (n != 0))
         fin = np.isfinite(x)
         es, ec = err[fin, 0].max(), err[fin, 1].max()
         worst.append(f"{name}: sin {es:.3f}, cos {ec:.3f} ulp (libm {err[fin, 2].max():.3f}, {err[fin, 3].max():.3f})")
@@ -96,7 +104,7 @@ def test_kernel_is_within_one_ulp_and_libm_outside_its_range(build, arguments, t
         # within 1 ulp of libm's value (the last bit may differ)
         assert np.all(np.abs(s - ls)[fin] <= np.spacing(np.abs(ls[fin]))), f"{build}, {name}: sin off libm's"
         assert np.all(np.abs(c - lc)[fin] <= np.spacing(np.abs(lc[fin]))), f"{build}, {name}: cos off libm's"
-        # outside the range, libm's results bit for bit (math.sin is the C library's sin)
+        # where libm takes over, its results bit for bit (math.sin is the C library's sin)
         out = ~inside
         assert np.array_equal(s[out], ls[out], equal_nan=True) and np.array_equal(c[out], lc[out], equal_nan=True)
         assert np.array_equal(np.isnan(s), np.isnan(ls)) and np.array_equal(np.isnan(c), np.isnan(lc))

@@ -6,11 +6,12 @@
 typedef double pneumatic_leg_reduced_real_t;
 
 /* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
- * |x| <= 4096: one Cody-Waite reduction x - n pi/2 (pi/2 in three parts; n pi/2 is exact in the
- * first two, whose rounding is kept by an exact sum) and fdlibm's minimax kernels __sin and
- * __cos on [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the
- * quadrant n mod 4 chosen by selects: no branch, no conversion, so the loop is vectorised.
- * |x| > 4096, NaN and +-Inf: libm's sin and cos (their results there are libm's exactly).
+ * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact
+ * times n) kept as a double-double, and fdlibm's minimax kernels __sin and __cos on
+ * [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the quadrant n mod 4
+ * chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN, +-Inf and x within |n| 2^-28 of n pi/2 (n != 0): libm's sin and cos, whose
+ * results are then the function's exactly.
  *
  * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
  * ====================================================
@@ -28,6 +29,7 @@ static inline void pneumatic_leg_reduced_sincos4(const pneumatic_leg_reduced_rea
 {
     int i, j;
     for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        pneumatic_leg_reduced_real_t ok[4];
         for (i = 0; i < 4; ++i) {
             /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
              * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
@@ -36,17 +38,13 @@ static inline void pneumatic_leg_reduced_sincos4(const pneumatic_leg_reduced_rea
              * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
             const pneumatic_leg_reduced_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
             const pneumatic_leg_reduced_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
-            /* r = a - n pi/2 = y0 + y1. pi/2 = P1 + P2 + P3 with P1, P2 of 41 bits, so n P1 and n P2
-             * are exact; a - n P1 is exact (Sterbenz) and the rounding of r1 - n P2 is kept
-             * exactly (TwoSum); n P3 (below 2^-70) only needs its own rounding. */
+            /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
+             * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
+             * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
             const pneumatic_leg_reduced_real_t r1 = a - n * 1.5707963267941523;
-            const pneumatic_leg_reduced_real_t u = n * 7.443547480484391e-13;
-            const pneumatic_leg_reduced_real_t r2 = r1 - u;
-            const pneumatic_leg_reduced_real_t b = r1 - r2;
-            const pneumatic_leg_reduced_real_t e2 = (r1 - (r2 + b)) + (b - u);
-            const pneumatic_leg_reduced_real_t d = e2 - n * 2.232414100745812e-25;
-            const pneumatic_leg_reduced_real_t y0 = r2 + d;
-            const pneumatic_leg_reduced_real_t y1 = (r2 - y0) + d;
+            const pneumatic_leg_reduced_real_t nw = n * 7.443547480486623e-13;
+            const pneumatic_leg_reduced_real_t y0 = r1 - nw;
+            const pneumatic_leg_reduced_real_t y1 = (r1 - y0) - nw;
             /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
             const pneumatic_leg_reduced_real_t z = y0 * y0;
             const pneumatic_leg_reduced_real_t w = z * z;
@@ -60,18 +58,26 @@ static inline void pneumatic_leg_reduced_sincos4(const pneumatic_leg_reduced_rea
             const pneumatic_leg_reduced_real_t one = 1.0 - hz;
             const pneumatic_leg_reduced_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
             /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
-             * The quiet comparisons (isgreater, isless) cannot trap, so gcc turns the selects into
-             * vector blends; sin(+-0) = +-0 is kept. */
+             * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
+             * into vector blends; sin(+-0) = +-0 is kept. */
             const pneumatic_leg_reduced_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
             const pneumatic_leg_reduced_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
             const pneumatic_leg_reduced_real_t sq = isgreater(q, 1.5) ? -so : so;
             s[i] = (a == 0.0) ? a : sq;
             c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
+             * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
+             * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
+             * branches at -O2. */
+            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
         }
-        for (i = 0; i < 4; ++i) {
-            if (!islessequal(fabs(x[i]), 4096.0)) {
-                s[i] = sin(x[i]);
-                c[i] = cos(x[i]);
+        /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
+        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+            for (i = 0; i < 4; ++i) {
+                if (ok[i] == 0.0) {
+                    s[i] = sin(x[i]);
+                    c[i] = cos(x[i]);
+                }
             }
         }
     }
