@@ -5,12 +5,12 @@ on and off, clang), over seeded random arguments in every range (|x| <= pi, <= 1
 reduction's limit 4096, the doubles nearest to multiples of pi/2 and their neighbours, arguments
 just outside the band around them that libm takes, tiny, subnormal, huge) and the special values:
   - error below KERNEL_ULP = 1 ulp of the true sin and cos (long double sinl and cosl the
-    truth), as fdlibm's kernels give (measured: 0.78 ulp), and within 1 ulp of libm's result;
+    truth), as fdlibm's kernels give (measured: 0.77 ulp), and within 1 ulp of libm's result;
   - where libm takes over (beyond the limit, NaN, +-Inf, within |n| 2^-28 of n pi/2, n != 0),
     libm's results exactly (NaN for Inf);
   - sin(+-0) = +-0, sin(x) = x for subnormal x.
-And the emitter: the sin and cos of input angles (q[k], q[k] + c) come from the kernel, every
-other sin and cos from libm, and the function equals CasADi's evaluation at random arguments,
+And the emitter: the sin and cos of input angles (q[k], q[k] + c) come from the kernel when a
+function has TRIG_MIN_ANGLES of them or more, every other sin and cos from libm, and the function equals CasADi's evaluation at random arguments,
 large and non-finite ones included; float builds keep sinf and cosf.
 """
 
@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 from c_support import C_DIR, STRICT, check, require, run
 
-from smcgen.emit.cexpr import DOUBLE, FLOAT, emit_function
+from smcgen.emit.cexpr import DOUBLE, FLOAT, TRIG_MIN_ANGLES, emit_function
 from smcgen.emit.render import sincos_kernel
 
 KERNEL_ULP = 1.0  # required: below 1 ulp of the true value
@@ -163,9 +163,13 @@ def test_emitted_function_takes_input_angles_from_the_kernel(tmp_path):
         np.testing.assert_allclose(out[ok], want[ok], rtol=1e-15, atol=1e-15)
 
 
-def test_without_a_kernel_name_or_in_float_the_text_is_libm_only():
+def test_without_a_kernel_name_in_float_or_with_two_angles_the_text_is_libm_only():
     fn = _function()
     plain = emit_function(fn, "f", ["q", "v"], ["out"], DOUBLE)
     single = emit_function(fn, "f", ["q", "v"], ["out"], FLOAT, trig="f_sincos4")
     assert plain.trig == "" and "trig_" not in plain.text and plain.text.count("sin(") == 4
     assert single.trig == "" and "trig_" not in single.text and single.text.count("sinf(") == 4
+    q = ca.SX.sym("q", TRIG_MIN_ANGLES - 1)
+    few = ca.Function("g", [q], [ca.vertcat(*(ca.sin(q[i]) * ca.cos(q[i]) for i in range(q.numel())))])
+    two = emit_function(few, "g", ["q"], ["out"], DOUBLE, trig="g_sincos4")
+    assert two.trig == "" and "trig_" not in two.text and two.text == emit_function(few, "g", ["q"], ["out"], DOUBLE).text

@@ -5,97 +5,14 @@
 
 typedef double pneumatic_leg_real_t;
 
-/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
- * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact
- * times n) kept as a double-double, and fdlibm's minimax kernels __sin and __cos on
- * [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the quadrant n mod 4
- * chosen by selects: no branch, no conversion, so the loop is vectorised.
- * |x| > 4096, NaN, +-Inf and x within |n| 2^-28 of n pi/2 (n != 0): libm's sin and cos, whose
- * results are then the function's exactly.
- *
- * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
- * ====================================================
- * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
- *
- * Developed at SunSoft, a Sun Microsystems, Inc. business.
- * Permission to use, copy, modify, and distribute this
- * software is freely granted, provided that this notice
- * is preserved.
- * ==================================================== */
-#if defined(__GNUC__)
-__attribute__((always_inline))
-#endif
-static inline void pneumatic_leg_sincos4(const pneumatic_leg_real_t *restrict x, pneumatic_leg_real_t *restrict s, pneumatic_leg_real_t *restrict c, int m)
-{
-    int i, j;
-    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
-        pneumatic_leg_real_t ok[4];
-        for (i = 0; i < 4; ++i) {
-            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
-             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
-            const pneumatic_leg_real_t a = x[i];
-            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
-             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
-            const pneumatic_leg_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
-            const pneumatic_leg_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
-            /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
-             * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
-             * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
-            const pneumatic_leg_real_t r1 = a - n * 1.5707963267941523;
-            const pneumatic_leg_real_t nw = n * 7.443547480486623e-13;
-            const pneumatic_leg_real_t y0 = r1 - nw;
-            const pneumatic_leg_real_t y1 = (r1 - y0) - nw;
-            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
-            const pneumatic_leg_real_t z = y0 * y0;
-            const pneumatic_leg_real_t w = z * z;
-            const pneumatic_leg_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
-                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
-            const pneumatic_leg_real_t v = z * y0;
-            const pneumatic_leg_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
-            const pneumatic_leg_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
-                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
-            const pneumatic_leg_real_t hz = 0.5 * z;
-            const pneumatic_leg_real_t one = 1.0 - hz;
-            const pneumatic_leg_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
-            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
-             * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
-             * into vector blends; sin(+-0) = +-0 is kept. */
-            const pneumatic_leg_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
-            const pneumatic_leg_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
-            const pneumatic_leg_real_t sq = isgreater(q, 1.5) ? -so : so;
-            s[i] = (a == 0.0) ? a : sq;
-            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
-            /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
-             * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
-             * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
-             * branches at -O2. */
-            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
-        }
-        /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
-        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
-            for (i = 0; i < 4; ++i) {
-                if (ok[i] == 0.0) {
-                    s[i] = sin(x[i]);
-                    c[i] = cos(x[i]);
-                }
-            }
-        }
-    }
-}
-
 void pneumatic_leg_M(const pneumatic_leg_real_t q[], pneumatic_leg_real_t M[])
 {
   pneumatic_leg_real_t w0, w1, w2, w3, w4;
-  pneumatic_leg_real_t trig_x[4], trig_s[4], trig_c[4];
-  trig_x[0] = q[1];
-  trig_x[1] = 0.0;
-  trig_x[2] = 0.0;
-  trig_x[3] = 0.0;
-  pneumatic_leg_sincos4(trig_x, trig_s, trig_c, 4);
   w0 = 0.045;
   w1 = 0.020833333333333332;
   w2 = 0.075;
-  w3 = trig_c[0];
+  w3 = q[1];
+  w3 = cos(w3);
   w2 = (w2 * w3);
   w4 = 0.09;
   w2 = (w2 + w4);

@@ -114,6 +114,10 @@ class CFunction:
 _SLOT = re.compile(r"^  w(\d+) = ")
 _TRIG = (ca.OP_SIN, ca.OP_COS)
 TRIG_LANES = 4  # the kernel's block: angles are padded to a multiple of it
+# Fewer distinct angles stay libm's: one or two sincos calls cost less than the kernel's block, whose
+# dependency chain (about 80 cycles) heads the function (measured: the 2-joint legs' steps 3-30 %
+# slower with it, the UR5's functions of 3 to 6 angles 8-30 % faster; docs/generated-c.md).
+TRIG_MIN_ANGLES = 3
 # The kernel's arrays (locals of the function); no input or output may be named so.
 TRIG_ARRAYS = ("trig_x", "trig_s", "trig_c")
 
@@ -213,7 +217,8 @@ def emit_function(
     `real` spells the scalar type (e.g. a typedef of prec.ctype); default prec.ctype.
     `trig`: with prec.trig_kernel, the name of the sincos kernel (templates/trig.j2, printed
     beside the function by its template): the sin and cos of every input angle are then taken
-    once, at the top, by one call of the kernel; other sin and cos stay libm's.
+    once, at the top, by one call of the kernel (when there are TRIG_MIN_ANGLES or more); other sin
+    and cos stay libm's.
     """
     assert fn.is_a("SXFunction"), "emit_function needs an SX function"
     assert all(fn.sparsity_out(j).is_dense() for j in range(fn.n_out())), f"{fn.name()}: densify the outputs first"
@@ -224,6 +229,8 @@ def emit_function(
     ops = 0
     trig_of = _trig_angles(fn, in_names, prec) if trig and prec.trig_kernel else {}
     angles = sorted(set(trig_of.values()), key=list(trig_of.values()).index)  # first use first
+    if len(angles) < TRIG_MIN_ANGLES:
+        trig_of, angles = {}, []
     if angles:
         assert not set(TRIG_ARRAYS) & {*in_names, *out_names}, f"{c_name}: an argument is named like a trig array"
     dead = _dead(fn, set(trig_of))
