@@ -86,7 +86,8 @@ def op_classes(fn: ca.Function) -> dict[str, int]:
 
 
 def smcgen_source(robot, prefix: str) -> tuple[str, dict[str, dict[str, int]]]:
-    """smcgen's five functions as `smcgen build` emits them (row-major), named prefix + quantity."""
+    """smcgen's five functions as `smcgen build` emits them (row-major, the sincos kernel of their file
+    before them), named prefix + quantity."""
     texts, ops = ["#include <math.h>\n", sincos_kernel(prefix + "sincos4")], {}
     for quantity, args in FUNCTIONS:
         fn = robot.functions[quantity]
