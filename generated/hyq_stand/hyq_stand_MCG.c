@@ -5,6 +5,84 @@
 
 typedef double hyq_stand_real_t;
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact
+ * times n) kept as a double-double, and fdlibm's minimax kernels __sin and __cos on
+ * [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the quadrant n mod 4
+ * chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN, +-Inf and x within |n| 2^-28 of n pi/2 (n != 0): libm's sin and cos, whose
+ * results are then the function's exactly.
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void hyq_stand_sincos4(const hyq_stand_real_t *restrict x, hyq_stand_real_t *restrict s, hyq_stand_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        hyq_stand_real_t ok[4];
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const hyq_stand_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const hyq_stand_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
+             * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
+             * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
+            const hyq_stand_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_real_t nw = n * 7.443547480486623e-13;
+            const hyq_stand_real_t y0 = r1 - nw;
+            const hyq_stand_real_t y1 = (r1 - y0) - nw;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const hyq_stand_real_t z = y0 * y0;
+            const hyq_stand_real_t w = z * z;
+            const hyq_stand_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_real_t v = z * y0;
+            const hyq_stand_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const hyq_stand_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_real_t hz = 0.5 * z;
+            const hyq_stand_real_t one = 1.0 - hz;
+            const hyq_stand_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
+             * into vector blends; sin(+-0) = +-0 is kept. */
+            const hyq_stand_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const hyq_stand_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const hyq_stand_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
+             * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
+             * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
+             * branches at -O2. */
+            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
+        }
+        /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
+        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+            for (i = 0; i < 4; ++i) {
+                if (ok[i] == 0.0) {
+                    s[i] = sin(x[i]);
+                    c[i] = cos(x[i]);
+                }
+            }
+        }
+    }
+}
+
 void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t M[], hyq_stand_real_t C[], hyq_stand_real_t G[])
 {
   hyq_stand_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -21,16 +99,28 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   hyq_stand_real_t w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
   hyq_stand_real_t w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
   hyq_stand_real_t w156, w157, w158, w159, w160, w161, w162, w163, w164;
+  hyq_stand_real_t trig_x[12], trig_s[12], trig_c[12];
+  trig_x[0] = q[1];
+  trig_x[1] = q[2];
+  trig_x[2] = q[5];
+  trig_x[3] = q[4];
+  trig_x[4] = q[7];
+  trig_x[5] = q[8];
+  trig_x[6] = q[11];
+  trig_x[7] = q[10];
+  trig_x[8] = q[0];
+  trig_x[9] = q[3];
+  trig_x[10] = q[6];
+  trig_x[11] = q[9];
+  hyq_stand_sincos4(trig_x, trig_s, trig_c, 12);
   w0 = 0.011034738517;
-  w1 = q[1];
-  w2 = sin(w1);
+  w2 = trig_s[0];
   w3 = 0.005497746875;
   w4 = 0.0004710102195999804;
-  w5 = q[2];
-  w6 = cos(w5);
+  w6 = trig_c[1];
   w7 = (w4 * w6);
   w8 = 5.6580903999995104e-05;
-  w5 = sin(w5);
+  w5 = trig_s[1];
   w9 = (w8 * w5);
   w7 = (w7 - w9);
   w10 = (w7 * w6);
@@ -42,7 +132,7 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w10 = (w10 - w14);
   w10 = (w3 + w10);
   w14 = (w2 * w10);
-  w1 = cos(w1);
+  w1 = trig_c[0];
   w15 = 0.00741836815;
   w16 = (w7 * w5);
   w17 = (w13 * w6);
@@ -191,10 +281,9 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   M[36] = w19;
   M[37] = w19;
   M[38] = w19;
-  w34 = q[5];
-  w51 = cos(w34);
+  w51 = trig_c[2];
   w41 = (w18 * w51);
-  w34 = sin(w34);
+  w34 = trig_s[2];
   w56 = (w20 * w34);
   w56 = (w41 - w56);
   w57 = (w33 * w56);
@@ -202,15 +291,14 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w58 = (w43 + w57);
   w58 = (w42 + w58);
   w59 = (w22 * w58);
-  w60 = q[4];
-  w61 = sin(w60);
+  w61 = trig_s[3];
   w62 = (w24 * w51);
   w63 = (w26 * w34);
   w62 = (w62 - w63);
   w27 = (w62 + w27);
   w27 = (w23 + w27);
   w63 = (w61 * w27);
-  w60 = cos(w60);
+  w60 = trig_c[3];
   w64 = (w24 * w34);
   w65 = (w26 * w51);
   w64 = (w64 + w65);
@@ -333,13 +421,11 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   M[75] = w19;
   M[76] = w19;
   M[77] = w19;
-  w41 = q[7];
-  w79 = sin(w41);
-  w59 = q[8];
-  w74 = cos(w59);
+  w79 = trig_s[4];
+  w74 = trig_c[5];
   w81 = (w4 * w74);
   w82 = -5.45809040000049e-05;
-  w59 = sin(w59);
+  w59 = trig_s[5];
   w83 = (w82 * w59);
   w81 = (w81 - w83);
   w84 = (w81 * w74);
@@ -350,7 +436,7 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w84 = (w84 - w87);
   w84 = (w3 + w84);
   w87 = (w79 * w84);
-  w41 = cos(w41);
+  w41 = trig_c[4];
   w88 = -0.00741836815;
   w89 = (w81 * w59);
   w90 = (w86 * w74);
@@ -481,10 +567,9 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   M[114] = w19;
   M[115] = w19;
   M[116] = w19;
-  w100 = q[11];
-  w108 = cos(w100);
+  w108 = trig_c[6];
   w105 = (w18 * w108);
-  w100 = sin(w100);
+  w100 = trig_s[6];
   w90 = (w53 * w100);
   w90 = (w105 - w90);
   w112 = (w33 * w90);
@@ -492,15 +577,14 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w37 = (w43 + w112);
   w42 = (w42 + w37);
   w37 = (w22 * w42);
-  w113 = q[10];
-  w114 = sin(w113);
+  w114 = trig_s[7];
   w115 = (w93 * w108);
   w116 = (w26 * w100);
   w115 = (w115 - w116);
   w95 = (w115 + w95);
   w95 = (w92 + w95);
   w116 = (w114 * w95);
-  w113 = cos(w113);
+  w113 = trig_c[7];
   w117 = (w93 * w100);
   w118 = (w26 * w108);
   w117 = (w117 + w118);
@@ -2406,15 +2490,14 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   w47 = (w47 + w110);
   w47 = (w93 + w47);
   w11 = -9.81;
-  w129 = q[0];
-  w119 = sin(w129);
+  w119 = trig_s[8];
   w119 = (w11 * w119);
   w47 = (w47 * w119);
   w116 = (w52 * w35);
   w130 = (w49 * w21);
   w116 = (w116 + w130);
   w116 = (w116 + w98);
-  w129 = cos(w129);
+  w129 = trig_c[8];
   w129 = (w11 * w129);
   w116 = (w116 * w129);
   w47 = (w47 + w116);
@@ -2449,15 +2532,14 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   G[2] = w35;
   w72 = (w72 + w110);
   w72 = (w93 + w72);
-  w35 = q[3];
-  w6 = sin(w35);
+  w6 = trig_s[9];
   w6 = (w11 * w6);
   w72 = (w72 * w6);
   w5 = (w57 * w56);
   w47 = (w63 * w75);
   w5 = (w5 + w47);
   w5 = (w5 + w132);
-  w35 = cos(w35);
+  w35 = trig_c[9];
   w35 = (w11 * w35);
   w5 = (w5 * w35);
   w72 = (w72 + w5);
@@ -2491,15 +2573,14 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   G[5] = w56;
   w106 = (w106 + w110);
   w106 = (w93 + w106);
-  w56 = q[6];
-  w20 = sin(w56);
+  w20 = trig_s[10];
   w20 = (w11 * w20);
   w106 = (w106 * w20);
   w51 = (w109 * w101);
   w34 = (w97 * w91);
   w51 = (w51 + w34);
   w51 = (w51 + w132);
-  w56 = cos(w56);
+  w56 = trig_c[10];
   w56 = (w11 * w56);
   w51 = (w51 * w56);
   w106 = (w106 + w51);
@@ -2533,15 +2614,14 @@ void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_
   G[8] = w101;
   w46 = (w46 + w110);
   w93 = (w93 + w46);
-  w46 = q[9];
-  w110 = sin(w46);
+  w110 = trig_s[11];
   w110 = (w11 * w110);
   w93 = (w93 * w110);
   w101 = (w125 * w90);
   w74 = (w0 * w128);
   w101 = (w101 + w74);
   w101 = (w101 + w98);
-  w46 = cos(w46);
+  w46 = trig_c[11];
   w11 = (w11 * w46);
   w101 = (w101 * w11);
   w93 = (w93 + w101);
