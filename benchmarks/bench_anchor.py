@@ -88,8 +88,7 @@ def op_classes(fn: ca.Function) -> dict[str, int]:
 def smcgen_source(robot, prefix: str, functions=FUNCTIONS) -> tuple[str, dict[str, dict[str, int]]]:
     """smcgen's model functions (default the five above) as `smcgen build` emits them (row-major outputs,
     several for MCG; the sincos kernel of their file before them), named prefix + quantity."""
-    texts, ops = ["#include <math.h>
-", sincos_kernel(prefix + "sincos4")], {}
+    texts, ops = ["#include <math.h>\n", sincos_kernel(prefix + "sincos4")], {}
     for quantity, args in functions:
         fn = robot.functions[quantity]
         syms = [fn.sx_in(i) for i in range(fn.n_in())]
