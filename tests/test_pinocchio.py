@@ -45,6 +45,10 @@ CASES = {
     "panda": (lambda: example_robot_data("panda_description/urdf/panda.urdf"), {}, {}, None),
     # continuous joints; right angles written as 3.14159265359 (dense rotations)
     "kinova": (lambda: example_robot_data("kinova_description/robots/kinova.urdf"), {}, {}, None),
+    # right angles rounded to 1.5708 (cos = -3.7e-6): twists stay dense in any frame
+    "xarm7": (lambda: example_robot_data("xarm_description/urdf/xarm7.urdf"), {}, {}, None),
+    # the arm whose placements change most in chosen body frames (smcgen.model.frames)
+    "so100": (lambda: example_robot_data("so_arm_description/urdf/so100.urdf"), {}, {}, None),
     # a tree of four legs
     "solo12": (lambda: example_robot_data("solo_description/robots/solo12.urdf"), {}, {}, None),
 }

@@ -38,13 +38,20 @@ class Dynamics:
 def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> Dynamics:
     """M, C, G, nle, tau by the recursions of :mod:`smcgen.model.recursive`; the dots by forward AD.
 
-    qd must be symbolic (C's recursion differentiates along it).
+    qd must be symbolic (C's recursion differentiates along it). par holds numbers (the true
+    model): each quantity is built in the URDF's body frames and in chosen ones (frames.py, an
+    exact reparametrisation) and the form with fewer operations is kept, so chosen frames never
+    cost more than the URDF's.
     """
-    rec = Recursive(kin, par)
-    m = rec.mass_matrix(q)
-    g = rec.gravity_torque(q)
+    recs = (Recursive(kin, par), Recursive(kin, par, reframe=True))
+    a = [q, qd, qdd]
+    m, m_dot = _smaller([(r.mass_matrix(q),) for r in recs], a, lambda e: time_derivative(e, q, qd))
+    g, g_dot = _smaller([(r.gravity_torque(q),) for r in recs], a, lambda e: time_derivative(e, q, qd))
+    c, c_dot = _smaller([_christoffel(r, q, qd, qdd) for r in recs], a)
+    # RNEA directly (gravity as a base acceleration): fewer operations than M qdd + C qd + G.
+    nle = _smaller([(r.nonlinear_effects(q, qd),) for r in recs], a)[0]
+    tau = _smaller([(r.tau(q, qd, qdd),) for r in recs], a)[0]
     fv = friction(kin, par, qd)
-    c, c_dot = _christoffel(rec, q, qd, qdd)
     return Dynamics(
         q=q,
         qd=qd,
@@ -53,14 +60,25 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
         C=c,
         G=g,
         Fv=fv,
-        Mdot=time_derivative(m, q, qd),
+        Mdot=m_dot,
         Cdot=c_dot,
-        Gdot=time_derivative(g, q, qd),
+        Gdot=g_dot,
         Fvdot=time_derivative(fv, qd, qdd),
-        # RNEA directly (gravity as a base acceleration): fewer operations than M qdd + C qd + G.
-        nle=rec.nonlinear_effects(q, qd) + fv,
-        tau=rec.tau(q, qd, qdd) + fv,
+        nle=nle + fv,
+        tau=tau + fv,
     )
+
+
+def _smaller(forms: list[tuple[ca.SX, ...]], args: list[ca.SX], derive=None) -> tuple[ca.SX, ...]:
+    """The form (a tuple of SX) with fewer operations in total, the first of equals.
+
+    derive: if given, each form is (e,) and becomes (e, derive(e)), counted together (M with
+    Mdot), so that the pick is right for both.
+    """
+    if derive is not None:
+        forms = [(f[0], derive(f[0])) for f in forms]
+    counts = [sum(_operations(e, args) for e in f) for f in forms]
+    return forms[counts.index(min(counts))]
 
 
 def _operations(expr: ca.SX, args: list[ca.SX]) -> int:

@@ -26,6 +26,9 @@ class Kinematics:
     axis: np.ndarray  # (n, 3) unit vectors
     origin: np.ndarray  # (n, 4, 4) homogeneous placement of joint k in its parent frame
     coulomb_eps: np.ndarray  # (n,)
+    # (n,) angle added to q_k in a revolute joint's rotation, Rot(a, q + offset): set only by
+    # frames.choose_frames (chosen body frames); None (the URDF's frames) everywhere else.
+    offset: np.ndarray | None = None
 
     @property
     def n(self) -> int:

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from .frames import choose_frames, reframe_params, snap
 from .kinematics import Kinematics, RigidParams
 
 
@@ -94,8 +95,7 @@ def _snap(r: np.ndarray) -> np.ndarray:
     round-off is removed: an angle written with 12 digits (1.57079632679, cos = 4.9e-12) is a
     rotation of its own and stays as written, so the model is the URDF's to 1e-14.
     """
-    out = np.where(np.abs(r) < 1e-14, 0.0, r)
-    return np.where(np.abs(np.abs(out) - 1.0) < 1e-14, np.sign(out), out)
+    return snap(r)
 
 
 def placements(kin: Kinematics, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
@@ -106,7 +106,9 @@ def placements(kin: Kinematics, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
         t0 = kin.origin[k, :3, 3]
         a = kin.axis[k]
         if kin.revolute[k]:
-            r = ca.mtimes(ca.SX(r0), _axis_rotation(a, ca.cos(q[k]), ca.sin(q[k])))
+            # A chosen body frame may turn the joint angle by a constant (frames.choose_frames).
+            angle = q[k] if kin.offset is None or kin.offset[k] == 0.0 else q[k] + float(kin.offset[k])
+            r = ca.mtimes(ca.SX(r0), _axis_rotation(a, ca.cos(angle), ca.sin(angle)))
             t = ca.SX(t0)
         else:
             r = ca.SX(r0)
@@ -341,7 +343,11 @@ class Recursive:
     Every method takes SX columns of length n and returns SX of the stated shape.
     """
 
-    def __init__(self, kin: Kinematics, par: RigidParams) -> None:
+    def __init__(self, kin: Kinematics, par: RigidParams, reframe: bool = False) -> None:
+        if reframe:
+            # Sparser placements in chosen body frames; the parameters follow (frames.py).
+            frames = choose_frames(kin, par)
+            kin, par = frames.kin, reframe_params(par, frames)
         self.kin = kin
         self.par = par
         self.n = kin.n
