@@ -35,8 +35,8 @@
  *   ur5_pneumatic_Cdot: 213 scalar temporaries
  *   ur5_pneumatic_Gdot: 23 scalar temporaries
  *   ur5_pneumatic_Fvdot: 1 scalar temporaries
- *   ur5_pneumatic_nle: 77 scalar temporaries
- *   ur5_pneumatic_tau: 86 scalar temporaries
+ *   ur5_pneumatic_nle: 78 scalar temporaries
+ *   ur5_pneumatic_tau: 85 scalar temporaries
  */
 #ifndef UR5_PNEUMATIC_H
 #define UR5_PNEUMATIC_H

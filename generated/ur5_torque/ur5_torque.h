@@ -35,8 +35,8 @@
  *   ur5_torque_Cdot: 213 scalar temporaries
  *   ur5_torque_Gdot: 23 scalar temporaries
  *   ur5_torque_Fvdot: 1 scalar temporaries
- *   ur5_torque_nle: 77 scalar temporaries
- *   ur5_torque_tau: 86 scalar temporaries
+ *   ur5_torque_nle: 78 scalar temporaries
+ *   ur5_torque_tau: 85 scalar temporaries
  */
 #ifndef UR5_TORQUE_H
 #define UR5_TORQUE_H

@@ -109,6 +109,9 @@ def _joint(kin: Kinematics, k: int, parent: tuple[np.ndarray, np.ndarray], own: 
         j, m = (i + 1) % 3, (i + 2) % 3
         # R0' = R'' Rot(e_i, φ) with R''[i, j] = 0: row i of R0' is (sα sin φ, sα cos φ) in (j, m).
         phi = float(np.arctan2(r[i, j], r[i, m])) * a[i]
+        # Quarter turns are signed permutations that R'' takes for free; a small offset keeps
+        # |q + θ| small, where libm's sin and cos take their fast path (UR5 M: 120 ns -> 107).
+        phi -= round(phi / (np.pi / 2)) * (np.pi / 2)
         if phi != 0.0:
             r2 = snap(r @ _rot(a, -phi))
             if _cost(r2, a, t, True) < _cost(r, a, t, False):
