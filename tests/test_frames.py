@@ -107,3 +107,24 @@ def test_symbolic_parameters_are_re_expressed_like_numbers() -> None:
     c, i = f(par.com, par.inertia)
     assert np.allclose(np.asarray(c).ravel(), num.com, rtol=0, atol=1e-15)
     assert np.allclose(np.asarray(i).ravel(), num.inertia, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("example", ["ur5_torque", "ur5_pneumatic"])
+def test_law_is_the_same_in_chosen_frames(example: str) -> None:
+    """The law with its nominal model (symbolic parameters) in chosen frames equals the URDF-frame
+    law at seeded random measurements, references and perturbed parameters (1e-12 relative)."""
+    from robots import SHIPPED
+
+    import smcgen
+    from smcgen.control.law import _build_law
+
+    robot = smcgen.load(SHIPPED[example])
+    ref_law, new_law = (_build_law(robot.description, robot.kinematics, r).function for r in (False, True))
+    rng = np.random.default_rng(5)
+    fields = [np.asarray(f.default, dtype=float) for f in _build_law(robot.description, robot.kinematics, False).layout.fields]
+    for _ in range(10):
+        args = [rng.uniform(-1.5, 1.5, ref_law.size1_in(i)) for i in range(ref_law.n_in() - len(fields))]
+        args += [v * rng.uniform(0.8, 1.2, v.shape) for v in fields]
+        for a, b in zip(ref_law.call(args), new_law.call(args)):
+            a, b = np.asarray(a), np.asarray(b)
+            assert np.abs(a - b).max() <= TOL * max(1.0, np.abs(a).max())

@@ -26,7 +26,7 @@
  *
  * Memory, all sized at generation time: the state is ur5_pneumatic_observer_ctl_t (UR5_PNEUMATIC_OBSERVER_NP + 3 UR5_PNEUMATIC_OBSERVER_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   ur5_pneumatic_observer_step: u_raw[6] and s[6], plus 265 scalar temporaries of the law
+ *   ur5_pneumatic_observer_step: u_raw[6] and s[6], plus 275 scalar temporaries of the law
  *   ur5_pneumatic_observer_M: 34 scalar temporaries
  *   ur5_pneumatic_observer_C: 118 scalar temporaries
  *   ur5_pneumatic_observer_G: 13 scalar temporaries

@@ -26,7 +26,7 @@
  *
  * Memory, all sized at generation time: the state is ur5_torque_ctl_t (UR5_TORQUE_NP + 3 UR5_TORQUE_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   ur5_torque_step: u_raw[6] and s[6], plus 222 scalar temporaries of the law
+ *   ur5_torque_step: u_raw[6] and s[6], plus 213 scalar temporaries of the law
  *   ur5_torque_M: 34 scalar temporaries
  *   ur5_torque_C: 118 scalar temporaries
  *   ur5_torque_G: 13 scalar temporaries

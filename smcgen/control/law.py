@@ -14,6 +14,7 @@ import numpy as np
 
 from ..actuators import constant_gain, input_gain, third_order_be
 from ..description import Robot
+from ..model.dynamics import function_operations
 from ..model.kinematics import Kinematics, friction
 from ..model.recursive import Recursive
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
@@ -70,8 +71,10 @@ class NominalModel:
     the law stays in the thousands of operations for 6-7 joints.
     """
 
-    def __init__(self, robot: Robot, kin: Kinematics, par, q: ca.SX, qd: ca.SX, qdd: ca.SX) -> None:
-        self.rec = Recursive(kin, par)
+    def __init__(self, robot: Robot, kin: Kinematics, par, q: ca.SX, qd: ca.SX, qdd: ca.SX,
+                 reframe: bool = False) -> None:
+        # reframe: the recursions in chosen body frames (model/frames.py), par re-expressed.
+        self.rec = Recursive(kin, par, reframe)
         self.kin, self.par = kin, par
         self.q, self.qd, self.qdd = q, qd, qdd
         nom = robot.controller.nominal
@@ -217,6 +220,15 @@ def _implicit_acceleration(robot: Robot, f: dict[str, ca.SX], model: NominalMode
 
 
 def build_law(robot: Robot, kin: Kinematics) -> Law:
+    """The law with its nominal model in the URDF's body frames or in chosen ones (model/frames.py:
+    the run-time parameters, given in the URDF's frames, are re-expressed inside the law), whichever
+    has fewer operations (the URDF's of equals): the same law either way, to round-off."""
+    laws = [_build_law(robot, kin, reframe) for reframe in (False, True)]
+    ops = [function_operations(law.function) for law in laws]
+    return laws[ops.index(min(ops))]
+
+
+def _build_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
     n, rd = kin.n, relative_degree(robot)
     layout = layout_of(robot)
     # One input per parameter field, so the C law reads the params struct member by member.
@@ -228,7 +240,7 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
     q, qd = y[:n], y[n : 2 * n]
     qdd = y[2 * n : 3 * n] if rd == 3 else ca.SX.zeros(n)
     r0, r1, r2, r3 = (ref[k * n : (k + 1) * n] for k in range(4))
-    model = NominalModel(robot, kin, nominal_rigid(f), q, qd, qdd)
+    model = NominalModel(robot, kin, nominal_rigid(f), q, qd, qdd, reframe)
     e, ed = q - r0, qd - r1
     if rd == 3:
         edd = qdd - r2

@@ -83,7 +83,11 @@ def _smaller(forms: list[tuple[ca.SX, ...]], args: list[ca.SX], derive=None) -> 
 
 def _operations(expr: ca.SX, args: list[ca.SX]) -> int:
     """Arithmetic operations of expr after common-subexpression elimination (as emitted)."""
-    fn = ca.Function("count", args, [ca.densify(ca.vec(expr))], {"cse": True})
+    return function_operations(ca.Function("count", args, [ca.densify(ca.vec(expr))], {"cse": True}))
+
+
+def function_operations(fn: ca.Function) -> int:
+    """Arithmetic operations of an SX function (inputs, outputs and constants not counted)."""
     skip = (ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST)
     return sum(1 for k in range(fn.n_instructions()) if fn.instruction_id(k) not in skip)
 

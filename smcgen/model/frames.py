@@ -142,6 +142,12 @@ def _body_cost(q: np.ndarray, d: np.ndarray, com: np.ndarray, inertia: np.ndarra
     return 3.0 * np.count_nonzero(c) + 2.0 * np.count_nonzero(i[np.triu_indices(3, 1)])
 
 
+def _transform_cost(q: np.ndarray, d: np.ndarray) -> float:
+    """Operations com' = Qᵀ (com - d) and I' = Qᵀ I Q take with symbolic parameters, roughly:
+    a signed permutation only relabels; each non-trivial entry of Q costs in both products."""
+    return 8.0 * np.count_nonzero((q != 0.0) & (np.abs(q) != 1.0)) + float(np.count_nonzero(d))
+
+
 def _inertia_rows(par: RigidParams, k: int) -> tuple[np.ndarray, np.ndarray]:
     """Body k's com (3,) and inertia (3,3) from numeric parameters."""
     ixx, ixy, ixz, iyy, iyz, izz = (float(par.inertia[6 * k + i]) for i in range(6))
@@ -153,7 +159,8 @@ def choose_frames(kin: Kinematics, par: RigidParams | None = None) -> Frames:
     """The cheapest body frames by dynamic programming over the tree (ties keep URDF frames).
 
     par: numeric parameters, whose sparsity in each candidate frame then counts too (a UR5's
-    diagonal inertias stay diagonal); None counts the placements only.
+    diagonal inertias stay diagonal); symbolic ones, whose re-expression then counts; None
+    counts the placements only.
     """
     n = kin.n
     children: list[list[int]] = [[] for _ in range(n)]
@@ -164,10 +171,12 @@ def choose_frames(kin: Kinematics, par: RigidParams | None = None) -> Frames:
             children[p].append(k)
     cands = [_candidates(kin, k, children[k]) for k in range(n)]
     own_cost = [[0.0] * len(c) for c in cands]
-    if par is not None:
+    if par is not None and isinstance(par.com, np.ndarray) and isinstance(par.inertia, np.ndarray):
         for k in range(n):
             com, inertia = _inertia_rows(par, k)
             own_cost[k] = [_body_cost(q, d, com, inertia) for q, d in cands[k]]
+    elif par is not None:  # symbols: re-expressing them costs operations at every call
+        own_cost = [[_transform_cost(q, d) for q, d in c] for c in cands]
     base = (np.eye(3), np.zeros(3))
     # sub[k][i]: cost of body k's subtree below it, body k taking candidate i.
     sub: list[list[float]] = [[] for _ in range(n)]
