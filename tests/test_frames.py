@@ -109,22 +109,40 @@ def test_symbolic_parameters_are_re_expressed_like_numbers() -> None:
     assert np.allclose(np.asarray(i).ravel(), num.inertia, rtol=0, atol=1e-15)
 
 
-@pytest.mark.parametrize("example", ["ur5_torque", "ur5_pneumatic"])
-def test_law_is_the_same_in_chosen_frames(example: str) -> None:
-    """The law with its nominal model (symbolic parameters) in chosen frames equals the URDF-frame
-    law at seeded random measurements, references and perturbed parameters (1e-12 relative)."""
+def _same_functions(ref: ca.Function, new: ca.Function, nominal: list[np.ndarray], seed: int) -> None:
+    """ref and new agree (1e-12 relative) at seeded random leading inputs and perturbed trailing
+    (parameter) inputs around nominal."""
+    rng = np.random.default_rng(seed)
+    for _ in range(10):
+        args = [rng.uniform(-1.5, 1.5, ref.size1_in(i)) for i in range(ref.n_in() - len(nominal))]
+        args += [v * rng.uniform(0.8, 1.2, v.shape) for v in nominal]
+        for a, b in zip(ref.call(args), new.call(args)):
+            a, b = np.asarray(a), np.asarray(b)
+            assert np.abs(a - b).max() <= TOL * max(1.0, np.abs(a).max()), (ref.name(), np.abs(a - b).max())
+
+
+@pytest.mark.parametrize("example", ["ur5_torque", "ur5_pneumatic_observer"])
+def test_law_observer_plant_are_the_same_in_chosen_frames(example: str) -> None:
+    """The law, observer and plant with symbolic parameters in chosen frames equal their URDF-frame
+    versions (the parameters stay in the URDF's frames and are re-expressed inside)."""
     from robots import SHIPPED
 
     import smcgen
     from smcgen.control.law import _build_law
+    from smcgen.control.observer import _build_observer
+    from smcgen.model.plant import _build_plant
 
     robot = smcgen.load(SHIPPED[example])
-    ref_law, new_law = (_build_law(robot.description, robot.kinematics, r).function for r in (False, True))
-    rng = np.random.default_rng(5)
-    fields = [np.asarray(f.default, dtype=float) for f in _build_law(robot.description, robot.kinematics, False).layout.fields]
-    for _ in range(10):
-        args = [rng.uniform(-1.5, 1.5, ref_law.size1_in(i)) for i in range(ref_law.n_in() - len(fields))]
-        args += [v * rng.uniform(0.8, 1.2, v.shape) for v in fields]
-        for a, b in zip(ref_law.call(args), new_law.call(args)):
-            a, b = np.asarray(a), np.asarray(b)
-            assert np.abs(a - b).max() <= TOL * max(1.0, np.abs(a).max())
+    d, kin = robot.description, robot.kinematics
+    laws = [_build_law(d, kin, r) for r in (False, True)]
+    fields = [np.asarray(f.default, dtype=float) for f in laws[0].layout.fields]
+    _same_functions(laws[0].function, laws[1].function, fields, 5)
+    plants = [_build_plant(d, kin, r) for r in (False, True)]
+    _same_functions(plants[0].rhs, plants[1].rhs, [plants[0].layout.default_vector()], 6)
+    _same_functions(plants[0].signals, plants[1].signals, [plants[0].layout.default_vector()], 7)
+    if d.controller.observer is not None:
+        obs = [_build_observer(d, kin, r) for r in (False, True)]
+        for a, b in ((o.model, obs[1].model) for o in obs[:1]):
+            if a is not None:
+                _same_functions(a, b, fields, 8)
+        _same_functions(obs[0].substep, obs[1].substep, fields, 9)

@@ -37,7 +37,7 @@
  *   ur5_pneumatic_observer_Fvdot: 1 scalar temporaries
  *   ur5_pneumatic_observer_nle: 78 scalar temporaries
  *   ur5_pneumatic_observer_tau: 85 scalar temporaries
- *   ur5_pneumatic_observer_observe (in the step): next[18], held[6] plus 119 scalar temporaries of ur5_pneumatic_observer_observer_substep (253 of ur5_pneumatic_observer_observer_model); the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
+ *   ur5_pneumatic_observer_observe (in the step): next[18], held[6] plus 119 scalar temporaries of ur5_pneumatic_observer_observer_substep (254 of ur5_pneumatic_observer_observer_model); the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
  */
 #ifndef UR5_PNEUMATIC_OBSERVER_H
 #define UR5_PNEUMATIC_OBSERVER_H

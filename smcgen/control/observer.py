@@ -34,6 +34,7 @@ import casadi as ca
 from ..actuators import constant_gain, input_gain, third_order_be
 from ..description import Robot
 from ..description.schema import Nominal
+from ..model.dynamics import function_operations
 from ..model.kinematics import Kinematics
 from ..model.plant import spd_solve
 from .law import NominalModel
@@ -96,7 +97,7 @@ def _mass_matrix(model: NominalModel) -> ca.SX:
 
 
 def _model_part(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, u: ca.SX,
-                w: ca.SX | None) -> tuple[ca.SX, ca.SX | None]:
+                w: ca.SX | None, reframe: bool = False) -> tuple[ca.SX, ca.SX | None]:
     """f4-hat (n,) at x-hat for command u (n,), and the formula's matrix (n, n) or None.
 
     With the Lambda3-o formula, Lambda3-o sw = Q w - M^-1 (dM/dt + C + B M) w: given w (n,) its
@@ -107,7 +108,7 @@ def _model_part(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX,
     x1, x2, x3 = xhat[:n], xhat[n : 2 * n], xhat[2 * n :]
     seen = _observer_robot(robot)
     # f4-hat uses estimated states only (§4: read x2-hat where the chapter writes x2).
-    model = NominalModel(seen, kin, nominal_rigid(f), x1, x2, x3)
+    model = NominalModel(seen, kin, nominal_rigid(f), x1, x2, x3, reframe)
     vals = nominal_actuators(seen, f)
     b, e_diag = third_order_be(seen, vals, x1, x2)
     # C-hat x3 + H-hat: the law's torque-rate term with qdd_r = x3 and qddd_r = 0.
@@ -159,10 +160,20 @@ def _substep(method: str, rhs: ca.Function, xhat: ca.SX, rest: list[ca.SX], h: f
 
 
 def build_observer(robot: Robot, kin: Kinematics) -> ObserverFunctions:
-    """The observer of a robot whose controller has an observer section."""
-    obs = robot.controller.observer
-    if obs is None:
+    """The observer of a robot whose controller has an observer section.
+
+    Built with the nominal model in the URDF's body frames and in chosen ones (model/frames.py),
+    keeping the one whose functions have fewer operations in total (the URDF's of equals).
+    """
+    if robot.controller.observer is None:
         raise ValueError(f"robot {robot.name!r} has no observer section")
+    built = [_build_observer(robot, kin, reframe) for reframe in (False, True)]
+    ops = [sum(function_operations(fn) for fn in (o.rhs, o.substep, o.model) if fn is not None) for o in built]
+    return built[ops.index(min(ops))]
+
+
+def _build_observer(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFunctions:
+    obs = robot.controller.observer
     n, layout = kin.n, layout_of(robot)
     names = [fld.name for fld in layout.fields]
     f = {fld.name: ca.SX.sym(fld.name, fld.size) for fld in layout.fields}
@@ -172,7 +183,7 @@ def build_observer(robot: Robot, kin: Kinematics) -> ObserverFunctions:
     opts = {"cse": True}
 
     def f4_at(x: ca.SX) -> Callable[[ca.SX], ca.SX]:
-        return lambda w: _model_part(robot, kin, f, x, u, w)[0]
+        return lambda w: _model_part(robot, kin, f, x, u, w, reframe)[0]
 
     rhs = ca.Function("observer_rhs", ins, [_rhs(robot, f, xhat, y, f4_at(xhat))], in_names, ["xhat_dot"], opts)
     h = robot.controller.sample_time / obs.substeps
@@ -183,7 +194,7 @@ def build_observer(robot: Robot, kin: Kinematics) -> ObserverFunctions:
         nxt = _substep(obs.method, rhs, xhat, [y, u, *params], h)
         sub = ca.Function("observer_substep", ins, [nxt], in_names, ["xhat_next"], opts)
     else:
-        f4, mat = _model_part(robot, kin, f, xhat, u, None)
+        f4, mat = _model_part(robot, kin, f, xhat, u, None, reframe)
         out = f4 if mat is None else ca.vertcat(f4, ca.vec(mat.T))  # the matrix row-major
         model = ca.Function("observer_model", [xhat, u, *params], [out], ["xhat", "u", *names], ["held"], opts)
         held = ca.SX.sym("held", out.shape[0])

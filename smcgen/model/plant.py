@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import actuators
 from ..description import Robot
+from .dynamics import function_operations
 from .kinematics import Kinematics, RigidParams, friction, true_params
 from .layout import ParamField, ParamLayout
 from .recursive import Recursive
@@ -129,7 +130,17 @@ def plant_layout(robot: Robot) -> ParamLayout:
 
 
 def build_plant(robot: Robot, kin: Kinematics) -> Plant:
-    """The plant of a robot (fixed joints merged), its parameters symbolic in p."""
+    """The plant of a robot (fixed joints merged), its parameters symbolic in p.
+
+    Its rigid-body model in the URDF's body frames or in chosen ones (model/frames.py: p, in the
+    URDF's frames, re-expressed inside), whichever has fewer operations (the URDF's of equals).
+    """
+    built = [_build_plant(robot, kin, reframe) for reframe in (False, True)]
+    ops = [sum(function_operations(fn) for fn in (pl.rhs, pl.y, pl.signals, pl.rest)) for pl in built]
+    return built[ops.index(min(ops))]
+
+
+def _build_plant(robot: Robot, kin: Kinematics, reframe: bool) -> Plant:
     n = len(robot.joints)
     # What the controller measures; for a model-only robot the full state of its relative degree.
     full = ("q", "qd", "qdd")[: actuators.relative_degree(robot)]
@@ -150,7 +161,7 @@ def build_plant(robot: Robot, kin: Kinematics) -> Plant:
         a[k] = x[2 * n + i]
     joints = robot.joints
     tau = ca.vertcat(*[kinds[k].torque(joints[k], q[k], a[k], u[k], physical[k]) for k in range(n)])
-    rec = Recursive(kin, rigid)  # recursive, so the plant stays small for 6-12 joints too
+    rec = Recursive(kin, rigid, reframe)  # recursive, so the plant stays small for 6-12 joints too
     m = rec.mass_matrix(q)
     bias = rec.tau(q, qd, ca.SX.zeros(n)) + friction(kin, rigid, qd)  # C qd + G + Fv
     qdd = spd_solve(m, tau - bias)
