@@ -31,8 +31,9 @@ from .kinematics import Kinematics, RigidParams
 
 # Two axes closer than this (sine of their angle) have no well-conditioned common normal: the
 # parallel-axis candidate (x towards the other axis) is used instead.
-_PARALLEL = 1e-6
+_PARALLEL = 1e-3
 _ROUND = 1e-14  # as recursive._snap: only round-off is removed
+Frame = tuple[np.ndarray, np.ndarray]  # (Q (3,3), d (3,)): x_urdf = Q x' + d
 
 
 @dataclass(frozen=True)
@@ -69,7 +70,7 @@ def _frame(z: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.column_stack([x, np.cross(z, x), z])
 
 
-def _candidates(kin: Kinematics, k: int, children: list[int]) -> list[tuple[np.ndarray, np.ndarray]]:
+def _candidates(kin: Kinematics, k: int, children: list[int]) -> list[Frame]:
     """Frames (Q (3,3), d (3,)) body k may take: the URDF frame first, then z along its axis
     with x along the common normal to each child's axis (origin at its foot, or unmoved)."""
     a = kin.axis[k]
@@ -80,6 +81,8 @@ def _candidates(kin: Kinematics, k: int, children: list[int]) -> list[tuple[np.n
         if np.linalg.norm(n) > _PARALLEL:
             cb = float(np.dot(a, b))
             foot = (np.dot(a, t) - cb * np.dot(b, t)) / (1.0 - cb * cb)
+            # Nearly parallel axes meet far away: a large shift would cost round-off.
+            foot = foot if abs(foot) <= 10.0 * np.linalg.norm(t) else 0.0
             x = n
         else:  # parallel axes: x towards the child's axis, origin level with the child's
             foot = float(np.dot(a, t))
@@ -95,7 +98,7 @@ def _candidates(kin: Kinematics, k: int, children: list[int]) -> list[tuple[np.n
     return out
 
 
-def _joint(kin: Kinematics, k: int, parent: tuple[np.ndarray, np.ndarray], own: tuple[np.ndarray, np.ndarray]):
+def _joint(kin: Kinematics, k: int, parent: Frame, own: Frame) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """Joint k's (R0' (3,3), a' (3,), t0' (3,), θ) in the given parent's and own frames; the
     offset θ (revolute joints with a coordinate axis) is taken when it makes R0' cheaper."""
     (qp, dp), (qk, dk) = parent, own
@@ -110,7 +113,7 @@ def _joint(kin: Kinematics, k: int, parent: tuple[np.ndarray, np.ndarray], own: 
         # R0' = R'' Rot(e_i, φ) with R''[i, j] = 0: row i of R0' is (sα sin φ, sα cos φ) in (j, m).
         phi = float(np.arctan2(r[i, j], r[i, m])) * a[i]
         # Quarter turns are signed permutations that R'' takes for free; a small offset keeps
-        # |q + θ| small, where libm's sin and cos take their fast path (UR5 M: 120 ns -> 107).
+        # |q + θ| as small as |q|, where libm's sin and cos are fastest.
         phi -= round(phi / (np.pi / 2)) * (np.pi / 2)
         if phi != 0.0:
             r2 = snap(r @ _rot(a, -phi))
@@ -121,7 +124,8 @@ def _joint(kin: Kinematics, k: int, parent: tuple[np.ndarray, np.ndarray], own: 
 
 def _cost(r: np.ndarray, a: np.ndarray, t: np.ndarray, offset: bool) -> float:
     """Entries a placement costs in every product: 2 per non-trivial, 1 per ±1 of the rotation
-    (with the axis: the rotation about it mixes two columns), 2 per translation entry."""
+    (twice in the columns the joint rotation mixes), 3 per translation entry, more for an axis
+    off the coordinate axes, 1 for an angle offset."""
 
     def entries(m: np.ndarray) -> float:
         nz = m != 0.0
@@ -182,7 +186,7 @@ def choose_frames(kin: Kinematics, par: RigidParams | None = None) -> Frames:
     sub: list[list[float]] = [[] for _ in range(n)]
     pick: list[list[list[int]]] = [[] for _ in range(n)]  # per candidate: each child's choice
 
-    def best_child(c: int, parent: tuple[np.ndarray, np.ndarray]) -> tuple[float, int]:
+    def best_child(c: int, parent: Frame) -> tuple[float, int]:
         costs = []
         for i, own in enumerate(cands[c]):
             r, a, t, th = _joint(kin, c, parent, own)
