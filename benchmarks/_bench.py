@@ -8,6 +8,8 @@ from __future__ import annotations
 import datetime
 import os
 import platform
+import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -41,6 +43,20 @@ def verdict(median: float, target: float, unit: str) -> str:
         return f"target <= {target:g} {unit}: MET ({target / median:.3g}x headroom)"
     return (f"target <= {target:g} {unit}: MISSED (median {median / target:.3g}x the target, "
             f"{(median - target) / target * 100:.3g}% over)")
+
+
+def speedup_verdict(ratio: float, target: float) -> str:
+    """'MET' when a speed-up ratio reaches its target, else 'MISSED by F x' (how far short)."""
+    return "MET" if ratio >= target else f"MISSED by {target / ratio:.2f}x"
+
+
+def markdown_table(head: str, results: Sequence[dict[str, Any]], row: Callable[[dict[str, Any]], str]) -> str:
+    """A Markdown table: the header line `head` ("| a | b |"), then row(r) per result, or a line
+    saying why for a result with "skipped"."""
+    rows = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in results:
+        rows.append(f"| {r['robot']} | skipped: {r['skipped']} |" if "skipped" in r else row(r))
+    return "\n".join(rows)
 
 
 def compiler() -> str:
@@ -129,6 +145,25 @@ def compile_driver(driver: str, folder: Path, robot: str, exe: Path, cflags: Seq
            "-o", exe]
     run(cmd)
     return exe
+
+
+def callgrind(exe: Path, args: Sequence[Any], toggle: str, calls: int,
+              inclusive: bool = False) -> list[tuple[float, str, str]] | None:
+    """Run exe under callgrind, counting only inside function `toggle`: (instructions per call, file,
+    function) for every function callgrind_annotate lists, exclusive counts unless `inclusive`.
+    None when valgrind or callgrind_annotate is not installed."""
+    valgrind, annotate = shutil.which("valgrind"), shutil.which("callgrind_annotate")
+    if valgrind is None or annotate is None:
+        return None
+    out = Path(exe).parent / "callgrind.out"
+    run([valgrind, "--tool=callgrind", f"--callgrind-out-file={out}", f"--toggle-collect={toggle}", exe, *args])
+    text = run([annotate, f"--inclusive={'yes' if inclusive else 'no'}", "--threshold=100", out]).stdout
+    rows = []
+    for line in text.splitlines():
+        m = re.match(r"\s*([\d,]+)\s+\([^)]*\)\s+(\S*?):(\w+)", line)
+        if m:
+            rows.append((int(m.group(1).replace(",", "")) / calls, m.group(2), m.group(3)))
+    return rows
 
 
 def robot_variant(base: Path, tmp: Path, name: str, edit: Callable[[dict[str, Any]], None]) -> Path:
