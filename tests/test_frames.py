@@ -84,11 +84,11 @@ def test_chosen_frames_give_the_same_model(seed: int) -> None:
 
 
 def test_chosen_frames_are_sparser_on_rounded_right_angles() -> None:
-    """A joint turned by a rounded right angle about its own axis (UR5's shoulder, 1.57079632679)
+    """A joint turned by a rounded right angle about its own axis (1.5708, as xArm7 writes them)
     takes it as an angle offset: its placement becomes a signed permutation."""
     kin, par = random_tree(0, 2)
     origin = kin.origin.copy()
-    origin[1, :3, :3] = rpy_matrix(np.array([0.0, 1.57079632679, 0.0]))
+    origin[1, :3, :3] = rpy_matrix(np.array([0.0, 1.5708, 0.0]))
     kin = Kinematics(parent=(-1, 0), revolute=(True, True), axis=np.array([[0.0, 0, 1], [0, 1, 0]]), origin=origin,
                      coulomb_eps=kin.coulomb_eps)
     frames = choose_frames(kin)

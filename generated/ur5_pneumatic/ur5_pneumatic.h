@@ -26,16 +26,16 @@
  *
  * Memory, all sized at generation time: the state is ur5_pneumatic_ctl_t (UR5_PNEUMATIC_NP + 3 UR5_PNEUMATIC_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   ur5_pneumatic_step: u_raw[6] and s[6], plus 275 scalar temporaries of the law
- *   ur5_pneumatic_M: 34 scalar temporaries
- *   ur5_pneumatic_C: 118 scalar temporaries
- *   ur5_pneumatic_G: 13 scalar temporaries
+ *   ur5_pneumatic_step: u_raw[6] and s[6], plus 264 scalar temporaries of the law
+ *   ur5_pneumatic_M: 45 scalar temporaries
+ *   ur5_pneumatic_C: 120 scalar temporaries
+ *   ur5_pneumatic_G: 16 scalar temporaries
  *   ur5_pneumatic_Fv: 1 scalar temporaries
- *   ur5_pneumatic_Mdot: 60 scalar temporaries
- *   ur5_pneumatic_Cdot: 213 scalar temporaries
- *   ur5_pneumatic_Gdot: 23 scalar temporaries
+ *   ur5_pneumatic_Mdot: 72 scalar temporaries
+ *   ur5_pneumatic_Cdot: 219 scalar temporaries
+ *   ur5_pneumatic_Gdot: 26 scalar temporaries
  *   ur5_pneumatic_Fvdot: 1 scalar temporaries
- *   ur5_pneumatic_nle: 78 scalar temporaries
+ *   ur5_pneumatic_nle: 80 scalar temporaries
  *   ur5_pneumatic_tau: 85 scalar temporaries
  */
 #ifndef UR5_PNEUMATIC_H

@@ -26,18 +26,18 @@
  *
  * Memory, all sized at generation time: the state is ur5_pneumatic_observer_ctl_t (UR5_PNEUMATIC_OBSERVER_NP + 3 UR5_PNEUMATIC_OBSERVER_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   ur5_pneumatic_observer_step: u_raw[6] and s[6], plus 275 scalar temporaries of the law
- *   ur5_pneumatic_observer_M: 34 scalar temporaries
- *   ur5_pneumatic_observer_C: 118 scalar temporaries
- *   ur5_pneumatic_observer_G: 13 scalar temporaries
+ *   ur5_pneumatic_observer_step: u_raw[6] and s[6], plus 264 scalar temporaries of the law
+ *   ur5_pneumatic_observer_M: 45 scalar temporaries
+ *   ur5_pneumatic_observer_C: 120 scalar temporaries
+ *   ur5_pneumatic_observer_G: 16 scalar temporaries
  *   ur5_pneumatic_observer_Fv: 1 scalar temporaries
- *   ur5_pneumatic_observer_Mdot: 60 scalar temporaries
- *   ur5_pneumatic_observer_Cdot: 213 scalar temporaries
- *   ur5_pneumatic_observer_Gdot: 23 scalar temporaries
+ *   ur5_pneumatic_observer_Mdot: 72 scalar temporaries
+ *   ur5_pneumatic_observer_Cdot: 219 scalar temporaries
+ *   ur5_pneumatic_observer_Gdot: 26 scalar temporaries
  *   ur5_pneumatic_observer_Fvdot: 1 scalar temporaries
- *   ur5_pneumatic_observer_nle: 78 scalar temporaries
+ *   ur5_pneumatic_observer_nle: 80 scalar temporaries
  *   ur5_pneumatic_observer_tau: 85 scalar temporaries
- *   ur5_pneumatic_observer_observe (in the step): next[18], held[6] plus 119 scalar temporaries of ur5_pneumatic_observer_observer_substep (254 of ur5_pneumatic_observer_observer_model); the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
+ *   ur5_pneumatic_observer_observe (in the step): next[18], held[6] plus 119 scalar temporaries of ur5_pneumatic_observer_observer_substep (252 of ur5_pneumatic_observer_observer_model); the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
  */
 #ifndef UR5_PNEUMATIC_OBSERVER_H
 #define UR5_PNEUMATIC_OBSERVER_H

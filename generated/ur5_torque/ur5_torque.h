@@ -26,16 +26,16 @@
  *
  * Memory, all sized at generation time: the state is ur5_torque_ctl_t (UR5_TORQUE_NP + 3 UR5_TORQUE_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   ur5_torque_step: u_raw[6] and s[6], plus 213 scalar temporaries of the law
- *   ur5_torque_M: 34 scalar temporaries
- *   ur5_torque_C: 118 scalar temporaries
- *   ur5_torque_G: 13 scalar temporaries
+ *   ur5_torque_step: u_raw[6] and s[6], plus 221 scalar temporaries of the law
+ *   ur5_torque_M: 45 scalar temporaries
+ *   ur5_torque_C: 120 scalar temporaries
+ *   ur5_torque_G: 16 scalar temporaries
  *   ur5_torque_Fv: 1 scalar temporaries
- *   ur5_torque_Mdot: 60 scalar temporaries
- *   ur5_torque_Cdot: 213 scalar temporaries
- *   ur5_torque_Gdot: 23 scalar temporaries
+ *   ur5_torque_Mdot: 72 scalar temporaries
+ *   ur5_torque_Cdot: 219 scalar temporaries
+ *   ur5_torque_Gdot: 26 scalar temporaries
  *   ur5_torque_Fvdot: 1 scalar temporaries
- *   ur5_torque_nle: 78 scalar temporaries
+ *   ur5_torque_nle: 80 scalar temporaries
  *   ur5_torque_tau: 85 scalar temporaries
  */
 #ifndef UR5_TORQUE_H

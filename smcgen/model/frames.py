@@ -33,6 +33,11 @@ from .kinematics import Kinematics, RigidParams
 # parallel-axis candidate (x towards the other axis) is used instead.
 _PARALLEL = 1e-3
 _ROUND = 1e-14  # as recursive._snap: only round-off is removed
+# Turns about a joint's own axis closer than this to a quarter turn stay in the placement (no angle
+# offset): the UR arms' 1.57079632679 (4.9e-12 off) taken as offsets saved 26 of 246 operations
+# in M but measured slower every time (M 107 -> 114 ns, with the sincos kernel 70 -> 83 ns, the
+# pneumatic step 561 -> 588 ns), so exactly what it buys is not worth it there.
+_TINY_OFFSET = 1e-9
 Frame = tuple[np.ndarray, np.ndarray]  # (Q (3,3), d (3,)): x_urdf = Q x' + d
 
 
@@ -115,7 +120,7 @@ def _joint(kin: Kinematics, k: int, parent: Frame, own: Frame) -> tuple[np.ndarr
         # Quarter turns are signed permutations that R'' takes for free; a small offset keeps
         # |q + θ| as small as |q|, where libm's sin and cos are fastest.
         phi -= round(phi / (np.pi / 2)) * (np.pi / 2)
-        if phi != 0.0:
+        if abs(phi) > _TINY_OFFSET:
             r2 = snap(r @ _rot(a, -phi))
             if _cost(r2, a, t, True) < _cost(r, a, t, False):
                 best = (r2, a, t, phi)
