@@ -43,6 +43,84 @@ void ur5_pneumatic_plant_params_default(double p[])
 
 /* ---- Expressions (straight-line code printed from CasADi) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact
+ * times n) kept as a double-double, and fdlibm's minimax kernels __sin and __cos on
+ * [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the quadrant n mod 4
+ * chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN, +-Inf and x within |n| 2^-28 of n pi/2 (n != 0): libm's sin and cos, whose
+ * results are then the function's exactly.
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void ur5_pneumatic_sincos4(const double *restrict x, double *restrict s, double *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        double ok[4];
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const double a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const double n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const double q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
+             * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
+             * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
+            const double r1 = a - n * 1.5707963267941523;
+            const double nw = n * 7.443547480486623e-13;
+            const double y0 = r1 - nw;
+            const double y1 = (r1 - y0) - nw;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const double z = y0 * y0;
+            const double w = z * z;
+            const double rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const double v = z * y0;
+            const double sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const double rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const double hz = 0.5 * z;
+            const double one = 1.0 - hz;
+            const double ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
+             * into vector blends; sin(+-0) = +-0 is kept. */
+            const double so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const double co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const double sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
+             * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
+             * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
+             * branches at -O2. */
+            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
+        }
+        /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
+        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+            for (i = 0; i < 4; ++i) {
+                if (ok[i] == 0.0) {
+                    s[i] = sin(x[i]);
+                    c[i] = cos(x[i]);
+                }
+            }
+        }
+    }
+}
+
 void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[], double xdot[])
 {
   double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
@@ -59,6 +137,16 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
   double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
   double w156, w157, w158, w159, w160, w161;
+  double trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = x[0];
+  trig_x[1] = x[1];
+  trig_x[2] = x[2];
+  trig_x[3] = x[3];
+  trig_x[4] = x[4];
+  trig_x[5] = x[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_sincos4(trig_x, trig_s, trig_c, 8);
   w0 = x[6];
   xdot[0] = w0;
   w1 = x[7];
@@ -75,11 +163,10 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w7 = p[0];
   w8 = p[6];
   w9 = (w7 * w8);
-  w10 = x[0];
-  w11 = sin(w10);
+  w11 = trig_s[0];
   w12 = p[78];
   w13 = (w11 * w12);
-  w10 = cos(w10);
+  w10 = trig_c[0];
   w14 = p[79];
   w15 = (w10 * w14);
   w13 = (w13 - w15);
@@ -92,10 +179,9 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w16 = (w16 * w10);
   w9 = (w9 + w16);
   w16 = 4.8965888601467475e-12;
-  w11 = x[1];
-  w14 = cos(w11);
+  w14 = trig_c[1];
   w12 = (w16 * w14);
-  w11 = sin(w11);
+  w11 = trig_s[1];
   w12 = (w12 - w11);
   w17 = p[1];
   w18 = p[9];
@@ -173,8 +259,7 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w29 = (w29 + w18);
   w32 = (w32 + w29);
   w21 = (w21 - w32);
-  w32 = x[2];
-  w29 = cos(w32);
+  w29 = trig_c[2];
   w18 = p[38];
   w28 = p[2];
   w44 = p[12];
@@ -182,7 +267,7 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w48 = (w44 * w47);
   w48 = (w28 * w48);
   w48 = (w18 - w48);
-  w32 = sin(w32);
+  w32 = trig_s[2];
   w49 = (w32 * w31);
   w50 = (w29 * w37);
   w49 = (w49 - w50);
@@ -273,10 +358,9 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w70 = (w69 * w54);
   w68 = (w68 - w70);
   w51 = (w51 + w68);
-  w68 = x[3];
-  w70 = cos(w68);
+  w70 = trig_c[3];
   w71 = (w16 * w70);
-  w68 = sin(w68);
+  w68 = trig_s[3];
   w71 = (w71 - w68);
   w72 = p[44];
   w73 = p[3];
@@ -384,10 +468,9 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w101 = (w11 * w100);
   w101 = (w81 * w101);
   w101 = (w95 - w101);
-  w102 = x[4];
-  w103 = cos(w102);
+  w103 = trig_c[4];
   w104 = (w103 * w77);
-  w102 = sin(w102);
+  w102 = trig_s[4];
   w105 = (w102 * w84);
   w106 = (w103 * w82);
   w105 = (w105 + w106);
@@ -475,8 +558,7 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w122 = (w108 * w125);
   w123 = (w123 - w122);
   w106 = (w106 + w123);
-  w123 = x[5];
-  w122 = cos(w123);
+  w122 = trig_c[5];
   w126 = p[56];
   w127 = p[5];
   w128 = p[21];
@@ -485,7 +567,7 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
   w130 = (w127 * w130);
   w130 = (w126 - w130);
   w131 = (w122 * w104);
-  w123 = sin(w123);
+  w123 = trig_s[5];
   w132 = (w123 * w83);
   w131 = (w131 - w132);
   w132 = (w123 * w111);
@@ -1741,6 +1823,16 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
   double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
   double w156, w157, w158, w159, w160, w161;
+  double trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = x[0];
+  trig_x[1] = x[1];
+  trig_x[2] = x[2];
+  trig_x[3] = x[3];
+  trig_x[4] = x[4];
+  trig_x[5] = x[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_sincos4(trig_x, trig_s, trig_c, 8);
   (void)u;
   w0 = x[0];
   y[0] = w0;
@@ -1770,10 +1862,10 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w13 = p[0];
   w14 = p[6];
   w15 = (w13 * w14);
-  w16 = sin(w0);
+  w16 = trig_s[0];
   w17 = p[78];
   w18 = (w16 * w17);
-  w0 = cos(w0);
+  w0 = trig_c[0];
   w19 = p[79];
   w20 = (w0 * w19);
   w18 = (w18 - w20);
@@ -1786,9 +1878,9 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w21 = (w21 * w0);
   w15 = (w15 + w21);
   w21 = 4.8965888601467475e-12;
-  w16 = cos(w1);
+  w16 = trig_c[1];
   w19 = (w21 * w16);
-  w1 = sin(w1);
+  w1 = trig_s[1];
   w19 = (w19 - w1);
   w17 = p[1];
   w22 = p[9];
@@ -1866,7 +1958,7 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w33 = (w33 + w22);
   w36 = (w36 + w33);
   w25 = (w25 - w36);
-  w36 = cos(w2);
+  w36 = trig_c[2];
   w33 = p[38];
   w22 = p[2];
   w32 = p[12];
@@ -1874,7 +1966,7 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w51 = (w32 * w48);
   w51 = (w22 * w51);
   w51 = (w33 - w51);
-  w2 = sin(w2);
+  w2 = trig_s[2];
   w52 = (w2 * w35);
   w53 = (w36 * w41);
   w52 = (w52 - w53);
@@ -1965,9 +2057,9 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w73 = (w72 * w57);
   w71 = (w71 - w73);
   w54 = (w54 + w71);
-  w71 = cos(w3);
+  w71 = trig_c[3];
   w73 = (w21 * w71);
-  w3 = sin(w3);
+  w3 = trig_s[3];
   w73 = (w73 - w3);
   w74 = p[44];
   w75 = p[3];
@@ -2075,9 +2167,9 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w103 = (w1 * w102);
   w103 = (w83 * w103);
   w103 = (w97 - w103);
-  w104 = cos(w4);
+  w104 = trig_c[4];
   w105 = (w104 * w79);
-  w4 = sin(w4);
+  w4 = trig_s[4];
   w106 = (w4 * w86);
   w107 = (w104 * w84);
   w106 = (w106 + w107);
@@ -2165,7 +2257,7 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w123 = (w109 * w126);
   w124 = (w124 - w123);
   w107 = (w107 + w124);
-  w124 = cos(w5);
+  w124 = trig_c[5];
   w123 = p[56];
   w127 = p[5];
   w128 = p[21];
@@ -2174,7 +2266,7 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
   w130 = (w127 * w130);
   w130 = (w123 - w130);
   w131 = (w124 * w105);
-  w5 = sin(w5);
+  w5 = trig_s[5];
   w132 = (w5 * w85);
   w131 = (w131 - w132);
   w132 = (w5 * w112);
@@ -3363,6 +3455,16 @@ void ur5_pneumatic_plant_rest(const double q0[], const double p[], double x0[])
   double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
   double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
   double w72, w73;
+  double trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = q0[0];
+  trig_x[1] = q0[4];
+  trig_x[2] = q0[5];
+  trig_x[3] = q0[1];
+  trig_x[4] = q0[2];
+  trig_x[5] = q0[3];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_sincos4(trig_x, trig_s, trig_c, 8);
   w0 = q0[0];
   x0[0] = w0;
   w1 = q0[1];
@@ -3382,8 +3484,8 @@ void ur5_pneumatic_plant_rest(const double q0[], const double p[], double x0[])
   x0[9] = w6;
   x0[10] = w6;
   x0[11] = w6;
-  w6 = cos(w0);
-  w7 = cos(w4);
+  w6 = trig_c[0];
+  w7 = trig_c[1];
   w8 = p[5];
   w9 = p[22];
   w9 = (w8 * w9);
@@ -3395,13 +3497,13 @@ void ur5_pneumatic_plant_rest(const double q0[], const double p[], double x0[])
   w14 = (w13 * w10);
   w11 = (w11 + w14);
   w14 = (w7 * w11);
-  w4 = sin(w4);
-  w15 = sin(w5);
+  w4 = trig_s[1];
+  w15 = trig_s[2];
   w16 = p[23];
   w16 = (w8 * w16);
   w17 = (w16 * w10);
   w18 = (w15 * w17);
-  w5 = cos(w5);
+  w5 = trig_c[2];
   w19 = p[21];
   w19 = (w8 * w19);
   w20 = (w19 * w10);
@@ -3430,14 +3532,14 @@ void ur5_pneumatic_plant_rest(const double q0[], const double p[], double x0[])
   w29 = (w28 * w10);
   w14 = (w14 + w29);
   w29 = 4.8965888601467475e-12;
-  w30 = cos(w1);
+  w30 = trig_c[3];
   w31 = (w29 * w30);
-  w1 = sin(w1);
+  w1 = trig_s[3];
   w31 = (w31 - w1);
-  w32 = sin(w2);
-  w33 = cos(w3);
+  w32 = trig_s[4];
+  w33 = trig_c[5];
   w34 = (w29 * w33);
-  w3 = sin(w3);
+  w3 = trig_s[5];
   w34 = (w34 - w3);
   w35 = p[79];
   w36 = (w19 * w35);
@@ -3489,7 +3591,7 @@ void ur5_pneumatic_plant_rest(const double q0[], const double p[], double x0[])
   w53 = (w52 * w35);
   w43 = (w43 - w53);
   w53 = (w32 * w43);
-  w2 = cos(w2);
+  w2 = trig_c[4];
   w44 = (w44 + w33);
   w54 = (w44 * w37);
   w55 = (w34 * w47);
@@ -3548,7 +3650,7 @@ void ur5_pneumatic_plant_rest(const double q0[], const double p[], double x0[])
   w68 = (w66 * w10);
   w14 = (w14 + w68);
   w14 = (w6 * w14);
-  w0 = sin(w0);
+  w0 = trig_s[0];
   w68 = (w15 * w20);
   w69 = (w5 * w17);
   w68 = (w68 - w69);

@@ -11,6 +11,84 @@ typedef char ur5_pneumatic_observer_params_are_packed[(sizeof(ur5_pneumatic_obse
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: ur5_pneumatic_observer_M.c, ur5_pneumatic_observer_C.c, ur5_pneumatic_observer_G.c, ur5_pneumatic_observer_Fv.c, ur5_pneumatic_observer_Mdot.c, ur5_pneumatic_observer_Cdot.c, ur5_pneumatic_observer_Gdot.c, ur5_pneumatic_observer_Fvdot.c, ur5_pneumatic_observer_nle.c, ur5_pneumatic_observer_tau.c) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact
+ * times n) kept as a double-double, and fdlibm's minimax kernels __sin and __cos on
+ * [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the quadrant n mod 4
+ * chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN, +-Inf and x within |n| 2^-28 of n pi/2 (n != 0): libm's sin and cos, whose
+ * results are then the function's exactly.
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void ur5_pneumatic_observer_sincos4(const ur5_pneumatic_observer_real_t *restrict x, ur5_pneumatic_observer_real_t *restrict s, ur5_pneumatic_observer_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        ur5_pneumatic_observer_real_t ok[4];
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const ur5_pneumatic_observer_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const ur5_pneumatic_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const ur5_pneumatic_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
+             * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
+             * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
+            const ur5_pneumatic_observer_real_t r1 = a - n * 1.5707963267941523;
+            const ur5_pneumatic_observer_real_t nw = n * 7.443547480486623e-13;
+            const ur5_pneumatic_observer_real_t y0 = r1 - nw;
+            const ur5_pneumatic_observer_real_t y1 = (r1 - y0) - nw;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const ur5_pneumatic_observer_real_t z = y0 * y0;
+            const ur5_pneumatic_observer_real_t w = z * z;
+            const ur5_pneumatic_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const ur5_pneumatic_observer_real_t v = z * y0;
+            const ur5_pneumatic_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const ur5_pneumatic_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const ur5_pneumatic_observer_real_t hz = 0.5 * z;
+            const ur5_pneumatic_observer_real_t one = 1.0 - hz;
+            const ur5_pneumatic_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
+             * into vector blends; sin(+-0) = +-0 is kept. */
+            const ur5_pneumatic_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const ur5_pneumatic_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const ur5_pneumatic_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
+             * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
+             * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
+             * branches at -O2. */
+            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
+        }
+        /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
+        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+            for (i = 0; i < 4; ++i) {
+                if (ok[i] == 0.0) {
+                    s[i] = sin(x[i]);
+                    c[i] = cos(x[i]);
+                }
+            }
+        }
+    }
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], const ur5_pneumatic_observer_real_t ref[], const ur5_pneumatic_observer_real_t lambda1[], const ur5_pneumatic_observer_real_t lambda2[], const ur5_pneumatic_observer_real_t F[], const ur5_pneumatic_observer_real_t K[], const ur5_pneumatic_observer_real_t phi[], const ur5_pneumatic_observer_real_t u_min[], const ur5_pneumatic_observer_real_t u_max[], const ur5_pneumatic_observer_real_t Gamma1[], const ur5_pneumatic_observer_real_t Gamma2[], const ur5_pneumatic_observer_real_t Gamma3[], const ur5_pneumatic_observer_real_t obs_lambda1[], const ur5_pneumatic_observer_real_t obs_lambda2[], const ur5_pneumatic_observer_real_t obs_lambda3[], const ur5_pneumatic_observer_real_t obs_phi[], const ur5_pneumatic_observer_real_t beta02[], const ur5_pneumatic_observer_real_t J[], const ur5_pneumatic_observer_real_t B[], const ur5_pneumatic_observer_real_t E[], const ur5_pneumatic_observer_real_t viscous[], const ur5_pneumatic_observer_real_t coulomb[], const ur5_pneumatic_observer_real_t armature[], const ur5_pneumatic_observer_real_t mass[], const ur5_pneumatic_observer_real_t com[], const ur5_pneumatic_observer_real_t inertia[], const ur5_pneumatic_observer_real_t gravity[], ur5_pneumatic_observer_real_t u_raw[], ur5_pneumatic_observer_real_t s[])
 {
@@ -36,6 +114,16 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   ur5_pneumatic_observer_real_t w228, w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239;
   ur5_pneumatic_observer_real_t w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
   ur5_pneumatic_observer_real_t w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
+  ur5_pneumatic_observer_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = y[0];
+  trig_x[1] = y[1];
+  trig_x[2] = y[2];
+  trig_x[3] = y[3];
+  trig_x[4] = y[4];
+  trig_x[5] = y[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_observer_sincos4(trig_x, trig_s, trig_c, 8);
   (void)u_min;
   (void)u_max;
   (void)Gamma1;
@@ -72,11 +160,11 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w4 = (w1 * w4);
   w13 = gravity[0];
   w14 = y[0];
-  w15 = cos(w14);
+  w15 = trig_c[0];
   w16 = (w15 * w10);
   w17 = (w13 * w16);
   w18 = gravity[1];
-  w19 = sin(w14);
+  w19 = trig_s[0];
   w20 = (w19 * w10);
   w21 = (w18 * w20);
   w17 = (w17 + w21);
@@ -90,9 +178,9 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w12 = (w12 + w21);
   w21 = 4.8965888601467475e-12;
   w20 = y[1];
-  w2 = cos(w20);
+  w2 = trig_c[1];
   w22 = (w21 * w2);
-  w23 = sin(w20);
+  w23 = trig_s[1];
   w22 = (w22 - w23);
   w24 = inertia[11];
   w25 = mass[1];
@@ -257,7 +345,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w14 = (w14 - w61);
   w11 = (w11 + w14);
   w14 = y[2];
-  w61 = cos(w14);
+  w61 = trig_c[2];
   w64 = inertia[16];
   w65 = mass[2];
   w66 = com[7];
@@ -290,7 +378,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w82 = (w82 - w83);
   w83 = (w61 * w75);
   w84 = (w82 * w83);
-  w85 = sin(w14);
+  w85 = trig_s[2];
   w86 = (w85 * w30);
   w84 = (w84 + w86);
   w86 = (w61 * w49);
@@ -466,9 +554,9 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w104 = (w104 - w105);
   w78 = (w78 + w104);
   w104 = y[3];
-  w105 = cos(w104);
+  w105 = trig_c[3];
   w43 = (w21 * w105);
-  w109 = sin(w104);
+  w109 = trig_s[3];
   w43 = (w43 - w109);
   w111 = inertia[22];
   w112 = mass[3];
@@ -697,11 +785,11 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w16 = (w149 - w16);
   w106 = (w156 + w118);
   w110 = y[4];
-  w161 = cos(w110);
+  w161 = trig_c[4];
   w162 = y[10];
   w163 = (w161 * w162);
   w164 = (w106 * w163);
-  w165 = sin(w110);
+  w165 = trig_s[4];
   w166 = (w165 * w124);
   w164 = (w164 + w166);
   w166 = (w161 * w129);
@@ -907,7 +995,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w201 = (w201 - w197);
   w169 = (w169 + w201);
   w201 = y[5];
-  w197 = cos(w201);
+  w197 = trig_c[5];
   w195 = inertia[32];
   w199 = mass[5];
   w203 = com[15];
@@ -921,7 +1009,7 @@ static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], 
   w207 = (w207 - w208);
   w208 = (w170 * w162);
   w207 = (w207 + w208);
-  w208 = sin(w201);
+  w208 = trig_s[5];
   w209 = y[11];
   w210 = (w208 * w209);
   w211 = (w207 * w210);
@@ -2700,6 +2788,16 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   ur5_pneumatic_observer_real_t w216, w217, w218, w219, w220, w221, w222, w223, w224, w225, w226, w227;
   ur5_pneumatic_observer_real_t w228, w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239;
   ur5_pneumatic_observer_real_t w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
+  ur5_pneumatic_observer_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = xhat[0];
+  trig_x[1] = xhat[1];
+  trig_x[2] = xhat[2];
+  trig_x[3] = xhat[3];
+  trig_x[4] = xhat[4];
+  trig_x[5] = xhat[5];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_pneumatic_observer_sincos4(trig_x, trig_s, trig_c, 8);
   (void)lambda1;
   (void)lambda2;
   (void)F;
@@ -2722,13 +2820,12 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w2 = com[0];
   w3 = (w1 * w2);
   w4 = gravity[0];
-  w5 = xhat[0];
-  w6 = cos(w5);
+  w6 = trig_c[0];
   w7 = xhat[6];
   w8 = (w6 * w7);
   w9 = (w4 * w8);
   w10 = gravity[1];
-  w5 = sin(w5);
+  w5 = trig_s[0];
   w11 = (w5 * w7);
   w12 = (w10 * w11);
   w9 = (w9 + w12);
@@ -2741,10 +2838,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w11 = (w14 * w8);
   w12 = (w12 + w11);
   w11 = 4.8965888601467475e-12;
-  w15 = xhat[1];
-  w16 = cos(w15);
+  w16 = trig_c[1];
   w17 = (w11 * w16);
-  w15 = sin(w15);
+  w15 = trig_s[1];
   w17 = (w17 - w15);
   w18 = mass[1];
   w19 = com[3];
@@ -2868,8 +2964,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w36 = (w36 + w19);
   w41 = (w41 + w36);
   w24 = (w24 - w41);
-  w41 = xhat[2];
-  w36 = cos(w41);
+  w36 = trig_c[2];
   w19 = mass[2];
   w62 = com[6];
   w63 = (w19 * w62);
@@ -2897,7 +2992,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w73 = xhat[8];
   w74 = (w36 * w73);
   w75 = (w72 * w74);
-  w41 = sin(w41);
+  w41 = trig_s[2];
   w76 = (w25 * w31);
   w8 = (w16 * w8);
   w76 = (w76 + w8);
@@ -3046,10 +3141,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w98 = (w98 + w62);
   w82 = (w82 + w98);
   w67 = (w67 - w82);
-  w82 = xhat[3];
-  w98 = cos(w82);
+  w98 = trig_c[3];
   w62 = (w11 * w98);
-  w82 = sin(w82);
+  w82 = trig_s[3];
   w62 = (w62 - w82);
   w104 = mass[3];
   w105 = com[9];
@@ -3247,8 +3341,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w149 = (w105 * w148);
   w149 = (w142 * w149);
   w149 = (w127 - w149);
-  w150 = xhat[4];
-  w151 = cos(w150);
+  w151 = trig_c[4];
   w152 = xhat[10];
   w153 = (w151 * w152);
   w154 = (w143 * w153);
@@ -3258,7 +3351,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w156 = (w156 + w157);
   w157 = (w98 * w120);
   w156 = (w156 + w157);
-  w150 = sin(w150);
+  w150 = trig_s[4];
   w157 = (w150 * w152);
   w158 = (w156 * w157);
   w155 = (w155 - w158);
@@ -3433,8 +3526,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w184 = (w163 * w189);
   w188 = (w188 - w184);
   w159 = (w159 + w188);
-  w188 = xhat[5];
-  w184 = cos(w188);
+  w184 = trig_c[5];
   w182 = inertia[32];
   w186 = mass[5];
   w190 = com[15];
@@ -3447,7 +3539,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w167 = (w167 - w194);
   w194 = (w160 * w152);
   w167 = (w167 + w194);
-  w188 = sin(w188);
+  w188 = trig_s[5];
   w194 = xhat[11];
   w195 = (w188 * w194);
   w196 = (w167 * w195);

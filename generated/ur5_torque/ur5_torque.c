@@ -11,6 +11,84 @@ typedef char ur5_torque_params_are_packed[(sizeof(ur5_torque_params_t) == UR5_TO
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: ur5_torque_M.c, ur5_torque_C.c, ur5_torque_G.c, ur5_torque_Fv.c, ur5_torque_Mdot.c, ur5_torque_Cdot.c, ur5_torque_Gdot.c, ur5_torque_Fvdot.c, ur5_torque_nle.c, ur5_torque_tau.c) ---- */
 
+/* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
+ * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact
+ * times n) kept as a double-double, and fdlibm's minimax kernels __sin and __cos on
+ * [-pi/4, pi/4] (error below 1 ulp; the last bit may differ from libm's), the quadrant n mod 4
+ * chosen by selects: no branch, no conversion, so the loop is vectorised.
+ * |x| > 4096, NaN, +-Inf and x within |n| 2^-28 of n pi/2 (n != 0): libm's sin and cos, whose
+ * results are then the function's exactly.
+ *
+ * The kernels' coefficients and their evaluation are fdlibm's (via musl's __sin.c, __cos.c):
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunSoft, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ==================================================== */
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+static inline void ur5_torque_sincos4(const ur5_torque_real_t *restrict x, ur5_torque_real_t *restrict s, ur5_torque_real_t *restrict c, int m)
+{
+    int i, j;
+    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+        ur5_torque_real_t ok[4];
+        for (i = 0; i < 4; ++i) {
+            /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
+             * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
+            const ur5_torque_real_t a = x[i];
+            /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
+             * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
+            const ur5_torque_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
+            const ur5_torque_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
+             * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
+             * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
+            const ur5_torque_real_t r1 = a - n * 1.5707963267941523;
+            const ur5_torque_real_t nw = n * 7.443547480486623e-13;
+            const ur5_torque_real_t y0 = r1 - nw;
+            const ur5_torque_real_t y1 = (r1 - y0) - nw;
+            /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
+            const ur5_torque_real_t z = y0 * y0;
+            const ur5_torque_real_t w = z * z;
+            const ur5_torque_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
+                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const ur5_torque_real_t v = z * y0;
+            const ur5_torque_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
+            const ur5_torque_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
+                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const ur5_torque_real_t hz = 0.5 * z;
+            const ur5_torque_real_t one = 1.0 - hz;
+            const ur5_torque_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
+             * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
+             * into vector blends; sin(+-0) = +-0 is kept. */
+            const ur5_torque_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
+            const ur5_torque_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
+            const ur5_torque_real_t sq = isgreater(q, 1.5) ? -so : so;
+            s[i] = (a == 0.0) ? a : sq;
+            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
+             * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
+             * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
+             * branches at -O2. */
+            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
+        }
+        /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
+        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+            for (i = 0; i < 4; ++i) {
+                if (ok[i] == 0.0) {
+                    s[i] = sin(x[i]);
+                    c[i] = cos(x[i]);
+                }
+            }
+        }
+    }
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t ref[], const ur5_torque_real_t lambda[], const ur5_torque_real_t F[], const ur5_torque_real_t K[], const ur5_torque_real_t phi[], const ur5_torque_real_t u_min[], const ur5_torque_real_t u_max[], const ur5_torque_real_t viscous[], const ur5_torque_real_t coulomb[], const ur5_torque_real_t armature[], const ur5_torque_real_t mass[], const ur5_torque_real_t com[], const ur5_torque_real_t inertia[], const ur5_torque_real_t gravity[], ur5_torque_real_t u_raw[], ur5_torque_real_t s[])
 {
@@ -33,6 +111,16 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   ur5_torque_real_t w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202, w203;
   ur5_torque_real_t w204, w205, w206, w207, w208, w209, w210, w211, w212, w213, w214, w215;
   ur5_torque_real_t w216, w217, w218, w219, w220;
+  ur5_torque_real_t trig_x[8], trig_s[8], trig_c[8];
+  trig_x[0] = y[1];
+  trig_x[1] = y[2];
+  trig_x[2] = y[3];
+  trig_x[3] = y[4];
+  trig_x[4] = y[5];
+  trig_x[5] = y[0];
+  trig_x[6] = 0.0;
+  trig_x[7] = 0.0;
+  ur5_torque_sincos4(trig_x, trig_s, trig_c, 8);
   (void)u_min;
   (void)u_max;
   w0 = inertia[5];
@@ -54,9 +142,9 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w0 = (w0 * w3);
   w9 = 4.8965888601467475e-12;
   w10 = y[1];
-  w11 = cos(w10);
+  w11 = trig_c[0];
   w12 = (w9 * w11);
-  w13 = sin(w10);
+  w13 = trig_s[0];
   w12 = (w12 - w13);
   w14 = inertia[11];
   w15 = mass[1];
@@ -101,7 +189,7 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w39 = (w35 * w38);
   w21 = (w21 + w39);
   w39 = y[2];
-  w40 = cos(w39);
+  w40 = trig_c[1];
   w41 = inertia[16];
   w42 = mass[2];
   w43 = com[7];
@@ -123,7 +211,7 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w55 = (w54 * w44);
   w55 = (w42 * w55);
   w55 = (w53 - w55);
-  w56 = sin(w39);
+  w56 = trig_s[1];
   w57 = (w56 * w20);
   w58 = (w40 * w27);
   w57 = (w57 + w58);
@@ -156,9 +244,9 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w65 = (w65 - w69);
   w52 = (w52 + w65);
   w65 = y[3];
-  w69 = cos(w65);
+  w69 = trig_c[2];
   w70 = (w9 * w69);
-  w71 = sin(w65);
+  w71 = trig_s[2];
   w70 = (w70 - w71);
   w72 = inertia[22];
   w73 = mass[3];
@@ -225,9 +313,9 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w104 = (w101 * w104);
   w104 = (w97 - w104);
   w105 = y[4];
-  w106 = sin(w105);
+  w106 = trig_s[3];
   w107 = (w106 * w82);
-  w108 = cos(w105);
+  w108 = trig_c[3];
   w109 = (w108 * w87);
   w107 = (w107 - w109);
   w109 = (w104 * w107);
@@ -273,7 +361,7 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w127 = (w127 - w129);
   w109 = (w109 + w127);
   w127 = y[5];
-  w129 = cos(w127);
+  w129 = trig_c[4];
   w130 = inertia[32];
   w131 = mass[5];
   w132 = com[15];
@@ -282,7 +370,7 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w134 = (w131 * w134);
   w134 = (w130 - w134);
   w135 = (w129 * w107);
-  w136 = sin(w127);
+  w136 = trig_s[4];
   w137 = (w136 * w122);
   w135 = (w135 - w137);
   w137 = (w134 * w135);
@@ -1614,7 +1702,7 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w196 = (w196 - w184);
   w196 = (w158 * w196);
   w0 = (w0 + w196);
-  w196 = cos(w3);
+  w196 = trig_c[5];
   w184 = gravity[0];
   w75 = (w155 * w184);
   w19 = (w128 * w184);
@@ -1715,7 +1803,7 @@ static void ur5_torque_law(const ur5_torque_real_t y[], const ur5_torque_real_t 
   w2 = (w1 * w184);
   w19 = (w19 + w2);
   w19 = (w196 * w19);
-  w3 = sin(w3);
+  w3 = trig_s[5];
   w2 = (w136 * w150);
   w173 = (w129 * w44);
   w2 = (w2 - w173);
