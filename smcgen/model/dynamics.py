@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -69,7 +70,8 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
     )
 
 
-def _smaller(forms: list[tuple[ca.SX, ...]], args: list[ca.SX], derive=None) -> tuple[ca.SX, ...]:
+def _smaller(forms: list[tuple[ca.SX, ...]], args: list[ca.SX],
+             derive: Callable[[ca.SX], ca.SX] | None = None) -> tuple[ca.SX, ...]:
     """The form (a tuple of SX) with fewer operations in total, the first of equals.
 
     derive: if given, each form is (e,) and becomes (e, derive(e)), counted together (M with
