@@ -44,7 +44,8 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
     exact reparametrisation) and the form with fewer operations is kept, so chosen frames never
     cost more than the URDF's.
     """
-    recs = (Recursive(kin, par), Recursive(kin, par, reframe=True))
+    chosen = Recursive(kin, par, reframe=True)
+    recs = (Recursive(kin, par), chosen) if chosen.reframed else (Recursive(kin, par),)
     a = [q, qd, qdd]
     m, m_dot = _smaller([(r.mass_matrix(q),) for r in recs], a, lambda e: time_derivative(e, q, qd))
     g, g_dot = _smaller([(r.gravity_torque(q),) for r in recs], a, lambda e: time_derivative(e, q, qd))

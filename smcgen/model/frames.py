@@ -52,6 +52,12 @@ class Frames:
     rotation: np.ndarray
     shift: np.ndarray
 
+    @property
+    def changed(self) -> bool:
+        """Whether any body took another frame or joint an angle offset (else nothing to build)."""
+        same = np.array_equal(self.rotation, np.broadcast_to(np.eye(3), self.rotation.shape))
+        return not same or bool(self.shift.any()) or bool(np.any(self.kin.offset))
+
 
 def snap(r: np.ndarray) -> np.ndarray:
     """Entries within round-off (1e-14) of 0 or ±1 made exact (arrays of any shape)."""
@@ -221,6 +227,15 @@ def choose_frames(kin: Kinematics, par: RigidParams | None = None) -> Frames:
         axis[k], offset[k] = a, th
     new = replace(kin, axis=axis, origin=origin, offset=offset)
     return Frames(new, np.array([f[0] for f in frames]), np.array([f[1] for f in frames]))
+
+
+def frames_change(kin: Kinematics) -> bool:
+    """Whether chosen frames for symbolic parameters (law, observer, plant) differ from the
+    URDF's: callers skip building the second form if not."""
+    n = kin.n
+    sym = RigidParams(*(ca.SX.sym(name, size) for name, size in
+                        (("m", n), ("c", 3 * n), ("i", 6 * n), ("v", n), ("f", n), ("a", n), ("g", 3))))
+    return choose_frames(kin, sym).changed
 
 
 def reframe_params(par: RigidParams, frames: Frames) -> RigidParams:

@@ -344,10 +344,11 @@ class Recursive:
     """
 
     def __init__(self, kin: Kinematics, par: RigidParams, reframe: bool = False) -> None:
+        self.reframed = False  # whether chosen frames differ from the URDF's
         if reframe:
             # Sparser placements in chosen body frames; the parameters follow (frames.py).
             frames = choose_frames(kin, par)
-            kin, par = frames.kin, reframe_params(par, frames)
+            kin, par, self.reframed = frames.kin, reframe_params(par, frames), frames.changed
         self.kin = kin
         self.par = par
         self.n = kin.n
