@@ -8,7 +8,9 @@ just outside the band around them that libm takes, tiny, subnormal, huge) and th
     truth), as fdlibm's kernels give (measured: 0.77 ulp), and within 1 ulp of libm's result;
   - where libm takes over (beyond the limit, NaN, +-Inf, within |n| 2^-28 of n pi/2, n != 0),
     libm's results exactly (NaN for Inf);
-  - sin(+-0) = +-0, sin(x) = x for subnormal x.
+  - sin(+-0) = +-0, sin(x) = x for subnormal x;
+  - under -ffast-math and -Ofast (which reassociate the kernel's exact steps: clang -Ofast made
+    cos(0) = -1) libm's sin and cos (the kernel steps aside when __FAST_MATH__ is defined).
 And the emitter: the sin and cos of input angles (q[k], q[k] + c) come from the kernel when a
 function has TRIG_MIN_ANGLES of them or more, every other sin and cos from libm, and the function equals CasADi's evaluation at random arguments,
 large and non-finite ones included; float builds keep sinf and cosf.
@@ -113,6 +115,19 @@ def test_kernel_is_within_one_ulp_and_libm_outside_its_range(build, arguments, t
         if name == "subnormal":
             assert np.array_equal(s, x) and np.all(c == 1.0)
     record_property("trig_ulp_" + build, "; ".join(worst))
+
+
+@pytest.mark.parametrize("cc, flags", [("gcc", ["-O2", "-ffast-math"]), ("gcc", ["-Ofast", "-march=native"]),
+                                       ("clang", ["-Ofast", "-march=native"])])
+def test_under_fast_math_the_kernel_is_libm(cc, flags, arguments, tmp_path):
+    body = "#include <math.h>\n" + sincos_kernel("trig_kernel") + '\n#include "trig_ulp.c"\n'
+    lib = _library(tmp_path, cc, flags, body, "trig_fast")
+    x = np.ascontiguousarray(np.concatenate([arguments["|x| <= limit"][:20000], arguments["near k pi/2"][:4000]]))
+    assert 0.0 in x  # the argument clang -Ofast got wrong without the guard
+    s, c = np.empty_like(x), np.empty_like(x)
+    lib.trig_run(_ptr(x), _ptr(s), _ptr(c), ctypes.c_int(len(x)))
+    ls, lc = np.array([math.sin(v) for v in x.tolist()]), np.array([math.cos(v) for v in x.tolist()])
+    assert np.array_equal(s, ls) and np.array_equal(c, lc)
 
 
 def test_kernel_loop_is_vectorised_by_gcc_at_O2(tmp_path):

@@ -27,6 +27,15 @@ __attribute__((always_inline))
 #endif
 static inline void hyq_stand_sincos4(const hyq_stand_real_t *restrict x, hyq_stand_real_t *restrict s, hyq_stand_real_t *restrict c, int m)
 {
+#if defined(__FAST_MATH__)
+    /* -ffast-math, -Ofast (never in the generated build files) may reassociate the kernel's
+     * exact steps (clang -Ofast gives cos(0) = -1): libm's sin and cos then. */
+    int i;
+    for (i = 0; i < m; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+#else
     int i, j;
     for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
         hyq_stand_real_t ok[4];
@@ -81,6 +90,7 @@ static inline void hyq_stand_sincos4(const hyq_stand_real_t *restrict x, hyq_sta
             }
         }
     }
+#endif
 }
 
 void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t nle[])

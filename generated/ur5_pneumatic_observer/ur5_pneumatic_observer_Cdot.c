@@ -27,6 +27,15 @@ __attribute__((always_inline))
 #endif
 static inline void ur5_pneumatic_observer_sincos4(const ur5_pneumatic_observer_real_t *restrict x, ur5_pneumatic_observer_real_t *restrict s, ur5_pneumatic_observer_real_t *restrict c, int m)
 {
+#if defined(__FAST_MATH__)
+    /* -ffast-math, -Ofast (never in the generated build files) may reassociate the kernel's
+     * exact steps (clang -Ofast gives cos(0) = -1): libm's sin and cos then. */
+    int i;
+    for (i = 0; i < m; ++i) {
+        s[i] = sin(x[i]);
+        c[i] = cos(x[i]);
+    }
+#else
     int i, j;
     for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
         ur5_pneumatic_observer_real_t ok[4];
@@ -81,6 +90,7 @@ static inline void ur5_pneumatic_observer_sincos4(const ur5_pneumatic_observer_r
             }
         }
     }
+#endif
 }
 
 void ur5_pneumatic_observer_Cdot(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], const ur5_pneumatic_observer_real_t qdd[], ur5_pneumatic_observer_real_t Cdot[])
