@@ -21,6 +21,7 @@ from __future__ import annotations
 import ctypes
 import math
 import subprocess
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -42,14 +43,16 @@ FLAGS = {
 _P = ctypes.POINTER(ctypes.c_double)
 
 
-def _ptr(a: np.ndarray) -> ctypes._Pointer:
+def _ptr(a: np.ndarray) -> "ctypes._Pointer[ctypes.c_double]":
+    """The data of a float64 array as a double* argument."""
     return a.ctypes.data_as(_P)
 
 
-def _library(tmp: object, cc: str, flags: list[str], body: str, name: str) -> ctypes.CDLL:
-    src = tmp / f"{name}.c"  # type: ignore[operator]
+def _library(tmp: Path, cc: str, flags: list[str], body: str, name: str) -> ctypes.CDLL:
+    """body compiled (strict flags and `flags`) into tmp/name.so, loaded; tests/c/ on the include path."""
+    src = tmp / f"{name}.c"
     src.write_text(body)
-    lib = tmp / f"{name}.so"  # type: ignore[operator]
+    lib = tmp / f"{name}.so"
     check(run([require(cc), "-std=c99", *STRICT, *flags, "-fPIC", "-shared", f"-I{C_DIR}", src, "-o", lib, "-lm"]))
     return ctypes.CDLL(str(lib))
 

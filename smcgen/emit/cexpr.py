@@ -116,7 +116,7 @@ _TRIG = (ca.OP_SIN, ca.OP_COS)
 TRIG_LANES = 4  # the kernel's block: angles are padded to a multiple of it
 # Fewer distinct angles stay libm's: one or two sincos calls cost less than the kernel's block, whose
 # dependency chain (about 80 cycles) heads the function (measured: the 2-joint legs' steps 3-30 %
-# slower with it, the UR5's functions of 3 to 6 angles 8-30 % faster; docs/generated-c.md).
+# slower with it, the UR5's functions of 3 to 5 angles 7-30 % faster; docs/generated-c.md).
 TRIG_MIN_ANGLES = 3
 # The kernel's arrays (locals of the function); no input or output may be named so.
 TRIG_ARRAYS = ("trig_x", "trig_s", "trig_c")
