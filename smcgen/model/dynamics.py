@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import casadi as ca
@@ -43,7 +44,8 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
     exact reparametrisation) and the form with fewer operations is kept, so chosen frames never
     cost more than the URDF's.
     """
-    recs = (Recursive(kin, par), Recursive(kin, par, reframe=True))
+    chosen = Recursive(kin, par, reframe=True)
+    recs = (Recursive(kin, par), chosen) if chosen.reframed else (Recursive(kin, par),)
     a = [q, qd, qdd]
     m, m_dot = _smaller([(r.mass_matrix(q),) for r in recs], a, lambda e: time_derivative(e, q, qd))
     # G in two exact forms per frame set: the potential's gradient and the composite-inertia sum
@@ -72,7 +74,8 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
     )
 
 
-def _smaller(forms: list[tuple[ca.SX, ...]], args: list[ca.SX], derive=None) -> tuple[ca.SX, ...]:
+def _smaller(forms: list[tuple[ca.SX, ...]], args: list[ca.SX],
+             derive: Callable[[ca.SX], ca.SX] | None = None) -> tuple[ca.SX, ...]:
     """The form (a tuple of SX) with fewer operations in total, the first of equals.
 
     derive: if given, each form is (e,) and becomes (e, derive(e)), counted together (M with
