@@ -85,7 +85,8 @@ def op_classes(fn: ca.Function) -> dict[str, int]:
     return out
 
 
-def smcgen_source(robot, prefix: str, functions=FUNCTIONS) -> tuple[str, dict[str, dict[str, int]]]:
+def smcgen_source(robot, prefix: str, functions: tuple[tuple[str, tuple[str, ...]], ...] = FUNCTIONS
+                  ) -> tuple[str, dict[str, dict[str, int]]]:
     """smcgen's model functions (default the five above) as `smcgen build` emits them (row-major outputs,
     several for MCG; the sincos kernel of their file before them), named prefix + quantity."""
     texts, ops = ["#include <math.h>\n", sincos_kernel(prefix + "sincos4")], {}

@@ -6,13 +6,14 @@ On every fixed-base arm and leg of example-robot-data with at most 12 joints tha
 Per robot, in one run: smcgen's model functions (emitted as `smcgen build` does, compiled with
 `-std=c99 -O3 -march=native`, and again with `-ffp-contract=fast`) timed by
 benchmarks/drivers/mcg_driver.c: M, C and G one after the other ("M+C+G", the sum of the three
-calls in each round) and the fused `MCG` (one function, the three outputs), and Pinocchio 4.1 (benchmarks/cpp/pinocchio_timing.cpp, g++ -O3
--march=native) on the same URDF as Pinocchio parses it; the two programs alternate (--repeat
-times) and each figure is the best round. Both ratios are against Pinocchio's crba +
-computeCoriolisMatrix + computeGeneralizedGravity: "sum" with smcgen's three separate calls,
-"fused" with its MCG. Targets: >= 5x on the arms and legs, >= 2x on TIAGo Pro. The last column is each function's
-time as a multiple of what a scalar core needs for its operations (benchmarks/drivers/calibrate.c,
-run before and after in the same run; see bench_anchor.py).
+calls in each round) and the fused `MCG` (one function, the three outputs); and Pinocchio 4.1
+(benchmarks/cpp/pinocchio_timing.cpp, g++ -O3 -march=native) on the same URDF as Pinocchio parses
+it. The two programs alternate (--repeat times) and each figure is the best round. Both ratios
+are against Pinocchio's crba + computeCoriolisMatrix + computeGeneralizedGravity: "sum" with
+smcgen's three separate calls, "fused" with its MCG. Targets: >= 5x on the arms and legs, >= 2x on
+TIAGo Pro. The last column is each function's time as a multiple of what a scalar core needs for
+its operations (benchmarks/drivers/calibrate.c, run before and after in the same run; see
+bench_anchor.py).
 
 Usage:  python benchmarks/bench_pinocchio.py [--robots ur5 panda ...] [--repeat 3] [--json FILE]
 """
