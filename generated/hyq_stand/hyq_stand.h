@@ -29,14 +29,15 @@
  *   hyq_stand_step: u_raw[12] and s[12], plus 156 scalar temporaries of the law
  *   hyq_stand_M: 45 scalar temporaries
  *   hyq_stand_C: 89 scalar temporaries
- *   hyq_stand_G: 23 scalar temporaries
+ *   hyq_stand_G: 25 scalar temporaries
  *   hyq_stand_Fv: 2 scalar temporaries
  *   hyq_stand_Mdot: 56 scalar temporaries
  *   hyq_stand_Cdot: 133 scalar temporaries
- *   hyq_stand_Gdot: 35 scalar temporaries
+ *   hyq_stand_Gdot: 37 scalar temporaries
  *   hyq_stand_Fvdot: 2 scalar temporaries
  *   hyq_stand_nle: 68 scalar temporaries
  *   hyq_stand_tau: 71 scalar temporaries
+ *   hyq_stand_MCG: 165 scalar temporaries
  */
 #ifndef HYQ_STAND_H
 #define HYQ_STAND_H
@@ -250,6 +251,8 @@ void hyq_stand_Fvdot(const hyq_stand_real_t qd[], const hyq_stand_real_t qdd[], 
 void hyq_stand_nle(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 12x1 */
 void hyq_stand_tau(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], const hyq_stand_real_t qdd[], hyq_stand_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 12x12, C 12x12, G 12x1 */
+void hyq_stand_MCG(const hyq_stand_real_t q[], const hyq_stand_real_t qd[], hyq_stand_real_t M[], hyq_stand_real_t C[], hyq_stand_real_t G[]);
 
 #ifdef __cplusplus
 }

@@ -9,7 +9,7 @@
 typedef char hyq_stand_observer_params_are_packed[(sizeof(hyq_stand_observer_params_t) == HYQ_STAND_OBSERVER_NP * sizeof(hyq_stand_observer_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: hyq_stand_observer_M.c, hyq_stand_observer_C.c, hyq_stand_observer_G.c, hyq_stand_observer_Fv.c, hyq_stand_observer_Mdot.c, hyq_stand_observer_Cdot.c, hyq_stand_observer_Gdot.c, hyq_stand_observer_Fvdot.c, hyq_stand_observer_nle.c, hyq_stand_observer_tau.c) ---- */
+ * their own: hyq_stand_observer_M.c, hyq_stand_observer_C.c, hyq_stand_observer_G.c, hyq_stand_observer_Fv.c, hyq_stand_observer_Mdot.c, hyq_stand_observer_Cdot.c, hyq_stand_observer_Gdot.c, hyq_stand_observer_Fvdot.c, hyq_stand_observer_nle.c, hyq_stand_observer_tau.c, hyq_stand_observer_MCG.c) ---- */
 
 /* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
  * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact

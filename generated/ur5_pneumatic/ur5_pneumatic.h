@@ -29,14 +29,15 @@
  *   ur5_pneumatic_step: u_raw[6] and s[6], plus 264 scalar temporaries of the law
  *   ur5_pneumatic_M: 45 scalar temporaries
  *   ur5_pneumatic_C: 120 scalar temporaries
- *   ur5_pneumatic_G: 16 scalar temporaries
+ *   ur5_pneumatic_G: 17 scalar temporaries
  *   ur5_pneumatic_Fv: 1 scalar temporaries
  *   ur5_pneumatic_Mdot: 72 scalar temporaries
  *   ur5_pneumatic_Cdot: 219 scalar temporaries
- *   ur5_pneumatic_Gdot: 26 scalar temporaries
+ *   ur5_pneumatic_Gdot: 27 scalar temporaries
  *   ur5_pneumatic_Fvdot: 1 scalar temporaries
  *   ur5_pneumatic_nle: 80 scalar temporaries
  *   ur5_pneumatic_tau: 85 scalar temporaries
+ *   ur5_pneumatic_MCG: 136 scalar temporaries
  */
 #ifndef UR5_PNEUMATIC_H
 #define UR5_PNEUMATIC_H
@@ -199,6 +200,8 @@ void ur5_pneumatic_Fvdot(const ur5_pneumatic_real_t qd[], const ur5_pneumatic_re
 void ur5_pneumatic_nle(const ur5_pneumatic_real_t q[], const ur5_pneumatic_real_t qd[], ur5_pneumatic_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 6x1 */
 void ur5_pneumatic_tau(const ur5_pneumatic_real_t q[], const ur5_pneumatic_real_t qd[], const ur5_pneumatic_real_t qdd[], ur5_pneumatic_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 6x6, C 6x6, G 6x1 */
+void ur5_pneumatic_MCG(const ur5_pneumatic_real_t q[], const ur5_pneumatic_real_t qd[], ur5_pneumatic_real_t M[], ur5_pneumatic_real_t C[], ur5_pneumatic_real_t G[]);
 
 #ifdef __cplusplus
 }

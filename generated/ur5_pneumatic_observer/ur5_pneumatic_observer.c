@@ -9,7 +9,7 @@
 typedef char ur5_pneumatic_observer_params_are_packed[(sizeof(ur5_pneumatic_observer_params_t) == UR5_PNEUMATIC_OBSERVER_NP * sizeof(ur5_pneumatic_observer_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: ur5_pneumatic_observer_M.c, ur5_pneumatic_observer_C.c, ur5_pneumatic_observer_G.c, ur5_pneumatic_observer_Fv.c, ur5_pneumatic_observer_Mdot.c, ur5_pneumatic_observer_Cdot.c, ur5_pneumatic_observer_Gdot.c, ur5_pneumatic_observer_Fvdot.c, ur5_pneumatic_observer_nle.c, ur5_pneumatic_observer_tau.c) ---- */
+ * their own: ur5_pneumatic_observer_M.c, ur5_pneumatic_observer_C.c, ur5_pneumatic_observer_G.c, ur5_pneumatic_observer_Fv.c, ur5_pneumatic_observer_Mdot.c, ur5_pneumatic_observer_Cdot.c, ur5_pneumatic_observer_Gdot.c, ur5_pneumatic_observer_Fvdot.c, ur5_pneumatic_observer_nle.c, ur5_pneumatic_observer_tau.c, ur5_pneumatic_observer_MCG.c) ---- */
 
 /* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
  * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact

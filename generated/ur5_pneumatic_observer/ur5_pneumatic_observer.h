@@ -29,14 +29,15 @@
  *   ur5_pneumatic_observer_step: u_raw[6] and s[6], plus 264 scalar temporaries of the law
  *   ur5_pneumatic_observer_M: 45 scalar temporaries
  *   ur5_pneumatic_observer_C: 120 scalar temporaries
- *   ur5_pneumatic_observer_G: 16 scalar temporaries
+ *   ur5_pneumatic_observer_G: 17 scalar temporaries
  *   ur5_pneumatic_observer_Fv: 1 scalar temporaries
  *   ur5_pneumatic_observer_Mdot: 72 scalar temporaries
  *   ur5_pneumatic_observer_Cdot: 219 scalar temporaries
- *   ur5_pneumatic_observer_Gdot: 26 scalar temporaries
+ *   ur5_pneumatic_observer_Gdot: 27 scalar temporaries
  *   ur5_pneumatic_observer_Fvdot: 1 scalar temporaries
  *   ur5_pneumatic_observer_nle: 80 scalar temporaries
  *   ur5_pneumatic_observer_tau: 85 scalar temporaries
+ *   ur5_pneumatic_observer_MCG: 136 scalar temporaries
  *   ur5_pneumatic_observer_observe (in the step): next[18], held[6] plus 119 scalar temporaries of ur5_pneumatic_observer_observer_substep (252 of ur5_pneumatic_observer_observer_model); the state ur5_pneumatic_observer_ctl_t also holds xhat[18] and the int xhat_phase
  */
 #ifndef UR5_PNEUMATIC_OBSERVER_H
@@ -215,6 +216,8 @@ void ur5_pneumatic_observer_Fvdot(const ur5_pneumatic_observer_real_t qd[], cons
 void ur5_pneumatic_observer_nle(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], ur5_pneumatic_observer_real_t nle[]);
 /* inverse dynamics M(q) qdd + C(q, qd) qd + G(q) + Fv(qd), by RNEA (friction included): 6x1 */
 void ur5_pneumatic_observer_tau(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], const ur5_pneumatic_observer_real_t qdd[], ur5_pneumatic_observer_real_t tau[]);
+/* M(q), C(q, qd) and G(q) at one state in one pass, equal to M, C and G (sin/cos of q, placements once): M 6x6, C 6x6, G 6x1 */
+void ur5_pneumatic_observer_MCG(const ur5_pneumatic_observer_real_t q[], const ur5_pneumatic_observer_real_t qd[], ur5_pneumatic_observer_real_t M[], ur5_pneumatic_observer_real_t C[], ur5_pneumatic_observer_real_t G[]);
 
 #ifdef __cplusplus
 }

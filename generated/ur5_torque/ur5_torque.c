@@ -9,7 +9,7 @@
 typedef char ur5_torque_params_are_packed[(sizeof(ur5_torque_params_t) == UR5_TORQUE_NP * sizeof(ur5_torque_real_t)) ? 1 : -1];
 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
- * their own: ur5_torque_M.c, ur5_torque_C.c, ur5_torque_G.c, ur5_torque_Fv.c, ur5_torque_Mdot.c, ur5_torque_Cdot.c, ur5_torque_Gdot.c, ur5_torque_Fvdot.c, ur5_torque_nle.c, ur5_torque_tau.c) ---- */
+ * their own: ur5_torque_M.c, ur5_torque_C.c, ur5_torque_G.c, ur5_torque_Fv.c, ur5_torque_Mdot.c, ur5_torque_Cdot.c, ur5_torque_Gdot.c, ur5_torque_Fvdot.c, ur5_torque_nle.c, ur5_torque_tau.c, ur5_torque_MCG.c) ---- */
 
 /* sin and cos of m angles (m a multiple of 4), four at a time: s[i] = sin(x[i]), c[i] = cos(x[i]).
  * |x| <= 4096: one Cody-Waite reduction r = x - n pi/2 (pi/2 in two parts, the first exact

@@ -48,7 +48,10 @@ def dynamics(kin: Kinematics, par: RigidParams, q: ca.SX, qd: ca.SX, qdd: ca.SX)
     recs = (Recursive(kin, par), chosen) if chosen.reframed else (Recursive(kin, par),)
     a = [q, qd, qdd]
     m, m_dot = _smaller([(r.mass_matrix(q),) for r in recs], a, lambda e: time_derivative(e, q, qd))
-    g, g_dot = _smaller([(r.gravity_torque(q),) for r in recs], a, lambda e: time_derivative(e, q, qd))
+    # G in two exact forms per frame set: the potential's gradient and the composite-inertia sum
+    # (recursive.composite_gravity: smaller on most arms, Kinova 259 -> 202, xArm7 229 -> 179).
+    gs = [(g,) for r in recs for g in (r.gravity_torque(q), r.gravity_composite(q))]
+    g, g_dot = _smaller(gs, a, lambda e: time_derivative(e, q, qd))
     c, c_dot = _smaller([_christoffel(r, q, qd, qdd) for r in recs], a)
     # RNEA directly (gravity as a base acceleration): fewer operations than M qdd + C qd + G.
     nle = _smaller([(r.nonlinear_effects(q, qd),) for r in recs], a)[0]
