@@ -14,8 +14,7 @@ import numpy as np
 
 from ..actuators import constant_gain, input_gain, third_order_be
 from ..description import Robot
-from ..model.dynamics import function_operations
-from ..model.frames import frames_change
+from ..model.dynamics import cheapest_frames
 from ..model.kinematics import Kinematics, friction
 from ..model.recursive import Recursive
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
@@ -224,10 +223,7 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
     """The law with its nominal model in the URDF's body frames or in chosen ones (model/frames.py:
     the run-time parameters, given in the URDF's frames, are re-expressed inside the law), whichever
     has fewer operations (the URDF's of equals): the same law either way, to round-off."""
-    forms = (False, True) if frames_change(kin) else (False,)  # the second only if it differs
-    laws = [_build_law(robot, kin, reframe) for reframe in forms]
-    ops = [function_operations(law.function) for law in laws]
-    return laws[ops.index(min(ops))]
+    return cheapest_frames(kin, lambda reframe: _build_law(robot, kin, reframe), lambda law: (law.function,))
 
 
 def _build_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:

@@ -34,8 +34,7 @@ import casadi as ca
 from ..actuators import constant_gain, input_gain, third_order_be
 from ..description import Robot
 from ..description.schema import Nominal
-from ..model.dynamics import function_operations
-from ..model.frames import frames_change
+from ..model.dynamics import cheapest_frames
 from ..model.kinematics import Kinematics
 from ..model.plant import spd_solve
 from .law import NominalModel
@@ -168,10 +167,8 @@ def build_observer(robot: Robot, kin: Kinematics) -> ObserverFunctions:
     """
     if robot.controller.observer is None:
         raise ValueError(f"robot {robot.name!r} has no observer section")
-    forms = (False, True) if frames_change(kin) else (False,)  # the second only if it differs
-    built = [_build_observer(robot, kin, reframe) for reframe in forms]
-    ops = [sum(function_operations(fn) for fn in (o.rhs, o.substep, o.model) if fn is not None) for o in built]
-    return built[ops.index(min(ops))]
+    return cheapest_frames(kin, lambda reframe: _build_observer(robot, kin, reframe),
+                           lambda o: (o.rhs, o.substep, o.model))
 
 
 def _build_observer(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFunctions:

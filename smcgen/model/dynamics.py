@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import casadi as ca
 
+from .frames import frames_change
 from .kinematics import Kinematics, RigidParams, friction, time_derivative
 from .recursive import Recursive
 
@@ -90,6 +92,20 @@ def _smaller(forms: list[tuple[ca.SX, ...]], args: list[ca.SX],
 def _operations(expr: ca.SX, args: list[ca.SX]) -> int:
     """Arithmetic operations of expr after common-subexpression elimination (as emitted)."""
     return function_operations(ca.Function("count", args, [ca.densify(ca.vec(expr))], {"cse": True}))
+
+
+T = TypeVar("T")
+
+
+def cheapest_frames(kin: Kinematics, build: Callable[[bool], T],
+                    functions: Callable[[T], Iterable[ca.Function | None]]) -> T:
+    """build(reframe) in the URDF's body frames and, if chosen frames differ (frames.py), in those;
+    the one whose functions have fewer operations in total (the URDF's of equals). For models
+    whose parameters are symbols (law, observer, plant): re-expressing them costs operations."""
+    forms = (False, True) if frames_change(kin) else (False,)
+    built = [build(reframe) for reframe in forms]
+    ops = [sum(function_operations(fn) for fn in functions(b) if fn is not None) for b in built]
+    return built[ops.index(min(ops))]
 
 
 def function_operations(fn: ca.Function) -> int:

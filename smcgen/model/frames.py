@@ -32,7 +32,7 @@ from .kinematics import Kinematics, RigidParams
 # Two axes closer than this (sine of their angle) have no well-conditioned common normal: the
 # parallel-axis candidate (x towards the other axis) is used instead.
 _PARALLEL = 1e-3
-_ROUND = 1e-14  # as recursive._snap: only round-off is removed
+_ROUND = 1e-14  # only round-off is removed (see snap)
 # Turns about a joint's own axis closer than this to a quarter turn stay in the placement (no angle
 # offset): the UR arms' 1.57079632679 (4.9e-12 off) taken as offsets saved 26 of 246 operations
 # in M but measured slower every time (M 107 -> 114 ns, with the sincos kernel 70 -> 83 ns, the
@@ -60,7 +60,13 @@ class Frames:
 
 
 def snap(r: np.ndarray) -> np.ndarray:
-    """Entries within round-off (1e-14) of 0 or ±1 made exact (arrays of any shape)."""
+    """Entries within round-off (1e-14) of 0 or ±1 made exact (arrays of any shape).
+
+    URDF angles such as rpy = π/2 give cos = 6.1e-17 instead of 0: a dense rotation where an
+    exact one is a signed permutation, which costs every product that goes through it. Only
+    round-off is removed: an angle written with 12 digits (1.57079632679, cos = 4.9e-12) is a
+    rotation of its own and stays as written, so the model is the URDF's to 1e-14.
+    """
     out = np.where(np.abs(r) < _ROUND, 0.0, r)
     return np.where(np.abs(np.abs(out) - 1.0) < _ROUND, np.sign(out), out)
 

@@ -29,8 +29,7 @@ import numpy as np
 
 from .. import actuators
 from ..description import Robot
-from .dynamics import function_operations
-from .frames import frames_change
+from .dynamics import cheapest_frames
 from .kinematics import Kinematics, RigidParams, friction, true_params
 from .layout import ParamField, ParamLayout
 from .recursive import Recursive
@@ -136,10 +135,8 @@ def build_plant(robot: Robot, kin: Kinematics) -> Plant:
     Its rigid-body model in the URDF's body frames or in chosen ones (model/frames.py: p, in the
     URDF's frames, re-expressed inside), whichever has fewer operations (the URDF's of equals).
     """
-    forms = (False, True) if frames_change(kin) else (False,)  # the second only if it differs
-    built = [_build_plant(robot, kin, reframe) for reframe in forms]
-    ops = [sum(function_operations(fn) for fn in (pl.rhs, pl.y, pl.signals, pl.rest)) for pl in built]
-    return built[ops.index(min(ops))]
+    return cheapest_frames(kin, lambda reframe: _build_plant(robot, kin, reframe),
+                           lambda pl: (pl.rhs, pl.y, pl.signals, pl.rest))
 
 
 def _build_plant(robot: Robot, kin: Kinematics, reframe: bool) -> Plant:

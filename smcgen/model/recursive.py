@@ -87,22 +87,11 @@ def _axis_rotation(a: np.ndarray, c: ca.SX, s: ca.SX) -> ca.SX:
     return c * ca.SX(np.eye(3) - np.outer(a, a)) + s * ca.SX(skew) + ca.SX(np.outer(a, a))
 
 
-def _snap(r: np.ndarray) -> np.ndarray:
-    """Rotation entries within round-off (1e-14) of 0 or ±1 made exact.
-
-    URDF angles such as rpy = π/2 give cos = 6.1e-17 instead of 0: a dense rotation where an
-    exact one is a signed permutation, which costs every product that goes through it. Only
-    round-off is removed: an angle written with 12 digits (1.57079632679, cos = 4.9e-12) is a
-    rotation of its own and stays as written, so the model is the URDF's to 1e-14.
-    """
-    return snap(r)
-
-
 def placements(kin: Kinematics, q: ca.SX) -> list[tuple[ca.SX, ca.SX]]:
     """Per moving body: (R (3,3), t (3,)) with x_parent = R x_body + t."""
     out = []
     for k in range(kin.n):
-        r0 = _snap(kin.origin[k, :3, :3])
+        r0 = snap(kin.origin[k, :3, :3])
         t0 = kin.origin[k, :3, 3]
         a = kin.axis[k]
         if kin.revolute[k]:
