@@ -12,6 +12,10 @@ from dataclasses import dataclass
 HEADER = "{robot}.h"  # the real-time core: API, params struct, model functions
 SOURCE = "{robot}.c"  # the controller: params, init/reset/step, the law (and the observer)
 MODEL_SOURCE = "{robot}_{quantity}.c"  # one model function a file, named as its C symbol
+# The real type and the model functions' declarations, included by HEADER and by every model
+# function's file (MISRA C:2012 8.4, 5.6): nothing in it changes with a gain, so the model
+# functions' cached objects survive such a change.
+MODEL_HEADER = "{robot}_model.h"
 # The model functions, in emission order (model/robot.py MODEL_FUNCTIONS has their arguments).
 MODEL_QUANTITIES = ("M", "C", "G", "Fv", "Mdot", "Cdot", "Gdot", "Fvdot", "nle", "tau", "MCG")
 BINDING = "{robot}_py.c"  # the CPython extension of the same C
@@ -23,6 +27,7 @@ EXAMPLE = "example_main.c"  # a control loop around the step
 CMAKE = "CMakeLists.txt"
 MAKEFILE = "Makefile"
 MANIFEST = "manifest.json"  # sizes, layouts, versions, input hash: read by the loaders
+MISRA_SUPPRESSIONS = "misra_suppressions.txt"  # cppcheck's list of the deviated lines (emit/misra.py)
 BUILD = "build"  # compiled products, inside the folder (ignored by git)
 STAMP = "stamp.json"  # in BUILD: the hash of the sources the extension was compiled from
 GENERATED = "generated"  # the default parent of a robot's folder: generated/<robot>/
@@ -33,6 +38,7 @@ class Files:
     """Every file name of one robot's generated folder (relative to the folder)."""
 
     header: str
+    model_header: str
     source: str
     binding: str
     plant_header: str
@@ -66,7 +72,7 @@ def files(robot: str) -> Files:
         return file_name(pattern, robot)
 
     return Files(
-        header=name(HEADER), source=name(SOURCE), binding=name(BINDING), plant_header=name(PLANT_HEADER),
+        header=name(HEADER), model_header=name(MODEL_HEADER), source=name(SOURCE), binding=name(BINDING), plant_header=name(PLANT_HEADER),
         plant_source=name(PLANT_SOURCE), batch_header=name(BATCH_HEADER), batch_source=name(BATCH_SOURCE),
         example=name(EXAMPLE), cmake=name(CMAKE), makefile=name(MAKEFILE), manifest=name(MANIFEST),
         model_sources=tuple(model_source(robot, q) for q in MODEL_QUANTITIES),

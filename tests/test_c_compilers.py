@@ -96,9 +96,9 @@ def test_double_build_also_cross_compiles(builds, tmp_path):
 def test_float_build_has_no_double_in_the_core(builds, tmp_path_factory):
     """Source-level view of the same property: no 'double' token in a float core or header."""
     folder = float_controller(builds, tmp_path_factory, "pneumatic_leg").folder
-    for f in (*LEG.core_sources, LEG.header):
+    for f in (*LEG.core_sources, LEG.header, LEG.model_header):
         text = (folder / f).read_text()
         code = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
         assert not re.search(r"\bdouble\b", code), f
-    assert "typedef float pneumatic_leg_real_t;" in (folder / LEG.header).read_text()
+    assert "typedef float pneumatic_leg_real_t;" in (folder / LEG.model_header).read_text()
     assert robot_name(folder) == "pneumatic_leg"

@@ -90,7 +90,7 @@ def test_no_python_build_is_the_checked_c_core_alone(tmp_path, precision):
     products = sorted(p.name for p in (out / naming.BUILD).iterdir())
     assert "pneumatic_leg.o" in products  # the strict compile ran
     assert not [p for p in products if p.endswith((".so", ".pyd"))] and naming.STAMP not in products
-    header = (out / LEG.header).read_text()
+    header = (out / LEG.model_header).read_text()  # included by LEG.header
     assert f"typedef {precision} pneumatic_leg_real_t;" in header
     # what an embedded user copies compiles on its own, without Python or the simulation files
     exe = tmp_path / "ex"

@@ -100,7 +100,7 @@ def test_the_folder_and_its_binding(leg):
     files = naming.files("leg_model")
     names = sorted(p.name for p in folder.iterdir() if p.is_file())
     assert names == sorted([files.header, files.source, files.binding, files.plant_header, files.plant_source,
-                            naming.CMAKE, naming.MAKEFILE, naming.MANIFEST])
+                            naming.CMAKE, naming.MAKEFILE, naming.MANIFEST, naming.MISRA_SUPPRESSIONS])
     header = (folder / files.header).read_text()
     assert "_step" not in header and "leg_model_M(" in header
     manifest = json.loads((folder / naming.MANIFEST).read_text())

@@ -2,8 +2,11 @@
 #   make            -> build/libhydraulic_arm_observer.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
+#                      cppcheck-py); the deviations are listed in misra_suppressions.txt
 #   make CC=clang CFLAGS=...
 CC ?= cc
+CPPCHECK ?= cppcheck
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 SOURCES = hydraulic_arm_observer.c hydraulic_arm_observer_M.c hydraulic_arm_observer_C.c hydraulic_arm_observer_G.c hydraulic_arm_observer_Fv.c hydraulic_arm_observer_Mdot.c hydraulic_arm_observer_Cdot.c hydraulic_arm_observer_Gdot.c hydraulic_arm_observer_Fvdot.c hydraulic_arm_observer_nle.c hydraulic_arm_observer_tau.c hydraulic_arm_observer_MCG.c
@@ -12,7 +15,7 @@ OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 $(BUILD)/libhydraulic_arm_observer.a: $(OBJECTS)
 	$(AR) rcs $@ $^
 
-$(BUILD)/%.o: %.c hydraulic_arm_observer.h
+$(BUILD)/%.o: %.c hydraulic_arm_observer.h hydraulic_arm_observer_model.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
@@ -21,7 +24,14 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libhydraulic_arm_observer.a hydraulic_arm_observer.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libhydraulic_arm_observer.a -lm -o $@
 
+# cppcheck's own style checks (not MISRA rules) print too: only the MISRA findings fail.
+misra:
+	@mkdir -p $(BUILD)
+	$(CPPCHECK) --addon=misra --enable=style --std=c99 --quiet --suppressions-list=misra_suppressions.txt \
+		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
+	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example misra

@@ -14,10 +14,51 @@ typedef char hydraulic_arm_super_twisting_params_are_packed[(sizeof(hydraulic_ar
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_real_t y[], const hydraulic_arm_super_twisting_real_t ref[], const hydraulic_arm_super_twisting_real_t w[], const hydraulic_arm_super_twisting_real_t lambda1[], const hydraulic_arm_super_twisting_real_t lambda2[], const hydraulic_arm_super_twisting_real_t F[], const hydraulic_arm_super_twisting_real_t k1[], const hydraulic_arm_super_twisting_real_t k2[], const hydraulic_arm_super_twisting_real_t u_min[], const hydraulic_arm_super_twisting_real_t u_max[], const hydraulic_arm_super_twisting_real_t k_o[], const hydraulic_arm_super_twisting_real_t B_leak[], const hydraulic_arm_super_twisting_real_t E0[], const hydraulic_arm_super_twisting_real_t P_s[], const hydraulic_arm_super_twisting_real_t A_2[], const hydraulic_arm_super_twisting_real_t viscous[], const hydraulic_arm_super_twisting_real_t coulomb[], const hydraulic_arm_super_twisting_real_t armature[], const hydraulic_arm_super_twisting_real_t mass[], const hydraulic_arm_super_twisting_real_t com[], const hydraulic_arm_super_twisting_real_t inertia[], const hydraulic_arm_super_twisting_real_t gravity[], hydraulic_arm_super_twisting_real_t u_raw[], hydraulic_arm_super_twisting_real_t s[], hydraulic_arm_super_twisting_real_t w_next[])
 {
-  hydraulic_arm_super_twisting_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  hydraulic_arm_super_twisting_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  hydraulic_arm_super_twisting_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  hydraulic_arm_super_twisting_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44;
+  hydraulic_arm_super_twisting_real_t w0;
+  hydraulic_arm_super_twisting_real_t w1;
+  hydraulic_arm_super_twisting_real_t w2;
+  hydraulic_arm_super_twisting_real_t w3;
+  hydraulic_arm_super_twisting_real_t w4;
+  hydraulic_arm_super_twisting_real_t w5;
+  hydraulic_arm_super_twisting_real_t w6;
+  hydraulic_arm_super_twisting_real_t w7;
+  hydraulic_arm_super_twisting_real_t w8;
+  hydraulic_arm_super_twisting_real_t w9;
+  hydraulic_arm_super_twisting_real_t w10;
+  hydraulic_arm_super_twisting_real_t w11;
+  hydraulic_arm_super_twisting_real_t w12;
+  hydraulic_arm_super_twisting_real_t w13;
+  hydraulic_arm_super_twisting_real_t w14;
+  hydraulic_arm_super_twisting_real_t w15;
+  hydraulic_arm_super_twisting_real_t w16;
+  hydraulic_arm_super_twisting_real_t w17;
+  hydraulic_arm_super_twisting_real_t w18;
+  hydraulic_arm_super_twisting_real_t w19;
+  hydraulic_arm_super_twisting_real_t w20;
+  hydraulic_arm_super_twisting_real_t w21;
+  hydraulic_arm_super_twisting_real_t w22;
+  hydraulic_arm_super_twisting_real_t w23;
+  hydraulic_arm_super_twisting_real_t w24;
+  hydraulic_arm_super_twisting_real_t w25;
+  hydraulic_arm_super_twisting_real_t w26;
+  hydraulic_arm_super_twisting_real_t w27;
+  hydraulic_arm_super_twisting_real_t w28;
+  hydraulic_arm_super_twisting_real_t w29;
+  hydraulic_arm_super_twisting_real_t w30;
+  hydraulic_arm_super_twisting_real_t w31;
+  hydraulic_arm_super_twisting_real_t w32;
+  hydraulic_arm_super_twisting_real_t w33;
+  hydraulic_arm_super_twisting_real_t w34;
+  hydraulic_arm_super_twisting_real_t w35;
+  hydraulic_arm_super_twisting_real_t w36;
+  hydraulic_arm_super_twisting_real_t w37;
+  hydraulic_arm_super_twisting_real_t w38;
+  hydraulic_arm_super_twisting_real_t w39;
+  hydraulic_arm_super_twisting_real_t w40;
+  hydraulic_arm_super_twisting_real_t w41;
+  hydraulic_arm_super_twisting_real_t w42;
+  hydraulic_arm_super_twisting_real_t w43;
+  hydraulic_arm_super_twisting_real_t w44;
   (void)u_min;
   (void)u_max;
   w0 = inertia[3];
@@ -414,46 +455,33 @@ static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_
 
 /* ---- Controller ---- */
 
-static const hydraulic_arm_super_twisting_real_t hydraulic_arm_super_twisting_defaults[HYDRAULIC_ARM_SUPER_TWISTING_NP] = {
-    40.0, 40.0, 400.0, 400.0,
-    50.0, 50.0, 30.0, 30.0,
-    900.0, 900.0, -1.0, -1.0,
-    1.0, 1.0, 2522.610439346664, 2364.9472868874973,
-    12.133333333333335, 18.2, 7765333.333333334, 4550000.0,
-    17500000.0, 17500000.0, 0.0008, 0.0005,
-    20.0, 10.0, 0.0, 0.0,
-    0.0, 0.0, 14.0, 9.0,
-    0.0, 0.0, -0.3, 0.0,
-    0.0, -0.275, 0.42, 0.0,
-    0.0, 0.42, 0.0, 0.0112,
-    0.226875, 0.0, 0.0, 0.226875,
-    0.0, 0.0072, 0.0, 0.0,
-    -9.81,
-};
-
 static int hydraulic_arm_super_twisting_finite(const hydraulic_arm_super_twisting_real_t v[], int size)
 {
     int i;
+    int ok = 1;
     for (i = 0; i < size; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            ok = 0;
         }
     }
-    return 1;
+    return ok;
 }
 
 /* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
 static int hydraulic_arm_super_twisting_params_sum_finite(const hydraulic_arm_super_twisting_real_t v[])
 {
-    hydraulic_arm_super_twisting_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    hydraulic_arm_super_twisting_real_t s0 = 0.0;
+    hydraulic_arm_super_twisting_real_t s1 = 0.0;
+    hydraulic_arm_super_twisting_real_t s2 = 0.0;
+    hydraulic_arm_super_twisting_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= HYDRAULIC_ARM_SUPER_TWISTING_NP; i += 4) {
+    for (i = 0; (i + 4) <= HYDRAULIC_ARM_SUPER_TWISTING_NP; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if HYDRAULIC_ARM_SUPER_TWISTING_NP % 4 != 0
+#if (HYDRAULIC_ARM_SUPER_TWISTING_NP % 4) != 0
     for (; i < HYDRAULIC_ARM_SUPER_TWISTING_NP; ++i) {
         s0 += v[i];
     }
@@ -463,15 +491,18 @@ static int hydraulic_arm_super_twisting_params_sum_finite(const hydraulic_arm_su
 
 static int hydraulic_arm_super_twisting_y_sum_finite(const hydraulic_arm_super_twisting_real_t v[])
 {
-    hydraulic_arm_super_twisting_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    hydraulic_arm_super_twisting_real_t s0 = 0.0;
+    hydraulic_arm_super_twisting_real_t s1 = 0.0;
+    hydraulic_arm_super_twisting_real_t s2 = 0.0;
+    hydraulic_arm_super_twisting_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= HYDRAULIC_ARM_SUPER_TWISTING_NY; i += 4) {
+    for (i = 0; (i + 4) <= HYDRAULIC_ARM_SUPER_TWISTING_NY; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if HYDRAULIC_ARM_SUPER_TWISTING_NY % 4 != 0
+#if (HYDRAULIC_ARM_SUPER_TWISTING_NY % 4) != 0
     for (; i < HYDRAULIC_ARM_SUPER_TWISTING_NY; ++i) {
         s0 += v[i];
     }
@@ -481,15 +512,18 @@ static int hydraulic_arm_super_twisting_y_sum_finite(const hydraulic_arm_super_t
 
 static int hydraulic_arm_super_twisting_ref_sum_finite(const hydraulic_arm_super_twisting_real_t v[])
 {
-    hydraulic_arm_super_twisting_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    hydraulic_arm_super_twisting_real_t s0 = 0.0;
+    hydraulic_arm_super_twisting_real_t s1 = 0.0;
+    hydraulic_arm_super_twisting_real_t s2 = 0.0;
+    hydraulic_arm_super_twisting_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= HYDRAULIC_ARM_SUPER_TWISTING_NREF; i += 4) {
+    for (i = 0; (i + 4) <= HYDRAULIC_ARM_SUPER_TWISTING_NREF; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if HYDRAULIC_ARM_SUPER_TWISTING_NREF % 4 != 0
+#if (HYDRAULIC_ARM_SUPER_TWISTING_NREF % 4) != 0
     for (; i < HYDRAULIC_ARM_SUPER_TWISTING_NREF; ++i) {
         s0 += v[i];
     }
@@ -505,21 +539,43 @@ static void hydraulic_arm_super_twisting_update_w(hydraulic_arm_super_twisting_c
     const hydraulic_arm_super_twisting_real_t w_next[], int status)
 {
     int i;
-    if (status & HYDRAULIC_ARM_SUPER_TWISTING_STATUS_ERROR_MASK) {
-        return;
-    }
-    for (i = 0; i < HYDRAULIC_ARM_SUPER_TWISTING_N; ++i) {
-        const int out_high = u_raw[i] > c->params.u_max[i] && w_next[i] > c->w[i];
-        const int out_low = u_raw[i] < c->params.u_min[i] && w_next[i] < c->w[i];
-        if (!out_high && !out_low && isfinite(w_next[i])) {
-            c->w[i] = w_next[i];
+    if ((status & HYDRAULIC_ARM_SUPER_TWISTING_STATUS_ERROR_MASK) == 0) {
+        for (i = 0; i < HYDRAULIC_ARM_SUPER_TWISTING_N; ++i) {
+            /* not (clipped high and pushed higher), not (clipped low and pushed lower), and finite */
+            if (!((u_raw[i] > c->params.u_max[i]) && (w_next[i] > c->w[i]))
+                && !((u_raw[i] < c->params.u_min[i]) && (w_next[i] < c->w[i]))
+                && (isfinite(w_next[i]) != 0)) {
+                c->w[i] = w_next[i];
+            }
         }
     }
 }
 
 void hydraulic_arm_super_twisting_params_default(hydraulic_arm_super_twisting_params_t *p)
 {
-    memcpy(p, hydraulic_arm_super_twisting_defaults, sizeof(hydraulic_arm_super_twisting_defaults));
+    /* Read-only data of the one function that reads it (MISRA C:2012 8.9), copied as a struct. */
+    static const hydraulic_arm_super_twisting_params_t defaults = {
+        { 40.0, 40.0 }, /* lambda1 */
+        { 400.0, 400.0 }, /* lambda2 */
+        { 50.0, 50.0 }, /* F */
+        { 30.0, 30.0 }, /* k1 */
+        { 900.0, 900.0 }, /* k2 */
+        { -1.0, -1.0 }, /* u_min */
+        { 1.0, 1.0 }, /* u_max */
+        { 2522.610439346664, 2364.9472868874973 }, /* k_o */
+        { 12.133333333333335, 18.2 }, /* B_leak */
+        { 7765333.333333334, 4550000.0 }, /* E0 */
+        { 17500000.0, 17500000.0 }, /* P_s */
+        { 0.0008, 0.0005 }, /* A_2 */
+        { 20.0, 10.0 }, /* viscous */
+        { 0.0, 0.0 }, /* coulomb */
+        { 0.0, 0.0 }, /* armature */
+        { 14.0, 9.0 }, /* mass */
+        { 0.0, 0.0, -0.3, 0.0, 0.0, -0.275 }, /* com */
+        { 0.42, 0.0, 0.0, 0.42, 0.0, 0.0112, 0.226875, 0.0, 0.0, 0.226875, 0.0, 0.0072 }, /* inertia */
+        { 0.0, 0.0, -9.81 } /* gravity */
+    };
+    *p = defaults;
 }
 
 int hydraulic_arm_super_twisting_params_check(const hydraulic_arm_super_twisting_params_t *p)
@@ -528,34 +584,74 @@ int hydraulic_arm_super_twisting_params_check(const hydraulic_arm_super_twisting
      * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
      * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
      * sum) every field is looked at, as the contract in the header says. */
-    int i, ok = 1;
-    if (hydraulic_arm_super_twisting_params_sum_finite((const hydraulic_arm_super_twisting_real_t *)(const void *)p)) {
+    int i;
+    int ok = 1;
+    if (hydraulic_arm_super_twisting_params_sum_finite((const hydraulic_arm_super_twisting_real_t *)(const void *)p) != 0) {
         for (i = 0; i < HYDRAULIC_ARM_SUPER_TWISTING_N; ++i) {
-            ok &= p->u_min[i] <= p->u_max[i];
+            if (!(p->u_min[i] <= p->u_max[i])) {
+                ok = 0;
+            }
         }
-        return ok;
-    }
-    ok = ok && hydraulic_arm_super_twisting_finite(p->lambda1, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->lambda2, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->F, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->k1, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->k2, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->k_o, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->B_leak, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->E0, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->P_s, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->A_2, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->viscous, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->coulomb, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->armature, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->mass, 2);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->com, 6);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->inertia, 12);
-    ok = ok && hydraulic_arm_super_twisting_finite(p->gravity, 3);
-    for (i = 0; i < HYDRAULIC_ARM_SUPER_TWISTING_N; ++i) {
-        /* Comparisons with NaN are false, so a NaN limit fails here too. */
-        const hydraulic_arm_super_twisting_real_t lo = p->u_min[i], hi = p->u_max[i];
-        ok = ok && lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0);
+    } else {
+        if (hydraulic_arm_super_twisting_finite(p->lambda1, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->lambda2, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->F, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->k1, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->k2, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->k_o, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->B_leak, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->E0, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->P_s, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->A_2, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->viscous, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->coulomb, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->armature, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->mass, 2) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->com, 6) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->inertia, 12) == 0) {
+            ok = 0;
+        }
+        if (hydraulic_arm_super_twisting_finite(p->gravity, 3) == 0) {
+            ok = 0;
+        }
+        for (i = 0; i < HYDRAULIC_ARM_SUPER_TWISTING_N; ++i) {
+            /* Comparisons with NaN are false, so a NaN limit fails here too. */
+            const hydraulic_arm_super_twisting_real_t lo = p->u_min[i];
+            const hydraulic_arm_super_twisting_real_t hi = p->u_max[i];
+            if (!((lo <= hi) && ((isfinite(lo) != 0) || (lo < 0.0)) && ((isfinite(hi) != 0) || (hi > 0.0)))) {
+                ok = 0;
+            }
+        }
     }
     return ok;
 }
@@ -566,12 +662,12 @@ void hydraulic_arm_super_twisting_reset(hydraulic_arm_super_twisting_ctl_t *c)
     for (i = 0; i < HYDRAULIC_ARM_SUPER_TWISTING_N; ++i) {
         /* The held command starts at zero, brought inside the limits (zero if they are invalid). */
         const hydraulic_arm_super_twisting_real_t v = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
-        c->u[i] = isfinite(v) ? v : 0.0;
+        c->u[i] = (isfinite(v) != 0) ? v : 0.0;
         c->u_raw[i] = 0.0;
         c->s[i] = 0.0;
     }
     c->status = HYDRAULIC_ARM_SUPER_TWISTING_STATUS_OK;
-    memset(c->w, 0, sizeof(c->w));
+    (void)memset(c->w, 0, sizeof(c->w));
 }
 
 void hydraulic_arm_super_twisting_init(hydraulic_arm_super_twisting_ctl_t *c)
@@ -584,40 +680,42 @@ int hydraulic_arm_super_twisting_step(hydraulic_arm_super_twisting_ctl_t *c, con
     hydraulic_arm_super_twisting_real_t u[])
 {
     const hydraulic_arm_super_twisting_params_t *p = &c->params;
-    hydraulic_arm_super_twisting_real_t u_raw[HYDRAULIC_ARM_SUPER_TWISTING_N], s[HYDRAULIC_ARM_SUPER_TWISTING_N];
+    hydraulic_arm_super_twisting_real_t u_raw[HYDRAULIC_ARM_SUPER_TWISTING_N];
+    hydraulic_arm_super_twisting_real_t s[HYDRAULIC_ARM_SUPER_TWISTING_N];
     hydraulic_arm_super_twisting_real_t w_next[HYDRAULIC_ARM_SUPER_TWISTING_N];
-    int i, status = HYDRAULIC_ARM_SUPER_TWISTING_STATUS_OK;
+    int i;
+    int status = HYDRAULIC_ARM_SUPER_TWISTING_STATUS_OK;
 
-    memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
-    memcpy(w_next, c->w, sizeof(w_next)); /* and the state kept */
-    if (!hydraulic_arm_super_twisting_params_check(p)) {
+    (void)memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
+    (void)memcpy(w_next, c->w, sizeof(w_next)); /* and the state kept */
+    if (hydraulic_arm_super_twisting_params_check(p) == 0) {
         status |= HYDRAULIC_ARM_SUPER_TWISTING_STATUS_BAD_PARAM;
     }
-    if (!(hydraulic_arm_super_twisting_y_sum_finite(y) || hydraulic_arm_super_twisting_finite(y, HYDRAULIC_ARM_SUPER_TWISTING_NY))
-        || !(hydraulic_arm_super_twisting_ref_sum_finite(ref) || hydraulic_arm_super_twisting_finite(ref, HYDRAULIC_ARM_SUPER_TWISTING_NREF))) {
+    if (((hydraulic_arm_super_twisting_y_sum_finite(y) == 0) && (hydraulic_arm_super_twisting_finite(y, HYDRAULIC_ARM_SUPER_TWISTING_NY) == 0))
+        || ((hydraulic_arm_super_twisting_ref_sum_finite(ref) == 0) && (hydraulic_arm_super_twisting_finite(ref, HYDRAULIC_ARM_SUPER_TWISTING_NREF) == 0))) {
         status |= HYDRAULIC_ARM_SUPER_TWISTING_STATUS_BAD_INPUT;
     }
     if (status == HYDRAULIC_ARM_SUPER_TWISTING_STATUS_OK) {
         hydraulic_arm_super_twisting_law(y, ref, c->w, p->lambda1, p->lambda2, p->F, p->k1, p->k2, p->u_min, p->u_max, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, u_raw, s, w_next);
-        memcpy(c->u_raw, u_raw, sizeof(u_raw));
-        memcpy(c->s, s, sizeof(s));
-        if (!hydraulic_arm_super_twisting_finite(u_raw, HYDRAULIC_ARM_SUPER_TWISTING_N)) {
+        (void)memcpy(c->u_raw, u_raw, sizeof(u_raw));
+        (void)memcpy(c->s, s, sizeof(s));
+        if (hydraulic_arm_super_twisting_finite(u_raw, HYDRAULIC_ARM_SUPER_TWISTING_N) == 0) {
             status |= HYDRAULIC_ARM_SUPER_TWISTING_STATUS_NUMERIC;
         }
     }
     for (i = 0; i < HYDRAULIC_ARM_SUPER_TWISTING_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
-        const hydraulic_arm_super_twisting_real_t v = (status & HYDRAULIC_ARM_SUPER_TWISTING_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const hydraulic_arm_super_twisting_real_t v = ((status & HYDRAULIC_ARM_SUPER_TWISTING_STATUS_ERROR_MASK) != 0) ? c->u[i] : u_raw[i];
         hydraulic_arm_super_twisting_real_t clipped = v;
-        if (!(status & HYDRAULIC_ARM_SUPER_TWISTING_STATUS_BAD_PARAM)) {
+        if ((status & HYDRAULIC_ARM_SUPER_TWISTING_STATUS_BAD_PARAM) == 0) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = (v < p->u_min[i]) ? p->u_min[i] : ((v > p->u_max[i]) ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= HYDRAULIC_ARM_SUPER_TWISTING_STATUS_SATURATED;
             }
         }
-        if (!isfinite(clipped)) {
+        if (isfinite(clipped) == 0) {
             clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;

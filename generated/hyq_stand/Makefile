@@ -2,8 +2,11 @@
 #   make            -> build/libhyq_stand.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
+#                      cppcheck-py); the deviations are listed in misra_suppressions.txt
 #   make CC=clang CFLAGS=...
 CC ?= cc
+CPPCHECK ?= cppcheck
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 SOURCES = hyq_stand.c hyq_stand_M.c hyq_stand_C.c hyq_stand_G.c hyq_stand_Fv.c hyq_stand_Mdot.c hyq_stand_Cdot.c hyq_stand_Gdot.c hyq_stand_Fvdot.c hyq_stand_nle.c hyq_stand_tau.c hyq_stand_MCG.c
@@ -12,7 +15,7 @@ OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 $(BUILD)/libhyq_stand.a: $(OBJECTS)
 	$(AR) rcs $@ $^
 
-$(BUILD)/%.o: %.c hyq_stand.h
+$(BUILD)/%.o: %.c hyq_stand.h hyq_stand_model.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
@@ -21,7 +24,14 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libhyq_stand.a hyq_stand.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libhyq_stand.a -lm -o $@
 
+# cppcheck's own style checks (not MISRA rules) print too: only the MISRA findings fail.
+misra:
+	@mkdir -p $(BUILD)
+	$(CPPCHECK) --addon=misra --enable=style --std=c99 --quiet --suppressions-list=misra_suppressions.txt \
+		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
+	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example misra

@@ -31,7 +31,7 @@ typedef char hyq_stand_observer_params_are_packed[(sizeof(hyq_stand_observer_par
 #if defined(__GNUC__)
 __attribute__((always_inline))
 #endif
-static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *restrict x, hyq_stand_observer_real_t *restrict s, hyq_stand_observer_real_t *restrict c, int m)
+static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t x[], hyq_stand_observer_real_t s[], hyq_stand_observer_real_t c[], int m)
 {
 #if defined(__FAST_MATH__)
     /* -ffast-math, -Ofast (never in the generated build files) may reassociate the kernel's
@@ -42,56 +42,57 @@ static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *r
         c[i] = cos(x[i]);
     }
 #else
-    int i, j;
-    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+    int i;
+    int j;
+    for (j = 0; j < m; j += 4) {
         hyq_stand_observer_real_t ok[4];
         for (i = 0; i < 4; ++i) {
             /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
              * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
-            const hyq_stand_observer_real_t a = x[i];
+            const hyq_stand_observer_real_t a = x[j + i];
             /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
              * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
-            const hyq_stand_observer_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
-            const hyq_stand_observer_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            const hyq_stand_observer_real_t n = ((a * 0.6366197723675814) + 6755399441055744.0) - 6755399441055744.0;
+            const hyq_stand_observer_real_t q = n - (4.0 * ((((n * 0.25) - 0.375) + 6755399441055744.0) - 6755399441055744.0));
             /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
              * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
              * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
-            const hyq_stand_observer_real_t r1 = a - n * 1.5707963267941523;
+            const hyq_stand_observer_real_t r1 = a - (n * 1.5707963267941523);
             const hyq_stand_observer_real_t nw = n * 7.443547480486623e-13;
             const hyq_stand_observer_real_t y0 = r1 - nw;
             const hyq_stand_observer_real_t y1 = (r1 - y0) - nw;
             /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
             const hyq_stand_observer_real_t z = y0 * y0;
             const hyq_stand_observer_real_t w = z * z;
-            const hyq_stand_observer_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
-                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const hyq_stand_observer_real_t rs = (8.33333333332248946124e-03 + (z * (-1.98412698298579493134e-04 + (z * 2.75573137070700676789e-06))))
+                + ((z * w) * (-2.50507602534068634195e-08 + (z * 1.58969099521155010221e-10)));
             const hyq_stand_observer_real_t v = z * y0;
-            const hyq_stand_observer_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
-            const hyq_stand_observer_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
-                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const hyq_stand_observer_real_t sk = y0 - (((z * ((0.5 * y1) - (v * rs))) - y1) - (v * -1.66666666666666324348e-01));
+            const hyq_stand_observer_real_t rc = (z * (4.16666666666666019037e-02 + (z * (-1.38888888888741095749e-03 + (z * 2.48015872894767294178e-05)))))
+                + ((w * w) * (-2.75573143513906633035e-07 + (z * (2.08757232129817482790e-09 + (z * -1.13596475577881948265e-11)))));
             const hyq_stand_observer_real_t hz = 0.5 * z;
             const hyq_stand_observer_real_t one = 1.0 - hz;
-            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            const hyq_stand_observer_real_t ck = one + (((1.0 - one) - hz) + ((z * rc) - (y0 * y1)));
             /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
              * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
              * into vector blends; sin(+-0) = +-0 is kept. */
             const hyq_stand_observer_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
             const hyq_stand_observer_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
-            const hyq_stand_observer_real_t sq = isgreater(q, 1.5) ? -so : so;
-            s[i] = (a == 0.0) ? a : sq;
-            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            const hyq_stand_observer_real_t sq = (isgreater(q, 1.5) != 0) ? -so : so;
+            s[j + i] = (a == 0.0) ? a : sq;
+            c[j + i] = (isless(fabs(q - 1.5), 1.0) != 0) ? -co : co;
             /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
              * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
              * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
              * branches at -O2. */
-            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
+            ok[i] = ((islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) != 0) ? 1.0 : 0.0;
         }
         /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
-        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+        if (((ok[0] + ok[1]) + (ok[2] + ok[3])) != 4.0) {
             for (i = 0; i < 4; ++i) {
                 if (ok[i] == 0.0) {
-                    s[i] = sin(x[i]);
-                    c[i] = cos(x[i]);
+                    s[j + i] = sin(x[j + i]);
+                    c[j + i] = cos(x[j + i]);
                 }
             }
         }
@@ -102,20 +103,165 @@ static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t *r
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hyq_stand_observer_real_t ref[], const hyq_stand_observer_real_t lambda1[], const hyq_stand_observer_real_t lambda2[], const hyq_stand_observer_real_t F[], const hyq_stand_observer_real_t K[], const hyq_stand_observer_real_t phi[], const hyq_stand_observer_real_t u_min[], const hyq_stand_observer_real_t u_max[], const hyq_stand_observer_real_t Gamma1[], const hyq_stand_observer_real_t Gamma2[], const hyq_stand_observer_real_t Gamma3[], const hyq_stand_observer_real_t obs_lambda1[], const hyq_stand_observer_real_t obs_lambda2[], const hyq_stand_observer_real_t obs_lambda3[], const hyq_stand_observer_real_t obs_phi[], const hyq_stand_observer_real_t beta02[], const hyq_stand_observer_real_t k_o[], const hyq_stand_observer_real_t B_leak[], const hyq_stand_observer_real_t E0[], const hyq_stand_observer_real_t P_s[], const hyq_stand_observer_real_t A_2[], const hyq_stand_observer_real_t D[], const hyq_stand_observer_real_t viscous[], const hyq_stand_observer_real_t coulomb[], const hyq_stand_observer_real_t armature[], const hyq_stand_observer_real_t mass[], const hyq_stand_observer_real_t com[], const hyq_stand_observer_real_t inertia[], const hyq_stand_observer_real_t gravity[], hyq_stand_observer_real_t u_raw[], hyq_stand_observer_real_t s[])
 {
-  hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  hyq_stand_observer_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  hyq_stand_observer_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  hyq_stand_observer_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  hyq_stand_observer_real_t w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-  hyq_stand_observer_real_t w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-  hyq_stand_observer_real_t w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-  hyq_stand_observer_real_t w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-  hyq_stand_observer_real_t w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
-  hyq_stand_observer_real_t w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
-  hyq_stand_observer_real_t w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-  hyq_stand_observer_real_t w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
-  hyq_stand_observer_real_t w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
-  hyq_stand_observer_real_t trig_x[12], trig_s[12], trig_c[12];
+  hyq_stand_observer_real_t w0;
+  hyq_stand_observer_real_t w1;
+  hyq_stand_observer_real_t w2;
+  hyq_stand_observer_real_t w3;
+  hyq_stand_observer_real_t w4;
+  hyq_stand_observer_real_t w5;
+  hyq_stand_observer_real_t w6;
+  hyq_stand_observer_real_t w7;
+  hyq_stand_observer_real_t w8;
+  hyq_stand_observer_real_t w9;
+  hyq_stand_observer_real_t w10;
+  hyq_stand_observer_real_t w11;
+  hyq_stand_observer_real_t w12;
+  hyq_stand_observer_real_t w13;
+  hyq_stand_observer_real_t w14;
+  hyq_stand_observer_real_t w15;
+  hyq_stand_observer_real_t w16;
+  hyq_stand_observer_real_t w17;
+  hyq_stand_observer_real_t w18;
+  hyq_stand_observer_real_t w19;
+  hyq_stand_observer_real_t w20;
+  hyq_stand_observer_real_t w21;
+  hyq_stand_observer_real_t w22;
+  hyq_stand_observer_real_t w23;
+  hyq_stand_observer_real_t w24;
+  hyq_stand_observer_real_t w25;
+  hyq_stand_observer_real_t w26;
+  hyq_stand_observer_real_t w27;
+  hyq_stand_observer_real_t w28;
+  hyq_stand_observer_real_t w29;
+  hyq_stand_observer_real_t w30;
+  hyq_stand_observer_real_t w31;
+  hyq_stand_observer_real_t w32;
+  hyq_stand_observer_real_t w33;
+  hyq_stand_observer_real_t w34;
+  hyq_stand_observer_real_t w35;
+  hyq_stand_observer_real_t w36;
+  hyq_stand_observer_real_t w37;
+  hyq_stand_observer_real_t w38;
+  hyq_stand_observer_real_t w39;
+  hyq_stand_observer_real_t w40;
+  hyq_stand_observer_real_t w41;
+  hyq_stand_observer_real_t w42;
+  hyq_stand_observer_real_t w43;
+  hyq_stand_observer_real_t w44;
+  hyq_stand_observer_real_t w45;
+  hyq_stand_observer_real_t w46;
+  hyq_stand_observer_real_t w47;
+  hyq_stand_observer_real_t w48;
+  hyq_stand_observer_real_t w49;
+  hyq_stand_observer_real_t w50;
+  hyq_stand_observer_real_t w51;
+  hyq_stand_observer_real_t w52;
+  hyq_stand_observer_real_t w53;
+  hyq_stand_observer_real_t w54;
+  hyq_stand_observer_real_t w55;
+  hyq_stand_observer_real_t w56;
+  hyq_stand_observer_real_t w57;
+  hyq_stand_observer_real_t w58;
+  hyq_stand_observer_real_t w59;
+  hyq_stand_observer_real_t w60;
+  hyq_stand_observer_real_t w61;
+  hyq_stand_observer_real_t w62;
+  hyq_stand_observer_real_t w63;
+  hyq_stand_observer_real_t w64;
+  hyq_stand_observer_real_t w65;
+  hyq_stand_observer_real_t w66;
+  hyq_stand_observer_real_t w67;
+  hyq_stand_observer_real_t w68;
+  hyq_stand_observer_real_t w69;
+  hyq_stand_observer_real_t w70;
+  hyq_stand_observer_real_t w71;
+  hyq_stand_observer_real_t w72;
+  hyq_stand_observer_real_t w73;
+  hyq_stand_observer_real_t w74;
+  hyq_stand_observer_real_t w75;
+  hyq_stand_observer_real_t w76;
+  hyq_stand_observer_real_t w77;
+  hyq_stand_observer_real_t w78;
+  hyq_stand_observer_real_t w79;
+  hyq_stand_observer_real_t w80;
+  hyq_stand_observer_real_t w81;
+  hyq_stand_observer_real_t w82;
+  hyq_stand_observer_real_t w83;
+  hyq_stand_observer_real_t w84;
+  hyq_stand_observer_real_t w85;
+  hyq_stand_observer_real_t w86;
+  hyq_stand_observer_real_t w87;
+  hyq_stand_observer_real_t w88;
+  hyq_stand_observer_real_t w89;
+  hyq_stand_observer_real_t w90;
+  hyq_stand_observer_real_t w91;
+  hyq_stand_observer_real_t w92;
+  hyq_stand_observer_real_t w93;
+  hyq_stand_observer_real_t w94;
+  hyq_stand_observer_real_t w95;
+  hyq_stand_observer_real_t w96;
+  hyq_stand_observer_real_t w97;
+  hyq_stand_observer_real_t w98;
+  hyq_stand_observer_real_t w99;
+  hyq_stand_observer_real_t w100;
+  hyq_stand_observer_real_t w101;
+  hyq_stand_observer_real_t w102;
+  hyq_stand_observer_real_t w103;
+  hyq_stand_observer_real_t w104;
+  hyq_stand_observer_real_t w105;
+  hyq_stand_observer_real_t w106;
+  hyq_stand_observer_real_t w107;
+  hyq_stand_observer_real_t w108;
+  hyq_stand_observer_real_t w109;
+  hyq_stand_observer_real_t w110;
+  hyq_stand_observer_real_t w111;
+  hyq_stand_observer_real_t w112;
+  hyq_stand_observer_real_t w113;
+  hyq_stand_observer_real_t w114;
+  hyq_stand_observer_real_t w115;
+  hyq_stand_observer_real_t w116;
+  hyq_stand_observer_real_t w117;
+  hyq_stand_observer_real_t w118;
+  hyq_stand_observer_real_t w119;
+  hyq_stand_observer_real_t w120;
+  hyq_stand_observer_real_t w121;
+  hyq_stand_observer_real_t w122;
+  hyq_stand_observer_real_t w123;
+  hyq_stand_observer_real_t w124;
+  hyq_stand_observer_real_t w125;
+  hyq_stand_observer_real_t w126;
+  hyq_stand_observer_real_t w127;
+  hyq_stand_observer_real_t w128;
+  hyq_stand_observer_real_t w129;
+  hyq_stand_observer_real_t w130;
+  hyq_stand_observer_real_t w131;
+  hyq_stand_observer_real_t w132;
+  hyq_stand_observer_real_t w133;
+  hyq_stand_observer_real_t w134;
+  hyq_stand_observer_real_t w135;
+  hyq_stand_observer_real_t w136;
+  hyq_stand_observer_real_t w137;
+  hyq_stand_observer_real_t w138;
+  hyq_stand_observer_real_t w139;
+  hyq_stand_observer_real_t w140;
+  hyq_stand_observer_real_t w141;
+  hyq_stand_observer_real_t w142;
+  hyq_stand_observer_real_t w143;
+  hyq_stand_observer_real_t w144;
+  hyq_stand_observer_real_t w145;
+  hyq_stand_observer_real_t w146;
+  hyq_stand_observer_real_t w147;
+  hyq_stand_observer_real_t w148;
+  hyq_stand_observer_real_t w149;
+  hyq_stand_observer_real_t w150;
+  hyq_stand_observer_real_t w151;
+  hyq_stand_observer_real_t w152;
+  hyq_stand_observer_real_t w153;
+  hyq_stand_observer_real_t w154;
+  hyq_stand_observer_real_t w155;
+  hyq_stand_observer_real_t trig_x[12];
+  hyq_stand_observer_real_t trig_s[12];
+  hyq_stand_observer_real_t trig_c[12];
   trig_x[0] = y[0];
   trig_x[1] = y[1];
   trig_x[2] = y[2];
@@ -4701,129 +4847,33 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
 
 /* ---- Controller ---- */
 
-static const hyq_stand_observer_real_t hyq_stand_observer_defaults[HYQ_STAND_OBSERVER_NP] = {
-    320.0, 320.0, 320.0, 320.0,
-    320.0, 320.0, 320.0, 320.0,
-    320.0, 320.0, 320.0, 320.0,
-    25600.0, 25600.0, 25600.0, 25600.0,
-    25600.0, 25600.0, 25600.0, 25600.0,
-    25600.0, 25600.0, 25600.0, 25600.0,
-    200.0, 90.0, 16.0, 200.0,
-    90.0, 16.0, 200.0, 90.0,
-    16.0, 200.0, 90.0, 16.0,
-    20.0, 9.0, 1.6, 20.0,
-    9.0, 1.6, 20.0, 9.0,
-    1.6, 20.0, 9.0, 1.6,
-    1.0, 1.0, 1.0, 1.0,
-    1.0, 1.0, 1.0, 1.0,
-    1.0, 1.0, 1.0, 1.0,
-    -1.0, -1.0, -1.0, -1.0,
-    -1.0, -1.0, -1.0, -1.0,
-    -1.0, -1.0, -1.0, -1.0,
-    1.0, 1.0, 1.0, 1.0,
-    1.0, 1.0, 1.0, 1.0,
-    1.0, 1.0, 1.0, 1.0,
-    1200.0, 1200.0, 1200.0, 1200.0,
-    1200.0, 1200.0, 1200.0, 1200.0,
-    1200.0, 1200.0, 1200.0, 1200.0,
-    480000.0, 480000.0, 480000.0, 480000.0,
-    480000.0, 480000.0, 480000.0, 480000.0,
-    480000.0, 480000.0, 480000.0, 480000.0,
-    64000000.0, 64000000.0, 64000000.0, 64000000.0,
-    64000000.0, 64000000.0, 64000000.0, 64000000.0,
-    64000000.0, 64000000.0, 64000000.0, 64000000.0,
-    0.001, 0.001, 0.001, 0.001,
-    0.001, 0.001, 0.001, 0.001,
-    0.001, 0.001, 0.001, 0.001,
-    0.05, 0.05, 0.05, 0.05,
-    0.05, 0.05, 0.05, 0.05,
-    0.05, 0.05, 0.05, 0.05,
-    2.0, 2.0, 2.0, 2.0,
-    2.0, 2.0, 2.0, 2.0,
-    2.0, 2.0, 2.0, 2.0,
-    0.0001, 0.0001, 0.0001, 0.0001,
-    0.0001, 0.0001, 0.0001, 0.0001,
-    0.0001, 0.0001, 0.0001, 0.0001,
-    0.0, 20.72567034619375, 357.1870846897221, 357.1870846897221,
-    20.72567034619375, 357.1870846897221, 357.1870846897221, 20.72567034619375,
-    357.1870846897221, 357.1870846897221, 20.72567034619375, 357.1870846897221,
-    357.1870846897221, 27.999999999999996, 27.999999999999996, 27.999999999999996,
-    27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996,
-    27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996,
-    27.999999999999996, 12370.399999999998, 3674160.0, 3674160.0,
-    12370.399999999998, 3674160.0, 3674160.0, 12370.399999999998,
-    3674160.0, 3674160.0, 12370.399999999998, 3674160.0,
-    3674160.0, 16000000.0, 16000000.0, 16000000.0,
-    16000000.0, 16000000.0, 16000000.0, 16000000.0,
-    16000000.0, 16000000.0, 16000000.0, 16000000.0,
-    16000000.0, 0.000162, 0.000162, 0.000162,
-    0.000162, 0.000162, 0.000162, 0.000162,
-    0.000162, 9.4e-06, 9.4e-06, 9.4e-06,
-    9.4e-06, 0.1, 0.1, 0.1,
-    0.1, 0.1, 0.1, 0.1,
-    0.1, 0.1, 0.1, 0.1,
-    0.1, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 2.93, 2.638, 0.881001,
-    2.93, 2.638, 0.881001, 2.93,
-    2.638, 0.881001, 2.93, 2.638,
-    0.881001, 0.04263, 0.0, 0.16931,
-    0.15074, -0.02625, 0.0, 0.12540025039699162,
-    3.999995459710034e-05, -9.999988649275086e-05, 0.04263, -0.0,
-    -0.16931, 0.15074, -0.02625, 0.0,
-    0.12540025039699162, 3.999995459710034e-05, -9.999988649275086e-05, 0.04263,
-    -0.0, -0.16931, 0.15074, 0.02625,
-    0.0, 0.12540025039699162, -3.999995459710034e-05, 9.999988649275086e-05,
-    0.04263, 0.0, 0.16931, 0.15074,
-    0.02625, 0.0, 0.12540025039699162, -3.999995459710034e-05,
-    9.999988649275086e-05, 0.05071, -4e-05, -0.00159,
-    0.05486, -5e-05, 0.00571, 0.00368,
-    -0.00302, 0.0001, 0.02719, 2e-05,
-    0.02811, 0.0004710000000115804, 6.1000008823985087e-05, -1.1000022059970065e-05,
-    0.012561048664314772, -9.999999960097976e-07, 0.012331048664306373, 0.05071,
-    4e-05, 0.00159, 0.05486, -5e-05,
-    0.00571, 0.00368, -0.00302, 0.0001,
-    0.02719, 2e-05, 0.02811, 0.0004710000000115804,
-    6.1000008823985087e-05, -1.1000022059970065e-05, 0.012561048664314772, -9.999999960097976e-07,
-    0.012331048664306373, 0.05071, 4e-05, 0.00159,
-    0.05486, -5e-05, 0.00571, 0.00368,
-    0.00302, -0.0001, 0.02719, 2e-05,
-    0.02811, 0.0004710000000115804, -5.9000008823994884e-05, 9.000022059979859e-06,
-    0.012561048664314772, -9.999999960097976e-07, 0.012331048664306373, 0.05071,
-    -4e-05, -0.00159, 0.05486, -5e-05,
-    0.00571, 0.00368, 0.00302, -0.0001,
-    0.02719, 2e-05, 0.02811, 0.0004710000000115804,
-    -5.9000008823994884e-05, 9.000022059979859e-06, 0.012561048664314772, -9.999999960097976e-07,
-    0.012331048664306373, 0.0, 0.0, -9.81,
-};
-
 static int hyq_stand_observer_finite(const hyq_stand_observer_real_t v[], int size)
 {
     int i;
+    int ok = 1;
     for (i = 0; i < size; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            ok = 0;
         }
     }
-    return 1;
+    return ok;
 }
 
 /* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
 static int hyq_stand_observer_params_sum_finite(const hyq_stand_observer_real_t v[])
 {
-    hyq_stand_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    hyq_stand_observer_real_t s0 = 0.0;
+    hyq_stand_observer_real_t s1 = 0.0;
+    hyq_stand_observer_real_t s2 = 0.0;
+    hyq_stand_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= HYQ_STAND_OBSERVER_NP; i += 4) {
+    for (i = 0; (i + 4) <= HYQ_STAND_OBSERVER_NP; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if HYQ_STAND_OBSERVER_NP % 4 != 0
+#if (HYQ_STAND_OBSERVER_NP % 4) != 0
     for (; i < HYQ_STAND_OBSERVER_NP; ++i) {
         s0 += v[i];
     }
@@ -4833,15 +4883,18 @@ static int hyq_stand_observer_params_sum_finite(const hyq_stand_observer_real_t 
 
 static int hyq_stand_observer_y_sum_finite(const hyq_stand_observer_real_t v[])
 {
-    hyq_stand_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    hyq_stand_observer_real_t s0 = 0.0;
+    hyq_stand_observer_real_t s1 = 0.0;
+    hyq_stand_observer_real_t s2 = 0.0;
+    hyq_stand_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= HYQ_STAND_OBSERVER_NY; i += 4) {
+    for (i = 0; (i + 4) <= HYQ_STAND_OBSERVER_NY; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if HYQ_STAND_OBSERVER_NY % 4 != 0
+#if (HYQ_STAND_OBSERVER_NY % 4) != 0
     for (; i < HYQ_STAND_OBSERVER_NY; ++i) {
         s0 += v[i];
     }
@@ -4851,15 +4904,18 @@ static int hyq_stand_observer_y_sum_finite(const hyq_stand_observer_real_t v[])
 
 static int hyq_stand_observer_ref_sum_finite(const hyq_stand_observer_real_t v[])
 {
-    hyq_stand_observer_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    hyq_stand_observer_real_t s0 = 0.0;
+    hyq_stand_observer_real_t s1 = 0.0;
+    hyq_stand_observer_real_t s2 = 0.0;
+    hyq_stand_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= HYQ_STAND_OBSERVER_NREF; i += 4) {
+    for (i = 0; (i + 4) <= HYQ_STAND_OBSERVER_NREF; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if HYQ_STAND_OBSERVER_NREF % 4 != 0
+#if (HYQ_STAND_OBSERVER_NREF % 4) != 0
     for (; i < HYQ_STAND_OBSERVER_NREF; ++i) {
         s0 += v[i];
     }
@@ -4870,19 +4926,148 @@ static int hyq_stand_observer_ref_sum_finite(const hyq_stand_observer_real_t v[]
 /* Observer, the model part f4-hat of (0.4.2) at xhat, held over a sample (observer.f4: sample). */
 static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xhat[], const hyq_stand_observer_real_t u[], const hyq_stand_observer_real_t lambda1[], const hyq_stand_observer_real_t lambda2[], const hyq_stand_observer_real_t F[], const hyq_stand_observer_real_t K[], const hyq_stand_observer_real_t phi[], const hyq_stand_observer_real_t u_min[], const hyq_stand_observer_real_t u_max[], const hyq_stand_observer_real_t Gamma1[], const hyq_stand_observer_real_t Gamma2[], const hyq_stand_observer_real_t Gamma3[], const hyq_stand_observer_real_t obs_lambda1[], const hyq_stand_observer_real_t obs_lambda2[], const hyq_stand_observer_real_t obs_lambda3[], const hyq_stand_observer_real_t obs_phi[], const hyq_stand_observer_real_t beta02[], const hyq_stand_observer_real_t k_o[], const hyq_stand_observer_real_t B_leak[], const hyq_stand_observer_real_t E0[], const hyq_stand_observer_real_t P_s[], const hyq_stand_observer_real_t A_2[], const hyq_stand_observer_real_t D[], const hyq_stand_observer_real_t viscous[], const hyq_stand_observer_real_t coulomb[], const hyq_stand_observer_real_t armature[], const hyq_stand_observer_real_t mass[], const hyq_stand_observer_real_t com[], const hyq_stand_observer_real_t inertia[], const hyq_stand_observer_real_t gravity[], hyq_stand_observer_real_t held[])
 {
-  hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  hyq_stand_observer_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  hyq_stand_observer_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  hyq_stand_observer_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  hyq_stand_observer_real_t w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-  hyq_stand_observer_real_t w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-  hyq_stand_observer_real_t w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-  hyq_stand_observer_real_t w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-  hyq_stand_observer_real_t w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
-  hyq_stand_observer_real_t w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
-  hyq_stand_observer_real_t w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-  hyq_stand_observer_real_t w132, w133, w134, w135, w136, w137, w138;
-  hyq_stand_observer_real_t trig_x[12], trig_s[12], trig_c[12];
+  hyq_stand_observer_real_t w0;
+  hyq_stand_observer_real_t w1;
+  hyq_stand_observer_real_t w2;
+  hyq_stand_observer_real_t w3;
+  hyq_stand_observer_real_t w4;
+  hyq_stand_observer_real_t w5;
+  hyq_stand_observer_real_t w6;
+  hyq_stand_observer_real_t w7;
+  hyq_stand_observer_real_t w8;
+  hyq_stand_observer_real_t w9;
+  hyq_stand_observer_real_t w10;
+  hyq_stand_observer_real_t w11;
+  hyq_stand_observer_real_t w12;
+  hyq_stand_observer_real_t w13;
+  hyq_stand_observer_real_t w14;
+  hyq_stand_observer_real_t w15;
+  hyq_stand_observer_real_t w16;
+  hyq_stand_observer_real_t w17;
+  hyq_stand_observer_real_t w18;
+  hyq_stand_observer_real_t w19;
+  hyq_stand_observer_real_t w20;
+  hyq_stand_observer_real_t w21;
+  hyq_stand_observer_real_t w22;
+  hyq_stand_observer_real_t w23;
+  hyq_stand_observer_real_t w24;
+  hyq_stand_observer_real_t w25;
+  hyq_stand_observer_real_t w26;
+  hyq_stand_observer_real_t w27;
+  hyq_stand_observer_real_t w28;
+  hyq_stand_observer_real_t w29;
+  hyq_stand_observer_real_t w30;
+  hyq_stand_observer_real_t w31;
+  hyq_stand_observer_real_t w32;
+  hyq_stand_observer_real_t w33;
+  hyq_stand_observer_real_t w34;
+  hyq_stand_observer_real_t w35;
+  hyq_stand_observer_real_t w36;
+  hyq_stand_observer_real_t w37;
+  hyq_stand_observer_real_t w38;
+  hyq_stand_observer_real_t w39;
+  hyq_stand_observer_real_t w40;
+  hyq_stand_observer_real_t w41;
+  hyq_stand_observer_real_t w42;
+  hyq_stand_observer_real_t w43;
+  hyq_stand_observer_real_t w44;
+  hyq_stand_observer_real_t w45;
+  hyq_stand_observer_real_t w46;
+  hyq_stand_observer_real_t w47;
+  hyq_stand_observer_real_t w48;
+  hyq_stand_observer_real_t w49;
+  hyq_stand_observer_real_t w50;
+  hyq_stand_observer_real_t w51;
+  hyq_stand_observer_real_t w52;
+  hyq_stand_observer_real_t w53;
+  hyq_stand_observer_real_t w54;
+  hyq_stand_observer_real_t w55;
+  hyq_stand_observer_real_t w56;
+  hyq_stand_observer_real_t w57;
+  hyq_stand_observer_real_t w58;
+  hyq_stand_observer_real_t w59;
+  hyq_stand_observer_real_t w60;
+  hyq_stand_observer_real_t w61;
+  hyq_stand_observer_real_t w62;
+  hyq_stand_observer_real_t w63;
+  hyq_stand_observer_real_t w64;
+  hyq_stand_observer_real_t w65;
+  hyq_stand_observer_real_t w66;
+  hyq_stand_observer_real_t w67;
+  hyq_stand_observer_real_t w68;
+  hyq_stand_observer_real_t w69;
+  hyq_stand_observer_real_t w70;
+  hyq_stand_observer_real_t w71;
+  hyq_stand_observer_real_t w72;
+  hyq_stand_observer_real_t w73;
+  hyq_stand_observer_real_t w74;
+  hyq_stand_observer_real_t w75;
+  hyq_stand_observer_real_t w76;
+  hyq_stand_observer_real_t w77;
+  hyq_stand_observer_real_t w78;
+  hyq_stand_observer_real_t w79;
+  hyq_stand_observer_real_t w80;
+  hyq_stand_observer_real_t w81;
+  hyq_stand_observer_real_t w82;
+  hyq_stand_observer_real_t w83;
+  hyq_stand_observer_real_t w84;
+  hyq_stand_observer_real_t w85;
+  hyq_stand_observer_real_t w86;
+  hyq_stand_observer_real_t w87;
+  hyq_stand_observer_real_t w88;
+  hyq_stand_observer_real_t w89;
+  hyq_stand_observer_real_t w90;
+  hyq_stand_observer_real_t w91;
+  hyq_stand_observer_real_t w92;
+  hyq_stand_observer_real_t w93;
+  hyq_stand_observer_real_t w94;
+  hyq_stand_observer_real_t w95;
+  hyq_stand_observer_real_t w96;
+  hyq_stand_observer_real_t w97;
+  hyq_stand_observer_real_t w98;
+  hyq_stand_observer_real_t w99;
+  hyq_stand_observer_real_t w100;
+  hyq_stand_observer_real_t w101;
+  hyq_stand_observer_real_t w102;
+  hyq_stand_observer_real_t w103;
+  hyq_stand_observer_real_t w104;
+  hyq_stand_observer_real_t w105;
+  hyq_stand_observer_real_t w106;
+  hyq_stand_observer_real_t w107;
+  hyq_stand_observer_real_t w108;
+  hyq_stand_observer_real_t w109;
+  hyq_stand_observer_real_t w110;
+  hyq_stand_observer_real_t w111;
+  hyq_stand_observer_real_t w112;
+  hyq_stand_observer_real_t w113;
+  hyq_stand_observer_real_t w114;
+  hyq_stand_observer_real_t w115;
+  hyq_stand_observer_real_t w116;
+  hyq_stand_observer_real_t w117;
+  hyq_stand_observer_real_t w118;
+  hyq_stand_observer_real_t w119;
+  hyq_stand_observer_real_t w120;
+  hyq_stand_observer_real_t w121;
+  hyq_stand_observer_real_t w122;
+  hyq_stand_observer_real_t w123;
+  hyq_stand_observer_real_t w124;
+  hyq_stand_observer_real_t w125;
+  hyq_stand_observer_real_t w126;
+  hyq_stand_observer_real_t w127;
+  hyq_stand_observer_real_t w128;
+  hyq_stand_observer_real_t w129;
+  hyq_stand_observer_real_t w130;
+  hyq_stand_observer_real_t w131;
+  hyq_stand_observer_real_t w132;
+  hyq_stand_observer_real_t w133;
+  hyq_stand_observer_real_t w134;
+  hyq_stand_observer_real_t w135;
+  hyq_stand_observer_real_t w136;
+  hyq_stand_observer_real_t w137;
+  hyq_stand_observer_real_t w138;
+  hyq_stand_observer_real_t trig_x[12];
+  hyq_stand_observer_real_t trig_s[12];
+  hyq_stand_observer_real_t trig_c[12];
   trig_x[0] = xhat[0];
   trig_x[1] = xhat[1];
   trig_x[2] = xhat[2];
@@ -9338,11 +9523,57 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
 /* Observer: one explicit Euler sub-step of 0.001 s of (0.4.2), y and the model part held. */
 static void hyq_stand_observer_observer_substep(const hyq_stand_observer_real_t xhat[], const hyq_stand_observer_real_t y[], const hyq_stand_observer_real_t held[], const hyq_stand_observer_real_t lambda1[], const hyq_stand_observer_real_t lambda2[], const hyq_stand_observer_real_t F[], const hyq_stand_observer_real_t K[], const hyq_stand_observer_real_t phi[], const hyq_stand_observer_real_t u_min[], const hyq_stand_observer_real_t u_max[], const hyq_stand_observer_real_t Gamma1[], const hyq_stand_observer_real_t Gamma2[], const hyq_stand_observer_real_t Gamma3[], const hyq_stand_observer_real_t obs_lambda1[], const hyq_stand_observer_real_t obs_lambda2[], const hyq_stand_observer_real_t obs_lambda3[], const hyq_stand_observer_real_t obs_phi[], const hyq_stand_observer_real_t beta02[], const hyq_stand_observer_real_t k_o[], const hyq_stand_observer_real_t B_leak[], const hyq_stand_observer_real_t E0[], const hyq_stand_observer_real_t P_s[], const hyq_stand_observer_real_t A_2[], const hyq_stand_observer_real_t D[], const hyq_stand_observer_real_t viscous[], const hyq_stand_observer_real_t coulomb[], const hyq_stand_observer_real_t armature[], const hyq_stand_observer_real_t mass[], const hyq_stand_observer_real_t com[], const hyq_stand_observer_real_t inertia[], const hyq_stand_observer_real_t gravity[], hyq_stand_observer_real_t xhat_next[])
 {
-  hyq_stand_observer_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  hyq_stand_observer_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  hyq_stand_observer_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  hyq_stand_observer_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  hyq_stand_observer_real_t w48, w49, w50;
+  hyq_stand_observer_real_t w0;
+  hyq_stand_observer_real_t w1;
+  hyq_stand_observer_real_t w2;
+  hyq_stand_observer_real_t w3;
+  hyq_stand_observer_real_t w4;
+  hyq_stand_observer_real_t w5;
+  hyq_stand_observer_real_t w6;
+  hyq_stand_observer_real_t w7;
+  hyq_stand_observer_real_t w8;
+  hyq_stand_observer_real_t w9;
+  hyq_stand_observer_real_t w10;
+  hyq_stand_observer_real_t w11;
+  hyq_stand_observer_real_t w12;
+  hyq_stand_observer_real_t w13;
+  hyq_stand_observer_real_t w14;
+  hyq_stand_observer_real_t w15;
+  hyq_stand_observer_real_t w16;
+  hyq_stand_observer_real_t w17;
+  hyq_stand_observer_real_t w18;
+  hyq_stand_observer_real_t w19;
+  hyq_stand_observer_real_t w20;
+  hyq_stand_observer_real_t w21;
+  hyq_stand_observer_real_t w22;
+  hyq_stand_observer_real_t w23;
+  hyq_stand_observer_real_t w24;
+  hyq_stand_observer_real_t w25;
+  hyq_stand_observer_real_t w26;
+  hyq_stand_observer_real_t w27;
+  hyq_stand_observer_real_t w28;
+  hyq_stand_observer_real_t w29;
+  hyq_stand_observer_real_t w30;
+  hyq_stand_observer_real_t w31;
+  hyq_stand_observer_real_t w32;
+  hyq_stand_observer_real_t w33;
+  hyq_stand_observer_real_t w34;
+  hyq_stand_observer_real_t w35;
+  hyq_stand_observer_real_t w36;
+  hyq_stand_observer_real_t w37;
+  hyq_stand_observer_real_t w38;
+  hyq_stand_observer_real_t w39;
+  hyq_stand_observer_real_t w40;
+  hyq_stand_observer_real_t w41;
+  hyq_stand_observer_real_t w42;
+  hyq_stand_observer_real_t w43;
+  hyq_stand_observer_real_t w44;
+  hyq_stand_observer_real_t w45;
+  hyq_stand_observer_real_t w46;
+  hyq_stand_observer_real_t w47;
+  hyq_stand_observer_real_t w48;
+  hyq_stand_observer_real_t w49;
+  hyq_stand_observer_real_t w50;
   (void)lambda1;
   (void)lambda2;
   (void)F;
@@ -9981,7 +10212,9 @@ static int hyq_stand_observer_observe(hyq_stand_observer_ctl_t *c, const hyq_sta
     const hyq_stand_observer_params_t *p = &c->params;
     hyq_stand_observer_real_t next[HYQ_STAND_OBSERVER_NX];
     hyq_stand_observer_real_t held[12];
-    int i, k;
+    int i;
+    int k;
+    int ok = 1;
     if (c->xhat_phase == HYQ_STAND_OBSERVER_XHAT_FROM_Y) {
         for (i = 0; i < HYQ_STAND_OBSERVER_NX; ++i) {
             c->xhat[i] = (i < HYQ_STAND_OBSERVER_N) ? y[i] : 0.0;
@@ -9990,31 +10223,66 @@ static int hyq_stand_observer_observe(hyq_stand_observer_ctl_t *c, const hyq_sta
         hyq_stand_observer_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->D, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held);
         for (k = 0; k < HYQ_STAND_OBSERVER_OBSERVER_SUBSTEPS; ++k) {
             hyq_stand_observer_observer_substep(c->xhat, y, held, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->D, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
-            memcpy(c->xhat, next, sizeof(next));
+            (void)memcpy(c->xhat, next, sizeof(next));
         }
+    } else {
+        /* HYQ_STAND_OBSERVER_XHAT_GIVEN: xhat is the estimate at this sample, as set */
     }
-    if (!hyq_stand_observer_finite(c->xhat, HYQ_STAND_OBSERVER_NX)) {
+    if (hyq_stand_observer_finite(c->xhat, HYQ_STAND_OBSERVER_NX) == 0) {
         c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_FROM_Y;
         *status |= HYQ_STAND_OBSERVER_STATUS_NUMERIC;
-        return 0;
+        ok = 0;
+    } else {
+        c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_RUNNING;
     }
-    c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_RUNNING;
-    return 1;
+    return ok;
 }
 
 int hyq_stand_observer_set_xhat(hyq_stand_observer_ctl_t *c, const hyq_stand_observer_real_t xhat0[])
 {
-    if (!hyq_stand_observer_finite(xhat0, HYQ_STAND_OBSERVER_NX)) {
-        return 0;
+    int ok = 0;
+    if (hyq_stand_observer_finite(xhat0, HYQ_STAND_OBSERVER_NX) != 0) {
+        (void)memcpy(c->xhat, xhat0, sizeof(c->xhat));
+        c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_GIVEN;
+        ok = 1;
     }
-    memcpy(c->xhat, xhat0, sizeof(c->xhat));
-    c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_GIVEN;
-    return 1;
+    return ok;
 }
 
 void hyq_stand_observer_params_default(hyq_stand_observer_params_t *p)
 {
-    memcpy(p, hyq_stand_observer_defaults, sizeof(hyq_stand_observer_defaults));
+    /* Read-only data of the one function that reads it (MISRA C:2012 8.9), copied as a struct. */
+    static const hyq_stand_observer_params_t defaults = {
+        { 320.0, 320.0, 320.0, 320.0, 320.0, 320.0, 320.0, 320.0, 320.0, 320.0, 320.0, 320.0 }, /* lambda1 */
+        { 25600.0, 25600.0, 25600.0, 25600.0, 25600.0, 25600.0, 25600.0, 25600.0, 25600.0, 25600.0, 25600.0, 25600.0 }, /* lambda2 */
+        { 200.0, 90.0, 16.0, 200.0, 90.0, 16.0, 200.0, 90.0, 16.0, 200.0, 90.0, 16.0 }, /* F */
+        { 20.0, 9.0, 1.6, 20.0, 9.0, 1.6, 20.0, 9.0, 1.6, 20.0, 9.0, 1.6 }, /* K */
+        { 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0 }, /* phi */
+        { -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0, -1.0 }, /* u_min */
+        { 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0 }, /* u_max */
+        { 1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0, 1200.0 }, /* Gamma1 */
+        { 480000.0, 480000.0, 480000.0, 480000.0, 480000.0, 480000.0, 480000.0, 480000.0, 480000.0, 480000.0, 480000.0, 480000.0 }, /* Gamma2 */
+        { 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0, 64000000.0 }, /* Gamma3 */
+        { 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001, 0.001 }, /* obs_lambda1 */
+        { 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05 }, /* obs_lambda2 */
+        { 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0, 2.0 }, /* obs_lambda3 */
+        { 0.0001, 0.0001, 0.0001, 0.0001, 0.0001, 0.0001, 0.0001, 0.0001, 0.0001, 0.0001, 0.0001, 0.0001 }, /* obs_phi */
+        { 0.0 }, /* beta02 */
+        { 20.72567034619375, 357.1870846897221, 357.1870846897221, 20.72567034619375, 357.1870846897221, 357.1870846897221, 20.72567034619375, 357.1870846897221, 357.1870846897221, 20.72567034619375, 357.1870846897221, 357.1870846897221 }, /* k_o */
+        { 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996, 27.999999999999996 }, /* B_leak */
+        { 12370.399999999998, 3674160.0, 3674160.0, 12370.399999999998, 3674160.0, 3674160.0, 12370.399999999998, 3674160.0, 3674160.0, 12370.399999999998, 3674160.0, 3674160.0 }, /* E0 */
+        { 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0, 16000000.0 }, /* P_s */
+        { 0.000162, 0.000162, 0.000162, 0.000162, 0.000162, 0.000162, 0.000162, 0.000162 }, /* A_2 */
+        { 9.4e-06, 9.4e-06, 9.4e-06, 9.4e-06 }, /* D */
+        { 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1 }, /* viscous */
+        { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 }, /* coulomb */
+        { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 }, /* armature */
+        { 2.93, 2.638, 0.881001, 2.93, 2.638, 0.881001, 2.93, 2.638, 0.881001, 2.93, 2.638, 0.881001 }, /* mass */
+        { 0.04263, 0.0, 0.16931, 0.15074, -0.02625, 0.0, 0.12540025039699162, 3.999995459710034e-05, -9.999988649275086e-05, 0.04263, -0.0, -0.16931, 0.15074, -0.02625, 0.0, 0.12540025039699162, 3.999995459710034e-05, -9.999988649275086e-05, 0.04263, -0.0, -0.16931, 0.15074, 0.02625, 0.0, 0.12540025039699162, -3.999995459710034e-05, 9.999988649275086e-05, 0.04263, 0.0, 0.16931, 0.15074, 0.02625, 0.0, 0.12540025039699162, -3.999995459710034e-05, 9.999988649275086e-05 }, /* com */
+        { 0.05071, -4e-05, -0.00159, 0.05486, -5e-05, 0.00571, 0.00368, -0.00302, 0.0001, 0.02719, 2e-05, 0.02811, 0.0004710000000115804, 6.1000008823985087e-05, -1.1000022059970065e-05, 0.012561048664314772, -9.999999960097976e-07, 0.012331048664306373, 0.05071, 4e-05, 0.00159, 0.05486, -5e-05, 0.00571, 0.00368, -0.00302, 0.0001, 0.02719, 2e-05, 0.02811, 0.0004710000000115804, 6.1000008823985087e-05, -1.1000022059970065e-05, 0.012561048664314772, -9.999999960097976e-07, 0.012331048664306373, 0.05071, 4e-05, 0.00159, 0.05486, -5e-05, 0.00571, 0.00368, 0.00302, -0.0001, 0.02719, 2e-05, 0.02811, 0.0004710000000115804, -5.9000008823994884e-05, 9.000022059979859e-06, 0.012561048664314772, -9.999999960097976e-07, 0.012331048664306373, 0.05071, -4e-05, -0.00159, 0.05486, -5e-05, 0.00571, 0.00368, 0.00302, -0.0001, 0.02719, 2e-05, 0.02811, 0.0004710000000115804, -5.9000008823994884e-05, 9.000022059979859e-06, 0.012561048664314772, -9.999999960097976e-07, 0.012331048664306373 }, /* inertia */
+        { 0.0, 0.0, -9.81 } /* gravity */
+    };
+    *p = defaults;
 }
 
 int hyq_stand_observer_params_check(const hyq_stand_observer_params_t *p)
@@ -10023,43 +10291,101 @@ int hyq_stand_observer_params_check(const hyq_stand_observer_params_t *p)
      * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
      * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
      * sum) every field is looked at, as the contract in the header says. */
-    int i, ok = 1;
-    if (hyq_stand_observer_params_sum_finite((const hyq_stand_observer_real_t *)(const void *)p)) {
+    int i;
+    int ok = 1;
+    if (hyq_stand_observer_params_sum_finite((const hyq_stand_observer_real_t *)(const void *)p) != 0) {
         for (i = 0; i < HYQ_STAND_OBSERVER_N; ++i) {
-            ok &= p->u_min[i] <= p->u_max[i];
+            if (!(p->u_min[i] <= p->u_max[i])) {
+                ok = 0;
+            }
         }
-        return ok;
-    }
-    ok = ok && hyq_stand_observer_finite(p->lambda1, 12);
-    ok = ok && hyq_stand_observer_finite(p->lambda2, 12);
-    ok = ok && hyq_stand_observer_finite(p->F, 12);
-    ok = ok && hyq_stand_observer_finite(p->K, 12);
-    ok = ok && hyq_stand_observer_finite(p->phi, 12);
-    ok = ok && hyq_stand_observer_finite(p->Gamma1, 12);
-    ok = ok && hyq_stand_observer_finite(p->Gamma2, 12);
-    ok = ok && hyq_stand_observer_finite(p->Gamma3, 12);
-    ok = ok && hyq_stand_observer_finite(p->obs_lambda1, 12);
-    ok = ok && hyq_stand_observer_finite(p->obs_lambda2, 12);
-    ok = ok && hyq_stand_observer_finite(p->obs_lambda3, 12);
-    ok = ok && hyq_stand_observer_finite(p->obs_phi, 12);
-    ok = ok && hyq_stand_observer_finite(p->beta02, 1);
-    ok = ok && hyq_stand_observer_finite(p->k_o, 12);
-    ok = ok && hyq_stand_observer_finite(p->B_leak, 12);
-    ok = ok && hyq_stand_observer_finite(p->E0, 12);
-    ok = ok && hyq_stand_observer_finite(p->P_s, 12);
-    ok = ok && hyq_stand_observer_finite(p->A_2, 8);
-    ok = ok && hyq_stand_observer_finite(p->D, 4);
-    ok = ok && hyq_stand_observer_finite(p->viscous, 12);
-    ok = ok && hyq_stand_observer_finite(p->coulomb, 12);
-    ok = ok && hyq_stand_observer_finite(p->armature, 12);
-    ok = ok && hyq_stand_observer_finite(p->mass, 12);
-    ok = ok && hyq_stand_observer_finite(p->com, 36);
-    ok = ok && hyq_stand_observer_finite(p->inertia, 72);
-    ok = ok && hyq_stand_observer_finite(p->gravity, 3);
-    for (i = 0; i < HYQ_STAND_OBSERVER_N; ++i) {
-        /* Comparisons with NaN are false, so a NaN limit fails here too. */
-        const hyq_stand_observer_real_t lo = p->u_min[i], hi = p->u_max[i];
-        ok = ok && lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0);
+    } else {
+        if (hyq_stand_observer_finite(p->lambda1, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->lambda2, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->F, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->K, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->phi, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->Gamma1, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->Gamma2, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->Gamma3, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->obs_lambda1, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->obs_lambda2, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->obs_lambda3, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->obs_phi, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->beta02, 1) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->k_o, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->B_leak, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->E0, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->P_s, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->A_2, 8) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->D, 4) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->viscous, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->coulomb, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->armature, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->mass, 12) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->com, 36) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->inertia, 72) == 0) {
+            ok = 0;
+        }
+        if (hyq_stand_observer_finite(p->gravity, 3) == 0) {
+            ok = 0;
+        }
+        for (i = 0; i < HYQ_STAND_OBSERVER_N; ++i) {
+            /* Comparisons with NaN are false, so a NaN limit fails here too. */
+            const hyq_stand_observer_real_t lo = p->u_min[i];
+            const hyq_stand_observer_real_t hi = p->u_max[i];
+            if (!((lo <= hi) && ((isfinite(lo) != 0) || (lo < 0.0)) && ((isfinite(hi) != 0) || (hi > 0.0)))) {
+                ok = 0;
+            }
+        }
     }
     return ok;
 }
@@ -10070,12 +10396,12 @@ void hyq_stand_observer_reset(hyq_stand_observer_ctl_t *c)
     for (i = 0; i < HYQ_STAND_OBSERVER_N; ++i) {
         /* The held command starts at zero, brought inside the limits (zero if they are invalid). */
         const hyq_stand_observer_real_t v = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
-        c->u[i] = isfinite(v) ? v : 0.0;
+        c->u[i] = (isfinite(v) != 0) ? v : 0.0;
         c->u_raw[i] = 0.0;
         c->s[i] = 0.0;
     }
     c->status = HYQ_STAND_OBSERVER_STATUS_OK;
-    memset(c->xhat, 0, sizeof(c->xhat));
+    (void)memset(c->xhat, 0, sizeof(c->xhat));
     c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_FROM_Y;
 }
 
@@ -10089,22 +10415,28 @@ int hyq_stand_observer_step(hyq_stand_observer_ctl_t *c, const hyq_stand_observe
     hyq_stand_observer_real_t u[])
 {
     const hyq_stand_observer_params_t *p = &c->params;
-    hyq_stand_observer_real_t u_raw[HYQ_STAND_OBSERVER_N], s[HYQ_STAND_OBSERVER_N];
-    int i, status = HYQ_STAND_OBSERVER_STATUS_OK;
+    hyq_stand_observer_real_t u_raw[HYQ_STAND_OBSERVER_N];
+    hyq_stand_observer_real_t s[HYQ_STAND_OBSERVER_N];
+    int i;
+    int status = HYQ_STAND_OBSERVER_STATUS_OK;
+    int estimated = 0;
 
-    memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
-    if (!hyq_stand_observer_params_check(p)) {
+    (void)memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
+    if (hyq_stand_observer_params_check(p) == 0) {
         status |= HYQ_STAND_OBSERVER_STATUS_BAD_PARAM;
     }
-    if (!(hyq_stand_observer_y_sum_finite(y) || hyq_stand_observer_finite(y, HYQ_STAND_OBSERVER_NY))
-        || !(hyq_stand_observer_ref_sum_finite(ref) || hyq_stand_observer_finite(ref, HYQ_STAND_OBSERVER_NREF))) {
+    if (((hyq_stand_observer_y_sum_finite(y) == 0) && (hyq_stand_observer_finite(y, HYQ_STAND_OBSERVER_NY) == 0))
+        || ((hyq_stand_observer_ref_sum_finite(ref) == 0) && (hyq_stand_observer_finite(ref, HYQ_STAND_OBSERVER_NREF) == 0))) {
         status |= HYQ_STAND_OBSERVER_STATUS_BAD_INPUT;
     }
-    if (status == HYQ_STAND_OBSERVER_STATUS_OK && hyq_stand_observer_observe(c, y, &status)) {
+    if (status == HYQ_STAND_OBSERVER_STATUS_OK) {
+        estimated = hyq_stand_observer_observe(c, y, &status);
+    }
+    if (estimated != 0) {
         hyq_stand_observer_law(c->xhat, ref, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->D, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, u_raw, s);
-        memcpy(c->u_raw, u_raw, sizeof(u_raw));
-        memcpy(c->s, s, sizeof(s));
-        if (!hyq_stand_observer_finite(u_raw, HYQ_STAND_OBSERVER_N)) {
+        (void)memcpy(c->u_raw, u_raw, sizeof(u_raw));
+        (void)memcpy(c->s, s, sizeof(s));
+        if (hyq_stand_observer_finite(u_raw, HYQ_STAND_OBSERVER_N) == 0) {
             status |= HYQ_STAND_OBSERVER_STATUS_NUMERIC;
             c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_FROM_Y; /* the estimate may be the cause: restart it */
         }
@@ -10112,16 +10444,16 @@ int hyq_stand_observer_step(hyq_stand_observer_ctl_t *c, const hyq_stand_observe
     for (i = 0; i < HYQ_STAND_OBSERVER_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
-        const hyq_stand_observer_real_t v = (status & HYQ_STAND_OBSERVER_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const hyq_stand_observer_real_t v = ((status & HYQ_STAND_OBSERVER_STATUS_ERROR_MASK) != 0) ? c->u[i] : u_raw[i];
         hyq_stand_observer_real_t clipped = v;
-        if (!(status & HYQ_STAND_OBSERVER_STATUS_BAD_PARAM)) {
+        if ((status & HYQ_STAND_OBSERVER_STATUS_BAD_PARAM) == 0) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = (v < p->u_min[i]) ? p->u_min[i] : ((v > p->u_max[i]) ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= HYQ_STAND_OBSERVER_STATUS_SATURATED;
             }
         }
-        if (!isfinite(clipped)) {
+        if (isfinite(clipped) == 0) {
             clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;

@@ -14,11 +14,58 @@ typedef char pneumatic_leg_implicit_params_are_packed[(sizeof(pneumatic_leg_impl
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void pneumatic_leg_implicit_law(const pneumatic_leg_implicit_real_t y[], const pneumatic_leg_implicit_real_t ref[], const pneumatic_leg_implicit_real_t lambda1[], const pneumatic_leg_implicit_real_t lambda2[], const pneumatic_leg_implicit_real_t F[], const pneumatic_leg_implicit_real_t K[], const pneumatic_leg_implicit_real_t u_min[], const pneumatic_leg_implicit_real_t u_max[], const pneumatic_leg_implicit_real_t J[], const pneumatic_leg_implicit_real_t B[], const pneumatic_leg_implicit_real_t E[], const pneumatic_leg_implicit_real_t viscous[], const pneumatic_leg_implicit_real_t coulomb[], const pneumatic_leg_implicit_real_t armature[], const pneumatic_leg_implicit_real_t mass[], const pneumatic_leg_implicit_real_t com[], const pneumatic_leg_implicit_real_t inertia[], const pneumatic_leg_implicit_real_t gravity[], pneumatic_leg_implicit_real_t u_raw[], pneumatic_leg_implicit_real_t s[])
 {
-  pneumatic_leg_implicit_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  pneumatic_leg_implicit_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  pneumatic_leg_implicit_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  pneumatic_leg_implicit_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  pneumatic_leg_implicit_real_t w48, w49, w50, w51;
+  pneumatic_leg_implicit_real_t w0;
+  pneumatic_leg_implicit_real_t w1;
+  pneumatic_leg_implicit_real_t w2;
+  pneumatic_leg_implicit_real_t w3;
+  pneumatic_leg_implicit_real_t w4;
+  pneumatic_leg_implicit_real_t w5;
+  pneumatic_leg_implicit_real_t w6;
+  pneumatic_leg_implicit_real_t w7;
+  pneumatic_leg_implicit_real_t w8;
+  pneumatic_leg_implicit_real_t w9;
+  pneumatic_leg_implicit_real_t w10;
+  pneumatic_leg_implicit_real_t w11;
+  pneumatic_leg_implicit_real_t w12;
+  pneumatic_leg_implicit_real_t w13;
+  pneumatic_leg_implicit_real_t w14;
+  pneumatic_leg_implicit_real_t w15;
+  pneumatic_leg_implicit_real_t w16;
+  pneumatic_leg_implicit_real_t w17;
+  pneumatic_leg_implicit_real_t w18;
+  pneumatic_leg_implicit_real_t w19;
+  pneumatic_leg_implicit_real_t w20;
+  pneumatic_leg_implicit_real_t w21;
+  pneumatic_leg_implicit_real_t w22;
+  pneumatic_leg_implicit_real_t w23;
+  pneumatic_leg_implicit_real_t w24;
+  pneumatic_leg_implicit_real_t w25;
+  pneumatic_leg_implicit_real_t w26;
+  pneumatic_leg_implicit_real_t w27;
+  pneumatic_leg_implicit_real_t w28;
+  pneumatic_leg_implicit_real_t w29;
+  pneumatic_leg_implicit_real_t w30;
+  pneumatic_leg_implicit_real_t w31;
+  pneumatic_leg_implicit_real_t w32;
+  pneumatic_leg_implicit_real_t w33;
+  pneumatic_leg_implicit_real_t w34;
+  pneumatic_leg_implicit_real_t w35;
+  pneumatic_leg_implicit_real_t w36;
+  pneumatic_leg_implicit_real_t w37;
+  pneumatic_leg_implicit_real_t w38;
+  pneumatic_leg_implicit_real_t w39;
+  pneumatic_leg_implicit_real_t w40;
+  pneumatic_leg_implicit_real_t w41;
+  pneumatic_leg_implicit_real_t w42;
+  pneumatic_leg_implicit_real_t w43;
+  pneumatic_leg_implicit_real_t w44;
+  pneumatic_leg_implicit_real_t w45;
+  pneumatic_leg_implicit_real_t w46;
+  pneumatic_leg_implicit_real_t w47;
+  pneumatic_leg_implicit_real_t w48;
+  pneumatic_leg_implicit_real_t w49;
+  pneumatic_leg_implicit_real_t w50;
+  pneumatic_leg_implicit_real_t w51;
   (void)u_min;
   (void)u_max;
   w0 = inertia[3];
@@ -464,44 +511,33 @@ static void pneumatic_leg_implicit_law(const pneumatic_leg_implicit_real_t y[], 
 
 /* ---- Controller ---- */
 
-static const pneumatic_leg_implicit_real_t pneumatic_leg_implicit_defaults[PNEUMATIC_LEG_IMPLICIT_NP] = {
-    40.0, 90.0, 400.0, 900.0,
-    10.0, 5.0, 5.0, 5.0,
-    -0.02, -0.02, 0.02, 0.02,
-    5200.0, 3900.0, 7.692307692307692, 7.692307692307692,
-    22.1, 15.600000000000001, 0.05, 0.03,
-    0.0, 0.0, 0.0, 0.0,
-    1.5, 1.0, 0.0, 0.0,
-    -0.15, 0.0, 0.0, -0.125,
-    0.01125, 0.0, 0.0, 0.01125,
-    0.0, 0.0003, 0.005208333333333333, 0.0,
-    0.0, 0.005208333333333333, 0.0, 0.0002,
-    0.0, 0.0, -9.81,
-};
-
 static int pneumatic_leg_implicit_finite(const pneumatic_leg_implicit_real_t v[], int size)
 {
     int i;
+    int ok = 1;
     for (i = 0; i < size; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            ok = 0;
         }
     }
-    return 1;
+    return ok;
 }
 
 /* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
 static int pneumatic_leg_implicit_params_sum_finite(const pneumatic_leg_implicit_real_t v[])
 {
-    pneumatic_leg_implicit_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    pneumatic_leg_implicit_real_t s0 = 0.0;
+    pneumatic_leg_implicit_real_t s1 = 0.0;
+    pneumatic_leg_implicit_real_t s2 = 0.0;
+    pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= PNEUMATIC_LEG_IMPLICIT_NP; i += 4) {
+    for (i = 0; (i + 4) <= PNEUMATIC_LEG_IMPLICIT_NP; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if PNEUMATIC_LEG_IMPLICIT_NP % 4 != 0
+#if (PNEUMATIC_LEG_IMPLICIT_NP % 4) != 0
     for (; i < PNEUMATIC_LEG_IMPLICIT_NP; ++i) {
         s0 += v[i];
     }
@@ -511,15 +547,18 @@ static int pneumatic_leg_implicit_params_sum_finite(const pneumatic_leg_implicit
 
 static int pneumatic_leg_implicit_y_sum_finite(const pneumatic_leg_implicit_real_t v[])
 {
-    pneumatic_leg_implicit_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    pneumatic_leg_implicit_real_t s0 = 0.0;
+    pneumatic_leg_implicit_real_t s1 = 0.0;
+    pneumatic_leg_implicit_real_t s2 = 0.0;
+    pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= PNEUMATIC_LEG_IMPLICIT_NY; i += 4) {
+    for (i = 0; (i + 4) <= PNEUMATIC_LEG_IMPLICIT_NY; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if PNEUMATIC_LEG_IMPLICIT_NY % 4 != 0
+#if (PNEUMATIC_LEG_IMPLICIT_NY % 4) != 0
     for (; i < PNEUMATIC_LEG_IMPLICIT_NY; ++i) {
         s0 += v[i];
     }
@@ -529,15 +568,18 @@ static int pneumatic_leg_implicit_y_sum_finite(const pneumatic_leg_implicit_real
 
 static int pneumatic_leg_implicit_ref_sum_finite(const pneumatic_leg_implicit_real_t v[])
 {
-    pneumatic_leg_implicit_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    pneumatic_leg_implicit_real_t s0 = 0.0;
+    pneumatic_leg_implicit_real_t s1 = 0.0;
+    pneumatic_leg_implicit_real_t s2 = 0.0;
+    pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= PNEUMATIC_LEG_IMPLICIT_NREF; i += 4) {
+    for (i = 0; (i + 4) <= PNEUMATIC_LEG_IMPLICIT_NREF; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if PNEUMATIC_LEG_IMPLICIT_NREF % 4 != 0
+#if (PNEUMATIC_LEG_IMPLICIT_NREF % 4) != 0
     for (; i < PNEUMATIC_LEG_IMPLICIT_NREF; ++i) {
         s0 += v[i];
     }
@@ -547,7 +589,26 @@ static int pneumatic_leg_implicit_ref_sum_finite(const pneumatic_leg_implicit_re
 
 void pneumatic_leg_implicit_params_default(pneumatic_leg_implicit_params_t *p)
 {
-    memcpy(p, pneumatic_leg_implicit_defaults, sizeof(pneumatic_leg_implicit_defaults));
+    /* Read-only data of the one function that reads it (MISRA C:2012 8.9), copied as a struct. */
+    static const pneumatic_leg_implicit_params_t defaults = {
+        { 40.0, 90.0 }, /* lambda1 */
+        { 400.0, 900.0 }, /* lambda2 */
+        { 10.0, 5.0 }, /* F */
+        { 5.0, 5.0 }, /* K */
+        { -0.02, -0.02 }, /* u_min */
+        { 0.02, 0.02 }, /* u_max */
+        { 5200.0, 3900.0 }, /* J */
+        { 7.692307692307692, 7.692307692307692 }, /* B */
+        { 22.1, 15.600000000000001 }, /* E */
+        { 0.05, 0.03 }, /* viscous */
+        { 0.0, 0.0 }, /* coulomb */
+        { 0.0, 0.0 }, /* armature */
+        { 1.5, 1.0 }, /* mass */
+        { 0.0, 0.0, -0.15, 0.0, 0.0, -0.125 }, /* com */
+        { 0.01125, 0.0, 0.0, 0.01125, 0.0, 0.0003, 0.005208333333333333, 0.0, 0.0, 0.005208333333333333, 0.0, 0.0002 }, /* inertia */
+        { 0.0, 0.0, -9.81 } /* gravity */
+    };
+    *p = defaults;
 }
 
 int pneumatic_leg_implicit_params_check(const pneumatic_leg_implicit_params_t *p)
@@ -556,31 +617,65 @@ int pneumatic_leg_implicit_params_check(const pneumatic_leg_implicit_params_t *p
      * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
      * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
      * sum) every field is looked at, as the contract in the header says. */
-    int i, ok = 1;
-    if (pneumatic_leg_implicit_params_sum_finite((const pneumatic_leg_implicit_real_t *)(const void *)p)) {
+    int i;
+    int ok = 1;
+    if (pneumatic_leg_implicit_params_sum_finite((const pneumatic_leg_implicit_real_t *)(const void *)p) != 0) {
         for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
-            ok &= p->u_min[i] <= p->u_max[i];
+            if (!(p->u_min[i] <= p->u_max[i])) {
+                ok = 0;
+            }
         }
-        return ok;
-    }
-    ok = ok && pneumatic_leg_implicit_finite(p->lambda1, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->lambda2, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->F, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->K, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->J, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->B, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->E, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->viscous, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->coulomb, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->armature, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->mass, 2);
-    ok = ok && pneumatic_leg_implicit_finite(p->com, 6);
-    ok = ok && pneumatic_leg_implicit_finite(p->inertia, 12);
-    ok = ok && pneumatic_leg_implicit_finite(p->gravity, 3);
-    for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
-        /* Comparisons with NaN are false, so a NaN limit fails here too. */
-        const pneumatic_leg_implicit_real_t lo = p->u_min[i], hi = p->u_max[i];
-        ok = ok && lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0);
+    } else {
+        if (pneumatic_leg_implicit_finite(p->lambda1, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->lambda2, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->F, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->K, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->J, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->B, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->E, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->viscous, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->coulomb, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->armature, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->mass, 2) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->com, 6) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->inertia, 12) == 0) {
+            ok = 0;
+        }
+        if (pneumatic_leg_implicit_finite(p->gravity, 3) == 0) {
+            ok = 0;
+        }
+        for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
+            /* Comparisons with NaN are false, so a NaN limit fails here too. */
+            const pneumatic_leg_implicit_real_t lo = p->u_min[i];
+            const pneumatic_leg_implicit_real_t hi = p->u_max[i];
+            if (!((lo <= hi) && ((isfinite(lo) != 0) || (lo < 0.0)) && ((isfinite(hi) != 0) || (hi > 0.0)))) {
+                ok = 0;
+            }
+        }
     }
     return ok;
 }
@@ -591,7 +686,7 @@ void pneumatic_leg_implicit_reset(pneumatic_leg_implicit_ctl_t *c)
     for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
         /* The held command starts at zero, brought inside the limits (zero if they are invalid). */
         const pneumatic_leg_implicit_real_t v = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
-        c->u[i] = isfinite(v) ? v : 0.0;
+        c->u[i] = (isfinite(v) != 0) ? v : 0.0;
         c->u_raw[i] = 0.0;
         c->s[i] = 0.0;
     }
@@ -608,38 +703,40 @@ int pneumatic_leg_implicit_step(pneumatic_leg_implicit_ctl_t *c, const pneumatic
     pneumatic_leg_implicit_real_t u[])
 {
     const pneumatic_leg_implicit_params_t *p = &c->params;
-    pneumatic_leg_implicit_real_t u_raw[PNEUMATIC_LEG_IMPLICIT_N], s[PNEUMATIC_LEG_IMPLICIT_N];
-    int i, status = PNEUMATIC_LEG_IMPLICIT_STATUS_OK;
+    pneumatic_leg_implicit_real_t u_raw[PNEUMATIC_LEG_IMPLICIT_N];
+    pneumatic_leg_implicit_real_t s[PNEUMATIC_LEG_IMPLICIT_N];
+    int i;
+    int status = PNEUMATIC_LEG_IMPLICIT_STATUS_OK;
 
-    memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
-    if (!pneumatic_leg_implicit_params_check(p)) {
+    (void)memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
+    if (pneumatic_leg_implicit_params_check(p) == 0) {
         status |= PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_PARAM;
     }
-    if (!(pneumatic_leg_implicit_y_sum_finite(y) || pneumatic_leg_implicit_finite(y, PNEUMATIC_LEG_IMPLICIT_NY))
-        || !(pneumatic_leg_implicit_ref_sum_finite(ref) || pneumatic_leg_implicit_finite(ref, PNEUMATIC_LEG_IMPLICIT_NREF))) {
+    if (((pneumatic_leg_implicit_y_sum_finite(y) == 0) && (pneumatic_leg_implicit_finite(y, PNEUMATIC_LEG_IMPLICIT_NY) == 0))
+        || ((pneumatic_leg_implicit_ref_sum_finite(ref) == 0) && (pneumatic_leg_implicit_finite(ref, PNEUMATIC_LEG_IMPLICIT_NREF) == 0))) {
         status |= PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_INPUT;
     }
     if (status == PNEUMATIC_LEG_IMPLICIT_STATUS_OK) {
         pneumatic_leg_implicit_law(y, ref, p->lambda1, p->lambda2, p->F, p->K, p->u_min, p->u_max, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, u_raw, s);
-        memcpy(c->u_raw, u_raw, sizeof(u_raw));
-        memcpy(c->s, s, sizeof(s));
-        if (!pneumatic_leg_implicit_finite(u_raw, PNEUMATIC_LEG_IMPLICIT_N)) {
+        (void)memcpy(c->u_raw, u_raw, sizeof(u_raw));
+        (void)memcpy(c->s, s, sizeof(s));
+        if (pneumatic_leg_implicit_finite(u_raw, PNEUMATIC_LEG_IMPLICIT_N) == 0) {
             status |= PNEUMATIC_LEG_IMPLICIT_STATUS_NUMERIC;
         }
     }
     for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
-        const pneumatic_leg_implicit_real_t v = (status & PNEUMATIC_LEG_IMPLICIT_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const pneumatic_leg_implicit_real_t v = ((status & PNEUMATIC_LEG_IMPLICIT_STATUS_ERROR_MASK) != 0) ? c->u[i] : u_raw[i];
         pneumatic_leg_implicit_real_t clipped = v;
-        if (!(status & PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_PARAM)) {
+        if ((status & PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_PARAM) == 0) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = (v < p->u_min[i]) ? p->u_min[i] : ((v > p->u_max[i]) ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= PNEUMATIC_LEG_IMPLICIT_STATUS_SATURATED;
             }
         }
-        if (!isfinite(clipped)) {
+        if (isfinite(clipped) == 0) {
             clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;

@@ -27,8 +27,26 @@ void pneumatic_leg_observer_plant_params_default(double p[])
 
 void pneumatic_leg_observer_plant_rhs(const double x[], const double u[], const double p[], double xdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19;
+  double w0;
+  double w1;
+  double w2;
+  double w3;
+  double w4;
+  double w5;
+  double w6;
+  double w7;
+  double w8;
+  double w9;
+  double w10;
+  double w11;
+  double w12;
+  double w13;
+  double w14;
+  double w15;
+  double w16;
+  double w17;
+  double w18;
+  double w19;
   w0 = x[2];
   xdot[0] = w0;
   w1 = x[3];
@@ -184,8 +202,23 @@ void pneumatic_leg_observer_plant_y(const double x[], const double u[], const do
 
 void pneumatic_leg_observer_plant_rest(const double q0[], const double p[], double x0[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16;
+  double w0;
+  double w1;
+  double w2;
+  double w3;
+  double w4;
+  double w5;
+  double w6;
+  double w7;
+  double w8;
+  double w9;
+  double w10;
+  double w11;
+  double w12;
+  double w13;
+  double w14;
+  double w15;
+  double w16;
   w0 = q0[0];
   x0[0] = w0;
   w1 = q0[1];

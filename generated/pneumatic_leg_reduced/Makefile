@@ -2,8 +2,11 @@
 #   make            -> build/libpneumatic_leg_reduced.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
+#                      cppcheck-py); the deviations are listed in misra_suppressions.txt
 #   make CC=clang CFLAGS=...
 CC ?= cc
+CPPCHECK ?= cppcheck
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 SOURCES = pneumatic_leg_reduced.c pneumatic_leg_reduced_M.c pneumatic_leg_reduced_C.c pneumatic_leg_reduced_G.c pneumatic_leg_reduced_Fv.c pneumatic_leg_reduced_Mdot.c pneumatic_leg_reduced_Cdot.c pneumatic_leg_reduced_Gdot.c pneumatic_leg_reduced_Fvdot.c pneumatic_leg_reduced_nle.c pneumatic_leg_reduced_tau.c pneumatic_leg_reduced_MCG.c
@@ -12,7 +15,7 @@ OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 $(BUILD)/libpneumatic_leg_reduced.a: $(OBJECTS)
 	$(AR) rcs $@ $^
 
-$(BUILD)/%.o: %.c pneumatic_leg_reduced.h
+$(BUILD)/%.o: %.c pneumatic_leg_reduced.h pneumatic_leg_reduced_model.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
@@ -21,7 +24,14 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libpneumatic_leg_reduced.a pneumatic_leg_reduced.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libpneumatic_leg_reduced.a -lm -o $@
 
+# cppcheck's own style checks (not MISRA rules) print too: only the MISRA findings fail.
+misra:
+	@mkdir -p $(BUILD)
+	$(CPPCHECK) --addon=misra --enable=style --std=c99 --quiet --suppressions-list=misra_suppressions.txt \
+		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
+	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example misra

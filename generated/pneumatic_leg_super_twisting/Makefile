@@ -2,8 +2,11 @@
 #   make            -> build/libpneumatic_leg_super_twisting.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
+#                      cppcheck-py); the deviations are listed in misra_suppressions.txt
 #   make CC=clang CFLAGS=...
 CC ?= cc
+CPPCHECK ?= cppcheck
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 SOURCES = pneumatic_leg_super_twisting.c pneumatic_leg_super_twisting_M.c pneumatic_leg_super_twisting_C.c pneumatic_leg_super_twisting_G.c pneumatic_leg_super_twisting_Fv.c pneumatic_leg_super_twisting_Mdot.c pneumatic_leg_super_twisting_Cdot.c pneumatic_leg_super_twisting_Gdot.c pneumatic_leg_super_twisting_Fvdot.c pneumatic_leg_super_twisting_nle.c pneumatic_leg_super_twisting_tau.c pneumatic_leg_super_twisting_MCG.c
@@ -12,7 +15,7 @@ OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 $(BUILD)/libpneumatic_leg_super_twisting.a: $(OBJECTS)
 	$(AR) rcs $@ $^
 
-$(BUILD)/%.o: %.c pneumatic_leg_super_twisting.h
+$(BUILD)/%.o: %.c pneumatic_leg_super_twisting.h pneumatic_leg_super_twisting_model.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
@@ -21,7 +24,14 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libpneumatic_leg_super_twisting.a pneumatic_leg_super_twisting.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libpneumatic_leg_super_twisting.a -lm -o $@
 
+# cppcheck's own style checks (not MISRA rules) print too: only the MISRA findings fail.
+misra:
+	@mkdir -p $(BUILD)
+	$(CPPCHECK) --addon=misra --enable=style --std=c99 --quiet --suppressions-list=misra_suppressions.txt \
+		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
+	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example misra

@@ -2,8 +2,11 @@
 #   make            -> build/libtorque_leg.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
+#                      cppcheck-py); the deviations are listed in misra_suppressions.txt
 #   make CC=clang CFLAGS=...
 CC ?= cc
+CPPCHECK ?= cppcheck
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 SOURCES = torque_leg.c torque_leg_M.c torque_leg_C.c torque_leg_G.c torque_leg_Fv.c torque_leg_Mdot.c torque_leg_Cdot.c torque_leg_Gdot.c torque_leg_Fvdot.c torque_leg_nle.c torque_leg_tau.c torque_leg_MCG.c
@@ -12,7 +15,7 @@ OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 $(BUILD)/libtorque_leg.a: $(OBJECTS)
 	$(AR) rcs $@ $^
 
-$(BUILD)/%.o: %.c torque_leg.h
+$(BUILD)/%.o: %.c torque_leg.h torque_leg_model.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
@@ -21,7 +24,14 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libtorque_leg.a torque_leg.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libtorque_leg.a -lm -o $@
 
+# cppcheck's own style checks (not MISRA rules) print too: only the MISRA findings fail.
+misra:
+	@mkdir -p $(BUILD)
+	$(CPPCHECK) --addon=misra --enable=style --std=c99 --quiet --suppressions-list=misra_suppressions.txt \
+		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
+	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example misra

@@ -14,9 +14,35 @@ typedef char torque_leg_params_are_packed[(sizeof(torque_leg_params_t) == TORQUE
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void torque_leg_law(const torque_leg_real_t y[], const torque_leg_real_t ref[], const torque_leg_real_t lambda[], const torque_leg_real_t F[], const torque_leg_real_t K[], const torque_leg_real_t phi[], const torque_leg_real_t u_min[], const torque_leg_real_t u_max[], const torque_leg_real_t viscous[], const torque_leg_real_t coulomb[], const torque_leg_real_t armature[], const torque_leg_real_t mass[], const torque_leg_real_t com[], const torque_leg_real_t inertia[], const torque_leg_real_t gravity[], torque_leg_real_t u_raw[], torque_leg_real_t s[])
 {
-  torque_leg_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  torque_leg_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  torque_leg_real_t w24, w25, w26, w27, w28;
+  torque_leg_real_t w0;
+  torque_leg_real_t w1;
+  torque_leg_real_t w2;
+  torque_leg_real_t w3;
+  torque_leg_real_t w4;
+  torque_leg_real_t w5;
+  torque_leg_real_t w6;
+  torque_leg_real_t w7;
+  torque_leg_real_t w8;
+  torque_leg_real_t w9;
+  torque_leg_real_t w10;
+  torque_leg_real_t w11;
+  torque_leg_real_t w12;
+  torque_leg_real_t w13;
+  torque_leg_real_t w14;
+  torque_leg_real_t w15;
+  torque_leg_real_t w16;
+  torque_leg_real_t w17;
+  torque_leg_real_t w18;
+  torque_leg_real_t w19;
+  torque_leg_real_t w20;
+  torque_leg_real_t w21;
+  torque_leg_real_t w22;
+  torque_leg_real_t w23;
+  torque_leg_real_t w24;
+  torque_leg_real_t w25;
+  torque_leg_real_t w26;
+  torque_leg_real_t w27;
+  torque_leg_real_t w28;
   (void)u_min;
   (void)u_max;
   w0 = inertia[3];
@@ -255,43 +281,33 @@ static void torque_leg_law(const torque_leg_real_t y[], const torque_leg_real_t 
 
 /* ---- Controller ---- */
 
-static const torque_leg_real_t torque_leg_defaults[TORQUE_LEG_NP] = {
-    20.0, 20.0, 10.0, 4.0,
-    1.0, 1.0, 0.5, 0.5,
-    -15.0, -15.0, 15.0, 15.0,
-    0.05, 0.03, 0.0, 0.0,
-    0.0, 0.0, 1.9500000000000002, 1.3,
-    0.0, 0.0, -0.15, 0.0,
-    0.0, -0.125, 0.014624999999999999, 0.0,
-    0.0, 0.014624999999999999, 0.0, 0.00039,
-    0.0067708333333333336, 0.0, 0.0, 0.0067708333333333336,
-    0.0, 0.00026000000000000003, 0.0, 0.0,
-    -9.81,
-};
-
 static int torque_leg_finite(const torque_leg_real_t v[], int size)
 {
     int i;
+    int ok = 1;
     for (i = 0; i < size; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            ok = 0;
         }
     }
-    return 1;
+    return ok;
 }
 
 /* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
 static int torque_leg_params_sum_finite(const torque_leg_real_t v[])
 {
-    torque_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    torque_leg_real_t s0 = 0.0;
+    torque_leg_real_t s1 = 0.0;
+    torque_leg_real_t s2 = 0.0;
+    torque_leg_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= TORQUE_LEG_NP; i += 4) {
+    for (i = 0; (i + 4) <= TORQUE_LEG_NP; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if TORQUE_LEG_NP % 4 != 0
+#if (TORQUE_LEG_NP % 4) != 0
     for (; i < TORQUE_LEG_NP; ++i) {
         s0 += v[i];
     }
@@ -301,15 +317,18 @@ static int torque_leg_params_sum_finite(const torque_leg_real_t v[])
 
 static int torque_leg_y_sum_finite(const torque_leg_real_t v[])
 {
-    torque_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    torque_leg_real_t s0 = 0.0;
+    torque_leg_real_t s1 = 0.0;
+    torque_leg_real_t s2 = 0.0;
+    torque_leg_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= TORQUE_LEG_NY; i += 4) {
+    for (i = 0; (i + 4) <= TORQUE_LEG_NY; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if TORQUE_LEG_NY % 4 != 0
+#if (TORQUE_LEG_NY % 4) != 0
     for (; i < TORQUE_LEG_NY; ++i) {
         s0 += v[i];
     }
@@ -319,15 +338,18 @@ static int torque_leg_y_sum_finite(const torque_leg_real_t v[])
 
 static int torque_leg_ref_sum_finite(const torque_leg_real_t v[])
 {
-    torque_leg_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    torque_leg_real_t s0 = 0.0;
+    torque_leg_real_t s1 = 0.0;
+    torque_leg_real_t s2 = 0.0;
+    torque_leg_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= TORQUE_LEG_NREF; i += 4) {
+    for (i = 0; (i + 4) <= TORQUE_LEG_NREF; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if TORQUE_LEG_NREF % 4 != 0
+#if (TORQUE_LEG_NREF % 4) != 0
     for (; i < TORQUE_LEG_NREF; ++i) {
         s0 += v[i];
     }
@@ -337,7 +359,23 @@ static int torque_leg_ref_sum_finite(const torque_leg_real_t v[])
 
 void torque_leg_params_default(torque_leg_params_t *p)
 {
-    memcpy(p, torque_leg_defaults, sizeof(torque_leg_defaults));
+    /* Read-only data of the one function that reads it (MISRA C:2012 8.9), copied as a struct. */
+    static const torque_leg_params_t defaults = {
+        { 20.0, 20.0 }, /* lambda */
+        { 10.0, 4.0 }, /* F */
+        { 1.0, 1.0 }, /* K */
+        { 0.5, 0.5 }, /* phi */
+        { -15.0, -15.0 }, /* u_min */
+        { 15.0, 15.0 }, /* u_max */
+        { 0.05, 0.03 }, /* viscous */
+        { 0.0, 0.0 }, /* coulomb */
+        { 0.0, 0.0 }, /* armature */
+        { 1.9500000000000002, 1.3 }, /* mass */
+        { 0.0, 0.0, -0.15, 0.0, 0.0, -0.125 }, /* com */
+        { 0.014624999999999999, 0.0, 0.0, 0.014624999999999999, 0.0, 0.00039, 0.0067708333333333336, 0.0, 0.0, 0.0067708333333333336, 0.0, 0.00026000000000000003 }, /* inertia */
+        { 0.0, 0.0, -9.81 } /* gravity */
+    };
+    *p = defaults;
 }
 
 int torque_leg_params_check(const torque_leg_params_t *p)
@@ -346,28 +384,56 @@ int torque_leg_params_check(const torque_leg_params_t *p)
      * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
      * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
      * sum) every field is looked at, as the contract in the header says. */
-    int i, ok = 1;
-    if (torque_leg_params_sum_finite((const torque_leg_real_t *)(const void *)p)) {
+    int i;
+    int ok = 1;
+    if (torque_leg_params_sum_finite((const torque_leg_real_t *)(const void *)p) != 0) {
         for (i = 0; i < TORQUE_LEG_N; ++i) {
-            ok &= p->u_min[i] <= p->u_max[i];
+            if (!(p->u_min[i] <= p->u_max[i])) {
+                ok = 0;
+            }
         }
-        return ok;
-    }
-    ok = ok && torque_leg_finite(p->lambda, 2);
-    ok = ok && torque_leg_finite(p->F, 2);
-    ok = ok && torque_leg_finite(p->K, 2);
-    ok = ok && torque_leg_finite(p->phi, 2);
-    ok = ok && torque_leg_finite(p->viscous, 2);
-    ok = ok && torque_leg_finite(p->coulomb, 2);
-    ok = ok && torque_leg_finite(p->armature, 2);
-    ok = ok && torque_leg_finite(p->mass, 2);
-    ok = ok && torque_leg_finite(p->com, 6);
-    ok = ok && torque_leg_finite(p->inertia, 12);
-    ok = ok && torque_leg_finite(p->gravity, 3);
-    for (i = 0; i < TORQUE_LEG_N; ++i) {
-        /* Comparisons with NaN are false, so a NaN limit fails here too. */
-        const torque_leg_real_t lo = p->u_min[i], hi = p->u_max[i];
-        ok = ok && lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0);
+    } else {
+        if (torque_leg_finite(p->lambda, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->F, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->K, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->phi, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->viscous, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->coulomb, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->armature, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->mass, 2) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->com, 6) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->inertia, 12) == 0) {
+            ok = 0;
+        }
+        if (torque_leg_finite(p->gravity, 3) == 0) {
+            ok = 0;
+        }
+        for (i = 0; i < TORQUE_LEG_N; ++i) {
+            /* Comparisons with NaN are false, so a NaN limit fails here too. */
+            const torque_leg_real_t lo = p->u_min[i];
+            const torque_leg_real_t hi = p->u_max[i];
+            if (!((lo <= hi) && ((isfinite(lo) != 0) || (lo < 0.0)) && ((isfinite(hi) != 0) || (hi > 0.0)))) {
+                ok = 0;
+            }
+        }
     }
     return ok;
 }
@@ -378,7 +444,7 @@ void torque_leg_reset(torque_leg_ctl_t *c)
     for (i = 0; i < TORQUE_LEG_N; ++i) {
         /* The held command starts at zero, brought inside the limits (zero if they are invalid). */
         const torque_leg_real_t v = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
-        c->u[i] = isfinite(v) ? v : 0.0;
+        c->u[i] = (isfinite(v) != 0) ? v : 0.0;
         c->u_raw[i] = 0.0;
         c->s[i] = 0.0;
     }
@@ -395,38 +461,40 @@ int torque_leg_step(torque_leg_ctl_t *c, const torque_leg_real_t y[], const torq
     torque_leg_real_t u[])
 {
     const torque_leg_params_t *p = &c->params;
-    torque_leg_real_t u_raw[TORQUE_LEG_N], s[TORQUE_LEG_N];
-    int i, status = TORQUE_LEG_STATUS_OK;
+    torque_leg_real_t u_raw[TORQUE_LEG_N];
+    torque_leg_real_t s[TORQUE_LEG_N];
+    int i;
+    int status = TORQUE_LEG_STATUS_OK;
 
-    memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
-    if (!torque_leg_params_check(p)) {
+    (void)memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
+    if (torque_leg_params_check(p) == 0) {
         status |= TORQUE_LEG_STATUS_BAD_PARAM;
     }
-    if (!(torque_leg_y_sum_finite(y) || torque_leg_finite(y, TORQUE_LEG_NY))
-        || !(torque_leg_ref_sum_finite(ref) || torque_leg_finite(ref, TORQUE_LEG_NREF))) {
+    if (((torque_leg_y_sum_finite(y) == 0) && (torque_leg_finite(y, TORQUE_LEG_NY) == 0))
+        || ((torque_leg_ref_sum_finite(ref) == 0) && (torque_leg_finite(ref, TORQUE_LEG_NREF) == 0))) {
         status |= TORQUE_LEG_STATUS_BAD_INPUT;
     }
     if (status == TORQUE_LEG_STATUS_OK) {
         torque_leg_law(y, ref, p->lambda, p->F, p->K, p->phi, p->u_min, p->u_max, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, u_raw, s);
-        memcpy(c->u_raw, u_raw, sizeof(u_raw));
-        memcpy(c->s, s, sizeof(s));
-        if (!torque_leg_finite(u_raw, TORQUE_LEG_N)) {
+        (void)memcpy(c->u_raw, u_raw, sizeof(u_raw));
+        (void)memcpy(c->s, s, sizeof(s));
+        if (torque_leg_finite(u_raw, TORQUE_LEG_N) == 0) {
             status |= TORQUE_LEG_STATUS_NUMERIC;
         }
     }
     for (i = 0; i < TORQUE_LEG_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
-        const torque_leg_real_t v = (status & TORQUE_LEG_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const torque_leg_real_t v = ((status & TORQUE_LEG_STATUS_ERROR_MASK) != 0) ? c->u[i] : u_raw[i];
         torque_leg_real_t clipped = v;
-        if (!(status & TORQUE_LEG_STATUS_BAD_PARAM)) {
+        if ((status & TORQUE_LEG_STATUS_BAD_PARAM) == 0) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = (v < p->u_min[i]) ? p->u_min[i] : ((v > p->u_max[i]) ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= TORQUE_LEG_STATUS_SATURATED;
             }
         }
-        if (!isfinite(clipped)) {
+        if (isfinite(clipped) == 0) {
             clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;

@@ -2,8 +2,11 @@
 #   make            -> build/libur5_pneumatic.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
+#                      cppcheck-py); the deviations are listed in misra_suppressions.txt
 #   make CC=clang CFLAGS=...
 CC ?= cc
+CPPCHECK ?= cppcheck
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 SOURCES = ur5_pneumatic.c ur5_pneumatic_M.c ur5_pneumatic_C.c ur5_pneumatic_G.c ur5_pneumatic_Fv.c ur5_pneumatic_Mdot.c ur5_pneumatic_Cdot.c ur5_pneumatic_Gdot.c ur5_pneumatic_Fvdot.c ur5_pneumatic_nle.c ur5_pneumatic_tau.c ur5_pneumatic_MCG.c
@@ -12,7 +15,7 @@ OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 $(BUILD)/libur5_pneumatic.a: $(OBJECTS)
 	$(AR) rcs $@ $^
 
-$(BUILD)/%.o: %.c ur5_pneumatic.h
+$(BUILD)/%.o: %.c ur5_pneumatic.h ur5_pneumatic_model.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
@@ -21,7 +24,14 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libur5_pneumatic.a ur5_pneumatic.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libur5_pneumatic.a -lm -o $@
 
+# cppcheck's own style checks (not MISRA rules) print too: only the MISRA findings fail.
+misra:
+	@mkdir -p $(BUILD)
+	$(CPPCHECK) --addon=misra --enable=style --std=c99 --quiet --suppressions-list=misra_suppressions.txt \
+		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
+	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example misra

@@ -31,7 +31,7 @@ typedef char ur5_pneumatic_params_are_packed[(sizeof(ur5_pneumatic_params_t) == 
 #if defined(__GNUC__)
 __attribute__((always_inline))
 #endif
-static inline void ur5_pneumatic_sincos4(const ur5_pneumatic_real_t *restrict x, ur5_pneumatic_real_t *restrict s, ur5_pneumatic_real_t *restrict c, int m)
+static inline void ur5_pneumatic_sincos4(const ur5_pneumatic_real_t x[], ur5_pneumatic_real_t s[], ur5_pneumatic_real_t c[], int m)
 {
 #if defined(__FAST_MATH__)
     /* -ffast-math, -Ofast (never in the generated build files) may reassociate the kernel's
@@ -42,56 +42,57 @@ static inline void ur5_pneumatic_sincos4(const ur5_pneumatic_real_t *restrict x,
         c[i] = cos(x[i]);
     }
 #else
-    int i, j;
-    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+    int i;
+    int j;
+    for (j = 0; j < m; j += 4) {
         ur5_pneumatic_real_t ok[4];
         for (i = 0; i < 4; ++i) {
             /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
              * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
-            const ur5_pneumatic_real_t a = x[i];
+            const ur5_pneumatic_real_t a = x[j + i];
             /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
              * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
-            const ur5_pneumatic_real_t n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
-            const ur5_pneumatic_real_t q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            const ur5_pneumatic_real_t n = ((a * 0.6366197723675814) + 6755399441055744.0) - 6755399441055744.0;
+            const ur5_pneumatic_real_t q = n - (4.0 * ((((n * 0.25) - 0.375) + 6755399441055744.0) - 6755399441055744.0));
             /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
              * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
              * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
-            const ur5_pneumatic_real_t r1 = a - n * 1.5707963267941523;
+            const ur5_pneumatic_real_t r1 = a - (n * 1.5707963267941523);
             const ur5_pneumatic_real_t nw = n * 7.443547480486623e-13;
             const ur5_pneumatic_real_t y0 = r1 - nw;
             const ur5_pneumatic_real_t y1 = (r1 - y0) - nw;
             /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
             const ur5_pneumatic_real_t z = y0 * y0;
             const ur5_pneumatic_real_t w = z * z;
-            const ur5_pneumatic_real_t rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
-                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const ur5_pneumatic_real_t rs = (8.33333333332248946124e-03 + (z * (-1.98412698298579493134e-04 + (z * 2.75573137070700676789e-06))))
+                + ((z * w) * (-2.50507602534068634195e-08 + (z * 1.58969099521155010221e-10)));
             const ur5_pneumatic_real_t v = z * y0;
-            const ur5_pneumatic_real_t sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
-            const ur5_pneumatic_real_t rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
-                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const ur5_pneumatic_real_t sk = y0 - (((z * ((0.5 * y1) - (v * rs))) - y1) - (v * -1.66666666666666324348e-01));
+            const ur5_pneumatic_real_t rc = (z * (4.16666666666666019037e-02 + (z * (-1.38888888888741095749e-03 + (z * 2.48015872894767294178e-05)))))
+                + ((w * w) * (-2.75573143513906633035e-07 + (z * (2.08757232129817482790e-09 + (z * -1.13596475577881948265e-11)))));
             const ur5_pneumatic_real_t hz = 0.5 * z;
             const ur5_pneumatic_real_t one = 1.0 - hz;
-            const ur5_pneumatic_real_t ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            const ur5_pneumatic_real_t ck = one + (((1.0 - one) - hz) + ((z * rc) - (y0 * y1)));
             /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
              * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
              * into vector blends; sin(+-0) = +-0 is kept. */
             const ur5_pneumatic_real_t so = (fabs(q - 2.0) == 1.0) ? ck : sk;
             const ur5_pneumatic_real_t co = (fabs(q - 2.0) == 1.0) ? sk : ck;
-            const ur5_pneumatic_real_t sq = isgreater(q, 1.5) ? -so : so;
-            s[i] = (a == 0.0) ? a : sq;
-            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            const ur5_pneumatic_real_t sq = (isgreater(q, 1.5) != 0) ? -so : so;
+            s[j + i] = (a == 0.0) ? a : sq;
+            c[j + i] = (isless(fabs(q - 1.5), 1.0) != 0) ? -co : co;
             /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
              * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
              * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
              * branches at -O2. */
-            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
+            ok[i] = ((islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) != 0) ? 1.0 : 0.0;
         }
         /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
-        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+        if (((ok[0] + ok[1]) + (ok[2] + ok[3])) != 4.0) {
             for (i = 0; i < 4; ++i) {
                 if (ok[i] == 0.0) {
-                    s[i] = sin(x[i]);
-                    c[i] = cos(x[i]);
+                    s[j + i] = sin(x[j + i]);
+                    c[j + i] = cos(x[j + i]);
                 }
             }
         }
@@ -102,29 +103,273 @@ static inline void ur5_pneumatic_sincos4(const ur5_pneumatic_real_t *restrict x,
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumatic_real_t ref[], const ur5_pneumatic_real_t lambda1[], const ur5_pneumatic_real_t lambda2[], const ur5_pneumatic_real_t F[], const ur5_pneumatic_real_t K[], const ur5_pneumatic_real_t phi[], const ur5_pneumatic_real_t u_min[], const ur5_pneumatic_real_t u_max[], const ur5_pneumatic_real_t J[], const ur5_pneumatic_real_t B[], const ur5_pneumatic_real_t E[], const ur5_pneumatic_real_t viscous[], const ur5_pneumatic_real_t coulomb[], const ur5_pneumatic_real_t armature[], const ur5_pneumatic_real_t mass[], const ur5_pneumatic_real_t com[], const ur5_pneumatic_real_t inertia[], const ur5_pneumatic_real_t gravity[], ur5_pneumatic_real_t u_raw[], ur5_pneumatic_real_t s[])
 {
-  ur5_pneumatic_real_t w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  ur5_pneumatic_real_t w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  ur5_pneumatic_real_t w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  ur5_pneumatic_real_t w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  ur5_pneumatic_real_t w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-  ur5_pneumatic_real_t w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-  ur5_pneumatic_real_t w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-  ur5_pneumatic_real_t w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-  ur5_pneumatic_real_t w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
-  ur5_pneumatic_real_t w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
-  ur5_pneumatic_real_t w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-  ur5_pneumatic_real_t w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
-  ur5_pneumatic_real_t w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
-  ur5_pneumatic_real_t w156, w157, w158, w159, w160, w161, w162, w163, w164, w165, w166, w167;
-  ur5_pneumatic_real_t w168, w169, w170, w171, w172, w173, w174, w175, w176, w177, w178, w179;
-  ur5_pneumatic_real_t w180, w181, w182, w183, w184, w185, w186, w187, w188, w189, w190, w191;
-  ur5_pneumatic_real_t w192, w193, w194, w195, w196, w197, w198, w199, w200, w201, w202, w203;
-  ur5_pneumatic_real_t w204, w205, w206, w207, w208, w209, w210, w211, w212, w213, w214, w215;
-  ur5_pneumatic_real_t w216, w217, w218, w219, w220, w221, w222, w223, w224, w225, w226, w227;
-  ur5_pneumatic_real_t w228, w229, w230, w231, w232, w233, w234, w235, w236, w237, w238, w239;
-  ur5_pneumatic_real_t w240, w241, w242, w243, w244, w245, w246, w247, w248, w249, w250, w251;
-  ur5_pneumatic_real_t w252, w253, w254, w255, w256, w257, w258, w259, w260, w261, w262, w263;
-  ur5_pneumatic_real_t trig_x[8], trig_s[8], trig_c[8];
+  ur5_pneumatic_real_t w0;
+  ur5_pneumatic_real_t w1;
+  ur5_pneumatic_real_t w2;
+  ur5_pneumatic_real_t w3;
+  ur5_pneumatic_real_t w4;
+  ur5_pneumatic_real_t w5;
+  ur5_pneumatic_real_t w6;
+  ur5_pneumatic_real_t w7;
+  ur5_pneumatic_real_t w8;
+  ur5_pneumatic_real_t w9;
+  ur5_pneumatic_real_t w10;
+  ur5_pneumatic_real_t w11;
+  ur5_pneumatic_real_t w12;
+  ur5_pneumatic_real_t w13;
+  ur5_pneumatic_real_t w14;
+  ur5_pneumatic_real_t w15;
+  ur5_pneumatic_real_t w16;
+  ur5_pneumatic_real_t w17;
+  ur5_pneumatic_real_t w18;
+  ur5_pneumatic_real_t w19;
+  ur5_pneumatic_real_t w20;
+  ur5_pneumatic_real_t w21;
+  ur5_pneumatic_real_t w22;
+  ur5_pneumatic_real_t w23;
+  ur5_pneumatic_real_t w24;
+  ur5_pneumatic_real_t w25;
+  ur5_pneumatic_real_t w26;
+  ur5_pneumatic_real_t w27;
+  ur5_pneumatic_real_t w28;
+  ur5_pneumatic_real_t w29;
+  ur5_pneumatic_real_t w30;
+  ur5_pneumatic_real_t w31;
+  ur5_pneumatic_real_t w32;
+  ur5_pneumatic_real_t w33;
+  ur5_pneumatic_real_t w34;
+  ur5_pneumatic_real_t w35;
+  ur5_pneumatic_real_t w36;
+  ur5_pneumatic_real_t w37;
+  ur5_pneumatic_real_t w38;
+  ur5_pneumatic_real_t w39;
+  ur5_pneumatic_real_t w40;
+  ur5_pneumatic_real_t w41;
+  ur5_pneumatic_real_t w42;
+  ur5_pneumatic_real_t w43;
+  ur5_pneumatic_real_t w44;
+  ur5_pneumatic_real_t w45;
+  ur5_pneumatic_real_t w46;
+  ur5_pneumatic_real_t w47;
+  ur5_pneumatic_real_t w48;
+  ur5_pneumatic_real_t w49;
+  ur5_pneumatic_real_t w50;
+  ur5_pneumatic_real_t w51;
+  ur5_pneumatic_real_t w52;
+  ur5_pneumatic_real_t w53;
+  ur5_pneumatic_real_t w54;
+  ur5_pneumatic_real_t w55;
+  ur5_pneumatic_real_t w56;
+  ur5_pneumatic_real_t w57;
+  ur5_pneumatic_real_t w58;
+  ur5_pneumatic_real_t w59;
+  ur5_pneumatic_real_t w60;
+  ur5_pneumatic_real_t w61;
+  ur5_pneumatic_real_t w62;
+  ur5_pneumatic_real_t w63;
+  ur5_pneumatic_real_t w64;
+  ur5_pneumatic_real_t w65;
+  ur5_pneumatic_real_t w66;
+  ur5_pneumatic_real_t w67;
+  ur5_pneumatic_real_t w68;
+  ur5_pneumatic_real_t w69;
+  ur5_pneumatic_real_t w70;
+  ur5_pneumatic_real_t w71;
+  ur5_pneumatic_real_t w72;
+  ur5_pneumatic_real_t w73;
+  ur5_pneumatic_real_t w74;
+  ur5_pneumatic_real_t w75;
+  ur5_pneumatic_real_t w76;
+  ur5_pneumatic_real_t w77;
+  ur5_pneumatic_real_t w78;
+  ur5_pneumatic_real_t w79;
+  ur5_pneumatic_real_t w80;
+  ur5_pneumatic_real_t w81;
+  ur5_pneumatic_real_t w82;
+  ur5_pneumatic_real_t w83;
+  ur5_pneumatic_real_t w84;
+  ur5_pneumatic_real_t w85;
+  ur5_pneumatic_real_t w86;
+  ur5_pneumatic_real_t w87;
+  ur5_pneumatic_real_t w88;
+  ur5_pneumatic_real_t w89;
+  ur5_pneumatic_real_t w90;
+  ur5_pneumatic_real_t w91;
+  ur5_pneumatic_real_t w92;
+  ur5_pneumatic_real_t w93;
+  ur5_pneumatic_real_t w94;
+  ur5_pneumatic_real_t w95;
+  ur5_pneumatic_real_t w96;
+  ur5_pneumatic_real_t w97;
+  ur5_pneumatic_real_t w98;
+  ur5_pneumatic_real_t w99;
+  ur5_pneumatic_real_t w100;
+  ur5_pneumatic_real_t w101;
+  ur5_pneumatic_real_t w102;
+  ur5_pneumatic_real_t w103;
+  ur5_pneumatic_real_t w104;
+  ur5_pneumatic_real_t w105;
+  ur5_pneumatic_real_t w106;
+  ur5_pneumatic_real_t w107;
+  ur5_pneumatic_real_t w108;
+  ur5_pneumatic_real_t w109;
+  ur5_pneumatic_real_t w110;
+  ur5_pneumatic_real_t w111;
+  ur5_pneumatic_real_t w112;
+  ur5_pneumatic_real_t w113;
+  ur5_pneumatic_real_t w114;
+  ur5_pneumatic_real_t w115;
+  ur5_pneumatic_real_t w116;
+  ur5_pneumatic_real_t w117;
+  ur5_pneumatic_real_t w118;
+  ur5_pneumatic_real_t w119;
+  ur5_pneumatic_real_t w120;
+  ur5_pneumatic_real_t w121;
+  ur5_pneumatic_real_t w122;
+  ur5_pneumatic_real_t w123;
+  ur5_pneumatic_real_t w124;
+  ur5_pneumatic_real_t w125;
+  ur5_pneumatic_real_t w126;
+  ur5_pneumatic_real_t w127;
+  ur5_pneumatic_real_t w128;
+  ur5_pneumatic_real_t w129;
+  ur5_pneumatic_real_t w130;
+  ur5_pneumatic_real_t w131;
+  ur5_pneumatic_real_t w132;
+  ur5_pneumatic_real_t w133;
+  ur5_pneumatic_real_t w134;
+  ur5_pneumatic_real_t w135;
+  ur5_pneumatic_real_t w136;
+  ur5_pneumatic_real_t w137;
+  ur5_pneumatic_real_t w138;
+  ur5_pneumatic_real_t w139;
+  ur5_pneumatic_real_t w140;
+  ur5_pneumatic_real_t w141;
+  ur5_pneumatic_real_t w142;
+  ur5_pneumatic_real_t w143;
+  ur5_pneumatic_real_t w144;
+  ur5_pneumatic_real_t w145;
+  ur5_pneumatic_real_t w146;
+  ur5_pneumatic_real_t w147;
+  ur5_pneumatic_real_t w148;
+  ur5_pneumatic_real_t w149;
+  ur5_pneumatic_real_t w150;
+  ur5_pneumatic_real_t w151;
+  ur5_pneumatic_real_t w152;
+  ur5_pneumatic_real_t w153;
+  ur5_pneumatic_real_t w154;
+  ur5_pneumatic_real_t w155;
+  ur5_pneumatic_real_t w156;
+  ur5_pneumatic_real_t w157;
+  ur5_pneumatic_real_t w158;
+  ur5_pneumatic_real_t w159;
+  ur5_pneumatic_real_t w160;
+  ur5_pneumatic_real_t w161;
+  ur5_pneumatic_real_t w162;
+  ur5_pneumatic_real_t w163;
+  ur5_pneumatic_real_t w164;
+  ur5_pneumatic_real_t w165;
+  ur5_pneumatic_real_t w166;
+  ur5_pneumatic_real_t w167;
+  ur5_pneumatic_real_t w168;
+  ur5_pneumatic_real_t w169;
+  ur5_pneumatic_real_t w170;
+  ur5_pneumatic_real_t w171;
+  ur5_pneumatic_real_t w172;
+  ur5_pneumatic_real_t w173;
+  ur5_pneumatic_real_t w174;
+  ur5_pneumatic_real_t w175;
+  ur5_pneumatic_real_t w176;
+  ur5_pneumatic_real_t w177;
+  ur5_pneumatic_real_t w178;
+  ur5_pneumatic_real_t w179;
+  ur5_pneumatic_real_t w180;
+  ur5_pneumatic_real_t w181;
+  ur5_pneumatic_real_t w182;
+  ur5_pneumatic_real_t w183;
+  ur5_pneumatic_real_t w184;
+  ur5_pneumatic_real_t w185;
+  ur5_pneumatic_real_t w186;
+  ur5_pneumatic_real_t w187;
+  ur5_pneumatic_real_t w188;
+  ur5_pneumatic_real_t w189;
+  ur5_pneumatic_real_t w190;
+  ur5_pneumatic_real_t w191;
+  ur5_pneumatic_real_t w192;
+  ur5_pneumatic_real_t w193;
+  ur5_pneumatic_real_t w194;
+  ur5_pneumatic_real_t w195;
+  ur5_pneumatic_real_t w196;
+  ur5_pneumatic_real_t w197;
+  ur5_pneumatic_real_t w198;
+  ur5_pneumatic_real_t w199;
+  ur5_pneumatic_real_t w200;
+  ur5_pneumatic_real_t w201;
+  ur5_pneumatic_real_t w202;
+  ur5_pneumatic_real_t w203;
+  ur5_pneumatic_real_t w204;
+  ur5_pneumatic_real_t w205;
+  ur5_pneumatic_real_t w206;
+  ur5_pneumatic_real_t w207;
+  ur5_pneumatic_real_t w208;
+  ur5_pneumatic_real_t w209;
+  ur5_pneumatic_real_t w210;
+  ur5_pneumatic_real_t w211;
+  ur5_pneumatic_real_t w212;
+  ur5_pneumatic_real_t w213;
+  ur5_pneumatic_real_t w214;
+  ur5_pneumatic_real_t w215;
+  ur5_pneumatic_real_t w216;
+  ur5_pneumatic_real_t w217;
+  ur5_pneumatic_real_t w218;
+  ur5_pneumatic_real_t w219;
+  ur5_pneumatic_real_t w220;
+  ur5_pneumatic_real_t w221;
+  ur5_pneumatic_real_t w222;
+  ur5_pneumatic_real_t w223;
+  ur5_pneumatic_real_t w224;
+  ur5_pneumatic_real_t w225;
+  ur5_pneumatic_real_t w226;
+  ur5_pneumatic_real_t w227;
+  ur5_pneumatic_real_t w228;
+  ur5_pneumatic_real_t w229;
+  ur5_pneumatic_real_t w230;
+  ur5_pneumatic_real_t w231;
+  ur5_pneumatic_real_t w232;
+  ur5_pneumatic_real_t w233;
+  ur5_pneumatic_real_t w234;
+  ur5_pneumatic_real_t w235;
+  ur5_pneumatic_real_t w236;
+  ur5_pneumatic_real_t w237;
+  ur5_pneumatic_real_t w238;
+  ur5_pneumatic_real_t w239;
+  ur5_pneumatic_real_t w240;
+  ur5_pneumatic_real_t w241;
+  ur5_pneumatic_real_t w242;
+  ur5_pneumatic_real_t w243;
+  ur5_pneumatic_real_t w244;
+  ur5_pneumatic_real_t w245;
+  ur5_pneumatic_real_t w246;
+  ur5_pneumatic_real_t w247;
+  ur5_pneumatic_real_t w248;
+  ur5_pneumatic_real_t w249;
+  ur5_pneumatic_real_t w250;
+  ur5_pneumatic_real_t w251;
+  ur5_pneumatic_real_t w252;
+  ur5_pneumatic_real_t w253;
+  ur5_pneumatic_real_t w254;
+  ur5_pneumatic_real_t w255;
+  ur5_pneumatic_real_t w256;
+  ur5_pneumatic_real_t w257;
+  ur5_pneumatic_real_t w258;
+  ur5_pneumatic_real_t w259;
+  ur5_pneumatic_real_t w260;
+  ur5_pneumatic_real_t w261;
+  ur5_pneumatic_real_t w262;
+  ur5_pneumatic_real_t w263;
+  ur5_pneumatic_real_t trig_x[8];
+  ur5_pneumatic_real_t trig_s[8];
+  ur5_pneumatic_real_t trig_c[8];
   trig_x[0] = y[0];
   trig_x[1] = y[1];
   trig_x[2] = y[2];
@@ -2651,68 +2896,33 @@ static void ur5_pneumatic_law(const ur5_pneumatic_real_t y[], const ur5_pneumati
 
 /* ---- Controller ---- */
 
-static const ur5_pneumatic_real_t ur5_pneumatic_defaults[UR5_PNEUMATIC_NP] = {
-    40.0, 40.0, 40.0, 40.0,
-    40.0, 40.0, 400.0, 400.0,
-    400.0, 400.0, 400.0, 400.0,
-    200.0, 200.0, 100.0, 20.0,
-    20.0, 5.0, 50.0, 50.0,
-    25.0, 5.0, 5.0, 1.0,
-    1.0, 1.0, 1.0, 1.0,
-    1.0, 1.0, -0.02, -0.02,
-    -0.02, -0.02, -0.02, -0.02,
-    0.02, 0.02, 0.02, 0.02,
-    0.02, 0.02, 97500.0, 97500.0,
-    97500.0, 18200.0, 18200.0, 18200.0,
-    7.692307692307692, 7.692307692307692, 7.692307692307692, 7.692307692307692,
-    7.692307692307692, 7.692307692307692, 390.0, 390.0,
-    390.0, 78.0, 78.0, 78.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 3.7, 8.393,
-    2.275, 1.219, 1.219, 0.1879,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.28, 0.0, 0.0,
-    0.25, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.0, 0.0,
-    0.0, 0.0, 0.010267495893, 0.0,
-    0.0, 0.010267495893, 0.0, 0.00666,
-    0.22689067591, 0.0, 0.0, 0.22689067591,
-    0.0, 0.0151074, 0.049443313556, 0.0,
-    0.0, 0.049443313556, 0.0, 0.004095,
-    0.111172755531, 0.0, 0.0, 0.111172755531,
-    0.0, 0.21942, 0.111172755531, 0.0,
-    0.0, 0.111172755531, 0.0, 0.21942,
-    0.0171364731454, 0.0, 0.0, 0.0171364731454,
-    0.0, 0.033822, 0.0, 0.0,
-    -9.81,
-};
-
 static int ur5_pneumatic_finite(const ur5_pneumatic_real_t v[], int size)
 {
     int i;
+    int ok = 1;
     for (i = 0; i < size; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            ok = 0;
         }
     }
-    return 1;
+    return ok;
 }
 
 /* The step's fast tests, one sum per block; only a sum that is not finite makes it look closer. */
 static int ur5_pneumatic_params_sum_finite(const ur5_pneumatic_real_t v[])
 {
-    ur5_pneumatic_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    ur5_pneumatic_real_t s0 = 0.0;
+    ur5_pneumatic_real_t s1 = 0.0;
+    ur5_pneumatic_real_t s2 = 0.0;
+    ur5_pneumatic_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= UR5_PNEUMATIC_NP; i += 4) {
+    for (i = 0; (i + 4) <= UR5_PNEUMATIC_NP; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if UR5_PNEUMATIC_NP % 4 != 0
+#if (UR5_PNEUMATIC_NP % 4) != 0
     for (; i < UR5_PNEUMATIC_NP; ++i) {
         s0 += v[i];
     }
@@ -2722,15 +2932,18 @@ static int ur5_pneumatic_params_sum_finite(const ur5_pneumatic_real_t v[])
 
 static int ur5_pneumatic_y_sum_finite(const ur5_pneumatic_real_t v[])
 {
-    ur5_pneumatic_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    ur5_pneumatic_real_t s0 = 0.0;
+    ur5_pneumatic_real_t s1 = 0.0;
+    ur5_pneumatic_real_t s2 = 0.0;
+    ur5_pneumatic_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= UR5_PNEUMATIC_NY; i += 4) {
+    for (i = 0; (i + 4) <= UR5_PNEUMATIC_NY; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if UR5_PNEUMATIC_NY % 4 != 0
+#if (UR5_PNEUMATIC_NY % 4) != 0
     for (; i < UR5_PNEUMATIC_NY; ++i) {
         s0 += v[i];
     }
@@ -2740,15 +2953,18 @@ static int ur5_pneumatic_y_sum_finite(const ur5_pneumatic_real_t v[])
 
 static int ur5_pneumatic_ref_sum_finite(const ur5_pneumatic_real_t v[])
 {
-    ur5_pneumatic_real_t s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    ur5_pneumatic_real_t s0 = 0.0;
+    ur5_pneumatic_real_t s1 = 0.0;
+    ur5_pneumatic_real_t s2 = 0.0;
+    ur5_pneumatic_real_t s3 = 0.0;
     int i;
-    for (i = 0; i + 4 <= UR5_PNEUMATIC_NREF; i += 4) {
+    for (i = 0; (i + 4) <= UR5_PNEUMATIC_NREF; i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
         s3 += v[i + 3];
     }
-#if UR5_PNEUMATIC_NREF % 4 != 0
+#if (UR5_PNEUMATIC_NREF % 4) != 0
     for (; i < UR5_PNEUMATIC_NREF; ++i) {
         s0 += v[i];
     }
@@ -2758,7 +2974,27 @@ static int ur5_pneumatic_ref_sum_finite(const ur5_pneumatic_real_t v[])
 
 void ur5_pneumatic_params_default(ur5_pneumatic_params_t *p)
 {
-    memcpy(p, ur5_pneumatic_defaults, sizeof(ur5_pneumatic_defaults));
+    /* Read-only data of the one function that reads it (MISRA C:2012 8.9), copied as a struct. */
+    static const ur5_pneumatic_params_t defaults = {
+        { 40.0, 40.0, 40.0, 40.0, 40.0, 40.0 }, /* lambda1 */
+        { 400.0, 400.0, 400.0, 400.0, 400.0, 400.0 }, /* lambda2 */
+        { 200.0, 200.0, 100.0, 20.0, 20.0, 5.0 }, /* F */
+        { 50.0, 50.0, 25.0, 5.0, 5.0, 1.0 }, /* K */
+        { 1.0, 1.0, 1.0, 1.0, 1.0, 1.0 }, /* phi */
+        { -0.02, -0.02, -0.02, -0.02, -0.02, -0.02 }, /* u_min */
+        { 0.02, 0.02, 0.02, 0.02, 0.02, 0.02 }, /* u_max */
+        { 97500.0, 97500.0, 97500.0, 18200.0, 18200.0, 18200.0 }, /* J */
+        { 7.692307692307692, 7.692307692307692, 7.692307692307692, 7.692307692307692, 7.692307692307692, 7.692307692307692 }, /* B */
+        { 390.0, 390.0, 390.0, 78.0, 78.0, 78.0 }, /* E */
+        { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 }, /* viscous */
+        { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 }, /* coulomb */
+        { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 }, /* armature */
+        { 3.7, 8.393, 2.275, 1.219, 1.219, 0.1879 }, /* mass */
+        { 0.0, 0.0, 0.0, 0.0, 0.0, 0.28, 0.0, 0.0, 0.25, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 }, /* com */
+        { 0.010267495893, 0.0, 0.0, 0.010267495893, 0.0, 0.00666, 0.22689067591, 0.0, 0.0, 0.22689067591, 0.0, 0.0151074, 0.049443313556, 0.0, 0.0, 0.049443313556, 0.0, 0.004095, 0.111172755531, 0.0, 0.0, 0.111172755531, 0.0, 0.21942, 0.111172755531, 0.0, 0.0, 0.111172755531, 0.0, 0.21942, 0.0171364731454, 0.0, 0.0, 0.0171364731454, 0.0, 0.033822 }, /* inertia */
+        { 0.0, 0.0, -9.81 } /* gravity */
+    };
+    *p = defaults;
 }
 
 int ur5_pneumatic_params_check(const ur5_pneumatic_params_t *p)
@@ -2767,32 +3003,68 @@ int ur5_pneumatic_params_check(const ur5_pneumatic_params_t *p)
      * a finite sum means every parameter, the limits included, is finite, and only lo <= hi is
      * left to check. Otherwise (a NaN or an infinity somewhere, an open limit, an overflow of the
      * sum) every field is looked at, as the contract in the header says. */
-    int i, ok = 1;
-    if (ur5_pneumatic_params_sum_finite((const ur5_pneumatic_real_t *)(const void *)p)) {
+    int i;
+    int ok = 1;
+    if (ur5_pneumatic_params_sum_finite((const ur5_pneumatic_real_t *)(const void *)p) != 0) {
         for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
-            ok &= p->u_min[i] <= p->u_max[i];
+            if (!(p->u_min[i] <= p->u_max[i])) {
+                ok = 0;
+            }
         }
-        return ok;
-    }
-    ok = ok && ur5_pneumatic_finite(p->lambda1, 6);
-    ok = ok && ur5_pneumatic_finite(p->lambda2, 6);
-    ok = ok && ur5_pneumatic_finite(p->F, 6);
-    ok = ok && ur5_pneumatic_finite(p->K, 6);
-    ok = ok && ur5_pneumatic_finite(p->phi, 6);
-    ok = ok && ur5_pneumatic_finite(p->J, 6);
-    ok = ok && ur5_pneumatic_finite(p->B, 6);
-    ok = ok && ur5_pneumatic_finite(p->E, 6);
-    ok = ok && ur5_pneumatic_finite(p->viscous, 6);
-    ok = ok && ur5_pneumatic_finite(p->coulomb, 6);
-    ok = ok && ur5_pneumatic_finite(p->armature, 6);
-    ok = ok && ur5_pneumatic_finite(p->mass, 6);
-    ok = ok && ur5_pneumatic_finite(p->com, 18);
-    ok = ok && ur5_pneumatic_finite(p->inertia, 36);
-    ok = ok && ur5_pneumatic_finite(p->gravity, 3);
-    for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
-        /* Comparisons with NaN are false, so a NaN limit fails here too. */
-        const ur5_pneumatic_real_t lo = p->u_min[i], hi = p->u_max[i];
-        ok = ok && lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0);
+    } else {
+        if (ur5_pneumatic_finite(p->lambda1, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->lambda2, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->F, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->K, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->phi, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->J, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->B, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->E, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->viscous, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->coulomb, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->armature, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->mass, 6) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->com, 18) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->inertia, 36) == 0) {
+            ok = 0;
+        }
+        if (ur5_pneumatic_finite(p->gravity, 3) == 0) {
+            ok = 0;
+        }
+        for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+            /* Comparisons with NaN are false, so a NaN limit fails here too. */
+            const ur5_pneumatic_real_t lo = p->u_min[i];
+            const ur5_pneumatic_real_t hi = p->u_max[i];
+            if (!((lo <= hi) && ((isfinite(lo) != 0) || (lo < 0.0)) && ((isfinite(hi) != 0) || (hi > 0.0)))) {
+                ok = 0;
+            }
+        }
     }
     return ok;
 }
@@ -2803,7 +3075,7 @@ void ur5_pneumatic_reset(ur5_pneumatic_ctl_t *c)
     for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
         /* The held command starts at zero, brought inside the limits (zero if they are invalid). */
         const ur5_pneumatic_real_t v = fmin(fmax(0.0, c->params.u_min[i]), c->params.u_max[i]);
-        c->u[i] = isfinite(v) ? v : 0.0;
+        c->u[i] = (isfinite(v) != 0) ? v : 0.0;
         c->u_raw[i] = 0.0;
         c->s[i] = 0.0;
     }
@@ -2820,38 +3092,40 @@ int ur5_pneumatic_step(ur5_pneumatic_ctl_t *c, const ur5_pneumatic_real_t y[], c
     ur5_pneumatic_real_t u[])
 {
     const ur5_pneumatic_params_t *p = &c->params;
-    ur5_pneumatic_real_t u_raw[UR5_PNEUMATIC_N], s[UR5_PNEUMATIC_N];
-    int i, status = UR5_PNEUMATIC_STATUS_OK;
+    ur5_pneumatic_real_t u_raw[UR5_PNEUMATIC_N];
+    ur5_pneumatic_real_t s[UR5_PNEUMATIC_N];
+    int i;
+    int status = UR5_PNEUMATIC_STATUS_OK;
 
-    memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
-    if (!ur5_pneumatic_params_check(p)) {
+    (void)memcpy(u_raw, c->u, sizeof(u_raw)); /* what is held if the law cannot run */
+    if (ur5_pneumatic_params_check(p) == 0) {
         status |= UR5_PNEUMATIC_STATUS_BAD_PARAM;
     }
-    if (!(ur5_pneumatic_y_sum_finite(y) || ur5_pneumatic_finite(y, UR5_PNEUMATIC_NY))
-        || !(ur5_pneumatic_ref_sum_finite(ref) || ur5_pneumatic_finite(ref, UR5_PNEUMATIC_NREF))) {
+    if (((ur5_pneumatic_y_sum_finite(y) == 0) && (ur5_pneumatic_finite(y, UR5_PNEUMATIC_NY) == 0))
+        || ((ur5_pneumatic_ref_sum_finite(ref) == 0) && (ur5_pneumatic_finite(ref, UR5_PNEUMATIC_NREF) == 0))) {
         status |= UR5_PNEUMATIC_STATUS_BAD_INPUT;
     }
     if (status == UR5_PNEUMATIC_STATUS_OK) {
         ur5_pneumatic_law(y, ref, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, u_raw, s);
-        memcpy(c->u_raw, u_raw, sizeof(u_raw));
-        memcpy(c->s, s, sizeof(s));
-        if (!ur5_pneumatic_finite(u_raw, UR5_PNEUMATIC_N)) {
+        (void)memcpy(c->u_raw, u_raw, sizeof(u_raw));
+        (void)memcpy(c->s, s, sizeof(s));
+        if (ur5_pneumatic_finite(u_raw, UR5_PNEUMATIC_N) == 0) {
             status |= UR5_PNEUMATIC_STATUS_NUMERIC;
         }
     }
     for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
-        const ur5_pneumatic_real_t v = (status & UR5_PNEUMATIC_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const ur5_pneumatic_real_t v = ((status & UR5_PNEUMATIC_STATUS_ERROR_MASK) != 0) ? c->u[i] : u_raw[i];
         ur5_pneumatic_real_t clipped = v;
-        if (!(status & UR5_PNEUMATIC_STATUS_BAD_PARAM)) {
+        if ((status & UR5_PNEUMATIC_STATUS_BAD_PARAM) == 0) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = (v < p->u_min[i]) ? p->u_min[i] : ((v > p->u_max[i]) ? p->u_max[i] : v);
             if (clipped != v) {
                 status |= UR5_PNEUMATIC_STATUS_SATURATED;
             }
         }
-        if (!isfinite(clipped)) {
+        if (isfinite(clipped) == 0) {
             clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;

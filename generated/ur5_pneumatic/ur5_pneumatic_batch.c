@@ -17,12 +17,13 @@ size_t ur5_pneumatic_batch_size(void)
 static int ur5_pneumatic_batch_finite(const double v[], int size)
 {
     int i;
+    int ok = 1;
     for (i = 0; i < size; ++i) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            ok = 0;
         }
     }
-    return 1;
+    return ok;
 }
 
 /* The controller's parameters from one row of doubles, field by field. */

@@ -63,7 +63,7 @@ void ur5_pneumatic_plant_params_default(double p[])
 #if defined(__GNUC__)
 __attribute__((always_inline))
 #endif
-static inline void ur5_pneumatic_sincos4(const double *restrict x, double *restrict s, double *restrict c, int m)
+static inline void ur5_pneumatic_sincos4(const double x[], double s[], double c[], int m)
 {
 #if defined(__FAST_MATH__)
     /* -ffast-math, -Ofast (never in the generated build files) may reassociate the kernel's
@@ -74,56 +74,57 @@ static inline void ur5_pneumatic_sincos4(const double *restrict x, double *restr
         c[i] = cos(x[i]);
     }
 #else
-    int i, j;
-    for (j = 0; j < m; j += 4, x += 4, s += 4, c += 4) {
+    int i;
+    int j;
+    for (j = 0; j < m; j += 4) {
         double ok[4];
         for (i = 0; i < 4; ++i) {
             /* Floating-point operations only (the rounding by adding and subtracting 1.5 2^52), so
              * NaN, Inf and large arguments pass through harmlessly; they are replaced below. */
-            const double a = x[i];
+            const double a = x[j + i];
             /* n = rint(a 2/pi), |n| <= 2608 here, and q = n mod 4 in {0, 1, 2, 3} (floor(n/4) as
              * rint(n/4 - 3/8): n/4 is a multiple of 1/4). */
-            const double n = (a * 0.6366197723675814 + 6755399441055744.0) - 6755399441055744.0;
-            const double q = n - 4.0 * ((n * 0.25 - 0.375 + 6755399441055744.0) - 6755399441055744.0);
+            const double n = ((a * 0.6366197723675814) + 6755399441055744.0) - 6755399441055744.0;
+            const double q = n - (4.0 * ((((n * 0.25) - 0.375) + 6755399441055744.0) - 6755399441055744.0));
             /* r = a - n pi/2 = y0 + y1 with pi/2 = P1 + W: P1 of 41 bits, so n P1 and a - n P1 are
              * exact; W and n W are rounded once each (together below |n| 2^-92.4), y0 + y1 is
              * r1 - n W exactly (Fast2Sum, as |r1| >> |n W| where the lane is kept). */
-            const double r1 = a - n * 1.5707963267941523;
+            const double r1 = a - (n * 1.5707963267941523);
             const double nw = n * 7.443547480486623e-13;
             const double y0 = r1 - nw;
             const double y1 = (r1 - y0) - nw;
             /* fdlibm's __sin(y0, y1, 1) and __cos(y0, y1) */
             const double z = y0 * y0;
             const double w = z * z;
-            const double rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06)
-                + z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+            const double rs = (8.33333333332248946124e-03 + (z * (-1.98412698298579493134e-04 + (z * 2.75573137070700676789e-06))))
+                + ((z * w) * (-2.50507602534068634195e-08 + (z * 1.58969099521155010221e-10)));
             const double v = z * y0;
-            const double sk = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
-            const double rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05))
-                + w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+            const double sk = y0 - (((z * ((0.5 * y1) - (v * rs))) - y1) - (v * -1.66666666666666324348e-01));
+            const double rc = (z * (4.16666666666666019037e-02 + (z * (-1.38888888888741095749e-03 + (z * 2.48015872894767294178e-05)))))
+                + ((w * w) * (-2.75573143513906633035e-07 + (z * (2.08757232129817482790e-09 + (z * -1.13596475577881948265e-11)))));
             const double hz = 0.5 * z;
             const double one = 1.0 - hz;
-            const double ck = one + (((1.0 - one) - hz) + (z * rc - y0 * y1));
+            const double ck = one + (((1.0 - one) - hz) + ((z * rc) - (y0 * y1)));
             /* Quadrant q: odd q swaps sin and cos; sin is negated for q = 2, 3, cos for q = 1, 2.
              * The quiet comparisons (isgreater, isless, ...) cannot trap, so gcc turns the selects
              * into vector blends; sin(+-0) = +-0 is kept. */
             const double so = (fabs(q - 2.0) == 1.0) ? ck : sk;
             const double co = (fabs(q - 2.0) == 1.0) ? sk : ck;
-            const double sq = isgreater(q, 1.5) ? -so : so;
-            s[i] = (a == 0.0) ? a : sq;
-            c[i] = isless(fabs(q - 1.5), 1.0) ? -co : co;
+            const double sq = (isgreater(q, 1.5) != 0) ? -so : so;
+            s[j + i] = (a == 0.0) ? a : sq;
+            c[j + i] = (isless(fabs(q - 1.5), 1.0) != 0) ? -co : co;
             /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
              * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
              * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
              * branches at -O2. */
-            ok[i] = (islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) ? 1.0 : 0.0;
+            ok[i] = ((islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) != 0) ? 1.0 : 0.0;
         }
         /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
-        if ((ok[0] + ok[1]) + (ok[2] + ok[3]) != 4.0) {
+        if (((ok[0] + ok[1]) + (ok[2] + ok[3])) != 4.0) {
             for (i = 0; i < 4; ++i) {
                 if (ok[i] == 0.0) {
-                    s[i] = sin(x[i]);
-                    c[i] = cos(x[i]);
+                    s[j + i] = sin(x[j + i]);
+                    c[j + i] = cos(x[j + i]);
                 }
             }
         }
@@ -133,21 +134,171 @@ static inline void ur5_pneumatic_sincos4(const double *restrict x, double *restr
 
 void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[], double xdot[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-  double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-  double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-  double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-  double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
-  double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
-  double w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-  double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
-  double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
-  double w156, w157, w158, w159, w160, w161;
-  double trig_x[8], trig_s[8], trig_c[8];
+  double w0;
+  double w1;
+  double w2;
+  double w3;
+  double w4;
+  double w5;
+  double w6;
+  double w7;
+  double w8;
+  double w9;
+  double w10;
+  double w11;
+  double w12;
+  double w13;
+  double w14;
+  double w15;
+  double w16;
+  double w17;
+  double w18;
+  double w19;
+  double w20;
+  double w21;
+  double w22;
+  double w23;
+  double w24;
+  double w25;
+  double w26;
+  double w27;
+  double w28;
+  double w29;
+  double w30;
+  double w31;
+  double w32;
+  double w33;
+  double w34;
+  double w35;
+  double w36;
+  double w37;
+  double w38;
+  double w39;
+  double w40;
+  double w41;
+  double w42;
+  double w43;
+  double w44;
+  double w45;
+  double w46;
+  double w47;
+  double w48;
+  double w49;
+  double w50;
+  double w51;
+  double w52;
+  double w53;
+  double w54;
+  double w55;
+  double w56;
+  double w57;
+  double w58;
+  double w59;
+  double w60;
+  double w61;
+  double w62;
+  double w63;
+  double w64;
+  double w65;
+  double w66;
+  double w67;
+  double w68;
+  double w69;
+  double w70;
+  double w71;
+  double w72;
+  double w73;
+  double w74;
+  double w75;
+  double w76;
+  double w77;
+  double w78;
+  double w79;
+  double w80;
+  double w81;
+  double w82;
+  double w83;
+  double w84;
+  double w85;
+  double w86;
+  double w87;
+  double w88;
+  double w89;
+  double w90;
+  double w91;
+  double w92;
+  double w93;
+  double w94;
+  double w95;
+  double w96;
+  double w97;
+  double w98;
+  double w99;
+  double w100;
+  double w101;
+  double w102;
+  double w103;
+  double w104;
+  double w105;
+  double w106;
+  double w107;
+  double w108;
+  double w109;
+  double w110;
+  double w111;
+  double w112;
+  double w113;
+  double w114;
+  double w115;
+  double w116;
+  double w117;
+  double w118;
+  double w119;
+  double w120;
+  double w121;
+  double w122;
+  double w123;
+  double w124;
+  double w125;
+  double w126;
+  double w127;
+  double w128;
+  double w129;
+  double w130;
+  double w131;
+  double w132;
+  double w133;
+  double w134;
+  double w135;
+  double w136;
+  double w137;
+  double w138;
+  double w139;
+  double w140;
+  double w141;
+  double w142;
+  double w143;
+  double w144;
+  double w145;
+  double w146;
+  double w147;
+  double w148;
+  double w149;
+  double w150;
+  double w151;
+  double w152;
+  double w153;
+  double w154;
+  double w155;
+  double w156;
+  double w157;
+  double w158;
+  double w159;
+  double w160;
+  double w161;
+  double trig_x[8];
+  double trig_s[8];
+  double trig_c[8];
   trig_x[0] = x[0];
   trig_x[1] = x[1];
   trig_x[2] = x[2];
@@ -1819,21 +1970,171 @@ void ur5_pneumatic_plant_rhs(const double x[], const double u[], const double p[
 
 void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[], double y[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-  double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-  double w72, w73, w74, w75, w76, w77, w78, w79, w80, w81, w82, w83;
-  double w84, w85, w86, w87, w88, w89, w90, w91, w92, w93, w94, w95;
-  double w96, w97, w98, w99, w100, w101, w102, w103, w104, w105, w106, w107;
-  double w108, w109, w110, w111, w112, w113, w114, w115, w116, w117, w118, w119;
-  double w120, w121, w122, w123, w124, w125, w126, w127, w128, w129, w130, w131;
-  double w132, w133, w134, w135, w136, w137, w138, w139, w140, w141, w142, w143;
-  double w144, w145, w146, w147, w148, w149, w150, w151, w152, w153, w154, w155;
-  double w156, w157, w158, w159, w160, w161;
-  double trig_x[8], trig_s[8], trig_c[8];
+  double w0;
+  double w1;
+  double w2;
+  double w3;
+  double w4;
+  double w5;
+  double w6;
+  double w7;
+  double w8;
+  double w9;
+  double w10;
+  double w11;
+  double w12;
+  double w13;
+  double w14;
+  double w15;
+  double w16;
+  double w17;
+  double w18;
+  double w19;
+  double w20;
+  double w21;
+  double w22;
+  double w23;
+  double w24;
+  double w25;
+  double w26;
+  double w27;
+  double w28;
+  double w29;
+  double w30;
+  double w31;
+  double w32;
+  double w33;
+  double w34;
+  double w35;
+  double w36;
+  double w37;
+  double w38;
+  double w39;
+  double w40;
+  double w41;
+  double w42;
+  double w43;
+  double w44;
+  double w45;
+  double w46;
+  double w47;
+  double w48;
+  double w49;
+  double w50;
+  double w51;
+  double w52;
+  double w53;
+  double w54;
+  double w55;
+  double w56;
+  double w57;
+  double w58;
+  double w59;
+  double w60;
+  double w61;
+  double w62;
+  double w63;
+  double w64;
+  double w65;
+  double w66;
+  double w67;
+  double w68;
+  double w69;
+  double w70;
+  double w71;
+  double w72;
+  double w73;
+  double w74;
+  double w75;
+  double w76;
+  double w77;
+  double w78;
+  double w79;
+  double w80;
+  double w81;
+  double w82;
+  double w83;
+  double w84;
+  double w85;
+  double w86;
+  double w87;
+  double w88;
+  double w89;
+  double w90;
+  double w91;
+  double w92;
+  double w93;
+  double w94;
+  double w95;
+  double w96;
+  double w97;
+  double w98;
+  double w99;
+  double w100;
+  double w101;
+  double w102;
+  double w103;
+  double w104;
+  double w105;
+  double w106;
+  double w107;
+  double w108;
+  double w109;
+  double w110;
+  double w111;
+  double w112;
+  double w113;
+  double w114;
+  double w115;
+  double w116;
+  double w117;
+  double w118;
+  double w119;
+  double w120;
+  double w121;
+  double w122;
+  double w123;
+  double w124;
+  double w125;
+  double w126;
+  double w127;
+  double w128;
+  double w129;
+  double w130;
+  double w131;
+  double w132;
+  double w133;
+  double w134;
+  double w135;
+  double w136;
+  double w137;
+  double w138;
+  double w139;
+  double w140;
+  double w141;
+  double w142;
+  double w143;
+  double w144;
+  double w145;
+  double w146;
+  double w147;
+  double w148;
+  double w149;
+  double w150;
+  double w151;
+  double w152;
+  double w153;
+  double w154;
+  double w155;
+  double w156;
+  double w157;
+  double w158;
+  double w159;
+  double w160;
+  double w161;
+  double trig_x[8];
+  double trig_s[8];
+  double trig_c[8];
   trig_x[0] = x[0];
   trig_x[1] = x[1];
   trig_x[2] = x[2];
@@ -3458,14 +3759,83 @@ void ur5_pneumatic_plant_y(const double x[], const double u[], const double p[],
 
 void ur5_pneumatic_plant_rest(const double q0[], const double p[], double x0[])
 {
-  double w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
-  double w12, w13, w14, w15, w16, w17, w18, w19, w20, w21, w22, w23;
-  double w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
-  double w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47;
-  double w48, w49, w50, w51, w52, w53, w54, w55, w56, w57, w58, w59;
-  double w60, w61, w62, w63, w64, w65, w66, w67, w68, w69, w70, w71;
-  double w72, w73;
-  double trig_x[8], trig_s[8], trig_c[8];
+  double w0;
+  double w1;
+  double w2;
+  double w3;
+  double w4;
+  double w5;
+  double w6;
+  double w7;
+  double w8;
+  double w9;
+  double w10;
+  double w11;
+  double w12;
+  double w13;
+  double w14;
+  double w15;
+  double w16;
+  double w17;
+  double w18;
+  double w19;
+  double w20;
+  double w21;
+  double w22;
+  double w23;
+  double w24;
+  double w25;
+  double w26;
+  double w27;
+  double w28;
+  double w29;
+  double w30;
+  double w31;
+  double w32;
+  double w33;
+  double w34;
+  double w35;
+  double w36;
+  double w37;
+  double w38;
+  double w39;
+  double w40;
+  double w41;
+  double w42;
+  double w43;
+  double w44;
+  double w45;
+  double w46;
+  double w47;
+  double w48;
+  double w49;
+  double w50;
+  double w51;
+  double w52;
+  double w53;
+  double w54;
+  double w55;
+  double w56;
+  double w57;
+  double w58;
+  double w59;
+  double w60;
+  double w61;
+  double w62;
+  double w63;
+  double w64;
+  double w65;
+  double w66;
+  double w67;
+  double w68;
+  double w69;
+  double w70;
+  double w71;
+  double w72;
+  double w73;
+  double trig_x[8];
+  double trig_s[8];
+  double trig_c[8];
   trig_x[0] = q0[0];
   trig_x[1] = q0[4];
   trig_x[2] = q0[5];

@@ -2,8 +2,11 @@
 #   make            -> build/libur5_torque.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
+#                      cppcheck-py); the deviations are listed in misra_suppressions.txt
 #   make CC=clang CFLAGS=...
 CC ?= cc
+CPPCHECK ?= cppcheck
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
 BUILD ?= build
 SOURCES = ur5_torque.c ur5_torque_M.c ur5_torque_C.c ur5_torque_G.c ur5_torque_Fv.c ur5_torque_Mdot.c ur5_torque_Cdot.c ur5_torque_Gdot.c ur5_torque_Fvdot.c ur5_torque_nle.c ur5_torque_tau.c ur5_torque_MCG.c
@@ -12,7 +15,7 @@ OBJECTS = $(SOURCES:%.c=$(BUILD)/%.o)
 $(BUILD)/libur5_torque.a: $(OBJECTS)
 	$(AR) rcs $@ $^
 
-$(BUILD)/%.o: %.c ur5_torque.h
+$(BUILD)/%.o: %.c ur5_torque.h ur5_torque_model.h
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) -c $< -o $@
 
@@ -21,7 +24,14 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libur5_torque.a ur5_torque.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libur5_torque.a -lm -o $@
 
+# cppcheck's own style checks (not MISRA rules) print too: only the MISRA findings fail.
+misra:
+	@mkdir -p $(BUILD)
+	$(CPPCHECK) --addon=misra --enable=style --std=c99 --quiet --suppressions-list=misra_suppressions.txt \
+		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
+	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example misra

@@ -49,7 +49,9 @@ def library_sources(folder: Path, robot: str) -> list[str]:
 def source_hash(folder: Path, robot: str) -> str:
     h = hashlib.sha256()
     names = naming.files(robot)
-    for name in (names.header, *library_sources(folder, robot), names.binding, *simulation_sources(folder, robot)):
+    model_header = [names.model_header] if (folder / names.model_header).exists() else []  # a controller's
+    for name in (names.header, *model_header, *library_sources(folder, robot), names.binding,
+                 *simulation_sources(folder, robot)):
         h.update(name.encode() + b"\0" + (folder / name).read_bytes() + b"\0")
     h.update(sysconfig.get_config_var("EXT_SUFFIX").encode())
     return h.hexdigest()

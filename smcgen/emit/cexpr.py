@@ -200,7 +200,7 @@ def _trig_head(angles: list[str], real: str, kernel: str, zero: str) -> list[str
     """The lines that fill the angle array (padded to whole blocks of TRIG_LANES) and call the kernel."""
     size = -(-len(angles) // TRIG_LANES) * TRIG_LANES
     x, s, c = TRIG_ARRAYS
-    lines = [f"  {real} {x}[{size}], {s}[{size}], {c}[{size}];"]
+    lines = [f"  {real} {a}[{size}];" for a in (x, s, c)]  # one declaration a line (MISRA C:2012 12.3)
     lines += [f"  {x}[{j}] = {a};" for j, a in enumerate(angles)]
     lines += [f"  {x}[{j}] = {zero};" for j in range(len(angles), size)]
     return [*lines, f"  {kernel}({x}, {s}, {c}, {size});"]
@@ -270,7 +270,7 @@ def emit_function(
     # Declare exactly the slots written, so no local is unused.
     # (An argument may start with w too, e.g. super-twisting's w_next: match the slots exactly.)
     written = sorted({int(m.group(1)) for m in (_SLOT.match(line) for line in body) if m})
-    decl = [f"  {real} " + ", ".join(f"w{w}" for w in written[i : i + 12]) + ";" for i in range(0, len(written), 12)]
+    decl = [f"  {real} w{w};" for w in written]  # one a line: no comma operator (MISRA C:2012 12.3)
     unused = [f"  (void){in_names[i]};" for i in range(fn.n_in()) if i not in used_inputs]
     decl += _trig_head(angles, real, trig, names["zero"]) if angles else []
     params = [f"const {real} {in_names[i]}[]" for i in range(fn.n_in())]

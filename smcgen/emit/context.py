@@ -102,9 +102,11 @@ class CoreContext:
     law_locals: int
     trig: str  # the sincos kernel the law and the observer call ("" for none): printed once
     cflags: str
+    misra_suppressions: str  # the deviations' file (emit/misra.py), for `make misra`
     example: bool  # the folder has the example loop (a controller's)
     library_doc: str  # what the static library is, for the build files
     library_sources: tuple[str, ...]  # its C files: the controller's, then one per model function
+    headers: tuple[str, ...]  # the headers every C file of the library may include
 
 
 @dataclass(frozen=True)
@@ -125,9 +127,11 @@ class ModelContext:
     n: int
     model: tuple[ModelFunction, ...]
     cflags: str
+    misra_suppressions: str  # the deviations' file (emit/misra.py), for `make misra`
     example: bool
     library_doc: str
     library_sources: tuple[str, ...]  # its C file (the model functions stay in one file here)
+    headers: tuple[str, ...]  # its header (the model functions are declared there)
     trig: str  # the sincos kernel the model functions call ("" for none): printed once
 
 
@@ -240,6 +244,7 @@ def _shared(plan: EmitPlan | ModelPlan) -> dict[str, Any]:
         n=plan.n,
         model=plan.model,
         cflags=CORE_CFLAGS,
+        misra_suppressions=naming.MISRA_SUPPRESSIONS,
     )
 
 
@@ -272,13 +277,14 @@ def core_context(plan: EmitPlan) -> CoreContext:
         example=True,
         library_doc="The real-time core",
         library_sources=naming.files(plan.robot).core_sources,
+        headers=(naming.files(plan.robot).header, naming.files(plan.robot).model_header),
     )
 
 
 def model_context(plan: ModelPlan) -> ModelContext:
     files = naming.files(plan.robot)
     return ModelContext(**_shared(plan), example=False, library_doc="The model", library_sources=(files.source,),
-                        trig=_trig(*(f.c for f in plan.model)))
+                        headers=(files.header,), trig=_trig(*(f.c for f in plan.model)))
 
 
 def observer_context(plan: EmitPlan) -> ObserverContext | None:

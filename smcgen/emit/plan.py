@@ -160,7 +160,11 @@ def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Sig
     return tuple(Signal(f"{b}[{j}]", unit) for b, unit in blocks for j in names)
 
 
-def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], prec: Precision) -> ModelFunction:
+def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], prec: Precision,
+                    own_file: bool = True) -> ModelFunction:
+    """own_file: the function has a translation unit of its own (a controller's folder), and so its
+    own sincos kernel, named after it: identifiers of internal linkage stay unique across the
+    library (MISRA C:2012 5.9). A model-only folder's functions share their file's one kernel."""
     fn = robot.functions[quantity]
     syms = [fn.sx_in(i) for i in range(fn.n_in())]
     exprs = fn.call(syms)
@@ -169,7 +173,8 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
     dense = ca.Function(quantity, syms, [ca.densify(ca.vec(e.T)) for e in exprs])
     c = emit_function(
         dense, naming.symbol(robot.name, quantity), list(args), names, prec, static=False,
-        real=naming.symbol(robot.name, "real_t"), trig=naming.symbol(robot.name, "sincos4"),
+        real=naming.symbol(robot.name, "real_t"),
+        trig=naming.symbol(robot.name, f"{quantity}_sincos4" if own_file else "sincos4"),
     )
     offsets = [sum(e.numel() for e in exprs[:j]) for j in range(len(exprs))]
     outputs = tuple(Output(nm, e.size1(), e.size2(), off) for nm, e, off in zip(names, exprs, offsets))
@@ -221,7 +226,7 @@ def make_model_plan(robot: RobotModel, input_hash: str, prec: Precision = DOUBLE
         robot=robot.name,
         n=robot.n,
         joint_names=robot.joint_names,
-        model=tuple(_model_function(robot, qn, args, prec) for qn, args, _ in MODEL_FUNCTIONS),
+        model=tuple(_model_function(robot, qn, args, prec, own_file=False) for qn, args, _ in MODEL_FUNCTIONS),
         input_hash=input_hash,
         precision=prec,
         plant=make_plant(robot, robot.plant.y.size1_out(0)),

@@ -14,6 +14,7 @@ from typing import Any
 import jinja2
 
 from .. import naming
+from . import misra
 from .context import context
 from .manifest import manifest, model_manifest
 from .plan import EmitPlan, ModelPlan
@@ -21,6 +22,7 @@ from .plan import EmitPlan, ModelPlan
 # (template, output file name pattern of naming.py); the list is data, as in acados' interface.
 TEMPLATES: tuple[tuple[str, str], ...] = (
     ("header.h.j2", naming.HEADER),
+    ("model_functions.h.j2", naming.MODEL_HEADER),
     ("source.c.j2", naming.SOURCE),
     ("binding.c.j2", naming.BINDING),
     ("CMakeLists.txt.j2", naming.CMAKE),
@@ -88,6 +90,7 @@ def render(plan: EmitPlan | ModelPlan) -> dict[str, str]:
         for f in plan.model:
             name = naming.model_source(plan.robot, f.quantity)
             files[name] = model.render({**variables, "f": f, "file": name})
+    files[naming.MISRA_SUPPRESSIONS] = misra.suppressions(plan.robot, files)
     files[naming.MANIFEST] = json.dumps(data, indent=2, sort_keys=True) + "\n"
     return files
 
