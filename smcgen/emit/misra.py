@@ -29,6 +29,10 @@ class Deviation:
     category: str  # always "Advisory": a Required or Mandatory rule is never deviated
     reason: str  # one line
     pattern: str  # a regex (with {robot}) matching each line it applies to, in a library C file
+    # Only where the function the pattern's group `name` defines is called nowhere in the library
+    # (cppcheck's 8.7 counts the files a name is used in: a function that init or step calls is
+    # used twice in its file and is not reported).
+    uncalled: bool = False
 
     @property
     def check_id(self) -> str:
@@ -39,9 +43,9 @@ class Deviation:
 DEVIATIONS: tuple[Deviation, ...] = (
     Deviation(
         "D1", "8.7", "Advisory",
-        "an API function (declared in the headers, called by the user's code, which the check does not see) "
-        "keeps external linkage",
-        r"^(?:void|int) {robot}_\w+\(",
+        "an API function that the library does not call itself (init, step, set_xhat, the model functions) "
+        "keeps external linkage: it is declared in the headers for the user's code, which the check does not see",
+        r"^(?:void|int) (?P<name>{robot}_\w+)\(", uncalled=True,
     ),
     Deviation(
         "D2", "11.5", "Advisory",
@@ -72,11 +76,13 @@ def suppressions(robot: str, files: dict[str, str]) -> str:
         + " " + " ".join(library),
         "# in this folder (or `make misra`) then reports no MISRA finding.",
     ]
+    code = "\n".join(files[n] for n in library)
     for dev in DEVIATIONS:
         pattern = re.compile(dev.pattern.format(robot=re.escape(robot)))
         out.append(f"# {dev.ident}, rule {dev.rule} ({dev.category}): {dev.reason}.")
         for name in library:
             for k, line in enumerate(files[name].split("\n"), start=1):
-                if pattern.search(line):
+                m = pattern.search(line)
+                if m and not (dev.uncalled and len(re.findall(rf"\b{m['name']}\(", code)) > 1):
                     out.append(f"{dev.check_id}:{name}:{k}")
     return "\n".join(out) + "\n"
