@@ -3,7 +3,7 @@
 Each URDF of the installed package (its robots/ folder) is wrapped in a robot file with
 ``urdf:``, the default torque actuator and a generic controller, and loaded by smcgen; Pinocchio
 reads the same URDF with a fixed base (``buildModelFromUrdf`` without a root joint: the root
-link is fixed, floating-base robots included; mimic joints independent, as smcgen reads them).
+link is fixed, floating-base robots included; mimic joints independent, as smcgen reads them unless locked).
 M (crba), C (computeCoriolisMatrix) and G (computeGeneralizedGravity) are compared at STATES
 seeded random states, 1e-9 relative to the largest entry of Pinocchio's; continuous joints hold
 (cos, sin) in Pinocchio's q.

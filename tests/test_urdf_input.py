@@ -112,7 +112,7 @@ def test_what_the_dynamics_do_not_need_is_not_read(tmp_path: Path) -> None:
     plain, _ = loaded(tmp_path / "a", urdf(*ARM))
     upper = link("upper", 1.5, "0 0 -0.15", (0.0075, 0.0075, 0.0005, 0, 0, 0), extra=NOISY_UPPER)
     elbow = joint("elbow", "upper", "lower", xyz="0 0 -0.3",
-                  extra='<mimic joint="shoulder"/><calibration rising="0"/><safety_controller k_velocity="1"/>')
+                  extra='<calibration rising="0"/><safety_controller k_velocity="1"/>')
     text = urdf(ARM[0], upper, ARM[2], ARM[3], elbow, *NOISE, head="<robot>")  # no robot name
     noisy, issued = loaded(tmp_path / "b", text)
     assert noisy.description.model_dump() == plain.description.model_dump() and issued == []

@@ -348,6 +348,11 @@ class UrdfRobot(Frozen):
     joints: dict[str, JointOverride] = Field(
         default_factory=dict, description="per URDF joint name: actuator, friction, limits, armature"
     )
+    locked: dict[str, Real] = Field(
+        default_factory=dict,
+        description="per URDF joint name: the position [rad or m] it is fixed at before anything else "
+        "(a fixed joint placed by its motion there, as Pinocchio's buildReducedModel)",
+    )
     controller: Controller | None = Field(
         None, description="the sliding-mode controller to generate; absent: model only (functions, plant, binding)"
     )

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DescriptionError
-from . import inertial
+from . import inertial, locked
 from .checks import BASE, C_KEYWORDS, fmt_number
 from .schema import Body, Inertia, JointOverride, LimitsOverride, Robot, UrdfRobot
 from .source import Source
@@ -60,7 +60,8 @@ class Expanded:
     joints: the URDF joint of each entry of ``data["joints"]``; urdf_names: C name -> URDF name
     of the moving joints; links: per moving joint's C name,
     the links that make its body (its child link first, then those fixed to it); scale: the
-    largest principal moment of the robot's links (inertial.NEGLIGIBLE refers to it).
+    largest principal moment of the robot's links (inertial.NEGLIGIBLE refers to it); notes:
+    warnings of the expansion ("joint 'x' (line n): reason"), issued with those of the bodies.
     """
 
     data: dict[str, Any]
@@ -69,6 +70,7 @@ class Expanded:
     urdf_names: dict[str, str]
     links: dict[str, tuple[Link, ...]]
     scale: float
+    notes: tuple[str, ...] = ()
 
 
 def _depth_first(model: Urdf) -> list[Joint]:
@@ -269,14 +271,22 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
     """
     model = read_urdf(_resolve(spec, robot_file))
     file = model.file
-    order = _depth_first(model)
     by_name = {j.name: j for j in model.joints}
+    model, at, notes = locked.lock(model, spec.locked, robot_file)
     for name in spec.joints:
         if name not in by_name:
             raise DescriptionError(robot_file, _key(name, ""), f"the URDF {file} has no joint {name!r}")
         if by_name[name].type == "fixed":
             raise DescriptionError(robot_file, _key(name, ""), "is a fixed joint in the URDF; it takes no settings")
+        if name in at:
+            how = "" if name in spec.locked else f" (it mimics joint {by_name[name].mimic.joint!r}, locked)"  # type: ignore[union-attr]
+            raise DescriptionError(
+                robot_file, _key(name, ""), f"is locked{how}; a locked joint takes no settings"
+            )
+    order = _depth_first(model)
     if all(j.type == "fixed" for j in order):
+        if at:
+            raise DescriptionError(robot_file, "locked", "locks every moving joint of the URDF; at least one must move")
         raise DescriptionError(file, "", "the URDF has no moving joint (revolute, continuous or prismatic)")
     names = _c_names(order, file)
     links = _bodies(order, model, names)
@@ -310,12 +320,12 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
         joints.append(entry)
     # exclude_unset: the native checks treat an explicitly given key differently from a default.
     data = spec.model_dump(
-        by_alias=True, exclude_unset=True, exclude={"urdf", "default_actuator", "default_limits", "joints"}
+        by_alias=True, exclude_unset=True, exclude={"urdf", "default_actuator", "default_limits", "joints", "locked"}
     )
     data["joints"] = joints
     tensors = [link.inertial.tensor for group in links.values() for link in group if link.inertial is not None]
     moving = {names[j.name]: j.name for j in order if j.type != "fixed"}
-    return Expanded(data, file, tuple(order), moving, links, inertial.robot_scale(tensors))
+    return Expanded(data, file, tuple(order), moving, links, inertial.robot_scale(tensors), notes)
 
 
 def finish(robot: Robot, expanded: Expanded) -> Robot:
@@ -338,7 +348,7 @@ def finish(robot: Robot, expanded: Expanded) -> Robot:
                     f"{fmt_number(inertial.principal(tensor)[0])} kg m^2"
                 )
             raise DescriptionError(file, where("link", culprit.name, culprit.line), reason)
-    warnings = []
+    warnings = list(expanded.notes)
     for joint in robot.joints:
         group = expanded.links[joint.name]
         for link in (link for link in group if link.inertial is not None):

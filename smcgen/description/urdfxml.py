@@ -1,10 +1,10 @@
 """The parts of a URDF file that the dynamics need, read into plain data.
 
 Only ``<robot>``'s ``<link>`` (name, ``<inertial>``) and ``<joint>`` (name, type, parent, child,
-``<origin>``, ``<axis>``, ``<limit>``, ``<dynamics>``) are read, with the defaults of the URDF
+``<origin>``, ``<axis>``, ``<limit>``, ``<dynamics>``, ``<mimic>``) are read, with the defaults of the URDF
 specification and the requirements of urdfdom (the parser Pinocchio uses) for what is read.
 Everything else (``<visual>``, ``<collision>``, ``<material>``, ``<transmission>``, ``<gazebo>``,
-``<mimic>``, ``<calibration>``, ``<safety_controller>``, namespaced elements, the robot's name)
+``<calibration>``, ``<safety_controller>``, namespaced elements, the robot's name)
 is not looked at, so it cannot make a file fail. Errors name the element and its line.
 """
 
@@ -59,6 +59,15 @@ class Limit:
 
 
 @dataclass(frozen=True)
+class Mimic:
+    """``<mimic>``: this joint's position is multiplier * q[joint] + offset (URDF defaults 1, 0)."""
+
+    joint: str
+    multiplier: float
+    offset: float
+
+
+@dataclass(frozen=True)
 class Joint:
     """A ``<joint>``: origin xyz [m] / rpy [rad] in the parent link frame, axis (3,) in the joint
     frame (as written), ``<dynamics>`` damping and friction (0 when absent)."""
@@ -74,6 +83,7 @@ class Joint:
     damping: float
     friction: float
     line: int
+    mimic: Mimic | None = None
 
 
 @dataclass(frozen=True)
@@ -159,6 +169,17 @@ class _Reader:
         lower, upper, effort, velocity = (self.number(el, a, key) for a in ("lower", "upper", "effort", "velocity"))
         return Limit(lower or 0.0, upper or 0.0, effort, velocity)
 
+    def mimic(self, joint: etree._Element, key: str) -> Mimic | None:
+        el = joint.find("mimic")
+        if el is None:
+            return None
+        leader = el.get("joint")
+        if not leader:
+            raise self.fail(key, "<mimic> needs the attribute 'joint'")
+        multiplier = self.number(el, "multiplier", key, 1.0)
+        offset = self.number(el, "offset", key, 0.0)
+        return Mimic(leader, 1.0 if multiplier is None else multiplier, offset or 0.0)
+
     def joint(self, el: etree._Element) -> Joint:
         name = self.name(el, "joint")
         key = where("joint", name, el.sourceline)
@@ -181,7 +202,7 @@ class _Reader:
         return Joint(
             name, kind, links[0], links[1], self.vector(origin, "xyz", key, zero),
             self.vector(origin, "rpy", key, zero), self.vector(el.find("axis"), "xyz", key, (1.0, 0.0, 0.0)),
-            self.limit(el, key), damping, friction, el.sourceline,
+            self.limit(el, key), damping, friction, el.sourceline, self.mimic(el, key),
         )
 
 
