@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 
 from ..errors import DescriptionError
-from . import inertial, locked
+from . import inertial, locked, urdfneeds
 from .checks import BASE, C_KEYWORDS, fmt_number
-from .schema import Body, Inertia, JointOverride, LimitsOverride, Robot, UrdfRobot
+from .schema import Body, Inertia, JointOverride, Robot, UrdfRobot
 from .source import Source
 from .tree import inertia_matrix, matrix_rpy, rpy_matrix
 from .urdfxml import Joint, Link, Urdf, read_urdf, where
@@ -167,64 +167,6 @@ ZERO_BODY = Body.model_construct(
 )
 
 
-def _limits(
-    joint: Joint, default: LimitsOverride | None, own: LimitsOverride | None, robot_file: str
-) -> dict[str, Any]:
-    """URDF limits, then default_limits, then the joint's own entry, key by key.
-
-    A URDF range with lower = upper (both default to 0) gives no range; default_limits.position
-    applies to the joints that have one (not to continuous joints).
-    """
-    out: dict[str, Any] = {}
-    lim = joint.limit
-    if lim is not None and joint.type != "continuous" and lim.lower < lim.upper:
-        out["position"] = [lim.lower, lim.upper]
-    if lim is not None and lim.velocity:
-        out["velocity"] = lim.velocity
-    for override in (default, own):
-        if override is not None:
-            given = override.model_dump(exclude_none=True, exclude_unset=True)
-            if override is default and joint.type == "continuous":
-                given.pop("position", None)
-            out.update({k: (list(v) if isinstance(v, tuple) else v) for k, v in given.items()})
-    if "position" not in out and joint.type != "continuous":
-        urdf = (
-            "has no <limit>" if lim is None
-            else f"gives no range (<limit> lower = upper = {fmt_number(lim.lower)})" if lim.lower == lim.upper
-            else None
-        )
-        if urdf is not None:
-            raise DescriptionError(
-                robot_file, _key(joint.name, "limits.position"),
-                f"required: the URDF's {joint.type} joint {joint.name!r} {urdf}; give [lower, upper] here or in "
-                "default_limits.position",
-            )
-    return out
-
-
-def _key(urdf_name: str, rest: str) -> str:
-    """The robot-file key of a URDF joint's setting: joints.elbow.armature, joints['a.b'].armature."""
-    from .load import child_path  # load imports this module
-
-    head = child_path("joints", urdf_name)
-    return f"{head}.{rest}" if rest else head
-
-
-def _actuator(joint: Joint, spec: UrdfRobot, own: JointOverride | None, file: str) -> dict[str, Any]:
-    """The joint's own actuator, else default_actuator, else torque within the URDF effort."""
-    chosen = own.actuator if own is not None and own.actuator is not None else spec.default_actuator
-    if chosen is not None:
-        return chosen.model_dump(by_alias=True, exclude_unset=True)
-    effort = joint.limit.effort if joint.limit is not None and joint.limit.effort else 0.0
-    if effort <= 0.0:
-        raise DescriptionError(
-            file, where("joint", joint.name, joint.line),
-            f"no effort limit for the default torque actuator; give default_actuator or {_key(joint.name, 'actuator')} "
-            "in the robot file",
-        )
-    return {"type": "torque", "torque": {"min": -effort, "max": effort}}
-
-
 def _friction(joint: Joint, own: JointOverride | None) -> dict[str, Any]:
     if own is not None and own.friction is not None:
         return own.friction.model_dump(exclude_unset=True)
@@ -275,13 +217,13 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
     model, at, notes = locked.lock(model, spec.locked, robot_file)
     for name in spec.joints:
         if name not in by_name:
-            raise DescriptionError(robot_file, _key(name, ""), f"the URDF {file} has no joint {name!r}")
+            raise DescriptionError(robot_file, urdfneeds.key(name, ""), f"the URDF {file} has no joint {name!r}")
         if by_name[name].type == "fixed":
-            raise DescriptionError(robot_file, _key(name, ""), "is a fixed joint in the URDF; it takes no settings")
+            raise DescriptionError(robot_file, urdfneeds.key(name, ""), "is a fixed joint in the URDF; it takes no settings")
         if name in at:
             how = "" if name in spec.locked else f" (it mimics joint {by_name[name].mimic.joint!r}, locked)"  # type: ignore[union-attr]
             raise DescriptionError(
-                robot_file, _key(name, ""), f"is locked{how}; a locked joint takes no settings"
+                robot_file, urdfneeds.key(name, ""), f"is locked{how}; a locked joint takes no settings"
             )
     order = _depth_first(model)
     if all(j.type == "fixed" for j in order):
@@ -292,6 +234,7 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
     links = _bodies(order, model, names)
     _check_masses(links, file)
     parent_joint = {j.child: names[j.name] for j in model.joints}
+    needs = urdfneeds.Needs(model_only=spec.controller is None)
     joints = []
     for joint in order:
         if joint.type not in SUPPORTED:
@@ -312,12 +255,13 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
             own = spec.joints.get(joint.name)
             entry["body"] = body if body is not None else ZERO_BODY
             entry["axis"] = list(joint.axis)
-            entry["limits"] = _limits(joint, spec.default_limits, own.limits if own else None, robot_file)
-            entry["actuator"] = _actuator(joint, spec, own, file)
+            entry["limits"] = urdfneeds.limits(joint, spec.default_limits, own.limits if own else None, needs)
+            entry["actuator"] = urdfneeds.actuator(joint, spec, own, needs)
             entry["friction"] = _friction(joint, own)
             if own is not None and own.armature is not None:
                 entry["armature"] = own.armature
         joints.append(entry)
+    needs.raise_missing(robot_file)
     # exclude_unset: the native checks treat an explicitly given key differently from a default.
     data = spec.model_dump(
         by_alias=True, exclude_unset=True, exclude={"urdf", "default_actuator", "default_limits", "joints", "locked"}
@@ -325,7 +269,7 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
     data["joints"] = joints
     tensors = [link.inertial.tensor for group in links.values() for link in group if link.inertial is not None]
     moving = {names[j.name]: j.name for j in order if j.type != "fixed"}
-    return Expanded(data, file, tuple(order), moving, links, inertial.robot_scale(tensors), notes)
+    return Expanded(data, file, tuple(order), moving, links, inertial.robot_scale(tensors), notes + needs.warnings())
 
 
 def finish(robot: Robot, expanded: Expanded) -> Robot:
@@ -353,6 +297,8 @@ def finish(robot: Robot, expanded: Expanded) -> Robot:
         group = expanded.links[joint.name]
         for link in (link for link in group if link.inertial is not None):
             problems = inertial.unphysical(link.inertial.mass, link.inertial.tensor, scale)
+            if link.inertial.no_tensor:
+                problems.insert(0, "<inertial> without <inertia>: a zero tensor assumed (a point mass, as urdfdom reads it)")
             negative = _negative(link, scale)
             if negative is not None:  # merged into a body that is fine
                 problems.append(f"{negative}, but the body it is fixed to (link {group[0].name!r}) is not")

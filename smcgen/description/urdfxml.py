@@ -24,19 +24,21 @@ JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "plan
 # A decimal number as urdfdom reads it (no underscores, no nan/inf: those are not data).
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 # No entity expansion, no network, no DTD: a URDF is plain data.
-_PARSER = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False)
+_SAFE = {"resolve_entities": False, "no_network": True, "load_dtd": False, "huge_tree": False}
 
 
 @dataclass(frozen=True)
 class Inertial:
     """A link's ``<inertial>``: mass [kg], centre of mass xyz [m] and frame rpy [rad] in the link
-    frame, tensor (3, 3) about the centre of mass in the inertial frame [kg m^2]."""
+    frame, tensor (3, 3) about the centre of mass in the inertial frame [kg m^2] (zero, and
+    no_tensor set, without ``<inertia>``, as urdfdom reads it)."""
 
     mass: float
     xyz: tuple[float, float, float]
     rpy: tuple[float, float, float]
     tensor: np.ndarray
     line: int
+    no_tensor: bool = False  # no <inertia>: the zero tensor is assumed
 
 
 @dataclass(frozen=True)
@@ -152,14 +154,18 @@ class _Reader:
             return None
         origin = el.find("origin")
         mass = self.required(self.element(el, "mass", key), "value", key)
-        inertia = self.element(el, "inertia", key)
-        i = {a: self.required(inertia, a, key) for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-        tensor = np.array(
-            [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
-        )
+        inertia = el.find("inertia")
+        if inertia is None:  # urdfdom keeps the mass with a zero tensor (a point mass)
+            tensor = np.zeros((3, 3))
+        else:
+            i = {a: self.required(inertia, a, key) for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+            tensor = np.array(
+                [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
+            )
         zero = (0.0, 0.0, 0.0)
         return Inertial(
-            mass, self.vector(origin, "xyz", key, zero), self.vector(origin, "rpy", key, zero), tensor, el.sourceline
+            mass, self.vector(origin, "xyz", key, zero), self.vector(origin, "rpy", key, zero), tensor, el.sourceline,
+            inertia is None,
         )
 
     def limit(self, joint: etree._Element, key: str) -> Limit | None:
@@ -206,6 +212,29 @@ class _Reader:
         )
 
 
+def _parse(data: bytes, file: str) -> etree._Element:
+    """The XML root; an undeclared namespace prefix (``drake:acceleration``) is no error.
+
+    Such a file is well-formed XML but not namespace-well-formed, which lxml enforces and
+    urdfdom, Pinocchio and MuJoCo do not: it is read again with libxml2's recovery, and accepted
+    when every complaint of that reading is an undefined namespace (the prefixed names are then
+    plain names, which nothing here looks at). Any other error is reported as malformed XML.
+    """
+    try:
+        return etree.fromstring(data, etree.XMLParser(**_SAFE))
+    except etree.XMLSyntaxError as err:
+        line = err.position[0] if err.position else err.lineno
+        failure = DescriptionError(file, f"line {line}", f"malformed XML ({err.msg})")
+    parser = etree.XMLParser(recover=True, **_SAFE)
+    try:
+        root = etree.fromstring(data, parser)
+    except etree.XMLSyntaxError:
+        raise failure from None
+    if root is None or any(e.type != etree.ErrorTypes.NS_ERR_UNDEFINED_NAMESPACE for e in parser.error_log):
+        raise failure
+    return root
+
+
 def read_urdf(path: Path) -> Urdf:
     """The links and joints of a URDF file.
 
@@ -216,11 +245,7 @@ def read_urdf(path: Path) -> Urdf:
         data = path.read_bytes()
     except OSError as err:
         raise DescriptionError(file, "", f"cannot read URDF file ({err.strerror or err})") from None
-    try:
-        root = etree.fromstring(data, _PARSER)
-    except etree.XMLSyntaxError as err:
-        line = err.position[0] if err.position else err.lineno
-        raise DescriptionError(file, f"line {line}", f"malformed XML ({err.msg})") from None
+    root = _parse(data, file)
     if root.tag != "robot":
         raise DescriptionError(file, f"line {root.sourceline}", f"the root element is <{root.tag}>, not <robot>")
     reader = _Reader(file)
