@@ -65,11 +65,13 @@ def _model_only(folder: Path) -> bool:
 
 
 def _register_analysis() -> None:
-    """check, simulate, robustness, equations (smcgen/analysis/commands.py); tune (smcgen/tune/command.py)."""
+    """check, simulate, robustness, equations (smcgen/analysis/commands.py); replay
+    (smcgen/analysis/replay/command.py); tune (smcgen/tune/command.py)."""
     from .analysis.commands import COMMANDS
+    from .analysis.replay.command import replay
     from .tune.command import tune
 
-    for command in (*COMMANDS, tune):
+    for command in (*COMMANDS, replay, tune):
         main.add_command(command)
 
 

@@ -11,7 +11,7 @@ from analysis_helpers import smcgen_cli, variant
 from robots import PNEUMATIC_LEG, TORQUE_LEG
 
 import smcgen
-from smcgen.analysis.simulate.scenario import NoisyController, parse_reference, resolve
+from smcgen.analysis.simulate.scenario import NoisySensor, parse_reference, resolve
 from smcgen.errors import AnalysisError
 from smcgen.sim import metrics
 from smcgen.sim.metrics import settling_times
@@ -201,22 +201,15 @@ def test_metrics_on_a_synthetic_run():
     assert m.chattering[0] == pytest.approx(2 / 7)  # two changes of 1 over the 7 pairs in t >= 0.3
 
 
-def test_noisy_controller_is_seeded_and_resets():
-    class Echo:
-        sample_time, u_raw, s, status = 1e-3, None, None, 0
+def test_noisy_sensor_is_seeded():
+    def draws():
+        sensor = NoisySensor(["q", "qd"], {"q": np.array([1.0, 1.0])}, seed=4, n=2)
+        return [sensor(np.zeros(4)) for _ in range(3)]
 
-        def step(self, y, ref):
-            return y.copy()
-
-        def reset(self):
-            pass
-
-    noisy = NoisyController(Echo(), ["q", "qd"], {"q": np.array([1.0, 1.0])}, seed=4, n=2)
-    first = [noisy.step(np.zeros(4), np.zeros(8)) for _ in range(3)]
-    noisy.reset()
-    again = [noisy.step(np.zeros(4), np.zeros(8)) for _ in range(3)]
+    first, again = draws(), draws()
     assert all(np.array_equal(a, b) for a, b in zip(first, again))
     assert np.all(first[0][2:] == 0) and np.all(first[0][:2] != 0)  # only q is noisy
+    assert not np.array_equal(first[0], first[1])  # the draws continue from call to call
 
 
 @pytest.mark.slow

@@ -40,13 +40,15 @@ def test_excite_writes_a_reference_within_the_limits(tmp_path) -> None:
 
 
 def test_trajectory_columns_hold_the_actuator_state() -> None:
-    """smcgen simulate writes P[j] (hydraulic chamber pressure, Pa) from the plant state."""
+    """smcgen simulate writes P_true[j] (hydraulic chamber pressure, Pa) from the plant state: the truth,
+    apart from what the controller measured (tests/test_rig_logs.py)."""
     t = np.arange(3.0)
     z = np.zeros((3, 2))
     x = np.column_stack([z, z, [[1e6, 2e6]] * 3])
     traj = SimpleNamespace(t=t, q=z, q_d=z, e=z, qd=z, qd_d=z, qdd=z, tau=z, u=z, u_raw=None, s=None,
                            status=None, xhat=None, x=x)
     cols = columns(traj, ["a", "b"], ["q[a]", "q[b]", "qd[a]", "qd[b]", "P[a]", "P[b]"])
-    assert np.array_equal(cols["P[a]"], [1e6] * 3) and np.array_equal(cols["P[b]"], [2e6] * 3)
+    assert np.array_equal(cols["P_true[a]"], [1e6] * 3) and np.array_equal(cols["P_true[b]"], [2e6] * 3)
+    assert "P[a]" not in cols  # not measured: not a log signal
     pneumatic = columns(traj, ["a", "b"], ["q[a]", "q[b]", "qd[a]", "qd[b]", "tau[a]", "tau[b]"])
-    assert np.array_equal(pneumatic["tau[a]"], z[:, 0])  # the tau column, not the state twice
+    assert np.array_equal(pneumatic["tau_true[a]"], z[:, 0]) and "tau[a]" not in pneumatic  # once, as the truth

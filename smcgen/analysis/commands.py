@@ -135,7 +135,8 @@ SCENARIO_HELP = {
     "reference": "Reference instead of the file's: sine:A,OMEGA | step:TARGET[,AT] | p2p:TARGET,TIME[,START] | "
                  "multisine:A,OMEGA[,PHASE]+A,OMEGA[,PHASE]... | file:PATH (CSV: t, q_d[joint], qd_d[joint], "
                  "qdd_d[joint], qddd_d[joint]); per-joint values separated by '/', e.g. sine:0.2/0.1,3.1416.",
-    "q0": "Start position (at rest), e.g. 0.1/-0.2 (default: the scenario's, else 0).",
+    "q0": "Start position (at rest), e.g. 0.1/-0.2, or file:PATH (the first q_d row of a reference CSV, e.g. "
+          "smcgen excite's) (default: the scenario's, else 0).",
     "noise": "Measurement noise standard deviations, e.g. q=1e-4,qd=1e-3 (replaces the scenario's).",
     "error": "Plant parameter factors, e.g. mass=1.1,J=0.9/0.8 (replaces the scenario's parameter_error).",
     "controller": "Use this generated folder (must come from ROBOT_FILE) instead of building one.",
@@ -209,7 +210,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     command = kind_of(desc.joints[0]).command  # figures in the first joint's unit
     unit_u, scale, unit_si = command.display_unit, command.display_scale, command.unit
     state = [name for name, _ in robot.plant.state]
-    files = [write_trajectory(traj, names, out / f"trajectory.{fmt}", state)]
+    files = [write_trajectory(traj, names, out / f"trajectory.{fmt}", state, robot.plant.measured)]
     if not no_plots:
         from .plots import run_figures
 

@@ -99,7 +99,8 @@ def excite(robot_file: Path, out: Path, periods: int | None, duration: float | N
     tmp.replace(out)  # whole or not at all
     click.echo(f"wrote {out}: {length:g} s, {harmonics} harmonics of {base_frequency:g} Hz, "
                f"condition number {exc.condition:.4g} (base regressor, parameter-scaled columns); "
-               f"start at q0 = [{', '.join(f'{v:.4g}' for v in rows[0, 1 : 1 + model.n])}]")
+               f"start at q0 = [{', '.join(f'{v:.4g}' for v in rows[0, 1 : 1 + model.n])}] "
+               f"(smcgen simulate {robot_file} --reference file:{out} --q0 file:{out})")
 
 
 COMMANDS = [identify, excite]

@@ -7,7 +7,7 @@ from typing import Callable
 import numpy as np
 
 from ...sim import Trajectory, simulate
-from .scenario import NoisyController, Run
+from .scenario import NoisySensor, Run
 
 
 class _Progress:
@@ -27,16 +27,18 @@ def run_closed_loop(robot, controller, run: Run, progress: Callable[[float], Non
                     **simulate_options) -> Trajectory:
     """Simulate `run` with `controller` (a smcgen Controller) on `robot`'s plant.
 
-    The plant has the run's parameter factors; the measurement the run's noise. progress(f) is
+    The plant has the run's parameter factors; the measurement the run's noise (traj.y holds
+    it as the controller got it). progress(f) is
     called with the completed fraction f in [0, 1] every 100 samples.
     """
     desc = robot.description
-    step = controller
-    if run.noise:
-        step = NoisyController(controller, list(desc.controller.measured), run.noise, run.noise_seed, robot.n)
+    if run.noise:  # a sensor, so that the trajectory's y is what the controller measured
+        simulate_options.setdefault(
+            "sensor", NoisySensor(list(desc.controller.measured), run.noise, run.noise_seed, robot.n)
+        )
     reference = run.reference if progress is None else _Progress(run.reference, run.duration, progress)
-    traj = simulate(robot, step, reference, run.duration, q0=np.asarray(run.q0), params=run.plant_params(robot.plant),
-                    **simulate_options)
+    traj = simulate(robot, controller, reference, run.duration, q0=np.asarray(run.q0),
+                    params=run.plant_params(robot.plant), **simulate_options)
     if progress is not None:
         progress(1.0)
     return traj

@@ -5,6 +5,8 @@ Options (the CLI's) are parsed here so that the library can be used the same way
                | "multisine:A,OMEGA[,PHASE]+A,OMEGA[,PHASE]+..." (one term per '+')
                | "file:PATH" (a CSV table, smcgen.sim.references.read_csv)
                (scalars for every joint, or per joint separated by '/': "sine:0.2/0.1,3.14")
+    q0         "0.1/-0.2" (per joint) | "file:PATH" (the first row's q_d[j] of a reference CSV, e.g.
+               smcgen excite's: the excitation's start)
     noise      "q=1e-4,qd=1e-3"  (standard deviations, per measured signal)
     error      "mass=1.1,J=0.9"  (factors on the plant parameters, scalars or a/b per joint)
 """
@@ -136,14 +138,25 @@ def parse_errors(spec: str, robot: Robot) -> dict[str, np.ndarray]:
     return out
 
 
+def _start(spec: str, names: tuple[str, ...] | list[str]) -> np.ndarray:
+    """A --q0 option: per-joint numbers, or file:PATH, the first q_d row of a reference CSV (n,)."""
+    kind, _, path = spec.partition(":")
+    if kind != "file":
+        return _numbers(spec, len(names), "--q0")
+    if not path:
+        raise AnalysisError("--q0 file: give the CSV file, file:PATH (a reference such as smcgen excite writes)")
+    table = read_csv(path, names)
+    return np.array(table.values[0, 0], dtype=float)
+
+
 def resolve(robot: Robot, duration: float | None = None, reference: str | None = None,
             noise: str | None = None, error: str | None = None, q0: str | None = None) -> Run:
     """The run: the file's scenario (if any) with each given option replacing its part."""
     n = len(robot.joints)
     sc = robot.scenario
     measured = list(robot.controller.measured)
-    start = _numbers(q0, n, "--q0") if q0 else np.array(sc.q0 if sc and sc.q0 else np.zeros(n), dtype=float)
     names = robot.joint_names
+    start = _start(q0, names) if q0 else np.array(sc.q0 if sc and sc.q0 else np.zeros(n), dtype=float)
     if reference:
         ref, text = parse_reference(reference, names, start), reference
     elif sc is not None:
@@ -172,35 +185,16 @@ def resolve(robot: Robot, duration: float | None = None, reference: str | None =
     return Run(float(dur), ref, text, start, noise_std, seed, factors)
 
 
-class NoisyController:
-    """A controller whose measurement gets Gaussian noise (seeded) before each step.
+class NoisySensor:
+    """The measurement as the controller gets it: y (ny,) plus seeded Gaussian noise per measured signal.
 
-    Forwards step/reset and the recorded outputs (u_raw, s, status, sample_time) so that
-    smcgen.sim.simulate records them as for the bare controller.
+    Passed as simulate()'s ``sensor``, so the trajectory's y is what the controller measured.
+    One sensor per run: its draws continue from call to call (seeded at construction).
     """
 
-    def __init__(self, controller, measured: list[str], noise: dict[str, np.ndarray], seed: int, n: int) -> None:
-        self._ctl = controller
+    def __init__(self, measured: list[str], noise: dict[str, np.ndarray], seed: int, n: int) -> None:
         self._std = np.concatenate([noise.get(k, np.zeros(n)) for k in measured])
-        self._seed = seed
         self._rng = np.random.default_rng(seed)
-        self.sample_time = controller.sample_time
 
-    def step(self, y: np.ndarray, ref: np.ndarray) -> np.ndarray:
-        return self._ctl.step(y + self._std * self._rng.standard_normal(self._std.size), ref)
-
-    def reset(self) -> None:
-        self._rng = np.random.default_rng(self._seed)
-        self._ctl.reset()
-
-    @property
-    def u_raw(self):
-        return self._ctl.u_raw
-
-    @property
-    def s(self):
-        return self._ctl.s
-
-    @property
-    def status(self):
-        return self._ctl.status
+    def __call__(self, y: np.ndarray) -> np.ndarray:
+        return y + self._std * self._rng.standard_normal(self._std.size)
