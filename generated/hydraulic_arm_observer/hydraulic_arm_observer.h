@@ -112,9 +112,9 @@ typedef double hydraulic_arm_observer_real_t;
 typedef struct {
     hydraulic_arm_observer_real_t lambda1[2]; /* [1/s] surface gain on the velocity error */
     hydraulic_arm_observer_real_t lambda2[2]; /* [1/s^2] surface gain on the position error */
-    hydraulic_arm_observer_real_t F[2]; /* [-] linear feedback on s (command V-equivalent per unit s) */
-    hydraulic_arm_observer_real_t K[2]; /* [-] switching gain */
-    hydraulic_arm_observer_real_t phi[2]; /* [-] boundary layer of sat(s/phi) */
+    hydraulic_arm_observer_real_t F[2]; /* [N m s/rad] linear feedback on s */
+    hydraulic_arm_observer_real_t K[2]; /* [N m/s] switching gain */
+    hydraulic_arm_observer_real_t phi[2]; /* [rad/s^2] boundary layer of sat(s/phi) */
     hydraulic_arm_observer_real_t u_min[2]; /* [V] lower command limit */
     hydraulic_arm_observer_real_t u_max[2]; /* [V] upper command limit */
     hydraulic_arm_observer_real_t Gamma1[2]; /* [1/s] observer gain on x1-tilde in dx1-hat */

@@ -103,9 +103,9 @@ typedef double hydraulic_arm_super_twisting_real_t;
 typedef struct {
     hydraulic_arm_super_twisting_real_t lambda1[2]; /* [1/s] surface gain on the velocity error */
     hydraulic_arm_super_twisting_real_t lambda2[2]; /* [1/s^2] surface gain on the position error */
-    hydraulic_arm_super_twisting_real_t F[2]; /* [-] linear feedback on s (command V-equivalent per unit s) */
-    hydraulic_arm_super_twisting_real_t k1[2]; /* [-] super-twisting gain on |s|^1/2 sgn(s) */
-    hydraulic_arm_super_twisting_real_t k2[2]; /* [-] super-twisting integral gain (dw/dt = -k2 sgn s) */
+    hydraulic_arm_super_twisting_real_t F[2]; /* [N m s/rad] linear feedback on s */
+    hydraulic_arm_super_twisting_real_t k1[2]; /* [(rad/s^2)^1/2/s] super-twisting gain on |s|^1/2 sgn(s) */
+    hydraulic_arm_super_twisting_real_t k2[2]; /* [rad/s^4] super-twisting integral gain (dw/dt = -k2 sgn s) */
     hydraulic_arm_super_twisting_real_t u_min[2]; /* [V] lower command limit */
     hydraulic_arm_super_twisting_real_t u_max[2]; /* [V] upper command limit */
     hydraulic_arm_super_twisting_real_t k_o[2]; /* [m^2 Pa^0.5/(V s)] nominal valve gain k_o = 4 beta0 K_v A_2 K_i / V_t */

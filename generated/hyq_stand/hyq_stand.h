@@ -183,9 +183,9 @@ typedef double hyq_stand_real_t;
 typedef struct {
     hyq_stand_real_t lambda1[12]; /* [1/s] surface gain on the velocity error */
     hyq_stand_real_t lambda2[12]; /* [1/s^2] surface gain on the position error */
-    hyq_stand_real_t F[12]; /* [-] linear feedback on s (command V-equivalent per unit s) */
-    hyq_stand_real_t K[12]; /* [-] switching gain */
-    hyq_stand_real_t phi[12]; /* [-] boundary layer of sat(s/phi) */
+    hyq_stand_real_t F[12]; /* [N m s/rad] linear feedback on s */
+    hyq_stand_real_t K[12]; /* [N m/s] switching gain */
+    hyq_stand_real_t phi[12]; /* [rad/s^2] boundary layer of sat(s/phi) */
     hyq_stand_real_t u_min[12]; /* [V] lower command limit */
     hyq_stand_real_t u_max[12]; /* [V] upper command limit */
     hyq_stand_real_t k_o[12]; /* [m^2 Pa^0.5/(V s) or m^3 Pa^0.5/(V s)] nominal valve gain k_o = 4 beta0 K_v A_2 K_i / V_t; nominal valve gain k_o = 4 beta0 K_v D K_i / V_t (rotary) */

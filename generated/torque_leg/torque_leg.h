@@ -100,9 +100,9 @@ typedef double torque_leg_real_t;
  * torque_leg_real_t, so the struct is TORQUE_LEG_NP contiguous reals. */
 typedef struct {
     torque_leg_real_t lambda[2]; /* [1/s] surface gain on the position error */
-    torque_leg_real_t F[2]; /* [-] linear feedback on s (command N m per unit s) */
-    torque_leg_real_t K[2]; /* [-] switching gain */
-    torque_leg_real_t phi[2]; /* [-] boundary layer of sat(s/phi) */
+    torque_leg_real_t F[2]; /* [N m s/rad] linear feedback on s */
+    torque_leg_real_t K[2]; /* [N m] switching gain */
+    torque_leg_real_t phi[2]; /* [rad/s] boundary layer of sat(s/phi) */
     torque_leg_real_t u_min[2]; /* [N m] lower command limit */
     torque_leg_real_t u_max[2]; /* [N m] upper command limit */
     torque_leg_real_t viscous[2]; /* [N m s/rad] nominal viscous friction */

@@ -135,9 +135,9 @@ typedef double ur5_pneumatic_real_t;
 typedef struct {
     ur5_pneumatic_real_t lambda1[6]; /* [1/s] surface gain on the velocity error */
     ur5_pneumatic_real_t lambda2[6]; /* [1/s^2] surface gain on the position error */
-    ur5_pneumatic_real_t F[6]; /* [-] linear feedback on s (command A-equivalent per unit s) */
-    ur5_pneumatic_real_t K[6]; /* [-] switching gain */
-    ur5_pneumatic_real_t phi[6]; /* [-] boundary layer of sat(s/phi) */
+    ur5_pneumatic_real_t F[6]; /* [N m s/rad] linear feedback on s */
+    ur5_pneumatic_real_t K[6]; /* [N m/s] switching gain */
+    ur5_pneumatic_real_t phi[6]; /* [rad/s^2] boundary layer of sat(s/phi) */
     ur5_pneumatic_real_t u_min[6]; /* [A] lower command limit */
     ur5_pneumatic_real_t u_max[6]; /* [A] upper command limit */
     ur5_pneumatic_real_t J[6]; /* [N m/(A s)] nominal actuator J */

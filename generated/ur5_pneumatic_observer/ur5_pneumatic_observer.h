@@ -136,9 +136,9 @@ typedef double ur5_pneumatic_observer_real_t;
 typedef struct {
     ur5_pneumatic_observer_real_t lambda1[6]; /* [1/s] surface gain on the velocity error */
     ur5_pneumatic_observer_real_t lambda2[6]; /* [1/s^2] surface gain on the position error */
-    ur5_pneumatic_observer_real_t F[6]; /* [-] linear feedback on s (command A-equivalent per unit s) */
-    ur5_pneumatic_observer_real_t K[6]; /* [-] switching gain */
-    ur5_pneumatic_observer_real_t phi[6]; /* [-] boundary layer of sat(s/phi) */
+    ur5_pneumatic_observer_real_t F[6]; /* [N m s/rad] linear feedback on s */
+    ur5_pneumatic_observer_real_t K[6]; /* [N m/s] switching gain */
+    ur5_pneumatic_observer_real_t phi[6]; /* [rad/s^2] boundary layer of sat(s/phi) */
     ur5_pneumatic_observer_real_t u_min[6]; /* [A] lower command limit */
     ur5_pneumatic_observer_real_t u_max[6]; /* [A] upper command limit */
     ur5_pneumatic_observer_real_t Gamma1[6]; /* [1/s] observer gain on x1-tilde in dx1-hat */

@@ -128,9 +128,9 @@ typedef double ur5_torque_real_t;
  * ur5_torque_real_t, so the struct is UR5_TORQUE_NP contiguous reals. */
 typedef struct {
     ur5_torque_real_t lambda[6]; /* [1/s] surface gain on the position error */
-    ur5_torque_real_t F[6]; /* [-] linear feedback on s (command N m per unit s) */
-    ur5_torque_real_t K[6]; /* [-] switching gain */
-    ur5_torque_real_t phi[6]; /* [-] boundary layer of sat(s/phi) */
+    ur5_torque_real_t F[6]; /* [N m s/rad] linear feedback on s */
+    ur5_torque_real_t K[6]; /* [N m] switching gain */
+    ur5_torque_real_t phi[6]; /* [rad/s] boundary layer of sat(s/phi) */
     ur5_torque_real_t u_min[6]; /* [N m] lower command limit */
     ur5_torque_real_t u_max[6]; /* [N m] upper command limit */
     ur5_torque_real_t viscous[6]; /* [N m s/rad] nominal viscous friction */

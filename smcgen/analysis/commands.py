@@ -182,6 +182,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     from .controllers import controller_for
     from .simulate import resolve, run_closed_loop
     from .simulate.outputs import write_trajectory
+    from ..description.types import expand
     from .simulate.report import band_of, meets, table
 
     robot = load_robot(robot_file)
@@ -214,7 +215,9 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     if not no_plots:
         from .plots import run_figures
 
-        files += run_figures(traj, names, out, unit_u, scale)
+        req = desc.requirements
+        bound = None if req is None else np.array(expand(req.max_error, robot.n), dtype=float)
+        files += run_figures(traj, names, out, unit_u, scale, bound, start)
     result = {"robot": desc.name, "reference": run.reference_text, "duration": run.duration,
               "metrics": m.to_dict(), "chattering_unit": unit_si,
               "requirements_met": ok, "reasons": why, "files": [str(f) for f in files]}

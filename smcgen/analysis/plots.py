@@ -37,8 +37,13 @@ def _panels(traj, names: list[str], title: str, draw: Callable[[Any, int], None]
     return path
 
 
-def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float = 1.0) -> list[Path]:
-    """positions, errors, commands, sliding, phase (and observer when the trajectory has one)."""
+def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float = 1.0,
+                requirement: np.ndarray | None = None, after: float = 0.0) -> list[Path]:
+    """positions, errors, commands, sliding, phase (and observer when the trajectory has one).
+
+    requirement: the requirements' max_error per joint (n,), drawn as ±bound on the errors from
+    ``after`` on (the window it applies to); None without requirements.
+    """
     out.mkdir(parents=True, exist_ok=True)
     t = traj.t
     files = []
@@ -51,6 +56,10 @@ def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float =
     def errors(ax, j):
         ax.plot(t, traj.e[:, j], label="e = q - q_d")
         ax.plot(t, traj.ed[:, j] / 10, label="de/dt / 10", alpha=0.7)
+        if requirement is not None:
+            bound = float(requirement[j])
+            ax.hlines([-bound, bound], after, t[-1], colors="tab:red", linestyles="--", lw=0.8,
+                      label=f"requirement |e| <= {bound:.3g}, t >= {after:g} s")
         ax.set_ylabel("rad, rad/s")
 
     def commands(ax, j):
@@ -112,12 +121,21 @@ def chattering_figure(traj, names: list[str], path: Path, unit_u: str, u_scale: 
     return _panels(traj, names, f"command and s, last {len(t)} samples (held values)", draw, path)
 
 
+CAMPAIGN_COLUMNS = 3  # panels per row: 7 joints make a 3 x 3 grid, not one 3465 px wide row
+
+
 def campaign_figure(errors: np.ndarray, bound: np.ndarray | None, names: list[str], path: Path) -> Path:
     """Histogram of the per-run max |e| per joint (errors (runs, n)), with the requirement."""
     plt = _pyplot()
     n = errors.shape[1]
-    fig, axes = plt.subplots(1, n, figsize=(4.5 * n, 3.4), squeeze=False)
-    for j, ax in enumerate(axes[0]):
+    cols = min(n, CAMPAIGN_COLUMNS)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.5 * cols, 3.4 * rows), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("runs")
+    for j, ax in enumerate(axes.flat[:n]):
         finite = 1e3 * errors[np.isfinite(errors[:, j]), j]  # mrad: readable tick labels
         ax.hist(finite, bins=40, color="tab:blue", alpha=0.8)
         if bound is not None:
@@ -126,7 +144,6 @@ def campaign_figure(errors: np.ndarray, bound: np.ndarray | None, names: list[st
         ax.set_title(names[j], fontsize=9, loc="left")
         ax.set_xlabel("max |e| after the transient [mrad]")
         ax.locator_params(axis="x", nbins=6)
-    axes[0, 0].set_ylabel("runs")
     fig.suptitle(f"robustness: {errors.shape[0]} runs")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -22,6 +22,38 @@ def relative_degree(robot: Robot) -> int:
     return actuators.relative_degree(robot)
 
 
+def _per_joint_unit(robot: Robot, unit) -> str:
+    """One unit text for a per-joint field: unit(linear) for each joint, joined when they differ.
+
+    unit: linear (whether the joint is prismatic) -> its unit, e.g. "N m s/rad" or "N s/m".
+    """
+    units = list(dict.fromkeys(unit(j.type == "prismatic") for j in robot.joints))
+    return units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
+
+
+def gain_units(robot: Robot) -> dict[str, str]:
+    """The units of the law's gains (docs/robot-format.md#controller), s of relative degree r.
+
+    s is in rad/s^(r-1) (m for prismatic joints), the feedback -F s - K sat(s/phi) in N m
+    (r = 2) or N m/s (r = 3): F in N m s/rad either way, K as the feedback, phi as s; the
+    super-twisting gains k1 in (units of s)^1/2 / s, k2 in units of s / s^2.
+    """
+    r = relative_degree(robot)
+    def s(lin: bool) -> str:
+        return f"{'m' if lin else 'rad'}/s" + ("^2" if r == 3 else "")
+
+    def force(lin: bool) -> str:
+        return ("N" if lin else "N m") + ("/s" if r == 3 else "")
+
+    return {
+        "F": _per_joint_unit(robot, lambda lin: "N s/m" if lin else "N m s/rad"),
+        "K": _per_joint_unit(robot, force),
+        "phi": _per_joint_unit(robot, s),
+        "k1": _per_joint_unit(robot, lambda lin: f"({s(lin)})^1/2/s"),
+        "k2": _per_joint_unit(robot, lambda lin: f"{'m' if lin else 'rad'}/s^{r + 1}"),
+    }
+
+
 def _actuator_fields(robot: Robot) -> list[ParamField]:
     """Nominal actuator constants: each field has one entry per joint whose kind has it, in joint order."""
     sc = robot.controller.nominal.scale
@@ -52,12 +84,10 @@ def layout_of(robot: Robot) -> ParamLayout:
             ParamField("lambda1", n, "1/s", "surface gain on the velocity error", expand(ctl.lambda1, n)),
             ParamField("lambda2", n, "1/s^2", "surface gain on the position error", expand(ctl.lambda2, n)),
         ]
-        unit_f = f"{unit_u}-equivalent"
     else:
         gains = [ParamField("lambda", n, "1/s", "surface gain on the position error", expand(ctl.lambda_, n))]
-        unit_f = "N m"
     gains += [
-        ParamField("F", n, "-", f"linear feedback on s (command {unit_f} per unit s)", expand(ctl.F, n)),
+        ParamField("F", n, gain_units(robot)["F"], "linear feedback on s", expand(ctl.F, n)),
         *switching_fields(robot),
         ParamField("u_min", n, unit_u, "lower command limit", tuple(float(v) for v in lo)),
         ParamField("u_max", n, unit_u, "upper command limit", tuple(float(v) for v in hi)),
@@ -83,18 +113,19 @@ def switching_fields(robot: Robot) -> list[ParamField]:
     """The switching law's run-time gains (equations.md §3, §6): K (and phi for sat and sign), or
     super-twisting's k1, k2 (from L by Levant's rule when L is given)."""
     ctl, n = robot.controller, len(robot.joints)
+    units = gain_units(robot)
     if ctl.switching == "super_twisting":
         if ctl.L is not None:
             k1, k2 = zip(*(levant_gains(v) for v in expand(ctl.L, n)))
         else:
             k1, k2 = expand(ctl.k1, n), expand(ctl.k2, n)
         return [
-            ParamField("k1", n, "-", "super-twisting gain on |s|^1/2 sgn(s)", tuple(k1)),
-            ParamField("k2", n, "-", "super-twisting integral gain (dw/dt = -k2 sgn s)", tuple(k2)),
+            ParamField("k1", n, units["k1"], "super-twisting gain on |s|^1/2 sgn(s)", tuple(k1)),
+            ParamField("k2", n, units["k2"], "super-twisting integral gain (dw/dt = -k2 sgn s)", tuple(k2)),
         ]
-    fields = [ParamField("K", n, "-", "switching gain", expand(ctl.K, n))]
+    fields = [ParamField("K", n, units["K"], "switching gain", expand(ctl.K, n))]
     if ctl.switching in ("sat", "sign"):
-        fields.append(ParamField("phi", n, "-", "boundary layer of sat(s/phi)", expand(ctl.phi, n)))
+        fields.append(ParamField("phi", n, units["phi"], "boundary layer of sat(s/phi)", expand(ctl.phi, n)))
     return fields
 
 

@@ -465,6 +465,9 @@ def _urdf_error(err: DescriptionError, expanded: Any, robot_file: str) -> Descri
     reason = err.reason
     for c, name in expanded.urdf_names.items():
         reason = reason.replace(repr(c), repr(name)) if c != name else reason
+    # other joints named in the reason by index, as the expanded data has them: by URDF name
+    # (one naming per message: joints.panda_joint4 ... joints.panda_joint1, not joints[0])
+    reason = re.sub(r"joints\[(\d+)\]", lambda m: child_path("joints", expanded.joints[int(m.group(1))].name), reason)
     match = re.match(r"joints\[(\d+)\](?:\.([A-Za-z_]+))?(.*)", err.key)
     if match is None:
         return DescriptionError(robot_file, err.key, reason)

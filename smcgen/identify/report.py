@@ -62,10 +62,11 @@ def plots(ident, data, folder: Path) -> list[Path]:
         fig, (a, b) = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
         a.plot(t, d.tau[:, j], label="measured")
         a.plot(t, pred[:, j], "--", label="predicted")
-        a.set_ylabel("joint torque")
+        unit = "N" if joint.type == "prismatic" else "N m"
+        a.set_ylabel(f"joint torque [{unit}]")
         a.legend()
         b.plot(t, d.tau[:, j] - pred[:, j])
-        b.set_ylabel("residual")
+        b.set_ylabel(f"residual [{unit}]")
         b.set_xlabel("t [s]")
         fig.suptitle(f"joint {joint.name}")
         path = folder / f"torque_{joint.name}.png"

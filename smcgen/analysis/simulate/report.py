@@ -44,5 +44,14 @@ def table(m: Metrics, joint_names: list[str], unit_u: str) -> str:
     head = f"{'':<{w}}  " + "  ".join(f"{name:>12}" for name in joint_names) + "  unit"
     lines = [head]
     for label, vals, unit, f in rows:
-        lines.append(f"{label:<{w}}  " + "  ".join(f"{f.format(v):>12}" for v in vals) + f"  {unit}")
+        shown = [_settling(v) if vals is m.settling_time else f.format(v) for v in vals]
+        lines.append(f"{label:<{w}}  " + "  ".join(f"{v:>12}" for v in shown) + f"  {unit}")
+    if np.any(m.settling_time == 0):
+        lines.append("settling time 'never out': |e| never left the band, from the first sample on "
+                     "(the run started on its reference: no transient to settle)")
     return "\n".join(lines)
+
+
+def _settling(value: float) -> str:
+    """A settling time for the table: 0 means the error was never outside the band (see metrics)."""
+    return "never out" if value == 0 else "never" if np.isinf(value) else f"{value:.4g}"
