@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
+from types import SimpleNamespace
 from typing import Any
 
 import casadi as ca
@@ -20,7 +21,7 @@ from ...description.checks import hurwitz_cubic
 from ...description.types import expand
 from ...errors import AnalysisError
 from ...sim.references import from_section, max_derivatives
-from . import loop
+from . import advice, loop
 from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along, perturbation_rate
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
@@ -140,8 +141,12 @@ def skew_symmetry(robot, q: np.ndarray, qd: np.ndarray) -> Check:
 # --------------------------------------------------------------------------- loop and gains
 
 
-def sampled_loop(robot, q: np.ndarray) -> Check:
-    """max over q of ρ(T_s M(q)⁻¹ Φ F_eff) < 2 (§3.3), Φ from the nominal actuator gain."""
+def sampled_loop(robot, q: np.ndarray, advise: bool = True) -> Check:
+    """max over q of ρ(T_s M(q)⁻¹ Φ F_eff) < 2 (§3.3), Φ from the nominal actuator gain.
+
+    A failure names the joints that limit the radius and proposes per-joint gains that pass,
+    rechecked by this function (advise: whether to; not for the recheck itself).
+    """
     desc = robot.description
     ts = desc.controller.sample_time
     if desc.controller.switching == "implicit":
@@ -160,14 +165,40 @@ def sampled_loop(robot, q: np.ndarray) -> Check:
                                "its sampled effect is the O(T_s^2) chattering of §6.2)"}[desc.controller.switching]
     summary = (f"max rho(Ts M^-1 Phi F_eff) = {rho:.3g} at q = {fmt(q[worst])} (limit {loop.RADIUS_LIMIT:g}; "
                f"{rho0:.3g} at q = {fmt(q[0])}), F_eff {where}")
-    if not ok:
-        summary += ": the command will flip sign every sample; lower F or K, or widen phi"
-    return Check("sampled surface loop (§3.3)", "pass" if ok else "fail", summary,
-                 {"max_radius": rho, "at_q": q[worst], "radius_at_first_q": rho0, "first_q": q[0],
-                  "limit": loop.RADIUS_LIMIT, "Phi": ratio, "F_eff": f_eff})
+    values = {"max_radius": rho, "at_q": q[worst], "radius_at_first_q": rho0, "first_q": q[0],
+              "limit": loop.RADIUS_LIMIT, "Phi": ratio, "F_eff": f_eff}
+    if not ok and advise:
+        names = list(robot.joint_names)
+        adv = advice.limit_feedback(masses, ts, ratio, f_eff, advice.TARGET * loop.RADIUS_LIMIT)
+        gains = _scaled_gains(desc, adv.factor)
+        again = sampled_loop(SimpleNamespace(description=_with_gains(desc, gains), functions=robot.functions,
+                                             joint_names=robot.joint_names), q, advise=False)
+        said = ", ".join(f"{k} = {fmt(v)}" for k, v in gains.items())
+        summary += (f": limited by {advice.named_shares(names, adv.limiting)} at that q; the command will flip sign "
+                    f"every sample. Per-joint gains that pass: {said} ("
+                    f"F_eff x {fmt(adv.factor)} per joint; rechecked: max rho {again.values['max_radius']:.3g}, {again.status})")
+        values.update({"limiting_share": adv.limiting, "proposal": gains, "proposal_radius": again.values["max_radius"],
+                       "proposal_status": again.status})
+    return Check("sampled surface loop (§3.3)", "pass" if ok else "fail", summary, values)
 
 
-def spr(robot, q: np.ndarray) -> Check:
+def _scaled_gains(desc, factor: np.ndarray) -> dict[str, np.ndarray]:
+    """The gains whose effective feedback is factor x the file's: F (and K for the sat law, so that
+    F + K/phi scales and phi, the accuracy, stays)."""
+    ctl, n = desc.controller, len(desc.joints)
+    out = {"F": np.array(expand(ctl.F, n)) * factor}
+    if ctl.switching == "sat":
+        out["K"] = np.array(expand(ctl.K, n)) * factor
+    return out
+
+
+def _with_gains(desc, gains: dict[str, np.ndarray]):
+    """The description with these controller gains (lists per joint)."""
+    update = {k: [float(x) for x in v] for k, v in gains.items()}
+    return desc.model_copy(update={"controller": desc.controller.model_copy(update=update)})
+
+
+def spr(robot, q: np.ndarray, advise: bool = True) -> Check:
     """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): relative degree 2 only.
 
     m = max_q M_jj, f = f_v + F_jj (the feedback on s = ė + λe adds F to the damping),
@@ -187,9 +218,22 @@ def spr(robot, q: np.ndarray) -> Check:
     results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in range(n)]
     ok = all(h for h, _ in results)
     margins = np.array([m for _, m in results])
-    return Check("SPR (p + lambda)/(m p^2 + f p + k)", "pass" if ok else "fail",
-                 f"lambda < (f_v + F)/max M_jj per joint: margin (f/m - lambda) = {fmt(margins)} 1/s",
-                 {"margin": margins, "m_max": m_max, "damping": fv + F, "stiffness_min": stiff + F * lam})
+    summary = f"lambda < (f_v + F)/max M_jj per joint: margin (f/m - lambda) = {fmt(margins)} 1/s"
+    values = {"margin": margins, "m_max": m_max, "damping": fv + F, "stiffness_min": stiff + F * lam}
+    if not ok and advise:
+        bad = [j for j, (h, _) in enumerate(results) if not h]
+        at = masses[:, range(n), range(n)].argmax(axis=0)
+        where = "; ".join(f"{robot.joint_names[j]} (max M_jj {m_max[j]:.4g} at q = {fmt(q[at[j]])})" for j in bad)
+        proposal = lam.copy()
+        proposal[bad] = 0.9 * (fv[bad] + F[bad]) / m_max[bad]
+        again = spr(SimpleNamespace(description=_with_gains(desc, {"lambda_": proposal}), functions=robot.functions,
+                                    joint_names=robot.joint_names, control_law=robot.control_law, n=n,
+                                    G=robot.G), q, advise=False)
+        summary += (f": fails on {where}. Per-joint gains that pass: lambda = {fmt(proposal)} (0.9 (f_v + F)/max M_jj "
+                    f"there; or raise F there; rechecked: {again.status})")
+        values.update({"failing_joints": [robot.joint_names[j] for j in bad], "proposal": {"lambda": proposal},
+                       "proposal_status": again.status})
+    return Check("SPR (p + lambda)/(m p^2 + f p + k)", "pass" if ok else "fail", summary, values)
 
 
 def _gravity_stiffness(robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
@@ -248,12 +292,14 @@ def _scenario_reference(robot):
     return from_section(sc.reference, robot.n, q0, robot.joint_names), sc.duration
 
 
-def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None, motion: str = "limits") -> Check:
+def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None, motion: str = "limits",
+           q: np.ndarray | None = None) -> Check:
     """Configured K against the sampled η of Lemmas 5-6 (a sufficient condition: warn, not fail).
 
     motion "limits": states over the joint range and the velocity/acceleration limits, |q⃛_r| up
     to `jerk` (default: the scenario reference's largest jerk, else 0); "reference": states on
-    the scenario's reference (the task), see :mod:`.gainbound`.
+    the scenario's reference (the task), see :mod:`.gainbound`. q (count, n): the configurations
+    of the sampled loop, against whose limit a suggested K above the configured one is set.
     """
     desc = robot.description
     if desc.controller.switching == "super_twisting":
@@ -288,13 +334,47 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
     unc = "declared uncertainty" if desc.uncertainty is not None else "no uncertainty section: nominal error only"
     summary = (f"suggested K >= {fmt(b.K_needed)}, configured {fmt(b.K)} "
                f"({where}, |jerk_r| <= {fmt(b.jerk)}; {unc})")
+    values = {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk, "motion": motion,
+              "kappa_terms": list(LEMMA_TERMS), "kappa": b.kappa}
     if not ok:
         short = np.where(b.K < b.K_needed)[0]
-        summary += (f": short on {', '.join(desc.joints[k].name for k in short)} "
+        summary += (f": short on {', '.join(robot.joint_names[k] for k in short)} "
                     "(a sufficient condition; F s and the boundary layer may still cope)")
-    return Check(name, "pass" if ok else "warn", summary,
-                 {"K_needed": b.K_needed, "K": b.K, "eta": b.eta, "jerk": b.jerk, "motion": motion,
-                  "kappa_terms": list(LEMMA_TERMS), "kappa": b.kappa})
+        if q is not None and desc.controller.switching == "sat":
+            text, extra = _k_within_loop(robot, q, b.K_needed)
+            summary += f"; {text}"
+            values.update(extra)
+    return Check(name, "pass" if ok else "warn", summary, values)
+
+
+def _k_within_loop(robot, q: np.ndarray, k_needed: np.ndarray) -> tuple[str, dict[str, Any]]:
+    """The suggested K against the sampled loop's limit (sat law): the K it admits with the file's F
+    and phi, and where the suggestion exceeds it, the phi (and F) with which both hold, rechecked."""
+    desc, n = robot.description, robot.n
+    ctl = desc.controller
+    F, K, phi = (np.array(expand(v, n), dtype=float) for v in (ctl.F, ctl.K, ctl.phi))
+    want = np.maximum(K, k_needed)
+    masses = _mapped(robot.functions["M"], q)
+    ratio = loop.actuator_gain_ratio(desc)
+    adv = advice.limit_feedback(masses, ctl.sample_time, ratio, F + want / phi, advice.TARGET * loop.RADIUS_LIMIT)
+    d = (F + want / phi) * adv.factor  # the effective feedback the loop admits, joint by joint
+    k_allowed = np.maximum(d - F, 0.0) * phi
+    if np.all(want <= k_allowed * (1 + 1e-9)):
+        return (f"the sampled loop (§3.3) admits K up to {fmt(k_allowed)} with the file's F and phi",
+                {"K_loop_limit": k_allowed})
+    limited = adv.factor < 1
+    admits = ", ".join(f"{robot.joint_names[j]} K <= {k_allowed[j]:.4g}" for j in np.flatnonzero(limited))
+    F_new = np.where(d > F, F, 0.5 * d)  # where F alone uses up the loop's feedback, halve it there
+    phi_new = np.maximum(phi, want / (d - F_new))
+    gains = {"F": F_new, "K": want, "phi": phi_new}
+    again = sampled_loop(SimpleNamespace(description=_with_gains(desc, gains), functions=robot.functions,
+                                         joint_names=robot.joint_names), q, advise=False)
+    said = ", ".join(f"{k} = {fmt(v)}" for k, v in gains.items())
+    return (f"with the file's F and phi the sampled loop (§3.3) admits only {admits} "
+            f"(limited by {advice.named_shares(list(robot.joint_names), adv.limiting)}); both hold with {said} "
+            f"(a wider boundary layer: rechecked, max rho {again.values['max_radius']:.3g}, {again.status})",
+            {"K_loop_limit": k_allowed, "proposal": gains, "proposal_radius": again.values["max_radius"],
+             "proposal_status": again.status})
 
 
 def super_twisting_gains(robot, count: int, rng: np.random.Generator) -> Check:
@@ -355,6 +435,6 @@ def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | Non
         spr(robot, q),
         observer_hurwitz(desc),
         lever_arms(desc),
-        gain_k(robot, samples, rng, jerk, motion),
+        gain_k(robot, samples, rng, jerk, motion, q),
     )
     return Report(desc.name, samples, seed, checks)
