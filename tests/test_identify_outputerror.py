@@ -73,7 +73,11 @@ def test_refinement_recovers_a_perturbed_start(leg_log) -> None:
         truth = e.prior if e.joint is not None else true_beta[r.index]
         assert abs(e.value / truth - 1) < 0.01, (e.name, e.value, truth)
         assert e.sigma > 0, e.name
-    np.testing.assert_allclose(rows_b @ ident.pi[fit.free], fit.beta, rtol=0, atol=1e-9 * np.abs(fit.beta).max())
+    # the per-body values follow the base parameters that are written (identifiable: not those the
+    # data cannot separate, e.g. the viscous friction from the pneumatic E with only q and u logged)
+    ok = np.array([e.identifiable for e in ident.estimates[: fit.base.rank]])
+    np.testing.assert_allclose((rows_b @ ident.pi[fit.free])[ok], fit.beta[ok], rtol=0,
+                               atol=1e-9 * np.abs(fit.beta).max())
 
 
 def test_too_short_a_log_keeps_the_equation_error_estimate(leg_log) -> None:

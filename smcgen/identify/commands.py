@@ -32,16 +32,18 @@ def _names(text: str | None) -> frozenset[str]:
               help="Lowest excited frequency [Hz] (default 0.1, smcgen excite's): a log must be a period long.")
 @click.option("--no-output-error", "no_output_error", is_flag=True,
               help="Skip the output-error refinement (run by default when only q and u are logged).")
+@click.option("--output-error-budget", "budget", type=click.FloatRange(min=0, min_open=True), default=60.0,
+              show_default=True, help="Wall-time budget of the output-error refinement [s].")
 @click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
 @click.option("--plots", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for measured against predicted torque and residual figures.")
 def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validate: Path | None, groups: str,
-             known: str, cutoff: float | None, base_frequency: float | None, no_output_error: bool, as_json: bool,
-             plots: Path | None) -> None:
+             known: str, cutoff: float | None, base_frequency: float | None, no_output_error: bool, budget: float,
+             as_json: bool, plots: Path | None) -> None:
     """Identify ROBOT_FILE's parameters from LOGS (CSV, smcgen simulate's trajectory layout)."""
     from ..description import load_description
     from . import report
-    from .output import changes
+    from .output import changes, not_written
     from .run import DEFAULT_BASE_FREQUENCY, Options
     from .run import identify as run
     from .filter import DEFAULT_CUTOFF
@@ -51,12 +53,14 @@ def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validat
             fail(f"{name} {value:g}: must be positive")
     model = load_robot(robot_file)
     options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY,
-                      output_error=not no_output_error)
+                      output_error=not no_output_error, output_error_budget=budget,
+                      progress=lambda text: click.echo(f"identify: {text}", err=True))
     ident = guarded(lambda: run(model, logs, options, validate))
+    raw = guarded(lambda: load_description(robot_file))
+    ident.notes += not_written(ident, raw)
     if out is not None:
         from ..description.roundtrip import update_yaml
 
-        raw = guarded(lambda: load_description(robot_file))
         guarded(lambda: update_yaml(robot_file, out, changes(ident, raw)))
     if plots is not None:
         report.plots(ident, ident.data, plots)

@@ -13,13 +13,16 @@ values), and per joint the actuator unknowns theta of its kind (group "actuators
 Each block (equation, joint) is weighted by 1 / its residual RMS from a first pass; the
 covariance is s² (Aᵀ A)⁻¹ of the weighted problem, times CORRELATION = fs / (2 f_c): the filter
 leaves about 2 f_c independent samples per second, not fs. A parameter is "not identifiable"
-when its interval ± K_SIGMA sigma contains zero; a rank-deficient log (columns the data do not
-excite) is an error naming the parameters.
+when its interval ± K_SIGMA sigma contains zero (is wider than the value), or when the data do
+not separate it from another estimate (|correlation| > SEPARABLE in the estimates' covariance,
+the delta method through the actuators' physical parameters): such a value is named with its
+reason and not written. A rank-deficient log (columns the data do not excite) is an error naming
+the parameters.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.optimize import least_squares
@@ -30,6 +33,7 @@ from .data import Prepared
 from .regressor import INERTIAL, RANK_TOL, Base, base_of
 
 K_SIGMA = 3.0  # the interval is ± 3 sigma
+SEPARABLE = 0.99  # |correlation| above which two estimates are not separated by the data
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,14 @@ class Estimate:
     identifiable: bool
     joint: str | None = None  # actuator parameters: the joint and its robot-file key
     key: str | None = None
+    reason: str = ""  # why it is not identifiable: "" when it is, or when its interval contains zero
+
+    @property
+    def why_not(self) -> str:
+        """The reason it is not written (empty when it is identifiable)."""
+        if self.identifiable:
+            return ""
+        return self.reason or f"interval ±{K_SIGMA:g} sigma wider than the value"
 
     @property
     def change(self) -> float:
@@ -261,8 +273,8 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
                 "only q and u are logged and nothing is known: the rigid-body parameters, friction and the actuator "
                 "gains share one unobservable scale (equations.md §7): all of them times any factor fit the logs "
                 "equally well, so no value would be anything but invented; fix the scale with --known J (a known "
-                "actuator gain), a logged torque tau[joint] or pressure P[joint], or a second log with a payload of "
-                "known mass at a known place")
+                f"actuator gain), {_torque_columns(robot)}, or a second log with a payload of known mass at a known "
+                "place")
     x = x0
     scale = np.maximum(np.abs(x0), 1e-9 * max(np.abs(x0).max(initial=1.0), 1.0))
     for _ in range(2):  # a first pass sets the weights, the second is the estimate
@@ -292,6 +304,8 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
         for i, name in enumerate(beta_names):
             out.estimates.append(Estimate(name, float(beta0[i]), float(out.beta[i]), float(sig[i]),
                                           abs(out.beta[i]) > K_SIGMA * sig[i]))
+    # G: d estimate / d x, for the estimates' joint covariance (separability)
+    g_rows = [np.eye(prob.size)[i] for i in range(len(out.estimates))]
     for j in prob.actuator:
         th = prob.theta_of(x, j)
         tcov = np.zeros((th.size, th.size))
@@ -299,8 +313,44 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
             sl, cols = prob.offsets[j], prob.theta_free[j]
             tcov[np.ix_(cols, cols)] = cov[sl, sl]
         out.theta[j], out.theta_cov[j] = th, tcov
-        out.estimates += _physical(prob.kinds[j], robot.joints[j], prob.theta_prior[j], th, tcov, known)
+        estimates, jac_p = _physical(prob.kinds[j], robot.joints[j], prob.theta_prior[j], th, tcov, known)
+        out.estimates += estimates
+        for row in jac_p:
+            g = np.zeros(prob.size)
+            if j in prob.offsets:
+                g[prob.offsets[j]] = row[prob.theta_free[j]]
+            g_rows.append(g)
+    if out.estimates:
+        out.estimates = _separability(out.estimates, np.array(g_rows) @ cov @ np.array(g_rows).T)
     return out
+
+
+def _separability(estimates: list[Estimate], cov: np.ndarray) -> list[Estimate]:
+    """Estimates that the data do not separate (|correlation| > SEPARABLE with another) marked as
+    not identifiable, naming the other; cov (k, k) the estimates' covariance."""
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    live = [i for i, e in enumerate(estimates) if e.identifiable and sd[i] > 0 and not e.reason]
+    out = list(estimates)
+    for i in live:
+        others = [(abs(cov[i, k]) / (sd[i] * sd[k]), k) for k in live if k != i]
+        if not others:
+            continue
+        rho, k = max(others)
+        if rho > SEPARABLE:
+            out[i] = replace(out[i], identifiable=False,
+                             reason=f"not separable from {estimates[k].name} (correlation {rho:.4f})")
+    return out
+
+
+def _torque_columns(robot) -> str:
+    """What a log can give to fix the scale, for the kinds this robot has: the columns it reads."""
+    kinds = actuators.kinds_of(robot)
+    states = sorted({k.state.name for k in kinds if k.state is not None} - {"tau"})
+    extra = "".join(f" or {s}[joint] ({', '.join(sorted({k.name for k in kinds if k.state and k.state.name == s}))} "
+                    "joints)" for s in states)
+    pneumatic = " (of a pneumatic joint: the actuator torque, e.g. from its chamber pressures)" \
+        if any(k.state is not None and k.state.name == "tau" for k in kinds) else ""
+    return f"a logged torque tau[joint]{pneumatic}{extra}"
 
 
 def robot_rows(prob: _Problem, d: Prepared, j: int) -> np.ndarray:
@@ -330,8 +380,10 @@ def _separate(prob: _Problem, x: np.ndarray) -> np.ndarray:
     return x
 
 
-def _physical(kind, joint, prior: np.ndarray, theta: np.ndarray, cov: np.ndarray, known: set[str]) -> list[Estimate]:
-    """The kind's physical parameters from theta, sigma by the delta method (central differences)."""
+def _physical(kind, joint, prior: np.ndarray, theta: np.ndarray, cov: np.ndarray,
+              known: set[str]) -> tuple[list[Estimate], np.ndarray]:
+    """The kind's physical parameters from theta, sigma by the delta method (central differences);
+    and that Jacobian d physical / d theta (k, theta.size)."""
     value, before = kind.ident_physical(joint, theta), kind.ident_physical(joint, prior)
     jac = np.zeros((len(value), theta.size))
     for i in range(theta.size):
@@ -345,5 +397,6 @@ def _physical(kind, joint, prior: np.ndarray, theta: np.ndarray, cov: np.ndarray
     for i, key in enumerate(value):
         fixed = held(kind, i, known)
         ok = fixed or abs(value[key]) > K_SIGMA * sig[i]
-        out.append(Estimate(f"{joint.name}.{key}", before[key], value[key], float(sig[i]), ok, joint.name, key))
-    return out
+        out.append(Estimate(f"{joint.name}.{key}", before[key], value[key], float(sig[i]), ok, joint.name, key,
+                            "held at the file's value (--known)" if fixed else ""))
+    return out, jac

@@ -2,7 +2,8 @@
 
 - bodies (a robot file that writes its bodies, without fixed joints merged into them): mass,
   com and inertia about the com of every body whose parameters changed (the physically
-  consistent values of consistent.py); a URDF robot's bodies live in its URDF and are not written;
+  consistent values of consistent.py); a URDF robot's bodies live in its URDF and are not written
+  (:func:`not_written` says so, with what else is left out and why);
 - friction (viscous, coulomb) and armature that changed;
 - the actuator parameters identified (a URDF robot's actuator section is written whole);
 - ``uncertainty``: per key the relative half-width K_SIGMA sigma / |value| (never below FLOOR):
@@ -41,6 +42,17 @@ def _half_width(sigma: float, value: float) -> float:
     return float(min(max(K_SIGMA * sigma / abs(value), FLOOR), CEILING)) if value else CEILING
 
 
+def identified_columns(ident) -> set[int]:
+    """The columns of pi that an identifiable base parameter involves: only those may be written
+    (the others move by the minimum-norm projection's round-off, not by the data)."""
+    fit = ident.fit
+    if fit.base is None:
+        return set()
+    ok = np.array([e.identifiable for e in fit.estimates[: fit.base.rank]], dtype=bool)
+    rows = fit.base.matrix(fit.free.size)[ok]
+    return {int(fit.free[c]) for c in np.flatnonzero(np.any(np.abs(rows) > 1e-12, axis=0))}
+
+
 def changes(ident, raw) -> dict[tuple, Any]:
     """Key path -> value for the identified file; raw: the description as loaded (fixed joints not merged)."""
     robot = ident.model.description
@@ -50,6 +62,7 @@ def changes(ident, raw) -> dict[tuple, Any]:
     s = scales(pi0, n)
     urdf = raw.source is not None
     bodies_in_file = not urdf and len(raw.joints) == n
+    touched = identified_columns(ident)
     for k in range(n):
         key = ("joints", _key(robot, raw, k))
         if bodies_in_file and any(_changed(pi[10 * k + i], pi0[10 * k + i], s[10 * k + i]) for i in range(10)):
@@ -68,9 +81,9 @@ def changes(ident, raw) -> dict[tuple, Any]:
                 out[key + ("body", "inertia")] = {name: float(v) for name, v in inertia.items()}
         for i, what in enumerate(("viscous", "coulomb")):
             idx = 10 * n + i * n + k
-            if _changed(pi[idx], pi0[idx], s[idx]):
+            if idx in touched and _changed(pi[idx], pi0[idx], s[idx]):
                 out[key + ("friction", what)] = max(float(pi[idx]), 0.0)  # consistent.py allows round-off below 0
-        if _changed(pi[12 * n + k], pi0[12 * n + k], s[12 * n + k]):
+        if 12 * n + k in touched and _changed(pi[12 * n + k], pi0[12 * n + k], s[12 * n + k]):
             out[key + ("armature",)] = max(float(pi[12 * n + k]), 0.0)
     by_joint: dict[str, dict[str, float]] = {}
     for e in ident.estimates:
@@ -87,6 +100,28 @@ def changes(ident, raw) -> dict[tuple, Any]:
             for name, value in new.items():
                 out[key + (name,)] = value
     out.update(uncertainty(ident, raw))
+    return out
+
+
+def not_written(ident, raw) -> list[str]:
+    """What the identified file leaves out although it was identified, and why (one line each)."""
+    robot = ident.model.description
+    n = len(robot.joints)
+    out = []
+    if raw.source is not None:
+        moved = [j.name for k, j in enumerate(robot.joints)
+                 if any(_changed(ident.pi[10 * k + i], ident.pi0[10 * k + i], scales(ident.pi0, n)[10 * k + i])
+                        for i in range(10))]
+        if moved:
+            out.append(f"the identified inertial parameters of {', '.join(moved)} are not written: a URDF robot's "
+                       f"bodies are its URDF's links ({raw.source.urdf}), which the robot file cannot override yet; "
+                       "edit the URDF with the values of the report, or identify with --groups friction,actuators")
+    elif len(raw.joints) != n:
+        out.append("the identified inertial parameters are not written: the file has fixed joints merged into the "
+                   "bodies, whose share of the identified values is not defined")
+    skipped = [f"{e.name} ({e.why_not})" for e in ident.estimates if not e.identifiable]
+    if skipped:
+        out.append("not written (kept at the file's values): " + "; ".join(skipped))
     return out
 
 

@@ -14,7 +14,8 @@ kept small and robust:
   minimum-norm change (the dynamics depend on the base parameters only);
 - two Ipopt solves (CasADi's bundled): first the states alone with the equation-error
   parameters (the simulated output error of that estimate, and the start), then the states and
-  delta together, both with a bounded iteration count (Gauss-Newton Hessian);
+  delta together, both with a bounded iteration count (Gauss-Newton Hessian) and within a
+  wall-time budget (the second skipped when the first is already at the logged q's noise level);
 - kept only if it lowers the simulated output error (RMS of q over the windows' nodes) and the
   shooting gaps are closed; otherwise the equation-error estimate stays and the report says why.
 
@@ -24,6 +25,7 @@ outputs to (each window's initial state, delta) at the optimum, s² the residual
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -40,6 +42,7 @@ NODE_STEPS = 5  # samples between shooting nodes
 BOUND = 0.5  # |delta| <= 50 %
 ITERATIONS = 60  # Ipopt's iteration cap, per solve
 GAP_TOL = 1e-6
+CONSISTENT = 1.5  # the equation-error estimate is kept without refining within this x the noise level
 Q_SCALE = 1e-3  # rad: the output error's unit in the objective  # largest scaled shooting gap of an accepted solution
 
 
@@ -107,7 +110,7 @@ def _plant_parameters(ident, refined: list[_Refined], delta: ca.SX) -> ca.SX:
         put(name, [pi[10 * n + i * n + k] for k in range(n)])
     names = [j.name for j in robot.joints]
     for idx, e in enumerate(ident.estimates):
-        if e.joint is None or not e.identifiable or e.key not in offsets:
+        if e.joint is None or e.key not in offsets or not (e.identifiable or idx in values):
             continue
         field = plant.layout.field(e.key)
         at = offsets[e.key][0] + list(field.joints).index(names.index(e.joint))
@@ -116,16 +119,20 @@ def _plant_parameters(ident, refined: list[_Refined], delta: ca.SX) -> ca.SX:
 
 
 def refinable(ident) -> list[_Refined]:
-    """The estimates the refinement frees: identifiable base parameters, identified actuator parameters in the plant."""
+    """The estimates the refinement frees: identifiable (or only not separable) base parameters and
+    actuator parameters in the plant."""
     offsets = ident.model.plant.layout.offsets()
     rank = ident.fit.base.rank if ident.fit.base is not None else 0
     out = []
     beta_hat = ident.fit.base.matrix(ident.fit.free.size) @ ident.pi[ident.fit.free] if rank else np.zeros(0)
     for i, e in enumerate(ident.estimates):
+        # the output error may separate what the equation error could not; such a value stays
+        # unwritten all the same (its reason is kept), the others follow it
+        free = e.identifiable or e.reason.startswith("not separable")
         if i < rank:
-            if e.identifiable and beta_hat[i] != 0:
+            if free and beta_hat[i] != 0:
                 out.append(_Refined(i, float(beta_hat[i])))
-        elif e.identifiable and e.sigma > 0 and e.key in offsets and e.value != 0:
+        elif free and e.sigma > 0 and e.key in offsets and e.value != 0:
             out.append(_Refined(i, float(e.value)))
     return out
 
@@ -179,8 +186,16 @@ def _start(ident, lg: Log, first: int, count: int, cutoff: float) -> np.ndarray:
     return np.vstack(states)
 
 
-def refine(ident, logs: list[Log], cutoff: float) -> OutputError:
-    """Refine `ident` in place (estimates, pi, theta) when the output error drops; the report of what was done."""
+def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0) -> OutputError:
+    """Refine `ident` in place (estimates, pi, theta) when the output error drops; the report of what was done.
+
+    budget: seconds of wall time for both Ipopt solves (a third for the first, the rest for the
+    second; Ipopt's max_wall_time): a solve out of time leaves its gaps open, and the
+    equation-error estimate stays. The second solve is skipped when the first shows the
+    equation-error estimate already simulating the windows to the noise level of the logged q
+    (RMS within CONSISTENT x the RMS of q minus its low-passed self).
+    """
+    started = time.monotonic()
     plant, robot = ident.model.plant, ident.model.description
     n, nx = plant.n, plant.nx
     names = [j.name for j in robot.joints]
@@ -229,20 +244,33 @@ def refine(ident, logs: list[Log], cutoff: float) -> OutputError:
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
     hess = ca.triu(ca.hessian(nlp["f"], w)[0])
     opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
-    solver = ca.nlpsol("oe", "ipopt", nlp, opts)
 
-    def solve(w0: np.ndarray, bound: float) -> tuple[np.ndarray, float, float, int]:
+    def solve(w0: np.ndarray, bound: float, seconds: float) -> tuple[np.ndarray, float, float, int]:
         lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
         lbx[: len(refined)], ubx[: len(refined)] = -bound, bound
-        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=zero_g, ubg=zero_g)
+        limited = ca.nlpsol("oe", "ipopt", nlp, {**opts, "ipopt.max_wall_time": max(seconds, 1.0)})
+        sol = limited(x0=w0, lbx=lbx, ubx=ubx, lbg=zero_g, ubg=zero_g)
+        stats = limited.stats()
         wv = sol["x"].full().ravel()
         gap = float(np.max(np.abs(sol["g"].full()))) if zero_g.size else 0.0
         rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
-        return wv, rms, gap, int(solver.stats()["iter_count"])
+        return wv, rms, gap, int(stats["iter_count"])
 
-    w1, before, _, it1 = solve(start, 0.0)
-    w2, after, gap2, it2 = solve(w1, BOUND)
+    w1, before, _, it1 = solve(start, 0.0, budget / 3)
+    noise = _noise_level(windows, names, cutoff)
+    if before <= CONSISTENT * noise:
+        return OutputError("equation-error", before, before,
+                           f"skipped: the equation-error estimate already simulates q to the noise level "
+                           f"({before:.3g} rad against the logged q's {noise:.3g} rad)", it1, len(windows), labels)
+    left = budget - (time.monotonic() - started)
+    if left <= 1.0:
+        return OutputError("equation-error", before, before, f"out of time (budget {budget:g} s)", it1,
+                           len(windows), labels)
+    w2, after, gap2, it2 = solve(w1, BOUND, left)
     iters = it1 + it2
+    if gap2 > GAP_TOL and time.monotonic() - started >= budget:
+        return OutputError("equation-error", before, after, f"out of time (budget {budget:g} s) before the shooting "
+                           f"gaps closed ({gap2:.2g})", iters, len(windows), labels)
     if gap2 > GAP_TOL:
         return OutputError("equation-error", before, after, f"the shooting gaps did not close ({gap2:.2g})", iters,
                            len(windows), labels)
@@ -252,6 +280,16 @@ def refine(ident, logs: list[Log], cutoff: float) -> OutputError:
     sigma = _sigma(F, w2, xs, us, qm, counts, len(refined), nx, n)
     _apply(ident, refined, dv, sigma)
     return OutputError("output-error", before, after, "lower simulated output error", iters, len(windows), labels)
+
+
+def _noise_level(windows, names: list[str], cutoff: float) -> float:
+    """RMS [rad] of the logged q minus its zero-phase low-passed self over the windows: the noise
+    the output error cannot go below."""
+    parts = []
+    for lg, first, length in windows:
+        q = lg.get("q", names)
+        parts.append((q - lowpass(q, lg.sample_time, cutoff))[first : first + length])
+    return float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
 
 
 def _sigma(F: ca.Function, w: np.ndarray, xs: np.ndarray, us: list, qm: list, counts: list[int], k: int,
@@ -296,7 +334,7 @@ def _apply(ident, refined: list[_Refined], delta: np.ndarray, sigma: np.ndarray)
         value, sig = r.value * (1 + dv), abs(r.value) * sd
         e = ident.estimates[r.index]
         ident.estimates[r.index] = replace(e, value=float(value), sigma=float(sig),
-                                           identifiable=bool(abs(value) > K_SIGMA * sig))
+                                           identifiable=bool(abs(value) > K_SIGMA * sig) and not e.reason)
         if e.joint is not None:
             j = names.index(e.joint)
             if e.key in kinds[j].ident_theta:

@@ -14,7 +14,8 @@ from .fit import K_SIGMA
 def rows(ident) -> list[dict]:
     """parameter, prior, identified, sigma, change %, identifiable: one dict per estimate."""
     return [{"parameter": e.name, "prior": e.prior, "identified": e.value, "sigma": e.sigma,
-             "change_percent": None if math.isnan(e.change) else e.change, "identifiable": bool(e.identifiable)}
+             "change_percent": None if math.isnan(e.change) else e.change, "identifiable": bool(e.identifiable),
+             "not_written_because": e.why_not or None}
             for e in ident.estimates]
 
 
@@ -22,7 +23,8 @@ def as_json(ident) -> str:
     return json.dumps({"parameters": rows(ident), "condition_number": ident.fit.condition,
                        "k_sigma": K_SIGMA, "covariance_correlation_factor": ident.fit.correlation,
                        "validation_relative_rms": ident.validation,
-                       "output_error": None if ident.output_error is None else ident.output_error.as_dict()}, indent=2)
+                       "output_error": None if ident.output_error is None else ident.output_error.as_dict(),
+                       "notes": ident.notes}, indent=2)
 
 
 def table(ident) -> str:
@@ -31,7 +33,7 @@ def table(ident) -> str:
     for r in rows(ident):
         name = r["parameter"] if len(r["parameter"]) <= 48 else r["parameter"][:45] + "..."
         change = "" if r["change_percent"] is None else f"{r['change_percent']:+.2f}"
-        ok = "yes" if r["identifiable"] else f"not identifiable from these data (±{K_SIGMA:g} sigma contains 0)"
+        ok = "yes" if r["identifiable"] else f"no, not written: {r['not_written_because']}"
         lines.append(f"{name:<48} {r['prior']:>12.6g} {r['identified']:>12.6g} {r['sigma']:>10.3g} {change:>9}  {ok}")
     if not math.isnan(ident.fit.condition):
         lines.append(f"condition number of the base regressor (unit-norm columns): {ident.fit.condition:.4g}")
@@ -41,6 +43,7 @@ def table(ident) -> str:
                      f"equation-error estimate, {oe.after:.4g} rad refined; kept: {oe.kept} estimate ({oe.reason})")
     for sig, err in ident.validation.items():
         lines.append(f"validation: relative RMS prediction error of {sig}: {100 * err:.3g} %")
+    lines += [f"note: {text}" for text in ident.notes]
     return "\n".join(lines)
 
 

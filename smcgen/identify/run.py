@@ -7,8 +7,9 @@ the file (smcgen.description.roundtrip) and prints the report (report.py).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass, field
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +38,8 @@ class Options:
     cutoff: float = DEFAULT_CUTOFF
     base_frequency: float = DEFAULT_BASE_FREQUENCY
     output_error: bool = True  # refine by the output error when only q and u are logged (outputerror.py)
+    output_error_budget: float = 60.0  # s of wall time for the refinement (Ipopt's max_wall_time)
+    progress: Callable[[str], None] | None = field(default=None, compare=False)  # one line per stage
 
 
 @dataclass
@@ -52,6 +55,7 @@ class Identified:
     validation: dict[str, float] = field(default_factory=dict)
     data: list[Prepared] = field(default_factory=list)
     output_error: OutputError | None = None  # what the output-error refinement did, when it ran
+    notes: list[str] = field(default_factory=list)  # what the report must say besides the table
 
     @property
     def estimates(self) -> list[Estimate]:
@@ -101,10 +105,15 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
              validate: str | Path | None = None) -> Identified:
     """Identify `model`'s parameters from the logs (equations.md §7)."""
     check_options(model, options)
+    say = options.progress or (lambda _text: None)
+    started = time.monotonic()
     robot = model.description
     names = [j.name for j in robot.joints]
     reg = Regressor(model.kinematics, np.array(robot.gravity, dtype=float), names)
-    logs = [read_log(p, names, state_signals(robot)) for p in log_paths]
+    logs = [read_log(p, names, [*state_signals(robot), "P"]) for p in log_paths]  # P: checked below
+    for log in logs:
+        check_state_columns(log, robot)
+    say(f"read {len(logs)} log(s); fitting the equation error")
     data = [prepare(log, robot, reg, options.cutoff, options.base_frequency) for log in logs]
     pi0 = prior_vector(robot)
     result = fit(robot, reg, data, pi0, set(options.groups), set(options.known), random_stack(reg, robot), options.cutoff)
@@ -116,12 +125,77 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
         beta = result.beta[ok]
     pi = project(pi0, result.free, rows, beta, len(names))
     out = Identified(model, reg, result, pi0, pi, options, data=data)
+    say(f"equation-error fit done ({time.monotonic() - started:.1f} s)")
     if options.output_error and only_q_and_u(logs, data, robot):
-        out.output_error = refine(out, logs, options.cutoff)
+        say(f"output-error refinement (at most {options.output_error_budget:g} s; --no-output-error skips it)")
+        out.output_error = refine(out, logs, options.cutoff, options.output_error_budget)
+        say(f"output-error refinement: {out.output_error.kept} estimate kept ({out.output_error.reason}; "
+            f"{time.monotonic() - started:.1f} s)")
+    if options.known:
+        out.notes += propagate_known(out, reg, data, options, random_stack(reg, robot))
     if validate is not None:
         log = read_log(validate, names, state_signals(robot))
         out.validation = validation_error(out, prepare(log, robot, reg, options.cutoff, options.base_frequency))
     return out
+
+
+def check_state_columns(log, robot) -> None:
+    """A column of an actuator state the joint's kind does not have (P[j] of a pneumatic joint) is
+    an error saying what that kind takes: silently ignoring it would identify from less than logged."""
+    kinds = actuators.kinds_of(robot)
+    states = ({k.state.name for k in kinds if k.state is not None} | {"P"}) - {"tau"}  # tau: any joint's torque
+    for kind, joint in zip(kinds, robot.joints):
+        own = kind.state.name if kind.state is not None else None
+        for name in sorted(states - {own}):
+            if f"{name}[{joint.name}]" in log.columns:
+                takes = (f"its {kind.name} actuator's state is {own}[{joint.name}]"
+                         + (" (the actuator torque; from the chamber pressures, tau = the piston's area x lever "
+                            "x (P_a - P_b))" if own == "tau" else "")) if own else \
+                    f"its {kind.name} actuator has no state: tau[{joint.name}] or u[{joint.name}] give the torque"
+                raise IdentificationError(f"{log.path}: column {name}[{joint.name}]: joint {joint.name!r} has no "
+                                          f"{name}; {takes}")
+
+
+def propagate_known(ident: Identified, reg: Regressor, data: list[Prepared], options: Options,
+                    base_stack: np.ndarray) -> list[str]:
+    """Widen the estimates' sigma by the error of what --known held (ident in place); the notes.
+
+    Each known actuator parameter is held at the file's value, which is itself uncertain by the
+    file's uncertainty (its relative half-width u per joint): the fit is repeated with the held
+    value times (1 + u), and an estimate's change Δ is added to its interval,
+    K_SIGMA sigma -> sqrt((K_SIGMA sigma)² + Δ²), identifiability re-evaluated.
+    Without an uncertainty for the key the error is not propagated and the note says so.
+    """
+    from ..analysis.uncertainty import half_widths
+
+    robot = ident.model.description
+    widths = half_widths(robot)
+    notes = []
+    for name in sorted(options.known):
+        u = widths.get(name)
+        if u is None or not np.any(u > 0):
+            notes.append(f"--known {name}: held at the file's value as exact (the file declares no "
+                         f"uncertainty.{name}, so its error is not in the written uncertainty)")
+            continue
+        joints = [j.model_copy(update={"actuator": j.actuator.model_copy(
+            update={name: getattr(j.actuator, name) * (1 + float(u[k]))})}) if hasattr(j.actuator, name) else j
+            for k, j in enumerate(robot.joints)]
+        shifted = fit(robot.model_copy(update={"joints": joints}), reg, data, ident.pi0, set(options.groups),
+                      set(options.known), base_stack, options.cutoff)
+        moved = {e.name: e.value for e in shifted.estimates}
+        for i, e in enumerate(ident.fit.estimates):
+            if e.name in moved and not e.reason:
+                delta = abs(moved[e.name] - e.value)
+                sigma = float(np.hypot(e.sigma, delta / K_SIGMA))
+                ident.fit.estimates[i] = replace(e, sigma=sigma, identifiable=bool(abs(e.value) > K_SIGMA * sigma))
+        notes.append(f"--known {name}: its declared uncertainty ±{fmt_fraction(u)} is propagated into every "
+                     f"estimate's interval (refit with {name} x (1 + u))")
+    return notes
+
+
+def fmt_fraction(u: np.ndarray) -> str:
+    values = sorted({f"{100 * float(v):.3g} %" for v in u})
+    return values[0] if len(values) == 1 else "/".join(values)
 
 
 def validation_error(ident: Identified, d: Prepared) -> dict[str, float]:
