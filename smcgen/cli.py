@@ -54,6 +54,29 @@ def build(robot_file: Path, out: Path | None, no_python: bool, precision: str) -
     click.echo(f"built {folder} in {time.perf_counter() - start:.1f} s{note}")
 
 
+@main.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Folder for <robot>_controller.fmu and <robot>_plant.fmu (both replaced only when both built).")
+@click.option("--fmi", type=click.Choice(["2", "3"]), default="3", show_default=True, help="FMI version.")
+@click.option("--precision", type=click.Choice(["double", "float"]), default="double", show_default=True,
+              help="Real type of the controller inside the controller FMU (its variables are Float64 either way).")
+@click.option("--plant-step", type=float, default=None,
+              help="Largest RK4 step of the plant FMU [s] (default T_s/2; also the plant FMU's parameter 'step').")
+def fmu(robot_file: Path, out: Path, fmi: str, precision: str, plant_step: float | None) -> None:
+    """Export the controller and the plant of ROBOT_FILE as co-simulation FMUs (docs/fmu.md)."""
+    from .fmu import export
+
+    start = time.perf_counter()
+    try:
+        done = export(robot_file, out, fmi=int(fmi), precision=precision, plant_step=plant_step)
+    except SmcgenError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(2)
+    click.echo(f"wrote {done.controller} and {done.plant} (FMI {fmi}.0 co-simulation, plant RK4 steps of at most "
+               f"{done.plant_step:g} s) in {time.perf_counter() - start:.1f} s")
+
+
 def _model_only(folder: Path) -> bool:
     """Whether a built folder is model only (its manifest's controller is null)."""
     import json

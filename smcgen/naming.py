@@ -26,6 +26,11 @@ MANIFEST = "manifest.json"  # sizes, layouts, versions, input hash: read by the 
 BUILD = "build"  # compiled products, inside the folder (ignored by git)
 STAMP = "stamp.json"  # in BUILD: the hash of the sources the extension was compiled from
 GENERATED = "generated"  # the default parent of a robot's folder: generated/<robot>/
+# smcgen fmu: two co-simulation FMUs per robot, kind "controller" or "plant" (smcgen/fmu).
+FMU_KINDS = ("controller", "plant")
+FMU_IDENTIFIER = "{robot}_{kind}"  # the modelIdentifier: also the binary's name
+FMU_ARCHIVE = "{robot}_{kind}.fmu"
+FMU_WRAPPER = "{robot}_{kind}_fmi{fmi}.c"  # the FMI functions around the generated C
 
 
 @dataclass(frozen=True)
@@ -101,3 +106,18 @@ def extension_file(robot: str, tag: str, suffix: str) -> str:
 def macro_prefix(robot: str) -> str:
     """Prefix of every macro of a robot, e.g. 'LEG' (then LEG_N, LEG_STATUS_OK)."""
     return robot.upper()
+
+
+def fmu_identifier(robot: str, kind: str) -> str:
+    """The FMU's modelIdentifier, e.g. ('leg', 'plant') -> 'leg_plant'."""
+    return FMU_IDENTIFIER.format(robot=robot, kind=kind)
+
+
+def fmu_archive(robot: str, kind: str) -> str:
+    """The FMU's file, e.g. ('leg', 'controller') -> 'leg_controller.fmu'."""
+    return FMU_ARCHIVE.format(robot=robot, kind=kind)
+
+
+def fmu_wrapper(robot: str, kind: str, fmi: int) -> str:
+    """The wrapper's C file in the FMU's sources, e.g. ('leg', 'controller', 3) -> 'leg_controller_fmi3.c'."""
+    return FMU_WRAPPER.format(robot=robot, kind=kind, fmi=fmi)

@@ -26,7 +26,10 @@ def test_every_package_is_listed_in_pyproject():
 def test_templates_are_package_data():
     data = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
     patterns = data["smcgen.templates"]
-    for template in (ROOT / "templates").glob("*"):
-        if template.name == "__init__.py" or template.name.startswith((".", "__")):
+    folder = ROOT / "templates"
+    for template in folder.rglob("*"):
+        rel = template.relative_to(folder)
+        if template.is_dir() or rel.name == "__init__.py" or any(part.startswith((".", "__")) for part in rel.parts):
             continue  # the package itself, not a template
-        assert any(Path(template.name).match(p) for p in patterns), f"{template.name} is not shipped"
+        # setuptools matches a pattern against the whole relative path (fmi/*.h: the FMI headers)
+        assert any(len(rel.parts) == len(Path(p).parts) and rel.match(p) for p in patterns), f"{rel} is not shipped"

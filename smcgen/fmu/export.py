@@ -1,0 +1,122 @@
+"""smcgen fmu: the robot file -> the emit plan -> two FMUs (controller, plant) in a folder.
+
+The C inside is the generated folder's own (the core's `<robot>.c` and the plant's
+`<robot>_plant.c`, rendered by the same emit pipeline as `smcgen build`), plus a wrapper that
+implements the FMI functions around it. Both archives are written only when both were built and
+compiled: a failed export leaves the previous FMUs as they were.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import naming
+from ..emit.plan import EmitPlan
+from ..emit.render import environment, render, template_dir
+from ..emit.write import write_files
+from ..errors import BuildError
+from ..sim.batch import DEFAULT_SUBSTEPS
+from .context import FMU_CFLAGS, FmuContext, controller_context, plant_context
+from .package import compile_binary, pack, platform_folder
+
+FMI_VERSIONS = (2, 3)
+# The standard headers each version's wrapper includes (templates/fmi/, with their licence).
+FMI_HEADERS = {
+    2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"),
+    3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
+}
+LICENSE = "documentation/licenses/fmi-standard-headers.txt"
+
+
+@dataclass(frozen=True)
+class Exported:
+    """The two archives written."""
+
+    controller: Path
+    plant: Path
+    plant_step: float  # the plant integrator's largest step [s]
+
+
+def _fmi_file(name: str) -> str:
+    return template_dir().joinpath("fmi").joinpath(name).read_text(encoding="utf-8")
+
+
+def fmu_files(ctx: FmuContext, files: dict[str, str]) -> dict[str, str]:
+    """Every text file of one FMU: {path in the archive: text}; `files`: the rendered folder."""
+    env = environment()
+    variables = {"fmu": ctx}
+    body = "fmu_controller.c.j2" if ctx.kind == "controller" else "fmu_plant.c.j2"
+    out = {
+        "modelDescription.xml": env.get_template(f"fmu{ctx.fmi}_model_description.xml.j2").render(variables),
+        f"sources/{ctx.wrapper}": env.get_template(body).render(variables),
+        LICENSE: _fmi_file("LICENSE.txt"),
+    }
+    needed = [ctx.header] + ([ctx.plant_header] if ctx.kind == "plant" else []) + list(ctx.sources[:-1])
+    for name in needed:
+        out[f"sources/{name}"] = files[name]
+    for name in FMI_HEADERS[ctx.fmi]:
+        out[f"sources/{name}"] = _fmi_file(name)
+    if ctx.fmi == 3:
+        out["sources/buildDescription.xml"] = env.get_template("fmu3_build_description.xml.j2").render(variables)
+    return out
+
+
+def build_fmu(ctx: FmuContext, files: dict[str, str], folder: Path, archive: Path) -> None:
+    """Write, compile and pack one FMU: its tree in `folder` (empty), the zip at `archive`."""
+    platform, suffix = platform_folder(ctx.fmi)
+    write_files(fmu_files(ctx, files), folder)
+    compile_binary(folder, ctx.sources, FMU_CFLAGS, f"binaries/{platform}/{ctx.model_identifier}{suffix}")
+    pack(folder, archive)
+
+
+def plant_step_of(plan: EmitPlan, step: float | None) -> float:
+    """The plant integrator's largest step: given, or T_s / DEFAULT_SUBSTEPS (the batch simulator's)."""
+    value = plan.sample_time / DEFAULT_SUBSTEPS if step is None else float(step)
+    if not (math.isfinite(value) and value > 0.0):
+        raise BuildError(f"the plant step must be a positive number of seconds, not {step!r}")
+    return value
+
+
+def export(path: str | Path, out: str | Path, fmi: int = 3, precision: str = "double",
+           plant_step: float | None = None) -> Exported:
+    """Write `<robot>_controller.fmu` and `<robot>_plant.fmu` (co-simulation, FMI `fmi`) into `out`.
+
+    precision: the controller's real type ("double" or "float"; the FMU's variables are Float64
+    either way, rounded to float on the way in as the binding does). plant_step: the plant's
+    largest RK4 step [s] (default T_s / 2); a parameter of the plant FMU too.
+    """
+    from ..pipeline import load, plan_of, precision_of  # the pipeline is the stage above this one
+
+    if fmi not in FMI_VERSIONS:
+        raise BuildError(f"FMI version {fmi!r} is not one of {list(FMI_VERSIONS)}")
+    prec = precision_of(precision)
+    robot = load(path)
+    if robot.model_only:
+        raise BuildError(f"{path}: the file has no controller section: the controller FMU is its step")
+    try:
+        plan = plan_of(robot, prec)
+        files = render(plan)
+    except BuildError as err:
+        raise BuildError(f"{path}: {err}") from None
+    assert isinstance(plan, EmitPlan)
+    if plan.plant is None:
+        raise BuildError(f"{path}: the robot has no plant whose measurement is the controller's y: no plant FMU")
+    step = plant_step_of(plan, plant_step)
+    feedthrough = not robot.plant.command_free and "qdd" in plan.plant.measured
+    contexts = (controller_context(plan, fmi), plant_context(plan, fmi, step, feedthrough))
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".fmu-", dir=out_dir) as tmp:
+        built = []
+        for ctx in contexts:
+            archive = Path(tmp) / naming.fmu_archive(plan.robot, ctx.kind)
+            build_fmu(ctx, files, Path(tmp) / ctx.kind, archive)
+            built.append(archive)
+        targets = [out_dir / a.name for a in built]
+        for archive, target in zip(built, targets):
+            os.replace(archive, target)
+    return Exported(targets[0], targets[1], step)

@@ -1,0 +1,300 @@
+"""smcgen fmu: the two co-simulation FMUs, validated and run with fmpy (issue 22).
+
+Each FMU is exported once per module. The checks: fmpy.validation finds nothing (FMI 2 and 3);
+the archives are byte-identical when exported twice; the controller FMU gives the Python
+binding's outputs bit for bit (same C), also across a tunable-parameter change and NaN inputs;
+a communication step that is not a whole number of samples is refused; the closed loop of the
+two FMUs, exchanging u and y every T_s through the master below, reproduces the reference
+simulator (smcgen.sim.simulate: DOP853, what `smcgen simulate` runs) on A1, B1 and the UR5.
+"""
+
+from __future__ import annotations
+
+import zipfile
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+from robots import HYDRAULIC_ARM, PNEUMATIC_LEG, UR5_PNEUMATIC
+
+import smcgen
+from smcgen.cli import main
+from smcgen.fmu import export
+from smcgen.sim import Sine, simulate
+from smcgen.sim.references import at
+
+fmpy = pytest.importorskip("fmpy")
+from fmpy import extract, read_model_description  # noqa: E402
+from fmpy.fmi1 import FMICallException  # noqa: E402
+from fmpy.fmi2 import FMU2Slave  # noqa: E402
+from fmpy.fmi3 import FMU3Slave  # noqa: E402
+from fmpy.validation import validate_fmu  # noqa: E402
+
+RNG_SEED = 20261224
+
+
+class Unit:
+    """One FMU instance through fmpy's low-level API, FMI 2 or 3, by variable name.
+
+    start: {name: value} set in initialization mode (parameters, q0). log: FMI 3 messages land here.
+    """
+
+    def __init__(self, path: Path, start: dict[str, float] | None = None) -> None:
+        md = read_model_description(str(path))
+        self.fmi = 3 if md.fmiVersion.startswith("3") else 2
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.log: list[str] = []
+        cls = FMU3Slave if self.fmi == 3 else FMU2Slave
+        self.slave = cls(guid=md.guid, unzipDirectory=extract(str(path)),
+                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName=path.stem)
+        if self.fmi == 3:
+            self.slave.instantiate(logMessage=lambda env, status, category, message: self.log.append(message.decode()))
+        else:
+            self.slave.instantiate()
+            self.slave.setupExperiment(startTime=0.0)
+        self.slave.enterInitializationMode()
+        for name, value in (start or {}).items():
+            self.set([name], [value])
+        self.slave.exitInitializationMode()
+
+    def names(self, block: str, size: int) -> list[str]:
+        return [f"{block}[{k + 1}]" for k in range(size)]
+
+    def set(self, names: list[str], values: Any) -> None:
+        fn = self.slave.setFloat64 if self.fmi == 3 else self.slave.setReal
+        fn([self.vr[n] for n in names], [float(v) for v in values])
+
+    def get(self, names: list[str]) -> np.ndarray:
+        fn = self.slave.getFloat64 if self.fmi == 3 else self.slave.getReal
+        return np.array(fn([self.vr[n] for n in names]))
+
+    def status(self) -> int:
+        fn = self.slave.getInt32 if self.fmi == 3 else self.slave.getInteger
+        return int(fn([self.vr["status"]])[0])
+
+    def step(self, t: float, h: float) -> None:
+        self.slave.doStep(t, h)
+
+    def close(self) -> None:
+        self.slave.terminate()
+        self.slave.freeInstance()
+
+
+class FmuStep:
+    """The controller FMU as a step callable (y, ref) -> u, for smcgen.sim.simulate."""
+
+    def __init__(self, path: Path, n: int, ny: int, sample_time: float) -> None:
+        self.unit, self.n, self.ny, self.Ts, self.k = Unit(path), n, ny, sample_time, 0
+        self.y, self.ref, self.u = (self.unit.names(b, s) for b, s in (("y", ny), ("ref", 4 * n), ("u", n)))
+
+    def __call__(self, y: np.ndarray, ref: np.ndarray) -> np.ndarray:
+        self.unit.set(self.y, y)
+        self.unit.set(self.ref, ref)
+        self.unit.step(self.k * self.Ts, self.Ts)
+        self.k += 1
+        return self.unit.get(self.u)
+
+
+def cosimulate(controller: Path, plant: Path, reference: Callable, duration: float, n: int, ny: int,
+               sample_time: float, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The master: at t_k read the plant's y, step the controller on it, hand its u to the plant,
+    step the plant over [t_k, t_k + T_s]. Returns q (N, n) and u (N, n) at the samples."""
+    ctl, pl = FmuStep(controller, n, ny, sample_time), Unit(plant, {f"q0[{j + 1}]": q0[j] for j in range(n)})
+    y_names, u_names = pl.names("y", ny), pl.names("u", n)
+    samples = int(round(duration / sample_time)) + 1
+    q, u = np.zeros((samples, n)), np.zeros((samples, n))
+    for k in range(samples):
+        y = pl.get(y_names)
+        q[k] = y[:n]
+        u[k] = ctl(y, np.concatenate(at(reference, k * sample_time, n)))
+        if k < samples - 1:
+            pl.set(u_names, u[k])
+            pl.step(k * sample_time, sample_time)
+    ctl.unit.close()
+    pl.close()
+    return q, u
+
+
+@pytest.fixture(scope="module")
+def leg_fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[int, Any]:
+    """The leg's two FMUs for FMI 2 and FMI 3."""
+    return {fmi: export(PNEUMATIC_LEG, tmp_path_factory.mktemp(f"leg-fmi{fmi}"), fmi=fmi) for fmi in (2, 3)}
+
+
+@pytest.fixture(scope="module")
+def leg(builds: Any) -> tuple[Any, Any]:
+    """The leg's model and its Python binding (the session's shared build)."""
+    return builds.model("pneumatic_leg"), builds.controller("pneumatic_leg")
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_fmpy_validation_finds_nothing_and_fmpy_runs_both(leg_fmus: dict[int, Any], fmi: int) -> None:
+    for path in (leg_fmus[fmi].controller, leg_fmus[fmi].plant):
+        assert validate_fmu(str(path)) == [], path.name
+        result = fmpy.simulate_fmu(str(path), stop_time=0.01)
+        assert result["time"][-1] == pytest.approx(0.01)
+        md = read_model_description(str(path))
+        assert md.fmiVersion == f"{fmi}.0" and md.coSimulation is not None
+
+
+def test_archives_are_reproducible(leg_fmus: dict[int, Any], tmp_path: Path) -> None:
+    again = export(PNEUMATIC_LEG, tmp_path, fmi=3)
+    for first, second in ((leg_fmus[3].controller, again.controller), (leg_fmus[3].plant, again.plant)):
+        assert first.read_bytes() == second.read_bytes(), first.name  # the compiled binary included
+        with zipfile.ZipFile(first) as zf:
+            infos = zf.infolist()
+        names = [i.filename for i in infos]
+        assert names == sorted(names)
+        assert {i.date_time for i in infos} == {(1980, 1, 1, 0, 0, 0)}
+        assert {i.external_attr >> 16 for i in infos} == {0o100644}
+        assert f"binaries/x86_64-linux/{first.stem}.so" in names and "sources/buildDescription.xml" in names
+
+
+def test_structured_names_units_and_descriptions(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
+    _, ctl = leg
+    md = read_model_description(str(leg_fmus[3].controller))
+    var = {v.name: v for v in md.modelVariables}
+    assert var["y[1]"].causality == "input" and var["y[1]"].unit == "rad" and var["y[1]"].description == "measured q hip"
+    assert var["ref[8]"].unit == "rad/s^3"
+    assert var["u[2]"].causality == "output" and var["u[2]"].unit == "A"
+    assert var["status"].type == "Int32" and var["status"].causality == "output"
+    for name in ctl.params.names():
+        values = getattr(ctl.params, name)
+        for k, value in enumerate(values):
+            v = var[f"{name}[{k + 1}]"]
+            assert (v.causality, v.variability) == ("parameter", "tunable")
+            assert float(v.start) == value
+    plant = {v.name: v for v in read_model_description(str(leg_fmus[3].plant)).modelVariables}
+    assert plant["x[5]"].unit == "N m" and plant["mass[2]"].description.endswith("(knee)")
+    assert plant["step"].variability == "fixed" and float(plant["step"].start) == 0.0005
+
+
+def _inputs(rng: np.random.Generator, steps: int, ny: int, nref: int) -> tuple[np.ndarray, np.ndarray]:
+    return rng.uniform(-0.3, 0.3, (steps, ny)), rng.uniform(-0.3, 0.3, (steps, nref))
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_controller_fmu_equals_the_binding_bit_for_bit(leg_fmus: dict[int, Any], leg: tuple[Any, Any],
+                                                       fmi: int) -> None:
+    """Random inputs, a gain and a limit changed mid-run (as ctl.params writes them), NaN inputs."""
+    _, ctl = leg
+    n, ny, nref, Ts = ctl.n, ctl.ny, ctl.nref, ctl.sample_time
+    ys, refs = _inputs(np.random.default_rng(RNG_SEED), 120, ny, nref)
+    ys[70, 3] = np.nan  # a bad measurement: BAD_INPUT, the command held
+    refs[71, 0] = np.inf
+    fmu = FmuStep(leg_fmus[fmi].controller, n, ny, Ts)
+    ctl.reset()
+    defaults = ctl.params.as_dict()
+    try:
+        for k in range(len(ys)):
+            if k == 40:  # tunable between steps, like writing ctl.params
+                fmu.unit.set(["K[1]", "u_max[2]"], [2.5, 0.05])
+                ctl.params.K[0], ctl.params.u_max[1] = 2.5, 0.05
+            held = fmu.unit.get(fmu.u)
+            u = fmu(ys[k], refs[k])
+            expected = ctl.step(ys[k], refs[k])
+            assert u.tobytes() == np.asarray(expected, dtype=float).tobytes(), k
+            assert fmu.unit.get(fmu.unit.names("s", n)).tobytes() == np.asarray(ctl.s, dtype=float).tobytes(), k
+            assert fmu.unit.status() == ctl.status, k
+            if k in (70, 71):
+                assert ctl.status & smcgen.STATUS_BAD_INPUT
+                assert np.array_equal(u, held)  # held, and no FMU error
+    finally:
+        for name, value in defaults.items():
+            setattr(ctl.params, name, value)
+        fmu.unit.close()
+    assert np.any(ys[40:, 0] != 0.0)
+
+
+def test_step_not_a_multiple_of_the_sample_is_refused(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
+    _, ctl = leg
+    fmu = FmuStep(leg_fmus[3].controller, ctl.n, ctl.ny, ctl.sample_time)
+    Ts = ctl.sample_time
+    y, ref = _inputs(np.random.default_rng(RNG_SEED + 1), 1, ctl.ny, ctl.nref)
+    fmu.unit.set(fmu.y, y[0])
+    fmu.unit.set(fmu.ref, ref[0])
+    before = fmu.unit.get(fmu.unit.names("s", ctl.n))
+    with pytest.raises(FMICallException) as err:
+        fmu.unit.step(0.0, 1.5 * Ts)
+    assert err.value.status == 3  # fmi3Error
+    assert "not a positive whole number of controller samples" in fmu.unit.log[-1]
+    assert np.array_equal(fmu.unit.get(fmu.unit.names("s", ctl.n)), before)  # nothing ran
+    # Two samples in one communication step: two steps on the held inputs.
+    fmu.unit.step(0.0, 2 * Ts)
+    ctl.reset()
+    ctl.step(y[0], ref[0])
+    expected = ctl.step(y[0], ref[0])
+    assert fmu.unit.get(fmu.u).tobytes() == np.asarray(expected, dtype=float).tobytes()
+    fmu.unit.close()
+
+
+def _closed_loop(model: Any, controller: Any, fmus: Any, duration: float, q0: np.ndarray) -> float:
+    """max |q_FMU - q_reference| [rad] over the run, after checking the loop really tracks."""
+    reference = Sine(0.2, np.pi)
+    Ts = float(model.description.controller.sample_time)
+    ny = len(model.plant.measured) * model.n
+    traj = simulate(model, controller, reference, duration, q0=q0)
+    q, u = cosimulate(fmus.controller, fmus.plant, reference, duration, model.n, ny, Ts, q0)
+    assert q.shape == traj.q.shape
+    assert np.max(np.abs(traj.u)) > 0.0 and np.max(np.abs(traj.q - q0)) > 1e-3  # the loop moved
+    return float(np.max(np.abs(q - traj.q)))
+
+
+def test_closed_loop_reproduces_simulate_on_a1(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
+    # The plant FMU integrates by RK4 in steps of T_s/2 (default): on A1 it agrees with DOP853
+    # (rtol 1e-10) to about 4e-11 rad over 1 s; the issue asks for 1e-6 rad.
+    model, ctl = leg
+    err = _closed_loop(model, ctl, leg_fmus[2], 0.6, np.array([0.1, -0.2]))
+    assert err <= 1e-9
+
+
+@pytest.mark.parametrize("path, tol", [(HYDRAULIC_ARM, 1e-7), (UR5_PNEUMATIC, 1e-9)], ids=["B1", "UR5"])
+def test_closed_loop_reproduces_simulate(tmp_path: Path, path: Path, tol: float) -> None:
+    """The reference run steps the controller FMU itself (the binding's C, shown equal bit for bit
+    on the leg above), so only the plant FMU's integrator separates the two runs. B1's hydraulic
+    chain is the stiffest: RK4 at T_s/2 is within about 2e-8 rad of DOP853 there."""
+    fmus = export(path, tmp_path)
+    model = smcgen.load(path)
+    Ts = float(model.description.controller.sample_time)
+    ny = len(model.plant.measured) * model.n
+    step = FmuStep(fmus.controller, model.n, ny, Ts)
+    try:
+        err = _closed_loop(model, step, fmus, 0.3, np.zeros(model.n))
+    finally:
+        step.unit.close()
+    assert err <= tol
+
+
+def test_plant_step_option_sets_the_integrator(tmp_path: Path, leg_fmus: dict[int, Any],
+                                              leg: tuple[Any, Any]) -> None:
+    """--plant-step is the plant FMU's step start value; open loop under a constant command, a
+    step of T_s/10 is closer to DOP853 than the default T_s/2 (RK4 is of fourth order)."""
+    model, _ = leg
+    fine = export(PNEUMATIC_LEG, tmp_path, fmi=3, plant_step=1e-4)
+    var = {v.name: v for v in read_model_description(str(fine.plant)).modelVariables}
+    assert float(var["step"].start) == 1e-4
+    command = np.array([0.4, -0.3])
+    traj = simulate(model, lambda y, ref: command, Sine(0.2, np.pi), 0.3)
+    errors = []
+    for path in (leg_fmus[3].plant, fine.plant):
+        plant = Unit(path)
+        plant.set(plant.names("u", 2), command)
+        q = [plant.get(plant.names("x", 2))]
+        for k in range(len(traj.t) - 1):
+            plant.step(k * traj.sample_time, traj.sample_time)
+            q.append(plant.get(plant.names("x", 2)))
+        plant.close()
+        errors.append(float(np.max(np.abs(np.array(q) - traj.q))))
+    assert np.max(np.abs(traj.q)) > 0.05  # it moved
+    assert errors[1] < errors[0] / 10, errors
+
+
+def test_cli_errors_are_one_line(tmp_path: Path) -> None:
+    runner = CliRunner()
+    bad = runner.invoke(main, ["fmu", str(PNEUMATIC_LEG), "--out", str(tmp_path), "--plant-step", "0"])
+    assert bad.exit_code == 2 and bad.output.count("\n") == 1 and "plant step" in bad.output
+    missing = runner.invoke(main, ["fmu", str(tmp_path / "nope.yaml"), "--out", str(tmp_path)])
+    assert missing.exit_code == 2 and missing.output.startswith("error: ") and missing.output.count("\n") == 1
+    assert list(tmp_path.glob("*.fmu")) == []
