@@ -17,7 +17,7 @@ from typing import Any, Callable
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from robots import HYDRAULIC_ARM, PNEUMATIC_LEG, UR5_PNEUMATIC
+from robots import EXAMPLES, HYDRAULIC_ARM, PNEUMATIC_LEG, UR5_PNEUMATIC
 
 import smcgen
 from smcgen.cli import main
@@ -289,6 +289,19 @@ def test_plant_step_option_sets_the_integrator(tmp_path: Path, leg_fmus: dict[in
         errors.append(float(np.max(np.abs(np.array(q) - traj.q))))
     assert np.max(np.abs(traj.q)) > 0.05  # it moved
     assert errors[1] < errors[0] / 10, errors
+
+
+def test_the_example_script_closes_the_loop(leg_fmus: dict[int, Any]) -> None:
+    """examples/fmu_cosim.py's master (docs/fmu.md) on the module's FMUs, a short run: the same
+    trajectory as this module's own master."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fmu_cosim", EXAMPLES / "fmu_cosim.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    run = example.cosimulate(leg_fmus[3].controller, leg_fmus[3].plant, 0.2)
+    q, u = cosimulate(leg_fmus[3].controller, leg_fmus[3].plant, Sine(0.2, np.pi), 0.2, 2, 6, 1e-3, np.zeros(2))
+    assert np.array_equal(run["q"], q) and np.array_equal(run["u"], u)
 
 
 def test_cli_errors_are_one_line(tmp_path: Path) -> None:

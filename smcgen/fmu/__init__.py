@@ -5,10 +5,10 @@
     fmus.controller, fmus.plant                                  # the two .fmu archives
 
 variables.py names the variables, context.py computes what the templates print
-(templates/fmu*.j2), package.py compiles and zips reproducibly, export.py runs the whole path.
+(templates/fmu*.j2), package.py compiles and zips reproducibly, build.py runs the whole path.
 docs/fmu.md describes the units and how to use them.
 """
 
-from .export import Exported, export
+from .build import Exported, export
 
 __all__ = ["Exported", "export"]

@@ -22,8 +22,6 @@ from .variables import Interface, controller_interface, plant_interface
 # compute the same bits; only the FMI functions are exported.
 FMU_CFLAGS = (*STRICT_FLAGS, "-O2", "-fno-math-errno", "-fPIC", "-fvisibility=hidden")
 DEFAULT_STOP_TIME = 1.0  # the DefaultExperiment's stop time [s] (a master's default run)
-# Shown in the plant's C and docs while the robot file format has no rig section (issue 20).
-RIG_NOTE = ""
 
 
 @dataclass(frozen=True)
@@ -59,7 +57,6 @@ class FmuContext:
     u_min: int  # offsets of the actuator range in the plant's p
     u_max: int
     step: str  # the plant integrator's largest step [s]
-    rig_note: str
 
     @property
     def units(self) -> tuple[str, ...]:
@@ -104,7 +101,7 @@ def controller_context(plan: EmitPlan, fmi: int) -> FmuContext:
                   f"one step per sample T_s = {plan.sample_time} s"),
         zero=plan.precision.literal(0.0), real_cast=f"({naming.symbol(plan.robot, 'real_t')})",
         variable_step="false", fixed_step=repr(float(plan.sample_time)),
-        plant_doc="", u_min=0, u_max=0, step="0.0", rig_note="",
+        plant_doc="", u_min=0, u_max=0, step="0.0",
     )
 
 
@@ -120,5 +117,4 @@ def plant_context(plan: EmitPlan, fmi: int, step: float, feedthrough: bool) -> F
                   extra=repr(step)),
         zero="0.0", real_cast="", variable_step="true", fixed_step="",
         plant_doc=pl.doc, u_min=offsets["u_min"][0], u_max=offsets["u_max"][0], step=repr(float(step)),
-        rig_note=RIG_NOTE,
     )

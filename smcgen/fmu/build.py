@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -77,7 +78,7 @@ def plant_step_of(plan: EmitPlan, step: float | None) -> float:
     """The plant integrator's largest step: given, or T_s / DEFAULT_SUBSTEPS (the batch simulator's)."""
     value = plan.sample_time / DEFAULT_SUBSTEPS if step is None else float(step)
     if not (math.isfinite(value) and value > 0.0):
-        raise BuildError(f"the plant step must be a positive number of seconds, not {step!r}")
+        raise BuildError(f"--plant-step {step!r}: the plant step must be a positive number of seconds")
     return value
 
 
@@ -106,16 +107,26 @@ def export(path: str | Path, out: str | Path, fmi: int = 3, precision: str = "do
     if plan.plant is None:
         raise BuildError(f"{path}: the robot has no plant whose measurement is the controller's y: no plant FMU")
     step = plant_step_of(plan, plant_step)
+    # Hook for the rig section (issue 20: valve, delay, encoder, friction), which the description
+    # does not have yet: the plant FMU is the ideal plant. The effects would enter the plant's
+    # wrapper (templates/fmu_plant.c.j2) at model_applied (the command path: valve, delay),
+    # model_outputs (the measurement: encoder) and the plant's p (friction). Until then a file
+    # that describes a rig is refused rather than exported without it.
+    if getattr(robot.description, "rig", None) is not None:
+        raise BuildError(f"{path}: rig: the plant FMU does not model rig effects yet (docs/fmu.md); "
+                         "remove the rig section to export the ideal plant")
     feedthrough = not robot.plant.command_free and "qdd" in plan.plant.measured
     contexts = (controller_context(plan, fmi), plant_context(plan, fmi, step, feedthrough))
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".fmu-", dir=out_dir) as tmp:
-        built = []
-        for ctx in contexts:
-            archive = Path(tmp) / naming.fmu_archive(plan.robot, ctx.kind)
-            build_fmu(ctx, files, Path(tmp) / ctx.kind, archive)
-            built.append(archive)
+        built = [Path(tmp) / naming.fmu_archive(plan.robot, ctx.kind) for ctx in contexts]
+        # The two compilations are most of the time: side by side (the compiler runs outside the GIL).
+        with ThreadPoolExecutor(max_workers=len(contexts)) as pool:
+            jobs = [pool.submit(build_fmu, ctx, files, Path(tmp) / ctx.kind, archive)
+                    for ctx, archive in zip(contexts, built)]
+            for job in jobs:
+                job.result()
         targets = [out_dir / a.name for a in built]
         for archive, target in zip(built, targets):
             os.replace(archive, target)
