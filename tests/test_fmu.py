@@ -98,10 +98,13 @@ class FmuStep:
 
 
 def cosimulate(controller: Path, plant: Path, reference: Callable, duration: float, n: int, ny: int,
-               sample_time: float, q0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+               sample_time: float, q0: np.ndarray, plant_start: dict[str, float] | None = None,
+               ) -> tuple[np.ndarray, np.ndarray]:
     """The master: at t_k read the plant's y, step the controller on it, hand its u to the plant,
-    step the plant over [t_k, t_k + T_s]. Returns q (N, n) and u (N, n) at the samples."""
-    ctl, pl = FmuStep(controller, n, ny, sample_time), Unit(plant, {f"q0[{j + 1}]": q0[j] for j in range(n)})
+    step the plant over [t_k, t_k + T_s]. Returns q (N, n) and u (N, n) at the samples.
+    plant_start: more start values of the plant (its parameters p by name)."""
+    start = {f"q0[{j + 1}]": q0[j] for j in range(n)} | (plant_start or {})
+    ctl, pl = FmuStep(controller, n, ny, sample_time), Unit(plant, start)
     y_names, u_names = pl.names("y", ny), pl.names("u", n)
     samples = int(round(duration / sample_time)) + 1
     q, u = np.zeros((samples, n)), np.zeros((samples, n))
@@ -175,42 +178,66 @@ def _inputs(rng: np.random.Generator, steps: int, ny: int, nref: int) -> tuple[n
     return rng.uniform(-0.3, 0.3, (steps, ny)), rng.uniform(-0.3, 0.3, (steps, nref))
 
 
-@pytest.mark.parametrize("fmi", [2, 3])
-def test_controller_fmu_equals_the_binding_bit_for_bit(leg_fmus: dict[int, Any], leg: tuple[Any, Any],
-                                                       fmi: int) -> None:
-    """Random inputs, a gain and a limit changed mid-run (as ctl.params writes them), NaN inputs."""
-    _, ctl = leg
+def _same_steps(path: Path, ctl: Any, steps: int, bad: tuple[int, ...] = (70, 71)) -> None:
+    """Step the controller FMU at `path` and the binding `ctl` on the same seeded random inputs
+    (NaN / inf at the samples `bad`, a gain and a limit changed at sample 40 on both sides, as
+    ctl.params writes them) and require the same bits of u, s (and xhat) and the same status."""
     n, ny, nref, Ts = ctl.n, ctl.ny, ctl.nref, ctl.sample_time
-    ys, refs = _inputs(np.random.default_rng(RNG_SEED), 120, ny, nref)
-    ys[70, 3] = np.nan  # a bad measurement: BAD_INPUT, the command held
-    refs[71, 0] = np.inf
-    fmu = FmuStep(leg_fmus[fmi].controller, n, ny, Ts)
+    ys, refs = _inputs(np.random.default_rng(RNG_SEED), steps, ny, nref)
+    ys[bad[0], ny - 1] = np.nan  # a bad measurement: BAD_INPUT, the command held
+    refs[bad[1], 0] = np.inf
+    fmu = FmuStep(path, n, ny, Ts)
+    xhat = fmu.unit.names("xhat", 3 * n) if ctl.observer is not None else []
     ctl.reset()
     defaults = ctl.params.as_dict()
+    bits = lambda a: np.asarray(a, dtype=float).tobytes()  # noqa: E731 (float builds: widened exactly)
     try:
-        for k in range(len(ys)):
+        for k in range(steps):
             if k == 40:  # tunable between steps, like writing ctl.params
                 fmu.unit.set(["K[1]", "u_max[2]"], [2.5, 0.05])
                 ctl.params.K[0], ctl.params.u_max[1] = 2.5, 0.05
             held = fmu.unit.get(fmu.u)
             u = fmu(ys[k], refs[k])
             expected = ctl.step(ys[k], refs[k])
-            assert u.tobytes() == np.asarray(expected, dtype=float).tobytes(), k
-            assert fmu.unit.get(fmu.unit.names("s", n)).tobytes() == np.asarray(ctl.s, dtype=float).tobytes(), k
+            assert bits(u) == bits(expected), k
+            assert bits(fmu.unit.get(fmu.unit.names("s", n))) == bits(ctl.s), k
+            if xhat:
+                assert bits(fmu.unit.get(xhat)) == bits(ctl.xhat), k
             assert fmu.unit.status() == ctl.status, k
-            if k in (70, 71):
+            if k in bad:
                 assert ctl.status & smcgen.STATUS_BAD_INPUT
                 assert np.array_equal(u, held)  # held, and no FMU error
+        assert ctl.params.K[0] == 2.5
     finally:
         for name, value in defaults.items():
             setattr(ctl.params, name, value)
         fmu.unit.close()
-    assert np.any(ys[40:, 0] != 0.0)
 
 
-def test_step_not_a_multiple_of_the_sample_is_refused(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_controller_fmu_equals_the_binding_bit_for_bit(leg_fmus: dict[int, Any], leg: tuple[Any, Any],
+                                                       fmi: int) -> None:
+    """Random inputs, a gain and a limit changed mid-run, NaN inputs: the same bits."""
     _, ctl = leg
-    fmu = FmuStep(leg_fmus[3].controller, ctl.n, ctl.ny, ctl.sample_time)
+    _same_steps(leg_fmus[fmi].controller, ctl, 120)
+
+
+def test_float_and_observer_controller_fmus_equal_their_bindings(builds: Any, tmp_path_factory: Any) -> None:
+    """--precision float (the FMU's Float64 variables rounded to float on the way in, as the
+    binding rounds its numpy inputs) and the observer's xhat outputs (A2)."""
+    from c_support import float_controller
+
+    single = export(PNEUMATIC_LEG, tmp_path_factory.mktemp("leg-float"), fmi=3, precision="float")
+    _same_steps(single.controller, float_controller(builds, tmp_path_factory, "pneumatic_leg"), 80)
+    observer = export(builds.path("pneumatic_leg_observer"), tmp_path_factory.mktemp("leg-observer"), fmi=3)
+    _same_steps(observer.controller, builds.controller("pneumatic_leg_observer"), 80)
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_step_not_a_multiple_of_the_sample_is_refused(leg_fmus: dict[int, Any], leg: tuple[Any, Any],
+                                                      fmi: int) -> None:
+    _, ctl = leg
+    fmu = FmuStep(leg_fmus[fmi].controller, ctl.n, ctl.ny, ctl.sample_time)
     Ts = ctl.sample_time
     y, ref = _inputs(np.random.default_rng(RNG_SEED + 1), 1, ctl.ny, ctl.nref)
     fmu.unit.set(fmu.y, y[0])
@@ -218,8 +245,9 @@ def test_step_not_a_multiple_of_the_sample_is_refused(leg_fmus: dict[int, Any], 
     before = fmu.unit.get(fmu.unit.names("s", ctl.n))
     with pytest.raises(FMICallException) as err:
         fmu.unit.step(0.0, 1.5 * Ts)
-    assert err.value.status == 3  # fmi3Error
-    assert "not a positive whole number of controller samples" in fmu.unit.log[-1]
+    assert err.value.status == 3  # fmi2Error, fmi3Error
+    if fmi == 3:  # (FMPy's FMI 2 logger prints instead)
+        assert "not a positive whole number of controller samples" in fmu.unit.log[-1]
     assert np.array_equal(fmu.unit.get(fmu.unit.names("s", ctl.n)), before)  # nothing ran
     # Two samples in one communication step: two steps on the held inputs.
     fmu.unit.step(0.0, 2 * Ts)
@@ -230,13 +258,20 @@ def test_step_not_a_multiple_of_the_sample_is_refused(leg_fmus: dict[int, Any], 
     fmu.unit.close()
 
 
-def _closed_loop(model: Any, controller: Any, fmus: Any, duration: float, q0: np.ndarray) -> float:
-    """max |q_FMU - q_reference| [rad] over the run, after checking the loop really tracks."""
+def _closed_loop(model: Any, controller: Any, fmus: Any, duration: float, q0: np.ndarray,
+                 factors: dict[str, list[float]] | None = None) -> float:
+    """max |q_FMU - q_reference| [rad] over the run, after checking the loop really tracks.
+    factors: per-joint factors on the plant's parameters (robot.plant.params), set into the
+    plant FMU by name."""
     reference = Sine(0.2, np.pi)
     Ts = float(model.description.controller.sample_time)
     ny = len(model.plant.measured) * model.n
-    traj = simulate(model, controller, reference, duration, q0=q0)
-    q, u = cosimulate(fmus.controller, fmus.plant, reference, duration, model.n, ny, Ts, q0)
+    p = model.plant.params(factors=factors) if factors else model.plant.defaults
+    start = {}
+    for name, (offset, size) in model.plant.layout.offsets().items():
+        start |= {f"{name}[{k + 1}]": p[offset + k] for k in range(size) if p[offset + k] != model.plant.defaults[offset + k]}
+    traj = simulate(model, controller, reference, duration, q0=q0, params=p)
+    q, u = cosimulate(fmus.controller, fmus.plant, reference, duration, model.n, ny, Ts, q0, start)
     assert q.shape == traj.q.shape
     assert np.max(np.abs(traj.u)) > 0.0 and np.max(np.abs(traj.q - q0)) > 1e-3  # the loop moved
     return float(np.max(np.abs(q - traj.q)))
@@ -247,6 +282,14 @@ def test_closed_loop_reproduces_simulate_on_a1(leg_fmus: dict[int, Any], leg: tu
     # (rtol 1e-10) to about 4e-11 rad over 1 s; the issue asks for 1e-6 rad.
     model, ctl = leg
     err = _closed_loop(model, ctl, leg_fmus[2], 0.6, np.array([0.1, -0.2]))
+    assert err <= 1e-9
+
+
+def test_plant_parameters_by_name_act_like_simulate_params(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
+    """Masses and the actuators' J set into the plant FMU by name = simulate(params=p) with the
+    same vector (parameter errors between plant and controller, as smcgen simulate's factors)."""
+    model, ctl = leg
+    err = _closed_loop(model, ctl, leg_fmus[3], 0.3, np.array([0.05, 0.1]), {"mass": [1.3, 0.8], "J": [0.9, 1.2]})
     assert err <= 1e-9
 
 
