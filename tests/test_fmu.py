@@ -155,6 +155,26 @@ def test_archives_are_reproducible(leg_fmus: dict[int, Any], tmp_path: Path) -> 
         assert f"binaries/x86_64-linux/{first.stem}.so" in names and "sources/buildDescription.xml" in names
 
 
+@pytest.mark.parametrize("cc", ["gcc", "clang"])
+def test_wrappers_compile_without_warnings(leg_fmus: dict[int, Any], tmp_path: Path, cc: str) -> None:
+    """The FMI wrappers (both kinds, FMI 2 and 3) under the project's strict flags, both compilers
+    (the export itself compiles with them and -Werror under cc)."""
+    from c_support import require, run
+
+    from smcgen.fmu.context import FMU_CFLAGS
+
+    compiler = require(cc)
+    for fmi, fmus in leg_fmus.items():
+        for path in (fmus.controller, fmus.plant):
+            folder = tmp_path / f"{path.stem}-{fmi}"
+            with zipfile.ZipFile(path) as zf:
+                zf.extractall(folder)
+            wrapper = next((folder / "sources").glob("*_fmi?.c"))
+            proc = run([compiler, *FMU_CFLAGS, "-Isources", "-c", wrapper.relative_to(folder), "-o", "w.o"],
+                       cwd=folder)
+            assert proc.returncode == 0 and proc.stderr == "", (wrapper.name, proc.stderr)
+
+
 def test_structured_names_units_and_descriptions(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
     _, ctl = leg
     md = read_model_description(str(leg_fmus[3].controller))
