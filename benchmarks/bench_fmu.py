@@ -7,8 +7,9 @@
                  FMU's own sources with the FMU's flags, interleaved rounds in one process, 1024
                  pseudo-random input sets; target: FMU / bare <= 2 (median of per-round ratios).
   2. Export      `smcgen fmu examples/pneumatic_leg.yaml --out <fresh dir>` as a subprocess
-                 (Python start, model, emit, both compilations, packing), beside `python -c
-                 "import smcgen"`; target <= 10 s.
+                 (Python start, model, emit, both compilations, packing), wall and CPU time (the
+                 CPU time does not depend on the load), beside `python -c "import smcgen.cli"`;
+                 target <= 10 s.
 
 Usage:  python benchmarks/bench_fmu.py [--reps 200000] [--rounds 15] [--exports 3] [--json out.json]
 """
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import sys
 import tempfile
 import time
@@ -62,17 +64,27 @@ def bench_step(fmu: Path, tmp: Path, reps: int, rounds: int) -> dict:
             "ratio": _bench.ratios(wrapped, bare)}
 
 
+def children_cpu() -> float:
+    """User + system CPU seconds of the finished child processes (and theirs: the compilers)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def bench_export(tmp: Path, exports: int) -> dict:
+    """Wall and CPU time of `smcgen fmu` on the leg; the CPU time does not depend on the load."""
     env = _bench.with_repo_path()
-    walls, imports = [], []
+    walls, cpus, imports, import_cpus = [], [], [], []
     for k in range(exports):
-        start = time.perf_counter()
-        run([sys.executable, "-c", "import smcgen"], env=env)
+        start, cpu = time.perf_counter(), children_cpu()
+        run([sys.executable, "-c", "import smcgen.cli"], env=env)
         imports.append(time.perf_counter() - start)
-        start = time.perf_counter()
+        import_cpus.append(children_cpu() - cpu)
+        start, cpu = time.perf_counter(), children_cpu()
         run([*_bench.smcgen_command(), "fmu", ROBOT, "--out", tmp / f"export-{k}"], env=env, cwd=REPO)
         walls.append(time.perf_counter() - start)
-    return {"export_s": summarize(walls), "import_s": summarize(imports)}
+        cpus.append(children_cpu() - cpu)
+    return {"export_s": summarize(walls), "export_cpu_s": summarize(cpus), "import_s": summarize(imports),
+            "import_cpu_s": summarize(import_cpus)}
 
 
 def main() -> None:
@@ -96,7 +108,8 @@ def main() -> None:
           "set y, ref + fmi3DoStep + get u")
     print(f"ratio         median {r:.3f} (IQR {step['ratio']['p25']:.3f}-{step['ratio']['p75']:.3f}); "
           + _bench.verdict(r, TARGET_RATIO, "x"))
-    print(f"export        median {e:.2f} s (import smcgen {export['import_s']['median']:.2f} s); "
+    print(f"export        median {e:.2f} s wall, {export['export_cpu_s']['median']:.2f} s CPU (import smcgen.cli "
+          f"{export['import_s']['median']:.2f} s wall, {export['import_cpu_s']['median']:.2f} s CPU); "
           + _bench.verdict(e, TARGET_EXPORT_S, "s"))
     if args.json:
         args.json.write_text(json.dumps({"machine": info, "step": step, "export": export}, indent=2) + "\n")
