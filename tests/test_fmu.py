@@ -175,6 +175,28 @@ def test_wrappers_compile_without_warnings(leg_fmus: dict[int, Any], tmp_path: P
             assert proc.returncode == 0 and proc.stderr == "", (wrapper.name, proc.stderr)
 
 
+def test_the_sources_rebuild_the_binary(leg_fmus: dict[int, Any], tmp_path: Path) -> None:
+    """FMPy's build from the archive's sources alone (FMI 3: buildDescription.xml; FMI 2:
+    <SourceFiles>) gives a binary that computes what the shipped one does."""
+    import shutil
+
+    from c_support import require
+    from fmpy.build import build_platform_binary
+
+    require("cmake")
+
+    cases = [(leg_fmus[3].controller, {"y[1]": 0.1, "ref[3]": 0.2}, "u[1]"),
+             (leg_fmus[2].plant, {"u[1]": 0.01, "u[2]": -0.02}, "y[1]")]
+    for path, start, name in cases:
+        folder = Path(extract(str(path), unzipdir=str(tmp_path / path.stem)))
+        shutil.rmtree(folder / "binaries")
+        build_platform_binary(str(folder.resolve()))
+        shipped = fmpy.simulate_fmu(str(path), stop_time=0.05, start_values=start)
+        rebuilt = fmpy.simulate_fmu(str(folder), stop_time=0.05, start_values=start)
+        assert np.any(shipped[name] != 0.0)
+        np.testing.assert_allclose(rebuilt[name], shipped[name], rtol=1e-12, atol=1e-15)
+
+
 def test_structured_names_units_and_descriptions(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
     _, ctl = leg
     md = read_model_description(str(leg_fmus[3].controller))

@@ -20,6 +20,7 @@ from ..emit.plan import EmitPlan
 from ..emit.render import environment, render, template_dir
 from ..emit.write import write_files
 from ..errors import BuildError
+from ..pipeline import load, plan_of, precision_of
 from ..sim.batch import DEFAULT_SUBSTEPS
 from .context import FMU_CFLAGS, FmuContext, controller_context, plant_context
 from .package import compile_binary, pack, platform_folder
@@ -90,8 +91,6 @@ def export(path: str | Path, out: str | Path, fmi: int = 3, precision: str = "do
     either way, rounded to float on the way in as the binding does). plant_step: the plant's
     largest RK4 step [s] (default T_s / 2); a parameter of the plant FMU too.
     """
-    from ..pipeline import load, plan_of, precision_of  # the pipeline is the stage above this one
-
     if fmi not in FMI_VERSIONS:
         raise BuildError(f"FMI version {fmi!r} is not one of {list(FMI_VERSIONS)}")
     prec = precision_of(precision)
