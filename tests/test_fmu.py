@@ -357,6 +357,10 @@ def test_plant_step_option_sets_the_integrator(tmp_path: Path, leg_fmus: dict[in
     """--plant-step is the plant FMU's step start value; open loop under a constant command, a
     step of T_s/10 is closer to DOP853 than the default T_s/2 (RK4 is of fourth order)."""
     model, _ = leg
+    from smcgen.fmu.build import DEFAULT_SUBSTEPS
+    from smcgen.sim.batch import DEFAULT_SUBSTEPS as BATCH_SUBSTEPS
+
+    assert DEFAULT_SUBSTEPS == BATCH_SUBSTEPS  # the default step is the batch simulator's
     fine = export(PNEUMATIC_LEG, tmp_path, fmi=3, plant_step=1e-4)
     var = {v.name: v for v in read_model_description(str(fine.plant)).modelVariables}
     assert float(var["step"].start) == 1e-4

@@ -21,7 +21,6 @@ from ..emit.render import environment, render, template_dir
 from ..emit.write import write_files
 from ..errors import BuildError
 from ..pipeline import load, plan_of, precision_of
-from ..sim.batch import DEFAULT_SUBSTEPS
 from .context import FMU_CFLAGS, FmuContext, controller_context, plant_context
 from .package import compile_binary, pack, platform_folder
 
@@ -32,6 +31,9 @@ FMI_HEADERS = {
     3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
 }
 LICENSE = "documentation/licenses/fmi-standard-headers.txt"
+# The plant's default RK4 steps per T_s: the batch simulator's (smcgen.sim.batch.DEFAULT_SUBSTEPS,
+# not imported: smcgen.sim brings SciPy, a second of the export's start-up; a test keeps them equal).
+DEFAULT_SUBSTEPS = 2
 
 
 @dataclass(frozen=True)
@@ -76,7 +78,7 @@ def build_fmu(ctx: FmuContext, files: dict[str, str], folder: Path, archive: Pat
 
 
 def plant_step_of(plan: EmitPlan, step: float | None) -> float:
-    """The plant integrator's largest step: given, or T_s / DEFAULT_SUBSTEPS (the batch simulator's)."""
+    """The plant integrator's largest step: given, or T_s / DEFAULT_SUBSTEPS."""
     value = plan.sample_time / DEFAULT_SUBSTEPS if step is None else float(step)
     if not (math.isfinite(value) and value > 0.0):
         raise BuildError(f"--plant-step {step!r}: the plant step must be a positive number of seconds")
