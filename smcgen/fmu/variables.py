@@ -75,14 +75,16 @@ def signal_description(signal: Signal, what: str = "") -> str:
     return f"{what} {words}" if what else words
 
 
-def element_labels(field: ParamField, joint_names: tuple[str, ...]) -> list[str]:
+def element_labels(field: ParamField, joint_names: tuple[str, ...], known: dict[str, tuple[int, ...]]) -> list[str]:
     """What each entry of a parameter field is: its joint (body) and component, where known.
 
     The plant's layout names the joint of every block (ParamField.joints); the controller's
-    nominal fields do not, and are labelled when their size is a whole number of blocks per joint.
+    nominal fields take those of the plant's field of the same name and size (`known`: name ->
+    joints), and its gains, one entry per joint, the joints in order.
     """
-    n = len(joint_names)
-    joints = list(field.joints) or (list(range(n)) if n and field.size % n == 0 and field.name != "gravity" else [])
+    joints = list(field.joints or known.get(field.name, ()))
+    if not joints and field.size == len(joint_names):
+        joints = list(range(len(joint_names)))
     if not joints or field.size % len(joints):
         return [""] * field.size
     block = field.size // len(joints)
@@ -143,12 +145,12 @@ def _io(causality: str, variability: str, signal: Signal, what: str = "", start:
 
 
 def _parameters(num: _Numbering, layout: ParamLayout, prefix: str, joint_names: tuple[str, ...],
-                variability: str, index: bool) -> None:
+                variability: str, index: bool, known: dict[str, tuple[int, ...]]) -> None:
     """One block per field of a parameter layout; prefix: the C of the struct or vector, e.g.
     "m->ctl.params." (fields by name) or "m->p + " with index=True (offsets into one vector)."""
     offsets = layout.offsets()
     for f in layout.fields:
-        labels = element_labels(f, joint_names)
+        labels = element_labels(f, joint_names, known)
         entries = [{"causality": "parameter", "variability": variability, "initial": "exact",
                     "start": _number(v), "unit": unit_of(f.unit),
                     "description": f"{f.doc} ({label})" if label else f.doc}
@@ -197,7 +199,11 @@ def controller_interface(plan: EmitPlan) -> Interface:
     num.scalar("status", "m->ctl.status", "Int32", "no", {
         "causality": "output", "variability": "discrete", "initial": "calculated", "start": "", "unit": "",
         "description": status_description()})
-    _parameters(num, plan.params, "m->ctl.params.", plan.joint_names, "tunable", index=False)
+    # The nominal model's fields name their joints as the plant's fields of the same name and size.
+    sizes = {f.name: f.size for f in plan.params.fields}
+    plant = plan.plant.params.fields if plan.plant is not None else ()
+    known = {f.name: f.joints for f in plant if f.joints and sizes.get(f.name) == f.size}
+    _parameters(num, plan.params, "m->ctl.params.", plan.joint_names, "tunable", index=False, known=known)
     outputs = tuple(v for v in num.variables if v.causality == "output")
     return Interface(tuple(num.variables), tuple(num.blocks), outputs, ())
 
@@ -216,7 +222,7 @@ def plant_interface(plan: EmitPlan, feedthrough: bool, step: float) -> Interface
               computed=True)
     state = [Signal(name, unit) for name, unit in pl.state]
     num.block("x", "m->x", "Float64", "no", [_io("output", "continuous", s, "state") for s in state])
-    _parameters(num, pl.params, "m->p + ", plan.joint_names, "tunable", index=True)
+    _parameters(num, pl.params, "m->p + ", plan.joint_names, "tunable", index=True, known={})
     num.block("q0", "m->q0", "Float64", "init", [
         {"causality": "parameter", "variability": "fixed", "initial": "exact", "start": "0.0", "unit": "rad",
          "description": f"initial position, at rest ({j})"} for j in plan.joint_names])
