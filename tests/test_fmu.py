@@ -228,11 +228,14 @@ def _same_steps(path: Path, ctl: Any, steps: int, bad: tuple[int, ...] = (70, 71
     ys, refs = _inputs(np.random.default_rng(RNG_SEED), steps, ny, nref)
     ys[bad[0], ny - 1] = np.nan  # a bad measurement: BAD_INPUT, the command held
     refs[bad[1], 0] = np.inf
+    ctl.reset()
+    unchanged = np.array([ctl.step(y, r) for y, r in zip(ys, refs)], dtype=float)  # no parameter change
     fmu = FmuStep(path, n, ny, Ts)
     xhat = fmu.unit.names("xhat", 3 * n) if ctl.observer is not None else []
     ctl.reset()
     defaults = ctl.params.as_dict()
     bits = lambda a: np.asarray(a, dtype=float).tobytes()  # noqa: E731 (float builds: widened exactly)
+    commands = []
     try:
         for k in range(steps):
             if k == 40:  # tunable between steps, like writing ctl.params
@@ -241,6 +244,7 @@ def _same_steps(path: Path, ctl: Any, steps: int, bad: tuple[int, ...] = (70, 71
             held = fmu.unit.get(fmu.u)
             u = fmu(ys[k], refs[k])
             expected = ctl.step(ys[k], refs[k])
+            commands.append(u)
             assert bits(u) == bits(expected), k
             assert bits(fmu.unit.get(fmu.unit.names("s", n))) == bits(ctl.s), k
             if xhat:
@@ -249,7 +253,9 @@ def _same_steps(path: Path, ctl: Any, steps: int, bad: tuple[int, ...] = (70, 71
             if k in bad:
                 assert ctl.status & smcgen.STATUS_BAD_INPUT
                 assert np.array_equal(u, held)  # held, and no FMU error
-        assert ctl.params.K[0] == 2.5
+        # The change acted: the commands after it are not those of the run without it.
+        assert np.array_equal(np.array(commands)[:40], unchanged[:40])
+        assert not np.array_equal(np.array(commands)[40:], unchanged[40:])
     finally:
         for name, value in defaults.items():
             setattr(ctl.params, name, value)
