@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Benchmark the step of the switching laws of equations.md §6 (issue 12), ratios in the same run.
+"""Benchmark the step of the switching laws of docs/equations.md §6 (issue 12), ratios in the same run.
 
 Builds the leg with `sat` (examples/pneumatic_leg.yaml, the baseline), `implicit`
 (examples/pneumatic_leg_implicit.yaml: full M-hat, coordinate descent + active-set step) and

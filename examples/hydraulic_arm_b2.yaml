@@ -1,8 +1,8 @@
-# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, ../shared/spec/case-studies.md), scenario B2:
+# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, docs/case-studies.md), scenario B2:
 # the chapter's own reduced controller on the robot of examples/hydraulic_arm.yaml.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity (q = 0: both
 # links point down), uniform rods; each joint is driven by a valve-controlled cylinder
-# (equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
+# (docs/equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
 version: 1
 name: hydraulic_arm_b2
 gravity: [0, 0, -9.81]
@@ -51,7 +51,7 @@ controller:
   lambda1: [40, 40]
   lambda2: [400, 400]
   # The chapter used F = K = 2500 for its own (unpublished) arm; with these parameters that
-  # breaks the sampling condition (equations.md §3.3). F = 200, K = 50 is the prototype's
+  # breaks the sampling condition (docs/equations.md §3.3). F = 200, K = 50 is the prototype's
   # stable choice.
   F: [200, 200]
   K: [50, 50]

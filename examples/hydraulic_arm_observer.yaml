@@ -1,9 +1,9 @@
 # Case study B1 with only q measured (issue 5, point 5): the sliding-mode observer (0.4.2) of
-# equations.md §4 estimates qd and qdd for the hydraulic law (0.3.13).
-# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, ../shared/spec/case-studies.md), scenario B1.
+# docs/equations.md §4 estimates qd and qdd for the hydraulic law (0.3.13).
+# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, docs/case-studies.md), scenario B1.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity (q = 0: both
 # links point down), uniform rods; each joint is driven by a valve-controlled cylinder
-# (equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
+# (docs/equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
 version: 1
 name: hydraulic_arm_observer
 gravity: [0, 0, -9.81]

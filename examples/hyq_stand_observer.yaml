@@ -1,7 +1,7 @@
-# hyq_stand with only q measured: the sliding-mode observer of equations.md §4 estimates qd and
+# hyq_stand with only q measured: the sliding-mode observer of docs/equations.md §4 estimates qd and
 # qdd for the law (examples/hyq_stand.yaml has the full state; everything else is the same).
 # HyQ on a test stand (trunk fixed, legs in the air), all 12 joints hydraulic as on HyQ2Max:
-# hip abduction (HAA) by rotary motors (equations.md §8), hip and knee flexion (HFE, KFE) by
+# hip abduction (HAA) by rotary motors (docs/equations.md §8), hip and knee flexion (HFE, KFE) by
 # cylinders on lever arms (§2.2). The URDF is example-robot-data's hyq_no_sensors (Apache-2.0,
 # examples/urdf/LICENSES.md); its floating base is read fixed. Every actuator value, where it
 # comes from (the HyQ literature or a stated assumption) and why: docs/hyq.md.
@@ -57,7 +57,7 @@ controller:
   # Delta / (F lambda2), and F is capped by the sampling (below), so lambda2 does the rest.
   # F + K/phi follows the inertia each joint moves (M's diagonal about 0.37, 0.24 and
   # 0.026 kg m^2 for HAA, HFE, KFE): the sampled surface loop's radius rho(T_s M^-1 (F + K/phi))
-  # is at most 1.8 over the joint box, below the limit 2 (equations.md §3.3; smcgen check).
+  # is at most 1.8 over the joint box, below the limit 2 (docs/equations.md §3.3; smcgen check).
   lambda1: 320
   lambda2: 25600
   F: [200, 90, 16, 200, 90, 16, 200, 90, 16, 200, 90, 16]

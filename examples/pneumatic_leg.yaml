@@ -1,4 +1,4 @@
-# Case study A: the LRP pneumatic robot leg (../shared/spec/case-studies.md), scenario A1.
+# Case study A: the LRP pneumatic robot leg (docs/case-studies.md), scenario A1.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
 version: 1

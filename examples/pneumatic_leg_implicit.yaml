@@ -1,4 +1,4 @@
-# Case study A4 (../shared/spec/case-studies.md): A1 with implicit switching (docs/switching.md).
+# Case study A4 (docs/case-studies.md): A1 with implicit switching (docs/switching.md).
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
 version: 1
@@ -31,7 +31,7 @@ controller:
   lambda2: [400, 900]
   F: [10, 5]
   K: [5, 5]
-  switching: implicit       # equations.md §6.1: the switching term from the one-step prediction, no phi
+  switching: implicit       # docs/equations.md §6.1: the switching term from the one-step prediction, no phi
   sweeps: 5                 # the default: coordinate-descent sweeps (M-hat is full here); docs/switching.md
   sample_time: 0.001
   measured: [q, qd, qdd]

@@ -1,5 +1,5 @@
-# Case study A: the LRP pneumatic robot leg (../shared/spec/case-studies.md), scenario A2:
-# only q is measured; the sliding-mode observer (0.4.2) estimates qd and qdd (equations.md §4).
+# Case study A: the LRP pneumatic robot leg (docs/case-studies.md), scenario A2:
+# only q is measured; the sliding-mode observer (0.4.2) estimates qd and qdd (docs/equations.md §4).
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
 version: 1

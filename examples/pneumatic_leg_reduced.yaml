@@ -1,4 +1,4 @@
-# Case study A: the LRP pneumatic robot leg (../shared/spec/case-studies.md), scenario A3:
+# Case study A: the LRP pneumatic robot leg (docs/case-studies.md), scenario A3:
 # A2 (only q measured, observer (0.4.2)) with the chapter's reduced nominal model, C-hat = 0 and
 # M-hat = diag(M(0)) constant, in the law and in the observer's f4-hat. Gains: docs/observer.md.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:

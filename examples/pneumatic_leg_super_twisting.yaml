@@ -1,4 +1,4 @@
-# Case study A6 (../shared/spec/case-studies.md): A1 with super-twisting (docs/switching.md).
+# Case study A6 (docs/case-studies.md): A1 with super-twisting (docs/switching.md).
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
 version: 1
@@ -30,7 +30,7 @@ controller:
   lambda1: [40, 90]
   lambda2: [400, 900]
   F: [10, 5]
-  switching: super_twisting # equations.md §6.2: continuous command, integral state w
+  switching: super_twisting # docs/equations.md §6.2: continuous command, integral state w
   k1: 20                    # gain on |s|^1/2 sgn(s)
   k2: 400                   # integral gain: dw/dt = -k2 sgn(s)
   discretisation: explicit

@@ -1,5 +1,5 @@
-# The leg of case study A (../shared/spec/case-studies.md) driven by direct torque actuators:
-# relative degree 2, law of equations.md §3.2. Same bodies, frames, friction and limits as
+# The leg of case study A (docs/case-studies.md) driven by direct torque actuators:
+# relative degree 2, law of docs/equations.md §3.2. Same bodies, frames, friction and limits as
 # pneumatic_leg.yaml; q = 0 has both links pointing down (-z), angles from the downward vertical.
 version: 1
 name: torque_leg
@@ -29,7 +29,7 @@ joints:
 controller:
   lambda: [20, 20]                # s = e_dot + 20 e: error pole at -20 1/s
   # F + K/phi = (12, 6) N m s/rad inside the boundary layer: the sampled surface loop's spectral
-  # radius rho(T_s M(0)^-1 (F + K/phi)) is about 1.1, below the limit 2 (equations.md §3.3).
+  # radius rho(T_s M(0)^-1 (F + K/phi)) is about 1.1, below the limit 2 (docs/equations.md §3.3).
   # (F = [5, 3] gave 0.99 % tracking error on joint 1, too close to the 1 % requirement.)
   F: [10, 4]
   K: [1, 1]                       # N m; covers the ~0.6 N m model error of the 30 % mass error

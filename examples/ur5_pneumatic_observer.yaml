@@ -1,6 +1,6 @@
 # Benchmark case of issue 5: ur5_pneumatic.yaml with only q measured and the observer of
-# equations.md §4 (1 RK4 sub-step per sample). A UR5 (URDF from example-robot-data, examples/urdf/ur5_robot.urdf) driven by pneumatic
-# actuators (equations.md §2.1): the relative-degree-3 law on a 6-joint arm.
+# docs/equations.md §4 (1 RK4 sub-step per sample). A UR5 (URDF from example-robot-data, examples/urdf/ur5_robot.urdf) driven by pneumatic
+# actuators (docs/equations.md §2.1): the relative-degree-3 law on a 6-joint arm.
 version: 1
 name: ur5_pneumatic_observer
 urdf: urdf/ur5_robot.urdf
@@ -14,7 +14,7 @@ joints:
 controller:
   # Surface poles: a double pole at -20 1/s per joint. F + K/phi follows M's diagonal (4.4 down
   # to 0.017 kg m^2 at q = 0): the sampled surface loop's radius rho(T_s M^-1 Phi (F + K/phi)),
-  # Phi = 1/1.3, is at most about 1.2 over random q, below the limit 2 (equations.md §3.3).
+  # Phi = 1/1.3, is at most about 1.2 over random q, below the limit 2 (docs/equations.md §3.3).
   lambda1: 40
   lambda2: 400
   F: [200, 200, 100, 20, 20, 5]

@@ -68,7 +68,7 @@ class LoadedRobot(RobotModel):
 
     @cached_property
     def observer(self) -> ObserverFunctions | None:
-        """The sliding-mode observer (equations.md §4), when the controller has one."""
+        """The sliding-mode observer (docs/equations.md §4), when the controller has one."""
         if self.model_only or self.description.controller.observer is None:
             return None
         return build_observer(self.description, self.kinematics)

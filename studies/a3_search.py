@@ -105,7 +105,7 @@ A2 = {"lambda1": [40, 90], "lambda2": [400, 900], "F": [10, 5], "K": [5, 5], "ph
       "beta02": 0.0}
 
 
-# The literal reading of §0.4.4 (equations.md §5, last row): Lambda1 = diag(40, 90), Lambda2 = 10 Lambda1
+# The literal reading of §0.4.4 (docs/equations.md §5, last row): Lambda1 = diag(40, 90), Lambda2 = 10 Lambda1
 # are the OBSERVER's sliding gains (Lambda2-o / Lambda1-o = 10 1/s in (0.4.6)). The chapter gives no
 # Lambda3-o: it is taken from the formula of §4, which on the reduced model (dM/dt = 0, C = 0, M
 # diagonal) is the constant (Q - B-hat) Lambda2-o; Q = 20 1/s. Explicit Euler needs a boundary layer

@@ -7,7 +7,7 @@
  * batch simulator (hydraulic_arm_b2_batch.c) integrates this model around the controller.
  * Always double precision. The plant's parameters are a run-time vector p[HYDRAULIC_ARM_B2_PLANT_NP]
  * (layout below; hydraulic_arm_b2_plant_params_default gives the robot file's values), so that
- * simulations can perturb them. Hydraulic (equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,
+ * simulations can perturb them. Hydraulic (docs/equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,
  * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - A_2 J_p qd - k_f P), |P| <= P_s.
  */
 #ifndef HYDRAULIC_ARM_B2_PLANT_H

@@ -77,7 +77,7 @@ typedef double hydraulic_arm_observer_real_t;
  *   u[1] u[elbow] [V]
  */
 
-/* Sliding-mode observer (equations.md §4): only q is measured; the law runs on the estimate
+/* Sliding-mode observer (docs/equations.md §4): only q is measured; the law runs on the estimate
  * xhat[HYDRAULIC_ARM_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (10 explicit Euler sub-steps of

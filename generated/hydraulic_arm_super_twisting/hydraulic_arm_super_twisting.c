@@ -497,7 +497,7 @@ static int hydraulic_arm_super_twisting_ref_sum_finite(const hydraulic_arm_super
     return isfinite((s0 + s1) + (s2 + s3));
 }
 
-/* Super-twisting's integral state w (equations.md §6.2, docs/switching.md), after the command
+/* Super-twisting's integral state w (docs/equations.md §6.2, docs/switching.md), after the command
  * is clipped: frozen when the command was held (bad input, parameter or value); per joint,
  * also frozen while the command is clipped and w_next would push it further out (anti-wind-up:
  * the command grows with w, the nominal gain and M-hat's diagonal being positive). */

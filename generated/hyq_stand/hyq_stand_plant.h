@@ -7,9 +7,9 @@
  * batch simulator (hyq_stand_batch.c) integrates this model around the controller.
  * Always double precision. The plant's parameters are a run-time vector p[HYQ_STAND_PLANT_NP]
  * (layout below; hyq_stand_plant_params_default gives the robot file's values), so that
- * simulations can perturb them. Hydraulic (equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,
+ * simulations can perturb them. Hydraulic (docs/equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,
  * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - A_2 J_p qd - k_f P), |P| <= P_s.
- * Rotary hydraulic (equations.md §8), state (q, qd, P): M qdd = D P - C qd - G - Fv,
+ * Rotary hydraulic (docs/equations.md §8), state (q, qd, P): M qdd = D P - C qd - G - Fv,
  * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - D qd - k_f P), |P| <= P_s.
  */
 #ifndef HYQ_STAND_PLANT_H

@@ -9972,7 +9972,7 @@ static void hyq_stand_observer_observer_substep(const hyq_stand_observer_real_t 
   xhat_next[35] = w33;
 }
 
-/* Bring xhat to the current sample (equations.md §4): integrate over the last period with the
+/* Bring xhat to the current sample (docs/equations.md §4): integrate over the last period with the
  * new measurement y and the command applied on it (c->u) held, or start the estimate. Returns 0
  * and sets the NUMERIC bit of *status when the estimate is not finite; it then restarts from the
  * next measurement. */

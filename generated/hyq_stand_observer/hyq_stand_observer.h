@@ -137,7 +137,7 @@ typedef double hyq_stand_observer_real_t;
  *   u[11] u[rh_kfe_joint] [V]
  */
 
-/* Sliding-mode observer (equations.md §4): only q is measured; the law runs on the estimate
+/* Sliding-mode observer (docs/equations.md §4): only q is measured; the law runs on the estimate
  * xhat[HYQ_STAND_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (1 explicit Euler sub-steps of

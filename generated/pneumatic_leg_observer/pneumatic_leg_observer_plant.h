@@ -7,7 +7,7 @@
  * batch simulator (pneumatic_leg_observer_batch.c) integrates this model around the controller.
  * Always double precision. The plant's parameters are a run-time vector p[PNEUMATIC_LEG_OBSERVER_PLANT_NP]
  * (layout below; pneumatic_leg_observer_plant_params_default gives the robot file's values), so that
- * simulations can perturb them. Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd.
+ * simulations can perturb them. Pneumatic (docs/equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd.
  */
 #ifndef PNEUMATIC_LEG_OBSERVER_PLANT_H
 #define PNEUMATIC_LEG_OBSERVER_PLANT_H

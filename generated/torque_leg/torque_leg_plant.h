@@ -7,7 +7,7 @@
  * batch simulator (torque_leg_batch.c) integrates this model around the controller.
  * Always double precision. The plant's parameters are a run-time vector p[TORQUE_LEG_PLANT_NP]
  * (layout below; torque_leg_plant_params_default gives the robot file's values), so that
- * simulations can perturb them. Direct torque (equations.md §2.3): M qdd = u - C qd - G - Fv.
+ * simulations can perturb them. Direct torque (docs/equations.md §2.3): M qdd = u - C qd - G - Fv.
  */
 #ifndef TORQUE_LEG_PLANT_H
 #define TORQUE_LEG_PLANT_H

@@ -101,7 +101,7 @@ typedef double ur5_pneumatic_observer_real_t;
  *   u[5] u[wrist_3_joint] [A]
  */
 
-/* Sliding-mode observer (equations.md §4): only q is measured; the law runs on the estimate
+/* Sliding-mode observer (docs/equations.md §4): only q is measured; the law runs on the estimate
  * xhat[UR5_PNEUMATIC_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (1 classical Runge-Kutta (RK4) sub-steps of

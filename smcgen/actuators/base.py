@@ -9,11 +9,11 @@ A kind owns everything that depends on it, so that no other code asks which kind
 - the plant (smcgen.model.plant): its actuator state (name, unit, tolerance scale of the
   reference integrator), its physical parameters (the plant's run-time layout), the torque
   from the state, the state's rate and the rest state that balances gravity;
-- identification (smcgen.identify, equations.md §7): the torque a log gives, the actuator
+- identification (smcgen.identify, docs/equations.md §7): the torque a log gives, the actuator
   equation linear in the kind's unknowns theta (:meth:`ActuatorKind.ident_rows`), and the
   physical values theta stands for;
 - the law (smcgen.control): the relative degree, the command (name, range key, unit), the
-  nominal run-time parameters with their scale keys, and the third-order pieces of equations.md
+  nominal run-time parameters with their scale keys, and the third-order pieces of docs/equations.md
   §2.4: the diagonals of B and E and the input gain, full or constant.
 
 Symbolic pieces work per joint on scalars (CasADi SX, or floats): q, qd, the actuator state a,
@@ -169,7 +169,7 @@ class ActuatorKind:
     # ----------------------------------------------------------------- law (relative degree 3)
 
     def b_e(self, joint: Any, nom: Values, q: Any, qd: Any) -> tuple[Any, Any]:
-        """(B, E) of the torque equation tau_dot + B tau + E qd = g u (equations.md §2.4)."""
+        """(B, E) of the torque equation tau_dot + B tau + E qd = g u (docs/equations.md §2.4)."""
         raise ValueError(f"joint {joint.name!r} is {self.name}-driven: it has no third-order form")
 
     def input_gain(self, joint: Any, nom: Values, q: Any, tau: Any, sign: Any) -> Any:
@@ -186,7 +186,7 @@ class ActuatorKind:
         """The actuator's moment arm over positions q (N,), when its gain depends on it; else None."""
         return None
 
-    # ----------------------------------------------------------------- identification (equations.md §7)
+    # ----------------------------------------------------------------- identification (docs/equations.md §7)
 
     def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
         """The joint torque (N,) a log gives: from the logged actuator state a (N,), None when not

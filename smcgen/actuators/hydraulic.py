@@ -1,4 +1,4 @@
-"""Hydraulic joints: a valve-controlled cylinder on a lever, from first principles (equations.md §2.2).
+"""Hydraulic joints: a valve-controlled cylinder on a lever, from first principles (docs/equations.md §2.2).
 
 Per joint the torque equation of the third-order form (§2.4) is
 
@@ -6,7 +6,7 @@ Per joint the torque equation of the third-order form (§2.4) is
 
 with B, E and the gain following from the cylinder geometry and the fluid and valve constants
 (derived here from the chain, not from the chapter's printed (0.5.6), whose B and E are wrong,
-equations.md §5):
+docs/equations.md §5):
 
     length  l(q)   = sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(theta)),  theta = q + theta0
     lever   J_p(q) = dl/dq = l_a l_b sin(theta) / l(q)
@@ -51,7 +51,7 @@ RELIEF_MARGIN = 0.95
 
 
 class ValveSupply(Frozen):
-    """The fluid and valve constants of a valve-controlled hydraulic actuator (equations.md §2.2),
+    """The fluid and valve constants of a valve-controlled hydraulic actuator (docs/equations.md §2.2),
     the same for a cylinder on a lever and for a rotary motor (§8, hydraulic_rotary.py)."""
 
     supply_pressure: Positive = Field(description="supply pressure P_s [Pa]")
@@ -65,7 +65,7 @@ class ValveSupply(Frozen):
 
 
 class HydraulicActuator(ValveSupply):
-    """Valve-controlled cylinder on a lever, from first principles (equations.md §2.2).
+    """Valve-controlled cylinder on a lever, from first principles (docs/equations.md §2.2).
 
     The cylinder joins two points at distances l_a, l_b from the joint axis; theta = q + theta0
     is the angle between them, so its length is sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos theta).
@@ -251,7 +251,7 @@ def pressure_rate(cyl: Cylinder, p: Any, q: ca.SX, qd: ca.SX, pressure: ca.SX, i
     """Physical chain: P_dot from the orifice law and the continuity equation [Pa/s].
 
     Q_s = K_v K_i i sqrt(max(P_s - sgn(i) P, 0)): where the supply cannot push oil in the
-    commanded direction the orifice passes none (equations.md §2.2). The |P| <= P_s bound is
+    commanded direction the orifice passes none (docs/equations.md §2.2). The |P| <= P_s bound is
     applied by :func:`relieved`. p: floats or SX under the schema's names.
     """
     return oil_pressure_rate(p, p.piston_area * cyl.lever_arm(q) * qd, pressure, i)
@@ -274,7 +274,7 @@ def relieved(p_dot: ca.SX, p: ca.SX, supply: Any) -> ca.SX:
 
 
 def check_cylinder(joint: Any) -> None:
-    """A hydraulic joint's cylinder geometry over its whole range (equations.md §2.2).
+    """A hydraulic joint's cylinder geometry over its whole range (docs/equations.md §2.2).
 
     theta = q + theta0 spans [lower + theta0, upper + theta0]. The cylinder length must stay
     real and non-zero, and the lever arm J_p = l_a l_b sin(theta) / length must keep one sign
@@ -463,7 +463,7 @@ class Hydraulic(PressureIdentification, ActuatorKind):
     state_dependent_gain = True
     checks_load = True
     plant_doc = (
-        "Hydraulic (equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,\n"
+        "Hydraulic (docs/equations.md §2.2), state (q, qd, P): M qdd = J_p A_2 P - C qd - G - Fv,\n"
         " * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - A_2 J_p qd - k_f P), |P| <= P_s."
     )
     rest_doc = ", the cylinder torque balancing gravity (J_p A_2 P = G(q0))"

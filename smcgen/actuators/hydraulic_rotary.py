@@ -1,4 +1,4 @@
-"""Rotary hydraulic joints: a valve-controlled vane or gear motor on the joint axis (equations.md §8).
+"""Rotary hydraulic joints: a valve-controlled vane or gear motor on the joint axis (docs/equations.md §8).
 
 A motor of displacement D [m^3/rad] turns the load pressure P straight into torque, with no
 lever geometry (the hip abduction joints of IIT's HyQ2Max are driven so):
@@ -34,7 +34,7 @@ from .hydraulic import PHYSICAL, PressureIdentification, ValveSupply, oil_consta
 
 
 class RotaryActuator(ValveSupply):
-    """Valve-controlled rotary motor (vane or gear) of displacement D on the joint (equations.md §8)."""
+    """Valve-controlled rotary motor (vane or gear) of displacement D on the joint (docs/equations.md §8)."""
 
     type: Literal["hydraulic_rotary"] = Field(description="actuator kind (relative degree 3)")
     displacement: Positive = Field(description="motor displacement D: oil volume per radian [m^3/rad]")
@@ -102,7 +102,7 @@ class HydraulicRotary(PressureIdentification, ActuatorKind):
     state_dependent_gain = True
     checks_load = True
     plant_doc = (
-        "Rotary hydraulic (equations.md §8), state (q, qd, P): M qdd = D P - C qd - G - Fv,\n"
+        "Rotary hydraulic (docs/equations.md §8), state (q, qd, P): M qdd = D P - C qd - G - Fv,\n"
         " * P_dot = 4 beta0 / V_t (K_v K_i u sqrt(max(P_s - sgn(u) P, 0)) - D qd - k_f P), |P| <= P_s."
     )
     rest_doc = ", the motor torque balancing gravity (D P = G(q0))"

@@ -1,4 +1,4 @@
-"""Pneumatic joints: the identified linear model tau_dot = J i - B tau - E qd (equations.md §2.1).
+"""Pneumatic joints: the identified linear model tau_dot = J i - B tau - E qd (docs/equations.md §2.1).
 
 The command is the servo-valve current i [A]; the actuator state is the torque tau. J, B, E are
 constants, so the third-order form (§2.4) takes them as they are: B, E diagonal, input gain J.
@@ -17,7 +17,7 @@ from .base import ActuatorKind, Command, Parameter, State, Values
 
 
 class PneumaticActuator(Frozen):
-    """Identified linear pneumatic model: tau_dot = J i - B tau - E qd (equations.md §2.1)."""
+    """Identified linear pneumatic model: tau_dot = J i - B tau - E qd (docs/equations.md §2.1)."""
 
     type: Literal["pneumatic"] = Field(description="actuator kind (relative degree 3)")
     J: Positive = Field(description="current gain [N m/(A s)]")
@@ -59,7 +59,7 @@ class Pneumatic(ActuatorKind):
                  "E": "the pneumatic velocity feedback E"}
     gain_scale = "J"
     gain_parameter = "J"
-    plant_doc = "Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd."
+    plant_doc = "Pneumatic (docs/equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd."
     rest_doc = ", the actuator torque balancing gravity (tau = G(q0))"
     format_doc = FORMAT_DOC
     ident_theta = ("J", "B", "E")
@@ -83,7 +83,7 @@ class Pneumatic(ActuatorKind):
     def constant_input_gain(self, joint: Any, nom: Values) -> Any:
         return nom.J
 
-    # Identification: tau_dot = J i - B tau - E qd is linear in (J, B, E) given tau (equations.md §7).
+    # Identification: tau_dot = J i - B tau - E qd is linear in (J, B, E) given tau (docs/equations.md §7).
 
     def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
         return a

@@ -1,4 +1,4 @@
-"""Direct torque joints: tau = u (equations.md §2.3), relative degree 2, no actuator state."""
+"""Direct torque joints: tau = u (docs/equations.md §2.3), relative degree 2, no actuator state."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ class Torque(ActuatorKind):
     schema = TorqueActuator
     relative_degree = 2
     command = Command("torque", "torque", "N m", "N m")
-    plant_doc = "Direct torque (equations.md §2.3): M qdd = u - C qd - G - Fv."
+    plant_doc = "Direct torque (docs/equations.md §2.3): M qdd = u - C qd - G - Fv."
     format_doc = FORMAT_DOC
 
     def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:

@@ -78,7 +78,7 @@ class Controller:
         self.nref: int = manifest["nref"]
         self.sample_time: float = manifest["sample_time"]
         self.joint_names: list[str] = manifest["joint_names"]
-        # Position-only controllers carry the observer of equations.md §4 (nx = 3n), else None.
+        # Position-only controllers carry the observer of docs/equations.md §4 (nx = 3n), else None.
         self.observer: dict[str, Any] | None = manifest.get("observer")
         self.nx: int = self.observer["nx"] if self.observer else 0
 
@@ -106,7 +106,7 @@ class Controller:
 
     @property
     def w(self) -> np.ndarray:
-        """Super-twisting's integral state w (n,) after the last step (equations.md §6.2)."""
+        """Super-twisting's integral state w (n,) after the last step (docs/equations.md §6.2)."""
         if "law_state" not in self.manifest:
             raise AttributeError(f"switching {self.manifest['switching']!r} has no state w (super_twisting has)")
         return self._c.w

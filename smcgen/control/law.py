@@ -1,4 +1,4 @@
-"""Sliding-mode control laws (equations.md §3.1 relative degree 3, §3.2 relative degree 2).
+"""Sliding-mode control laws (docs/equations.md §3.1 relative degree 3, §3.2 relative degree 2).
 
 The law is one CasADi function (y, ref, *params) -> (u_raw, s): y the measured signals, ref
 the reference (q_d, qd_d, qdd_d, qddd_d), then one input per run-time parameter field of
@@ -62,7 +62,7 @@ def median_configuration(robot: Robot) -> np.ndarray:
 
 
 class NominalModel:
-    """The controller's model of the robot as matrix-free products (equations.md §3.1).
+    """The controller's model of the robot as matrix-free products (docs/equations.md §3.1).
 
     Each product takes and returns (n,) SX; the reduced options replace M-hat by a constant
     diagonal or by M-hat(q_med) (so dM-hat/dt = 0), and drop C-hat (and dC-hat/dt) or take it
@@ -143,7 +143,7 @@ class NominalModel:
         return ca.jtimes(self.fv(), self.qd, self.qdd)
 
     def torque_rate_term(self, qdd_r: ca.SX, qddd_r: ca.SX, b: ca.SX, e: ca.SX, with_h: bool) -> ca.SX:
-        """M-hat qddd_r + C-hat qdd_r + H-hat (n,) (0.3.5), H-hat as in equations.md §2.4.
+        """M-hat qddd_r + C-hat qdd_r + H-hat (n,) (0.3.5), H-hat as in docs/equations.md §2.4.
 
         With the full nominal model this is one directional derivative of the inverse
         dynamics tau(q, qd, qdd) = M qdd + C qd + G at the measured state: its derivative along
@@ -194,7 +194,7 @@ def _command(robot: Robot, f: dict[str, ca.SX], model: NominalModel, rhs: ca.SX)
 def _with_feedback(
     robot: Robot, f: dict[str, ca.SX], model: NominalModel, base: ca.SX, s: ca.SX, w: ca.SX | None
 ) -> tuple[ca.SX, ca.SX | None]:
-    """(base + u_fb (n,), w_next (n,) or None): the feedback -F s + switching of equations.md §3, §6
+    """(base + u_fb (n,), w_next (n,) or None): the feedback -F s + switching of docs/equations.md §3, §6
     added to the law's model term (torque rate for relative degree 3, torque for 2). The implicit
     law's u_fb is already in `base` (see :func:`_implicit_acceleration`)."""
     ctl = robot.controller

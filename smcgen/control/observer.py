@@ -1,4 +1,4 @@
-"""Sliding-mode observer (0.4.2) for position-only measurement (equations.md §4).
+"""Sliding-mode observer (0.4.2) for position-only measurement (docs/equations.md §4).
 
 State x-hat = (x1, x2, x3)-hat = (q, qd, qdd)-hat, stacked blockwise (3n,). With
 x1-tilde = x1-hat - y and w = Lambda2-o sw(x1-tilde):

@@ -80,7 +80,7 @@ def layout_of(robot: Robot) -> ParamLayout:
 
 
 def switching_fields(robot: Robot) -> list[ParamField]:
-    """The switching law's run-time gains (equations.md §3, §6): K (and phi for sat and sign), or
+    """The switching law's run-time gains (docs/equations.md §3, §6): K (and phi for sat and sign), or
     super-twisting's k1, k2 (from L by Levant's rule when L is given)."""
     ctl, n = robot.controller, len(robot.joints)
     if ctl.switching == "super_twisting":
@@ -99,7 +99,7 @@ def switching_fields(robot: Robot) -> list[ParamField]:
 
 
 def observer_fields(robot: Robot) -> list[ParamField]:
-    """The observer's run-time gains (equations.md §4); none without an observer.
+    """The observer's run-time gains (docs/equations.md §4); none without an observer.
 
     Lambda3-o is either the constant obs_lambda3 or the formula's diagonal obs_Q (its other
     factors are the nominal model, already in the layout). The structure (switching, method,

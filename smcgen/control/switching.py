@@ -1,4 +1,4 @@
-"""The switching part of the sliding-mode laws (equations.md §3, §6), as CasADi expressions.
+"""The switching part of the sliding-mode laws (docs/equations.md §3, §6), as CasADi expressions.
 
 Every law's feedback is u_fb = -F s + (switching term) in the units of the law's right-hand side
 (torque rate for relative degree 3, torque for relative degree 2):

@@ -26,10 +26,10 @@ C_KEYWORDS = frozenset(
 
 # The full state the law of each relative degree needs when no observer estimates it.
 MEASURED = {3: ["q", "qd", "qdd"], 2: ["q", "qd"]}
-# With an observer (equations.md §4) only the position is measured.
+# With an observer (docs/equations.md §4) only the position is measured.
 OBSERVED = ["q"]
 ORDER = {2: "second", 3: "third"}
-# Coordinate-descent sweeps of the implicit law with a full M-hat (equations.md §6.1); the
+# Coordinate-descent sweeps of the implicit law with a full M-hat (docs/equations.md §6.1); the
 # residual they leave is measured in docs/switching.md.
 SWEEPS_DEFAULT = 5
 # The keys each switching law reads (beyond lambda, F, sample_time); any other is refused.
@@ -231,7 +231,7 @@ def _check_surface(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
 
 
 def _check_switching(ctl: Any) -> None:
-    """Each switching law takes its own keys (equations.md §6): a key another law reads is refused,
+    """Each switching law takes its own keys (docs/equations.md §6): a key another law reads is refused,
     so that a phi left over from a sat law, say, is not silently ignored."""
     law = ctl.switching
     # phi and sweeps have defaults: only keys written in the file count.
@@ -296,7 +296,7 @@ def hurwitz_cubic(g1: float, g2: float, g3: float) -> bool:
 
 
 def _check_observer(robot: Any) -> None:
-    """Per-joint lengths and the Hurwitz condition on Gamma1..3 (equations.md §4)."""
+    """Per-joint lengths and the Hurwitz condition on Gamma1..3 (docs/equations.md §4)."""
     obs = robot.controller.observer
     joints = [j for _, j in moving(robot)]
     n = len(joints)

@@ -66,7 +66,7 @@ def _ordered_pair(cls, v: tuple[float, float] | None) -> tuple[float, float] | N
 
 
 class Limits(Frozen):
-    """Joint range and motion bounds (equations.md §1: |qd| < qd_max, |qdd| < qdd_max)."""
+    """Joint range and motion bounds (docs/equations.md §1: |qd| < qd_max, |qdd| < qdd_max)."""
 
     position: tuple[Real, Real] | None = Field(
         None, description="[lower, upper] [rad or m]; required except for continuous joints"
@@ -138,7 +138,7 @@ Scale = create_model(
 
 
 class Nominal(Frozen):
-    """The controller's model: the true structure scaled, or reduced (equations.md §3.1)."""
+    """The controller's model: the true structure scaled, or reduced (docs/equations.md §3.1)."""
 
     scale: Scale = Field(Scale(), description="nominal = true x factor, per parameter")
     H: Literal["full", "zero"] = Field("full", description="zero drops H-hat entirely")
@@ -160,7 +160,7 @@ class Nominal(Frozen):
 
 
 class Lambda3Formula(Frozen):
-    """Lambda3-o = (Q - M^-1 dM/dt - M^-1 C - M^-1 B M) Lambda2-o, state dependent (equations.md §4, (0.4.10))."""
+    """Lambda3-o = (Q - M^-1 dM/dt - M^-1 C - M^-1 B M) Lambda2-o, state dependent (docs/equations.md §4, (0.4.10))."""
 
     Q: PerJointPositive = Field(description="positive diagonal Q [1/s]")
 
@@ -181,7 +181,7 @@ class ObserverNominal(Frozen):
 
 
 class Observer(Frozen):
-    """Sliding-mode observer (0.4.2) for position-only measurement (equations.md §4)."""
+    """Sliding-mode observer (0.4.2) for position-only measurement (docs/equations.md §4)."""
 
     Gamma1: PerJointPositive = Field(description="linear gain on x1-tilde in dx1-hat [1/s]")
     Gamma2: PerJointPositive = Field(description="linear gain on x1-tilde in dx2-hat [1/s^2]")
@@ -206,7 +206,7 @@ class Observer(Frozen):
 
 
 class Controller(Frozen):
-    """Sliding-mode law (equations.md §3): surface gains, feedback, switching and sampling."""
+    """Sliding-mode law (docs/equations.md §3): surface gains, feedback, switching and sampling."""
 
     lambda1: PerJointPositive | None = Field(None, description="surface gain on e_dot [1/s] (RD3)")
     lambda2: PerJointPositive | None = Field(None, description="surface gain on e [1/s^2] (RD3)")
@@ -223,7 +223,7 @@ class Controller(Frozen):
     switching: Literal["sat", "sign", "implicit", "super_twisting"] = Field(
         "sat",
         description="sat(s/phi), sgn(s), implicit (the one-step prediction solved for the switching term, "
-        "equations.md §6.1) or super_twisting (§6.2); docs/switching.md",
+        "docs/equations.md §6.1) or super_twisting (§6.2); docs/switching.md",
     )
     sweeps: Annotated[int, Strict(), Field(ge=1, le=100)] = Field(
         SWEEPS_DEFAULT,

@@ -133,7 +133,7 @@ class ModelContext:
 
 @dataclass(frozen=True)
 class ObserverContext:
-    """The observer's share of the header, source and binding (equations.md §4)."""
+    """The observer's share of the header, source and binding (docs/equations.md §4)."""
 
     nx: int
     substeps: int

@@ -107,7 +107,7 @@ class EmitPlan:
     input_hash: str
     precision: Precision
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
-    observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
+    observer: "ObserverPlan | None" = None  # position-only measurement (docs/equations.md §4)
     warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
 
 

@@ -1,4 +1,4 @@
-"""Identification from logged data (equations.md §7): excitation, regressor, fit, report.
+"""Identification from logged data (docs/equations.md §7): excitation, regressor, fit, report.
 
 - :mod:`.regressor`: the rigid-body regressor tau = Y(q, qd, qdd) pi by CasADi AD of the
   recursive model, and the base parameters (QR with column pivoting);

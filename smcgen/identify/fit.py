@@ -3,7 +3,7 @@
 Unknowns: the base parameters beta of the rigid body's free columns (groups "rigid": inertial
 parameters and armature, "friction": viscous and Coulomb; the others are held at the file's
 values), and per joint the actuator unknowns theta of its kind (group "actuators", minus
-``--known`` ones). Equations per sample and joint (equations.md §7):
+``--known`` ones). Equations per sample and joint (docs/equations.md §7):
 
 - rigid body, where the log gives the torque: tau = Y_b beta + Y_known pi_known;
 - actuator: Phi(q, qd, a, u) theta = a_dot, with the state a logged, or, where the log gives
@@ -259,7 +259,7 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
         if all(np.max(np.abs(zero[k])) <= 1e-12 * max(np.max(np.abs(at_prior[k])), 1e-300) for k in zero):
             raise IdentificationError(
                 "only q and u are logged and nothing is known: the rigid-body parameters, friction and the actuator "
-                "gains share one unobservable scale (equations.md §7): all of them times any factor fit the logs "
+                "gains share one unobservable scale (docs/equations.md §7): all of them times any factor fit the logs "
                 "equally well, so no value would be anything but invented; fix the scale with --known J (a known "
                 "actuator gain), a logged torque tau[joint] or pressure P[joint], or a second log with a payload of "
                 "known mass at a known place")

@@ -1,4 +1,4 @@
-"""Output-error refinement of the equation-error estimate, when only q and u are logged (equations.md §7).
+"""Output-error refinement of the equation-error estimate, when only q and u are logged (docs/equations.md §7).
 
 The equation-error fit differentiates a noisy q three times (through the filter); the output
 error compares the plant's simulated q with the measured one and needs no derivative. It is

@@ -1,4 +1,4 @@
-"""The rigid-body regressor and the base parameters (equations.md §7).
+"""The rigid-body regressor and the base parameters (docs/equations.md §7).
 
 Per moving body k (fixed joints merged), in its own frame, the 10 inertial parameters
 

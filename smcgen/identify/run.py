@@ -99,7 +99,7 @@ def only_q_and_u(logs, data: list[Prepared], robot) -> bool:
 
 def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Options = Options(),
              validate: str | Path | None = None) -> Identified:
-    """Identify `model`'s parameters from the logs (equations.md §7)."""
+    """Identify `model`'s parameters from the logs (docs/equations.md §7)."""
     check_options(model, options)
     robot = model.description
     names = [j.name for j in robot.joints]

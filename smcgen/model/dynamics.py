@@ -1,4 +1,4 @@
-"""Euler-Lagrange quantities and their time derivatives (equations.md §1, §2.4)."""
+"""Euler-Lagrange quantities and their time derivatives (docs/equations.md §1, §2.4)."""
 
 from __future__ import annotations
 

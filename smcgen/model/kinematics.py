@@ -1,4 +1,4 @@
-"""The robot's fixed structure and its parameters, as the CasADi models read them (equations.md §1).
+"""The robot's fixed structure and its parameters, as the CasADi models read them (docs/equations.md §1).
 
 Kinematic structure (joint types, axes, placements) is fixed at generation time; the inertial
 and friction parameters are arguments, so the same code builds the robot's true model

@@ -2,7 +2,7 @@
 
     x = (q, qd, a):  M(q) qdd = tau(q, a, u) - C(q, qd) qd - G(q) - Fv(qd),   a_dot = f_a(q, qd, a, u)
 
-with one actuator state entry per joint whose kind has one (pneumatic: tau, equations.md
+with one actuator state entry per joint whose kind has one (pneumatic: tau, docs/equations.md
 §2.1; hydraulic: the load pressure P through its physical chain, §2.2) and none for direct
 torque (§2.3: tau = u). The pieces per joint come from the actuator kinds (smcgen.actuators).
 

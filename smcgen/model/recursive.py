@@ -1,7 +1,7 @@
 """Recursive rigid-body algorithms in CasADi SX: small expressions for trees of any size.
 
 A direct Lagrange expansion (Jacobians, then Christoffel sums) is exact but its expressions
-grow very fast with the number of joints (equations.md §1: about 348,000 operations for a UR5).
+grow very fast with the number of joints (docs/equations.md §1: about 348,000 operations for a UR5).
 Here the same quantities come from Featherstone's recursions written in body coordinates:
 
 - ``tau(q, qd, qdd)``: recursive Newton-Euler (RNEA), ``M qdd + C qd + G`` in O(n);

@@ -1,4 +1,4 @@
-"""The direct Lagrange expansion of M, C, G (equations.md §1): the benchmark's baseline only.
+"""The direct Lagrange expansion of M, C, G (docs/equations.md §1): the benchmark's baseline only.
 
 Jacobians of every body's velocity, then Christoffel sums: exact, but its expressions grow very
 fast with the number of joints, which is what benchmarks/bench_scaling.py measures against the
@@ -54,7 +54,7 @@ def _ancestors(kin: Kinematics, k: int) -> list[int]:
 def mass_matrix_and_potential(kin: Kinematics, par: RigidParams, q: ca.SX) -> tuple[ca.SX, ca.SX]:
     """M(q) (n,n) from the kinetic energy of every body, and V(q) = -sum m g^T p_c.
 
-    The direct Lagrange expansion (equations.md §1), kept as an independent reference for
+    The direct Lagrange expansion (docs/equations.md §1), kept as an independent reference for
     the tests and the scaling benchmark; the model uses :mod:`smcgen.model.recursive`.
     """
     n = kin.n
@@ -84,7 +84,7 @@ def coriolis(m: ca.SX, q: ca.SX, qd: ca.SX) -> ca.SX:
     """C(q, qd) by Christoffel symbols of the first kind, so Mdot - 2C is skew (reference).
 
     C = ½ (Mdot + ∂(M qd)/∂q - (∂(M qd)/∂q)ᵀ), which is the Christoffel sum written as
-    Jacobians (equations.md §1).
+    Jacobians (docs/equations.md §1).
     """
     m_dot = ca.reshape(ca.jtimes(ca.vec(m), q, qd), m.shape)
     jac = ca.jacobian(ca.mtimes(m, qd), q)

@@ -1,6 +1,6 @@
 """Many closed-loop simulations in compiled code: the generated controller around the true plant.
 
-Every run is the sampled loop of equations.md §3.3, as in :mod:`smcgen.sim.closed_loop`, but entirely in
+Every run is the sampled loop of docs/equations.md §3.3, as in :mod:`smcgen.sim.closed_loop`, but entirely in
 C (`<robot>_batch.c` of the generated folder, compiled into its Python extension): at t_k = k T_s
 the plant's measurement y_k and the reference go through the generated `<robot>_step`, the command
 (clipped to the plant's actuator range) is held on [t_k, t_{k+1}), and the plant

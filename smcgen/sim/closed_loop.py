@@ -1,6 +1,6 @@
 """Reference closed-loop simulator: the true plant integrated between samples, the command held.
 
-The loop is the sampled one of equations.md §3.3: at sample k (t_k = k T_s) the measurement y_k is
+The loop is the sampled one of docs/equations.md §3.3: at sample k (t_k = k T_s) the measurement y_k is
 taken from the plant state, the controller computes u_k = law(y_k, ref(t_k)), and u_k is applied
 unchanged on [t_k, t_{k+1}) (zero-order hold, no computation delay). Between samples the plant is
 integrated by SciPy ``solve_ivp`` (DOP853, rtol 1e-10, atol 1e-12 by default, scaled per state

@@ -11,7 +11,7 @@ their own) and the command range u_min, u_max (the hardware's) are not tuned.
 A candidate is z (d,), one entry per gain entry: gain = file value × exp(z), z in
 [−ln range, ln range]. Log space keeps every gain positive, which with diagonal gains is also
 what makes the surface Hurwitz (s = ë + Λ1 ė + Λ2 e: p² + λ1 p + λ2 per joint; s = ė + Λ e: p + λ).
-The sampled-loop condition of equations.md §3.3 is the constraint for the explicit laws: max over
+The sampled-loop condition of docs/equations.md §3.3 is the constraint for the explicit laws: max over
 sampled q of ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, F_eff as smcgen check takes it (F + K/φ for
 the sat law, F for sign and super-twisting); the implicit law has none (§6.1).
 """

@@ -1,9 +1,9 @@
 # smcgen tune, case B (docs/tune.md): the shipped arm (examples/hydraulic_arm.yaml, B1's gains) with
 # the regulation task, its requirement at 1 s and an uncertainty on the plant.
-# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, ../shared/spec/case-studies.md), scenario B1.
+# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, docs/case-studies.md), scenario B1.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity (q = 0: both
 # links point down), uniform rods; each joint is driven by a valve-controlled cylinder
-# (equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
+# (docs/equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
 version: 1
 name: hydraulic_arm
 gravity: [0, 0, -9.81]

@@ -1,9 +1,9 @@
 # smcgen tune, case B with the super-twisting law (docs/tune.md): examples/hydraulic_arm_super_twisting.yaml
 # with the analysis sections of studies/tune/arm_b.yaml.
-# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, ../shared/spec/case-studies.md), scenario B1.
+# Case study B: hydraulic 2-DOF arm (Slingsby TA9-like, docs/case-studies.md), scenario B1.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity (q = 0: both
 # links point down), uniform rods; each joint is driven by a valve-controlled cylinder
-# (equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
+# (docs/equations.md §2.2). The fluid and valve constants are shared through a YAML anchor.
 version: 1
 name: hydraulic_arm_super_twisting
 gravity: [0, 0, -9.81]
@@ -52,7 +52,7 @@ controller:
   lambda1: [40, 40]
   lambda2: [400, 400]
   F: [50, 50]
-  switching: super_twisting # equations.md §6.2; case B3 runs it on a plant off the nominal model
+  switching: super_twisting # docs/equations.md §6.2; case B3 runs it on a plant off the nominal model
   k1: 30
   k2: 900
   discretisation: explicit

@@ -1,6 +1,6 @@
 # smcgen tune, case A1 at +-20 % (docs/tune.md): the shipped leg (examples/pneumatic_leg.yaml) with
 # masses, inertias and J, B, E uncertain by +-20 % and a requirement of 0.25 % of the amplitude.
-# Case study A: the LRP pneumatic robot leg (../shared/spec/case-studies.md), scenario A1.
+# Case study A: the LRP pneumatic robot leg (docs/case-studies.md), scenario A1.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
 version: 1

@@ -1,4 +1,4 @@
-"""A suggested lower bound for K from the declared uncertainty (Lemmas 5-6, equations.md §3.1).
+"""A suggested lower bound for K from the declared uncertainty (Lemmas 5-6, docs/equations.md §3.1).
 
 On the surface (s = 0) the closed loop is M ṡ + C s = -Φ F s - Φ K sat(s/φ) + δ with
 
@@ -163,7 +163,7 @@ def _configured_k(robot) -> np.ndarray:
 
 def perturbation_rate(robot, reference, duration: float, count: int, rng: np.random.Generator,
                       h: float = 1e-4) -> np.ndarray:
-    """Sampled max |d/dt (M^-1 δ)_j| (n,) along the reference: super-twisting's L (equations.md §6.2).
+    """Sampled max |d/dt (M^-1 δ)_j| (n,) along the reference: super-twisting's L (docs/equations.md §6.2).
 
     On the surface the loop tracks the reference, so δ(t) is taken at the reference state x_d(t)
     (as :func:`gain_bound_along`) for a plant drawn in the declared uncertainty box (half at its

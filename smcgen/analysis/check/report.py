@@ -298,7 +298,7 @@ def gain_k(robot, count: int, rng: np.random.Generator, jerk: np.ndarray | None,
 
 
 def super_twisting_gains(robot, count: int, rng: np.random.Generator) -> Check:
-    """k1 >= 1.5 sqrt(L), k2 >= 1.1 L (Levant, equations.md §6.2), L the declared bound on
+    """k1 >= 1.5 sqrt(L), k2 >= 1.1 L (Levant, docs/equations.md §6.2), L the declared bound on
     |d/dt (M^-1 δ)| or, without one, its estimate along the scenario reference from the declared
     uncertainty (:func:`.gainbound.perturbation_rate`; a sampled estimate: warn, not fail)."""
     desc = robot.description

@@ -1,4 +1,4 @@
-"""`smcgen equations`: M(q), C(q, q̇), G(q) in closed form with SymPy (equations.md §1).
+"""`smcgen equations`: M(q), C(q, q̇), G(q) in closed form with SymPy (docs/equations.md §1).
 
 The same Lagrange formulation as the CasADi model (smcgen.model.rigid), written in SymPy:
 kinematics (axes, joint placements, gravity direction) are exact rationals from the robot
@@ -211,7 +211,7 @@ def _matrix_latex(name: str, mat: sp.Matrix) -> str:
 
 def to_latex(eq: Equations) -> str:
     """A LaTeX fragment (amsmath): the three matrices, one display each."""
-    lines = [f"% {eq.robot}: M(q), C(q, \\dot q), G(q) by smcgen equations (equations.md §1)"]
+    lines = [f"% {eq.robot}: M(q), C(q, \\dot q), G(q) by smcgen equations (docs/equations.md §1)"]
     if not eq.simplified:
         lines.append(f"% not simplified within the time budget: {', '.join(eq.unsimplified)}")
     for label, mat in (("M(q)", eq.M), ("C(q, \\dot q)", eq.C), ("G(q)", eq.G)):
