@@ -42,7 +42,8 @@ BITS: tuple[StatusBit, ...] = (
         "a parameter is not finite, or the limits are invalid",
         "(u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite",
         "limits are otherwise allowed): the law is not run and the",
-        "last command is held unchanged",
+        "last command is held (clipped to the limits of each joint",
+        "whose own limits are valid)",
     )),
     StatusBit("ERROR_MASK", STATUS_ERROR_MASK, ("bits that mean the command was not computed",)),
 )

@@ -4,8 +4,9 @@ The step's contract (the header's status section): the command is always finite,
 [u_min, u_max] whenever the limits are valid; non-finite y or ref -> STATUS_BAD_INPUT, a
 non-finite law result (overflow from huge finite inputs or gains) -> STATUS_NUMERIC, invalid
 parameters (non-finite, u_min > u_max, NaN limits) -> STATUS_BAD_PARAM; on any of these the law's
-command is replaced by the last one returned (clipped to the current limits when they are valid,
-unchanged otherwise), and the first good sample afterwards gives the law's command again.
+command is replaced by the last one returned (clipped to each joint's current limits when those
+are valid, even when another parameter is bad; unchanged otherwise), and the first good sample
+afterwards gives the law's command again.
 
 Checked here through the Python binding (every signal and parameter, double and float builds),
 then in C: two threads (tests/c/threads.c, also under ThreadSanitizer), 100,000 fuzzed steps
@@ -23,7 +24,7 @@ from c_support import build_driver, check, float_controller, require, robot_name
 from robots import FULL_STATE
 
 import smcgen
-from smcgen import STATUS_BAD_INPUT, STATUS_BAD_PARAM, STATUS_ERROR_MASK, STATUS_NUMERIC, naming
+from smcgen import STATUS_BAD_INPUT, STATUS_BAD_PARAM, STATUS_ERROR_MASK, STATUS_NUMERIC, STATUS_SATURATED, naming
 
 SANITIZE = ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
             "-fsanitize=float-cast-overflow"]
@@ -176,6 +177,70 @@ def test_inverted_limits_are_bad_params_and_open_limits_are_allowed(ctl):
     ctl.params.u_min, ctl.params.u_max = lo / 4, hi / 4
     u = ctl.step(np.full(ctl.ny, np.nan), ref)
     assert ctl.status & STATUS_BAD_INPUT and within(ctl, u)
+
+
+def test_new_limits_with_a_bad_parameter_clip_the_held_command(ctl):
+    """Issue 23's fuzz finding: limits moved (valid, finite) in the same write as a non-finite
+    parameter. The step is BAD_PARAM, the law does not run, and the held command must still be
+    brought inside the new limits of every joint whose limits are valid; a joint whose own limit is
+    the bad parameter keeps its held command."""
+    rng = np.random.default_rng(7)
+    defaults = ctl.params.as_dict()
+    gain = "K" if "K" in defaults else "k2"
+    for bad in BAD_VALUES:
+        held = ctl.step(*ordinary(ctl, rng)).copy()
+        # Limits that exclude the held command: a band just above it (above zero when it is zero).
+        lo = held + np.maximum(np.abs(held), 1e-3) * 0.5
+        hi = lo + np.abs(lo) + 1e-3
+        ctl.params.u_min, ctl.params.u_max = lo, hi
+        getattr(ctl.params, gain)[0] = bad
+        for y, ref in (ordinary(ctl, rng), (np.full(ctl.ny, np.nan), np.zeros(ctl.nref))):
+            before = ctl.u.copy()
+            u = ctl.step(y, ref)
+            assert ctl.status & STATUS_BAD_PARAM, bad
+            assert within(ctl, u), (bad, u, lo, hi, ctl.status)
+            assert np.array_equal(u, ctl.params.u_min), bad  # the held command clipped up to u_min
+            # SATURATED says whether this step clipped it (the first does; the second holds it).
+            assert bool(ctl.status & STATUS_SATURATED) == (not np.array_equal(before, u)), bad
+            assert np.array_equal(ctl.u, u)
+        # The bad parameter is one joint's limit: that joint holds, the others are clipped.
+        setattr(ctl.params, gain, defaults[gain])
+        held = ctl.u.copy()
+        ctl.params.u_min = np.abs(lo) * 4 + 1.0  # moves every joint's band above the held command
+        ctl.params.u_max = np.abs(lo) * 8 + 2.0
+        ctl.params.u_max[0] = np.nan
+        u = ctl.step(*ordinary(ctl, rng))
+        assert ctl.status & STATUS_BAD_PARAM and ctl.status & STATUS_SATURATED
+        assert u[0] == held[0]
+        assert np.array_equal(u[1:], ctl.params.u_min[1:])
+        ctl.params.__setattr__("u_min", defaults["u_min"])
+        ctl.params.__setattr__("u_max", defaults["u_max"])
+        ctl.reset()
+
+
+def test_observer_build_clips_the_held_command_and_keeps_no_nan_estimate(builds):
+    """The same finding on a position-only build, and its estimate: a non-finite estimate is reset
+    (zero, restarting from the next measurement), never kept in ctl.xhat."""
+    ctl = builds.controller("pneumatic_leg_observer")
+    ctl.init()
+    try:
+        ctl.step(np.array([0.01, 0.0]), np.zeros(ctl.nref))
+        held = ctl.u.copy()
+        ctl.params.u_min = np.abs(held) + 1e-3
+        ctl.params.u_max = np.abs(held) + 2e-3
+        ctl.params.F[1] = np.nan
+        u = ctl.step(np.array([0.01, 0.0]), np.zeros(ctl.nref))
+        assert ctl.status & STATUS_BAD_PARAM and ctl.status & STATUS_SATURATED
+        assert np.array_equal(u, ctl.params.u_min)
+        ctl.init()
+        ctl.reset(np.array([0.0, 0.0, 1.0, 1.0, 1.0, 1.0]))
+        ctl.step(np.zeros(ctl.n), np.zeros(ctl.nref))
+        ctl.params.Gamma3 = 1e308  # finite, but the estimate overflows
+        ctl.step(np.array([0.01, 0.0]), np.zeros(ctl.nref))
+        assert ctl.status & STATUS_NUMERIC and ctl._c.xhat_phase == 0
+        assert np.array_equal(ctl.xhat, np.zeros(3 * ctl.n))
+    finally:
+        ctl.init()
 
 
 def test_random_abuse_never_leaves_the_limits(ctl):

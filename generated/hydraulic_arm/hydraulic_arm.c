@@ -563,10 +563,14 @@ int hydraulic_arm_step(hydraulic_arm_ctl_t *c, const hydraulic_arm_real_t y[], c
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
         const hydraulic_arm_real_t v = (status & HYDRAULIC_ARM_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const hydraulic_arm_real_t lo = p->u_min[i], hi = p->u_max[i];
         hydraulic_arm_real_t clipped = v;
-        if (!(status & HYDRAULIC_ARM_STATUS_BAD_PARAM)) {
+        /* A bad parameter elsewhere (a NaN gain written with new limits) leaves this joint's
+         * limits valid: params_check's rule per joint, so the held command is clipped then too. */
+        if (!(status & HYDRAULIC_ARM_STATUS_BAD_PARAM)
+            || (lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0))) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = v < lo ? lo : (v > hi ? hi : v);
             if (clipped != v) {
                 status |= HYDRAULIC_ARM_STATUS_SATURATED;
             }

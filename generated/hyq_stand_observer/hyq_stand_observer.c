@@ -9994,6 +9994,7 @@ static int hyq_stand_observer_observe(hyq_stand_observer_ctl_t *c, const hyq_sta
         }
     }
     if (!hyq_stand_observer_finite(c->xhat, HYQ_STAND_OBSERVER_NX)) {
+        memset(c->xhat, 0, sizeof(c->xhat)); /* reset, as after hyq_stand_observer_reset: no NaN is kept */
         c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_FROM_Y;
         *status |= HYQ_STAND_OBSERVER_STATUS_NUMERIC;
         return 0;
@@ -10113,10 +10114,14 @@ int hyq_stand_observer_step(hyq_stand_observer_ctl_t *c, const hyq_stand_observe
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
         const hyq_stand_observer_real_t v = (status & HYQ_STAND_OBSERVER_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const hyq_stand_observer_real_t lo = p->u_min[i], hi = p->u_max[i];
         hyq_stand_observer_real_t clipped = v;
-        if (!(status & HYQ_STAND_OBSERVER_STATUS_BAD_PARAM)) {
+        /* A bad parameter elsewhere (a NaN gain written with new limits) leaves this joint's
+         * limits valid: params_check's rule per joint, so the held command is clipped then too. */
+        if (!(status & HYQ_STAND_OBSERVER_STATUS_BAD_PARAM)
+            || (lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0))) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = v < lo ? lo : (v > hi ? hi : v);
             if (clipped != v) {
                 status |= HYQ_STAND_OBSERVER_STATUS_SATURATED;
             }

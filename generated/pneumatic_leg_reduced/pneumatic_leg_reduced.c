@@ -783,6 +783,7 @@ static int pneumatic_leg_reduced_observe(pneumatic_leg_reduced_ctl_t *c, const p
         }
     }
     if (!pneumatic_leg_reduced_finite(c->xhat, PNEUMATIC_LEG_REDUCED_NX)) {
+        memset(c->xhat, 0, sizeof(c->xhat)); /* reset, as after pneumatic_leg_reduced_reset: no NaN is kept */
         c->xhat_phase = PNEUMATIC_LEG_REDUCED_XHAT_FROM_Y;
         *status |= PNEUMATIC_LEG_REDUCED_STATUS_NUMERIC;
         return 0;
@@ -899,10 +900,14 @@ int pneumatic_leg_reduced_step(pneumatic_leg_reduced_ctl_t *c, const pneumatic_l
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
         const pneumatic_leg_reduced_real_t v = (status & PNEUMATIC_LEG_REDUCED_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const pneumatic_leg_reduced_real_t lo = p->u_min[i], hi = p->u_max[i];
         pneumatic_leg_reduced_real_t clipped = v;
-        if (!(status & PNEUMATIC_LEG_REDUCED_STATUS_BAD_PARAM)) {
+        /* A bad parameter elsewhere (a NaN gain written with new limits) leaves this joint's
+         * limits valid: params_check's rule per joint, so the held command is clipped then too. */
+        if (!(status & PNEUMATIC_LEG_REDUCED_STATUS_BAD_PARAM)
+            || (lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0))) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = v < lo ? lo : (v > hi ? hi : v);
             if (clipped != v) {
                 status |= PNEUMATIC_LEG_REDUCED_STATUS_SATURATED;
             }

@@ -2,7 +2,8 @@
  * and Inf inputs and parameters, checking after every step the contract of the header:
  *   - the command is finite, and within [u_min, u_max] whenever the limits are valid;
  *   - non-finite y or ref sets STATUS_BAD_INPUT, invalid parameters set STATUS_BAD_PARAM, and
- *     then the last command is held (unchanged with bad parameters, else clipped);
+ *     then the last command is held (clipped to a joint's limits whenever those are valid, even
+ *     with another parameter bad; unchanged on a joint whose limits are invalid);
  *   - with no error bit, u is u_raw clipped to the limits;
  *   - after a bad step, a clean step (default parameters, moderate inputs) has no error bit.
  * With SMC_BATCH defined it also runs the batch simulator (plant + controller), including a
@@ -165,7 +166,7 @@ static void check_step(long k, const SMC(ctl_t) * c, const real held[], const re
         if (u[i] != c->u[i]) {
             fail(k, "returned command differs from ctl.u", status);
         }
-        if (status & SMC_M(STATUS_BAD_PARAM)) {
+        if ((status & SMC_M(STATUS_BAD_PARAM)) && !limits_valid(&c->params, i)) {
             if (u[i] != held[i]) {
                 fail(k, "bad parameters: the command was not held", status);
             }
