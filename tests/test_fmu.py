@@ -358,23 +358,27 @@ def test_closed_loop_reproduces_simulate(tmp_path: Path, path: Path, tol: float)
     assert err <= tol
 
 
-def test_plant_step_option_sets_the_integrator(tmp_path: Path, leg_fmus: dict[int, Any],
-                                              leg: tuple[Any, Any]) -> None:
-    """--plant-step is the plant FMU's step start value; open loop under a constant command, a
-    step of T_s/10 is closer to DOP853 than the default T_s/2 (RK4 is of fourth order)."""
-    model, _ = leg
-    from smcgen.fmu.build import DEFAULT_SUBSTEPS
+def test_plant_step_option_sets_the_integrator(leg_fmus: dict[int, Any], leg: tuple[Any, Any]) -> None:
+    """--plant-step is the plant FMU's `step` start value (default T_s/2, the batch simulator's);
+    open loop under a constant command, `step` = T_s/10 set at initialisation is closer to DOP853
+    than the default (RK4 is of fourth order)."""
+    from smcgen.emit.render import render
+    from smcgen.fmu.build import DEFAULT_SUBSTEPS, fmu_files, plant_step_of
+    from smcgen.fmu.context import plant_context
+    from smcgen.pipeline import plan_of
     from smcgen.sim.batch import DEFAULT_SUBSTEPS as BATCH_SUBSTEPS
 
-    assert DEFAULT_SUBSTEPS == BATCH_SUBSTEPS  # the default step is the batch simulator's
-    fine = export(PNEUMATIC_LEG, tmp_path, fmi=3, plant_step=1e-4)
-    var = {v.name: v for v in read_model_description(str(fine.plant)).modelVariables}
-    assert float(var["step"].start) == 1e-4
+    model, _ = leg
+    assert DEFAULT_SUBSTEPS == BATCH_SUBSTEPS
+    plan = plan_of(model)
+    assert plant_step_of(plan, None) == plan.sample_time / 2 and plant_step_of(plan, 1e-4) == 1e-4
+    text = fmu_files(plant_context(plan, 3, 1e-4, False), render(plan))["modelDescription.xml"]
+    assert 'name="step" valueReference' in text and 'start="0.0001" unit="s"' in text
     command = np.array([0.4, -0.3])
     traj = simulate(model, lambda y, ref: command, Sine(0.2, np.pi), 0.3)
     errors = []
-    for path in (leg_fmus[3].plant, fine.plant):
-        plant = Unit(path)
+    for start in ({}, {"step": 1e-4}):
+        plant = Unit(leg_fmus[3].plant, start)
         plant.set(plant.names("u", 2), command)
         q = [plant.get(plant.names("x", 2))]
         for k in range(len(traj.t) - 1):
