@@ -17,7 +17,7 @@ from typing import Any, Callable
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from robots import EXAMPLES, HYDRAULIC_ARM, PNEUMATIC_LEG, UR5_PNEUMATIC
+from robots import EXAMPLES, PNEUMATIC_LEG
 
 import smcgen
 from smcgen.cli import main
@@ -341,20 +341,12 @@ def test_plant_parameters_by_name_act_like_simulate_params(leg_fmus: dict[int, A
     assert err <= 1e-9
 
 
-@pytest.mark.parametrize("path, tol", [(HYDRAULIC_ARM, 1e-7), (UR5_PNEUMATIC, 1e-9)], ids=["B1", "UR5"])
-def test_closed_loop_reproduces_simulate(tmp_path: Path, path: Path, tol: float) -> None:
-    """The reference run steps the controller FMU itself (the binding's C, shown equal bit for bit
-    on the leg above), so only the plant FMU's integrator separates the two runs. B1's hydraulic
-    chain is the stiffest: RK4 at T_s/2 is within about 2e-8 rad of DOP853 there."""
-    fmus = export(path, tmp_path)
-    model = smcgen.load(path)
-    Ts = float(model.description.controller.sample_time)
-    ny = len(model.plant.measured) * model.n
-    step = FmuStep(fmus.controller, model.n, ny, Ts)
-    try:
-        err = _closed_loop(model, step, fmus, 0.3, np.zeros(model.n))
-    finally:
-        step.unit.close()
+@pytest.mark.parametrize("name, tol", [("hydraulic_arm", 1e-7), ("ur5_pneumatic", 1e-9)], ids=["B1", "UR5"])
+def test_closed_loop_reproduces_simulate(builds: Any, tmp_path: Path, name: str, tol: float) -> None:
+    """B1's hydraulic chain is the stiffest: RK4 at T_s/2 is within about 2e-8 rad of DOP853 there
+    (1e-9 rad at T_s/4, docs/fmu.md). The model and binding are the session's shared builds."""
+    fmus = export(builds.path(name), tmp_path)
+    err = _closed_loop(builds.model(name), builds.controller(name), fmus, 0.3, np.zeros(builds.model(name).n))
     assert err <= tol
 
 
