@@ -402,3 +402,34 @@ def test_cli_errors_are_one_line(tmp_path: Path) -> None:
     missing = runner.invoke(main, ["fmu", str(tmp_path / "nope.yaml"), "--out", str(tmp_path)])
     assert missing.exit_code == 2 and missing.output.startswith("error: ") and missing.output.count("\n") == 1
     assert list(tmp_path.glob("*.fmu")) == []
+
+
+def test_a_failed_export_leaves_the_previous_fmus(leg_fmus: dict[int, Any], tmp_path: Path,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    import shutil
+
+    from smcgen.errors import BuildError
+
+    out = tmp_path / "out"
+    out.mkdir()
+    for path in (leg_fmus[3].controller, leg_fmus[3].plant):
+        shutil.copy(path, out / path.name)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    monkeypatch.setenv("CC", "false")  # a compiler that fails
+    with pytest.raises(BuildError):
+        export(PNEUMATIC_LEG, out, fmi=3, precision="float")
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before  # no staging folder left either
+
+
+def test_a_file_without_a_controller_is_refused(tmp_path: Path) -> None:
+    import yaml
+
+    data = yaml.safe_load(PNEUMATIC_LEG.read_text(encoding="utf-8"))
+    del data["controller"]
+    for key in ("scenario", "requirements", "uncertainty"):
+        data.pop(key, None)
+    model_only = tmp_path / "leg_model.yaml"
+    model_only.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    proc = CliRunner().invoke(main, ["fmu", str(model_only), "--out", str(tmp_path / "out")])
+    assert proc.exit_code == 2 and proc.output.count("\n") == 1 and "no controller section" in proc.output
+

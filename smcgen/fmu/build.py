@@ -119,9 +119,18 @@ def export(path: str | Path, out: str | Path, fmi: int = 3, precision: str = "do
     feedthrough = not robot.plant.command_free and "qdd" in plan.plant.measured
     contexts = (controller_context(plan, fmi), plant_context(plan, fmi, step, feedthrough))
     out_dir = Path(out)
+    try:
+        return _write(contexts, files, plan.robot, out_dir, step)
+    except OSError as err:
+        raise BuildError(f"{out_dir}: cannot write the FMUs ({err.strerror or err})") from None
+
+
+def _write(contexts: tuple[FmuContext, ...], files: dict[str, str], robot: str, out_dir: Path,
+           step: float) -> Exported:
+    """Build every FMU in a staging folder inside out_dir, then move the archives in."""
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".fmu-", dir=out_dir) as tmp:
-        built = [Path(tmp) / naming.fmu_archive(plan.robot, ctx.kind) for ctx in contexts]
+        built = [Path(tmp) / naming.fmu_archive(robot, ctx.kind) for ctx in contexts]
         # The two compilations are most of the time: side by side (the compiler runs outside the GIL).
         with ThreadPoolExecutor(max_workers=len(contexts)) as pool:
             jobs = [pool.submit(build_fmu, ctx, files, Path(tmp) / ctx.kind, archive)
