@@ -54,8 +54,6 @@ class FmuContext:
     build_doc: str
     api_template: str  # fmu2_api.c.j2 or fmu3_api.c.j2
     plant_doc: str
-    u_min: int  # offsets of the actuator range in the plant's p
-    u_max: int
     step: str  # the plant integrator's largest step [s]
 
     @property
@@ -101,7 +99,7 @@ def controller_context(plan: EmitPlan, fmi: int) -> FmuContext:
                   f"one step per sample T_s = {plan.sample_time} s"),
         zero=plan.precision.literal(0.0), real_cast=f"({naming.symbol(plan.robot, 'real_t')})",
         variable_step="false", fixed_step=repr(float(plan.sample_time)),
-        plant_doc="", u_min=0, u_max=0, step="0.0",
+        plant_doc="", step="0.0",
     )
 
 
@@ -110,11 +108,10 @@ def plant_context(plan: EmitPlan, fmi: int, step: float, feedthrough: bool) -> F
     pl = plan.plant
     assert pl is not None
     files = naming.files(plan.robot)
-    offsets = pl.params.offsets()
     return FmuContext(
         **_common(plan, "plant", fmi, plant_interface(plan, feedthrough, step), (files.plant_source,),
                   f"true plant of robot '{plan.robot}' (smcgen): {pl.doc}; RK4, steps of at most {step} s",
                   extra=repr(step)),
         zero="0.0", real_cast="", variable_step="true", fixed_step="",
-        plant_doc=pl.doc, u_min=offsets["u_min"][0], u_max=offsets["u_max"][0], step=repr(float(step)),
+        plant_doc=pl.doc, step=repr(float(step)),
     )
