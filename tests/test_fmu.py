@@ -346,6 +346,7 @@ def test_closed_loop_reproduces_simulate(builds: Any, tmp_path: Path, name: str,
     """B1's hydraulic chain is the stiffest: RK4 at T_s/2 is within about 2e-8 rad of DOP853 there
     (1e-9 rad at T_s/4, docs/fmu.md). The model and binding are the session's shared builds."""
     fmus = export(builds.path(name), tmp_path)
+    assert validate_fmu(str(fmus.controller)) == [] and validate_fmu(str(fmus.plant)) == []
     err = _closed_loop(builds.model(name), builds.controller(name), fmus, 0.3, np.zeros(builds.model(name).n))
     assert err <= tol
 
