@@ -27,6 +27,8 @@ PNEUMATIC_LEG_SUPER_TWISTING = EXAMPLES / "pneumatic_leg_super_twisting.yaml"
 HYDRAULIC_ARM_SUPER_TWISTING = EXAMPLES / "hydraulic_arm_super_twisting.yaml"
 HYQ_STAND = EXAMPLES / "hyq_stand.yaml"  # HyQ on a stand: 4 rotary and 8 cylinder hydraulic joints (issue 11)
 HYQ_STAND_OBSERVER = EXAMPLES / "hyq_stand_observer.yaml"  # the same with only q measured
+# Case study A on first-principles pneumatics (issue 20 item 5): cylinders sized to A1's J, B, E.
+PNEUMATIC_LEG_CYLINDER = EXAMPLES / "pneumatic_leg_cylinder.yaml"
 
 # Every shipped example, by robot name: examples/<name>.yaml, checked-in output generated/<name>/
 # (tests/test_build.py checks that both lists are exactly these).
@@ -39,6 +41,7 @@ SHIPPED: dict[str, Path] = {
     "pneumatic_leg_implicit": PNEUMATIC_LEG_IMPLICIT, "pneumatic_leg_super_twisting": PNEUMATIC_LEG_SUPER_TWISTING,
     "hydraulic_arm_super_twisting": HYDRAULIC_ARM_SUPER_TWISTING,
     "hyq_stand": HYQ_STAND, "hyq_stand_observer": HYQ_STAND_OBSERVER,
+    "pneumatic_leg_cylinder": PNEUMATIC_LEG_CYLINDER,
 }
 
 

@@ -19,12 +19,12 @@ import casadi as ca
 import numpy as np
 from pydantic import Field
 
-from . import hydraulic, hydraulic_rotary, pneumatic, torque
+from . import hydraulic, hydraulic_rotary, pneumatic, pneumatic_cylinder, torque
 from .base import ActuatorKind, Command, Parameter, State, Values, joint_range
 
 # Registry order is the order of the schema's union and of the kinds' parameters in the layouts.
 KINDS: dict[str, ActuatorKind] = {
-    k.name: k for k in (pneumatic.KIND, hydraulic.KIND, torque.KIND, hydraulic_rotary.KIND)
+    k.name: k for k in (pneumatic.KIND, hydraulic.KIND, torque.KIND, hydraulic_rotary.KIND, pneumatic_cylinder.KIND)
 }
 
 # The `actuator:` section of a joint: one of the kinds' schemas, selected by `type`.

@@ -92,6 +92,10 @@ class ActuatorKind:
     relative_degree: ClassVar[int]
     command: ClassVar[Command]
     state: ClassVar[State | None] = None
+    # Further state entries per joint after `state` (a two-chamber cylinder's P_n after P_p): the
+    # plant then passes the joint's entries as one vector `a` and state_rate, rest_state return
+    # as many rows.
+    more_states: ClassVar[tuple[State, ...]] = ()
     # Physical parameters: the plant's run-time layout, read from the actuator section by name.
     physical: ClassVar[tuple[Parameter, ...]] = ()
     # Nominal parameters: the controller's run-time layout (true values x scale factor).
@@ -118,6 +122,11 @@ class ActuatorKind:
     plant_doc: ClassVar[str]  # the plant's equations, one C comment line (or two, joined by "\n * ")
     rest_doc: ClassVar[str] = ""  # what the rest state holds, appended to "at rest at q0"
     format_doc: ClassVar[str]  # its section of docs/robot-format.md, verbatim
+
+    @property
+    def states(self) -> tuple[State, ...]:
+        """Every state entry of one joint's actuator, in the plant's order."""
+        return () if self.state is None else (self.state, *self.more_states)
 
     @property
     def scale_keys(self) -> frozenset[str]:
@@ -184,6 +193,11 @@ class ActuatorKind:
 
     def lever_arm(self, joint: Any, q: np.ndarray) -> np.ndarray | None:
         """The actuator's moment arm over positions q (N,), when its gain depends on it; else None."""
+        return None
+
+    def linearisation(self, joint: Any, q: np.ndarray) -> dict[str, np.ndarray] | None:
+        """{"J", "B", "E"} (N,) each over positions q (N,), for a kind that derives them by
+        linearising its plant (smcgen check reports them); None for the others."""
         return None
 
     # ----------------------------------------------------------------- identification (equations.md §7)

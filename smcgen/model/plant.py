@@ -2,9 +2,9 @@
 
     x = (q, qd, a):  M(q) qdd = tau(q, a, u) - C(q, qd) qd - G(q) - Fv(qd),   a_dot = f_a(q, qd, a, u)
 
-with one actuator state entry per joint whose kind has one (pneumatic: tau, equations.md
-§2.1; hydraulic: the load pressure P through its physical chain, §2.2) and none for direct
-torque (§2.3: tau = u). The pieces per joint come from the actuator kinds (smcgen.actuators).
+with the actuator state entries of every joint whose kind has them (pneumatic: tau, equations.md
+§2.1; hydraulic: the load pressure P through its physical chain, §2.2; a first-principles
+pneumatic cylinder: its two chamber pressures P_p, P_n) and none for direct torque (§2.3: tau = u). The pieces per joint come from the actuator kinds (smcgen.actuators).
 
 Every physical parameter is an input: one vector p whose layout (:attr:`Plant.layout`) is the
 rigid body (mass, com, inertia, friction, armature, gravity), then the kinds' physical
@@ -145,19 +145,22 @@ def _build_plant(robot: Robot, kin: Kinematics, reframe: bool) -> Plant:
     full = ("q", "qd", "qdd")[: actuators.relative_degree(robot)]
     measured = tuple(robot.controller.measured) if robot.controller is not None else full
     kinds = actuators.kinds_of(robot)
-    stateful = [k for k, kind in enumerate(kinds) if kind.state is not None]
+    stateful = [k for k, kind in enumerate(kinds) if kind.states]
     layout = plant_layout(robot)
     p = ca.SX.sym("p", layout.size)
     f = {name: p[a : a + s] for name, (a, s) in layout.offsets().items()}
     rigid = RigidParams(mass=f["mass"], com=f["com"], inertia=f["inertia"], viscous=f["viscous"],
                         coulomb=f["coulomb"], armature=f["armature"], gravity=f["gravity"])
     physical = actuators.per_joint(robot, f, "physical")
-    nx = 2 * n + len(stateful)
+    widths = [len(kinds[k].states) for k in stateful]
+    nx = 2 * n + sum(widths)
     x, u, q0 = ca.SX.sym("x", nx), ca.SX.sym("u", n), ca.SX.sym("q0", n)
     q, qd = x[:n], x[n : 2 * n]
     a: list[ca.SX | None] = [None] * n
-    for i, k in enumerate(stateful):
-        a[k] = x[2 * n + i]
+    start = 2 * n
+    for k, width in zip(stateful, widths):  # a scalar per joint, or the kind's vector of entries
+        a[k] = x[start] if width == 1 else x[start : start + width]
+        start += width
     joints = robot.joints
     tau = ca.vertcat(*[kinds[k].torque(joints[k], q[k], a[k], u[k], physical[k]) for k in range(n)])
     rec = Recursive(kin, rigid, reframe)  # recursive, so the plant stays small for 6-12 joints too
@@ -174,7 +177,7 @@ def _build_plant(robot: Robot, kin: Kinematics, reframe: bool) -> Plant:
     cse = {"cse": True}
     names = [j.name for j in joints]
     state = tuple((f"{b}[{j}]", JOINT_UNITS[b]) for b in ("q", "qd") for j in names)
-    state += tuple((f"{kinds[k].state.name}[{names[k]}]", kinds[k].state.unit) for k in stateful)
+    state += tuple((f"{st.name}[{names[k]}]", st.unit) for k in stateful for st in kinds[k].states)
     used = actuators.present(robot)
     return Plant(
         n=n, nx=nx, actuator=actuators.label(used), state=state, measured=measured, layout=layout,
@@ -182,7 +185,7 @@ def _build_plant(robot: Robot, kin: Kinematics, reframe: bool) -> Plant:
         y=ca.Function("y", [x, u, p], [y], cse),
         signals=ca.Function("signals", [x, u, p], [q, qd, qdd, tau], ["x", "u", "p"], list(SIGNALS), cse),
         rest=ca.Function("rest", [q0, p], [rest], cse),
-        atol_scale=np.array([1.0] * (2 * n) + [kinds[k].state.atol_scale for k in stateful]),
+        atol_scale=np.array([1.0] * (2 * n) + [st.atol_scale for k in stateful for st in kinds[k].states]),
         command_free=len(stateful) == n,
         doc="\n * ".join(k.plant_doc for k in used),
         rest_doc=used[0].rest_doc if len(used) == 1 else ", the actuator states balancing gravity",

@@ -239,6 +239,29 @@ def lever_arms(description, samples: int = 2001) -> Check:
                  {"min_abs_lever_arm": mins})
 
 
+def linearisation(description, samples: int = 201) -> Check:
+    """J, B, E of the kinds that derive them by linearising their plant (a first-principles
+    pneumatic cylinder at its null point), per joint at q = 0 and their range over the joint range."""
+    name = "actuator linearisation (null point)"
+    per_joint: dict[str, list[Any]] = {key: [] for key in ("J", "B", "E", "J_range", "B_range", "E_range")}
+    names = []
+    for kind, j in zip(actuators.kinds_of(description), description.joints):
+        lo, hi = actuators.joint_range(j)
+        grid = np.unique(np.r_[np.linspace(lo, hi, samples), 0.0]) if lo <= 0.0 <= hi else np.linspace(lo, hi, samples)
+        lin = kind.linearisation(j, grid)
+        names.append(j.name)
+        for key in ("J", "B", "E"):
+            at0 = None if lin is None or not lo <= 0.0 <= hi else float(lin[key][np.argmin(np.abs(grid))])
+            per_joint[key].append(at0)
+            per_joint[f"{key}_range"].append(None if lin is None else [float(lin[key].min()), float(lin[key].max())])
+    if all(v is None for v in per_joint["J_range"]):
+        return Check(name, "n/a", "no actuator derives J, B, E by linearisation")
+    parts = [f"{n}: J {fmt(per_joint['J'][k])}, B {fmt(per_joint['B'][k])}, E {fmt(per_joint['E'][k])} at q = 0 "
+             f"(J over the range {fmt(per_joint['J_range'][k])})"
+             for k, n in enumerate(names) if per_joint["J_range"][k] is not None and per_joint["J"][k] is not None]
+    return Check(name, "pass", "; ".join(parts), {"joints": names, "linearisation": per_joint})
+
+
 def _scenario_reference(robot):
     """(reference, duration) of the file's scenario, or None."""
     sc = robot.description.scenario
@@ -355,6 +378,7 @@ def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | Non
         spr(robot, q),
         observer_hurwitz(desc),
         lever_arms(desc),
+        linearisation(desc),
         gain_k(robot, samples, rng, jerk, motion),
     )
     return Report(desc.name, samples, seed, checks)
