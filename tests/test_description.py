@@ -105,6 +105,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
         "controller.nominal.scale.displacement", "hydraulic joints have no parameter displacement"
     ),
     "lambda_for_hydraulic.yaml": ("controller.lambda", "hydraulic joints (relative degree 3) take 'lambda1'"),
+    "cylinder_exhaust_above_supply.yaml": ("joints[0].actuator.exhaust_pressure", "not below the supply pressure"),
+    "cylinder_chamber_too_small.yaml": ("joints[1].actuator.chamber_volume", "would reach zero"),
     "does_not_exist.yaml": ("", "cannot read file"),  # deliberately absent from bad_inputs/
 }
 # Robot files around a URDF (tests/bad_inputs/urdf/<stem>.urdf), loaded with their model
