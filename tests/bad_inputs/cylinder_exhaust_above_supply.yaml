@@ -31,8 +31,12 @@ joints:
       inertia: {ixx: 0.005208333333333333, iyy: 0.005208333333333333, izz: 0.0002}
     friction: {viscous: 0.03}
     limits: {position: [-1.2, 1.2], velocity: 5.0, acceleration: 100.0}
-    actuator: {<<: *cylinder, displacement: 1.5e-5, chamber_volume: 25.52e-6, underlap_area: 3.586e-7,
-               valve_area_gain: 9.445e-6}
+    actuator:
+      <<: *cylinder
+      displacement: 1.5e-5
+      chamber_volume: 25.52e-6
+      underlap_area: 3.586e-7
+      valve_area_gain: 9.445e-6
 controller:
   lambda1: [40, 90]
   lambda2: [400, 900]
