@@ -349,3 +349,27 @@ def test_check_reports_the_linearisation(tmp_path):
     found = [c["values"]["linearisation"] for c in report["checks"] if "linearisation" in c["values"]]
     assert len(found) == 1 and found[0]["J"] == pytest.approx(values["J"], rel=1e-12)
     assert linearisation_check(smcgen.load_description(PNEUMATIC_LEG)).status == "n/a"
+
+
+def test_kinds_mix_in_one_robot(tmp_path):
+    """A1's identified hip with a cylinder knee: J, B, E are one run-time field over both joints,
+    the plant has tau for the hip and P_p, P_n for the knee."""
+    data = yaml.safe_load(PNEUMATIC_LEG_CYLINDER.read_text(encoding="utf-8"))
+    data["joints"][0]["actuator"] = A1["joints"][0]["actuator"]
+    data["name"] = "leg_mixed"
+    path = tmp_path / "leg_mixed.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    mixed = smcgen.load(path)
+    assert [s for s, _ in mixed.plant.state[4:]] == ["tau[hip]", "P_p[knee]", "P_n[knee]"]
+    params, scale = mixed.default_params(), A1["controller"]["nominal"]["scale"]
+    knee = REF[1].linearised(0.0)
+    for k, name in enumerate(("J", "B", "E")):
+        assert params[name] == pytest.approx([A1_JBE[0][k] * scale[name], knee[name] * scale[name]], rel=2e-6)
+    rng = np.random.default_rng(SEED)
+    for _ in range(10):
+        x = np.r_[rng.uniform(-1, 1, 2), rng.uniform(-2, 2, 2), rng.uniform(-3, 3), rng.uniform(2e5, 6e5, 2)]
+        u = rng.uniform(-0.02, 0.02, 2)
+        xd = mixed.plant.rhs(x, u, mixed.plant.defaults).full()[:, 0]
+        j, b, e = A1_JBE[0]
+        assert xd[4] == pytest.approx(j * u[0] - b * x[4] - e * x[2], rel=1e-12)
+        assert xd[5:] == pytest.approx(REF[1].pressure_rates(x[1], x[3], x[5], x[6], u[1]), rel=1e-9)
