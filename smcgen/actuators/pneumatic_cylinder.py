@@ -14,7 +14,7 @@ joint motion is D = S l [m^3/rad] and the torque is D times the pressure differe
               (choked), x_cr = (2/(gamma+1))^(gamma/(gamma-1)): the ideal-gas law of Sanville's
               valve-capacity specification, continuous at x_cr; flow runs from the higher pressure.
 
-The law needs the third-order torque form tau_dot + B tau + E qd = J i (equations.md §2.4).
+The law needs the third-order torque form tau_dot + B tau + E qd = J i (docs/equations.md §2.4).
 smcgen linearises this plant at its null point: q = 0, qd = 0, i = 0 and P_p = P_n = P0, the
 pressure where the supply orifice's inflow equals the exhaust orifice's outflow (both of area
 a_u). With K_q = d m_dot_p / d i and K_c = -d m_dot_p / d P_p there,

@@ -2,9 +2,10 @@
 
     x = (q, qd, a):  M(q) qdd = tau(q, a, u) - C(q, qd) qd - G(q) - Fv(qd),   a_dot = f_a(q, qd, a, u)
 
-with the actuator state entries of every joint whose kind has them (pneumatic: tau, equations.md
+with the actuator state entries of every joint whose kind has them (pneumatic: tau, docs/equations.md
 §2.1; hydraulic: the load pressure P through its physical chain, §2.2; a first-principles
-pneumatic cylinder: its two chamber pressures P_p, P_n) and none for direct torque (§2.3: tau = u). The pieces per joint come from the actuator kinds (smcgen.actuators).
+pneumatic cylinder: its two chamber pressures P_p, P_n, docs/pneumatic_cylinder.md) and none for
+direct torque (§2.3: tau = u). The pieces per joint come from the actuator kinds (smcgen.actuators).
 
 Every physical parameter is an input: one vector p whose layout (:attr:`Plant.layout`) is the
 rigid body (mass, com, inertia, friction, armature, gravity), then the kinds' physical

@@ -1,6 +1,6 @@
 """An independent NumPy model of the first-principles pneumatic cylinder (type: pneumatic_cylinder).
 
-Written from the specification (issue 20 item 5; ../shared/spec/case-studies.md, A7), not
+Written from the specification (issue 20 item 5; docs/case-studies.md, A7), not
 from smcgen/actuators/pneumatic_cylinder.py: the orifice law in the textbook two-branch form
 with its own constants (choked: C1 P_up a / sqrt(T); unchoked: C2 P_up a / sqrt(T) x^(1/γ)
 sqrt(1 - x^((γ-1)/γ))), the null point by SciPy's brentq, and the linearisation by central
