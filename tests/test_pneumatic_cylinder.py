@@ -249,6 +249,8 @@ def test_small_stroke_closed_loop_matches_the_linear_plant(builds):
     e_lin, e_cyl = metrics(lin, after=1.0).max_error[0], metrics(cyl, after=1.0).max_error[0]  # (n,)
     assert np.all(e_cyl <= 0.002)  # A1's requirement, 1 % of the amplitude
     assert e_cyl == pytest.approx(e_lin, rel=0.05)
+    # A7's independent first-principles plant (case-studies.md, its table): 0.40 / 0.09 % of the amplitude.
+    assert np.round(e_cyl / 0.2 * 100, 2).tolist() == [0.40, 0.09]
     after = lin.t >= 1.0
     gap = np.max(np.abs(cyl.q[0][after] - lin.q[0][after]), axis=0)
     assert np.all(gap < 0.05 * e_lin)  # measured 1.5e-5 / 2.0e-6 rad against 8.1e-4 / 1.8e-4
