@@ -11,8 +11,10 @@ joint motion is D = S l [m^3/rad] and the torque is D times the pressure differe
               P -> exhaust close (a_u - k i); mirrored for i < 0
     orifice   m_dot = a P_up sqrt(2 gamma / ((gamma - 1) r T)) psi(P_down / P_up),
               psi(x) = x^(1/gamma) sqrt(1 - x^((gamma-1)/gamma)) for x > x_cr, psi(x_cr) below it
-              (choked), x_cr = (2/(gamma+1))^(gamma/(gamma-1)): the ideal-gas law of Sanville's
-              valve-capacity specification, continuous at x_cr; flow runs from the higher pressure.
+              (choked), x_cr = (2/(gamma+1))^(gamma/(gamma-1)): the isentropic ideal-gas nozzle
+              (the choked/unchoked "Sanville" law of issue 20 and case-studies.md A7, whose null
+              pressure 4.843 bar it reproduces; not ISO 6358's elliptic fit, which gives 4.840),
+              continuous with its slope at x_cr; flow runs from the higher pressure.
 
 The law needs the third-order torque form tau_dot + B tau + E qd = J i (docs/equations.md §2.4).
 smcgen linearises this plant at its null point: q = 0, qd = 0, i = 0 and P_p = P_n = P0, the
