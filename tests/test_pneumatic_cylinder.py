@@ -84,6 +84,31 @@ def test_choked_and_unchoked_branches_meet_at_the_critical_ratio():
     assert slope(0.3) == 0.0  # choked: the downstream pressure does not matter
 
 
+def test_valve_mass_balance_and_mirror():
+    """Mass: what leaves the supply is what the chambers gain plus what reaches the exhaust; the
+    valve is mirrored (chamber N at i sees what chamber P sees at -i); at the null point no chamber
+    gains mass; past the clip the areas stop growing."""
+    c, p = REF[0], SimpleNamespace(**{n: v for n, v in zip(pc.PHYSICAL_NAMES, (
+        REF[0].D, REF[0].V0, REF[0].gamma, REF[0].r, REF[0].T, REF[0].Ps, REF[0].Pe, REF[0].au, REF[0].k))})
+    rng = np.random.default_rng(SEED)
+    for _ in range(50):
+        i, pp, pn = rng.uniform(-0.03, 0.03), *rng.uniform(c.Pe, c.Ps, 2)
+        mp, mn = pc.chamber_flows(p, i, pp, pn, c.i_max)
+        wide, narrow = c.areas(i)
+        supplied = c.flow(wide, c.Ps, pp) + c.flow(narrow, c.Ps, pn)
+        exhausted = c.flow(narrow, pp, c.Pe) + c.flow(wide, pn, c.Pe)
+        assert mp + mn == pytest.approx(supplied - exhausted, rel=1e-12)
+        assert pc.chamber_flows(p, -i, pn, pp, c.i_max)[0] == pytest.approx(mn, rel=1e-12)
+    p0 = c.null_pressure()
+    assert all(abs(m) < 1e-9 * c.choked(c.au, c.Ps) for m in pc.chamber_flows(p, 0.0, p0, p0, c.i_max))
+    # Beyond i_max (0.02 A) the opening areas stop at a_u + k i_max, beyond a_u / k (0.038 A) the
+    # closing ones are shut: past both, more current changes nothing.
+    assert c.au / c.k > c.i_max
+    beyond = [pc.chamber_flows(p, i, p0, p0, c.i_max)[0] for i in (0.04, 0.05, 1.0)]
+    assert beyond == pytest.approx([beyond[0]] * 3, rel=1e-14)
+    assert pc.chamber_flows(p, 0.03, p0, p0, c.i_max)[0] < beyond[0] * (1 - 1e-3)  # P -> exhaust still open
+
+
 # --------------------------------------------------------------------------- null point, linearisation
 
 
