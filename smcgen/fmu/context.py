@@ -110,7 +110,7 @@ def plant_context(plan: EmitPlan, fmi: int, step: float, feedthrough: bool) -> F
     files = naming.files(plan.robot)
     return FmuContext(
         **_common(plan, "plant", fmi, plant_interface(plan, feedthrough, step), (files.plant_source,),
-                  f"true plant of robot '{plan.robot}' (smcgen): {pl.doc}; RK4, steps of at most {step} s",
+                  f"true plant of robot '{plan.robot}' (smcgen): {pl.doc.rstrip('.')}; RK4, steps of at most {step} s",
                   extra=repr(step)),
         zero="0.0", real_cast="", variable_step="true", fixed_step="",
         plant_doc=pl.doc, step=repr(float(step)),
