@@ -201,7 +201,7 @@ def test_structured_names_units_and_descriptions(leg_fmus: dict[int, Any], leg: 
     _, ctl = leg
     md = read_model_description(str(leg_fmus[3].controller))
     var = {v.name: v for v in md.modelVariables}
-    assert var["y[1]"].causality == "input" and var["y[1]"].unit == "rad" and var["y[1]"].description == "measured q hip"
+    assert (var["y[1]"].causality, var["y[1]"].unit, var["y[1]"].description) == ("input", "rad", "measured q hip")
     assert var["ref[8]"].unit == "rad/s^3"
     assert var["u[2]"].causality == "output" and var["u[2]"].unit == "A"
     assert var["status"].type == "Int32" and var["status"].causality == "output"
@@ -317,7 +317,8 @@ def _closed_loop(model: Any, controller: Any, fmus: Any, duration: float, q0: np
     p = model.plant.params(factors=factors) if factors else model.plant.defaults
     start = {}
     for name, (offset, size) in model.plant.layout.offsets().items():
-        start |= {f"{name}[{k + 1}]": p[offset + k] for k in range(size) if p[offset + k] != model.plant.defaults[offset + k]}
+        changed = [k for k in range(size) if p[offset + k] != model.plant.defaults[offset + k]]
+        start |= {f"{name}[{k + 1}]": p[offset + k] for k in changed}
     traj = simulate(model, controller, reference, duration, q0=q0, params=p)
     q, u = cosimulate(fmus.controller, fmus.plant, reference, duration, model.n, ny, Ts, q0, start)
     assert q.shape == traj.q.shape

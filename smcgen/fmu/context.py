@@ -85,7 +85,8 @@ def _common(plan: EmitPlan, kind: str, fmi: int, interface: Interface, sources: 
         real_t=naming.symbol(plan.robot, "real_t"), interface=interface,
         stop_time=repr(DEFAULT_STOP_TIME), step_size=repr(float(plan.sample_time)),
         sources=(*sources, naming.fmu_wrapper(plan.robot, kind, fmi)), cflags=" ".join(FMU_CFLAGS),
-        build_doc=f"compile every source file as C99 into one shared library {naming.fmu_identifier(plan.robot, kind)}; link libm",
+        build_doc=f"compile every source file as C99 into one shared library "
+                  f"{naming.fmu_identifier(plan.robot, kind)}; link libm",
         api_template=f"fmu{fmi}_api.c.j2",
     )
 
