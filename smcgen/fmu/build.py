@@ -113,7 +113,7 @@ def export(path: str | Path, out: str | Path, fmi: int = 3, precision: str = "do
     # wrapper (templates/fmu_plant.c.j2) at model_applied (the command path: valve, delay),
     # model_outputs (the measurement: encoder) and the plant's p (friction). Until then a file
     # that describes a rig is refused rather than exported without it.
-    if getattr(robot.description, "rig", None) is not None:
+    if "rig" in robot.description.model_fields_set:  # given in the file, whatever its default
         raise BuildError(f"{path}: rig: the plant FMU does not model rig effects yet (docs/fmu.md); "
                          "remove the rig section to export the ideal plant")
     feedthrough = not robot.plant.command_free and "qdd" in plan.plant.measured
