@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import json
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -119,9 +120,14 @@ def test_output_error_keeps_its_budget(leg_log, plain) -> None:
     model, path, _, _ = leg_log
     log = read_log(path, list(model.joint_names), state_signals(model.description))
     before = list(plain.estimates)
+    started = time.monotonic()
     report = refine(plain, [log], OPTIONS.cutoff, budget=0.5)
-    assert report.kept == "equation-error" and "out of time (budget 0.5 s)" in report.reason, report
-    assert plain.estimates == before
+    took = time.monotonic() - started
+    # out of time after the first solve (Ipopt's 1 s floor), or skipped there if that solve already
+    # reached the noise level: which one depends on how far Ipopt got in its second, i.e. the load
+    assert report.kept == "equation-error", report
+    assert "out of time (budget 0.5 s)" in report.reason or report.reason.startswith("skipped"), report
+    assert plain.estimates == before and took < 30, took
 
 
 def test_cli_reports_progress_and_notes(leg_log) -> None:
