@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from once import made_once
 
 from smcgen import naming
 from smcgen.bind.compile import STRICT_FLAGS
@@ -78,12 +79,14 @@ _FLOAT: dict[str, Any] = {}
 
 
 def float_controller(builds: Any, tmp_path_factory: Any, name: str) -> Any:
-    """The float build of `name` (compiled, loaded), made once per test session."""
+    """The float build of `name` (compiled, loaded), made once per run (tests/once.py)."""
     import smcgen
 
     if name not in _FLOAT:
-        out = tmp_path_factory.mktemp(f"build-{name}-float") / name
-        _FLOAT[name] = smcgen.load_controller(smcgen.build(builds.path(name), out=out, precision="float"))
+        path = builds.path(name)
+        folder = made_once(tmp_path_factory, f"build-{name}-float",
+                           lambda d: smcgen.build(path, out=d / name, precision="float"))
+        _FLOAT[name] = smcgen.load_controller(folder / name)
     return _FLOAT[name]
 
 

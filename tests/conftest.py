@@ -1,8 +1,9 @@
-"""Shared fixtures: the example robots loaded and built once per session, plus build variants.
+"""Shared fixtures: the example robots loaded and built once per run, plus build variants.
 
-Builds go into pytest's session temporary folder, never into the work tree. Variants of an example
+Builds go into pytest's temporary folders, never into the work tree. Variants of an example
 (the reduced nominal options are build-time choices) are written as modified YAML next to their
-build and are built at most once per session, on first use.
+build. Robot files and builds are made at most once per run, on first use, and shared by every
+pytest-xdist worker (tests/once.py); models (CasADi objects) are loaded once per worker.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 import pytest
 import yaml
 
+from once import made_once
 from robots import PNEUMATIC_LEG, SHIPPED, TORQUE_LEG
 
 # name -> (shipped example, changes to its controller section). Nested dicts merge.
@@ -89,7 +91,7 @@ def _merge(base: dict[str, Any], changes: dict[str, Any]) -> None:
 
 
 class Builds:
-    """Robot files, models and compiled controllers by name, each made once per session."""
+    """Robot files and compiled controllers by name, each made once per run; models once per worker."""
 
     def __init__(self, factory: pytest.TempPathFactory) -> None:
         self._factory = factory
@@ -107,8 +109,12 @@ class Builds:
                 base, changes = ALL_VARIANTS[name]
                 data = yaml.safe_load(self.path(base).read_text(encoding="utf-8"))
                 _merge(data["controller"], changes)
-                path = self._factory.mktemp(name) / f"{name}.yaml"
-                path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+                text = yaml.safe_dump(data, sort_keys=False)
+
+                def write(folder: Path) -> None:
+                    (folder / f"{name}.yaml").write_text(text, encoding="utf-8")
+
+                path = made_once(self._factory, name, write) / f"{name}.yaml"
             else:
                 raise KeyError(f"no robot named {name!r}")
             self._paths[name] = path
@@ -125,8 +131,9 @@ class Builds:
         import smcgen
 
         if name not in self._controllers:
-            out = self._factory.mktemp(f"build-{name}") / name
-            self._controllers[name] = smcgen.load_controller(smcgen.build(self.path(name), out=out))
+            path = self.path(name)
+            folder = made_once(self._factory, f"build-{name}", lambda d: smcgen.build(path, out=d / name))
+            self._controllers[name] = smcgen.load_controller(folder / name)
         return self._controllers[name]
 
 
@@ -143,7 +150,7 @@ def leg_model(builds: Builds) -> Any:
 
 @pytest.fixture(scope="session")
 def leg_ctl(builds: Builds) -> Any:
-    """The compiled controller of examples/pneumatic_leg.yaml (built once per session)."""
+    """The compiled controller of examples/pneumatic_leg.yaml (built once per run)."""
     return builds.controller("pneumatic_leg")
 
 
