@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from c_support import require
 from robots import EXAMPLES, FULL_STATE, ROOT, SHIPPED
 
 import smcgen
 from smcgen import naming
-from smcgen.bind.compile import STRICT_FLAGS
 from smcgen.emit.render import render
 from smcgen.pipeline import plan_of
 from smcgen.status import BITS
@@ -58,13 +58,8 @@ def test_build_is_deterministic(builds, tmp_path):
     assert _tracked_sources(again) == built == _rendered(builds, "pneumatic_leg")
 
 
-@pytest.mark.parametrize("name", sorted(FULL_STATE))
-def test_core_compiles_warning_free(builds, name, tmp_path):
-    folder = builds.controller(name).folder
-    for src in naming.files(name).core_sources:
-        cmd = ["gcc", *STRICT_FLAGS, "-O2", "-c", str(folder / src), "-o", str(tmp_path / "core.o")]
-        proc = subprocess.run(cmd, capture_output=True, text=True)
-        assert proc.returncode == 0 and proc.stderr == "", (src, proc.stderr)
+# That the core compiles warning-free under the strict flags is tests/test_c_compilers.py's (gcc and
+# clang, the same files and more, double and float builds).
 
 
 @pytest.mark.parametrize("name", sorted(FULL_STATE))
@@ -131,8 +126,7 @@ int main(void) {{
 
 
 def test_cmake_add_subdirectory_and_make_build(builds, tmp_path):
-    if shutil.which("cmake") is None:
-        pytest.skip("cmake is not installed")
+    require("cmake")
     ctl = builds.controller("pneumatic_leg")
     core = tmp_path / "core"
     shutil.copytree(ctl.folder, core, ignore=shutil.ignore_patterns(naming.BUILD))

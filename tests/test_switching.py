@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import functools
 import itertools
 
 import casadi as ca
@@ -67,11 +68,17 @@ def numpy_solver(M, s, F, K, Ts, sweeps):
     return y if ok else x
 
 
-def casadi_surface(M, s, F, K, Ts, sweeps, diagonal):
-    n = len(s)
+@functools.lru_cache(maxsize=None)
+def _surface_function(n: int, Ts: float, sweeps: int, diagonal: bool) -> ca.Function:
+    # One Function per shape: building the expression (60 sweeps on 6 joints) costs far more than
+    # evaluating it, and the tests evaluate each shape at many random points.
     ms = ca.SX.sym("m", n) if diagonal else ca.SX.sym("m", n, n)
     ss, fs, ks = ca.SX.sym("s", n), ca.SX.sym("F", n), ca.SX.sym("K", n)
-    fn = ca.Function("sx", [ms, ss, fs, ks], [implicit_surface(ms, ss, fs, ks, Ts, sweeps, diagonal)])
+    return ca.Function("sx", [ms, ss, fs, ks], [implicit_surface(ms, ss, fs, ks, Ts, sweeps, diagonal)])
+
+
+def casadi_surface(M, s, F, K, Ts, sweeps, diagonal):
+    fn = _surface_function(len(s), Ts, sweeps, diagonal)
     return fn(np.diag(M) if diagonal else M, s, F, K).full()[:, 0]
 
 
