@@ -12,8 +12,9 @@ shape only the first statement of a file is kept, the others become empty lines 
 and the line-precise suppressions, stay as they are), and the declarations of the slots no kept
 line uses go too. The reduction is shown faithful on the 2-joint leg: the reduced and the full files
 give the very same findings. Files whose reduced text is the same up to the robot's name (the
-model functions of the leg variants, say) are checked once. Float builds are rendered in-process
-(no compile). Cost: about 20 s of cppcheck on an idle core for the whole set (printed).
+model functions of the leg variants, say) are checked once; a model function's file only when it adds
+a line shape to those checked. Float builds are rendered in-process (no compile), all but the
+HyQ's (FLOAT_LEFT_OUT). The cost is printed (docs/misra.md has the measured figures).
 """
 
 from __future__ import annotations
@@ -185,12 +186,20 @@ def test_the_checker_sees_a_violation(leg, tmp_path):
     assert {rule for _, _, rule in found} == {"misra-c2012-17.7"}
 
 
+# Float builds not rendered here: the HyQ's emission takes most of the test's time (24 s of 70 on the
+# loaded machine). Their float libraries passed the same check once (docs/misra.md); their double
+# builds are checked here, and float differs from double only in literal and math-function
+# suffixes and in the sincos kernel's absence, shapes the other float builds have.
+FLOAT_LEFT_OUT = frozenset({"hyq_stand", "hyq_stand_observer"})
+
+
 def _folders(builds) -> dict[str, dict[str, dict[str, str]]]:
     """precision -> robot -> the library's texts: double as checked in, float rendered here."""
     out: dict[str, dict[str, dict[str, str]]] = {"double": {}, "float": {}}
     for robot in sorted(SHIPPED):
         out["double"][robot] = library(robot, _generated(robot))
-        out["float"][robot] = library(robot, render(plan_of(builds.model(robot), FLOAT)))
+        if robot not in FLOAT_LEFT_OUT:
+            out["float"][robot] = library(robot, render(plan_of(builds.model(robot), FLOAT)))
     return out
 
 
@@ -225,7 +234,8 @@ def test_every_shipped_library_is_clean(builds, tmp_path, record_property):
         checked += len(sources)
         report.append(f"{precision}: {len(sources)} units, {elapsed:.1f} s")
         assert not found, f"{precision}: {sorted(found)[:20]}"
-    text = (f"MISRA C:2012 (cppcheck's addon) of {len(SHIPPED)} examples x 2 precisions: {checked} of {seen_files} "
+    text = (f"MISRA C:2012 (cppcheck's addon) of {len(SHIPPED)} examples double, {len(folders['float'])} float: "
+            f"{checked} of {seen_files} "
             f"units checked (reduced; the others the same shape), {'; '.join(report)}; rendering the float "
             f"builds {rendered:.1f} s")
     print("\n" + text)

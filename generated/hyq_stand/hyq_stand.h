@@ -174,7 +174,8 @@ extern "C" {
 #define HYQ_STAND_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the
-                                         * last command is held unchanged */
+                                         * last command is held (clipped to the limits of each joint
+                                         * whose own limits are valid) */
 #define HYQ_STAND_STATUS_ERROR_MASK 14 /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;
@@ -183,9 +184,9 @@ extern "C" {
 typedef struct {
     hyq_stand_real_t lambda1[12]; /* [1/s] surface gain on the velocity error */
     hyq_stand_real_t lambda2[12]; /* [1/s^2] surface gain on the position error */
-    hyq_stand_real_t F[12]; /* [-] linear feedback on s (command V-equivalent per unit s) */
-    hyq_stand_real_t K[12]; /* [-] switching gain */
-    hyq_stand_real_t phi[12]; /* [-] boundary layer of sat(s/phi) */
+    hyq_stand_real_t F[12]; /* [N m s/rad] linear feedback on s */
+    hyq_stand_real_t K[12]; /* [N m/s] switching gain */
+    hyq_stand_real_t phi[12]; /* [rad/s^2] boundary layer of sat(s/phi) */
     hyq_stand_real_t u_min[12]; /* [V] lower command limit */
     hyq_stand_real_t u_max[12]; /* [V] upper command limit */
     hyq_stand_real_t k_o[12]; /* [m^2 Pa^0.5/(V s) or m^3 Pa^0.5/(V s)] nominal valve gain k_o = 4 beta0 K_v A_2 K_i / V_t; nominal valve gain k_o = 4 beta0 K_v D K_i / V_t (rotary) */

@@ -137,7 +137,7 @@ extern "C" {
  *   u[11] u[rh_kfe_joint] [V]
  */
 
-/* Sliding-mode observer (equations.md §4): only q is measured; the law runs on the estimate
+/* Sliding-mode observer (docs/equations.md §4): only q is measured; the law runs on the estimate
  * xhat[HYQ_STAND_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (1 explicit Euler sub-steps of
@@ -163,7 +163,8 @@ extern "C" {
 #define HYQ_STAND_OBSERVER_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the
-                                         * last command is held unchanged */
+                                         * last command is held (clipped to the limits of each joint
+                                         * whose own limits are valid) */
 #define HYQ_STAND_OBSERVER_STATUS_ERROR_MASK 14 /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;
@@ -172,9 +173,9 @@ extern "C" {
 typedef struct {
     hyq_stand_observer_real_t lambda1[12]; /* [1/s] surface gain on the velocity error */
     hyq_stand_observer_real_t lambda2[12]; /* [1/s^2] surface gain on the position error */
-    hyq_stand_observer_real_t F[12]; /* [-] linear feedback on s (command V-equivalent per unit s) */
-    hyq_stand_observer_real_t K[12]; /* [-] switching gain */
-    hyq_stand_observer_real_t phi[12]; /* [-] boundary layer of sat(s/phi) */
+    hyq_stand_observer_real_t F[12]; /* [N m s/rad] linear feedback on s */
+    hyq_stand_observer_real_t K[12]; /* [N m/s] switching gain */
+    hyq_stand_observer_real_t phi[12]; /* [rad/s^2] boundary layer of sat(s/phi) */
     hyq_stand_observer_real_t u_min[12]; /* [V] lower command limit */
     hyq_stand_observer_real_t u_max[12]; /* [V] upper command limit */
     hyq_stand_observer_real_t Gamma1[12]; /* [1/s] observer gain on x1-tilde in dx1-hat */

@@ -94,7 +94,8 @@ extern "C" {
 #define PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the
-                                         * last command is held unchanged */
+                                         * last command is held (clipped to the limits of each joint
+                                         * whose own limits are valid) */
 #define PNEUMATIC_LEG_IMPLICIT_STATUS_ERROR_MASK 14 /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;
@@ -103,8 +104,8 @@ extern "C" {
 typedef struct {
     pneumatic_leg_implicit_real_t lambda1[2]; /* [1/s] surface gain on the velocity error */
     pneumatic_leg_implicit_real_t lambda2[2]; /* [1/s^2] surface gain on the position error */
-    pneumatic_leg_implicit_real_t F[2]; /* [-] linear feedback on s (command A-equivalent per unit s) */
-    pneumatic_leg_implicit_real_t K[2]; /* [-] switching gain */
+    pneumatic_leg_implicit_real_t F[2]; /* [N m s/rad] linear feedback on s */
+    pneumatic_leg_implicit_real_t K[2]; /* [N m/s] switching gain */
     pneumatic_leg_implicit_real_t u_min[2]; /* [A] lower command limit */
     pneumatic_leg_implicit_real_t u_max[2]; /* [A] upper command limit */
     pneumatic_leg_implicit_real_t J[2]; /* [N m/(A s)] nominal actuator J */

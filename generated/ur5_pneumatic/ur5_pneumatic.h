@@ -126,7 +126,8 @@ extern "C" {
 #define UR5_PNEUMATIC_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the
-                                         * last command is held unchanged */
+                                         * last command is held (clipped to the limits of each joint
+                                         * whose own limits are valid) */
 #define UR5_PNEUMATIC_STATUS_ERROR_MASK 14 /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;
@@ -135,9 +136,9 @@ extern "C" {
 typedef struct {
     ur5_pneumatic_real_t lambda1[6]; /* [1/s] surface gain on the velocity error */
     ur5_pneumatic_real_t lambda2[6]; /* [1/s^2] surface gain on the position error */
-    ur5_pneumatic_real_t F[6]; /* [-] linear feedback on s (command A-equivalent per unit s) */
-    ur5_pneumatic_real_t K[6]; /* [-] switching gain */
-    ur5_pneumatic_real_t phi[6]; /* [-] boundary layer of sat(s/phi) */
+    ur5_pneumatic_real_t F[6]; /* [N m s/rad] linear feedback on s */
+    ur5_pneumatic_real_t K[6]; /* [N m/s] switching gain */
+    ur5_pneumatic_real_t phi[6]; /* [rad/s^2] boundary layer of sat(s/phi) */
     ur5_pneumatic_real_t u_min[6]; /* [A] lower command limit */
     ur5_pneumatic_real_t u_max[6]; /* [A] upper command limit */
     ur5_pneumatic_real_t J[6]; /* [N m/(A s)] nominal actuator J */

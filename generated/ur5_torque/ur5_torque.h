@@ -120,7 +120,8 @@ extern "C" {
 #define UR5_TORQUE_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the
-                                         * last command is held unchanged */
+                                         * last command is held (clipped to the limits of each joint
+                                         * whose own limits are valid) */
 #define UR5_TORQUE_STATUS_ERROR_MASK 14 /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;
@@ -128,9 +129,9 @@ extern "C" {
  * ur5_torque_real_t, so the struct is UR5_TORQUE_NP contiguous reals. */
 typedef struct {
     ur5_torque_real_t lambda[6]; /* [1/s] surface gain on the position error */
-    ur5_torque_real_t F[6]; /* [-] linear feedback on s (command N m per unit s) */
-    ur5_torque_real_t K[6]; /* [-] switching gain */
-    ur5_torque_real_t phi[6]; /* [-] boundary layer of sat(s/phi) */
+    ur5_torque_real_t F[6]; /* [N m s/rad] linear feedback on s */
+    ur5_torque_real_t K[6]; /* [N m] switching gain */
+    ur5_torque_real_t phi[6]; /* [rad/s] boundary layer of sat(s/phi) */
     ur5_torque_real_t u_min[6]; /* [N m] lower command limit */
     ur5_torque_real_t u_max[6]; /* [N m] upper command limit */
     ur5_torque_real_t viscous[6]; /* [N m s/rad] nominal viscous friction */

@@ -9,11 +9,11 @@ A kind owns everything that depends on it, so that no other code asks which kind
 - the plant (smcgen.model.plant): its actuator state (name, unit, tolerance scale of the
   reference integrator), its physical parameters (the plant's run-time layout), the torque
   from the state, the state's rate and the rest state that balances gravity;
-- identification (smcgen.identify, equations.md §7): the torque a log gives, the actuator
+- identification (smcgen.identify, docs/equations.md §7): the torque a log gives, the actuator
   equation linear in the kind's unknowns theta (:meth:`ActuatorKind.ident_rows`), and the
   physical values theta stands for;
 - the law (smcgen.control): the relative degree, the command (name, range key, unit), the
-  nominal run-time parameters with their scale keys, and the third-order pieces of equations.md
+  nominal run-time parameters with their scale keys, and the third-order pieces of docs/equations.md
   §2.4: the diagonals of B and E and the input gain, full or constant.
 
 Symbolic pieces work per joint on scalars (CasADi SX, or floats): q, qd, the actuator state a,
@@ -92,6 +92,10 @@ class ActuatorKind:
     relative_degree: ClassVar[int]
     command: ClassVar[Command]
     state: ClassVar[State | None] = None
+    # Further state entries per joint after `state` (a two-chamber cylinder's P_n after P_p): the
+    # plant then passes the joint's entries as one vector `a` and state_rate, rest_state return
+    # as many rows.
+    more_states: ClassVar[tuple[State, ...]] = ()
     # Physical parameters: the plant's run-time layout, read from the actuator section by name.
     physical: ClassVar[tuple[Parameter, ...]] = ()
     # Nominal parameters: the controller's run-time layout (true values x scale factor).
@@ -118,6 +122,11 @@ class ActuatorKind:
     plant_doc: ClassVar[str]  # the plant's equations, one C comment line (or two, joined by "\n * ")
     rest_doc: ClassVar[str] = ""  # what the rest state holds, appended to "at rest at q0"
     format_doc: ClassVar[str]  # its section of docs/robot-format.md, verbatim
+
+    @property
+    def states(self) -> tuple[State, ...]:
+        """Every state entry of one joint's actuator, in the plant's order."""
+        return () if self.state is None else (self.state, *self.more_states)
 
     @property
     def scale_keys(self) -> frozenset[str]:
@@ -169,7 +178,7 @@ class ActuatorKind:
     # ----------------------------------------------------------------- law (relative degree 3)
 
     def b_e(self, joint: Any, nom: Values, q: Any, qd: Any) -> tuple[Any, Any]:
-        """(B, E) of the torque equation tau_dot + B tau + E qd = g u (equations.md §2.4)."""
+        """(B, E) of the torque equation tau_dot + B tau + E qd = g u (docs/equations.md §2.4)."""
         raise ValueError(f"joint {joint.name!r} is {self.name}-driven: it has no third-order form")
 
     def input_gain(self, joint: Any, nom: Values, q: Any, tau: Any, sign: Any) -> Any:
@@ -186,7 +195,12 @@ class ActuatorKind:
         """The actuator's moment arm over positions q (N,), when its gain depends on it; else None."""
         return None
 
-    # ----------------------------------------------------------------- identification (equations.md §7)
+    def linearisation(self, joint: Any, q: np.ndarray) -> dict[str, np.ndarray] | None:
+        """{"J", "B", "E"} (N,) each over positions q (N,), for a kind that derives them by
+        linearising its plant (smcgen check reports them); None for the others."""
+        return None
+
+    # ----------------------------------------------------------------- identification (docs/equations.md §7)
 
     def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
         """The joint torque (N,) a log gives: from the logged actuator state a (N,), None when not
