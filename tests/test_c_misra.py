@@ -8,10 +8,10 @@ they are exactly what cppcheck reports without them (no stale and no missing ent
 Bound (cppcheck takes minutes on the UR5's law and hours on the HyQ's): the straight-line code
 that smcgen/emit/cexpr.py prints is checked once per shape. Each statement `  wN = <expr>;` or
 `  out[k] = wN;` is reduced to its shape (slot numbers, indices and literals replaced); of every
-shape only the first statement of a file is kept, the others become empty lines (so line numbers,
+shape only the first statement of a function is kept, the others become empty lines (so line numbers,
 and the line-precise suppressions, stay as they are), and the declarations of the slots no kept
-line uses go too. The reduction is shown faithful on the 2-joint leg: the reduced and the full files
-give the very same findings. Files whose reduced text is the same up to the robot's name (the
+line uses go too. The reduction is shown faithful on the leg with the observer: the reduced and the
+full files give the very same findings. Files whose reduced text is the same up to the robot's name (the
 model functions of the leg variants, say) are checked once; a model function's file only when it adds
 a line shape to those checked. Float builds are rendered in-process (no compile), all but the
 HyQ's (FLOAT_LEFT_OUT). The cost is printed (docs/misra.md has the measured figures).
@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import os
 import re
+import resource
 import shutil
 import subprocess
 import time
@@ -100,14 +101,15 @@ def library(robot: str, texts: dict[str, str]) -> dict[str, str]:
 
 
 def run_check(cwd: Path, sources: list[str], suppressions: list[str]) -> tuple[set[tuple[str, int, str]], float]:
-    """cppcheck's MISRA findings {(file, line, id)} on sources (relative to cwd), and its time [s]."""
+    """cppcheck's MISRA findings {(file, line, id)} on sources (relative to cwd), and its CPU time [s]."""
     supp = cwd / "suppressions.txt"
     supp.write_text("\n".join(suppressions) + "\n")
     cmd = [cppcheck(), "--addon=misra", "--enable=style", "--std=c99", "--quiet", f"-j{os.cpu_count() or 1}",
            f"--suppressions-list={supp.name}", "--template={file}:{line}:{column}: {id}", *sources]
-    start = time.perf_counter()
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, check=False)
-    elapsed = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    elapsed = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)  # CPU: load-proof
     assert proc.returncode == 0, proc.stderr[-2000:]
     found = {(m["file"], int(m["line"]), m["id"]) for m in map(FINDING.match, proc.stderr.splitlines()) if m}
     return found, elapsed
@@ -232,7 +234,7 @@ def test_every_shipped_library_is_clean(builds, tmp_path, record_property):
         found, elapsed = run_check(root, sources, suppressions)
         total += elapsed
         checked += len(sources)
-        report.append(f"{precision}: {len(sources)} units, {elapsed:.1f} s")
+        report.append(f"{precision}: {len(sources)} units, {elapsed:.1f} s of CPU")
         assert not found, f"{precision}: {sorted(found)[:20]}"
     text = (f"MISRA C:2012 (cppcheck's addon) of {len(SHIPPED)} examples double, {len(folders['float'])} float: "
             f"{checked} of {seen_files} "
