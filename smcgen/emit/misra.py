@@ -74,7 +74,8 @@ def suppressions(robot: str, files: dict[str, str]) -> str:
         "# smcgen; docs/misra.md has the record). Every line names one Advisory rule at one place:",
         "#   cppcheck --addon=misra --enable=style --std=c99 --suppressions-list=" + naming.MISRA_SUPPRESSIONS
         + " " + " ".join(library),
-        "# in this folder (or `make misra`) then reports no MISRA finding.",
+        "# in this folder then reports no misra-c2012 finding (cppcheck's own style checks, which are not",
+        "# MISRA rules, may print: `make misra` fails on MISRA findings only).",
     ]
     code = "\n".join(files[n] for n in library)
     for dev in DEVIATIONS:
