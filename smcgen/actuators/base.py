@@ -117,6 +117,8 @@ class ActuatorKind:
     # (empty: the kind has nothing to identify), and the physical parameters they give.
     ident_theta: ClassVar[tuple[str, ...]] = ()
     ident_physical_names: ClassVar[tuple[str, ...]] = ()
+    # What else a log may give for this kind's joints, for identify's messages ("" for nothing).
+    log_note: ClassVar[str] = ""
     # Whether load_problem says anything (the check then needs the gravity torque over a grid).
     checks_load: ClassVar[bool] = False
     plant_doc: ClassVar[str]  # the plant's equations, one C comment line (or two, joined by "\n * ")
@@ -206,6 +208,12 @@ class ActuatorKind:
         """The joint torque (N,) a log gives: from the logged actuator state a (N,), None when not
         logged, and the command u (N,); None when the log does not determine it."""
         return None
+
+    def ident_torque_of(self, joint: Any, q: np.ndarray, states: dict[str, np.ndarray], u: np.ndarray) -> np.ndarray | None:
+        """The joint torque (N,) from the log's state columns `states` (name -> (N,), the kind's
+        states that the log gives) and the command u (N,); None when they do not determine it.
+        By default ident_torque of the first state."""
+        return self.ident_torque(joint, q, states.get(self.state.name) if self.state is not None else None, u)
 
     def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """The actuator state (N, ...) that gives torque tau (N, ...) at q (N,): linear in tau."""

@@ -5,6 +5,7 @@ As everywhere in the CLI, errors become one line and exit code 2; nothing is wri
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import click
@@ -32,35 +33,58 @@ def _names(text: str | None) -> frozenset[str]:
               help="Lowest excited frequency [Hz] (default 0.1, smcgen excite's): a log must be a period long.")
 @click.option("--no-output-error", "no_output_error", is_flag=True,
               help="Skip the output-error refinement (run by default when only q and u are logged).")
+@click.option("--budget", type=float, default=None,
+              help="Wall-clock seconds for the output-error refinement (default 20); past it the equation-error "
+                   "estimate stays.")
+@click.option("--known-uncertainty", "known_uncertainty", type=float, default=None,
+              help="Relative half-width of the --known values, propagated into the others' uncertainty (default: "
+                   "the robot file's uncertainty section, else 0.1).")
+@click.option("--quiet", is_flag=True, help="No progress lines on stderr.")
 @click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
 @click.option("--plots", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for measured against predicted torque and residual figures.")
 def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validate: Path | None, groups: str,
-             known: str, cutoff: float | None, base_frequency: float | None, no_output_error: bool, as_json: bool,
+             known: str, cutoff: float | None, base_frequency: float | None, no_output_error: bool,
+             budget: float | None, known_uncertainty: float | None, quiet: bool, as_json: bool,
              plots: Path | None) -> None:
     """Identify ROBOT_FILE's parameters from LOGS (CSV, smcgen simulate's trajectory layout)."""
     from ..description import load_description
     from . import report
-    from .output import changes
+    from .output import changes, unwritten
     from .run import DEFAULT_BASE_FREQUENCY, Options
     from .run import identify as run
     from .filter import DEFAULT_CUTOFF
 
-    for value, name in ((cutoff, "--cutoff"), (base_frequency, "--base-frequency")):
+    from .outputerror import DEFAULT_BUDGET
+
+    for value, name in ((cutoff, "--cutoff"), (base_frequency, "--base-frequency"), (budget, "--budget")):
         if value is not None and not value > 0:
             fail(f"{name} {value:g}: must be positive")
+    if known_uncertainty is not None and not 0 <= known_uncertainty < 1:
+        fail(f"--known-uncertainty {known_uncertainty:g}: must be a fraction in [0, 1)")
     model = load_robot(robot_file)
     options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY,
-                      output_error=not no_output_error)
-    ident = guarded(lambda: run(model, logs, options, validate))
+                      output_error=not no_output_error, budget=budget or DEFAULT_BUDGET,
+                      known_uncertainty=known_uncertainty)
+    started = time.monotonic()
+
+    def progress(line: str) -> None:
+        click.echo(f"identify [{time.monotonic() - started:5.1f} s] {line}", err=True)
+
+    ident = guarded(lambda: run(model, logs, options, validate, None if quiet else progress))
+    for line in ident.notes:
+        click.echo(f"note: {line}", err=True)
+    raw = guarded(lambda: load_description(robot_file))
+    not_written = unwritten(ident, raw)
     if out is not None:
         from ..description.roundtrip import update_yaml
 
-        raw = guarded(lambda: load_description(robot_file))
         guarded(lambda: update_yaml(robot_file, out, changes(ident, raw)))
+        for line in not_written:
+            click.echo(f"note: {line}", err=True)
     if plots is not None:
         report.plots(ident, ident.data, plots)
-    click.echo(report.as_json(ident) if as_json else report.table(ident))
+    click.echo(report.as_json(ident, not_written) if as_json else report.table(ident))
     if out is not None:
         click.echo(f"wrote {out}", err=True)
 

@@ -1,7 +1,8 @@
 """One log made ready for the fit: filtered signals, the filtered regressor, torques and actuator states.
 
 See filter.py for the filter. Per joint the torque comes from the log when it determines it
-(a ``tau[j]`` column, or the kind's own: a direct-torque command, a hydraulic pressure), else it is
+(a ``tau[j]`` column, or the kind's own: a direct-torque command, a hydraulic pressure, a
+pneumatic cylinder's two chamber pressures), else it is
 the rigid-body model's (unknown) Y pi; the actuator state likewise (ActuatorKind.ident_*).
 """
 
@@ -48,6 +49,13 @@ class Prepared:
         return not np.isnan(self.a[0, j])
 
 
+def accepted(kind, joint: str) -> str:
+    """The columns beyond q and u that a joint of `kind` takes, as a phrase."""
+    cols = [f"tau[{joint}] (joint torque)", f"qd[{joint}]", f"qdd[{joint}]"]
+    cols += [f"{s.name}[{joint}] ({s.unit})" for s in kind.states if s.name != "tau"]
+    return ", ".join(cols) + (f"; {kind.log_note}" if kind.log_note else "")
+
+
 def _mid(x: np.ndarray) -> np.ndarray:
     """Midpoints (N - 1,) of consecutive samples."""
     return 0.5 * (x[1:] + x[:-1])
@@ -73,13 +81,13 @@ def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: floa
     nan = np.full(len(log.t), np.nan)
     tau, a = np.empty((len(log.t), n)), np.empty((len(log.t), n))
     for k, (kind, joint) in enumerate(zip(actuators.kinds_of(robot), robot.joints)):
-        state = None
-        if kind.state is not None and f"{kind.state.name}[{joint.name}]" in log.columns:
-            state = log.columns[f"{kind.state.name}[{joint.name}]"]
+        states = {s.name: log.columns[f"{s.name}[{joint.name}]"] for s in kind.states
+                  if f"{s.name}[{joint.name}]" in log.columns}
+        state = states.get(kind.state.name) if kind.state is not None else None
         if f"tau[{joint.name}]" in log.columns:
             torque = log.columns[f"tau[{joint.name}]"]
         else:
-            torque = kind.ident_torque(joint, q_raw[:, k], state, u[:, k])
+            torque = kind.ident_torque_of(joint, q_raw[:, k], states, u[:, k])
         tau[:, k] = nan if torque is None else torque
         if state is None and torque is not None and kind.ident_theta:
             state = kind.ident_state(joint, q_raw[:, k], torque)  # a logged torque gives the state

@@ -14,22 +14,36 @@ Each block (equation, joint) is weighted by 1 / its residual RMS from a first pa
 covariance is s² (Aᵀ A)⁻¹ of the weighted problem, times CORRELATION = fs / (2 f_c): the filter
 leaves about 2 f_c independent samples per second, not fs. A parameter is "not identifiable"
 when its interval ± K_SIGMA sigma contains zero; a rank-deficient log (columns the data do not
-excite) is an error naming the parameters.
+excite) is an error naming the parameters. Two parameters whose estimates correlate beyond
+SEPARABLE (|rho|) are not separated by the data: neither is identifiable, each names the other.
+
+Known values (``--known``) are not exact: each held actuator parameter k carries an assumed
+sigma_k (Options.known_sigma: the robot file's uncertainty half-width / K_SIGMA, else
+KNOWN_UNCERTAINTY), propagated into the others by the fit's sensitivity dx/dk = -(Jᵀ J)⁻¹ Jᵀ dr/dk
+(implicit function theorem at the optimum): cov += sigma_k² (dx/dk)(dx/dk)ᵀ, and the held
+parameter's own sigma is sigma_k.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
 
 from .. import actuators
+from ..description.types import expand
 from ..errors import IdentificationError
-from .data import Prepared
+from .data import Prepared, accepted
 from .regressor import INERTIAL, RANK_TOL, Base, base_of
 
 K_SIGMA = 3.0  # the interval is ± 3 sigma
+SEPARABLE = 0.999  # |correlation| of two estimates beyond which the data do not tell them apart
+KNOWN_UNCERTAINTY = 0.1  # a --known value's assumed relative half-width when the robot file gives none
+PROGRESS_EVERY = 5.0  # s between progress lines of the nonlinear fit
+WIDE = f"its interval ±{K_SIGMA:g} sigma is wider than its value"
 
 
 @dataclass(frozen=True)
@@ -43,6 +57,9 @@ class Estimate:
     identifiable: bool
     joint: str | None = None  # actuator parameters: the joint and its robot-file key
     key: str | None = None
+    reason: str = ""  # why it is not identifiable ("" when it is)
+    sigma_known: float = 0.0  # the part of sigma that the --known values' assumed uncertainty gives
+    held: bool = False  # a --known value, not estimated
 
     @property
     def change(self) -> float:
@@ -118,7 +135,10 @@ class _Problem:
                                                           or not all(d.torque_known(j) for d in data))]
         missing = [robot.joints[j].name for j in range(n) if j not in self.rigid and j not in self.actuator]
         if missing:
-            raise IdentificationError(f"the logs give neither the torque nor an actuator equation for joint(s) {', '.join(missing)}")
+            raise IdentificationError(
+                "the logs give neither the torque nor an actuator equation for joint(s) " + "; ".join(
+                    f"{robot.joints[j].name} ({self.kinds[j].name}: log {accepted(self.kinds[j], robot.joints[j].name)})"
+                    for j in range(n) if j not in self.rigid and j not in self.actuator))
         self.coupled = any(not d.state_known(j) for d in data for j in self.actuator)
         self.offsets: dict[int, slice] = {}
         at = self.r
@@ -227,8 +247,11 @@ def _linear_solve(a: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], known: set[str],
-        base_stack: np.ndarray, cutoff: float) -> Fit:
-    """The equation-error estimate (module docstring); base_stack: the regressor over random states (rows, P)."""
+        base_stack: np.ndarray, cutoff: float, known_sigma: float | None = None,
+        progress: Callable[[str], None] | None = None) -> Fit:
+    """The equation-error estimate (module docstring); base_stack: the regressor over random states (rows, P);
+    known_sigma: the --known values' relative half-width (None: known_half_width's default); progress: gets a
+    line every PROGRESS_EVERY s of a long nonlinear fit."""
     n = len(robot.joints)
     free = free_columns(reg.names, n, groups)
     base = base_of(base_stack[:, free]) if free.size else None
@@ -261,15 +284,20 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
                 "only q and u are logged and nothing is known: the rigid-body parameters, friction and the actuator "
                 "gains share one unobservable scale (docs/equations.md §7): all of them times any factor fit the logs "
                 "equally well, so no value would be anything but invented; fix the scale with --known J (a known "
-                "actuator gain), a logged torque tau[joint] or pressure P[joint], or a second log with a payload of "
-                "known mass at a known place")
+                "actuator gain), a logged torque or actuator state, or a second log with a payload of "
+                "known mass at a known place; the logs may give: " + "; ".join(
+                    {prob.kinds[j].name: f"for {prob.kinds[j].name} joints {accepted(prob.kinds[j], 'joint')}"
+                     for j in prob.actuator}.values()))
     x = x0
     scale = np.maximum(np.abs(x0), 1e-9 * max(np.abs(x0).max(initial=1.0), 1.0))
-    for _ in range(2):  # a first pass sets the weights, the second is the estimate
+    started = time.monotonic()
+    for npass in range(2):  # a first pass sets the weights, the second is the estimate
         prob.reweight(x)
         if prob.coupled:
             # Levenberg-Marquardt (MINPACK, QR): no bounds needed, and no SVD of the tall Jacobian per step.
-            sol = least_squares(prob.residual, x, jac=prob.jacobian, x_scale=scale, method="lm",
+            sol = least_squares(_reporting(prob.residual, progress, f"equation-error fit, pass {npass + 1} of 2",
+                                           started),
+                                x, jac=prob.jacobian, x_scale=scale, method="lm",
                                 xtol=1e-12, ftol=1e-12, gtol=1e-12)
             x = sol.x
         else:
@@ -283,23 +311,122 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
     norms = np.linalg.norm(jac, axis=0)
     norms = np.where(norms > 0, norms, 1.0)  # unit-norm columns: the units differ by many decades
     cov = s2 * correlation * np.linalg.pinv((jac / norms).T @ (jac / norms)) / np.outer(norms, norms)
-    out = Fit(free, base, x[: prob.r], cov[: prob.r, : prob.r], beta_names, {}, {}, correlation=correlation)
+    entries, sens, sig_k = _known_sensitivity(prob, x, jac / norms, norms, known, known_sigma)
+    # The covariance of (x, the held values k): the fit's, and the held values' propagated (module docstring).
+    m = len(entries)
+    c_fit = np.zeros((x.size + m, x.size + m))
+    c_fit[: x.size, : x.size] = cov
+    t = np.vstack([sens, np.eye(m)])  # d (x, k) / d k
+    c_known = t @ np.diag(sig_k**2) @ t.T
+    out = Fit(free, base, x[: prob.r], (cov + c_known[: x.size, : x.size])[: prob.r, : prob.r], beta_names, {}, {},
+              correlation=correlation)
+    # Every estimate as a function of (x, k): its value, its row of d estimate / d (x, k).
+    rows, values, priors, meta = [], [], [], []
     if base is not None:
         yb = _rows(prob.yb)
-        norms = np.linalg.norm(yb, axis=0)
-        out.condition = float(np.linalg.cond(yb / np.where(norms > 0, norms, 1.0)))
-        sig = np.sqrt(np.maximum(np.diag(out.beta_cov), 0.0))
+        cn = np.linalg.norm(yb, axis=0)
+        out.condition = float(np.linalg.cond(yb / np.where(cn > 0, cn, 1.0)))
         for i, name in enumerate(beta_names):
-            out.estimates.append(Estimate(name, float(beta0[i]), float(out.beta[i]), float(sig[i]),
-                                          abs(out.beta[i]) > K_SIGMA * sig[i]))
+            row = np.zeros(x.size + m)
+            row[i] = 1.0
+            rows.append(row)
+            values.append(float(x[i]))
+            priors.append(float(beta0[i]))
+            meta.append((name, None, None, False))
+    at_k = {key: x.size + i for i, key in enumerate(entries)}
     for j in prob.actuator:
         th = prob.theta_of(x, j)
-        tcov = np.zeros((th.size, th.size))
-        if j in prob.offsets:
-            sl, cols = prob.offsets[j], prob.theta_free[j]
-            tcov[np.ix_(cols, cols)] = cov[sl, sl]
-        out.theta[j], out.theta_cov[j] = th, tcov
-        out.estimates += _physical(prob.kinds[j], robot.joints[j], prob.theta_prior[j], th, tcov, known)
+        kind, joint = prob.kinds[j], robot.joints[j]
+        d_theta = np.zeros((th.size, x.size + m))  # d theta / d (x, k)
+        for pos, i in enumerate(prob.theta_free.get(j, np.array([], dtype=int))):
+            d_theta[i, prob.offsets[j].start + pos] = 1.0
+        for i in range(th.size):
+            if (j, i) in at_k:
+                d_theta[i, at_k[(j, i)]] = 1.0
+        out.theta[j] = th
+        out.theta_cov[j] = d_theta @ (c_fit + c_known) @ d_theta.T
+        value, before, phys = _physical_jacobian(kind, joint, prob.theta_prior[j], th)
+        for r, key in enumerate(value):
+            rows.append(phys[r] @ d_theta)
+            values.append(value[key])
+            priors.append(before[key])
+            meta.append((f"{joint.name}.{key}", joint.name, key, held(kind, r, known)))
+    g = np.array(rows).reshape(len(rows), x.size + m)
+    sig = np.sqrt(np.maximum(np.diag(g @ (c_fit + c_known) @ g.T), 0.0))
+    sig_known = np.sqrt(np.maximum(np.diag(g @ c_known @ g.T), 0.0))
+    reasons = _reasons(g @ c_fit @ g.T, values, sig, [mt[0] for mt in meta], [mt[3] for mt in meta])
+    for i, (name, jn, key, fixed) in enumerate(meta):
+        out.estimates.append(Estimate(name, priors[i], values[i], float(sig[i]), not reasons[i], jn, key,
+                                      reasons[i], float(sig_known[i]), fixed))
+    return out
+
+
+def _reporting(residual: Callable[[np.ndarray], np.ndarray], progress: Callable[[str], None] | None, what: str,
+               started: float) -> Callable[[np.ndarray], np.ndarray]:
+    """residual, telling `progress` every PROGRESS_EVERY s how many evaluations and what cost so far."""
+    if progress is None:
+        return residual
+    state = {"calls": 0, "last": time.monotonic()}
+
+    def wrapped(x: np.ndarray) -> np.ndarray:
+        r = residual(x)
+        state["calls"] += 1
+        now = time.monotonic()
+        if now - state["last"] >= PROGRESS_EVERY:
+            state["last"] = now
+            progress(f"{what}: {state['calls']} evaluations, cost {0.5 * float(r @ r):.6g}, {now - started:.0f} s")
+        return r
+
+    return wrapped
+
+
+def known_half_width(robot, j: int, key: str, override: float | None) -> float:
+    """The assumed relative half-width of joint j's --known value `key`: `override` (--known-uncertainty),
+    else the robot file's uncertainty section when it gives the key, else KNOWN_UNCERTAINTY."""
+    if override is not None:
+        return override
+    unc = getattr(robot, "uncertainty", None)
+    if unc is not None and key in unc.model_fields_set:
+        return expand(getattr(unc, key), len(robot.joints))[j]
+    return KNOWN_UNCERTAINTY
+
+
+def _known_sensitivity(prob: _Problem, x: np.ndarray, jac_unit: np.ndarray, norms: np.ndarray, known: set[str],
+                       override: float | None) -> tuple[list[tuple[int, int]], np.ndarray, np.ndarray]:
+    """The held (--known) theta entries (joint, index), dx/dk (x.size, m) and their assumed sigma (m,)."""
+    entries = [(j, i) for j in prob.actuator for i in range(prob.theta_prior[j].size)
+               if held(prob.kinds[j], i, known)]
+    sens = np.zeros((x.size, len(entries)))
+    sig = np.zeros(len(entries))
+    for c, (j, i) in enumerate(entries):
+        kind, v = prob.kinds[j], prob.theta_prior[j][i]
+        sig[c] = known_half_width(prob.robot, j, kind.ident_physical_names[i], override) * abs(v) / K_SIGMA
+        h = 1e-6 * max(abs(v), 1e-300)
+        prob.theta_prior[j][i] = v + h
+        up = prob.residual(x)
+        prob.theta_prior[j][i] = v - h
+        down = prob.residual(x)
+        prob.theta_prior[j][i] = v
+        z, *_ = np.linalg.lstsq(jac_unit, -(up - down) / (2 * h), rcond=None)
+        sens[:, c] = z / norms
+    return entries, sens, sig
+
+
+def _reasons(cov: np.ndarray, values: list[float], sig: np.ndarray, names: list[str], fixed: list[bool]) -> list[str]:
+    """Per estimate why it is not identifiable: interval wider than the value, or inseparable from another."""
+    out = ["" if f or abs(v) > K_SIGMA * s else WIDE for v, s, f in zip(values, sig, fixed)]
+    d = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    ok = d > 0
+    rho = np.zeros_like(cov)
+    rho[np.ix_(ok, ok)] = cov[np.ix_(ok, ok)] / np.outer(d[ok], d[ok])
+    for a in range(len(values)):
+        if fixed[a]:
+            continue
+        for b in range(len(values)):
+            if b != a and not fixed[b] and abs(rho[a, b]) > SEPARABLE:
+                why = f"the data do not separate it from {names[b]} (correlation {rho[a, b]:+.4f})"
+                out[a] = why if not out[a] else f"{out[a]}; {why}"
+                break
     return out
 
 
@@ -330,8 +457,8 @@ def _separate(prob: _Problem, x: np.ndarray) -> np.ndarray:
     return x
 
 
-def _physical(kind, joint, prior: np.ndarray, theta: np.ndarray, cov: np.ndarray, known: set[str]) -> list[Estimate]:
-    """The kind's physical parameters from theta, sigma by the delta method (central differences)."""
+def _physical_jacobian(kind, joint, prior: np.ndarray, theta: np.ndarray) -> tuple[dict, dict, np.ndarray]:
+    """The kind's physical parameters from theta, at the prior, and d physical / d theta (p, k) by central differences."""
     value, before = kind.ident_physical(joint, theta), kind.ident_physical(joint, prior)
     jac = np.zeros((len(value), theta.size))
     for i in range(theta.size):
@@ -340,10 +467,4 @@ def _physical(kind, joint, prior: np.ndarray, theta: np.ndarray, cov: np.ndarray
         e[i] = h
         up, down = kind.ident_physical(joint, theta + e), kind.ident_physical(joint, theta - e)
         jac[:, i] = [(up[k] - down[k]) / (2 * h) for k in value]
-    sig = np.sqrt(np.maximum(np.diag(jac @ cov @ jac.T), 0.0))
-    out = []
-    for i, key in enumerate(value):
-        fixed = held(kind, i, known)
-        ok = fixed or abs(value[key]) > K_SIGMA * sig[i]
-        out.append(Estimate(f"{joint.name}.{key}", before[key], value[key], float(sig[i]), ok, joint.name, key))
-    return out
+    return value, before, jac

@@ -90,6 +90,25 @@ def changes(ident, raw) -> dict[tuple, Any]:
     return out
 
 
+def unwritten(ident, raw) -> list[str]:
+    """One line per identified quantity that the file does not get, and why (the CLI prints them)."""
+    robot = ident.model.description
+    n = len(robot.joints)
+    out = [f"{e.name}: not written, {e.reason}" for e in ident.estimates if not e.identifiable and e.reason]
+    if raw.source is not None:
+        moved = [robot.joints[k].name for k in range(n)
+                 if any(_changed(ident.pi[10 * k + i], ident.pi0[10 * k + i], scales(ident.pi0, n)[10 * k + i])
+                        for i in range(10))]
+        if moved:
+            out.append(f"the identified mass, centre of mass and inertia of the bodies of joint(s) {', '.join(moved)}: "
+                       "not written, the robot's bodies come from its URDF and the robot file has no per-link override "
+                       "(the values are in the report; edit the URDF's <inertial> to use them)")
+    elif len(raw.joints) != n:
+        out.append("the identified bodies: not written, the file's fixed joints merge bodies, so a body's values "
+                   "belong to more than one entry of the file")
+    return out
+
+
 def uncertainty(ident, raw) -> dict[tuple, Any]:
     """The uncertainty section's keys (module docstring)."""
     robot = ident.model.description

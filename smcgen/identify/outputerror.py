@@ -15,6 +15,14 @@ kept small and robust:
 - two Ipopt solves (CasADi's bundled): first the states alone with the equation-error
   parameters (the simulated output error of that estimate, and the start), then the states and
   delta together, both with a bounded iteration count (Gauss-Newton Hessian);
+- skipped when the first solve shows the equation-error estimate already consistent with the
+  logs: its simulated output error is at most CONSISTENT times the noise level of q (the RMS of q
+  minus its low-passed self over the windows, what the filter calls noise): the output error
+  then has nothing left to explain;
+- bounded in time: the whole refinement (set-up included) gets `budget` seconds of wall clock,
+  the first solve at most FIRST_SHARE of what is left, the second the rest (Ipopt's
+  max_wall_time); past it the equation-error estimate stays unless the last iterate closes the
+  gaps and lowers the error, and the report says the budget was reached;
 - kept only if it lowers the simulated output error (RMS of q over the windows' nodes) and the
   shooting gaps are closed; otherwise the equation-error estimate stays and the report says why.
 
@@ -24,6 +32,8 @@ outputs to (each window's initial state, delta) at the optimum, s² the residual
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -40,6 +50,10 @@ NODE_STEPS = 5  # samples between shooting nodes
 BOUND = 0.5  # |delta| <= 50 %
 ITERATIONS = 60  # Ipopt's iteration cap, per solve
 GAP_TOL = 1e-6
+DEFAULT_BUDGET = 20.0  # s of wall clock for the whole refinement
+FIRST_SHARE = 0.4  # of the budget left, for the first (states-only) solve
+CONSISTENT = 1.2  # simulated output error within this many noise levels: nothing to refine
+PROGRESS_EVERY = 5.0  # s between progress lines
 Q_SCALE = 1e-3  # rad: the output error's unit in the objective  # largest scaled shooting gap of an accepted solution
 
 
@@ -54,10 +68,14 @@ class OutputError:
     iterations: int
     windows: int
     parameters: tuple[str, ...]
+    outcome: str = "refined"  # refined, skipped (consistent or nothing to do), budget (time ran out), rejected
+    noise: float = float("nan")  # rad: the noise level of q the consistency test compares with
+    seconds: float = 0.0  # wall clock spent
 
     def as_dict(self) -> dict:
-        return {"kept": self.kept, "rms_q_before": self.before, "rms_q_after": self.after, "reason": self.reason,
-                "iterations": self.iterations, "windows": self.windows, "parameters": list(self.parameters)}
+        return {"kept": self.kept, "outcome": self.outcome, "rms_q_before": self.before, "rms_q_after": self.after,
+                "noise_rms_q": self.noise, "reason": self.reason, "iterations": self.iterations,
+                "windows": self.windows, "seconds": self.seconds, "parameters": list(self.parameters)}
 
 
 @dataclass(frozen=True)
@@ -179,8 +197,14 @@ def _start(ident, lg: Log, first: int, count: int, cutoff: float) -> np.ndarray:
     return np.vstack(states)
 
 
-def refine(ident, logs: list[Log], cutoff: float) -> OutputError:
-    """Refine `ident` in place (estimates, pi, theta) when the output error drops; the report of what was done."""
+def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET,
+           progress: Callable[[str], None] | None = None) -> OutputError:
+    """Refine `ident` in place (estimates, pi, theta) when the output error drops; the report of what was done.
+
+    budget: seconds of wall clock (module docstring); progress: gets a line every PROGRESS_EVERY s.
+    """
+    started = time.monotonic()
+    say = progress or (lambda line: None)
     plant, robot = ident.model.plant, ident.model.description
     n, nx = plant.n, plant.nx
     names = [j.name for j in robot.joints]
@@ -189,7 +213,7 @@ def refine(ident, logs: list[Log], cutoff: float) -> OutputError:
     windows = _windows(logs)
     if not refined or not windows:
         why = "nothing to refine" if not refined else f"the logs are shorter than 3 windows of {WINDOW:g} s"
-        return OutputError("equation-error", float("nan"), float("nan"), why, 0, 0, labels)
+        return OutputError("equation-error", float("nan"), float("nan"), why, 0, 0, labels, "skipped")
     delta = ca.SX.sym("delta", len(refined))
     p_of = ca.Function("p", [delta], [_plant_parameters(ident, refined, delta)])
     dt = windows[0][0].sample_time
@@ -229,29 +253,108 @@ def refine(ident, logs: list[Log], cutoff: float) -> OutputError:
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
     hess = ca.triu(ca.hessian(nlp["f"], w)[0])
     opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
-    solver = ca.nlpsol("oe", "ipopt", nlp, opts)
+    noise = _noise(logs, windows, names, cutoff)
+    say(f"output-error refinement: {len(windows)} windows, {len(refined)} parameters, {size} unknowns, "
+        f"budget {budget:g} s")
 
-    def solve(w0: np.ndarray, bound: float) -> tuple[np.ndarray, float, float, int]:
+    def solve(w0: np.ndarray, bound: float, seconds: float, stage: str) -> tuple[np.ndarray, float, float, int, bool]:
+        monitor = _Monitor(size, zero_g.size, say, stage, started)
+        solver = ca.nlpsol("oe", "ipopt", nlp, opts | {"ipopt.max_wall_time": max(seconds, 1e-3),
+                                                          "iteration_callback": monitor})
         lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
         lbx[: len(refined)], ubx[: len(refined)] = -bound, bound
         sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=zero_g, ubg=zero_g)
         wv = sol["x"].full().ravel()
         gap = float(np.max(np.abs(sol["g"].full()))) if zero_g.size else 0.0
         rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
-        return wv, rms, gap, int(solver.stats()["iter_count"])
+        stats = solver.stats()
+        return wv, rms, gap, int(stats["iter_count"]), "WallTime" in str(stats.get("return_status", ""))
 
-    w1, before, _, it1 = solve(start, 0.0)
-    w2, after, gap2, it2 = solve(w1, BOUND)
+    def left() -> float:
+        return budget - (time.monotonic() - started)
+
+    def report(kept: str, before: float, after: float, why: str, iters: int, outcome: str) -> OutputError:
+        return OutputError(kept, before, after, why, iters, len(windows), labels, outcome, noise,
+                           time.monotonic() - started)
+
+    if left() <= 0:
+        return report("equation-error", float("nan"), float("nan"), f"the time budget {budget:g} s was spent setting "
+                      "up the problem", 0, "budget")
+    w1, before, _, it1, out1 = solve(start, 0.0, FIRST_SHARE * left(), "states")
+    if out1:
+        return report("equation-error", before, float("nan"), f"the time budget {budget:g} s ran out in the first "
+                      f"solve (the equation-error estimate's output error, {it1} iterations)", it1, "budget")
+    if before <= CONSISTENT * noise:
+        return report("equation-error", before, before,
+                      f"already consistent: its simulated output error {before:.3g} rad is within {CONSISTENT:g} x "
+                      f"the noise level {noise:.3g} rad of q", it1, "skipped")
+    w2, after, gap2, it2, out2 = solve(w1, BOUND, left(), "states and parameters")
     iters = it1 + it2
+    spent = f"; the time budget {budget:g} s ran out after {it2} iterations" if out2 else ""
+    outcome = "budget" if out2 else "rejected"
     if gap2 > GAP_TOL:
-        return OutputError("equation-error", before, after, f"the shooting gaps did not close ({gap2:.2g})", iters,
-                           len(windows), labels)
+        return report("equation-error", before, after, f"the shooting gaps did not close ({gap2:.2g}){spent}", iters,
+                      outcome)
     if not after < before:
-        return OutputError("equation-error", before, after, "the output error did not drop", iters, len(windows), labels)
+        return report("equation-error", before, after, f"the output error did not drop{spent}", iters, outcome)
     dv = w2[: len(refined)]
     sigma = _sigma(F, w2, xs, us, qm, counts, len(refined), nx, n)
     _apply(ident, refined, dv, sigma)
-    return OutputError("output-error", before, after, "lower simulated output error", iters, len(windows), labels)
+    return report("output-error", before, after, f"lower simulated output error{spent}", iters,
+                  "budget" if out2 else "refined")
+
+
+def _noise(logs: list[Log], windows: list[tuple[Log, int, int]], names: list[str], cutoff: float) -> float:
+    """The noise level of q [rad]: RMS of q minus its zero-phase low-pass over the windows' samples."""
+    parts = []
+    for lg, first, length in windows:
+        q = lg.get("q", names)
+        parts.append((q - lowpass(q, lg.sample_time, cutoff))[first : first + length + 1])
+    return float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
+
+
+class _Monitor(ca.Callback):
+    """Ipopt's iteration callback: a progress line every PROGRESS_EVERY s (iteration, RMS q error, elapsed)."""
+
+    def __init__(self, nx: int, ng: int, say: Callable[[str], None], stage: str, started: float) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.say, self.stage, self.started = nx, ng, say, stage, started
+        self.count, self.last = 0, time.monotonic()
+        self.construct(f"oe_monitor_{id(self)}", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: list) -> list:
+        self.count += 1
+        now = time.monotonic()
+        if now - self.last >= PROGRESS_EVERY:
+            self.last = now
+            rms = Q_SCALE * float(np.sqrt(2 * float(arg[1])))
+            self.say(f"output-error refinement ({self.stage}): iteration {self.count}, RMS q error {rms:.3g} rad, "
+                     f"{now - self.started:.0f} s")
+        return [0]
+
+
 
 
 def _sigma(F: ca.Function, w: np.ndarray, xs: np.ndarray, us: list, qm: list, counts: list[int], k: int,
@@ -287,16 +390,20 @@ def _sigma(F: ca.Function, w: np.ndarray, xs: np.ndarray, us: list, qm: list, co
 
 def _apply(ident, refined: list[_Refined], delta: np.ndarray, sigma: np.ndarray) -> None:
     """Write the refined values into ident: estimates (value, sigma), the base parameters, pi, theta."""
-    from .fit import K_SIGMA
+    from .fit import K_SIGMA, WIDE
 
     fit, robot = ident.fit, ident.model.description
     kinds = actuators.kinds_of(robot)
     names = [j.name for j in robot.joints]
     for r, dv, sd in zip(refined, delta, sigma):
-        value, sig = r.value * (1 + dv), abs(r.value) * sd
         e = ident.estimates[r.index]
-        ident.estimates[r.index] = replace(e, value=float(value), sigma=float(sig),
-                                           identifiable=bool(abs(value) > K_SIGMA * sig))
+        value = r.value * (1 + dv)
+        # The --known values' share of sigma (fit.py) scales with the value; the output error's own adds to it.
+        known = e.sigma_known * abs(value / e.value) if e.value else e.sigma_known
+        sig = float(np.hypot(abs(r.value) * sd, known))
+        ok = bool(abs(value) > K_SIGMA * sig)
+        ident.estimates[r.index] = replace(e, value=float(value), sigma=sig, sigma_known=float(known), identifiable=ok,
+                                           reason="" if ok else WIDE)
         if e.joint is not None:
             j = names.index(e.joint)
             if e.key in kinds[j].ident_theta:

@@ -12,17 +12,21 @@ from .fit import K_SIGMA
 
 
 def rows(ident) -> list[dict]:
-    """parameter, prior, identified, sigma, change %, identifiable: one dict per estimate."""
+    """parameter, prior, identified, sigma (of which from the --known values), change %, identifiable
+    (and why not), held (a --known value): one dict per estimate."""
     return [{"parameter": e.name, "prior": e.prior, "identified": e.value, "sigma": e.sigma,
-             "change_percent": None if math.isnan(e.change) else e.change, "identifiable": bool(e.identifiable)}
+             "sigma_from_known": e.sigma_known, "change_percent": None if math.isnan(e.change) else e.change,
+             "identifiable": bool(e.identifiable), "reason": e.reason or None, "held": e.held}
             for e in ident.estimates]
 
 
-def as_json(ident) -> str:
+def as_json(ident, not_written: list[str] | None = None) -> str:
+    """The report as JSON; not_written: output.unwritten's lines, when the caller has the robot file."""
     return json.dumps({"parameters": rows(ident), "condition_number": ident.fit.condition,
                        "k_sigma": K_SIGMA, "covariance_correlation_factor": ident.fit.correlation,
                        "validation_relative_rms": ident.validation,
-                       "output_error": None if ident.output_error is None else ident.output_error.as_dict()}, indent=2)
+                       "output_error": None if ident.output_error is None else ident.output_error.as_dict(),
+                       "not_written": not_written or [], "notes": ident.notes, "seconds": ident.timings}, indent=2)
 
 
 def table(ident) -> str:
@@ -31,14 +35,15 @@ def table(ident) -> str:
     for r in rows(ident):
         name = r["parameter"] if len(r["parameter"]) <= 48 else r["parameter"][:45] + "..."
         change = "" if r["change_percent"] is None else f"{r['change_percent']:+.2f}"
-        ok = "yes" if r["identifiable"] else f"not identifiable from these data (±{K_SIGMA:g} sigma contains 0)"
+        ok = "held (--known)" if r["held"] else "yes" if r["identifiable"] else f"no: {r['reason']}"
         lines.append(f"{name:<48} {r['prior']:>12.6g} {r['identified']:>12.6g} {r['sigma']:>10.3g} {change:>9}  {ok}")
     if not math.isnan(ident.fit.condition):
         lines.append(f"condition number of the base regressor (unit-norm columns): {ident.fit.condition:.4g}")
     oe = ident.output_error
     if oe is not None:
-        lines.append(f"output-error refinement ({oe.windows} windows): RMS q error {oe.before:.4g} rad with the "
-                     f"equation-error estimate, {oe.after:.4g} rad refined; kept: {oe.kept} estimate ({oe.reason})")
+        lines.append(f"output-error refinement ({oe.windows} windows, {oe.seconds:.1f} s): RMS q error {oe.before:.4g} "
+                     f"rad with the equation-error estimate, {oe.after:.4g} rad refined (noise level {oe.noise:.3g} "
+                     f"rad); kept: {oe.kept} estimate ({oe.reason})")
     for sig, err in ident.validation.items():
         lines.append(f"validation: relative RMS prediction error of {sig}: {100 * err:.3g} %")
     return "\n".join(lines)

@@ -7,7 +7,8 @@ the file (smcgen.description.roundtrip) and prints the report (report.py).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -18,9 +19,9 @@ from ..description.log import read_log
 from ..errors import IdentificationError
 from ..model.robot import RobotModel
 from .consistent import project
-from .data import Prepared, prepare
+from .data import Prepared, accepted, prepare
 from .filter import DEFAULT_CUTOFF
-from .outputerror import OutputError, refine
+from .outputerror import DEFAULT_BUDGET, OutputError, refine
 from . import GROUPS
 from .fit import K_SIGMA, Estimate, Fit, fit
 from .regressor import BASE_STATES, BASE_SEED, Regressor, prior_vector
@@ -37,6 +38,8 @@ class Options:
     cutoff: float = DEFAULT_CUTOFF
     base_frequency: float = DEFAULT_BASE_FREQUENCY
     output_error: bool = True  # refine by the output error when only q and u are logged (outputerror.py)
+    budget: float = DEFAULT_BUDGET  # s: wall-clock bound of the output-error refinement
+    known_uncertainty: float | None = None  # relative half-width of --known values (None: fit.known_half_width)
 
 
 @dataclass
@@ -52,6 +55,8 @@ class Identified:
     validation: dict[str, float] = field(default_factory=dict)
     data: list[Prepared] = field(default_factory=list)
     output_error: OutputError | None = None  # what the output-error refinement did, when it ran
+    notes: list[str] = field(default_factory=list)  # what the logs gave that was not used, and why
+    timings: dict[str, float] = field(default_factory=dict)  # s per stage: prepare, equation-error, output-error
 
     @property
     def estimates(self) -> list[Estimate]:
@@ -59,8 +64,25 @@ class Identified:
 
 
 def state_signals(robot) -> list[str]:
-    """The kinds' actuator-state column names (P for hydraulic), which a log may hold."""
-    return sorted({k.state.name for k in actuators.kinds_of(robot) if k.state is not None})
+    """The kinds' actuator-state column names (P for hydraulic, P_p and P_n for pneumatic cylinders), which a log may hold."""
+    return sorted({s.name for k in actuators.kinds_of(robot) for s in k.states})
+
+
+def unused_columns(log, robot) -> list[str]:
+    """One line per signal column of the log for a joint whose kind does not take it, saying what it takes."""
+    import re
+
+    kinds = actuators.kinds_of(robot)
+    by_name = {j.name: (j, k) for j, k in zip(robot.joints, kinds)}
+    out = []
+    for column in log.header:
+        m = re.fullmatch(r"(\w+)\[(.+)\]", column)
+        if not m or m.group(2) not in by_name or column in log.columns:
+            continue
+        joint, kind = by_name[m.group(2)]
+        out.append(f"{log.path}: column {column!r} not used: joint {joint.name!r} is {kind.name}, whose logs take "
+                   f"{accepted(kind, joint.name)}")
+    return out
 
 
 def random_stack(reg: Regressor, robot) -> np.ndarray:
@@ -98,16 +120,26 @@ def only_q_and_u(logs, data: list[Prepared], robot) -> bool:
 
 
 def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Options = Options(),
-             validate: str | Path | None = None) -> Identified:
-    """Identify `model`'s parameters from the logs (docs/equations.md §7)."""
+             validate: str | Path | None = None, progress: Callable[[str], None] | None = None) -> Identified:
+    """Identify `model`'s parameters from the logs (docs/equations.md §7); progress: gets a line per
+    stage and every few seconds of a long one (the CLI prints them on stderr)."""
+    say = progress or (lambda line: None)
     check_options(model, options)
     robot = model.description
     names = [j.name for j in robot.joints]
     reg = Regressor(model.kinematics, np.array(robot.gravity, dtype=float), names)
+    started = time.monotonic()
     logs = [read_log(p, names, state_signals(robot)) for p in log_paths]
+    notes = [line for log in logs for line in unused_columns(log, robot)]
     data = [prepare(log, robot, reg, options.cutoff, options.base_frequency) for log in logs]
+    timings = {"prepare": time.monotonic() - started}
+    say(f"prepared {len(logs)} log(s), {sum(d.q.shape[0] for d in data)} samples, in {timings['prepare']:.1f} s")
     pi0 = prior_vector(robot)
-    result = fit(robot, reg, data, pi0, set(options.groups), set(options.known), random_stack(reg, robot), options.cutoff)
+    started = time.monotonic()
+    result = fit(robot, reg, data, pi0, set(options.groups), set(options.known), random_stack(reg, robot), options.cutoff,
+                 options.known_uncertainty, progress)
+    timings["equation_error"] = time.monotonic() - started
+    say(f"equation-error fit done in {timings['equation_error']:.1f} s")
     rows = np.zeros((0, result.free.size))
     beta = np.zeros(0)
     if result.base is not None:
@@ -115,9 +147,13 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
         rows = result.base.matrix(result.free.size)[ok]
         beta = result.beta[ok]
     pi = project(pi0, result.free, rows, beta, len(names))
-    out = Identified(model, reg, result, pi0, pi, options, data=data)
+    out = Identified(model, reg, result, pi0, pi, options, data=data, notes=notes, timings=timings)
     if options.output_error and only_q_and_u(logs, data, robot):
-        out.output_error = refine(out, logs, options.cutoff)
+        started = time.monotonic()
+        out.output_error = refine(out, logs, options.cutoff, options.budget, say)
+        timings["output_error"] = time.monotonic() - started
+        say(f"output-error refinement: {out.output_error.kept} estimate kept ({out.output_error.reason}), "
+            f"{timings['output_error']:.1f} s")
     if validate is not None:
         log = read_log(validate, names, state_signals(robot))
         out.validation = validation_error(out, prepare(log, robot, reg, options.cutoff, options.base_frequency))
