@@ -51,7 +51,8 @@ def test_cli_reports_the_refinement_as_json(leg_log) -> None:
 def test_refinement_recovers_a_perturbed_start(leg_log) -> None:
     model, path = leg_log
     names = list(model.joint_names)
-    options = Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY, output_error=False)
+    # The log's J is the file's exactly: held as exact (no assumed uncertainty to propagate).
+    options = Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY, output_error=False, known_uncertainty=0.0)
     ident = identify(model, [path], options)
     assert ident.output_error is None  # switched off
     fit = ident.fit

@@ -143,7 +143,7 @@ def refinable(ident) -> list[_Refined]:
         if i < rank:
             if e.identifiable and beta_hat[i] != 0:
                 out.append(_Refined(i, float(beta_hat[i])))
-        elif e.identifiable and e.sigma > 0 and e.key in offsets and e.value != 0:
+        elif e.identifiable and not e.held and e.sigma > 0 and e.key in offsets and e.value != 0:
             out.append(_Refined(i, float(e.value)))
     return out
 
