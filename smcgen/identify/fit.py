@@ -396,8 +396,8 @@ def _known_sensitivity(prob: _Problem, x: np.ndarray, jac_unit: np.ndarray, norm
     """The held (--known) theta entries (joint, index), dx/dk (x.size, m) and their assumed sigma (m,)."""
     entries = [(j, i) for j in prob.actuator for i in range(prob.theta_prior[j].size)
                if held(prob.kinds[j], i, known)]
-    sens = np.zeros((x.size, len(entries)))
     sig = np.zeros(len(entries))
+    dr = np.zeros((jac_unit.shape[0], len(entries)))  # d residual / d k, central differences
     for c, (j, i) in enumerate(entries):
         kind, v = prob.kinds[j], prob.theta_prior[j][i]
         sig[c] = known_half_width(prob.robot, j, kind.ident_physical_names[i], override) * abs(v) / K_SIGMA
@@ -407,9 +407,11 @@ def _known_sensitivity(prob: _Problem, x: np.ndarray, jac_unit: np.ndarray, norm
         prob.theta_prior[j][i] = v - h
         down = prob.residual(x)
         prob.theta_prior[j][i] = v
-        z, *_ = np.linalg.lstsq(jac_unit, -(up - down) / (2 * h), rcond=None)
-        sens[:, c] = z / norms
-    return entries, sens, sig
+        dr[:, c] = (up - down) / (2 * h)
+    if not entries:
+        return entries, np.zeros((x.size, 0)), sig
+    z, *_ = np.linalg.lstsq(jac_unit, -dr, rcond=None)
+    return entries, z / norms[:, None], sig
 
 
 def _reasons(cov: np.ndarray, values: list[float], sig: np.ndarray, names: list[str], fixed: list[bool]) -> list[str]:

@@ -20,8 +20,8 @@ kept small and robust:
   minus its low-passed self over the windows, what the filter calls noise): the output error
   then has nothing left to explain;
 - bounded in time: the whole refinement (set-up included) gets `budget` seconds of wall clock,
-  the first solve at most FIRST_SHARE of what is left, the second the rest (Ipopt's
-  max_wall_time); past it the equation-error estimate stays unless the last iterate closes the
+  the first solve at most FIRST_SHARE of what is left, the second the rest (the iteration
+  callback stops Ipopt at the deadline); past it the equation-error estimate stays unless the last iterate closes the
   gaps and lowers the error, and the report says the budget was reached;
 - kept only if it lowers the simulated output error (RMS of q over the windows' nodes) and the
   shooting gaps are closed; otherwise the equation-error estimate stays and the report says why.
@@ -217,7 +217,6 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET
     delta = ca.SX.sym("delta", len(refined))
     p_of = ca.Function("p", [delta], [_plant_parameters(ident, refined, delta)])
     dt = windows[0][0].sample_time
-    F = _interval(plant, p_of, dt)
     lo, hi = actuators.command_ranges(robot)
     x0s, us, qm, counts = [], [], [], []
     for lg, first, length in windows:
@@ -228,47 +227,14 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET
         x0s.append(_start(ident, lg, first, count, cutoff))
         counts.append(count)
     xs = np.maximum(np.max(np.abs(np.hstack(x0s)), axis=1), 1e-6)[:, None]  # state scales (nx, 1)
-    # Decision variables: delta, then each window's scaled node states.
-    d = ca.MX.sym("d", len(refined))
-    zs = [ca.MX.sym(f"z{w}", nx, c + 1) for w, c in enumerate(counts)]
-    gaps, res = [], []
-    qscale = Q_SCALE * np.sqrt(sum(q.size for q in qm))  # the objective is the mean square in units of Q_SCALE
-    for z, u, q, c in zip(zs, us, qm, counts):
-        x = z * ca.DM(xs)
-        step = F.map(c)(x[:, :-1], ca.DM(u), ca.repmat(d, 1, c))
-        gaps.append(ca.vec((x[:, 1:] - step) / ca.DM(xs)))
-        res.append(ca.vec((x[:n, :] - ca.DM(q)) / qscale))
-    r = ca.vertcat(*res)
-    w = ca.vertcat(d, *[ca.vec(z) for z in zs])
-    nlp = {"x": w, "f": 0.5 * ca.dot(r, r), "g": ca.vertcat(*gaps)}
-    size = w.shape[0]
-    zero_g = np.zeros(nlp["g"].shape[0])
-    start = np.concatenate([np.zeros(len(refined))] + [(x0 / xs).ravel(order="F") for x0 in x0s])
-
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10, "ipopt.sb": "yes",
-            "ipopt.max_iter": ITERATIONS}
-    # Gauss-Newton: the objective is quadratic in the states, so its (constant) Hessian without the
-    # constraints' curvature is the Gauss-Newton Hessian of the multiple-shooting problem: an exact
-    # Hessian through the RK4 steps costs several times more and converges no better here.
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
-    hess = ca.triu(ca.hessian(nlp["f"], w)[0])
-    opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
     noise = _noise(logs, windows, names, cutoff)
-    say(f"output-error refinement: {len(windows)} windows, {len(refined)} parameters, {size} unknowns, "
-        f"budget {budget:g} s")
-
-    def solve(w0: np.ndarray, bound: float, seconds: float, stage: str) -> tuple[np.ndarray, float, float, int, bool]:
-        monitor = _Monitor(size, zero_g.size, say, stage, started)
-        solver = ca.nlpsol("oe", "ipopt", nlp, opts | {"ipopt.max_wall_time": max(seconds, 1e-3),
-                                                          "iteration_callback": monitor})
-        lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
-        lbx[: len(refined)], ubx[: len(refined)] = -bound, bound
-        sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=zero_g, ubg=zero_g)
-        wv = sol["x"].full().ravel()
-        gap = float(np.max(np.abs(sol["g"].full()))) if zero_g.size else 0.0
-        rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
-        stats = solver.stats()
-        return wv, rms, gap, int(stats["iter_count"]), "WallTime" in str(stats.get("return_status", ""))
+    k = len(refined)
+    # The first solve (states alone) on the plant with the equation-error values as numbers: a far
+    # smaller expression than with the parameters symbolic, so the consistency test is cheap.
+    say(f"output-error refinement: {len(windows)} windows, {k} parameters, budget {budget:g} s")
+    p0 = ca.Function("p0", [ca.SX.sym("d", 0)], [ca.SX(p_of(np.zeros(k)))])
+    states_only = _Solver(_interval(plant, p0, dt), 0, us, qm, counts, xs, n, say, started)
+    starts = [(x0 / xs).ravel(order="F") for x0 in x0s]
 
     def left() -> float:
         return budget - (time.monotonic() - started)
@@ -280,7 +246,7 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET
     if left() <= 0:
         return report("equation-error", float("nan"), float("nan"), f"the time budget {budget:g} s was spent setting "
                       "up the problem", 0, "budget")
-    w1, before, _, it1, out1 = solve(start, 0.0, FIRST_SHARE * left(), "states")
+    w1, before, _, it1, out1 = states_only.solve(np.concatenate(starts), 0.0, FIRST_SHARE * left(), "states")
     if out1:
         return report("equation-error", before, float("nan"), f"the time budget {budget:g} s ran out in the first "
                       f"solve (the equation-error estimate's output error, {it1} iterations)", it1, "budget")
@@ -288,7 +254,13 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET
         return report("equation-error", before, before,
                       f"already consistent: its simulated output error {before:.3g} rad is within {CONSISTENT:g} x "
                       f"the noise level {noise:.3g} rad of q", it1, "skipped")
-    w2, after, gap2, it2, out2 = solve(w1, BOUND, left(), "states and parameters")
+    F = _interval(plant, p_of, dt)
+    joint = _Solver(F, k, us, qm, counts, xs, n, say, started)
+    if left() <= 0:
+        return report("equation-error", before, float("nan"), f"the time budget {budget:g} s ran out setting up the "
+                      "joint solve", it1, "budget")
+    w2, after, gap2, it2, out2 = joint.solve(np.concatenate([np.zeros(k), w1]), BOUND, left(),
+                                             "states and parameters")
     iters = it1 + it2
     spent = f"; the time budget {budget:g} s ran out after {it2} iterations" if out2 else ""
     outcome = "budget" if out2 else "rejected"
@@ -297,11 +269,57 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET
                       outcome)
     if not after < before:
         return report("equation-error", before, after, f"the output error did not drop{spent}", iters, outcome)
-    dv = w2[: len(refined)]
+    dv = w2[:k]
     sigma = _sigma(F, w2, xs, us, qm, counts, len(refined), nx, n)
     _apply(ident, refined, dv, sigma)
     return report("output-error", before, after, f"lower simulated output error{spent}", iters,
                   "budget" if out2 else "refined")
+
+
+class _Solver:
+    """The multiple-shooting problem of F over the windows, decision variables (delta (k,), each
+    window's scaled node states), and its Ipopt solver (Gauss-Newton Hessian, the monitor)."""
+
+    def __init__(self, F: ca.Function, k: int, us: list, qm: list, counts: list[int], xs: np.ndarray, n: int,
+                 say: Callable[[str], None], started: float) -> None:
+        nx = xs.shape[0]
+        d = ca.MX.sym("d", k)
+        zs = [ca.MX.sym(f"z{w}", nx, c + 1) for w, c in enumerate(counts)]
+        gaps, res = [], []
+        qscale = Q_SCALE * np.sqrt(sum(q.size for q in qm))  # the objective is the mean square in units of Q_SCALE
+        for z, u, q, c in zip(zs, us, qm, counts):
+            x = z * ca.DM(xs)
+            step = F.map(c)(x[:, :-1], ca.DM(u), ca.repmat(d, 1, c))
+            gaps.append(ca.vec((x[:, 1:] - step) / ca.DM(xs)))
+            res.append(ca.vec((x[:n, :] - ca.DM(q)) / qscale))
+        r = ca.vertcat(*res)
+        w = ca.vertcat(d, *[ca.vec(z) for z in zs])
+        nlp = {"x": w, "f": 0.5 * ca.dot(r, r), "g": ca.vertcat(*gaps)}
+        self.k, self.size = k, w.shape[0]
+        self.zero_g = np.zeros(nlp["g"].shape[0])
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10, "ipopt.sb": "yes",
+                "ipopt.max_iter": ITERATIONS}
+        # Gauss-Newton: the objective is quadratic in the states, so its (constant) Hessian without the
+        # constraints' curvature is the Gauss-Newton Hessian of the multiple-shooting problem: an exact
+        # Hessian through the RK4 steps costs several times more and converges no better here.
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
+        hess = ca.triu(ca.hessian(nlp["f"], w)[0])
+        opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
+        self.monitor = _Monitor(self.size, self.zero_g.size, say, started)
+        self.solver = ca.nlpsol("oe", "ipopt", nlp, opts | {"iteration_callback": self.monitor})
+        say(f"output-error refinement: {k} parameters and {self.size - k} node states set up, "
+            f"{time.monotonic() - started:.1f} s")
+
+    def solve(self, w0: np.ndarray, bound: float, seconds: float, stage: str) -> tuple[np.ndarray, float, float, int, bool]:
+        """(w, RMS q error [rad], largest scaled gap, iterations, stopped at the deadline) from w0, |delta| <= bound."""
+        self.monitor.start(stage, seconds)
+        lbx, ubx = np.full(self.size, -np.inf), np.full(self.size, np.inf)
+        lbx[: self.k], ubx[: self.k] = -bound, bound
+        sol = self.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=self.zero_g, ubg=self.zero_g)
+        wv = sol["x"].full().ravel()
+        gap = float(np.max(np.abs(sol["g"].full()))) if self.zero_g.size else 0.0
+        rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
+        return wv, rms, gap, int(self.solver.stats()["iter_count"]), self.monitor.stopped
 
 
 def _noise(logs: list[Log], windows: list[tuple[Log, int, int]], names: list[str], cutoff: float) -> float:
@@ -314,13 +332,20 @@ def _noise(logs: list[Log], windows: list[tuple[Log, int, int]], names: list[str
 
 
 class _Monitor(ca.Callback):
-    """Ipopt's iteration callback: a progress line every PROGRESS_EVERY s (iteration, RMS q error, elapsed)."""
+    """Ipopt's iteration callback: a progress line every PROGRESS_EVERY s (iteration, RMS q error,
+    elapsed), and the stop at the solve's deadline (a non-zero return ends Ipopt: user stop)."""
 
-    def __init__(self, nx: int, ng: int, say: Callable[[str], None], stage: str, started: float) -> None:
+    def __init__(self, nx: int, ng: int, say: Callable[[str], None], started: float) -> None:
         ca.Callback.__init__(self)
-        self.nx, self.ng, self.say, self.stage, self.started = nx, ng, say, stage, started
-        self.count, self.last = 0, time.monotonic()
+        self.nx, self.ng, self.say, self.started = nx, ng, say, started
+        self.start("", float("inf"))
         self.construct(f"oe_monitor_{id(self)}", {})
+
+    def start(self, stage: str, seconds: float) -> None:
+        """A new solve: its name for the progress lines and its wall-clock allowance [s]."""
+        self.stage, self.count, self.stopped = stage, 0, False
+        self.last = time.monotonic()
+        self.deadline = self.last + seconds
 
     def get_n_in(self) -> int:
         return ca.nlpsol_n_out()
@@ -352,6 +377,9 @@ class _Monitor(ca.Callback):
             rms = Q_SCALE * float(np.sqrt(2 * float(arg[1])))
             self.say(f"output-error refinement ({self.stage}): iteration {self.count}, RMS q error {rms:.3g} rad, "
                      f"{now - self.started:.0f} s")
+        if now > self.deadline:
+            self.stopped = True
+            return [1]
         return [0]
 
 
