@@ -14,15 +14,8 @@ kept small and robust:
   minimum-norm change (the dynamics depend on the base parameters only);
 - two Ipopt solves (CasADi's bundled): first the states alone with the equation-error
   parameters (the simulated output error of that estimate, and the start), then the states and
-  delta together, both with a bounded iteration count (Gauss-Newton Hessian);
-- skipped when the first solve shows the equation-error estimate already consistent with the
-  logs: its simulated output error is at most CONSISTENT times the noise level of q (the RMS of q
-  minus its low-passed self over the windows, what the filter calls noise): the output error
-  then has nothing left to explain;
-- bounded in time: the whole refinement (set-up included) gets `budget` seconds of wall clock,
-  the first solve at most FIRST_SHARE of what is left, the second the rest (the iteration
-  callback stops Ipopt at the deadline); past it the equation-error estimate stays unless the last iterate closes the
-  gaps and lowers the error, and the report says the budget was reached;
+  delta together, both with a bounded iteration count (Gauss-Newton Hessian) and within a
+  wall-time budget (the second skipped when the first is already at the logged q's noise level);
 - kept only if it lowers the simulated output error (RMS of q over the windows' nodes) and the
   shooting gaps are closed; otherwise the equation-error estimate stays and the report says why.
 
@@ -33,7 +26,6 @@ outputs to (each window's initial state, delta) at the optimum, s² the residual
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -50,10 +42,7 @@ NODE_STEPS = 5  # samples between shooting nodes
 BOUND = 0.5  # |delta| <= 50 %
 ITERATIONS = 60  # Ipopt's iteration cap, per solve
 GAP_TOL = 1e-6
-DEFAULT_BUDGET = 20.0  # s of wall clock for the whole refinement
-FIRST_SHARE = 0.4  # of the budget left, for the first (states-only) solve
-CONSISTENT = 1.2  # simulated output error within this many noise levels: nothing to refine
-PROGRESS_EVERY = 5.0  # s between progress lines
+CONSISTENT = 1.5  # the equation-error estimate is kept without refining within this x the noise level
 Q_SCALE = 1e-3  # rad: the output error's unit in the objective  # largest scaled shooting gap of an accepted solution
 
 
@@ -68,14 +57,10 @@ class OutputError:
     iterations: int
     windows: int
     parameters: tuple[str, ...]
-    outcome: str = "refined"  # refined, skipped (consistent or nothing to do), budget (time ran out), rejected
-    noise: float = float("nan")  # rad: the noise level of q the consistency test compares with
-    seconds: float = 0.0  # wall clock spent
 
     def as_dict(self) -> dict:
-        return {"kept": self.kept, "outcome": self.outcome, "rms_q_before": self.before, "rms_q_after": self.after,
-                "noise_rms_q": self.noise, "reason": self.reason, "iterations": self.iterations,
-                "windows": self.windows, "seconds": self.seconds, "parameters": list(self.parameters)}
+        return {"kept": self.kept, "rms_q_before": self.before, "rms_q_after": self.after, "reason": self.reason,
+                "iterations": self.iterations, "windows": self.windows, "parameters": list(self.parameters)}
 
 
 @dataclass(frozen=True)
@@ -125,7 +110,7 @@ def _plant_parameters(ident, refined: list[_Refined], delta: ca.SX) -> ca.SX:
         put(name, [pi[10 * n + i * n + k] for k in range(n)])
     names = [j.name for j in robot.joints]
     for idx, e in enumerate(ident.estimates):
-        if e.joint is None or not e.identifiable or e.key not in offsets:
+        if e.joint is None or e.key not in offsets or not (e.identifiable or idx in values):
             continue
         field = plant.layout.field(e.key)
         at = offsets[e.key][0] + list(field.joints).index(names.index(e.joint))
@@ -134,16 +119,20 @@ def _plant_parameters(ident, refined: list[_Refined], delta: ca.SX) -> ca.SX:
 
 
 def refinable(ident) -> list[_Refined]:
-    """The estimates the refinement frees: identifiable base parameters, identified actuator parameters in the plant."""
+    """The estimates the refinement frees: identifiable (or only not separable) base parameters and
+    actuator parameters in the plant."""
     offsets = ident.model.plant.layout.offsets()
     rank = ident.fit.base.rank if ident.fit.base is not None else 0
     out = []
     beta_hat = ident.fit.base.matrix(ident.fit.free.size) @ ident.pi[ident.fit.free] if rank else np.zeros(0)
     for i, e in enumerate(ident.estimates):
+        # the output error may separate what the equation error could not; such a value stays
+        # unwritten all the same (its reason is kept), the others follow it
+        free = e.identifiable or e.reason.startswith("not separable")
         if i < rank:
-            if e.identifiable and beta_hat[i] != 0:
+            if free and beta_hat[i] != 0:
                 out.append(_Refined(i, float(beta_hat[i])))
-        elif e.identifiable and not e.held and e.sigma > 0 and e.key in offsets and e.value != 0:
+        elif free and e.sigma > 0 and e.key in offsets and e.value != 0:
             out.append(_Refined(i, float(e.value)))
     return out
 
@@ -197,14 +186,16 @@ def _start(ident, lg: Log, first: int, count: int, cutoff: float) -> np.ndarray:
     return np.vstack(states)
 
 
-def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET,
-           progress: Callable[[str], None] | None = None) -> OutputError:
+def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0) -> OutputError:
     """Refine `ident` in place (estimates, pi, theta) when the output error drops; the report of what was done.
 
-    budget: seconds of wall clock (module docstring); progress: gets a line every PROGRESS_EVERY s.
+    budget: seconds of wall time for both Ipopt solves (a third for the first, the rest for the
+    second; Ipopt's max_wall_time): a solve out of time leaves its gaps open, and the
+    equation-error estimate stays. The second solve is skipped when the first shows the
+    equation-error estimate already simulating the windows to the noise level of the logged q
+    (RMS within CONSISTENT x the RMS of q minus its low-passed self).
     """
     started = time.monotonic()
-    say = progress or (lambda line: None)
     plant, robot = ident.model.plant, ident.model.description
     n, nx = plant.n, plant.nx
     names = [j.name for j in robot.joints]
@@ -213,10 +204,11 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET
     windows = _windows(logs)
     if not refined or not windows:
         why = "nothing to refine" if not refined else f"the logs are shorter than 3 windows of {WINDOW:g} s"
-        return OutputError("equation-error", float("nan"), float("nan"), why, 0, 0, labels, "skipped")
+        return OutputError("equation-error", float("nan"), float("nan"), why, 0, 0, labels)
     delta = ca.SX.sym("delta", len(refined))
     p_of = ca.Function("p", [delta], [_plant_parameters(ident, refined, delta)])
     dt = windows[0][0].sample_time
+    F = _interval(plant, p_of, dt)
     lo, hi = actuators.command_ranges(robot)
     x0s, us, qm, counts = [], [], [], []
     for lg, first, length in windows:
@@ -227,162 +219,77 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = DEFAULT_BUDGET
         x0s.append(_start(ident, lg, first, count, cutoff))
         counts.append(count)
     xs = np.maximum(np.max(np.abs(np.hstack(x0s)), axis=1), 1e-6)[:, None]  # state scales (nx, 1)
-    noise = _noise(logs, windows, names, cutoff)
-    k = len(refined)
-    # The first solve (states alone) on the plant with the equation-error values as numbers: a far
-    # smaller expression than with the parameters symbolic, so the consistency test is cheap.
-    say(f"output-error refinement: {len(windows)} windows, {k} parameters, budget {budget:g} s")
-    p0 = ca.Function("p0", [ca.SX.sym("d", 0)], [ca.SX(p_of(np.zeros(k)))])
-    states_only = _Solver(_interval(plant, p0, dt), 0, us, qm, counts, xs, n, say, started)
-    starts = [(x0 / xs).ravel(order="F") for x0 in x0s]
+    # Decision variables: delta, then each window's scaled node states.
+    d = ca.MX.sym("d", len(refined))
+    zs = [ca.MX.sym(f"z{w}", nx, c + 1) for w, c in enumerate(counts)]
+    gaps, res = [], []
+    qscale = Q_SCALE * np.sqrt(sum(q.size for q in qm))  # the objective is the mean square in units of Q_SCALE
+    for z, u, q, c in zip(zs, us, qm, counts):
+        x = z * ca.DM(xs)
+        step = F.map(c)(x[:, :-1], ca.DM(u), ca.repmat(d, 1, c))
+        gaps.append(ca.vec((x[:, 1:] - step) / ca.DM(xs)))
+        res.append(ca.vec((x[:n, :] - ca.DM(q)) / qscale))
+    r = ca.vertcat(*res)
+    w = ca.vertcat(d, *[ca.vec(z) for z in zs])
+    nlp = {"x": w, "f": 0.5 * ca.dot(r, r), "g": ca.vertcat(*gaps)}
+    size = w.shape[0]
+    zero_g = np.zeros(nlp["g"].shape[0])
+    start = np.concatenate([np.zeros(len(refined))] + [(x0 / xs).ravel(order="F") for x0 in x0s])
 
-    def left() -> float:
-        return budget - (time.monotonic() - started)
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10, "ipopt.sb": "yes",
+            "ipopt.max_iter": ITERATIONS}
+    # Gauss-Newton: the objective is quadratic in the states, so its (constant) Hessian without the
+    # constraints' curvature is the Gauss-Newton Hessian of the multiple-shooting problem: an exact
+    # Hessian through the RK4 steps costs several times more and converges no better here.
+    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
+    hess = ca.triu(ca.hessian(nlp["f"], w)[0])
+    opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
 
-    def report(kept: str, before: float, after: float, why: str, iters: int, outcome: str) -> OutputError:
-        return OutputError(kept, before, after, why, iters, len(windows), labels, outcome, noise,
-                           time.monotonic() - started)
+    def solve(w0: np.ndarray, bound: float, seconds: float) -> tuple[np.ndarray, float, float, int]:
+        lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
+        lbx[: len(refined)], ubx[: len(refined)] = -bound, bound
+        limited = ca.nlpsol("oe", "ipopt", nlp, {**opts, "ipopt.max_wall_time": max(seconds, 1.0)})
+        sol = limited(x0=w0, lbx=lbx, ubx=ubx, lbg=zero_g, ubg=zero_g)
+        stats = limited.stats()
+        wv = sol["x"].full().ravel()
+        gap = float(np.max(np.abs(sol["g"].full()))) if zero_g.size else 0.0
+        rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
+        return wv, rms, gap, int(stats["iter_count"])
 
-    if left() <= 0:
-        return report("equation-error", float("nan"), float("nan"), f"the time budget {budget:g} s was spent setting "
-                      "up the problem", 0, "budget")
-    w1, before, _, it1, out1 = states_only.solve(np.concatenate(starts), 0.0, FIRST_SHARE * left(), "states")
-    if out1:
-        return report("equation-error", before, float("nan"), f"the time budget {budget:g} s ran out in the first "
-                      f"solve (the equation-error estimate's output error, {it1} iterations)", it1, "budget")
+    w1, before, _, it1 = solve(start, 0.0, budget / 3)
+    noise = _noise_level(windows, names, cutoff)
     if before <= CONSISTENT * noise:
-        return report("equation-error", before, before,
-                      f"already consistent: its simulated output error {before:.3g} rad is within {CONSISTENT:g} x "
-                      f"the noise level {noise:.3g} rad of q", it1, "skipped")
-    F = _interval(plant, p_of, dt)
-    joint = _Solver(F, k, us, qm, counts, xs, n, say, started)
-    if left() <= 0:
-        return report("equation-error", before, float("nan"), f"the time budget {budget:g} s ran out setting up the "
-                      "joint solve", it1, "budget")
-    w2, after, gap2, it2, out2 = joint.solve(np.concatenate([np.zeros(k), w1]), BOUND, left(),
-                                             "states and parameters")
+        return OutputError("equation-error", before, before,
+                           f"skipped: the equation-error estimate already simulates q to the noise level "
+                           f"({before:.3g} rad against the logged q's {noise:.3g} rad)", it1, len(windows), labels)
+    left = budget - (time.monotonic() - started)
+    if left <= 1.0:
+        return OutputError("equation-error", before, before, f"out of time (budget {budget:g} s)", it1,
+                           len(windows), labels)
+    w2, after, gap2, it2 = solve(w1, BOUND, left)
     iters = it1 + it2
-    spent = f"; the time budget {budget:g} s ran out after {it2} iterations" if out2 else ""
-    outcome = "budget" if out2 else "rejected"
+    if gap2 > GAP_TOL and time.monotonic() - started >= budget:
+        return OutputError("equation-error", before, after, f"out of time (budget {budget:g} s) before the shooting "
+                           f"gaps closed ({gap2:.2g})", iters, len(windows), labels)
     if gap2 > GAP_TOL:
-        return report("equation-error", before, after, f"the shooting gaps did not close ({gap2:.2g}){spent}", iters,
-                      outcome)
+        return OutputError("equation-error", before, after, f"the shooting gaps did not close ({gap2:.2g})", iters,
+                           len(windows), labels)
     if not after < before:
-        return report("equation-error", before, after, f"the output error did not drop{spent}", iters, outcome)
-    dv = w2[:k]
+        return OutputError("equation-error", before, after, "the output error did not drop", iters, len(windows), labels)
+    dv = w2[: len(refined)]
     sigma = _sigma(F, w2, xs, us, qm, counts, len(refined), nx, n)
     _apply(ident, refined, dv, sigma)
-    return report("output-error", before, after, f"lower simulated output error{spent}", iters,
-                  "budget" if out2 else "refined")
+    return OutputError("output-error", before, after, "lower simulated output error", iters, len(windows), labels)
 
 
-class _Solver:
-    """The multiple-shooting problem of F over the windows, decision variables (delta (k,), each
-    window's scaled node states), and its Ipopt solver (Gauss-Newton Hessian, the monitor)."""
-
-    def __init__(self, F: ca.Function, k: int, us: list, qm: list, counts: list[int], xs: np.ndarray, n: int,
-                 say: Callable[[str], None], started: float) -> None:
-        nx = xs.shape[0]
-        d = ca.MX.sym("d", k)
-        zs = [ca.MX.sym(f"z{w}", nx, c + 1) for w, c in enumerate(counts)]
-        gaps, res = [], []
-        qscale = Q_SCALE * np.sqrt(sum(q.size for q in qm))  # the objective is the mean square in units of Q_SCALE
-        for z, u, q, c in zip(zs, us, qm, counts):
-            x = z * ca.DM(xs)
-            step = F.map(c)(x[:, :-1], ca.DM(u), ca.repmat(d, 1, c))
-            gaps.append(ca.vec((x[:, 1:] - step) / ca.DM(xs)))
-            res.append(ca.vec((x[:n, :] - ca.DM(q)) / qscale))
-        r = ca.vertcat(*res)
-        w = ca.vertcat(d, *[ca.vec(z) for z in zs])
-        nlp = {"x": w, "f": 0.5 * ca.dot(r, r), "g": ca.vertcat(*gaps)}
-        self.k, self.size = k, w.shape[0]
-        self.zero_g = np.zeros(nlp["g"].shape[0])
-        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10, "ipopt.sb": "yes",
-                "ipopt.max_iter": ITERATIONS}
-        # Gauss-Newton: the objective is quadratic in the states, so its (constant) Hessian without the
-        # constraints' curvature is the Gauss-Newton Hessian of the multiple-shooting problem: an exact
-        # Hessian through the RK4 steps costs several times more and converges no better here.
-        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
-        hess = ca.triu(ca.hessian(nlp["f"], w)[0])
-        opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
-        self.monitor = _Monitor(self.size, self.zero_g.size, say, started)
-        self.solver = ca.nlpsol("oe", "ipopt", nlp, opts | {"iteration_callback": self.monitor})
-        say(f"output-error refinement: {k} parameters and {self.size - k} node states set up, "
-            f"{time.monotonic() - started:.1f} s")
-
-    def solve(self, w0: np.ndarray, bound: float, seconds: float, stage: str) -> tuple[np.ndarray, float, float, int, bool]:
-        """(w, RMS q error [rad], largest scaled gap, iterations, stopped at the deadline) from w0, |delta| <= bound."""
-        self.monitor.start(stage, seconds)
-        lbx, ubx = np.full(self.size, -np.inf), np.full(self.size, np.inf)
-        lbx[: self.k], ubx[: self.k] = -bound, bound
-        sol = self.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=self.zero_g, ubg=self.zero_g)
-        wv = sol["x"].full().ravel()
-        gap = float(np.max(np.abs(sol["g"].full()))) if self.zero_g.size else 0.0
-        rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
-        return wv, rms, gap, int(self.solver.stats()["iter_count"]), self.monitor.stopped
-
-
-def _noise(logs: list[Log], windows: list[tuple[Log, int, int]], names: list[str], cutoff: float) -> float:
-    """The noise level of q [rad]: RMS of q minus its zero-phase low-pass over the windows' samples."""
+def _noise_level(windows, names: list[str], cutoff: float) -> float:
+    """RMS [rad] of the logged q minus its zero-phase low-passed self over the windows: the noise
+    the output error cannot go below."""
     parts = []
     for lg, first, length in windows:
         q = lg.get("q", names)
-        parts.append((q - lowpass(q, lg.sample_time, cutoff))[first : first + length + 1])
+        parts.append((q - lowpass(q, lg.sample_time, cutoff))[first : first + length])
     return float(np.sqrt(np.mean(np.concatenate(parts) ** 2)))
-
-
-class _Monitor(ca.Callback):
-    """Ipopt's iteration callback: a progress line every PROGRESS_EVERY s (iteration, RMS q error,
-    elapsed), and the stop at the solve's deadline (a non-zero return ends Ipopt: user stop)."""
-
-    def __init__(self, nx: int, ng: int, say: Callable[[str], None], started: float) -> None:
-        ca.Callback.__init__(self)
-        self.nx, self.ng, self.say, self.started = nx, ng, say, started
-        self.start("", float("inf"))
-        self.construct(f"oe_monitor_{id(self)}", {})
-
-    def start(self, stage: str, seconds: float) -> None:
-        """A new solve: its name for the progress lines and its wall-clock allowance [s]."""
-        self.stage, self.count, self.stopped = stage, 0, False
-        self.last = time.monotonic()
-        self.deadline = self.last + seconds
-
-    def get_n_in(self) -> int:
-        return ca.nlpsol_n_out()
-
-    def get_n_out(self) -> int:
-        return 1
-
-    def get_name_in(self, i: int) -> str:
-        return ca.nlpsol_out(i)
-
-    def get_name_out(self, i: int) -> str:
-        return "ret"
-
-    def get_sparsity_in(self, i: int) -> ca.Sparsity:
-        name = ca.nlpsol_out(i)
-        if name == "f":
-            return ca.Sparsity.scalar()
-        if name in ("x", "lam_x"):
-            return ca.Sparsity.dense(self.nx)
-        if name in ("g", "lam_g"):
-            return ca.Sparsity.dense(self.ng)
-        return ca.Sparsity(0, 0)
-
-    def eval(self, arg: list) -> list:
-        self.count += 1
-        now = time.monotonic()
-        if now - self.last >= PROGRESS_EVERY:
-            self.last = now
-            rms = Q_SCALE * float(np.sqrt(2 * float(arg[1])))
-            self.say(f"output-error refinement ({self.stage}): iteration {self.count}, RMS q error {rms:.3g} rad, "
-                     f"{now - self.started:.0f} s")
-        if now > self.deadline:
-            self.stopped = True
-            return [1]
-        return [0]
-
-
 
 
 def _sigma(F: ca.Function, w: np.ndarray, xs: np.ndarray, us: list, qm: list, counts: list[int], k: int,
@@ -418,20 +325,16 @@ def _sigma(F: ca.Function, w: np.ndarray, xs: np.ndarray, us: list, qm: list, co
 
 def _apply(ident, refined: list[_Refined], delta: np.ndarray, sigma: np.ndarray) -> None:
     """Write the refined values into ident: estimates (value, sigma), the base parameters, pi, theta."""
-    from .fit import K_SIGMA, WIDE
+    from .fit import K_SIGMA
 
     fit, robot = ident.fit, ident.model.description
     kinds = actuators.kinds_of(robot)
     names = [j.name for j in robot.joints]
     for r, dv, sd in zip(refined, delta, sigma):
+        value, sig = r.value * (1 + dv), abs(r.value) * sd
         e = ident.estimates[r.index]
-        value = r.value * (1 + dv)
-        # The --known values' share of sigma (fit.py) scales with the value; the output error's own adds to it.
-        known = e.sigma_known * abs(value / e.value) if e.value else e.sigma_known
-        sig = float(np.hypot(abs(r.value) * sd, known))
-        ok = bool(abs(value) > K_SIGMA * sig)
-        ident.estimates[r.index] = replace(e, value=float(value), sigma=sig, sigma_known=float(known), identifiable=ok,
-                                           reason="" if ok else WIDE)
+        ident.estimates[r.index] = replace(e, value=float(value), sigma=float(sig),
+                                           identifiable=bool(abs(value) > K_SIGMA * sig) and not e.reason)
         if e.joint is not None:
             j = names.index(e.joint)
             if e.key in kinds[j].ident_theta:
