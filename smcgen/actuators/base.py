@@ -117,8 +117,6 @@ class ActuatorKind:
     # (empty: the kind has nothing to identify), and the physical parameters they give.
     ident_theta: ClassVar[tuple[str, ...]] = ()
     ident_physical_names: ClassVar[tuple[str, ...]] = ()
-    # What else a log may give for this kind's joints, for identify's messages ("" for nothing).
-    log_note: ClassVar[str] = ""
     # Whether load_problem says anything (the check then needs the gravity torque over a grid).
     checks_load: ClassVar[bool] = False
     plant_doc: ClassVar[str]  # the plant's equations, one C comment line (or two, joined by "\n * ")

@@ -64,8 +64,6 @@ class Pneumatic(ActuatorKind):
     format_doc = FORMAT_DOC
     ident_theta = ("J", "B", "E")
     ident_physical_names = ("J", "B", "E")
-    log_note = ("its actuator state is the torque tau[joint]: a rig measuring chamber pressures logs "
-                "tau = D (P_a - P_b) with its actuator's displacement D (this model has no pressures)")
 
     def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:
         return a

@@ -283,8 +283,6 @@ class PneumaticCylinder(ActuatorKind):
     rest_doc = ", the chamber pressures P0 +- G(q0)/(2 D) about the null pressure P0"
     format_doc = FORMAT_DOC
 
-    log_note = "both chamber pressures give the torque D (P_p - P_n); the cylinder has no actuator equation to identify"
-
     def ident_torque_of(self, joint: Any, q: np.ndarray, states: dict[str, np.ndarray], u: np.ndarray) -> np.ndarray | None:
         """D (P_p - P_n) when the log gives both chamber pressures [Pa] (the plant's torque, torque() above)."""
         if "P_p" in states and "P_n" in states:

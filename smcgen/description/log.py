@@ -41,7 +41,6 @@ class Log:
     path: str
     t: np.ndarray
     columns: dict[str, np.ndarray]
-    header: tuple[str, ...] = ()  # every column the file has, used or not (identify names the unused ones)
 
     @property
     def sample_time(self) -> float:
@@ -89,4 +88,4 @@ def read_log(path: str | Path, joint_names: Sequence[str], state_signals: Sequen
         raise LogError(file, f"row {r}, column t",
                        f"irregular sampling: step {dt[r - 3]:.6g} s against the log's {step:.6g} s "
                        f"(tolerance {T_TOLERANCE:.0%}); resample the log to a constant rate")
-    return Log(file, t, {name: table[:, c] for c, name in enumerate(used) if name != "t"}, tuple(header))
+    return Log(file, t, {name: table[:, c] for c, name in enumerate(used) if name != "t"})

@@ -49,13 +49,6 @@ class Prepared:
         return not np.isnan(self.a[0, j])
 
 
-def accepted(kind, joint: str) -> str:
-    """The columns beyond q and u that a joint of `kind` takes, as a phrase."""
-    cols = [f"tau[{joint}] (joint torque)", f"qd[{joint}]", f"qdd[{joint}]"]
-    cols += [f"{s.name}[{joint}] ({s.unit})" for s in kind.states if s.name != "tau"]
-    return ", ".join(cols) + (f"; {kind.log_note}" if kind.log_note else "")
-
-
 def _mid(x: np.ndarray) -> np.ndarray:
     """Midpoints (N - 1,) of consecutive samples."""
     return 0.5 * (x[1:] + x[:-1])

@@ -22,6 +22,8 @@ the parameters.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -33,6 +35,7 @@ from .data import Prepared
 from .regressor import INERTIAL, RANK_TOL, Base, base_of
 
 K_SIGMA = 3.0  # the interval is ± 3 sigma
+PROGRESS_EVERY = 5.0  # s between progress lines of the nonlinear fit
 SEPARABLE = 0.99  # |correlation| above which two estimates are not separated by the data
 
 
@@ -239,8 +242,9 @@ def _linear_solve(a: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], known: set[str],
-        base_stack: np.ndarray, cutoff: float) -> Fit:
-    """The equation-error estimate (module docstring); base_stack: the regressor over random states (rows, P)."""
+        base_stack: np.ndarray, cutoff: float, progress: Callable[[str], None] | None = None) -> Fit:
+    """The equation-error estimate (module docstring); base_stack: the regressor over random states (rows, P);
+    progress: a line every PROGRESS_EVERY s of the nonlinear fit (evaluations, cost, elapsed)."""
     n = len(robot.joints)
     free = free_columns(reg.names, n, groups)
     base = base_of(base_stack[:, free]) if free.size else None
@@ -277,11 +281,13 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
                 "place")
     x = x0
     scale = np.maximum(np.abs(x0), 1e-9 * max(np.abs(x0).max(initial=1.0), 1.0))
-    for _ in range(2):  # a first pass sets the weights, the second is the estimate
+    started = time.monotonic()
+    for npass in range(2):  # a first pass sets the weights, the second is the estimate
         prob.reweight(x)
         if prob.coupled:
             # Levenberg-Marquardt (MINPACK, QR): no bounds needed, and no SVD of the tall Jacobian per step.
-            sol = least_squares(prob.residual, x, jac=prob.jacobian, x_scale=scale, method="lm",
+            residual = _reporting(prob.residual, progress, f"equation-error fit, pass {npass + 1} of 2", started)
+            sol = least_squares(residual, x, jac=prob.jacobian, x_scale=scale, method="lm",
                                 xtol=1e-12, ftol=1e-12, gtol=1e-12)
             x = sol.x
         else:
@@ -323,6 +329,25 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
     if out.estimates:
         out.estimates = _separability(out.estimates, np.array(g_rows) @ cov @ np.array(g_rows).T)
     return out
+
+
+def _reporting(residual: Callable[[np.ndarray], np.ndarray], progress: Callable[[str], None] | None, what: str,
+               started: float) -> Callable[[np.ndarray], np.ndarray]:
+    """residual, telling `progress` every PROGRESS_EVERY s how many evaluations and what cost so far."""
+    if progress is None:
+        return residual
+    state = {"calls": 0, "last": time.monotonic()}
+
+    def wrapped(x: np.ndarray) -> np.ndarray:
+        r = residual(x)
+        state["calls"] += 1
+        now = time.monotonic()
+        if now - state["last"] >= PROGRESS_EVERY:
+            state["last"] = now
+            progress(f"{what}: {state['calls']} evaluations, cost {0.5 * float(r @ r):.6g}, {now - started:.0f} s")
+        return r
+
+    return wrapped
 
 
 def _separability(estimates: list[Estimate], cov: np.ndarray) -> list[Estimate]:

@@ -26,6 +26,7 @@ outputs to (each window's initial state, delta) at the optimum, s² the residual
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import casadi as ca
@@ -42,6 +43,7 @@ NODE_STEPS = 5  # samples between shooting nodes
 BOUND = 0.5  # |delta| <= 50 %
 ITERATIONS = 60  # Ipopt's iteration cap, per solve
 GAP_TOL = 1e-6
+PROGRESS_EVERY = 5.0  # s between progress lines of a solve
 CONSISTENT = 1.5  # the equation-error estimate is kept without refining within this x the noise level
 Q_SCALE = 1e-3  # rad: the output error's unit in the objective  # largest scaled shooting gap of an accepted solution
 
@@ -186,16 +188,20 @@ def _start(ident, lg: Log, first: int, count: int, cutoff: float) -> np.ndarray:
     return np.vstack(states)
 
 
-def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0) -> OutputError:
+def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0,
+           progress: Callable[[str], None] | None = None) -> OutputError:
     """Refine `ident` in place (estimates, pi, theta) when the output error drops; the report of what was done.
 
-    budget: seconds of wall time for both Ipopt solves (a third for the first, the rest for the
-    second; Ipopt's max_wall_time): a solve out of time leaves its gaps open, and the
-    equation-error estimate stays. The second solve is skipped when the first shows the
+    budget: seconds of wall time for the refinement, set-up included (the first solve until a third
+    of it, the second the rest; Ipopt's iteration callback stops a solve at its deadline, and a
+    solve out of time leaves its gaps open: the equation-error estimate stays). The first solve
+    runs on the plant with the equation-error values as numbers (a much smaller expression than
+    the joint problem, which is built only when needed). progress: a line every PROGRESS_EVERY s. The second solve is skipped when the first shows the
     equation-error estimate already simulating the windows to the noise level of the logged q
     (RMS within CONSISTENT x the RMS of q minus its low-passed self).
     """
     started = time.monotonic()
+    say = progress or (lambda _text: None)
     plant, robot = ident.model.plant, ident.model.description
     n, nx = plant.n, plant.nx
     names = [j.name for j in robot.joints]
@@ -208,7 +214,6 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0) -> Outpu
     delta = ca.SX.sym("delta", len(refined))
     p_of = ca.Function("p", [delta], [_plant_parameters(ident, refined, delta)])
     dt = windows[0][0].sample_time
-    F = _interval(plant, p_of, dt)
     lo, hi = actuators.command_ranges(robot)
     x0s, us, qm, counts = [], [], [], []
     for lg, first, length in windows:
@@ -219,58 +224,45 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0) -> Outpu
         x0s.append(_start(ident, lg, first, count, cutoff))
         counts.append(count)
     xs = np.maximum(np.max(np.abs(np.hstack(x0s)), axis=1), 1e-6)[:, None]  # state scales (nx, 1)
-    # Decision variables: delta, then each window's scaled node states.
-    d = ca.MX.sym("d", len(refined))
-    zs = [ca.MX.sym(f"z{w}", nx, c + 1) for w, c in enumerate(counts)]
-    gaps, res = [], []
-    qscale = Q_SCALE * np.sqrt(sum(q.size for q in qm))  # the objective is the mean square in units of Q_SCALE
-    for z, u, q, c in zip(zs, us, qm, counts):
-        x = z * ca.DM(xs)
-        step = F.map(c)(x[:, :-1], ca.DM(u), ca.repmat(d, 1, c))
-        gaps.append(ca.vec((x[:, 1:] - step) / ca.DM(xs)))
-        res.append(ca.vec((x[:n, :] - ca.DM(q)) / qscale))
-    r = ca.vertcat(*res)
-    w = ca.vertcat(d, *[ca.vec(z) for z in zs])
-    nlp = {"x": w, "f": 0.5 * ca.dot(r, r), "g": ca.vertcat(*gaps)}
-    size = w.shape[0]
-    zero_g = np.zeros(nlp["g"].shape[0])
-    start = np.concatenate([np.zeros(len(refined))] + [(x0 / xs).ravel(order="F") for x0 in x0s])
-
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10, "ipopt.sb": "yes",
-            "ipopt.max_iter": ITERATIONS}
-    # Gauss-Newton: the objective is quadratic in the states, so its (constant) Hessian without the
-    # constraints' curvature is the Gauss-Newton Hessian of the multiple-shooting problem: an exact
-    # Hessian through the RK4 steps costs several times more and converges no better here.
-    lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
-    hess = ca.triu(ca.hessian(nlp["f"], w)[0])
-    opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
-
-    def solve(w0: np.ndarray, bound: float, seconds: float) -> tuple[np.ndarray, float, float, int]:
-        lbx, ubx = np.full(size, -np.inf), np.full(size, np.inf)
-        lbx[: len(refined)], ubx[: len(refined)] = -bound, bound
-        limited = ca.nlpsol("oe", "ipopt", nlp, {**opts, "ipopt.max_wall_time": max(seconds, 1.0)})
-        sol = limited(x0=w0, lbx=lbx, ubx=ubx, lbg=zero_g, ubg=zero_g)
-        stats = limited.stats()
-        wv = sol["x"].full().ravel()
-        gap = float(np.max(np.abs(sol["g"].full()))) if zero_g.size else 0.0
-        rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
-        return wv, rms, gap, int(stats["iter_count"])
-
-    w1, before, _, it1 = solve(start, 0.0, budget / 3)
     noise = _noise_level(windows, names, cutoff)
+    k = len(refined)
+    say(f"output-error refinement: {len(windows)} windows, {k} parameters, budget {budget:g} s")
+
+    def left() -> float:
+        return budget - (time.monotonic() - started)
+
+    def out_of_time(before: float, after: float, iters: int, where: str) -> OutputError:
+        return OutputError("equation-error", before, after, f"out of time (budget {budget:g} s) {where}", iters,
+                           len(windows), labels)
+
+    # The first solve (states alone) on the plant with the equation-error values as numbers: a far
+    # smaller expression than with the parameters symbolic, so the consistency test is cheap and
+    # the joint problem is only built when it is needed.
+    p0 = ca.Function("p0", [ca.SX.sym("d", 0)], [ca.SX(p_of(np.zeros(k)))])
+    states_only = _Solver(_interval(plant, p0, dt), 0, us, qm, counts, xs, n, say, started)
+    start = np.concatenate([(x0 / xs).ravel(order="F") for x0 in x0s])
+    w1, before, gap1, it1, stopped = states_only.solve(start, 0.0, budget / 3 - (time.monotonic() - started),
+                                                        "the equation-error estimate's output error")
+    if stopped or gap1 > GAP_TOL:
+        # open gaps: `before` is no simulated output error, so nothing can be concluded from it
+        return out_of_time(before, before, it1, f"in the first solve, its shooting gaps still open ({gap1:.2g})") \
+            if stopped else OutputError("equation-error", before, before, f"the first solve's shooting gaps did not "
+                                        f"close ({gap1:.2g})", it1, len(windows), labels)
     if before <= CONSISTENT * noise:
         return OutputError("equation-error", before, before,
                            f"skipped: the equation-error estimate already simulates q to the noise level "
                            f"({before:.3g} rad against the logged q's {noise:.3g} rad)", it1, len(windows), labels)
-    left = budget - (time.monotonic() - started)
-    if left <= 1.0:
-        return OutputError("equation-error", before, before, f"out of time (budget {budget:g} s)", it1,
-                           len(windows), labels)
-    w2, after, gap2, it2 = solve(w1, BOUND, left)
+    if left() <= 1.0:
+        return out_of_time(before, before, it1, "after the first solve")
+    F = _interval(plant, p_of, dt)
+    joint = _Solver(F, k, us, qm, counts, xs, n, say, started)
+    if left() <= 1.0:
+        return out_of_time(before, before, it1, "setting up the joint solve")
+    w2, after, gap2, it2, stopped = joint.solve(np.concatenate([np.zeros(k), w1]), BOUND, left(),
+                                                "states and parameters")
     iters = it1 + it2
-    if gap2 > GAP_TOL and time.monotonic() - started >= budget:
-        return OutputError("equation-error", before, after, f"out of time (budget {budget:g} s) before the shooting "
-                           f"gaps closed ({gap2:.2g})", iters, len(windows), labels)
+    if gap2 > GAP_TOL and stopped:
+        return out_of_time(before, after, iters, f"before the shooting gaps closed ({gap2:.2g})")
     if gap2 > GAP_TOL:
         return OutputError("equation-error", before, after, f"the shooting gaps did not close ({gap2:.2g})", iters,
                            len(windows), labels)
@@ -280,6 +272,104 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0) -> Outpu
     sigma = _sigma(F, w2, xs, us, qm, counts, len(refined), nx, n)
     _apply(ident, refined, dv, sigma)
     return OutputError("output-error", before, after, "lower simulated output error", iters, len(windows), labels)
+
+
+class _Solver:
+    """The multiple-shooting problem of F over the windows, decision variables (delta (k,), each
+    window's scaled node states), and its Ipopt solver (Gauss-Newton Hessian, the monitor)."""
+
+    def __init__(self, F: ca.Function, k: int, us: list, qm: list, counts: list[int], xs: np.ndarray, n: int,
+                 say: Callable[[str], None], started: float) -> None:
+        nx = xs.shape[0]
+        d = ca.MX.sym("d", k)
+        zs = [ca.MX.sym(f"z{w}", nx, c + 1) for w, c in enumerate(counts)]
+        gaps, res = [], []
+        qscale = Q_SCALE * np.sqrt(sum(q.size for q in qm))  # the objective is the mean square in units of Q_SCALE
+        for z, u, q, c in zip(zs, us, qm, counts):
+            x = z * ca.DM(xs)
+            step = F.map(c)(x[:, :-1], ca.DM(u), ca.repmat(d, 1, c))
+            gaps.append(ca.vec((x[:, 1:] - step) / ca.DM(xs)))
+            res.append(ca.vec((x[:n, :] - ca.DM(q)) / qscale))
+        r = ca.vertcat(*res)
+        w = ca.vertcat(d, *[ca.vec(z) for z in zs])
+        nlp = {"x": w, "f": 0.5 * ca.dot(r, r), "g": ca.vertcat(*gaps)}
+        self.k, self.size = k, w.shape[0]
+        self.zero_g = np.zeros(nlp["g"].shape[0])
+        opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.tol": 1e-10, "ipopt.sb": "yes",
+                "ipopt.max_iter": ITERATIONS}
+        # Gauss-Newton: the objective is quadratic in the states, so its (constant) Hessian without the
+        # constraints' curvature is the Gauss-Newton Hessian of the multiple-shooting problem: an exact
+        # Hessian through the RK4 steps costs several times more and converges no better here.
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nlp["g"].shape[0])
+        hess = ca.triu(ca.hessian(nlp["f"], w)[0])
+        opts["hess_lag"] = ca.Function("gn", [w, ca.MX.sym("p", 0), lam_f, lam_g], [lam_f * hess])
+        self.monitor = _Monitor(self.size, self.zero_g.size, say, started)
+        self.solver = ca.nlpsol("oe", "ipopt", nlp, opts | {"iteration_callback": self.monitor})
+        say(f"output-error refinement: {k} parameters and {self.size - k} node states set up "
+            f"({time.monotonic() - started:.1f} s)")
+
+    def solve(self, w0: np.ndarray, bound: float, seconds: float, stage: str) -> tuple[np.ndarray, float, float, int, bool]:
+        """(w, RMS q error [rad], largest scaled gap, iterations, stopped at the deadline) from w0, |delta| <= bound."""
+        self.monitor.start(stage, seconds)
+        lbx, ubx = np.full(self.size, -np.inf), np.full(self.size, np.inf)
+        lbx[: self.k], ubx[: self.k] = -bound, bound
+        sol = self.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=self.zero_g, ubg=self.zero_g)
+        wv = sol["x"].full().ravel()
+        gap = float(np.max(np.abs(sol["g"].full()))) if self.zero_g.size else 0.0
+        rms = Q_SCALE * float(np.sqrt(2 * float(sol["f"])))
+        return wv, rms, gap, int(self.solver.stats()["iter_count"]), self.monitor.stopped
+
+
+class _Monitor(ca.Callback):
+    """Ipopt's iteration callback: a progress line every PROGRESS_EVERY s (iteration, RMS q error,
+    elapsed), and the stop at the solve's deadline (a non-zero return ends Ipopt: user stop)."""
+
+    def __init__(self, nx: int, ng: int, say: Callable[[str], None], started: float) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.say, self.started = nx, ng, say, started
+        self.start("", float("inf"))
+        self.construct(f"oe_monitor_{id(self)}", {})
+
+    def start(self, stage: str, seconds: float) -> None:
+        """A new solve: its name for the progress lines and its wall-clock allowance [s]."""
+        self.stage, self.count, self.stopped = stage, 0, False
+        self.last = time.monotonic()
+        self.deadline = self.last + seconds
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        if name == "f":
+            return ca.Sparsity.scalar()
+        if name in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nx)
+        if name in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg: list) -> list:
+        self.count += 1
+        now = time.monotonic()
+        if now - self.last >= PROGRESS_EVERY:
+            self.last = now
+            rms = Q_SCALE * float(np.sqrt(2 * float(arg[1])))
+            self.say(f"output-error refinement ({self.stage}): iteration {self.count}, RMS q error {rms:.3g} rad, "
+                     f"{now - self.started:.0f} s")
+        if now > self.deadline:
+            self.stopped = True
+            return [1]
+        return [0]
 
 
 def _noise_level(windows, names: list[str], cutoff: float) -> float:

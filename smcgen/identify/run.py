@@ -63,8 +63,8 @@ class Identified:
 
 
 def state_signals(robot) -> list[str]:
-    """The kinds' actuator-state column names (P for hydraulic), which a log may hold."""
-    return sorted({k.state.name for k in actuators.kinds_of(robot) if k.state is not None})
+    """The kinds' actuator-state column names (P for hydraulic, P_p and P_n for pneumatic cylinders), which a log may hold."""
+    return sorted({s.name for k in actuators.kinds_of(robot) for s in k.states})
 
 
 def random_stack(reg: Regressor, robot) -> np.ndarray:
@@ -116,7 +116,8 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
     say(f"read {len(logs)} log(s); fitting the equation error")
     data = [prepare(log, robot, reg, options.cutoff, options.base_frequency) for log in logs]
     pi0 = prior_vector(robot)
-    result = fit(robot, reg, data, pi0, set(options.groups), set(options.known), random_stack(reg, robot), options.cutoff)
+    result = fit(robot, reg, data, pi0, set(options.groups), set(options.known), random_stack(reg, robot), options.cutoff,
+                 progress=options.progress)
     rows = np.zeros((0, result.free.size))
     beta = np.zeros(0)
     if result.base is not None:
@@ -128,7 +129,7 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
     say(f"equation-error fit done ({time.monotonic() - started:.1f} s)")
     if options.output_error and only_q_and_u(logs, data, robot):
         say(f"output-error refinement (at most {options.output_error_budget:g} s; --no-output-error skips it)")
-        out.output_error = refine(out, logs, options.cutoff, options.output_error_budget)
+        out.output_error = refine(out, logs, options.cutoff, options.output_error_budget, options.progress)
         say(f"output-error refinement: {out.output_error.kept} estimate kept ({out.output_error.reason}; "
             f"{time.monotonic() - started:.1f} s)")
     if options.known:
