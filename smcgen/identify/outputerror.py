@@ -243,8 +243,9 @@ def refine(ident, logs: list[Log], cutoff: float, budget: float = 60.0,
     start = np.concatenate([(x0 / xs).ravel(order="F") for x0 in x0s])
     w1, before, gap1, it1, stopped = states_only.solve(start, 0.0, budget / 3 - (time.monotonic() - started),
                                                         "the equation-error estimate's output error")
-    if stopped or gap1 > GAP_TOL:
-        # open gaps: `before` is no simulated output error, so nothing can be concluded from it
+    if gap1 > GAP_TOL:
+        # open gaps: `before` is no simulated output error, so nothing can be concluded from it (stopped
+        # with the gaps closed, it is one, if not the least: the test below may only be pessimistic)
         return out_of_time(before, before, it1, f"in the first solve, its shooting gaps still open ({gap1:.2g})") \
             if stopped else OutputError("equation-error", before, before, f"the first solve's shooting gaps did not "
                                         f"close ({gap1:.2g})", it1, len(windows), labels)
