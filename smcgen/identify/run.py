@@ -184,10 +184,11 @@ def propagate_known(ident: Identified, reg: Regressor, data: list[Prepared], opt
                       set(options.known), base_stack, options.cutoff)
         moved = {e.name: e.value for e in shifted.estimates}
         for i, e in enumerate(ident.fit.estimates):
-            if e.name in moved and not e.reason:
+            if e.name in moved and not e.reason.startswith("held"):
                 delta = abs(moved[e.name] - e.value)
                 sigma = float(np.hypot(e.sigma, delta / K_SIGMA))
-                ident.fit.estimates[i] = replace(e, sigma=sigma, identifiable=bool(abs(e.value) > K_SIGMA * sigma))
+                ok = abs(e.value) > K_SIGMA * sigma and not e.reason  # an inseparable one stays unwritten
+                ident.fit.estimates[i] = replace(e, sigma=sigma, identifiable=bool(ok))
         notes.append(f"--known {name}: its declared uncertainty ±{fmt_fraction(u)} is propagated into every "
                      f"estimate's interval (refit with {name} x (1 + u))")
     return notes
