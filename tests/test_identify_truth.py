@@ -1,8 +1,7 @@
 """Identification that tells the truth (issue 21 item 6) on a noise-free q, u log of the pneumatic leg.
 
-- parameters the data cannot separate (the viscous friction and the pneumatic E, both in q̇, with
-  only q and u logged) are named and not written, and the values they would have written are
-  indeed off (which is why they must not be);
+- every value written has the truth within its interval; the others (interval wider than the
+  value, or not separable from another: |correlation| > SEPARABLE) are named and not written;
 - --known J's declared uncertainty (the file's uncertainty.J = 10 %) widens every interval by
   what the fit moves when J is 10 % off, checked against an identification from a file with J
   10 % higher;
@@ -30,7 +29,7 @@ from smcgen.description import load_description
 from smcgen.description.log import read_log
 from smcgen.errors import IdentificationError
 from smcgen.identify.excite import optimise, table
-from smcgen.identify.fit import K_SIGMA
+from smcgen.identify.fit import K_SIGMA, Estimate, _separability
 from smcgen.identify.output import changes, not_written
 from smcgen.identify.outputerror import refine
 from smcgen.identify.regressor import prior_vector
@@ -69,22 +68,36 @@ def _by_name(ident) -> dict:
     return {e.name: e for e in ident.estimates}
 
 
-def test_inseparable_parameters_are_named_and_not_written(leg_log, plain) -> None:
-    model, _, _, _ = leg_log
-    est = _by_name(plain)
-    for joint in ("hip", "knee"):
-        viscous, e = est[f"{joint}.viscous"], est[f"{joint}.E"]
-        assert not viscous.identifiable and viscous.reason.startswith("not separable from"), viscous
-        assert not e.identifiable and "not separable" in e.reason, e
-    # they would be wrong: the log's plant is the file's (viscous 0.05, 0.03)
-    truth = {"hip": 0.05, "knee": 0.03}
-    assert max(abs(est[f"{j}.viscous"].value / v - 1) for j, v in truth.items()) > 0.1
+def _truth(ident) -> dict[str, float]:
+    """The log's plant is the file's: actuator parameters as written, base parameters K pi0."""
+    fit = ident.fit
+    beta = fit.base.matrix(fit.free.size) @ ident.pi0[fit.free]
+    return {e.name: (e.prior if e.joint is not None else float(beta[i])) for i, e in enumerate(ident.estimates)}
+
+
+def test_written_intervals_hold_the_truth(leg_log, plain) -> None:
+    """Every estimate written (identifiable) has the truth within its ±3 sigma; the others are named."""
+    truth = _truth(plain)
+    written = [e for e in plain.estimates if e.identifiable and not e.reason]
+    assert {"knee.viscous", "knee.B", "knee.E", "knee.Iyy"} <= {e.name for e in written}
+    for e in written:
+        assert abs(e.value - truth[e.name]) <= K_SIGMA * e.sigma, e
     raw = load_description(PNEUMATIC_LEG)
-    written = changes(plain, raw)
-    assert not any(key[-2:] == ("friction", "viscous") or key[-1] == "E" for key in written), written
-    assert not any("friction" in key for key in written), written  # coulomb: not identifiable either
     notes = " ".join(not_written(plain, raw))
-    assert "hip.viscous (not separable from" in notes and "knee.E (not separable from" in notes
+    for e in plain.estimates:
+        if not e.identifiable:
+            assert f"{e.name} ({e.why_not})" in notes
+    assert not any("coulomb" in key for key in changes(plain, raw))  # not identifiable: not written
+
+
+def test_inseparable_estimates_are_named() -> None:
+    """|correlation| above SEPARABLE: both named as not separable from the other, not written; others kept."""
+    estimates = [Estimate(name, 0.0, 1.0, 0.01, True) for name in ("a", "b", "c")]
+    cov = 1e-4 * np.array([[1.0, 0.9995, 0.0], [0.9995, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    out = _separability(estimates, cov)
+    assert [e.identifiable for e in out] == [False, False, True]
+    assert out[0].why_not == "not separable from b (correlation 0.9995)" and out[1].reason.startswith("not separable from a")
+    assert _separability(estimates, np.diag([1e-4] * 3)) == estimates
 
 
 def test_known_errors_propagate(leg_log, plain, tmp_path) -> None:
@@ -105,6 +118,11 @@ def test_known_errors_propagate(leg_log, plain, tmp_path) -> None:
         assert b[name].sigma == pytest.approx(np.hypot(a[name].sigma, delta / K_SIGMA), rel=1e-6), name
         assert b[name].sigma > 3 * a[name].sigma, name
     assert b["knee.B"].sigma == pytest.approx(a["knee.B"].sigma, rel=1e-2)
+    # identified from the file whose J is 10 % off: the written intervals still hold the truth
+    truth = _truth(plain)
+    for e in shifted.estimates:
+        if e.identifiable and not e.reason and e.name in ("hip.E", "knee.E", "knee.Iyy", "knee.mcz"):
+            assert abs(e.value - truth[e.name]) <= K_SIGMA * e.sigma, e
 
 
 def test_pressure_column_on_a_pneumatic_joint_is_an_error(leg_log, tmp_path) -> None:

@@ -33,7 +33,7 @@ from .data import Prepared
 from .regressor import INERTIAL, RANK_TOL, Base, base_of
 
 K_SIGMA = 3.0  # the interval is ± 3 sigma
-SEPARABLE = 0.99  # |correlation| above which two estimates are not separated by the data
+SEPARABLE = 0.999  # |correlation| above which two estimates are not separated by the data
 
 
 @dataclass(frozen=True)
