@@ -12,7 +12,7 @@ joint motion is D = S l [m^3/rad] and the torque is D times the pressure differe
     orifice   m_dot = a P_up sqrt(2 gamma / ((gamma - 1) r T)) psi(P_down / P_up),
               psi(x) = x^(1/gamma) sqrt(1 - x^((gamma-1)/gamma)) for x > x_cr, psi(x_cr) below it
               (choked), x_cr = (2/(gamma+1))^(gamma/(gamma-1)): the isentropic ideal-gas nozzle
-              (the choked/unchoked "Sanville" law of issue 20 and case-studies.md A7, whose null
+              (the choked/unchoked "Sanville" law of issue 20 and docs/case-studies.md A7, whose null
               pressure 4.843 bar it reproduces; not ISO 6358's elliptic fit, which gives 4.840),
               continuous with its slope at x_cr; flow runs from the higher pressure.
 
