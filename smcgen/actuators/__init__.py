@@ -33,7 +33,7 @@ ActuatorSchema = Annotated[Union[tuple(k.schema for k in KINDS.values())], Field
 __all__ = [
     "KINDS", "ActuatorKind", "ActuatorSchema", "Command", "Parameter", "State", "Values", "command_ranges",
     "command_units", "constant_gain", "fields_of", "grouped", "input_gain", "joint_note", "joint_range", "kind_of", "kinds_of",
-    "label", "load_problem", "nominal_of", "per_joint", "present", "relative_degree", "section_keys", "third_order_be", "true_nominal",
+    "label", "load_problem", "nominal_of", "orders", "per_joint", "present", "relative_degree", "section_keys", "third_order_be", "true_nominal",
 ]
 
 
@@ -69,9 +69,15 @@ def label(kinds: Sequence[ActuatorKind]) -> str:
     return " and ".join(dict.fromkeys(k.name for k in kinds))
 
 
+def orders(robot: Any) -> tuple[int, ...]:
+    """Each joint's relative degree (n,): the order of its sliding surface, 3 for the fluid-power
+    kinds and 2 for direct torque (equations.md §3.1, §3.2); kinds of either order may mix."""
+    return tuple(k.relative_degree for k in kinds_of(robot))
+
+
 def relative_degree(robot: Any) -> int:
-    """The law's relative degree: one per robot (checked on load), that of every joint's kind."""
-    return kind_of(robot.joints[0]).relative_degree
+    """The highest of the joints' relative degrees: the state (q, qd[, qdd]) the law needs."""
+    return max(orders(robot))
 
 
 def command_ranges(robot: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -155,20 +161,30 @@ def per_joint(robot: Any, fields: Mapping[str, Any], which: str) -> list[Values]
 # --------------------------------------------------------------------------- the law's third-order pieces
 
 
+# A second-order (direct torque) joint among third-order ones has tau = u, held between samples:
+# tau_dot = 0 there, i.e. B = E = 0 and no input term. Only the observer's f4-hat reads those rows
+# (the mixed law takes its torque rows from the second-order form, docs/mixed.md).
+
+
 def third_order_be(robot: Any, nominal: Sequence[Values], q: ca.SX, qd: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """Diagonals of B(q, qd) and E(q), (n,) each, for the third-order form (§2.4)."""
-    pairs = [kind_of(j).b_e(j, nominal[k], q[k], qd[k]) for k, j in enumerate(robot.joints)]
+    """Diagonals of B(q, qd) and E(q), (n,) each, for the third-order form (§2.4); 0 on torque joints."""
+    zero = (ca.SX(0), ca.SX(0))
+    pairs = [kind_of(j).b_e(j, nominal[k], q[k], qd[k]) if kind_of(j).relative_degree == 3 else zero
+             for k, j in enumerate(robot.joints)]
     return ca.vertcat(*[b for b, _ in pairs]), ca.vertcat(*[e for _, e in pairs])
 
 
 def input_gain(robot: Any, nominal: Sequence[Values], q: ca.SX, tau: ca.SX, sign: ca.SX) -> ca.SX:
-    """The input gain g (n,) of every joint at (q, tau) for commands of sign `sign`."""
-    return ca.vertcat(*[kind_of(j).input_gain(j, nominal[k], q[k], tau[k], sign[k]) for k, j in enumerate(robot.joints)])
+    """The input gain g (n,) of every joint at (q, tau) for commands of sign `sign`; 0 on torque joints."""
+    return ca.vertcat(*[kind_of(j).input_gain(j, nominal[k], q[k], tau[k], sign[k])
+                        if kind_of(j).relative_degree == 3 else ca.SX(0) for k, j in enumerate(robot.joints)])
 
 
 def constant_gain(robot: Any, nominal: Sequence[Values]) -> ca.SX:
-    """A constant input gain (n,) per joint, for the whole joint range (nominal option gain: constant)."""
-    return ca.vertcat(*[kind_of(j).constant_input_gain(j, nominal[k]) for k, j in enumerate(robot.joints)])
+    """A constant input gain (n,) per joint, for the whole joint range (nominal option gain: constant);
+    0 on torque joints."""
+    return ca.vertcat(*[kind_of(j).constant_input_gain(j, nominal[k]) if kind_of(j).relative_degree == 3
+                        else ca.SX(0) for k, j in enumerate(robot.joints)])
 
 
 # --------------------------------------------------------------------------- checks with the model

@@ -18,8 +18,37 @@ from .switching import levant_gains
 
 
 def relative_degree(robot: Robot) -> int:
-    """3 for pneumatic and hydraulic joints, 2 for torque joints (one per robot, checked on load)."""
+    """The highest of the joints' orders: 3 with any pneumatic or hydraulic joint, else 2 (torque)."""
     return actuators.relative_degree(robot)
+
+
+def order_joints(robot: Robot, order: int) -> tuple[int, ...]:
+    """Indices (in the order of q) of the joints whose surface has this order (2 or 3)."""
+    return tuple(k for k, o in enumerate(actuators.orders(robot)) if o == order)
+
+
+def _surface_fields(robot: Robot, unit_u: str) -> tuple[list[ParamField], str]:
+    """The surface gains, and the unit of F: Lambda1, Lambda2 (third order), Lambda (second order).
+
+    A robot whose orders mix has each field over the joints of its order only (like the kinds'
+    parameters: one entry per joint that has it, in joint order).
+    """
+    ctl, n = robot.controller, len(robot.joints)
+    third, second = order_joints(robot, 3), order_joints(robot, 2)
+    if not second:
+        return [
+            ParamField("lambda1", n, "1/s", "surface gain on the velocity error", expand(ctl.lambda1, n)),
+            ParamField("lambda2", n, "1/s^2", "surface gain on the position error", expand(ctl.lambda2, n)),
+        ], f"{unit_u}-equivalent"
+    if not third:
+        return [ParamField("lambda", n, "1/s", "surface gain on the position error", expand(ctl.lambda_, n))], "N m"
+    n3, n2 = len(third), len(second)
+    on3, on2 = actuators.joint_note(robot, third), actuators.joint_note(robot, second)
+    return [
+        ParamField("lambda1", n3, "1/s", f"surface gain on the velocity error{on3}", expand(ctl.lambda1, n3)),
+        ParamField("lambda2", n3, "1/s^2", f"surface gain on the position error{on3}", expand(ctl.lambda2, n3)),
+        ParamField("lambda", n2, "1/s", f"surface gain on the position error{on2}", expand(ctl.lambda_, n2)),
+    ], "actuator-equivalent on third-order joints, N m on torque joints"
 
 
 def _actuator_fields(robot: Robot) -> list[ParamField]:
@@ -47,15 +76,7 @@ def layout_of(robot: Robot) -> ParamLayout:
     lo, hi = actuators.command_ranges(robot)
     units = sorted(set(actuators.command_units(robot)))
     unit_u = units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
-    if relative_degree(robot) == 3:
-        gains = [
-            ParamField("lambda1", n, "1/s", "surface gain on the velocity error", expand(ctl.lambda1, n)),
-            ParamField("lambda2", n, "1/s^2", "surface gain on the position error", expand(ctl.lambda2, n)),
-        ]
-        unit_f = f"{unit_u}-equivalent"
-    else:
-        gains = [ParamField("lambda", n, "1/s", "surface gain on the position error", expand(ctl.lambda_, n))]
-        unit_f = "N m"
+    gains, unit_f = _surface_fields(robot, unit_u)
     gains += [
         ParamField("F", n, "-", f"linear feedback on s (command {unit_f} per unit s)", expand(ctl.F, n)),
         *switching_fields(robot),

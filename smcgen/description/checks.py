@@ -165,52 +165,72 @@ def _check_joint_keys(robot: Any) -> None:
         raise KeyedValueError("joints", "the robot has no moving joint (all joints are fixed)")
 
 
-def _mixing() -> str:
-    """Which kinds may share a robot, for messages: 'pneumatic and hydraulic may mix, both being third order'."""
-    groups: dict[int, list[str]] = {}
-    for kind in actuators.KINDS.values():
-        groups.setdefault(kind.relative_degree, []).append(kind.name)
-    return "; ".join(f"{', '.join(names[:-1])} and {names[-1]} may mix, {'both' if len(names) == 2 else 'all'} "
-                     f"being {ORDER.get(rd, f'order {rd}')} order" for rd, names in groups.items() if len(names) > 1)
-
-
 def _actuator_kinds(robot: Any) -> list[actuators.ActuatorKind]:
     """The actuator kinds of the robot's moving joints, in order of first use.
 
-    The law has one relative degree for all joints: kinds of the same relative degree may mix
-    (pneumatic and hydraulic, both third order), kinds of different ones cannot.
+    Kinds of either relative degree may mix: each joint's surface has the order of its own kind
+    (equations.md §3.1 and §3.2; the mixed law is in docs/mixed.md).
     """
-    (k0, first_joint), *_ = moving(robot)
-    first = actuators.kind_of(first_joint)
     kinds: list[actuators.ActuatorKind] = []
-    for k, joint in moving(robot):
+    for _, joint in moving(robot):
         kind = actuators.kind_of(joint)
-        if kind.relative_degree != first.relative_degree:
-            raise KeyedValueError(
-                f"joints[{k}].actuator.type",
-                f"{kind.name!r} (relative degree {kind.relative_degree}) differs from joints[{k0}]'s {first.name!r} "
-                f"(relative degree {first.relative_degree}); all joints of a robot must use one actuator "
-                f"kind ({_mixing()})",
-            )
         if kind not in kinds:
             kinds.append(kind)
     return kinds
 
 
+def _order_joints(robot: Any, order: int) -> list[str]:
+    """Names of the moving joints whose actuator has relative degree `order`."""
+    return [j.name for _, j in moving(robot) if actuators.kind_of(j).relative_degree == order]
+
+
 def _check_lengths(robot: Any) -> None:
+    """Per-joint lists have one value per joint; in a robot whose orders mix, the surface gains one
+    per joint of their order (lambda1, lambda2: third order; lambda: second order)."""
     n = len(moving(robot))
     ctl = robot.controller
-    for attr, key in (("lambda1", "lambda1"), ("lambda2", "lambda2"), ("lambda_", "lambda"),
-                      ("F", "F"), ("K", "K"), ("phi", "phi"), ("k1", "k1"), ("k2", "k2"), ("L", "L")):
+    third, second = _order_joints(robot, 3), _order_joints(robot, 2)
+    mixed = bool(third) and bool(second)
+    for attr, key, names, order in (("lambda1", "lambda1", third, 3), ("lambda2", "lambda2", third, 3),
+                                    ("lambda_", "lambda", second, 2)):
+        if mixed:
+            _check_order_len(getattr(ctl, attr), names, ORDER[order], f"controller.{key}")
+        else:
+            _check_len(getattr(ctl, attr), n, f"controller.{key}")
+    for attr, key in (("F", "F"), ("K", "K"), ("phi", "phi"), ("k1", "k1"), ("k2", "k2"), ("L", "L")):
         _check_len(getattr(ctl, attr), n, f"controller.{key}")
     for key in type(ctl.nominal.scale).model_fields:
         _check_len(getattr(ctl.nominal.scale, key), n, f"controller.nominal.scale.{key}")
 
 
-def _check_surface(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
-    """Surface gains must match the relative degree: lambda (RD2) or lambda1, lambda2 (RD3)."""
+def _check_order_len(value: Any, names: list[str], order: str, key: str) -> None:
+    """A surface gain of a mixed robot has one value per joint of its order (a scalar always fits)."""
+    if isinstance(value, list) and len(value) != len(names):
+        raise KeyedValueError(
+            key,
+            f"has {plural(len(value), 'value', 'values')} but the robot has "
+            f"{plural(len(names), f'{order}-order joint', f'{order}-order joints')} ({', '.join(names)}); "
+            "in a robot whose actuators mix orders, give one value, or one per joint of that order",
+        )
+
+
+def _check_surface(robot: Any, kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
+    """Surface gains must match the relative degrees: lambda (RD2), lambda1 and lambda2 (RD3); a
+    robot with joints of both orders takes all three."""
+    third = [k for k in kinds if k.relative_degree == 3]
+    second = [k for k in kinds if k.relative_degree == 2]
+    if third and second:
+        for attr, key, group, order in (("lambda1", "lambda1", third, 3), ("lambda2", "lambda2", third, 3),
+                                        ("lambda_", "lambda", second, 2)):
+            if getattr(ctl, attr) is None:
+                raise KeyedValueError(
+                    f"controller.{key}",
+                    f"required for the {actuators.label(group)} joints (relative degree {order}: "
+                    f"{', '.join(_order_joints(robot, order))})",
+                )
+        return
     kind = actuators.label(kinds)
-    if kinds[0].relative_degree == 2:
+    if second:
         for attr in ("lambda1", "lambda2"):
             if getattr(ctl, attr) is not None:
                 raise KeyedValueError(
@@ -260,7 +280,8 @@ def _check_switching(ctl: Any) -> None:
 def _check_measured(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
     """The law needs the full state of its relative degree, measured or from the observer (§4)."""
     kind = actuators.label(kinds)
-    allowed = MEASURED[kinds[0].relative_degree]  # one relative degree per robot, hence one list
+    # The highest order decides: a third-order joint needs qdd, and the mixed law all of it (docs/mixed.md).
+    allowed = MEASURED[max(k.relative_degree for k in kinds)]
     if ctl.observer is not None or list(ctl.measured) == OBSERVED:
         _check_observed(kind, allowed, ctl)
         return
@@ -341,7 +362,7 @@ def _check_nominal(kinds: list[actuators.ActuatorKind], n: int, nom: Any) -> Non
             f"controller.nominal.scale.{given[0]}", f"{label} joints have no parameter {given[0]} to scale"
         )
     # The RD2 law has no H-hat term; accepting H: zero there would silently change nothing.
-    if kinds[0].relative_degree == 2 and nom.H != "full":
+    if all(k.relative_degree == 2 for k in kinds) and nom.H != "full":
         raise KeyedValueError(
             "controller.nominal.H", f"{label} joints (relative degree 2) have no H term; remove H"
         )
@@ -371,7 +392,7 @@ def check_actuator(joint: Any) -> Any:
 
 
 def check_robot(robot: Any) -> Any:
-    """Whole-robot consistency: unique names, the tree, one relative degree, list lengths, the law's degree.
+    """Whole-robot consistency: unique names, the tree, list lengths, the surface gains of the joints' orders.
 
     Per-joint lists count the moving joints (fixed ones have no q).
     """
@@ -383,7 +404,7 @@ def check_robot(robot: Any) -> Any:
     if ctl is None:  # model only: nothing of a law to check
         return robot
     _check_lengths(robot)
-    _check_surface(kinds, ctl)
+    _check_surface(robot, kinds, ctl)
     _check_switching(ctl)
     _check_measured(kinds, ctl)
     _check_nominal(kinds, len(moving(robot)), ctl.nominal)

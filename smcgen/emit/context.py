@@ -83,7 +83,7 @@ class CoreContext:
     sample_time: str
     timing: Timing
     joint_list: str
-    relative_degree: int
+    relative_degree: str  # '3', or per group of joints when the orders mix
     switching: str
     law_state: int  # super-twisting's w[N] in the ctl struct when > 0
     n: int
@@ -253,7 +253,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         fmax=names["fmax"],
         sample_time=repr(plan.sample_time),
         timing=_timing(plan.sample_time),
-        relative_degree=plan.relative_degree,
+        relative_degree=plan.relative_degree_doc,
         switching=plan.switching,
         law_state=plan.law_state,
         ny=plan.ny,

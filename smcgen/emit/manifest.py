@@ -85,7 +85,8 @@ def manifest(plan: EmitPlan) -> dict[str, Any]:
         "nref": plan.nref,
         "np": plan.params.size,
         "precision": plan.precision.ctype,
-        "relative_degree": plan.relative_degree,
+        # One number, or each joint's when the orders mix (docs/mixed.md).
+        "relative_degree": list(plan.orders) if plan.mixed else plan.relative_degree,
         "sample_time": plan.sample_time,
         "switching": plan.switching,
         "joint_names": list(plan.joint_names),

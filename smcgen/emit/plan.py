@@ -93,7 +93,7 @@ class EmitPlan:
     n: int
     ny: int
     nref: int
-    relative_degree: int
+    relative_degree: int  # the highest of the joints' orders (the measured blocks without observer)
     joint_names: tuple[str, ...]
     sample_time: float
     switching: str
@@ -109,6 +109,23 @@ class EmitPlan:
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
     observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
     warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
+    orders: tuple[int, ...] = ()  # each joint's surface order (n,), 3 or 2 (mixed: docs/mixed.md)
+
+    @property
+    def mixed(self) -> bool:
+        """Whether the joints' orders differ (a fluid-power and a torque joint in one robot)."""
+        return len(set(self.orders)) > 1
+
+    @property
+    def relative_degree_doc(self) -> str:
+        """'3', or for mixed orders '3 (joints a, b), 2 (joints c)': for the header comment."""
+        if not self.mixed:
+            return str(self.relative_degree)
+        parts = []
+        for o in sorted(set(self.orders), reverse=True):
+            names = [j for j, jo in zip(self.joint_names, self.orders) if jo == o]
+            parts.append(f"{o} ({'joint' if len(names) == 1 else 'joints'} {', '.join(names)})")
+        return ", ".join(parts)
 
 
 @dataclass(frozen=True)
@@ -211,6 +228,7 @@ def make_plan(
         plant=make_plant(robot, measured * robot.n),
         observer=_observer_plan(robot, observer, prec) if observer is not None else None,
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
+        orders=law.orders or (rd,) * robot.n,
     )
 
 

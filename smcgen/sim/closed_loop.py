@@ -138,7 +138,9 @@ def simulate(
     sensor: y (ny,) -> y as measured (noise, quantisation), applied at every sample before the step.
 
     y_k stacks the robot file's measured signals (controller.measured, e.g. q, qd, qdd) at t_k;
-    qdd is the plant's acceleration at t_k. Returns a :class:`Trajectory` of N = round(duration/T_s) + 1
+    qdd is the plant's acceleration at t_k under the command held until then (u_{k-1}, 0 before
+    the first: what the batch C measures too; it differs from the recorded qdd, taken under u_k,
+    only on torque joints' rows). Returns a :class:`Trajectory` of N = round(duration/T_s) + 1
     samples (t_0 = 0 ... t_{N-1} = duration).
     """
     n = robot.n
@@ -161,11 +163,12 @@ def simulate(
     atol_x = atol * plant.atol_scale
     out: dict[str, list[Any]] = {k: [] for k in ("t", *SIGNALS, "x", "u", "q_d", "qd_d", "qdd_d", "qddd_d", *records)}
     first_step: float | None = Ts
-    zero = np.zeros(n)
+    held = np.zeros(n)  # the command the plant runs on when it is measured (none before the first)
     for k in range(n_samples):
         t = k * Ts
         ref = at(reference, t, n)
-        sig = bound.signals(x, zero)  # with every torque a state, no signal depends on u
+        # qdd at t_k, before the new command: of a torque joint it depends on the held one (as the batch C).
+        sig = bound.signals(x, held)
         y = np.concatenate([sig[name] for name in plant.measured])
         if sensor is not None:
             y = np.asarray(sensor(y), dtype=float).reshape(y.shape)
@@ -176,6 +179,7 @@ def simulate(
             u = np.clip(u, u_min, u_max)
         if not plant.command_free:  # a torque joint's qdd depends on the command just computed
             sig = bound.signals(x, u)
+        held = u
         for name in SIGNALS:
             out[name].append(sig[name])
         out["x"].append(x.copy())

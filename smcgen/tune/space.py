@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, effective_feedback
+from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, effective_feedback, loop_masses
 from ..analysis.check.sampling import Box, configurations
 from ..description.types import expand
 from ..errors import AnalysisError
@@ -52,14 +52,14 @@ def law_gains(robot) -> list[Gain]:
     keys = controller_keys(ctl)
     law = robot.control_law
     fn = law.function
-    n = robot.n
     out = []
     for fld in law.layout.fields:
         if fld.name not in keys or getattr(ctl, keys[fld.name]) is None:
             continue
         if all(fn.sparsity_jac(fn.index_in(fld.name), k).nnz() == 0 for k in range(fn.n_out())):
             continue  # the law never reads it (phi under the sign law); any output counts (k2 moves w)
-        out.append(Gain(fld.name, fld.name, np.array(expand(getattr(ctl, keys[fld.name]), n), dtype=float)))
+        # fld.size: n, or the joints of one order for a mixed robot's surface gains (docs/mixed.md).
+        out.append(Gain(fld.name, fld.name, np.array(expand(getattr(ctl, keys[fld.name]), fld.size), dtype=float)))
     return out
 
 
@@ -150,4 +150,4 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
     masses = masses.reshape(n, q.shape[0], n).transpose(1, 0, 2)
     return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * RADIUS_LIMIT,
                  description=desc, sample_time=float(desc.controller.sample_time),
-                 gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(masses))
+                 gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(loop_masses(masses, robot.control_law.orders)))

@@ -1,4 +1,5 @@
-# BAD: the knee is torque driven while the hip is pneumatic.
+# BAD: the knee is torque driven while the hip is pneumatic (they may mix), but lambda1 has one value
+# per joint: in a robot whose orders mix it has one per third-order joint.
 version: 1
 name: pneumatic_leg
 gravity: [0, 0, -9.81]

@@ -1,4 +1,5 @@
-# BAD: the elbow is torque driven while the shoulder is hydraulic.
+# BAD: the elbow is torque driven while the shoulder is hydraulic (they may mix), and the
+# elbow's second-order surface has no lambda.
 version: 1
 name: hydraulic_arm
 gravity: [0, 0, -9.81]
@@ -39,8 +40,8 @@ joints:
     limits: {position: [-1.0, 1.0], velocity: 3.0, acceleration: 100.0}
     actuator: {type: torque, torque: {min: -100, max: 100}}
 controller:
-  lambda1: [40, 40]
-  lambda2: [400, 400]
+  lambda1: 40
+  lambda2: 400
   F: [50, 50]
   K: [10, 10]
   phi: 0.05

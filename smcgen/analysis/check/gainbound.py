@@ -110,8 +110,7 @@ def model_error(robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, jerk: np.
     (count, n), against one true plant parameter vector (np,) per state (see the module doc)."""
     count = q.shape[0]
     nominal, truth = robot.control_law, truth_law(robot)
-    rd = nominal.relative_degree
-    y = np.hstack([q, qd, qdd][:rd])
+    y = np.hstack([q, qd, qdd][: nominal.ny // q.shape[1]])  # (q, qd[, qdd]): what the law measures
     ref = np.hstack([q, qd, qdd, jerk])  # e = ė = ë = 0: s = 0, q̈_r = q̈, q⃛_r = jerk (RD3)
     nominal_params = _law_params(nominal, {})
     true_params = [truth_values(robot, p) for p in plants]

@@ -48,6 +48,22 @@ def feedback_of(switching: str, F: np.ndarray, K: np.ndarray, phi: np.ndarray) -
     return F + K / phi if switching == "sat" else F
 
 
+def loop_masses(masses: np.ndarray, orders: tuple[int, ...]) -> np.ndarray:
+    """The masses (count, n, n) of the surface loops for M(q) (count, n, n): M itself when every
+    joint has the same order; with mixed orders (docs/mixed.md) block-diagonal, M_PP for the
+    third-order rows and the Schur complement M_TT - M_TP M_PP^-1 M_PT = ((M^-1)_TT)^-1 for the
+    torque rows, each loop being M_loop ṡ = -Φ F_eff s + ... on its own."""
+    if len(set(orders)) <= 1:
+        return masses
+    p = [k for k, o in enumerate(orders) if o == 3]
+    t = [k for k, o in enumerate(orders) if o == 2]
+    out = np.zeros_like(masses)
+    m_pp, m_pt, m_tt = masses[:, p][:, :, p], masses[:, p][:, :, t], masses[:, t][:, :, t]
+    out[np.ix_(range(masses.shape[0]), p, p)] = m_pp
+    out[np.ix_(range(masses.shape[0]), t, t)] = m_tt - np.swapaxes(m_pt, 1, 2) @ np.linalg.solve(m_pp, m_pt)
+    return out
+
+
 def sampled_loop_radius(M: np.ndarray, sample_time: float, gain_ratio: np.ndarray, f_eff: np.ndarray) -> float:
     """ρ(T_s M⁻¹ Φ F_eff) for one mass matrix M (n, n); Φ, F_eff diagonals (n,)."""
     a = sample_time * np.linalg.solve(M, np.diag(gain_ratio * f_eff))

@@ -150,7 +150,7 @@ def sampled_loop(robot, q: np.ndarray) -> Check:
                      "nominal one-step prediction, u_fb = M-hat (s~ - s) / T_s with |v| <= K, so there is no "
                      "explicit gain F + K/phi whose sampled loop could oscillate")
     ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
-    masses = _mapped(robot.functions["M"], q)
+    masses = loop.loop_masses(_mapped(robot.functions["M"], q), robot.control_law.orders)
     radii = np.array([loop.sampled_loop_radius(m, ts, ratio, f_eff) for m in masses])
     worst = int(np.argmax(radii))
     rho, rho0 = float(radii[worst]), float(radii[0])
@@ -168,28 +168,35 @@ def sampled_loop(robot, q: np.ndarray) -> Check:
 
 
 def spr(robot, q: np.ndarray) -> Check:
-    """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): relative degree 2 only.
+    """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): the second-order
+    (torque) joints only.
 
     m = max_q M_jj, f = f_v + F_jj (the feedback on s = ė + λe adds F to the damping),
     k = min_q ∂G_j/∂q_j + F_jj λ_j (gravity stiffness, plus F's stiffness).
     """
     desc = robot.description
-    if robot.control_law.relative_degree != 2:
+    law = robot.control_law
+    second = [k for k, o in enumerate(law.orders) if o == 2]
+    if not second:
         return Check("SPR (p + lambda)/(m p^2 + f p + k)", "n/a",
                      "relative degree 3: the surface is not of the (p + lambda) form of §3.2")
     n = robot.n
-    ctl = desc.controller
-    lam, F = np.array(expand(ctl.lambda_, n)), np.array(expand(ctl.F, n))
+    lam = np.zeros(n)
+    lam[second] = robot.default_params()["lambda"]
+    F = np.array(expand(desc.controller.F, n))
     fv = np.array([j.friction.viscous for j in desc.joints])
     masses = _mapped(robot.functions["M"], q)
     m_max = masses[:, range(n), range(n)].max(axis=0)
     stiff = np.array([_gravity_stiffness(robot, qi) for qi in q]).min(axis=0)
-    results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in range(n)]
+    results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in second]
     ok = all(h for h, _ in results)
     margins = np.array([m for _, m in results])
+    sel = np.array(second)
+    where = "" if len(second) == n else f" (torque joints {', '.join(desc.joints[k].name for k in second)})"
     return Check("SPR (p + lambda)/(m p^2 + f p + k)", "pass" if ok else "fail",
-                 f"lambda < (f_v + F)/max M_jj per joint: margin (f/m - lambda) = {fmt(margins)} 1/s",
-                 {"margin": margins, "m_max": m_max, "damping": fv + F, "stiffness_min": stiff + F * lam})
+                 f"lambda < (f_v + F)/max M_jj per joint{where}: margin (f/m - lambda) = {fmt(margins)} 1/s",
+                 {"margin": margins, "m_max": m_max[sel], "damping": (fv + F)[sel],
+                  "stiffness_min": (stiff + F * lam)[sel]})
 
 
 def _gravity_stiffness(robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:

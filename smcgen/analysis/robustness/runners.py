@@ -159,7 +159,7 @@ def run_vector(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     refs = sample(spec.reference, t, n)
     q_d = refs[:, :n]
     for k in range(n_samples):
-        measure([Y], X, U, P)  # the measured blocks do not depend on the command
+        measure([Y], X, U, P)  # under the command held (a torque joint's qdd depends on it)
         for r, c in enumerate(controllers):
             U[r] = c.step(Y[r], refs[k])
             u_raw[r, k] = c.u_raw

@@ -1,0 +1,245 @@
+"""Mixed actuator kinds in one robot (docs/mixed.md): third-order (pneumatic) and second-order
+(direct torque) joints, each joint's surface of its own order.
+
+The oracle is independent of smcgen: a 3-joint spatial chain written as URDF text for Pinocchio,
+the plant integrated here (RK4), and the mixed law written here with matrices (Pinocchio's M, C,
+RNEA derivatives) instead of smcgen's directional derivatives of the recursive model. Joint 2
+is torque driven between two pneumatic joints, so the two groups interleave in q.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import smcgen
+
+pin = pytest.importorskip("pinocchio")
+
+# Pneumatic (J, B, E) per third-order joint; the torque joint in the middle.
+ACT = {"j1": (4000.0, 10.0, 17.0), "j3": (3000.0, 12.0, 9.0)}
+P, T = (0, 2), (1,)
+VISCOUS = (0.05, 0.03, 0.02)
+LAM1, LAM2, LAM = (40.0, 30.0), (400.0, 300.0), (20.0,)
+F, K, PHI = np.array([10.0, 4.0, 3.0]), np.array([5.0, 1.0, 2.0]), np.array([1.0, 0.5, 1.0])
+SCALE_J = 1.3  # J-hat = 1.3 J: the nominal model's error, on the pneumatic joints only
+
+URDF = """<?xml version="1.0"?>
+<robot name="chain3">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.02 0 -0.15"/><mass value="1.5"/>
+    <inertia ixx="0.012" ixy="0.001" ixz="0" iyy="0.011" iyz="0" izz="0.004"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0 0.01 -0.12"/><mass value="1.0"/>
+    <inertia ixx="0.006" ixy="0" ixz="0.0005" iyy="0.005" iyz="0" izz="0.002"/></inertial></link>
+  <link name="l3"><inertial><origin xyz="0 0 -0.08"/><mass value="0.6"/>
+    <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0.0002" izz="0.0005"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 1 0"/>
+    <limit lower="-1.5" upper="1.5" effort="50" velocity="5"/><dynamics damping="0.05"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0 0 -0.3"/>
+    <axis xyz="1 0 0"/><limit lower="-2" upper="2" effort="15" velocity="5"/><dynamics damping="0.03"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/><origin xyz="0 0 -0.25" rpy="0 0 0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="10" velocity="5"/><dynamics damping="0.02"/></joint>
+</robot>
+"""
+
+
+def robot_file(urdf: Path, **controller) -> dict:
+    act = {name: {"actuator": {"type": "pneumatic", "J": j, "B": b, "E": e, "current": {"min": -0.02, "max": 0.02}}}
+           for name, (j, b, e) in ACT.items()}
+    act["j2"] = {"actuator": {"type": "torque", "torque": {"min": -15, "max": 15}}}
+    return {
+        "version": 1, "name": "chain3", "urdf": str(urdf),
+        "default_limits": {"acceleration": 100.0},
+        "joints": act,
+        "controller": {
+            "lambda1": list(LAM1), "lambda2": list(LAM2), "lambda": list(LAM),
+            "F": F.tolist(), "K": K.tolist(), "phi": PHI.tolist(), "switching": "sat",
+            "sample_time": 0.001, "measured": ["q", "qd", "qdd"],
+            "nominal": {"scale": {"J": SCALE_J}}, **controller,
+        },
+    }
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory) -> dict[str, Path]:
+    root = tmp_path_factory.mktemp("mixed")
+    urdf = root / "chain3.urdf"
+    urdf.write_text(URDF)
+    out = {"urdf": urdf}
+    for name, extra in (("sat", {}), ("sign", {"switching": "sign"})):
+        data = robot_file(urdf, **extra)
+        if name == "sign":
+            data["controller"].pop("phi")
+        path = root / f"chain3_{name}.yaml"
+        path.write_text(yaml.safe_dump(data, sort_keys=False))
+        out[name] = path
+    return out
+
+
+@pytest.fixture(scope="module")
+def pmodel(files):
+    model = pin.buildModelFromUrdf(str(files["urdf"]))
+    return model, model.createData()
+
+
+@pytest.fixture(scope="module")
+def robot(files):
+    return smcgen.load(files["sat"])
+
+
+@pytest.fixture(scope="module")
+def folder(files, tmp_path_factory) -> Path:
+    return smcgen.build(files["sat"], out=tmp_path_factory.mktemp("mixed_build") / "chain3")
+
+
+# --------------------------------------------------------------------------- the independent loop
+
+
+def independent_law(pm, y: np.ndarray, ref: np.ndarray, switching: str = "sat") -> tuple[np.ndarray, np.ndarray]:
+    """u (3,), s (3,) of the mixed law (docs/mixed.md), from Pinocchio's matrices.
+
+    Third-order rows: J-hat u = [M c + C d + M-dot qdd + C-dot qd + G-dot + Fv-dot + B (tau + Fv) + E qd]_P
+    - F s - K sat(s/phi); torque rows: u = [M z + C qd + G + Fv]_T - F s - K sat(s/phi).
+    """
+    model, data = pm
+    n = 3
+    q, qd, qdd = y[:n], y[n:2 * n], y[2 * n:]
+    r0, r1, r2, r3 = ref.reshape(4, n)
+    e, ed, edd = q - r0, qd - r1, qdd - r2
+    fv = np.array(VISCOUS)
+    s, d, c, z = np.zeros(n), qdd.copy(), np.zeros(n), np.zeros(n)
+    for i, k in enumerate(P):
+        s[k] = edd[k] + LAM1[i] * ed[k] + LAM2[i] * e[k]
+        d[k] = r2[k] - LAM1[i] * ed[k] - LAM2[i] * e[k]
+        c[k] = r3[k] - LAM1[i] * edd[k] - LAM2[i] * ed[k]
+    for i, k in enumerate(T):
+        s[k] = ed[k] + LAM[i] * e[k]
+        c[k] = r3[k] - LAM[i] * edd[k]
+        z[k] = r2[k] - LAM[i] * ed[k]
+    M = pin.crba(model, data, q)
+    M = np.triu(M) + np.triu(M, 1).T
+    C = pin.computeCoriolisMatrix(model, data, q, qd).copy()
+    # d tau / dq at (q, qd, qdd): (d tau/dq) qd = M-dot qdd + C-dot qd - C qdd + G-dot (equations.md §2.4).
+    pin.computeRNEADerivatives(model, data, q, qd, qdd)
+    dtau_dq = data.dtau_dq.copy()
+    tau = pin.rnea(model, data, q, qd, qdd)
+    p, t = list(P), list(T)
+    z[p] = qdd[p] - np.linalg.solve(M[np.ix_(p, p)], M[np.ix_(p, t)] @ (z[t] - qdd[t]))
+    torque = pin.rnea(model, data, q, qd, z) + fv * qd
+    rate = M @ c + C @ d + dtau_dq @ qd + C @ qdd + fv * qdd
+    fb = F * s + K * (np.clip(s / PHI, -1, 1) if switching == "sat" else np.sign(s))
+    u = np.zeros(n)
+    for k in P:
+        j, b, e_ = ACT[f"j{k + 1}"]
+        u[k] = (rate[k] + b * (tau[k] + fv[k] * qd[k]) + e_ * qd[k] - fb[k]) / (SCALE_J * j)
+    u[t] = torque[t] - fb[t]
+    return u, s
+
+
+def independent_plant_rate(pm, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """x = (q, qd, tau_P) (8,): Pinocchio's forward dynamics and the pneumatic torque equations."""
+    model, data = pm
+    q, qd, taup = x[:3], x[3:6], x[6:]
+    tau = np.zeros(3)
+    tau[list(P)] = taup
+    tau[list(T)] = u[list(T)]
+    qdd = pin.aba(model, data, q, qd, tau - np.array(VISCOUS) * qd)
+    rates = [ACT[f"j{k + 1}"][0] * u[k] - ACT[f"j{k + 1}"][1] * taup[i] - ACT[f"j{k + 1}"][2] * qd[k]
+             for i, k in enumerate(P)]
+    return np.concatenate([qd, qdd, rates])
+
+
+def reference(t: float) -> np.ndarray:
+    """(q_d, qd_d, qdd_d, qddd_d) (12,): a different sine per joint."""
+    a, w = np.array([0.2, 0.3, 0.25]), np.array([np.pi, 2.0, 2.5])
+    return np.concatenate([a * np.sin(w * t), a * w * np.cos(w * t), -a * w**2 * np.sin(w * t),
+                           -a * w**3 * np.cos(w * t)])
+
+
+def independent_loop(pm, law, duration: float, ts: float = 0.001, substeps: int = 20):
+    """q (N, 3), u (N, 3) of the sampled loop: the plant at rest at q = 0 (pneumatic torques balancing
+    gravity), y_k under the held command, u_k clipped to the ranges and held (RK4 sub-steps)."""
+    model, data = pm
+    g0 = pin.computeGeneralizedGravity(model, data, np.zeros(3))
+    x = np.concatenate([np.zeros(6), g0[list(P)]])
+    lo, hi = np.array([-0.02, -15, -0.02]), np.array([0.02, 15, 0.02])
+    held = np.zeros(3)
+    qs, us = [], []
+    h = ts / substeps
+    for k in range(int(round(duration / ts)) + 1):
+        qdd = independent_plant_rate(pm, x, held)[3:6]
+        y = np.concatenate([x[:6], qdd])
+        u = np.clip(law(y, reference(k * ts)), lo, hi)
+        qs.append(x[:3].copy())
+        us.append(u)
+        for _ in range(substeps):
+            k1 = independent_plant_rate(pm, x, u)
+            k2 = independent_plant_rate(pm, x + 0.5 * h * k1, u)
+            k3 = independent_plant_rate(pm, x + 0.5 * h * k2, u)
+            k4 = independent_plant_rate(pm, x + h * k3, u)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        held = u
+    return np.array(qs), np.array(us)
+
+
+# --------------------------------------------------------------------------- tests
+
+
+def test_orders_and_layout(robot):
+    law = robot.control_law
+    assert law.orders == (3, 2, 3)
+    assert law.ny == 9 and law.nref == 12
+    sizes = {f.name: f.size for f in law.layout.fields}
+    assert sizes["lambda1"] == sizes["lambda2"] == 2 and sizes["lambda"] == 1
+    # The plant holds an actuator state only for the pneumatic joints.
+    assert robot.plant.nx == 8
+    assert [name for name, _ in robot.plant.state[6:]] == ["tau[j1]", "tau[j3]"]
+
+
+@pytest.mark.parametrize("switching", ["sat", "sign"])
+def test_symbolic_law_matches_independent_law(files, pmodel, switching):
+    """The CasADi law against the matrix law written here, at seeded random states."""
+    robot = smcgen.load(files[switching])
+    rng = np.random.default_rng(21)
+    for _ in range(20):
+        y = np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3)])
+        ref = rng.uniform(-1, 1, 12) * np.repeat([1.0, 3.0, 30.0, 300.0], 3)
+        u, s = robot.law(y, ref)
+        u_ref, s_ref = independent_law(pmodel, y, ref, switching)
+        np.testing.assert_allclose(s, s_ref, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(u, u_ref, rtol=1e-10, atol=1e-12 * np.max(np.abs(u_ref)))
+
+
+def test_compiled_law_matches_symbolic(robot, folder):
+    """The C through the binding against the CasADi law, unsaturated, at seeded random states."""
+    ctl = smcgen.load_controller(folder)
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        y = np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3)])
+        ref = rng.uniform(-1, 1, 12) * np.repeat([1.0, 3.0, 30.0, 300.0], 3)
+        ctl.reset()
+        ctl.step(y, ref)
+        u, s = robot.law(y, ref)
+        np.testing.assert_allclose(ctl.u_raw, u, rtol=1e-11, atol=1e-13 * np.max(np.abs(u)))
+        np.testing.assert_allclose(ctl.s, s, rtol=1e-11, atol=1e-13)
+
+
+def test_closed_loop_matches_independent_loop(robot, folder, pmodel):
+    """smcgen's simulator with the compiled controller against the loop written here (Pinocchio
+    plant, matrix law): the same trajectory, and both track (the pneumatic joints third order)."""
+    from smcgen.sim import simulate
+
+    ctl = smcgen.load_controller(folder)
+    duration = 1.5
+    traj = simulate(robot, ctl, lambda t: reference(t).reshape(4, 3), duration)
+    q_ind, u_ind = independent_loop(pmodel, lambda y, ref: independent_law(pmodel, y, ref)[0], duration)
+    assert traj.q.shape == q_ind.shape
+    np.testing.assert_allclose(traj.q, q_ind, atol=1e-7)
+    np.testing.assert_allclose(traj.u / [0.02, 15, 0.02], u_ind / [0.02, 15, 0.02], atol=1e-5)
+    q_d = np.array([reference(t)[:3] for t in traj.t])
+    late = traj.t >= 1.0
+    err = np.max(np.abs(q_ind[late] - q_d[late]), axis=0)
+    assert np.all(err < 0.01 * np.array([0.2, 0.3, 0.25])), err  # within 1 % of each amplitude
