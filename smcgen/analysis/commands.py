@@ -206,8 +206,10 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     bands = np.full(robot.n, band) if band is not None else band_of(robot, traj)
     m = metrics(traj, after=start, band=bands)
     ok, why = meets(robot, m)
-    command = kind_of(desc.joints[0]).command  # figures in the first joint's unit
-    unit_u, scale, unit_si = command.display_unit, command.display_scale, command.unit
+    commands = [kind_of(j).command for j in desc.joints]  # per joint: kinds may mix (docs/mixed.md)
+    unit_u, scale = [c.display_unit for c in commands], [c.display_scale for c in commands]
+    si = list(dict.fromkeys(c.unit for c in commands))
+    unit_si = si[0] if len(si) == 1 else " or ".join(si) + " (per joint)"
     state = [name for name, _ in robot.plant.state]
     files = [write_trajectory(traj, names, out / f"trajectory.{fmt}", state)]
     if not no_plots:

@@ -6,7 +6,7 @@ matplotlib with the Agg backend (no display needed); one figure per quantity, on
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -37,9 +37,20 @@ def _panels(traj, names: list[str], title: str, draw: Callable[[Any, int], None]
     return path
 
 
-def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float = 1.0) -> list[Path]:
-    """positions, errors, commands, sliding, phase (and observer when the trajectory has one)."""
+def _per_joint(unit_u: str | Sequence[str], u_scale: float | Sequence[float], n: int) -> tuple[list[str], np.ndarray]:
+    """The command's display unit and scale of each of n joints (one for all, or one per joint:
+    a robot whose actuator kinds mix has currents and torques side by side)."""
+    units = [unit_u] * n if isinstance(unit_u, str) else list(unit_u)
+    return units, np.broadcast_to(np.asarray(u_scale, dtype=float), (n,))
+
+
+def run_figures(traj, names: list[str], out: Path, unit_u: str | Sequence[str],
+                u_scale: float | Sequence[float] = 1.0) -> list[Path]:
+    """positions, errors, commands, sliding, phase (and observer when the trajectory has one).
+
+    unit_u, u_scale: the command's display unit and factor, one for all joints or one per joint."""
     out.mkdir(parents=True, exist_ok=True)
+    units, scales = _per_joint(unit_u, u_scale, traj.u.shape[1])
     t = traj.t
     files = []
 
@@ -54,12 +65,12 @@ def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float =
         ax.set_ylabel("rad, rad/s")
 
     def commands(ax, j):
-        ax.plot(t, traj.u[:, j] * u_scale, label="u (applied)")
+        ax.plot(t, traj.u[:, j] * scales[j], label="u (applied)")
         if traj.u_raw is not None:
-            ax.plot(t, np.clip(traj.u_raw[:, j], traj.u_min[j], traj.u_max[j]) * u_scale, ":", label="u (controller)")
-        ax.axhline(traj.u_max[j] * u_scale, color="grey", lw=0.6)
-        ax.axhline(traj.u_min[j] * u_scale, color="grey", lw=0.6)
-        ax.set_ylabel(unit_u)
+            ax.plot(t, np.clip(traj.u_raw[:, j], traj.u_min[j], traj.u_max[j]) * scales[j], ":", label="u (controller)")
+        ax.axhline(traj.u_max[j] * scales[j], color="grey", lw=0.6)
+        ax.axhline(traj.u_min[j] * scales[j], color="grey", lw=0.6)
+        ax.set_ylabel(units[j])
 
     files.append(_panels(traj, names, "positions and references", positions, out / "positions.png"))
     files.append(_panels(traj, names, "tracking errors", errors, out / "errors.png"))
@@ -92,17 +103,19 @@ def run_figures(traj, names: list[str], out: Path, unit_u: str, u_scale: float =
 CHATTER_WINDOW = 100  # samples: the last 0.1 s at 1 ms, where a flip every sample is plain to see
 
 
-def chattering_figure(traj, names: list[str], path: Path, unit_u: str, u_scale: float = 1.0) -> Path:
+def chattering_figure(traj, names: list[str], path: Path, unit_u: str | Sequence[str],
+                      u_scale: float | Sequence[float] = 1.0) -> Path:
     """The command u and s sample by sample (held, as applied) over the last CHATTER_WINDOW samples,
     with the mean |u_k - u_(k-1)| there: chattering at the sampling rate is visible at once."""
     k0 = max(0, len(traj.t) - CHATTER_WINDOW)
     t = traj.t[k0:]
+    units, scales = _per_joint(unit_u, u_scale, traj.u.shape[1])
 
     def draw(ax, j):
-        u = traj.u[k0:, j] * u_scale
+        u = traj.u[k0:, j] * scales[j]
         du = float(np.mean(np.abs(np.diff(u)))) if len(u) > 1 else 0.0
-        ax.step(t, u, where="post", label=f"u (mean |du| {du:.3g} {unit_u})")
-        ax.set_ylabel(unit_u)
+        ax.step(t, u, where="post", label=f"u (mean |du| {du:.3g} {units[j]})")
+        ax.set_ylabel(units[j])
         if traj.s is not None:
             right = ax.twinx()
             right.step(t, traj.s[k0:, j], where="post", color="tab:orange", lw=0.8, label="s (right axis)")
