@@ -69,13 +69,23 @@ def files(tmp_path_factory) -> dict[str, Path]:
     urdf = root / "chain3.urdf"
     urdf.write_text(URDF)
     out = {"urdf": urdf}
-    for name, extra in (("sat", {}), ("sign", {"switching": "sign"})):
+    variants = {
+        "sat": {}, "sign": {"switching": "sign"}, "implicit": {"switching": "implicit"},
+        "super_twisting": {"switching": "super_twisting", "k1": [20.0, 5.0, 10.0], "k2": [400.0, 50.0, 100.0]},
+    }
+    for name, extra in variants.items():
         data = robot_file(urdf, **extra)
-        if name == "sign":
-            data["controller"].pop("phi")
+        for key in ("phi", "K") if name == "super_twisting" else ("phi",) if name != "sat" else ():
+            data["controller"].pop(key)
         path = root / f"chain3_{name}.yaml"
         path.write_text(yaml.safe_dump(data, sort_keys=False))
         out[name] = path
+    tune = robot_file(urdf)
+    tune["scenario"] = {"duration": 1.0, "reference": {"type": "sine", "amplitude": 0.1, "omega": 3.0}}
+    tune["requirements"] = {"after": 0.1, "max_error": 0.05, "max_saturated_share": 1.0}
+    tune["uncertainty"] = {"mass": 0.1, "J": 0.1}
+    out["tune"] = root / "chain3_tune.yaml"
+    out["tune"].write_text(yaml.safe_dump(tune, sort_keys=False))
     return out
 
 
@@ -98,11 +108,15 @@ def folder(files, tmp_path_factory) -> Path:
 # --------------------------------------------------------------------------- the independent loop
 
 
-def independent_law(pm, y: np.ndarray, ref: np.ndarray, switching: str = "sat") -> tuple[np.ndarray, np.ndarray]:
+def independent_law(pm, y: np.ndarray, ref: np.ndarray, switching: str = "sat",
+                    gains: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
     """u (3,), s (3,) of the mixed law (docs/mixed.md), from Pinocchio's matrices.
 
     Third-order rows: J-hat u = [M c + C d + M-dot qdd + C-dot qd + G-dot + Fv-dot + B (tau + Fv) + E qd]_P
-    - F s - K sat(s/phi); torque rows: u = [M z + C qd + G + Fv]_T - F s - K sat(s/phi).
+    + u_fb,P; torque rows: u = [M z + C qd + G + Fv]_T + u_fb,T. sat, sign: u_fb = -F s - K sat(s/phi);
+    implicit, super_twisting: u_fb = -F s + the loop mass times an acceleration a added to z_T and
+    c_P (implicit: a = (s~ - s)/T_s with s~ of each loop's problem solved exactly here, F s inside
+    it; super-twisting: a = nu, explicit, with w from `gains`).
     """
     model, data = pm
     n = 3
@@ -122,21 +136,52 @@ def independent_law(pm, y: np.ndarray, ref: np.ndarray, switching: str = "sat") 
     M = pin.crba(model, data, q)
     M = np.triu(M) + np.triu(M, 1).T
     C = pin.computeCoriolisMatrix(model, data, q, qd).copy()
+    p, t = list(P), list(T)
+    accel = np.zeros(n)
+    if switching == "implicit":
+        schur = M[np.ix_(t, t)] - M[np.ix_(t, p)] @ np.linalg.solve(M[np.ix_(p, p)], M[np.ix_(p, t)])
+        for idx, mass in ((p, M[np.ix_(p, p)]), (t, schur)):
+            nxt = implicit_exact(mass, s[idx], F[idx], K[idx], 0.001)
+            accel[idx] = (nxt - s[idx]) / 0.001
+    elif switching == "super_twisting":
+        accel = -gains["k1"] * np.sqrt(np.abs(s)) * np.sign(s) + gains["w"]
+    c[p] += accel[p]
+    z[t] += accel[t]
     # d tau / dq at (q, qd, qdd): (d tau/dq) qd = M-dot qdd + C-dot qd - C qdd + G-dot (equations.md §2.4).
     pin.computeRNEADerivatives(model, data, q, qd, qdd)
     dtau_dq = data.dtau_dq.copy()
     tau = pin.rnea(model, data, q, qd, qdd)
-    p, t = list(P), list(T)
     z[p] = qdd[p] - np.linalg.solve(M[np.ix_(p, p)], M[np.ix_(p, t)] @ (z[t] - qdd[t]))
     torque = pin.rnea(model, data, q, qd, z) + fv * qd
     rate = M @ c + C @ d + dtau_dq @ qd + C @ qdd + fv * qdd
-    fb = F * s + K * (np.clip(s / PHI, -1, 1) if switching == "sat" else np.sign(s))
+    fb = {"sat": F * s + K * np.clip(s / PHI, -1, 1), "sign": F * s + K * np.sign(s), "implicit": np.zeros(n),
+          "super_twisting": F * s}[switching]
     u = np.zeros(n)
     for k in P:
         j, b, e_ = ACT[f"j{k + 1}"]
         u[k] = (rate[k] + b * (tau[k] + fv[k] * qd[k]) + e_ * qd[k] - fb[k]) / (SCALE_J * j)
     u[t] = torque[t] - fb[t]
     return u, s
+
+
+def implicit_exact(mass: np.ndarray, s: np.ndarray, f: np.ndarray, k: np.ndarray, ts: float) -> np.ndarray:
+    """s~ minimising 1/2 x' W x - x' mass s + ts sum k |x|, W = mass + ts diag(f) (equations.md §6.1),
+    by trying every sign pattern of x (3^m for m entries): the optimality conditions are linear on
+    each, and exactly one pattern satisfies them (the problem is strictly convex)."""
+    import itertools
+
+    m = s.size
+    W, b = mass + ts * np.diag(f), mass @ s
+    for sigma in itertools.product((-1, 0, 1), repeat=m):
+        sg = np.array(sigma, dtype=float)
+        on = sg != 0
+        x = np.zeros(m)
+        if on.any():
+            x[on] = np.linalg.solve(W[np.ix_(on, on)], b[on] - ts * k[on] * sg[on])
+        r = b - W @ x
+        if np.all(np.sign(x[on]) == sg[on]) and np.all(np.abs(r[~on]) <= ts * k[~on] * (1 + 1e-12)):
+            return x
+    raise AssertionError("no sign pattern satisfies the optimality conditions")
 
 
 def independent_plant_rate(pm, x: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -243,3 +288,135 @@ def test_closed_loop_matches_independent_loop(robot, folder, pmodel):
     late = traj.t >= 1.0
     err = np.max(np.abs(q_ind[late] - q_d[late]), axis=0)
     assert np.all(err < 0.01 * np.array([0.2, 0.3, 0.25])), err  # within 1 % of each amplitude
+
+
+def _random_state(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    y = np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3), rng.uniform(-30, 30, 3)])
+    return y, rng.uniform(-1, 1, 12) * np.repeat([1.0, 3.0, 30.0, 300.0], 3)
+
+
+@pytest.mark.parametrize("switching", ["implicit", "super_twisting"])
+def test_chattering_free_laws_per_loop(files, pmodel, switching, tmp_path):
+    """equations.md §6 on a mixed robot: the switching acceleration enters each loop through its own
+    mass (M_PP, the Schur complement of the torque rows). The CasADi law against the law written
+    here (the implicit problems solved exactly, by sign patterns), and the C against the CasADi law."""
+    robot = smcgen.load(files[switching])
+    ctl = smcgen.load_controller(smcgen.build(files[switching], out=tmp_path / "c"))
+    params = robot.default_params()
+    rng = np.random.default_rng(5)
+    for _ in range(12):
+        y, ref = _random_state(rng)
+        y[6:] /= 10  # near the surfaces, where the implicit law's sets matter (|s| ~ T_s K / m)
+        ref[6:9] = y[6:] + rng.normal(0, 0.05, 3)
+        ref[:6] = y[:6] + rng.normal(0, 1e-3, 6)
+        w = rng.normal(0, 0.5, 3)
+        gains = {"k1": params.get("k1"), "k2": params.get("k2"), "w": w}
+        if switching == "super_twisting":
+            u, s, w_next = robot.control_law.function(y, ref, w, *[params[f.name] for f in robot.control_law.layout.fields])
+            u, s = np.asarray(u).ravel(), np.asarray(s).ravel()
+            np.testing.assert_allclose(np.asarray(w_next).ravel(), w - 0.001 * params["k2"] * np.sign(s), rtol=1e-14)
+        else:
+            u, s = robot.law(y, ref)
+        u_ref, s_ref = independent_law(pmodel, y, ref, switching, gains)
+        np.testing.assert_allclose(s, s_ref, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(u, u_ref, rtol=1e-9, atol=1e-11 * np.max(np.abs(u_ref)))
+        if switching == "implicit":
+            ctl.reset()
+            ctl.step(y, ref)
+            np.testing.assert_allclose(ctl.u_raw, u, rtol=1e-11, atol=1e-13 * np.max(np.abs(u)))
+    if switching == "super_twisting":  # the C carries w: two steps from reset against the CasADi law
+        y, ref = _random_state(rng)
+        ctl.reset()
+        # Limits out of reach: the C freezes w while a command is clipped (anti-windup, §6.2).
+        ctl.params.u_min, ctl.params.u_max = [-1e9] * 3, [1e9] * 3
+        w = np.zeros(3)
+        for _ in range(2):
+            ctl.step(y, ref)
+            u, _, w = (np.asarray(v).ravel() for v in robot.control_law.function(
+                y, ref, w, *[params[f.name] for f in robot.control_law.layout.fields]))
+            np.testing.assert_allclose(ctl.u_raw, u, rtol=1e-11, atol=1e-13 * np.max(np.abs(u)))
+
+
+def _invoke(*args: str):
+    from click.testing import CliRunner
+
+    from smcgen.cli import main
+
+    return CliRunner().invoke(main, list(args), catch_exceptions=False)
+
+
+def test_check_takes_each_loop_with_its_mass(files, pmodel):
+    """smcgen check on a mixed file: the §3.3 radius at its worst q against the two loops' masses
+    computed here (M_PP; ((M^-1)_TT)^-1), SPR on the torque joint only, and the K bound: the
+    torque row's model error is zero (the nominal model is exact but for the pneumatic J)."""
+    import json
+
+    res = _invoke("check", str(files["sat"]), "--samples", "40", "--json")
+    assert res.exit_code == 0, res.output
+    checks = {c["name"]: c for c in json.loads(res.stdout)["checks"]}
+    loop = checks["sampled surface loop (§3.3)"]
+    assert loop["status"] == "pass"
+    model, data = pmodel
+    M = pin.crba(model, data, np.array(loop["values"]["at_q"]))
+    M = np.triu(M) + np.triu(M, 1).T
+    p, t = list(P), list(T)
+    inv = np.zeros((3, 3))
+    inv[np.ix_(p, p)] = np.linalg.inv(M[np.ix_(p, p)])
+    inv[np.ix_(t, t)] = np.linalg.inv(M)[np.ix_(t, t)]
+    phi = np.array([1 / SCALE_J, 1.0, 1 / SCALE_J])
+    rho = np.max(np.abs(np.linalg.eigvals(0.001 * inv @ np.diag(phi * (F + K / PHI)))))
+    assert loop["values"]["max_radius"] == pytest.approx(rho, rel=1e-10)
+    spr = checks["SPR (p + lambda)/(m p^2 + f p + k)"]
+    assert spr["status"] == "pass" and "torque joints j2" in spr["summary"] and len(spr["values"]["margin"]) == 1
+    bound = checks["K against eta (Lemmas 5-6)"]["values"]
+    assert bound["eta"][1] < 1e-9 * max(bound["eta"]) and min(bound["eta"][0], bound["eta"][2]) > 0
+
+
+def test_tune_writes_the_gains_of_each_order(files, folder, tmp_path):
+    """smcgen tune on a mixed file: lambda1, lambda2 one per pneumatic joint and lambda one per
+    torque joint in the search and in the written file, which loads again."""
+    import json
+
+    out = tmp_path / "tuned.yaml"
+    res = _invoke("tune", str(files["tune"]), "--controller", str(folder), "--duration", "0.3", "--after", "0.1",
+                  "--work", str(tmp_path / "w"), "--samples", "4", "--validate", "4", "--budget", "2e",
+                  "--out", str(out), "--json")
+    assert res.exit_code == 0, res.output
+    rep = json.loads(res.stdout)
+    gains = rep["validation"]["after"]["gains"]
+    assert len(gains["lambda1"]) == len(gains["lambda2"]) == 2 and len(gains["lambda"]) == 1
+    tuned = smcgen.load_description(out)
+    assert tuned.controller.lambda1 == gains["lambda1"] and tuned.controller.lambda_ == gains["lambda"]
+
+
+def test_identify_mixed_actuators(robot, tmp_path):
+    """smcgen identify on a mixed robot's exact log: the pneumatic joints' J, B, E from their
+    torque equation, the torque joint's torque from its command."""
+    from identify_support import write_log
+
+    from smcgen.identify.run import Options, identify
+
+    dt = 1e-3
+    t = np.arange(0.0, 4.0, dt)
+    rng = np.random.default_rng(3)
+    w = 2 * np.pi * 0.5 * np.arange(1, 4)
+    a, ph = rng.normal(0, 0.4 / 3, (3, 3)), rng.uniform(0, 2 * np.pi, (3, 3))
+    arg = w[None, :, None] * t[:, None, None] + ph[None]
+    q, qd, qdd = ((a[None] * w[None, :, None] ** k * f(arg)).sum(1)
+                  for k, f in ((0, np.sin), (1, np.cos), (2, lambda x: -np.sin(x))))
+    tau = np.array([robot.tau(*x) for x in zip(q, qd, qdd)])
+    # A command held over each sample interval (as a controller's): the pneumatic u_k gives the
+    # interval's mean torque rate at its midpoint state (tau_dot = J u - B tau - E qd, equations.md §2.1).
+    mid = lambda v: 0.5 * (v[1:] + v[:-1])  # noqa: E731
+    u = tau.copy()
+    for k in P:
+        j, b, e = ACT[f"j{k + 1}"]
+        held = (np.diff(tau[:, k]) / dt + b * mid(tau[:, k]) + e * mid(qd[:, k])) / j
+        u[:, k] = np.append(held, held[-1])
+    names = list(robot.joint_names)
+    log = write_log(tmp_path / "mixed.csv", t, names, q=q, qd=qd, qdd=qdd, tau=tau, u=u)
+    ident = identify(robot, [log], Options(base_frequency=0.5))
+    for k in P:
+        for i, key in enumerate("JBE"):
+            est = next(e for e in ident.estimates if e.name == f"j{k + 1}.{key}")
+            assert abs(est.value / ACT[f"j{k + 1}"][i] - 1) < 1e-3, est
