@@ -3,7 +3,7 @@
 ``python -m smcgen.description.jsonschema [OUT]`` writes it, by default to the repository's
 ``docs/robot.schema.json``. The output is deterministic (sorted keys, indent 2, trailing
 newline) so that the checked-in file can be compared byte for byte. The schema states the
-structure, types and bounds; the whole-robot rules (per-joint list lengths, one actuator kind,
+structure, types and bounds; the whole-robot rules (per-joint list lengths, the surface gains of the joints' orders,
 positive definite inertia, ...) are only enforced by :func:`smcgen.description.load_description`.
 """
 
