@@ -14,6 +14,7 @@ TORQUE_LEG = EXAMPLES / "torque_leg.yaml"  # the same leg with direct torque (re
 
 UR5_PNEUMATIC = EXAMPLES / "ur5_pneumatic.yaml"  # a UR5 from its URDF, pneumatic (relative degree 3)
 UR5_TORQUE = EXAMPLES / "ur5_torque.yaml"  # the same UR5 with the default torque actuators
+PANDA_MIXED = EXAMPLES / "panda_mixed.yaml"  # a Franka Panda, pneumatic joints 1-3 and torque joints 4-7 (mixed orders)
 HYDRAULIC_ARM = EXAMPLES / "hydraulic_arm.yaml"  # case study B1 (relative degree 3, hydraulic)
 HYDRAULIC_ARM_B2 = EXAMPLES / "hydraulic_arm_b2.yaml"  # case study B2: the chapter's reduced controller
 
@@ -39,6 +40,7 @@ SHIPPED: dict[str, Path] = {
     "pneumatic_leg_implicit": PNEUMATIC_LEG_IMPLICIT, "pneumatic_leg_super_twisting": PNEUMATIC_LEG_SUPER_TWISTING,
     "hydraulic_arm_super_twisting": HYDRAULIC_ARM_SUPER_TWISTING,
     "hyq_stand": HYQ_STAND, "hyq_stand_observer": HYQ_STAND_OBSERVER,
+    "panda_mixed": PANDA_MIXED,
 }
 
 
@@ -52,7 +54,8 @@ def _position_only(path: Path) -> bool:
 OBSERVED: dict[str, Path] = {name: path for name, path in SHIPPED.items() if _position_only(path)}
 FULL_STATE: dict[str, Path] = {name: path for name, path in SHIPPED.items() if name not in OBSERVED}
 # The shipped examples read from URDF files.
-URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE, "hyq_stand": HYQ_STAND}
+URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR5_TORQUE, "hyq_stand": HYQ_STAND,
+                                 "panda_mixed": PANDA_MIXED}
 # The hydraulic planar arms: the leg's closed form applies to their rigid part, and
 # tests/reference/hydraulic.py to their actuators and law (not tests/reference/leg.py's laws).
 HYDRAULIC: dict[str, Path] = {"hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2}
