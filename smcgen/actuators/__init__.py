@@ -19,12 +19,12 @@ import casadi as ca
 import numpy as np
 from pydantic import Field
 
-from . import hydraulic, hydraulic_rotary, pneumatic, torque
+from . import hydraulic, hydraulic_rotary, pneumatic, pneumatic_cylinder, torque
 from .base import ActuatorKind, Command, Parameter, State, Values, joint_range
 
 # Registry order is the order of the schema's union and of the kinds' parameters in the layouts.
 KINDS: dict[str, ActuatorKind] = {
-    k.name: k for k in (pneumatic.KIND, hydraulic.KIND, torque.KIND, hydraulic_rotary.KIND)
+    k.name: k for k in (pneumatic.KIND, hydraulic.KIND, torque.KIND, hydraulic_rotary.KIND, pneumatic_cylinder.KIND)
 }
 
 # The `actuator:` section of a joint: one of the kinds' schemas, selected by `type`.
@@ -71,7 +71,7 @@ def label(kinds: Sequence[ActuatorKind]) -> str:
 
 def orders(robot: Any) -> tuple[int, ...]:
     """Each joint's relative degree (n,): the order of its sliding surface, 3 for the fluid-power
-    kinds and 2 for direct torque (equations.md §3.1, §3.2); kinds of either order may mix."""
+    kinds and 2 for direct torque (docs/equations.md §3.1, §3.2); kinds of either order may mix."""
     return tuple(k.relative_degree for k in kinds_of(robot))
 
 
