@@ -26,6 +26,9 @@ VISCOUS = (0.05, 0.03, 0.02)
 LAM1, LAM2, LAM = (40.0, 30.0), (400.0, 300.0), (20.0,)
 F, K, PHI = np.array([10.0, 4.0, 3.0]), np.array([5.0, 1.0, 2.0]), np.array([1.0, 0.5, 1.0])
 SCALE_J = 1.3  # J-hat = 1.3 J: the nominal model's error, on the pneumatic joints only
+# Case study A2's observer (examples/pneumatic_leg_observer.yaml): a triple pole at -100 1/s.
+OBSERVER = {"Gamma1": 300, "Gamma2": 30000, "Gamma3": 1000000, "lambda1": 0.001, "lambda2": 0.05, "lambda3": 2,
+            "beta02": 0, "switching": "sat", "phi": 1.0e-4, "method": "euler"}
 
 URDF = """<?xml version="1.0"?>
 <robot name="chain3">
@@ -80,6 +83,11 @@ def files(tmp_path_factory) -> dict[str, Path]:
         path = root / f"chain3_{name}.yaml"
         path.write_text(yaml.safe_dump(data, sort_keys=False))
         out[name] = path
+    # The observer's f4-hat takes the nominal J: exact here, or A2's gains leave j3 10 % off (as they
+    # do with j2 pneumatic too: the observer's robustness is not what this file tests).
+    observed = robot_file(urdf, measured=["q"], observer=OBSERVER, nominal={"scale": {"J": 1.0}})
+    out["observer"] = root / "chain3_observer.yaml"
+    out["observer"].write_text(yaml.safe_dump(observed, sort_keys=False))
     tune = robot_file(urdf)
     tune["scenario"] = {"duration": 1.0, "reference": {"type": "sine", "amplitude": 0.1, "omega": 3.0}}
     tune["requirements"] = {"after": 0.1, "max_error": 0.05, "max_saturated_share": 1.0}
@@ -420,3 +428,33 @@ def test_identify_mixed_actuators(robot, tmp_path):
         for i, key in enumerate("JBE"):
             est = next(e for e in ident.estimates if e.name == f"j{k + 1}.{key}")
             assert abs(est.value / ACT[f"j{k + 1}"][i] - 1) < 1e-3, est
+
+
+def test_observer_follows_the_torque_commands_jump(files, pmodel, tmp_path):
+    """Position-only measurement on a mixed robot (docs/equations.md §4, docs/mixed.md): after the
+    law, the estimate's qdd jumps by M^-1 (0, du_T), the fluid-power torques held (M from Pinocchio
+    here: the nominal rigid body is exact); and the loop tracks with the estimate alone."""
+    from smcgen.sim import simulate
+
+    robot = smcgen.load(files["observer"])
+    ctl = smcgen.load_controller(smcgen.build(files["observer"], out=tmp_path / "c"))
+    model, data = pmodel
+    rng = np.random.default_rng(11)
+    for _ in range(10):
+        xhat0 = np.concatenate([rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), rng.uniform(-5, 5, 3)])
+        ctl.reset(xhat0)
+        u_prev = ctl.u.copy()
+        ctl.step(xhat0[:3], np.concatenate([xhat0, np.zeros(3)]) + rng.normal(0, 0.01, 12))
+        assert ctl.status & ~1 == 0 and np.all(ctl.u[list(T)] != u_prev[list(T)])  # saturated (1) allowed: u is clipped
+        M = pin.crba(model, data, xhat0[:3])
+        M = np.triu(M) + np.triu(M, 1).T
+        du = np.zeros(3)
+        du[list(T)] = (ctl.u - u_prev)[list(T)]
+        expect = xhat0.copy()
+        expect[6:] += np.linalg.solve(M, du)
+        np.testing.assert_allclose(ctl.xhat, expect, rtol=1e-12, atol=1e-12)
+    traj = simulate(robot, ctl, lambda t: reference(t).reshape(4, 3), 1.5)
+    q_d = np.array([reference(t)[:3] for t in traj.t])
+    late = traj.t >= 1.0
+    err = np.max(np.abs(traj.q[late] - q_d[late]), axis=0)
+    assert np.all(err < 0.0025 * np.array([0.2, 0.3, 0.25])), err  # within 0.25 % of each amplitude

@@ -4759,10 +4759,14 @@ int panda_mixed_step(panda_mixed_ctl_t *c, const panda_mixed_real_t y[], const p
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
         const panda_mixed_real_t v = (status & PANDA_MIXED_STATUS_ERROR_MASK) ? c->u[i] : u_raw[i];
+        const panda_mixed_real_t lo = p->u_min[i], hi = p->u_max[i];
         panda_mixed_real_t clipped = v;
-        if (!(status & PANDA_MIXED_STATUS_BAD_PARAM)) {
+        /* A bad parameter elsewhere (a NaN gain written with new limits) leaves this joint's
+         * limits valid: params_check's rule per joint, so the held command is clipped then too. */
+        if (!(status & PANDA_MIXED_STATUS_BAD_PARAM)
+            || (lo <= hi && (isfinite(lo) || lo < 0.0) && (isfinite(hi) || hi > 0.0))) {
             /* Comparisons, not fmin/fmax: those are library calls at -O2, and v is never NaN here. */
-            clipped = v < p->u_min[i] ? p->u_min[i] : (v > p->u_max[i] ? p->u_max[i] : v);
+            clipped = v < lo ? lo : (v > hi ? hi : v);
             if (clipped != v) {
                 status |= PANDA_MIXED_STATUS_SATURATED;
             }

@@ -134,7 +134,8 @@ typedef double panda_mixed_real_t;
 #define PANDA_MIXED_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the
-                                         * last command is held unchanged */
+                                         * last command is held (clipped to the limits of each joint
+                                         * whose own limits are valid) */
 #define PANDA_MIXED_STATUS_ERROR_MASK 14 /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;

@@ -7,8 +7,8 @@
  * batch simulator (panda_mixed_batch.c) integrates this model around the controller.
  * Always double precision. The plant's parameters are a run-time vector p[PANDA_MIXED_PLANT_NP]
  * (layout below; panda_mixed_plant_params_default gives the robot file's values), so that
- * simulations can perturb them. Pneumatic (equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd.
- * Direct torque (equations.md §2.3): M qdd = u - C qd - G - Fv.
+ * simulations can perturb them. Pneumatic (docs/equations.md §2.1): M qdd = tau - C qd - G - Fv, tau_dot = J u - B tau - E qd.
+ * Direct torque (docs/equations.md §2.3): M qdd = u - C qd - G - Fv.
  */
 #ifndef PANDA_MIXED_PLANT_H
 #define PANDA_MIXED_PLANT_H

@@ -31,7 +31,7 @@ from typing import Callable
 
 import casadi as ca
 
-from ..actuators import constant_gain, input_gain, third_order_be
+from ..actuators import constant_gain, input_gain, orders, third_order_be
 from ..description import Robot
 from ..description.schema import Nominal
 from ..model.dynamics import cheapest_frames
@@ -63,6 +63,9 @@ class ObserverFunctions:
     h: float  # sub-step [s] = sample_time / substeps
     lambda3_formula: bool
     f4: str  # "sample" or "substep"
+    # Mixed orders only (docs/mixed.md): (xhat (3n,), u_old (n,), u_new (n,), *params) -> xhat (3n,),
+    # the jump of qdd-hat when a torque joint's command changes, x3 += M-hat^-1 (0, u_new - u_old)_T.
+    jump: ca.Function | None = None
 
     @property
     def nheld(self) -> int:
@@ -168,7 +171,7 @@ def build_observer(robot: Robot, kin: Kinematics) -> ObserverFunctions:
     if robot.controller.observer is None:
         raise ValueError(f"robot {robot.name!r} has no observer section")
     return cheapest_frames(kin, lambda reframe: _build_observer(robot, kin, reframe),
-                           lambda o: (o.rhs, o.substep, o.model))
+                           lambda o: (o.rhs, o.substep, o.model, o.jump))
 
 
 def _build_observer(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFunctions:
@@ -208,5 +211,21 @@ def _build_observer(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFun
                           ["xhat_next"], opts)
     return ObserverFunctions(
         rhs=rhs, substep=sub, model=model, layout=layout, n=n, method=obs.method, substeps=obs.substeps, h=h,
-        lambda3_formula=formula, f4=obs.f4,
+        lambda3_formula=formula, f4=obs.f4, jump=_jump(robot, kin, f, names, reframe),
     )
+
+
+def _jump(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], names: list[str], reframe: bool) -> ca.Function | None:
+    """The estimate's jump at a sample where torque joints' commands change (robots whose orders mix,
+    docs/mixed.md): the fluid-power torques are states and do not jump, so qdd jumps by
+    M-hat^-1 (0, du_T), and x3-hat with it; None when every joint is third order."""
+    torque = [k for k, o in enumerate(orders(robot)) if o == 2]
+    if not torque:
+        return None
+    n = kin.n
+    xhat, u_old, u_new = ca.SX.sym("xhat", 3 * n), ca.SX.sym("u_old", n), ca.SX.sym("u_new", n)
+    model = NominalModel(_observer_robot(robot), kin, nominal_rigid(f), xhat[:n], xhat[n : 2 * n], xhat[2 * n :], reframe)
+    du = ca.vertcat(*[u_new[k] - u_old[k] if k in torque else ca.SX(0) for k in range(n)])
+    nxt = ca.vertcat(xhat[: 2 * n], xhat[2 * n :] + spd_solve(_mass_matrix(model), du))
+    return ca.Function("observer_jump", [xhat, u_old, u_new, *(f[k] for k in names)], [nxt],
+                       ["xhat", "u_old", "u_new", *names], ["xhat_next"], {"cse": True})

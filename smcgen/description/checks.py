@@ -283,15 +283,6 @@ def _check_measured(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
     # The highest order decides: a third-order joint needs qdd, and the mixed law all of it (docs/mixed.md).
     allowed = MEASURED[max(k.relative_degree for k in kinds)]
     if ctl.observer is not None or list(ctl.measured) == OBSERVED:
-        orders = {k.relative_degree for k in kinds}
-        if len(orders) > 1:
-            # The observer's model holds each torque joint's command between samples; the jump of
-            # qdd when it changes is not modelled yet, and the estimate then diverges (docs/mixed.md).
-            key = "controller.observer" if ctl.observer is not None else "controller.measured"
-            raise KeyedValueError(
-                key, f"the observer of §4 is not available for a robot whose actuators mix orders ({kind}); "
-                f"measure [{', '.join(allowed)}] and remove the observer",
-            )
         _check_observed(kind, allowed, ctl)
         return
     if list(ctl.measured) != allowed:

@@ -147,6 +147,7 @@ class ObserverContext:
     model_name: str
     model_locals: int
     nheld: int  # reals the model part holds over the sample
+    jump: str = ""  # mixed orders: the jump of qdd-hat at a torque command's change ("" otherwise)
 
 
 @dataclass(frozen=True)
@@ -268,7 +269,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         status=_status_rows(),
         law=plan.law.text,
         law_locals=plan.law.locals,
-        trig=_trig(plan.law, *((plan.observer.substep, plan.observer.model) if plan.observer else ())),
+        trig=_trig(plan.law, *((plan.observer.substep, plan.observer.model, plan.observer.jump) if plan.observer else ())),
         example=True,
         library_doc="The real-time core",
         library_sources=naming.files(plan.robot).core_sources,
@@ -288,7 +289,8 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
     model = obs.model
     return ObserverContext(obs.nx, obs.substeps, METHOD_DOCS[obs.method], repr(obs.h), obs.substep.text,
                            obs.substep.name, obs.substep.locals, obs.f4, model.text if model else "",
-                           model.name if model else "", model.locals if model else 0, obs.nheld)
+                           model.name if model else "", model.locals if model else 0, obs.nheld,
+                           obs.jump.text if obs.jump else "")
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:

@@ -63,6 +63,7 @@ def _observer(plan: EmitPlan) -> dict[str, Any] | None:
         "substep_function": {"c_name": obs.substep.name, "operations": obs.substep.operations},
         "f4": obs.f4,
         **({"model_function": {"c_name": obs.model.name, "operations": obs.model.operations}} if obs.model else {}),
+        **({"jump_function": {"c_name": obs.jump.name, "operations": obs.jump.operations}} if obs.jump else {}),
         "measured": ["q"],
     }
 

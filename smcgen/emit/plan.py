@@ -156,6 +156,7 @@ class ObserverPlan:
     f4: str  # "sample" or "substep"
     model: CFunction | None  # f4 "sample": (xhat, u, *params) -> held
     nheld: int  # reals of held (0 without a model part)
+    jump: CFunction | None = None  # mixed orders: (xhat, u_old, u_new, *params) -> xhat (docs/mixed.md)
 
 
 def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
@@ -169,8 +170,12 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -
     if obs.model is not None:
         model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
                               ["held"], prec, real=real, trig=trig)
+    jump = None
+    if obs.jump is not None:
+        jump = emit_function(obs.jump, naming.symbol(robot.name, "observer_jump"), ["xhat", "u_old", "u_new", *names],
+                             ["xhat_next"], prec, real=real, trig=trig)
     return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant",
-                        obs.f4, model, obs.nheld if model is not None else 0)
+                        obs.f4, model, obs.nheld if model is not None else 0, jump)
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
