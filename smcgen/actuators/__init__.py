@@ -32,7 +32,7 @@ ActuatorSchema = Annotated[Union[tuple(k.schema for k in KINDS.values())], Field
 
 __all__ = [
     "KINDS", "ActuatorKind", "ActuatorSchema", "Command", "Parameter", "State", "Values", "command_ranges",
-    "command_units", "constant_gain", "fields_of", "grouped", "input_gain", "joint_note", "joint_range", "kind_of", "kinds_of",
+    "command_unit_label", "command_units", "constant_gain", "fields_of", "grouped", "input_gain", "joint_note", "joint_range", "kind_of", "kinds_of",
     "label", "load_problem", "nominal_of", "orders", "per_joint", "present", "relative_degree", "section_keys", "third_order_be", "true_nominal",
 ]
 
@@ -89,6 +89,12 @@ def command_ranges(robot: Any) -> tuple[tuple[float, ...], tuple[float, ...]]:
 def command_units(robot: Any) -> tuple[str, ...]:
     """Unit of every joint's command."""
     return tuple(k.command.unit for k in kinds_of(robot))
+
+
+def command_unit_label(robot: Any) -> str:
+    """'A', or 'A or N m (per joint)' when the kinds' command units differ (in order of first use)."""
+    units = list(dict.fromkeys(command_units(robot)))
+    return units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
 
 
 # --------------------------------------------------------------------------- run-time layouts

@@ -176,7 +176,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 
     import numpy as np
 
-    from ..actuators import kind_of
+    from ..actuators import command_unit_label, kind_of
     from ..sim import metrics
     from .controllers import controller_for
     from .simulate import resolve, run_closed_loop
@@ -208,8 +208,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     ok, why = meets(robot, m)
     commands = [kind_of(j).command for j in desc.joints]  # per joint: kinds may mix (docs/mixed.md)
     unit_u, scale = [c.display_unit for c in commands], [c.display_scale for c in commands]
-    si = list(dict.fromkeys(c.unit for c in commands))
-    unit_si = si[0] if len(si) == 1 else " or ".join(si) + " (per joint)"
+    unit_si = command_unit_label(desc)
     state = [name for name, _ in robot.plant.state]
     files = [write_trajectory(traj, names, out / f"trajectory.{fmt}", state)]
     if not no_plots:

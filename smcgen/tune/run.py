@@ -157,14 +157,14 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
         except KeyboardInterrupt:  # Ctrl-C during the validation: as during the search
             found.interrupted, found.stop = True, "interrupted during the validation"
             return Outcome(found, None, changes, target)
-        from ..actuators import kind_of
+        from ..actuators import command_unit_label
 
         req = robot.description.requirements
         rep = TuneReport(
             robot=robot.name, law=law, search=found, before=checks[0], after=checks[1],
             radius_limit=space.radius_max, samples=samples, validation_samples=validation_samples,
             search_seed=seed, validation_seed=vseed, requirement=req.model_dump(mode="json"),
-            chattering_unit=kind_of(robot.description.joints[0]).command.unit, written=None,
+            chattering_unit=command_unit_label(robot.description), written=None,
         )
         return Outcome(found, rep, changes, target)
     finally:
