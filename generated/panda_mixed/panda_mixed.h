@@ -145,9 +145,9 @@ typedef struct {
     panda_mixed_real_t lambda1[3]; /* [1/s] surface gain on the velocity error (joints panda_joint1, panda_joint2, panda_joint3) */
     panda_mixed_real_t lambda2[3]; /* [1/s^2] surface gain on the position error (joints panda_joint1, panda_joint2, panda_joint3) */
     panda_mixed_real_t lambda[4]; /* [1/s] surface gain on the position error (joints panda_joint4, panda_joint5, panda_joint6, panda_joint7) */
-    panda_mixed_real_t F[7]; /* [-] linear feedback on s (command actuator-equivalent on third-order joints, N m on torque joints per unit s) */
-    panda_mixed_real_t K[7]; /* [-] switching gain */
-    panda_mixed_real_t phi[7]; /* [-] boundary layer of sat(s/phi) */
+    panda_mixed_real_t F[7]; /* [N m s/rad] linear feedback on s */
+    panda_mixed_real_t K[7]; /* [N m/s or N m (per joint)] switching gain */
+    panda_mixed_real_t phi[7]; /* [rad/s^2 or rad/s (per joint)] boundary layer of sat(s/phi) */
     panda_mixed_real_t u_min[7]; /* [A or N m (per joint)] lower command limit */
     panda_mixed_real_t u_max[7]; /* [A or N m (per joint)] upper command limit */
     panda_mixed_real_t J[3]; /* [N m/(A s)] nominal actuator J (joints panda_joint1, panda_joint2, panda_joint3) */
