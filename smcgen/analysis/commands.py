@@ -177,7 +177,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 
     import numpy as np
 
-    from ..actuators import kind_of
+    from ..actuators import command_unit_label, kind_of
     from ..sim import metrics
     from .controllers import controller_for
     from .simulate import resolve, run_closed_loop
@@ -208,8 +208,9 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
     bands = np.full(robot.n, band) if band is not None else band_of(robot, traj)
     m = metrics(traj, after=start, band=bands)
     ok, why = meets(robot, m)
-    command = kind_of(desc.joints[0]).command  # figures in the first joint's unit
-    unit_u, scale, unit_si = command.display_unit, command.display_scale, command.unit
+    commands = [kind_of(j).command for j in desc.joints]  # per joint: kinds may mix (docs/mixed.md)
+    unit_u, scale = [c.display_unit for c in commands], [c.display_scale for c in commands]
+    unit_si = command_unit_label(desc)
     state = [name for name, _ in robot.plant.state]
     files = [write_trajectory(traj, names, out / f"trajectory.{fmt}", state, robot.plant.measured)]
     if not no_plots:

@@ -18,16 +18,45 @@ from .switching import levant_gains
 
 
 def relative_degree(robot: Robot) -> int:
-    """3 for pneumatic and hydraulic joints, 2 for torque joints (one per robot, checked on load)."""
+    """The highest of the joints' orders: 3 with any pneumatic or hydraulic joint, else 2 (torque)."""
     return actuators.relative_degree(robot)
 
 
-def _per_joint_unit(robot: Robot, unit) -> str:
-    """One unit text for a per-joint field: unit(linear) for each joint, joined when they differ.
+def order_joints(robot: Robot, order: int) -> tuple[int, ...]:
+    """Indices (in the order of q) of the joints whose surface has this order (2 or 3)."""
+    return tuple(k for k, o in enumerate(actuators.orders(robot)) if o == order)
 
-    unit: linear (whether the joint is prismatic) -> its unit, e.g. "N m s/rad" or "N s/m".
+
+def _surface_fields(robot: Robot) -> list[ParamField]:
+    """The surface gains: Lambda1, Lambda2 (third order), Lambda (second order).
+
+    A robot whose orders mix has each field over the joints of its order only (like the kinds'
+    parameters: one entry per joint that has it, in joint order).
     """
-    units = list(dict.fromkeys(unit(j.type == "prismatic") for j in robot.joints))
+    ctl, n = robot.controller, len(robot.joints)
+    third, second = order_joints(robot, 3), order_joints(robot, 2)
+    if not second:
+        return [
+            ParamField("lambda1", n, "1/s", "surface gain on the velocity error", expand(ctl.lambda1, n)),
+            ParamField("lambda2", n, "1/s^2", "surface gain on the position error", expand(ctl.lambda2, n)),
+        ]
+    if not third:
+        return [ParamField("lambda", n, "1/s", "surface gain on the position error", expand(ctl.lambda_, n))]
+    n3, n2 = len(third), len(second)
+    on3, on2 = actuators.joint_note(robot, third), actuators.joint_note(robot, second)
+    return [
+        ParamField("lambda1", n3, "1/s", f"surface gain on the velocity error{on3}", expand(ctl.lambda1, n3)),
+        ParamField("lambda2", n3, "1/s^2", f"surface gain on the position error{on3}", expand(ctl.lambda2, n3)),
+        ParamField("lambda", n2, "1/s", f"surface gain on the position error{on2}", expand(ctl.lambda_, n2)),
+    ]
+
+
+def _per_joint_unit(robot: Robot, unit) -> str:
+    """One unit text for a per-joint field: unit(linear, r) for each joint, joined when they differ.
+
+    unit: (whether the joint is prismatic, its relative degree) -> its unit, e.g. "N m s/rad" or "N s/m".
+    """
+    units = list(dict.fromkeys(unit(j.type == "prismatic", r) for j, r in zip(robot.joints, actuators.orders(robot))))
     return units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
 
 
@@ -38,19 +67,18 @@ def gain_units(robot: Robot) -> dict[str, str]:
     (r = 2) or N m/s (r = 3): F in N m s/rad either way, K as the feedback, phi as s; the
     super-twisting gains k1 in (units of s)^1/2 / s, k2 in units of s / s^2.
     """
-    r = relative_degree(robot)
-    def s(lin: bool) -> str:
+    def s(lin: bool, r: int) -> str:
         return f"{'m' if lin else 'rad'}/s" + ("^2" if r == 3 else "")
 
-    def force(lin: bool) -> str:
+    def force(lin: bool, r: int) -> str:
         return ("N" if lin else "N m") + ("/s" if r == 3 else "")
 
     return {
-        "F": _per_joint_unit(robot, lambda lin: "N s/m" if lin else "N m s/rad"),
+        "F": _per_joint_unit(robot, lambda lin, r: "N s/m" if lin else "N m s/rad"),
         "K": _per_joint_unit(robot, force),
         "phi": _per_joint_unit(robot, s),
-        "k1": _per_joint_unit(robot, lambda lin: f"({s(lin)})^1/2/s"),
-        "k2": _per_joint_unit(robot, lambda lin: f"{'m' if lin else 'rad'}/s^{r + 1}"),
+        "k1": _per_joint_unit(robot, lambda lin, r: f"({s(lin, r)})^1/2/s"),
+        "k2": _per_joint_unit(robot, lambda lin, r: f"{'m' if lin else 'rad'}/s^{r + 1}"),
     }
 
 
@@ -79,13 +107,7 @@ def layout_of(robot: Robot) -> ParamLayout:
     lo, hi = actuators.command_ranges(robot)
     units = sorted(set(actuators.command_units(robot)))
     unit_u = units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
-    if relative_degree(robot) == 3:
-        gains = [
-            ParamField("lambda1", n, "1/s", "surface gain on the velocity error", expand(ctl.lambda1, n)),
-            ParamField("lambda2", n, "1/s^2", "surface gain on the position error", expand(ctl.lambda2, n)),
-        ]
-    else:
-        gains = [ParamField("lambda", n, "1/s", "surface gain on the position error", expand(ctl.lambda_, n))]
+    gains = _surface_fields(robot)
     gains += [
         ParamField("F", n, gain_units(robot)["F"], "linear feedback on s", expand(ctl.F, n)),
         *switching_fields(robot),

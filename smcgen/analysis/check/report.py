@@ -155,7 +155,8 @@ def sampled_loop(robot, q: np.ndarray, advise: bool = True) -> Check:
                      "nominal one-step prediction, u_fb = M-hat (s~ - s) / T_s with |v| <= K, so there is no "
                      "explicit gain F + K/phi whose sampled loop could oscillate")
     ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
-    masses = _mapped(robot.functions["M"], q)
+    # Each surface loop with its own mass: M itself, or M_PP and the Schur complement (docs/mixed.md).
+    masses = loop.loop_masses(_mapped(robot.functions["M"], q), actuators.orders(desc))
     radii = np.array([loop.sampled_loop_radius(m, ts, ratio, f_eff) for m in masses])
     worst = int(np.argmax(radii))
     rho, rho0 = float(radii[worst]), float(radii[0])
@@ -199,33 +200,40 @@ def _with_gains(desc, gains: dict[str, np.ndarray]):
 
 
 def spr(robot, q: np.ndarray, advise: bool = True) -> Check:
-    """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): relative degree 2 only.
+    """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): the second-order
+    (torque) joints only.
 
     m = max_q M_jj, f = f_v + F_jj (the feedback on s = ė + λe adds F to the damping),
     k = min_q ∂G_j/∂q_j + F_jj λ_j (gravity stiffness, plus F's stiffness).
     """
     desc = robot.description
-    if robot.control_law.relative_degree != 2:
+    second = [k for k, o in enumerate(actuators.orders(desc)) if o == 2]
+    if not second:
         return Check("SPR (p + lambda)/(m p^2 + f p + k)", "n/a",
                      "relative degree 3: the surface is not of the (p + lambda) form of §3.2")
     n = robot.n
     ctl = desc.controller
-    lam, F = np.array(expand(ctl.lambda_, n)), np.array(expand(ctl.F, n))
+    lam = np.zeros(n)
+    lam[second] = expand(ctl.lambda_, len(second))  # one per torque joint (docs/mixed.md)
+    F = np.array(expand(ctl.F, n))
     fv = np.array([j.friction.viscous for j in desc.joints])
     masses = _mapped(robot.functions["M"], q)
     m_max = masses[:, range(n), range(n)].max(axis=0)
     stiff = np.array([_gravity_stiffness(robot, qi) for qi in q]).min(axis=0)
-    results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in range(n)]
+    results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in second]
     ok = all(h for h, _ in results)
     margins = np.array([m for _, m in results])
-    summary = f"lambda < (f_v + F)/max M_jj per joint: margin (f/m - lambda) = {fmt(margins)} 1/s"
-    values = {"margin": margins, "m_max": m_max, "damping": fv + F, "stiffness_min": stiff + F * lam}
+    sel = np.array(second)
+    joints = "" if len(second) == n else f" (torque joints {', '.join(desc.joints[k].name for k in second)})"
+    summary = f"lambda < (f_v + F)/max M_jj per joint{joints}: margin (f/m - lambda) = {fmt(margins)} 1/s"
+    values = {"margin": margins, "m_max": m_max[sel], "damping": (fv + F)[sel], "stiffness_min": (stiff + F * lam)[sel]}
     if not ok and advise:
-        bad = [j for j, (h, _) in enumerate(results) if not h]
+        bad = [j for j, (h, _) in zip(second, results) if not h]
         at = masses[:, range(n), range(n)].argmax(axis=0)
         where = "; ".join(f"{robot.joint_names[j]} (max M_jj {m_max[j]:.4g} at q = {fmt(q[at[j]])})" for j in bad)
         proposal = lam.copy()
         proposal[bad] = 0.9 * (fv[bad] + F[bad]) / m_max[bad]
+        proposal = proposal[sel]
         again = spr(SimpleNamespace(description=_with_gains(desc, {"lambda_": proposal}), functions=robot.functions,
                                     joint_names=robot.joint_names, control_law=robot.control_law, n=n,
                                     G=robot.G), q, advise=False)
