@@ -36,7 +36,7 @@ from .regressor import INERTIAL, RANK_TOL, Base, base_of
 
 K_SIGMA = 3.0  # the interval is ± 3 sigma
 PROGRESS_EVERY = 5.0  # s between progress lines of the nonlinear fit
-SEPARABLE = 0.99  # |correlation| above which two estimates are not separated by the data
+SEPARABLE = 0.999  # |correlation| above which two estimates are not separated by the data
 
 
 @dataclass(frozen=True)
