@@ -51,13 +51,24 @@ def _sine_figures(model, ctl):
     return err, du, 1e3 * np.max(np.abs(traj.u), axis=0), traj
 
 
+_SINE: dict = {}
+
+
+def _sine_of(builds, name):
+    """_sine_figures of one of conftest's builds, run once per module: A4, A6 and the A1 table read the
+    same deterministic run (ctl.init() first, the same plant and reference)."""
+    if name not in _SINE:
+        _SINE[name] = _sine_figures(builds.model(name), builds.controller(name))
+    return _SINE[name]
+
+
 def _text(label, err, du, umax):
     return (f"{label}: max|e| over [1, 4] s {np.round(err, 4).tolist()} % of the amplitude, mean|di| "
             f"{np.round(du, 4).tolist()} mA, max|u| {np.round(umax, 2).tolist()} mA")
 
 
 def test_a4_implicit(builds, record_property):
-    err, du, umax, _ = _sine_figures(builds.model("pneumatic_leg_implicit"), builds.controller("pneumatic_leg_implicit"))
+    err, du, umax, _ = _sine_of(builds, "pneumatic_leg_implicit")
     record_property("figures", _text("A4 implicit", err, du, umax))
     assert err[0] <= 0.05 and err[1] <= 0.1
     assert np.all(du <= 0.01) and np.all(umax <= 20.0 + 1e-9)
@@ -76,22 +87,28 @@ def test_a5_implicit_at_5_ms_and_the_sat_law_there(tmp_path_factory, record_prop
 
 
 def test_a6_super_twisting(builds, record_property):
-    name = "pneumatic_leg_super_twisting"
-    err, du, umax, _ = _sine_figures(builds.model(name), builds.controller(name))
+    err, du, umax, _ = _sine_of(builds, "pneumatic_leg_super_twisting")
     record_property("figures", _text("A6 super-twisting (explicit, k1 = 20, k2 = 400)", err, du, umax))
     assert np.all(err <= 0.05) and np.all(du <= 0.02)
 
 
-def test_a1_every_law(builds, tmp_path_factory, record_property):
-    """The comparison table of docs/switching.md at T_s = 1 ms (the figures only)."""
-    lines = []
+def test_a1_every_law(builds, record_property):
+    """The comparison table of docs/switching.md at T_s = 1 ms, and what the table shows: every law
+    but sign keeps the command smooth (sat's mean |di| is 0.008 mA), sign chatters (1.2 / 4.4 mA);
+    the implicit and super-twisting laws track better than sat on both joints."""
+    figures = {}
     for label, name in (("sat", "pneumatic_leg"), ("implicit", "pneumatic_leg_implicit"),
                         ("super_twisting", "pneumatic_leg_super_twisting"),
-                        ("super_twisting implicit", "pneumatic_leg_super_twisting-implicit")):
-        lines.append(_text(f"A1 {label}", *_sine_figures(builds.model(name), builds.controller(name))[:3]))
-    sign = _variant(tmp_path_factory, "pneumatic_leg", "leg_sign", {"switching": "sign"})
-    lines.append(_text("A1 sign", *_sine_figures(*sign)[:3]))
-    record_property("figures", "\n".join(lines))
+                        ("super_twisting implicit", "pneumatic_leg_super_twisting-implicit"),
+                        ("sign", "pneumatic_leg-sign")):
+        figures[label] = _sine_of(builds, name)[:3]
+    record_property("figures", "\n".join(_text(f"A1 {label}", *f) for label, f in figures.items()))
+    (sat_err, sat_du, _), (sign_err, sign_du, _) = figures["sat"], figures["sign"]
+    for label in ("implicit", "super_twisting", "super_twisting implicit"):
+        err, du, _ = figures[label]
+        assert np.all(err < sat_err) and np.all(du <= 0.02), (label, err, du)
+    assert np.all(sat_du <= 0.01) and np.all(sign_du > 100 * sat_du), (sat_du, sign_du)
+    assert all(np.all(umax <= 20.0 + 1e-9) for _, _, umax in figures.values())
 
 
 def _b3(model, ctl):
