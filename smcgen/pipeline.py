@@ -13,6 +13,7 @@ from . import naming
 from .actuators import load_problem
 from .bind.compile import compile_folder
 from .control.law import Law, build_law
+from .control.estimator import build_estimator
 from .control.observer import ObserverFunctions, build_observer
 from .description import Robot, load_description
 from .description.load import child_path
@@ -68,8 +69,13 @@ class LoadedRobot(RobotModel):
 
     @cached_property
     def observer(self) -> ObserverFunctions | None:
-        """The sliding-mode observer (docs/equations.md §4), when the controller has one."""
-        if self.model_only or self.description.controller.observer is None:
+        """The sliding-mode observer (docs/equations.md §4), or the estimator of measured [q, tau]
+        (docs/estimator.md, the same functions' shapes), when the controller has one."""
+        if self.model_only:
+            return None
+        if self.description.controller.estimator is not None:
+            return build_estimator(self.description, self.kinematics)
+        if self.description.controller.observer is None:
             return None
         return build_observer(self.description, self.kinematics)
 

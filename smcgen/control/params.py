@@ -62,7 +62,7 @@ def layout_of(robot: Robot) -> ParamLayout:
         ParamField("u_min", n, unit_u, "lower command limit", tuple(float(v) for v in lo)),
         ParamField("u_max", n, unit_u, "upper command limit", tuple(float(v) for v in hi)),
     ]
-    gains += observer_fields(robot)
+    gains += observer_fields(robot) + estimator_fields(robot)
     nominal: list[ParamField] = _actuator_fields(robot) if relative_degree(robot) == 3 else []
     nominal += [
         ParamField("viscous", n, "N m s/rad", "nominal viscous friction", tuple(par.viscous * expand(sc.viscous, n))),
@@ -125,6 +125,19 @@ def observer_fields(robot: Robot) -> list[ParamField]:
         ParamField("beta02", 1, "rad/s^3", "bound of the robustifying term v (0: off)", (float(obs.beta02),)),
     ]
     return fields
+
+
+def estimator_fields(robot: Robot) -> list[ParamField]:
+    """The estimator's run-time gains (docs/estimator.md); none without an estimator section."""
+    est, n = getattr(robot.controller, "estimator", None), len(robot.joints)
+    if est is None:
+        return []
+    return [
+        ParamField("Gamma1", n, "1/s", "estimator gain on q-hat - q in dq-hat", expand(est.Gamma1, n)),
+        ParamField("Gamma2", n, "1/s^2", "estimator gain on q-hat - q in dqd-hat", expand(est.Gamma2, n)),
+        ParamField("Gamma3", n, "1/s^3", "estimator gain on q-hat - q in the disturbance estimate",
+                   expand(est.Gamma3, n)),
+    ]
 
 
 def nominal_rigid(fields: dict[str, ca.SX]) -> RigidParams:

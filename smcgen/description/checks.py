@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import actuators
+from .estimated import check_estimated, check_estimator
 from .messages import KeyedValueError, fmt_number, fmt_numbers, plural, show_value
 from .types import expand
 
@@ -261,6 +262,9 @@ def _check_measured(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
     """The law needs the full state of its relative degree, measured or from the observer (§4)."""
     kind = actuators.label(kinds)
     allowed = MEASURED[kinds[0].relative_degree]  # one relative degree per robot, hence one list
+    if getattr(ctl, "estimator", None) is not None or "tau" in ctl.measured:
+        check_estimated(kinds, ctl)
+        return
     if ctl.observer is not None or list(ctl.measured) == OBSERVED:
         _check_observed(kind, allowed, ctl)
         return
@@ -388,4 +392,5 @@ def check_robot(robot: Any) -> Any:
     _check_measured(kinds, ctl)
     _check_nominal(kinds, len(moving(robot)), ctl.nominal)
     _check_observer(robot)
+    check_estimator(robot)
     return robot

@@ -205,6 +205,19 @@ class Observer(Frozen):
     nominal: ObserverNominal = Field(ObserverNominal(), description="structure of f4-hat")
 
 
+class Estimator(Frozen):
+    """Model-based estimator for measured [q, tau] (docs/estimator.md): qdd from the measured torque
+    through the nominal rigid-body model, qd from a linear observer on q with that as feed-forward."""
+
+    Gamma1: PerJointPositive = Field(description="gain on the position error in dq-hat [1/s]")
+    Gamma2: PerJointPositive = Field(description="gain on the position error in dqd-hat [1/s^2]")
+    Gamma3: PerJointPositive = Field(description="gain on the position error in the disturbance estimate [1/s^3]")
+    method: Literal["euler", "rk4"] = Field("euler", description="explicit method between samples")
+    substeps: Annotated[int, Strict(), Field(ge=1, le=1000)] = Field(
+        10, description="fixed sub-steps per sample period"
+    )
+
+
 class Controller(Frozen):
     """Sliding-mode law (docs/equations.md §3): surface gains, feedback, switching and sampling."""
 
@@ -239,10 +252,13 @@ class Controller(Frozen):
         "explicit", description="super_twisting: explicit Euler or the implicit closed form (§6.2; docs/switching.md)"
     )
     sample_time: Positive = Field(description="T_s [s]")
-    measured: list[Literal["q", "qd", "qdd"]] = Field(description="measured signals, in order")
+    measured: list[Literal["q", "qd", "qdd", "tau"]] = Field(description="measured signals, in order")
     nominal: Nominal = Field(Nominal(), description="the controller's model of the robot")
     observer: Observer | None = Field(
         None, description="sliding-mode observer; required with measured [q], not allowed otherwise"
+    )
+    estimator: Estimator | None = Field(
+        None, description="model-based estimator; required with measured [q, tau], not allowed otherwise"
     )
 
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)

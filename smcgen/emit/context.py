@@ -147,6 +147,17 @@ class ObserverContext:
     model_name: str
     model_locals: int
     nheld: int  # reals the model part holds over the sample
+    kind: str = "observer"  # or "estimator" (measured [q, tau], docs/estimator.md)
+
+    @property
+    def estimate_doc(self) -> str:
+        """What xhat holds, blockwise."""
+        return "(q, qd, qdd, d)-hat" if self.kind == "estimator" else "(q, qd, qdd)-hat"
+
+    @property
+    def size_doc(self) -> str:
+        """xhat's size in joints."""
+        return "4n" if self.kind == "estimator" else "3n"
 
 
 @dataclass(frozen=True)
@@ -288,7 +299,7 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
     model = obs.model
     return ObserverContext(obs.nx, obs.substeps, METHOD_DOCS[obs.method], repr(obs.h), obs.substep.text,
                            obs.substep.name, obs.substep.locals, obs.f4, model.text if model else "",
-                           model.name if model else "", model.locals if model else 0, obs.nheld)
+                           model.name if model else "", model.locals if model else 0, obs.nheld, obs.kind)
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:

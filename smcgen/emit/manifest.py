@@ -64,6 +64,8 @@ def _observer(plan: EmitPlan) -> dict[str, Any] | None:
         "f4": obs.f4,
         **({"model_function": {"c_name": obs.model.name, "operations": obs.model.operations}} if obs.model else {}),
         "measured": ["q"],
+        # Only the estimator's manifests carry a kind, so the observer's are unchanged.
+        **({"kind": "estimator", "measured": ["q", "tau"]} if obs.kind == "estimator" else {}),
     }
 
 

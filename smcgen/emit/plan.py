@@ -139,9 +139,10 @@ class ObserverPlan:
     f4: str  # "sample" or "substep"
     model: CFunction | None  # f4 "sample": (xhat, u, *params) -> held
     nheld: int  # reals of held (0 without a model part)
+    kind: str = "observer"  # or "estimator": measured [q, tau], x-hat (q, qd, qdd, d)-hat (docs/estimator.md)
 
 
-def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
+def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision, kind: str) -> ObserverPlan:
     names = [f.name for f in obs.layout.fields]
     real = naming.symbol(robot.name, "real_t")
     held = "u" if obs.model is None else "held"
@@ -152,8 +153,9 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -
     if obs.model is not None:
         model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
                               ["held"], prec, real=real, trig=trig)
-    return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant",
-                        obs.f4, model, obs.nheld if model is not None else 0)
+    return ObserverPlan(obs.substep.size1_in(0), obs.substeps, obs.method, obs.h, c,
+                        "formula" if obs.lambda3_formula else "constant", obs.f4, model,
+                        obs.nheld if model is not None else 0, kind)
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
@@ -179,11 +181,15 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
 def make_plan(
     robot: RobotModel, law: Law, input_hash: str, prec: Precision = DOUBLE, observer: ObserverFunctions | None = None
 ) -> EmitPlan:
-    """observer: given, the step takes y = q only (NY = n) and runs the law on the estimate."""
+    """observer: given, the step takes the measured blocks only (q, or q and tau: NY = n or 2n) and runs
+    the law on the estimate."""
     names = robot.joint_names
     rd = law.relative_degree
-    # With an observer only q is measured; the law's own y input is then the estimate.
-    measured = 1 if observer is not None else rd
+    ctl = robot.description.controller
+    # With an observer or estimator the law's own y input is the estimate, not the measurement.
+    blocks = list(ctl.measured)
+    measured = len(blocks)
+    units = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m"}
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_units = command_units(robot.description)
     law_c = emit_function(
@@ -200,7 +206,7 @@ def make_plan(
         sample_time=robot.description.controller.sample_time,
         switching=robot.description.controller.switching,
         law_state=law.state,
-        y=_signals(names, ang[:measured]),
+        y=_signals(names, [(b, units[b]) for b in blocks]),
         ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
         u=tuple(Signal(f"u[{j}]", unit) for j, unit in zip(names, u_units)),
         params=law.layout,
@@ -209,7 +215,8 @@ def make_plan(
         input_hash=input_hash,
         precision=prec,
         plant=make_plant(robot, measured * robot.n),
-        observer=_observer_plan(robot, observer, prec) if observer is not None else None,
+        observer=(_observer_plan(robot, observer, prec, "estimator" if ctl.estimator is not None else "observer")
+                  if observer is not None else None),
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
     )
 

@@ -170,7 +170,7 @@ def _build_plant(robot: Robot, kin: Kinematics, reframe: bool) -> Plant:
     qdd = spd_solve(m, tau - bias)
     rates = [kinds[k].state_rate(joints[k], q[k], qd[k], a[k], u[k], physical[k]) for k in stateful]
     xdot = ca.vertcat(qd, qdd, *rates)
-    blocks = {"q": q, "qd": qd, "qdd": qdd}
+    blocks = {"q": q, "qd": qd, "qdd": qdd, "tau": tau}  # tau: the actuator's torque (measured [q, tau])
     y = ca.vertcat(*[blocks[b] for b in measured])
     g0 = rec.gravity_torque(q0)
     rest_a = [kinds[k].rest_state(joints[k], q0[k], g0[k], physical[k]) for k in stateful]
