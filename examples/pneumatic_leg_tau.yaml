@@ -42,9 +42,10 @@ controller:
     # the estimator does not use them (tau is measured), the law does.
     scale: {J: 1.3, B: 0.7692307692307692, E: 1.3}
   estimator:
-    # Gamma1 = 3 w0, Gamma2 = 3 w0^2, Gamma3 = w0^3 with w0 = 100 1/s: a triple pole at -100
-    Gamma1: 300
-    Gamma2: 30000
-    Gamma3: 1000000
+    # Gamma1 = 3 w0, Gamma2 = 3 w0^2, Gamma3 = w0^3 with w0 = 30 1/s: a triple pole at -30 (docs/estimator.md:
+    # low, so that one encoder count moves the command little; tau carries the fast part of qdd)
+    Gamma1: 90
+    Gamma2: 2700
+    Gamma3: 27000
     method: euler
     substeps: 10         # 10 explicit Euler sub-steps of 0.1 ms per sample

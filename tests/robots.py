@@ -29,6 +29,8 @@ HYQ_STAND = EXAMPLES / "hyq_stand.yaml"  # HyQ on a stand: 4 rotary and 8 cylind
 HYQ_STAND_OBSERVER = EXAMPLES / "hyq_stand_observer.yaml"  # the same with only q measured
 # Case study A on first-principles pneumatics (issue 20 item 5): cylinders sized to A1's J, B, E.
 PNEUMATIC_LEG_CYLINDER = EXAMPLES / "pneumatic_leg_cylinder.yaml"
+# A2's leg measuring q and the actuators' torque (issue 20 item 2; docs/estimator.md).
+PNEUMATIC_LEG_TAU = EXAMPLES / "pneumatic_leg_tau.yaml"
 
 # Every shipped example, by robot name: examples/<name>.yaml, checked-in output generated/<name>/
 # (tests/test_build.py checks that both lists are exactly these).
@@ -41,12 +43,13 @@ SHIPPED: dict[str, Path] = {
     "pneumatic_leg_implicit": PNEUMATIC_LEG_IMPLICIT, "pneumatic_leg_super_twisting": PNEUMATIC_LEG_SUPER_TWISTING,
     "hydraulic_arm_super_twisting": HYDRAULIC_ARM_SUPER_TWISTING,
     "hyq_stand": HYQ_STAND, "hyq_stand_observer": HYQ_STAND_OBSERVER,
-    "pneumatic_leg_cylinder": PNEUMATIC_LEG_CYLINDER,
+    "pneumatic_leg_cylinder": PNEUMATIC_LEG_CYLINDER, "pneumatic_leg_tau": PNEUMATIC_LEG_TAU,
 }
 
 
 def _position_only(path: Path) -> bool:
-    return yaml.safe_load(path.read_text(encoding="utf-8"))["controller"].get("measured") == ["q"]
+    # measured [q, tau] (docs/estimator.md) runs the observer's C path too: estimated, not full state.
+    return yaml.safe_load(path.read_text(encoding="utf-8"))["controller"].get("measured") in (["q"], ["q", "tau"])
 
 
 # The position-only examples (measured: [q], the observer of equations.md §4), and the others. The

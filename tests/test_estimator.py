@@ -1,0 +1,173 @@
+"""The estimator of measured [q, tau] (docs/estimator.md) in the generated C.
+
+Checked three ways at seeded random states: the compiled C step (through the binding) against the
+symbolic estimator (smcgen.control.estimator, CasADi), and both against a NumPy estimator written
+here from docs/estimator.md alone on the independent leg model of tests/reference/leg.py. Then the
+step's semantics (start from the measurement, bad input held, a non-finite estimate restarted), the
+description's checks (one line naming the key), and simulate / simulate_batch measuring the plant's
+own torque.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+import smcgen
+from reference import leg as ref
+from smcgen.description.load import parse
+from smcgen.sim import Sine, simulate, simulate_batch
+
+NAME = "pneumatic_leg_tau"
+SEED = 23
+N = 2
+REL = 1e-11
+
+
+def err(a, b) -> float:
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    return float(np.linalg.norm(a - b) / (np.linalg.norm(b) + 1e-9))
+
+
+@pytest.fixture(scope="module")
+def tau_ctl(builds):
+    ctl = builds.controller(NAME)
+    ctl.init()
+    yield ctl
+    ctl.init()
+
+
+def numpy_estimate(leg, p, xhat, y, substeps, h):
+    """docs/estimator.md: Euler sub-steps of (q, qd, d)-hat with y = (q, tau) held, then
+    qdd-hat = a(q-hat, qd-hat, tau) + d-hat."""
+    q, qd, d = xhat[:N].copy(), xhat[N : 2 * N].copy(), xhat[3 * N :].copy()
+    qm, tau = y[:N], y[N:]
+    g1, g2, g3 = p["Gamma1"], p["Gamma2"], p["Gamma3"]
+    for _ in range(substeps):
+        e = q - qm
+        a = leg.forward_dynamics(q, qd, tau)
+        q, qd, d = q + h * (qd - g1 * e), qd + h * (a + d - g2 * e), d + h * (-g3 * e)
+    return np.concatenate([q, qd, leg.forward_dynamics(q, qd, tau) + d, d])
+
+
+def random_case(rng):
+    q = rng.uniform(-0.8, 0.8, N)
+    xhat = np.concatenate([q, rng.uniform(-2, 2, N), rng.uniform(-20, 20, N), rng.uniform(-5, 5, N)])
+    y = np.concatenate([q + rng.normal(0, 1e-3, N), rng.uniform(-3, 3, N)])
+    return xhat, y, rng.uniform(-1, 1, 4 * N)
+
+
+def test_sizes_and_manifest(tau_ctl):
+    assert tau_ctl.ny == 2 * N and tau_ctl.nx == 4 * N
+    assert tau_ctl.observer["kind"] == "estimator" and tau_ctl.observer["measured"] == ["q", "tau"]
+
+
+def test_c_equals_symbolic_and_numpy(tau_ctl, builds):
+    robot = builds.model(NAME)
+    est = robot.observer  # the estimator's functions (the observer's shapes)
+    leg = ref.Leg(ref.params_from_file(ref.read_yaml(builds.path(NAME))))
+    p = tau_ctl.params.as_dict()
+    args = [p[f.name] for f in est.layout.fields]
+    rng = np.random.default_rng(SEED)
+    for _ in range(20):
+        xhat0, y, r = random_case(rng)
+        tau_ctl.reset(xhat0)
+        tau_ctl.step(y, r)  # a given estimate is the estimate at this step: nothing integrated
+        np.testing.assert_array_equal(tau_ctl.xhat, xhat0)
+        tau_ctl.step(y, r)
+        assert tau_ctl.status & 6 == 0
+        sym = xhat0
+        for _ in range(est.substeps):
+            sym = est.substep(sym, y, np.zeros(N), *args).full()[:, 0]
+        assert err(tau_ctl.xhat, sym) < REL
+        assert err(tau_ctl.xhat, numpy_estimate(leg, p, xhat0, y, est.substeps, est.h)) < 1e-9
+
+
+def test_first_step_starts_from_the_measurement(tau_ctl):
+    tau_ctl.reset()
+    tau_ctl.step(np.array([0.1, -0.2, 0.5, 0.3]), np.zeros(4 * N))
+    np.testing.assert_array_equal(tau_ctl.xhat, [0.1, -0.2, 0, 0, 0, 0, 0, 0])
+
+
+def test_bad_torque_measurement_holds_the_estimate(tau_ctl):
+    tau_ctl.reset()
+    tau_ctl.step(np.array([0.1, 0.2, 0.5, 0.3]), np.zeros(4 * N))
+    before, u_before = tau_ctl.xhat.copy(), tau_ctl.u.copy()
+    u = tau_ctl.step(np.array([0.1, 0.2, np.nan, 0.3]), np.zeros(4 * N))
+    assert tau_ctl.status & smcgen.STATUS_BAD_INPUT
+    np.testing.assert_array_equal(tau_ctl.xhat, before)
+    np.testing.assert_array_equal(u, u_before)
+
+
+def test_non_finite_estimate_restarts_from_the_next_measurement(tau_ctl):
+    try:
+        tau_ctl.reset(np.array([0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0]))
+        tau_ctl.step(np.zeros(2 * N), np.zeros(4 * N))
+        held = tau_ctl.u.copy()
+        tau_ctl.params.Gamma3 = 1e308  # finite, but the estimate overflows
+        tau_ctl.step(np.array([0.01, 0.0, 0.0, 0.0]), np.zeros(4 * N))
+        assert tau_ctl.status & smcgen.STATUS_NUMERIC
+        np.testing.assert_array_equal(tau_ctl.u, held)
+        assert tau_ctl._c.xhat_phase == 0
+        np.testing.assert_array_equal(tau_ctl.xhat, np.zeros(4 * N))
+        tau_ctl.init()
+        tau_ctl.step(np.array([0.01, 0.02, 0.0, 0.0]), np.zeros(4 * N))
+        assert tau_ctl.status & 6 == 0
+    finally:
+        tau_ctl.init()
+
+
+BAD = [
+    (lambda c: c.pop("estimator"), "controller.estimator: required when q and tau are measured"),
+    (lambda c: c.update(measured=["q"]), r"controller.estimator: given with measured \[q\]"),
+    (lambda c: c.update(measured=["tau", "q"]), r"controller.measured: \[tau, q\]: tau is measured only as \[q, tau\]"),
+    (lambda c: c.update(measured=["q", "qd", "tau"]), r"controller.measured: \[q, qd, tau\]"),
+    (lambda c: c.update(observer=dict(Gamma1=1, Gamma2=1, Gamma3=1, lambda1=1, lambda2=1, lambda3=1)),
+     "controller.observer: not allowed with measured"),
+    (lambda c: c["estimator"].update(Gamma3=1e9), "controller.estimator: p\\^3 .* is not Hurwitz for joint 'hip'"),
+    (lambda c: c["estimator"].update(Gamma1=[1, 2, 3]), "controller.estimator.Gamma1: has 3 values"),
+    (lambda c: c["estimator"].update(substeps=0), "controller.estimator.substeps"),
+    (lambda c: c["estimator"].update(bandwidth=3), "controller.estimator.bandwidth"),
+]
+
+
+@pytest.mark.parametrize("edit, message", BAD)
+def test_bad_descriptions_one_clear_line(builds, edit, message):
+    data = ref.read_yaml(builds.path(NAME))
+    data = copy.deepcopy(data)
+    edit(data["controller"])
+    with pytest.raises(smcgen.DescriptionError, match=message) as info:
+        parse(data, "leg.yaml")
+    assert "\n" not in str(info.value) and str(info.value).startswith("leg.yaml")
+
+
+def test_torque_joints_refuse_tau(builds):
+    data = copy.deepcopy(ref.read_yaml(builds.path("torque_leg")))
+    ctl = data["controller"]
+    ctl["measured"] = ["q", "tau"]
+    ctl["estimator"] = {"Gamma1": 90, "Gamma2": 2700, "Gamma3": 27000}
+    with pytest.raises(smcgen.DescriptionError, match="tau is the command itself"):
+        parse(data, "arm.yaml")
+
+
+def test_simulate_measures_the_plants_torque(tau_ctl, builds):
+    tau_ctl.init()
+    traj = simulate(builds.model(NAME), tau_ctl, Sine(0.2, np.pi), 0.2)
+    np.testing.assert_array_equal(traj.y[:, :N], traj.q)
+    np.testing.assert_allclose(traj.y[:, N:], traj.tau, rtol=0, atol=1e-15)
+    assert np.ptp(traj.tau[:, 0]) > 0.1  # a moving torque, not a constant
+
+
+def test_simulate_batch_equals_simulate(tau_ctl, builds):
+    tau_ctl.init()
+    traj = simulate(builds.model(NAME), tau_ctl, Sine(0.2, np.pi), 0.3)
+    tau_ctl.init()
+    batch = simulate_batch(tau_ctl, Sine(0.2, np.pi), 0.3, record=("q", "u", "x", "y"))
+    q, x, y = batch.q[0], batch.x[0], batch.y[0]
+    assert q.shape == traj.q.shape
+    # The batch plant measures its own torque state (pneumatic: x = (q, qd, tau)).
+    np.testing.assert_array_equal(y, np.hstack([x[:, :N], x[:, 2 * N :]]))
+    assert np.max(np.abs(q - traj.q)) < 1e-6 * 0.2
