@@ -204,9 +204,10 @@ def _gravity_stiffness(robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
 
 
 def observer_hurwitz(description) -> Check:
-    """p³ + Γ1 p² + Γ2 p + Γ3 Hurwitz per joint (§4), when the file has an observer."""
+    """p³ + Γ1 p² + Γ2 p + Γ3 Hurwitz per joint (§4), when the file has an observer or the estimator
+    of measured [q, tau] (docs/estimator.md: the same polynomial)."""
     name = "observer polynomial Hurwitz (§4)"
-    obs = description.controller.observer
+    obs = description.controller.observer or description.controller.estimator
     if obs is None:
         return Check(name, "n/a", "no observer (all state measured)")
     n = len(description.joints)

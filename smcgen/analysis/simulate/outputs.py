@@ -23,11 +23,12 @@ def columns(traj, names: list[str], state: Sequence[str] = ()) -> dict[str, np.n
             out[f"{sig}[{name}]"] = arr[:, j]
     if traj.status is not None:
         out["status"] = traj.status.astype(float)
-    x_hat = traj.xhat  # the observer's estimate (N, 3n), for position-only controllers
+    x_hat = traj.xhat  # the observer's estimate (N, 3n) or the estimator's (N, 4n)
     if x_hat is not None:
         n = len(names)
         for k in range(x_hat.shape[1]):
-            out[f"{('q', 'qd', 'qdd')[k // n]}_hat[{names[k % n]}]"] = x_hat[:, k]
+            # (q, qd, qdd)-hat, and the estimator's disturbance d-hat (docs/estimator.md) after them
+            out[f"{('q', 'qd', 'qdd', 'd')[k // n]}_hat[{names[k % n]}]"] = x_hat[:, k]
     for k, name in enumerate(state):
         if k >= 2 * len(names) and name not in out:
             out[name] = traj.x[:, k]
