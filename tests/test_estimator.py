@@ -171,3 +171,35 @@ def test_simulate_batch_equals_simulate(tau_ctl, builds):
     # The batch plant measures its own torque state (pneumatic: x = (q, qd, tau)).
     np.testing.assert_array_equal(y, np.hstack([x[:, :N], x[:, 2 * N :]]))
     assert np.max(np.abs(q - traj.q)) < 1e-6 * 0.2
+
+
+@pytest.mark.parametrize("cc", ("gcc", "clang"))
+def test_strict_flags_no_warning(builds, tmp_path, cc):
+    from c_support import STRICT, check, core_sources, require, run
+
+    compiler = require(cc)
+    folder = builds.controller(NAME).folder
+    for src in core_sources(folder):
+        check(run([compiler, *STRICT, "-O2", "-c", src, "-o", tmp_path / (src.stem + ".o")], cwd=folder))
+
+
+def test_fuzz_under_address_and_undefined_sanitizers(builds, tmp_path, record_property):
+    """tests/c/fuzz.c on the estimator build, as on the observer's (tests/test_observer.py): no sanitizer
+    report; the one contract exception is the observer's (the estimate is state, so the clean step
+    after a wild finite measurement may overflow, then restarts)."""
+    from c_support import build_driver, run
+
+    import test_c_safety as safety
+
+    folder = builds.controller(NAME).folder
+    exe = build_driver(folder, "fuzz.c", tmp_path / "fuzz", [*safety.SANITIZE, "-Wall", "-Wextra"], batch=True)
+    proc = run([exe, str(safety.FUZZ_STEPS), "1"], env={"ASAN_OPTIONS": "detect_leaks=1:abort_on_error=0",
+                                                         "UBSAN_OPTIONS": "print_stacktrace=1"})
+    assert "runtime error" not in proc.stderr and "Sanitizer" not in proc.stderr, proc.stderr[-3000:]
+    failures = [line for line in proc.stderr.splitlines() if line.startswith("step ") or line.startswith("batch")]
+    assert all(line.endswith("no recovery on a clean step (status 4)") for line in failures), failures[:5]
+    counts = safety._fuzz_counts(proc.stdout)
+    assert counts["steps"] == safety.FUZZ_STEPS
+    for what in ("ok", "saturated", "bad_input", "numeric", "bad_param"):
+        assert counts[what] >= 20, counts
+    record_property("figures", "estimator ASan+UBSan fuzz: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
