@@ -63,7 +63,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "observer_method_unknown.yaml": ("controller.observer.method", "must be one of 'euler', 'rk4'"),
     "observer_M_at_without_constant_diagonal.yaml": ("controller.observer.nominal.M_at", "only meaningful"),
     "observer_for_torque.yaml": ("controller.observer", "the observer of §4 is third order"),
-    "measured_unknown_signal.yaml": ("controller.measured[2]", "must be one of 'q', 'qd', 'qdd'"),
+    "measured_unknown_signal.yaml": ("controller.measured[2]", "must be one of 'q', 'qd', 'qdd', 'tau'"),
     "mixed_actuators.yaml": ("joints[1].actuator.type", "one actuator kind"),
     "actuator_type_unknown.yaml": ("joints[0].actuator.type", "known types: 'pneumatic', 'hydraulic', 'torque'"),
     "joint_type_unknown.yaml": ("joints[0].type", "must be one of 'revolute', 'continuous', 'prismatic', 'fixed'"),

@@ -203,3 +203,21 @@ def test_fuzz_under_address_and_undefined_sanitizers(builds, tmp_path, record_pr
     for what in ("ok", "saturated", "bad_input", "numeric", "bad_param"):
         assert counts[what] >= 20, counts
     record_property("figures", "estimator ASan+UBSan fuzz: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+
+
+def test_cli_bad_combination_is_one_line(builds, tmp_path):
+    import subprocess
+    import sys
+
+    import yaml
+
+    data = copy.deepcopy(ref.read_yaml(builds.path(NAME)))
+    data["controller"].pop("estimator")
+    bad = tmp_path / "leg.yaml"
+    bad.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    proc = subprocess.run([sys.executable, "-m", "smcgen.cli", "build", str(bad), "--out", str(tmp_path / "out")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "controller.estimator: required when q and tau are measured" in lines[0], proc.stderr
+    assert not (tmp_path / "out").exists()

@@ -32,7 +32,7 @@ controller:
   phi: 1.0
   switching: sat
   sample_time: 0.001
-  measured: [q, qd, tau]
+  measured: [q, qd, jerk]
   nominal:
     # A1: true structure, 30 % errors on the actuator (J-hat = 1.3 J, B-hat = B/1.3, E-hat = 1.3 E)
     scale: {J: 1.3, B: 0.7692307692307692, E: 1.3}
