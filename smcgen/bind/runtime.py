@@ -78,7 +78,8 @@ class Controller:
         self.nref: int = manifest["nref"]
         self.sample_time: float = manifest["sample_time"]
         self.joint_names: list[str] = manifest["joint_names"]
-        # Position-only controllers carry the observer of docs/equations.md §4 (nx = 3n), else None.
+        # Position-only controllers carry the observer of docs/equations.md §4 (nx = 3n), measured
+        # [q, tau] ones the estimator of docs/estimator.md (nx = 4n, kind "estimator"), else None.
         self.observer: dict[str, Any] | None = manifest.get("observer")
         self.nx: int = self.observer["nx"] if self.observer else 0
 
@@ -86,7 +87,8 @@ class Controller:
         """Clear the state (held command, outputs, status); parameters are kept.
 
         With an observer the estimate restarts from the first measurement, (q, 0, 0), or from
-        xhat0 (3n,) = (q, qd, qdd)-hat at the time of the next step when given.
+        xhat0 (3n,) = (q, qd, qdd)-hat at the time of the next step when given (the estimator of
+        measured [q, tau]: (4n,) = (q, qd, qdd, d)-hat, restarting from (q, 0, 0, 0)).
         """
         if xhat0 is not None and self.observer is None:
             raise BindingError("xhat0 given, but this controller has no observer (measured is the full state)")
@@ -99,7 +101,8 @@ class Controller:
 
     @property
     def xhat(self) -> np.ndarray:
-        """The observer's estimate (q, qd, qdd)-hat (3n,) after the last step."""
+        """The observer's estimate (q, qd, qdd)-hat (3n,), or the estimator's (q, qd, qdd, d)-hat (4n,),
+        after the last step."""
         if self.observer is None:
             raise AttributeError("this controller has no observer (measured is the full state)")
         return self._c.xhat

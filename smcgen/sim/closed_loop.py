@@ -47,7 +47,8 @@ class Trajectory:
     u_raw, s (N, n) and status (N,): the controller's unsaturated command, surface and status bits,
     where the step object exposes them (else None); q_d, qd_d, qdd_d, qddd_d (N, n): reference.
     xhat (N, 3n): the observer's estimate (q, qd, qdd)-hat after each step, for position-only
-    controllers (else None); y (N, ny): what the controller was given (after ``sensor``).
+    controllers ((N, 4n) with d-hat for the estimator of measured [q, tau], docs/estimator.md; else
+    None); y (N, ny): what the controller was given (after ``sensor``).
     """
 
     t: Array
