@@ -129,6 +129,7 @@ class Noise(Frozen):
     q: PerJointNonNegative = Field(0.0, description="on q [rad or m]")
     qd: PerJointNonNegative = Field(0.0, description="on qd [rad/s or m/s]")
     qdd: PerJointNonNegative = Field(0.0, description="on qdd [rad/s^2 or m/s^2]")
+    tau: PerJointNonNegative = Field(0.0, description="on tau, with measured [q, tau] [N m or N]")
     seed: Annotated[int, Strict(), Field(ge=0)] = Field(0, description="seed of the noise generator")
 
 
