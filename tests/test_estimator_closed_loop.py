@@ -7,7 +7,8 @@ position to a 2^14-count encoder, q_m = round(q/Delta) Delta, Delta = 2 pi / 2^1
 also measures the plant's true tau. 0.2 sin(pi t) on both joints from rest at q = 0, 3 s, metrics
 over t >= 1 s: max|e| in % of the 0.2 rad peak and chatter = mean |u_k - u_(k-1)| (mA). Targets
 (issue 20): <= 1 % on both joints and chatter <= 0.5 mA; the observer of measured [q] on the same
-run is the baseline the estimator must beat on error.
+run is the baseline the estimator must beat on error. Then the same on the first-principles
+cylinder leg (pneumatic_cylinder, smcgen's nonlinear plant), whose tau is D (P_p - P_n).
 """
 
 from __future__ import annotations
@@ -86,3 +87,40 @@ def test_estimator_meets_the_rig_targets_and_beats_the_observer(runs, record_pro
     assert np.all(err_t < err_o), (err_t, err_o)
     assert np.all(vel < 0.05), vel  # the velocity estimate itself is good, not only the tracking
     assert np.max(np.abs(u_t)) <= 0.02 + 1e-12  # never beyond the valve's range
+
+
+def test_first_principles_cylinders_measure_d_times_the_pressure_difference(builds, tmp_path, record_property):
+    """A1's cylinder leg (pneumatic_cylinder: adiabatic chambers, Sanville orifices) with measured
+    [q, tau], through smcgen.sim.simulate's nonlinear plant and the same 2^14 encoder: the plant hands
+    the controller tau = D (P_p - P_n) (checked from its own pressures here), and the targets hold."""
+    import copy
+
+    import smcgen
+    import yaml
+    from smcgen.sim import Sine, simulate
+
+    data = copy.deepcopy(ref.read_yaml(builds.path("pneumatic_leg_cylinder")))
+    data["name"] = "cylinder_leg_tau"
+    ctl_data = data["controller"]
+    ctl_data["measured"] = ["q", "tau"]
+    ctl_data["estimator"] = ref.read_yaml(builds.path("pneumatic_leg_tau"))["controller"]["estimator"]
+    path = tmp_path / "cylinder_leg_tau.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    ctl = smcgen.load_controller(smcgen.build(path, out=tmp_path / "out"))
+    ctl.init()
+
+    def encoder(y):
+        y = np.array(y, dtype=float)
+        y[:N] = np.round(y[:N] / DELTA) * DELTA
+        return y
+
+    traj = simulate(smcgen.load(path), ctl, Sine(AMPLITUDE, OMEGA), 2.0, sensor=encoder)
+    disp = np.array([float(j["actuator"]["displacement"]) for j in data["joints"]])
+    pressures = traj.x[:, 2 * N :].reshape(-1, N, 2)  # (P_p, P_n) per joint
+    np.testing.assert_allclose(traj.y[:, N:], disp * (pressures[:, :, 0] - pressures[:, :, 1]), rtol=1e-12, atol=1e-12)
+    err, chatter = figures(traj.e, traj.u)
+    text = (f"cylinder leg, [q, tau], 2^14 encoder, t in [1, 2] s: max|e| {np.round(err, 3).tolist()} % of peak, "
+            f"chatter {np.round(chatter, 4).tolist()} mA")
+    print("\n" + text)
+    record_property("figures", text)
+    assert np.all(err <= 1.0) and np.all(chatter <= 0.5), (err, chatter)
