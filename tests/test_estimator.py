@@ -102,6 +102,22 @@ def test_bad_torque_measurement_holds_the_estimate(tau_ctl):
     np.testing.assert_array_equal(u, u_before)
 
 
+def test_float_build_tracks_the_double_one(builds, tmp_path_factory):
+    """The float build's estimate after a few steps stays within single-precision round-off of the double's."""
+    from c_support import float_controller
+
+    single, double = float_controller(builds, tmp_path_factory, NAME), builds.controller(NAME)
+    rng = np.random.default_rng(SEED)
+    xhat0, y, r = random_case(rng)
+    for c in (single, double):
+        c.init()
+        c.reset(xhat0)
+        for k in range(5):
+            c.step(y + 1e-3 * k, r)
+    assert err(single.xhat, double.xhat) < 1e-4
+    double.init()
+
+
 def test_non_finite_estimate_restarts_from_the_next_measurement(tau_ctl):
     try:
         tau_ctl.reset(np.array([0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0]))
@@ -173,12 +189,14 @@ def test_simulate_batch_equals_simulate(tau_ctl, builds):
     assert np.max(np.abs(q - traj.q)) < 1e-6 * 0.2
 
 
+@pytest.mark.parametrize("precision", ("double", "float"))
 @pytest.mark.parametrize("cc", ("gcc", "clang"))
-def test_strict_flags_no_warning(builds, tmp_path, cc):
-    from c_support import STRICT, check, core_sources, require, run
+def test_strict_flags_no_warning(builds, tmp_path_factory, tmp_path, cc, precision):
+    from c_support import STRICT, check, core_sources, float_controller, require, run
 
     compiler = require(cc)
-    folder = builds.controller(NAME).folder
+    single = precision == "float"
+    folder = (float_controller(builds, tmp_path_factory, NAME) if single else builds.controller(NAME)).folder
     for src in core_sources(folder):
         check(run([compiler, *STRICT, "-O2", "-c", src, "-o", tmp_path / (src.stem + ".o")], cwd=folder))
 

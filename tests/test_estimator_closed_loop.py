@@ -78,7 +78,8 @@ def test_estimator_meets_the_rig_targets_and_beats_the_observer(runs, record_pro
     vel = np.max(np.abs(xh_t[late, N : 2 * N] - x_t[late, N : 2 * N]), axis=0) / (AMPLITUDE * OMEGA)
     text = (f"2^14 encoder, A1 scenario, t >= 1 s: [q, tau] estimator max|e| {np.round(err_t, 3).tolist()} % "
             "of peak, "
-            f"chatter {np.round(ch_t, 4).tolist()} mA, qd-hat error {np.round(100 * vel, 2).tolist()} % of peak velocity; "
+            f"chatter {np.round(ch_t, 4).tolist()} mA, qd-hat error {np.round(100 * vel, 2).tolist()} % of peak "
+            "velocity; "
             f"[q] observer max|e| {np.round(err_o, 3).tolist()} %, chatter {np.round(ch_o, 4).tolist()} mA")
     print("\n" + text)
     record_property("figures", text)
