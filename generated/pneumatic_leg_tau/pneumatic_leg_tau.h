@@ -115,9 +115,9 @@ typedef double pneumatic_leg_tau_real_t;
 typedef struct {
     pneumatic_leg_tau_real_t lambda1[2]; /* [1/s] surface gain on the velocity error */
     pneumatic_leg_tau_real_t lambda2[2]; /* [1/s^2] surface gain on the position error */
-    pneumatic_leg_tau_real_t F[2]; /* [-] linear feedback on s (command A-equivalent per unit s) */
-    pneumatic_leg_tau_real_t K[2]; /* [-] switching gain */
-    pneumatic_leg_tau_real_t phi[2]; /* [-] boundary layer of sat(s/phi) */
+    pneumatic_leg_tau_real_t F[2]; /* [N m s/rad] linear feedback on s */
+    pneumatic_leg_tau_real_t K[2]; /* [N m/s] switching gain */
+    pneumatic_leg_tau_real_t phi[2]; /* [rad/s^2] boundary layer of sat(s/phi) */
     pneumatic_leg_tau_real_t u_min[2]; /* [A] lower command limit */
     pneumatic_leg_tau_real_t u_max[2]; /* [A] upper command limit */
     pneumatic_leg_tau_real_t Gamma1[2]; /* [1/s] estimator gain on q-hat - q in dq-hat */
