@@ -243,7 +243,7 @@ def test_cli_bad_combination_is_one_line(builds, tmp_path):
 
 def test_scenario_noise_on_tau(builds):
     """A scenario's noise may name tau; the analysis path adds it to the tau block of y only."""
-    from smcgen.analysis.simulate.scenario import NoisyController, resolve
+    from smcgen.analysis.simulate.scenario import NoisySensor, resolve
 
     data = copy.deepcopy(ref.read_yaml(builds.path(NAME)))
     data["scenario"] = {"duration": 0.3, "reference": {"type": "sine", "amplitude": 0.2, "omega": 3.14159},
@@ -251,18 +251,6 @@ def test_scenario_noise_on_tau(builds):
     run = resolve(parse(data, "leg.yaml"))
     assert set(run.noise) == {"q", "tau"}
     np.testing.assert_array_equal(run.noise["tau"], [1e-3, 2e-3])
-
-    class Recorder:
-        sample_time = 1e-3
-        seen: list = []
-
-        def step(self, y, r):
-            self.seen.append(np.array(y))
-            return np.zeros(N)
-
-    rec = Recorder()
-    noisy = NoisyController(rec, ["q", "tau"], run.noise, run.noise_seed, N)
-    for _ in range(4000):
-        noisy.step(np.zeros(2 * N), np.zeros(4 * N))
-    std = np.std(np.array(rec.seen), axis=0)
+    sensor = NoisySensor(["q", "tau"], run.noise, run.noise_seed, N)
+    std = np.std(np.array([sensor(np.zeros(2 * N)) for _ in range(4000)]), axis=0)
     np.testing.assert_allclose(std, [1e-4, 1e-4, 1e-3, 2e-3], rtol=0.05)
