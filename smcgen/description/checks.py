@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import actuators
+from .estimated import check_estimated, check_estimator
 from .messages import KeyedValueError, fmt_number, fmt_numbers, plural, show_value
 from .types import expand
 
@@ -282,6 +283,9 @@ def _check_measured(kinds: list[actuators.ActuatorKind], ctl: Any) -> None:
     kind = actuators.label(kinds)
     # The highest order decides: a third-order joint needs qdd, and the mixed law all of it (docs/mixed.md).
     allowed = MEASURED[max(k.relative_degree for k in kinds)]
+    if getattr(ctl, "estimator", None) is not None or "tau" in ctl.measured:
+        check_estimated(kinds, ctl)
+        return
     if ctl.observer is not None or list(ctl.measured) == OBSERVED:
         _check_observed(kind, allowed, ctl)
         return
@@ -409,4 +413,5 @@ def check_robot(robot: Any) -> Any:
     _check_measured(kinds, ctl)
     _check_nominal(kinds, len(moving(robot)), ctl.nominal)
     _check_observer(robot)
+    check_estimator(robot)
     return robot
