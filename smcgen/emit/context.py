@@ -148,6 +148,17 @@ class ObserverContext:
     model_locals: int
     nheld: int  # reals the model part holds over the sample
     jump: str = ""  # mixed orders: the jump of qdd-hat at a torque command's change ("" otherwise)
+    kind: str = "observer"  # or "estimator" (measured [q, tau], docs/estimator.md)
+
+    @property
+    def estimate_doc(self) -> str:
+        """What xhat holds, blockwise."""
+        return "(q, qd, qdd, d)-hat" if self.kind == "estimator" else "(q, qd, qdd)-hat"
+
+    @property
+    def size_doc(self) -> str:
+        """xhat's size in joints."""
+        return "4n" if self.kind == "estimator" else "3n"
 
 
 @dataclass(frozen=True)
@@ -290,7 +301,7 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
     return ObserverContext(obs.nx, obs.substeps, METHOD_DOCS[obs.method], repr(obs.h), obs.substep.text,
                            obs.substep.name, obs.substep.locals, obs.f4, model.text if model else "",
                            model.name if model else "", model.locals if model else 0, obs.nheld,
-                           obs.jump.text if obs.jump else "")
+                           obs.jump.text if obs.jump else "", obs.kind)
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
