@@ -20,6 +20,8 @@ PLANT_SOURCE = "{robot}_plant.c"
 BATCH_HEADER = "{robot}_batch.h"  # many closed-loop runs in one call
 BATCH_SOURCE = "{robot}_batch.c"
 EXAMPLE = "example_main.c"  # a control loop around the step
+FUZZ = "{robot}_fuzz.c"  # libFuzzer target of the core's contract (make fuzz; docs/verification.md)
+EVA = "{robot}_eva.c"  # Frama-C EVA harness of the core (make verify; docs/verification.md)
 CMAKE = "CMakeLists.txt"
 MAKEFILE = "Makefile"
 MANIFEST = "manifest.json"  # sizes, layouts, versions, input hash: read by the loaders
@@ -40,6 +42,8 @@ class Files:
     batch_header: str
     batch_source: str
     example: str
+    fuzz: str
+    eva: str
     cmake: str
     makefile: str
     manifest: str
@@ -68,7 +72,7 @@ def files(robot: str) -> Files:
     return Files(
         header=name(HEADER), source=name(SOURCE), binding=name(BINDING), plant_header=name(PLANT_HEADER),
         plant_source=name(PLANT_SOURCE), batch_header=name(BATCH_HEADER), batch_source=name(BATCH_SOURCE),
-        example=name(EXAMPLE), cmake=name(CMAKE), makefile=name(MAKEFILE), manifest=name(MANIFEST),
+        example=name(EXAMPLE), fuzz=name(FUZZ), eva=name(EVA), cmake=name(CMAKE), makefile=name(MAKEFILE), manifest=name(MANIFEST),
         model_sources=tuple(model_source(robot, q) for q in MODEL_QUANTITIES),
     )
 

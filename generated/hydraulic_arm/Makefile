@@ -2,6 +2,8 @@
 #   make            -> build/libhydraulic_arm.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make fuzz       -> build/fuzz, the libFuzzer target of hydraulic_arm_fuzz.c, run FUZZ_SECONDS
+#   make verify     -> Frama-C EVA on hydraulic_arm_eva.c, one run per scenario (docs/verification.md)
 #   make CC=clang CFLAGS=...
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
@@ -21,7 +23,24 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libhydraulic_arm.a hydraulic_arm.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libhydraulic_arm.a -lm -o $@
 
+FUZZ_CC ?= clang
+FUZZ_SECONDS ?= 60
+fuzz: $(BUILD)/fuzz
+	@mkdir -p $(BUILD)/corpus
+	$(BUILD)/fuzz -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -artifact_prefix=$(BUILD)/ $(BUILD)/corpus
+
+$(BUILD)/fuzz: hydraulic_arm_fuzz.c hydraulic_arm.c hydraulic_arm.h
+	@mkdir -p $(BUILD)
+	$(FUZZ_CC) -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all hydraulic_arm_fuzz.c hydraulic_arm.c -lm -o $@
+
+FRAMA_C ?= frama-c
+verify: hydraulic_arm_eva.c hydraulic_arm.c hydraulic_arm.h
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float non-finite -main eva_declared -cpp-extra-args=-I. hydraulic_arm_eva.c hydraulic_arm.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_inputs -cpp-extra-args=-I. hydraulic_arm_eva.c hydraulic_arm.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_params -cpp-extra-args=-I. hydraulic_arm_eva.c hydraulic_arm.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_limits -cpp-extra-args=-I. hydraulic_arm_eva.c hydraulic_arm.c
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example fuzz verify

@@ -15,6 +15,7 @@ import casadi as ca
 from .. import naming, status
 from ..model.layout import ParamLayout
 from ..errors import BuildError
+from ..verify import eva, fuzz
 from ..version import __version__
 from .cexpr import DOUBLE, CFunction
 from .plan import EmitPlan, ModelFunction, ModelPlan, Signal
@@ -77,6 +78,7 @@ class CoreContext:
     zero: str  # 0 as a literal of the real type
     fmin: str  # the math functions of the real type
     fmax: str
+    real_max: str  # the largest finite real, a <float.h> macro
     smcgen_version: str
     casadi_version: str
     input_hash: str
@@ -105,6 +107,11 @@ class CoreContext:
     example: bool  # the folder has the example loop (a controller's)
     library_doc: str  # what the static library is, for the build files
     library_sources: tuple[str, ...]  # its C files: the controller's, then one per model function
+    checks: bool  # the folder has the fuzz target and the EVA harness (make fuzz, make verify)
+    fuzz_cc: str
+    fuzz_flags: str
+    frama_c: str
+    eva_runs: tuple[str, ...]  # frama-c's arguments, one scenario each (verify/eva.py)
 
 
 @dataclass(frozen=True)
@@ -128,6 +135,7 @@ class ModelContext:
     example: bool
     library_doc: str
     library_sources: tuple[str, ...]  # its C file (the model functions stay in one file here)
+    checks: bool  # False: the checks of docs/verification.md are of a controller
     trig: str  # the sincos kernel the model functions call ("" for none): printed once
 
 
@@ -172,15 +180,31 @@ class PlantContext:
 
 
 @dataclass(frozen=True)
+class EvaContext:
+    """The EVA harness's bounds (templates/eva.c.j2): literals of the real type, per signal entry."""
+
+    y_lo: tuple[str, ...]  # (ny,) the declared input ranges (emit/ranges.py)
+    y_hi: tuple[str, ...]
+    ref_lo: tuple[str, ...]  # (nref,)
+    ref_hi: tuple[str, ...]
+    xhat_lo: tuple[str, ...]  # (3n,) the observer's start
+    xhat_hi: tuple[str, ...]
+    u_min: tuple[str, ...]  # (n,) the file's limits: the range to prove
+    u_max: tuple[str, ...]
+    suffix: str  # of the math functions of the real type ("" or "f")
+
+
+@dataclass(frozen=True)
 class Context:
     core: CoreContext | ModelContext
     observer: ObserverContext | None
     plant: PlantContext | None
+    eva: EvaContext | None = None
 
     def variables(self) -> dict[str, Any]:
-        """The templates' variables: the core's fields, `observer` and `plant`."""
+        """The templates' variables: the core's fields, `observer`, `plant` and `eva`."""
         out = {f.name: getattr(self.core, f.name) for f in fields(self.core)}
-        return {**out, "observer": self.observer, "plant": self.plant}
+        return {**out, "observer": self.observer, "plant": self.plant, "eva": self.eva}
 
 
 CORE_CFLAGS = "-std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic"  # FMAs: docs/generated-c.md
@@ -251,6 +275,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         zero=names["zero"],
         fmin=names["fmin"],
         fmax=names["fmax"],
+        real_max="FLT_MAX" if plan.precision.ctype == "float" else "DBL_MAX",
         sample_time=repr(plan.sample_time),
         timing=_timing(plan.sample_time),
         relative_degree=plan.relative_degree,
@@ -272,13 +297,18 @@ def core_context(plan: EmitPlan) -> CoreContext:
         example=True,
         library_doc="The real-time core",
         library_sources=naming.files(plan.robot).core_sources,
+        checks=True,
+        fuzz_cc=fuzz.CC,
+        fuzz_flags=" ".join(fuzz.FLAGS),
+        frama_c=eva.FRAMA_C,
+        eva_runs=tuple(" ".join(eva.command(plan.robot, s)) for s in eva.SCENARIOS),
     )
 
 
 def model_context(plan: ModelPlan) -> ModelContext:
     files = naming.files(plan.robot)
     return ModelContext(**_shared(plan), example=False, library_doc="The model", library_sources=(files.source,),
-                        trig=_trig(*(f.c for f in plan.model)))
+                        checks=False, trig=_trig(*(f.c for f in plan.model)))
 
 
 def observer_context(plan: EmitPlan) -> ObserverContext | None:
@@ -322,7 +352,31 @@ def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
     )
 
 
+def _limit_literal(plan: EmitPlan, v: float) -> str:
+    """A limit may be open (infinite): INFINITY then, which <math.h> defines."""
+    if v in (float("inf"), float("-inf")):
+        return "INFINITY" if v > 0 else "-INFINITY"
+    return plan.precision.literal(v)
+
+
+def eva_context(plan: EmitPlan) -> EvaContext | None:
+    r = plan.ranges
+    if r is None:
+        return None
+
+    def lits(values: tuple[float, ...]) -> tuple[str, ...]:
+        return tuple(plan.precision.literal(v) for v in values)
+
+    limits = {f.name: f for f in plan.params.fields}
+    return EvaContext(
+        lits(r.y_lo), lits(r.y_hi), lits(r.ref_lo), lits(r.ref_hi), lits(r.xhat_lo), lits(r.xhat_hi),
+        tuple(_limit_literal(plan, v) for v in limits["u_min"].default),
+        tuple(_limit_literal(plan, v) for v in limits["u_max"].default),
+        plan.precision.math_suffix,
+    )
+
+
 def context(plan: EmitPlan | ModelPlan) -> Context:
     if isinstance(plan, ModelPlan):
         return Context(model_context(plan), None, plant_context(plan))
-    return Context(core_context(plan), observer_context(plan), plant_context(plan))
+    return Context(core_context(plan), observer_context(plan), plant_context(plan), eva_context(plan))

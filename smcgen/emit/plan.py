@@ -17,6 +17,7 @@ from ..model.layout import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
 from .plant import PlantPlan, make_plant
+from .ranges import InputRanges, input_ranges
 
 _DOCS = {
     "M": "mass matrix M(q)",
@@ -109,6 +110,7 @@ class EmitPlan:
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
     observer: "ObserverPlan | None" = None  # position-only measurement (equations.md §4)
     warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
+    ranges: InputRanges | None = None  # the inputs' declared bounds (the EVA harness)
 
 
 @dataclass(frozen=True)
@@ -211,6 +213,8 @@ def make_plan(
         plant=make_plant(robot, measured * robot.n),
         observer=_observer_plan(robot, observer, prec) if observer is not None else None,
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
+        ranges=input_ranges([j for j in robot.description.joints if j.type != "fixed"],
+                            robot.description.controller.sample_time, measured, law.nref // robot.n),
     )
 
 

@@ -26,6 +26,8 @@ TEMPLATES: tuple[tuple[str, str], ...] = (
     ("CMakeLists.txt.j2", naming.CMAKE),
     ("Makefile.j2", naming.MAKEFILE),
     ("example_main.c.j2", naming.EXAMPLE),
+    ("fuzz.c.j2", naming.FUZZ),  # the checks of docs/verification.md, not in the library
+    ("eva.c.j2", naming.EVA),
 )
 # Rendered once per model function (the variable `f`, a ModelFunction, and `file`, its name).
 MODEL_TEMPLATE = "model.c.j2"

@@ -1,0 +1,124 @@
+"""Run Frama-C EVA on a generated folder's harness (<robot>_eva.c, templates/eva.c.j2) and read
+its verdict: alarms by kind, the status of the harness's assertions, the proven range of u.
+
+One run per entry point (the scenarios of docs/verification.md). The first keeps EVA's default
+float checks (a NaN or an infinity is an alarm); the others take arbitrary inputs, NaN included,
+and run with -warn-special-float none, so that every alarm left is undefined behaviour.
+`make verify` in the folder runs the same command lines (COMMAND, spelt by command()).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import naming
+from ..errors import BuildError
+
+FRAMA_C = "frama-c"  # Debian package frama-c-base (version 25 here)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One entry point of the harness: its function, EVA's float checks, what it takes."""
+
+    entry: str
+    special_float: str  # -warn-special-float: "non-finite" (the default) or "none"
+    doc: str
+    limits_fixed: bool  # u_in_limits is asserted (the limits are the file's)
+
+
+SCENARIOS: tuple[Scenario, ...] = (
+    Scenario("eva_declared", "non-finite", "(a) inputs in the declared ranges, the file's parameters", True),
+    Scenario("eva_inputs", "none", "(b) arbitrary inputs: any double, NaN, +-Inf", True),
+    Scenario("eva_params", "none", "(c) and every parameter but the limits written arbitrarily between calls", True),
+    Scenario("eva_limits", "none", "(c') the limits written arbitrarily too", False),
+)
+# Small loops (the block sums, the joints) unrolled: without it EVA joins their iterations.
+PRECISION = ("-eva-precision", "2")
+
+
+@dataclass(frozen=True)
+class Range:
+    """The values EVA proves u[i] can take: [lo, hi], and whether NaN is among them."""
+
+    lo: float
+    hi: float
+    nan: bool
+
+
+@dataclass(frozen=True)
+class EvaResult:
+    scenario: Scenario
+    alarms: int
+    kinds: dict[str, int]  # EVA's summary: kind of alarm -> count
+    valid: int  # the harness's assertions (u_finite, u_in_limits) and the libc's preconditions
+    unknown: int
+    invalid: int
+    u: tuple[Range, ...]  # (n,)
+    seconds: float
+    log: str
+
+
+def command(robot: str, scenario: Scenario, folder: Path | None = None) -> list[str]:
+    """The frama-c arguments of one scenario (without the executable): paths relative to the
+    folder (the Makefile's), or absolute under `folder` (frama-c's script resolves relative paths
+    against $PWD, which a subprocess's cwd does not set)."""
+    files = naming.files(robot)
+    at = "." if folder is None else str(folder)
+    where = (lambda name: name) if folder is None else (lambda name: str(Path(folder) / name))
+    return ["-eva", *PRECISION, "-warn-special-float", scenario.special_float, "-main", scenario.entry,
+            f"-cpp-extra-args=-I{at}", where(files.eva), where(files.source)]
+
+
+def _number(text: str) -> float:
+    return {"inf": math.inf, "-inf": -math.inf}.get(text, None) or float(text)
+
+
+def _range(arg: str) -> Range:
+    """One argument of a Frama_C_show_each line: '[-0.02 .. 0.02]', '{0}', '{-1.; 1.}', '... ∪ {NaN}'."""
+    nums = [_number(t) for t in re.findall(r"-?inf|-?\d+(?:\.\d*)?(?:e[+-]?\d+)?", arg)]
+    if "--" in arg:  # EVA's top value
+        return Range(-math.inf, math.inf, True)
+    return Range(min(nums) if nums else math.nan, max(nums) if nums else math.nan, "NaN" in arg)
+
+
+def _u_ranges(log: str, n: int) -> tuple[Range, ...]:
+    """The union of every Frama_C_show_each_u the analysis printed."""
+    out: list[Range] | None = None
+    for m in re.finditer(r"Frama_C_show_each_u:\s*(.*?)\n(?=\[|\S)", log + "\n[", re.S):
+        args = [a.strip() for a in re.split(r",\s*(?![^\[]*\])", " ".join(m.group(1).split()))]
+        ranges = [_range(a) for a in args[:n]]
+        out = ranges if out is None else [Range(min(a.lo, b.lo), max(a.hi, b.hi), a.nan or b.nan)
+                                           for a, b in zip(out, ranges)]
+    return tuple(out or ())
+
+
+def run(folder: Path, robot: str, n: int, scenario: Scenario, frama_c: str = FRAMA_C,
+        timeout: float = 1800) -> EvaResult:
+    """Analyse one scenario of `folder`; raises BuildError when frama-c is missing or fails."""
+    exe = shutil.which(frama_c)
+    if exe is None:
+        raise BuildError(f"{frama_c}: not installed (Debian package frama-c-base)")
+    start = time.monotonic()
+    proc = subprocess.run([exe, *command(robot, scenario, Path(folder).resolve())], cwd=folder, capture_output=True, text=True,
+                          timeout=timeout)
+    log = proc.stdout + proc.stderr
+    if proc.returncode != 0 or "====== ANALYSIS SUMMARY ======" not in log:
+        raise BuildError(f"{folder / naming.files(robot).eva}: frama-c failed ({scenario.entry}): {log[-1500:]}")
+    m = re.search(r"(\d+) alarms? generated by the analysis", log)
+    alarms = int(m.group(1)) if m else 0
+    kinds: dict[str, int] = {}
+    if m:
+        for k in re.finditer(r"^\s+(\d+) ([a-z][^\n]*)$", log[m.end():].split("----")[0], re.M):
+            kinds[k.group(2).strip()] = int(k.group(1))
+    statuses = [tuple(int(x) for x in s) for s in
+                re.findall(r"^\s+\w+\s+(\d+) valid\s+(\d+) unknown\s+(\d+) invalid", log, re.M)]
+    valid, unknown, invalid = (sum(s[i] for s in statuses) for i in range(3))
+    return EvaResult(scenario, alarms, kinds, valid, unknown, invalid, _u_ranges(log, n),
+                     time.monotonic() - start, log)

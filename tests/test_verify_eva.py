@@ -1,0 +1,86 @@
+"""Frama-C EVA on the harness emitted with every controller (<robot>_eva.c, docs/verification.md).
+
+On the leg (double and float builds; the checked-in folder for double), every scenario: (a)
+inputs in the declared ranges, 0 alarms under EVA's default float checks; (b) arbitrary inputs
+and (c) parameters written arbitrarily between calls, 0 alarms with NaN allowed (so 0 undefined
+behaviour); in all three the proven range of u inside the file's [u_min, u_max] and the
+harness's assertions valid; (c') limits written arbitrarily too: 0 alarms and u proven finite.
+And the check can fail: a step without its final clamp leaves u_in_limits unproven.
+
+frama-c is not on PyPI: .ci/run installs Debian's frama-c-base when it can; without it these
+tests are skipped with one line saying that the proofs were not run.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from c_support import float_controller, robot_name
+from robots import ROOT
+
+from smcgen import naming
+from smcgen.verify import eva
+
+SCENARIOS = {s.entry: s for s in eva.SCENARIOS}
+
+
+@pytest.fixture(autouse=True)
+def _frama_c():
+    if shutil.which(eva.FRAMA_C) is None:
+        pytest.skip("frama-c is not installed (Debian frama-c-base): the EVA proofs were NOT run")
+
+
+def _limits(folder: Path) -> tuple[np.ndarray, np.ndarray]:
+    import json
+
+    params = {p["name"]: p for p in json.loads((folder / naming.MANIFEST).read_text())["params"]}
+    return np.array(params["u_min"]["default"]), np.array(params["u_max"]["default"])
+
+
+def _check(folder: Path, entry: str, real_max: float) -> eva.EvaResult:
+    import json
+
+    n = json.loads((folder / naming.MANIFEST).read_text())["n"]
+    r = eva.run(folder, robot_name(folder), n, SCENARIOS[entry])
+    assert "====== ANALYSIS SUMMARY ======" in r.log
+    assert r.alarms == 0, (entry, r.kinds, [line for line in r.log.splitlines() if "alarm" in line][:20])
+    assert r.unknown == 0 and r.invalid == 0 and r.valid > 0, (entry, r.valid, r.unknown, r.invalid)
+    assert len(r.u) == n and not any(u.nan for u in r.u), r.u
+    lo, hi = _limits(folder)
+    for i, u in enumerate(r.u):
+        assert -real_max <= u.lo <= u.hi <= real_max, (entry, i, u)  # finite
+        if SCENARIOS[entry].limits_fixed:
+            assert lo[i] <= u.lo and u.hi <= hi[i], (entry, i, u, lo[i], hi[i])
+    return r
+
+
+@pytest.mark.parametrize("entry", list(SCENARIOS))
+def test_leg_double(entry, record_property):
+    r = _check(ROOT / naming.GENERATED / "pneumatic_leg", entry, 1.7976931348623157e308)
+    record_property("figures", f"leg {entry}: {r.alarms} alarms, u {[(u.lo, u.hi) for u in r.u]}, {r.seconds:.1f} s")
+
+
+@pytest.mark.parametrize("entry", ["eva_declared", "eva_inputs"])
+def test_leg_float(entry, builds, tmp_path_factory):
+    folder = Path(float_controller(builds, tmp_path_factory, "pneumatic_leg").folder)
+    _check(folder, entry, 3.4028234663852886e38)
+
+
+def test_a_step_without_its_clamp_is_not_proven(tmp_path):
+    """The proof depends on the code: with the clip taken out of the step (the command u_raw
+    as it is) EVA can no longer show u inside the limits, and says so."""
+    folder = ROOT / naming.GENERATED / "pneumatic_leg"
+    files = naming.files("pneumatic_leg")
+    for name in (files.header, files.eva):
+        shutil.copy(folder / name, tmp_path / name)
+    text = (folder / files.source).read_text()
+    old = "clipped = v < lo ? lo : (v > hi ? hi : v);"
+    assert text.count(old) == 1
+    (tmp_path / files.source).write_text(text.replace(old, "clipped = v;"))
+    r = eva.run(tmp_path, "pneumatic_leg", 2, SCENARIOS["eva_declared"])
+    assert r.unknown + r.invalid > 0 and "u_in_limits" in r.log
+    assert any(u.hi > 0.02 or math.isnan(u.hi) for u in r.u), r.u
