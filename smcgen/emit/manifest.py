@@ -76,6 +76,23 @@ def _model_entry(f: ModelFunction) -> dict[str, Any]:
     return entry
 
 
+def _step(plan: EmitPlan) -> dict[str, Any]:
+    """What one step executes, from the plan alone (so the same on every machine): the generated
+    expressions' arithmetic (the law once; the observer's model part once and its sub-step
+    `substeps` times) and the trip counts of its loops, every one a constant (docs/verification.md).
+    Compiler-dependent figures (stack use, time) are not here: they go to build/ and the docs."""
+    obs = plan.observer
+    ops = plan.law.operations
+    if obs is not None:
+        ops += obs.substeps * obs.substep.operations + (obs.model.operations if obs.model else 0)
+    return {
+        "c_name": naming.symbol(plan.robot, "step"),
+        "operations": ops,
+        "loop_trips": {"params": plan.params.size, "y": plan.ny, "ref": plan.nref, "joints": plan.n,
+                       **({"observer_substeps": obs.substeps} if obs is not None else {})},
+    }
+
+
 def manifest(plan: EmitPlan) -> dict[str, Any]:
     """The manifest of a plan's folder, as JSON-ready data."""
     out: dict[str, Any] = {
@@ -95,6 +112,7 @@ def manifest(plan: EmitPlan) -> dict[str, Any]:
             **{f.quantity: _model_entry(f) for f in plan.model},
             "law": {"c_name": plan.law.name, "operations": plan.law.operations},
         },
+        "step": _step(plan),
         "extension_module": naming.extension_module(plan.robot),
         "plant": _plant(plan),
         "versions": {"smcgen": __version__, "casadi": ca.__version__},
