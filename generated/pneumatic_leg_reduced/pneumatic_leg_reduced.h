@@ -77,7 +77,7 @@ typedef double pneumatic_leg_reduced_real_t;
  *   u[1] u[knee] [A]
  */
 
-/* Sliding-mode observer (equations.md §4): only q is measured; the law runs on the estimate
+/* Sliding-mode observer (docs/equations.md §4): only q is measured; the law runs on the estimate
  * xhat[PNEUMATIC_LEG_REDUCED_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (10 explicit Euler sub-steps of
@@ -113,9 +113,9 @@ typedef double pneumatic_leg_reduced_real_t;
 typedef struct {
     pneumatic_leg_reduced_real_t lambda1[2]; /* [1/s] surface gain on the velocity error */
     pneumatic_leg_reduced_real_t lambda2[2]; /* [1/s^2] surface gain on the position error */
-    pneumatic_leg_reduced_real_t F[2]; /* [-] linear feedback on s (command A-equivalent per unit s) */
-    pneumatic_leg_reduced_real_t K[2]; /* [-] switching gain */
-    pneumatic_leg_reduced_real_t phi[2]; /* [-] boundary layer of sat(s/phi) */
+    pneumatic_leg_reduced_real_t F[2]; /* [N m s/rad] linear feedback on s */
+    pneumatic_leg_reduced_real_t K[2]; /* [N m/s] switching gain */
+    pneumatic_leg_reduced_real_t phi[2]; /* [rad/s^2] boundary layer of sat(s/phi) */
     pneumatic_leg_reduced_real_t u_min[2]; /* [A] lower command limit */
     pneumatic_leg_reduced_real_t u_max[2]; /* [A] upper command limit */
     pneumatic_leg_reduced_real_t Gamma1[2]; /* [1/s] observer gain on x1-tilde in dx1-hat */

@@ -101,7 +101,7 @@ typedef double ur5_pneumatic_observer_real_t;
  *   u[5] u[wrist_3_joint] [A]
  */
 
-/* Sliding-mode observer (equations.md §4): only q is measured; the law runs on the estimate
+/* Sliding-mode observer (docs/equations.md §4): only q is measured; the law runs on the estimate
  * xhat[UR5_PNEUMATIC_OBSERVER_NX] = (q, qd, qdd)-hat, stacked blockwise like y of a full-state controller.
  * At every step the observer is first integrated over the last sample period with the new
  * measurement y and the previous command u held (1 classical Runge-Kutta (RK4) sub-steps of
@@ -137,9 +137,9 @@ typedef double ur5_pneumatic_observer_real_t;
 typedef struct {
     ur5_pneumatic_observer_real_t lambda1[6]; /* [1/s] surface gain on the velocity error */
     ur5_pneumatic_observer_real_t lambda2[6]; /* [1/s^2] surface gain on the position error */
-    ur5_pneumatic_observer_real_t F[6]; /* [-] linear feedback on s (command A-equivalent per unit s) */
-    ur5_pneumatic_observer_real_t K[6]; /* [-] switching gain */
-    ur5_pneumatic_observer_real_t phi[6]; /* [-] boundary layer of sat(s/phi) */
+    ur5_pneumatic_observer_real_t F[6]; /* [N m s/rad] linear feedback on s */
+    ur5_pneumatic_observer_real_t K[6]; /* [N m/s] switching gain */
+    ur5_pneumatic_observer_real_t phi[6]; /* [rad/s^2] boundary layer of sat(s/phi) */
     ur5_pneumatic_observer_real_t u_min[6]; /* [A] lower command limit */
     ur5_pneumatic_observer_real_t u_max[6]; /* [A] upper command limit */
     ur5_pneumatic_observer_real_t Gamma1[6]; /* [1/s] observer gain on x1-tilde in dx1-hat */

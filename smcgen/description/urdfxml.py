@@ -1,10 +1,10 @@
 """The parts of a URDF file that the dynamics need, read into plain data.
 
 Only ``<robot>``'s ``<link>`` (name, ``<inertial>``) and ``<joint>`` (name, type, parent, child,
-``<origin>``, ``<axis>``, ``<limit>``, ``<dynamics>``) are read, with the defaults of the URDF
+``<origin>``, ``<axis>``, ``<limit>``, ``<dynamics>``, ``<mimic>``) are read, with the defaults of the URDF
 specification and the requirements of urdfdom (the parser Pinocchio uses) for what is read.
 Everything else (``<visual>``, ``<collision>``, ``<material>``, ``<transmission>``, ``<gazebo>``,
-``<mimic>``, ``<calibration>``, ``<safety_controller>``, namespaced elements, the robot's name)
+``<calibration>``, ``<safety_controller>``, namespaced elements, the robot's name)
 is not looked at, so it cannot make a file fail. Errors name the element and its line.
 """
 
@@ -24,19 +24,21 @@ JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "plan
 # A decimal number as urdfdom reads it (no underscores, no nan/inf: those are not data).
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 # No entity expansion, no network, no DTD: a URDF is plain data.
-_PARSER = etree.XMLParser(resolve_entities=False, no_network=True, load_dtd=False, huge_tree=False)
+_SAFE = {"resolve_entities": False, "no_network": True, "load_dtd": False, "huge_tree": False}
 
 
 @dataclass(frozen=True)
 class Inertial:
     """A link's ``<inertial>``: mass [kg], centre of mass xyz [m] and frame rpy [rad] in the link
-    frame, tensor (3, 3) about the centre of mass in the inertial frame [kg m^2]."""
+    frame, tensor (3, 3) about the centre of mass in the inertial frame [kg m^2] (zero, and
+    no_tensor set, without ``<inertia>``, as urdfdom reads it)."""
 
     mass: float
     xyz: tuple[float, float, float]
     rpy: tuple[float, float, float]
     tensor: np.ndarray
     line: int
+    no_tensor: bool = False  # no <inertia>: the zero tensor is assumed
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,15 @@ class Limit:
 
 
 @dataclass(frozen=True)
+class Mimic:
+    """``<mimic>``: this joint's position is multiplier * q[joint] + offset (URDF defaults 1, 0)."""
+
+    joint: str
+    multiplier: float
+    offset: float
+
+
+@dataclass(frozen=True)
 class Joint:
     """A ``<joint>``: origin xyz [m] / rpy [rad] in the parent link frame, axis (3,) in the joint
     frame (as written), ``<dynamics>`` damping and friction (0 when absent)."""
@@ -74,6 +85,7 @@ class Joint:
     damping: float
     friction: float
     line: int
+    mimic: Mimic | None = None
 
 
 @dataclass(frozen=True)
@@ -142,14 +154,18 @@ class _Reader:
             return None
         origin = el.find("origin")
         mass = self.required(self.element(el, "mass", key), "value", key)
-        inertia = self.element(el, "inertia", key)
-        i = {a: self.required(inertia, a, key) for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
-        tensor = np.array(
-            [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
-        )
+        inertia = el.find("inertia")
+        if inertia is None:  # urdfdom keeps the mass with a zero tensor (a point mass)
+            tensor = np.zeros((3, 3))
+        else:
+            i = {a: self.required(inertia, a, key) for a in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}
+            tensor = np.array(
+                [[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]], [i["ixz"], i["iyz"], i["izz"]]]
+            )
         zero = (0.0, 0.0, 0.0)
         return Inertial(
-            mass, self.vector(origin, "xyz", key, zero), self.vector(origin, "rpy", key, zero), tensor, el.sourceline
+            mass, self.vector(origin, "xyz", key, zero), self.vector(origin, "rpy", key, zero), tensor, el.sourceline,
+            inertia is None,
         )
 
     def limit(self, joint: etree._Element, key: str) -> Limit | None:
@@ -158,6 +174,17 @@ class _Reader:
             return None
         lower, upper, effort, velocity = (self.number(el, a, key) for a in ("lower", "upper", "effort", "velocity"))
         return Limit(lower or 0.0, upper or 0.0, effort, velocity)
+
+    def mimic(self, joint: etree._Element, key: str) -> Mimic | None:
+        el = joint.find("mimic")
+        if el is None:
+            return None
+        leader = el.get("joint")
+        if not leader:
+            raise self.fail(key, "<mimic> needs the attribute 'joint'")
+        multiplier = self.number(el, "multiplier", key, 1.0)
+        offset = self.number(el, "offset", key, 0.0)
+        return Mimic(leader, 1.0 if multiplier is None else multiplier, offset or 0.0)
 
     def joint(self, el: etree._Element) -> Joint:
         name = self.name(el, "joint")
@@ -181,8 +208,31 @@ class _Reader:
         return Joint(
             name, kind, links[0], links[1], self.vector(origin, "xyz", key, zero),
             self.vector(origin, "rpy", key, zero), self.vector(el.find("axis"), "xyz", key, (1.0, 0.0, 0.0)),
-            self.limit(el, key), damping, friction, el.sourceline,
+            self.limit(el, key), damping, friction, el.sourceline, self.mimic(el, key),
         )
+
+
+def _parse(data: bytes, file: str) -> etree._Element:
+    """The XML root; an undeclared namespace prefix (``drake:acceleration``) is no error.
+
+    Such a file is well-formed XML but not namespace-well-formed, which lxml enforces and
+    urdfdom, Pinocchio and MuJoCo do not: it is read again with libxml2's recovery, and accepted
+    when every complaint of that reading is an undefined namespace (the prefixed names are then
+    plain names, which nothing here looks at). Any other error is reported as malformed XML.
+    """
+    try:
+        return etree.fromstring(data, etree.XMLParser(**_SAFE))
+    except etree.XMLSyntaxError as err:
+        line = err.position[0] if err.position else err.lineno
+        failure = DescriptionError(file, f"line {line}", f"malformed XML ({err.msg})")
+    parser = etree.XMLParser(recover=True, **_SAFE)
+    try:
+        root = etree.fromstring(data, parser)
+    except etree.XMLSyntaxError:
+        raise failure from None
+    if root is None or any(e.type != etree.ErrorTypes.NS_ERR_UNDEFINED_NAMESPACE for e in parser.error_log):
+        raise failure
+    return root
 
 
 def read_urdf(path: Path) -> Urdf:
@@ -195,11 +245,7 @@ def read_urdf(path: Path) -> Urdf:
         data = path.read_bytes()
     except OSError as err:
         raise DescriptionError(file, "", f"cannot read URDF file ({err.strerror or err})") from None
-    try:
-        root = etree.fromstring(data, _PARSER)
-    except etree.XMLSyntaxError as err:
-        line = err.position[0] if err.position else err.lineno
-        raise DescriptionError(file, f"line {line}", f"malformed XML ({err.msg})") from None
+    root = _parse(data, file)
     if root.tag != "robot":
         raise DescriptionError(file, f"line {root.sourceline}", f"the root element is <{root.tag}>, not <robot>")
     reader = _Reader(file)
