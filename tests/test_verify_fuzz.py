@@ -18,9 +18,10 @@ from smcgen import naming
 from smcgen.verify import fuzz
 
 SECONDS = 3  # per controller; libFuzzer does some 10^4 executions a second on these
-# Every kind and law, observer on and off (a selection: the suite's time; the benchmark runs all).
+# Every kind and law, observer on and off (a selection: the suite's time; the 6-joint URDF robots,
+# whose sanitized compile alone takes ~20 s, are in benchmarks/bench_fuzz.py with the rest).
 SHORT = ("pneumatic_leg", "pneumatic_leg_super_twisting", "pneumatic_leg_observer", "pneumatic_leg_implicit",
-         "hydraulic_arm_super_twisting", "torque_leg", "ur5_torque")
+         "hydraulic_arm_super_twisting", "torque_leg")
 
 
 def _fuzz(folder: Path, tmp_path: Path, seconds: int, source: Path | None = None) -> fuzz.FuzzRun:
