@@ -106,8 +106,16 @@ def _register_identify() -> None:
         main.add_command(command)
 
 
+def _register_verify() -> None:
+    """verify (smcgen/verify/command.py)."""
+    from .verify.command import verify
+
+    main.add_command(verify)
+
+
 _register_analysis()
 _register_identify()
+_register_verify()
 
 
 if __name__ == "__main__":  # pragma: no cover

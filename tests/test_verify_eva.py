@@ -84,3 +84,19 @@ def test_a_step_without_its_clamp_is_not_proven(tmp_path):
     r = eva.run(tmp_path, "pneumatic_leg", 2, SCENARIOS["eva_declared"])
     assert r.unknown + r.invalid > 0 and "u_in_limits" in r.log
     assert any(u.hi > 0.02 or math.isnan(u.hi) for u in r.u), r.u
+
+
+def test_smcgen_verify_command(tmp_path):
+    """The CLI: one line per scenario, exit 0 when proven; a bad scenario is a one-line usage error."""
+    import subprocess
+    import sys
+
+    robot = ROOT / "examples" / "pneumatic_leg.yaml"
+    cmd = [sys.executable, "-m", "smcgen.cli", "verify", str(robot), "--out", str(tmp_path / "leg")]
+    proc = subprocess.run([*cmd, "--scenario", "eva_declared"], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert lines[0].startswith("eva_declared: 0 alarms;") and "0 unknown, 0 invalid" in lines[0], lines
+    assert "u in [-0.02, 0.02], [-0.02, 0.02]" in lines[0] and lines[-1].startswith("proven")
+    bad = subprocess.run([*cmd, "--scenario", "eva_nothing"], capture_output=True, text=True, cwd=ROOT)
+    assert bad.returncode == 2 and "eva_nothing" in bad.stderr and "Traceback" not in bad.stderr

@@ -1,0 +1,51 @@
+"""`smcgen verify ROBOT.yaml`: build the controller's C, run Frama-C EVA on its harness, one line
+per scenario (docs/verification.md). Exit 0 when every scenario has no alarm and every assertion
+proven, 1 when one has not, 2 on an error (frama-c missing, a bad robot file)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import click
+
+from .. import naming
+from ..errors import BuildError, SmcgenError
+from . import eva
+
+
+def _line(r) -> str:  # r: eva.EvaResult
+    kinds = ", ".join(f"{v} {k}" for k, v in r.kinds.items())
+    ranges = ", ".join(f"[{u.lo:g}, {u.hi:g}]" + (" or NaN" if u.nan else "") for u in r.u)
+    return (f"{r.scenario.entry}: {r.alarms} alarms{' (' + kinds + ')' if kinds else ''}; assertions "
+            f"{r.valid} valid, {r.unknown} unknown, {r.invalid} invalid; u in {ranges} ({r.seconds:.0f} s)")
+
+
+@click.command()
+@click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Output folder of the build (default: generated/<name>/).")
+@click.option("--precision", type=click.Choice(["double", "float"]), default="double", show_default=True)
+@click.option("--scenario", "scenarios", multiple=True, type=click.Choice([s.entry for s in eva.SCENARIOS]),
+              help="One scenario (repeatable; default: all four).")
+def verify(robot_file: Path, out: Path | None, precision: str, scenarios: tuple[str, ...]) -> None:
+    """Prove the step of ROBOT_FILE free of run-time errors with Frama-C EVA (docs/verification.md)."""
+    from ..pipeline import build
+
+    chosen = [s for s in eva.SCENARIOS if not scenarios or s.entry in scenarios]
+    try:
+        folder = build(robot_file, out, python=False, precision=precision)
+        manifest = json.loads((folder / naming.MANIFEST).read_text(encoding="utf-8"))
+        if manifest.get("controller", "") is None:
+            raise BuildError(f"{robot_file}: the file has no controller section: nothing to verify")
+        proven = True
+        for s in chosen:
+            r = eva.run(folder, manifest["robot"], manifest["n"], s)
+            click.echo(_line(r))
+            proven = proven and r.alarms == 0 and r.unknown == 0 and r.invalid == 0
+    except SmcgenError as err:
+        click.echo(f"error: {err}", err=True)
+        sys.exit(2)
+    click.echo("proven: no alarm, every assertion valid" if proven else "NOT proven: see the lines above")
+    sys.exit(0 if proven else 1)
