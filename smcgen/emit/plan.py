@@ -94,7 +94,7 @@ class EmitPlan:
     n: int
     ny: int
     nref: int
-    relative_degree: int
+    relative_degree: int  # the highest of the joints' orders (the measured blocks without observer)
     joint_names: tuple[str, ...]
     sample_time: float
     switching: str
@@ -110,6 +110,23 @@ class EmitPlan:
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
     observer: "ObserverPlan | None" = None  # position-only measurement (docs/equations.md §4)
     warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
+    orders: tuple[int, ...] = ()  # each joint's surface order (n,), 3 or 2 (mixed: docs/mixed.md)
+
+    @property
+    def mixed(self) -> bool:
+        """Whether the joints' orders differ (a fluid-power and a torque joint in one robot)."""
+        return len(set(self.orders)) > 1
+
+    @property
+    def relative_degree_doc(self) -> str:
+        """'3', or for mixed orders '3 (joints a, b), 2 (joints c)': for the header comment."""
+        if not self.mixed:
+            return str(self.relative_degree)
+        parts = []
+        for o in sorted(set(self.orders), reverse=True):
+            names = [j for j, jo in zip(self.joint_names, self.orders) if jo == o]
+            parts.append(f"{o} ({'joint' if len(names) == 1 else 'joints'} {', '.join(names)})")
+        return ", ".join(parts)
     ranges: InputRanges | None = None  # the inputs' declared bounds (the EVA harness)
 
 
@@ -141,6 +158,7 @@ class ObserverPlan:
     f4: str  # "sample" or "substep"
     model: CFunction | None  # f4 "sample": (xhat, u, *params) -> held
     nheld: int  # reals of held (0 without a model part)
+    jump: CFunction | None = None  # mixed orders: (xhat, u_old, u_new, *params) -> xhat (docs/mixed.md)
 
 
 def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
@@ -154,8 +172,12 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -
     if obs.model is not None:
         model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
                               ["held"], prec, real=real, trig=trig)
+    jump = None
+    if obs.jump is not None:
+        jump = emit_function(obs.jump, naming.symbol(robot.name, "observer_jump"), ["xhat", "u_old", "u_new", *names],
+                             ["xhat_next"], prec, real=real, trig=trig)
     return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant",
-                        obs.f4, model, obs.nheld if model is not None else 0)
+                        obs.f4, model, obs.nheld if model is not None else 0, jump)
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
@@ -215,6 +237,7 @@ def make_plan(
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
         ranges=input_ranges([j for j in robot.description.joints if j.type != "fixed"],
                             robot.description.controller.sample_time, measured, law.nref // robot.n),
+        orders=law.orders or (rd,) * robot.n,
     )
 
 
