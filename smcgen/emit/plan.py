@@ -17,6 +17,7 @@ from ..model.layout import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
 from .plant import PlantPlan, make_plant
+from .ranges import InputRanges, input_ranges
 
 _DOCS = {
     "M": "mass matrix M(q)",
@@ -126,6 +127,7 @@ class EmitPlan:
             names = [j for j, jo in zip(self.joint_names, self.orders) if jo == o]
             parts.append(f"{o} ({'joint' if len(names) == 1 else 'joints'} {', '.join(names)})")
         return ", ".join(parts)
+    ranges: InputRanges | None = None  # the inputs' declared bounds (the EVA harness)
 
 
 @dataclass(frozen=True)
@@ -240,6 +242,8 @@ def make_plan(
         observer=(_observer_plan(robot, observer, prec, "estimator" if ctl.estimator is not None else "observer")
                   if observer is not None else None),
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
+        ranges=input_ranges([j for j in robot.description.joints if j.type != "fixed"],
+                            robot.description.controller.sample_time, measured, law.nref // robot.n),
         orders=law.orders or (rd,) * robot.n,
     )
 
