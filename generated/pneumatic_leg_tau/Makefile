@@ -2,6 +2,8 @@
 #   make            -> build/libpneumatic_leg_tau.a
 #   make -j         -> the same, the translation units compiled in parallel
 #   make example    -> build/example, the 1 kHz loop of example_main.c
+#   make fuzz       -> build/fuzz, the libFuzzer target of pneumatic_leg_tau_fuzz.c, run FUZZ_SECONDS
+#   make verify     -> Frama-C EVA on pneumatic_leg_tau_eva.c, one run per scenario (docs/verification.md)
 #   make CC=clang CFLAGS=...
 CC ?= cc
 CFLAGS ?= -std=c99 -O2 -ffp-contract=fast -Wall -Wextra -pedantic
@@ -21,7 +23,24 @@ example: $(BUILD)/example
 $(BUILD)/example: example_main.c $(BUILD)/libpneumatic_leg_tau.a pneumatic_leg_tau.h
 	$(CC) $(CFLAGS) example_main.c $(BUILD)/libpneumatic_leg_tau.a -lm -o $@
 
+FUZZ_CC ?= clang
+FUZZ_SECONDS ?= 60
+fuzz: $(BUILD)/fuzz
+	@mkdir -p $(BUILD)/corpus
+	$(BUILD)/fuzz -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -artifact_prefix=$(BUILD)/ $(BUILD)/corpus
+
+$(BUILD)/fuzz: pneumatic_leg_tau_fuzz.c pneumatic_leg_tau.c pneumatic_leg_tau.h
+	@mkdir -p $(BUILD)
+	$(FUZZ_CC) -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all pneumatic_leg_tau_fuzz.c pneumatic_leg_tau.c -lm -o $@
+
+FRAMA_C ?= frama-c
+verify: pneumatic_leg_tau_eva.c pneumatic_leg_tau.c pneumatic_leg_tau.h
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float non-finite -main eva_declared -cpp-extra-args=-I. pneumatic_leg_tau_eva.c pneumatic_leg_tau.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_inputs -cpp-extra-args=-I. pneumatic_leg_tau_eva.c pneumatic_leg_tau.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_params -cpp-extra-args=-I. pneumatic_leg_tau_eva.c pneumatic_leg_tau.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_limits -cpp-extra-args=-I. pneumatic_leg_tau_eva.c pneumatic_leg_tau.c
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example
+.PHONY: clean example fuzz verify
