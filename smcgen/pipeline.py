@@ -27,12 +27,12 @@ from .model.robot import RobotModel
 
 from .description.checks import SWITCHING_KEYS
 
-ANALYSIS_KEYS = {"uncertainty", "scenario", "requirements"}
+ANALYSIS_KEYS = {"uncertainty", "scenario", "requirements", "rig"}
 
 
 def input_hash(description: Robot) -> str:
     """Hash of the validated description: formatting and comments of the file do not count."""
-    # The analysis sections (uncertainty, scenario, requirements) do not change the code. Values at
+    # The analysis sections (uncertainty, scenario, requirements, rig) do not change the code. Values at
     # their defaults are left out, so that a key added later with a default that changes nothing
     # (a new actuator kind's scale factors of 1, an absent observer) keeps the existing hashes;
     # likewise the keys of the other switching laws (refused when given).

@@ -135,7 +135,7 @@ def test_check_cli_exit_codes_and_json(tmp_path):
     ok = smcgen_cli("check", str(TORQUE_LEG), "--samples", "50", "--json")
     assert ok.returncode == 0, ok.stderr
     report = json.loads(ok.stdout)
-    assert report["samples"] == 50 and len(report["checks"]) == 10
+    assert report["samples"] == 50 and len(report["checks"]) == 12  # with the rig loop and the rig measurements
     strict = smcgen_cli("check", str(TORQUE_LEG), "--samples", "50", "--strict")
     assert strict.returncode == 1 and "WARN" in strict.stdout  # K is below the limits-box bound
     bad = variant(PNEUMATIC_LEG, tmp_path, "leg_phi05", {"controller": {"phi": 0.5}})

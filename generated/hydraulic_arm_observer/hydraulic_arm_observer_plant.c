@@ -17,8 +17,10 @@ static const double hydraulic_arm_observer_plant_defaults[HYDRAULIC_ARM_OBSERVER
     870.0, 700000000.0, 700000000.0, 0.61,
     0.61, 0.004, 0.004, 0.001,
     0.001, 1e-12, 1e-12, 0.0003,
-    0.0002, 0.0008, 0.0005, -1.0,
-    -1.0, 1.0, 1.0,
+    0.0002, 0.0008, 0.0005, 0.0,
+    0.0, 0.0, 0.0, 1.0,
+    1.0, -1.0, -1.0, 1.0,
+    1.0,
 };
 
 void hydraulic_arm_observer_plant_params_default(double p[])
@@ -121,6 +123,21 @@ void hydraulic_arm_observer_plant_rhs(const double x[], const double u[], const 
   w14 = (w14 * w24);
   w19 = (w19 + w14);
   w12 = (w12 + w19);
+  w19 = p[47];
+  w14 = p[49];
+  w14 = (w14 - w19);
+  w24 = p[51];
+  w24 = (w0 / w24);
+  w24 = (w24 * w24);
+  w24 = (-w24);
+  w24 = exp(w24);
+  w14 = (w14 * w24);
+  w19 = (w19 + w14);
+  w14 = 1000.0;
+  w24 = (w14 * w0);
+  w24 = tanh(w24);
+  w19 = (w19 * w24);
+  w12 = (w12 + w19);
   w8 = (w8 - w12);
   w12 = p[11];
   w11 = (w11 * w11);
@@ -175,6 +192,20 @@ void hydraulic_arm_observer_plant_rhs(const double x[], const double u[], const 
   w5 = tanh(w5);
   w15 = (w15 * w5);
   w7 = (w7 + w15);
+  w21 = (w21 + w7);
+  w7 = p[48];
+  w15 = p[50];
+  w15 = (w15 - w7);
+  w5 = p[52];
+  w5 = (w1 / w5);
+  w5 = (w5 * w5);
+  w5 = (-w5);
+  w5 = exp(w5);
+  w15 = (w15 * w5);
+  w7 = (w7 + w15);
+  w14 = (w14 * w1);
+  w14 = tanh(w14);
+  w7 = (w7 * w14);
   w21 = (w21 + w7);
   w17 = (w17 - w21);
   w8 = (w20 * w8);

@@ -19,7 +19,7 @@ extern "C" {
 
 #define HYDRAULIC_ARM_OBSERVER_PLANT_NX 6   /* state entries */
 #define HYDRAULIC_ARM_OBSERVER_PLANT_NY 2   /* measured signals (the controller's y) */
-#define HYDRAULIC_ARM_OBSERVER_PLANT_NP 51  /* plant parameters */
+#define HYDRAULIC_ARM_OBSERVER_PLANT_NP 57  /* plant parameters */
 
 /* x[HYDRAULIC_ARM_OBSERVER_PLANT_NX], the state:
  *   x[0] q[shoulder] [rad]
@@ -47,8 +47,11 @@ extern "C" {
  *   p[41..42] leakage [m^3/(s Pa)]: hydraulic leakage
  *   p[43..44] oil_volume [m^3]: hydraulic oil volume
  *   p[45..46] piston_area [m^2]: hydraulic piston area
- *   p[47..48] u_min [V]: actuator range: the applied command is clipped to it
- *   p[49..50] u_max [V]: actuator range (upper)
+ *   p[47..48] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[49..50] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[51..52] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[53..54] u_min [V]: actuator range: the applied command is clipped to it
+ *   p[55..56] u_max [V]: actuator range (upper)
  */
 #define HYDRAULIC_ARM_OBSERVER_PLANT_MASS 0
 #define HYDRAULIC_ARM_OBSERVER_PLANT_COM 2
@@ -66,8 +69,11 @@ extern "C" {
 #define HYDRAULIC_ARM_OBSERVER_PLANT_LEAKAGE 41
 #define HYDRAULIC_ARM_OBSERVER_PLANT_OIL_VOLUME 43
 #define HYDRAULIC_ARM_OBSERVER_PLANT_PISTON_AREA 45
-#define HYDRAULIC_ARM_OBSERVER_PLANT_U_MIN 47
-#define HYDRAULIC_ARM_OBSERVER_PLANT_U_MAX 49
+#define HYDRAULIC_ARM_OBSERVER_PLANT_RIG_COULOMB 47
+#define HYDRAULIC_ARM_OBSERVER_PLANT_RIG_STRIBECK 49
+#define HYDRAULIC_ARM_OBSERVER_PLANT_RIG_STRIBECK_VELOCITY 51
+#define HYDRAULIC_ARM_OBSERVER_PLANT_U_MIN 53
+#define HYDRAULIC_ARM_OBSERVER_PLANT_U_MAX 55
 
 /* The robot file's values of p. */
 void hydraulic_arm_observer_plant_params_default(double p[]);

@@ -17,8 +17,10 @@ static const double hydraulic_arm_super_twisting_plant_defaults[HYDRAULIC_ARM_SU
     870.0, 700000000.0, 700000000.0, 0.61,
     0.61, 0.004, 0.004, 0.001,
     0.001, 1e-12, 1e-12, 0.0003,
-    0.0002, 0.0008, 0.0005, -1.0,
-    -1.0, 1.0, 1.0,
+    0.0002, 0.0008, 0.0005, 0.0,
+    0.0, 0.0, 0.0, 1.0,
+    1.0, -1.0, -1.0, 1.0,
+    1.0,
 };
 
 void hydraulic_arm_super_twisting_plant_params_default(double p[])
@@ -121,6 +123,21 @@ void hydraulic_arm_super_twisting_plant_rhs(const double x[], const double u[], 
   w14 = (w14 * w24);
   w19 = (w19 + w14);
   w12 = (w12 + w19);
+  w19 = p[47];
+  w14 = p[49];
+  w14 = (w14 - w19);
+  w24 = p[51];
+  w24 = (w0 / w24);
+  w24 = (w24 * w24);
+  w24 = (-w24);
+  w24 = exp(w24);
+  w14 = (w14 * w24);
+  w19 = (w19 + w14);
+  w14 = 1000.0;
+  w24 = (w14 * w0);
+  w24 = tanh(w24);
+  w19 = (w19 * w24);
+  w12 = (w12 + w19);
   w8 = (w8 - w12);
   w12 = p[11];
   w11 = (w11 * w11);
@@ -175,6 +192,20 @@ void hydraulic_arm_super_twisting_plant_rhs(const double x[], const double u[], 
   w5 = tanh(w5);
   w15 = (w15 * w5);
   w7 = (w7 + w15);
+  w21 = (w21 + w7);
+  w7 = p[48];
+  w15 = p[50];
+  w15 = (w15 - w7);
+  w5 = p[52];
+  w5 = (w1 / w5);
+  w5 = (w5 * w5);
+  w5 = (-w5);
+  w5 = exp(w5);
+  w15 = (w15 * w5);
+  w7 = (w7 + w15);
+  w14 = (w14 * w1);
+  w14 = tanh(w14);
+  w7 = (w7 * w14);
   w21 = (w21 + w7);
   w17 = (w17 - w21);
   w8 = (w20 * w8);
@@ -370,10 +401,25 @@ void hydraulic_arm_super_twisting_plant_y(const double x[], const double u[], co
   w16 = (w16 * w2);
   w12 = p[22];
   w6 = 100.0;
-  w2 = (w6 * w2);
-  w2 = tanh(w2);
-  w12 = (w12 * w2);
+  w21 = (w6 * w2);
+  w21 = tanh(w21);
+  w12 = (w12 * w21);
   w16 = (w16 + w12);
+  w10 = (w10 + w16);
+  w16 = p[47];
+  w12 = p[49];
+  w12 = (w12 - w16);
+  w21 = p[51];
+  w21 = (w2 / w21);
+  w21 = (w21 * w21);
+  w21 = (-w21);
+  w21 = exp(w21);
+  w12 = (w12 * w21);
+  w16 = (w16 + w12);
+  w12 = 1000.0;
+  w2 = (w12 * w2);
+  w2 = tanh(w2);
+  w16 = (w16 * w2);
   w10 = (w10 + w16);
   w4 = (w4 - w10);
   w10 = p[11];
@@ -429,6 +475,20 @@ void hydraulic_arm_super_twisting_plant_y(const double x[], const double u[], co
   w6 = tanh(w6);
   w15 = (w15 * w6);
   w20 = (w20 + w15);
+  w18 = (w18 + w20);
+  w20 = p[48];
+  w15 = p[50];
+  w15 = (w15 - w20);
+  w6 = p[52];
+  w6 = (w3 / w6);
+  w6 = (w6 * w6);
+  w6 = (-w6);
+  w6 = exp(w6);
+  w15 = (w15 * w6);
+  w20 = (w20 + w15);
+  w12 = (w12 * w3);
+  w12 = tanh(w12);
+  w20 = (w20 * w12);
   w18 = (w18 + w20);
   w11 = (w11 - w18);
   w4 = (w17 * w4);

@@ -21,7 +21,7 @@ extern "C" {
 
 #define HYQ_STAND_PLANT_NX 36   /* state entries */
 #define HYQ_STAND_PLANT_NY 36   /* measured signals (the controller's y) */
-#define HYQ_STAND_PLANT_NP 291  /* plant parameters */
+#define HYQ_STAND_PLANT_NP 327  /* plant parameters */
 
 /* x[HYQ_STAND_PLANT_NX], the state:
  *   x[0] q[lf_haa_joint] [rad]
@@ -80,8 +80,11 @@ extern "C" {
  *   p[243..254] oil_volume [m^3]: hydraulic oil volume
  *   p[255..262] piston_area [m^2]: hydraulic piston area (joints lf_hfe_joint, lf_kfe_joint, rf_hfe_joint, rf_kfe_joint, lh_hfe_joint, lh_kfe_joint, rh_hfe_joint, rh_kfe_joint)
  *   p[263..266] displacement [m^3/rad]: rotary hydraulic motor displacement D (joints lf_haa_joint, rf_haa_joint, lh_haa_joint, rh_haa_joint)
- *   p[267..278] u_min [V]: actuator range: the applied command is clipped to it
- *   p[279..290] u_max [V]: actuator range (upper)
+ *   p[267..278] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[279..290] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[291..302] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[303..314] u_min [V]: actuator range: the applied command is clipped to it
+ *   p[315..326] u_max [V]: actuator range (upper)
  */
 #define HYQ_STAND_PLANT_MASS 0
 #define HYQ_STAND_PLANT_COM 12
@@ -100,8 +103,11 @@ extern "C" {
 #define HYQ_STAND_PLANT_OIL_VOLUME 243
 #define HYQ_STAND_PLANT_PISTON_AREA 255
 #define HYQ_STAND_PLANT_DISPLACEMENT 263
-#define HYQ_STAND_PLANT_U_MIN 267
-#define HYQ_STAND_PLANT_U_MAX 279
+#define HYQ_STAND_PLANT_RIG_COULOMB 267
+#define HYQ_STAND_PLANT_RIG_STRIBECK 279
+#define HYQ_STAND_PLANT_RIG_STRIBECK_VELOCITY 291
+#define HYQ_STAND_PLANT_U_MIN 303
+#define HYQ_STAND_PLANT_U_MAX 315
 
 /* The robot file's values of p. */
 void hyq_stand_plant_params_default(double p[]);

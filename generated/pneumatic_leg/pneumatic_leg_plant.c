@@ -14,8 +14,10 @@ static const double pneumatic_leg_plant_defaults[PNEUMATIC_LEG_PLANT_NP] = {
     0.05, 0.03, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
     -9.81, 4000.0, 3000.0, 10.0,
-    10.0, 17.0, 12.0, -0.02,
-    -0.02, 0.02, 0.02,
+    10.0, 17.0, 12.0, 0.0,
+    0.0, 0.0, 0.0, 1.0,
+    1.0, -0.02, -0.02, 0.02,
+    0.02,
 };
 
 void pneumatic_leg_plant_params_default(double p[])
@@ -98,6 +100,21 @@ void pneumatic_leg_plant_rhs(const double x[], const double u[], const double p[
   w9 = (w9 * w19);
   w14 = (w14 + w9);
   w5 = (w5 + w14);
+  w14 = p[35];
+  w9 = p[37];
+  w9 = (w9 - w14);
+  w19 = p[39];
+  w19 = (w0 / w19);
+  w19 = (w19 * w19);
+  w19 = (-w19);
+  w19 = exp(w19);
+  w9 = (w9 * w19);
+  w14 = (w14 + w9);
+  w9 = 1000.0;
+  w19 = (w9 * w0);
+  w19 = tanh(w19);
+  w14 = (w14 * w19);
+  w5 = (w5 + w14);
   w5 = (w2 - w5);
   w14 = p[11];
   w4 = (w4 * w4);
@@ -135,6 +152,20 @@ void pneumatic_leg_plant_rhs(const double x[], const double u[], const double p[
   w7 = tanh(w7);
   w12 = (w12 * w7);
   w10 = (w10 + w12);
+  w16 = (w16 + w10);
+  w10 = p[36];
+  w12 = p[38];
+  w12 = (w12 - w10);
+  w7 = p[40];
+  w7 = (w1 / w7);
+  w7 = (w7 * w7);
+  w7 = (-w7);
+  w7 = exp(w7);
+  w12 = (w12 * w7);
+  w10 = (w10 + w12);
+  w9 = (w9 * w1);
+  w9 = tanh(w9);
+  w10 = (w10 * w9);
   w16 = (w16 + w10);
   w16 = (w13 - w16);
   w5 = (w15 * w5);
@@ -242,10 +273,25 @@ void pneumatic_leg_plant_y(const double x[], const double u[], const double p[],
   w14 = (w14 * w2);
   w10 = p[22];
   w8 = 100.0;
-  w2 = (w8 * w2);
-  w2 = tanh(w2);
-  w10 = (w10 * w2);
+  w19 = (w8 * w2);
+  w19 = tanh(w19);
+  w10 = (w10 * w19);
   w14 = (w14 + w10);
+  w7 = (w7 + w14);
+  w14 = p[35];
+  w10 = p[37];
+  w10 = (w10 - w14);
+  w19 = p[39];
+  w19 = (w2 / w19);
+  w19 = (w19 * w19);
+  w19 = (-w19);
+  w19 = exp(w19);
+  w10 = (w10 * w19);
+  w14 = (w14 + w10);
+  w10 = 1000.0;
+  w2 = (w10 * w2);
+  w2 = tanh(w2);
+  w14 = (w14 * w2);
   w7 = (w7 + w14);
   w4 = (w4 - w7);
   w7 = p[11];
@@ -284,6 +330,20 @@ void pneumatic_leg_plant_y(const double x[], const double u[], const double p[],
   w8 = tanh(w8);
   w13 = (w13 * w8);
   w1 = (w1 + w13);
+  w16 = (w16 + w1);
+  w1 = p[36];
+  w13 = p[38];
+  w13 = (w13 - w1);
+  w8 = p[40];
+  w8 = (w3 / w8);
+  w8 = (w8 * w8);
+  w8 = (-w8);
+  w8 = exp(w8);
+  w13 = (w13 * w8);
+  w1 = (w1 + w13);
+  w10 = (w10 * w3);
+  w10 = tanh(w10);
+  w1 = (w1 * w10);
   w16 = (w16 + w1);
   w11 = (w11 - w16);
   w4 = (w15 * w4);

@@ -4,7 +4,8 @@
  *
  * Each run: the generated controller (pneumatic_leg_observer.c, double) sampled every sample_time with
  * zero-order hold, and the plant (pneumatic_leg_observer_plant.c, double) integrated between samples by
- * `substeps` fixed RK4 steps. Runs are independent, so disjoint [begin, end) ranges of the
+ * `substeps` fixed RK4 steps; with a rig (valve states, the command's delay as events, encoder,
+ * jitter) each interval between events by steps of at most sample_time / substeps. Runs are independent, so disjoint [begin, end) ranges of the
  * same batch may run in different threads at once (smcgen.batch does so). Used from Python
  * by smcgen.batch.simulate_batch.
  */
@@ -19,6 +20,14 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/* A run's rig row (smcgen.rig, docs/rig.md): valve order (0 none, 1 first, 2 second), its time
+ * constant [s], natural frequency [rad/s], damping ratio, rate limit (0: none), the command's
+ * delay [s], then per joint the encoder's count step (0: exact q, qd, qdd). The rig friction is
+ * in the plant parameters (rig_coulomb, ...). */
+#define PNEUMATIC_LEG_OBSERVER_BATCH_RIG_NP (6 + PNEUMATIC_LEG_OBSERVER_N)
+/* Commands in flight at most: the delay must stay below (PNEUMATIC_LEG_OBSERVER_BATCH_QUEUE - 2) samples. */
+#define PNEUMATIC_LEG_OBSERVER_BATCH_QUEUE 64
 
 /* R runs of N samples; every array is dense and row-major, indexed by run first. Outputs
  * that are NULL are not recorded. */
@@ -41,6 +50,8 @@ typedef struct {
     double *s;              /* (R, N, PNEUMATIC_LEG_OBSERVER_N) sliding variable */
     int *status;            /* (R, N) controller status bits (-1 after a failure) */
     long *failed_at;        /* (R,) first sample whose state was not finite (later samples: NaN), or -1 */
+    const double *rig;      /* (R, PNEUMATIC_LEG_OBSERVER_BATCH_RIG_NP) rig effects, or NULL: the ideal plant */
+    const double *sample_offset;  /* (R, N) jitter: sample k at k sample_time + offset, or NULL */
 } pneumatic_leg_observer_batch_t;
 
 /* sizeof(pneumatic_leg_observer_batch_t), for bindings to check their copy of the layout. */

@@ -163,6 +163,216 @@ static void pneumatic_leg_reduced_batch_blank(const pneumatic_leg_reduced_batch_
     }
 }
 
+/* ---- The rig (smcgen.rig): valve states after the plant's, the delay line, the encoder. ---- */
+
+#define PNEUMATIC_LEG_REDUCED_BATCH_NZ (PNEUMATIC_LEG_REDUCED_PLANT_NX + 2 * PNEUMATIC_LEG_REDUCED_N)
+
+/* Commands computed but not yet acting, oldest first, and the one acting now. */
+typedef struct {
+    double at[PNEUMATIC_LEG_REDUCED_BATCH_QUEUE];
+    double u[PNEUMATIC_LEG_REDUCED_BATCH_QUEUE][PNEUMATIC_LEG_REDUCED_N];
+    int head, count;
+    double active[PNEUMATIC_LEG_REDUCED_N];
+} pneumatic_leg_reduced_batch_line_t;
+
+/* v rounded to the nearest integer, halves to even (as NumPy's round, the reference's encoder). */
+static double pneumatic_leg_reduced_batch_round(double v)
+{
+    double r = floor(v + 0.5);
+    if (r - v == 0.5 && fmod(r, 2.0) != 0.0) {
+        r -= 1.0;
+    }
+    return r;
+}
+
+/* The oldest pending command starts acting. */
+static void pneumatic_leg_reduced_batch_line_pop(pneumatic_leg_reduced_batch_line_t *line)
+{
+    memcpy(line->active, line->u[line->head], sizeof(line->active));
+    line->head = (line->head + 1) % PNEUMATIC_LEG_REDUCED_BATCH_QUEUE;
+    line->count -= 1;
+}
+
+/* z = (x, v): the plant's state and the valves' (i_v, then di_v/dt for the second order); the
+ * plant's input is i_v with a valve, else u. */
+static void pneumatic_leg_reduced_batch_rig_rhs(const double z[], const double u[], const double p[], const double rig[],
+                                       double zd[])
+{
+    const int order = (int)rig[0];
+    const double rate = rig[4];
+    double iv[PNEUMATIC_LEG_REDUCED_N];
+    int i;
+    for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {
+        iv[i] = (order == 0) ? u[i] : z[PNEUMATIC_LEG_REDUCED_PLANT_NX + i];
+    }
+    pneumatic_leg_reduced_plant_rhs(z, iv, p, zd);
+    for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {
+        const double vd = z[PNEUMATIC_LEG_REDUCED_PLANT_NX + PNEUMATIC_LEG_REDUCED_N + i];
+        double r = 0.0, a = 0.0;
+        if (order == 1) {
+            r = (u[i] - iv[i]) / rig[1];
+        } else if (order == 2) {
+            r = vd;
+            a = rig[2] * rig[2] * (u[i] - iv[i]) - 2.0 * rig[3] * rig[2] * vd;
+        }
+        if (rate > 0.0) {
+            r = fmin(fmax(r, -rate), rate);
+        }
+        zd[PNEUMATIC_LEG_REDUCED_PLANT_NX + i] = r;
+        zd[PNEUMATIC_LEG_REDUCED_PLANT_NX + PNEUMATIC_LEG_REDUCED_N + i] = a;
+    }
+}
+
+/* z advanced over [0, len] with u held, by ceil(len / h) equal RK4 steps. */
+static void pneumatic_leg_reduced_batch_rig_advance(double z[], const double u[], const double p[], const double rig[],
+                                           double len, double h)
+{
+    double k1[PNEUMATIC_LEG_REDUCED_BATCH_NZ], k2[PNEUMATIC_LEG_REDUCED_BATCH_NZ], k3[PNEUMATIC_LEG_REDUCED_BATCH_NZ], k4[PNEUMATIC_LEG_REDUCED_BATCH_NZ];
+    double zt[PNEUMATIC_LEG_REDUCED_BATCH_NZ];
+    long steps, j;
+    double d;
+    int i;
+    if (!(len > 0.0)) {
+        return;
+    }
+    steps = (long)ceil(len / h - 1e-9);
+    steps = steps < 1 ? 1 : steps;
+    d = len / (double)steps;
+    for (j = 0; j < steps; ++j) {
+        pneumatic_leg_reduced_batch_rig_rhs(z, u, p, rig, k1);
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_BATCH_NZ; ++i) {
+            zt[i] = z[i] + 0.5 * d * k1[i];
+        }
+        pneumatic_leg_reduced_batch_rig_rhs(zt, u, p, rig, k2);
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_BATCH_NZ; ++i) {
+            zt[i] = z[i] + 0.5 * d * k2[i];
+        }
+        pneumatic_leg_reduced_batch_rig_rhs(zt, u, p, rig, k3);
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_BATCH_NZ; ++i) {
+            zt[i] = z[i] + d * k3[i];
+        }
+        pneumatic_leg_reduced_batch_rig_rhs(zt, u, p, rig, k4);
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_BATCH_NZ; ++i) {
+            z[i] += (d / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+    }
+}
+
+/* One run on the rig: as pneumatic_leg_reduced_batch_one, with the rig's valve, delay, encoder and jitter. */
+static void pneumatic_leg_reduced_batch_one_rig(const pneumatic_leg_reduced_batch_t *b, long r)
+{
+    pneumatic_leg_reduced_ctl_t ctl;
+    pneumatic_leg_reduced_batch_line_t line;
+    pneumatic_leg_reduced_real_t yc[PNEUMATIC_LEG_REDUCED_NY], refc[PNEUMATIC_LEG_REDUCED_NREF], uc[PNEUMATIC_LEG_REDUCED_N];
+    double z[PNEUMATIC_LEG_REDUCED_BATCH_NZ], y[PNEUMATIC_LEG_REDUCED_PLANT_NY], u[PNEUMATIC_LEG_REDUCED_N], act[PNEUMATIC_LEG_REDUCED_N];
+    double qm[PNEUMATIC_LEG_REDUCED_N], qdm[PNEUMATIC_LEG_REDUCED_N], qddm[PNEUMATIC_LEG_REDUCED_N];
+    const double *pp = b->plant + r * PNEUMATIC_LEG_REDUCED_PLANT_NP;
+    const double *ref = b->ref + r * b->ref_run_stride;
+    const double *rig = b->rig + r * PNEUMATIC_LEG_REDUCED_BATCH_RIG_NP;
+    const double *off = b->sample_offset ? b->sample_offset + r * b->n_samples : NULL;
+    const double ts = b->sample_time, h = b->sample_time / (double)b->substeps, delay = rig[5];
+    long k, failed = -1;
+    int i, status;
+
+    pneumatic_leg_reduced_batch_params(&ctl.params, b->params + r * PNEUMATIC_LEG_REDUCED_NP);
+    pneumatic_leg_reduced_reset(&ctl);
+    memset(z, 0, sizeof(z));  /* the valves start at rest */
+    if (b->x0) {
+        memcpy(z, b->x0 + r * PNEUMATIC_LEG_REDUCED_PLANT_NX, PNEUMATIC_LEG_REDUCED_PLANT_NX * sizeof(double));
+    } else {
+        pneumatic_leg_reduced_plant_rest(b->q0 + r * PNEUMATIC_LEG_REDUCED_N, pp, z);
+    }
+    memset(&line, 0, sizeof(line));  /* nothing acts before the first command arrives */
+    for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {
+        qm[i] = qdm[i] = qddm[i] = 0.0;
+    }
+    for (k = 0; k < b->n_samples; ++k) {
+        const long at = r * b->n_samples + k;
+        const double t = (double)k * ts + (off ? off[k] : 0.0);
+        if (!pneumatic_leg_reduced_batch_finite(z, PNEUMATIC_LEG_REDUCED_BATCH_NZ)) {
+            failed = k;
+            break;
+        }
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {
+            act[i] = ((int)rig[0] == 0) ? line.active[i] : z[PNEUMATIC_LEG_REDUCED_PLANT_NX + i];
+        }
+        pneumatic_leg_reduced_plant_y(z, act, pp, y);
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {  /* the encoder: q quantised, qd, qdd by differences */
+            const double step = rig[6 + i];
+            if (step > 0.0) {
+                const double q_new = pneumatic_leg_reduced_batch_round(z[i] / step) * step;
+                const double qd_new = (k > 0) ? (q_new - qm[i]) / ts : 0.0;
+                qddm[i] = (k > 0) ? (qd_new - qdm[i]) / ts : 0.0;
+                qm[i] = q_new;
+                qdm[i] = qd_new;
+                y[0 * PNEUMATIC_LEG_REDUCED_N + i] = qm[i];
+            }
+        }
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_NY; ++i) {
+            yc[i] = (pneumatic_leg_reduced_real_t)y[i];
+        }
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_NREF; ++i) {
+            refc[i] = (pneumatic_leg_reduced_real_t)ref[k * PNEUMATIC_LEG_REDUCED_NREF + i];
+        }
+        status = pneumatic_leg_reduced_step(&ctl, yc, refc, uc);
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {
+            u[i] = (double)uc[i];
+            if (b->enforce_limits) {
+                u[i] = fmin(fmax(u[i], pp[PNEUMATIC_LEG_REDUCED_PLANT_U_MIN + i]), pp[PNEUMATIC_LEG_REDUCED_PLANT_U_MAX + i]);
+            }
+        }
+        {  /* u acts from t + delay */
+            const int tail = (line.head + line.count) % PNEUMATIC_LEG_REDUCED_BATCH_QUEUE;
+            line.at[tail] = t + delay;
+            memcpy(line.u[tail], u, sizeof(u));
+            line.count += 1;
+            while (line.count > 0 && line.at[line.head] <= t) {
+                pneumatic_leg_reduced_batch_line_pop(&line);
+            }
+        }
+        for (i = 0; i < PNEUMATIC_LEG_REDUCED_N; ++i) {
+            if (b->q) {
+                b->q[at * PNEUMATIC_LEG_REDUCED_N + i] = z[i];
+            }
+            if (b->u) {
+                b->u[at * PNEUMATIC_LEG_REDUCED_N + i] = u[i];
+            }
+            if (b->u_raw) {
+                b->u_raw[at * PNEUMATIC_LEG_REDUCED_N + i] = (double)ctl.u_raw[i];
+            }
+            if (b->s) {
+                b->s[at * PNEUMATIC_LEG_REDUCED_N + i] = (double)ctl.s[i];
+            }
+        }
+        if (b->x) {
+            memcpy(b->x + at * PNEUMATIC_LEG_REDUCED_PLANT_NX, z, PNEUMATIC_LEG_REDUCED_PLANT_NX * sizeof(double));
+        }
+        if (b->y) {
+            memcpy(b->y + at * PNEUMATIC_LEG_REDUCED_NY, y, sizeof(y));
+        }
+        if (b->status) {
+            b->status[at] = status;
+        }
+        if (k + 1 < b->n_samples) {  /* to the next sample, stopping at every arrival */
+            const double t1 = (double)(k + 1) * ts + (off ? off[k + 1] : 0.0);
+            double from = t;
+            while (line.count > 0 && line.at[line.head] < t1) {
+                const double arrival = line.at[line.head];
+                if (arrival > from) {
+                    pneumatic_leg_reduced_batch_rig_advance(z, line.active, pp, rig, arrival - from, h);
+                    from = arrival;
+                }
+                pneumatic_leg_reduced_batch_line_pop(&line);
+            }
+            pneumatic_leg_reduced_batch_rig_advance(z, line.active, pp, rig, t1 - from, h);
+        }
+    }
+    if (failed >= 0) {
+        pneumatic_leg_reduced_batch_blank(b, r, failed);
+    }
+    b->failed_at[r] = failed;
+}
+
 static void pneumatic_leg_reduced_batch_one(const pneumatic_leg_reduced_batch_t *b, long r)
 {
     pneumatic_leg_reduced_ctl_t ctl;
@@ -245,6 +455,10 @@ void pneumatic_leg_reduced_batch_run(const pneumatic_leg_reduced_batch_t *b, lon
 {
     long r;
     for (r = begin; r < end; ++r) {
-        pneumatic_leg_reduced_batch_one(b, r);
+        if (b->rig) {
+            pneumatic_leg_reduced_batch_one_rig(b, r);
+        } else {
+            pneumatic_leg_reduced_batch_one(b, r);
+        }
     }
 }

@@ -18,7 +18,7 @@ extern "C" {
 
 #define PNEUMATIC_LEG_REDUCED_PLANT_NX 6   /* state entries */
 #define PNEUMATIC_LEG_REDUCED_PLANT_NY 2   /* measured signals (the controller's y) */
-#define PNEUMATIC_LEG_REDUCED_PLANT_NP 39  /* plant parameters */
+#define PNEUMATIC_LEG_REDUCED_PLANT_NP 45  /* plant parameters */
 
 /* x[PNEUMATIC_LEG_REDUCED_PLANT_NX], the state:
  *   x[0] q[hip] [rad]
@@ -40,8 +40,11 @@ extern "C" {
  *   p[29..30] J [N m/(A s)]: actuator J
  *   p[31..32] B [1/s]: actuator B
  *   p[33..34] E [N m/rad]: actuator E
- *   p[35..36] u_min [A]: actuator range: the applied command is clipped to it
- *   p[37..38] u_max [A]: actuator range (upper)
+ *   p[35..36] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[37..38] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[39..40] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[41..42] u_min [A]: actuator range: the applied command is clipped to it
+ *   p[43..44] u_max [A]: actuator range (upper)
  */
 #define PNEUMATIC_LEG_REDUCED_PLANT_MASS 0
 #define PNEUMATIC_LEG_REDUCED_PLANT_COM 2
@@ -53,8 +56,11 @@ extern "C" {
 #define PNEUMATIC_LEG_REDUCED_PLANT_J 29
 #define PNEUMATIC_LEG_REDUCED_PLANT_B 31
 #define PNEUMATIC_LEG_REDUCED_PLANT_E 33
-#define PNEUMATIC_LEG_REDUCED_PLANT_U_MIN 35
-#define PNEUMATIC_LEG_REDUCED_PLANT_U_MAX 37
+#define PNEUMATIC_LEG_REDUCED_PLANT_RIG_COULOMB 35
+#define PNEUMATIC_LEG_REDUCED_PLANT_RIG_STRIBECK 37
+#define PNEUMATIC_LEG_REDUCED_PLANT_RIG_STRIBECK_VELOCITY 39
+#define PNEUMATIC_LEG_REDUCED_PLANT_U_MIN 41
+#define PNEUMATIC_LEG_REDUCED_PLANT_U_MAX 43
 
 /* The robot file's values of p. */
 void pneumatic_leg_reduced_plant_params_default(double p[]);

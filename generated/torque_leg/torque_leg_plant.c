@@ -13,8 +13,9 @@ static const double torque_leg_plant_defaults[TORQUE_LEG_PLANT_NP] = {
     0.0, 0.005208333333333333, 0.0, 0.0002,
     0.05, 0.03, 0.0, 0.0,
     0.0, 0.0, 0.0, 0.0,
-    -9.81, -15.0, -15.0, 15.0,
-    15.0,
+    -9.81, 0.0, 0.0, 0.0,
+    0.0, 1.0, 1.0, -15.0,
+    -15.0, 15.0, 15.0,
 };
 
 void torque_leg_plant_params_default(double p[])
@@ -92,10 +93,25 @@ void torque_leg_plant_rhs(const double x[], const double u[], const double p[], 
   w14 = (w14 * w0);
   w9 = p[22];
   w7 = 100.0;
-  w0 = (w7 * w0);
-  w0 = tanh(w0);
-  w9 = (w9 * w0);
+  w19 = (w7 * w0);
+  w19 = tanh(w19);
+  w9 = (w9 * w19);
   w14 = (w14 + w9);
+  w5 = (w5 + w14);
+  w14 = p[29];
+  w9 = p[31];
+  w9 = (w9 - w14);
+  w19 = p[33];
+  w19 = (w0 / w19);
+  w19 = (w19 * w19);
+  w19 = (-w19);
+  w19 = exp(w19);
+  w9 = (w9 * w19);
+  w14 = (w14 + w9);
+  w9 = 1000.0;
+  w0 = (w9 * w0);
+  w0 = tanh(w0);
+  w14 = (w14 * w0);
   w5 = (w5 + w14);
   w2 = (w2 - w5);
   w5 = p[11];
@@ -134,6 +150,20 @@ void torque_leg_plant_rhs(const double x[], const double u[], const double p[], 
   w7 = tanh(w7);
   w12 = (w12 * w7);
   w10 = (w10 + w12);
+  w16 = (w16 + w10);
+  w10 = p[30];
+  w12 = p[32];
+  w12 = (w12 - w10);
+  w7 = p[34];
+  w7 = (w1 / w7);
+  w7 = (w7 * w7);
+  w7 = (-w7);
+  w7 = exp(w7);
+  w12 = (w12 * w7);
+  w10 = (w10 + w12);
+  w9 = (w9 * w1);
+  w9 = tanh(w9);
+  w10 = (w10 * w9);
   w16 = (w16 + w10);
   w13 = (w13 - w16);
   w2 = (w15 * w2);

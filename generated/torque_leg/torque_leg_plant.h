@@ -18,7 +18,7 @@ extern "C" {
 
 #define TORQUE_LEG_PLANT_NX 4   /* state entries */
 #define TORQUE_LEG_PLANT_NY 4   /* measured signals (the controller's y) */
-#define TORQUE_LEG_PLANT_NP 33  /* plant parameters */
+#define TORQUE_LEG_PLANT_NP 39  /* plant parameters */
 
 /* x[TORQUE_LEG_PLANT_NX], the state:
  *   x[0] q[hip] [rad]
@@ -35,8 +35,11 @@ extern "C" {
  *   p[22..23] coulomb [N m]: Coulomb friction
  *   p[24..25] armature [kg m^2]: reflected actuator inertia
  *   p[26..28] gravity [m/s^2]: gravity in the base frame
- *   p[29..30] u_min [N m]: actuator range: the applied command is clipped to it
- *   p[31..32] u_max [N m]: actuator range (upper)
+ *   p[29..30] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[31..32] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[33..34] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[35..36] u_min [N m]: actuator range: the applied command is clipped to it
+ *   p[37..38] u_max [N m]: actuator range (upper)
  */
 #define TORQUE_LEG_PLANT_MASS 0
 #define TORQUE_LEG_PLANT_COM 2
@@ -45,8 +48,11 @@ extern "C" {
 #define TORQUE_LEG_PLANT_COULOMB 22
 #define TORQUE_LEG_PLANT_ARMATURE 24
 #define TORQUE_LEG_PLANT_GRAVITY 26
-#define TORQUE_LEG_PLANT_U_MIN 29
-#define TORQUE_LEG_PLANT_U_MAX 31
+#define TORQUE_LEG_PLANT_RIG_COULOMB 29
+#define TORQUE_LEG_PLANT_RIG_STRIBECK 31
+#define TORQUE_LEG_PLANT_RIG_STRIBECK_VELOCITY 33
+#define TORQUE_LEG_PLANT_U_MIN 35
+#define TORQUE_LEG_PLANT_U_MAX 37
 
 /* The robot file's values of p. */
 void torque_leg_plant_params_default(double p[]);

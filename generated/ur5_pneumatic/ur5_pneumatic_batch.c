@@ -139,6 +139,218 @@ static void ur5_pneumatic_batch_blank(const ur5_pneumatic_batch_t *b, long r, lo
     }
 }
 
+/* ---- The rig (smcgen.rig): valve states after the plant's, the delay line, the encoder. ---- */
+
+#define UR5_PNEUMATIC_BATCH_NZ (UR5_PNEUMATIC_PLANT_NX + 2 * UR5_PNEUMATIC_N)
+
+/* Commands computed but not yet acting, oldest first, and the one acting now. */
+typedef struct {
+    double at[UR5_PNEUMATIC_BATCH_QUEUE];
+    double u[UR5_PNEUMATIC_BATCH_QUEUE][UR5_PNEUMATIC_N];
+    int head, count;
+    double active[UR5_PNEUMATIC_N];
+} ur5_pneumatic_batch_line_t;
+
+/* v rounded to the nearest integer, halves to even (as NumPy's round, the reference's encoder). */
+static double ur5_pneumatic_batch_round(double v)
+{
+    double r = floor(v + 0.5);
+    if (r - v == 0.5 && fmod(r, 2.0) != 0.0) {
+        r -= 1.0;
+    }
+    return r;
+}
+
+/* The oldest pending command starts acting. */
+static void ur5_pneumatic_batch_line_pop(ur5_pneumatic_batch_line_t *line)
+{
+    memcpy(line->active, line->u[line->head], sizeof(line->active));
+    line->head = (line->head + 1) % UR5_PNEUMATIC_BATCH_QUEUE;
+    line->count -= 1;
+}
+
+/* z = (x, v): the plant's state and the valves' (i_v, then di_v/dt for the second order); the
+ * plant's input is i_v with a valve, else u. */
+static void ur5_pneumatic_batch_rig_rhs(const double z[], const double u[], const double p[], const double rig[],
+                                       double zd[])
+{
+    const int order = (int)rig[0];
+    const double rate = rig[4];
+    double iv[UR5_PNEUMATIC_N];
+    int i;
+    for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+        iv[i] = (order == 0) ? u[i] : z[UR5_PNEUMATIC_PLANT_NX + i];
+    }
+    ur5_pneumatic_plant_rhs(z, iv, p, zd);
+    for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+        const double vd = z[UR5_PNEUMATIC_PLANT_NX + UR5_PNEUMATIC_N + i];
+        double r = 0.0, a = 0.0;
+        if (order == 1) {
+            r = (u[i] - iv[i]) / rig[1];
+        } else if (order == 2) {
+            r = vd;
+            a = rig[2] * rig[2] * (u[i] - iv[i]) - 2.0 * rig[3] * rig[2] * vd;
+        }
+        if (rate > 0.0) {
+            r = fmin(fmax(r, -rate), rate);
+        }
+        zd[UR5_PNEUMATIC_PLANT_NX + i] = r;
+        zd[UR5_PNEUMATIC_PLANT_NX + UR5_PNEUMATIC_N + i] = a;
+    }
+}
+
+/* z advanced over [0, len] with u held, by ceil(len / h) equal RK4 steps. */
+static void ur5_pneumatic_batch_rig_advance(double z[], const double u[], const double p[], const double rig[],
+                                           double len, double h)
+{
+    double k1[UR5_PNEUMATIC_BATCH_NZ], k2[UR5_PNEUMATIC_BATCH_NZ], k3[UR5_PNEUMATIC_BATCH_NZ], k4[UR5_PNEUMATIC_BATCH_NZ];
+    double zt[UR5_PNEUMATIC_BATCH_NZ];
+    long steps, j;
+    double d;
+    int i;
+    if (!(len > 0.0)) {
+        return;
+    }
+    steps = (long)ceil(len / h - 1e-9);
+    steps = steps < 1 ? 1 : steps;
+    d = len / (double)steps;
+    for (j = 0; j < steps; ++j) {
+        ur5_pneumatic_batch_rig_rhs(z, u, p, rig, k1);
+        for (i = 0; i < UR5_PNEUMATIC_BATCH_NZ; ++i) {
+            zt[i] = z[i] + 0.5 * d * k1[i];
+        }
+        ur5_pneumatic_batch_rig_rhs(zt, u, p, rig, k2);
+        for (i = 0; i < UR5_PNEUMATIC_BATCH_NZ; ++i) {
+            zt[i] = z[i] + 0.5 * d * k2[i];
+        }
+        ur5_pneumatic_batch_rig_rhs(zt, u, p, rig, k3);
+        for (i = 0; i < UR5_PNEUMATIC_BATCH_NZ; ++i) {
+            zt[i] = z[i] + d * k3[i];
+        }
+        ur5_pneumatic_batch_rig_rhs(zt, u, p, rig, k4);
+        for (i = 0; i < UR5_PNEUMATIC_BATCH_NZ; ++i) {
+            z[i] += (d / 6.0) * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+        }
+    }
+}
+
+/* One run on the rig: as ur5_pneumatic_batch_one, with the rig's valve, delay, encoder and jitter. */
+static void ur5_pneumatic_batch_one_rig(const ur5_pneumatic_batch_t *b, long r)
+{
+    ur5_pneumatic_ctl_t ctl;
+    ur5_pneumatic_batch_line_t line;
+    ur5_pneumatic_real_t yc[UR5_PNEUMATIC_NY], refc[UR5_PNEUMATIC_NREF], uc[UR5_PNEUMATIC_N];
+    double z[UR5_PNEUMATIC_BATCH_NZ], y[UR5_PNEUMATIC_PLANT_NY], u[UR5_PNEUMATIC_N], act[UR5_PNEUMATIC_N];
+    double qm[UR5_PNEUMATIC_N], qdm[UR5_PNEUMATIC_N], qddm[UR5_PNEUMATIC_N];
+    const double *pp = b->plant + r * UR5_PNEUMATIC_PLANT_NP;
+    const double *ref = b->ref + r * b->ref_run_stride;
+    const double *rig = b->rig + r * UR5_PNEUMATIC_BATCH_RIG_NP;
+    const double *off = b->sample_offset ? b->sample_offset + r * b->n_samples : NULL;
+    const double ts = b->sample_time, h = b->sample_time / (double)b->substeps, delay = rig[5];
+    long k, failed = -1;
+    int i, status;
+
+    ur5_pneumatic_batch_params(&ctl.params, b->params + r * UR5_PNEUMATIC_NP);
+    ur5_pneumatic_reset(&ctl);
+    memset(z, 0, sizeof(z));  /* the valves start at rest */
+    if (b->x0) {
+        memcpy(z, b->x0 + r * UR5_PNEUMATIC_PLANT_NX, UR5_PNEUMATIC_PLANT_NX * sizeof(double));
+    } else {
+        ur5_pneumatic_plant_rest(b->q0 + r * UR5_PNEUMATIC_N, pp, z);
+    }
+    memset(&line, 0, sizeof(line));  /* nothing acts before the first command arrives */
+    for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+        qm[i] = qdm[i] = qddm[i] = 0.0;
+    }
+    for (k = 0; k < b->n_samples; ++k) {
+        const long at = r * b->n_samples + k;
+        const double t = (double)k * ts + (off ? off[k] : 0.0);
+        if (!ur5_pneumatic_batch_finite(z, UR5_PNEUMATIC_BATCH_NZ)) {
+            failed = k;
+            break;
+        }
+        for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+            act[i] = ((int)rig[0] == 0) ? line.active[i] : z[UR5_PNEUMATIC_PLANT_NX + i];
+        }
+        ur5_pneumatic_plant_y(z, act, pp, y);
+        for (i = 0; i < UR5_PNEUMATIC_N; ++i) {  /* the encoder: q quantised, qd, qdd by differences */
+            const double step = rig[6 + i];
+            if (step > 0.0) {
+                const double q_new = ur5_pneumatic_batch_round(z[i] / step) * step;
+                const double qd_new = (k > 0) ? (q_new - qm[i]) / ts : 0.0;
+                qddm[i] = (k > 0) ? (qd_new - qdm[i]) / ts : 0.0;
+                qm[i] = q_new;
+                qdm[i] = qd_new;
+                y[0 * UR5_PNEUMATIC_N + i] = qm[i];
+                y[1 * UR5_PNEUMATIC_N + i] = qdm[i];
+                y[2 * UR5_PNEUMATIC_N + i] = qddm[i];
+            }
+        }
+        for (i = 0; i < UR5_PNEUMATIC_NY; ++i) {
+            yc[i] = (ur5_pneumatic_real_t)y[i];
+        }
+        for (i = 0; i < UR5_PNEUMATIC_NREF; ++i) {
+            refc[i] = (ur5_pneumatic_real_t)ref[k * UR5_PNEUMATIC_NREF + i];
+        }
+        status = ur5_pneumatic_step(&ctl, yc, refc, uc);
+        for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+            u[i] = (double)uc[i];
+            if (b->enforce_limits) {
+                u[i] = fmin(fmax(u[i], pp[UR5_PNEUMATIC_PLANT_U_MIN + i]), pp[UR5_PNEUMATIC_PLANT_U_MAX + i]);
+            }
+        }
+        {  /* u acts from t + delay */
+            const int tail = (line.head + line.count) % UR5_PNEUMATIC_BATCH_QUEUE;
+            line.at[tail] = t + delay;
+            memcpy(line.u[tail], u, sizeof(u));
+            line.count += 1;
+            while (line.count > 0 && line.at[line.head] <= t) {
+                ur5_pneumatic_batch_line_pop(&line);
+            }
+        }
+        for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
+            if (b->q) {
+                b->q[at * UR5_PNEUMATIC_N + i] = z[i];
+            }
+            if (b->u) {
+                b->u[at * UR5_PNEUMATIC_N + i] = u[i];
+            }
+            if (b->u_raw) {
+                b->u_raw[at * UR5_PNEUMATIC_N + i] = (double)ctl.u_raw[i];
+            }
+            if (b->s) {
+                b->s[at * UR5_PNEUMATIC_N + i] = (double)ctl.s[i];
+            }
+        }
+        if (b->x) {
+            memcpy(b->x + at * UR5_PNEUMATIC_PLANT_NX, z, UR5_PNEUMATIC_PLANT_NX * sizeof(double));
+        }
+        if (b->y) {
+            memcpy(b->y + at * UR5_PNEUMATIC_NY, y, sizeof(y));
+        }
+        if (b->status) {
+            b->status[at] = status;
+        }
+        if (k + 1 < b->n_samples) {  /* to the next sample, stopping at every arrival */
+            const double t1 = (double)(k + 1) * ts + (off ? off[k + 1] : 0.0);
+            double from = t;
+            while (line.count > 0 && line.at[line.head] < t1) {
+                const double arrival = line.at[line.head];
+                if (arrival > from) {
+                    ur5_pneumatic_batch_rig_advance(z, line.active, pp, rig, arrival - from, h);
+                    from = arrival;
+                }
+                ur5_pneumatic_batch_line_pop(&line);
+            }
+            ur5_pneumatic_batch_rig_advance(z, line.active, pp, rig, t1 - from, h);
+        }
+    }
+    if (failed >= 0) {
+        ur5_pneumatic_batch_blank(b, r, failed);
+    }
+    b->failed_at[r] = failed;
+}
+
 static void ur5_pneumatic_batch_one(const ur5_pneumatic_batch_t *b, long r)
 {
     ur5_pneumatic_ctl_t ctl;
@@ -221,6 +433,10 @@ void ur5_pneumatic_batch_run(const ur5_pneumatic_batch_t *b, long begin, long en
 {
     long r;
     for (r = begin; r < end; ++r) {
-        ur5_pneumatic_batch_one(b, r);
+        if (b->rig) {
+            ur5_pneumatic_batch_one_rig(b, r);
+        } else {
+            ur5_pneumatic_batch_one(b, r);
+        }
     }
 }

@@ -18,7 +18,7 @@ extern "C" {
 
 #define UR5_PNEUMATIC_OBSERVER_PLANT_NX 18   /* state entries */
 #define UR5_PNEUMATIC_OBSERVER_PLANT_NY 6   /* measured signals (the controller's y) */
-#define UR5_PNEUMATIC_OBSERVER_PLANT_NP 111  /* plant parameters */
+#define UR5_PNEUMATIC_OBSERVER_PLANT_NP 129  /* plant parameters */
 
 /* x[UR5_PNEUMATIC_OBSERVER_PLANT_NX], the state:
  *   x[0] q[shoulder_pan_joint] [rad]
@@ -52,8 +52,11 @@ extern "C" {
  *   p[81..86] J [N m/(A s)]: actuator J
  *   p[87..92] B [1/s]: actuator B
  *   p[93..98] E [N m/rad]: actuator E
- *   p[99..104] u_min [A]: actuator range: the applied command is clipped to it
- *   p[105..110] u_max [A]: actuator range (upper)
+ *   p[99..104] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[105..110] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[111..116] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[117..122] u_min [A]: actuator range: the applied command is clipped to it
+ *   p[123..128] u_max [A]: actuator range (upper)
  */
 #define UR5_PNEUMATIC_OBSERVER_PLANT_MASS 0
 #define UR5_PNEUMATIC_OBSERVER_PLANT_COM 6
@@ -65,8 +68,11 @@ extern "C" {
 #define UR5_PNEUMATIC_OBSERVER_PLANT_J 81
 #define UR5_PNEUMATIC_OBSERVER_PLANT_B 87
 #define UR5_PNEUMATIC_OBSERVER_PLANT_E 93
-#define UR5_PNEUMATIC_OBSERVER_PLANT_U_MIN 99
-#define UR5_PNEUMATIC_OBSERVER_PLANT_U_MAX 105
+#define UR5_PNEUMATIC_OBSERVER_PLANT_RIG_COULOMB 99
+#define UR5_PNEUMATIC_OBSERVER_PLANT_RIG_STRIBECK 105
+#define UR5_PNEUMATIC_OBSERVER_PLANT_RIG_STRIBECK_VELOCITY 111
+#define UR5_PNEUMATIC_OBSERVER_PLANT_U_MIN 117
+#define UR5_PNEUMATIC_OBSERVER_PLANT_U_MAX 123
 
 /* The robot file's values of p. */
 void ur5_pneumatic_observer_plant_params_default(double p[]);

@@ -18,7 +18,7 @@ extern "C" {
 
 #define UR5_TORQUE_PLANT_NX 12   /* state entries */
 #define UR5_TORQUE_PLANT_NY 12   /* measured signals (the controller's y) */
-#define UR5_TORQUE_PLANT_NP 93  /* plant parameters */
+#define UR5_TORQUE_PLANT_NP 111  /* plant parameters */
 
 /* x[UR5_TORQUE_PLANT_NX], the state:
  *   x[0] q[shoulder_pan_joint] [rad]
@@ -43,8 +43,11 @@ extern "C" {
  *   p[66..71] coulomb [N m]: Coulomb friction
  *   p[72..77] armature [kg m^2]: reflected actuator inertia
  *   p[78..80] gravity [m/s^2]: gravity in the base frame
- *   p[81..86] u_min [N m]: actuator range: the applied command is clipped to it
- *   p[87..92] u_max [N m]: actuator range (upper)
+ *   p[81..86] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[87..92] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[93..98] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[99..104] u_min [N m]: actuator range: the applied command is clipped to it
+ *   p[105..110] u_max [N m]: actuator range (upper)
  */
 #define UR5_TORQUE_PLANT_MASS 0
 #define UR5_TORQUE_PLANT_COM 6
@@ -53,8 +56,11 @@ extern "C" {
 #define UR5_TORQUE_PLANT_COULOMB 66
 #define UR5_TORQUE_PLANT_ARMATURE 72
 #define UR5_TORQUE_PLANT_GRAVITY 78
-#define UR5_TORQUE_PLANT_U_MIN 81
-#define UR5_TORQUE_PLANT_U_MAX 87
+#define UR5_TORQUE_PLANT_RIG_COULOMB 81
+#define UR5_TORQUE_PLANT_RIG_STRIBECK 87
+#define UR5_TORQUE_PLANT_RIG_STRIBECK_VELOCITY 93
+#define UR5_TORQUE_PLANT_U_MIN 99
+#define UR5_TORQUE_PLANT_U_MAX 105
 
 /* The robot file's values of p. */
 void ur5_torque_plant_params_default(double p[]);

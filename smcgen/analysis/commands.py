@@ -138,12 +138,14 @@ SCENARIO_HELP = {
     "q0": "Start position (at rest), e.g. 0.1/-0.2 (default: the scenario's, else 0).",
     "noise": "Measurement noise standard deviations, e.g. q=1e-4,qd=1e-3 (replaces the scenario's).",
     "error": "Plant parameter factors, e.g. mass=1.1,J=0.9/0.8 (replaces the scenario's parameter_error).",
+    "rig": "Rig effects instead of the file's rig section, e.g. valve.frequency=100,valve.damping=0.7,delay=0.001,"
+           "encoder.counts=16384,friction.coulomb=0.019/0.0064 (docs/rig.md); 'none' for the ideal plant.",
     "controller": "Use this generated folder (must come from ROBOT_FILE) instead of building one.",
 }
 
 
 def scenario_options(fn):
-    for name in ("controller", "error", "noise", "q0", "reference", "duration"):
+    for name in ("controller", "rig", "error", "noise", "q0", "reference", "duration"):
         kind = float if name == "duration" else None
         path = click.Path(file_okay=False, path_type=Path) if name == "controller" else None
         fn = click.option(f"--{name}", name, type=path or kind, default=None, help=SCENARIO_HELP[name])(fn)
@@ -164,7 +166,7 @@ def scenario_options(fn):
 @click.option("--no-plots", is_flag=True, help="Skip the figures.")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON instead of a table.")
 def simulate(robot_file: Path, out: Path, duration: float | None, reference: str | None, q0: str | None,
-             noise: str | None, error: str | None, controller: Path | None, after: float | None,
+             noise: str | None, error: str | None, rig: str | None, controller: Path | None, after: float | None,
              band: float | None, fmt: str, no_plots: bool, as_json: bool) -> None:
     """Closed loop of ROBOT_FILE's generated controller with the reference simulator.
 
@@ -185,7 +187,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 
     robot = load_robot(robot_file)
     desc = robot.description
-    run = guarded(lambda: resolve(desc, duration, reference, noise, error, q0))
+    run = guarded(lambda: resolve(desc, duration, reference, noise, error, q0, rig))
     start = after if after is not None else (desc.requirements.after if desc.requirements else 0.0)
     if start > run.duration:
         fail(f"the metrics window starts at {start:g} s, past the end of the run ({run.duration:g} s); give --after")
@@ -215,6 +217,7 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 
         files += run_figures(traj, names, out, unit_u, scale)
     result = {"robot": desc.name, "reference": run.reference_text, "duration": run.duration,
+              "rig": run.rig.describe() if run.rig is not None else "none",
               "metrics": m.to_dict(), "chattering_unit": unit_si,
               "requirements_met": ok, "reasons": why, "files": [str(f) for f in files]}
     (out / "metrics.json").write_text(_json.dumps(result, indent=2) + "\n", encoding="utf-8")
@@ -255,19 +258,21 @@ def simulate(robot_file: Path, out: Path, duration: float | None, reference: str
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for robustness.json, the histogram and the built controller "
                    "(default: smcgen-robustness/<name> in the system's temporary folder, printed).")
+@click.option("--rig", "rig", default=None, help=SCENARIO_HELP["rig"])
 @click.option("--worst", type=click.IntRange(min=0), default=5, show_default=True, help="How many worst samples to list.")
 @click.option("--min-success", type=click.FloatRange(0, 1), default=None,
               help="Exit with 1 when the success rate is below this fraction.")
 @click.option("--no-plots", is_flag=True, help="Skip the histogram.")
 @click.option("--json", "as_json", is_flag=True, help="Print the report as JSON.")
 def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None, connect_timeout: float, workers: int | None, runner: str,
-               duration: float | None, after: float | None, controller: Path | None, out: Path | None, worst: int,
-               min_success: float | None, no_plots: bool, as_json: bool) -> None:
+               duration: float | None, after: float | None, controller: Path | None, out: Path | None,
+               rig: str | None, worst: int, min_success: float | None, no_plots: bool, as_json: bool) -> None:
     """Monte-Carlo over ROBOT_FILE's declared uncertainty: each sample a closed-loop run.
 
     Plants are drawn uniformly within the 'uncertainty' bounds (seeded); every run is the file's
     scenario with the generated controller; success is the file's 'requirements'. Reports the
-    success rate, the error distribution and the worst samples; writes OUT/robustness.json and
+    success rate, the error distribution and the worst samples. Runs are on the file's rig (or
+    --rig), its values drawn within 'uncertainty.rig'. Writes OUT/robustness.json and
     OUT/robustness.png. Local cores by default, a Dask cluster with --scheduler.
     """
     import json as _json
@@ -291,7 +296,11 @@ def robustness(robot_file: Path, samples: int, seed: int, scheduler: str | None,
     if runner == "batch" and not have_batch:
         fail("--runner batch: the C batch simulator (smcgen.sim.batch) is not available for this folder")
     chosen = runner if runner != "auto" else ("batch" if have_batch else "vector")
-    spec = guarded(lambda: make_spec(robot, str(Path(robot_file).resolve()), folder, chosen, duration, after))
+    from ..rig import effects_of, parse_rig
+
+    effects = None if rig is None else guarded(lambda: effects_of(parse_rig(rig, robot.description), robot.description))
+    spec = guarded(lambda: make_spec(robot, str(Path(robot_file).resolve()), folder, chosen, duration, after,
+                                     rig=effects))
     with click.progressbar(length=samples, label=f"{samples} runs ({chosen})", file=sys.stderr) as bar:
         res = guarded(lambda: run_campaign(robot, spec, samples, seed, scheduler, workers, bar.update))
     report = res.to_dict(worst)

@@ -6,6 +6,11 @@ coulomb, armature) and the uncertain keys of the robot's actuator kinds (pneumat
 hydraulic supply_pressure, bulk_modulus, leakage, valve_gain). A factor acts on every entry of
 its joint's block; ``robot.plant.params(factors=f)`` gives the plant's parameter vector.
 Used by smcgen check (the K bound), simulate (parameter errors) and robustness (the draws).
+
+The rig's values may be uncertain too (`uncertainty.rig`, smcgen.description.rig.RigUncertainty):
+their factors are named ``rig.valve``, ``rig.damping``, ``rig.delay``, ``rig.friction`` in a factor
+set, one value for the whole rig (repeated per joint); :func:`plant_factors` leaves them out and
+:func:`rig_for` applies them to a rig.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ from ..description.study import RIGID_PARAMETERS
 from ..description.types import expand
 
 Factors = dict[str, np.ndarray]
+RIG_PREFIX = "rig."
 
 
 def parameter_names(robot: Robot) -> tuple[str, ...]:
@@ -35,11 +41,33 @@ def factors_of(section: Any, robot: Robot) -> Factors:
 
 
 def half_widths(robot: Robot) -> Factors:
-    """The declared relative bounds r (n,) per parameter; zeros without an uncertainty section."""
+    """The declared relative bounds r (n,) per parameter; zeros without an uncertainty section.
+    Then the rig's (``rig.valve``, ...) where both `uncertainty.rig` and the rig effect are given."""
     n = len(robot.joints)
     unc = robot.uncertainty
-    return {k: np.array(expand(getattr(unc, k), n)) if unc is not None else np.zeros(n)
-            for k in parameter_names(robot)}
+    out = {k: np.array(expand(getattr(unc, k), n)) if unc is not None else np.zeros(n)
+           for k in parameter_names(robot)}
+    rig, runc = robot.rig, (unc.rig if unc is not None else None)
+    if rig is not None and runc is not None:
+        present = {"valve": rig.valve is not None, "damping": rig.valve is not None and rig.valve.damping is not None,
+                   "delay": rig.delay > 0, "friction": rig.friction is not None}
+        for key, there in present.items():
+            if there:
+                out[RIG_PREFIX + key] = np.full(n, float(getattr(runc, key)))
+    return out
+
+
+def plant_factors(factors: Factors) -> Factors:
+    """The factor set without the rig's factors: what ``plant.params(factors=...)`` takes."""
+    return {k: v for k, v in factors.items() if not k.startswith(RIG_PREFIX)}
+
+
+def rig_for(rig: Any, factors: Factors) -> Any:
+    """The rig (smcgen.rig.RigEffects, or None) with a factor set's rig factors applied."""
+    if rig is None:
+        return None
+    get = lambda key: float(np.atleast_1d(factors.get(RIG_PREFIX + key, 1.0))[0])  # noqa: E731
+    return rig.scaled(valve=get("valve"), damping=get("damping"), delay=get("delay"), friction=get("friction"))
 
 
 def uncertain_names(robot: Robot) -> tuple[str, ...]:
@@ -57,10 +85,12 @@ def draw_factors(robot: Robot, count: int, rng: np.random.Generator, vertices: b
     names = uncertain_names(robot)
     draws = {}
     for k in names:
+        m = 1 if k.startswith(RIG_PREFIX) else n  # one rig value for every joint
         if vertices:
-            draws[k] = 1.0 + r[k] * rng.choice([-1.0, 1.0], size=(count, n))
+            draws[k] = 1.0 + r[k][:m] * rng.choice([-1.0, 1.0], size=(count, m))
         else:
-            draws[k] = rng.uniform(1.0 - r[k], 1.0 + r[k], size=(count, n))
+            draws[k] = rng.uniform(1.0 - r[k][:m], 1.0 + r[k][:m], size=(count, m))
+        draws[k] = np.broadcast_to(draws[k], (count, n)).copy()
     return [{k: draws[k][i] for k in names} for i in range(count)]
 
 
@@ -73,5 +103,9 @@ def campaign_factors(robot: Robot, seed: int, count: int) -> list[Factors]:
     out = []
     for i in range(count):
         rng = np.random.default_rng([seed, i])
-        out.append({k: rng.uniform(1.0 - r[k], 1.0 + r[k], size=n) for k in names})
+        one = {}
+        for k in names:
+            m = 1 if k.startswith(RIG_PREFIX) else n  # one rig value for every joint
+            one[k] = np.broadcast_to(rng.uniform(1.0 - r[k][:m], 1.0 + r[k][:m], size=m), (n,)).copy()
+        out.append(one)
     return out

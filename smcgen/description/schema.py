@@ -16,6 +16,7 @@ from .checks import (
     SWEEPS_DEFAULT, check_actuator, check_inertia, check_robot, check_version, nonzero_vector, not_c_keyword, not_null,
 )
 from .source import Source
+from .rig import Rig
 from .study import Requirements, Scenario, Uncertainty, check_study
 from .types import (
     Frozen, NonNegative, PerJointNonNegative, PerJointPositive, Positive, Real, Vec3,
@@ -268,6 +269,7 @@ class Robot(Frozen):
     uncertainty: Uncertainty | None = Field(None, description="bounds on the plant parameters")
     scenario: Scenario | None = Field(None, description="a closed-loop run to simulate")
     requirements: Requirements | None = Field(None, description="what a run must achieve")
+    rig: Rig | None = Field(None, description="what the test rig adds to the plant (valve, delay, encoder, ...)")
 
     _version = field_validator("version", mode="before")(check_version)
     _controller = field_validator("controller", mode="before")(not_null)
@@ -355,6 +357,7 @@ class UrdfRobot(Frozen):
     uncertainty: Uncertainty | None = Field(None, description="bounds on the plant parameters")
     scenario: Scenario | None = Field(None, description="a closed-loop run to simulate")
     requirements: Requirements | None = Field(None, description="what a run must achieve")
+    rig: Rig | None = Field(None, description="what the test rig adds to the plant (valve, delay, encoder, ...)")
 
     _version = field_validator("version", mode="before")(check_version)
     _controller = field_validator("controller", mode="before")(not_null)

@@ -16,6 +16,7 @@ from .. import actuators
 from .checks import moving
 from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
 from .messages import KeyedValueError
+from .rig import RigUncertainty, check_rig
 from .types import (
     Frozen, NonNegative, PerJointFraction, PerJointNonNegative, PerJointPositive, PerJointReal, Positive, Real,
     Share,
@@ -43,6 +44,7 @@ Uncertainty = create_model(
     """,
     __module__=__name__,
     **{key: (PerJointFraction, Field(0.0, description=f"relative bound on {what}")) for key, what in _KEYS.items()},
+    rig=(RigUncertainty | None, Field(None, description="relative bounds on the rig section's values")),
 )
 
 ParameterError = create_model(
@@ -191,6 +193,8 @@ def check_study(robot: Any) -> Any:
             _len_ok(getattr(sc.noise, name), n, f"scenario.noise.{name}")
         if sc.q0 is not None and len(sc.q0) != n:
             _len_ok(sc.q0, n, "scenario.q0")
+    if robot.rig is not None:
+        check_rig(robot, robot.rig)
     req = robot.requirements
     if req is not None:
         for name in ("max_error", "rms_error", "max_chattering"):

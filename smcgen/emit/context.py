@@ -160,6 +160,7 @@ class PlantContext:
     params: tuple[Field, ...]
     defaults: tuple[str, ...]  # double literals of the default parameter vector
     measured: str
+    measured_blocks: tuple[str, ...]  # the blocks of y in order, e.g. ("q", "qd", "qdd")
     doc: str
     rest_doc: str
     rhs: CFunction
@@ -310,6 +311,7 @@ def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
         params=_fields(pl.params, lambda name: naming.macro(plan.robot, f"plant_{name}")),
         defaults=tuple(DOUBLE.literal(v) for v in pl.params.default_vector()),
         measured=", ".join(pl.measured),
+        measured_blocks=tuple(pl.measured),
         doc=pl.doc,
         rest_doc=pl.rest_doc,
         rhs=pl.rhs,

@@ -1,6 +1,6 @@
 """The robot with its actuators as one plant, defined once on the recursive model.
 
-    x = (q, qd, a):  M(q) qdd = tau(q, a, u) - C(q, qd) qd - G(q) - Fv(qd),   a_dot = f_a(q, qd, a, u)
+    x = (q, qd, a):  M(q) qdd = tau(q, a, u) - C(q, qd) qd - G(q) - Fv(qd) - f_rig(qd),   a_dot = f_a(q, qd, a, u)
 
 with one actuator state entry per joint whose kind has one (pneumatic: tau, equations.md
 §2.1; hydraulic: the load pressure P through its physical chain, §2.2) and none for direct
@@ -8,7 +8,7 @@ torque (§2.3: tau = u). The pieces per joint come from the actuator kinds (smcg
 
 Every physical parameter is an input: one vector p whose layout (:attr:`Plant.layout`) is the
 rigid body (mass, com, inertia, friction, armature, gravity), then the kinds' physical
-parameters, then the actuator range u_min, u_max (which the simulators clip the command to).
+parameters, then the rig friction f_rig (smcgen.rig.friction; zero by default), then the actuator range u_min, u_max (which the simulators clip the command to).
 Its defaults are the robot file's values; parameter errors and uncertainty are factors on its
 per-joint fields. The same CasADi functions serve the reference simulator (smcgen.sim), the
 emitted C plant of the batch simulator (smcgen.emit.plant prints them) and the vector runner
@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import actuators
 from ..description import Robot
+from ..rig import friction as rig_friction
 from .dynamics import cheapest_frames
 from .kinematics import Kinematics, RigidParams, friction, true_params
 from .layout import ParamField, ParamLayout
@@ -119,6 +120,11 @@ def plant_layout(robot: Robot) -> ParamLayout:
     for p, idx in actuators.grouped(robot, "physical"):
         fields.append(ParamField(p.name, len(idx), p.unit, f"{p.doc}{actuators.joint_note(robot, idx)}",
                                  tuple(getattr(values[k], p.name) for k in idx), idx))
+    fields += [  # the rig's friction (smcgen.rig.friction), none in the robot file's own plant
+        ParamField("rig_coulomb", n, "N m", "rig friction: Coulomb level F_c (rig section)", (0.0,) * n, every),
+        ParamField("rig_stribeck", n, "N m", "rig friction: break-away level F_s", (0.0,) * n, every),
+        ParamField("rig_stribeck_velocity", n, "rad/s", "rig friction: Stribeck velocity v_s", (1.0,) * n, every),
+    ]
     lo, hi = actuators.command_ranges(robot)
     units = list(dict.fromkeys(actuators.command_units(robot)))
     unit = units[0] if len(units) == 1 else " or ".join(units) + " (per joint)"
@@ -163,6 +169,7 @@ def _build_plant(robot: Robot, kin: Kinematics, reframe: bool) -> Plant:
     rec = Recursive(kin, rigid, reframe)  # recursive, so the plant stays small for 6-12 joints too
     m = rec.mass_matrix(q)
     bias = rec.tau(q, qd, ca.SX.zeros(n)) + friction(kin, rigid, qd)  # C qd + G + Fv
+    bias += rig_friction.torque(qd, *(f[name] for name in rig_friction.FIELDS))
     qdd = spd_solve(m, tau - bias)
     rates = [kinds[k].state_rate(joints[k], q[k], qd[k], a[k], u[k], physical[k]) for k in stateful]
     xdot = ca.vertcat(qd, qdd, *rates)

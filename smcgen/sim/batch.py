@@ -35,6 +35,8 @@ import numpy as np
 from .. import naming
 from ..bind.runtime import Controller, load_controller
 from ..errors import BatchError
+from ..rig import RigEffects
+from ..rig.jitter import offsets as jitter_offsets
 from .references import sample
 
 Array = np.ndarray
@@ -68,6 +70,8 @@ class _Batch(ctypes.Structure):
         ("s", ctypes.c_void_p),
         ("status", ctypes.c_void_p),
         ("failed_at", ctypes.c_void_p),
+        ("rig", ctypes.c_void_p),
+        ("sample_offset", ctypes.c_void_p),
     ]
 
 
@@ -200,6 +204,42 @@ def _reference(reference: Any, n: int, n_samples: int, Ts: float, runs: int) -> 
                      f"got shape {ref.shape}")
 
 
+# Commands in flight at most in the C delay line (<robot>_BATCH_QUEUE in the batch header).
+DELAY_QUEUE = 64
+
+
+def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, n_samples: int, Ts: float,
+              plant_rows: Array, layout: list[dict[str, Any]]) -> tuple[Array | None, Array | None]:
+    """(R, 6 + n) rig rows and (R, N) sample offsets (or None) for the C batch; the rig friction is
+    written into plant_rows (R, np) in place."""
+    if rig is None:
+        return None, None
+    rigs = [rig] * runs if isinstance(rig, RigEffects) else list(rig)
+    if len(rigs) != runs:
+        raise BatchError(f"rig: {len(rigs)} rigs for {runs} runs (give one, or one per run)")
+    if all(r.ideal for r in rigs):
+        return None, None
+    fields = _fields(layout)
+    rows = np.zeros((runs, 6 + n))
+    offsets = np.zeros((runs, n_samples))
+    for k, r in enumerate(rigs):
+        if r.n != n:
+            raise BatchError(f"rig: made for {r.n} joints, the robot has {n}")
+        if r.delay > (DELAY_QUEUE - 2) * Ts:
+            raise BatchError(f"rig: the delay {r.delay:g} s is beyond the C batch's {DELAY_QUEUE - 2} samples "
+                             "(use the reference integrator, smcgen.sim.simulate)")
+        if r.valve is not None:
+            rows[k, :5] = r.valve.as_row()
+        rows[k, 5] = r.delay
+        if r.encoder_step is not None:
+            rows[k, 6:] = r.encoder_step
+        for name, value in r.plant_values().items():
+            f = fields[name]
+            plant_rows[k, f["offset"] : f["offset"] + f["size"]] = value
+        offsets[k] = jitter_offsets(r.jitter, n_samples, r.seed)
+    return rows, (offsets if np.any(offsets) else None)
+
+
 def _cores() -> int:
     """CPUs this process may run on (the affinity mask, which containers restrict), else all."""
     try:
@@ -233,6 +273,7 @@ def simulate_batch(
     threads: int | None = None,
     record: Sequence[str] = ("q", "u"),
     enforce_limits: bool = True,
+    rig: RigEffects | Sequence[RigEffects] | None = None,
 ) -> BatchResult:
     """Simulate R closed-loop runs of `duration` seconds in compiled code.
 
@@ -254,6 +295,11 @@ def simulate_batch(
     threads: worker threads (default: the machine's cores, at most R).
     record: among "q", "u", "x", "y", "u_raw", "s", "status".
     enforce_limits: clip the applied command to the plant's u_min, u_max (what hardware does).
+    rig: the test rig's effects (smcgen.rig.RigEffects), one for every run or one per run: the
+        valve's states, the delay's events (each interval split at the arrivals, steps of at most
+        T_s/substeps), the encoder, the friction (set into the plant parameters rig_*, after
+        `plant` and `plant_scale`) and the jitter, as smcgen.sim.simulate has them. The rig's
+        torque sensor is not simulated here (no controller measures τ yet).
     """
     lib = _library(controller)
     ctl, man, pm = lib.ctl, lib.manifest, lib.plant
@@ -290,6 +336,7 @@ def simulate_batch(
     q0_rows = _per_run(np.zeros(n) if q0 is None else q0, n, runs, "q0")
     x0_rows = None if x0 is None else _per_run(x0, nx, runs, "x0")
     ref, stride = _reference(reference, n, n_samples, Ts, runs)
+    rig_rows, sample_offset = _rig_rows(rig, runs, n, n_samples, Ts, plant_rows, pm["params"])
 
     shapes = {"q": (runs, n_samples, n), "u": (runs, n_samples, n), "x": (runs, n_samples, nx),
               "y": (runs, n_samples, int(man["ny"])),
@@ -303,6 +350,7 @@ def simulate_batch(
         params=_ptr(ctl_rows), plant=_ptr(plant_rows), q0=_ptr(q0_rows), x0=_ptr(x0_rows), ref=_ptr(ref),
         ref_run_stride=stride, q=_ptr(out["q"]), u=_ptr(out["u"]), x=_ptr(out["x"]), y=_ptr(out["y"]),
         u_raw=_ptr(out["u_raw"]), s=_ptr(out["s"]), status=_ptr(status), failed_at=_ptr(failed_at),
+        rig=_ptr(rig_rows), sample_offset=_ptr(sample_offset),
     )
     workers = max(1, min(runs, threads or _cores()))
     bounds = np.linspace(0, runs, workers + 1).round().astype(int)

@@ -29,6 +29,11 @@ from scipy.integrate import solve_ivp
 
 from ..errors import SimulationError
 from ..model.plant import SIGNALS, Plant
+from ..rig import RigEffects
+from ..rig.delay import DelayLine
+from ..rig.encoder import Readout
+from ..rig.jitter import SENSOR_STREAM, offsets
+from ..rig.valve import Valve
 from .metrics import window_mask
 from .references import Reference, at
 
@@ -69,6 +74,18 @@ class Trajectory:
     status: Array | None = None
     xhat: Array | None = None
     y: Array | None = None
+    measured: tuple[str, ...] = ()  # the blocks of y, e.g. ("q", "qd", "qdd")
+    u_act: Array | None = None  # (N, n) the actuator's input at t_k (after the rig's delay and valve)
+    tau_m: Array | None = None  # (N, n) the actuator torque as the rig's pressure/torque sensor measured it
+
+    def measured_signal(self, name: str) -> Array:
+        """The block `name` ("q", "qd" or "qdd") of y (N, n): what the controller was given, where
+        traj.q, traj.qd, traj.qdd are the true plant's."""
+        if self.y is None or name not in self.measured:
+            raise KeyError(f"{name!r} was not measured (measured: {', '.join(self.measured) or 'nothing'})")
+        n = self.q.shape[1]
+        k = self.measured.index(name)
+        return self.y[:, k * n : (k + 1) * n]
 
     def __post_init__(self) -> None:
         for f in fields(self):  # frozen means frozen: the arrays are read-only too
@@ -91,12 +108,21 @@ class Trajectory:
 
 
 class _Bound:
-    """The plant's functions at one parameter vector p, numerically (p folded into constants)."""
+    """The plant's functions at one parameter vector p, numerically (p folded into constants).
 
-    def __init__(self, plant: Plant, p: Array) -> None:
+    With a valve (smcgen.rig.valve) the integrated state is z = (x, v): the plant's state and the
+    valves'; the plant's input is then the valves' output v[:n] and u their input.
+    """
+
+    def __init__(self, plant: Plant, p: Array, valve: Valve | None = None) -> None:
         x, u = ca.SX.sym("x", plant.nx), ca.SX.sym("u", plant.n)
         pv = ca.DM(p)
-        self._rhs = ca.Function("rhs", [x, u], [plant.rhs(x, u, pv)])
+        if valve is None:
+            z, rhs = x, plant.rhs(x, u, pv)
+        else:
+            v = ca.SX.sym("v", valve.states(plant.n))
+            z, rhs = ca.vertcat(x, v), ca.vertcat(plant.rhs(x, v[: plant.n], pv), valve.rate(v, u, plant.n))
+        self._rhs = ca.Function("rhs", [z, u], [rhs])
         self._signals = ca.Function("signals", [x, u], plant.signals(x, u, pv))
 
     def rhs(self, x: Array, u: Array) -> Array:
@@ -121,6 +147,7 @@ def simulate(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     sensor: Callable[[Array], Array] | None = None,
+    rig: RigEffects | None = None,
 ) -> Trajectory:
     """Simulate the sampled closed loop for ``duration`` seconds.
 
@@ -136,6 +163,10 @@ def simulate(
     enforce_limits: clip the applied command to the actuator range (what the hardware does);
         the controller's own saturation is recorded separately in u_raw/status.
     sensor: y (ny,) -> y as measured (noise, quantisation), applied at every sample before the step.
+    rig: the test rig's effects (smcgen.rig.RigEffects, e.g. ``smcgen.rig.rig_of(robot.description)``);
+        default none. Its valve adds plant states, its delay events at t_k + d (both integrated
+        exactly: the solver stops at every arrival), its encoder quantises the measured q (q̇, q̈
+        by differences), its friction sets the plant's rig_* parameters, its jitter moves t_k.
 
     y_k stacks the robot file's measured signals (controller.measured, e.g. q, qd, qdd) at t_k;
     qdd is the plant's acceleration at t_k. Returns a :class:`Trajectory` of N = round(duration/T_s) + 1
@@ -144,29 +175,47 @@ def simulate(
     n = robot.n
     plant: Plant = robot.plant
     p = plant.defaults if params is None else np.asarray(params, dtype=float).reshape(plant.layout.size)
-    bound = _Bound(plant, p)
+    fx = rig if rig is not None and not rig.ideal else None
+    offsets_p = plant.layout.offsets()
+    if fx is not None and fx.plant_values():
+        p = p.copy()
+        for name, value in fx.plant_values().items():
+            a, size = offsets_p[name]
+            p[a : a + size] = value
+    valve = fx.valve if fx is not None else None
+    bound = _Bound(plant, p, valve)
     step: Step = controller_step.step if hasattr(controller_step, "step") else controller_step
     if reset and hasattr(controller_step, "reset"):
         controller_step.reset()
     Ts = float(sample_time or getattr(controller_step, "sample_time", None) or robot.description.controller.sample_time)
     n_samples = int(round(duration / Ts)) + 1
-    offsets = plant.layout.offsets()
-    u_min, u_max = (p[offsets[k][0] : offsets[k][0] + n].copy() for k in ("u_min", "u_max"))
-    records = ("u_raw", "s", "status", "xhat", "y")
+    u_min, u_max = (p[offsets_p[k][0] : offsets_p[k][0] + n].copy() for k in ("u_min", "u_max"))
+    records = ("u_raw", "s", "status", "xhat", "y", "u_act", "tau_m")
     has = {k: hasattr(controller_step, k) for k in records}
     has["y"] = True
+    has["u_act"] = fx is not None
+    has["tau_m"] = fx is not None and fx.sensor is not None
+
+    timed = fx is not None and fx.timed
+    times = np.arange(n_samples) * Ts + (offsets(fx.jitter, n_samples, fx.seed) if fx is not None else 0.0)
+    line = DelayLine(fx.delay, n) if timed else None
+    readout = Readout(fx.encoder_step, Ts) if fx is not None and fx.encoder_step is not None else None
+    sensor_rng = np.random.default_rng([fx.seed, SENSOR_STREAM]) if fx is not None else None
 
     start = np.zeros(n) if q0 is None else np.asarray(q0, dtype=float).reshape(n)
-    x = plant.rest(start, p).full()[:, 0]
-    atol_x = atol * plant.atol_scale
+    nv = valve.states(n) if valve is not None else 0
+    z = np.concatenate([plant.rest(start, p).full()[:, 0], np.zeros(nv)])  # the valves start at rest
+    atol_z = atol * np.concatenate([plant.atol_scale, np.ones(nv)])
     out: dict[str, list[Any]] = {k: [] for k in ("t", *SIGNALS, "x", "u", "q_d", "qd_d", "qdd_d", "qddd_d", *records)}
     first_step: float | None = Ts
     zero = np.zeros(n)
     for k in range(n_samples):
-        t = k * Ts
-        ref = at(reference, t, n)
+        t = float(times[k])
+        ref = at(reference, k * Ts, n)  # the controller's clock: it does not see the jitter
+        x = z[: plant.nx]
         sig = bound.signals(x, zero)  # with every torque a state, no signal depends on u
-        y = np.concatenate([sig[name] for name in plant.measured])
+        seen = dict(sig) if readout is None else {**sig, **readout(sig["q"])}
+        y = np.concatenate([seen[name] for name in plant.measured])
         if sensor is not None:
             y = np.asarray(sensor(y), dtype=float).reshape(y.shape)
         u = np.array(step(y, np.concatenate(ref)), dtype=float).reshape(n)
@@ -174,8 +223,11 @@ def simulate(
             raise SimulationError(f"non-finite command {u} at t = {t:.6g} s (sample {k}), y = {y}")
         if enforce_limits:
             u = np.clip(u, u_min, u_max)
-        if not plant.command_free:  # a torque joint's qdd depends on the command just computed
-            sig = bound.signals(x, u)
+        if line is not None:
+            line.push(t, u)
+        acting = z[plant.nx : plant.nx + n] if valve is not None else (line.active() if line is not None else u)
+        if not plant.command_free:  # a torque joint's qdd depends on the command acting now
+            sig = bound.signals(x, acting)
         for name in SIGNALS:
             out[name].append(sig[name])
         out["x"].append(x.copy())
@@ -183,22 +235,32 @@ def simulate(
         out["u"].append(u)
         for name, r in zip(("q_d", "qd_d", "qdd_d", "qddd_d"), ref):
             out[name].append(r)
+        values = {"y": y, "u_act": acting}
+        if has["tau_m"]:
+            values["tau_m"] = fx.sensor.measure(sig["tau"], sensor_rng)
         for name in records:
             if has[name]:
-                value = y if name == "y" else getattr(controller_step, name)
+                value = values[name] if name in values else getattr(controller_step, name)
                 out[name].append(np.array(value, dtype=float if name != "status" else int))
         if k == n_samples - 1:
             break
-        sol = solve_ivp(  # the plant is time-invariant: integrate on [0, Ts] in local time
-            lambda _t, z: bound.rhs(z, u), (0.0, Ts), x, method=method, rtol=rtol, atol=atol_x, first_step=first_step
-        )
-        if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
-            raise SimulationError(f"plant integration failed on [{t:.6g}, {t + Ts:.6g}] s: {sol.message}")
-        x = sol.y[:, -1]
-        # Start the next interval with the largest step this one accepted (Ts when one step did):
-        # the error control is unchanged, the solver's own initial-step guess is just skipped.
-        first_step = min(Ts, float(np.max(np.diff(sol.t)))) if len(sol.t) > 1 else None
+        pieces = line.segments(t, float(times[k + 1])) if line is not None else [(t, t + Ts, u)]
+        for a, b, held in pieces:
+            if not timed:
+                a, b = 0.0, Ts  # exactly one sample, as without a rig
+            if b <= a:
+                continue
+            sol = solve_ivp(  # the plant is time-invariant: integrate on [0, b - a] in local time
+                lambda _t, w, h=held: bound.rhs(w, h), (0.0, b - a), z, method=method, rtol=rtol, atol=atol_z,
+                first_step=None if first_step is None else min(first_step, b - a),
+            )
+            if not sol.success or not np.all(np.isfinite(sol.y[:, -1])):
+                raise SimulationError(f"plant integration failed on [{t:.6g}, {times[k + 1]:.6g}] s: {sol.message}")
+            z = sol.y[:, -1]
+            # Start the next piece with the largest step this one accepted (its length when one step
+            # did): the error control is unchanged, the solver's own initial-step guess is just skipped.
+            first_step = min(Ts, float(np.max(np.diff(sol.t)))) if len(sol.t) > 1 else None
 
     arrays = {k: np.array(v) for k, v in out.items() if k not in records}
     extra = {k: np.array(out[k]) if has[k] else None for k in records}
-    return Trajectory(sample_time=Ts, u_min=u_min, u_max=u_max, **arrays, **extra)
+    return Trajectory(sample_time=Ts, u_min=u_min, u_max=u_max, measured=tuple(plant.measured), **arrays, **extra)

@@ -69,7 +69,8 @@ def _validation_line(total: int) -> Callable[[int], None]:
 @click.option("--range", "factor", type=click.FloatRange(min=1, min_open=True), default=10.0, show_default=True,
               help="Each gain stays within x/÷ this factor of the file's value.")
 @click.option("--radius-margin", type=click.FloatRange(0, 1, max_open=True), default=0.25, show_default=True,
-              help="The §3.3 sampled-loop radius must stay below (1 - margin) x 2.")
+              help="The §3.3 sampled-loop radius must stay below (1 - margin) x 2 (with the rig's valve and "
+                   "delay: x their critical gain, docs/rig.md).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run the campaigns on this Dask distributed scheduler (e.g. tcp://127.0.0.1:8786).")
 @click.option("--connect-timeout", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True,

@@ -13,7 +13,8 @@ A candidate is z (d,), one entry per gain entry: gain = file value × exp(z), z 
 what makes the surface Hurwitz (s = ë + Λ1 ė + Λ2 e: p² + λ1 p + λ2 per joint; s = ė + Λ e: p + λ).
 The sampled-loop condition of equations.md §3.3 is the constraint for the explicit laws: max over
 sampled q of ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, F_eff as smcgen check takes it (F + K/φ for
-the sat law, F for sign and super-twisting); the implicit law has none (§6.1).
+the sat law, F for sign and super-twisting); the implicit law has none (§6.1). With a rig whose
+valve or delay is in the loop, the limit 2 becomes the rig loop's critical gain (docs/rig.md).
 """
 
 from __future__ import annotations
@@ -24,7 +25,10 @@ from typing import Any
 import numpy as np
 
 from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, effective_feedback
+from ..analysis.check.rigloop import critical_gain
 from ..analysis.check.sampling import Box, configurations
+from ..analysis.uncertainty import RIG_PREFIX, half_widths
+from ..rig import rig_of
 from ..description.types import expand
 from ..errors import AnalysisError
 
@@ -129,11 +133,26 @@ class Space:
         return rho <= self.radius_max, rho
 
 
+def rig_radius_limit(description) -> float:
+    """The §3.3 radius limit with the file's rig in the loop (smcgen.analysis.check.rigloop): 2
+    without valve or delay; with them their critical gain, at the slowest valve and the longest
+    delay that `uncertainty.rig` allows."""
+    fx = rig_of(description)
+    if fx.valve is None and fx.delay == 0.0:
+        return RADIUS_LIMIT
+    r = half_widths(description)
+    worst = lambda key: float(r.get(RIG_PREFIX + key, np.zeros(1))[0])  # noqa: E731
+    slow = 1.0 + worst("valve") if fx.valve is not None and fx.valve.order == 1 else 1.0 - worst("valve")
+    fx = fx.scaled(valve=slow, damping=1.0 - worst("damping"), delay=1.0 + worst("delay"))
+    return min(RADIUS_LIMIT, critical_gain(float(description.controller.sample_time), fx.valve, fx.delay))
+
+
 def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.25, seed: int = 0) -> Space:
     """The space of the file's law (gains around the file's values) with the §3.3 constraint.
 
     log_range: half-width of the box in ln units (ln 10: each gain within ×/÷ 10 of the file's);
-    margin: the radius must stay below (1 − margin) × 2.
+    margin: the radius must stay below (1 − margin) × the limit: 2, or with the file's valve and
+    delay their critical gain (:func:`rig_radius_limit`).
     """
     if not log_range > 0:
         raise AnalysisError(f"--range must be above 1 (got a log half-width of {log_range:g})")
@@ -141,6 +160,7 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
         raise AnalysisError(f"--radius-margin must be in [0, 1) (got {margin:g})")
     desc = robot.description
     gains = tuple(law_gains(robot))
+    limit = rig_radius_limit(desc)
     if not gains:
         raise AnalysisError(f"{desc.name}: the law has no tunable gains")
     q = configurations(Box.of(desc), RADIUS_SAMPLES, np.random.default_rng(seed))
@@ -148,6 +168,6 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
     masses = np.asarray(mfun.map(q.shape[0])(q.T).full())  # (n, count n)
     n = robot.n
     masses = masses.reshape(n, q.shape[0], n).transpose(1, 0, 2)
-    return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * RADIUS_LIMIT,
+    return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * limit,
                  description=desc, sample_time=float(desc.controller.sample_time),
                  gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(masses))

@@ -27,7 +27,7 @@ import numpy as np
 from ... import actuators
 from ...control.law import Law, build_law
 from ...description.schema import Nominal
-from ..uncertainty import draw_factors
+from ..uncertainty import draw_factors, plant_factors
 from .sampling import Box, configurations, symmetric
 
 Params = dict[str, np.ndarray]  # law field name -> value
@@ -142,7 +142,7 @@ def gain_bound(robot, count: int, rng: np.random.Generator, jerk: np.ndarray) ->
     j = symmetric(jerk, count, rng) if np.any(jerk > 0) else np.zeros((count, n))
     half = count // 2
     factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
-    delta, gain_ratio = model_error(robot, q, qd, qdd, j, [robot.plant.params(factors=f) for f in factors])
+    delta, gain_ratio = model_error(robot, q, qd, qdd, j, [robot.plant.params(factors=plant_factors(f)) for f in factors])
     feats = lemma_features(qd, qdd, j)
     return GainBound(
         eta=np.max(np.abs(delta), axis=0),
@@ -177,7 +177,7 @@ def perturbation_rate(robot, reference, duration: float, count: int, rng: np.ran
     states = np.array([np.stack([np.broadcast_to(v, (n,)) for v in reference(float(t))]) for t in both])  # (2 count, 4, n)
     half = count // 2
     factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
-    plants = [robot.plant.params(factors=f) for f in factors]
+    plants = [robot.plant.params(factors=plant_factors(f)) for f in factors]
     delta, _ = model_error(robot, states[:, 0], states[:, 1], states[:, 2], states[:, 3], plants + plants)
     mass = np.asarray(ca.DM(robot.functions["M"].map(2 * count)(states[:, 0].T)).full())  # (n, 2 count n)
     masses = mass.reshape(n, 2 * count, n).transpose(1, 0, 2)
@@ -199,7 +199,7 @@ def gain_bound_along(robot, reference, duration: float, count: int, rng: np.rand
     half = count // 2
     factors = draw_factors(desc, half, rng, vertices=True) + draw_factors(desc, count - half, rng)
     delta, gain_ratio = model_error(robot, states[:, 0], states[:, 1], states[:, 2], states[:, 3],
-                                    [robot.plant.params(factors=f) for f in factors])
+                                    [robot.plant.params(factors=plant_factors(f)) for f in factors])
     feats = lemma_features(states[:, 1], states[:, 2], states[:, 3])
     return GainBound(
         kappa=np.array([fit_kappa(feats, np.abs(delta[:, k])) for k in range(n)]),

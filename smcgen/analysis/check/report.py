@@ -20,7 +20,8 @@ from ...description.checks import hurwitz_cubic
 from ...description.types import expand
 from ...errors import AnalysisError
 from ...sim.references import from_section, max_derivatives
-from . import loop
+from ...rig import rig_of
+from . import loop, rigloop
 from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along, perturbation_rate
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
@@ -165,6 +166,63 @@ def sampled_loop(robot, q: np.ndarray) -> Check:
     return Check("sampled surface loop (§3.3)", "pass" if ok else "fail", summary,
                  {"max_radius": rho, "at_q": q[worst], "radius_at_first_q": rho0, "first_q": q[0],
                   "limit": loop.RADIUS_LIMIT, "Phi": ratio, "F_eff": f_eff})
+
+
+def rig_loop(robot, q: np.ndarray) -> Check:
+    """The sampled surface loop with the rig's valve and delay (rigloop.py): max ρ below a_c."""
+    desc = robot.description
+    name = "sampled surface loop on the rig"
+    fx = rig_of(desc)
+    if fx.valve is None and fx.delay == 0.0:
+        return Check(name, "n/a", "no valve or delay in the rig section (the loop above is the whole story)")
+    if desc.controller.switching == "implicit":
+        return Check(name, "n/a", "implicit switching (§6.1): no explicit gain F + K/phi to destabilise; "
+                     "simulate the rig (smcgen simulate) for its figures")
+    ts = desc.controller.sample_time
+    ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
+    masses = _mapped(robot.functions["M"], q)
+    rho = float(max(loop.sampled_loop_radius(m, ts, ratio, f_eff) for m in masses))
+    a_c = rigloop.critical_gain(ts, fx.valve, fx.delay)
+    margin = a_c / rho
+    ok = margin > 1.0
+    zeta = rigloop.damping(rho, ts, fx.valve, fx.delay)
+    summary = (f"{fx.describe()}: stable for rho(Ts M^-1 Phi F_eff) < {a_c:.3g} (2 without the rig); "
+               f"max rho {rho:.3g}: gain margin {margin:.3g}, damping {zeta:.2g}")
+    status = "pass" if ok else "fail"
+    if ok and zeta < rigloop.LIGHT_DAMPING:
+        status = "warn"
+        summary += (f" (lightly damped, below {rigloop.LIGHT_DAMPING:g}: the command may still limit-cycle "
+                    "once it saturates; simulate the rig)")
+    if not ok:
+        summary += (": the surface loop is unstable inside the boundary layer, the command will limit-cycle; "
+                    f"lower F_eff by {1 / margin:.2g}x or more (F, K, or a wider phi), or use switching: implicit")
+    return Check(name, status, summary, {"critical_radius": a_c, "max_radius": rho, "margin": margin,
+                                         "rig": fx.describe(), "damping_at_max_radius": zeta})
+
+
+def rig_measurements(description) -> Check:
+    """What a rig measures: encoders (q) and, on fluid-power joints, pressures (τ); an observer's
+    boundary layer coarser than one encoder count."""
+    name = "measurements a rig has"
+    ctl = description.controller
+    fluid = [j.name for j, k in zip(description.joints, actuators.kinds_of(description)) if k.state is not None]
+    notes = []
+    direct = [b for b in ctl.measured if b in ("qd", "qdd")]
+    if fluid and direct:
+        notes.append(f"measured {', '.join(direct)} directly on fluid-power joints ({', '.join(fluid)}): a rig has "
+                     "encoders (q) and chamber pressures (tau), not velocity or acceleration sensors; "
+                     "differenced encoder counts break this law (docs/rig.md): measure [q] with the observer")
+    fx = rig_of(description)
+    if ctl.observer is not None and fx.encoder_step is not None:
+        phi = np.array(expand(ctl.observer.phi, len(description.joints)))
+        small = phi < fx.encoder_step
+        if np.any(small):
+            notes.append(f"observer.phi {fmt(phi)} is below one encoder count {fmt(fx.encoder_step)} "
+                         "(rig.encoder): its switching term will chatter on the quantisation; widen phi")
+    if not notes:
+        return Check(name, "pass", "measures what a rig has" + (" (boundary layer above one encoder count)"
+                                                              if fx.encoder_step is not None else ""))
+    return Check(name, "warn", "; ".join(notes))
 
 
 def spr(robot, q: np.ndarray) -> Check:
@@ -352,9 +410,11 @@ def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | Non
         friction_bound(desc),
         skew_symmetry(robot, q, qd),
         sampled_loop(robot, q),
+        rig_loop(robot, q),
         spr(robot, q),
         observer_hurwitz(desc),
         lever_arms(desc),
         gain_k(robot, samples, rng, jerk, motion),
+        rig_measurements(desc),
     )
     return Report(desc.name, samples, seed, checks)

@@ -26,6 +26,7 @@ import numpy as np
 from ... import naming
 from ...sim.metrics import metrics
 from ...sim.references import sample
+from ..uncertainty import plant_factors, rig_for
 from .spec import CampaignSpec, Sample, SampleResult
 
 # RK4 steps per sample for the vector runner: as the C batch simulator's default (smcgen.sim.batch).
@@ -69,7 +70,12 @@ def _results(indices: list[int], run: Any, spec: CampaignSpec, alive: np.ndarray
 
 def _rows(robot, chunk: list[Sample]) -> np.ndarray:
     """(R, np): every sample's plant parameter vector."""
-    return np.array([robot.plant.params(factors=s.factors) for s in chunk])
+    return np.array([robot.plant.params(factors=plant_factors(s.factors)) for s in chunk])
+
+
+def _rigs(spec: CampaignSpec, chunk: list[Sample]) -> list | None:
+    """Every sample's rig (the spec's with the sample's rig factors), or None on the ideal plant."""
+    return None if spec.rig is None else [rig_for(spec.rig, s.factors) for s in chunk]
 
 
 def run_python(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
@@ -83,9 +89,10 @@ def run_python(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     ctl.init()  # the robot file's parameters, then the spec's: nothing left from an earlier chunk
     _set_params(ctl.params, spec)
     try:
-        for s, p in zip(chunk, _rows(robot, chunk)):
+        rigs = _rigs(spec, chunk) or [None] * len(chunk)
+        for s, p, rig in zip(chunk, _rows(robot, chunk), rigs):
             try:
-                tr = simulate(robot, ctl, spec.reference, spec.duration, q0=np.array(spec.q0), params=p)
+                tr = simulate(robot, ctl, spec.reference, spec.duration, q0=np.array(spec.q0), params=p, rig=rig)
                 out += _results([s.index], tr, spec)
             except SimulationError:
                 inf = np.full(n, np.inf)
@@ -115,7 +122,7 @@ def run_batch(spec: CampaignSpec, chunk: list[Sample]) -> list[SampleResult]:
     plant = {name: rows[:, a : a + s] for name, (a, s) in robot.plant.layout.offsets().items()}
     res = simulate_batch(ctl, _sampled_reference(spec, ctl, robot.n), spec.duration, runs=len(chunk), plant=plant,
                          params={k: np.array(v) for k, v in spec.params}, q0=np.array(spec.q0),
-                         record=("q", "u", "u_raw"))
+                         record=("q", "u", "u_raw"), rig=_rigs(spec, chunk))
     return _results([s.index for s in chunk], res, spec, alive=res.ok)
 
 

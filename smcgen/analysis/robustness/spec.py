@@ -7,6 +7,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ...errors import AnalysisError
+from ...rig import RigEffects, rig_of
 from ...sim.references import Reference, from_section
 from ..requirements import Bounds
 
@@ -31,6 +32,9 @@ class CampaignSpec:
     # Controller parameters every run uses instead of the robot file's, (name, values) pairs
     # (smcgen tune: the candidate gains; set at run time, so one build serves every candidate).
     params: tuple[tuple[str, tuple[float, ...]], ...] = ()
+    # The test rig every run is on (smcgen.rig; the robot file's rig section), each sample's rig
+    # factors (uncertainty.rig) applied to it; None: the ideal plant.
+    rig: RigEffects | None = None
 
     def with_params(self, params: dict[str, np.ndarray]) -> "CampaignSpec":
         """The same runs with these controller parameters (name -> (size,) values)."""
@@ -57,8 +61,8 @@ class SampleResult:
 
 
 def make_spec(robot, robot_file: str, controller_folder: str, runner: str, duration: float | None = None,
-              after: float | None = None, chunk: int | None = None) -> CampaignSpec:
-    """The shared part of every run, from the robot file's scenario and requirements."""
+              after: float | None = None, chunk: int | None = None, rig: RigEffects | None = None) -> CampaignSpec:
+    """The shared part of every run, from the robot file's scenario, requirements and rig (or `rig`)."""
     desc = robot.description
     if desc.scenario is None:
         raise AnalysisError(f"{robot_file}: robustness needs a scenario section (the run every sample makes)")
@@ -71,8 +75,12 @@ def make_spec(robot, robot_file: str, controller_folder: str, runner: str, durat
     if after >= dur:
         raise AnalysisError(f"the error window starts at {after:g} s, not before the end of the run ({dur:g} s); "
                             "give --after")
+    rig = rig_of(desc) if rig is None else rig
+    if not rig.ideal and runner == "vector":
+        raise AnalysisError(f"{robot_file}: rig: the vector runner has no rig effects; use the batch or python runner")
     return CampaignSpec(
         robot_file=str(robot_file), controller_folder=str(controller_folder), duration=dur,
         reference=from_section(sc.reference, n, q0, robot.joint_names), q0=tuple(q0), after=after,
         requirement=Bounds.of(req, n), runner=runner, chunk=int(chunk or CHUNK[runner]),
+        rig=None if rig.ideal else rig,
     )

@@ -27,7 +27,7 @@ def run_closed_loop(robot, controller, run: Run, progress: Callable[[float], Non
                     **simulate_options) -> Trajectory:
     """Simulate `run` with `controller` (a smcgen Controller) on `robot`'s plant.
 
-    The plant has the run's parameter factors; the measurement the run's noise. progress(f) is
+    The plant has the run's parameter factors and rig effects; the measurement the run's noise. progress(f) is
     called with the completed fraction f in [0, 1] every 100 samples.
     """
     desc = robot.description
@@ -36,7 +36,7 @@ def run_closed_loop(robot, controller, run: Run, progress: Callable[[float], Non
         step = NoisyController(controller, list(desc.controller.measured), run.noise, run.noise_seed, robot.n)
     reference = run.reference if progress is None else _Progress(run.reference, run.duration, progress)
     traj = simulate(robot, step, reference, run.duration, q0=np.asarray(run.q0), params=run.plant_params(robot.plant),
-                    **simulate_options)
+                    rig=run.rig, **simulate_options)
     if progress is not None:
         progress(1.0)
     return traj

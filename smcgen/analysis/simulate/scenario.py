@@ -7,6 +7,8 @@ Options (the CLI's) are parsed here so that the library can be used the same way
                (scalars for every joint, or per joint separated by '/': "sine:0.2/0.1,3.14")
     noise      "q=1e-4,qd=1e-3"  (standard deviations, per measured signal)
     error      "mass=1.1,J=0.9"  (factors on the plant parameters, scalars or a/b per joint)
+    rig        "valve.frequency=100,valve.damping=0.7,delay=0.001" (the rig section's keys,
+               smcgen.rig.options; replaces the file's rig section, "none" for the ideal plant)
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from ...description.types import expand
 from ...errors import AnalysisError
 from ...model.plant import Plant
 from ...sim.references import MultiSine, PointToPoint, Reference, Sine, Step, from_section, read_csv
+from ...rig import RigEffects, effects_of, parse_rig
 from ..uncertainty import factors_of, parameter_names
 
 
@@ -34,6 +37,7 @@ class Run:
     noise: dict[str, np.ndarray]  # measured signal -> std (n,)
     noise_seed: int
     factors: dict[str, np.ndarray] = field(default_factory=dict)  # plant parameter -> (n,) factors
+    rig: RigEffects | None = None  # the test rig's effects (smcgen.rig), None: the ideal plant
 
     def plant_params(self, plant: Plant) -> np.ndarray:
         """The plant's parameter vector p (np,): the robot file's values with the run's factors."""
@@ -137,8 +141,10 @@ def parse_errors(spec: str, robot: Robot) -> dict[str, np.ndarray]:
 
 
 def resolve(robot: Robot, duration: float | None = None, reference: str | None = None,
-            noise: str | None = None, error: str | None = None, q0: str | None = None) -> Run:
-    """The run: the file's scenario (if any) with each given option replacing its part."""
+            noise: str | None = None, error: str | None = None, q0: str | None = None,
+            rig: str | None = None) -> Run:
+    """The run: the file's scenario (if any) with each given option replacing its part; the
+    file's rig section, or the --rig option's."""
     n = len(robot.joints)
     sc = robot.scenario
     measured = list(robot.controller.measured)
@@ -169,7 +175,9 @@ def resolve(robot: Robot, duration: float | None = None, reference: str | None =
         factors = {k: v for k, v in factors_of(sc.parameter_error, robot).items() if np.any(v != 1.0)}
     else:
         factors = {}
-    return Run(float(dur), ref, text, start, noise_std, seed, factors)
+    section = robot.rig if rig is None else parse_rig(rig, robot)
+    effects = effects_of(section, robot)
+    return Run(float(dur), ref, text, start, noise_std, seed, factors, None if effects.ideal else effects)
 
 
 class NoisyController:
