@@ -280,3 +280,35 @@ def test_check_says_what_a_rig_measures(tmp_path):
     assert obs["measurements a rig has"].status == "warn" and "observer.phi" in obs["measurements a rig has"].summary
     fine, _ = _check(variant(PNEUMATIC_LEG_OBSERVER, tmp_path, "fine", {"rig": {"encoder": {"counts": 2 ** 24}}}))
     assert fine["measurements a rig has"].status == "pass"
+
+
+# --------------------------------------------------------------------------- robustness over the rig
+
+
+def test_rig_values_are_drawn_within_their_uncertainty(tmp_path, builds):
+    from smcgen.analysis.robustness import make_spec, run_campaign
+    from smcgen.analysis.uncertainty import campaign_factors, plant_factors, rig_for
+
+    path = variant(PNEUMATIC_LEG_IMPLICIT, tmp_path, "uncertain_rig", {
+        "rig": {"valve": {"time_constant": 0.005}, "delay": 0.0005},
+        "uncertainty": {"rig": {"valve": 0.5, "delay": 0.9, "friction": 0.3}},  # no friction: not drawn
+        "scenario": {"duration": 0.6}, "requirements": {"after": 0.3}})
+    robot = smcgen.load(path)
+    draws = campaign_factors(robot.description, 3, 12)
+    for f in draws:
+        assert set(k for k in f if k.startswith("rig.")) == {"rig.valve", "rig.delay"}
+        assert 0.5 <= f["rig.valve"][0] <= 1.5 and 0.1 <= f["rig.delay"][0] <= 1.9
+        assert np.all(f["rig.valve"] == f["rig.valve"][0])  # one rig for every joint
+        assert "rig.valve" not in plant_factors(f)
+    rig = rig_for(rig_of(robot.description), draws[0])
+    assert rig.valve.time_constant == pytest.approx(0.005 * draws[0]["rig.valve"][0])
+    assert rig.delay == pytest.approx(0.0005 * draws[0]["rig.delay"][0])
+    # A campaign's sample is the batch run of its own rig and plant.
+    ctl = builds.controller("pneumatic_leg_implicit")
+    spec = make_spec(robot, str(path), str(ctl.folder), "batch")
+    res = run_campaign(robot, spec, 4, 3)
+    p = robot.plant.params(factors=plant_factors(draws[0]))
+    plant = {name: p[a : a + size] for name, (a, size) in robot.plant.layout.offsets().items()}
+    one = simulate_batch(ctl, spec.reference, 0.6, plant=plant, rig=rig, record=("q", "u", "u_raw"))
+    m = metrics(one, after=0.3)
+    np.testing.assert_allclose(res.results[0].max_error, m.max_error[0], rtol=1e-12)

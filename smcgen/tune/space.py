@@ -135,11 +135,11 @@ class Space:
 
 def rig_radius_limit(description) -> float:
     """The §3.3 radius limit with the file's rig in the loop (smcgen.analysis.check.rigloop): 2
-    without valve or delay; with them their critical gain, at the slowest valve and the longest
-    delay that `uncertainty.rig` allows."""
+    without valve or delay (or with an observer law); with them their critical gain, at the slowest
+    valve and the longest delay that `uncertainty.rig` allows."""
     fx = rig_of(description)
-    if fx.valve is None and fx.delay == 0.0:
-        return RADIUS_LIMIT
+    if (fx.valve is None and fx.delay == 0.0) or description.controller.observer is not None:
+        return RADIUS_LIMIT  # an observer law's surface loop closes through its model (smcgen check: n/a)
     r = half_widths(description)
     worst = lambda key: float(r.get(RIG_PREFIX + key, np.zeros(1))[0])  # noqa: E731
     slow = 1.0 + worst("valve") if fx.valve is not None and fx.valve.order == 1 else 1.0 - worst("valve")

@@ -178,6 +178,10 @@ def rig_loop(robot, q: np.ndarray) -> Check:
     if desc.controller.switching == "implicit":
         return Check(name, "n/a", "implicit switching (§6.1): no explicit gain F + K/phi to destabilise; "
                      "simulate the rig (smcgen simulate) for its figures")
+    if desc.controller.observer is not None:
+        return Check(name, "n/a", "the law takes the observer's estimate (§4): its surface loop closes through the "
+                     "observer's model, the rig's valve and delay only through the observer's correction; "
+                     "simulate the rig (smcgen simulate) for its figures")
     ts = desc.controller.sample_time
     ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
     masses = _mapped(robot.functions["M"], q)
