@@ -312,3 +312,17 @@ def test_rig_values_are_drawn_within_their_uncertainty(tmp_path, builds):
     one = simulate_batch(ctl, spec.reference, 0.6, plant=plant, rig=rig, record=("q", "u", "u_raw"))
     m = metrics(one, after=0.3)
     np.testing.assert_allclose(res.results[0].max_error, m.max_error[0], rtol=1e-12)
+
+
+def test_simulate_cli_takes_the_rig_and_refuses_bad_values_in_one_line(tmp_path):
+    from analysis_helpers import smcgen_cli
+
+    bad = smcgen_cli("simulate", str(PNEUMATIC_LEG), "--out", str(tmp_path / "bad"), "--rig", "valve.frequency=100")
+    assert bad.returncode == 2 and bad.stderr.strip() == (
+        "error: --rig valve.damping: a second-order valve needs its damping ratio (with frequency)")
+    ok = smcgen_cli("simulate", str(TORQUE_LEG), "--out", str(tmp_path / "ok"), "--duration", "0.2", "--after", "0.1", "--no-plots",
+                    "--json", "--rig", "delay=0.0005,encoder.counts=4096")
+    assert ok.returncode in (0, 1), ok.stderr
+    import json
+
+    assert json.loads(ok.stdout)["rig"].startswith("delay 0.0005 s, encoder")
