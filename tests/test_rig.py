@@ -326,3 +326,27 @@ def test_simulate_cli_takes_the_rig_and_refuses_bad_values_in_one_line(tmp_path)
     import json
 
     assert json.loads(ok.stdout)["rig"].startswith("delay 0.0005 s, encoder")
+
+
+# --------------------------------------------------------------------------- identification
+
+
+@pytest.mark.parametrize("spec, order, truth", [
+    ("valve.time_constant=0.005,delay=0.0013", 1, {"time_constant": 0.005, "delay": 0.0013}),
+    ("valve.frequency=100,valve.damping=0.7,delay=0.0006", 2, {"frequency": 100.0, "damping": 0.7, "delay": 0.0006}),
+])
+def test_valve_and_delay_identified_from_a_rig_log(builds, spec, order, truth):
+    """A log of the reference integrator on the rig (u, q̇ and the actuator torque τ, as pressures
+    give it) gives back the rig's valve and delay by output error on τ."""
+    from smcgen.identify.rigfit import fit_valve_delay
+
+    model, ctl = builds.model("pneumatic_leg_implicit"), builds.controller("pneumatic_leg_implicit")
+    desc = model.description
+    traj = simulate(model, ctl, Sine(AMPLITUDE, OMEGA), 0.2, rig=effects_of(parse_rig(spec, desc), desc))
+    J, B, E = (np.array([float(j.actuator.model_dump()[k]) for j in desc.joints]) for k in "JBE")
+    fit = fit_valve_delay(traj.t, traj.u, traj.qd, traj.tau, J, B, E, order=order)
+    got = fit.section()
+    for key, value in truth.items():
+        found = got["delay"] if key == "delay" else got["valve"][key]
+        assert found == pytest.approx(value, rel=2e-3), (key, found)
+    assert fit.rel < 1e-3
