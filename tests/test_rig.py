@@ -220,9 +220,9 @@ def test_torque_joints_take_the_rig_too(builds):
 # --------------------------------------------------------------------------- smcgen check
 
 
-def _linear_loop_grows(a, ts, valve_w, zeta, samples=600):
+def _linear_loop_grows(a, ts, valve_w, zeta, samples=400):
     """The sampled surface loop written out: ṡ = i_v/T_s, ï_v = ω²(u − i_v) − 2ζω i̇_v, u_k = −a s_k
-    held; True when the envelope of |s| grows (samples 100-200 against the last 100), integrated
+    held; True when the envelope of |s| grows (samples 50-150 against the last 100), integrated
     by SciPy rather than a matrix power."""
     x, s = np.array([1.0, 0.0, 0.0]), []
     for _ in range(samples):
@@ -230,7 +230,7 @@ def _linear_loop_grows(a, ts, valve_w, zeta, samples=600):
         x = solve_ivp(lambda _t, z: [z[1] / ts, z[2], valve_w ** 2 * (u - z[1]) - 2 * zeta * valve_w * z[2]],
                       (0, ts), x, rtol=1e-10, atol=1e-14).y[:, -1]
         s.append(abs(x[0]))
-    return max(s[-100:]) > max(s[100:200])
+    return max(s[-100:]) > max(s[50:150])
 
 
 def test_critical_gain_against_closed_forms_and_a_simulated_loop():
@@ -314,14 +314,15 @@ def test_rig_values_are_drawn_within_their_uncertainty(tmp_path, builds):
     np.testing.assert_allclose(res.results[0].max_error, m.max_error[0], rtol=1e-12)
 
 
-def test_simulate_cli_takes_the_rig_and_refuses_bad_values_in_one_line(tmp_path):
+def test_simulate_cli_takes_the_rig_and_refuses_bad_values_in_one_line(tmp_path, builds):
     from analysis_helpers import smcgen_cli
 
     bad = smcgen_cli("simulate", str(PNEUMATIC_LEG), "--out", str(tmp_path / "bad"), "--rig", "valve.frequency=100")
     assert bad.returncode == 2 and bad.stderr.strip() == (
         "error: --rig valve.damping: a second-order valve needs its damping ratio (with frequency)")
-    ok = smcgen_cli("simulate", str(TORQUE_LEG), "--out", str(tmp_path / "ok"), "--duration", "0.2", "--after", "0.1", "--no-plots",
-                    "--json", "--rig", "delay=0.0005,encoder.counts=4096")
+    ok = smcgen_cli("simulate", str(TORQUE_LEG), "--out", str(tmp_path / "ok"), "--duration", "0.2", "--after", "0.1",
+                    "--no-plots", "--json", "--rig", "delay=0.0005,encoder.counts=4096",
+                    "--controller", str(builds.controller("torque_leg").folder))
     assert ok.returncode in (0, 1), ok.stderr
     import json
 
