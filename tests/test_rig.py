@@ -321,12 +321,22 @@ def test_simulate_cli_takes_the_rig_and_refuses_bad_values_in_one_line(tmp_path,
     assert bad.returncode == 2 and bad.stderr.strip() == (
         "error: --rig valve.damping: a second-order valve needs its damping ratio (with frequency)")
     ok = smcgen_cli("simulate", str(TORQUE_LEG), "--out", str(tmp_path / "ok"), "--duration", "0.2", "--after", "0.1",
-                    "--no-plots", "--json", "--rig", "delay=0.0005,encoder.counts=4096",
+                    "--no-plots", "--json", "--rig", "delay=0.0005,encoder.counts=4096,torque_sensor.resolution=0.01",
                     "--controller", str(builds.controller("torque_leg").folder))
     assert ok.returncode in (0, 1), ok.stderr
     import json
 
     assert json.loads(ok.stdout)["rig"].startswith("delay 0.0005 s, encoder")
+    from smcgen.description.log import read_log  # the log as smcgen identify reads it
+
+    log = read_log(tmp_path / "ok" / "trajectory.csv", ("hip", "knee"))
+    assert log.has("tau", ("hip", "knee"))
+    tau = log.get("tau", ("hip", "knee"))  # the torque sensor's reading, a multiple of its resolution
+    assert np.allclose(tau / 0.01, np.round(tau / 0.01), atol=1e-9) and np.ptp(tau) > 0
+    q = log.get("q", ("hip", "knee"))  # the encoder's reading, apart from the truth
+    step = 2 * np.pi / 4096
+    raw = np.genfromtxt(tmp_path / "ok" / "trajectory.csv", delimiter=",", names=True, deletechars="")
+    assert np.allclose(q / step, np.round(q / step), atol=1e-6) and np.any(q[:, 0] != raw["q_true[hip]"])
 
 
 # --------------------------------------------------------------------------- identification

@@ -55,6 +55,7 @@ def columns(traj, names: list[str], state: Sequence[str] = (), measured: Sequenc
     logged = measured_blocks(traj, measured, n)
     for sig, arr in logged.items():
         add(sig, arr)
+    add("tau", getattr(traj, "tau_m", None))  # the rig's pressure/torque sensor (docs/rig.md), as a log has it
     for sig in REFERENCE:
         add(sig, getattr(traj, sig))
     add("e", logged["q"] - traj.q_d if "q" in logged else None)
