@@ -63,6 +63,7 @@ def _observer(plan: EmitPlan) -> dict[str, Any] | None:
         "substep_function": {"c_name": obs.substep.name, "operations": obs.substep.operations},
         "f4": obs.f4,
         **({"model_function": {"c_name": obs.model.name, "operations": obs.model.operations}} if obs.model else {}),
+        **({"jump_function": {"c_name": obs.jump.name, "operations": obs.jump.operations}} if obs.jump else {}),
         "measured": ["q"],
     }
 
@@ -85,7 +86,8 @@ def manifest(plan: EmitPlan) -> dict[str, Any]:
         "nref": plan.nref,
         "np": plan.params.size,
         "precision": plan.precision.ctype,
-        "relative_degree": plan.relative_degree,
+        # One number, or each joint's when the orders mix (docs/mixed.md).
+        "relative_degree": list(plan.orders) if plan.mixed else plan.relative_degree,
         "sample_time": plan.sample_time,
         "switching": plan.switching,
         "joint_names": list(plan.joint_names),

@@ -169,7 +169,9 @@ def simulate(
         by differences), its friction sets the plant's rig_* parameters, its jitter moves t_k.
 
     y_k stacks the robot file's measured signals (controller.measured, e.g. q, qd, qdd) at t_k;
-    qdd is the plant's acceleration at t_k. Returns a :class:`Trajectory` of N = round(duration/T_s) + 1
+    qdd is the plant's acceleration at t_k under the command held until then (u_{k-1}, 0 before
+    the first: what the batch C measures too; it differs from the recorded qdd, taken under u_k,
+    only on torque joints' rows). Returns a :class:`Trajectory` of N = round(duration/T_s) + 1
     samples (t_0 = 0 ... t_{N-1} = duration).
     """
     n = robot.n
@@ -208,12 +210,15 @@ def simulate(
     atol_z = atol * np.concatenate([plant.atol_scale, np.ones(nv)])
     out: dict[str, list[Any]] = {k: [] for k in ("t", *SIGNALS, "x", "u", "q_d", "qd_d", "qdd_d", "qddd_d", *records)}
     first_step: float | None = Ts
-    zero = np.zeros(n)
+    held = np.zeros(n)  # the command the plant runs on when it is measured (none before the first)
     for k in range(n_samples):
         t = float(times[k])
         ref = at(reference, k * Ts, n)  # the controller's clock: it does not see the jitter
         x = z[: plant.nx]
-        sig = bound.signals(x, zero)  # with every torque a state, no signal depends on u
+        # qdd at t_k, before the new command: of a torque joint it depends on the one acting until
+        # then (the held one, the delay line's or the valve's output), as the batch C has it.
+        before = z[plant.nx : plant.nx + n] if valve is not None else (line.active() if line is not None else held)
+        sig = bound.signals(x, before)
         seen = dict(sig) if readout is None else {**sig, **readout(sig["q"])}
         y = np.concatenate([seen[name] for name in plant.measured])
         if sensor is not None:
@@ -228,6 +233,7 @@ def simulate(
         acting = z[plant.nx : plant.nx + n] if valve is not None else (line.active() if line is not None else u)
         if not plant.command_free:  # a torque joint's qdd depends on the command acting now
             sig = bound.signals(x, acting)
+        held = u
         for name in SIGNALS:
             out[name].append(sig[name])
         out["x"].append(x.copy())
