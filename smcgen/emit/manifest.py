@@ -65,6 +65,8 @@ def _observer(plan: EmitPlan) -> dict[str, Any] | None:
         **({"model_function": {"c_name": obs.model.name, "operations": obs.model.operations}} if obs.model else {}),
         **({"jump_function": {"c_name": obs.jump.name, "operations": obs.jump.operations}} if obs.jump else {}),
         "measured": ["q"],
+        # Only the estimator's manifests carry a kind, so the observer's are unchanged.
+        **({"kind": "estimator", "measured": ["q", "tau"]} if obs.kind == "estimator" else {}),
     }
 
 

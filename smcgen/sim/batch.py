@@ -209,7 +209,8 @@ DELAY_QUEUE = 64
 
 
 def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, n_samples: int, Ts: float,
-              plant_rows: Array, layout: list[dict[str, Any]]) -> tuple[Array | None, Array | None]:
+              plant_rows: Array, layout: list[dict[str, Any]], measures_tau: bool = False
+              ) -> tuple[Array | None, Array | None]:
     """(R, 6 + n) rig rows and (R, N) sample offsets (or None) for the C batch; the rig friction is
     written into plant_rows (R, np) in place."""
     if rig is None:
@@ -225,6 +226,9 @@ def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, 
     for k, r in enumerate(rigs):
         if r.n != n:
             raise BatchError(f"rig: made for {r.n} joints, the robot has {n}")
+        if r.sensor is not None and measures_tau:
+            raise BatchError("rig: the pressure/torque sensor on a measured tau is not in the C batch simulator "
+                             "yet; use the reference integrator (smcgen.sim.simulate)")
         if r.delay > (DELAY_QUEUE - 2) * Ts:
             raise BatchError(f"rig: the delay {r.delay:g} s is beyond the C batch's {DELAY_QUEUE - 2} samples "
                              "(use the reference integrator, smcgen.sim.simulate)")
@@ -336,7 +340,8 @@ def simulate_batch(
     q0_rows = _per_run(np.zeros(n) if q0 is None else q0, n, runs, "q0")
     x0_rows = None if x0 is None else _per_run(x0, nx, runs, "x0")
     ref, stride = _reference(reference, n, n_samples, Ts, runs)
-    rig_rows, sample_offset = _rig_rows(rig, runs, n, n_samples, Ts, plant_rows, pm["params"])
+    rig_rows, sample_offset = _rig_rows(rig, runs, n, n_samples, Ts, plant_rows, pm["params"],
+                                        "tau" in pm.get("measured", ()))
 
     shapes = {"q": (runs, n_samples, n), "u": (runs, n_samples, n), "x": (runs, n_samples, nx),
               "y": (runs, n_samples, int(man["ny"])),

@@ -52,7 +52,8 @@ class Trajectory:
     u_raw, s (N, n) and status (N,): the controller's unsaturated command, surface and status bits,
     where the step object exposes them (else None); q_d, qd_d, qdd_d, qddd_d (N, n): reference.
     xhat (N, 3n): the observer's estimate (q, qd, qdd)-hat after each step, for position-only
-    controllers (else None); y (N, ny): what the controller was given (after ``sensor``).
+    controllers ((N, 4n) with d-hat for the estimator of measured [q, tau], docs/estimator.md; else
+    None); y (N, ny): what the controller was given (after ``sensor``).
     """
 
     t: Array
@@ -220,6 +221,8 @@ def simulate(
         before = z[plant.nx : plant.nx + n] if valve is not None else (line.active() if line is not None else held)
         sig = bound.signals(x, before)
         seen = dict(sig) if readout is None else {**sig, **readout(sig["q"])}
+        if has["tau_m"]:  # the rig's pressure/torque sensor: what a measured tau reads
+            seen["tau"] = fx.sensor.measure(sig["tau"], sensor_rng)
         y = np.concatenate([seen[name] for name in plant.measured])
         if sensor is not None:
             y = np.asarray(sensor(y), dtype=float).reshape(y.shape)
@@ -241,9 +244,7 @@ def simulate(
         out["u"].append(u)
         for name, r in zip(("q_d", "qd_d", "qdd_d", "qddd_d"), ref):
             out[name].append(r)
-        values = {"y": y, "u_act": acting}
-        if has["tau_m"]:
-            values["tau_m"] = fx.sensor.measure(sig["tau"], sensor_rng)
+        values = {"y": y, "u_act": acting, "tau_m": seen["tau"] if has["tau_m"] else None}
         for name in records:
             if has[name]:
                 value = values[name] if name in values else getattr(controller_step, name)
