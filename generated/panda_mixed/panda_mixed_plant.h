@@ -19,7 +19,7 @@ extern "C" {
 
 #define PANDA_MIXED_PLANT_NX 17   /* state entries */
 #define PANDA_MIXED_PLANT_NY 21   /* measured signals (the controller's y) */
-#define PANDA_MIXED_PLANT_NP 117  /* plant parameters */
+#define PANDA_MIXED_PLANT_NP 138  /* plant parameters */
 
 /* x[PANDA_MIXED_PLANT_NX], the state:
  *   x[0] q[panda_joint1] [rad]
@@ -52,8 +52,11 @@ extern "C" {
  *   p[94..96] J [N m/(A s)]: actuator J (joints panda_joint1, panda_joint2, panda_joint3)
  *   p[97..99] B [1/s]: actuator B (joints panda_joint1, panda_joint2, panda_joint3)
  *   p[100..102] E [N m/rad]: actuator E (joints panda_joint1, panda_joint2, panda_joint3)
- *   p[103..109] u_min [A or N m (per joint)]: actuator range: the applied command is clipped to it
- *   p[110..116] u_max [A or N m (per joint)]: actuator range (upper)
+ *   p[103..109] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[110..116] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[117..123] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[124..130] u_min [A or N m (per joint)]: actuator range: the applied command is clipped to it
+ *   p[131..137] u_max [A or N m (per joint)]: actuator range (upper)
  */
 #define PANDA_MIXED_PLANT_MASS 0
 #define PANDA_MIXED_PLANT_COM 7
@@ -65,8 +68,11 @@ extern "C" {
 #define PANDA_MIXED_PLANT_J 94
 #define PANDA_MIXED_PLANT_B 97
 #define PANDA_MIXED_PLANT_E 100
-#define PANDA_MIXED_PLANT_U_MIN 103
-#define PANDA_MIXED_PLANT_U_MAX 110
+#define PANDA_MIXED_PLANT_RIG_COULOMB 103
+#define PANDA_MIXED_PLANT_RIG_STRIBECK 110
+#define PANDA_MIXED_PLANT_RIG_STRIBECK_VELOCITY 117
+#define PANDA_MIXED_PLANT_U_MIN 124
+#define PANDA_MIXED_PLANT_U_MAX 131
 
 /* The robot file's values of p. */
 void panda_mixed_plant_params_default(double p[]);
