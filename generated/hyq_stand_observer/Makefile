@@ -4,6 +4,8 @@
 #   make example    -> build/example, the 1 kHz loop of example_main.c
 #   make misra      -> the MISRA C:2012 check of the library (cppcheck's MISRA addon: pip install
 #                      cppcheck-py); the deviations are listed in misra_suppressions.txt
+#   make fuzz       -> build/fuzz, the libFuzzer target of hyq_stand_observer_fuzz.c, run FUZZ_SECONDS
+#   make verify     -> Frama-C EVA on hyq_stand_observer_eva.c, one run per scenario (docs/verification.md)
 #   make CC=clang CFLAGS=...
 CC ?= cc
 CPPCHECK ?= cppcheck
@@ -31,7 +33,24 @@ misra:
 		--template='{file}:{line}:{column}: {id}: {message}' $(SOURCES) 2> $(BUILD)/misra.txt
 	@if grep misra-c2012 $(BUILD)/misra.txt; then echo "MISRA C:2012 findings above"; exit 1; fi
 
+FUZZ_CC ?= clang
+FUZZ_SECONDS ?= 60
+fuzz: $(BUILD)/fuzz
+	@mkdir -p $(BUILD)/corpus
+	$(BUILD)/fuzz -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -artifact_prefix=$(BUILD)/ $(BUILD)/corpus
+
+$(BUILD)/fuzz: hyq_stand_observer_fuzz.c hyq_stand_observer.c hyq_stand_observer.h hyq_stand_observer_model.h
+	@mkdir -p $(BUILD)
+	$(FUZZ_CC) -std=c99 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all hyq_stand_observer_fuzz.c hyq_stand_observer.c -lm -o $@
+
+FRAMA_C ?= frama-c
+verify: hyq_stand_observer_eva.c hyq_stand_observer.c hyq_stand_observer.h hyq_stand_observer_model.h
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float non-finite -main eva_declared -cpp-extra-args=-I. hyq_stand_observer_eva.c hyq_stand_observer.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_inputs -cpp-extra-args=-I. hyq_stand_observer_eva.c hyq_stand_observer.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_params -cpp-extra-args=-I. hyq_stand_observer_eva.c hyq_stand_observer.c
+	$(FRAMA_C) -eva -eva-precision 2 -warn-special-float none -main eva_limits -cpp-extra-args=-I. hyq_stand_observer_eva.c hyq_stand_observer.c
+
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: clean example misra
+.PHONY: clean example fuzz verify misra

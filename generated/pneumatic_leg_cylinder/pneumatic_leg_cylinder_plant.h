@@ -19,7 +19,7 @@ extern "C" {
 
 #define PNEUMATIC_LEG_CYLINDER_PLANT_NX 8   /* state entries */
 #define PNEUMATIC_LEG_CYLINDER_PLANT_NY 6   /* measured signals (the controller's y) */
-#define PNEUMATIC_LEG_CYLINDER_PLANT_NP 51  /* plant parameters */
+#define PNEUMATIC_LEG_CYLINDER_PLANT_NP 57  /* plant parameters */
 
 /* x[PNEUMATIC_LEG_CYLINDER_PLANT_NX], the state:
  *   x[0] q[hip] [rad]
@@ -49,8 +49,11 @@ extern "C" {
  *   p[41..42] exhaust_pressure [Pa]: exhaust pressure (absolute)
  *   p[43..44] underlap_area [m^2]: valve orifice area at zero current a_u
  *   p[45..46] valve_area_gain [m^2/A]: valve orifice area per ampere k
- *   p[47..48] u_min [A]: actuator range: the applied command is clipped to it
- *   p[49..50] u_max [A]: actuator range (upper)
+ *   p[47..48] rig_coulomb [N m]: rig friction: Coulomb level F_c (rig section)
+ *   p[49..50] rig_stribeck [N m]: rig friction: break-away level F_s
+ *   p[51..52] rig_stribeck_velocity [rad/s]: rig friction: Stribeck velocity v_s
+ *   p[53..54] u_min [A]: actuator range: the applied command is clipped to it
+ *   p[55..56] u_max [A]: actuator range (upper)
  */
 #define PNEUMATIC_LEG_CYLINDER_PLANT_MASS 0
 #define PNEUMATIC_LEG_CYLINDER_PLANT_COM 2
@@ -68,8 +71,11 @@ extern "C" {
 #define PNEUMATIC_LEG_CYLINDER_PLANT_EXHAUST_PRESSURE 41
 #define PNEUMATIC_LEG_CYLINDER_PLANT_UNDERLAP_AREA 43
 #define PNEUMATIC_LEG_CYLINDER_PLANT_VALVE_AREA_GAIN 45
-#define PNEUMATIC_LEG_CYLINDER_PLANT_U_MIN 47
-#define PNEUMATIC_LEG_CYLINDER_PLANT_U_MAX 49
+#define PNEUMATIC_LEG_CYLINDER_PLANT_RIG_COULOMB 47
+#define PNEUMATIC_LEG_CYLINDER_PLANT_RIG_STRIBECK 49
+#define PNEUMATIC_LEG_CYLINDER_PLANT_RIG_STRIBECK_VELOCITY 51
+#define PNEUMATIC_LEG_CYLINDER_PLANT_U_MIN 53
+#define PNEUMATIC_LEG_CYLINDER_PLANT_U_MAX 55
 
 /* The robot file's values of p. */
 void pneumatic_leg_cylinder_plant_params_default(double p[]);

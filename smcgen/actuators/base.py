@@ -207,6 +207,12 @@ class ActuatorKind:
         logged, and the command u (N,); None when the log does not determine it."""
         return None
 
+    def ident_torque_of(self, joint: Any, q: np.ndarray, states: dict[str, np.ndarray], u: np.ndarray) -> np.ndarray | None:
+        """The joint torque (N,) from the log's state columns `states` (name -> (N,), the kind's
+        states that the log gives) and the command u (N,); None when they do not determine it.
+        By default ident_torque of the first state."""
+        return self.ident_torque(joint, q, states.get(self.state.name) if self.state is not None else None, u)
+
     def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """The actuator state (N, ...) that gives torque tau (N, ...) at q (N,): linear in tau."""
         raise NotImplementedError

@@ -17,6 +17,7 @@ from ..description import Robot
 from ..model.dynamics import cheapest_frames
 from ..model.kinematics import Kinematics, friction
 from ..model.recursive import Recursive
+from ..actuators import orders
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid, relative_degree
 from .switching import implicit_rate, sat_or_sign, super_twisting
 
@@ -30,8 +31,9 @@ class Law:
     n: int
     ny: int
     nref: int
-    relative_degree: int
+    relative_degree: int  # the highest of the joints' orders: y is (q, qd, qdd) when 3
     state: int = 0
+    orders: tuple[int, ...] = ()  # each joint's surface order (n,): 3 or 2
 
     @property
     def in_names(self) -> list[str]:
@@ -227,6 +229,10 @@ def build_law(robot: Robot, kin: Kinematics) -> Law:
 
 
 def _build_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
+    if len(set(orders(robot))) > 1:
+        from .mixed import build_mixed_law  # it builds on this module's NominalModel and Law
+
+        return build_mixed_law(robot, kin, reframe)
     n, rd = kin.n, relative_degree(robot)
     layout = layout_of(robot)
     # One input per parameter field, so the C law reads the params struct member by member.
@@ -261,4 +267,4 @@ def _build_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
     ins = [y, ref, *([w] if stateful else []), *(f[fld.name] for fld in layout.fields)]
     outs = [u, s, *([w_next] if stateful else [])]
     fn = ca.Function("law", ins, outs, _in_names(layout, stateful), _out_names(stateful), {"cse": True})
-    return Law(fn, layout, n, ny, nref, rd, n if stateful else 0)
+    return Law(fn, layout, n, ny, nref, rd, n if stateful else 0, (rd,) * n)

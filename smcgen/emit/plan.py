@@ -17,6 +17,7 @@ from ..model.layout import ParamLayout
 from ..model.robot import MODEL_FUNCTIONS, RobotModel
 from .cexpr import DOUBLE, CFunction, Precision, emit_function
 from .plant import PlantPlan, make_plant
+from .ranges import InputRanges, input_ranges
 
 _DOCS = {
     "M": "mass matrix M(q)",
@@ -93,7 +94,7 @@ class EmitPlan:
     n: int
     ny: int
     nref: int
-    relative_degree: int
+    relative_degree: int  # the highest of the joints' orders (the measured blocks without observer)
     joint_names: tuple[str, ...]
     sample_time: float
     switching: str
@@ -109,6 +110,24 @@ class EmitPlan:
     plant: PlantPlan | None = None  # the true plant for batch simulation, when the actuators have one
     observer: "ObserverPlan | None" = None  # position-only measurement (docs/equations.md §4)
     warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
+    orders: tuple[int, ...] = ()  # each joint's surface order (n,), 3 or 2 (mixed: docs/mixed.md)
+
+    @property
+    def mixed(self) -> bool:
+        """Whether the joints' orders differ (a fluid-power and a torque joint in one robot)."""
+        return len(set(self.orders)) > 1
+
+    @property
+    def relative_degree_doc(self) -> str:
+        """'3', or for mixed orders '3 (joints a, b), 2 (joints c)': for the header comment."""
+        if not self.mixed:
+            return str(self.relative_degree)
+        parts = []
+        for o in sorted(set(self.orders), reverse=True):
+            names = [j for j, jo in zip(self.joint_names, self.orders) if jo == o]
+            parts.append(f"{o} ({'joint' if len(names) == 1 else 'joints'} {', '.join(names)})")
+        return ", ".join(parts)
+    ranges: InputRanges | None = None  # the inputs' declared bounds (the EVA harness)
 
 
 @dataclass(frozen=True)
@@ -139,9 +158,11 @@ class ObserverPlan:
     f4: str  # "sample" or "substep"
     model: CFunction | None  # f4 "sample": (xhat, u, *params) -> held
     nheld: int  # reals of held (0 without a model part)
+    jump: CFunction | None = None  # mixed orders: (xhat, u_old, u_new, *params) -> xhat (docs/mixed.md)
+    kind: str = "observer"  # or "estimator": measured [q, tau], x-hat (q, qd, qdd, d)-hat (docs/estimator.md)
 
 
-def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -> ObserverPlan:
+def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision, kind: str) -> ObserverPlan:
     names = [f.name for f in obs.layout.fields]
     real = naming.symbol(robot.name, "real_t")
     held = "u" if obs.model is None else "held"
@@ -152,8 +173,13 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision) -
     if obs.model is not None:
         model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
                               ["held"], prec, real=real, trig=trig)
-    return ObserverPlan(3 * obs.n, obs.substeps, obs.method, obs.h, c, "formula" if obs.lambda3_formula else "constant",
-                        obs.f4, model, obs.nheld if model is not None else 0)
+    jump = None
+    if obs.jump is not None:
+        jump = emit_function(obs.jump, naming.symbol(robot.name, "observer_jump"), ["xhat", "u_old", "u_new", *names],
+                             ["xhat_next"], prec, real=real, trig=trig)
+    return ObserverPlan(obs.substep.size1_in(0), obs.substeps, obs.method, obs.h, c,
+                        "formula" if obs.lambda3_formula else "constant", obs.f4, model,
+                        obs.nheld if model is not None else 0, jump, kind)
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
@@ -184,11 +210,15 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
 def make_plan(
     robot: RobotModel, law: Law, input_hash: str, prec: Precision = DOUBLE, observer: ObserverFunctions | None = None
 ) -> EmitPlan:
-    """observer: given, the step takes y = q only (NY = n) and runs the law on the estimate."""
+    """observer: given, the step takes the measured blocks only (q, or q and tau: NY = n or 2n) and runs
+    the law on the estimate."""
     names = robot.joint_names
     rd = law.relative_degree
-    # With an observer only q is measured; the law's own y input is then the estimate.
-    measured = 1 if observer is not None else rd
+    ctl = robot.description.controller
+    # With an observer or estimator the law's own y input is the estimate, not the measurement.
+    blocks = list(ctl.measured)
+    measured = len(blocks)
+    units = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "tau": "N m"}
     ang = [("q", "rad"), ("qd", "rad/s"), ("qdd", "rad/s^2"), ("qddd", "rad/s^3")]
     u_units = command_units(robot.description)
     law_c = emit_function(
@@ -205,7 +235,7 @@ def make_plan(
         sample_time=robot.description.controller.sample_time,
         switching=robot.description.controller.switching,
         law_state=law.state,
-        y=_signals(names, ang[:measured]),
+        y=_signals(names, [(b, units[b]) for b in blocks]),
         ref=_signals(names, [(f"{b}_d", u) for b, u in ang]),
         u=tuple(Signal(f"u[{j}]", unit) for j, unit in zip(names, u_units)),
         params=law.layout,
@@ -214,8 +244,12 @@ def make_plan(
         input_hash=input_hash,
         precision=prec,
         plant=make_plant(robot, measured * robot.n),
-        observer=_observer_plan(robot, observer, prec) if observer is not None else None,
+        observer=(_observer_plan(robot, observer, prec, "estimator" if ctl.estimator is not None else "observer")
+                  if observer is not None else None),
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
+        ranges=input_ranges([j for j in robot.description.joints if j.type != "fixed"],
+                            robot.description.controller.sample_time, measured, law.nref // robot.n),
+        orders=law.orders or (rd,) * robot.n,
     )
 
 

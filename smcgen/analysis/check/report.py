@@ -21,7 +21,8 @@ from ...description.checks import hurwitz_cubic
 from ...description.types import expand
 from ...errors import AnalysisError
 from ...sim.references import from_section, max_derivatives
-from . import advice, loop
+from ...rig import rig_of
+from . import advice, loop, rigloop
 from .gainbound import LEMMA_TERMS, gain_bound, gain_bound_along, perturbation_rate
 from .sampling import Box, configurations, rng_of, symmetric, unit_directions
 
@@ -155,7 +156,8 @@ def sampled_loop(robot, q: np.ndarray, advise: bool = True) -> Check:
                      "nominal one-step prediction, u_fb = M-hat (s~ - s) / T_s with |v| <= K, so there is no "
                      "explicit gain F + K/phi whose sampled loop could oscillate")
     ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
-    masses = _mapped(robot.functions["M"], q)
+    # Each surface loop with its own mass: M itself, or M_PP and the Schur complement (docs/mixed.md).
+    masses = loop.loop_masses(_mapped(robot.functions["M"], q), actuators.orders(desc))
     radii = np.array([loop.sampled_loop_radius(m, ts, ratio, f_eff) for m in masses])
     worst = int(np.argmax(radii))
     rho, rho0 = float(radii[worst]), float(radii[0])
@@ -182,6 +184,67 @@ def sampled_loop(robot, q: np.ndarray, advise: bool = True) -> Check:
     return Check("sampled surface loop (§3.3)", "pass" if ok else "fail", summary, values)
 
 
+def rig_loop(robot, q: np.ndarray) -> Check:
+    """The sampled surface loop with the rig's valve and delay (rigloop.py): max ρ below a_c."""
+    desc = robot.description
+    name = "sampled surface loop on the rig"
+    fx = rig_of(desc)
+    if fx.valve is None and fx.delay == 0.0:
+        return Check(name, "n/a", "no valve or delay in the rig section (the loop above is the whole story)")
+    if desc.controller.switching == "implicit":
+        return Check(name, "n/a", "implicit switching (§6.1): no explicit gain F + K/phi to destabilise; "
+                     "simulate the rig (smcgen simulate) for its figures")
+    if desc.controller.observer is not None:
+        return Check(name, "n/a", "the law takes the observer's estimate (§4): its surface loop closes through the "
+                     "observer's model, the rig's valve and delay only through the observer's correction; "
+                     "simulate the rig (smcgen simulate) for its figures")
+    ts = desc.controller.sample_time
+    ratio, f_eff = loop.actuator_gain_ratio(desc), loop.effective_feedback(desc)
+    masses = loop.loop_masses(_mapped(robot.functions["M"], q), actuators.orders(desc))  # as sampled_loop
+    rho = float(max(loop.sampled_loop_radius(m, ts, ratio, f_eff) for m in masses))
+    a_c = rigloop.critical_gain(ts, fx.valve, fx.delay)
+    margin = a_c / rho
+    ok = margin > 1.0
+    zeta = rigloop.damping(rho, ts, fx.valve, fx.delay)
+    summary = (f"{fx.describe()}: stable for rho(Ts M^-1 Phi F_eff) < {a_c:.3g} (2 without the rig); "
+               f"max rho {rho:.3g}: gain margin {margin:.3g}, damping {zeta:.2g}")
+    status = "pass" if ok else "fail"
+    if ok and zeta < rigloop.LIGHT_DAMPING:
+        status = "warn"
+        summary += (f" (lightly damped, below {rigloop.LIGHT_DAMPING:g}: the command may still limit-cycle "
+                    "once it saturates; simulate the rig)")
+    if not ok:
+        summary += (": the surface loop is unstable inside the boundary layer, the command will limit-cycle; "
+                    f"lower F_eff by {1 / margin:.2g}x or more (F, K, or a wider phi), or use switching: implicit")
+    return Check(name, status, summary, {"critical_radius": a_c, "max_radius": rho, "margin": margin,
+                                         "rig": fx.describe(), "damping_at_max_radius": zeta})
+
+
+def rig_measurements(description) -> Check:
+    """What a rig measures: encoders (q) and, on fluid-power joints, pressures (τ); an observer's
+    boundary layer coarser than one encoder count."""
+    name = "measurements a rig has"
+    ctl = description.controller
+    fluid = [j.name for j, k in zip(description.joints, actuators.kinds_of(description)) if k.state is not None]
+    notes = []
+    direct = [b for b in ctl.measured if b in ("qd", "qdd")]
+    if fluid and direct:
+        notes.append(f"measured {', '.join(direct)} directly on fluid-power joints ({', '.join(fluid)}): a rig has "
+                     "encoders (q) and chamber pressures (tau), not velocity or acceleration sensors; "
+                     "differenced encoder counts break this law (docs/rig.md): measure [q] with the observer")
+    fx = rig_of(description)
+    if ctl.observer is not None and fx.encoder_step is not None:
+        phi = np.array(expand(ctl.observer.phi, len(description.joints)))
+        small = phi < fx.encoder_step
+        if np.any(small):
+            notes.append(f"observer.phi {fmt(phi)} is below one encoder count {fmt(fx.encoder_step)} "
+                         "(rig.encoder): its switching term will chatter on the quantisation; widen phi")
+    if not notes:
+        return Check(name, "pass", "measures what a rig has" + (" (boundary layer above one encoder count)"
+                                                              if fx.encoder_step is not None else ""))
+    return Check(name, "warn", "; ".join(notes))
+
+
 def _scaled_gains(desc, factor: np.ndarray) -> dict[str, np.ndarray]:
     """The gains whose effective feedback is factor x the file's: F (and K for the sat law, so that
     F + K/phi scales and phi, the accuracy, stays)."""
@@ -199,33 +262,40 @@ def _with_gains(desc, gains: dict[str, np.ndarray]):
 
 
 def spr(robot, q: np.ndarray, advise: bool = True) -> Check:
-    """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): relative degree 2 only.
+    """Per joint, (p + λ)/(m p² + f p + k) SPR with PD pre-compensation (§3.2): the second-order
+    (torque) joints only.
 
     m = max_q M_jj, f = f_v + F_jj (the feedback on s = ė + λe adds F to the damping),
     k = min_q ∂G_j/∂q_j + F_jj λ_j (gravity stiffness, plus F's stiffness).
     """
     desc = robot.description
-    if robot.control_law.relative_degree != 2:
+    second = [k for k, o in enumerate(actuators.orders(desc)) if o == 2]
+    if not second:
         return Check("SPR (p + lambda)/(m p^2 + f p + k)", "n/a",
                      "relative degree 3: the surface is not of the (p + lambda) form of §3.2")
     n = robot.n
     ctl = desc.controller
-    lam, F = np.array(expand(ctl.lambda_, n)), np.array(expand(ctl.F, n))
+    lam = np.zeros(n)
+    lam[second] = expand(ctl.lambda_, len(second))  # one per torque joint (docs/mixed.md)
+    F = np.array(expand(ctl.F, n))
     fv = np.array([j.friction.viscous for j in desc.joints])
     masses = _mapped(robot.functions["M"], q)
     m_max = masses[:, range(n), range(n)].max(axis=0)
     stiff = np.array([_gravity_stiffness(robot, qi) for qi in q]).min(axis=0)
-    results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in range(n)]
+    results = [loop.spr_margin(lam[j], m_max[j], fv[j] + F[j], stiff[j] + F[j] * lam[j]) for j in second]
     ok = all(h for h, _ in results)
     margins = np.array([m for _, m in results])
-    summary = f"lambda < (f_v + F)/max M_jj per joint: margin (f/m - lambda) = {fmt(margins)} 1/s"
-    values = {"margin": margins, "m_max": m_max, "damping": fv + F, "stiffness_min": stiff + F * lam}
+    sel = np.array(second)
+    joints = "" if len(second) == n else f" (torque joints {', '.join(desc.joints[k].name for k in second)})"
+    summary = f"lambda < (f_v + F)/max M_jj per joint{joints}: margin (f/m - lambda) = {fmt(margins)} 1/s"
+    values = {"margin": margins, "m_max": m_max[sel], "damping": (fv + F)[sel], "stiffness_min": (stiff + F * lam)[sel]}
     if not ok and advise:
-        bad = [j for j, (h, _) in enumerate(results) if not h]
+        bad = [j for j, (h, _) in zip(second, results) if not h]
         at = masses[:, range(n), range(n)].argmax(axis=0)
         where = "; ".join(f"{robot.joint_names[j]} (max M_jj {m_max[j]:.4g} at q = {fmt(q[at[j]])})" for j in bad)
         proposal = lam.copy()
         proposal[bad] = 0.9 * (fv[bad] + F[bad]) / m_max[bad]
+        proposal = proposal[sel]
         again = spr(SimpleNamespace(description=_with_gains(desc, {"lambda_": proposal}), functions=robot.functions,
                                     joint_names=robot.joint_names, control_law=robot.control_law, n=n,
                                     G=robot.G), q, advise=False)
@@ -248,9 +318,10 @@ def _gravity_stiffness(robot, q: np.ndarray, h: float = 1e-6) -> np.ndarray:
 
 
 def observer_hurwitz(description) -> Check:
-    """p³ + Γ1 p² + Γ2 p + Γ3 Hurwitz per joint (§4), when the file has an observer."""
+    """p³ + Γ1 p² + Γ2 p + Γ3 Hurwitz per joint (§4), when the file has an observer or the estimator
+    of measured [q, tau] (docs/estimator.md: the same polynomial)."""
     name = "observer polynomial Hurwitz (§4)"
-    obs = description.controller.observer
+    obs = description.controller.observer or description.controller.estimator
     if obs is None:
         return Check(name, "n/a", "no observer (all state measured)")
     n = len(description.joints)
@@ -455,10 +526,12 @@ def run_checks(robot, samples: int = 1000, seed: int = 0, jerk: np.ndarray | Non
         friction_bound(desc),
         skew_symmetry(robot, q, qd),
         sampled_loop(robot, q),
+        rig_loop(robot, q),
         spr(robot, q),
         observer_hurwitz(desc),
         lever_arms(desc),
         linearisation(desc),
         gain_k(robot, samples, rng, jerk, motion, q),
+        rig_measurements(desc),
     )
     return Report(desc.name, samples, seed, checks)
