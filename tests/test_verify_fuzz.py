@@ -66,7 +66,8 @@ def _mutant(folder: Path, tmp_path: Path, old: str, new: str) -> Path:
 def test_the_target_finds_issue_23s_finding_when_it_is_put_back(tmp_path):
     """Before the fix the step clipped the held command only when every parameter was good."""
     folder = ROOT / naming.GENERATED / "pneumatic_leg"
-    mutant = _mutant(folder, tmp_path, "|| (lo <= hi && (isfinite(lo)", "|| (0 && lo <= hi && (isfinite(lo)")
+    mutant = _mutant(folder, tmp_path, "|| ((lo <= hi) && ((isfinite(lo) != 0)",
+                     "|| (0 && (lo <= hi) && ((isfinite(lo) != 0)")
     r = _fuzz(folder, tmp_path, 60, source=mutant)
     assert "command outside valid limits" in r.crash or "not the law's (or the held one) clipped" in r.crash, r.crash
     assert list(tmp_path.glob("crash-*")), "libFuzzer keeps the input that failed"

@@ -52,7 +52,7 @@ def loops(source: str, robot: str) -> tuple[tuple[Loop, ...], list[str]]:
     out = []
     for m in re.finditer(r"\bfor\s*\(([^;]*);([^;]*);([^)]*)\)", code):
         cond = m.group(2).strip()
-        b = re.match(r"^\w+(?:\s*\+\s*\d+)?\s*(<|<=)\s*(\S+)$", cond)
+        b = re.match(r"^\(?\w+(?:\s*\+\s*\d+)?\)?\s*(<|<=)\s*(\S+)$", cond)  # (i + 4) <= N: MISRA 12.1
         bound = b.group(2) if b else cond
         ok = b is not None and (constant.match(bound) is not None or bound in _BOUND_PARAMS)
         out.append(Loop(m.group(0), bound, ok))
