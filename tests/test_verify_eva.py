@@ -75,10 +75,10 @@ def test_a_step_without_its_clamp_is_not_proven(tmp_path):
     as it is) EVA can no longer show u inside the limits, and says so."""
     folder = ROOT / naming.GENERATED / "pneumatic_leg"
     files = naming.files("pneumatic_leg")
-    for name in (files.header, files.eva):
+    for name in (files.header, files.model_header, files.eva):
         shutil.copy(folder / name, tmp_path / name)
     text = (folder / files.source).read_text()
-    old = "clipped = v < lo ? lo : (v > hi ? hi : v);"
+    old = "clipped = (v < lo) ? lo : ((v > hi) ? hi : v);"
     assert text.count(old) == 1
     (tmp_path / files.source).write_text(text.replace(old, "clipped = v;"))
     r = eva.run(tmp_path, "pneumatic_leg", 2, SCENARIOS["eva_declared"])
