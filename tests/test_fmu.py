@@ -156,23 +156,23 @@ def test_archives_are_reproducible(leg_fmus: dict[int, Any], tmp_path: Path) -> 
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_wrappers_compile_without_warnings(leg_fmus: dict[int, Any], tmp_path: Path, cc: str) -> None:
-    """The FMI wrappers (both kinds, FMI 2 and 3) under the project's strict flags, both compilers
-    (the export itself compiles with them and -Werror under cc)."""
+def test_wrappers_compile_without_warnings(leg_fmus: dict[int, Any], leg_rig: Any, tmp_path: Path, cc: str) -> None:
+    """The FMI wrappers (both kinds, FMI 2 and 3, and the plant on the rig) under the project's
+    strict flags, both compilers (the export itself compiles with them and -Werror under cc)."""
     from c_support import require, run
 
     from smcgen.fmu.context import FMU_CFLAGS
 
     compiler = require(cc)
-    for fmi, fmus in leg_fmus.items():
-        for path in (fmus.controller, fmus.plant):
-            folder = tmp_path / f"{path.stem}-{fmi}"
-            with zipfile.ZipFile(path) as zf:
-                zf.extractall(folder)
-            wrapper = next((folder / "sources").glob("*_fmi?.c"))
-            proc = run([compiler, *FMU_CFLAGS, "-Isources", "-c", wrapper.relative_to(folder), "-o", "w.o"],
-                       cwd=folder)
-            assert proc.returncode == 0 and proc.stderr == "", (wrapper.name, proc.stderr)
+    units = [(fmi, path) for fmi, fmus in leg_fmus.items() for path in (fmus.controller, fmus.plant)]
+    for k, (fmi, path) in enumerate(units + [(fmi, fmus.plant) for fmi, fmus in leg_rig[1].items()]):
+        folder = tmp_path / f"{path.stem}-{fmi}-{k}"
+        with zipfile.ZipFile(path) as zf:
+            zf.extractall(folder)
+        wrapper = next((folder / "sources").glob("*_fmi?.c"))
+        proc = run([compiler, *FMU_CFLAGS, "-Isources", "-c", wrapper.relative_to(folder), "-o", "w.o"],
+                   cwd=folder)
+        assert proc.returncode == 0 and proc.stderr == "", (wrapper.name, proc.stderr)
 
 
 def test_the_sources_rebuild_the_binary(leg_fmus: dict[int, Any], tmp_path: Path) -> None:
@@ -435,3 +435,52 @@ def test_a_file_without_a_controller_is_refused(tmp_path: Path) -> None:
     proc = CliRunner().invoke(main, ["fmu", str(model_only), "--out", str(tmp_path / "out")])
     assert proc.exit_code == 2 and proc.output.count("\n") == 1 and "no controller section" in proc.output
 
+
+
+# The leg on a rig (docs/rig.md): 100 Hz ζ 0.7 valve, a one-sample delay, 2^14-count encoders and the
+# docs' rig friction (about 2 % of the leg's torques).
+LEG_RIG = """
+rig:
+  valve: {frequency: 100, damping: 0.7}
+  delay: 0.001
+  encoder: {counts: 16384}
+  friction: {coulomb: [0.0186, 0.0064], stribeck: [0.0279, 0.0096], stribeck_velocity: 0.05}
+"""
+
+
+@pytest.fixture(scope="module")
+def leg_rig(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[int, Any]]:
+    """The leg's file with LEG_RIG, and its FMUs for FMI 2 and FMI 3."""
+    folder = tmp_path_factory.mktemp("leg-rig")
+    path = folder / "pneumatic_leg.yaml"
+    path.write_text(Path(PNEUMATIC_LEG).read_text() + LEG_RIG)
+    return path, {fmi: export(path, folder / f"fmi{fmi}", fmi=fmi) for fmi in (2, 3)}
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_plant_fmu_on_the_rig_reproduces_the_batch(leg: tuple[Any, Any], leg_rig: Any, fmi: int) -> None:
+    """The plant FMU with the file's rig, in the closed loop of the two FMUs, = the C batch
+    simulator with the same rig and RK4 steps (T_s/2) (the same C functions: to the last bit
+    here); and clearly not the ideal loop."""
+    from smcgen.rig import rig_of
+    from smcgen.sim import simulate_batch
+
+    model, ctl = leg
+    path, fmus = leg_rig[0], leg_rig[1][fmi]
+    assert validate_fmu(str(fmus.plant)) == [] and validate_fmu(str(fmus.controller)) == []
+    rig = rig_of(smcgen.load(path).description)
+    assert rig.valve is not None and rig.delay > 0.0 and rig.encoder_step is not None and rig.coulomb is not None
+    md = {v.name: v.start for v in read_model_description(str(fmus.plant)).modelVariables}
+    assert float(md["rig_coulomb[1]"]) == 0.0186  # the rig's friction is the plant's start value
+    reference, Ts, duration, q0 = Sine(0.2, np.pi), 0.001, 0.4, np.array([0.1, -0.2])
+    ny = len(model.plant.measured) * model.n
+    q, u = cosimulate(fmus.controller, fmus.plant, reference, duration, model.n, ny, Ts, q0)
+    batch = simulate_batch(ctl, reference, duration, q0=q0, rig=rig, substeps=2, record=("q", "u", "y"))
+    ideal = simulate_batch(ctl, reference, duration, q0=q0, substeps=2)
+    measured = batch.y[0][:, :model.n]  # the encoder's q, what the FMU's y[1..n] reads
+    assert q.shape == measured.shape
+    assert np.max(np.abs(batch.q[0] - q0)) > 1e-2  # the loop moved
+    assert np.max(np.abs(measured - batch.q[0])) > 0.0  # and the encoder quantised it
+    assert np.max(np.abs(q - measured)) <= 1e-9
+    assert np.max(np.abs(u - batch.u[0])) <= 1e-9
+    assert np.max(np.abs(ideal.q[0] - batch.q[0])) > 1e-3  # the rig changes the run (by 0.09 rad)

@@ -21,8 +21,10 @@ from ..emit.render import environment, render, template_dir
 from ..emit.write import write_files
 from ..errors import BuildError
 from ..pipeline import load, plan_of, precision_of
+from ..rig import rig_of
 from .context import FMU_CFLAGS, FmuContext, controller_context, plant_context
 from .package import compile_binary, pack, platform_folder
+from .rig import fmu_rig_of
 
 FMI_VERSIONS = (2, 3)
 # The standard headers each version's wrapper includes (templates/fmi/, with their licence).
@@ -108,16 +110,12 @@ def export(path: str | Path, out: str | Path, fmi: int = 3, precision: str = "do
     if plan.plant is None:
         raise BuildError(f"{path}: the robot has no plant whose measurement is the controller's y: no plant FMU")
     step = plant_step_of(plan, plant_step)
-    # Hook for the rig section (issue 20: valve, delay, encoder, friction), which the description
-    # does not have yet: the plant FMU is the ideal plant. The effects would enter the plant's
-    # wrapper (templates/fmu_plant.c.j2) at model_applied (the command path: valve, delay),
-    # model_outputs (the measurement: encoder) and the plant's p (friction). Until then a file
-    # that describes a rig is refused rather than exported without it.
-    if "rig" in robot.description.model_fields_set:  # given in the file, whatever its default
-        raise BuildError(f"{path}: rig: the plant FMU does not model rig effects yet (docs/fmu.md); "
-                         "remove the rig section to export the ideal plant")
+    try:  # the file's rig (smcgen/fmu/rig.py): jitter and sensor noise are left out
+        rig = fmu_rig_of(plan, rig_of(robot.description))
+    except BuildError as err:
+        raise BuildError(f"{path}: {err}") from None
     feedthrough = not robot.plant.command_free and "qdd" in plan.plant.measured
-    contexts = (controller_context(plan, fmi), plant_context(plan, fmi, step, feedthrough))
+    contexts = (controller_context(plan, fmi), plant_context(plan, fmi, step, feedthrough, rig))
     out_dir = Path(out)
     try:
         return _write(contexts, files, plan.robot, out_dir, step)

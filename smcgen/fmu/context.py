@@ -15,6 +15,7 @@ from .. import naming
 from ..bind.compile import STRICT_FLAGS
 from ..emit.plan import EmitPlan
 from ..version import __version__
+from .rig import FmuRig
 from .variables import Interface, controller_interface, plant_interface
 
 # The compiler flags of the FMU's binary, and of its buildDescription.xml: those the Python
@@ -55,6 +56,7 @@ class FmuContext:
     api_template: str  # fmu2_api.c.j2 or fmu3_api.c.j2
     plant_doc: str
     step: str  # the plant integrator's largest step [s]
+    rig: FmuRig | None = None  # the plant's rig effects (smcgen/fmu/rig.py), None: the ideal plant
 
     @property
     def units(self) -> tuple[str, ...]:
@@ -104,15 +106,17 @@ def controller_context(plan: EmitPlan, fmi: int) -> FmuContext:
     )
 
 
-def plant_context(plan: EmitPlan, fmi: int, step: float, feedthrough: bool) -> FmuContext:
-    """The plant FMU of a plan: the true plant, RK4 steps of at most `step` seconds."""
+def plant_context(plan: EmitPlan, fmi: int, step: float, feedthrough: bool, rig: FmuRig | None = None) -> FmuContext:
+    """The plant FMU of a plan: the true plant (on the rig, if given), RK4 steps of at most `step` seconds."""
     pl = plan.plant
     assert pl is not None
     files = naming.files(plan.robot)
     return FmuContext(
-        **_common(plan, "plant", fmi, plant_interface(plan, feedthrough, step), (files.plant_source,),
-                  f"true plant of robot '{plan.robot}' (smcgen): {pl.doc.rstrip('.')}; RK4, steps of at most {step} s",
-                  extra=repr(step)),
+        **_common(plan, "plant", fmi, plant_interface(plan, feedthrough and rig is None, step, rig.start if rig else None),
+                  (files.plant_source,),
+                  f"true plant of robot '{plan.robot}' (smcgen): {pl.doc.rstrip('.')}"
+                  f"{'; on the rig of the robot file' if rig else ''}; RK4, steps of at most {step} s",
+                  extra=repr(step) + repr(rig)),
         zero="0.0", real_cast="", variable_step="true", fixed_step="",
-        plant_doc=pl.doc, step=repr(float(step)),
+        plant_doc=pl.doc, step=repr(float(step)), rig=rig,
     )

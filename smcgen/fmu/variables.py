@@ -9,6 +9,7 @@ numbered in the order below, block by block, so the C reaches a variable by one 
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from .. import status
@@ -145,16 +146,19 @@ def _io(causality: str, variability: str, signal: Signal, what: str = "", start:
 
 
 def _parameters(num: _Numbering, layout: ParamLayout, prefix: str, joint_names: tuple[str, ...],
-                variability: str, index: bool, known: dict[str, tuple[int, ...]]) -> None:
+                variability: str, index: bool, known: dict[str, tuple[int, ...]],
+                start: Mapping[str, Sequence[float]] | None = None) -> None:
     """One block per field of a parameter layout; prefix: the C of the struct or vector, e.g.
-    "m->ctl.params." (fields by name) or "m->p + " with index=True (offsets into one vector)."""
+    "m->ctl.params." (fields by name) or "m->p + " with index=True (offsets into one vector).
+    start: field -> start values replacing its defaults (the plant FMU's rig friction)."""
     offsets = layout.offsets()
     for f in layout.fields:
+        values = (start or {}).get(f.name, f.default)
         labels = element_labels(f, joint_names, known)
         entries = [{"causality": "parameter", "variability": variability, "initial": "exact",
                     "start": _number(v), "unit": unit_of(f.unit),
                     "description": f"{f.doc} ({label})" if label else f.doc}
-                   for v, label in zip(f.default, labels)]
+                   for v, label in zip(values, labels)]
         array = f"({prefix}{offsets[f.name][0]})" if index else f"{prefix}{f.name}"
         num.block(f.name, array, "Float64", "always", entries)
 
@@ -208,11 +212,13 @@ def controller_interface(plan: EmitPlan) -> Interface:
     return Interface(tuple(num.variables), tuple(num.blocks), outputs, ())
 
 
-def plant_interface(plan: EmitPlan, feedthrough: bool, step: float) -> Interface:
+def plant_interface(plan: EmitPlan, feedthrough: bool, step: float,
+                    start: Mapping[str, Sequence[float]] | None = None) -> Interface:
     """Input u; outputs y (the controller's measurement) and the state x; parameters p by field
     name (tunable), the initial joint positions q0 and the integrator's step (fixed).
 
-    feedthrough: y depends on u directly (a torque joint's measured acceleration).
+    feedthrough: y depends on u directly (a torque joint's measured acceleration). start: start
+    values of plant parameters by field name (the rig's friction), else the file's values.
     """
     pl = plan.plant
     assert pl is not None
@@ -222,7 +228,7 @@ def plant_interface(plan: EmitPlan, feedthrough: bool, step: float) -> Interface
               computed=True)
     state = [Signal(name, unit) for name, unit in pl.state]
     num.block("x", "m->x", "Float64", "no", [_io("output", "continuous", s, "state") for s in state])
-    _parameters(num, pl.params, "m->p + ", plan.joint_names, "tunable", index=True, known={})
+    _parameters(num, pl.params, "m->p + ", plan.joint_names, "tunable", index=True, known={}, start=start)
     num.block("q0", "m->q0", "Float64", "init", [
         {"causality": "parameter", "variability": "fixed", "initial": "exact", "start": "0.0", "unit": "rad",
          "description": f"initial position, at rest ({j})"} for j in plan.joint_names])
