@@ -63,8 +63,8 @@ def test_no_module_outside_the_kinds_compares_kind_names():
         if rel.startswith("actuators/"):
             continue
         for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-            # urdf.py writes the robot-file section of the default actuator (data, not a kind test).
-            if pattern.search(line) and not (rel == "description/urdf.py" and '{"type": "torque"' in line):
+            # urdfneeds.py writes the robot-file section of the default actuator (data, not a kind test).
+            if pattern.search(line) and not (rel == "description/urdfneeds.py" and '{"type": "torque"' in line):
                 hits.append(f"{rel}:{number}: {line.strip()}")
     assert not hits, "\n".join(hits)
 
