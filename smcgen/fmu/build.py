@@ -61,7 +61,7 @@ def fmu_files(ctx: FmuContext, files: dict[str, str]) -> dict[str, str]:
         f"sources/{ctx.wrapper}": env.get_template(body).render(variables),
         LICENSE: _fmi_file("LICENSE.txt"),
     }
-    needed = [ctx.header] + ([ctx.plant_header] if ctx.kind == "plant" else []) + list(ctx.sources[:-1])
+    needed = [ctx.header, ctx.model_header] + ([ctx.plant_header] if ctx.kind == "plant" else []) + list(ctx.sources[:-1])
     for name in needed:
         out[f"sources/{name}"] = files[name]
     for name in FMI_HEADERS[ctx.fmi]:

@@ -36,6 +36,7 @@ class FmuContext:
     model_identifier: str
     wrapper: str  # the wrapper's C file
     header: str  # <robot>.h
+    model_header: str  # <robot>_model.h, which <robot>.h includes (the real type, the model prototypes)
     plant_header: str
     token: str  # FMI 3 instantiationToken, FMI 2 guid
     description: str
@@ -81,7 +82,8 @@ def _common(plan: EmitPlan, kind: str, fmi: int, interface: Interface, sources: 
     return dict(
         kind=kind, fmi=fmi, robot=plan.robot, NAME=naming.macro_prefix(plan.robot),
         model_identifier=naming.fmu_identifier(plan.robot, kind),
-        wrapper=naming.fmu_wrapper(plan.robot, kind, fmi), header=files.header, plant_header=files.plant_header,
+        wrapper=naming.fmu_wrapper(plan.robot, kind, fmi), header=files.header,
+        model_header=files.model_header, plant_header=files.plant_header,
         token=token(plan, kind, fmi, extra), description=description, smcgen_version=__version__,
         input_hash=plan.input_hash, sample_time=repr(float(plan.sample_time)),
         real_t=naming.symbol(plan.robot, "real_t"), interface=interface,
