@@ -32,8 +32,12 @@ static inline void hyq_stand_Mdot_sincos4(const hyq_stand_real_t x[], hyq_stand_
      * exact steps (clang -Ofast gives cos(0) = -1): libm's sin and cos then. */
     int i;
     for (i = 0; i < m; ++i) {
-        s[i] = sin(x[i]);
-        c[i] = cos(x[i]);
+        /* volatile keeps this loop scalar: vectorised, gcc -Ofast calls libmvec's sin and cos,
+         * which round differently from libm's. */
+        volatile hyq_stand_real_t a = x[i];
+        const hyq_stand_real_t v = a;
+        s[i] = sin(v);
+        c[i] = cos(v);
     }
 #else
     int i;
