@@ -45,8 +45,9 @@ def test_format_sections_are_the_rigid_keys_and_the_kinds():
 
 def test_analysis_keys_are_the_rigid_ones_and_the_kinds():
     kinds = {k for kind in KINDS for k in kind.uncertain}
-    for section in (Uncertainty, ParameterError):
-        assert set(section.model_fields) == set(RIGID_PARAMETERS) | kinds
+    # uncertainty also takes the rig's uncertain values (valve, delay, ...: smcgen/rig), never the plant's
+    for section, extra in ((Uncertainty, {"rig"}), (ParameterError, set())):
+        assert set(section.model_fields) == set(RIGID_PARAMETERS) | kinds | extra
 
 
 @pytest.mark.parametrize("kind", KINDS, ids=lambda k: k.name)

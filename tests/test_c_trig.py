@@ -141,7 +141,12 @@ def test_kernel_loop_is_vectorised_by_gcc_at_O2(tmp_path):
         pytest.skip(f"gcc {major} does not vectorise at -O2 (gcc >= 12 does)")
     src = tmp_path / "k.c"
     src.write_text("#include <math.h>\n" + sincos_kernel("trig_kernel")
-                   + "\nvoid f(const double *x, double *s, double *c) { trig_kernel(x, s, c, 8); }\n")
+                   # As the generated functions call it: on local arrays (the kernel takes arrays, not
+                   # restrict pointers, for MISRA 8.14), so the compiler knows they do not alias.
+                   + "\nvoid f(const double *x, double *s, double *c)\n{\n    double xl[8];\n    double sl[8];\n"
+                   "    double cl[8];\n    int k;\n    for (k = 0; k < 8; ++k) { xl[k] = x[k]; }\n"
+                   "    trig_kernel(xl, sl, cl, 8);\n"
+                   "    for (k = 0; k < 8; ++k) { s[k] = sl[k]; c[k] = cl[k]; }\n}\n")
     line = next(i for i, t in enumerate(src.read_text().splitlines(), 1) if "for (i = 0; i < 4; ++i)" in t)
     proc = check(run([gcc, "-std=c99", "-O2", "-ffp-contract=fast", "-fopt-info-vec-optimized", "-c", src,
                       "-o", tmp_path / "k.o"]), quiet=False)
@@ -163,7 +168,7 @@ def test_emitted_function_takes_input_angles_from_the_kernel(tmp_path):
     text = c.text
     # six angles in the order of first use, padded to two blocks of 4
     for angle in ("trig_x[0] = q[0];", "trig_x[1] = (q[1] + 0.25);", "trig_x[2] = (q[2] - 1.5);", "trig_x[3] = v[0];",
-                  "trig_x[4] = q[2];", "trig_x[5] = q[1];", "trig_x[6] = 0.0;", "trig_x[7] = 0.0;", "trig_x[8], "):
+                  "trig_x[4] = q[2];", "trig_x[5] = q[1];", "trig_x[6] = 0.0;", "trig_x[7] = 0.0;", "trig_x[8];"):
         assert angle in text, text
     assert text.count("sin(") == 1 and "cos(" not in text  # sin(q0 q1) only: not an input angle
     assert "f_sincos4(trig_x, trig_s, trig_c, 8);" in text

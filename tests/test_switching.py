@@ -323,7 +323,7 @@ def test_w_reset_and_frozen_on_bad_input(builds, name):
 
 
 def _check(report, name):
-    (c,) = [c for c in report.checks if c.name.startswith(name)]
+    (c,) = [c for c in report.checks if c.name.startswith(name) and not c.name.startswith(f"{name} on the rig")]
     return c
 
 
