@@ -2,7 +2,7 @@
 # (examples/pneumatic_leg.yaml) with a 100 Hz, zeta 0.7 valve, one sample of delay, a 2^14-count
 # encoder (measured qd, qdd by differences) and 2 % Coulomb friction (F_s = 1.5 F_c), and the
 # issue's rig requirements (1 % of the peak, 5 % saturated, 0.5 mA chatter).
-# Case study A: the LRP pneumatic robot leg (../shared/spec/case-studies.md), scenario A1.
+# Case study A: the LRP pneumatic robot leg (docs/case-studies.md), scenario A1.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
 version: 1

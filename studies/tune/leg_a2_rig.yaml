@@ -1,7 +1,7 @@
 # smcgen tune on the combined rig (docs/tune.md, docs/rig.md): case A2
 # (examples/pneumatic_leg_observer.yaml, measured [q], the sliding-mode observer) with A1's
 # scenario, the issue's rig requirements and the combined rig of studies/tune/leg_a1_rig.yaml.
-# Case study A: the LRP pneumatic robot leg (../shared/spec/case-studies.md), scenario A2:
+# Case study A: the LRP pneumatic robot leg (docs/case-studies.md), scenario A2:
 # only q is measured; the sliding-mode observer (0.4.2) estimates qd and qdd (equations.md §4).
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
