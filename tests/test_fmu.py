@@ -439,11 +439,13 @@ def test_a_file_without_a_controller_is_refused(tmp_path: Path) -> None:
 
 # The leg on a rig (docs/rig.md): 100 Hz ζ 0.7 valve, a one-sample delay, 2^14-count encoders and the
 # docs' rig friction (about 2 % of the leg's torques).
+# Per joint (docs/rig.md): a second-order valve on the hip, a first-order one on the knee; their
+# own delays; an encoder on the hip only (the knee's q exact).
 LEG_RIG = """
 rig:
-  valve: {frequency: 100, damping: 0.7}
-  delay: 0.001
-  encoder: {counts: 16384}
+  valve: {frequency: [100, null], damping: [0.7, null], time_constant: [null, 0.004]}
+  delay: [0.001, 0.0015]
+  encoder: {counts: [16384, null]}
   friction: {coulomb: [0.0186, 0.0064], stribeck: [0.0279, 0.0096], stribeck_velocity: 0.05}
 """
 
@@ -469,7 +471,8 @@ def test_plant_fmu_on_the_rig_reproduces_the_batch(leg: tuple[Any, Any], leg_rig
     path, fmus = leg_rig[0], leg_rig[1][fmi]
     assert validate_fmu(str(fmus.plant)) == [] and validate_fmu(str(fmus.controller)) == []
     rig = rig_of(smcgen.load(path).description)
-    assert rig.valve is not None and rig.delay > 0.0 and rig.encoder_step is not None and rig.coulomb is not None
+    assert rig.valve.order == (2, 1) and list(rig.delay) == [0.001, 0.0015] and rig.coulomb is not None
+    assert rig.encoder_step[0] > 0 and rig.encoder_step[1] == 0.0
     md = {v.name: v.start for v in read_model_description(str(fmus.plant)).modelVariables}
     assert float(md["rig_coulomb[1]"]) == 0.0186  # the rig's friction is the plant's start value
     reference, Ts, duration, q0 = Sine(0.2, np.pi), 0.001, 0.4, np.array([0.1, -0.2])
@@ -480,7 +483,8 @@ def test_plant_fmu_on_the_rig_reproduces_the_batch(leg: tuple[Any, Any], leg_rig
     measured = batch.y[0][:, :model.n]  # the encoder's q, what the FMU's y[1..n] reads
     assert q.shape == measured.shape
     assert np.max(np.abs(batch.q[0] - q0)) > 1e-2  # the loop moved
-    assert np.max(np.abs(measured - batch.q[0])) > 0.0  # and the encoder quantised it
+    assert np.max(np.abs(measured[:, 0] - batch.q[0][:, 0])) > 0.0  # the encoder quantised the hip
+    assert np.array_equal(measured[:, 1], batch.q[0][:, 1])  # and not the knee
     assert np.max(np.abs(q - measured)) <= 1e-9
     assert np.max(np.abs(u - batch.u[0])) <= 1e-9
     assert np.max(np.abs(ideal.q[0] - batch.q[0])) > 1e-3  # the rig changes the run (by 0.09 rad)

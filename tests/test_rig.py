@@ -58,7 +58,8 @@ def test_option_is_checked_as_the_section():
         with pytest.raises(AnalysisError, match="^" + start.replace(".", r"\.")):
             parse_rig(spec, desc)
     fx = effects_of(parse_rig("valve.frequency=100,valve.damping=0.7,encoder.counts=4096/8192,delay=0.002", desc), desc)
-    assert fx.valve.order == 2 and fx.valve.omega == pytest.approx(200 * np.pi) and fx.delay == 0.002
+    assert fx.valve.order == (2, 2) and fx.valve.omega == pytest.approx((200 * np.pi,) * 2)
+    assert list(fx.delay) == [0.002, 0.002]
     np.testing.assert_allclose(fx.encoder_step, 2 * np.pi / np.array([4096, 8192]), rtol=1e-15)
 
 
@@ -244,7 +245,7 @@ def test_critical_gain_against_closed_forms_and_a_simulated_loop():
     assert critical_gain(ts, None, 0.75 * ts) == pytest.approx(4 / 3, abs=1e-5)
     assert critical_gain(ts, None, 1.75 * ts) < critical_gain(ts, None, ts)
     w = 2 * np.pi * 100
-    a_c = critical_gain(ts, Valve(2, omega=w, damping=0.7), 0.0)
+    a_c = critical_gain(ts, Valve.uniform(1, 2, omega=w, damping=0.7), 0.0)
     assert 0.3 < a_c < 1.0
     assert not _linear_loop_grows(0.95 * a_c, ts, w, 0.7) and _linear_loop_grows(1.05 * a_c, ts, w, 0.7)
 
@@ -262,7 +263,7 @@ def test_check_fails_a1_with_a_100_hz_valve_and_passes_it_without(tmp_path):
     valve, report = _check(variant(PNEUMATIC_LEG, tmp_path, "valve", {"rig": {"valve": {"frequency": 100.0, "damping": 0.7}}}))
     c = valve["sampled surface loop on the rig"]
     assert c.status == "fail" and report.exit_code() == 1
-    assert c.values["margin"] == pytest.approx(c.values["critical_radius"] / c.values["max_radius"])
+    assert c.values["margin"] == c.values["stable_gain_range"][1] and c.values["spectral_radius"] > 1
     assert c.values["margin"] < 1 and "gain margin" in c.summary
     # The same valve with F_eff lowered below the margin passes: the check follows the gains.
     slow, _ = _check(variant(PNEUMATIC_LEG, tmp_path, "slow", {"rig": {"valve": {"frequency": 100.0, "damping": 0.7}},
@@ -301,8 +302,8 @@ def test_rig_values_are_drawn_within_their_uncertainty(tmp_path, builds):
         assert np.all(f["rig.valve"] == f["rig.valve"][0])  # one rig for every joint
         assert "rig.valve" not in plant_factors(f)
     rig = rig_for(rig_of(robot.description), draws[0])
-    assert rig.valve.time_constant == pytest.approx(0.005 * draws[0]["rig.valve"][0])
-    assert rig.delay == pytest.approx(0.0005 * draws[0]["rig.delay"][0])
+    assert rig.valve.time_constant == pytest.approx((0.005 * draws[0]["rig.valve"][0],) * 2)
+    np.testing.assert_allclose(rig.delay, 0.0005 * draws[0]["rig.delay"][0], rtol=1e-15)
     # A campaign's sample is the batch run of its own rig and plant.
     ctl = builds.controller("pneumatic_leg_implicit")
     spec = make_spec(robot, str(path), str(ctl.folder), "batch")

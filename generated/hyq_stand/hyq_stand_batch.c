@@ -149,15 +149,19 @@ static void hyq_stand_batch_blank(const hyq_stand_batch_t *b, long r, long k0)
     }
 }
 
-/* ---- The rig (smcgen.rig): valve states after the plant's, the delay line, the encoder. ---- */
+/* ---- The rig (smcgen.rig): valve states after the plant's, the delay lines, the encoder. ---- */
 
 #define HYQ_STAND_BATCH_NZ (HYQ_STAND_PLANT_NX + 2 * HYQ_STAND_N)
+/* The rig row, per joint: valve order (0 none, 1 first, 2 second), time constant [s], natural
+ * frequency [rad/s], damping ratio, rate limit (0: none), the command's delay [s], the encoder's
+ * count step (0: exact q, qd, qdd). */
+#define HYQ_STAND_BATCH_RIG_ROW 7
 
-/* Commands computed but not yet acting, oldest first, and the one acting now. */
+/* Per joint, the commands computed but not yet acting, oldest first, and the one acting now. */
 typedef struct {
-    double at[HYQ_STAND_BATCH_QUEUE];
+    double at[HYQ_STAND_BATCH_QUEUE][HYQ_STAND_N];
     double u[HYQ_STAND_BATCH_QUEUE][HYQ_STAND_N];
-    int head, count;
+    int head[HYQ_STAND_N], count[HYQ_STAND_N];
     double active[HYQ_STAND_N];
 } hyq_stand_batch_line_t;
 
@@ -171,35 +175,70 @@ static double hyq_stand_batch_round(double v)
     return r;
 }
 
-/* The oldest pending command starts acting. */
-static void hyq_stand_batch_line_pop(hyq_stand_batch_line_t *line)
+/* Joint i's oldest pending command starts acting. */
+static void hyq_stand_batch_line_pop(hyq_stand_batch_line_t *line, int i)
 {
-    memcpy(line->active, line->u[line->head], sizeof(line->active));
-    line->head = (line->head + 1) % HYQ_STAND_BATCH_QUEUE;
-    line->count -= 1;
+    line->active[i] = line->u[line->head[i]][i];
+    line->head[i] = (line->head[i] + 1) % HYQ_STAND_BATCH_QUEUE;
+    line->count[i] -= 1;
+}
+
+/* The command u computed at t: joint i's entry acts from t + its delay. */
+static void hyq_stand_batch_line_push(hyq_stand_batch_line_t *line, double t, const double u[], const double rig[])
+{
+    int i;
+    for (i = 0; i < HYQ_STAND_N; ++i) {
+        const int tail = (line->head[i] + line->count[i]) % HYQ_STAND_BATCH_QUEUE;
+        line->at[tail][i] = t + rig[HYQ_STAND_BATCH_RIG_ROW * i + 5];
+        line->u[tail][i] = u[i];
+        line->count[i] += 1;
+        while (line->count[i] > 0 && line->at[line->head[i]][i] <= t) {
+            hyq_stand_batch_line_pop(line, i);
+        }
+    }
+}
+
+/* The earliest pending arrival of any joint before t1, or t1. */
+static double hyq_stand_batch_line_next(const hyq_stand_batch_line_t *line, double t1)
+{
+    double next = t1;
+    int i;
+    for (i = 0; i < HYQ_STAND_N; ++i) {
+        if (line->count[i] > 0 && line->at[line->head[i]][i] < next) {
+            next = line->at[line->head[i]][i];
+        }
+    }
+    return next;
+}
+
+/* What reaches joint i's actuator: its valve's output, else the command acting. */
+static double hyq_stand_batch_reaching(const double z[], const double active[], const double rig[], int i)
+{
+    return ((int)rig[HYQ_STAND_BATCH_RIG_ROW * i] == 0) ? active[i] : z[HYQ_STAND_PLANT_NX + i];
 }
 
 /* z = (x, v): the plant's state and the valves' (i_v, then di_v/dt for the second order); the
- * plant's input is i_v with a valve, else u. */
+ * plant's input is i_v where a joint has a valve, else u. */
 static void hyq_stand_batch_rig_rhs(const double z[], const double u[], const double p[], const double rig[],
                                        double zd[])
 {
-    const int order = (int)rig[0];
-    const double rate = rig[4];
     double iv[HYQ_STAND_N];
     int i;
     for (i = 0; i < HYQ_STAND_N; ++i) {
-        iv[i] = (order == 0) ? u[i] : z[HYQ_STAND_PLANT_NX + i];
+        iv[i] = hyq_stand_batch_reaching(z, u, rig, i);
     }
     hyq_stand_plant_rhs(z, iv, p, zd);
     for (i = 0; i < HYQ_STAND_N; ++i) {
+        const double *row = rig + HYQ_STAND_BATCH_RIG_ROW * i;
+        const int order = (int)row[0];
+        const double rate = row[4];
         const double vd = z[HYQ_STAND_PLANT_NX + HYQ_STAND_N + i];
         double r = 0.0, a = 0.0;
         if (order == 1) {
-            r = (u[i] - iv[i]) / rig[1];
+            r = (u[i] - iv[i]) / row[1];
         } else if (order == 2) {
             r = vd;
-            a = rig[2] * rig[2] * (u[i] - iv[i]) - 2.0 * rig[3] * rig[2] * vd;
+            a = row[2] * row[2] * (u[i] - iv[i]) - 2.0 * row[3] * row[2] * vd;
         }
         if (rate > 0.0) {
             r = fmin(fmax(r, -rate), rate);
@@ -244,6 +283,28 @@ static void hyq_stand_batch_rig_advance(double z[], const double u[], const doub
     }
 }
 
+/* z from `from` to t1, stopping at every arrival of any joint's delay line (the plant is exact
+ * between them: each piece holds what acts). */
+static void hyq_stand_batch_rig_to(double z[], hyq_stand_batch_line_t *line, const double p[], const double rig[],
+                                      double from, double t1, double h)
+{
+    double next = hyq_stand_batch_line_next(line, t1);
+    int i;
+    while (next < t1) {
+        if (next > from) {
+            hyq_stand_batch_rig_advance(z, line->active, p, rig, next - from, h);
+            from = next;
+        }
+        for (i = 0; i < HYQ_STAND_N; ++i) {
+            while (line->count[i] > 0 && line->at[line->head[i]][i] <= next) {
+                hyq_stand_batch_line_pop(line, i);
+            }
+        }
+        next = hyq_stand_batch_line_next(line, t1);
+    }
+    hyq_stand_batch_rig_advance(z, line->active, p, rig, t1 - from, h);
+}
+
 /* One run on the rig: as hyq_stand_batch_one, with the rig's valve, delay, encoder and jitter. */
 static void hyq_stand_batch_one_rig(const hyq_stand_batch_t *b, long r)
 {
@@ -256,7 +317,7 @@ static void hyq_stand_batch_one_rig(const hyq_stand_batch_t *b, long r)
     const double *ref = b->ref + r * b->ref_run_stride;
     const double *rig = b->rig + r * HYQ_STAND_BATCH_RIG_NP;
     const double *off = b->sample_offset ? b->sample_offset + r * b->n_samples : NULL;
-    const double ts = b->sample_time, h = b->sample_time / (double)b->substeps, delay = rig[5];
+    const double ts = b->sample_time, h = b->sample_time / (double)b->substeps;
     long k, failed = -1;
     int i, status;
 
@@ -280,11 +341,11 @@ static void hyq_stand_batch_one_rig(const hyq_stand_batch_t *b, long r)
             break;
         }
         for (i = 0; i < HYQ_STAND_N; ++i) {
-            act[i] = ((int)rig[0] == 0) ? line.active[i] : z[HYQ_STAND_PLANT_NX + i];
+            act[i] = hyq_stand_batch_reaching(z, line.active, rig, i);
         }
         hyq_stand_plant_y(z, act, pp, y);
         for (i = 0; i < HYQ_STAND_N; ++i) {  /* the encoder: q quantised, qd, qdd by differences */
-            const double step = rig[6 + i];
+            const double step = rig[HYQ_STAND_BATCH_RIG_ROW * i + 6];
             if (step > 0.0) {
                 const double q_new = hyq_stand_batch_round(z[i] / step) * step;
                 const double qd_new = (k > 0) ? (q_new - qm[i]) / ts : 0.0;
@@ -309,15 +370,7 @@ static void hyq_stand_batch_one_rig(const hyq_stand_batch_t *b, long r)
                 u[i] = fmin(fmax(u[i], pp[HYQ_STAND_PLANT_U_MIN + i]), pp[HYQ_STAND_PLANT_U_MAX + i]);
             }
         }
-        {  /* u acts from t + delay */
-            const int tail = (line.head + line.count) % HYQ_STAND_BATCH_QUEUE;
-            line.at[tail] = t + delay;
-            memcpy(line.u[tail], u, sizeof(u));
-            line.count += 1;
-            while (line.count > 0 && line.at[line.head] <= t) {
-                hyq_stand_batch_line_pop(&line);
-            }
-        }
+        hyq_stand_batch_line_push(&line, t, u, rig);  /* joint i's u acts from t + its delay */
         for (i = 0; i < HYQ_STAND_N; ++i) {
             if (b->q) {
                 b->q[at * HYQ_STAND_N + i] = z[i];
@@ -342,17 +395,7 @@ static void hyq_stand_batch_one_rig(const hyq_stand_batch_t *b, long r)
             b->status[at] = status;
         }
         if (k + 1 < b->n_samples) {  /* to the next sample, stopping at every arrival */
-            const double t1 = (double)(k + 1) * ts + (off ? off[k + 1] : 0.0);
-            double from = t;
-            while (line.count > 0 && line.at[line.head] < t1) {
-                const double arrival = line.at[line.head];
-                if (arrival > from) {
-                    hyq_stand_batch_rig_advance(z, line.active, pp, rig, arrival - from, h);
-                    from = arrival;
-                }
-                hyq_stand_batch_line_pop(&line);
-            }
-            hyq_stand_batch_rig_advance(z, line.active, pp, rig, t1 - from, h);
+            hyq_stand_batch_rig_to(z, &line, pp, rig, t, (double)(k + 1) * ts + (off ? off[k + 1] : 0.0), h);
         }
     }
     if (failed >= 0) {

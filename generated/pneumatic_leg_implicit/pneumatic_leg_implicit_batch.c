@@ -137,15 +137,19 @@ static void pneumatic_leg_implicit_batch_blank(const pneumatic_leg_implicit_batc
     }
 }
 
-/* ---- The rig (smcgen.rig): valve states after the plant's, the delay line, the encoder. ---- */
+/* ---- The rig (smcgen.rig): valve states after the plant's, the delay lines, the encoder. ---- */
 
 #define PNEUMATIC_LEG_IMPLICIT_BATCH_NZ (PNEUMATIC_LEG_IMPLICIT_PLANT_NX + 2 * PNEUMATIC_LEG_IMPLICIT_N)
+/* The rig row, per joint: valve order (0 none, 1 first, 2 second), time constant [s], natural
+ * frequency [rad/s], damping ratio, rate limit (0: none), the command's delay [s], the encoder's
+ * count step (0: exact q, qd, qdd). */
+#define PNEUMATIC_LEG_IMPLICIT_BATCH_RIG_ROW 7
 
-/* Commands computed but not yet acting, oldest first, and the one acting now. */
+/* Per joint, the commands computed but not yet acting, oldest first, and the one acting now. */
 typedef struct {
-    double at[PNEUMATIC_LEG_IMPLICIT_BATCH_QUEUE];
+    double at[PNEUMATIC_LEG_IMPLICIT_BATCH_QUEUE][PNEUMATIC_LEG_IMPLICIT_N];
     double u[PNEUMATIC_LEG_IMPLICIT_BATCH_QUEUE][PNEUMATIC_LEG_IMPLICIT_N];
-    int head, count;
+    int head[PNEUMATIC_LEG_IMPLICIT_N], count[PNEUMATIC_LEG_IMPLICIT_N];
     double active[PNEUMATIC_LEG_IMPLICIT_N];
 } pneumatic_leg_implicit_batch_line_t;
 
@@ -159,35 +163,70 @@ static double pneumatic_leg_implicit_batch_round(double v)
     return r;
 }
 
-/* The oldest pending command starts acting. */
-static void pneumatic_leg_implicit_batch_line_pop(pneumatic_leg_implicit_batch_line_t *line)
+/* Joint i's oldest pending command starts acting. */
+static void pneumatic_leg_implicit_batch_line_pop(pneumatic_leg_implicit_batch_line_t *line, int i)
 {
-    memcpy(line->active, line->u[line->head], sizeof(line->active));
-    line->head = (line->head + 1) % PNEUMATIC_LEG_IMPLICIT_BATCH_QUEUE;
-    line->count -= 1;
+    line->active[i] = line->u[line->head[i]][i];
+    line->head[i] = (line->head[i] + 1) % PNEUMATIC_LEG_IMPLICIT_BATCH_QUEUE;
+    line->count[i] -= 1;
+}
+
+/* The command u computed at t: joint i's entry acts from t + its delay. */
+static void pneumatic_leg_implicit_batch_line_push(pneumatic_leg_implicit_batch_line_t *line, double t, const double u[], const double rig[])
+{
+    int i;
+    for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
+        const int tail = (line->head[i] + line->count[i]) % PNEUMATIC_LEG_IMPLICIT_BATCH_QUEUE;
+        line->at[tail][i] = t + rig[PNEUMATIC_LEG_IMPLICIT_BATCH_RIG_ROW * i + 5];
+        line->u[tail][i] = u[i];
+        line->count[i] += 1;
+        while (line->count[i] > 0 && line->at[line->head[i]][i] <= t) {
+            pneumatic_leg_implicit_batch_line_pop(line, i);
+        }
+    }
+}
+
+/* The earliest pending arrival of any joint before t1, or t1. */
+static double pneumatic_leg_implicit_batch_line_next(const pneumatic_leg_implicit_batch_line_t *line, double t1)
+{
+    double next = t1;
+    int i;
+    for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
+        if (line->count[i] > 0 && line->at[line->head[i]][i] < next) {
+            next = line->at[line->head[i]][i];
+        }
+    }
+    return next;
+}
+
+/* What reaches joint i's actuator: its valve's output, else the command acting. */
+static double pneumatic_leg_implicit_batch_reaching(const double z[], const double active[], const double rig[], int i)
+{
+    return ((int)rig[PNEUMATIC_LEG_IMPLICIT_BATCH_RIG_ROW * i] == 0) ? active[i] : z[PNEUMATIC_LEG_IMPLICIT_PLANT_NX + i];
 }
 
 /* z = (x, v): the plant's state and the valves' (i_v, then di_v/dt for the second order); the
- * plant's input is i_v with a valve, else u. */
+ * plant's input is i_v where a joint has a valve, else u. */
 static void pneumatic_leg_implicit_batch_rig_rhs(const double z[], const double u[], const double p[], const double rig[],
                                        double zd[])
 {
-    const int order = (int)rig[0];
-    const double rate = rig[4];
     double iv[PNEUMATIC_LEG_IMPLICIT_N];
     int i;
     for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
-        iv[i] = (order == 0) ? u[i] : z[PNEUMATIC_LEG_IMPLICIT_PLANT_NX + i];
+        iv[i] = pneumatic_leg_implicit_batch_reaching(z, u, rig, i);
     }
     pneumatic_leg_implicit_plant_rhs(z, iv, p, zd);
     for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
+        const double *row = rig + PNEUMATIC_LEG_IMPLICIT_BATCH_RIG_ROW * i;
+        const int order = (int)row[0];
+        const double rate = row[4];
         const double vd = z[PNEUMATIC_LEG_IMPLICIT_PLANT_NX + PNEUMATIC_LEG_IMPLICIT_N + i];
         double r = 0.0, a = 0.0;
         if (order == 1) {
-            r = (u[i] - iv[i]) / rig[1];
+            r = (u[i] - iv[i]) / row[1];
         } else if (order == 2) {
             r = vd;
-            a = rig[2] * rig[2] * (u[i] - iv[i]) - 2.0 * rig[3] * rig[2] * vd;
+            a = row[2] * row[2] * (u[i] - iv[i]) - 2.0 * row[3] * row[2] * vd;
         }
         if (rate > 0.0) {
             r = fmin(fmax(r, -rate), rate);
@@ -232,6 +271,28 @@ static void pneumatic_leg_implicit_batch_rig_advance(double z[], const double u[
     }
 }
 
+/* z from `from` to t1, stopping at every arrival of any joint's delay line (the plant is exact
+ * between them: each piece holds what acts). */
+static void pneumatic_leg_implicit_batch_rig_to(double z[], pneumatic_leg_implicit_batch_line_t *line, const double p[], const double rig[],
+                                      double from, double t1, double h)
+{
+    double next = pneumatic_leg_implicit_batch_line_next(line, t1);
+    int i;
+    while (next < t1) {
+        if (next > from) {
+            pneumatic_leg_implicit_batch_rig_advance(z, line->active, p, rig, next - from, h);
+            from = next;
+        }
+        for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
+            while (line->count[i] > 0 && line->at[line->head[i]][i] <= next) {
+                pneumatic_leg_implicit_batch_line_pop(line, i);
+            }
+        }
+        next = pneumatic_leg_implicit_batch_line_next(line, t1);
+    }
+    pneumatic_leg_implicit_batch_rig_advance(z, line->active, p, rig, t1 - from, h);
+}
+
 /* One run on the rig: as pneumatic_leg_implicit_batch_one, with the rig's valve, delay, encoder and jitter. */
 static void pneumatic_leg_implicit_batch_one_rig(const pneumatic_leg_implicit_batch_t *b, long r)
 {
@@ -244,7 +305,7 @@ static void pneumatic_leg_implicit_batch_one_rig(const pneumatic_leg_implicit_ba
     const double *ref = b->ref + r * b->ref_run_stride;
     const double *rig = b->rig + r * PNEUMATIC_LEG_IMPLICIT_BATCH_RIG_NP;
     const double *off = b->sample_offset ? b->sample_offset + r * b->n_samples : NULL;
-    const double ts = b->sample_time, h = b->sample_time / (double)b->substeps, delay = rig[5];
+    const double ts = b->sample_time, h = b->sample_time / (double)b->substeps;
     long k, failed = -1;
     int i, status;
 
@@ -268,11 +329,11 @@ static void pneumatic_leg_implicit_batch_one_rig(const pneumatic_leg_implicit_ba
             break;
         }
         for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
-            act[i] = ((int)rig[0] == 0) ? line.active[i] : z[PNEUMATIC_LEG_IMPLICIT_PLANT_NX + i];
+            act[i] = pneumatic_leg_implicit_batch_reaching(z, line.active, rig, i);
         }
         pneumatic_leg_implicit_plant_y(z, act, pp, y);
         for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {  /* the encoder: q quantised, qd, qdd by differences */
-            const double step = rig[6 + i];
+            const double step = rig[PNEUMATIC_LEG_IMPLICIT_BATCH_RIG_ROW * i + 6];
             if (step > 0.0) {
                 const double q_new = pneumatic_leg_implicit_batch_round(z[i] / step) * step;
                 const double qd_new = (k > 0) ? (q_new - qm[i]) / ts : 0.0;
@@ -297,15 +358,7 @@ static void pneumatic_leg_implicit_batch_one_rig(const pneumatic_leg_implicit_ba
                 u[i] = fmin(fmax(u[i], pp[PNEUMATIC_LEG_IMPLICIT_PLANT_U_MIN + i]), pp[PNEUMATIC_LEG_IMPLICIT_PLANT_U_MAX + i]);
             }
         }
-        {  /* u acts from t + delay */
-            const int tail = (line.head + line.count) % PNEUMATIC_LEG_IMPLICIT_BATCH_QUEUE;
-            line.at[tail] = t + delay;
-            memcpy(line.u[tail], u, sizeof(u));
-            line.count += 1;
-            while (line.count > 0 && line.at[line.head] <= t) {
-                pneumatic_leg_implicit_batch_line_pop(&line);
-            }
-        }
+        pneumatic_leg_implicit_batch_line_push(&line, t, u, rig);  /* joint i's u acts from t + its delay */
         for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
             if (b->q) {
                 b->q[at * PNEUMATIC_LEG_IMPLICIT_N + i] = z[i];
@@ -330,17 +383,7 @@ static void pneumatic_leg_implicit_batch_one_rig(const pneumatic_leg_implicit_ba
             b->status[at] = status;
         }
         if (k + 1 < b->n_samples) {  /* to the next sample, stopping at every arrival */
-            const double t1 = (double)(k + 1) * ts + (off ? off[k + 1] : 0.0);
-            double from = t;
-            while (line.count > 0 && line.at[line.head] < t1) {
-                const double arrival = line.at[line.head];
-                if (arrival > from) {
-                    pneumatic_leg_implicit_batch_rig_advance(z, line.active, pp, rig, arrival - from, h);
-                    from = arrival;
-                }
-                pneumatic_leg_implicit_batch_line_pop(&line);
-            }
-            pneumatic_leg_implicit_batch_rig_advance(z, line.active, pp, rig, t1 - from, h);
+            pneumatic_leg_implicit_batch_rig_to(z, &line, pp, rig, t, (double)(k + 1) * ts + (off ? off[k + 1] : 0.0), h);
         }
     }
     if (failed >= 0) {

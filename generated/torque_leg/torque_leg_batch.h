@@ -21,11 +21,11 @@
 extern "C" {
 #endif
 
-/* A run's rig row (smcgen.rig, docs/rig.md): valve order (0 none, 1 first, 2 second), its time
- * constant [s], natural frequency [rad/s], damping ratio, rate limit (0: none), the command's
- * delay [s], then per joint the encoder's count step (0: exact q, qd, qdd). The rig friction is
- * in the plant parameters (rig_coulomb, ...). */
-#define TORQUE_LEG_BATCH_RIG_NP (6 + TORQUE_LEG_N)
+/* A run's rig row (smcgen.rig, docs/rig.md), 7 numbers per joint: valve order (0 none, 1 first,
+ * 2 second), its time constant [s], natural frequency [rad/s], damping ratio, rate limit (0: none),
+ * the command's delay [s], the encoder's count step (0: exact q, qd, qdd). The rig friction is in
+ * the plant parameters (rig_coulomb, ...). */
+#define TORQUE_LEG_BATCH_RIG_NP (7 * TORQUE_LEG_N)
 /* Commands in flight at most: the delay must stay below (TORQUE_LEG_BATCH_QUEUE - 2) samples. */
 #define TORQUE_LEG_BATCH_QUEUE 64
 

@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import actuators
 from ..description import Robot
+from ..description.rig import optional_per_joint
 from ..description.study import RIGID_PARAMETERS
 from ..description.types import expand
 
@@ -50,7 +51,7 @@ def half_widths(robot: Robot) -> Factors:
     rig, runc = robot.rig, (unc.rig if unc is not None else None)
     if rig is not None and runc is not None:
         present = {"valve": rig.valve is not None, "damping": rig.valve is not None and rig.valve.damping is not None,
-                   "delay": rig.delay > 0, "friction": rig.friction is not None}
+                   "delay": any(optional_per_joint(rig.delay, len(robot.joints))), "friction": rig.friction is not None}
         for key, there in present.items():
             if there:
                 out[RIG_PREFIX + key] = np.full(n, float(getattr(runc, key)))

@@ -15,6 +15,7 @@ import numpy as np
 from ..emit.plan import EmitPlan
 from ..errors import BuildError
 from ..rig import RigEffects
+from ..rig.effects import rig_row
 
 # Commands in flight at most in the FMU's delay line (as the C batch's <robot>_BATCH_QUEUE).
 QUEUE = 64
@@ -26,7 +27,7 @@ _ENCODED = {"q": "qm", "qd": "qdm", "qdd": "qddm"}
 class FmuRig:
     """What fmu_plant.c.j2 prints for a rig."""
 
-    row: tuple[str, ...]  # (6 + n,) C literals: valve order, T, ω, ζ, rate limit, delay, encoder steps
+    row: tuple[str, ...]  # (7 n,) C literals, per joint: valve order, T, ω, ζ, rate limit, delay, encoder step
     encoded: tuple[tuple[int, str], ...]  # (block of y, the encoder state's array) per encoded block
     start: dict[str, tuple[float, ...]]  # plant parameter -> its start values (the rig friction)
     queue: int = QUEUE
@@ -43,14 +44,9 @@ def fmu_rig_of(plan: EmitPlan, rig: RigEffects) -> FmuRig | None:
         return None
     assert plan.plant is not None
     n = len(plan.joint_names)
-    if rig.delay > (QUEUE - 2) * plan.sample_time:
-        raise BuildError(f"rig.delay: {rig.delay:g} s is beyond the plant FMU's {QUEUE - 2} samples")
-    row = np.zeros(6 + n)
-    if rig.valve is not None:
-        row[:5] = rig.valve.as_row()
-    row[5] = rig.delay
-    if rig.encoder_step is not None:
-        row[6:] = rig.encoder_step
+    if np.max(rig.delay) > (QUEUE - 2) * plan.sample_time:
+        raise BuildError(f"rig.delay: {np.max(rig.delay):g} s is beyond the plant FMU's {QUEUE - 2} samples")
+    row = rig_row(rig)
     encoded = tuple((k, _ENCODED[b]) for k, b in enumerate(plan.plant.measured)
                     if b in _ENCODED) if rig.encoder_step is not None else ()
     start = {name: tuple(float(v) for v in np.broadcast_to(value, (n,)))

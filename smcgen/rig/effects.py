@@ -4,9 +4,11 @@
 C batch simulator, robustness, tune, check, and a plant FMU): built from the robot file's `rig`
 section (or `smcgen simulate --rig`), scaled by uncertainty draws, and asked
 
-- valve (smcgen.rig.valve.Valve or None): extra plant states between command and actuator;
-- delay [s]: the command computed at t_k acts from t_k + delay (smcgen.rig.delay);
-- encoder_step (n,) or None: q quantised, q̇ and q̈ by differences (smcgen.rig.encoder);
+- valve (smcgen.rig.valve.Valve or None): extra plant states between command and actuator, per
+  joint (a joint may have none);
+- delay (n,) [s]: joint j's command computed at t_k acts from t_k + delay_j (smcgen.rig.delay);
+- encoder_step (n,) or None: q quantised, q̇ and q̈ by differences (smcgen.rig.encoder), 0 where
+  a joint's q is exact;
 - sensor (smcgen.rig.sensor.Sensor or None): the measured actuator torque;
 - plant_values(): the friction as the plant's parameters rig_coulomb, rig_stribeck,
   rig_stribeck_velocity (smcgen.rig.friction);
@@ -20,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..description.rig import optional_per_joint
 from ..description.types import expand
 from . import friction as _friction
 from .encoder import count_steps
@@ -35,8 +38,8 @@ class RigEffects:
 
     n: int
     valve: Valve | None = None
-    delay: float = 0.0
-    encoder_step: Array | None = None  # (n,) Δ per joint
+    delay: Any = 0.0  # (n,) [s] per joint; a scalar is every joint's
+    encoder_step: Array | None = None  # (n,) Δ per joint, 0: exact
     sensor: Sensor | None = None
     coulomb: Array | None = None  # (n,) F_c, F_s, v_s of the rig friction
     stribeck: Array | None = None
@@ -44,16 +47,40 @@ class RigEffects:
     jitter: float = 0.0
     seed: int = 0
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "delay", np.broadcast_to(np.asarray(self.delay, dtype=float), (self.n,)).copy())
+
+    @property
+    def delayed(self) -> bool:
+        """True when any joint's command is delayed."""
+        return bool(np.any(self.delay > 0.0))
+
+    @property
+    def uniform_delay(self) -> float | None:
+        """The one delay of every joint, or None when they differ."""
+        return float(self.delay[0]) if np.all(self.delay == self.delay[0]) else None
+
     @property
     def ideal(self) -> bool:
         """True when the rig adds nothing (the simulators then run their plain loop)."""
-        return (self.valve is None and self.delay == 0.0 and self.encoder_step is None and self.sensor is None
+        return (self.valve is None and not self.delayed and self.encoder_step is None and self.sensor is None
                 and self.coulomb is None and self.jitter == 0.0)
 
     @property
     def timed(self) -> bool:
         """True when the loop's timing changes (valve states, delay events or jitter)."""
-        return self.valve is not None or self.delay > 0.0 or self.jitter > 0.0
+        return self.valve is not None or self.delayed or self.jitter > 0.0
+
+    def joint(self, j: int) -> "RigEffects":
+        """Joint j's valve and delay alone, on an n-joint robot (the others ideal): what check asks
+        of each joint."""
+        valve = None
+        if self.valve is not None and self.valve.order[j]:
+            keep = lambda vals, zero: tuple(v if k == j else zero for k, v in enumerate(vals))  # noqa: E731
+            v = self.valve
+            valve = Valve(keep(v.order, 0), keep(v.time_constant, 0.0), keep(v.omega, 0.0), keep(v.damping, 0.0),
+                          keep(v.rate_limit, np.inf))
+        return RigEffects(self.n, valve=valve, delay=np.where(np.arange(self.n) == j, self.delay, 0.0))
 
     def plant_values(self) -> dict[str, Array]:
         """The plant's rig friction parameters (n,) each (empty without friction)."""
@@ -73,13 +100,12 @@ class RigEffects:
         """One line for reports: the effects present."""
         parts = []
         if self.valve is not None:
-            v = self.valve
-            parts.append(f"valve T = {v.time_constant:g} s" if v.order == 1 else
-                         f"valve {v.omega / (2 * np.pi):g} Hz ζ {v.damping:g}")
-        if self.delay:
-            parts.append(f"delay {self.delay:g} s")
+            parts.append(self.valve.describe())
+        if self.delayed:
+            d = self.uniform_delay
+            parts.append(f"delay {d:g} s" if d is not None else "delay " + "/".join(f"{v:g}" for v in self.delay) + " s")
         if self.encoder_step is not None:
-            parts.append("encoder Δ " + "/".join(f"{s:.3g}" for s in self.encoder_step))
+            parts.append("encoder Δ " + "/".join(f"{s:.3g}" if s > 0 else "exact" for s in self.encoder_step))
         if self.coulomb is not None:
             parts.append("friction F_c " + "/".join(f"{c:g}" for c in self.coulomb))
         if self.sensor is not None:
@@ -87,6 +113,22 @@ class RigEffects:
         if self.jitter:
             parts.append(f"jitter {self.jitter:g} s")
         return ", ".join(parts) or "none"
+
+
+# The C simulators' rig row, per joint (templates/rig_core.c.j2): valve order, T, ω, ζ, rate
+# limit (0: none), delay, encoder step (0: exact).
+ROW = 7
+
+
+def rig_row(rig: RigEffects) -> Array:
+    """(7 n,) the C simulators' rig row of one rig."""
+    row = np.zeros((rig.n, ROW))
+    if rig.valve is not None:
+        row[:, :5] = rig.valve.as_rows()
+    row[:, 5] = rig.delay
+    if rig.encoder_step is not None:
+        row[:, 6] = rig.encoder_step
+    return row.reshape(-1)
 
 
 def effects_of(section: Any, description: Any) -> RigEffects:
@@ -100,9 +142,9 @@ def effects_of(section: Any, description: Any) -> RigEffects:
     fr = section.friction
     return RigEffects(
         n=n,
-        valve=None if section.valve is None else Valve.from_section(section.valve),
-        delay=float(section.delay),
-        encoder_step=None if section.encoder is None else count_steps(per(section.encoder.counts), prismatic),
+        valve=None if section.valve is None else Valve.from_section(section.valve, n),
+        delay=np.array([d or 0.0 for d in optional_per_joint(section.delay, n)]),
+        encoder_step=None if section.encoder is None else _steps(section.encoder.counts, n, prismatic),
         sensor=None if sensor_sec is None else Sensor(per(sensor_sec.noise), per(sensor_sec.resolution),
                                                      per(sensor_sec.offset)),
         coulomb=None if fr is None else per(fr.coulomb),
@@ -111,6 +153,16 @@ def effects_of(section: Any, description: Any) -> RigEffects:
         jitter=float(section.jitter),
         seed=int(section.seed),
     )
+
+
+def _steps(counts: Any, n: int, prismatic: Array) -> Array | None:
+    """Δ (n,), 0 where a joint has no encoder (null counts); None when no joint has one."""
+    per = optional_per_joint(counts, n)
+    if all(c is None for c in per):
+        return None
+    have = np.array([c is not None for c in per])
+    steps = count_steps(np.array([c if c is not None else 1.0 for c in per]), prismatic)
+    return np.where(have, steps, 0.0)
 
 
 def rig_of(description: Any) -> RigEffects:

@@ -2,7 +2,8 @@
 
 Keys are the section's, dotted below their block: ``valve.frequency=100,valve.damping=0.7,
 delay=0.001,encoder.counts=16384,friction.coulomb=0.019/0.0064``; per-joint values separated by
-'/'. The option replaces the file's rig section; ``--rig none`` runs the ideal plant.
+'/', ``none`` for a joint without the effect (``valve.time_constant=0.003/none``: no valve on the
+second joint). The option replaces the file's rig section; ``--rig none`` runs the ideal plant.
 """
 
 from __future__ import annotations
@@ -18,11 +19,17 @@ from ..errors import AnalysisError, DescriptionError
 INTEGER_KEYS = ("seed",)
 
 
+NONE_WORDS = ("none", "null")
+
+
 def _value(key: str, text: str) -> Any:
+    parts = text.split("/")
     try:
-        vals = [int(v) if key in INTEGER_KEYS else float(v) for v in text.split("/")]
+        vals = [None if v.strip().lower() in NONE_WORDS and len(parts) > 1 else
+                int(v) if key in INTEGER_KEYS else float(v) for v in parts]
     except ValueError:
-        raise AnalysisError(f"--rig {key}: {text!r} is not a number (or numbers separated by '/')") from None
+        raise AnalysisError(f"--rig {key}: {text!r} is not a number (or numbers separated by '/', 'none' for a "
+                            "joint without)") from None
     return vals[0] if len(vals) == 1 else vals
 
 

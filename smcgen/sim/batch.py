@@ -36,6 +36,7 @@ from .. import naming
 from ..bind.runtime import Controller, load_controller
 from ..errors import BatchError
 from ..rig import RigEffects
+from ..rig.effects import ROW as RIG_ROW, rig_row
 from ..rig.jitter import offsets as jitter_offsets
 from .references import sample
 
@@ -211,7 +212,7 @@ DELAY_QUEUE = 64
 def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, n_samples: int, Ts: float,
               plant_rows: Array, layout: list[dict[str, Any]], measures_tau: bool = False
               ) -> tuple[Array | None, Array | None]:
-    """(R, 6 + n) rig rows and (R, N) sample offsets (or None) for the C batch; the rig friction is
+    """(R, 7 n) rig rows and (R, N) sample offsets (or None) for the C batch; the rig friction is
     written into plant_rows (R, np) in place."""
     if rig is None:
         return None, None
@@ -221,7 +222,7 @@ def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, 
     if all(r.ideal for r in rigs):
         return None, None
     fields = _fields(layout)
-    rows = np.zeros((runs, 6 + n))
+    rows = np.zeros((runs, RIG_ROW * n))
     offsets = np.zeros((runs, n_samples))
     for k, r in enumerate(rigs):
         if r.n != n:
@@ -229,14 +230,10 @@ def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, 
         if r.sensor is not None and measures_tau:
             raise BatchError("rig: the pressure/torque sensor on a measured tau is not in the C batch simulator "
                              "yet; use the reference integrator (smcgen.sim.simulate)")
-        if r.delay > (DELAY_QUEUE - 2) * Ts:
-            raise BatchError(f"rig: the delay {r.delay:g} s is beyond the C batch's {DELAY_QUEUE - 2} samples "
-                             "(use the reference integrator, smcgen.sim.simulate)")
-        if r.valve is not None:
-            rows[k, :5] = r.valve.as_row()
-        rows[k, 5] = r.delay
-        if r.encoder_step is not None:
-            rows[k, 6:] = r.encoder_step
+        if np.max(r.delay) > (DELAY_QUEUE - 2) * Ts:
+            raise BatchError(f"rig: the delay {np.max(r.delay):g} s is beyond the C batch's {DELAY_QUEUE - 2} "
+                             "samples (use the reference integrator, smcgen.sim.simulate)")
+        rows[k] = rig_row(r)
         for name, value in r.plant_values().items():
             f = fields[name]
             plant_rows[k, f["offset"] : f["offset"] + f["size"]] = value

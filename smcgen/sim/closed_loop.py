@@ -122,7 +122,8 @@ class _Bound:
             z, rhs = x, plant.rhs(x, u, pv)
         else:
             v = ca.SX.sym("v", valve.states(plant.n))
-            z, rhs = ca.vertcat(x, v), ca.vertcat(plant.rhs(x, v[: plant.n], pv), valve.rate(v, u, plant.n))
+            z, rhs = ca.vertcat(x, v), ca.vertcat(plant.rhs(x, valve.output(v, u, plant.n), pv),
+                                                  valve.rate(v, u, plant.n))
         self._rhs = ca.Function("rhs", [z, u], [rhs])
         self._signals = ca.Function("signals", [x, u], plant.signals(x, u, pv))
 
@@ -131,6 +132,15 @@ class _Bound:
 
     def signals(self, x: Array, u: Array) -> dict[str, Array]:
         return {name: v.full()[:, 0] for name, v in zip(SIGNALS, self._signals(x, u))}
+
+
+def _reaching(z: Array, nx: int, valve: Valve | None, delayed: Array) -> Array:
+    """What reaches the actuators (n,): the valve's output where a joint has one, else the
+    delay line's command."""
+    if valve is None:
+        return delayed
+    n = len(delayed)
+    return np.where(valve.valved, z[nx : nx + n], delayed)
 
 
 def simulate(
@@ -218,9 +228,9 @@ def simulate(
         x = z[: plant.nx]
         # qdd at t_k, before the new command: of a torque joint it depends on the one acting until
         # then (the held one, the delay line's or the valve's output), as the batch C has it.
-        before = z[plant.nx : plant.nx + n] if valve is not None else (line.active() if line is not None else held)
+        before = _reaching(z, plant.nx, valve, line.active()) if line is not None else held
         sig = bound.signals(x, before)
-        seen = dict(sig) if readout is None else {**sig, **readout(sig["q"])}
+        seen = dict(sig) if readout is None else {**sig, **readout(sig["q"], sig["qd"], sig["qdd"])}
         if has["tau_m"]:  # the rig's pressure/torque sensor: what a measured tau reads
             seen["tau"] = fx.sensor.measure(sig["tau"], sensor_rng)
         y = np.concatenate([seen[name] for name in plant.measured])
@@ -233,7 +243,7 @@ def simulate(
             u = np.clip(u, u_min, u_max)
         if line is not None:
             line.push(t, u)
-        acting = z[plant.nx : plant.nx + n] if valve is not None else (line.active() if line is not None else u)
+        acting = _reaching(z, plant.nx, valve, line.active()) if line is not None else u
         if not plant.command_free:  # a torque joint's qdd depends on the command acting now
             sig = bound.signals(x, acting)
         held = u

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, effective_feedback, loop_masses
-from ..analysis.check.rigloop import critical_gain
+from ..analysis.check.rigloop import joint_critical_gains
 from ..analysis.check.sampling import Box, configurations
 from ..analysis.uncertainty import RIG_PREFIX, half_widths
 from ..rig import rig_of
@@ -138,13 +138,18 @@ def rig_radius_limit(description) -> float:
     without valve or delay (or with an observer law); with them their critical gain, at the slowest
     valve and the longest delay that `uncertainty.rig` allows."""
     fx = rig_of(description)
-    if (fx.valve is None and fx.delay == 0.0) or description.controller.observer is not None:
+    if (fx.valve is None and not fx.delayed) or description.controller.observer is not None:
         return RADIUS_LIMIT  # an observer law's surface loop closes through its model (smcgen check: n/a)
     r = half_widths(description)
     worst = lambda key: float(r.get(RIG_PREFIX + key, np.zeros(1))[0])  # noqa: E731
-    slow = 1.0 + worst("valve") if fx.valve is not None and fx.valve.order == 1 else 1.0 - worst("valve")
-    fx = fx.scaled(valve=slow, damping=1.0 - worst("damping"), delay=1.0 + worst("delay"))
-    return min(RADIUS_LIMIT, critical_gain(float(description.controller.sample_time), fx.valve, fx.delay))
+    ts = float(description.controller.sample_time)
+    limits = []
+    orders = np.array(fx.valve.order if fx.valve is not None else (0,) * fx.n)
+    # The slowest valves: a longer T on first-order joints, a lower f on second-order ones.
+    for slow, joints in ((1.0 + worst("valve"), orders != 2), (1.0 - worst("valve"), orders == 2)):
+        scaled = fx.scaled(valve=slow, damping=1.0 - worst("damping"), delay=1.0 + worst("delay"))
+        limits.extend(joint_critical_gains(ts, scaled)[joints])
+    return min(RADIUS_LIMIT, float(min(limits)))
 
 
 def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.25, seed: int = 0) -> Space:

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from scipy.linalg import expm
 
+from ...rig import RigEffects
 from ...rig.valve import Valve
 
 # The critical gain is searched in (0, A_MAX]: past 2 the loop is unstable even without a rig.
@@ -26,15 +27,22 @@ A_MAX = 2.0
 LIGHT_DAMPING = 0.1
 
 
+def joint_critical_gains(sample_time: float, rig: RigEffects) -> np.ndarray:
+    """a_c (n,): each joint's valve and delay alone (its own mode's limit; 2 where it has neither)."""
+    valve = rig.valve
+    return np.array([critical_gain(sample_time, None if valve is None else valve.joint(j), float(rig.delay[j]))
+                     for j in range(rig.n)])
+
+
 def _valve_state_space(valve: Valve | None, ts: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(A, B, C) of integrator ∘ valve in real time: input the command, output s; the integrator
+    """(A, B, C) of integrator ∘ valve (one joint's, n = 1) in real time: input the command, output s; the integrator
     ṡ = i_v / T_s, so that a command held one sample moves s by itself (the loop gain is then a)."""
     if valve is None:
         return np.zeros((1, 1)), np.full((1, 1), 1.0 / ts), np.ones((1, 1))
-    if valve.order == 1:  # x = (s, i_v)
-        T = valve.time_constant
+    if valve.order[0] == 1:  # x = (s, i_v)
+        T = valve.time_constant[0]
         return np.array([[0.0, 1.0 / ts], [0.0, -1.0 / T]]), np.array([[0.0], [1.0 / T]]), np.array([[1.0, 0.0]])
-    w, z = valve.omega, valve.damping  # x = (s, i_v, di_v/dt)
+    w, z = valve.omega[0], valve.damping[0]  # x = (s, i_v, di_v/dt)
     A = np.array([[0.0, 1.0 / ts, 0.0], [0.0, 0.0, 1.0], [0.0, -w * w, -2.0 * z * w]])
     return A, np.array([[0.0], [0.0], [w * w]]), np.array([[1.0, 0.0, 0.0]])
 
