@@ -52,6 +52,10 @@ typedef struct {
     long *failed_at;        /* (R,) first sample whose state was not finite (later samples: NaN), or -1 */
     const double *rig;      /* (R, HYQ_STAND_BATCH_RIG_NP) rig effects, or NULL: the ideal plant */
     const double *sample_offset;  /* (R, N) jitter: sample k at k sample_time + offset, or NULL */
+    const double *sensor;   /* (R, 3 HYQ_STAND_N) the rig's pressure/torque sensor on a measured tau: noise
+                             * sigma, resolution r (0: none), offset o per joint; or NULL */
+    const double *sensor_noise;  /* (R, N, HYQ_STAND_N) its standard normal draws w: tau_m =
+                                  * round((tau + o + sigma w) / r) r; used with sensor */
 } hyq_stand_batch_t;
 
 /* sizeof(hyq_stand_batch_t), for bindings to check their copy of the layout. */

@@ -317,6 +317,8 @@ static void pneumatic_leg_tau_batch_one_rig(const pneumatic_leg_tau_batch_t *b, 
     const double *ref = b->ref + r * b->ref_run_stride;
     const double *rig = b->rig + r * PNEUMATIC_LEG_TAU_BATCH_RIG_NP;
     const double *off = b->sample_offset ? b->sample_offset + r * b->n_samples : NULL;
+    const double *sensor = b->sensor ? b->sensor + r * 3 * PNEUMATIC_LEG_TAU_N : NULL;
+    const double *noise = b->sensor ? b->sensor_noise + r * b->n_samples * PNEUMATIC_LEG_TAU_N : NULL;
     const double ts = b->sample_time, h = b->sample_time / (double)b->substeps;
     long k, failed = -1;
     int i, status;
@@ -354,6 +356,15 @@ static void pneumatic_leg_tau_batch_one_rig(const pneumatic_leg_tau_batch_t *b, 
                 qdm[i] = qd_new;
                 y[0 * PNEUMATIC_LEG_TAU_N + i] = qm[i];
             }
+        }
+        for (i = 0; sensor && i < PNEUMATIC_LEG_TAU_N; ++i) {  /* the pressure/torque sensor on the measured tau */
+            const double r_i = sensor[PNEUMATIC_LEG_TAU_N + i];
+            double raw = y[1 * PNEUMATIC_LEG_TAU_N + i] + sensor[2 * PNEUMATIC_LEG_TAU_N + i]
+                         + sensor[i] * noise[k * PNEUMATIC_LEG_TAU_N + i];
+            if (r_i > 0.0) {
+                raw = pneumatic_leg_tau_batch_round(raw / r_i) * r_i;
+            }
+            y[1 * PNEUMATIC_LEG_TAU_N + i] = raw;
         }
         for (i = 0; i < PNEUMATIC_LEG_TAU_NY; ++i) {
             yc[i] = (pneumatic_leg_tau_real_t)y[i];

@@ -37,7 +37,7 @@ from ..bind.runtime import Controller, load_controller
 from ..errors import BatchError
 from ..rig import RigEffects
 from ..rig.effects import ROW as RIG_ROW, rig_row
-from ..rig.jitter import offsets as jitter_offsets
+from ..rig.jitter import SENSOR_STREAM, offsets as jitter_offsets
 from .references import sample
 
 Array = np.ndarray
@@ -73,6 +73,8 @@ class _Batch(ctypes.Structure):
         ("failed_at", ctypes.c_void_p),
         ("rig", ctypes.c_void_p),
         ("sample_offset", ctypes.c_void_p),
+        ("sensor", ctypes.c_void_p),
+        ("sensor_noise", ctypes.c_void_p),
     ]
 
 
@@ -209,27 +211,52 @@ def _reference(reference: Any, n: int, n_samples: int, Ts: float, runs: int) -> 
 DELAY_QUEUE = 64
 
 
+@dataclass(frozen=True)
+class _RigArrays:
+    """What the C batch reads of the runs' rigs (None: not there)."""
+
+    rows: Array | None = None  # (R, 7 n)
+    offsets: Array | None = None  # (R, N) jitter
+    sensor: Array | None = None  # (R, 3 n) σ, r, o of the sensor on a measured τ
+    noise: Array | None = None  # (R, N, n) its standard normal draws
+
+
+def _sensor_arrays(rigs: Sequence[RigEffects], n: int, n_samples: int) -> tuple[Array | None, Array | None]:
+    """The sensor rows and noise draws of the runs' rigs: run r's draws are its rig's seeded
+    stream (seed, SENSOR_STREAM), n per sample in sample order, as the reference integrator draws
+    them (runs that share a rig share its sequence). A rig without a sensor reads τ exactly."""
+    if all(r.sensor is None for r in rigs):
+        return None, None
+    sensor = np.zeros((len(rigs), 3 * n))
+    noise = np.zeros((len(rigs), n_samples, n))
+    cache: dict[int, Array] = {}
+    for k, r in enumerate(rigs):
+        if r.sensor is None:
+            continue
+        sensor[k] = np.concatenate([r.sensor.noise, r.sensor.resolution, r.sensor.offset])
+        if r.seed not in cache:
+            cache[r.seed] = np.random.default_rng([r.seed, SENSOR_STREAM]).standard_normal((n_samples, n))
+        noise[k] = cache[r.seed]
+    return sensor, noise
+
+
 def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, n_samples: int, Ts: float,
-              plant_rows: Array, layout: list[dict[str, Any]], measures_tau: bool = False
-              ) -> tuple[Array | None, Array | None]:
-    """(R, 7 n) rig rows and (R, N) sample offsets (or None) for the C batch; the rig friction is
+              plant_rows: Array, layout: list[dict[str, Any]], measures_tau: bool = False) -> _RigArrays:
+    """The rig rows, sample offsets and sensor of the runs for the C batch; the rig friction is
     written into plant_rows (R, np) in place."""
     if rig is None:
-        return None, None
+        return _RigArrays()
     rigs = [rig] * runs if isinstance(rig, RigEffects) else list(rig)
     if len(rigs) != runs:
         raise BatchError(f"rig: {len(rigs)} rigs for {runs} runs (give one, or one per run)")
     if all(r.ideal for r in rigs):
-        return None, None
+        return _RigArrays()
     fields = _fields(layout)
     rows = np.zeros((runs, RIG_ROW * n))
     offsets = np.zeros((runs, n_samples))
     for k, r in enumerate(rigs):
         if r.n != n:
             raise BatchError(f"rig: made for {r.n} joints, the robot has {n}")
-        if r.sensor is not None and measures_tau:
-            raise BatchError("rig: the pressure/torque sensor on a measured tau is not in the C batch simulator "
-                             "yet; use the reference integrator (smcgen.sim.simulate)")
         if np.max(r.delay) > (DELAY_QUEUE - 2) * Ts:
             raise BatchError(f"rig: the delay {np.max(r.delay):g} s is beyond the C batch's {DELAY_QUEUE - 2} "
                              "samples (use the reference integrator, smcgen.sim.simulate)")
@@ -238,7 +265,8 @@ def _rig_rows(rig: RigEffects | Sequence[RigEffects] | None, runs: int, n: int, 
             f = fields[name]
             plant_rows[k, f["offset"] : f["offset"] + f["size"]] = value
         offsets[k] = jitter_offsets(r.jitter, n_samples, r.seed)
-    return rows, (offsets if np.any(offsets) else None)
+    sensor, noise = _sensor_arrays(rigs, n, n_samples) if measures_tau else (None, None)
+    return _RigArrays(rows, offsets if np.any(offsets) else None, sensor, noise)
 
 
 def _cores() -> int:
@@ -299,8 +327,11 @@ def simulate_batch(
     rig: the test rig's effects (smcgen.rig.RigEffects), one for every run or one per run: the
         valve's states, the delay's events (each interval split at the arrivals, steps of at most
         T_s/substeps), the encoder, the friction (set into the plant parameters rig_*, after
-        `plant` and `plant_scale`) and the jitter, as smcgen.sim.simulate has them. The rig's
-        torque sensor is not simulated here (no controller measures τ yet).
+        `plant` and `plant_scale`), the jitter and, on a measured τ (`measured: [q, tau]`), the
+        pressure/torque sensor, as smcgen.sim.simulate has them: the sensor's noise is the rig's
+        seeded stream (the reference integrator's very draws, passed to the C; runs that share a
+        rig share it: give runs their own rig, seed, for independent noise). Memory: R N n
+        doubles for the draws.
     """
     lib = _library(controller)
     ctl, man, pm = lib.ctl, lib.manifest, lib.plant
@@ -319,6 +350,8 @@ def simulate_batch(
         sizes |= {_leading(v, 1) for v in (group or {}).values()}
     if not callable(reference):
         sizes.add(_leading(reference, 2))
+    if rig is not None and not isinstance(rig, RigEffects):
+        sizes.add(len(rig))  # one rig per run
     sizes.discard(None)
     if len(sizes) > 1:
         sizes.discard(1)  # a leading size of 1 broadcasts
@@ -337,8 +370,7 @@ def simulate_batch(
     q0_rows = _per_run(np.zeros(n) if q0 is None else q0, n, runs, "q0")
     x0_rows = None if x0 is None else _per_run(x0, nx, runs, "x0")
     ref, stride = _reference(reference, n, n_samples, Ts, runs)
-    rig_rows, sample_offset = _rig_rows(rig, runs, n, n_samples, Ts, plant_rows, pm["params"],
-                                        "tau" in pm.get("measured", ()))
+    rig_arrays = _rig_rows(rig, runs, n, n_samples, Ts, plant_rows, pm["params"], "tau" in pm.get("measured", ()))
 
     shapes = {"q": (runs, n_samples, n), "u": (runs, n_samples, n), "x": (runs, n_samples, nx),
               "y": (runs, n_samples, int(man["ny"])),
@@ -352,7 +384,8 @@ def simulate_batch(
         params=_ptr(ctl_rows), plant=_ptr(plant_rows), q0=_ptr(q0_rows), x0=_ptr(x0_rows), ref=_ptr(ref),
         ref_run_stride=stride, q=_ptr(out["q"]), u=_ptr(out["u"]), x=_ptr(out["x"]), y=_ptr(out["y"]),
         u_raw=_ptr(out["u_raw"]), s=_ptr(out["s"]), status=_ptr(status), failed_at=_ptr(failed_at),
-        rig=_ptr(rig_rows), sample_offset=_ptr(sample_offset),
+        rig=_ptr(rig_arrays.rows), sample_offset=_ptr(rig_arrays.offsets), sensor=_ptr(rig_arrays.sensor),
+        sensor_noise=_ptr(rig_arrays.noise),
     )
     workers = max(1, min(runs, threads or _cores()))
     bounds = np.linspace(0, runs, workers + 1).round().astype(int)
