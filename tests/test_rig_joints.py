@@ -289,3 +289,25 @@ def test_tune_radius_limit_takes_the_tightest_joint(tmp_path):
     knee = critical_gain(ts, None, 0.0005)
     assert rig_radius_limit(desc) == pytest.approx(min(hip, knee), abs=1e-12)
     assert hip != pytest.approx(knee, abs=1e-3)
+
+
+def test_per_joint_rig_uncertainty_draws_one_factor_per_joint(tmp_path):
+    """uncertainty.rig as a list: each joint its own factor within its own half-width (a scalar
+    stays one factor for every joint)."""
+    from smcgen.analysis.uncertainty import campaign_factors, rig_for
+
+    path = variant(PNEUMATIC_LEG, tmp_path, "unc", {
+        "rig": {"valve": {"time_constant": [0.005, 0.004]}, "delay": [0.001, 0.0005]},
+        "uncertainty": {"rig": {"valve": [0.5, 0.0], "delay": 0.4}}})
+    desc = smcgen.load_description(path)
+    fx = rig_of(desc)
+    for f in campaign_factors(desc, 3, 20):
+        assert 0.5 <= f["rig.valve"][0] <= 1.5 and f["rig.valve"][1] == 1.0
+        assert f["rig.delay"][0] == f["rig.delay"][1] and 0.6 <= f["rig.delay"][0] <= 1.4
+        drawn = rig_for(fx, f)
+        np.testing.assert_allclose(drawn.valve.time_constant, np.array([0.005, 0.004]) * f["rig.valve"], rtol=1e-15)
+        np.testing.assert_allclose(drawn.delay, fx.delay * f["rig.delay"], rtol=1e-15)
+    with pytest.raises(DescriptionError) as err:
+        smcgen.load_description(variant(PNEUMATIC_LEG, tmp_path, "bad_unc", {
+            "rig": {"delay": 0.001}, "uncertainty": {"rig": {"delay": [0.1, 0.2, 0.3]}}}))
+    assert err.value.key == "uncertainty.rig.delay"

@@ -9,7 +9,8 @@ Used by smcgen check (the K bound), simulate (parameter errors) and robustness (
 
 The rig's values may be uncertain too (`uncertainty.rig`, smcgen.description.rig.RigUncertainty):
 their factors are named ``rig.valve``, ``rig.damping``, ``rig.delay``, ``rig.friction`` in a factor
-set, one value for the whole rig (repeated per joint); :func:`plant_factors` leaves them out and
+set, one value for the whole rig (repeated per joint) or, where `uncertainty.rig` gives a list, one per
+joint; :func:`plant_factors` leaves them out and
 :func:`rig_for` applies them to a rig.
 """
 
@@ -54,8 +55,16 @@ def half_widths(robot: Robot) -> Factors:
                    "delay": any(optional_per_joint(rig.delay, len(robot.joints))), "friction": rig.friction is not None}
         for key, there in present.items():
             if there:
-                out[RIG_PREFIX + key] = np.full(n, float(getattr(runc, key)))
+                out[RIG_PREFIX + key] = np.array(expand(getattr(runc, key), n))
     return out
+
+
+def _draws(robot: Robot, name: str, n: int) -> int:
+    """How many factors a parameter draws: n per joint; a rig value 1 for every joint, unless its
+    uncertainty is a per-joint list (then one per joint)."""
+    if not name.startswith(RIG_PREFIX):
+        return n
+    return n if isinstance(getattr(robot.uncertainty.rig, name[len(RIG_PREFIX):]), list) else 1
 
 
 def plant_factors(factors: Factors) -> Factors:
@@ -67,7 +76,7 @@ def rig_for(rig: Any, factors: Factors) -> Any:
     """The rig (smcgen.rig.RigEffects, or None) with a factor set's rig factors applied."""
     if rig is None:
         return None
-    get = lambda key: float(np.atleast_1d(factors.get(RIG_PREFIX + key, 1.0))[0])  # noqa: E731
+    get = lambda key: np.broadcast_to(np.asarray(factors.get(RIG_PREFIX + key, 1.0), dtype=float), (rig.n,))  # noqa: E731
     return rig.scaled(valve=get("valve"), damping=get("damping"), delay=get("delay"), friction=get("friction"))
 
 
@@ -86,7 +95,7 @@ def draw_factors(robot: Robot, count: int, rng: np.random.Generator, vertices: b
     names = uncertain_names(robot)
     draws = {}
     for k in names:
-        m = 1 if k.startswith(RIG_PREFIX) else n  # one rig value for every joint
+        m = _draws(robot, k, n)
         if vertices:
             draws[k] = 1.0 + r[k][:m] * rng.choice([-1.0, 1.0], size=(count, m))
         else:
@@ -106,7 +115,7 @@ def campaign_factors(robot: Robot, seed: int, count: int) -> list[Factors]:
         rng = np.random.default_rng([seed, i])
         one = {}
         for k in names:
-            m = 1 if k.startswith(RIG_PREFIX) else n  # one rig value for every joint
+            m = _draws(robot, k, n)
             one[k] = np.broadcast_to(rng.uniform(1.0 - r[k][:m], 1.0 + r[k][:m], size=m), (n,)).copy()
         out.append(one)
     return out

@@ -118,13 +118,17 @@ class Rig(Frozen):
     seed: Annotated[int, Strict(), Field(ge=0)] = Field(0, description="seed of the jitter and sensor noise")
 
 
-class RigUncertainty(Frozen):
-    """Relative half-widths r of rig values (scalars): value × [1 − r, 1 + r]."""
+PerJointShare = Union[Share, list[Share]]
 
-    valve: Share = Field(0.0, description="on the valve's time constant, or its frequency")
-    damping: Share = Field(0.0, description="on the second-order valve's damping ratio")
-    delay: Share = Field(0.0, description="on the delay")
-    friction: Share = Field(0.0, description="on the rig friction's levels F_c, F_s")
+
+class RigUncertainty(Frozen):
+    """Relative half-widths r of rig values: value × [1 − r, 1 + r]; one number draws one factor
+    for every joint, a list one factor per joint."""
+
+    valve: PerJointShare = Field(0.0, description="on the valve's time constant, or its frequency")
+    damping: PerJointShare = Field(0.0, description="on the second-order valve's damping ratio")
+    delay: PerJointShare = Field(0.0, description="on the delay")
+    friction: PerJointShare = Field(0.0, description="on the rig friction's levels F_c, F_s")
 
 
 def check_rig(robot: Any, rig: Rig) -> None:

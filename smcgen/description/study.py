@@ -196,6 +196,9 @@ def check_study(robot: Any) -> Any:
             _len_ok(sc.q0, n, "scenario.q0")
     if robot.rig is not None:
         check_rig(robot, robot.rig)
+    runc = robot.uncertainty.rig if robot.uncertainty is not None else None
+    for name in type(runc).model_fields if runc is not None else ():
+        _len_ok(getattr(runc, name), n, f"uncertainty.rig.{name}")
     req = robot.requirements
     if req is not None:
         for name in ("max_error", "rms_error", "max_chattering"):

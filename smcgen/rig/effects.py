@@ -88,8 +88,9 @@ class RigEffects:
             return {}
         return dict(zip(_friction.FIELDS, (self.coulomb, self.stribeck, self.stribeck_velocity)))
 
-    def scaled(self, valve: float = 1.0, damping: float = 1.0, delay: float = 1.0, friction: float = 1.0) -> "RigEffects":
-        """The rig with factors on the valve's time constant or frequency, its ζ, the delay and the friction levels."""
+    def scaled(self, valve: Any = 1.0, damping: Any = 1.0, delay: Any = 1.0, friction: Any = 1.0) -> "RigEffects":
+        """The rig with factors (scalars or (n,) per joint) on the valves' time constants or
+        frequencies, their ζ, the delays and the friction levels."""
         out = replace(self, delay=self.delay * delay,
                       valve=None if self.valve is None else self.valve.scaled(valve, damping))
         if self.coulomb is not None:

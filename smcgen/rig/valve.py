@@ -64,10 +64,14 @@ class Valve:
     def max_order(self) -> int:
         return max(self.order)
 
-    def scaled(self, factor: float, damping: float = 1.0) -> "Valve":
-        """The same valves with each time constant (first order) or frequency (second) × factor, ζ × damping."""
-        return Valve(self.order, tuple(t * factor for t in self.time_constant), tuple(w * factor for w in self.omega),
-                     tuple(z * damping for z in self.damping), self.rate_limit)
+    def scaled(self, factor: Any, damping: Any = 1.0) -> "Valve":
+        """The same valves with each time constant (first order) or frequency (second) × factor,
+        ζ × damping (scalars, or (n,) per joint)."""
+        f = np.broadcast_to(np.asarray(factor, dtype=float), (self.n,))
+        d = np.broadcast_to(np.asarray(damping, dtype=float), (self.n,))
+        return Valve(self.order, tuple(float(t * a) for t, a in zip(self.time_constant, f)),
+                     tuple(float(w * a) for w, a in zip(self.omega, f)),
+                     tuple(float(z * a) for z, a in zip(self.damping, d)), self.rate_limit)
 
     def joint(self, j: int) -> "Valve | None":
         """Joint j's valve alone (n = 1), or None."""

@@ -141,7 +141,7 @@ def rig_radius_limit(description) -> float:
     if (fx.valve is None and not fx.delayed) or description.controller.observer is not None:
         return RADIUS_LIMIT  # an observer law's surface loop closes through its model (smcgen check: n/a)
     r = half_widths(description)
-    worst = lambda key: float(r.get(RIG_PREFIX + key, np.zeros(1))[0])  # noqa: E731
+    worst = lambda key: float(np.max(r.get(RIG_PREFIX + key, np.zeros(1))))  # noqa: E731  the widest joint's
     ts = float(description.controller.sample_time)
     limits = []
     orders = np.array(fx.valve.order if fx.valve is not None else (0,) * fx.n)
