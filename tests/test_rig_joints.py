@@ -311,3 +311,27 @@ def test_per_joint_rig_uncertainty_draws_one_factor_per_joint(tmp_path):
         smcgen.load_description(variant(PNEUMATIC_LEG, tmp_path, "bad_unc", {
             "rig": {"delay": 0.001}, "uncertainty": {"rig": {"delay": [0.1, 0.2, 0.3]}}}))
     assert err.value.key == "uncertainty.rig.delay"
+
+
+def test_linearised_loop_is_affine_in_the_gain_factor(builds):
+    """check evaluates J(c) = J0 + c J1 from two Jacobians: the full Jacobian at other c agrees
+    (A1, the per-joint rig: valves, fractional delays), and without a rig the map's radius has the
+    §3.3 loop's limit: F, K × 2/ρ (ρ = 1.39) is where it loses stability, to 5 %."""
+    from smcgen.analysis.check import rigmap
+
+    model = builds.model("pneumatic_leg")
+    law = model.control_law if hasattr(model, "control_law") else None
+    if law is None:
+        from smcgen.control.law import build_law
+        law = build_law(model.description, model.kinematics)
+    fx = effects_of(Rig.model_validate(JOINT_RIG), model.description)
+    lmap, jac = rigmap.loop_map(model, law, fx, np.zeros(2))
+    used = np.ones(jac.size1_out(0), dtype=bool)
+    used[6 + 1] = False  # the knee has no valve: its i_v entry is not a state
+    used[6 + 2 + 1] = False
+    for c in (0.3, 2.0):
+        full = jac(lmap.z0, c).full()[np.ix_(used, used)]
+        np.testing.assert_allclose(lmap.matrix(c), full, rtol=1e-12, atol=1e-12)
+    ideal, _ = rigmap.loop_map(model, law, effects_of(None, model.description), np.zeros(2))
+    lo, hi = ideal.stable_range()
+    assert lo == 0.0 and hi == pytest.approx(1.44, rel=0.05)  # 1.40: the plant's own B, E terms

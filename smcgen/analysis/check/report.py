@@ -212,7 +212,7 @@ def _rig_loop_linearised(robot, fx, name: str) -> Check:
     desc = robot.description
     law = robot.control_law if hasattr(robot, "control_law") else build_law(desc, robot.kinematics)
     q0 = _rest_position(desc)
-    lmap = rigmap.loop_map(robot, law, fx, q0)
+    lmap, _ = rigmap.loop_map(robot, law, fx, q0)
     rho = lmap.radius(1.0)
     lo, hi = lmap.stable_range()
     ok = rho < 1.0
@@ -241,7 +241,7 @@ def _joint_unstable(robot, law, fx, j: int, q0: np.ndarray) -> bool:
     alone = fx.joint(j)
     if alone.valve is None and not alone.delayed:
         return False
-    return rigmap.loop_map(robot, law, alone, q0).radius(1.0) >= 1.0
+    return rigmap.loop_map(robot, law, alone, q0)[0].radius(1.0) >= 1.0
 
 
 def _rest_position(desc) -> np.ndarray:

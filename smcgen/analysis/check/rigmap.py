@@ -38,16 +38,23 @@ GAIN_FIELDS = ("F", "K")
 
 @dataclass(frozen=True)
 class LoopMap:
-    """The linearised one-sample map: jacobian(Z0, c) -> (nz, nz) at the rest point Z0."""
+    """The linearised one-sample map at the rest point Z0: J(c) = J0 + c J1 over the used states.
 
-    jacobian: ca.Function
-    z0: np.ndarray
-    used: np.ndarray  # (nz,) False for valve states a joint does not have (constant 0: eigenvalue 1)
+    Affine in c exactly: at rest s = 0, so the law's F s + K sat(s/phi) term contributes only its
+    slope (c F + c K/phi) ∂s/∂Z, and the plant's and valves' derivatives at (Z0, u0) do not depend
+    on c. Two Jacobian evaluations then give every c."""
+
+    j0: np.ndarray  # (m, m) at c = 0
+    j1: np.ndarray  # (m, m) the part ∝ c
+    z0: np.ndarray  # (nz,) the rest point (every state, used or not)
+
+    def matrix(self, c: float = 1.0) -> np.ndarray:
+        """J(c) (m, m)."""
+        return self.j0 + c * self.j1
 
     def radius(self, c: float = 1.0) -> float:
         """Spectral radius of the map with the law's F, K × c (< 1: the loop is stable)."""
-        jac = self.jacobian(self.z0, c).full()[np.ix_(self.used, self.used)]
-        return float(np.max(np.abs(np.linalg.eigvals(jac))))
+        return float(np.max(np.abs(np.linalg.eigvals(self.matrix(c)))))
 
     def stable_range(self) -> tuple[float, float]:
         """[lo, hi]: the factors c on F and K with a stable loop around c = 1, to 1e-3 relative
@@ -79,9 +86,11 @@ class LoopMap:
         return good
 
 
-def loop_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: int = SUBSTEPS) -> LoopMap:
-    """The map of robot (a RobotModel: its true plant at the file's values) under law (a Law
-    without state: sat or sign switching) on the rig, linearised at rest at q0 (n,)."""
+def loop_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: int = SUBSTEPS
+             ) -> tuple[LoopMap, ca.Function]:
+    """The map of robot (a RobotModel: its true plant at the file's values) under the sat law
+    (a Law without state) on the rig, linearised at rest at q0 (n,); and the Jacobian itself,
+    (Z (nz,), c) -> (nz, nz) over every state, for a test of the affinity."""
     plant, n, nx = robot.plant, robot.n, robot.plant.nx
     ts = float(robot.description.controller.sample_time)
     p = ca.DM(plant.defaults)
@@ -124,13 +133,17 @@ def loop_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: in
             z = z + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
     nxt = ca.vertcat(z, *cmds[:nu])
     jac = ca.Function("jacobian", [Z, c], [ca.jacobian(nxt, Z)])
+    # Valve states a joint does not have stay 0 (an eigenvalue 1 of nothing): left out.
     used = np.ones(nx + nv + n * nu, dtype=bool)
     if valve is not None:
         order = np.array(valve.order)
         used[nx : nx + n] = order > 0
         if valve.max_order == 2:
             used[nx + n : nx + 2 * n] = order == 2
-    return LoopMap(jac, _rest(plant, law, f_y, valve, n, nu, q0, ref, fields_of(law)), used)
+    z0 = _rest(plant, law, f_y, valve, n, nu, q0, ref, fields_of(law))
+    sub = np.ix_(used, used)
+    j0, j_one = jac(z0, 0.0).full()[sub], jac(z0, 1.0).full()[sub]
+    return LoopMap(j0, j_one - j0, z0), jac
 
 
 def fields_of(law: Any) -> list[ca.DM]:
