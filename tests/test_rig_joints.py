@@ -248,7 +248,8 @@ def test_check_verdict_agrees_with_the_closed_loop_on_the_rig(tmp_path, builds, 
     if seen == "limit cycle":
         assert chatter > 1e-4
         assert check.status == "fail" and report.exit_code() == 1 and check.values["spectral_radius"] > 1
-        assert 0 < check.values["margin"] < 1 or check.values["stable_gain_range"][0] > 1
+        assert (0 < check.values["margin"] < 1) if check.values["margin"] is not None else (
+            check.values["stable_gain_range"][0] > 1)
         assert "knee" in check.summary and "gain margin" in check.summary
     else:
         assert chatter < 1e-5

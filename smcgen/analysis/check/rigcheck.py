@@ -45,24 +45,28 @@ def _rig_loop_linearised(robot, fx, name: str) -> Check:
     rho = lmap.radius(1.0)
     lo, hi = lmap.stable_range()
     ok = rho < 1.0
-    values = {"spectral_radius": rho, "stable_gain_range": [lo, hi], "rig": fx.describe(), "at_q": q0}
+    values = {"spectral_radius": rho, "stable_gain_range": [lo, hi] if np.isfinite(hi) else None,
+              "rig": fx.describe(), "at_q": q0}
     where = f"the whole sampled loop at rest at q = {fmt(q0)}"
     if ok:
         values["margin"] = hi
         return Check(name, "pass", f"{fx.describe()}: {where} is stable (spectral radius {rho:.4g}); gain margin "
                      f"{hi:.3g} (stable for F, K x [{lo:.3g}, {hi:.3g}])", values)
     culprits = [robot.joint_names[j] for j in range(fx.n) if _joint_unstable(robot, law, fx, j, q0)]
-    values["margin"] = hi if hi < 1.0 else float("nan")
+    values["margin"] = hi if hi < 1.0 else None  # no smaller gain is stable (None: JSON null)
     values["joints"] = culprits
-    said = (f"{'joint' if len(culprits) == 1 else 'joints'} {', '.join(culprits)}: its valve/delay alone makes it "
-            "so" if culprits else
-            "no joint's valve/delay alone does: their combination")
+    if len(culprits) == 1:
+        said = f"joint {culprits[0]}: its valve/delay alone makes it so"
+    elif culprits:
+        said = f"joints {', '.join(culprits)}: each one's valve/delay alone makes it so"
+    else:
+        said = "no joint's valve/delay alone does: their combination"
+    margin = "none below 1" if values["margin"] is None else format(values["margin"], ".3g")
     fix = (f"lower F_eff by {1 / hi:.2g}x or more (F, K, or a wider phi; stable for F, K x [{lo:.3g}, {hi:.3g}])"
            if hi < 1.0 else f"F, K x [{lo:.3g}, {hi:.3g}] is stable" if np.isfinite(hi) else
            "no gain factor in [1/16, 8] is stable")
     return Check(name, "fail", f"{fx.describe()}: {where} is unstable (spectral radius {rho:.4g}, gain margin "
-                 f"{values['margin']:.3g}); {said}: the command will limit-cycle; {fix}, or use switching: implicit",
-                 values)
+                 f"{margin}); {said}: the command will limit-cycle; {fix}, or use switching: implicit", values)
 
 
 def _joint_unstable(robot, law, fx, j: int, q0: np.ndarray) -> bool:
