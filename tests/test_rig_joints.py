@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 import smcgen
 from analysis_helpers import variant
 from reference import leg as ref
-from robots import PNEUMATIC_LEG, PNEUMATIC_LEG_IMPLICIT
+from robots import PNEUMATIC_LEG, PNEUMATIC_LEG_IMPLICIT, PNEUMATIC_LEG_SUPER_TWISTING
 from smcgen.description.rig import Rig
 from smcgen.errors import AnalysisError, DescriptionError
 from smcgen.rig import effects_of, parse_rig, rig_of
@@ -336,3 +336,20 @@ def test_linearised_loop_is_affine_in_the_gain_factor(builds):
     ideal, _ = rigmap.loop_map(model, law, effects_of(None, model.description), np.zeros(2))
     lo, hi = ideal.stable_range()
     assert lo == 0.0 and hi == pytest.approx(1.44, rel=0.05)  # 1.40: the plant's own B, E terms
+
+
+def test_scalar_rig_loop_names_the_tightest_joint(tmp_path):
+    """Laws without a finite slope at s = 0 (super-twisting) keep the scalar surface loop, per
+    joint: the hip's 100 Hz valve (a_c 0.635) is tighter than the knee's one-sample delay (1.0)."""
+    from smcgen.analysis.check.rigloop import critical_gain
+    from smcgen.rig.valve import Valve
+
+    path = variant(PNEUMATIC_LEG_SUPER_TWISTING, tmp_path, "st", {
+        "rig": {"valve": {"frequency": [100.0, None], "damping": [0.7, None]}, "delay": [0.0, 0.001]}})
+    check, report = _rig_check(path)
+    gains = check.values["critical_radius_per_joint"]
+    np.testing.assert_allclose(gains, [critical_gain(1e-3, Valve.uniform(1, 2, omega=2 * np.pi * 100, damping=0.7),
+                                                     0.0), critical_gain(1e-3, None, 0.001)], rtol=1e-12)
+    assert check.values["critical_radius"] == gains[0] and "hip's valve/delay the tightest" in check.summary
+    assert check.values["max_radius"] > gains[0]  # ρ 0.72 of the shipped super-twisting gains
+    assert check.status == "fail" and report.exit_code() == 1 and "joints hip)" in check.summary

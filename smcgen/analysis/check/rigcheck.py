@@ -100,7 +100,7 @@ def _rig_loop_scalar(robot, q: np.ndarray, fx, name: str) -> Check:
     valve = None if fx.valve is None else fx.valve.joint(j)
     zeta = rigloop.damping(rho, ts, valve, float(fx.delay[j]))
     summary = (f"{fx.describe()}: stable for rho(Ts M^-1 Phi F_eff) < {a_c:.3g} (2 without the rig; joint "
-               f"{robot.joint_names[j]!r}'s valve/delay the tightest); max rho {rho:.3g}: gain margin {margin:.3g}, "
+               f"{robot.joint_names[j]}'s valve/delay the tightest); max rho {rho:.3g}: gain margin {margin:.3g}, "
                f"damping {zeta:.2g}")
     status = "pass" if ok else "fail"
     if ok and zeta < rigloop.LIGHT_DAMPING:
