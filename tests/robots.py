@@ -32,6 +32,8 @@ HYQ_STAND_OBSERVER = EXAMPLES / "hyq_stand_observer.yaml"  # the same with only 
 PNEUMATIC_LEG_CYLINDER = EXAMPLES / "pneumatic_leg_cylinder.yaml"
 # A2's leg measuring q and the actuators' torque (issue 20 item 2; docs/estimator.md).
 PNEUMATIC_LEG_TAU = EXAMPLES / "pneumatic_leg_tau.yaml"
+# The same, super-twisting gains tuned for the combined rig of its rig section (issue 20 targets; docs/tune.md).
+PNEUMATIC_LEG_RIG = EXAMPLES / "pneumatic_leg_rig.yaml"
 
 # Every shipped example, by robot name: examples/<name>.yaml, checked-in output generated/<name>/
 # (tests/test_build.py checks that both lists are exactly these).
@@ -45,7 +47,7 @@ SHIPPED: dict[str, Path] = {
     "hydraulic_arm_super_twisting": HYDRAULIC_ARM_SUPER_TWISTING,
     "hyq_stand": HYQ_STAND, "hyq_stand_observer": HYQ_STAND_OBSERVER,
     "pneumatic_leg_cylinder": PNEUMATIC_LEG_CYLINDER, "panda_mixed": PANDA_MIXED,
-    "pneumatic_leg_tau": PNEUMATIC_LEG_TAU,
+    "pneumatic_leg_tau": PNEUMATIC_LEG_TAU, "pneumatic_leg_rig": PNEUMATIC_LEG_RIG,
 }
 
 

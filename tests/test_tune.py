@@ -368,3 +368,22 @@ def test_ctrl_c_during_the_validation_is_an_interruption(tmp_path, builds, monke
     proc = _cli(tmp_path, builds, _lax(tmp_path), "--out", str(out), "--budget", "2e", "--save-partial")
     assert proc.returncode == 130 and "best gains found so far" in proc.stderr, proc.stderr
     assert yaml.safe_load(out.read_text())["controller"]["K"]
+
+
+def test_past_the_rigs_critical_gain_the_search_starts_with_the_loop_gains_lowered(builds):
+    """A1's sat gains on the combined rig (studies/tune/leg_a1_rig.yaml: 100 Hz valve, one sample of
+    delay) are past the rig's radius limit; the search's mean starts at F and K scaled by one factor,
+    which puts the radius (linear in F + K/φ) at the limit and leaves Λ1, Λ2, φ alone. Without a rig
+    it starts at the file's gains."""
+    robot = smcgen.load(ROOT / "studies" / "tune" / "leg_a1_rig.yaml")
+    space = make_space(robot, log_range=float(np.log(30.0)))
+    rho0 = space.radius(space.start_values())
+    assert rho0 > space.radius_max  # the file's own gains would be rejected
+    z = space.loop_start()
+    lowered = space.values(z)
+    assert space.radius(lowered) == pytest.approx(0.999 * space.radius_max, rel=1e-9)
+    assert space.feasible(rounded(lowered))[0]
+    for g in space.gains:
+        ratio = lowered[g.name] / g.start
+        np.testing.assert_allclose(ratio, 0.999 * space.radius_max / rho0 if g.name in ("F", "K") else 1.0, rtol=1e-12)
+    assert not np.any(make_space(builds.model("pneumatic_leg")).loop_start())

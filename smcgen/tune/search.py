@@ -9,7 +9,9 @@ differential evolution needs many more evaluations for the same dimension, and d
 or SHGO assume a smoother objective.
 
 The search starts from the file's gains (z = 0, always evaluated first, so the result is never
-worse than the file on the search samples), stops at the budget (seconds or evaluations), when
+worse than the file on the search samples; when a rig's valve or delay puts them past the radius
+limit, CMA-ES's mean starts instead at the file's gains with F_eff lowered to the limit,
+Space.loop_start), stops at the budget (seconds or evaluations), when
 the target success rate is reached with the worst error within `stop_margin` of its bound, or
 when CMA-ES converges; Ctrl-C stops it cleanly with the best found so far (interrupted = True).
 Candidates are rounded to 4 significant digits before they are evaluated: the gains written to the
@@ -117,7 +119,17 @@ def search(objective: Objective, budget: Budget, seed: int, target: float = 1.0,
             "tolfun": 1e-9, "tolx": 1e-4}
     if popsize:
         opts["popsize"] = int(popsize)
-    es = cma.CMAEvolutionStrategy(np.zeros(space.dim), sigma0 or 0.25 * space.log_range, opts)
+    # Past the rig's radius limit the file's gains are rejected; the mean starts where the surface
+    # loop's bandwidth is lowered to the limit (Space.loop_start), evaluated too.
+    z0 = space.loop_start()
+    if np.any(z0 != 0):
+        lowered = rounded(space.values(z0))
+        s0 = objective.score(lowered)
+        if s0.value < best.value:
+            best, best_values = s0, lowered
+            history.append((objective.evaluations, best.value))
+        report(Progress(objective.evaluations, objective.rejected, best, elapsed()))
+    es = cma.CMAEvolutionStrategy(z0, sigma0 or 0.25 * space.log_range, opts)
     stop, interrupted, generations = "", False, 0
     try:
         while not stop:

@@ -32,6 +32,9 @@ from ..rig import rig_of
 from ..description.types import expand
 from ..errors import AnalysisError
 
+# The gains the §3.3 radius is proportional to when scaled together (F_eff = F + K/φ, or F).
+LOOP_GAINS = ("F", "K")
+
 # Joint configurations the §3.3 radius is maximised over (seeded: the same for every candidate).
 RADIUS_SAMPLES = 200
 
@@ -121,6 +124,26 @@ class Space:
         """Whether the §3.3 condition applies: not to the implicit law (smcgen check says n/a: F s
         and the switching term are taken at the next sample of the nominal prediction, §6.1)."""
         return self.description.controller.switching != "implicit"
+
+    def loop_start(self) -> np.ndarray:
+        """z (d,) where the search's mean starts: 0 (the file's gains), unless their §3.3 radius is past
+        the limit (a rig's valve or delay lowered it below the file's design, docs/rig.md); then the
+        gains F_eff is linear in (F, and K for sat: F + K/φ) scaled down by the common factor that
+        brings the radius to the limit, the lower surface-loop bandwidth the rig loop's critical gain
+        asks for (`smcgen check`'s "lower F_eff by ...x"). Other gains, and φ, stay the file's."""
+        z = np.zeros(self.dim)
+        if not self.explicit:
+            return z
+        rho = self.radius(self.start_values())
+        if not rho > self.radius_max:
+            return z
+        shrink = max(float(np.log(0.999 * self.radius_max / rho)), -self.log_range)  # 0.999: room for rounding
+        at = 0
+        for g in self.gains:
+            if g.name in LOOP_GAINS:
+                z[at : at + g.start.size] = shrink
+            at += g.start.size
+        return z
 
     def feasible(self, values: dict[str, np.ndarray]) -> tuple[bool, float]:
         """(within the constraints, radius): gains positive and finite, radius ≤ radius_max (explicit
