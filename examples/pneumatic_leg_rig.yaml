@@ -1,8 +1,8 @@
 # Case study A on the test rig (issue 20; docs/tune.md, "A1 tuned for the combined rig"): A2's leg
 # measuring what a rig has, q from encoders and tau from the cylinders' pressures (docs/estimator.md),
 # with A1's 30 % actuator-model errors and A1's scenario, on the combined rig below (docs/rig.md).
-# The gains are `smcgen tune`'s (seed 0, --range 30, --budget 300, --validate 500), started from
-# examples/pneumatic_leg_tau.yaml's surface and A6's super-twisting gains (k1 20, k2 400): the rig's
+# The gains are `smcgen tune studies/tune/leg_tau_rig.yaml` (seed 0, --range 30, --budget 300, --validate 500):
+# pneumatic_leg_tau.yaml's surface with A6's super-twisting gains (k1 20, k2 400) as the start. The rig's
 # 100 Hz valve and one-sample delay put A1's surface loop past its critical gain (smcgen check), so
 # tune starts from F lowered to it; super-twisting's integral w removes what the slower loop leaves.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
