@@ -176,3 +176,24 @@ def test_no_divergence_and_the_requirements_over_the_uncertainty(builds, record_
     record_property("figures", text)
     assert all(r.finite and np.all(np.isfinite(r.max_error)) for r in res.results)
     assert np.all(res.success), [w for w in res.reasons if w]
+
+
+def test_c_step_is_the_casadi_law_on_the_estimate_with_w(builds):
+    """Super-twisting on the [q, tau] estimator (a combination first shipped here): at every sample the
+    C's u_raw and s are the CasADi law evaluated on the C's own estimate (q, qd, qdd)-hat and its w
+    before the step, and w follows the law's rule (unclipped commands), on a seeded closed-loop-like run."""
+    model, ctl = builds.model("pneumatic_leg_rig"), builds.controller("pneumatic_leg_rig")
+    ctl.init()
+    rng = np.random.default_rng(21)
+    for k in range(300):
+        t = k * TS
+        y = np.concatenate([reference(t)[:N] + rng.normal(0, 1e-3, N), rng.normal(0, 0.5, N)])
+        r = reference(t)
+        w = ctl.w.copy()
+        ctl.step(y, r)
+        assert ctl.status & 6 == 0
+        u, s, w_next = model.law_step(ctl.xhat[: 3 * N], r, w=w)
+        np.testing.assert_allclose(ctl.u_raw, u, rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(ctl.s, s, rtol=1e-10, atol=1e-10)
+        if np.all(np.abs(u) < 0.02):
+            np.testing.assert_allclose(ctl.w, w_next, rtol=1e-12, atol=1e-12)
