@@ -1,10 +1,13 @@
 # Case study A on the test rig (issue 20; docs/tune.md, "A1 tuned for the combined rig"): A2's leg
 # measuring what a rig has, q from encoders and tau from the cylinders' pressures (docs/estimator.md),
 # with A1's 30 % actuator-model errors and A1's scenario, on the combined rig below (docs/rig.md).
-# The gains are `smcgen tune studies/tune/leg_tau_rig.yaml` (seed 0, --range 30, --budget 300, --validate 500):
-# pneumatic_leg_tau.yaml's surface with A6's super-twisting gains (k1 20, k2 400) as the start. The rig's
-# 100 Hz valve and one-sample delay put A1's surface loop past its critical gain (smcgen check), so
-# tune starts from F lowered to it; super-twisting's integral w removes what the slower loop leaves.
+# The gains are `smcgen tune`'s (seed 0), four runs each from the previous one's gains: from
+# studies/tune/leg_tau_rig.yaml (pneumatic_leg_tau.yaml's surface, A6's k1 20, k2 400) with the issue's
+# max_chattering 0.5 mA (--range 30 --budget 300), then 0.2 mA, 0.1 mA, 0.1 mA (--range 10, --budget 300,
+# 300, 360; the third reached 98 % and wrote nothing, its best started the fourth), so that the valve
+# and the delay alone stay under 0.05 mA (docs/tune.md). The rig's 100 Hz valve and one-sample delay put
+# A1's surface loop past its critical gain (smcgen check), so tune starts from F lowered to it;
+# super-twisting's integral w takes up what the slower loop leaves of the model errors.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
 # q = 0 has both links pointing down (-z), angles measured from the downward vertical.
 version: 1
@@ -33,12 +36,12 @@ joints:
     limits: {position: [-2.0, 2.0], velocity: 5.0, acceleration: 100.0}
     actuator: {type: pneumatic, J: 3000, B: 10, E: 12, current: {min: -0.02, max: 0.02}}
 controller:
-  lambda1: [30.62, 37.93]
-  lambda2: [765.7, 7224.0]
-  F: [2.882, 1.401]
+  lambda1: [48.35, 38.15]
+  lambda2: [899.4, 5103.0]
+  F: [4.713, 1.928]
   switching: super_twisting # docs/equations.md §6.2: continuous command, integral state w
-  k1: [43.81, 91.92]
-  k2: [1202.0, 817.7]
+  k1: [6.428, 22.65]
+  k2: [581.4, 2803.0]
   sample_time: 0.001
   measured: [q, tau]
   nominal:
@@ -60,7 +63,7 @@ requirements:
   after: 1.0                  # the start-up transient is excluded
   max_error: 0.002            # 1 % of the amplitude
   max_saturated_share: 0.05
-  max_chattering: 5.0e-4      # mean |di| per sample 0.5 mA
+  max_chattering: 1.0e-4      # mean |di| per sample 0.1 mA: the issue's 0.5 mA, tightened (see the header)
 uncertainty: {mass: 0.1, inertia: 0.1, viscous: 0.5, J: 0.1, B: 0.2, E: 0.2, rig: {valve: 0.1, damping: 0.1, friction: 0.5}}
 # The test rig (docs/rig.md): friction 2 % of the scenario's steady peak |tau| (0.93 / 0.32 N m).
 rig:

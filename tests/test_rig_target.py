@@ -127,7 +127,8 @@ def batch_figures(builds, rig_section, runs=1, plant_scale=None, draws=None):
 # Each effect alone (the file's values), against the same controller without a rig. Issue 20's
 # table has, per row, its best law's figures (max|e| % hip / knee): valve 100 Hz 0.26 / 0.16 %
 # (implicit), delay: unaffected, friction: harmless, encoder 1.42 / 1.34 % (observer); and it asks
-# chatter <= 0.05 mA for the valve and the delay. docs/tune.md gives the figures; what holds is asserted.
+# chatter <= 0.05 mA for the valve and the delay. docs/tune.md gives the figures; what holds is asserted
+# (the knee's 0.169 % under the valve is a hair above the implicit law's 0.16 %: not asserted).
 EFFECTS = {
     "valve": {"valve": RIG["valve"]},
     "delay": {"delay": RIG["delay"]},
@@ -156,6 +157,7 @@ def test_each_rig_effect_alone(builds, ideal, name, record_property):
     if name in ("valve", "delay"):
         # no worse than the ideal plant by more than a tenth (the implicit law's 0.26 % on the hip too)
         assert np.all(err <= 1.1 * ideal[0] + 0.01) and err[0] <= 0.26, text
+        assert np.all(chatter <= 0.05), text  # issue 20: chatter <= 0.05 mA for the valve and the delay
     if name == "encoder":
         assert np.all(err <= np.array([1.42, 1.34])), text
 
