@@ -10,12 +10,15 @@ t_k acting from t_k + T_s (one sample; 0 before), Coulomb + Stribeck friction
 (F_c + (F_s - F_c) exp(-(qd/v_s)^2)) tanh(qd/1e-3) on the plant, a 2^14-count encoder on the
 measured q, and the measured tau = D (P_p - P_n). DOP853 at rtol 1e-9 between samples. A1's
 scenario: 0.2 sin(pi t) from rest at q = 0, 3 s, metrics over t >= 1 s. Targets: max|e| <= 1 % of
-the peak on both joints, chatter (mean |u_k - u_k-1|) <= 0.5 mA, <= 5 % of the samples saturated.
-Then the rig's effects one at a time and the file's uncertainty on the C batch simulator (whose rig
-tests/test_rig.py checks against the reference integrator).
+the peak on both joints, chatter (mean |u_k - u_k-1|) <= 0.5 mA, <= 5 % of the samples saturated;
+the same at a corner of the file's uncertainty. Then the rig's effects one at a time and 100 plants of
+the file's uncertainty on the C batch simulator (whose rig tests/test_rig.py checks against the
+reference integrator), and the C step against the CasADi law on its own estimate.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
@@ -39,21 +42,34 @@ def reference(t: float) -> np.ndarray:
     return np.concatenate([np.full(N, b) for b in blocks])
 
 
-def rig_friction(qd: np.ndarray) -> np.ndarray:
+def rig_friction(qd: np.ndarray, scale: float = 1.0) -> np.ndarray:
     fr = RIG["friction"]
     fc, fs, vs = np.asarray(fr["coulomb"]), np.asarray(fr["stribeck"]), float(fr["stribeck_velocity"])
-    return (fc + (fs - fc) * np.exp(-((qd / vs) ** 2))) * np.tanh(qd / 1e-3)
+    return scale * (fc + (fs - fc) * np.exp(-((qd / vs) ** 2))) * np.tanh(qd / 1e-3)
 
 
-def plant(leg: ref.Leg):
+@dataclass(frozen=True)
+class Vertex:
+    """A plant of the uncertainty box: factors on the links' masses and inertias, on the valve's
+    area gain (the cylinder's J), on the valve's frequency and damping, and on the friction."""
+
+    links: float = 1.0
+    area_gain: float = 1.0
+    frequency: float = 1.0
+    damping: float = 1.0
+    friction: float = 1.0
+
+
+def plant(leg: ref.Leg, cylinders: list[Cylinder], v: Vertex):
     """f(x, i) for x = (q, qd, P_p, P_n, i_v, i_v') (12,), i the current reaching the valve (n,)."""
-    w, zeta = 2 * np.pi * float(RIG["valve"]["frequency"]), float(RIG["valve"]["damping"])
+    w = 2 * np.pi * float(RIG["valve"]["frequency"]) * v.frequency
+    zeta = float(RIG["valve"]["damping"]) * v.damping
 
     def f(x: np.ndarray, i: np.ndarray) -> np.ndarray:
         q, qd, pp, pn, iv, ivd = (x[k * N : (k + 1) * N] for k in range(6))
-        tau = np.array([c.D * (pp[j] - pn[j]) for j, c in enumerate(CYLINDERS)])
-        qdd = leg.forward_dynamics(q, qd, tau - rig_friction(qd))
-        rates = [c.pressure_rates(q[j], qd[j], pp[j], pn[j], iv[j]) for j, c in enumerate(CYLINDERS)]
+        tau = np.array([c.D * (pp[j] - pn[j]) for j, c in enumerate(cylinders)])
+        qdd = leg.forward_dynamics(q, qd, tau - rig_friction(qd, v.friction))
+        rates = [c.pressure_rates(q[j], qd[j], pp[j], pn[j], iv[j]) for j, c in enumerate(cylinders)]
         return np.concatenate([qd, qdd, [r[0] for r in rates], [r[1] for r in rates], ivd,
                                w * w * (i - iv) - 2 * zeta * w * ivd])
 
@@ -68,24 +84,24 @@ def figures(e: np.ndarray, u: np.ndarray, saturated: np.ndarray) -> tuple[np.nda
     return err, chatter, 100 * float(np.mean(saturated[late]))
 
 
-@pytest.fixture(scope="module")
-def cylinder_run(builds):
-    """(e (K, n), u (K, n), saturated (K,)) of the tuned design on the independent cylinder rig."""
-    leg = ref.Leg(ref.params_from_file(DATA))
-    f = plant(leg)
+def cylinder_loop(ctl, v: Vertex) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(e (K, n), u (K, n), saturated (K,)) of the controller on the independent cylinder rig."""
+    p = ref.params_from_file(DATA)
+    leg = ref.Leg(replace(p, m1=p.m1 * v.links, m2=p.m2 * v.links, Ic1=p.Ic1 * v.links, Ic2=p.Ic2 * v.links))
+    cylinders = [replace(c, k=c.k * v.area_gain) for c in CYLINDERS]
+    f = plant(leg, cylinders, v)
     delta = 2 * np.pi / float(RIG["encoder"]["counts"])
     assert float(RIG["delay"]) == TS  # the plant below delays by exactly one sample
-    ctl = builds.controller("pneumatic_leg_rig")
     ctl.init()
     ctl.reset()
-    p0 = np.array([c.null_pressure() for c in CYLINDERS])
+    p0 = np.array([c.null_pressure() for c in cylinders])
     x = np.concatenate([np.zeros(2 * N), p0, p0, np.zeros(2 * N)])  # at rest hanging: tau = 0 = G(0)
     acting = np.zeros(N)  # the command that reaches the valve over the coming interval
     es, us, sat = [], [], []
     for k in range(int(round(DURATION / TS)) + 1):
         t = k * TS
         q_m = np.round(x[:N] / delta) * delta
-        tau_m = np.array([c.D * (x[2 * N + j] - x[3 * N + j]) for j, c in enumerate(CYLINDERS)])
+        tau_m = np.array([c.D * (x[2 * N + j] - x[3 * N + j]) for j, c in enumerate(cylinders)])
         r = reference(t)
         u = np.array(ctl.step(np.concatenate([q_m, tau_m]), r), dtype=float)
         assert ctl.status & 6 == 0, (t, ctl.status)
@@ -95,6 +111,11 @@ def cylinder_run(builds):
         x = solve_ivp(lambda _, z: f(z, acting), (t, t + TS), x, method="DOP853", rtol=1e-9, atol=1e-9).y[:, -1]
         acting = u  # computed at t_k, acts from t_k + T_s
     return np.array(es), np.array(us), np.array(sat)
+
+
+@pytest.fixture(scope="module")
+def cylinder_run(builds):
+    return cylinder_loop(builds.controller("pneumatic_leg_rig"), Vertex())
 
 
 def test_tuned_design_meets_the_targets_on_the_first_principles_cylinder_rig(cylinder_run, record_property):
@@ -107,6 +128,20 @@ def test_tuned_design_meets_the_targets_on_the_first_principles_cylinder_rig(cyl
     assert np.all(chatter <= 0.5), chatter
     assert saturated <= 5.0
     assert np.max(np.abs(cylinder_run[1])) <= 0.02 + 1e-12
+
+
+def test_a_corner_of_the_uncertainty_on_the_cylinder_rig(builds, record_property):
+    """The independent cylinder rig at the corner the rig's loop likes least: links 10 % heavier, the
+    valve's area gain (the cylinder's J) 10 % down, the valve 10 % slower and less damped, friction
+    ×1.5 (the file's uncertainty). No divergence, and the targets still hold."""
+    e, u, sat = cylinder_loop(builds.controller("pneumatic_leg_rig"),
+                              Vertex(links=1.1, area_gain=0.9, frequency=0.9, damping=0.9, friction=1.5))
+    err, chatter, saturated = figures(e, u, sat)
+    text = (f"corner of the uncertainty, first-principles cylinders: max|e| {np.round(err, 3).tolist()} %, "
+            f"chatter {np.round(chatter, 4).tolist()} mA, saturated {saturated:.1f} %")
+    print("\n" + text)
+    record_property("figures", text)
+    assert np.all(np.isfinite(e)) and np.all(err <= 1.0) and np.all(chatter <= 0.5) and saturated <= 5.0, text
 
 
 # --------------------------------------------------------------------------- C batch: per effect, uncertainty
