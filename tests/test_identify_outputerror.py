@@ -51,7 +51,11 @@ def test_cli_reports_the_refinement_as_json(leg_log) -> None:
 def test_refinement_recovers_a_perturbed_start(leg_log) -> None:
     model, path = leg_log
     names = list(model.joint_names)
-    options = Options(known=frozenset({"J"}), base_frequency=BASE_FREQUENCY, output_error=False)
+    # J exact (the log's plant is the file's): the assumed error of --known J, propagated after the
+    # fit, would mark the weakly determined estimates unidentifiable, and the refinement frees only
+    # the identifiable ones (identify() refines before it propagates)
+    options = Options(known=frozenset({"J"}), known_uncertainty=(("J", 0.0),), base_frequency=BASE_FREQUENCY,
+                      output_error=False)
     ident = identify(model, [path], options)
     assert ident.output_error is None  # switched off
     fit = ident.fit

@@ -2,9 +2,10 @@
 
 - every value written has the truth within its interval; the others (interval wider than the
   value, or not separable from another: |correlation| > SEPARABLE) are named and not written;
-- --known J's declared uncertainty (the file's uncertainty.J = 10 %) widens every interval by
-  what the fit moves when J is 10 % off, checked against an identification from a file with J
-  10 % higher;
+- --known J's assumed error (the file's uncertainty.J = 10 %, else --known J=U, else the 10 %
+  default) widens every interval by what the fit moves when J is that much off (linearised),
+  checked against an identification from a file with J 10 % higher; from that file the written
+  E intervals hold the true E, and with the right J and a small assumed error they are tight;
 - a pressure column on a pneumatic joint is an error saying what that kind takes;
 - the output-error refinement keeps to its time budget; the CLI reports its stages on stderr;
 - a URDF robot's identified inertial parameters: the reason they are not written.
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -53,14 +55,10 @@ def leg_log(builds, tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def plain(leg_log, tmp_path_factory):
-    """The identification with J held as exact (no propagation: the file without uncertainty.J)."""
-    _, path, _, _ = leg_log
-    data = yaml.safe_load(PNEUMATIC_LEG.read_text())
-    del data["uncertainty"]["J"]
-    exact = tmp_path_factory.mktemp("exact") / "leg.yaml"
-    exact.write_text(yaml.safe_dump(data, sort_keys=False))
-    ident = identify(smcgen.load(exact), [path], OPTIONS)
-    assert any("--known J: held at the file's value as exact" in note for note in ident.notes), ident.notes
+    """The identification with J held as exact (--known J=0: no propagation)."""
+    model, path, _, _ = leg_log
+    ident = identify(model, [path], replace(OPTIONS, known_uncertainty=(("J", 0.0),)))
+    assert any("--known J=0: held at the file's value as exact" in note for note in ident.notes), ident.notes
     return ident
 
 
@@ -100,26 +98,41 @@ def test_inseparable_estimates_are_named() -> None:
     assert _separability(estimates, np.diag([1e-4] * 3)) == estimates
 
 
-def test_known_errors_propagate(leg_log, plain, tmp_path) -> None:
-    model, path, _, _ = leg_log
-    ident = identify(model, [path], OPTIONS)  # the file declares uncertainty.J = 0.1
-    assert any("--known J: its declared uncertainty ±10 %" in note for note in ident.notes), ident.notes
+def _shifted(tmp_path, joints: tuple[int, ...], factor: float):
+    """The leg's file with J x factor on the given joints."""
     data = yaml.safe_load(PNEUMATIC_LEG.read_text())
-    for joint in data["joints"]:
-        joint["actuator"]["J"] *= 1.1
-    shifted_file = tmp_path / "j_high.yaml"
-    shifted_file.write_text(yaml.safe_dump(data, sort_keys=False))
-    shifted = identify(smcgen.load(shifted_file), [path], OPTIONS)
-    a, b, c = _by_name(plain), _by_name(ident), _by_name(shifted)
-    # the rigid body scales with J (only q and u logged: tau = J i - ... fixes the scale); B does not
+    for k in joints:
+        data["joints"][k]["actuator"]["J"] *= factor
+    path = tmp_path / f"j{''.join(map(str, joints))}_{factor:g}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return smcgen.load(path)
+
+
+def test_known_errors_propagate(leg_log, plain, tmp_path) -> None:
+    """The widened interval against identifications from edited files: the file's uncertainty.J =
+    10 % is the box J x (1 ± 0.1) per joint; the larger of each joint's larger shift at ±10 %
+    summed over the joints and all joints' together is what widens the interval."""
+    model, path, _, _ = leg_log
+    ident = identify(model, [path], OPTIONS)
+    assert any("--known J: held at the file's value, assumed within ±10 % (the file's uncertainty.J)" in note
+               for note in ident.notes), ident.notes
+    a, b = _by_name(plain), _by_name(ident)
+    exact = replace(OPTIONS, known_uncertainty=(("J", 0.0),))
+    refits = {(k, f): _by_name(identify(_shifted(tmp_path, k, f), [path], exact))
+              for k in ((0,), (1,), (0, 1)) for f in (1.1, 0.9)}
+    both = refits[(0, 1), 1.1]
+    for name in ("knee.Iyy", "knee.mcz", "knee.B", "hip.E", "knee.E"):
+        worst = {k: max(abs(refits[k, f][name].value - a[name].value) for f in (1.1, 0.9)) for k in ((0,), (1,), (0, 1))}
+        spread = max(worst[0,] + worst[1,], worst[0, 1])
+        assert b[name].sigma == pytest.approx(np.hypot(a[name].sigma, spread / K_SIGMA), rel=1e-6), name
+    # the rigid body scales with J (only q and u logged: tau = J i - ... fixes the scale), B does not
     for name in ("knee.Iyy", "knee.mcz"):
-        delta = abs(c[name].value - a[name].value)
-        assert delta > 0.05 * abs(a[name].value), name  # J 10 % off moves it by about 10 %
-        assert b[name].sigma == pytest.approx(np.hypot(a[name].sigma, delta / K_SIGMA), rel=1e-6), name
+        assert abs(both[name].value - a[name].value) > 0.05 * abs(a[name].value), name
         assert b[name].sigma > 3 * a[name].sigma, name
-    assert b["knee.B"].sigma == pytest.approx(a["knee.B"].sigma, rel=1e-2)
+    assert both["knee.B"].value == pytest.approx(a["knee.B"].value, rel=1e-3)
     # identified from the file whose J is 10 % off: the written intervals still hold the truth
     truth = _truth(plain)
+    shifted = identify(_shifted(tmp_path, (0, 1), 1.1), [path], OPTIONS)
     for e in shifted.estimates:
         if e.identifiable and not e.reason and e.name in ("hip.E", "knee.E", "knee.Iyy", "knee.mcz"):
             assert abs(e.value - truth[e.name]) <= K_SIGMA * e.sigma, e
@@ -164,3 +177,52 @@ def test_urdf_bodies_not_written_says_why() -> None:
     ident = SimpleNamespace(model=SimpleNamespace(description=raw), pi=pi0 * 1.05, pi0=pi0, estimates=[])
     (line,) = not_written(ident, raw)
     assert "not written: a URDF robot's bodies are its URDF's links" in line and "shoulder_pan_joint" in line
+
+
+def _written_e(ident, robot_file) -> dict[str, tuple[float, float]]:
+    """The E the identified file would hold per joint: (value, relative half-width written)."""
+    raw = load_description(robot_file)
+    out = changes(ident, raw)
+    width = out[("uncertainty", "E")]
+    widths = width if isinstance(width, list) else [width] * len(raw.joints)
+    values = {e.joint: e.value for e in ident.estimates if e.key == "E" and e.identifiable}
+    return {j.name: (values[j.name], widths[k]) for k, j in enumerate(raw.joints) if j.name in values}
+
+
+def test_known_without_declared_uncertainty(leg_log, tmp_path) -> None:
+    """A file without uncertainty.J, J 10 % off the log's plant: `--known J` assumes the documented
+    10 % and the written E interval holds the true E (not absurdly wide: below 50 %); the right J with
+    `--known J=1%` gives a tight interval that holds it too."""
+    model, path, _, _ = leg_log
+    truth = {j.name: j.actuator.E for j in model.description.joints}
+    data = yaml.safe_load(PNEUMATIC_LEG.read_text())
+    del data["uncertainty"]["J"]
+    right = tmp_path / "right.yaml"
+    right.write_text(yaml.safe_dump(data, sort_keys=False))
+    for joint in data["joints"]:
+        joint["actuator"]["J"] *= 1.1
+    off = tmp_path / "off.yaml"
+    off.write_text(yaml.safe_dump(data, sort_keys=False))
+    ident = identify(smcgen.load(off), [path], OPTIONS)
+    assert any("assumed within ±10 % (the default" in note for note in ident.notes), ident.notes
+    written = _written_e(ident, off)
+    assert set(written) == set(truth)
+    for name, (value, u) in written.items():
+        assert abs(value / truth[name] - 1) > 0.08, name  # the held J's error is in the value ...
+        # ... and in its interval, which is wide where the joints' J may be off independently: the
+        # hip's E moves by 26 % with the hip's J alone 10 % off (the joints' scales then disagree)
+        assert abs(value - truth[name]) <= u * abs(value) and u < 0.5, (name, value, u)
+    tight = identify(smcgen.load(right), [path], replace(OPTIONS, known_uncertainty=(("J", 0.01),)))
+    for name, (value, u) in _written_e(tight, right).items():
+        assert abs(value - truth[name]) <= u * abs(value) and u < 0.06, (name, value, u)
+
+
+def test_known_option_syntax(leg_log) -> None:
+    """--known J=5% and J=0.05 alike; a bad value is one line naming it."""
+    from smcgen.identify.commands import _known
+
+    assert _known("J=5%,B") == (frozenset({"J", "B"}), (("J", 0.05),))
+    assert _known("J=0.05") == (frozenset({"J"}), (("J", 0.05),))
+    _, path, _, _ = leg_log
+    result = CliRunner().invoke(main, ["identify", str(PNEUMATIC_LEG), str(path), "--known", "J=abc"])
+    assert result.exit_code == 2 and "--known J=abc: the assumed error must be a fraction" in result.output

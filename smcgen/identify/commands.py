@@ -17,6 +17,24 @@ def _names(text: str | None) -> frozenset[str]:
     return frozenset(s.strip() for s in (text or "").split(",") if s.strip())
 
 
+def _known(text: str) -> tuple[frozenset[str], tuple[tuple[str, float], ...]]:
+    """--known J,B=5%: the held names and the relative errors given with them (J=10% or J=0.1)."""
+    names, widths = set(), {}
+    for item in _names(text):
+        name, eq, value = (part.strip() for part in item.partition("="))
+        names.add(name)
+        if not eq:
+            continue
+        try:
+            u = float(value[:-1]) / 100 if value.endswith("%") else float(value)
+        except ValueError:
+            u = float("nan")
+        if not 0 <= u < 1:
+            fail(f"--known {item}: the assumed error must be a fraction in [0, 1) or a percentage (e.g. {name}=10%)")
+        widths[name] = u
+    return frozenset(names), tuple(sorted(widths.items()))
+
+
 @click.command(cls=OneLineCommand)
 @click.argument("robot_file", type=ROBOT)
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False, path_type=Path))
@@ -26,7 +44,9 @@ def _names(text: str | None) -> frozenset[str]:
               help="A log not used in the fit: report the relative RMS prediction error on it.")
 @click.option("--groups", default=",".join(GROUPS), show_default=True,
               help="What to identify, comma-separated: rigid (inertial parameters, armature), friction, actuators.")
-@click.option("--known", default="", help="Actuator parameters held at the file's values, comma-separated (e.g. J).")
+@click.option("--known", default="",
+              help="Actuator parameters held at the file's values, comma-separated, each optionally with its assumed "
+                   "relative error (J=5%; default: the file's uncertainty, else 10 %; J=0: exact).")
 @click.option("--cutoff", type=float, default=None, help="Zero-phase filter cut-off [Hz] (default 8).")
 @click.option("--base-frequency", type=float, default=None,
               help="Lowest excited frequency [Hz] (default 0.1, smcgen excite's): a log must be a period long.")
@@ -52,8 +72,10 @@ def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validat
         if value is not None and not value > 0:
             fail(f"{name} {value:g}: must be positive")
     model = load_robot(robot_file)
-    options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY,
-                      output_error=not no_output_error, output_error_budget=budget,
+    held, widths = _known(known)
+    options = Options(_names(groups), held, cutoff=cutoff or DEFAULT_CUTOFF,
+                      base_frequency=base_frequency or DEFAULT_BASE_FREQUENCY,
+                      known_uncertainty=widths, output_error=not no_output_error, output_error_budget=budget,
                       progress=lambda text: click.echo(f"identify: {text}", err=True))
     ident = guarded(lambda: run(model, logs, options, validate))
     raw = guarded(lambda: load_description(robot_file))

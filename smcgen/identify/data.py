@@ -8,7 +8,7 @@ the rigid-body model's (unknown) Y pi; the actuator state likewise (ActuatorKind
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -17,6 +17,8 @@ from ..description.log import Log
 from ..errors import LogError
 from .filter import derivative, edge, lowpass
 from .regressor import Regressor
+
+SAMPLES_PER_CUTOFF = 8  # samples kept per period of the filter's cut-off (data.decimation)
 
 
 @dataclass(frozen=True)
@@ -28,7 +30,8 @@ class Prepared:
     its rate (NaN where not logged); phi: per joint whose state is logged, its actuator rows
     (Phi (M, k), a_dot (M,)) on the M samples where the kind's equation holds, Phi computed on the raw samples and then filtered (the rows are nonlinear in the
     signals, e.g. the hydraulic valve's i sqrt(P_s - sgn(i) P): filtering the product, not its
-    factors, keeps the equation); dt the sample time.
+    factors, keeps the equation); dt the sample time; band_limited: every signal went through the
+    filter (False where logged qd, qdd are used as they are), so that the fit may decimate it.
     """
 
     path: str
@@ -41,6 +44,7 @@ class Prepared:
     a: np.ndarray
     a_dot: np.ndarray
     phi: dict[int, tuple[np.ndarray, np.ndarray]]
+    band_limited: bool = True
 
     def torque_known(self, j: int) -> bool:
         return not np.isnan(self.tau[0, j])
@@ -63,7 +67,8 @@ def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: floa
                        f"lowest excited frequency {base_frequency:g} Hz (--base-frequency)")
     dt = log.sample_time
     q_raw, u = log.get("q", names), log.get("u", names)
-    if log.has("qd", names) and log.has("qdd", names):
+    as_logged = log.has("qd", names) and log.has("qdd", names)
+    if as_logged:
         q, qd, qdd = q_raw, log.get("qd", names), log.get("qdd", names)  # consistent as logged: used as they are
     else:
         q = lowpass(q_raw, dt, cutoff)
@@ -107,4 +112,25 @@ def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: floa
     if cut.stop - cut.start < 10:
         raise LogError(log.path, "", f"{len(log.t)} samples: too short for the filter at {cutoff:g} Hz")
     phi = {k: (rows[cut][valid[k][cut]], rate[cut][valid[k][cut]]) for k, (rows, rate) in raw_phi.items()}
-    return Prepared(log.path, dt, q[cut], qd[cut], u_f[cut], y[cut], tau[cut], a_f[cut], a_dot[cut], phi)
+    return Prepared(log.path, dt, q[cut], qd[cut], u_f[cut], y[cut], tau[cut], a_f[cut], a_dot[cut], phi,
+                    band_limited=not as_logged)
+
+
+def decimation(data: list[Prepared], cutoff: float) -> int:
+    """Every how many samples the fit keeps: SAMPLES_PER_CUTOFF per period of the cut-off when every
+    log is band-limited by the filter, else all. The residuals' squares then have no content above
+    2 f_c (up to the filter's roll-off), which the kept rate samples more than twice over, so that
+    their sum over the kept samples is 1/step of the full one: the same estimate at a fraction of
+    the rows (the covariance's correlation factor shrinks by the same step)."""
+    if not data or not all(d.band_limited for d in data):
+        return 1
+    return max(1, int(1.0 / (SAMPLES_PER_CUTOFF * cutoff * max(d.dt for d in data))))
+
+
+def decimated(d: Prepared, step: int) -> Prepared:
+    """Every step-th sample of a prepared log (its rates already taken at the full rate)."""
+    if step == 1:
+        return d
+    return replace(d, dt=d.dt * step, q=d.q[::step], qd=d.qd[::step], u=d.u[::step], Y=d.Y[::step],
+                   tau=d.tau[::step], a=d.a[::step], a_dot=d.a_dot[::step],
+                   phi={j: (rows[::step], rate[::step]) for j, (rows, rate) in d.phi.items()})

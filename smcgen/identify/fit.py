@@ -31,7 +31,7 @@ from scipy.optimize import least_squares
 
 from .. import actuators
 from ..errors import IdentificationError
-from .data import Prepared
+from .data import Prepared, decimated, decimation
 from .regressor import INERTIAL, RANK_TOL, Base, base_of
 
 K_SIGMA = 3.0  # the interval is ± 3 sigma
@@ -79,6 +79,8 @@ class Fit:
     estimates: list[Estimate] = field(default_factory=list)
     condition: float = float("nan")
     correlation: float = 1.0
+    problem: "_Problem | None" = field(default=None, repr=False)  # the weighted equations at the estimate
+    x: np.ndarray | None = field(default=None, repr=False)  # their solution (beta, free thetas)
 
 
 def free_columns(names: list[str], n: int, groups: set[str]) -> np.ndarray:
@@ -112,8 +114,8 @@ class _Problem:
     """The stacked equations of all logs as functions of x = (beta, theta of each unknown joint)."""
 
     def __init__(self, robot, data: list[Prepared], pi0: np.ndarray, free: np.ndarray, base: Base | None,
-                 groups: set[str], known: set[str]) -> None:
-        self.robot, self.data = robot, data
+                 groups: set[str], known: set[str], step: int = 1) -> None:
+        self.robot, self.data, self.step = robot, data, step
         self.kinds = actuators.kinds_of(robot)
         n = len(robot.joints)
         known_cols = np.setdiff1d(np.arange(len(pi0)), free)
@@ -155,6 +157,11 @@ class _Problem:
                     a_0 = kind.ident_state(joint, d.q[:, j], c[:, j])
                     lin[j] = (a_m, a_0, derivative(a_m, d.dt), derivative(a_0, d.dt))
             self.state_lin.append(lin)
+        if step > 1:  # the rates are taken at the full rate above; the equations keep every step-th sample
+            self.data = [decimated(d, step) for d in data]
+            self.yb = [y[::step] for y in self.yb]
+            self.c = [c[::step] for c in self.c]
+            self.state_lin = [{j: tuple(a[::step] for a in v) for j, v in lin.items()} for lin in self.state_lin]
 
     def theta_of(self, x: np.ndarray, j: int) -> np.ndarray:
         th = self.theta_prior[j].copy()
@@ -242,15 +249,19 @@ def _linear_solve(a: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 
 def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], known: set[str],
-        base_stack: np.ndarray, cutoff: float, progress: Callable[[str], None] | None = None) -> Fit:
+        base_stack: np.ndarray | None, cutoff: float, progress: Callable[[str], None] | None = None,
+        base: Base | None = None) -> Fit:
     """The equation-error estimate (module docstring); base_stack: the regressor over random states (rows, P);
-    progress: a line every PROGRESS_EVERY s of the nonlinear fit (evaluations, cost, elapsed)."""
+    progress: a line every PROGRESS_EVERY s of the nonlinear fit (evaluations, cost, elapsed); base: the
+    base parameters of an earlier fit of the same logs (a refit: base_stack unused, excitation not rechecked)."""
     n = len(robot.joints)
     free = free_columns(reg.names, n, groups)
-    base = base_of(base_stack[:, free]) if free.size else None
-    prob = _Problem(robot, data, pi0, free, base, groups, known)
+    refit = base is not None
+    if not refit:
+        base = base_of(base_stack[:, free]) if free.size else None
+    prob = _Problem(robot, data, pi0, free, base, groups, known, decimation(data, cutoff))
     beta_names = base.names([reg.names[i] for i in free]) if base is not None else []
-    if base is not None:
+    if base is not None and not refit:
         motion = _rows(prob.yb)
         lost = _not_excited(motion)
         if lost.size:
@@ -261,7 +272,7 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
     for j in prob.actuator:
         cols = prob.theta_free.get(j, np.array([], dtype=int))
         logged = [d for d in data if d.state_known(j)]
-        if cols.size and logged:
+        if cols.size and logged and not refit:
             lost = _not_excited(np.concatenate([robot_rows(prob, d, j) for d in logged])[:, cols])
             if lost.size:
                 names = [prob.kinds[j].ident_physical_names[cols[i]] for i in lost]
@@ -297,11 +308,12 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
     res = prob.residual(x)
     dof = max(res.size - x.size, 1)
     s2 = float(res @ res) / dof
-    correlation = max(1.0, 1.0 / (2.0 * cutoff * data[0].dt))
+    correlation = max(1.0, 1.0 / (2.0 * cutoff * data[0].dt * prob.step))  # kept samples per independent one
     norms = np.linalg.norm(jac, axis=0)
     norms = np.where(norms > 0, norms, 1.0)  # unit-norm columns: the units differ by many decades
     cov = s2 * correlation * np.linalg.pinv((jac / norms).T @ (jac / norms)) / np.outer(norms, norms)
-    out = Fit(free, base, x[: prob.r], cov[: prob.r, : prob.r], beta_names, {}, {}, correlation=correlation)
+    out = Fit(free, base, x[: prob.r], cov[: prob.r, : prob.r], beta_names, {}, {}, correlation=correlation,
+              problem=prob, x=x)
     if base is not None:
         yb = _rows(prob.yb)
         norms = np.linalg.norm(yb, axis=0)
@@ -329,6 +341,23 @@ def fit(robot, reg, data: list[Prepared], pi0: np.ndarray, groups: set[str], kno
     if out.estimates:
         out.estimates = _separability(out.estimates, np.array(g_rows) @ cov @ np.array(g_rows).T)
     return out
+
+
+def _values(prob: _Problem, x: np.ndarray) -> dict[str, float]:
+    """The estimates' values at x, by name (as fit() names them): base parameters, then per actuator
+    joint its kind's physical parameters."""
+    names = [f"beta{i}" for i in range(prob.r)]
+    out = dict(zip(names, map(float, x[: prob.r])))
+    for j in prob.actuator:
+        joint = prob.robot.joints[j]
+        for key, v in prob.kinds[j].ident_physical(joint, prob.theta_of(x, j)).items():
+            out[f"{joint.name}.{key}"] = float(v)
+    return out
+
+
+def values(result: Fit) -> dict[str, float]:
+    """The equation-error estimate's values by name (base parameters as beta0, beta1, ...)."""
+    return _values(result.problem, result.x)
 
 
 def _reporting(residual: Callable[[np.ndarray], np.ndarray], progress: Callable[[str], None] | None, what: str,

@@ -23,10 +23,11 @@ from .data import Prepared, prepare
 from .filter import DEFAULT_CUTOFF
 from .outputerror import OutputError, refine
 from . import GROUPS
-from .fit import K_SIGMA, Estimate, Fit, fit
+from .fit import K_SIGMA, Estimate, Fit, fit, values
 from .regressor import BASE_STATES, BASE_SEED, Regressor, prior_vector
 
 DEFAULT_BASE_FREQUENCY = 0.1  # Hz: smcgen excite's default
+DEFAULT_KNOWN_UNCERTAINTY = 0.1  # relative error of a --known value that declares none (a data sheet's ±10 %)
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,7 @@ class Options:
 
     groups: frozenset[str] = frozenset(GROUPS)
     known: frozenset[str] = frozenset()
+    known_uncertainty: tuple[tuple[str, float], ...] = ()  # (name, relative error) given as --known NAME=U
     cutoff: float = DEFAULT_CUTOFF
     base_frequency: float = DEFAULT_BASE_FREQUENCY
     output_error: bool = True  # refine by the output error when only q and u are logged (outputerror.py)
@@ -133,7 +135,7 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
         say(f"output-error refinement: {out.output_error.kept} estimate kept ({out.output_error.reason}; "
             f"{time.monotonic() - started:.1f} s)")
     if options.known:
-        out.notes += propagate_known(out, reg, data, options, random_stack(reg, robot))
+        out.notes += propagate_known(out, data, options)
     if validate is not None:
         log = read_log(validate, names, state_signals(robot))
         out.validation = validation_error(out, prepare(log, robot, reg, options.cutoff, options.base_frequency))
@@ -157,47 +159,80 @@ def check_state_columns(log, robot) -> None:
                                           f"{name}; {takes}")
 
 
-def propagate_known(ident: Identified, reg: Regressor, data: list[Prepared], options: Options,
-                    base_stack: np.ndarray) -> list[str]:
-    """Widen the estimates' sigma by the error of what --known held (ident in place); the notes.
-
-    Each known actuator parameter is held at the file's value, which is itself uncertain by the
-    file's uncertainty (its relative half-width u per joint): the fit is repeated with the held
-    value times (1 + u), and an estimate's change Δ is added to its interval,
-    K_SIGMA sigma -> sqrt((K_SIGMA sigma)² + Δ²), identifiability re-evaluated.
-    Without an uncertainty for the key the error is not propagated and the note says so.
-    """
+def known_width(robot, name: str, options: Options) -> tuple[np.ndarray, str]:
+    """The relative error u (n,) assumed for what --known NAME holds, and where it comes from: the
+    option's own (--known NAME=U), else the file's uncertainty.NAME, else DEFAULT_KNOWN_UNCERTAINTY."""
     from ..analysis.uncertainty import half_widths
 
+    n = len(robot.joints)
+    given = dict(options.known_uncertainty)
+    if name in given:
+        return np.full(n, float(given[name])), f"--known {name}={100 * given[name]:g}%"
+    declared = half_widths(robot).get(name)
+    if declared is not None and np.any(declared > 0):
+        return np.asarray(declared, dtype=float), f"the file's uncertainty.{name}"
+    return np.full(n, DEFAULT_KNOWN_UNCERTAINTY), (f"the default for a value without a declared uncertainty "
+                                                   f"(neither --known {name}=U nor uncertainty.{name})")
+
+
+def propagate_known(ident: Identified, data: list[Prepared], options: Options) -> list[str]:
+    """Widen the estimates' sigma by the error of what --known held (ident in place); the notes.
+
+    Each known actuator parameter is held at the file's value, itself uncertain by a relative
+    half-width u per joint (known_width). The equation-error fit is repeated with the held value
+    times (1 + u) and (1 - u), per joint and on all joints together, the larger change of each
+    estimate taken (over ±10 % the effect is far from linear, and far from additive over the
+    joints: one joint's J off leaves the joints' scales inconsistent, the fit compromises, while
+    all off together scale everything). The half-width Δ added to an estimate's interval, on
+    either side, is the larger of the per-joint changes summed and the all-together change:
+    K_SIGMA sigma -> sqrt((K_SIGMA sigma)² + Δ²), identifiability re-evaluated. u = 0
+    (--known NAME=0) holds it as exact.
+    """
     robot = ident.model.description
-    widths = half_widths(robot)
     notes = []
+    if ident.fit.problem is None:
+        return notes
+    before = values(ident.fit)
+    rank = ident.fit.base.rank if ident.fit.base is not None else 0
+    keys = [f"beta{i}" for i in range(rank)] + [e.name for e in ident.fit.estimates[rank:]]
     for name in sorted(options.known):
-        u = widths.get(name)
-        if u is None or not np.any(u > 0):
-            notes.append(f"--known {name}: held at the file's value as exact (the file declares no "
-                         f"uncertainty.{name}, so its error is not in the written uncertainty)")
+        u, source = known_width(robot, name, options)
+        if not np.any(u > 0):
+            notes.append(f"--known {name}=0: held at the file's value as exact (its error is not in the written "
+                         "uncertainty)")
             continue
-        joints = [j.model_copy(update={"actuator": j.actuator.model_copy(
-            update={name: getattr(j.actuator, name) * (1 + float(u[k]))})}) if hasattr(j.actuator, name) else j
-            for k, j in enumerate(robot.joints)]
-        shifted = fit(robot.model_copy(update={"joints": joints}), reg, data, ident.pi0, set(options.groups),
-                      set(options.known), base_stack, options.cutoff)
-        moved = {e.name: e.value for e in shifted.estimates}
+        moving = [k for k, joint in enumerate(robot.joints) if hasattr(joint.actuator, name) and u[k] > 0]
+
+        def shift(which: list[int]) -> np.ndarray:
+            """The larger change of every estimate with the held value x (1 ± u) on the joints `which`."""
+            worst = np.zeros(len(keys))
+            for sign in (1.0, -1.0):
+                joints = [j.model_copy(update={"actuator": j.actuator.model_copy(
+                    update={name: getattr(j.actuator, name) * (1.0 + sign * u[i])})}) if i in which else j
+                    for i, j in enumerate(robot.joints)]
+                moved = values(fit(robot.model_copy(update={"joints": joints}), ident.reg, data, ident.pi0,
+                                   set(options.groups), set(options.known), None, options.cutoff, base=ident.fit.base))
+                worst = np.maximum(worst, [abs(moved[key] - before[key]) if key in moved else 0.0 for key in keys])
+            return worst
+
+        # joint by joint, summed; and all together (one data sheet's gains: the scale of everything)
+        spread = sum((shift([k]) for k in moving), np.zeros(len(keys)))
+        if len(moving) > 1:
+            spread = np.maximum(spread, shift(moving))
         for i, e in enumerate(ident.fit.estimates):
-            if e.name in moved and not e.reason.startswith("held"):
-                delta = abs(moved[e.name] - e.value)
-                sigma = float(np.hypot(e.sigma, delta / K_SIGMA))
-                ok = abs(e.value) > K_SIGMA * sigma and not e.reason  # an inseparable one stays unwritten
-                ident.fit.estimates[i] = replace(e, sigma=sigma, identifiable=bool(ok))
-        notes.append(f"--known {name}: its declared uncertainty ±{fmt_fraction(u)} is propagated into every "
-                     f"estimate's interval (refit with {name} x (1 + u))")
+            if e.reason.startswith("held") or spread[i] == 0:
+                continue
+            sigma = float(np.hypot(e.sigma, spread[i] / K_SIGMA))
+            ok = abs(e.value) > K_SIGMA * sigma and not e.reason  # an inseparable one stays unwritten
+            ident.fit.estimates[i] = replace(e, sigma=sigma, identifiable=bool(ok))
+        notes.append(f"--known {name}: held at the file's value, assumed within ±{fmt_fraction(u)} "
+                     f"({source}); that error is propagated into every estimate's interval")
     return notes
 
 
 def fmt_fraction(u: np.ndarray) -> str:
-    values = sorted({f"{100 * float(v):.3g} %" for v in u})
-    return values[0] if len(values) == 1 else "/".join(values)
+    texts = sorted({f"{100 * float(v):.3g} %" for v in u})
+    return texts[0] if len(texts) == 1 else "/".join(texts)
 
 
 def validation_error(ident: Identified, d: Prepared) -> dict[str, float]:
