@@ -8,7 +8,7 @@
   E intervals hold the true E, and with the right J and a small assumed error they are tight;
 - a pressure column on a pneumatic joint is an error saying what that kind takes;
 - the output-error refinement keeps to its time budget; the CLI reports its stages on stderr;
-- a URDF robot's identified inertial parameters: the reason they are not written.
+- a URDF robot's identified inertial parameters: written as link overrides where a body is one link.
 """
 
 from __future__ import annotations
@@ -171,12 +171,14 @@ def test_cli_reports_progress_and_notes(leg_log) -> None:
     assert any(n.startswith("not written (kept at the file's values): ") for n in notes), notes
 
 
-def test_urdf_bodies_not_written_says_why() -> None:
+def test_urdf_bodies_are_written_as_link_overrides() -> None:
+    """The UR5's bodies are one link each (its ee_link and tool0 are massless): all written as
+    links.<link> overrides (tests/test_link_overrides.py checks their values against Pinocchio)."""
     raw = load_description(ROOT / "examples" / "ur5_torque.yaml")
     pi0 = prior_vector(raw)
     ident = SimpleNamespace(model=SimpleNamespace(description=raw), pi=pi0 * 1.05, pi0=pi0, estimates=[])
-    (line,) = not_written(ident, raw)
-    assert "not written: a URDF robot's bodies are its URDF's links" in line and "shoulder_pan_joint" in line
+    assert not_written(ident, raw) == []
+    assert [raw.source.body_links(j.name) for j in raw.joints][-1] == ("wrist_3_link",)
 
 
 def _written_e(ident, robot_file) -> dict[str, tuple[float, float]]:

@@ -350,6 +350,14 @@ class JointOverride(Frozen):
     armature: NonNegative | None = Field(None, description="reflected actuator inertia [kg m^2 or kg]")
 
 
+class LinkOverride(Frozen):
+    """A URDF link's inertial parameters that replace the URDF's, key by key (link frame and axes)."""
+
+    mass: Positive | None = Field(None, description="mass [kg]")
+    com: Vec3 | None = Field(None, description="centre of mass in the link frame [m]")
+    inertia: Inertia | None = Field(None, description="inertia tensor about the centre of mass, link axes [kg m^2]")
+
+
 class UrdfRobot(Frozen):
     """A robot whose tree and bodies come from a URDF file; the rest is given here."""
 
@@ -370,6 +378,10 @@ class UrdfRobot(Frozen):
         default_factory=dict,
         description="per URDF joint name: the position [rad or m] it is fixed at before anything else "
         "(a fixed joint placed by its motion there, as Pinocchio's buildReducedModel)",
+    )
+    links: dict[str, LinkOverride] = Field(
+        default_factory=dict,
+        description="per URDF link name: mass, com, inertia replacing the URDF's (smcgen identify writes them)",
     )
     controller: Controller | None = Field(
         None, description="the sliding-mode controller to generate; absent: model only (functions, plant, binding)"

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DescriptionError
-from . import inertial, locked, urdfneeds
+from . import inertial, linkoverride, locked, urdfneeds
 from .checks import BASE, C_KEYWORDS, fmt_number
 from .schema import Body, Inertia, JointOverride, Robot, UrdfRobot
 from .source import Source
@@ -211,7 +211,7 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
 
     Raises DescriptionError naming the URDF file and element, or the robot file and key.
     """
-    model = read_urdf(_resolve(spec, robot_file))
+    model = linkoverride.apply(read_urdf(_resolve(spec, robot_file)), spec.links, robot_file)
     file = model.file
     by_name = {j.name: j for j in model.joints}
     model, at, notes = locked.lock(model, spec.locked, robot_file)
@@ -264,7 +264,7 @@ def expand(spec: UrdfRobot, robot_file: str) -> Expanded:
     needs.raise_missing(robot_file)
     # exclude_unset: the native checks treat an explicitly given key differently from a default.
     data = spec.model_dump(
-        by_alias=True, exclude_unset=True, exclude={"urdf", "default_actuator", "default_limits", "joints", "locked"}
+        by_alias=True, exclude_unset=True, exclude={"urdf", "default_actuator", "default_limits", "joints", "locked", "links"}
     )
     data["joints"] = joints
     tensors = [link.inertial.tensor for group in links.values() for link in group if link.inertial is not None]
@@ -305,7 +305,12 @@ def finish(robot: Robot, expanded: Expanded) -> Robot:
             if problems:
                 warnings.append(f"{where('link', link.name, link.line)}: {'; '.join(problems)}; used as given")
     names = tuple((j.name, expanded.urdf_names[j.name]) for j in robot.joints)
-    return robot.with_source(Source(file, names, tuple(warnings)))
+    # the child link, then the links fixed to it that carry mass (a massless one adds nothing)
+    bodies = tuple((j.name, tuple(link.name for i, link in enumerate(expanded.links[j.name])
+                                  if i == 0 or (link.inertial is not None
+                                                and (link.inertial.mass > 0 or np.any(link.inertial.tensor)))))
+                   for j in robot.joints)
+    return robot.with_source(Source(file, names, tuple(warnings), bodies))
 
 
 def _negative(link: Link, scale: float) -> str | None:

@@ -1,9 +1,10 @@
 """The robot-file changes of an identification: key paths to new values (smcgen.description.roundtrip).
 
-- bodies (a robot file that writes its bodies, without fixed joints merged into them): mass,
-  com and inertia about the com of every body whose parameters changed (the physically
-  consistent values of consistent.py); a URDF robot's bodies live in its URDF and are not written
-  (:func:`not_written` says so, with what else is left out and why);
+- bodies: mass, com and inertia about the com of every body whose parameters changed (the
+  physically consistent values of consistent.py): a robot file's own bodies in place (without
+  fixed joints merged into them); a URDF robot's as per-link overrides (``links.<link>``,
+  smcgen.description.linkoverride) where the body is one link, the others named by
+  :func:`not_written` (merged links: the data give only their sum), with what else is left out;
 - friction (viscous, coulomb) and armature that changed;
 - the actuator parameters identified (a URDF robot's actuator section is written whole);
 - ``uncertainty``: per key the relative half-width K_SIGMA sigma / |value| (never below FLOOR):
@@ -61,24 +62,24 @@ def changes(ident, raw) -> dict[tuple, Any]:
     out: dict[tuple, Any] = {}
     s = scales(pi0, n)
     urdf = raw.source is not None
-    bodies_in_file = not urdf and len(raw.joints) == n
     touched = identified_columns(ident)
     for k in range(n):
         key = ("joints", _key(robot, raw, k))
-        if bodies_in_file and any(_changed(pi[10 * k + i], pi0[10 * k + i], s[10 * k + i]) for i in range(10)):
+        body = _body_key(robot, raw, k)
+        if body is not None and any(_changed(pi[10 * k + i], pi0[10 * k + i], s[10 * k + i]) for i in range(10)):
             m, c, ic = body_values(pi, k)
             m0, c0, ic0 = body_values(pi0, k)
             size = max(abs(np.trace(ic)), 1e-300)
             if _changed(m, m0, s[10 * k]):
-                out[key + ("body", "mass")] = float(m)
+                out[body + ("mass",)] = float(m)
             if any(_changed(a, b, s[10 * k + 1] / max(m0, 1e-300)) for a, b in zip(c, c0)):
-                out[key + ("body", "com")] = [float(v) if abs(v) > 1e-12 else 0.0 for v in c]
+                out[body + ("com",)] = [float(v) if abs(v) > 1e-12 else 0.0 for v in c]
             if any(_changed(a, b, s[10 * k + 4] / max(m0, 1e-300)) for a, b in zip(ic.ravel(), ic0.ravel())):
                 inertia = {"ixx": ic[0, 0], "iyy": ic[1, 1], "izz": ic[2, 2]}
                 for name, (a, b) in (("ixy", (0, 1)), ("ixz", (0, 2)), ("iyz", (1, 2))):
                     if abs(ic[a, b]) > 1e-9 * size:
                         inertia[name] = ic[a, b]
-                out[key + ("body", "inertia")] = {name: float(v) for name, v in inertia.items()}
+                out[body + ("inertia",)] = {name: float(v) for name, v in inertia.items()}
         for i, what in enumerate(("viscous", "coulomb")):
             idx = 10 * n + i * n + k
             if idx in touched and _changed(pi[idx], pi0[idx], s[idx]):
@@ -103,19 +104,32 @@ def changes(ident, raw) -> dict[tuple, Any]:
     return out
 
 
+def _body_key(robot, raw, k: int) -> tuple | None:
+    """Where body k's values go in the file: its joint's ``body`` (a robot file's own bodies, none
+    merged), its one link's override ``links.<link>`` (URDF robots), or None (merged bodies)."""
+    if raw.source is None:
+        return ("joints", _key(robot, raw, k), "body") if len(raw.joints) == len(robot.joints) else None
+    links = raw.source.body_links(robot.joints[k].name)
+    return ("links", links[0]) if len(links) == 1 else None
+
+
+def _moved(ident, k: int) -> bool:
+    s = scales(ident.pi0, len(ident.model.description.joints))
+    return any(_changed(ident.pi[10 * k + i], ident.pi0[10 * k + i], s[10 * k + i]) for i in range(10))
+
+
 def not_written(ident, raw) -> list[str]:
     """What the identified file leaves out although it was identified, and why (one line each)."""
     robot = ident.model.description
     n = len(robot.joints)
     out = []
     if raw.source is not None:
-        moved = [j.name for k, j in enumerate(robot.joints)
-                 if any(_changed(ident.pi[10 * k + i], ident.pi0[10 * k + i], scales(ident.pi0, n)[10 * k + i])
-                        for i in range(10))]
-        if moved:
-            out.append(f"the identified inertial parameters of {', '.join(moved)} are not written: a URDF robot's "
-                       f"bodies are its URDF's links ({raw.source.urdf}), which the robot file cannot override yet; "
-                       "edit the URDF with the values of the report, or identify with --groups friction,actuators")
+        for k, joint in enumerate(robot.joints):
+            links = raw.source.body_links(joint.name)
+            if len(links) > 1 and _moved(ident, k):
+                out.append(f"the identified inertial parameters of joint {raw.source.urdf_name(joint.name)!r}'s body "
+                           f"are not written: it is the links {', '.join(links)} merged (fixed joints), and the data "
+                           "give only their sum; the report's values are the merged body's")
     elif len(raw.joints) != n:
         out.append("the identified inertial parameters are not written: the file has fixed joints merged into the "
                    "bodies, whose share of the identified values is not defined")
