@@ -11,8 +11,9 @@ values), and per joint the actuator unknowns theta of its kind (group "actuators
   theta are fitted together (nonlinear least squares, SciPy's Levenberg-Marquardt).
 
 Each block (equation, joint) is weighted by 1 / its residual RMS from a first pass; the
-covariance is s² (Aᵀ A)⁻¹ of the weighted problem, times CORRELATION = fs / (2 f_c): the filter
-leaves about 2 f_c independent samples per second, not fs. A parameter is "not identifiable"
+covariance is s² (Aᵀ A)⁻¹ of the weighted problem, times fs' / (2 f_c): the filter leaves about
+2 f_c independent samples per second, not the rate fs' of the rows kept (data.decimation: 8 per
+period of the cut-off, the rates taken at the full rate first). A parameter is "not identifiable"
 when its interval ± K_SIGMA sigma contains zero (is wider than the value), or when the data do
 not separate it from another estimate (|correlation| > SEPARABLE in the estimates' covariance,
 the delta method through the actuators' physical parameters): such a value is named with its
