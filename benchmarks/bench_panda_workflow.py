@@ -4,9 +4,9 @@
 The steps a new user runs on examples/panda_mixed.yaml (pneumatic joints 1-3, torque joints 4-7),
 each a subprocess of this checkout's CLI (import included), timed once:
 
-  check -> build -> simulate (the file's scenario) -> robustness (--samples) -> excite (10 s) ->
+  check -> build (no object cache, as on a new machine) -> simulate (the file's scenario) -> robustness (--samples) -> excite (10 s) ->
   simulate the excitation on a "true" plant (TRUTH factors, q noise and an encoder as a rig has
-  them) -> identify (the default: with the output-error refinement; --known J, the file's J
+  them; of its log only t, q, u kept, what a rig logs) -> identify (the default: with the output-error refinement; --known J, the file's J
   being 10 % off the true plant's) -> tune (--tune-budget, small campaigns) -> the C from an own
   CMake project (add_subdirectory of the generated folder, a main that runs the step at rest).
 
@@ -63,14 +63,23 @@ target_link_libraries(own panda_mixed)
 """
 
 
-def _timed(cmd: list, ok_codes: tuple[int, ...] = (0,)) -> float:
+def _timed(cmd: list, ok_codes: tuple[int, ...] = (0,), **env: str) -> float:
     start = time.perf_counter()
-    proc = run(cmd, env=with_repo_path(), check=False)
+    proc = run(cmd, env={**with_repo_path(), **env}, check=False)
     took = time.perf_counter() - start
     if proc.returncode not in ok_codes:
         tail = "\n".join((proc.stderr.strip() or proc.stdout.strip()).splitlines()[-8:])
         raise RuntimeError(f"{' '.join(map(str, cmd))} -> {proc.returncode}\n{tail}")
     return took
+
+
+def q_and_u(full: Path, out: Path) -> Path:
+    """The columns a rig logs of simulate's trajectory: t, q[j] (measured: noise, encoder), u[j]."""
+    header = full.read_text().split("\n", 1)[0].split(",")
+    keep = [i for i, h in enumerate(header) if h == "t" or h.startswith(("q[", "u["))]
+    np.savetxt(out, np.loadtxt(full, delimiter=",", skiprows=1, usecols=keep), delimiter=",",
+               header=",".join(header[i] for i in keep), comments="", fmt="%.17g")
+    return out
 
 
 def truth_table(identified: Path, out: Path, folder: Path) -> list[dict]:
@@ -145,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
         "log": ([*cli, "simulate", ROBOT, "--out", d / "log", "--controller", gen, "--reference", f"file:{d / 'exc.csv'}",
                  "--q0", f"file:{d / 'exc.csv'}", "--duration", 10, "--noise", f"q={NOISE_Q:g}",
                  "--rig", f"encoder.counts={ENCODER}", "--error", factors, "--no-plots"], (0, 1)),
-        "identify": ([*cli, "identify", ROBOT, d / "log" / "trajectory.csv", "--known", "J", "--base-frequency", "0.2",
+        "identify": ([*cli, "identify", ROBOT, d / "qu.csv", "--known", "J", "--base-frequency", "0.2",
                       "--out", d / "identified.yaml", "--json", *args.identify_args.split()], (0,)),
         "tune": ([*cli, "tune", ROBOT, "--out", d / "tuned.yaml", "--samples", 16, "--budget", args.tune_budget,
                   "--validate", 200], (0, 1)),
@@ -169,6 +178,7 @@ def main(argv: list[str] | None = None) -> int:
             continue
         cmd, ok = cmds[step]
         if step == "identify":
+            q_and_u(d / "log" / "trajectory.csv", d / "qu.csv")
             proc_start = time.perf_counter()
             proc = run(cmd, env=with_repo_path(), check=False)
             times[step] = time.perf_counter() - proc_start
@@ -176,6 +186,8 @@ def main(argv: list[str] | None = None) -> int:
                 raise RuntimeError(proc.stderr[-2000:])
             (d / "identify.json").write_text(proc.stdout)
             (d / "identify.err").write_text(proc.stderr)
+        elif step == "build":  # as on a new machine: no compiled objects cached (smcgen/bind/objcache.py)
+            times[step] = _timed(cmd, ok, SMCGEN_CACHE_DIR="off")
         else:
             times[step] = _timed(cmd, ok)
         print(f"{step:<12} {times[step]:8.1f} s", flush=True)

@@ -132,3 +132,23 @@ def test_written_file_has_the_sources_mode(tmp_path: Path) -> None:
     os.chmod(out, 0o640)
     update_yaml(source, out, {("controller", "K"): [7.0, 7.0]})
     assert stat.S_IMODE(out.stat().st_mode) == 0o640
+
+
+def test_written_elsewhere_the_urdf_path_follows(tmp_path: Path) -> None:
+    """A URDF robot written to another folder (identify --out, tune --out) still reads its URDF."""
+    from robots import PANDA_MIXED
+
+    out = tmp_path / "deeper" / "panda.yaml"
+    out.parent.mkdir()
+    update_yaml(PANDA_MIXED, out, {("controller", "phi"): 2.0})
+    written = yaml.safe_load(out.read_text())
+    assert not Path(written["urdf"]).is_absolute()
+    assert (out.parent / written["urdf"]).resolve() == (PANDA_MIXED.parent / "urdf" / "panda.urdf").resolve()
+    assert load_description(out).name == "panda_mixed"  # its URDF found
+    folder = tmp_path / "own"
+    folder.mkdir()
+    (folder / "urdf").symlink_to(PANDA_MIXED.parent / "urdf")
+    source = folder / "robot.yaml"
+    source.write_text(PANDA_MIXED.read_text())
+    update_yaml(source, folder / "beside.yaml", {})
+    assert yaml.safe_load((folder / "beside.yaml").read_text())["urdf"] == "urdf/panda.urdf"  # same folder: as written

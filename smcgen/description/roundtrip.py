@@ -211,13 +211,29 @@ def render_yaml(source: Path, changes: Mapping[KeyPath, Any]) -> str:
     return stream.getvalue()
 
 
+def relocated(source: Path, out: Path) -> dict[KeyPath, Any]:
+    """The source's relative ``urdf`` path re-expressed from out's folder, when out is written
+    elsewhere: the written file must read the same URDF (an absolute path is kept as it is)."""
+    here, there = Path(source).resolve().parent, Path(out).resolve().parent
+    if here == there:
+        return {}
+    try:
+        data = YAML(typ="safe", pure=True).load(Path(source).read_text(encoding="utf-8"))
+    except (OSError, YAMLError):
+        return {}  # render_yaml says what is wrong
+    urdf = data.get("urdf") if isinstance(data, dict) else None
+    if not isinstance(urdf, str) or Path(urdf).is_absolute():
+        return {}
+    return {("urdf",): Path(os.path.relpath(here / urdf, there)).as_posix()}
+
+
 def update_yaml(source: Path, out: Path, changes: Mapping[KeyPath, Any]) -> None:
     """Write `source` with `changes` applied to `out` (which may be `source`), atomically.
 
     Nothing is written when any change fails (DescriptionError); an existing `out` is replaced
-    only by a complete file.
+    only by a complete file. A relative ``urdf`` follows the file to out's folder (relocated).
     """
-    text = render_yaml(source, changes)
+    text = render_yaml(source, {**relocated(source, out), **changes})
     out = Path(out)
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent or Path("."))
     try:
