@@ -33,9 +33,9 @@ import numpy as np  # noqa: E402
 from _bench import REPO, machine_info, run, smcgen_command, with_repo_path  # noqa: E402
 
 ROBOT = REPO / "examples" / "panda_mixed.yaml"
-# The true plant against the file: joints 1-3's J 10 % below the file's (so the file's J, held by
-# --known J, is 10 % off: J_file = 1.1 J_true... within the file's uncertainty.J = 0.1), B and E
-# 15 % off, every link 5 % heavier.
+# The true plant against the file: joints 1-3's J_true = J_file / 1.1 (the file's J, held by
+# --known J, 10 % off; the truth within the file's uncertainty.J = 0.1 of it), B and E 15 % off,
+# every link 5 % heavier.
 TRUTH = {"J": 1 / 1.1, "B": 1.15, "E": 0.85, "mass": 1.05}
 NOISE_Q = 1e-4  # rad, on top of the encoder
 ENCODER = 2**18  # counts per revolution
@@ -82,13 +82,13 @@ def q_and_u(full: Path, out: Path) -> Path:
     return out
 
 
-def truth_table(identified: Path, out: Path, folder: Path) -> list[dict]:
-    """Per identified quantity: truth, identified, written interval, inside (see the module docstring)."""
+def truth_table(identified: Path, out: Path) -> list[dict]:
+    """Per identified quantity: truth, identified, written interval, inside (see the module docstring);
+    out: identify's --json report."""
     import smcgen
-    from smcgen.identify.regressor import Regressor, prior_vector
-    from smcgen.identify.run import random_stack
     from smcgen.identify.fit import free_columns
-    from smcgen.identify.regressor import base_of
+    from smcgen.identify.regressor import Regressor, base_of, prior_vector
+    from smcgen.identify.run import random_stack
 
     report = json.loads(out.read_text())
     model = smcgen.load(ROBOT)
@@ -193,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{step:<12} {times[step]:8.1f} s", flush=True)
     out = {"machine": machine_info(), "load_start": load, "times": times, "truth_factors": TRUTH}
     if "identify" not in skip:
-        out["table"] = truth_table(d / "identified.yaml", d / "identify.json", d)
+        out["table"] = truth_table(d / "identified.yaml", d / "identify.json")
         print(f"{'parameter':<40} {'truth':>12} {'identified':>12} {'written':>12}  interval / 3 sigma  inside")
         for r in out["table"]:
             span = (f"[{r['interval'][0]:.5g}, {r['interval'][1]:.5g}]" if "interval" in r
