@@ -2,6 +2,8 @@
 
 The log is the trajectory layout (``t``, ``q[j]``, ``u[j]``; ``qd[j]`` and the actuator states
 ``tau[j]``/``P[j]`` start the plant where present), read by :func:`smcgen.description.log.read_log`.
+The command reaches the plant through the file's rig (its delay, valve and friction; another
+with ``rig``, none with ``smcgen.rig.RigEffects(n)``), as it reached the rig that wrote the log.
 Open loop, a model's error grows with time (an unstable plant's diverges): the fit is measured
 on the window replayed, which ``duration`` shortens.
 
@@ -19,6 +21,7 @@ import numpy as np
 
 from ...description.log import read_log
 from ...errors import AnalysisError
+from ...rig import RigEffects, rig_of
 from ...sim.open_loop import OpenLoop, replay, start_state
 
 
@@ -36,7 +39,7 @@ class Fit:
 
 @dataclass(frozen=True)
 class Replay:
-    """The log's t (N,), logged q and u (N, n), the open loop, its fit, the joints' names."""
+    """The log's t (N,), logged q and u (N, n), the open loop, its fit, the joints' names, the rig replayed on."""
 
     t: np.ndarray
     q_logged: np.ndarray
@@ -44,6 +47,7 @@ class Replay:
     sim: OpenLoop
     fit: Fit
     names: list[str]
+    rig: RigEffects | None = None
 
 
 def fit(q_replayed: np.ndarray, q_logged: np.ndarray) -> Fit:
@@ -57,8 +61,9 @@ def fit(q_replayed: np.ndarray, q_logged: np.ndarray) -> Fit:
     return Fit(np.sqrt(np.mean(err**2, axis=0)), np.abs(err).max(axis=0), 100.0 * (1.0 - nrmse))
 
 
-def replay_log(robot, path: str | Path, duration: float | None = None) -> Replay:
-    """Replay the log at path (its first ``duration`` seconds) through robot's plant, the file's parameters.
+def replay_log(robot, path: str | Path, duration: float | None = None, rig: RigEffects | None = None) -> Replay:
+    """Replay the log at path (its first ``duration`` seconds) through robot's plant, the file's
+    parameters, on ``rig`` (default the file's rig section).
 
     Raises LogError (the log) or AnalysisError (a duration shorter than two samples).
     """
@@ -76,8 +81,9 @@ def replay_log(robot, path: str | Path, duration: float | None = None) -> Replay
     x0 = start_state(plant, p, first, names)
     if log.has("qd", names):
         x0[robot.n : 2 * robot.n] = log.get("qd", names)[0]
-    sim = replay(plant, t, u, x0, p)
-    return Replay(t, q, u, sim, fit(sim.q, q), names)
+    rig = rig_of(robot.description) if rig is None else rig
+    sim = replay(plant, t, u, x0, p, rig=rig)
+    return Replay(t, q, u, sim, fit(sim.q, q), names, rig)
 
 
 def figure(rep: Replay, path: Path, unit: str = "rad") -> Path:
