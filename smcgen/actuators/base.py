@@ -96,6 +96,9 @@ class ActuatorKind:
     # plant then passes the joint's entries as one vector `a` and state_rate, rest_state return
     # as many rows.
     more_states: ClassVar[tuple[State, ...]] = ()
+    # Columns a log may hold for identification that are not plant states (a linear pneumatic
+    # joint's chamber pressures, which give its torque: ident_torque_of).
+    log_states: ClassVar[tuple[State, ...]] = ()
     # Physical parameters: the plant's run-time layout, read from the actuator section by name.
     physical: ClassVar[tuple[Parameter, ...]] = ()
     # Nominal parameters: the controller's run-time layout (true values x scale factor).
@@ -127,6 +130,11 @@ class ActuatorKind:
     def states(self) -> tuple[State, ...]:
         """Every state entry of one joint's actuator, in the plant's order."""
         return () if self.state is None else (self.state, *self.more_states)
+
+    @property
+    def log_signals(self) -> tuple[State, ...]:
+        """Every actuator column of one joint a log may hold: its states, then log_states."""
+        return (*self.states, *self.log_states)
 
     @property
     def scale_keys(self) -> frozenset[str]:
@@ -212,6 +220,11 @@ class ActuatorKind:
         states that the log gives) and the command u (N,); None when they do not determine it.
         By default ident_torque of the first state."""
         return self.ident_torque(joint, q, states.get(self.state.name) if self.state is not None else None, u)
+
+    def ident_columns_problem(self, joint: Any, present: set[str]) -> str | None:
+        """Why the log's actuator columns of this joint (`present`: names of log_signals it has) do
+        not give what they mean (a pressure without its pair, a constant the file lacks), else None."""
+        return None
 
     def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """The actuator state (N, ...) that gives torque tau (N, ...) at q (N,): linear in tau."""

@@ -2,6 +2,8 @@
 
 The command is the servo-valve current i [A]; the actuator state is the torque tau. J, B, E are
 constants, so the third-order form (§2.4) takes them as they are: B, E diagonal, input gain J.
+A rig measures tau from the chamber pressures (§2.1): with the optional ``displacement`` D
+(piston area x lever arm) a log's P_p[j], P_n[j] give tau = D (P_p - P_n) for identification.
 """
 
 from __future__ import annotations
@@ -24,6 +26,9 @@ class PneumaticActuator(Frozen):
     B: Positive = Field(description="torque decay [1/s]")
     E: Positive = Field(description="velocity feedback [N m/rad]")
     current: Range = Field(description="servo-valve current range [A]")
+    displacement: Positive | None = Field(
+        None, description="D: piston area x lever arm [m^3/rad, or m^2], tau = D (P_p - P_n) from logged chamber "
+                          "pressures (identification only)")
 
 
 _UNITS = (("J", "N m/(A s)"), ("B", "1/s"), ("E", "N m/rad"))
@@ -37,6 +42,7 @@ FORMAT_DOC = """\
 | `B` | number > 0 | 1/s | required | torque decay |
 | `E` | number > 0 | N m/rad / N/m | required | velocity feedback |
 | `current` | mapping of numbers `min`, `max` | A | required | servo-valve current range, min < max; the command is saturated to it |
+| `displacement` | number > 0 | m³/rad / m² | none | `D`, piston area × lever arm: a log's chamber pressures `P_p[j]`, `P_n[j]` (Pa) give `τ = D (P_p − P_n)` to `smcgen identify`; nothing else uses it |
 """
 
 
@@ -48,6 +54,7 @@ class Pneumatic(ActuatorKind):
     relative_degree = 3
     command = Command("servo-valve current", "current", "A", "mA", 1e3)
     state = State("tau", "N m", 1.0)
+    log_states = (State("P_p", "Pa", 1e6), State("P_n", "Pa", 1e6))
     physical = tuple(Parameter(key, unit, f"actuator {key}") for key, unit in _UNITS)
     nominal = tuple(Parameter(key, unit, f"nominal actuator {key}", scale=key) for key, unit in _UNITS)
     scales = {
@@ -87,6 +94,28 @@ class Pneumatic(ActuatorKind):
 
     def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
         return a
+
+    def ident_torque_of(self, joint: Any, q: np.ndarray, states: dict[str, np.ndarray], u: np.ndarray) -> np.ndarray | None:
+        """The logged tau, else D (P_p - P_n) from both chamber pressures [Pa] (ident_columns_problem
+        has refused pressures without a displacement)."""
+        if "tau" in states:
+            return states["tau"]
+        if "P_p" in states and "P_n" in states and joint.actuator.displacement is not None:
+            return joint.actuator.displacement * (states["P_p"] - states["P_n"])
+        return None
+
+    def ident_columns_problem(self, joint: Any, present: set[str]) -> str | None:
+        chambers = {"P_p", "P_n"} & present
+        if not chambers:
+            return None
+        if len(chambers) == 1:
+            (have,), (lack,) = chambers, {"P_p", "P_n"} - chambers
+            return (f"{have}[{joint.name}] without {lack}[{joint.name}]: the torque D (P_p - P_n) needs both "
+                    "chamber pressures")
+        if joint.actuator.displacement is None:
+            return (f"the chamber pressures give the torque D (P_p - P_n) only with joints.{joint.name}.actuator."
+                    "displacement (D: piston area x lever arm [m^3/rad]) in the robot file")
+        return None
 
     def ident_state(self, joint: Any, q: np.ndarray, tau: np.ndarray) -> np.ndarray:
         return tau

@@ -34,12 +34,18 @@ def _names(text: str | None) -> frozenset[str]:
               help="Skip the output-error refinement (run by default when only q and u are logged).")
 @click.option("--output-error-budget", "budget", type=click.FloatRange(min=0, min_open=True), default=60.0,
               show_default=True, help="Wall-time budget of the output-error refinement [s].")
+@click.option("--rig", "rig", default=None,
+              help="Also fit the rig's valve and/or delay (valve,delay) from the pneumatic joints' logged torque "
+                   "(tau, or P_p and P_n); written into the file's rig section (docs/rig.md).")
+@click.option("--valve-order", type=click.IntRange(1, 2), default=None,
+              help="The valve fitted by --rig: 1 (time constant) or 2 (frequency, damping); default the file's rig "
+                   "valve's form, else 1.")
 @click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
 @click.option("--plots", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for measured against predicted torque and residual figures.")
 def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validate: Path | None, groups: str,
              known: str, cutoff: float | None, base_frequency: float | None, no_output_error: bool, budget: float,
-             as_json: bool, plots: Path | None) -> None:
+             rig: str | None, valve_order: int | None, as_json: bool, plots: Path | None) -> None:
     """Identify ROBOT_FILE's parameters from LOGS (CSV, smcgen simulate's trajectory layout)."""
     from ..description import load_description
     from . import report
@@ -55,13 +61,22 @@ def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validat
     options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY,
                       output_error=not no_output_error, output_error_budget=budget,
                       progress=lambda text: click.echo(f"identify: {text}", err=True))
+    rig_items = None
+    if rig is not None:  # its signals checked before the main fit: a log without them fails at once
+        from .rigident import identify_rig, parse_items, read_series, rig_changes
+
+        rig_items = guarded(lambda: parse_items(rig))
+        rig_joints, rig_series = guarded(lambda: read_series(model.description, logs, options.cutoff))
     ident = guarded(lambda: run(model, logs, options, validate))
+    found = None if rig_items is None else guarded(
+        lambda: identify_rig(ident, rig_joints, rig_series, rig_items, valve_order))
     raw = guarded(lambda: load_description(robot_file))
     ident.notes += not_written(ident, raw)
     if out is not None:
         from ..description.roundtrip import update_yaml
 
-        guarded(lambda: update_yaml(robot_file, out, changes(ident, raw)))
+        written = {**changes(ident, raw), **({} if found is None else rig_changes(ident, found))}
+        guarded(lambda: update_yaml(robot_file, out, written))
     if plots is not None:
         report.plots(ident, ident.data, plots)
     click.echo(report.as_json(ident) if as_json else report.table(ident))

@@ -2,7 +2,7 @@
 
 See filter.py for the filter. Per joint the torque comes from the log when it determines it
 (a ``tau[j]`` column, or the kind's own: a direct-torque command, a hydraulic pressure, a
-pneumatic cylinder's two chamber pressures), else it is
+pneumatic joint's or cylinder's two chamber pressures), else it is
 the rigid-body model's (unknown) Y pi; the actuator state likewise (ActuatorKind.ident_*).
 """
 
@@ -74,7 +74,7 @@ def prepare(log: Log, robot, reg: Regressor, cutoff: float, base_frequency: floa
     nan = np.full(len(log.t), np.nan)
     tau, a = np.empty((len(log.t), n)), np.empty((len(log.t), n))
     for k, (kind, joint) in enumerate(zip(actuators.kinds_of(robot), robot.joints)):
-        states = {s.name: log.columns[f"{s.name}[{joint.name}]"] for s in kind.states
+        states = {s.name: log.columns[f"{s.name}[{joint.name}]"] for s in kind.log_signals
                   if f"{s.name}[{joint.name}]" in log.columns}
         state = states.get(kind.state.name) if kind.state is not None else None
         if f"tau[{joint.name}]" in log.columns:

@@ -373,7 +373,8 @@ def _torque_columns(robot) -> str:
     states = sorted({k.state.name for k in kinds if k.state is not None} - {"tau"})
     extra = "".join(f" or {s}[joint] ({', '.join(sorted({k.name for k in kinds if k.state and k.state.name == s}))} "
                     "joints)" for s in states)
-    pneumatic = " (of a pneumatic joint: the actuator torque, e.g. from its chamber pressures)" \
+    pneumatic = (" (of a pneumatic joint: the actuator torque), the chamber pressures P_p[joint] and P_n[joint] "
+                 "(pneumatic joints with actuator.displacement)") \
         if any(k.state is not None and k.state.name == "tau" for k in kinds) else ""
     return f"a logged torque tau[joint]{pneumatic}{extra}"
 

@@ -64,7 +64,7 @@ class Identified:
 
 def state_signals(robot) -> list[str]:
     """The kinds' actuator-state column names (P for hydraulic, P_p and P_n for pneumatic cylinders), which a log may hold."""
-    return sorted({s.name for k in actuators.kinds_of(robot) for s in k.states})
+    return sorted({s.name for k in actuators.kinds_of(robot) for s in k.log_signals})
 
 
 def random_stack(reg: Regressor, robot) -> np.ndarray:
@@ -147,11 +147,16 @@ def check_state_columns(log, robot) -> None:
     states = ({k.state.name for k in kinds if k.state is not None} | {"P"}) - {"tau"}  # tau: any joint's torque
     for kind, joint in zip(kinds, robot.joints):
         own = kind.state.name if kind.state is not None else None
-        for name in sorted(states - {own}):
+        present = {st.name for st in kind.log_signals if f"{st.name}[{joint.name}]" in log.columns}
+        problem = kind.ident_columns_problem(joint, present)
+        if problem:
+            raise IdentificationError(f"{log.path}: joint {joint.name!r}: {problem}")
+        for name in sorted(states - {own} - {st.name for st in kind.log_signals}):
             if f"{name}[{joint.name}]" in log.columns:
                 takes = (f"its {kind.name} actuator's state is {own}[{joint.name}]"
-                         + (" (the actuator torque; from the chamber pressures, tau = the piston's area x lever "
-                            "x (P_a - P_b))" if own == "tau" else "")) if own else \
+                         + (f" (the actuator torque), or its chamber pressures P_p[{joint.name}] and "
+                            f"P_n[{joint.name}] with actuator.displacement D (tau = D (P_p - P_n))"
+                            if kind.log_states else "")) if own else \
                     f"its {kind.name} actuator has no state: tau[{joint.name}] or u[{joint.name}] give the torque"
                 raise IdentificationError(f"{log.path}: column {name}[{joint.name}]: joint {joint.name!r} has no "
                                           f"{name}; {takes}")
