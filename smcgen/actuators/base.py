@@ -120,6 +120,9 @@ class ActuatorKind:
     # (empty: the kind has nothing to identify), and the physical parameters they give.
     ident_theta: ClassVar[tuple[str, ...]] = ()
     ident_physical_names: ClassVar[tuple[str, ...]] = ()
+    # Whether the torque obeys tau_dot = J u - B tau - E qd with the constant actuator keys J, B, E
+    # (the chain through which smcgen identify --rig fits the rig's valve and delay, rigfit.py).
+    linear_torque_rate: ClassVar[bool] = False
     # Whether load_problem says anything (the check then needs the gravity torque over a grid).
     checks_load: ClassVar[bool] = False
     plant_doc: ClassVar[str]  # the plant's equations, one C comment line (or two, joined by "\n * ")

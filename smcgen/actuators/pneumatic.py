@@ -71,6 +71,7 @@ class Pneumatic(ActuatorKind):
     format_doc = FORMAT_DOC
     ident_theta = ("J", "B", "E")
     ident_physical_names = ("J", "B", "E")
+    linear_torque_rate = True
 
     def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:
         return a

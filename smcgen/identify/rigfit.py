@@ -138,9 +138,10 @@ class Series:
 
 def fit_rig(series: list[Series], J: Array, B: Array, E: Array, order: int, valve0: Array | None = None,
             delay0: float | None = None, fit_valve: bool = True, fit_delay: bool = True,
-            fit_actuator: bool = False) -> RigFit:
-    """The valve (order 0, 1 or 2), delay and optionally each joint's J, B, E (n,) that best
-    explain the logs' τ; valve0, delay0: the values held when not fitted (and a start when fitted).
+            fit_actuator: str = "") -> RigFit:
+    """The valve (order 0, 1 or 2), delay and the keys of "JBE" in fit_actuator of each joint's
+    J, B, E (n,) that best explain the logs' τ; valve0, delay0: the values held when not fitted
+    (and a start when fitted); J, B, E: held, or the start of those fitted.
 
     Raises IdentificationError for a bad order or nothing to fit.
     """
@@ -158,7 +159,8 @@ def fit_rig(series: list[Series], J: Array, B: Array, E: Array, order: int, valv
     held_valve = np.asarray(valve0, dtype=float) if valve0 is not None else np.zeros(len(valve_names))
     held_delay = float(delay0 or 0.0)
     names = [*(valve_names if fit_valve else ()), *(("delay",) if fit_delay else ()),
-             *(f"{j}.{k}" for j in range(n) for k in "JBE" if fit_actuator)]
+             *(f"{j}.{k}" for j in range(n) for k in fit_actuator)]
+    free = [c for c, k in enumerate("JBE") if k in fit_actuator]
 
     def unpack(p: Array) -> tuple[Array, float, Array, Array, Array]:
         i = 0
@@ -168,11 +170,10 @@ def fit_rig(series: list[Series], J: Array, B: Array, E: Array, order: int, valv
         delay = held_delay
         if fit_delay:
             delay, i = p[i], i + 1
-        jj, bb, ee = J, B, E
-        if fit_actuator:
-            jbe = p[i:].reshape(n, 3)
-            jj, bb, ee = jbe[:, 0], jbe[:, 1], jbe[:, 2]
-        return values, float(delay), jj, bb, ee
+        jbe = np.column_stack([J, B, E])
+        if free:
+            jbe[:, free] = p[i:].reshape(n, len(free))
+        return values, float(delay), jbe[:, 0], jbe[:, 1], jbe[:, 2]
 
     def residual(p: Array) -> Array:
         values, delay, jj, bb, ee = unpack(p)
@@ -185,8 +186,8 @@ def fit_rig(series: list[Series], J: Array, B: Array, E: Array, order: int, valv
 
     lo, hi, starts = _bounds_and_starts(order, ts, fit_valve, fit_delay, held_valve if valve0 is not None else None,
                                         delay0)
-    if fit_actuator:
-        jbe = np.column_stack([J, B, E]).ravel()
+    if free:
+        jbe = np.column_stack([J, B, E])[:, free].ravel()
         lo, hi = np.concatenate([lo, 1e-3 * jbe]), np.concatenate([hi, 1e3 * jbe])
         starts = [np.concatenate([p0, jbe]) for p0 in starts]
     best = None

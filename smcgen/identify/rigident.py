@@ -6,10 +6,10 @@ The logs' pneumatic joints give the command u, the position q and the actuator t
 by the identification's zero-phase filter at :data:`QD_CUTOFF` (or --cutoff when higher) and
 differentiated (a logged qd low-passed): the rigid-body fit's 8 Hz would strip the fast part of
 E q̇ that a valve-lagged loop has (on the test rig's knee it biased J by 1 % and the delay by
-7 %); u and τ are used raw (output error needs no derivative of them).
+8 %); u and τ are used raw (output error needs no derivative of them).
 
-When the actuators are identified too (the group asked for, none of J, B, E --known), each
-joint's J, B, E are fitted with the valve and delay, from the equation-error values: those take
+When the actuators are identified too (the group asked for), each joint's J, B, E (those not
+--known) are fitted with the valve and delay, from the equation-error values: those take
 the command for the valve's output and are biased by the lag. The results join the
 identification's estimates (rows ``rig.valve.time_constant``, ``rig.delay``, ...; the joints'
 J, B, E replaced), so the table, the JSON, the not-written rule and the uncertainty of the
@@ -47,7 +47,7 @@ class RigIdentified:
     fit: RigFit
     joints: tuple[str, ...]
     items: frozenset[str]
-    actuator: bool  # J, B, E fitted with the valve and delay
+    actuator: str  # which of J, B, E ("JBE", "BE", ...) were fitted with the valve and delay
 
 
 def parse_items(text: str) -> frozenset[str]:
@@ -101,7 +101,7 @@ def read_series(robot: Any, log_paths: Sequence[str | Path], cutoff: float) -> t
     from .run import state_signals
 
     kinds = actuators.kinds_of(robot)
-    joints = [k for k, kind in enumerate(kinds) if kind.name == "pneumatic"]
+    joints = [k for k, kind in enumerate(kinds) if kind.linear_torque_rate]
     if not joints:
         raise IdentificationError("--rig: the valve and delay are fitted through the pneumatic actuator's torque "
                                   "(tau_dot = J i - B tau - E qd); this robot has no pneumatic joint")
@@ -120,7 +120,7 @@ def identify_rig(ident: Any, joints: tuple[int, ...], series: list[Series], item
     else:
         order = valve_order(robot, order if "valve" in items else None)
     by_name = {e.name: i for i, e in enumerate(ident.estimates)}
-    fit_actuator = "actuators" in ident.options.groups and not ({"J", "B", "E"} & set(ident.options.known))
+    fit_actuator = "".join(k for k in "JBE" if k not in ident.options.known) if "actuators" in ident.options.groups else ""
 
     def start(k: int, key: str) -> float:
         e = ident.estimates[by_name[f"{robot.joints[k].name}.{key}"]] if f"{robot.joints[k].name}.{key}" in by_name else None
@@ -159,17 +159,23 @@ def _add_estimates(ident: Any, res: RigIdentified, file_valve: np.ndarray | None
     if "delay" in res.items:
         rows.append(_estimate("rig.delay", file_delay, fit.delay, fit.sigma["delay"]))
     if res.actuator:
+        by_name = {e.name: k for k, e in enumerate(ident.estimates)}
         moved = []
         for i, name in enumerate(res.joints):
             for c, key in enumerate("JBE"):
-                where = next(k for k, e in enumerate(ident.estimates) if e.name == f"{name}.{key}")
+                if key not in res.actuator:
+                    continue
+                where = by_name.get(f"{name}.{key}")
+                if where is None:
+                    continue
                 old = ident.estimates[where]
                 value, sigma = fit.actuator[i][c], fit.sigma[f"{i}.{key}"]
                 ident.estimates[where] = replace(old, value=value, sigma=sigma, identifiable=bool(
                     abs(value) > K_SIGMA * sigma and not old.reason))
                 moved.append(f"{name}.{key} {old.value:.5g} -> {value:.5g}")
-        ident.notes.append("--rig: J, B, E fitted with the valve and delay by output error on tau (the equation-error "
-                           "values take the command for the valve's output): " + ", ".join(moved))
+        ident.notes.append(f"--rig: {', '.join(res.actuator)} fitted with the valve and delay by output error on "
+                           "tau (the equation-error values take the command for the valve's output): "
+                           + ", ".join(moved))
     ident.fit.estimates.extend(rows)
     ident.notes.append(f"--rig: {_describe(fit)} from the torque of {', '.join(res.joints)} (output error, residual "
                        f"RMS {fit.rms:.3g} N m, {100 * fit.rel:.3g} % of tau's RMS)")
