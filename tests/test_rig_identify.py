@@ -173,3 +173,26 @@ def test_rig_option_needs_the_torque(logs, tmp_path) -> None:
         parse_items("valves,delay")
     torque = smcgen_cli("identify", str(Path(PNEUMATIC_LEG).with_name("torque_leg.yaml")), str(bare), "--rig", "delay")
     assert torque.returncode == 2 and "this robot has no pneumatic joint" in torque.stderr
+
+
+def test_delay_alone_with_the_file_valve_held(logs, tmp_path) -> None:
+    """`--rig delay` holds the file's valve (here the true one) and fits the delay; with no valve in the
+    file the delay alone must absorb the valve's lag: longer, and a worse fit."""
+    from smcgen.identify.rigident import identify_rig, read_series
+
+    fits = {}
+    for name, extra in (("held", "rig:\n  valve: {frequency: 100, damping: 0.7}\n"), ("none", "")):
+        (tmp_path / name).mkdir()
+        robot = smcgen.load(_robot_file(tmp_path / name, extra))
+        ident = identify(robot, [logs["valve"]], Options(base_frequency=BASE))
+        joints, series = read_series(robot.description, [logs["valve"]], ident.options.cutoff)
+        fits[name] = identify_rig(ident, joints, series, frozenset({"delay"}))
+        rows = {e.name for e in ident.estimates}
+        assert "rig.delay" in rows and not any(r.startswith("rig.valve") for r in rows)
+    held, none = fits["held"].fit, fits["none"].fit
+    assert (held.order, held.frequency, held.damping) == (2, 100.0, 0.7) and none.order == 0  # held as written
+    assert abs(held.delay / VALVE["delay"] - 1) < 0.1, held.delay
+    # a second-order valve's low-frequency lag is 2 zeta / omega = 2.2 ms: the delay alone takes it on,
+    # and fits worse (by little here: the pressure sensors' 18 mN m of noise is most of the residual)
+    lag = VALVE["delay"] + 2 * VALVE["damping"] / (2 * np.pi * VALVE["frequency"])
+    assert abs(none.delay - lag) < 3e-4 and none.rms > 1.03 * held.rms, (none.delay, lag, none.rms, held.rms)
