@@ -23,7 +23,7 @@ from ruamel.yaml import YAML
 import smcgen
 from smcgen.analysis.simulate import resolve, run_closed_loop
 from smcgen.errors import IdentificationError
-from smcgen.identify.rigident import parse_items
+from smcgen.identify.rigident import ITEMS, parse_items
 from smcgen.identify.run import Options, identify
 from smcgen.rig import rig_of
 
@@ -149,7 +149,8 @@ def test_valve_and_delay_identified_and_written(logs, tmp_path, record_property)
     assert written["rig"]["delay"] == pytest.approx(rows["rig.delay"]["identified"])
     assert "# the valve as the data sheet gives it" in out.read_text()
     half = written["uncertainty"]["rig"]
-    assert half["valve"] == pytest.approx(3 * rows["rig.valve.frequency"]["sigma"] / rows["rig.valve.frequency"]["identified"])
+    frequency = rows["rig.valve.frequency"]
+    assert half["valve"] == pytest.approx(3 * frequency["sigma"] / frequency["identified"])
     assert 0 < half["delay"] < 0.5 and 0 < half["damping"] < 0.1
     rig = rig_of(smcgen.load(out).description)  # the written file loads, its rig is the identified one
     assert rig.valve.order == 2 and rig.delay == pytest.approx(rows["rig.delay"]["identified"])
@@ -196,3 +197,31 @@ def test_delay_alone_with_the_file_valve_held(logs, tmp_path) -> None:
     # and fits worse (by little here: the pressure sensors' 18 mN m of noise is most of the residual)
     lag = VALVE["delay"] + 2 * VALVE["damping"] / (2 * np.pi * VALVE["frequency"])
     assert abs(none.delay - lag) < 3e-4 and none.rms > 1.03 * held.rms, (none.delay, lag, none.rms, held.rms)
+
+
+def test_written_rig_section_keeps_one_valve(tmp_path) -> None:
+    """A second-order fit over a first-order valve in the file: the section gets frequency and damping,
+    loses time_constant, keeps rate_limit, the other rig keys and the comments; a not identifiable
+    delay is not written."""
+    from types import SimpleNamespace
+
+    from smcgen.description.roundtrip import render_yaml
+    from smcgen.identify.fit import Estimate
+    from smcgen.identify.rigfit import RigFit
+    from smcgen.identify.rigident import RigIdentified, rig_changes
+
+    path = _robot_file(tmp_path, "rig:\n  valve: {time_constant: 0.003, rate_limit: 50}   # first guess\n"
+                                 "  delay: 0.0005\n  encoder: {counts: 16384}\n")
+    fit = RigFit(2, None, 101.0, 0.71, 2e-5, 0.02, 0.03)
+    ident = SimpleNamespace(estimates=[Estimate("rig.valve.frequency", 0.0, 101.0, 1.0, True),
+                                       Estimate("rig.valve.damping", 0.0, 0.71, 0.01, True),
+                                       Estimate("rig.delay", 5e-4, 2e-5, 1e-4, False)])
+    text = render_yaml(path, rig_changes(ident, RigIdentified(fit, ("hip", "knee"), frozenset(ITEMS), "")))
+    written = YAML(typ="rt").load(text)
+    assert dict(written["rig"]["valve"]) == {"rate_limit": 50, "frequency": 101.0, "damping": 0.71}
+    assert written["rig"]["delay"] == 0.0005 and written["rig"]["encoder"]["counts"] == 16384
+    assert written["uncertainty"]["rig"]["valve"] == pytest.approx(3 / 101.0)
+    assert "delay" not in written["uncertainty"]["rig"] and "# first guess" in text
+    out = tmp_path / "written.yaml"
+    out.write_text(text)
+    assert rig_of(smcgen.load(out).description).valve.order == 2

@@ -96,7 +96,8 @@ class Pneumatic(ActuatorKind):
     def ident_torque(self, joint: Any, q: np.ndarray, a: np.ndarray | None, u: np.ndarray) -> np.ndarray | None:
         return a
 
-    def ident_torque_of(self, joint: Any, q: np.ndarray, states: dict[str, np.ndarray], u: np.ndarray) -> np.ndarray | None:
+    def ident_torque_of(self, joint: Any, q: np.ndarray, states: dict[str, np.ndarray],
+                        u: np.ndarray) -> np.ndarray | None:
         """The logged tau, else D (P_p - P_n) from both chamber pressures [Pa] (ident_columns_problem
         has refused pressures without a displacement)."""
         if "tau" in states:

@@ -82,7 +82,8 @@ def _chain(order: int, values: Array, J: float, B: float, E: float) -> tuple[Arr
     return a, np.array([0.0, w * w, 0.0]), np.array([0.0, 0.0, -E])
 
 
-def _sample_map(order: int, values: Array, delay: float, ts: float, J: float, B: float, E: float) -> tuple[Array, Array, int]:
+def _sample_map(order: int, values: Array, delay: float, ts: float, J: float, B: float,
+                E: float) -> tuple[Array, Array, int]:
     """(A (s, s), G (s, 4), m): one sample of the chain, x_{k+1} = A x_k + G (u_{k-m-1}, u_{k-m}, q̇_k, slope_k)."""
     a, b_u, b_q = _chain(order, values, J, B, E)
     s = a.shape[0]

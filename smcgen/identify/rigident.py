@@ -76,7 +76,10 @@ def _series(path: str | Path, robot: Any, joints: list[int], cutoff: float, stat
     log = read_log(path, names, [*states, "P"])
     dt = log.sample_time
     q_raw, u = log.get("q", names), log.get("u", names)
-    qd = lowpass(log.get("qd", names), dt, cutoff) if log.has("qd", names) else derivative(lowpass(q_raw, dt, cutoff), dt)
+    if log.has("qd", names):
+        qd = lowpass(log.get("qd", names), dt, cutoff)
+    else:
+        qd = derivative(lowpass(q_raw, dt, cutoff), dt)
     kinds = actuators.kinds_of(robot)
     tau = []
     for k in joints:
@@ -120,10 +123,12 @@ def identify_rig(ident: Any, joints: tuple[int, ...], series: list[Series], item
     else:
         order = valve_order(robot, order if "valve" in items else None)
     by_name = {e.name: i for i, e in enumerate(ident.estimates)}
-    fit_actuator = "".join(k for k in "JBE" if k not in ident.options.known) if "actuators" in ident.options.groups else ""
+    fit_actuator = ("".join(k for k in "JBE" if k not in ident.options.known)
+                    if "actuators" in ident.options.groups else "")
 
     def start(k: int, key: str) -> float:
-        e = ident.estimates[by_name[f"{robot.joints[k].name}.{key}"]] if f"{robot.joints[k].name}.{key}" in by_name else None
+        where = by_name.get(f"{robot.joints[k].name}.{key}")
+        e = None if where is None else ident.estimates[where]
         return e.value if e is not None and e.identifiable else float(getattr(robot.joints[k].actuator, key))
 
     J, B, E = (np.array([start(k, key) for k in joints]) for key in "JBE")
