@@ -109,7 +109,8 @@ def figure(rep: Replay, path: Path, unit: str = "rad") -> Path:
         ax.legend(fontsize=7, loc="best")
     for ax in axes[-1]:
         ax.set_xlabel("t [s]")
-    fig.suptitle("logged commands through the model")
+    on_rig = rep.rig is not None and not rep.rig.ideal
+    fig.suptitle("logged commands through the model" + (f" on the rig ({rep.rig.describe()})" if on_rig else ""))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
