@@ -1,7 +1,8 @@
 """Identification from rig logs (issue 20 item 7): J, B, E from chamber pressures, the valve and delay.
 
 The logs are what a rig of the pneumatic leg gives: the closed loop of the `[q, tau]` design
-(examples/pneumatic_leg_tau.yaml) on smcgen's reference integrator, its plant's J, B, E off
+(examples/pneumatic_leg_tau.yaml) tracking `smcgen excite`'s trajectory (5 harmonics of 0.25 Hz,
+one 4 s period) on smcgen's reference integrator, its plant's J, B, E off
 the file's (×1.1/0.9, ×0.8/1.25, ×1.2/0.85: the truth the fit must find), a 2^14-count encoder
 on q, and the chamber pressures written here from the plant's true torque,
 P_p,n = P0 ± τ/(2D) plus seeded sensor noise (σ 500 Pa), rounded to 100 Pa: τ = D (P_p − P_n)
@@ -30,7 +31,6 @@ from smcgen.rig import rig_of
 D = 2.5e-5  # m^3/rad: 5 cm^2 piston on a 5 cm lever
 P0, NOISE, RESOLUTION = 4.8e5, 500.0, 100.0  # Pa
 FACTORS = {"J": (1.1, 0.9), "B": (0.8, 1.25), "E": (1.2, 0.85)}
-REFERENCE = "multisine:0.15/0.1,1.3/2.1+0.08/0.12,3.7/5.3,0.5/1.0+0.05/0.04,9.1/7.7,2/0.3"
 VALVE = {"frequency": 100.0, "damping": 0.7, "delay": 0.001}
 DURATION, BASE = 4.0, 0.25  # s, Hz: the log is one period of --base-frequency long
 
@@ -45,12 +45,24 @@ def _robot_file(folder: Path, extra: str = "") -> Path:
     return path
 
 
-def _rig_log(builds, folder: Path, rig: str, seed: int) -> Path:
+def _excitation(builds, folder: Path) -> Path:
+    """smcgen excite's trajectory for the leg (as `smcgen excite --duration 4 --base-frequency 0.25` writes it)."""
+    from smcgen.identify.excite import optimise, table
+
+    robot = builds.model("pneumatic_leg_tau")
+    header, rows = table(optimise(robot, 5, BASE, 0), DURATION, robot.description.controller.sample_time,
+                         list(robot.joint_names))
+    path = folder / "excitation.csv"
+    np.savetxt(path, rows, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+    return path
+
+
+def _rig_log(builds, folder: Path, excitation: Path, rig: str, seed: int) -> Path:
     """The closed loop on the rig, logged as the rig gives it: t, q (encoder), u, P_p, P_n."""
     robot, ctl = builds.model("pneumatic_leg_tau"), builds.controller("pneumatic_leg_tau")
     error = ",".join(f"{k}={a}/{b}" for k, (a, b) in FACTORS.items())
-    traj = run_closed_loop(robot, ctl, resolve(robot.description, duration=DURATION, reference=REFERENCE,
-                                               rig=rig, error=error))
+    traj = run_closed_loop(robot, ctl, resolve(robot.description, duration=DURATION, reference=f"file:{excitation}",
+                                               q0=f"file:{excitation}", rig=rig, error=error))
     rng = np.random.default_rng(seed)
     cols = {"t": traj.t}
     q = traj.measured_signal("q")
@@ -69,9 +81,10 @@ def _rig_log(builds, folder: Path, rig: str, seed: int) -> Path:
 @pytest.fixture(scope="module")
 def logs(builds, tmp_path_factory) -> dict[str, Path]:
     folder = tmp_path_factory.mktemp("rig_identify")
-    return {"ideal": _rig_log(builds, folder, "encoder.counts=16384", 1),
-            "valve": _rig_log(builds, folder, "valve.frequency=100,valve.damping=0.7,delay=0.001,"
-                                              "encoder.counts=16384", 2),
+    excitation = _excitation(builds, folder)
+    return {"ideal": _rig_log(builds, folder, excitation, "encoder.counts=16384", 1),
+            "valve": _rig_log(builds, folder, excitation, "valve.frequency=100,valve.damping=0.7,delay=0.001,"
+                                                          "encoder.counts=16384", 2),
             "folder": folder}
 
 

@@ -31,7 +31,7 @@ from scipy.signal import lfilter, ss2tf
 from ..errors import IdentificationError
 
 Array = np.ndarray
-K_SIGMA = 3.0  # reported intervals are ± 3 sigma, as the rest of identify (fit.K_SIGMA)
+LAGS = 200  # samples of residual correlation in the sigmas (0.2 s at 1 kHz: the actuator's 1/B)
 
 
 @dataclass(frozen=True)
@@ -182,7 +182,7 @@ def fit_rig(series: list[Series], J: Array, B: Array, E: Array, order: int, valv
         for s in series:
             sim = np.column_stack([simulate_torque(order, values, delay, ts, s.u[:, j], s.qd[:, j], s.tau[0, j],
                                                    jj[j], bb[j], ee[j]) for j in range(n)])
-            out.append((sim - s.tau).ravel())
+            out.append((sim - s.tau).T.ravel())  # joint by joint: _sigmas reads each series' correlation
         return np.concatenate(out) / scale
 
     lo, hi, starts = _bounds_and_starts(order, ts, fit_valve, fit_delay, held_valve if valve0 is not None else None,
@@ -232,15 +232,17 @@ def _bounds_and_starts(order: int, ts: float, fit_valve: bool, fit_delay: bool, 
 
 def _sigmas(jac: Array, r: Array) -> Array:
     """Standard deviations of the fitted values: s² (JᵀJ)⁻¹, s² the residual variance, widened by
-    the residual's correlation (the effective samples N / (1 + 2 Σ ρ_k) over the first 50 lags):
-    model error makes it coloured, and white-noise σ would then claim too much."""
+    the residual's correlation (the effective samples N / (1 + 2 Σ w_k ρ_k), Bartlett weights
+    w_k = 1 − k/(L+1) over L = LAGS samples, Newey–West): model error makes the residual
+    coloured, and white-noise σ would then claim too much. r is the joints' series one after another."""
     N, p = jac.shape
     s2 = float(r @ r) / max(N - p, 1)
     rc = r - r.mean()
     var = float(rc @ rc) or 1.0
-    lags = min(50, N // 4)
+    lags = min(LAGS, N // 4)
     rho = np.array([float(rc[:-k] @ rc[k:]) / var for k in range(1, lags + 1)])
-    factor = max(1.0, 1.0 + 2.0 * float(np.sum(rho)))
+    weights = 1.0 - np.arange(1, lags + 1) / (lags + 1)
+    factor = max(1.0, 1.0 + 2.0 * float(weights @ rho))
     jtj = jac.T @ jac
     norm = np.sqrt(np.maximum(np.diag(jtj), 1e-300))
     cov = np.linalg.pinv(jtj / np.outer(norm, norm)) / np.outer(norm, norm)
