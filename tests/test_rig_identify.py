@@ -166,7 +166,7 @@ def test_valve_and_delay_identified_and_written(logs, tmp_path, record_property)
     assert half["valve"] == pytest.approx(3 * frequency["sigma"] / frequency["identified"])
     assert 0 < half["delay"] < 0.5 and 0 < half["damping"] < 0.1
     rig = rig_of(smcgen.load(out).description)  # the written file loads, its rig is the identified one
-    assert rig.valve.order == 2 and rig.delay == pytest.approx(rows["rig.delay"]["identified"])
+    assert rig.valve.order == (2, 2) and rig.delay == pytest.approx([rows["rig.delay"]["identified"]] * 2)
     # the equation error alone (no --rig) takes the command for the valve's output: biased past its interval
     plain = identify(smcgen.load(robot_file), [logs["valve"]], Options(base_frequency=BASE))
     biased = [e for e in plain.estimates if e.name in truth and abs(e.value - truth[e.name]) > 3 * e.sigma]
@@ -237,4 +237,4 @@ def test_written_rig_section_keeps_one_valve(tmp_path) -> None:
     assert "delay" not in written["uncertainty"]["rig"] and "# first guess" in text
     out = tmp_path / "written.yaml"
     out.write_text(text)
-    assert rig_of(smcgen.load(out).description).valve.order == 2
+    assert rig_of(smcgen.load(out).description).valve.order == (2, 2)
