@@ -372,18 +372,52 @@ def test_ctrl_c_during_the_validation_is_an_interruption(tmp_path, builds, monke
 
 def test_past_the_rigs_critical_gain_the_search_starts_with_the_loop_gains_lowered(builds):
     """A1's sat gains on the combined rig (studies/tune/leg_a1_rig.yaml: 100 Hz valve, one sample of
-    delay) are past the rig's radius limit; the search's mean starts at F and K scaled by one factor,
-    which puts the radius (linear in F + K/φ) at the limit and leaves Λ1, Λ2, φ alone. Without a rig
-    it starts at the file's gains."""
+    delay) are outside the rig's whole-loop constraint; the search's mean starts at F and K scaled by
+    one factor, which puts the whole loop (with the 1/(1 − margin) safety factor) at the edge of
+    stability and leaves Λ1, Λ2, φ alone. Without a rig it starts at the file's gains."""
     robot = smcgen.load(ROOT / "studies" / "tune" / "leg_a1_rig.yaml")
     space = make_space(robot, log_range=float(np.log(30.0)))
-    rho0 = space.radius(space.start_values())
-    assert rho0 > space.radius_max  # the file's own gains would be rejected
+    assert len(space.whole_loops) == 2  # the file's rig and its slowest valve / longest delay
+    start = space.start_values()
+    assert not space.feasible(start)[0] and space.radius(start) <= space.radius_max  # the whole loop rejects it
     z = space.loop_start()
     lowered = space.values(z)
-    assert space.radius(lowered) == pytest.approx(0.999 * space.radius_max, rel=1e-9)
     assert space.feasible(rounded(lowered))[0]
+    assert space.whole_loop_radius(lowered) == pytest.approx(1.0, abs=0.01)  # at the edge, not far inside
+    factor = np.exp(z[4])
     for g in space.gains:
         ratio = lowered[g.name] / g.start
-        np.testing.assert_allclose(ratio, 0.999 * space.radius_max / rho0 if g.name in ("F", "K") else 1.0, rtol=1e-12)
+        np.testing.assert_allclose(ratio, factor if g.name in ("F", "K") else 1.0, rtol=1e-12)
+    assert 0 < factor < 1
     assert not np.any(make_space(builds.model("pneumatic_leg")).loop_start())
+
+
+def test_whole_loop_limit_rejects_the_sat_gains_the_scalar_limit_accepts_on_a_10ms_lag(tmp_path, builds):
+    """A1 with a 10 ms first-order valve: the scalar rig loop's limit (the tightest joint's critical
+    gain × 0.75) accepts the file's sat gains, which limit-cycle in the C batch (0.2 sin(πt), 2 s,
+    chatter after 1 s above 0.1 mA/sample); tune's whole-loop limit rejects them, and its lowered
+    start (F, K × 0.36, the check's margin 0.48 × 0.75) is accepted and converges (below 0.01 mA)."""
+    from smcgen.rig import rig_of
+    from smcgen.sim import Sine, metrics, simulate_batch
+    from smcgen.tune.space import rig_radius_limit
+
+    path = variant(PNEUMATIC_LEG, tmp_path, "lag", {"rig": {"valve": {"time_constant": 0.01}}})
+    robot = smcgen.load(path)
+    space = make_space(robot)
+    start = space.start_values()
+    scalar_ok = space.radius(start) <= 0.75 * rig_radius_limit(robot.description)
+    assert scalar_ok and space.radius(start) <= space.radius_max  # the scalar limit accepts A1's gains
+    assert not space.feasible(start)[0]  # the whole loop does not
+    lowered = rounded(space.values(space.loop_start()))
+    assert space.feasible(lowered)[0]
+    ctl, fx = builds.controller("pneumatic_leg"), rig_of(robot.description)
+    chatter = {}
+    for name, gains in (("file", start), ("lowered", lowered)):
+        res = simulate_batch(ctl, Sine(0.2, np.pi), 2.0, rig=fx, params=gains, record=("q", "u", "u_raw"))
+        chatter[name] = float(np.max(metrics(res, after=1.0).chattering[0]))
+    assert chatter["file"] > 1e-4 and chatter["lowered"] < 1e-5, chatter
+    # The objective's rejection costs no simulation and says how far outside it is.
+    spec = campaign.make_spec(robot, str(path), str(ctl.folder), "batch", SHORT, AFTER, None)
+    obj = Objective(robot, spec, space, samples=2, seed=0)
+    score = obj.score(start)
+    assert not score.feasible and score.value > 2.0 and obj.rejected == 1 and obj.evaluations == 0

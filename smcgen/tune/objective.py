@@ -14,8 +14,9 @@ Stated objective (minimised), lexicographic in three parts:
 value = (1 − success rate) + 0.999 · c / (1 + c) / samples, c = worst + penalty: one more failing
 sample always weighs more than any improvement of c, so a rank-based optimiser (CMA-ES) sees the
 lexicographic order. A candidate outside the constraints (smcgen.tune.space) is not simulated:
-value = 2 + how far its §3.3 radius is past the limit. A candidate's runs go part by part (a
-campaign chunk each, the box's vertices first); once more of them failed than the best
+value = 2 + how far it is outside (Space.excess: the §3.3 radius past its limit, the rig's whole
+loop's spectral radius past 1). A candidate's runs go part by part (a campaign chunk each, the
+box's vertices first); once more of them failed than the best
 candidate's in all, it cannot rank above it, so it stops there, its success rate estimated from
 the runs made (1 − failed/runs: still below the best's) and its worst error counted infinite
 (racing: most candidates of a search are worse than the best, and this halves their cost).
@@ -145,7 +146,7 @@ class Objective:
         ok, rho = self.space.feasible(values)
         if not ok:
             self.rejected += 1
-            excess = rho - self.space.radius_max if np.isfinite(rho) else 1e6
+            excess = self.space.excess(values, rho)
             return Score(2.0 + excess, 0.0, float("inf"), float("inf"), rho, False, "outside the constraints")
         ref = self.reference_chattering()
         # Part by part (a campaign chunk each): once more runs failed than the best candidate's in

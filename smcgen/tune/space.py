@@ -14,7 +14,11 @@ what makes the surface Hurwitz (s = ë + Λ1 ė + Λ2 e: p² + λ1 p + λ2 per j
 The sampled-loop condition of docs/equations.md §3.3 is the constraint for the explicit laws: max over
 sampled q of ρ(T_s M(q)⁻¹ Φ F_eff) ≤ (1 − margin) × 2, F_eff as smcgen check takes it (F + K/φ for
 the sat law, F for sign and super-twisting); the implicit law has none (§6.1). With a rig whose
-valve or delay is in the loop, the limit 2 becomes the rig loop's critical gain (docs/rig.md).
+valve or delay is in the loop: for the sat law (without estimator or observer) the whole sampled
+loop linearised at rest (plant, law, valves, delays; smcgen.analysis.check.rigmap, what smcgen
+check judges) must stay stable with F and K × 1/(1 − margin), at the file's rig and at its slowest
+valves and longest delays within `uncertainty.rig`; for the other explicit laws the limit 2
+becomes the scalar rig loop's critical gain (docs/rig.md).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..analysis.check.loop import RADIUS_LIMIT, actuator_gain_ratio, effective_feedback, loop_masses
+from ..analysis.check import rigcheck, rigmap
 from ..analysis.check.rigloop import joint_critical_gains
 from ..analysis.check.sampling import Box, configurations
 from ..analysis.uncertainty import RIG_PREFIX, half_widths
@@ -81,6 +86,8 @@ class Space:
     sample_time: float
     gain_ratio: np.ndarray  # (n,) Φ
     minv: np.ndarray  # (count, n, n) M(q)⁻¹ at the sampled q
+    whole_loops: tuple[rigmap.GainLoop, ...] = ()  # the rig's whole loop (sat law), at each rig judged
+    loop_factor: float = 1.0  # the whole loop must be stable with F, K × this: 1/(1 − margin)
 
     @property
     def dim(self) -> int:
@@ -126,18 +133,23 @@ class Space:
         return self.description.controller.switching != "implicit"
 
     def loop_start(self) -> np.ndarray:
-        """z (d,) where the search's mean starts: 0 (the file's gains), unless their §3.3 radius is past
-        the limit (a rig's valve or delay lowered it below the file's design, docs/rig.md); then the
-        gains F_eff is linear in (F, and K for sat: F + K/φ) scaled down by the common factor that
-        brings the radius to the limit, the lower surface-loop bandwidth the rig loop's critical gain
-        asks for (`smcgen check`'s "lower F_eff by ...x"). Other gains, and φ, stay the file's."""
+        """z (d,) where the search's mean starts: 0 (the file's gains), unless they are outside the
+        loop constraints (a rig's valve or delay makes them too stiff, docs/rig.md); then the gains
+        F_eff is linear in (F, and K for sat: F + K/φ) scaled down by the common factor that brings
+        the §3.3 radius to its limit and the whole loop (sat) to the edge of its safety factor, the
+        lower surface-loop bandwidth `smcgen check`'s "lower F_eff by ...x" asks for. Other gains,
+        and φ, stay the file's."""
         z = np.zeros(self.dim)
         if not self.explicit:
             return z
-        rho = self.radius(self.start_values())
-        if not rho > self.radius_max:
+        start = self.start_values()
+        rho = self.radius(start)
+        shrink = float(np.log(0.999 * self.radius_max / rho)) if rho > self.radius_max else 0.0
+        if not self.whole_loop_stable(start):
+            shrink = min(shrink, float(np.log(0.999 * self._whole_loop_factor(start))))
+        if shrink == 0.0:
             return z
-        shrink = max(float(np.log(0.999 * self.radius_max / rho)), -self.log_range)  # 0.999: room for rounding
+        shrink = max(shrink, -self.log_range)
         at = 0
         for g in self.gains:
             if g.name in LOOP_GAINS:
@@ -145,15 +157,47 @@ class Space:
             at += g.start.size
         return z
 
+    def whole_loop_radius(self, values: dict[str, np.ndarray], c: float = 1.0) -> float:
+        """The largest spectral radius of the whole loops (F, K × c × loop_factor); 0 without any."""
+        return max((m.radius(values, c * self.loop_factor) for m in self.whole_loops), default=0.0)
+
+    def whole_loop_stable(self, values: dict[str, np.ndarray]) -> bool:
+        """Stable with these gains and with F, K × loop_factor, on every rig judged (the radius need
+        not be monotone in the gain: both ends are checked)."""
+        return all(m.radius(values, 1.0) < 1.0 and m.radius(values, self.loop_factor) < 1.0
+                   for m in self.whole_loops)
+
+    def _whole_loop_factor(self, values: dict[str, np.ndarray]) -> float:
+        """The largest c ≤ 1 (to 1e-3, down to e^−log_range) with F, K × c inside the whole-loop
+        constraint, by bisection from the smallest factor."""
+        lo, hi = float(np.exp(-self.log_range)), 1.0
+        scaled = lambda c: {k: (v * c if k in LOOP_GAINS else v) for k, v in values.items()}  # noqa: E731
+        if not self.whole_loop_stable(scaled(lo)):
+            return lo
+        while hi - lo > 1e-3 * hi:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if self.whole_loop_stable(scaled(mid)) else (lo, mid)
+        return lo
+
     def feasible(self, values: dict[str, np.ndarray]) -> tuple[bool, float]:
         """(within the constraints, radius): gains positive and finite, radius ≤ radius_max (explicit
-        laws; the radius is nan for the implicit law)."""
+        laws; the radius is nan for the implicit law), the whole loop on the rig stable (sat)."""
         if not all(np.all(np.isfinite(v) & (v > 0)) for v in values.values()):
             return False, float("inf")
         if not self.explicit:
             return True, float("nan")
         rho = self.radius(values)
-        return rho <= self.radius_max, rho
+        return bool(rho <= self.radius_max and self.whole_loop_stable(values)), rho
+
+    def excess(self, values: dict[str, np.ndarray], rho: float) -> float:
+        """How far an infeasible candidate is outside: the §3.3 radius past its limit plus the whole
+        loop's spectral radius past 1 (with the safety factor); 1e6 for gains that are not positive."""
+        if not np.isfinite(rho):
+            return 1e6
+        over = max(0.0, rho - self.radius_max)
+        if self.whole_loops:
+            over += max(0.0, self.whole_loop_radius(values) - 1.0, max(m.radius(values) for m in self.whole_loops) - 1.0)
+        return over
 
 
 def rig_radius_limit(description) -> float:
@@ -180,7 +224,8 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
 
     log_range: half-width of the box in ln units (ln 10: each gain within ×/÷ 10 of the file's);
     margin: the radius must stay below (1 − margin) × the limit: 2, or with the file's valve and
-    delay their critical gain (:func:`rig_radius_limit`).
+    delay (laws other than sat) their critical gain (:func:`rig_radius_limit`); with the sat law on
+    such a rig the whole loop must be stable with F, K × 1/(1 − margin) (:func:`whole_loops`).
     """
     if not log_range > 0:
         raise AnalysisError(f"--range must be above 1 (got a log half-width of {log_range:g})")
@@ -188,7 +233,8 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
         raise AnalysisError(f"--radius-margin must be in [0, 1) (got {margin:g})")
     desc = robot.description
     gains = tuple(law_gains(robot))
-    limit = rig_radius_limit(desc)
+    whole = rigcheck.linearised(desc)
+    limit = RADIUS_LIMIT if whole else rig_radius_limit(desc)
     if not gains:
         raise AnalysisError(f"{desc.name}: the law has no tunable gains")
     q = configurations(Box.of(desc), RADIUS_SAMPLES, np.random.default_rng(seed))
@@ -198,4 +244,23 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
     masses = masses.reshape(n, q.shape[0], n).transpose(1, 0, 2)
     return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * limit,
                  description=desc, sample_time=float(desc.controller.sample_time),
-                 gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(loop_masses(masses, robot.control_law.orders)))
+                 gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(loop_masses(masses, robot.control_law.orders)),
+                 whole_loops=whole_loops(robot) if whole else (), loop_factor=1.0 / (1.0 - margin))
+
+
+def whole_loops(robot) -> tuple[rigmap.GainLoop, ...]:
+    """The whole sampled loop on the file's rig and on its slowest valves and longest delays within
+    `uncertainty.rig` (as :func:`rig_radius_limit`), at rest at the scenario's q0, gains left free:
+    built once per tune run (the true plant's functions, the RK4 map), a candidate then costs one
+    Jacobian of the law and one eigenvalue problem."""
+    desc = robot.description
+    fx = rig_of(desc)
+    r = half_widths(desc)
+    worst = lambda key: np.asarray(r.get(RIG_PREFIX + key, np.zeros(1)), dtype=float)  # noqa: E731  per joint
+    rigs = [fx]
+    if any(np.any(worst(k) > 0) for k in ("valve", "damping", "delay")):
+        orders = np.array(fx.valve.order if fx.valve is not None else (0,) * fx.n)
+        slow = np.where(orders == 2, 1.0 - worst("valve"), 1.0 + worst("valve"))  # lower f, longer T
+        rigs.append(fx.scaled(valve=slow, damping=1.0 - worst("damping"), delay=1.0 + worst("delay")))
+    q0 = rigcheck.rest_position(desc)
+    return tuple(rigmap.gain_loop(robot, robot.control_law, rig, q0) for rig in rigs)

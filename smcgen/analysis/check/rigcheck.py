@@ -30,9 +30,17 @@ def rig_loop(robot, q: np.ndarray) -> Check:
         return Check(name, "n/a", "the law takes the observer's estimate (§4): its surface loop closes through the "
                      "observer's model, the rig's valve and delay only through the observer's correction; "
                      "simulate the rig (smcgen simulate) for its figures")
-    if ctl.switching == "sat" and ctl.estimator is None:
+    if linearised(desc):
         return _rig_loop_linearised(robot, fx, name)
     return _rig_loop_scalar(robot, q, fx, name)
+
+
+def linearised(desc) -> bool:
+    """Whether the rig's loop is the whole loop linearised (rigmap.py): the sat law without
+    estimator or observer (a finite slope at s = 0), with a valve or a delay in the rig."""
+    ctl, fx = desc.controller, rig_of(desc)
+    return ((fx.valve is not None or fx.delayed) and ctl.switching == "sat" and ctl.estimator is None
+            and ctl.observer is None)
 
 
 def _rig_loop_linearised(robot, fx, name: str) -> Check:
@@ -40,7 +48,7 @@ def _rig_loop_linearised(robot, fx, name: str) -> Check:
     whose own valve and delay (the others ideal) already make it so."""
     desc = robot.description
     law = robot.control_law if hasattr(robot, "control_law") else build_law(desc, robot.kinematics)
-    q0 = _rest_position(desc)
+    q0 = rest_position(desc)
     lmap, _ = rigmap.loop_map(robot, law, fx, q0)
     rho = lmap.radius(1.0)
     lo, hi = lmap.stable_range()
@@ -77,7 +85,7 @@ def _joint_unstable(robot, law, fx, j: int, q0: np.ndarray) -> bool:
     return rigmap.loop_map(robot, law, alone, q0)[0].radius(1.0) >= 1.0
 
 
-def _rest_position(desc) -> np.ndarray:
+def rest_position(desc) -> np.ndarray:
     """q0 of the file's scenario (zeros without one): where the loop is linearised."""
     n = len(desc.joints)
     scen = getattr(desc, "scenario", None)

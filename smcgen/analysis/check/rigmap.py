@@ -91,6 +91,77 @@ def loop_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: in
     """The map of robot (a RobotModel: its true plant at the file's values) under the sat law
     (a Law without state) on the rig, linearised at rest at q0 (n,); and the Jacobian itself,
     (Z (nz,), c) -> (nz, nz) over every state, for a test of the affinity."""
+    parts = _sampled_map(robot, law, rig, q0, substeps)
+    c = ca.MX.sym("c")
+    fields = [value * c if fld.name in GAIN_FIELDS else value
+              for fld, value in zip(law.layout.fields, fields_of(law))]
+    nxt = ca.substitute([parts.next], [parts.u], [parts.law(parts.Z, *fields)])[0]
+    jac = ca.Function("jacobian", [parts.Z, c], [ca.jacobian(nxt, parts.Z)])
+    sub = np.ix_(parts.used, parts.used)
+    j0, j_one = jac(parts.z0, 0.0).full()[sub], jac(parts.z0, 1.0).full()[sub]
+    return LoopMap(j0, j_one - j0, parts.z0), jac
+
+
+@dataclass(frozen=True)
+class GainLoop:
+    """The linearised map for any gains of the law: J = G_Z + G_u ∂u/∂Z, the plant's, valves' and
+    delay lines' part (G_Z (m, m), G_u (m, n) over the used states) taken once, the law's Jacobian
+    ∂u/∂Z (n, m) per set of gains. At rest s = 0 and the command is the equivalent control of the
+    rest point, which no gain changes, so Z0 and G do not depend on them (smcgen tune's whole-loop
+    limit: one CasADi call and one eigenvalue problem per candidate)."""
+
+    g_z: np.ndarray  # (m, m)
+    g_u: np.ndarray  # (m, n)
+    law_jacobian: ca.Function  # (Z (nz,), *fields) -> ∂u/∂Z (n, nz)
+    z0: np.ndarray  # (nz,)
+    used: np.ndarray  # (nz,) bool
+    defaults: tuple[np.ndarray, ...]  # the law's fields at the file's values, layout order
+    names: tuple[str, ...]  # the fields' names
+
+    def matrix(self, values: dict[str, np.ndarray] | None = None, c: float = 1.0) -> np.ndarray:
+        """J (m, m) with the gains `values` (name -> (size,); others the file's), F and K then × c."""
+        values = values or {}
+        fields = []
+        for name, default in zip(self.names, self.defaults):
+            v = np.asarray(values.get(name, default), dtype=float)
+            fields.append(ca.DM(v * c if name in GAIN_FIELDS else v))
+        du = self.law_jacobian(self.z0, *fields).full()[:, self.used]
+        return self.g_z + self.g_u @ du
+
+    def radius(self, values: dict[str, np.ndarray] | None = None, c: float = 1.0) -> float:
+        """Spectral radius of the loop with these gains (F, K × c); < 1: stable."""
+        return float(np.max(np.abs(np.linalg.eigvals(self.matrix(values, c)))))
+
+
+def gain_loop(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: int = SUBSTEPS) -> GainLoop:
+    """The map of :func:`loop_map` with the law's gains left free (:class:`GainLoop`)."""
+    parts = _sampled_map(robot, law, rig, q0, substeps)
+    g = ca.Function("g", [parts.Z, parts.u], [ca.jacobian(parts.next, parts.Z), ca.jacobian(parts.next, parts.u)])
+    u0 = parts.z0[parts.cmd_at : parts.cmd_at + robot.n]  # the rest command (u_{k-1} = u_k at rest)
+    g_z, g_u = (m.full()[parts.used] for m in g(parts.z0, u0))
+    syms = [ca.MX.sym(f.name, *np.atleast_1d(np.asarray(f.default, dtype=float)).reshape(-1, 1).shape)
+            for f in law.layout.fields]
+    du = ca.Function("du", [parts.Z, *syms], [ca.jacobian(parts.law(parts.Z, *syms), parts.Z)])
+    return GainLoop(g_z[:, parts.used], g_u, du, parts.z0, parts.used,
+                    tuple(np.asarray(f.default, dtype=float) for f in law.layout.fields),
+                    tuple(f.name for f in law.layout.fields))
+
+
+@dataclass(frozen=True)
+class _Parts:
+    """The sampled map with the command left a symbol: next(Z, u) and u = law(Z, *fields)."""
+
+    Z: ca.MX  # (nz,) the state of the map
+    u: ca.MX  # (n,) the command computed at t_k
+    next: ca.MX  # (nz,) Z_{k+1}
+    law: ca.Function  # (Z, *fields) -> u
+    z0: np.ndarray  # (nz,) the rest point
+    used: np.ndarray  # (nz,) bool: the states a joint has
+    cmd_at: int  # index of u_{k-1} in Z
+
+
+def _sampled_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: int) -> _Parts:
+    """The one-sample map of the module doc, the command a free symbol (see _Parts)."""
     plant, n, nx = robot.plant, robot.n, robot.plant.nx
     ts = float(robot.description.controller.sample_time)
     p = ca.DM(plant.defaults)
@@ -110,16 +181,14 @@ def loop_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: in
     sig = dict(zip(SIGNALS, plant.signals(xs, ub, p)))
     f_y = ca.Function("y", [xs, ub], [ca.vertcat(*[sig[b] for b in plant.measured])])
 
-    Z, c = ca.MX.sym("Z", nx + nv + n * nu), ca.MX.sym("c")
+    Z, u = ca.MX.sym("Z", nx + nv + n * nu), ca.MX.sym("u", n)
     z = Z[: nx + nv]
     past = [Z[nx + nv + n * j : nx + nv + n * (j + 1)] for j in range(nu)]  # past[j] = u_{k−1−j}
     ref = ca.DM(np.concatenate([q0, np.zeros(3 * n)]))
-    fields = []
-    for fld in law.layout.fields:
-        value = ca.DM(np.asarray(fld.default, dtype=float))
-        fields.append(value * c if fld.name in GAIN_FIELDS else value)
+    syms = [ca.MX.sym(f.name, *np.atleast_1d(np.asarray(f.default, dtype=float)).reshape(-1, 1).shape)
+            for f in law.layout.fields]
     before = ca.vertcat(*[past[whole[j]][j] for j in range(n)])  # what acts just before t_k
-    u = law.function(f_y(z[:nx], reach(z, before)), ref, *fields)[0]
+    f_law = ca.Function("law", [Z, *syms], [law.function(f_y(z[:nx], reach(z, before)), ref, *syms)[0]])
     cmds = [u, *past]  # cmds[j] = u_{k−j}
     cuts = sorted({0.0, *(f for f in frac if f > 0.0)}) + [ts]
     for a, b in zip(cuts, cuts[1:]):
@@ -132,7 +201,6 @@ def loop_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: in
             k4 = f_rhs(z + h * k3, acting)
             z = z + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
     nxt = ca.vertcat(z, *cmds[:nu])
-    jac = ca.Function("jacobian", [Z, c], [ca.jacobian(nxt, Z)])
     # Valve states a joint does not have stay 0 (an eigenvalue 1 of nothing): left out.
     used = np.ones(nx + nv + n * nu, dtype=bool)
     if valve is not None:
@@ -141,9 +209,7 @@ def loop_map(robot: Any, law: Any, rig: RigEffects, q0: np.ndarray, substeps: in
         if valve.max_order == 2:
             used[nx + n : nx + 2 * n] = order == 2
     z0 = _rest(plant, law, f_y, valve, n, nu, q0, ref, fields_of(law))
-    sub = np.ix_(used, used)
-    j0, j_one = jac(z0, 0.0).full()[sub], jac(z0, 1.0).full()[sub]
-    return LoopMap(j0, j_one - j0, z0), jac
+    return _Parts(Z, u, nxt, f_law, z0, used, nx + nv)
 
 
 def fields_of(law: Any) -> list[ca.DM]:
