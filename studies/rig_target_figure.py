@@ -33,18 +33,27 @@ DESIGNS = {"before: pneumatic_leg_tau (sat, A1's gains)": "pneumatic_leg_tau",
            "after: pneumatic_leg_rig (super-twisting, tuned)": "pneumatic_leg_rig"}
 
 
-def run(name: str, rig_keys: tuple[str, ...] | None):
-    """(batch result, metrics) of one design with the chosen effects of pneumatic_leg_rig's rig."""
+def run(name: str, rig: dict | None):
+    """(batch result, metrics) of one design with a rig section (None: no rig)."""
     path = ROOT / "examples" / f"{name}.yaml"
     ctl = smcgen.load_controller(ROOT / "generated" / name)
     ctl.init()
     desc = smcgen.load(path).description
-    section = smcgen.load(ROOT / "examples" / "pneumatic_leg_rig.yaml").description.rig
-    fx = None
-    if rig_keys:
-        fx = effects_of(Rig.model_validate({k: getattr(section, k) for k in rig_keys}), desc)
+    fx = effects_of(Rig.model_validate(rig), desc) if rig else None
     res = simulate_batch(ctl, Sine(AMPLITUDE, OMEGA), DURATION, rig=fx, substeps=4, record=("q", "u", "u_raw"))
     return res, metrics(res, after=AFTER)
+
+
+def rigs() -> dict[str, dict | None]:
+    """The table's rows: pneumatic_leg_rig's rig effects one at a time and combined, and issue 20's
+    10 ms first-order lag (not in the file's rig)."""
+    section = smcgen.load(ROOT / "examples" / "pneumatic_leg_rig.yaml").description.rig
+    pick = lambda *keys: {k: getattr(section, k).model_dump(exclude_none=True)  # noqa: E731
+                          if hasattr(getattr(section, k), "model_dump") else getattr(section, k) for k in keys}
+    return {"none": None, "valve lag 1st order 10 ms": {"valve": {"time_constant": 0.01}},
+            "valve 100 Hz, ζ 0.7": pick("valve"), "delay one sample": pick("delay"),
+            "encoder 2^14": pick("encoder"), "friction 2 %": pick("friction"),
+            "combined": pick("valve", "delay", "encoder", "friction")}
 
 
 def row(m) -> str:
@@ -59,17 +68,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=str(ROOT / "docs" / "tune_rig.png"))
     args = ap.parse_args()
-    rigs = {"none": None, "valve 100 Hz, ζ 0.7": ("valve",), "delay one sample": ("delay",),
-            "encoder 2^14": ("encoder",), "friction 2 %": ("friction",),
-            "combined": ("valve", "delay", "encoder", "friction")}
+    rows = rigs()
     print("| rig | " + " | ".join(DESIGNS) + " |")
     print("|---|---|---|")
-    for label, keys in rigs.items():
-        print(f"| {label} | " + " | ".join(row(run(name, keys)[1]) for name in DESIGNS.values()) + " |")
+    for label, rig in rows.items():
+        print(f"| {label} | " + " | ".join(row(run(name, rig)[1]) for name in DESIGNS.values()) + " |")
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     for label, name in DESIGNS.items():
-        res, _ = run(name, tuple(rigs["combined"]))
+        res, _ = run(name, rows["combined"])
         q, u = np.asarray(res.q)[0], np.asarray(res.u)[0]
         t = np.arange(q.shape[0]) * 1e-3
         axes[0].plot(t, 100 * (q[:, 1] - AMPLITUDE * np.sin(OMEGA * t)) / AMPLITUDE, lw=0.8, label=label)

@@ -60,18 +60,25 @@ class Vertex:
     friction: float = 1.0
 
 
-def plant(leg: ref.Leg, cylinders: list[Cylinder], v: Vertex):
-    """f(x, i) for x = (q, qd, P_p, P_n, i_v, i_v') (12,), i the current reaching the valve (n,)."""
+EFFECT_NAMES = frozenset({"valve", "delay", "encoder", "friction"})
+
+
+def plant(leg: ref.Leg, cylinders: list[Cylinder], v: Vertex, effects: frozenset = EFFECT_NAMES):
+    """f(x, i) for x = (q, qd, P_p, P_n, i_v, i_v') (12,), i the current reaching the valve (n,);
+    without the valve among the effects the orifices see i itself (i_v stays at rest), without
+    friction none."""
     w = 2 * np.pi * float(RIG["valve"]["frequency"]) * v.frequency
     zeta = float(RIG["valve"]["damping"]) * v.damping
+    valve, friction = "valve" in effects, v.friction if "friction" in effects else 0.0
 
     def f(x: np.ndarray, i: np.ndarray) -> np.ndarray:
         q, qd, pp, pn, iv, ivd = (x[k * N : (k + 1) * N] for k in range(6))
         tau = np.array([c.D * (pp[j] - pn[j]) for j, c in enumerate(cylinders)])
-        qdd = leg.forward_dynamics(q, qd, tau - rig_friction(qd, v.friction))
-        rates = [c.pressure_rates(q[j], qd[j], pp[j], pn[j], iv[j]) for j, c in enumerate(cylinders)]
-        return np.concatenate([qd, qdd, [r[0] for r in rates], [r[1] for r in rates], ivd,
-                               w * w * (i - iv) - 2 * zeta * w * ivd])
+        qdd = leg.forward_dynamics(q, qd, tau - rig_friction(qd, friction))
+        at = iv if valve else i
+        rates = [c.pressure_rates(q[j], qd[j], pp[j], pn[j], at[j]) for j, c in enumerate(cylinders)]
+        ivdd = w * w * (i - iv) - 2 * zeta * w * ivd if valve else np.zeros(N)
+        return np.concatenate([qd, qdd, [r[0] for r in rates], [r[1] for r in rates], ivd if valve else ivdd, ivdd])
 
     return f
 
@@ -84,13 +91,14 @@ def figures(e: np.ndarray, u: np.ndarray, saturated: np.ndarray) -> tuple[np.nda
     return err, chatter, 100 * float(np.mean(saturated[late]))
 
 
-def cylinder_loop(ctl, v: Vertex) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(e (K, n), u (K, n), saturated (K,)) of the controller on the independent cylinder rig."""
+def cylinder_loop(ctl, v: Vertex, effects: frozenset = EFFECT_NAMES) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(e (K, n), u (K, n), saturated (K,)) of the controller on the independent cylinder rig with
+    the chosen rig effects (all: the combined rig; none: the cylinders alone)."""
     p = ref.params_from_file(DATA)
     leg = ref.Leg(replace(p, m1=p.m1 * v.links, m2=p.m2 * v.links, Ic1=p.Ic1 * v.links, Ic2=p.Ic2 * v.links))
     cylinders = [replace(c, k=c.k * v.area_gain) for c in CYLINDERS]
-    f = plant(leg, cylinders, v)
-    delta = 2 * np.pi / float(RIG["encoder"]["counts"])
+    f = plant(leg, cylinders, v, effects)
+    delta = 2 * np.pi / float(RIG["encoder"]["counts"]) if "encoder" in effects else 0.0
     assert float(RIG["delay"]) == TS  # the plant below delays by exactly one sample
     ctl.init()
     ctl.reset()
@@ -100,7 +108,7 @@ def cylinder_loop(ctl, v: Vertex) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     es, us, sat = [], [], []
     for k in range(int(round(DURATION / TS)) + 1):
         t = k * TS
-        q_m = np.round(x[:N] / delta) * delta
+        q_m = np.round(x[:N] / delta) * delta if delta else x[:N].copy()
         tau_m = np.array([c.D * (x[2 * N + j] - x[3 * N + j]) for j, c in enumerate(cylinders)])
         r = reference(t)
         u = np.array(ctl.step(np.concatenate([q_m, tau_m]), r), dtype=float)
@@ -108,8 +116,10 @@ def cylinder_loop(ctl, v: Vertex) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         es.append(x[:N] - r[:N])
         us.append(u)
         sat.append(bool(ctl.status & 1))
+        if "delay" not in effects:
+            acting = u
         x = solve_ivp(lambda _, z: f(z, acting), (t, t + TS), x, method="DOP853", rtol=1e-9, atol=1e-9).y[:, -1]
-        acting = u  # computed at t_k, acts from t_k + T_s
+        acting = u  # computed at t_k, acts from t_k + T_s (with the delay)
     return np.array(es), np.array(us), np.array(sat)
 
 
@@ -160,11 +170,15 @@ def batch_figures(builds, rig_section, runs=1, plant_scale=None, draws=None):
 
 
 # Each effect alone (the file's values), against the same controller without a rig. Issue 20's
-# table has, per row, its best law's figures (max|e| % hip / knee): valve 100 Hz 0.26 / 0.16 %
-# (implicit), delay: unaffected, friction: harmless, encoder 1.42 / 1.34 % (observer); and it asks
-# chatter <= 0.05 mA for the valve and the delay. docs/tune.md gives the figures; what holds is asserted
-# (the knee's 0.169 % under the valve is a hair above the implicit law's 0.16 %: not asserted).
+# table has, per row, its best law's figures (max|e| % hip / knee): 10 ms first-order lag 0.07 / 0.09 %
+# at 0.2 / 0.3 mA (implicit), valve 100 Hz 0.26 / 0.16 % (implicit), delay: unaffected, friction:
+# harmless, encoder 1.42 / 1.34 % (observer), first-principles pneumatics: harmless; and it asks
+# chatter <= 0.05 mA for the valve and the delay. Its columns are A1 designs on the exact model; this
+# file keeps A2's 30 % nominal-model errors. docs/tune.md gives the figures; what holds is asserted
+# (the knee's 0.169 % under the valve is a hair above the implicit law's 0.16 %, the lag's 0.23 / 0.21 %
+# above its 0.07 / 0.09 %: not asserted).
 EFFECTS = {
+    "lag 10 ms": {"valve": {"time_constant": 0.01}},
     "valve": {"valve": RIG["valve"]},
     "delay": {"delay": RIG["delay"]},
     "encoder": {"encoder": RIG["encoder"]},
@@ -195,6 +209,22 @@ def test_each_rig_effect_alone(builds, ideal, name, record_property):
         assert np.all(chatter <= 0.05), text  # issue 20: chatter <= 0.05 mA for the valve and the delay
     if name == "encoder":
         assert np.all(err <= np.array([1.42, 1.34])), text
+    if name == "lag 10 ms":
+        assert np.all(chatter <= np.array([0.2, 0.3])), text  # below the best column's (implicit) chatter
+
+
+def test_first_principles_cylinders_alone_are_harmless(builds, ideal, record_property):
+    """Issue 20's first-principles row: the independent cylinder plant with no other rig effect (exact
+    q and tau, the command acting at once) tracks as the C batch's linear plant without a rig does,
+    to a tenth (measured 0.167 / 0.167 % and 0.034 / 0.015 mA on both)."""
+    err, chatter, saturated = figures(*cylinder_loop(builds.controller("pneumatic_leg_rig"), Vertex(), frozenset()))
+    text = (f"first-principles cylinders alone: max|e| {np.round(err, 3).tolist()} %, chatter "
+            f"{np.round(chatter, 4).tolist()} mA, saturated {saturated:.1f} % (C batch, linear plant, no rig: "
+            f"{np.round(ideal[0], 3).tolist()} %, {np.round(ideal[1], 4).tolist()} mA)")
+    print("\n" + text)
+    record_property("figures", text)
+    assert np.all(err <= 1.1 * ideal[0] + 0.01) and np.all(chatter <= 1.1 * ideal[1] + 0.005), text
+    assert saturated == 0.0, text
 
 
 def test_no_divergence_and_the_requirements_over_the_uncertainty(builds, record_property):
