@@ -68,3 +68,17 @@ def test_hydraulic_arm_tuned_gains_settle_within_one_percent(builds):
     at_1s = np.all(np.abs(res.q[:, int(round(1.0 / res.sample_time))] - setpoint) <= 0.01 * setpoint, axis=1)
     still = np.all(res.u[:, res.t >= spec.duration - 0.5 - 1e-9].std(axis=1) <= 1e-4, axis=1)
     assert np.all(res.ok) and np.mean(at_1s & still) >= 0.95
+
+
+@pytest.mark.slow
+def test_a1_on_a_10ms_lag_tuned_within_the_whole_loop_limit(builds):
+    """A1 with issue 20's 10 ms first-order valve lag (the rig in the file, its time constant within
+    ±10 %): A1's gains limit-cycle (no run meets the requirements, chatter at mA level); the gains
+    tune found inside its whole-loop limit meet 1 % of the peak, 5 % saturated and 0.5 mA on every
+    run, their command smooth (mean |di| <= 0.02 mA)."""
+    before = _campaign(builds, STUDIES / "leg_a1_lag.yaml")
+    after = _campaign(builds, STUDIES / "leg_a1_lag_tuned.yaml")
+    chat = {k: np.array([r.chattering for r in c.results]) for k, c in (("before", before), ("after", after))}
+    assert before.success_rate == 0.0 and np.max(chat["before"]) > 1e-3
+    assert after.success_rate == 1.0 and after.max_errors.max() <= 0.01 * 0.2
+    assert np.max(chat["after"]) <= 2e-5

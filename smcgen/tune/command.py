@@ -70,7 +70,8 @@ def _validation_line(total: int) -> Callable[[int], None]:
               help="Each gain stays within x/÷ this factor of the file's value.")
 @click.option("--radius-margin", type=click.FloatRange(0, 1, max_open=True), default=0.25, show_default=True,
               help="The §3.3 sampled-loop radius must stay below (1 - margin) x 2 (with the rig's valve and "
-                   "delay: x their critical gain, docs/rig.md).")
+                   "delay: x their critical gain; for the sat law the whole loop on the rig must be stable "
+                   "with F, K / (1 - margin), docs/rig.md).")
 @click.option("--scheduler", default=None, metavar="ADDRESS",
               help="Run the campaigns on this Dask distributed scheduler (e.g. tcp://127.0.0.1:8786).")
 @click.option("--connect-timeout", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True,

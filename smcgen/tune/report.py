@@ -70,6 +70,9 @@ class TuneReport:
     requirement: dict[str, Any]
     chattering_unit: str
     written: str | None  # the output file, when written
+    # The rig's whole sampled loop (sat law, docs/rig.md): {"factor", "before", "after"}, the largest
+    # spectral radius over the rigs judged with F, K × factor; None when tune does not judge it.
+    whole_loop: dict[str, float] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         s = self.search
@@ -87,7 +90,7 @@ class TuneReport:
                                  "worst_relative_error": s.start.worst}},
             "validation": {"samples": self.validation_samples, "seed": self.validation_seed,
                            "before": self.before.to_dict(), "after": self.after.to_dict()},
-            "radius_limit": self.radius_limit, "requirement": self.requirement,
+            "radius_limit": self.radius_limit, "whole_loop": self.whole_loop, "requirement": self.requirement,
             "chattering_unit": self.chattering_unit,
         }
 
@@ -116,6 +119,10 @@ def text_report(rep: TuneReport) -> str:
                      f"(limit with margin {rep.radius_limit:.3g})")
     else:
         lines.append("sampled loop radius (§3.3): n/a (the implicit law has no explicit gain to limit)")
+    if rep.whole_loop is not None:
+        w = rep.whole_loop
+        lines.append(f"whole sampled loop on the rig (F, K x {w['factor']:.3g}): spectral radius {w['before']:.4g} -> "
+                     f"{w['after']:.4g} (stable below 1)")
     lines.append(f"validation: {rep.validation_samples} new samples (seed {rep.validation_seed})")
     for name, v in (("before", rep.before), ("after", rep.after)):
         d = v.to_dict()

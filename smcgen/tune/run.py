@@ -165,6 +165,9 @@ def tune(robot_file: str | Path, work: str | Path, samples: int = 200, budget: B
             radius_limit=space.radius_max, samples=samples, validation_samples=validation_samples,
             search_seed=seed, validation_seed=vseed, requirement=req.model_dump(mode="json"),
             chattering_unit=command_unit_label(robot.description), written=None,
+            whole_loop=None if not space.whole_loops else {
+                "factor": space.loop_factor, "before": space.whole_loop_radius(space.start_values()),
+                "after": space.whole_loop_radius(found.best_values)},
         )
         return Outcome(found, rep, changes, target)
     finally:
