@@ -13,8 +13,8 @@ and the line-precise suppressions, stay as they are), and the declarations of th
 line uses go too. The reduction is shown faithful on the leg with the observer: the reduced and the
 full files give the very same findings. Files whose reduced text is the same up to the robot's name (the
 model functions of the leg variants, say) are checked once; a model function's file only when it adds
-a line shape to those checked. Float builds are rendered in-process (no compile), all but the
-HyQ's (FLOAT_LEFT_OUT). The cost is printed (docs/misra.md has the measured figures).
+a line shape to those checked. Float builds are rendered in-process (no compile), every shipped
+example's. The cost is printed (docs/misra.md has the measured figures).
 """
 
 from __future__ import annotations
@@ -188,29 +188,26 @@ def test_the_checker_sees_a_violation(leg, tmp_path):
     assert {rule for _, _, rule in found} == {"misra-c2012-17.7"}
 
 
-# Float builds not rendered here: the HyQ's emission takes most of the test's time (24 s of 70 on the
-# loaded machine). Their float libraries passed the same check once (docs/misra.md); their double
-# builds are checked here, and float differs from double only in literal and math-function
-# suffixes and in the sincos kernel's absence, shapes the other float builds have.
-FLOAT_LEFT_OUT = frozenset({"hyq_stand", "hyq_stand_observer"})
-
-
-def _folders(builds) -> dict[str, dict[str, dict[str, str]]]:
-    """precision -> robot -> the library's texts: double as checked in, float rendered here."""
+def _folders(builds) -> tuple[dict[str, dict[str, dict[str, str]]], dict[str, float]]:
+    """precision -> robot -> the library's texts: double as checked in, float rendered here; and
+    the seconds each float build took (loading the model and its law, planning, rendering)."""
     out: dict[str, dict[str, dict[str, str]]] = {"double": {}, "float": {}}
+    seconds: dict[str, float] = {}
     for robot in sorted(SHIPPED):
         out["double"][robot] = library(robot, _generated(robot))
-        if robot not in FLOAT_LEFT_OUT:
-            out["float"][robot] = library(robot, render(plan_of(builds.model(robot), FLOAT)))
-    return out
+        start = time.perf_counter()
+        out["float"][robot] = library(robot, render(plan_of(builds.model(robot), FLOAT)))
+        seconds[robot] = time.perf_counter() - start
+    return out, seconds
 
 
 def test_every_shipped_library_is_clean(builds, tmp_path, record_property):
     """Every shipped example, double and float: no MISRA finding beyond the listed deviations."""
     cppcheck()
     start = time.perf_counter()
-    folders = _folders(builds)
+    folders, seconds = _folders(builds)
     rendered = time.perf_counter() - start
+    hyq = sum(t for robot, t in seconds.items() if robot.startswith("hyq"))
     report, total, checked, seen_files = [], 0.0, 0, 0
     for precision, robots in folders.items():
         root = tmp_path / precision
@@ -239,6 +236,26 @@ def test_every_shipped_library_is_clean(builds, tmp_path, record_property):
     text = (f"MISRA C:2012 (cppcheck's addon) of {len(SHIPPED)} examples double, {len(folders['float'])} float: "
             f"{checked} of {seen_files} "
             f"units checked (reduced; the others the same shape), {'; '.join(report)}; rendering the float "
-            f"builds {rendered:.1f} s")
+            f"builds {rendered:.1f} s (the two HyQ's {hyq:.1f} s)")
     print("\n" + text)
     record_property("figures", text)
+
+
+BITWISE = re.compile(r"\bstatus\)?\s*(?:[|&^]=|[&|^](?![&|=]))")  # status |= ..., (status & ...): not &&, ||, &status
+
+
+def test_status_bits_are_unsigned_in_the_library():
+    """Rule 10.1 (Required), which cppcheck does not report: the step builds and tests its status bits
+    in a uint32_t, never in the API's int; the int is made once, by a cast, where the status leaves
+    (c->status and the return). Checked in every shipped example's <robot>.c."""
+    for robot in sorted(SHIPPED):
+        source = (GENERATED / robot / naming.files(robot).source).read_text()
+        code = re.sub(r"/\*.*?\*/", "", source, flags=re.S)
+        lines = [x for x in code.split("\n") if BITWISE.search(x)]
+        assert lines, robot
+        for line in lines:
+            bits = re.findall(r"\b[A-Z0-9_]+_STATUS_\w+", line)
+            assert bits and all(f"(uint32_t){b}" in line for b in bits), (robot, line)
+        assert re.search(r"^    uint32_t status = \(uint32_t\)\w+_STATUS_OK;$", code, re.M), robot
+        assert not re.search(r"\bint \*?status\b", code), robot
+        assert "c->status = (int)status;" in code and "return (int)status;" in code, robot
