@@ -14,7 +14,7 @@ import smcgen
 from smcgen.actuators.hydraulic import Cylinder, lever_arm_values
 from smcgen.analysis.check import loop
 from smcgen.analysis.check import report as checks
-from smcgen.description.checks import hurwitz_cubic
+from smcgen.description.perjoint import hurwitz_cubic
 from smcgen.analysis.check.gainbound import model_error
 
 

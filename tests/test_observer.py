@@ -17,7 +17,7 @@ from conftest import OBSERVER_VARIANTS
 from robots import PNEUMATIC_LEG_OBSERVER
 from reference import observer as robs
 from smcgen.description import load_description
-from smcgen.description.checks import hurwitz_cubic
+from smcgen.description.perjoint import hurwitz_cubic
 from smcgen.errors import BindingError
 
 SEED = 17

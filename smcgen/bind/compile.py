@@ -157,8 +157,10 @@ def compile_folder(folder: Path, robot: str, python: bool = True) -> dict[str, s
         done = {source: fut.result() for source, fut in futures}
     if python:
         sim = [n for n in simulation_sources(folder, robot) if n.endswith(".c")]
-        objects = [str(build / (Path(n).stem + ".o")) for n in (*library_sources(folder, robot), names.binding, *sim)]
-        _run([cc, "-shared", *objects, "-o", str(extension_path(folder, robot)), "-lm"],
+        # Names relative to build/, where the linker runs: a relative folder ("generated/leg") would
+        # otherwise be resolved twice, from the caller's directory and again from build/.
+        objects = [Path(n).stem + ".o" for n in (*library_sources(folder, robot), names.binding, *sim)]
+        _run([cc, "-shared", *objects, "-o", extension_path(folder, robot).name, "-lm"],
              "link of the Python extension", build)
         (build / naming.STAMP).write_text(json.dumps({"sources": source_hash(folder, robot)}) + "\n")
     return done

@@ -14,6 +14,8 @@ import numpy as np
 from .. import actuators
 from .estimated import check_estimated, check_estimator
 from .messages import KeyedValueError, fmt_number, fmt_numbers, plural, show_value
+from .perjoint import check_len as _check_len
+from .perjoint import hurwitz_cubic, moving
 from .types import expand
 
 # C11 keywords and the names the generated code cannot shadow safely: a robot or joint name
@@ -95,16 +97,6 @@ def not_null(value: Any) -> Any:
     return value
 
 
-def _check_len(value: Any, n: int, key: str) -> None:
-    """A per-joint list must have one value per joint (a scalar always fits)."""
-    if isinstance(value, list) and len(value) != n:
-        raise KeyedValueError(
-            key,
-            f"has {plural(len(value), 'value', 'values')} but the robot has {plural(n, 'joint', 'joints')} "
-            "(give one value, or one per joint)",
-        )
-
-
 def _check_names(robot: Any) -> None:
     """Joint names are unique: they name generated C symbols and signals."""
     first: dict[str, int] = {}
@@ -120,11 +112,6 @@ BASE = "base"  # the parent name of joints attached to the fixed base
 # Keys a fixed joint cannot have (it does not move), and keys a moving joint needs.
 FIXED_FORBIDDEN = ("axis", "armature", "friction", "limits", "actuator")
 MOVING_REQUIRED = ("axis", "body", "limits", "actuator")
-
-
-def moving(robot: Any) -> list[tuple[int, Any]]:
-    """(index in the file, joint) of every moving joint, in the order of q."""
-    return [(k, j) for k, j in enumerate(robot.joints) if j.type != "fixed"]
 
 
 def _check_tree(robot: Any) -> None:
@@ -313,11 +300,6 @@ def _check_observed(kind: str, allowed: list[str], ctl: Any) -> None:
             "controller.measured",
             f"[{', '.join(ctl.measured)}] with an observer; the observer takes measured: [q] only",
         )
-
-
-def hurwitz_cubic(g1: float, g2: float, g3: float) -> bool:
-    """p^3 + g1 p^2 + g2 p + g3 has all roots in the open left half plane (Routh-Hurwitz)."""
-    return g1 > 0 and g2 > 0 and g3 > 0 and g1 * g2 > g3
 
 
 def _check_observer(robot: Any) -> None:

@@ -10,8 +10,8 @@ from __future__ import annotations
 from typing import Any
 
 from .. import actuators
-from . import checks as _checks  # the shared helpers; a module reference, resolved at call time
 from .messages import KeyedValueError, fmt_number
+from .perjoint import check_len, hurwitz_cubic, moving
 from .types import expand
 
 ESTIMATED = ["q", "tau"]
@@ -45,12 +45,12 @@ def check_estimator(robot: Any) -> None:
     est = robot.controller.estimator
     if est is None:
         return
-    joints = [j for _, j in _checks.moving(robot)]
+    joints = [j for _, j in moving(robot)]
     n = len(joints)
     for key in ("Gamma1", "Gamma2", "Gamma3"):
-        _checks._check_len(getattr(est, key), n, f"controller.estimator.{key}")
+        check_len(getattr(est, key), n, f"controller.estimator.{key}")
     for j, (g1, g2, g3) in enumerate(zip(expand(est.Gamma1, n), expand(est.Gamma2, n), expand(est.Gamma3, n))):
-        if not _checks.hurwitz_cubic(g1, g2, g3):
+        if not hurwitz_cubic(g1, g2, g3):
             raise KeyedValueError(
                 "controller.estimator",
                 f"p^3 + Gamma1 p^2 + Gamma2 p + Gamma3 is not Hurwitz for joint {joints[j].name!r} "

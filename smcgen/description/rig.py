@@ -24,7 +24,8 @@ from typing import Annotated, Any
 from pydantic import Field, Strict, model_validator
 
 from .. import actuators
-from .checks import _check_len, moving
+from .perjoint import check_len as _check_len
+from .perjoint import moving
 from .messages import KeyedValueError, fmt_number
 from .types import Frozen, NonNegative, PerJointNonNegative, PerJointPositive, PerJointReal, Positive, Share
 

@@ -13,8 +13,8 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import Field, Strict, create_model
 
 from .. import actuators
-from .checks import moving
-from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
+from .perjoint import check_len as _len_ok  # one rule for per-joint list lengths
+from .perjoint import moving
 from .messages import KeyedValueError
 from .rig import RigUncertainty, check_rig
 from .types import (

@@ -80,7 +80,8 @@ def stack_usage(folder: Path, robot: str, cc: str = "gcc", flags: tuple[str, ...
     build.mkdir(exist_ok=True)
     src = Path(folder) / naming.files(robot).source
     obj = build / "stack_usage.o"
-    cmd = [cc, *(flags or tuple(CORE_CFLAGS.split())), "-fstack-usage", "-c", str(src), "-o", str(obj)]
+    # Paths relative to build/, where the compiler runs (a relative folder would be resolved twice).
+    cmd = [cc, *(flags or tuple(CORE_CFLAGS.split())), "-fstack-usage", "-c", f"../{src.name}", "-o", obj.name]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=build)
     if proc.returncode != 0:
         raise BuildError(f"{src}: does not compile: {proc.stderr.strip()[:2000]}")

@@ -1,6 +1,6 @@
 """Conditions on the loop and its gains: sampled surface loop (§3.3), SPR (§3.2).
 
-The observer polynomial (§4) uses smcgen.description.checks.hurwitz_cubic, and the actuators'
+The observer polynomial (§4) uses smcgen.description.perjoint.hurwitz_cubic, and the actuators'
 lever arms their kinds' own functions (smcgen.actuators), so each condition has one definition.
 """
 

@@ -17,7 +17,7 @@ import casadi as ca
 import numpy as np
 
 from ... import actuators
-from ...description.checks import hurwitz_cubic
+from ...description.perjoint import hurwitz_cubic
 from ...description.types import expand
 from ...errors import AnalysisError
 from ...sim.references import from_section, max_derivatives

@@ -1,0 +1,116 @@
+"""Small defects found after issues 21-23 landed, each with the test that found it.
+
+- smcgen's modules import each other in no cycle (description/estimated.py and checks.py did).
+- A generated folder given by a relative path compiles, links and loads (the link ran in build/
+  with paths relative to the caller's directory), and so does its stack-usage report.
+"""
+
+from __future__ import annotations
+
+import ast
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from robots import ROOT
+
+import smcgen
+from smcgen import naming
+from smcgen.verify import bounds
+
+PACKAGE = ROOT / "smcgen"
+
+
+def _modules() -> dict[str, tuple[Path, bool]]:
+    """Dotted name -> (file, is a package's __init__) of every smcgen module."""
+    out = {}
+    for path in PACKAGE.rglob("*.py"):
+        parts = list(path.relative_to(ROOT).with_suffix("").parts)
+        package = parts[-1] == "__init__"
+        out[".".join(parts[:-1] if package else parts)] = (path, package)
+    return out
+
+
+def _imports(name: str, path: Path, package: bool, modules: dict[str, tuple[Path, bool]]) -> set[str]:
+    """The smcgen modules (not packages) that a module imports at module level (function-level
+    imports are deliberate late bindings and are left out)."""
+    deps = set()
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.ImportFrom):
+            base = name.split(".") if package else name.split(".")[:-1]
+            if node.level:
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                deps.add(sub if sub in modules else target)
+        elif isinstance(node, ast.Import):
+            deps.update(alias.name for alias in node.names)
+    return {d for d in deps if d in modules and not modules[d][1] and d != name}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components of more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph[v]:
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_no_import_cycle_between_modules() -> None:
+    """No two smcgen modules import each other, directly or around a loop."""
+    modules = _modules()
+    graph = {n: _imports(n, p, pkg, modules) for n, (p, pkg) in modules.items() if not pkg}
+    assert len(graph) > 100
+    assert _cycles(graph) == []
+    assert "smcgen.description.perjoint" in graph["smcgen.description.estimated"]  # the graph is read
+
+
+def test_the_cycle_finder_finds_a_cycle() -> None:
+    """The finder itself, on the cycle that was there (estimated <-> checks) and a longer one."""
+    assert _cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": set()}) == [["a", "b", "c"]]
+
+
+def test_a_relative_folder_builds_links_and_loads(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """load_controller("generated/<name>") from the folder above, on a fresh copy (no build/): the
+    binding compiles, links and steps like the checked-in controller; stack_usage works on the same
+    relative path."""
+    robot = "pneumatic_leg"
+    folder = Path(naming.GENERATED) / robot
+    shutil.copytree(ROOT / folder, tmp_path / folder, ignore=shutil.ignore_patterns(naming.BUILD))
+    monkeypatch.chdir(tmp_path)
+    ctl = smcgen.load_controller(folder)  # a relative path, as a user types it
+    u = ctl.step(np.array([0.1, -0.2, 0.0, 0.0, 0.0, 0.0]), np.zeros(8))  # y (3n,), ref (4n,), n = 2
+    assert u.shape == (2,) and np.all(np.isfinite(u))
+    assert ctl.status in (smcgen.STATUS_OK, smcgen.STATUS_SATURATED)
+    assert np.any(u != 0.0)  # the law ran (a held command after reset is zero)
+    frames = bounds.stack_usage(folder, robot)
+    assert frames[f"{robot}_step"] > 0
