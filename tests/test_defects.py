@@ -8,6 +8,7 @@
 from __future__ import annotations
 
 import ast
+import re
 import shutil
 from pathlib import Path
 
@@ -17,6 +18,9 @@ from robots import ROOT
 
 import smcgen
 from smcgen import naming
+from smcgen.analysis.robustness import CampaignResult, text_report
+from smcgen.analysis.robustness.spec import SampleResult
+from smcgen.analysis.uncertainty import applies, campaign_factors, half_widths, uncertain_names
 from smcgen.verify import bounds
 
 PACKAGE = ROOT / "smcgen"
@@ -114,3 +118,52 @@ def test_a_relative_folder_builds_links_and_loads(tmp_path: Path, monkeypatch: p
     assert np.any(u != 0.0)  # the law ran (a held command after reset is zero)
     frames = bounds.stack_usage(folder, robot)
     assert frames[f"{robot}_step"] > 0
+
+
+@pytest.fixture(scope="module")
+def panda_mixed():
+    """The shipped mixed arm (pneumatic joints 1-3, torque 4-7), loaded once."""
+    return smcgen.load(ROOT / "examples" / "panda_mixed.yaml")
+
+
+def test_factors_act_where_the_plant_says(panda_mixed) -> None:
+    """applies() agrees with the plant: a factor changes the plant's parameter vector exactly at
+    the joints it is said to act on (checked one joint at a time, for every uncertain key)."""
+    desc = panda_mixed.description
+    mask = applies(desc)
+    nominal = panda_mixed.plant.params()
+    for name in uncertain_names(desc):
+        for j in range(panda_mixed.n):
+            f = np.ones(panda_mixed.n)
+            f[j] = 1.5
+            changed = not np.array_equal(panda_mixed.plant.params(factors={name: f}), nominal)
+            assert changed == bool(mask[name][j]), (name, j)
+    assert mask["J"].tolist() == [True] * 3 + [False] * 4
+
+
+def test_robustness_report_gives_each_joint_its_own_factors(panda_mixed) -> None:
+    """The text and JSON of a campaign on the mixed arm: J, B, E only at the pneumatic joints, the
+    rigid body's factors everywhere."""
+    desc = panda_mixed.description
+    n = panda_mixed.n
+    factors = campaign_factors(desc, 3, 2)
+    zero = np.zeros(n)
+    results = [SampleResult(i, np.full(n, 1e-3 * (i + 1)), zero, zero, zero, True) for i in range(2)]
+    res = CampaignResult(
+        robot=desc.name, samples=2, seed=3, runner="test", executor="local", uncertain=uncertain_names(desc),
+        bounds=half_widths(desc), factors=factors, results=results, max_error_bound=None,
+        success=np.array([True, True]), reasons=["", ""], applies=applies(desc),
+    )
+    worst = [line for line in text_report(res).splitlines() if line.startswith("  #")]
+    assert len(worst) == 2
+    for line in worst:
+        for key in ("J", "B", "E"):
+            values = re.search(rf"\b{key} \[([^]]*)\]", line)[1].split(", ")
+            assert [v == "-" for v in values] == [False] * 3 + [True] * 4, (key, line)
+        mass = re.search(r"\bmass \[([^]]*)\]", line)[1].split(", ")
+        assert "-" not in mass and len(mass) == n
+    uncertainty = next(x for x in text_report(res).splitlines() if x.startswith("uncertainty:"))
+    assert "J ±[10, 10, 10, -, -, -, -] %" in uncertainty
+    body = res.to_dict()
+    assert body["worst"][0]["factors"]["E"][3:] == [None] * 4
+    assert all(isinstance(v, float) for v in body["worst"][0]["factors"]["E"][:3])

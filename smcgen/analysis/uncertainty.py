@@ -34,6 +34,17 @@ def parameter_names(robot: Robot) -> tuple[str, ...]:
     return RIGID_PARAMETERS + tuple(own)
 
 
+def applies(robot: Robot) -> dict[str, np.ndarray]:
+    """name -> (n,) bool: the joints whose plant a factor acts on. The rigid body's parameters
+    (and the rig's) act on every joint; an actuator kind's key (pneumatic J, B, E) only on the
+    joints of a kind that has it, so in a mixed robot a torque joint has no J."""
+    kinds = actuators.kinds_of(robot)
+    out = {k: np.ones(len(kinds), dtype=bool) for k in RIGID_PARAMETERS}
+    for name in parameter_names(robot)[len(RIGID_PARAMETERS):]:
+        out[name] = np.array([name in kind.uncertain for kind in kinds])
+    return out
+
+
 def factors_of(section: Any, robot: Robot) -> Factors:
     """A factor section (parameter_error, or 1 ± an uncertainty) as name -> (n,) factors."""
     n = len(robot.joints)

@@ -15,7 +15,7 @@ from typing import Callable
 import numpy as np
 
 from ...errors import AnalysisError
-from ..uncertainty import campaign_factors, half_widths, uncertain_names
+from ..uncertainty import applies, campaign_factors, half_widths, uncertain_names
 from .executors import chunks, execute_dask, execute_local
 from .report import CampaignResult, verdict
 from .spec import CampaignSpec, Sample
@@ -51,5 +51,5 @@ def run_campaign(robot, spec: CampaignSpec, samples: int, seed: int, scheduler: 
         uncertain=uncertain_names(desc), bounds=half_widths(desc), factors=factors, results=results,
         max_error_bound=None if spec.requirement is None else np.array(spec.requirement.max_error),
         success=np.array([not w for w in reasons]), reasons=reasons, elapsed=elapsed,
-        joint_names=tuple(robot.joint_names),
+        joint_names=tuple(robot.joint_names), applies=applies(desc),
     )

@@ -29,6 +29,14 @@ class CampaignResult:
     reasons: list[str]  # per sample, '' when it succeeded
     elapsed: float = 0.0
     joint_names: tuple[str, ...] = field(default=())
+    # parameter -> (n,) bool, the joints it acts on (uncertainty.applies); absent: every joint
+    applies: dict[str, np.ndarray] = field(default_factory=dict)
+
+    def acting(self, name: str, values: np.ndarray) -> list[float | None]:
+        """values (n,) of parameter `name`, None at the joints it does not act on (a torque
+        joint's J in a mixed robot)."""
+        mask = self.applies.get(name)
+        return [float(v) if mask is None or mask[j] else None for j, v in enumerate(np.atleast_1d(values))]
 
     @property
     def max_errors(self) -> np.ndarray:
@@ -58,7 +66,7 @@ class CampaignResult:
         def sample(i: int) -> dict[str, Any]:
             r = self.results[i]
             d = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(r).items()}
-            d["factors"] = {k: v.tolist() for k, v in self.factors[i].items()}
+            d["factors"] = {k: self.acting(k, v) for k, v in self.factors[i].items()}
             d["success"] = bool(self.success[i])
             d["reason"] = self.reasons[i]
             return d
@@ -66,7 +74,7 @@ class CampaignResult:
         return {
             "robot": self.robot, "samples": self.samples, "seed": self.seed, "runner": self.runner,
             "executor": self.executor, "elapsed_s": self.elapsed,
-            "uncertainty": {k: self.bounds[k].tolist() for k in self.uncertain},
+            "uncertainty": {k: self.acting(k, self.bounds[k]) for k in self.uncertain},
             "requirement_max_error": None if self.max_error_bound is None else self.max_error_bound.tolist(),
             "success_rate": self.success_rate, "distribution": self.distribution(),
             "worst": [sample(i) for i in self.worst(worst)],
@@ -80,23 +88,25 @@ def verdict(spec: CampaignSpec, r: SampleResult) -> str:
 
 
 def text_report(res: CampaignResult, worst: int = 5) -> str:
-    f = lambda a: "[" + ", ".join(f"{x:.4g}" for x in np.atleast_1d(a)) + "]"  # noqa: E731
+    f = lambda a: "[" + ", ".join("-" if x is None else f"{x:.4g}" for x in a) + "]"  # noqa: E731
     d = res.distribution()["max_error"]
+    a = lambda x: list(np.atleast_1d(x))  # noqa: E731  (the joints every figure applies to)
     lines = [
         f"robustness {res.robot}: {res.samples} runs ({res.runner} runner, {res.executor}), seed {res.seed}, "
         f"{res.elapsed:.1f} s",
-        "uncertainty: " + ", ".join(f"{k} ±{f(100 * res.bounds[k])} %" for k in res.uncertain),
+        "uncertainty: " + ", ".join(f"{k} ±{f(res.acting(k, 100 * res.bounds[k]))} %" for k in res.uncertain),
         f"success rate: {100 * res.success_rate:.1f} % ({int(res.success.sum())} of {res.samples})"
-        + ("" if res.max_error_bound is None else f" against max |e| <= {f(res.max_error_bound)} rad"),
+        + ("" if res.max_error_bound is None else f" against max |e| <= {f(a(res.max_error_bound))} rad"),
     ]
     if d["max"] is not None:
-        lines.append(f"max |e| per joint: median {f(d['p50'])}, p90 {f(d['p90'])}, p99 {f(d['p99'])}, worst {f(d['max'])} rad")
+        lines.append(f"max |e| per joint: median {f(a(d['p50']))}, p90 {f(a(d['p90']))}, p99 {f(a(d['p99']))}, "
+                     f"worst {f(a(d['max']))} rad")
     diverged = res.distribution()["diverged"]
     if diverged:
         lines.append(f"diverged: {diverged} runs")
     lines.append("worst samples:")
     for i in res.worst(worst):
         r = res.results[i]
-        fac = ", ".join(f"{k} {f(v)}" for k, v in res.factors[i].items())
-        lines.append(f"  #{i}: max |e| {f(r.max_error)} rad{'' if res.success[i] else ' (' + res.reasons[i] + ')'}; {fac}")
+        fac = ", ".join(f"{k} {f(res.acting(k, v))}" for k, v in res.factors[i].items())
+        lines.append(f"  #{i}: max |e| {f(a(r.max_error))} rad{'' if res.success[i] else ' (' + res.reasons[i] + ')'}; {fac}")
     return "\n".join(lines)
