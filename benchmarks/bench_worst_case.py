@@ -1,16 +1,24 @@
 #!/usr/bin/env python3
-"""Worst-case step time beside the median (issue 23 item 3, docs/verification.md).
+"""Worst-case step time beside the median (issue 23 item 3, docs/generated-c.md).
 
 For the leg and the pneumatic UR5 (the checked-in folders generated/<robot>/; `--robots` for
 others), drivers/worst_case.c times each of `--steps` (default 10^6) calls of <robot>_step one by
 one on fresh pseudo-random inputs (mostly moderate, one in 16 saturating, one in 64 with a NaN),
-with the time-stamp counter (x86) serialised by lfence, pinned to one core (`taskset -c CORE`,
-default the last). Reported in ns: p50, p90, p99, p99.9, p99.99 and max of the step, and the same
-of an empty timed region (the timer's cost, included in every step figure); the target is
-p99.99 <= 2 x median. On a loaded machine the tail is the scheduler's, not the code's: the
-script prints `uptime` with the numbers.
+with the time-stamp counter (x86) serialised by lfence. An empty timed region is timed before
+every step, in the same run, so the timer's cost and the machine's interruptions are measured
+beside the step and under the same conditions.
 
-Usage:  python benchmarks/bench_worst_case.py [--steps 1000000] [--robots NAME ...] [--core N] [--json out.json]
+The driver does what a process can do without root isolation, and says which parts the system
+refused: mlockall, pinning to `--core` (default the last), SCHED_FIFO, and `--warmup` untimed
+steps. A sample that exceeds its own median by more than `--factor` (default 20) times the empty
+region's p99.99 is counted as interrupted (the core was taken away): the counts are printed, and
+the step's quantiles both with and without those samples (p99.99 "clean"). Also printed: the
+involuntary context switches during the timed loop and `uptime`. Target: p99.99 <= 2 x median.
+On a shared machine the raw tail is the scheduler's; docs/generated-c.md says how to run it on an
+isolated core. Takes well under 60 s with the defaults (two compiles, 2 x 1.1 million steps).
+
+Usage:  python benchmarks/bench_worst_case.py [--steps 1000000] [--warmup 100000] [--factor 20]
+                                              [--robots NAME ...] [--core N] [--json out.json]
 """
 
 from __future__ import annotations
@@ -18,9 +26,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 
 from _bench import REPO, compile_driver, machine_info
@@ -29,36 +37,87 @@ from smcgen import naming  # noqa: E402  (after _bench: this checkout's smcgen)
 from smcgen.emit.context import CORE_CFLAGS  # noqa: E402
 
 QUANTILES = ("p50", "p90", "p99", "p99.9", "p99.99", "max")
+SETUP = ("mlock", "affinity", "sched")
+
+
+def parse(out: str) -> dict[str, list[str]]:
+    """The driver's `key values...` lines."""
+    return {line.split(" ", 1)[0]: line.split(" ", 1)[1].split() for line in out.splitlines() if " " in line}
+
+
+def row(robot: str, what: str, ticks: list[str], per_ns: float) -> dict[str, float | str]:
+    ns = [int(v) / per_ns for v in ticks]
+    return {"robot": robot, "what": what, **dict(zip(QUANTILES, ns)), "ratio_p9999_p50": ns[4] / ns[0]}
+
+
+def _read(path: str) -> str | None:
+    try:
+        return Path(path).read_text().strip()
+    except OSError:
+        return None
+
+
+def isolation(core: int) -> str:
+    """What the kernel was told about the cores (isolcpus, nohz_full) and RT throttling."""
+    isolated = _read("/sys/devices/system/cpu/isolated")
+    nohz = _read("/sys/devices/system/cpu/nohz_full")
+    runtime, period = _read("/proc/sys/kernel/sched_rt_runtime_us"), _read("/proc/sys/kernel/sched_rt_period_us")
+    throttle = ("unknown" if runtime is None else "off" if runtime in ("-1", period)
+                else f"on ({runtime} of {period} us)")
+    return (f"isolated cores {isolated or 'none'}, nohz_full {nohz or 'none'} (core {core} is "
+            f"{'' if isolated and str(core) in isolated.replace('-', ',').split(',') else 'not '}listed); "
+            f"RT throttling {throttle}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=1_000_000)
+    ap.add_argument("--warmup", type=int, default=100_000, help="untimed steps before the timed ones")
+    ap.add_argument("--factor", type=float, default=20.0,
+                    help="interrupted: above its median by more than this x the empty region's p99.99")
+    ap.add_argument("--no-fifo", action="store_true", help="stay SCHED_OTHER (the default asks for SCHED_FIFO)")
     ap.add_argument("--robots", nargs="*", default=["pneumatic_leg", "ur5_pneumatic"])
     ap.add_argument("--core", type=int, default=(os.cpu_count() or 1) - 1)
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
+    start = time.perf_counter()
     tmp = Path(tempfile.mkdtemp(prefix="bench_worst-"))
     load = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
-    pin = ["taskset", "-c", str(args.core)] if shutil.which("taskset") else []
-    print(f"machine load: {load}; pinned: {' '.join(pin) or 'no (taskset missing)'}")
-    print(f"{'robot':16s} {'what':6s} " + " ".join(f"{q:>9s}" for q in QUANTILES) + "  [ns]   p99.99/p50")
-    rows = []
+    print(f"machine load: {load}")
+    print(f"isolation: {isolation(args.core)}")
+    print(f"{'robot':16s} {'what':11s} " + " ".join(f"{q:>10s}" for q in QUANTILES) + "  [ns]  p99.99/p50")
+    rows, runs = [], []
     for name in args.robots:
         folder = REPO / naming.GENERATED / name
         exe = compile_driver("worst_case.c", folder, name, tmp / f"wc_{name}", CORE_CFLAGS.split(),
                              sources=[folder / naming.files(name).source])
-        out = subprocess.run([*pin, str(exe), str(args.steps)], capture_output=True, text=True, check=True).stdout
-        lines = dict(line.split(" ", 1) for line in out.splitlines())
-        per_ns = float(lines["ticks_per_ns"])
-        for what in ("empty", "step"):
-            ns = [int(v) / per_ns for v in lines[what].split()]
-            row = {"robot": name, "what": what, **dict(zip(QUANTILES, ns)), "ratio_p9999_p50": ns[4] / ns[0]}
-            rows.append(row)
-            print(f"{name:16s} {what:6s} " + " ".join(f"{v:9.1f}" for v in ns) + f"  {ns[4] / ns[0]:8.2f}")
+        out = subprocess.run([str(exe), str(args.steps), str(args.core), str(args.warmup), str(args.factor),
+                              "0" if args.no_fifo else "1"],
+                             capture_output=True, text=True, check=True).stdout
+        got = parse(out)
+        per_ns = float(got["ticks_per_ns"][0])
+        for what in ("empty", "step", "step_clean"):
+            if what in got:
+                r = row(name, what, got[what], per_ns)
+                rows.append(r)
+                print(f"{name:16s} {what:11s} " + " ".join(f"{r[q]:10.1f}" for q in QUANTILES)
+                      + f"  {r['ratio_p9999_p50']:9.2f}")
+        run = {"robot": name, **{k: " ".join(got.get(k, ["?"])) for k in SETUP},
+               "threshold_ns": int(got["threshold"][0]) / per_ns,
+               "interrupted_step": int(got["interrupted_step"][0]), "interrupted_empty": int(got["interrupted_empty"][0]),
+               "nivcsw": int(got["nivcsw"][0]), "ticks_per_ns": per_ns}
+        runs.append(run)
+        print(f"{'':16s} setup: mlock {run['mlock']}; affinity {run['affinity']}; sched {run['sched']}; "
+              f"{args.warmup} warm-up steps")
+        print(f"{'':16s} interrupted (> median + {run['threshold_ns']:.0f} ns, {args.factor:g} x the empty p99.99): "
+              f"{run['interrupted_step']} steps and {run['interrupted_empty']} empty regions of {args.steps}; "
+              f"{run['nivcsw']} involuntary context switches")
+    print(f"total {time.perf_counter() - start:.1f} s")
     if args.json:
-        args.json.write_text(json.dumps({"machine": machine_info(), "load": load, "steps": args.steps,
-                                         "rows": rows}, indent=2))
+        args.json.write_text(json.dumps({"machine": machine_info(), "load": load, "isolation": isolation(args.core),
+                                         "steps": args.steps,
+                                         "warmup": args.warmup, "factor": args.factor, "rows": rows, "runs": runs},
+                                        indent=2))
 
 
 if __name__ == "__main__":

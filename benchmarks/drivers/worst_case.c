@@ -2,14 +2,33 @@
  * pseudo-random inputs (xorshift: y and ref uniform in +-0.2 on most steps; on one step in 16 a
  * wild one: +-10, so the law saturates; on one in 64 a NaN in y, so the command is held), timed
  * one by one with the x86 time-stamp counter (rdtsc, serialised by lfence) or, elsewhere,
- * clock_gettime. Writes the sorted per-step ticks' quantiles and, first, the same quantiles of an
- * empty timed region (the timer's own cost), in ticks; then ticks per ns, measured against
- * clock_gettime over the run.
- *   usage: worst_case STEPS   (stdout: "name p50 p90 p99 p99.9 p99.99 max" lines) */
-#define _POSIX_C_SOURCE 200809L
+ * clock_gettime. Before each step an empty timed region is timed too, so the timer's own cost and
+ * the machine's interruptions are sampled in the same run, interleaved with the steps.
+ *
+ * As much of a real-time set-up as a process can make without root isolation: the memory locked
+ * (mlockall) and touched before timing, pinned to CORE (sched_setaffinity), SCHED_FIFO when the
+ * system permits it, and a warm-up of WARMUP untimed steps. Each is reported as done or refused.
+ *
+ * A sample is counted as interrupted when it exceeds its own median by more than FACTOR times the
+ * empty region's p99.99: a gap that the timer alone shows almost never, so the core was taken away
+ * (an interrupt, a preemption). Such samples are counted and reported, and the quantiles are given
+ * both with them and without them; nothing is dropped silently.
+ *
+ *   usage: worst_case STEPS CORE WARMUP FACTOR FIFO   (FIFO 0: stay SCHED_OTHER)
+ *   stdout, one "key values..." line each: setup lines (mlock, affinity, sched), then
+ *   "empty" and "step" (p50 p90 p99 p99.9 p99.99 max, ticks), "threshold" (ticks of excess),
+ *   "interrupted_empty" and "interrupted_step" (counts), "step_clean" (the quantiles of the step
+ *   without its interrupted samples), "nivcsw" (involuntary context switches during the timed
+ *   loop), "ticks_per_ns". */
+#define _GNU_SOURCE
+#include <errno.h>
 #include <math.h>
+#include <sched.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
 #include <time.h>
 
 #include SMC_HEADER
@@ -49,16 +68,32 @@ static int cmp(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static void report(const char *name, unsigned long long *t, long n)
+static const double Q[] = {0.5, 0.9, 0.99, 0.999, 0.9999};
+
+static unsigned long long quantile(const unsigned long long *sorted, long n, double q)
 {
-    static const double q[] = {0.5, 0.9, 0.99, 0.999, 0.9999};
+    return sorted[(long)(q * (double)(n - 1))];
+}
+
+static void report(const char *name, const unsigned long long *sorted, long n)
+{
     int k;
-    qsort(t, (size_t)n, sizeof(t[0]), cmp);
     printf("%s", name);
     for (k = 0; k < 5; ++k) {
-        printf(" %llu", t[(long)(q[k] * (double)(n - 1))]);
+        printf(" %llu", quantile(sorted, n, Q[k]));
     }
-    printf(" %llu\n", t[n - 1]);
+    printf(" %llu\n", sorted[n - 1]);
+}
+
+/* Samples of a sorted array above median + excess. */
+static long above(const unsigned long long *sorted, long n, unsigned long long excess)
+{
+    const unsigned long long limit = quantile(sorted, n, 0.5) + excess;
+    long k = n;
+    while (k > 0 && sorted[k - 1] > limit) {
+        --k;
+    }
+    return n - k;
 }
 
 static double wall(void)
@@ -68,41 +103,106 @@ static double wall(void)
     return (double)t.tv_sec * 1e9 + (double)t.tv_nsec;
 }
 
+static void setup(int core, int fifo)
+{
+    struct sched_param sp;
+    cpu_set_t set;
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
+        printf("mlock yes\n");
+    } else {
+        printf("mlock no (%s)\n", strerror(errno));
+    }
+    CPU_ZERO(&set);
+    CPU_SET(core, &set);
+    if (sched_setaffinity(0, sizeof(set), &set) == 0) {
+        printf("affinity %d\n", core);
+    } else {
+        printf("affinity none (core %d: %s)\n", core, strerror(errno));
+    }
+    /* One below the maximum: above every normal task and most kernel threads, below the
+     * migration/watchdog threads. The timed loop is bounded (a few seconds), which matters where
+     * the kernel's RT throttling is off (sched_rt_runtime_us = -1 or = the period): nothing else
+     * then runs on this core until it ends. */
+    memset(&sp, 0, sizeof(sp));
+    sp.sched_priority = sched_get_priority_max(SCHED_FIFO) - 1;
+    if (!fifo) {
+        printf("sched SCHED_OTHER (SCHED_FIFO not asked for)\n");
+    } else if (sched_setscheduler(0, SCHED_FIFO, &sp) == 0) {
+        printf("sched SCHED_FIFO %d\n", sp.sched_priority);
+    } else {
+        printf("sched SCHED_OTHER (SCHED_FIFO refused: %s)\n", strerror(errno));
+    }
+}
+
 int main(int argc, char **argv)
 {
     const long steps = argc > 1 ? strtol(argv[1], NULL, 10) : 1000000L;
-    unsigned long long *t = malloc(sizeof(unsigned long long) * (size_t)steps), s = 88172645463325252ULL, a, b;
+    const int core = argc > 2 ? (int)strtol(argv[2], NULL, 10) : 0;
+    const long warmup = argc > 3 ? strtol(argv[3], NULL, 10) : 100000L;
+    const double factor = argc > 4 ? strtod(argv[4], NULL) : 20.0;
+    const int fifo = argc > 5 ? (int)strtol(argv[5], NULL, 10) : 1;
+    unsigned long long *t, *e, s = 88172645463325252ULL, a = 0, b, excess;
     real y[SMC_M(NY)], ref[SMC_M(NREF)], u[SMC_M(N)];
     SMC(ctl_t) c;
-    double acc = 0.0, w0, w1;
-    long k;
+    struct rusage r0, r1;
+    double acc = 0.0, w0 = 0.0, w1;
+    long k, bad_step, bad_empty;
     int i;
-    SMC(init)(&c);
-    for (k = 0; k < steps; ++k) { /* the timer alone */
-        a = ticks();
-        b = ticks();
-        t[k] = b - a;
+    if (steps < 1) {
+        fprintf(stderr, "worst_case: STEPS must be at least 1\n");
+        return 1;
     }
-    report("empty", t, steps);
-    w0 = wall();
-    a = ticks();
-    for (k = 0; k < steps; ++k) {
+    setup(core, fifo);
+    memset(&r0, 0, sizeof(r0));
+    t = malloc(sizeof(unsigned long long) * (size_t)steps);
+    e = malloc(sizeof(unsigned long long) * (size_t)steps);
+    if (t == NULL || e == NULL) {
+        fprintf(stderr, "worst_case: out of memory\n");
+        return 1;
+    }
+    memset(t, 0, sizeof(unsigned long long) * (size_t)steps); /* every page present before timing */
+    memset(e, 0, sizeof(unsigned long long) * (size_t)steps);
+    SMC(init)(&c);
+    for (k = 0; k < warmup + steps; ++k) {
         const double scale = (k % 16 == 5) ? 50.0 : 1.0;
         unsigned long long t0, t1;
+        if (k == warmup) { /* the timed part starts */
+            getrusage(RUSAGE_SELF, &r0);
+            w0 = wall();
+            a = ticks();
+        }
         for (i = 0; i < SMC_M(NY); ++i) y[i] = (real)(scale * (0.4 * uniform(&s) - 0.2));
         for (i = 0; i < SMC_M(NREF); ++i) ref[i] = (real)(scale * (0.4 * uniform(&s) - 0.2));
         if (k % 64 == 7) y[0] = (real)NAN;
         t0 = ticks();
+        t1 = ticks();
+        if (k >= warmup) e[k - warmup] = t1 - t0;
+        t0 = ticks();
         SMC(step)(&c, y, ref, u);
         t1 = ticks();
-        t[k] = t1 - t0;
+        if (k >= warmup) t[k - warmup] = t1 - t0;
         acc += (double)u[0];
     }
     b = ticks();
     w1 = wall();
+    getrusage(RUSAGE_SELF, &r1);
+    qsort(e, (size_t)steps, sizeof(e[0]), cmp);
+    qsort(t, (size_t)steps, sizeof(t[0]), cmp);
+    report("empty", e, steps);
     report("step", t, steps);
+    excess = (unsigned long long)(factor * (double)quantile(e, steps, 0.9999));
+    bad_empty = above(e, steps, excess);
+    bad_step = above(t, steps, excess);
+    printf("threshold %llu\n", excess);
+    printf("interrupted_empty %ld\n", bad_empty);
+    printf("interrupted_step %ld\n", bad_step);
+    if (bad_step < steps) {
+        report("step_clean", t, steps - bad_step); /* the sorted prefix below the threshold */
+    }
+    printf("nivcsw %ld\n", r1.ru_nivcsw - r0.ru_nivcsw);
     printf("ticks_per_ns %.6f\n", (double)(b - a) / (w1 - w0));
     fprintf(stderr, "%g\n", acc);
     free(t);
+    free(e);
     return 0;
 }
