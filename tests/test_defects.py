@@ -11,6 +11,7 @@ import ast
 import re
 import shutil
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -167,3 +168,26 @@ def test_robustness_report_gives_each_joint_its_own_factors(panda_mixed) -> None
     body = res.to_dict()
     assert body["worst"][0]["factors"]["E"][3:] == [None] * 4
     assert all(isinstance(v, float) for v in body["worst"][0]["factors"]["E"][:3])
+
+
+def test_identification_torque_axes_have_units(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The measured-against-predicted figure labels its axes in N m (revolute) and N (prismatic)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from smcgen.identify.report import plots
+
+    labels: dict[str, list[str]] = {}
+    monkeypatch.setattr(Figure, "savefig", lambda fig, path, **kw: labels.__setitem__(
+        Path(path).name, [ax.get_ylabel() for ax in fig.axes]))
+    rng = np.random.default_rng(7)
+    joints = [SimpleNamespace(name="hip", type="revolute"), SimpleNamespace(name="slide", type="prismatic")]
+    # Y (samples, joints, parameters), so that Y @ pi is the predicted torque (samples, joints)
+    data = SimpleNamespace(Y=rng.normal(size=(50, 2, 3)), q=np.zeros((50, 2)), dt=0.01,
+                           tau=rng.normal(size=(50, 2)), torque_known=lambda j: True)
+    ident = SimpleNamespace(pi=rng.normal(size=3), model=SimpleNamespace(description=SimpleNamespace(joints=joints)))
+    plots(ident, [data], tmp_path)
+    assert labels == {"torque_hip.png": ["joint torque [N m]", "residual [N m]"],
+                      "torque_slide.png": ["joint torque [N]", "residual [N]"]}
