@@ -259,3 +259,16 @@ def test_status_bits_are_unsigned_in_the_library():
         assert re.search(r"^    uint32_t status = \(uint32_t\)\w+_STATUS_OK;$", code, re.M), robot
         assert not re.search(r"\bint \*?status\b", code), robot
         assert "c->status = (int)status;" in code and "return (int)status;" in code, robot
+
+
+def test_the_sincos_kernel_tests_its_lanes_on_unsigned_bits():
+    """Rule 10.1 in the kernel: its branch-free & of two quiet comparisons is on uint32_t operands,
+    in every file that prints the kernel (the UR5's model functions, say)."""
+    folder = GENERATED / "ur5_pneumatic"
+    printed = [p for p in sorted(folder.glob("*.c")) if "sincos4(" in p.read_text()]
+    assert len(printed) >= 5
+    for path in printed:
+        code = re.sub(r"/\*.*?\*/", "", path.read_text(), flags=re.S)
+        lane = re.search(r"ok\[i\] = (.*?);", code, flags=re.S)[1]
+        assert "(uint32_t)islessequal(" in lane and "& (uint32_t)isgreaterequal(" in lane, path.name
+        assert "#include <stdint.h>" in code, path.name

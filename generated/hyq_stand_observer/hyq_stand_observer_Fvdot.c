@@ -2,6 +2,7 @@
  * Do not edit. Declared in hyq_stand_observer_model.h; one file per model function, so that builds compile
  * them in parallel and reuse the objects of unchanged ones. */
 #include <math.h>
+#include <stdint.h>
 
 #include "hyq_stand_observer_model.h"
 

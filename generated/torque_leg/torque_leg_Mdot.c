@@ -2,6 +2,7 @@
  * Do not edit. Declared in torque_leg_model.h; one file per model function, so that builds compile
  * them in parallel and reuse the objects of unchanged ones. */
 #include <math.h>
+#include <stdint.h>
 
 #include "torque_leg_model.h"
 

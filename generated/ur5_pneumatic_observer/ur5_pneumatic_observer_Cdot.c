@@ -2,6 +2,7 @@
  * Do not edit. Declared in ur5_pneumatic_observer_model.h; one file per model function, so that builds compile
  * them in parallel and reuse the objects of unchanged ones. */
 #include <math.h>
+#include <stdint.h>
 
 #include "ur5_pneumatic_observer_model.h"
 
@@ -82,8 +83,10 @@ static inline void ur5_pneumatic_observer_Cdot_sincos4(const ur5_pneumatic_obser
             /* The lane is kept when |a| <= 4096 (so NaN and Inf are not) and r is not within
              * |n| 2^-28 of 0 (a within |n| 4e-9 rad of a multiple of pi/2 of n != 0: there the
              * reduction's error could exceed 2^-64 of r). The & (not &&) keeps the loop free of
-             * branches at -O2. */
-            ok[i] = ((islessequal(fabs(a), 4096.0) & isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) != 0) ? 1.0 : 0.0;
+             * branches at -O2; on uint32_t, as MISRA C:2012 10.1 asks of bitwise operands (the
+             * same instructions: two nested selects instead cost the UR5's MCG 15 % more). */
+            ok[i] = (((uint32_t)islessequal(fabs(a), 4096.0)
+                      & (uint32_t)isgreaterequal(fabs(y0), fabs(n) * 3.725290298461914e-09)) != 0u) ? 1.0 : 0.0;
         }
         /* libm for the lanes not kept (one test for the block: a branch that joint angles do not take) */
         if (((ok[0] + ok[1]) + (ok[2] + ok[3])) != 4.0) {

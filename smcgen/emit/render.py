@@ -99,5 +99,6 @@ def render(plan: EmitPlan | ModelPlan) -> dict[str, str]:
 
 def sincos_kernel(name: str, real: str = "double") -> str:
     """The C of the sincos kernel `static void name(x, s, c)` (templates/trig.j2), for C of one's
-    own around emit_function's output (benchmarks, tests): what the templates print beside it."""
-    return str(environment().get_template("trig.j2").module.sincos_function(name, real)) + "\n"
+    own around emit_function's output (benchmarks, tests): what the templates print beside it,
+    after the header it needs (<stdint.h>: its lane test is on uint32_t)."""
+    return "#include <stdint.h>\n" + str(environment().get_template("trig.j2").module.sincos_function(name, real)) + "\n"
