@@ -361,7 +361,7 @@ def test_fuzz_driver_detects_a_broken_hold(builds, tmp_path):
     command stays finite, since fmax(NaN, u_min) = u_min, but it is not the held one)."""
     folder = builds.controller("pneumatic_leg").folder
     source = (folder / naming.files("pneumatic_leg").source).read_text()
-    broken = source.replace("((status & PNEUMATIC_LEG_STATUS_ERROR_MASK) != 0) ? c->u[i] : u_raw[i];", "u_raw[i];", 1)
+    broken = source.replace("((status & (uint32_t)PNEUMATIC_LEG_STATUS_ERROR_MASK) != 0u) ? c->u[i] : u_raw[i];", "u_raw[i];", 1)
     assert broken != source
     mutant = tmp_path / naming.files("pneumatic_leg").source
     mutant.write_text(broken)
