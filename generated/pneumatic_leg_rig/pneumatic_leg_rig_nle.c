@@ -2,6 +2,7 @@
  * Do not edit. Declared in pneumatic_leg_rig_model.h; one file per model function, so that builds compile
  * them in parallel and reuse the objects of unchanged ones. */
 #include <math.h>
+#include <stdint.h>
 
 #include "pneumatic_leg_rig_model.h"
 
