@@ -21,11 +21,11 @@
 extern "C" {
 #endif
 
-/* A run's rig row (smcgen.rig, docs/rig.md): valve order (0 none, 1 first, 2 second), its time
- * constant [s], natural frequency [rad/s], damping ratio, rate limit (0: none), the command's
- * delay [s], then per joint the encoder's count step (0: exact q, qd, qdd). The rig friction is
- * in the plant parameters (rig_coulomb, ...). */
-#define UR5_TORQUE_BATCH_RIG_NP (6 + UR5_TORQUE_N)
+/* A run's rig row (smcgen.rig, docs/rig.md), 7 numbers per joint: valve order (0 none, 1 first,
+ * 2 second), its time constant [s], natural frequency [rad/s], damping ratio, rate limit (0: none),
+ * the command's delay [s], the encoder's count step (0: exact q, qd, qdd). The rig friction is in
+ * the plant parameters (rig_coulomb, ...). */
+#define UR5_TORQUE_BATCH_RIG_NP (7 * UR5_TORQUE_N)
 /* Commands in flight at most: the delay must stay below (UR5_TORQUE_BATCH_QUEUE - 2) samples. */
 #define UR5_TORQUE_BATCH_QUEUE 64
 
@@ -52,6 +52,10 @@ typedef struct {
     long *failed_at;        /* (R,) first sample whose state was not finite (later samples: NaN), or -1 */
     const double *rig;      /* (R, UR5_TORQUE_BATCH_RIG_NP) rig effects, or NULL: the ideal plant */
     const double *sample_offset;  /* (R, N) jitter: sample k at k sample_time + offset, or NULL */
+    const double *sensor;   /* (R, 3 UR5_TORQUE_N) the rig's pressure/torque sensor on a measured tau: noise
+                             * sigma, resolution r (0: none), offset o per joint; or NULL */
+    const double *sensor_noise;  /* (R, N, UR5_TORQUE_N) its standard normal draws w: tau_m =
+                                  * round((tau + o + sigma w) / r) r; used with sensor */
 } ur5_torque_batch_t;
 
 /* sizeof(ur5_torque_batch_t), for bindings to check their copy of the layout. */

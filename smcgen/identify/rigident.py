@@ -133,7 +133,7 @@ def identify_rig(ident: Any, joints: tuple[int, ...], series: list[Series], item
 
     J, B, E = (np.array([start(k, key) for k in joints]) for key in "JBE")
     file_valve = _file_valve(rig, order)
-    file_delay = float(rig.delay) if rig is not None else 0.0
+    file_delay = float(_one(rig.delay) or 0.0) if rig is not None else 0.0
     fit = fit_rig(series, J, B, E, order, valve0=file_valve, delay0=file_delay if rig is not None else None,
                   fit_valve="valve" in items, fit_delay="delay" in items, fit_actuator=fit_actuator)
     result = RigIdentified(fit, tuple(robot.joints[k].name for k in joints), items, fit_actuator)
@@ -145,8 +145,16 @@ def _file_valve(rig: Any, order: int) -> np.ndarray | None:
     """The file's valve values in the order's keys (None when the file has no valve of that form)."""
     if rig is None or rig.valve is None:
         return None
-    values = [getattr(rig.valve, key) for key in VALVE_KEYS[order]]
+    values = [_one(getattr(rig.valve, key)) for key in VALVE_KEYS[order]]
     return None if any(v is None for v in values) else np.array(values, dtype=float)
+
+
+def _one(value: Any) -> float | None:
+    """A rig value the fit can start from: the scalar, or a per-joint list's common value (None
+    when the joints' values differ or one is null: the fit has one valve and delay for all)."""
+    if not isinstance(value, list):
+        return value
+    return value[0] if value and all(v is not None and v == value[0] for v in value) else None
 
 
 def _estimate(name: str, prior: float, value: float, sigma: float) -> Estimate:

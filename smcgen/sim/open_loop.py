@@ -72,7 +72,7 @@ def replay(plant: Plant, t: np.ndarray, u: np.ndarray, x0: np.ndarray, p: np.nda
             p[a : a + size] = value
     valve = fx.valve if fx is not None else None
     nv = valve.states(plant.n) if valve is not None else 0
-    line = DelayLine(fx.delay, plant.n) if fx is not None and fx.delay > 0 else None
+    line = DelayLine(fx.delay, plant.n) if fx is not None and fx.delayed else None
     bound = _Bound(plant, p, valve)
     xs = np.full((len(t), plant.nx), np.nan)
     xs[0] = x0
