@@ -149,7 +149,7 @@ class Space:
             shrink = min(shrink, float(np.log(0.999 * self._whole_loop_factor(start))))
         if shrink == 0.0:
             return z
-        shrink = max(shrink, -self.log_range)
+        shrink = max(shrink, -self.log_range)  # 0.999 above: room for the 4-digit rounding
         at = 0
         for g in self.gains:
             if g.name in LOOP_GAINS:
@@ -196,7 +196,8 @@ class Space:
             return 1e6
         over = max(0.0, rho - self.radius_max)
         if self.whole_loops:
-            over += max(0.0, self.whole_loop_radius(values) - 1.0, max(m.radius(values) for m in self.whole_loops) - 1.0)
+            at_one = max(m.radius(values) for m in self.whole_loops)
+            over += max(0.0, self.whole_loop_radius(values) - 1.0, at_one - 1.0)
         return over
 
 
@@ -244,7 +245,8 @@ def make_space(robot, log_range: float = float(np.log(10.0)), margin: float = 0.
     masses = masses.reshape(n, q.shape[0], n).transpose(1, 0, 2)
     return Space(gains=gains, log_range=float(log_range), radius_max=(1.0 - margin) * limit,
                  description=desc, sample_time=float(desc.controller.sample_time),
-                 gain_ratio=actuator_gain_ratio(desc), minv=np.linalg.inv(loop_masses(masses, robot.control_law.orders)),
+                 gain_ratio=actuator_gain_ratio(desc),
+                 minv=np.linalg.inv(loop_masses(masses, robot.control_law.orders)),
                  whole_loops=whole_loops(robot) if whole else (), loop_factor=1.0 / (1.0 - margin))
 
 
