@@ -338,6 +338,28 @@ def test_linearised_loop_is_affine_in_the_gain_factor(builds):
     assert lo == 0.0 and hi == pytest.approx(1.44, rel=0.05)  # 1.40: the plant's own B, E terms
 
 
+def test_gain_loop_is_the_linearisation_at_any_gains(tmp_path, builds):
+    """tune's whole-loop limit (rigmap.GainLoop: the plant's part once, the law's Jacobian per set of
+    gains) against loop_map of a robot built from a file that has those gains (the law's Jacobian
+    through the full map): equal for other Λ1, Λ2, F, K, φ on the per-joint rig, and at the file's
+    gains equal to the map check uses, at any factor c on F and K."""
+    from smcgen.analysis.check import rigmap
+
+    model = builds.model("pneumatic_leg")
+    fx = effects_of(Rig.model_validate(JOINT_RIG), model.description)
+    gl = rigmap.gain_loop(model, model.control_law, fx, np.zeros(2))
+    lmap, _ = rigmap.loop_map(model, model.control_law, fx, np.zeros(2))
+    for c in (0.3, 1.0, 2.0):
+        np.testing.assert_allclose(gl.matrix(None, c), lmap.matrix(c), rtol=1e-12, atol=1e-12)
+    other = {"lambda1": [30.0, 70.0], "lambda2": [500.0, 700.0], "F": [6.0, 3.0], "K": [2.0, 4.0], "phi": [0.5, 2.0]}
+    robot = smcgen.load(variant(PNEUMATIC_LEG, tmp_path, "gains", {"controller": other}))
+    direct, _ = rigmap.loop_map(robot, robot.control_law, fx, np.zeros(2))
+    values = {k: np.array(v) for k, v in other.items()}
+    np.testing.assert_allclose(gl.matrix(values), direct.matrix(1.0), rtol=1e-10, atol=1e-12)
+    assert gl.radius(values) == pytest.approx(direct.radius(1.0), rel=1e-10)
+    assert not np.allclose(gl.matrix(values), gl.matrix(None))  # the gains do move the map
+
+
 def test_scalar_rig_loop_names_the_tightest_joint(tmp_path):
     """Laws without a finite slope at s = 0 (super-twisting) keep the scalar surface loop, per
     joint: the hip's 100 Hz valve (a_c 0.635) is tighter than the knee's one-sample delay (1.0)."""
