@@ -124,7 +124,7 @@ def test_known_errors_propagate(leg_log, plain, tmp_path) -> None:
     for name in ("knee.Iyy", "knee.mcz", "knee.B", "hip.E", "knee.E"):
         worst = {k: max(abs(refits[k, f][name].value - a[name].value) for f in (1.1, 0.9)) for k in ((0,), (1,), (0, 1))}
         spread = max(worst[0,] + worst[1,], worst[0, 1])
-        assert b[name].sigma == pytest.approx(np.hypot(a[name].sigma, spread / K_SIGMA), rel=1e-6), name
+        assert b[name].sigma == pytest.approx(a[name].sigma + spread / K_SIGMA, rel=1e-6), name
     # the rigid body scales with J (only q and u logged: tau = J i - ... fixes the scale), B does not
     for name in ("knee.Iyy", "knee.mcz"):
         assert abs(both[name].value - a[name].value) > 0.05 * abs(a[name].value), name
@@ -194,7 +194,7 @@ def _written_e(ident, robot_file) -> dict[str, tuple[float, float]]:
 def test_known_without_declared_uncertainty(leg_log, tmp_path) -> None:
     """A file without uncertainty.J, J 10 % off the log's plant: `--known J` assumes the documented
     10 % and the written E interval holds the true E (not absurdly wide: below 50 %); the right J with
-    `--known J=1%` gives a tight interval that holds it too."""
+    `--known J=1%` gives a tight interval (below 10 %) that holds it too."""
     model, path, _, _ = leg_log
     truth = {j.name: j.actuator.E for j in model.description.joints}
     data = yaml.safe_load(PNEUMATIC_LEG.read_text())
@@ -216,7 +216,9 @@ def test_known_without_declared_uncertainty(leg_log, tmp_path) -> None:
         assert abs(value - truth[name]) <= u * abs(value) and u < 0.5, (name, value, u)
     tight = identify(smcgen.load(right), [path], replace(OPTIONS, known_uncertainty=(("J", 0.01),)))
     for name, (value, u) in _written_e(tight, right).items():
-        assert abs(value - truth[name]) <= u * abs(value) and u < 0.06, (name, value, u)
+        # the widest, the hip's: noise 4.3 %, plus the 1 % J's shift 3.6 % and the filter's 0.6 % (added
+        # linearly, smcgen/identify/bias.py: widen)
+        assert abs(value - truth[name]) <= u * abs(value) and u < 0.1, (name, value, u)
 
 
 def test_known_option_syntax(leg_log) -> None:

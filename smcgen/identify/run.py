@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -18,12 +18,13 @@ from .. import actuators
 from ..description.log import read_log
 from ..errors import IdentificationError
 from ..model.robot import RobotModel
+from .bias import propagate_processing, widen
 from .consistent import project
 from .data import Prepared, prepare
 from .filter import DEFAULT_CUTOFF
 from .outputerror import OutputError, refine
 from . import GROUPS
-from .fit import K_SIGMA, Estimate, Fit, fit, values
+from .fit import Estimate, Fit, fit, values
 from .regressor import BASE_STATES, BASE_SEED, Regressor, prior_vector
 
 DEFAULT_BASE_FREQUENCY = 0.1  # Hz: smcgen excite's default
@@ -41,6 +42,7 @@ class Options:
     base_frequency: float = DEFAULT_BASE_FREQUENCY
     output_error: bool = True  # refine by the output error when only q and u are logged (outputerror.py)
     output_error_budget: float = 60.0  # s of wall time for the refinement (Ipopt's max_wall_time)
+    processing_bias: bool = True  # widen the intervals by the fit's sensitivity to its filter (bias.py)
     progress: Callable[[str], None] | None = field(default=None, compare=False)  # one line per stage
 
 
@@ -136,10 +138,26 @@ def identify(model: RobotModel, log_paths: Sequence[str | Path], options: Option
             f"{time.monotonic() - started:.1f} s)")
     if options.known:
         out.notes += propagate_known(out, data, options)
+    if options.processing_bias:
+        say("refitting at other filter cut-offs (the processing's bias)")
+        out.notes += propagate_processing(out, logs, options)
+    reproject(out)
     if validate is not None:
         log = read_log(validate, names, state_signals(robot))
         out.validation = validation_error(out, prepare(log, robot, reg, options.cutoff, options.base_frequency))
     return out
+
+
+def reproject(ident: Identified) -> None:
+    """ident.pi from the base parameters still identifiable after the intervals were widened (in place):
+    one that became unidentifiable no longer moves the per-body values."""
+    fit = ident.fit
+    if fit.base is None:
+        return
+    rows = fit.base.matrix(fit.free.size)
+    ok = np.array([e.identifiable for e in fit.estimates[: fit.base.rank]], dtype=bool)
+    beta = rows @ ident.pi[fit.free]
+    ident.pi = project(ident.pi0, fit.free, rows[ok], beta[ok], len(ident.model.description.joints))
 
 
 def check_state_columns(log, robot) -> None:
@@ -189,8 +207,8 @@ def propagate_known(ident: Identified, data: list[Prepared], options: Options) -
     estimate taken (over ±10 % the effect is far from linear, and far from additive over the
     joints: one joint's J off leaves the joints' scales inconsistent, the fit compromises, while
     all off together scale everything). The half-width Δ added to an estimate's interval, on
-    either side, is the larger of the per-joint changes summed and the all-together change:
-    K_SIGMA sigma -> sqrt((K_SIGMA sigma)² + Δ²), identifiability re-evaluated. u = 0
+    either side, is the larger of the per-joint changes summed and the all-together change,
+    added to the noise's K_SIGMA sigma (bias.widen), identifiability re-evaluated. u = 0
     (--known NAME=0) holds it as exact.
     """
     robot = ident.model.description
@@ -224,12 +242,7 @@ def propagate_known(ident: Identified, data: list[Prepared], options: Options) -
         spread = sum((shift([k]) for k in moving), np.zeros(len(keys)))
         if len(moving) > 1:
             spread = np.maximum(spread, shift(moving))
-        for i, e in enumerate(ident.fit.estimates):
-            if e.reason.startswith("held") or spread[i] == 0:
-                continue
-            sigma = float(np.hypot(e.sigma, spread[i] / K_SIGMA))
-            ok = abs(e.value) > K_SIGMA * sigma and not e.reason  # an inseparable one stays unwritten
-            ident.fit.estimates[i] = replace(e, sigma=sigma, identifiable=bool(ok))
+        widen(ident, spread)
         notes.append(f"--known {name}: held at the file's value, assumed within ±{fmt_fraction(u)} "
                      f"({source}); that error is propagated into every estimate's interval")
     return notes
