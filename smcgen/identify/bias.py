@@ -9,7 +9,9 @@ filter also bends the excited band's top. Both change with the cut-off: the nois
 grows with it, the band's distortion shrinks. So the fit is repeated on the same logs prepared
 at CUTOFF_FACTORS times the cut-off (same base parameters, same weights' rule), and the larger
 change Δ of each estimate is taken as the half-width of that bias, added to the interval as
-run.propagate_known adds a held value's (widen); identifiability is re-evaluated. On a clean log the refits agree and the intervals stay as they were.
+run.propagate_known adds a held value's (widen); identifiability is re-evaluated. On the leg's
+noise-free log this widens the intervals by 1.07-1.35x; on the Panda's quantised q, u log the
+refits move the estimates by little (tests/test_identify_bias.py, docs/identification.md).
 """
 
 from __future__ import annotations
