@@ -14,6 +14,7 @@ STATUS_SATURATED = 1
 STATUS_BAD_INPUT = 2
 STATUS_NUMERIC = 4
 STATUS_BAD_PARAM = 8
+STATUS_ESTIMATE_CLAMPED = 16  # observer builds only: a warning, not in the error mask
 STATUS_ERROR_MASK = STATUS_BAD_INPUT | STATUS_NUMERIC | STATUS_BAD_PARAM  # the command was not computed
 
 
@@ -44,6 +45,11 @@ BITS: tuple[StatusBit, ...] = (
         "limits are otherwise allowed): the law is not run and the",
         "last command is held (clipped to the limits of each joint",
         "whose own limits are valid)",
+    )),
+    StatusBit("ESTIMATE_CLAMPED", STATUS_ESTIMATE_CLAMPED, (
+        "warning (observer builds): the estimate left its bounds",
+        "(joint range plus 10 % of it, twice the velocity and",
+        "acceleration limits) and was brought back to them",
     )),
     StatusBit("ERROR_MASK", STATUS_ERROR_MASK, ("bits that mean the command was not computed",)),
 )

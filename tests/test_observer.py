@@ -232,10 +232,11 @@ def test_law_overflow_restarts_the_estimate(builds):
 
 @pytest.mark.slow
 def test_fuzz_under_address_and_undefined_sanitizers(builds, tmp_path, record_property):
-    """tests/c/fuzz.c on the observer build: no sanitizer report, every contract check of the header
-    holds except one that cannot for an observer: "a clean step right after a bad one has no error
-    bit". The estimate is state: wild but finite measurements (the fuzzer's +-1e300) enter it, and
-    the step after can overflow; it then restarts from the next measurement (tested above)."""
+    """tests/c/fuzz.c on the observer build: no sanitizer report and every contract check of the
+    header holds, "a clean step right after a bad one has no error bit" included. That one failed
+    before the estimate had its box: wild but finite measurements (the fuzzer's +-1e300) entered
+    the estimate and the step after overflowed. The estimate is now brought back into the box
+    (ESTIMATE_CLAMPED, tested above), so a clean step after them is clean."""
     from c_support import build_driver, run
 
     import test_c_safety as safety
@@ -246,10 +247,38 @@ def test_fuzz_under_address_and_undefined_sanitizers(builds, tmp_path, record_pr
                                                          "UBSAN_OPTIONS": "print_stacktrace=1"})
     assert "runtime error" not in proc.stderr and "Sanitizer" not in proc.stderr, proc.stderr[-3000:]
     failures = [line for line in proc.stderr.splitlines() if line.startswith("step ") or line.startswith("batch")]
-    assert failures, "expected the documented recovery exceptions"  # the fuzzer reaches the case
-    assert all(line.endswith("no recovery on a clean step (status 4)") for line in failures), failures[:5]
+    assert not failures, failures[:5]
     counts = safety._fuzz_counts(proc.stdout)
     assert counts["steps"] == safety.FUZZ_STEPS
     for what in ("ok", "saturated", "bad_input", "numeric", "bad_param"):
         assert counts[what] >= 20, counts
     record_property("figures", "observer ASan+UBSan fuzz: " + ", ".join(f"{k} {v}" for k, v in counts.items()))
+
+
+def test_the_estimate_is_kept_in_its_box(builds):
+    """A finite estimate outside the box (each joint's range widened by a tenth of it on each side,
+    twice the velocity and acceleration limits, read here from the robot file) is brought back to
+    the box's face and the step says so (ESTIMATE_CLAMPED, a warning: the law runs on the clamped
+    estimate); an estimate inside it is left alone and the bit stays clear."""
+    desc = load_description(PNEUMATIC_LEG_OBSERVER)
+    joints = [j for j in desc.joints if j.type != "fixed"]
+    pos = np.array([j.limits.position for j in joints], dtype=float)
+    width = pos[:, 1] - pos[:, 0]
+    hi = np.concatenate([pos[:, 1] + 0.1 * width, [2 * j.limits.velocity for j in joints],
+                         [2 * j.limits.acceleration for j in joints]])
+    lo = np.concatenate([pos[:, 0] - 0.1 * width, -hi[N:]])
+    ctl = builds.controller("pneumatic_leg_observer")
+    ctl.init()
+    try:
+        far = np.array([5.0, -7.0, 1e3, -1e3, 1e6, -1e6])  # every entry beyond its face
+        ctl.reset(far)
+        ctl.step(np.array([1.4, -1.9]), np.zeros(ctl.nref))
+        assert ctl.status & smcgen.STATUS_ESTIMATE_CLAMPED and not ctl.status & smcgen.STATUS_ERROR_MASK
+        np.testing.assert_array_equal(ctl.xhat, np.where(far > 0, hi, lo))
+        inside = 0.5 * (lo + hi) + 0.25 * (hi - lo)
+        ctl.reset(inside)
+        ctl.step(np.array([0.0, 0.0]), np.zeros(ctl.nref))
+        assert not ctl.status & smcgen.STATUS_ESTIMATE_CLAMPED
+        np.testing.assert_array_equal(ctl.xhat, inside)
+    finally:
+        ctl.init()

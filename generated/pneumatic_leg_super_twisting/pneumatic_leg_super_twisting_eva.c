@@ -89,6 +89,96 @@ extern double fmax(double x, double y);
   disjoint behaviors; */
 extern double copysign(double x, double y);
 
+/* sin and cos: the libc's contracts (finite -> [-1, 1], Inf -> NaN, NaN -> NaN) and, where x lies
+ * within 1.3 of a multiple c = k pi/2 (|k| <= 4), Taylor bounds in t = x - c that hold
+ * for the real functions at every t: 1 - t^2/2 <= cos t <= 1 - t^2/2 + t^4/24, and
+ * |sin t - (t - t^3/6)| <= |t|^5/120 <= t^4 1.3/120 <= 0.011 t^4 (|t| <= 1.3), with sin x, cos x
+ * the +-sin t or +-cos t of the quadrant; each widened by 0x1p-40, far above the libm's error
+ * (a few ulps) and c's rounding. The behaviours overlap, so an interval of x narrower than
+ * 2 x 1.3 - pi/2 (about 1 rad) lies inside one of them. EVA's own builtins bound an interval of x only inside
+ * [-pi/4, pi/4] (elsewhere they give [-1, 1]), which loses e.g. cos q >= 0.5 on a joint range
+ * [-1, 1]; the harness is run with these contracts in their place (-eva-no-builtins-auto, the
+ * other builtins named again: smcgen/verify/eva.py). */
+/*@
+  behavior sin_near_minus_4_half_pi:
+    assumes \is_finite(x) && -7.583185307179586 <= x <= -4.983185307179586;
+    ensures sin_lower: \result >= ((x - -6.283185307179586) - (x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)/6. - 0.011*(x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)) - 0x1p-40;
+    ensures sin_upper: \result <= ((x - -6.283185307179586) - (x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)/6. + 0.011*(x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)) + 0x1p-40;
+  behavior sin_near_minus_3_half_pi:
+    assumes \is_finite(x) && -6.0123889803846895 <= x <= -3.41238898038469;
+    ensures sin_lower: \result >= (1. - (x - -4.71238898038469)*(x - -4.71238898038469)/2.) - 0x1p-40;
+    ensures sin_upper: \result <= (1. - (x - -4.71238898038469)*(x - -4.71238898038469)/2. + (x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)/24.) + 0x1p-40;
+  behavior sin_near_minus_2_half_pi:
+    assumes \is_finite(x) && -4.441592653589793 <= x <= -1.841592653589793;
+    ensures sin_lower: \result >= -((x - -3.141592653589793) - (x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)/6. + 0.011*(x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)) - 0x1p-40;
+    ensures sin_upper: \result <= -((x - -3.141592653589793) - (x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)/6. - 0.011*(x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)) + 0x1p-40;
+  behavior sin_near_minus_1_half_pi:
+    assumes \is_finite(x) && -2.8707963267948964 <= x <= -0.2707963267948965;
+    ensures sin_lower: \result >= -(1. - (x - -1.5707963267948966)*(x - -1.5707963267948966)/2. + (x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)/24.) - 0x1p-40;
+    ensures sin_upper: \result <= -(1. - (x - -1.5707963267948966)*(x - -1.5707963267948966)/2.) + 0x1p-40;
+  behavior sin_near_0_half_pi:
+    assumes \is_finite(x) && -1.3 <= x <= 1.3;
+    ensures sin_lower: \result >= (x - x*x*x/6. - 0.011*x*x*x*x) - 0x1p-40;
+    ensures sin_upper: \result <= (x - x*x*x/6. + 0.011*x*x*x*x) + 0x1p-40;
+  behavior sin_near_1_half_pi:
+    assumes \is_finite(x) && 0.2707963267948965 <= x <= 2.8707963267948964;
+    ensures sin_lower: \result >= (1. - (x - 1.5707963267948966)*(x - 1.5707963267948966)/2.) - 0x1p-40;
+    ensures sin_upper: \result <= (1. - (x - 1.5707963267948966)*(x - 1.5707963267948966)/2. + (x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)/24.) + 0x1p-40;
+  behavior sin_near_2_half_pi:
+    assumes \is_finite(x) && 1.841592653589793 <= x <= 4.441592653589793;
+    ensures sin_lower: \result >= -((x - 3.141592653589793) - (x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)/6. + 0.011*(x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)) - 0x1p-40;
+    ensures sin_upper: \result <= -((x - 3.141592653589793) - (x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)/6. - 0.011*(x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)) + 0x1p-40;
+  behavior sin_near_3_half_pi:
+    assumes \is_finite(x) && 3.41238898038469 <= x <= 6.0123889803846895;
+    ensures sin_lower: \result >= -(1. - (x - 4.71238898038469)*(x - 4.71238898038469)/2. + (x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)/24.) - 0x1p-40;
+    ensures sin_upper: \result <= -(1. - (x - 4.71238898038469)*(x - 4.71238898038469)/2.) + 0x1p-40;
+  behavior sin_near_4_half_pi:
+    assumes \is_finite(x) && 4.983185307179586 <= x <= 7.583185307179586;
+    ensures sin_lower: \result >= ((x - 6.283185307179586) - (x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)/6. - 0.011*(x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)) - 0x1p-40;
+    ensures sin_upper: \result <= ((x - 6.283185307179586) - (x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)/6. + 0.011*(x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)) + 0x1p-40;
+*/
+extern double sin(double x);
+
+/*@
+  behavior cos_near_minus_4_half_pi:
+    assumes \is_finite(x) && -7.583185307179586 <= x <= -4.983185307179586;
+    ensures cos_lower: \result >= (1. - (x - -6.283185307179586)*(x - -6.283185307179586)/2.) - 0x1p-40;
+    ensures cos_upper: \result <= (1. - (x - -6.283185307179586)*(x - -6.283185307179586)/2. + (x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)*(x - -6.283185307179586)/24.) + 0x1p-40;
+  behavior cos_near_minus_3_half_pi:
+    assumes \is_finite(x) && -6.0123889803846895 <= x <= -3.41238898038469;
+    ensures cos_lower: \result >= -((x - -4.71238898038469) - (x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)/6. + 0.011*(x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)) - 0x1p-40;
+    ensures cos_upper: \result <= -((x - -4.71238898038469) - (x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)/6. - 0.011*(x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)*(x - -4.71238898038469)) + 0x1p-40;
+  behavior cos_near_minus_2_half_pi:
+    assumes \is_finite(x) && -4.441592653589793 <= x <= -1.841592653589793;
+    ensures cos_lower: \result >= -(1. - (x - -3.141592653589793)*(x - -3.141592653589793)/2. + (x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)*(x - -3.141592653589793)/24.) - 0x1p-40;
+    ensures cos_upper: \result <= -(1. - (x - -3.141592653589793)*(x - -3.141592653589793)/2.) + 0x1p-40;
+  behavior cos_near_minus_1_half_pi:
+    assumes \is_finite(x) && -2.8707963267948964 <= x <= -0.2707963267948965;
+    ensures cos_lower: \result >= ((x - -1.5707963267948966) - (x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)/6. - 0.011*(x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)) - 0x1p-40;
+    ensures cos_upper: \result <= ((x - -1.5707963267948966) - (x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)/6. + 0.011*(x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)*(x - -1.5707963267948966)) + 0x1p-40;
+  behavior cos_near_0_half_pi:
+    assumes \is_finite(x) && -1.3 <= x <= 1.3;
+    ensures cos_lower: \result >= (1. - x*x/2.) - 0x1p-40;
+    ensures cos_upper: \result <= (1. - x*x/2. + x*x*x*x/24.) + 0x1p-40;
+  behavior cos_near_1_half_pi:
+    assumes \is_finite(x) && 0.2707963267948965 <= x <= 2.8707963267948964;
+    ensures cos_lower: \result >= -((x - 1.5707963267948966) - (x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)/6. + 0.011*(x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)) - 0x1p-40;
+    ensures cos_upper: \result <= -((x - 1.5707963267948966) - (x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)/6. - 0.011*(x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)*(x - 1.5707963267948966)) + 0x1p-40;
+  behavior cos_near_2_half_pi:
+    assumes \is_finite(x) && 1.841592653589793 <= x <= 4.441592653589793;
+    ensures cos_lower: \result >= -(1. - (x - 3.141592653589793)*(x - 3.141592653589793)/2. + (x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)*(x - 3.141592653589793)/24.) - 0x1p-40;
+    ensures cos_upper: \result <= -(1. - (x - 3.141592653589793)*(x - 3.141592653589793)/2.) + 0x1p-40;
+  behavior cos_near_3_half_pi:
+    assumes \is_finite(x) && 3.41238898038469 <= x <= 6.0123889803846895;
+    ensures cos_lower: \result >= ((x - 4.71238898038469) - (x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)/6. - 0.011*(x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)) - 0x1p-40;
+    ensures cos_upper: \result <= ((x - 4.71238898038469) - (x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)/6. + 0.011*(x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)*(x - 4.71238898038469)) + 0x1p-40;
+  behavior cos_near_4_half_pi:
+    assumes \is_finite(x) && 4.983185307179586 <= x <= 7.583185307179586;
+    ensures cos_lower: \result >= (1. - (x - 6.283185307179586)*(x - 6.283185307179586)/2.) - 0x1p-40;
+    ensures cos_upper: \result <= (1. - (x - 6.283185307179586)*(x - 6.283185307179586)/2. + (x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)*(x - 6.283185307179586)/24.) + 0x1p-40;
+*/
+extern double cos(double x);
+
 #include "pneumatic_leg_super_twisting.h"
 
 typedef pneumatic_leg_super_twisting_real_t real;
@@ -100,6 +190,8 @@ static const real ref_hi[PNEUMATIC_LEG_SUPER_TWISTING_NREF] = { 1.5, 2.0, 5.0, 5
 /* The file's command limits, as reals of the build (an ACSL literal would be the exact decimal). */
 static const real u_lo[PNEUMATIC_LEG_SUPER_TWISTING_N] = { -0.02, -0.02 };
 static const real u_hi[PNEUMATIC_LEG_SUPER_TWISTING_N] = { 0.02, 0.02 };
+/* (a): the pieces of y's angle 1, [cuts[k], cuts[k + 1]] (k < 10) */
+static const real cuts1[11] = { -2.0, -1.6, -1.2, -0.8, -0.3999999999999999, 0.0, 0.3999999999999999, 0.7999999999999998, 1.2000000000000002, 1.6, 2.0 };
 /* Any real in [lo, hi]. */
 static real within(real lo, real hi)
 {
@@ -198,6 +290,7 @@ static void run(int any, int params)
 {
     pneumatic_leg_super_twisting_ctl_t c;
     real y[PNEUMATIC_LEG_SUPER_TWISTING_NY], ref[PNEUMATIC_LEG_SUPER_TWISTING_NREF], u[PNEUMATIC_LEG_SUPER_TWISTING_N];
+    int piece1 = 0;
     pneumatic_leg_super_twisting_init(&c);
     do {
         switch (Frama_C_interval(0, 4)) {
@@ -218,6 +311,12 @@ static void run(int any, int params)
         default:
             fill(y, y_lo, y_hi, PNEUMATIC_LEG_SUPER_TWISTING_NY, any);
             fill(ref, ref_lo, ref_hi, PNEUMATIC_LEG_SUPER_TWISTING_NREF, any);
+            /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
+            if (any == 0) {
+                piece1 = Frama_C_interval(0, 9);
+                /*@ split piece1; */
+                y[1] = within(cuts1[piece1], cuts1[piece1 + 1]);
+            }
             (void)pneumatic_leg_super_twisting_step(&c, y, ref, u);
             /* What EVA computed for u, printed before the assertions reduce it. */
             Frama_C_show_each_u(u[0], u[1]);
@@ -227,6 +326,8 @@ static void run(int any, int params)
                 /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
                 /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
             }
+            /*@ merge piece1; */
+            piece1 = 0;
             break;
         }
     } while (Frama_C_nondet(0, 1));

@@ -160,7 +160,7 @@ static void check_step(const pneumatic_leg_tau_ctl_t *c, const real y[], const r
     const int error = (status & PNEUMATIC_LEG_TAU_STATUS_ERROR_MASK) != 0;
     int i, moved = 0;
     check_state(c);
-    if (status < 0 || status > 15 || status != c->status) {
+    if (status < 0 || status > 31 || status != c->status) {
         fail("status out of range or not stored", status);
     }
     if (inputs_ok == ((status & PNEUMATIC_LEG_TAU_STATUS_BAD_INPUT) != 0)) {

@@ -7,6 +7,8 @@ without an observer) and `plant` (a PlantContext, or None when there is no plant
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass, fields
 from typing import Any, Callable
 
@@ -161,6 +163,8 @@ class ObserverContext:
     nheld: int  # reals the model part holds over the sample
     jump: str = ""  # mixed orders: the jump of qdd-hat at a torque command's change ("" otherwise)
     kind: str = "observer"  # or "estimator" (measured [q, tau], docs/estimator.md)
+    xhat_min: tuple[str, ...] = ()  # (nx,) the box the estimate is kept in (emit/ranges.estimate_bounds)
+    xhat_max: tuple[str, ...] = ()
 
     @property
     def estimate_doc(self) -> str:
@@ -209,6 +213,13 @@ class EvaContext:
     u_min: tuple[str, ...]  # (n,) the file's limits: the range to prove
     u_max: tuple[str, ...]
     suffix: str  # of the math functions of the real type ("" or "f")
+    trig_margin: str  # an ACSL literal above the libm's sin/cos error (a few ulps)
+    trig: dict  # "sin", "cos" -> the contracts' behaviours (verify/eva.trig_contracts)
+    splits: tuple  # (a): the pieces of the angles, of y (full state) or of the estimate (verify/eva.splits)
+    split_state: bool  # the pieces are of the observer's estimate (c.xhat), not of y
+    trig_k: int = eva.TRIG_K
+    trig_reach: float = eva.TRIG_REACH
+    trig_slope: float = eva.TRIG_SLOPE
 
 
 @dataclass(frozen=True)
@@ -335,10 +346,20 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
     if obs is None:
         return None
     model = obs.model
+    big = "FLT_MAX" if plan.precision.ctype == "float" else "DBL_MAX"
+
+    def box(values: tuple[float, ...], pad: float) -> tuple[str, ...]:
+        """(nx,) literals; no bound (a continuous joint's angle, the estimator's d-hat): +-REAL_MAX."""
+        padded = (*values, *(pad,) * (obs.nx - len(values)))
+        return tuple((big if v > 0 else f"-{big}") if math.isinf(v) else plan.precision.literal(v) for v in padded)
+
+    r = plan.ranges
     return ObserverContext(obs.nx, obs.substeps, METHOD_DOCS[obs.method], repr(obs.h), obs.substep.text,
                            obs.substep.name, obs.substep.locals, obs.f4, model.text if model else "",
                            model.name if model else "", model.locals if model else 0, obs.nheld,
-                           obs.jump.text if obs.jump else "", obs.kind)
+                           obs.jump.text if obs.jump else "", obs.kind,
+                           box(r.xhat_min, -math.inf) if r is not None else (),
+                           box(r.xhat_max, math.inf) if r is not None else ())
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
@@ -389,11 +410,20 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
         return tuple(plan.precision.literal(v) for v in values)
 
     limits = {f.name: f for f in plan.params.fields}
+    n = len(limits["u_min"].default)
+    observed = plan.observer is not None
+    # 2^-40 is 2^10 ulps of 8.0 in double, 2^-16 is 2^4 ulps of 8.0 in float
+    margin = "0x1p-16" if plan.precision.ctype == "float" else "0x1p-40"
     return EvaContext(
         lits(r.y_lo), lits(r.y_hi), lits(r.ref_lo), lits(r.ref_hi), lits(r.xhat_lo), lits(r.xhat_hi),
         tuple(_limit_literal(plan, v) for v in limits["u_min"].default),
         tuple(_limit_literal(plan, v) for v in limits["u_max"].default),
         plan.precision.math_suffix,
+        margin,
+        eva.trig_contracts(margin),
+        tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))))
+              for sp in (eva.splits(r.xhat_min, r.xhat_max, n) if observed else eva.splits(r.y_lo, r.y_hi, n))),
+        observed,
     )
 
 

@@ -11,8 +11,10 @@ the harness and in docs/verification.md:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+ESTIMATE_MARGIN = 0.1  # of a joint's range, on each side: the observer's clamp (estimate_bounds)
 CONTINUOUS_RANGE = 4096.0  # rad: the sincos kernel's fast range (templates/trig.j2)
 
 
@@ -27,6 +29,8 @@ class InputRanges:
     ref_hi: tuple[float, ...]
     xhat_lo: tuple[float, ...]
     xhat_hi: tuple[float, ...]
+    xhat_min: tuple[float, ...] = ()  # (3n,) the observer's clamp (estimate_bounds); inf: none
+    xhat_max: tuple[float, ...] = ()
 
 
 def input_ranges(joints: list, sample_time: float, measured_blocks: int, ref_blocks: int) -> InputRanges:
@@ -55,4 +59,20 @@ def input_ranges(joints: list, sample_time: float, measured_blocks: int, ref_blo
     y_lo, y_hi = stack(measured_blocks)
     r_lo, r_hi = stack(ref_blocks)
     x_lo, x_hi = stack(3)
-    return InputRanges(y_lo, y_hi, r_lo, r_hi, x_lo, x_hi)
+    continuous = [j.limits.position is None for j in joints]
+    x_min, x_max = estimate_bounds(pos, vel, acc, continuous)
+    return InputRanges(y_lo, y_hi, r_lo, r_hi, x_lo, x_hi, x_min, x_max)
+
+
+def estimate_bounds(pos: list, vel: list[float], acc: list[float],
+                    continuous: list[bool]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The box the observer keeps its estimate (q, qd, qdd)-hat in, (3n,) each: the joint's range
+    widened by ESTIMATE_MARGIN of its width on each side, |qd| <= 2 velocity, |qdd| <= 2
+    acceleration (the stand-in above when none is declared). The true state cannot leave the
+    declared limits; the margin leaves room for the estimate's transient error. A continuous
+    joint's angle is not bounded (inf): it may wind without limit."""
+    q_lo = [-math.inf if c else p[0] - ESTIMATE_MARGIN * (p[1] - p[0]) for p, c in zip(pos, continuous)]
+    q_hi = [math.inf if c else p[1] + ESTIMATE_MARGIN * (p[1] - p[0]) for p, c in zip(pos, continuous)]
+    lo = (*q_lo, *(-2.0 * v for v in vel), *(-2.0 * a for a in acc))
+    hi = (*q_hi, *(2.0 * v for v in vel), *(2.0 * a for a in acc))
+    return tuple(float(v) for v in lo), tuple(float(v) for v in hi)

@@ -41,6 +41,88 @@ SCENARIOS: tuple[Scenario, ...] = (
 )
 # Small loops (the block sums, the joints) unrolled: without it EVA joins their iterations.
 PRECISION = ("-eva-precision", "2")
+# EVA's sin/cos builtins bound an interval only inside [-pi/4, pi/4]; the harness's contracts
+# (templates/eva.c.j2) replace them, and every other automatic builtin is named again.
+_KEPT_BUILTINS = ("acos", "acosf", "asin", "asinf", "atan", "atan2", "atan2f", "atanf", "ceil", "ceilf",
+                  "exp", "expf", "floor", "floorf", "fmod", "fmodf", "log", "log10", "log10f", "logf",
+                  "memchr", "memcpy", "memmove", "memset", "pow", "powf", "round", "roundf", "sqrt",
+                  "sqrtf", "strchr", "strlen", "trunc", "truncf")
+BUILTINS = ("-eva-no-builtins-auto", "-eva-builtin", ",".join(f"{f}:Frama_C_{f}" for f in _KEPT_BUILTINS))
+
+
+# The harness's sin/cos contracts (templates/eva.c.j2): Taylor bounds around c = k pi/2, |k| <= TRIG_K,
+# on |x - c| <= TRIG_REACH; the behaviours overlap by 2 TRIG_REACH - pi/2.
+TRIG_K = 4
+TRIG_REACH = 1.3
+TRIG_SLOPE = 0.011  # >= TRIG_REACH / 120: |t|^5/120 <= TRIG_SLOPE t^4 on |t| <= TRIG_REACH
+
+
+@dataclass(frozen=True)
+class TrigBehaviour:
+    """One behaviour of the sin or cos contract: on lo <= x <= hi, lower <= result <= upper (ACSL)."""
+
+    name: str
+    lo: str
+    hi: str
+    lower: str
+    upper: str
+
+
+def trig_contracts(margin: str) -> dict[str, tuple[TrigBehaviour, ...]]:
+    """The behaviours of sin and cos (ACSL text): with t = x - k pi/2, sin x and cos x are +-sin t or
+    +-cos t by the quadrant k mod 4, and 1 - t^2/2 <= cos t <= 1 - t^2/2 + t^4/24,
+    |sin t - t + t^3/6| <= TRIG_SLOPE t^4 on |t| <= TRIG_REACH; each bound widened by `margin`."""
+    out: dict[str, list[TrigBehaviour]] = {"sin": [], "cos": []}
+    for k in range(-TRIG_K, TRIG_K + 1):
+        c = repr(k * math.pi / 2)
+        t = f"(x - {c})" if k else "x"
+        p2, p3, p4 = (f"{t}*{t}", f"{t}*{t}*{t}", f"{t}*{t}*{t}*{t}")
+        sin_t = (f"({t} - {p3}/6. - {TRIG_SLOPE}*{p4})", f"({t} - {p3}/6. + {TRIG_SLOPE}*{p4})")
+        cos_t = (f"(1. - {p2}/2.)", f"(1. - {p2}/2. + {p4}/24.)")
+        neg = lambda b: (f"-{b[1]}", f"-{b[0]}")  # noqa: E731
+        forms = {"sin": (sin_t, cos_t, neg(sin_t), neg(cos_t)), "cos": (cos_t, neg(sin_t), neg(cos_t), sin_t)}
+        lo, hi = repr(k * math.pi / 2 - TRIG_REACH), repr(k * math.pi / 2 + TRIG_REACH)
+        for f in out:
+            lower, upper = forms[f][k % 4]
+            name = f"{f}_near_{'minus_' if k < 0 else ''}{abs(k)}_half_pi"
+            out[f].append(TrigBehaviour(name, lo, hi, f"{lower} - {margin}", f"{upper} + {margin}"))
+    return {f: tuple(b) for f, b in out.items()}
+
+
+# Scenario (a) cuts the angle ranges of the joints after the first into pieces no wider than
+# SPLIT_WIDTH (rad), each a separate state of EVA (`//@ split`): the law and the observer divide
+# by M(q)'s entries and pivots, whose intervals lose the correlation of their cos q_j terms over a
+# whole range. M does not depend on the first joint's angle (turning the whole chain about the
+# first axis changes no kinetic energy), so its range is not cut. The pieces multiply: only for
+# robots of at most SPLIT_JOINTS joints.
+SPLIT_WIDTH = 0.4
+SPLIT_JOINTS = 2
+
+
+@dataclass(frozen=True)
+class Split:
+    """Joint `index`'s angle range [lo, hi] in `pieces` pieces of equal width."""
+
+    index: int
+    lo: float
+    hi: float
+    pieces: int
+
+    def cut(self, k: int) -> float:
+        """The k-th boundary, k = 0 .. pieces (lo and hi exactly at the ends)."""
+        return self.lo if k == 0 else self.hi if k == self.pieces else self.lo + (self.hi - self.lo) * k / self.pieces
+
+
+def splits(lo: tuple[float, ...], hi: tuple[float, ...], n: int) -> tuple[Split, ...]:
+    """The pieces of the angles q = lo[:n] .. hi[:n] (rad) of joints 2 .. n; none beyond
+    SPLIT_JOINTS joints or for an unbounded angle."""
+    if n > SPLIT_JOINTS:
+        return ()
+    out = []
+    for i in range(1, n):
+        if math.isfinite(lo[i]) and math.isfinite(hi[i]) and hi[i] - lo[i] > SPLIT_WIDTH:
+            out.append(Split(i, lo[i], hi[i], math.ceil((hi[i] - lo[i]) / SPLIT_WIDTH)))
+    return tuple(out)
 
 
 @dataclass(frozen=True)
@@ -72,7 +154,7 @@ def command(robot: str, scenario: Scenario, folder: Path | None = None) -> list[
     files = naming.files(robot)
     at = "." if folder is None else str(folder)
     where = (lambda name: name) if folder is None else (lambda name: str(Path(folder) / name))
-    return ["-eva", *PRECISION, "-warn-special-float", scenario.special_float, "-main", scenario.entry,
+    return ["-eva", *PRECISION, *BUILTINS, "-warn-special-float", scenario.special_float, "-main", scenario.entry,
             f"-cpp-extra-args=-I{at}", where(files.eva), where(files.source)]
 
 
