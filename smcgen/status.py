@@ -25,6 +25,7 @@ class StatusBit:
     name: str
     value: int
     doc: tuple[str, ...] = ()
+    observer_only: bool = False  # in the header (and binding) of observer builds only
 
 
 BITS: tuple[StatusBit, ...] = (
@@ -50,6 +51,6 @@ BITS: tuple[StatusBit, ...] = (
         "warning (observer builds): the estimate left its bounds",
         "(joint range plus 10 % of it, twice the velocity and",
         "acceleration limits) and was brought back to them",
-    )),
+    ), observer_only=True),
     StatusBit("ERROR_MASK", STATUS_ERROR_MASK, ("bits that mean the command was not computed",)),
 )

@@ -93,7 +93,9 @@ def test_status_bits_are_one_definition(builds):
     header = (ctl.folder / LEG.header).read_text()
     macros = {m[1]: int(m[2]) for m in re.finditer(r"^#define PNEUMATIC_LEG_STATUS_(\w+) (\d+)\b", header, re.M)}
     exported = {name: getattr(smcgen, f"STATUS_{name}") for name in macros}
-    assert macros == {b.name: b.value for b in BITS} == exported
+    assert macros == {b.name: b.value for b in BITS if not b.observer_only} == exported
+    observed = (builds.controller("pneumatic_leg_observer").folder / "pneumatic_leg_observer.h").read_text()
+    assert "#define PNEUMATIC_LEG_OBSERVER_STATUS_ESTIMATE_CLAMPED 16 " in observed
     assert macros["ERROR_MASK"] == macros["BAD_INPUT"] | macros["NUMERIC"] | macros["BAD_PARAM"]
     assert {name: getattr(ctl.module, f"STATUS_{name}") for name in macros} == macros
 

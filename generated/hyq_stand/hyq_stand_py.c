@@ -419,7 +419,6 @@ PyMODINIT_FUNC PyInit__hyq_stand(void)
     PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", HYQ_STAND_STATUS_BAD_INPUT);
     PyModule_AddIntConstant(m, "STATUS_NUMERIC", HYQ_STAND_STATUS_NUMERIC);
     PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", HYQ_STAND_STATUS_BAD_PARAM);
-    PyModule_AddIntConstant(m, "STATUS_ESTIMATE_CLAMPED", HYQ_STAND_STATUS_ESTIMATE_CLAMPED);
     PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", HYQ_STAND_STATUS_ERROR_MASK);
     return m;
 }

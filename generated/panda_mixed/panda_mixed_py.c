@@ -419,7 +419,6 @@ PyMODINIT_FUNC PyInit__panda_mixed(void)
     PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", PANDA_MIXED_STATUS_BAD_INPUT);
     PyModule_AddIntConstant(m, "STATUS_NUMERIC", PANDA_MIXED_STATUS_NUMERIC);
     PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", PANDA_MIXED_STATUS_BAD_PARAM);
-    PyModule_AddIntConstant(m, "STATUS_ESTIMATE_CLAMPED", PANDA_MIXED_STATUS_ESTIMATE_CLAMPED);
     PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", PANDA_MIXED_STATUS_ERROR_MASK);
     return m;
 }

@@ -85,21 +85,18 @@ extern "C" {
  * command is the last one returned (zero, brought inside the limits, after reset); the step
  * recovers by itself at the first sample whose inputs and parameters are good again. */
 #define PNEUMATIC_LEG_IMPLICIT_STATUS_OK 0
-#define PNEUMATIC_LEG_IMPLICIT_STATUS_SATURATED 1         /* warning: a command was clipped to [u_min, u_max] */
-#define PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_INPUT 2         /* y or ref not finite: the law is not run, the last
+#define PNEUMATIC_LEG_IMPLICIT_STATUS_SATURATED 1   /* warning: a command was clipped to [u_min, u_max] */
+#define PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_INPUT 2   /* y or ref not finite: the law is not run, the last
                                          * command is held (clipped to the current limits) */
-#define PNEUMATIC_LEG_IMPLICIT_STATUS_NUMERIC 4           /* the law gave a non-finite value (overflow, e.g. from huge
+#define PNEUMATIC_LEG_IMPLICIT_STATUS_NUMERIC 4     /* the law gave a non-finite value (overflow, e.g. from huge
                                          * finite inputs or gains): the last command is held
                                          * (clipped to the current limits) */
-#define PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_PARAM 8         /* a parameter is not finite, or the limits are invalid
+#define PNEUMATIC_LEG_IMPLICIT_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the
                                          * last command is held (clipped to the limits of each joint
                                          * whose own limits are valid) */
-#define PNEUMATIC_LEG_IMPLICIT_STATUS_ESTIMATE_CLAMPED 16 /* warning (observer builds): the estimate left its bounds
-                                         * (joint range plus 10 % of it, twice the velocity and
-                                         * acceleration limits) and was brought back to them */
-#define PNEUMATIC_LEG_IMPLICIT_STATUS_ERROR_MASK 14       /* bits that mean the command was not computed */
+#define PNEUMATIC_LEG_IMPLICIT_STATUS_ERROR_MASK 14 /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;
  * pneumatic_leg_implicit_params_default gives the robot file's values. All members are arrays of

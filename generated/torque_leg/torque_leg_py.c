@@ -419,7 +419,6 @@ PyMODINIT_FUNC PyInit__torque_leg(void)
     PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", TORQUE_LEG_STATUS_BAD_INPUT);
     PyModule_AddIntConstant(m, "STATUS_NUMERIC", TORQUE_LEG_STATUS_NUMERIC);
     PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", TORQUE_LEG_STATUS_BAD_PARAM);
-    PyModule_AddIntConstant(m, "STATUS_ESTIMATE_CLAMPED", TORQUE_LEG_STATUS_ESTIMATE_CLAMPED);
     PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", TORQUE_LEG_STATUS_ERROR_MASK);
     return m;
 }

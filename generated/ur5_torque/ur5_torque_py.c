@@ -419,7 +419,6 @@ PyMODINIT_FUNC PyInit__ur5_torque(void)
     PyModule_AddIntConstant(m, "STATUS_BAD_INPUT", UR5_TORQUE_STATUS_BAD_INPUT);
     PyModule_AddIntConstant(m, "STATUS_NUMERIC", UR5_TORQUE_STATUS_NUMERIC);
     PyModule_AddIntConstant(m, "STATUS_BAD_PARAM", UR5_TORQUE_STATUS_BAD_PARAM);
-    PyModule_AddIntConstant(m, "STATUS_ESTIMATE_CLAMPED", UR5_TORQUE_STATUS_ESTIMATE_CLAMPED);
     PyModule_AddIntConstant(m, "STATUS_ERROR_MASK", UR5_TORQUE_STATUS_ERROR_MASK);
     return m;
 }

@@ -146,7 +146,8 @@ def _import(path: Path, name: str) -> ModuleType:
 
 def _check_status_bits(module: ModuleType, folder: Path) -> None:
     """The binding's STATUS_* constants (the header's macros) against smcgen.status."""
-    wrong = [b.name for b in BITS if getattr(module, f"STATUS_{b.name}", None) != b.value]
+    wrong = [b.name for b in BITS
+             if getattr(module, f"STATUS_{b.name}", b.value if b.observer_only else None) != b.value]
     if wrong:
         raise BindingError(f"{folder}: its status bits {wrong} are not those of this smcgen (smcgen.status); "
                            "rebuild it with smcgen build")

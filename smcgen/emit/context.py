@@ -257,11 +257,13 @@ def _defaults(plan: EmitPlan) -> tuple[str, ...]:
     return tuple(values)
 
 
-def _status_rows() -> tuple[StatusRow, ...]:
-    """The header's status macros, their comments aligned one column after the longest."""
-    head = {b.name: f"_STATUS_{b.name} {b.value}" for b in status.BITS}
-    width = max(len(head[b.name]) for b in status.BITS if b.doc) + 1
-    return tuple(StatusRow(b.name, b.value, " " * (width - len(head[b.name])), b.doc) for b in status.BITS)
+def _status_rows(observed: bool) -> tuple[StatusRow, ...]:
+    """The header's status macros (the observer-only bits with an observer), their comments
+    aligned one column after the longest."""
+    bits = [b for b in status.BITS if observed or not b.observer_only]
+    head = {b.name: f"_STATUS_{b.name} {b.value}" for b in bits}
+    width = max(len(head[b.name]) for b in bits if b.doc) + 1
+    return tuple(StatusRow(b.name, b.value, " " * (width - len(head[b.name])), b.doc) for b in bits)
 
 
 def _timing(sample_time: float) -> Timing:
@@ -319,7 +321,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         params=params,
         finite_params=tuple(f for f in params if f.name not in LIMIT_FIELDS),
         defaults=_defaults(plan),
-        status=_status_rows(),
+        status=_status_rows(plan.observer is not None),
         law=plan.law.text,
         law_locals=plan.law.locals,
         trig=_trig(plan.law, *((plan.observer.substep, plan.observer.model, plan.observer.jump) if plan.observer else ())),

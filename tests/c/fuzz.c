@@ -150,8 +150,8 @@ static void check_step(long k, const SMC(ctl_t) * c, const real held[], const re
     if (!finite_all(u, N)) {
         fail(k, "non-finite command", status);
     }
-    /* ESTIMATE_CLAMPED, the highest bit, is set by observer builds only */
-    if (status < 0 || status >= 2 * SMC_M(STATUS_ESTIMATE_CLAMPED)) {
+    /* 16, ESTIMATE_CLAMPED, the highest bit, is set (and defined) by observer builds only */
+    if (status < 0 || status > 31) {
         fail(k, "status out of range", status);
     }
     if (!inputs_finite != !!(status & SMC_M(STATUS_BAD_INPUT))) {
