@@ -190,8 +190,6 @@ static const real ref_hi[HYDRAULIC_ARM_NREF] = { 1.0, 1.0, 3.0, 3.0, 100.0, 100.
 /* The file's command limits, as reals of the build (an ACSL literal would be the exact decimal). */
 static const real u_lo[HYDRAULIC_ARM_N] = { -1.0, -1.0 };
 static const real u_hi[HYDRAULIC_ARM_N] = { 1.0, 1.0 };
-/* (a): the pieces of y's angle 1, [cuts[k], cuts[k + 1]] (k < 5) */
-static const real cuts1[6] = { -1.0, -0.6, -0.19999999999999996, 0.19999999999999996, 0.6000000000000001, 1.0 };
 /* Any real in [lo, hi]. */
 static real within(real lo, real hi)
 {
@@ -296,7 +294,6 @@ static void run(int any, int params)
 {
     hydraulic_arm_ctl_t c;
     real y[HYDRAULIC_ARM_NY], ref[HYDRAULIC_ARM_NREF], u[HYDRAULIC_ARM_N];
-    int piece1 = 0;
     hydraulic_arm_init(&c);
     do {
         switch (Frama_C_interval(0, 4)) {
@@ -317,12 +314,6 @@ static void run(int any, int params)
         default:
             fill(y, y_lo, y_hi, HYDRAULIC_ARM_NY, any);
             fill(ref, ref_lo, ref_hi, HYDRAULIC_ARM_NREF, any);
-            /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
-            if (any == 0) {
-                piece1 = Frama_C_interval(0, 4);
-                /*@ split piece1; */
-                y[1] = within(cuts1[piece1], cuts1[piece1 + 1]);
-            }
             (void)hydraulic_arm_step(&c, y, ref, u);
             /* What EVA computed for u, printed before the assertions reduce it. */
             Frama_C_show_each_u(u[0], u[1]);
@@ -332,8 +323,6 @@ static void run(int any, int params)
                 /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
                 /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
             }
-            /*@ merge piece1; */
-            piece1 = 0;
             break;
         }
     } while (Frama_C_nondet(0, 1));

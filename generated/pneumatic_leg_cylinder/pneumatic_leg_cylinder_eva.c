@@ -190,8 +190,6 @@ static const real ref_hi[PNEUMATIC_LEG_CYLINDER_NREF] = { 1.2, 1.2, 5.0, 5.0, 10
 /* The file's command limits, as reals of the build (an ACSL literal would be the exact decimal). */
 static const real u_lo[PNEUMATIC_LEG_CYLINDER_N] = { -0.02, -0.02 };
 static const real u_hi[PNEUMATIC_LEG_CYLINDER_N] = { 0.02, 0.02 };
-/* (a): the pieces of y's angle 1, [cuts[k], cuts[k + 1]] (k < 6) */
-static const real cuts1[7] = { -1.2, -0.8, -0.4, 0.0, 0.3999999999999999, 0.8, 1.2 };
 /* Any real in [lo, hi]. */
 static real within(real lo, real hi)
 {
@@ -290,7 +288,6 @@ static void run(int any, int params)
 {
     pneumatic_leg_cylinder_ctl_t c;
     real y[PNEUMATIC_LEG_CYLINDER_NY], ref[PNEUMATIC_LEG_CYLINDER_NREF], u[PNEUMATIC_LEG_CYLINDER_N];
-    int piece1 = 0;
     pneumatic_leg_cylinder_init(&c);
     do {
         switch (Frama_C_interval(0, 4)) {
@@ -311,12 +308,6 @@ static void run(int any, int params)
         default:
             fill(y, y_lo, y_hi, PNEUMATIC_LEG_CYLINDER_NY, any);
             fill(ref, ref_lo, ref_hi, PNEUMATIC_LEG_CYLINDER_NREF, any);
-            /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
-            if (any == 0) {
-                piece1 = Frama_C_interval(0, 5);
-                /*@ split piece1; */
-                y[1] = within(cuts1[piece1], cuts1[piece1 + 1]);
-            }
             (void)pneumatic_leg_cylinder_step(&c, y, ref, u);
             /* What EVA computed for u, printed before the assertions reduce it. */
             Frama_C_show_each_u(u[0], u[1]);
@@ -326,8 +317,6 @@ static void run(int any, int params)
                 /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
                 /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
             }
-            /*@ merge piece1; */
-            piece1 = 0;
             break;
         }
     } while (Frama_C_nondet(0, 1));

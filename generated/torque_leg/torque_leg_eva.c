@@ -190,8 +190,6 @@ static const real ref_hi[TORQUE_LEG_NREF] = { 1.5, 2.0, 5.0, 5.0, 100.0, 100.0, 
 /* The file's command limits, as reals of the build (an ACSL literal would be the exact decimal). */
 static const real u_lo[TORQUE_LEG_N] = { -15.0, -15.0 };
 static const real u_hi[TORQUE_LEG_N] = { 15.0, 15.0 };
-/* (a): the pieces of y's angle 1, [cuts[k], cuts[k + 1]] (k < 10) */
-static const real cuts1[11] = { -2.0, -1.6, -1.2, -0.8, -0.3999999999999999, 0.0, 0.3999999999999999, 0.7999999999999998, 1.2000000000000002, 1.6, 2.0 };
 /* Any real in [lo, hi]. */
 static real within(real lo, real hi)
 {
@@ -278,7 +276,6 @@ static void run(int any, int params)
 {
     torque_leg_ctl_t c;
     real y[TORQUE_LEG_NY], ref[TORQUE_LEG_NREF], u[TORQUE_LEG_N];
-    int piece1 = 0;
     torque_leg_init(&c);
     do {
         switch (Frama_C_interval(0, 4)) {
@@ -299,12 +296,6 @@ static void run(int any, int params)
         default:
             fill(y, y_lo, y_hi, TORQUE_LEG_NY, any);
             fill(ref, ref_lo, ref_hi, TORQUE_LEG_NREF, any);
-            /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
-            if (any == 0) {
-                piece1 = Frama_C_interval(0, 9);
-                /*@ split piece1; */
-                y[1] = within(cuts1[piece1], cuts1[piece1 + 1]);
-            }
             (void)torque_leg_step(&c, y, ref, u);
             /* What EVA computed for u, printed before the assertions reduce it. */
             Frama_C_show_each_u(u[0], u[1]);
@@ -314,8 +305,6 @@ static void run(int any, int params)
                 /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
                 /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
             }
-            /*@ merge piece1; */
-            piece1 = 0;
             break;
         }
     } while (Frama_C_nondet(0, 1));

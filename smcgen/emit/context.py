@@ -424,7 +424,8 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
         margin,
         eva.trig_contracts(margin),
         tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))))
-              for sp in (eva.splits(r.xhat_min, r.xhat_max, n) if observed else eva.splits(r.y_lo, r.y_hi, n))),
+              for sp in (eva.splits(r.xhat_min, r.xhat_max, n) if observed
+                         else eva.splits(r.y_lo, r.y_hi, n) if plan.switching == "implicit" else ())),
         observed,
     )
 

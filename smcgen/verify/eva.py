@@ -94,7 +94,9 @@ def trig_contracts(margin: str) -> dict[str, tuple[TrigBehaviour, ...]]:
 # by M(q)'s entries and pivots, whose intervals lose the correlation of their cos q_j terms over a
 # whole range. M does not depend on the first joint's angle (turning the whole chain about the
 # first axis changes no kinetic energy), so its range is not cut. The pieces multiply: only for
-# robots of at most SPLIT_JOINTS joints.
+# robots of at most SPLIT_JOINTS joints, and only where the step divides by M-hat's pivots (the
+# implicit law's sweep, the observer's M-hat^-1): elsewhere the pieces cost time and prove nothing
+# more (the leg's super-twisting (a): 19 s whole, 445 s in pieces, 0 alarms both).
 SPLIT_WIDTH = 0.4
 SPLIT_JOINTS = 2
 
