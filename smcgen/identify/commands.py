@@ -17,6 +17,24 @@ def _names(text: str | None) -> frozenset[str]:
     return frozenset(s.strip() for s in (text or "").split(",") if s.strip())
 
 
+def _known(text: str) -> tuple[frozenset[str], tuple[tuple[str, float], ...]]:
+    """--known J,B=5%: the held names and the relative errors given with them (J=10% or J=0.1)."""
+    names, widths = set(), {}
+    for item in _names(text):
+        name, eq, value = (part.strip() for part in item.partition("="))
+        names.add(name)
+        if not eq:
+            continue
+        try:
+            u = float(value[:-1]) / 100 if value.endswith("%") else float(value)
+        except ValueError:
+            u = float("nan")
+        if not 0 <= u < 1:
+            fail(f"--known {item}: the assumed error must be a fraction in [0, 1) or a percentage (e.g. {name}=10%)")
+        widths[name] = u
+    return frozenset(names), tuple(sorted(widths.items()))
+
+
 @click.command(cls=OneLineCommand)
 @click.argument("robot_file", type=ROBOT)
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=False, path_type=Path))
@@ -26,7 +44,9 @@ def _names(text: str | None) -> frozenset[str]:
               help="A log not used in the fit: report the relative RMS prediction error on it.")
 @click.option("--groups", default=",".join(GROUPS), show_default=True,
               help="What to identify, comma-separated: rigid (inertial parameters, armature), friction, actuators.")
-@click.option("--known", default="", help="Actuator parameters held at the file's values, comma-separated (e.g. J).")
+@click.option("--known", default="",
+              help="Actuator parameters held at the file's values, comma-separated, each optionally with its assumed "
+                   "relative error (J=5%; default: the file's uncertainty, else 10 %; J=0: exact).")
 @click.option("--cutoff", type=float, default=None, help="Zero-phase filter cut-off [Hz] (default 8).")
 @click.option("--base-frequency", type=float, default=None,
               help="Lowest excited frequency [Hz] (default 0.1, smcgen excite's): a log must be a period long.")
@@ -34,12 +54,18 @@ def _names(text: str | None) -> frozenset[str]:
               help="Skip the output-error refinement (run by default when only q and u are logged).")
 @click.option("--output-error-budget", "budget", type=click.FloatRange(min=0, min_open=True), default=60.0,
               show_default=True, help="Wall-time budget of the output-error refinement [s].")
+@click.option("--rig", "rig", default=None,
+              help="Also fit the rig's valve and/or delay (valve,delay) from the pneumatic joints' logged torque "
+                   "(tau, or P_p and P_n); written into the file's rig section (docs/rig.md).")
+@click.option("--valve-order", type=click.IntRange(1, 2), default=None,
+              help="The valve fitted by --rig: 1 (time constant) or 2 (frequency, damping); default the file's rig "
+                   "valve's form, else 1.")
 @click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
 @click.option("--plots", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Folder for measured against predicted torque and residual figures.")
 def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validate: Path | None, groups: str,
              known: str, cutoff: float | None, base_frequency: float | None, no_output_error: bool, budget: float,
-             as_json: bool, plots: Path | None) -> None:
+             rig: str | None, valve_order: int | None, as_json: bool, plots: Path | None) -> None:
     """Identify ROBOT_FILE's parameters from LOGS (CSV, smcgen simulate's trajectory layout)."""
     from ..description import load_description
     from . import report
@@ -52,16 +78,27 @@ def identify(robot_file: Path, logs: tuple[Path, ...], out: Path | None, validat
         if value is not None and not value > 0:
             fail(f"{name} {value:g}: must be positive")
     model = load_robot(robot_file)
-    options = Options(_names(groups), _names(known), cutoff or DEFAULT_CUTOFF, base_frequency or DEFAULT_BASE_FREQUENCY,
-                      output_error=not no_output_error, output_error_budget=budget,
+    held, widths = _known(known)
+    options = Options(_names(groups), held, cutoff=cutoff or DEFAULT_CUTOFF,
+                      base_frequency=base_frequency or DEFAULT_BASE_FREQUENCY,
+                      known_uncertainty=widths, output_error=not no_output_error, output_error_budget=budget,
                       progress=lambda text: click.echo(f"identify: {text}", err=True))
+    rig_items = None
+    if rig is not None:  # its signals checked before the main fit: a log without them fails at once
+        from .rigident import identify_rig, parse_items, read_series, rig_changes
+
+        rig_items = guarded(lambda: parse_items(rig))
+        rig_joints, rig_series = guarded(lambda: read_series(model.description, logs, options.cutoff))
     ident = guarded(lambda: run(model, logs, options, validate))
+    found = None if rig_items is None else guarded(
+        lambda: identify_rig(ident, rig_joints, rig_series, rig_items, valve_order))
     raw = guarded(lambda: load_description(robot_file))
     ident.notes += not_written(ident, raw)
     if out is not None:
         from ..description.roundtrip import update_yaml
 
-        guarded(lambda: update_yaml(robot_file, out, changes(ident, raw)))
+        written = {**changes(ident, raw), **({} if found is None else rig_changes(ident, found))}
+        guarded(lambda: update_yaml(robot_file, out, written))
     if plots is not None:
         report.plots(ident, ident.data, plots)
     click.echo(report.as_json(ident) if as_json else report.table(ident))
