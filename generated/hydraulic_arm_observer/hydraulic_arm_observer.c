@@ -1028,12 +1028,17 @@ static void hydraulic_arm_observer_observer_substep(const hydraulic_arm_observer
 /* Bring xhat to the current sample (docs/equations.md §4): integrate over the last period with the
  * new measurement y and the command applied on it (c->u) held, or start the estimate. Returns 0
  * and sets the NUMERIC bit of *status when the estimate is not finite; it then restarts from the
- * next measurement. */
+ * next measurement. A finite estimate outside its box is brought back to it (ESTIMATE_CLAMPED). */
 static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const hydraulic_arm_observer_real_t y[], uint32_t *status)
 {
     const hydraulic_arm_observer_params_t *p = &c->params;
     hydraulic_arm_observer_real_t next[HYDRAULIC_ARM_OBSERVER_NX];
     hydraulic_arm_observer_real_t held[2];
+    /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
+     * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
+     * joint's angle). The true state cannot leave the declared limits. */
+    static const hydraulic_arm_observer_real_t xhat_min[HYDRAULIC_ARM_OBSERVER_NX] = { -1.2, -1.2, -6.0, -6.0, -200.0, -200.0 };
+    static const hydraulic_arm_observer_real_t xhat_max[HYDRAULIC_ARM_OBSERVER_NX] = { 1.2, 1.2, 6.0, 6.0, 200.0, 200.0 };
     int i;
     int k;
     int ok = 1;
@@ -1056,6 +1061,16 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
         *status |= (uint32_t)HYDRAULIC_ARM_OBSERVER_STATUS_NUMERIC;
         ok = 0;
     } else {
+        for (i = 0; i < HYDRAULIC_ARM_OBSERVER_NX; ++i) {
+            /* Comparisons (xhat is finite here): the estimate kept in its box, a warning bit when
+             * it left it. Without the box nothing bounds it over any number of steps. */
+            const hydraulic_arm_observer_real_t v = c->xhat[i];
+            const hydraulic_arm_observer_real_t b = (v < xhat_min[i]) ? xhat_min[i] : ((v > xhat_max[i]) ? xhat_max[i] : v);
+            if (b != v) {
+                *status |= (uint32_t)HYDRAULIC_ARM_OBSERVER_STATUS_ESTIMATE_CLAMPED;
+            }
+            c->xhat[i] = b;
+        }
         c->xhat_phase = HYDRAULIC_ARM_OBSERVER_XHAT_RUNNING;
     }
     return ok;

@@ -10212,12 +10212,17 @@ static void hyq_stand_observer_observer_substep(const hyq_stand_observer_real_t 
 /* Bring xhat to the current sample (docs/equations.md §4): integrate over the last period with the
  * new measurement y and the command applied on it (c->u) held, or start the estimate. Returns 0
  * and sets the NUMERIC bit of *status when the estimate is not finite; it then restarts from the
- * next measurement. */
+ * next measurement. A finite estimate outside its box is brought back to it (ESTIMATE_CLAMPED). */
 static int hyq_stand_observer_observe(hyq_stand_observer_ctl_t *c, const hyq_stand_observer_real_t y[], uint32_t *status)
 {
     const hyq_stand_observer_params_t *p = &c->params;
     hyq_stand_observer_real_t next[HYQ_STAND_OBSERVER_NX];
     hyq_stand_observer_real_t held[12];
+    /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
+     * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
+     * joint's angle). The true state cannot leave the declared limits. */
+    static const hyq_stand_observer_real_t xhat_min[HYQ_STAND_OBSERVER_NX] = { -1.3875367553399, -1.0821041362367, -2.6529004630291, -1.3875367553399, -1.0821041362367, -2.6529004630291, -1.3875367553399, -1.4311699866397, 0.1396263401599, -1.3875367553399, -1.4311699866397, 0.1396263401599, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0 };
+    static const hyq_stand_observer_real_t xhat_max[HYQ_STAND_OBSERVER_NX] = { 0.6021385919389, 1.4311699866397, -0.1396263401599, 0.6021385919389, 1.4311699866397, -0.1396263401599, 0.6021385919389, 1.0821041362367, 2.6529004630291, 0.6021385919389, 1.0821041362367, 2.6529004630291, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0 };
     int i;
     int k;
     int ok = 1;
@@ -10240,6 +10245,16 @@ static int hyq_stand_observer_observe(hyq_stand_observer_ctl_t *c, const hyq_sta
         *status |= (uint32_t)HYQ_STAND_OBSERVER_STATUS_NUMERIC;
         ok = 0;
     } else {
+        for (i = 0; i < HYQ_STAND_OBSERVER_NX; ++i) {
+            /* Comparisons (xhat is finite here): the estimate kept in its box, a warning bit when
+             * it left it. Without the box nothing bounds it over any number of steps. */
+            const hyq_stand_observer_real_t v = c->xhat[i];
+            const hyq_stand_observer_real_t b = (v < xhat_min[i]) ? xhat_min[i] : ((v > xhat_max[i]) ? xhat_max[i] : v);
+            if (b != v) {
+                *status |= (uint32_t)HYQ_STAND_OBSERVER_STATUS_ESTIMATE_CLAMPED;
+            }
+            c->xhat[i] = b;
+        }
         c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_RUNNING;
     }
     return ok;

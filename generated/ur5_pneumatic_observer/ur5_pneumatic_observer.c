@@ -7227,12 +7227,17 @@ static void ur5_pneumatic_observer_observer_substep(const ur5_pneumatic_observer
 /* Bring xhat to the current sample (docs/equations.md §4): integrate over the last period with the
  * new measurement y and the command applied on it (c->u) held, or start the estimate. Returns 0
  * and sets the NUMERIC bit of *status when the estimate is not finite; it then restarts from the
- * next measurement. */
+ * next measurement. A finite estimate outside its box is brought back to it (ESTIMATE_CLAMPED). */
 static int ur5_pneumatic_observer_observe(ur5_pneumatic_observer_ctl_t *c, const ur5_pneumatic_observer_real_t y[], uint32_t *status)
 {
     const ur5_pneumatic_observer_params_t *p = &c->params;
     ur5_pneumatic_observer_real_t next[UR5_PNEUMATIC_OBSERVER_NX];
     ur5_pneumatic_observer_real_t held[6];
+    /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
+     * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
+     * joint's angle). The true state cannot leave the declared limits. */
+    static const ur5_pneumatic_observer_real_t xhat_min[UR5_PNEUMATIC_OBSERVER_NX] = { -7.539822368616, -7.539822368616, -3.769911184308, -7.539822368616, -7.539822368616, -7.539822368616, -6.3, -6.3, -6.3, -6.4, -6.4, -6.4, -40.0, -40.0, -40.0, -40.0, -40.0, -40.0 };
+    static const ur5_pneumatic_observer_real_t xhat_max[UR5_PNEUMATIC_OBSERVER_NX] = { 7.539822368616, 7.539822368616, 3.769911184308, 7.539822368616, 7.539822368616, 7.539822368616, 6.3, 6.3, 6.3, 6.4, 6.4, 6.4, 40.0, 40.0, 40.0, 40.0, 40.0, 40.0 };
     int i;
     int k;
     int ok = 1;
@@ -7255,6 +7260,16 @@ static int ur5_pneumatic_observer_observe(ur5_pneumatic_observer_ctl_t *c, const
         *status |= (uint32_t)UR5_PNEUMATIC_OBSERVER_STATUS_NUMERIC;
         ok = 0;
     } else {
+        for (i = 0; i < UR5_PNEUMATIC_OBSERVER_NX; ++i) {
+            /* Comparisons (xhat is finite here): the estimate kept in its box, a warning bit when
+             * it left it. Without the box nothing bounds it over any number of steps. */
+            const ur5_pneumatic_observer_real_t v = c->xhat[i];
+            const ur5_pneumatic_observer_real_t b = (v < xhat_min[i]) ? xhat_min[i] : ((v > xhat_max[i]) ? xhat_max[i] : v);
+            if (b != v) {
+                *status |= (uint32_t)UR5_PNEUMATIC_OBSERVER_STATUS_ESTIMATE_CLAMPED;
+            }
+            c->xhat[i] = b;
+        }
         c->xhat_phase = UR5_PNEUMATIC_OBSERVER_XHAT_RUNNING;
     }
     return ok;
