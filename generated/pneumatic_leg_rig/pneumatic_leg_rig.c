@@ -754,11 +754,16 @@ static void pneumatic_leg_rig_observer_substep(const pneumatic_leg_rig_real_t xh
 /* Bring xhat to the current sample (docs/equations.md §4): integrate over the last period with the
  * new measurement y and the command applied on it (c->u) held, or start the estimate. Returns 0
  * and sets the NUMERIC bit of *status when the estimate is not finite; it then restarts from the
- * next measurement. */
+ * next measurement. A finite estimate outside its box is brought back to it (ESTIMATE_CLAMPED). */
 static int pneumatic_leg_rig_observe(pneumatic_leg_rig_ctl_t *c, const pneumatic_leg_rig_real_t y[], uint32_t *status)
 {
     const pneumatic_leg_rig_params_t *p = &c->params;
     pneumatic_leg_rig_real_t next[PNEUMATIC_LEG_RIG_NX];
+    /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
+     * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
+     * joint's angle, d-hat). The true state cannot leave the declared limits. */
+    static const pneumatic_leg_rig_real_t xhat_min[PNEUMATIC_LEG_RIG_NX] = { -1.8, -2.4, -10.0, -10.0, -200.0, -200.0, -DBL_MAX, -DBL_MAX };
+    static const pneumatic_leg_rig_real_t xhat_max[PNEUMATIC_LEG_RIG_NX] = { 1.8, 2.4, 10.0, 10.0, 200.0, 200.0, DBL_MAX, DBL_MAX };
     int i;
     int k;
     int ok = 1;
@@ -780,6 +785,16 @@ static int pneumatic_leg_rig_observe(pneumatic_leg_rig_ctl_t *c, const pneumatic
         *status |= (uint32_t)PNEUMATIC_LEG_RIG_STATUS_NUMERIC;
         ok = 0;
     } else {
+        for (i = 0; i < PNEUMATIC_LEG_RIG_NX; ++i) {
+            /* Comparisons (xhat is finite here): the estimate kept in its box, a warning bit when
+             * it left it. Without the box nothing bounds it over any number of steps. */
+            const pneumatic_leg_rig_real_t v = c->xhat[i];
+            const pneumatic_leg_rig_real_t b = (v < xhat_min[i]) ? xhat_min[i] : ((v > xhat_max[i]) ? xhat_max[i] : v);
+            if (b != v) {
+                *status |= (uint32_t)PNEUMATIC_LEG_RIG_STATUS_ESTIMATE_CLAMPED;
+            }
+            c->xhat[i] = b;
+        }
         c->xhat_phase = PNEUMATIC_LEG_RIG_XHAT_RUNNING;
     }
     return ok;
