@@ -13,8 +13,8 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import Field, Strict, create_model
 
 from .. import actuators
-from .checks import moving
-from .checks import _check_len as _len_ok  # one rule for per-joint list lengths
+from .perjoint import check_len as _len_ok  # one rule for per-joint list lengths
+from .perjoint import moving
 from .messages import KeyedValueError
 from .rig import RigUncertainty, check_rig
 from .types import (
@@ -196,6 +196,9 @@ def check_study(robot: Any) -> Any:
             _len_ok(sc.q0, n, "scenario.q0")
     if robot.rig is not None:
         check_rig(robot, robot.rig)
+    runc = robot.uncertainty.rig if robot.uncertainty is not None else None
+    for name in type(runc).model_fields if runc is not None else ():
+        _len_ok(getattr(runc, name), n, f"uncertainty.rig.{name}")
     req = robot.requirements
     if req is not None:
         for name in ("max_error", "rms_error", "max_chattering"):
