@@ -454,7 +454,7 @@ static int hydraulic_arm_params_sum_finite(const hydraulic_arm_real_t v[])
     hydraulic_arm_real_t s2 = 0.0;
     hydraulic_arm_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_NP; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -475,7 +475,7 @@ static int hydraulic_arm_y_sum_finite(const hydraulic_arm_real_t v[])
     hydraulic_arm_real_t s2 = 0.0;
     hydraulic_arm_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_NY; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -496,7 +496,7 @@ static int hydraulic_arm_ref_sum_finite(const hydraulic_arm_real_t v[])
     hydraulic_arm_real_t s2 = 0.0;
     hydraulic_arm_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_NREF; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

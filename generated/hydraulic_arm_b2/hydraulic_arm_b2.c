@@ -207,7 +207,7 @@ static int hydraulic_arm_b2_params_sum_finite(const hydraulic_arm_b2_real_t v[])
     hydraulic_arm_b2_real_t s2 = 0.0;
     hydraulic_arm_b2_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_B2_NP; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_B2_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -228,7 +228,7 @@ static int hydraulic_arm_b2_y_sum_finite(const hydraulic_arm_b2_real_t v[])
     hydraulic_arm_b2_real_t s2 = 0.0;
     hydraulic_arm_b2_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_B2_NY; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_B2_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -249,7 +249,7 @@ static int hydraulic_arm_b2_ref_sum_finite(const hydraulic_arm_b2_real_t v[])
     hydraulic_arm_b2_real_t s2 = 0.0;
     hydraulic_arm_b2_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_B2_NREF; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_B2_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

@@ -462,7 +462,7 @@ static int hydraulic_arm_observer_params_sum_finite(const hydraulic_arm_observer
     hydraulic_arm_observer_real_t s2 = 0.0;
     hydraulic_arm_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_OBSERVER_NP; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -483,7 +483,7 @@ static int hydraulic_arm_observer_y_sum_finite(const hydraulic_arm_observer_real
     hydraulic_arm_observer_real_t s2 = 0.0;
     hydraulic_arm_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_OBSERVER_NY; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -504,7 +504,7 @@ static int hydraulic_arm_observer_ref_sum_finite(const hydraulic_arm_observer_re
     hydraulic_arm_observer_real_t s2 = 0.0;
     hydraulic_arm_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYDRAULIC_ARM_OBSERVER_NREF; i += 4) {
+    for (i = 0; i <= (HYDRAULIC_ARM_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

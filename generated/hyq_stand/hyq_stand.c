@@ -4867,7 +4867,7 @@ static int hyq_stand_params_sum_finite(const hyq_stand_real_t v[])
     hyq_stand_real_t s2 = 0.0;
     hyq_stand_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYQ_STAND_NP; i += 4) {
+    for (i = 0; i <= (HYQ_STAND_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -4888,7 +4888,7 @@ static int hyq_stand_y_sum_finite(const hyq_stand_real_t v[])
     hyq_stand_real_t s2 = 0.0;
     hyq_stand_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYQ_STAND_NY; i += 4) {
+    for (i = 0; i <= (HYQ_STAND_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -4909,7 +4909,7 @@ static int hyq_stand_ref_sum_finite(const hyq_stand_real_t v[])
     hyq_stand_real_t s2 = 0.0;
     hyq_stand_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYQ_STAND_NREF; i += 4) {
+    for (i = 0; i <= (HYQ_STAND_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

@@ -4875,7 +4875,7 @@ static int hyq_stand_observer_params_sum_finite(const hyq_stand_observer_real_t 
     hyq_stand_observer_real_t s2 = 0.0;
     hyq_stand_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYQ_STAND_OBSERVER_NP; i += 4) {
+    for (i = 0; i <= (HYQ_STAND_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -4896,7 +4896,7 @@ static int hyq_stand_observer_y_sum_finite(const hyq_stand_observer_real_t v[])
     hyq_stand_observer_real_t s2 = 0.0;
     hyq_stand_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYQ_STAND_OBSERVER_NY; i += 4) {
+    for (i = 0; i <= (HYQ_STAND_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -4917,7 +4917,7 @@ static int hyq_stand_observer_ref_sum_finite(const hyq_stand_observer_real_t v[]
     hyq_stand_observer_real_t s2 = 0.0;
     hyq_stand_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= HYQ_STAND_OBSERVER_NREF; i += 4) {
+    for (i = 0; i <= (HYQ_STAND_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

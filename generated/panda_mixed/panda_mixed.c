@@ -4893,7 +4893,7 @@ static int panda_mixed_params_sum_finite(const panda_mixed_real_t v[])
     panda_mixed_real_t s2 = 0.0;
     panda_mixed_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PANDA_MIXED_NP; i += 4) {
+    for (i = 0; i <= (PANDA_MIXED_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -4914,7 +4914,7 @@ static int panda_mixed_y_sum_finite(const panda_mixed_real_t v[])
     panda_mixed_real_t s2 = 0.0;
     panda_mixed_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PANDA_MIXED_NY; i += 4) {
+    for (i = 0; i <= (PANDA_MIXED_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -4935,7 +4935,7 @@ static int panda_mixed_ref_sum_finite(const panda_mixed_real_t v[])
     panda_mixed_real_t s2 = 0.0;
     panda_mixed_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PANDA_MIXED_NREF; i += 4) {
+    for (i = 0; i <= (PANDA_MIXED_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

@@ -533,7 +533,7 @@ static int pneumatic_leg_implicit_params_sum_finite(const pneumatic_leg_implicit
     pneumatic_leg_implicit_real_t s2 = 0.0;
     pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_IMPLICIT_NP; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_IMPLICIT_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -554,7 +554,7 @@ static int pneumatic_leg_implicit_y_sum_finite(const pneumatic_leg_implicit_real
     pneumatic_leg_implicit_real_t s2 = 0.0;
     pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_IMPLICIT_NY; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_IMPLICIT_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -575,7 +575,7 @@ static int pneumatic_leg_implicit_ref_sum_finite(const pneumatic_leg_implicit_re
     pneumatic_leg_implicit_real_t s2 = 0.0;
     pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_IMPLICIT_NREF; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_IMPLICIT_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

@@ -389,7 +389,7 @@ static int pneumatic_leg_observer_params_sum_finite(const pneumatic_leg_observer
     pneumatic_leg_observer_real_t s2 = 0.0;
     pneumatic_leg_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_OBSERVER_NP; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -410,7 +410,7 @@ static int pneumatic_leg_observer_y_sum_finite(const pneumatic_leg_observer_real
     pneumatic_leg_observer_real_t s2 = 0.0;
     pneumatic_leg_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_OBSERVER_NY; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -431,7 +431,7 @@ static int pneumatic_leg_observer_ref_sum_finite(const pneumatic_leg_observer_re
     pneumatic_leg_observer_real_t s2 = 0.0;
     pneumatic_leg_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_OBSERVER_NREF; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

@@ -365,7 +365,7 @@ static int pneumatic_leg_reduced_params_sum_finite(const pneumatic_leg_reduced_r
     pneumatic_leg_reduced_real_t s2 = 0.0;
     pneumatic_leg_reduced_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_REDUCED_NP; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_REDUCED_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -386,7 +386,7 @@ static int pneumatic_leg_reduced_y_sum_finite(const pneumatic_leg_reduced_real_t
     pneumatic_leg_reduced_real_t s2 = 0.0;
     pneumatic_leg_reduced_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_REDUCED_NY; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_REDUCED_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -407,7 +407,7 @@ static int pneumatic_leg_reduced_ref_sum_finite(const pneumatic_leg_reduced_real
     pneumatic_leg_reduced_real_t s2 = 0.0;
     pneumatic_leg_reduced_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_REDUCED_NREF; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_REDUCED_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

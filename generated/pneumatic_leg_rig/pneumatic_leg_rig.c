@@ -408,7 +408,7 @@ static int pneumatic_leg_rig_params_sum_finite(const pneumatic_leg_rig_real_t v[
     pneumatic_leg_rig_real_t s2 = 0.0;
     pneumatic_leg_rig_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_RIG_NP; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_RIG_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -429,7 +429,7 @@ static int pneumatic_leg_rig_y_sum_finite(const pneumatic_leg_rig_real_t v[])
     pneumatic_leg_rig_real_t s2 = 0.0;
     pneumatic_leg_rig_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_RIG_NY; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_RIG_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -450,7 +450,7 @@ static int pneumatic_leg_rig_ref_sum_finite(const pneumatic_leg_rig_real_t v[])
     pneumatic_leg_rig_real_t s2 = 0.0;
     pneumatic_leg_rig_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_RIG_NREF; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_RIG_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

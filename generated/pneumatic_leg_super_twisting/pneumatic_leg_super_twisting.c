@@ -405,7 +405,7 @@ static int pneumatic_leg_super_twisting_params_sum_finite(const pneumatic_leg_su
     pneumatic_leg_super_twisting_real_t s2 = 0.0;
     pneumatic_leg_super_twisting_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_SUPER_TWISTING_NP; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_SUPER_TWISTING_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -426,7 +426,7 @@ static int pneumatic_leg_super_twisting_y_sum_finite(const pneumatic_leg_super_t
     pneumatic_leg_super_twisting_real_t s2 = 0.0;
     pneumatic_leg_super_twisting_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_SUPER_TWISTING_NY; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_SUPER_TWISTING_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -447,7 +447,7 @@ static int pneumatic_leg_super_twisting_ref_sum_finite(const pneumatic_leg_super
     pneumatic_leg_super_twisting_real_t s2 = 0.0;
     pneumatic_leg_super_twisting_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= PNEUMATIC_LEG_SUPER_TWISTING_NREF; i += 4) {
+    for (i = 0; i <= (PNEUMATIC_LEG_SUPER_TWISTING_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

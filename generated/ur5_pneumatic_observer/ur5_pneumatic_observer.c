@@ -2932,7 +2932,7 @@ static int ur5_pneumatic_observer_params_sum_finite(const ur5_pneumatic_observer
     ur5_pneumatic_observer_real_t s2 = 0.0;
     ur5_pneumatic_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= UR5_PNEUMATIC_OBSERVER_NP; i += 4) {
+    for (i = 0; i <= (UR5_PNEUMATIC_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -2953,7 +2953,7 @@ static int ur5_pneumatic_observer_y_sum_finite(const ur5_pneumatic_observer_real
     ur5_pneumatic_observer_real_t s2 = 0.0;
     ur5_pneumatic_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= UR5_PNEUMATIC_OBSERVER_NY; i += 4) {
+    for (i = 0; i <= (UR5_PNEUMATIC_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -2974,7 +2974,7 @@ static int ur5_pneumatic_observer_ref_sum_finite(const ur5_pneumatic_observer_re
     ur5_pneumatic_observer_real_t s2 = 0.0;
     ur5_pneumatic_observer_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= UR5_PNEUMATIC_OBSERVER_NREF; i += 4) {
+    for (i = 0; i <= (UR5_PNEUMATIC_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];

@@ -2636,7 +2636,7 @@ static int ur5_torque_params_sum_finite(const ur5_torque_real_t v[])
     ur5_torque_real_t s2 = 0.0;
     ur5_torque_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= UR5_TORQUE_NP; i += 4) {
+    for (i = 0; i <= (UR5_TORQUE_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -2657,7 +2657,7 @@ static int ur5_torque_y_sum_finite(const ur5_torque_real_t v[])
     ur5_torque_real_t s2 = 0.0;
     ur5_torque_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= UR5_TORQUE_NY; i += 4) {
+    for (i = 0; i <= (UR5_TORQUE_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
@@ -2678,7 +2678,7 @@ static int ur5_torque_ref_sum_finite(const ur5_torque_real_t v[])
     ur5_torque_real_t s2 = 0.0;
     ur5_torque_real_t s3 = 0.0;
     int i;
-    for (i = 0; (i + 4) <= UR5_TORQUE_NREF; i += 4) {
+    for (i = 0; i <= (UR5_TORQUE_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
         s2 += v[i + 2];
