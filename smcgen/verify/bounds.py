@@ -52,9 +52,11 @@ def loops(source: str, robot: str) -> tuple[tuple[Loop, ...], list[str]]:
     out = []
     for m in re.finditer(r"\bfor\s*\(([^;]*);([^;]*);([^)]*)\)", code):
         cond = m.group(2).strip()
-        b = re.match(r"^\(?\w+(?:\s*\+\s*\d+)?\)?\s*(<|<=)\s*(\S+)$", cond)  # (i + 4) <= N: MISRA 12.1
+        # i < N, i <= (N - 4) (the sum_finite loops: MISRA 12.1's parentheses, no i + 4 to overflow)
+        b = re.match(r"^\w+\s*(<|<=)\s*(\(\S+\s*-\s*\d+\)|\S+)$", cond)
         bound = b.group(2) if b else cond
-        ok = b is not None and (constant.match(bound) is not None or bound in _BOUND_PARAMS)
+        core = re.sub(r"^\((\S+)\s*-\s*\d+\)$", r"\1", bound)
+        ok = b is not None and (constant.match(core) is not None or bound in _BOUND_PARAMS)
         out.append(Loop(m.group(0), bound, ok))
         if not ok:
             problems.append(f"loop bound not constant: {m.group(0)}")
