@@ -41,13 +41,13 @@ def tau_ctl(builds):
 
 
 def numpy_estimate(leg, p, xhat, y, substeps, h):
-    """docs/estimator.md: Euler sub-steps of (q, qd, d)-hat with y = (q, tau) held, then
-    qdd-hat = a(q-hat, qd-hat, tau) + d-hat."""
+    """docs/estimator.md: Euler sub-steps of (q, qd, d)-hat with y = (q, tau) held, the innovation
+    q-hat + (T_s/2) qd-hat - q_k (T_s = substeps h), then qdd-hat = a(q-hat, qd-hat, tau) + d-hat."""
     q, qd, d = xhat[:N].copy(), xhat[N : 2 * N].copy(), xhat[3 * N :].copy()
     qm, tau = y[:N], y[N:]
     g1, g2, g3 = p["Gamma1"], p["Gamma2"], p["Gamma3"]
     for _ in range(substeps):
-        e = q - qm
+        e = q + 0.5 * substeps * h * qd - qm
         a = leg.forward_dynamics(q, qd, tau)
         q, qd, d = q + h * (qd - g1 * e), qd + h * (a + d - g2 * e), d + h * (-g3 * e)
     return np.concatenate([q, qd, leg.forward_dynamics(q, qd, tau) + d, d])

@@ -7,14 +7,17 @@ acceleration is the rigid-body model's, not the actuator model's:
 
 so the 30 % valve-gain, B and E errors of the nominal actuator model never enter it. What the rigid
 model misses (unmodelled friction, mass errors) is a disturbance d estimated with the velocity by a
-linear extended-state observer driven by the position error e = x1-hat - q:
+linear extended-state observer driven by the position error e = x1-hat + (T_s/2) x2-hat - q
+(the held sample is half a sample ahead on average; see _rhs):
 
     dx1-hat = x2-hat - Gamma1 e
     dx2-hat = a(x1-hat, x2-hat, tau) + d-hat - Gamma2 e
     dd-hat  = -Gamma3 e
 
 whose error dynamics have the characteristic polynomial p^3 + Gamma1 p^2 + Gamma2 p + Gamma3 per
-joint (the observer's Hurwitz check and triple-pole rule apply unchanged). The state is
+joint without the half-sample term; with it p^3 + (Gamma1 + Gamma2 T_s/2) p^2 + (Gamma2 + Gamma3 T_s/2) p
++ Gamma3, Hurwitz whenever the former is (Routh: both middle coefficients only grow), so the
+observer's Hurwitz check and triple-pole rule still apply. The state is
 x-hat = (q, qd, qdd, d)-hat (4n,): the law reads its first 3n entries, the acceleration estimate
 x3-hat = a(x1-hat, x2-hat, tau) + d-hat, set after every sub-step.
 
@@ -48,11 +51,16 @@ def model_acceleration(kin: Kinematics, f: dict[str, ca.SX], q: ca.SX, qd: ca.SX
     return spd_solve(rec.mass_matrix(q), tau - bias)
 
 
-def _rhs(kin: Kinematics, f: dict[str, ca.SX], z: ca.SX, y: ca.SX, reframe: bool) -> ca.SX:
-    """dz/dt (3n,) for z = (q, qd, d)-hat and held y = (q, tau) (2n,)."""
+def _rhs(kin: Kinematics, f: dict[str, ca.SX], z: ca.SX, y: ca.SX, reframe: bool, lead: float) -> ca.SX:
+    """dz/dt (3n,) for z = (q, qd, d)-hat and held y = (q, tau) (2n,); lead = T_s / 2 [s].
+
+    Over [t_{k-1}, t_k] the held q_k is ahead of q(t) by qd (t_k - t), qd T_s / 2 on average: fed
+    as is, it puts q-hat half a sample ahead and the law's q half a sample behind q_d (0.17 % of
+    A1's peak, docs/estimator.md). The innovation compares q_k with q-hat moved on by that half sample.
+    """
     n = kin.n
     x1, x2, d = z[:n], z[n : 2 * n], z[2 * n :]
-    e = x1 - y[:n]
+    e = x1 + lead * x2 - y[:n]
     a = model_acceleration(kin, f, x1, x2, y[n:], reframe)
     return ca.vertcat(x2 - f["Gamma1"] * e, a + d - f["Gamma2"] * e, -f["Gamma3"] * e)
 
@@ -74,7 +82,7 @@ def _build(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFunctions:
     params = [f[k] for k in names]
     opts = {"cse": True}
     z = ca.vertcat(xhat[: 2 * n], xhat[3 * n :])
-    zdot = _rhs(kin, f, z, y, reframe)
+    zdot = _rhs(kin, f, z, y, reframe, 0.5 * robot.controller.sample_time)
     inner = ca.Function("estimator_rhs", [z, y, *params], [zdot], opts)
     h = robot.controller.sample_time / est.substeps
     # One sub-step; the C step loops over it `substeps` times, as over the observer's.
