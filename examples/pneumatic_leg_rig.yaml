@@ -5,7 +5,9 @@
 # studies/tune/leg_tau_rig.yaml (pneumatic_leg_tau.yaml's surface, A6's k1 20, k2 400) with the issue's
 # max_chattering 0.5 mA (--range 30 --budget 300), then 0.2 mA, 0.1 mA, 0.1 mA (--range 10, --budget 300,
 # 300, 360; the third reached 98 % and wrote nothing, its best started the fourth), so that the valve
-# and the delay alone stay under 0.05 mA (docs/tune.md). The rig's 100 Hz valve and one-sample delay put
+# and the delay alone stay under 0.05 mA (docs/tune.md); then, by hand after the estimator's half-sample
+# innovation (docs/estimator.md), the hip's k1 x 1.3 (6.428 -> 8.356) so that the 10 ms lag row is under
+# issue 20's best column (docs/tune.md). The rig's 100 Hz valve and one-sample delay put
 # A1's surface loop past its critical gain (smcgen check), so tune starts from F lowered to it;
 # super-twisting's integral w takes up what the slower loop leaves of the model errors.
 # Planar 2-link chain in the x-z plane, joints about y, hanging under gravity:
@@ -40,7 +42,7 @@ controller:
   lambda2: [899.4, 5103.0]
   F: [4.713, 1.928]
   switching: super_twisting # docs/equations.md §6.2: continuous command, integral state w
-  k1: [6.428, 22.65]
+  k1: [8.356, 22.65]
   k2: [581.4, 2803.0]
   sample_time: 0.001
   measured: [q, tau]

@@ -174,9 +174,7 @@ def batch_figures(builds, rig_section, runs=1, plant_scale=None, draws=None):
 # at 0.2 / 0.3 mA (implicit), valve 100 Hz 0.26 / 0.16 % (implicit), delay: unaffected, friction:
 # harmless, encoder 1.42 / 1.34 % (observer), first-principles pneumatics: harmless; and it asks
 # chatter <= 0.05 mA for the valve and the delay. Its columns are A1 designs on the exact model; this
-# file keeps A2's 30 % nominal-model errors. docs/tune.md gives the figures; what holds is asserted
-# (the knee's 0.169 % under the valve is a hair above the implicit law's 0.16 %, the lag's 0.23 / 0.21 %
-# above its 0.07 / 0.09 %: not asserted).
+# file keeps A2's 30 % nominal-model errors. docs/tune.md gives the figures; all of them are asserted.
 EFFECTS = {
     "lag 10 ms": {"valve": {"time_constant": 0.01}},
     "valve": {"valve": RIG["valve"]},
@@ -204,19 +202,22 @@ def test_each_rig_effect_alone(builds, ideal, name, record_property):
     record_property("figures", text)
     assert np.all(err <= 1.0) and np.all(chatter <= 0.5) and np.all(m.saturated_share[0] <= 0.05), text
     if name in ("valve", "delay"):
-        # no worse than the ideal plant by more than a tenth (the implicit law's 0.26 % on the hip too)
-        assert np.all(err <= 1.1 * ideal[0] + 0.01) and err[0] <= 0.26, text
+        # no worse than the ideal plant by more than a tenth, nor than the implicit law (0.26 / 0.16 %)
+        assert np.all(err <= 1.1 * ideal[0] + 0.01) and np.all(err <= np.array([0.26, 0.16])), text
         assert np.all(chatter <= 0.05), text  # issue 20: chatter <= 0.05 mA for the valve and the delay
     if name == "encoder":
         assert np.all(err <= np.array([1.42, 1.34])), text
     if name == "lag 10 ms":
-        assert np.all(chatter <= np.array([0.2, 0.3])), text  # below the best column's (implicit) chatter
+        assert np.all(err <= np.array([0.07, 0.09])), text  # the best column's (implicit) error
+        assert np.all(chatter <= np.array([0.2, 0.3])), text  # and below its chatter
 
 
 def test_first_principles_cylinders_alone_are_harmless(builds, ideal, record_property):
     """Issue 20's first-principles row: the independent cylinder plant with no other rig effect (exact
     q and tau, the command acting at once) tracks as the C batch's linear plant without a rig does,
-    to a tenth (measured 0.167 / 0.167 % and 0.034 / 0.015 mA on both)."""
+    to a tenth (measured 0.010 / 0.012 % and 0.034 / 0.015 mA on both). Both are far under the
+    0.157 % that half a sample of lag in the estimate costs at the peak velocity (0.2 pi rad/s x
+    0.5 ms: the floor before the estimator's half-sample innovation, docs/estimator.md)."""
     err, chatter, saturated = figures(*cylinder_loop(builds.controller("pneumatic_leg_rig"), Vertex(), frozenset()))
     text = (f"first-principles cylinders alone: max|e| {np.round(err, 3).tolist()} %, chatter "
             f"{np.round(chatter, 4).tolist()} mA, saturated {saturated:.1f} % (C batch, linear plant, no rig: "
@@ -225,6 +226,7 @@ def test_first_principles_cylinders_alone_are_harmless(builds, ideal, record_pro
     record_property("figures", text)
     assert np.all(err <= 1.1 * ideal[0] + 0.01) and np.all(chatter <= 1.1 * ideal[1] + 0.005), text
     assert saturated == 0.0, text
+    assert np.all(err <= 0.05) and np.all(ideal[0] <= 0.05), text
 
 
 def test_no_divergence_and_the_requirements_over_the_uncertainty(builds, record_property):
