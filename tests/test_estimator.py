@@ -17,6 +17,7 @@ import pytest
 
 import smcgen
 from reference import leg as ref
+from smcgen.description import load_description
 from smcgen.description.load import parse
 from smcgen.sim import Sine, simulate, simulate_batch
 
@@ -41,13 +42,13 @@ def tau_ctl(builds):
 
 
 def numpy_estimate(leg, p, xhat, y, substeps, h):
-    """docs/estimator.md: Euler sub-steps of (q, qd, d)-hat with y = (q, tau) held, then
-    qdd-hat = a(q-hat, qd-hat, tau) + d-hat."""
+    """docs/estimator.md: Euler sub-steps of (q, qd, d)-hat with y = (q, tau) held, the innovation
+    q-hat + (T_s/2) qd-hat - q_k (T_s = substeps h), then qdd-hat = a(q-hat, qd-hat, tau) + d-hat."""
     q, qd, d = xhat[:N].copy(), xhat[N : 2 * N].copy(), xhat[3 * N :].copy()
     qm, tau = y[:N], y[N:]
     g1, g2, g3 = p["Gamma1"], p["Gamma2"], p["Gamma3"]
     for _ in range(substeps):
-        e = q - qm
+        e = q + 0.5 * substeps * h * qd - qm
         a = leg.forward_dynamics(q, qd, tau)
         q, qd, d = q + h * (qd - g1 * e), qd + h * (a + d - g2 * e), d + h * (-g3 * e)
     return np.concatenate([q, qd, leg.forward_dynamics(q, qd, tau) + d, d])
@@ -71,7 +72,9 @@ def test_c_equals_symbolic_and_numpy(tau_ctl, builds):
     leg = ref.Leg(ref.params_from_file(ref.read_yaml(builds.path(NAME))))
     p = tau_ctl.params.as_dict()
     args = [p[f.name] for f in est.layout.fields]
+    lo, hi = estimate_box(builds.path(NAME))
     rng = np.random.default_rng(SEED)
+    clamped = 0
     for _ in range(20):
         xhat0, y, r = random_case(rng)
         tau_ctl.reset(xhat0)
@@ -82,8 +85,28 @@ def test_c_equals_symbolic_and_numpy(tau_ctl, builds):
         sym = xhat0
         for _ in range(est.substeps):
             sym = est.substep(sym, y, np.zeros(N), *args).full()[:, 0]
-        assert err(tau_ctl.xhat, sym) < REL
-        assert err(tau_ctl.xhat, numpy_estimate(leg, p, xhat0, y, est.substeps, est.h)) < 1e-9
+        # the step keeps the estimate in its box (docs/observer.md) and says when it did
+        outside = bool(np.any(sym < lo) or np.any(sym > hi))
+        clamped += outside
+        assert bool(tau_ctl.status & smcgen.STATUS_ESTIMATE_CLAMPED) == outside
+        assert err(tau_ctl.xhat, np.clip(sym, lo, hi)) < REL
+        mine = numpy_estimate(leg, p, xhat0, y, est.substeps, est.h)
+        assert err(tau_ctl.xhat, np.clip(mine, lo, hi)) < 1e-9
+    assert clamped <= 10  # most cases compare the unclamped estimate
+
+
+def estimate_box(path) -> tuple[np.ndarray, np.ndarray]:
+    """The estimate's box, (4n,) each, from the robot file: each joint's range widened by a tenth
+    of it on each side, twice the velocity and acceleration limits; d-hat unbounded."""
+    joints = [j for j in load_description(path).joints if j.type != "fixed"]
+    pos = np.array([j.limits.position for j in joints], dtype=float)
+    width = pos[:, 1] - pos[:, 0]
+    vel = np.array([2 * j.limits.velocity for j in joints])
+    acc = np.array([2 * j.limits.acceleration for j in joints])
+    inf = np.full(N, np.inf)
+    lo = np.concatenate([pos[:, 0] - 0.1 * width, -vel, -acc, -inf])
+    hi = np.concatenate([pos[:, 1] + 0.1 * width, vel, acc, inf])
+    return lo, hi
 
 
 def test_first_step_starts_from_the_measurement(tau_ctl):
