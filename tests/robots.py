@@ -69,3 +69,22 @@ URDF_ROBOTS: dict[str, Path] = {"ur5_pneumatic": UR5_PNEUMATIC, "ur5_torque": UR
 HYDRAULIC: dict[str, Path] = {"hydraulic_arm": HYDRAULIC_ARM, "hydraulic_arm_b2": HYDRAULIC_ARM_B2}
 # The examples that are planar 2-link legs, so that tests/reference/leg.py (the closed form) applies.
 LEGS: dict[str, Path] = {"pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LEG}
+
+
+def estimate_box(path: Path, free_blocks: int = 0) -> tuple["np.ndarray", "np.ndarray"]:
+    """The box the generated observer keeps its estimate in, read from the robot file rather than
+    from smcgen's emitter: each joint's range widened by a tenth of it on each side, twice the
+    velocity and acceleration limits, then `free_blocks` unbounded blocks (the estimator's d-hat).
+    lo, hi ((3 + free_blocks) n,) each."""
+    import numpy as np
+    from smcgen.description import load_description
+
+    joints = [j for j in load_description(path).joints if j.type != "fixed"]
+    pos = np.array([j.limits.position for j in joints], dtype=float)
+    width = pos[:, 1] - pos[:, 0]
+    vel = np.array([2 * j.limits.velocity for j in joints])
+    acc = np.array([2 * j.limits.acceleration for j in joints])
+    free = np.full(free_blocks * len(joints), np.inf)
+    lo = np.concatenate([pos[:, 0] - 0.1 * width, -vel, -acc, -free])
+    hi = np.concatenate([pos[:, 1] + 0.1 * width, vel, acc, free])
+    return lo, hi

@@ -17,7 +17,7 @@ import pytest
 
 import smcgen
 from reference import leg as ref
-from smcgen.description import load_description
+from robots import estimate_box
 from smcgen.description.load import parse
 from smcgen.sim import Sine, simulate, simulate_batch
 
@@ -72,7 +72,7 @@ def test_c_equals_symbolic_and_numpy(tau_ctl, builds):
     leg = ref.Leg(ref.params_from_file(ref.read_yaml(builds.path(NAME))))
     p = tau_ctl.params.as_dict()
     args = [p[f.name] for f in est.layout.fields]
-    lo, hi = estimate_box(builds.path(NAME))
+    lo, hi = estimate_box(builds.path(NAME), free_blocks=1)
     rng = np.random.default_rng(SEED)
     clamped = 0
     for _ in range(20):
@@ -94,19 +94,6 @@ def test_c_equals_symbolic_and_numpy(tau_ctl, builds):
         assert err(tau_ctl.xhat, np.clip(mine, lo, hi)) < 1e-9
     assert clamped <= 10  # most cases compare the unclamped estimate
 
-
-def estimate_box(path) -> tuple[np.ndarray, np.ndarray]:
-    """The estimate's box, (4n,) each, from the robot file: each joint's range widened by a tenth
-    of it on each side, twice the velocity and acceleration limits; d-hat unbounded."""
-    joints = [j for j in load_description(path).joints if j.type != "fixed"]
-    pos = np.array([j.limits.position for j in joints], dtype=float)
-    width = pos[:, 1] - pos[:, 0]
-    vel = np.array([2 * j.limits.velocity for j in joints])
-    acc = np.array([2 * j.limits.acceleration for j in joints])
-    inf = np.full(N, np.inf)
-    lo = np.concatenate([pos[:, 0] - 0.1 * width, -vel, -acc, -inf])
-    hi = np.concatenate([pos[:, 1] + 0.1 * width, vel, acc, inf])
-    return lo, hi
 
 
 def test_first_step_starts_from_the_measurement(tau_ctl):

@@ -14,7 +14,7 @@ import pytest
 
 import smcgen
 from conftest import OBSERVER_VARIANTS
-from robots import PNEUMATIC_LEG_OBSERVER
+from robots import PNEUMATIC_LEG_OBSERVER, estimate_box
 from reference import observer as robs
 from smcgen.description import load_description
 from smcgen.description.perjoint import hurwitz_cubic
@@ -260,13 +260,7 @@ def test_the_estimate_is_kept_in_its_box(builds):
     twice the velocity and acceleration limits, read here from the robot file) is brought back to
     the box's face and the step says so (ESTIMATE_CLAMPED, a warning: the law runs on the clamped
     estimate); an estimate inside it is left alone and the bit stays clear."""
-    desc = load_description(PNEUMATIC_LEG_OBSERVER)
-    joints = [j for j in desc.joints if j.type != "fixed"]
-    pos = np.array([j.limits.position for j in joints], dtype=float)
-    width = pos[:, 1] - pos[:, 0]
-    hi = np.concatenate([pos[:, 1] + 0.1 * width, [2 * j.limits.velocity for j in joints],
-                         [2 * j.limits.acceleration for j in joints]])
-    lo = np.concatenate([pos[:, 0] - 0.1 * width, -hi[N:]])
+    lo, hi = estimate_box(PNEUMATIC_LEG_OBSERVER)
     ctl = builds.controller("pneumatic_leg_observer")
     ctl.init()
     try:
