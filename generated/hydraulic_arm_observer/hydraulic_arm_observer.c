@@ -1245,6 +1245,13 @@ void hydraulic_arm_observer_init(hydraulic_arm_observer_ctl_t *c)
     hydraulic_arm_observer_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate hydraulic_arm_observer_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. HYDRAULIC_ARM_OBSERVER_N - 1), c); */
 int hydraulic_arm_observer_step(hydraulic_arm_observer_ctl_t *c, const hydraulic_arm_observer_real_t y[], const hydraulic_arm_observer_real_t ref[],
     hydraulic_arm_observer_real_t u[])
 {
@@ -1300,6 +1307,9 @@ int hydraulic_arm_observer_step(hydraulic_arm_observer_ctl_t *c, const hydraulic
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && hydraulic_arm_observer_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     c->status = (int)status;
     return (int)status;

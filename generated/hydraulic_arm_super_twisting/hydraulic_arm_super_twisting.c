@@ -678,6 +678,13 @@ void hydraulic_arm_super_twisting_init(hydraulic_arm_super_twisting_ctl_t *c)
     hydraulic_arm_super_twisting_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate hydraulic_arm_super_twisting_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. HYDRAULIC_ARM_SUPER_TWISTING_N - 1), c); */
 int hydraulic_arm_super_twisting_step(hydraulic_arm_super_twisting_ctl_t *c, const hydraulic_arm_super_twisting_real_t y[], const hydraulic_arm_super_twisting_real_t ref[],
     hydraulic_arm_super_twisting_real_t u[])
 {
@@ -730,6 +737,9 @@ int hydraulic_arm_super_twisting_step(hydraulic_arm_super_twisting_ctl_t *c, con
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && hydraulic_arm_super_twisting_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     hydraulic_arm_super_twisting_update_w(c, u_raw, w_next, status);
     c->status = (int)status;

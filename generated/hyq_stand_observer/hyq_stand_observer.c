@@ -10435,6 +10435,13 @@ void hyq_stand_observer_init(hyq_stand_observer_ctl_t *c)
     hyq_stand_observer_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate hyq_stand_observer_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. HYQ_STAND_OBSERVER_N - 1), c); */
 int hyq_stand_observer_step(hyq_stand_observer_ctl_t *c, const hyq_stand_observer_real_t y[], const hyq_stand_observer_real_t ref[],
     hyq_stand_observer_real_t u[])
 {
@@ -10490,6 +10497,9 @@ int hyq_stand_observer_step(hyq_stand_observer_ctl_t *c, const hyq_stand_observe
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && hyq_stand_observer_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     c->status = (int)status;
     return (int)status;

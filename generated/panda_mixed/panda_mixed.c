@@ -5069,6 +5069,13 @@ void panda_mixed_init(panda_mixed_ctl_t *c)
     panda_mixed_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate panda_mixed_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. PANDA_MIXED_N - 1), c); */
 int panda_mixed_step(panda_mixed_ctl_t *c, const panda_mixed_real_t y[], const panda_mixed_real_t ref[],
     panda_mixed_real_t u[])
 {
@@ -5119,6 +5126,9 @@ int panda_mixed_step(panda_mixed_ctl_t *c, const panda_mixed_real_t y[], const p
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && panda_mixed_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     c->status = (int)status;
     return (int)status;

@@ -701,6 +701,13 @@ void pneumatic_leg_implicit_init(pneumatic_leg_implicit_ctl_t *c)
     pneumatic_leg_implicit_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate pneumatic_leg_implicit_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. PNEUMATIC_LEG_IMPLICIT_N - 1), c); */
 int pneumatic_leg_implicit_step(pneumatic_leg_implicit_ctl_t *c, const pneumatic_leg_implicit_real_t y[], const pneumatic_leg_implicit_real_t ref[],
     pneumatic_leg_implicit_real_t u[])
 {
@@ -751,6 +758,9 @@ int pneumatic_leg_implicit_step(pneumatic_leg_implicit_ctl_t *c, const pneumatic
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && pneumatic_leg_implicit_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     c->status = (int)status;
     return (int)status;

@@ -967,6 +967,13 @@ void pneumatic_leg_rig_init(pneumatic_leg_rig_ctl_t *c)
     pneumatic_leg_rig_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate pneumatic_leg_rig_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. PNEUMATIC_LEG_RIG_N - 1), c); */
 int pneumatic_leg_rig_step(pneumatic_leg_rig_ctl_t *c, const pneumatic_leg_rig_real_t y[], const pneumatic_leg_rig_real_t ref[],
     pneumatic_leg_rig_real_t u[])
 {
@@ -1024,6 +1031,9 @@ int pneumatic_leg_rig_step(pneumatic_leg_rig_ctl_t *c, const pneumatic_leg_rig_r
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && pneumatic_leg_rig_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     pneumatic_leg_rig_update_w(c, u_raw, w_next, status);
     c->status = (int)status;

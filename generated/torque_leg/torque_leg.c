@@ -459,6 +459,13 @@ void torque_leg_init(torque_leg_ctl_t *c)
     torque_leg_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate torque_leg_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. TORQUE_LEG_N - 1), c); */
 int torque_leg_step(torque_leg_ctl_t *c, const torque_leg_real_t y[], const torque_leg_real_t ref[],
     torque_leg_real_t u[])
 {
@@ -509,6 +516,9 @@ int torque_leg_step(torque_leg_ctl_t *c, const torque_leg_real_t y[], const torq
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && torque_leg_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     c->status = (int)status;
     return (int)status;

@@ -3096,6 +3096,13 @@ void ur5_pneumatic_init(ur5_pneumatic_ctl_t *c)
     ur5_pneumatic_reset(c);
 }
 
+/* ACSL (comments to the compiler) for Frama-C's WP, docs/verification.md: params_check's rule for
+ * one joint's limits, in IEEE comparisons; a NaN limit makes it false. */
+/*@ predicate ur5_pneumatic_limits_valid(double lo, double hi) =
+      \le_double(lo, hi) && (\is_finite(lo) || \lt_double(lo, (double)0.))
+      && (\is_finite(hi) || \gt_double(hi, (double)0.));
+*/
+/*@ requires \separated(u + (0 .. UR5_PNEUMATIC_N - 1), c); */
 int ur5_pneumatic_step(ur5_pneumatic_ctl_t *c, const ur5_pneumatic_real_t y[], const ur5_pneumatic_real_t ref[],
     ur5_pneumatic_real_t u[])
 {
@@ -3146,6 +3153,9 @@ int ur5_pneumatic_step(ur5_pneumatic_ctl_t *c, const ur5_pneumatic_real_t y[], c
         }
         c->u[i] = clipped;
         u[i] = clipped;
+        /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
+        /*@ check u_in_written_limits: \is_finite(v) && ur5_pneumatic_limits_valid(p->u_min[i], p->u_max[i])
+              ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     c->status = (int)status;
     return (int)status;

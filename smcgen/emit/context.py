@@ -17,7 +17,7 @@ import casadi as ca
 from .. import naming, status
 from ..model.layout import ParamLayout
 from ..errors import BuildError
-from ..verify import eva, fuzz
+from ..verify import eva, fuzz, wp
 from ..version import __version__
 from .cexpr import DOUBLE, CFunction
 from .plan import EmitPlan, ModelFunction, ModelPlan, Signal
@@ -116,6 +116,8 @@ class CoreContext:
     fuzz_flags: str
     frama_c: str
     eva_runs: tuple[str, ...]  # frama-c's arguments, one scenario each (verify/eva.py)
+    why3: str
+    wp_run: str  # frama-c's arguments of the (c') session with WP (verify/wp.py)
 
 
 @dataclass(frozen=True)
@@ -334,6 +336,8 @@ def core_context(plan: EmitPlan) -> CoreContext:
         fuzz_flags=" ".join(fuzz.FLAGS),
         frama_c=eva.FRAMA_C,
         eva_runs=tuple(" ".join(eva.command(plan.robot, s)) for s in eva.SCENARIOS),
+        why3=wp.WHY3,
+        wp_run=" ".join(wp.command(plan.robot)),
     )
 
 

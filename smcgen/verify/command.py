@@ -1,6 +1,7 @@
 """`smcgen verify ROBOT.yaml`: build the controller's C, run Frama-C EVA on its harness, one line
-per scenario (docs/verification.md). Exit 0 when every scenario has no alarm and every assertion
-proven, 1 when one has not, 2 on an error (frama-c missing, a bad robot file)."""
+per scenario, and with (c') EVA and WP on the step's clip (its relation, verify/wp.py); see
+docs/verification.md. Exit 0 when every scenario has no alarm and every assertion proven, 1 when
+one has not, 2 on an error (frama-c, why3 or z3 missing, a bad robot file)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ import click
 
 from .. import naming
 from ..errors import BuildError, SmcgenError
-from . import eva
+from . import eva, wp
 
 
 def _line(r) -> str:  # r: eva.EvaResult
@@ -22,6 +23,12 @@ def _line(r) -> str:  # r: eva.EvaResult
             f"{r.valid} valid, {r.unknown} unknown, {r.invalid} invalid; u in {ranges} ({r.seconds:.0f} s)")
 
 
+def _wp_line(w) -> str:  # w: wp.WpResult
+    return (f"eva_limits + wp: {wp.CHECK} (finite command, valid limits => u_min <= u <= u_max) "
+            f"{w.status} (WP: {w.wp}; precondition at the call: {w.precondition}; {w.alarms} alarms) "
+            f"({w.seconds:.0f} s)")
+
+
 @click.command()
 @click.argument("robot_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -29,7 +36,9 @@ def _line(r) -> str:  # r: eva.EvaResult
 @click.option("--precision", type=click.Choice(["double", "float"]), default="double", show_default=True)
 @click.option("--scenario", "scenarios", multiple=True, type=click.Choice([s.entry for s in eva.SCENARIOS]),
               help="One scenario (repeatable; default: all four).")
-def verify(robot_file: Path, out: Path | None, precision: str, scenarios: tuple[str, ...]) -> None:
+@click.option("--wp/--no-wp", "with_wp", default=True, show_default=True,
+              help="With eva_limits, also prove its relation u_min <= u <= u_max with WP (Z3).")
+def verify(robot_file: Path, out: Path | None, precision: str, scenarios: tuple[str, ...], with_wp: bool) -> None:
     """Prove the step of ROBOT_FILE free of run-time errors with Frama-C EVA (docs/verification.md)."""
     from ..pipeline import build
 
@@ -44,6 +53,10 @@ def verify(robot_file: Path, out: Path | None, precision: str, scenarios: tuple[
             r = eva.run(folder, manifest["robot"], manifest["n"], s)
             click.echo(_line(r))
             proven = proven and r.alarms == 0 and r.unknown == 0 and r.invalid == 0
+        if with_wp and any(s is wp.SCENARIO for s in chosen):
+            w = wp.run(folder, manifest["robot"])
+            click.echo(_wp_line(w))
+            proven = proven and w.proven
     except SmcgenError as err:
         click.echo(f"error: {err}", err=True)
         sys.exit(2)

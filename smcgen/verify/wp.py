@@ -1,0 +1,127 @@
+"""Frama-C WP on the step's clip (the relation of scenario (c'), docs/verification.md), composed with
+EVA in one Frama-C session.
+
+EVA's domains are non-relational: with the limits written arbitrarily between steps (scenario
+(c'), `eva_limits`) it proves u finite but cannot relate u[i] to u_min[i] and u_max[i], which are
+themselves run-time values. The step carries that relation as an ACSL `check` (templates/source.c.j2,
+a comment to the compiler), after each joint's command is written:
+
+    check u_in_written_limits: is_finite(v) && limits_valid(u_min[i], u_max[i])
+        ==> u_min[i] <= u[i] <= u_max[i]         (IEEE comparisons, \\le_double)
+
+where v is the command the step chose (the law's, or the held one) and limits_valid is
+params_check's rule for one joint. WP proves it from the step's code in the IEEE float model (its
+default `+float` model: Why3's ieee_float theory, NaN and infinities included; not reals), with
+Z3 (Debian `z3`; Debian's CVC4 is built without floating point and Alt-Ergo is not packaged).
+It is a `check`, not an `assert`, so EVA does not take it as a hypothesis. WP's proof assumes the
+step's one precondition, that u is separate from the controller struct; EVA, run first in the
+same session on the harness's `eva_limits` entry point, checks that precondition at every call.
+The report (`-report-csv`) gives each property's consolidated status: "Valid" only when WP proved
+it and every hypothesis it rests on is valid.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import naming
+from ..errors import BuildError
+from . import eva
+
+WHY3 = "why3"
+PROVER = "z3"  # Debian package z3 (4.8.12 here); why3 must have detected it (why3 config detect)
+CHECK = eva.WP_CHECKS[0]  # the ACSL check's name in templates/source.c.j2
+SCENARIO = next(s for s in eva.SCENARIOS if s.entry == "eva_limits")
+TIMEOUT = 600  # seconds per goal: the leg's goal takes 16 s at a load of 5
+REPORT = "wp_report.csv"  # under the folder's build/
+
+
+@dataclass(frozen=True)
+class WpResult:
+    """The check's status: WP's own verdict, the consolidated one, and EVA's alarms of the same run."""
+
+    wp: str  # WP's goal: "Valid", "Unknown", "Timeout", "Failed", ... (its log line)
+    status: str  # the report's consolidated status of the check, e.g. "Valid"
+    alarms: int  # EVA's alarms in eva_limits, the same session
+    precondition: str  # consolidated status of the step's precondition at the harness's call
+    seconds: float
+    log: str
+
+    @property
+    def proven(self) -> bool:
+        return self.status == "Valid" and self.precondition == "Valid" and self.alarms == 0
+
+
+def missing() -> str | None:
+    """The first tool the proof needs that is not installed, or None."""
+    for exe, package in ((eva.FRAMA_C, "frama-c-base"), (WHY3, "why3"), (PROVER, "z3")):
+        if shutil.which(exe) is None:
+            return f"{exe} (Debian package {package})"
+    return None
+
+
+def why3_config(build: Path) -> Path:
+    """A why3 configuration of the provers installed here, written once under `build`: why3 reads
+    ~/.why3.conf otherwise, which may not exist or list Z3."""
+    conf = build / "why3.conf"
+    if not conf.exists():
+        build.mkdir(parents=True, exist_ok=True)
+        proc = subprocess.run([WHY3, "-C", str(conf), "config", "detect"], capture_output=True, text=True)
+        if proc.returncode != 0 or not conf.exists():
+            raise BuildError(f"{conf}: why3 config detect failed: {(proc.stdout + proc.stderr)[-500:]}")
+    return conf
+
+
+def command(robot: str, folder: Path | None = None, report: str = f"build/{REPORT}",
+            goal_timeout: int = TIMEOUT) -> list[str]:
+    """frama-c's arguments (without the executable): EVA on eva_limits, then WP on the step's check,
+    then the consolidated report. Paths as in eva.command."""
+    step = naming.symbol(robot, "step")
+    return [*eva.command(robot, SCENARIO, folder), "-then", "-wp", "-wp-fct", step, "-wp-prop", CHECK,
+            "-wp-prover", PROVER, "-wp-timeout", str(goal_timeout), "-wp-par", "1", "-then", "-report-csv", report]
+
+
+def _statuses(report: Path, robot: str) -> tuple[str, str]:
+    """The check's consolidated status and that of the step's precondition at the harness's call
+    (the worst over its rows), from the CSV report."""
+    check, pre = "absent", "absent"
+    step = naming.symbol(robot, "step")
+    with report.open(encoding="utf-8") as f:
+        for row in csv.DictReader(f, delimiter="\t"):
+            kind = row.get("property kind", "")
+            if row.get("function") == step and kind == "user check":
+                check = row["status"]
+            elif kind == f"precondition of {step}" and pre in ("absent", "Valid"):
+                pre = row["status"]
+    return check, pre
+
+
+def run(folder: Path, robot: str, timeout: float = 3600, goal_timeout: int = TIMEOUT) -> WpResult:
+    """Run EVA (c') and WP on `folder` in one session; raises BuildError when a tool is missing or
+    frama-c fails."""
+    if (what := missing()) is not None:
+        raise BuildError(f"{what}: not installed")
+    folder = Path(folder).resolve()
+    build = folder / "build"
+    env = {**os.environ, "WHY3CONFIG": str(why3_config(build))}
+    report = build / REPORT
+    report.unlink(missing_ok=True)
+    start = time.monotonic()
+    proc = subprocess.run([shutil.which(eva.FRAMA_C) or eva.FRAMA_C, *command(robot, folder, str(report), goal_timeout)], cwd=folder,
+                          capture_output=True, text=True, timeout=timeout, env=env)
+    log = proc.stdout + proc.stderr
+    if proc.returncode != 0 or not report.exists():
+        raise BuildError(f"{folder / naming.files(robot).source}: frama-c -wp failed: {log[-1500:]}")
+    alarms = eva.alarms_of(log)
+    wp = "absent"
+    for line in log.splitlines():
+        if line.startswith("[wp] [") and f"check_{CHECK}" in line:
+            wp = line.split(" : ", 1)[1].split(" ")[0] if " : " in line else line
+    check, pre = _statuses(report, robot)
+    return WpResult(wp, check, alarms, pre, time.monotonic() - start, log)

@@ -1,0 +1,75 @@
+"""Frama-C WP, composed with EVA in one session, on the relation of scenario (c') (verify/wp.py,
+docs/verification.md): with the limits written arbitrarily between steps, every joint's command,
+when it is finite and its limits are valid, is written inside [u_min, u_max] (IEEE comparisons).
+
+The leg's double build (the checked-in C) and float build: WP proves the step's check, EVA
+finds no alarm in eva_limits and proves the step's precondition at the harness's call, and the
+report's consolidated status of the check is Valid. And the proof can fail: with lo and hi
+swapped in the clip the check is not proven.
+
+frama-c, why3 and z3 are Debian packages (.ci/run installs them when it can); without one these
+tests are skipped with one line saying that the proof was NOT run.
+"""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+from c_support import float_controller
+from robots import ROOT
+
+from smcgen import naming
+from smcgen.verify import wp
+
+LEG = "pneumatic_leg"
+CLIP = "clipped = (v < lo) ? lo : ((v > hi) ? hi : v);"
+
+
+@pytest.fixture(autouse=True)
+def _tools():
+    if (what := wp.missing()) is not None:
+        pytest.skip(f"{what} is not installed: the WP proof of the (c') relation was NOT run")
+
+
+def _copy(folder: Path, to: Path, robot: str = LEG) -> Path:
+    """The files the harness reads, into `to` (WP writes its report under the folder's build/)."""
+    files = naming.files(robot)
+    to.mkdir(parents=True, exist_ok=True)
+    for name in (files.header, files.model_header, files.eva, files.source):
+        shutil.copy(folder / name, to / name)
+    return to
+
+
+def _proven(r: wp.WpResult) -> None:
+    assert r.wp == "Valid", (r.wp, r.log[-3000:])
+    assert r.alarms == 0 and r.precondition == "Valid", (r.alarms, r.precondition)
+    assert r.status == "Valid" and r.proven, r.status
+
+
+def test_leg_double(tmp_path, record_property):
+    r = wp.run(_copy(ROOT / naming.GENERATED / LEG, tmp_path / "leg"), LEG)
+    _proven(r)
+    record_property("figures", f"leg double: {r.status}, {r.seconds:.0f} s")
+
+
+def test_leg_float(builds, tmp_path_factory, tmp_path, record_property):
+    folder = Path(float_controller(builds, tmp_path_factory, LEG).folder)
+    text = (folder / naming.files(LEG).source).read_text()
+    assert "\\le_float(p->u_min[i], u[i])" in text  # the float build's check is in float comparisons
+    r = wp.run(_copy(folder, tmp_path / "leg"), LEG)
+    _proven(r)
+    record_property("figures", f"leg float: {r.status}, {r.seconds:.0f} s")
+
+
+def test_swapped_limits_are_not_proven(tmp_path):
+    """The same session on a step whose clip has lo and hi swapped: WP does not prove the check
+    (a wrong clip gives u = hi when v < hi), so the consolidated status is not Valid."""
+    folder = _copy(ROOT / naming.GENERATED / LEG, tmp_path / "leg")
+    source = folder / naming.files(LEG).source
+    text = source.read_text()
+    assert text.count(CLIP) == 1
+    source.write_text(text.replace(CLIP, "clipped = (v < hi) ? hi : ((v > lo) ? lo : v);"))
+    r = wp.run(folder, LEG, goal_timeout=60)
+    assert r.wp != "Valid" and r.status != "Valid" and not r.proven, (r.wp, r.status)
