@@ -2,10 +2,11 @@
 docs/verification.md): with the limits written arbitrarily between steps, every joint's command,
 when it is finite and its limits are valid, is written inside [u_min, u_max] (IEEE comparisons).
 
-The leg's double build (the checked-in C) and float build: WP proves the step's check, EVA
-finds no alarm in eva_limits and proves the step's precondition at the harness's call, and the
-report's consolidated status of the check is Valid. And the proof can fail: with lo and hi
-swapped in the clip the check is not proven.
+The leg's double build (the checked-in C): WP proves the step's check, EVA finds no alarm in
+eva_limits and proves the step's precondition at the harness's call, and the report's
+consolidated status of the check is Valid. Its float build: the same session, which Z3 does not
+finish (out of memory): a strict xfail. And the proof can fail: with lo and hi swapped in the
+clip the check is not proven.
 
 frama-c, why3 and z3 are Debian packages (.ci/run installs them when it can); without one these
 tests are skipped with one line saying that the proof was NOT run.
@@ -54,6 +55,8 @@ def test_leg_double(tmp_path, record_property):
     record_property("figures", f"leg double: {r.status}, {r.seconds:.0f} s")
 
 
+@pytest.mark.xfail(strict=True, reason="float build: Z3 4.8.12 runs out of memory on the check's goal (1 and 4 GB), "
+                   "so WP does not prove it (docs/verification.md); strict, so a proof shows up as a pass")
 def test_leg_float(builds, tmp_path_factory, tmp_path, record_property):
     folder = Path(float_controller(builds, tmp_path_factory, LEG).folder)
     text = (folder / naming.files(LEG).source).read_text()
