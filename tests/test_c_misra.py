@@ -188,55 +188,52 @@ def test_the_checker_sees_a_violation(leg, tmp_path):
     assert {rule for _, _, rule in found} == {"misra-c2012-17.7"}
 
 
-def _folders(builds) -> tuple[dict[str, dict[str, dict[str, str]]], dict[str, float]]:
-    """precision -> robot -> the library's texts: double as checked in, float rendered here; and
-    the seconds each float build took (loading the model and its law, planning, rendering)."""
-    out: dict[str, dict[str, dict[str, str]]] = {"double": {}, "float": {}}
+def _folders(builds, precision: str) -> tuple[dict[str, dict[str, str]], dict[str, float]]:
+    """robot -> the library's texts in one precision: double as checked in, float rendered here;
+    and the seconds each float build took (loading the model and its law, planning, rendering)."""
+    out: dict[str, dict[str, str]] = {}
     seconds: dict[str, float] = {}
     for robot in sorted(SHIPPED):
-        out["double"][robot] = library(robot, _generated(robot))
+        if precision == "double":
+            out[robot] = library(robot, _generated(robot))
+            continue
         start = time.perf_counter()
-        out["float"][robot] = library(robot, render(plan_of(builds.model(robot), FLOAT)))
+        out[robot] = library(robot, render(plan_of(builds.model(robot), FLOAT)))
         seconds[robot] = time.perf_counter() - start
     return out, seconds
 
 
-def test_every_shipped_library_is_clean(builds, tmp_path, record_property):
+# One test per precision, so that the two cppcheck runs go to different workers.
+@pytest.mark.parametrize("precision", ["double", "float"])
+def test_every_shipped_library_is_clean(builds, tmp_path, record_property, precision):
     """Every shipped example, double and float: no MISRA finding beyond the listed deviations."""
     cppcheck()
     start = time.perf_counter()
-    folders, seconds = _folders(builds)
+    robots, seconds = _folders(builds, precision)
     rendered = time.perf_counter() - start
     hyq = sum(t for robot, t in seconds.items() if robot.startswith("hyq"))
-    report, total, checked, seen_files = [], 0.0, 0, 0
-    for precision, robots in folders.items():
-        root = tmp_path / precision
-        seen: set[str] = set()
-        sources: list[str] = []
-        suppressions: list[str] = []
-        shapes: set[str] = set()  # of the model files checked so far
-        for robot, texts in robots.items():
-            names = naming.files(robot)
-            reduced = {n: (reduce(t) if n.endswith(".c") else t) for n, t in texts.items()}
-            write(root / robot, reduced)
-            suppressions += entries(texts[naming.MISRA_SUPPRESSIONS], f"{robot}/")
-            sources.append(f"{robot}/{names.source}")  # with both headers: every external name
-            for name in names.model_sources:
-                seen_files += 1
-                new = model_shapes(reduced[name], robot) - shapes
-                if new:
-                    shapes |= new
-                    sources.append(f"{robot}/{name}")
+    sources: list[str] = []
+    suppressions: list[str] = []
+    shapes: set[str] = set()  # of the model files checked so far
+    seen_files = 0
+    for robot, texts in robots.items():
+        names = naming.files(robot)
+        reduced = {n: (reduce(t) if n.endswith(".c") else t) for n, t in texts.items()}
+        write(tmp_path / robot, reduced)
+        suppressions += entries(texts[naming.MISRA_SUPPRESSIONS], f"{robot}/")
+        sources.append(f"{robot}/{names.source}")  # with both headers: every external name
+        for name in names.model_sources:
             seen_files += 1
-        found, elapsed = run_check(root, sources, suppressions)
-        total += elapsed
-        checked += len(sources)
-        report.append(f"{precision}: {len(sources)} units, {elapsed:.1f} s of CPU")
-        assert not found, f"{precision}: {sorted(found)[:20]}"
-    text = (f"MISRA C:2012 (cppcheck's addon) of {len(SHIPPED)} examples double, {len(folders['float'])} float: "
-            f"{checked} of {seen_files} "
-            f"units checked (reduced; the others the same shape), {'; '.join(report)}; rendering the float "
-            f"builds {rendered:.1f} s (the two HyQ's {hyq:.1f} s)")
+            new = model_shapes(reduced[name], robot) - shapes
+            if new:
+                shapes |= new
+                sources.append(f"{robot}/{name}")
+        seen_files += 1
+    found, elapsed = run_check(tmp_path, sources, suppressions)
+    assert not found, f"{precision}: {sorted(found)[:20]}"
+    text = (f"MISRA C:2012 (cppcheck's addon) of {len(robots)} examples, {precision}: {len(sources)} of "
+            f"{seen_files} units checked (reduced; the others the same shape), {elapsed:.1f} s of CPU"
+            + (f"; rendering the builds {rendered:.1f} s (the two HyQ's {hyq:.1f} s)" if seconds else ""))
     print("\n" + text)
     record_property("figures", text)
 

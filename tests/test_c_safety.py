@@ -26,7 +26,9 @@ from robots import FULL_STATE
 import smcgen
 from smcgen import STATUS_BAD_INPUT, STATUS_BAD_PARAM, STATUS_ERROR_MASK, STATUS_NUMERIC, STATUS_SATURATED, naming
 
-SANITIZE = ["-O1", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+# -O0: the model files of the big robots compile three times faster than at -O1 (HyQ's fuzz build
+# 15 s against 44 s) and nothing is optimised away before the sanitizers see it; the run is ~1 s.
+SANITIZE = ["-O0", "-g", "-fno-omit-frame-pointer", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
             "-fsanitize=float-cast-overflow"]
 FUZZ_STEPS = 100_000
 VALGRIND_STEPS = 20_000
