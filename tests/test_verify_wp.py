@@ -56,7 +56,7 @@ def test_leg_double(tmp_path, record_property):
 
 
 @pytest.mark.xfail(strict=True, reason="float build: Z3 4.8.12 runs out of memory on the check's goal (1 and 4 GB), "
-                   "so WP does not prove it (docs/verification.md); strict, so a proof shows up as a pass")
+                   "so WP does not prove it (docs/verification.md); strict: a proof fails the test, to be recorded")
 def test_leg_float(builds, tmp_path_factory, tmp_path, record_property):
     folder = Path(float_controller(builds, tmp_path_factory, LEG).folder)
     text = (folder / naming.files(LEG).source).read_text()

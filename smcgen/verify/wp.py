@@ -113,8 +113,9 @@ def run(folder: Path, robot: str, timeout: float = 3600, goal_timeout: int = TIM
     report = build / REPORT
     report.unlink(missing_ok=True)
     start = time.monotonic()
-    proc = subprocess.run([shutil.which(eva.FRAMA_C) or eva.FRAMA_C, *command(robot, folder, str(report), goal_timeout)], cwd=folder,
-                          capture_output=True, text=True, timeout=timeout, env=env)
+    args = command(robot, folder, str(report), goal_timeout)
+    proc = subprocess.run([shutil.which(eva.FRAMA_C) or eva.FRAMA_C, *args], cwd=folder, capture_output=True, text=True,
+                          timeout=timeout, env=env)
     log = proc.stdout + proc.stderr
     if proc.returncode != 0 or not report.exists():
         raise BuildError(f"{folder / naming.files(robot).source}: frama-c -wp failed: {log[-1500:]}")
