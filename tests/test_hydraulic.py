@@ -14,8 +14,10 @@ integrated in (q, qd, P)), which is independent of the torque form the law is de
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -29,7 +31,7 @@ import smcgen
 from smcgen import naming
 from reference import hydraulic as href
 from reference import leg as legref
-from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, PNEUMATIC_LEG, UR5_PNEUMATIC
+from robots import HYDRAULIC, HYDRAULIC_ARM, HYDRAULIC_ARM_B2, HYQ_STAND, PNEUMATIC_LEG, UR5_PNEUMATIC
 from smcgen.description.jsonschema import json_schema
 from smcgen import actuators
 from smcgen.actuators import hydraulic as act
@@ -164,6 +166,41 @@ def test_lever_arm_is_the_derivative_of_the_length():
             assert abs(length - float(ref.length(qv))) <= REL * length
             assert abs(jp - ref.dlength_dq(qv)) <= REL * abs(jp), qv
             assert abs(slope - ref.dJp_dq(qv)) <= REL * (abs(slope) + abs(jp)), qv
+
+
+@pytest.mark.parametrize("path", [HYDRAULIC_ARM, HYQ_STAND])
+def test_law_geometry_guards_act_only_past_the_declared_range(path):
+    """The law's cylinder (act.law_cylinder_of) floors sin theta and l^2: over the declared range
+    (dense samples and both ends) its length and lever arm are the closed form's, computed here
+    with math.sin/cos; past the range, towards theta = 0 or pi, the closed form's J_p vanishes and
+    changes sign while the law's stays positive (docs/hydraulic.md, guards of the lever geometry)."""
+    with pytest.warns(Warning) if path == HYQ_STAND else contextlib.nullcontext():
+        robot = smcgen.load_description(path)
+    q = ca.SX.sym("q")
+    cylinders = [j for j in robot.joints if j.actuator.type == "hydraulic"]
+    assert cylinders
+    for joint in cylinders:
+        a = joint.actuator
+        law = act.law_cylinder_of(joint)
+        f = ca.Function("f", [q], [law.length(q), law.lever_arm(q)])
+        lo, hi = joint.limits.position
+
+        def closed(qv: float) -> tuple[float, float]:
+            th = qv + a.theta0
+            ln = math.sqrt(a.l_a**2 + a.l_b**2 - 2 * a.l_a * a.l_b * math.cos(th))
+            return ln, a.l_a * a.l_b * math.sin(th) / ln
+
+        for qv in np.concatenate([np.linspace(lo, hi, 501), [lo, hi]]):
+            length, jp = (float(v) for v in f(qv))
+            ln, jp_ref = closed(float(qv))
+            assert abs(length - ln) <= REL * ln and abs(jp - jp_ref) <= REL * jp_ref, (joint.name, qv)
+        # past the range, at and beyond theta = 0 and pi: the closed form's J_p vanishes, then
+        # reverses; the law's keeps at least l_a l_b sin_floor / (l_a + l_b) (l <= l_a + l_b)
+        floor = a.l_a * a.l_b * law.sin_floor / (a.l_a + a.l_b)
+        for qv in (-a.theta0 + 1e-3, -a.theta0, -a.theta0 - 0.3, np.pi - a.theta0, np.pi - a.theta0 + 0.3):
+            jp, jp_ref = float(f(qv)[1]), closed(qv)[1]
+            assert jp >= floor > jp_ref, (joint.name, qv)
+        assert closed(-a.theta0 - 0.3)[1] < 0.0 and closed(np.pi - a.theta0 + 0.3)[1] < 0.0
 
 
 @pytest.mark.parametrize("lo, hi", [(-1.0, 1.0), (-1.2, -0.5), (0.2, 1.5), (-0.05, 0.05)])

@@ -38,7 +38,7 @@
  *   hydraulic_arm_observer_nle: 13 scalar temporaries
  *   hydraulic_arm_observer_tau: 12 scalar temporaries
  *   hydraulic_arm_observer_MCG: 11 scalar temporaries
- *   hydraulic_arm_observer_observe (in the step): next[6], held[2] plus 14 scalar temporaries of hydraulic_arm_observer_observer_substep (47 of hydraulic_arm_observer_observer_model); the state hydraulic_arm_observer_ctl_t also holds xhat[6] and the int xhat_phase
+ *   hydraulic_arm_observer_observe (in the step): next[6], held[2] plus 14 scalar temporaries of hydraulic_arm_observer_observer_substep (48 of hydraulic_arm_observer_observer_model); the state hydraulic_arm_observer_ctl_t also holds xhat[6] and the int xhat_phase
  */
 #ifndef HYDRAULIC_ARM_OBSERVER_H
 #define HYDRAULIC_ARM_OBSERVER_H

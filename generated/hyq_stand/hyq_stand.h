@@ -26,7 +26,7 @@
  *
  * Memory, all sized at generation time: the state is hyq_stand_ctl_t (HYQ_STAND_NP + 3 HYQ_STAND_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   hyq_stand_step: u_raw[12] and s[12], plus 156 scalar temporaries of the law
+ *   hyq_stand_step: u_raw[12] and s[12], plus 160 scalar temporaries of the law
  *   hyq_stand_M: 45 scalar temporaries
  *   hyq_stand_C: 89 scalar temporaries
  *   hyq_stand_G: 25 scalar temporaries

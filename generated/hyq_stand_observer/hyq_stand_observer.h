@@ -26,7 +26,7 @@
  *
  * Memory, all sized at generation time: the state is hyq_stand_observer_ctl_t (HYQ_STAND_OBSERVER_NP + 3 HYQ_STAND_OBSERVER_N
  * reals and an int). Work space, on the stack of the calling thread, nothing else:
- *   hyq_stand_observer_step: u_raw[12] and s[12], plus 156 scalar temporaries of the law
+ *   hyq_stand_observer_step: u_raw[12] and s[12], plus 160 scalar temporaries of the law
  *   hyq_stand_observer_M: 45 scalar temporaries
  *   hyq_stand_observer_C: 89 scalar temporaries
  *   hyq_stand_observer_G: 25 scalar temporaries
@@ -38,7 +38,7 @@
  *   hyq_stand_observer_nle: 68 scalar temporaries
  *   hyq_stand_observer_tau: 71 scalar temporaries
  *   hyq_stand_observer_MCG: 165 scalar temporaries
- *   hyq_stand_observer_observe (in the step): next[36], held[12] plus 51 scalar temporaries of hyq_stand_observer_observer_substep (139 of hyq_stand_observer_observer_model); the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
+ *   hyq_stand_observer_observe (in the step): next[36], held[12] plus 51 scalar temporaries of hyq_stand_observer_observer_substep (143 of hyq_stand_observer_observer_model); the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
  */
 #ifndef HYQ_STAND_OBSERVER_H
 #define HYQ_STAND_OBSERVER_H

@@ -91,6 +91,11 @@ class Cylinder:
     l_a: float
     l_b: float
     theta0: float
+    # The law's guards (law_cylinder_of; 0 = none, as in the plant): sin theta is taken no smaller
+    # than sin_floor and l^2 no smaller than length_sq_floor, both below their smallest values
+    # over the declared joint range, so inside it they never act.
+    sin_floor: float = 0.0
+    length_sq_floor: float = 0.0
 
     def sin_cos(self, q: ca.SX) -> tuple[ca.SX, ca.SX]:
         """(sin theta, cos theta) by the angle-addition formulas, theta = q + theta0.
@@ -101,11 +106,13 @@ class Cylinder:
         """
         s0, c0 = math.sin(self.theta0), math.cos(self.theta0)
         sq, cq = ca.sin(q), ca.cos(q)
-        return sq * c0 + cq * s0, cq * c0 - sq * s0
+        sn = sq * c0 + cq * s0
+        return (ca.fmax(sn, self.sin_floor) if self.sin_floor > 0.0 else sn), cq * c0 - sq * s0
 
     def length_sq(self, q: ca.SX) -> ca.SX:
         """l(q)^2 = l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0) [m^2]."""
-        return self.l_a**2 + self.l_b**2 - 2 * self.l_a * self.l_b * self.sin_cos(q)[1]
+        sq = self.l_a**2 + self.l_b**2 - 2 * self.l_a * self.l_b * self.sin_cos(q)[1]
+        return ca.fmax(sq, self.length_sq_floor) if self.length_sq_floor > 0.0 else sq
 
     def length(self, q: ca.SX) -> ca.SX:
         """l(q) = sqrt(l_a^2 + l_b^2 - 2 l_a l_b cos(q + theta0)) [m]."""
@@ -155,6 +162,34 @@ def cylinder_of(joint: Any) -> Cylinder:
     """The cylinder geometry of a hydraulic joint (fixed at generation, like the joint axes)."""
     act = joint.actuator
     return Cylinder(float(act.l_a), float(act.l_b), float(act.theta0))
+
+
+def law_cylinder_of(joint: Any) -> Cylinder:
+    """The geometry the law computes with: cylinder_of(joint) with two guards (docs/hydraulic.md,
+    "Guards of the lever geometry").
+
+    Over the declared range theta = q + theta0 stays inside (0, pi) (check_cylinder), so
+    sin theta >= s_min > 0 and l^2 >= (l_a - l_b)^2 + 2 l_a l_b (1 - c_max) > 0 (c_max the
+    largest cos theta there). The law divides by sin theta (cot theta in B), by l^2 and l and by
+    J_p; a measured angle past the range (a sensor fault, an overtravel) would bring theta
+    towards 0 or pi, where J_p vanishes and then changes sign, which reverses the command. The
+    guards floor sin theta at s_min / 2 and l^2 at (l_a - l_b)^2 + l_a l_b (1 - c_max), half of
+    each range minimum's margin: inside the declared range they never act, past it the lever arm
+    stays positive. They also make the law's finiteness provable whatever the computed sin q,
+    cos q (docs/verification.md).
+    """
+    cyl = cylinder_of(joint)
+    lo, hi = joint_range(joint)
+    t_lo, t_hi = lo + cyl.theta0, hi + cyl.theta0
+    k = np.ceil(t_lo / (2 * np.pi))
+    cos_max = 1.0 if 2 * np.pi * k <= t_hi else max(math.cos(t_lo), math.cos(t_hi))
+    # sin is concave on (0, pi): its minimum over [t_lo, t_hi] is at an end.
+    sin_min = min(math.sin(t_lo), math.sin(t_hi))
+    if not (sin_min > 0.0 and cos_max < 1.0):
+        raise KeyedValueError("actuator.theta0", f"theta = q + theta0 spans [{fmt_number(t_lo)}, {fmt_number(t_hi)}] rad, "
+                              "which leaves (0, pi): the lever arm J_p = l_a l_b sin(theta) / length vanishes")
+    return Cylinder(cyl.l_a, cyl.l_b, cyl.theta0, sin_floor=0.5 * sin_min,
+                    length_sq_floor=(cyl.l_a - cyl.l_b) ** 2 + cyl.l_a * cyl.l_b * (1.0 - cos_max))
 
 
 def lever_arm_values(cyl: Cylinder, q: np.ndarray) -> np.ndarray:
@@ -503,12 +538,12 @@ class Hydraulic(PressureIdentification, ActuatorKind):
         return torque / (cylinder_of(joint).lever_arm(q0) * p.piston_area)
 
     def b_e(self, joint: Any, nom: Values, q: Any, qd: Any) -> tuple[Any, Any]:
-        cyl = cylinder_of(joint)
+        cyl = law_cylinder_of(joint)
         return hydraulic_b(cyl, nom, q, qd), hydraulic_e(cyl, nom, q)
 
     def input_gain(self, joint: Any, nom: Values, q: Any, tau: Any, sign: Any) -> Any:
         """J(q, tau, sgn i) k_o."""
-        return valve_factor(cylinder_of(joint), nom, q, tau, sign) * nom.k_o
+        return valve_factor(law_cylinder_of(joint), nom, q, tau, sign) * nom.k_o
 
     def constant_input_gain(self, joint: Any, nom: Values) -> Any:
         """J_o k_o, J_o = max J_p sqrt(P_s) over the joint range (§3.1)."""
