@@ -333,7 +333,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         fuzz_cc=fuzz.CC,
         fuzz_flags=" ".join(fuzz.FLAGS),
         frama_c=eva.FRAMA_C,
-        eva_runs=tuple(" ".join(eva.command(plan.robot, s)) for s in eva.SCENARIOS),
+        eva_runs=tuple(" ".join(eva.command(plan.robot, plan.n, s)) for s in eva.SCENARIOS),
     )
 
 

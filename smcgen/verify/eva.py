@@ -41,6 +41,18 @@ SCENARIOS: tuple[Scenario, ...] = (
 )
 # Small loops (the block sums, the joints) unrolled: without it EVA joins their iterations.
 PRECISION = ("-eva-precision", "2")
+# -eva-precision 2 unrolls loops of up to 32 iterations. The step's loops over the estimate, y and
+# ref have NX, NY, NREF <= PER_JOINT n iterations; beyond 32 EVA would join their iterations, so
+# that e.g. the observer's box (a write of c->xhat[i] per i) became a weak update that bounds
+# nothing: HyQ's observer (NX = 36) then took over 16 min with thousands of alarms. Where
+# PER_JOINT n exceeds 32 the automatic unrolling is raised to it.
+AUTO_UNROLL = 32
+PER_JOINT = 4
+
+
+def unroll(n: int) -> tuple[str, ...]:
+    """The -eva-auto-loop-unroll option for a robot of n joints, or none where EVA's default covers it."""
+    return ("-eva-auto-loop-unroll", str(PER_JOINT * n)) if PER_JOINT * n > AUTO_UNROLL else ()
 # EVA's sin/cos builtins bound an interval only inside [-pi/4, pi/4]; the harness's contracts
 # (templates/eva.c.j2) replace them, and every other automatic builtin is named again.
 _KEPT_BUILTINS = ("acos", "acosf", "asin", "asinf", "atan", "atan2", "atan2f", "atanf", "ceil", "ceilf",
@@ -149,15 +161,15 @@ class EvaResult:
     log: str
 
 
-def command(robot: str, scenario: Scenario, folder: Path | None = None) -> list[str]:
-    """The frama-c arguments of one scenario (without the executable): paths relative to the
-    folder (the Makefile's), or absolute under `folder` (frama-c's script resolves relative paths
-    against $PWD, which a subprocess's cwd does not set)."""
+def command(robot: str, n: int, scenario: Scenario, folder: Path | None = None) -> list[str]:
+    """The frama-c arguments of one scenario of a robot of n joints (without the executable): paths
+    relative to the folder (the Makefile's), or absolute under `folder` (frama-c's script resolves
+    relative paths against $PWD, which a subprocess's cwd does not set)."""
     files = naming.files(robot)
     at = "." if folder is None else str(folder)
     where = (lambda name: name) if folder is None else (lambda name: str(Path(folder) / name))
-    return ["-eva", *PRECISION, *BUILTINS, "-warn-special-float", scenario.special_float, "-main", scenario.entry,
-            f"-cpp-extra-args=-I{at}", where(files.eva), where(files.source)]
+    return ["-eva", *PRECISION, *unroll(n), *BUILTINS, "-warn-special-float", scenario.special_float,
+            "-main", scenario.entry, f"-cpp-extra-args=-I{at}", where(files.eva), where(files.source)]
 
 
 def _number(text: str) -> float:
@@ -190,7 +202,7 @@ def run(folder: Path, robot: str, n: int, scenario: Scenario, frama_c: str = FRA
     if exe is None:
         raise BuildError(f"{frama_c}: not installed (Debian package frama-c-base)")
     start = time.monotonic()
-    proc = subprocess.run([exe, *command(robot, scenario, Path(folder).resolve())], cwd=folder, capture_output=True, text=True,
+    proc = subprocess.run([exe, *command(robot, n, scenario, Path(folder).resolve())], cwd=folder, capture_output=True, text=True,
                           timeout=timeout)
     log = proc.stdout + proc.stderr
     if proc.returncode != 0 or "====== ANALYSIS SUMMARY ======" not in log:
