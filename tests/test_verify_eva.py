@@ -77,6 +77,17 @@ def test_declared_ranges_have_no_alarm(name, record_property):
     record_property("figures", f"{name} eva_declared: {r.alarms} alarms, {r.seconds:.1f} s")
 
 
+@pytest.mark.parametrize("name, n", [("pneumatic_leg", 2), ("hyq_stand", 12), ("hyq_stand_observer", 12)])
+def test_make_verify_runs_the_same_command_lines(name, n):
+    """The folder's `make verify` is eva.run's command, scenario by scenario; for HyQ (4 n = 48
+    > 32) with the step's per-joint loops unrolled (eva.unroll: without it the observer's box is a
+    weak update and its (a) does not finish in 16 min), for the leg without the option."""
+    text = (ROOT / naming.GENERATED / name / "Makefile").read_text()
+    lines = [line.strip() for line in text.splitlines() if line.strip().startswith("$(FRAMA_C) ")]
+    assert lines == ["$(FRAMA_C) " + " ".join(eva.command(name, n, s)) for s in eva.SCENARIOS]
+    assert all(("-eva-auto-loop-unroll 48" in line) == (n == 12) for line in lines)
+
+
 @pytest.mark.parametrize("entry", ["eva_declared", "eva_inputs"])
 def test_leg_float(entry, builds, tmp_path_factory):
     folder = Path(float_controller(builds, tmp_path_factory, "pneumatic_leg").folder)
