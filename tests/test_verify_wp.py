@@ -50,7 +50,7 @@ def _proven(r: wp.WpResult) -> None:
 
 
 def test_leg_double(tmp_path, record_property):
-    r = wp.run(_copy(ROOT / naming.GENERATED / LEG, tmp_path / "leg"), LEG)
+    r = wp.run(_copy(ROOT / naming.GENERATED / LEG, tmp_path / "leg"), LEG, 2)
     _proven(r)
     record_property("figures", f"leg double: {r.status}, {r.seconds:.0f} s")
 
@@ -61,7 +61,7 @@ def test_leg_float(builds, tmp_path_factory, tmp_path, record_property):
     folder = Path(float_controller(builds, tmp_path_factory, LEG).folder)
     text = (folder / naming.files(LEG).source).read_text()
     assert "\\le_float(p->u_min[i], u[i])" in text  # the float build's check is in float comparisons
-    r = wp.run(_copy(folder, tmp_path / "leg"), LEG)
+    r = wp.run(_copy(folder, tmp_path / "leg"), LEG, 2)
     _proven(r)
     record_property("figures", f"leg float: {r.status}, {r.seconds:.0f} s")
 
@@ -74,5 +74,5 @@ def test_swapped_limits_are_not_proven(tmp_path):
     text = source.read_text()
     assert text.count(CLIP) == 1
     source.write_text(text.replace(CLIP, "clipped = (v < hi) ? hi : ((v > lo) ? lo : v);"))
-    r = wp.run(folder, LEG, goal_timeout=60)
+    r = wp.run(folder, LEG, 2, goal_timeout=60)
     assert r.wp != "Valid" and r.status != "Valid" and not r.proven, (r.wp, r.status)

@@ -54,7 +54,7 @@ def verify(robot_file: Path, out: Path | None, precision: str, scenarios: tuple[
             click.echo(_line(r))
             proven = proven and r.alarms == 0 and r.unknown == 0 and r.invalid == 0
         if with_wp and any(s is wp.SCENARIO for s in chosen):
-            w = wp.run(folder, manifest["robot"])
+            w = wp.run(folder, manifest["robot"], manifest["n"])
             click.echo(_wp_line(w))
             proven = proven and w.proven
     except SmcgenError as err:

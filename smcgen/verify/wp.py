@@ -78,12 +78,12 @@ def why3_config(build: Path) -> Path:
     return conf
 
 
-def command(robot: str, folder: Path | None = None, report: str = f"build/{REPORT}",
+def command(robot: str, n: int, folder: Path | None = None, report: str = f"build/{REPORT}",
             goal_timeout: int = TIMEOUT) -> list[str]:
     """frama-c's arguments (without the executable): EVA on eva_limits, then WP on the step's check,
     then the consolidated report. Paths as in eva.command."""
     step = naming.symbol(robot, "step")
-    return [*eva.command(robot, SCENARIO, folder), "-then", "-wp", "-wp-fct", step, "-wp-prop", CHECK,
+    return [*eva.command(robot, n, SCENARIO, folder), "-then", "-wp", "-wp-fct", step, "-wp-prop", CHECK,
             "-wp-prover", PROVER, "-wp-timeout", str(goal_timeout), "-wp-par", "1", "-then", "-report-csv", report]
 
 
@@ -102,7 +102,7 @@ def _statuses(report: Path, robot: str) -> tuple[str, str]:
     return check, pre
 
 
-def run(folder: Path, robot: str, timeout: float = 3600, goal_timeout: int = TIMEOUT) -> WpResult:
+def run(folder: Path, robot: str, n: int, timeout: float = 3600, goal_timeout: int = TIMEOUT) -> WpResult:
     """Run EVA (c') and WP on `folder` in one session; raises BuildError when a tool is missing or
     frama-c fails."""
     if (what := missing()) is not None:
@@ -113,7 +113,7 @@ def run(folder: Path, robot: str, timeout: float = 3600, goal_timeout: int = TIM
     report = build / REPORT
     report.unlink(missing_ok=True)
     start = time.monotonic()
-    args = command(robot, folder, str(report), goal_timeout)
+    args = command(robot, n, folder, str(report), goal_timeout)
     proc = subprocess.run([shutil.which(eva.FRAMA_C) or eva.FRAMA_C, *args], cwd=folder, capture_output=True, text=True,
                           timeout=timeout, env=env)
     log = proc.stdout + proc.stderr
