@@ -37,8 +37,9 @@ BITS: tuple[StatusBit, ...] = (
     )),
     StatusBit("NUMERIC", STATUS_NUMERIC, (
         "the law gave a non-finite value (overflow, e.g. from huge",
-        "finite inputs or gains): the last command is held",
-        "(clipped to the current limits)",
+        "finite inputs or gains), or a pivot of M-hat it divides by",
+        "fell below its floor: the last command is held (clipped",
+        "to the current limits)",
     )),
     StatusBit("BAD_PARAM", STATUS_BAD_PARAM, (
         "a parameter is not finite, or the limits are invalid",

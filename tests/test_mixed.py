@@ -320,7 +320,8 @@ def test_chattering_free_laws_per_loop(files, pmodel, switching, tmp_path):
         w = rng.normal(0, 0.5, 3)
         gains = {"k1": params.get("k1"), "k2": params.get("k2"), "w": w}
         if switching == "super_twisting":
-            u, s, w_next = robot.control_law.function(y, ref, w, *[params[f.name] for f in robot.control_law.layout.fields])
+            # (u_raw, s, w_next, pivot_ok): M-hat_PP's pivots checked last (control/pivots.py)
+            u, s, w_next = robot.control_law.function(y, ref, w, *[params[f.name] for f in robot.control_law.layout.fields])[:3]
             u, s = np.asarray(u).ravel(), np.asarray(s).ravel()
             np.testing.assert_allclose(np.asarray(w_next).ravel(), w - 0.001 * params["k2"] * np.sign(s), rtol=1e-14)
         else:
@@ -341,7 +342,7 @@ def test_chattering_free_laws_per_loop(files, pmodel, switching, tmp_path):
         for _ in range(2):
             ctl.step(y, ref)
             u, _, w = (np.asarray(v).ravel() for v in robot.control_law.function(
-                y, ref, w, *[params[f.name] for f in robot.control_law.layout.fields]))
+                y, ref, w, *[params[f.name] for f in robot.control_law.layout.fields])[:3])
             np.testing.assert_allclose(ctl.u_raw, u, rtol=1e-11, atol=1e-13 * np.max(np.abs(u)))
 
 

@@ -89,8 +89,9 @@ extern "C" {
 #define HYDRAULIC_ARM_B2_STATUS_BAD_INPUT 2   /* y or ref not finite: the law is not run, the last
                                          * command is held (clipped to the current limits) */
 #define HYDRAULIC_ARM_B2_STATUS_NUMERIC 4     /* the law gave a non-finite value (overflow, e.g. from huge
-                                         * finite inputs or gains): the last command is held
-                                         * (clipped to the current limits) */
+                                         * finite inputs or gains), or a pivot of M-hat it divides by
+                                         * fell below its floor: the last command is held (clipped
+                                         * to the current limits) */
 #define HYDRAULIC_ARM_B2_STATUS_BAD_PARAM 8   /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the

@@ -519,7 +519,7 @@ static int hydraulic_arm_observer_ref_sum_finite(const hydraulic_arm_observer_re
 }
 
 /* Observer, the model part f4-hat of (0.4.2) at xhat, held over a sample (observer.f4: sample). */
-static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_real_t xhat[], const hydraulic_arm_observer_real_t u[], const hydraulic_arm_observer_real_t lambda1[], const hydraulic_arm_observer_real_t lambda2[], const hydraulic_arm_observer_real_t F[], const hydraulic_arm_observer_real_t K[], const hydraulic_arm_observer_real_t phi[], const hydraulic_arm_observer_real_t u_min[], const hydraulic_arm_observer_real_t u_max[], const hydraulic_arm_observer_real_t Gamma1[], const hydraulic_arm_observer_real_t Gamma2[], const hydraulic_arm_observer_real_t Gamma3[], const hydraulic_arm_observer_real_t obs_lambda1[], const hydraulic_arm_observer_real_t obs_lambda2[], const hydraulic_arm_observer_real_t obs_lambda3[], const hydraulic_arm_observer_real_t obs_phi[], const hydraulic_arm_observer_real_t beta02[], const hydraulic_arm_observer_real_t k_o[], const hydraulic_arm_observer_real_t B_leak[], const hydraulic_arm_observer_real_t E0[], const hydraulic_arm_observer_real_t P_s[], const hydraulic_arm_observer_real_t A_2[], const hydraulic_arm_observer_real_t viscous[], const hydraulic_arm_observer_real_t coulomb[], const hydraulic_arm_observer_real_t armature[], const hydraulic_arm_observer_real_t mass[], const hydraulic_arm_observer_real_t com[], const hydraulic_arm_observer_real_t inertia[], const hydraulic_arm_observer_real_t gravity[], hydraulic_arm_observer_real_t held[])
+static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_real_t xhat[], const hydraulic_arm_observer_real_t u[], const hydraulic_arm_observer_real_t lambda1[], const hydraulic_arm_observer_real_t lambda2[], const hydraulic_arm_observer_real_t F[], const hydraulic_arm_observer_real_t K[], const hydraulic_arm_observer_real_t phi[], const hydraulic_arm_observer_real_t u_min[], const hydraulic_arm_observer_real_t u_max[], const hydraulic_arm_observer_real_t Gamma1[], const hydraulic_arm_observer_real_t Gamma2[], const hydraulic_arm_observer_real_t Gamma3[], const hydraulic_arm_observer_real_t obs_lambda1[], const hydraulic_arm_observer_real_t obs_lambda2[], const hydraulic_arm_observer_real_t obs_lambda3[], const hydraulic_arm_observer_real_t obs_phi[], const hydraulic_arm_observer_real_t beta02[], const hydraulic_arm_observer_real_t k_o[], const hydraulic_arm_observer_real_t B_leak[], const hydraulic_arm_observer_real_t E0[], const hydraulic_arm_observer_real_t P_s[], const hydraulic_arm_observer_real_t A_2[], const hydraulic_arm_observer_real_t viscous[], const hydraulic_arm_observer_real_t coulomb[], const hydraulic_arm_observer_real_t armature[], const hydraulic_arm_observer_real_t mass[], const hydraulic_arm_observer_real_t com[], const hydraulic_arm_observer_real_t inertia[], const hydraulic_arm_observer_real_t gravity[], hydraulic_arm_observer_real_t held[], hydraulic_arm_observer_real_t pivot_ok[])
 {
   hydraulic_arm_observer_real_t w0;
   hydraulic_arm_observer_real_t w1;
@@ -800,84 +800,92 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w14 = (w21 + w14);
   w12 = (w12 + w14);
   w12 = (w12 + w39);
-  w39 = (w7 / w12);
+  w39 = 0.69;
+  w14 = fmax(w12, w39);
+  w25 = (w7 / w14);
   w30 = (w30 * w23);
   w30 = (w21 + w30);
-  w30 = (w30 / w12);
+  w30 = (w30 / w14);
   w23 = 0.021;
-  w14 = (w1 * w28);
-  w25 = (w5 * w29);
-  w14 = (w14 + w25);
-  w23 = (w23 * w14);
-  w25 = 0.0949;
-  w22 = 0.042;
+  w22 = (w1 * w28);
+  w41 = (w5 * w29);
+  w22 = (w22 + w41);
+  w23 = (w23 * w22);
+  w41 = 0.0949;
+  w33 = 0.042;
   w1 = (w1 * w29);
   w5 = (w5 * w28);
   w1 = (w1 - w5);
-  w22 = (w22 * w1);
-  w25 = (w25 - w22);
-  w22 = sqrt(w25);
-  w22 = (w23 / w22);
+  w33 = (w33 * w1);
+  w41 = (w41 - w33);
+  w33 = sqrt(w41);
+  w33 = (w23 / w33);
   w5 = P_s[1];
   w28 = u[1];
   w29 = ((w28 > 0.0) ? 1.0 : ((w28 < 0.0) ? -1.0 : w28));
-  w41 = armature[1];
-  w33 = (w41 * w24);
-  w27 = (w27 + w33);
-  w33 = viscous[1];
-  w0 = (w33 * w35);
-  w6 = coulomb[1];
-  w17 = (w44 * w35);
-  w17 = tanh(w17);
-  w8 = (w6 * w17);
-  w0 = (w0 + w8);
-  w27 = (w27 + w0);
-  w0 = A_2[1];
-  w0 = (w0 * w22);
-  w0 = (w27 / w0);
-  w29 = (w29 * w0);
+  w0 = armature[1];
+  w6 = (w0 * w24);
+  w27 = (w27 + w6);
+  w6 = viscous[1];
+  w17 = (w6 * w35);
+  w8 = coulomb[1];
+  w4 = (w44 * w35);
+  w4 = tanh(w4);
+  w43 = (w8 * w4);
+  w17 = (w17 + w43);
+  w27 = (w27 + w17);
+  w17 = A_2[1];
+  w17 = (w17 * w33);
+  w17 = (w27 / w17);
+  w29 = (w29 * w17);
   w29 = (w5 - w29);
   w42 = (w42 * w5);
   w29 = fmax(w29, w42);
   w29 = sqrt(w29);
-  w22 = (w22 * w29);
+  w33 = (w33 * w29);
   w29 = k_o[1];
-  w22 = (w22 * w29);
-  w22 = (w22 * w28);
-  w33 = (w33 * w24);
-  w17 = (w17 * w17);
-  w13 = (w13 - w17);
+  w33 = (w33 * w29);
+  w33 = (w33 * w28);
+  w6 = (w6 * w24);
+  w4 = (w4 * w4);
+  w13 = (w13 - w4);
   w44 = (w44 * w24);
   w13 = (w13 * w44);
-  w6 = (w6 * w13);
-  w33 = (w33 + w6);
-  w2 = (w2 + w33);
-  w33 = B_leak[1];
-  w1 = (w1 / w14);
-  w14 = (w23 / w25);
-  w1 = (w1 - w14);
+  w8 = (w8 * w13);
+  w6 = (w6 + w8);
+  w2 = (w2 + w6);
+  w6 = B_leak[1];
+  w1 = (w1 / w22);
+  w22 = (w23 / w41);
+  w1 = (w1 - w22);
   w1 = (w1 * w35);
-  w33 = (w33 - w1);
-  w33 = (w33 * w27);
-  w2 = (w2 + w33);
-  w33 = E0[1];
+  w6 = (w6 - w1);
+  w6 = (w6 * w27);
+  w2 = (w2 + w6);
+  w6 = E0[1];
   w23 = (w23 * w23);
-  w23 = (w23 / w25);
-  w33 = (w33 * w23);
-  w33 = (w33 * w35);
-  w2 = (w2 + w33);
-  w22 = (w22 - w2);
+  w23 = (w23 / w41);
+  w6 = (w6 * w23);
+  w6 = (w6 * w35);
+  w2 = (w2 + w6);
+  w33 = (w33 - w2);
   w7 = (w30 * w7);
-  w22 = (w22 - w7);
-  w21 = (w21 + w41);
-  w41 = (w30 * w30);
-  w41 = (w41 * w12);
-  w21 = (w21 - w41);
-  w22 = (w22 / w21);
-  w30 = (w30 * w22);
-  w39 = (w39 - w30);
-  held[0] = w39;
-  held[1] = w22;
+  w33 = (w33 - w7);
+  w21 = (w21 + w0);
+  w0 = (w30 * w30);
+  w0 = (w0 * w14);
+  w21 = (w21 - w0);
+  w0 = 0.023;
+  w14 = fmax(w21, w0);
+  w33 = (w33 / w14);
+  w30 = (w30 * w33);
+  w25 = (w25 - w30);
+  held[0] = w25;
+  held[1] = w33;
+  w39 = ((w39 <= w12) ? 1.0 : 0.0);
+  w0 = ((w0 <= w21) ? 1.0 : 0.0);
+  w39 = (w39 * w0);
+  pivot_ok[0] = w39;
 }
 
 /* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and the model part held. */
@@ -1034,6 +1042,7 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
     const hydraulic_arm_observer_params_t *p = &c->params;
     hydraulic_arm_observer_real_t next[HYDRAULIC_ARM_OBSERVER_NX];
     hydraulic_arm_observer_real_t held[2];
+    hydraulic_arm_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */
@@ -1047,7 +1056,7 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
             c->xhat[i] = (i < HYDRAULIC_ARM_OBSERVER_N) ? y[i] : 0.0;
         }
     } else if (c->xhat_phase == HYDRAULIC_ARM_OBSERVER_XHAT_RUNNING) {
-        hydraulic_arm_observer_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held);
+        hydraulic_arm_observer_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held, pivot_ok);
         for (k = 0; k < HYDRAULIC_ARM_OBSERVER_OBSERVER_SUBSTEPS; ++k) {
             hydraulic_arm_observer_observer_substep(c->xhat, y, held, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
             (void)memcpy(c->xhat, next, sizeof(next));
@@ -1055,7 +1064,7 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
     } else {
         /* HYDRAULIC_ARM_OBSERVER_XHAT_GIVEN: xhat is the estimate at this sample, as set */
     }
-    if (hydraulic_arm_observer_finite(c->xhat, HYDRAULIC_ARM_OBSERVER_NX) == 0) {
+    if ((pivot_ok[0] != 1.0) || (hydraulic_arm_observer_finite(c->xhat, HYDRAULIC_ARM_OBSERVER_NX) == 0)) {
         (void)memset(c->xhat, 0, sizeof(c->xhat)); /* reset, as after hydraulic_arm_observer_reset: no NaN is kept */
         c->xhat_phase = HYDRAULIC_ARM_OBSERVER_XHAT_FROM_Y;
         *status |= (uint32_t)HYDRAULIC_ARM_OBSERVER_STATUS_NUMERIC;

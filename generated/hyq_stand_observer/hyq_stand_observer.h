@@ -38,7 +38,7 @@
  *   hyq_stand_observer_nle: 68 scalar temporaries
  *   hyq_stand_observer_tau: 71 scalar temporaries
  *   hyq_stand_observer_MCG: 165 scalar temporaries
- *   hyq_stand_observer_observe (in the step): next[36], held[12] plus 51 scalar temporaries of hyq_stand_observer_observer_substep (139 of hyq_stand_observer_observer_model); the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
+ *   hyq_stand_observer_observe (in the step): next[36], held[12] plus 51 scalar temporaries of hyq_stand_observer_observer_substep (144 of hyq_stand_observer_observer_model); the state hyq_stand_observer_ctl_t also holds xhat[36] and the int xhat_phase
  */
 #ifndef HYQ_STAND_OBSERVER_H
 #define HYQ_STAND_OBSERVER_H
@@ -158,8 +158,9 @@ extern "C" {
 #define HYQ_STAND_OBSERVER_STATUS_BAD_INPUT 2         /* y or ref not finite: the law is not run, the last
                                          * command is held (clipped to the current limits) */
 #define HYQ_STAND_OBSERVER_STATUS_NUMERIC 4           /* the law gave a non-finite value (overflow, e.g. from huge
-                                         * finite inputs or gains): the last command is held
-                                         * (clipped to the current limits) */
+                                         * finite inputs or gains), or a pivot of M-hat it divides by
+                                         * fell below its floor: the last command is held (clipped
+                                         * to the current limits) */
 #define HYQ_STAND_OBSERVER_STATUS_BAD_PARAM 8         /* a parameter is not finite, or the limits are invalid
                                          * (u_min > u_max, NaN, u_min = +inf or u_max = -inf; infinite
                                          * limits are otherwise allowed): the law is not run and the

@@ -159,8 +159,10 @@ static void check_step(const panda_mixed_ctl_t *c, const real y[], const real re
     if (!error && !all_finite(c->u_raw, N)) {
         fail("no error bit, but u_raw is not finite", status);
     }
-    if (inputs_ok && params_ok && ((status & PANDA_MIXED_STATUS_NUMERIC) != 0) == all_finite(c->u_raw, N)) {
-        fail("NUMERIC does not match u_raw", status);
+    /* NUMERIC also when a pivot of M-hat fell below its floor, with u_raw finite then (the law
+     * divided by the floor): only that a non-finite u_raw sets it can be checked from outside. */
+    if (inputs_ok && params_ok && ((status & PANDA_MIXED_STATUS_NUMERIC) == 0) && !all_finite(c->u_raw, N)) {
+        fail("u_raw not finite without NUMERIC", status);
     }
     for (i = 0; i < N; ++i) {
         const real lo = c->params.u_min[i], hi = c->params.u_max[i];

@@ -446,7 +446,7 @@ static int pneumatic_leg_observer_ref_sum_finite(const pneumatic_leg_observer_re
 }
 
 /* Observer, the model part f4-hat of (0.4.2) at xhat, held over a sample (observer.f4: sample). */
-static void pneumatic_leg_observer_observer_model(const pneumatic_leg_observer_real_t xhat[], const pneumatic_leg_observer_real_t u[], const pneumatic_leg_observer_real_t lambda1[], const pneumatic_leg_observer_real_t lambda2[], const pneumatic_leg_observer_real_t F[], const pneumatic_leg_observer_real_t K[], const pneumatic_leg_observer_real_t phi[], const pneumatic_leg_observer_real_t u_min[], const pneumatic_leg_observer_real_t u_max[], const pneumatic_leg_observer_real_t Gamma1[], const pneumatic_leg_observer_real_t Gamma2[], const pneumatic_leg_observer_real_t Gamma3[], const pneumatic_leg_observer_real_t obs_lambda1[], const pneumatic_leg_observer_real_t obs_lambda2[], const pneumatic_leg_observer_real_t obs_lambda3[], const pneumatic_leg_observer_real_t obs_phi[], const pneumatic_leg_observer_real_t beta02[], const pneumatic_leg_observer_real_t J[], const pneumatic_leg_observer_real_t B[], const pneumatic_leg_observer_real_t E[], const pneumatic_leg_observer_real_t viscous[], const pneumatic_leg_observer_real_t coulomb[], const pneumatic_leg_observer_real_t armature[], const pneumatic_leg_observer_real_t mass[], const pneumatic_leg_observer_real_t com[], const pneumatic_leg_observer_real_t inertia[], const pneumatic_leg_observer_real_t gravity[], pneumatic_leg_observer_real_t held[])
+static void pneumatic_leg_observer_observer_model(const pneumatic_leg_observer_real_t xhat[], const pneumatic_leg_observer_real_t u[], const pneumatic_leg_observer_real_t lambda1[], const pneumatic_leg_observer_real_t lambda2[], const pneumatic_leg_observer_real_t F[], const pneumatic_leg_observer_real_t K[], const pneumatic_leg_observer_real_t phi[], const pneumatic_leg_observer_real_t u_min[], const pneumatic_leg_observer_real_t u_max[], const pneumatic_leg_observer_real_t Gamma1[], const pneumatic_leg_observer_real_t Gamma2[], const pneumatic_leg_observer_real_t Gamma3[], const pneumatic_leg_observer_real_t obs_lambda1[], const pneumatic_leg_observer_real_t obs_lambda2[], const pneumatic_leg_observer_real_t obs_lambda3[], const pneumatic_leg_observer_real_t obs_phi[], const pneumatic_leg_observer_real_t beta02[], const pneumatic_leg_observer_real_t J[], const pneumatic_leg_observer_real_t B[], const pneumatic_leg_observer_real_t E[], const pneumatic_leg_observer_real_t viscous[], const pneumatic_leg_observer_real_t coulomb[], const pneumatic_leg_observer_real_t armature[], const pneumatic_leg_observer_real_t mass[], const pneumatic_leg_observer_real_t com[], const pneumatic_leg_observer_real_t inertia[], const pneumatic_leg_observer_real_t gravity[], pneumatic_leg_observer_real_t held[], pneumatic_leg_observer_real_t pivot_ok[])
 {
   pneumatic_leg_observer_real_t w0;
   pneumatic_leg_observer_real_t w1;
@@ -678,50 +678,58 @@ static void pneumatic_leg_observer_observer_model(const pneumatic_leg_observer_r
   w12 = (w3 + w12);
   w33 = (w33 + w12);
   w33 = (w33 + w32);
-  w32 = (w0 / w33);
+  w32 = 0.01;
+  w12 = fmax(w33, w32);
+  w17 = (w0 / w12);
   w21 = (w21 * w18);
   w21 = (w3 + w21);
-  w21 = (w21 / w33);
+  w21 = (w21 / w12);
   w18 = J[1];
-  w12 = u[1];
-  w18 = (w18 * w12);
-  w12 = viscous[1];
-  w17 = (w12 * w29);
-  w11 = coulomb[1];
-  w23 = (w8 * w25);
-  w23 = tanh(w23);
-  w16 = (w23 * w23);
-  w26 = (w26 - w16);
+  w11 = u[1];
+  w18 = (w18 * w11);
+  w11 = viscous[1];
+  w23 = (w11 * w29);
+  w16 = coulomb[1];
+  w10 = (w8 * w25);
+  w10 = tanh(w10);
+  w7 = (w10 * w10);
+  w26 = (w26 - w7);
   w8 = (w8 * w29);
   w26 = (w26 * w8);
-  w26 = (w11 * w26);
-  w17 = (w17 + w26);
-  w27 = (w27 + w17);
-  w17 = B[1];
+  w26 = (w16 * w26);
+  w23 = (w23 + w26);
+  w27 = (w27 + w23);
+  w23 = B[1];
   w26 = armature[1];
   w29 = (w26 * w29);
   w30 = (w30 + w29);
-  w12 = (w12 * w25);
-  w11 = (w11 * w23);
-  w12 = (w12 + w11);
-  w30 = (w30 + w12);
-  w17 = (w17 * w30);
-  w27 = (w27 + w17);
-  w17 = E[1];
-  w17 = (w17 * w25);
-  w27 = (w27 + w17);
+  w11 = (w11 * w25);
+  w16 = (w16 * w10);
+  w11 = (w11 + w16);
+  w30 = (w30 + w11);
+  w23 = (w23 * w30);
+  w27 = (w27 + w23);
+  w23 = E[1];
+  w23 = (w23 * w25);
+  w27 = (w27 + w23);
   w18 = (w18 - w27);
   w0 = (w21 * w0);
   w18 = (w18 - w0);
   w3 = (w3 + w26);
   w26 = (w21 * w21);
-  w26 = (w26 * w33);
+  w26 = (w26 * w12);
   w3 = (w3 - w26);
-  w18 = (w18 / w3);
+  w26 = 0.00057;
+  w12 = fmax(w3, w26);
+  w18 = (w18 / w12);
   w21 = (w21 * w18);
-  w32 = (w32 - w21);
-  held[0] = w32;
+  w17 = (w17 - w21);
+  held[0] = w17;
   held[1] = w18;
+  w32 = ((w32 <= w33) ? 1.0 : 0.0);
+  w26 = ((w26 <= w3) ? 1.0 : 0.0);
+  w32 = (w32 * w26);
+  pivot_ok[0] = w32;
 }
 
 /* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and the model part held. */
@@ -876,6 +884,7 @@ static int pneumatic_leg_observer_observe(pneumatic_leg_observer_ctl_t *c, const
     const pneumatic_leg_observer_params_t *p = &c->params;
     pneumatic_leg_observer_real_t next[PNEUMATIC_LEG_OBSERVER_NX];
     pneumatic_leg_observer_real_t held[2];
+    pneumatic_leg_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */
@@ -889,7 +898,7 @@ static int pneumatic_leg_observer_observe(pneumatic_leg_observer_ctl_t *c, const
             c->xhat[i] = (i < PNEUMATIC_LEG_OBSERVER_N) ? y[i] : 0.0;
         }
     } else if (c->xhat_phase == PNEUMATIC_LEG_OBSERVER_XHAT_RUNNING) {
-        pneumatic_leg_observer_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held);
+        pneumatic_leg_observer_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held, pivot_ok);
         for (k = 0; k < PNEUMATIC_LEG_OBSERVER_OBSERVER_SUBSTEPS; ++k) {
             pneumatic_leg_observer_observer_substep(c->xhat, y, held, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
             (void)memcpy(c->xhat, next, sizeof(next));
@@ -897,7 +906,7 @@ static int pneumatic_leg_observer_observe(pneumatic_leg_observer_ctl_t *c, const
     } else {
         /* PNEUMATIC_LEG_OBSERVER_XHAT_GIVEN: xhat is the estimate at this sample, as set */
     }
-    if (pneumatic_leg_observer_finite(c->xhat, PNEUMATIC_LEG_OBSERVER_NX) == 0) {
+    if ((pivot_ok[0] != 1.0) || (pneumatic_leg_observer_finite(c->xhat, PNEUMATIC_LEG_OBSERVER_NX) == 0)) {
         (void)memset(c->xhat, 0, sizeof(c->xhat)); /* reset, as after pneumatic_leg_observer_reset: no NaN is kept */
         c->xhat_phase = PNEUMATIC_LEG_OBSERVER_XHAT_FROM_Y;
         *status |= (uint32_t)PNEUMATIC_LEG_OBSERVER_STATUS_NUMERIC;

@@ -422,7 +422,7 @@ static int pneumatic_leg_reduced_ref_sum_finite(const pneumatic_leg_reduced_real
 }
 
 /* Observer, the model part f4-hat of (0.4.2) at xhat, held over a sample (observer.f4: sample). */
-static void pneumatic_leg_reduced_observer_model(const pneumatic_leg_reduced_real_t xhat[], const pneumatic_leg_reduced_real_t u[], const pneumatic_leg_reduced_real_t lambda1[], const pneumatic_leg_reduced_real_t lambda2[], const pneumatic_leg_reduced_real_t F[], const pneumatic_leg_reduced_real_t K[], const pneumatic_leg_reduced_real_t phi[], const pneumatic_leg_reduced_real_t u_min[], const pneumatic_leg_reduced_real_t u_max[], const pneumatic_leg_reduced_real_t Gamma1[], const pneumatic_leg_reduced_real_t Gamma2[], const pneumatic_leg_reduced_real_t Gamma3[], const pneumatic_leg_reduced_real_t obs_lambda1[], const pneumatic_leg_reduced_real_t obs_lambda2[], const pneumatic_leg_reduced_real_t obs_lambda3[], const pneumatic_leg_reduced_real_t obs_phi[], const pneumatic_leg_reduced_real_t beta02[], const pneumatic_leg_reduced_real_t J[], const pneumatic_leg_reduced_real_t B[], const pneumatic_leg_reduced_real_t E[], const pneumatic_leg_reduced_real_t viscous[], const pneumatic_leg_reduced_real_t coulomb[], const pneumatic_leg_reduced_real_t armature[], const pneumatic_leg_reduced_real_t mass[], const pneumatic_leg_reduced_real_t com[], const pneumatic_leg_reduced_real_t inertia[], const pneumatic_leg_reduced_real_t gravity[], pneumatic_leg_reduced_real_t held[])
+static void pneumatic_leg_reduced_observer_model(const pneumatic_leg_reduced_real_t xhat[], const pneumatic_leg_reduced_real_t u[], const pneumatic_leg_reduced_real_t lambda1[], const pneumatic_leg_reduced_real_t lambda2[], const pneumatic_leg_reduced_real_t F[], const pneumatic_leg_reduced_real_t K[], const pneumatic_leg_reduced_real_t phi[], const pneumatic_leg_reduced_real_t u_min[], const pneumatic_leg_reduced_real_t u_max[], const pneumatic_leg_reduced_real_t Gamma1[], const pneumatic_leg_reduced_real_t Gamma2[], const pneumatic_leg_reduced_real_t Gamma3[], const pneumatic_leg_reduced_real_t obs_lambda1[], const pneumatic_leg_reduced_real_t obs_lambda2[], const pneumatic_leg_reduced_real_t obs_lambda3[], const pneumatic_leg_reduced_real_t obs_phi[], const pneumatic_leg_reduced_real_t beta02[], const pneumatic_leg_reduced_real_t J[], const pneumatic_leg_reduced_real_t B[], const pneumatic_leg_reduced_real_t E[], const pneumatic_leg_reduced_real_t viscous[], const pneumatic_leg_reduced_real_t coulomb[], const pneumatic_leg_reduced_real_t armature[], const pneumatic_leg_reduced_real_t mass[], const pneumatic_leg_reduced_real_t com[], const pneumatic_leg_reduced_real_t inertia[], const pneumatic_leg_reduced_real_t gravity[], pneumatic_leg_reduced_real_t held[], pneumatic_leg_reduced_real_t pivot_ok[])
 {
   pneumatic_leg_reduced_real_t w0;
   pneumatic_leg_reduced_real_t w1;
@@ -603,40 +603,42 @@ static void pneumatic_leg_reduced_observer_model(const pneumatic_leg_reduced_rea
   w1 = (w1 * w21);
   w11 = (w11 + w1);
   w0 = (w0 - w11);
-  w0 = (w0 / w2);
+  w11 = 0.023;
+  w1 = fmax(w2, w11);
+  w0 = (w0 / w1);
   held[0] = w0;
   w0 = J[1];
-  w2 = u[1];
-  w0 = (w0 * w2);
-  w2 = B[1];
-  w11 = armature[1];
-  w5 = (w5 + w11);
-  w11 = xhat[5];
-  w1 = (w5 * w11);
-  w1 = (w2 * w1);
-  w21 = E[1];
-  w21 = (w21 * w19);
-  w1 = (w1 + w21);
-  w21 = (w16 * w6);
-  w3 = (w22 * w4);
-  w21 = (w21 - w3);
-  w3 = (w8 * w4);
-  w21 = (w21 + w3);
-  w3 = (w10 * w6);
-  w21 = (w21 + w3);
-  w21 = (w18 * w21);
-  w3 = (w14 * w22);
-  w7 = (w12 * w16);
+  w1 = u[1];
+  w0 = (w0 * w1);
+  w1 = B[1];
+  w21 = armature[1];
+  w5 = (w5 + w21);
+  w21 = xhat[5];
+  w3 = (w5 * w21);
+  w3 = (w1 * w3);
+  w7 = E[1];
+  w7 = (w7 * w19);
   w3 = (w3 + w7);
-  w7 = (w14 * w8);
-  w3 = (w3 - w7);
-  w7 = (w12 * w10);
-  w3 = (w3 + w7);
-  w23 = (w3 * w23);
-  w21 = (w21 - w23);
+  w7 = (w16 * w6);
+  w13 = (w22 * w4);
+  w7 = (w7 - w13);
+  w13 = (w8 * w4);
+  w7 = (w7 + w13);
+  w13 = (w10 * w6);
+  w7 = (w7 + w13);
+  w7 = (w18 * w7);
+  w13 = (w14 * w22);
+  w25 = (w12 * w16);
+  w13 = (w13 + w25);
+  w25 = (w14 * w8);
+  w13 = (w13 - w25);
+  w25 = (w12 * w10);
+  w13 = (w13 + w25);
+  w23 = (w13 * w23);
+  w7 = (w7 - w23);
   w23 = (w12 * w22);
-  w7 = (w14 * w16);
-  w23 = (w23 - w7);
+  w25 = (w14 * w16);
+  w23 = (w23 - w25);
   w12 = (w12 * w8);
   w23 = (w23 - w12);
   w14 = (w14 * w10);
@@ -651,33 +653,39 @@ static void pneumatic_leg_reduced_observer_model(const pneumatic_leg_reduced_rea
   w22 = (w22 + w10);
   w22 = (w17 * w22);
   w20 = (w20 + w22);
-  w21 = (w21 - w20);
-  w1 = (w1 + w21);
-  w21 = viscous[1];
-  w20 = (w21 * w11);
+  w7 = (w7 - w20);
+  w3 = (w3 + w7);
+  w7 = viscous[1];
+  w20 = (w7 * w21);
   w22 = coulomb[1];
   w10 = (w26 * w19);
   w10 = tanh(w10);
   w4 = (w10 * w10);
   w15 = (w15 - w4);
-  w26 = (w26 * w11);
+  w26 = (w26 * w21);
   w15 = (w15 * w26);
   w15 = (w22 * w15);
   w20 = (w20 + w15);
-  w1 = (w1 + w20);
-  w18 = (w18 * w3);
+  w3 = (w3 + w20);
+  w18 = (w18 * w13);
   w17 = (w17 * w23);
   w18 = (w18 - w17);
-  w18 = (w2 * w18);
-  w1 = (w1 + w18);
-  w21 = (w21 * w19);
+  w18 = (w1 * w18);
+  w3 = (w3 + w18);
+  w7 = (w7 * w19);
   w22 = (w22 * w10);
-  w21 = (w21 + w22);
-  w2 = (w2 * w21);
-  w1 = (w1 + w2);
-  w0 = (w0 - w1);
-  w0 = (w0 / w5);
+  w7 = (w7 + w22);
+  w1 = (w1 * w7);
+  w3 = (w3 + w1);
+  w0 = (w0 - w3);
+  w3 = 0.002;
+  w1 = fmax(w5, w3);
+  w0 = (w0 / w1);
   held[1] = w0;
+  w11 = ((w11 <= w2) ? 1.0 : 0.0);
+  w3 = ((w3 <= w5) ? 1.0 : 0.0);
+  w11 = (w11 * w3);
+  pivot_ok[0] = w11;
 }
 
 /* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and the model part held. */
@@ -832,6 +840,7 @@ static int pneumatic_leg_reduced_observe(pneumatic_leg_reduced_ctl_t *c, const p
     const pneumatic_leg_reduced_params_t *p = &c->params;
     pneumatic_leg_reduced_real_t next[PNEUMATIC_LEG_REDUCED_NX];
     pneumatic_leg_reduced_real_t held[2];
+    pneumatic_leg_reduced_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */
@@ -845,7 +854,7 @@ static int pneumatic_leg_reduced_observe(pneumatic_leg_reduced_ctl_t *c, const p
             c->xhat[i] = (i < PNEUMATIC_LEG_REDUCED_N) ? y[i] : 0.0;
         }
     } else if (c->xhat_phase == PNEUMATIC_LEG_REDUCED_XHAT_RUNNING) {
-        pneumatic_leg_reduced_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held);
+        pneumatic_leg_reduced_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held, pivot_ok);
         for (k = 0; k < PNEUMATIC_LEG_REDUCED_OBSERVER_SUBSTEPS; ++k) {
             pneumatic_leg_reduced_observer_substep(c->xhat, y, held, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
             (void)memcpy(c->xhat, next, sizeof(next));
@@ -853,7 +862,7 @@ static int pneumatic_leg_reduced_observe(pneumatic_leg_reduced_ctl_t *c, const p
     } else {
         /* PNEUMATIC_LEG_REDUCED_XHAT_GIVEN: xhat is the estimate at this sample, as set */
     }
-    if (pneumatic_leg_reduced_finite(c->xhat, PNEUMATIC_LEG_REDUCED_NX) == 0) {
+    if ((pivot_ok[0] != 1.0) || (pneumatic_leg_reduced_finite(c->xhat, PNEUMATIC_LEG_REDUCED_NX) == 0)) {
         (void)memset(c->xhat, 0, sizeof(c->xhat)); /* reset, as after pneumatic_leg_reduced_reset: no NaN is kept */
         c->xhat_phase = PNEUMATIC_LEG_REDUCED_XHAT_FROM_Y;
         *status |= (uint32_t)PNEUMATIC_LEG_REDUCED_STATUS_NUMERIC;

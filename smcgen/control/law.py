@@ -24,7 +24,7 @@ from .switching import implicit_rate, sat_or_sign, super_twisting
 
 @dataclass(frozen=True)
 class Law:
-    # (y (ny,), ref (nref,), [w (n,),] *param fields) -> (u_raw (n,), s (n,)[, w_next (n,)]):
+    # (y (ny,), ref (nref,), [w (n,),] *param fields) -> (u_raw (n,), s (n,)[, w_next (n,)][, pivot_ok (1,)]):
     # w, w_next only when the law has state (super_twisting's integral, `state` = n).
     function: ca.Function
     layout: ParamLayout
@@ -34,6 +34,13 @@ class Law:
     relative_degree: int  # the highest of the joints' orders: y is (q, qd, qdd) when 3
     state: int = 0
     orders: tuple[int, ...] = ()  # each joint's surface order (n,): 3 or 2
+    # The floors of the M-hat pivots the law divides by (control/pivots.py), () when it divides by
+    # none; with floors, a last output pivot_ok (1,), 1 when every pivot was at or above its floor.
+    pivot_floors: tuple[float, ...] = ()
+
+    @property
+    def pivot_guard(self) -> bool:
+        return bool(self.pivot_floors)
 
     @property
     def in_names(self) -> list[str]:
@@ -42,15 +49,15 @@ class Law:
 
     @property
     def out_names(self) -> list[str]:
-        return _out_names(self.state > 0)
+        return _out_names(self.state > 0, self.pivot_guard)
 
 
 def _in_names(layout: ParamLayout, stateful: bool) -> list[str]:
     return ["y", "ref", *(["w"] if stateful else []), *(f.name for f in layout.fields)]
 
 
-def _out_names(stateful: bool) -> list[str]:
-    return ["u_raw", "s", *(["w_next"] if stateful else [])]
+def _out_names(stateful: bool, pivot_guard: bool = False) -> list[str]:
+    return ["u_raw", "s", *(["w_next"] if stateful else []), *(["pivot_ok"] if pivot_guard else [])]
 
 
 def median_configuration(robot: Robot) -> np.ndarray:

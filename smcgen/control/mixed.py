@@ -13,7 +13,7 @@ import casadi as ca
 from ..actuators import constant_gain, input_gain, orders, third_order_be
 from ..description import Robot
 from ..model.kinematics import Kinematics
-from ..model.plant import spd_solve
+from .pivots import GuardedSolve, pivot_floors
 from .law import Law, NominalModel, _in_names, _out_names
 from .params import layout_of, nominal_actuators, nominal_rigid, order_joints
 from .switching import implicit_rate, sat_or_sign, super_twisting
@@ -51,7 +51,10 @@ def build_mixed_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
                      for k in range(n)])
     # Accelerations the switching terms add per loop (implicit: (s~ - s)/T_s; super-twisting: nu).
     m_hat, diagonal = model.matrix()
-    blocks = _loop_masses(m_hat, diagonal, P, T)
+    # A full M-hat_PP is solved with its pivots checked against a floor (control/pivots.py).
+    solve = None if diagonal else GuardedSolve(m_hat[list(P), list(P)], pivot_floors(
+        robot, layout, q, f, m_hat[list(P), list(P)]))
+    blocks = _loop_masses(m_hat, solve, P, T)
     w_next = None
     if ctl.switching == "implicit":
         extra = ca.SX.zeros(n)
@@ -70,8 +73,8 @@ def build_mixed_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
         z_p = qdd[list(P)]
     else:
         dz = z_t - qdd[list(T)]
-        m_pp, m_pt = m_hat[list(P), list(P)], m_hat[list(P), list(T)]
-        z_p = qdd[list(P)] - spd_solve(m_pp, ca.mtimes(m_pt, dz))
+        assert solve is not None
+        z_p = qdd[list(P)] - solve(ca.mtimes(m_hat[list(P), list(T)], dz))
     z = _merge(z_p, P, z_t, T, n)
     torque = model.torque_term(qd, z)
     # Rate rows: qdd_r on P (d), the measured qdd on T; qddd_r (+ extra) on P, dq_r,T/dt on T (c).
@@ -91,9 +94,10 @@ def build_mixed_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
         rhs = base
     u = _command_mixed(robot, f, model, rhs, P)
     ins = [y, ref, *([w] if stateful else []), *(f[fld.name] for fld in layout.fields)]
-    outs = [u, s, *([w_next] if stateful else [])]
-    fn = ca.Function("law", ins, outs, _in_names(layout, stateful), _out_names(stateful), {"cse": True})
-    return Law(fn, layout, n, ny, nref, 3, n if stateful else 0, orders(robot))
+    guarded = solve is not None
+    outs = [u, s, *([w_next] if stateful else []), *([solve.ok] if solve is not None else [])]
+    fn = ca.Function("law", ins, outs, _in_names(layout, stateful), _out_names(stateful, guarded), {"cse": True})
+    return Law(fn, layout, n, ny, nref, 3, n if stateful else 0, orders(robot), solve.floors if solve else ())
 
 
 def _scatter(v: ca.SX, idx: tuple[int, ...], n: int) -> list[ca.SX]:
@@ -113,15 +117,17 @@ def _merge(a: ca.SX, ia: tuple[int, ...], b: ca.SX, ib: tuple[int, ...], n: int)
     return ca.vertcat(*out)
 
 
-def _loop_masses(m_hat: ca.SX, diagonal: bool, P: tuple[int, ...], T: tuple[int, ...]) -> list[tuple[ca.SX, bool]]:
+def _loop_masses(m_hat: ca.SX, solve: GuardedSolve | None, P: tuple[int, ...],
+                 T: tuple[int, ...]) -> list[tuple[ca.SX, bool]]:
     """The masses of the mixed law's two surface loops, each as (matrix or diagonal, diagonal):
     M̂_PP of the rate rows and the Schur complement M̂_TT - M̂_TP M̂_PP⁻¹ M̂_PT of the torque rows
-    (docs/mixed.md); a diagonal M̂ gives the diagonals, a 1x1 block its one entry."""
-    if diagonal:
+    (docs/mixed.md); a diagonal M̂ (solve None) gives the diagonals, a 1x1 block its one entry.
+    solve: M̂_PP's guarded solve."""
+    if solve is None:
         return [(m_hat[list(P)], True), (m_hat[list(T)], True)]
     p, t = list(P), list(T)
     m_pp, m_pt, m_tt = m_hat[p, p], m_hat[p, t], m_hat[t, t]
-    cols = [spd_solve(m_pp, m_pt[:, j]) for j in range(len(t))]
+    cols = [solve(m_pt[:, j]) for j in range(len(t))]
     schur = m_tt - ca.mtimes(m_pt.T, ca.horzcat(*cols))
     out = []
     for mass in (m_pp, schur):

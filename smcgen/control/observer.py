@@ -40,6 +40,7 @@ from ..model.plant import spd_solve
 from .law import NominalModel
 from .switching import sat_or_sign
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
+from .pivots import GuardedSolve, pivot_floors
 
 
 @dataclass(frozen=True)
@@ -49,8 +50,9 @@ class ObserverFunctions:
     rhs: (xhat (3n,), y (n,), u (n,), *params) -> xhat_dot (3n,), f4-hat evaluated at xhat
     substep: f4 "substep": (xhat (3n,), y (n,), u (n,), *params) -> xhat after one sub-step of h (3n,);
         f4 "sample": (xhat (3n,), y (n,), held (nheld,), *params) -> the same with the model part held
-    model: f4 "sample" only: (xhat (3n,), u (n,), *params) -> held (nheld,), f4-hat at xhat and, with
-        the Lambda3-o formula, M-hat^-1 (dM-hat/dt + C-hat + B-hat M-hat) (n, n) row-major after it
+    model: f4 "sample" only: (xhat (3n,), u (n,), *params) -> (held (nheld,), pivot_ok (1,)): f4-hat at
+        xhat and, with the Lambda3-o formula, M-hat^-1 (dM-hat/dt + C-hat + B-hat M-hat) (n, n)
+        row-major after it; pivot_ok 1 when M-hat's pivots were above their floor (control/pivots.py)
     """
 
     rhs: ca.Function
@@ -100,8 +102,10 @@ def _mass_matrix(model: NominalModel) -> ca.SX:
 
 
 def _model_part(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX, u: ca.SX,
-                w: ca.SX | None, reframe: bool = False) -> tuple[ca.SX, ca.SX | None]:
-    """f4-hat (n,) at x-hat for command u (n,), and the formula's matrix (n, n) or None.
+                w: ca.SX | None, reframe: bool = False,
+                guard: bool = False) -> tuple[ca.SX, ca.SX | None, ca.SX | None]:
+    """f4-hat (n,) at x-hat for command u (n,), the formula's matrix (n, n) or None, and with
+    `guard` M-hat's pivots checked against their floor: pivot_ok (1,), else None (control/pivots.py).
 
     With the Lambda3-o formula, Lambda3-o sw = Q w - M^-1 (dM/dt + C + B M) w: given w (n,) its
     matrix part is folded into the one solve with f4-hat (and None is returned); with w None it is
@@ -122,14 +126,19 @@ def _model_part(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX,
         gain = input_gain(seen, vals, x1, model.tau_hat(), ca.sign(u))
     torque_rate = gain * u - rate
     m_hat = _mass_matrix(model)
+    ok = None
+    solve: Callable[[ca.SX], ca.SX] = lambda b_: spd_solve(m_hat, b_)  # noqa: E731
+    if guard:
+        guarded = GuardedSolve(m_hat, pivot_floors(seen, layout_of(robot), x1, f, m_hat))
+        solve, ok = guarded, guarded.ok
     if "obs_Q" not in f:
-        return spd_solve(m_hat, torque_rate), None
+        return solve(torque_rate), None, ok
     if w is not None:
-        return spd_solve(m_hat, torque_rate + model.m_dot(w) + model.c(w) + b * model.m(w)), None
+        return solve(torque_rate + model.m_dot(w) + model.c(w) + b * model.m(w)), None, ok
     v = ca.SX.sym("v", n)  # the products are linear in v: their Jacobian is the matrix
     mat = ca.jacobian(model.m_dot(v) + model.c(v) + b * model.m(v), v)
-    cols = [spd_solve(m_hat, mat[:, j]) for j in range(n)]
-    return spd_solve(m_hat, torque_rate), ca.horzcat(*cols)
+    cols = [solve(mat[:, j]) for j in range(n)]
+    return solve(torque_rate), ca.horzcat(*cols), ok
 
 
 def _rhs(robot: Robot, f: dict[str, ca.SX], xhat: ca.SX, y: ca.SX, f4_of: Callable[[ca.SX], ca.SX]) -> ca.SX:
@@ -196,9 +205,11 @@ def _build_observer(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFun
         nxt = _substep(obs.method, rhs, xhat, [y, u, *params], h)
         sub = ca.Function("observer_substep", ins, [nxt], in_names, ["xhat_next"], opts)
     else:
-        f4, mat = _model_part(robot, kin, f, xhat, u, None, reframe)
+        # Held over the sample, with M-hat's pivots checked once (the C restarts the estimate when one fails).
+        f4, mat, ok = _model_part(robot, kin, f, xhat, u, None, reframe, guard=True)
         out = f4 if mat is None else ca.vertcat(f4, ca.vec(mat.T))  # the matrix row-major
-        model = ca.Function("observer_model", [xhat, u, *params], [out], ["xhat", "u", *names], ["held"], opts)
+        model = ca.Function("observer_model", [xhat, u, *params], [out, ok], ["xhat", "u", *names],
+                            ["held", "pivot_ok"], opts)
         held = ca.SX.sym("held", out.shape[0])
         f4_held, mat_held = held[:n], (ca.reshape(held[n:], n, n).T if formula else None)
 

@@ -78,6 +78,7 @@ class CoreContext:
     real_t: str  # its typedef
     precision_doc: str
     zero: str  # 0 as a literal of the real type
+    one: str  # 1 as a literal of the real type
     fmin: str  # the math functions of the real type
     fmax: str
     real_max: str  # the largest finite real, a <float.h> macro
@@ -90,6 +91,7 @@ class CoreContext:
     relative_degree: str  # '3', or per group of joints when the orders mix
     switching: str
     law_state: int  # super-twisting's w[N] in the ctl struct when > 0
+    pivot_guard: bool  # the law gives pivot_ok (control/pivots.py): the step checks it
     n: int
     ny: int
     nref: int
@@ -165,6 +167,7 @@ class ObserverContext:
     kind: str = "observer"  # or "estimator" (measured [q, tau], docs/estimator.md)
     xhat_min: tuple[str, ...] = ()  # (nx,) the box the estimate is kept in (emit/ranges.estimate_bounds)
     xhat_max: tuple[str, ...] = ()
+    pivot_guard: bool = False  # the model part gives pivot_ok (control/pivots.py): checked once a sample
 
     @property
     def estimate_doc(self) -> str:
@@ -304,6 +307,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
     return CoreContext(
         **_shared(plan),
         zero=names["zero"],
+        one=names["one"],
         fmin=names["fmin"],
         fmax=names["fmax"],
         real_max="FLT_MAX" if plan.precision.ctype == "float" else "DBL_MAX",
@@ -312,6 +316,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         relative_degree=plan.relative_degree_doc,
         switching=plan.switching,
         law_state=plan.law_state,
+        pivot_guard=plan.pivot_guard,
         ny=plan.ny,
         nref=plan.nref,
         np=plan.params.size,
@@ -361,7 +366,7 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
                            model.name if model else "", model.locals if model else 0, obs.nheld,
                            obs.jump.text if obs.jump else "", obs.kind,
                            box(r.xhat_min, -math.inf) if r is not None else (),
-                           box(r.xhat_max, math.inf) if r is not None else ())
+                           box(r.xhat_max, math.inf) if r is not None else (), obs.pivot_guard)
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:

@@ -111,6 +111,7 @@ class EmitPlan:
     observer: "ObserverPlan | None" = None  # position-only measurement (docs/equations.md §4)
     warnings: tuple[str, ...] = ()  # what the URDF load accepted although not physical (manifest)
     orders: tuple[int, ...] = ()  # each joint's surface order (n,), 3 or 2 (mixed: docs/mixed.md)
+    pivot_guard: bool = False  # the law also gives pivot_ok (1,): M-hat's pivots above their floor
 
     @property
     def mixed(self) -> bool:
@@ -156,10 +157,11 @@ class ObserverPlan:
     substep: CFunction  # (xhat, y, u or held, *params) -> xhat_next
     lambda3: str  # "constant" or "formula"
     f4: str  # "sample" or "substep"
-    model: CFunction | None  # f4 "sample": (xhat, u, *params) -> held
+    model: CFunction | None  # f4 "sample": (xhat, u, *params) -> held[, pivot_ok]
     nheld: int  # reals of held (0 without a model part)
     jump: CFunction | None = None  # mixed orders: (xhat, u_old, u_new, *params) -> xhat (docs/mixed.md)
     kind: str = "observer"  # or "estimator": measured [q, tau], x-hat (q, qd, qdd, d)-hat (docs/estimator.md)
+    pivot_guard: bool = False  # the model part also gives pivot_ok (1,): M-hat's pivots above their floor
 
 
 def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision, kind: str) -> ObserverPlan:
@@ -170,16 +172,17 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision, k
     c = emit_function(obs.substep, naming.symbol(robot.name, "observer_substep"), ["xhat", "y", held, *names],
                       ["xhat_next"], prec, real=real, trig=trig)
     model = None
+    outs = [] if obs.model is None else [obs.model.name_out(j) for j in range(obs.model.n_out())]
     if obs.model is not None:
         model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
-                              ["held"], prec, real=real, trig=trig)
+                              outs, prec, real=real, trig=trig)
     jump = None
     if obs.jump is not None:
         jump = emit_function(obs.jump, naming.symbol(robot.name, "observer_jump"), ["xhat", "u_old", "u_new", *names],
                              ["xhat_next"], prec, real=real, trig=trig)
     return ObserverPlan(obs.substep.size1_in(0), obs.substeps, obs.method, obs.h, c,
                         "formula" if obs.lambda3_formula else "constant", obs.f4, model,
-                        obs.nheld if model is not None else 0, jump, kind)
+                        obs.nheld if model is not None else 0, jump, kind, "pivot_ok" in outs)
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
@@ -250,6 +253,7 @@ def make_plan(
         ranges=input_ranges([j for j in robot.description.joints if j.type != "fixed"],
                             robot.description.controller.sample_time, measured, law.nref // robot.n),
         orders=law.orders or (rd,) * robot.n,
+        pivot_guard=law.pivot_guard,
     )
 
 

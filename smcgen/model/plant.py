@@ -22,7 +22,7 @@ robot leg or arm is cheaper than any general solve.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import casadi as ca
@@ -81,13 +81,28 @@ class Plant:
 
 def spd_solve(m: ca.SX, b: ca.SX) -> ca.SX:
     """x with m x = b for a symmetric positive definite m, by LDL^T (no square roots)."""
+    low, _, d = ldl_pivots(m)
+    return ldl_substitute(low, d, b)
+
+
+def ldl_pivots(m: ca.SX, floors: Sequence[float] | None = None) -> tuple[list[list[ca.SX]], list[ca.SX], list[ca.SX]]:
+    """LDL^T of a symmetric positive definite m (n, n), no square roots: (L (n x n lists, unit lower),
+    the pivots d_j as computed (n,), the pivots divided by: max(d_j, floors[j]), or d_j without floors)."""
     n = m.shape[0]
     low = [[ca.SX(0)] * n for _ in range(n)]
-    d: list[ca.SX] = []
+    raw: list[ca.SX] = []
+    used: list[ca.SX] = []
     for j in range(n):
-        d.append(m[j, j] - sum((low[j][k] * low[j][k] * d[k] for k in range(j)), ca.SX(0)))
+        raw.append(m[j, j] - sum((low[j][k] * low[j][k] * used[k] for k in range(j)), ca.SX(0)))
+        used.append(raw[j] if floors is None else ca.fmax(raw[j], floors[j]))
         for i in range(j + 1, n):
-            low[i][j] = (m[i, j] - sum((low[i][k] * low[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+            low[i][j] = (m[i, j] - sum((low[i][k] * low[j][k] * used[k] for k in range(j)), ca.SX(0))) / used[j]
+    return low, raw, used
+
+
+def ldl_substitute(low: list[list[ca.SX]], d: list[ca.SX], b: ca.SX) -> ca.SX:
+    """x (n,) with L diag(d) L^T x = b (n,)."""
+    n = len(d)
     z: list[ca.SX] = []
     for i in range(n):
         z.append(b[i] - sum((low[i][k] * z[k] for k in range(i)), ca.SX(0)))
