@@ -1,9 +1,11 @@
 """The floors under M-hat's LDL^T pivots (smcgen/control/pivots.py, docs/generated-c.md "Pivot floors").
 
 - the derivation: every LDL^T pivot of a symmetric positive definite M is at least the smallest
-  eigenvalue of its leading block, checked on seeded random matrices against numpy's Cholesky;
-- the guarded solve: equal to numpy's solve when every pivot is above its floor (ok = 1), finite
-  with ok = 0 when one is below it or NaN;
+  eigenvalue of its leading block, and |L_ij| <= sqrt(M_ii / d_j), checked on seeded random
+  matrices against numpy's Cholesky;
+- the guarded solve: equal to numpy's solve when every pivot is above its floor and L within its
+  bounds (ok = 1), finite with ok = 0 when a pivot is below its floor, an L entry beyond its bound,
+  or an entry NaN;
 - the generated C (the Panda's mixed law, the UR5's observer): the guard never fires over seeded
   states of the declared ranges (another seed than the floors' own sample), nor with M-hat made
   5x lighter (the floors sit 1/FLOOR_SHARE = 10x below the smallest pivots), and it fires, NUMERIC
@@ -34,15 +36,18 @@ def test_every_pivot_is_above_its_leading_blocks_smallest_eigenvalue():
     rng = np.random.default_rng(7)
     for _ in range(300):
         m = _spd(rng, int(rng.integers(2, 8)))
-        d = np.diag(np.linalg.cholesky(m)) ** 2  # LDL^T's pivots: the squared Cholesky diagonal
+        c = np.linalg.cholesky(m)
+        d = np.diag(c) ** 2  # LDL^T's pivots: the squared Cholesky diagonal
         lead = pivots.leading_eigenvalues(m[None])
         assert np.all(d >= lead * (1 - 1e-12)), (d, lead)
         assert np.all(lead >= np.linalg.eigvalsh(m)[0] * (1 - 1e-12))
+        low = c / np.diag(c)  # L = C diag(C)^-1, unit lower
+        assert np.all(np.abs(low) <= np.sqrt(np.outer(np.diag(m), 1.0 / d)) * (1 + 1e-12))
 
 
-def _guarded(k: int, floors: tuple[float, ...]) -> ca.Function:
+def _guarded(k: int, floors: tuple[float, ...], bound: float = 1e300) -> ca.Function:
     m, b = ca.SX.sym("m", k, k), ca.SX.sym("b", k)
-    solve = pivots.GuardedSolve(m, floors)
+    solve = pivots.GuardedSolve(m, floors, [[bound] * k for _ in range(k)])
     return ca.Function("g", [m, b], [solve(b), solve.ok])
 
 
@@ -59,14 +64,21 @@ def test_the_guarded_solve_is_the_solve_above_the_floors_and_flags_below():
             floors = tuple(2.0 * d[i] if i == j else 0.5 * d[i] for i in range(k))
             x, ok = _guarded(k, floors)(m, b)
             assert float(ok) == 0.0 and np.all(np.isfinite(np.asarray(x)))
+            c = np.linalg.cholesky(m)
+            largest = float(np.max(np.abs(np.tril(c / np.diag(c), -1))))
+            x, ok = _guarded(k, tuple(0.5 * d), 1.01 * largest)(m, b)
+            assert float(ok) == 1.0
+            x, ok = _guarded(k, tuple(0.5 * d), 0.99 * largest)(m, b)
+            assert float(ok) == 0.0 and np.all(np.isfinite(np.asarray(x)))
     bad = _spd(rng, 3)
     bad[1, 1] = np.nan
     assert float(_guarded(3, (1e-3,) * 3)(bad, np.ones(3))[1]) == 0.0
 
 
-def test_round_down_keeps_two_digits_below():
+def test_rounding_keeps_two_digits_on_the_safe_side():
     assert pivots.round_down(0.0158) == 0.015 and pivots.round_down(0.10869) == 0.1
     assert pivots.round_down(4.3187) == 4.3 and pivots.round_down(0.0015) == 0.0015
+    assert pivots.round_up(0.0158) == 0.016 and pivots.round_up(9.71) == 9.8 and pivots.round_up(53.2) == 54.0
 
 
 def _scaled(ctl, factor: float) -> None:

@@ -13,7 +13,7 @@ import casadi as ca
 from ..actuators import constant_gain, input_gain, orders, third_order_be
 from ..description import Robot
 from ..model.kinematics import Kinematics
-from .pivots import GuardedSolve, pivot_floors
+from .pivots import GuardedSolve, guarded_solve
 from .law import Law, NominalModel, _in_names, _out_names
 from .params import layout_of, nominal_actuators, nominal_rigid, order_joints
 from .switching import implicit_rate, sat_or_sign, super_twisting
@@ -52,8 +52,7 @@ def build_mixed_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
     # Accelerations the switching terms add per loop (implicit: (s~ - s)/T_s; super-twisting: nu).
     m_hat, diagonal = model.matrix()
     # A full M-hat_PP is solved with its pivots checked against a floor (control/pivots.py).
-    solve = None if diagonal else GuardedSolve(m_hat[list(P), list(P)], pivot_floors(
-        robot, layout, q, f, m_hat[list(P), list(P)]))
+    solve = None if diagonal else guarded_solve(robot, layout, q, f, m_hat[list(P), list(P)])
     blocks = _loop_masses(m_hat, solve, P, T)
     w_next = None
     if ctl.switching == "implicit":

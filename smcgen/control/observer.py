@@ -40,7 +40,7 @@ from ..model.plant import spd_solve
 from .law import NominalModel
 from .switching import sat_or_sign
 from .params import ParamLayout, layout_of, nominal_actuators, nominal_rigid
-from .pivots import GuardedSolve, pivot_floors
+from .pivots import guarded_solve
 
 
 @dataclass(frozen=True)
@@ -129,7 +129,7 @@ def _model_part(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX,
     ok = None
     solve: Callable[[ca.SX], ca.SX] = lambda b_: spd_solve(m_hat, b_)  # noqa: E731
     if guard:
-        guarded = GuardedSolve(m_hat, pivot_floors(seen, layout_of(robot), x1, f, m_hat))
+        guarded = guarded_solve(seen, layout_of(robot), x1, f, m_hat)
         solve, ok = guarded, guarded.ok
     if "obs_Q" not in f:
         return solve(torque_rate), None, ok

@@ -81,23 +81,29 @@ class Plant:
 
 def spd_solve(m: ca.SX, b: ca.SX) -> ca.SX:
     """x with m x = b for a symmetric positive definite m, by LDL^T (no square roots)."""
-    low, _, d = ldl_pivots(m)
+    low, _, d, _ = ldl_pivots(m)
     return ldl_substitute(low, d, b)
 
 
-def ldl_pivots(m: ca.SX, floors: Sequence[float] | None = None) -> tuple[list[list[ca.SX]], list[ca.SX], list[ca.SX]]:
-    """LDL^T of a symmetric positive definite m (n, n), no square roots: (L (n x n lists, unit lower),
-    the pivots d_j as computed (n,), the pivots divided by: max(d_j, floors[j]), or d_j without floors)."""
+def ldl_pivots(m: ca.SX, floors: Sequence[float] | None = None,
+               bounds: Sequence[Sequence[float]] | None = None) -> tuple[list[list[ca.SX]], list[ca.SX], list[ca.SX], list[ca.SX]]:
+    """LDL^T of a symmetric positive definite m (n, n), no square roots: (L (n x n lists, unit lower,
+    entries as used), the pivots d_j as computed (n,), the pivots divided by: max(d_j, floors[j]), or
+    d_j without floors, and the L entries as computed (below the diagonal, row by row)). With bounds
+    (n x n, used below the diagonal), L_ij is used clamped into [-bounds[i][j], bounds[i][j]]."""
     n = m.shape[0]
     low = [[ca.SX(0)] * n for _ in range(n)]
     raw: list[ca.SX] = []
     used: list[ca.SX] = []
+    raw_low: list[ca.SX] = []
     for j in range(n):
         raw.append(m[j, j] - sum((low[j][k] * low[j][k] * used[k] for k in range(j)), ca.SX(0)))
         used.append(raw[j] if floors is None else ca.fmax(raw[j], floors[j]))
         for i in range(j + 1, n):
-            low[i][j] = (m[i, j] - sum((low[i][k] * low[j][k] * used[k] for k in range(j)), ca.SX(0))) / used[j]
-    return low, raw, used
+            entry = (m[i, j] - sum((low[i][k] * low[j][k] * used[k] for k in range(j)), ca.SX(0))) / used[j]
+            raw_low.append(entry)
+            low[i][j] = entry if bounds is None else ca.fmin(ca.fmax(entry, -bounds[i][j]), bounds[i][j])
+    return low, raw, used, raw_low
 
 
 def ldl_substitute(low: list[list[ca.SX]], d: list[ca.SX], b: ca.SX) -> ca.SX:
