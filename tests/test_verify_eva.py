@@ -5,7 +5,8 @@ inputs in the declared ranges, 0 alarms under EVA's default float checks; (b) ar
 and (c) parameters written arbitrarily between calls, 0 alarms with NaN allowed (so 0 undefined
 behaviour); in all three the proven range of u inside the file's [u_min, u_max] and the
 harness's assertions valid; (c') limits written arbitrarily too: 0 alarms and u proven finite.
-(a) also on the hydraulic arm, the implicit law and the hydraulic arm with observer, each 0 alarms.
+(a) also on the hydraulic arm, the implicit law, the hydraulic arm with observer and the Panda
+(mixed law), each 0 alarms.
 And the check can fail: a step without its final clamp leaves u_in_limits unproven.
 
 frama-c is not on PyPI: .ci/run installs Debian's frama-c-base when it can; without it these
@@ -65,12 +66,13 @@ def test_leg_double(entry, record_property):
     record_property("figures", f"leg {entry}: {r.alarms} alarms, u {[(u.lo, u.hi) for u in r.u]}, {r.seconds:.1f} s")
 
 
-@pytest.mark.parametrize("name", ["hydraulic_arm", "pneumatic_leg_implicit", "hydraulic_arm_observer"])
+@pytest.mark.parametrize("name", ["hydraulic_arm", "pneumatic_leg_implicit", "hydraulic_arm_observer", "panda_mixed"])
 def test_declared_ranges_have_no_alarm(name, record_property):
     """(a) on the controllers whose alarms had a cause (docs/verification.md): the hydraulic arm's
     divisor sin(q + theta0) (EVA's sin/cos builtins, replaced by the harness's contracts), the
-    implicit law's pivots of M-hat (the knee's range in pieces) and the observer's estimate (its
-    box in the generated C, and the estimate's knee angle in pieces)."""
+    implicit law's pivots of M-hat (the knee's range in pieces), the observer's estimate (its
+    box in the generated C, and the estimate's knee angle in pieces) and the Panda's M-hat_PP
+    solve over seven joints (its pivot floors and L bounds, docs/generated-c.md)."""
     r = _check(ROOT / naming.GENERATED / name, "eva_declared", 1.7976931348623157e308)
     record_property("figures", f"{name} eva_declared: {r.alarms} alarms, {r.seconds:.1f} s")
 
