@@ -1048,7 +1048,7 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
     const hydraulic_arm_observer_params_t *p = &c->params;
     hydraulic_arm_observer_real_t next[HYDRAULIC_ARM_OBSERVER_NX];
     hydraulic_arm_observer_real_t held[2];
-    hydraulic_arm_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
+    hydraulic_arm_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floors, L within its bounds (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */

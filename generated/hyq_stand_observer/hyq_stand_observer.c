@@ -10343,7 +10343,7 @@ static int hyq_stand_observer_observe(hyq_stand_observer_ctl_t *c, const hyq_sta
     const hyq_stand_observer_params_t *p = &c->params;
     hyq_stand_observer_real_t next[HYQ_STAND_OBSERVER_NX];
     hyq_stand_observer_real_t held[12];
-    hyq_stand_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
+    hyq_stand_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floors, L within its bounds (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */

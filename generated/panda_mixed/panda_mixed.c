@@ -5107,7 +5107,7 @@ int panda_mixed_step(panda_mixed_ctl_t *c, const panda_mixed_real_t y[], const p
     const panda_mixed_params_t *p = &c->params;
     panda_mixed_real_t u_raw[PANDA_MIXED_N];
     panda_mixed_real_t s[PANDA_MIXED_N];
-    panda_mixed_real_t pivot_ok[1]; /* 1: every pivot of M-hat the law divides by was above its floor */
+    panda_mixed_real_t pivot_ok[1]; /* 1: the pivots of M-hat the law divides by above their floors, L within its bounds */
     int i;
     /* Built as unsigned bits (MISRA C:2012 10.1), returned as the API's int once: docs/misra.md. */
     uint32_t status = (uint32_t)PANDA_MIXED_STATUS_OK;

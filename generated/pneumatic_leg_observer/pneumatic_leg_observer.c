@@ -891,7 +891,7 @@ static int pneumatic_leg_observer_observe(pneumatic_leg_observer_ctl_t *c, const
     const pneumatic_leg_observer_params_t *p = &c->params;
     pneumatic_leg_observer_real_t next[PNEUMATIC_LEG_OBSERVER_NX];
     pneumatic_leg_observer_real_t held[2];
-    pneumatic_leg_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
+    pneumatic_leg_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floors, L within its bounds (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */

@@ -840,7 +840,7 @@ static int pneumatic_leg_reduced_observe(pneumatic_leg_reduced_ctl_t *c, const p
     const pneumatic_leg_reduced_params_t *p = &c->params;
     pneumatic_leg_reduced_real_t next[PNEUMATIC_LEG_REDUCED_NX];
     pneumatic_leg_reduced_real_t held[2];
-    pneumatic_leg_reduced_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
+    pneumatic_leg_reduced_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floors, L within its bounds (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */

@@ -7362,7 +7362,7 @@ static int ur5_pneumatic_observer_observe(ur5_pneumatic_observer_ctl_t *c, const
     const ur5_pneumatic_observer_params_t *p = &c->params;
     ur5_pneumatic_observer_real_t next[UR5_PNEUMATIC_OBSERVER_NX];
     ur5_pneumatic_observer_real_t held[6];
-    ur5_pneumatic_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floor (or not computed) */
+    ur5_pneumatic_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floors, L within its bounds (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */

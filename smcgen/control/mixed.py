@@ -51,7 +51,7 @@ def build_mixed_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
                      for k in range(n)])
     # Accelerations the switching terms add per loop (implicit: (s~ - s)/T_s; super-twisting: nu).
     m_hat, diagonal = model.matrix()
-    # A full M-hat_PP is solved with its pivots checked against a floor (control/pivots.py).
+    # A full M-hat_PP is solved with its pivots checked against floors, L against bounds (control/pivots.py).
     solve = None if diagonal else guarded_solve(robot, layout, q, f, m_hat[list(P), list(P)])
     blocks = _loop_masses(m_hat, solve, P, T)
     w_next = None
@@ -93,9 +93,9 @@ def build_mixed_law(robot: Robot, kin: Kinematics, reframe: bool) -> Law:
         rhs = base
     u = _command_mixed(robot, f, model, rhs, P)
     ins = [y, ref, *([w] if stateful else []), *(f[fld.name] for fld in layout.fields)]
-    guarded = solve is not None
     outs = [u, s, *([w_next] if stateful else []), *([solve.ok] if solve is not None else [])]
-    fn = ca.Function("law", ins, outs, _in_names(layout, stateful), _out_names(stateful, guarded), {"cse": True})
+    fn = ca.Function("law", ins, outs, _in_names(layout, stateful), _out_names(stateful, solve is not None),
+                     {"cse": True})
     return Law(fn, layout, n, ny, nref, 3, n if stateful else 0, orders(robot), solve.floors if solve else ())
 
 

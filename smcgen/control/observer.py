@@ -52,7 +52,7 @@ class ObserverFunctions:
         f4 "sample": (xhat (3n,), y (n,), held (nheld,), *params) -> the same with the model part held
     model: f4 "sample" only: (xhat (3n,), u (n,), *params) -> (held (nheld,), pivot_ok (1,)): f4-hat at
         xhat and, with the Lambda3-o formula, M-hat^-1 (dM-hat/dt + C-hat + B-hat M-hat) (n, n)
-        row-major after it; pivot_ok 1 when M-hat's pivots were above their floor (control/pivots.py)
+        row-major after it; pivot_ok 1 when M-hat's pivots and L passed their checks (control/pivots.py)
     """
 
     rhs: ca.Function
@@ -105,7 +105,8 @@ def _model_part(robot: Robot, kin: Kinematics, f: dict[str, ca.SX], xhat: ca.SX,
                 w: ca.SX | None, reframe: bool = False,
                 guard: bool = False) -> tuple[ca.SX, ca.SX | None, ca.SX | None]:
     """f4-hat (n,) at x-hat for command u (n,), the formula's matrix (n, n) or None, and with
-    `guard` M-hat's pivots checked against their floor: pivot_ok (1,), else None (control/pivots.py).
+    `guard` M-hat's pivots and L checked against their floors and bounds: pivot_ok (1,), else None
+    (control/pivots.py).
 
     With the Lambda3-o formula, Lambda3-o sw = Q w - M^-1 (dM/dt + C + B M) w: given w (n,) its
     matrix part is folded into the one solve with f4-hat (and None is returned); with w None it is

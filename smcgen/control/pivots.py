@@ -36,6 +36,7 @@ import numpy as np
 
 from ..actuators import joint_range
 from ..description import Robot
+from ..errors import BuildError
 from ..model.massmatrix import positions
 from ..model.plant import ldl_pivots, ldl_substitute
 from .params import ParamLayout
@@ -100,9 +101,10 @@ def guarded_solve(robot: Robot, layout: ParamLayout, q: ca.SX, fields: dict[str,
     out = np.asarray(fn(qs.T, *values))  # (k, N k): the (k, k) results side by side
     masses = out.reshape(k, len(qs), k).transpose(1, 0, 2)
     lowest = leading_eigenvalues(masses)
-    if not np.all(lowest > 0.0):
-        raise ValueError(f"robot {robot.name!r}: M-hat is not positive definite at a sampled position "
-                         f"(smallest eigenvalues of its leading blocks {lowest})")
+    if not np.all(lowest > 0.0):  # the file's M is checked positive definite at fewer positions (model/massmatrix.py)
+        raise BuildError(f"robot {robot.name!r}: the controller's M-hat is not positive definite at a position of "
+                         f"its joint ranges (smallest eigenvalue of its leading blocks {float(lowest.min()):.3g}): "
+                         "no floor for its pivots (docs/generated-c.md#pivot-floors); an armature or inertia removes it")
     floors = [round_down(FLOOR_SHARE * float(v)) for v in lowest]
     diagonal = np.max(np.diagonal(masses, axis1=1, axis2=2), axis=0)  # (k,) the largest M_ii sampled
     bounds = [[round_up(math.sqrt(float(diagonal[i]) / floors[j])) if i > j else 0.0 for j in range(k)]
