@@ -50,7 +50,9 @@ BITS: tuple[StatusBit, ...] = (
     StatusBit("ESTIMATE_CLAMPED", STATUS_ESTIMATE_CLAMPED, (
         "warning (observer builds): the estimate left its bounds",
         "(joint range plus 10 % of it, twice the velocity and",
-        "acceleration limits) and was brought back to them",
+        "acceleration limits; the estimator's disturbance d-hat:",
+        "twice the largest one the declared limits allow) and was",
+        "brought back to them",
     ), observer_only=True),
     StatusBit("ERROR_MASK", STATUS_ERROR_MASK, ("bits that mean the command was not computed",)),
 )

@@ -74,8 +74,8 @@ LEGS: dict[str, Path] = {"pneumatic_leg": PNEUMATIC_LEG, "torque_leg": TORQUE_LE
 def estimate_box(path: Path, free_blocks: int = 0) -> tuple["np.ndarray", "np.ndarray"]:
     """The box the generated observer keeps its estimate in, read from the robot file rather than
     from smcgen's emitter: each joint's range widened by a tenth of it on each side, twice the
-    velocity and acceleration limits, then `free_blocks` unbounded blocks (the estimator's d-hat).
-    lo, hi ((3 + free_blocks) n,) each."""
+    velocity and acceleration limits, then `free_blocks` blocks left unbounded here (the estimator's
+    d-hat, whose bound tests/test_estimator_box.py checks). lo, hi ((3 + free_blocks) n,) each."""
     import numpy as np
     from smcgen.description import load_description
 

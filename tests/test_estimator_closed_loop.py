@@ -49,6 +49,7 @@ def rig_loop(builds, name, with_tau):
         r = reference(t)
         u = np.array(ctl.step(y, r), dtype=float)
         assert ctl.status & 6 == 0, (name, t, ctl.status)
+        assert not ctl.status & 16, (name, t, ctl.xhat)  # ESTIMATE_CLAMPED: the box never binds a real estimate
         es.append(x[:N] - r[:N])
         us.append(u)
         xh.append(ctl.xhat.copy())
@@ -79,7 +80,8 @@ def test_estimator_meets_the_rig_targets_and_beats_the_observer(runs, record_pro
     text = (f"2^14 encoder, A1 scenario, t >= 1 s: [q, tau] estimator max|e| {np.round(err_t, 3).tolist()} % "
             "of peak, "
             f"chatter {np.round(ch_t, 4).tolist()} mA, qd-hat error {np.round(100 * vel, 2).tolist()} % of peak "
-            "velocity; "
+            f"velocity, max|d-hat| (whole run) {np.round(np.max(np.abs(xh_t[:, 3 * N :]), axis=0), 2).tolist()} "
+            "rad/s^2; "
             f"[q] observer max|e| {np.round(err_o, 3).tolist()} %, chatter {np.round(ch_o, 4).tolist()} mA")
     print("\n" + text)
     record_property("figures", text)

@@ -113,6 +113,7 @@ def cylinder_loop(ctl, v: Vertex, effects: frozenset = EFFECT_NAMES) -> tuple[np
         r = reference(t)
         u = np.array(ctl.step(np.concatenate([q_m, tau_m]), r), dtype=float)
         assert ctl.status & 6 == 0, (t, ctl.status)
+        assert not ctl.status & 16, (t, ctl.xhat)  # ESTIMATE_CLAMPED: the box never binds a real estimate
         es.append(x[:N] - r[:N])
         us.append(u)
         sat.append(bool(ctl.status & 1))

@@ -80,3 +80,12 @@ def test_the_target_finds_a_kept_nan_estimate(tmp_path):
                      f"/* memset removed */ (void)0; /* reset, as after {name}_reset")
     r = _fuzz(folder, tmp_path, 60, source=mutant)
     assert "observer estimate not finite" in r.crash, r.crash
+
+
+def test_the_target_finds_an_estimate_left_outside_its_box(tmp_path):
+    """The estimator's step keeps (q, qd, qdd, d)-hat in its box (docs/estimator.md, "The box of
+    d-hat"); without the clamp a given or integrated estimate beyond it is kept, which the target sees."""
+    folder = ROOT / naming.GENERATED / "pneumatic_leg_tau"
+    mutant = _mutant(folder, tmp_path, "c->xhat[i] = b;", "c->xhat[i] = v;")
+    r = _fuzz(folder, tmp_path, 60, source=mutant)
+    assert "a running estimate outside its box" in r.crash, r.crash

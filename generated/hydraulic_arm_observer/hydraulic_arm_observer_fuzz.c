@@ -9,10 +9,12 @@
  *   - without an error bit the command is u_raw clipped; with one it is the held command,
  *     clipped where the limits are valid;
  *   - every state the step keeps is finite or reset: the held command, the
- *     observer estimate (zero whenever it restarts from the next measurement).
+ *     observer estimate (zero whenever it restarts from the next measurement);
+ *     a running estimate inside its box.
  * A broken check aborts (libFuzzer then keeps the input as a crash file).
  *
  *   make fuzz            (clang -fsanitize=fuzzer,address,undefined; runs FUZZ_SECONDS) */
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -109,6 +111,11 @@ static int params_valid(const hydraulic_arm_observer_params_t *p)
     return 1;
 }
 
+/* The box the step keeps a running estimate in (the core's, docs/observer.md):
+ * the step that last updated it clamped it there. */
+static const real xhat_box_lo[HYDRAULIC_ARM_OBSERVER_NX] = { -1.2, -1.2, -6.0, -6.0, -200.0, -200.0 };
+static const real xhat_box_hi[HYDRAULIC_ARM_OBSERVER_NX] = { 1.2, 1.2, 6.0, 6.0, 200.0, 200.0 };
+
 static real clip(real v, real lo, real hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);
@@ -177,6 +184,13 @@ static void check_step(const hydraulic_arm_observer_ctl_t *c, const real y[], co
     }
     if ((status & HYDRAULIC_ARM_OBSERVER_STATUS_NUMERIC) && c->xhat_phase != HYDRAULIC_ARM_OBSERVER_XHAT_FROM_Y) {
         fail("NUMERIC without restarting the estimate", status);
+    }
+    if (c->xhat_phase == HYDRAULIC_ARM_OBSERVER_XHAT_RUNNING) {
+        for (i = 0; i < HYDRAULIC_ARM_OBSERVER_NX; ++i) {
+            if (!(c->xhat[i] >= xhat_box_lo[i] && c->xhat[i] <= xhat_box_hi[i])) {
+                fail("a running estimate outside its box", status);
+            }
+        }
     }
     for (i = 0; i < N; ++i) {
         const real lo = c->params.u_min[i], hi = c->params.u_max[i];

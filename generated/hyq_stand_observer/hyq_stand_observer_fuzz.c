@@ -9,10 +9,12 @@
  *   - without an error bit the command is u_raw clipped; with one it is the held command,
  *     clipped where the limits are valid;
  *   - every state the step keeps is finite or reset: the held command, the
- *     observer estimate (zero whenever it restarts from the next measurement).
+ *     observer estimate (zero whenever it restarts from the next measurement);
+ *     a running estimate inside its box.
  * A broken check aborts (libFuzzer then keeps the input as a crash file).
  *
  *   make fuzz            (clang -fsanitize=fuzzer,address,undefined; runs FUZZ_SECONDS) */
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -109,6 +111,11 @@ static int params_valid(const hyq_stand_observer_params_t *p)
     return 1;
 }
 
+/* The box the step keeps a running estimate in (the core's, docs/observer.md):
+ * the step that last updated it clamped it there. */
+static const real xhat_box_lo[HYQ_STAND_OBSERVER_NX] = { -1.3875367553399, -1.0821041362367, -2.6529004630291, -1.3875367553399, -1.0821041362367, -2.6529004630291, -1.3875367553399, -1.4311699866397, 0.1396263401599, -1.3875367553399, -1.4311699866397, 0.1396263401599, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -24.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0, -400.0 };
+static const real xhat_box_hi[HYQ_STAND_OBSERVER_NX] = { 0.6021385919389, 1.4311699866397, -0.1396263401599, 0.6021385919389, 1.4311699866397, -0.1396263401599, 0.6021385919389, 1.0821041362367, 2.6529004630291, 0.6021385919389, 1.0821041362367, 2.6529004630291, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 24.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0, 400.0 };
+
 static real clip(real v, real lo, real hi)
 {
     return v < lo ? lo : (v > hi ? hi : v);
@@ -177,6 +184,13 @@ static void check_step(const hyq_stand_observer_ctl_t *c, const real y[], const 
     }
     if ((status & HYQ_STAND_OBSERVER_STATUS_NUMERIC) && c->xhat_phase != HYQ_STAND_OBSERVER_XHAT_FROM_Y) {
         fail("NUMERIC without restarting the estimate", status);
+    }
+    if (c->xhat_phase == HYQ_STAND_OBSERVER_XHAT_RUNNING) {
+        for (i = 0; i < HYQ_STAND_OBSERVER_NX; ++i) {
+            if (!(c->xhat[i] >= xhat_box_lo[i] && c->xhat[i] <= xhat_box_hi[i])) {
+                fail("a running estimate outside its box", status);
+            }
+        }
     }
     for (i = 0; i < N; ++i) {
         const real lo = c->params.u_min[i], hi = c->params.u_max[i];

@@ -183,8 +183,8 @@ extern double cos(double x);
 
 typedef pneumatic_leg_rig_real_t real;
 
-static const real y_lo[PNEUMATIC_LEG_RIG_NY] = { -1.5, -2.0, -5.0, -5.0 };
-static const real y_hi[PNEUMATIC_LEG_RIG_NY] = { 1.5, 2.0, 5.0, 5.0 };
+static const real y_lo[PNEUMATIC_LEG_RIG_NY] = { -1.5, -2.0, -16.5, -12.0 };
+static const real y_hi[PNEUMATIC_LEG_RIG_NY] = { 1.5, 2.0, 16.5, 12.0 };
 static const real ref_lo[PNEUMATIC_LEG_RIG_NREF] = { -1.5, -2.0, -5.0, -5.0, -100.0, -100.0, -100000.0, -100000.0 };
 static const real ref_hi[PNEUMATIC_LEG_RIG_NREF] = { 1.5, 2.0, 5.0, 5.0, 100.0, 100.0, 100000.0, 100000.0 };
 /* The file's command limits, as reals of the build (an ACSL literal would be the exact decimal). */
@@ -192,8 +192,10 @@ static const real u_lo[PNEUMATIC_LEG_RIG_N] = { -0.02, -0.02 };
 static const real u_hi[PNEUMATIC_LEG_RIG_N] = { 0.02, 0.02 };
 /* (a): the pieces of the estimate's angle 1, [cuts[k], cuts[k + 1]] (k < 12) */
 static const real cuts1[13] = { -2.4, -2.0, -1.6, -1.2, -0.8, -0.3999999999999999, 0.0, 0.40000000000000036, 0.7999999999999998, 1.1999999999999997, 1.6, 1.9999999999999996, 2.4 };
-static const real xhat_lo[PNEUMATIC_LEG_RIG_NX] = { -1.5, -2.0, -5.0, -5.0, -100.0, -100.0 };
-static const real xhat_hi[PNEUMATIC_LEG_RIG_NX] = { 1.5, 2.0, 5.0, 5.0, 100.0, 100.0 };
+/* (a): the pieces of y's angle 1, [cuts[k], cuts[k + 1]] (k < 2) */
+static const real ycuts1[3] = { -2.0, 0.0, 2.0 };
+static const real xhat_lo[PNEUMATIC_LEG_RIG_NX] = { -1.5, -2.0, -5.0, -5.0, -100.0, -100.0, -1800.0, -5710.0 };
+static const real xhat_hi[PNEUMATIC_LEG_RIG_NX] = { 1.5, 2.0, 5.0, 5.0, 100.0, 100.0, 1800.0, 5710.0 };
 /* Any real in [lo, hi]. */
 static real within(real lo, real hi)
 {
@@ -303,6 +305,7 @@ static void run(int any, int params)
     real y[PNEUMATIC_LEG_RIG_NY], ref[PNEUMATIC_LEG_RIG_NREF], u[PNEUMATIC_LEG_RIG_N];
     real xhat0[PNEUMATIC_LEG_RIG_NX];
     int piece1 = 0;
+    int ypiece1 = 0;
     pneumatic_leg_rig_init(&c);
     do {
         switch (Frama_C_interval(0, 5)) {
@@ -358,6 +361,12 @@ static void run(int any, int params)
             }
             /*@ split piece1; */
             c.status = c.status; /* the statement the split annotation is attached to */
+            /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
+            if (any == 0) {
+                ypiece1 = Frama_C_interval(0, 1);
+                /*@ split ypiece1; */
+                y[1] = within(ycuts1[ypiece1], ycuts1[ypiece1 + 1]);
+            }
             (void)pneumatic_leg_rig_step(&c, y, ref, u);
             /* What EVA computed for u, printed before the assertions reduce it. */
             Frama_C_show_each_u(u[0], u[1]);
@@ -367,6 +376,8 @@ static void run(int any, int params)
                 /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
                 /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
             }
+            /*@ merge ypiece1; */
+            ypiece1 = 0;
             /*@ merge piece1; */
             piece1 = 0;
             break;

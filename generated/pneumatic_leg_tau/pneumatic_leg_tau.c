@@ -740,11 +740,12 @@ static int pneumatic_leg_tau_observe(pneumatic_leg_tau_ctl_t *c, const pneumatic
 {
     const pneumatic_leg_tau_params_t *p = &c->params;
     pneumatic_leg_tau_real_t next[PNEUMATIC_LEG_TAU_NX];
-    /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
-     * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
-     * joint's angle, d-hat). The true state cannot leave the declared limits. */
-    static const pneumatic_leg_tau_real_t xhat_min[PNEUMATIC_LEG_TAU_NX] = { -1.8, -2.4, -10.0, -10.0, -200.0, -200.0, -DBL_MAX, -DBL_MAX };
-    static const pneumatic_leg_tau_real_t xhat_max[PNEUMATIC_LEG_TAU_NX] = { 1.8, 2.4, 10.0, 10.0, 200.0, 200.0, DBL_MAX, DBL_MAX };
+    /* The box of the estimate (q, qd, qdd, d): the joint's range widened by a tenth of it on each
+     * side, twice the velocity and acceleration limits, and twice the largest disturbance
+     * acceleration the declared limits and the actuators' torque ranges allow (docs/estimator.md);
+     * +-DBL_MAX: no bound (a continuous joint's angle). The true state cannot leave the declared limits. */
+    static const pneumatic_leg_tau_real_t xhat_min[PNEUMATIC_LEG_TAU_NX] = { -1.8, -2.4, -10.0, -10.0, -200.0, -200.0, -1800.0, -5710.0 };
+    static const pneumatic_leg_tau_real_t xhat_max[PNEUMATIC_LEG_TAU_NX] = { 1.8, 2.4, 10.0, 10.0, 200.0, 200.0, 1800.0, 5710.0 };
     int i;
     int k;
     int ok = 1;

@@ -109,7 +109,9 @@ extern "C" {
                                          * whose own limits are valid) */
 #define PNEUMATIC_LEG_TAU_STATUS_ESTIMATE_CLAMPED 16 /* warning (observer builds): the estimate left its bounds
                                          * (joint range plus 10 % of it, twice the velocity and
-                                         * acceleration limits) and was brought back to them */
+                                         * acceleration limits; the estimator's disturbance d-hat:
+                                         * twice the largest one the declared limits allow) and was
+                                         * brought back to them */
 #define PNEUMATIC_LEG_TAU_STATUS_ERROR_MASK 14       /* bits that mean the command was not computed */
 
 /* Run-time parameters: gains and the nominal model. Change them between steps freely;

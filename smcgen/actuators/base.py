@@ -151,6 +151,13 @@ class ActuatorKind:
         r = getattr(joint.actuator, self.command.range_key)
         return float(r.min), float(r.max)
 
+    def torque_bound(self, joint: Any) -> float:
+        """The largest |tau| [N m] the actuator can apply on the joint's declared limits (its range,
+        and limits.velocity where the torque's own dynamics depend on it), from the file's physical
+        values; inf when nothing bounds it. The estimator's range of a measured tau and its bound on
+        d-hat (docs/estimator.md, "The box of d-hat")."""
+        return math.inf
+
     def check_joint(self, joint: Any) -> None:
         """Raise KeyedValueError (key relative to the joint) if the kind cannot drive it."""
 

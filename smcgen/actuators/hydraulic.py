@@ -472,6 +472,11 @@ class Hydraulic(PressureIdentification, ActuatorKind):
     def check_joint(self, joint: Any) -> None:
         check_cylinder(joint)
 
+    def torque_bound(self, joint: Any) -> float:
+        """max J_p A_2 P_s over the joint's range: the load pressure is bounded by the supply."""
+        act = joint.actuator
+        return cylinder_of(joint).max_lever_arm(*joint_range(joint)) * act.piston_area * act.supply_pressure
+
     def load_problem(self, joint: Any, q: np.ndarray, gravity: np.ndarray, grid: np.ndarray) -> tuple[str, str] | None:
         """Torque range |tau| <= J_p(q) A_2 P_s (the pressure is bounded by the supply) against |G_j(q)|."""
         act = joint.actuator

@@ -115,6 +115,10 @@ class HydraulicRotary(PressureIdentification, ActuatorKind):
                 f"a rotary hydraulic motor turns a revolute or continuous joint; {joint.type} joints are not supported",
             )
 
+    def torque_bound(self, joint: Any) -> float:
+        """D P_s: the load pressure is bounded by the supply."""
+        return joint.actuator.displacement * joint.actuator.supply_pressure
+
     def load_problem(self, joint: Any, q: np.ndarray, gravity: np.ndarray, grid: np.ndarray) -> tuple[str, str] | None:
         """Torque range |tau| <= D P_s (the pressure is bounded by the supply) against |G_j(q)|."""
         act = joint.actuator

@@ -73,6 +73,12 @@ class Pneumatic(ActuatorKind):
     ident_physical_names = ("J", "B", "E")
     linear_torque_rate = True
 
+    def torque_bound(self, joint: Any) -> float:
+        """(J max|i| + E v_max) / B: where |tau| is larger, tau_dot = J i - B tau - E qd has the sign that
+        shrinks it for every current in range and |qd| <= limits.velocity (an invariant interval)."""
+        act = joint.actuator
+        return (act.J * max(abs(act.current.min), abs(act.current.max)) + act.E * float(joint.limits.velocity)) / act.B
+
     def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:
         return a
 

@@ -311,6 +311,11 @@ class PneumaticCylinder(ActuatorKind):
                 f"{fmt_number(act.chamber_volume)} m^3 is not above D max|q| = {fmt_number(reach)} m^3 over the joint "
                 f"range [{fmt_number(lo)}, {fmt_number(hi)}]: a chamber volume V0 +- D q would reach zero")
 
+    def torque_bound(self, joint: Any) -> float:
+        """D (P_s - P_e): both chambers' pressures stay between exhaust and supply."""
+        act = joint.actuator
+        return act.displacement * (act.supply_pressure - act.exhaust_pressure)
+
     def load_problem(self, joint: Any, q: np.ndarray, gravity: np.ndarray, grid: np.ndarray) -> tuple[str, str] | None:
         """Torque range |tau| <= D (P_s - P_e) (pressures stay between exhaust and supply) against |G_j(q)|."""
         act = joint.actuator

@@ -38,6 +38,10 @@ class Torque(ActuatorKind):
     plant_doc = "Direct torque (docs/equations.md §2.3): M qdd = u - C qd - G - Fv."
     format_doc = FORMAT_DOC
 
+    def torque_bound(self, joint: Any) -> float:
+        """The command's own range: the torque is the saturated command."""
+        return max(abs(v) for v in self.command_range(joint))
+
     def torque(self, joint: Any, q: Any, a: Any, u: Any, p: Values) -> Any:
         return u
 

@@ -19,7 +19,8 @@ joint without the half-sample term; with it p^3 + (Gamma1 + Gamma2 T_s/2) p^2 + 
 + Gamma3, Hurwitz whenever the former is (Routh: both middle coefficients only grow), so the
 observer's Hurwitz check and triple-pole rule still apply. The state is
 x-hat = (q, qd, qdd, d)-hat (4n,): the law reads its first 3n entries, the acceleration estimate
-x3-hat = a(x1-hat, x2-hat, tau) + d-hat, set after every sub-step.
+x3-hat = a(x1-hat, x2-hat, tau) + d-hat, set after every sub-step. The step keeps d-hat within the
+bound of disturbance.py (the largest disturbance the declared limits allow, times a margin).
 
 Sampled like the observer (§4): at sample k the state is integrated over [t_{k-1}, t_k] with
 y_k = (q_k, tau_k) held, by `substeps` fixed Euler or RK4 steps. The functions have the observer's
@@ -28,6 +29,8 @@ observer's; only y has 2n entries and x-hat 4n.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 import casadi as ca
 
@@ -70,7 +73,10 @@ def build_estimator(robot: Robot, kin: Kinematics) -> ObserverFunctions:
     or in chosen ones (model/frames.py), whichever has fewer operations."""
     if robot.controller.estimator is None:
         raise ValueError(f"robot {robot.name!r} has no estimator section")
-    return cheapest_frames(kin, lambda reframe: _build(robot, kin, reframe), lambda o: (o.substep,))
+    from .disturbance import disturbance_bound  # here: disturbance.py imports this module
+
+    obs = cheapest_frames(kin, lambda reframe: _build(robot, kin, reframe), lambda o: (o.substep,))
+    return dataclasses.replace(obs, disturbance_bound=disturbance_bound(robot, kin))
 
 
 def _build(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFunctions:

@@ -66,6 +66,9 @@ class ObserverFunctions:
     # Mixed orders only (docs/mixed.md): (xhat (3n,), u_old (n,), u_new (n,), *params) -> xhat (3n,),
     # the jump of qdd-hat when a torque joint's command changes, x3 += M-hat^-1 (0, u_new - u_old)_T.
     jump: ca.Function | None = None
+    # The estimator only (docs/estimator.md, "The box of d-hat"): the bound D (n,) on |d-hat| [rad/s^2]
+    # that the step clamps it to (control/disturbance.py). Empty for the observer, and when none exists.
+    disturbance_bound: tuple[float, ...] = ()
 
     @property
     def nheld(self) -> int:

@@ -208,15 +208,17 @@ class EvaContext:
     y_hi: tuple[str, ...]
     ref_lo: tuple[str, ...]  # (nref,)
     ref_hi: tuple[str, ...]
-    xhat_lo: tuple[str, ...]  # (3n,) the observer's start
+    xhat_lo: tuple[str, ...]  # (nx,) the observer's start
     xhat_hi: tuple[str, ...]
     u_min: tuple[str, ...]  # (n,) the file's limits: the range to prove
     u_max: tuple[str, ...]
     suffix: str  # of the math functions of the real type ("" or "f")
     trig_margin: str  # an ACSL literal above the libm's sin/cos error (a few ulps)
     trig: dict  # "sin", "cos" -> the contracts' behaviours (verify/eva.trig_contracts)
-    splits: tuple  # (a): the pieces of the angles, of y (full state) or of the estimate (verify/eva.splits)
-    split_state: bool  # the pieces are of the observer's estimate (c.xhat), not of y
+    # (a): the pieces of the angles (verify/eva.splits), each a dict: index, pieces, cuts (pieces + 1,),
+    # state (of the estimate c.xhat, else of y), prefix (of the C names pieceI, cutsI: "y" for y's
+    # pieces beside the estimate's)
+    splits: tuple
     trig_k: int = eva.TRIG_K
     trig_reach: float = eva.TRIG_REACH
     trig_slope: float = eva.TRIG_SLOPE
@@ -351,7 +353,7 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
     big = "FLT_MAX" if plan.precision.ctype == "float" else "DBL_MAX"
 
     def box(values: tuple[float, ...], pad: float) -> tuple[str, ...]:
-        """(nx,) literals; no bound (a continuous joint's angle, the estimator's d-hat): +-REAL_MAX."""
+        """(nx,) literals; no bound (a continuous joint's angle; d-hat of an unbounded actuator): +-REAL_MAX."""
         padded = (*values, *(pad,) * (obs.nx - len(values)))
         return tuple((big if v > 0 else f"-{big}") if math.isinf(v) else plan.precision.literal(v) for v in padded)
 
@@ -423,11 +425,23 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
         plan.precision.math_suffix,
         margin,
         eva.trig_contracts(margin),
-        tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))))
-              for sp in (eva.splits(r.xhat_min, r.xhat_max, n) if observed
-                         else eva.splits(r.y_lo, r.y_hi, n) if plan.switching == "implicit" else ())),
-        observed,
+        tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))),
+                   state=state, prefix=prefix)
+              for state, prefix, pieces in _eva_splits(plan) for sp in pieces),
     )
+
+
+def _eva_splits(plan: EmitPlan) -> tuple[tuple[bool, str, tuple[eva.Split, ...]], ...]:
+    """(a)'s case splits (verify/eva.py): (of the estimate?, name prefix, pieces). The observer's
+    estimate's angles; the estimator's also y's, coarser (eva.Y_SPLIT_WIDTH); the implicit law's
+    y's; none otherwise."""
+    r, n = plan.ranges, plan.n
+    if plan.observer is None:
+        return ((False, "", eva.splits(r.y_lo, r.y_hi, n)),) if plan.switching == "implicit" else ()
+    estimate = (True, "", eva.splits(r.xhat_min, r.xhat_max, n))
+    if plan.observer.kind != "estimator":
+        return (estimate,)
+    return (estimate, (False, "y", eva.splits(r.y_lo, r.y_hi, n, eva.Y_SPLIT_WIDTH)))
 
 
 def context(plan: EmitPlan | ModelPlan) -> Context:

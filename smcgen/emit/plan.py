@@ -248,7 +248,8 @@ def make_plan(
                   if observer is not None else None),
         warnings=robot.description.source.warnings if robot.description.source is not None else (),
         ranges=input_ranges([j for j in robot.description.joints if j.type != "fixed"],
-                            robot.description.controller.sample_time, measured, law.nref // robot.n),
+                            robot.description.controller.sample_time, tuple(blocks), law.nref // robot.n,
+                            observer.disturbance_bound if observer is not None else ()),
         orders=law.orders or (rd,) * robot.n,
     )
 

@@ -1,8 +1,9 @@
 """The input ranges a robot file declares, for the EVA harness (<robot>_eva.c, docs/verification.md).
 
-Per joint: q in limits.position, |qd| <= limits.velocity, |qdd| <= limits.acceleration. Where the
-file declares no bound the harness needs one all the same; these are the stand-ins, each said in
-the harness and in docs/verification.md:
+Per joint: q in limits.position, |qd| <= limits.velocity, |qdd| <= limits.acceleration, and a
+measured torque (measured: [q, tau]) within what the actuator can apply (ActuatorKind.torque_bound).
+Where the file declares no bound the harness needs one all the same; these are the stand-ins, each
+said in the harness and in docs/verification.md:
 - a continuous joint (no position range): |q| <= CONTINUOUS_RANGE, where the sincos kernel's
   reduction is the fast one (beyond it libm is called, which EVA also handles);
 - no acceleration bound: |qdd| <= velocity / sample_time (the velocity bound reached in a sample);
@@ -14,6 +15,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..actuators import kind_of
+from ..control.disturbance import declared_acceleration
+
 ESTIMATE_MARGIN = 0.1  # of a joint's range, on each side: the observer's clamp (estimate_bounds)
 CONTINUOUS_RANGE = 4096.0  # rad: the sincos kernel's fast range (templates/trig.j2)
 
@@ -21,7 +25,7 @@ CONTINUOUS_RANGE = 4096.0  # rad: the sincos kernel's fast range (templates/trig
 @dataclass(frozen=True)
 class InputRanges:
     """Bounds per signal, in the order of y and ref: lo (ny,), hi (ny,); ref_lo (nref,), ref_hi
-    (nref,); xhat_lo, xhat_hi (3n,): the observer estimate (q, qd, qdd)."""
+    (nref,); xhat_lo, xhat_hi (nx,): the observer estimate (q, qd, qdd), the estimator's (q, qd, qdd, d)."""
 
     y_lo: tuple[float, ...]
     y_hi: tuple[float, ...]
@@ -29,38 +33,47 @@ class InputRanges:
     ref_hi: tuple[float, ...]
     xhat_lo: tuple[float, ...]
     xhat_hi: tuple[float, ...]
-    xhat_min: tuple[float, ...] = ()  # (3n,) the observer's clamp (estimate_bounds); inf: none
+    xhat_min: tuple[float, ...] = ()  # (nx,) the observer's clamp (estimate_bounds, and d-hat's); inf: none
     xhat_max: tuple[float, ...] = ()
 
 
-def input_ranges(joints: list, sample_time: float, measured_blocks: int, ref_blocks: int) -> InputRanges:
-    """joints: the description's moving joints in the order of q (each with .limits);
-    measured_blocks: 1 (q), 2 (q, qd) or 3 (q, qd, qdd) in y; ref_blocks: 3 or 4 in ref."""
-    pos, vel, acc, jerk = [], [], [], []
+def input_ranges(joints: list, sample_time: float, measured: tuple[str, ...], ref_blocks: int,
+                 disturbance: tuple[float, ...] = ()) -> InputRanges:
+    """joints: the description's moving joints in the order of q (each with .limits and .actuator);
+    measured: y's blocks ("q", "qd", "qdd", "tau"); ref_blocks: 3 or 4 in ref (q_d, qd_d, ...);
+    disturbance (n,): the estimator's bound on |d-hat| (control/disturbance.py), appended to the
+    estimate's ranges and box as a fourth block; empty without an estimator."""
+    pos, vel, acc, jerk, torque = [], [], [], [], []
     for j in joints:
         lim = j.limits
         pos.append(tuple(lim.position) if lim.position is not None else (-CONTINUOUS_RANGE, CONTINUOUS_RANGE))
         vel.append(float(lim.velocity))
-        a = float(lim.acceleration) if lim.acceleration is not None else float(lim.velocity) / sample_time
+        a = declared_acceleration(j, sample_time)
         acc.append(a)
         jerk.append(a / sample_time)
-    blocks = [
-        ([p[0] for p in pos], [p[1] for p in pos]),
-        ([-v for v in vel], vel),
-        ([-a for a in acc], acc),
-        ([-k for k in jerk], jerk),
-    ]
+        torque.append(float(kind_of(j).torque_bound(j)) if "tau" in measured else math.inf)
+    blocks = {
+        "q": ([p[0] for p in pos], [p[1] for p in pos]),
+        "qd": ([-v for v in vel], vel),
+        "qdd": ([-a for a in acc], acc),
+        "qddd": ([-k for k in jerk], jerk),
+        "tau": ([-t for t in torque], torque),
+        "d": ([-d for d in disturbance], list(disturbance)),
+    }
 
-    def stack(k: int) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        lo = tuple(float(v) for b in blocks[:k] for v in b[0])
-        hi = tuple(float(v) for b in blocks[:k] for v in b[1])
+    def stack(names) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        lo = tuple(float(v) for b in names for v in blocks[b][0])
+        hi = tuple(float(v) for b in names for v in blocks[b][1])
         return lo, hi
 
-    y_lo, y_hi = stack(measured_blocks)
-    r_lo, r_hi = stack(ref_blocks)
-    x_lo, x_hi = stack(3)
+    y_lo, y_hi = stack(measured)
+    r_lo, r_hi = stack(("q", "qd", "qdd", "qddd")[:ref_blocks])
+    estimate = ("q", "qd", "qdd", "d") if disturbance else ("q", "qd", "qdd")
+    x_lo, x_hi = stack(estimate)
     continuous = [j.limits.position is None for j in joints]
     x_min, x_max = estimate_bounds(pos, vel, acc, continuous)
+    if disturbance:
+        x_min, x_max = (*x_min, *blocks["d"][0]), (*x_max, *blocks["d"][1])
     return InputRanges(y_lo, y_hi, r_lo, r_hi, x_lo, x_hi, x_min, x_max)
 
 

@@ -99,6 +99,11 @@ def trig_contracts(margin: str) -> dict[str, tuple[TrigBehaviour, ...]]:
 # more (the leg's super-twisting (a): 19 s whole, 445 s in pieces, 0 alarms both).
 SPLIT_WIDTH = 0.4
 SPLIT_JOINTS = 2
+# The estimator (measured [q, tau]) evaluates M-hat(q-hat) in every sub-step, and over a sample q-hat
+# moves toward the measured angle by Gamma1 T_s e: with y's angle anywhere in its range the interval
+# of q-hat widens by about Gamma1 T_s times that range within one step (0.36 rad on A2's leg), enough
+# for the pivot's interval to come near 0 by the last sub-step. y's angle is cut too, more coarsely.
+Y_SPLIT_WIDTH = 2.0
 
 
 @dataclass(frozen=True)
@@ -115,15 +120,15 @@ class Split:
         return self.lo if k == 0 else self.hi if k == self.pieces else self.lo + (self.hi - self.lo) * k / self.pieces
 
 
-def splits(lo: tuple[float, ...], hi: tuple[float, ...], n: int) -> tuple[Split, ...]:
-    """The pieces of the angles q = lo[:n] .. hi[:n] (rad) of joints 2 .. n; none beyond
-    SPLIT_JOINTS joints or for an unbounded angle."""
+def splits(lo: tuple[float, ...], hi: tuple[float, ...], n: int, width: float = SPLIT_WIDTH) -> tuple[Split, ...]:
+    """The pieces, at most `width` wide, of the angles q = lo[:n] .. hi[:n] (rad) of joints 2 .. n;
+    none beyond SPLIT_JOINTS joints or for an unbounded angle."""
     if n > SPLIT_JOINTS:
         return ()
     out = []
     for i in range(1, n):
-        if math.isfinite(lo[i]) and math.isfinite(hi[i]) and hi[i] - lo[i] > SPLIT_WIDTH:
-            out.append(Split(i, lo[i], hi[i], math.ceil((hi[i] - lo[i]) / SPLIT_WIDTH)))
+        if math.isfinite(lo[i]) and math.isfinite(hi[i]) and hi[i] - lo[i] > width:
+            out.append(Split(i, lo[i], hi[i], math.ceil((hi[i] - lo[i]) / width)))
     return tuple(out)
 
 
