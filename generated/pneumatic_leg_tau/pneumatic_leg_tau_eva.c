@@ -190,8 +190,8 @@ static const real ref_hi[PNEUMATIC_LEG_TAU_NREF] = { 1.5, 2.0, 5.0, 5.0, 100.0, 
 /* The file's command limits, as reals of the build (an ACSL literal would be the exact decimal). */
 static const real u_lo[PNEUMATIC_LEG_TAU_N] = { -0.02, -0.02 };
 static const real u_hi[PNEUMATIC_LEG_TAU_N] = { 0.02, 0.02 };
-/* (a): the pieces of the estimate's angle 1, [cuts[k], cuts[k + 1]] (k < 12) */
-static const real cuts1[13] = { -2.4, -2.0, -1.6, -1.2, -0.8, -0.3999999999999999, 0.0, 0.40000000000000036, 0.7999999999999998, 1.1999999999999997, 1.6, 1.9999999999999996, 2.4 };
+/* (a): the pieces of the estimate's angle 1, [cuts[k], cuts[k + 1]] (k < 24) */
+static const real cuts1[25] = { -2.4, -2.1999999999999997, -2.0, -1.7999999999999998, -1.6, -1.4, -1.2, -0.9999999999999998, -0.8, -0.6000000000000001, -0.3999999999999999, -0.20000000000000018, 0.0, 0.20000000000000018, 0.40000000000000036, 0.6000000000000001, 0.7999999999999998, 1.0, 1.1999999999999997, 1.4000000000000004, 1.6, 1.8000000000000003, 1.9999999999999996, 2.1999999999999997, 2.4 };
 /* (a): the pieces of y's angle 1, [cuts[k], cuts[k + 1]] (k < 2) */
 static const real ycuts1[3] = { -2.0, 0.0, 2.0 };
 static const real xhat_lo[PNEUMATIC_LEG_TAU_NX] = { -1.5, -2.0, -5.0, -5.0, -100.0, -100.0, -1800.0, -5710.0 };
@@ -355,8 +355,32 @@ static void run(int any, int params)
                     piece1 = 9;
                 } else if (c.xhat[1] < cuts1[11]) {
                     piece1 = 10;
-                } else {
+                } else if (c.xhat[1] < cuts1[12]) {
                     piece1 = 11;
+                } else if (c.xhat[1] < cuts1[13]) {
+                    piece1 = 12;
+                } else if (c.xhat[1] < cuts1[14]) {
+                    piece1 = 13;
+                } else if (c.xhat[1] < cuts1[15]) {
+                    piece1 = 14;
+                } else if (c.xhat[1] < cuts1[16]) {
+                    piece1 = 15;
+                } else if (c.xhat[1] < cuts1[17]) {
+                    piece1 = 16;
+                } else if (c.xhat[1] < cuts1[18]) {
+                    piece1 = 17;
+                } else if (c.xhat[1] < cuts1[19]) {
+                    piece1 = 18;
+                } else if (c.xhat[1] < cuts1[20]) {
+                    piece1 = 19;
+                } else if (c.xhat[1] < cuts1[21]) {
+                    piece1 = 20;
+                } else if (c.xhat[1] < cuts1[22]) {
+                    piece1 = 21;
+                } else if (c.xhat[1] < cuts1[23]) {
+                    piece1 = 22;
+                } else {
+                    piece1 = 23;
                 }
             }
             /*@ split piece1; */

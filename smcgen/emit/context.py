@@ -165,6 +165,9 @@ class ObserverContext:
     kind: str = "observer"  # or "estimator" (measured [q, tau], docs/estimator.md)
     xhat_min: tuple[str, ...] = ()  # (nx,) the box the estimate is kept in (emit/ranges.estimate_bounds)
     xhat_max: tuple[str, ...] = ()
+    # the box applied after every sub-step too, not only at the sample's end: the estimator, whose
+    # model runs in every sub-step (docs/estimator.md, "The box of d-hat")
+    box_substeps: bool = False
 
     @property
     def estimate_doc(self) -> str:
@@ -363,7 +366,8 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
                            model.name if model else "", model.locals if model else 0, obs.nheld,
                            obs.jump.text if obs.jump else "", obs.kind,
                            box(r.xhat_min, -math.inf) if r is not None else (),
-                           box(r.xhat_max, math.inf) if r is not None else ())
+                           box(r.xhat_max, math.inf) if r is not None else (),
+                           r is not None and obs.kind == "estimator")
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
@@ -433,15 +437,15 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
 
 def _eva_splits(plan: EmitPlan) -> tuple[tuple[bool, str, tuple[eva.Split, ...]], ...]:
     """(a)'s case splits (verify/eva.py): (of the estimate?, name prefix, pieces). The observer's
-    estimate's angles; the estimator's also y's, coarser (eva.Y_SPLIT_WIDTH); the implicit law's
-    y's; none otherwise."""
+    estimate's angles; the estimator's finer, and y's too, coarser (eva.ESTIMATOR_SPLIT_WIDTH,
+    eva.Y_SPLIT_WIDTH); the implicit law's y's; none otherwise."""
     r, n = plan.ranges, plan.n
     if plan.observer is None:
         return ((False, "", eva.splits(r.y_lo, r.y_hi, n)),) if plan.switching == "implicit" else ()
-    estimate = (True, "", eva.splits(r.xhat_min, r.xhat_max, n))
     if plan.observer.kind != "estimator":
-        return (estimate,)
-    return (estimate, (False, "y", eva.splits(r.y_lo, r.y_hi, n, eva.Y_SPLIT_WIDTH)))
+        return ((True, "", eva.splits(r.xhat_min, r.xhat_max, n)),)
+    return ((True, "", eva.splits(r.xhat_min, r.xhat_max, n, eva.ESTIMATOR_SPLIT_WIDTH)),
+            (False, "y", eva.splits(r.y_lo, r.y_hi, n, eva.Y_SPLIT_WIDTH)))
 
 
 def context(plan: EmitPlan | ModelPlan) -> Context:

@@ -104,6 +104,7 @@ SPLIT_JOINTS = 2
 # of q-hat widens by about Gamma1 T_s times that range within one step (0.36 rad on A2's leg), enough
 # for the pivot's interval to come near 0 by the last sub-step. y's angle is cut too, more coarsely.
 Y_SPLIT_WIDTH = 2.0
+ESTIMATOR_SPLIT_WIDTH = 0.2  # the estimate's angle of the estimator, for the same reason
 
 
 @dataclass(frozen=True)
