@@ -526,7 +526,7 @@ static int hydraulic_arm_observer_ref_sum_finite(const hydraulic_arm_observer_re
 }
 
 /* Observer, the model part f4-hat of (0.4.2) at xhat, held over a sample (observer.f4: sample). */
-static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_real_t xhat[], const hydraulic_arm_observer_real_t u[], const hydraulic_arm_observer_real_t lambda1[], const hydraulic_arm_observer_real_t lambda2[], const hydraulic_arm_observer_real_t F[], const hydraulic_arm_observer_real_t K[], const hydraulic_arm_observer_real_t phi[], const hydraulic_arm_observer_real_t u_min[], const hydraulic_arm_observer_real_t u_max[], const hydraulic_arm_observer_real_t Gamma1[], const hydraulic_arm_observer_real_t Gamma2[], const hydraulic_arm_observer_real_t Gamma3[], const hydraulic_arm_observer_real_t obs_lambda1[], const hydraulic_arm_observer_real_t obs_lambda2[], const hydraulic_arm_observer_real_t obs_lambda3[], const hydraulic_arm_observer_real_t obs_phi[], const hydraulic_arm_observer_real_t beta02[], const hydraulic_arm_observer_real_t k_o[], const hydraulic_arm_observer_real_t B_leak[], const hydraulic_arm_observer_real_t E0[], const hydraulic_arm_observer_real_t P_s[], const hydraulic_arm_observer_real_t A_2[], const hydraulic_arm_observer_real_t viscous[], const hydraulic_arm_observer_real_t coulomb[], const hydraulic_arm_observer_real_t armature[], const hydraulic_arm_observer_real_t mass[], const hydraulic_arm_observer_real_t com[], const hydraulic_arm_observer_real_t inertia[], const hydraulic_arm_observer_real_t gravity[], hydraulic_arm_observer_real_t held[])
+static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_real_t xhat[], const hydraulic_arm_observer_real_t u[], const hydraulic_arm_observer_real_t lambda1[], const hydraulic_arm_observer_real_t lambda2[], const hydraulic_arm_observer_real_t F[], const hydraulic_arm_observer_real_t K[], const hydraulic_arm_observer_real_t phi[], const hydraulic_arm_observer_real_t u_min[], const hydraulic_arm_observer_real_t u_max[], const hydraulic_arm_observer_real_t Gamma1[], const hydraulic_arm_observer_real_t Gamma2[], const hydraulic_arm_observer_real_t Gamma3[], const hydraulic_arm_observer_real_t obs_lambda1[], const hydraulic_arm_observer_real_t obs_lambda2[], const hydraulic_arm_observer_real_t obs_lambda3[], const hydraulic_arm_observer_real_t obs_phi[], const hydraulic_arm_observer_real_t beta02[], const hydraulic_arm_observer_real_t k_o[], const hydraulic_arm_observer_real_t B_leak[], const hydraulic_arm_observer_real_t E0[], const hydraulic_arm_observer_real_t P_s[], const hydraulic_arm_observer_real_t A_2[], const hydraulic_arm_observer_real_t viscous[], const hydraulic_arm_observer_real_t coulomb[], const hydraulic_arm_observer_real_t armature[], const hydraulic_arm_observer_real_t mass[], const hydraulic_arm_observer_real_t com[], const hydraulic_arm_observer_real_t inertia[], const hydraulic_arm_observer_real_t gravity[], hydraulic_arm_observer_real_t held[], hydraulic_arm_observer_real_t pivot_ok[])
 {
   hydraulic_arm_observer_real_t w0;
   hydraulic_arm_observer_real_t w1;
@@ -805,94 +805,108 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w24 = (w30 * w24);
   w26 = (w29 * w26);
   w24 = (w24 - w26);
-  w15 = (w15 * w24);
-  w26 = 0.36;
-  w26 = (w26 * w23);
-  w15 = (w15 + w26);
-  w15 = (w22 + w15);
-  w13 = (w13 + w15);
+  w26 = (w15 * w24);
+  w42 = 0.36;
+  w42 = (w42 * w23);
+  w26 = (w26 + w42);
+  w26 = (w22 + w26);
+  w13 = (w13 + w26);
   w13 = (w13 + w40);
-  w40 = (w8 / w13);
+  w40 = 0.69;
+  w26 = fmax(w13, w40);
+  w42 = (w8 / w26);
   w31 = (w31 * w24);
   w31 = (w22 + w31);
-  w31 = (w31 / w13);
-  w24 = 0.021;
-  w15 = (w1 * w29);
-  w26 = (w5 * w30);
-  w15 = (w15 + w26);
-  w15 = fmax(w15, w6);
-  w24 = (w24 * w15);
+  w31 = (w31 / w26);
+  w15 = fmax(w31, w15);
+  w24 = 1.2;
+  w15 = fmin(w15, w24);
+  w23 = 0.021;
+  w34 = (w1 * w29);
+  w0 = (w5 * w30);
+  w34 = (w34 + w0);
+  w34 = fmax(w34, w6);
+  w23 = (w23 * w34);
   w6 = 0.0949;
-  w26 = 0.042;
+  w0 = 0.042;
   w1 = (w1 * w30);
   w5 = (w5 * w29);
   w1 = (w1 - w5);
-  w26 = (w26 * w1);
-  w6 = (w6 - w26);
-  w26 = 0.053837933728362264;
-  w6 = fmax(w6, w26);
-  w26 = sqrt(w6);
-  w26 = (w24 / w26);
+  w0 = (w0 * w1);
+  w6 = (w6 - w0);
+  w0 = 0.053837933728362264;
+  w6 = fmax(w6, w0);
+  w0 = sqrt(w6);
+  w0 = (w23 / w0);
   w5 = P_s[1];
   w29 = u[1];
   w30 = ((w29 > 0.0) ? 1.0 : ((w29 < 0.0) ? -1.0 : w29));
-  w23 = armature[1];
-  w42 = (w23 * w25);
-  w28 = (w28 + w42);
-  w42 = viscous[1];
-  w34 = (w42 * w36);
-  w0 = coulomb[1];
-  w7 = (w45 * w36);
-  w7 = tanh(w7);
-  w18 = (w0 * w7);
-  w34 = (w34 + w18);
-  w28 = (w28 + w34);
-  w34 = A_2[1];
-  w34 = (w34 * w26);
-  w34 = (w28 / w34);
-  w30 = (w30 * w34);
+  w7 = armature[1];
+  w18 = (w7 * w25);
+  w28 = (w28 + w18);
+  w18 = viscous[1];
+  w9 = (w18 * w36);
+  w4 = coulomb[1];
+  w44 = (w45 * w36);
+  w44 = tanh(w44);
+  w46 = (w4 * w44);
+  w9 = (w9 + w46);
+  w28 = (w28 + w9);
+  w9 = A_2[1];
+  w9 = (w9 * w0);
+  w9 = (w28 / w9);
+  w30 = (w30 * w9);
   w30 = (w5 - w30);
   w43 = (w43 * w5);
   w30 = fmax(w30, w43);
   w30 = sqrt(w30);
-  w26 = (w26 * w30);
+  w0 = (w0 * w30);
   w30 = k_o[1];
-  w26 = (w26 * w30);
-  w26 = (w26 * w29);
-  w42 = (w42 * w25);
-  w7 = (w7 * w7);
-  w14 = (w14 - w7);
+  w0 = (w0 * w30);
+  w0 = (w0 * w29);
+  w18 = (w18 * w25);
+  w44 = (w44 * w44);
+  w14 = (w14 - w44);
   w45 = (w45 * w25);
   w14 = (w14 * w45);
-  w0 = (w0 * w14);
-  w42 = (w42 + w0);
-  w2 = (w2 + w42);
-  w42 = B_leak[1];
-  w1 = (w1 / w15);
-  w15 = (w24 / w6);
-  w1 = (w1 - w15);
+  w4 = (w4 * w14);
+  w18 = (w18 + w4);
+  w2 = (w2 + w18);
+  w18 = B_leak[1];
+  w1 = (w1 / w34);
+  w34 = (w23 / w6);
+  w1 = (w1 - w34);
   w1 = (w1 * w36);
-  w42 = (w42 - w1);
-  w42 = (w42 * w28);
-  w2 = (w2 + w42);
-  w42 = E0[1];
-  w24 = (w24 * w24);
-  w24 = (w24 / w6);
-  w42 = (w42 * w24);
-  w42 = (w42 * w36);
-  w2 = (w2 + w42);
-  w26 = (w26 - w2);
-  w8 = (w31 * w8);
-  w26 = (w26 - w8);
-  w22 = (w22 + w23);
-  w23 = (w31 * w31);
-  w23 = (w23 * w13);
-  w22 = (w22 - w23);
-  w26 = (w26 / w22);
-  w31 = (w31 * w26);
-  w40 = (w40 - w31);
-  held[0] = w40;
-  held[1] = w26;
+  w18 = (w18 - w1);
+  w18 = (w18 * w28);
+  w2 = (w2 + w18);
+  w18 = E0[1];
+  w23 = (w23 * w23);
+  w23 = (w23 / w6);
+  w18 = (w18 * w23);
+  w18 = (w18 * w36);
+  w2 = (w2 + w18);
+  w0 = (w0 - w2);
+  w8 = (w15 * w8);
+  w0 = (w0 - w8);
+  w22 = (w22 + w7);
+  w7 = (w15 * w15);
+  w7 = (w7 * w26);
+  w22 = (w22 - w7);
+  w7 = 0.023;
+  w26 = fmax(w22, w7);
+  w0 = (w0 / w26);
+  w15 = (w15 * w0);
+  w42 = (w42 - w15);
+  held[0] = w42;
+  held[1] = w0;
+  w40 = ((w40 <= w13) ? 1.0 : 0.0);
+  w7 = ((w7 <= w22) ? 1.0 : 0.0);
+  w40 = (w40 * w7);
+  w31 = fabs(w31);
+  w31 = ((w31 <= w24) ? 1.0 : 0.0);
+  w40 = (w40 * w31);
+  pivot_ok[0] = w40;
 }
 
 /* Observer: one explicit Euler sub-step of 0.0001 s of (0.4.2), y and the model part held. */
@@ -1049,6 +1063,7 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
     const hydraulic_arm_observer_params_t *p = &c->params;
     hydraulic_arm_observer_real_t next[HYDRAULIC_ARM_OBSERVER_NX];
     hydraulic_arm_observer_real_t held[2];
+    hydraulic_arm_observer_real_t pivot_ok[1] = { 1.0 }; /* 1: M-hat's pivots above their floors, L within its bounds (or not computed) */
     /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
      * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
      * joint's angle). The true state cannot leave the declared limits. */
@@ -1062,7 +1077,7 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
             c->xhat[i] = (i < HYDRAULIC_ARM_OBSERVER_N) ? y[i] : 0.0;
         }
     } else if (c->xhat_phase == HYDRAULIC_ARM_OBSERVER_XHAT_RUNNING) {
-        hydraulic_arm_observer_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held);
+        hydraulic_arm_observer_observer_model(c->xhat, c->u, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, held, pivot_ok);
         for (k = 0; k < HYDRAULIC_ARM_OBSERVER_OBSERVER_SUBSTEPS; ++k) {
             hydraulic_arm_observer_observer_substep(c->xhat, y, held, p->lambda1, p->lambda2, p->F, p->K, p->phi, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->obs_lambda1, p->obs_lambda2, p->obs_lambda3, p->obs_phi, p->beta02, p->k_o, p->B_leak, p->E0, p->P_s, p->A_2, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
             (void)memcpy(c->xhat, next, sizeof(next));
@@ -1070,7 +1085,7 @@ static int hydraulic_arm_observer_observe(hydraulic_arm_observer_ctl_t *c, const
     } else {
         /* HYDRAULIC_ARM_OBSERVER_XHAT_GIVEN: xhat is the estimate at this sample, as set */
     }
-    if (hydraulic_arm_observer_finite(c->xhat, HYDRAULIC_ARM_OBSERVER_NX) == 0) {
+    if ((pivot_ok[0] != 1.0) || (hydraulic_arm_observer_finite(c->xhat, HYDRAULIC_ARM_OBSERVER_NX) == 0)) {
         (void)memset(c->xhat, 0, sizeof(c->xhat)); /* reset, as after hydraulic_arm_observer_reset: no NaN is kept */
         c->xhat_phase = HYDRAULIC_ARM_OBSERVER_XHAT_FROM_Y;
         *status |= (uint32_t)HYDRAULIC_ARM_OBSERVER_STATUS_NUMERIC;
