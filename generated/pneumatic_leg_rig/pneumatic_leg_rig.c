@@ -764,11 +764,12 @@ static int pneumatic_leg_rig_observe(pneumatic_leg_rig_ctl_t *c, const pneumatic
 {
     const pneumatic_leg_rig_params_t *p = &c->params;
     pneumatic_leg_rig_real_t next[PNEUMATIC_LEG_RIG_NX];
-    /* The box of the estimate (q, qd, qdd): the joint's range widened by a tenth of it on each
-     * side, twice the velocity and acceleration limits; +-DBL_MAX: no bound (a continuous
-     * joint's angle, d-hat). The true state cannot leave the declared limits. */
-    static const pneumatic_leg_rig_real_t xhat_min[PNEUMATIC_LEG_RIG_NX] = { -1.8, -2.4, -10.0, -10.0, -200.0, -200.0, -DBL_MAX, -DBL_MAX };
-    static const pneumatic_leg_rig_real_t xhat_max[PNEUMATIC_LEG_RIG_NX] = { 1.8, 2.4, 10.0, 10.0, 200.0, 200.0, DBL_MAX, DBL_MAX };
+    /* The box of the estimate (q, qd, qdd, d): the joint's range widened by a tenth of it on each
+     * side, twice the velocity and acceleration limits, and twice the largest disturbance
+     * acceleration the declared limits and the actuators' torque ranges allow (docs/estimator.md);
+     * +-DBL_MAX: no bound (a continuous joint's angle). The true state cannot leave the declared limits. */
+    static const pneumatic_leg_rig_real_t xhat_min[PNEUMATIC_LEG_RIG_NX] = { -1.8, -2.4, -10.0, -10.0, -200.0, -200.0, -1800.0, -5710.0 };
+    static const pneumatic_leg_rig_real_t xhat_max[PNEUMATIC_LEG_RIG_NX] = { 1.8, 2.4, 10.0, 10.0, 200.0, 200.0, 1800.0, 5710.0 };
     int i;
     int k;
     int ok = 1;
@@ -779,6 +780,18 @@ static int pneumatic_leg_rig_observe(pneumatic_leg_rig_ctl_t *c, const pneumatic
     } else if (c->xhat_phase == PNEUMATIC_LEG_RIG_XHAT_RUNNING) {
         for (k = 0; k < PNEUMATIC_LEG_RIG_OBSERVER_SUBSTEPS; ++k) {
             pneumatic_leg_rig_observer_substep(c->xhat, y, c->u, p->lambda1, p->lambda2, p->F, p->k1, p->k2, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
+            /* The model runs in every sub-step, so each starts inside the box, not only the sample's
+             * end (a non-finite sub-step is left to the test below, which restarts the estimate). */
+            if (pneumatic_leg_rig_finite(next, PNEUMATIC_LEG_RIG_NX) != 0) {
+                for (i = 0; i < PNEUMATIC_LEG_RIG_NX; ++i) {
+                    const pneumatic_leg_rig_real_t v = next[i];
+                    const pneumatic_leg_rig_real_t b = (v < xhat_min[i]) ? xhat_min[i] : ((v > xhat_max[i]) ? xhat_max[i] : v);
+                    if (b != v) {
+                        *status |= (uint32_t)PNEUMATIC_LEG_RIG_STATUS_ESTIMATE_CLAMPED;
+                    }
+                    next[i] = b;
+                }
+            }
             (void)memcpy(c->xhat, next, sizeof(next));
         }
     } else {

@@ -170,6 +170,9 @@ class ObserverContext:
     xhat_min: tuple[str, ...] = ()  # (nx,) the box the estimate is kept in (emit/ranges.estimate_bounds)
     xhat_max: tuple[str, ...] = ()
     pivot_guard: bool = False  # the model part gives pivot_ok (control/pivots.py): checked once a sample
+    # the box applied after every sub-step too, not only at the sample's end: the estimator, whose
+    # model runs in every sub-step (docs/estimator.md, "The box of d-hat")
+    box_substeps: bool = False
 
     @property
     def estimate_doc(self) -> str:
@@ -213,15 +216,17 @@ class EvaContext:
     y_hi: tuple[str, ...]
     ref_lo: tuple[str, ...]  # (nref,)
     ref_hi: tuple[str, ...]
-    xhat_lo: tuple[str, ...]  # (3n,) the observer's start
+    xhat_lo: tuple[str, ...]  # (nx,) the observer's start
     xhat_hi: tuple[str, ...]
     u_min: tuple[str, ...]  # (n,) the file's limits: the range to prove
     u_max: tuple[str, ...]
     suffix: str  # of the math functions of the real type ("" or "f")
     trig_margin: str  # an ACSL literal above the libm's sin/cos error (a few ulps)
     trig: dict  # "sin", "cos" -> the contracts' behaviours (verify/eva.trig_contracts)
-    splits: tuple  # (a): the pieces of the angles, of y (full state) or of the estimate (verify/eva.splits)
-    split_state: bool  # the pieces are of the observer's estimate (c.xhat), not of y
+    # (a): the pieces of the angles (verify/eva.splits), each a dict: index, pieces, cuts (pieces + 1,),
+    # state (of the estimate c.xhat, else of y), prefix (of the C names pieceI, cutsI: "y" for y's
+    # pieces beside the estimate's)
+    splits: tuple
     trig_k: int = eva.TRIG_K
     trig_reach: float = eva.TRIG_REACH
     trig_slope: float = eva.TRIG_SLOPE
@@ -360,7 +365,7 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
     big = "FLT_MAX" if plan.precision.ctype == "float" else "DBL_MAX"
 
     def box(values: tuple[float, ...], pad: float) -> tuple[str, ...]:
-        """(nx,) literals; no bound (a continuous joint's angle, the estimator's d-hat): +-REAL_MAX."""
+        """(nx,) literals; no bound (a continuous joint's angle; d-hat of an unbounded actuator): +-REAL_MAX."""
         padded = (*values, *(pad,) * (obs.nx - len(values)))
         return tuple((big if v > 0 else f"-{big}") if math.isinf(v) else plan.precision.literal(v) for v in padded)
 
@@ -370,7 +375,8 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
                            model.name if model else "", model.locals if model else 0, obs.nheld,
                            obs.jump.text if obs.jump else "", obs.kind,
                            box(r.xhat_min, -math.inf) if r is not None else (),
-                           box(r.xhat_max, math.inf) if r is not None else (), obs.pivot_guard)
+                           box(r.xhat_max, math.inf) if r is not None else (), obs.pivot_guard,
+                           box_substeps=r is not None and obs.kind == "estimator")
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
@@ -432,11 +438,23 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
         plan.precision.math_suffix,
         margin,
         eva.trig_contracts(margin),
-        tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))))
-              for sp in (eva.splits(r.xhat_min, r.xhat_max, n) if observed
-                         else eva.splits(r.y_lo, r.y_hi, n) if plan.switching == "implicit" else ())),
-        observed,
+        tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))),
+                   state=state, prefix=prefix)
+              for state, prefix, pieces in _eva_splits(plan) for sp in pieces),
     )
+
+
+def _eva_splits(plan: EmitPlan) -> tuple[tuple[bool, str, tuple[eva.Split, ...]], ...]:
+    """(a)'s case splits (verify/eva.py): (of the estimate?, name prefix, pieces). The observer's
+    estimate's angles; the estimator's finer, and y's too, coarser (eva.ESTIMATOR_SPLIT_WIDTH,
+    eva.Y_SPLIT_WIDTH); the implicit law's y's; none otherwise."""
+    r, n = plan.ranges, plan.n
+    if plan.observer is None:
+        return ((False, "", eva.splits(r.y_lo, r.y_hi, n)),) if plan.switching == "implicit" else ()
+    if plan.observer.kind != "estimator":
+        return ((True, "", eva.splits(r.xhat_min, r.xhat_max, n)),)
+    return ((True, "", eva.splits(r.xhat_min, r.xhat_max, n, eva.ESTIMATOR_SPLIT_WIDTH)),
+            (False, "y", eva.splits(r.y_lo, r.y_hi, n, eva.Y_SPLIT_WIDTH)))
 
 
 def context(plan: EmitPlan | ModelPlan) -> Context:
