@@ -4,8 +4,9 @@ when it is finite and its limits are valid, is written inside [u_min, u_max] (IE
 
 The leg's double build (the checked-in C): WP proves the step's check, EVA finds no alarm in
 eva_limits and proves the step's precondition at the harness's call, and the report's
-consolidated status of the check is Valid. Its float build: the same session, which Z3 does not
-finish (out of memory): a strict xfail. And the proof can fail: with lo and hi swapped in the
+consolidated status of the check is Valid. (The float build is not run here: Z3 4.8.12 runs out
+of memory on its goal, docs/verification.md; a minute of CPU to see that is not worth the suite's
+time.) And the proof can fail: with lo and hi swapped in the
 clip the check is not proven.
 
 frama-c, why3 and z3 are Debian packages (.ci/run installs them when it can); without one these
@@ -18,7 +19,6 @@ import shutil
 from pathlib import Path
 
 import pytest
-from c_support import float_controller
 from robots import ROOT
 
 from smcgen import naming
@@ -53,17 +53,6 @@ def test_leg_double(tmp_path, record_property):
     r = wp.run(_copy(ROOT / naming.GENERATED / LEG, tmp_path / "leg"), LEG, 2)
     _proven(r)
     record_property("figures", f"leg double: {r.status}, {r.seconds:.0f} s")
-
-
-@pytest.mark.xfail(strict=True, reason="float build: Z3 4.8.12 runs out of memory on the check's goal (1 and 4 GB), "
-                   "so WP does not prove it (docs/verification.md); strict: a proof fails the test, to be recorded")
-def test_leg_float(builds, tmp_path_factory, tmp_path, record_property):
-    folder = Path(float_controller(builds, tmp_path_factory, LEG).folder)
-    text = (folder / naming.files(LEG).source).read_text()
-    assert "\\le_float(p->u_min[i], u[i])" in text  # the float build's check is in float comparisons
-    r = wp.run(_copy(folder, tmp_path / "leg"), LEG, 2)
-    _proven(r)
-    record_property("figures", f"leg float: {r.status}, {r.seconds:.0f} s")
 
 
 def test_swapped_limits_are_not_proven(tmp_path):

@@ -1136,10 +1136,18 @@ int pneumatic_leg_observer_step(pneumatic_leg_observer_ctl_t *c, const pneumatic
     for (i = 0; i < PNEUMATIC_LEG_OBSERVER_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
-        const pneumatic_leg_observer_real_t v = ((status & (uint32_t)PNEUMATIC_LEG_OBSERVER_STATUS_ERROR_MASK) != 0u) ? c->u[i] : u_raw[i];
+        pneumatic_leg_observer_real_t v = ((status & (uint32_t)PNEUMATIC_LEG_OBSERVER_STATUS_ERROR_MASK) != 0u) ? c->u[i] : u_raw[i];
         const pneumatic_leg_observer_real_t lo = p->u_min[i];
         const pneumatic_leg_observer_real_t hi = p->u_max[i];
-        pneumatic_leg_observer_real_t clipped = v;
+        pneumatic_leg_observer_real_t clipped;
+        /* isfinite spelt as comparisons (only NaN differs from itself), a form that the static
+         * analysers (Frama-C EVA and WP, docs/verification.md) follow. Unreachable (u_raw was
+         * tested finite, the held command is), kept so that what is clipped is always finite:
+         * WP then proves the relation below with no premise on v. */
+        if ((v != v) || (v < -DBL_MAX) || (v > DBL_MAX)) {
+            v = 0.0;
+        }
+        clipped = v;
         /* A bad parameter elsewhere (a NaN gain written with new limits) leaves this joint's
          * limits valid: params_check's rule per joint, so the held command is clipped then too. */
         if (((status & (uint32_t)PNEUMATIC_LEG_OBSERVER_STATUS_BAD_PARAM) == 0u)
@@ -1150,15 +1158,15 @@ int pneumatic_leg_observer_step(pneumatic_leg_observer_ctl_t *c, const pneumatic
                 status |= (uint32_t)PNEUMATIC_LEG_OBSERVER_STATUS_SATURATED;
             }
         }
-        /* isfinite spelt as comparisons (only NaN differs from itself), a form that a static
-         * analyser (Frama-C EVA, docs/verification.md) follows to prove u finite. */
+        /* The same test on the result, which EVA follows to prove u finite (it does not relate
+         * clipped to the limits when they are written arbitrarily). */
         if ((clipped != clipped) || (clipped < -DBL_MAX) || (clipped > DBL_MAX)) {
             clipped = 0.0; /* unreachable (the held command is finite); kept as a last guard */
         }
         c->u[i] = clipped;
         u[i] = clipped;
         /* Proven by WP from the lines above (a check: no analyser takes it as a hypothesis). */
-        /*@ check u_in_written_limits: \is_finite(v) && pneumatic_leg_observer_limits_valid(p->u_min[i], p->u_max[i])
+        /*@ check u_in_written_limits: pneumatic_leg_observer_limits_valid(p->u_min[i], p->u_max[i])
               ==> \le_double(p->u_min[i], u[i]) && \le_double(u[i], p->u_max[i]); */
     }
     c->status = (int)status;

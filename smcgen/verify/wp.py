@@ -6,11 +6,11 @@ EVA's domains are non-relational: with the limits written arbitrarily between st
 themselves run-time values. The step carries that relation as an ACSL `check` (templates/source.c.j2,
 a comment to the compiler), after each joint's command is written:
 
-    check u_in_written_limits: is_finite(v) && limits_valid(u_min[i], u_max[i])
+    check u_in_written_limits: limits_valid(u_min[i], u_max[i])
         ==> u_min[i] <= u[i] <= u_max[i]         (IEEE comparisons, \\le_double)
 
-where v is the command the step chose (the law's, or the held one) and limits_valid is
-params_check's rule for one joint. WP proves it from the step's code in the IEEE float model (its
+where limits_valid is params_check's rule for one joint (the command the step clips is made finite
+first, so the relation needs no premise on it). WP proves it from the step's code in the IEEE float model (its
 default `+float` model: Why3's ieee_float theory, NaN and infinities included; not reals), with
 Z3 (Debian `z3`; Debian's CVC4 is built without floating point and Alt-Ergo is not packaged).
 It is a `check`, not an `assert`, so EVA does not take it as a hypothesis. WP's proof assumes the
