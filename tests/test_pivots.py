@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import smcgen
-from smcgen.control import pivots
+from smcgen.control import literal, pivots
 from smcgen.emit.ranges import ESTIMATE_MARGIN
 
 
@@ -76,9 +76,9 @@ def test_the_guarded_solve_is_the_solve_above_the_floors_and_flags_below():
 
 
 def test_rounding_keeps_two_digits_on_the_safe_side():
-    assert pivots.round_down(0.0158) == 0.015 and pivots.round_down(0.10869) == 0.1
-    assert pivots.round_down(4.3187) == 4.3 and pivots.round_down(0.0015) == 0.0015
-    assert pivots.round_up(0.0158) == 0.016 and pivots.round_up(9.71) == 9.8 and pivots.round_up(53.2) == 54.0
+    assert literal.round_down(0.0158) == 0.015 and literal.round_down(0.10869) == 0.1
+    assert literal.round_down(4.3187) == 4.3 and literal.round_down(0.0015) == 0.0015
+    assert literal.round_up(0.0158) == 0.016 and literal.round_up(9.71) == 9.8 and literal.round_up(53.2) == 54.0
 
 
 def _scaled(ctl, factor: float) -> None:

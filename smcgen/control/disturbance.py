@@ -29,6 +29,7 @@ from ..actuators import joint_range
 from ..description import Robot
 from ..model.kinematics import Kinematics
 from .estimator import model_acceleration
+from .literal import round_up
 from .params import layout_of
 
 MARGIN = 2.0
@@ -90,11 +91,4 @@ def disturbance_bound(robot: Robot, kin: Kinematics, samples: int = SAMPLES) -> 
         return ()
     q, qd = sample_states(robot, samples)
     peak = model_acceleration_bound(robot, kin, q, qd, torque).max(axis=0)
-    return tuple(round_up(MARGIN * (a + p)) for a, p in zip(acc, peak))
-
-
-def round_up(x: float, digits: int = DIGITS) -> float:
-    """x > 0 rounded up to `digits` significant digits: a short literal in the C, and one that the
-    last bits of the sampled maximum (libm, the machine) cannot change."""
-    scale = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
-    return float(math.ceil(x / scale) * scale) if scale >= 1 else math.ceil(x / scale) / round(1 / scale)
+    return tuple(round_up(MARGIN * (a + p), DIGITS) for a, p in zip(acc, peak))

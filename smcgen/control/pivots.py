@@ -39,7 +39,9 @@ from ..description import Robot
 from ..errors import BuildError
 from ..model.massmatrix import positions
 from ..model.plant import ldl_pivots, ldl_substitute
+from .literal import round_down, round_up
 from .params import ParamLayout
+
 
 FLOOR_SHARE = 0.1
 FLOOR_SAMPLES = 2048
@@ -110,15 +112,3 @@ def guarded_solve(robot: Robot, layout: ParamLayout, q: ca.SX, fields: dict[str,
     bounds = [[round_up(math.sqrt(float(diagonal[i]) / floors[j])) if i > j else 0.0 for j in range(k)]
               for i in range(k)]
     return GuardedSolve(m, floors, bounds)
-
-
-def round_down(x: float, digits: int = 2) -> float:
-    """x > 0 rounded down to `digits` significant digits, as the decimal literal."""
-    e = math.floor(math.log10(x)) - digits + 1
-    return float(f"{math.floor(x / 10.0**e)}e{e}")
-
-
-def round_up(x: float, digits: int = 2) -> float:
-    """x > 0 rounded up to `digits` significant digits, as the decimal literal."""
-    e = math.floor(math.log10(x)) - digits + 1
-    return float(f"{math.ceil(x / 10.0**e)}e{e}")
