@@ -8,6 +8,7 @@ without an observer) and `plant` (a PlantContext, or None when there is no plant
 from __future__ import annotations
 
 import math
+import shlex
 
 from dataclasses import dataclass, fields
 from typing import Any, Callable
@@ -119,6 +120,9 @@ class CoreContext:
     frama_c: str
     eva_runs: tuple[str, ...]  # frama-c's arguments, one scenario each (verify/eva.py)
     why3: str
+    z3: str
+    wp_prover: str  # the why3.conf entry's shortcut (verify/wp.py)
+    wp_prover_entry: str  # its lines, shell-quoted words for printf; Z3's version from $(Z3) -version
     wp_run: str  # frama-c's arguments of the (c') session with WP (verify/wp.py)
 
 
@@ -347,8 +351,18 @@ def core_context(plan: EmitPlan) -> CoreContext:
         frama_c=eva.FRAMA_C,
         eva_runs=tuple(" ".join(eva.command(plan.robot, plan.n, s)) for s in eva.SCENARIOS),
         why3=wp.WHY3,
+        z3=wp.Z3,
+        wp_prover=wp.PROVER,
+        wp_prover_entry=_prover_entry(),
         wp_run=" ".join(wp.command(plan.robot, plan.n)),
     )
+
+
+def _prover_entry() -> str:
+    """The Makefile's printf words of why3.conf's Z3 entry: run as $(Z3), its version read from it
+    when the entry is written."""
+    words = " ".join(shlex.quote(line) for line in wp.prover_entry("VERSION", "$(Z3)"))
+    return words.replace("VERSION", "'\"$$($(Z3) -version | cut -d ' ' -f 3)\"'")
 
 
 def model_context(plan: ModelPlan) -> ModelContext:

@@ -35,7 +35,16 @@ from ..errors import BuildError
 from . import eva
 
 WHY3 = "why3"
-PROVER = "z3"  # Debian package z3 (4.8.12 here); why3 must have detected it (why3 config detect)
+Z3 = "z3"  # Debian package z3 (4.8.12 here), found on PATH
+# WP's prover: Z3 through why3, as why3 config detect sets it up but with Z3's automatic
+# configuration off. With it on, Z3's time on the same goal varied tenfold with irrelevant integer
+# constants of the goal (the base addresses WP numbers globals with): the leg's goal took 10 s of
+# CPU as parsed from the source alone and over 98 s (then timed out) with the harness parsed
+# beside it, and the session was "Failed" under load. Off: 6-10 s, 65 MB, whatever the seed or the
+# constants. Only Z3's search heuristics change; an unsat answer is as sound either way.
+PROVER = "z3-smcgen"  # the shortcut of the why3.conf entry below
+Z3_OPTIONS = "sat.random_seed=42 nlsat.randomize=false smt.random_seed=42 auto_config=false"
+Z3_DRIVER = "z3_471"  # Why3 1.5's driver of Z3 >= 4.7.1
 CHECK = eva.WP_CHECKS[0]  # the ACSL check's name in templates/source.c.j2
 SCENARIO = next(s for s in eva.SCENARIOS if s.entry == "eva_limits")
 TIMEOUT = 600  # seconds per goal: the leg's goal takes 16 s at a load of 5
@@ -60,21 +69,40 @@ class WpResult:
 
 def missing() -> str | None:
     """The first tool the proof needs that is not installed, or None."""
-    for exe, package in ((eva.FRAMA_C, "frama-c-base"), (WHY3, "why3"), (PROVER, "z3")):
+    for exe, package in ((eva.FRAMA_C, "frama-c-base"), (WHY3, "why3"), (Z3, "z3")):
         if shutil.which(exe) is None:
             return f"{exe} (Debian package {package})"
     return None
 
 
+def prover_entry(version: str, exe: str = Z3) -> tuple[str, ...]:
+    """The lines of why3.conf's entry of PROVER (Z3 `version`, run as `exe`), appended after why3
+    config detect's."""
+    command = f"{exe} -smt2 -T:%t {Z3_OPTIONS} -st %f"
+    steps = f"{exe} -smt2 {Z3_OPTIONS} -st rlimit=%S %f"
+    return ("", "[prover]", 'alternative = "smcgen"', f'command = "{command}"', f'command_steps = "{steps}"',
+            f'driver = "{Z3_DRIVER}"', "in_place = false", "interactive = false", 'name = "Z3"',
+            f'shortcut = "{PROVER}"', f'version = "{version}"')
+
+
+def z3_version() -> str:
+    """Z3's version, as `z3 -version` prints it ("Z3 version 4.8.12 - 64 bit"): the entry's label."""
+    out = subprocess.run([Z3, "-version"], capture_output=True, text=True).stdout.split()
+    return out[2] if len(out) > 2 else "unknown"
+
+
 def why3_config(build: Path) -> Path:
-    """A why3 configuration of the provers installed here, written once under `build`: why3 reads
-    ~/.why3.conf otherwise, which may not exist or list Z3."""
+    """A why3 configuration of the provers installed here and of PROVER, written once under `build`:
+    why3 reads ~/.why3.conf otherwise, which may not exist or list Z3."""
     conf = build / "why3.conf"
-    if not conf.exists():
+    if not conf.exists() or f'shortcut = "{PROVER}"' not in conf.read_text(encoding="utf-8"):
         build.mkdir(parents=True, exist_ok=True)
+        conf.unlink(missing_ok=True)
         proc = subprocess.run([WHY3, "-C", str(conf), "config", "detect"], capture_output=True, text=True)
         if proc.returncode != 0 or not conf.exists():
             raise BuildError(f"{conf}: why3 config detect failed: {(proc.stdout + proc.stderr)[-500:]}")
+        with conf.open("a", encoding="utf-8") as f:
+            f.write("\n".join(prover_entry(z3_version())) + "\n")
     return conf
 
 
