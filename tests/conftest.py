@@ -17,6 +17,7 @@ import yaml
 
 from once import made_once
 from robots import PNEUMATIC_LEG, SHIPPED, TORQUE_LEG
+from schedule import costliest_first
 
 # name -> (shipped example, changes to its controller section). Nested dicts merge.
 VARIANTS: dict[str, tuple[str, dict[str, Any]]] = {
@@ -162,6 +163,14 @@ def torque_leg_model(builds: Builds) -> Any:
 @pytest.fixture(scope="session")
 def torque_leg_ctl(builds: Builds) -> Any:
     return builds.controller("torque_leg")
+
+
+# ----------------------------------------------------------------- the order of the run
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The costliest modules first (tests/schedule.py: why, and the recorded costs)."""
+    items[:] = costliest_first(items)
 
 
 # ----------------------------------------------------------------- measured figures in the summary
