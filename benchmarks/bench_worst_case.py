@@ -18,7 +18,10 @@ On a shared machine the raw tail is the scheduler's; docs/generated-c.md says ho
 isolated core. Takes well under 60 s with the defaults (two compiles, 2 x 1.1 million steps).
 
 Usage:  python benchmarks/bench_worst_case.py [--steps 1000000] [--warmup 100000] [--factor 20]
-                                              [--robots NAME ...] [--core N] [--json out.json]
+                                              [--robots NAME ...] [--core N] [--steer] [--json out.json]
+
+`--steer` (root) moves device interrupts, other threads and unbound workqueues off the core for the
+run and puts them back afterwards (_steer.py): a run-time approximation of an isolated core.
 """
 
 from __future__ import annotations
@@ -29,9 +32,11 @@ import os
 import subprocess
 import tempfile
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from _bench import REPO, compile_driver, machine_info
+from _steer import Steer
 
 from smcgen import naming  # noqa: E402  (after _bench: this checkout's smcgen)
 from smcgen.emit.context import CORE_CFLAGS  # noqa: E402
@@ -69,6 +74,31 @@ def isolation(core: int) -> str:
             f"RT throttling {throttle}")
 
 
+def measure(name: str, exe: Path, args: argparse.Namespace, rows: list, runs: list) -> None:
+    """One robot's timed run: its quantile rows and its setup line, printed and appended."""
+    out = subprocess.run([str(exe), str(args.steps), str(args.core), str(args.warmup), str(args.factor),
+                          "0" if args.no_fifo else "1"],
+                         capture_output=True, text=True, check=True).stdout
+    got = parse(out)
+    per_ns = float(got["ticks_per_ns"][0])
+    for what in ("empty", "step", "step_clean"):
+        if what in got:
+            r = row(name, what, got[what], per_ns)
+            rows.append(r)
+            print(f"{name:16s} {what:11s} " + " ".join(f"{r[q]:10.1f}" for q in QUANTILES)
+                  + f"  {r['ratio_p9999_p50']:9.2f}")
+    run = {"robot": name, **{k: " ".join(got.get(k, ["?"])) for k in SETUP},
+           "threshold_ns": int(got["threshold"][0]) / per_ns,
+           "interrupted_step": int(got["interrupted_step"][0]), "interrupted_empty": int(got["interrupted_empty"][0]),
+           "nivcsw": int(got["nivcsw"][0]), "ticks_per_ns": per_ns}
+    runs.append(run)
+    print(f"{'':16s} setup: mlock {run['mlock']}; affinity {run['affinity']}; sched {run['sched']}; "
+          f"{args.warmup} warm-up steps")
+    print(f"{'':16s} interrupted (> median + {run['threshold_ns']:.0f} ns, {args.factor:g} x the empty p99.99): "
+          f"{run['interrupted_step']} steps and {run['interrupted_empty']} empty regions of {args.steps}; "
+          f"{run['nivcsw']} involuntary context switches")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=1_000_000)
@@ -78,6 +108,8 @@ def main() -> None:
     ap.add_argument("--no-fifo", action="store_true", help="stay SCHED_OTHER (the default asks for SCHED_FIFO)")
     ap.add_argument("--robots", nargs="*", default=["pneumatic_leg", "ur5_pneumatic"])
     ap.add_argument("--core", type=int, default=(os.cpu_count() or 1) - 1)
+    ap.add_argument("--steer", action="store_true",
+                    help="move interrupts, other threads and unbound workqueues off the core for the run (root)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     start = time.perf_counter()
@@ -87,35 +119,21 @@ def main() -> None:
     print(f"isolation: {isolation(args.core)}")
     print(f"{'robot':16s} {'what':11s} " + " ".join(f"{q:>10s}" for q in QUANTILES) + "  [ns]  p99.99/p50")
     rows, runs = [], []
+    steer = Steer(args.core) if args.steer else None
+    exes = {}
     for name in args.robots:
         folder = REPO / naming.GENERATED / name
-        exe = compile_driver("worst_case.c", folder, name, tmp / f"wc_{name}", CORE_CFLAGS.split(),
-                             sources=[folder / naming.files(name).source])
-        out = subprocess.run([str(exe), str(args.steps), str(args.core), str(args.warmup), str(args.factor),
-                              "0" if args.no_fifo else "1"],
-                             capture_output=True, text=True, check=True).stdout
-        got = parse(out)
-        per_ns = float(got["ticks_per_ns"][0])
-        for what in ("empty", "step", "step_clean"):
-            if what in got:
-                r = row(name, what, got[what], per_ns)
-                rows.append(r)
-                print(f"{name:16s} {what:11s} " + " ".join(f"{r[q]:10.1f}" for q in QUANTILES)
-                      + f"  {r['ratio_p9999_p50']:9.2f}")
-        run = {"robot": name, **{k: " ".join(got.get(k, ["?"])) for k in SETUP},
-               "threshold_ns": int(got["threshold"][0]) / per_ns,
-               "interrupted_step": int(got["interrupted_step"][0]), "interrupted_empty": int(got["interrupted_empty"][0]),
-               "nivcsw": int(got["nivcsw"][0]), "ticks_per_ns": per_ns}
-        runs.append(run)
-        print(f"{'':16s} setup: mlock {run['mlock']}; affinity {run['affinity']}; sched {run['sched']}; "
-              f"{args.warmup} warm-up steps")
-        print(f"{'':16s} interrupted (> median + {run['threshold_ns']:.0f} ns, {args.factor:g} x the empty p99.99): "
-              f"{run['interrupted_step']} steps and {run['interrupted_empty']} empty regions of {args.steps}; "
-              f"{run['nivcsw']} involuntary context switches")
+        exes[name] = compile_driver("worst_case.c", folder, name, tmp / f"wc_{name}", CORE_CFLAGS.split(),
+                                    sources=[folder / naming.files(name).source])
+    with steer if steer is not None else nullcontext():
+        for name in args.robots:
+            measure(name, exes[name], args, rows, runs)
+    if steer is not None:
+        print(steer.summary)
     print(f"total {time.perf_counter() - start:.1f} s")
     if args.json:
         args.json.write_text(json.dumps({"machine": machine_info(), "load": load, "isolation": isolation(args.core),
-                                         "steps": args.steps,
+                                         "steps": args.steps, "steer": steer.summary if steer else None,
                                          "warmup": args.warmup, "factor": args.factor, "rows": rows, "runs": runs},
                                         indent=2))
 
