@@ -25,7 +25,7 @@ from c_support import float_controller, robot_name
 from robots import ROOT
 
 from smcgen import naming
-from smcgen.verify import eva
+from smcgen.verify import eva, wp
 
 SCENARIOS = {s.entry: s for s in eva.SCENARIOS}
 
@@ -82,13 +82,17 @@ def test_declared_ranges_have_no_alarm(name, record_property):
 
 @pytest.mark.parametrize("name, n", [("pneumatic_leg", 2), ("hyq_stand", 12), ("hyq_stand_observer", 12)])
 def test_make_verify_runs_the_same_command_lines(name, n):
-    """The folder's `make verify` is eva.run's command, scenario by scenario; for HyQ (4 n = 48
+    """The folder's `make verify` is eva.run's command, scenario by scenario ((c') as the first part
+    of the WP session, wp.command, which starts with eva.run's command of (c')); for HyQ (4 n = 48
     > 32) with the step's per-joint loops unrolled (eva.unroll: without it the observer's box is a
     weak update and its (a) does not finish in 16 min), for the leg without the option."""
     text = (ROOT / naming.GENERATED / name / "Makefile").read_text()
     lines = [line.strip() for line in text.splitlines() if line.strip().startswith("$(FRAMA_C) ")]
-    assert lines == ["$(FRAMA_C) " + " ".join(eva.command(name, n, s)) for s in eva.SCENARIOS]
-    assert all(("-eva-auto-loop-unroll 48" in line) == (n == 12) for line in lines)
+    assert lines == ["$(FRAMA_C) " + " ".join(eva.command(name, n, s)) for s in eva.SCENARIOS if s is not wp.SCENARIO]
+    session = [line.strip() for line in text.splitlines() if "-wp " in line]
+    assert session == [f"WHY3CONFIG=$(BUILD)/why3.conf $(FRAMA_C) {' '.join(wp.command(name, n))}"]
+    assert " ".join(wp.command(name, n)).startswith(" ".join(eva.command(name, n, wp.SCENARIO)) + " -then ")
+    assert all(("-eva-auto-loop-unroll 48" in line) == (n == 12) for line in lines + session)
 
 
 @pytest.mark.parametrize("entry", ["eva_declared", "eva_inputs"])

@@ -118,7 +118,7 @@ class CoreContext:
     fuzz_cc: str
     fuzz_flags: str
     frama_c: str
-    eva_runs: tuple[str, ...]  # frama-c's arguments, one scenario each (verify/eva.py)
+    eva_runs: tuple[str, ...]  # frama-c's arguments, one scenario each but (c') (verify/eva.py)
     why3: str
     z3: str
     wp_prover: str  # the why3.conf entry's shortcut (verify/wp.py)
@@ -349,7 +349,8 @@ def core_context(plan: EmitPlan) -> CoreContext:
         fuzz_cc=fuzz.CC,
         fuzz_flags=" ".join(fuzz.FLAGS),
         frama_c=eva.FRAMA_C,
-        eva_runs=tuple(" ".join(eva.command(plan.robot, plan.n, s)) for s in eva.SCENARIOS),
+        # (c') is the first part of the WP session (wp_run), not run twice
+        eva_runs=tuple(" ".join(eva.command(plan.robot, plan.n, s)) for s in eva.SCENARIOS if s is not wp.SCENARIO),
         why3=wp.WHY3,
         z3=wp.Z3,
         wp_prover=wp.PROVER,

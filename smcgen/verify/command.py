@@ -16,11 +16,12 @@ from ..errors import BuildError, SmcgenError
 from . import eva, wp
 
 
-def _line(r) -> str:  # r: eva.EvaResult
+def _line(r, in_session: bool = False) -> str:  # r: eva.EvaResult
     kinds = ", ".join(f"{v} {k}" for k, v in r.kinds.items())
     ranges = ", ".join(f"[{u.lo:g}, {u.hi:g}]" + (" or NaN" if u.nan else "") for u in r.u)
+    when = "in the WP session, below" if in_session else f"{r.seconds:.0f} s"
     return (f"{r.scenario.entry}: {r.alarms} alarms{' (' + kinds + ')' if kinds else ''}; assertions "
-            f"{r.valid} valid, {r.unknown} unknown, {r.invalid} invalid; u in {ranges} ({r.seconds:.0f} s)")
+            f"{r.valid} valid, {r.unknown} unknown, {r.invalid} invalid; u in {ranges} ({when})")
 
 
 def _wp_line(w) -> str:  # w: wp.WpResult
@@ -49,12 +50,18 @@ def verify(robot_file: Path, out: Path | None, precision: str, scenarios: tuple[
         if manifest.get("controller", "") is None:
             raise BuildError(f"{robot_file}: the file has no controller section: nothing to verify")
         proven = True
+        session = with_wp and any(s is wp.SCENARIO for s in chosen)
         for s in chosen:
-            r = eva.run(folder, manifest["robot"], manifest["n"], s)
-            click.echo(_line(r))
+            # With WP, (c')'s EVA run is the first part of WP's session (the same command line):
+            # read from that session's log rather than run twice.
+            if session and s is wp.SCENARIO:
+                w = wp.run(folder, manifest["robot"], manifest["n"])
+                r = eva.result_of(w.log, s, manifest["n"], w.seconds)
+            else:
+                r = eva.run(folder, manifest["robot"], manifest["n"], s)
+            click.echo(_line(r, session and s is wp.SCENARIO))
             proven = proven and r.alarms == 0 and r.unknown == 0 and r.invalid == 0
-        if with_wp and any(s is wp.SCENARIO for s in chosen):
-            w = wp.run(folder, manifest["robot"], manifest["n"])
+        if session:
             click.echo(_wp_line(w))
             proven = proven and w.proven
     except SmcgenError as err:
