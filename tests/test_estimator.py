@@ -41,20 +41,17 @@ def tau_ctl(builds):
     ctl.init()
 
 
-def numpy_estimate(leg, p, xhat, y, substeps, h, lo, hi):
+def numpy_estimate(leg, p, xhat, y, substeps, h):
     """docs/estimator.md: Euler sub-steps of (q, qd, d)-hat with y = (q, tau) held, the innovation
-    q-hat + (T_s/2) qd-hat - q_k (T_s = substeps h), then qdd-hat = a(q-hat, qd-hat, tau) + d-hat;
-    after each sub-step the estimate (q, qd, qdd, d)-hat is clipped to the box lo, hi (4n,)."""
-    x = np.asarray(xhat, dtype=float).copy()
+    q-hat + (T_s/2) qd-hat - q_k (T_s = substeps h), then qdd-hat = a(q-hat, qd-hat, tau) + d-hat."""
+    q, qd, d = xhat[:N].copy(), xhat[N : 2 * N].copy(), xhat[3 * N :].copy()
     qm, tau = y[:N], y[N:]
     g1, g2, g3 = p["Gamma1"], p["Gamma2"], p["Gamma3"]
     for _ in range(substeps):
-        q, qd, d = x[:N], x[N : 2 * N], x[3 * N :]
         e = q + 0.5 * substeps * h * qd - qm
         a = leg.forward_dynamics(q, qd, tau)
         q, qd, d = q + h * (qd - g1 * e), qd + h * (a + d - g2 * e), d + h * (-g3 * e)
-        x = np.clip(np.concatenate([q, qd, leg.forward_dynamics(q, qd, tau) + d, d]), lo, hi)
-    return x
+    return np.concatenate([q, qd, leg.forward_dynamics(q, qd, tau) + d, d])
 
 
 def random_case(rng):
@@ -85,18 +82,16 @@ def test_c_equals_symbolic_and_numpy(tau_ctl, builds):
         np.testing.assert_array_equal(tau_ctl.xhat, xhat0)
         tau_ctl.step(y, r)
         assert tau_ctl.status & 6 == 0
-        # the step keeps the estimate in its box after every sub-step (docs/estimator.md) and says
-        # when it did
-        sym, outside = xhat0, False
+        sym = xhat0
         for _ in range(est.substeps):
             sym = est.substep(sym, y, np.zeros(N), *args).full()[:, 0]
-            outside |= bool(np.any(sym < lo) or np.any(sym > hi))
-            sym = np.clip(sym, lo, hi)
+        # the step keeps the estimate in its box (docs/observer.md) and says when it did
+        outside = bool(np.any(sym < lo) or np.any(sym > hi))
         clamped += outside
         assert bool(tau_ctl.status & smcgen.STATUS_ESTIMATE_CLAMPED) == outside
-        assert err(tau_ctl.xhat, sym) < REL
-        mine = numpy_estimate(leg, p, xhat0, y, est.substeps, est.h, lo, hi)
-        assert err(tau_ctl.xhat, mine) < 1e-9
+        assert err(tau_ctl.xhat, np.clip(sym, lo, hi)) < REL
+        mine = numpy_estimate(leg, p, xhat0, y, est.substeps, est.h)
+        assert err(tau_ctl.xhat, np.clip(mine, lo, hi)) < 1e-9
     assert clamped <= 10  # most cases compare the unclamped estimate
 
 
@@ -138,14 +133,8 @@ def test_non_finite_estimate_restarts_from_the_next_measurement(tau_ctl):
         tau_ctl.reset(np.array([0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0]))
         tau_ctl.step(np.zeros(2 * N), np.zeros(4 * N))
         held = tau_ctl.u.copy()
-        tau_ctl.params.Gamma3 = 1e308  # finite
-        # a finite d-hat far beyond its box after a sub-step is brought back to it (not an error) ...
+        tau_ctl.params.Gamma3 = 1e308  # finite, but the estimate overflows
         tau_ctl.step(np.array([0.01, 0.0, 0.0, 0.0]), np.zeros(4 * N))
-        assert tau_ctl.status & smcgen.STATUS_ESTIMATE_CLAMPED and not tau_ctl.status & smcgen.STATUS_ERROR_MASK
-        assert np.all(np.isfinite(tau_ctl.xhat))
-        held = tau_ctl.u.copy()
-        # ... but with a 3 rad innovation Gamma3 e overflows to infinity within one sub-step
-        tau_ctl.step(np.array([3.0, 0.0, 0.0, 0.0]), np.zeros(4 * N))
         assert tau_ctl.status & smcgen.STATUS_NUMERIC
         np.testing.assert_array_equal(tau_ctl.u, held)
         assert tau_ctl._c.xhat_phase == 0

@@ -350,31 +350,26 @@ static void run(int any, int params)
             fill(ref, ref_lo, ref_hi, HYDRAULIC_ARM_OBSERVER_NREF, any);
             /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
             if (any == 0) {
-                /* which piece holds the estimate's angle 1: EVA narrows c.xhat[1] on each branch */
-                if (c.xhat[1] < cuts1[1]) {
-                    piece1 = 0;
-                } else if (c.xhat[1] < cuts1[2]) {
-                    piece1 = 1;
-                } else if (c.xhat[1] < cuts1[3]) {
-                    piece1 = 2;
-                } else if (c.xhat[1] < cuts1[4]) {
-                    piece1 = 3;
-                } else if (c.xhat[1] < cuts1[5]) {
-                    piece1 = 4;
-                } else {
-                    piece1 = 5;
-                }
+                /* one state per piece; the test below keeps, in each, the estimates inside it */
+                piece1 = Frama_C_interval(0, 5);
+                /*@ split piece1; */
+                c.status = c.status; /* the statement the split annotation is attached to */
             }
-            /*@ split piece1; */
-            c.status = c.status; /* the statement the split annotation is attached to */
-            (void)hydraulic_arm_observer_step(&c, y, ref, u);
-            /* What EVA computed for u, printed before the assertions reduce it. */
-            Frama_C_show_each_u(u[0], u[1]);
-            /*@ assert u_finite: \is_finite(u[0]); */
-            /*@ assert u_finite: \is_finite(u[1]); */
-            if (params < 2) {
-                /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
-                /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
+            /* (a): the step only where the estimate lies in its pieces: [cuts[k], cuts[k + 1]) (the first
+             * piece open below, the last above and holding NaN), on which branches EVA narrows c.xhat.
+             * Every estimate is in exactly one piece, so every step is analysed: a case split. */
+            if ((any != 0)
+                || ((((piece1 == 0) || !(c.xhat[1] < cuts1[piece1]))
+                    && ((piece1 == 5) || (c.xhat[1] < cuts1[piece1 + 1]))))) {
+                (void)hydraulic_arm_observer_step(&c, y, ref, u);
+                /* What EVA computed for u, printed before the assertions reduce it. */
+                Frama_C_show_each_u(u[0], u[1]);
+                /*@ assert u_finite: \is_finite(u[0]); */
+                /*@ assert u_finite: \is_finite(u[1]); */
+                if (params < 2) {
+                    /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
+                    /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
+                }
             }
             /*@ merge piece1; */
             piece1 = 0;

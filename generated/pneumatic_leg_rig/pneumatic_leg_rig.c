@@ -780,18 +780,6 @@ static int pneumatic_leg_rig_observe(pneumatic_leg_rig_ctl_t *c, const pneumatic
     } else if (c->xhat_phase == PNEUMATIC_LEG_RIG_XHAT_RUNNING) {
         for (k = 0; k < PNEUMATIC_LEG_RIG_OBSERVER_SUBSTEPS; ++k) {
             pneumatic_leg_rig_observer_substep(c->xhat, y, c->u, p->lambda1, p->lambda2, p->F, p->k1, p->k2, p->u_min, p->u_max, p->Gamma1, p->Gamma2, p->Gamma3, p->J, p->B, p->E, p->viscous, p->coulomb, p->armature, p->mass, p->com, p->inertia, p->gravity, next);
-            /* The model runs in every sub-step, so each starts inside the box, not only the sample's
-             * end (a non-finite sub-step is left to the test below, which restarts the estimate). */
-            if (pneumatic_leg_rig_finite(next, PNEUMATIC_LEG_RIG_NX) != 0) {
-                for (i = 0; i < PNEUMATIC_LEG_RIG_NX; ++i) {
-                    const pneumatic_leg_rig_real_t v = next[i];
-                    const pneumatic_leg_rig_real_t b = (v < xhat_min[i]) ? xhat_min[i] : ((v > xhat_max[i]) ? xhat_max[i] : v);
-                    if (b != v) {
-                        *status |= (uint32_t)PNEUMATIC_LEG_RIG_STATUS_ESTIMATE_CLAMPED;
-                    }
-                    next[i] = b;
-                }
-            }
             (void)memcpy(c->xhat, next, sizeof(next));
         }
     } else {

@@ -307,6 +307,21 @@ static void run(int any, int params)
     int piece1 = 0;
     int ypiece1 = 0;
     pneumatic_leg_tau_init(&c);
+    /* One state at the loop's head (slevel 0 in this function; the pieces are splits, which it does
+     * not join): the step is analysed once per piece and iteration, not once per each of up to
+     * -eva-slevel distinct states of the calls before it. The widening then starts early: with
+     * hints at the faces of the estimate's box (where the step clamps it) it stops there, not at
+     * EVA's next threshold beyond (EVA applies them to every real of the loop). Neither
+     * annotation restricts a value (docs/verification.md, "The estimator builds"). */
+    /*@ slevel 0; */
+    /*@ widen_hints c.xhat[0], -1.8, 1.8; */
+    /*@ widen_hints c.xhat[1], -2.4, 2.4; */
+    /*@ widen_hints c.xhat[2], -10.0, 10.0; */
+    /*@ widen_hints c.xhat[3], -10.0, 10.0; */
+    /*@ widen_hints c.xhat[4], -200.0, 200.0; */
+    /*@ widen_hints c.xhat[5], -200.0, 200.0; */
+    /*@ widen_hints c.xhat[6], -1800.0, 1800.0; */
+    /*@ widen_hints c.xhat[7], -5710.0, 5710.0; */
     do {
         switch (Frama_C_interval(0, 5)) {
         case 0:
@@ -332,73 +347,32 @@ static void run(int any, int params)
             fill(ref, ref_lo, ref_hi, PNEUMATIC_LEG_TAU_NREF, any);
             /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
             if (any == 0) {
-                /* which piece holds the estimate's angle 1: EVA narrows c.xhat[1] on each branch */
-                if (c.xhat[1] < cuts1[1]) {
-                    piece1 = 0;
-                } else if (c.xhat[1] < cuts1[2]) {
-                    piece1 = 1;
-                } else if (c.xhat[1] < cuts1[3]) {
-                    piece1 = 2;
-                } else if (c.xhat[1] < cuts1[4]) {
-                    piece1 = 3;
-                } else if (c.xhat[1] < cuts1[5]) {
-                    piece1 = 4;
-                } else if (c.xhat[1] < cuts1[6]) {
-                    piece1 = 5;
-                } else if (c.xhat[1] < cuts1[7]) {
-                    piece1 = 6;
-                } else if (c.xhat[1] < cuts1[8]) {
-                    piece1 = 7;
-                } else if (c.xhat[1] < cuts1[9]) {
-                    piece1 = 8;
-                } else if (c.xhat[1] < cuts1[10]) {
-                    piece1 = 9;
-                } else if (c.xhat[1] < cuts1[11]) {
-                    piece1 = 10;
-                } else if (c.xhat[1] < cuts1[12]) {
-                    piece1 = 11;
-                } else if (c.xhat[1] < cuts1[13]) {
-                    piece1 = 12;
-                } else if (c.xhat[1] < cuts1[14]) {
-                    piece1 = 13;
-                } else if (c.xhat[1] < cuts1[15]) {
-                    piece1 = 14;
-                } else if (c.xhat[1] < cuts1[16]) {
-                    piece1 = 15;
-                } else if (c.xhat[1] < cuts1[17]) {
-                    piece1 = 16;
-                } else if (c.xhat[1] < cuts1[18]) {
-                    piece1 = 17;
-                } else if (c.xhat[1] < cuts1[19]) {
-                    piece1 = 18;
-                } else if (c.xhat[1] < cuts1[20]) {
-                    piece1 = 19;
-                } else if (c.xhat[1] < cuts1[21]) {
-                    piece1 = 20;
-                } else if (c.xhat[1] < cuts1[22]) {
-                    piece1 = 21;
-                } else if (c.xhat[1] < cuts1[23]) {
-                    piece1 = 22;
-                } else {
-                    piece1 = 23;
-                }
+                /* one state per piece; the test below keeps, in each, the estimates inside it */
+                piece1 = Frama_C_interval(0, 23);
+                /*@ split piece1; */
+                c.status = c.status; /* the statement the split annotation is attached to */
             }
-            /*@ split piece1; */
-            c.status = c.status; /* the statement the split annotation is attached to */
             /* (a): the angle ranges in pieces, one state of EVA each (docs/verification.md) */
             if (any == 0) {
                 ypiece1 = Frama_C_interval(0, 1);
                 /*@ split ypiece1; */
                 y[1] = within(ycuts1[ypiece1], ycuts1[ypiece1 + 1]);
             }
-            (void)pneumatic_leg_tau_step(&c, y, ref, u);
-            /* What EVA computed for u, printed before the assertions reduce it. */
-            Frama_C_show_each_u(u[0], u[1]);
-            /*@ assert u_finite: \is_finite(u[0]); */
-            /*@ assert u_finite: \is_finite(u[1]); */
-            if (params < 2) {
-                /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
-                /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
+            /* (a): the step only where the estimate lies in its pieces: [cuts[k], cuts[k + 1]) (the first
+             * piece open below, the last above and holding NaN), on which branches EVA narrows c.xhat.
+             * Every estimate is in exactly one piece, so every step is analysed: a case split. */
+            if ((any != 0)
+                || ((((piece1 == 0) || !(c.xhat[1] < cuts1[piece1]))
+                    && ((piece1 == 23) || (c.xhat[1] < cuts1[piece1 + 1]))))) {
+                (void)pneumatic_leg_tau_step(&c, y, ref, u);
+                /* What EVA computed for u, printed before the assertions reduce it. */
+                Frama_C_show_each_u(u[0], u[1]);
+                /*@ assert u_finite: \is_finite(u[0]); */
+                /*@ assert u_finite: \is_finite(u[1]); */
+                if (params < 2) {
+                    /*@ assert u_in_limits: u_lo[0] <= u[0] <= u_hi[0]; */
+                    /*@ assert u_in_limits: u_lo[1] <= u[1] <= u_hi[1]; */
+                }
             }
             /*@ merge ypiece1; */
             ypiece1 = 0;

@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields
 from typing import Any, Callable
 
 import casadi as ca
+import numpy as np
 
 from .. import naming, status
 from ..model.layout import ParamLayout
@@ -170,9 +171,6 @@ class ObserverContext:
     xhat_min: tuple[str, ...] = ()  # (nx,) the box the estimate is kept in (emit/ranges.estimate_bounds)
     xhat_max: tuple[str, ...] = ()
     pivot_guard: bool = False  # the model part gives pivot_ok (control/pivots.py): checked once a sample
-    # the box applied after every sub-step too, not only at the sample's end: the estimator, whose
-    # model runs in every sub-step (docs/estimator.md, "The box of d-hat")
-    box_substeps: bool = False
 
     @property
     def estimate_doc(self) -> str:
@@ -227,6 +225,11 @@ class EvaContext:
     # state (of the estimate c.xhat, else of y), prefix (of the C names pieceI, cutsI: "y" for y's
     # pieces beside the estimate's)
     splits: tuple
+    # The estimator's loop-head merge (templates/eva.c.j2): widening hints at the faces of the
+    # estimate's box, each a dict: index, lo, hi (ACSL literals of the build's values); () for no merge
+    loop_hints: tuple = ()
+    # with them, super-twisting's w starts anywhere in +- this (an ACSL literal; "" for no seed)
+    law_state_seed: str = ""
     trig_k: int = eva.TRIG_K
     trig_reach: float = eva.TRIG_REACH
     trig_slope: float = eva.TRIG_SLOPE
@@ -375,8 +378,7 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
                            model.name if model else "", model.locals if model else 0, obs.nheld,
                            obs.jump.text if obs.jump else "", obs.kind,
                            box(r.xhat_min, -math.inf) if r is not None else (),
-                           box(r.xhat_max, math.inf) if r is not None else (), obs.pivot_guard,
-                           box_substeps=r is not None and obs.kind == "estimator")
+                           box(r.xhat_max, math.inf) if r is not None else (), obs.pivot_guard)
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
@@ -441,7 +443,20 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
         tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))),
                    state=state, prefix=prefix)
               for state, prefix, pieces in _eva_splits(plan) for sp in pieces),
+        _loop_hints(plan),
+        plan.precision.literal(eva.LAW_STATE_SEED) if _loop_hints(plan) and plan.law_state else "",
     )
+
+
+def _loop_hints(plan: EmitPlan) -> tuple[dict, ...]:
+    """The estimator's widening hints (EvaContext.loop_hints): each finite face of its box, as the
+    build's real rounds it (a float build's 1.8f, not the decimal 1.8); () for every other build."""
+    obs, r = plan.observer, plan.ranges
+    if obs is None or obs.kind != "estimator" or r is None:
+        return ()
+    as_built = (lambda v: float(np.float32(v))) if plan.precision.ctype == "float" else float
+    return tuple(dict(index=i, lo=repr(as_built(lo)), hi=repr(as_built(hi)))
+                 for i, (lo, hi) in enumerate(zip(r.xhat_min, r.xhat_max)) if math.isfinite(lo) and math.isfinite(hi))
 
 
 def _eva_splits(plan: EmitPlan) -> tuple[tuple[bool, str, tuple[eva.Split, ...]], ...]:

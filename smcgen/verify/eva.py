@@ -118,8 +118,17 @@ SPLIT_JOINTS = 2
 # moves toward the measured angle by Gamma1 T_s e: with y's angle anywhere in its range the interval
 # of q-hat widens by about Gamma1 T_s times that range within one step (0.36 rad on A2's leg), enough
 # for the pivot's interval to come near 0 by the last sub-step. y's angle is cut too, more coarsely.
+# Those 24 x 2 pieces made the estimator's (a) slow, not imprecise: with -eva-slevel 20 the harness's
+# loop kept up to 20 distinct states at its head, and each cost a whole analysis of the 48 pieces
+# (not finished in 40 min). Its harness therefore keeps one state at the loop's head (slevel 0 in
+# `run`, widening hints at the faces of the estimate's box: templates/eva.c.j2, context._loop_hints).
 Y_SPLIT_WIDTH = 2.0
 ESTIMATOR_SPLIT_WIDTH = 0.2  # the estimate's angle of the estimator, for the same reason
+# Where that harness starts super-twisting's w (pneumatic_leg_rig): anywhere in +-LAW_STATE_SEED. EVA's
+# widening thresholds for a real are its hints and 1, 10, 1e10, 3.40282e38 (FLT_MAX), DBL_MAX
+# (measured on a loop of w += [-0.01, 0.3]); at FLT_MAX, w +- T k2 (k2 T < 3 here) rounds back to it, so
+# w's widening would climb to there, one threshold per two iterations: the seed skips the climb.
+LAW_STATE_SEED = 3.4028234663852886e38
 
 
 @dataclass(frozen=True)
