@@ -57,11 +57,14 @@ def test_leg_double(tmp_path, record_property):
 
 def test_swapped_limits_are_not_proven(tmp_path):
     """The same session on a step whose clip has lo and hi swapped: WP does not prove the check
-    (a wrong clip gives u = hi when v < hi), so the consolidated status is not Valid."""
+    (a wrong clip gives u = hi when v < hi), so the consolidated status is not Valid. Z3 times out
+    on it rather than refuting it (WP's memory-model axioms), so the goal limit decides the time:
+    30 s, about 5x what the real goal takes with the loop's frame (6.4 s, 12 M steps, at load 7),
+    so that "not proven" is the prover failing, not the prover being slow."""
     folder = _copy(ROOT / naming.GENERATED / LEG, tmp_path / "leg")
     source = folder / naming.files(LEG).source
     text = source.read_text()
     assert text.count(CLIP) == 1
     source.write_text(text.replace(CLIP, "clipped = (v < hi) ? hi : ((v > lo) ? lo : v);"))
-    r = wp.run(folder, LEG, 2, goal_timeout=60)
+    r = wp.run(folder, LEG, 2, goal_timeout=30)
     assert r.wp != "Valid" and r.status != "Valid" and not r.proven, (r.wp, r.status)

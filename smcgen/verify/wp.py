@@ -37,6 +37,9 @@ from . import eva
 WHY3 = "why3"
 PROVER = "z3"  # Debian package z3 (4.8.12 here); why3 must have detected it (why3 config detect)
 CHECK = eva.WP_CHECKS[0]  # the ACSL check's name in templates/source.c.j2
+# What WP proves: the check, and the clip loop's invariant and assigns clause it is proven with
+# (a check's status is Valid only when those it used are).
+PROPS = f"{CHECK},@invariant,@assigns"
 SCENARIO = next(s for s in eva.SCENARIOS if s.entry == "eva_limits")
 TIMEOUT = 600  # seconds per goal: the leg's goal takes 16 s at a load of 5
 REPORT = "wp_report.csv"  # under the folder's build/
@@ -83,7 +86,7 @@ def command(robot: str, n: int, folder: Path | None = None, report: str = f"buil
     """frama-c's arguments (without the executable): EVA on eva_limits, then WP on the step's check,
     then the consolidated report. Paths as in eva.command."""
     step = naming.symbol(robot, "step")
-    return [*eva.command(robot, n, SCENARIO, folder), "-then", "-wp", "-wp-fct", step, "-wp-prop", CHECK,
+    return [*eva.command(robot, n, SCENARIO, folder), "-then", "-wp", "-wp-fct", step, "-wp-prop", PROPS,
             "-wp-prover", PROVER, "-wp-timeout", str(goal_timeout), "-wp-par", "1", "-then", "-report-csv", report]
 
 
