@@ -82,6 +82,10 @@ class CoreContext:
     fmin: str  # the math functions of the real type
     fmax: str
     real_max: str  # the largest finite real, a <float.h> macro
+    # real_max as an expression of the real type, for the step's comparisons: Frama-C's <float.h>
+    # spells FLT_MAX as a double literal (gcc's is a float), and a float compared with it puts
+    # float-to-double conversions into WP's goal that Z3 does not finish (docs/verification.md).
+    real_max_typed: str
     smcgen_version: str
     casadi_version: str
     input_hash: str
@@ -318,6 +322,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         fmin=names["fmin"],
         fmax=names["fmax"],
         real_max="FLT_MAX" if plan.precision.ctype == "float" else "DBL_MAX",
+        real_max_typed="(float)FLT_MAX" if plan.precision.ctype == "float" else "DBL_MAX",
         sample_time=repr(plan.sample_time),
         timing=_timing(plan.sample_time),
         relative_degree=plan.relative_degree_doc,
