@@ -4,10 +4,10 @@ when it is finite and its limits are valid, is written inside [u_min, u_max] (IE
 
 The leg's double build (the checked-in C): WP proves the step's check, EVA finds no alarm in
 eva_limits and proves the step's precondition at the harness's call, and the report's
-consolidated status of the check is Valid. (The float build is not run here: Z3 4.8.12 runs out
-of memory on its goal, docs/verification.md; a minute of CPU to see that is not worth the suite's
-time.) And the proof can fail: with lo and hi swapped in the
-clip the check is not proven.
+consolidated status of the check is Valid; the same for its float build (rendered here, C only:
+its goal stays in float32 since the step compares with (float)FLT_MAX, docs/verification.md,
+"Float builds"). And the proof can fail: with lo and hi swapped in the clip the check is not
+proven (double; the float build's mutant is documented, not run here, to keep the suite short).
 
 frama-c, why3 and z3 are Debian packages (.ci/run installs them when it can); without one these
 tests are skipped with one line saying that the proof was NOT run.
@@ -22,6 +22,8 @@ import pytest
 from robots import ROOT
 
 from smcgen import naming
+from smcgen.emit.render import render
+from smcgen.pipeline import plan_of, precision_of
 from smcgen.verify import wp
 
 LEG = "pneumatic_leg"
@@ -53,6 +55,20 @@ def test_leg_double(tmp_path, record_property):
     r = wp.run(_copy(ROOT / naming.GENERATED / LEG, tmp_path / "leg"), LEG, 2)
     _proven(r)
     record_property("figures", f"leg double: {r.status}, {r.seconds:.0f} s")
+
+
+def test_leg_float(builds, tmp_path, record_property):
+    """The leg's float build: the files the harness reads, rendered (no compiler needed)."""
+    folder = tmp_path / "leg_float"
+    folder.mkdir()
+    files = naming.files(LEG)
+    rendered = render(plan_of(builds.model(LEG), precision_of("float")))
+    for name in (files.header, files.model_header, files.eva, files.source):
+        (folder / name).write_text(rendered[name], encoding="utf-8")
+    assert "typedef float" in rendered[files.model_header] and "(float)FLT_MAX" in rendered[files.source]
+    r = wp.run(folder, LEG, 2)
+    _proven(r)
+    record_property("figures", f"leg float: {r.status}, {r.seconds:.0f} s")
 
 
 def test_swapped_limits_are_not_proven(tmp_path):

@@ -13,6 +13,8 @@ where limits_valid is params_check's rule for one joint (the command the step cl
 first, so the relation needs no premise on it). WP proves it from the step's code in the IEEE float model (its
 default `+float` model: Why3's ieee_float theory, NaN and infinities included; not reals), with
 Z3 (Debian `z3`; Debian's CVC4 is built without floating point and Alt-Ergo is not packaged).
+Float builds too: their goal stays in float32 because the step compares with (float)FLT_MAX
+(Frama-C's <float.h> spells FLT_MAX as a double; docs/verification.md, "Float builds").
 It is a `check`, not an `assert`, so EVA does not take it as a hypothesis. WP's proof assumes the
 step's one precondition, that u is separate from the controller struct; EVA, run first in the
 same session on the harness's `eva_limits` entry point, checks that precondition at every call.
