@@ -20,7 +20,7 @@ from collections.abc import Sequence
 import pytest
 
 MODULE_SECONDS: dict[str, float] = {
-    "test_verify_wp.py": 214,  # the leg's proof 140 s, the mutant
+    "test_verify_wp.py": 244,  # the leg's proof 140 s, the mutant, the float leg ~30 s
     "test_verify_eva.py": 75,  # (a) of the big builds: hydraulic_arm_observer 22 s, hyq_stand 14 s, panda 11 s
     "test_hyq.py": 51,  # three closed loops / campaigns of 12-18 s
     "test_c_safety.py": 45,  # valgrind fuzz of HyQ and Panda, 8-9 s each
