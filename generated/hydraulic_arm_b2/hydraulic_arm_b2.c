@@ -420,6 +420,10 @@ int hydraulic_arm_b2_step(hydraulic_arm_b2_ctl_t *c, const hydraulic_arm_b2_real
             status |= (uint32_t)HYDRAULIC_ARM_B2_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= HYDRAULIC_ARM_B2_N;
+        loop assigns i, status, c->u[0 .. HYDRAULIC_ARM_B2_N - 1], u[0 .. HYDRAULIC_ARM_B2_N - 1]; */
     for (i = 0; i < HYDRAULIC_ARM_B2_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

@@ -1313,6 +1313,10 @@ int hydraulic_arm_observer_step(hydraulic_arm_observer_ctl_t *c, const hydraulic
             c->xhat_phase = HYDRAULIC_ARM_OBSERVER_XHAT_FROM_Y; /* the estimate may be the cause: restart it */
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= HYDRAULIC_ARM_OBSERVER_N;
+        loop assigns i, status, c->u[0 .. HYDRAULIC_ARM_OBSERVER_N - 1], u[0 .. HYDRAULIC_ARM_OBSERVER_N - 1]; */
     for (i = 0; i < HYDRAULIC_ARM_OBSERVER_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

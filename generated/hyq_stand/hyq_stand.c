@@ -5112,6 +5112,10 @@ int hyq_stand_step(hyq_stand_ctl_t *c, const hyq_stand_real_t y[], const hyq_sta
             status |= (uint32_t)HYQ_STAND_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= HYQ_STAND_N;
+        loop assigns i, status, c->u[0 .. HYQ_STAND_N - 1], u[0 .. HYQ_STAND_N - 1]; */
     for (i = 0; i < HYQ_STAND_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

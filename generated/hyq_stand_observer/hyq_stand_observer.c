@@ -10653,6 +10653,10 @@ int hyq_stand_observer_step(hyq_stand_observer_ctl_t *c, const hyq_stand_observe
             c->xhat_phase = HYQ_STAND_OBSERVER_XHAT_FROM_Y; /* the estimate may be the cause: restart it */
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= HYQ_STAND_OBSERVER_N;
+        loop assigns i, status, c->u[0 .. HYQ_STAND_OBSERVER_N - 1], u[0 .. HYQ_STAND_OBSERVER_N - 1]; */
     for (i = 0; i < HYQ_STAND_OBSERVER_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

@@ -5135,6 +5135,10 @@ int panda_mixed_step(panda_mixed_ctl_t *c, const panda_mixed_real_t y[], const p
             status |= (uint32_t)PANDA_MIXED_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= PANDA_MIXED_N;
+        loop assigns i, status, c->u[0 .. PANDA_MIXED_N - 1], u[0 .. PANDA_MIXED_N - 1]; */
     for (i = 0; i < PANDA_MIXED_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

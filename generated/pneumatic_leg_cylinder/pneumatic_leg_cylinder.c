@@ -586,6 +586,10 @@ int pneumatic_leg_cylinder_step(pneumatic_leg_cylinder_ctl_t *c, const pneumatic
             status |= (uint32_t)PNEUMATIC_LEG_CYLINDER_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= PNEUMATIC_LEG_CYLINDER_N;
+        loop assigns i, status, c->u[0 .. PNEUMATIC_LEG_CYLINDER_N - 1], u[0 .. PNEUMATIC_LEG_CYLINDER_N - 1]; */
     for (i = 0; i < PNEUMATIC_LEG_CYLINDER_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

@@ -734,6 +734,10 @@ int pneumatic_leg_implicit_step(pneumatic_leg_implicit_ctl_t *c, const pneumatic
             status |= (uint32_t)PNEUMATIC_LEG_IMPLICIT_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= PNEUMATIC_LEG_IMPLICIT_N;
+        loop assigns i, status, c->u[0 .. PNEUMATIC_LEG_IMPLICIT_N - 1], u[0 .. PNEUMATIC_LEG_IMPLICIT_N - 1]; */
     for (i = 0; i < PNEUMATIC_LEG_IMPLICIT_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

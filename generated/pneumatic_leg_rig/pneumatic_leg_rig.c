@@ -1020,6 +1020,10 @@ int pneumatic_leg_rig_step(pneumatic_leg_rig_ctl_t *c, const pneumatic_leg_rig_r
             c->xhat_phase = PNEUMATIC_LEG_RIG_XHAT_FROM_Y; /* the estimate may be the cause: restart it */
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= PNEUMATIC_LEG_RIG_N;
+        loop assigns i, status, c->u[0 .. PNEUMATIC_LEG_RIG_N - 1], u[0 .. PNEUMATIC_LEG_RIG_N - 1]; */
     for (i = 0; i < PNEUMATIC_LEG_RIG_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

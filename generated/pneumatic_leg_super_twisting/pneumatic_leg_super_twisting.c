@@ -633,6 +633,10 @@ int pneumatic_leg_super_twisting_step(pneumatic_leg_super_twisting_ctl_t *c, con
             status |= (uint32_t)PNEUMATIC_LEG_SUPER_TWISTING_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= PNEUMATIC_LEG_SUPER_TWISTING_N;
+        loop assigns i, status, c->u[0 .. PNEUMATIC_LEG_SUPER_TWISTING_N - 1], u[0 .. PNEUMATIC_LEG_SUPER_TWISTING_N - 1]; */
     for (i = 0; i < PNEUMATIC_LEG_SUPER_TWISTING_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

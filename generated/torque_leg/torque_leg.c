@@ -492,6 +492,10 @@ int torque_leg_step(torque_leg_ctl_t *c, const torque_leg_real_t y[], const torq
             status |= (uint32_t)TORQUE_LEG_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= TORQUE_LEG_N;
+        loop assigns i, status, c->u[0 .. TORQUE_LEG_N - 1], u[0 .. TORQUE_LEG_N - 1]; */
     for (i = 0; i < TORQUE_LEG_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

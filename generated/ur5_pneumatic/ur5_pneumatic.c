@@ -3129,6 +3129,10 @@ int ur5_pneumatic_step(ur5_pneumatic_ctl_t *c, const ur5_pneumatic_real_t y[], c
             status |= (uint32_t)UR5_PNEUMATIC_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= UR5_PNEUMATIC_N;
+        loop assigns i, status, c->u[0 .. UR5_PNEUMATIC_N - 1], u[0 .. UR5_PNEUMATIC_N - 1]; */
     for (i = 0; i < UR5_PNEUMATIC_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

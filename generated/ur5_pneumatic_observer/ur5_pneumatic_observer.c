@@ -7604,6 +7604,10 @@ int ur5_pneumatic_observer_step(ur5_pneumatic_observer_ctl_t *c, const ur5_pneum
             c->xhat_phase = UR5_PNEUMATIC_OBSERVER_XHAT_FROM_Y; /* the estimate may be the cause: restart it */
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= UR5_PNEUMATIC_OBSERVER_N;
+        loop assigns i, status, c->u[0 .. UR5_PNEUMATIC_OBSERVER_N - 1], u[0 .. UR5_PNEUMATIC_OBSERVER_N - 1]; */
     for (i = 0; i < UR5_PNEUMATIC_OBSERVER_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */

@@ -2825,6 +2825,10 @@ int ur5_torque_step(ur5_torque_ctl_t *c, const ur5_torque_real_t y[], const ur5_
             status |= (uint32_t)UR5_TORQUE_STATUS_NUMERIC;
         }
     }
+    /* The loop's frame for WP (docs/verification.md "Frama-C WP"): without it WP takes every
+     * location as written by the loop and must rule out u aliasing the limits at an unbounded i. */
+    /*@ loop invariant 0 <= i <= UR5_TORQUE_N;
+        loop assigns i, status, c->u[0 .. UR5_TORQUE_N - 1], u[0 .. UR5_TORQUE_N - 1]; */
     for (i = 0; i < UR5_TORQUE_N; ++i) {
         /* Hold the last command when it could not be computed; clip either way (when the
          * limits are valid), since the limits may have changed since it was issued. */
