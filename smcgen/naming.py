@@ -98,6 +98,13 @@ def symbol(robot: str, quantity: str) -> str:
     return f"{robot}_{quantity}"
 
 
+def select(owner: str, op: str) -> str:
+    """A file's compare-select form of C99's fmin or fmax (emit/select.py), named after the file's
+    owner so that these identifiers of internal linkage stay unique across the library (MISRA
+    C:2012 5.9), e.g. ('leg', 'fmax') -> 'leg_fmax', ('leg_M', 'fmin') -> 'leg_M_fmin'."""
+    return f"{owner}_{op}"
+
+
 def macro(robot: str, quantity: str) -> str:
     """C macro name, e.g. macro('leg', 'N') -> 'LEG_N'."""
     return f"{macro_prefix(robot)}_{quantity.upper()}"

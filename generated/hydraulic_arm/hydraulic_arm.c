@@ -13,6 +13,15 @@ typedef char hydraulic_arm_params_are_packed[(sizeof(hydraulic_arm_params_t) == 
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: hydraulic_arm_M.c, hydraulic_arm_C.c, hydraulic_arm_G.c, hydraulic_arm_Fv.c, hydraulic_arm_Mdot.c, hydraulic_arm_Cdot.c, hydraulic_arm_Gdot.c, hydraulic_arm_Fvdot.c, hydraulic_arm_nle.c, hydraulic_arm_tau.c, hydraulic_arm_MCG.c) ---- */
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline hydraulic_arm_real_t hydraulic_arm_fmax(hydraulic_arm_real_t a, hydraulic_arm_real_t b)
+{
+    const hydraulic_arm_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_arm_real_t ref[], const hydraulic_arm_real_t lambda1[], const hydraulic_arm_real_t lambda2[], const hydraulic_arm_real_t F[], const hydraulic_arm_real_t K[], const hydraulic_arm_real_t phi[], const hydraulic_arm_real_t u_min[], const hydraulic_arm_real_t u_max[], const hydraulic_arm_real_t k_o[], const hydraulic_arm_real_t B_leak[], const hydraulic_arm_real_t E0[], const hydraulic_arm_real_t P_s[], const hydraulic_arm_real_t A_2[], const hydraulic_arm_real_t viscous[], const hydraulic_arm_real_t coulomb[], const hydraulic_arm_real_t armature[], const hydraulic_arm_real_t mass[], const hydraulic_arm_real_t com[], const hydraulic_arm_real_t inertia[], const hydraulic_arm_real_t gravity[], hydraulic_arm_real_t u_raw[], hydraulic_arm_real_t s[])
 {
@@ -265,7 +274,7 @@ static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_ar
   w15 = (w16 * w15);
   w19 = (w19 + w15);
   w15 = 0.1477601033306698;
-  w19 = fmax(w19, w15);
+  w19 = hydraulic_arm_fmax(w19, w15);
   w30 = (w13 / w19);
   w17 = 0.027999999999999997;
   w17 = (w17 * w19);
@@ -274,7 +283,7 @@ static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_ar
   w11 = (w11 * w13);
   w19 = (w19 - w11);
   w11 = 0.07415057830448302;
-  w19 = fmax(w19, w11);
+  w19 = hydraulic_arm_fmax(w19, w11);
   w11 = (w17 / w19);
   w30 = (w30 - w11);
   w30 = (w30 * w10);
@@ -341,7 +350,7 @@ static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_ar
   w42 = (w19 - w42);
   w0 = 0.001;
   w19 = (w0 * w19);
-  w42 = fmax(w42, w19);
+  w42 = hydraulic_arm_fmax(w42, w19);
   w42 = sqrt(w42);
   w17 = (w17 * w42);
   w42 = k_o[0];
@@ -370,7 +379,7 @@ static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_ar
   w31 = (w31 * w39);
   w16 = (w16 * w34);
   w31 = (w31 + w16);
-  w31 = fmax(w31, w15);
+  w31 = hydraulic_arm_fmax(w31, w15);
   w15 = (w10 / w31);
   w16 = 0.021;
   w16 = (w16 * w31);
@@ -379,7 +388,7 @@ static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_ar
   w34 = (w34 * w10);
   w31 = (w31 - w34);
   w34 = 0.053837933728362264;
-  w31 = fmax(w31, w34);
+  w31 = hydraulic_arm_fmax(w31, w34);
   w34 = (w16 / w31);
   w15 = (w15 - w34);
   w15 = (w15 * w29);
@@ -428,7 +437,7 @@ static void hydraulic_arm_law(const hydraulic_arm_real_t y[], const hydraulic_ar
   w17 = (w17 * w21);
   w17 = (w31 - w17);
   w0 = (w0 * w31);
-  w17 = fmax(w17, w0);
+  w17 = hydraulic_arm_fmax(w17, w0);
   w17 = sqrt(w17);
   w16 = (w16 * w17);
   w17 = k_o[1];

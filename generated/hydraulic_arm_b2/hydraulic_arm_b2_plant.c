@@ -31,6 +31,24 @@ void hydraulic_arm_b2_plant_params_default(double p[])
 
 /* ---- Expressions (straight-line code printed from CasADi) ---- */
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline double hydraulic_arm_b2_fmax(double a, double b)
+{
+    const double m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
+/* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * minsd and a conditional move: fmin itself is a library call at -O2. */
+static inline double hydraulic_arm_b2_fmin(double a, double b)
+{
+    const double m = (a < b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 void hydraulic_arm_b2_plant_rhs(const double x[], const double u[], const double p[], double xdot[])
 {
   double w0;
@@ -266,7 +284,7 @@ void hydraulic_arm_b2_plant_rhs(const double x[], const double u[], const double
   w21 = (w21 * w9);
   w21 = (w17 - w21);
   w7 = 0.0;
-  w21 = fmax(w21, w7);
+  w21 = hydraulic_arm_b2_fmax(w21, w7);
   w21 = sqrt(w21);
   w12 = (w12 * w21);
   w6 = (w6 * w2);
@@ -276,12 +294,12 @@ void hydraulic_arm_b2_plant_rhs(const double x[], const double u[], const double
   w6 = (w6 * w9);
   w12 = (w12 - w6);
   w10 = (w10 * w12);
-  w12 = fmin(w10, w7);
+  w12 = hydraulic_arm_b2_fmin(w10, w7);
   w12 = ((w4 != 0.0) ? w12 : 0.0);
   w4 = ((w4 == 0.0) ? 1.0 : 0.0);
   w17 = (-w17);
   w9 = ((w9 <= w17) ? 1.0 : 0.0);
-  w17 = fmax(w10, w7);
+  w17 = hydraulic_arm_b2_fmax(w10, w7);
   w17 = ((w9 != 0.0) ? w17 : 0.0);
   w9 = ((w9 == 0.0) ? 1.0 : 0.0);
   w9 = ((w9 != 0.0) ? w10 : 0.0);
@@ -309,7 +327,7 @@ void hydraulic_arm_b2_plant_rhs(const double x[], const double u[], const double
   w17 = ((w17 > 0.0) ? 1.0 : ((w17 < 0.0) ? -1.0 : w17));
   w17 = (w17 * w3);
   w17 = (w12 - w17);
-  w17 = fmax(w17, w7);
+  w17 = hydraulic_arm_b2_fmax(w17, w7);
   w17 = sqrt(w17);
   w8 = (w8 * w17);
   w23 = (w23 * w13);
@@ -319,12 +337,12 @@ void hydraulic_arm_b2_plant_rhs(const double x[], const double u[], const double
   w23 = (w23 * w3);
   w8 = (w8 - w23);
   w20 = (w20 * w8);
-  w8 = fmin(w20, w7);
+  w8 = hydraulic_arm_b2_fmin(w20, w7);
   w8 = ((w4 != 0.0) ? w8 : 0.0);
   w4 = ((w4 == 0.0) ? 1.0 : 0.0);
   w12 = (-w12);
   w3 = ((w3 <= w12) ? 1.0 : 0.0);
-  w7 = fmax(w20, w7);
+  w7 = hydraulic_arm_b2_fmax(w20, w7);
   w7 = ((w3 != 0.0) ? w7 : 0.0);
   w3 = ((w3 == 0.0) ? 1.0 : 0.0);
   w3 = ((w3 != 0.0) ? w20 : 0.0);

@@ -13,6 +13,24 @@ typedef char hydraulic_arm_observer_params_are_packed[(sizeof(hydraulic_arm_obse
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: hydraulic_arm_observer_M.c, hydraulic_arm_observer_C.c, hydraulic_arm_observer_G.c, hydraulic_arm_observer_Fv.c, hydraulic_arm_observer_Mdot.c, hydraulic_arm_observer_Cdot.c, hydraulic_arm_observer_Gdot.c, hydraulic_arm_observer_Fvdot.c, hydraulic_arm_observer_nle.c, hydraulic_arm_observer_tau.c, hydraulic_arm_observer_MCG.c) ---- */
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline hydraulic_arm_observer_real_t hydraulic_arm_observer_fmax(hydraulic_arm_observer_real_t a, hydraulic_arm_observer_real_t b)
+{
+    const hydraulic_arm_observer_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
+/* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * minsd and a conditional move: fmin itself is a library call at -O2. */
+static inline hydraulic_arm_observer_real_t hydraulic_arm_observer_fmin(hydraulic_arm_observer_real_t a, hydraulic_arm_observer_real_t b)
+{
+    const hydraulic_arm_observer_real_t m = (a < b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hydraulic_arm_observer_law(const hydraulic_arm_observer_real_t y[], const hydraulic_arm_observer_real_t ref[], const hydraulic_arm_observer_real_t lambda1[], const hydraulic_arm_observer_real_t lambda2[], const hydraulic_arm_observer_real_t F[], const hydraulic_arm_observer_real_t K[], const hydraulic_arm_observer_real_t phi[], const hydraulic_arm_observer_real_t u_min[], const hydraulic_arm_observer_real_t u_max[], const hydraulic_arm_observer_real_t Gamma1[], const hydraulic_arm_observer_real_t Gamma2[], const hydraulic_arm_observer_real_t Gamma3[], const hydraulic_arm_observer_real_t obs_lambda1[], const hydraulic_arm_observer_real_t obs_lambda2[], const hydraulic_arm_observer_real_t obs_lambda3[], const hydraulic_arm_observer_real_t obs_phi[], const hydraulic_arm_observer_real_t beta02[], const hydraulic_arm_observer_real_t k_o[], const hydraulic_arm_observer_real_t B_leak[], const hydraulic_arm_observer_real_t E0[], const hydraulic_arm_observer_real_t P_s[], const hydraulic_arm_observer_real_t A_2[], const hydraulic_arm_observer_real_t viscous[], const hydraulic_arm_observer_real_t coulomb[], const hydraulic_arm_observer_real_t armature[], const hydraulic_arm_observer_real_t mass[], const hydraulic_arm_observer_real_t com[], const hydraulic_arm_observer_real_t inertia[], const hydraulic_arm_observer_real_t gravity[], hydraulic_arm_observer_real_t u_raw[], hydraulic_arm_observer_real_t s[])
 {
@@ -273,7 +291,7 @@ static void hydraulic_arm_observer_law(const hydraulic_arm_observer_real_t y[], 
   w15 = (w16 * w15);
   w19 = (w19 + w15);
   w15 = 0.1477601033306698;
-  w19 = fmax(w19, w15);
+  w19 = hydraulic_arm_observer_fmax(w19, w15);
   w30 = (w13 / w19);
   w17 = 0.027999999999999997;
   w17 = (w17 * w19);
@@ -282,7 +300,7 @@ static void hydraulic_arm_observer_law(const hydraulic_arm_observer_real_t y[], 
   w11 = (w11 * w13);
   w19 = (w19 - w11);
   w11 = 0.07415057830448302;
-  w19 = fmax(w19, w11);
+  w19 = hydraulic_arm_observer_fmax(w19, w11);
   w11 = (w17 / w19);
   w30 = (w30 - w11);
   w30 = (w30 * w10);
@@ -349,7 +367,7 @@ static void hydraulic_arm_observer_law(const hydraulic_arm_observer_real_t y[], 
   w42 = (w19 - w42);
   w0 = 0.001;
   w19 = (w0 * w19);
-  w42 = fmax(w42, w19);
+  w42 = hydraulic_arm_observer_fmax(w42, w19);
   w42 = sqrt(w42);
   w17 = (w17 * w42);
   w42 = k_o[0];
@@ -378,7 +396,7 @@ static void hydraulic_arm_observer_law(const hydraulic_arm_observer_real_t y[], 
   w31 = (w31 * w39);
   w16 = (w16 * w34);
   w31 = (w31 + w16);
-  w31 = fmax(w31, w15);
+  w31 = hydraulic_arm_observer_fmax(w31, w15);
   w15 = (w10 / w31);
   w16 = 0.021;
   w16 = (w16 * w31);
@@ -387,7 +405,7 @@ static void hydraulic_arm_observer_law(const hydraulic_arm_observer_real_t y[], 
   w34 = (w34 * w10);
   w31 = (w31 - w34);
   w34 = 0.053837933728362264;
-  w31 = fmax(w31, w34);
+  w31 = hydraulic_arm_observer_fmax(w31, w34);
   w34 = (w16 / w31);
   w15 = (w15 - w34);
   w15 = (w15 * w29);
@@ -436,7 +454,7 @@ static void hydraulic_arm_observer_law(const hydraulic_arm_observer_real_t y[], 
   w17 = (w17 * w21);
   w17 = (w31 - w17);
   w0 = (w0 * w31);
-  w17 = fmax(w17, w0);
+  w17 = hydraulic_arm_observer_fmax(w17, w0);
   w17 = sqrt(w17);
   w16 = (w16 * w17);
   w17 = k_o[1];
@@ -601,7 +619,7 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w6 = (w5 * w2);
   w4 = (w4 + w6);
   w6 = 0.1477601033306698;
-  w4 = fmax(w4, w6);
+  w4 = hydraulic_arm_observer_fmax(w4, w6);
   w0 = (w0 * w4);
   w7 = 0.1289;
   w8 = 0.055999999999999994;
@@ -611,7 +629,7 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w8 = (w8 * w9);
   w7 = (w7 - w8);
   w8 = 0.07415057830448302;
-  w7 = fmax(w7, w8);
+  w7 = hydraulic_arm_observer_fmax(w7, w8);
   w8 = sqrt(w7);
   w8 = (w0 / w8);
   w10 = P_s[0];
@@ -715,7 +733,7 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w12 = (w10 - w12);
   w43 = 0.001;
   w10 = (w43 * w10);
-  w12 = fmax(w12, w10);
+  w12 = hydraulic_arm_observer_fmax(w12, w10);
   w12 = sqrt(w12);
   w8 = (w8 * w12);
   w12 = k_o[0];
@@ -813,19 +831,19 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w13 = (w13 + w26);
   w13 = (w13 + w40);
   w40 = 0.69;
-  w26 = fmax(w13, w40);
+  w26 = hydraulic_arm_observer_fmax(w13, w40);
   w42 = (w8 / w26);
   w31 = (w31 * w24);
   w31 = (w22 + w31);
   w31 = (w31 / w26);
-  w15 = fmax(w31, w15);
+  w15 = hydraulic_arm_observer_fmax(w31, w15);
   w24 = 1.2;
-  w15 = fmin(w15, w24);
+  w15 = hydraulic_arm_observer_fmin(w15, w24);
   w23 = 0.021;
   w34 = (w1 * w29);
   w0 = (w5 * w30);
   w34 = (w34 + w0);
-  w34 = fmax(w34, w6);
+  w34 = hydraulic_arm_observer_fmax(w34, w6);
   w23 = (w23 * w34);
   w6 = 0.0949;
   w0 = 0.042;
@@ -835,7 +853,7 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w0 = (w0 * w1);
   w6 = (w6 - w0);
   w0 = 0.053837933728362264;
-  w6 = fmax(w6, w0);
+  w6 = hydraulic_arm_observer_fmax(w6, w0);
   w0 = sqrt(w6);
   w0 = (w23 / w0);
   w5 = P_s[1];
@@ -858,7 +876,7 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w30 = (w30 * w9);
   w30 = (w5 - w30);
   w43 = (w43 * w5);
-  w30 = fmax(w30, w43);
+  w30 = hydraulic_arm_observer_fmax(w30, w43);
   w30 = sqrt(w30);
   w0 = (w0 * w30);
   w30 = k_o[1];
@@ -894,7 +912,7 @@ static void hydraulic_arm_observer_observer_model(const hydraulic_arm_observer_r
   w7 = (w7 * w26);
   w22 = (w22 - w7);
   w7 = 0.023;
-  w26 = fmax(w22, w7);
+  w26 = hydraulic_arm_observer_fmax(w22, w7);
   w0 = (w0 / w26);
   w15 = (w15 * w0);
   w42 = (w42 - w15);

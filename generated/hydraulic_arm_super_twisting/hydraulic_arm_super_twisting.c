@@ -13,6 +13,15 @@ typedef char hydraulic_arm_super_twisting_params_are_packed[(sizeof(hydraulic_ar
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: hydraulic_arm_super_twisting_M.c, hydraulic_arm_super_twisting_C.c, hydraulic_arm_super_twisting_G.c, hydraulic_arm_super_twisting_Fv.c, hydraulic_arm_super_twisting_Mdot.c, hydraulic_arm_super_twisting_Cdot.c, hydraulic_arm_super_twisting_Gdot.c, hydraulic_arm_super_twisting_Fvdot.c, hydraulic_arm_super_twisting_nle.c, hydraulic_arm_super_twisting_tau.c, hydraulic_arm_super_twisting_MCG.c) ---- */
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline hydraulic_arm_super_twisting_real_t hydraulic_arm_super_twisting_fmax(hydraulic_arm_super_twisting_real_t a, hydraulic_arm_super_twisting_real_t b)
+{
+    const hydraulic_arm_super_twisting_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_real_t y[], const hydraulic_arm_super_twisting_real_t ref[], const hydraulic_arm_super_twisting_real_t w[], const hydraulic_arm_super_twisting_real_t lambda1[], const hydraulic_arm_super_twisting_real_t lambda2[], const hydraulic_arm_super_twisting_real_t F[], const hydraulic_arm_super_twisting_real_t k1[], const hydraulic_arm_super_twisting_real_t k2[], const hydraulic_arm_super_twisting_real_t u_min[], const hydraulic_arm_super_twisting_real_t u_max[], const hydraulic_arm_super_twisting_real_t k_o[], const hydraulic_arm_super_twisting_real_t B_leak[], const hydraulic_arm_super_twisting_real_t E0[], const hydraulic_arm_super_twisting_real_t P_s[], const hydraulic_arm_super_twisting_real_t A_2[], const hydraulic_arm_super_twisting_real_t viscous[], const hydraulic_arm_super_twisting_real_t coulomb[], const hydraulic_arm_super_twisting_real_t armature[], const hydraulic_arm_super_twisting_real_t mass[], const hydraulic_arm_super_twisting_real_t com[], const hydraulic_arm_super_twisting_real_t inertia[], const hydraulic_arm_super_twisting_real_t gravity[], hydraulic_arm_super_twisting_real_t u_raw[], hydraulic_arm_super_twisting_real_t s[], hydraulic_arm_super_twisting_real_t w_next[])
 {
@@ -265,7 +274,7 @@ static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_
   w15 = (w30 * w15);
   w19 = (w19 + w15);
   w15 = 0.1477601033306698;
-  w19 = fmax(w19, w15);
+  w19 = hydraulic_arm_super_twisting_fmax(w19, w15);
   w17 = (w16 / w19);
   w11 = 0.027999999999999997;
   w11 = (w11 * w19);
@@ -274,7 +283,7 @@ static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_
   w7 = (w7 * w16);
   w19 = (w19 - w7);
   w7 = 0.07415057830448302;
-  w19 = fmax(w19, w7);
+  w19 = hydraulic_arm_super_twisting_fmax(w19, w7);
   w7 = (w11 / w19);
   w17 = (w17 - w7);
   w17 = (w17 * w10);
@@ -368,7 +377,7 @@ static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_
   w0 = (w19 - w0);
   w17 = 0.001;
   w19 = (w17 * w19);
-  w0 = fmax(w0, w19);
+  w0 = hydraulic_arm_super_twisting_fmax(w0, w19);
   w0 = sqrt(w0);
   w11 = (w11 * w0);
   w0 = k_o[0];
@@ -397,7 +406,7 @@ static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_
   w31 = (w31 * w39);
   w30 = (w30 * w34);
   w31 = (w31 + w30);
-  w31 = fmax(w31, w15);
+  w31 = hydraulic_arm_super_twisting_fmax(w31, w15);
   w15 = (w40 / w31);
   w30 = 0.021;
   w30 = (w30 * w31);
@@ -406,7 +415,7 @@ static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_
   w34 = (w34 * w40);
   w31 = (w31 - w34);
   w34 = 0.053837933728362264;
-  w31 = fmax(w31, w34);
+  w31 = hydraulic_arm_super_twisting_fmax(w31, w34);
   w34 = (w30 / w31);
   w15 = (w15 - w34);
   w15 = (w15 * w29);
@@ -441,7 +450,7 @@ static void hydraulic_arm_super_twisting_law(const hydraulic_arm_super_twisting_
   w21 = (w21 * w33);
   w21 = (w31 - w21);
   w31 = (w17 * w31);
-  w21 = fmax(w21, w31);
+  w21 = hydraulic_arm_super_twisting_fmax(w21, w31);
   w21 = sqrt(w21);
   w30 = (w30 * w21);
   w21 = k_o[1];

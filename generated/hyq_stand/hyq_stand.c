@@ -108,6 +108,15 @@ static inline void hyq_stand_sincos4(const hyq_stand_real_t x[], hyq_stand_real_
 #endif
 }
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline hyq_stand_real_t hyq_stand_fmax(hyq_stand_real_t a, hyq_stand_real_t b)
+{
+    const hyq_stand_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref[], const hyq_stand_real_t lambda1[], const hyq_stand_real_t lambda2[], const hyq_stand_real_t F[], const hyq_stand_real_t K[], const hyq_stand_real_t phi[], const hyq_stand_real_t u_min[], const hyq_stand_real_t u_max[], const hyq_stand_real_t k_o[], const hyq_stand_real_t B_leak[], const hyq_stand_real_t E0[], const hyq_stand_real_t P_s[], const hyq_stand_real_t A_2[], const hyq_stand_real_t D[], const hyq_stand_real_t viscous[], const hyq_stand_real_t coulomb[], const hyq_stand_real_t armature[], const hyq_stand_real_t mass[], const hyq_stand_real_t com[], const hyq_stand_real_t inertia[], const hyq_stand_real_t gravity[], hyq_stand_real_t u_raw[], hyq_stand_real_t s[])
 {
@@ -1274,7 +1283,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w10 = (w101 - w10);
   w0 = 0.001;
   w101 = (w0 * w101);
-  w10 = fmax(w10, w101);
+  w10 = hyq_stand_fmax(w10, w101);
   w10 = sqrt(w10);
   w101 = k_o[0];
   w10 = (w10 * w101);
@@ -1305,7 +1314,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w31 = (w9 * w31);
   w29 = (w29 + w31);
   w31 = 0.24998415225682094;
-  w29 = fmax(w29, w31);
+  w29 = hyq_stand_fmax(w29, w31);
   w61 = (w122 / w29);
   w6 = 0.01125;
   w29 = (w6 * w29);
@@ -1314,7 +1323,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w122 = (w17 * w122);
   w122 = (w95 - w122);
   w65 = 0.043532420079976424;
-  w122 = fmax(w122, w65);
+  w122 = hyq_stand_fmax(w122, w65);
   w39 = (w29 / w122);
   w61 = (w61 - w39);
   w61 = (w61 * w33);
@@ -1363,7 +1372,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w10 = (w10 * w40);
   w10 = (w122 - w10);
   w122 = (w0 * w122);
-  w10 = fmax(w10, w122);
+  w10 = hyq_stand_fmax(w10, w122);
   w10 = sqrt(w10);
   w29 = (w29 * w10);
   w10 = k_o[1];
@@ -1395,13 +1404,13 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w16 = (w108 * w16);
   w69 = (w69 + w16);
   w16 = 0.2499825616788379;
-  w69 = fmax(w69, w16);
+  w69 = hyq_stand_fmax(w69, w16);
   w101 = (w33 / w69);
   w69 = (w6 * w69);
   w33 = (w17 * w33);
   w33 = (w95 - w33);
   w114 = 0.04353244074314126;
-  w33 = fmax(w33, w114);
+  w33 = hyq_stand_fmax(w33, w114);
   w28 = (w69 / w33);
   w101 = (w101 - w28);
   w101 = (w101 * w71);
@@ -1450,7 +1459,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w29 = (w29 * w78);
   w29 = (w33 - w29);
   w33 = (w0 * w33);
-  w29 = fmax(w29, w33);
+  w29 = hyq_stand_fmax(w29, w33);
   w29 = sqrt(w29);
   w69 = (w69 * w29);
   w29 = k_o[2];
@@ -2415,7 +2424,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w122 = (w122 * w103);
   w122 = (w12 - w122);
   w12 = (w0 * w12);
-  w122 = fmax(w122, w12);
+  w122 = hyq_stand_fmax(w122, w12);
   w122 = sqrt(w122);
   w12 = k_o[3];
   w122 = (w122 * w12);
@@ -2443,12 +2452,12 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w92 = (w92 * w56);
   w9 = (w9 * w38);
   w92 = (w92 + w9);
-  w92 = fmax(w92, w31);
+  w92 = hyq_stand_fmax(w92, w31);
   w31 = (w71 / w92);
   w92 = (w6 * w92);
   w71 = (w17 * w71);
   w71 = (w95 - w71);
-  w71 = fmax(w71, w65);
+  w71 = hyq_stand_fmax(w71, w65);
   w65 = (w92 / w71);
   w31 = (w31 - w65);
   w31 = (w31 * w130);
@@ -2497,7 +2506,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w122 = (w122 * w113);
   w122 = (w71 - w122);
   w71 = (w0 * w71);
-  w122 = fmax(w122, w71);
+  w122 = hyq_stand_fmax(w122, w71);
   w122 = sqrt(w122);
   w92 = (w92 * w122);
   w122 = k_o[4];
@@ -2526,12 +2535,12 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w40 = (w40 * w41);
   w108 = (w108 * w124);
   w40 = (w40 + w108);
-  w40 = fmax(w40, w16);
+  w40 = hyq_stand_fmax(w40, w16);
   w16 = (w113 / w40);
   w40 = (w6 * w40);
   w113 = (w17 * w113);
   w113 = (w95 - w113);
-  w113 = fmax(w113, w114);
+  w113 = hyq_stand_fmax(w113, w114);
   w114 = (w40 / w113);
   w16 = (w16 - w114);
   w16 = (w16 * w2);
@@ -2580,7 +2589,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w92 = (w92 * w117);
   w92 = (w113 - w92);
   w113 = (w0 * w113);
-  w92 = fmax(w92, w113);
+  w92 = hyq_stand_fmax(w92, w113);
   w92 = sqrt(w92);
   w40 = (w40 * w92);
   w92 = k_o[5];
@@ -3551,7 +3560,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w71 = (w71 * w67);
   w71 = (w36 - w71);
   w36 = (w0 * w36);
-  w71 = fmax(w71, w36);
+  w71 = hyq_stand_fmax(w71, w36);
   w71 = sqrt(w71);
   w36 = k_o[6];
   w71 = (w71 * w36);
@@ -3582,13 +3591,13 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w31 = (w113 * w31);
   w80 = (w80 + w31);
   w31 = 0.24998733340622273;
-  w80 = fmax(w80, w31);
+  w80 = hyq_stand_fmax(w80, w31);
   w27 = (w150 / w80);
   w80 = (w6 * w80);
   w150 = (w17 * w150);
   w150 = (w95 - w150);
   w147 = 0.04353204966910301;
-  w150 = fmax(w150, w147);
+  w150 = hyq_stand_fmax(w150, w147);
   w19 = (w80 / w150);
   w27 = (w27 - w19);
   w27 = (w27 * w9);
@@ -3637,7 +3646,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w71 = (w71 * w28);
   w71 = (w150 - w71);
   w150 = (w0 * w150);
-  w71 = fmax(w71, w150);
+  w71 = hyq_stand_fmax(w71, w150);
   w71 = sqrt(w71);
   w80 = (w80 * w71);
   w71 = k_o[7];
@@ -3669,13 +3678,13 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w14 = (w21 * w14);
   w72 = (w72 + w14);
   w14 = 0.2499857428349852;
-  w72 = fmax(w72, w14);
+  w72 = hyq_stand_fmax(w72, w14);
   w36 = (w9 / w72);
   w72 = (w6 * w72);
   w9 = (w17 * w9);
   w9 = (w95 - w9);
   w157 = 0.043532029008459976;
-  w9 = fmax(w9, w157);
+  w9 = hyq_stand_fmax(w9, w157);
   w103 = (w72 / w9);
   w36 = (w36 - w103);
   w36 = (w36 * w55);
@@ -3724,7 +3733,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w80 = (w80 * w97);
   w80 = (w9 - w80);
   w9 = (w0 * w9);
-  w80 = fmax(w80, w9);
+  w80 = hyq_stand_fmax(w80, w9);
   w80 = sqrt(w80);
   w72 = (w72 * w80);
   w80 = k_o[8];
@@ -4687,7 +4696,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w150 = (w150 * w99);
   w150 = (w24 - w150);
   w24 = (w0 * w24);
-  w150 = fmax(w150, w24);
+  w150 = hyq_stand_fmax(w150, w24);
   w150 = sqrt(w150);
   w24 = k_o[9];
   w150 = (w150 * w24);
@@ -4715,12 +4724,12 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w2 = (w2 * w34);
   w113 = (w113 * w26);
   w2 = (w2 + w113);
-  w2 = fmax(w2, w31);
+  w2 = hyq_stand_fmax(w2, w31);
   w31 = (w55 / w2);
   w2 = (w6 * w2);
   w55 = (w17 * w55);
   w55 = (w95 - w55);
-  w55 = fmax(w55, w147);
+  w55 = hyq_stand_fmax(w55, w147);
   w147 = (w2 / w55);
   w31 = (w31 - w147);
   w31 = (w31 * w108);
@@ -4769,7 +4778,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w150 = (w150 * w155);
   w150 = (w55 - w150);
   w55 = (w0 * w55);
-  w150 = fmax(w150, w55);
+  w150 = hyq_stand_fmax(w150, w55);
   w150 = sqrt(w150);
   w2 = (w2 * w150);
   w150 = k_o[10];
@@ -4798,12 +4807,12 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w28 = (w28 * w59);
   w21 = (w21 * w40);
   w28 = (w28 + w21);
-  w28 = fmax(w28, w14);
+  w28 = hyq_stand_fmax(w28, w14);
   w14 = (w155 / w28);
   w6 = (w6 * w28);
   w17 = (w17 * w155);
   w95 = (w95 - w17);
-  w95 = fmax(w95, w157);
+  w95 = hyq_stand_fmax(w95, w157);
   w157 = (w6 / w95);
   w14 = (w14 - w157);
   w14 = (w14 * w68);
@@ -4852,7 +4861,7 @@ static void hyq_stand_law(const hyq_stand_real_t y[], const hyq_stand_real_t ref
   w2 = (w2 * w76);
   w2 = (w95 - w2);
   w0 = (w0 * w95);
-  w2 = fmax(w2, w0);
+  w2 = hyq_stand_fmax(w2, w0);
   w2 = sqrt(w2);
   w6 = (w6 * w2);
   w2 = k_o[11];

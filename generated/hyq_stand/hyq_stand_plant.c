@@ -193,6 +193,24 @@ static inline void hyq_stand_sincos4(const double x[], double s[], double c[], i
 #endif
 }
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline double hyq_stand_fmax(double a, double b)
+{
+    const double m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
+/* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * minsd and a conditional move: fmin itself is a library call at -O2. */
+static inline double hyq_stand_fmin(double a, double b)
+{
+    const double m = (a < b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], double xdot[])
 {
   double w0;
@@ -2872,7 +2890,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w69 = (w69 * w13);
   w69 = (w85 - w69);
   w24 = 0.0;
-  w69 = fmax(w69, w24);
+  w69 = hyq_stand_fmax(w69, w24);
   w69 = sqrt(w69);
   w81 = (w81 * w69);
   w12 = (w12 * w0);
@@ -2881,12 +2899,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w12 = (w12 * w13);
   w81 = (w81 - w12);
   w83 = (w83 * w81);
-  w81 = fmin(w83, w24);
+  w81 = hyq_stand_fmin(w83, w24);
   w81 = ((w74 != 0.0) ? w81 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w85 = (-w85);
   w13 = ((w13 <= w85) ? 1.0 : 0.0);
-  w85 = fmax(w83, w24);
+  w85 = hyq_stand_fmax(w83, w24);
   w85 = ((w13 != 0.0) ? w85 : 0.0);
   w13 = ((w13 == 0.0) ? 1.0 : 0.0);
   w13 = ((w13 != 0.0) ? w83 : 0.0);
@@ -2914,7 +2932,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w83 = ((w83 > 0.0) ? 1.0 : ((w83 < 0.0) ? -1.0 : w83));
   w83 = (w83 * w77);
   w83 = (w81 - w83);
-  w83 = fmax(w83, w24);
+  w83 = hyq_stand_fmax(w83, w24);
   w83 = sqrt(w83);
   w13 = (w13 * w83);
   w39 = (w39 * w45);
@@ -2924,12 +2942,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w39 = (w39 * w77);
   w13 = (w13 - w39);
   w85 = (w85 * w13);
-  w13 = fmin(w85, w24);
+  w13 = hyq_stand_fmin(w85, w24);
   w13 = ((w74 != 0.0) ? w13 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w81 = (-w81);
   w77 = ((w77 <= w81) ? 1.0 : 0.0);
-  w81 = fmax(w85, w24);
+  w81 = hyq_stand_fmax(w85, w24);
   w81 = ((w77 != 0.0) ? w81 : 0.0);
   w77 = ((w77 == 0.0) ? 1.0 : 0.0);
   w77 = ((w77 != 0.0) ? w85 : 0.0);
@@ -2957,7 +2975,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w85 = ((w85 > 0.0) ? 1.0 : ((w85 < 0.0) ? -1.0 : w85));
   w85 = (w85 * w16);
   w85 = (w13 - w85);
-  w85 = fmax(w85, w24);
+  w85 = hyq_stand_fmax(w85, w24);
   w85 = sqrt(w85);
   w77 = (w77 * w85);
   w59 = (w59 * w89);
@@ -2967,12 +2985,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w59 = (w59 * w16);
   w77 = (w77 - w59);
   w81 = (w81 * w77);
-  w77 = fmin(w81, w24);
+  w77 = hyq_stand_fmin(w81, w24);
   w77 = ((w74 != 0.0) ? w77 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w13 = (-w13);
   w16 = ((w16 <= w13) ? 1.0 : 0.0);
-  w13 = fmax(w81, w24);
+  w13 = hyq_stand_fmax(w81, w24);
   w13 = ((w16 != 0.0) ? w13 : 0.0);
   w16 = ((w16 == 0.0) ? 1.0 : 0.0);
   w16 = ((w16 != 0.0) ? w81 : 0.0);
@@ -3000,7 +3018,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w81 = ((w81 > 0.0) ? 1.0 : ((w81 < 0.0) ? -1.0 : w81));
   w81 = (w81 * w84);
   w81 = (w77 - w81);
-  w81 = fmax(w81, w24);
+  w81 = hyq_stand_fmax(w81, w24);
   w81 = sqrt(w81);
   w16 = (w16 * w81);
   w54 = (w54 * w3);
@@ -3009,12 +3027,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w54 = (w54 * w84);
   w16 = (w16 - w54);
   w13 = (w13 * w16);
-  w16 = fmin(w13, w24);
+  w16 = hyq_stand_fmin(w13, w24);
   w16 = ((w74 != 0.0) ? w16 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w77 = (-w77);
   w84 = ((w84 <= w77) ? 1.0 : 0.0);
-  w77 = fmax(w13, w24);
+  w77 = hyq_stand_fmax(w13, w24);
   w77 = ((w84 != 0.0) ? w77 : 0.0);
   w84 = ((w84 == 0.0) ? 1.0 : 0.0);
   w84 = ((w84 != 0.0) ? w13 : 0.0);
@@ -3042,7 +3060,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w13 = ((w13 > 0.0) ? 1.0 : ((w13 < 0.0) ? -1.0 : w13));
   w13 = (w13 * w14);
   w13 = (w16 - w13);
-  w13 = fmax(w13, w24);
+  w13 = hyq_stand_fmax(w13, w24);
   w13 = sqrt(w13);
   w84 = (w84 * w13);
   w32 = (w32 * w40);
@@ -3052,12 +3070,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w32 = (w32 * w14);
   w84 = (w84 - w32);
   w77 = (w77 * w84);
-  w84 = fmin(w77, w24);
+  w84 = hyq_stand_fmin(w77, w24);
   w84 = ((w74 != 0.0) ? w84 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w16 = (-w16);
   w14 = ((w14 <= w16) ? 1.0 : 0.0);
-  w16 = fmax(w77, w24);
+  w16 = hyq_stand_fmax(w77, w24);
   w16 = ((w14 != 0.0) ? w16 : 0.0);
   w14 = ((w14 == 0.0) ? 1.0 : 0.0);
   w14 = ((w14 != 0.0) ? w77 : 0.0);
@@ -3085,7 +3103,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w77 = ((w77 > 0.0) ? 1.0 : ((w77 < 0.0) ? -1.0 : w77));
   w77 = (w77 * w80);
   w77 = (w84 - w77);
-  w77 = fmax(w77, w24);
+  w77 = hyq_stand_fmax(w77, w24);
   w77 = sqrt(w77);
   w14 = (w14 * w77);
   w56 = (w56 * w36);
@@ -3095,12 +3113,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w56 = (w56 * w80);
   w14 = (w14 - w56);
   w16 = (w16 * w14);
-  w14 = fmin(w16, w24);
+  w14 = hyq_stand_fmin(w16, w24);
   w14 = ((w74 != 0.0) ? w14 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w84 = (-w84);
   w80 = ((w80 <= w84) ? 1.0 : 0.0);
-  w84 = fmax(w16, w24);
+  w84 = hyq_stand_fmax(w16, w24);
   w84 = ((w80 != 0.0) ? w84 : 0.0);
   w80 = ((w80 == 0.0) ? 1.0 : 0.0);
   w80 = ((w80 != 0.0) ? w16 : 0.0);
@@ -3128,7 +3146,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w16 = ((w16 > 0.0) ? 1.0 : ((w16 < 0.0) ? -1.0 : w16));
   w16 = (w16 * w15);
   w16 = (w14 - w16);
-  w16 = fmax(w16, w24);
+  w16 = hyq_stand_fmax(w16, w24);
   w16 = sqrt(w16);
   w80 = (w80 * w16);
   w26 = (w26 * w6);
@@ -3137,12 +3155,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w26 = (w26 * w15);
   w80 = (w80 - w26);
   w84 = (w84 * w80);
-  w80 = fmin(w84, w24);
+  w80 = hyq_stand_fmin(w84, w24);
   w80 = ((w74 != 0.0) ? w80 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w14 = (-w14);
   w15 = ((w15 <= w14) ? 1.0 : 0.0);
-  w14 = fmax(w84, w24);
+  w14 = hyq_stand_fmax(w84, w24);
   w14 = ((w15 != 0.0) ? w14 : 0.0);
   w15 = ((w15 == 0.0) ? 1.0 : 0.0);
   w15 = ((w15 != 0.0) ? w84 : 0.0);
@@ -3170,7 +3188,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w84 = ((w84 > 0.0) ? 1.0 : ((w84 < 0.0) ? -1.0 : w84));
   w84 = (w84 * w76);
   w84 = (w80 - w84);
-  w84 = fmax(w84, w24);
+  w84 = hyq_stand_fmax(w84, w24);
   w84 = sqrt(w84);
   w15 = (w15 * w84);
   w22 = (w22 * w68);
@@ -3180,12 +3198,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w22 = (w22 * w76);
   w15 = (w15 - w22);
   w14 = (w14 * w15);
-  w15 = fmin(w14, w24);
+  w15 = hyq_stand_fmin(w14, w24);
   w15 = ((w74 != 0.0) ? w15 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w80 = (-w80);
   w76 = ((w76 <= w80) ? 1.0 : 0.0);
-  w80 = fmax(w14, w24);
+  w80 = hyq_stand_fmax(w14, w24);
   w80 = ((w76 != 0.0) ? w80 : 0.0);
   w76 = ((w76 == 0.0) ? 1.0 : 0.0);
   w76 = ((w76 != 0.0) ? w14 : 0.0);
@@ -3213,7 +3231,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w14 = ((w14 > 0.0) ? 1.0 : ((w14 < 0.0) ? -1.0 : w14));
   w14 = (w14 * w79);
   w14 = (w15 - w14);
-  w14 = fmax(w14, w24);
+  w14 = hyq_stand_fmax(w14, w24);
   w14 = sqrt(w14);
   w76 = (w76 * w14);
   w46 = (w46 * w103);
@@ -3223,12 +3241,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w46 = (w46 * w79);
   w76 = (w76 - w46);
   w80 = (w80 * w76);
-  w76 = fmin(w80, w24);
+  w76 = hyq_stand_fmin(w80, w24);
   w76 = ((w74 != 0.0) ? w76 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w15 = (-w15);
   w79 = ((w79 <= w15) ? 1.0 : 0.0);
-  w15 = fmax(w80, w24);
+  w15 = hyq_stand_fmax(w80, w24);
   w15 = ((w79 != 0.0) ? w15 : 0.0);
   w79 = ((w79 == 0.0) ? 1.0 : 0.0);
   w79 = ((w79 != 0.0) ? w80 : 0.0);
@@ -3256,7 +3274,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w80 = ((w80 > 0.0) ? 1.0 : ((w80 < 0.0) ? -1.0 : w80));
   w80 = (w80 * w93);
   w80 = (w76 - w80);
-  w80 = fmax(w80, w24);
+  w80 = hyq_stand_fmax(w80, w24);
   w80 = sqrt(w80);
   w79 = (w79 * w80);
   w100 = (w100 * w9);
@@ -3265,12 +3283,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w100 = (w100 * w93);
   w79 = (w79 - w100);
   w15 = (w15 * w79);
-  w79 = fmin(w15, w24);
+  w79 = hyq_stand_fmin(w15, w24);
   w79 = ((w74 != 0.0) ? w79 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w76 = (-w76);
   w93 = ((w93 <= w76) ? 1.0 : 0.0);
-  w76 = fmax(w15, w24);
+  w76 = hyq_stand_fmax(w15, w24);
   w76 = ((w93 != 0.0) ? w76 : 0.0);
   w93 = ((w93 == 0.0) ? 1.0 : 0.0);
   w93 = ((w93 != 0.0) ? w15 : 0.0);
@@ -3298,7 +3316,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w15 = ((w15 > 0.0) ? 1.0 : ((w15 < 0.0) ? -1.0 : w15));
   w15 = (w15 * w43);
   w15 = (w79 - w15);
-  w15 = fmax(w15, w24);
+  w15 = hyq_stand_fmax(w15, w24);
   w15 = sqrt(w15);
   w93 = (w93 * w15);
   w67 = (w67 * w75);
@@ -3308,12 +3326,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w67 = (w67 * w43);
   w93 = (w93 - w67);
   w76 = (w76 * w93);
-  w93 = fmin(w76, w24);
+  w93 = hyq_stand_fmin(w76, w24);
   w93 = ((w74 != 0.0) ? w93 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w79 = (-w79);
   w43 = ((w43 <= w79) ? 1.0 : 0.0);
-  w79 = fmax(w76, w24);
+  w79 = hyq_stand_fmax(w76, w24);
   w79 = ((w43 != 0.0) ? w79 : 0.0);
   w43 = ((w43 == 0.0) ? 1.0 : 0.0);
   w43 = ((w43 != 0.0) ? w76 : 0.0);
@@ -3341,7 +3359,7 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w79 = ((w79 > 0.0) ? 1.0 : ((w79 < 0.0) ? -1.0 : w79));
   w79 = (w79 * w95);
   w79 = (w93 - w79);
-  w79 = fmax(w79, w24);
+  w79 = hyq_stand_fmax(w79, w24);
   w79 = sqrt(w79);
   w33 = (w33 * w79);
   w61 = (w61 * w38);
@@ -3351,12 +3369,12 @@ void hyq_stand_plant_rhs(const double x[], const double u[], const double p[], d
   w61 = (w61 * w95);
   w33 = (w33 - w61);
   w49 = (w49 * w33);
-  w33 = fmin(w49, w24);
+  w33 = hyq_stand_fmin(w49, w24);
   w33 = ((w74 != 0.0) ? w33 : 0.0);
   w74 = ((w74 == 0.0) ? 1.0 : 0.0);
   w93 = (-w93);
   w95 = ((w95 <= w93) ? 1.0 : 0.0);
-  w24 = fmax(w49, w24);
+  w24 = hyq_stand_fmax(w49, w24);
   w24 = ((w95 != 0.0) ? w24 : 0.0);
   w95 = ((w95 == 0.0) ? 1.0 : 0.0);
   w95 = ((w95 != 0.0) ? w49 : 0.0);

@@ -108,6 +108,24 @@ static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t x[
 #endif
 }
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline hyq_stand_observer_real_t hyq_stand_observer_fmax(hyq_stand_observer_real_t a, hyq_stand_observer_real_t b)
+{
+    const hyq_stand_observer_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
+/* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * minsd and a conditional move: fmin itself is a library call at -O2. */
+static inline hyq_stand_observer_real_t hyq_stand_observer_fmin(hyq_stand_observer_real_t a, hyq_stand_observer_real_t b)
+{
+    const hyq_stand_observer_real_t m = (a < b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hyq_stand_observer_real_t ref[], const hyq_stand_observer_real_t lambda1[], const hyq_stand_observer_real_t lambda2[], const hyq_stand_observer_real_t F[], const hyq_stand_observer_real_t K[], const hyq_stand_observer_real_t phi[], const hyq_stand_observer_real_t u_min[], const hyq_stand_observer_real_t u_max[], const hyq_stand_observer_real_t Gamma1[], const hyq_stand_observer_real_t Gamma2[], const hyq_stand_observer_real_t Gamma3[], const hyq_stand_observer_real_t obs_lambda1[], const hyq_stand_observer_real_t obs_lambda2[], const hyq_stand_observer_real_t obs_lambda3[], const hyq_stand_observer_real_t obs_phi[], const hyq_stand_observer_real_t beta02[], const hyq_stand_observer_real_t k_o[], const hyq_stand_observer_real_t B_leak[], const hyq_stand_observer_real_t E0[], const hyq_stand_observer_real_t P_s[], const hyq_stand_observer_real_t A_2[], const hyq_stand_observer_real_t D[], const hyq_stand_observer_real_t viscous[], const hyq_stand_observer_real_t coulomb[], const hyq_stand_observer_real_t armature[], const hyq_stand_observer_real_t mass[], const hyq_stand_observer_real_t com[], const hyq_stand_observer_real_t inertia[], const hyq_stand_observer_real_t gravity[], hyq_stand_observer_real_t u_raw[], hyq_stand_observer_real_t s[])
 {
@@ -1282,7 +1300,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w10 = (w101 - w10);
   w0 = 0.001;
   w101 = (w0 * w101);
-  w10 = fmax(w10, w101);
+  w10 = hyq_stand_observer_fmax(w10, w101);
   w10 = sqrt(w10);
   w101 = k_o[0];
   w10 = (w10 * w101);
@@ -1313,7 +1331,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w31 = (w9 * w31);
   w29 = (w29 + w31);
   w31 = 0.24998415225682094;
-  w29 = fmax(w29, w31);
+  w29 = hyq_stand_observer_fmax(w29, w31);
   w61 = (w122 / w29);
   w6 = 0.01125;
   w29 = (w6 * w29);
@@ -1322,7 +1340,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w122 = (w17 * w122);
   w122 = (w95 - w122);
   w65 = 0.043532420079976424;
-  w122 = fmax(w122, w65);
+  w122 = hyq_stand_observer_fmax(w122, w65);
   w39 = (w29 / w122);
   w61 = (w61 - w39);
   w61 = (w61 * w33);
@@ -1371,7 +1389,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w10 = (w10 * w40);
   w10 = (w122 - w10);
   w122 = (w0 * w122);
-  w10 = fmax(w10, w122);
+  w10 = hyq_stand_observer_fmax(w10, w122);
   w10 = sqrt(w10);
   w29 = (w29 * w10);
   w10 = k_o[1];
@@ -1403,13 +1421,13 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w16 = (w108 * w16);
   w69 = (w69 + w16);
   w16 = 0.2499825616788379;
-  w69 = fmax(w69, w16);
+  w69 = hyq_stand_observer_fmax(w69, w16);
   w101 = (w33 / w69);
   w69 = (w6 * w69);
   w33 = (w17 * w33);
   w33 = (w95 - w33);
   w114 = 0.04353244074314126;
-  w33 = fmax(w33, w114);
+  w33 = hyq_stand_observer_fmax(w33, w114);
   w28 = (w69 / w33);
   w101 = (w101 - w28);
   w101 = (w101 * w71);
@@ -1458,7 +1476,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w29 = (w29 * w78);
   w29 = (w33 - w29);
   w33 = (w0 * w33);
-  w29 = fmax(w29, w33);
+  w29 = hyq_stand_observer_fmax(w29, w33);
   w29 = sqrt(w29);
   w69 = (w69 * w29);
   w29 = k_o[2];
@@ -2423,7 +2441,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w122 = (w122 * w103);
   w122 = (w12 - w122);
   w12 = (w0 * w12);
-  w122 = fmax(w122, w12);
+  w122 = hyq_stand_observer_fmax(w122, w12);
   w122 = sqrt(w122);
   w12 = k_o[3];
   w122 = (w122 * w12);
@@ -2451,12 +2469,12 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w92 = (w92 * w56);
   w9 = (w9 * w38);
   w92 = (w92 + w9);
-  w92 = fmax(w92, w31);
+  w92 = hyq_stand_observer_fmax(w92, w31);
   w31 = (w71 / w92);
   w92 = (w6 * w92);
   w71 = (w17 * w71);
   w71 = (w95 - w71);
-  w71 = fmax(w71, w65);
+  w71 = hyq_stand_observer_fmax(w71, w65);
   w65 = (w92 / w71);
   w31 = (w31 - w65);
   w31 = (w31 * w130);
@@ -2505,7 +2523,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w122 = (w122 * w113);
   w122 = (w71 - w122);
   w71 = (w0 * w71);
-  w122 = fmax(w122, w71);
+  w122 = hyq_stand_observer_fmax(w122, w71);
   w122 = sqrt(w122);
   w92 = (w92 * w122);
   w122 = k_o[4];
@@ -2534,12 +2552,12 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w40 = (w40 * w41);
   w108 = (w108 * w124);
   w40 = (w40 + w108);
-  w40 = fmax(w40, w16);
+  w40 = hyq_stand_observer_fmax(w40, w16);
   w16 = (w113 / w40);
   w40 = (w6 * w40);
   w113 = (w17 * w113);
   w113 = (w95 - w113);
-  w113 = fmax(w113, w114);
+  w113 = hyq_stand_observer_fmax(w113, w114);
   w114 = (w40 / w113);
   w16 = (w16 - w114);
   w16 = (w16 * w2);
@@ -2588,7 +2606,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w92 = (w92 * w117);
   w92 = (w113 - w92);
   w113 = (w0 * w113);
-  w92 = fmax(w92, w113);
+  w92 = hyq_stand_observer_fmax(w92, w113);
   w92 = sqrt(w92);
   w40 = (w40 * w92);
   w92 = k_o[5];
@@ -3559,7 +3577,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w71 = (w71 * w67);
   w71 = (w36 - w71);
   w36 = (w0 * w36);
-  w71 = fmax(w71, w36);
+  w71 = hyq_stand_observer_fmax(w71, w36);
   w71 = sqrt(w71);
   w36 = k_o[6];
   w71 = (w71 * w36);
@@ -3590,13 +3608,13 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w31 = (w113 * w31);
   w80 = (w80 + w31);
   w31 = 0.24998733340622273;
-  w80 = fmax(w80, w31);
+  w80 = hyq_stand_observer_fmax(w80, w31);
   w27 = (w150 / w80);
   w80 = (w6 * w80);
   w150 = (w17 * w150);
   w150 = (w95 - w150);
   w147 = 0.04353204966910301;
-  w150 = fmax(w150, w147);
+  w150 = hyq_stand_observer_fmax(w150, w147);
   w19 = (w80 / w150);
   w27 = (w27 - w19);
   w27 = (w27 * w9);
@@ -3645,7 +3663,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w71 = (w71 * w28);
   w71 = (w150 - w71);
   w150 = (w0 * w150);
-  w71 = fmax(w71, w150);
+  w71 = hyq_stand_observer_fmax(w71, w150);
   w71 = sqrt(w71);
   w80 = (w80 * w71);
   w71 = k_o[7];
@@ -3677,13 +3695,13 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w14 = (w21 * w14);
   w72 = (w72 + w14);
   w14 = 0.2499857428349852;
-  w72 = fmax(w72, w14);
+  w72 = hyq_stand_observer_fmax(w72, w14);
   w36 = (w9 / w72);
   w72 = (w6 * w72);
   w9 = (w17 * w9);
   w9 = (w95 - w9);
   w157 = 0.043532029008459976;
-  w9 = fmax(w9, w157);
+  w9 = hyq_stand_observer_fmax(w9, w157);
   w103 = (w72 / w9);
   w36 = (w36 - w103);
   w36 = (w36 * w55);
@@ -3732,7 +3750,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w80 = (w80 * w97);
   w80 = (w9 - w80);
   w9 = (w0 * w9);
-  w80 = fmax(w80, w9);
+  w80 = hyq_stand_observer_fmax(w80, w9);
   w80 = sqrt(w80);
   w72 = (w72 * w80);
   w80 = k_o[8];
@@ -4695,7 +4713,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w150 = (w150 * w99);
   w150 = (w24 - w150);
   w24 = (w0 * w24);
-  w150 = fmax(w150, w24);
+  w150 = hyq_stand_observer_fmax(w150, w24);
   w150 = sqrt(w150);
   w24 = k_o[9];
   w150 = (w150 * w24);
@@ -4723,12 +4741,12 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w2 = (w2 * w34);
   w113 = (w113 * w26);
   w2 = (w2 + w113);
-  w2 = fmax(w2, w31);
+  w2 = hyq_stand_observer_fmax(w2, w31);
   w31 = (w55 / w2);
   w2 = (w6 * w2);
   w55 = (w17 * w55);
   w55 = (w95 - w55);
-  w55 = fmax(w55, w147);
+  w55 = hyq_stand_observer_fmax(w55, w147);
   w147 = (w2 / w55);
   w31 = (w31 - w147);
   w31 = (w31 * w108);
@@ -4777,7 +4795,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w150 = (w150 * w155);
   w150 = (w55 - w150);
   w55 = (w0 * w55);
-  w150 = fmax(w150, w55);
+  w150 = hyq_stand_observer_fmax(w150, w55);
   w150 = sqrt(w150);
   w2 = (w2 * w150);
   w150 = k_o[10];
@@ -4806,12 +4824,12 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w28 = (w28 * w59);
   w21 = (w21 * w40);
   w28 = (w28 + w21);
-  w28 = fmax(w28, w14);
+  w28 = hyq_stand_observer_fmax(w28, w14);
   w14 = (w155 / w28);
   w6 = (w6 * w28);
   w17 = (w17 * w155);
   w95 = (w95 - w17);
-  w95 = fmax(w95, w157);
+  w95 = hyq_stand_observer_fmax(w95, w157);
   w157 = (w6 / w95);
   w14 = (w14 - w157);
   w14 = (w14 * w68);
@@ -4860,7 +4878,7 @@ static void hyq_stand_observer_law(const hyq_stand_observer_real_t y[], const hy
   w2 = (w2 * w76);
   w2 = (w95 - w2);
   w0 = (w0 * w95);
-  w2 = fmax(w2, w0);
+  w2 = hyq_stand_observer_fmax(w2, w0);
   w2 = sqrt(w2);
   w6 = (w6 * w2);
   w2 = k_o[11];
@@ -5600,7 +5618,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w2 = (w0 - w2);
   w62 = 0.001;
   w0 = (w62 * w0);
-  w2 = fmax(w2, w0);
+  w2 = hyq_stand_observer_fmax(w2, w0);
   w2 = sqrt(w2);
   w0 = k_o[0];
   w2 = (w2 * w0);
@@ -6103,7 +6121,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w3 = (w3 + w19);
   w3 = (w3 + w109);
   w109 = 0.0089;
-  w19 = fmax(w3, w109);
+  w19 = hyq_stand_observer_fmax(w3, w109);
   w44 = (w2 / w19);
   w32 = (w55 * w32);
   w23 = (w93 * w23);
@@ -6112,9 +6130,9 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w38 = (w38 + w32);
   w38 = (w38 / w19);
   w32 = -5.9;
-  w32 = fmax(w38, w32);
+  w32 = hyq_stand_observer_fmax(w38, w32);
   w23 = 5.9;
-  w32 = fmin(w32, w23);
+  w32 = hyq_stand_observer_fmin(w32, w23);
   w20 = 0.01125;
   w60 = 0.1736121351581071;
   w61 = (w60 * w18);
@@ -6122,7 +6140,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w45 = (w33 * w17);
   w61 = (w61 + w45);
   w45 = 0.24998415225682094;
-  w61 = fmax(w61, w45);
+  w61 = hyq_stand_observer_fmax(w61, w45);
   w80 = (w20 * w61);
   w50 = 0.064525;
   w59 = 0.0225;
@@ -6132,7 +6150,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w7 = (w59 * w69);
   w7 = (w50 - w7);
   w37 = 0.043532420079976424;
-  w7 = fmax(w7, w37);
+  w7 = hyq_stand_observer_fmax(w7, w37);
   w108 = sqrt(w7);
   w108 = (w80 / w108);
   w112 = P_s[1];
@@ -6155,7 +6173,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w9 = (w9 * w110);
   w9 = (w112 - w9);
   w112 = (w62 * w112);
-  w9 = fmax(w9, w112);
+  w9 = hyq_stand_observer_fmax(w9, w112);
   w9 = sqrt(w9);
   w108 = (w108 * w9);
   w9 = k_o[1];
@@ -6190,7 +6208,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w120 = (w32 * w32);
   w120 = (w120 * w19);
   w46 = (w46 - w120);
-  w120 = fmax(w46, w109);
+  w120 = hyq_stand_observer_fmax(w46, w109);
   w113 = (w108 / w120);
   w65 = (w84 * w70);
   w65 = (w82 + w65);
@@ -6207,22 +6225,22 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w18 = (w18 + w55);
   w18 = (w18 / w19);
   w55 = -1.8;
-  w93 = fmax(w18, w55);
+  w93 = hyq_stand_observer_fmax(w18, w55);
   w53 = 1.8;
-  w93 = fmin(w93, w53);
+  w93 = hyq_stand_observer_fmin(w93, w53);
   w26 = (w93 * w32);
   w26 = (w26 * w19);
   w65 = (w65 - w26);
   w65 = (w65 / w120);
-  w55 = fmax(w65, w55);
-  w55 = fmin(w55, w53);
+  w55 = hyq_stand_observer_fmax(w65, w55);
+  w55 = hyq_stand_observer_fmin(w55, w53);
   w26 = -0.9848147453052499;
   w70 = (w26 * w54);
   w17 = 0.1736085177327302;
   w75 = (w17 * w58);
   w70 = (w70 + w75);
   w75 = 0.2499825616788379;
-  w70 = fmax(w70, w75);
+  w70 = hyq_stand_observer_fmax(w70, w75);
   w31 = (w20 * w70);
   w58 = (w26 * w58);
   w54 = (w17 * w54);
@@ -6230,7 +6248,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w54 = (w59 * w58);
   w54 = (w50 - w54);
   w28 = 0.04353244074314126;
-  w54 = fmax(w54, w28);
+  w54 = hyq_stand_observer_fmax(w54, w28);
   w80 = sqrt(w54);
   w80 = (w31 / w80);
   w7 = P_s[2];
@@ -6253,7 +6271,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w69 = (w69 * w21);
   w69 = (w7 - w69);
   w7 = (w62 * w7);
-  w69 = fmax(w69, w7);
+  w69 = hyq_stand_observer_fmax(w69, w7);
   w69 = sqrt(w69);
   w80 = (w80 * w69);
   w69 = k_o[2];
@@ -6294,7 +6312,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w61 = (w61 + w19);
   w82 = (w82 - w61);
   w61 = 0.0011;
-  w19 = fmax(w82, w61);
+  w19 = hyq_stand_observer_fmax(w82, w61);
   w80 = (w80 / w19);
   w55 = (w55 * w80);
   w113 = (w113 - w55);
@@ -6734,7 +6752,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w44 = (w44 * w136);
   w44 = (w80 - w44);
   w80 = (w62 * w80);
-  w44 = fmax(w44, w80);
+  w44 = hyq_stand_observer_fmax(w44, w80);
   w44 = sqrt(w44);
   w80 = k_o[3];
   w44 = (w44 * w80);
@@ -7227,7 +7245,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w9 = (w9 + w110);
   w32 = (w32 + w9);
   w32 = (w32 + w137);
-  w137 = fmax(w32, w61);
+  w137 = hyq_stand_observer_fmax(w32, w61);
   w9 = (w44 / w137);
   w112 = (w1 * w112);
   w54 = (w118 * w54);
@@ -7236,20 +7254,20 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w6 = (w6 + w112);
   w6 = (w6 / w137);
   w112 = -17.0;
-  w54 = fmax(w6, w112);
+  w54 = hyq_stand_observer_fmax(w6, w112);
   w110 = 17.0;
-  w54 = fmin(w54, w110);
+  w54 = hyq_stand_observer_fmin(w54, w110);
   w31 = (w60 * w41);
   w5 = (w33 * w70);
   w31 = (w31 + w5);
-  w31 = fmax(w31, w45);
+  w31 = hyq_stand_observer_fmax(w31, w45);
   w45 = (w20 * w31);
   w60 = (w60 * w70);
   w33 = (w33 * w41);
   w60 = (w60 - w33);
   w33 = (w59 * w60);
   w33 = (w50 - w33);
-  w33 = fmax(w33, w37);
+  w33 = hyq_stand_observer_fmax(w33, w37);
   w37 = sqrt(w33);
   w37 = (w45 / w37);
   w5 = P_s[4];
@@ -7272,7 +7290,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w58 = (w58 * w42);
   w58 = (w5 - w58);
   w5 = (w62 * w5);
-  w58 = fmax(w58, w5);
+  w58 = hyq_stand_observer_fmax(w58, w5);
   w58 = sqrt(w58);
   w37 = (w37 * w58);
   w58 = k_o[4];
@@ -7307,7 +7325,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w40 = (w54 * w54);
   w40 = (w40 * w137);
   w115 = (w115 - w40);
-  w40 = fmax(w115, w61);
+  w40 = hyq_stand_observer_fmax(w115, w61);
   w136 = (w37 / w40);
   w124 = (w84 * w120);
   w124 = (w122 + w124);
@@ -7324,26 +7342,26 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w103 = (w103 + w1);
   w103 = (w103 / w137);
   w1 = -4.9;
-  w118 = fmax(w103, w1);
+  w118 = hyq_stand_observer_fmax(w103, w1);
   w83 = 4.9;
-  w118 = fmin(w118, w83);
+  w118 = hyq_stand_observer_fmin(w118, w83);
   w104 = (w118 * w54);
   w104 = (w104 * w137);
   w124 = (w124 - w104);
   w124 = (w124 / w40);
-  w104 = fmax(w124, w1);
-  w104 = fmin(w104, w83);
+  w104 = hyq_stand_observer_fmax(w124, w1);
+  w104 = hyq_stand_observer_fmin(w104, w83);
   w120 = (w26 * w64);
   w41 = (w17 * w29);
   w120 = (w120 + w41);
-  w120 = fmax(w120, w75);
+  w120 = hyq_stand_observer_fmax(w120, w75);
   w75 = (w20 * w120);
   w26 = (w26 * w29);
   w17 = (w17 * w64);
   w26 = (w26 - w17);
   w17 = (w59 * w26);
   w17 = (w50 - w17);
-  w17 = fmax(w17, w28);
+  w17 = hyq_stand_observer_fmax(w17, w28);
   w28 = sqrt(w17);
   w28 = (w75 / w28);
   w64 = P_s[5];
@@ -7366,7 +7384,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w41 = (w41 * w2);
   w41 = (w64 - w41);
   w64 = (w62 * w64);
-  w41 = fmax(w41, w64);
+  w41 = hyq_stand_observer_fmax(w41, w64);
   w41 = sqrt(w41);
   w28 = (w28 * w41);
   w41 = k_o[5];
@@ -7406,7 +7424,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w137 = (w137 * w40);
   w70 = (w70 + w137);
   w122 = (w122 - w70);
-  w70 = fmax(w122, w61);
+  w70 = hyq_stand_observer_fmax(w122, w61);
   w28 = (w28 / w70);
   w104 = (w104 * w28);
   w136 = (w136 - w104);
@@ -7848,7 +7866,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w9 = (w9 * w114);
   w9 = (w28 - w9);
   w28 = (w62 * w28);
-  w9 = fmax(w9, w28);
+  w9 = hyq_stand_observer_fmax(w9, w28);
   w9 = sqrt(w9);
   w28 = k_o[6];
   w9 = (w9 * w28);
@@ -8345,7 +8363,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w75 = (w75 + w7);
   w54 = (w54 + w75);
   w54 = (w54 + w81);
-  w81 = fmax(w54, w61);
+  w81 = hyq_stand_observer_fmax(w54, w61);
   w75 = (w9 / w81);
   w60 = (w67 * w60);
   w120 = (w80 * w120);
@@ -8353,15 +8371,15 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w60 = (w51 * w60);
   w58 = (w58 + w60);
   w58 = (w58 / w81);
-  w60 = fmax(w58, w112);
-  w60 = fmin(w60, w110);
+  w60 = hyq_stand_observer_fmax(w58, w112);
+  w60 = hyq_stand_observer_fmin(w60, w110);
   w120 = -0.17361937000183414;
   w7 = (w120 * w25);
   w17 = 0.984812832146376;
   w140 = (w17 * w57);
   w7 = (w7 + w140);
   w140 = 0.24998733340622273;
-  w7 = fmax(w7, w140);
+  w7 = hyq_stand_observer_fmax(w7, w140);
   w40 = (w20 * w7);
   w73 = (w120 * w57);
   w35 = (w17 * w25);
@@ -8369,7 +8387,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w35 = (w59 * w73);
   w35 = (w50 - w35);
   w31 = 0.04353204966910301;
-  w35 = fmax(w35, w31);
+  w35 = hyq_stand_observer_fmax(w35, w31);
   w87 = sqrt(w35);
   w87 = (w40 / w87);
   w69 = P_s[7];
@@ -8392,7 +8410,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w119 = (w119 * w142);
   w119 = (w69 - w119);
   w69 = (w62 * w69);
-  w119 = fmax(w119, w69);
+  w119 = hyq_stand_observer_fmax(w119, w69);
   w119 = sqrt(w119);
   w87 = (w87 * w119);
   w119 = k_o[7];
@@ -8427,7 +8445,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w143 = (w60 * w60);
   w143 = (w143 * w81);
   w24 = (w24 - w143);
-  w143 = fmax(w24, w61);
+  w143 = hyq_stand_observer_fmax(w24, w61);
   w15 = (w87 / w143);
   w79 = (w84 * w30);
   w79 = (w88 + w79);
@@ -8443,21 +8461,21 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w67 = (w51 * w67);
   w25 = (w25 + w67);
   w25 = (w25 / w81);
-  w67 = fmax(w25, w1);
-  w67 = fmin(w67, w83);
+  w67 = hyq_stand_observer_fmax(w25, w1);
+  w67 = hyq_stand_observer_fmin(w67, w83);
   w80 = (w67 * w60);
   w80 = (w80 * w81);
   w79 = (w79 - w80);
   w79 = (w79 / w143);
-  w80 = fmax(w79, w1);
-  w80 = fmin(w80, w83);
+  w80 = hyq_stand_observer_fmax(w79, w1);
+  w80 = hyq_stand_observer_fmin(w80, w83);
   w47 = 0.9848134698792882;
   w101 = (w47 * w26);
   w30 = 0.17361575258114187;
   w57 = (w30 * w90);
   w101 = (w101 + w57);
   w57 = 0.2499857428349852;
-  w101 = fmax(w101, w57);
+  w101 = hyq_stand_observer_fmax(w101, w57);
   w85 = (w20 * w101);
   w90 = (w47 * w90);
   w26 = (w30 * w26);
@@ -8465,7 +8483,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w26 = (w59 * w90);
   w26 = (w50 - w26);
   w21 = 0.043532029008459976;
-  w26 = fmax(w26, w21);
+  w26 = hyq_stand_observer_fmax(w26, w21);
   w41 = sqrt(w26);
   w41 = (w85 / w41);
   w40 = P_s[8];
@@ -8488,7 +8506,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w0 = (w0 * w137);
   w0 = (w40 - w0);
   w40 = (w62 * w40);
-  w0 = fmax(w0, w40);
+  w0 = hyq_stand_observer_fmax(w0, w40);
   w0 = sqrt(w0);
   w41 = (w41 * w0);
   w0 = k_o[8];
@@ -8528,7 +8546,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w81 = (w81 * w143);
   w73 = (w73 + w81);
   w88 = (w88 - w73);
-  w73 = fmax(w88, w61);
+  w73 = hyq_stand_observer_fmax(w88, w61);
   w41 = (w41 / w73);
   w80 = (w80 * w41);
   w15 = (w15 - w80);
@@ -8966,7 +8984,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w75 = (w75 * w147);
   w75 = (w41 - w75);
   w41 = (w62 * w41);
-  w75 = fmax(w75, w41);
+  w75 = hyq_stand_observer_fmax(w75, w41);
   w75 = sqrt(w75);
   w41 = k_o[9];
   w75 = (w75 * w41);
@@ -9459,7 +9477,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w137 = (w137 + w63);
   w60 = (w60 + w137);
   w60 = (w60 + w10);
-  w10 = fmax(w60, w61);
+  w10 = hyq_stand_observer_fmax(w60, w61);
   w137 = (w75 / w10);
   w19 = (w70 * w19);
   w85 = (w43 * w85);
@@ -9467,19 +9485,19 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w19 = (w51 * w19);
   w86 = (w86 + w19);
   w86 = (w86 / w10);
-  w112 = fmax(w86, w112);
-  w112 = fmin(w112, w110);
+  w112 = hyq_stand_observer_fmax(w86, w112);
+  w112 = hyq_stand_observer_fmin(w112, w110);
   w19 = (w120 * w101);
   w85 = (w17 * w90);
   w19 = (w19 + w85);
-  w19 = fmax(w19, w140);
+  w19 = hyq_stand_observer_fmax(w19, w140);
   w140 = (w20 * w19);
   w120 = (w120 * w90);
   w17 = (w17 * w101);
   w120 = (w120 - w17);
   w17 = (w59 * w120);
   w17 = (w50 - w17);
-  w17 = fmax(w17, w31);
+  w17 = hyq_stand_observer_fmax(w17, w31);
   w31 = sqrt(w17);
   w31 = (w140 / w31);
   w85 = P_s[10];
@@ -9502,7 +9520,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w8 = (w8 * w119);
   w8 = (w85 - w8);
   w85 = (w62 * w85);
-  w8 = fmax(w8, w85);
+  w8 = hyq_stand_observer_fmax(w8, w85);
   w8 = sqrt(w8);
   w31 = (w31 * w8);
   w8 = k_o[10];
@@ -9537,7 +9555,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w141 = (w112 * w112);
   w141 = (w141 * w10);
   w135 = (w135 - w141);
-  w141 = fmax(w135, w61);
+  w141 = hyq_stand_observer_fmax(w135, w61);
   w87 = (w31 / w141);
   w84 = (w84 * w81);
   w84 = (w55 + w84);
@@ -9553,25 +9571,25 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w51 = (w51 * w70);
   w39 = (w39 + w51);
   w39 = (w39 / w10);
-  w51 = fmax(w39, w1);
-  w51 = fmin(w51, w83);
+  w51 = hyq_stand_observer_fmax(w39, w1);
+  w51 = hyq_stand_observer_fmin(w51, w83);
   w70 = (w51 * w112);
   w70 = (w70 * w10);
   w84 = (w84 - w70);
   w84 = (w84 / w141);
-  w1 = fmax(w84, w1);
-  w1 = fmin(w1, w83);
+  w1 = hyq_stand_observer_fmax(w84, w1);
+  w1 = hyq_stand_observer_fmin(w1, w83);
   w70 = (w47 * w5);
   w43 = (w30 * w45);
   w70 = (w70 + w43);
-  w70 = fmax(w70, w57);
+  w70 = hyq_stand_observer_fmax(w70, w57);
   w20 = (w20 * w70);
   w47 = (w47 * w45);
   w30 = (w30 * w5);
   w47 = (w47 - w30);
   w59 = (w59 * w47);
   w50 = (w50 - w59);
-  w50 = fmax(w50, w21);
+  w50 = hyq_stand_observer_fmax(w50, w21);
   w21 = sqrt(w50);
   w21 = (w20 / w21);
   w59 = P_s[11];
@@ -9594,7 +9612,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w5 = (w5 * w43);
   w5 = (w59 - w5);
   w62 = (w62 * w59);
-  w5 = fmax(w5, w62);
+  w5 = hyq_stand_observer_fmax(w5, w62);
   w5 = sqrt(w5);
   w21 = (w21 * w5);
   w5 = k_o[11];
@@ -9634,7 +9652,7 @@ static void hyq_stand_observer_observer_model(const hyq_stand_observer_real_t xh
   w10 = (w10 * w141);
   w45 = (w45 + w10);
   w55 = (w55 - w45);
-  w45 = fmax(w55, w61);
+  w45 = hyq_stand_observer_fmax(w55, w61);
   w21 = (w21 / w45);
   w1 = (w1 * w21);
   w87 = (w87 - w1);

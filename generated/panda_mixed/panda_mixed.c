@@ -108,6 +108,24 @@ static inline void panda_mixed_sincos4(const panda_mixed_real_t x[], panda_mixed
 #endif
 }
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline panda_mixed_real_t panda_mixed_fmax(panda_mixed_real_t a, panda_mixed_real_t b)
+{
+    const panda_mixed_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
+/* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * minsd and a conditional move: fmin itself is a library call at -O2. */
+static inline panda_mixed_real_t panda_mixed_fmin(panda_mixed_real_t a, panda_mixed_real_t b)
+{
+    const panda_mixed_real_t m = (a < b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void panda_mixed_law(const panda_mixed_real_t y[], const panda_mixed_real_t ref[], const panda_mixed_real_t lambda1[], const panda_mixed_real_t lambda2[], const panda_mixed_real_t lambda[], const panda_mixed_real_t F[], const panda_mixed_real_t K[], const panda_mixed_real_t phi[], const panda_mixed_real_t u_min[], const panda_mixed_real_t u_max[], const panda_mixed_real_t J[], const panda_mixed_real_t B[], const panda_mixed_real_t E[], const panda_mixed_real_t viscous[], const panda_mixed_real_t coulomb[], const panda_mixed_real_t armature[], const panda_mixed_real_t mass[], const panda_mixed_real_t com[], const panda_mixed_real_t inertia[], const panda_mixed_real_t gravity[], panda_mixed_real_t u_raw[], panda_mixed_real_t s[], panda_mixed_real_t pivot_ok[])
 {
@@ -3514,13 +3532,13 @@ static void panda_mixed_law(const panda_mixed_real_t y[], const panda_mixed_real
   w0 = (w0 + w31);
   w0 = (w0 + w231);
   w231 = 0.011;
-  w31 = fmax(w0, w231);
+  w31 = panda_mixed_fmax(w0, w231);
   w38 = (w38 / w31);
   w23 = (-w38);
   w47 = -20.0;
-  w23 = fmax(w23, w47);
+  w23 = panda_mixed_fmax(w23, w47);
   w47 = 20.0;
-  w23 = fmin(w23, w47);
+  w23 = panda_mixed_fmin(w23, w47);
   w102 = (w92 * w102);
   w106 = (w84 * w106);
   w102 = (w102 + w106);
@@ -3606,7 +3624,7 @@ static void panda_mixed_law(const panda_mixed_real_t y[], const panda_mixed_real
   w319 = (w319 * w31);
   w40 = (w40 - w319);
   w319 = 0.01;
-  w50 = fmax(w40, w319);
+  w50 = panda_mixed_fmax(w40, w319);
   w51 = (w45 / w50);
   w67 = (w56 * w67);
   w71 = (w49 * w71);
@@ -3619,15 +3637,15 @@ static void panda_mixed_law(const panda_mixed_real_t y[], const panda_mixed_real
   w87 = (w87 - w28);
   w87 = (w87 / w31);
   w28 = -13.0;
-  w250 = fmax(w87, w28);
+  w250 = panda_mixed_fmax(w87, w28);
   w71 = 13.0;
-  w250 = fmin(w250, w71);
+  w250 = panda_mixed_fmin(w250, w71);
   w63 = (w250 * w23);
   w63 = (w63 * w31);
   w67 = (w67 - w63);
   w67 = (w67 / w50);
-  w28 = fmax(w67, w28);
-  w28 = fmin(w28, w71);
+  w28 = panda_mixed_fmax(w67, w28);
+  w28 = panda_mixed_fmin(w28, w71);
   w102 = (w102 * w103);
   w44 = (w44 * w138);
   w102 = (w102 + w44);
@@ -3647,7 +3665,7 @@ static void panda_mixed_law(const panda_mixed_real_t y[], const panda_mixed_real
   w14 = (w14 + w241);
   w73 = (w73 - w14);
   w14 = 0.0016;
-  w241 = fmax(w73, w14);
+  w241 = panda_mixed_fmax(w73, w14);
   w102 = (w102 / w241);
   w28 = (w28 * w102);
   w51 = (w51 - w28);

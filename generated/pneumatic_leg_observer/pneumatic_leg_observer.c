@@ -13,6 +13,24 @@ typedef char pneumatic_leg_observer_params_are_packed[(sizeof(pneumatic_leg_obse
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: pneumatic_leg_observer_M.c, pneumatic_leg_observer_C.c, pneumatic_leg_observer_G.c, pneumatic_leg_observer_Fv.c, pneumatic_leg_observer_Mdot.c, pneumatic_leg_observer_Cdot.c, pneumatic_leg_observer_Gdot.c, pneumatic_leg_observer_Fvdot.c, pneumatic_leg_observer_nle.c, pneumatic_leg_observer_tau.c, pneumatic_leg_observer_MCG.c) ---- */
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline pneumatic_leg_observer_real_t pneumatic_leg_observer_fmax(pneumatic_leg_observer_real_t a, pneumatic_leg_observer_real_t b)
+{
+    const pneumatic_leg_observer_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
+/* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * minsd and a conditional move: fmin itself is a library call at -O2. */
+static inline pneumatic_leg_observer_real_t pneumatic_leg_observer_fmin(pneumatic_leg_observer_real_t a, pneumatic_leg_observer_real_t b)
+{
+    const pneumatic_leg_observer_real_t m = (a < b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void pneumatic_leg_observer_law(const pneumatic_leg_observer_real_t y[], const pneumatic_leg_observer_real_t ref[], const pneumatic_leg_observer_real_t lambda1[], const pneumatic_leg_observer_real_t lambda2[], const pneumatic_leg_observer_real_t F[], const pneumatic_leg_observer_real_t K[], const pneumatic_leg_observer_real_t phi[], const pneumatic_leg_observer_real_t u_min[], const pneumatic_leg_observer_real_t u_max[], const pneumatic_leg_observer_real_t Gamma1[], const pneumatic_leg_observer_real_t Gamma2[], const pneumatic_leg_observer_real_t Gamma3[], const pneumatic_leg_observer_real_t obs_lambda1[], const pneumatic_leg_observer_real_t obs_lambda2[], const pneumatic_leg_observer_real_t obs_lambda3[], const pneumatic_leg_observer_real_t obs_phi[], const pneumatic_leg_observer_real_t beta02[], const pneumatic_leg_observer_real_t J[], const pneumatic_leg_observer_real_t B[], const pneumatic_leg_observer_real_t E[], const pneumatic_leg_observer_real_t viscous[], const pneumatic_leg_observer_real_t coulomb[], const pneumatic_leg_observer_real_t armature[], const pneumatic_leg_observer_real_t mass[], const pneumatic_leg_observer_real_t com[], const pneumatic_leg_observer_real_t inertia[], const pneumatic_leg_observer_real_t gravity[], pneumatic_leg_observer_real_t u_raw[], pneumatic_leg_observer_real_t s[])
 {
@@ -679,15 +697,15 @@ static void pneumatic_leg_observer_observer_model(const pneumatic_leg_observer_r
   w33 = (w33 + w12);
   w33 = (w33 + w32);
   w32 = 0.01;
-  w12 = fmax(w33, w32);
+  w12 = pneumatic_leg_observer_fmax(w33, w32);
   w17 = (w0 / w12);
   w21 = (w21 * w18);
   w21 = (w3 + w21);
   w21 = (w21 / w12);
   w18 = -1.5;
-  w18 = fmax(w21, w18);
+  w18 = pneumatic_leg_observer_fmax(w21, w18);
   w11 = 1.5;
-  w18 = fmin(w18, w11);
+  w18 = pneumatic_leg_observer_fmin(w18, w11);
   w23 = J[1];
   w16 = u[1];
   w23 = (w23 * w16);
@@ -724,7 +742,7 @@ static void pneumatic_leg_observer_observer_model(const pneumatic_leg_observer_r
   w26 = (w26 * w12);
   w3 = (w3 - w26);
   w26 = 0.00057;
-  w12 = fmax(w3, w26);
+  w12 = pneumatic_leg_observer_fmax(w3, w26);
   w23 = (w23 / w12);
   w18 = (w18 * w23);
   w17 = (w17 - w18);

@@ -13,6 +13,15 @@ typedef char pneumatic_leg_reduced_params_are_packed[(sizeof(pneumatic_leg_reduc
 /* ---- Expressions (straight-line code printed from CasADi; the model functions are in files of
  * their own: pneumatic_leg_reduced_M.c, pneumatic_leg_reduced_C.c, pneumatic_leg_reduced_G.c, pneumatic_leg_reduced_Fv.c, pneumatic_leg_reduced_Mdot.c, pneumatic_leg_reduced_Cdot.c, pneumatic_leg_reduced_Gdot.c, pneumatic_leg_reduced_Fvdot.c, pneumatic_leg_reduced_nle.c, pneumatic_leg_reduced_tau.c, pneumatic_leg_reduced_MCG.c) ---- */
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline pneumatic_leg_reduced_real_t pneumatic_leg_reduced_fmax(pneumatic_leg_reduced_real_t a, pneumatic_leg_reduced_real_t b)
+{
+    const pneumatic_leg_reduced_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void pneumatic_leg_reduced_law(const pneumatic_leg_reduced_real_t y[], const pneumatic_leg_reduced_real_t ref[], const pneumatic_leg_reduced_real_t lambda1[], const pneumatic_leg_reduced_real_t lambda2[], const pneumatic_leg_reduced_real_t F[], const pneumatic_leg_reduced_real_t K[], const pneumatic_leg_reduced_real_t phi[], const pneumatic_leg_reduced_real_t u_min[], const pneumatic_leg_reduced_real_t u_max[], const pneumatic_leg_reduced_real_t Gamma1[], const pneumatic_leg_reduced_real_t Gamma2[], const pneumatic_leg_reduced_real_t Gamma3[], const pneumatic_leg_reduced_real_t obs_lambda1[], const pneumatic_leg_reduced_real_t obs_lambda2[], const pneumatic_leg_reduced_real_t obs_lambda3[], const pneumatic_leg_reduced_real_t obs_phi[], const pneumatic_leg_reduced_real_t beta02[], const pneumatic_leg_reduced_real_t J[], const pneumatic_leg_reduced_real_t B[], const pneumatic_leg_reduced_real_t E[], const pneumatic_leg_reduced_real_t viscous[], const pneumatic_leg_reduced_real_t coulomb[], const pneumatic_leg_reduced_real_t armature[], const pneumatic_leg_reduced_real_t mass[], const pneumatic_leg_reduced_real_t com[], const pneumatic_leg_reduced_real_t inertia[], const pneumatic_leg_reduced_real_t gravity[], pneumatic_leg_reduced_real_t u_raw[], pneumatic_leg_reduced_real_t s[])
 {
@@ -604,7 +613,7 @@ static void pneumatic_leg_reduced_observer_model(const pneumatic_leg_reduced_rea
   w11 = (w11 + w1);
   w0 = (w0 - w11);
   w11 = 0.023;
-  w1 = fmax(w2, w11);
+  w1 = pneumatic_leg_reduced_fmax(w2, w11);
   w0 = (w0 / w1);
   held[0] = w0;
   w0 = J[1];
@@ -679,7 +688,7 @@ static void pneumatic_leg_reduced_observer_model(const pneumatic_leg_reduced_rea
   w3 = (w3 + w1);
   w0 = (w0 - w3);
   w3 = 0.002;
-  w1 = fmax(w5, w3);
+  w1 = pneumatic_leg_reduced_fmax(w5, w3);
   w0 = (w0 / w1);
   held[1] = w0;
   w11 = ((w11 <= w2) ? 1.0 : 0.0);

@@ -108,6 +108,24 @@ static inline void ur5_pneumatic_observer_sincos4(const ur5_pneumatic_observer_r
 #endif
 }
 
+/* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * maxsd and a conditional move: fmax itself is a library call at -O2. */
+static inline ur5_pneumatic_observer_real_t ur5_pneumatic_observer_fmax(ur5_pneumatic_observer_real_t a, ur5_pneumatic_observer_real_t b)
+{
+    const ur5_pneumatic_observer_real_t m = (a > b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
+/* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
+ * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
+ * minsd and a conditional move: fmin itself is a library call at -O2. */
+static inline ur5_pneumatic_observer_real_t ur5_pneumatic_observer_fmin(ur5_pneumatic_observer_real_t a, ur5_pneumatic_observer_real_t b)
+{
+    const ur5_pneumatic_observer_real_t m = (a < b) ? a : b; /* b when a is NaN */
+    return (b != b) ? a : m;
+}
+
 /* Control law: u_raw (unsaturated command) and s (sliding variable). */
 static void ur5_pneumatic_observer_law(const ur5_pneumatic_observer_real_t y[], const ur5_pneumatic_observer_real_t ref[], const ur5_pneumatic_observer_real_t lambda1[], const ur5_pneumatic_observer_real_t lambda2[], const ur5_pneumatic_observer_real_t F[], const ur5_pneumatic_observer_real_t K[], const ur5_pneumatic_observer_real_t phi[], const ur5_pneumatic_observer_real_t u_min[], const ur5_pneumatic_observer_real_t u_max[], const ur5_pneumatic_observer_real_t Gamma1[], const ur5_pneumatic_observer_real_t Gamma2[], const ur5_pneumatic_observer_real_t Gamma3[], const ur5_pneumatic_observer_real_t obs_lambda1[], const ur5_pneumatic_observer_real_t obs_lambda2[], const ur5_pneumatic_observer_real_t obs_lambda3[], const ur5_pneumatic_observer_real_t obs_phi[], const ur5_pneumatic_observer_real_t beta02[], const ur5_pneumatic_observer_real_t J[], const ur5_pneumatic_observer_real_t B[], const ur5_pneumatic_observer_real_t E[], const ur5_pneumatic_observer_real_t viscous[], const ur5_pneumatic_observer_real_t coulomb[], const ur5_pneumatic_observer_real_t armature[], const ur5_pneumatic_observer_real_t mass[], const ur5_pneumatic_observer_real_t com[], const ur5_pneumatic_observer_real_t inertia[], const ur5_pneumatic_observer_real_t gravity[], ur5_pneumatic_observer_real_t u_raw[], ur5_pneumatic_observer_real_t s[])
 {
@@ -5403,7 +5421,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w67 = (w67 + w34);
   w67 = (w67 + w231);
   w231 = 0.044;
-  w34 = fmax(w67, w231);
+  w34 = ur5_pneumatic_observer_fmax(w67, w231);
   w46 = (w0 / w34);
   w127 = (w150 * w127);
   w162 = (w151 * w162);
@@ -5453,9 +5471,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w50 = (w50 - w19);
   w50 = (w50 / w34);
   w19 = -9.6;
-  w19 = fmax(w50, w19);
+  w19 = ur5_pneumatic_observer_fmax(w50, w19);
   w147 = 9.6;
-  w19 = fmin(w19, w147);
+  w19 = ur5_pneumatic_observer_fmin(w19, w147);
   w54 = J[1];
   w96 = u[1];
   w54 = (w54 * w96);
@@ -5611,7 +5629,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w238 = (w238 * w34);
   w56 = (w56 - w238);
   w238 = 0.034;
-  w77 = fmax(w56, w238);
+  w77 = ur5_pneumatic_observer_fmax(w56, w238);
   w121 = (w54 / w77);
   w180 = (w64 * w182);
   w180 = (w90 + w180);
@@ -5626,17 +5644,17 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w162 = (w162 - w182);
   w162 = (w162 / w34);
   w182 = -4.5;
-  w182 = fmax(w162, w182);
+  w182 = ur5_pneumatic_observer_fmax(w162, w182);
   w203 = 4.5;
-  w182 = fmin(w182, w203);
+  w182 = ur5_pneumatic_observer_fmin(w182, w203);
   w23 = (w182 * w19);
   w23 = (w23 * w34);
   w180 = (w180 - w23);
   w180 = (w180 / w77);
   w23 = -5.1;
-  w23 = fmax(w180, w23);
+  w23 = ur5_pneumatic_observer_fmax(w180, w23);
   w94 = 5.1;
-  w23 = fmin(w23, w94);
+  w23 = ur5_pneumatic_observer_fmin(w23, w94);
   w172 = J[2];
   w175 = u[2];
   w172 = (w172 * w175);
@@ -5678,7 +5696,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w29 = (w29 + w81);
   w90 = (w90 - w29);
   w29 = 0.016;
-  w81 = fmax(w90, w29);
+  w81 = ur5_pneumatic_observer_fmax(w90, w29);
   w173 = (w172 / w81);
   w163 = (w11 * w163);
   w12 = (w12 - w163);
@@ -5711,9 +5729,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w138 = (w138 - w111);
   w138 = (w138 / w34);
   w111 = -2.5;
-  w111 = fmax(w138, w111);
+  w111 = ur5_pneumatic_observer_fmax(w138, w111);
   w12 = 2.5;
-  w111 = fmin(w111, w12);
+  w111 = ur5_pneumatic_observer_fmin(w111, w12);
   w186 = (w111 * w182);
   w186 = (w186 * w34);
   w219 = (w64 * w219);
@@ -5723,18 +5741,18 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w219 = (w219 - w140);
   w219 = (w219 / w77);
   w140 = -2.8;
-  w73 = fmax(w219, w140);
+  w73 = ur5_pneumatic_observer_fmax(w219, w140);
   w100 = 2.8;
-  w73 = fmin(w73, w100);
+  w73 = ur5_pneumatic_observer_fmin(w73, w100);
   w175 = (w73 * w23);
   w175 = (w175 * w77);
   w186 = (w186 + w175);
   w163 = (w163 - w186);
   w163 = (w163 / w81);
   w186 = -4.1;
-  w186 = fmax(w163, w186);
+  w186 = ur5_pneumatic_observer_fmax(w163, w186);
   w175 = 4.1;
-  w186 = fmin(w186, w175);
+  w186 = ur5_pneumatic_observer_fmin(w186, w175);
   w49 = J[3];
   w240 = u[3];
   w49 = (w49 * w240);
@@ -5781,7 +5799,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w153 = (w153 + w126);
   w134 = (w134 - w153);
   w153 = 0.0077;
-  w126 = fmax(w134, w153);
+  w126 = ur5_pneumatic_observer_fmax(w134, w153);
   w84 = (w49 / w126);
   w32 = (w32 + w31);
   w31 = (w177 * w32);
@@ -5820,9 +5838,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w144 = (w144 - w105);
   w144 = (w144 / w34);
   w105 = -2.4;
-  w105 = fmax(w144, w105);
+  w105 = ur5_pneumatic_observer_fmax(w144, w105);
   w120 = 2.4;
-  w105 = fmin(w105, w120);
+  w105 = ur5_pneumatic_observer_fmin(w105, w120);
   w31 = (w105 * w111);
   w31 = (w31 * w34);
   w205 = (w107 * w205);
@@ -5833,8 +5851,8 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w240 = (w240 * w34);
   w32 = (w32 - w240);
   w32 = (w32 / w77);
-  w140 = fmax(w32, w140);
-  w140 = fmin(w140, w100);
+  w140 = ur5_pneumatic_observer_fmax(w32, w140);
+  w140 = ur5_pneumatic_observer_fmin(w140, w100);
   w240 = (w140 * w73);
   w240 = (w240 * w77);
   w31 = (w31 + w240);
@@ -5846,18 +5864,18 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w205 = (w205 - w240);
   w205 = (w205 / w81);
   w240 = -4.0;
-  w240 = fmax(w205, w240);
+  w240 = ur5_pneumatic_observer_fmax(w205, w240);
   w52 = 4.0;
-  w240 = fmin(w240, w52);
+  w240 = ur5_pneumatic_observer_fmin(w240, w52);
   w243 = (w240 * w186);
   w243 = (w243 * w81);
   w31 = (w31 + w243);
   w127 = (w127 - w31);
   w127 = (w127 / w126);
   w31 = -5.8;
-  w31 = fmax(w127, w31);
+  w31 = ur5_pneumatic_observer_fmax(w127, w31);
   w243 = 5.8;
-  w31 = fmin(w31, w243);
+  w31 = ur5_pneumatic_observer_fmin(w31, w243);
   w128 = J[4];
   w227 = u[4];
   w128 = (w128 * w227);
@@ -5909,7 +5927,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w232 = (w232 + w159);
   w168 = (w168 - w232);
   w232 = 0.0073;
-  w159 = fmax(w168, w232);
+  w159 = ur5_pneumatic_observer_fmax(w168, w232);
   w43 = (w128 / w159);
   w184 = (w184 * w204);
   w188 = (w188 * w210);
@@ -5964,9 +5982,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w177 = (w177 - w21);
   w177 = (w177 / w34);
   w21 = -0.63;
-  w21 = fmax(w177, w21);
+  w21 = ur5_pneumatic_observer_fmax(w177, w21);
   w17 = 0.63;
-  w21 = fmin(w21, w17);
+  w21 = ur5_pneumatic_observer_fmin(w21, w17);
   w16 = (w21 * w105);
   w16 = (w16 * w34);
   w150 = (w150 * w190);
@@ -5981,9 +5999,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w64 = (w64 - w11);
   w64 = (w64 / w77);
   w11 = -0.71;
-  w11 = fmax(w64, w11);
+  w11 = ur5_pneumatic_observer_fmax(w64, w11);
   w39 = 0.71;
-  w11 = fmin(w11, w39);
+  w11 = ur5_pneumatic_observer_fmin(w11, w39);
   w151 = (w11 * w140);
   w151 = (w151 * w77);
   w16 = (w16 + w151);
@@ -5995,9 +6013,9 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w107 = (w107 - w151);
   w107 = (w107 / w81);
   w151 = -1.1;
-  w151 = fmax(w107, w151);
+  w151 = ur5_pneumatic_observer_fmax(w107, w151);
   w216 = 1.1;
-  w151 = fmin(w151, w216);
+  w151 = ur5_pneumatic_observer_fmin(w151, w216);
   w190 = (w151 * w240);
   w190 = (w190 * w81);
   w16 = (w16 + w190);
@@ -6012,18 +6030,18 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w150 = (w150 - w190);
   w150 = (w150 / w126);
   w190 = -1.5;
-  w190 = fmax(w150, w190);
+  w190 = ur5_pneumatic_observer_fmax(w150, w190);
   w41 = 1.5;
-  w190 = fmin(w190, w41);
+  w190 = ur5_pneumatic_observer_fmin(w190, w41);
   w36 = (w190 * w31);
   w36 = (w36 * w126);
   w16 = (w16 + w36);
   w184 = (w184 - w16);
   w184 = (w184 / w159);
   w16 = -1.6;
-  w16 = fmax(w184, w16);
+  w16 = ur5_pneumatic_observer_fmax(w184, w16);
   w36 = 1.6;
-  w16 = fmin(w16, w36);
+  w16 = ur5_pneumatic_observer_fmin(w16, w36);
   w82 = J[5];
   w62 = u[5];
   w82 = (w82 * w62);
@@ -6080,7 +6098,7 @@ static void ur5_pneumatic_observer_observer_model(const ur5_pneumatic_observer_r
   w24 = (w24 + w34);
   w214 = (w214 - w24);
   w24 = 0.0015;
-  w34 = fmax(w214, w24);
+  w34 = ur5_pneumatic_observer_fmax(w214, w24);
   w82 = (w82 / w34);
   w16 = (w16 * w82);
   w43 = (w43 - w16);

@@ -16,6 +16,7 @@ import casadi as ca
 import numpy as np
 
 from ..errors import BuildError
+from .select import COMPARE, Select, helper
 
 _BINARY = {
     ca.OP_ADD: "({a} + {b})",
@@ -38,6 +39,7 @@ _BINARY = {
     ca.OP_OR: "((({a} != {zero}) || ({b} != {zero})) ? {one} : {zero})",
     ca.OP_IF_ELSE_ZERO: "(({a} != {zero}) ? {b} : {zero})",
 }
+_SELECT_OPS = {ca.OP_FMIN: "fmin", ca.OP_FMAX: "fmax"}
 _UNARY = {
     ca.OP_ASSIGN: "{a}",
     ca.OP_NEG: "(-{a})",
@@ -104,6 +106,7 @@ class CFunction:
     operations: int  # arithmetic instructions, inputs/outputs/constants excluded
     locals: int = 0  # scalar temporaries (w0, w1, ...) on the stack: the function's whole work space
     trig: str = ""  # the sincos kernel it calls (a static function of its file), "" for none
+    selects: tuple[Select, ...] = ()  # the compare-select fmin/fmax it calls (static functions of its file)
 
     @property
     def prototype(self) -> str:
@@ -208,7 +211,7 @@ def _trig_head(angles: list[str], real: str, kernel: str, zero: str) -> list[str
 
 def emit_function(
     fn: ca.Function, c_name: str, in_names: list[str], out_names: list[str], prec: Precision = DOUBLE,
-    static: bool = True, real: str | None = None, trig: str = "",
+    static: bool = True, real: str | None = None, trig: str = "", select: str = "",
 ) -> CFunction:
     """One C function `void c_name(const real in0[], ..., real out0[], ...)`.
 
@@ -219,10 +222,16 @@ def emit_function(
     beside the function by its template): the sin and cos of every input angle are then taken
     once, at the top, by one call of the kernel (when there are TRIG_MIN_ANGLES or more); other sin
     and cos stay libm's.
+    `select`: the owner of the function's file (naming.select): CasADi's fmin and fmax then call
+    that file's compare-select forms (emit/select.py, printed beside the function by its template),
+    which the compiler inlines; "" keeps libm's fmin and fmax.
     """
     assert fn.is_a("SXFunction"), "emit_function needs an SX function"
     assert all(fn.sparsity_out(j).is_dense() for j in range(fn.n_out())), f"{fn.name()}: densify the outputs first"
     names = prec.names()
+    selects = {op: helper(select, op) for op in COMPARE} if select else {}
+    names.update({op: h.name for op, h in selects.items()})
+    used_selects: set[Select] = set()
     real = real or prec.ctype
     body: list[str] = []
     used_inputs: set[int] = set()
@@ -260,6 +269,8 @@ def emit_function(
             a, b = fn.instruction_input(k)
             rhs = _BINARY[op].format(a=f"w{a}", b=f"w{b}", **names)
             ops += 1
+            if op in _SELECT_OPS and selects:
+                used_selects.add(selects[_SELECT_OPS[op]])
         elif op in _UNARY:
             (a,) = fn.instruction_input(k)[:1]
             rhs = _UNARY[op].format(a=f"w{a}", **names)
@@ -277,4 +288,4 @@ def emit_function(
     params += [f"{real} {out_names[j]}[]" for j in range(fn.n_out())]
     head = f"{'static ' if static else ''}void {c_name}({', '.join(params)})"
     text = "\n".join([head, "{", *decl, *unused, *body, "}"]) + "\n"
-    return CFunction(c_name, text, ops, len(written), trig if angles else "")
+    return CFunction(c_name, text, ops, len(written), trig if angles else "", tuple(sorted(used_selects)))

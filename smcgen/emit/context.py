@@ -21,6 +21,7 @@ from ..verify import eva, fuzz, wp
 from ..version import __version__
 from .cexpr import DOUBLE, CFunction
 from .plan import EmitPlan, ModelFunction, ModelPlan, Signal
+from .select import Select
 
 LIMIT_FIELDS = ("u_min", "u_max")  # may be infinite; every other parameter must be finite
 PRECISION_DOCS = {
@@ -107,6 +108,7 @@ class CoreContext:
     law: str
     law_locals: int
     trig: str  # the sincos kernel the law and the observer call ("" for none): printed once
+    selects: tuple[Select, ...]  # the compare-select fmin/fmax the law and the observer call: printed once
     cflags: str
     misra_suppressions: str  # the deviations' file (emit/misra.py), for `make misra`
     example: bool  # the folder has the example loop (a controller's)
@@ -147,6 +149,7 @@ class ModelContext:
     headers: tuple[str, ...]  # its header (the model functions are declared there)
     checks: bool  # False: the checks of docs/verification.md are of a controller
     trig: str  # the sincos kernel the model functions call ("" for none): printed once
+    selects: tuple[Select, ...]  # the compare-select fmin/fmax the model functions call: printed once
 
 
 @dataclass(frozen=True)
@@ -206,6 +209,7 @@ class PlantContext:
     u_max: str
     purpose: str  # what the plant is for in this folder (the header's comment)
     trig: str  # the sincos kernel its functions call ("" for none)
+    selects: tuple[Select, ...]  # the compare-select fmin/fmax its functions call
 
 
 @dataclass(frozen=True)
@@ -287,6 +291,11 @@ def _trig(*functions: CFunction | None) -> str:
     return next((f.trig for f in functions if f is not None and f.trig), "")
 
 
+def _selects(*functions: CFunction | None) -> tuple[Select, ...]:
+    """The compare-selects a file's functions call, each once, in name order."""
+    return tuple(sorted({s for f in functions if f is not None for s in f.selects}))
+
+
 def _shared(plan: EmitPlan | ModelPlan) -> dict[str, Any]:
     """The fields a controller's and a model-only folder's contexts have alike."""
     return dict(
@@ -337,6 +346,7 @@ def core_context(plan: EmitPlan) -> CoreContext:
         law=plan.law.text,
         law_locals=plan.law.locals,
         trig=_trig(plan.law, *((plan.observer.substep, plan.observer.model, plan.observer.jump) if plan.observer else ())),
+        selects=_selects(plan.law, *((plan.observer.substep, plan.observer.model, plan.observer.jump) if plan.observer else ())),
         example=True,
         library_doc="The real-time core",
         library_sources=naming.files(plan.robot).core_sources,
@@ -354,7 +364,8 @@ def core_context(plan: EmitPlan) -> CoreContext:
 def model_context(plan: ModelPlan) -> ModelContext:
     files = naming.files(plan.robot)
     return ModelContext(**_shared(plan), example=False, library_doc="The model", library_sources=(files.source,),
-                        headers=(files.header,), checks=False, trig=_trig(*(f.c for f in plan.model)))
+                        headers=(files.header,), checks=False, trig=_trig(*(f.c for f in plan.model)),
+                        selects=_selects(*(f.c for f in plan.model)))
 
 
 def observer_context(plan: EmitPlan) -> ObserverContext | None:
@@ -408,6 +419,7 @@ def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:
         u_max=naming.macro(plan.robot, "plant_u_max"),
         purpose=purpose,
         trig=_trig(pl.rhs, pl.y, pl.rest),
+        selects=_selects(pl.rhs, pl.y, pl.rest),
     )
 
 

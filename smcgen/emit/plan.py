@@ -170,16 +170,16 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision, k
     held = "u" if obs.model is None else "held"
     trig = naming.symbol(robot.name, "sincos4")
     c = emit_function(obs.substep, naming.symbol(robot.name, "observer_substep"), ["xhat", "y", held, *names],
-                      ["xhat_next"], prec, real=real, trig=trig)
+                      ["xhat_next"], prec, real=real, trig=trig, select=robot.name)
     model = None
     outs = [] if obs.model is None else [obs.model.name_out(j) for j in range(obs.model.n_out())]
     if obs.model is not None:
         model = emit_function(obs.model, naming.symbol(robot.name, "observer_model"), ["xhat", "u", *names],
-                              outs, prec, real=real, trig=trig)
+                              outs, prec, real=real, trig=trig, select=robot.name)
     jump = None
     if obs.jump is not None:
         jump = emit_function(obs.jump, naming.symbol(robot.name, "observer_jump"), ["xhat", "u_old", "u_new", *names],
-                             ["xhat_next"], prec, real=real, trig=trig)
+                             ["xhat_next"], prec, real=real, trig=trig, select=robot.name)
     return ObserverPlan(obs.substep.size1_in(0), obs.substeps, obs.method, obs.h, c,
                         "formula" if obs.lambda3_formula else "constant", obs.f4, model,
                         obs.nheld if model is not None else 0, jump, kind, "pivot_ok" in outs)
@@ -192,8 +192,8 @@ def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Sig
 def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], prec: Precision,
                     own_file: bool = True) -> ModelFunction:
     """own_file: the function has a translation unit of its own (a controller's folder), and so its
-    own sincos kernel, named after it: identifiers of internal linkage stay unique across the
-    library (MISRA C:2012 5.9). A model-only folder's functions share their file's one kernel."""
+    own sincos kernel and compare-selects, named after it: identifiers of internal linkage stay unique
+    across the library (MISRA C:2012 5.9). A model-only folder's functions share their file's ones."""
     fn = robot.functions[quantity]
     syms = [fn.sx_in(i) for i in range(fn.n_in())]
     exprs = fn.call(syms)
@@ -204,6 +204,7 @@ def _model_function(robot: RobotModel, quantity: str, args: tuple[str, ...], pre
         dense, naming.symbol(robot.name, quantity), list(args), names, prec, static=False,
         real=naming.symbol(robot.name, "real_t"),
         trig=naming.symbol(robot.name, f"{quantity}_sincos4" if own_file else "sincos4"),
+        select=naming.symbol(robot.name, quantity) if own_file else robot.name,
     )
     offsets = [sum(e.numel() for e in exprs[:j]) for j in range(len(exprs))]
     outputs = tuple(Output(nm, e.size1(), e.size2(), off) for nm, e, off in zip(names, exprs, offsets))
@@ -226,7 +227,7 @@ def make_plan(
     u_units = command_units(robot.description)
     law_c = emit_function(
         law.function, naming.symbol(robot.name, "law"), law.in_names, law.out_names, prec,
-        real=naming.symbol(robot.name, "real_t"), trig=naming.symbol(robot.name, "sincos4"),
+        real=naming.symbol(robot.name, "real_t"), trig=naming.symbol(robot.name, "sincos4"), select=robot.name,
     )
     return EmitPlan(
         robot=robot.name,

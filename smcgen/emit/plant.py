@@ -41,7 +41,8 @@ def make_plant(robot: RobotModel, ny: int) -> PlantPlan | None:
         return None
     sym = lambda q_: naming.symbol(robot.name, q_)  # noqa: E731
     emit = lambda fn, name, ins, outs: emit_function(fn, sym(name), ins, outs, DOUBLE, static=False,  # noqa: E731
-                                                     real="double", trig=sym("sincos4"))
+                                                     real="double", trig=sym("sincos4"),
+                                                     select=robot.name)
     return PlantPlan(
         plant.actuator, plant.nx, ny, plant.state, plant.measured, plant.layout,
         rhs=emit(plant.rhs, "plant_rhs", ["x", "u", "p"], ["xdot"]),

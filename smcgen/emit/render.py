@@ -18,6 +18,7 @@ from . import misra
 from .context import context
 from .manifest import manifest, model_manifest
 from .plan import EmitPlan, ModelPlan
+from .select import Select
 
 # (template, output file name pattern of naming.py); the list is data, as in acados' interface.
 TEMPLATES: tuple[tuple[str, str], ...] = (
@@ -102,3 +103,10 @@ def sincos_kernel(name: str, real: str = "double") -> str:
     own around emit_function's output (benchmarks, tests): what the templates print beside it,
     after the header it needs (<stdint.h>: its lane test is on uint32_t)."""
     return "#include <stdint.h>\n" + str(environment().get_template("trig.j2").module.sincos_function(name, real)) + "\n"
+
+
+def select_functions(selects: tuple[Select, ...], real: str = "double") -> str:
+    """The C of compare-select fmin/fmax functions (templates/select.j2), for C of one's own around
+    emit_function's output (benchmarks, tests): what the templates print beside it."""
+    module = environment().get_template("select.j2").module
+    return "".join(str(module.select_function(s, real)) + "\n" for s in selects)
