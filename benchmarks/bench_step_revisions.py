@@ -8,8 +8,13 @@ reps (order rotated, so machine noise hits both alike). Reports the median ns pe
 the median of the per-rep ratios (after / before). For changes of the emitted C (e.g. the sincos
 kernel, docs/generated-c.md) measured in one run.
 
+With --callgrind N, also the instructions per step of each (callgrind, inclusive of everything the
+step calls, libm's functions too, over N steps of the same input sets): a count that the machine's
+load does not change.
+
 Usage:  python benchmarks/bench_step_revisions.py --rev REV [--robots ur5_torque pneumatic_leg]
                                                   [--cflags "-std=c99 -O2 -ffp-contract=fast"] [--steps 200000] [--reps 11]
+                                                  [--callgrind 2000]
 """
 
 from __future__ import annotations
@@ -42,6 +47,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cflags", default=CORE_FLAGS)
     ap.add_argument("--steps", type=int, default=200000)
     ap.add_argument("--reps", type=int, default=11)
+    ap.add_argument("--callgrind", type=int, default=0, metavar="N",
+                    help="also count instructions per step under callgrind over N steps (0: not)")
     args = ap.parse_args(argv)
     cflags = args.cflags.split()
     with tempfile.TemporaryDirectory(prefix="bench-step-rev-") as tmp:
@@ -57,15 +64,29 @@ def main(argv: list[str] | None = None) -> int:
             for key in keys[rep % len(keys):] + keys[:rep % len(keys)]:
                 out = run([exes[key], args.steps, 1]).stdout
                 times[key].append(float(out.split()[0]))
+        counts = {key: instructions(exes[key], key[0], args.callgrind) for key in keys} if args.callgrind else {}
     print(f"machine: {_bench.machine_info()['cpu_model']}; flags: {' '.join(cflags)}; before: generated/ at {args.rev}; "
           f"after: this checkout's; median of {args.reps} interleaved reps of {args.steps} steps, ns per step")
-    print("| robot | before | after | after / before |")
-    print("|---|---|---|---|")
+    head = "| robot | before | after | after / before |" + (" Ir before | Ir after | after / before |" if counts else "")
+    print(head)
+    print("|---" * (head.count("|") - 1) + "|")
     for robot in args.robots:
         b, a = summarize(times[robot, "before"]), summarize(times[robot, "after"])
         r = ratios(times[robot, "after"], times[robot, "before"])
-        print(f"| {robot} | {b['median']:.1f} | {a['median']:.1f} | {r['median']:.2f} |")
+        row = f"| {robot} | {b['median']:.1f} | {a['median']:.1f} | {r['median']:.2f} |"
+        if counts:
+            ib, ia = counts[robot, "before"], counts[robot, "after"]
+            row += f" {ib:,.1f} | {ia:,.1f} | {ia / ib:.3f} |"
+        print(row)
     return 0
+
+
+def instructions(exe: Path, robot: str, steps: int) -> float:
+    """Instructions per call of <robot>_step (callgrind, inclusive) over `steps` steps of exe."""
+    rows = _bench.callgrind(exe, [steps, 1], f"{robot}_step", steps, inclusive=True)
+    if rows is None:
+        raise SystemExit("--callgrind needs valgrind and callgrind_annotate")
+    return next(n for n, _, fn in rows if fn == f"{robot}_step")
 
 
 if __name__ == "__main__":

@@ -14,8 +14,8 @@ typedef char hydraulic_arm_params_are_packed[(sizeof(hydraulic_arm_params_t) == 
  * their own: hydraulic_arm_M.c, hydraulic_arm_C.c, hydraulic_arm_G.c, hydraulic_arm_Fv.c, hydraulic_arm_Mdot.c, hydraulic_arm_Cdot.c, hydraulic_arm_Gdot.c, hydraulic_arm_Fvdot.c, hydraulic_arm_nle.c, hydraulic_arm_tau.c, hydraulic_arm_MCG.c) ---- */
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline hydraulic_arm_real_t hydraulic_arm_fmax(hydraulic_arm_real_t a, hydraulic_arm_real_t b)
 {
     const hydraulic_arm_real_t m = (a > b) ? a : b; /* b when a is NaN */

@@ -14,8 +14,8 @@ typedef char hydraulic_arm_super_twisting_params_are_packed[(sizeof(hydraulic_ar
  * their own: hydraulic_arm_super_twisting_M.c, hydraulic_arm_super_twisting_C.c, hydraulic_arm_super_twisting_G.c, hydraulic_arm_super_twisting_Fv.c, hydraulic_arm_super_twisting_Mdot.c, hydraulic_arm_super_twisting_Cdot.c, hydraulic_arm_super_twisting_Gdot.c, hydraulic_arm_super_twisting_Fvdot.c, hydraulic_arm_super_twisting_nle.c, hydraulic_arm_super_twisting_tau.c, hydraulic_arm_super_twisting_MCG.c) ---- */
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline hydraulic_arm_super_twisting_real_t hydraulic_arm_super_twisting_fmax(hydraulic_arm_super_twisting_real_t a, hydraulic_arm_super_twisting_real_t b)
 {
     const hydraulic_arm_super_twisting_real_t m = (a > b) ? a : b; /* b when a is NaN */

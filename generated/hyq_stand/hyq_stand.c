@@ -109,8 +109,8 @@ static inline void hyq_stand_sincos4(const hyq_stand_real_t x[], hyq_stand_real_
 }
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline hyq_stand_real_t hyq_stand_fmax(hyq_stand_real_t a, hyq_stand_real_t b)
 {
     const hyq_stand_real_t m = (a > b) ? a : b; /* b when a is NaN */

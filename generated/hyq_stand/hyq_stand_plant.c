@@ -194,8 +194,8 @@ static inline void hyq_stand_sincos4(const double x[], double s[], double c[], i
 }
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline double hyq_stand_fmax(double a, double b)
 {
     const double m = (a > b) ? a : b; /* b when a is NaN */
@@ -203,8 +203,8 @@ static inline double hyq_stand_fmax(double a, double b)
 }
 
 /* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * minsd and a conditional move: fmin itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * minsd or minss, a conditional move or a jump), where fmin is a library call. */
 static inline double hyq_stand_fmin(double a, double b)
 {
     const double m = (a < b) ? a : b; /* b when a is NaN */

@@ -109,8 +109,8 @@ static inline void hyq_stand_observer_sincos4(const hyq_stand_observer_real_t x[
 }
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline hyq_stand_observer_real_t hyq_stand_observer_fmax(hyq_stand_observer_real_t a, hyq_stand_observer_real_t b)
 {
     const hyq_stand_observer_real_t m = (a > b) ? a : b; /* b when a is NaN */
@@ -118,8 +118,8 @@ static inline hyq_stand_observer_real_t hyq_stand_observer_fmax(hyq_stand_observ
 }
 
 /* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * minsd and a conditional move: fmin itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * minsd or minss, a conditional move or a jump), where fmin is a library call. */
 static inline hyq_stand_observer_real_t hyq_stand_observer_fmin(hyq_stand_observer_real_t a, hyq_stand_observer_real_t b)
 {
     const hyq_stand_observer_real_t m = (a < b) ? a : b; /* b when a is NaN */

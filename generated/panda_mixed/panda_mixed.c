@@ -109,8 +109,8 @@ static inline void panda_mixed_sincos4(const panda_mixed_real_t x[], panda_mixed
 }
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline panda_mixed_real_t panda_mixed_fmax(panda_mixed_real_t a, panda_mixed_real_t b)
 {
     const panda_mixed_real_t m = (a > b) ? a : b; /* b when a is NaN */
@@ -118,8 +118,8 @@ static inline panda_mixed_real_t panda_mixed_fmax(panda_mixed_real_t a, panda_mi
 }
 
 /* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * minsd and a conditional move: fmin itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * minsd or minss, a conditional move or a jump), where fmin is a library call. */
 static inline panda_mixed_real_t panda_mixed_fmin(panda_mixed_real_t a, panda_mixed_real_t b)
 {
     const panda_mixed_real_t m = (a < b) ? a : b; /* b when a is NaN */

@@ -14,8 +14,8 @@ typedef char pneumatic_leg_observer_params_are_packed[(sizeof(pneumatic_leg_obse
  * their own: pneumatic_leg_observer_M.c, pneumatic_leg_observer_C.c, pneumatic_leg_observer_G.c, pneumatic_leg_observer_Fv.c, pneumatic_leg_observer_Mdot.c, pneumatic_leg_observer_Cdot.c, pneumatic_leg_observer_Gdot.c, pneumatic_leg_observer_Fvdot.c, pneumatic_leg_observer_nle.c, pneumatic_leg_observer_tau.c, pneumatic_leg_observer_MCG.c) ---- */
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline pneumatic_leg_observer_real_t pneumatic_leg_observer_fmax(pneumatic_leg_observer_real_t a, pneumatic_leg_observer_real_t b)
 {
     const pneumatic_leg_observer_real_t m = (a > b) ? a : b; /* b when a is NaN */
@@ -23,8 +23,8 @@ static inline pneumatic_leg_observer_real_t pneumatic_leg_observer_fmax(pneumati
 }
 
 /* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * minsd and a conditional move: fmin itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * minsd or minss, a conditional move or a jump), where fmin is a library call. */
 static inline pneumatic_leg_observer_real_t pneumatic_leg_observer_fmin(pneumatic_leg_observer_real_t a, pneumatic_leg_observer_real_t b)
 {
     const pneumatic_leg_observer_real_t m = (a < b) ? a : b; /* b when a is NaN */

@@ -14,8 +14,8 @@ typedef char pneumatic_leg_reduced_params_are_packed[(sizeof(pneumatic_leg_reduc
  * their own: pneumatic_leg_reduced_M.c, pneumatic_leg_reduced_C.c, pneumatic_leg_reduced_G.c, pneumatic_leg_reduced_Fv.c, pneumatic_leg_reduced_Mdot.c, pneumatic_leg_reduced_Cdot.c, pneumatic_leg_reduced_Gdot.c, pneumatic_leg_reduced_Fvdot.c, pneumatic_leg_reduced_nle.c, pneumatic_leg_reduced_tau.c, pneumatic_leg_reduced_MCG.c) ---- */
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline pneumatic_leg_reduced_real_t pneumatic_leg_reduced_fmax(pneumatic_leg_reduced_real_t a, pneumatic_leg_reduced_real_t b)
 {
     const pneumatic_leg_reduced_real_t m = (a > b) ? a : b; /* b when a is NaN */

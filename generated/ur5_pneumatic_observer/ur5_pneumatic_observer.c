@@ -109,8 +109,8 @@ static inline void ur5_pneumatic_observer_sincos4(const ur5_pneumatic_observer_r
 }
 
 /* C99's fmax(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * maxsd and a conditional move: fmax itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * maxsd or maxss, a conditional move or a jump), where fmax is a library call. */
 static inline ur5_pneumatic_observer_real_t ur5_pneumatic_observer_fmax(ur5_pneumatic_observer_real_t a, ur5_pneumatic_observer_real_t b)
 {
     const ur5_pneumatic_observer_real_t m = (a > b) ? a : b; /* b when a is NaN */
@@ -118,8 +118,8 @@ static inline ur5_pneumatic_observer_real_t ur5_pneumatic_observer_fmax(ur5_pneu
 }
 
 /* C99's fmin(a, b) (F.9.9): a NaN argument is ignored, two NaN give NaN; of equal arguments
- * (+0 and -0, whose order C99 leaves open) b. As two selects, which gcc and clang -O2 make a
- * minsd and a conditional move: fmin itself is a library call at -O2. */
+ * (+0 and -0, whose order C99 leaves open) b. Two selects, which gcc and clang -O2 inline (x86:
+ * minsd or minss, a conditional move or a jump), where fmin is a library call. */
 static inline ur5_pneumatic_observer_real_t ur5_pneumatic_observer_fmin(ur5_pneumatic_observer_real_t a, ur5_pneumatic_observer_real_t b)
 {
     const ur5_pneumatic_observer_real_t m = (a < b) ? a : b; /* b when a is NaN */
