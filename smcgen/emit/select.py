@@ -3,9 +3,11 @@
 Without -ffinite-math-only, gcc -O2 does not inline fmin/fmax (their NaN rule, C99 F.9.9, is not
 that of x86's minsd/maxsd), so each is a library call; the lever guards' four fmax made the
 hydraulic arm's step 11 % slower. The same function written as two selects compiles to maxsd
-(minsd) and a conditional move, and to a single maxsd where the second argument is a constant
-(gcc and clang -O2, double and float; docs/generated-c.md "fmin and fmax"). A file whose
-functions use one prints it once (templates/select.j2), named after the file's owner.
+(minsd) and a conditional move, to a single maxsd where the second argument is a constant, or
+(gcc, where it merges code) to a compare and a jump: never a call (gcc and clang -O2, double and
+float; docs/generated-c.md "fmin and fmax"). A file whose functions use one prints it once
+(templates/select.j2), named after the file's owner (the plant's after the robot: it is not in the
+library).
 """
 
 from __future__ import annotations
