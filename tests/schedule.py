@@ -1,10 +1,10 @@
 """The order the suite runs in: the costliest test modules first (tests/conftest.py applies it).
 
-pytest-xdist's worksteal (pyproject.toml) hands each worker one half of the collected items, in
-order, and an idle worker then steals the end of the other's queue. In collection (alphabetical)
-order the WP proof (140 s, tests/test_verify_wp.py) came among the last items and was the last
-test of the run, its worker alone for over two minutes. Run longest first, the end of every queue
-is short tests and the two workers finish close together (the greedy longest-first rule).
+pytest-xdist's loadfile (pyproject.toml) hands each worker a whole module, in this order, and the
+next one when it is free. In collection (alphabetical) order the WP proof (then 140 s,
+tests/test_verify_wp.py) came among the last and its worker ran alone at the end. Costliest
+first, the end of the run is short modules and the two workers finish close together (the greedy
+longest-first rule).
 
 Modules stay whole and in their own order, so a module-scoped fixture is still made once per
 worker. Their cost is the CPU seconds of their longest tests in the last full run (`pytest

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from analysis_helpers import smcgen_cli
+from once import made_once
 from robots import PNEUMATIC_LEG, PNEUMATIC_LEG_TAU
 from ruamel.yaml import YAML
 
@@ -80,12 +81,16 @@ def _rig_log(builds, folder: Path, excitation: Path, rig: str, seed: int) -> Pat
 
 @pytest.fixture(scope="module")
 def logs(builds, tmp_path_factory) -> dict[str, Path]:
-    folder = tmp_path_factory.mktemp("rig_identify")
-    excitation = _excitation(builds, folder)
-    return {"ideal": _rig_log(builds, folder, excitation, "encoder.counts=16384", 1),
-            "valve": _rig_log(builds, folder, excitation, "valve.frequency=100,valve.damping=0.7,delay=0.001,"
-                                                          "encoder.counts=16384", 2),
-            "folder": folder}
+    """The two rig logs, simulated once per run for every worker (tests/once.py: read-only), and a
+    folder of this worker's own for the files the tests write."""
+    def make(shared: Path) -> None:
+        excitation = _excitation(builds, shared)
+        _rig_log(builds, shared, excitation, "encoder.counts=16384", 1)
+        _rig_log(builds, shared, excitation, "valve.frequency=100,valve.damping=0.7,delay=0.001,encoder.counts=16384", 2)
+
+    shared = made_once(tmp_path_factory, "rig_identify_logs", make)
+    return {"ideal": shared / "log-1.csv", "valve": shared / "log-2.csv",
+            "folder": tmp_path_factory.mktemp("rig_identify")}
 
 
 def _truth(desc) -> dict[str, float]:
