@@ -1,14 +1,14 @@
 """The order the suite runs in: the costliest test modules first (tests/conftest.py applies it).
 
-pytest-xdist's loadfile (pyproject.toml) hands each worker a whole module, in this order, and the
-next one when it is free. In collection (alphabetical) order the WP proof (then 140 s,
-tests/test_verify_wp.py) came among the last and its worker ran alone at the end. Costliest
-first, the end of the run is short modules and the two workers finish close together (the greedy
-longest-first rule).
+pytest-xdist's worksteal (pyproject.toml) hands each worker one half of the collected items, in
+order, and an idle worker then steals the end of the other's queue. In collection (alphabetical)
+order the WP proof (then 140 s, tests/test_verify_wp.py) came among the last items and was the
+last test of the run, its worker alone for over two minutes. Run longest first, the end of every
+queue is short tests and the two workers finish close together (the greedy longest-first rule).
 
 Modules stay whole and in their own order, so a module-scoped fixture is still made once per
-worker. Their cost is the CPU seconds of their longest tests in the last full run (`pytest
---durations=40`, 2 workers, AMD EPYC VM, 2026-12-25), sums rounded: a hint for the order, never a
+worker. Their cost is the sum of their tests' seconds in a full run (`pytest --durations=0`, 2
+workers, AMD EPYC VM, 2026-12-25, modules of 10 s or more), rounded: a hint for the order, never a
 limit; a module not listed runs after these, in collection order. tests/test_schedule.py checks
 that every name is a test module.
 """
@@ -20,24 +20,40 @@ from collections.abc import Sequence
 import pytest
 
 MODULE_SECONDS: dict[str, float] = {
-    "test_verify_wp.py": 244,  # the leg's proof 140 s, the mutant, the float leg ~30 s
-    "test_verify_eva.py": 75,  # (a) of the big builds: hydraulic_arm_observer 22 s, hyq_stand 14 s, panda 11 s
-    "test_hyq.py": 51,  # three closed loops / campaigns of 12-18 s
-    "test_c_safety.py": 45,  # valgrind fuzz of HyQ and Panda, 8-9 s each
-    "test_switching_closed_loop.py": 34,
-    "test_c_misra.py": 33,  # one cppcheck run per precision, 15-18 s
-    "test_c_compilers.py": 30,  # HyQ and Panda float builds 10-11 s
-    "test_panda_workflow.py": 24,
-    "test_tune_cases.py": 20,
-    "test_rig_identify.py": 19,  # its module fixture (an identification)
-    "test_build.py": 18,
-    "test_identify_bias.py": 16,  # its module fixture
-    "test_identify_cases.py": 16,
-    "test_switching.py": 13,
-    "test_identify_truth.py": 8,
-    "test_rig_replay.py": 7,
-    "test_example_robot_data.py": 7,
-    "test_analysis_check.py": 7,
+    "test_c_safety.py": 219,
+    "test_c_compilers.py": 124,
+    "test_verify_wp.py": 103,
+    "test_cli.py": 96,
+    "test_example_robot_data.py": 87,
+    "test_verify_eva.py": 72,
+    "test_hyq.py": 58,
+    "test_switching_closed_loop.py": 51,
+    "test_c_misra.py": 48,
+    "test_observer_closed_loop.py": 46,
+    "test_verify_fuzz.py": 41,
+    "test_rig_identify.py": 33,
+    "test_panda_workflow.py": 28,
+    "test_fmu.py": 28,
+    "test_switching.py": 26,
+    "test_build.py": 26,
+    "test_analysis_simulate.py": 24,
+    "test_c_embed.py": 22,
+    "test_tune_cases.py": 22,
+    "test_hydraulic.py": 21,
+    "test_analysis_robustness.py": 20,
+    "test_identify_cases.py": 19,
+    "test_identify_bias.py": 16,
+    "test_closed_loop.py": 15,
+    "test_identify_honest.py": 14,
+    "test_identify_truth.py": 14,
+    "test_law.py": 13,
+    "test_rig.py": 13,
+    "test_rig_target.py": 13,
+    "test_rig_replay.py": 12,
+    "test_analysis_check.py": 12,
+    "test_mixed.py": 12,
+    "test_analysis_equations.py": 11,
+    "test_c_static.py": 11,
 }
 
 
