@@ -302,6 +302,12 @@ def _trig(*functions: CFunction | None) -> str:
     return next((f.trig for f in functions if f is not None and f.trig), "")
 
 
+def _core_functions(plan: EmitPlan) -> tuple[CFunction | None, ...]:
+    """The functions of the controller's source file: the law and the observer's parts."""
+    obs = plan.observer
+    return (plan.law, *((obs.substep, obs.model, obs.jump) if obs is not None else ()))
+
+
 def _selects(*functions: CFunction | None) -> tuple[Select, ...]:
     """The compare-selects a file's functions call, each once, in name order."""
     return tuple(sorted({s for f in functions if f is not None for s in f.selects}))
@@ -357,8 +363,8 @@ def core_context(plan: EmitPlan) -> CoreContext:
         status=_status_rows(plan.observer is not None),
         law=plan.law.text,
         law_locals=plan.law.locals,
-        trig=_trig(plan.law, *((plan.observer.substep, plan.observer.model, plan.observer.jump) if plan.observer else ())),
-        selects=_selects(plan.law, *((plan.observer.substep, plan.observer.model, plan.observer.jump) if plan.observer else ())),
+        trig=_trig(*_core_functions(plan)),
+        selects=_selects(*_core_functions(plan)),
         example=True,
         library_doc="The real-time core",
         library_sources=naming.files(plan.robot).core_sources,

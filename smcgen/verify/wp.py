@@ -52,7 +52,7 @@ CHECK = eva.WP_CHECKS[0]  # the ACSL check's name in templates/source.c.j2
 # (a check's status is Valid only when those it used are).
 PROPS = f"{CHECK},@invariant,@assigns"
 SCENARIO = next(s for s in eva.SCENARIOS if s.entry == "eva_limits")
-TIMEOUT = 600  # seconds per goal: the leg's goal takes 16 s at a load of 5
+TIMEOUT = 600  # seconds per goal, a ceiling: with the loop's frame every shipped goal takes Z3 2.5-6.2 s
 REPORT = "wp_report.csv"  # under the folder's build/
 
 
