@@ -15,9 +15,19 @@ region's p99.99 is counted as interrupted (the core was taken away): the counts 
 the step's quantiles both with and without those samples (p99.99 "clean"). Also printed: the
 involuntary context switches during the timed loop and `uptime`. Target: p99.99 <= 2 x median.
 On a shared machine the raw tail is the scheduler's; docs/generated-c.md says how to run it on an
-isolated core. Takes well under 60 s with the defaults (two compiles, 2 x 1.1 million steps).
+isolated core.
 
-Usage:  python benchmarks/bench_worst_case.py [--steps 1000000] [--warmup 100000] [--factor 20]
+`--passes P` (default 5) repeats the whole run P times (init, warm-up, the same inputs) and also
+reports the quantiles of each step's minimum over the passes (`step_min`). Step k of every pass
+has the same input, state and history, so every cost that comes from the code and its data is in
+each pass, while an interruption hits one pass of a step and rarely all P: the minima's tail is
+the code's own worst case over the 10^6 inputs, the first pass (`step`, `step_clean`) is the
+single-sample measurement. The script checks that every pass gave the first pass's commands
+(`pass_mismatch` 0) and says which kind of input (moderate, saturating, NaN) the minima at or
+above their p99.99 were. Takes well under 60 s with the defaults (two compiles, 2 x 5 x 1.1
+million steps).
+
+Usage:  python benchmarks/bench_worst_case.py [--steps 1000000] [--warmup 100000] [--factor 20] [--passes 5]
                                               [--robots NAME ...] [--core N] [--steer] [--json out.json]
 
 `--steer` (root) moves device interrupts, other threads and unbound workqueues off the core for the
@@ -77,11 +87,11 @@ def isolation(core: int) -> str:
 def measure(name: str, exe: Path, args: argparse.Namespace, rows: list, runs: list) -> None:
     """One robot's timed run: its quantile rows and its setup line, printed and appended."""
     out = subprocess.run([str(exe), str(args.steps), str(args.core), str(args.warmup), str(args.factor),
-                          "0" if args.no_fifo else "1"],
+                          "0" if args.no_fifo else "1", str(args.passes)],
                          capture_output=True, text=True, check=True).stdout
     got = parse(out)
     per_ns = float(got["ticks_per_ns"][0])
-    for what in ("empty", "step", "step_clean"):
+    for what in ("empty", "step", "step_clean", "empty_min", "step_min"):
         if what in got:
             r = row(name, what, got[what], per_ns)
             rows.append(r)
@@ -90,13 +100,21 @@ def measure(name: str, exe: Path, args: argparse.Namespace, rows: list, runs: li
     run = {"robot": name, **{k: " ".join(got.get(k, ["?"])) for k in SETUP},
            "threshold_ns": int(got["threshold"][0]) / per_ns,
            "interrupted_step": int(got["interrupted_step"][0]), "interrupted_empty": int(got["interrupted_empty"][0]),
-           "nivcsw": int(got["nivcsw"][0]), "ticks_per_ns": per_ns}
+           "nivcsw": int(got["nivcsw"][0]), "ticks_per_ns": per_ns, "passes": args.passes}
+    if args.passes > 1:
+        run["pass_mismatch"] = int(got["pass_mismatch"][0])
+        run["top_min"] = dict(zip(("moderate", "saturating", "nan"), (int(v) for v in got["top_min"])))
     runs.append(run)
     print(f"{'':16s} setup: mlock {run['mlock']}; affinity {run['affinity']}; sched {run['sched']}; "
           f"{args.warmup} warm-up steps")
     print(f"{'':16s} interrupted (> median + {run['threshold_ns']:.0f} ns, {args.factor:g} x the empty p99.99): "
           f"{run['interrupted_step']} steps and {run['interrupted_empty']} empty regions of {args.steps}; "
           f"{run['nivcsw']} involuntary context switches")
+    if args.passes > 1:
+        top = run["top_min"]
+        print(f"{'':16s} passes: step_min is each step's minimum over {args.passes} passes; {run['pass_mismatch']} "
+              f"passes gave other commands than the first; minima at or above their p99.99: {top['moderate']} "
+              f"moderate, {top['saturating']} saturating, {top['nan']} NaN steps")
 
 
 def main() -> None:
@@ -105,6 +123,8 @@ def main() -> None:
     ap.add_argument("--warmup", type=int, default=100_000, help="untimed steps before the timed ones")
     ap.add_argument("--factor", type=float, default=20.0,
                     help="interrupted: above its median by more than this x the empty region's p99.99")
+    ap.add_argument("--passes", type=int, default=5,
+                    help="repeats of the whole run; step_min is each step's minimum over them (1: one pass)")
     ap.add_argument("--no-fifo", action="store_true", help="stay SCHED_OTHER (the default asks for SCHED_FIFO)")
     ap.add_argument("--robots", nargs="*", default=["pneumatic_leg", "ur5_pneumatic"])
     ap.add_argument("--core", type=int, default=(os.cpu_count() or 1) - 1)

@@ -14,12 +14,22 @@
  * (an interrupt, a preemption). Such samples are counted and reported, and the quantiles are given
  * both with them and without them; nothing is dropped silently.
  *
- *   usage: worst_case STEPS CORE WARMUP FACTOR FIFO   (FIFO 0: stay SCHED_OTHER)
+ * With PASSES > 1 the whole run (init, warm-up, the same pseudo-random inputs) is repeated, and
+ * each step's smallest time over the passes is kept beside its first. Step k of every pass has
+ * the same input, the same state and the same steps before it, so every cost that comes from the
+ * code and its data is in each pass (branch history and caches included), while an interruption
+ * of the machine hits one pass of a step, rarely all of them: the minima's tail is the step's
+ * own, the first pass's tail the machine's.
+ *
+ *   usage: worst_case STEPS CORE WARMUP FACTOR FIFO [PASSES]   (FIFO 0: stay SCHED_OTHER)
  *   stdout, one "key values..." line each: setup lines (mlock, affinity, sched), then
  *   "empty" and "step" (p50 p90 p99 p99.9 p99.99 max, ticks), "threshold" (ticks of excess),
  *   "interrupted_empty" and "interrupted_step" (counts), "step_clean" (the quantiles of the step
  *   without its interrupted samples), "nivcsw" (involuntary context switches during the timed
- *   loop), "ticks_per_ns". */
+ *   loop), "ticks_per_ns" (of the first pass); with PASSES > 1 also "empty_min" and "step_min" (the
+ *   quantiles of the minima), "pass_mismatch" (passes whose commands differed from the first's:
+ *   0 unless a pass was not a repeat) and "top_min" (of the minima at or above their p99.99: how
+ *   many were moderate, saturating, NaN steps). */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <math.h>
@@ -141,32 +151,48 @@ int main(int argc, char **argv)
     const long warmup = argc > 3 ? strtol(argv[3], NULL, 10) : 100000L;
     const double factor = argc > 4 ? strtod(argv[4], NULL) : 20.0;
     const int fifo = argc > 5 ? (int)strtol(argv[5], NULL, 10) : 1;
-    unsigned long long *t, *e, s = 88172645463325252ULL, a = 0, b, excess;
+    const int passes = argc > 6 ? (int)strtol(argv[6], NULL, 10) : 1;
+    unsigned long long *t, *e, *tm = NULL, *em = NULL, *sorted_tm = NULL, top[3] = {0, 0, 0}, hash = 0, first = 0;
+    unsigned long long s, a = 0, b, excess;
     real y[SMC_M(NY)], ref[SMC_M(NREF)], u[SMC_M(N)];
     SMC(ctl_t) c;
     struct rusage r0, r1;
     double acc = 0.0, w0 = 0.0, w1;
-    long k, bad_step, bad_empty;
-    int i;
-    if (steps < 1) {
-        fprintf(stderr, "worst_case: STEPS must be at least 1\n");
+    long k, bad_step, bad_empty, mismatch = 0;
+    int i, pass;
+    if (steps < 1 || passes < 1) {
+        fprintf(stderr, "worst_case: STEPS and PASSES must be at least 1\n");
         return 1;
     }
     setup(core, fifo);
     memset(&r0, 0, sizeof(r0));
     t = malloc(sizeof(unsigned long long) * (size_t)steps);
     e = malloc(sizeof(unsigned long long) * (size_t)steps);
+    if (passes > 1) {
+        tm = malloc(sizeof(unsigned long long) * (size_t)steps);
+        em = malloc(sizeof(unsigned long long) * (size_t)steps);
+        sorted_tm = malloc(sizeof(unsigned long long) * (size_t)steps);
+        if (tm == NULL || em == NULL || sorted_tm == NULL) {
+            fprintf(stderr, "worst_case: out of memory\n");
+            return 1;
+        }
+        memset(sorted_tm, 0, sizeof(unsigned long long) * (size_t)steps);
+    }
     if (t == NULL || e == NULL) {
         fprintf(stderr, "worst_case: out of memory\n");
         return 1;
     }
     memset(t, 0, sizeof(unsigned long long) * (size_t)steps); /* every page present before timing */
     memset(e, 0, sizeof(unsigned long long) * (size_t)steps);
+    for (pass = 0; pass < passes; ++pass) {
+    s = 88172645463325252ULL;
+    hash = 1469598103934665603ULL;
     SMC(init)(&c);
     for (k = 0; k < warmup + steps; ++k) {
         const double scale = (k % 16 == 5) ? 50.0 : 1.0;
         unsigned long long t0, t1;
-        if (k == warmup) { /* the timed part starts */
+        size_t j;
+        if (k == warmup && pass == 0) { /* the timed part starts */
             getrusage(RUSAGE_SELF, &r0);
             w0 = wall();
             a = ticks();
@@ -176,16 +202,27 @@ int main(int argc, char **argv)
         if (k % 64 == 7) y[0] = (real)NAN;
         t0 = ticks();
         t1 = ticks();
-        if (k >= warmup) e[k - warmup] = t1 - t0;
+        if (k >= warmup && pass == 0) e[k - warmup] = t1 - t0;
+        if (k >= warmup && passes > 1 && (pass == 0 || t1 - t0 < em[k - warmup])) em[k - warmup] = t1 - t0;
         t0 = ticks();
         SMC(step)(&c, y, ref, u);
         t1 = ticks();
-        if (k >= warmup) t[k - warmup] = t1 - t0;
+        if (k >= warmup && pass == 0) t[k - warmup] = t1 - t0;
+        if (k >= warmup && passes > 1 && (pass == 0 || t1 - t0 < tm[k - warmup])) tm[k - warmup] = t1 - t0;
         acc += (double)u[0];
+        for (j = 0; passes > 1 && j < sizeof(u); ++j) { /* FNV-1a of the commands: is the pass a repeat? */
+            hash = (hash ^ ((const unsigned char *)u)[j]) * 1099511628211ULL;
+        }
     }
-    b = ticks();
-    w1 = wall();
-    getrusage(RUSAGE_SELF, &r1);
+    if (pass == 0) {
+        b = ticks();
+        w1 = wall();
+        getrusage(RUSAGE_SELF, &r1);
+        first = hash;
+    } else if (hash != first) {
+        ++mismatch;
+    }
+    }
     qsort(e, (size_t)steps, sizeof(e[0]), cmp);
     qsort(t, (size_t)steps, sizeof(t[0]), cmp);
     report("empty", e, steps);
@@ -198,6 +235,23 @@ int main(int argc, char **argv)
     printf("interrupted_step %ld\n", bad_step);
     if (bad_step < steps) {
         report("step_clean", t, steps - bad_step); /* the sorted prefix below the threshold */
+    }
+    if (passes > 1) {
+        unsigned long long q;
+        memcpy(sorted_tm, tm, sizeof(unsigned long long) * (size_t)steps);
+        qsort(em, (size_t)steps, sizeof(em[0]), cmp);
+        qsort(sorted_tm, (size_t)steps, sizeof(sorted_tm[0]), cmp);
+        report("empty_min", em, steps);
+        report("step_min", sorted_tm, steps);
+        q = quantile(sorted_tm, steps, 0.9999);
+        for (k = 0; k < steps; ++k) { /* the input class of step k, as drawn above */
+            if (tm[k] >= q) ++top[((k + warmup) % 64 == 7) ? 2 : ((k + warmup) % 16 == 5) ? 1 : 0];
+        }
+        printf("pass_mismatch %ld\n", mismatch);
+        printf("top_min %llu %llu %llu\n", top[0], top[1], top[2]);
+        free(tm);
+        free(em);
+        free(sorted_tm);
     }
     printf("nivcsw %ld\n", r1.ru_nivcsw - r0.ru_nivcsw);
     printf("ticks_per_ns %.6f\n", (double)(b - a) / (w1 - w0));
