@@ -85,6 +85,7 @@ def test_c_equals_symbolic_and_numpy(tau_ctl, builds):
         sym = xhat0
         for _ in range(est.substeps):
             sym = est.substep(sym, y, np.zeros(N), *args).full()[:, 0]
+        sym = est.accel(sym, y, *args).full()[:, 0]
         # the step keeps the estimate in its box (docs/observer.md) and says when it did
         outside = bool(np.any(sym < lo) or np.any(sym > hi))
         clamped += outside

@@ -38,7 +38,7 @@
  *   pneumatic_leg_rig_nle: 12 scalar temporaries
  *   pneumatic_leg_rig_tau: 12 scalar temporaries
  *   pneumatic_leg_rig_MCG: 11 scalar temporaries
- *   pneumatic_leg_rig_observe (in the step): next[8] plus 34 scalar temporaries of pneumatic_leg_rig_observer_substep; the state pneumatic_leg_rig_ctl_t also holds xhat[8] and the int xhat_phase
+ *   pneumatic_leg_rig_observe (in the step): next[8] plus 23 scalar temporaries of pneumatic_leg_rig_observer_substep (then 20 of pneumatic_leg_rig_observer_accel); the state pneumatic_leg_rig_ctl_t also holds xhat[8] and the int xhat_phase
  */
 #ifndef PNEUMATIC_LEG_RIG_H
 #define PNEUMATIC_LEG_RIG_H

@@ -38,7 +38,7 @@
  *   pneumatic_leg_tau_nle: 12 scalar temporaries
  *   pneumatic_leg_tau_tau: 12 scalar temporaries
  *   pneumatic_leg_tau_MCG: 11 scalar temporaries
- *   pneumatic_leg_tau_observe (in the step): next[8] plus 34 scalar temporaries of pneumatic_leg_tau_observer_substep; the state pneumatic_leg_tau_ctl_t also holds xhat[8] and the int xhat_phase
+ *   pneumatic_leg_tau_observe (in the step): next[8] plus 23 scalar temporaries of pneumatic_leg_tau_observer_substep (then 20 of pneumatic_leg_tau_observer_accel); the state pneumatic_leg_tau_ctl_t also holds xhat[8] and the int xhat_phase
  */
 #ifndef PNEUMATIC_LEG_TAU_H
 #define PNEUMATIC_LEG_TAU_H

@@ -75,7 +75,7 @@ def build_estimator(robot: Robot, kin: Kinematics) -> ObserverFunctions:
         raise ValueError(f"robot {robot.name!r} has no estimator section")
     from .disturbance import disturbance_bound  # here: disturbance.py imports this module
 
-    obs = cheapest_frames(kin, lambda reframe: _build(robot, kin, reframe), lambda o: (o.substep,))
+    obs = cheapest_frames(kin, lambda reframe: _build(robot, kin, reframe), lambda o: (o.substep, o.accel))
     return dataclasses.replace(obs, disturbance_bound=disturbance_bound(robot, kin))
 
 
@@ -93,12 +93,16 @@ def _build(robot: Robot, kin: Kinematics, reframe: bool) -> ObserverFunctions:
     h = robot.controller.sample_time / est.substeps
     # One sub-step; the C step loops over it `substeps` times, as over the observer's.
     one = _substep(est.method, inner, z, [y, *params], h)
-    acc = model_acceleration(kin, f, one[:n], one[n : 2 * n], y[n:], reframe) + one[2 * n :]
-    out = ca.vertcat(one[: 2 * n], acc, one[2 * n :])
+    # No sub-step reads qdd-hat: it is carried through them and set once, after the last (accel),
+    # which saves substeps - 1 evaluations of the model (their sincos and tanh calls) per sample.
+    out = ca.vertcat(one[: 2 * n], xhat[2 * n : 3 * n], one[2 * n :])
     ins, in_names = [xhat, y, u, *params], ["xhat", "y", "u", *names]
     sub = ca.Function("observer_substep", ins, [out], in_names, ["xhat_next"], opts)
+    acc = model_acceleration(kin, f, xhat[:n], xhat[n : 2 * n], y[n:], reframe) + xhat[3 * n :]
+    accel = ca.Function("observer_accel", [xhat, y, *params], [ca.vertcat(xhat[: 2 * n], acc, xhat[3 * n :])],
+                        ["xhat", "y", *names], ["xhat_next"], opts)
     # rhs: x-hat_dot (4n,) with the acceleration slot's rate 0 (it is an output, reset each sub-step).
     xdot = ca.vertcat(zdot[: 2 * n], ca.SX.zeros(n), zdot[2 * n :])
     rhs = ca.Function("observer_rhs", ins, [xdot], in_names, ["xhat_dot"], opts)
     return ObserverFunctions(rhs=rhs, substep=sub, model=None, layout=layout, n=n, method=est.method,
-                             substeps=est.substeps, h=h, lambda3_formula=False, f4="substep")
+                             substeps=est.substeps, h=h, lambda3_formula=False, f4="substep", accel=accel)

@@ -71,6 +71,9 @@ class ObserverFunctions:
     # The estimator only (docs/estimator.md, "The box of d-hat"): the bound D (n,) on |d-hat| [rad/s^2]
     # that the step clamps it to (control/disturbance.py). Empty for the observer, and when none exists.
     disturbance_bound: tuple[float, ...] = ()
+    # The estimator only: (xhat (4n,), y (2n,), *params) -> xhat (4n,) with qdd-hat = a(q-hat, qd-hat,
+    # tau) + d-hat set at the estimate, evaluated once after the sub-steps (which do not read qdd-hat).
+    accel: ca.Function | None = None
 
     @property
     def nheld(self) -> int:

@@ -182,6 +182,9 @@ class ObserverContext:
     xhat_min: tuple[str, ...] = ()  # (nx,) the box the estimate is kept in (emit/ranges.estimate_bounds)
     xhat_max: tuple[str, ...] = ()
     pivot_guard: bool = False  # the model part gives pivot_ok (control/pivots.py): checked once a sample
+    accel: str = ""  # the estimator: qdd-hat set at the estimate after the sub-steps ("" otherwise)
+    accel_name: str = ""
+    accel_locals: int = 0
 
     @property
     def estimate_doc(self) -> str:
@@ -305,7 +308,7 @@ def _trig(*functions: CFunction | None) -> str:
 def _core_functions(plan: EmitPlan) -> tuple[CFunction | None, ...]:
     """The functions of the controller's source file: the law and the observer's parts."""
     obs = plan.observer
-    return (plan.law, *((obs.substep, obs.model, obs.jump) if obs is not None else ()))
+    return (plan.law, *((obs.substep, obs.model, obs.jump, obs.accel) if obs is not None else ()))
 
 
 def _selects(*functions: CFunction | None) -> tuple[Select, ...]:
@@ -415,7 +418,9 @@ def observer_context(plan: EmitPlan) -> ObserverContext | None:
                            model.name if model else "", model.locals if model else 0, obs.nheld,
                            obs.jump.text if obs.jump else "", obs.kind,
                            box(r.xhat_min, -math.inf) if r is not None else (),
-                           box(r.xhat_max, math.inf) if r is not None else (), obs.pivot_guard)
+                           box(r.xhat_max, math.inf) if r is not None else (), obs.pivot_guard,
+                           obs.accel.text if obs.accel else "", obs.accel.name if obs.accel else "",
+                           obs.accel.locals if obs.accel else 0)
 
 
 def plant_context(plan: EmitPlan | ModelPlan) -> PlantContext | None:

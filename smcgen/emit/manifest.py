@@ -64,6 +64,7 @@ def _observer(plan: EmitPlan) -> dict[str, Any] | None:
         "f4": obs.f4,
         **({"model_function": {"c_name": obs.model.name, "operations": obs.model.operations}} if obs.model else {}),
         **({"jump_function": {"c_name": obs.jump.name, "operations": obs.jump.operations}} if obs.jump else {}),
+        **({"accel_function": {"c_name": obs.accel.name, "operations": obs.accel.operations}} if obs.accel else {}),
         "measured": ["q"],
         # Only the estimator's manifests carry a kind, so the observer's are unchanged.
         **({"kind": "estimator", "measured": ["q", "tau"]} if obs.kind == "estimator" else {}),
@@ -88,6 +89,7 @@ def _step(plan: EmitPlan) -> dict[str, Any]:
     ops = plan.law.operations
     if obs is not None:
         ops += obs.substeps * obs.substep.operations + (obs.model.operations if obs.model else 0)
+        ops += obs.accel.operations if obs.accel else 0
     return {
         "c_name": naming.symbol(plan.robot, "step"),
         "operations": ops,

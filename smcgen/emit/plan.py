@@ -162,6 +162,7 @@ class ObserverPlan:
     jump: CFunction | None = None  # mixed orders: (xhat, u_old, u_new, *params) -> xhat (docs/mixed.md)
     kind: str = "observer"  # or "estimator": measured [q, tau], x-hat (q, qd, qdd, d)-hat (docs/estimator.md)
     pivot_guard: bool = False  # the model part also gives pivot_ok (1,): M-hat's pivots above their floor
+    accel: CFunction | None = None  # the estimator: (xhat, y, *params) -> xhat_next, qdd-hat set after the sub-steps
 
 
 def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision, kind: str) -> ObserverPlan:
@@ -180,9 +181,13 @@ def _observer_plan(robot: RobotModel, obs: ObserverFunctions, prec: Precision, k
     if obs.jump is not None:
         jump = emit_function(obs.jump, naming.symbol(robot.name, "observer_jump"), ["xhat", "u_old", "u_new", *names],
                              ["xhat_next"], prec, real=real, trig=trig, select=robot.name)
+    accel = None
+    if obs.accel is not None:
+        accel = emit_function(obs.accel, naming.symbol(robot.name, "observer_accel"), ["xhat", "y", *names],
+                              ["xhat_next"], prec, real=real, trig=trig, select=robot.name)
     return ObserverPlan(obs.substep.size1_in(0), obs.substeps, obs.method, obs.h, c,
                         "formula" if obs.lambda3_formula else "constant", obs.f4, model,
-                        obs.nheld if model is not None else 0, jump, kind, "pivot_ok" in outs)
+                        obs.nheld if model is not None else 0, jump, kind, "pivot_ok" in outs, accel)
 
 
 def _signals(names: tuple[str, ...], blocks: list[tuple[str, str]]) -> tuple[Signal, ...]:
