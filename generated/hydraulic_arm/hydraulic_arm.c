@@ -470,6 +470,7 @@ static int hydraulic_arm_params_sum_finite(const hydraulic_arm_real_t v[])
     hydraulic_arm_real_t s2 = 0.0;
     hydraulic_arm_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_NP / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -491,6 +492,7 @@ static int hydraulic_arm_y_sum_finite(const hydraulic_arm_real_t v[])
     hydraulic_arm_real_t s2 = 0.0;
     hydraulic_arm_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_NY / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -512,6 +514,7 @@ static int hydraulic_arm_ref_sum_finite(const hydraulic_arm_real_t v[])
     hydraulic_arm_real_t s2 = 0.0;
     hydraulic_arm_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_NREF / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -207,6 +207,7 @@ static int hydraulic_arm_b2_params_sum_finite(const hydraulic_arm_b2_real_t v[])
     hydraulic_arm_b2_real_t s2 = 0.0;
     hydraulic_arm_b2_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_B2_NP / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_B2_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -228,6 +229,7 @@ static int hydraulic_arm_b2_y_sum_finite(const hydraulic_arm_b2_real_t v[])
     hydraulic_arm_b2_real_t s2 = 0.0;
     hydraulic_arm_b2_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_B2_NY / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_B2_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -249,6 +251,7 @@ static int hydraulic_arm_b2_ref_sum_finite(const hydraulic_arm_b2_real_t v[])
     hydraulic_arm_b2_real_t s2 = 0.0;
     hydraulic_arm_b2_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_B2_NREF / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_B2_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -487,6 +487,7 @@ static int hydraulic_arm_observer_params_sum_finite(const hydraulic_arm_observer
     hydraulic_arm_observer_real_t s2 = 0.0;
     hydraulic_arm_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_OBSERVER_NP / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -508,6 +509,7 @@ static int hydraulic_arm_observer_y_sum_finite(const hydraulic_arm_observer_real
     hydraulic_arm_observer_real_t s2 = 0.0;
     hydraulic_arm_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_OBSERVER_NY / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -529,6 +531,7 @@ static int hydraulic_arm_observer_ref_sum_finite(const hydraulic_arm_observer_re
     hydraulic_arm_observer_real_t s2 = 0.0;
     hydraulic_arm_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_OBSERVER_NREF / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

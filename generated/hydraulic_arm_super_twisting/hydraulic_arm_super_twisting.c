@@ -493,6 +493,7 @@ static int hydraulic_arm_super_twisting_params_sum_finite(const hydraulic_arm_su
     hydraulic_arm_super_twisting_real_t s2 = 0.0;
     hydraulic_arm_super_twisting_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_SUPER_TWISTING_NP / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_SUPER_TWISTING_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -514,6 +515,7 @@ static int hydraulic_arm_super_twisting_y_sum_finite(const hydraulic_arm_super_t
     hydraulic_arm_super_twisting_real_t s2 = 0.0;
     hydraulic_arm_super_twisting_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_SUPER_TWISTING_NY / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_SUPER_TWISTING_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -535,6 +537,7 @@ static int hydraulic_arm_super_twisting_ref_sum_finite(const hydraulic_arm_super
     hydraulic_arm_super_twisting_real_t s2 = 0.0;
     hydraulic_arm_super_twisting_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYDRAULIC_ARM_SUPER_TWISTING_NREF / 4); */
     for (i = 0; i <= (HYDRAULIC_ARM_SUPER_TWISTING_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -4904,6 +4904,7 @@ static int hyq_stand_params_sum_finite(const hyq_stand_real_t v[])
     hyq_stand_real_t s2 = 0.0;
     hyq_stand_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYQ_STAND_NP / 4); */
     for (i = 0; i <= (HYQ_STAND_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -4925,6 +4926,7 @@ static int hyq_stand_y_sum_finite(const hyq_stand_real_t v[])
     hyq_stand_real_t s2 = 0.0;
     hyq_stand_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYQ_STAND_NY / 4); */
     for (i = 0; i <= (HYQ_STAND_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -4946,6 +4948,7 @@ static int hyq_stand_ref_sum_finite(const hyq_stand_real_t v[])
     hyq_stand_real_t s2 = 0.0;
     hyq_stand_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYQ_STAND_NREF / 4); */
     for (i = 0; i <= (HYQ_STAND_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

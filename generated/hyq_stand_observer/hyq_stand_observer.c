@@ -4921,6 +4921,7 @@ static int hyq_stand_observer_params_sum_finite(const hyq_stand_observer_real_t 
     hyq_stand_observer_real_t s2 = 0.0;
     hyq_stand_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYQ_STAND_OBSERVER_NP / 4); */
     for (i = 0; i <= (HYQ_STAND_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -4942,6 +4943,7 @@ static int hyq_stand_observer_y_sum_finite(const hyq_stand_observer_real_t v[])
     hyq_stand_observer_real_t s2 = 0.0;
     hyq_stand_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYQ_STAND_OBSERVER_NY / 4); */
     for (i = 0; i <= (HYQ_STAND_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -4963,6 +4965,7 @@ static int hyq_stand_observer_ref_sum_finite(const hyq_stand_observer_real_t v[]
     hyq_stand_observer_real_t s2 = 0.0;
     hyq_stand_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (HYQ_STAND_OBSERVER_NREF / 4); */
     for (i = 0; i <= (HYQ_STAND_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -4943,6 +4943,7 @@ static int panda_mixed_params_sum_finite(const panda_mixed_real_t v[])
     panda_mixed_real_t s2 = 0.0;
     panda_mixed_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PANDA_MIXED_NP / 4); */
     for (i = 0; i <= (PANDA_MIXED_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -4964,6 +4965,7 @@ static int panda_mixed_y_sum_finite(const panda_mixed_real_t v[])
     panda_mixed_real_t s2 = 0.0;
     panda_mixed_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PANDA_MIXED_NY / 4); */
     for (i = 0; i <= (PANDA_MIXED_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -4985,6 +4987,7 @@ static int panda_mixed_ref_sum_finite(const panda_mixed_real_t v[])
     panda_mixed_real_t s2 = 0.0;
     panda_mixed_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PANDA_MIXED_NREF / 4); */
     for (i = 0; i <= (PANDA_MIXED_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

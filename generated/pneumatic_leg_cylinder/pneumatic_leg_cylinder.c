@@ -381,6 +381,7 @@ static int pneumatic_leg_cylinder_params_sum_finite(const pneumatic_leg_cylinder
     pneumatic_leg_cylinder_real_t s2 = 0.0;
     pneumatic_leg_cylinder_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_CYLINDER_NP / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_CYLINDER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -402,6 +403,7 @@ static int pneumatic_leg_cylinder_y_sum_finite(const pneumatic_leg_cylinder_real
     pneumatic_leg_cylinder_real_t s2 = 0.0;
     pneumatic_leg_cylinder_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_CYLINDER_NY / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_CYLINDER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -423,6 +425,7 @@ static int pneumatic_leg_cylinder_ref_sum_finite(const pneumatic_leg_cylinder_re
     pneumatic_leg_cylinder_real_t s2 = 0.0;
     pneumatic_leg_cylinder_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_CYLINDER_NREF / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_CYLINDER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -533,6 +533,7 @@ static int pneumatic_leg_implicit_params_sum_finite(const pneumatic_leg_implicit
     pneumatic_leg_implicit_real_t s2 = 0.0;
     pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_IMPLICIT_NP / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_IMPLICIT_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -554,6 +555,7 @@ static int pneumatic_leg_implicit_y_sum_finite(const pneumatic_leg_implicit_real
     pneumatic_leg_implicit_real_t s2 = 0.0;
     pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_IMPLICIT_NY / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_IMPLICIT_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -575,6 +577,7 @@ static int pneumatic_leg_implicit_ref_sum_finite(const pneumatic_leg_implicit_re
     pneumatic_leg_implicit_real_t s2 = 0.0;
     pneumatic_leg_implicit_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_IMPLICIT_NREF / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_IMPLICIT_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

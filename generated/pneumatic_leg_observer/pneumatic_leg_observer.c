@@ -407,6 +407,7 @@ static int pneumatic_leg_observer_params_sum_finite(const pneumatic_leg_observer
     pneumatic_leg_observer_real_t s2 = 0.0;
     pneumatic_leg_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_OBSERVER_NP / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -428,6 +429,7 @@ static int pneumatic_leg_observer_y_sum_finite(const pneumatic_leg_observer_real
     pneumatic_leg_observer_real_t s2 = 0.0;
     pneumatic_leg_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_OBSERVER_NY / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -449,6 +451,7 @@ static int pneumatic_leg_observer_ref_sum_finite(const pneumatic_leg_observer_re
     pneumatic_leg_observer_real_t s2 = 0.0;
     pneumatic_leg_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_OBSERVER_NREF / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -374,6 +374,7 @@ static int pneumatic_leg_reduced_params_sum_finite(const pneumatic_leg_reduced_r
     pneumatic_leg_reduced_real_t s2 = 0.0;
     pneumatic_leg_reduced_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_REDUCED_NP / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_REDUCED_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -395,6 +396,7 @@ static int pneumatic_leg_reduced_y_sum_finite(const pneumatic_leg_reduced_real_t
     pneumatic_leg_reduced_real_t s2 = 0.0;
     pneumatic_leg_reduced_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_REDUCED_NY / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_REDUCED_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -416,6 +418,7 @@ static int pneumatic_leg_reduced_ref_sum_finite(const pneumatic_leg_reduced_real
     pneumatic_leg_reduced_real_t s2 = 0.0;
     pneumatic_leg_reduced_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_REDUCED_NREF / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_REDUCED_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -408,6 +408,7 @@ static int pneumatic_leg_rig_params_sum_finite(const pneumatic_leg_rig_real_t v[
     pneumatic_leg_rig_real_t s2 = 0.0;
     pneumatic_leg_rig_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_RIG_NP / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_RIG_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -429,6 +430,7 @@ static int pneumatic_leg_rig_y_sum_finite(const pneumatic_leg_rig_real_t v[])
     pneumatic_leg_rig_real_t s2 = 0.0;
     pneumatic_leg_rig_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_RIG_NY / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_RIG_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -450,6 +452,7 @@ static int pneumatic_leg_rig_ref_sum_finite(const pneumatic_leg_rig_real_t v[])
     pneumatic_leg_rig_real_t s2 = 0.0;
     pneumatic_leg_rig_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_RIG_NREF / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_RIG_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

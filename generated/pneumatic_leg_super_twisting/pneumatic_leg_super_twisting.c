@@ -405,6 +405,7 @@ static int pneumatic_leg_super_twisting_params_sum_finite(const pneumatic_leg_su
     pneumatic_leg_super_twisting_real_t s2 = 0.0;
     pneumatic_leg_super_twisting_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_SUPER_TWISTING_NP / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_SUPER_TWISTING_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -426,6 +427,7 @@ static int pneumatic_leg_super_twisting_y_sum_finite(const pneumatic_leg_super_t
     pneumatic_leg_super_twisting_real_t s2 = 0.0;
     pneumatic_leg_super_twisting_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_SUPER_TWISTING_NY / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_SUPER_TWISTING_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -447,6 +449,7 @@ static int pneumatic_leg_super_twisting_ref_sum_finite(const pneumatic_leg_super
     pneumatic_leg_super_twisting_real_t s2 = 0.0;
     pneumatic_leg_super_twisting_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_SUPER_TWISTING_NREF / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_SUPER_TWISTING_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

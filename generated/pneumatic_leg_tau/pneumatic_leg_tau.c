@@ -384,6 +384,7 @@ static int pneumatic_leg_tau_params_sum_finite(const pneumatic_leg_tau_real_t v[
     pneumatic_leg_tau_real_t s2 = 0.0;
     pneumatic_leg_tau_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_TAU_NP / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_TAU_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -405,6 +406,7 @@ static int pneumatic_leg_tau_y_sum_finite(const pneumatic_leg_tau_real_t v[])
     pneumatic_leg_tau_real_t s2 = 0.0;
     pneumatic_leg_tau_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_TAU_NY / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_TAU_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -426,6 +428,7 @@ static int pneumatic_leg_tau_ref_sum_finite(const pneumatic_leg_tau_real_t v[])
     pneumatic_leg_tau_real_t s2 = 0.0;
     pneumatic_leg_tau_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (PNEUMATIC_LEG_TAU_NREF / 4); */
     for (i = 0; i <= (PNEUMATIC_LEG_TAU_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -303,6 +303,7 @@ static int torque_leg_params_sum_finite(const torque_leg_real_t v[])
     torque_leg_real_t s2 = 0.0;
     torque_leg_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (TORQUE_LEG_NP / 4); */
     for (i = 0; i <= (TORQUE_LEG_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -324,6 +325,7 @@ static int torque_leg_y_sum_finite(const torque_leg_real_t v[])
     torque_leg_real_t s2 = 0.0;
     torque_leg_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (TORQUE_LEG_NY / 4); */
     for (i = 0; i <= (TORQUE_LEG_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -345,6 +347,7 @@ static int torque_leg_ref_sum_finite(const torque_leg_real_t v[])
     torque_leg_real_t s2 = 0.0;
     torque_leg_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (TORQUE_LEG_NREF / 4); */
     for (i = 0; i <= (TORQUE_LEG_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

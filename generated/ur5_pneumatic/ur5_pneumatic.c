@@ -2924,6 +2924,7 @@ static int ur5_pneumatic_params_sum_finite(const ur5_pneumatic_real_t v[])
     ur5_pneumatic_real_t s2 = 0.0;
     ur5_pneumatic_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_PNEUMATIC_NP / 4); */
     for (i = 0; i <= (UR5_PNEUMATIC_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -2945,6 +2946,7 @@ static int ur5_pneumatic_y_sum_finite(const ur5_pneumatic_real_t v[])
     ur5_pneumatic_real_t s2 = 0.0;
     ur5_pneumatic_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_PNEUMATIC_NY / 4); */
     for (i = 0; i <= (UR5_PNEUMATIC_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -2966,6 +2968,7 @@ static int ur5_pneumatic_ref_sum_finite(const ur5_pneumatic_real_t v[])
     ur5_pneumatic_real_t s2 = 0.0;
     ur5_pneumatic_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_PNEUMATIC_NREF / 4); */
     for (i = 0; i <= (UR5_PNEUMATIC_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

@@ -2950,6 +2950,7 @@ static int ur5_pneumatic_observer_params_sum_finite(const ur5_pneumatic_observer
     ur5_pneumatic_observer_real_t s2 = 0.0;
     ur5_pneumatic_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_PNEUMATIC_OBSERVER_NP / 4); */
     for (i = 0; i <= (UR5_PNEUMATIC_OBSERVER_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -2971,6 +2972,7 @@ static int ur5_pneumatic_observer_y_sum_finite(const ur5_pneumatic_observer_real
     ur5_pneumatic_observer_real_t s2 = 0.0;
     ur5_pneumatic_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_PNEUMATIC_OBSERVER_NY / 4); */
     for (i = 0; i <= (UR5_PNEUMATIC_OBSERVER_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -2992,6 +2994,7 @@ static int ur5_pneumatic_observer_ref_sum_finite(const ur5_pneumatic_observer_re
     ur5_pneumatic_observer_real_t s2 = 0.0;
     ur5_pneumatic_observer_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_PNEUMATIC_OBSERVER_NREF / 4); */
     for (i = 0; i <= (UR5_PNEUMATIC_OBSERVER_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];

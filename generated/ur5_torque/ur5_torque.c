@@ -2636,6 +2636,7 @@ static int ur5_torque_params_sum_finite(const ur5_torque_real_t v[])
     ur5_torque_real_t s2 = 0.0;
     ur5_torque_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_TORQUE_NP / 4); */
     for (i = 0; i <= (UR5_TORQUE_NP - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -2657,6 +2658,7 @@ static int ur5_torque_y_sum_finite(const ur5_torque_real_t v[])
     ur5_torque_real_t s2 = 0.0;
     ur5_torque_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_TORQUE_NY / 4); */
     for (i = 0; i <= (UR5_TORQUE_NY - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
@@ -2678,6 +2680,7 @@ static int ur5_torque_ref_sum_finite(const ur5_torque_real_t v[])
     ur5_torque_real_t s2 = 0.0;
     ur5_torque_real_t s3 = 0.0;
     int i;
+    /*@ loop unroll (UR5_TORQUE_NREF / 4); */
     for (i = 0; i <= (UR5_TORQUE_NREF - 4); i += 4) {
         s0 += v[i];
         s1 += v[i + 1];
