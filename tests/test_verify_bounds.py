@@ -70,6 +70,7 @@ def test_manifest_step_counts_what_a_step_evaluates(name):
         obs = m["observer"]
         ops += obs["substeps"] * obs["substep_function"]["operations"]
         ops += obs["model_function"]["operations"] if "model_function" in obs else 0
+        ops += obs["accel_function"]["operations"] if "accel_function" in obs else 0  # the estimator's, once
     assert m["step"]["c_name"] == naming.symbol(name, "step") and m["step"]["operations"] == ops
     trips = m["step"]["loop_trips"]
     assert (trips["params"], trips["y"], trips["ref"], trips["joints"]) == (m["np"], m["ny"], m["nref"], m["n"])
