@@ -487,7 +487,7 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
                    state=state, prefix=prefix)
               for state, prefix, pieces in _eva_splits(plan) for sp in pieces),
         _loop_hints(plan),
-        plan.precision.literal(eva.LAW_STATE_SEED) if _loop_hints(plan) and plan.law_state else "",
+        plan.precision.literal(eva.LAW_STATE_SEED[plan.precision.ctype]) if _loop_hints(plan) and plan.law_state else "",
     )
 
 

@@ -128,7 +128,11 @@ ESTIMATOR_SPLIT_WIDTH = 0.2  # the estimate's angle of the estimator, for the sa
 # widening thresholds for a real are its hints and 1, 10, 1e10, 3.40282e38 (FLT_MAX), DBL_MAX
 # (measured on a loop of w += [-0.01, 0.3]); at FLT_MAX, w +- T k2 (k2 T < 3 here) rounds back to it, so
 # w's widening would climb to there, one threshold per two iterations: the seed skips the climb.
-LAW_STATE_SEED = 3.4028234663852886e38
+# A float build starts at 1e10, the threshold below: w +- T k2 rounds back there too (a float's ulp
+# at 1e10 is 1024), and at FLT_MAX the law's sum of the two joints' w terms overflowed, a
+# non-finite alarm in (a) that no run from init reaches. Either seed contains w = 0, so the
+# analysis covers every sequence of calls from init; the seed only decides where its fixpoint starts.
+LAW_STATE_SEED = {"double": 3.4028234663852886e38, "float": 1e10}
 
 
 @dataclass(frozen=True)
