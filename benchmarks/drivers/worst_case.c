@@ -176,7 +176,8 @@ int main(int argc, char **argv)
             fprintf(stderr, "worst_case: out of memory\n");
             return 1;
         }
-        memset(sorted_tm, 0, sizeof(unsigned long long) * (size_t)steps);
+        memset(tm, 0, sizeof(unsigned long long) * (size_t)steps); /* present before timing, as t and e */
+        memset(em, 0, sizeof(unsigned long long) * (size_t)steps);
     }
     if (t == NULL || e == NULL) {
         fprintf(stderr, "worst_case: out of memory\n");
@@ -185,43 +186,43 @@ int main(int argc, char **argv)
     memset(t, 0, sizeof(unsigned long long) * (size_t)steps); /* every page present before timing */
     memset(e, 0, sizeof(unsigned long long) * (size_t)steps);
     for (pass = 0; pass < passes; ++pass) {
-    s = 88172645463325252ULL;
-    hash = 1469598103934665603ULL;
-    SMC(init)(&c);
-    for (k = 0; k < warmup + steps; ++k) {
-        const double scale = (k % 16 == 5) ? 50.0 : 1.0;
-        unsigned long long t0, t1;
-        size_t j;
-        if (k == warmup && pass == 0) { /* the timed part starts */
-            getrusage(RUSAGE_SELF, &r0);
-            w0 = wall();
-            a = ticks();
+        s = 88172645463325252ULL;
+        hash = 1469598103934665603ULL;
+        SMC(init)(&c);
+        for (k = 0; k < warmup + steps; ++k) {
+            const double scale = (k % 16 == 5) ? 50.0 : 1.0;
+            unsigned long long t0, t1;
+            size_t j;
+            if (k == warmup && pass == 0) { /* the timed part starts */
+                getrusage(RUSAGE_SELF, &r0);
+                w0 = wall();
+                a = ticks();
+            }
+            for (i = 0; i < SMC_M(NY); ++i) y[i] = (real)(scale * (0.4 * uniform(&s) - 0.2));
+            for (i = 0; i < SMC_M(NREF); ++i) ref[i] = (real)(scale * (0.4 * uniform(&s) - 0.2));
+            if (k % 64 == 7) y[0] = (real)NAN;
+            t0 = ticks();
+            t1 = ticks();
+            if (k >= warmup && pass == 0) e[k - warmup] = t1 - t0;
+            if (k >= warmup && passes > 1 && (pass == 0 || t1 - t0 < em[k - warmup])) em[k - warmup] = t1 - t0;
+            t0 = ticks();
+            SMC(step)(&c, y, ref, u);
+            t1 = ticks();
+            if (k >= warmup && pass == 0) t[k - warmup] = t1 - t0;
+            if (k >= warmup && passes > 1 && (pass == 0 || t1 - t0 < tm[k - warmup])) tm[k - warmup] = t1 - t0;
+            acc += (double)u[0];
+            for (j = 0; passes > 1 && j < sizeof(u); ++j) { /* FNV-1a of the commands: is the pass a repeat? */
+                hash = (hash ^ ((const unsigned char *)u)[j]) * 1099511628211ULL;
+            }
         }
-        for (i = 0; i < SMC_M(NY); ++i) y[i] = (real)(scale * (0.4 * uniform(&s) - 0.2));
-        for (i = 0; i < SMC_M(NREF); ++i) ref[i] = (real)(scale * (0.4 * uniform(&s) - 0.2));
-        if (k % 64 == 7) y[0] = (real)NAN;
-        t0 = ticks();
-        t1 = ticks();
-        if (k >= warmup && pass == 0) e[k - warmup] = t1 - t0;
-        if (k >= warmup && passes > 1 && (pass == 0 || t1 - t0 < em[k - warmup])) em[k - warmup] = t1 - t0;
-        t0 = ticks();
-        SMC(step)(&c, y, ref, u);
-        t1 = ticks();
-        if (k >= warmup && pass == 0) t[k - warmup] = t1 - t0;
-        if (k >= warmup && passes > 1 && (pass == 0 || t1 - t0 < tm[k - warmup])) tm[k - warmup] = t1 - t0;
-        acc += (double)u[0];
-        for (j = 0; passes > 1 && j < sizeof(u); ++j) { /* FNV-1a of the commands: is the pass a repeat? */
-            hash = (hash ^ ((const unsigned char *)u)[j]) * 1099511628211ULL;
+        if (pass == 0) {
+            b = ticks();
+            w1 = wall();
+            getrusage(RUSAGE_SELF, &r1);
+            first = hash;
+        } else if (hash != first) {
+            ++mismatch;
         }
-    }
-    if (pass == 0) {
-        b = ticks();
-        w1 = wall();
-        getrusage(RUSAGE_SELF, &r1);
-        first = hash;
-    } else if (hash != first) {
-        ++mismatch;
-    }
     }
     qsort(e, (size_t)steps, sizeof(e[0]), cmp);
     qsort(t, (size_t)steps, sizeof(t[0]), cmp);
