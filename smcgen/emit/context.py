@@ -476,6 +476,7 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
     observed = plan.observer is not None
     # 2^-40 is 2^10 ulps of 8.0 in double, 2^-16 is 2^4 ulps of 8.0 in float
     margin = "0x1p-16" if plan.precision.ctype == "float" else "0x1p-40"
+    hints = _loop_hints(plan)
     return EvaContext(
         lits(r.y_lo), lits(r.y_hi), lits(r.ref_lo), lits(r.ref_hi), lits(r.xhat_lo), lits(r.xhat_hi),
         tuple(_limit_literal(plan, v) for v in limits["u_min"].default),
@@ -486,8 +487,8 @@ def eva_context(plan: EmitPlan) -> EvaContext | None:
         tuple(dict(index=sp.index, pieces=sp.pieces, cuts=lits(tuple(sp.cut(k) for k in range(sp.pieces + 1))),
                    state=state, prefix=prefix)
               for state, prefix, pieces in _eva_splits(plan) for sp in pieces),
-        _loop_hints(plan),
-        plan.precision.literal(eva.LAW_STATE_SEED[plan.precision.ctype]) if _loop_hints(plan) and plan.law_state else "",
+        hints,
+        plan.precision.literal(eva.LAW_STATE_SEED[plan.precision.ctype]) if hints and plan.law_state else "",
     )
 
 
